@@ -1,0 +1,197 @@
+//! Actuator models (SPEC §3, paper §7.1 and §9): what the plant really
+//! applies for a command. Every step reports the applied outputs.
+
+use serde::{Deserialize, Serialize};
+
+/// Servo channel parameters (paper Fig. 3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoParams {
+    /// Saturation limit, |output| ≤ limit (N or N·m).
+    pub limit: f64,
+    /// Input threshold: |command| below it gives 0 (dead zone, no offset).
+    pub threshold: f64,
+    /// Output resolution: the output is a multiple of this step (0 = exact).
+    pub resolution: f64,
+    /// First-order lag time constant (s); 0 = none.
+    #[serde(default)]
+    pub lag_s: f64,
+}
+
+/// On-off channel parameters (paper §9, Fig. 14): −A, 0 or +A.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OnOffParams {
+    /// Output amplitude A (N or N·m).
+    pub amplitude: f64,
+    /// Switch on when |command| ≥ on_fraction · A.
+    pub on_fraction: f64,
+    /// Switch off when |command| < off_fraction · A (Schmitt trigger:
+    /// off_fraction ≤ on_fraction).
+    pub off_fraction: f64,
+    /// Once on, stay on at least this long (s).
+    pub min_on_s: f64,
+}
+
+/// One servo channel with its lag state.
+#[derive(Clone, Copy, Debug)]
+pub struct Servo {
+    pub params: ServoParams,
+    output: f64,
+}
+
+impl Servo {
+    pub fn new(params: ServoParams) -> Self {
+        Self { params, output: 0.0 }
+    }
+
+    /// Output for `command` held over `dt` (s). A non-finite command gives 0.
+    pub fn apply(&mut self, command: f64, dt: f64) -> f64 {
+        let p = &self.params;
+        let mut u = if command.is_finite() { command.clamp(-p.limit, p.limit) } else { 0.0 };
+        if u.abs() < p.threshold {
+            u = 0.0;
+        }
+        if p.resolution > 0.0 {
+            u = ((u / p.resolution).round() * p.resolution).clamp(-p.limit, p.limit);
+        }
+        self.output = if p.lag_s > 0.0 {
+            // Exact discretization of y' = (u − y) / lag for u held over dt.
+            self.output + (1.0 - (-dt / p.lag_s).exp()) * (u - self.output)
+        } else {
+            u
+        };
+        self.output
+    }
+
+    pub fn reset(&mut self) {
+        self.output = 0.0;
+    }
+}
+
+/// One on-off channel: a three-level Schmitt trigger with minimum on-time.
+#[derive(Clone, Copy, Debug)]
+pub struct OnOff {
+    pub params: OnOffParams,
+    level: i8,
+    on_time_s: f64,
+    /// Valve events so far: off→on and on→off each count one.
+    pub switches: u64,
+}
+
+impl OnOff {
+    pub fn new(params: OnOffParams) -> Self {
+        Self { params, level: 0, on_time_s: 0.0, switches: 0 }
+    }
+
+    /// Current level: −1, 0 or +1.
+    pub fn level(&self) -> i8 {
+        self.level
+    }
+
+    /// Output for `command` held over `dt` (s). A non-finite command asks for 0.
+    pub fn apply(&mut self, command: f64, dt: f64) -> f64 {
+        let p = &self.params;
+        let u = if command.is_finite() { command } else { 0.0 };
+        let on = p.on_fraction * p.amplitude;
+        let off = p.off_fraction * p.amplitude;
+        let wanted = |u: f64| -> i8 {
+            if u >= on {
+                1
+            } else if u <= -on {
+                -1
+            } else {
+                0
+            }
+        };
+        let next = match self.level {
+            0 => wanted(u),
+            l if self.on_time_s < p.min_on_s => l,
+            l => {
+                // Stay on while the command keeps its sign above the off level.
+                if f64::from(l) * u >= off {
+                    l
+                } else {
+                    wanted(u)
+                }
+            }
+        };
+        if next != self.level {
+            self.switches += (next - self.level).unsigned_abs() as u64;
+            self.level = next;
+            self.on_time_s = 0.0;
+        }
+        if self.level != 0 {
+            self.on_time_s += dt;
+        }
+        f64::from(self.level) * p.amplitude
+    }
+
+    pub fn reset(&mut self) {
+        self.level = 0;
+        self.on_time_s = 0.0;
+    }
+}
+
+/// One actuator channel.
+#[derive(Clone, Copy, Debug)]
+pub enum Channel {
+    Servo(Servo),
+    OnOff(OnOff),
+}
+
+impl Channel {
+    pub fn apply(&mut self, command: f64, dt: f64) -> f64 {
+        match self {
+            Channel::Servo(s) => s.apply(command, dt),
+            Channel::OnOff(o) => o.apply(command, dt),
+        }
+    }
+    pub fn switches(&self) -> u64 {
+        match self {
+            Channel::Servo(_) => 0,
+            Channel::OnOff(o) => o.switches,
+        }
+    }
+    pub fn reset(&mut self) {
+        match self {
+            Channel::Servo(s) => s.reset(),
+            Channel::OnOff(o) => o.reset(),
+        }
+    }
+}
+
+/// All actuators in actuator order: base force (3, base axes), base moment
+/// (3, base axes), joint torques.
+#[derive(Clone, Debug)]
+pub struct ActuatorBank {
+    pub channels: Vec<Channel>,
+}
+
+impl ActuatorBank {
+    /// Servos everywhere.
+    pub fn servo(base_force: ServoParams, base_moment: ServoParams, joint: ServoParams, n_joints: usize) -> Self {
+        let mut channels = vec![Channel::Servo(Servo::new(base_force)); 3];
+        channels.extend(std::iter::repeat_n(Channel::Servo(Servo::new(base_moment)), 3));
+        channels.extend(std::iter::repeat_n(Channel::Servo(Servo::new(joint)), n_joints));
+        Self { channels }
+    }
+
+    /// On-off base (one parameter set per base axis), servo joints.
+    pub fn onoff_base(base: [OnOffParams; 6], joint: ServoParams, n_joints: usize) -> Self {
+        let mut channels: Vec<Channel> = base.iter().map(|p| Channel::OnOff(OnOff::new(*p))).collect();
+        channels.extend(std::iter::repeat_n(Channel::Servo(Servo::new(joint)), n_joints));
+        Self { channels }
+    }
+
+    /// Apply `commands` for `dt`, writing the outputs really applied.
+    pub fn apply(&mut self, commands: &[f64], dt: f64, applied: &mut [f64]) {
+        for ((ch, &c), out) in self.channels.iter_mut().zip(commands).zip(applied.iter_mut()) {
+            *out = ch.apply(c, dt);
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.channels.iter_mut().for_each(Channel::reset);
+    }
+}

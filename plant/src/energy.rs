@@ -1,0 +1,49 @@
+//! Energy bookkeeping on the truth (SPEC §4.5): per actuator
+//! `E_k = ∫ |u_k · ẋ_k| dt`, with `ẋ_k` the actuator's own velocity (base
+//! force axes: base-origin velocity in base axes; base moments: body angular
+//! rate; joints: joint rate), and the base impulses `∫ |u_k| dt`.
+
+use crate::integrator::Rk4;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnergyMeter {
+    /// Energy per actuator (J).
+    pub per_actuator_j: Vec<f64>,
+    /// ∫|F_k| dt per base force axis (N·s).
+    pub impulse_ns: [f64; 3],
+    /// ∫|n_k| dt per base moment axis (N·m·s).
+    pub angular_impulse_nms: [f64; 3],
+}
+
+impl EnergyMeter {
+    pub fn new(n_actuators: usize) -> Self {
+        Self { per_actuator_j: vec![0.0; n_actuators], impulse_ns: [0.0; 3], angular_impulse_nms: [0.0; 3] }
+    }
+
+    /// Account one RK4 step of length `dt` with `applied` held: the power
+    /// `|u_k v_k|` is integrated with the step's own stage velocities
+    /// (Simpson weights), so it is as accurate as the state.
+    pub fn account(&mut self, applied: &[f64], rk4: &Rk4, dt: f64) {
+        for (k, (e, u)) in self.per_actuator_j.iter_mut().zip(applied).enumerate() {
+            let s = rk4.stage_v[0][k].abs()
+                + 2.0 * rk4.stage_v[1][k].abs()
+                + 2.0 * rk4.stage_v[2][k].abs()
+                + rk4.stage_v[3][k].abs();
+            *e += u.abs() * s * dt / 6.0;
+        }
+        for k in 0..3 {
+            self.impulse_ns[k] += applied[k].abs() * dt;
+            self.angular_impulse_nms[k] += applied[3 + k].abs() * dt;
+        }
+    }
+
+    /// Total energy (J).
+    pub fn total_j(&self) -> f64 {
+        self.per_actuator_j.iter().sum()
+    }
+
+    /// Total thruster impulse Σ_k ∫|F_k| dt (N·s).
+    pub fn thruster_impulse_ns(&self) -> f64 {
+        self.impulse_ns.iter().sum()
+    }
+}

@@ -1,0 +1,52 @@
+//! Forward kinematics: link poses and velocities, points on bodies.
+
+use crate::data::Data;
+use crate::model::{BodyPoint, Model};
+use crate::spatial::{ang, lin, spatial, Motion, Pose};
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+
+/// Base pose from `q[0..7] = [p, quat xyzw]` (the quaternion is normalized).
+#[inline]
+pub fn base_pose(q: &[f64]) -> Pose {
+    let quat = UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]));
+    Pose::new(quat.to_rotation_matrix().into_inner(), Vector3::new(q[0], q[1], q[2]))
+}
+
+/// Joint motion subspace of body `b ≥ 1` times `rate`: `[0; axis·rate]`.
+#[inline]
+pub(crate) fn joint_motion(model: &Model, b: usize, rate: f64) -> Motion {
+    spatial(Vector3::zeros(), model.bodies[b].axis * rate)
+}
+
+/// Link poses from the configuration `q`: fills `x_parent` and `x_world`.
+pub fn forward_kinematics_pose(model: &Model, data: &mut Data, q: &[f64]) {
+    data.x_world[0] = base_pose(q);
+    for b in 1..model.bodies.len() {
+        let p = model.bodies[b].parent.unwrap_or(0);
+        data.x_parent[b] = model.joint_pose(b, q[6 + b]);
+        data.x_world[b] = data.x_world[p].compose(&data.x_parent[b]);
+    }
+}
+
+/// Link poses and body velocities (body frame) from `q` and `v`.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    forward_kinematics_pose(model, data, q);
+    data.v[0] = Motion::from_column_slice(&v[0..6]);
+    for b in 1..model.bodies.len() {
+        let p = model.bodies[b].parent.unwrap_or(0);
+        data.v[b] = data.x_parent[b].inv_act_motion(&data.v[p]) + joint_motion(model, b, v[Model::v_index(b)]);
+    }
+}
+
+/// Point position in the inertial frame (after [`forward_kinematics_pose`]).
+#[inline]
+pub fn point_position(data: &Data, p: &BodyPoint) -> Vector3<f64> {
+    data.x_world[p.body].act_point(&p.point_body)
+}
+
+/// Point velocity in the inertial frame (after [`forward_kinematics`]).
+#[inline]
+pub fn point_velocity(data: &Data, p: &BodyPoint) -> Vector3<f64> {
+    let v = &data.v[p.body];
+    data.x_world[p.body].rot * (lin(v) + ang(v).cross(&p.point_body))
+}

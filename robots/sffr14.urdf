@@ -1,0 +1,147 @@
+<?xml version="1.0"?>
+<!--
+  sffr14: the reference 14-DOF space free-flying robot of the SFFR flight stack
+  (SPEC.md section 2). A free-floating base (the URDF root; its 6 DOF are not a
+  URDF joint), two 3-DOF arms and a 2-DOF antenna. Mass properties follow
+  SPART's SC_3DoF spacecraft, doubled to two arms, plus a light antenna.
+
+  Frames: base x points at the target side, z up. Each link frame is its
+  joint frame (joint origin given in the parent link frame, no rotation at
+  zero angle); axes are in the joint frame; inertias are about each link's
+  CoM, in the link frame. Total mass 155 kg.
+
+  Joint order in this file is the generalized-coordinate order q7..q14:
+    j1_shoulder1_yaw (z), j2_upper1_pitch (y), j3_fore1_pitch (y)   arm 1 (+y side)
+    j4_shoulder2_yaw (z), j5_upper2_pitch (y), j6_fore2_pitch (y)   arm 2 (-y side)
+    j7_mast_azimuth (z),  j8_dish_elevation (y)                     antenna
+  End-effector points: (0.75, 0, 0) in fore_1 and in fore_2.
+-->
+<robot name="sffr14">
+  <link name="base">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="100"/>
+      <inertia ixx="9.3" ixy="0" ixz="0" iyy="9.3" iyz="0" izz="9.3"/>
+    </inertial>
+  </link>
+
+  <link name="shoulder_1">
+    <inertial>
+      <origin xyz="0.1 0 0" rpy="0 0 0"/>
+      <mass value="5"/>
+      <inertia ixx="0.005" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/>
+    </inertial>
+  </link>
+  <joint name="j1_shoulder1_yaw" type="revolute">
+    <parent link="base"/>
+    <child link="shoulder_1"/>
+    <origin xyz="0.375 0.25 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.14159" upper="3.14159" effort="10" velocity="1.0"/>
+  </joint>
+
+  <link name="upper_1">
+    <inertial>
+      <origin xyz="0.375 0 0" rpy="0 0 0"/>
+      <mass value="10"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.47" iyz="0" izz="0.47"/>
+    </inertial>
+  </link>
+  <joint name="j2_upper1_pitch" type="revolute">
+    <parent link="shoulder_1"/>
+    <child link="upper_1"/>
+    <origin xyz="0.2 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-3.14159" upper="3.14159" effort="10" velocity="1.0"/>
+  </joint>
+
+  <link name="fore_1">
+    <inertial>
+      <origin xyz="0.375 0 0" rpy="0 0 0"/>
+      <mass value="10"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.47" iyz="0" izz="0.47"/>
+    </inertial>
+  </link>
+  <joint name="j3_fore1_pitch" type="revolute">
+    <parent link="upper_1"/>
+    <child link="fore_1"/>
+    <origin xyz="0.75 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-3.14159" upper="3.14159" effort="10" velocity="1.0"/>
+  </joint>
+
+  <link name="shoulder_2">
+    <inertial>
+      <origin xyz="0.1 0 0" rpy="0 0 0"/>
+      <mass value="5"/>
+      <inertia ixx="0.005" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/>
+    </inertial>
+  </link>
+  <joint name="j4_shoulder2_yaw" type="revolute">
+    <parent link="base"/>
+    <child link="shoulder_2"/>
+    <origin xyz="0.375 -0.25 0" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.14159" upper="3.14159" effort="10" velocity="1.0"/>
+  </joint>
+
+  <link name="upper_2">
+    <inertial>
+      <origin xyz="0.375 0 0" rpy="0 0 0"/>
+      <mass value="10"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.47" iyz="0" izz="0.47"/>
+    </inertial>
+  </link>
+  <joint name="j5_upper2_pitch" type="revolute">
+    <parent link="shoulder_2"/>
+    <child link="upper_2"/>
+    <origin xyz="0.2 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-3.14159" upper="3.14159" effort="10" velocity="1.0"/>
+  </joint>
+
+  <link name="fore_2">
+    <inertial>
+      <origin xyz="0.375 0 0" rpy="0 0 0"/>
+      <mass value="10"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.47" iyz="0" izz="0.47"/>
+    </inertial>
+  </link>
+  <joint name="j6_fore2_pitch" type="revolute">
+    <parent link="upper_2"/>
+    <child link="fore_2"/>
+    <origin xyz="0.75 0 0" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-3.14159" upper="3.14159" effort="10" velocity="1.0"/>
+  </joint>
+
+  <link name="mast">
+    <inertial>
+      <origin xyz="0 0 0.15" rpy="0 0 0"/>
+      <mass value="2"/>
+      <inertia ixx="0.015" ixy="0" ixz="0" iyy="0.015" iyz="0" izz="0.001"/>
+    </inertial>
+  </link>
+  <joint name="j7_mast_azimuth" type="revolute">
+    <parent link="base"/>
+    <child link="mast"/>
+    <origin xyz="-0.2 0 0.375" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.14159" upper="3.14159" effort="10" velocity="1.0"/>
+  </joint>
+
+  <link name="dish">
+    <inertial>
+      <origin xyz="0 0 0.05" rpy="0 0 0"/>
+      <mass value="3"/>
+      <inertia ixx="0.07" ixy="0" ixz="0" iyy="0.07" iyz="0" izz="0.135"/>
+    </inertial>
+  </link>
+  <joint name="j8_dish_elevation" type="revolute">
+    <parent link="mast"/>
+    <child link="dish"/>
+    <origin xyz="0 0 0.3" rpy="0 0 0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-3.14159" upper="3.14159" effort="10" velocity="1.0"/>
+  </joint>
+</robot>
