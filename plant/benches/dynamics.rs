@@ -1,1 +1,66 @@
-fn main(){}
+//! Dynamics micro-benchmarks for sffr14 over random states (criterion).
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use nalgebra::{DVector, UnitQuaternion, Vector3};
+use plant::{aba, bias, crba, Data, Model, Rk4, State};
+use std::hint::black_box;
+
+/// Deterministic pseudo-random states (xorshift), so runs compare.
+fn states(n: usize) -> Vec<(State, DVector<f64>)> {
+    let mut x: u64 = 0x9E3779B97F4A7C15;
+    let mut r = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    (0..n)
+        .map(|_| {
+            let quat = UnitQuaternion::from_scaled_axis(Vector3::new(r(), r(), r()) * 3.0);
+            let mut q = DVector::zeros(15);
+            q.rows_mut(0, 3).copy_from_slice(&[r(), r(), r()]);
+            q.rows_mut(3, 4).copy_from_slice(&[quat.i, quat.j, quat.k, quat.w]);
+            for k in 7..15 {
+                q[k] = 3.0 * r();
+            }
+            let v = DVector::from_fn(14, |_, _| 0.5 * r());
+            let tau = DVector::from_fn(14, |_, _| 10.0 * r());
+            (State { q, v }, tau)
+        })
+        .collect()
+}
+
+fn dynamics(c: &mut Criterion) {
+    let m = Model::sffr14();
+    let mut d = Data::new(&m);
+    let set = states(64);
+    let mut i = 0;
+    let mut next = || {
+        i = (i + 1) % set.len();
+        &set[i]
+    };
+    c.bench_function("crba_H", |b| b.iter(|| {
+        let (s, _) = next();
+        black_box(crba(&m, &mut d, black_box(s.q.as_slice()))[(0, 0)])
+    }));
+    c.bench_function("bias_rnea", |b| b.iter(|| {
+        let (s, _) = next();
+        black_box(bias(&m, &mut d, black_box(s.q.as_slice()), s.v.as_slice())[0])
+    }));
+    c.bench_function("forward_dynamics_aba", |b| b.iter(|| {
+        let (s, tau) = next();
+        black_box(aba(&m, &mut d, black_box(s.q.as_slice()), s.v.as_slice(), tau.as_slice()).unwrap()[0])
+    }));
+    let mut rk4 = Rk4::new(&m);
+    let mut st = set[0].0.clone();
+    c.bench_function("rk4_step_1ms", |b| b.iter(|| {
+        let (s, tau) = next();
+        st.q.copy_from(&s.q);
+        st.v.copy_from(&s.v);
+        rk4.step(&m, &mut st, black_box(tau.as_slice()), 1e-3).unwrap();
+        black_box(st.v[0])
+    }));
+}
+
+criterion_group!(benches, dynamics);
+criterion_main!(benches);

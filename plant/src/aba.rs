@@ -1,7 +1,7 @@
 //! Articulated-body algorithm: forward dynamics in O(n).
 
 use crate::data::Data;
-use crate::kinematics::{forward_kinematics, joint_motion};
+use crate::kinematics::{forward_kinematics_local, joint_motion};
 use crate::model::Model;
 use crate::spatial::{ang, cross_force, cross_motion, Motion};
 use nalgebra::{DVector, Vector6};
@@ -23,7 +23,8 @@ pub fn aba<'d>(
     v: &[f64],
     tau: &[f64],
 ) -> Result<&'d DVector<f64>, DynamicsError> {
-    forward_kinematics(model, data, q, v);
+    // Gravity-free and expressed in body frames: no inertial pose needed.
+    forward_kinematics_local(model, data, q, v);
     let nb = model.bodies.len();
     for b in 0..nb {
         let body = &model.bodies[b];

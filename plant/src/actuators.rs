@@ -195,3 +195,75 @@ impl ActuatorBank {
         self.channels.iter_mut().for_each(Channel::reset);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SERVO: ServoParams = ServoParams { limit: 10.0, threshold: 4e-4, resolution: 1e-4, lag_s: 0.0 };
+
+    #[test]
+    fn servo_threshold_quantization_saturation() {
+        let mut s = Servo::new(SERVO);
+        assert_eq!(s.apply(3.9e-4, 1e-3), 0.0); // inside the dead zone
+        assert_eq!(s.apply(-3.9e-4, 1e-3), 0.0);
+        assert!((s.apply(4.0e-4, 1e-3) - 4.0e-4).abs() < 1e-15); // at the threshold: passes, no offset
+        assert!((s.apply(1.23456, 1e-3) - 1.2346).abs() < 1e-12); // quantized to 1e-4
+        assert!((s.apply(-1.23444, 1e-3) + 1.2344).abs() < 1e-12);
+        assert_eq!(s.apply(25.0, 1e-3), 10.0); // saturated
+        assert_eq!(s.apply(-25.0, 1e-3), -10.0);
+        assert_eq!(s.apply(f64::NAN, 1e-3), 0.0); // never applied
+        assert_eq!(s.apply(f64::INFINITY, 1e-3), 0.0);
+    }
+
+    #[test]
+    fn servo_first_order_lag() {
+        let mut s = Servo::new(ServoParams { lag_s: 0.1, resolution: 0.0, ..SERVO });
+        let mut y = 0.0;
+        for _ in 0..100 {
+            y = s.apply(1.0, 1e-3);
+        }
+        // After one time constant: 1 − e⁻¹.
+        assert!((y - (1.0 - (-1.0f64).exp())).abs() < 1e-9, "{y}");
+    }
+
+    const ONOFF: OnOffParams = OnOffParams { amplitude: 2.0, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.01 };
+
+    #[test]
+    fn onoff_hysteresis() {
+        let mut o = OnOff::new(ONOFF);
+        let dt = 1e-3;
+        assert_eq!(o.apply(0.9, dt), 0.0); // below on level (1.0)
+        assert_eq!(o.apply(1.0, dt), 2.0); // on
+        for _ in 0..20 {
+            o.apply(2.0, dt);
+        }
+        assert_eq!(o.apply(0.6, dt), 2.0); // between off (0.5) and on: stays on
+        assert_eq!(o.apply(0.49, dt), 0.0); // below off level: off
+        assert_eq!(o.apply(0.6, dt), 0.0); // between: stays off
+        assert_eq!(o.apply(-1.0, dt), -2.0);
+        assert_eq!(o.switches, 3);
+        assert_eq!(o.apply(f64::NAN, 1.0), -2.0); // min on-time still holds
+        assert_eq!(o.apply(f64::NAN, dt), 0.0);
+    }
+
+    #[test]
+    fn onoff_minimum_on_time() {
+        let mut o = OnOff::new(ONOFF);
+        let dt = 1e-3;
+        assert_eq!(o.apply(5.0, dt), 2.0);
+        // Command drops at once, but the valve stays on for 10 ms in all.
+        let mut on_steps = 1;
+        while o.apply(0.0, dt) != 0.0 {
+            on_steps += 1;
+        }
+        assert_eq!(on_steps, 10);
+        // A reversal after the minimum on-time is two valve events.
+        let mut o = OnOff::new(ONOFF);
+        for _ in 0..10 {
+            o.apply(5.0, dt);
+        }
+        assert_eq!(o.apply(-5.0, dt), -2.0);
+        assert_eq!(o.switches, 3);
+    }
+}

@@ -47,3 +47,35 @@ impl EnergyMeter {
         self.impulse_ns.iter().sum()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrator::State;
+    use crate::model::Model;
+
+    /// Pushing the robot from rest with a constant base force: the meter's
+    /// energy equals the kinetic energy gained, all on that one actuator.
+    #[test]
+    fn energy_of_a_known_signal() {
+        let m = Model::sffr14();
+        let mut rk4 = Rk4::new(&m);
+        let mut s = State::at_rest(&m, &[0.0; 8]);
+        let mut meter = EnergyMeter::new(14);
+        let mut u = [0.0; 14];
+        u[0] = 2.0; // 2 N along base x: straight-line push of the whole robot
+        let dt = 1e-3;
+        for _ in 0..1000 {
+            rk4.step(&m, &mut s, &u, dt).unwrap();
+            meter.account(&u, &rk4, dt);
+        }
+        // Work = kinetic energy gained; all of it through actuator 0.
+        let mut data = crate::data::Data::new(&m);
+        crate::kinematics::forward_kinematics(&m, &mut data, s.q.as_slice(), s.v.as_slice());
+        let ke = crate::centroidal::kinetic_energy(&m, &data);
+        assert!((meter.per_actuator_j[0] - ke).abs() < 1e-9 * ke, "{} vs {}", meter.per_actuator_j[0], ke);
+        assert!(meter.per_actuator_j[1..].iter().all(|&e| e.abs() < 1e-12));
+        assert!((meter.impulse_ns[0] - 2.0).abs() < 1e-12);
+        assert!((meter.thruster_impulse_ns() - 2.0).abs() < 1e-12);
+    }
+}

@@ -31,6 +31,19 @@ pub fn forward_kinematics_pose(model: &Model, data: &mut Data, q: &[f64]) {
 /// Link poses and body velocities (body frame) from `q` and `v`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
     forward_kinematics_pose(model, data, q);
+    body_velocities(model, data, v);
+}
+
+/// Joint poses relative to their parents and body velocities only (no
+/// inertial poses): all the forward-dynamics recursion needs.
+pub fn forward_kinematics_local(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    for b in 1..model.bodies.len() {
+        data.x_parent[b] = model.joint_pose(b, q[6 + b]);
+    }
+    body_velocities(model, data, v);
+}
+
+fn body_velocities(model: &Model, data: &mut Data, v: &[f64]) {
     data.v[0] = Motion::from_column_slice(&v[0..6]);
     for b in 1..model.bodies.len() {
         let p = model.bodies[b].parent.unwrap_or(0);

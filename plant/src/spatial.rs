@@ -139,31 +139,27 @@ impl Pose {
         x
     }
 
-    /// Congruence `Xᵀ I X` with `X = self.inv_motion_matrix()`: a spatial
-    /// inertia given in child coordinates, expressed in parent coordinates.
-    /// Written on 3×3 blocks: about 3× fewer flops than two 6×6 products.
+    /// Congruence `Xᵀ I X` with `X = self.inv_motion_matrix()`: a symmetric
+    /// spatial inertia given in child coordinates, expressed in parent
+    /// coordinates. Written on 3×3 blocks using the symmetry
+    /// `I = [[A, B], [Bᵀ, D]]`: 9 block products instead of two 6×6 ones.
     pub fn inertia_to_parent(&self, i: &Matrix6<f64>) -> Matrix6<f64> {
         let r = &self.rot;
         let rt = r.transpose();
-        let a = i.fixed_view::<3, 3>(0, 0).into_owned();
-        let b = i.fixed_view::<3, 3>(0, 3).into_owned();
-        let c = i.fixed_view::<3, 3>(3, 0).into_owned();
-        let d = i.fixed_view::<3, 3>(3, 3).into_owned();
-        // Rotate first: I' = blockdiag(R) I blockdiag(Rᵀ).
-        let a = r * a * rt;
-        let b = r * b * rt;
-        let c = r * c * rt;
-        let d = r * d * rt;
-        // Then shift the reference point by p: with P = skew(p),
-        // X' = [[1, -P], [0, 1]] and X'ᵀ I' X' =
-        // [[A, B - A P], [C + P A, D + P B - C P - P A P]].
+        // Rotate: blockdiag(R) I blockdiag(Rᵀ).
+        let a = r * i.fixed_view::<3, 3>(0, 0) * rt;
+        let b = r * i.fixed_view::<3, 3>(0, 3) * rt;
+        let d = r * i.fixed_view::<3, 3>(3, 3) * rt;
+        // Shift the reference point by p, P = skew(p): with M = B − A P,
+        // Xᵀ I X = [[A, M], [Mᵀ, D + P M − Bᵀ P]].
         let p = skew(&self.trans);
-        let ap = a * p;
+        let m = b - a * p;
+        let lower = d + p * m - b.transpose() * p;
         let mut out = Matrix6::zeros();
         out.fixed_view_mut::<3, 3>(0, 0).copy_from(&a);
-        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&(b - ap));
-        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&(c + p * a));
-        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&(d + p * b - c * p - p * ap));
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&m);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&m.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3).copy_from(&lower);
         out
     }
 }

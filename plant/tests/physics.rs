@@ -227,3 +227,37 @@ proptest! {
         prop_assert!(r.amax() < 1e-4 * (1.0 + q_gen.amax()), "E-L residual {}", r.amax());
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Point Jacobians: J v equals the point velocity, which equals the
+    /// time derivative of the point position along the motion.
+    #[test]
+    fn point_jacobian_matches_velocity(s in arb_state()) {
+        let m = model();
+        let mut d = Data::new(&m);
+        let mut j = DMatrix::zeros(6, 14);
+        for (link, p) in plant::SFFR14_END_EFFECTORS {
+            let bp = m.body_point(link, Vector3::from(p)).unwrap();
+            forward_kinematics(&m, &mut d, s.q.as_slice(), s.v.as_slice());
+            plant::point_jacobian(&m, &d, &bp, &mut j);
+            let v = plant::point_velocity(&d, &bp);
+            let jv = &j * &s.v;
+            prop_assert!((Vector3::new(jv[0], jv[1], jv[2]) - v).norm() < 1e-12);
+            let w_world = d.x_world[bp.body].rot * plant::spatial::ang(&d.v[bp.body]);
+            prop_assert!((Vector3::new(jv[3], jv[4], jv[5]) - w_world).norm() < 1e-12);
+            let mut qdot = vec![0.0; 15];
+            plant::integrator::config_rate(s.q.as_slice(), s.v.as_slice(), &mut qdot);
+            let eps = 1e-6;
+            let mut pos = |h: f64| {
+                let mut q = s.q.clone();
+                for k in 0..15 { q[k] += h * qdot[k]; }
+                plant::forward_kinematics_pose(&m, &mut d, q.as_slice());
+                plant::point_position(&d, &bp)
+            };
+            let fd = (pos(eps) - pos(-eps)) / (2.0 * eps);
+            prop_assert!((fd - v).norm() < 1e-7);
+        }
+    }
+}
