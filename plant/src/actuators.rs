@@ -1,37 +1,7 @@
 //! Actuator models (SPEC §3, paper §7.1 and §9): what the plant really
 //! applies for a command. Every step reports the applied outputs.
 
-use serde::{Deserialize, Serialize};
-
-/// Servo channel parameters (paper Fig. 3).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ServoParams {
-    /// Saturation limit, |output| ≤ limit (N or N·m).
-    pub limit: f64,
-    /// Input threshold: |command| below it gives 0 (dead zone, no offset).
-    pub threshold: f64,
-    /// Output resolution: the output is a multiple of this step (0 = exact).
-    pub resolution: f64,
-    /// First-order lag time constant (s); 0 = none.
-    #[serde(default)]
-    pub lag_s: f64,
-}
-
-/// On-off channel parameters (paper §9, Fig. 14): −A, 0 or +A.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OnOffParams {
-    /// Output amplitude A (N or N·m).
-    pub amplitude: f64,
-    /// Switch on when |command| ≥ on_fraction · A.
-    pub on_fraction: f64,
-    /// Switch off when |command| < off_fraction · A (Schmitt trigger:
-    /// off_fraction ≤ on_fraction).
-    pub off_fraction: f64,
-    /// Once on, stay on at least this long (s).
-    pub min_on_s: f64,
-}
+pub use msgs::config::{OnOffParams, ServoParams};
 
 /// One servo channel with its lag state.
 #[derive(Clone, Copy, Debug)]

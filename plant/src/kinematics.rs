@@ -63,3 +63,26 @@ pub fn point_velocity(data: &Data, p: &BodyPoint) -> Vector3<f64> {
     let v = &data.v[p.body];
     data.x_world[p.body].rot * (lin(v) + ang(v).cross(&p.point_body))
 }
+
+/// Body accelerations (body frame) for the generalized acceleration `a`
+/// (component-wise `d/dt` of `v`), after [`forward_kinematics`].
+pub fn body_accelerations(model: &Model, data: &mut Data, v: &[f64], a: &[f64]) {
+    data.a[0] = Motion::from_column_slice(&a[0..6]);
+    for b in 1..model.bodies.len() {
+        let p = model.bodies[b].parent.unwrap_or(0);
+        let i = Model::v_index(b);
+        data.a[b] = data.x_parent[b].inv_act_motion(&data.a[p])
+            + joint_motion(model, b, a[i])
+            + crate::spatial::cross_motion(&data.v[b], &joint_motion(model, b, v[i]));
+    }
+}
+
+/// Classical acceleration of a point, inertial axes, after
+/// [`body_accelerations`].
+#[inline]
+pub fn point_acceleration(data: &Data, p: &BodyPoint) -> Vector3<f64> {
+    let (v, a) = (&data.v[p.body], &data.a[p.body]);
+    let w = ang(v);
+    let r = &p.point_body;
+    data.x_world[p.body].rot * (lin(a) + ang(a).cross(r) + w.cross(&(lin(v) + w.cross(r))))
+}

@@ -27,6 +27,7 @@ pub mod energy;
 pub mod target;
 pub mod truth;
 pub mod dyn_eval;
+pub mod sensors;
 
 pub use aba::{aba, DynamicsError};
 pub use actuators::{ActuatorBank, Channel, OnOff, OnOffParams, Servo, ServoParams};
@@ -37,9 +38,12 @@ pub use data::Data;
 pub use energy::EnergyMeter;
 pub use integrator::{Rk4, State};
 pub use jacobian::point_jacobian;
-pub use kinematics::{forward_kinematics, forward_kinematics_pose, point_position, point_velocity};
+pub use kinematics::{
+    body_accelerations, forward_kinematics, forward_kinematics_pose, point_acceleration, point_position, point_velocity,
+};
 pub use model::{Body, BodyId, BodyPoint, Model};
 pub use rnea::{bias, rnea};
+pub use sensors::SensorModel;
 pub use target::Target;
 pub use truth::Truth;
 pub use urdf::{ModelError, SFFR14_URDF};

@@ -261,3 +261,33 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Point acceleration equals the derivative of the point velocity along
+    /// the motion with the given generalized acceleration.
+    #[test]
+    fn point_acceleration_matches_finite_difference(s in arb_state(), tau in arb_tau()) {
+        let m = model();
+        let mut d = Data::new(&m);
+        let (link, p) = plant::SFFR14_END_EFFECTORS[0];
+        let bp = m.body_point(link, Vector3::from(p)).unwrap();
+        let vd = aba(&m, &mut d, s.q.as_slice(), s.v.as_slice(), tau.as_slice()).unwrap().clone();
+        forward_kinematics(&m, &mut d, s.q.as_slice(), s.v.as_slice());
+        plant::body_accelerations(&m, &mut d, s.v.as_slice(), vd.as_slice());
+        let acc = plant::point_acceleration(&d, &bp);
+        let mut qdot = vec![0.0; 15];
+        plant::integrator::config_rate(s.q.as_slice(), s.v.as_slice(), &mut qdot);
+        let eps = 1e-6;
+        let mut vel = |h: f64| {
+            let mut q = s.q.clone();
+            for k in 0..15 { q[k] += h * qdot[k]; }
+            let v = &s.v + &vd * h;
+            forward_kinematics(&m, &mut d, q.as_slice(), v.as_slice());
+            plant::point_velocity(&d, &bp)
+        };
+        let fd = (vel(eps) - vel(-eps)) / (2.0 * eps);
+        prop_assert!((fd - acc).norm() < 1e-6 * (1.0 + acc.norm()), "{fd} vs {acc}");
+    }
+}

@@ -1,0 +1,442 @@
+//! Recursive prediction-error method (RPEM) with a Kalman-filter gain for
+//! the general multi-input linear model (paper Eqs. 32-38; Ljung, System
+//! Identification, §11.4):
+//!
+//! ```text
+//! A(q) y(t) = Σ_j B_j(q)/F_j(q) u_j(t − nk) + C(q)/D(q) e(t)
+//! ```
+//!
+//! with monic `A, C, D, F_j`. Auxiliary signals: `w_j = B_j/F_j u_j`,
+//! `v = A y − Σ w_j`, prediction error `ε = D/C v`. The predictor
+//! `ŷ = θᵀφ` uses the regressor
+//! `φ = [−y(t−k), u_j(t−nk−k+1), −w_j(t−k), ε(t−k), −v(t−k)]`, and the
+//! gradient `ψ = dŷ/dθ` is the same regressor with each signal filtered:
+//! `y` by `D/C`, `u_j` and `w_j` by `D/(C F_j)`, `ε` and `v` by `1/C`.
+//! The update is the Kalman filter of a random-walk parameter (drift
+//! covariance R1, innovation variance R2), projected so that `C`, `D` and
+//! every `F_j` stay stable.
+//!
+//! Parameter layout: `[a (na), b_1..b_m (nb each), f_1..f_m (nf each),
+//! c (nc), d (nd)]`. Sized at construction; `update` and `predict` do not
+//! allocate.
+
+use nalgebra::{DMatrix, DVector};
+
+/// Longest history kept per signal; orders are limited to fit.
+const H: usize = 10;
+/// Largest supported polynomial order (and nk).
+pub const MAX_ORDER: usize = 4;
+
+/// `[na nb nc nd nf nk]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Orders {
+    pub na: usize,
+    pub nb: usize,
+    pub nc: usize,
+    pub nd: usize,
+    pub nf: usize,
+    pub nk: usize,
+}
+
+impl Orders {
+    pub fn from_array(o: [usize; 6]) -> Self {
+        Self { na: o[0], nb: o[1], nc: o[2], nd: o[3], nf: o[4], nk: o[5] }
+    }
+    /// Number of parameters for `m` inputs.
+    pub fn n_params(&self, m: usize) -> usize {
+        self.na + m * (self.nb + self.nf) + self.nc + self.nd
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RpemError {
+    #[error("RPEM orders {0:?}: each of na, nb, nc, nd, nf must be ≤ {MAX_ORDER}, nb ≥ 1 and 1 ≤ nk ≤ {MAX_ORDER}")]
+    Orders(Orders),
+    #[error("RPEM needs at least one input")]
+    NoInput,
+    #[error("RPEM prior has {got} parameters, the model has {expected}")]
+    PriorSize { got: usize, expected: usize },
+}
+
+/// A signal's recent raw and filtered values, newest first.
+#[derive(Clone, Copy, Debug, Default)]
+struct Hist {
+    raw: [f64; H],
+    filt: [f64; H],
+}
+
+impl Hist {
+    fn push(&mut self, raw: f64, filt: f64) {
+        self.raw.copy_within(0..H - 1, 1);
+        self.filt.copy_within(0..H - 1, 1);
+        self.raw[0] = raw;
+        self.filt[0] = filt;
+    }
+}
+
+/// Are all roots of `1 + p1 z⁻¹ + … + pn z⁻ⁿ` strictly inside the unit
+/// circle? Schur-Cohn step-down on reflection coefficients.
+pub fn is_stable(p: &[f64]) -> bool {
+    let n = p.len();
+    if n == 0 {
+        return true;
+    }
+    let mut a = [0.0; 2 * MAX_ORDER + 1];
+    a[0] = 1.0;
+    a[1..=n].copy_from_slice(p);
+    for k in (1..=n).rev() {
+        let r = a[k] / a[0];
+        if !(r.abs() < 1.0) {
+            return false;
+        }
+        let mut b = [0.0; 2 * MAX_ORDER + 1];
+        for i in 0..k {
+            b[i] = (a[i] - r * a[k - i]) / (1.0 - r * r);
+        }
+        a = b;
+    }
+    true
+}
+
+/// The estimator for one output.
+#[derive(Clone, Debug)]
+pub struct Rpem {
+    pub orders: Orders,
+    n_in: usize,
+    /// Parameters θ (layout above).
+    pub theta: DVector<f64>,
+    /// Parameter covariance P.
+    pub p: DMatrix<f64>,
+    /// Drift covariance R1 = r1 · I.
+    pub r1: f64,
+    /// Innovation variance R2.
+    pub r2: f64,
+    prior_theta: DVector<f64>,
+    prior_p: DMatrix<f64>,
+    y: Hist,
+    u: Vec<Hist>,
+    w: Vec<Hist>,
+    e: Hist,
+    v: Hist,
+    phi: DVector<f64>,
+    psi: DVector<f64>,
+    p_psi: DVector<f64>,
+    theta_old: DVector<f64>,
+    /// Updates rejected or shortened by the stability projection.
+    pub projections: u64,
+    /// Resets to the prior after divergence (non-finite θ or P, or P blow-up).
+    pub resets: u64,
+}
+
+impl Rpem {
+    /// New estimator for `n_inputs` inputs with prior `theta0`, `p0`.
+    pub fn new(
+        orders: Orders,
+        n_inputs: usize,
+        theta0: DVector<f64>,
+        p0: DMatrix<f64>,
+        r1: f64,
+        r2: f64,
+    ) -> Result<Self, RpemError> {
+        let o = orders;
+        if [o.na, o.nb, o.nc, o.nd, o.nf].iter().any(|&x| x > MAX_ORDER) || o.nb == 0 || o.nk == 0 || o.nk > MAX_ORDER {
+            return Err(RpemError::Orders(orders));
+        }
+        if n_inputs == 0 {
+            return Err(RpemError::NoInput);
+        }
+        let n = o.n_params(n_inputs);
+        if theta0.len() != n || p0.nrows() != n || p0.ncols() != n {
+            return Err(RpemError::PriorSize { got: theta0.len(), expected: n });
+        }
+        Ok(Self {
+            orders,
+            n_in: n_inputs,
+            theta: theta0.clone(),
+            p: p0.clone(),
+            r1,
+            r2,
+            prior_theta: theta0,
+            prior_p: p0,
+            y: Hist::default(),
+            u: vec![Hist::default(); n_inputs],
+            w: vec![Hist::default(); n_inputs],
+            e: Hist::default(),
+            v: Hist::default(),
+            phi: DVector::zeros(n),
+            psi: DVector::zeros(n),
+            p_psi: DVector::zeros(n),
+            theta_old: DVector::zeros(n),
+            projections: 0,
+            resets: 0,
+        })
+    }
+
+    pub fn n_inputs(&self) -> usize {
+        self.n_in
+    }
+
+    // Offsets into θ.
+    fn off_b(&self, j: usize) -> usize {
+        self.orders.na + j * self.orders.nb
+    }
+    fn off_f(&self, j: usize) -> usize {
+        self.orders.na + self.n_in * self.orders.nb + j * self.orders.nf
+    }
+    fn off_c(&self) -> usize {
+        self.orders.na + self.n_in * (self.orders.nb + self.orders.nf)
+    }
+    fn off_d(&self) -> usize {
+        self.off_c() + self.orders.nc
+    }
+
+    /// The polynomial coefficients (without the leading 1) of A, B_j, F_j, C, D.
+    pub fn a(&self) -> &[f64] {
+        &self.theta.as_slice()[..self.orders.na]
+    }
+    pub fn b(&self, j: usize) -> &[f64] {
+        let o = self.off_b(j);
+        &self.theta.as_slice()[o..o + self.orders.nb]
+    }
+    pub fn f(&self, j: usize) -> &[f64] {
+        let o = self.off_f(j);
+        &self.theta.as_slice()[o..o + self.orders.nf]
+    }
+    pub fn c(&self) -> &[f64] {
+        let o = self.off_c();
+        &self.theta.as_slice()[o..o + self.orders.nc]
+    }
+    pub fn d(&self) -> &[f64] {
+        let o = self.off_d();
+        &self.theta.as_slice()[o..o + self.orders.nd]
+    }
+
+    fn stable(&self, theta: &DVector<f64>) -> bool {
+        let o = self.orders;
+        let c = &theta.as_slice()[self.off_c()..self.off_c() + o.nc];
+        let d = &theta.as_slice()[self.off_d()..self.off_d() + o.nd];
+        is_stable(c)
+            && is_stable(d)
+            && (0..self.n_in).all(|j| is_stable(&theta.as_slice()[self.off_f(j)..self.off_f(j) + o.nf]))
+    }
+
+    /// Coefficients of `C·F_j` without the leading 1 (degree nc + nf).
+    fn cf(&self, j: usize) -> ([f64; 2 * MAX_ORDER], usize) {
+        let (c, f) = (self.c(), self.f(j));
+        let mut out = [0.0; 2 * MAX_ORDER];
+        let n = c.len() + f.len();
+        // (1 + Σ c_k z⁻ᵏ)(1 + Σ f_k z⁻ᵏ)
+        for (k, ck) in c.iter().enumerate() {
+            out[k] += ck;
+        }
+        for (k, fk) in f.iter().enumerate() {
+            out[k] += fk;
+        }
+        for (i, ci) in c.iter().enumerate() {
+            for (k, fk) in f.iter().enumerate() {
+                out[i + k + 1] += ci * fk;
+            }
+        }
+        (out, n)
+    }
+
+    /// `x(t) + Σ d_k x(t−k) − Σ g_k x̃(t−k)`: the newest filtered value of a
+    /// signal whose raw history (newest first, `raw[0] = x(t)`) is given.
+    fn filter(d: &[f64], g: &[f64], raw: &[f64; H], filt_past: &[f64; H], filt_offset: usize) -> f64 {
+        let mut x = raw[0];
+        for (k, dk) in d.iter().enumerate() {
+            x += dk * raw[k + 1];
+        }
+        for (k, gk) in g.iter().enumerate() {
+            x -= gk * filt_past[k + filt_offset];
+        }
+        x
+    }
+
+    /// Fill `phi` (or `psi` when `filtered`) for predicting y at the next
+    /// step, with the histories as they stand.
+    fn regressor(&self, out: &mut DVector<f64>, filtered: bool, u_now_known: bool) {
+        let o = self.orders;
+        let pick = |h: &Hist, k: usize| if filtered { h.filt[k] } else { h.raw[k] };
+        let mut i = 0;
+        for k in 0..o.na {
+            out[i] = -pick(&self.y, k);
+            i += 1;
+        }
+        for j in 0..self.n_in {
+            for k in 0..o.nb {
+                // u_j(t − nk − k + 1) relative to the predicted instant t:
+                // u history raw[0] is the newest input stored.
+                let lag = o.nk + k; // lag from the predicted instant
+                out[i] = if u_now_known { pick(&self.u[j], lag - 1) } else if lag == 1 { 0.0 } else { pick(&self.u[j], lag - 2) };
+                i += 1;
+            }
+        }
+        for j in 0..self.n_in {
+            for k in 0..o.nf {
+                out[i] = -pick(&self.w[j], k);
+                i += 1;
+            }
+        }
+        for k in 0..o.nc {
+            out[i] = pick(&self.e, k);
+            i += 1;
+        }
+        for k in 0..o.nd {
+            out[i] = -pick(&self.v, k);
+            i += 1;
+        }
+    }
+
+    /// One step: the new output `y(t)` and the inputs `u(t−1)` applied over
+    /// the last interval. Returns the a-priori prediction error ε(t).
+    pub fn update(&mut self, y: f64, u_prev: &[f64]) -> f64 {
+        let o = self.orders;
+        let (d, c) = (self.d().to_owned_small(), self.c().to_owned_small());
+        // Store u(t−1) with its D/(C F_j) filtered value under the current θ.
+        for j in 0..self.n_in {
+            let (g, ng) = self.cf(j);
+            let h = &mut self.u[j];
+            h.raw.copy_within(0..H - 1, 1);
+            h.raw[0] = u_prev[j];
+            let past = h.filt;
+            let uf = Self::filter(&d.0[..d.1], &g[..ng], &h.raw, &past, 0);
+            h.filt.copy_within(0..H - 1, 1);
+            h.filt[0] = uf;
+        }
+        let mut phi = std::mem::take(&mut self.phi);
+        let mut psi = std::mem::take(&mut self.psi);
+        self.regressor(&mut phi, false, true);
+        self.regressor(&mut psi, true, true);
+        let eps = y - self.theta.dot(&phi);
+
+        // Kalman-filter update of θ and P (Eqs. 33-35).
+        self.p_psi.gemv(1.0, &self.p, &psi, 0.0);
+        let s = self.r2 + psi.dot(&self.p_psi);
+        let healthy = s.is_finite() && s > 0.0 && eps.is_finite();
+        if healthy {
+            self.theta_old.copy_from(&self.theta);
+            let gain = eps / s;
+            self.theta.axpy(gain, &self.p_psi, 1.0);
+            if !self.stable(&self.theta) {
+                // Project: shorten the step until C, D, F are stable, or keep θ.
+                self.projections += 1;
+                let mut step = 0.5;
+                let mut ok = false;
+                for _ in 0..10 {
+                    self.theta.copy_from(&self.theta_old);
+                    self.theta.axpy(gain * step, &self.p_psi, 1.0);
+                    if self.stable(&self.theta) {
+                        ok = true;
+                        break;
+                    }
+                    step *= 0.5;
+                }
+                if !ok {
+                    self.theta.copy_from(&self.theta_old);
+                }
+            }
+            self.p.ger(-1.0 / s, &self.p_psi, &self.p_psi, 1.0);
+            for k in 0..self.p.nrows() {
+                self.p[(k, k)] += self.r1;
+            }
+        }
+        self.phi = phi;
+        self.psi = psi;
+        if !healthy || !self.theta.iter().all(|x| x.is_finite()) || !self.p.iter().all(|x| x.is_finite()) || self.p.trace() > 1e6 * (1.0 + self.prior_p.trace()) {
+            self.reset();
+            return if eps.is_finite() { eps } else { 0.0 };
+        }
+
+        // A-posteriori auxiliary signals at t with the updated θ.
+        let (d, c) = if healthy { (self.d().to_owned_small(), self.c().to_owned_small()) } else { (d, c) };
+        let mut w_sum = 0.0;
+        for j in 0..self.n_in {
+            let mut w = 0.0;
+            for (k, bk) in self.b(j).iter().enumerate() {
+                w += bk * self.u[j].raw[o.nk - 1 + k];
+            }
+            for (k, fk) in self.f(j).iter().enumerate() {
+                w -= fk * self.w[j].raw[k];
+            }
+            w_sum += w;
+            let (g, ng) = self.cf(j);
+            let mut raw = [0.0; H];
+            raw[0] = w;
+            raw[1..].copy_from_slice(&self.w[j].raw[..H - 1]);
+            let wf = Self::filter(&d.0[..d.1], &g[..ng], &raw, &self.w[j].filt, 0);
+            self.w[j].push(w, wf);
+        }
+        let mut v = y;
+        for (k, ak) in self.a().iter().enumerate() {
+            v += ak * self.y.raw[k];
+        }
+        v -= w_sum;
+        let mut e = v;
+        for (k, dk) in self.d().iter().enumerate() {
+            e += dk * self.v.raw[k];
+        }
+        for (k, ck) in self.c().iter().enumerate() {
+            e -= ck * self.e.raw[k];
+        }
+        let cs = &c.0[..c.1];
+        let mut raw = [0.0; H];
+        raw[0] = y;
+        raw[1..].copy_from_slice(&self.y.raw[..H - 1]);
+        let yf = Self::filter(&d.0[..d.1], cs, &raw, &self.y.filt, 0);
+        self.y.push(y, yf);
+        let ef = Self::filter(&[], cs, &[e; H], &self.e.filt, 0);
+        self.e.push(e, ef);
+        let vf = Self::filter(&[], cs, &[v; H], &self.v.filt, 0);
+        self.v.push(v, vf);
+        eps
+    }
+
+    /// One-step prediction of y(t+1) split as `ŷ0 + Σ_j b1_j u_j(t)`:
+    /// returns `ŷ0` (all known terms, u(t) = 0) and writes the first input
+    /// coefficients `b1_j` (nk = 1; zero for nk > 1).
+    pub fn predict(&mut self, b1: &mut [f64]) -> f64 {
+        let mut phi = std::mem::take(&mut self.phi);
+        self.regressor(&mut phi, false, false);
+        let y0 = self.theta.dot(&phi);
+        self.phi = phi;
+        for (j, out) in b1.iter_mut().enumerate().take(self.n_in) {
+            *out = if self.orders.nk == 1 { self.theta[self.off_b(j)] } else { 0.0 };
+        }
+        y0
+    }
+
+    /// Back to the prior (θ, P), histories kept.
+    pub fn reset(&mut self) {
+        self.theta.copy_from(&self.prior_theta);
+        self.p.copy_from(&self.prior_p);
+        self.resets += 1;
+    }
+
+    /// Replace the prior (and reset to it), e.g. when an output changes
+    /// meaning; histories are cleared.
+    pub fn set_prior(&mut self, theta0: &DVector<f64>, p0: &DMatrix<f64>) {
+        self.prior_theta.copy_from(theta0);
+        self.prior_p.copy_from(p0);
+        self.theta.copy_from(theta0);
+        self.p.copy_from(p0);
+        self.y = Hist::default();
+        self.u.iter_mut().for_each(|h| *h = Hist::default());
+        self.w.iter_mut().for_each(|h| *h = Hist::default());
+        self.e = Hist::default();
+        self.v = Hist::default();
+    }
+}
+
+/// Small copy of a polynomial's coefficients on the stack.
+trait SmallCopy {
+    fn to_owned_small(&self) -> ([f64; MAX_ORDER], usize);
+}
+
+impl SmallCopy for [f64] {
+    fn to_owned_small(&self) -> ([f64; MAX_ORDER], usize) {
+        let mut out = [0.0; MAX_ORDER];
+        out[..self.len()].copy_from_slice(self);
+        (out, self.len())
+    }
+}

@@ -1,0 +1,159 @@
+//! The RPEM estimator on its own, on simulated systems with known parameters.
+
+use flight::rpem::{is_stable, Orders, Rpem};
+use nalgebra::{DMatrix, DVector};
+use proptest::prelude::*;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+fn normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
+
+#[test]
+fn stability_test_knows_roots() {
+    assert!(is_stable(&[]));
+    assert!(is_stable(&[-0.9])); // root 0.9
+    assert!(!is_stable(&[-1.1])); // root 1.1
+    assert!(is_stable(&[-1.5, 0.7])); // |roots| = √0.7
+    assert!(!is_stable(&[-2.0, 1.0])); // double root at 1
+    assert!(!is_stable(&[0.0, 1.2])); // roots ±i√1.2
+    assert!(is_stable(&[-0.5, 0.3, -0.1]));
+}
+
+/// Simulate `A y = B/F u + C/D e` (nk = 1) with a ±1 random input and
+/// identify it; every parameter must come within 5 % of the truth.
+fn identify(orders: Orders, a: &[f64], b: &[f64], f: &[f64], c: &[f64], d: &[f64], sigma: f64, steps: usize) {
+    let n = orders.n_params(1);
+    let mut est = Rpem::new(orders, 1, DVector::zeros(n), DMatrix::identity(n, n) * 10.0, 0.0, sigma * sigma).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let (mut y, mut u, mut w, mut e, mut nz) = (vec![0.0; 8], vec![0.0; 8], vec![0.0; 8], vec![0.0; 8], vec![0.0; 8]);
+    let push = |h: &mut Vec<f64>, x: f64| {
+        h.rotate_right(1);
+        h[0] = x;
+    };
+    for _ in 0..steps {
+        let et = sigma * normal(&mut rng);
+        // w(t) = Σ b_k u(t−k) − Σ f_k w(t−k); noise D n = C e; A y = w + n.
+        let wt: f64 = b.iter().enumerate().map(|(k, bk)| bk * u[k]).sum::<f64>() - f.iter().enumerate().map(|(k, fk)| fk * w[k]).sum::<f64>();
+        let nt: f64 = et + c.iter().enumerate().map(|(k, ck)| ck * e[k]).sum::<f64>() - d.iter().enumerate().map(|(k, dk)| dk * nz[k]).sum::<f64>();
+        let yt = wt + nt - a.iter().enumerate().map(|(k, ak)| ak * y[k]).sum::<f64>();
+        est.update(yt, &[u[0]]);
+        let ut = if rng.random::<bool>() { 1.0 } else { -1.0 };
+        push(&mut y, yt);
+        push(&mut u, ut);
+        push(&mut w, wt);
+        push(&mut e, et);
+        push(&mut nz, nt);
+    }
+    let truth: Vec<f64> = [a, b, f, c, d].concat();
+    for (k, (&t, &g)) in truth.iter().zip(est.theta.iter()).enumerate() {
+        assert!((g - t).abs() <= 0.05 * t.abs(), "parameter {k}: estimated {g}, true {t}; all {:?}", est.theta.as_slice());
+    }
+}
+
+/// Box-Jenkins: y = (1.0 + 0.4q⁻¹)q⁻¹/(1 − 0.6q⁻¹) u + (1 + 0.4q⁻¹)/(1 − 0.3q⁻¹) e.
+#[test]
+fn identifies_box_jenkins_within_5_percent() {
+    let orders = Orders { na: 0, nb: 2, nc: 1, nd: 1, nf: 1, nk: 1 };
+    identify(orders, &[], &[1.0, 0.4], &[-0.6], &[0.4], &[-0.3], 0.3, 40_000);
+}
+
+/// ARMAX: (1 − 1.5q⁻¹ + 0.7q⁻²) y = (1.0 + 0.5q⁻¹)q⁻¹ u + (1 − 0.5q⁻¹) e.
+#[test]
+fn identifies_armax_within_5_percent() {
+    let orders = Orders { na: 2, nb: 2, nc: 1, nd: 0, nf: 0, nk: 1 };
+    identify(orders, &[-1.5, 0.7], &[1.0, 0.5], &[], &[-0.5], &[], 0.3, 40_000);
+}
+
+/// Output error with the paper's default orders' input part:
+/// y = (0.5 + 0.2q⁻¹ − 0.1q⁻²)q⁻¹/(1 − 0.7q⁻¹) u + e.
+#[test]
+fn identifies_output_error_within_5_percent() {
+    let orders = Orders { na: 0, nb: 3, nc: 0, nd: 0, nf: 1, nk: 1 };
+    identify(orders, &[], &[0.5, 0.2, -0.1], &[-0.7], &[], &[], 0.1, 40_000);
+}
+
+/// ARX with a slowly drifting input gain: with R1 > 0 the estimate follows.
+#[test]
+fn tracks_a_drifting_parameter_with_r1() {
+    let orders = Orders { na: 1, nb: 1, nc: 0, nd: 0, nf: 0, nk: 1 };
+    let run = |r1: f64| {
+        let mut est = Rpem::new(orders, 1, DVector::from_vec(vec![0.0, 0.5]), DMatrix::identity(2, 2), r1, 0.01).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let (mut y1, mut u1) = (0.0, 0.0);
+        let steps = 20_000;
+        let mut b = 1.0;
+        for t in 0..steps {
+            b = 1.0 + 0.5 * t as f64 / steps as f64;
+            let y = 0.7 * y1 + b * u1 + 0.1 * normal(&mut rng);
+            est.update(y, &[u1]);
+            let u = normal(&mut rng);
+            (y1, u1) = (y, u);
+        }
+        (est.theta[1] - b).abs() / b
+    };
+    let with = run(1e-5);
+    let without = run(0.0);
+    assert!(with < 0.03, "relative error with R1: {with}");
+    assert!(with < without, "R1 > 0 must track better: {with} vs {without}");
+}
+
+/// ARX special case: the KF gain with P = R2·P_rls is recursive least squares.
+#[test]
+fn matches_recursive_least_squares_for_arx() {
+    let orders = Orders { na: 2, nb: 2, nc: 0, nd: 0, nf: 0, nk: 1 };
+    let r2 = 0.25;
+    let mut est = Rpem::new(orders, 1, DVector::zeros(4), DMatrix::identity(4, 4) * (100.0 * r2), 0.0, r2).unwrap();
+    let mut theta = DVector::<f64>::zeros(4);
+    let mut p = DMatrix::<f64>::identity(4, 4) * 100.0;
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (mut y1, mut y2, mut u1, mut u2) = (0.0, 0.0, 0.0, 0.0);
+    for _ in 0..500 {
+        let y = 1.2 * y1 - 0.5 * y2 + 0.8 * u1 + 0.3 * u2 + 0.5 * normal(&mut rng);
+        est.update(y, &[u1]);
+        let phi = DVector::from_vec(vec![-y1, -y2, u1, u2]);
+        let pphi = &p * &phi;
+        let k = &pphi / (1.0 + phi.dot(&pphi));
+        theta += &k * (y - theta.dot(&phi));
+        p -= &k * pphi.transpose();
+        let u = normal(&mut rng);
+        (y2, y1, u2, u1) = (y1, y, u1, u);
+    }
+    assert!((&est.theta - &theta).amax() < 1e-9, "{} vs {}", est.theta, theta);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(32))]
+
+    /// Whatever the data, the projection keeps C, D and F stable.
+    #[test]
+    fn projection_keeps_noise_and_input_filters_stable(seed in 0u64..1000, scale in 0.1f64..100.0) {
+        let orders = Orders { na: 2, nb: 3, nc: 1, nd: 1, nf: 1, nk: 1 };
+        let n = orders.n_params(2);
+        let mut theta0 = DVector::zeros(n);
+        theta0[6] = 0.95; // f of input 0 close to the boundary
+        let mut est = Rpem::new(orders, 2, theta0, DMatrix::identity(n, n) * 1e3, 1e-3, 1e-4).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for _ in 0..300 {
+            let y = scale * normal(&mut rng) + if rng.random::<f64>() < 0.05 { 1e3 } else { 0.0 };
+            est.update(y, &[scale * normal(&mut rng), normal(&mut rng)]);
+            prop_assert!(is_stable(est.c()) && is_stable(est.d()));
+            prop_assert!(is_stable(est.f(0)) && is_stable(est.f(1)));
+            prop_assert!(est.theta.iter().all(|x| x.is_finite()));
+        }
+    }
+}
+
+#[test]
+fn divergence_resets_to_prior() {
+    let orders = Orders { na: 1, nb: 1, nc: 0, nd: 0, nf: 0, nk: 1 };
+    let prior = DVector::from_vec(vec![-0.5, 2.0]);
+    let mut est = Rpem::new(orders, 1, prior.clone(), DMatrix::identity(2, 2), 0.0, 1.0).unwrap();
+    est.update(1.0, &[1.0]);
+    est.update(f64::NAN, &[1.0]);
+    assert_eq!(est.resets, 1);
+    assert_eq!(est.theta, prior);
+}

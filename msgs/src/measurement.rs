@@ -1,0 +1,55 @@
+//! What the flight side receives each control cycle: the sensor readings
+//! of one instant plus the plant's bookkeeping (the payload of the
+//! `SensorFrame`). Fixed-size, `repr(C)`, no heap.
+
+/// Sensor readings at `time_s`. Inertial axes unless noted.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Measurement {
+    /// Simulated time of the readings (s).
+    pub time_s: f64,
+    /// Base C0 position (m).
+    pub base_position_m: [f64; 3],
+    /// Base attitude, unit quaternion `[x, y, z, w]` (base → inertial).
+    pub base_quat_xyzw: [f64; 4],
+    /// Base twist in **base axes**: `[v_lin (m/s), w (rad/s)]`.
+    pub base_twist: [f64; 6],
+    /// Joint angles (rad) and rates (rad/s).
+    pub joint_angle_rad: [f64; 8],
+    pub joint_rate_radps: [f64; 8],
+    /// End-effector positions (m) and velocities (m/s), as a metrology
+    /// camera measures them.
+    pub ee_position_m: [[f64; 3]; 2],
+    pub ee_velocity_mps: [[f64; 3]; 2],
+    /// Target centre relative to C0 (m) and its relative velocity (m/s).
+    pub target_rel_position_m: [f64; 3],
+    pub target_rel_velocity_mps: [f64; 3],
+    /// Actuator outputs really applied, averaged over the last control
+    /// period, actuator order (N, N·m).
+    pub applied: [f64; 14],
+    /// Cumulative energy of all actuators (J), thruster impulse Σ∫|F|dt
+    /// (N·s), and on-off valve events per base channel.
+    pub energy_j: f64,
+    pub thruster_impulse_ns: f64,
+    pub switches: [u64; 6],
+}
+
+impl Measurement {
+    /// Every number finite (a frame with NaN or Inf is never used).
+    pub fn is_finite(&self) -> bool {
+        let scalars = [self.time_s, self.energy_j, self.thruster_impulse_ns];
+        scalars
+            .iter()
+            .chain(&self.base_position_m)
+            .chain(&self.base_quat_xyzw)
+            .chain(&self.base_twist)
+            .chain(&self.joint_angle_rad)
+            .chain(&self.joint_rate_radps)
+            .chain(self.ee_position_m.iter().flatten())
+            .chain(self.ee_velocity_mps.iter().flatten())
+            .chain(&self.target_rel_position_m)
+            .chain(&self.target_rel_velocity_mps)
+            .chain(&self.applied)
+            .all(|x| x.is_finite())
+    }
+}

@@ -1,0 +1,87 @@
+//! Sensor models: what the plant reports of its truth, with seeded white
+//! Gaussian noise (SPEC §1: the plant reports what sensors would measure).
+
+use crate::data::Data;
+use crate::kinematics::{forward_kinematics, point_position, point_velocity};
+use crate::model::BodyPoint;
+use crate::truth::Truth;
+use msgs::config::Sensors;
+use msgs::Measurement;
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+#[derive(Clone, Debug)]
+pub struct SensorModel {
+    pub noise: Sensors,
+    pub end_effectors: [BodyPoint; 2],
+    rng: ChaCha8Rng,
+    data: Data,
+}
+
+impl SensorModel {
+    pub fn new(truth: &Truth, noise: Sensors, end_effectors: [BodyPoint; 2], seed: u64) -> Self {
+        Self { noise, end_effectors, rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5E50_5E50), data: Data::new(&truth.model) }
+    }
+
+    /// Standard normal sample (Box-Muller).
+    fn normal(&mut self) -> f64 {
+        let u1: f64 = self.rng.random::<f64>().max(1e-300);
+        let u2: f64 = self.rng.random::<f64>();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+
+    fn noisy<const K: usize>(&mut self, x: [f64; K], sigma: f64) -> [f64; K] {
+        if sigma == 0.0 {
+            return x;
+        }
+        x.map(|v| v + sigma * self.normal())
+    }
+
+    /// Read the sensors. `applied_mean` is the mean applied output over the
+    /// last control period.
+    pub fn measure(&mut self, truth: &Truth, applied_mean: &[f64; 14]) -> Measurement {
+        let (q, v) = (truth.state.q.as_slice(), truth.state.v.as_slice());
+        forward_kinematics(&truth.model, &mut self.data, q, v);
+        let n = self.noise;
+        let t = truth.time_s;
+        let c0 = Vector3::new(q[0], q[1], q[2]);
+        let c0_dot = self.data.x_world[0].rot * Vector3::new(v[0], v[1], v[2]);
+        let ee_p = self.end_effectors.map(|p| point_position(&self.data, &p));
+        let ee_v = self.end_effectors.map(|p| point_velocity(&self.data, &p));
+        let rel_p = truth.target.position(t) - c0;
+        let rel_v = truth.target.velocity_mps - c0_dot;
+        // Attitude noise as a small rotation about each axis.
+        let quat = if n.angle_rad > 0.0 {
+            let d = Vector3::new(self.normal(), self.normal(), self.normal()) * n.angle_rad;
+            let qt = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+            let qn = qt * UnitQuaternion::from_scaled_axis(d);
+            [qn.i, qn.j, qn.k, qn.w]
+        } else {
+            [q[3], q[4], q[5], q[6]]
+        };
+        let mut twist = [0.0; 6];
+        twist[..3].copy_from_slice(&self.noisy([v[0], v[1], v[2]], n.velocity_mps));
+        twist[3..].copy_from_slice(&self.noisy([v[3], v[4], v[5]], n.rate_radps));
+        let mut theta = [0.0; 8];
+        theta.copy_from_slice(&q[7..15]);
+        let mut theta_dot = [0.0; 8];
+        theta_dot.copy_from_slice(&v[6..14]);
+        Measurement {
+            time_s: t,
+            base_position_m: self.noisy(c0.into(), n.position_m),
+            base_quat_xyzw: quat,
+            base_twist: twist,
+            joint_angle_rad: self.noisy(theta, n.angle_rad),
+            joint_rate_radps: self.noisy(theta_dot, n.rate_radps),
+            ee_position_m: [self.noisy(ee_p[0].into(), n.position_m), self.noisy(ee_p[1].into(), n.position_m)],
+            ee_velocity_mps: [self.noisy(ee_v[0].into(), n.velocity_mps), self.noisy(ee_v[1].into(), n.velocity_mps)],
+            target_rel_position_m: self.noisy(rel_p.into(), n.position_m),
+            target_rel_velocity_mps: self.noisy(rel_v.into(), n.velocity_mps),
+            applied: *applied_mean,
+            energy_j: truth.energy.total_j(),
+            thruster_impulse_ns: truth.energy.thruster_impulse_ns(),
+            switches: truth.switches(),
+        }
+    }
+}
