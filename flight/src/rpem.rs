@@ -414,14 +414,18 @@ impl Rpem {
     }
 
     /// Replace the prior (and reset to it), e.g. when an output changes
-    /// meaning; histories are cleared.
-    pub fn set_prior(&mut self, theta0: &DVector<f64>, p0: &DMatrix<f64>) {
+    /// meaning. The histories restart as if the system had rested at
+    /// output `y_now` under inputs `u_now`, so the first predictions after
+    /// the switch are not driven by a jump from zero.
+    pub fn set_prior(&mut self, theta0: &DVector<f64>, p0: &DMatrix<f64>, y_now: f64, u_now: &[f64]) {
         self.prior_theta.copy_from(theta0);
         self.prior_p.copy_from(p0);
         self.theta.copy_from(theta0);
         self.p.copy_from(p0);
-        self.y = Hist::default();
-        self.u.iter_mut().for_each(|h| *h = Hist::default());
+        self.y = Hist { raw: [y_now; H], filt: [y_now; H] };
+        for (h, &u) in self.u.iter_mut().zip(u_now) {
+            *h = Hist { raw: [u; H], filt: [u; H] };
+        }
         self.w.iter_mut().for_each(|h| *h = Hist::default());
         self.e = Hist::default();
         self.v = Hist::default();

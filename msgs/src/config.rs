@@ -300,8 +300,8 @@ pub struct Control {
 impl Default for Control {
     fn default() -> Self {
         Self {
-            lambda: vec![1.0, 1.0, 1.0, 0.8, 0.8, 0.8, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5, 1.5],
-            eta0: vec![0.05, 0.05, 0.05, 0.04, 0.04, 0.04, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1],
+            lambda: vec![1.0; N],
+            eta0: vec![0.05; N],
             s_act: vec![0.02; N],
             erp: ErpVariant::Eq30,
             f_bound: vec![1e-4; N],
@@ -332,9 +332,8 @@ impl Default for ModelEstimator {
 pub struct Rpem {
     /// `[na nb nc nd nf nk]` of Eq. (38).
     pub orders: [usize; 6],
-    /// Prominent inputs of each output (1-based actuator numbers). Each
-    /// output's own actuator group by default, plus the paper's Table-1
-    /// sub-systems (2,7), (5,12), (8,14).
+    /// Prominent inputs of each output (1-based actuator numbers); empty =
+    /// the scenario default (see [`Rpem::prominent_inputs`]).
     pub prominent: Vec<Vec<usize>>,
     /// Parameter drift covariance R1 = r1 · I (random walk).
     pub r1: f64,
@@ -349,27 +348,32 @@ pub struct Rpem {
 
 impl Default for Rpem {
     fn default() -> Self {
-        let mut prominent: Vec<Vec<usize>> = vec![
-            vec![4, 5, 6],
-            vec![4, 5, 6],
-            vec![4, 5, 6],
-            vec![1, 2, 3],
-            vec![1, 2, 3],
-            vec![1, 2, 3],
-            vec![7, 8, 9],
-            vec![7, 8, 9],
-            vec![7, 8, 9],
-            vec![10, 11, 12],
-            vec![10, 11, 12],
-            vec![10, 11, 12],
-            vec![13, 14],
-            vec![13, 14],
-        ];
-        // Paper Table 1 sub-systems (output, input), 1-based.
-        prominent[1].push(7);
-        prominent[4].push(12);
-        prominent[7].push(14);
-        Self { orders: [2, 3, 1, 1, 1, 1], prominent, r1: 1e-12, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995 }
+        Self { orders: [2, 3, 1, 1, 1, 1], prominent: Vec::new(), r1: 1e-12, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995 }
+    }
+}
+
+impl Rpem {
+    /// The prominent inputs in force (0-based): the file's, or the
+    /// scenario default — each output's own actuator group (base position ←
+    /// base forces, Euler angles ← base moments, each arm ← its three joint
+    /// torques, antenna ← its two), plus the paper's Table-1 sub-systems
+    /// (2,7), (5,12), (8,14).
+    pub fn prominent_inputs(&self, scenario: Scenario) -> Vec<Vec<usize>> {
+        if !self.prominent.is_empty() {
+            return self.prominent.iter().map(|p| p.iter().map(|j| j - 1).collect()).collect();
+        }
+        let (first, second) = match scenario {
+            Scenario::Sine => (vec![0, 1, 2], vec![3, 4, 5]),
+            Scenario::Capture => (vec![3, 4, 5], vec![0, 1, 2]),
+        };
+        let mut p = vec![first.clone(), first.clone(), first, second.clone(), second.clone(), second];
+        p.extend(std::iter::repeat_n(vec![6, 7, 8], 3));
+        p.extend(std::iter::repeat_n(vec![9, 10, 11], 3));
+        p.extend(std::iter::repeat_n(vec![12, 13], 2));
+        for (i, j) in [(1, 6), (4, 11), (7, 13)] {
+            p[i].push(j);
+        }
+        p
     }
 }
 
@@ -400,12 +404,8 @@ impl Default for Sine {
     fn default() -> Self {
         let deg = std::f64::consts::PI / 180.0;
         Self {
-            amplitude: [
-                [5.0 * deg; 3].as_slice(),
-                &[0.05; 3],
-                &[15.0 * deg; 8],
-            ]
-            .concat(),
+            // q order: base position, base Euler angles, joints.
+            amplitude: [[0.05; 3].as_slice(), &[5.0 * deg; 3], &[15.0 * deg; 8]].concat(),
             frequency_hz: vec![0.02, 0.025, 0.03, 0.03, 0.035, 0.04, 0.05, 0.06, 0.07, 0.055, 0.065, 0.075, 0.08, 0.1],
             phase_rad: vec![0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 0.3, 0.8, 1.3, 1.8, 2.3, 2.8, 0.6],
         }
@@ -595,7 +595,7 @@ impl LaunchConfig {
         if r.orders[5] != 1 {
             return Err(bad("estimator.rpem.orders", format!("nk = {} is not supported by the one-step control law; use nk = 1", r.orders[5])));
         }
-        if r.prominent.len() != N {
+        if !r.prominent.is_empty() && r.prominent.len() != N {
             return Err(bad("estimator.rpem.prominent", format!("needs {N} input lists (one per output), got {}", r.prominent.len())));
         }
         for (i, p) in r.prominent.iter().enumerate() {

@@ -1,0 +1,284 @@
+//! The control law (SPEC §4.2) on top of either estimator (SPEC §4.3): one
+//! call per control cycle, no allocation.
+
+use crate::direct_model::{DirectModel, DirectModelParams};
+use crate::output_model::{actuators_from_generalized, OutputModel};
+use crate::outputs::{measured_outputs, tracking_errors};
+use crate::plan::Plan;
+use crate::rpem::{Orders, RpemError};
+use crate::sliding::{eta, switching_gain};
+use crate::types::{ArmOutputs, Desired, M14, V14, N};
+use msgs::config::{ControllerKind, ErpVariant, EstimatorKind, LaunchConfig, Scenario};
+use msgs::Measurement;
+use plant::coords::paper_from_state;
+
+/// Where f̂ and B̂ come from.
+#[derive(Clone, Debug)]
+pub enum Estimator {
+    /// RPEM direct model; `release_gain` is the prior input gain for the
+    /// end-effector outputs, computed once at start-up.
+    Rpem { model: Box<DirectModel>, release_gain: Box<M14> },
+    /// Explicit model every cycle.
+    Model(Box<OutputModel>),
+}
+
+/// Everything one cycle computed (telemetry and figures of merit).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cycle {
+    pub time_s: f64,
+    pub desired: Desired,
+    pub y: V14,
+    pub e: V14,
+    pub s: V14,
+    pub eta: V14,
+    pub k: V14,
+    /// Commanded actuator outputs (after saturation).
+    pub command: V14,
+    /// RPEM one-step prediction errors of this cycle (zero in model mode).
+    pub prediction_error: V14,
+    /// The sliding-condition system fell back this cycle.
+    pub k_fallback: bool,
+}
+
+/// Gains and bounds, from the mission file.
+#[derive(Clone, Debug)]
+pub struct Gains {
+    pub kind: ControllerKind,
+    pub erp: ErpVariant,
+    pub lambda: V14,
+    pub eta0: V14,
+    pub s_act: V14,
+    pub f_bound: V14,
+    pub d: M14,
+    pub f_sigmas: f64,
+    pub regularization: f64,
+}
+
+impl Gains {
+    pub fn from_config(cfg: &LaunchConfig) -> Self {
+        let c = &cfg.control;
+        let mut d = M14::from_element(c.d_offdiag);
+        for i in 0..N {
+            d[(i, i)] = c.d_diag;
+        }
+        Self {
+            kind: cfg.mission.controller,
+            erp: c.erp,
+            lambda: V14::from_column_slice(&c.lambda),
+            eta0: V14::from_column_slice(&c.eta0),
+            s_act: V14::from_column_slice(&c.s_act),
+            f_bound: V14::from_column_slice(&c.f_bound),
+            d,
+            f_sigmas: c.f_sigmas,
+            regularization: c.regularization,
+        }
+    }
+}
+
+pub struct Controller {
+    pub scenario: Scenario,
+    pub gains: Gains,
+    pub plan: Plan,
+    pub estimator: Estimator,
+    pub period_s: f64,
+    /// Actuator limits (saturation), actuator order.
+    pub limits: V14,
+    pub last: Cycle,
+    arms: ArmOutputs,
+    cycles: u64,
+    pub k_fallbacks: u64,
+}
+
+fn sgn(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Actuator limits in actuator order.
+pub fn actuator_limits(cfg: &LaunchConfig) -> V14 {
+    let a = &cfg.actuators;
+    V14::from_fn(|i, _| match i {
+        0..=2 => a.base_force.limit,
+        3..=5 => a.base_moment.limit,
+        _ => a.joint.limit,
+    })
+}
+
+impl Controller {
+    /// Build the controller for `cfg`. `flight_model` is the flight side's
+    /// own (mismatched) model; `initial` the first sensor frame.
+    pub fn new(cfg: &LaunchConfig, mut flight_model: OutputModel, initial: &Measurement) -> Result<Self, RpemError> {
+        let init = crate::plan::InitialState::from_measurement(initial);
+        let plan = Plan::new(cfg, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
+        let scenario = cfg.mission.scenario;
+        let period_s = cfg.control_period();
+        let estimator = match cfg.mission.estimator {
+            EstimatorKind::Model => Estimator::Model(Box::new(flight_model)),
+            EstimatorKind::Rpem => {
+                // Prior input gains from the nominal model, once: at the
+                // initial state, and for the end-effector outputs at the
+                // planned release configuration.
+                let mut qp = [0.0; 14];
+                let mut qdp = [0.0; 14];
+                let q = measurement_q(initial);
+                paper_from_state(&q.0, &q.1, &mut qp, &mut qdp);
+                let gain0 = flight_model.input_gain(&qp, &[0.0; 14], scenario, ArmOutputs::Joints);
+                let release_gain = match &plan {
+                    Plan::Capture(p) => {
+                        let tr = p.t_release_s;
+                        let mut qr = [0.0; 14];
+                        let c0 = p.target(tr) + p.rel_goal;
+                        qr[0..3].copy_from_slice(c0.as_slice());
+                        qr[3..6].copy_from_slice(p.euler_goal.as_slice());
+                        qr[6..14].copy_from_slice(&p.home);
+                        flight_model.input_gain(&qr, &[0.0; 14], scenario, ArmOutputs::EndEffectors)
+                    }
+                    Plan::Sine(_) => gain0,
+                };
+                let r = &cfg.estimator.rpem;
+                let params = DirectModelParams {
+                    orders: Orders::from_array(r.orders),
+                    prominent: r.prominent_inputs(scenario),
+                    r1: r.r1,
+                    r2: r.r2,
+                    p0: r.p0,
+                    variance_forgetting: r.variance_forgetting,
+                    period_s,
+                };
+                Estimator::Rpem { model: Box::new(DirectModel::new(params, &gain0)?), release_gain: Box::new(release_gain) }
+            }
+        };
+        let zero = V14::zeros();
+        let des = plan.desired(0.0);
+        Ok(Self {
+            scenario,
+            gains: Gains::from_config(cfg),
+            plan,
+            estimator,
+            period_s,
+            limits: actuator_limits(cfg),
+            last: Cycle {
+                time_s: 0.0,
+                desired: des,
+                y: zero,
+                e: zero,
+                s: zero,
+                eta: zero,
+                k: zero,
+                command: zero,
+                prediction_error: zero,
+                k_fallback: false,
+            },
+            arms: ArmOutputs::Joints,
+            cycles: 0,
+            k_fallbacks: 0,
+        })
+    }
+
+    /// One control cycle on the newest sensor frame; returns the actuator
+    /// command (actuator order, saturated).
+    pub fn step(&mut self, m: &Measurement) -> V14 {
+        let t = m.time_s;
+        let g = &self.gains;
+        let des = self.plan.desired(t);
+        let arms = self.plan.arm_outputs(t);
+        let switched = arms != self.arms;
+        self.arms = arms;
+        let (y, yd) = measured_outputs(m, self.scenario, arms);
+        let (e, ed) = tracking_errors(&y, &yd, &des, self.scenario);
+        let s = ed + g.lambda.component_mul(&e);
+        let eta_v = V14::from_fn(|i, _| eta(g.kind, g.erp, g.eta0[i], g.s_act[i], s[i]));
+        let t_c = self.period_s;
+        let mut pred_err = V14::zeros();
+        let (command, k, fallback) = match &mut self.estimator {
+            Estimator::Rpem { model, release_gain } => {
+                let u_prev = V14::from_column_slice(&m.applied);
+                if switched {
+                    model.reprior(6..12, release_gain, &s, &u_prev);
+                }
+                if self.cycles > 0 {
+                    pred_err = model.update(&s, &u_prev, !switched);
+                }
+                let (s0, b1) = model.predict();
+                let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
+                // Equivalent output acceleration the plant needs: ν ≈ (s − ŝ0)/T.
+                let nu = (s - s0) / t_c;
+                let gain = switching_gain(&f, &g.d, &nu, &eta_v);
+                // Reaching step of the sliding condition, solved for u(t).
+                let target = s - gain.k.component_mul(&s.map(sgn)) * t_c;
+                let rhs = target - s0;
+                let scale = (0..N).map(|j| b1.column(j).norm_squared()).fold(0.0, f64::max);
+                let mut normal = b1.transpose() * b1;
+                for i in 0..N {
+                    normal[(i, i)] += g.regularization * scale;
+                }
+                let u = normal.cholesky().map(|c| c.solve(&(b1.transpose() * rhs))).unwrap_or_else(V14::zeros);
+                (u, gain.k, gain.fallback)
+            }
+            Estimator::Model(om) => {
+                let (q, v) = measurement_q(m);
+                let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+                paper_from_state(&q, &v, &mut qp, &mut qdp);
+                let (j, jdq) = om.output_jacobian(&qp, &qdp, self.scenario, arms);
+                let (h, c) = om.paper_dynamics(&qp, &qdp);
+                let chol = h.cholesky();
+                let j_lu = j.lu();
+                // f̂: output acceleration with zero input.
+                let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(V14::zeros);
+                let f_hat = jdq + j * qdd_free;
+                let nu = des.qdd - g.lambda.component_mul(&ed) - f_hat;
+                let gain = switching_gain(&g.f_bound, &g.d, &nu, &eta_v);
+                let a_cmd = des.qdd - g.lambda.component_mul(&ed) - gain.k.component_mul(&s.map(sgn));
+                let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(V14::zeros);
+                let q_gen = h * qdd + c;
+                (actuators_from_generalized(&qp, &q_gen), gain.k, gain.fallback)
+            }
+        };
+        let command = V14::from_fn(|i, _| {
+            let x = command[i];
+            if x.is_finite() {
+                x.clamp(-self.limits[i], self.limits[i])
+            } else {
+                0.0
+            }
+        });
+        if fallback {
+            self.k_fallbacks += 1;
+        }
+        self.cycles += 1;
+        self.last = Cycle {
+            time_s: t,
+            desired: des,
+            y,
+            e,
+            s,
+            eta: eta_v,
+            k,
+            command,
+            prediction_error: pred_err,
+            k_fallback: fallback,
+        };
+        command
+    }
+
+    pub fn arm_outputs(&self) -> ArmOutputs {
+        self.arms
+    }
+}
+
+/// Plant-convention `(q, v)` from a sensor frame.
+pub fn measurement_q(m: &Measurement) -> ([f64; 15], [f64; 14]) {
+    let mut q = [0.0; 15];
+    q[0..3].copy_from_slice(&m.base_position_m);
+    q[3..7].copy_from_slice(&m.base_quat_xyzw);
+    q[7..15].copy_from_slice(&m.joint_angle_rad);
+    let mut v = [0.0; 14];
+    v[0..6].copy_from_slice(&m.base_twist);
+    v[6..14].copy_from_slice(&m.joint_rate_radps);
+    (q, v)
+}

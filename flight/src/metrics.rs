@@ -1,0 +1,92 @@
+//! Figures of merit (SPEC §4.5), accumulated cycle by cycle on the truth.
+
+use crate::types::{V14, N};
+
+/// Per-cycle accumulators. Feed the truth's tracking error and the applied
+/// outputs each control cycle.
+#[derive(Clone, Debug)]
+pub struct Metrics {
+    pub cycles: u64,
+    sum_e2: V14,
+    pub tracking_max: V14,
+    pub total_variation: V14,
+    pub sign_changes_u: [u64; N],
+    pub sign_changes_s: [u64; N],
+    prev_u: Option<V14>,
+    prev_s: Option<V14>,
+    /// Largest end-effector error to its grasp point after release + settle (m).
+    pub ee_error_max_after_settle_m: [f64; 2],
+    pub ee_error_final_m: [f64; 2],
+    /// Any non-finite value or an error beyond the divergence limit.
+    pub diverged: bool,
+    pub divergence_limit: f64,
+}
+
+fn sign_changed(a: f64, b: f64) -> bool {
+    (a > 0.0 && b < 0.0) || (a < 0.0 && b > 0.0)
+}
+
+impl Metrics {
+    /// `divergence_limit`: |e| beyond it on any output marks the run
+    /// diverged (output units: m or rad).
+    pub fn new(divergence_limit: f64) -> Self {
+        Self {
+            cycles: 0,
+            sum_e2: V14::zeros(),
+            tracking_max: V14::zeros(),
+            total_variation: V14::zeros(),
+            sign_changes_u: [0; N],
+            sign_changes_s: [0; N],
+            prev_u: None,
+            prev_s: None,
+            ee_error_max_after_settle_m: [0.0; 2],
+            ee_error_final_m: [f64::NAN; 2],
+            diverged: false,
+            divergence_limit,
+        }
+    }
+
+    /// One control cycle: tracking error `e`, sliding distance `s`, applied
+    /// outputs `u` over the cycle.
+    pub fn record(&mut self, e: &V14, s: &V14, u: &V14) {
+        self.cycles += 1;
+        for i in 0..N {
+            self.sum_e2[i] += e[i] * e[i];
+            self.tracking_max[i] = self.tracking_max[i].max(e[i].abs());
+        }
+        if !e.iter().chain(s.iter()).chain(u.iter()).all(|x| x.is_finite()) || e.amax() > self.divergence_limit {
+            self.diverged = true;
+        }
+        if let Some(p) = &self.prev_u {
+            for i in 0..N {
+                self.total_variation[i] += (u[i] - p[i]).abs();
+                self.sign_changes_u[i] += sign_changed(p[i], u[i]) as u64;
+            }
+        }
+        if let Some(p) = &self.prev_s {
+            for i in 0..N {
+                self.sign_changes_s[i] += sign_changed(p[i], s[i]) as u64;
+            }
+        }
+        self.prev_u = Some(*u);
+        self.prev_s = Some(*s);
+    }
+
+    /// End-effector errors to the grasp points (m); `settled` once past
+    /// release + reach + settle.
+    pub fn record_ee(&mut self, err: [f64; 2], settled: bool) {
+        for k in 0..2 {
+            if settled {
+                self.ee_error_max_after_settle_m[k] = self.ee_error_max_after_settle_m[k].max(err[k]);
+            }
+            self.ee_error_final_m[k] = err[k];
+        }
+    }
+
+    pub fn tracking_rms(&self) -> V14 {
+        if self.cycles == 0 {
+            return V14::zeros();
+        }
+        (self.sum_e2 / self.cycles as f64).map(f64::sqrt)
+    }
+}

@@ -1,0 +1,108 @@
+//! The nominal inputs along the plan (SPEC §4.5): inverse kinematics of the
+//! planned outputs (damped Newton on all 14), then inverse dynamics with
+//! the true model, and the nominal energy `E_nom = ∫ Σ|u_k ẋ_k| dt`.
+
+use crate::output_model::OutputModel;
+use crate::outputs::wrap_angle;
+use crate::plan::Plan;
+use crate::types::{V14, N};
+use msgs::config::Scenario;
+use nalgebra::Vector3;
+use plant::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, state_from_paper};
+use plant::{rnea, Data};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Nominal {
+    /// Nominal energy (J).
+    pub energy_j: f64,
+    /// Mean |u_k| along the plan, actuator order (N, N·m).
+    pub mean_abs_u: V14,
+    /// Largest |u_k| along the plan.
+    pub max_abs_u: V14,
+    /// Worst IK residual (output units).
+    pub max_ik_residual: f64,
+    pub samples: usize,
+}
+
+/// Inverse kinematics of `y_des` from the guess `qp` (updated in place).
+/// Returns the final residual (∞-norm).
+pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, scenario: Scenario, t: f64, y_des: &V14, qp: &mut [f64; 14]) -> f64 {
+    let arms = plan.arm_outputs(t);
+    let target = match plan {
+        Plan::Capture(p) => p.target(t),
+        Plan::Sine(_) => Vector3::zeros(),
+    };
+    let mut res = f64::INFINITY;
+    let euler = crate::outputs::euler_outputs(scenario);
+    for _ in 0..30 {
+        let y = om.outputs(qp, scenario, arms, &target);
+        let mut r = y_des - y;
+        for k in euler.clone() {
+            r[k] = wrap_angle(r[k]);
+        }
+        res = r.amax();
+        if res < 1e-12 {
+            break;
+        }
+        let (j, _) = om.output_jacobian(qp, &[0.0; 14], scenario, arms);
+        let mu = 1e-9;
+        let mut a = j.transpose() * j;
+        for i in 0..N {
+            a[(i, i)] += mu;
+        }
+        let Some(dq) = a.cholesky().map(|c| c.solve(&(j.transpose() * r))) else { break };
+        for i in 0..N {
+            qp[i] += dq[i];
+        }
+    }
+    res
+}
+
+/// Sample the plan every `dt` over `[0, duration]` with the true model in
+/// `om`, starting the IK from `qp0`.
+pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64; 14], duration: f64, dt: f64) -> Nominal {
+    let steps = (duration / dt).round() as usize;
+    let mut data = Data::new(&om.model);
+    let mut qp = qp0;
+    let (mut q, mut v, mut vd) = (vec![0.0; 15], vec![0.0; 14], vec![0.0; 14]);
+    let mut energy = 0.0;
+    let mut last_power = 0.0;
+    let mut sum_abs = V14::zeros();
+    let mut max_abs = V14::zeros();
+    let mut max_res: f64 = 0.0;
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        let des = plan.desired(t);
+        max_res = max_res.max(inverse_kinematics(om, plan, scenario, t, &des.q, &mut qp));
+        let arms = plan.arm_outputs(t);
+        let (j, _) = om.output_jacobian(&qp, &[0.0; 14], scenario, arms);
+        let lu = j.lu();
+        let qdp_v = lu.solve(&des.qd).unwrap_or_else(V14::zeros);
+        let qdp: [f64; 14] = qdp_v.into();
+        let (_, jdq) = om.output_jacobian(&qp, &qdp, scenario, arms);
+        let qddp = lu.solve(&(des.qdd - jdq)).unwrap_or_else(V14::zeros);
+        state_from_paper(&qp, &qdp, &mut q, &mut v);
+        // v̇ = T q̈ + Ṫ q̇.
+        let d = Vector3::new(qp[3], qp[4], qp[5]);
+        let dd = Vector3::new(qdp[3], qdp[4], qdp[5]);
+        let rt = plant::coords::rot_from_euler_zyx(&d).transpose();
+        let w = Vector3::new(v[3], v[4], v[5]);
+        let vl = Vector3::new(v[0], v[1], v[2]);
+        let a_lin = rt * Vector3::new(qddp[0], qddp[1], qddp[2]) - w.cross(&vl);
+        let a_ang = euler_rate_matrix(&d) * Vector3::new(qddp[3], qddp[4], qddp[5]) + euler_rate_matrix_dot_times(&d, &dd);
+        vd[0..3].copy_from_slice(a_lin.as_slice());
+        vd[3..6].copy_from_slice(a_ang.as_slice());
+        vd[6..14].copy_from_slice(&qddp.as_slice()[6..14]);
+        let u = rnea(&om.model, &mut data, &q, &v, &vd);
+        let power: f64 = (0..N).map(|i| (u[i] * v[i]).abs()).sum();
+        if k > 0 {
+            energy += 0.5 * (power + last_power) * dt;
+        }
+        last_power = power;
+        for i in 0..N {
+            sum_abs[i] += u[i].abs();
+            max_abs[i] = max_abs[i].max(u[i].abs());
+        }
+    }
+    Nominal { energy_j: energy, mean_abs_u: sum_abs / (steps + 1) as f64, max_abs_u: max_abs, max_ik_residual: max_res, samples: steps + 1 }
+}

@@ -1,0 +1,160 @@
+//! The flight side's explicit model: output kinematics (J_q̂, J̇_q̂ q̇) and
+//! the dynamics of Eq. (8) in the paper's coordinates. Used by the `model`
+//! estimator mode every cycle, and once at start-up for the RPEM prior.
+
+use crate::types::{ArmOutputs, M14, V14};
+use msgs::config::Scenario;
+use nalgebra::{DMatrix, Matrix3, Vector3};
+use plant::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics};
+use plant::{body_accelerations, forward_kinematics, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model};
+
+#[derive(Clone, Debug)]
+pub struct OutputModel {
+    pub model: Model,
+    pub end_effectors: [BodyPoint; 2],
+    pub dynamics: PaperDynamics,
+    data: Data,
+    jac: DMatrix<f64>,
+    q: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+}
+
+impl OutputModel {
+    pub fn new(model: Model, end_effectors: [BodyPoint; 2]) -> Self {
+        Self {
+            dynamics: PaperDynamics::new(&model),
+            data: Data::new(&model),
+            jac: DMatrix::zeros(6, model.nv()),
+            q: vec![0.0; model.nq()],
+            v: vec![0.0; model.nv()],
+            a: vec![0.0; model.nv()],
+            model,
+            end_effectors,
+        }
+    }
+
+    /// End-effector positions for a base pose and joint angles.
+    pub fn ee_positions(&mut self, c0: &Vector3<f64>, euler: &Vector3<f64>, joints: &[f64; 8]) -> [Vector3<f64>; 2] {
+        let mut qp = [0.0; 14];
+        qp[0..3].copy_from_slice(c0.as_slice());
+        qp[3..6].copy_from_slice(euler.as_slice());
+        qp[6..14].copy_from_slice(joints);
+        state_from_paper(&qp, &[0.0; 14], &mut self.q, &mut self.v);
+        plant::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
+        self.end_effectors.map(|p| point_position(&self.data, &p))
+    }
+
+    /// Outputs `q̂(q_p)` from the model's kinematics (`target` = target
+    /// centre, inertial, for the capture position outputs).
+    pub fn outputs(&mut self, qp: &[f64; 14], scenario: Scenario, arms: ArmOutputs, target: &Vector3<f64>) -> V14 {
+        let mut y = V14::from_column_slice(qp);
+        if scenario == Scenario::Capture {
+            for k in 0..3 {
+                y[k] = qp[3 + k];
+                y[3 + k] = qp[k] - target[k];
+            }
+            if arms == ArmOutputs::EndEffectors {
+                state_from_paper(qp, &[0.0; 14], &mut self.q, &mut self.v);
+                plant::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
+                for arm in 0..2 {
+                    let p = point_position(&self.data, &self.end_effectors[arm]);
+                    for k in 0..3 {
+                        y[6 + 3 * arm + k] = p[k];
+                    }
+                }
+            }
+        }
+        y
+    }
+
+    /// `J_q̂` (w.r.t. q̇_p) and `J̇_q̂ q̇_p` at `(q_p, q̇_p)`.
+    pub fn output_jacobian(&mut self, qp: &[f64; 14], qdp: &[f64; 14], scenario: Scenario, arms: ArmOutputs) -> (M14, V14) {
+        let mut j = M14::identity();
+        let mut jdq = V14::zeros();
+        if scenario == Scenario::Sine {
+            return (j, jdq);
+        }
+        j.fill(0.0);
+        for k in 0..3 {
+            j[(k, 3 + k)] = 1.0; // Euler angles
+            j[(3 + k, k)] = 1.0; // C0 − target (target velocity constant)
+        }
+        j[(12, 12)] = 1.0;
+        j[(13, 13)] = 1.0;
+        match arms {
+            ArmOutputs::Joints => {
+                for k in 6..12 {
+                    j[(k, k)] = 1.0;
+                }
+            }
+            ArmOutputs::EndEffectors => {
+                state_from_paper(qp, qdp, &mut self.q, &mut self.v);
+                forward_kinematics(&self.model, &mut self.data, &self.q, &self.v);
+                let d = Vector3::new(qp[3], qp[4], qp[5]);
+                let dd = Vector3::new(qdp[3], qdp[4], qdp[5]);
+                let rt: Matrix3<f64> = rot_from_euler_zyx(&d).transpose();
+                let e = euler_rate_matrix(&d);
+                // v̇ for q̈_p = 0: Ṫ q̇ = [−ω × v_lin; Ė δ̇; 0].
+                let w = Vector3::new(self.v[3], self.v[4], self.v[5]);
+                let vl = Vector3::new(self.v[0], self.v[1], self.v[2]);
+                let a_lin = -w.cross(&vl);
+                let a_ang = euler_rate_matrix_dot_times(&d, &dd);
+                self.a.fill(0.0);
+                self.a[0..3].copy_from_slice(a_lin.as_slice());
+                self.a[3..6].copy_from_slice(a_ang.as_slice());
+                body_accelerations(&self.model, &mut self.data, &self.v, &self.a);
+                for arm in 0..2 {
+                    let bp = self.end_effectors[arm];
+                    point_jacobian(&self.model, &self.data, &bp, &mut self.jac);
+                    let row = 6 + 3 * arm;
+                    // J_v T with T = blockdiag(Rᵀ, E, 1).
+                    let jl = self.jac.fixed_view::<3, 3>(0, 0) * rt;
+                    let ja = self.jac.fixed_view::<3, 3>(0, 3) * e;
+                    j.fixed_view_mut::<3, 3>(row, 0).copy_from(&jl);
+                    j.fixed_view_mut::<3, 3>(row, 3).copy_from(&ja);
+                    j.fixed_view_mut::<3, 8>(row, 6).copy_from(&self.jac.fixed_view::<3, 8>(0, 6));
+                    let acc = point_acceleration(&self.data, &bp);
+                    jdq.fixed_rows_mut::<3>(row).copy_from(&acc);
+                }
+            }
+        }
+        (j, jdq)
+    }
+
+    /// `H_p`, `C_p` of Eq. (8) at `(q_p, q̇_p)` as stack matrices.
+    pub fn paper_dynamics(&mut self, qp: &[f64; 14], qdp: &[f64; 14]) -> (M14, V14) {
+        self.dynamics.compute(&self.model, qp, qdp);
+        (M14::from_column_slice(self.dynamics.h.as_slice()), V14::from_column_slice(self.dynamics.c.as_slice()))
+    }
+
+    /// Output acceleration per unit actuator output, `J H_p⁻¹ J_Q`, at
+    /// `(q_p, q̇_p)`: the input gain the RPEM prior starts from.
+    pub fn input_gain(&mut self, qp: &[f64; 14], qdp: &[f64; 14], scenario: Scenario, arms: ArmOutputs) -> M14 {
+        let (j, _) = self.output_jacobian(qp, qdp, scenario, arms);
+        let (h, _) = self.paper_dynamics(qp, qdp);
+        let jq = generalized_force_map(qp);
+        let hinv_jq = h.cholesky().map(|c| c.solve(&jq)).unwrap_or_else(M14::zeros);
+        j * hinv_jq
+    }
+}
+
+/// `J_Q` of Eq. (19) as a stack matrix.
+pub fn generalized_force_map(qp: &[f64; 14]) -> M14 {
+    let d = Vector3::new(qp[3], qp[4], qp[5]);
+    let mut jq = M14::identity();
+    jq.fixed_view_mut::<3, 3>(0, 0).copy_from(&rot_from_euler_zyx(&d));
+    jq.fixed_view_mut::<3, 3>(3, 3).copy_from(&euler_rate_matrix(&d).transpose());
+    jq
+}
+
+/// Actuator outputs from generalized forces: `J_Q⁻¹ Q`.
+pub fn actuators_from_generalized(qp: &[f64; 14], q: &V14) -> V14 {
+    let d = Vector3::new(qp[3], qp[4], qp[5]);
+    let mut u = *q;
+    let f = rot_from_euler_zyx(&d).transpose() * Vector3::new(q[0], q[1], q[2]);
+    let n = euler_rate_matrix(&d).transpose().lu().solve(&Vector3::new(q[3], q[4], q[5])).unwrap_or_else(Vector3::zeros);
+    u.fixed_rows_mut::<3>(0).copy_from(&f);
+    u.fixed_rows_mut::<3>(3).copy_from(&n);
+    u
+}

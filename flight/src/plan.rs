@@ -1,0 +1,278 @@
+//! Mission planning (SPEC §4.4): the desired outputs `q̂_des(t)` and their
+//! first two derivatives, analytic (no numerical differentiation).
+
+use crate::quintic::Quintic;
+use crate::types::{ArmOutputs, Desired, V14, N};
+use msgs::config::{LaunchConfig, Scenario};
+use nalgebra::{Matrix3, Vector3};
+use plant::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_quat, rot_from_euler_zyx};
+
+/// `sine`: every output a sinusoid about home.
+#[derive(Clone, Debug)]
+pub struct SinePlan {
+    pub home: V14,
+    pub amplitude: V14,
+    /// rad/s
+    pub omega: V14,
+    pub phase: V14,
+}
+
+impl SinePlan {
+    pub fn desired(&self, t: f64) -> Desired {
+        let mut d = Desired { q: self.home, qd: V14::zeros(), qdd: V14::zeros() };
+        for i in 0..N {
+            let (s, c) = (self.omega[i] * t + self.phase[i]).sin_cos();
+            let (a, w) = (self.amplitude[i], self.omega[i]);
+            d.q[i] += a * s;
+            d.qd[i] = a * w * c;
+            d.qdd[i] = -a * w * w * s;
+        }
+        d
+    }
+}
+
+/// `capture`: approach and stand-off on the moving target, then reach.
+#[derive(Clone, Debug)]
+pub struct CapturePlan {
+    pub t_release_s: f64,
+    pub approach: Quintic,
+    pub antenna_blend: Quintic,
+    pub reach: Quintic,
+    /// Base Euler angles at start and goal (roll, pitch, yaw).
+    pub euler0: Vector3<f64>,
+    pub euler_goal: Vector3<f64>,
+    /// C0 − target at start and goal (m).
+    pub rel0: Vector3<f64>,
+    pub rel_goal: Vector3<f64>,
+    pub home: [f64; 8],
+    /// Target centre at t = 0 and its velocity, inertial.
+    pub target0: Vector3<f64>,
+    pub target_velocity: Vector3<f64>,
+    /// Grasp points at ± this along the base y axis.
+    pub grasp_half_span_m: f64,
+    /// Planned end-effector positions at release and the offset to the
+    /// grasp points then (m).
+    pub ee_start: [Vector3<f64>; 2],
+    pub ee_offset: [Vector3<f64>; 2],
+    /// Inertial pointing direction of the antenna (unit).
+    pub antenna_dir: Vector3<f64>,
+}
+
+/// Azimuth (z) – elevation (y) joint angles that point the dish z axis
+/// along `d` (base axes, unit), with their rates and accelerations for the
+/// direction's `dd`, `ddd`. The branch with negative elevation keeps the
+/// azimuth near 0 for a direction behind the base (the SPEC default).
+pub fn pointing_angles(d: &Vector3<f64>, dd: &Vector3<f64>, ddd: &Vector3<f64>) -> [(f64, f64, f64); 2] {
+    let (x, y, z) = (d.x, d.y, d.z);
+    let (xd, yd, zd) = (dd.x, dd.y, dd.z);
+    let (xdd, ydd, zdd) = (ddd.x, ddd.y, ddd.z);
+    let rho2 = (x * x + y * y).max(1e-12);
+    let az = (-y).atan2(-x);
+    let n = x * yd - y * xd;
+    let m = x * xd + y * yd;
+    let az_d = n / rho2;
+    let az_dd = (x * ydd - y * xdd) / rho2 - 2.0 * n * m / (rho2 * rho2);
+    let zc = z.clamp(-1.0 + 1e-12, 1.0 - 1e-12);
+    let r = (1.0 - zc * zc).sqrt();
+    let el = -zc.acos();
+    let el_d = zd / r;
+    let el_dd = zdd / r + zc * zd * zd / (r * r * r);
+    [(az, az_d, az_dd), (el, el_d, el_dd)]
+}
+
+impl CapturePlan {
+    /// Desired base attitude `(δ, δ̇, δ̈)`.
+    pub fn attitude(&self, t: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        let (s, sd, sdd) = self.approach.eval(t);
+        let dl = self.euler_goal - self.euler0;
+        (self.euler0 + dl * s, dl * sd, dl * sdd)
+    }
+
+    pub fn target(&self, t: f64) -> Vector3<f64> {
+        self.target0 + self.target_velocity * t
+    }
+
+    /// Grasp point `i` at time `t` (the base y axis of the goal attitude).
+    pub fn grasp_point(&self, i: usize, t: f64) -> Vector3<f64> {
+        let y = rot_from_euler_zyx(&self.euler_goal).column(1).into_owned();
+        let sign = if i == 0 { 1.0 } else { -1.0 };
+        self.target(t) + y * (sign * self.grasp_half_span_m)
+    }
+
+    pub fn desired(&self, t: f64) -> Desired {
+        let mut d = Desired { q: V14::zeros(), qd: V14::zeros(), qdd: V14::zeros() };
+        let (e, ed, edd) = self.attitude(t);
+        // The base starts at rest in inertial space and blends onto the
+        // stand-off point that moves with the target:
+        // C0_des = C0(0) + σ (target(t) + rel_goal − C0(0)).
+        let (s, sd, sdd) = self.approach.eval(t);
+        let v = self.target_velocity;
+        let g = self.target(t) + self.rel_goal - (self.target0 + self.rel0);
+        let c0 = self.target0 + self.rel0 + g * s;
+        let c0_d = g * sd + v * s;
+        let c0_dd = g * sdd + v * (2.0 * sd);
+        let rel = c0 - self.target(t);
+        let rel_d = c0_d - v;
+        for k in 0..3 {
+            d.q[k] = e[k];
+            d.qd[k] = ed[k];
+            d.qdd[k] = edd[k];
+            d.q[3 + k] = rel[k];
+            d.qd[3 + k] = rel_d[k];
+            d.qdd[3 + k] = c0_dd[k];
+        }
+        if t < self.t_release_s {
+            for k in 0..6 {
+                d.q[6 + k] = self.home[k];
+            }
+        } else {
+            // p = p_start + v (t − t_r) + σ Δ: continuous in rate at release
+            // (the base then moves with the target).
+            let (s, sd, sdd) = self.reach.eval(t);
+            let dt = t - self.t_release_s;
+            for arm in 0..2 {
+                let p = self.ee_start[arm] + self.target_velocity * dt + self.ee_offset[arm] * s;
+                let pd = self.target_velocity + self.ee_offset[arm] * sd;
+                let pdd = self.ee_offset[arm] * sdd;
+                for k in 0..3 {
+                    d.q[6 + 3 * arm + k] = p[k];
+                    d.qd[6 + 3 * arm + k] = pd[k];
+                    d.qdd[6 + 3 * arm + k] = pdd[k];
+                }
+            }
+        }
+        // Antenna: point along the inertial direction for the planned attitude.
+        let r: Matrix3<f64> = rot_from_euler_zyx(&e);
+        let w = euler_rate_matrix(&e) * ed;
+        let wd = euler_rate_matrix(&e) * edd + euler_rate_matrix_dot_times(&e, &ed);
+        let db = r.transpose() * self.antenna_dir;
+        let dbd = -w.cross(&db);
+        let dbdd = -wd.cross(&db) - w.cross(&dbd);
+        let angles = pointing_angles(&db, &dbd, &dbdd);
+        let (b, bd, bdd) = self.antenna_blend.eval(t);
+        for k in 0..2 {
+            let (p, pd, pdd) = angles[k];
+            let h = self.home[6 + k];
+            d.q[12 + k] = h + b * (p - h);
+            d.qd[12 + k] = bd * (p - h) + b * pd;
+            d.qdd[12 + k] = bdd * (p - h) + 2.0 * bd * pd + b * pdd;
+        }
+        d
+    }
+}
+
+/// The mission plan.
+#[derive(Clone, Debug)]
+pub enum Plan {
+    Sine(SinePlan),
+    Capture(CapturePlan),
+}
+
+/// Where the mission starts, as the flight side knows it.
+#[derive(Clone, Copy, Debug)]
+pub struct InitialState {
+    pub base_position_m: Vector3<f64>,
+    pub base_quat_xyzw: [f64; 4],
+    /// Target centre relative to C0 and its inertial velocity.
+    pub target_rel_m: Vector3<f64>,
+    pub target_velocity_mps: Vector3<f64>,
+}
+
+impl InitialState {
+    pub fn from_measurement(m: &msgs::Measurement) -> Self {
+        let q = m.base_quat_xyzw;
+        let r = plant::kinematics::base_pose(&[0.0, 0.0, 0.0, q[0], q[1], q[2], q[3]]).rot;
+        let c0_dot = r * Vector3::new(m.base_twist[0], m.base_twist[1], m.base_twist[2]);
+        Self {
+            base_position_m: Vector3::from(m.base_position_m),
+            base_quat_xyzw: q,
+            target_rel_m: Vector3::from(m.target_rel_position_m),
+            target_velocity_mps: Vector3::from(m.target_rel_velocity_mps) + c0_dot,
+        }
+    }
+}
+
+impl Plan {
+    /// Plan the mission of `cfg` from `initial`. `ee_at` gives the
+    /// end-effector positions for a base pose (C0, Euler angles) and joint
+    /// angles — forward kinematics of the flight's model.
+    pub fn new(
+        cfg: &LaunchConfig,
+        initial: &InitialState,
+        mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64; 8]) -> [Vector3<f64>; 2],
+    ) -> Plan {
+        let mut home = [0.0; 8];
+        home.copy_from_slice(&cfg.robot.home_rad);
+        match cfg.mission.scenario {
+            Scenario::Sine => {
+                let mut h = V14::zeros();
+                for k in 0..8 {
+                    h[6 + k] = home[k];
+                }
+                // q̂ = q = (R_C0, δ0, θ): the base part is zero at home.
+                let s = &cfg.sine;
+                Plan::Sine(SinePlan {
+                    home: h,
+                    amplitude: V14::from_column_slice(&s.amplitude),
+                    omega: V14::from_column_slice(&s.frequency_hz) * std::f64::consts::TAU,
+                    phase: V14::from_column_slice(&s.phase_rad),
+                })
+            }
+            Scenario::Capture => {
+                let c = &cfg.capture;
+                let los = initial.target_rel_m;
+                let euler_goal = Vector3::new(0.0, (-los.z).atan2(los.x.hypot(los.y)), los.y.atan2(los.x));
+                let x_goal = rot_from_euler_zyx(&euler_goal).column(0).into_owned();
+                let rel_goal = -x_goal * cfg.target.standoff_m;
+                let target0 = initial.base_position_m + initial.target_rel_m;
+                let mut plan = CapturePlan {
+                    t_release_s: c.t_release_s,
+                    approach: Quintic::new(0.0, c.approach_s),
+                    antenna_blend: Quintic::new(0.0, c.antenna_blend_s),
+                    reach: Quintic::new(c.t_release_s, c.reach_s),
+                    euler0: euler_zyx_from_quat(&initial.base_quat_xyzw),
+                    euler_goal,
+                    rel0: -initial.target_rel_m,
+                    rel_goal,
+                    home,
+                    target0,
+                    target_velocity: initial.target_velocity_mps,
+                    grasp_half_span_m: cfg.target.grasp_half_span_m,
+                    ee_start: [Vector3::zeros(); 2],
+                    ee_offset: [Vector3::zeros(); 2],
+                    antenna_dir: Vector3::from(cfg.target.antenna_direction).normalize(),
+                };
+                let tr = c.t_release_s;
+                let c0_release = plan.target(tr) + rel_goal;
+                let ee = ee_at(&c0_release, &euler_goal, &home);
+                for i in 0..2 {
+                    plan.ee_start[i] = ee[i];
+                    plan.ee_offset[i] = plan.grasp_point(i, tr) - ee[i];
+                }
+                Plan::Capture(plan)
+            }
+        }
+    }
+
+    pub fn desired(&self, t: f64) -> Desired {
+        match self {
+            Plan::Sine(p) => p.desired(t),
+            Plan::Capture(p) => p.desired(t),
+        }
+    }
+
+    /// What outputs 7-12 are at time `t`.
+    pub fn arm_outputs(&self, t: f64) -> ArmOutputs {
+        match self {
+            Plan::Capture(p) if t >= p.t_release_s => ArmOutputs::EndEffectors,
+            _ => ArmOutputs::Joints,
+        }
+    }
+
+    pub fn release_time(&self) -> Option<f64> {
+        match self {
+            Plan::Capture(p) => Some(p.t_release_s),
+            Plan::Sine(_) => None,
+        }
+    }
+}

@@ -1,0 +1,1 @@
+//! `sffr compare`: CSMC against RSMC on the paper's three cases.

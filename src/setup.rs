@@ -1,0 +1,132 @@
+//! From a mission file to the parts of a run: the true robot, the flight
+//! side's mismatched model, the initial state, actuators, target, nominal.
+
+use flight::nominal::{nominal, Nominal};
+use flight::output_model::OutputModel;
+use flight::plan::{InitialState, Plan};
+use msgs::config::{BaseActuators, LaunchConfig, Scenario};
+use nalgebra::Vector3;
+use plant::actuators::{ActuatorBank, OnOffParams};
+use plant::coords::state_from_paper;
+use plant::{BodyPoint, Model, ModelError, State};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum SetupError {
+    #[error("robot: {0}")]
+    Model(#[from] ModelError),
+    #[error("robot.end_effectors: link '{0}' is not in the robot")]
+    UnknownLink(String),
+    #[error("estimator: {0}")]
+    Rpem(#[from] flight::rpem::RpemError),
+    #[error("robot: {0} joints, the flight stack needs the 8 of sffr14's layout")]
+    Joints(usize),
+}
+
+/// Everything a run needs, built once.
+pub struct Setup {
+    pub truth_model: Model,
+    pub flight_model: Model,
+    pub end_effectors: [BodyPoint; 2],
+    pub initial: State,
+    pub nominal: Nominal,
+    pub actuators: ActuatorBank,
+    /// On-off amplitudes per base axis (zero for servo bases).
+    pub onoff_amplitude: [f64; 6],
+    pub target: plant::Target,
+}
+
+/// The true robot of the mission file (relative URDF paths are taken from
+/// the mission file's directory).
+pub fn truth_model(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, SetupError> {
+    let m = if cfg.robot.urdf.is_empty() { Model::sffr14() } else { Model::from_urdf_file(base_dir.join(&cfg.robot.urdf))? };
+    if m.n_joints() != 8 {
+        return Err(SetupError::Joints(m.n_joints()));
+    }
+    Ok(m)
+}
+
+/// The flight side's model: every body's mass and inertia off by a seeded
+/// uniform factor in ±`mass_error`.
+pub fn flight_model(truth: &Model, mass_error: f64, seed: u64) -> Model {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    truth.with_mass_scaling(|_| {
+        let dm = mass_error * (2.0 * rng.random::<f64>() - 1.0);
+        let di = mass_error * (2.0 * rng.random::<f64>() - 1.0);
+        (dm, di)
+    })
+}
+
+pub fn end_effectors(cfg: &LaunchConfig, model: &Model) -> Result<[BodyPoint; 2], SetupError> {
+    let ee = &cfg.robot.end_effectors;
+    let get = |i: usize| {
+        model.body_point(&ee[i].link, Vector3::from(ee[i].point_m)).ok_or_else(|| SetupError::UnknownLink(ee[i].link.clone()))
+    };
+    Ok([get(0)?, get(1)?])
+}
+
+/// Initial plant state: `capture` starts at rest, level, at the origin,
+/// joints at home; `sine` starts on its trajectory (position and rate).
+pub fn initial_state(cfg: &LaunchConfig, model: &Model) -> State {
+    let mut s = State::at_rest(model, &cfg.robot.home_rad);
+    if cfg.mission.scenario == Scenario::Sine {
+        let plan = Plan::new(cfg, &at_rest_initial(), |_, _, _| [Vector3::zeros(); 2]);
+        let d = plan.desired(0.0);
+        let (qp, qdp): ([f64; 14], [f64; 14]) = (d.q.into(), d.qd.into());
+        state_from_paper(&qp, &qdp, s.q.as_mut_slice(), s.v.as_mut_slice());
+    }
+    s
+}
+
+fn at_rest_initial() -> InitialState {
+    InitialState {
+        base_position_m: Vector3::zeros(),
+        base_quat_xyzw: [0.0, 0.0, 0.0, 1.0],
+        target_rel_m: Vector3::zeros(),
+        target_velocity_mps: Vector3::zeros(),
+    }
+}
+
+impl Setup {
+    pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SetupError> {
+        let truth_model = truth_model(cfg, base_dir)?;
+        let flight_model = flight_model(&truth_model, cfg.estimator.model.mass_error, cfg.mission.seed);
+        let end_effectors = end_effectors(cfg, &truth_model)?;
+        let initial = initial_state(cfg, &truth_model);
+        let c0 = Vector3::new(initial.q[0], initial.q[1], initial.q[2]);
+        let target = plant::Target::from_config(&cfg.target, c0);
+
+        // The nominal inputs need the plan as the flight side will make it
+        // (from exact initial readings) and the true model.
+        let init = InitialState {
+            base_position_m: c0,
+            base_quat_xyzw: [initial.q[3], initial.q[4], initial.q[5], initial.q[6]],
+            target_rel_m: target.position_m - c0,
+            target_velocity_mps: target.velocity_mps,
+        };
+        let mut om = OutputModel::new(truth_model.clone(), end_effectors);
+        let plan = Plan::new(cfg, &init, |c, e, j| om.ee_positions(c, e, j));
+        let mut qp0 = [0.0; 14];
+        let mut qdp0 = [0.0; 14];
+        plant::coords::paper_from_state(initial.q.as_slice(), initial.v.as_slice(), &mut qp0, &mut qdp0);
+        let nominal = nominal(&mut om, &plan, cfg.mission.scenario, qp0, cfg.mission.duration(), cfg.control_period());
+
+        let a = &cfg.actuators;
+        let mut onoff_amplitude = [0.0; 6];
+        let actuators = match cfg.mission.base_actuators {
+            BaseActuators::Servo => ActuatorBank::servo(a.base_force, a.base_moment, a.joint, 8),
+            BaseActuators::Onoff => {
+                let o = &a.onoff;
+                let params: [OnOffParams; 6] = std::array::from_fn(|k| {
+                    let amp = (o.amplitude_scale * nominal.mean_abs_u[k]).max(o.amplitude_min);
+                    onoff_amplitude[k] = amp;
+                    OnOffParams { amplitude: amp, on_fraction: o.on_fraction, off_fraction: o.off_fraction, min_on_s: o.min_on_s }
+                });
+                ActuatorBank::onoff_base(params, a.joint, 8)
+            }
+        };
+        Ok(Self { truth_model, flight_model, end_effectors, initial, nominal, actuators, onoff_amplitude, target })
+    }
+}
