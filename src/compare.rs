@@ -1,1 +1,127 @@
-//! `sffr compare`: CSMC against RSMC on the paper's three cases.
+//! `sffr compare`: CSMC against RSMC on the paper's three cases —
+//! `capture`/servo (Table 2), `capture`/onoff (§9) and `sine` (Table 1) —
+//! with every gain shared, beside the paper's published values.
+
+use crate::sim::{run, SimError, SimOptions};
+use crate::summary::Summary;
+use msgs::config::{BaseActuators, ControllerKind, LaunchConfig, Scenario};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The paper's Table 2 (capture, servo): energy (J) and CIF.
+pub const PAPER_TABLE2: [(&str, f64, f64); 3] = [("CSMC", 317.0090, 17.1789), ("RSMC", 53.3674, 2.8920), ("nominal", 18.4534, 1.0)];
+/// The paper's Table 1 (sine): sub-system, CSMC mean, RSMC mean, CSMC variance, RSMC variance.
+pub const PAPER_TABLE1: [((usize, usize), f64, f64, f64, f64); 3] =
+    [((2, 7), 0.0148, 0.0122, 0.0712, 0.0711), ((5, 12), 0.0096, 0.0087, 0.0474, 0.0474), ((8, 14), 0.0116, 0.0082, 0.0409, 0.0407)];
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Case {
+    pub name: String,
+    pub csmc: Summary,
+    pub rsmc: Summary,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Comparison {
+    pub cases: Vec<Case>,
+}
+
+fn variant(base: &LaunchConfig, scenario: Scenario, act: BaseActuators, ctl: ControllerKind) -> LaunchConfig {
+    let mut c = base.clone();
+    c.mission.scenario = scenario;
+    c.mission.base_actuators = act;
+    c.mission.controller = ctl;
+    c.mission.duration_s = 0.0;
+    c
+}
+
+/// Run the six missions (two at a time, one per core).
+pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<Comparison, SimError> {
+    let cases = [
+        ("capture/servo", Scenario::Capture, BaseActuators::Servo),
+        ("capture/onoff", Scenario::Capture, BaseActuators::Onoff),
+        ("sine", Scenario::Sine, BaseActuators::Servo),
+    ];
+    let mut out = Vec::new();
+    for (name, sc, act) in cases {
+        let (c, r) = std::thread::scope(|s| {
+            let cfg_c = variant(base, sc, act, ControllerKind::Csmc);
+            let cfg_r = variant(base, sc, act, ControllerKind::Rsmc);
+            let hc = s.spawn(move || run(&cfg_c, base_dir, opts));
+            let hr = s.spawn(move || run(&cfg_r, base_dir, opts));
+            (hc.join().expect("simulation thread"), hr.join().expect("simulation thread"))
+        });
+        out.push(Case { name: name.to_string(), csmc: c?.summary, rsmc: r?.summary });
+    }
+    Ok(Comparison { cases: out })
+}
+
+fn fmt_list(v: &[f64]) -> String {
+    v.iter().map(|x| format!("{x:.2e}")).collect::<Vec<_>>().join(" ")
+}
+
+/// The comparison as Markdown.
+pub fn markdown(cmp: &Comparison) -> String {
+    let mut m = String::new();
+    let _ = writeln!(m, "# CSMC vs RSMC\n");
+    let _ = writeln!(m, "Same gains and bounds for both controllers (they differ in η(t) alone); estimator `{}`.\n", cmp.cases[0].rsmc.estimator);
+    if let Some(c) = cmp.cases.iter().find(|c| c.name == "capture/servo") {
+        let _ = writeln!(m, "## Table 2 — capture, servo actuators\n");
+        let _ = writeln!(m, "| | CSMC | RSMC | nominal | CSMC / RSMC energy |");
+        let _ = writeln!(m, "|---|---|---|---|---|");
+        let _ = writeln!(m, "| energy (J), ours | {:.4} | {:.4} | {:.4} | {:.1} |", c.csmc.energy_j, c.rsmc.energy_j, c.rsmc.nominal_energy_j, c.csmc.energy_j / c.rsmc.energy_j);
+        let _ = writeln!(m, "| CIF, ours | {:.3} | {:.3} | 1.00 | |", c.csmc.cif, c.rsmc.cif);
+        let _ = writeln!(m, "| energy (J), paper | {:.4} | {:.4} | {:.4} | {:.2} |", PAPER_TABLE2[0].1, PAPER_TABLE2[1].1, PAPER_TABLE2[2].1, PAPER_TABLE2[0].1 / PAPER_TABLE2[1].1);
+        let _ = writeln!(m, "| CIF, paper | {:.4} | {:.4} | 1.00 | |\n", PAPER_TABLE2[0].2, PAPER_TABLE2[1].2);
+    }
+    if let Some(c) = cmp.cases.iter().find(|c| c.name == "sine") {
+        let _ = writeln!(m, "## Table 1 — sine: one-step prediction error of the RPEM direct model\n");
+        let _ = writeln!(m, "| sub-system (i, j) | CSMC mean | RSMC mean | CSMC variance | RSMC variance | paper CSMC mean / var | paper RSMC mean / var |");
+        let _ = writeln!(m, "|---|---|---|---|---|---|---|");
+        for ((i, j), pcm, prm, pcv, prv) in PAPER_TABLE1 {
+            let find = |s: &Summary| s.estimator_error.iter().find(|e| e.output == i && e.input == j).map(|e| (e.mean, e.variance));
+            let (cm, cv) = find(&c.csmc).unwrap_or((f64::NAN, f64::NAN));
+            let (rm, rv) = find(&c.rsmc).unwrap_or((f64::NAN, f64::NAN));
+            let _ = writeln!(m, "| ({i}, {j}) | {cm:.3e} | {rm:.3e} | {cv:.3e} | {rv:.3e} | {pcm} / {pcv} | {prm} / {prv} |");
+        }
+        let _ = writeln!(m);
+    }
+    let _ = writeln!(m, "## All cases\n");
+    let _ = writeln!(m, "| case | controller | energy (J) | nominal (J) | CIF | EE error at end (m) | EE max after settle (m) | Σ total variation | Σ sign changes u | on-off switches | impulse (N·s) | success | diverged | step p50 / p99 (µs) |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for c in &cmp.cases {
+        for (name, s) in [("CSMC", &c.csmc), ("RSMC", &c.rsmc)] {
+            let step = s.control_step_us.map(|p| format!("{:.1} / {:.1}", p.p50, p.p99)).unwrap_or_else(|| "—".into());
+            let _ = writeln!(
+                m,
+                "| {} | {} | {:.4} | {:.4} | {:.3} | {} | {} | {:.1} | {} | {} | {:.3} | {} | {} | {} |",
+                c.name,
+                name,
+                s.energy_j,
+                s.nominal_energy_j,
+                s.cif,
+                fmt_list(&s.ee_error_final_m),
+                fmt_list(&s.ee_error_max_after_settle_m),
+                s.total_variation.iter().sum::<f64>(),
+                s.sign_changes_u.iter().sum::<u64>(),
+                s.onoff_switches.iter().sum::<u64>(),
+                s.thruster_impulse_ns,
+                s.success,
+                s.diverged,
+                step
+            );
+        }
+    }
+    let _ = writeln!(m, "\n## Tracking RMS per output (output units: m, rad)\n");
+    let _ = writeln!(m, "| case | controller | outputs 1-14 |");
+    let _ = writeln!(m, "|---|---|---|");
+    for c in &cmp.cases {
+        for (name, s) in [("CSMC", &c.csmc), ("RSMC", &c.rsmc)] {
+            let _ = writeln!(m, "| {} | {} | {} |", c.name, name, fmt_list(&s.tracking_rms));
+        }
+    }
+    let g = &cmp.cases[0].rsmc.gains;
+    let _ = writeln!(m, "\n## Gains (shared)\n\nλ = {:?}\n\nη0 = {:?}\n\ns*_act = {:?}\n\nF floor = {:?}, D_ii = {}, D_ij = {}, ERP {}", g.lambda, g.eta0, g.s_act, g.f_bound, g.d_diag, g.d_offdiag, g.erp);
+    m
+}

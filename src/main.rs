@@ -34,6 +34,15 @@ enum Command {
         #[arg(long)]
         no_timing: bool,
     },
+    /// CSMC vs RSMC on capture/servo, capture/onoff and sine: the paper's Tables 1-2.
+    Compare {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value = "out/compare")]
+        out: PathBuf,
+        #[arg(long)]
+        no_timing: bool,
+    },
 }
 
 fn load(args: &ConfigArgs) -> Result<(LaunchConfig, PathBuf), String> {
@@ -71,6 +80,18 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 s.real_time_factor.map(|r| format!(", {r:.0}× real time")).unwrap_or_default()
             );
             println!("wrote {}/summary.json and timeseries.csv", out.display());
+            Ok(())
+        }
+        Command::Compare { config, out, no_timing } => {
+            let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
+            let opts = sffr::sim::SimOptions { timing: !no_timing, timeseries_every: 0 };
+            let cmp = sffr::compare::compare(&cfg, &dir, opts).map_err(|e| (e.to_string(), 1))?;
+            let md = sffr::compare::markdown(&cmp);
+            let json = serde_json::to_string_pretty(&cmp).map_err(|e| (e.to_string(), 1))?;
+            write(&out, "compare.md", &md).map_err(|e| (e, 1))?;
+            write(&out, "compare.json", &(json + "\n")).map_err(|e| (e, 1))?;
+            println!("{md}");
+            println!("wrote {}/compare.md and compare.json", out.display());
             Ok(())
         }
     }

@@ -41,7 +41,7 @@ impl Default for SimOptions {
 
 pub struct SimOutput {
     pub summary: Summary,
-    /// CSV text: time, q̂, q̂_des, s, η, u applied, energy.
+    /// CSV text: time, q̂, q̂_des, s, η, K, diag B̂1, u applied, energy.
     pub timeseries: String,
 }
 
@@ -56,7 +56,7 @@ fn percentiles(mut v: Vec<f64>) -> Option<Percentiles> {
 
 fn csv_header(out: &mut String) {
     out.push_str("time_s");
-    for name in ["y", "y_des", "s", "eta", "u"] {
+    for name in ["y", "y_des", "s", "eta", "k", "b1", "u"] {
         for i in 1..=N {
             let _ = write!(out, ",{name}{i}");
         }
@@ -121,7 +121,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
         metrics.record(&e, &s_true, &V14::from_column_slice(&applied_mean));
         if opts.timeseries_every > 0 && k % opts.timeseries_every == 0 {
             let _ = write!(ts, "{:.4}", cyc.time_s);
-            for v in [&cyc.y, &cyc.desired.q, &cyc.s, &cyc.eta] {
+            for v in [&cyc.y, &cyc.desired.q, &cyc.s, &cyc.eta, &cyc.k, &cyc.b1_diag] {
                 for x in v.iter() {
                     let _ = write!(ts, ",{x:.6e}");
                 }

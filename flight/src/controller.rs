@@ -36,6 +36,9 @@ pub struct Cycle {
     pub command: V14,
     /// RPEM one-step prediction errors of this cycle (zero in model mode).
     pub prediction_error: V14,
+    /// Diagonal of the input gain used this cycle (B̂1 in `rpem` mode,
+    /// T·B of the explicit model in `model` mode).
+    pub b1_diag: V14,
     /// The sliding-condition system fell back this cycle.
     pub k_fallback: bool,
 }
@@ -172,6 +175,7 @@ impl Controller {
                 k: zero,
                 command: zero,
                 prediction_error: zero,
+                b1_diag: zero,
                 k_fallback: false,
             },
             arms: ArmOutputs::Joints,
@@ -195,7 +199,7 @@ impl Controller {
         let eta_v = V14::from_fn(|i, _| eta(g.kind, g.erp, g.eta0[i], g.s_act[i], s[i]));
         let t_c = self.period_s;
         let mut pred_err = V14::zeros();
-        let (command, k, fallback) = match &mut self.estimator {
+        let (command, k, fallback, b1_diag) = match &mut self.estimator {
             Estimator::Rpem { model, release_gain } => {
                 let u_prev = V14::from_column_slice(&m.applied);
                 if switched {
@@ -218,7 +222,7 @@ impl Controller {
                     normal[(i, i)] += g.regularization * scale;
                 }
                 let u = normal.cholesky().map(|c| c.solve(&(b1.transpose() * rhs))).unwrap_or_else(V14::zeros);
-                (u, gain.k, gain.fallback)
+                (u, gain.k, gain.fallback, b1.diagonal())
             }
             Estimator::Model(om) => {
                 let (q, v) = measurement_q(m);
@@ -236,7 +240,7 @@ impl Controller {
                 let a_cmd = des.qdd - g.lambda.component_mul(&ed) - gain.k.component_mul(&s.map(sgn));
                 let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(V14::zeros);
                 let q_gen = h * qdd + c;
-                (actuators_from_generalized(&qp, &q_gen), gain.k, gain.fallback)
+                (actuators_from_generalized(&qp, &q_gen), gain.k, gain.fallback, V14::zeros())
             }
         };
         let command = V14::from_fn(|i, _| {
@@ -261,6 +265,7 @@ impl Controller {
             k,
             command,
             prediction_error: pred_err,
+            b1_diag,
             k_fallback: fallback,
         };
         command

@@ -173,7 +173,7 @@ pub struct OnOffConfig {
 
 impl Default for OnOffConfig {
     fn default() -> Self {
-        Self { amplitude_scale: 1.0, amplitude_min: 0.02, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02 }
+        Self { amplitude_scale: 10.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02 }
     }
 }
 
@@ -671,5 +671,18 @@ mod tests {
         assert_eq!(e.to_string(), "m.toml: flight.rate_hz: 2000 Hz is above plant.rate_hz = 1000 Hz");
         let e = LaunchConfig::from_toml("", "m.toml", &["nokey".into()]).unwrap_err();
         assert!(matches!(e, ConfigError::BadOverride { .. }));
+    }
+}
+
+#[cfg(test)]
+mod launch_file {
+    use super::*;
+
+    /// The shipped mission file states exactly the defaults.
+    #[test]
+    fn launch_toml_is_the_defaults() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
+        let c = LaunchConfig::load(Path::new(path), &[]).unwrap();
+        assert_eq!(c, LaunchConfig::default());
     }
 }
