@@ -81,7 +81,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
     let om = OutputModel::new(setup.flight_model.clone(), setup.end_effectors);
     let mut ctl = Controller::new(cfg, om, &first).map_err(SetupError::from)?;
     let lambda = V14::from_column_slice(&cfg.control.lambda);
-    let mut metrics = Metrics::new(10.0);
+    let mut metrics = Metrics::new(1.0);
     let mut step_us = Vec::with_capacity(if opts.timing { cycles } else { 0 });
     let mut ts = String::new();
     if opts.timeseries_every > 0 {

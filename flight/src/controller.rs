@@ -87,6 +87,8 @@ pub struct Controller {
     /// Actuator limits (saturation), actuator order.
     pub limits: V14,
     pub last: Cycle,
+    /// Sigma-delta shaping of sub-threshold servo commands, if enabled.
+    pub modulator: Option<crate::modulation::DeadZoneModulator>,
     arms: ArmOutputs,
     cycles: u64,
     pub k_fallbacks: u64,
@@ -178,6 +180,16 @@ impl Controller {
                 b1_diag: zero,
                 k_fallback: false,
             },
+            modulator: cfg.control.deadzone_modulation.then(|| {
+                let a = &cfg.actuators;
+                let onoff = cfg.mission.base_actuators == msgs::config::BaseActuators::Onoff;
+                crate::modulation::DeadZoneModulator::new(V14::from_fn(|i, _| match i {
+                    0..=5 if onoff => 0.0,
+                    0..=2 => a.base_force.threshold,
+                    3..=5 => a.base_moment.threshold,
+                    _ => a.joint.threshold,
+                }))
+            }),
             arms: ArmOutputs::Joints,
             cycles: 0,
             k_fallbacks: 0,
@@ -251,6 +263,10 @@ impl Controller {
                 0.0
             }
         });
+        let command = match &mut self.modulator {
+            Some(m) => m.shape(&command),
+            None => command,
+        };
         if fallback {
             self.k_fallbacks += 1;
         }

@@ -8,6 +8,7 @@
 //! * [`rpem`]: the recursive prediction-error estimator.
 //! * [`direct_model`]: the paper's direct model u → s, one RPEM per output.
 //! * [`sliding`]: ERP and the switching gain.
+//! * [`modulation`]: sigma-delta shaping of sub-threshold commands.
 //! * [`controller`]: the control law on either estimator.
 //! * [`nominal`]: inverse kinematics and dynamics along the plan, E_nom.
 //! * [`metrics`]: figures of merit.
@@ -20,6 +21,7 @@ pub mod output_model;
 pub mod rpem;
 pub mod direct_model;
 pub mod sliding;
+pub mod modulation;
 pub mod controller;
 pub mod nominal;
 pub mod metrics;

@@ -295,20 +295,24 @@ pub struct Control {
     /// Tikhonov regularization of the input solve, relative to the largest
     /// squared column norm of B̂1.
     pub regularization: f64,
+    /// Replace sub-threshold servo commands by threshold pulses with the
+    /// same running mean (sigma-delta), so that small commands act.
+    pub deadzone_modulation: bool,
 }
 
 impl Default for Control {
     fn default() -> Self {
         Self {
-            lambda: vec![1.0; N],
+            lambda: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 1.0, 1.0],
             eta0: vec![0.05; N],
             s_act: vec![0.02; N],
             erp: ErpVariant::Eq30,
             f_bound: vec![1e-4; N],
             d_diag: 0.1,
             d_offdiag: 0.0,
-            f_sigmas: 3.0,
+            f_sigmas: 1.0,
             regularization: 1e-9,
+            deadzone_modulation: true,
         }
     }
 }
