@@ -3,8 +3,9 @@
 //! the plant integrates the period under the held command.
 
 use crate::setup::{Setup, SetupError};
+use flight::Controller;
 use crate::summary::{EstimatorError, Gains, Percentiles, Summary};
-use flight::controller::{Controller, Estimator};
+use flight::controller::Estimator;
 use flight::metrics::Metrics;
 use flight::output_model::OutputModel;
 use flight::outputs::{measured_outputs, tracking_errors};
@@ -64,22 +65,62 @@ fn csv_header(out: &mut String) {
     out.push_str(",energy_j\n");
 }
 
+/// Plant truth, sensors and flight controller wired lockstep in one
+/// process: the same library code the separate processes run.
+pub struct Lockstep {
+    pub setup: Setup,
+    pub truth: Truth,
+    pub sensors: SensorModel,
+    pub controller: Controller,
+    /// The newest sensor frame (what the controller steps on next).
+    pub measurement: msgs::Measurement,
+    /// Mean applied outputs over the last control period.
+    pub applied_mean: [f64; 14],
+    substeps: usize,
+    dt_plant: f64,
+}
+
+impl Lockstep {
+    pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SimError> {
+        let setup = Setup::new(cfg, base_dir)?;
+        let truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
+        let mut sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
+        let applied_mean = [0.0; 14];
+        let measurement = sensors.measure(&truth, &applied_mean);
+        let om = OutputModel::new(setup.flight_model.clone(), setup.end_effectors);
+        let controller = Controller::new(cfg, om, &measurement).map_err(SetupError::from)?;
+        Ok(Self { setup, truth, sensors, controller, measurement, applied_mean, substeps: cfg.substeps(), dt_plant: 1.0 / cfg.plant.rate_hz })
+    }
+
+    /// The controller's step on the newest frame.
+    pub fn control(&mut self) -> V14 {
+        self.controller.step(&self.measurement)
+    }
+
+    /// The plant integrates one control period under `command`, then the
+    /// sensors are read.
+    pub fn advance(&mut self, command: &V14) -> Result<(), SimError> {
+        let mut sum = [0.0; 14];
+        for _ in 0..self.substeps {
+            let time_s = self.truth.time_s;
+            let applied = self.truth.step(command.as_slice(), self.dt_plant).map_err(|source| SimError::Dynamics { time_s, source })?;
+            for i in 0..14 {
+                sum[i] += applied[i];
+            }
+        }
+        self.applied_mean = sum.map(|x| x / self.substeps as f64);
+        self.measurement = self.sensors.measure(&self.truth, &self.applied_mean);
+        Ok(())
+    }
+}
+
 /// Run the mission of `cfg` (relative paths from `base_dir`).
 pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimOutput, SimError> {
-    let setup = Setup::new(cfg, base_dir)?;
-    let dt_plant = 1.0 / cfg.plant.rate_hz;
-    let substeps = cfg.substeps();
+    let mut ls = Lockstep::new(cfg, base_dir)?;
     let period = cfg.control_period();
     let cycles = (cfg.mission.duration() / period).round() as usize;
     let scenario = cfg.mission.scenario;
-
-    let mut truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
-    let mut sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
-    let mut exact = SensorModel::new(&truth, Default::default(), setup.end_effectors, 0);
-    let mut applied_mean = [0.0; 14];
-    let first = sensors.measure(&truth, &applied_mean);
-    let om = OutputModel::new(setup.flight_model.clone(), setup.end_effectors);
-    let mut ctl = Controller::new(cfg, om, &first).map_err(SetupError::from)?;
+    let mut exact = SensorModel::new(&ls.truth, Default::default(), ls.setup.end_effectors, 0);
     let lambda = V14::from_column_slice(&cfg.control.lambda);
     let mut metrics = Metrics::new(1.0);
     let mut step_us = Vec::with_capacity(if opts.timing { cycles } else { 0 });
@@ -89,36 +130,26 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
     }
     let settle_t = cfg.capture.t_release_s + cfg.capture.reach_s + cfg.capture.settle_s;
     let wall = Instant::now();
-    let mut meas = first;
     for k in 0..cycles {
         let t0 = opts.timing.then(Instant::now);
-        let cmd = ctl.step(&meas);
+        let cmd = ls.control();
         if let Some(t0) = t0 {
             step_us.push(t0.elapsed().as_secs_f64() * 1e6);
         }
-        let cyc = ctl.last;
+        let cyc = ls.controller.last;
         // Truth-side errors at the same instant, for the figures of merit.
-        let exact_now = exact.measure(&truth, &applied_mean);
-        let (y, yd) = measured_outputs(&exact_now, scenario, ctl.arm_outputs());
+        let exact_now = exact.measure(&ls.truth, &ls.applied_mean);
+        let (y, yd) = measured_outputs(&exact_now, scenario, ls.controller.arm_outputs());
         let (e, ed) = tracking_errors(&y, &yd, &cyc.desired, scenario);
         let s_true = ed + lambda.component_mul(&e);
-        if let Plan::Capture(p) = &ctl.plan {
+        if let Plan::Capture(p) = &ls.controller.plan {
             if cyc.time_s >= p.t_release_s {
                 let err = [0, 1].map(|i| (nalgebra::Vector3::from(exact_now.ee_position_m[i]) - p.grasp_point(i, cyc.time_s)).norm());
                 metrics.record_ee(err, cyc.time_s >= settle_t);
             }
         }
-
-        let mut sum = [0.0; 14];
-        for _ in 0..substeps {
-            let time_s = truth.time_s;
-            let applied = truth.step(cmd.as_slice(), dt_plant).map_err(|source| SimError::Dynamics { time_s, source })?;
-            for i in 0..14 {
-                sum[i] += applied[i];
-            }
-        }
-        applied_mean = sum.map(|x| x / substeps as f64);
-        metrics.record(&e, &s_true, &V14::from_column_slice(&applied_mean));
+        ls.advance(&cmd)?;
+        metrics.record(&e, &s_true, &V14::from_column_slice(&ls.applied_mean));
         if opts.timeseries_every > 0 && k % opts.timeseries_every == 0 {
             let _ = write!(ts, "{:.4}", cyc.time_s);
             for v in [&cyc.y, &cyc.desired.q, &cyc.s, &cyc.eta, &cyc.k, &cyc.b1_diag] {
@@ -126,19 +157,19 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
                     let _ = write!(ts, ",{x:.6e}");
                 }
             }
-            for x in applied_mean {
+            for x in ls.applied_mean {
                 let _ = write!(ts, ",{x:.6e}");
             }
-            let _ = writeln!(ts, ",{:.6e}", truth.energy.total_j());
+            let _ = writeln!(ts, ",{:.6e}", ls.truth.energy.total_j());
         }
         if metrics.diverged {
             break;
         }
-        meas = sensors.measure(&truth, &applied_mean);
     }
     let wall_s = wall.elapsed().as_secs_f64();
 
     // Final end-effector error at the end of the mission.
+    let Lockstep { setup, truth, controller: ctl, applied_mean, .. } = ls;
     let exact_end = exact.measure(&truth, &applied_mean);
     if let Plan::Capture(p) = &ctl.plan {
         let err = [0, 1].map(|i| (nalgebra::Vector3::from(exact_end.ee_position_m[i]) - p.grasp_point(i, truth.time_s)).norm());

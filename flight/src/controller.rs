@@ -55,6 +55,10 @@ pub struct Gains {
     pub d: M14,
     pub f_sigmas: f64,
     pub regularization: f64,
+    /// `(M⁻¹)` of the sliding-condition system `M K = r`, `M = diag(1 − D_ii)
+    /// − offdiag(D)`: D is constant, so it is factored once. `None` when M
+    /// has no inverse with a non-negative solution map (every cycle falls back).
+    pub switching_inverse: Option<M14>,
 }
 
 impl Gains {
@@ -74,6 +78,7 @@ impl Gains {
             d,
             f_sigmas: c.f_sigmas,
             regularization: c.regularization,
+            switching_inverse: crate::sliding::switching_inverse(&d),
         }
     }
 }
@@ -224,16 +229,11 @@ impl Controller {
                 let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
                 // Equivalent output acceleration the plant needs: ν ≈ (s − ŝ0)/T.
                 let nu = (s - s0) / t_c;
-                let gain = switching_gain(&f, &g.d, &nu, &eta_v);
+                let gain = switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v);
                 // Reaching step of the sliding condition, solved for u(t).
                 let target = s - gain.k.component_mul(&s.map(sgn)) * t_c;
                 let rhs = target - s0;
-                let scale = (0..N).map(|j| b1.column(j).norm_squared()).fold(0.0, f64::max);
-                let mut normal = b1.transpose() * b1;
-                for i in 0..N {
-                    normal[(i, i)] += g.regularization * scale;
-                }
-                let u = normal.cholesky().map(|c| c.solve(&(b1.transpose() * rhs))).unwrap_or_else(V14::zeros);
+                let u = solve_input(&b1, &rhs, g.regularization);
                 (u, gain.k, gain.fallback, b1.diagonal())
             }
             Estimator::Model(om) => {
@@ -248,7 +248,7 @@ impl Controller {
                 let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(V14::zeros);
                 let f_hat = jdq + j * qdd_free;
                 let nu = des.qdd - g.lambda.component_mul(&ed) - f_hat;
-                let gain = switching_gain(&g.f_bound, &g.d, &nu, &eta_v);
+                let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &eta_v);
                 let a_cmd = des.qdd - g.lambda.component_mul(&ed) - gain.k.component_mul(&s.map(sgn));
                 let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(V14::zeros);
                 let q_gen = h * qdd + c;
@@ -290,6 +290,26 @@ impl Controller {
     pub fn arm_outputs(&self) -> ArmOutputs {
         self.arms
     }
+}
+
+/// `B̂1 u = r`: LU while B̂1 is well conditioned, else the Tikhonov
+/// least-squares solution `(B̂1ᵀB̂1 + μI) u = B̂1ᵀ r` with μ relative to the
+/// largest squared column norm.
+pub fn solve_input(b1: &M14, rhs: &V14, regularization: f64) -> V14 {
+    let lu = b1.lu();
+    let d = lu.u().diagonal();
+    let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), x| (lo.min(x.abs()), hi.max(x.abs())));
+    if hi > 0.0 && lo > 1e-9 * hi {
+        if let Some(u) = lu.solve(rhs) {
+            return u;
+        }
+    }
+    let scale = (0..N).map(|j| b1.column(j).norm_squared()).fold(0.0, f64::max);
+    let mut normal = b1.transpose() * b1;
+    for i in 0..N {
+        normal[(i, i)] += regularization.max(1e-12) * scale;
+    }
+    normal.cholesky().map(|c| c.solve(&(b1.transpose() * rhs))).unwrap_or_else(V14::zeros)
 }
 
 /// Plant-convention `(q, v)` from a sensor frame.

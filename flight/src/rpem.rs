@@ -78,8 +78,10 @@ impl Hist {
 /// circle? Schur-Cohn step-down on reflection coefficients.
 pub fn is_stable(p: &[f64]) -> bool {
     let n = p.len();
-    if n == 0 {
-        return true;
+    match n {
+        0 => return true,
+        1 => return p[0].abs() < 1.0,
+        _ => {}
     }
     let mut a = [0.0; 2 * MAX_ORDER + 1];
     a[0] = 1.0;
@@ -105,7 +107,7 @@ pub struct Rpem {
     n_in: usize,
     /// Parameters θ (layout above).
     pub theta: DVector<f64>,
-    /// Parameter covariance P.
+    /// Parameter covariance P (symmetric).
     pub p: DMatrix<f64>,
     /// Drift covariance R1 = r1 · I.
     pub r1: f64,
@@ -126,6 +128,7 @@ pub struct Rpem {
     pub projections: u64,
     /// Resets to the prior after divergence (non-finite θ or P, or P blow-up).
     pub resets: u64,
+    trace_limit: f64,
 }
 
 impl Rpem {
@@ -157,7 +160,6 @@ impl Rpem {
             r1,
             r2,
             prior_theta: theta0,
-            prior_p: p0,
             y: Hist::default(),
             u: vec![Hist::default(); n_inputs],
             w: vec![Hist::default(); n_inputs],
@@ -169,6 +171,8 @@ impl Rpem {
             theta_old: DVector::zeros(n),
             projections: 0,
             resets: 0,
+            trace_limit: 1e6 * (1.0 + p0.trace()),
+            prior_p: p0,
         })
     }
 
@@ -310,8 +314,9 @@ impl Rpem {
         self.regressor(&mut psi, true, true);
         let eps = y - self.theta.dot(&phi);
 
-        // Kalman-filter update of θ and P (Eqs. 33-35).
-        self.p_psi.gemv(1.0, &self.p, &psi, 0.0);
+        // Kalman-filter update of θ and P (Eqs. 33-35), written as column
+        // axpys on the column-major storage so that they vectorize.
+        symmetric_times(&self.p, &psi, &mut self.p_psi);
         let s = self.r2 + psi.dot(&self.p_psi);
         let healthy = s.is_finite() && s > 0.0 && eps.is_finite();
         if healthy {
@@ -336,14 +341,14 @@ impl Rpem {
                     self.theta.copy_from(&self.theta_old);
                 }
             }
-            self.p.ger(-1.0 / s, &self.p_psi, &self.p_psi, 1.0);
-            for k in 0..self.p.nrows() {
-                self.p[(k, k)] += self.r1;
-            }
+            rank_one_downdate(&mut self.p, &self.p_psi, 1.0 / s, self.r1);
         }
         self.phi = phi;
         self.psi = psi;
-        if !healthy || !self.theta.iter().all(|x| x.is_finite()) || !self.p.iter().all(|x| x.is_finite()) || self.p.trace() > 1e6 * (1.0 + self.prior_p.trace()) {
+        // Divergence: a NaN in P reaches its diagonal within an update, so
+        // the diagonal (and θ) is what is checked.
+        let trace = self.p.trace();
+        if !healthy || !self.theta.iter().all(|x| x.is_finite()) || !trace.is_finite() || trace > self.trace_limit {
             self.reset();
             return if eps.is_finite() { eps } else { 0.0 };
         }
@@ -420,6 +425,7 @@ impl Rpem {
     pub fn set_prior(&mut self, theta0: &DVector<f64>, p0: &DMatrix<f64>, y_now: f64, u_now: &[f64]) {
         self.prior_theta.copy_from(theta0);
         self.prior_p.copy_from(p0);
+        self.trace_limit = 1e6 * (1.0 + p0.trace());
         self.theta.copy_from(theta0);
         self.p.copy_from(p0);
         self.y = Hist { raw: [y_now; H], filt: [y_now; H] };
@@ -429,6 +435,35 @@ impl Rpem {
         self.w.iter_mut().for_each(|h| *h = Hist::default());
         self.e = Hist::default();
         self.v = Hist::default();
+    }
+}
+
+/// `out = P x` for a symmetric P (column-major, full storage).
+fn symmetric_times(p: &DMatrix<f64>, x: &DVector<f64>, out: &mut DVector<f64>) {
+    let n = x.len();
+    let o = out.as_mut_slice();
+    o.fill(0.0);
+    let ps = p.as_slice();
+    for (k, &xk) in x.iter().enumerate() {
+        let col = &ps[k * n..(k + 1) * n];
+        for (oi, ci) in o.iter_mut().zip(col) {
+            *oi += ci * xk;
+        }
+    }
+}
+
+/// `P ← P − a aᵀ / s + r1 I` (the Riccati update for the KF gain).
+fn rank_one_downdate(p: &mut DMatrix<f64>, a: &DVector<f64>, inv_s: f64, r1: f64) {
+    let n = a.len();
+    let av = a.as_slice();
+    let ps = p.as_mut_slice();
+    for k in 0..n {
+        let f = av[k] * inv_s;
+        let col = &mut ps[k * n..(k + 1) * n];
+        for (ci, ai) in col.iter_mut().zip(av) {
+            *ci -= ai * f;
+        }
+        col[k] += r1;
     }
 }
 

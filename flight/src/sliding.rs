@@ -30,16 +30,24 @@ pub struct Gain {
     pub fallback: bool,
 }
 
-/// Solve `(1 − D_ii) K_i − Σ_{j≠i} D_ij K_j = F_i + Σ_j D_ij |ν_j| + η_i`
-/// (Slotine & Li §7.4) with `ν = q̂̈_des − λė − f̂`, the equivalent output
-/// acceleration. `d` holds D (|Δ_ij| ≤ D_ij).
-pub fn switching_gain(f_bound: &V14, d: &M14, nu: &V14, eta: &V14) -> Gain {
+/// `M⁻¹` for the sliding-condition system with `M = diag(1 − D_ii) −
+/// offdiag(D)`, or `None` if M is singular.
+pub fn switching_inverse(d: &M14) -> Option<M14> {
     let mut m = -d;
-    let mut rhs = *f_bound + *eta + d * nu.abs();
     for i in 0..N {
         m[(i, i)] = 1.0 - d[(i, i)];
     }
-    if let Some(k) = m.lu().solve(&rhs) {
+    m.try_inverse()
+}
+
+/// Solve `(1 − D_ii) K_i − Σ_{j≠i} D_ij K_j = F_i + Σ_j D_ij |ν_j| + η_i`
+/// (Slotine & Li §7.4) with `ν = q̂̈_des − λė − f̂`, the equivalent output
+/// acceleration. `d` holds D (|Δ_ij| ≤ D_ij), `m_inv` its
+/// [`switching_inverse`].
+pub fn switching_gain(m_inv: Option<&M14>, f_bound: &V14, d: &M14, nu: &V14, eta: &V14) -> Gain {
+    let mut rhs = *f_bound + *eta + d * nu.abs();
+    if let Some(m_inv) = m_inv {
+        let k = m_inv * rhs;
         if k.iter().all(|&x| x >= 0.0 && x.is_finite()) {
             return Gain { k, fallback: false };
         }
@@ -54,6 +62,39 @@ pub fn switching_gain(f_bound: &V14, d: &M14, nu: &V14, eta: &V14) -> Gain {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// K satisfies the sliding condition for random admissible
+        /// uncertainties: with B = (I + Δ) B_est, |Δ_ij| ≤ D_ij and
+        /// |f − f̂| ≤ F, the law gives
+        /// ṡ = (f − f̂) + Δ (ν − K∘sgn s) − K∘sgn s, and s_i ṡ_i ≤ −η_i |s_i|.
+        #[test]
+        fn k_satisfies_the_sliding_condition(
+            x in prop::collection::vec(-1.0f64..1.0, 4 * N + N * N),
+            dd in 0.0f64..0.2, doff in 0.0f64..0.02,
+        ) {
+            let mut d = M14::from_element(doff);
+            for i in 0..N { d[(i, i)] = dd; }
+            let f = V14::from_fn(|i, _| 0.1 * x[i].abs());
+            let nu = V14::from_fn(|i, _| x[N + i]);
+            let eta_v = V14::from_fn(|i, _| 0.05 + 0.05 * x[2 * N + i].abs());
+            let g = switching_gain(switching_inverse(&d).as_ref(), &f, &d, &nu, &eta_v);
+            prop_assert!(!g.fallback);
+            let s = V14::from_fn(|i, _| x[3 * N + i]);
+            let delta = M14::from_fn(|i, j| d[(i, j)] * x[4 * N + i * N + j]);
+            let f_err = V14::from_fn(|i, _| f[i] * x[(i + 5) % N].signum() * x[(i + 7) % N].abs());
+            let ksgn = g.k.component_mul(&s.map(sgn));
+            let sdot = f_err + delta * (nu - ksgn) - ksgn;
+            for i in 0..N {
+                prop_assert!(s[i] * sdot[i] <= -eta_v[i] * s[i].abs() + 1e-12, "output {i}");
+            }
+        }
+    }
+
+    fn sgn(x: f64) -> f64 {
+        if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 }
+    }
 
     #[test]
     fn erp_properties() {
