@@ -32,7 +32,6 @@ fn variant(base: &LaunchConfig, scenario: Scenario, act: BaseActuators, ctl: Con
     c.mission.scenario = scenario;
     c.mission.base_actuators = act;
     c.mission.controller = ctl;
-    c.mission.duration_s = 0.0;
     c
 }
 

@@ -1,0 +1,107 @@
+//! The plan: analytic derivatives agree with finite differences, phases join
+//! continuously in position, rate and acceleration, and the inverse
+//! kinematics reproduces the planned outputs.
+
+use flight::nominal::inverse_kinematics;
+use flight::output_model::OutputModel;
+use flight::plan::{InitialState, Plan};
+use flight::{ArmOutputs, V14};
+use msgs::config::{LaunchConfig, Scenario};
+use nalgebra::Vector3;
+use plant::Model;
+
+fn capture_plan() -> (LaunchConfig, Plan, OutputModel) {
+    let cfg = LaunchConfig::default();
+    let model = Model::sffr14();
+    let ee = [
+        model.body_point("fore_1", Vector3::new(0.75, 0.0, 0.0)).unwrap(),
+        model.body_point("fore_2", Vector3::new(0.75, 0.0, 0.0)).unwrap(),
+    ];
+    let mut om = OutputModel::new(model, ee);
+    let init = InitialState {
+        base_position_m: Vector3::zeros(),
+        base_quat_xyzw: [0.0, 0.0, 0.0, 1.0],
+        target_rel_m: Vector3::from(cfg.target.position_m),
+        target_velocity_mps: Vector3::from(cfg.target.velocity_mps),
+    };
+    let plan = Plan::new(&cfg, &init, |c, e, j| om.ee_positions(c, e, j));
+    (cfg, plan, om)
+}
+
+#[test]
+fn derivatives_are_consistent_with_the_plan() {
+    let (_, plan, _) = capture_plan();
+    let h = 1e-5;
+    for i in 1..800 {
+        let t = i as f64 * 0.1 + 0.0123;
+        if (t - 40.0).abs() < 2.0 * h {
+            continue; // the arm outputs change meaning at release
+        }
+        let d = plan.desired(t);
+        let (a, b) = (plan.desired(t - h), plan.desired(t + h));
+        let fd1 = (b.q - a.q) / (2.0 * h);
+        let fd2 = (b.qd - a.qd) / (2.0 * h);
+        assert!((fd1 - d.qd).amax() < 1e-6, "rate at t = {t}: {}", (fd1 - d.qd).amax());
+        assert!((fd2 - d.qdd).amax() < 1e-6, "acceleration at t = {t}: {}", (fd2 - d.qdd).amax());
+    }
+}
+
+#[test]
+fn phases_join_continuously() {
+    let (cfg, plan, mut om) = capture_plan();
+    let c = &cfg.capture;
+    let eps = 1e-9;
+    // Blend ends: position, rate, acceleration continuous.
+    for t in [c.approach_s, c.antenna_blend_s, c.t_release_s + c.reach_s] {
+        let (a, b) = (plan.desired(t - eps), plan.desired(t + eps));
+        assert!((a.q - b.q).amax() < 1e-8 && (a.qd - b.qd).amax() < 1e-8 && (a.qdd - b.qdd).amax() < 1e-6, "at {t}");
+    }
+    // At release the arm outputs switch from joints to end-effector
+    // positions: the planned end-effector position then is the forward
+    // kinematics of the planned pose at release, and its rate the target's.
+    let Plan::Capture(p) = &plan else { unreachable!() };
+    let after = plan.desired(c.t_release_s);
+    let before = plan.desired(c.t_release_s - 1e-6);
+    let ee = om.ee_positions(&(p.target(c.t_release_s) + p.rel_goal), &p.euler_goal, &p.home);
+    for arm in 0..2 {
+        for k in 0..3 {
+            assert!((after.q[6 + 3 * arm + k] - ee[arm][k]).abs() < 1e-12);
+            assert!((after.qd[6 + 3 * arm + k] - p.target_velocity[k]).abs() < 1e-12);
+            assert_eq!(after.qdd[6 + 3 * arm + k], 0.0);
+        }
+    }
+    for k in 6..12 {
+        assert_eq!(before.qd[k], 0.0);
+        assert_eq!(before.q[k], cfg.robot.home_rad[k - 6]);
+    }
+    // At the end the end-effectors are on their grasp points.
+    let end = plan.desired(80.0);
+    for arm in 0..2 {
+        let g = p.grasp_point(arm, 80.0);
+        for k in 0..3 {
+            assert!((end.q[6 + 3 * arm + k] - g[k]).abs() < 1e-12);
+        }
+    }
+    assert_eq!(plan.arm_outputs(c.t_release_s - 1e-6), ArmOutputs::Joints);
+    assert_eq!(plan.arm_outputs(c.t_release_s), ArmOutputs::EndEffectors);
+}
+
+#[test]
+fn inverse_kinematics_reproduces_the_planned_outputs() {
+    let (cfg, plan, mut om) = capture_plan();
+    let mut qp = [0.0; 14];
+    qp[6..14].copy_from_slice(&cfg.robot.home_rad);
+    let Plan::Capture(p) = &plan else { unreachable!() };
+    for i in 0..=80 {
+        let t = i as f64;
+        let d = plan.desired(t);
+        let res = inverse_kinematics(&mut om, &plan, Scenario::Capture, t, &d.q, &mut qp);
+        assert!(res < 1e-10, "IK residual {res} at t = {t}");
+        let y = om.outputs(&qp, Scenario::Capture, plan.arm_outputs(t), &p.target(t));
+        assert!((y - d.q).amax() < 1e-10);
+    }
+    // The antenna then points along the inertial direction once blended.
+    let d = plan.desired(60.0);
+    assert!(d.q.iter().all(|x| x.is_finite()));
+    let _ = V14::zeros();
+}

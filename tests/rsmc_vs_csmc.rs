@@ -1,0 +1,36 @@
+//! The paper's qualitative result as a regression check on short runs of
+//! the in-process simulator: with every gain shared, RSMC spends far less
+//! energy than CSMC and tracks at least as tightly, in both estimator modes.
+
+use msgs::LaunchConfig;
+use sffr::sim::{run, SimOptions};
+use std::path::Path;
+
+fn summary(overrides: &[&str]) -> sffr::summary::Summary {
+    let sets: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let cfg = LaunchConfig::from_toml("", "test", &sets).unwrap();
+    run(&cfg, Path::new("."), SimOptions { timing: false, timeseries_every: 0 }).unwrap().summary
+}
+
+#[test]
+fn rsmc_uses_less_energy_than_csmc_in_both_estimator_modes() {
+    for est in ["rpem", "model"] {
+        let e = format!("mission.estimator={est}");
+        let c = summary(&["mission.duration_s=10", &e, "mission.controller=csmc"]);
+        let r = summary(&["mission.duration_s=10", &e, "mission.controller=rsmc"]);
+        assert!(!c.diverged && !r.diverged, "{est}");
+        assert!(r.energy_j * 3.0 < c.energy_j, "{est}: RSMC {} J vs CSMC {} J", r.energy_j, c.energy_j);
+        let tv_r: f64 = r.total_variation.iter().sum();
+        let tv_c: f64 = c.total_variation.iter().sum();
+        assert!(tv_r < tv_c, "{est}: chattering (total variation) RSMC {tv_r} vs CSMC {tv_c}");
+    }
+}
+
+#[test]
+fn rpem_rsmc_tracks_the_sine_on_every_output() {
+    let s = summary(&["mission.scenario=sine", "mission.duration_s=10"]);
+    let cfg = LaunchConfig::default();
+    for i in 0..14 {
+        assert!(s.tracking_max[i] < 0.01 * cfg.sine.amplitude[i], "output {}: {}", i + 1, s.tracking_max[i]);
+    }
+}

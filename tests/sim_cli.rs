@@ -1,0 +1,109 @@
+//! `sffr sim` and `sffr compare` end to end, as a user runs them.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn sffr() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sffr"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sffr-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn short_capture_run_writes_summary_and_timeseries_deterministically() {
+    let run = |dir: &PathBuf| {
+        let out = sffr()
+            .args(["sim", "--config", "launch.toml", "--set", "mission.duration_s=3", "--no-timing", "--out"])
+            .arg(dir)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        std::fs::read_to_string(dir.join("summary.json")).unwrap()
+    };
+    let (a, b) = (out_dir("det-a"), out_dir("det-b"));
+    let first = run(&a);
+    let second = run(&b);
+    assert_eq!(first, second, "same seed, byte-identical summary");
+    let v: serde_json::Value = serde_json::from_str(&first).unwrap();
+    for key in [
+        "scenario", "controller", "estimator", "base_actuators", "duration_s", "energy_j", "nominal_energy_j", "cif",
+        "tracking_rms", "tracking_max", "ee_error_final_m", "ee_error_max_after_settle_m", "total_variation",
+        "sign_changes_u", "onoff_switches", "thruster_impulse_ns", "estimator_error", "control_step_us", "diverged", "success",
+    ] {
+        assert!(v.get(key).is_some(), "summary.json lacks {key}");
+    }
+    assert_eq!(v["scenario"], "capture");
+    assert_eq!(v["controller"], "rsmc");
+    assert!((v["duration_s"].as_f64().unwrap() - 3.0).abs() < 1e-9);
+    assert_eq!(v["tracking_rms"].as_array().unwrap().len(), 14);
+    assert_eq!(v["diverged"], false);
+    assert!(v["energy_j"].as_f64().unwrap() > 0.0);
+    // Table-1 sub-systems are among the reported estimator errors.
+    let ee = v["estimator_error"].as_array().unwrap();
+    for (i, j) in [(2, 7), (5, 12), (8, 14)] {
+        assert!(ee.iter().any(|e| e["output"] == i && e["input"] == j), "({i},{j}) missing");
+    }
+    let ts = std::fs::read_to_string(a.join("timeseries.csv")).unwrap();
+    assert!(ts.starts_with("time_s,y1,"));
+    assert!(ts.lines().count() > 100);
+    // A different seed changes the flight model's mass error, and so the run.
+    let c = out_dir("det-c");
+    let out = sffr()
+        .args(["sim", "--set", "mission.duration_s=3", "--set", "mission.seed=2", "--no-timing", "--out"])
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert_ne!(std::fs::read_to_string(c.join("summary.json")).unwrap(), first);
+    for d in [a, b, c] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+#[test]
+fn compare_writes_tables_for_all_cases() {
+    let dir = out_dir("compare");
+    let out = sffr().args(["compare", "--set", "mission.duration_s=2", "--out"]).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = std::fs::read_to_string(dir.join("compare.md")).unwrap();
+    assert!(md.contains("Table 2") && md.contains("Table 1"));
+    assert!(md.contains("capture/onoff") && md.contains("sine"));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 3);
+    for c in cases {
+        assert_eq!(c["csmc"]["controller"], "csmc");
+        assert_eq!(c["rsmc"]["controller"], "rsmc");
+    }
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn bad_mission_file_is_a_clear_error_with_exit_2() {
+    let dir = out_dir("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let cases = [
+        ("[mission]\nscenario = \"orbit\"\n", "bad.toml:2:"),
+        ("[mission]\ncontroler = \"rsmc\"\n", "unknown field `controler`"),
+        ("[flight]\nrate_hz = -5.0\n", "flight.rate_hz: must be a positive number"),
+        ("[control]\nlambda = [1.0]\n", "control.lambda: needs 14 entries"),
+    ];
+    for (text, msg) in cases {
+        let p = dir.join("bad.toml");
+        std::fs::write(&p, text).unwrap();
+        let out = sffr().args(["sim", "--config"]).arg(&p).arg("--out").arg(dir.join("o")).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{text}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(msg), "{text}: {err}");
+        assert!(!err.contains("panicked"));
+    }
+    let out = sffr().args(["sim", "--set", "nokey"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(dir);
+}
