@@ -6,4 +6,5 @@
 pub mod setup;
 pub mod sim;
 pub mod summary;
+pub mod record;
 pub mod compare;

@@ -80,4 +80,7 @@ pub struct Summary {
     /// sine: not diverged and every output's RMS error ≤ 5 % of its amplitude.
     pub success: bool,
     pub gains: Gains,
+    /// Loop statistics of the flight process (absent in one process).
+    #[serde(rename = "loop", skip_serializing_if = "Option::is_none")]
+    pub r#loop: Option<msgs::messages::LoopStats>,
 }

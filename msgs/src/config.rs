@@ -446,6 +446,57 @@ impl Default for Capture {
     }
 }
 
+/// How the processes keep time (SPEC §5).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TimingMode {
+    /// The plant advances one control period per command: deterministic,
+    /// as fast as the processes go.
+    Lockstep,
+    /// The plant runs on its own clock, the flight loop on absolute deadlines.
+    Realtime,
+}
+
+/// Optional real-time setup of the flight loop; falls back with a warning
+/// where not permitted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RealtimeSetup {
+    /// SCHED_FIFO priority 1-99; 0 = normal scheduling.
+    pub sched_fifo_priority: i32,
+    /// Lock all pages in memory (mlockall).
+    pub mlockall: bool,
+    /// CPUs to pin the flight loop to; empty = no pinning.
+    pub cpu_affinity: Vec<usize>,
+}
+
+impl Default for RealtimeSetup {
+    fn default() -> Self {
+        Self { sched_fifo_priority: 0, mlockall: false, cpu_affinity: Vec::new() }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Runtime {
+    pub mode: TimingMode,
+    /// Flight enters SAFE after this many control periods without a new
+    /// valid sensor frame.
+    pub stale_cycles: u32,
+    /// Plant zeroes all actuation after this many control periods without
+    /// a new command (realtime mode).
+    pub command_timeout_periods: u32,
+    /// Publish telemetry every n-th control cycle.
+    pub telemetry_every: u32,
+    pub realtime: RealtimeSetup,
+}
+
+impl Default for Runtime {
+    fn default() -> Self {
+        Self { mode: TimingMode::Lockstep, stale_cycles: 3, command_timeout_periods: 3, telemetry_every: 25, realtime: RealtimeSetup::default() }
+    }
+}
+
 /// The whole mission file.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -460,6 +511,7 @@ pub struct LaunchConfig {
     pub estimator: Estimator,
     pub sine: Sine,
     pub capture: Capture,
+    pub runtime: Runtime,
 }
 
 /// What is wrong with a mission file or an override.
@@ -622,6 +674,16 @@ impl LaunchConfig {
             return Err(bad("capture.approach_s", format!("{} s ends after capture.t_release_s = {} s", cap.approach_s, cap.t_release_s)));
         }
         positive("target.standoff_m", self.target.standoff_m)?;
+        let rt = &self.runtime;
+        if rt.stale_cycles == 0 || rt.command_timeout_periods == 0 || rt.telemetry_every == 0 {
+            return Err(bad("runtime", "stale_cycles, command_timeout_periods and telemetry_every must be ≥ 1".into()));
+        }
+        if !(0..=99).contains(&rt.realtime.sched_fifo_priority) {
+            return Err(bad("runtime.realtime.sched_fifo_priority", format!("must be 0 (off) or 1-99, got {}", rt.realtime.sched_fifo_priority)));
+        }
+        if self.mission.instance.is_empty() || !self.mission.instance.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
+            return Err(bad("mission.instance", format!("'{}' must be non-empty ASCII letters, digits, '_' or '-'", self.mission.instance)));
+        }
         let d = self.target.antenna_direction;
         if !(d.iter().map(|x| x * x).sum::<f64>() > 1e-12) {
             return Err(bad("target.antenna_direction", "must be a non-zero vector".into()));

@@ -2,9 +2,12 @@
 //! of one instant plus the plant's bookkeeping (the payload of the
 //! `SensorFrame`). Fixed-size, `repr(C)`, no heap.
 
+use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
+
 /// Sensor readings at `time_s`. Inertial axes unless noted.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 pub struct Measurement {
     /// Simulated time of the readings (s).
     pub time_s: f64,

@@ -1,0 +1,167 @@
+//! The on-board messages (SPEC §1): fixed-size, `repr(C)`, no heap, sent
+//! zero-copy over iceoryx2; the same types derive serde for postcard (the
+//! off-board link, the HIL wire, recordings).
+//!
+//! Each type's iceoryx2 type name carries [`SCHEMA_VERSION`]: a process
+//! built against another schema fails at connect time with
+//! "incompatible types" instead of misreading bytes.
+
+use crate::measurement::Measurement;
+use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
+
+/// Version of every message layout below; bump on any change.
+pub const SCHEMA_VERSION: u32 = 1;
+
+/// Common header.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+pub struct Header {
+    pub schema_version: u32,
+    /// Per publisher, from 0, +1 per message.
+    pub sequence: u64,
+    /// Simulated (mission) time of the content (s).
+    pub sim_time_s: f64,
+    /// Sender's CLOCK_MONOTONIC when sent (ns).
+    pub sender_mono_ns: u64,
+}
+
+/// Sensor readings plus the plant's bookkeeping.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("sffr.SensorFrame.v1")]
+pub struct SensorFrame {
+    pub header: Header,
+    pub measurement: Measurement,
+    /// Energy per actuator so far (J), actuator order.
+    pub energy_per_actuator_j: [f64; 14],
+    /// Commands the plant rejected (non-finite or out of range) so far.
+    pub rejected_commands: u64,
+}
+
+/// Command mode flags.
+pub mod mode {
+    /// Normal control.
+    pub const NORMAL: u32 = 0;
+    /// SAFE: zero base thrust, zero joint torque.
+    pub const SAFE: u32 = 1;
+    /// The mission is over: the plant stops after this command.
+    pub const END: u32 = 2;
+}
+
+/// Actuator command, actuator order: base force (3, base axes, N), base
+/// moment (3, base axes, N·m), joint torques (8, N·m).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("sffr.ActuatorCommand.v1")]
+pub struct ActuatorCommand {
+    pub header: Header,
+    pub command: [f64; 14],
+    /// One of [`mode`].
+    pub mode: u32,
+    /// Sequence number of the sensor frame this command was computed from.
+    pub sensor_sequence: u64,
+}
+
+/// Loop statistics of a fixed-rate loop (µs), like `cyclictest`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+pub struct LoopStats {
+    pub cycles: u64,
+    pub deadline_misses: u64,
+    /// Periods skipped because a cycle overran (timer overruns).
+    pub skipped_cycles: u64,
+    /// Wake-up latency: actual − planned start.
+    pub wakeup_us: Percentiles,
+    /// Compute time of the cycle.
+    pub compute_us: Percentiles,
+    /// Age of the sensor frame used, at the cycle start.
+    pub sensor_age_us: Percentiles,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+pub struct Percentiles {
+    pub p50: f64,
+    pub p99: f64,
+    pub p999: f64,
+    pub max: f64,
+}
+
+/// Flight telemetry (decimated).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("sffr.Telemetry.v1")]
+pub struct Telemetry {
+    pub header: Header,
+    pub outputs: [f64; 14],
+    pub desired: [f64; 14],
+    pub s: [f64; 14],
+    pub eta: [f64; 14],
+    pub k: [f64; 14],
+    pub command: [f64; 14],
+    /// Energy consumed so far (J), from the plant's bookkeeping.
+    pub energy_j: f64,
+    /// End-effector distances to the grasp points (m; 0 before release).
+    pub ee_error_m: [f64; 2],
+    /// Estimator resets to the prior so far.
+    pub estimator_resets: u64,
+    /// 1 while in SAFE mode.
+    pub safe: u32,
+    pub sensor_frames: u64,
+    pub sensor_rejected: u64,
+    pub sensor_gaps: u64,
+    pub loop_stats: LoopStats,
+}
+
+/// Event kinds.
+pub mod event {
+    pub const MISSION_START: u32 = 1;
+    pub const MISSION_END: u32 = 2;
+    pub const SAFE_ENTERED: u32 = 3;
+    pub const SAFE_LEFT: u32 = 4;
+    pub const SENSOR_REJECTED: u32 = 5;
+    pub const ESTIMATOR_RESET: u32 = 6;
+    pub const PLANT_TIMEOUT: u32 = 7;
+}
+
+/// Something that happened, with a short text code.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
+#[type_name("sffr.Event.v1")]
+pub struct Event {
+    pub header: Header,
+    /// One of [`event`].
+    pub kind: u32,
+    /// NUL-padded ASCII.
+    pub code: [u8; 32],
+}
+
+impl Event {
+    pub fn new(header: Header, kind: u32, code: &str) -> Self {
+        let mut c = [0u8; 32];
+        for (d, s) in c.iter_mut().zip(code.bytes().take(32)) {
+            *d = s;
+        }
+        Self { header, kind, code: c }
+    }
+    pub fn code_str(&self) -> &str {
+        let n = self.code.iter().position(|&b| b == 0).unwrap_or(32);
+        std::str::from_utf8(&self.code[..n]).unwrap_or("?")
+    }
+}
+
+/// Service name `sffr/<instance>/<topic>`.
+pub fn service_name(instance: &str, topic: &str) -> String {
+    format!("sffr/{instance}/{topic}")
+}
+
+/// Topics.
+pub mod topic {
+    pub const SENSOR: &str = "sensor";
+    pub const SENSOR_READY: &str = "sensor_ready";
+    pub const COMMAND: &str = "command";
+    pub const COMMAND_READY: &str = "command_ready";
+    pub const TELEMETRY: &str = "telemetry";
+    pub const EVENTS: &str = "events";
+}
