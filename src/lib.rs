@@ -8,3 +8,4 @@ pub mod sim;
 pub mod summary;
 pub mod record;
 pub mod compare;
+pub mod runtime;

@@ -20,10 +20,66 @@ struct ConfigArgs {
     /// Override a mission-file value by dotted path, e.g. mission.controller=csmc.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Service-name instance (overrides mission.instance): sffr/<instance>/<topic>.
+    #[arg(long)]
+    instance: Option<String>,
+}
+
+#[derive(Subcommand)]
+enum PlantCmd {
+    /// Run the simulated plant on the on-board services.
+    Run {
+        #[command(flatten)]
+        config: ConfigArgs,
+    },
+}
+
+#[derive(Subcommand)]
+enum FlightCmd {
+    /// Run the flight controller loop; writes DIR/summary.json at the end.
+    Run {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value = "out/flight")]
+        out: PathBuf,
+        #[arg(long)]
+        no_timing: bool,
+    },
+}
+
+#[derive(Subcommand)]
+enum GroundCmd {
+    /// Print one status line per second from telemetry and events.
+    Monitor {
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// Status lines instead of a terminal view (the only view so far).
+        #[arg(long)]
+        headless: bool,
+        /// Stop after this many seconds (default: mission end).
+        #[arg(long, default_value_t = 3600.0)]
+        seconds: f64,
+    },
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// The plant process (truth).
+    #[command(subcommand)]
+    Plant(PlantCmd),
+    /// The flight process.
+    #[command(subcommand)]
+    Flight(FlightCmd),
+    /// The ground segment.
+    #[command(subcommand)]
+    Ground(GroundCmd),
+    /// Start plant, flight and ground as separate processes and run the mission.
+    Launch {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value = "out/launch")]
+        out: PathBuf,
+    },
     /// Run one mission in one process, lockstep; write summary.json and timeseries.csv.
     Sim {
         #[command(flatten)]
@@ -46,7 +102,11 @@ enum Command {
 }
 
 fn load(args: &ConfigArgs) -> Result<(LaunchConfig, PathBuf), String> {
-    let cfg = LaunchConfig::load(&args.config, &args.set).map_err(|e| e.to_string())?;
+    let mut set = args.set.clone();
+    if let Some(i) = &args.instance {
+        set.push(format!("mission.instance={i}"));
+    }
+    let cfg = LaunchConfig::load(&args.config, &set).map_err(|e| e.to_string())?;
     let dir = args.config.parent().map(Path::to_path_buf).unwrap_or_default();
     Ok((cfg, dir))
 }
@@ -57,8 +117,53 @@ fn write(dir: &Path, name: &str, text: &str) -> Result<(), String> {
     std::fs::write(&p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))
 }
 
+fn print_summary(s: &sffr::summary::Summary) {
+    println!(
+        "{} {} {} {}: energy {:.4} J, nominal {:.4} J, CIF {:.3}, success {}{}",
+        s.scenario,
+        s.controller,
+        s.estimator,
+        s.base_actuators,
+        s.energy_j,
+        s.nominal_energy_j,
+        s.cif,
+        s.success,
+        s.real_time_factor.map(|r| format!(", {r:.0}× real time")).unwrap_or_default()
+    );
+    if let Some(l) = &s.r#loop {
+        println!(
+            "loop: {} cycles, {} deadline misses, {} skipped; wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs",
+            l.cycles, l.deadline_misses, l.skipped_cycles, l.wakeup_us.p50, l.wakeup_us.p99, l.wakeup_us.p999, l.wakeup_us.max, l.compute_us.p50, l.compute_us.p99
+        );
+    }
+}
+
 fn run(cli: Cli) -> Result<(), (String, u8)> {
     match cli.command {
+        Command::Plant(PlantCmd::Run { config }) => {
+            let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
+            sffr::runtime::plant_proc::run(&cfg, &dir).map_err(|e| (e.to_string(), 1))
+        }
+        Command::Flight(FlightCmd::Run { config, out, no_timing }) => {
+            let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
+            let s = sffr::runtime::flight_proc::run(&cfg, &dir, !no_timing).map_err(|e| (e.to_string(), 1))?;
+            let json = serde_json::to_string_pretty(&s).map_err(|e| (e.to_string(), 1))?;
+            write(&out, "summary.json", &(json + "\n")).map_err(|e| (e, 1))?;
+            print_summary(&s);
+            println!("wrote {}/summary.json", out.display());
+            Ok(())
+        }
+        Command::Ground(GroundCmd::Monitor { config, headless: _, seconds }) => {
+            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
+            sffr::runtime::ground_proc::monitor_headless(&cfg, seconds).map_err(|e| (e.to_string(), 1))
+        }
+        Command::Launch { config, out } => {
+            // Validate here once, so a bad file is one error with exit code 2.
+            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
+            let args = sffr::runtime::launch::ProcessArgs { config: config.config.clone(), set: config.set.clone(), instance: config.instance.clone() };
+            sffr::runtime::launch::launch(&args, &out, cfg.mission.duration()).map_err(|e| (e, 1))?;
+            Ok(())
+        }
         Command::Sim { config, out, no_timing } => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
             let opts = sffr::sim::SimOptions { timing: !no_timing, ..Default::default() };
@@ -98,6 +203,9 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
 }
 
 fn main() -> ExitCode {
+    // iceoryx2 warns on stderr that no config file was loaded; its defaults
+    // are what we want, so only errors are shown.
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err((e, code)) => {

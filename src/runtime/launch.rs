@@ -1,0 +1,94 @@
+//! `sffr launch`: start plant, flight and the headless ground monitor as
+//! child processes of this executable, supervise them, and collect the
+//! flight's summary.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, ExitStatus};
+use std::time::{Duration, Instant};
+
+/// The common options every process takes.
+#[derive(Clone, Debug)]
+pub struct ProcessArgs {
+    pub config: PathBuf,
+    pub set: Vec<String>,
+    pub instance: Option<String>,
+}
+
+impl ProcessArgs {
+    fn apply(&self, c: &mut Command) {
+        c.arg("--config").arg(&self.config);
+        for s in &self.set {
+            c.arg("--set").arg(s);
+        }
+        if let Some(i) = &self.instance {
+            c.arg("--instance").arg(i);
+        }
+    }
+}
+
+fn spawn(exe: &Path, sub: &[&str], args: &ProcessArgs, extra: &[&str]) -> std::io::Result<Child> {
+    let mut c = Command::new(exe);
+    c.args(sub);
+    args.apply(&mut c);
+    c.args(extra);
+    c.spawn()
+}
+
+fn stop(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
+    let t = Instant::now();
+    while t.elapsed() < grace {
+        if let Ok(Some(s)) = child.try_wait() {
+            return Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // SAFETY: plain kill(2) on our own child's pid.
+    unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(2) {
+        if let Ok(Some(s)) = child.try_wait() {
+            return Some(s);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = child.kill();
+    child.wait().ok()
+}
+
+/// Run the mission as three processes; the flight's exit status decides.
+pub fn launch(args: &ProcessArgs, out: &Path, duration_s: f64) -> Result<(), String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+    let out_s = out.to_string_lossy().to_string();
+    let mut plant = spawn(&exe, &["plant", "run"], args, &[]).map_err(|e| format!("cannot start the plant: {e}"))?;
+    let mut flight = spawn(&exe, &["flight", "run"], args, &["--out", &out_s]).map_err(|e| format!("cannot start flight: {e}"))?;
+    let ground_s = format!("{}", duration_s + 60.0);
+    let mut ground = spawn(&exe, &["ground", "monitor", "--headless", "--seconds", &ground_s], args, &[])
+        .map_err(|e| format!("cannot start the ground monitor: {e}"))?;
+    // Supervise: the flight ends the mission; a plant that dies first fails it.
+    let status = loop {
+        if let Ok(Some(s)) = flight.try_wait() {
+            break Ok(s);
+        }
+        if let Ok(Some(s)) = plant.try_wait() {
+            if !s.success() {
+                eprintln!("sffr launch: the plant exited with {s}; stopping flight and ground");
+                let _ = stop(&mut flight, Duration::from_secs(1));
+                let _ = stop(&mut ground, Duration::ZERO);
+                break Err(format!("the plant exited with {s}"));
+            }
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let plant_status = stop(&mut plant, Duration::from_secs(3));
+    let _ = stop(&mut ground, Duration::from_millis(1500));
+    let status = status?;
+    if !status.success() {
+        return Err(format!("flight exited with {status}"));
+    }
+    if let Some(s) = plant_status {
+        if !s.success() {
+            eprintln!("sffr launch: warning: the plant exited with {s}");
+        }
+    }
+    Ok(())
+}

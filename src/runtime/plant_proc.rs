@@ -1,0 +1,180 @@
+//! The plant process: the truth behind the on-board services. `lockstep`
+//! advances one control period per command (woken by iceoryx2 events);
+//! `realtime` runs its own fixed-rate clock with a zero-order hold of the
+//! newest valid command and zeroes actuation when commands stop.
+
+use super::clock::{mono_ns, Ticker};
+use super::transport::{drain, send, wait, Bus, BusError};
+use crate::setup::{Setup, SetupError};
+use msgs::config::{LaunchConfig, TimingMode};
+use msgs::messages::{mode, topic, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
+use plant::{SensorModel, Truth};
+use std::path::Path;
+use std::time::Duration;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RuntimeError {
+    #[error(transparent)]
+    Bus(#[from] BusError),
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    #[error("plant dynamics failed at t = {0:.3} s")]
+    Dynamics(f64),
+    #[error("timer: {0}")]
+    Timer(#[from] std::io::Error),
+    #[error("{0}")]
+    Protocol(String),
+}
+
+/// A command the plant may apply: right schema, finite, within 10× the
+/// actuator limits (beyond that it is corrupt, not merely saturating).
+pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; 14]) -> bool {
+    c.header.schema_version == SCHEMA_VERSION
+        && c.command.iter().zip(limits).all(|(u, l)| u.is_finite() && u.abs() <= 10.0 * l)
+        && c.mode <= mode::END
+}
+
+struct PlantSide {
+    truth: Truth,
+    sensors: SensorModel,
+    frames: super::transport::Pub<SensorFrame>,
+    ready: iceoryx2::port::notifier::Notifier<iceoryx2::prelude::ipc::Service>,
+    seq: u64,
+    rejected: u64,
+}
+
+impl PlantSide {
+    fn publish(&mut self, applied_mean: &[f64; 14]) -> Result<(), RuntimeError> {
+        let m = self.sensors.measure(&self.truth, applied_mean);
+        let mut e = [0.0; 14];
+        e.copy_from_slice(&self.truth.energy.per_actuator_j);
+        let frame = SensorFrame {
+            header: Header { schema_version: SCHEMA_VERSION, sequence: self.seq, sim_time_s: self.truth.time_s, sender_mono_ns: mono_ns() },
+            measurement: m,
+            energy_per_actuator_j: e,
+            rejected_commands: self.rejected,
+        };
+        send(&self.frames, frame)?;
+        let _ = self.ready.notify();
+        self.seq += 1;
+        Ok(())
+    }
+
+    fn step(&mut self, u: &[f64; 14], dt: f64) -> Result<&nalgebra::DVector<f64>, RuntimeError> {
+        let t = self.truth.time_s;
+        self.truth.step(u, dt).map_err(|_| RuntimeError::Dynamics(t))
+    }
+}
+
+fn limits(cfg: &LaunchConfig) -> [f64; 14] {
+    let l = flight::controller::actuator_limits(cfg);
+    std::array::from_fn(|i| l[i])
+}
+
+/// Run the plant until the flight process ends the mission (or a signal).
+pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
+    let setup = Setup::new(cfg, base_dir)?;
+    let bus = Bus::new(&cfg.mission.instance, "plant")?;
+    let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
+    let command_ready = bus.listener(topic::COMMAND_READY)?;
+    let truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
+    let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
+    let mut p = PlantSide {
+        truth,
+        sensors,
+        frames: bus.publisher::<SensorFrame>(topic::SENSOR)?,
+        ready: bus.notifier(topic::SENSOR_READY)?,
+        seq: 0,
+        rejected: 0,
+    };
+    let lim = limits(cfg);
+    let dt = 1.0 / cfg.plant.rate_hz;
+    let substeps = cfg.substeps();
+    let mut applied_mean = [0.0; 14];
+    p.publish(&applied_mean)?;
+    match cfg.runtime.mode {
+        TimingMode::Lockstep => loop {
+            if bus.terminated() {
+                return Ok(());
+            }
+            wait(&command_ready, Duration::from_millis(100))?;
+            // The command for the newest frame (sequence seq − 1).
+            let mut cmd = None;
+            let want = p.seq - 1;
+            drain(&commands, |c| {
+                if c.sensor_sequence == want {
+                    cmd = Some(c);
+                }
+            })?;
+            let Some(c) = cmd else { continue };
+            if c.mode == mode::END {
+                return Ok(());
+            }
+            let u = if command_is_valid(&c, &lim) && c.mode == mode::NORMAL {
+                c.command
+            } else {
+                if c.mode != mode::SAFE {
+                    p.rejected += 1;
+                }
+                [0.0; 14]
+            };
+            let mut sum = [0.0; 14];
+            for _ in 0..substeps {
+                let a = p.step(&u, dt)?;
+                for i in 0..14 {
+                    sum[i] += a[i];
+                }
+            }
+            applied_mean = sum.map(|x| x / substeps as f64);
+            p.publish(&applied_mean)?;
+        },
+        TimingMode::Realtime => {
+            let period_ns = (1e9 / cfg.plant.rate_hz).round() as u64;
+            let timeout_ns = (cfg.runtime.command_timeout_periods as f64 * cfg.control_period() * 1e9) as u64;
+            let mut ticker = Ticker::new(period_ns)?;
+            let mut hold = [0.0; 14];
+            let mut last_cmd_ns: Option<u64> = None;
+            let mut sum = [0.0; 14];
+            let mut n = 0usize;
+            // Without a flight process the plant still stops eventually.
+            let give_up_s = cfg.mission.duration() + 30.0;
+            loop {
+                ticker.wait()?;
+                if bus.terminated() {
+                    return Ok(());
+                }
+                let mut newest = None;
+                drain(&commands, |c| newest = Some(c))?;
+                if let Some(c) = newest {
+                    if c.mode == mode::END {
+                        return Ok(());
+                    }
+                    if command_is_valid(&c, &lim) {
+                        hold = if c.mode == mode::NORMAL { c.command } else { [0.0; 14] };
+                        last_cmd_ns = Some(mono_ns());
+                    } else {
+                        p.rejected += 1;
+                    }
+                }
+                // Flight silent: no thruster left firing.
+                if last_cmd_ns.is_none_or(|t| mono_ns().saturating_sub(t) > timeout_ns) {
+                    hold = [0.0; 14];
+                }
+                let a = p.step(&hold, dt)?;
+                for i in 0..14 {
+                    sum[i] += a[i];
+                }
+                n += 1;
+                if n == substeps {
+                    applied_mean = sum.map(|x| x / n as f64);
+                    sum = [0.0; 14];
+                    n = 0;
+                    p.publish(&applied_mean)?;
+                }
+                if p.truth.time_s > give_up_s {
+                    return Err(RuntimeError::Protocol(format!("no END from flight {give_up_s:.0} s into the mission")));
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,133 @@
+//! Typed iceoryx2 services under `sffr/<instance>/<topic>`.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use msgs::messages::service_name;
+use std::fmt::Debug;
+use std::time::Duration;
+
+/// What went wrong on the bus.
+#[derive(Debug, thiserror::Error)]
+pub enum BusError {
+    #[error("cannot create the iceoryx2 node '{node}': {why}")]
+    Node { node: String, why: String },
+    #[error("service '{service}': {why} (a process built with another message schema reports incompatible types)")]
+    Service { service: String, why: String },
+    #[error("port on '{service}': {why}")]
+    Port { service: String, why: String },
+    #[error("'{service}': {why}")]
+    Io { service: String, why: String },
+}
+
+pub type Pub<T> = Publisher<ipc::Service, T, ()>;
+pub type Sub<T> = Subscriber<ipc::Service, T, ()>;
+
+/// One process's connection to the bus.
+pub struct Bus {
+    pub node: Node<ipc::Service>,
+    pub instance: String,
+}
+
+impl Bus {
+    /// Create the node `<role>` and remove what dead processes left behind
+    /// (iceoryx2 dead-node cleanup), so a start after a SIGKILL works.
+    pub fn new(instance: &str, role: &str) -> Result<Self, BusError> {
+        let err = |why: String| BusError::Node { node: role.to_string(), why };
+        let name: NodeName = role.try_into().map_err(|e| err(format!("{e:?}")))?;
+        let node = NodeBuilder::new().name(&name).create::<ipc::Service>().map_err(|e| err(format!("{e:?}")))?;
+        let _ = node.try_cleanup_dead_nodes();
+        Ok(Self { node, instance: instance.to_string() })
+    }
+
+    fn name(&self, topic: &str) -> Result<(String, ServiceName), BusError> {
+        let s = service_name(&self.instance, topic);
+        let n: ServiceName = s.as_str().try_into().map_err(|e| BusError::Service { service: s.clone(), why: format!("{e:?}") })?;
+        Ok((s, n))
+    }
+
+    fn pubsub<T: ZeroCopySend + Debug + Copy + 'static>(
+        &self,
+        topic: &str,
+    ) -> Result<(String, iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>), BusError> {
+        let (s, n) = self.name(topic)?;
+        let svc = self
+            .node
+            .service_builder(&n)
+            .publish_subscribe::<T>()
+            .history_size(1)
+            .subscriber_max_buffer_size(4)
+            .max_publishers(4)
+            .max_subscribers(8)
+            .max_nodes(16)
+            .open_or_create()
+            .map_err(|e| BusError::Service { service: s.clone(), why: format!("{e:?}") })?;
+        Ok((s, svc))
+    }
+
+    pub fn publisher<T: ZeroCopySend + Debug + Copy + 'static>(&self, topic: &str) -> Result<Pub<T>, BusError> {
+        let (s, svc) = self.pubsub::<T>(topic)?;
+        svc.publisher_builder().create().map_err(|e| BusError::Port { service: s, why: format!("{e:?}") })
+    }
+
+    pub fn subscriber<T: ZeroCopySend + Debug + Copy + 'static>(&self, topic: &str) -> Result<Sub<T>, BusError> {
+        let (s, svc) = self.pubsub::<T>(topic)?;
+        svc.subscriber_builder().create().map_err(|e| BusError::Port { service: s, why: format!("{e:?}") })
+    }
+
+    fn event(&self, topic: &str) -> Result<(String, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>), BusError> {
+        let (s, n) = self.name(topic)?;
+        let svc = self
+            .node
+            .service_builder(&n)
+            .event()
+            .max_notifiers(4)
+            .max_listeners(8)
+            .max_nodes(16)
+            .open_or_create()
+            .map_err(|e| BusError::Service { service: s.clone(), why: format!("{e:?}") })?;
+        Ok((s, svc))
+    }
+
+    pub fn notifier(&self, topic: &str) -> Result<Notifier<ipc::Service>, BusError> {
+        let (s, svc) = self.event(topic)?;
+        svc.notifier_builder().create().map_err(|e| BusError::Port { service: s, why: format!("{e:?}") })
+    }
+
+    pub fn listener(&self, topic: &str) -> Result<Listener<ipc::Service>, BusError> {
+        let (s, svc) = self.event(topic)?;
+        svc.listener_builder().create().map_err(|e| BusError::Port { service: s, why: format!("{e:?}") })
+    }
+
+    /// SIGINT or SIGTERM arrived (iceoryx2's signal handling).
+    pub fn terminated(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_err()
+    }
+}
+
+/// Loan a sample, write `value`, send.
+pub fn send<T: ZeroCopySend + Debug + Copy + 'static>(p: &Pub<T>, value: T) -> Result<(), BusError> {
+    let sample = p.loan_uninit().map_err(|e| BusError::Io { service: "publish".into(), why: format!("{e:?}") })?;
+    sample.write_payload(value).send().map_err(|e| BusError::Io { service: "publish".into(), why: format!("{e:?}") })?;
+    Ok(())
+}
+
+/// Every sample waiting, oldest first, handed to `f`.
+pub fn drain<T: ZeroCopySend + Debug + Copy + 'static>(s: &Sub<T>, mut f: impl FnMut(T)) -> Result<(), BusError> {
+    loop {
+        match s.receive() {
+            Ok(Some(sample)) => f(*sample),
+            Ok(None) => return Ok(()),
+            Err(e) => return Err(BusError::Io { service: "receive".into(), why: format!("{e:?}") }),
+        }
+    }
+}
+
+/// Wait up to `timeout` for a notification; true if one came.
+pub fn wait(l: &Listener<ipc::Service>, timeout: Duration) -> Result<bool, BusError> {
+    let mut got = false;
+    l.timed_wait(|_| got = true, timeout).map_err(|e| BusError::Io { service: "listener".into(), why: format!("{e:?}") })?;
+    Ok(got)
+}
