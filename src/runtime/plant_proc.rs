@@ -97,7 +97,13 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
             if bus.terminated() {
                 return Ok(());
             }
-            wait(&command_ready, Duration::from_millis(100))?;
+            if !wait(&command_ready, Duration::from_millis(100))? {
+                // Nobody answered: a flight process may have connected since
+                // the last frame; hand it the history (the newest frame).
+                use iceoryx2::port::update_connections::UpdateConnections;
+                let _ = p.frames.update_connections();
+                let _ = p.ready.notify();
+            }
             // The command for the newest frame (sequence seq − 1).
             let mut cmd = None;
             let want = p.seq - 1;

@@ -1,0 +1,180 @@
+//! The runtime as users run it: real `sffr plant run`, `sffr flight run`
+//! and `sffr launch` processes over iceoryx2. Every test has its own
+//! instance (service-name prefix), so tests run in parallel; a killed
+//! process's resources are cleaned by the next start (dead-node cleanup).
+
+use serde_json::Value;
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn sffr() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_sffr"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn instance(name: &str) -> String {
+    format!("t{}-{name}", std::process::id())
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sffr-proc-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn spawn(args: &[&str]) -> Child {
+    sffr().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+}
+
+fn wait_ok(mut c: Child, limit: Duration, what: &str) {
+    let t = Instant::now();
+    loop {
+        if let Some(s) = c.try_wait().unwrap() {
+            let out = c.wait_with_output().unwrap();
+            assert!(s.success(), "{what} failed: {}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+            return;
+        }
+        if t.elapsed() > limit {
+            let _ = c.kill();
+            panic!("{what} did not finish within {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn sim_summary(sets: &[&str], name: &str) -> Value {
+    let dir = out_dir(name);
+    let mut args = vec!["sim", "--no-timing", "--out", dir.to_str().unwrap()];
+    for s in sets {
+        args.push("--set");
+        args.push(s);
+    }
+    let out = sffr().args(&args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Same numbers to 1e-9, timing figures and `loop` aside.
+fn assert_same(a: &Value, b: &Value, path: &str) {
+    match (a, b) {
+        (Value::Object(x), Value::Object(y)) => {
+            for (k, v) in y {
+                if matches!(k.as_str(), "control_step_us" | "real_time_factor" | "loop") {
+                    continue;
+                }
+                assert_same(&x[k], v, &format!("{path}.{k}"));
+            }
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{path}");
+            for (i, (u, v)) in x.iter().zip(y).enumerate() {
+                assert_same(u, v, &format!("{path}[{i}]"));
+            }
+        }
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{path}: {x} vs {y}");
+        }
+        _ => assert_eq!(a, b, "{path}"),
+    }
+}
+
+fn separate_processes(plant_first: bool, name: &str) {
+    let inst = instance(name);
+    let dir = out_dir(name);
+    let common = ["--set", "mission.duration_s=4", "--instance", inst.as_str()];
+    let mut plant_args = vec!["plant", "run"];
+    plant_args.extend(common);
+    let mut flight_args = vec!["flight", "run", "--no-timing", "--out", dir.to_str().unwrap()];
+    flight_args.extend(common);
+    let (plant, flight) = if plant_first {
+        let p = spawn(&plant_args);
+        std::thread::sleep(Duration::from_millis(300));
+        (p, spawn(&flight_args))
+    } else {
+        let f = spawn(&flight_args);
+        std::thread::sleep(Duration::from_millis(300));
+        (spawn(&plant_args), f)
+    };
+    wait_ok(flight, Duration::from_secs(120), "flight");
+    wait_ok(plant, Duration::from_secs(10), "plant");
+    let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let want = sim_summary(&["mission.duration_s=4"], &format!("{name}-sim"));
+    assert_same(&got, &want, "summary");
+    assert_eq!(got["loop"]["cycles"], 1000);
+}
+
+#[test]
+fn plant_then_flight_equals_the_in_process_simulator() {
+    separate_processes(true, "pf");
+}
+
+#[test]
+fn flight_then_plant_equals_the_in_process_simulator() {
+    separate_processes(false, "fp");
+}
+
+#[test]
+fn two_instances_side_by_side_do_not_see_each_other() {
+    // Different seeds, so cross-talk would change the numbers.
+    let (a, b) = (instance("ia"), instance("ib"));
+    let (da, db) = (out_dir("ia"), out_dir("ib"));
+    let la = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "mission.seed=3", "--instance", &a, "--out", da.to_str().unwrap()]);
+    let lb = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "mission.seed=4", "--instance", &b, "--out", db.to_str().unwrap()]);
+    wait_ok(la, Duration::from_secs(120), "launch a");
+    wait_ok(lb, Duration::from_secs(120), "launch b");
+    for (d, seed, n) in [(&da, "mission.seed=3", "ia-sim"), (&db, "mission.seed=4", "ib-sim")] {
+        let got: Value = serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+        assert_same(&got, &sim_summary(&["mission.duration_s=3", seed], n), "summary");
+    }
+}
+
+#[test]
+fn realtime_mission_reports_loop_statistics() {
+    let inst = instance("rt");
+    let dir = out_dir("rt");
+    let l = spawn(&[
+        "launch", "--set", "mission.duration_s=2", "--set", "runtime.mode=realtime", "--instance", &inst, "--out",
+        dir.to_str().unwrap(),
+    ]);
+    wait_ok(l, Duration::from_secs(60), "realtime launch");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let lp = &s["loop"];
+    assert_eq!(lp["cycles"], 500, "{lp}");
+    for k in ["wakeup_us", "compute_us", "sensor_age_us"] {
+        for p in ["p50", "p99", "p999", "max"] {
+            assert!(lp[k][p].as_f64().unwrap() >= 0.0, "{k}.{p}");
+        }
+        assert!(lp[k]["max"].as_f64().unwrap() > 0.0, "{k} recorded");
+    }
+    // Deadline misses are a statistic on this shared VM, not pass/fail.
+    assert!(lp["deadline_misses"].as_u64().is_some());
+    assert_eq!(s["diverged"], false);
+}
+
+#[test]
+fn restart_after_sigkill_cleans_up_and_works() {
+    let inst = instance("kill");
+    let dir = out_dir("kill");
+    // A plant alone waits for commands forever; SIGKILL it.
+    let mut p = spawn(&["plant", "run", "--instance", &inst]);
+    std::thread::sleep(Duration::from_millis(800));
+    p.kill().unwrap();
+    p.wait().unwrap();
+    // The next start of both finds the stale resources and still works.
+    let l = spawn(&["launch", "--set", "mission.duration_s=1", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    wait_ok(l, Duration::from_secs(60), "launch after SIGKILL");
+    assert!(dir.join("summary.json").exists());
+}
+
+#[test]
+fn bad_mission_file_gives_one_error_and_exit_2_for_every_process() {
+    for sub in [&["plant", "run"][..], &["flight", "run"], &["launch"], &["ground", "monitor", "--headless"]] {
+        let out = sffr().args(sub).args(["--set", "flight.rate_hz=5000"]).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{sub:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("flight.rate_hz: 5000 Hz is above plant.rate_hz"), "{sub:?}: {err}");
+    }
+}
