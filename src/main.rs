@@ -32,6 +32,25 @@ enum PlantCmd {
         #[command(flatten)]
         config: ConfigArgs,
     },
+    /// Stand in for the plant: bridge the on-board services to a rig over UDP.
+    Hil {
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// The rig, udp://HOST:PORT.
+        #[arg(long)]
+        rig: String,
+    },
+    /// A rig that runs the simulated dynamics behind the HIL protocol.
+    RigEmulator {
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// Where to listen, udp://HOST:PORT.
+        #[arg(long)]
+        listen: String,
+        /// Exit after this long without a datagram (s).
+        #[arg(long, default_value_t = 30.0)]
+        idle_timeout_s: f64,
+    },
 }
 
 #[derive(Subcommand)]
@@ -143,6 +162,21 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         Command::Plant(PlantCmd::Run { config }) => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
             sffr::runtime::plant_proc::run(&cfg, &dir).map_err(|e| (e.to_string(), 1))
+        }
+        Command::Plant(PlantCmd::Hil { config, rig }) => {
+            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
+            let addr = sffr::runtime::hil::parse_udp(&rig).map_err(|e| (e.to_string(), 2))?;
+            let st = sffr::runtime::hil::bridge(&cfg, addr).map_err(|e| (e.to_string(), 1))?;
+            println!("plant hil: {} frames from the rig, {} rejected datagrams", st.received, st.decode_errors);
+            Ok(())
+        }
+        Command::Plant(PlantCmd::RigEmulator { config, listen, idle_timeout_s }) => {
+            let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
+            let addr = sffr::runtime::hil::parse_udp(&listen).map_err(|e| (e.to_string(), 2))?;
+            let st = sffr::runtime::hil::rig_emulator(&cfg, &dir, addr, std::time::Duration::from_secs_f64(idle_timeout_s))
+                .map_err(|e| (e.to_string(), 1))?;
+            println!("rig emulator: {} datagrams, {} rejected", st.received, st.decode_errors);
+            Ok(())
         }
         Command::Flight(FlightCmd::Run { config, out, no_timing }) => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;

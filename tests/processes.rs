@@ -178,3 +178,21 @@ fn bad_mission_file_gives_one_error_and_exit_2_for_every_process() {
         assert!(err.contains("flight.rate_hz: 5000 Hz is above plant.rate_hz"), "{sub:?}: {err}");
     }
 }
+
+#[test]
+fn flight_against_the_hil_bridge_and_rig_emulator_equals_the_simulator() {
+    let inst = instance("hil");
+    let dir = out_dir("hil");
+    // A free loopback port for the rig.
+    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let url = format!("udp://127.0.0.1:{port}");
+    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=3", "--idle-timeout-s", "20"]);
+    std::thread::sleep(Duration::from_millis(200));
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=3", "--instance", &inst]);
+    let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=3", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    wait_ok(flight, Duration::from_secs(60), "flight on HIL");
+    wait_ok(hil, Duration::from_secs(10), "plant hil");
+    wait_ok(rig, Duration::from_secs(10), "rig emulator");
+    let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_same(&got, &sim_summary(&["mission.duration_s=3"], "hil-sim"), "summary");
+}

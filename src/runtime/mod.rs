@@ -9,3 +9,4 @@ pub mod plant_proc;
 pub mod flight_proc;
 pub mod ground_proc;
 pub mod launch;
+pub mod hil;

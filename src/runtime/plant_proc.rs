@@ -34,17 +34,28 @@ pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; 14]) -> bool {
         && c.mode <= mode::END
 }
 
-struct PlantSide {
-    truth: Truth,
-    sensors: SensorModel,
-    frames: super::transport::Pub<SensorFrame>,
-    ready: iceoryx2::port::notifier::Notifier<iceoryx2::prelude::ipc::Service>,
-    seq: u64,
-    rejected: u64,
+/// The simulated plant behind any transport: truth, sensors, frame
+/// numbering, command validation.
+pub struct SimPlant {
+    pub truth: Truth,
+    pub sensors: SensorModel,
+    pub seq: u64,
+    pub rejected: u64,
+    limits: [f64; 14],
+    dt: f64,
+    substeps: usize,
 }
 
-impl PlantSide {
-    fn publish(&mut self, applied_mean: &[f64; 14]) -> Result<(), RuntimeError> {
+impl SimPlant {
+    pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, RuntimeError> {
+        let setup = Setup::new(cfg, base_dir)?;
+        let truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
+        let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
+        Ok(Self { truth, sensors, seq: 0, rejected: 0, limits: limits(cfg), dt: 1.0 / cfg.plant.rate_hz, substeps: cfg.substeps() })
+    }
+
+    /// The next sensor frame (numbered from 0).
+    pub fn frame(&mut self, applied_mean: &[f64; 14]) -> SensorFrame {
         let m = self.sensors.measure(&self.truth, applied_mean);
         let mut e = [0.0; 14];
         e.copy_from_slice(&self.truth.energy.per_actuator_j);
@@ -54,15 +65,54 @@ impl PlantSide {
             energy_per_actuator_j: e,
             rejected_commands: self.rejected,
         };
-        send(&self.frames, frame)?;
-        let _ = self.ready.notify();
         self.seq += 1;
-        Ok(())
+        frame
     }
 
-    fn step(&mut self, u: &[f64; 14], dt: f64) -> Result<&nalgebra::DVector<f64>, RuntimeError> {
+    /// What the actuators get for a command: itself if valid and NORMAL,
+    /// zeros for SAFE or anything invalid (counted).
+    pub fn admit(&mut self, c: &ActuatorCommand) -> [f64; 14] {
+        if command_is_valid(c, &self.limits) {
+            if c.mode == mode::NORMAL {
+                return c.command;
+            }
+        } else {
+            self.rejected += 1;
+        }
+        [0.0; 14]
+    }
+
+    /// One plant step under `u`.
+    pub fn step(&mut self, u: &[f64; 14]) -> Result<&nalgebra::DVector<f64>, RuntimeError> {
         let t = self.truth.time_s;
-        self.truth.step(u, dt).map_err(|_| RuntimeError::Dynamics(t))
+        self.truth.step(u, self.dt).map_err(|_| RuntimeError::Dynamics(t))
+    }
+
+    /// One control period under `u`; returns the mean applied outputs.
+    pub fn advance_period(&mut self, u: &[f64; 14]) -> Result<[f64; 14], RuntimeError> {
+        let mut sum = [0.0; 14];
+        for _ in 0..self.substeps {
+            let a = self.step(u)?;
+            for i in 0..14 {
+                sum[i] += a[i];
+            }
+        }
+        Ok(sum.map(|x| x / self.substeps as f64))
+    }
+}
+
+struct PlantSide {
+    sim: SimPlant,
+    frames: super::transport::Pub<SensorFrame>,
+    ready: iceoryx2::port::notifier::Notifier<iceoryx2::prelude::ipc::Service>,
+}
+
+impl PlantSide {
+    fn publish(&mut self, applied_mean: &[f64; 14]) -> Result<(), RuntimeError> {
+        let frame = self.sim.frame(applied_mean);
+        send(&self.frames, frame)?;
+        let _ = self.ready.notify();
+        Ok(())
     }
 }
 
@@ -73,22 +123,12 @@ fn limits(cfg: &LaunchConfig) -> [f64; 14] {
 
 /// Run the plant until the flight process ends the mission (or a signal).
 pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
-    let setup = Setup::new(cfg, base_dir)?;
+    let sim = SimPlant::new(cfg, base_dir)?;
     let bus = Bus::new(&cfg.mission.instance, "plant")?;
     let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
     let command_ready = bus.listener(topic::COMMAND_READY)?;
-    let truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
-    let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
-    let mut p = PlantSide {
-        truth,
-        sensors,
-        frames: bus.publisher::<SensorFrame>(topic::SENSOR)?,
-        ready: bus.notifier(topic::SENSOR_READY)?,
-        seq: 0,
-        rejected: 0,
-    };
+    let mut p = PlantSide { sim, frames: bus.publisher::<SensorFrame>(topic::SENSOR)?, ready: bus.notifier(topic::SENSOR_READY)? };
     let lim = limits(cfg);
-    let dt = 1.0 / cfg.plant.rate_hz;
     let substeps = cfg.substeps();
     let mut applied_mean = [0.0; 14];
     p.publish(&applied_mean)?;
@@ -106,7 +146,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
             }
             // The command for the newest frame (sequence seq − 1).
             let mut cmd = None;
-            let want = p.seq - 1;
+            let want = p.sim.seq - 1;
             drain(&commands, |c| {
                 if c.sensor_sequence == want {
                     cmd = Some(c);
@@ -116,22 +156,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
             if c.mode == mode::END {
                 return Ok(());
             }
-            let u = if command_is_valid(&c, &lim) && c.mode == mode::NORMAL {
-                c.command
-            } else {
-                if c.mode != mode::SAFE {
-                    p.rejected += 1;
-                }
-                [0.0; 14]
-            };
-            let mut sum = [0.0; 14];
-            for _ in 0..substeps {
-                let a = p.step(&u, dt)?;
-                for i in 0..14 {
-                    sum[i] += a[i];
-                }
-            }
-            applied_mean = sum.map(|x| x / substeps as f64);
+            let u = p.sim.admit(&c);
+            applied_mean = p.sim.advance_period(&u)?;
             p.publish(&applied_mean)?;
         },
         TimingMode::Realtime => {
@@ -156,17 +182,15 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
                         return Ok(());
                     }
                     if command_is_valid(&c, &lim) {
-                        hold = if c.mode == mode::NORMAL { c.command } else { [0.0; 14] };
                         last_cmd_ns = Some(mono_ns());
-                    } else {
-                        p.rejected += 1;
                     }
+                    hold = p.sim.admit(&c);
                 }
                 // Flight silent: no thruster left firing.
                 if last_cmd_ns.is_none_or(|t| mono_ns().saturating_sub(t) > timeout_ns) {
                     hold = [0.0; 14];
                 }
-                let a = p.step(&hold, dt)?;
+                let a = p.sim.step(&hold)?;
                 for i in 0..14 {
                     sum[i] += a[i];
                 }
@@ -177,7 +201,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
                     n = 0;
                     p.publish(&applied_mean)?;
                 }
-                if p.truth.time_s > give_up_s {
+                if p.sim.truth.time_s > give_up_s {
                     return Err(RuntimeError::Protocol(format!("no END from flight {give_up_s:.0} s into the mission")));
                 }
             }
