@@ -82,6 +82,25 @@ enum GroundCmd {
 }
 
 #[derive(Subcommand)]
+enum BenchCmd {
+    /// Flight-loop timing at a fixed rate, cyclictest-style, without and with the real-time setup.
+    Loop {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value_t = 1000.0)]
+        rate: f64,
+        #[arg(long, default_value_t = 30.0)]
+        seconds: f64,
+        /// SCHED_FIFO priority for the real-time pass.
+        #[arg(long, default_value_t = 80)]
+        priority: i32,
+        /// Write both passes as JSON here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+}
+
+#[derive(Subcommand)]
 enum Command {
     /// The plant process (truth).
     #[command(subcommand)]
@@ -92,6 +111,9 @@ enum Command {
     /// The ground segment.
     #[command(subcommand)]
     Ground(GroundCmd),
+    /// Benchmarks that are not criterion micro-benchmarks.
+    #[command(subcommand)]
+    Bench(BenchCmd),
     /// Start plant, flight and ground as separate processes and run the mission.
     Launch {
         #[command(flatten)]
@@ -190,6 +212,25 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         Command::Ground(GroundCmd::Monitor { config, headless: _, seconds }) => {
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
             sffr::runtime::ground_proc::monitor_headless(&cfg, seconds).map_err(|e| (e.to_string(), 1))
+        }
+        Command::Bench(BenchCmd::Loop { config, rate, seconds, priority, out }) => {
+            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
+            if !(rate > 0.0 && seconds > 0.0) {
+                return Err(("--rate and --seconds must be positive".into(), 2));
+            }
+            let (plain, _) = sffr::runtime::bench_loop::run(&cfg, rate, seconds, None).map_err(|e| (e, 1))?;
+            sffr::runtime::bench_loop::print("normal scheduling", &plain);
+            let rt = msgs::config::RealtimeSetup { sched_fifo_priority: priority, mlockall: true, cpu_affinity: Vec::new() };
+            let (fifo, warnings) = sffr::runtime::bench_loop::run(&cfg, rate, seconds, Some(&rt)).map_err(|e| (e, 1))?;
+            for w in &warnings {
+                eprintln!("sffr bench loop: warning: {w}; measured without it");
+            }
+            sffr::runtime::bench_loop::print(&format!("SCHED_FIFO {priority} + mlockall"), &fifo);
+            if let Some(p) = out {
+                let j = serde_json::json!({ "rate_hz": rate, "seconds": seconds, "normal": plain, "realtime": fifo, "realtime_warnings": warnings });
+                std::fs::write(&p, serde_json::to_string_pretty(&j).unwrap_or_default()).map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
+            }
+            Ok(())
         }
         Command::Launch { config, out } => {
             // Validate here once, so a bad file is one error with exit code 2.

@@ -10,3 +10,4 @@ pub mod flight_proc;
 pub mod ground_proc;
 pub mod launch;
 pub mod hil;
+pub mod bench_loop;
