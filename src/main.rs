@@ -36,9 +36,9 @@ enum PlantCmd {
     Hil {
         #[command(flatten)]
         config: ConfigArgs,
-        /// The rig, udp://HOST:PORT.
+        /// The rig, udp://HOST:PORT (default: runtime.rig).
         #[arg(long)]
-        rig: String,
+        rig: Option<String>,
     },
     /// A rig that runs the simulated dynamics behind the HIL protocol.
     RigEmulator {
@@ -187,7 +187,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         }
         Command::Plant(PlantCmd::Hil { config, rig }) => {
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
-            let addr = sffr::runtime::hil::parse_udp(&rig).map_err(|e| (e.to_string(), 2))?;
+            let addr = sffr::runtime::hil::parse_udp(rig.as_deref().unwrap_or(&cfg.runtime.rig)).map_err(|e| (e.to_string(), 2))?;
             let st = sffr::runtime::hil::bridge(&cfg, addr).map_err(|e| (e.to_string(), 1))?;
             println!("plant hil: {} frames from the rig, {} rejected datagrams", st.received, st.decode_errors);
             Ok(())
@@ -236,7 +236,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             // Validate here once, so a bad file is one error with exit code 2.
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
             let args = sffr::runtime::launch::ProcessArgs { config: config.config.clone(), set: config.set.clone(), instance: config.instance.clone() };
-            sffr::runtime::launch::launch(&args, &out, cfg.mission.duration()).map_err(|e| (e, 1))?;
+            sffr::runtime::launch::launch(&args, &out, &cfg).map_err(|e| (e, 1))?;
             Ok(())
         }
         Command::Sim { config, out, no_timing } => {

@@ -24,20 +24,42 @@ fn out_dir(name: &str) -> PathBuf {
     d
 }
 
-fn spawn(args: &[&str]) -> Child {
-    sffr().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()
+/// On drop, removes what dead processes left in shared memory (iceoryx2
+/// dead-node cleanup), so a failed or killed test leaves nothing behind.
+struct Cleanup;
+
+impl Drop for Cleanup {
+    fn drop(&mut self) {
+        let _ = sffr::runtime::transport::Bus::new("cleanup", "test-cleanup");
+    }
 }
 
-fn wait_ok(mut c: Child, limit: Duration, what: &str) {
+/// A child process that is killed if the test ends (or panics) first.
+struct Proc(Option<Child>);
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.0.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+fn spawn(args: &[&str]) -> Proc {
+    Proc(Some(sffr().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()))
+}
+
+fn wait_ok(mut p: Proc, limit: Duration, what: &str) {
     let t = Instant::now();
+    let c = p.0.as_mut().unwrap();
     loop {
         if let Some(s) = c.try_wait().unwrap() {
-            let out = c.wait_with_output().unwrap();
+            let out = p.0.take().unwrap().wait_with_output().unwrap();
             assert!(s.success(), "{what} failed: {}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
             return;
         }
         if t.elapsed() > limit {
-            let _ = c.kill();
             panic!("{what} did not finish within {limit:?}");
         }
         std::thread::sleep(Duration::from_millis(20));
@@ -82,6 +104,7 @@ fn assert_same(a: &Value, b: &Value, path: &str) {
 }
 
 fn separate_processes(plant_first: bool, name: &str) {
+    let _cleanup = Cleanup;
     let inst = instance(name);
     let dir = out_dir(name);
     let common = ["--set", "mission.duration_s=4", "--instance", inst.as_str()];
@@ -156,13 +179,15 @@ fn realtime_mission_reports_loop_statistics() {
 
 #[test]
 fn restart_after_sigkill_cleans_up_and_works() {
+    let _cleanup = Cleanup;
     let inst = instance("kill");
     let dir = out_dir("kill");
     // A plant alone waits for commands forever; SIGKILL it.
     let mut p = spawn(&["plant", "run", "--instance", &inst]);
     std::thread::sleep(Duration::from_millis(800));
-    p.kill().unwrap();
-    p.wait().unwrap();
+    let mut c = p.0.take().unwrap();
+    c.kill().unwrap(); // SIGKILL
+    c.wait().unwrap();
     // The next start of both finds the stale resources and still works.
     let l = spawn(&["launch", "--set", "mission.duration_s=1", "--instance", &inst, "--out", dir.to_str().unwrap()]);
     wait_ok(l, Duration::from_secs(60), "launch after SIGKILL");
@@ -181,6 +206,7 @@ fn bad_mission_file_gives_one_error_and_exit_2_for_every_process() {
 
 #[test]
 fn flight_against_the_hil_bridge_and_rig_emulator_equals_the_simulator() {
+    let _cleanup = Cleanup;
     let inst = instance("hil");
     let dir = out_dir("hil");
     // A free loopback port for the rig.
@@ -195,4 +221,36 @@ fn flight_against_the_hil_bridge_and_rig_emulator_equals_the_simulator() {
     wait_ok(rig, Duration::from_secs(10), "rig emulator");
     let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_same(&got, &sim_summary(&["mission.duration_s=3"], "hil-sim"), "summary");
+}
+
+#[test]
+fn launch_with_the_hil_plant_from_the_mission_file() {
+    let _cleanup = Cleanup;
+    let inst = instance("lhil");
+    let dir = out_dir("lhil");
+    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let url = format!("udp://127.0.0.1:{port}");
+    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
+    std::thread::sleep(Duration::from_millis(200));
+    let rig_set = format!("runtime.rig={url}");
+    let l = spawn(&["launch", "--set", "mission.duration_s=2", "--set", "runtime.plant=hil", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    wait_ok(l, Duration::from_secs(60), "launch with the HIL plant");
+    wait_ok(rig, Duration::from_secs(10), "rig emulator");
+    let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_same(&got, &sim_summary(&["mission.duration_s=2"], "lhil-sim"), "summary");
+}
+
+#[test]
+fn a_schema_mismatch_is_a_clear_error_at_connect_time() {
+    use iceoryx2::prelude::*;
+    let _cleanup = Cleanup;
+    let inst = instance("schema");
+    // Another build's idea of the sensor topic: a different payload type.
+    let node = NodeBuilder::new().create::<ipc::Service>().unwrap();
+    let name: ServiceName = format!("sffr/{inst}/sensor").as_str().try_into().unwrap();
+    let _svc = node.service_builder(&name).publish_subscribe::<u64>().open_or_create().unwrap();
+    let out = sffr().args(["flight", "run", "--instance", &inst]).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains(&format!("service 'sffr/{inst}/sensor'")) && err.contains("incompatible types"), "{err}");
 }

@@ -476,10 +476,23 @@ impl Default for RealtimeSetup {
     }
 }
 
+/// Which plant `sffr launch` starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlantKind {
+    /// The simulated plant (`sffr plant run`).
+    Sim,
+    /// The HIL bridge to `runtime.rig` (`sffr plant hil`).
+    Hil,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Runtime {
     pub mode: TimingMode,
+    pub plant: PlantKind,
+    /// The rig for `plant = "hil"`: udp://HOST:PORT.
+    pub rig: String,
     /// Flight enters SAFE after this many control periods without a new
     /// valid sensor frame.
     pub stale_cycles: u32,
@@ -493,7 +506,7 @@ pub struct Runtime {
 
 impl Default for Runtime {
     fn default() -> Self {
-        Self { mode: TimingMode::Lockstep, stale_cycles: 3, command_timeout_periods: 3, telemetry_every: 25, realtime: RealtimeSetup::default() }
+        Self { mode: TimingMode::Lockstep, plant: PlantKind::Sim, rig: "udp://127.0.0.1:47100".into(), stale_cycles: 3, command_timeout_periods: 3, telemetry_every: 25, realtime: RealtimeSetup::default() }
     }
 }
 
@@ -675,6 +688,10 @@ impl LaunchConfig {
         }
         positive("target.standoff_m", self.target.standoff_m)?;
         let rt = &self.runtime;
+        let rig_ok = rt.rig.strip_prefix("udp://").is_some_and(|a| a.parse::<std::net::SocketAddr>().is_ok());
+        if !rig_ok {
+            return Err(bad("runtime.rig", format!("'{}' is not udp://IP:PORT", rt.rig)));
+        }
         if rt.stale_cycles == 0 || rt.command_timeout_periods == 0 || rt.telemetry_every == 0 {
             return Err(bad("runtime", "stale_cycles, command_timeout_periods and telemetry_every must be ≥ 1".into()));
         }

@@ -56,10 +56,15 @@ fn stop(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
 }
 
 /// Run the mission as three processes; the flight's exit status decides.
-pub fn launch(args: &ProcessArgs, out: &Path, duration_s: f64) -> Result<(), String> {
+pub fn launch(args: &ProcessArgs, out: &Path, cfg: &msgs::LaunchConfig) -> Result<(), String> {
+    let duration_s = cfg.mission.duration();
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
     let out_s = out.to_string_lossy().to_string();
-    let mut plant = spawn(&exe, &["plant", "run"], args, &[]).map_err(|e| format!("cannot start the plant: {e}"))?;
+    let mut plant = match cfg.runtime.plant {
+        msgs::config::PlantKind::Sim => spawn(&exe, &["plant", "run"], args, &[]),
+        msgs::config::PlantKind::Hil => spawn(&exe, &["plant", "hil"], args, &["--rig", &cfg.runtime.rig]),
+    }
+    .map_err(|e| format!("cannot start the plant: {e}"))?;
     let mut flight = spawn(&exe, &["flight", "run"], args, &["--out", &out_s]).map_err(|e| format!("cannot start flight: {e}"))?;
     let ground_s = format!("{}", duration_s + 60.0);
     let mut ground = spawn(&exe, &["ground", "monitor", "--headless", "--seconds", &ground_s], args, &[])
