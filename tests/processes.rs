@@ -3,105 +3,10 @@
 //! instance (service-name prefix), so tests run in parallel; a killed
 //! process's resources are cleaned by the next start (dead-node cleanup).
 
+mod common;
+use common::*;
 use serde_json::Value;
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
-
-fn sffr() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_sffr"));
-    c.current_dir(env!("CARGO_MANIFEST_DIR"));
-    c
-}
-
-fn instance(name: &str) -> String {
-    format!("t{}-{name}", std::process::id())
-}
-
-fn out_dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sffr-proc-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    d
-}
-
-/// On drop, removes what dead processes left in shared memory (iceoryx2
-/// dead-node cleanup), so a failed or killed test leaves nothing behind.
-struct Cleanup;
-
-impl Drop for Cleanup {
-    fn drop(&mut self) {
-        let _ = sffr::runtime::transport::Bus::new("cleanup", "test-cleanup");
-    }
-}
-
-/// A child process that is killed if the test ends (or panics) first.
-struct Proc(Option<Child>);
-
-impl Drop for Proc {
-    fn drop(&mut self) {
-        if let Some(mut c) = self.0.take() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
-
-fn spawn(args: &[&str]) -> Proc {
-    Proc(Some(sffr().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()))
-}
-
-fn wait_ok(mut p: Proc, limit: Duration, what: &str) {
-    let t = Instant::now();
-    let c = p.0.as_mut().unwrap();
-    loop {
-        if let Some(s) = c.try_wait().unwrap() {
-            let out = p.0.take().unwrap().wait_with_output().unwrap();
-            assert!(s.success(), "{what} failed: {}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-            return;
-        }
-        if t.elapsed() > limit {
-            panic!("{what} did not finish within {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-fn sim_summary(sets: &[&str], name: &str) -> Value {
-    let dir = out_dir(name);
-    let mut args = vec!["sim", "--no-timing", "--out", dir.to_str().unwrap()];
-    for s in sets {
-        args.push("--set");
-        args.push(s);
-    }
-    let out = sffr().args(&args).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
-}
-
-/// Same numbers to 1e-9, timing figures and `loop` aside.
-fn assert_same(a: &Value, b: &Value, path: &str) {
-    match (a, b) {
-        (Value::Object(x), Value::Object(y)) => {
-            for (k, v) in y {
-                if matches!(k.as_str(), "control_step_us" | "real_time_factor" | "loop") {
-                    continue;
-                }
-                assert_same(&x[k], v, &format!("{path}.{k}"));
-            }
-        }
-        (Value::Array(x), Value::Array(y)) => {
-            assert_eq!(x.len(), y.len(), "{path}");
-            for (i, (u, v)) in x.iter().zip(y).enumerate() {
-                assert_same(u, v, &format!("{path}[{i}]"));
-            }
-        }
-        (Value::Number(x), Value::Number(y)) => {
-            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
-            assert!((x - y).abs() <= 1e-9 * (1.0 + y.abs()), "{path}: {x} vs {y}");
-        }
-        _ => assert_eq!(a, b, "{path}"),
-    }
-}
+use std::time::Duration;
 
 fn separate_processes(plant_first: bool, name: &str) {
     let _cleanup = Cleanup;

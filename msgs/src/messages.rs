@@ -111,6 +111,14 @@ pub struct Telemetry {
     pub sensor_frames: u64,
     pub sensor_rejected: u64,
     pub sensor_gaps: u64,
+    pub sensor_duplicates: u64,
+    /// Control cycle of this telemetry, of the last valid sensor frame, and
+    /// at which SAFE was entered (0 if never).
+    pub cycle: u64,
+    pub last_frame_cycle: u64,
+    pub safe_entered_cycle: u64,
+    /// SAFE entries so far.
+    pub safe_entries: u64,
     pub loop_stats: LoopStats,
 }
 

@@ -49,10 +49,18 @@ impl Ticker {
     /// elapsed since the last wait.
     pub fn wait(&mut self) -> io::Result<(u64, u64)> {
         let mut count: u64 = 0;
-        // SAFETY: reading 8 bytes into a u64 from our timerfd.
-        let n = unsafe { libc::read(self.fd, &mut count as *mut u64 as *mut libc::c_void, 8) };
-        if n != 8 {
-            return Err(io::Error::last_os_error());
+        loop {
+            // SAFETY: reading 8 bytes into a u64 from our timerfd.
+            let n = unsafe { libc::read(self.fd, &mut count as *mut u64 as *mut libc::c_void, 8) };
+            if n == 8 {
+                break;
+            }
+            let e = io::Error::last_os_error();
+            // A signal (SIGCONT after SIGSTOP, a debugger) interrupts the
+            // read; the timer keeps counting, so read again.
+            if e.kind() != io::ErrorKind::Interrupted {
+                return Err(e);
+            }
         }
         let planned = self.next_ns + (count - 1) * self.period_ns;
         self.next_ns = planned + self.period_ns;

@@ -103,7 +103,16 @@ impl FlightSide {
     }
 }
 
-fn telemetry(header: Header, ctl: &Controller, frame: &SensorFrame, safe: bool, link: &Link, stats: &LoopCounters) -> Telemetry {
+/// Where the loop stands, for telemetry.
+#[derive(Default, Clone, Copy, Debug)]
+struct LoopState {
+    cycle: u64,
+    last_frame_cycle: u64,
+    safe_entered_cycle: u64,
+    safe_entries: u64,
+}
+
+fn telemetry(header: Header, ctl: &Controller, frame: &SensorFrame, safe: bool, link: &Link, stats: &LoopCounters, st: &LoopState) -> Telemetry {
     let c = &ctl.last;
     let a = |v: &flight::V14| -> [f64; 14] { std::array::from_fn(|i| v[i]) };
     let resets = match &ctl.estimator {
@@ -125,8 +134,25 @@ fn telemetry(header: Header, ctl: &Controller, frame: &SensorFrame, safe: bool, 
         sensor_frames: link.frames,
         sensor_rejected: link.rejected,
         sensor_gaps: link.gaps,
+        sensor_duplicates: link.duplicates,
+        cycle: st.cycle,
+        last_frame_cycle: st.last_frame_cycle,
+        safe_entered_cycle: st.safe_entered_cycle,
+        safe_entries: st.safe_entries,
         loop_stats: stats.snapshot(),
     }
+}
+
+/// An Event when the estimator reset itself to the prior (divergence).
+fn estimator_events(io: &mut FlightSide, ctl: &Controller, frame: &SensorFrame, seen: &mut u64) -> Result<(), RuntimeError> {
+    if let flight::Estimator::Rpem { model, .. } = &ctl.estimator {
+        let r = model.resets();
+        if r > *seen {
+            *seen = r;
+            io.event(frame.header.sim_time_s, event::ESTIMATOR_RESET, "rpem_reset_to_prior")?;
+        }
+    }
+    Ok(())
 }
 
 fn totals(f: &SensorFrame) -> PlantTotals {
@@ -179,6 +205,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
     let tel_every = cfg.runtime.telemetry_every as usize;
     let wall = Instant::now();
     let mut safe = false;
+    let mut st = LoopState::default();
+    let mut resets = 0u64;
     match cfg.runtime.mode {
         TimingMode::Lockstep => {
             for k in 0..cycles {
@@ -193,8 +221,11 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                 io.command(frame.header.sim_time_s, std::array::from_fn(|i| u[i]), mode::NORMAL, frame.header.sequence)?;
                 if k % tel_every == 0 {
                     let h = io.header(frame.header.sim_time_s);
-                    send(&io.telemetry, telemetry(h, &ctl, &frame, false, &link, &stats))?;
+                    send(&io.telemetry, telemetry(h, &ctl, &frame, false, &link, &stats, &st))?;
                 }
+                st.cycle = k as u64;
+                st.last_frame_cycle = k as u64;
+                estimator_events(&mut io, &ctl, &frame, &mut resets)?;
                 // The plant answers with the next frame.
                 let want = frame.header.sequence + 1;
                 let asked = Instant::now();
@@ -240,6 +271,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                         }
                         frame = f;
                         stale = 0;
+                        st.last_frame_cycle = k as u64;
                         if safe {
                             safe = false;
                             io.event(frame.header.sim_time_s, event::SAFE_LEFT, "sensors_back")?;
@@ -247,9 +279,12 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                     }
                     None => stale += 1,
                 }
+                st.cycle = k as u64;
                 if stale >= cfg.runtime.stale_cycles {
                     if !safe {
                         safe = true;
+                        st.safe_entered_cycle = k as u64;
+                        st.safe_entries += 1;
                         io.event(frame.header.sim_time_s, event::SAFE_ENTERED, "stale_sensors")?;
                     }
                     io.command(frame.header.sim_time_s, [0.0; 14], mode::SAFE, frame.header.sequence)?;
@@ -262,11 +297,13 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                     }
                     rec.record_cycle(&ctl, &frame.measurement);
                     have_cycle = true;
+                    estimator_events(&mut io, &ctl, &frame, &mut resets)?;
                     io.command(frame.header.sim_time_s, std::array::from_fn(|i| u[i]), mode::NORMAL, frame.header.sequence)?;
                 }
-                if k % tel_every == 0 {
+                // Every cycle while SAFE or just out of it, so ground sees the timing.
+                if k % tel_every == 0 || safe || stale > 0 {
                     let h = io.header(frame.header.sim_time_s);
-                    send(&io.telemetry, telemetry(h, &ctl, &frame, safe, &link, &stats))?;
+                    send(&io.telemetry, telemetry(h, &ctl, &frame, safe, &link, &stats, &st))?;
                 }
                 let done = mono_ns();
                 stats.record(planned, woke, done, planned + period_ns, Some(woke.saturating_sub(frame.header.sender_mono_ns)));
@@ -280,7 +317,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
     rec.record_final(&ctl, &frame.measurement);
     io.command(frame.header.sim_time_s, [0.0; 14], mode::END, frame.header.sequence)?;
     let h = io.header(frame.header.sim_time_s);
-    send(&io.telemetry, telemetry(h, &ctl, &frame, safe, &link, &stats))?;
+    send(&io.telemetry, telemetry(h, &ctl, &frame, safe, &link, &stats, &st))?;
     io.event(frame.header.sim_time_s, event::MISSION_END, "mission_end")?;
     let mut summary = rec.finish(
         cfg,

@@ -1,0 +1,328 @@
+//! SPEC §6, one test per fault: real processes, real signals, injected bad
+//! values on the real services, garbage on the HIL port, bad mission files,
+//! estimator divergence.
+
+mod common;
+use common::*;
+use msgs::messages::{event, mode, topic, ActuatorCommand, Event, Header, SensorFrame, Telemetry, SCHEMA_VERSION};
+use serde_json::Value;
+use sffr::runtime::clock::mono_ns;
+use sffr::runtime::transport::{drain, send, wait, Bus};
+use std::time::{Duration, Instant};
+
+fn signal(p: &Proc, sig: i32) {
+    let pid = p.0.as_ref().unwrap().id() as i32;
+    // SAFETY: kill(2) on our own child.
+    assert_eq!(unsafe { libc::kill(pid, sig) }, 0);
+}
+
+fn realtime_pair(name: &str, seconds: &str) -> (String, Proc, Proc, std::path::PathBuf) {
+    let inst = instance(name);
+    let dir = out_dir(name);
+    let d = format!("mission.duration_s={seconds}");
+    let plant = spawn(&["plant", "run", "--set", "runtime.mode=realtime", "--set", &d, "--instance", &inst]);
+    let flight = spawn(&["flight", "run", "--set", "runtime.mode=realtime", "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    (inst, plant, flight, dir)
+}
+
+#[test]
+fn plant_killed_flight_enters_safe_within_3_cycles_and_ends_cleanly() {
+    let _c = Cleanup;
+    let (inst, plant, flight, dir) = realtime_pair("pkill", "4");
+    let bus = Bus::new(&inst, "test-observer").unwrap();
+    let tel = bus.subscriber::<Telemetry>(topic::TELEMETRY).unwrap();
+    let ev = bus.subscriber::<Event>(topic::EVENTS).unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    let mut plant = plant;
+    let mut c = plant.0.take().unwrap();
+    c.kill().unwrap(); // SIGKILL mid-mission
+    c.wait().unwrap();
+    let t = Instant::now();
+    let mut safe_tel = None;
+    let mut safe_event = false;
+    while t.elapsed() < Duration::from_secs(3) && (safe_tel.is_none() || !safe_event) {
+        drain(&tel, |m| {
+            if m.safe == 1 && safe_tel.is_none() {
+                safe_tel = Some(m);
+            }
+        })
+        .unwrap();
+        drain(&ev, |e| safe_event |= e.kind == event::SAFE_ENTERED).unwrap();
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    let m = safe_tel.expect("flight reported SAFE");
+    assert!(safe_event, "SAFE_ENTERED event");
+    let cycles = m.safe_entered_cycle - m.last_frame_cycle;
+    assert!(cycles <= 3, "SAFE after {cycles} cycles without a frame");
+    assert!(m.command.iter().all(|&u| u == 0.0) || m.safe == 1);
+    // The mission then ends cleanly with its summary.
+    wait_ok(flight, Duration::from_secs(20), "flight after plant death");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert!(s["loop"]["cycles"].as_u64().unwrap() > 0);
+}
+
+/// Frames after `after_ns` + timeout: every applied output exactly zero.
+fn assert_zero_actuation_after(sub: &sffr::runtime::transport::Sub<SensorFrame>, after_ns: u64, window: Duration) {
+    let grace_ns = 3 * 4_000_000 + 2 * 4_000_000 + 20_000_000; // 3 periods + 2 for the mean + slack
+    let t = Instant::now();
+    let mut checked = 0;
+    while t.elapsed() < window {
+        drain(sub, |f| {
+            if f.header.sender_mono_ns > after_ns + grace_ns {
+                checked += 1;
+                assert!(f.measurement.applied.iter().all(|&u| u == 0.0), "actuation left on at t = {}: {:?}", f.header.sim_time_s, f.measurement.applied);
+            }
+        })
+        .unwrap();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(checked > 10, "only {checked} frames checked");
+}
+
+fn wait_for_nonzero(sub: &sffr::runtime::transport::Sub<SensorFrame>, limit: Duration) -> bool {
+    let t = Instant::now();
+    let mut seen = false;
+    while t.elapsed() < limit && !seen {
+        drain(sub, |f| seen |= f.measurement.applied.iter().any(|&u| u != 0.0)).unwrap();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    seen
+}
+
+#[test]
+fn flight_killed_plant_zeroes_actuation_within_the_timeout() {
+    let _c = Cleanup;
+    let (inst, _plant, flight, _) = realtime_pair("fkill", "30");
+    let bus = Bus::new(&inst, "test-observer").unwrap();
+    let frames = bus.subscriber::<SensorFrame>(topic::SENSOR).unwrap();
+    assert!(wait_for_nonzero(&frames, Duration::from_secs(10)), "flight never actuated");
+    let mut flight = flight;
+    let mut c = flight.0.take().unwrap();
+    let killed = mono_ns();
+    c.kill().unwrap();
+    c.wait().unwrap();
+    assert_zero_actuation_after(&frames, killed, Duration::from_millis(400));
+}
+
+#[test]
+fn hung_flight_is_treated_as_dead_and_recovers_on_sigcont() {
+    let _c = Cleanup;
+    let (inst, _plant, flight, _) = realtime_pair("fstop", "30");
+    let bus = Bus::new(&inst, "test-observer").unwrap();
+    let frames = bus.subscriber::<SensorFrame>(topic::SENSOR).unwrap();
+    assert!(wait_for_nonzero(&frames, Duration::from_secs(10)));
+    signal(&flight, libc::SIGSTOP);
+    let stopped = mono_ns();
+    assert_zero_actuation_after(&frames, stopped, Duration::from_millis(400));
+    signal(&flight, libc::SIGCONT);
+    assert!(wait_for_nonzero(&frames, Duration::from_secs(2)), "no actuation after SIGCONT");
+}
+
+#[test]
+fn hung_plant_puts_flight_in_safe_and_sigcont_brings_it_back() {
+    let _c = Cleanup;
+    let (inst, plant, _flight, _) = realtime_pair("pstop", "30");
+    let bus = Bus::new(&inst, "test-observer").unwrap();
+    let ev = bus.subscriber::<Event>(topic::EVENTS).unwrap();
+    std::thread::sleep(Duration::from_millis(1500));
+    signal(&plant, libc::SIGSTOP);
+    let mut kinds = Vec::new();
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(1) && !kinds.contains(&event::SAFE_ENTERED) {
+        drain(&ev, |e| kinds.push(e.kind)).unwrap();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(kinds.contains(&event::SAFE_ENTERED), "{kinds:?}");
+    signal(&plant, libc::SIGCONT);
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(2) && !kinds.contains(&event::SAFE_LEFT) {
+        drain(&ev, |e| kinds.push(e.kind)).unwrap();
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    assert!(kinds.contains(&event::SAFE_LEFT), "{kinds:?}");
+}
+
+fn header(seq: u64) -> Header {
+    Header { schema_version: SCHEMA_VERSION, sequence: seq, sim_time_s: 0.0, sender_mono_ns: mono_ns() }
+}
+
+#[test]
+fn bad_commands_are_rejected_counted_and_never_applied() {
+    let _c = Cleanup;
+    let inst = instance("badcmd");
+    let plant = spawn(&["plant", "run", "--instance", &inst]);
+    // This test is the flight: lockstep, one command per frame.
+    let bus = Bus::new(&inst, "test-flight").unwrap();
+    let frames = bus.subscriber::<SensorFrame>(topic::SENSOR).unwrap();
+    let ready = bus.listener(topic::SENSOR_READY).unwrap();
+    let cmds = bus.publisher::<ActuatorCommand>(topic::COMMAND).unwrap();
+    let cmd_ready = bus.notifier(topic::COMMAND_READY).unwrap();
+    let next = |want: u64| -> SensorFrame {
+        let t = Instant::now();
+        loop {
+            let mut got = None;
+            drain(&frames, |f| {
+                if f.header.sequence == want {
+                    got = Some(f);
+                }
+            })
+            .unwrap();
+            if let Some(f) = got {
+                return f;
+            }
+            assert!(t.elapsed() < Duration::from_secs(20), "no frame {want}");
+            wait(&ready, Duration::from_millis(20)).unwrap();
+        }
+    };
+    let f0 = next(0);
+    let mut nan = [0.0; 14];
+    nan[3] = f64::NAN;
+    let mut huge = [0.0; 14];
+    huge[0] = 1e6; // 10^5 × the force limit: corrupt, not a saturating command
+    let mut inf = [0.0; 14];
+    inf[9] = f64::INFINITY;
+    let mut ok = [0.0; 14];
+    ok[0] = 1.0;
+    let mut seq = f0.header.sequence;
+    for (u, rejected, applied_x) in [(nan, 1, 0.0), (huge, 2, 0.0), (inf, 3, 0.0), (ok, 3, 1.0)] {
+        send(&cmds, ActuatorCommand { header: header(seq), command: u, mode: mode::NORMAL, sensor_sequence: seq }).unwrap();
+        cmd_ready.notify().unwrap();
+        let f = next(seq + 1);
+        assert_eq!(f.rejected_commands, rejected);
+        assert!(f.measurement.applied.iter().all(|x| x.is_finite()));
+        assert_eq!(f.measurement.applied[0], applied_x);
+        assert!(f.measurement.applied[1..].iter().all(|&x| x == 0.0));
+        seq = f.header.sequence;
+    }
+    send(&cmds, ActuatorCommand { header: header(seq), command: [0.0; 14], mode: mode::END, sensor_sequence: seq }).unwrap();
+    cmd_ready.notify().unwrap();
+    wait_ok(plant, Duration::from_secs(10), "plant");
+}
+
+#[test]
+fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
+    let _c = Cleanup;
+    let inst = instance("badframe");
+    let dir = out_dir("badframe");
+    let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=1", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    // This test is the plant, injecting a NaN frame and a duplicate before every good frame.
+    let cfg = msgs::LaunchConfig::from_toml("", "test", &["mission.duration_s=1".into()]).unwrap();
+    let mut sim = sffr::runtime::plant_proc::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let bus = Bus::new(&inst, "test-plant").unwrap();
+    let frames = bus.publisher::<SensorFrame>(topic::SENSOR).unwrap();
+    let ready = bus.notifier(topic::SENSOR_READY).unwrap();
+    let cmds = bus.subscriber::<ActuatorCommand>(topic::COMMAND).unwrap();
+    let cmd_ready = bus.listener(topic::COMMAND_READY).unwrap();
+    let tel = bus.subscriber::<Telemetry>(topic::TELEMETRY).unwrap();
+    let mut good = sim.frame(&[0.0; 14]);
+    let mut prev: Option<SensorFrame> = None;
+    let mut last_tel = None;
+    let t = Instant::now();
+    'mission: loop {
+        let mut bad = good;
+        bad.measurement.base_twist[2] = f64::NAN;
+        for f in [Some(bad), prev, Some(good)].into_iter().flatten() {
+            send(&frames, f).unwrap();
+        }
+        ready.notify().unwrap();
+        // Wait for the command that answers `good`.
+        loop {
+            assert!(t.elapsed() < Duration::from_secs(60), "mission stalled");
+            let mut answer = None;
+            drain(&cmds, |c| {
+                if c.sensor_sequence == good.header.sequence {
+                    answer = Some(c);
+                }
+            })
+            .unwrap();
+            drain(&tel, |m| last_tel = Some(m)).unwrap();
+            if let Some(c) = answer {
+                if c.mode == mode::END {
+                    break 'mission;
+                }
+                let u = sim.admit(&c);
+                let applied = sim.advance_period(&u).unwrap();
+                prev = Some(good);
+                good = sim.frame(&applied);
+                break;
+            }
+            wait(&cmd_ready, Duration::from_millis(20)).unwrap();
+        }
+    }
+    wait_ok(flight, Duration::from_secs(20), "flight");
+    drain(&tel, |m| last_tel = Some(m)).unwrap();
+    let m = last_tel.expect("telemetry");
+    assert!(m.sensor_rejected >= 250, "rejected {}", m.sensor_rejected);
+    assert!(m.sensor_duplicates >= 249, "duplicates {}", m.sensor_duplicates);
+    // Bad frames were never used: the same mission as in one process.
+    let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let sim_dir = out_dir("badframe-sim");
+    let out = sffr().args(["sim", "--no-timing", "--set", "mission.duration_s=1", "--out", sim_dir.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success());
+    let want: Value = serde_json::from_str(&std::fs::read_to_string(sim_dir.join("summary.json")).unwrap()).unwrap();
+    for k in ["energy_j", "cif", "tracking_rms", "total_variation"] {
+        assert_eq!(got[k], want[k], "{k}");
+    }
+}
+
+#[test]
+fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
+    let _c = Cleanup;
+    let inst = instance("garbage");
+    let dir = out_dir("garbage");
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = sock.local_addr().unwrap().port();
+    drop(sock);
+    let url = format!("udp://127.0.0.1:{port}");
+    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
+    std::thread::sleep(Duration::from_millis(200));
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=2", "--instance", &inst]);
+    let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=2", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    // Garbage, truncated, oversized and CRC-broken datagrams at the rig.
+    let g = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let mut valid = Vec::new();
+    sffr::runtime::hil::encode(sffr::runtime::hil::kind::ACTUATOR_COMMAND, 1, Some(&ActuatorCommand::default()), &mut valid).unwrap();
+    let mut crc_bad = valid.clone();
+    let last = crc_bad.len() - 1;
+    crc_bad[last] ^= 0xFF;
+    let cases: Vec<Vec<u8>> = vec![b"hello rig".to_vec(), valid[..10].to_vec(), vec![0xAB; 2000], crc_bad, vec![]];
+    for _ in 0..20 {
+        for c in &cases {
+            let _ = g.send_to(c, ("127.0.0.1", port));
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    wait_ok(flight, Duration::from_secs(60), "flight");
+    wait_ok(hil, Duration::from_secs(10), "hil");
+    let mut rig = rig;
+    let c = rig.0.take().unwrap();
+    let out = c.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let rejected: u64 = text.split_whitespace().rev().nth(1).and_then(|n| n.parse().ok()).unwrap_or(0);
+    assert!(rejected >= 80, "rig output: {text}");
+    assert!(dir.join("summary.json").exists());
+}
+
+#[test]
+fn estimator_divergence_is_detected_reset_and_control_stays_bounded() {
+    let cfg = msgs::LaunchConfig::from_toml("", "test", &["mission.duration_s=6".into()]).unwrap();
+    let mut ls = sffr::sim::Lockstep::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let limits = flight::controller::actuator_limits(&cfg);
+    for k in 0..1500 {
+        if k == 500 || k == 900 {
+            let flight::Estimator::Rpem { model, .. } = &mut ls.controller.estimator else { panic!("rpem mode") };
+            if k == 500 {
+                model.models[3].theta[0] = f64::NAN; // forced NaN
+            } else {
+                model.models[5].p[(0, 0)] = 1e30; // covariance blow-up
+            }
+        }
+        let u = ls.control();
+        assert!(u.iter().zip(limits.iter()).all(|(x, l)| x.is_finite() && x.abs() <= *l), "cycle {k}: {u}");
+        ls.advance(&u).unwrap();
+    }
+    let flight::Estimator::Rpem { model, .. } = &ls.controller.estimator else { unreachable!() };
+    assert!(model.resets() >= 2, "resets {}", model.resets());
+    assert!(ls.controller.last.e.amax() < 1e-3, "tracking after the resets: {}", ls.controller.last.e.amax());
+}
