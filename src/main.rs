@@ -158,6 +158,18 @@ fn write(dir: &Path, name: &str, text: &str) -> Result<(), String> {
     std::fs::write(&p, text).map_err(|e| format!("cannot write {}: {e}", p.display()))
 }
 
+/// A robot or mission the mission file names but that cannot be built
+/// (missing or bad URDF) is bad input: exit code 2, like a bad file.
+fn sim_error(e: sffr::sim::SimError) -> (String, u8) {
+    let code = if matches!(e, sffr::sim::SimError::Setup(_)) { 2 } else { 1 };
+    (e.to_string(), code)
+}
+
+fn runtime_error(e: sffr::runtime::plant_proc::RuntimeError) -> (String, u8) {
+    let code = if matches!(e, sffr::runtime::plant_proc::RuntimeError::Setup(_)) { 2 } else { 1 };
+    (e.to_string(), code)
+}
+
 fn print_summary(s: &sffr::summary::Summary) {
     println!(
         "{} {} {} {}: energy {:.4} J, nominal {:.4} J, CIF {:.3}, success {}{}",
@@ -183,7 +195,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
     match cli.command {
         Command::Plant(PlantCmd::Run { config }) => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
-            sffr::runtime::plant_proc::run(&cfg, &dir).map_err(|e| (e.to_string(), 1))
+            sffr::runtime::plant_proc::run(&cfg, &dir).map_err(runtime_error)
         }
         Command::Plant(PlantCmd::Hil { config, rig }) => {
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
@@ -202,7 +214,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         }
         Command::Flight(FlightCmd::Run { config, out, no_timing }) => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
-            let s = sffr::runtime::flight_proc::run(&cfg, &dir, !no_timing).map_err(|e| (e.to_string(), 1))?;
+            let s = sffr::runtime::flight_proc::run(&cfg, &dir, !no_timing).map_err(runtime_error)?;
             let json = serde_json::to_string_pretty(&s).map_err(|e| (e.to_string(), 1))?;
             write(&out, "summary.json", &(json + "\n")).map_err(|e| (e, 1))?;
             print_summary(&s);
@@ -242,7 +254,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         Command::Sim { config, out, no_timing } => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
             let opts = sffr::sim::SimOptions { timing: !no_timing, ..Default::default() };
-            let res = sffr::sim::run(&cfg, &dir, opts).map_err(|e| (e.to_string(), 1))?;
+            let res = sffr::sim::run(&cfg, &dir, opts).map_err(sim_error)?;
             let json = serde_json::to_string_pretty(&res.summary).map_err(|e| (e.to_string(), 1))?;
             write(&out, "summary.json", &(json + "\n")).map_err(|e| (e, 1))?;
             write(&out, "timeseries.csv", &res.timeseries).map_err(|e| (e, 1))?;
@@ -265,7 +277,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         Command::Compare { config, out, no_timing } => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
             let opts = sffr::sim::SimOptions { timing: !no_timing, timeseries_every: 0 };
-            let cmp = sffr::compare::compare(&cfg, &dir, opts).map_err(|e| (e.to_string(), 1))?;
+            let cmp = sffr::compare::compare(&cfg, &dir, opts).map_err(sim_error)?;
             let md = sffr::compare::markdown(&cmp);
             let json = serde_json::to_string_pretty(&cmp).map_err(|e| (e.to_string(), 1))?;
             write(&out, "compare.md", &md).map_err(|e| (e, 1))?;

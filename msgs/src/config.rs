@@ -769,3 +769,32 @@ mod launch_file {
         assert_eq!(c, LaunchConfig::default());
     }
 }
+
+#[cfg(test)]
+mod loader_never_panics {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        /// The bounded, in-CI version of the loader fuzz target.
+        #[test]
+        fn arbitrary_text_and_overrides(text in "\\PC{0,300}", key in "[a-z_.]{0,30}", value in "\\PC{0,20}") {
+            let _ = LaunchConfig::from_toml(&text, "fuzz.toml", &[]);
+            let _ = LaunchConfig::from_toml("", "fuzz.toml", &[format!("{key}={value}")]);
+        }
+
+        /// Mutations of the shipped file: any single line replaced.
+        #[test]
+        fn mutated_launch_file(line in 0usize..140, junk in "\\PC{0,40}") {
+            let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
+            let text = std::fs::read_to_string(path).unwrap();
+            let mut lines: Vec<&str> = text.lines().collect();
+            if line < lines.len() {
+                lines[line] = &junk;
+            }
+            let _ = LaunchConfig::from_toml(&lines.join("\n"), "fuzz.toml", &[]);
+        }
+    }
+}

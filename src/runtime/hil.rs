@@ -275,6 +275,36 @@ pub fn rig_emulator(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idl
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// The bounded, in-CI version of the fuzz target: no input panics
+        /// the decoder, and whatever it accepts decodes or errors cleanly.
+        #[test]
+        fn decoder_never_panics(bytes in prop::collection::vec(any::<u8>(), 0..1600)) {
+            if let Ok(d) = decode(&bytes) {
+                let _ = payload::<SensorFrame>(&d);
+                let _ = payload::<ActuatorCommand>(&d);
+            }
+        }
+
+        /// Valid datagrams with random content survive a round trip, and a
+        /// random prefix of one is rejected.
+        #[test]
+        fn command_round_trip(u in prop::array::uniform14(-1e3f64..1e3), seq in any::<u64>(), cut in 0usize..200) {
+            let c = ActuatorCommand { command: u, sensor_sequence: seq, ..Default::default() };
+            let mut out = Vec::new();
+            encode(kind::ACTUATOR_COMMAND, seq, Some(&c), &mut out).unwrap();
+            let d = decode(&out).unwrap();
+            prop_assert_eq!(d.sequence, seq);
+            prop_assert_eq!(payload::<ActuatorCommand>(&d).unwrap(), c);
+            if cut < out.len() {
+                prop_assert!(decode(&out[..cut]).is_err());
+            }
+        }
+    }
 
     #[test]
     fn round_trip_and_every_corruption_is_rejected() {
