@@ -83,6 +83,15 @@ enum GroundCmd {
 
 #[derive(Subcommand)]
 enum BenchCmd {
+    /// One long realtime mission as separate processes: memory, panics, misses, SAFE entries.
+    Soak {
+        #[arg(long, default_value = "launch.toml")]
+        config: PathBuf,
+        #[arg(long, default_value_t = 10.0)]
+        minutes: f64,
+        #[arg(long, default_value = "out/soak")]
+        out: PathBuf,
+    },
     /// Flight-loop timing at a fixed rate, cyclictest-style, without and with the real-time setup.
     Loop {
         #[command(flatten)]
@@ -224,6 +233,20 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         Command::Ground(GroundCmd::Monitor { config, headless: _, seconds }) => {
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
             sffr::runtime::ground_proc::monitor_headless(&cfg, seconds).map_err(|e| (e.to_string(), 1))
+        }
+        Command::Bench(BenchCmd::Soak { config, minutes, out }) => {
+            LaunchConfig::load(&config, &[]).map_err(|e| (e.to_string(), 2))?;
+            if !(minutes >= 0.5) {
+                return Err(("--minutes must be at least 0.5".into(), 2));
+            }
+            let r = sffr::runtime::soak::run(&config, minutes, &out).map_err(|e| (e, 1))?;
+            let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
+            println!("{json}");
+            write(&out, "soak.json", &json).map_err(|e| (e, 1))?;
+            if r.panics > 0 || !r.flight_exit_ok {
+                return Err((format!("soak failed: {} panics, flight exit ok = {}", r.panics, r.flight_exit_ok), 1));
+            }
+            Ok(())
         }
         Command::Bench(BenchCmd::Loop { config, rate, seconds, priority, out }) => {
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;

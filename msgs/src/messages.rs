@@ -77,6 +77,8 @@ pub struct LoopStats {
     pub compute_us: Percentiles,
     /// Age of the sensor frame used, at the cycle start.
     pub sensor_age_us: Percentiles,
+    /// Times SAFE mode was entered.
+    pub safe_entries: u64,
 }
 
 #[repr(C)]

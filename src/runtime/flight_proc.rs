@@ -328,6 +328,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
         &totals(&frame),
         timing.then_some(wall_s),
     );
-    summary.r#loop = Some(stats.snapshot());
+    let mut l = stats.snapshot();
+    l.safe_entries = st.safe_entries;
+    summary.r#loop = Some(l);
     Ok(summary)
 }

@@ -11,3 +11,4 @@ pub mod ground_proc;
 pub mod launch;
 pub mod hil;
 pub mod bench_loop;
+pub mod soak;

@@ -60,6 +60,7 @@ impl LoopCounters {
             wakeup_us: pct(&self.wakeup),
             compute_us: pct(&self.compute),
             sensor_age_us: pct(&self.sensor_age),
+            safe_entries: 0,
         }
     }
 }
