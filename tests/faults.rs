@@ -277,8 +277,9 @@ fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
     let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
     let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=2", "--instance", &inst]);
-    let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=2", "--instance", &inst, "--out", dir.to_str().unwrap()]);
-    // Garbage, truncated, oversized and CRC-broken datagrams at the rig.
+    // Garbage, truncated, oversized and CRC-broken datagrams at the rig,
+    // all before the flight starts (a lockstep mission can be over in a
+    // fraction of a second), so every one of them is in the count.
     let g = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut valid = Vec::new();
     sffr::runtime::hil::encode(sffr::runtime::hil::kind::ACTUATOR_COMMAND, 1, Some(&ActuatorCommand::default()), &mut valid).unwrap();
@@ -290,8 +291,9 @@ fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
         for c in &cases {
             let _ = g.send_to(c, ("127.0.0.1", port));
         }
-        std::thread::sleep(Duration::from_millis(10));
+        std::thread::sleep(Duration::from_millis(5));
     }
+    let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=2", "--instance", &inst, "--out", dir.to_str().unwrap()]);
     wait_ok(flight, Duration::from_secs(60), "flight");
     wait_ok(hil, Duration::from_secs(10), "hil");
     let mut rig = rig;
@@ -300,7 +302,7 @@ fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     let rejected: u64 = text.split_whitespace().rev().nth(1).and_then(|n| n.parse().ok()).unwrap_or(0);
-    assert!(rejected >= 80, "rig output: {text}");
+    assert!(rejected >= 100, "rig output: {text}");
     assert!(dir.join("summary.json").exists());
 }
 
