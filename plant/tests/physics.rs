@@ -174,7 +174,9 @@ proptest! {
         let m = model();
         let mut d = Data::new(&m);
         let mut rk = Rk4::new(&m);
-        let dt = 1e-4;
+        // Central difference of KE: its error is h²·KE'''/6, so h is small
+        // (light links under 10 N·m accelerate at ~100 rad/s²).
+        let dt = 1e-5;
         let mut s = s0.clone();
         let mut ke = Vec::new();
         let mut power = Vec::new();
