@@ -543,7 +543,12 @@ pub enum ConfigError {
 }
 
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
+    // A span inside a multi-byte character falls back to the nearest boundary before it.
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
     let line = before.matches('\n').count() + 1;
     let column = before.rfind('\n').map_or(before.len(), |p| before.len() - p - 1) + 1;
     (line, column)
