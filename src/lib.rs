@@ -4,6 +4,7 @@
 //! command line.
 
 pub mod setup;
+pub mod sim_plant;
 pub mod sim;
 pub mod summary;
 pub mod record;

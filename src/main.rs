@@ -281,19 +281,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let json = serde_json::to_string_pretty(&res.summary).map_err(|e| (e.to_string(), 1))?;
             write(&out, "summary.json", &(json + "\n")).map_err(|e| (e, 1))?;
             write(&out, "timeseries.csv", &res.timeseries).map_err(|e| (e, 1))?;
-            let s = &res.summary;
-            println!(
-                "{} {} {} {}: energy {:.4} J, nominal {:.4} J, CIF {:.3}, success {}{}",
-                s.scenario,
-                s.controller,
-                s.estimator,
-                s.base_actuators,
-                s.energy_j,
-                s.nominal_energy_j,
-                s.cif,
-                s.success,
-                s.real_time_factor.map(|r| format!(", {r:.0}× real time")).unwrap_or_default()
-            );
+            print_summary(&res.summary);
             println!("wrote {}/summary.json and timeseries.csv", out.display());
             Ok(())
         }

@@ -9,6 +9,7 @@ use crate::summary::Summary;
 use flight::output_model::OutputModel;
 use flight::{V14, N};
 use msgs::config::LaunchConfig;
+use crate::sim_plant::SimPlant;
 use plant::{SensorModel, Truth};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -18,8 +19,8 @@ use std::time::Instant;
 pub enum SimError {
     #[error(transparent)]
     Setup(#[from] SetupError),
-    #[error("plant dynamics failed at t = {time_s:.3} s: {source}")]
-    Dynamics { time_s: f64, source: plant::DynamicsError },
+    #[error(transparent)]
+    Dynamics(#[from] crate::sim_plant::DynamicsFailure),
 }
 
 /// What to keep besides the summary.
@@ -57,27 +58,23 @@ fn csv_header(out: &mut String) {
 /// process: the same library code the separate processes run.
 pub struct Lockstep {
     pub setup: Setup,
-    pub truth: Truth,
-    pub sensors: SensorModel,
+    pub plant: SimPlant,
     pub controller: Controller,
     /// The newest sensor frame (what the controller steps on next).
     pub measurement: msgs::Measurement,
     /// Mean applied outputs over the last control period.
     pub applied_mean: [f64; 14],
-    substeps: usize,
-    dt_plant: f64,
 }
 
 impl Lockstep {
     pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SimError> {
         let setup = Setup::new(cfg, base_dir)?;
-        let truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
-        let mut sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
+        let mut plant = SimPlant::from_setup(cfg, &setup);
         let applied_mean = [0.0; 14];
-        let measurement = sensors.measure(&truth, &applied_mean);
+        let measurement = plant.frame(&applied_mean).measurement;
         let om = OutputModel::new(setup.flight_model.clone(), setup.end_effectors);
         let controller = Controller::new(cfg, om, &measurement).map_err(SetupError::from)?;
-        Ok(Self { setup, truth, sensors, controller, measurement, applied_mean, substeps: cfg.substeps(), dt_plant: 1.0 / cfg.plant.rate_hz })
+        Ok(Self { setup, plant, controller, measurement, applied_mean })
     }
 
     /// The controller's step on the newest frame.
@@ -88,16 +85,9 @@ impl Lockstep {
     /// The plant integrates one control period under `command`, then the
     /// sensors are read.
     pub fn advance(&mut self, command: &V14) -> Result<(), SimError> {
-        let mut sum = [0.0; 14];
-        for _ in 0..self.substeps {
-            let time_s = self.truth.time_s;
-            let applied = self.truth.step(command.as_slice(), self.dt_plant).map_err(|source| SimError::Dynamics { time_s, source })?;
-            for i in 0..14 {
-                sum[i] += applied[i];
-            }
-        }
-        self.applied_mean = sum.map(|x| x / self.substeps as f64);
-        self.measurement = self.sensors.measure(&self.truth, &self.applied_mean);
+        let u: [f64; 14] = std::array::from_fn(|i| command[i]);
+        self.applied_mean = self.plant.advance_period(&u)?;
+        self.measurement = self.plant.frame(&self.applied_mean).measurement;
         Ok(())
     }
 }
@@ -107,7 +97,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
     let mut ls = Lockstep::new(cfg, base_dir)?;
     let cycles = (cfg.mission.duration() / cfg.control_period()).round() as usize;
     // Figures of merit on the truth (noise-free sensors at the same instant).
-    let mut exact = SensorModel::new(&ls.truth, Default::default(), ls.setup.end_effectors, 0);
+    let mut exact = SensorModel::new(&ls.plant.truth, Default::default(), ls.setup.end_effectors, 0);
     let mut rec = MissionRecorder::new(cfg, cycles, opts.timing);
     let mut ts = String::new();
     if opts.timeseries_every > 0 {
@@ -120,7 +110,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
         if let Some(t0) = t0 {
             rec.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
         }
-        rec.record_cycle(&ls.controller, &exact.measure(&ls.truth, &ls.applied_mean));
+        rec.record_cycle(&ls.controller, &exact.measure(&ls.plant.truth, &ls.applied_mean));
         let cyc = ls.controller.last;
         ls.advance(&cmd)?;
         let going = rec.record_applied(&ls.applied_mean);
@@ -134,15 +124,15 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
             for x in ls.applied_mean {
                 let _ = write!(ts, ",{x:.6e}");
             }
-            let _ = writeln!(ts, ",{:.6e}", ls.truth.energy.total_j());
+            let _ = writeln!(ts, ",{:.6e}", ls.plant.truth.energy.total_j());
         }
         if !going {
             break;
         }
     }
     let wall_s = wall.elapsed().as_secs_f64();
-    rec.record_final(&ls.controller, &exact.measure(&ls.truth, &ls.applied_mean));
-    let totals = plant_totals(&ls.truth);
+    rec.record_final(&ls.controller, &exact.measure(&ls.plant.truth, &ls.applied_mean));
+    let totals = plant_totals(&ls.plant.truth);
     let summary = rec.finish(
         cfg,
         &ls.controller,

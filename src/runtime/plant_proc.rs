@@ -5,10 +5,10 @@
 
 use super::clock::{mono_ns, Ticker};
 use super::transport::{drain, send, wait, Bus, BusError};
-use crate::setup::{Setup, SetupError};
+use crate::setup::SetupError;
+pub use crate::sim_plant::SimPlant;
 use msgs::config::{LaunchConfig, TimingMode};
-use msgs::messages::{mode, topic, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
-use plant::{SensorModel, Truth};
+use msgs::messages::{mode, topic, ActuatorCommand, SensorFrame, SCHEMA_VERSION};
 use std::path::Path;
 use std::time::Duration;
 
@@ -18,8 +18,8 @@ pub enum RuntimeError {
     Bus(#[from] BusError),
     #[error(transparent)]
     Setup(#[from] SetupError),
-    #[error("plant dynamics failed at t = {0:.3} s")]
-    Dynamics(f64),
+    #[error(transparent)]
+    Dynamics(#[from] crate::sim_plant::DynamicsFailure),
     #[error("timer: {0}")]
     Timer(#[from] std::io::Error),
     #[error("{0}")]
@@ -32,73 +32,6 @@ pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; 14]) -> bool {
     c.header.schema_version == SCHEMA_VERSION
         && c.command.iter().zip(limits).all(|(u, l)| u.is_finite() && u.abs() <= 10.0 * l)
         && c.mode <= mode::END
-}
-
-/// The simulated plant behind any transport: truth, sensors, frame
-/// numbering, command validation.
-pub struct SimPlant {
-    pub truth: Truth,
-    pub sensors: SensorModel,
-    pub seq: u64,
-    pub rejected: u64,
-    limits: [f64; 14],
-    dt: f64,
-    substeps: usize,
-}
-
-impl SimPlant {
-    pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, RuntimeError> {
-        let setup = Setup::new(cfg, base_dir)?;
-        let truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
-        let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
-        Ok(Self { truth, sensors, seq: 0, rejected: 0, limits: limits(cfg), dt: 1.0 / cfg.plant.rate_hz, substeps: cfg.substeps() })
-    }
-
-    /// The next sensor frame (numbered from 0).
-    pub fn frame(&mut self, applied_mean: &[f64; 14]) -> SensorFrame {
-        let m = self.sensors.measure(&self.truth, applied_mean);
-        let mut e = [0.0; 14];
-        e.copy_from_slice(&self.truth.energy.per_actuator_j);
-        let frame = SensorFrame {
-            header: Header { schema_version: SCHEMA_VERSION, sequence: self.seq, sim_time_s: self.truth.time_s, sender_mono_ns: mono_ns() },
-            measurement: m,
-            energy_per_actuator_j: e,
-            rejected_commands: self.rejected,
-        };
-        self.seq += 1;
-        frame
-    }
-
-    /// What the actuators get for a command: itself if valid and NORMAL,
-    /// zeros for SAFE or anything invalid (counted).
-    pub fn admit(&mut self, c: &ActuatorCommand) -> [f64; 14] {
-        if command_is_valid(c, &self.limits) {
-            if c.mode == mode::NORMAL {
-                return c.command;
-            }
-        } else {
-            self.rejected += 1;
-        }
-        [0.0; 14]
-    }
-
-    /// One plant step under `u`.
-    pub fn step(&mut self, u: &[f64; 14]) -> Result<&nalgebra::DVector<f64>, RuntimeError> {
-        let t = self.truth.time_s;
-        self.truth.step(u, self.dt).map_err(|_| RuntimeError::Dynamics(t))
-    }
-
-    /// One control period under `u`; returns the mean applied outputs.
-    pub fn advance_period(&mut self, u: &[f64; 14]) -> Result<[f64; 14], RuntimeError> {
-        let mut sum = [0.0; 14];
-        for _ in 0..self.substeps {
-            let a = self.step(u)?;
-            for i in 0..14 {
-                sum[i] += a[i];
-            }
-        }
-        Ok(sum.map(|x| x / self.substeps as f64))
-    }
 }
 
 struct PlantSide {
