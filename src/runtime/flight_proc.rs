@@ -199,7 +199,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
     };
     let om = OutputModel::new(setup.flight_model.clone(), setup.end_effectors);
     let mut ctl = Controller::new(cfg, om, &frame.measurement).map_err(SetupError::from)?;
-    let mut rec = MissionRecorder::new(cfg, cycles, timing);
+    // Compute times go to the loop's HDR histogram (bounded memory in a
+    // mission of any length), not to the recorder's per-cycle list.
+    let mut rec = MissionRecorder::new(cfg, cycles, false);
     let mut stats = LoopCounters::default();
     io.event(frame.header.sim_time_s, event::MISSION_START, "mission_start")?;
     let tel_every = cfg.runtime.telemetry_every as usize;
@@ -213,9 +215,6 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                 let t0 = mono_ns();
                 let u = ctl.step(&frame.measurement);
                 let t1 = mono_ns();
-                if timing {
-                    rec.step_us.push((t1 - t0) as f64 / 1e3);
-                }
                 stats.record_compute(t1 - t0);
                 rec.record_cycle(&ctl, &frame.measurement);
                 io.command(frame.header.sim_time_s, std::array::from_fn(|i| u[i]), mode::NORMAL, frame.header.sequence)?;
@@ -290,11 +289,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                     io.command(frame.header.sim_time_s, [0.0; 14], mode::SAFE, frame.header.sequence)?;
                     have_cycle = false;
                 } else if stale == 0 {
-                    let t0 = mono_ns();
                     let u = ctl.step(&frame.measurement);
-                    if timing {
-                        rec.step_us.push((mono_ns() - t0) as f64 / 1e3);
-                    }
                     rec.record_cycle(&ctl, &frame.measurement);
                     have_cycle = true;
                     estimator_events(&mut io, &ctl, &frame, &mut resets)?;
@@ -330,6 +325,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
     );
     let mut l = stats.snapshot();
     l.safe_entries = st.safe_entries;
+    if timing {
+        summary.control_step_us = Some(crate::summary::Percentiles { p50: l.compute_us.p50, p99: l.compute_us.p99, max: l.compute_us.max });
+    }
     summary.r#loop = Some(l);
     Ok(summary)
 }
