@@ -246,7 +246,13 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
                 good = sim.frame(&applied);
                 break;
             }
-            wait(&cmd_ready, Duration::from_millis(20)).unwrap();
+            if !wait(&cmd_ready, Duration::from_millis(20)).unwrap() {
+                // The flight may have subscribed after our send: hand it the
+                // history, as the plant process does.
+                use iceoryx2::port::update_connections::UpdateConnections;
+                let _ = frames.update_connections();
+                let _ = ready.notify();
+            }
         }
     }
     wait_ok(flight, Duration::from_secs(20), "flight");
