@@ -457,7 +457,7 @@ pub enum TimingMode {
     Realtime,
 }
 
-/// Optional real-time setup of the flight loop; falls back with a warning
+/// Optional real-time setup of the realtime plant and flight loops; falls back with a warning
 /// where not permitted.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

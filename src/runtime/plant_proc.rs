@@ -94,6 +94,10 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
             p.publish(&applied_mean)?;
         },
         TimingMode::Realtime => {
+            // The plant's clock needs the same protection as the flight loop.
+            for w in super::clock::realtime_setup(&cfg.runtime.realtime) {
+                eprintln!("plant: warning: {w}; continuing without it");
+            }
             let period_ns = (1e9 / cfg.plant.rate_hz).round() as u64;
             let timeout_ns = (cfg.runtime.command_timeout_periods as f64 * cfg.control_period() * 1e9) as u64;
             let mut ticker = Ticker::new(period_ns)?;
