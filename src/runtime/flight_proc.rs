@@ -185,8 +185,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
     // Wait for the plant (any start order): its first frame.
     let start_wait = Instant::now();
     let mut frame = loop {
-        let pending = io.pending()?.to_vec();
-        if let Some(f) = link.take(&pending) {
+        let newest = link.take(io.pending()?);
+        if let Some(f) = newest {
             break f;
         }
         if io.bus.terminated() {
@@ -229,8 +229,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                 let want = frame.header.sequence + 1;
                 let asked = Instant::now();
                 let next = loop {
-                    let pending = io.pending()?.to_vec();
-                    if let Some(f) = link.take(&pending) {
+                    let newest = link.take(io.pending()?);
+                    if let Some(f) = newest {
                         if f.header.sequence == want {
                             break f;
                         }
@@ -262,8 +262,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                 let (planned, periods) = ticker.wait()?;
                 let woke = mono_ns();
                 stats.skipped_cycles += periods - 1;
-                let pending = io.pending()?.to_vec();
-                match link.take(&pending) {
+                // No allocation per cycle: frames land in a buffer sized once.
+                let newest = link.take(io.pending()?);
+                match newest {
                     Some(f) => {
                         if have_cycle && !rec.record_applied(&f.measurement.applied) {
                             break;
