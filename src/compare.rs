@@ -2,7 +2,7 @@
 //! `capture`/servo (Table 2), `capture`/onoff (§9) and `sine` (Table 1) —
 //! with every gain shared, beside the paper's published values.
 
-use crate::sim::{run, SimError, SimOptions};
+use crate::sim::{run, run_recorded, SimError, SimOptions};
 use crate::summary::Summary;
 use msgs::config::{BaseActuators, ControllerKind, LaunchConfig, Scenario};
 use serde::Serialize;
@@ -25,6 +25,26 @@ pub struct Case {
 #[derive(Clone, Debug, Serialize)]
 pub struct Comparison {
     pub cases: Vec<Case>,
+    /// Figures written per case (the ground report's plots), if asked.
+    #[serde(skip)]
+    pub figures: Vec<(String, Vec<ground::report::Figure>)>,
+}
+
+/// Telemetry decimation of the in-memory recordings behind the figures
+/// (200 Hz at the default 1 kHz control rate: chattering stays visible).
+const FIGURE_TELEMETRY_EVERY: u32 = 5;
+
+/// One mission, recorded in memory when figures are wanted.
+fn run_case(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, record: bool) -> Result<(Summary, Option<ground::Recording>), SimError> {
+    if !record {
+        return Ok((run(cfg, base_dir, opts)?.summary, None));
+    }
+    let mut cfg = cfg.clone();
+    cfg.runtime.telemetry_every = FIGURE_TELEMETRY_EVERY;
+    let mut rec = ground::Recording::default();
+    rec.metadata.insert("sffr".into(), crate::runtime::ground_proc::recording_metadata(&cfg, "sffr compare"));
+    let out = run_recorded(&cfg, base_dir, opts, Some(&mut rec))?;
+    Ok((out.summary, Some(rec)))
 }
 
 fn variant(base: &LaunchConfig, scenario: Scenario, act: BaseActuators, ctl: ControllerKind) -> LaunchConfig {
@@ -35,25 +55,36 @@ fn variant(base: &LaunchConfig, scenario: Scenario, act: BaseActuators, ctl: Con
     c
 }
 
-/// Run the six missions (two at a time, one per core).
-pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<Comparison, SimError> {
+/// Run the six missions (two at a time, one per core); with `figures`,
+/// also draw each case's report figures there (`<case>_figNN_….png`).
+pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: Option<&Path>) -> Result<Comparison, SimError> {
     let cases = [
         ("capture/servo", Scenario::Capture, BaseActuators::Servo),
         ("capture/onoff", Scenario::Capture, BaseActuators::Onoff),
         ("sine", Scenario::Sine, BaseActuators::Servo),
     ];
     let mut out = Vec::new();
+    let mut figs = Vec::new();
+    let mut progress = ground::progress::Progress::new(cases.len() as u64, "sffr compare");
     for (name, sc, act) in cases {
+        let rec = figures.is_some();
         let (c, r) = std::thread::scope(|s| {
             let cfg_c = variant(base, sc, act, ControllerKind::Csmc);
             let cfg_r = variant(base, sc, act, ControllerKind::Rsmc);
-            let hc = s.spawn(move || run(&cfg_c, base_dir, opts));
-            let hr = s.spawn(move || run(&cfg_r, base_dir, opts));
+            let hc = s.spawn(move || run_case(&cfg_c, base_dir, opts, rec));
+            let hr = s.spawn(move || run_case(&cfg_r, base_dir, opts, rec));
             (hc.join().expect("simulation thread"), hr.join().expect("simulation thread"))
         });
-        out.push(Case { name: name.to_string(), csmc: c?.summary, rsmc: r?.summary });
+        let ((cs, crec), (rs, rrec)) = (c?, r?);
+        if let (Some(dir), Some(a), Some(b)) = (figures, &crec, &rrec) {
+            let prefix = format!("{}_", name.replace('/', "_"));
+            figs.push((name.to_string(), ground::report::figures(&[a, b], dir, &prefix)?));
+        }
+        out.push(Case { name: name.to_string(), csmc: cs, rsmc: rs });
+        progress.inc(1);
     }
-    Ok(Comparison { cases: out })
+    progress.finish();
+    Ok(Comparison { cases: out, figures: figs })
 }
 
 fn fmt_list(v: &[f64]) -> String {
@@ -118,6 +149,12 @@ pub fn markdown(cmp: &Comparison) -> String {
     for c in &cmp.cases {
         for (name, s) in [("CSMC", &c.csmc), ("RSMC", &c.rsmc)] {
             let _ = writeln!(m, "| {} | {} | {} |", c.name, name, fmt_list(&s.tracking_rms));
+        }
+    }
+    for (case, figs) in &cmp.figures {
+        let _ = writeln!(m, "\n## Figures — {case}\n");
+        for f in figs {
+            let _ = writeln!(m, "![{} — {case}]({})\n", f.caption, f.file);
         }
     }
     let g = &cmp.cases[0].rsmc.gains;

@@ -8,5 +8,6 @@ pub mod sim_plant;
 pub mod sim;
 pub mod summary;
 pub mod record;
+pub mod telemetry;
 pub mod compare;
 pub mod runtime;

@@ -68,16 +68,44 @@ enum FlightCmd {
 
 #[derive(Subcommand)]
 enum GroundCmd {
-    /// Print one status line per second from telemetry and events.
+    /// Live monitor: a terminal view (q quits), or one status line per second.
     Monitor {
         #[command(flatten)]
         config: ConfigArgs,
-        /// Status lines instead of a terminal view (the only view so far).
+        /// Status lines instead of the terminal view (also when stdout is not a terminal).
         #[arg(long)]
         headless: bool,
+        /// Watch from another machine: the bridge's Zenoh endpoint, tcp/HOST:PORT.
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
         /// Stop after this many seconds (default: mission end).
         #[arg(long, default_value_t = 3600.0)]
         seconds: f64,
+    },
+    /// Record every topic to an MCAP file until the mission ends.
+    Record {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value = "out/run.mcap")]
+        out: PathBuf,
+        /// Record from another machine over Zenoh (telemetry and events only).
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
+        #[arg(long, default_value_t = 3600.0)]
+        seconds: f64,
+    },
+    /// Vehicle side of the off-board link: telemetry and events out over Zenoh.
+    Bridge {
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// Where ground stations connect, tcp/HOST:PORT.
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        listen: String,
+        #[arg(long, default_value_t = 3600.0)]
+        seconds: f64,
+        /// Keep the link up this long after the mission ends (s).
+        #[arg(long, default_value_t = 1.0)]
+        linger_s: f64,
     },
 }
 
@@ -129,6 +157,9 @@ enum Command {
         config: ConfigArgs,
         #[arg(long, default_value = "out/launch")]
         out: PathBuf,
+        /// Also record every topic to this MCAP file (a `ground record` process).
+        #[arg(long)]
+        record: Option<PathBuf>,
     },
     /// Run one mission in one process, lockstep; write summary.json and timeseries.csv.
     Sim {
@@ -139,6 +170,19 @@ enum Command {
         /// Leave compute-time figures out so that the summary is byte-identical across runs.
         #[arg(long)]
         no_timing: bool,
+        /// Also write the mission's messages to this MCAP file.
+        #[arg(long)]
+        record: Option<PathBuf>,
+    },
+    /// The paper's figures (PNG) and tables (report.md) from MCAP recordings, side by side.
+    Report {
+        /// One or more recordings (e.g. a CSMC and an RSMC run of the same case).
+        #[arg(required = true)]
+        recordings: Vec<PathBuf>,
+        #[arg(long, default_value = "out/report")]
+        out: PathBuf,
+        #[arg(long, default_value = "SFFR mission report")]
+        title: String,
     },
     /// CSMC vs RSMC on capture/servo, capture/onoff and sine: the paper's Tables 1-2.
     Compare {
@@ -148,6 +192,9 @@ enum Command {
         out: PathBuf,
         #[arg(long)]
         no_timing: bool,
+        /// Skip the report figures (PNG) of each case.
+        #[arg(long)]
+        no_figures: bool,
     },
 }
 
@@ -177,6 +224,13 @@ fn sim_error(e: sffr::sim::SimError) -> (String, u8) {
 fn runtime_error(e: sffr::runtime::plant_proc::RuntimeError) -> (String, u8) {
     let code = if matches!(e, sffr::runtime::plant_proc::RuntimeError::Setup(_)) { 2 } else { 1 };
     (e.to_string(), code)
+}
+
+fn check_endpoint(e: Option<&str>) -> Result<(), (String, u8)> {
+    match e {
+        Some(e) => ground::link::check_endpoint(e).map_err(|e| (e.to_string(), 2)),
+        None => Ok(()),
+    }
 }
 
 fn print_summary(s: &sffr::summary::Summary) {
@@ -230,9 +284,51 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!("wrote {}/summary.json", out.display());
             Ok(())
         }
-        Command::Ground(GroundCmd::Monitor { config, headless: _, seconds }) => {
+        Command::Ground(GroundCmd::Monitor { config, headless, zenoh, seconds }) => {
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
-            sffr::runtime::ground_proc::monitor_headless(&cfg, seconds).map_err(|e| (e.to_string(), 1))
+            check_endpoint(zenoh.as_deref())?;
+            sffr::runtime::ground_proc::monitor(&cfg, zenoh.as_deref(), headless, seconds).map_err(|e| (e.to_string(), 1))?;
+            Ok(())
+        }
+        Command::Ground(GroundCmd::Record { config, out, zenoh, seconds }) => {
+            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
+            check_endpoint(zenoh.as_deref())?;
+            if let Some(d) = out.parent() {
+                std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
+            }
+            let r = sffr::runtime::ground_proc::record(&cfg, &out, zenoh.as_deref(), seconds, || {
+                println!("ground record: recording to {}", out.display());
+                use std::io::Write;
+                let _ = std::io::stdout().flush();
+            })
+            .map_err(|e| (e.to_string(), 1))?;
+            println!(
+                "ground record: {} sensor, {} command, {} telemetry, {} events; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
+                r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
+            );
+            Ok(())
+        }
+        Command::Ground(GroundCmd::Bridge { config, listen, seconds, linger_s }) => {
+            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
+            check_endpoint(Some(&listen))?;
+            let r = sffr::runtime::ground_proc::bridge(&cfg, &listen, seconds, std::time::Duration::from_secs_f64(linger_s.max(0.0)), || {
+                println!("ground bridge: listening on {listen}");
+                use std::io::Write;
+                let _ = std::io::stdout().flush();
+            })
+            .map_err(|e| (e.to_string(), 1))?;
+            println!("ground bridge: forwarded {} telemetry, {} events", r.telemetry, r.events);
+            Ok(())
+        }
+        Command::Report { recordings, out, title } => {
+            let mut runs = Vec::new();
+            for p in &recordings {
+                runs.push(ground::Recording::open(p).map_err(|e| (e.to_string(), 2))?);
+            }
+            let refs: Vec<&ground::Recording> = runs.iter().collect();
+            let figs = ground::report::write_report(&refs, &out, &title).map_err(|e| (e.to_string(), 1))?;
+            println!("wrote {}/report.md and {} figures", out.display(), figs.len());
+            Ok(())
         }
         Command::Bench(BenchCmd::Soak { config, minutes, out }) => {
             LaunchConfig::load(&config, &[]).map_err(|e| (e.to_string(), 2))?;
@@ -267,17 +363,30 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             }
             Ok(())
         }
-        Command::Launch { config, out } => {
+        Command::Launch { config, out, record } => {
             // Validate here once, so a bad file is one error with exit code 2.
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
             let args = sffr::runtime::launch::ProcessArgs { config: config.config.clone(), set: config.set.clone(), instance: config.instance.clone() };
-            sffr::runtime::launch::launch(&args, &out, &cfg).map_err(|e| (e, 1))?;
+            sffr::runtime::launch::launch(&args, &out, &cfg, record.as_deref()).map_err(|e| (e, 1))?;
             Ok(())
         }
-        Command::Sim { config, out, no_timing } => {
+        Command::Sim { config, out, no_timing, record } => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
-            let opts = sffr::sim::SimOptions { timing: !no_timing, ..Default::default() };
-            let res = sffr::sim::run(&cfg, &dir, opts).map_err(sim_error)?;
+            let opts = sffr::sim::SimOptions { timing: !no_timing, progress: true, ..Default::default() };
+            let res = match &record {
+                None => sffr::sim::run(&cfg, &dir, opts).map_err(sim_error)?,
+                Some(path) => {
+                    if let Some(d) = path.parent() {
+                        std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
+                    }
+                    let meta = sffr::runtime::ground_proc::recording_metadata(&cfg, "sffr sim");
+                    let mut rec = ground::McapRecorder::create(path, &meta).map_err(|e| (e.to_string(), 1))?;
+                    let res = sffr::sim::run_recorded(&cfg, &dir, opts, Some(&mut rec)).map_err(sim_error)?;
+                    let st = rec.finish().map_err(|e| (e.to_string(), 1))?;
+                    println!("recorded {} messages to {}", st.messages.iter().sum::<u64>(), path.display());
+                    res
+                }
+            };
             let json = serde_json::to_string_pretty(&res.summary).map_err(|e| (e.to_string(), 1))?;
             write(&out, "summary.json", &(json + "\n")).map_err(|e| (e, 1))?;
             write(&out, "timeseries.csv", &res.timeseries).map_err(|e| (e, 1))?;
@@ -285,10 +394,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!("wrote {}/summary.json and timeseries.csv", out.display());
             Ok(())
         }
-        Command::Compare { config, out, no_timing } => {
+        Command::Compare { config, out, no_timing, no_figures } => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
-            let opts = sffr::sim::SimOptions { timing: !no_timing, timeseries_every: 0 };
-            let cmp = sffr::compare::compare(&cfg, &dir, opts).map_err(sim_error)?;
+            let opts = sffr::sim::SimOptions { timing: !no_timing, timeseries_every: 0, progress: false };
+            let cmp = sffr::compare::compare(&cfg, &dir, opts, (!no_figures).then_some(out.as_path())).map_err(sim_error)?;
             let md = sffr::compare::markdown(&cmp);
             let json = serde_json::to_string_pretty(&cmp).map_err(|e| (e.to_string(), 1))?;
             write(&out, "compare.md", &md).map_err(|e| (e, 1))?;

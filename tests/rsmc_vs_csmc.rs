@@ -9,7 +9,7 @@ use std::path::Path;
 fn summary(overrides: &[&str]) -> sffr::summary::Summary {
     let sets: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     let cfg = LaunchConfig::from_toml("", "test", &sets).unwrap();
-    run(&cfg, Path::new("."), SimOptions { timing: false, timeseries_every: 0 }).unwrap().summary
+    run(&cfg, Path::new("."), SimOptions { timing: false, timeseries_every: 0, progress: false }).unwrap().summary
 }
 
 #[test]

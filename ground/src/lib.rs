@@ -1,0 +1,28 @@
+//! Ground segment: what a flight engineer watches and keeps.
+//!
+//! Pure library code (no iceoryx2 ports here; the process shells in the
+//! `sffr` binary wire it to the bus):
+//! - [`message`]: the recorded and linked message types, one trait.
+//! - [`schema`]: JSON Schema of each message, derived from its serde form.
+//! - [`recorder`]: MCAP writer, one channel per topic (JSON messages).
+//! - [`recording`]: MCAP reader back into typed series.
+//! - [`monitor`]: the live monitor's state, its terminal view (ratatui)
+//!   and its headless status line.
+//! - [`link`]: the Zenoh off-board link (session config, payload codec).
+//! - [`report`]: the paper's figures (plotters PNG) and tables (markdown).
+//! - [`progress`]: progress bars on a terminal, log lines otherwise.
+
+pub mod link;
+pub mod message;
+pub mod monitor;
+pub mod progress;
+pub mod recorder;
+pub mod recording;
+pub mod report;
+pub mod schema;
+
+pub use message::{Message, Topic};
+/// The terminal UI crate the monitor draws with (for the process shell).
+pub use ratatui;
+pub use recorder::{McapRecorder, RecordError, RecordSink};
+pub use recording::{Recording, RecordingError};

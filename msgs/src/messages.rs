@@ -11,7 +11,7 @@ use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
 /// Version of every message layout below; bump on any change.
-pub const SCHEMA_VERSION: u32 = 1;
+pub const SCHEMA_VERSION: u32 = 2;
 
 /// Common header.
 #[repr(C)]
@@ -29,7 +29,7 @@ pub struct Header {
 /// Sensor readings plus the plant's bookkeeping.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.SensorFrame.v1")]
+#[type_name("sffr.SensorFrame.v2")]
 pub struct SensorFrame {
     pub header: Header,
     pub measurement: Measurement,
@@ -53,7 +53,7 @@ pub mod mode {
 /// moment (3, base axes, N·m), joint torques (8, N·m).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.ActuatorCommand.v1")]
+#[type_name("sffr.ActuatorCommand.v2")]
 pub struct ActuatorCommand {
     pub header: Header,
     pub command: [f64; 14],
@@ -93,7 +93,7 @@ pub struct Percentiles {
 /// Flight telemetry (decimated).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Telemetry.v1")]
+#[type_name("sffr.Telemetry.v2")]
 pub struct Telemetry {
     pub header: Header,
     pub outputs: [f64; 14],
@@ -122,6 +122,53 @@ pub struct Telemetry {
     /// SAFE entries so far.
     pub safe_entries: u64,
     pub loop_stats: LoopStats,
+    /// One of [`phase`].
+    pub phase: u32,
+    /// One of [`controller`] and [`estimator`].
+    pub controller: u32,
+    pub estimator: u32,
+    /// Chattering intensity factor so far: energy / nominal energy to now
+    /// (the mission's nominal energy pro rata by time; 0 if unknown).
+    pub cif: f64,
+    /// RPEM parameter histories per output (0 in model mode): the first
+    /// A coefficient a₁ and the first B coefficient b₀ of the output's
+    /// first prominent input.
+    pub rpem_a1: [f64; 14],
+    pub rpem_b0: [f64; 14],
+}
+
+/// Mission phases (capture: before release, reach, grasp/hold).
+pub mod phase {
+    pub const TRACK: u32 = 0;
+    pub const APPROACH: u32 = 1;
+    pub const REACH: u32 = 2;
+    pub const HOLD: u32 = 3;
+    pub fn name(p: u32) -> &'static str {
+        match p {
+            TRACK => "TRACK",
+            APPROACH => "APPROACH",
+            REACH => "REACH",
+            HOLD => "HOLD",
+            _ => "?",
+        }
+    }
+}
+
+/// Controller codes in [`Telemetry::controller`] (the order of
+/// `mission.controller`'s values).
+pub mod controller {
+    pub const NAMES: [&str; 5] = ["rsmc", "csmc", "bl-smc", "st-smc", "ctc-pd"];
+    pub fn name(c: u32) -> &'static str {
+        NAMES.get(c as usize).copied().unwrap_or("?")
+    }
+}
+
+/// Estimator codes in [`Telemetry::estimator`].
+pub mod estimator {
+    pub const NAMES: [&str; 2] = ["rpem", "model"];
+    pub fn name(c: u32) -> &'static str {
+        NAMES.get(c as usize).copied().unwrap_or("?")
+    }
 }
 
 /// Event kinds.
@@ -138,7 +185,7 @@ pub mod event {
 /// Something that happened, with a short text code.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Event.v1")]
+#[type_name("sffr.Event.v2")]
 pub struct Event {
     pub header: Header,
     /// One of [`event`].

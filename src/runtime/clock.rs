@@ -106,3 +106,24 @@ pub fn realtime_setup(rt: &msgs::config::RealtimeSetup) -> Vec<String> {
     }
     warnings
 }
+
+static SIGNALLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+extern "C" fn on_signal(_: libc::c_int) {
+    SIGNALLED.store(true, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// Note SIGINT and SIGTERM in a flag (processes without an iceoryx2 node,
+/// which otherwise does this).
+pub fn catch_signals() {
+    // SAFETY: the handler only stores to an atomic (async-signal-safe).
+    unsafe {
+        libc::signal(libc::SIGINT, on_signal as *const () as libc::sighandler_t);
+        libc::signal(libc::SIGTERM, on_signal as *const () as libc::sighandler_t);
+    }
+}
+
+/// SIGINT or SIGTERM arrived since [`catch_signals`].
+pub fn signalled() -> bool {
+    SIGNALLED.load(std::sync::atomic::Ordering::Relaxed)
+}

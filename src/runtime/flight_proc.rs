@@ -7,7 +7,8 @@ use super::clock::{mono_ns, realtime_setup, Ticker};
 use super::plant_proc::RuntimeError;
 use super::stats::LoopCounters;
 use super::transport::{drain, send, wait, Bus, Pub};
-use crate::record::{ee_errors, MissionRecorder, PlantTotals};
+use crate::record::{MissionRecorder, PlantTotals};
+use crate::telemetry::{telemetry, LinkCounters, TelemetryContext};
 use crate::setup::{Setup, SetupError};
 use crate::summary::Summary;
 use flight::output_model::OutputModel;
@@ -74,23 +75,36 @@ struct FlightSide {
     command_ready: iceoryx2::port::notifier::Notifier<iceoryx2::prelude::ipc::Service>,
     telemetry: Pub<Telemetry>,
     events: Pub<Event>,
-    seq: u64,
+    /// Next sequence number per publisher: command, telemetry, event.
+    seq: [u64; 3],
     buf: Vec<SensorFrame>,
 }
 
+const SEQ_COMMAND: usize = 0;
+const SEQ_TELEMETRY: usize = 1;
+const SEQ_EVENT: usize = 2;
+
 impl FlightSide {
-    fn header(&mut self, t: f64) -> Header {
-        self.seq += 1;
-        Header { schema_version: SCHEMA_VERSION, sequence: self.seq, sim_time_s: t, sender_mono_ns: mono_ns() }
+    /// The next header of publisher `which` (sequences from 0 per publisher).
+    fn header(&mut self, which: usize, t: f64) -> Header {
+        let sequence = self.seq[which];
+        self.seq[which] += 1;
+        Header { schema_version: SCHEMA_VERSION, sequence, sim_time_s: t, sender_mono_ns: mono_ns() }
+    }
+    fn telemetry(&mut self, cx: &TelemetryContext, ctl: &Controller, frame: &SensorFrame, safe: bool, link: &Link, st: &LinkCounters, stats: &LoopCounters) -> Result<(), RuntimeError> {
+        let header = self.header(SEQ_TELEMETRY, frame.header.sim_time_s);
+        let counters = LinkCounters { frames: link.frames, rejected: link.rejected, gaps: link.gaps, duplicates: link.duplicates, ..*st };
+        send(&self.telemetry, telemetry(header, cx, ctl, frame, safe, &counters, stats.snapshot()))?;
+        Ok(())
     }
     fn command(&mut self, t: f64, u: [f64; 14], m: u32, sensor_sequence: u64) -> Result<(), RuntimeError> {
-        let header = self.header(t);
+        let header = self.header(SEQ_COMMAND, t);
         send(&self.commands, ActuatorCommand { header, command: u, mode: m, sensor_sequence })?;
         let _ = self.command_ready.notify();
         Ok(())
     }
     fn event(&mut self, t: f64, kind: u32, code: &str) -> Result<(), RuntimeError> {
-        let header = self.header(t);
+        let header = self.header(SEQ_EVENT, t);
         send(&self.events, Event::new(header, kind, code))?;
         Ok(())
     }
@@ -100,46 +114,6 @@ impl FlightSide {
         let buf = &mut self.buf;
         drain(&self.sensors, |f| buf.push(f))?;
         Ok(&self.buf)
-    }
-}
-
-/// Where the loop stands, for telemetry.
-#[derive(Default, Clone, Copy, Debug)]
-struct LoopState {
-    cycle: u64,
-    last_frame_cycle: u64,
-    safe_entered_cycle: u64,
-    safe_entries: u64,
-}
-
-fn telemetry(header: Header, ctl: &Controller, frame: &SensorFrame, safe: bool, link: &Link, stats: &LoopCounters, st: &LoopState) -> Telemetry {
-    let c = &ctl.last;
-    let a = |v: &flight::V14| -> [f64; 14] { std::array::from_fn(|i| v[i]) };
-    let resets = match &ctl.estimator {
-        flight::Estimator::Rpem { model, .. } => model.resets(),
-        flight::Estimator::Model(_) => 0,
-    };
-    Telemetry {
-        header,
-        outputs: a(&c.y),
-        desired: a(&c.desired.q),
-        s: a(&c.s),
-        eta: a(&c.eta),
-        k: a(&c.k),
-        command: a(&c.command),
-        energy_j: frame.measurement.energy_j,
-        ee_error_m: ee_errors(&ctl.plan, &frame.measurement).unwrap_or([0.0; 2]),
-        estimator_resets: resets,
-        safe: safe as u32,
-        sensor_frames: link.frames,
-        sensor_rejected: link.rejected,
-        sensor_gaps: link.gaps,
-        sensor_duplicates: link.duplicates,
-        cycle: st.cycle,
-        last_frame_cycle: st.last_frame_cycle,
-        safe_entered_cycle: st.safe_entered_cycle,
-        safe_entries: st.safe_entries,
-        loop_stats: stats.snapshot(),
     }
 }
 
@@ -176,7 +150,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
         telemetry: bus.publisher::<Telemetry>(topic::TELEMETRY)?,
         events: bus.publisher::<Event>(topic::EVENTS)?,
         bus,
-        seq: 0,
+        seq: [0; 3],
         buf: Vec::with_capacity(16),
     };
     let period = cfg.control_period();
@@ -207,7 +181,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
     let tel_every = cfg.runtime.telemetry_every as usize;
     let wall = Instant::now();
     let mut safe = false;
-    let mut st = LoopState::default();
+    let mut st = LinkCounters::default();
+    let cx = TelemetryContext::new(cfg, setup.nominal.energy_j);
     let mut resets = 0u64;
     match cfg.runtime.mode {
         TimingMode::Lockstep => {
@@ -219,8 +194,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                 rec.record_cycle(&ctl, &frame.measurement);
                 io.command(frame.header.sim_time_s, std::array::from_fn(|i| u[i]), mode::NORMAL, frame.header.sequence)?;
                 if k % tel_every == 0 {
-                    let h = io.header(frame.header.sim_time_s);
-                    send(&io.telemetry, telemetry(h, &ctl, &frame, false, &link, &stats, &st))?;
+                    io.telemetry(&cx, &ctl, &frame, false, &link, &st, &stats)?;
                 }
                 st.cycle = k as u64;
                 st.last_frame_cycle = k as u64;
@@ -298,8 +272,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
                 }
                 // Every cycle while SAFE or just out of it, so ground sees the timing.
                 if k % tel_every == 0 || safe || stale > 0 {
-                    let h = io.header(frame.header.sim_time_s);
-                    send(&io.telemetry, telemetry(h, &ctl, &frame, safe, &link, &stats, &st))?;
+                    io.telemetry(&cx, &ctl, &frame, safe, &link, &st, &stats)?;
                 }
                 let done = mono_ns();
                 stats.record(planned, woke, done, planned + period_ns, Some(woke.saturating_sub(frame.header.sender_mono_ns)));
@@ -312,8 +285,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
     let wall_s = wall.elapsed().as_secs_f64();
     rec.record_final(&ctl, &frame.measurement);
     io.command(frame.header.sim_time_s, [0.0; 14], mode::END, frame.header.sequence)?;
-    let h = io.header(frame.header.sim_time_s);
-    send(&io.telemetry, telemetry(h, &ctl, &frame, safe, &link, &stats, &st))?;
+    io.telemetry(&cx, &ctl, &frame, safe, &link, &st, &stats)?;
     io.event(frame.header.sim_time_s, event::MISSION_END, "mission_end")?;
     let mut summary = rec.finish(
         cfg,

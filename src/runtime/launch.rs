@@ -55,11 +55,43 @@ fn stop(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
     child.wait().ok()
 }
 
+/// Start `ground record` and wait for its ready line (its subscribers exist).
+fn start_recorder(exe: &Path, args: &ProcessArgs, path: &Path, seconds: f64) -> Result<Child, String> {
+    use std::io::BufRead;
+    let mut c = Command::new(exe);
+    c.args(["ground", "record"]);
+    args.apply(&mut c);
+    c.arg("--out").arg(path).arg("--seconds").arg(format!("{seconds}"));
+    c.stdout(std::process::Stdio::piped());
+    let mut child = c.spawn().map_err(|e| format!("cannot start the recorder: {e}"))?;
+    let stdout = child.stdout.take().ok_or("the recorder has no stdout")?;
+    let mut lines = std::io::BufReader::new(stdout).lines();
+    match lines.next() {
+        Some(Ok(l)) => println!("{l}"),
+        _ => {
+            let status = stop(&mut child, Duration::ZERO);
+            return Err(format!("the recorder did not start ({status:?})"));
+        }
+    }
+    // Pass the rest of its output through.
+    std::thread::spawn(move || {
+        for l in lines.map_while(Result::ok) {
+            println!("{l}");
+        }
+    });
+    Ok(child)
+}
+
 /// Run the mission as three processes; the flight's exit status decides.
-pub fn launch(args: &ProcessArgs, out: &Path, cfg: &msgs::LaunchConfig) -> Result<(), String> {
+pub fn launch(args: &ProcessArgs, out: &Path, cfg: &msgs::LaunchConfig, record: Option<&Path>) -> Result<(), String> {
     let duration_s = cfg.mission.duration();
     let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
     let out_s = out.to_string_lossy().to_string();
+    // The recorder first, subscribed before the first message is sent.
+    let mut recorder = match record {
+        Some(p) => Some(start_recorder(&exe, args, p, duration_s + 60.0)?),
+        None => None,
+    };
     let mut plant = match cfg.runtime.plant {
         msgs::config::PlantKind::Sim => spawn(&exe, &["plant", "run"], args, &[]),
         msgs::config::PlantKind::Hil => spawn(&exe, &["plant", "hil"], args, &["--rig", &cfg.runtime.rig]),
@@ -86,6 +118,13 @@ pub fn launch(args: &ProcessArgs, out: &Path, cfg: &msgs::LaunchConfig) -> Resul
     };
     let plant_status = stop(&mut plant, Duration::from_secs(3));
     let _ = stop(&mut ground, Duration::from_millis(1500));
+    if let Some(r) = recorder.as_mut() {
+        // It ends by itself shortly after the mission-end event.
+        match stop(r, Duration::from_secs(10)) {
+            Some(s) if s.success() => {}
+            s => eprintln!("sffr launch: warning: the recorder ended with {s:?}"),
+        }
+    }
     let status = status?;
     if !status.success() {
         return Err(format!("flight exited with {status}"));

@@ -22,6 +22,12 @@ pub enum BusError {
     Io { service: String, why: String },
 }
 
+/// Samples a recorder's subscriber holds (every other subscriber holds
+/// [`SUBSCRIBER_BUFFER`]): a lockstep mission runs ~50× real time, and the
+/// recorder must not lose a sample while it encodes and compresses.
+pub const RECORDER_BUFFER: usize = 2048;
+pub const SUBSCRIBER_BUFFER: usize = 4;
+
 pub type Pub<T> = Publisher<ipc::Service, T, ()>;
 pub type Sub<T> = Subscriber<ipc::Service, T, ()>;
 
@@ -58,7 +64,7 @@ impl Bus {
             .service_builder(&n)
             .publish_subscribe::<T>()
             .history_size(1)
-            .subscriber_max_buffer_size(4)
+            .subscriber_max_buffer_size(RECORDER_BUFFER)
             .max_publishers(4)
             .max_subscribers(8)
             .max_nodes(16)
@@ -73,8 +79,13 @@ impl Bus {
     }
 
     pub fn subscriber<T: ZeroCopySend + Debug + Copy + 'static>(&self, topic: &str) -> Result<Sub<T>, BusError> {
+        self.subscriber_with_buffer(topic, SUBSCRIBER_BUFFER)
+    }
+
+    /// A subscriber holding up to `buffer` samples (≤ [`RECORDER_BUFFER`]).
+    pub fn subscriber_with_buffer<T: ZeroCopySend + Debug + Copy + 'static>(&self, topic: &str, buffer: usize) -> Result<Sub<T>, BusError> {
         let (s, svc) = self.pubsub::<T>(topic)?;
-        svc.subscriber_builder().create().map_err(|e| BusError::Port { service: s, why: format!("{e:?}") })
+        svc.subscriber_builder().buffer_size(buffer.min(RECORDER_BUFFER)).create().map_err(|e| BusError::Port { service: s, why: format!("{e:?}") })
     }
 
     fn event(&self, topic: &str) -> Result<(String, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>), BusError> {

@@ -64,6 +64,20 @@ pub fn wait_ok(mut p: Proc, limit: Duration, what: &str) {
     }
 }
 
+/// The process's output once it exits (killed after `limit`).
+pub fn wait_output(mut p: Proc, limit: Duration) -> std::process::Output {
+    let t = Instant::now();
+    let mut c = p.0.take().unwrap();
+    while t.elapsed() < limit {
+        if c.try_wait().unwrap().is_some() {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let _ = c.kill();
+    c.wait_with_output().unwrap()
+}
+
 pub fn sim_summary(sets: &[&str], name: &str) -> Value {
     let dir = out_dir(name);
     let mut args = vec!["sim", "--no-timing", "--out", dir.to_str().unwrap()];

@@ -1,0 +1,75 @@
+//! The four recorded topics and the trait their messages share.
+
+use msgs::messages::{topic, ActuatorCommand, Event, Header, SensorFrame, Telemetry};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+/// A recorded topic.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Topic {
+    Sensor,
+    Command,
+    Telemetry,
+    Events,
+}
+
+impl Topic {
+    pub const ALL: [Topic; 4] = [Topic::Sensor, Topic::Command, Topic::Telemetry, Topic::Events];
+
+    /// The topic's name on the bus (`sffr/<instance>/<name>`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Topic::Sensor => topic::SENSOR,
+            Topic::Command => topic::COMMAND,
+            Topic::Telemetry => topic::TELEMETRY,
+            Topic::Events => topic::EVENTS,
+        }
+    }
+
+    pub fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// A message with our header, its topic and its schema's type name.
+pub trait Message: Serialize + DeserializeOwned + Default + Copy {
+    const TOPIC: Topic;
+    /// The versioned type name (the iceoryx2 type name).
+    const TYPE_NAME: &'static str;
+    fn header(&self) -> &Header;
+}
+
+macro_rules! message {
+    ($t:ty, $topic:expr, $name:literal) => {
+        impl Message for $t {
+            const TOPIC: Topic = $topic;
+            const TYPE_NAME: &'static str = $name;
+            fn header(&self) -> &Header {
+                &self.header
+            }
+        }
+    };
+}
+
+message!(SensorFrame, Topic::Sensor, "sffr.SensorFrame.v2");
+message!(ActuatorCommand, Topic::Command, "sffr.ActuatorCommand.v2");
+message!(Telemetry, Topic::Telemetry, "sffr.Telemetry.v2");
+message!(Event, Topic::Events, "sffr.Event.v2");
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use iceoryx2::prelude::ZeroCopySend;
+
+    /// The recorded type names are the iceoryx2 type names.
+    #[test]
+    fn type_names_match_the_bus() {
+        fn bus_name<T: ZeroCopySend>() -> &'static str {
+            unsafe { <T as ZeroCopySend>::type_name() }
+        }
+        assert_eq!(SensorFrame::TYPE_NAME, bus_name::<SensorFrame>());
+        assert_eq!(ActuatorCommand::TYPE_NAME, bus_name::<ActuatorCommand>());
+        assert_eq!(Telemetry::TYPE_NAME, bus_name::<Telemetry>());
+        assert_eq!(Event::TYPE_NAME, bus_name::<Event>());
+    }
+}

@@ -1,0 +1,347 @@
+//! The live monitor: what a flight engineer keeps open during a mission.
+//! [`MonitorState`] folds telemetry and events; [`render`] draws it with
+//! ratatui (any backend: the terminal, or a test buffer); [`status_line`]
+//! is the headless form, one line per second.
+
+use msgs::messages::{controller, estimator, event, phase, Event, Telemetry};
+use ratatui::layout::{Constraint, Direction, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Borders, List, ListItem, Paragraph, Row, Sparkline, Table};
+use ratatui::Frame;
+use std::collections::VecDeque;
+
+/// Samples kept per output for the history columns.
+pub const HISTORY: usize = 120;
+/// Events kept for the log.
+pub const EVENT_LOG: usize = 200;
+
+/// Names of the 14 outputs in capture (q̂ of SPEC §4.1) and sine (q).
+pub const CAPTURE_OUTPUTS: [&str; 14] =
+    ["roll", "pitch", "yaw", "C0 x", "C0 y", "C0 z", "EE1 x", "EE1 y", "EE1 z", "EE2 x", "EE2 y", "EE2 z", "ant az", "ant el"];
+pub const SINE_OUTPUTS: [&str; 14] = ["C0 x", "C0 y", "C0 z", "roll", "pitch", "yaw", "θ1", "θ2", "θ3", "θ4", "θ5", "θ6", "θ7", "θ8"];
+
+/// Output units, same order.
+fn unit(phase_code: u32, i: usize) -> &'static str {
+    let angle = if phase_code == phase::TRACK { (3..6).contains(&i) || i >= 6 } else { i < 3 || i >= 12 };
+    if angle {
+        "rad"
+    } else {
+        "m"
+    }
+}
+
+pub fn event_name(kind: u32) -> &'static str {
+    match kind {
+        event::MISSION_START => "MISSION_START",
+        event::MISSION_END => "MISSION_END",
+        event::SAFE_ENTERED => "SAFE_ENTERED",
+        event::SAFE_LEFT => "SAFE_LEFT",
+        event::SENSOR_REJECTED => "SENSOR_REJECTED",
+        event::ESTIMATOR_RESET => "ESTIMATOR_RESET",
+        event::PLANT_TIMEOUT => "PLANT_TIMEOUT",
+        _ => "EVENT",
+    }
+}
+
+/// Everything the monitor shows, folded from the messages.
+#[derive(Clone, Debug)]
+pub struct MonitorState {
+    /// Where the data comes from (`iceoryx2 sffr/<inst>` or `zenoh tcp/...`).
+    pub source: String,
+    pub last: Option<Telemetry>,
+    pub telemetry_received: u64,
+    pub events_received: u64,
+    /// Payloads the link could not decode (Zenoh).
+    pub decode_errors: u64,
+    /// |s| per output, newest last.
+    pub s_history: [VecDeque<f64>; 14],
+    pub events: VecDeque<String>,
+    /// The output whose η and K are shown.
+    pub selected: usize,
+    pub ended: bool,
+}
+
+impl MonitorState {
+    pub fn new(source: impl Into<String>) -> Self {
+        Self {
+            source: source.into(),
+            last: None,
+            telemetry_received: 0,
+            events_received: 0,
+            decode_errors: 0,
+            s_history: std::array::from_fn(|_| VecDeque::with_capacity(HISTORY)),
+            events: VecDeque::with_capacity(EVENT_LOG),
+            selected: 0,
+            ended: false,
+        }
+    }
+
+    pub fn telemetry(&mut self, t: &Telemetry) {
+        self.telemetry_received += 1;
+        for (h, s) in self.s_history.iter_mut().zip(t.s) {
+            if h.len() == HISTORY {
+                h.pop_front();
+            }
+            h.push_back(s.abs());
+        }
+        self.last = Some(*t);
+    }
+
+    /// Fold an event; returns its log line.
+    pub fn event(&mut self, e: &Event) -> String {
+        self.events_received += 1;
+        if e.kind == event::MISSION_END {
+            self.ended = true;
+        }
+        let line = format!("t={:8.3} s  {:<15} {}", e.header.sim_time_s, event_name(e.kind), e.code_str());
+        if self.events.len() == EVENT_LOG {
+            self.events.pop_front();
+        }
+        self.events.push_back(line.clone());
+        line
+    }
+
+    pub fn select_next(&mut self, step: isize) {
+        self.selected = (self.selected as isize + step).rem_euclid(14) as usize;
+    }
+
+    fn names(&self) -> &'static [&'static str; 14] {
+        match self.last.map(|t| t.phase) {
+            Some(phase::TRACK) => &SINE_OUTPUTS,
+            _ => &CAPTURE_OUTPUTS,
+        }
+    }
+}
+
+/// Eight-level text sparkline of `v` on a log scale (|s| spans decades).
+pub fn text_sparkline(v: &VecDeque<f64>, width: usize) -> String {
+    const BARS: [char; 8] = ['▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
+    let tail: Vec<f64> = v.iter().rev().take(width).rev().copied().collect();
+    let logs: Vec<f64> = tail.iter().map(|x| x.max(1e-12).log10()).collect();
+    let (lo, hi) = logs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+    logs.iter()
+        .map(|&x| {
+            let f = if hi - lo > 1e-9 { (x - lo) / (hi - lo) } else { 0.0 };
+            BARS[((f * 7.0).round() as usize).min(7)]
+        })
+        .collect()
+}
+
+/// The headless status line.
+pub fn status_line(st: &MonitorState) -> String {
+    match &st.last {
+        None => format!("ground: waiting for telemetry ({})", st.source),
+        Some(t) => {
+            let l = &t.loop_stats;
+            let emax = t.outputs.iter().zip(&t.desired).map(|(y, d)| (y - d).abs()).fold(0.0, f64::max);
+            format!(
+                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={:.3} |e|max={:.2e} ee=[{:.2e} {:.2e}] m cycles={} misses={} wake p99={:.0} µs compute p99={:.1} µs sensor age p99={:.0} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
+                t.header.sim_time_s,
+                phase::name(t.phase),
+                if t.safe != 0 { "SAFE" } else { "NOMINAL" },
+                controller::name(t.controller),
+                estimator::name(t.estimator),
+                t.energy_j,
+                t.cif,
+                emax,
+                t.ee_error_m[0],
+                t.ee_error_m[1],
+                l.cycles,
+                l.deadline_misses,
+                l.wakeup_us.p99,
+                l.compute_us.p99,
+                l.sensor_age_us.p99,
+                t.sensor_frames,
+                t.sensor_rejected,
+                t.sensor_gaps,
+                st.telemetry_received,
+                st.decode_errors
+            )
+        }
+    }
+}
+
+/// Draw the monitor into `area` of `f`.
+pub fn render(f: &mut Frame, st: &MonitorState) {
+    let area = f.area();
+    let rows = Layout::default()
+        .direction(Direction::Vertical)
+        .constraints([Constraint::Length(4), Constraint::Min(18), Constraint::Length(8), Constraint::Length(1)])
+        .split(area);
+    render_header(f, rows[0], st);
+    let mid = Layout::default().direction(Direction::Horizontal).constraints([Constraint::Percentage(58), Constraint::Percentage(42)]).split(rows[1]);
+    render_outputs(f, mid[0], st);
+    let right = Layout::default()
+        .direction(Direction::Vertical)
+        .constraints([Constraint::Length(6), Constraint::Length(7), Constraint::Min(5)])
+        .split(mid[1]);
+    render_selected(f, right[0], st);
+    render_loop(f, right[1], st);
+    render_link(f, right[2], st);
+    let items: Vec<ListItem> = st.events.iter().rev().take(rows[2].height.saturating_sub(2) as usize).map(|l| ListItem::new(l.as_str())).collect();
+    f.render_widget(List::new(items).block(Block::default().borders(Borders::ALL).title(" events (newest first) ")), rows[2]);
+    f.render_widget(Paragraph::new("q / Ctrl-C quit · ↑/↓ select output for η and K"), rows[3]);
+}
+
+fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
+    let block = Block::default().borders(Borders::ALL).title(format!(" SFFR mission · {} ", st.source));
+    let lines = match &st.last {
+        None => vec![Line::from("waiting for telemetry…")],
+        Some(t) => {
+            let mode = if t.safe != 0 {
+                Span::styled(" SAFE ", Style::default().fg(Color::Black).bg(Color::Red).add_modifier(Modifier::BOLD))
+            } else {
+                Span::styled(" NOMINAL ", Style::default().fg(Color::Black).bg(Color::Green))
+            };
+            vec![
+                Line::from(vec![
+                    Span::raw(format!("phase {:<8} t = {:8.2} s  ", phase::name(t.phase), t.header.sim_time_s)),
+                    mode,
+                    Span::raw(format!("  controller {} · estimator {}{}", controller::name(t.controller).to_uppercase(), estimator::name(t.estimator), if st.ended { " · MISSION ENDED" } else { "" })),
+                ]),
+                Line::from(format!(
+                    "energy {:.4} J   CIF {:.3}   EE→grasp [{:.2e}, {:.2e}] m   estimator resets {}",
+                    t.energy_j, t.cif, t.ee_error_m[0], t.ee_error_m[1], t.estimator_resets
+                )),
+            ]
+        }
+    };
+    f.render_widget(Paragraph::new(lines).block(block), area);
+}
+
+fn render_outputs(f: &mut Frame, area: Rect, st: &MonitorState) {
+    let names = st.names();
+    let ph = st.last.map(|t| t.phase).unwrap_or(phase::APPROACH);
+    let width = area.width.saturating_sub(40).clamp(4, 40) as usize;
+    let rows: Vec<Row> = (0..14)
+        .map(|i| {
+            let (e, s) = st.last.map(|t| (t.outputs[i] - t.desired[i], t.s[i])).unwrap_or((0.0, 0.0));
+            let style = if i == st.selected { Style::default().add_modifier(Modifier::REVERSED) } else { Style::default() };
+            Row::new(vec![
+                format!("{:>2}", i + 1),
+                names[i].to_string(),
+                format!("{:>10.2e} {}", e, unit(ph, i)),
+                format!("{:>9.2e}", s.abs()),
+                text_sparkline(&st.s_history[i], width),
+            ])
+            .style(style)
+        })
+        .collect();
+    let table = Table::new(rows, [Constraint::Length(2), Constraint::Length(7), Constraint::Length(14), Constraint::Length(9), Constraint::Min(4)])
+        .header(Row::new(vec!["#", "output", "error e", "|s|", "|s| history (log)"]).style(Style::default().add_modifier(Modifier::BOLD)))
+        .block(Block::default().borders(Borders::ALL).title(" tracking "));
+    f.render_widget(table, area);
+}
+
+fn render_selected(f: &mut Frame, area: Rect, st: &MonitorState) {
+    let i = st.selected;
+    let (eta, k) = st.last.map(|t| (t.eta[i], t.k[i])).unwrap_or((0.0, 0.0));
+    let block = Block::default().borders(Borders::ALL).title(format!(" output {} {}: η {:.3e} · K {:.3e} ", i + 1, st.names()[i], eta, k));
+    // Sparkline wants integers: |s| in log decades above 1e-12.
+    let data: Vec<u64> = st.s_history[i].iter().map(|x| ((x.max(1e-12).log10() + 12.0) * 10.0).max(0.0) as u64).collect();
+    let tail = &data[data.len().saturating_sub(area.width.saturating_sub(2) as usize)..];
+    f.render_widget(Sparkline::default().block(block).data(tail), area);
+}
+
+fn render_loop(f: &mut Frame, area: Rect, st: &MonitorState) {
+    let lines: Vec<Line> = match &st.last {
+        None => vec![],
+        Some(t) => {
+            let l = &t.loop_stats;
+            vec![
+                Line::from(format!("cycles {}  misses {}  skipped {}", l.cycles, l.deadline_misses, l.skipped_cycles)),
+                Line::from(format!("wake-up p99 {:.0} µs  max {:.0} µs", l.wakeup_us.p99, l.wakeup_us.max)),
+                Line::from(format!("compute p50 {:.1} µs  p99 {:.1} µs", l.compute_us.p50, l.compute_us.p99)),
+                Line::from(format!("sensor age p99 {:.0} µs", l.sensor_age_us.p99)),
+                Line::from(format!("SAFE entries {}", t.safe_entries)),
+            ]
+        }
+    };
+    f.render_widget(Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(" flight loop ")), area);
+}
+
+fn render_link(f: &mut Frame, area: Rect, st: &MonitorState) {
+    let mut lines = vec![Line::from(format!(
+        "telemetry {}  events {}  decode errors {}",
+        st.telemetry_received, st.events_received, st.decode_errors
+    ))];
+    if let Some(t) = &st.last {
+        lines.push(Line::from(format!(
+            "sensor frames {}  rejected {}  gaps {}  duplicates {}",
+            t.sensor_frames, t.sensor_rejected, t.sensor_gaps, t.sensor_duplicates
+        )));
+    }
+    f.render_widget(Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(" link ")), area);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use msgs::messages::Header;
+    use ratatui::backend::TestBackend;
+    use ratatui::Terminal;
+
+    fn telemetry(t: f64) -> Telemetry {
+        let mut tel = Telemetry { header: Header { sim_time_s: t, ..Default::default() }, ..Default::default() };
+        tel.phase = phase::REACH;
+        tel.controller = 0;
+        tel.cif = 1.3504;
+        tel.energy_j = 0.0123;
+        tel.loop_stats.cycles = 40_000;
+        tel.loop_stats.deadline_misses = 3;
+        tel.loop_stats.wakeup_us.p99 = 157.0;
+        tel.s = std::array::from_fn(|i| 1e-6 * (i as f64 + 1.0) * (1.0 + (t * 3.0).sin()));
+        tel.desired[6] = 0.5;
+        tel.outputs[6] = 0.5 + 2e-5;
+        tel
+    }
+
+    fn screen(st: &MonitorState) -> String {
+        let mut term = Terminal::new(TestBackend::new(120, 40)).unwrap();
+        term.draw(|f| render(f, st)).unwrap();
+        let buf = term.backend().buffer().clone();
+        (0..buf.area.height)
+            .map(|y| (0..buf.area.width).map(|x| buf[(x, y)].symbol().to_string()).collect::<String>())
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    #[test]
+    fn the_view_shows_phase_misses_and_cif() {
+        let mut st = MonitorState::new("iceoryx2 sffr/test");
+        for k in 0..200 {
+            st.telemetry(&telemetry(40.0 + k as f64 * 0.025));
+        }
+        st.event(&Event::new(Header { sim_time_s: 41.0, ..Default::default() }, event::SAFE_ENTERED, "stale_sensors"));
+        let s = screen(&st);
+        assert!(s.contains("phase REACH"), "{s}");
+        assert!(s.contains("misses 3"), "{s}");
+        assert!(s.contains("CIF 1.350"), "{s}");
+        assert!(s.contains("controller RSMC"), "{s}");
+        assert!(s.contains("SAFE_ENTERED"), "{s}");
+        assert!(s.contains("EE1 x"), "{s}");
+        assert!(s.contains("2.00e-5 m"), "{s}");
+        assert!(s.contains("wake-up p99 157 µs"), "{s}");
+    }
+
+    #[test]
+    fn selection_wraps_and_the_headless_line_has_the_figures() {
+        let mut st = MonitorState::new("zenoh tcp/127.0.0.1:1");
+        assert!(status_line(&st).contains("waiting"));
+        st.telemetry(&telemetry(1.0));
+        st.select_next(-1);
+        assert_eq!(st.selected, 13);
+        st.select_next(2);
+        assert_eq!(st.selected, 1);
+        let l = status_line(&st);
+        assert!(l.contains("REACH") && l.contains("CIF=1.350") && l.contains("misses=3"), "{l}");
+    }
+
+    #[test]
+    fn sparkline_is_as_wide_as_asked() {
+        let v: VecDeque<f64> = (0..50).map(|k| 10f64.powi(-(k % 7))).collect();
+        assert_eq!(text_sparkline(&v, 20).chars().count(), 20);
+        assert_eq!(text_sparkline(&VecDeque::new(), 20), "");
+    }
+}

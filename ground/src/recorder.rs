@@ -1,0 +1,129 @@
+//! MCAP recording: one channel per topic, each with its JSON Schema, JSON
+//! messages; log time = simulated time, publish time = the sender's
+//! CLOCK_MONOTONIC (both ns). Chunks are zstd-compressed.
+
+use crate::message::{Message, Topic};
+use crate::schema::json_schema;
+use msgs::messages::{ActuatorCommand, Event, SensorFrame, Telemetry};
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+
+/// What went wrong writing a recording.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("cannot create recording '{path}': {source}")]
+    Create { path: PathBuf, source: std::io::Error },
+    #[error("MCAP write failed: {0}")]
+    Mcap(#[from] mcap::McapError),
+    #[error("cannot encode a {topic} message as JSON: {source}")]
+    Encode { topic: &'static str, source: serde_json::Error },
+}
+
+/// Where recorded messages go: an MCAP file, or memory (`sffr compare`).
+pub trait RecordSink {
+    fn sensor(&mut self, m: &SensorFrame) -> Result<(), RecordError>;
+    fn command(&mut self, m: &ActuatorCommand) -> Result<(), RecordError>;
+    fn telemetry(&mut self, m: &Telemetry) -> Result<(), RecordError>;
+    fn event(&mut self, m: &Event) -> Result<(), RecordError>;
+    /// A named string map (MCAP metadata record), e.g. the summary.
+    fn metadata(&mut self, name: &str, entries: BTreeMap<String, String>) -> Result<(), RecordError>;
+}
+
+/// Counts of a finished recording.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RecordStats {
+    /// Messages per topic, [`Topic::ALL`] order.
+    pub messages: [u64; 4],
+    /// JSON bytes written (before compression).
+    pub json_bytes: u64,
+}
+
+/// MCAP writer with the four channels declared up front.
+pub struct McapRecorder<W: Write + Seek> {
+    writer: mcap::Writer<W>,
+    channels: [u16; 4],
+    stats: RecordStats,
+    buf: Vec<u8>,
+}
+
+impl McapRecorder<BufWriter<File>> {
+    /// Create `path` (overwrites). `meta` goes on every channel and into a
+    /// `sffr` metadata record (instance, scenario, controller, ...).
+    pub fn create(path: &Path, meta: &BTreeMap<String, String>) -> Result<Self, RecordError> {
+        let f = File::create(path).map_err(|source| RecordError::Create { path: path.to_path_buf(), source })?;
+        Self::new(BufWriter::with_capacity(1 << 20, f), meta)
+    }
+}
+
+impl<W: Write + Seek> McapRecorder<W> {
+    pub fn new(w: W, meta: &BTreeMap<String, String>) -> Result<Self, RecordError> {
+        let opts = mcap::WriteOptions::new()
+            .profile("")
+            .library(concat!("sffr-ground ", env!("CARGO_PKG_VERSION")))
+            .compression(Some(mcap::Compression::Zstd));
+        let mut writer = opts.create(w)?;
+        let mut channels = [0u16; 4];
+        fn declare<T: Message, W: Write + Seek>(w: &mut mcap::Writer<W>, meta: &BTreeMap<String, String>) -> Result<u16, RecordError> {
+            let schema = serde_json::to_vec(&json_schema::<T>()).map_err(|source| RecordError::Encode { topic: T::TOPIC.name(), source })?;
+            let id = w.add_schema(T::TYPE_NAME, "jsonschema", &schema)?;
+            Ok(w.add_channel(id, T::TOPIC.name(), "json", meta)?)
+        }
+        channels[Topic::Sensor.index()] = declare::<SensorFrame, W>(&mut writer, meta)?;
+        channels[Topic::Command.index()] = declare::<ActuatorCommand, W>(&mut writer, meta)?;
+        channels[Topic::Telemetry.index()] = declare::<Telemetry, W>(&mut writer, meta)?;
+        channels[Topic::Events.index()] = declare::<Event, W>(&mut writer, meta)?;
+        writer.write_metadata(&mcap::records::Metadata { name: "sffr".into(), metadata: meta.clone() })?;
+        Ok(Self { writer, channels, stats: RecordStats::default(), buf: Vec::with_capacity(4096) })
+    }
+
+    /// Record one message.
+    pub fn write<T: Message>(&mut self, m: &T) -> Result<(), RecordError> {
+        let i = T::TOPIC.index();
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, m).map_err(|source| RecordError::Encode { topic: T::TOPIC.name(), source })?;
+        let h = m.header();
+        // Simulated time in ns; a negative or non-finite time is recorded as 0.
+        let log_time = if h.sim_time_s.is_finite() && h.sim_time_s > 0.0 { (h.sim_time_s * 1e9).round() as u64 } else { 0 };
+        let header = mcap::records::MessageHeader {
+            channel_id: self.channels[i],
+            sequence: self.stats.messages[i] as u32,
+            log_time,
+            publish_time: h.sender_mono_ns,
+        };
+        self.writer.write_to_known_channel(&header, &self.buf)?;
+        self.stats.messages[i] += 1;
+        self.stats.json_bytes += self.buf.len() as u64;
+        Ok(())
+    }
+
+    pub fn stats(&self) -> RecordStats {
+        self.stats
+    }
+
+    /// Write the summary section and flush.
+    pub fn finish(mut self) -> Result<RecordStats, RecordError> {
+        self.writer.finish()?;
+        Ok(self.stats)
+    }
+}
+
+impl<W: Write + Seek> RecordSink for McapRecorder<W> {
+    fn sensor(&mut self, m: &SensorFrame) -> Result<(), RecordError> {
+        self.write(m)
+    }
+    fn command(&mut self, m: &ActuatorCommand) -> Result<(), RecordError> {
+        self.write(m)
+    }
+    fn telemetry(&mut self, m: &Telemetry) -> Result<(), RecordError> {
+        self.write(m)
+    }
+    fn event(&mut self, m: &Event) -> Result<(), RecordError> {
+        self.write(m)
+    }
+    fn metadata(&mut self, name: &str, entries: BTreeMap<String, String>) -> Result<(), RecordError> {
+        self.writer.write_metadata(&mcap::records::Metadata { name: name.into(), metadata: entries })?;
+        Ok(())
+    }
+}

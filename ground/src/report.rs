@@ -1,0 +1,402 @@
+//! Reports from recordings: the paper's figures as PNG (plotters) and its
+//! tables as markdown. `sffr report run.mcap …` and `sffr compare` both
+//! call [`write_report`]; several recordings of the same case (CSMC and
+//! RSMC, …) are drawn side by side or on one axis.
+
+use crate::recording::Recording;
+use msgs::messages::phase;
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// What went wrong writing a report.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("cannot write '{path}': {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("plot '{file}': {why}")]
+    Plot { file: String, why: String },
+    #[error("nothing to report: the recordings hold no telemetry")]
+    Empty,
+}
+
+/// One figure written.
+#[derive(Clone, Debug)]
+pub struct Figure {
+    pub file: String,
+    pub caption: String,
+    pub width: u32,
+    pub height: u32,
+}
+
+/// Most points per plotted series; longer series keep each bucket's min
+/// and max so chattering stays visible.
+pub const MAX_POINTS: usize = 3000;
+
+const FONT: &str = "sans-serif";
+static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+fn register_font() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // The embedded font is valid; on failure text is simply not drawn.
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, FONT_BYTES);
+    });
+}
+
+const COLORS: [RGBColor; 14] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+    RGBColor(0, 0, 128),
+    RGBColor(128, 0, 0),
+    RGBColor(0, 128, 128),
+    RGBColor(0, 0, 0),
+];
+
+/// A named line.
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64)>,
+}
+
+/// Min/max decimation to at most ~`max` points.
+pub fn decimate(points: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
+    if points.len() <= max || max < 4 {
+        return points.to_vec();
+    }
+    let bucket = points.len().div_ceil(max / 2);
+    let mut out = Vec::with_capacity(max + 2);
+    for chunk in points.chunks(bucket) {
+        let (mut lo, mut hi) = (chunk[0], chunk[0]);
+        for &p in chunk {
+            if p.1 < lo.1 {
+                lo = p;
+            }
+            if p.1 > hi.1 {
+                hi = p;
+            }
+        }
+        if lo.0 <= hi.0 {
+            out.extend([lo, hi]);
+        } else {
+            out.extend([hi, lo]);
+        }
+    }
+    out
+}
+
+/// A panel's look.
+struct Panel<'a> {
+    title: &'a str,
+    y_label: &'a str,
+    x_range: Option<(f64, f64)>,
+    log_y: bool,
+}
+
+fn range(series: &[Series], x_range: Option<(f64, f64)>, log_y: bool) -> ((f64, f64), (f64, f64)) {
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    for s in series {
+        for &(x, y) in &s.points {
+            if !x.is_finite() || !y.is_finite() || (log_y && y <= 0.0) {
+                continue;
+            }
+            if let Some((a, b)) = x_range {
+                if x < a || x > b {
+                    continue;
+                }
+            }
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+    }
+    if let Some(r) = x_range {
+        (x0, x1) = r;
+    }
+    if !x0.is_finite() || x1 <= x0 {
+        (x0, x1) = (0.0, 1.0);
+    }
+    if !y0.is_finite() {
+        (y0, y1) = if log_y { (1e-9, 1.0) } else { (-1.0, 1.0) };
+    }
+    if log_y {
+        (y0, y1) = (y0 * 0.8, y1 * 1.25);
+    } else {
+        let pad = ((y1 - y0).abs() * 0.05).max(1e-12 + y1.abs() * 1e-6);
+        (y0, y1) = (y0 - pad, y1 + pad);
+    }
+    ((x0, x1), (y0, y1))
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, series: &[Series]) -> Result<(), String> {
+    let ((x0, x1), (y0, y1)) = range(series, p.x_range, p.log_y);
+    let mut b = ChartBuilder::on(area);
+    b.caption(p.title, (FONT, 20)).margin(8).x_label_area_size(40).y_label_area_size(78);
+    let legend = series.len() <= 14;
+    macro_rules! body {
+        ($chart:ident) => {{
+            $chart
+                .configure_mesh()
+                .x_desc("time (s)")
+                .y_desc(p.y_label)
+                .label_style((FONT, 13))
+                .axis_desc_style((FONT, 15))
+                .y_label_formatter(&|v| format!("{v:.2e}"))
+                .draw()
+                .map_err(|e| e.to_string())?;
+            for (k, s) in series.iter().enumerate() {
+                let c = COLORS[k % COLORS.len()];
+                let pts = decimate(&s.points, MAX_POINTS);
+                let pts = pts.into_iter().filter(|&(x, y)| x >= x0 && x <= x1 && y.is_finite() && (!p.log_y || y > 0.0));
+                let drawn = $chart.draw_series(LineSeries::new(pts, c.stroke_width(1))).map_err(|e| e.to_string())?;
+                if legend {
+                    drawn.label(s.name.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+                }
+            }
+            if legend && !series.is_empty() {
+                $chart
+                    .configure_series_labels()
+                    .label_font((FONT, 12))
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(|e| e.to_string())?;
+            }
+        }};
+    }
+    if p.log_y {
+        let mut chart = b.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| e.to_string())?;
+        body!(chart);
+    } else {
+        let mut chart = b.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?;
+        body!(chart);
+    }
+    Ok(())
+}
+
+/// A figure of `rows × cols` panels.
+fn figure(dir: &Path, file: &str, caption: &str, size: (u32, u32), grid: (usize, usize), panels: &[(Panel, Vec<Series>)]) -> Result<Figure, ReportError> {
+    register_font();
+    let path = dir.join(file);
+    let err = |why: String| ReportError::Plot { file: file.to_string(), why };
+    {
+        let root = BitMapBackend::new(&path, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let areas = root.split_evenly(grid);
+        for ((p, s), a) in panels.iter().zip(areas.iter()) {
+            draw_panel(a, p, s).map_err(err)?;
+        }
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Ok(Figure { file: file.to_string(), caption: caption.to_string(), width: size.0, height: size.1 })
+}
+
+fn tel_series(r: &Recording, idx: std::ops::Range<usize>, names: &[&str], f: impl Fn(&msgs::messages::Telemetry, usize) -> f64) -> Vec<Series> {
+    idx.map(|i| Series { name: names[i].to_string(), points: r.telemetry.iter().map(|t| (t.header.sim_time_s, f(t, i))).collect() }).collect()
+}
+
+fn output_names(r: &Recording) -> &'static [&'static str; 14] {
+    if is_sine(r) {
+        &crate::monitor::SINE_OUTPUTS
+    } else {
+        &crate::monitor::CAPTURE_OUTPUTS
+    }
+}
+
+fn is_sine(r: &Recording) -> bool {
+    r.telemetry.first().is_some_and(|t| t.phase == phase::TRACK)
+}
+
+fn is_onoff(r: &Recording) -> bool {
+    r.meta("sffr", "base_actuators") == Some("onoff")
+}
+
+fn uses_rpem(r: &Recording) -> bool {
+    r.telemetry.first().is_some_and(|t| t.estimator == 0)
+}
+
+fn end_time(r: &Recording) -> f64 {
+    r.telemetry.last().map(|t| t.header.sim_time_s).unwrap_or(1.0)
+}
+
+/// Every figure the recordings support, into `dir`; `prefix` starts each
+/// file name.
+pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figure>, ReportError> {
+    let Some(first) = runs.iter().find(|r| !r.telemetry.is_empty()) else { return Err(ReportError::Empty) };
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
+    let n = runs.len();
+    let name = |s: &str| format!("{prefix}{s}");
+    let mut out = Vec::new();
+    let names = output_names(first);
+
+    // Fig. 5: desired trajectories.
+    let groups: Vec<(std::ops::Range<usize>, &str)> = if is_sine(first) {
+        vec![(0..3, "base position (m)"), (3..6, "base attitude (rad)"), (6..10, "joints 1-4 (rad)"), (10..14, "joints 5-8 (rad)")]
+    } else {
+        vec![(0..3, "base attitude (rad)"), (3..6, "C0 relative to target (m)"), (6..12, "end-effector positions (m)"), (12..14, "antenna angles (rad)")]
+    };
+    let panels: Vec<(Panel, Vec<Series>)> = groups
+        .iter()
+        .map(|(r, label)| (Panel { title: label, y_label: label, x_range: None, log_y: false }, tel_series(first, r.clone(), names, |t, i| t.desired[i])))
+        .collect();
+    out.push(figure(dir, &name("fig05_desired.png"), "Desired trajectories of the outputs (Fig. 5)", (1600, 1000), (2, 2), &panels)?);
+
+    // Fig. 6: sliding distances, full and a magnified window.
+    let t_end = end_time(first);
+    let w0 = (t_end * 0.5).max(0.0);
+    let window = (w0, w0 + (t_end * 0.01).clamp(0.2, 2.0));
+    let titles: Vec<(String, String)> = runs.iter().map(|r| (format!("{}: s(t)", r.label()), format!("{}: s(t), {:.1}-{:.1} s", r.label(), window.0, window.1))).collect();
+    let mut panels = Vec::new();
+    for (r, (full, zoom)) in runs.iter().zip(&titles) {
+        panels.push((Panel { title: full, y_label: "sliding distance s (output units/s)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
+        panels.push((Panel { title: zoom, y_label: "s (magnified)", x_range: Some(window), log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
+    }
+    out.push(figure(dir, &name("fig06_sliding.png"), "Sliding distances, whole mission and magnified (Fig. 6)", (1600, 500 * n as u32), (n, 2), &panels)?);
+
+    // Figs. 7-8 / 11-12: base moments and joint torques, side by side.
+    let cmd = |r: &Recording, idx: std::ops::Range<usize>, labels: &[&str]| -> Vec<Series> {
+        idx.enumerate().map(|(k, i)| Series { name: labels[k].to_string(), points: r.command.iter().map(|c| (c.header.sim_time_s, c.command[i])).collect() }).collect()
+    };
+    let titles: Vec<String> = runs.iter().map(|r| format!("{}: base moments", r.label())).collect();
+    let panels: Vec<(Panel, Vec<Series>)> =
+        runs.iter().zip(&titles).map(|(r, t)| (Panel { title: t, y_label: "moment (N·m)", x_range: None, log_y: false }, cmd(r, 3..6, &["Mx", "My", "Mz"]))).collect();
+    out.push(figure(dir, &name("fig07_base_moments.png"), "Commanded base moments (Figs. 7, 11)", (800 * n as u32, 600), (1, n), &panels)?);
+    let titles: Vec<String> = runs.iter().map(|r| format!("{}: joint torques", r.label())).collect();
+    let joints = ["τ1", "τ2", "τ3", "τ4", "τ5", "τ6", "τ7", "τ8"];
+    let panels: Vec<(Panel, Vec<Series>)> =
+        runs.iter().zip(&titles).map(|(r, t)| (Panel { title: t, y_label: "torque (N·m)", x_range: None, log_y: false }, cmd(r, 6..14, &joints))).collect();
+    out.push(figure(dir, &name("fig08_joint_torques.png"), "Commanded joint torques (Figs. 8, 12)", (800 * n as u32, 600), (1, n), &panels)?);
+
+    // Figs. 9, 17-19: RPEM parameter histories.
+    let rpem: Vec<&&Recording> = runs.iter().filter(|r| uses_rpem(r)).collect();
+    if !rpem.is_empty() {
+        let titles: Vec<(String, String)> = rpem.iter().map(|r| (format!("{}: a₁ per output", r.label()), format!("{}: b₀ / b₀(0) per output", r.label()))).collect();
+        let mut panels = Vec::new();
+        for (r, (ta, tb)) in rpem.iter().zip(&titles) {
+            let b00: Vec<f64> = (0..14).map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0)).collect();
+            panels.push((Panel { title: ta, y_label: "a₁ (-)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.rpem_a1[i])));
+            panels.push((Panel { title: tb, y_label: "b₀ relative to its prior (-)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.rpem_b0[i] / b00[i])));
+        }
+        let m = rpem.len();
+        out.push(figure(dir, &name("fig09_rpem_parameters.png"), "RPEM parameter estimates (Figs. 9, 17-19)", (1600, 500 * m as u32), (m, 2), &panels)?);
+    }
+
+    // Figs. 10, 15: end-effector errors (capture), log scale.
+    if !is_sine(first) {
+        let mut series = Vec::new();
+        for r in runs {
+            for arm in 0..2 {
+                series.push(Series {
+                    name: format!("{} EE{}", r.label(), arm + 1),
+                    points: r.telemetry.iter().filter(|t| t.ee_error_m[arm] > 0.0).map(|t| (t.header.sim_time_s, t.ee_error_m[arm])).collect(),
+                });
+            }
+        }
+        let p = Panel { title: "end-effector distance to its grasp point", y_label: "distance (m)", x_range: None, log_y: true };
+        out.push(figure(dir, &name("fig10_ee_error.png"), "End-effector tracking errors (Figs. 10, 15)", (1400, 700), (1, 1), &[(p, series)])?);
+    }
+
+    // Fig. 13: energy over time.
+    let series: Vec<Series> = runs.iter().map(|r| Series { name: r.label(), points: r.telemetry.iter().map(|t| (t.header.sim_time_s, t.energy_j)).collect() }).collect();
+    let p = Panel { title: "energy consumed", y_label: "energy (J)", x_range: None, log_y: false };
+    out.push(figure(dir, &name("fig13_energy.png"), "Energy consumed over time (Fig. 13)", (1400, 700), (1, 1), &[(p, series)])?);
+
+    // Fig. 16: on-off base thrust really applied.
+    let onoff: Vec<&&Recording> = runs.iter().filter(|r| is_onoff(r)).collect();
+    if !onoff.is_empty() {
+        let titles: Vec<String> = onoff.iter().map(|r| format!("{}: applied base force", r.label())).collect();
+        let panels: Vec<(Panel, Vec<Series>)> = onoff
+            .iter()
+            .zip(&titles)
+            .map(|(r, t)| {
+                let s = (0..3)
+                    .map(|i| Series { name: ["Fx", "Fy", "Fz"][i].into(), points: r.sensor.iter().map(|f| (f.header.sim_time_s, f.measurement.applied[i])).collect() })
+                    .collect();
+                (Panel { title: t, y_label: "force (N)", x_range: None, log_y: false }, s)
+            })
+            .collect();
+        let m = onoff.len();
+        out.push(figure(dir, &name("fig16_onoff_base.png"), "On-off base thrusters, applied force (Fig. 16)", (800 * m as u32, 600), (1, m), &panels)?);
+    }
+    Ok(out)
+}
+
+fn summary_json(r: &Recording) -> Option<serde_json::Value> {
+    serde_json::from_str(r.meta("summary", "json")?).ok()
+}
+
+/// Markdown tables of the runs (Table 2 style; Table 1 when summaries
+/// with estimator statistics are in the recordings).
+pub fn tables(runs: &[&Recording]) -> String {
+    let mut m = String::new();
+    let _ = writeln!(m, "| run | scenario | base actuators | energy (J) | nominal (J) | CIF | EE error at end (m) | commands | telemetry | events |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|");
+    for r in runs {
+        let s = summary_json(r);
+        let last = r.telemetry.last();
+        let energy = s.as_ref().and_then(|s| s["energy_j"].as_f64()).or(last.map(|t| t.energy_j));
+        let nominal = s.as_ref().and_then(|s| s["nominal_energy_j"].as_f64());
+        let cif = s.as_ref().and_then(|s| s["cif"].as_f64()).or(last.map(|t| t.cif));
+        let ee = last.map(|t| format!("{:.2e} / {:.2e}", t.ee_error_m[0], t.ee_error_m[1])).unwrap_or_default();
+        let f = |x: Option<f64>, p: usize| x.map(|v| format!("{v:.p$}")).unwrap_or_else(|| "–".into());
+        let _ = writeln!(
+            m,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.label(),
+            r.meta("sffr", "scenario").unwrap_or("?"),
+            r.meta("sffr", "base_actuators").unwrap_or("?"),
+            f(energy, 4),
+            f(nominal, 4),
+            f(cif, 3),
+            ee,
+            r.command.len(),
+            r.telemetry.len(),
+            r.events.len()
+        );
+    }
+    let with_stats: Vec<(String, serde_json::Value)> =
+        runs.iter().filter_map(|r| summary_json(r).map(|s| (r.label(), s))).filter(|(_, s)| s["estimator_error"].as_array().is_some_and(|a| !a.is_empty())).collect();
+    if !with_stats.is_empty() {
+        let _ = writeln!(m, "\nOne-step prediction errors of the RPEM direct model (Table 1 statistics):\n");
+        let _ = writeln!(m, "| run | output i | input j | mean | variance |");
+        let _ = writeln!(m, "|---|---|---|---|---|");
+        for (label, s) in &with_stats {
+            for e in s["estimator_error"].as_array().into_iter().flatten() {
+                let _ = writeln!(
+                    m,
+                    "| {label} | {} | {} | {:.3e} | {:.3e} |",
+                    e["output"],
+                    e["input"],
+                    e["mean"].as_f64().unwrap_or(f64::NAN),
+                    e["variance"].as_f64().unwrap_or(f64::NAN)
+                );
+            }
+        }
+    }
+    m
+}
+
+/// Figures plus `report.md` into `dir`; returns the figures.
+pub fn write_report(runs: &[&Recording], dir: &Path, title: &str) -> Result<Vec<Figure>, ReportError> {
+    let figs = figures(runs, dir, "")?;
+    let mut md = format!("# {title}\n\n");
+    md.push_str(&tables(runs));
+    md.push('\n');
+    for f in &figs {
+        let _ = writeln!(md, "## {}\n\n![{}]({})\n", f.caption, f.caption, f.file);
+    }
+    let path = dir.join("report.md");
+    std::fs::write(&path, md).map_err(|source| ReportError::Io { path, source })?;
+    Ok(figs)
+}

@@ -1,0 +1,190 @@
+//! The ground segment across processes: MCAP recording of a lockstep
+//! mission, reports from recordings, the Zenoh off-board link on loopback.
+
+mod common;
+
+use common::*;
+use ground::link::LinkConfig;
+use ground::Recording;
+use msgs::messages::{event, mode};
+use std::io::{BufRead, BufReader};
+use std::path::Path;
+use std::time::Duration;
+use zenoh_free_port::free_port;
+
+mod zenoh_free_port {
+    /// A TCP port on 127.0.0.1 free right now.
+    pub fn free_port() -> u16 {
+        std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+    }
+}
+
+fn contiguous(seqs: impl Iterator<Item = u64>, what: &str) -> usize {
+    let mut n = 0;
+    for (i, s) in seqs.enumerate() {
+        assert_eq!(s, i as u64, "{what}: message {i} has sequence {s}: one was lost");
+        n += 1;
+    }
+    n
+}
+
+fn non_decreasing(times: impl Iterator<Item = f64>, what: &str) {
+    let mut last = f64::NEG_INFINITY;
+    for t in times {
+        assert!(t >= last, "{what}: time {t} after {last}");
+        last = t;
+    }
+}
+
+#[test]
+fn a_launched_mission_is_recorded_to_mcap_without_loss() {
+    let _c = Cleanup;
+    let inst = instance("mcap");
+    let dir = out_dir("mcap");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("run.mcap");
+    let p = spawn(&["launch", "--set", "mission.duration_s=2", "--instance", &inst, "--out", dir.to_str().unwrap(), "--record", file.to_str().unwrap()]);
+    wait_ok(p, Duration::from_secs(120), "launch --record");
+    let rec = Recording::open(&file).unwrap();
+    // Every channel has its schema, JSON Schema with JSON messages.
+    assert_eq!(rec.channels.len(), 4, "{:?}", rec.channels);
+    for c in &rec.channels {
+        let (name, enc) = c.schema.clone().expect("a schema on every channel");
+        assert!(name.starts_with("sffr.") && name.ends_with(".v2"), "{name}");
+        assert_eq!((enc.as_str(), c.message_encoding.as_str()), ("jsonschema", "json"));
+    }
+    // Counts: every publisher numbers from 0, so contiguous sequences from
+    // 0 ending in END / MISSION_END mean every published message is there.
+    let n_sensor = contiguous(rec.sensor.iter().map(|m| m.header.sequence), "sensor");
+    let n_cmd = contiguous(rec.command.iter().map(|m| m.header.sequence), "command");
+    contiguous(rec.telemetry.iter().map(|m| m.header.sequence), "telemetry");
+    contiguous(rec.events.iter().map(|m| m.header.sequence), "events");
+    assert_eq!(rec.command.last().unwrap().mode, mode::END);
+    assert_eq!(rec.events.last().unwrap().kind, event::MISSION_END);
+    assert_eq!(rec.events.first().unwrap().kind, event::MISSION_START);
+    // 2 s at 250 Hz: 500 control cycles, one frame each plus the first;
+    // telemetry every 25th cycle plus the final one.
+    assert_eq!(n_cmd, 501);
+    assert_eq!(n_sensor, 501);
+    assert_eq!(rec.telemetry.len(), 500 / 25 + 1);
+    for c in &rec.channels {
+        assert_eq!(c.message_count, Some(rec.count(match c.topic.as_str() {
+            "sensor" => ground::Topic::Sensor,
+            "command" => ground::Topic::Command,
+            "telemetry" => ground::Topic::Telemetry,
+            _ => ground::Topic::Events,
+        }) as u64));
+    }
+    non_decreasing(rec.sensor.iter().map(|m| m.header.sim_time_s), "sensor time");
+    non_decreasing(rec.command.iter().map(|m| m.header.sim_time_s), "command time");
+    non_decreasing(rec.telemetry.iter().map(|m| m.header.sim_time_s), "telemetry time");
+    non_decreasing(rec.sensor.iter().map(|m| m.header.sender_mono_ns as f64), "sensor publish time");
+    assert_eq!(rec.meta("sffr", "instance"), Some(inst.as_str()));
+}
+
+/// Width and height from a PNG's IHDR.
+fn png_size(p: &Path) -> (u32, u32) {
+    let b = std::fs::read(p).unwrap();
+    assert!(b.len() > 1000, "{} is nearly empty", p.display());
+    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", p.display());
+    assert_eq!(&b[12..16], b"IHDR");
+    (u32::from_be_bytes(b[16..20].try_into().unwrap()), u32::from_be_bytes(b[20..24].try_into().unwrap()))
+}
+
+#[test]
+fn report_draws_every_figure_from_recordings() {
+    let dir = out_dir("report");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut files = Vec::new();
+    for ctl in ["csmc", "rsmc"] {
+        let f = dir.join(format!("{ctl}.mcap"));
+        let out = sffr()
+            .args(["sim", "--no-timing", "--out", dir.join(ctl).to_str().unwrap(), "--record", f.to_str().unwrap()])
+            .args(["--set", "mission.duration_s=4", "--set", "mission.base_actuators=onoff", "--set", &format!("mission.controller={ctl}")])
+            .args(["--set", "capture.approach_s=1", "--set", "capture.t_release_s=1.5", "--set", "capture.reach_s=1", "--set", "capture.settle_s=0.5"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        files.push(f);
+    }
+    let rep = dir.join("report");
+    let out = sffr().args(["report", files[0].to_str().unwrap(), files[1].to_str().unwrap(), "--out", rep.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let want = [
+        ("fig05_desired.png", (1600, 1000)),
+        ("fig06_sliding.png", (1600, 1000)),
+        ("fig07_base_moments.png", (1600, 600)),
+        ("fig08_joint_torques.png", (1600, 600)),
+        ("fig09_rpem_parameters.png", (1600, 1000)),
+        ("fig10_ee_error.png", (1400, 700)),
+        ("fig13_energy.png", (1400, 700)),
+        ("fig16_onoff_base.png", (1600, 600)),
+    ];
+    for (f, size) in want {
+        assert_eq!(png_size(&rep.join(f)), size, "{f}");
+    }
+    let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
+    assert!(md.contains("| CSMC | capture | onoff |") && md.contains("| RSMC | capture | onoff |"), "{md}");
+    assert!(md.contains("![") && md.contains("fig16_onoff_base.png"), "{md}");
+    // A file that is not MCAP is a clear error, exit code 2.
+    let bad = dir.join("bad.mcap");
+    std::fs::write(&bad, b"not an mcap file").unwrap();
+    let out = sffr().args(["report", bad.to_str().unwrap(), "--out", rep.to_str().unwrap()]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not a readable MCAP file"));
+}
+
+/// Wait for a process's first stdout line (its ready line).
+fn first_line(p: &mut Proc) -> String {
+    let out = p.0.as_mut().unwrap().stdout.take().unwrap();
+    let mut r = BufReader::new(out);
+    let mut l = String::new();
+    r.read_line(&mut l).unwrap();
+    // Keep draining so the child never blocks on a full pipe.
+    std::thread::spawn(move || for _ in r.lines() {});
+    l
+}
+
+#[test]
+fn the_zenoh_link_carries_telemetry_to_a_remote_monitor_and_recorder() {
+    let _c = Cleanup;
+    let inst = instance("zenoh");
+    let dir = out_dir("zenoh");
+    std::fs::create_dir_all(&dir).unwrap();
+    let ep = format!("tcp/127.0.0.1:{}", free_port());
+    let common = ["--instance", inst.as_str(), "--set", "runtime.mode=realtime", "--set", "mission.duration_s=3"];
+    let mut bridge = spawn(&[&["ground", "bridge", "--listen", &ep, "--linger-s", "2", "--seconds", "60"][..], &common].concat());
+    assert!(first_line(&mut bridge).contains("listening"), "bridge did not start");
+    let mon = spawn(&[&["ground", "monitor", "--headless", "--zenoh", &ep, "--seconds", "60"][..], &common].concat());
+    let file = dir.join("remote.mcap");
+    let mut recorder = spawn(&[&["ground", "record", "--zenoh", &ep, "--out", file.to_str().unwrap(), "--seconds", "60"][..], &common].concat());
+    assert!(first_line(&mut recorder).contains("recording"));
+    std::thread::sleep(Duration::from_millis(1500));
+    // A garbage payload on the telemetry key: counted, skipped, link stays up.
+    {
+        use zenoh::Wait;
+        let s = LinkConfig::station(&ep).open().unwrap();
+        let key = ground::link::key(&inst, "telemetry");
+        s.put(key, vec![0xde, 0xad, 0xbe, 0xef, 1, 2, 3]).wait().unwrap();
+        std::thread::sleep(Duration::from_millis(300));
+        s.close().wait().unwrap();
+    }
+    let plant = spawn(&[&["plant", "run"][..], &common].concat());
+    let flight = spawn(&[&["flight", "run", "--out", dir.join("flight").to_str().unwrap()][..], &common].concat());
+    wait_ok(flight, Duration::from_secs(60), "flight");
+    let out = wait_output(mon, Duration::from_secs(20));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "remote monitor: {text}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(text.contains("MISSION_END"), "{text}");
+    assert!(text.contains("decode_errors=1"), "the garbage payload was not counted: {text}");
+    assert!(text.contains("NOMINAL"), "{text}");
+    wait_ok(recorder, Duration::from_secs(20), "remote recorder");
+    wait_ok(bridge, Duration::from_secs(20), "bridge");
+    drop(plant);
+    let rec = Recording::open(&file).unwrap();
+    // 3 s realtime, telemetry at 250 Hz / 25 = 10 Hz: ~30 messages (the
+    // final one included), none lost on loopback.
+    assert!(rec.telemetry.len() >= 28, "{} telemetry", rec.telemetry.len());
+    assert!(rec.events.iter().any(|e| e.kind == event::MISSION_END));
+    assert!(rec.sensor.is_empty() && rec.command.is_empty(), "only telemetry and events cross the link");
+}
