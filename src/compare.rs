@@ -20,6 +20,16 @@ pub struct Case {
     pub name: String,
     pub csmc: Summary,
     pub rsmc: Summary,
+    /// `--baselines`: bl-smc, st-smc, ctc-pd on the same case.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub baselines: Vec<Summary>,
+}
+
+impl Case {
+    /// Every controller run on the case, RSMC first.
+    pub fn all(&self) -> impl Iterator<Item = &Summary> {
+        [&self.rsmc, &self.csmc].into_iter().chain(self.baselines.iter())
+    }
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -55,9 +65,11 @@ fn variant(base: &LaunchConfig, scenario: Scenario, act: BaseActuators, ctl: Con
     c
 }
 
-/// Run the six missions (two at a time, one per core); with `figures`,
-/// also draw each case's report figures there (`<case>_figNN_….png`).
-pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: Option<&Path>) -> Result<Comparison, SimError> {
+/// Run the six missions (two at a time, one per core) — fifteen with
+/// `baselines`; with `figures`, also draw each case's report figures there
+/// (`<case>_figNN_….png`).
+pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: Option<&Path>, baselines: bool) -> Result<Comparison, SimError> {
+    use rayon::prelude::*;
     let cases = [
         ("capture/servo", Scenario::Capture, BaseActuators::Servo),
         ("capture/onoff", Scenario::Capture, BaseActuators::Onoff),
@@ -68,19 +80,24 @@ pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: 
     let mut progress = ground::progress::Progress::new(cases.len() as u64, "sffr compare");
     for (name, sc, act) in cases {
         let rec = figures.is_some();
-        let (c, r) = std::thread::scope(|s| {
-            let cfg_c = variant(base, sc, act, ControllerKind::Csmc);
-            let cfg_r = variant(base, sc, act, ControllerKind::Rsmc);
-            let hc = s.spawn(move || run_case(&cfg_c, base_dir, opts, rec));
-            let hr = s.spawn(move || run_case(&cfg_r, base_dir, opts, rec));
-            (hc.join().expect("simulation thread"), hr.join().expect("simulation thread"))
-        });
-        let ((cs, crec), (rs, rrec)) = (c?, r?);
-        if let (Some(dir), Some(a), Some(b)) = (figures, &crec, &rrec) {
-            let prefix = format!("{}_", name.replace('/', "_"));
-            figs.push((name.to_string(), ground::report::figures(&[a, b], dir, &prefix)?));
+        let kinds: Vec<ControllerKind> = if baselines { ControllerKind::ALL.to_vec() } else { vec![ControllerKind::Rsmc, ControllerKind::Csmc] };
+        let runs: Vec<Result<(Summary, Option<ground::Recording>), SimError>> =
+            kinds.par_iter().map(|&k| run_case(&variant(base, sc, act, k), base_dir, opts, rec)).collect();
+        let mut summaries = Vec::new();
+        let mut recordings = Vec::new();
+        for r in runs {
+            let (s, rc) = r?;
+            summaries.push(s);
+            recordings.extend(rc);
         }
-        out.push(Case { name: name.to_string(), csmc: cs, rsmc: rs });
+        if let Some(dir) = figures {
+            let prefix = format!("{}_", name.replace('/', "_"));
+            let refs: Vec<&ground::Recording> = recordings.iter().collect();
+            figs.push((name.to_string(), ground::report::figures(&refs, dir, &prefix)?));
+        }
+        let mut it = summaries.into_iter();
+        let (rs, cs) = (it.next().expect("rsmc run"), it.next().expect("csmc run"));
+        out.push(Case { name: name.to_string(), csmc: cs, rsmc: rs, baselines: it.collect() });
         progress.inc(1);
     }
     progress.finish();
@@ -141,6 +158,34 @@ pub fn markdown(cmp: &Comparison) -> String {
                 s.diverged,
                 step
             );
+        }
+    }
+    if cmp.cases.iter().any(|c| !c.baselines.is_empty()) {
+        let _ = writeln!(m, "\n## Against the chattering-free baselines\n");
+        let _ = writeln!(m, "Same mission, sensors, actuators, flight model and λ for all; see docs/baselines.md for each law and its tuning.\n");
+        let _ = writeln!(m, "| case | controller | energy (J) | CIF | tracking RMS, worst output | tracking max, worst output | EE error at end (m) | Σ total variation | Σ sign changes u | on-off switches | success | step p50 (µs) |");
+        let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+        for c in &cmp.cases {
+            for s in c.all() {
+                let worst = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+                let step = s.control_step_us.map(|p| format!("{:.1}", p.p50)).unwrap_or_else(|| "—".into());
+                let _ = writeln!(
+                    m,
+                    "| {} | {} | {:.4} | {:.3} | {:.2e} | {:.2e} | {} | {:.1} | {} | {} | {} | {} |",
+                    c.name,
+                    s.controller.to_uppercase(),
+                    s.energy_j,
+                    s.cif,
+                    worst(&s.tracking_rms),
+                    worst(&s.tracking_max),
+                    fmt_list(&s.ee_error_final_m),
+                    s.total_variation.iter().sum::<f64>(),
+                    s.sign_changes_u.iter().sum::<u64>(),
+                    s.onoff_switches.iter().sum::<u64>(),
+                    s.success,
+                    step
+                );
+            }
         }
     }
     let _ = writeln!(m, "\n## Tracking RMS per output (output units: m, rad)\n");

@@ -195,6 +195,9 @@ enum Command {
         /// Skip the report figures (PNG) of each case.
         #[arg(long)]
         no_figures: bool,
+        /// Also run the chattering-free baselines bl-smc, st-smc and ctc-pd.
+        #[arg(long)]
+        baselines: bool,
     },
 }
 
@@ -394,10 +397,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!("wrote {}/summary.json and timeseries.csv", out.display());
             Ok(())
         }
-        Command::Compare { config, out, no_timing, no_figures } => {
+        Command::Compare { config, out, no_timing, no_figures, baselines } => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
             let opts = sffr::sim::SimOptions { timing: !no_timing, timeseries_every: 0, progress: false };
-            let cmp = sffr::compare::compare(&cfg, &dir, opts, (!no_figures).then_some(out.as_path())).map_err(sim_error)?;
+            let cmp = sffr::compare::compare(&cfg, &dir, opts, (!no_figures).then_some(out.as_path()), baselines).map_err(sim_error)?;
             let md = sffr::compare::markdown(&cmp);
             let json = serde_json::to_string_pretty(&cmp).map_err(|e| (e.to_string(), 1))?;
             write(&out, "compare.md", &md).map_err(|e| (e, 1))?;

@@ -127,7 +127,8 @@ impl MissionRecorder {
         Summary {
             scenario: name(&cfg.mission.scenario),
             controller: name(&cfg.mission.controller),
-            estimator: name(&cfg.mission.estimator),
+            // ctc-pd always runs on the flight model.
+            estimator: if cfg.mission.controller == msgs::config::ControllerKind::CtcPd { "model".into() } else { name(&cfg.mission.estimator) },
             base_actuators: name(&cfg.mission.base_actuators),
             duration_s: totals.time_s,
             seed: cfg.mission.seed,

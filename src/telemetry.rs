@@ -35,6 +35,7 @@ impl TelemetryContext {
             controller: controller_code(cfg.mission.controller),
             // The order of `estimator::NAMES`.
             estimator: match cfg.mission.estimator {
+                _ if cfg.mission.controller == ControllerKind::CtcPd => 1,
                 EstimatorKind::Rpem => 0,
                 EstimatorKind::Model => 1,
             },

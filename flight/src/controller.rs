@@ -94,19 +94,13 @@ pub struct Controller {
     pub last: Cycle,
     /// Sigma-delta shaping of sub-threshold servo commands, if enabled.
     pub modulator: Option<crate::modulation::DeadZoneModulator>,
+    /// The robust term (sgn, boundary layer, super-twisting).
+    pub switching: crate::switching::Switching,
+    /// `ctc-pd`: Kp = ω², Kd = 2ω.
+    pub ctc_omega: V14,
     arms: ArmOutputs,
     cycles: u64,
     pub k_fallbacks: u64,
-}
-
-fn sgn(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
-    }
 }
 
 /// Actuator limits in actuator order.
@@ -127,7 +121,9 @@ impl Controller {
         let plan = Plan::new(cfg, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
         let scenario = cfg.mission.scenario;
         let period_s = cfg.control_period();
-        let estimator = match cfg.mission.estimator {
+        // Computed torque is model-based by definition.
+        let estimator_kind = if cfg.mission.controller == ControllerKind::CtcPd { EstimatorKind::Model } else { cfg.mission.estimator };
+        let estimator = match estimator_kind {
             EstimatorKind::Model => Estimator::Model(Box::new(flight_model)),
             EstimatorKind::Rpem => {
                 // Prior input gains from the nominal model, once: at the
@@ -195,6 +191,8 @@ impl Controller {
                     _ => a.joint.threshold,
                 }))
             }),
+            switching: crate::switching::Switching::from_config(cfg),
+            ctc_omega: V14::from_column_slice(&cfg.control.ctc_omega),
             arms: ArmOutputs::Joints,
             cycles: 0,
             k_fallbacks: 0,
@@ -215,6 +213,11 @@ impl Controller {
         let s = ed + g.lambda.component_mul(&e);
         let eta_v = V14::from_fn(|i, _| eta(g.kind, g.erp, g.eta0[i], g.s_act[i], s[i]));
         let t_c = self.period_s;
+        if switched {
+            self.switching.reset();
+        }
+        let sw = &mut self.switching;
+        let omega = &self.ctc_omega;
         let mut pred_err = V14::zeros();
         let (command, k, fallback, b1_diag) = match &mut self.estimator {
             Estimator::Rpem { model, release_gain } => {
@@ -231,7 +234,7 @@ impl Controller {
                 let nu = (s - s0) / t_c;
                 let gain = switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v);
                 // Reaching step of the sliding condition, solved for u(t).
-                let target = s - gain.k.component_mul(&s.map(sgn)) * t_c;
+                let target = s - sw.term(&s, &gain.k, t_c) * t_c;
                 let rhs = target - s0;
                 let u = solve_input(&b1, &rhs, g.regularization);
                 (u, gain.k, gain.fallback, b1.diagonal())
@@ -249,7 +252,11 @@ impl Controller {
                 let f_hat = jdq + j * qdd_free;
                 let nu = des.qdd - g.lambda.component_mul(&ed) - f_hat;
                 let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &eta_v);
-                let a_cmd = des.qdd - g.lambda.component_mul(&ed) - gain.k.component_mul(&s.map(sgn));
+                let a_cmd = if g.kind == ControllerKind::CtcPd {
+                    crate::switching::ctc_pd_accel(&des.qdd, &e, &ed, omega)
+                } else {
+                    des.qdd - g.lambda.component_mul(&ed) - sw.term(&s, &gain.k, t_c)
+                };
                 let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(V14::zeros);
                 let q_gen = h * qdd + c;
                 (actuators_from_generalized(&qp, &q_gen), gain.k, gain.fallback, V14::zeros())

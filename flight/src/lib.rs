@@ -8,6 +8,7 @@
 //! * [`rpem`]: the recursive prediction-error estimator.
 //! * [`direct_model`]: the paper's direct model u → s, one RPEM per output.
 //! * [`sliding`]: ERP and the switching gain.
+//! * [`switching`]: the robust term of each variant (sgn, boundary layer, super-twisting).
 //! * [`modulation`]: sigma-delta shaping of sub-threshold commands.
 //! * [`controller`]: the control law on either estimator.
 //! * [`nominal`]: inverse kinematics and dynamics along the plan, E_nom.
@@ -21,6 +22,7 @@ pub mod output_model;
 pub mod rpem;
 pub mod direct_model;
 pub mod sliding;
+pub mod switching;
 pub mod modulation;
 pub mod controller;
 pub mod nominal;

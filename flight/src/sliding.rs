@@ -9,7 +9,9 @@ use msgs::config::{ControllerKind, ErpVariant};
 /// beyond; Eq. (31) regulated everywhere.
 pub fn eta(kind: ControllerKind, erp: ErpVariant, eta0: f64, s_act: f64, s: f64) -> f64 {
     match kind {
-        ControllerKind::Csmc => eta0,
+        // The baselines keep the conventional constant η (ctc-pd has none).
+        ControllerKind::Csmc | ControllerKind::BlSmc | ControllerKind::StSmc => eta0,
+        ControllerKind::CtcPd => 0.0,
         ControllerKind::Rsmc => {
             let regulated = eta0 * (1.0 - (-s.abs()).exp()).abs();
             match erp {

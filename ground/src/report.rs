@@ -230,6 +230,15 @@ fn end_time(r: &Recording) -> f64 {
     r.telemetry.last().map(|t| t.header.sim_time_s).unwrap_or(1.0)
 }
 
+/// Grid of `n` side-by-side panels: one row up to two, then two columns.
+fn side_by_side(n: usize) -> (usize, usize) {
+    if n <= 2 {
+        (1, n.max(1))
+    } else {
+        (n.div_ceil(2), 2)
+    }
+}
+
 /// Every figure the recordings support, into `dir`; `prefix` starts each
 /// file name.
 pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figure>, ReportError> {
@@ -271,12 +280,13 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
     let titles: Vec<String> = runs.iter().map(|r| format!("{}: base moments", r.label())).collect();
     let panels: Vec<(Panel, Vec<Series>)> =
         runs.iter().zip(&titles).map(|(r, t)| (Panel { title: t, y_label: "moment (N·m)", x_range: None, log_y: false }, cmd(r, 3..6, &["Mx", "My", "Mz"]))).collect();
-    out.push(figure(dir, &name("fig07_base_moments.png"), "Commanded base moments (Figs. 7, 11)", (800 * n as u32, 600), (1, n), &panels)?);
+    let (rows, cols) = side_by_side(n);
+    out.push(figure(dir, &name("fig07_base_moments.png"), "Commanded base moments (Figs. 7, 11)", (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
     let titles: Vec<String> = runs.iter().map(|r| format!("{}: joint torques", r.label())).collect();
     let joints = ["τ1", "τ2", "τ3", "τ4", "τ5", "τ6", "τ7", "τ8"];
     let panels: Vec<(Panel, Vec<Series>)> =
         runs.iter().zip(&titles).map(|(r, t)| (Panel { title: t, y_label: "torque (N·m)", x_range: None, log_y: false }, cmd(r, 6..14, &joints))).collect();
-    out.push(figure(dir, &name("fig08_joint_torques.png"), "Commanded joint torques (Figs. 8, 12)", (800 * n as u32, 600), (1, n), &panels)?);
+    out.push(figure(dir, &name("fig08_joint_torques.png"), "Commanded joint torques (Figs. 8, 12)", (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
 
     // Figs. 9, 17-19: RPEM parameter histories.
     let rpem: Vec<&&Recording> = runs.iter().filter(|r| uses_rpem(r)).collect();
@@ -326,8 +336,8 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
                 (Panel { title: t, y_label: "force (N)", x_range: None, log_y: false }, s)
             })
             .collect();
-        let m = onoff.len();
-        out.push(figure(dir, &name("fig16_onoff_base.png"), "On-off base thrusters, applied force (Fig. 16)", (800 * m as u32, 600), (1, m), &panels)?);
+        let (rows, cols) = side_by_side(onoff.len());
+        out.push(figure(dir, &name("fig16_onoff_base.png"), "On-off base thrusters, applied force (Fig. 16)", (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
     }
     Ok(out)
 }

@@ -26,6 +26,31 @@ pub enum Scenario {
 pub enum ControllerKind {
     Rsmc,
     Csmc,
+    /// Boundary-layer SMC: sat(s/Φ) instead of sgn(s), conventional η0.
+    #[serde(rename = "bl-smc")]
+    BlSmc,
+    /// Super-twisting (second-order) SMC.
+    #[serde(rename = "st-smc")]
+    StSmc,
+    /// Computed torque with the flight model plus PD on e (no robust term).
+    #[serde(rename = "ctc-pd")]
+    CtcPd,
+}
+
+impl ControllerKind {
+    /// All controllers, in `sffr compare --baselines` order.
+    pub const ALL: [ControllerKind; 5] = [ControllerKind::Rsmc, ControllerKind::Csmc, ControllerKind::BlSmc, ControllerKind::StSmc, ControllerKind::CtcPd];
+
+    /// The mission-file name.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Rsmc => "rsmc",
+            ControllerKind::Csmc => "csmc",
+            ControllerKind::BlSmc => "bl-smc",
+            ControllerKind::StSmc => "st-smc",
+            ControllerKind::CtcPd => "ctc-pd",
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -298,6 +323,13 @@ pub struct Control {
     /// Replace sub-threshold servo commands by threshold pulses with the
     /// same running mean (sigma-delta), so that small commands act.
     pub deadzone_modulation: bool,
+    /// `bl-smc`: boundary-layer widths Φ (output units / s).
+    pub boundary_layer: Vec<f64>,
+    /// `st-smc`: super-twisting gains, ṡ = −k1 |s|^½ sgn s + v, v̇ = −k2 sgn s.
+    pub st_k1: Vec<f64>,
+    pub st_k2: Vec<f64>,
+    /// `ctc-pd`: PD natural frequencies ω (1/s): Kp = ω², Kd = 2ω.
+    pub ctc_omega: Vec<f64>,
 }
 
 impl Default for Control {
@@ -313,6 +345,10 @@ impl Default for Control {
             f_sigmas: 1.0,
             regularization: 1e-9,
             deadzone_modulation: true,
+            boundary_layer: vec![5e-4; N],
+            st_k1: vec![0.3; N],
+            st_k2: vec![0.044; N],
+            ctc_omega: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 1.0, 1.0],
         }
     }
 }
@@ -651,9 +687,18 @@ impl LaunchConfig {
         len14("control.eta0", &c.eta0)?;
         len14("control.s_act", &c.s_act)?;
         len14("control.f_bound", &c.f_bound)?;
-        for (k, v) in [("control.lambda", &c.lambda), ("control.eta0", &c.eta0)] {
+        len14("control.boundary_layer", &c.boundary_layer)?;
+        len14("control.st_k1", &c.st_k1)?;
+        len14("control.st_k2", &c.st_k2)?;
+        len14("control.ctc_omega", &c.ctc_omega)?;
+        for (k, v) in [("control.lambda", &c.lambda), ("control.eta0", &c.eta0), ("control.boundary_layer", &c.boundary_layer), ("control.ctc_omega", &c.ctc_omega)] {
             if let Some(i) = v.iter().position(|&x| x <= 0.0) {
                 return Err(bad(k, format!("entry {} must be > 0", i + 1)));
+            }
+        }
+        for (k, v) in [("control.st_k1", &c.st_k1), ("control.st_k2", &c.st_k2)] {
+            if let Some(i) = v.iter().position(|&x| x < 0.0) {
+                return Err(bad(k, format!("entry {} must be ≥ 0", i + 1)));
             }
         }
         for (k, x) in [("control.d_diag", c.d_diag), ("control.d_offdiag", c.d_offdiag), ("control.f_sigmas", c.f_sigmas), ("control.regularization", c.regularization)] {
