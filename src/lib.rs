@@ -10,4 +10,5 @@ pub mod summary;
 pub mod record;
 pub mod telemetry;
 pub mod compare;
+pub mod sweep;
 pub mod runtime;

@@ -111,6 +111,48 @@ enum GroundCmd {
 
 #[derive(Subcommand)]
 enum BenchCmd {
+    /// The whole performance report in one run: dynamics, control step, IPC, loop, simulation speed.
+    All {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value = "bench.json")]
+        out: PathBuf,
+        /// Tiny counts: checks that every part runs (CI), not its speed.
+        #[arg(long)]
+        quick: bool,
+        /// Also write the markdown table here.
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+    },
+    /// Dynamics per call (H, bias, ABA, RK4) over random states.
+    Dynamics {
+        #[arg(long, default_value_t = 200_000)]
+        calls: usize,
+    },
+    /// Control step, RPEM + RSMC against model-based RSMC.
+    ControlStep {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value_t = 20_000)]
+        cycles: usize,
+    },
+    /// IPC one-way latency between two processes: iceoryx2, Zenoh, UDP.
+    Ipc {
+        #[arg(long, default_value_t = 20_000)]
+        samples: usize,
+    },
+    /// The echo side of `bench ipc` (started by it).
+    #[command(hide = true)]
+    IpcEcho {
+        #[arg(long, value_enum)]
+        transport: sffr::runtime::ipc_bench::Transport,
+        #[arg(long)]
+        instance: String,
+        #[arg(long, default_value_t = 0)]
+        port: u16,
+        #[arg(long, default_value_t = 300.0)]
+        seconds: f64,
+    },
     /// One long realtime mission as separate processes: memory, panics, misses, SAFE entries.
     Soak {
         #[arg(long, default_value = "launch.toml")]
@@ -183,6 +225,18 @@ enum Command {
         out: PathBuf,
         #[arg(long, default_value = "SFFR mission report")]
         title: String,
+    },
+    /// Monte-Carlo robustness campaign over model, target, sensor, actuator and rate mismatch.
+    Sweep {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value_t = 200)]
+        runs: usize,
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        /// Controllers, comma-separated (default: all five).
+        #[arg(long, value_delimiter = ',', default_value = "rsmc,csmc,bl-smc,st-smc,ctc-pd")]
+        controllers: Vec<String>,
     },
     /// CSMC vs RSMC on capture/servo, capture/onoff and sine: the paper's Tables 1-2.
     Compare {
@@ -323,6 +377,44 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!("ground bridge: forwarded {} telemetry, {} events", r.telemetry, r.events);
             Ok(())
         }
+        Command::Sweep { config, runs, out, controllers } => {
+            // Validate the file and the names first: bad input is exit code 2.
+            load(&config).map_err(|e| (e, 2))?;
+            let mut kinds = Vec::new();
+            for c in &controllers {
+                let k = msgs::config::ControllerKind::ALL.into_iter().find(|k| k.name() == c).ok_or_else(|| (format!("--controllers: unknown controller '{c}' (rsmc, csmc, bl-smc, st-smc, ctc-pd)"), 2))?;
+                kinds.push(k);
+            }
+            if runs == 0 {
+                return Err(("--runs must be at least 1".into(), 2));
+            }
+            let mut set = config.set.clone();
+            if let Some(i) = &config.instance {
+                set.push(format!("mission.instance={i}"));
+            }
+            let progress = std::sync::Mutex::new(ground::progress::Progress::new((runs * kinds.len()) as u64, "sffr sweep"));
+            let t0 = std::time::Instant::now();
+            let sw = sffr::sweep::sweep(&config.config, &set, runs, &kinds, || {
+                if let Ok(mut p) = progress.lock() {
+                    p.inc(1)
+                }
+            })
+            .map_err(|e| match e {
+                sffr::sweep::SweepError::Config(_) => (e.to_string(), 2),
+                e => (e.to_string(), 1),
+            })?;
+            if let Ok(p) = progress.into_inner() {
+                p.finish();
+            }
+            let json = serde_json::to_string_pretty(&sw).map_err(|e| (e.to_string(), 1))?;
+            write(&out, "sweep.json", &(json + "\n")).map_err(|e| (e, 1))?;
+            let md = sffr::sweep::markdown(&sw);
+            write(&out, "sweep.md", &md).map_err(|e| (e, 1))?;
+            sffr::sweep::plots(&sw, &out).map_err(|e| (e.to_string(), 1))?;
+            println!("{md}");
+            println!("wrote {}/sweep.json, sweep.md and plots in {:.1} s", out.display(), t0.elapsed().as_secs_f64());
+            Ok(())
+        }
         Command::Report { recordings, out, title } => {
             let mut runs = Vec::new();
             for p in &recordings {
@@ -333,6 +425,37 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!("wrote {}/report.md and {} figures", out.display(), figs.len());
             Ok(())
         }
+        Command::Bench(BenchCmd::All { config, out, quick, markdown }) => {
+            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
+            let sizes = if quick { sffr::runtime::bench_all::Sizes::quick() } else { sffr::runtime::bench_all::Sizes::full() };
+            let r = sffr::runtime::bench_all::all(&config.config, &cfg, sizes, |p| eprintln!("sffr bench all: {p}…")).map_err(|e| (e, 1))?;
+            let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
+            std::fs::write(&out, json + "\n").map_err(|e| (format!("cannot write {}: {e}", out.display()), 1))?;
+            let md = sffr::runtime::bench_all::markdown(&r);
+            if let Some(p) = markdown {
+                std::fs::write(&p, &md).map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
+            }
+            println!("{md}");
+            println!("wrote {}", out.display());
+            Ok(())
+        }
+        Command::Bench(BenchCmd::Dynamics { calls }) => {
+            let d = sffr::runtime::bench_all::dynamics(calls.max(100));
+            println!("{}", serde_json::to_string_pretty(&d).map_err(|e| (e.to_string(), 1))?);
+            Ok(())
+        }
+        Command::Bench(BenchCmd::ControlStep { config, cycles }) => {
+            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
+            let c = sffr::runtime::bench_all::control_step(&cfg, cycles.max(10)).map_err(|e| (e, 1))?;
+            println!("{}", serde_json::to_string_pretty(&c).map_err(|e| (e.to_string(), 1))?);
+            Ok(())
+        }
+        Command::Bench(BenchCmd::Ipc { samples }) => {
+            let r = sffr::runtime::bench_all::ipc(samples.max(10)).map_err(|e| (e, 1))?;
+            println!("{}", serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?);
+            Ok(())
+        }
+        Command::Bench(BenchCmd::IpcEcho { transport, instance, port, seconds }) => sffr::runtime::ipc_bench::echo(transport, &instance, port, seconds).map_err(|e| (e, 1)),
         Command::Bench(BenchCmd::Soak { config, minutes, out }) => {
             LaunchConfig::load(&config, &[]).map_err(|e| (e.to_string(), 2))?;
             if !(minutes >= 0.5) {

@@ -69,10 +69,16 @@ fn short_capture_run_writes_summary_and_timeseries_deterministically() {
 #[test]
 fn compare_writes_tables_for_all_cases() {
     let dir = out_dir("compare");
-    let out = sffr().args(["compare", "--set", "mission.duration_s=2", "--out"]).arg(&dir).output().unwrap();
+    let out = sffr().args(["compare", "--baselines", "--set", "mission.duration_s=2", "--out"]).arg(&dir).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let md = std::fs::read_to_string(dir.join("compare.md")).unwrap();
     assert!(md.contains("Table 2") && md.contains("Table 1"));
+    assert!(md.contains("| capture/onoff | ST-SMC |") && md.contains("| sine | CTC-PD |") && md.contains("| capture/servo | BL-SMC |"), "{md}");
+    // The report's figures for each case, all five controllers in them.
+    for f in ["capture_servo_fig06_sliding.png", "capture_onoff_fig16_onoff_base.png", "sine_fig13_energy.png"] {
+        assert!(dir.join(f).metadata().unwrap().len() > 1000, "{f}");
+        assert!(md.contains(f), "{f} not in compare.md");
+    }
     assert!(md.contains("capture/onoff") && md.contains("sine"));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
     let cases = v["cases"].as_array().unwrap();
@@ -80,6 +86,8 @@ fn compare_writes_tables_for_all_cases() {
     for c in cases {
         assert_eq!(c["csmc"]["controller"], "csmc");
         assert_eq!(c["rsmc"]["controller"], "rsmc");
+        let b: Vec<&str> = c["baselines"].as_array().unwrap().iter().map(|s| s["controller"].as_str().unwrap()).collect();
+        assert_eq!(b, ["bl-smc", "st-smc", "ctc-pd"]);
     }
     let _ = std::fs::remove_dir_all(dir);
 }
@@ -106,4 +114,33 @@ fn bad_mission_file_is_a_clear_error_with_exit_2() {
     let out = sffr().args(["sim", "--set", "nokey"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(dir);
+}
+
+#[test]
+fn a_small_sweep_runs_end_to_end_and_repeats_exactly() {
+    let dirs = [out_dir("sweep-a"), out_dir("sweep-b")];
+    for d in &dirs {
+        let out = sffr()
+            .args(["sweep", "--runs", "4", "--controllers", "rsmc,bl-smc,st-smc,ctc-pd,csmc", "--out", d.to_str().unwrap()])
+            .args(["--set", "mission.duration_s=2"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let a = std::fs::read_to_string(dirs[0].join("sweep.json")).unwrap();
+    let b = std::fs::read_to_string(dirs[1].join("sweep.json")).unwrap();
+    assert_eq!(a, b, "same seeds, same sweep.json");
+    let v: serde_json::Value = serde_json::from_str(&a).unwrap();
+    assert_eq!(v["outcomes"].as_array().unwrap().len(), 20);
+    assert_eq!(v["aggregates"].as_array().unwrap().len(), 5);
+    // Every run differs from the others in its draw.
+    let d = v["draws"].as_array().unwrap();
+    assert_ne!(d[0]["overrides"], d[1]["overrides"]);
+    for f in ["sweep.md", "sweep_cif.png", "sweep_ee_error.png", "sweep_energy.png"] {
+        assert!(dirs[0].join(f).metadata().unwrap().len() > 100, "{f}");
+    }
+    // A bad controller name is bad input.
+    let out = sffr().args(["sweep", "--runs", "1", "--controllers", "pid"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("unknown controller 'pid'"));
 }

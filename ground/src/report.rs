@@ -96,6 +96,7 @@ pub fn decimate(points: &[(f64, f64)], max: usize) -> Vec<(f64, f64)> {
 
 /// A panel's look.
 struct Panel<'a> {
+    x_label: &'a str,
     title: &'a str,
     y_label: &'a str,
     x_range: Option<(f64, f64)>,
@@ -147,7 +148,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, seri
         ($chart:ident) => {{
             $chart
                 .configure_mesh()
-                .x_desc("time (s)")
+                .x_desc(p.x_label)
                 .y_desc(p.y_label)
                 .label_style((FONT, 13))
                 .axis_desc_style((FONT, 15))
@@ -230,6 +231,14 @@ fn end_time(r: &Recording) -> f64 {
     r.telemetry.last().map(|t| t.header.sim_time_s).unwrap_or(1.0)
 }
 
+/// One panel of quantile curves (x: quantile 0-1, y log scale): the
+/// distribution of a figure of merit per controller over a campaign.
+pub fn quantile_figure(dir: &Path, file: &str, title: &str, y_label: &str, series: Vec<Series>) -> Result<Figure, ReportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
+    let p = Panel { x_label: "quantile over the runs (-)", title, y_label, x_range: Some((0.0, 1.0)), log_y: true };
+    figure(dir, file, title, (1400, 700), (1, 1), &[(p, series)])
+}
+
 /// Grid of `n` side-by-side panels: one row up to two, then two columns.
 fn side_by_side(n: usize) -> (usize, usize) {
     if n <= 2 {
@@ -257,7 +266,7 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
     };
     let panels: Vec<(Panel, Vec<Series>)> = groups
         .iter()
-        .map(|(r, label)| (Panel { title: label, y_label: label, x_range: None, log_y: false }, tel_series(first, r.clone(), names, |t, i| t.desired[i])))
+        .map(|(r, label)| (Panel { x_label: "time (s)", title: label, y_label: label, x_range: None, log_y: false }, tel_series(first, r.clone(), names, |t, i| t.desired[i])))
         .collect();
     out.push(figure(dir, &name("fig05_desired.png"), "Desired trajectories of the outputs (Fig. 5)", (1600, 1000), (2, 2), &panels)?);
 
@@ -268,8 +277,8 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
     let titles: Vec<(String, String)> = runs.iter().map(|r| (format!("{}: s(t)", r.label()), format!("{}: s(t), {:.1}-{:.1} s", r.label(), window.0, window.1))).collect();
     let mut panels = Vec::new();
     for (r, (full, zoom)) in runs.iter().zip(&titles) {
-        panels.push((Panel { title: full, y_label: "sliding distance s (output units/s)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
-        panels.push((Panel { title: zoom, y_label: "s (magnified)", x_range: Some(window), log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
+        panels.push((Panel { x_label: "time (s)", title: full, y_label: "sliding distance s (output units/s)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
+        panels.push((Panel { x_label: "time (s)", title: zoom, y_label: "s (magnified)", x_range: Some(window), log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
     }
     out.push(figure(dir, &name("fig06_sliding.png"), "Sliding distances, whole mission and magnified (Fig. 6)", (1600, 500 * n as u32), (n, 2), &panels)?);
 
@@ -279,13 +288,13 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
     };
     let titles: Vec<String> = runs.iter().map(|r| format!("{}: base moments", r.label())).collect();
     let panels: Vec<(Panel, Vec<Series>)> =
-        runs.iter().zip(&titles).map(|(r, t)| (Panel { title: t, y_label: "moment (N·m)", x_range: None, log_y: false }, cmd(r, 3..6, &["Mx", "My", "Mz"]))).collect();
+        runs.iter().zip(&titles).map(|(r, t)| (Panel { x_label: "time (s)", title: t, y_label: "moment (N·m)", x_range: None, log_y: false }, cmd(r, 3..6, &["Mx", "My", "Mz"]))).collect();
     let (rows, cols) = side_by_side(n);
     out.push(figure(dir, &name("fig07_base_moments.png"), "Commanded base moments (Figs. 7, 11)", (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
     let titles: Vec<String> = runs.iter().map(|r| format!("{}: joint torques", r.label())).collect();
     let joints = ["τ1", "τ2", "τ3", "τ4", "τ5", "τ6", "τ7", "τ8"];
     let panels: Vec<(Panel, Vec<Series>)> =
-        runs.iter().zip(&titles).map(|(r, t)| (Panel { title: t, y_label: "torque (N·m)", x_range: None, log_y: false }, cmd(r, 6..14, &joints))).collect();
+        runs.iter().zip(&titles).map(|(r, t)| (Panel { x_label: "time (s)", title: t, y_label: "torque (N·m)", x_range: None, log_y: false }, cmd(r, 6..14, &joints))).collect();
     out.push(figure(dir, &name("fig08_joint_torques.png"), "Commanded joint torques (Figs. 8, 12)", (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
 
     // Figs. 9, 17-19: RPEM parameter histories.
@@ -295,8 +304,8 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
         let mut panels = Vec::new();
         for (r, (ta, tb)) in rpem.iter().zip(&titles) {
             let b00: Vec<f64> = (0..14).map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0)).collect();
-            panels.push((Panel { title: ta, y_label: "a₁ (-)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.rpem_a1[i])));
-            panels.push((Panel { title: tb, y_label: "b₀ relative to its prior (-)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.rpem_b0[i] / b00[i])));
+            panels.push((Panel { x_label: "time (s)", title: ta, y_label: "a₁ (-)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.rpem_a1[i])));
+            panels.push((Panel { x_label: "time (s)", title: tb, y_label: "b₀ relative to its prior (-)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.rpem_b0[i] / b00[i])));
         }
         let m = rpem.len();
         out.push(figure(dir, &name("fig09_rpem_parameters.png"), "RPEM parameter estimates (Figs. 9, 17-19)", (1600, 500 * m as u32), (m, 2), &panels)?);
@@ -313,13 +322,13 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
                 });
             }
         }
-        let p = Panel { title: "end-effector distance to its grasp point", y_label: "distance (m)", x_range: None, log_y: true };
+        let p = Panel { x_label: "time (s)", title: "end-effector distance to its grasp point", y_label: "distance (m)", x_range: None, log_y: true };
         out.push(figure(dir, &name("fig10_ee_error.png"), "End-effector tracking errors (Figs. 10, 15)", (1400, 700), (1, 1), &[(p, series)])?);
     }
 
     // Fig. 13: energy over time.
     let series: Vec<Series> = runs.iter().map(|r| Series { name: r.label(), points: r.telemetry.iter().map(|t| (t.header.sim_time_s, t.energy_j)).collect() }).collect();
-    let p = Panel { title: "energy consumed", y_label: "energy (J)", x_range: None, log_y: false };
+    let p = Panel { x_label: "time (s)", title: "energy consumed", y_label: "energy (J)", x_range: None, log_y: false };
     out.push(figure(dir, &name("fig13_energy.png"), "Energy consumed over time (Fig. 13)", (1400, 700), (1, 1), &[(p, series)])?);
 
     // Fig. 16: on-off base thrust really applied.
@@ -333,7 +342,7 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
                 let s = (0..3)
                     .map(|i| Series { name: ["Fx", "Fy", "Fz"][i].into(), points: r.sensor.iter().map(|f| (f.header.sim_time_s, f.measurement.applied[i])).collect() })
                     .collect();
-                (Panel { title: t, y_label: "force (N)", x_range: None, log_y: false }, s)
+                (Panel { x_label: "time (s)", title: t, y_label: "force (N)", x_range: None, log_y: false }, s)
             })
             .collect();
         let (rows, cols) = side_by_side(onoff.len());

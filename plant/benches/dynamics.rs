@@ -1,39 +1,13 @@
 //! Dynamics micro-benchmarks for sffr14 over random states (criterion).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use nalgebra::{DVector, UnitQuaternion, Vector3};
-use plant::{aba, bias, crba, Data, Model, Rk4, State};
+use plant::{aba, bias, crba, Data, Model, Rk4};
 use std::hint::black_box;
-
-/// Deterministic pseudo-random states (xorshift), so runs compare.
-fn states(n: usize) -> Vec<(State, DVector<f64>)> {
-    let mut x: u64 = 0x9E3779B97F4A7C15;
-    let mut r = move || {
-        x ^= x << 13;
-        x ^= x >> 7;
-        x ^= x << 17;
-        (x >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
-    (0..n)
-        .map(|_| {
-            let quat = UnitQuaternion::from_scaled_axis(Vector3::new(r(), r(), r()) * 3.0);
-            let mut q = DVector::zeros(15);
-            q.rows_mut(0, 3).copy_from_slice(&[r(), r(), r()]);
-            q.rows_mut(3, 4).copy_from_slice(&[quat.i, quat.j, quat.k, quat.w]);
-            for k in 7..15 {
-                q[k] = 3.0 * r();
-            }
-            let v = DVector::from_fn(14, |_, _| 0.5 * r());
-            let tau = DVector::from_fn(14, |_, _| 10.0 * r());
-            (State { q, v }, tau)
-        })
-        .collect()
-}
 
 fn dynamics(c: &mut Criterion) {
     let m = Model::sffr14();
     let mut d = Data::new(&m);
-    let set = states(64);
+    let set = plant::samples::sample_states(&m, 64, 0x9E3779B97F4A7C15);
     let mut i = 0;
     let mut next = || {
         i = (i + 1) % set.len();

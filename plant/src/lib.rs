@@ -28,6 +28,7 @@ pub mod target;
 pub mod truth;
 pub mod dyn_eval;
 pub mod sensors;
+pub mod samples;
 
 pub use aba::{aba, DynamicsError};
 pub use actuators::{ActuatorBank, Channel, OnOff, OnOffParams, Servo, ServoParams};

@@ -12,3 +12,5 @@ pub mod launch;
 pub mod hil;
 pub mod bench_loop;
 pub mod soak;
+pub mod bench_all;
+pub mod ipc_bench;

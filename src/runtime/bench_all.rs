@@ -1,0 +1,337 @@
+//! `sffr bench all`: the performance report in one run on one machine —
+//! dynamics, control step, IPC, loop timing, simulation speed — with the
+//! machine description, medians, percentiles and the ratios the targets
+//! are stated in. `--quick` shrinks every count (the CI smoke run).
+
+use super::bench_loop;
+use super::ipc_bench::{self, Latency, Transport};
+use crate::sim::{Lockstep, SimOptions};
+use msgs::config::{LaunchConfig, RealtimeSetup};
+use msgs::messages::LoopStats;
+use plant::{aba, bias, crba, Data, Model, Rk4};
+use serde::Serialize;
+use std::hint::black_box;
+use std::path::Path;
+use std::time::Instant;
+
+/// Counts of one run.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Sizes {
+    pub dynamics_calls: usize,
+    pub control_cycles: usize,
+    pub ipc_samples: usize,
+    pub loop_seconds: f64,
+    /// Mission length for the simulation-speed runs (s; 0 = the scenario's own).
+    pub sim_duration_s: f64,
+}
+
+impl Sizes {
+    pub fn full() -> Self {
+        Self { dynamics_calls: 200_000, control_cycles: 20_000, ipc_samples: 20_000, loop_seconds: 60.0, sim_duration_s: 0.0 }
+    }
+    pub fn quick() -> Self {
+        Self { dynamics_calls: 2_000, control_cycles: 300, ipc_samples: 300, loop_seconds: 0.5, sim_duration_s: 2.0 }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Machine {
+    pub cpu: String,
+    pub cores: usize,
+    pub kernel: String,
+    pub date_utc: String,
+}
+
+pub fn machine() -> Machine {
+    let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
+    let cpu = cpuinfo.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()).unwrap_or_else(|| "unknown".into());
+    let kernel = std::fs::read_to_string("/proc/sys/kernel/osrelease").map(|s| s.trim().to_string()).unwrap_or_else(|_| "unknown".into());
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let date_utc = std::process::Command::new("date").args(["-u", "+%Y-%m-%dT%H:%M:%SZ"]).output().ok().map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string()).unwrap_or_default();
+    Machine { cpu, cores, kernel, date_utc }
+}
+
+/// Per-call time (µs): median and p99 over batches of 100 calls.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct CallTime {
+    pub p50_us: f64,
+    pub p99_us: f64,
+    pub min_us: f64,
+}
+
+fn batches(calls: usize, mut f: impl FnMut()) -> CallTime {
+    const BATCH: usize = 100;
+    for _ in 0..(calls / 20).max(BATCH) {
+        f(); // warm
+    }
+    let mut per_call: Vec<f64> = (0..(calls / BATCH).max(1))
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..BATCH {
+                f();
+            }
+            t.elapsed().as_secs_f64() * 1e6 / BATCH as f64
+        })
+        .collect();
+    per_call.sort_by(f64::total_cmp);
+    let at = |p: f64| per_call[((per_call.len() - 1) as f64 * p).round() as usize];
+    CallTime { p50_us: at(0.5), p99_us: at(0.99), min_us: per_call[0] }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Dynamics {
+    pub mass_matrix_crba: CallTime,
+    pub bias_rnea: CallTime,
+    pub forward_dynamics_aba: CallTime,
+    pub rk4_step: CallTime,
+}
+
+pub fn dynamics(calls: usize) -> Dynamics {
+    let m = Model::sffr14();
+    let mut d = Data::new(&m);
+    let set = plant::samples::sample_states(&m, 64, 0x9E3779B97F4A7C15);
+    let mut i = 0;
+    let mut next = move || {
+        i = (i + 1) % 64;
+        i
+    };
+    let h = batches(calls, || {
+        let (s, _) = &set[next()];
+        black_box(crba(&m, &mut d, black_box(s.q.as_slice()))[(0, 0)]);
+    });
+    let b = batches(calls, || {
+        let (s, _) = &set[next()];
+        black_box(bias(&m, &mut d, black_box(s.q.as_slice()), s.v.as_slice())[0]);
+    });
+    let a = batches(calls, || {
+        let (s, tau) = &set[next()];
+        black_box(aba(&m, &mut d, black_box(s.q.as_slice()), s.v.as_slice(), tau.as_slice()).map(|x| x[0]).unwrap_or(0.0));
+    });
+    let mut rk4 = Rk4::new(&m);
+    let mut st = set[0].0.clone();
+    let r = batches(calls / 4, || {
+        let (s, tau) = &set[next()];
+        st.q.copy_from(&s.q);
+        st.v.copy_from(&s.v);
+        let _ = rk4.step(&m, &mut st, black_box(tau.as_slice()), 1e-3);
+        black_box(st.v[0]);
+    });
+    Dynamics { mass_matrix_crba: h, bias_rnea: b, forward_dynamics_aba: a, rk4_step: r }
+}
+
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct StepTime {
+    pub p50_us: f64,
+    pub p99_us: f64,
+    pub max_us: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct ControlStep {
+    pub rpem_rsmc: StepTime,
+    pub model_rsmc: StepTime,
+    /// model p50 / rpem p50 (the paper claims RPEM is the cheaper).
+    pub model_over_rpem_p50: f64,
+}
+
+fn control_mode(cfg: &LaunchConfig, estimator: &str, cycles: usize) -> Result<StepTime, String> {
+    let mut c = cfg.clone();
+    c.mission.estimator = serde_json::from_value(serde_json::json!(estimator)).map_err(|e| e.to_string())?;
+    let per_mission = (c.mission.duration() / c.control_period()) as usize;
+    let new = || Lockstep::new(&c, Path::new(".")).map_err(|e| e.to_string());
+    let mut ls = new()?;
+    let mut t_us = Vec::with_capacity(cycles);
+    let mut k = 0;
+    for _ in 0..cycles {
+        if k == per_mission {
+            ls = new()?;
+            k = 0;
+        }
+        let t = Instant::now();
+        let u = black_box(ls.control());
+        t_us.push(t.elapsed().as_secs_f64() * 1e6);
+        ls.advance(&u).map_err(|e| e.to_string())?;
+        k += 1;
+    }
+    t_us.sort_by(f64::total_cmp);
+    let at = |p: f64| t_us[((t_us.len() - 1) as f64 * p).round() as usize];
+    Ok(StepTime { p50_us: at(0.5), p99_us: at(0.99), max_us: at(1.0) })
+}
+
+pub fn control_step(cfg: &LaunchConfig, cycles: usize) -> Result<ControlStep, String> {
+    let rpem = control_mode(cfg, "rpem", cycles)?;
+    let model = control_mode(cfg, "model", cycles)?;
+    Ok(ControlStep { rpem_rsmc: rpem, model_rsmc: model, model_over_rpem_p50: model.p50_us / rpem.p50_us })
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Ipc {
+    pub results: Vec<Latency>,
+    /// p99 of each transport over iceoryx2's p99.
+    pub p99_over_iceoryx2: Vec<(String, f64)>,
+}
+
+pub fn ipc(samples: usize) -> Result<Ipc, String> {
+    let mut results = Vec::new();
+    for t in [Transport::Iceoryx2, Transport::Zenoh, Transport::Udp] {
+        results.push(ipc_bench::ping(t, samples, (samples / 10).max(50))?);
+    }
+    let base = results[0].p99_us.max(1e-3);
+    let p99_over_iceoryx2 = results.iter().map(|r| (r.transport.to_string(), r.p99_us / base)).collect();
+    Ok(Ipc { results, p99_over_iceoryx2 })
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Loop {
+    pub rate_hz: f64,
+    pub seconds: f64,
+    pub normal: LoopStats,
+    pub realtime: LoopStats,
+    pub realtime_warnings: Vec<String>,
+    pub miss_rate_normal: f64,
+    pub miss_rate_realtime: f64,
+}
+
+pub fn flight_loop(cfg: &LaunchConfig, seconds: f64) -> Result<Loop, String> {
+    let (normal, _) = bench_loop::run(cfg, 1000.0, seconds, None)?;
+    let rt = RealtimeSetup { sched_fifo_priority: 80, mlockall: true, cpu_affinity: Vec::new() };
+    let (realtime, realtime_warnings) = bench_loop::run(cfg, 1000.0, seconds, Some(&rt))?;
+    // Back to normal scheduling for what follows.
+    // SAFETY: sched_setscheduler on this thread with a valid param.
+    unsafe {
+        let p = libc::sched_param { sched_priority: 0 };
+        libc::sched_setscheduler(0, libc::SCHED_OTHER, &p);
+    }
+    let rate = |s: &LoopStats| s.deadline_misses as f64 / s.cycles.max(1) as f64;
+    Ok(Loop { rate_hz: 1000.0, seconds, miss_rate_normal: rate(&normal), miss_rate_realtime: rate(&realtime), normal, realtime, realtime_warnings })
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SimSpeed {
+    pub mission_s: f64,
+    pub one_process_wall_s: f64,
+    pub one_process_real_time_factor: f64,
+    pub three_processes_wall_s: f64,
+    pub three_processes_real_time_factor: f64,
+}
+
+pub fn sim_speed(config: &Path, cfg: &LaunchConfig, duration_s: f64) -> Result<SimSpeed, String> {
+    let mut c = cfg.clone();
+    if duration_s > 0.0 {
+        c.mission.duration_s = duration_s;
+    }
+    let mission_s = c.mission.duration();
+    let t = Instant::now();
+    crate::sim::run(&c, Path::new("."), SimOptions { timing: false, timeseries_every: 0, progress: false }).map_err(|e| e.to_string())?;
+    let one = t.elapsed().as_secs_f64();
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let out = std::env::temp_dir().join(format!("sffr-bench-launch-{}", std::process::id()));
+    let t = Instant::now();
+    let st = std::process::Command::new(exe)
+        .args(["launch", "--config"])
+        .arg(config)
+        .args(["--set", &format!("mission.duration_s={mission_s}"), "--set", "runtime.mode=lockstep", "--instance", &format!("bench{}", std::process::id()), "--out"])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .map_err(|e| e.to_string())?;
+    let three = t.elapsed().as_secs_f64();
+    let _ = std::fs::remove_dir_all(&out);
+    if !st.success() {
+        return Err(format!("sffr launch exited with {st}"));
+    }
+    Ok(SimSpeed { mission_s, one_process_wall_s: one, one_process_real_time_factor: mission_s / one, three_processes_wall_s: three, three_processes_real_time_factor: mission_s / three })
+}
+
+/// Targets of the performance issue, checked against the numbers.
+#[derive(Clone, Debug, Serialize)]
+pub struct Target {
+    pub what: &'static str,
+    pub target: &'static str,
+    pub measured: String,
+    pub met: bool,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub machine: Machine,
+    pub sizes: Sizes,
+    pub dynamics: Dynamics,
+    pub control_step: ControlStep,
+    pub ipc: Ipc,
+    #[serde(rename = "loop")]
+    pub flight_loop: Loop,
+    pub sim_speed: SimSpeed,
+    pub targets: Vec<Target>,
+}
+
+pub fn targets(r: &Report) -> Vec<Target> {
+    let ice = &r.ipc.results[0];
+    let zen = r.ipc.results.iter().find(|x| x.transport == "zenoh").map(|x| x.p99_us).unwrap_or(f64::NAN);
+    vec![
+        Target { what: "forward dynamics (ABA) p50", target: "≤ 2 µs", measured: format!("{:.2} µs", r.dynamics.forward_dynamics_aba.p50_us), met: r.dynamics.forward_dynamics_aba.p50_us <= 2.0 },
+        Target { what: "control step rpem p50", target: "≤ 10 µs", measured: format!("{:.1} µs", r.control_step.rpem_rsmc.p50_us), met: r.control_step.rpem_rsmc.p50_us <= 10.0 },
+        Target { what: "model / rpem control step", target: "≥ 10×", measured: format!("{:.2}×", r.control_step.model_over_rpem_p50), met: r.control_step.model_over_rpem_p50 >= 10.0 },
+        Target { what: "iceoryx2 one-way p99", target: "≤ 5 µs", measured: format!("{:.1} µs", ice.p99_us), met: ice.p99_us <= 5.0 },
+        Target { what: "Zenoh p99 / iceoryx2 p99", target: "≥ 10×", measured: format!("{:.1}×", zen / ice.p99_us), met: zen / ice.p99_us >= 10.0 },
+        Target { what: "1 kHz loop miss rate, real-time setup", target: "≤ 1e-4", measured: format!("{:.1e}", r.flight_loop.miss_rate_realtime), met: r.flight_loop.miss_rate_realtime <= 1e-4 },
+        Target { what: "capture mission, one process", target: "≥ 1000× real time", measured: format!("{:.0}×", r.sim_speed.one_process_real_time_factor), met: r.sim_speed.one_process_real_time_factor >= 1000.0 },
+        Target { what: "capture mission, three processes", target: "≥ 100× real time", measured: format!("{:.0}×", r.sim_speed.three_processes_real_time_factor), met: r.sim_speed.three_processes_real_time_factor >= 100.0 },
+    ]
+}
+
+/// Everything, in one run.
+pub fn all(config: &Path, cfg: &LaunchConfig, sizes: Sizes, mut log: impl FnMut(&str)) -> Result<Report, String> {
+    log("dynamics");
+    let dynamics = dynamics(sizes.dynamics_calls);
+    log("control step");
+    let control_step = control_step(cfg, sizes.control_cycles)?;
+    log("ipc");
+    let ipc = ipc(sizes.ipc_samples)?;
+    log("loop");
+    let flight_loop = flight_loop(cfg, sizes.loop_seconds)?;
+    log("simulation speed");
+    let sim_speed = sim_speed(config, cfg, sizes.sim_duration_s)?;
+    let mut r = Report { machine: machine(), sizes, dynamics, control_step, ipc, flight_loop, sim_speed, targets: Vec::new() };
+    r.targets = targets(&r);
+    Ok(r)
+}
+
+/// The markdown table of a report (docs/performance.md).
+pub fn markdown(r: &Report) -> String {
+    use std::fmt::Write as _;
+    let mut m = String::new();
+    let _ = writeln!(m, "Machine: {} · {} cores · Linux {} · {}\n", r.machine.cpu, r.machine.cores, r.machine.kernel, r.machine.date_utc);
+    let _ = writeln!(m, "| part | figure | p50 | p99 | other |");
+    let _ = writeln!(m, "|---|---|---|---|---|");
+    let d = &r.dynamics;
+    for (n, c) in [("mass matrix H (CRBA)", &d.mass_matrix_crba), ("bias C (RNEA)", &d.bias_rnea), ("forward dynamics (ABA)", &d.forward_dynamics_aba), ("RK4 step (4 ABA + kinematics)", &d.rk4_step)] {
+        let _ = writeln!(m, "| dynamics | {n} | {:.2} µs | {:.2} µs | min {:.2} µs |", c.p50_us, c.p99_us, c.min_us);
+    }
+    let c = &r.control_step;
+    let _ = writeln!(m, "| control step | RPEM + RSMC | {:.1} µs | {:.1} µs | max {:.1} µs |", c.rpem_rsmc.p50_us, c.rpem_rsmc.p99_us, c.rpem_rsmc.max_us);
+    let _ = writeln!(m, "| control step | model + RSMC | {:.1} µs | {:.1} µs | model / rpem = {:.2}× |", c.model_rsmc.p50_us, c.model_rsmc.p99_us, c.model_over_rpem_p50);
+    for (x, (_, ratio)) in r.ipc.results.iter().zip(&r.ipc.p99_over_iceoryx2) {
+        let _ = writeln!(
+            m,
+            "| IPC one-way, {} B | {} ({}) | {:.1} µs | {:.1} µs | p99.9 {:.1} µs, max {:.0} µs, p99 = {:.1}× iceoryx2 |",
+            x.payload_bytes, x.transport, x.waiting, x.p50_us, x.p99_us, x.p999_us, x.max_us, ratio
+        );
+    }
+    let l = &r.flight_loop;
+    for (n, s, rate) in [("normal scheduling", &l.normal, l.miss_rate_normal), ("SCHED_FIFO 80 + mlockall", &l.realtime, l.miss_rate_realtime)] {
+        let _ = writeln!(
+            m,
+            "| loop 1 kHz, {:.0} s | {n}: wake-up | {:.0} µs | {:.0} µs | {} misses / {} cycles ({:.1e}); compute p99 {:.1} µs; max wake-up {:.0} µs |",
+            l.seconds, s.wakeup_us.p50, s.wakeup_us.p99, s.deadline_misses, s.cycles, rate, s.compute_us.p99, s.wakeup_us.max
+        );
+    }
+    let s = &r.sim_speed;
+    let _ = writeln!(m, "| simulation, {:.0} s capture | one process, lockstep | | | {:.2} s wall = {:.0}× real time |", s.mission_s, s.one_process_wall_s, s.one_process_real_time_factor);
+    let _ = writeln!(m, "| simulation, {:.0} s capture | three processes, lockstep | | | {:.2} s wall = {:.0}× real time |", s.mission_s, s.three_processes_wall_s, s.three_processes_real_time_factor);
+    let _ = writeln!(m, "\n| target | goal | measured | met |\n|---|---|---|---|");
+    for t in &r.targets {
+        let _ = writeln!(m, "| {} | {} | {} | {} |", t.what, t.target, t.measured, if t.met { "yes" } else { "**no**" });
+    }
+    m
+}

@@ -1,0 +1,270 @@
+//! `sffr sweep`: a seeded Monte-Carlo campaign over the mismatch a real
+//! mission has — flight-model mass properties (uniform ±20 %), target
+//! velocity and initial offset, sensor noise, actuator threshold and
+//! resolution, control rate — for every controller, in parallel (rayon).
+//!
+//! Each run is a list of `--set` overrides on the mission file, so any run
+//! replays exactly with `sffr sim --set …` (the worst one is printed).
+
+use crate::sim::{run, SimError, SimOptions};
+use crate::summary::Summary;
+use msgs::config::{ConfigError, ControllerKind, LaunchConfig};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+    #[error("run {run} ({controller}): {source}")]
+    Sim { run: usize, controller: &'static str, source: SimError },
+    #[error("plot: {0}")]
+    Report(#[from] ground::report::ReportError),
+    #[error("cannot write '{path}': {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+}
+
+/// The campaign's ranges (documented in `sweep.md`).
+pub const MASS_ERROR: f64 = 0.20;
+pub const TARGET_OFFSET_M: f64 = 0.10;
+pub const TARGET_VELOCITY_MPS: f64 = 0.005;
+pub const SENSOR_NOISE_MAX: [f64; 4] = [2e-5, 2e-5, 2e-5, 2e-5];
+pub const ACTUATOR_SCALE: (f64, f64) = (0.5, 2.0);
+pub const CONTROL_RATES_HZ: [f64; 3] = [200.0, 250.0, 500.0];
+
+/// One run's draw, as mission-file overrides.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Draw {
+    pub run: usize,
+    pub seed: u64,
+    pub overrides: Vec<String>,
+}
+
+fn list(v: &[f64]) -> String {
+    format!("[{}]", v.iter().map(|x| format!("{x:.6}")).collect::<Vec<_>>().join(","))
+}
+
+/// Run `run`'s draw from the nominal mission `base` (seed `seed0 + run`).
+pub fn draw(base: &LaunchConfig, seed0: u64, run: usize) -> Draw {
+    let seed = seed0 + run as u64;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_5eed);
+    let mut u = |a: f64, b: f64| a + (b - a) * rng.random::<f64>();
+    let t = &base.target;
+    let pos: Vec<f64> = t.position_m.iter().map(|x| x + u(-TARGET_OFFSET_M, TARGET_OFFSET_M)).collect();
+    let vel: Vec<f64> = t.velocity_mps.iter().map(|x| x + u(-TARGET_VELOCITY_MPS, TARGET_VELOCITY_MPS)).collect();
+    let noise: Vec<f64> = SENSOR_NOISE_MAX.iter().map(|m| u(0.0, *m)).collect();
+    let a = &base.actuators;
+    let mut o = vec![
+        format!("mission.seed={seed}"),
+        format!("estimator.model.mass_error={MASS_ERROR}"),
+        format!("target.position_m={}", list(&pos)),
+        format!("target.velocity_mps={}", list(&vel)),
+        format!("plant.sensors.position_m={:.3e}", noise[0]),
+        format!("plant.sensors.velocity_mps={:.3e}", noise[1]),
+        format!("plant.sensors.angle_rad={:.3e}", noise[2]),
+        format!("plant.sensors.rate_radps={:.3e}", noise[3]),
+    ];
+    for (name, ch) in [("base_force", &a.base_force), ("base_moment", &a.base_moment), ("joint", &a.joint)] {
+        o.push(format!("actuators.{name}.threshold={:.3e}", ch.threshold * u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1)));
+        o.push(format!("actuators.{name}.resolution={:.3e}", ch.resolution * u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1)));
+    }
+    let rate = CONTROL_RATES_HZ[((u(0.0, 1.0) * CONTROL_RATES_HZ.len() as f64) as usize).min(CONTROL_RATES_HZ.len() - 1)];
+    o.push(format!("flight.rate_hz={rate}"));
+    Draw { run, seed, overrides: o }
+}
+
+/// One controller on one draw.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Outcome {
+    pub run: usize,
+    pub controller: String,
+    pub success: bool,
+    pub diverged: bool,
+    pub cif: f64,
+    pub energy_j: f64,
+    /// Worse of the two end-effectors at the end (m).
+    pub ee_error_final_m: f64,
+}
+
+impl Outcome {
+    fn of(run: usize, s: &Summary) -> Self {
+        let ee = s.ee_error_final_m.iter().fold(0.0f64, |a, x| if x.is_nan() { f64::INFINITY } else { a.max(*x) });
+        Self { run, controller: s.controller.clone(), success: s.success, diverged: s.diverged, cif: s.cif, energy_j: s.energy_j, ee_error_final_m: ee }
+    }
+}
+
+/// Per controller over the campaign.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Aggregate {
+    pub controller: String,
+    pub runs: usize,
+    pub success_rate: f64,
+    pub cif_median: f64,
+    pub cif_p95: f64,
+    pub ee_error_median_m: f64,
+    pub ee_error_p95_m: f64,
+    pub energy_median_j: f64,
+    pub energy_p95_j: f64,
+    /// The run with the largest end-effector error (a failure first).
+    pub worst_run: usize,
+    pub worst_replay: String,
+}
+
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct Sweep {
+    pub scenario: String,
+    pub base_actuators: String,
+    pub seed0: u64,
+    pub success_criterion: String,
+    pub ranges: serde_json::Value,
+    pub draws: Vec<Draw>,
+    pub outcomes: Vec<Outcome>,
+    pub aggregates: Vec<Aggregate>,
+}
+
+fn quantile(v: &[f64], p: f64) -> f64 {
+    let mut s: Vec<f64> = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    if s.is_empty() {
+        return f64::NAN;
+    }
+    s[((s.len() - 1) as f64 * p).round() as usize]
+}
+
+/// Run the campaign: `runs` draws × `controllers`, on the mission file
+/// `config` with `sets` applied first.
+pub fn sweep(config: &Path, sets: &[String], runs: usize, controllers: &[ControllerKind], mut on_done: impl FnMut() + Send) -> Result<Sweep, SweepError> {
+    use rayon::prelude::*;
+    let base = LaunchConfig::load(config, sets)?;
+    let base_dir = config.parent().map(Path::to_path_buf).unwrap_or_default();
+    let seed0 = base.mission.seed;
+    let draws: Vec<Draw> = (0..runs).map(|r| draw(&base, seed0, r)).collect();
+    let jobs: Vec<(usize, ControllerKind)> = (0..runs).flat_map(|r| controllers.iter().map(move |&k| (r, k))).collect();
+    let done = std::sync::Mutex::new(&mut on_done);
+    let opts = SimOptions { timing: false, timeseries_every: 0, progress: false };
+    let results: Vec<Result<Outcome, SweepError>> = jobs
+        .par_iter()
+        .map(|&(r, k)| {
+            let mut set = sets.to_vec();
+            set.extend(draws[r].overrides.iter().cloned());
+            set.push(format!("mission.controller={}", k.name()));
+            let cfg = LaunchConfig::load(config, &set)?;
+            let out = run(&cfg, &base_dir, opts).map_err(|source| SweepError::Sim { run: r, controller: k.name(), source })?;
+            if let Ok(mut f) = done.lock() {
+                (*f)();
+            }
+            Ok(Outcome::of(r, &out.summary))
+        })
+        .collect();
+    let outcomes = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let mut aggregates = Vec::new();
+    for k in controllers {
+        let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.controller == k.name()).collect();
+        let col = |f: fn(&Outcome) -> f64| mine.iter().map(|o| f(o)).collect::<Vec<f64>>();
+        let (cif, ee, en) = (col(|o| o.cif), col(|o| o.ee_error_final_m), col(|o| o.energy_j));
+        let worst = mine.iter().max_by(|a, b| (!a.success, a.ee_error_final_m).partial_cmp(&(!b.success, b.ee_error_final_m)).unwrap_or(std::cmp::Ordering::Equal));
+        let worst_run = worst.map(|o| o.run).unwrap_or(0);
+        let mut replay = format!("sffr sim --set mission.controller={}", k.name());
+        for s in sets.iter().chain(draws.get(worst_run).map(|d| d.overrides.as_slice()).unwrap_or(&[])) {
+            let _ = write!(replay, " --set '{s}'");
+        }
+        aggregates.push(Aggregate {
+            controller: k.name().to_string(),
+            runs: mine.len(),
+            success_rate: mine.iter().filter(|o| o.success).count() as f64 / mine.len().max(1) as f64,
+            cif_median: quantile(&cif, 0.5),
+            cif_p95: quantile(&cif, 0.95),
+            ee_error_median_m: quantile(&ee, 0.5),
+            ee_error_p95_m: quantile(&ee, 0.95),
+            energy_median_j: quantile(&en, 0.5),
+            energy_p95_j: quantile(&en, 0.95),
+            worst_run,
+            worst_replay: replay,
+        });
+    }
+    let name = |v: serde_json::Value| v.as_str().unwrap_or("?").to_string();
+    Ok(Sweep {
+        scenario: name(serde_json::json!(base.mission.scenario)),
+        base_actuators: name(serde_json::json!(base.mission.base_actuators)),
+        seed0,
+        success_criterion: format!(
+            "capture: not diverged and both end-effectors within capture.success_tolerance_m = {} m of their grasp points at the end; sine: not diverged and every output's RMS error ≤ 5 % of its amplitude",
+            base.capture.success_tolerance_m
+        ),
+        ranges: serde_json::json!({
+            "flight_model_mass_error": format!("uniform ±{:.0} % per body (mass and inertia)", MASS_ERROR * 100.0),
+            "target_initial_offset_m": format!("nominal + uniform ±{TARGET_OFFSET_M} per axis"),
+            "target_velocity_mps": format!("nominal + uniform ±{TARGET_VELOCITY_MPS} per axis"),
+            "sensor_noise_sigma": format!("uniform [0, {:.0e}] per kind (position m, velocity m/s, angle rad, rate rad/s)", SENSOR_NOISE_MAX[0]),
+            "actuator_threshold_resolution": format!("nominal × uniform [{}, {}]", ACTUATOR_SCALE.0, ACTUATOR_SCALE.1),
+            "control_rate_hz": CONTROL_RATES_HZ,
+        }),
+        draws,
+        outcomes,
+        aggregates,
+    })
+}
+
+/// `sweep.md`.
+pub fn markdown(s: &Sweep) -> String {
+    let mut m = String::new();
+    let _ = writeln!(m, "# Monte-Carlo sweep: {} runs, {} / {}\n", s.draws.len(), s.scenario, s.base_actuators);
+    let _ = writeln!(m, "Success: {}.\n", s.success_criterion);
+    let _ = writeln!(m, "Ranges (seeded from mission.seed = {}, run r uses seed {} + r):\n", s.seed0, s.seed0);
+    if let Some(o) = s.ranges.as_object() {
+        for (k, v) in o {
+            let _ = writeln!(m, "- {k}: {v}");
+        }
+    }
+    let _ = writeln!(m, "\n| controller | runs | success | CIF median | CIF p95 | EE error median (m) | EE error p95 (m) | energy median (J) | energy p95 (J) | worst run |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|");
+    for a in &s.aggregates {
+        let _ = writeln!(
+            m,
+            "| {} | {} | {:.1} % | {:.3} | {:.3} | {:.2e} | {:.2e} | {:.4} | {:.4} | {} |",
+            a.controller.to_uppercase(),
+            a.runs,
+            100.0 * a.success_rate,
+            a.cif_median,
+            a.cif_p95,
+            a.ee_error_median_m,
+            a.ee_error_p95_m,
+            a.energy_median_j,
+            a.energy_p95_j,
+            a.worst_run
+        );
+    }
+    let _ = writeln!(m, "\nReplay the worst run of each controller:\n");
+    for a in &s.aggregates {
+        let _ = writeln!(m, "- {}: `{}`", a.controller.to_uppercase(), a.worst_replay);
+    }
+    let _ = writeln!(m, "\n![CIF distribution](sweep_cif.png)\n\n![End-effector error distribution](sweep_ee_error.png)\n\n![Energy distribution](sweep_energy.png)");
+    m
+}
+
+/// Distribution plots (quantile curves per controller).
+pub fn plots(s: &Sweep, dir: &Path) -> Result<Vec<ground::report::Figure>, SweepError> {
+    let curves = |f: fn(&Outcome) -> f64| -> Vec<ground::report::Series> {
+        s.aggregates
+            .iter()
+            .map(|a| {
+                let mut v: Vec<f64> = s.outcomes.iter().filter(|o| o.controller == a.controller).map(f).filter(|x| x.is_finite()).collect();
+                v.sort_by(f64::total_cmp);
+                let n = v.len().max(1) as f64;
+                ground::report::Series { name: a.controller.to_uppercase(), points: v.iter().enumerate().map(|(i, &x)| ((i as f64 + 0.5) / n, x)).collect() }
+            })
+            .collect()
+    };
+    let mut out = Vec::new();
+    for (file, title, y, f) in [
+        ("sweep_cif.png", "CIF over the campaign", "CIF = E / E_nom (-)", (|o: &Outcome| o.cif) as fn(&Outcome) -> f64),
+        ("sweep_ee_error.png", "end-effector error at the end", "distance to grasp point (m)", |o: &Outcome| o.ee_error_final_m),
+        ("sweep_energy.png", "energy consumed", "energy (J)", |o: &Outcome| o.energy_j),
+    ] {
+        out.push(ground::report::quantile_figure(dir, file, title, y, curves(f))?);
+    }
+    Ok(out)
+}
