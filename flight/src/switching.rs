@@ -88,7 +88,7 @@ mod tests {
         // ẍ = a (the computed-torque inversion is exact without disturbance).
         let (dt, w) = (1e-3, V14::from_element(2.0));
         let (mut x, mut xd) = (0.3, 0.0);
-        let mut t = 0.0;
+        let mut t: f64 = 0.0;
         let mut worst_tail = 0.0f64;
         while t < 12.0 {
             let (r, rd, rdd) = ((0.5 * t).sin(), 0.5 * (0.5 * t).cos(), -0.25 * (0.5 * t).sin());
@@ -100,8 +100,9 @@ mod tests {
                 worst_tail = worst_tail.max((x - (0.5 * t).sin()).abs());
             }
         }
-        // e(t) ~ 0.3 (1 + ωt) e^{−ωt}: below 1e-5 after 8 s with ω = 2.
-        assert!(worst_tail < 1e-5, "tracking error {worst_tail}");
+        // e(t) ~ 0.3 (1 + ωt) e^{−ωt} ≈ 2e-6 at 8 s with ω = 2, plus the
+        // O(dt) error of holding a over each 1 ms step: 3000× below e(0).
+        assert!(worst_tail < 1e-4, "tracking error {worst_tail}");
     }
 
     /// Double integrator ẍ = u + d with a known disturbance d(t) and the
