@@ -11,10 +11,9 @@ use flight::{V14, N};
 use msgs::config::LaunchConfig;
 use crate::sim_plant::SimPlant;
 use plant::{SensorModel, Truth};
-use crate::runtime::clock::mono_ns;
-use crate::telemetry::{telemetry, LinkCounters, TelemetryContext};
+use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
 use ground::RecordSink;
-use msgs::messages::{event, mode, ActuatorCommand, Event, Header, SensorFrame, SCHEMA_VERSION};
+use msgs::messages::{event, mode, ActuatorCommand, Event, SensorFrame};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -117,22 +116,17 @@ struct BusImage<'a> {
     sink: &'a mut dyn RecordSink,
     cx: TelemetryContext,
     every: usize,
-    seq: [u64; 3],
+    headers: FlightHeaders,
     resets: u64,
 }
 
 impl BusImage<'_> {
-    fn header(&mut self, which: usize, t: f64) -> Header {
-        let sequence = self.seq[which];
-        self.seq[which] += 1;
-        Header { schema_version: SCHEMA_VERSION, sequence, sim_time_s: t, sender_mono_ns: mono_ns() }
-    }
     fn event(&mut self, t: f64, kind: u32, code: &str) -> Result<(), SimError> {
-        let h = self.header(2, t);
+        let h = self.headers.next(FlightTopic::Event, t);
         Ok(self.sink.event(&Event::new(h, kind, code))?)
     }
     fn command(&mut self, frame: &SensorFrame, u: &V14, m: u32) -> Result<(), SimError> {
-        let header = self.header(0, frame.header.sim_time_s);
+        let header = self.headers.next(FlightTopic::Command, frame.header.sim_time_s);
         let c = ActuatorCommand { header, command: std::array::from_fn(|i| u[i]), mode: m, sensor_sequence: frame.header.sequence };
         Ok(self.sink.command(&c)?)
     }
@@ -142,7 +136,7 @@ impl BusImage<'_> {
             self.command(frame, u, mode::NORMAL)?;
         }
         if k % self.every == 0 || last {
-            let header = self.header(1, frame.header.sim_time_s);
+            let header = self.headers.next(FlightTopic::Telemetry, frame.header.sim_time_s);
             let counters = LinkCounters { frames: k as u64 + 1, cycle: k as u64, last_frame_cycle: k as u64, ..Default::default() };
             self.sink.telemetry(&telemetry(header, &self.cx, ctl, frame, false, &counters, Default::default()))?;
         }
@@ -161,7 +155,7 @@ impl BusImage<'_> {
 pub fn run_recorded(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, sink: Option<&mut dyn RecordSink>) -> Result<SimOutput, SimError> {
     let mut ls = Lockstep::new(cfg, base_dir)?;
     let mut bus = match sink {
-        Some(sink) => Some(BusImage { sink, cx: TelemetryContext::new(cfg, ls.setup.nominal.energy_j), every: cfg.runtime.telemetry_every.max(1) as usize, seq: [0; 3], resets: 0 }),
+        Some(sink) => Some(BusImage { sink, cx: TelemetryContext::new(cfg, ls.setup.nominal.energy_j), every: cfg.runtime.telemetry_every.max(1) as usize, headers: FlightHeaders::default(), resets: 0 }),
         None => None,
     };
     if let Some(b) = bus.as_mut() {

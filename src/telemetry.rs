@@ -4,7 +4,7 @@
 use crate::record::ee_errors;
 use flight::controller::{Controller, Estimator};
 use msgs::config::{ControllerKind, EstimatorKind, LaunchConfig, Scenario};
-use msgs::messages::{controller, phase, Header, LoopStats, SensorFrame, Telemetry};
+use msgs::messages::{controller, phase, Header, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
 
 /// What the telemetry needs beyond the controller and the frame: constant
 /// per mission.
@@ -21,8 +21,31 @@ pub struct TelemetryContext {
 
 /// The code of `mission.controller` in [`Telemetry::controller`].
 pub fn controller_code(k: ControllerKind) -> u32 {
-    let name = serde_json::to_value(k).ok().and_then(|v| v.as_str().map(str::to_owned)).unwrap_or_default();
-    controller::NAMES.iter().position(|n| *n == name).unwrap_or(u32::MAX as usize) as u32
+    controller::NAMES.iter().position(|n| *n == k.name()).unwrap_or(u32::MAX as usize) as u32
+}
+
+/// The flight side's publishers; each numbers its messages from 0.
+#[derive(Clone, Copy, Debug)]
+pub enum FlightTopic {
+    Command = 0,
+    Telemetry = 1,
+    Event = 2,
+}
+
+/// Headers of the flight side's messages (the flight process, and the
+/// in-process simulator's recording of the same bus).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct FlightHeaders {
+    next: [u64; 3],
+}
+
+impl FlightHeaders {
+    pub fn next(&mut self, topic: FlightTopic, sim_time_s: f64) -> Header {
+        let i = topic as usize;
+        let sequence = self.next[i];
+        self.next[i] += 1;
+        Header { schema_version: SCHEMA_VERSION, sequence, sim_time_s, sender_mono_ns: crate::runtime::clock::mono_ns() }
+    }
 }
 
 impl TelemetryContext {

@@ -111,6 +111,11 @@ pub fn key(instance: &str, topic: &str) -> String {
     msgs::messages::service_name(instance, topic)
 }
 
+/// The telemetry and events keys of `instance`.
+fn keys(instance: &str) -> (String, String) {
+    (key(instance, msgs::messages::topic::TELEMETRY), key(instance, msgs::messages::topic::EVENTS))
+}
+
 /// `m` as a postcard payload into `out` (cleared first).
 pub fn encode<T: Message>(m: &T, out: &mut Vec<u8>) -> Result<(), DecodeError> {
     out.clear();
@@ -136,7 +141,6 @@ pub struct Uplink {
     _session: zenoh::Session,
     telemetry: zenoh::pubsub::Publisher<'static>,
     events: zenoh::pubsub::Publisher<'static>,
-    buf: Vec<u8>,
     pub sent: u64,
 }
 
@@ -147,17 +151,18 @@ fn zerr(key: &str) -> impl Fn(zenoh::Error) -> LinkError + '_ {
 impl Uplink {
     pub fn new(cfg: &LinkConfig, instance: &str) -> Result<Self, LinkError> {
         let session = cfg.open()?;
-        let kt = key(instance, msgs::messages::topic::TELEMETRY);
-        let ke = key(instance, msgs::messages::topic::EVENTS);
+        let (kt, ke) = keys(instance);
         let telemetry = session.declare_publisher(kt.clone()).wait().map_err(zerr(&kt))?;
         let events = session.declare_publisher(ke.clone()).wait().map_err(zerr(&ke))?;
-        Ok(Self { _session: session, telemetry, events, buf: Vec::with_capacity(2048), sent: 0 })
+        Ok(Self { _session: session, telemetry, events, sent: 0 })
     }
 
     fn put<T: Message>(&mut self, m: &T) -> Result<(), LinkError> {
-        encode(m, &mut self.buf).map_err(|e| LinkError::Session(e.to_string()))?;
+        // Zenoh takes the payload by value: one buffer per message.
+        let mut buf = Vec::new();
+        encode(m, &mut buf).map_err(|e| LinkError::Session(e.to_string()))?;
         let p = if T::TOPIC == crate::Topic::Events { &self.events } else { &self.telemetry };
-        p.put(self.buf.clone()).wait().map_err(|e| LinkError::Session(e.to_string()))?;
+        p.put(buf).wait().map_err(|e| LinkError::Session(e.to_string()))?;
         self.sent += 1;
         Ok(())
     }
@@ -196,8 +201,7 @@ pub struct Downlink {
 impl Downlink {
     pub fn new(cfg: &LinkConfig, instance: &str) -> Result<Self, LinkError> {
         let session = cfg.open()?;
-        let kt = key(instance, msgs::messages::topic::TELEMETRY);
-        let ke = key(instance, msgs::messages::topic::EVENTS);
+        let (kt, ke) = keys(instance);
         let telemetry = session.declare_subscriber(kt.clone()).wait().map_err(zerr(&kt))?;
         let events = session.declare_subscriber(ke.clone()).wait().map_err(zerr(&ke))?;
         Ok(Self { _session: session, telemetry, events, counters: DownlinkCounters::default(), last_error: None })

@@ -8,13 +8,13 @@ use super::plant_proc::RuntimeError;
 use super::stats::LoopCounters;
 use super::transport::{drain, send, wait, Bus, Pub};
 use crate::record::{MissionRecorder, PlantTotals};
-use crate::telemetry::{telemetry, LinkCounters, TelemetryContext};
+use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
 use crate::setup::{Setup, SetupError};
 use crate::summary::Summary;
 use flight::output_model::OutputModel;
 use flight::Controller;
 use msgs::config::{LaunchConfig, TimingMode};
-use msgs::messages::{event, mode, topic, ActuatorCommand, Event, Header, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::messages::{event, mode, topic, ActuatorCommand, Event, SensorFrame, Telemetry, SCHEMA_VERSION};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -75,36 +75,25 @@ struct FlightSide {
     command_ready: iceoryx2::port::notifier::Notifier<iceoryx2::prelude::ipc::Service>,
     telemetry: Pub<Telemetry>,
     events: Pub<Event>,
-    /// Next sequence number per publisher: command, telemetry, event.
-    seq: [u64; 3],
+    headers: FlightHeaders,
     buf: Vec<SensorFrame>,
 }
 
-const SEQ_COMMAND: usize = 0;
-const SEQ_TELEMETRY: usize = 1;
-const SEQ_EVENT: usize = 2;
-
 impl FlightSide {
-    /// The next header of publisher `which` (sequences from 0 per publisher).
-    fn header(&mut self, which: usize, t: f64) -> Header {
-        let sequence = self.seq[which];
-        self.seq[which] += 1;
-        Header { schema_version: SCHEMA_VERSION, sequence, sim_time_s: t, sender_mono_ns: mono_ns() }
-    }
     fn telemetry(&mut self, cx: &TelemetryContext, ctl: &Controller, frame: &SensorFrame, safe: bool, link: &Link, st: &LinkCounters, stats: &LoopCounters) -> Result<(), RuntimeError> {
-        let header = self.header(SEQ_TELEMETRY, frame.header.sim_time_s);
+        let header = self.headers.next(FlightTopic::Telemetry, frame.header.sim_time_s);
         let counters = LinkCounters { frames: link.frames, rejected: link.rejected, gaps: link.gaps, duplicates: link.duplicates, ..*st };
         send(&self.telemetry, telemetry(header, cx, ctl, frame, safe, &counters, stats.snapshot()))?;
         Ok(())
     }
     fn command(&mut self, t: f64, u: [f64; 14], m: u32, sensor_sequence: u64) -> Result<(), RuntimeError> {
-        let header = self.header(SEQ_COMMAND, t);
+        let header = self.headers.next(FlightTopic::Command, t);
         send(&self.commands, ActuatorCommand { header, command: u, mode: m, sensor_sequence })?;
         let _ = self.command_ready.notify();
         Ok(())
     }
     fn event(&mut self, t: f64, kind: u32, code: &str) -> Result<(), RuntimeError> {
-        let header = self.header(SEQ_EVENT, t);
+        let header = self.headers.next(FlightTopic::Event, t);
         send(&self.events, Event::new(header, kind, code))?;
         Ok(())
     }
@@ -150,7 +139,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<Summary,
         telemetry: bus.publisher::<Telemetry>(topic::TELEMETRY)?,
         events: bus.publisher::<Event>(topic::EVENTS)?,
         bus,
-        seq: [0; 3],
+        headers: FlightHeaders::default(),
         buf: Vec::with_capacity(16),
     };
     let period = cfg.control_period();

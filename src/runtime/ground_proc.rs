@@ -205,7 +205,7 @@ pub fn recording_metadata(cfg: &LaunchConfig, source: &str) -> BTreeMap<String, 
     let mut m = BTreeMap::new();
     m.insert("instance".into(), cfg.mission.instance.clone());
     m.insert("scenario".into(), name(serde_json::json!(cfg.mission.scenario)));
-    m.insert("controller".into(), name(serde_json::json!(cfg.mission.controller)));
+    m.insert("controller".into(), cfg.mission.controller.name().to_string());
     m.insert("estimator".into(), name(serde_json::json!(cfg.mission.estimator)));
     m.insert("base_actuators".into(), name(serde_json::json!(cfg.mission.base_actuators)));
     m.insert("seed".into(), cfg.mission.seed.to_string());
