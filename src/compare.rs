@@ -3,7 +3,7 @@
 //! with every gain shared, beside the paper's published values.
 
 use crate::sim::{run, run_recorded, SimError, SimOptions};
-use crate::summary::Summary;
+use msgs::summary::Summary;
 use msgs::config::{BaseActuators, ControllerKind, LaunchConfig, Scenario};
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -52,7 +52,7 @@ fn run_case(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, record: bool)
     let mut cfg = cfg.clone();
     cfg.runtime.telemetry_every = FIGURE_TELEMETRY_EVERY;
     let mut rec = ground::Recording::default();
-    rec.metadata.insert("sffr".into(), crate::runtime::ground_proc::recording_metadata(&cfg, "sffr compare"));
+    rec.metadata.insert("sffr".into(), ground::recorder::recording_metadata(&cfg, "sffr compare"));
     let out = run_recorded(&cfg, base_dir, opts, Some(&mut rec))?;
     Ok((out.summary, Some(rec)))
 }

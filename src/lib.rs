@@ -1,14 +1,15 @@
-//! `sffr`: the umbrella of the SFFR flight stack — the in-process lockstep
-//! simulator (plant truth and flight loop in one process, the same library
-//! code the separate processes run), the controller comparison, and the
-//! command line.
+//! `sffr`: the launcher and the batch tools of the SFFR flight stack.
+//!
+//! * [`sim`]: plant and flight application in one process, lockstep (the
+//!   same library code the `plant` and `flight` binaries run).
+//! * [`summary`]: joining the flight's and the plant's halves of a mission.
+//! * [`compare`]: CSMC vs RSMC (and the baselines) on the paper's cases.
+//! * [`sweep`]: the Monte-Carlo robustness campaign.
+//! * [`runtime`]: `launch` (starts and supervises the sibling binaries),
+//!   benchmarks and the soak.
 
-pub mod setup;
-pub mod sim_plant;
 pub mod sim;
 pub mod summary;
-pub mod record;
-pub mod telemetry;
 pub mod compare;
 pub mod sweep;
 pub mod runtime;

@@ -1,86 +1,51 @@
-//! `summary.json`: the figures of merit of one run (SPEC §4.5).
+//! `summary.json` of a mission run as separate processes: the flight's
+//! `flight.json` and the plant's `plant.json` joined.
 
-use serde::Serialize;
+use msgs::config::LaunchConfig;
+use msgs::summary::{FlightReport, PlantReport, Summary};
+use std::path::Path;
+use std::time::{Duration, Instant};
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct EstimatorError {
-    /// 1-based output (sub-system i).
-    pub output: usize,
-    /// 1-based input (sub-system j).
-    pub input: usize,
-    /// Mean and variance of output i's one-step prediction error (its
-    /// model covers all of its prominent inputs, so every (i, j) of one
-    /// output shares them).
-    pub mean: f64,
-    pub variance: f64,
+fn read<T: serde::de::DeserializeOwned>(p: &Path) -> Result<T, String> {
+    let text = std::fs::read_to_string(p).map_err(|e| format!("cannot read {}: {e}", p.display()))?;
+    serde_json::from_str(&text).map_err(|e| format!("{}: {e}", p.display()))
 }
 
-#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
-pub struct Percentiles {
-    pub p50: f64,
-    pub p99: f64,
-    pub max: f64,
+/// Join `dir/flight.json` and `dir/plant.json` into `dir/summary.json`,
+/// waiting up to `wait` for the plant's half (it writes after the END
+/// command). Returns the summary.
+pub fn assemble_dir(cfg: &LaunchConfig, dir: &Path, wait: Duration) -> Result<Summary, String> {
+    let flight: FlightReport = read(&dir.join("flight.json"))?;
+    let t = Instant::now();
+    let plant_path = dir.join("plant.json");
+    while !plant_path.exists() && t.elapsed() < wait {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let plant: PlantReport = read(&plant_path)?;
+    let s = Summary::assemble(cfg, flight, plant);
+    let json = serde_json::to_string_pretty(&s).map_err(|e| e.to_string())?;
+    runtime::cli::write_file(dir, "summary.json", &(json + "\n"))?;
+    Ok(s)
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Gains {
-    pub lambda: Vec<f64>,
-    pub eta0: Vec<f64>,
-    pub s_act: Vec<f64>,
-    pub f_bound: Vec<f64>,
-    pub d_diag: f64,
-    pub d_offdiag: f64,
-    pub erp: String,
-}
-
-#[derive(Clone, Debug, Serialize, PartialEq)]
-pub struct Summary {
-    pub scenario: String,
-    pub controller: String,
-    pub estimator: String,
-    pub base_actuators: String,
-    pub duration_s: f64,
-    pub seed: u64,
-    pub flight_rate_hz: f64,
-    pub plant_rate_hz: f64,
-    /// Energy consumed, Σ_k ∫|u_k ẋ_k| dt on the truth (J).
-    pub energy_j: f64,
-    pub energy_per_actuator_j: Vec<f64>,
-    /// Same functional on the inverse-dynamics inputs along the plan (J).
-    pub nominal_energy_j: f64,
-    /// Chattering intensity factor E / E_nom (Eq. 56).
-    pub cif: f64,
-    /// Tracking error per output over the mission (output units).
-    pub tracking_rms: Vec<f64>,
-    pub tracking_max: Vec<f64>,
-    /// Capture only: end-effector distance to its grasp point at the end,
-    /// and its maximum after release + reach + settle (m).
-    pub ee_error_final_m: Vec<f64>,
-    pub ee_error_max_after_settle_m: Vec<f64>,
-    /// Σ_k |u(k) − u(k−1)| per actuator at the control rate (N, N·m).
-    pub total_variation: Vec<f64>,
-    pub sign_changes_u: Vec<u64>,
-    pub sign_changes_s: Vec<u64>,
-    /// On-off valve events per base channel.
-    pub onoff_switches: Vec<u64>,
-    pub onoff_amplitude: Vec<f64>,
-    /// Σ over base force axes of ∫|F| dt (N·s).
-    pub thruster_impulse_ns: f64,
-    pub estimator_error: Vec<EstimatorError>,
-    /// Compute time of one control step (µs); null with `--no-timing`.
-    pub control_step_us: Option<Percentiles>,
-    /// Simulated seconds per wall-clock second; null with `--no-timing`.
-    pub real_time_factor: Option<f64>,
-    pub k_fallback_cycles: u64,
-    pub estimator_resets: u64,
-    pub nominal_ik_residual: f64,
-    pub diverged: bool,
-    /// capture: not diverged and both end-effectors within
-    /// `capture.success_tolerance_m` of their grasp points at the end;
-    /// sine: not diverged and every output's RMS error ≤ 5 % of its amplitude.
-    pub success: bool,
-    pub gains: Gains,
-    /// Loop statistics of the flight process (absent in one process).
-    #[serde(rename = "loop", skip_serializing_if = "Option::is_none")]
-    pub r#loop: Option<msgs::messages::LoopStats>,
+/// One line of figures for the terminal.
+pub fn print_summary(s: &Summary) {
+    println!(
+        "{} {} {} {}: energy {:.4} J, nominal {:.4} J, CIF {:.3}, success {}{}",
+        s.scenario,
+        s.controller,
+        s.estimator,
+        s.base_actuators,
+        s.energy_j,
+        s.nominal_energy_j,
+        s.cif,
+        s.success,
+        s.real_time_factor.map(|r| format!(", {r:.0}× real time")).unwrap_or_default()
+    );
+    if let Some(l) = &s.r#loop {
+        println!(
+            "loop: {} cycles, {} deadline misses, {} skipped; wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs",
+            l.cycles, l.deadline_misses, l.skipped_cycles, l.wakeup_us.p50, l.wakeup_us.p99, l.wakeup_us.p999, l.wakeup_us.max, l.compute_us.p50, l.compute_us.p99
+        );
+    }
 }

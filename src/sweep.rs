@@ -7,7 +7,7 @@
 //! replays exactly with `sffr sim --set …` (the worst one is printed).
 
 use crate::sim::{run, SimError, SimOptions};
-use crate::summary::Summary;
+use msgs::summary::Summary;
 use msgs::config::{ConfigError, ControllerKind, LaunchConfig};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -126,12 +126,7 @@ pub struct Sweep {
 }
 
 fn quantile(v: &[f64], p: f64) -> f64 {
-    let mut s: Vec<f64> = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    if s.is_empty() {
-        return f64::NAN;
-    }
-    s[((s.len() - 1) as f64 * p).round() as usize]
+    msgs::summary::quantile(&mut v.to_vec(), p)
 }
 
 /// Run the campaign: `runs` draws × `controllers`, on the mission file

@@ -6,8 +6,8 @@ mod common;
 use common::*;
 use msgs::messages::{event, mode, topic, ActuatorCommand, Event, Header, SensorFrame, Telemetry, SCHEMA_VERSION};
 use serde_json::Value;
-use sffr::runtime::clock::mono_ns;
-use sffr::runtime::transport::{drain, send, wait, Bus};
+use msgs::messages::mono_ns;
+use runtime::bus::{drain, send, wait, Bus};
 use std::time::{Duration, Instant};
 
 fn signal(p: &Proc, sig: i32) {
@@ -20,7 +20,7 @@ fn realtime_pair(name: &str, seconds: &str) -> (String, Proc, Proc, std::path::P
     let inst = instance(name);
     let dir = out_dir(name);
     let d = format!("mission.duration_s={seconds}");
-    let plant = spawn(&["plant", "run", "--set", "runtime.mode=realtime", "--set", &d, "--instance", &inst]);
+    let plant = spawn(&["plant", "run", "--set", "runtime.mode=realtime", "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
     let flight = spawn(&["flight", "run", "--set", "runtime.mode=realtime", "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
     (inst, plant, flight, dir)
 }
@@ -57,12 +57,12 @@ fn plant_killed_flight_enters_safe_within_3_cycles_and_ends_cleanly() {
     assert!(m.command.iter().all(|&u| u == 0.0) || m.safe == 1);
     // The mission then ends cleanly with its summary.
     wait_ok(flight, Duration::from_secs(20), "flight after plant death");
-    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("flight.json")).unwrap()).unwrap();
     assert!(s["loop"]["cycles"].as_u64().unwrap() > 0);
 }
 
 /// Frames after `after_ns` + timeout: every applied output exactly zero.
-fn assert_zero_actuation_after(sub: &sffr::runtime::transport::Sub<SensorFrame>, after_ns: u64, window: Duration) {
+fn assert_zero_actuation_after(sub: &runtime::bus::Sub<SensorFrame>, after_ns: u64, window: Duration) {
     let grace_ns = 3 * 4_000_000 + 2 * 4_000_000 + 20_000_000; // 3 periods + 2 for the mean + slack
     let t = Instant::now();
     let mut checked = 0;
@@ -79,7 +79,7 @@ fn assert_zero_actuation_after(sub: &sffr::runtime::transport::Sub<SensorFrame>,
     assert!(checked > 10, "only {checked} frames checked");
 }
 
-fn wait_for_nonzero(sub: &sffr::runtime::transport::Sub<SensorFrame>, limit: Duration) -> bool {
+fn wait_for_nonzero(sub: &runtime::bus::Sub<SensorFrame>, limit: Duration) -> bool {
     let t = Instant::now();
     let mut seen = false;
     while t.elapsed() < limit && !seen {
@@ -207,7 +207,7 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
     let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=1", "--instance", &inst, "--out", dir.to_str().unwrap()]);
     // This test is the plant, injecting a NaN frame and a duplicate before every good frame.
     let cfg = msgs::LaunchConfig::from_toml("", "test", &["mission.duration_s=1".into()]).unwrap();
-    let mut sim = sffr::runtime::plant_proc::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
     let bus = Bus::new(&inst, "test-plant").unwrap();
     let frames = bus.publisher::<SensorFrame>(topic::SENSOR).unwrap();
     let ready = bus.notifier(topic::SENSOR_READY).unwrap();
@@ -261,7 +261,9 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
     assert!(m.sensor_rejected >= 250, "rejected {}", m.sensor_rejected);
     assert!(m.sensor_duplicates >= 249, "duplicates {}", m.sensor_duplicates);
     // Bad frames were never used: the same mission as in one process.
-    let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    // This test was the plant: its truth half joins the flight's.
+    let flight_half: msgs::summary::FlightReport = serde_json::from_str(&std::fs::read_to_string(dir.join("flight.json")).unwrap()).unwrap();
+    let got = serde_json::to_value(msgs::summary::Summary::assemble(&cfg, flight_half, sim.report())).unwrap();
     let sim_dir = out_dir("badframe-sim");
     let out = sffr().args(["sim", "--no-timing", "--set", "mission.duration_s=1", "--out", sim_dir.to_str().unwrap()]).output().unwrap();
     assert!(out.status.success());
@@ -282,13 +284,13 @@ fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
     let url = format!("udp://127.0.0.1:{port}");
     let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
-    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=2", "--instance", &inst]);
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=2", "--instance", &inst, "--out", dir.to_str().unwrap()]);
     // Garbage, truncated, oversized and CRC-broken datagrams at the rig,
     // all before the flight starts (a lockstep mission can be over in a
     // fraction of a second), so every one of them is in the count.
     let g = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
     let mut valid = Vec::new();
-    sffr::runtime::hil::encode(sffr::runtime::hil::kind::ACTUATOR_COMMAND, 1, Some(&ActuatorCommand::default()), &mut valid).unwrap();
+    msgs::hil::encode(msgs::hil::kind::ACTUATOR_COMMAND, 1, Some(&ActuatorCommand::default()), &mut valid).unwrap();
     let mut crc_bad = valid.clone();
     let last = crc_bad.len() - 1;
     crc_bad[last] ^= 0xFF;
@@ -309,7 +311,7 @@ fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
     let text = String::from_utf8_lossy(&out.stdout);
     let rejected: u64 = text.split_whitespace().rev().nth(1).and_then(|n| n.parse().ok()).unwrap_or(0);
     assert!(rejected >= 100, "rig output: {text}");
-    assert!(dir.join("summary.json").exists());
+    assert!(dir.join("flight.json").exists() && dir.join("plant.json").exists());
 }
 
 #[test]

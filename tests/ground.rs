@@ -108,7 +108,7 @@ fn report_draws_every_figure_from_recordings() {
         files.push(f);
     }
     let rep = dir.join("report");
-    let out = sffr().args(["report", files[0].to_str().unwrap(), files[1].to_str().unwrap(), "--out", rep.to_str().unwrap()]).output().unwrap();
+    let out = cmd(&["ground", "report", files[0].to_str().unwrap(), files[1].to_str().unwrap(), "--out", rep.to_str().unwrap()]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let want = [
         ("fig05_desired.png", (1600, 1000)),
@@ -129,7 +129,7 @@ fn report_draws_every_figure_from_recordings() {
     // A file that is not MCAP is a clear error, exit code 2.
     let bad = dir.join("bad.mcap");
     std::fs::write(&bad, b"not an mcap file").unwrap();
-    let out = sffr().args(["report", bad.to_str().unwrap(), "--out", rep.to_str().unwrap()]).output().unwrap();
+    let out = cmd(&["ground", "report", bad.to_str().unwrap(), "--out", rep.to_str().unwrap()]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("not a readable MCAP file"));
 }

@@ -1,4 +1,4 @@
-//! The runtime as users run it: real `sffr plant run`, `sffr flight run`
+//! The runtime as users run it: real `plant run`, `flight run`
 //! and `sffr launch` processes over iceoryx2. Every test has its own
 //! instance (service-name prefix), so tests run in parallel; a killed
 //! process's resources are cleaned by the next start (dead-node cleanup).
@@ -13,7 +13,7 @@ fn separate_processes(plant_first: bool, name: &str) {
     let inst = instance(name);
     let dir = out_dir(name);
     let common = ["--set", "mission.duration_s=4", "--instance", inst.as_str()];
-    let mut plant_args = vec!["plant", "run"];
+    let mut plant_args = vec!["plant", "run", "--out", dir.to_str().unwrap()];
     plant_args.extend(common);
     let mut flight_args = vec!["flight", "run", "--no-timing", "--out", dir.to_str().unwrap()];
     flight_args.extend(common);
@@ -28,7 +28,7 @@ fn separate_processes(plant_first: bool, name: &str) {
     };
     wait_ok(flight, Duration::from_secs(120), "flight");
     wait_ok(plant, Duration::from_secs(10), "plant");
-    let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let got = joined_summary(&dir, &["mission.duration_s=4"]);
     let want = sim_summary(&["mission.duration_s=4"], &format!("{name}-sim"));
     assert_same(&got, &want, "summary");
     assert_eq!(got["loop"]["cycles"], 1000);
@@ -70,7 +70,8 @@ fn realtime_mission_reports_loop_statistics() {
     wait_ok(l, Duration::from_secs(60), "realtime launch");
     let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let lp = &s["loop"];
-    assert_eq!(lp["cycles"], 500, "{lp}");
+    // Every period of the mission is a cycle that ran or one the loop skipped.
+    assert_eq!(lp["cycles"].as_u64().unwrap() + lp["skipped_cycles"].as_u64().unwrap(), 500, "{lp}");
     for k in ["wakeup_us", "compute_us", "sensor_age_us"] {
         for p in ["p50", "p99", "p999", "max"] {
             assert!(lp[k][p].as_f64().unwrap() >= 0.0, "{k}.{p}");
@@ -102,7 +103,7 @@ fn restart_after_sigkill_cleans_up_and_works() {
 #[test]
 fn bad_mission_file_gives_one_error_and_exit_2_for_every_process() {
     for sub in [&["plant", "run"][..], &["flight", "run"], &["launch"], &["ground", "monitor", "--headless"]] {
-        let out = sffr().args(sub).args(["--set", "flight.rate_hz=5000"]).output().unwrap();
+        let out = cmd(sub).args(["--set", "flight.rate_hz=5000"]).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{sub:?}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains("flight.rate_hz: 5000 Hz is above plant.rate_hz"), "{sub:?}: {err}");
@@ -119,12 +120,12 @@ fn flight_against_the_hil_bridge_and_rig_emulator_equals_the_simulator() {
     let url = format!("udp://127.0.0.1:{port}");
     let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=3", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
-    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=3", "--instance", &inst]);
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=3", "--instance", &inst, "--out", dir.to_str().unwrap()]);
     let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=3", "--instance", &inst, "--out", dir.to_str().unwrap()]);
     wait_ok(flight, Duration::from_secs(60), "flight on HIL");
     wait_ok(hil, Duration::from_secs(10), "plant hil");
     wait_ok(rig, Duration::from_secs(10), "rig emulator");
-    let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let got = joined_summary(&dir, &["mission.duration_s=3"]);
     assert_same(&got, &sim_summary(&["mission.duration_s=3"], "hil-sim"), "summary");
 }
 
@@ -154,7 +155,7 @@ fn a_schema_mismatch_is_a_clear_error_at_connect_time() {
     let node = NodeBuilder::new().create::<ipc::Service>().unwrap();
     let name: ServiceName = format!("sffr/{inst}/sensor").as_str().try_into().unwrap();
     let _svc = node.service_builder(&name).publish_subscribe::<u64>().open_or_create().unwrap();
-    let out = sffr().args(["flight", "run", "--instance", &inst]).output().unwrap();
+    let out = cmd(&["flight", "run", "--instance", &inst]).output().unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains(&format!("service 'sffr/{inst}/sensor'")) && err.contains("incompatible types"), "{err}");

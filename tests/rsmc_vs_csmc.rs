@@ -6,7 +6,7 @@ use msgs::LaunchConfig;
 use sffr::sim::{run, SimOptions};
 use std::path::Path;
 
-fn summary(overrides: &[&str]) -> sffr::summary::Summary {
+fn summary(overrides: &[&str]) -> msgs::summary::Summary {
     let sets: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     let cfg = LaunchConfig::from_toml("", "test", &sets).unwrap();
     run(&cfg, Path::new("."), SimOptions { timing: false, timeseries_every: 0, progress: false }).unwrap().summary

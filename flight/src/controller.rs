@@ -10,7 +10,7 @@ use crate::sliding::{eta, switching_gain};
 use crate::types::{ArmOutputs, Desired, M14, V14, N};
 use msgs::config::{ControllerKind, ErpVariant, EstimatorKind, LaunchConfig, Scenario};
 use msgs::Measurement;
-use plant::coords::paper_from_state;
+use dynamics::coords::paper_from_state;
 
 /// Where f̂ and B̂ come from.
 #[derive(Clone, Debug)]
@@ -103,6 +103,16 @@ pub struct Controller {
     pub k_fallbacks: u64,
 }
 
+/// The estimator the law runs on: `mission.estimator`, except computed
+/// torque, which is model-based by definition.
+pub fn estimator_kind(cfg: &LaunchConfig) -> EstimatorKind {
+    if cfg.mission.controller == ControllerKind::CtcPd {
+        EstimatorKind::Model
+    } else {
+        cfg.mission.estimator
+    }
+}
+
 /// Actuator limits in actuator order.
 pub fn actuator_limits(cfg: &LaunchConfig) -> V14 {
     let a = &cfg.actuators;
@@ -121,9 +131,7 @@ impl Controller {
         let plan = Plan::new(cfg, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
         let scenario = cfg.mission.scenario;
         let period_s = cfg.control_period();
-        // Computed torque is model-based by definition.
-        let estimator_kind = if cfg.mission.controller == ControllerKind::CtcPd { EstimatorKind::Model } else { cfg.mission.estimator };
-        let estimator = match estimator_kind {
+        let estimator = match estimator_kind(cfg) {
             EstimatorKind::Model => Estimator::Model(Box::new(flight_model)),
             EstimatorKind::Rpem => {
                 // Prior input gains from the nominal model, once: at the
@@ -292,6 +300,11 @@ impl Controller {
             k_fallback: fallback,
         };
         command
+    }
+
+    /// Runs on the flight model (no identified model).
+    pub fn model_based(&self) -> bool {
+        matches!(self.estimator, Estimator::Model(_))
     }
 
     pub fn arm_outputs(&self) -> ArmOutputs {

@@ -1,6 +1,8 @@
-//! `flight`: the SFFR flight algorithms. Pure code, no I/O, no allocation
-//! per control cycle; shared by the flight process and the in-process
-//! simulator.
+//! `flight`: the SFFR flight algorithms and the flight application. Pure
+//! code, no I/O, no allocation per control cycle; driven by the `flight`
+//! binary (`src/bin/flight/`, over iceoryx2) and by the in-process
+//! simulator (`sffr sim`, in memory). It sees only its configuration, its
+//! own mismatched model ([`flight_model`]) and sensor frames.
 //!
 //! * [`plan`]: the scenarios' desired outputs (analytic derivatives).
 //! * [`outputs`]: measured outputs and tracking errors.
@@ -13,6 +15,10 @@
 //! * [`controller`]: the control law on either estimator.
 //! * [`nominal`]: inverse kinematics and dynamics along the plan, E_nom.
 //! * [`metrics`]: figures of merit.
+//! * [`record`]: the flight side's half of the summary.
+//! * [`telemetry`]: the telemetry message and the flight side's headers.
+//! * [`app`]: one cycle of the rate group (link, SAFE, law, telemetry, events).
+//! * [`flight_model`]: the flight side's own robot model.
 
 pub mod types;
 pub mod quintic;
@@ -27,6 +33,11 @@ pub mod modulation;
 pub mod controller;
 pub mod nominal;
 pub mod metrics;
+pub mod record;
+pub mod telemetry;
+pub mod app;
+pub mod flight_model;
 
+pub use app::{FlightApp, FlightPorts, Link, Outcome};
 pub use controller::{Controller, Cycle, Estimator};
 pub use types::{ArmOutputs, Desired, M14, N, V14};

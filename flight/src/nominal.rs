@@ -8,8 +8,8 @@ use crate::plan::Plan;
 use crate::types::{V14, N};
 use msgs::config::Scenario;
 use nalgebra::Vector3;
-use plant::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, state_from_paper};
-use plant::{rnea, Data};
+use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, state_from_paper};
+use dynamics::{rnea, Data};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Nominal {
@@ -85,7 +85,7 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64;
         // v̇ = T q̈ + Ṫ q̇.
         let d = Vector3::new(qp[3], qp[4], qp[5]);
         let dd = Vector3::new(qdp[3], qdp[4], qdp[5]);
-        let rt = plant::coords::rot_from_euler_zyx(&d).transpose();
+        let rt = dynamics::coords::rot_from_euler_zyx(&d).transpose();
         let w = Vector3::new(v[3], v[4], v[5]);
         let vl = Vector3::new(v[0], v[1], v[2]);
         let a_lin = rt * Vector3::new(qddp[0], qddp[1], qddp[2]) - w.cross(&vl);

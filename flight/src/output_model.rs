@@ -5,8 +5,8 @@
 use crate::types::{ArmOutputs, M14, V14};
 use msgs::config::Scenario;
 use nalgebra::{DMatrix, Matrix3, Vector3};
-use plant::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics};
-use plant::{body_accelerations, forward_kinematics, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model};
+use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics};
+use dynamics::{body_accelerations, forward_kinematics, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model};
 
 #[derive(Clone, Debug)]
 pub struct OutputModel {
@@ -41,7 +41,7 @@ impl OutputModel {
         qp[3..6].copy_from_slice(euler.as_slice());
         qp[6..14].copy_from_slice(joints);
         state_from_paper(&qp, &[0.0; 14], &mut self.q, &mut self.v);
-        plant::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
+        dynamics::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
         self.end_effectors.map(|p| point_position(&self.data, &p))
     }
 
@@ -56,7 +56,7 @@ impl OutputModel {
             }
             if arms == ArmOutputs::EndEffectors {
                 state_from_paper(qp, &[0.0; 14], &mut self.q, &mut self.v);
-                plant::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
+                dynamics::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
                 for arm in 0..2 {
                     let p = point_position(&self.data, &self.end_effectors[arm]);
                     for k in 0..3 {

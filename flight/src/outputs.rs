@@ -5,7 +5,7 @@ use crate::types::{ArmOutputs, Desired, V14};
 use msgs::config::Scenario;
 use msgs::Measurement;
 use nalgebra::Vector3;
-use plant::coords::{euler_rate_matrix, euler_zyx_from_quat};
+use dynamics::coords::{euler_rate_matrix, euler_zyx_from_quat};
 
 /// Measured outputs `(q̂, q̂̇)`.
 pub fn measured_outputs(m: &Measurement, scenario: Scenario, arms: ArmOutputs) -> (V14, V14) {
@@ -14,7 +14,7 @@ pub fn measured_outputs(m: &Measurement, scenario: Scenario, arms: ArmOutputs) -
     let e = euler_zyx_from_quat(&m.base_quat_xyzw);
     let w = Vector3::new(m.base_twist[3], m.base_twist[4], m.base_twist[5]);
     let ed = euler_rate_matrix(&e).lu().solve(&w).unwrap_or_else(Vector3::zeros);
-    let r = plant::coords::rot_from_euler_zyx(&e);
+    let r = dynamics::coords::rot_from_euler_zyx(&e);
     let c0_dot = r * Vector3::new(m.base_twist[0], m.base_twist[1], m.base_twist[2]);
     for k in 0..3 {
         match scenario {

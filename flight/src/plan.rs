@@ -5,7 +5,7 @@ use crate::quintic::Quintic;
 use crate::types::{ArmOutputs, Desired, V14, N};
 use msgs::config::{LaunchConfig, Scenario};
 use nalgebra::{Matrix3, Vector3};
-use plant::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_quat, rot_from_euler_zyx};
+use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_quat, rot_from_euler_zyx};
 
 /// `sine`: every output a sinusoid about home.
 #[derive(Clone, Debug)]
@@ -181,7 +181,7 @@ pub struct InitialState {
 impl InitialState {
     pub fn from_measurement(m: &msgs::Measurement) -> Self {
         let q = m.base_quat_xyzw;
-        let r = plant::kinematics::base_pose(&[0.0, 0.0, 0.0, q[0], q[1], q[2], q[3]]).rot;
+        let r = dynamics::kinematics::base_pose(&[0.0, 0.0, 0.0, q[0], q[1], q[2], q[3]]).rot;
         let c0_dot = r * Vector3::new(m.base_twist[0], m.base_twist[1], m.base_twist[2]);
         Self {
             base_position_m: Vector3::from(m.base_position_m),

@@ -8,7 +8,7 @@ use flight::plan::{InitialState, Plan};
 use flight::{ArmOutputs, V14};
 use msgs::config::{LaunchConfig, Scenario};
 use nalgebra::Vector3;
-use plant::Model;
+use dynamics::Model;
 
 fn capture_plan() -> (LaunchConfig, Plan, OutputModel) {
     let cfg = LaunchConfig::default();

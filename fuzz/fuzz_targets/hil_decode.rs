@@ -2,7 +2,7 @@
 #![no_main]
 use libfuzzer_sys::fuzz_target;
 use msgs::messages::{ActuatorCommand, SensorFrame};
-use sffr::runtime::hil::{decode, payload};
+use msgs::hil::{decode, payload};
 
 fuzz_target!(|data: &[u8]| {
     if let Ok(d) = decode(data) {

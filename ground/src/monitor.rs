@@ -60,6 +60,9 @@ pub struct MonitorState {
     /// The output whose η and K are shown.
     pub selected: usize,
     pub ended: bool,
+    /// The mission's nominal energy (J), if this ground station knows it:
+    /// CIF so far = energy / nominal (the flight cannot know it).
+    pub nominal_energy_j: Option<f64>,
 }
 
 impl MonitorState {
@@ -74,6 +77,7 @@ impl MonitorState {
             events: VecDeque::with_capacity(EVENT_LOG),
             selected: 0,
             ended: false,
+            nominal_energy_j: None,
         }
     }
 
@@ -85,7 +89,11 @@ impl MonitorState {
             }
             h.push_back(s.abs());
         }
-        self.last = Some(*t);
+        let mut t = *t;
+        if let Some(n) = self.nominal_energy_j.filter(|n| *n > 0.0) {
+            t.cif = t.energy_j / n;
+        }
+        self.last = Some(t);
     }
 
     /// Fold an event; returns its log line.

@@ -127,3 +127,17 @@ impl<W: Write + Seek> RecordSink for McapRecorder<W> {
         Ok(())
     }
 }
+
+/// Metadata of a recording from the mission file.
+pub fn recording_metadata(cfg: &msgs::LaunchConfig, source: &str) -> std::collections::BTreeMap<String, String> {
+    let mut m = std::collections::BTreeMap::new();
+    m.insert("instance".into(), cfg.mission.instance.clone());
+    m.insert("scenario".into(), cfg.mission.scenario.name().to_string());
+    m.insert("controller".into(), cfg.mission.controller.name().to_string());
+    m.insert("estimator".into(), cfg.mission.estimator.name().to_string());
+    m.insert("base_actuators".into(), cfg.mission.base_actuators.name().to_string());
+    m.insert("seed".into(), cfg.mission.seed.to_string());
+    m.insert("source".into(), source.to_string());
+    m
+}
+

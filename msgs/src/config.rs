@@ -37,22 +37,6 @@ pub enum ControllerKind {
     CtcPd,
 }
 
-impl ControllerKind {
-    /// All controllers, in `sffr compare --baselines` order.
-    pub const ALL: [ControllerKind; 5] = [ControllerKind::Rsmc, ControllerKind::Csmc, ControllerKind::BlSmc, ControllerKind::StSmc, ControllerKind::CtcPd];
-
-    /// The mission-file name.
-    pub fn name(self) -> &'static str {
-        match self {
-            ControllerKind::Rsmc => "rsmc",
-            ControllerKind::Csmc => "csmc",
-            ControllerKind::BlSmc => "bl-smc",
-            ControllerKind::StSmc => "st-smc",
-            ControllerKind::CtcPd => "ctc-pd",
-        }
-    }
-}
-
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum EstimatorKind {
@@ -76,6 +60,45 @@ pub enum ErpVariant {
     /// Eq. (31): regulated everywhere.
     Eq31,
 }
+
+/// The one name table of a mission enum: its values in order ([`ALL`]),
+/// each value's mission-file spelling (`name`, the same as serde's) and its
+/// wire code (`code`, the position in `ALL`: what telemetry carries).
+macro_rules! names {
+    ($t:ident { $($v:ident = $n:literal),+ $(,)? }) => {
+        impl $t {
+            /// Every value, in mission-file order.
+            pub const ALL: &'static [$t] = &[$($t::$v),+];
+            /// The mission-file spelling.
+            pub fn name(self) -> &'static str {
+                match self { $($t::$v => $n),+ }
+            }
+            /// The value of a mission-file spelling.
+            pub fn from_name(name: &str) -> Option<Self> {
+                Self::ALL.iter().copied().find(|v| v.name() == name)
+            }
+            /// Position in [`Self::ALL`] (the wire code).
+            pub fn code(self) -> u32 {
+                Self::ALL.iter().position(|v| *v == self).unwrap_or(0) as u32
+            }
+            /// The name of wire code `code` ("?" if unknown).
+            pub fn name_of_code(code: u32) -> &'static str {
+                Self::ALL.get(code as usize).map(|v| v.name()).unwrap_or("?")
+            }
+        }
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    };
+}
+
+names!(Scenario { Sine = "sine", Capture = "capture" });
+names!(ControllerKind { Rsmc = "rsmc", Csmc = "csmc", BlSmc = "bl-smc", StSmc = "st-smc", CtcPd = "ctc-pd" });
+names!(EstimatorKind { Rpem = "rpem", Model = "model" });
+names!(BaseActuators { Servo = "servo", Onoff = "onoff" });
+names!(ErpVariant { Eq30 = "eq30", Eq31 = "eq31" });
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -4,10 +4,14 @@
 //!   its loader with `--set key=value` overrides.
 //! * [`measurement`]: the sensor readings the flight side receives.
 //! * [`messages`]: the on-board messages and service names.
+//! * [`summary`]: the figures of merit, flight half and truth half.
+//! * [`hil`]: the HIL wire protocol codec.
 
 pub mod config;
 pub mod measurement;
 pub mod messages;
+pub mod summary;
+pub mod hil;
 
 pub use measurement::Measurement;
 pub use messages::{ActuatorCommand, Event, Header, SensorFrame, Telemetry};

@@ -127,8 +127,10 @@ pub struct Telemetry {
     /// One of [`controller`] and [`estimator`].
     pub controller: u32,
     pub estimator: u32,
-    /// Chattering intensity factor so far: energy / nominal energy to now
-    /// (the mission's nominal energy pro rata by time; 0 if unknown).
+    /// Chattering intensity factor so far, energy / nominal mission energy.
+    /// The flight never knows the nominal (it is a figure of the truth), so
+    /// it sends 0; a ground tool that knows it (`ground monitor
+    /// --nominal-energy-j`, which `sffr launch` passes) fills it in.
     pub cif: f64,
     /// RPEM parameter histories per output (0 in model mode): the first
     /// A coefficient a₁ and the first B coefficient b₀ of the output's
@@ -154,20 +156,19 @@ pub mod phase {
     }
 }
 
-/// Controller codes in [`Telemetry::controller`] (the order of
-/// `mission.controller`'s values).
+/// Controller codes in [`Telemetry::controller`]: positions in
+/// [`ControllerKind::ALL`](crate::config::ControllerKind::ALL).
 pub mod controller {
-    pub const NAMES: [&str; 5] = ["rsmc", "csmc", "bl-smc", "st-smc", "ctc-pd"];
     pub fn name(c: u32) -> &'static str {
-        NAMES.get(c as usize).copied().unwrap_or("?")
+        crate::config::ControllerKind::name_of_code(c)
     }
 }
 
-/// Estimator codes in [`Telemetry::estimator`].
+/// Estimator codes in [`Telemetry::estimator`]: positions in
+/// [`EstimatorKind::ALL`](crate::config::EstimatorKind::ALL).
 pub mod estimator {
-    pub const NAMES: [&str; 2] = ["rpem", "model"];
     pub fn name(c: u32) -> &'static str {
-        NAMES.get(c as usize).copied().unwrap_or("?")
+        crate::config::EstimatorKind::name_of_code(c)
     }
 }
 
@@ -221,4 +222,12 @@ pub mod topic {
     pub const COMMAND_READY: &str = "command_ready";
     pub const TELEMETRY: &str = "telemetry";
     pub const EVENTS: &str = "events";
+}
+
+/// This host's CLOCK_MONOTONIC (ns): the clock of [`Header::sender_mono_ns`].
+pub fn mono_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec we own.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
 }

@@ -3,7 +3,7 @@
 //! force axes: base-origin velocity in base axes; base moments: body angular
 //! rate; joints: joint rate), and the base impulses `∫ |u_k| dt`.
 
-use crate::integrator::Rk4;
+use dynamics::integrator::Rk4;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnergyMeter {
@@ -51,8 +51,8 @@ impl EnergyMeter {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::integrator::State;
-    use crate::model::Model;
+    use dynamics::integrator::State;
+    use dynamics::model::Model;
 
     /// Pushing the robot from rest with a constant base force: the meter's
     /// energy equals the kinetic energy gained, all on that one actuator.
@@ -70,9 +70,9 @@ mod tests {
             meter.account(&u, &rk4, dt);
         }
         // Work = kinetic energy gained; all of it through actuator 0.
-        let mut data = crate::data::Data::new(&m);
-        crate::kinematics::forward_kinematics(&m, &mut data, s.q.as_slice(), s.v.as_slice());
-        let ke = crate::centroidal::kinetic_energy(&m, &data);
+        let mut data = dynamics::data::Data::new(&m);
+        dynamics::kinematics::forward_kinematics(&m, &mut data, s.q.as_slice(), s.v.as_slice());
+        let ke = dynamics::centroidal::kinetic_energy(&m, &data);
         assert!((meter.per_actuator_j[0] - ke).abs() < 1e-9 * ke, "{} vs {}", meter.per_actuator_j[0], ke);
         assert!(meter.per_actuator_j[1..].iter().all(|&e| e.abs() < 1e-12));
         assert!((meter.impulse_ns[0] - 2.0).abs() < 1e-12);

@@ -1,56 +1,32 @@
-//! `plant`: the truth side of the SFFR flight stack.
+//! `plant`: the truth side of the SFFR flight stack, and the `plant`
+//! process (`src/bin/plant/`: `plant run | hil | rig-emulator | dyn-eval`).
 //!
-//! Pure algorithm code, no I/O: a floating-base rigid-body tree loaded from
-//! URDF ([`Model`], constant) with a per-evaluation workspace ([`Data`]),
-//! one rigid-body algorithm a module, the paper's coordinates, RK4, the
-//! actuator models, the target and the energy bookkeeping.
+//! Pure simulation code, no I/O: the rigid-body dynamics come from
+//! [`dynamics`]; this crate adds what only the truth has.
 //!
-//! Conventions (SPEC §2): configuration `q = [p, quat xyzw, θ]`, velocity
-//! `v = [v_lin, w, θ̇]` with the base twist in **base axes** at the base
-//! origin (= base CoM C0), generalized forces `τ = [f, n, τ_joints]` with
-//! the base wrench in base axes about C0. `H v̇ + b = τ`.
+//! * [`actuators`]: servo (saturation, dead zone, quantization, lag) and
+//!   on-off thrusters (3-level Schmitt trigger, minimum on-time).
+//! * [`energy`]: Σ∫|u_k ẋ_k| dt with the RK4 stage weights, impulses.
+//! * [`target`]: the drifting object and its grasp points.
+//! * [`truth`]: actuators → RK4 → energy, one plant step.
+//! * [`sensors`]: the sensor frame's readings (seeded noise).
+//! * [`setup`]: a mission file → the truth of a run (true robot, initial
+//!   state, actuators, target, nominal energy of the planned motion).
+//! * [`sim_plant`]: the simulated plant behind any transport (in process,
+//!   iceoryx2, the HIL rig emulator): frames, command admission, report.
 
-pub mod spatial;
-pub mod model;
-pub mod urdf;
-pub mod data;
-pub mod kinematics;
-pub mod crba;
-pub mod rnea;
-pub mod aba;
-pub mod jacobian;
-pub mod centroidal;
-pub mod coords;
-pub mod integrator;
 pub mod actuators;
 pub mod energy;
 pub mod target;
 pub mod truth;
-pub mod dyn_eval;
 pub mod sensors;
-pub mod samples;
+pub mod setup;
+pub mod sim_plant;
 
-pub use aba::{aba, DynamicsError};
 pub use actuators::{ActuatorBank, Channel, OnOff, OnOffParams, Servo, ServoParams};
-pub use centroidal::{kinetic_energy, momentum, Momentum};
-pub use coords::PaperDynamics;
-pub use crba::crba;
-pub use data::Data;
 pub use energy::EnergyMeter;
-pub use integrator::{Rk4, State};
-pub use jacobian::point_jacobian;
-pub use kinematics::{
-    body_accelerations, forward_kinematics, forward_kinematics_pose, point_acceleration, point_position, point_velocity,
-};
-pub use model::{Body, BodyId, BodyPoint, Model};
-pub use rnea::{bias, rnea};
 pub use sensors::SensorModel;
+pub use setup::{Setup, SetupError};
+pub use sim_plant::{DynamicsFailure, SimPlant};
 pub use target::Target;
 pub use truth::Truth;
-pub use urdf::{ModelError, SFFR14_URDF};
-
-/// Reference home configuration of `sffr14` (rad), SPEC §2.
-pub const SFFR14_HOME: [f64; 8] = [0.0, 1.0, -2.0, 0.0, 1.0, -2.0, 0.0, 0.5];
-
-/// End-effector points of `sffr14`: (link, point in link frame [m]).
-pub const SFFR14_END_EFFECTORS: [(&str, [f64; 3]); 2] = [("fore_1", [0.75, 0.0, 0.0]), ("fore_2", [0.75, 0.0, 0.0])];

@@ -1,9 +1,9 @@
 //! Sensor models: what the plant reports of its truth, with seeded white
 //! Gaussian noise (SPEC §1: the plant reports what sensors would measure).
 
-use crate::data::Data;
-use crate::kinematics::{forward_kinematics, point_position, point_velocity};
-use crate::model::BodyPoint;
+use dynamics::data::Data;
+use dynamics::kinematics::{forward_kinematics, point_position, point_velocity};
+use dynamics::model::BodyPoint;
 use crate::truth::Truth;
 use msgs::config::Sensors;
 use msgs::Measurement;

@@ -2,11 +2,11 @@
 //! then energy bookkeeping. Shared by the plant process and the in-process
 //! simulator.
 
-use crate::aba::DynamicsError;
+use dynamics::aba::DynamicsError;
 use crate::actuators::ActuatorBank;
 use crate::energy::EnergyMeter;
-use crate::integrator::{Rk4, State};
-use crate::model::Model;
+use dynamics::integrator::{Rk4, State};
+use dynamics::model::Model;
 use crate::target::Target;
 use nalgebra::DVector;
 

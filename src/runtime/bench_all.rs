@@ -3,12 +3,13 @@
 //! machine description, medians, percentiles and the ratios the targets
 //! are stated in. `--quick` shrinks every count (the CI smoke run).
 
+use msgs::summary::quantile_sorted;
 use super::bench_loop;
 use super::ipc_bench::{self, Latency, Transport};
 use crate::sim::{Lockstep, SimOptions};
 use msgs::config::{LaunchConfig, RealtimeSetup};
 use msgs::messages::LoopStats;
-use plant::{aba, bias, crba, Data, Model, Rk4};
+use dynamics::{aba, bias, crba, Data, Model, Rk4};
 use serde::Serialize;
 use std::hint::black_box;
 use std::path::Path;
@@ -74,8 +75,8 @@ fn batches(calls: usize, mut f: impl FnMut()) -> CallTime {
         })
         .collect();
     per_call.sort_by(f64::total_cmp);
-    let at = |p: f64| per_call[((per_call.len() - 1) as f64 * p).round() as usize];
-    CallTime { p50_us: at(0.5), p99_us: at(0.99), min_us: per_call[0] }
+    let at = |p: f64| quantile_sorted(&per_call, p);
+    CallTime { p50_us: at(0.5), p99_us: at(0.99), min_us: at(0.0) }
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -89,7 +90,7 @@ pub struct Dynamics {
 pub fn dynamics(calls: usize) -> Dynamics {
     let m = Model::sffr14();
     let mut d = Data::new(&m);
-    let set = plant::samples::sample_states(&m, 64, 0x9E3779B97F4A7C15);
+    let set = dynamics::samples::sample_states(&m, 64, 0x9E3779B97F4A7C15);
     let mut i = 0;
     let mut next = move || {
         i = (i + 1) % 64;
@@ -154,7 +155,7 @@ fn control_mode(cfg: &LaunchConfig, estimator: &str, cycles: usize) -> Result<St
         k += 1;
     }
     t_us.sort_by(f64::total_cmp);
-    let at = |p: f64| t_us[((t_us.len() - 1) as f64 * p).round() as usize];
+    let at = |p: f64| quantile_sorted(&t_us, p);
     Ok(StepTime { p50_us: at(0.5), p99_us: at(0.99), max_us: at(1.0) })
 }
 

@@ -3,8 +3,8 @@
 //! advances in the same thread after it), with and without the real-time
 //! setup.
 
-use super::clock::{mono_ns, realtime_setup, Ticker};
-use super::stats::LoopCounters;
+use runtime::clock::{mono_ns, realtime_setup, Ticker};
+use runtime::stats::LoopCounters;
 use crate::sim::Lockstep;
 use msgs::config::{LaunchConfig, RealtimeSetup};
 use msgs::messages::LoopStats;

@@ -8,8 +8,8 @@
 //! in its subscriber's channel (its delivery runs on its own threads,
 //! which a spinning receiver would starve on two cores).
 
-use super::clock::mono_ns;
-use super::transport::{send, Bus};
+use runtime::clock::mono_ns;
+use runtime::bus::{send, Bus};
 use ground::link::LinkConfig;
 use msgs::messages::SensorFrame;
 use serde::Serialize;
@@ -53,13 +53,14 @@ pub struct Latency {
     pub waiting: &'static str,
 }
 
-fn latency(t: Transport, mut one_way_ns: Vec<u64>) -> Latency {
-    one_way_ns.sort_unstable();
-    let at = |p: f64| one_way_ns.get(((one_way_ns.len().saturating_sub(1)) as f64 * p).round() as usize).copied().unwrap_or(0) as f64 / 1e3;
+fn latency(t: Transport, one_way_ns: Vec<u64>) -> Latency {
+    let mut us: Vec<f64> = one_way_ns.iter().map(|&n| n as f64 / 1e3).collect();
+    us.sort_by(f64::total_cmp);
+    let at = |p: f64| msgs::summary::quantile_sorted(&us, p);
     Latency {
         transport: t.name(),
         payload_bytes: PAYLOAD,
-        samples: one_way_ns.len(),
+        samples: us.len(),
         p50_us: at(0.5),
         p99_us: at(0.99),
         p999_us: at(0.999),
@@ -238,12 +239,12 @@ pub fn echo(t: Transport, instance: &str, port: u16, seconds: f64) -> Result<(),
             }
         }
         Transport::Zenoh => {
-            super::clock::catch_signals();
+            runtime::clock::catch_signals();
             let session = LinkConfig::bridge(&format!("tcp/127.0.0.1:{port}")).open().map_err(|e| e.to_string())?;
             let ping = session.declare_subscriber(format!("sffr/{instance}/ping")).wait().map_err(|e| e.to_string())?;
             let pong = session.declare_publisher(format!("sffr/{instance}/pong")).wait().map_err(|e| e.to_string())?;
             ready();
-            while Instant::now() < until && !super::clock::signalled() {
+            while Instant::now() < until && !runtime::clock::signalled() {
                 if let Ok(Some(s)) = ping.recv_timeout(Duration::from_millis(100)) {
                     pong.put(s.payload().to_bytes().into_owned()).wait().map_err(|e| e.to_string())?;
                 }

@@ -1,37 +1,33 @@
-//! `sffr launch`: start plant, flight and the headless ground monitor as
-//! child processes of this executable, supervise them, and collect the
-//! flight's summary.
+//! `sffr launch`: start the sibling binaries `plant`, `flight` and the
+//! headless `ground monitor` (and `ground record`), supervise them, and
+//! join the flight's and the plant's reports into `summary.json`.
 
+use runtime::ConfigArgs;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus};
 use std::time::{Duration, Instant};
 
-/// The common options every process takes.
-#[derive(Clone, Debug)]
-pub struct ProcessArgs {
-    pub config: PathBuf,
-    pub set: Vec<String>,
-    pub instance: Option<String>,
-}
-
-impl ProcessArgs {
-    fn apply(&self, c: &mut Command) {
-        c.arg("--config").arg(&self.config);
-        for s in &self.set {
-            c.arg("--set").arg(s);
-        }
-        if let Some(i) = &self.instance {
-            c.arg("--instance").arg(i);
+/// A sibling binary of this executable (`plant`, `flight`, `ground`):
+/// the launcher and the processes it starts are installed side by side.
+pub fn sibling(name: &str) -> Result<PathBuf, String> {
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+    let dir = exe.parent().ok_or("this executable has no directory")?;
+    // Test binaries live one level down, in deps/.
+    for d in [dir, dir.parent().unwrap_or(dir)] {
+        let p = d.join(name);
+        if p.is_file() {
+            return Ok(p);
         }
     }
+    Err(format!("cannot find the '{name}' binary beside {} (build the workspace: cargo build --release)", exe.display()))
 }
 
-fn spawn(exe: &Path, sub: &[&str], args: &ProcessArgs, extra: &[&str]) -> std::io::Result<Child> {
-    let mut c = Command::new(exe);
+fn spawn(bin: &str, sub: &[&str], args: &ConfigArgs, extra: &[&str]) -> Result<Child, String> {
+    let mut c = Command::new(sibling(bin)?);
     c.args(sub);
     args.apply(&mut c);
     c.args(extra);
-    c.spawn()
+    c.spawn().map_err(|e| format!("cannot start {bin}: {e}"))
 }
 
 fn stop(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
@@ -56,10 +52,10 @@ fn stop(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
 }
 
 /// Start `ground record` and wait for its ready line (its subscribers exist).
-fn start_recorder(exe: &Path, args: &ProcessArgs, path: &Path, seconds: f64) -> Result<Child, String> {
+fn start_recorder(args: &ConfigArgs, path: &Path, seconds: f64) -> Result<Child, String> {
     use std::io::BufRead;
-    let mut c = Command::new(exe);
-    c.args(["ground", "record"]);
+    let mut c = Command::new(sibling("ground")?);
+    c.args(["record"]);
     args.apply(&mut c);
     c.arg("--out").arg(path).arg("--seconds").arg(format!("{seconds}"));
     c.stdout(std::process::Stdio::piped());
@@ -83,24 +79,31 @@ fn start_recorder(exe: &Path, args: &ProcessArgs, path: &Path, seconds: f64) -> 
 }
 
 /// Run the mission as three processes; the flight's exit status decides.
-pub fn launch(args: &ProcessArgs, out: &Path, cfg: &msgs::LaunchConfig, record: Option<&Path>) -> Result<(), String> {
+/// `nominal_energy_j` (the truth side's, for the monitor's CIF so far).
+pub fn launch(args: &ConfigArgs, out: &Path, cfg: &msgs::LaunchConfig, record: Option<&Path>, nominal_energy_j: Option<f64>) -> Result<msgs::summary::Summary, String> {
     let duration_s = cfg.mission.duration();
-    let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
     let out_s = out.to_string_lossy().to_string();
+    // Stale halves of an earlier run must not be joined into this one.
+    for f in ["flight.json", "plant.json", "summary.json"] {
+        let _ = std::fs::remove_file(out.join(f));
+    }
     // The recorder first, subscribed before the first message is sent.
     let mut recorder = match record {
-        Some(p) => Some(start_recorder(&exe, args, p, duration_s + 60.0)?),
+        Some(p) => Some(start_recorder(args, p, duration_s + 60.0)?),
         None => None,
     };
     let mut plant = match cfg.runtime.plant {
-        msgs::config::PlantKind::Sim => spawn(&exe, &["plant", "run"], args, &[]),
-        msgs::config::PlantKind::Hil => spawn(&exe, &["plant", "hil"], args, &["--rig", &cfg.runtime.rig]),
-    }
-    .map_err(|e| format!("cannot start the plant: {e}"))?;
-    let mut flight = spawn(&exe, &["flight", "run"], args, &["--out", &out_s]).map_err(|e| format!("cannot start flight: {e}"))?;
+        msgs::config::PlantKind::Sim => spawn("plant", &["run"], args, &["--out", &out_s]),
+        msgs::config::PlantKind::Hil => spawn("plant", &["hil"], args, &["--rig", &cfg.runtime.rig, "--out", &out_s]),
+    }?;
+    let mut flight = spawn("flight", &["run"], args, &["--out", &out_s])?;
     let ground_s = format!("{}", duration_s + 60.0);
-    let mut ground = spawn(&exe, &["ground", "monitor", "--headless", "--seconds", &ground_s], args, &[])
-        .map_err(|e| format!("cannot start the ground monitor: {e}"))?;
+    let nominal_s = nominal_energy_j.map(|n| format!("{n}"));
+    let mut monitor_args = vec!["monitor", "--headless", "--seconds", &ground_s];
+    if let Some(n) = nominal_s.as_deref() {
+        monitor_args.extend(["--nominal-energy-j", n]);
+    }
+    let mut ground = spawn("ground", &monitor_args, args, &[])?;
     // Supervise: the flight ends the mission; a plant that dies first fails it.
     let status = loop {
         if let Ok(Some(s)) = flight.try_wait() {
@@ -108,7 +111,7 @@ pub fn launch(args: &ProcessArgs, out: &Path, cfg: &msgs::LaunchConfig, record: 
         }
         if let Ok(Some(s)) = plant.try_wait() {
             if !s.success() {
-                eprintln!("sffr launch: the plant exited with {s}; stopping flight and ground");
+                tracing::error!(status = %s, "the plant exited; stopping flight and ground");
                 let _ = stop(&mut flight, Duration::from_secs(1));
                 let _ = stop(&mut ground, Duration::ZERO);
                 break Err(format!("the plant exited with {s}"));
@@ -122,7 +125,7 @@ pub fn launch(args: &ProcessArgs, out: &Path, cfg: &msgs::LaunchConfig, record: 
         // It ends by itself shortly after the mission-end event.
         match stop(r, Duration::from_secs(10)) {
             Some(s) if s.success() => {}
-            s => eprintln!("sffr launch: warning: the recorder ended with {s:?}"),
+            s => tracing::warn!(status = ?s, "the recorder ended badly"),
         }
     }
     let status = status?;
@@ -131,8 +134,8 @@ pub fn launch(args: &ProcessArgs, out: &Path, cfg: &msgs::LaunchConfig, record: 
     }
     if let Some(s) = plant_status {
         if !s.success() {
-            eprintln!("sffr launch: warning: the plant exited with {s}");
+            tracing::warn!(status = %s, "the plant exited with an error");
         }
     }
-    Ok(())
+    crate::summary::assemble_dir(cfg, out, Duration::from_secs(5))
 }

@@ -1,15 +1,8 @@
-//! The multi-process runtime (SPEC §5): thin process shells around the
-//! same library code `sffr sim` runs — `plant`, `flight`, `ground` — talking
-//! over iceoryx2, and `launch`, which starts and supervises them.
+//! The launcher and the multi-process tools: `launch` starts the sibling
+//! binaries (`plant`, `flight`, `ground`) and supervises them; the
+//! benchmarks and the soak measure them.
 
-pub mod transport;
-pub mod clock;
-pub mod stats;
-pub mod plant_proc;
-pub mod flight_proc;
-pub mod ground_proc;
 pub mod launch;
-pub mod hil;
 pub mod bench_loop;
 pub mod soak;
 pub mod bench_all;

@@ -27,18 +27,17 @@ pub struct SoakReport {
 }
 
 pub fn run(config: &Path, minutes: f64, out_dir: &Path) -> Result<SoakReport, String> {
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let inst = format!("soak{}", std::process::id());
     let dur = format!("mission.duration_s={}", minutes * 60.0);
     let common = |c: &mut Command| {
         c.arg("--config").arg(config).args(["--set", "runtime.mode=realtime", "--set", &dur, "--instance", &inst]);
     };
-    let mut p = Command::new(&exe);
-    p.args(["plant", "run"]);
+    let mut p = Command::new(super::launch::sibling("plant")?);
+    p.args(["run", "--out"]).arg(out_dir);
     common(&mut p);
     let mut plant = p.stderr(Stdio::piped()).stdout(Stdio::null()).spawn().map_err(|e| e.to_string())?;
-    let mut f = Command::new(&exe);
-    f.args(["flight", "run", "--out"]).arg(out_dir);
+    let mut f = Command::new(super::launch::sibling("flight")?);
+    f.args(["run", "--out"]).arg(out_dir);
     common(&mut f);
     let mut flight = f.stderr(Stdio::piped()).stdout(Stdio::null()).spawn().map_err(|e| e.to_string())?;
     std::thread::sleep(Duration::from_secs(5));
@@ -59,7 +58,7 @@ pub fn run(config: &Path, minutes: f64, out_dir: &Path) -> Result<SoakReport, St
             let _ = s.read_to_string(&mut err);
         }
     }
-    let summary: serde_json::Value = std::fs::read_to_string(out_dir.join("summary.json"))
+    let summary: serde_json::Value = std::fs::read_to_string(out_dir.join("flight.json"))
         .ok()
         .and_then(|t| serde_json::from_str(&t).ok())
         .unwrap_or_default();

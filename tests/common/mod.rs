@@ -12,6 +12,45 @@ pub fn sffr() -> Command {
     c
 }
 
+/// A workspace binary (`plant`, `flight`, `ground`) beside `sffr`.
+pub fn bin(name: &str) -> Command {
+    let p = std::path::Path::new(env!("CARGO_BIN_EXE_sffr")).with_file_name(name);
+    assert!(p.is_file(), "{} is not built (cargo test --workspace builds every binary)", p.display());
+    let mut c = Command::new(p);
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+/// `args[0]` names the binary (`plant`, `flight`, `ground`, else `sffr`
+/// with all of `args`).
+pub fn cmd(args: &[&str]) -> Command {
+    match args.first().copied() {
+        Some(b @ ("plant" | "flight" | "ground")) => {
+            let mut c = bin(b);
+            c.args(&args[1..]);
+            c
+        }
+        _ => {
+            let mut c = sffr();
+            c.args(args);
+            c
+        }
+    }
+}
+
+/// The mission of the repository's launch.toml with `sets`.
+pub fn config(sets: &[&str]) -> msgs::LaunchConfig {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    msgs::LaunchConfig::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("launch.toml"), &sets).unwrap()
+}
+
+/// `dir/summary.json` joined from the `flight.json` and `plant.json` that
+/// separately started processes wrote there.
+pub fn joined_summary(dir: &std::path::Path, sets: &[&str]) -> Value {
+    let s = sffr::summary::assemble_dir(&config(sets), dir, Duration::from_secs(5)).unwrap();
+    serde_json::to_value(&s).unwrap()
+}
+
 pub fn instance(name: &str) -> String {
     format!("t{}-{name}", std::process::id())
 }
@@ -28,7 +67,7 @@ pub struct Cleanup;
 
 impl Drop for Cleanup {
     fn drop(&mut self) {
-        let _ = sffr::runtime::transport::Bus::new("cleanup", "test-cleanup");
+        let _ = runtime::Bus::new("cleanup", "test-cleanup");
     }
 }
 
@@ -45,7 +84,7 @@ impl Drop for Proc {
 }
 
 pub fn spawn(args: &[&str]) -> Proc {
-    Proc(Some(sffr().args(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()))
+    Proc(Some(cmd(args).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap()))
 }
 
 pub fn wait_ok(mut p: Proc, limit: Duration, what: &str) {

@@ -1,43 +1,23 @@
-//! The plant process: the truth behind the on-board services. `lockstep`
-//! advances one control period per command (woken by iceoryx2 events);
-//! `realtime` runs its own fixed-rate clock with a zero-order hold of the
-//! newest valid command and zeroes actuation when commands stop.
+//! `plant run`: the simulated truth behind the on-board services.
+//! `lockstep` advances one control period per command (woken by iceoryx2
+//! events); `realtime` runs its own fixed-rate clock with a zero-order
+//! hold of the newest valid command and zeroes actuation when commands stop.
 
-use super::clock::{mono_ns, Ticker};
-use super::transport::{drain, send, wait, Bus, BusError};
-use crate::setup::SetupError;
-pub use crate::sim_plant::SimPlant;
 use msgs::config::{LaunchConfig, TimingMode};
-use msgs::messages::{mode, topic, ActuatorCommand, SensorFrame, SCHEMA_VERSION};
+use msgs::messages::{mode, mono_ns, topic, ActuatorCommand, SensorFrame};
+use msgs::summary::PlantReport;
+use plant::sim_plant::{command_is_valid, limits};
+use plant::SimPlant;
+use runtime::bus::{drain, send, wait, Bus, Pub};
+use runtime::clock::Ticker;
+use runtime::RuntimeError;
 use std::path::Path;
 use std::time::Duration;
 
-#[derive(Debug, thiserror::Error)]
-pub enum RuntimeError {
-    #[error(transparent)]
-    Bus(#[from] BusError),
-    #[error(transparent)]
-    Setup(#[from] SetupError),
-    #[error(transparent)]
-    Dynamics(#[from] crate::sim_plant::DynamicsFailure),
-    #[error("timer: {0}")]
-    Timer(#[from] std::io::Error),
-    #[error("{0}")]
-    Protocol(String),
-}
-
-/// A command the plant may apply: right schema, finite, within 10× the
-/// actuator limits (beyond that it is corrupt, not merely saturating).
-pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; 14]) -> bool {
-    c.header.schema_version == SCHEMA_VERSION
-        && c.command.iter().zip(limits).all(|(u, l)| u.is_finite() && u.abs() <= 10.0 * l)
-        && c.mode <= mode::END
-}
-
 struct PlantSide {
     sim: SimPlant,
-    frames: super::transport::Pub<SensorFrame>,
-    ready: iceoryx2::port::notifier::Notifier<iceoryx2::prelude::ipc::Service>,
+    frames: Pub<SensorFrame>,
+    ready: runtime::bus::Notify,
 }
 
 impl PlantSide {
@@ -49,26 +29,27 @@ impl PlantSide {
     }
 }
 
-fn limits(cfg: &LaunchConfig) -> [f64; 14] {
-    let l = flight::controller::actuator_limits(cfg);
-    std::array::from_fn(|i| l[i])
+fn dynamics(e: plant::DynamicsFailure) -> RuntimeError {
+    RuntimeError::Failed(e.to_string())
 }
 
-/// Run the plant until the flight process ends the mission (or a signal).
-pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
-    let sim = SimPlant::new(cfg, base_dir)?;
+/// Run the plant until the flight process ends the mission (or a signal);
+/// returns the truth side's report.
+pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeError> {
+    let sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
     let bus = Bus::new(&cfg.mission.instance, "plant")?;
     let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
     let command_ready = bus.listener(topic::COMMAND_READY)?;
     let mut p = PlantSide { sim, frames: bus.publisher::<SensorFrame>(topic::SENSOR)?, ready: bus.notifier(topic::SENSOR_READY)? };
     let lim = limits(cfg);
+    tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
     let substeps = cfg.substeps();
     let mut applied_mean = [0.0; 14];
     p.publish(&applied_mean)?;
     match cfg.runtime.mode {
         TimingMode::Lockstep => loop {
             if bus.terminated() {
-                return Ok(());
+                return Ok(p.sim.report());
             }
             if !wait(&command_ready, Duration::from_millis(100))? {
                 // Nobody answered: a flight process may have connected since
@@ -87,16 +68,16 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
             })?;
             let Some(c) = cmd else { continue };
             if c.mode == mode::END {
-                return Ok(());
+                return Ok(p.sim.report());
             }
             let u = p.sim.admit(&c);
-            applied_mean = p.sim.advance_period(&u)?;
+            applied_mean = p.sim.advance_period(&u).map_err(dynamics)?;
             p.publish(&applied_mean)?;
         },
         TimingMode::Realtime => {
             // The plant's clock needs the same protection as the flight loop.
-            for w in super::clock::realtime_setup(&cfg.runtime.realtime) {
-                eprintln!("plant: warning: {w}; continuing without it");
+            for w in runtime::clock::realtime_setup(&cfg.runtime.realtime) {
+                tracing::warn!(what = %w, "real-time setup refused; continuing without it");
             }
             let period_ns = (1e9 / cfg.plant.rate_hz).round() as u64;
             let timeout_ns = (cfg.runtime.command_timeout_periods as f64 * cfg.control_period() * 1e9) as u64;
@@ -110,13 +91,13 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
             loop {
                 ticker.wait()?;
                 if bus.terminated() {
-                    return Ok(());
+                    return Ok(p.sim.report());
                 }
                 let mut newest = None;
                 drain(&commands, |c| newest = Some(c))?;
                 if let Some(c) = newest {
                     if c.mode == mode::END {
-                        return Ok(());
+                        return Ok(p.sim.report());
                     }
                     if command_is_valid(&c, &lim) {
                         last_cmd_ns = Some(mono_ns());
@@ -127,7 +108,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<(), RuntimeError> {
                 if last_cmd_ns.is_none_or(|t| mono_ns().saturating_sub(t) > timeout_ns) {
                     hold = [0.0; 14];
                 }
-                let a = p.sim.step(&hold)?;
+                let a = p.sim.step(&hold).map_err(dynamics)?;
                 for i in 0..14 {
                     sum[i] += a[i];
                 }

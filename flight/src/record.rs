@@ -1,26 +1,16 @@
-//! Figures of merit of one mission, accumulated the same way in one process
-//! (`sffr sim`) and across processes (`sffr flight run`): from the frame the
-//! controller stepped on, the outputs applied over the cycle, and the
-//! plant's totals.
+//! The flight side's figures of merit of one mission ([`FlightReport`]),
+//! accumulated from the frame the controller stepped on and the outputs
+//! the plant reports applied over the cycle: only what the flight sees.
 
-use crate::summary::{EstimatorError, Gains, Percentiles, Summary};
-use flight::controller::{Controller, Estimator};
-use flight::metrics::Metrics;
-use flight::outputs::{measured_outputs, tracking_errors};
-use flight::plan::Plan;
-use flight::{V14, N};
+use crate::controller::{Controller, Estimator};
+use crate::metrics::Metrics;
+use crate::outputs::{measured_outputs, tracking_errors};
+use crate::plan::Plan;
+use crate::V14;
 use msgs::config::{LaunchConfig, Scenario};
+use msgs::summary::{EstimatorError, FlightReport, Gains, Percentiles};
 use msgs::Measurement;
 use nalgebra::Vector3;
-
-/// The plant's bookkeeping at the end of the mission.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlantTotals {
-    pub time_s: f64,
-    pub energy_per_actuator_j: [f64; 14],
-    pub thruster_impulse_ns: f64,
-    pub switches: [u64; 6],
-}
 
 pub struct MissionRecorder {
     pub metrics: Metrics,
@@ -80,26 +70,9 @@ impl MissionRecorder {
         }
     }
 
-    fn percentiles(mut v: Vec<f64>) -> Option<Percentiles> {
-        if v.is_empty() {
-            return None;
-        }
-        v.sort_by(f64::total_cmp);
-        let at = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
-        Some(Percentiles { p50: at(0.5), p99: at(0.99), max: v[v.len() - 1] })
-    }
-
-    /// The summary (`real_time_factor` from `wall_s` when timed).
-    pub fn finish(
-        self,
-        cfg: &LaunchConfig,
-        ctl: &Controller,
-        nominal_energy_j: f64,
-        nominal_ik_residual: f64,
-        onoff_amplitude: [f64; 6],
-        totals: &PlantTotals,
-        wall_s: Option<f64>,
-    ) -> Summary {
+    /// The flight report (`real_time_factor` from `wall_s` when timed;
+    /// `time_s`: mission time of the last frame).
+    pub fn finish(mut self, cfg: &LaunchConfig, ctl: &Controller, time_s: f64, wall_s: Option<f64>) -> FlightReport {
         let metrics = self.metrics;
         let scenario = self.scenario;
         let (estimator_error, resets) = match &ctl.estimator {
@@ -115,47 +88,28 @@ impl MissionRecorder {
             }
             Estimator::Model(_) => (Vec::new(), 0),
         };
-        let energy: f64 = totals.energy_per_actuator_j.iter().sum();
-        let rms = metrics.tracking_rms();
-        let ee_final = metrics.ee_error_final_m.to_vec();
-        let success = !metrics.diverged
-            && match scenario {
-                Scenario::Capture => ee_final.iter().all(|&e| e <= cfg.capture.success_tolerance_m),
-                Scenario::Sine => (0..N).all(|i| rms[i] <= 0.05 * cfg.sine.amplitude[i].abs()),
-            };
-        let name = |v: &dyn erased::Name| v.name();
-        Summary {
-            scenario: name(&cfg.mission.scenario),
-            controller: name(&cfg.mission.controller),
-            // ctc-pd always runs on the flight model.
-            estimator: if cfg.mission.controller == msgs::config::ControllerKind::CtcPd { "model".into() } else { name(&cfg.mission.estimator) },
-            base_actuators: name(&cfg.mission.base_actuators),
-            duration_s: totals.time_s,
+        let capture = scenario == Scenario::Capture;
+        FlightReport {
+            scenario: cfg.mission.scenario.name().into(),
+            controller: cfg.mission.controller.name().into(),
+            estimator: if ctl.model_based() { "model".into() } else { "rpem".into() },
+            base_actuators: cfg.mission.base_actuators.name().into(),
+            duration_s: time_s,
             seed: cfg.mission.seed,
             flight_rate_hz: cfg.flight.rate_hz,
-            plant_rate_hz: cfg.plant.rate_hz,
-            energy_j: energy,
-            energy_per_actuator_j: totals.energy_per_actuator_j.to_vec(),
-            nominal_energy_j,
-            cif: energy / nominal_energy_j,
-            tracking_rms: rms.iter().copied().collect(),
+            tracking_rms: metrics.tracking_rms().iter().copied().collect(),
             tracking_max: metrics.tracking_max.iter().copied().collect(),
-            ee_error_final_m: if scenario == Scenario::Capture { ee_final } else { Vec::new() },
-            ee_error_max_after_settle_m: if scenario == Scenario::Capture { metrics.ee_error_max_after_settle_m.to_vec() } else { Vec::new() },
+            ee_error_final_m: if capture { metrics.ee_error_final_m.to_vec() } else { Vec::new() },
+            ee_error_max_after_settle_m: if capture { metrics.ee_error_max_after_settle_m.to_vec() } else { Vec::new() },
             total_variation: metrics.total_variation.iter().copied().collect(),
             sign_changes_u: metrics.sign_changes_u.to_vec(),
             sign_changes_s: metrics.sign_changes_s.to_vec(),
-            onoff_switches: totals.switches.to_vec(),
-            onoff_amplitude: onoff_amplitude.to_vec(),
-            thruster_impulse_ns: totals.thruster_impulse_ns,
             estimator_error,
-            control_step_us: Self::percentiles(self.step_us),
-            real_time_factor: wall_s.map(|w| totals.time_s / w),
+            control_step_us: Percentiles::of(&mut self.step_us),
+            real_time_factor: wall_s.map(|w| time_s / w),
             k_fallback_cycles: ctl.k_fallbacks,
             estimator_resets: resets,
-            nominal_ik_residual,
             diverged: metrics.diverged,
-            success,
             gains: Gains {
                 lambda: cfg.control.lambda.clone(),
                 eta0: cfg.control.eta0.clone(),
@@ -163,21 +117,9 @@ impl MissionRecorder {
                 f_bound: cfg.control.f_bound.clone(),
                 d_diag: cfg.control.d_diag,
                 d_offdiag: cfg.control.d_offdiag,
-                erp: name(&cfg.control.erp),
+                erp: cfg.control.erp.name().into(),
             },
             r#loop: None,
-        }
-    }
-}
-
-/// Lower-case names of the mission enums, as the mission file spells them.
-mod erased {
-    pub trait Name {
-        fn name(&self) -> String;
-    }
-    impl<T: serde::Serialize> Name for T {
-        fn name(&self) -> String {
-            serde_json::to_value(self).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default()
         }
     }
 }

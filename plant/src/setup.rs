@@ -1,70 +1,29 @@
-//! From a mission file to the parts of a run: the true robot, the flight
-//! side's mismatched model, the initial state, actuators, target, nominal.
+//! From a mission file to the truth of a run: the true robot, the initial
+//! state, actuators, target, and the nominal motion's energy (CIF's
+//! denominator). Only the plant side builds this.
 
+use crate::actuators::{ActuatorBank, OnOffParams};
+use dynamics::coords::state_from_paper;
+use dynamics::{BodyPoint, Model, State};
+use flight::flight_model::{end_effectors, robot_from_config};
+pub use flight::flight_model::RobotError as SetupError;
 use flight::nominal::{nominal, Nominal};
 use flight::output_model::OutputModel;
 use flight::plan::{InitialState, Plan};
 use msgs::config::{BaseActuators, LaunchConfig, Scenario};
 use nalgebra::Vector3;
-use plant::actuators::{ActuatorBank, OnOffParams};
-use plant::coords::state_from_paper;
-use plant::{BodyPoint, Model, ModelError, State};
-use rand::{RngExt, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 
-#[derive(Debug, thiserror::Error)]
-pub enum SetupError {
-    #[error("robot: {0}")]
-    Model(#[from] ModelError),
-    #[error("robot.end_effectors: link '{0}' is not in the robot")]
-    UnknownLink(String),
-    #[error("estimator: {0}")]
-    Rpem(#[from] flight::rpem::RpemError),
-    #[error("robot: {0} joints, the flight stack needs the 8 of sffr14's layout")]
-    Joints(usize),
-}
-
-/// Everything a run needs, built once.
+/// The truth of a run, built once.
 pub struct Setup {
     pub truth_model: Model,
-    pub flight_model: Model,
     pub end_effectors: [BodyPoint; 2],
     pub initial: State,
     pub nominal: Nominal,
     pub actuators: ActuatorBank,
     /// On-off amplitudes per base axis (zero for servo bases).
     pub onoff_amplitude: [f64; 6],
-    pub target: plant::Target,
-}
-
-/// The true robot of the mission file (relative URDF paths are taken from
-/// the mission file's directory).
-pub fn truth_model(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, SetupError> {
-    let m = if cfg.robot.urdf.is_empty() { Model::sffr14() } else { Model::from_urdf_file(base_dir.join(&cfg.robot.urdf))? };
-    if m.n_joints() != 8 {
-        return Err(SetupError::Joints(m.n_joints()));
-    }
-    Ok(m)
-}
-
-/// The flight side's model: every body's mass and inertia off by a seeded
-/// uniform factor in ±`mass_error`.
-pub fn flight_model(truth: &Model, mass_error: f64, seed: u64) -> Model {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    truth.with_mass_scaling(|_| {
-        let dm = mass_error * (2.0 * rng.random::<f64>() - 1.0);
-        let di = mass_error * (2.0 * rng.random::<f64>() - 1.0);
-        (dm, di)
-    })
-}
-
-pub fn end_effectors(cfg: &LaunchConfig, model: &Model) -> Result<[BodyPoint; 2], SetupError> {
-    let ee = &cfg.robot.end_effectors;
-    let get = |i: usize| {
-        model.body_point(&ee[i].link, Vector3::from(ee[i].point_m)).ok_or_else(|| SetupError::UnknownLink(ee[i].link.clone()))
-    };
-    Ok([get(0)?, get(1)?])
+    pub target: crate::Target,
 }
 
 /// Initial plant state: `capture` starts at rest, level, at the origin,
@@ -91,12 +50,11 @@ fn at_rest_initial() -> InitialState {
 
 impl Setup {
     pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SetupError> {
-        let truth_model = truth_model(cfg, base_dir)?;
-        let flight_model = flight_model(&truth_model, cfg.estimator.model.mass_error, cfg.mission.seed);
+        let truth_model = robot_from_config(cfg, base_dir)?;
         let end_effectors = end_effectors(cfg, &truth_model)?;
         let initial = initial_state(cfg, &truth_model);
         let c0 = Vector3::new(initial.q[0], initial.q[1], initial.q[2]);
-        let target = plant::Target::from_config(&cfg.target, c0);
+        let target = crate::Target::from_config(&cfg.target, c0);
 
         // The nominal inputs need the plan as the flight side will make it
         // (from exact initial readings) and the true model.
@@ -110,7 +68,7 @@ impl Setup {
         let plan = Plan::new(cfg, &init, |c, e, j| om.ee_positions(c, e, j));
         let mut qp0 = [0.0; 14];
         let mut qdp0 = [0.0; 14];
-        plant::coords::paper_from_state(initial.q.as_slice(), initial.v.as_slice(), &mut qp0, &mut qdp0);
+        dynamics::coords::paper_from_state(initial.q.as_slice(), initial.v.as_slice(), &mut qp0, &mut qdp0);
         let nominal = nominal(&mut om, &plan, cfg.mission.scenario, qp0, cfg.mission.duration(), cfg.control_period());
 
         let a = &cfg.actuators;
@@ -127,6 +85,6 @@ impl Setup {
                 ActuatorBank::onoff_base(params, a.joint, 8)
             }
         };
-        Ok(Self { truth_model, flight_model, end_effectors, initial, nominal, actuators, onoff_amplitude, target })
+        Ok(Self { truth_model, end_effectors, initial, nominal, actuators, onoff_amplitude, target })
     }
 }

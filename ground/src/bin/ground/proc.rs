@@ -3,16 +3,16 @@
 //! Zenoh). The data comes from the on-board services or, from another
 //! machine, over Zenoh.
 
-use super::clock::mono_ns;
-use super::plant_proc::RuntimeError;
-use super::transport::{drain, Bus, Sub, RECORDER_BUFFER};
+use ground::recorder::recording_metadata;
+use msgs::messages::mono_ns;
+use runtime::bus::{drain, Bus, Sub, RECORDER_BUFFER};
+use runtime::RuntimeError;
 use ground::link::{Downlink, LinkConfig, Uplink};
 use ground::monitor::{render, status_line, MonitorState};
 use ground::recorder::{McapRecorder, RecordStats};
 use ground::Message;
 use msgs::config::LaunchConfig;
 use msgs::messages::{event, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
-use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -34,7 +34,7 @@ impl Source {
     pub fn open(cfg: &LaunchConfig, zenoh: Option<&str>, role: &str) -> Result<Self, RuntimeError> {
         match zenoh {
             Some(ep) => {
-                super::clock::catch_signals();
+                runtime::clock::catch_signals();
                 let link = Downlink::new(&LinkConfig::station(ep), &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
                 Ok(Source::Zenoh(Box::new(link)))
             }
@@ -83,7 +83,7 @@ impl Source {
     pub fn terminated(&self) -> bool {
         match self {
             Source::Bus { bus, .. } => bus.terminated(),
-            Source::Zenoh(_) => super::clock::signalled(),
+            Source::Zenoh(_) => runtime::clock::signalled(),
         }
     }
 }
@@ -91,9 +91,10 @@ impl Source {
 /// `ground monitor`: the terminal view when stdout is a terminal and
 /// `headless` is off, else one status line per second. Ends at the
 /// mission-end event, after `max_seconds`, or on q / Ctrl-C.
-pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&str>, headless: bool, max_seconds: f64) -> Result<MonitorState, RuntimeError> {
+pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&str>, headless: bool, max_seconds: f64, nominal_energy_j: Option<f64>) -> Result<MonitorState, RuntimeError> {
     let mut src = Source::open(cfg, zenoh, "ground")?;
     let mut st = MonitorState::new(src.describe(cfg, zenoh));
+    st.nominal_energy_j = nominal_energy_j;
     if headless || !std::io::stdout().is_terminal() {
         headless_loop(&mut src, &mut st, max_seconds)?;
     } else {
@@ -197,20 +198,6 @@ impl Gaps {
 fn write_or_protocol<T: Message>(rec: &mut McapRecorder<std::io::BufWriter<std::fs::File>>, gaps: &mut Gaps, m: &T) -> Result<(), RuntimeError> {
     gaps.see(m);
     rec.write(m).map_err(|e| RuntimeError::Protocol(e.to_string()))
-}
-
-/// Metadata of a recording from the mission file.
-pub fn recording_metadata(cfg: &LaunchConfig, source: &str) -> BTreeMap<String, String> {
-    let name = |v: serde_json::Value| v.as_str().unwrap_or("?").to_string();
-    let mut m = BTreeMap::new();
-    m.insert("instance".into(), cfg.mission.instance.clone());
-    m.insert("scenario".into(), name(serde_json::json!(cfg.mission.scenario)));
-    m.insert("controller".into(), cfg.mission.controller.name().to_string());
-    m.insert("estimator".into(), name(serde_json::json!(cfg.mission.estimator)));
-    m.insert("base_actuators".into(), name(serde_json::json!(cfg.mission.base_actuators)));
-    m.insert("seed".into(), cfg.mission.seed.to_string());
-    m.insert("source".into(), source.to_string());
-    m
 }
 
 /// `ground record`: every topic into `out` until the mission ends (or

@@ -1,6 +1,6 @@
 //! Every rejected robot description gets its own typed error and message.
 
-use plant::{Model, ModelError, SFFR14_URDF};
+use dynamics::{Model, ModelError, SFFR14_URDF};
 
 fn err(text: &str) -> ModelError {
     Model::from_urdf_str(text).expect_err("must be rejected")

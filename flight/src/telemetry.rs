@@ -1,10 +1,10 @@
-//! The flight telemetry message, built the same way by the flight process
-//! and by the in-process simulator (`sffr sim --record`).
+//! The flight telemetry message and the headers of everything the flight
+//! side publishes.
 
+use crate::controller::{Controller, Estimator};
 use crate::record::ee_errors;
-use flight::controller::{Controller, Estimator};
-use msgs::config::{ControllerKind, EstimatorKind, LaunchConfig, Scenario};
-use msgs::messages::{controller, phase, Header, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::config::{LaunchConfig, Scenario};
+use msgs::messages::{phase, Header, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
 
 /// What the telemetry needs beyond the controller and the frame: constant
 /// per mission.
@@ -13,15 +13,8 @@ pub struct TelemetryContext {
     pub scenario: Scenario,
     pub t_release_s: f64,
     pub reach_s: f64,
-    /// Nominal (chattering-free) mission energy (J), the CIF's denominator.
-    pub nominal_energy_j: f64,
     pub controller: u32,
     pub estimator: u32,
-}
-
-/// The code of `mission.controller` in [`Telemetry::controller`].
-pub fn controller_code(k: ControllerKind) -> u32 {
-    controller::NAMES.iter().position(|n| *n == k.name()).unwrap_or(u32::MAX as usize) as u32
 }
 
 /// The flight side's publishers; each numbers its messages from 0.
@@ -32,8 +25,8 @@ pub enum FlightTopic {
     Event = 2,
 }
 
-/// Headers of the flight side's messages (the flight process, and the
-/// in-process simulator's recording of the same bus).
+/// Headers of the flight side's messages. `sender_mono_ns` is stamped by
+/// the port that sends them (the flight process, or 0 in one process).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FlightHeaders {
     next: [u64; 3],
@@ -44,24 +37,18 @@ impl FlightHeaders {
         let i = topic as usize;
         let sequence = self.next[i];
         self.next[i] += 1;
-        Header { schema_version: SCHEMA_VERSION, sequence, sim_time_s, sender_mono_ns: crate::runtime::clock::mono_ns() }
+        Header { schema_version: SCHEMA_VERSION, sequence, sim_time_s, sender_mono_ns: msgs::messages::mono_ns() }
     }
 }
 
 impl TelemetryContext {
-    pub fn new(cfg: &LaunchConfig, nominal_energy_j: f64) -> Self {
+    pub fn new(cfg: &LaunchConfig) -> Self {
         Self {
             scenario: cfg.mission.scenario,
             t_release_s: cfg.capture.t_release_s,
             reach_s: cfg.capture.reach_s,
-            nominal_energy_j,
-            controller: controller_code(cfg.mission.controller),
-            // The order of `estimator::NAMES`.
-            estimator: match cfg.mission.estimator {
-                _ if cfg.mission.controller == ControllerKind::CtcPd => 1,
-                EstimatorKind::Rpem => 0,
-                EstimatorKind::Model => 1,
-            },
+            controller: cfg.mission.controller.code(),
+            estimator: crate::controller::estimator_kind(cfg).code(),
         }
     }
 
@@ -76,7 +63,7 @@ impl TelemetryContext {
     }
 }
 
-/// Counters of the flight side's sensor link and loop (zeros in process).
+/// Counters of the flight side's sensor link and loop.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LinkCounters {
     pub frames: u64,
@@ -89,10 +76,11 @@ pub struct LinkCounters {
     pub safe_entries: u64,
 }
 
-/// Telemetry of the controller's last cycle on `frame`.
-pub fn telemetry(header: Header, cx: &TelemetryContext, ctl: &Controller, frame: &SensorFrame, safe: bool, link: &LinkCounters, loop_stats: LoopStats) -> Telemetry {
+/// Telemetry of the controller's last cycle on `frame`; `command` is what
+/// was really sent (zeros in SAFE).
+pub fn telemetry(header: Header, cx: &TelemetryContext, ctl: &Controller, frame: &SensorFrame, safe: bool, command: &[f64; 14], link: &LinkCounters, loop_stats: LoopStats) -> Telemetry {
     let c = &ctl.last;
-    let a = |v: &flight::V14| -> [f64; 14] { std::array::from_fn(|i| v[i]) };
+    let a = |v: &crate::V14| -> [f64; 14] { std::array::from_fn(|i| v[i]) };
     let mut rpem_a1 = [0.0; 14];
     let mut rpem_b0 = [0.0; 14];
     let resets = match &ctl.estimator {
@@ -105,7 +93,6 @@ pub fn telemetry(header: Header, cx: &TelemetryContext, ctl: &Controller, frame:
         }
         Estimator::Model(_) => 0,
     };
-    let energy_j = frame.measurement.energy_j;
     Telemetry {
         header,
         outputs: a(&c.y),
@@ -113,8 +100,8 @@ pub fn telemetry(header: Header, cx: &TelemetryContext, ctl: &Controller, frame:
         s: a(&c.s),
         eta: a(&c.eta),
         k: a(&c.k),
-        command: a(&c.command),
-        energy_j,
+        command: *command,
+        energy_j: frame.measurement.energy_j,
         ee_error_m: ee_errors(&ctl.plan, &frame.measurement).unwrap_or([0.0; 2]),
         estimator_resets: resets,
         safe: safe as u32,
@@ -130,7 +117,7 @@ pub fn telemetry(header: Header, cx: &TelemetryContext, ctl: &Controller, frame:
         phase: cx.phase(header.sim_time_s),
         controller: cx.controller,
         estimator: cx.estimator,
-        cif: if cx.nominal_energy_j > 0.0 { energy_j / cx.nominal_energy_j } else { 0.0 },
+        cif: 0.0,
         rpem_a1,
         rpem_b0,
     }

@@ -3,13 +3,7 @@
 
 use std::io;
 
-/// CLOCK_MONOTONIC now (ns).
-pub fn mono_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes into the valid timespec we pass.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
-}
+pub use msgs::messages::mono_ns;
 
 /// A periodic timer whose expirations are absolute multiples of the period
 /// from its start; `wait` reports how many periods passed (1 = on time,

@@ -30,6 +30,10 @@ pub const SUBSCRIBER_BUFFER: usize = 4;
 
 pub type Pub<T> = Publisher<ipc::Service, T, ()>;
 pub type Sub<T> = Subscriber<ipc::Service, T, ()>;
+/// Wakes the other side (`*_ready` event services).
+pub type Notify = Notifier<ipc::Service>;
+/// Waits for the other side.
+pub type Listen = Listener<ipc::Service>;
 
 /// One process's connection to the bus.
 pub struct Bus {

@@ -1,13 +1,13 @@
 //! Dynamics micro-benchmarks for sffr14 over random states (criterion).
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use plant::{aba, bias, crba, Data, Model, Rk4};
+use dynamics::{aba, bias, crba, Data, Model, Rk4};
 use std::hint::black_box;
 
 fn dynamics(c: &mut Criterion) {
     let m = Model::sffr14();
     let mut d = Data::new(&m);
-    let set = plant::samples::sample_states(&m, 64, 0x9E3779B97F4A7C15);
+    let set = dynamics::samples::sample_states(&m, 64, 0x9E3779B97F4A7C15);
     let mut i = 0;
     let mut next = || {
         i = (i + 1) % set.len();

@@ -3,8 +3,8 @@
 mod common;
 use common::*;
 use nalgebra::{DMatrix, DVector, Vector3};
-use plant::coords::{generalized_force_map, paper_from_state, state_from_paper, PaperDynamics};
-use plant::{aba, bias, crba, forward_kinematics, kinetic_energy, momentum, rnea, Data, Rk4, State};
+use dynamics::coords::{generalized_force_map, paper_from_state, state_from_paper, PaperDynamics};
+use dynamics::{aba, bias, crba, forward_kinematics, kinetic_energy, momentum, rnea, Data, Rk4, State};
 use proptest::prelude::*;
 
 proptest! {
@@ -113,9 +113,9 @@ proptest! {
 
 /// q̈ in paper coordinates from the twist-coordinate acceleration, by a
 /// central difference of q̇_p along the flow (v̇ given, q̇ from v).
-fn paper_acceleration(m: &plant::Model, s: &State, vd: &DVector<f64>, eps: f64) -> DVector<f64> {
+fn paper_acceleration(m: &dynamics::Model, s: &State, vd: &DVector<f64>, eps: f64) -> DVector<f64> {
     let mut qdot = vec![0.0; 15];
-    plant::integrator::config_rate(s.q.as_slice(), s.v.as_slice(), &mut qdot);
+    dynamics::integrator::config_rate(s.q.as_slice(), s.v.as_slice(), &mut qdot);
     let at = |h: f64| {
         let mut q = s.q.clone();
         for k in 0..15 { q[k] += h * qdot[k]; }
@@ -240,23 +240,23 @@ proptest! {
         let m = model();
         let mut d = Data::new(&m);
         let mut j = DMatrix::zeros(6, 14);
-        for (link, p) in plant::SFFR14_END_EFFECTORS {
+        for (link, p) in dynamics::SFFR14_END_EFFECTORS {
             let bp = m.body_point(link, Vector3::from(p)).unwrap();
             forward_kinematics(&m, &mut d, s.q.as_slice(), s.v.as_slice());
-            plant::point_jacobian(&m, &d, &bp, &mut j);
-            let v = plant::point_velocity(&d, &bp);
+            dynamics::point_jacobian(&m, &d, &bp, &mut j);
+            let v = dynamics::point_velocity(&d, &bp);
             let jv = &j * &s.v;
             prop_assert!((Vector3::new(jv[0], jv[1], jv[2]) - v).norm() < 1e-12);
-            let w_world = d.x_world[bp.body].rot * plant::spatial::ang(&d.v[bp.body]);
+            let w_world = d.x_world[bp.body].rot * dynamics::spatial::ang(&d.v[bp.body]);
             prop_assert!((Vector3::new(jv[3], jv[4], jv[5]) - w_world).norm() < 1e-12);
             let mut qdot = vec![0.0; 15];
-            plant::integrator::config_rate(s.q.as_slice(), s.v.as_slice(), &mut qdot);
+            dynamics::integrator::config_rate(s.q.as_slice(), s.v.as_slice(), &mut qdot);
             let eps = 1e-6;
             let mut pos = |h: f64| {
                 let mut q = s.q.clone();
                 for k in 0..15 { q[k] += h * qdot[k]; }
-                plant::forward_kinematics_pose(&m, &mut d, q.as_slice());
-                plant::point_position(&d, &bp)
+                dynamics::forward_kinematics_pose(&m, &mut d, q.as_slice());
+                dynamics::point_position(&d, &bp)
             };
             let fd = (pos(eps) - pos(-eps)) / (2.0 * eps);
             prop_assert!((fd - v).norm() < 1e-7);
@@ -273,21 +273,21 @@ proptest! {
     fn point_acceleration_matches_finite_difference(s in arb_state(), tau in arb_tau()) {
         let m = model();
         let mut d = Data::new(&m);
-        let (link, p) = plant::SFFR14_END_EFFECTORS[0];
+        let (link, p) = dynamics::SFFR14_END_EFFECTORS[0];
         let bp = m.body_point(link, Vector3::from(p)).unwrap();
         let vd = aba(&m, &mut d, s.q.as_slice(), s.v.as_slice(), tau.as_slice()).unwrap().clone();
         forward_kinematics(&m, &mut d, s.q.as_slice(), s.v.as_slice());
-        plant::body_accelerations(&m, &mut d, s.v.as_slice(), vd.as_slice());
-        let acc = plant::point_acceleration(&d, &bp);
+        dynamics::body_accelerations(&m, &mut d, s.v.as_slice(), vd.as_slice());
+        let acc = dynamics::point_acceleration(&d, &bp);
         let mut qdot = vec![0.0; 15];
-        plant::integrator::config_rate(s.q.as_slice(), s.v.as_slice(), &mut qdot);
+        dynamics::integrator::config_rate(s.q.as_slice(), s.v.as_slice(), &mut qdot);
         let eps = 1e-6;
         let mut vel = |h: f64| {
             let mut q = s.q.clone();
             for k in 0..15 { q[k] += h * qdot[k]; }
             let v = &s.v + &vd * h;
             forward_kinematics(&m, &mut d, q.as_slice(), v.as_slice());
-            plant::point_velocity(&d, &bp)
+            dynamics::point_velocity(&d, &bp)
         };
         let fd = (vel(eps) - vel(-eps)) / (2.0 * eps);
         prop_assert!((fd - acc).norm() < 1e-6 * (1.0 + acc.norm()), "{fd} vs {acc}");

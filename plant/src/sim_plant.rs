@@ -1,20 +1,64 @@
 //! The simulated plant behind any transport (in process, iceoryx2, the HIL
 //! rig emulator): truth, sensors, frame numbering, command admission.
 
-use crate::runtime::clock::mono_ns;
-use crate::runtime::plant_proc::command_is_valid;
 use crate::setup::{Setup, SetupError};
+use crate::{SensorModel, Truth};
 use msgs::config::LaunchConfig;
-use msgs::messages::{mode, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
-use plant::{SensorModel, Truth};
+use msgs::messages::{mode, mono_ns, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
+use msgs::summary::PlantReport;
 use std::path::Path;
+
+/// Commands beyond this many times the actuator limit are corrupt, not
+/// merely saturating.
+pub const COMMAND_LIMIT_FACTOR: f64 = 10.0;
+
+/// A command the plant may apply: right schema, finite, within
+/// [`COMMAND_LIMIT_FACTOR`] × the actuator limits, a known mode.
+pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; 14]) -> bool {
+    c.header.schema_version == SCHEMA_VERSION
+        && c.command.iter().zip(limits).all(|(u, l)| u.is_finite() && u.abs() <= COMMAND_LIMIT_FACTOR * l)
+        && c.mode <= mode::END
+}
+
+/// Actuator limits of the mission, actuator order.
+pub fn limits(cfg: &LaunchConfig) -> [f64; 14] {
+    let l = flight::controller::actuator_limits(cfg);
+    std::array::from_fn(|i| l[i])
+}
 
 /// The plant's integrator failed (a non-physical state).
 #[derive(Debug, thiserror::Error)]
 #[error("plant dynamics failed at t = {time_s:.3} s: {source}")]
 pub struct DynamicsFailure {
     pub time_s: f64,
-    pub source: plant::DynamicsError,
+    pub source: dynamics::DynamicsError,
+}
+
+/// The truth side's report before the mission: the nominal energy of the
+/// planned motion on the true robot, the on-off amplitudes.
+pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
+    PlantReport {
+        plant_rate_hz: cfg.plant.rate_hz,
+        time_s: 0.0,
+        energy_per_actuator_j: vec![0.0; 14],
+        nominal_energy_j: setup.nominal.energy_j,
+        nominal_ik_residual: setup.nominal.max_ik_residual,
+        onoff_switches: vec![0; 6],
+        onoff_amplitude: setup.onoff_amplitude.to_vec(),
+        thruster_impulse_ns: 0.0,
+    }
+}
+
+/// The truth side's report from the bookkeeping of the last frame a rig
+/// sent (HIL: the rig is the truth; the nominal is this mission's).
+pub fn report_from_frame(base: &PlantReport, f: &SensorFrame) -> PlantReport {
+    PlantReport {
+        time_s: f.header.sim_time_s,
+        energy_per_actuator_j: f.energy_per_actuator_j.to_vec(),
+        onoff_switches: f.measurement.switches.to_vec(),
+        thruster_impulse_ns: f.measurement.thruster_impulse_ns,
+        ..base.clone()
+    }
 }
 
 /// The simulated plant behind any transport: truth, sensors, frame
@@ -27,6 +71,8 @@ pub struct SimPlant {
     limits: [f64; 14],
     dt: f64,
     substeps: usize,
+    /// The truth side's figures that do not change during the mission.
+    report0: PlantReport,
 }
 
 impl SimPlant {
@@ -38,10 +84,22 @@ impl SimPlant {
     pub fn from_setup(cfg: &LaunchConfig, setup: &Setup) -> Self {
         let truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
         let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
-        let l = flight::controller::actuator_limits(cfg);
-        let limits = std::array::from_fn(|i| l[i]);
-        Self { truth, sensors, seq: 0, rejected: 0, limits, dt: 1.0 / cfg.plant.rate_hz, substeps: cfg.substeps() }
+        let report0 = base_report(cfg, setup);
+        Self { truth, sensors, seq: 0, rejected: 0, limits: limits(cfg), dt: 1.0 / cfg.plant.rate_hz, substeps: cfg.substeps(), report0 }
     }
+
+    /// The truth side's half of the summary, now.
+    pub fn report(&self) -> PlantReport {
+        PlantReport {
+            time_s: self.truth.time_s,
+            energy_per_actuator_j: self.truth.energy.per_actuator_j.to_vec(),
+            onoff_switches: self.truth.switches().to_vec(),
+            thruster_impulse_ns: self.truth.energy.thruster_impulse_ns(),
+            ..self.report0.clone()
+        }
+    }
+
+
 
     /// The next sensor frame (numbered from 0).
     pub fn frame(&mut self, applied_mean: &[f64; 14]) -> SensorFrame {

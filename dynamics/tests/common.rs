@@ -1,8 +1,8 @@
-//! Shared helpers for the plant's integration tests.
+//! Shared helpers for the dynamics integration tests.
 #![allow(dead_code)]
 
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
-use plant::{Model, State};
+use dynamics::{Model, State};
 use proptest::prelude::*;
 
 pub fn model() -> Model {

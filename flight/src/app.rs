@@ -1,0 +1,279 @@
+//! The flight application: one control cycle of the rate group, the same
+//! code whether the `flight` binary drives it over iceoryx2 (lockstep or
+//! realtime) or `sffr sim` drives it in memory.
+//!
+//! Per cycle: sensor-link accounting (validation, gaps, duplicates), the
+//! SAFE state machine (stale sensors → zero command, back on the next valid
+//! frame), the estimator + law step, telemetry decimation, events, and the
+//! flight side's figures of merit. The caller owns the clock and the
+//! transport ([`FlightPorts`]); the application allocates nothing per cycle.
+
+use crate::controller::{Controller, Estimator};
+use crate::output_model::OutputModel;
+use crate::record::MissionRecorder;
+use crate::rpem::RpemError;
+use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
+use msgs::config::LaunchConfig;
+use msgs::messages::{event, mode, ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::summary::FlightReport;
+use std::time::Instant;
+
+/// Largest |position| a frame may report (m): the mission volume.
+pub const MAX_POSITION_M: f64 = 1e3;
+/// Largest |rate| a frame may report (rad/s or m/s).
+pub const MAX_RATE: f64 = 100.0;
+/// Largest deviation of the base quaternion's norm from 1.
+pub const MAX_QUAT_NORM_ERROR: f64 = 1e-3;
+
+/// A frame the controller may use: our schema, every number finite, a
+/// unit quaternion, magnitudes within [`MAX_POSITION_M`] and [`MAX_RATE`].
+pub fn frame_is_valid(f: &SensorFrame) -> bool {
+    let m = &f.measurement;
+    if f.header.schema_version != SCHEMA_VERSION || !m.is_finite() || !f.header.sim_time_s.is_finite() {
+        return false;
+    }
+    let qn: f64 = m.base_quat_xyzw.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (qn - 1.0).abs() < MAX_QUAT_NORM_ERROR
+        && m.base_position_m.iter().chain(m.target_rel_position_m.iter()).all(|x| x.abs() <= MAX_POSITION_M)
+        && m.base_twist.iter().chain(m.joint_rate_radps.iter()).all(|x| x.abs() <= MAX_RATE)
+}
+
+/// Sensor-link accounting.
+#[derive(Default, Clone, Copy, Debug)]
+pub struct Link {
+    pub frames: u64,
+    pub rejected: u64,
+    pub gaps: u64,
+    pub duplicates: u64,
+    last_seq: Option<u64>,
+}
+
+impl Link {
+    /// Newest valid frame among `frames` (oldest first), if any is new.
+    /// Invalid frames are counted and dropped; a sequence number at or
+    /// below the last one taken is a duplicate (or reordered) and dropped;
+    /// a jump forward counts the missing frames as gaps.
+    pub fn take(&mut self, frames: &[SensorFrame]) -> Option<SensorFrame> {
+        let mut newest = None;
+        for f in frames {
+            self.frames += 1;
+            if !frame_is_valid(f) {
+                self.rejected += 1;
+                continue;
+            }
+            match self.last_seq {
+                Some(s) if f.header.sequence <= s => {
+                    self.duplicates += 1;
+                    continue;
+                }
+                Some(s) if f.header.sequence > s + 1 => self.gaps += f.header.sequence - s - 1,
+                _ => {}
+            }
+            self.last_seq = Some(f.header.sequence);
+            newest = Some(*f);
+        }
+        newest
+    }
+}
+
+/// Where the flight application's messages go.
+pub trait FlightPorts {
+    type Error;
+    fn command(&mut self, c: &ActuatorCommand) -> Result<(), Self::Error>;
+    fn telemetry(&mut self, t: &Telemetry) -> Result<(), Self::Error>;
+    fn event(&mut self, e: &Event) -> Result<(), Self::Error>;
+}
+
+/// What a cycle decided.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// A command went out (NORMAL or SAFE), or the last one is held.
+    Continue,
+    /// The tracking error left the divergence limit: end the mission.
+    Diverged,
+}
+
+/// The flight application of one mission.
+pub struct FlightApp {
+    pub link: Link,
+    pub ctl: Controller,
+    rec: MissionRecorder,
+    cx: TelemetryContext,
+    headers: FlightHeaders,
+    /// The newest valid frame.
+    frame: SensorFrame,
+    safe: bool,
+    stale: u32,
+    stale_limit: u32,
+    tel_every: u64,
+    /// A NORMAL cycle ran whose applied outputs are still to be recorded.
+    have_cycle: bool,
+    counters: LinkCounters,
+    resets_seen: u64,
+    /// The command really sent last (zeros in SAFE).
+    sent: [f64; 14],
+    cycle: u64,
+    timing: bool,
+    started: Instant,
+}
+
+impl FlightApp {
+    /// Build the law for `cfg` on the flight side's own (mismatched)
+    /// `model`, from the first valid frame `first` that `link` took.
+    /// `timing`: keep each control step's compute time for the report.
+    pub fn new(cfg: &LaunchConfig, model: OutputModel, link: Link, first: SensorFrame, timing: bool) -> Result<Self, RpemError> {
+        let ctl = Controller::new(cfg, model, &first.measurement)?;
+        let cycles = (cfg.mission.duration() / cfg.control_period()).round() as usize;
+        Ok(Self {
+            link,
+            ctl,
+            rec: MissionRecorder::new(cfg, cycles, timing),
+            cx: TelemetryContext::new(cfg),
+            headers: FlightHeaders::default(),
+            frame: first,
+            safe: false,
+            stale: 0,
+            stale_limit: cfg.runtime.stale_cycles.max(1),
+            tel_every: cfg.runtime.telemetry_every.max(1) as u64,
+            have_cycle: false,
+            counters: LinkCounters::default(),
+            resets_seen: 0,
+            sent: [0.0; 14],
+            cycle: 0,
+            timing,
+            started: Instant::now(),
+        })
+    }
+
+    /// Control cycles in the mission.
+    pub fn mission_cycles(cfg: &LaunchConfig) -> u64 {
+        (cfg.mission.duration() / cfg.control_period()).round() as u64
+    }
+
+    /// The newest valid frame.
+    pub fn frame(&self) -> &SensorFrame {
+        &self.frame
+    }
+
+    pub fn safe(&self) -> bool {
+        self.safe
+    }
+
+    pub fn counters(&self) -> LinkCounters {
+        LinkCounters { frames: self.link.frames, rejected: self.link.rejected, gaps: self.link.gaps, duplicates: self.link.duplicates, ..self.counters }
+    }
+
+    /// The mission starts (MISSION_START event; the wall clock of the
+    /// real-time factor starts here).
+    pub fn start<P: FlightPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
+        self.started = Instant::now();
+        self.event(ports, event::MISSION_START, "mission_start")
+    }
+
+    fn event<P: FlightPorts>(&mut self, ports: &mut P, kind: u32, code: &str) -> Result<(), P::Error> {
+        let h = self.headers.next(FlightTopic::Event, self.frame.header.sim_time_s);
+        ports.event(&Event::new(h, kind, code))
+    }
+
+    fn command<P: FlightPorts>(&mut self, ports: &mut P, u: [f64; 14], m: u32) -> Result<(), P::Error> {
+        let header = self.headers.next(FlightTopic::Command, self.frame.header.sim_time_s);
+        self.sent = u;
+        ports.command(&ActuatorCommand { header, command: u, mode: m, sensor_sequence: self.frame.header.sequence })
+    }
+
+    fn send_telemetry<P: FlightPorts>(&mut self, ports: &mut P, loop_stats: LoopStats) -> Result<(), P::Error> {
+        let header = self.headers.next(FlightTopic::Telemetry, self.frame.header.sim_time_s);
+        let t = telemetry(header, &self.cx, &self.ctl, &self.frame, self.safe, &self.sent, &self.counters(), loop_stats);
+        ports.telemetry(&t)
+    }
+
+    /// One cycle of the rate group. `newest`: the newest valid new frame
+    /// since the last cycle ([`Link::take`]), None if none came.
+    /// `loop_stats` is asked only when telemetry goes out this cycle.
+    pub fn cycle<P: FlightPorts>(&mut self, newest: Option<SensorFrame>, ports: &mut P, loop_stats: impl FnOnce() -> LoopStats) -> Result<Outcome, P::Error> {
+        let k = self.cycle;
+        self.cycle += 1;
+        self.counters.cycle = k;
+        match newest {
+            Some(f) => {
+                let applied_ok = !self.have_cycle || self.rec.record_applied(&f.measurement.applied);
+                self.have_cycle = false;
+                self.frame = f;
+                if !applied_ok {
+                    return Ok(Outcome::Diverged);
+                }
+                self.stale = 0;
+                self.counters.last_frame_cycle = k;
+                if self.safe {
+                    self.safe = false;
+                    tracing::warn!(cycle = k, sim_time_s = f.header.sim_time_s, "SAFE left: valid sensor frames again");
+                    self.event(ports, event::SAFE_LEFT, "sensors_back")?;
+                }
+            }
+            None => self.stale = self.stale.saturating_add(1),
+        }
+        if self.stale >= self.stale_limit {
+            if !self.safe {
+                self.safe = true;
+                self.counters.safe_entered_cycle = k;
+                self.counters.safe_entries += 1;
+                tracing::warn!(cycle = k, stale_cycles = self.stale, last_frame_cycle = self.counters.last_frame_cycle, "SAFE entered: no valid sensor frame");
+                self.event(ports, event::SAFE_ENTERED, "stale_sensors")?;
+            }
+            self.command(ports, [0.0; 14], mode::SAFE)?;
+        } else if self.stale == 0 {
+            let t0 = self.timing.then(Instant::now);
+            let u = self.ctl.step(&self.frame.measurement);
+            if let Some(t0) = t0 {
+                self.rec.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
+            }
+            self.rec.record_cycle(&self.ctl, &self.frame.measurement);
+            self.have_cycle = true;
+            self.estimator_events(ports)?;
+            self.command(ports, std::array::from_fn(|i| u[i]), mode::NORMAL)?;
+        }
+        // Below the stale limit without a frame the plant holds the last command.
+        // Every cycle while SAFE or just out of it, so the ground sees the timing.
+        if k % self.tel_every == 0 || self.safe || self.stale > 0 {
+            self.send_telemetry(ports, loop_stats())?;
+        }
+        Ok(Outcome::Continue)
+    }
+
+    /// An event when the estimator reset itself to the prior (divergence).
+    fn estimator_events<P: FlightPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
+        if let Estimator::Rpem { model, .. } = &self.ctl.estimator {
+            let r = model.resets();
+            if r > self.resets_seen {
+                self.resets_seen = r;
+                tracing::warn!(cycle = self.cycle, resets = r, "estimator reset to its prior");
+                self.event(ports, event::ESTIMATOR_RESET, "rpem_reset_to_prior")?;
+            }
+        }
+        Ok(())
+    }
+
+    /// The mission ends: `last` is the frame after the last cycle (None if
+    /// none came). Sends END, the last telemetry and MISSION_END; returns
+    /// the flight report (with the real-time factor if `timed`).
+    pub fn finish<P: FlightPorts>(mut self, cfg: &LaunchConfig, last: Option<SensorFrame>, ports: &mut P, loop_stats: LoopStats, timed: bool) -> Result<FlightReport, P::Error> {
+        let wall_s = self.started.elapsed().as_secs_f64();
+        if let Some(f) = last {
+            if self.have_cycle {
+                self.rec.record_applied(&f.measurement.applied);
+            }
+            self.frame = f;
+        }
+        self.rec.record_final(&self.ctl, &self.frame.measurement);
+        self.command(ports, [0.0; 14], mode::END)?;
+        self.send_telemetry(ports, loop_stats)?;
+        self.event(ports, event::MISSION_END, "mission_end")?;
+        let t = self.frame.header.sim_time_s;
+        Ok(self.rec.finish(cfg, &self.ctl, t, timed.then_some(wall_s)))
+    }
+
+    /// Wall-clock time since [`Self::start`] (s).
+    pub fn elapsed_s(&self) -> f64 {
+        self.started.elapsed().as_secs_f64()
+    }
+}

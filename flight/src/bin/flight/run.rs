@@ -1,0 +1,182 @@
+//! `flight run`: the flight application on the on-board services.
+//! Realtime: absolute deadlines on a timerfd, every period one cycle (a
+//! period the loop overran counts as a deadline miss and the periods it
+//! skipped as skipped cycles). Lockstep: one cycle per sensor frame.
+
+use flight::app::{FlightApp, FlightPorts, Link, Outcome};
+use msgs::config::{LaunchConfig, TimingMode};
+use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
+use msgs::summary::{FlightReport, Percentiles};
+use runtime::bus::{drain, send, wait, Bus, BusError, Pub, Sub};
+use runtime::clock::{realtime_setup, Ticker};
+use runtime::{LoopCounters, RuntimeError};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// How long the flight waits for the plant's first frame.
+const FIRST_FRAME_TIMEOUT: Duration = Duration::from_secs(60);
+/// How long a lockstep flight waits for the frame that answers a command.
+const LOCKSTEP_ANSWER_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// The flight side's ports on the bus.
+struct BusPorts {
+    commands: Pub<ActuatorCommand>,
+    command_ready: runtime::bus::Notify,
+    telemetry: Pub<Telemetry>,
+    events: Pub<Event>,
+}
+
+impl FlightPorts for BusPorts {
+    type Error = BusError;
+    fn command(&mut self, c: &ActuatorCommand) -> Result<(), BusError> {
+        let mut c = *c;
+        c.header.sender_mono_ns = mono_ns();
+        send(&self.commands, c)?;
+        let _ = self.command_ready.notify();
+        Ok(())
+    }
+    fn telemetry(&mut self, t: &Telemetry) -> Result<(), BusError> {
+        send(&self.telemetry, *t)
+    }
+    fn event(&mut self, e: &Event) -> Result<(), BusError> {
+        send(&self.events, *e)
+    }
+}
+
+/// The sensor side: frames land in a buffer sized once (no allocation per cycle).
+struct Sensors {
+    sub: Sub<SensorFrame>,
+    ready: runtime::bus::Listen,
+    buf: Vec<SensorFrame>,
+}
+
+impl Sensors {
+    /// Pending frames, oldest first.
+    fn pending(&mut self) -> Result<&[SensorFrame], BusError> {
+        self.buf.clear();
+        let buf = &mut self.buf;
+        drain(&self.sub, |f| buf.push(f))?;
+        Ok(&self.buf)
+    }
+}
+
+/// Run the mission; returns the flight report (with `loop`).
+pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightReport, RuntimeError> {
+    let model = flight::flight_model::load(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
+    let bus = Bus::new(&cfg.mission.instance, "flight")?;
+    let mut sensors = Sensors { sub: bus.subscriber::<SensorFrame>(topic::SENSOR)?, ready: bus.listener(topic::SENSOR_READY)?, buf: Vec::with_capacity(16) };
+    let mut ports = BusPorts {
+        commands: bus.publisher::<ActuatorCommand>(topic::COMMAND)?,
+        command_ready: bus.notifier(topic::COMMAND_READY)?,
+        telemetry: bus.publisher::<Telemetry>(topic::TELEMETRY)?,
+        events: bus.publisher::<Event>(topic::EVENTS)?,
+    };
+    let period = cfg.control_period();
+    let cycles = FlightApp::mission_cycles(cfg);
+    let mut link = Link::default();
+    // Wait for the plant (any start order): its first valid frame.
+    let start_wait = Instant::now();
+    let first = loop {
+        if let Some(f) = link.take(sensors.pending()?) {
+            break f;
+        }
+        if bus.terminated() {
+            return Err(RuntimeError::Protocol("stopped before the plant appeared".into()));
+        }
+        if start_wait.elapsed() > FIRST_FRAME_TIMEOUT {
+            return Err(RuntimeError::Protocol(format!("no sensor frame on sffr/{}/sensor within {} s: is the plant running?", cfg.mission.instance, FIRST_FRAME_TIMEOUT.as_secs())));
+        }
+        wait(&sensors.ready, Duration::from_millis(100))?;
+    };
+    tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, controller = %cfg.mission.controller, "first sensor frame; mission starts");
+    // Compute times go to the loop's HDR histogram (bounded memory in a
+    // mission of any length), not to a per-cycle list.
+    let mut app = FlightApp::new(cfg, model, link, first, false).map_err(|e| RuntimeError::Config(format!("estimator: {e}")))?;
+    let mut stats = LoopCounters::default();
+    app.start(&mut ports)?;
+    let mut last = None;
+    match cfg.runtime.mode {
+        TimingMode::Lockstep => {
+            let mut newest = Some(first);
+            for k in 0..=cycles {
+                let frame = newest.take();
+                if k == cycles {
+                    last = frame;
+                    break;
+                }
+                let t0 = mono_ns();
+                let outcome = app.cycle(frame, &mut ports, || stats.snapshot())?;
+                stats.record_compute(mono_ns() - t0);
+                if outcome == Outcome::Diverged {
+                    tracing::warn!(cycle = k, "tracking diverged; mission ends");
+                    break;
+                }
+                // The plant answers with the next frame.
+                let want = app.frame().header.sequence + 1;
+                let asked = Instant::now();
+                newest = loop {
+                    let pending = sensors.pending()?;
+                    if let Some(f) = app.link.take(pending) {
+                        if f.header.sequence == want {
+                            break Some(f);
+                        }
+                    }
+                    if bus.terminated() {
+                        return Err(RuntimeError::Protocol("stopped by a signal".into()));
+                    }
+                    if asked.elapsed() > LOCKSTEP_ANSWER_TIMEOUT {
+                        return Err(RuntimeError::Protocol(format!("the plant sent no frame {want} within {} s", LOCKSTEP_ANSWER_TIMEOUT.as_secs())));
+                    }
+                    wait(&sensors.ready, Duration::from_millis(50))?;
+                };
+            }
+        }
+        TimingMode::Realtime => {
+            for w in realtime_setup(&cfg.runtime.realtime) {
+                tracing::warn!(what = %w, "real-time setup refused; continuing without it");
+            }
+            let period_ns = (period * 1e9).round() as u64;
+            let mut ticker = Ticker::new(period_ns)?;
+            let mut first = Some(first);
+            let mut k = 0u64;
+            let mut misses_logged = 0u64;
+            while k < cycles {
+                let (planned, periods) = ticker.wait()?;
+                let woke = mono_ns();
+                // Periods that passed without a cycle are skipped cycles of the
+                // mission: they count towards its length.
+                let skipped = periods.saturating_sub(1);
+                stats.skipped_cycles += skipped;
+                k += skipped;
+                let newest = match first.take() {
+                    Some(f) => Some(f),
+                    None => app.link.take(sensors.pending()?),
+                };
+                let outcome = app.cycle(newest, &mut ports, || stats.snapshot())?;
+                let done = mono_ns();
+                stats.record(planned, woke, done, planned + period_ns, Some(woke.saturating_sub(app.frame().header.sender_mono_ns)));
+                if stats.deadline_misses > misses_logged && stats.deadline_misses.is_power_of_two() {
+                    tracing::warn!(deadline_misses = stats.deadline_misses, skipped_cycles = stats.skipped_cycles, cycle = k, "deadline misses");
+                }
+                misses_logged = stats.deadline_misses;
+                k += 1;
+                if outcome == Outcome::Diverged {
+                    tracing::warn!(cycle = k, "tracking diverged; mission ends");
+                    break;
+                }
+                if bus.terminated() {
+                    break;
+                }
+            }
+        }
+    }
+    let safe_entries = app.counters().safe_entries;
+    let mut l = stats.snapshot();
+    l.safe_entries = safe_entries;
+    let mut report = app.finish(cfg, last, &mut ports, l, timing)?;
+    if timing {
+        report.control_step_us = Some(Percentiles { p50: l.compute_us.p50, p99: l.compute_us.p99, max: l.compute_us.max });
+    }
+    report.r#loop = Some(l);
+    Ok(report)
+}

@@ -1,0 +1,59 @@
+//! The flight side's own robot model: the mission's robot description
+//! (URDF) as the flight team knows it, with the mass and inertia error
+//! the mission declares (`estimator.model.mass_error`, seeded). The truth
+//! simulator loads the same description without that error; the flight
+//! never sees the truth it integrates.
+
+use crate::output_model::OutputModel;
+use dynamics::{BodyPoint, Model, ModelError};
+use msgs::config::LaunchConfig;
+use nalgebra::Vector3;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    #[error("robot: {0}")]
+    Model(#[from] ModelError),
+    #[error("robot.end_effectors: link '{0}' is not in the robot")]
+    UnknownLink(String),
+    #[error("robot: {0} joints, the flight stack needs the 8 of sffr14's layout")]
+    Joints(usize),
+}
+
+/// The robot description of the mission file (relative URDF paths from
+/// the mission file's directory; empty = the bundled `sffr14`).
+pub fn robot_from_config(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, RobotError> {
+    let m = if cfg.robot.urdf.is_empty() { Model::sffr14() } else { Model::from_urdf_file(base_dir.join(&cfg.robot.urdf))? };
+    if m.n_joints() != 8 {
+        return Err(RobotError::Joints(m.n_joints()));
+    }
+    Ok(m)
+}
+
+/// The two end-effector points `robot.end_effectors` names.
+pub fn end_effectors(cfg: &LaunchConfig, model: &Model) -> Result<[BodyPoint; 2], RobotError> {
+    let ee = &cfg.robot.end_effectors;
+    let get = |i: usize| model.body_point(&ee[i].link, Vector3::from(ee[i].point_m)).ok_or_else(|| RobotError::UnknownLink(ee[i].link.clone()));
+    Ok([get(0)?, get(1)?])
+}
+
+/// `model` with every body's mass and inertia off by a seeded uniform
+/// factor in ±`mass_error`.
+pub fn with_mass_error(model: &Model, mass_error: f64, seed: u64) -> Model {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    model.with_mass_scaling(|_| {
+        let dm = mass_error * (2.0 * rng.random::<f64>() - 1.0);
+        let di = mass_error * (2.0 * rng.random::<f64>() - 1.0);
+        (dm, di)
+    })
+}
+
+/// The flight side's model of the mission: description + declared error.
+pub fn load(cfg: &LaunchConfig, base_dir: &Path) -> Result<OutputModel, RobotError> {
+    let described = robot_from_config(cfg, base_dir)?;
+    let model = with_mass_error(&described, cfg.estimator.model.mass_error, cfg.mission.seed);
+    let ee = end_effectors(cfg, &model)?;
+    Ok(OutputModel::new(model, ee))
+}

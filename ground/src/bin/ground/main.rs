@@ -1,0 +1,143 @@
+//! The `ground` process: what a flight engineer watches and keeps, on
+//! board over iceoryx2 or off board over Zenoh (the only binary that links
+//! Zenoh).
+//!
+//! * `ground monitor`: terminal view, or one status line per second.
+//! * `ground record`: every topic into an MCAP file.
+//! * `ground bridge`: the vehicle side of the off-board link.
+//! * `ground report`: the paper's figures and tables from recordings.
+
+mod proc;
+
+use clap::{Parser, Subcommand};
+use runtime::{ConfigArgs, LogArgs};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "ground", version, about = "SFFR ground segment: monitor, recorder, off-board link, reports")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+    #[command(flatten)]
+    log: LogArgs,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Live monitor: a terminal view (q quits), or one status line per second.
+    Monitor {
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// Status lines instead of the terminal view (also when stdout is not a terminal).
+        #[arg(long)]
+        headless: bool,
+        /// Watch from another machine: the bridge's Zenoh endpoint, tcp/HOST:PORT.
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
+        /// Stop after this many seconds (default: mission end).
+        #[arg(long, default_value_t = 3600.0)]
+        seconds: f64,
+        /// The mission's nominal energy (J), to show the CIF so far (`sffr launch` passes it).
+        #[arg(long)]
+        nominal_energy_j: Option<f64>,
+    },
+    /// Record every topic to an MCAP file until the mission ends.
+    Record {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value = "out/run.mcap")]
+        out: PathBuf,
+        /// Record from another machine over Zenoh (telemetry and events only).
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
+        #[arg(long, default_value_t = 3600.0)]
+        seconds: f64,
+    },
+    /// Vehicle side of the off-board link: telemetry and events out over Zenoh.
+    Bridge {
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// Where ground stations connect, tcp/HOST:PORT.
+        #[arg(long, default_value = "tcp/127.0.0.1:7447")]
+        listen: String,
+        #[arg(long, default_value_t = 3600.0)]
+        seconds: f64,
+        /// Keep the link up this long after the mission ends (s).
+        #[arg(long, default_value_t = 1.0)]
+        linger_s: f64,
+    },
+    /// The paper's figures (PNG) and tables (report.md) from MCAP recordings, side by side.
+    Report {
+        /// One or more recordings (e.g. a CSMC and an RSMC run of the same case).
+        #[arg(required = true)]
+        recordings: Vec<PathBuf>,
+        #[arg(long, default_value = "out/report")]
+        out: PathBuf,
+        #[arg(long, default_value = "SFFR mission report")]
+        title: String,
+    },
+}
+
+fn check_endpoint(e: Option<&str>) -> Result<(), (String, u8)> {
+    match e {
+        Some(e) => ground::link::check_endpoint(e).map_err(|e| (e.to_string(), 2)),
+        None => Ok(()),
+    }
+}
+
+fn ready(line: String) -> impl FnOnce() {
+    move || {
+        use std::io::Write;
+        println!("{line}");
+        let _ = std::io::stdout().flush();
+    }
+}
+
+fn run(cli: Cli) -> Result<(), (String, u8)> {
+    let fail = |e: runtime::RuntimeError| (e.to_string(), 1);
+    match cli.command {
+        Command::Monitor { config, headless, zenoh, seconds, nominal_energy_j } => {
+            let (cfg, _) = config.load().map_err(|e| (e, 2))?;
+            check_endpoint(zenoh.as_deref())?;
+            proc::monitor(&cfg, zenoh.as_deref(), headless, seconds, nominal_energy_j).map_err(fail)?;
+            Ok(())
+        }
+        Command::Record { config, out, zenoh, seconds } => {
+            let (cfg, _) = config.load().map_err(|e| (e, 2))?;
+            check_endpoint(zenoh.as_deref())?;
+            if let Some(d) = out.parent() {
+                std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
+            }
+            let r = proc::record(&cfg, &out, zenoh.as_deref(), seconds, ready(format!("ground record: recording to {}", out.display()))).map_err(fail)?;
+            println!(
+                "ground record: {} sensor, {} command, {} telemetry, {} events; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
+                r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
+            );
+            Ok(())
+        }
+        Command::Bridge { config, listen, seconds, linger_s } => {
+            let (cfg, _) = config.load().map_err(|e| (e, 2))?;
+            check_endpoint(Some(&listen))?;
+            let r = proc::bridge(&cfg, &listen, seconds, std::time::Duration::from_secs_f64(linger_s.max(0.0)), ready(format!("ground bridge: listening on {listen}"))).map_err(fail)?;
+            println!("ground bridge: forwarded {} telemetry, {} events", r.telemetry, r.events);
+            Ok(())
+        }
+        Command::Report { recordings, out, title } => {
+            let mut runs = Vec::new();
+            for p in &recordings {
+                runs.push(ground::Recording::open(p).map_err(|e| (e.to_string(), 2))?);
+            }
+            let refs: Vec<&ground::Recording> = runs.iter().collect();
+            let figs = ground::report::write_report(&refs, &out, &title).map_err(|e| (e.to_string(), 1))?;
+            println!("wrote {}/report.md and {} figures", out.display(), figs.len());
+            Ok(())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let log = cli.log.log_format;
+    runtime::cli::main_with("ground", log, || run(cli))
+}

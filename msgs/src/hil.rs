@@ -1,0 +1,168 @@
+//! The HIL wire protocol (`docs/hil-protocol.md`): one UDP datagram per
+//! message — magic, version, kind, sequence, payload length, postcard
+//! payload, CRC-32. Pure codec, shared by the bridge, the rig emulator and
+//! the fuzz targets; nothing here can panic on any input.
+
+use serde::{de::DeserializeOwned, Serialize};
+
+pub const MAGIC: [u8; 4] = *b"SFHI";
+pub const VERSION: u8 = 1;
+/// Largest datagram we send or accept.
+pub const MAX_DATAGRAM: usize = 1400;
+const HEADER: usize = 16;
+
+/// Datagram kinds.
+pub mod kind {
+    /// Bridge → rig: announce; the rig answers with its current frame.
+    pub const HELLO: u8 = 1;
+    /// Rig → bridge: a `SensorFrame`.
+    pub const SENSOR_FRAME: u8 = 2;
+    /// Bridge → rig: an `ActuatorCommand`.
+    pub const ACTUATOR_COMMAND: u8 = 3;
+}
+
+/// Why a datagram was rejected.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum WireError {
+    #[error("datagram of {0} bytes is too short")]
+    Truncated(usize),
+    #[error("datagram of {0} bytes is over {MAX_DATAGRAM}")]
+    Oversized(usize),
+    #[error("bad magic")]
+    Magic,
+    #[error("protocol version {0}, expected {VERSION}")]
+    Version(u8),
+    #[error("unknown kind {0}")]
+    Kind(u8),
+    #[error("payload length {declared} does not match the datagram ({actual} bytes left)")]
+    Length { declared: usize, actual: usize },
+    #[error("CRC mismatch")]
+    Crc,
+    #[error("payload does not decode: {0}")]
+    Payload(String),
+}
+
+/// A decoded datagram.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Datagram<'a> {
+    pub kind: u8,
+    pub sequence: u64,
+    pub payload: &'a [u8],
+}
+
+/// Encode `kind`, `sequence` and a postcard payload into `out`.
+pub fn encode<T: Serialize>(kind: u8, sequence: u64, payload: Option<&T>, out: &mut Vec<u8>) -> Result<(), WireError> {
+    out.clear();
+    out.extend_from_slice(&MAGIC);
+    out.push(VERSION);
+    out.push(kind);
+    out.extend_from_slice(&sequence.to_le_bytes());
+    let body = match payload {
+        Some(p) => postcard::to_stdvec(p).map_err(|e| WireError::Payload(e.to_string()))?,
+        None => Vec::new(),
+    };
+    if HEADER + body.len() + 4 > MAX_DATAGRAM {
+        return Err(WireError::Oversized(HEADER + body.len() + 4));
+    }
+    out.extend_from_slice(&(body.len() as u16).to_le_bytes());
+    out.extend_from_slice(&body);
+    let crc = crc32fast::hash(out);
+    out.extend_from_slice(&crc.to_le_bytes());
+    Ok(())
+}
+
+/// Check and split a datagram (never panics on any input).
+pub fn decode(bytes: &[u8]) -> Result<Datagram<'_>, WireError> {
+    if bytes.len() > MAX_DATAGRAM {
+        return Err(WireError::Oversized(bytes.len()));
+    }
+    if bytes.len() < HEADER + 4 {
+        return Err(WireError::Truncated(bytes.len()));
+    }
+    if bytes[0..4] != MAGIC {
+        return Err(WireError::Magic);
+    }
+    if bytes[4] != VERSION {
+        return Err(WireError::Version(bytes[4]));
+    }
+    let kind = bytes[5];
+    if !(kind::HELLO..=kind::ACTUATOR_COMMAND).contains(&kind) {
+        return Err(WireError::Kind(kind));
+    }
+    let mut seq = [0u8; 8];
+    seq.copy_from_slice(&bytes[6..14]);
+    let len = u16::from_le_bytes([bytes[14], bytes[15]]) as usize;
+    let actual = bytes.len() - HEADER - 4;
+    if len != actual {
+        return Err(WireError::Length { declared: len, actual });
+    }
+    let body_end = HEADER + len;
+    let mut crc = [0u8; 4];
+    crc.copy_from_slice(&bytes[body_end..body_end + 4]);
+    if crc32fast::hash(&bytes[..body_end]) != u32::from_le_bytes(crc) {
+        return Err(WireError::Crc);
+    }
+    Ok(Datagram { kind, sequence: u64::from_le_bytes(seq), payload: &bytes[HEADER..body_end] })
+}
+
+/// Decode a datagram's payload.
+pub fn payload<T: DeserializeOwned>(d: &Datagram<'_>) -> Result<T, WireError> {
+    postcard::from_bytes(d.payload).map_err(|e| WireError::Payload(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::messages::{ActuatorCommand, SensorFrame};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// The bounded, in-CI version of the fuzz target: no input panics
+        /// the decoder, and whatever it accepts decodes or errors cleanly.
+        #[test]
+        fn decoder_never_panics(bytes in prop::collection::vec(any::<u8>(), 0..1600)) {
+            if let Ok(d) = decode(&bytes) {
+                let _ = payload::<SensorFrame>(&d);
+                let _ = payload::<ActuatorCommand>(&d);
+            }
+        }
+
+        /// Valid datagrams with random content survive a round trip, and a
+        /// random prefix of one is rejected.
+        #[test]
+        fn command_round_trip(u in prop::array::uniform14(-1e3f64..1e3), seq in any::<u64>(), cut in 0usize..200) {
+            let c = ActuatorCommand { command: u, sensor_sequence: seq, ..Default::default() };
+            let mut out = Vec::new();
+            encode(kind::ACTUATOR_COMMAND, seq, Some(&c), &mut out).unwrap();
+            let d = decode(&out).unwrap();
+            prop_assert_eq!(d.sequence, seq);
+            prop_assert_eq!(payload::<ActuatorCommand>(&d).unwrap(), c);
+            if cut < out.len() {
+                prop_assert!(decode(&out[..cut]).is_err());
+            }
+        }
+    }
+
+    #[test]
+    fn round_trip_and_every_corruption_is_rejected() {
+        let f = SensorFrame::default();
+        let mut out = Vec::new();
+        encode(kind::SENSOR_FRAME, 42, Some(&f), &mut out).unwrap();
+        let d = decode(&out).unwrap();
+        assert_eq!((d.kind, d.sequence), (kind::SENSOR_FRAME, 42));
+        assert_eq!(payload::<SensorFrame>(&d).unwrap(), f);
+        // Flip each byte in turn: always an error, never a panic.
+        for i in 0..out.len() {
+            let mut bad = out.clone();
+            bad[i] ^= 0x5A;
+            assert!(decode(&bad).is_err() || payload::<SensorFrame>(&decode(&bad).unwrap()).is_err(), "byte {i}");
+        }
+        assert_eq!(decode(&out[..10]), Err(WireError::Truncated(10)));
+        assert!(matches!(decode(&vec![0u8; 4000]), Err(WireError::Oversized(4000))));
+        let mut short = out.clone();
+        short.truncate(out.len() - 1);
+        assert!(decode(&short).is_err());
+    }
+}

@@ -1,0 +1,258 @@
+//! The figures of merit of one mission, in two halves computed where their
+//! inputs are, and the `summary.json` that joins them.
+//!
+//! * [`FlightReport`]: what the flight side measures from its own sensor
+//!   frames and its own state (tracking, chattering counts, estimator
+//!   statistics, loop timing). The flight process writes it.
+//! * [`PlantReport`]: what only the truth side knows (energy consumed,
+//!   the nominal energy of the planned motion on the true robot, thruster
+//!   bookkeeping). The plant process (or the HIL bridge) writes it.
+//! * [`Summary`]: both, plus the chattering intensity factor
+//!   CIF = E / E_nom (paper Eq. 56) and the success verdict. The launcher
+//!   (or the in-process simulator) assembles it.
+
+use crate::config::{LaunchConfig, Scenario};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct EstimatorError {
+    /// 1-based output (sub-system i).
+    pub output: usize,
+    /// 1-based input (sub-system j).
+    pub input: usize,
+    /// Mean and variance of output i's one-step prediction error (its
+    /// model covers all of its prominent inputs, so every (i, j) of one
+    /// output shares them).
+    pub mean: f64,
+    pub variance: f64,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Percentiles {
+    pub p50: f64,
+    pub p99: f64,
+    pub max: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Gains {
+    pub lambda: Vec<f64>,
+    pub eta0: Vec<f64>,
+    pub s_act: Vec<f64>,
+    pub f_bound: Vec<f64>,
+    pub d_diag: f64,
+    pub d_offdiag: f64,
+    pub erp: String,
+}
+
+/// The flight side's half (`flight.json`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct FlightReport {
+    pub scenario: String,
+    pub controller: String,
+    pub estimator: String,
+    pub base_actuators: String,
+    /// Mission time of the last sensor frame (s).
+    #[serde(deserialize_with = "nan::scalar")]
+    pub duration_s: f64,
+    pub seed: u64,
+    #[serde(deserialize_with = "nan::scalar")]
+    pub flight_rate_hz: f64,
+    /// Tracking error per output from the sensor frames (output units).
+    #[serde(deserialize_with = "nan::vec")]
+    pub tracking_rms: Vec<f64>,
+    #[serde(deserialize_with = "nan::vec")]
+    pub tracking_max: Vec<f64>,
+    /// Capture only: end-effector distance to its planned grasp point at
+    /// the end, and its maximum after release + reach + settle, from the
+    /// end-effector metrology of the sensor frames (m).
+    #[serde(deserialize_with = "nan::vec")]
+    pub ee_error_final_m: Vec<f64>,
+    #[serde(deserialize_with = "nan::vec")]
+    pub ee_error_max_after_settle_m: Vec<f64>,
+    /// Σ_k |u(k) − u(k−1)| per actuator at the control rate (N, N·m).
+    #[serde(deserialize_with = "nan::vec")]
+    pub total_variation: Vec<f64>,
+    pub sign_changes_u: Vec<u64>,
+    pub sign_changes_s: Vec<u64>,
+    pub estimator_error: Vec<EstimatorError>,
+    /// Compute time of one control step (µs); null with `--no-timing`.
+    pub control_step_us: Option<Percentiles>,
+    /// Simulated seconds per wall-clock second; null with `--no-timing`.
+    pub real_time_factor: Option<f64>,
+    pub k_fallback_cycles: u64,
+    pub estimator_resets: u64,
+    pub diverged: bool,
+    pub gains: Gains,
+    /// Loop statistics of the flight process (absent in one process).
+    #[serde(rename = "loop", default, skip_serializing_if = "Option::is_none")]
+    pub r#loop: Option<crate::messages::LoopStats>,
+}
+
+/// The truth side's half (`plant.json`).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct PlantReport {
+    #[serde(deserialize_with = "nan::scalar")]
+    pub plant_rate_hz: f64,
+    /// Plant time at the end (s).
+    #[serde(deserialize_with = "nan::scalar")]
+    pub time_s: f64,
+    /// Energy consumed per actuator, ∫|u_k ẋ_k| dt on the truth (J).
+    #[serde(deserialize_with = "nan::vec")]
+    pub energy_per_actuator_j: Vec<f64>,
+    /// The same functional on the inverse-dynamics inputs along the
+    /// planned motion on the true robot (J): CIF's denominator.
+    #[serde(deserialize_with = "nan::scalar")]
+    pub nominal_energy_j: f64,
+    /// Largest inverse-kinematics residual along the plan (m).
+    #[serde(deserialize_with = "nan::scalar")]
+    pub nominal_ik_residual: f64,
+    /// On-off valve events per base channel.
+    pub onoff_switches: Vec<u64>,
+    /// On-off amplitudes per base axis (N, N·m; zero for servo bases).
+    #[serde(deserialize_with = "nan::vec")]
+    pub onoff_amplitude: Vec<f64>,
+    /// Σ over base force axes of ∫|F| dt (N·s).
+    #[serde(deserialize_with = "nan::scalar")]
+    pub thruster_impulse_ns: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Summary {
+    pub scenario: String,
+    pub controller: String,
+    pub estimator: String,
+    pub base_actuators: String,
+    pub duration_s: f64,
+    pub seed: u64,
+    pub flight_rate_hz: f64,
+    pub plant_rate_hz: f64,
+    /// Energy consumed, Σ_k ∫|u_k ẋ_k| dt on the truth (J).
+    pub energy_j: f64,
+    pub energy_per_actuator_j: Vec<f64>,
+    /// Same functional on the inverse-dynamics inputs along the plan (J).
+    pub nominal_energy_j: f64,
+    /// Chattering intensity factor E / E_nom (paper Eq. 56).
+    pub cif: f64,
+    /// Tracking error per output over the mission (output units).
+    pub tracking_rms: Vec<f64>,
+    pub tracking_max: Vec<f64>,
+    /// Capture only: end-effector distance to its grasp point at the end,
+    /// and its maximum after release + reach + settle (m).
+    pub ee_error_final_m: Vec<f64>,
+    pub ee_error_max_after_settle_m: Vec<f64>,
+    /// Σ_k |u(k) − u(k−1)| per actuator at the control rate (N, N·m).
+    pub total_variation: Vec<f64>,
+    pub sign_changes_u: Vec<u64>,
+    pub sign_changes_s: Vec<u64>,
+    /// On-off valve events per base channel.
+    pub onoff_switches: Vec<u64>,
+    pub onoff_amplitude: Vec<f64>,
+    /// Σ over base force axes of ∫|F| dt (N·s).
+    pub thruster_impulse_ns: f64,
+    pub estimator_error: Vec<EstimatorError>,
+    /// Compute time of one control step (µs); null with `--no-timing`.
+    pub control_step_us: Option<Percentiles>,
+    /// Simulated seconds per wall-clock second; null with `--no-timing`.
+    pub real_time_factor: Option<f64>,
+    pub k_fallback_cycles: u64,
+    pub estimator_resets: u64,
+    pub nominal_ik_residual: f64,
+    pub diverged: bool,
+    /// capture: not diverged and both end-effectors within
+    /// `capture.success_tolerance_m` of their grasp points at the end;
+    /// sine: not diverged and every output's RMS error ≤ 5 % of its amplitude.
+    pub success: bool,
+    pub gains: Gains,
+    /// Loop statistics of the flight process (absent in one process).
+    #[serde(rename = "loop", default, skip_serializing_if = "Option::is_none")]
+    pub r#loop: Option<crate::messages::LoopStats>,
+}
+
+impl Summary {
+    /// Join the two halves of one mission.
+    pub fn assemble(cfg: &LaunchConfig, f: FlightReport, p: PlantReport) -> Self {
+        let energy_j: f64 = p.energy_per_actuator_j.iter().sum();
+        let success = !f.diverged
+            && match cfg.mission.scenario {
+                Scenario::Capture => f.ee_error_final_m.iter().all(|&e| e <= cfg.capture.success_tolerance_m),
+                Scenario::Sine => f.tracking_rms.iter().zip(&cfg.sine.amplitude).all(|(r, a)| *r <= 0.05 * a.abs()),
+            };
+        Summary {
+            scenario: f.scenario,
+            controller: f.controller,
+            estimator: f.estimator,
+            base_actuators: f.base_actuators,
+            duration_s: p.time_s,
+            seed: f.seed,
+            flight_rate_hz: f.flight_rate_hz,
+            plant_rate_hz: p.plant_rate_hz,
+            energy_j,
+            energy_per_actuator_j: p.energy_per_actuator_j,
+            nominal_energy_j: p.nominal_energy_j,
+            cif: energy_j / p.nominal_energy_j,
+            tracking_rms: f.tracking_rms,
+            tracking_max: f.tracking_max,
+            ee_error_final_m: f.ee_error_final_m,
+            ee_error_max_after_settle_m: f.ee_error_max_after_settle_m,
+            total_variation: f.total_variation,
+            sign_changes_u: f.sign_changes_u,
+            sign_changes_s: f.sign_changes_s,
+            onoff_switches: p.onoff_switches,
+            onoff_amplitude: p.onoff_amplitude,
+            thruster_impulse_ns: p.thruster_impulse_ns,
+            estimator_error: f.estimator_error,
+            control_step_us: f.control_step_us,
+            // The flight's wall clock covers the mission; the plant's time is the truth's.
+            real_time_factor: f.real_time_factor,
+            k_fallback_cycles: f.k_fallback_cycles,
+            estimator_resets: f.estimator_resets,
+            nominal_ik_residual: p.nominal_ik_residual,
+            diverged: f.diverged,
+            success,
+            gains: f.gains,
+            r#loop: f.r#loop,
+        }
+    }
+}
+
+/// The `p`-quantile (0 ≤ p ≤ 1, nearest rank) of samples already sorted
+/// ascending; NaN when there are none. The one percentile rule of the tree
+/// (benchmarks, the sweep, the control-step figures).
+pub fn quantile_sorted(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return f64::NAN;
+    }
+    sorted[((sorted.len() - 1) as f64 * p.clamp(0.0, 1.0)).round() as usize]
+}
+
+/// Sort `samples` and take the `p`-quantile ([`quantile_sorted`]).
+pub fn quantile(samples: &mut [f64], p: f64) -> f64 {
+    samples.sort_by(f64::total_cmp);
+    quantile_sorted(samples, p)
+}
+
+impl Percentiles {
+    /// p50, p99 and max of `samples` (sorted in place); None when empty.
+    pub fn of(samples: &mut [f64]) -> Option<Self> {
+        if samples.is_empty() {
+            return None;
+        }
+        samples.sort_by(f64::total_cmp);
+        Some(Self { p50: quantile_sorted(samples, 0.5), p99: quantile_sorted(samples, 0.99), max: quantile_sorted(samples, 1.0) })
+    }
+}
+
+/// JSON writes a NaN (an end-effector error never measured, say) as null;
+/// read null back as NaN so a report survives its round trip.
+mod nan {
+    use serde::{Deserialize, Deserializer};
+
+    pub fn scalar<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+    }
+
+    pub fn vec<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        Ok(Vec::<Option<f64>>::deserialize(d)?.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+    }
+}

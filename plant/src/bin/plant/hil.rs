@@ -1,0 +1,172 @@
+//! Hardware-in-the-loop: the bridge that stands in for the plant on the
+//! on-board services, and a rig emulator that runs the simulated dynamics
+//! behind the protocol (the codec is `msgs::hil`).
+
+use msgs::config::LaunchConfig;
+use msgs::hil::{decode, encode, kind, payload, WireError, MAX_DATAGRAM};
+use msgs::messages::{mode, mono_ns, topic, ActuatorCommand, SensorFrame};
+use plant::SimPlant;
+use runtime::bus::{drain, send, wait, Bus};
+use runtime::RuntimeError;
+use std::net::{SocketAddr, UdpSocket};
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// `udp://HOST:PORT` → socket address.
+pub fn parse_udp(url: &str) -> Result<SocketAddr, RuntimeError> {
+    let rest = url.strip_prefix("udp://").ok_or_else(|| RuntimeError::Config(format!("'{url}': expected udp://HOST:PORT")))?;
+    rest.parse().map_err(|e| RuntimeError::Config(format!("'{url}': {e}")))
+}
+
+/// Link health of one end.
+#[derive(Default, Debug, Clone, Copy)]
+pub struct WireStats {
+    pub received: u64,
+    pub decode_errors: u64,
+    /// The newest frame from the rig (the bridge's end).
+    pub last_frame: Option<SensorFrame>,
+}
+
+/// The HIL bridge: the plant's services on one side, the rig on the other.
+/// Runs until the flight ends the mission.
+pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr) -> Result<WireStats, RuntimeError> {
+    let bus = Bus::new(&cfg.mission.instance, "plant-hil")?;
+    let frames = bus.publisher::<SensorFrame>(topic::SENSOR)?;
+    let ready = bus.notifier(topic::SENSOR_READY)?;
+    let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
+    let command_ready = bus.listener(topic::COMMAND_READY)?;
+    let sock = UdpSocket::bind("127.0.0.1:0")?;
+    sock.connect(rig)?;
+    sock.set_nonblocking(true)?;
+    let mut stats = WireStats::default();
+    let mut out = Vec::with_capacity(MAX_DATAGRAM);
+    let mut buf = [0u8; 2048];
+    let mut seq = 0u64;
+    let mut last_hello = Instant::now() - Duration::from_secs(1);
+    let mut connected = false;
+    // A command went out and its frame has not come back yet (lockstep rig).
+    let mut awaiting = false;
+    loop {
+        if bus.terminated() {
+            return Ok(stats);
+        }
+        if !connected && last_hello.elapsed() > Duration::from_millis(100) {
+            encode::<()>(kind::HELLO, seq, None, &mut out).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
+            seq += 1;
+            let _ = sock.send(&out);
+            last_hello = Instant::now();
+        }
+        // Commands from flight go to the rig as they come.
+        let mut end = false;
+        drain(&commands, |c| {
+            if encode(kind::ACTUATOR_COMMAND, seq, Some(&c), &mut out).is_ok() {
+                seq += 1;
+                let _ = sock.send(&out);
+                awaiting = true;
+            }
+            end |= c.mode == mode::END;
+        })?;
+        if end {
+            return Ok(stats);
+        }
+        // Frames from the rig go on the bus: block on the socket while a
+        // frame is due, on the command event otherwise.
+        let due = awaiting || !connected;
+        if !readable(&sock, if due { 20 } else { 0 }) {
+            use iceoryx2::port::update_connections::UpdateConnections;
+            let _ = frames.update_connections();
+            if !due {
+                wait(&command_ready, Duration::from_millis(5))?;
+            }
+            continue;
+        }
+        while let Ok(n) = sock.recv(&mut buf) {
+            match decode(&buf[..n]).and_then(|d| if d.kind == kind::SENSOR_FRAME { payload::<SensorFrame>(&d) } else { Err(WireError::Kind(d.kind)) }) {
+                Ok(f) => {
+                    stats.received += 1;
+                    stats.last_frame = Some(f);
+                    connected = true;
+                    awaiting = false;
+                    send(&frames, f)?;
+                    let _ = ready.notify();
+                }
+                Err(_) => stats.decode_errors += 1,
+            }
+        }
+    }
+}
+
+/// Wait up to `timeout_ms` for the socket to have a datagram.
+fn readable(sock: &UdpSocket, timeout_ms: i32) -> bool {
+    use std::os::fd::AsRawFd;
+    let mut p = libc::pollfd { fd: sock.as_raw_fd(), events: libc::POLLIN, revents: 0 };
+    // SAFETY: one valid pollfd for the duration of the call.
+    unsafe { libc::poll(&mut p, 1, timeout_ms) > 0 }
+}
+
+/// A rig that runs the simulated dynamics behind the protocol (lockstep:
+/// one control period per command). Answers HELLO with its current frame.
+pub fn rig_emulator(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idle_timeout: Duration) -> Result<WireStats, RuntimeError> {
+    let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
+    let sock = UdpSocket::bind(listen)?;
+    sock.set_read_timeout(Some(Duration::from_millis(100)))?;
+    let mut stats = WireStats::default();
+    let mut out = Vec::with_capacity(MAX_DATAGRAM);
+    let mut buf = [0u8; 2048];
+    let mut current = sim.frame(&[0.0; 14]);
+    let mut last_seen = Instant::now();
+    let mut seq = 0u64;
+    loop {
+        let (n, peer) = match sock.recv_from(&mut buf) {
+            Ok(x) => x,
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
+                if last_seen.elapsed() > idle_timeout {
+                    return Ok(stats);
+                }
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
+        last_seen = Instant::now();
+        let d = match decode(&buf[..n]) {
+            Ok(d) => d,
+            Err(_) => {
+                stats.decode_errors += 1;
+                continue;
+            }
+        };
+        stats.received += 1;
+        match d.kind {
+            kind::HELLO => {}
+            kind::ACTUATOR_COMMAND => {
+                let c: ActuatorCommand = match payload(&d) {
+                    Ok(c) => c,
+                    Err(_) => {
+                        stats.decode_errors += 1;
+                        continue;
+                    }
+                };
+                if c.mode == mode::END {
+                    return Ok(stats);
+                }
+                // Only the command for the frame we sent advances the rig.
+                if c.sensor_sequence != current.header.sequence {
+                    continue;
+                }
+                let u = sim.admit(&c);
+                let applied = sim.advance_period(&u).map_err(|e| RuntimeError::Failed(e.to_string()))?;
+                current = sim.frame(&applied);
+            }
+            _ => {
+                stats.decode_errors += 1;
+                continue;
+            }
+        }
+        current.header.sender_mono_ns = mono_ns();
+        if encode(kind::SENSOR_FRAME, seq, Some(&current), &mut out).is_ok() {
+            seq += 1;
+            let _ = sock.send_to(&out, peer);
+        }
+    }
+}
+

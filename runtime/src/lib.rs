@@ -1,0 +1,23 @@
+//! `runtime`: what every SFFR process shell shares, and nothing a pure
+//! algorithm library needs.
+//!
+//! * [`bus`]: typed iceoryx2 services under `sffr/<instance>/<topic>`.
+//! * [`clock`]: CLOCK_MONOTONIC, the absolute-deadline `timerfd` tick,
+//!   the real-time setup (SCHED_FIFO, mlockall, affinity), signals.
+//! * [`stats`]: rate-group accounting (deadline misses, skipped periods,
+//!   HDR histograms) and the one percentile function of the tree.
+//! * [`logging`]: `tracing` to stderr (non-blocking), `RUST_LOG`, JSON.
+//! * [`error`]: the typed error a process shell stops with.
+//! * [`cli`]: the options every process takes.
+
+pub mod bus;
+pub mod clock;
+pub mod stats;
+pub mod logging;
+pub mod error;
+pub mod cli;
+
+pub use bus::{Bus, BusError};
+pub use cli::{ConfigArgs, LogArgs};
+pub use error::RuntimeError;
+pub use stats::LoopCounters;
