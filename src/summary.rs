@@ -43,9 +43,6 @@ pub fn print_summary(s: &Summary) {
         s.real_time_factor.map(|r| format!(", {r:.0}× real time")).unwrap_or_default()
     );
     if let Some(l) = &s.r#loop {
-        println!(
-            "loop: {} cycles, {} deadline misses, {} skipped; wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs",
-            l.cycles, l.deadline_misses, l.skipped_cycles, l.wakeup_us.p50, l.wakeup_us.p99, l.wakeup_us.p999, l.wakeup_us.max, l.compute_us.p50, l.compute_us.p99
-        );
+        println!("{}", runtime::stats::loop_line(l));
     }
 }

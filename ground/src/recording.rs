@@ -1,5 +1,5 @@
 //! A recording back in memory: the four topics as typed series, plus the
-//! metadata records. Read from an MCAP file (`sffr report`) or filled
+//! metadata records. Read from an MCAP file (`ground report`) or filled
 //! directly as a [`RecordSink`] (`sffr compare`).
 
 use crate::message::{Message, Topic};

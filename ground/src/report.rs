@@ -1,5 +1,5 @@
 //! Reports from recordings: the paper's figures as PNG (plotters) and its
-//! tables as markdown. `sffr report run.mcap …` and `sffr compare` both
+//! tables as markdown. `ground report run.mcap …` and `sffr compare` both
 //! call [`write_report`]; several recordings of the same case (CSMC and
 //! RSMC, …) are drawn side by side or on one axis.
 

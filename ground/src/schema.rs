@@ -52,7 +52,7 @@ fn allow_null_numbers(s: &mut Value) {
 }
 
 /// Whether `v` has the shape `schema` describes (the subset of JSON
-/// Schema [`json_schema`] emits): used by the tests and by `sffr report`
+/// Schema [`json_schema`] emits): used by the tests and by `ground report`
 /// to refuse a recording of another schema.
 pub fn conforms(schema: &Value, v: &Value) -> bool {
     let ty = schema.get("type");

@@ -539,9 +539,9 @@ impl Default for RealtimeSetup {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PlantKind {
-    /// The simulated plant (`sffr plant run`).
+    /// The simulated plant (`plant run`).
     Sim,
-    /// The HIL bridge to `runtime.rig` (`sffr plant hil`).
+    /// The HIL bridge to `runtime.rig` (`plant hil`).
     Hil,
 }
 

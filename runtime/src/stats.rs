@@ -64,3 +64,11 @@ impl LoopCounters {
         }
     }
 }
+
+/// One line of loop figures for the terminal.
+pub fn loop_line(l: &LoopStats) -> String {
+    format!(
+        "loop: {} cycles, {} deadline misses, {} skipped; wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs",
+        l.cycles, l.deadline_misses, l.skipped_cycles, l.wakeup_us.p50, l.wakeup_us.p99, l.wakeup_us.p999, l.wakeup_us.max, l.compute_us.p50, l.compute_us.p99
+    )
+}

@@ -60,10 +60,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 r.real_time_factor.map(|x| format!(", {x:.0}× real time")).unwrap_or_default()
             );
             if let Some(l) = &r.r#loop {
-                println!(
-                    "loop: {} cycles, {} deadline misses, {} skipped; wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs",
-                    l.cycles, l.deadline_misses, l.skipped_cycles, l.wakeup_us.p50, l.wakeup_us.p99, l.wakeup_us.p999, l.wakeup_us.max, l.compute_us.p50, l.compute_us.p99
-                );
+                println!("{}", runtime::stats::loop_line(l));
             }
             println!("wrote {}/flight.json", out.display());
             Ok(())
