@@ -132,7 +132,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
             }
         }
         TimingMode::Realtime => {
-            for w in realtime_setup(&cfg.runtime.realtime) {
+            for w in realtime_setup(&cfg.flight.realtime) {
                 tracing::warn!(what = %w, "real-time setup refused; continuing without it");
             }
             let period_ns = (period * 1e9).round() as u64;

@@ -76,7 +76,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
         },
         TimingMode::Realtime => {
             // The plant's clock needs the same protection as the flight loop.
-            for w in runtime::clock::realtime_setup(&cfg.runtime.realtime) {
+            for w in runtime::clock::realtime_setup(&cfg.plant.realtime) {
                 tracing::warn!(what = %w, "real-time setup refused; continuing without it");
             }
             let period_ns = (1e9 / cfg.plant.rate_hz).round() as u64;

@@ -1,0 +1,121 @@
+//! `[flight]` and `[control]`: the control rate, the flight loop's
+//! real-time setup and the sliding-mode gains of every law.
+
+use super::mission::ErpVariant;
+use super::runtime::RealtimeSetup;
+use super::{Check, ConfigError, N};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Flight {
+    /// Control rate (Hz).
+    pub rate_hz: f64,
+    /// Real-time setup of the realtime flight loop (`flight run`).
+    pub realtime: RealtimeSetup,
+}
+
+impl Default for Flight {
+    fn default() -> Self {
+        Self { rate_hz: 250.0, realtime: RealtimeSetup::default() }
+    }
+}
+
+/// Sliding-mode gains and bounds, shared by CSMC and RSMC (they differ in
+/// η(t) alone).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Control {
+    /// Sliding-surface slopes λ (1/s).
+    pub lambda: Vec<f64>,
+    /// Reaching gains η0 (output units / s²).
+    pub eta0: Vec<f64>,
+    /// ERP activity margins s*_act (output units / s).
+    pub s_act: Vec<f64>,
+    pub erp: ErpVariant,
+    /// Bound F on |f̂ − f| (output units / s²) in `model` mode; in `rpem`
+    /// mode the floor under the innovation-based bound.
+    pub f_bound: Vec<f64>,
+    /// Relative input-gain uncertainty D_ii in `model` mode (and the floor
+    /// in `rpem`); off-diagonal D_ij = d_offdiag.
+    pub d_diag: f64,
+    pub d_offdiag: f64,
+    /// In `rpem` mode F_i = f_sigmas · σ_ε,i / T.
+    pub f_sigmas: f64,
+    /// Tikhonov regularization of the input solve, relative to the largest
+    /// squared column norm of B̂1.
+    pub regularization: f64,
+    /// Replace sub-threshold servo commands by threshold pulses with the
+    /// same running mean (sigma-delta), so that small commands act.
+    pub deadzone_modulation: bool,
+    /// `bl-smc`: boundary-layer widths Φ (output units / s).
+    pub boundary_layer: Vec<f64>,
+    /// `st-smc`: super-twisting gains, ṡ = −k1 |s|^½ sgn s + v, v̇ = −k2 sgn s.
+    pub st_k1: Vec<f64>,
+    pub st_k2: Vec<f64>,
+    /// `ctc-pd`: PD natural frequencies ω (1/s): Kp = ω², Kd = 2ω.
+    pub ctc_omega: Vec<f64>,
+}
+
+impl Default for Control {
+    fn default() -> Self {
+        Self {
+            lambda: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 1.0, 1.0],
+            eta0: vec![0.05; N],
+            s_act: vec![0.02; N],
+            erp: ErpVariant::Eq30,
+            f_bound: vec![1e-4; N],
+            d_diag: 0.1,
+            d_offdiag: 0.0,
+            f_sigmas: 1.0,
+            regularization: 1e-9,
+            deadzone_modulation: true,
+            boundary_layer: vec![5e-4; N],
+            st_k1: vec![0.3; N],
+            st_k2: vec![0.044; N],
+            ctc_omega: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 1.0, 1.0],
+        }
+    }
+}
+
+
+impl Flight {
+    pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
+        c.positive("flight.rate_hz", self.rate_hz)?;
+        self.realtime.validate(c, "flight.realtime")
+    }
+}
+
+impl Control {
+    pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
+        for (k, v) in [
+            ("control.lambda", &self.lambda),
+            ("control.eta0", &self.eta0),
+            ("control.s_act", &self.s_act),
+            ("control.f_bound", &self.f_bound),
+            ("control.boundary_layer", &self.boundary_layer),
+            ("control.st_k1", &self.st_k1),
+            ("control.st_k2", &self.st_k2),
+            ("control.ctc_omega", &self.ctc_omega),
+        ] {
+            c.len14(k, v)?;
+        }
+        for (k, v) in [("control.lambda", &self.lambda), ("control.eta0", &self.eta0), ("control.boundary_layer", &self.boundary_layer), ("control.ctc_omega", &self.ctc_omega)] {
+            if let Some(i) = v.iter().position(|&x| x <= 0.0) {
+                return Err(c.bad(k, format!("entry {} must be > 0", i + 1)));
+            }
+        }
+        for (k, v) in [("control.st_k1", &self.st_k1), ("control.st_k2", &self.st_k2)] {
+            if let Some(i) = v.iter().position(|&x| x < 0.0) {
+                return Err(c.bad(k, format!("entry {} must be ≥ 0", i + 1)));
+            }
+        }
+        for (k, x) in [("control.d_diag", self.d_diag), ("control.d_offdiag", self.d_offdiag), ("control.f_sigmas", self.f_sigmas), ("control.regularization", self.regularization)] {
+            c.non_negative(k, x)?;
+        }
+        if self.d_diag >= 1.0 {
+            return Err(c.bad("control.d_diag", format!("must be < 1 for the sliding condition to have a solution, got {}", self.d_diag)));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,108 @@
+//! `[estimator]`: the flight model's declared error (`model`) and the
+//! recursive prediction-error estimator (`rpem`).
+
+use super::mission::Scenario;
+use super::{Check, ConfigError, N};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelEstimator {
+    /// Flight-model mass-property error: each body's mass and inertia scaled
+    /// by 1 + U(−e, e), seeded by `mission.seed`.
+    pub mass_error: f64,
+}
+
+impl Default for ModelEstimator {
+    fn default() -> Self {
+        Self { mass_error: 0.10 }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Rpem {
+    /// `[na nb nc nd nf nk]` of Eq. (38).
+    pub orders: [usize; 6],
+    /// Prominent inputs of each output (1-based actuator numbers); empty =
+    /// the scenario default (see [`Rpem::prominent_inputs`]).
+    pub prominent: Vec<Vec<usize>>,
+    /// Parameter drift covariance R1 = r1 · I (random walk).
+    pub r1: f64,
+    /// Innovation variance R2 (prior; tracked online).
+    pub r2: f64,
+    /// P(0) = p0 · I, relative to each parameter's prior magnitude squared
+    /// (absolute for parameters with zero prior).
+    pub p0: f64,
+    /// Forgetting of the innovation-variance tracker (0..1).
+    pub variance_forgetting: f64,
+}
+
+impl Default for Rpem {
+    fn default() -> Self {
+        Self { orders: [2, 3, 1, 1, 1, 1], prominent: Vec::new(), r1: 1e-12, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995 }
+    }
+}
+
+impl Rpem {
+    /// The prominent inputs in force (0-based): the file's, or the
+    /// scenario default — each output's own actuator group (base position ←
+    /// base forces, Euler angles ← base moments, each arm ← its three joint
+    /// torques, antenna ← its two), plus the paper's Table-1 sub-systems
+    /// (2,7), (5,12), (8,14).
+    pub fn prominent_inputs(&self, scenario: Scenario) -> Vec<Vec<usize>> {
+        if !self.prominent.is_empty() {
+            return self.prominent.iter().map(|p| p.iter().map(|j| j - 1).collect()).collect();
+        }
+        let (first, second) = match scenario {
+            Scenario::Sine => (vec![0, 1, 2], vec![3, 4, 5]),
+            Scenario::Capture => (vec![3, 4, 5], vec![0, 1, 2]),
+        };
+        let mut p = vec![first.clone(), first.clone(), first, second.clone(), second.clone(), second];
+        p.extend(std::iter::repeat_n(vec![6, 7, 8], 3));
+        p.extend(std::iter::repeat_n(vec![9, 10, 11], 3));
+        p.extend(std::iter::repeat_n(vec![12, 13], 2));
+        for (i, j) in [(1, 6), (4, 11), (7, 13)] {
+            p[i].push(j);
+        }
+        p
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Estimator {
+    pub model: ModelEstimator,
+    pub rpem: Rpem,
+}
+
+impl Default for Estimator {
+    fn default() -> Self {
+        Self { model: ModelEstimator::default(), rpem: Rpem::default() }
+    }
+}
+
+
+impl Estimator {
+    pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
+        let r = &self.rpem;
+        if r.orders[1] == 0 || r.orders[5] == 0 {
+            return Err(c.bad("estimator.rpem.orders", "nb and nk must be ≥ 1 (the control needs u(t) to act on s(t+1))".into()));
+        }
+        if r.orders[5] != 1 {
+            return Err(c.bad("estimator.rpem.orders", format!("nk = {} is not supported by the one-step control law; use nk = 1", r.orders[5])));
+        }
+        if !r.prominent.is_empty() && r.prominent.len() != N {
+            return Err(c.bad("estimator.rpem.prominent", format!("needs {N} input lists (one per output), got {}", r.prominent.len())));
+        }
+        for (i, p) in r.prominent.iter().enumerate() {
+            if p.is_empty() || p.iter().any(|&j| j == 0 || j > N) {
+                return Err(c.bad("estimator.rpem.prominent", format!("output {}: inputs must be 1..={N} and not empty, got {p:?}", i + 1)));
+            }
+        }
+        c.positive("estimator.rpem.r2", r.r2)?;
+        c.non_negative("estimator.rpem.r1", r.r1)?;
+        c.non_negative("estimator.rpem.p0", r.p0)?;
+        c.non_negative("estimator.model.mass_error", self.model.mass_error)
+    }
+}

@@ -1,0 +1,144 @@
+//! `[mission]`: what is flown — scenario, law, estimator, base actuators,
+//! length, seed, instance — and the name table of every mission enum.
+
+use super::{Check, ConfigError};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scenario {
+    Sine,
+    Capture,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKind {
+    Rsmc,
+    Csmc,
+    /// Boundary-layer SMC: sat(s/Φ) instead of sgn(s), conventional η0.
+    #[serde(rename = "bl-smc")]
+    BlSmc,
+    /// Super-twisting (second-order) SMC.
+    #[serde(rename = "st-smc")]
+    StSmc,
+    /// Computed torque with the flight model plus PD on e (no robust term).
+    #[serde(rename = "ctc-pd")]
+    CtcPd,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EstimatorKind {
+    Rpem,
+    Model,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BaseActuators {
+    Servo,
+    Onoff,
+}
+
+/// Etta Regulating Procedure variant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ErpVariant {
+    /// Eq. (30): regulated inside the activity margin, η0 beyond.
+    Eq30,
+    /// Eq. (31): regulated everywhere.
+    Eq31,
+}
+
+/// The one name table of a mission enum: its values in order ([`ALL`]),
+/// each value's mission-file spelling (`name`, the same as serde's) and its
+/// wire code (`code`, the position in `ALL`: what telemetry carries).
+macro_rules! names {
+    ($t:ident { $($v:ident = $n:literal),+ $(,)? }) => {
+        impl $t {
+            /// Every value, in mission-file order.
+            pub const ALL: &'static [$t] = &[$($t::$v),+];
+            /// The mission-file spelling.
+            pub fn name(self) -> &'static str {
+                match self { $($t::$v => $n),+ }
+            }
+            /// The value of a mission-file spelling.
+            pub fn from_name(name: &str) -> Option<Self> {
+                Self::ALL.iter().copied().find(|v| v.name() == name)
+            }
+            /// Position in [`Self::ALL`] (the wire code).
+            pub fn code(self) -> u32 {
+                Self::ALL.iter().position(|v| *v == self).unwrap_or(0) as u32
+            }
+            /// The name of wire code `code` ("?" if unknown).
+            pub fn name_of_code(code: u32) -> &'static str {
+                Self::ALL.get(code as usize).map(|v| v.name()).unwrap_or("?")
+            }
+        }
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    };
+}
+
+names!(Scenario { Sine = "sine", Capture = "capture" });
+names!(ControllerKind { Rsmc = "rsmc", Csmc = "csmc", BlSmc = "bl-smc", StSmc = "st-smc", CtcPd = "ctc-pd" });
+names!(EstimatorKind { Rpem = "rpem", Model = "model" });
+names!(BaseActuators { Servo = "servo", Onoff = "onoff" });
+names!(ErpVariant { Eq30 = "eq30", Eq31 = "eq31" });
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Mission {
+    pub scenario: Scenario,
+    pub controller: ControllerKind,
+    pub estimator: EstimatorKind,
+    pub base_actuators: BaseActuators,
+    /// Mission length (s); 0 = the scenario's default (sine 60, capture 80).
+    pub duration_s: f64,
+    /// Seeds every random draw (flight-model mass error, sensor noise).
+    pub seed: u64,
+    /// Prefix of every service name: `sffr/<instance>/<topic>`.
+    pub instance: String,
+}
+
+impl Default for Mission {
+    fn default() -> Self {
+        Self {
+            scenario: Scenario::Capture,
+            controller: ControllerKind::Rsmc,
+            estimator: EstimatorKind::Rpem,
+            base_actuators: BaseActuators::Servo,
+            duration_s: 0.0,
+            seed: 1,
+            instance: "sffr".into(),
+        }
+    }
+}
+
+impl Mission {
+    pub fn duration(&self) -> f64 {
+        if self.duration_s > 0.0 {
+            self.duration_s
+        } else {
+            match self.scenario {
+                Scenario::Sine => 60.0,
+                Scenario::Capture => 80.0,
+            }
+        }
+    }
+}
+
+
+impl Mission {
+    pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
+        c.non_negative("mission.duration_s", self.duration_s)?;
+        if self.instance.is_empty() || !self.instance.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-') {
+            return Err(c.bad("mission.instance", format!("'{}' must be non-empty ASCII letters, digits, '_' or '-'", self.instance)));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,330 @@
+//! The mission file `launch.toml`: every parameter of the stack with its
+//! default, one module a section, each with its validation beside it.
+//! Every table is optional; unknown keys are errors.
+//!
+//! Per-output arrays have 14 entries in output order: 1-3 base Euler
+//! angles (roll, pitch, yaw), 4-6 base C0 position (relative to the target
+//! in `capture`), 7-9 arm 1, 10-12 arm 2 (joint angles, or end-effector
+//! positions after release in `capture`), 13-14 antenna. Per-actuator
+//! arrays follow the actuator order: 1-3 base force, 4-6 base moment (base
+//! axes), 7-14 joint torques.
+//!
+//! * [`mission`]: `[mission]` and the mission enums' name table.
+//! * [`robot`]: `[robot]`.
+//! * [`plant`]: `[plant]` (rate, sensors, real-time setup) and `[actuators]`.
+//! * [`control`]: `[flight]` (rate, real-time setup) and `[control]` (gains).
+//! * [`estimator`]: `[estimator.model]`, `[estimator.rpem]`.
+//! * [`scenario`]: `[target]`, `[sine]`, `[capture]`.
+//! * [`runtime`]: `[runtime]` (timing mode, plant kind, link limits).
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+pub mod mission;
+pub mod robot;
+pub mod plant;
+pub mod control;
+pub mod estimator;
+pub mod scenario;
+pub mod runtime;
+
+pub use control::{Control, Flight};
+pub use estimator::{Estimator, ModelEstimator, Rpem};
+pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, Mission, Scenario};
+pub use plant::{Actuators, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
+pub use robot::{EndEffector, Robot};
+pub use runtime::{PlantKind, RealtimeSetup, Runtime, TimingMode};
+pub use scenario::{Capture, Sine, Target};
+
+/// Number of outputs and of actuators of the reference robot.
+pub const N: usize = 14;
+
+/// The whole mission file.
+#[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LaunchConfig {
+    pub mission: Mission,
+    pub robot: Robot,
+    pub plant: Plant,
+    pub actuators: Actuators,
+    pub target: Target,
+    pub flight: Flight,
+    pub control: Control,
+    pub estimator: Estimator,
+    pub sine: Sine,
+    pub capture: Capture,
+    pub runtime: Runtime,
+}
+
+/// What is wrong with a mission file or an override.
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error("cannot read {path}: {source}")]
+    Io { path: String, source: std::io::Error },
+    #[error("{path}:{line}:{column}: {message}")]
+    Parse { path: String, line: usize, column: usize, message: String },
+    #[error("--set {arg}: expected key=value with a dotted key, e.g. mission.controller=csmc")]
+    BadOverride { arg: String },
+    #[error("--set {key}: '{key}' is not a table in the mission file")]
+    OverrideNotTable { key: String },
+    /// An override whose value the schema refuses.
+    #[error("--set {arg}: {message}")]
+    Override { arg: String, message: String },
+    /// `path` is the file, or `--set KEY=VALUE` when an override set the key.
+    #[error("{path}: {key}: {message}")]
+    Invalid { path: String, key: String, message: String },
+}
+
+/// The checks every section's `validate` uses; names the file, or the
+/// override that set the key.
+pub struct Check<'a> {
+    path: &'a str,
+    overrides: &'a [String],
+}
+
+impl Check<'_> {
+    /// `key: message`, attributed to the override that set `key` (or a
+    /// table above it), else to the file.
+    pub fn bad(&self, key: &str, message: String) -> ConfigError {
+        let by = self.overrides.iter().rev().find(|o| {
+            let k = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
+            k == key || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))
+        });
+        let path = match by {
+            Some(o) => format!("--set {o}"),
+            None => self.path.to_string(),
+        };
+        ConfigError::Invalid { path, key: key.to_string(), message }
+    }
+    pub fn positive(&self, key: &str, x: f64) -> Result<(), ConfigError> {
+        if x > 0.0 && x.is_finite() {
+            Ok(())
+        } else {
+            Err(self.bad(key, format!("must be a positive number, got {x}")))
+        }
+    }
+    pub fn non_negative(&self, key: &str, x: f64) -> Result<(), ConfigError> {
+        if x >= 0.0 && x.is_finite() {
+            Ok(())
+        } else {
+            Err(self.bad(key, format!("must be ≥ 0, got {x}")))
+        }
+    }
+    /// One finite entry per output.
+    pub fn len14(&self, key: &str, v: &[f64]) -> Result<(), ConfigError> {
+        if v.len() != N {
+            return Err(self.bad(key, format!("needs {N} entries (one per output), got {}", v.len())));
+        }
+        match v.iter().position(|x| !x.is_finite()) {
+            Some(i) => Err(self.bad(key, format!("entry {} is not finite", i + 1))),
+            None => Ok(()),
+        }
+    }
+}
+
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    // A span inside a multi-byte character falls back to the nearest boundary before it.
+    let mut end = offset.min(text.len());
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    let before = &text[..end];
+    let line = before.matches('\n').count() + 1;
+    let column = before.rfind('\n').map_or(before.len(), |p| before.len() - p - 1) + 1;
+    (line, column)
+}
+
+/// Parse an override value as TOML (numbers, booleans, arrays), or as a
+/// bare string (`mission.controller=csmc`).
+fn override_value(raw: &str) -> toml::Value {
+    let doc = format!("v = {raw}");
+    match doc.parse::<toml::Table>() {
+        Ok(mut t) => t.remove("v").unwrap_or_else(|| toml::Value::String(raw.to_string())),
+        Err(_) => toml::Value::String(raw.to_string()),
+    }
+}
+
+impl LaunchConfig {
+    /// Read `path`, apply `overrides` (`dotted.key=value`), check.
+    pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Io { path: path.display().to_string(), source })?;
+        Self::from_toml(&text, &path.display().to_string(), overrides)
+    }
+
+    /// Parse mission-file text (named `path` in errors). The file is read
+    /// first on its own, so its errors carry its line and column; then
+    /// each override in turn, so an override's error names the override.
+    pub fn from_toml(text: &str, path: &str, overrides: &[String]) -> Result<Self, ConfigError> {
+        let parse_err = |e: toml::de::Error| {
+            let (line, column) = e.span().map_or((1, 1), |s| line_col(text, s.start));
+            ConfigError::Parse { path: path.to_string(), line, column, message: e.message().trim().to_string() }
+        };
+        let mut table: toml::Table = text.parse().map_err(parse_err)?;
+        let mut cfg: LaunchConfig = toml::from_str(text).map_err(parse_err)?;
+        for arg in overrides {
+            let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::BadOverride { arg: arg.clone() })?;
+            let parts: Vec<&str> = key.trim().split('.').collect();
+            if parts.iter().any(|p| p.is_empty()) {
+                return Err(ConfigError::BadOverride { arg: arg.clone() });
+            }
+            let mut t = &mut table;
+            for p in &parts[..parts.len() - 1] {
+                let entry = t.entry(p.to_string()).or_insert_with(|| toml::Value::Table(Default::default()));
+                t = entry.as_table_mut().ok_or_else(|| ConfigError::OverrideNotTable { key: key.to_string() })?;
+            }
+            t.insert(parts[parts.len() - 1].to_string(), override_value(raw.trim()));
+            cfg = toml::Value::Table(table.clone())
+                .try_into()
+                .map_err(|e: toml::de::Error| ConfigError::Override { arg: arg.clone(), message: e.message().trim().to_string() })?;
+        }
+        cfg.validate_with(path, overrides)?;
+        Ok(cfg)
+    }
+
+    /// Semantic checks that the types cannot express (errors name `path`).
+    pub fn validate(&self, path: &str) -> Result<(), ConfigError> {
+        self.validate_with(path, &[])
+    }
+
+    fn validate_with(&self, path: &str, overrides: &[String]) -> Result<(), ConfigError> {
+        let c = Check { path, overrides };
+        self.plant.validate(&c)?;
+        self.flight.validate(&c)?;
+        // Across sections: the plant integrates whole sub-steps of a control period.
+        if self.flight.rate_hz > self.plant.rate_hz {
+            return Err(c.bad("flight.rate_hz", format!("{} Hz is above plant.rate_hz = {} Hz", self.flight.rate_hz, self.plant.rate_hz)));
+        }
+        let ratio = self.plant.rate_hz / self.flight.rate_hz;
+        if (ratio - ratio.round()).abs() > 1e-9 {
+            return Err(c.bad("flight.rate_hz", format!("plant.rate_hz / flight.rate_hz = {ratio} must be a whole number")));
+        }
+        self.mission.validate(&c)?;
+        self.robot.validate(&c)?;
+        self.actuators.validate(&c)?;
+        self.control.validate(&c)?;
+        self.estimator.validate(&c)?;
+        self.sine.validate(&c)?;
+        self.capture.validate(&c)?;
+        self.target.validate(&c)?;
+        self.runtime.validate(&c)
+    }
+
+    /// Control period (s).
+    pub fn control_period(&self) -> f64 {
+        1.0 / self.flight.rate_hz
+    }
+    /// Plant steps per control period.
+    pub fn substeps(&self) -> usize {
+        (self.plant.rate_hz / self.flight.rate_hz).round() as usize
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_gives_defaults() {
+        let c = LaunchConfig::from_toml("", "x.toml", &[]).unwrap();
+        assert_eq!(c, LaunchConfig::default());
+    }
+
+    #[test]
+    fn overrides_by_dotted_path() {
+        let c = LaunchConfig::from_toml(
+            "[mission]\nscenario = \"sine\"\n",
+            "x.toml",
+            &["mission.controller=csmc".into(), "flight.rate_hz=500".into(), "control.d_diag=0.2".into()],
+        )
+        .unwrap();
+        assert_eq!(c.mission.scenario, Scenario::Sine);
+        assert_eq!(c.mission.controller, ControllerKind::Csmc);
+        assert_eq!(c.flight.rate_hz, 500.0);
+        assert_eq!(c.control.d_diag, 0.2);
+    }
+
+    #[test]
+    fn errors_name_key_and_line() {
+        let e = LaunchConfig::from_toml("[mission]\n\nscenario = \"orbit\"\n", "m.toml", &[]).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("m.toml:3:"), "{msg}");
+        assert!(msg.contains("orbit") || msg.contains("variant"), "{msg}");
+        let e = LaunchConfig::from_toml("[mission]\nscenery = 1\n", "m.toml", &[]).unwrap_err();
+        assert!(e.to_string().contains("scenery"), "{e}");
+        let e = LaunchConfig::from_toml("[flight]\nrate_hz = 2000\n", "m.toml", &[]).unwrap_err();
+        assert_eq!(e.to_string(), "m.toml: flight.rate_hz: 2000 Hz is above plant.rate_hz = 1000 Hz");
+        let e = LaunchConfig::from_toml("", "m.toml", &["nokey".into()]).unwrap_err();
+        assert!(matches!(e, ConfigError::BadOverride { .. }));
+    }
+
+    #[test]
+    fn an_override_error_names_the_override_not_a_line() {
+        let e = LaunchConfig::from_toml("[mission]\nseed = 2\n", "m.toml", &["mission.seed=3".into(), "mission.controller=foo".into()]).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.starts_with("--set mission.controller=foo: unknown variant `foo`"), "{msg}");
+        let e = LaunchConfig::from_toml("", "m.toml", &["mission.scenery=1".into()]).unwrap_err();
+        assert!(e.to_string().starts_with("--set mission.scenery=1: unknown field `scenery`"), "{e}");
+        // A semantic error in an overridden key names the override.
+        let e = LaunchConfig::from_toml("", "m.toml", &["flight.rate_hz=5000".into()]).unwrap_err();
+        assert_eq!(e.to_string(), "--set flight.rate_hz=5000: flight.rate_hz: 5000 Hz is above plant.rate_hz = 1000 Hz");
+        // The file's own error keeps its position even with overrides present.
+        let e = LaunchConfig::from_toml("[mission]\nseed = \"x\"\n", "m.toml", &["mission.seed=3".into()]).unwrap_err();
+        assert!(e.to_string().starts_with("m.toml:2:"), "{e}");
+        // ... and a semantic error the override did not cause names the file.
+        let e = LaunchConfig::from_toml("[control]\nd_diag = 1.5\n", "m.toml", &["mission.seed=3".into()]).unwrap_err();
+        assert!(e.to_string().starts_with("m.toml: control.d_diag"), "{e}");
+    }
+
+    #[test]
+    fn plant_and_flight_loops_have_their_own_real_time_setup() {
+        let c = LaunchConfig::from_toml("[plant.realtime]\ncpu_affinity = [0]\n[flight.realtime]\nsched_fifo_priority = 80\ncpu_affinity = [1]\n", "m.toml", &[]).unwrap();
+        assert_eq!(c.plant.realtime.cpu_affinity, vec![0]);
+        assert_eq!((c.flight.realtime.sched_fifo_priority, c.flight.realtime.cpu_affinity.clone()), (80, vec![1]));
+        assert_eq!(c.plant.realtime.sched_fifo_priority, 0);
+        let e = LaunchConfig::from_toml("[flight.realtime]\nsched_fifo_priority = 120\n", "m.toml", &[]).unwrap_err();
+        assert_eq!(e.to_string(), "m.toml: flight.realtime.sched_fifo_priority: must be 0 (off) or 1-99, got 120");
+    }
+}
+
+#[cfg(test)]
+mod launch_file {
+    use super::*;
+
+    /// The shipped mission file states exactly the defaults.
+    #[test]
+    fn launch_toml_is_the_defaults() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
+        let c = LaunchConfig::load(Path::new(path), &[]).unwrap();
+        assert_eq!(c, LaunchConfig::default());
+    }
+}
+
+#[cfg(test)]
+mod loader_never_panics {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+
+        /// The bounded, in-CI version of the loader fuzz target.
+        #[test]
+        fn arbitrary_text_and_overrides(text in "\\PC{0,300}", key in "[a-z_.]{0,30}", value in "\\PC{0,20}") {
+            let _ = LaunchConfig::from_toml(&text, "fuzz.toml", &[]);
+            let _ = LaunchConfig::from_toml("", "fuzz.toml", &[format!("{key}={value}")]);
+        }
+
+        /// Mutations of the shipped file: any single line replaced.
+        #[test]
+        fn mutated_launch_file(line in 0usize..140, junk in "\\PC{0,40}") {
+            let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
+            let text = std::fs::read_to_string(path).unwrap();
+            let mut lines: Vec<&str> = text.lines().collect();
+            if line < lines.len() {
+                lines[line] = &junk;
+            }
+            let _ = LaunchConfig::from_toml(&lines.join("\n"), "fuzz.toml", &[]);
+        }
+    }
+}

@@ -1,0 +1,142 @@
+//! `[plant]` and `[actuators]`: the truth side's rate, sensors and
+//! actuator models, and the plant loop's real-time setup.
+
+use super::runtime::RealtimeSetup;
+use super::{Check, ConfigError};
+use serde::{Deserialize, Serialize};
+
+/// Servo channel (paper Fig. 3).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoParams {
+    /// Saturation limit, |output| ≤ limit (N or N·m).
+    pub limit: f64,
+    /// Input threshold: |command| below it gives 0 (dead zone, no offset).
+    pub threshold: f64,
+    /// Output resolution: the output is a multiple of this step (0 = exact).
+    pub resolution: f64,
+    /// First-order lag time constant (s); 0 = none.
+    #[serde(default)]
+    pub lag_s: f64,
+}
+
+/// On-off channel (paper §9, Fig. 14): −A, 0 or +A.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OnOffParams {
+    /// Output amplitude A (N or N·m).
+    pub amplitude: f64,
+    /// Switch on when |command| ≥ on_fraction · A.
+    pub on_fraction: f64,
+    /// Switch off when |command| < off_fraction · A (≤ on_fraction).
+    pub off_fraction: f64,
+    /// Once on, stay on at least this long (s).
+    pub min_on_s: f64,
+}
+
+/// On-off base thrusters; A per axis is `amplitude_scale` × the mean
+/// |force| (|moment|) of that axis from inverse dynamics along the plan,
+/// at least `amplitude_min`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OnOffConfig {
+    pub amplitude_scale: f64,
+    /// Smallest amplitude (N for forces, N·m for moments).
+    pub amplitude_min: f64,
+    pub on_fraction: f64,
+    pub off_fraction: f64,
+    pub min_on_s: f64,
+}
+
+impl Default for OnOffConfig {
+    fn default() -> Self {
+        Self { amplitude_scale: 10.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02 }
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Actuators {
+    pub base_force: ServoParams,
+    pub base_moment: ServoParams,
+    pub joint: ServoParams,
+    pub onoff: OnOffConfig,
+}
+
+impl Default for Actuators {
+    fn default() -> Self {
+        Self {
+            base_force: ServoParams { limit: 10.0, threshold: 4e-4, resolution: 1e-4, lag_s: 0.0 },
+            base_moment: ServoParams { limit: 5.0, threshold: 4e-4, resolution: 1e-4, lag_s: 0.0 },
+            joint: ServoParams { limit: 10.0, threshold: 4e-4, resolution: 1e-4, lag_s: 0.0 },
+            onoff: OnOffConfig::default(),
+        }
+    }
+}
+
+/// Sensor noise, one standard deviation, white Gaussian per sample.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Sensors {
+    /// Positions: base, end-effectors, target relative (m).
+    pub position_m: f64,
+    /// Linear velocities (m/s).
+    pub velocity_mps: f64,
+    /// Base attitude, per axis (rad) and joint angles (rad).
+    pub angle_rad: f64,
+    /// Angular and joint rates (rad/s).
+    pub rate_radps: f64,
+}
+
+impl Default for Sensors {
+    fn default() -> Self {
+        Self { position_m: 0.0, velocity_mps: 0.0, angle_rad: 0.0, rate_radps: 0.0 }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Plant {
+    /// Integration and actuator rate (Hz); RK4 step = 1 / rate.
+    pub rate_hz: f64,
+    pub sensors: Sensors,
+    /// Real-time setup of the realtime plant loop (`plant run`).
+    pub realtime: RealtimeSetup,
+}
+
+impl Default for Plant {
+    fn default() -> Self {
+        Self { rate_hz: 1000.0, sensors: Sensors::default(), realtime: RealtimeSetup::default() }
+    }
+}
+
+
+impl Actuators {
+    pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
+        for (name, s) in [("actuators.base_force", &self.base_force), ("actuators.base_moment", &self.base_moment), ("actuators.joint", &self.joint)] {
+            c.positive(&format!("{name}.limit"), s.limit)?;
+            c.non_negative(&format!("{name}.threshold"), s.threshold)?;
+            c.non_negative(&format!("{name}.resolution"), s.resolution)?;
+            c.non_negative(&format!("{name}.lag_s"), s.lag_s)?;
+        }
+        let o = &self.onoff;
+        c.positive("actuators.onoff.amplitude_scale", o.amplitude_scale)?;
+        c.non_negative("actuators.onoff.amplitude_min", o.amplitude_min)?;
+        c.non_negative("actuators.onoff.min_on_s", o.min_on_s)?;
+        if !(o.off_fraction >= 0.0 && o.off_fraction <= o.on_fraction) {
+            return Err(c.bad("actuators.onoff.off_fraction", format!("must be in [0, on_fraction = {}], got {}", o.on_fraction, o.off_fraction)));
+        }
+        Ok(())
+    }
+}
+
+impl Plant {
+    pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
+        c.positive("plant.rate_hz", self.rate_hz)?;
+        let s = &self.sensors;
+        for (k, x) in [("position_m", s.position_m), ("velocity_mps", s.velocity_mps), ("angle_rad", s.angle_rad), ("rate_radps", s.rate_radps)] {
+            c.non_negative(&format!("plant.sensors.{k}"), x)?;
+        }
+        self.realtime.validate(c, "plant.realtime")
+    }
+}

@@ -1,0 +1,91 @@
+//! `[runtime]`: how the processes keep time and talk, and the real-time
+//! setup type the plant and flight loops each take.
+
+use super::{Check, ConfigError};
+use serde::{Deserialize, Serialize};
+
+/// How the processes keep time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TimingMode {
+    /// The plant advances one control period per command: deterministic,
+    /// as fast as the processes go.
+    Lockstep,
+    /// The plant runs on its own clock, the flight loop on absolute deadlines.
+    Realtime,
+}
+
+/// Optional real-time setup of one realtime loop (`[plant.realtime]`,
+/// `[flight.realtime]`); falls back with a warning where not permitted.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RealtimeSetup {
+    /// SCHED_FIFO priority 1-99; 0 = normal scheduling.
+    pub sched_fifo_priority: i32,
+    /// Lock all pages in memory (mlockall).
+    pub mlockall: bool,
+    /// CPUs to pin the loop to; empty = no pinning.
+    pub cpu_affinity: Vec<usize>,
+}
+
+impl Default for RealtimeSetup {
+    fn default() -> Self {
+        Self { sched_fifo_priority: 0, mlockall: false, cpu_affinity: Vec::new() }
+    }
+}
+
+/// Which plant `sffr launch` starts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlantKind {
+    /// The simulated plant (`plant run`).
+    Sim,
+    /// The HIL bridge to `runtime.rig` (`plant hil`).
+    Hil,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Runtime {
+    pub mode: TimingMode,
+    pub plant: PlantKind,
+    /// The rig for `plant = "hil"`: udp://HOST:PORT.
+    pub rig: String,
+    /// Flight enters SAFE after this many control periods without a new
+    /// valid sensor frame.
+    pub stale_cycles: u32,
+    /// Plant zeroes all actuation after this many control periods without
+    /// a new command (realtime mode).
+    pub command_timeout_periods: u32,
+    /// Publish telemetry every n-th control cycle.
+    pub telemetry_every: u32,
+}
+
+impl Default for Runtime {
+    fn default() -> Self {
+        Self { mode: TimingMode::Lockstep, plant: PlantKind::Sim, rig: "udp://127.0.0.1:47100".into(), stale_cycles: 3, command_timeout_periods: 3, telemetry_every: 25 }
+    }
+}
+
+
+impl RealtimeSetup {
+    pub(super) fn validate(&self, c: &Check, key: &str) -> Result<(), ConfigError> {
+        if !(0..=99).contains(&self.sched_fifo_priority) {
+            return Err(c.bad(&format!("{key}.sched_fifo_priority"), format!("must be 0 (off) or 1-99, got {}", self.sched_fifo_priority)));
+        }
+        Ok(())
+    }
+}
+
+impl Runtime {
+    pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
+        let rig_ok = self.rig.strip_prefix("udp://").is_some_and(|a| a.parse::<std::net::SocketAddr>().is_ok());
+        if !rig_ok {
+            return Err(c.bad("runtime.rig", format!("'{}' is not udp://IP:PORT", self.rig)));
+        }
+        if self.stale_cycles == 0 || self.command_timeout_periods == 0 || self.telemetry_every == 0 {
+            return Err(c.bad("runtime", "stale_cycles, command_timeout_periods and telemetry_every must be ≥ 1".into()));
+        }
+        Ok(())
+    }
+}
