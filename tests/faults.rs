@@ -4,7 +4,7 @@
 
 mod common;
 use common::*;
-use msgs::messages::{event, mode, topic, ActuatorCommand, Event, Header, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::messages::{EventKind, Mode, topic, ActuatorCommand, Event, Header, SensorFrame, Telemetry, SCHEMA_VERSION};
 use serde_json::Value;
 use msgs::messages::mono_ns;
 use runtime::bus::{drain, send, wait, Bus};
@@ -47,7 +47,7 @@ fn plant_killed_flight_enters_safe_within_3_cycles_and_ends_cleanly() {
             }
         })
         .unwrap();
-        drain(&ev, |e| safe_event |= e.kind == event::SAFE_ENTERED).unwrap();
+        drain(&ev, |e| safe_event |= e.kind() == Some(EventKind::SafeEntered)).unwrap();
         std::thread::sleep(Duration::from_millis(1));
     }
     let m = safe_tel.expect("flight reported SAFE");
@@ -128,18 +128,18 @@ fn hung_plant_puts_flight_in_safe_and_sigcont_brings_it_back() {
     signal(&plant, libc::SIGSTOP);
     let mut kinds = Vec::new();
     let t = Instant::now();
-    while t.elapsed() < Duration::from_secs(1) && !kinds.contains(&event::SAFE_ENTERED) {
-        drain(&ev, |e| kinds.push(e.kind)).unwrap();
+    while t.elapsed() < Duration::from_secs(1) && !kinds.contains(&EventKind::SafeEntered) {
+        drain(&ev, |e| kinds.extend(e.kind())).unwrap();
         std::thread::sleep(Duration::from_millis(2));
     }
-    assert!(kinds.contains(&event::SAFE_ENTERED), "{kinds:?}");
+    assert!(kinds.contains(&EventKind::SafeEntered), "{kinds:?}");
     signal(&plant, libc::SIGCONT);
     let t = Instant::now();
-    while t.elapsed() < Duration::from_secs(2) && !kinds.contains(&event::SAFE_LEFT) {
-        drain(&ev, |e| kinds.push(e.kind)).unwrap();
+    while t.elapsed() < Duration::from_secs(2) && !kinds.contains(&EventKind::SafeLeft) {
+        drain(&ev, |e| kinds.extend(e.kind())).unwrap();
         std::thread::sleep(Duration::from_millis(2));
     }
-    assert!(kinds.contains(&event::SAFE_LEFT), "{kinds:?}");
+    assert!(kinds.contains(&EventKind::SafeLeft), "{kinds:?}");
 }
 
 fn header(seq: u64) -> Header {
@@ -185,7 +185,7 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
     ok[0] = 1.0;
     let mut seq = f0.header.sequence;
     for (u, rejected, applied_x) in [(nan, 1, 0.0), (huge, 2, 0.0), (inf, 3, 0.0), (ok, 3, 1.0)] {
-        send(&cmds, ActuatorCommand { header: header(seq), command: u, mode: mode::NORMAL, sensor_sequence: seq }).unwrap();
+        send(&cmds, ActuatorCommand { header: header(seq), command: u, mode: Mode::Normal.code(), sensor_sequence: seq }).unwrap();
         cmd_ready.notify().unwrap();
         let f = next(seq + 1);
         assert_eq!(f.rejected_commands, rejected);
@@ -194,7 +194,7 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
         assert!(f.measurement.applied[1..].iter().all(|&x| x == 0.0));
         seq = f.header.sequence;
     }
-    send(&cmds, ActuatorCommand { header: header(seq), command: [0.0; 14], mode: mode::END, sensor_sequence: seq }).unwrap();
+    send(&cmds, ActuatorCommand { header: header(seq), command: [0.0; 14], mode: Mode::End.code(), sensor_sequence: seq }).unwrap();
     cmd_ready.notify().unwrap();
     wait_ok(plant, Duration::from_secs(10), "plant");
 }
@@ -237,7 +237,7 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
             .unwrap();
             drain(&tel, |m| last_tel = Some(m)).unwrap();
             if let Some(c) = answer {
-                if c.mode == mode::END {
+                if c.mode == Mode::End.code() {
                     break 'mission;
                 }
                 let u = sim.admit(&c);

@@ -6,7 +6,7 @@ mod common;
 use common::*;
 use ground::link::LinkConfig;
 use ground::Recording;
-use msgs::messages::{event, mode};
+use msgs::messages::{EventKind, Mode};
 use std::io::{BufRead, BufReader};
 use std::path::Path;
 use std::time::Duration;
@@ -59,9 +59,9 @@ fn a_launched_mission_is_recorded_to_mcap_without_loss() {
     let n_cmd = contiguous(rec.command.iter().map(|m| m.header.sequence), "command");
     contiguous(rec.telemetry.iter().map(|m| m.header.sequence), "telemetry");
     contiguous(rec.events.iter().map(|m| m.header.sequence), "events");
-    assert_eq!(rec.command.last().unwrap().mode, mode::END);
-    assert_eq!(rec.events.last().unwrap().kind, event::MISSION_END);
-    assert_eq!(rec.events.first().unwrap().kind, event::MISSION_START);
+    assert_eq!(rec.command.last().unwrap().mode, Mode::End.code());
+    assert_eq!(rec.events.last().unwrap().kind(), Some(EventKind::MissionEnd));
+    assert_eq!(rec.events.first().unwrap().kind(), Some(EventKind::MissionStart));
     // 2 s at 250 Hz: 500 control cycles, one frame each plus the first;
     // telemetry every 25th cycle plus the final one.
     assert_eq!(n_cmd, 501);
@@ -185,6 +185,6 @@ fn the_zenoh_link_carries_telemetry_to_a_remote_monitor_and_recorder() {
     // 3 s realtime, telemetry at 250 Hz / 25 = 10 Hz: ~30 messages (the
     // final one included), none lost on loopback.
     assert!(rec.telemetry.len() >= 28, "{} telemetry", rec.telemetry.len());
-    assert!(rec.events.iter().any(|e| e.kind == event::MISSION_END));
+    assert!(rec.events.iter().any(|e| e.kind() == Some(EventKind::MissionEnd)));
     assert!(rec.sensor.is_empty() && rec.command.is_empty(), "only telemetry and events cross the link");
 }

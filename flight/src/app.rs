@@ -14,7 +14,7 @@ use crate::record::MissionRecorder;
 use crate::rpem::RpemError;
 use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
 use msgs::config::LaunchConfig;
-use msgs::messages::{event, mode, ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::messages::{EventKind, Mode, ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
 use msgs::summary::FlightReport;
 use std::time::Instant;
 
@@ -167,18 +167,18 @@ impl FlightApp {
     /// real-time factor starts here).
     pub fn start<P: FlightPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
         self.started = Instant::now();
-        self.event(ports, event::MISSION_START, "mission_start")
+        self.event(ports, EventKind::MissionStart, "mission_start")
     }
 
-    fn event<P: FlightPorts>(&mut self, ports: &mut P, kind: u32, code: &str) -> Result<(), P::Error> {
+    fn event<P: FlightPorts>(&mut self, ports: &mut P, kind: EventKind, code: &str) -> Result<(), P::Error> {
         let h = self.headers.next(FlightTopic::Event, self.frame.header.sim_time_s);
         ports.event(&Event::new(h, kind, code))
     }
 
-    fn command<P: FlightPorts>(&mut self, ports: &mut P, u: [f64; 14], m: u32) -> Result<(), P::Error> {
+    fn command<P: FlightPorts>(&mut self, ports: &mut P, u: [f64; 14], m: Mode) -> Result<(), P::Error> {
         let header = self.headers.next(FlightTopic::Command, self.frame.header.sim_time_s);
         self.sent = u;
-        ports.command(&ActuatorCommand { header, command: u, mode: m, sensor_sequence: self.frame.header.sequence })
+        ports.command(&ActuatorCommand { header, command: u, mode: m.code(), sensor_sequence: self.frame.header.sequence })
     }
 
     fn send_telemetry<P: FlightPorts>(&mut self, ports: &mut P, loop_stats: LoopStats) -> Result<(), P::Error> {
@@ -207,7 +207,7 @@ impl FlightApp {
                 if self.safe {
                     self.safe = false;
                     tracing::warn!(cycle = k, sim_time_s = f.header.sim_time_s, "SAFE left: valid sensor frames again");
-                    self.event(ports, event::SAFE_LEFT, "sensors_back")?;
+                    self.event(ports, EventKind::SafeLeft, "sensors_back")?;
                 }
             }
             None => self.stale = self.stale.saturating_add(1),
@@ -218,9 +218,9 @@ impl FlightApp {
                 self.counters.safe_entered_cycle = k;
                 self.counters.safe_entries += 1;
                 tracing::warn!(cycle = k, stale_cycles = self.stale, last_frame_cycle = self.counters.last_frame_cycle, "SAFE entered: no valid sensor frame");
-                self.event(ports, event::SAFE_ENTERED, "stale_sensors")?;
+                self.event(ports, EventKind::SafeEntered, "stale_sensors")?;
             }
-            self.command(ports, [0.0; 14], mode::SAFE)?;
+            self.command(ports, [0.0; 14], Mode::Safe)?;
         } else if self.stale == 0 {
             let t0 = self.timing.then(Instant::now);
             let u = self.ctl.step(&self.frame.measurement);
@@ -230,7 +230,7 @@ impl FlightApp {
             self.rec.record_cycle(&self.ctl, &self.frame.measurement);
             self.have_cycle = true;
             self.estimator_events(ports)?;
-            self.command(ports, std::array::from_fn(|i| u[i]), mode::NORMAL)?;
+            self.command(ports, std::array::from_fn(|i| u[i]), Mode::Normal)?;
         }
         // Below the stale limit without a frame the plant holds the last command.
         // Every cycle while SAFE or just out of it, so the ground sees the timing.
@@ -247,7 +247,7 @@ impl FlightApp {
             if r > self.resets_seen {
                 self.resets_seen = r;
                 tracing::warn!(cycle = self.cycle, resets = r, "estimator reset to its prior");
-                self.event(ports, event::ESTIMATOR_RESET, "rpem_reset_to_prior")?;
+                self.event(ports, EventKind::EstimatorReset, "rpem_reset_to_prior")?;
             }
         }
         Ok(())
@@ -265,9 +265,9 @@ impl FlightApp {
             self.frame = f;
         }
         self.rec.record_final(&self.ctl, &self.frame.measurement);
-        self.command(ports, [0.0; 14], mode::END)?;
+        self.command(ports, [0.0; 14], Mode::End)?;
         self.send_telemetry(ports, loop_stats)?;
-        self.event(ports, event::MISSION_END, "mission_end")?;
+        self.event(ports, EventKind::MissionEnd, "mission_end")?;
         let t = self.frame.header.sim_time_s;
         Ok(self.rec.finish(cfg, &self.ctl, t, timed.then_some(wall_s)))
     }

@@ -4,7 +4,7 @@
 use crate::controller::{Controller, Estimator};
 use crate::record::ee_errors;
 use msgs::config::{LaunchConfig, Scenario};
-use msgs::messages::{phase, Header, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::messages::{Phase, Header, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
 
 /// What the telemetry needs beyond the controller and the frame: constant
 /// per mission.
@@ -55,10 +55,10 @@ impl TelemetryContext {
     /// The mission phase at `t` (s).
     pub fn phase(&self, t: f64) -> u32 {
         match self.scenario {
-            Scenario::Sine => phase::TRACK,
-            Scenario::Capture if t < self.t_release_s => phase::APPROACH,
-            Scenario::Capture if t < self.t_release_s + self.reach_s => phase::REACH,
-            Scenario::Capture => phase::HOLD,
+            Scenario::Sine => Phase::Track.code(),
+            Scenario::Capture if t < self.t_release_s => Phase::Approach.code(),
+            Scenario::Capture if t < self.t_release_s + self.reach_s => Phase::Reach.code(),
+            Scenario::Capture => Phase::Hold.code(),
         }
     }
 }

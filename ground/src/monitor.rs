@@ -3,7 +3,7 @@
 //! ratatui (any backend: the terminal, or a test buffer); [`status_line`]
 //! is the headless form, one line per second.
 
-use msgs::messages::{controller, estimator, event, phase, Event, Telemetry};
+use msgs::messages::{controller, estimator, EventKind, Phase, Event, Telemetry};
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
@@ -23,24 +23,11 @@ pub const SINE_OUTPUTS: [&str; 14] = ["C0 x", "C0 y", "C0 z", "roll", "pitch", "
 
 /// Output units, same order.
 fn unit(phase_code: u32, i: usize) -> &'static str {
-    let angle = if phase_code == phase::TRACK { (3..6).contains(&i) || i >= 6 } else { i < 3 || i >= 12 };
+    let angle = if phase_code == Phase::Track.code() { (3..6).contains(&i) || i >= 6 } else { i < 3 || i >= 12 };
     if angle {
         "rad"
     } else {
         "m"
-    }
-}
-
-pub fn event_name(kind: u32) -> &'static str {
-    match kind {
-        event::MISSION_START => "MISSION_START",
-        event::MISSION_END => "MISSION_END",
-        event::SAFE_ENTERED => "SAFE_ENTERED",
-        event::SAFE_LEFT => "SAFE_LEFT",
-        event::SENSOR_REJECTED => "SENSOR_REJECTED",
-        event::ESTIMATOR_RESET => "ESTIMATOR_RESET",
-        event::PLANT_TIMEOUT => "PLANT_TIMEOUT",
-        _ => "EVENT",
     }
 }
 
@@ -99,10 +86,10 @@ impl MonitorState {
     /// Fold an event; returns its log line.
     pub fn event(&mut self, e: &Event) -> String {
         self.events_received += 1;
-        if e.kind == event::MISSION_END {
+        if e.kind() == Some(EventKind::MissionEnd) {
             self.ended = true;
         }
-        let line = format!("t={:8.3} s  {:<15} {}", e.header.sim_time_s, event_name(e.kind), e.code_str());
+        let line = format!("t={:8.3} s  {}", e.header.sim_time_s, e.describe());
         if self.events.len() == EVENT_LOG {
             self.events.pop_front();
         }
@@ -115,8 +102,8 @@ impl MonitorState {
     }
 
     fn names(&self) -> &'static [&'static str; 14] {
-        match self.last.map(|t| t.phase) {
-            Some(phase::TRACK) => &SINE_OUTPUTS,
+        match self.last.and_then(|t| Phase::try_from(t.phase).ok()) {
+            Some(Phase::Track) => &SINE_OUTPUTS,
             _ => &CAPTURE_OUTPUTS,
         }
     }
@@ -146,7 +133,7 @@ pub fn status_line(st: &MonitorState) -> String {
             format!(
                 "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={:.3} |e|max={:.2e} ee=[{:.2e} {:.2e}] m cycles={} misses={} wake p99={:.0} µs compute p99={:.1} µs sensor age p99={:.0} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
                 t.header.sim_time_s,
-                phase::name(t.phase),
+                Phase::name_of(t.phase),
                 if t.safe != 0 { "SAFE" } else { "NOMINAL" },
                 controller::name(t.controller),
                 estimator::name(t.estimator),
@@ -204,7 +191,7 @@ fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
             };
             vec![
                 Line::from(vec![
-                    Span::raw(format!("phase {:<8} t = {:8.2} s  ", phase::name(t.phase), t.header.sim_time_s)),
+                    Span::raw(format!("phase {:<8} t = {:8.2} s  ", Phase::name_of(t.phase), t.header.sim_time_s)),
                     mode,
                     Span::raw(format!("  controller {} · estimator {}{}", controller::name(t.controller).to_uppercase(), estimator::name(t.estimator), if st.ended { " · MISSION ENDED" } else { "" })),
                 ]),
@@ -220,7 +207,7 @@ fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
 
 fn render_outputs(f: &mut Frame, area: Rect, st: &MonitorState) {
     let names = st.names();
-    let ph = st.last.map(|t| t.phase).unwrap_or(phase::APPROACH);
+    let ph = st.last.map(|t| t.phase).unwrap_or(Phase::Approach.code());
     let width = area.width.saturating_sub(40).clamp(4, 40) as usize;
     let rows: Vec<Row> = (0..14)
         .map(|i| {
@@ -292,7 +279,7 @@ mod tests {
 
     fn telemetry(t: f64) -> Telemetry {
         let mut tel = Telemetry { header: Header { sim_time_s: t, ..Default::default() }, ..Default::default() };
-        tel.phase = phase::REACH;
+        tel.phase = Phase::Reach.code();
         tel.controller = 0;
         tel.cif = 1.3504;
         tel.energy_j = 0.0123;
@@ -321,7 +308,7 @@ mod tests {
         for k in 0..200 {
             st.telemetry(&telemetry(40.0 + k as f64 * 0.025));
         }
-        st.event(&Event::new(Header { sim_time_s: 41.0, ..Default::default() }, event::SAFE_ENTERED, "stale_sensors"));
+        st.event(&Event::new(Header { sim_time_s: 41.0, ..Default::default() }, EventKind::SafeEntered, "stale_sensors"));
         let s = screen(&st);
         assert!(s.contains("phase REACH"), "{s}");
         assert!(s.contains("misses 3"), "{s}");

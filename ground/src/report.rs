@@ -4,7 +4,7 @@
 //! RSMC, …) are drawn side by side or on one axis.
 
 use crate::recording::Recording;
-use msgs::messages::phase;
+use msgs::messages::Phase;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -216,7 +216,7 @@ fn output_names(r: &Recording) -> &'static [&'static str; 14] {
 }
 
 fn is_sine(r: &Recording) -> bool {
-    r.telemetry.first().is_some_and(|t| t.phase == phase::TRACK)
+    r.telemetry.first().is_some_and(|t| t.phase == Phase::Track.code())
 }
 
 fn is_onoff(r: &Recording) -> bool {

@@ -104,6 +104,6 @@ mod tests {
         c.command[0] = f64::NAN; // recorded as null
         check(c);
         check(Telemetry::default());
-        check(Event::new(Default::default(), 3, "stale_sensors"));
+        check(Event::new(Default::default(), msgs::messages::EventKind::SafeEntered, "stale_sensors"));
     }
 }

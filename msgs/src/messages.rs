@@ -39,14 +39,55 @@ pub struct SensorFrame {
     pub rejected_commands: u64,
 }
 
-/// Command mode flags.
-pub mod mode {
-    /// Normal control.
-    pub const NORMAL: u32 = 0;
-    /// SAFE: zero base thrust, zero joint torque.
-    pub const SAFE: u32 = 1;
-    /// The mission is over: the plant stops after this command.
-    pub const END: u32 = 2;
+/// A typed value carried as a `u32` code on the wire. Shared memory and
+/// datagrams hold the code (any `u32` a peer writes is a valid message);
+/// code reads it back with [`TryFrom`], and an unknown code is an error,
+/// never undefined behaviour. One table per type: code, name.
+macro_rules! wire_enum {
+    ($(#[$m:meta])* $t:ident { $($(#[$vm:meta])* $v:ident = $code:literal, $name:literal;)+ }) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum $t { $($(#[$vm])* $v),+ }
+        impl $t {
+            /// Every value, in code order.
+            pub const ALL: &'static [$t] = &[$($t::$v),+];
+            /// The wire code.
+            pub const fn code(self) -> u32 {
+                match self { $($t::$v => $code),+ }
+            }
+            /// The name operators read (logs, monitor, recordings).
+            pub const fn name(self) -> &'static str {
+                match self { $($t::$v => $name),+ }
+            }
+            /// The name of a wire code ("?" if unknown).
+            pub fn name_of(code: u32) -> &'static str {
+                Self::try_from(code).map(|v| v.name()).unwrap_or("?")
+            }
+        }
+        impl TryFrom<u32> for $t {
+            type Error = u32;
+            fn try_from(code: u32) -> Result<Self, u32> {
+                match code { $($code => Ok($t::$v),)+ other => Err(other) }
+            }
+        }
+        impl std::fmt::Display for $t {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+    };
+}
+
+wire_enum! {
+    /// What an [`ActuatorCommand`] asks of the plant.
+    Mode {
+        /// Normal control.
+        Normal = 0, "NORMAL";
+        /// SAFE: zero base thrust, zero joint torque.
+        Safe = 1, "SAFE";
+        /// The mission is over: the plant stops after this command.
+        End = 2, "END";
+    }
 }
 
 /// Actuator command, actuator order: base force (3, base axes, N), base
@@ -57,7 +98,7 @@ pub mod mode {
 pub struct ActuatorCommand {
     pub header: Header,
     pub command: [f64; 14],
-    /// One of [`mode`].
+    /// A [`Mode`] code.
     pub mode: u32,
     /// Sequence number of the sensor frame this command was computed from.
     pub sensor_sequence: u64,
@@ -139,20 +180,13 @@ pub struct Telemetry {
     pub rpem_b0: [f64; 14],
 }
 
-/// Mission phases (capture: before release, reach, grasp/hold).
-pub mod phase {
-    pub const TRACK: u32 = 0;
-    pub const APPROACH: u32 = 1;
-    pub const REACH: u32 = 2;
-    pub const HOLD: u32 = 3;
-    pub fn name(p: u32) -> &'static str {
-        match p {
-            TRACK => "TRACK",
-            APPROACH => "APPROACH",
-            REACH => "REACH",
-            HOLD => "HOLD",
-            _ => "?",
-        }
+wire_enum! {
+    /// Mission phases (sine: tracking; capture: approach, reach, grasp/hold).
+    Phase {
+        Track = 0, "TRACK";
+        Approach = 1, "APPROACH";
+        Reach = 2, "REACH";
+        Hold = 3, "HOLD";
     }
 }
 
@@ -172,15 +206,45 @@ pub mod estimator {
     }
 }
 
-/// Event kinds.
-pub mod event {
-    pub const MISSION_START: u32 = 1;
-    pub const MISSION_END: u32 = 2;
-    pub const SAFE_ENTERED: u32 = 3;
-    pub const SAFE_LEFT: u32 = 4;
-    pub const SENSOR_REJECTED: u32 = 5;
-    pub const ESTIMATOR_RESET: u32 = 6;
-    pub const PLANT_TIMEOUT: u32 = 7;
+wire_enum! {
+    /// How much an event matters (F Prime's severities, the ones we use).
+    Severity {
+        /// Normal progress of the mission.
+        Activity = 0, "ACTIVITY";
+        /// Off-nominal but handled (the vehicle protected itself).
+        Warning = 1, "WARNING";
+    }
+}
+
+wire_enum! {
+    /// What an [`Event`] reports. (Codes 5 and 7 are retired.)
+    EventKind {
+        MissionStart = 1, "MISSION_START";
+        MissionEnd = 2, "MISSION_END";
+        SafeEntered = 3, "SAFE_ENTERED";
+        SafeLeft = 4, "SAFE_LEFT";
+        EstimatorReset = 6, "ESTIMATOR_RESET";
+    }
+}
+
+impl EventKind {
+    pub const fn severity(self) -> Severity {
+        match self {
+            EventKind::SafeEntered | EventKind::EstimatorReset => Severity::Warning,
+            EventKind::MissionStart | EventKind::MissionEnd | EventKind::SafeLeft => Severity::Activity,
+        }
+    }
+
+    /// The operator's line for this kind; `{code}` is the event's text code.
+    pub const fn format(self) -> &'static str {
+        match self {
+            EventKind::MissionStart => "mission started",
+            EventKind::MissionEnd => "mission ended",
+            EventKind::SafeEntered => "SAFE entered ({code}): zero actuation",
+            EventKind::SafeLeft => "SAFE left ({code}): control resumes",
+            EventKind::EstimatorReset => "estimator reset to its prior ({code})",
+        }
+    }
 }
 
 /// Something that happened, with a short text code.
@@ -189,19 +253,30 @@ pub mod event {
 #[type_name("sffr.Event.v2")]
 pub struct Event {
     pub header: Header,
-    /// One of [`event`].
+    /// An [`EventKind`] code.
     pub kind: u32,
     /// NUL-padded ASCII.
     pub code: [u8; 32],
 }
 
 impl Event {
-    pub fn new(header: Header, kind: u32, code: &str) -> Self {
+    pub fn new(header: Header, kind: EventKind, code: &str) -> Self {
         let mut c = [0u8; 32];
         for (d, s) in c.iter_mut().zip(code.bytes().take(32)) {
             *d = s;
         }
-        Self { header, kind, code: c }
+        Self { header, kind: kind.code(), code: c }
+    }
+    /// The kind, if the code is one we know.
+    pub fn kind(&self) -> Option<EventKind> {
+        EventKind::try_from(self.kind).ok()
+    }
+    /// The operator's line: severity, kind and its format with the code filled in.
+    pub fn describe(&self) -> String {
+        match self.kind() {
+            Some(k) => format!("{:<8} {:<15} {}", k.severity().name(), k.name(), k.format().replace("{code}", self.code_str())),
+            None => format!("{:<8} {:<15} {}", "?", format!("EVENT {}", self.kind), self.code_str()),
+        }
     }
     pub fn code_str(&self) -> &str {
         let n = self.code.iter().position(|&b| b == 0).unwrap_or(32);

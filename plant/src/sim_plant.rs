@@ -4,7 +4,7 @@
 use crate::setup::{Setup, SetupError};
 use crate::{SensorModel, Truth};
 use msgs::config::LaunchConfig;
-use msgs::messages::{mode, mono_ns, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
+use msgs::messages::{Mode, mono_ns, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
 use std::path::Path;
 
@@ -17,7 +17,7 @@ pub const COMMAND_LIMIT_FACTOR: f64 = 10.0;
 pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; 14]) -> bool {
     c.header.schema_version == SCHEMA_VERSION
         && c.command.iter().zip(limits).all(|(u, l)| u.is_finite() && u.abs() <= COMMAND_LIMIT_FACTOR * l)
-        && c.mode <= mode::END
+        && Mode::try_from(c.mode).is_ok()
 }
 
 /// Actuator limits of the mission, actuator order.
@@ -120,7 +120,7 @@ impl SimPlant {
     /// zeros for SAFE or anything invalid (counted).
     pub fn admit(&mut self, c: &ActuatorCommand) -> [f64; 14] {
         if command_is_valid(c, &self.limits) {
-            if c.mode == mode::NORMAL {
+            if c.mode == Mode::Normal.code() {
                 return c.command;
             }
         } else {

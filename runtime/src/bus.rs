@@ -77,6 +77,14 @@ impl Bus {
         Ok((s, svc))
     }
 
+    /// Subscribers connected to `topic` now: how one process sees that
+    /// another is ready (its subscribers exist), without parsing output.
+    pub fn subscribers<T: ZeroCopySend + Debug + Copy + 'static>(&self, topic: &str) -> Result<usize, BusError> {
+        use iceoryx2::service::port_factory::PortFactory;
+        let (_, svc) = self.pubsub::<T>(topic)?;
+        Ok(svc.dynamic_config().number_of_subscribers())
+    }
+
     pub fn publisher<T: ZeroCopySend + Debug + Copy + 'static>(&self, topic: &str) -> Result<Pub<T>, BusError> {
         let (s, svc) = self.pubsub::<T>(topic)?;
         svc.publisher_builder().create().map_err(|e| BusError::Port { service: s, why: format!("{e:?}") })

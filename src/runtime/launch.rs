@@ -51,31 +51,40 @@ fn stop(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
     child.wait().ok()
 }
 
-/// Start `ground record` and wait for its ready line (its subscribers exist).
-fn start_recorder(args: &ConfigArgs, path: &Path, seconds: f64) -> Result<Child, String> {
-    use std::io::BufRead;
+/// How long the recorder may take to subscribe.
+const RECORDER_READY_TIMEOUT: Duration = Duration::from_secs(20);
+
+/// Start `ground record` and wait until its subscribers are on all four
+/// topics (seen on the bus), so it misses nothing the others send.
+fn start_recorder(args: &ConfigArgs, cfg: &msgs::LaunchConfig, path: &Path, seconds: f64) -> Result<Child, String> {
+    use msgs::messages::{topic, ActuatorCommand, Event, SensorFrame, Telemetry};
     let mut c = Command::new(sibling("ground")?);
     c.args(["record"]);
     args.apply(&mut c);
     c.arg("--out").arg(path).arg("--seconds").arg(format!("{seconds}"));
-    c.stdout(std::process::Stdio::piped());
     let mut child = c.spawn().map_err(|e| format!("cannot start the recorder: {e}"))?;
-    let stdout = child.stdout.take().ok_or("the recorder has no stdout")?;
-    let mut lines = std::io::BufReader::new(stdout).lines();
-    match lines.next() {
-        Some(Ok(l)) => println!("{l}"),
-        _ => {
-            let status = stop(&mut child, Duration::ZERO);
-            return Err(format!("the recorder did not start ({status:?})"));
+    let bus = runtime::Bus::new(&cfg.mission.instance, "launcher").map_err(|e| e.to_string())?;
+    let t = Instant::now();
+    loop {
+        let counts = [
+            bus.subscribers::<SensorFrame>(topic::SENSOR),
+            bus.subscribers::<ActuatorCommand>(topic::COMMAND),
+            bus.subscribers::<Telemetry>(topic::TELEMETRY),
+            bus.subscribers::<Event>(topic::EVENTS),
+        ];
+        if counts.iter().all(|n| matches!(n, Ok(k) if *k >= 1)) {
+            tracing::debug!(waited_ms = t.elapsed().as_millis() as u64, "recorder subscribed");
+            return Ok(child);
         }
+        if let Ok(Some(s)) = child.try_wait() {
+            return Err(format!("the recorder exited with {s} before subscribing"));
+        }
+        if t.elapsed() > RECORDER_READY_TIMEOUT {
+            let _ = stop(&mut child, Duration::ZERO);
+            return Err(format!("the recorder did not subscribe within {} s", RECORDER_READY_TIMEOUT.as_secs()));
+        }
+        std::thread::sleep(Duration::from_millis(10));
     }
-    // Pass the rest of its output through.
-    std::thread::spawn(move || {
-        for l in lines.map_while(Result::ok) {
-            println!("{l}");
-        }
-    });
-    Ok(child)
 }
 
 /// Run the mission as three processes; the flight's exit status decides.
@@ -89,7 +98,7 @@ pub fn launch(args: &ConfigArgs, out: &Path, cfg: &msgs::LaunchConfig, record: O
     }
     // The recorder first, subscribed before the first message is sent.
     let mut recorder = match record {
-        Some(p) => Some(start_recorder(args, p, duration_s + 60.0)?),
+        Some(p) => Some(start_recorder(args, cfg, p, duration_s + 60.0)?),
         None => None,
     };
     let mut plant = match cfg.runtime.plant {

@@ -12,7 +12,7 @@ use ground::monitor::{render, status_line, MonitorState};
 use ground::recorder::{McapRecorder, RecordStats};
 use ground::Message;
 use msgs::config::LaunchConfig;
-use msgs::messages::{event, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
+use msgs::messages::{EventKind, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
 use std::io::IsTerminal;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -228,7 +228,7 @@ pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&str>, max_seconds: 
                     match m {
                         Incoming::Telemetry(t) => write_or_protocol(&mut rec, &mut gaps, t)?,
                         Incoming::Event(e) => {
-                            if e.kind == event::MISSION_END {
+                            if e.kind() == Some(EventKind::MissionEnd) {
                                 ended_at.get_or_insert_with(Instant::now);
                             }
                             write_or_protocol(&mut rec, &mut gaps, e)?
@@ -263,7 +263,7 @@ pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&str>, max_seconds: 
                     write_or_protocol(&mut rec, &mut gaps, &m)?;
                 }
                 for m in es.drain(..) {
-                    if m.kind == event::MISSION_END {
+                    if m.kind() == Some(EventKind::MissionEnd) {
                         ended_at.get_or_insert_with(Instant::now);
                     }
                     write_or_protocol(&mut rec, &mut gaps, &m)?;
@@ -310,7 +310,7 @@ pub fn bridge(cfg: &LaunchConfig, listen: &str, max_seconds: f64, linger: Durati
         }
         for e in &es {
             rep.events += 1;
-            if e.kind == event::MISSION_END {
+            if e.kind() == Some(EventKind::MissionEnd) {
                 ended_at.get_or_insert_with(Instant::now);
             }
             up.event(e).map_err(link)?;

@@ -4,7 +4,7 @@
 
 use msgs::config::LaunchConfig;
 use msgs::hil::{decode, encode, kind, payload, WireError, MAX_DATAGRAM};
-use msgs::messages::{mode, mono_ns, topic, ActuatorCommand, SensorFrame};
+use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, SensorFrame};
 use plant::SimPlant;
 use runtime::bus::{drain, send, wait, Bus};
 use runtime::RuntimeError;
@@ -64,7 +64,7 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr) -> Result<WireStats, RuntimeE
                 let _ = sock.send(&out);
                 awaiting = true;
             }
-            end |= c.mode == mode::END;
+            end |= c.mode == Mode::End.code();
         })?;
         if end {
             return Ok(stats);
@@ -146,7 +146,7 @@ pub fn rig_emulator(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idl
                         continue;
                     }
                 };
-                if c.mode == mode::END {
+                if c.mode == Mode::End.code() {
                     return Ok(stats);
                 }
                 // Only the command for the frame we sent advances the rig.

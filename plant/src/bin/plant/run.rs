@@ -4,7 +4,7 @@
 //! hold of the newest valid command and zeroes actuation when commands stop.
 
 use msgs::config::{LaunchConfig, TimingMode};
-use msgs::messages::{mode, mono_ns, topic, ActuatorCommand, SensorFrame};
+use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, SensorFrame};
 use msgs::summary::PlantReport;
 use plant::sim_plant::{command_is_valid, limits};
 use plant::SimPlant;
@@ -67,7 +67,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
                 }
             })?;
             let Some(c) = cmd else { continue };
-            if c.mode == mode::END {
+            if c.mode == Mode::End.code() {
                 return Ok(p.sim.report());
             }
             let u = p.sim.admit(&c);
@@ -96,7 +96,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
                 let mut newest = None;
                 drain(&commands, |c| newest = Some(c))?;
                 if let Some(c) = newest {
-                    if c.mode == mode::END {
+                    if c.mode == Mode::End.code() {
                         return Ok(p.sim.report());
                     }
                     if command_is_valid(&c, &lim) {
