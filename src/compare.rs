@@ -20,7 +20,7 @@ pub struct Case {
     pub name: String,
     pub csmc: Summary,
     pub rsmc: Summary,
-    /// `--baselines`: bl-smc, st-smc, ctc-pd on the same case.
+    /// The other laws on the same case (`--baselines`, `--also`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub baselines: Vec<Summary>,
 }
@@ -65,10 +65,13 @@ fn variant(base: &LaunchConfig, scenario: Scenario, act: BaseActuators, ctl: Con
     c
 }
 
-/// Run the six missions (two at a time, one per core) — fifteen with
-/// `baselines`; with `figures`, also draw each case's report figures there
-/// (`<case>_figNN_….png`).
-pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: Option<&Path>, baselines: bool) -> Result<Comparison, SimError> {
+/// The baselines of `--baselines`.
+pub const BASELINES: [ControllerKind; 3] = [ControllerKind::BlSmc, ControllerKind::StSmc, ControllerKind::CtcPd];
+
+/// Run RSMC and CSMC on each case, plus the laws in `extra` (two at a
+/// time, one per core); with `figures`, also draw each case's report
+/// figures there (`<case>_figNN_….png`).
+pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: Option<&Path>, extra: &[ControllerKind]) -> Result<Comparison, SimError> {
     use rayon::prelude::*;
     let cases = [
         ("capture/servo", Scenario::Capture, BaseActuators::Servo),
@@ -80,7 +83,8 @@ pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: 
     let mut progress = ground::progress::Progress::new(cases.len() as u64, "sffr compare");
     for (name, sc, act) in cases {
         let rec = figures.is_some();
-        let kinds: Vec<ControllerKind> = if baselines { ControllerKind::ALL.to_vec() } else { vec![ControllerKind::Rsmc, ControllerKind::Csmc] };
+        let mut kinds = vec![ControllerKind::Rsmc, ControllerKind::Csmc];
+        kinds.extend(extra.iter().copied().filter(|k| !matches!(k, ControllerKind::Rsmc | ControllerKind::Csmc)));
         let runs: Vec<Result<(Summary, Option<ground::Recording>), SimError>> =
             kinds.par_iter().map(|&k| run_case(&variant(base, sc, act, k), base_dir, opts, rec)).collect();
         let mut summaries = Vec::new();

@@ -139,14 +139,29 @@ enum Command {
         /// Also run the chattering-free baselines bl-smc, st-smc and ctc-pd.
         #[arg(long)]
         baselines: bool,
+        /// Also run these laws (comma-separated mission.controller names, e.g. tanh-smc).
+        #[arg(long, value_delimiter = ',')]
+        also: Vec<String>,
     },
 }
 
+/// The mission file with every law's gains checked.
 fn load(args: &ConfigArgs) -> Result<(LaunchConfig, PathBuf), String> {
-    args.load()
+    let (cfg, dir) = args.load()?;
+    flight::laws::check(&cfg).map_err(|e| e.to_string())?;
+    Ok((cfg, dir))
 }
 
+use msgs::config::ControllerKind;
 use runtime::cli::write_file as write;
+
+/// A law by its mission-file name; an unknown one is bad input (exit 2).
+fn controller(name: &str, option: &str) -> Result<ControllerKind, (String, u8)> {
+    ControllerKind::from_name(name).ok_or_else(|| {
+        let known: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+        (format!("{option}: unknown controller '{name}' ({})", known.join(", ")), 2)
+    })
+}
 
 fn sim_error(e: sffr::sim::SimError) -> (String, u8) {
     let code = e.exit_code();
@@ -160,7 +175,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             load(&config).map_err(|e| (e, 2))?;
             let mut kinds = Vec::new();
             for c in &controllers {
-                let k = msgs::config::ControllerKind::ALL.iter().copied().find(|k| k.name() == c).ok_or_else(|| (format!("--controllers: unknown controller '{c}' (rsmc, csmc, bl-smc, st-smc, ctc-pd)"), 2))?;
+                let k = controller(c, "--controllers")?;
                 kinds.push(k);
             }
             if runs == 0 {
@@ -289,10 +304,14 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!("wrote {}/summary.json and timeseries.csv", out.display());
             Ok(())
         }
-        Command::Compare { config, out, no_timing, no_figures, baselines } => {
+        Command::Compare { config, out, no_timing, no_figures, baselines, also } => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
             let opts = sffr::sim::SimOptions { timing: !no_timing, timeseries_every: 0, progress: false };
-            let cmp = sffr::compare::compare(&cfg, &dir, opts, (!no_figures).then_some(out.as_path()), baselines).map_err(sim_error)?;
+            let mut extra: Vec<ControllerKind> = if baselines { sffr::compare::BASELINES.to_vec() } else { Vec::new() };
+            for name in &also {
+                extra.push(controller(name, "--also")?);
+            }
+            let cmp = sffr::compare::compare(&cfg, &dir, opts, (!no_figures).then_some(out.as_path()), &extra).map_err(sim_error)?;
             let md = sffr::compare::markdown(&cmp);
             let json = serde_json::to_string_pretty(&cmp).map_err(|e| (e.to_string(), 1))?;
             write(&out, "compare.md", &md).map_err(|e| (e, 1))?;

@@ -20,8 +20,10 @@ use std::path::Path;
 pub enum SimError {
     #[error(transparent)]
     Setup(#[from] SetupError),
-    #[error("estimator: {0}")]
-    Estimator(#[from] flight::rpem::RpemError),
+    #[error(transparent)]
+    Controller(#[from] flight::controller::ControllerError),
+    #[error(transparent)]
+    Law(#[from] flight::laws::LawError),
     #[error(transparent)]
     Dynamics(#[from] DynamicsFailure),
     #[error("recording: {0}")]
@@ -37,7 +39,7 @@ impl SimError {
     /// robot, bad estimator settings), 1 for a run that failed.
     pub fn exit_code(&self) -> u8 {
         match self {
-            SimError::Setup(_) | SimError::Estimator(_) => 2,
+            SimError::Setup(_) | SimError::Controller(_) | SimError::Law(_) => 2,
             _ => 1,
         }
     }
@@ -157,6 +159,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
 /// [`run`], also writing the mission's messages to `sink` (and the
 /// summary as the `summary` metadata record).
 pub fn run_recorded(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, sink: Option<&mut dyn RecordSink>) -> Result<SimOutput, SimError> {
+    flight::laws::check(cfg)?;
     let mut plant = SimPlant::new(cfg, base_dir)?;
     let mut ports = MemoryPorts { command: None, sink };
     let mut frame = plant.frame(&[0.0; 14]);

@@ -144,3 +144,35 @@ fn a_small_sweep_runs_end_to_end_and_repeats_exactly() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown controller 'pid'"));
 }
+
+/// The example law of docs/adding-a-law.md, flown as a user would after
+/// adding it: `sffr sim` with it, and `sffr compare --also` beside RSMC/CSMC.
+#[test]
+fn the_example_law_flies_through_sim_and_compare() {
+    let dir = out_dir("tanh");
+    let out = sffr()
+        .args(["sim", "--no-timing", "--set", "mission.controller=tanh-smc", "--set", "mission.duration_s=6", "--out"])
+        .arg(dir.join("sim"))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("sim/summary.json")).unwrap()).unwrap();
+    assert_eq!(s["controller"], "tanh-smc");
+    assert_eq!(s["diverged"], false);
+    let worst = s["tracking_rms"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).fold(0.0f64, f64::max);
+    assert!(worst < 1e-3, "tanh-smc tracks: worst RMS {worst}");
+    let out = sffr().args(["compare", "--no-figures", "--also", "tanh-smc", "--set", "mission.duration_s=2", "--out"]).arg(dir.join("cmp")).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("cmp/compare.json")).unwrap()).unwrap();
+    for c in v["cases"].as_array().unwrap() {
+        assert_eq!(c["baselines"][0]["controller"], "tanh-smc");
+    }
+    // Its gains come from its own table; bad ones are bad input.
+    let out = sffr().args(["sim", "--set", "laws.tanh-smc.epsilon=[1.0]", "--out"]).arg(dir.join("bad")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("laws.tanh-smc: epsilon: needs 14 entries"), "{}", String::from_utf8_lossy(&out.stderr));
+    let out = sffr().args(["sim", "--set", "laws.pid.kp=1.0", "--out"]).arg(dir.join("bad")).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("laws.pid: no such law"), "{}", String::from_utf8_lossy(&out.stderr));
+    let _ = std::fs::remove_dir_all(dir);
+}

@@ -11,7 +11,7 @@
 use crate::controller::{Controller, Estimator};
 use crate::output_model::OutputModel;
 use crate::record::MissionRecorder;
-use crate::rpem::RpemError;
+use crate::controller::ControllerError;
 use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
 use msgs::config::LaunchConfig;
 use msgs::messages::{EventKind, Mode, ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
@@ -121,7 +121,7 @@ impl FlightApp {
     /// Build the law for `cfg` on the flight side's own (mismatched)
     /// `model`, from the first valid frame `first` that `link` took.
     /// `timing`: keep each control step's compute time for the report.
-    pub fn new(cfg: &LaunchConfig, model: OutputModel, link: Link, first: SensorFrame, timing: bool) -> Result<Self, RpemError> {
+    pub fn new(cfg: &LaunchConfig, model: OutputModel, link: Link, first: SensorFrame, timing: bool) -> Result<Self, ControllerError> {
         let ctl = Controller::new(cfg, model, &first.measurement)?;
         let cycles = (cfg.mission.duration() / cfg.control_period()).round() as usize;
         Ok(Self {

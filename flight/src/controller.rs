@@ -6,9 +6,9 @@ use crate::output_model::{actuators_from_generalized, OutputModel};
 use crate::outputs::{measured_outputs, tracking_errors};
 use crate::plan::Plan;
 use crate::rpem::{Orders, RpemError};
-use crate::sliding::{eta, switching_gain};
+use crate::sliding::switching_gain;
 use crate::types::{ArmOutputs, Desired, M14, V14, N};
-use msgs::config::{ControllerKind, ErpVariant, EstimatorKind, LaunchConfig, Scenario};
+use msgs::config::{ErpVariant, EstimatorKind, LaunchConfig, Scenario};
 use msgs::Measurement;
 use dynamics::coords::paper_from_state;
 
@@ -46,7 +46,6 @@ pub struct Cycle {
 /// Gains and bounds, from the mission file.
 #[derive(Clone, Debug)]
 pub struct Gains {
-    pub kind: ControllerKind,
     pub erp: ErpVariant,
     pub lambda: V14,
     pub eta0: V14,
@@ -69,7 +68,6 @@ impl Gains {
             d[(i, i)] = c.d_diag;
         }
         Self {
-            kind: cfg.mission.controller,
             erp: c.erp,
             lambda: V14::from_column_slice(&c.lambda),
             eta0: V14::from_column_slice(&c.eta0),
@@ -83,6 +81,15 @@ impl Gains {
     }
 }
 
+/// Why the controller could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum ControllerError {
+    #[error(transparent)]
+    Law(#[from] crate::laws::LawError),
+    #[error("estimator: {0}")]
+    Rpem(#[from] RpemError),
+}
+
 pub struct Controller {
     pub scenario: Scenario,
     pub gains: Gains,
@@ -94,19 +101,18 @@ pub struct Controller {
     pub last: Cycle,
     /// Sigma-delta shaping of sub-threshold servo commands, if enabled.
     pub modulator: Option<crate::modulation::DeadZoneModulator>,
-    /// The robust term (sgn, boundary layer, super-twisting).
-    pub switching: crate::switching::Switching,
-    /// `ctc-pd`: Kp = ω², Kd = 2ω.
-    pub ctc_omega: V14,
+    /// The control law (`mission.controller`): η, the robust term, and in
+    /// model mode the commanded output acceleration.
+    pub law: Box<dyn crate::laws::ControlLaw>,
     arms: ArmOutputs,
     cycles: u64,
     pub k_fallbacks: u64,
 }
 
-/// The estimator the law runs on: `mission.estimator`, except computed
-/// torque, which is model-based by definition.
+/// The estimator the law runs on: `mission.estimator`, except for a
+/// model-based law (computed torque), which always runs on the model.
 pub fn estimator_kind(cfg: &LaunchConfig) -> EstimatorKind {
-    if cfg.mission.controller == ControllerKind::CtcPd {
+    if crate::laws::entry(cfg.mission.controller).model_based {
         EstimatorKind::Model
     } else {
         cfg.mission.estimator
@@ -126,7 +132,8 @@ pub fn actuator_limits(cfg: &LaunchConfig) -> V14 {
 impl Controller {
     /// Build the controller for `cfg`. `flight_model` is the flight side's
     /// own (mismatched) model; `initial` the first sensor frame.
-    pub fn new(cfg: &LaunchConfig, mut flight_model: OutputModel, initial: &Measurement) -> Result<Self, RpemError> {
+    pub fn new(cfg: &LaunchConfig, mut flight_model: OutputModel, initial: &Measurement) -> Result<Self, ControllerError> {
+        let law = crate::laws::build(cfg)?;
         let init = crate::plan::InitialState::from_measurement(initial);
         let plan = Plan::new(cfg, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
         let scenario = cfg.mission.scenario;
@@ -199,8 +206,7 @@ impl Controller {
                     _ => a.joint.threshold,
                 }))
             }),
-            switching: crate::switching::Switching::from_config(cfg),
-            ctc_omega: V14::from_column_slice(&cfg.control.ctc_omega),
+            law,
             arms: ArmOutputs::Joints,
             cycles: 0,
             k_fallbacks: 0,
@@ -219,13 +225,12 @@ impl Controller {
         let (y, yd) = measured_outputs(m, self.scenario, arms);
         let (e, ed) = tracking_errors(&y, &yd, &des, self.scenario);
         let s = ed + g.lambda.component_mul(&e);
-        let eta_v = V14::from_fn(|i, _| eta(g.kind, g.erp, g.eta0[i], g.s_act[i], s[i]));
+        let law = &mut self.law;
+        let eta_v = V14::from_fn(|i, _| law.eta(g, i, s[i]));
         let t_c = self.period_s;
         if switched {
-            self.switching.reset();
+            law.reset();
         }
-        let sw = &mut self.switching;
-        let omega = &self.ctc_omega;
         let mut pred_err = V14::zeros();
         let (command, k, fallback, b1_diag) = match &mut self.estimator {
             Estimator::Rpem { model, release_gain } => {
@@ -242,7 +247,7 @@ impl Controller {
                 let nu = (s - s0) / t_c;
                 let gain = switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v);
                 // Reaching step of the sliding condition, solved for u(t).
-                let target = s - sw.term(&s, &gain.k, t_c) * t_c;
+                let target = s - law.robust_term(&s, &gain.k, t_c) * t_c;
                 let rhs = target - s0;
                 let u = solve_input(&b1, &rhs, g.regularization);
                 (u, gain.k, gain.fallback, b1.diagonal())
@@ -260,11 +265,8 @@ impl Controller {
                 let f_hat = jdq + j * qdd_free;
                 let nu = des.qdd - g.lambda.component_mul(&ed) - f_hat;
                 let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &eta_v);
-                let a_cmd = if g.kind == ControllerKind::CtcPd {
-                    crate::switching::ctc_pd_accel(&des.qdd, &e, &ed, omega)
-                } else {
-                    des.qdd - g.lambda.component_mul(&ed) - sw.term(&s, &gain.k, t_c)
-                };
+                let w = law.robust_term(&s, &gain.k, t_c);
+                let a_cmd = law.output_acceleration(g, &des, &e, &ed, &w);
                 let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(V14::zeros);
                 let q_gen = h * qdd + c;
                 (actuators_from_generalized(&qp, &q_gen), gain.k, gain.fallback, V14::zeros())

@@ -10,7 +10,7 @@
 //! * [`rpem`]: the recursive prediction-error estimator.
 //! * [`direct_model`]: the paper's direct model u → s, one RPEM per output.
 //! * [`sliding`]: ERP and the switching gain.
-//! * [`switching`]: the robust term of each variant (sgn, boundary layer, super-twisting).
+//! * [`laws`]: the control laws behind one trait (RSMC, CSMC, boundary layer, super-twisting, computed torque, the tanh example), one file each.
 //! * [`modulation`]: sigma-delta shaping of sub-threshold commands.
 //! * [`controller`]: the control law on either estimator.
 //! * [`nominal`]: inverse kinematics and dynamics along the plan, E_nom.
@@ -28,7 +28,7 @@ pub mod output_model;
 pub mod rpem;
 pub mod direct_model;
 pub mod sliding;
-pub mod switching;
+pub mod laws;
 pub mod modulation;
 pub mod controller;
 pub mod nominal;

@@ -1,24 +1,17 @@
-//! Sliding-mode pieces (SPEC §4.2): the Etta Regulating Procedure and the
+//! Sliding-mode pieces: the Etta Regulating Procedure (paper Eqs. 30-31) and the
 //! switching gain K from the MIMO sliding condition.
 
 use crate::types::{M14, V14, N};
-use msgs::config::{ControllerKind, ErpVariant};
+use msgs::config::ErpVariant;
 
-/// η_i: CSMC constant η0; RSMC by the ERP, Eq. (30)
+/// RSMC's reaching gain by the Etta Regulating Procedure: Eq. (30)
 /// `η0 |1 − e^{−|s|}|` inside the activity margin `|s| < s*_act`, η0
 /// beyond; Eq. (31) regulated everywhere.
-pub fn eta(kind: ControllerKind, erp: ErpVariant, eta0: f64, s_act: f64, s: f64) -> f64 {
-    match kind {
-        // The baselines keep the conventional constant η (ctc-pd has none).
-        ControllerKind::Csmc | ControllerKind::BlSmc | ControllerKind::StSmc => eta0,
-        ControllerKind::CtcPd => 0.0,
-        ControllerKind::Rsmc => {
-            let regulated = eta0 * (1.0 - (-s.abs()).exp()).abs();
-            match erp {
-                ErpVariant::Eq30 if s.abs() >= s_act => eta0,
-                _ => regulated,
-            }
-        }
+pub fn erp_eta(erp: ErpVariant, eta0: f64, s_act: f64, s: f64) -> f64 {
+    let regulated = eta0 * (1.0 - (-s.abs()).exp()).abs();
+    match erp {
+        ErpVariant::Eq30 if s.abs() >= s_act => eta0,
+        _ => regulated,
     }
 }
 
@@ -100,20 +93,19 @@ mod tests {
 
     #[test]
     fn erp_properties() {
-        let (k, e) = (ControllerKind::Rsmc, ErpVariant::Eq30);
-        assert_eq!(eta(k, e, 2.0, 0.5, 0.0), 0.0);
-        assert!(eta(k, e, 2.0, 0.5, 1e-6) < 1e-5); // → 0 as s → 0
-        assert_eq!(eta(k, e, 2.0, 0.5, 0.6), 2.0); // η0 beyond the margin
-        assert_eq!(eta(k, e, 2.0, 0.5, -0.6), 2.0);
-        let inside = eta(k, e, 2.0, 0.5, 0.3);
+        let e = ErpVariant::Eq30;
+        assert_eq!(erp_eta(e, 2.0, 0.5, 0.0), 0.0);
+        assert!(erp_eta(e, 2.0, 0.5, 1e-6) < 1e-5); // → 0 as s → 0
+        assert_eq!(erp_eta(e, 2.0, 0.5, 0.6), 2.0); // η0 beyond the margin
+        assert_eq!(erp_eta(e, 2.0, 0.5, -0.6), 2.0);
+        let inside = erp_eta(e, 2.0, 0.5, 0.3);
         assert!((inside - 2.0 * (1.0 - (-0.3f64).exp())).abs() < 1e-15);
-        // Eq. 31 regulates everywhere; CSMC never does.
-        assert!(eta(k, ErpVariant::Eq31, 2.0, 0.5, 0.6) < 2.0);
-        assert_eq!(eta(ControllerKind::Csmc, e, 2.0, 0.5, 0.0), 2.0);
+        // Eq. 31 regulates everywhere.
+        assert!(erp_eta(ErpVariant::Eq31, 2.0, 0.5, 0.6) < 2.0);
         // Monotone in |s| inside the margin.
         let mut last = 0.0;
         for i in 1..50 {
-            let v = eta(k, e, 2.0, 0.5, i as f64 * 0.01);
+            let v = erp_eta(e, 2.0, 0.5, i as f64 * 0.01);
             assert!(v > last);
             last = v;
         }

@@ -1,14 +1,15 @@
 //! The switching law on a double integrator with known bounds: s reaches
 //! zero in finite time and stays there (up to the sampling band).
 
-use flight::sliding::{eta, switching_gain, switching_inverse};
+use flight::sliding::{erp_eta, switching_gain, switching_inverse};
 use flight::{M14, V14};
-use msgs::config::{ControllerKind, ErpVariant};
+use msgs::config::ErpVariant;
 
 /// ẍ = f(t) + b u with the estimates f̂ = 0 and b̂ = 1.2 b (so |Δ| ≤ 0.2 with
 /// D = 0.25) and |f − f̂| ≤ F; tracking x_d = sin t. Returns (time s first
 /// reached the band, max |s| after it).
-fn run(kind: ControllerKind, dt: f64) -> (f64, f64) {
+/// `regulated`: RSMC's ERP η, else CSMC's constant η0.
+fn run(regulated: bool, dt: f64) -> (f64, f64) {
     let (lambda, eta0, f_bound, b, b_est) = (2.0, 0.5, 0.3, 1.0, 1.2);
     let mut d = M14::zeros();
     for i in 0..14 {
@@ -26,7 +27,7 @@ fn run(kind: ControllerKind, dt: f64) -> (f64, f64) {
         let (e, ed) = (x - xd, v - vd);
         let s = ed + lambda * e;
         let nu = ad - lambda * ed; // f̂ = 0
-        let eta_i = eta(kind, ErpVariant::Eq30, eta0, 0.1, s);
+        let eta_i = if regulated { erp_eta(ErpVariant::Eq30, eta0, 0.1, s) } else { eta0 };
         let mut fv = V14::zeros();
         fv[0] = f_bound;
         let mut nuv = V14::zeros();
@@ -51,7 +52,7 @@ fn run(kind: ControllerKind, dt: f64) -> (f64, f64) {
 
 #[test]
 fn csmc_reaches_the_surface_in_finite_time_and_stays() {
-    let (t_reach, after) = run(ControllerKind::Csmc, 1e-4);
+    let (t_reach, after) = run(false, 1e-4);
     // |s(0)| ≈ 1 + λ·0.5 = 2 and ṡ·sgn s ≤ −η0: reached by 2 / η0 = 4 s.
     assert!(t_reach <= 4.0, "reached at {t_reach}");
     assert!(after < 0.01, "left the surface: {after}");
@@ -61,7 +62,7 @@ fn csmc_reaches_the_surface_in_finite_time_and_stays() {
 fn rsmc_reaches_the_surface_and_stays() {
     // The ERP keeps η0 outside the margin, so reaching is as fast there;
     // inside, F (the known bound) still holds the sliding condition.
-    let (t_reach, after) = run(ControllerKind::Rsmc, 1e-4);
+    let (t_reach, after) = run(true, 1e-4);
     assert!(t_reach <= 4.0, "reached at {t_reach}");
     assert!(after < 0.01, "left the surface: {after}");
 }

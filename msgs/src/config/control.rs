@@ -21,8 +21,8 @@ impl Default for Flight {
     }
 }
 
-/// Sliding-mode gains and bounds, shared by CSMC and RSMC (they differ in
-/// η(t) alone).
+/// Sliding-mode gains and bounds shared by every law (CSMC and RSMC differ
+/// in η(t) alone); each law's own gains are its `[laws.<name>]` table.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Control {
@@ -48,13 +48,6 @@ pub struct Control {
     /// Replace sub-threshold servo commands by threshold pulses with the
     /// same running mean (sigma-delta), so that small commands act.
     pub deadzone_modulation: bool,
-    /// `bl-smc`: boundary-layer widths Φ (output units / s).
-    pub boundary_layer: Vec<f64>,
-    /// `st-smc`: super-twisting gains, ṡ = −k1 |s|^½ sgn s + v, v̇ = −k2 sgn s.
-    pub st_k1: Vec<f64>,
-    pub st_k2: Vec<f64>,
-    /// `ctc-pd`: PD natural frequencies ω (1/s): Kp = ω², Kd = 2ω.
-    pub ctc_omega: Vec<f64>,
 }
 
 impl Default for Control {
@@ -70,10 +63,6 @@ impl Default for Control {
             f_sigmas: 1.0,
             regularization: 1e-9,
             deadzone_modulation: true,
-            boundary_layer: vec![5e-4; N],
-            st_k1: vec![0.3; N],
-            st_k2: vec![0.044; N],
-            ctc_omega: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 1.0, 1.0],
         }
     }
 }
@@ -93,21 +82,12 @@ impl Control {
             ("control.eta0", &self.eta0),
             ("control.s_act", &self.s_act),
             ("control.f_bound", &self.f_bound),
-            ("control.boundary_layer", &self.boundary_layer),
-            ("control.st_k1", &self.st_k1),
-            ("control.st_k2", &self.st_k2),
-            ("control.ctc_omega", &self.ctc_omega),
         ] {
             c.len14(k, v)?;
         }
-        for (k, v) in [("control.lambda", &self.lambda), ("control.eta0", &self.eta0), ("control.boundary_layer", &self.boundary_layer), ("control.ctc_omega", &self.ctc_omega)] {
+        for (k, v) in [("control.lambda", &self.lambda), ("control.eta0", &self.eta0)] {
             if let Some(i) = v.iter().position(|&x| x <= 0.0) {
                 return Err(c.bad(k, format!("entry {} must be > 0", i + 1)));
-            }
-        }
-        for (k, v) in [("control.st_k1", &self.st_k1), ("control.st_k2", &self.st_k2)] {
-            if let Some(i) = v.iter().position(|&x| x < 0.0) {
-                return Err(c.bad(k, format!("entry {} must be ≥ 0", i + 1)));
             }
         }
         for (k, x) in [("control.d_diag", self.d_diag), ("control.d_offdiag", self.d_offdiag), ("control.f_sigmas", self.f_sigmas), ("control.regularization", self.regularization)] {

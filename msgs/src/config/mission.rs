@@ -25,6 +25,10 @@ pub enum ControllerKind {
     /// Computed torque with the flight model plus PD on e (no robust term).
     #[serde(rename = "ctc-pd")]
     CtcPd,
+    /// Sliding mode with a smooth tanh robust term: the example law of
+    /// `docs/adding-a-law.md`.
+    #[serde(rename = "tanh-smc")]
+    TanhSmc,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -85,7 +89,7 @@ macro_rules! names {
 }
 
 names!(Scenario { Sine = "sine", Capture = "capture" });
-names!(ControllerKind { Rsmc = "rsmc", Csmc = "csmc", BlSmc = "bl-smc", StSmc = "st-smc", CtcPd = "ctc-pd" });
+names!(ControllerKind { Rsmc = "rsmc", Csmc = "csmc", BlSmc = "bl-smc", StSmc = "st-smc", CtcPd = "ctc-pd", TanhSmc = "tanh-smc" });
 names!(EstimatorKind { Rpem = "rpem", Model = "model" });
 names!(BaseActuators { Servo = "servo", Onoff = "onoff" });
 names!(ErpVariant { Eq30 = "eq30", Eq31 = "eq31" });

@@ -54,6 +54,9 @@ pub struct LaunchConfig {
     pub sine: Sine,
     pub capture: Capture,
     pub runtime: Runtime,
+    /// Each law's own gains, `[laws.<mission.controller name>]`; read and
+    /// checked by the law itself (`flight::laws`), defaults there.
+    pub laws: std::collections::BTreeMap<String, toml::Table>,
 }
 
 /// What is wrong with a mission file or an override.
@@ -207,6 +210,10 @@ impl LaunchConfig {
         self.sine.validate(&c)?;
         self.capture.validate(&c)?;
         self.target.validate(&c)?;
+        if let Some(name) = self.laws.keys().find(|k| ControllerKind::from_name(k).is_none()) {
+            let known: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
+            return Err(c.bad(&format!("laws.{name}"), format!("no such law (laws: {})", known.join(", "))));
+        }
         self.runtime.validate(&c)
     }
 
@@ -295,7 +302,10 @@ mod launch_file {
     #[test]
     fn launch_toml_is_the_defaults() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
-        let c = LaunchConfig::load(Path::new(path), &[]).unwrap();
+        let mut c = LaunchConfig::load(Path::new(path), &[]).unwrap();
+        // The law tables are checked against each law's defaults in flight::laws.
+        assert_eq!(c.laws.keys().map(String::as_str).collect::<Vec<_>>(), ["bl-smc", "ctc-pd", "st-smc", "tanh-smc"]);
+        c.laws.clear();
         assert_eq!(c, LaunchConfig::default());
     }
 }

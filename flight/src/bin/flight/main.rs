@@ -42,6 +42,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
     match cli.command {
         Command::Run { config, out, no_timing } => {
             let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
+            flight::laws::check(&cfg).map_err(|e| (e.to_string(), 2))?;
             let r = run::run(&cfg, &dir, !no_timing).map_err(|e| {
                 let code = e.exit_code();
                 (e.to_string(), code)

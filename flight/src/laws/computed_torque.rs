@@ -1,0 +1,54 @@
+//! `ctc-pd`: computed torque through the flight model with PD on the
+//! tracking error, q̈_cmd = q̈_des − 2ω ė − ω² e (critically damped error
+//! dynamics with natural frequency ω). No robust term and no reaching
+//! gain: it is model-based by definition (the estimator is always `model`).
+
+use super::{check_per_output, ControlLaw, LawError};
+use crate::controller::Gains;
+use crate::types::{Desired, V14};
+use msgs::config::{ControllerKind, LaunchConfig};
+use serde::{Deserialize, Serialize};
+
+/// `[laws.ctc-pd]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ComputedTorqueGains {
+    /// PD natural frequencies ω per output (1/s): Kp = ω², Kd = 2ω.
+    /// Default = the sliding slopes λ (1, stiffer 4 on the arms), so the
+    /// error dynamics are as fast as the sliding laws' surfaces.
+    pub omega: Vec<f64>,
+}
+
+impl Default for ComputedTorqueGains {
+    fn default() -> Self {
+        Self { omega: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 1.0, 1.0] }
+    }
+}
+
+pub struct ComputedTorque {
+    pub omega: V14,
+}
+
+/// q̈_des − 2ω ė − ω² e.
+pub fn ctc_pd_accel(qdd_des: &V14, e: &V14, ed: &V14, omega: &V14) -> V14 {
+    V14::from_fn(|i, _| qdd_des[i] - 2.0 * omega[i] * ed[i] - omega[i] * omega[i] * e[i])
+}
+
+impl ControlLaw for ComputedTorque {
+    fn eta(&self, _: &Gains, _: usize, _: f64) -> f64 {
+        0.0
+    }
+
+    fn robust_term(&mut self, _s: &V14, _k: &V14, _period_s: f64) -> V14 {
+        V14::zeros()
+    }
+
+    fn output_acceleration(&mut self, _: &Gains, desired: &Desired, e: &V14, ed: &V14, _w: &V14) -> V14 {
+        ctc_pd_accel(&desired.qdd, e, ed, &self.omega)
+    }
+}
+
+pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
+    let g: ComputedTorqueGains = super::gains(cfg, ControllerKind::CtcPd)?;
+    Ok(Box::new(ComputedTorque { omega: check_per_output("ctc-pd", "omega", &g.omega, false)? }))
+}

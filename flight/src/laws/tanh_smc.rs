@@ -1,0 +1,56 @@
+//! `tanh-smc`: the minimal example law of `docs/adding-a-law.md` — sliding
+//! mode with a smooth robust term, w = K ⊙ tanh(s/ε). Like the boundary
+//! layer it does not switch near s = 0, but it is smooth everywhere.
+//! Conventional constant η0 (the default [`ControlLaw::eta`]).
+
+use super::{check_per_output, ControlLaw, LawError};
+use crate::types::{V14, N};
+use msgs::config::{ControllerKind, LaunchConfig};
+use serde::{Deserialize, Serialize};
+
+/// `[laws.tanh-smc]`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TanhGains {
+    /// Smoothing widths ε per output (output units / s); default 5e-4 (as
+    /// the boundary layer's Φ).
+    pub epsilon: Vec<f64>,
+}
+
+impl Default for TanhGains {
+    fn default() -> Self {
+        Self { epsilon: vec![5e-4; N] }
+    }
+}
+
+pub struct TanhSmc {
+    pub epsilon: V14,
+}
+
+impl ControlLaw for TanhSmc {
+    fn robust_term(&mut self, s: &V14, k: &V14, _period_s: f64) -> V14 {
+        V14::from_fn(|i, _| k[i] * (s[i] / self.epsilon[i]).tanh())
+    }
+}
+
+pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
+    let g: TanhGains = super::gains(cfg, ControllerKind::TanhSmc)?;
+    Ok(Box::new(TanhSmc { epsilon: check_per_output("tanh-smc", "epsilon", &g.epsilon, false)? }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smooth_and_bounded_by_k() {
+        let mut law = TanhSmc { epsilon: V14::from_element(0.01) };
+        let k = V14::from_element(2.0);
+        let w = law.robust_term(&V14::from_element(1.0), &k, 0.004);
+        assert!((w[0] - 2.0).abs() < 1e-9, "saturates at K far from the surface");
+        let w0 = law.robust_term(&V14::zeros(), &k, 0.004);
+        assert_eq!(w0[0], 0.0);
+        let w_small = law.robust_term(&V14::from_element(1e-4), &k, 0.004);
+        assert!((w_small[0] - 2.0 * 0.01).abs() < 1e-4, "linear near s = 0 (slope K/ε)");
+    }
+}
