@@ -15,7 +15,7 @@ pub fn sffr() -> Command {
 /// A workspace binary (`plant`, `flight`, `ground`) beside `sffr`.
 pub fn bin(name: &str) -> Command {
     let p = std::path::Path::new(env!("CARGO_BIN_EXE_sffr")).with_file_name(name);
-    assert!(p.is_file(), "{} is not built (cargo test --workspace builds every binary)", p.display());
+    assert!(p.is_file(), "{} is not built (cargo test --workspace builds every binary: each package has integration tests)", p.display());
     let mut c = Command::new(p);
     c.current_dir(env!("CARGO_MANIFEST_DIR"));
     c
