@@ -1,4 +1,4 @@
-//! SPEC §6, one test per fault: real processes, real signals, injected bad
+//! docs/reference.md §6, one test per fault: real processes, real signals, injected bad
 //! values on the real services, garbage on the HIL port, bad mission files,
 //! estimator divergence.
 

@@ -1,4 +1,4 @@
-//! SPEC §2 physics checks as properties over random states.
+//! docs/reference.md §2 physics checks as properties over random states.
 
 mod common;
 use common::*;

@@ -1,4 +1,4 @@
-//! The control law (SPEC §4.2) on top of either estimator (SPEC §4.3): one
+//! The control law (docs/reference.md §4.2) on top of either estimator (docs/reference.md §4.3): one
 //! call per control cycle, no allocation.
 
 use crate::direct_model::{DirectModel, DirectModelParams};

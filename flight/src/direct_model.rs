@@ -1,7 +1,7 @@
 //! The paper's direct model (§5): per output i, an RPEM general model from
 //! the applied actuator outputs to the sliding distance s_i, over the
 //! inputs declared prominent for it. Gives the one-step predictor split
-//! `ŝ(t+1) = ŝ0(t+1) + B̂1 u(t)` (SPEC §4.3) and the Table-1 statistics.
+//! `ŝ(t+1) = ŝ0(t+1) + B̂1 u(t)` (docs/reference.md §4.3) and the Table-1 statistics.
 
 use crate::rpem::{Orders, Rpem, RpemError};
 use crate::types::{M14, V14, N};

@@ -1,4 +1,4 @@
-//! The nominal inputs along the plan (SPEC §4.5): inverse kinematics of the
+//! The nominal inputs along the plan (docs/reference.md §4.5): inverse kinematics of the
 //! planned outputs (damped Newton on all 14), then inverse dynamics with
 //! the true model, and the nominal energy `E_nom = ∫ Σ|u_k ẋ_k| dt`.
 

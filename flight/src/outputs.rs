@@ -1,5 +1,5 @@
 //! Controlled outputs q̂ and their rates from the sensor readings alone
-//! (SPEC §4.1) — what the `rpem` mode uses: no kinematics, no Jacobians.
+//! (docs/reference.md §4.1) — what the `rpem` mode uses: no kinematics, no Jacobians.
 
 use crate::types::{ArmOutputs, Desired, V14};
 use msgs::config::Scenario;

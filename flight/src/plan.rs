@@ -1,4 +1,4 @@
-//! Mission planning (SPEC §4.4): the desired outputs `q̂_des(t)` and their
+//! Mission planning (docs/reference.md §4.4): the desired outputs `q̂_des(t)` and their
 //! first two derivatives, analytic (no numerical differentiation).
 
 use crate::quintic::Quintic;
@@ -61,7 +61,7 @@ pub struct CapturePlan {
 /// Azimuth (z) – elevation (y) joint angles that point the dish z axis
 /// along `d` (base axes, unit), with their rates and accelerations for the
 /// direction's `dd`, `ddd`. The branch with negative elevation keeps the
-/// azimuth near 0 for a direction behind the base (the SPEC default).
+/// azimuth near 0 for a direction behind the base (the default mission's).
 pub fn pointing_angles(d: &Vector3<f64>, dd: &Vector3<f64>, ddd: &Vector3<f64>) -> [(f64, f64, f64); 2] {
     let (x, y, z) = (d.x, d.y, d.z);
     let (xd, yd, zd) = (dd.x, dd.y, dd.z);

@@ -15,7 +15,7 @@ pub struct Desired {
     pub qdd: V14,
 }
 
-/// Which outputs the arms contribute (SPEC §4.1).
+/// Which outputs the arms contribute (docs/reference.md §4.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ArmOutputs {
     /// Joint angles (sine scenario, capture before release).

@@ -1,5 +1,5 @@
 //! Sensor models: what the plant reports of its truth, with seeded white
-//! Gaussian noise (SPEC §1: the plant reports what sensors would measure).
+//! Gaussian noise (docs/reference.md §1: the plant reports what sensors would measure).
 
 use dynamics::data::Data;
 use dynamics::kinematics::{forward_kinematics, point_position, point_velocity};
