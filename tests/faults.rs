@@ -54,7 +54,8 @@ fn plant_killed_flight_enters_safe_within_3_cycles_and_ends_cleanly() {
     assert!(safe_event, "SAFE_ENTERED event");
     let cycles = m.safe_entered_cycle - m.last_frame_cycle;
     assert!(cycles <= 3, "SAFE after {cycles} cycles without a frame");
-    assert!(m.command.iter().all(|&u| u == 0.0) || m.safe == 1);
+    // The telemetry shows the command really sent: zeros in SAFE.
+    assert!(m.command.iter().all(|&u| u == 0.0), "SAFE telemetry shows a non-zero command {:?}", m.command);
     // The mission then ends cleanly with its summary.
     wait_ok(flight, Duration::from_secs(20), "flight after plant death");
     let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("flight.json")).unwrap()).unwrap();
