@@ -189,6 +189,13 @@ pub struct DownlinkCounters {
     pub max_latency_us: f64,
 }
 
+/// A message a ground station received.
+#[derive(Clone, Copy, Debug)]
+pub enum Received {
+    Telemetry(Telemetry),
+    Event(Event),
+}
+
 /// Ground side: subscribes telemetry and events.
 pub struct Downlink {
     _session: zenoh::Session,
@@ -243,6 +250,40 @@ impl Downlink {
             }
         }
         Ok(good)
+    }
+
+    /// The next good message, waiting asynchronously on both subscribers
+    /// (payloads that do not decode are counted and skipped). Cancel-safe:
+    /// nothing is taken out of a subscriber unless it is returned.
+    pub async fn next(&mut self, now_mono_ns: impl Fn() -> u64) -> Result<Received, LinkError> {
+        loop {
+            let (telemetry, sample) = tokio::select! {
+                s = self.telemetry.recv_async() => (true, s),
+                s = self.events.recv_async() => (false, s),
+            };
+            let sample = sample.map_err(|e| LinkError::Session(e.to_string()))?;
+            let bytes = sample.payload().to_bytes();
+            if telemetry {
+                match decode::<Telemetry>(&bytes) {
+                    Ok(t) => {
+                        let lat = now_mono_ns().saturating_sub(t.header.sender_mono_ns) as f64 / 1e3;
+                        self.counters.last_latency_us = lat;
+                        self.counters.max_latency_us = self.counters.max_latency_us.max(lat);
+                        self.counters.telemetry += 1;
+                        return Ok(Received::Telemetry(t));
+                    }
+                    Err(e) => self.reject(e),
+                }
+            } else {
+                match decode::<Event>(&bytes) {
+                    Ok(e) => {
+                        self.counters.events += 1;
+                        return Ok(Received::Event(e));
+                    }
+                    Err(e) => self.reject(e),
+                }
+            }
+        }
     }
 
     fn reject(&mut self, e: DecodeError) {

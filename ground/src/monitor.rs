@@ -97,6 +97,16 @@ impl MonitorState {
         line
     }
 
+    /// CIF so far, or "n/a" when nobody told this station the nominal
+    /// energy (the flight cannot know it).
+    pub fn cif_text(&self, t: &Telemetry) -> String {
+        if self.nominal_energy_j.is_none() && t.cif == 0.0 {
+            "n/a".into()
+        } else {
+            format!("{:.3}", t.cif)
+        }
+    }
+
     pub fn select_next(&mut self, step: isize) {
         self.selected = (self.selected as isize + step).rem_euclid(14) as usize;
     }
@@ -131,14 +141,14 @@ pub fn status_line(st: &MonitorState) -> String {
             let l = &t.loop_stats;
             let emax = t.outputs.iter().zip(&t.desired).map(|(y, d)| (y - d).abs()).fold(0.0, f64::max);
             format!(
-                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={:.3} |e|max={:.2e} ee=[{:.2e} {:.2e}] m cycles={} misses={} wake p99={:.0} µs compute p99={:.1} µs sensor age p99={:.0} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
+                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee=[{:.2e} {:.2e}] m cycles={} misses={} wake p99={:.0} µs compute p99={:.1} µs sensor age p99={:.0} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
                 t.header.sim_time_s,
                 Phase::name_of(t.phase),
                 if t.safe != 0 { "SAFE" } else { "NOMINAL" },
                 controller::name(t.controller),
                 estimator::name(t.estimator),
                 t.energy_j,
-                t.cif,
+                st.cif_text(&t),
                 emax,
                 t.ee_error_m[0],
                 t.ee_error_m[1],
@@ -196,8 +206,8 @@ fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
                     Span::raw(format!("  controller {} · estimator {}{}", controller::name(t.controller).to_uppercase(), estimator::name(t.estimator), if st.ended { " · MISSION ENDED" } else { "" })),
                 ]),
                 Line::from(format!(
-                    "energy {:.4} J   CIF {:.3}   EE→grasp [{:.2e}, {:.2e}] m   estimator resets {}",
-                    t.energy_j, t.cif, t.ee_error_m[0], t.ee_error_m[1], t.estimator_resets
+                    "energy {:.4} J   CIF {}   EE→grasp [{:.2e}, {:.2e}] m   estimator resets {}",
+                    t.energy_j, st.cif_text(&t), t.ee_error_m[0], t.ee_error_m[1], t.estimator_resets
                 )),
             ]
         }

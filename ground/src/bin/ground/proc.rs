@@ -1,162 +1,292 @@
 //! The ground process shells: `ground monitor` (terminal view or headless
 //! status lines), `ground record` (MCAP), `ground bridge` (iceoryx2 →
-//! Zenoh). The data comes from the on-board services or, from another
-//! machine, over Zenoh.
+//! Zenoh). Each is one async loop (`tokio::select!` over the data, the
+//! terminal's keys and a tick). The on-board side is drained on a blocking
+//! thread that feeds a bounded channel (iceoryx2 has no async wake-up for
+//! these topics); the Zenoh side is awaited directly.
 
-use ground::recorder::recording_metadata;
-use msgs::messages::mono_ns;
-use runtime::bus::{drain, Bus, Sub, RECORDER_BUFFER};
-use runtime::RuntimeError;
-use ground::link::{Downlink, LinkConfig, Uplink};
+use ground::link::{Downlink, LinkConfig, Received, Uplink};
 use ground::monitor::{render, status_line, MonitorState};
-use ground::recorder::{McapRecorder, RecordStats};
+use ground::recorder::{recording_metadata, McapRecorder, RecordStats};
 use ground::Message;
 use msgs::config::LaunchConfig;
-use msgs::messages::{EventKind, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
+use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, EventKind, SensorFrame, Telemetry};
+use runtime::bus::{drain, Bus, RECORDER_BUFFER};
+use runtime::RuntimeError;
 use std::io::IsTerminal;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
+use tokio::sync::mpsc;
 
-/// A message from a [`Source`].
+/// Anything a ground loop receives.
+#[derive(Clone, Copy, Debug)]
 pub enum Incoming {
+    Sensor(SensorFrame),
+    Command(ActuatorCommand),
     Telemetry(Telemetry),
     Event(Event),
 }
 
-/// Where telemetry and events come from.
-pub enum Source {
-    Bus { bus: Bus, telemetry: Sub<Telemetry>, events: Sub<Event> },
+impl From<Received> for Incoming {
+    fn from(r: Received) -> Self {
+        match r {
+            Received::Telemetry(t) => Incoming::Telemetry(t),
+            Received::Event(e) => Incoming::Event(e),
+        }
+    }
+}
+
+/// Which on-board topics a feeder drains.
+#[derive(Clone, Copy)]
+enum Topics {
+    /// Telemetry and events (monitor, bridge).
+    Downlink,
+    /// Every topic (recorder).
+    All,
+}
+
+/// The on-board services drained on a blocking thread into a channel.
+struct BusFeed {
+    rx: mpsc::Receiver<Incoming>,
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<Result<(), RuntimeError>>>,
+}
+
+impl BusFeed {
+    /// Subscribe (on the thread: iceoryx2 ports stay on the thread that
+    /// made them); returns once the subscribers exist.
+    fn start(instance: &str, role: &str, topics: Topics, buffer: usize) -> Result<Self, RuntimeError> {
+        let (tx, rx) = mpsc::channel(16 * buffer.max(256));
+        let (ready_tx, ready_rx) = std::sync::mpsc::channel::<Result<(), String>>();
+        let stop = Arc::new(AtomicBool::new(false));
+        let (instance, role, stop2) = (instance.to_string(), role.to_string(), stop.clone());
+        let thread = std::thread::spawn(move || -> Result<(), RuntimeError> {
+            let made = (|| -> Result<_, RuntimeError> {
+                let bus = Bus::new(&instance, &role)?;
+                let all = matches!(topics, Topics::All);
+                let sensor = if all { Some(bus.subscriber_with_buffer::<SensorFrame>(topic::SENSOR, buffer)?) } else { None };
+                let command = if all { Some(bus.subscriber_with_buffer::<ActuatorCommand>(topic::COMMAND, buffer)?) } else { None };
+                let telemetry = bus.subscriber_with_buffer::<Telemetry>(topic::TELEMETRY, buffer)?;
+                let events = bus.subscriber_with_buffer::<Event>(topic::EVENTS, buffer)?;
+                Ok((bus, sensor, command, telemetry, events))
+            })();
+            let (bus, sensor, command, telemetry, events) = match made {
+                Ok(x) => {
+                    let _ = ready_tx.send(Ok(()));
+                    x
+                }
+                Err(e) => {
+                    let _ = ready_tx.send(Err(e.to_string()));
+                    return Err(e);
+                }
+            };
+            // Copied out of shared memory at once, so the publishers' slots free up.
+            let mut batch = Vec::with_capacity(4 * buffer);
+            while !stop2.load(Ordering::Relaxed) && !bus.terminated() {
+                std::thread::sleep(Duration::from_millis(1));
+                if let Some(s) = &sensor {
+                    drain(s, |m| batch.push(Incoming::Sensor(m)))?;
+                }
+                if let Some(c) = &command {
+                    drain(c, |m| batch.push(Incoming::Command(m)))?;
+                }
+                drain(&telemetry, |m| batch.push(Incoming::Telemetry(m)))?;
+                drain(&events, |m| batch.push(Incoming::Event(m)))?;
+                for m in batch.drain(..) {
+                    if tx.blocking_send(m).is_err() {
+                        return Ok(());
+                    }
+                }
+            }
+            Ok(())
+        });
+        match ready_rx.recv() {
+            Ok(Ok(())) => Ok(Self { rx, stop, thread: Some(thread) }),
+            Ok(Err(e)) => Err(RuntimeError::Protocol(e)),
+            Err(_) => Err(RuntimeError::Protocol("the bus thread died".into())),
+        }
+    }
+
+    /// Stop the thread and report how it ended.
+    fn finish(mut self) -> Result<(), RuntimeError> {
+        self.stop.store(true, Ordering::Relaxed);
+        self.rx.close();
+        match self.thread.take().map(|t| t.join()) {
+            Some(Ok(r)) => r,
+            Some(Err(_)) => Err(RuntimeError::Protocol("the bus thread panicked".into())),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Where a ground loop's data comes from.
+enum Feed {
+    Bus(BusFeed),
     Zenoh(Box<Downlink>),
 }
 
-impl Source {
-    /// The on-board services, or Zenoh at `zenoh` (`tcp/HOST:PORT`).
-    pub fn open(cfg: &LaunchConfig, zenoh: Option<&str>, role: &str) -> Result<Self, RuntimeError> {
+impl Feed {
+    fn open(cfg: &LaunchConfig, zenoh: Option<&str>, role: &str, topics: Topics, buffer: usize) -> Result<Self, RuntimeError> {
         match zenoh {
             Some(ep) => {
                 runtime::clock::catch_signals();
                 let link = Downlink::new(&LinkConfig::station(ep), &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
-                Ok(Source::Zenoh(Box::new(link)))
+                Ok(Feed::Zenoh(Box::new(link)))
             }
-            None => {
-                let bus = Bus::new(&cfg.mission.instance, role)?;
-                let telemetry = bus.subscriber_with_buffer::<Telemetry>(topic::TELEMETRY, 256)?;
-                let events = bus.subscriber_with_buffer::<Event>(topic::EVENTS, 256)?;
-                Ok(Source::Bus { bus, telemetry, events })
-            }
+            None => Ok(Feed::Bus(BusFeed::start(&cfg.mission.instance, role, topics, buffer)?)),
         }
     }
 
-    pub fn describe(&self, cfg: &LaunchConfig, zenoh: Option<&str>) -> String {
-        match zenoh {
-            Some(ep) => format!("zenoh {ep} sffr/{}", cfg.mission.instance),
-            None => format!("iceoryx2 sffr/{}", cfg.mission.instance),
-        }
-    }
-
-    /// Everything waiting into `into`, oldest first (waits up to
-    /// `timeout` on Zenoh, sleeps on the bus).
-    pub fn poll(&mut self, timeout: Duration, into: &mut Vec<Incoming>) -> Result<(), RuntimeError> {
+    /// The next message; None once the source is gone (bus: a signal).
+    async fn recv(&mut self) -> Option<Incoming> {
         match self {
-            Source::Bus { telemetry, events, .. } => {
-                std::thread::sleep(timeout);
-                drain(telemetry, |t| into.push(Incoming::Telemetry(t)))?;
-                drain(events, |e| into.push(Incoming::Event(e)))?;
-            }
-            Source::Zenoh(link) => {
-                let mut evs = Vec::new();
-                link.poll(timeout, |t| into.push(Incoming::Telemetry(t)), |e| evs.push(Incoming::Event(e)), mono_ns)
-                    .map_err(|e| RuntimeError::Protocol(e.to_string()))?;
-                into.append(&mut evs);
-            }
-        }
-        Ok(())
-    }
-
-    pub fn decode_errors(&self) -> u64 {
-        match self {
-            Source::Bus { .. } => 0,
-            Source::Zenoh(l) => l.counters.decode_errors,
+            Feed::Bus(b) => b.rx.recv().await,
+            Feed::Zenoh(d) => match d.next(mono_ns).await {
+                Ok(m) => Some(m.into()),
+                Err(e) => {
+                    tracing::error!(error = %e, "zenoh downlink failed");
+                    None
+                }
+            },
         }
     }
 
-    pub fn terminated(&self) -> bool {
+    fn decode_errors(&self) -> u64 {
         match self {
-            Source::Bus { bus, .. } => bus.terminated(),
-            Source::Zenoh(_) => runtime::clock::signalled(),
+            Feed::Bus(_) => 0,
+            Feed::Zenoh(d) => d.counters.decode_errors,
+        }
+    }
+
+    fn finish(self) -> Result<(), RuntimeError> {
+        match self {
+            Feed::Bus(b) => b.finish(),
+            Feed::Zenoh(_) => Ok(()),
         }
     }
 }
+
+fn describe(cfg: &LaunchConfig, zenoh: Option<&str>) -> String {
+    match zenoh {
+        Some(ep) => format!("zenoh {ep} sffr/{}", cfg.mission.instance),
+        None => format!("iceoryx2 sffr/{}", cfg.mission.instance),
+    }
+}
+
+/// A single-threaded tokio runtime for one ground loop.
+fn block_on<F: std::future::Future>(f: F) -> Result<F::Output, RuntimeError> {
+    let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+    Ok(rt.block_on(f))
+}
+
+/// How often a loop looks at signals and deadlines it cannot await.
+const WATCH: Duration = Duration::from_millis(50);
 
 /// `ground monitor`: the terminal view when stdout is a terminal and
 /// `headless` is off, else one status line per second. Ends at the
 /// mission-end event, after `max_seconds`, or on q / Ctrl-C.
 pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&str>, headless: bool, max_seconds: f64, nominal_energy_j: Option<f64>) -> Result<MonitorState, RuntimeError> {
-    let mut src = Source::open(cfg, zenoh, "ground")?;
-    let mut st = MonitorState::new(src.describe(cfg, zenoh));
+    let mut feed = Feed::open(cfg, zenoh, "ground", Topics::Downlink, 256)?;
+    let mut st = MonitorState::new(describe(cfg, zenoh));
     st.nominal_energy_j = nominal_energy_j;
-    if headless || !std::io::stdout().is_terminal() {
-        headless_loop(&mut src, &mut st, max_seconds)?;
-    } else {
-        tui_loop(&mut src, &mut st, max_seconds).map_err(|e| RuntimeError::Protocol(format!("terminal: {e}")))?;
-    }
+    let tui = !headless && std::io::stdout().is_terminal();
+    let r = block_on(async {
+        if tui {
+            tui_loop(&mut feed, &mut st, max_seconds).await.map_err(|e| RuntimeError::Protocol(format!("terminal: {e}")))
+        } else {
+            headless_loop(&mut feed, &mut st, max_seconds).await;
+            Ok(())
+        }
+    })?;
+    let f = feed.finish();
+    r?;
+    f?;
     Ok(st)
 }
 
-fn headless_loop(src: &mut Source, st: &mut MonitorState, max_seconds: f64) -> Result<(), RuntimeError> {
-    let start = Instant::now();
-    let mut next_line = start + Duration::from_secs(1);
-    while !st.ended && start.elapsed().as_secs_f64() < max_seconds && !src.terminated() {
-        // Poll often (so the mission-end event is not missed), print once a second.
-        let mut got = Vec::new();
-        src.poll(Duration::from_millis(20), &mut got)?;
-        for m in got {
-            match m {
-                Incoming::Telemetry(t) => st.telemetry(&t),
-                Incoming::Event(e) => println!("ground: event {}", st.event(&e)),
+async fn headless_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64) {
+    let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
+    tokio::pin!(deadline);
+    let mut line = tokio::time::interval_at(tokio::time::Instant::now() + Duration::from_secs(1), Duration::from_secs(1));
+    let mut watch = tokio::time::interval(WATCH);
+    loop {
+        tokio::select! {
+            m = feed.recv() => match m {
+                Some(Incoming::Telemetry(t)) => st.telemetry(&t),
+                Some(Incoming::Event(e)) => println!("ground: event {}", st.event(&e)),
+                Some(_) => {}
+                None => break,
+            },
+            _ = line.tick() => {
+                st.decode_errors = feed.decode_errors();
+                println!("{}", status_line(st));
             }
+            _ = watch.tick() => if runtime::clock::signalled() { break },
+            _ = &mut deadline => break,
         }
-        st.decode_errors = src.decode_errors();
-        if Instant::now() >= next_line || st.ended {
-            next_line += Duration::from_secs(1);
+        if st.ended {
+            st.decode_errors = feed.decode_errors();
             println!("{}", status_line(st));
+            break;
         }
     }
-    Ok(())
 }
 
-fn tui_loop(src: &mut Source, st: &mut MonitorState, max_seconds: f64) -> std::io::Result<()> {
-    use ground::ratatui::crossterm::event::{self as ct, Event as CtEvent, KeyCode, KeyModifiers};
-    let mut terminal = ground::ratatui::init();
-    let start = Instant::now();
-    let result = (|| -> std::io::Result<()> {
-        while start.elapsed().as_secs_f64() < max_seconds && !src.terminated() {
-            let mut got = Vec::new();
-            src.poll(Duration::from_millis(10), &mut got).map_err(|e| std::io::Error::other(e.to_string()))?;
-            for m in got {
-                match m {
-                    Incoming::Telemetry(t) => st.telemetry(&t),
-                    Incoming::Event(e) => {
-                        st.event(&e);
+async fn tui_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64) -> std::io::Result<()> {
+    use ground::ratatui::crossterm::event::{self as ct, Event as CtEvent, KeyCode, KeyEvent, KeyModifiers};
+    // Keys from a blocking reader thread (crossterm's reader blocks).
+    let (ktx, mut krx) = mpsc::channel::<KeyEvent>(64);
+    let quit = Arc::new(AtomicBool::new(false));
+    let quit2 = quit.clone();
+    std::thread::spawn(move || {
+        while !quit2.load(Ordering::Relaxed) {
+            if let Ok(true) = ct::poll(Duration::from_millis(50)) {
+                if let Ok(CtEvent::Key(k)) = ct::read() {
+                    if ktx.blocking_send(k).is_err() {
+                        break;
                     }
                 }
             }
-            st.decode_errors = src.decode_errors();
-            terminal.draw(|f| render(f, st))?;
-            if ct::poll(Duration::from_millis(40))? {
-                if let CtEvent::Key(k) = ct::read()? {
-                    match k.code {
-                        KeyCode::Char('q') => break,
-                        KeyCode::Char('c') if k.modifiers.contains(KeyModifiers::CONTROL) => break,
-                        KeyCode::Up => st.select_next(-1),
-                        KeyCode::Down => st.select_next(1),
-                        _ => {}
+        }
+    });
+    let mut terminal = ground::ratatui::init();
+    let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
+    tokio::pin!(deadline);
+    let mut frame = tokio::time::interval(Duration::from_millis(50));
+    let result = async {
+        loop {
+            tokio::select! {
+                m = feed.recv() => match m {
+                    Some(Incoming::Telemetry(t)) => st.telemetry(&t),
+                    Some(Incoming::Event(e)) => {
+                        st.event(&e);
+                    }
+                    Some(_) => {}
+                    None => break,
+                },
+                Some(k) = krx.recv() => match k.code {
+                    KeyCode::Char('q') => break,
+                    KeyCode::Char('c') if k.modifiers.contains(KeyModifiers::CONTROL) => break,
+                    KeyCode::Up => st.select_next(-1),
+                    KeyCode::Down => st.select_next(1),
+                    _ => {}
+                },
+                _ = frame.tick() => {
+                    st.decode_errors = feed.decode_errors();
+                    terminal.draw(|f| render(f, st))?;
+                    if runtime::clock::signalled() {
+                        break;
                     }
                 }
+                _ = &mut deadline => break,
             }
         }
         Ok(())
-    })();
+    }
+    .await;
+    quit.store(true, Ordering::Relaxed);
     ground::ratatui::restore();
     result
 }
@@ -205,72 +335,49 @@ fn write_or_protocol<T: Message>(rec: &mut McapRecorder<std::io::BufWriter<std::
 /// exist. `ready` is called once the subscribers are up.
 pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&str>, max_seconds: f64, ready: impl FnOnce()) -> Result<RecordReport, RuntimeError> {
     let start = Instant::now();
-    let mut gaps = Gaps::default();
     let source = match zenoh {
         Some(ep) => format!("zenoh {ep}"),
         None => "iceoryx2".to_string(),
     };
     let mut rec = McapRecorder::create(out, &recording_metadata(cfg, &source)).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
-    let mut ended_at: Option<Instant> = None;
-    let mut decode_errors = 0;
+    let mut feed = Feed::open(cfg, zenoh, "ground_record", Topics::All, RECORDER_BUFFER)?;
+    ready();
+    let mut gaps = Gaps::default();
     // After the mission-end event, keep draining briefly for stragglers.
     let grace = Duration::from_millis(300);
-    match zenoh {
-        Some(_) => {
-            let mut src = Source::open(cfg, zenoh, "ground_record")?;
-            ready();
-            let mut got = Vec::new();
-            while start.elapsed().as_secs_f64() < max_seconds && !src.terminated() && ended_at.is_none_or(|t| t.elapsed() < grace) {
-                got.clear();
-                src.poll(Duration::from_millis(20), &mut got)?;
-                decode_errors = src.decode_errors();
-                for m in &got {
-                    match m {
-                        Incoming::Telemetry(t) => write_or_protocol(&mut rec, &mut gaps, t)?,
-                        Incoming::Event(e) => {
-                            if e.kind() == Some(EventKind::MissionEnd) {
-                                ended_at.get_or_insert_with(Instant::now);
-                            }
-                            write_or_protocol(&mut rec, &mut gaps, e)?
+    let written = block_on(async {
+        let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
+        tokio::pin!(deadline);
+        let mut watch = tokio::time::interval(WATCH);
+        let mut ended_at: Option<Instant> = None;
+        loop {
+            tokio::select! {
+                m = feed.recv() => match m {
+                    Some(Incoming::Sensor(m)) => write_or_protocol(&mut rec, &mut gaps, &m)?,
+                    Some(Incoming::Command(m)) => write_or_protocol(&mut rec, &mut gaps, &m)?,
+                    Some(Incoming::Telemetry(m)) => write_or_protocol(&mut rec, &mut gaps, &m)?,
+                    Some(Incoming::Event(m)) => {
+                        if m.kind() == Some(EventKind::MissionEnd) {
+                            ended_at.get_or_insert_with(Instant::now);
                         }
+                        write_or_protocol(&mut rec, &mut gaps, &m)?
+                    }
+                    None => break,
+                },
+                _ = watch.tick() => {
+                    if runtime::clock::signalled() || ended_at.is_some_and(|t| t.elapsed() >= grace) {
+                        break;
                     }
                 }
+                _ = &mut deadline => break,
             }
         }
-        None => {
-            let bus = Bus::new(&cfg.mission.instance, "ground_record")?;
-            let sensor = bus.subscriber_with_buffer::<SensorFrame>(topic::SENSOR, RECORDER_BUFFER)?;
-            let command = bus.subscriber_with_buffer::<ActuatorCommand>(topic::COMMAND, RECORDER_BUFFER)?;
-            let telemetry = bus.subscriber_with_buffer::<Telemetry>(topic::TELEMETRY, RECORDER_BUFFER)?;
-            let events = bus.subscriber_with_buffer::<Event>(topic::EVENTS, RECORDER_BUFFER)?;
-            ready();
-            // Buffers sized once; the samples are copied out of shared
-            // memory at once so the publishers' slots free up.
-            let (mut fs, mut cs, mut ts, mut es) = (Vec::with_capacity(RECORDER_BUFFER), Vec::with_capacity(RECORDER_BUFFER), Vec::new(), Vec::new());
-            while start.elapsed().as_secs_f64() < max_seconds && !bus.terminated() && ended_at.is_none_or(|t| t.elapsed() < grace) {
-                std::thread::sleep(Duration::from_millis(1));
-                drain(&sensor, |m| fs.push(m))?;
-                drain(&command, |m| cs.push(m))?;
-                drain(&telemetry, |m| ts.push(m))?;
-                drain(&events, |m| es.push(m))?;
-                for m in fs.drain(..) {
-                    write_or_protocol(&mut rec, &mut gaps, &m)?;
-                }
-                for m in cs.drain(..) {
-                    write_or_protocol(&mut rec, &mut gaps, &m)?;
-                }
-                for m in ts.drain(..) {
-                    write_or_protocol(&mut rec, &mut gaps, &m)?;
-                }
-                for m in es.drain(..) {
-                    if m.kind() == Some(EventKind::MissionEnd) {
-                        ended_at.get_or_insert_with(Instant::now);
-                    }
-                    write_or_protocol(&mut rec, &mut gaps, &m)?;
-                }
-            }
-        }
-    }
+        Ok::<(), RuntimeError>(())
+    })?;
+    let decode_errors = feed.decode_errors();
+    let f = feed.finish();
+    written?;
+    f?;
     let json_bytes = rec.stats().json_bytes;
     let stats: RecordStats = rec.finish().map_err(|e| RuntimeError::Protocol(e.to_string()))?;
     let file_bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
@@ -285,36 +392,44 @@ pub struct BridgeReport {
 }
 
 /// `ground bridge`: telemetry and events from the on-board services out
-/// over Zenoh, listening on `listen`, until the mission ends (+ a grace
+/// over Zenoh, listening on `listen`, until the mission ends (+ `linger`
 /// for the remote side to drain), `max_seconds`, or a signal.
 pub fn bridge(cfg: &LaunchConfig, listen: &str, max_seconds: f64, linger: Duration, ready: impl FnOnce()) -> Result<BridgeReport, RuntimeError> {
     let mut up = Uplink::new(&LinkConfig::bridge(listen), &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
-    let bus = Bus::new(&cfg.mission.instance, "ground_bridge")?;
-    let telemetry = bus.subscriber_with_buffer::<Telemetry>(topic::TELEMETRY, 256)?;
-    let events = bus.subscriber_with_buffer::<Event>(topic::EVENTS, 256)?;
+    let mut feed = BusFeed::start(&cfg.mission.instance, "ground_bridge", Topics::Downlink, 256)?;
     ready();
-    let start = Instant::now();
     let mut rep = BridgeReport::default();
-    let mut ended_at: Option<Instant> = None;
-    let (mut ts, mut es) = (Vec::with_capacity(256), Vec::with_capacity(256));
-    while start.elapsed().as_secs_f64() < max_seconds && !bus.terminated() && ended_at.is_none_or(|t| t.elapsed() < linger) {
-        std::thread::sleep(Duration::from_millis(2));
-        ts.clear();
-        es.clear();
-        drain(&telemetry, |t| ts.push(t))?;
-        drain(&events, |e| es.push(e))?;
-        let link = |e: ground::link::LinkError| RuntimeError::Protocol(e.to_string());
-        for t in &ts {
-            rep.telemetry += 1;
-            up.telemetry(t).map_err(link)?;
-        }
-        for e in &es {
-            rep.events += 1;
-            if e.kind() == Some(EventKind::MissionEnd) {
-                ended_at.get_or_insert_with(Instant::now);
+    let link = |e: ground::link::LinkError| RuntimeError::Protocol(e.to_string());
+    let sent = block_on(async {
+        let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
+        tokio::pin!(deadline);
+        let mut watch = tokio::time::interval(WATCH);
+        let mut ended_at: Option<Instant> = None;
+        loop {
+            tokio::select! {
+                m = feed.rx.recv() => match m {
+                    Some(Incoming::Telemetry(t)) => {
+                        rep.telemetry += 1;
+                        up.telemetry(&t).map_err(link)?;
+                    }
+                    Some(Incoming::Event(e)) => {
+                        rep.events += 1;
+                        if e.kind() == Some(EventKind::MissionEnd) {
+                            ended_at.get_or_insert_with(Instant::now);
+                        }
+                        up.event(&e).map_err(link)?;
+                    }
+                    Some(_) => {}
+                    None => break,
+                },
+                _ = watch.tick() => if ended_at.is_some_and(|t| t.elapsed() >= linger) { break },
+                _ = &mut deadline => break,
             }
-            up.event(e).map_err(link)?;
         }
-    }
+        Ok::<(), RuntimeError>(())
+    })?;
+    let f = feed.finish();
+    sent?;
+    f?;
     Ok(rep)
 }
