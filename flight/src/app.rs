@@ -155,10 +155,6 @@ impl FlightApp {
         &self.frame
     }
 
-    pub fn safe(&self) -> bool {
-        self.safe
-    }
-
     pub fn counters(&self) -> LinkCounters {
         LinkCounters { frames: self.link.frames, rejected: self.link.rejected, gaps: self.link.gaps, duplicates: self.link.duplicates, ..self.counters }
     }
@@ -270,10 +266,5 @@ impl FlightApp {
         self.event(ports, EventKind::MissionEnd, "mission_end")?;
         let t = self.frame.header.sim_time_s;
         Ok(self.rec.finish(cfg, &self.ctl, t, timed.then_some(wall_s)))
-    }
-
-    /// Wall-clock time since [`Self::start`] (s).
-    pub fn elapsed_s(&self) -> f64 {
-        self.started.elapsed().as_secs_f64()
     }
 }
