@@ -176,3 +176,34 @@ fn the_example_law_flies_through_sim_and_compare() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("laws.pid: no such law"), "{}", String::from_utf8_lossy(&out.stderr));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Tracking is scored on the truth by the plant side: with noise-free
+/// sensors it equals what the flight saw; with noisy sensors it does not
+/// (the flight's sensed figures and the truth's are separate columns).
+#[test]
+fn tracking_is_scored_on_the_truth() {
+    let run = |name: &str, extra: &[&str]| {
+        let dir = out_dir(name);
+        let out = sffr()
+            .args(["sim", "--set", "mission.duration_s=44", "--no-timing", "--out"])
+            .arg(&dir)
+            .args(extra.iter().flat_map(|s| ["--set", s]))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let col = |k: &str| v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>();
+        assert_eq!(v["tracking_source"], "truth");
+        (col("tracking_rms"), col("sensed_tracking_rms"), col("ee_error_final_m"), col("sensed_ee_error_final_m"))
+    };
+    let (t, s, ee, see) = run("truth-clean", &[]);
+    assert_eq!(t, s, "noise-free sensors: truth and sensed tracking are the same samples");
+    assert_eq!(ee, see);
+    assert_eq!(ee.len(), 2, "release at 40 s: end-effector errors are scored");
+    let noise = ["plant.sensors.position_m=1e-4", "plant.sensors.velocity_mps=1e-4"];
+    let (t, s, ee, see) = run("truth-noisy", &noise);
+    assert!(t.iter().zip(&s).any(|(a, b)| (a - b).abs() > 1e-3 * b.abs()), "noisy sensors: truth {t:?} vs sensed {s:?}");
+    // The flight plans the grasp points from its first (noisy) target
+    // velocity reading; the truth measures against the real target.
+    assert!(ee.iter().zip(&see).all(|(a, b)| a != b), "{ee:?} vs {see:?}");
+}

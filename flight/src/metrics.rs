@@ -49,12 +49,8 @@ impl Metrics {
     /// One control cycle: tracking error `e`, sliding distance `s`, applied
     /// outputs `u` over the cycle.
     pub fn record(&mut self, e: &V14, s: &V14, u: &V14) {
-        self.cycles += 1;
-        for i in 0..N {
-            self.sum_e2[i] += e[i] * e[i];
-            self.tracking_max[i] = self.tracking_max[i].max(e[i].abs());
-        }
-        if !e.iter().chain(s.iter()).chain(u.iter()).all(|x| x.is_finite()) || e.amax() > self.divergence_limit {
+        self.record_tracking(e);
+        if !s.iter().chain(u.iter()).all(|x| x.is_finite()) {
             self.diverged = true;
         }
         if let Some(p) = &self.prev_u {
@@ -70,6 +66,19 @@ impl Metrics {
         }
         self.prev_u = Some(*u);
         self.prev_s = Some(*s);
+    }
+
+    /// The tracking error `e` of one cycle alone (the truth side, which has
+    /// no sliding distance or command of its own).
+    pub fn record_tracking(&mut self, e: &V14) {
+        self.cycles += 1;
+        for i in 0..N {
+            self.sum_e2[i] += e[i] * e[i];
+            self.tracking_max[i] = self.tracking_max[i].max(e[i].abs());
+        }
+        if !e.iter().all(|x| x.is_finite()) || e.amax() > self.divergence_limit {
+            self.diverged = true;
+        }
     }
 
     /// End-effector errors to the grasp points (m); `settled` once past

@@ -89,6 +89,26 @@ pub struct FlightReport {
     pub r#loop: Option<crate::messages::LoopStats>,
 }
 
+/// Tracking scored on the truth against the reference the flight flew
+/// (the plant rebuilds the flight's plan from the mission file, the flight
+/// model it declares and the first frame it was sent).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct TruthTracking {
+    /// True output minus the flight's reference, per output (output units).
+    #[serde(deserialize_with = "nan::vec")]
+    pub tracking_rms: Vec<f64>,
+    #[serde(deserialize_with = "nan::vec")]
+    pub tracking_max: Vec<f64>,
+    /// Capture only: true end-effector distance to the true grasp point of
+    /// the real target (m), at the end and its maximum after settling.
+    #[serde(deserialize_with = "nan::vec")]
+    pub ee_error_final_m: Vec<f64>,
+    #[serde(deserialize_with = "nan::vec")]
+    pub ee_error_max_after_settle_m: Vec<f64>,
+    /// Some true output beyond the divergence limit, or non-finite.
+    pub diverged: bool,
+}
+
 /// The truth side's half (`plant.json`).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct PlantReport {
@@ -115,6 +135,10 @@ pub struct PlantReport {
     /// Σ over base force axes of ∫|F| dt (N·s).
     #[serde(deserialize_with = "nan::scalar")]
     pub thruster_impulse_ns: f64,
+    /// Tracking on the truth; absent from a rig (HIL), whose truth the
+    /// ground never sees.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub truth: Option<TruthTracking>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -134,6 +158,9 @@ pub struct Summary {
     pub nominal_energy_j: f64,
     /// Chattering intensity factor E / E_nom (paper Eq. 56).
     pub cif: f64,
+    /// Where the tracking figures below come from: `truth` (the plant
+    /// scored the true state) or `sensors` (a rig: the flight's frames).
+    pub tracking_source: String,
     /// Tracking error per output over the mission (output units).
     pub tracking_rms: Vec<f64>,
     pub tracking_max: Vec<f64>,
@@ -141,6 +168,10 @@ pub struct Summary {
     /// and its maximum after release + reach + settle (m).
     pub ee_error_final_m: Vec<f64>,
     pub ee_error_max_after_settle_m: Vec<f64>,
+    /// The same as the flight saw them in its sensor frames (equal to the
+    /// above with noise-free sensors, up to the last frame).
+    pub sensed_tracking_rms: Vec<f64>,
+    pub sensed_ee_error_final_m: Vec<f64>,
     /// Σ_k |u(k) − u(k−1)| per actuator at the control rate (N, N·m).
     pub total_variation: Vec<f64>,
     pub sign_changes_u: Vec<u64>,
@@ -173,10 +204,22 @@ impl Summary {
     /// Join the two halves of one mission.
     pub fn assemble(cfg: &LaunchConfig, f: FlightReport, p: PlantReport) -> Self {
         let energy_j: f64 = p.energy_per_actuator_j.iter().sum();
-        let success = !f.diverged
+        let sensed = TruthTracking {
+            tracking_rms: f.tracking_rms.clone(),
+            tracking_max: f.tracking_max,
+            ee_error_final_m: f.ee_error_final_m.clone(),
+            ee_error_max_after_settle_m: f.ee_error_max_after_settle_m,
+            diverged: false,
+        };
+        let (source, t) = match p.truth {
+            Some(t) => ("truth", t),
+            None => ("sensors", sensed),
+        };
+        let diverged = f.diverged || t.diverged;
+        let success = !diverged
             && match cfg.mission.scenario {
-                Scenario::Capture => f.ee_error_final_m.iter().all(|&e| e <= cfg.capture.success_tolerance_m),
-                Scenario::Sine => f.tracking_rms.iter().zip(&cfg.sine.amplitude).all(|(r, a)| *r <= 0.05 * a.abs()),
+                Scenario::Capture => t.ee_error_final_m.iter().all(|&e| e <= cfg.capture.success_tolerance_m),
+                Scenario::Sine => t.tracking_rms.iter().zip(&cfg.sine.amplitude).all(|(r, a)| *r <= 0.05 * a.abs()),
             };
         Summary {
             scenario: f.scenario,
@@ -191,10 +234,13 @@ impl Summary {
             energy_per_actuator_j: p.energy_per_actuator_j,
             nominal_energy_j: p.nominal_energy_j,
             cif: energy_j / p.nominal_energy_j,
-            tracking_rms: f.tracking_rms,
-            tracking_max: f.tracking_max,
-            ee_error_final_m: f.ee_error_final_m,
-            ee_error_max_after_settle_m: f.ee_error_max_after_settle_m,
+            tracking_source: source.into(),
+            tracking_rms: t.tracking_rms,
+            tracking_max: t.tracking_max,
+            ee_error_final_m: t.ee_error_final_m,
+            ee_error_max_after_settle_m: t.ee_error_max_after_settle_m,
+            sensed_tracking_rms: f.tracking_rms,
+            sensed_ee_error_final_m: f.ee_error_final_m,
             total_variation: f.total_variation,
             sign_changes_u: f.sign_changes_u,
             sign_changes_s: f.sign_changes_s,
@@ -208,7 +254,7 @@ impl Summary {
             k_fallback_cycles: f.k_fallback_cycles,
             estimator_resets: f.estimator_resets,
             nominal_ik_residual: p.nominal_ik_residual,
-            diverged: f.diverged,
+            diverged,
             success,
             gains: f.gains,
             r#loop: f.r#loop,

@@ -12,6 +12,7 @@
 //! * [`sensors`]: the sensor frame's readings (seeded noise).
 //! * [`setup`]: a mission file → the truth of a run (true robot, initial
 //!   state, actuators, target, nominal energy of the planned motion).
+//! * [`score`]: tracking scored on the truth against the flight's reference.
 //! * [`sim_plant`]: the simulated plant behind any transport (in process,
 //!   iceoryx2, the HIL rig emulator): frames, command admission, report.
 
@@ -21,6 +22,7 @@ pub mod target;
 pub mod truth;
 pub mod sensors;
 pub mod setup;
+pub mod score;
 pub mod sim_plant;
 
 pub use actuators::{ActuatorBank, Channel, OnOff, OnOffParams, Servo, ServoParams};

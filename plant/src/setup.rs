@@ -24,6 +24,10 @@ pub struct Setup {
     /// On-off amplitudes per base axis (zero for servo bases).
     pub onoff_amplitude: [f64; 6],
     pub target: crate::Target,
+    /// The flight's own model as the mission declares it (description +
+    /// mass error): what the truth side needs to rebuild the flight's
+    /// reference when it scores tracking ([`crate::score`]).
+    pub flight_model: OutputModel,
 }
 
 /// Initial plant state: `capture` starts at rest, level, at the origin,
@@ -85,6 +89,7 @@ impl Setup {
                 ActuatorBank::onoff_base(params, a.joint, 8)
             }
         };
-        Ok(Self { truth_model, end_effectors, initial, nominal, actuators, onoff_amplitude, target })
+        let flight_model = flight::flight_model::load(cfg, base_dir)?;
+        Ok(Self { truth_model, end_effectors, initial, nominal, actuators, onoff_amplitude, target, flight_model })
     }
 }

@@ -1,6 +1,7 @@
 //! The simulated plant behind any transport (in process, iceoryx2, the HIL
 //! rig emulator): truth, sensors, frame numbering, command admission.
 
+use crate::score::TruthScore;
 use crate::setup::{Setup, SetupError};
 use crate::{SensorModel, Truth};
 use msgs::config::LaunchConfig;
@@ -46,6 +47,7 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
         onoff_switches: vec![0; 6],
         onoff_amplitude: setup.onoff_amplitude.to_vec(),
         thruster_impulse_ns: 0.0,
+        truth: None,
     }
 }
 
@@ -73,6 +75,8 @@ pub struct SimPlant {
     substeps: usize,
     /// The truth side's figures that do not change during the mission.
     report0: PlantReport,
+    /// Tracking on the truth against the flight's reference.
+    score: TruthScore,
 }
 
 impl SimPlant {
@@ -85,7 +89,8 @@ impl SimPlant {
         let truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
         let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
         let report0 = base_report(cfg, setup);
-        Self { truth, sensors, seq: 0, rejected: 0, limits: limits(cfg), dt: 1.0 / cfg.plant.rate_hz, substeps: cfg.substeps(), report0 }
+        let score = TruthScore::new(cfg, setup.flight_model.clone(), &truth, &sensors);
+        Self { truth, sensors, seq: 0, rejected: 0, limits: limits(cfg), dt: 1.0 / cfg.plant.rate_hz, substeps: cfg.substeps(), report0, score }
     }
 
     /// The truth side's half of the summary, now.
@@ -95,15 +100,15 @@ impl SimPlant {
             energy_per_actuator_j: self.truth.energy.per_actuator_j.to_vec(),
             onoff_switches: self.truth.switches().to_vec(),
             thruster_impulse_ns: self.truth.energy.thruster_impulse_ns(),
+            truth: Some(self.score.report()),
             ..self.report0.clone()
         }
     }
 
-
-
     /// The next sensor frame (numbered from 0).
     pub fn frame(&mut self, applied_mean: &[f64; 14]) -> SensorFrame {
         let m = self.sensors.measure(&self.truth, applied_mean);
+        self.score.frame(&self.truth, &m);
         let mut e = [0.0; 14];
         e.copy_from_slice(&self.truth.energy.per_actuator_j);
         let frame = SensorFrame {
@@ -137,6 +142,7 @@ impl SimPlant {
 
     /// One control period under `u`; returns the mean applied outputs.
     pub fn advance_period(&mut self, u: &[f64; 14]) -> Result<[f64; 14], DynamicsFailure> {
+        self.score.commit();
         let mut sum = [0.0; 14];
         for _ in 0..self.substeps {
             let a = self.step(u)?;

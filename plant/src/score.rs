@@ -1,0 +1,111 @@
+//! Tracking scored on the truth: the true outputs against the reference
+//! the flight flew, and the true end-effectors against the real target's
+//! grasp points. Only the plant side can compute this; the flight scores
+//! the same figures from its (possibly noisy) sensor frames.
+//!
+//! The flight's reference is deterministic given the mission file, the
+//! flight model the file declares and the first frame the flight was sent,
+//! so the plant rebuilds it ([`Plan::new`] with the flight model's forward
+//! kinematics) instead of being told it.
+
+use crate::sensors::SensorModel;
+use crate::truth::Truth;
+use flight::metrics::Metrics;
+use flight::output_model::OutputModel;
+use flight::outputs::{measured_outputs, tracking_errors};
+use flight::plan::{InitialState, Plan};
+use flight::V14;
+use msgs::config::{LaunchConfig, Scenario, Sensors};
+use msgs::summary::TruthTracking;
+use msgs::Measurement;
+
+/// Divergence limit on any true output (m or rad), as on the flight side.
+const DIVERGENCE_LIMIT: f64 = 1.0;
+
+pub struct TruthScore {
+    cfg_scenario: Scenario,
+    settle_t: f64,
+    /// The flight's model, for its plan's end-effector kinematics.
+    flight_model: OutputModel,
+    /// Noise-free readings of the truth; None when the sensors are noise
+    /// free already (the frame's measurement is then the truth).
+    exact: Option<SensorModel>,
+    plan: Option<Plan>,
+    /// Base y axis of the planned capture attitude (inertial, unit).
+    grasp_axis: nalgebra::Vector3<f64>,
+    metrics: Metrics,
+    /// The last frame's tracking error, committed once the flight acted on
+    /// it (the flight scores every frame it stepped on, not the last).
+    pending: Option<V14>,
+    cfg: LaunchConfig,
+}
+
+impl TruthScore {
+    pub fn new(cfg: &LaunchConfig, flight_model: OutputModel, truth: &Truth, sensor: &SensorModel) -> Self {
+        let noisy = cfg.plant.sensors != Sensors::default();
+        Self {
+            cfg_scenario: cfg.mission.scenario,
+            settle_t: cfg.capture.t_release_s + cfg.capture.reach_s + cfg.capture.settle_s,
+            flight_model,
+            exact: noisy.then(|| SensorModel::new(truth, Sensors::default(), sensor.end_effectors, 0)),
+            plan: None,
+            grasp_axis: nalgebra::Vector3::y(),
+            metrics: Metrics::new(DIVERGENCE_LIMIT),
+            pending: None,
+            cfg: cfg.clone(),
+        }
+    }
+
+    /// Score the truth at the instant of a frame whose readings are `sent`.
+    pub fn frame(&mut self, truth: &Truth, sent: &Measurement) {
+        let exact;
+        let m = match &mut self.exact {
+            Some(s) => {
+                exact = s.measure(truth, &sent.applied);
+                &exact
+            }
+            None => sent,
+        };
+        if self.plan.is_none() {
+            // The flight plans from the first frame it receives: `sent`.
+            let init = InitialState::from_measurement(sent);
+            let om = &mut self.flight_model;
+            let plan = Plan::new(&self.cfg, &init, |c, e, j| om.ee_positions(c, e, j));
+            if let Plan::Capture(p) = &plan {
+                self.grasp_axis = dynamics::coords::rot_from_euler_zyx(&p.euler_goal).column(1).into_owned();
+            }
+            self.plan = Some(plan);
+        }
+        let plan = self.plan.as_ref().expect("planned above");
+        let t = m.time_s;
+        let (y, yd) = measured_outputs(m, self.cfg_scenario, plan.arm_outputs(t));
+        let (e, _) = tracking_errors(&y, &yd, &plan.desired(t), self.cfg_scenario);
+        self.pending = Some(e);
+        if matches!(plan.release_time(), Some(tr) if t >= tr) {
+            let err = [0, 1].map(|i| {
+                let p = nalgebra::Vector3::from(m.ee_position_m[i]);
+                (p - truth.target.grasp_point(i, t, &self.grasp_axis)).norm()
+            });
+            self.metrics.record_ee(err, t >= self.settle_t);
+        }
+    }
+
+    /// The flight acted on the last frame (the plant advances a period).
+    pub fn commit(&mut self) {
+        if let Some(e) = self.pending.take() {
+            self.metrics.record_tracking(&e);
+        }
+    }
+
+    pub fn report(&self) -> TruthTracking {
+        let m = &self.metrics;
+        let capture = self.cfg_scenario == Scenario::Capture;
+        TruthTracking {
+            tracking_rms: m.tracking_rms().iter().copied().collect(),
+            tracking_max: m.tracking_max.iter().copied().collect(),
+            ee_error_final_m: if capture { m.ee_error_final_m.to_vec() } else { Vec::new() },
+            ee_error_max_after_settle_m: if capture { m.ee_error_max_after_settle_m.to_vec() } else { Vec::new() },
+            diverged: m.diverged,
+        }
+    }
+}
