@@ -112,6 +112,49 @@ fn flight_model(cfg: &LaunchConfig, base_dir: &Path) -> Result<OutputModel, SimE
     Ok(flight::flight_model::load(cfg, base_dir)?)
 }
 
+/// Identified against true gains, every [`GainTracker::EVERY`]-th cycle of
+/// the second half: the truth's input gain at the state the flight saw
+/// (before the period's integration) beside the one the law just used.
+struct GainTracker {
+    truth: Option<plant::score::TrueGain>,
+    from_cycle: usize,
+    per_output: Vec<Vec<f64>>,
+}
+
+impl GainTracker {
+    const EVERY: usize = 10;
+
+    fn new(cfg: &LaunchConfig, plant: &SimPlant, cycles: usize) -> Self {
+        let rpem = cfg.mission.estimator == msgs::config::EstimatorKind::Rpem;
+        let truth = rpem.then(|| plant::score::TrueGain::new(cfg, plant.truth.model.clone(), plant.sensors.end_effectors));
+        Self { truth, from_cycle: cycles / 2, per_output: vec![Vec::new(); N] }
+    }
+
+    fn sample(&mut self, k: usize, ctl: &Controller, plant: &SimPlant) {
+        let (Some(tg), flight::Estimator::Rpem { model, .. }) = (self.truth.as_mut(), &ctl.estimator) else { return };
+        if k < self.from_cycle || k % Self::EVERY != 0 {
+            return;
+        }
+        let b = tg.at(&plant.truth, ctl.arm_outputs());
+        for i in 0..N {
+            let truth = b[(i, model.dominant[i])];
+            self.per_output[i].push((ctl.last.b1_dominant[i] - truth).abs() / truth.abs());
+        }
+    }
+
+    fn finish(mut self) -> Option<msgs::summary::GainError> {
+        self.truth.as_ref()?;
+        let mut all: Vec<f64> = self.per_output.iter().flatten().copied().collect();
+        let per_output_median = self.per_output.iter_mut().map(|v| msgs::summary::quantile(v, 0.5)).collect();
+        Some(msgs::summary::GainError {
+            median: msgs::summary::quantile(&mut all, 0.5),
+            p95: msgs::summary::quantile(&mut all, 0.95),
+            per_output_median,
+            samples: self.per_output[0].len() as u64,
+        })
+    }
+}
+
 /// In-memory ports: the newest command for the plant, everything into the
 /// recording if there is one.
 struct MemoryPorts<'a> {
@@ -176,6 +219,7 @@ pub fn run_recorded(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, sink:
     let mut progress = opts.progress.then(|| ground::progress::Progress::new(cycles as u64, "sffr sim"));
     let mut newest = Some(first);
     let mut diverged = false;
+    let mut gains = GainTracker::new(cfg, &plant, cycles);
     for k in 0..cycles {
         if k % 1000 == 999 {
             if let Some(p) = progress.as_mut() {
@@ -188,13 +232,14 @@ pub fn run_recorded(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, sink:
         }
         let cmd = ports.command.take().map(|c| plant.admit(&c)).unwrap_or([0.0; 14]);
         let cyc = app.ctl.last;
+        gains.sample(k, &app.ctl, &plant);
         let applied = plant.advance_period(&cmd)?;
         frame = plant.frame(&applied);
         ports.sensor(&frame)?;
         newest = app.link.take(std::slice::from_ref(&frame));
         if opts.timeseries_every > 0 && k % opts.timeseries_every == 0 {
             let _ = write!(ts, "{:.4}", cyc.time_s);
-            for v in [&cyc.y, &cyc.desired.q, &cyc.s, &cyc.eta, &cyc.k, &cyc.b1_diag] {
+            for v in [&cyc.y, &cyc.desired.q, &cyc.s, &cyc.eta, &cyc.k, &cyc.b1_dominant] {
                 for x in v.iter() {
                     let _ = write!(ts, ",{x:.6e}");
                 }
@@ -210,7 +255,8 @@ pub fn run_recorded(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, sink:
     }
     let last = if diverged { None } else { newest };
     let report = app.finish(cfg, last, &mut ports, LoopStats::default(), opts.timing)?;
-    let summary = Summary::assemble(cfg, report, plant.report());
+    let mut summary = Summary::assemble(cfg, report, plant.report());
+    summary.gain_error = gains.finish();
     if let Some(s) = ports.sink.as_mut() {
         let json = serde_json::to_string(&summary).unwrap_or_default();
         s.metadata("summary", [("json".to_string(), json)].into_iter().collect())?;

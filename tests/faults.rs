@@ -207,7 +207,9 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
     let dir = out_dir("badframe");
     let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=1", "--instance", &inst, "--out", dir.to_str().unwrap()]);
     // This test is the plant, injecting a NaN frame and a duplicate before every good frame.
-    let cfg = msgs::LaunchConfig::from_toml("", "test", &["mission.duration_s=1".into()]).unwrap();
+    // The mission file the flight reads (launch.toml), not the defaults:
+    // the truth side scores tracking against the plan of that file.
+    let cfg = msgs::LaunchConfig::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("launch.toml"), &["mission.duration_s=1".into()]).unwrap();
     let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
     let bus = Bus::new(&inst, "test-plant").unwrap();
     let frames = bus.publisher::<SensorFrame>(topic::SENSOR).unwrap();

@@ -12,7 +12,7 @@ fn rpem(c: &mut Criterion) {
     let mut theta = DVector::zeros(n);
     theta[0] = -2.0;
     theta[1] = 1.0;
-    let mut est = Rpem::new(o, 3, theta, DMatrix::identity(n, n) * 1e-4, 1e-12, 1e-10).unwrap();
+    let mut est = Rpem::new(o, 3, theta, DMatrix::identity(n, n) * 1e-4, DVector::from_element(n, 1e-12), 1e-10).unwrap();
     let mut t = 0.0f64;
     let mut b1 = [0.0; 3];
     c.bench_function("rpem_update_predict_16_params", |b| {

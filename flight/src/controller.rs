@@ -36,9 +36,9 @@ pub struct Cycle {
     pub command: V14,
     /// RPEM one-step prediction errors of this cycle (zero in model mode).
     pub prediction_error: V14,
-    /// Diagonal of the input gain used this cycle (B̂1 in `rpem` mode,
-    /// T·B of the explicit model in `model` mode).
-    pub b1_diag: V14,
+    /// Per output, the identified input gain B̂1 on its dominant input
+    /// (`DirectModel::dominant`); zero in `model` mode.
+    pub b1_dominant: V14,
     /// The sliding-condition system fell back this cycle.
     pub k_fallback: bool,
 }
@@ -168,6 +168,7 @@ impl Controller {
                     r1: r.r1,
                     r2: r.r2,
                     p0: r.p0,
+                    p_cap: r.p_cap,
                     variance_forgetting: r.variance_forgetting,
                     period_s,
                 };
@@ -193,7 +194,7 @@ impl Controller {
                 k: zero,
                 command: zero,
                 prediction_error: zero,
-                b1_diag: zero,
+                b1_dominant: zero,
                 k_fallback: false,
             },
             modulator: cfg.control.deadzone_modulation.then(|| {
@@ -232,7 +233,7 @@ impl Controller {
             law.reset();
         }
         let mut pred_err = V14::zeros();
-        let (command, k, fallback, b1_diag) = match &mut self.estimator {
+        let (command, k, fallback, b1_dominant) = match &mut self.estimator {
             Estimator::Rpem { model, release_gain } => {
                 let u_prev = V14::from_column_slice(&m.applied);
                 if switched {
@@ -241,7 +242,7 @@ impl Controller {
                 if self.cycles > 0 {
                     pred_err = model.update(&s, &u_prev, !switched);
                 }
-                let (s0, b1) = model.predict();
+                let (s0, b1) = model.predict(&s);
                 let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
                 // Equivalent output acceleration the plant needs: ν ≈ (s − ŝ0)/T.
                 let nu = (s - s0) / t_c;
@@ -250,7 +251,7 @@ impl Controller {
                 let target = s - law.robust_term(&s, &gain.k, t_c) * t_c;
                 let rhs = target - s0;
                 let u = solve_input(&b1, &rhs, g.regularization);
-                (u, gain.k, gain.fallback, b1.diagonal())
+                (u, gain.k, gain.fallback, V14::from_fn(|i, _| b1[(i, model.dominant[i])]))
             }
             Estimator::Model(om) => {
                 let (q, v) = measurement_q(m);
@@ -298,7 +299,7 @@ impl Controller {
             k,
             command,
             prediction_error: pred_err,
-            b1_diag,
+            b1_dominant,
             k_fallback: fallback,
         };
         command

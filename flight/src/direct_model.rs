@@ -2,6 +2,13 @@
 //! the applied actuator outputs to the sliding distance s_i, over the
 //! inputs declared prominent for it. Gives the one-step predictor split
 //! `ŝ(t+1) = ŝ0(t+1) + B̂1 u(t)` (docs/reference.md §4.3) and the Table-1 statistics.
+//!
+//! Each model is identified on the *increment* of its output,
+//! `y_i(t) = Δs_i(t) − T Σ_{j ∉ prominent} B_ij u_j(t−1)`: the integrator
+//! factor (1 − q⁻¹) of s is fixed and known rather than identified, and
+//! the non-prominent inputs' known effect enters per step, so no
+//! open-loop running sum (unbounded state) reaches the regressor and the
+//! predictions do not depend on an absolute level.
 
 use crate::rpem::{Orders, Rpem, RpemError};
 use crate::types::{M14, V14, N};
@@ -36,9 +43,14 @@ impl Stats {
 pub struct DirectModelParams {
     pub orders: Orders,
     pub prominent: Vec<Vec<usize>>,
+    /// Drift covariance per step, relative to each parameter's prior
+    /// magnitude squared (the scale of P(0)).
     pub r1: f64,
     pub r2: f64,
+    /// P(0), relative to each parameter's prior magnitude squared.
     pub p0: f64,
+    /// Variance cap per parameter, × its P(0).
+    pub p_cap: f64,
     pub variance_forgetting: f64,
     /// Control period T (s).
     pub period_s: f64,
@@ -54,8 +66,11 @@ pub struct DirectModel {
     pub innovation_var: V14,
     /// T·B_ij of the non-prominent inputs (zero on prominent entries).
     pub coupling: M14,
-    /// Accumulated known coupling κ per output.
-    kappa: V14,
+    /// Per output, its dominant input: the prominent input of largest prior
+    /// gain (the one whose identified gain is worth comparing to the truth).
+    pub dominant: [usize; N],
+    /// s(t) of the last cycle, for the increment.
+    s_last: V14,
     u_scratch: Vec<f64>,
     b1_scratch: Vec<f64>,
 }
@@ -63,35 +78,35 @@ pub struct DirectModel {
 impl DirectModel {
     /// The prior of one output from the nominal input gain row `gain`
     /// (output acceleration per unit actuator output): the ultra-local
-    /// double-difference model `Δ²s(t+1) = T·B Δu(t)` — A = (1 − q⁻¹)²,
-    /// B_j = T·b_j (1 − q⁻¹) — with C = D = F = 1.
-    pub fn prior(p: &DirectModelParams, inputs: &[usize], gain: &[f64; N]) -> (DVector<f64>, DMatrix<f64>) {
+    /// model on the increment `Δ²s(t+1) = T·B Δu(t)` — A = (1 − q⁻¹),
+    /// B_j = T·b_j (1 − q⁻¹) on y = Δs (na = 0: A = 1, B_j = T·b_j) — with
+    /// C = D = F = 1. Returns θ(0), P(0) and the diagonal of R1, both in
+    /// each parameter's own scale squared (its prior magnitude, or the
+    /// largest input gain of the output for the other input coefficients,
+    /// or 1 for the others).
+    pub fn prior(p: &DirectModelParams, inputs: &[usize], gain: &[f64; N]) -> (DVector<f64>, DMatrix<f64>, DVector<f64>) {
         let o = p.orders;
         let n = o.n_params(inputs.len());
         let mut theta = DVector::zeros(n);
         let mut scale = DVector::from_element(n, 1.0);
-        match o.na {
-            0 => {}
-            1 => theta[0] = -1.0,
-            _ => {
-                theta[0] = -2.0;
-                theta[1] = 1.0;
-            }
+        if o.na >= 1 {
+            theta[0] = -1.0;
         }
         let bmax = inputs.iter().map(|&j| (p.period_s * gain[j]).abs()).fold(0.0, f64::max).max(1e-12);
         for (m, &j) in inputs.iter().enumerate() {
             let b = p.period_s * gain[j];
             let off = o.na + m * o.nb;
             theta[off] = b;
-            if o.nb >= 2 && o.na >= 2 {
+            if o.nb >= 2 && o.na >= 1 {
                 theta[off + 1] = -b;
             }
             for k in 0..o.nb {
                 scale[off + k] = bmax;
             }
         }
-        let p0 = DMatrix::from_diagonal(&DVector::from_fn(n, |k, _| p.p0 * theta[k].abs().max(scale[k]).powi(2)));
-        (theta, p0)
+        let scale2 = DVector::from_fn(n, |k, _| theta[k].abs().max(scale[k]).powi(2));
+        let p0 = DMatrix::from_diagonal(&(&scale2 * p.p0));
+        (theta, p0, scale2 * p.r1)
     }
 
     /// One RPEM per output with its prior from the nominal gain `gain`.
@@ -100,14 +115,16 @@ impl DirectModel {
         for i in 0..N {
             let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
             let inputs = &params.prominent[i];
-            let (theta, p0) = Self::prior(&params, inputs, &row);
-            models.push(Rpem::new(params.orders, inputs.len(), theta, p0, params.r1, params.r2)?);
+            let (theta, p0, r1) = Self::prior(&params, inputs, &row);
+            models.push(Rpem::new(params.orders, inputs.len(), theta, p0, r1, params.r2)?.with_cap(params.p_cap));
         }
         let max_in = params.prominent.iter().map(Vec::len).max().unwrap_or(0);
         let coupling = Self::coupling_of(&params, gain);
+        let dominant = std::array::from_fn(|i| Self::dominant_of(&params.prominent[i], gain, i));
         Ok(Self {
             coupling,
-            kappa: V14::zeros(),
+            dominant,
+            s_last: V14::zeros(),
             innovation_var: V14::from_element(params.r2),
             params,
             models,
@@ -115,6 +132,10 @@ impl DirectModel {
             u_scratch: vec![0.0; max_in],
             b1_scratch: vec![0.0; max_in],
         })
+    }
+
+    fn dominant_of(inputs: &[usize], gain: &M14, i: usize) -> usize {
+        inputs.iter().copied().max_by(|&a, &b| gain[(i, a)].abs().total_cmp(&gain[(i, b)].abs())).unwrap_or(i)
     }
 
     fn coupling_of(params: &DirectModelParams, gain: &M14) -> M14 {
@@ -135,13 +156,15 @@ impl DirectModel {
         for i in outputs {
             let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
             let inputs = &self.params.prominent[i];
-            let (theta, p0) = Self::prior(&self.params, inputs, &row);
+            let (theta, p0, _) = Self::prior(&self.params, inputs, &row);
             for (m, &j) in inputs.iter().enumerate() {
                 self.u_scratch[m] = u[j];
             }
             self.coupling.set_row(i, &coupling.row(i));
-            self.kappa[i] = 0.0;
-            self.models[i].set_prior(&theta, &p0, s[i], &self.u_scratch[..inputs.len()]);
+            self.dominant[i] = Self::dominant_of(inputs, gain, i);
+            // The output restarts at rest in its new meaning: no increment.
+            self.s_last[i] = s[i];
+            self.models[i].set_prior(&theta, &p0, 0.0, &self.u_scratch[..inputs.len()]);
             self.innovation_var[i] = self.params.r2;
         }
     }
@@ -151,25 +174,28 @@ impl DirectModel {
     pub fn update(&mut self, s: &V14, u_prev: &V14, record: bool) -> V14 {
         let mut eps = V14::zeros();
         let lam = self.params.variance_forgetting;
-        self.kappa += self.coupling * u_prev;
+        let known = self.coupling * u_prev;
         for i in 0..N {
             let inputs = &self.params.prominent[i];
             for (m, &j) in inputs.iter().enumerate() {
                 self.u_scratch[m] = u_prev[j];
             }
-            let e = self.models[i].update(s[i] - self.kappa[i], &self.u_scratch[..inputs.len()]);
+            let y = s[i] - self.s_last[i] - known[i];
+            let e = self.models[i].update(y, &self.u_scratch[..inputs.len()]);
             eps[i] = e;
             self.innovation_var[i] = lam * self.innovation_var[i] + (1.0 - lam) * e * e;
             if record {
                 self.stats[i].push(e);
             }
         }
+        self.s_last = *s;
         eps
     }
 
-    /// `(ŝ0(t+1), B̂1)` from the current models.
-    pub fn predict(&mut self) -> (V14, M14) {
-        let mut s0 = self.kappa;
+    /// `(ŝ0(t+1), B̂1)` from the current models and `s(t)`.
+    pub fn predict(&mut self, s: &V14) -> (V14, M14) {
+        self.s_last = *s;
+        let mut s0 = *s;
         let mut b1 = self.coupling;
         for i in 0..N {
             let n_in = self.params.prominent[i].len();
@@ -179,6 +205,11 @@ impl DirectModel {
             }
         }
         (s0, b1)
+    }
+
+    /// Updates that hit a variance cap, over all outputs.
+    pub fn cap_events(&self) -> u64 {
+        self.models.iter().map(|m| m.cap_events).sum()
     }
 
     /// Total resets to the prior after divergence, over all outputs.

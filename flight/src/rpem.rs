@@ -13,8 +13,12 @@
 //! gradient `ψ = dŷ/dθ` is the same regressor with each signal filtered:
 //! `y` by `D/C`, `u_j` and `w_j` by `D/(C F_j)`, `ε` and `v` by `1/C`.
 //! The update is the Kalman filter of a random-walk parameter (drift
-//! covariance R1, innovation variance R2), projected so that `C`, `D` and
-//! every `F_j` stay stable.
+//! covariance R1, diagonal, in each parameter's own scale; innovation
+//! variance R2), projected so that `C`, `D` and every `F_j` stay stable.
+//! The covariance update is computed on one triangle and mirrored (exactly
+//! symmetric) and each variance is capped (a diagonal congruence), so low
+//! excitation cannot wind P up; a variance far beyond its cap, or a
+//! non-finite θ or P, is divergence and resets to the prior.
 //!
 //! Parameter layout: `[a (na), b_1..b_m (nb each), f_1..f_m (nf each),
 //! c (nc), d (nd)]`. Sized at construction; `update` and `predict` do not
@@ -109,8 +113,8 @@ pub struct Rpem {
     pub theta: DVector<f64>,
     /// Parameter covariance P (symmetric).
     pub p: DMatrix<f64>,
-    /// Drift covariance R1 = r1 · I.
-    pub r1: f64,
+    /// Drift covariance R1 (diagonal, per parameter).
+    pub r1: DVector<f64>,
     /// Innovation variance R2.
     pub r2: f64,
     prior_theta: DVector<f64>,
@@ -126,19 +130,29 @@ pub struct Rpem {
     theta_old: DVector<f64>,
     /// Updates rejected or shortened by the stability projection.
     pub projections: u64,
-    /// Resets to the prior after divergence (non-finite θ or P, or P blow-up).
+    /// Resets to the prior after divergence (non-finite θ or P, or a
+    /// variance beyond [`DIVERGENCE_FACTOR`] × its cap).
     pub resets: u64,
-    trace_limit: f64,
+    /// Updates after which some variance hit its cap ([`Rpem::cap_covariance`]).
+    pub cap_events: u64,
+    /// Largest variance each parameter may have (P_kk ≤ cap_k).
+    pub p_cap: DVector<f64>,
+    scale: DVector<f64>,
 }
 
+/// A variance this many times its cap is divergence (reset), not wind-up.
+pub const DIVERGENCE_FACTOR: f64 = 1e6;
+
 impl Rpem {
-    /// New estimator for `n_inputs` inputs with prior `theta0`, `p0`.
+    /// New estimator for `n_inputs` inputs with prior `theta0`, `p0`, drift
+    /// covariance `r1` (the diagonal of R1) and innovation variance `r2`.
+    /// Each variance is capped at its prior's (see [`Rpem::with_cap`]).
     pub fn new(
         orders: Orders,
         n_inputs: usize,
         theta0: DVector<f64>,
         p0: DMatrix<f64>,
-        r1: f64,
+        r1: DVector<f64>,
         r2: f64,
     ) -> Result<Self, RpemError> {
         let o = orders;
@@ -149,7 +163,7 @@ impl Rpem {
             return Err(RpemError::NoInput);
         }
         let n = o.n_params(n_inputs);
-        if theta0.len() != n || p0.nrows() != n || p0.ncols() != n {
+        if theta0.len() != n || p0.nrows() != n || p0.ncols() != n || r1.len() != n {
             return Err(RpemError::PriorSize { got: theta0.len(), expected: n });
         }
         Ok(Self {
@@ -171,9 +185,17 @@ impl Rpem {
             theta_old: DVector::zeros(n),
             projections: 0,
             resets: 0,
-            trace_limit: 1e6 * (1.0 + p0.trace()),
+            cap_events: 0,
+            p_cap: p0.diagonal(),
+            scale: DVector::zeros(n),
             prior_p: p0,
         })
+    }
+
+    /// Cap each variance at `cap_factor` × its prior variance instead.
+    pub fn with_cap(mut self, cap_factor: f64) -> Self {
+        self.p_cap = self.prior_p.diagonal() * cap_factor;
+        self
     }
 
     pub fn n_inputs(&self) -> usize {
@@ -293,10 +315,15 @@ impl Rpem {
     }
 
     /// One step: the new output `y(t)` and the inputs `u(t−1)` applied over
-    /// the last interval. Returns the a-priori prediction error ε(t).
+    /// the last interval. Returns the a-priori prediction error ε(t) (0 for
+    /// a non-finite `y`).
+    ///
+    /// Every history advances by exactly one sample whatever happens (a
+    /// rejected sample, a reset), so regressors stay aligned in time: a
+    /// non-finite `y` is replaced by its prediction.
     pub fn update(&mut self, y: f64, u_prev: &[f64]) -> f64 {
         let o = self.orders;
-        let (d, c) = (self.d().to_owned_small(), self.c().to_owned_small());
+        let d = self.d().to_owned_small();
         // Store u(t−1) with its D/(C F_j) filtered value under the current θ.
         for j in 0..self.n_in {
             let (g, ng) = self.cf(j);
@@ -312,10 +339,10 @@ impl Rpem {
         let mut psi = std::mem::take(&mut self.psi);
         self.regressor(&mut phi, false, true);
         self.regressor(&mut psi, true, true);
-        let eps = y - self.theta.dot(&phi);
+        let y_hat = self.theta.dot(&phi);
+        let eps = y - y_hat;
 
-        // Kalman-filter update of θ and P (Eqs. 33-35), written as column
-        // axpys on the column-major storage so that they vectorize.
+        // Kalman-filter update of θ and P (Eqs. 33-35).
         symmetric_times(&self.p, &psi, &mut self.p_psi);
         let s = self.r2 + psi.dot(&self.p_psi);
         let healthy = s.is_finite() && s > 0.0 && eps.is_finite();
@@ -341,20 +368,32 @@ impl Rpem {
                     self.theta.copy_from(&self.theta_old);
                 }
             }
-            rank_one_downdate(&mut self.p, &self.p_psi, 1.0 / s, self.r1);
+            symmetric_downdate(&mut self.p, &self.p_psi, 1.0 / s, &self.r1);
         }
         self.phi = phi;
         self.psi = psi;
-        // Divergence: a NaN in P reaches its diagonal within an update, so
-        // the diagonal (and θ) is what is checked.
-        let trace = self.p.trace();
-        if !healthy || !self.theta.iter().all(|x| x.is_finite()) || !trace.is_finite() || trace > self.trace_limit {
+        // Divergence (a NaN in P reaches its diagonal within an update, so
+        // the diagonal and θ are what is checked), else the covariance cap.
+        let diverged = !healthy
+            || !self.theta.iter().all(|x| x.is_finite())
+            || (0..self.p.nrows()).any(|k| !(self.p[(k, k)] <= DIVERGENCE_FACTOR * self.p_cap[k].max(self.r1[k])));
+        let (d, c) = if diverged {
             self.reset();
-            return if eps.is_finite() { eps } else { 0.0 };
-        }
+            (self.d().to_owned_small(), self.c().to_owned_small())
+        } else {
+            self.cap_covariance();
+            (self.d().to_owned_small(), self.c().to_owned_small())
+        };
+        // The sample the histories get: y, or its prediction when y is unusable.
+        let y = if y.is_finite() {
+            y
+        } else if y_hat.is_finite() {
+            y_hat
+        } else {
+            self.y.raw[0]
+        };
 
-        // A-posteriori auxiliary signals at t with the updated θ.
-        let (d, c) = if healthy { (self.d().to_owned_small(), self.c().to_owned_small()) } else { (d, c) };
+        // A-posteriori auxiliary signals at t with the (updated or reset) θ.
         let mut w_sum = 0.0;
         for j in 0..self.n_in {
             let mut w = 0.0;
@@ -394,7 +433,38 @@ impl Rpem {
         self.e.push(e, ef);
         let vf = Self::filter(&[], cs, &[v; H], &self.v.filt, 0);
         self.v.push(v, vf);
-        eps
+        if eps.is_finite() {
+            eps
+        } else {
+            0.0
+        }
+    }
+
+    /// Per-parameter covariance cap: no parameter may become less certain
+    /// than its cap (by default its prior). A diagonal congruence
+    /// `P ← S P S`, `S_kk = √(cap_k / P_kk)` on the offending entries,
+    /// keeps P symmetric positive semi-definite and its correlations.
+    fn cap_covariance(&mut self) {
+        let n = self.p.nrows();
+        let mut any = false;
+        for k in 0..n {
+            let pkk = self.p[(k, k)];
+            self.scale[k] = if pkk > self.p_cap[k] {
+                any = true;
+                (self.p_cap[k] / pkk).sqrt()
+            } else {
+                1.0
+            };
+        }
+        if !any {
+            return;
+        }
+        self.cap_events += 1;
+        for c in 0..n {
+            for r in 0..n {
+                self.p[(r, c)] *= self.scale[r] * self.scale[c];
+            }
+        }
     }
 
     /// One-step prediction of y(t+1) split as `ŷ0 + Σ_j b1_j u_j(t)`:
@@ -422,10 +492,16 @@ impl Rpem {
     /// meaning. The histories restart as if the system had rested at
     /// output `y_now` under inputs `u_now`, so the first predictions after
     /// the switch are not driven by a jump from zero.
+    /// `r1` and the caps scale with the new prior's variances.
     pub fn set_prior(&mut self, theta0: &DVector<f64>, p0: &DMatrix<f64>, y_now: f64, u_now: &[f64]) {
+        for k in 0..p0.nrows() {
+            let old = self.prior_p[(k, k)];
+            let ratio = if old > 0.0 { p0[(k, k)] / old } else { 1.0 };
+            self.r1[k] *= ratio;
+            self.p_cap[k] *= ratio;
+        }
         self.prior_theta.copy_from(theta0);
         self.prior_p.copy_from(p0);
-        self.trace_limit = 1e6 * (1.0 + p0.trace());
         self.theta.copy_from(theta0);
         self.p.copy_from(p0);
         self.y = Hist { raw: [y_now; H], filt: [y_now; H] };
@@ -452,18 +528,26 @@ fn symmetric_times(p: &DMatrix<f64>, x: &DVector<f64>, out: &mut DVector<f64>) {
     }
 }
 
-/// `P ← P − a aᵀ / s + r1 I` (the Riccati update for the KF gain).
-fn rank_one_downdate(p: &mut DMatrix<f64>, a: &DVector<f64>, inv_s: f64, r1: f64) {
+/// `P ← P − a aᵀ / s + R1` (the Riccati update for the KF gain, R1
+/// diagonal): the upper triangle computed once and mirrored, so P stays
+/// exactly symmetric.
+fn symmetric_downdate(p: &mut DMatrix<f64>, a: &DVector<f64>, inv_s: f64, r1: &DVector<f64>) {
     let n = a.len();
     let av = a.as_slice();
     let ps = p.as_mut_slice();
     for k in 0..n {
         let f = av[k] * inv_s;
-        let col = &mut ps[k * n..(k + 1) * n];
-        for (ci, ai) in col.iter_mut().zip(av) {
+        // Column k, rows 0..=k (column-major: contiguous).
+        let col = &mut ps[k * n..k * n + k + 1];
+        for (ci, ai) in col.iter_mut().zip(&av[..=k]) {
             *ci -= ai * f;
         }
-        col[k] += r1;
+        col[k] += r1[k];
+    }
+    for k in 0..n {
+        for r in k + 1..n {
+            ps[k * n + r] = ps[r * n + k];
+        }
     }
 }
 

@@ -87,7 +87,7 @@ pub fn telemetry(header: Header, cx: &TelemetryContext, ctl: &Controller, frame:
         Estimator::Rpem { model, .. } => {
             for (i, m) in model.models.iter().enumerate().take(14) {
                 rpem_a1[i] = m.a().first().copied().unwrap_or(0.0);
-                rpem_b0[i] = if m.n_inputs() > 0 { m.b(0).first().copied().unwrap_or(0.0) } else { 0.0 };
+                rpem_b0[i] = c.b1_dominant[i];
             }
             model.resets()
         }

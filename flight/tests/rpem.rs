@@ -27,7 +27,7 @@ fn stability_test_knows_roots() {
 /// identify it; every parameter must come within 5 % of the truth.
 fn identify(orders: Orders, a: &[f64], b: &[f64], f: &[f64], c: &[f64], d: &[f64], sigma: f64, steps: usize) {
     let n = orders.n_params(1);
-    let mut est = Rpem::new(orders, 1, DVector::zeros(n), DMatrix::identity(n, n) * 10.0, 0.0, sigma * sigma).unwrap();
+    let mut est = Rpem::new(orders, 1, DVector::zeros(n), DMatrix::identity(n, n) * 10.0, DVector::zeros(n), sigma * sigma).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let (mut y, mut u, mut w, mut e, mut nz) = (vec![0.0; 8], vec![0.0; 8], vec![0.0; 8], vec![0.0; 8], vec![0.0; 8]);
     let push = |h: &mut Vec<f64>, x: f64| {
@@ -81,7 +81,7 @@ fn identifies_output_error_within_5_percent() {
 fn tracks_a_drifting_parameter_with_r1() {
     let orders = Orders { na: 1, nb: 1, nc: 0, nd: 0, nf: 0, nk: 1 };
     let run = |r1: f64| {
-        let mut est = Rpem::new(orders, 1, DVector::from_vec(vec![0.0, 0.5]), DMatrix::identity(2, 2), r1, 0.01).unwrap();
+        let mut est = Rpem::new(orders, 1, DVector::from_vec(vec![0.0, 0.5]), DMatrix::identity(2, 2), DVector::from_element(2, r1), 0.01).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let (mut y1, mut u1) = (0.0, 0.0);
         let steps = 20_000;
@@ -106,7 +106,7 @@ fn tracks_a_drifting_parameter_with_r1() {
 fn matches_recursive_least_squares_for_arx() {
     let orders = Orders { na: 2, nb: 2, nc: 0, nd: 0, nf: 0, nk: 1 };
     let r2 = 0.25;
-    let mut est = Rpem::new(orders, 1, DVector::zeros(4), DMatrix::identity(4, 4) * (100.0 * r2), 0.0, r2).unwrap();
+    let mut est = Rpem::new(orders, 1, DVector::zeros(4), DMatrix::identity(4, 4) * (100.0 * r2), DVector::zeros(4), r2).unwrap();
     let mut theta = DVector::<f64>::zeros(4);
     let mut p = DMatrix::<f64>::identity(4, 4) * 100.0;
     let mut rng = ChaCha8Rng::seed_from_u64(11);
@@ -135,7 +135,7 @@ proptest! {
         let n = orders.n_params(2);
         let mut theta0 = DVector::zeros(n);
         theta0[6] = 0.95; // f of input 0 close to the boundary
-        let mut est = Rpem::new(orders, 2, theta0, DMatrix::identity(n, n) * 1e3, 1e-3, 1e-4).unwrap();
+        let mut est = Rpem::new(orders, 2, theta0, DMatrix::identity(n, n) * 1e3, DVector::from_element(n, 1e-3), 1e-4).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         for _ in 0..300 {
             let y = scale * normal(&mut rng) + if rng.random::<f64>() < 0.05 { 1e3 } else { 0.0 };
@@ -151,7 +151,7 @@ proptest! {
 fn divergence_resets_to_prior() {
     let orders = Orders { na: 1, nb: 1, nc: 0, nd: 0, nf: 0, nk: 1 };
     let prior = DVector::from_vec(vec![-0.5, 2.0]);
-    let mut est = Rpem::new(orders, 1, prior.clone(), DMatrix::identity(2, 2), 0.0, 1.0).unwrap();
+    let mut est = Rpem::new(orders, 1, prior.clone(), DMatrix::identity(2, 2), DVector::zeros(2), 1.0).unwrap();
     est.update(1.0, &[1.0]);
     est.update(f64::NAN, &[1.0]);
     assert_eq!(est.resets, 1);

@@ -174,8 +174,9 @@ pub struct Telemetry {
     /// --nominal-energy-j`, which `sffr launch` passes) fills it in.
     pub cif: f64,
     /// RPEM parameter histories per output (0 in model mode): the first
-    /// A coefficient a₁ and the first B coefficient b₀ of the output's
-    /// first prominent input.
+    /// A coefficient a₁ (of the model on the increment Δs) and b₀, the
+    /// identified one-step gain B̂1 on the output's dominant input (the
+    /// prominent input of largest prior gain).
     pub rpem_a1: [f64; 14],
     pub rpem_b0: [f64; 14],
 }

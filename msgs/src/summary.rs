@@ -45,6 +45,20 @@ pub struct Gains {
     pub erp: String,
 }
 
+/// Identified against true input gains (in-process runs only: the one
+/// place that sees both the flight's estimator and the truth). Relative
+/// error |b̂ − b| / |b| of each output's gain on its dominant input, over
+/// the second half of the mission.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct GainError {
+    pub median: f64,
+    pub p95: f64,
+    /// Median per output (14).
+    pub per_output_median: Vec<f64>,
+    /// Samples per output.
+    pub samples: u64,
+}
+
 /// The flight side's half (`flight.json`).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct FlightReport {
@@ -195,6 +209,9 @@ pub struct Summary {
     /// sine: not diverged and every output's RMS error ≤ 5 % of its amplitude.
     pub success: bool,
     pub gains: Gains,
+    /// Identified vs true gains (`sffr sim` in `rpem` mode only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gain_error: Option<GainError>,
     /// Loop statistics of the flight process (absent in one process).
     #[serde(rename = "loop", default, skip_serializing_if = "Option::is_none")]
     pub r#loop: Option<crate::messages::LoopStats>,
@@ -257,6 +274,7 @@ impl Summary {
             diverged,
             success,
             gains: f.gains,
+            gain_error: None,
             r#loop: f.r#loop,
         }
     }

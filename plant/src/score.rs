@@ -109,3 +109,31 @@ impl TruthScore {
         }
     }
 }
+
+/// The true one-step input gain in the direct model's units, at the true
+/// state: `B_ij = T (1 + λ_i T / 2) (J H⁻¹ J_Q)_ij` — the coefficient of
+/// u_j(t) in s_i(t+1) for an input held over one period T (s = ė + λe).
+pub struct TrueGain {
+    model: OutputModel,
+    scenario: Scenario,
+    factor: V14,
+}
+
+impl TrueGain {
+    pub fn new(cfg: &LaunchConfig, truth_model: dynamics::Model, end_effectors: [dynamics::BodyPoint; 2]) -> Self {
+        let t = cfg.control_period();
+        Self {
+            model: OutputModel::new(truth_model, end_effectors),
+            scenario: cfg.mission.scenario,
+            factor: V14::from_fn(|i, _| t * (1.0 + cfg.control.lambda[i] * t / 2.0)),
+        }
+    }
+
+    /// The gain matrix now, for the arms' current output meaning.
+    pub fn at(&mut self, truth: &Truth, arms: flight::ArmOutputs) -> flight::M14 {
+        let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+        dynamics::coords::paper_from_state(truth.state.q.as_slice(), truth.state.v.as_slice(), &mut qp, &mut qdp);
+        let g = self.model.input_gain(&qp, &qdp, self.scenario, arms);
+        flight::M14::from_fn(|i, j| self.factor[i] * g[(i, j)])
+    }
+}

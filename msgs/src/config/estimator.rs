@@ -27,7 +27,8 @@ pub struct Rpem {
     /// Prominent inputs of each output (1-based actuator numbers); empty =
     /// the scenario default (see [`Rpem::prominent_inputs`]).
     pub prominent: Vec<Vec<usize>>,
-    /// Parameter drift covariance R1 = r1 · I (random walk).
+    /// Parameter drift covariance R1 per step (random walk), relative to
+    /// each parameter's prior magnitude squared, like `p0`.
     pub r1: f64,
     /// Innovation variance R2 (prior; tracked online).
     pub r2: f64,
@@ -36,11 +37,14 @@ pub struct Rpem {
     pub p0: f64,
     /// Forgetting of the innovation-variance tracker (0..1).
     pub variance_forgetting: f64,
+    /// Covariance cap: each parameter's variance stays ≤ p_cap × its P(0)
+    /// (a diagonal congruence; low excitation cannot wind P up).
+    pub p_cap: f64,
 }
 
 impl Default for Rpem {
     fn default() -> Self {
-        Self { orders: [2, 3, 1, 1, 1, 1], prominent: Vec::new(), r1: 1e-12, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995 }
+        Self { orders: [2, 3, 1, 1, 1, 1], prominent: Vec::new(), r1: 1e-8, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995, p_cap: 1.0 }
     }
 }
 
@@ -103,6 +107,7 @@ impl Estimator {
         c.positive("estimator.rpem.r2", r.r2)?;
         c.non_negative("estimator.rpem.r1", r.r1)?;
         c.non_negative("estimator.rpem.p0", r.p0)?;
+        c.positive("estimator.rpem.p_cap", r.p_cap)?;
         c.non_negative("estimator.model.mass_error", self.model.mass_error)
     }
 }
