@@ -339,3 +339,32 @@ fn estimator_divergence_is_detected_reset_and_control_stays_bounded() {
     assert!(model.resets() >= 2, "resets {}", model.resets());
     assert!(ls.controller.last.e.amax() < 1e-3, "tracking after the resets: {}", ls.controller.last.e.amax());
 }
+
+/// A control-step fallback during a running mission is counted by cause
+/// and raised as CONTROL_FALLBACK events (1st, 10th, 100th, …), seen in
+/// the recording — not silently zero. Off-diagonal D = 0.2 leaves the MIMO
+/// sliding condition (Eq. 29) without a positive K on every cycle.
+#[test]
+fn control_fallbacks_are_counted_and_raised_as_events() {
+    let dir = out_dir("fallback");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("run.mcap");
+    let out = sffr()
+        .args(["sim", "--no-timing", "--set", "mission.duration_s=3", "--set", "control.d_offdiag=0.2", "--out", dir.to_str().unwrap(), "--record", file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["fallbacks"]["k_no_positive"], 750, "{}", s["fallbacks"]);
+    assert_eq!(s["fallbacks"]["u_non_finite"], 0);
+    let rec = ground::Recording::open(&file).unwrap();
+    let fb: Vec<&Event> = rec.events.iter().filter(|e| e.kind() == Some(EventKind::ControlFallback)).collect();
+    assert_eq!(fb.len(), 3, "events at the 1st, 10th and 100th fallback");
+    assert!(fb.iter().all(|e| e.code_str() == "k_no_positive" && e.kind().map(EventKind::severity) == Some(msgs::messages::Severity::Warning)));
+    // Nominal gains: no fallback, no event.
+    let dir = out_dir("no-fallback");
+    let out = sffr().args(["sim", "--no-timing", "--set", "mission.duration_s=3", "--out", dir.to_str().unwrap()]).output().unwrap();
+    assert!(out.status.success());
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["fallbacks"]["k_no_positive"], 0);
+}

@@ -207,3 +207,25 @@ fn tracking_is_scored_on_the_truth() {
     // velocity reading; the truth measures against the real target.
     assert!(ee.iter().zip(&see).all(|(a, b)| a != b), "{ee:?} vs {see:?}");
 }
+
+/// The paper's claim on the real plant: the identified one-step gains of
+/// each output's dominant input match the truth's (sine, sensor noise on,
+/// second half of the mission; measured 7 % median, 22 % p95).
+#[test]
+fn identified_gains_match_the_truth_on_the_sine_mission_with_noise() {
+    let dir = out_dir("gains");
+    let out = sffr()
+        .args(["sim", "--no-timing", "--set", "mission.scenario=sine", "--out"])
+        .arg(&dir)
+        .args(["plant.sensors.position_m=1e-5", "plant.sensors.velocity_mps=1e-5", "plant.sensors.angle_rad=1e-5", "plant.sensors.rate_radps=1e-5"].iter().flat_map(|s| ["--set", s]))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let g = &v["gain_error"];
+    let median = g["median"].as_f64().unwrap();
+    assert!(median < 0.2, "median relative gain error {median}");
+    assert!(g["samples"].as_u64().unwrap() > 100);
+    assert_eq!(g["per_output_median"].as_array().unwrap().len(), 14);
+    assert_eq!(v["success"], true);
+}

@@ -84,6 +84,13 @@ pub trait FlightPorts {
     fn event(&mut self, e: &Event) -> Result<(), Self::Error>;
 }
 
+fn is_power_of_ten(mut n: u64) -> bool {
+    while n >= 10 && n % 10 == 0 {
+        n /= 10;
+    }
+    n == 1
+}
+
 /// What a cycle decided.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Outcome {
@@ -110,6 +117,7 @@ pub struct FlightApp {
     have_cycle: bool,
     counters: LinkCounters,
     resets_seen: u64,
+    fallbacks_seen: msgs::summary::Fallbacks,
     /// The command really sent last (zeros in SAFE).
     sent: [f64; 14],
     cycle: u64,
@@ -138,6 +146,7 @@ impl FlightApp {
             have_cycle: false,
             counters: LinkCounters::default(),
             resets_seen: 0,
+            fallbacks_seen: Default::default(),
             sent: [0.0; 14],
             cycle: 0,
             timing,
@@ -244,6 +253,21 @@ impl FlightApp {
                 self.resets_seen = r;
                 tracing::warn!(cycle = self.cycle, resets = r, "estimator reset to its prior");
                 self.event(ports, EventKind::EstimatorReset, "rpem_reset_to_prior")?;
+            }
+        }
+        let (now, seen) = (self.ctl.fallbacks, self.fallbacks_seen);
+        self.fallbacks_seen = now;
+        for (code, n, before) in [
+            ("h_not_pd", now.h_not_pd, seen.h_not_pd),
+            ("j_singular", now.j_singular, seen.j_singular),
+            ("k_no_positive", now.k_no_positive, seen.k_no_positive),
+            ("u_non_finite", now.u_non_finite, seen.u_non_finite),
+        ] {
+            // The 1st, 10th, 100th, … of each cause: a persistent fallback
+            // is seen without flooding the event channel.
+            if n > before && is_power_of_ten(n) {
+                tracing::warn!(cycle = self.cycle, cause = code, count = n, "control step fell back");
+                self.event(ports, EventKind::ControlFallback, code)?;
             }
         }
         Ok(())

@@ -106,7 +106,8 @@ pub struct Controller {
     pub law: Box<dyn crate::laws::ControlLaw>,
     arms: ArmOutputs,
     cycles: u64,
-    pub k_fallbacks: u64,
+    /// Fallbacks of the control step so far, by cause.
+    pub fallbacks: msgs::summary::Fallbacks,
 }
 
 /// The estimator the law runs on: `mission.estimator`, except for a
@@ -210,7 +211,7 @@ impl Controller {
             law,
             arms: ArmOutputs::Joints,
             cycles: 0,
-            k_fallbacks: 0,
+            fallbacks: Default::default(),
         })
     }
 
@@ -261,6 +262,9 @@ impl Controller {
                 let (h, c) = om.paper_dynamics(&qp, &qdp);
                 let chol = h.cholesky();
                 let j_lu = j.lu();
+                if chol.is_none() {
+                    self.fallbacks.h_not_pd += 1;
+                }
                 // f̂: output acceleration with zero input.
                 let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(V14::zeros);
                 let f_hat = jdq + j * qdd_free;
@@ -268,11 +272,17 @@ impl Controller {
                 let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &eta_v);
                 let w = law.robust_term(&s, &gain.k, t_c);
                 let a_cmd = law.output_acceleration(g, &des, &e, &ed, &w);
-                let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(V14::zeros);
+                let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(|| {
+                    self.fallbacks.j_singular += 1;
+                    V14::zeros()
+                });
                 let q_gen = h * qdd + c;
                 (actuators_from_generalized(&qp, &q_gen), gain.k, gain.fallback, V14::zeros())
             }
         };
+        if !command.iter().all(|x| x.is_finite()) {
+            self.fallbacks.u_non_finite += 1;
+        }
         let command = V14::from_fn(|i, _| {
             let x = command[i];
             if x.is_finite() {
@@ -286,7 +296,7 @@ impl Controller {
             None => command,
         };
         if fallback {
-            self.k_fallbacks += 1;
+            self.fallbacks.k_no_positive += 1;
         }
         self.cycles += 1;
         self.last = Cycle {

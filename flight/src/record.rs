@@ -107,7 +107,8 @@ impl MissionRecorder {
             estimator_error,
             control_step_us: Percentiles::of(&mut self.step_us),
             real_time_factor: wall_s.map(|w| time_s / w),
-            k_fallback_cycles: ctl.k_fallbacks,
+            k_fallback_cycles: ctl.fallbacks.k_no_positive,
+            fallbacks: ctl.fallbacks,
             estimator_resets: resets,
             diverged: metrics.diverged,
             gains: Gains {

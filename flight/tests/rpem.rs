@@ -157,3 +157,84 @@ fn divergence_resets_to_prior() {
     assert_eq!(est.resets, 1);
     assert_eq!(est.theta, prior);
 }
+
+/// A rejected sample (non-finite y, which resets the estimator) still
+/// advances every history by one step: on a noise-free system equal to
+/// the prior the predictions are exact again right after it. (Before the
+/// fix the u history got a sample the y, w, e, v histories did not.)
+#[test]
+fn a_reset_keeps_every_history_aligned() {
+    let orders = Orders { na: 2, nb: 2, nc: 1, nd: 1, nf: 1, nk: 1 };
+    // y(t) = 1.5 y(t−1) − 0.7 y(t−2) + 0.8 u(t−1) + 0.4 u(t−2), no noise.
+    let prior = DVector::from_vec(vec![-1.5, 0.7, 0.8, 0.4, 0.0, 0.0, 0.0]);
+    let n = prior.len();
+    let mut est = Rpem::new(orders, 1, prior.clone(), DMatrix::identity(n, n) * 1e-12, DVector::zeros(n), 1.0).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let (mut y1, mut y2, mut u1, mut u2) = (0.0, 0.0, 0.0, 0.0);
+    let mut worst_after = 0.0f64;
+    for t in 0..400 {
+        let y = 1.5 * y1 - 0.7 * y2 + 0.8 * u1 + 0.4 * u2;
+        let fed = if t == 200 { f64::NAN } else { y };
+        let eps = est.update(fed, &[u1]);
+        if t > 200 {
+            worst_after = worst_after.max(eps.abs());
+        }
+        let u = normal(&mut rng);
+        (y2, y1, u2, u1) = (y1, y, u1, u);
+    }
+    assert_eq!(est.resets, 1);
+    assert!(worst_after < 1e-9, "prediction error after the reset: {worst_after}");
+}
+
+/// The covariance update is exactly symmetric, and with drift R1 > 0 but
+/// no excitation the variances stop at their cap instead of winding up.
+#[test]
+fn no_excitation_no_wind_up() {
+    let orders = Orders { na: 1, nb: 2, nc: 0, nd: 0, nf: 0, nk: 1 };
+    let prior = DVector::from_vec(vec![-1.0, 2.6e-5, -2.6e-5]);
+    // P(0) and R1 in each parameter's scale: R1 = 15 × P(0) per step, the
+    // case the absolute R1 produced for a base-force gain.
+    let p0 = DVector::from_vec(vec![1e-4, 1e-4 * 2.6e-5f64.powi(2), 1e-4 * 2.6e-5f64.powi(2)]);
+    let r1 = &p0 * 15.0;
+    let mut est = Rpem::new(orders, 1, prior, DMatrix::from_diagonal(&p0), r1, 1e-10).unwrap();
+    for _ in 0..5000 {
+        est.update(0.0, &[0.0]);
+    }
+    for k in 0..3 {
+        assert!(est.p[(k, k)] <= p0[k] * (1.0 + 1e-12), "P[{k}{k}] = {} > cap {}", est.p[(k, k)], p0[k]);
+    }
+    assert!(est.cap_events > 0, "the cap must have acted");
+    assert_eq!(est.resets, 0);
+    assert_eq!(est.p, est.p.transpose(), "P exactly symmetric");
+}
+
+/// Slowly drifting parameters under low excitation (small input, noise
+/// comparable to the input's effect): P stays bounded, the estimate
+/// converges within 5 % and follows the drift.
+#[test]
+fn low_excitation_drift_is_tracked_without_wind_up() {
+    let orders = Orders { na: 1, nb: 1, nc: 0, nd: 0, nf: 0, nk: 1 };
+    let (a, b0) = (-0.9, 0.5);
+    let prior = DVector::from_vec(vec![a, b0]);
+    let p0 = DVector::from_vec(vec![1e-2 * a * a, 1e-2 * b0 * b0]);
+    let mut est = Rpem::new(orders, 1, prior, DMatrix::from_diagonal(&p0), &p0 * 1e-5, 1e-6).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    let (mut y1, mut u1) = (0.0, 0.0);
+    let steps = 40_000;
+    let mut worst_late = 0.0f64;
+    for t in 0..steps {
+        let b = b0 * (1.0 + 0.3 * t as f64 / steps as f64);
+        let y = -a * y1 + b * u1 + 1e-3 * normal(&mut rng);
+        est.update(y, &[u1]);
+        if t > steps / 4 {
+            worst_late = worst_late.max((est.theta[1] - b).abs() / b);
+        }
+        for k in 0..2 {
+            assert!(est.p[(k, k)] <= p0[k] * (1.0 + 1e-12));
+        }
+        u1 = 2e-3 * normal(&mut rng);
+        y1 = y;
+    }
+    assert!(worst_late < 0.05, "worst relative error of b over the last 3/4: {worst_late}");
+    assert_eq!(est.resets, 0);
+}

@@ -225,13 +225,14 @@ wire_enum! {
         SafeEntered = 3, "SAFE_ENTERED";
         SafeLeft = 4, "SAFE_LEFT";
         EstimatorReset = 6, "ESTIMATOR_RESET";
+        ControlFallback = 8, "CONTROL_FALLBACK";
     }
 }
 
 impl EventKind {
     pub const fn severity(self) -> Severity {
         match self {
-            EventKind::SafeEntered | EventKind::EstimatorReset => Severity::Warning,
+            EventKind::SafeEntered | EventKind::EstimatorReset | EventKind::ControlFallback => Severity::Warning,
             EventKind::MissionStart | EventKind::MissionEnd | EventKind::SafeLeft => Severity::Activity,
         }
     }
@@ -244,6 +245,7 @@ impl EventKind {
             EventKind::SafeEntered => "SAFE entered ({code}): zero actuation",
             EventKind::SafeLeft => "SAFE left ({code}): control resumes",
             EventKind::EstimatorReset => "estimator reset to its prior ({code})",
+            EventKind::ControlFallback => "control step fell back ({code})",
         }
     }
 }

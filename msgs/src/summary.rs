@@ -59,6 +59,22 @@ pub struct GainError {
     pub samples: u64,
 }
 
+/// Cycles on which the control step fell back, by cause (each also raises
+/// a `CONTROL_FALLBACK` event on its 1st, 10th, 100th, … occurrence).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+pub struct Fallbacks {
+    /// Model mode: the flight model's mass matrix H was not positive
+    /// definite (the free acceleration taken as zero).
+    pub h_not_pd: u64,
+    /// Model mode: the output Jacobian J was singular (zero acceleration).
+    pub j_singular: u64,
+    /// The MIMO sliding condition (Eq. 29) had no positive K: the diagonal
+    /// bound was used.
+    pub k_no_positive: u64,
+    /// Some command entry was not finite and was zeroed.
+    pub u_non_finite: u64,
+}
+
 /// The flight side's half (`flight.json`).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct FlightReport {
@@ -95,6 +111,8 @@ pub struct FlightReport {
     /// Simulated seconds per wall-clock second; null with `--no-timing`.
     pub real_time_factor: Option<f64>,
     pub k_fallback_cycles: u64,
+    #[serde(default)]
+    pub fallbacks: Fallbacks,
     pub estimator_resets: u64,
     pub diverged: bool,
     pub gains: Gains,
@@ -201,6 +219,7 @@ pub struct Summary {
     /// Simulated seconds per wall-clock second; null with `--no-timing`.
     pub real_time_factor: Option<f64>,
     pub k_fallback_cycles: u64,
+    pub fallbacks: Fallbacks,
     pub estimator_resets: u64,
     pub nominal_ik_residual: f64,
     pub diverged: bool,
@@ -269,6 +288,7 @@ impl Summary {
             // The flight's wall clock covers the mission; the plant's time is the truth's.
             real_time_factor: f.real_time_factor,
             k_fallback_cycles: f.k_fallback_cycles,
+            fallbacks: f.fallbacks,
             estimator_resets: f.estimator_resets,
             nominal_ik_residual: p.nominal_ik_residual,
             diverged,
