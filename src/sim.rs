@@ -112,46 +112,74 @@ fn flight_model(cfg: &LaunchConfig, base_dir: &Path) -> Result<OutputModel, SimE
     Ok(flight::flight_model::load(cfg, base_dir)?)
 }
 
-/// Identified against true gains, every [`GainTracker::EVERY`]-th cycle of
-/// the second half: the truth's input gain at the state the flight saw
-/// (before the period's integration) beside the one the law just used.
+/// Identified against true gains, every [`GainTracker::EVERY`]-th cycle:
+/// the truth's input gain at the state the flight saw (before the
+/// period's integration) beside the one the law just used. The error
+/// figures cover the second half; the ratio series (for the report's
+/// figure) the whole mission.
 struct GainTracker {
     truth: Option<plant::score::TrueGain>,
     from_cycle: usize,
     per_output: Vec<Vec<f64>>,
+    time_s: Vec<f64>,
+    ratio: Vec<[f64; N]>,
+    d_diag: f64,
 }
+
+/// The recording's metadata record of identified / true gains.
+pub const GAIN_METADATA: &str = ground::report::TRUTH_GAINS;
 
 impl GainTracker {
     const EVERY: usize = 10;
 
     fn new(cfg: &LaunchConfig, plant: &SimPlant, cycles: usize) -> Self {
-        let rpem = cfg.mission.estimator == msgs::config::EstimatorKind::Rpem;
+        let rpem = flight::controller::estimator_kind(cfg) == msgs::config::EstimatorKind::Rpem;
         let truth = rpem.then(|| plant::score::TrueGain::new(cfg, plant.truth.model.clone(), plant.sensors.end_effectors));
-        Self { truth, from_cycle: cycles / 2, per_output: vec![Vec::new(); N] }
+        let n = if rpem { cycles / Self::EVERY + 1 } else { 0 };
+        Self {
+            truth,
+            from_cycle: cycles / 2,
+            per_output: vec![Vec::with_capacity(n / 2 + 1); N],
+            time_s: Vec::with_capacity(n),
+            ratio: Vec::with_capacity(n),
+            d_diag: cfg.control.d_diag,
+        }
     }
 
     fn sample(&mut self, k: usize, ctl: &Controller, plant: &SimPlant) {
         let (Some(tg), flight::Estimator::Rpem { model, .. }) = (self.truth.as_mut(), &ctl.estimator) else { return };
-        if k < self.from_cycle || k % Self::EVERY != 0 {
+        if k % Self::EVERY != 0 {
             return;
         }
         let b = tg.at(&plant.truth, ctl.arm_outputs());
-        for i in 0..N {
-            let truth = b[(i, model.dominant[i])];
-            self.per_output[i].push((ctl.last.b1_dominant[i] - truth).abs() / truth.abs());
+        let ratio: [f64; N] = std::array::from_fn(|i| ctl.last.b1_dominant[i] / b[(i, model.dominant[i])]);
+        self.time_s.push(ctl.last.time_s);
+        self.ratio.push(ratio);
+        if k >= self.from_cycle {
+            for (i, r) in ratio.iter().enumerate() {
+                self.per_output[i].push((r - 1.0).abs());
+            }
         }
     }
 
-    fn finish(mut self) -> Option<msgs::summary::GainError> {
-        self.truth.as_ref()?;
+    fn finish(mut self, sink: Option<&mut &mut dyn RecordSink>) -> Result<Option<msgs::summary::GainError>, ground::RecordError> {
+        if self.truth.is_none() {
+            return Ok(None);
+        }
+        if let Some(s) = sink {
+            let json = serde_json::json!({ "time_s": self.time_s, "ratio": self.ratio }).to_string();
+            s.metadata(GAIN_METADATA, [("json".to_string(), json)].into_iter().collect())?;
+        }
         let mut all: Vec<f64> = self.per_output.iter().flatten().copied().collect();
+        let within = all.iter().filter(|&&e| e <= self.d_diag).count() as f64 / all.len().max(1) as f64;
         let per_output_median = self.per_output.iter_mut().map(|v| msgs::summary::quantile(v, 0.5)).collect();
-        Some(msgs::summary::GainError {
+        Ok(Some(msgs::summary::GainError {
             median: msgs::summary::quantile(&mut all, 0.5),
             p95: msgs::summary::quantile(&mut all, 0.95),
             per_output_median,
+            within_d: within,
             samples: self.per_output[0].len() as u64,
-        })
+        }))
     }
 }
 
@@ -256,7 +284,7 @@ pub fn run_recorded(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, sink:
     let last = if diverged { None } else { newest };
     let report = app.finish(cfg, last, &mut ports, LoopStats::default(), opts.timing)?;
     let mut summary = Summary::assemble(cfg, report, plant.report());
-    summary.gain_error = gains.finish();
+    summary.gain_error = gains.finish(ports.sink.as_mut())?;
     if let Some(s) = ports.sink.as_mut() {
         let json = serde_json::to_string(&summary).unwrap_or_default();
         s.metadata("summary", [("json".to_string(), json)].into_iter().collect())?;

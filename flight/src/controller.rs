@@ -8,7 +8,7 @@ use crate::plan::Plan;
 use crate::rpem::{Orders, RpemError};
 use crate::sliding::switching_gain;
 use crate::types::{ArmOutputs, Desired, M14, V14, N};
-use msgs::config::{ErpVariant, EstimatorKind, LaunchConfig, Scenario};
+use msgs::config::{ErpVariant, EstimatorKind, GainPrior, LaunchConfig, Scenario};
 use msgs::Measurement;
 use dynamics::coords::paper_from_state;
 
@@ -16,8 +16,10 @@ use dynamics::coords::paper_from_state;
 #[derive(Clone, Debug)]
 pub enum Estimator {
     /// RPEM direct model; `release_gain` is the prior input gain for the
-    /// end-effector outputs, computed once at start-up.
-    Rpem { model: Box<DirectModel>, release_gain: Box<M14> },
+    /// end-effector outputs, computed once at start-up; `live` the flight
+    /// model when its couplings are re-evaluated every cycle
+    /// (`estimator.rpem.prior = "model-live"`).
+    Rpem { model: Box<DirectModel>, release_gain: Box<M14>, live: Option<Box<OutputModel>> },
     /// Explicit model every cycle.
     Model(Box<OutputModel>),
 }
@@ -120,6 +122,21 @@ pub fn estimator_kind(cfg: &LaunchConfig) -> EstimatorKind {
     }
 }
 
+/// The model-free prior: each prominent gain kept only as its sign and
+/// power of ten, every other entry zero (no known coupling).
+pub fn magnitude_guess(gain: &M14, prominent: &[Vec<usize>]) -> M14 {
+    let mut g = M14::zeros();
+    for (i, inputs) in prominent.iter().enumerate() {
+        for &j in inputs {
+            let x = gain[(i, j)];
+            if x != 0.0 && x.is_finite() {
+                g[(i, j)] = x.signum() * 10f64.powf(x.abs().log10().round());
+            }
+        }
+    }
+    g
+}
+
 /// Actuator limits in actuator order.
 pub fn actuator_limits(cfg: &LaunchConfig) -> V14 {
     let a = &cfg.actuators;
@@ -163,9 +180,14 @@ impl Controller {
                     Plan::Sine(_) => gain0,
                 };
                 let r = &cfg.estimator.rpem;
+                let prominent = r.prominent_inputs(scenario);
+                let (gain0, release_gain) = match r.prior {
+                    GainPrior::Model | GainPrior::ModelLive => (gain0, release_gain),
+                    GainPrior::Magnitude => (magnitude_guess(&gain0, &prominent), magnitude_guess(&release_gain, &prominent)),
+                };
                 let params = DirectModelParams {
                     orders: Orders::from_array(r.orders),
-                    prominent: r.prominent_inputs(scenario),
+                    prominent,
                     r1: r.r1,
                     r2: r.r2,
                     p0: r.p0,
@@ -173,7 +195,8 @@ impl Controller {
                     variance_forgetting: r.variance_forgetting,
                     period_s,
                 };
-                Estimator::Rpem { model: Box::new(DirectModel::new(params, &gain0)?), release_gain: Box::new(release_gain) }
+                let live = (r.prior == GainPrior::ModelLive).then(|| Box::new(flight_model));
+                Estimator::Rpem { model: Box::new(DirectModel::new(params, &gain0)?), release_gain: Box::new(release_gain), live }
             }
         };
         let zero = V14::zeros();
@@ -235,13 +258,19 @@ impl Controller {
         }
         let mut pred_err = V14::zeros();
         let (command, k, fallback, b1_dominant) = match &mut self.estimator {
-            Estimator::Rpem { model, release_gain } => {
+            Estimator::Rpem { model, release_gain, live } => {
                 let u_prev = V14::from_column_slice(&m.applied);
                 if switched {
                     model.reprior(6..12, release_gain, &s, &u_prev);
                 }
                 if self.cycles > 0 {
                     pred_err = model.update(&s, &u_prev, !switched);
+                }
+                if let Some(om) = live {
+                    let (q, v) = measurement_q(m);
+                    let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+                    paper_from_state(&q, &v, &mut qp, &mut qdp);
+                    model.set_couplings(&om.input_gain(&qp, &qdp, self.scenario, arms));
                 }
                 let (s0, b1) = model.predict(&s);
                 let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));

@@ -148,6 +148,12 @@ impl DirectModel {
         c
     }
 
+    /// Replace the known couplings (non-prominent entries of T·`gain`),
+    /// e.g. re-evaluated from the flight model at the current state.
+    pub fn set_couplings(&mut self, gain: &M14) {
+        self.coupling = Self::coupling_of(&self.params, gain);
+    }
+
     /// New priors for `outputs` (when they change meaning, e.g. the arms
     /// switching from joint angles to end-effector positions), restarting
     /// from the current `s` and last inputs `u`.

@@ -203,6 +203,23 @@ fn figure(dir: &Path, file: &str, caption: &str, size: (u32, u32), grid: (usize,
     Ok(Figure { file: file.to_string(), caption: caption.to_string(), width: size.0, height: size.1 })
 }
 
+/// The metadata record of identified / true gains an in-process run
+/// writes (`sffr sim --record`, `sffr compare`).
+pub const TRUTH_GAINS: &str = "truth_gains";
+
+/// Identified over true gain per output, sampled over the mission.
+#[derive(serde::Deserialize)]
+struct TruthGains {
+    time_s: Vec<f64>,
+    ratio: Vec<[f64; 14]>,
+}
+
+impl TruthGains {
+    fn of(r: &Recording) -> Option<Self> {
+        serde_json::from_str(r.metadata.get(TRUTH_GAINS)?.get("json")?).ok()
+    }
+}
+
 fn tel_series(r: &Recording, idx: std::ops::Range<usize>, names: &[&str], f: impl Fn(&msgs::messages::Telemetry, usize) -> f64) -> Vec<Series> {
     idx.map(|i| Series { name: names[i].to_string(), points: r.telemetry.iter().map(|t| (t.header.sim_time_s, f(t, i))).collect() }).collect()
 }
@@ -297,15 +314,32 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
         runs.iter().zip(&titles).map(|(r, t)| (Panel { x_label: "time (s)", title: t, y_label: "torque (N·m)", x_range: None, log_y: false }, cmd(r, 6..14, &joints))).collect();
     out.push(figure(dir, &name("fig08_joint_torques.png"), "Commanded joint torques (Figs. 8, 12)", (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
 
-    // Figs. 9, 17-19: RPEM parameter histories.
+    // Figs. 9, 17-19: RPEM parameter histories. The gain panel shows each
+    // output's identified gain on its dominant input over the true one when
+    // the recording has the truth (in-process runs), else over its prior.
     let rpem: Vec<&&Recording> = runs.iter().filter(|r| uses_rpem(r)).collect();
     if !rpem.is_empty() {
-        let titles: Vec<(String, String)> = rpem.iter().map(|r| (format!("{}: a₁ per output", r.label()), format!("{}: b₀ / b₀(0) per output", r.label()))).collect();
+        let truth: Vec<Option<TruthGains>> = rpem.iter().map(|r| TruthGains::of(r)).collect();
+        let titles: Vec<(String, String)> = rpem
+            .iter()
+            .zip(&truth)
+            .map(|(r, t)| {
+                let b = if t.is_some() { "identified / true gain per output (dominant input)" } else { "identified gain / its prior per output (dominant input)" };
+                (format!("{}: a₁ per output (model on Δs)", r.label()), format!("{}: {b}", r.label()))
+            })
+            .collect();
         let mut panels = Vec::new();
-        for (r, (ta, tb)) in rpem.iter().zip(&titles) {
-            let b00: Vec<f64> = (0..14).map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0)).collect();
+        for ((r, (ta, tb)), t) in rpem.iter().zip(&titles).zip(&truth) {
             panels.push((Panel { x_label: "time (s)", title: ta, y_label: "a₁ (-)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.rpem_a1[i])));
-            panels.push((Panel { x_label: "time (s)", title: tb, y_label: "b₀ relative to its prior (-)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.rpem_b0[i] / b00[i])));
+            let series = match t {
+                Some(g) => (0..14).map(|i| Series { name: names[i].to_string(), points: g.time_s.iter().zip(&g.ratio).map(|(t, r)| (*t, r[i])).collect() }).collect(),
+                None => {
+                    let b00: Vec<f64> = (0..14).map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0)).collect();
+                    tel_series(r, 0..14, names, |t, i| t.rpem_b0[i] / b00[i])
+                }
+            };
+            let y_label = if t.is_some() { "b̂ / b_true (1 = the truth)" } else { "b̂ / b̂(0)" };
+            panels.push((Panel { x_label: "time (s)", title: tb, y_label, x_range: None, log_y: false }, series));
         }
         let m = rpem.len();
         out.push(figure(dir, &name("fig09_rpem_parameters.png"), "RPEM parameter estimates (Figs. 9, 17-19)", (1600, 500 * m as u32), (m, 2), &panels)?);

@@ -55,6 +55,9 @@ pub struct GainError {
     pub p95: f64,
     /// Median per output (14).
     pub per_output_median: Vec<f64>,
+    /// Fraction of samples whose error is within `control.d_diag`: how
+    /// often the law's declared gain uncertainty D (Eq. 29) really held.
+    pub within_d: f64,
     /// Samples per output.
     pub samples: u64,
 }

@@ -1,7 +1,7 @@
 //! `[estimator]`: the flight model's declared error (`model`) and the
 //! recursive prediction-error estimator (`rpem`).
 
-use super::mission::Scenario;
+use super::mission::{GainPrior, Scenario};
 use super::{Check, ConfigError, N};
 use serde::{Deserialize, Serialize};
 
@@ -40,11 +40,14 @@ pub struct Rpem {
     /// Covariance cap: each parameter's variance stays ≤ p_cap × its P(0)
     /// (a diagonal congruence; low excitation cannot wind P up).
     pub p_cap: f64,
+    /// What the estimator is told of the input gains: `model`,
+    /// `model-live` or `magnitude` ([`GainPrior`]).
+    pub prior: GainPrior,
 }
 
 impl Default for Rpem {
     fn default() -> Self {
-        Self { orders: [2, 3, 1, 1, 1, 1], prominent: Vec::new(), r1: 1e-8, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995, p_cap: 1.0 }
+        Self { orders: [2, 3, 1, 1, 1, 1], prominent: Vec::new(), r1: 1e-8, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995, p_cap: 1.0, prior: GainPrior::Model }
     }
 }
 

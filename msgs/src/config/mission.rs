@@ -55,6 +55,24 @@ pub enum ErpVariant {
     Eq31,
 }
 
+/// Where the direct model's input gains come from (`estimator.rpem.prior`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum GainPrior {
+    /// The flight model's gain T·J H⁻¹ J_Q, once at start (the end-effector
+    /// rows at the planned release configuration); the non-prominent
+    /// entries are fixed known couplings.
+    #[serde(rename = "model")]
+    Model,
+    /// As `model`, the non-prominent couplings re-evaluated from the flight
+    /// model at the measured state every cycle.
+    #[serde(rename = "model-live")]
+    ModelLive,
+    /// Model-free: each prominent gain's prior is only its sign and power
+    /// of ten; the non-prominent couplings are zero (not known).
+    #[serde(rename = "magnitude")]
+    Magnitude,
+}
+
 /// The one name table of a mission enum: its values in order ([`ALL`]),
 /// each value's mission-file spelling (`name`, the same as serde's) and its
 /// wire code (`code`, the position in `ALL`: what telemetry carries).
@@ -93,6 +111,7 @@ names!(ControllerKind { Rsmc = "rsmc", Csmc = "csmc", BlSmc = "bl-smc", StSmc = 
 names!(EstimatorKind { Rpem = "rpem", Model = "model" });
 names!(BaseActuators { Servo = "servo", Onoff = "onoff" });
 names!(ErpVariant { Eq30 = "eq30", Eq31 = "eq31" });
+names!(GainPrior { Model = "model", ModelLive = "model-live", Magnitude = "magnitude" });
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
