@@ -164,6 +164,18 @@ pub fn markdown(cmp: &Comparison) -> String {
             );
         }
     }
+    let _ = writeln!(m, "\n## Identified vs true input gains\n");
+    let _ = writeln!(m, "Each output's identified one-step gain on its dominant input against the truth's at the same state, second half of the mission (relative error); `within D` is the fraction of samples inside the law's declared uncertainty `control.d_diag`.\n");
+    let _ = writeln!(m, "| case | controller | median | p95 | within D | worst output median |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|");
+    for c in &cmp.cases {
+        for s in c.all() {
+            if let Some(g) = &s.gain_error {
+                let worst = g.per_output_median.iter().copied().fold(0.0f64, f64::max);
+                let _ = writeln!(m, "| {} | {} | {:.3} | {:.3} | {:.2} | {:.3} |", c.name, s.controller.to_uppercase(), g.median, g.p95, g.within_d, worst);
+            }
+        }
+    }
     if cmp.cases.iter().any(|c| !c.baselines.is_empty()) {
         let _ = writeln!(m, "\n## Against the chattering-free baselines\n");
         let _ = writeln!(m, "Same mission, sensors, actuators, flight model and λ for all; see docs/baselines.md for each law and its tuning.\n");

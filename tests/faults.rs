@@ -271,8 +271,16 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
     let out = sffr().args(["sim", "--no-timing", "--set", "mission.duration_s=1", "--out", sim_dir.to_str().unwrap()]).output().unwrap();
     assert!(out.status.success());
     let want: Value = serde_json::from_str(&std::fs::read_to_string(sim_dir.join("summary.json")).unwrap()).unwrap();
-    for k in ["energy_j", "cif", "tracking_rms", "total_variation"] {
+    for k in ["energy_j", "cif", "sensed_tracking_rms", "total_variation"] {
         assert_eq!(got[k], want[k], "{k}");
+    }
+    // The truth's tracking was scored here, in this test binary (built at
+    // another optimisation level than the sffr binary); it agrees to the
+    // last bit or two (measured: 1 ulp on 3 of 14 outputs), not exactly.
+    let (g, w) = (got["tracking_rms"].as_array().unwrap(), want["tracking_rms"].as_array().unwrap());
+    for (a, b) in g.iter().zip(w) {
+        let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
+        assert!((a - b).abs() <= 1e-12 * b.abs(), "truth tracking {a} vs {b}");
     }
 }
 

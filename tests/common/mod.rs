@@ -129,12 +129,15 @@ pub fn sim_summary(sets: &[&str], name: &str) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
-/// Same numbers to 1e-9, timing figures and `loop` aside.
+/// Same numbers to 1e-9, timing figures and `loop` aside, and what only
+/// one side can have: `gain_error` (the in-process run alone sees both the
+/// estimator and the truth) and `tracking_source` (a HIL rig's tracking
+/// comes from its sensor frames — equal numbers with noise-free sensors).
 pub fn assert_same(a: &Value, b: &Value, path: &str) {
     match (a, b) {
         (Value::Object(x), Value::Object(y)) => {
             for (k, v) in y {
-                if matches!(k.as_str(), "control_step_us" | "real_time_factor" | "loop") {
+                if matches!(k.as_str(), "control_step_us" | "real_time_factor" | "loop" | "gain_error" | "tracking_source") {
                     continue;
                 }
                 assert_same(&x[k], v, &format!("{path}.{k}"));
