@@ -5,6 +5,9 @@ use std::process::Command;
 
 fn sffr() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_sffr"));
+    // cargo test built every binary and holds the build lock: the
+    // launcher must not rebuild its siblings under it.
+    c.env_remove("CARGO");
     c.current_dir(env!("CARGO_MANIFEST_DIR"));
     c
 }

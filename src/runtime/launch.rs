@@ -22,6 +22,46 @@ pub fn sibling(name: &str) -> Result<PathBuf, String> {
     Err(format!("cannot find the '{name}' binary beside {} (build the workspace: cargo build --release)", exe.display()))
 }
 
+/// The process binaries `launch` starts.
+const SIBLINGS: [&str; 3] = ["plant", "flight", "ground"];
+
+/// Under `cargo run` (which builds only the package it runs, so the
+/// sibling binaries would be missing on a fresh clone, or stale after an
+/// edit), build them first with the same cargo, manifest and profile; a
+/// no-op when they are fresh. Outside cargo (an installed stack) nothing
+/// is built. Cargo's output goes to stderr.
+pub fn build_siblings_under_cargo() -> Result<(), String> {
+    let (Ok(cargo), Ok(dir), Ok(pkg)) = (std::env::var("CARGO"), std::env::var("CARGO_MANIFEST_DIR"), std::env::var("CARGO_PKG_NAME")) else {
+        return Ok(());
+    };
+    if pkg != env!("CARGO_PKG_NAME") {
+        return Ok(());
+    }
+    let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+    let profile = exe.parent().and_then(|d| d.file_name()).and_then(|n| n.to_str()).unwrap_or("debug").to_string();
+    let mut c = Command::new(cargo);
+    c.arg("build").arg("--manifest-path").arg(Path::new(&dir).join("Cargo.toml"));
+    for p in SIBLINGS {
+        c.args(["-p", p]);
+    }
+    match profile.as_str() {
+        "debug" => {}
+        "release" => {
+            c.arg("--release");
+        }
+        other => {
+            c.args(["--profile", other]);
+        }
+    }
+    tracing::info!(profile = %profile, "building the sibling binaries (cargo run builds only sffr)");
+    let status = c.stdout(std::process::Stdio::null()).status().map_err(|e| format!("cannot run cargo to build the sibling binaries: {e}"))?;
+    if status.success() {
+        Ok(())
+    } else {
+        Err(format!("building the sibling binaries {SIBLINGS:?} failed ({status})"))
+    }
+}
+
 fn spawn(bin: &str, sub: &[&str], args: &ConfigArgs, extra: &[&str]) -> Result<Child, String> {
     let mut c = Command::new(sibling(bin)?);
     c.args(sub);
@@ -90,6 +130,7 @@ fn start_recorder(args: &ConfigArgs, cfg: &msgs::LaunchConfig, path: &Path, seco
 /// Run the mission as three processes; the flight's exit status decides.
 /// `nominal_energy_j` (the truth side's, for the monitor's CIF so far).
 pub fn launch(args: &ConfigArgs, out: &Path, cfg: &msgs::LaunchConfig, record: Option<&Path>, nominal_energy_j: Option<f64>) -> Result<msgs::summary::Summary, String> {
+    build_siblings_under_cargo()?;
     let duration_s = cfg.mission.duration();
     let out_s = out.to_string_lossy().to_string();
     // Stale halves of an earlier run must not be joined into this one.
