@@ -92,6 +92,17 @@ impl Metrics {
         }
     }
 
+    /// The tracking figures of the report (end-effector errors for a
+    /// `capture` mission only).
+    pub fn tracking(&self, capture: bool) -> msgs::summary::Tracking {
+        msgs::summary::Tracking {
+            tracking_rms: self.tracking_rms().iter().copied().collect(),
+            tracking_max: self.tracking_max.iter().copied().collect(),
+            ee_error_final_m: if capture { self.ee_error_final_m.to_vec() } else { Vec::new() },
+            ee_error_max_after_settle_m: if capture { self.ee_error_max_after_settle_m.to_vec() } else { Vec::new() },
+        }
+    }
+
     pub fn tracking_rms(&self) -> V14 {
         if self.cycles == 0 {
             return V14::zeros();

@@ -91,18 +91,9 @@ pub struct FlightReport {
     pub seed: u64,
     #[serde(deserialize_with = "nan::scalar")]
     pub flight_rate_hz: f64,
-    /// Tracking error per output from the sensor frames (output units).
-    #[serde(deserialize_with = "nan::vec")]
-    pub tracking_rms: Vec<f64>,
-    #[serde(deserialize_with = "nan::vec")]
-    pub tracking_max: Vec<f64>,
-    /// Capture only: end-effector distance to its planned grasp point at
-    /// the end, and its maximum after release + reach + settle, from the
-    /// end-effector metrology of the sensor frames (m).
-    #[serde(deserialize_with = "nan::vec")]
-    pub ee_error_final_m: Vec<f64>,
-    #[serde(deserialize_with = "nan::vec")]
-    pub ee_error_max_after_settle_m: Vec<f64>,
+    /// Tracking from the sensor frames.
+    #[serde(flatten)]
+    pub tracking: Tracking,
     /// Σ_k |u(k) − u(k−1)| per actuator at the control rate (N, N·m).
     #[serde(deserialize_with = "nan::vec")]
     pub total_variation: Vec<f64>,
@@ -124,22 +115,31 @@ pub struct FlightReport {
     pub r#loop: Option<crate::messages::LoopStats>,
 }
 
-/// Tracking scored on the truth against the reference the flight flew
-/// (the plant rebuilds the flight's plan from the mission file, the flight
-/// model it declares and the first frame it was sent).
+/// Tracking figures of one mission, from the sensor frames (flight side)
+/// or from the truth (plant side).
 #[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
-pub struct TruthTracking {
-    /// True output minus the flight's reference, per output (output units).
+pub struct Tracking {
+    /// Output minus the flight's reference, RMS and max per output (output units).
     #[serde(deserialize_with = "nan::vec")]
     pub tracking_rms: Vec<f64>,
     #[serde(deserialize_with = "nan::vec")]
     pub tracking_max: Vec<f64>,
-    /// Capture only: true end-effector distance to the true grasp point of
-    /// the real target (m), at the end and its maximum after settling.
+    /// Capture only: end-effector distance to its grasp point at the end,
+    /// and its maximum after release + reach + settle (m).
     #[serde(deserialize_with = "nan::vec")]
     pub ee_error_final_m: Vec<f64>,
     #[serde(deserialize_with = "nan::vec")]
     pub ee_error_max_after_settle_m: Vec<f64>,
+}
+
+/// Tracking scored on the truth against the reference the flight flew
+/// (the plant rebuilds the flight's plan from the mission file, the flight
+/// model it declares and the first frame it was sent); the end-effectors
+/// against the real target's grasp points.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct TruthTracking {
+    #[serde(flatten)]
+    pub tracking: Tracking,
     /// Some true output beyond the divergence limit, or non-finite.
     pub diverged: bool,
 }
@@ -243,18 +243,11 @@ impl Summary {
     /// Join the two halves of one mission.
     pub fn assemble(cfg: &LaunchConfig, f: FlightReport, p: PlantReport) -> Self {
         let energy_j: f64 = p.energy_per_actuator_j.iter().sum();
-        let sensed = TruthTracking {
-            tracking_rms: f.tracking_rms.clone(),
-            tracking_max: f.tracking_max,
-            ee_error_final_m: f.ee_error_final_m.clone(),
-            ee_error_max_after_settle_m: f.ee_error_max_after_settle_m,
-            diverged: false,
+        let (source, t, truth_diverged) = match p.truth {
+            Some(t) => ("truth", t.tracking, t.diverged),
+            None => ("sensors", f.tracking.clone(), false),
         };
-        let (source, t) = match p.truth {
-            Some(t) => ("truth", t),
-            None => ("sensors", sensed),
-        };
-        let diverged = f.diverged || t.diverged;
+        let diverged = f.diverged || truth_diverged;
         let success = !diverged
             && match cfg.mission.scenario {
                 Scenario::Capture => t.ee_error_final_m.iter().all(|&e| e <= cfg.capture.success_tolerance_m),
@@ -278,8 +271,8 @@ impl Summary {
             tracking_max: t.tracking_max,
             ee_error_final_m: t.ee_error_final_m,
             ee_error_max_after_settle_m: t.ee_error_max_after_settle_m,
-            sensed_tracking_rms: f.tracking_rms,
-            sensed_ee_error_final_m: f.ee_error_final_m,
+            sensed_tracking_rms: f.tracking.tracking_rms,
+            sensed_ee_error_final_m: f.tracking.ee_error_final_m,
             total_variation: f.total_variation,
             sign_changes_u: f.sign_changes_u,
             sign_changes_s: f.sign_changes_s,

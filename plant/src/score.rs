@@ -98,15 +98,7 @@ impl TruthScore {
     }
 
     pub fn report(&self) -> TruthTracking {
-        let m = &self.metrics;
-        let capture = self.cfg_scenario == Scenario::Capture;
-        TruthTracking {
-            tracking_rms: m.tracking_rms().iter().copied().collect(),
-            tracking_max: m.tracking_max.iter().copied().collect(),
-            ee_error_final_m: if capture { m.ee_error_final_m.to_vec() } else { Vec::new() },
-            ee_error_max_after_settle_m: if capture { m.ee_error_max_after_settle_m.to_vec() } else { Vec::new() },
-            diverged: m.diverged,
-        }
+        TruthTracking { tracking: self.metrics.tracking(self.cfg_scenario == Scenario::Capture), diverged: self.metrics.diverged }
     }
 }
 

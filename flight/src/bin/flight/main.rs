@@ -49,7 +49,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             })?;
             let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
             write_file(&out, "flight.json", &(json + "\n")).map_err(|e| (e, 1))?;
-            let rms = r.tracking_rms.iter().fold(0.0f64, |a, &x| a.max(x));
+            let rms = r.tracking.tracking_rms.iter().fold(0.0f64, |a, &x| a.max(x));
             println!(
                 "flight: {} {} {}: {:.3} s, worst tracking RMS {:.3e}, diverged {}{}",
                 r.scenario,
