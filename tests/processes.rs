@@ -50,7 +50,8 @@ fn two_instances_side_by_side_do_not_see_each_other() {
     let (a, b) = (instance("ia"), instance("ib"));
     let (da, db) = (out_dir("ia"), out_dir("ib"));
     let la = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "mission.seed=3", "--instance", &a, "--out", da.to_str().unwrap()]);
-    let lb = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "mission.seed=4", "--instance", &b, "--out", db.to_str().unwrap()]);
+    // b blocks on every event (no lockstep spin): both wait paths fly the same mission.
+    let lb = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "mission.seed=4", "--set", "runtime.lockstep_spin_us=0", "--instance", &b, "--out", db.to_str().unwrap()]);
     wait_ok(la, Duration::from_secs(120), "launch a");
     wait_ok(lb, Duration::from_secs(120), "launch b");
     for (d, seed, n) in [(&da, "mission.seed=3", "ia-sim"), (&db, "mission.seed=4", "ib-sim")] {

@@ -148,6 +148,38 @@ pub fn drain<T: ZeroCopySend + Debug + Copy + 'static>(s: &Sub<T>, mut f: impl F
     }
 }
 
+/// Lockstep's wait for the other process's answer: poll `s` for a sample
+/// for at most `spin` (the answer usually comes within the other side's
+/// compute time, while waking a blocked listener costs ~100-200 µs on an
+/// idle core of this VM), then block on `l` for at most `timeout`. True if
+/// a sample or a notification came. Lockstep only: a realtime loop never
+/// spins (it would steal the other process's core).
+pub fn spin_then_wait<T: ZeroCopySend + Debug + Copy + 'static>(
+    s: &Sub<T>,
+    l: &Listener<ipc::Service>,
+    spin: Duration,
+    timeout: Duration,
+) -> Result<bool, BusError> {
+    if !spin.is_zero() {
+        let t = std::time::Instant::now();
+        loop {
+            if s.has_samples().map_err(|e| BusError::Io { service: "subscriber".into(), why: format!("{e:?}") })? {
+                // Consume the notification that came with it, so the next
+                // wait does not return at once on a stale one.
+                let _ = l.try_wait(|_| {});
+                return Ok(true);
+            }
+            if t.elapsed() >= spin {
+                break;
+            }
+            // Yield rather than pause: on a loaded machine the process we
+            // wait for may need this core.
+            std::thread::yield_now();
+        }
+    }
+    wait(l, timeout)
+}
+
 /// Wait up to `timeout` for a notification; true if one came.
 pub fn wait(l: &Listener<ipc::Service>, timeout: Duration) -> Result<bool, BusError> {
     let mut got = false;

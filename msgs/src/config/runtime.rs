@@ -59,11 +59,14 @@ pub struct Runtime {
     pub command_timeout_periods: u32,
     /// Publish telemetry every n-th control cycle.
     pub telemetry_every: u32,
+    /// Lockstep only: how long (µs) the plant and the flight poll for the
+    /// other's answer before blocking on its event (0 = always block).
+    pub lockstep_spin_us: u32,
 }
 
 impl Default for Runtime {
     fn default() -> Self {
-        Self { mode: TimingMode::Lockstep, plant: PlantKind::Sim, rig: "udp://127.0.0.1:47100".into(), stale_cycles: 3, command_timeout_periods: 3, telemetry_every: 25 }
+        Self { mode: TimingMode::Lockstep, plant: PlantKind::Sim, rig: "udp://127.0.0.1:47100".into(), stale_cycles: 3, command_timeout_periods: 3, telemetry_every: 25, lockstep_spin_us: 200 }
     }
 }
 

@@ -7,7 +7,7 @@ use flight::app::{FlightApp, FlightPorts, Link, Outcome};
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
 use msgs::summary::{FlightReport, Percentiles};
-use runtime::bus::{drain, send, wait, Bus, BusError, Pub, Sub};
+use runtime::bus::{drain, send, spin_then_wait, wait, Bus, BusError, Pub, Sub};
 use runtime::clock::{realtime_setup, Ticker};
 use runtime::{LoopCounters, RuntimeError};
 use std::path::Path;
@@ -97,6 +97,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
     let mut last = None;
     match cfg.runtime.mode {
         TimingMode::Lockstep => {
+            let spin = Duration::from_micros(cfg.runtime.lockstep_spin_us as u64);
             let mut newest = Some(first);
             for k in 0..=cycles {
                 let frame = newest.take();
@@ -127,7 +128,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                     if asked.elapsed() > LOCKSTEP_ANSWER_TIMEOUT {
                         return Err(RuntimeError::Protocol(format!("the plant sent no frame {want} within {} s", LOCKSTEP_ANSWER_TIMEOUT.as_secs())));
                     }
-                    wait(&sensors.ready, Duration::from_millis(50))?;
+                    spin_then_wait(&sensors.sub, &sensors.ready, spin, Duration::from_millis(50))?;
                 };
             }
         }

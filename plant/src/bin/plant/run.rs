@@ -8,7 +8,7 @@ use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, SensorFrame};
 use msgs::summary::PlantReport;
 use plant::sim_plant::{command_is_valid, limits};
 use plant::SimPlant;
-use runtime::bus::{drain, send, wait, Bus, Pub};
+use runtime::bus::{drain, send, spin_then_wait, Bus, Pub};
 use runtime::clock::Ticker;
 use runtime::RuntimeError;
 use std::path::Path;
@@ -46,12 +46,13 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
     let substeps = cfg.substeps();
     let mut applied_mean = [0.0; 14];
     p.publish(&applied_mean)?;
+    let spin = Duration::from_micros(cfg.runtime.lockstep_spin_us as u64);
     match cfg.runtime.mode {
         TimingMode::Lockstep => loop {
             if bus.terminated() {
                 return Ok(p.sim.report());
             }
-            if !wait(&command_ready, Duration::from_millis(100))? {
+            if !spin_then_wait(&commands, &command_ready, spin, Duration::from_millis(100))? {
                 // Nobody answered: a flight process may have connected since
                 // the last frame; hand it the history (the newest frame).
                 use iceoryx2::port::update_connections::UpdateConnections;
