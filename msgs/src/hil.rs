@@ -129,6 +129,27 @@ mod tests {
             }
         }
 
+        /// Framing, length and CRC right, payload random: every input
+        /// reaches the payload decoder (random bytes alone fail the magic
+        /// check with probability 1 − 2⁻³² and never get that far), which
+        /// must accept or refuse it without panicking.
+        #[test]
+        fn payload_decoder_never_panics(k in kind::HELLO..=kind::ACTUATOR_COMMAND, seq in any::<u64>(), body in prop::collection::vec(any::<u8>(), 0..(MAX_DATAGRAM - HEADER - 4))) {
+            let mut out = Vec::with_capacity(HEADER + body.len() + 4);
+            out.extend_from_slice(&MAGIC);
+            out.push(VERSION);
+            out.push(k);
+            out.extend_from_slice(&seq.to_le_bytes());
+            out.extend_from_slice(&(body.len() as u16).to_le_bytes());
+            out.extend_from_slice(&body);
+            let crc = crc32fast::hash(&out);
+            out.extend_from_slice(&crc.to_le_bytes());
+            let d = decode(&out).expect("well-framed datagram");
+            prop_assert_eq!((d.kind, d.sequence, d.payload.len()), (k, seq, body.len()));
+            let _ = payload::<SensorFrame>(&d);
+            let _ = payload::<ActuatorCommand>(&d);
+        }
+
         /// Valid datagrams with random content survive a round trip, and a
         /// random prefix of one is rejected.
         #[test]

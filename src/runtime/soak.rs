@@ -58,21 +58,25 @@ pub fn run(config: &Path, minutes: f64, out_dir: &Path) -> Result<SoakReport, St
             let _ = s.read_to_string(&mut err);
         }
     }
-    let summary: serde_json::Value = std::fs::read_to_string(out_dir.join("flight.json"))
-        .ok()
-        .and_then(|t| serde_json::from_str(&t).ok())
-        .unwrap_or_default();
+    // No report, or one without loop statistics, is a failed soak — never
+    // "0 cycles, 0 misses".
+    let path = out_dir.join("flight.json");
+    let tail = || err.lines().rev().take(5).collect::<Vec<_>>().join(" | ");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("soak: the flight wrote no {} ({e}; flight {status}; stderr: {})", path.display(), tail()))?;
+    let summary: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("soak: {} is not JSON: {e}", path.display()))?;
     let l = &summary["loop"];
+    let u = |k: &str| l[k].as_u64().ok_or_else(|| format!("soak: {} has no loop.{k} (flight {status})", path.display()));
+    let f = |k: &str| l["wakeup_us"][k].as_f64().ok_or_else(|| format!("soak: {} has no loop.wakeup_us.{k}", path.display()));
     Ok(SoakReport {
         minutes,
         plant_rss_kib: (early.0, late.0),
         flight_rss_kib: (early.1, late.1),
         panics: err.matches("panicked").count(),
-        cycles: l["cycles"].as_u64().unwrap_or(0),
-        deadline_misses: l["deadline_misses"].as_u64().unwrap_or(0),
-        safe_entries: l["safe_entries"].as_u64().unwrap_or(0),
-        wakeup_p99_us: l["wakeup_us"]["p99"].as_f64().unwrap_or(0.0),
-        wakeup_max_us: l["wakeup_us"]["max"].as_f64().unwrap_or(0.0),
+        cycles: u("cycles")?,
+        deadline_misses: u("deadline_misses")?,
+        safe_entries: u("safe_entries")?,
+        wakeup_p99_us: f("p99")?,
+        wakeup_max_us: f("max")?,
         flight_exit_ok: status.success(),
     })
 }
