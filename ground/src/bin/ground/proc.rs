@@ -305,23 +305,50 @@ pub struct RecordReport {
     pub decode_errors: u64,
 }
 
-/// Sequence-gap accounting per topic.
-#[derive(Default)]
+/// Sequence-gap accounting per topic. Every publisher numbers from 0, so
+/// messages before the first one received are lost too (a recorder that
+/// attached late, or missed the start).
 struct Gaps {
-    next: [Option<u64>; 4],
+    next: [u64; 4],
     lost: [u64; 4],
+}
+
+impl Default for Gaps {
+    fn default() -> Self {
+        Self { next: [0; 4], lost: [0; 4] }
+    }
 }
 
 impl Gaps {
     fn see<T: Message>(&mut self, m: &T) {
         let i = T::TOPIC.index();
         let s = m.header().sequence;
-        if let Some(n) = self.next[i] {
-            if s > n {
-                self.lost[i] += s - n;
-            }
+        if s > self.next[i] {
+            self.lost[i] += s - self.next[i];
         }
-        self.next[i] = Some(s + 1);
+        self.next[i] = s + 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Gaps;
+    use msgs::messages::{Header, Telemetry};
+
+    fn tel(sequence: u64) -> Telemetry {
+        Telemetry { header: Header { sequence, ..Default::default() }, ..Default::default() }
+    }
+
+    #[test]
+    fn losses_before_the_first_message_and_in_gaps_are_counted() {
+        let mut g = Gaps::default();
+        for s in [3, 4, 7] {
+            g.see(&tel(s));
+        }
+        // 0, 1, 2 before the first; 5, 6 in the gap; other topics untouched.
+        let mut want = [0u64; 4];
+        want[ground::Topic::Telemetry.index()] = 5;
+        assert_eq!(g.lost, want);
     }
 }
 
