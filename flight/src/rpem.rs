@@ -377,13 +377,12 @@ impl Rpem {
         let diverged = !healthy
             || !self.theta.iter().all(|x| x.is_finite())
             || (0..self.p.nrows()).any(|k| !(self.p[(k, k)] <= DIVERGENCE_FACTOR * self.p_cap[k].max(self.r1[k])));
-        let (d, c) = if diverged {
+        if diverged {
             self.reset();
-            (self.d().to_owned_small(), self.c().to_owned_small())
         } else {
             self.cap_covariance();
-            (self.d().to_owned_small(), self.c().to_owned_small())
-        };
+        }
+        let (d, c) = (self.d().to_owned_small(), self.c().to_owned_small());
         // The sample the histories get: y, or its prediction when y is unusable.
         let y = if y.is_finite() {
             y

@@ -23,7 +23,6 @@ use msgs::Measurement;
 const DIVERGENCE_LIMIT: f64 = 1.0;
 
 pub struct TruthScore {
-    cfg_scenario: Scenario,
     settle_t: f64,
     /// The flight's model, for its plan's end-effector kinematics.
     flight_model: OutputModel,
@@ -44,7 +43,6 @@ impl TruthScore {
     pub fn new(cfg: &LaunchConfig, flight_model: OutputModel, truth: &Truth, sensor: &SensorModel) -> Self {
         let noisy = cfg.plant.sensors != Sensors::default();
         Self {
-            cfg_scenario: cfg.mission.scenario,
             settle_t: cfg.capture.t_release_s + cfg.capture.reach_s + cfg.capture.settle_s,
             flight_model,
             exact: noisy.then(|| SensorModel::new(truth, Sensors::default(), sensor.end_effectors, 0)),
@@ -78,8 +76,8 @@ impl TruthScore {
         }
         let plan = self.plan.as_ref().expect("planned above");
         let t = m.time_s;
-        let (y, yd) = measured_outputs(m, self.cfg_scenario, plan.arm_outputs(t));
-        let (e, _) = tracking_errors(&y, &yd, &plan.desired(t), self.cfg_scenario);
+        let (y, yd) = measured_outputs(m, self.cfg.mission.scenario, plan.arm_outputs(t));
+        let (e, _) = tracking_errors(&y, &yd, &plan.desired(t), self.cfg.mission.scenario);
         self.pending = Some(e);
         if matches!(plan.release_time(), Some(tr) if t >= tr) {
             let err = [0, 1].map(|i| {
@@ -98,7 +96,7 @@ impl TruthScore {
     }
 
     pub fn report(&self) -> TruthTracking {
-        TruthTracking { tracking: self.metrics.tracking(self.cfg_scenario == Scenario::Capture), diverged: self.metrics.diverged }
+        TruthTracking { tracking: self.metrics.tracking(self.cfg.mission.scenario == Scenario::Capture), diverged: self.metrics.diverged }
     }
 }
 
