@@ -128,6 +128,16 @@ pub fn markdown(cmp: &Comparison) -> String {
     }
     if let Some(c) = cmp.cases.iter().find(|c| c.name == "sine") {
         let _ = writeln!(m, "## Table 1 — sine: one-step prediction error of the RPEM direct model\n");
+        let per_pair = c.rsmc.gains.structure == "per-pair";
+        let _ = writeln!(
+            m,
+            "{}\n",
+            if per_pair {
+                "Model structure `per-pair`: each row is the sub-system's own SISO model (the paper's)."
+            } else {
+                "Model structure `per-output`: each row is output i's multi-input model (rows of one output repeat; `--set estimator.rpem.structure=per-pair` gives each (i, j) its own)."
+            }
+        );
         let _ = writeln!(m, "| sub-system (i, j) | CSMC mean | RSMC mean | CSMC variance | RSMC variance | paper CSMC mean / var | paper RSMC mean / var |");
         let _ = writeln!(m, "|---|---|---|---|---|---|---|");
         for ((i, j), pcm, prm, pcv, prv) in PAPER_TABLE1 {

@@ -123,7 +123,8 @@ struct GainTracker {
     per_output: Vec<Vec<f64>>,
     time_s: Vec<f64>,
     ratio: Vec<[f64; N]>,
-    d_diag: f64,
+    /// Second-half samples inside the D_ii the law used on that cycle.
+    within_d: u64,
 }
 
 /// The recording's metadata record of identified / true gains.
@@ -142,7 +143,7 @@ impl GainTracker {
             per_output: vec![Vec::with_capacity(n / 2 + 1); N],
             time_s: Vec::with_capacity(n),
             ratio: Vec::with_capacity(n),
-            d_diag: cfg.control.d_diag,
+            within_d: 0,
         }
     }
 
@@ -157,7 +158,9 @@ impl GainTracker {
         self.ratio.push(ratio);
         if k >= self.from_cycle {
             for (i, r) in ratio.iter().enumerate() {
-                self.per_output[i].push((r - 1.0).abs());
+                let err = (r - 1.0).abs();
+                self.per_output[i].push(err);
+                self.within_d += u64::from(err <= ctl.last.d_diag[i]);
             }
         }
     }
@@ -171,7 +174,7 @@ impl GainTracker {
             s.metadata(GAIN_METADATA, [("json".to_string(), json)].into_iter().collect())?;
         }
         let mut all: Vec<f64> = self.per_output.iter().flatten().copied().collect();
-        let within = all.iter().filter(|&&e| e <= self.d_diag).count() as f64 / all.len().max(1) as f64;
+        let within = self.within_d as f64 / all.len().max(1) as f64;
         let per_output_median = self.per_output.iter_mut().map(|v| msgs::summary::quantile(v, 0.5)).collect();
         Ok(Some(msgs::summary::GainError {
             median: msgs::summary::quantile(&mut all, 0.5),

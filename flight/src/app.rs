@@ -262,6 +262,7 @@ impl FlightApp {
             ("j_singular", now.j_singular, seen.j_singular),
             ("k_no_positive", now.k_no_positive, seen.k_no_positive),
             ("u_non_finite", now.u_non_finite, seen.u_non_finite),
+            ("d_unavailable", now.d_unavailable, seen.d_unavailable),
         ] {
             // The 1st, 10th, 100th, … of each cause: a persistent fallback
             // is seen without flooding the event channel.

@@ -8,7 +8,7 @@ use crate::plan::Plan;
 use crate::rpem::{Orders, RpemError};
 use crate::sliding::switching_gain;
 use crate::types::{ArmOutputs, Desired, M14, V14, N};
-use msgs::config::{ErpVariant, EstimatorKind, GainPrior, LaunchConfig, Scenario};
+use msgs::config::{ErpVariant, EstimatorKind, GainPrior, LaunchConfig, Scenario, UncertaintySource};
 use msgs::Measurement;
 use dynamics::coords::paper_from_state;
 
@@ -41,6 +41,8 @@ pub struct Cycle {
     /// Per output, the identified input gain B̂1 on its dominant input
     /// (`DirectModel::dominant`); zero in `model` mode.
     pub b1_dominant: V14,
+    /// The D_ii the sliding condition used this cycle (Eq. 29).
+    pub d_diag: V14,
     /// The sliding-condition system fell back this cycle.
     pub k_fallback: bool,
 }
@@ -55,6 +57,12 @@ pub struct Gains {
     pub f_bound: V14,
     pub d: M14,
     pub f_sigmas: f64,
+    /// Where D and F come from (`control.uncertainty`), with its σ count,
+    /// D_ii ceiling and the known couplings' relative error.
+    pub uncertainty: UncertaintySource,
+    pub d_sigmas: f64,
+    pub d_max: f64,
+    pub coupling_rel: f64,
     pub regularization: f64,
     /// `(M⁻¹)` of the sliding-condition system `M K = r`, `M = diag(1 − D_ii)
     /// − offdiag(D)`: D is constant, so it is factored once. `None` when M
@@ -77,6 +85,10 @@ impl Gains {
             f_bound: V14::from_column_slice(&c.f_bound),
             d,
             f_sigmas: c.f_sigmas,
+            uncertainty: c.uncertainty,
+            d_sigmas: c.d_sigmas,
+            d_max: c.d_max,
+            coupling_rel: cfg.estimator.model.mass_error,
             regularization: c.regularization,
             switching_inverse: crate::sliding::switching_inverse(&d),
         }
@@ -194,6 +206,7 @@ impl Controller {
                     p_cap: r.p_cap,
                     variance_forgetting: r.variance_forgetting,
                     period_s,
+                    structure: r.structure,
                 };
                 let live = (r.prior == GainPrior::ModelLive).then(|| Box::new(flight_model));
                 Estimator::Rpem { model: Box::new(DirectModel::new(params, &gain0)?), release_gain: Box::new(release_gain), live }
@@ -219,6 +232,7 @@ impl Controller {
                 command: zero,
                 prediction_error: zero,
                 b1_dominant: zero,
+                d_diag: zero,
                 k_fallback: false,
             },
             modulator: cfg.control.deadzone_modulation.then(|| {
@@ -257,6 +271,7 @@ impl Controller {
             law.reset();
         }
         let mut pred_err = V14::zeros();
+        let mut d_diag = V14::from_element(g.d[(0, 0)]);
         let (command, k, fallback, b1_dominant) = match &mut self.estimator {
             Estimator::Rpem { model, release_gain, live } => {
                 let u_prev = V14::from_column_slice(&m.applied);
@@ -273,10 +288,34 @@ impl Controller {
                     model.set_couplings(&om.input_gain(&qp, &qdp, self.scenario, arms));
                 }
                 let (s0, b1) = model.predict(&s);
-                let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
                 // Equivalent output acceleration the plant needs: ν ≈ (s − ŝ0)/T.
                 let nu = (s - s0) / t_c;
-                let gain = switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v);
+                let gain = match g.uncertainty {
+                    UncertaintySource::Fixed => {
+                        let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
+                        d_diag = V14::from_element(g.d[(0, 0)]);
+                        switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v)
+                    }
+                    UncertaintySource::Estimated => {
+                        // Eq. (29) with this cycle's bounds: F from the
+                        // innovation less its sensor-noise part, D from the
+                        // gains' covariance mapped through B̂1⁻¹.
+                        let f = V14::from_fn(|i, _| g.f_bound[i].max(g.d_sigmas * model.model_error_var(i).sqrt() / t_c));
+                        let mut delta = M14::zeros();
+                        model.gain_bounds(&b1, g.d_sigmas, g.coupling_rel, &mut delta);
+                        match crate::sliding::relative_uncertainty(&delta, &b1, g.d_max) {
+                            Some(d) => {
+                                d_diag = d.diagonal();
+                                switching_gain(crate::sliding::switching_inverse(&d).as_ref(), &f, &d, &nu, &eta_v)
+                            }
+                            None => {
+                                self.fallbacks.d_unavailable += 1;
+                                d_diag = V14::from_element(g.d[(0, 0)]);
+                                switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v)
+                            }
+                        }
+                    }
+                };
                 // Reaching step of the sliding condition, solved for u(t).
                 let target = s - law.robust_term(&s, &gain.k, t_c) * t_c;
                 let rhs = target - s0;
@@ -339,6 +378,7 @@ impl Controller {
             command,
             prediction_error: pred_err,
             b1_dominant,
+            d_diag,
             k_fallback: fallback,
         };
         command

@@ -1,18 +1,25 @@
-//! The paper's direct model (§5): per output i, an RPEM general model from
-//! the applied actuator outputs to the sliding distance s_i, over the
-//! inputs declared prominent for it. Gives the one-step predictor split
-//! `ŝ(t+1) = ŝ0(t+1) + B̂1 u(t)` (docs/reference.md §4.3) and the Table-1 statistics.
+//! The paper's direct model (§5): RPEM general models from the applied
+//! actuator outputs to the sliding distances, over the inputs declared
+//! prominent for each output — either one multi-input model per output
+//! ([`Structure::PerOutput`]) or one SISO model per prominent sub-system
+//! (i, j) as the paper states them ([`Structure::PerPair`]). Gives the
+//! one-step predictor split `ŝ(t+1) = ŝ0(t+1) + B̂1 u(t)`
+//! (docs/reference.md §4.3) and the Table-1 statistics (per model).
 //!
 //! Each model is identified on the *increment* of its output,
 //! `y_i(t) = Δs_i(t) − T Σ_{j ∉ prominent} B_ij u_j(t−1)`: the integrator
 //! factor (1 − q⁻¹) of s is fixed and known rather than identified, and
 //! the non-prominent inputs' known effect enters per step, so no
 //! open-loop running sum (unbounded state) reaches the regressor and the
-//! predictions do not depend on an absolute level.
+//! predictions do not depend on an absolute level. A per-pair model of
+//! (i, j) also takes off the other prominent inputs' effect at their
+//! pairs' current identified gains, so it sees input j alone.
 
 use crate::rpem::{Orders, Rpem, RpemError};
 use crate::types::{M14, V14, N};
 use nalgebra::{DMatrix, DVector};
+
+pub use msgs::config::ModelStructure as Structure;
 
 /// Running mean and variance (Welford).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -54,21 +61,38 @@ pub struct DirectModelParams {
     pub variance_forgetting: f64,
     /// Control period T (s).
     pub period_s: f64,
+    pub structure: Structure,
 }
 
 #[derive(Clone, Debug)]
 pub struct DirectModel {
     pub params: DirectModelParams,
+    /// The estimators: one per output (`per-output`, `models[i]` is output
+    /// i's) or one per prominent pair (`per-pair`, outputs in order).
     pub models: Vec<Rpem>,
-    /// Per output: one-step prediction error statistics (Table 1).
-    pub stats: [Stats; N],
-    /// Per output: tracked innovation variance.
+    /// Per model: its output i.
+    pub output_of: Vec<usize>,
+    /// Per model: its inputs (0-based).
+    pub inputs_of: Vec<Vec<usize>>,
+    /// Per model: one-step prediction error statistics (Table 1).
+    pub stats: Vec<Stats>,
+    /// Per output: tracked innovation variance (of its primary model).
     pub innovation_var: V14,
+    /// Per output: tracked lag-1 autocovariance of the same innovation
+    /// (white sensor noise on s, differenced, shows as −σ²).
+    pub innovation_cov1: V14,
+    e_last: V14,
     /// T·B_ij of the non-prominent inputs (zero on prominent entries).
     pub coupling: M14,
     /// Per output, its dominant input: the prominent input of largest prior
     /// gain (the one whose identified gain is worth comparing to the truth).
     pub dominant: [usize; N],
+    /// Per output, the model whose free response gives ŝ0_i: the only one
+    /// (`per-output`) or the dominant pair's (`per-pair`).
+    pub primary: [usize; N],
+    /// B̂1 of the last prediction (the prior's before the first): the
+    /// other pairs' gains a per-pair model takes off its output.
+    b1_last: M14,
     /// s(t) of the last cycle, for the increment.
     s_last: V14,
     u_scratch: Vec<f64>,
@@ -109,29 +133,52 @@ impl DirectModel {
         (theta, p0, scale2 * p.r1)
     }
 
-    /// One RPEM per output with its prior from the nominal gain `gain`.
+    /// The RPEMs of `params.structure` with their priors from the nominal
+    /// gain `gain`.
     pub fn new(params: DirectModelParams, gain: &M14) -> Result<Self, RpemError> {
-        let mut models = Vec::with_capacity(N);
+        let (mut models, mut output_of, mut inputs_of) = (Vec::new(), Vec::new(), Vec::new());
         for i in 0..N {
             let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
-            let inputs = &params.prominent[i];
-            let (theta, p0, r1) = Self::prior(&params, inputs, &row);
-            models.push(Rpem::new(params.orders, inputs.len(), theta, p0, r1, params.r2)?.with_cap(params.p_cap));
+            let groups: Vec<Vec<usize>> = match params.structure {
+                Structure::PerOutput => vec![params.prominent[i].clone()],
+                Structure::PerPair => params.prominent[i].iter().map(|&j| vec![j]).collect(),
+            };
+            for inputs in groups {
+                let (theta, p0, r1) = Self::prior(&params, &inputs, &row);
+                models.push(Rpem::new(params.orders, inputs.len(), theta, p0, r1, params.r2)?.with_cap(params.p_cap));
+                output_of.push(i);
+                inputs_of.push(inputs);
+            }
         }
-        let max_in = params.prominent.iter().map(Vec::len).max().unwrap_or(0);
+        let max_in = inputs_of.iter().map(Vec::len).max().unwrap_or(0);
         let coupling = Self::coupling_of(&params, gain);
         let dominant = std::array::from_fn(|i| Self::dominant_of(&params.prominent[i], gain, i));
-        Ok(Self {
+        let mut me = Self {
             coupling,
             dominant,
+            primary: [0; N],
+            b1_last: gain * params.period_s,
             s_last: V14::zeros(),
             innovation_var: V14::from_element(params.r2),
-            params,
+            innovation_cov1: V14::zeros(),
+            e_last: V14::zeros(),
+            stats: vec![Stats::default(); models.len()],
             models,
-            stats: [Stats::default(); N],
+            output_of,
+            inputs_of,
+            params,
             u_scratch: vec![0.0; max_in],
             b1_scratch: vec![0.0; max_in],
-        })
+        };
+        for i in 0..N {
+            me.primary[i] = me.primary_of(i);
+        }
+        Ok(me)
+    }
+
+    /// Output i's model that holds its dominant input.
+    fn primary_of(&self, i: usize) -> usize {
+        (0..self.models.len()).find(|&m| self.output_of[m] == i && self.inputs_of[m].contains(&self.dominant[i])).expect("every output has a model")
     }
 
     fn dominant_of(inputs: &[usize], gain: &M14, i: usize) -> usize {
@@ -161,37 +208,57 @@ impl DirectModel {
         let coupling = Self::coupling_of(&self.params, gain);
         for i in outputs {
             let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
-            let inputs = &self.params.prominent[i];
-            let (theta, p0, _) = Self::prior(&self.params, inputs, &row);
-            for (m, &j) in inputs.iter().enumerate() {
-                self.u_scratch[m] = u[j];
-            }
             self.coupling.set_row(i, &coupling.row(i));
-            self.dominant[i] = Self::dominant_of(inputs, gain, i);
+            self.dominant[i] = Self::dominant_of(&self.params.prominent[i], gain, i);
+            for j in 0..N {
+                self.b1_last[(i, j)] = gain[(i, j)] * self.params.period_s;
+            }
             // The output restarts at rest in its new meaning: no increment.
             self.s_last[i] = s[i];
-            self.models[i].set_prior(&theta, &p0, 0.0, &self.u_scratch[..inputs.len()]);
+            for m in (0..self.models.len()).filter(|&m| self.output_of[m] == i) {
+                let inputs = &self.inputs_of[m];
+                let (theta, p0, _) = Self::prior(&self.params, inputs, &row);
+                for (q, &j) in inputs.iter().enumerate() {
+                    self.u_scratch[q] = u[j];
+                }
+                self.models[m].set_prior(&theta, &p0, 0.0, &self.u_scratch[..inputs.len()]);
+            }
+            self.primary[i] = self.primary_of(i);
             self.innovation_var[i] = self.params.r2;
+            self.innovation_cov1[i] = 0.0;
+            self.e_last[i] = 0.0;
         }
     }
 
     /// Feed `s(t)` and the inputs applied over the last period; updates
-    /// every model and the statistics. Returns the prediction errors.
+    /// every model and the statistics. Returns each output's prediction
+    /// error (its primary model's).
     pub fn update(&mut self, s: &V14, u_prev: &V14, record: bool) -> V14 {
         let mut eps = V14::zeros();
         let lam = self.params.variance_forgetting;
         let known = self.coupling * u_prev;
-        for i in 0..N {
-            let inputs = &self.params.prominent[i];
-            for (m, &j) in inputs.iter().enumerate() {
-                self.u_scratch[m] = u_prev[j];
+        for m in 0..self.models.len() {
+            let i = self.output_of[m];
+            let inputs = &self.inputs_of[m];
+            for (q, &j) in inputs.iter().enumerate() {
+                self.u_scratch[q] = u_prev[j];
             }
-            let y = s[i] - self.s_last[i] - known[i];
-            let e = self.models[i].update(y, &self.u_scratch[..inputs.len()]);
-            eps[i] = e;
-            self.innovation_var[i] = lam * self.innovation_var[i] + (1.0 - lam) * e * e;
+            let mut y = s[i] - self.s_last[i] - known[i];
+            // The output's other prominent inputs (per-pair models only).
+            for &k in &self.params.prominent[i] {
+                if !inputs.contains(&k) {
+                    y -= self.b1_last[(i, k)] * u_prev[k];
+                }
+            }
+            let e = self.models[m].update(y, &self.u_scratch[..inputs.len()]);
             if record {
-                self.stats[i].push(e);
+                self.stats[m].push(e);
+            }
+            if self.primary[i] == m {
+                eps[i] = e;
+                self.innovation_var[i] = lam * self.innovation_var[i] + (1.0 - lam) * e * e;
+                self.innovation_cov1[i] = lam * self.innovation_cov1[i] + (1.0 - lam) * e * self.e_last[i];
+                self.e_last[i] = e;
             }
         }
         self.s_last = *s;
@@ -203,14 +270,38 @@ impl DirectModel {
         self.s_last = *s;
         let mut s0 = *s;
         let mut b1 = self.coupling;
-        for i in 0..N {
-            let n_in = self.params.prominent[i].len();
-            s0[i] += self.models[i].predict(&mut self.b1_scratch[..n_in]);
-            for (m, &j) in self.params.prominent[i].iter().enumerate() {
-                b1[(i, j)] = self.b1_scratch[m];
+        for m in 0..self.models.len() {
+            let i = self.output_of[m];
+            let n_in = self.inputs_of[m].len();
+            let y0 = self.models[m].predict(&mut self.b1_scratch[..n_in]);
+            if self.primary[i] == m {
+                s0[i] += y0;
+            }
+            for (q, &j) in self.inputs_of[m].iter().enumerate() {
+                b1[(i, j)] = self.b1_scratch[q];
             }
         }
+        self.b1_last = b1;
         (s0, b1)
+    }
+
+    /// Output i's innovation variance less its differenced-sensor-noise
+    /// part: white noise n on s makes Δs carry n(t) − n(t−1), variance 2σ²
+    /// and lag-1 autocovariance −σ², so the rest is `var + 2·min(cov1, 0)`.
+    pub fn model_error_var(&self, i: usize) -> f64 {
+        (self.innovation_var[i] + 2.0 * self.innovation_cov1[i].min(0.0)).max(0.0)
+    }
+
+    /// Absolute bounds on each entry of `b1` (the last B̂1): `sigmas`·√P of
+    /// an identified gain, `coupling_rel`·|entry| of a known coupling.
+    pub fn gain_bounds(&self, b1: &M14, sigmas: f64, coupling_rel: f64, out: &mut M14) {
+        *out = b1.abs() * coupling_rel;
+        for (m, model) in self.models.iter().enumerate() {
+            let i = self.output_of[m];
+            for (q, &j) in self.inputs_of[m].iter().enumerate() {
+                out[(i, j)] = sigmas * model.b1_variance(q).max(0.0).sqrt();
+            }
+        }
     }
 
     /// Updates that hit a variance cap, over all outputs.

@@ -78,10 +78,9 @@ impl MissionRecorder {
         let (estimator_error, resets) = match &ctl.estimator {
             Estimator::Rpem { model, .. } => {
                 let mut list = Vec::new();
-                for (i, inputs) in model.params.prominent.iter().enumerate() {
-                    for &j in inputs {
-                        let st = &model.stats[i];
-                        list.push(EstimatorError { output: i + 1, input: j + 1, mean: st.mean, variance: st.variance() });
+                for (m, st) in model.stats.iter().enumerate() {
+                    for &j in &model.inputs_of[m] {
+                        list.push(EstimatorError { output: model.output_of[m] + 1, input: j + 1, mean: st.mean, variance: st.variance() });
                     }
                 }
                 (list, model.resets())
@@ -116,6 +115,8 @@ impl MissionRecorder {
                 d_diag: cfg.control.d_diag,
                 d_offdiag: cfg.control.d_offdiag,
                 erp: cfg.control.erp.name().into(),
+                uncertainty: cfg.control.uncertainty.name().into(),
+                structure: cfg.estimator.rpem.structure.name().into(),
             },
             r#loop: None,
         }

@@ -216,6 +216,12 @@ impl Rpem {
         self.off_c() + self.orders.nc
     }
 
+    /// Variance of input j's first B coefficient (the one-step gain b1_j).
+    pub fn b1_variance(&self, j: usize) -> f64 {
+        let k = self.off_b(j);
+        self.p[(k, k)]
+    }
+
     /// The polynomial coefficients (without the leading 1) of A, B_j, F_j, C, D.
     pub fn a(&self) -> &[f64] {
         &self.theta.as_slice()[..self.orders.na]

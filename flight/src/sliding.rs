@@ -54,6 +54,21 @@ pub fn switching_gain(m_inv: Option<&M14>, f_bound: &V14, d: &M14, nu: &V14, eta
     Gain { k: rhs, fallback: true }
 }
 
+/// The relative uncertainty D of Eq. (29) from absolute bounds `delta`
+/// on the entries of the estimated input gain `b_est`: with
+/// B = B̂ + δB, |δB_ik| ≤ delta_ik, the true gain is (I + Δ) B̂ with
+/// Δ = δB B̂⁻¹, so |Δ_ij| ≤ Σ_k delta_ik |B̂⁻¹_kj| — D = delta·|B̂⁻¹|, each
+/// D_ii at most `d_max` (< 1: the condition needs it). `None` if B̂ is
+/// singular.
+pub fn relative_uncertainty(delta: &M14, b_est: &M14, d_max: f64) -> Option<M14> {
+    let inv = b_est.try_inverse()?;
+    let mut d = delta * inv.abs();
+    for i in 0..N {
+        d[(i, i)] = d[(i, i)].min(d_max);
+    }
+    d.iter().all(|x| x.is_finite()).then_some(d)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -85,6 +100,34 @@ mod tests {
                 prop_assert!(s[i] * sdot[i] <= -eta_v[i] * s[i].abs() + 1e-12, "output {i}");
             }
         }
+    }
+
+    proptest! {
+        /// D = delta·|B̂⁻¹| bounds Δ = δB B̂⁻¹ for every δB within delta,
+        /// so B = (I + Δ) B̂ with |Δ_ij| ≤ D_ij (unclamped entries).
+        #[test]
+        fn estimated_d_bounds_the_relative_gain_error(
+            x in prop::collection::vec(-1.0f64..1.0, 3 * N * N),
+            scale in 1e-6f64..1e3,
+        ) {
+            let b = M14::from_fn(|i, j| scale * (if i == j { 4.0 } else { 0.0 } + x[i * N + j]));
+            let delta = M14::from_fn(|i, j| 0.01 * scale * x[N * N + i * N + j].abs());
+            let db = M14::from_fn(|i, j| delta[(i, j)] * x[2 * N * N + i * N + j]);
+            let d = relative_uncertainty(&delta, &b, 1e9).expect("B̂ invertible");
+            let rel = db * b.try_inverse().unwrap();
+            for i in 0..N {
+                for j in 0..N {
+                    prop_assert!(rel[(i, j)].abs() <= d[(i, j)] * (1.0 + 1e-9) + 1e-15, "({i}, {j})");
+                }
+            }
+            let capped = relative_uncertainty(&(delta * 1e3), &b, 0.9).unwrap();
+            prop_assert!((0..N).all(|i| capped[(i, i)] <= 0.9));
+        }
+    }
+
+    #[test]
+    fn estimated_d_needs_an_invertible_gain() {
+        assert!(relative_uncertainty(&M14::from_element(0.1), &M14::zeros(), 0.9).is_none());
     }
 
     fn sgn(x: f64) -> f64 {

@@ -85,8 +85,8 @@ pub fn telemetry(header: Header, cx: &TelemetryContext, ctl: &Controller, frame:
     let mut rpem_b0 = [0.0; 14];
     let resets = match &ctl.estimator {
         Estimator::Rpem { model, .. } => {
-            for (i, m) in model.models.iter().enumerate().take(14) {
-                rpem_a1[i] = m.a().first().copied().unwrap_or(0.0);
+            for i in 0..14 {
+                rpem_a1[i] = model.models[model.primary[i]].a().first().copied().unwrap_or(0.0);
                 rpem_b0[i] = c.b1_dominant[i];
             }
             model.resets()

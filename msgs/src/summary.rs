@@ -20,9 +20,10 @@ pub struct EstimatorError {
     pub output: usize,
     /// 1-based input (sub-system j).
     pub input: usize,
-    /// Mean and variance of output i's one-step prediction error (its
-    /// model covers all of its prominent inputs, so every (i, j) of one
-    /// output shares them).
+    /// Mean and variance of the one-step prediction error of the model
+    /// that holds (i, j): under `estimator.rpem.structure = "per-output"`
+    /// output i's multi-input model (every (i, j) of one output shares
+    /// them), under `"per-pair"` the pair's own SISO model.
     pub mean: f64,
     pub variance: f64,
 }
@@ -43,6 +44,12 @@ pub struct Gains {
     pub d_diag: f64,
     pub d_offdiag: f64,
     pub erp: String,
+    /// `control.uncertainty`: `fixed` or `estimated` (D, F per cycle).
+    #[serde(default)]
+    pub uncertainty: String,
+    /// `estimator.rpem.structure`: `per-output` or `per-pair`.
+    #[serde(default)]
+    pub structure: String,
 }
 
 /// Identified against true input gains (in-process runs only: the one
@@ -55,8 +62,9 @@ pub struct GainError {
     pub p95: f64,
     /// Median per output (14).
     pub per_output_median: Vec<f64>,
-    /// Fraction of samples whose error is within `control.d_diag`: how
-    /// often the law's declared gain uncertainty D (Eq. 29) really held.
+    /// Fraction of samples whose error is within the D_ii the law used on
+    /// that cycle (`control.d_diag`, or the estimated one): how often the
+    /// declared gain uncertainty of Eq. (29) really held.
     pub within_d: f64,
     /// Samples per output.
     pub samples: u64,
@@ -76,6 +84,10 @@ pub struct Fallbacks {
     pub k_no_positive: u64,
     /// Some command entry was not finite and was zeroed.
     pub u_non_finite: u64,
+    /// `control.uncertainty = "estimated"`: B̂1 was singular, so D could
+    /// not be mapped; the mission file's fixed D was used.
+    #[serde(default)]
+    pub d_unavailable: u64,
 }
 
 /// The flight side's half (`flight.json`).

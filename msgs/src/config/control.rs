@@ -1,7 +1,7 @@
 //! `[flight]` and `[control]`: the control rate, the flight loop's
 //! real-time setup and the sliding-mode gains of every law.
 
-use super::mission::ErpVariant;
+use super::mission::{ErpVariant, UncertaintySource};
 use super::runtime::RealtimeSetup;
 use super::{Check, ConfigError, N};
 use serde::{Deserialize, Serialize};
@@ -42,6 +42,14 @@ pub struct Control {
     pub d_offdiag: f64,
     /// In `rpem` mode F_i = f_sigmas · σ_ε,i / T.
     pub f_sigmas: f64,
+    /// `fixed` (d_diag, d_offdiag, f_sigmas above) or `estimated` (D and F
+    /// from the estimator every cycle; `rpem` only).
+    pub uncertainty: UncertaintySource,
+    /// With `estimated`: the σ count of each bound (D from the parameter
+    /// covariance, F from the innovation).
+    pub d_sigmas: f64,
+    /// With `estimated`: the largest D_ii (the condition needs D_ii < 1).
+    pub d_max: f64,
     /// Tikhonov regularization of the input solve, relative to the largest
     /// squared column norm of B̂1.
     pub regularization: f64,
@@ -61,6 +69,9 @@ impl Default for Control {
             d_diag: 0.1,
             d_offdiag: 0.0,
             f_sigmas: 1.0,
+            uncertainty: UncertaintySource::Fixed,
+            d_sigmas: 3.0,
+            d_max: 0.9,
             regularization: 1e-9,
             deadzone_modulation: true,
         }
@@ -92,6 +103,10 @@ impl Control {
         }
         for (k, x) in [("control.d_diag", self.d_diag), ("control.d_offdiag", self.d_offdiag), ("control.f_sigmas", self.f_sigmas), ("control.regularization", self.regularization)] {
             c.non_negative(k, x)?;
+        }
+        c.positive("control.d_sigmas", self.d_sigmas)?;
+        if !(self.d_max > 0.0 && self.d_max < 1.0) {
+            return Err(c.bad("control.d_max", format!("must be in (0, 1), got {}", self.d_max)));
         }
         if self.d_diag >= 1.0 {
             return Err(c.bad("control.d_diag", format!("must be < 1 for the sliding condition to have a solution, got {}", self.d_diag)));

@@ -1,7 +1,7 @@
 //! `[estimator]`: the flight model's declared error (`model`) and the
 //! recursive prediction-error estimator (`rpem`).
 
-use super::mission::{GainPrior, Scenario};
+use super::mission::{GainPrior, ModelStructure, Scenario};
 use super::{Check, ConfigError, N};
 use serde::{Deserialize, Serialize};
 
@@ -43,11 +43,14 @@ pub struct Rpem {
     /// What the estimator is told of the input gains: `model`,
     /// `model-live` or `magnitude` ([`GainPrior`]).
     pub prior: GainPrior,
+    /// `per-output` (one multi-input model per output) or `per-pair` (one
+    /// SISO model per prominent (i, j), the paper's sub-systems).
+    pub structure: ModelStructure,
 }
 
 impl Default for Rpem {
     fn default() -> Self {
-        Self { orders: [2, 3, 1, 1, 1, 1], prominent: Vec::new(), r1: 1e-8, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995, p_cap: 1.0, prior: GainPrior::Model }
+        Self { orders: [2, 3, 1, 1, 1, 1], prominent: Vec::new(), r1: 1e-8, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995, p_cap: 1.0, prior: GainPrior::Model, structure: ModelStructure::PerOutput }
     }
 }
 

@@ -73,6 +73,37 @@ pub enum GainPrior {
     Magnitude,
 }
 
+/// How the direct model is split into RPEM estimators
+/// (`estimator.rpem.structure`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ModelStructure {
+    /// One multi-input model per output i over all of its prominent inputs.
+    #[serde(rename = "per-output")]
+    PerOutput,
+    /// The paper's sub-systems: one SISO model per prominent pair (i, j),
+    /// each identified on output i's increment less the other inputs'
+    /// current gains (the other pairs' identified ones, the known
+    /// couplings), so each pair has its own prediction error (Table 1).
+    #[serde(rename = "per-pair")]
+    PerPair,
+}
+
+/// Where the sliding condition's uncertainty bounds D (input gain) and F
+/// (free dynamics) come from (`control.uncertainty`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum UncertaintySource {
+    /// The mission file's `d_diag`, `d_offdiag`; F = max(f_bound, f_sigmas·σ_ε/T).
+    #[serde(rename = "fixed")]
+    Fixed,
+    /// From the estimator, every cycle (`rpem` only): each identified
+    /// gain's `d_sigmas`·√P bound and each known coupling's
+    /// `estimator.model.mass_error` share, mapped through B̂1⁻¹ into the
+    /// relative D of Eq. (29); F from the innovation with its
+    /// differenced-sensor-noise part taken off.
+    #[serde(rename = "estimated")]
+    Estimated,
+}
+
 /// The one name table of a mission enum: its values in order ([`ALL`]),
 /// each value's mission-file spelling (`name`, the same as serde's) and its
 /// wire code (`code`, the position in `ALL`: what telemetry carries).
@@ -112,6 +143,8 @@ names!(EstimatorKind { Rpem = "rpem", Model = "model" });
 names!(BaseActuators { Servo = "servo", Onoff = "onoff" });
 names!(ErpVariant { Eq30 = "eq30", Eq31 = "eq31" });
 names!(GainPrior { Model = "model", ModelLive = "model-live", Magnitude = "magnitude" });
+names!(ModelStructure { PerOutput = "per-output", PerPair = "per-pair" });
+names!(UncertaintySource { Fixed = "fixed", Estimated = "estimated" });
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -30,7 +30,7 @@ pub mod runtime;
 
 pub use control::{Control, Flight};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
-pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, GainPrior, Mission, Scenario};
+pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, GainPrior, Mission, ModelStructure, Scenario, UncertaintySource};
 pub use plant::{Actuators, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
 pub use robot::{EndEffector, Robot};
 pub use runtime::{PlantKind, RealtimeSetup, Runtime, TimingMode};
@@ -207,6 +207,9 @@ impl LaunchConfig {
         self.actuators.validate(&c)?;
         self.control.validate(&c)?;
         self.estimator.validate(&c)?;
+        if self.control.uncertainty == UncertaintySource::Estimated && self.mission.estimator != EstimatorKind::Rpem {
+            return Err(c.bad("control.uncertainty", "`estimated` needs mission.estimator = \"rpem\" (the bounds come from its covariance)".into()));
+        }
         self.sine.validate(&c)?;
         self.capture.validate(&c)?;
         self.target.validate(&c)?;
@@ -230,6 +233,19 @@ impl LaunchConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn estimated_uncertainty_needs_the_rpem_and_a_d_max_below_one() {
+        let sets = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let ok = LaunchConfig::from_toml("", "m.toml", &sets(&["control.uncertainty=estimated"])).unwrap();
+        assert_eq!(ok.control.uncertainty, UncertaintySource::Estimated);
+        let e = LaunchConfig::from_toml("", "m.toml", &sets(&["control.uncertainty=estimated", "mission.estimator=model"])).unwrap_err();
+        assert!(e.to_string().contains("control.uncertainty") && e.to_string().contains("rpem"), "{e}");
+        let e = LaunchConfig::from_toml("", "m.toml", &sets(&["control.d_max=1.0"])).unwrap_err();
+        assert!(e.to_string().contains("control.d_max"), "{e}");
+        let c = LaunchConfig::from_toml("", "m.toml", &sets(&["estimator.rpem.structure=per-pair"])).unwrap();
+        assert_eq!(c.estimator.rpem.structure, ModelStructure::PerPair);
+    }
 
     #[test]
     fn empty_file_gives_defaults() {
