@@ -200,16 +200,27 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
     wait_ok(plant, Duration::from_secs(10), "plant");
 }
 
-#[test]
-fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
-    let _c = Cleanup;
-    let inst = instance("badframe");
-    let dir = out_dir("badframe");
-    let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=1", "--instance", &inst, "--out", dir.to_str().unwrap()]);
-    // This test is the plant, injecting a NaN frame and a duplicate before every good frame.
+/// What the flight saw and wrote when this test was its plant.
+struct PlantSide {
+    cfg: msgs::LaunchConfig,
+    sim: plant::SimPlant,
+    last_tel: Telemetry,
+    dir: std::path::PathBuf,
+}
+
+/// Flies a `duration` s lockstep mission with this test as the plant: on
+/// cycle k, `inject(k, good, prev)` gives the frames to send (oldest
+/// first) around the good frame `good` (`prev`: the last cycle's). Returns
+/// the plant side once the flight has ended the mission.
+fn fly_as_plant(name: &str, duration: &str, mut inject: impl FnMut(u64, SensorFrame, Option<SensorFrame>) -> Vec<SensorFrame>) -> PlantSide {
+    let inst = instance(name);
+    let dir = out_dir(name);
+    let d = format!("mission.duration_s={duration}");
+    // Telemetry every cycle: the last one carries every counter.
+    let flight = spawn(&["flight", "run", "--no-timing", "--set", &d, "--set", "runtime.telemetry_every=1", "--instance", &inst, "--out", dir.to_str().unwrap()]);
     // The mission file the flight reads (launch.toml), not the defaults:
     // the truth side scores tracking against the plan of that file.
-    let cfg = msgs::LaunchConfig::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("launch.toml"), &["mission.duration_s=1".into()]).unwrap();
+    let cfg = config(&[d.as_str()]);
     let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
     let bus = Bus::new(&inst, "test-plant").unwrap();
     let frames = bus.publisher::<SensorFrame>(topic::SENSOR).unwrap();
@@ -221,19 +232,20 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
     let mut prev: Option<SensorFrame> = None;
     let mut last_tel = None;
     let t = Instant::now();
+    let mut k = 0;
     'mission: loop {
-        let mut bad = good;
-        bad.measurement.base_twist[2] = f64::NAN;
-        for f in [Some(bad), prev, Some(good)].into_iter().flatten() {
-            send(&frames, f).unwrap();
+        let batch = inject(k, good, prev);
+        for f in &batch {
+            send(&frames, *f).unwrap();
         }
         ready.notify().unwrap();
-        // Wait for the command that answers `good`.
+        // The answer to the good frame this cycle (its sequence number as sent).
+        let want = batch.iter().filter(|f| f.measurement.time_s == good.measurement.time_s).map(|f| f.header.sequence).max().unwrap_or(good.header.sequence);
         loop {
-            assert!(t.elapsed() < Duration::from_secs(60), "mission stalled");
+            assert!(t.elapsed() < Duration::from_secs(60), "mission stalled at cycle {k}");
             let mut answer = None;
             drain(&cmds, |c| {
-                if c.sensor_sequence == good.header.sequence {
+                if c.sensor_sequence == want {
                     answer = Some(c);
                 }
             })
@@ -247,6 +259,7 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
                 let applied = sim.advance_period(&u).unwrap();
                 prev = Some(good);
                 good = sim.frame(&applied);
+                k += 1;
                 break;
             }
             if !wait(&cmd_ready, Duration::from_millis(20)).unwrap() {
@@ -260,17 +273,16 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
     }
     wait_ok(flight, Duration::from_secs(20), "flight");
     drain(&tel, |m| last_tel = Some(m)).unwrap();
-    let m = last_tel.expect("telemetry");
-    assert!(m.sensor_rejected >= 250, "rejected {}", m.sensor_rejected);
-    assert!(m.sensor_duplicates >= 249, "duplicates {}", m.sensor_duplicates);
-    // Bad frames were never used: the same mission as in one process.
+    PlantSide { cfg, sim, last_tel: last_tel.expect("telemetry"), dir }
+}
+
+/// The mission's figures, joined from the flight's half and this test's
+/// plant half, equal a clean `sffr sim` of the same mission.
+fn assert_mission_unchanged(p: PlantSide, duration: &str, name: &str) {
     // This test was the plant: its truth half joins the flight's.
-    let flight_half: msgs::summary::FlightReport = serde_json::from_str(&std::fs::read_to_string(dir.join("flight.json")).unwrap()).unwrap();
-    let got = serde_json::to_value(msgs::summary::Summary::assemble(&cfg, flight_half, sim.report())).unwrap();
-    let sim_dir = out_dir("badframe-sim");
-    let out = sffr().args(["sim", "--no-timing", "--set", "mission.duration_s=1", "--out", sim_dir.to_str().unwrap()]).output().unwrap();
-    assert!(out.status.success());
-    let want: Value = serde_json::from_str(&std::fs::read_to_string(sim_dir.join("summary.json")).unwrap()).unwrap();
+    let flight_half: msgs::summary::FlightReport = serde_json::from_str(&std::fs::read_to_string(p.dir.join("flight.json")).unwrap()).unwrap();
+    let got = serde_json::to_value(msgs::summary::Summary::assemble(&p.cfg, flight_half, p.sim.report())).unwrap();
+    let want = sim_summary(&[format!("mission.duration_s={duration}").as_str()], name);
     for k in ["energy_j", "cif", "sensed_tracking_rms", "total_variation"] {
         assert_eq!(got[k], want[k], "{k}");
     }
@@ -282,6 +294,72 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
         let (a, b) = (a.as_f64().unwrap(), b.as_f64().unwrap());
         assert!((a - b).abs() <= 1e-12 * b.abs(), "truth tracking {a} vs {b}");
     }
+}
+
+#[test]
+fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
+    let _c = Cleanup;
+    // A NaN frame and a duplicate of the last one before every good frame
+    // but the first (which the flight may take from the history when it
+    // subscribes after our send: only the newest sample is kept).
+    let p = fly_as_plant("badframe", "1", |k, good, prev| {
+        let mut bad = good;
+        bad.measurement.base_twist[2] = f64::NAN;
+        if k == 0 {
+            return vec![good];
+        }
+        [Some(bad), prev, Some(good)].into_iter().flatten().collect()
+    });
+    assert_eq!(p.last_tel.sensor_rejected, 250, "one NaN frame on each of cycles 1..=250");
+    assert_eq!(p.last_tel.sensor_duplicates, 250);
+    assert_eq!(p.last_tel.sensor_gaps, 0);
+    assert_mission_unchanged(p, "1", "badframe-sim");
+}
+
+/// Each frame fault of docs/reference.md §6 on its own cycles, during the
+/// mission, counted exactly: Inf, a position beyond 1 km, a rate beyond
+/// 100, a non-unit quaternion, a reordered (older) frame after the new
+/// one, and a jump of the sequence numbers (3 frames lost). None of them
+/// is used: the mission's figures are a clean run's.
+#[test]
+fn inf_range_quaternion_reorder_and_gap_frames_are_counted_exactly_and_never_used() {
+    let _c = Cleanup;
+    let (mut bad, mut reordered) = (0u64, 0u64);
+    // Sequence numbers jump by 3 from cycle 100 on (frames the link lost).
+    const GAP_AT: u64 = 100;
+    let p = fly_as_plant("framefaults", "1", |k, good, prev| {
+        let mut good = good;
+        if k >= GAP_AT {
+            good.header.sequence += 3;
+        }
+        // The END cycle (k = 250) and the ones before it stay clean, so
+        // the last telemetry has every count.
+        if k == 0 || k >= 240 {
+            return vec![good];
+        }
+        let mut f = good;
+        match k % 5 {
+            0 => f.measurement.base_twist[4] = f64::INFINITY,
+            1 => f.measurement.base_position_m[1] = 1.5e3,
+            2 => f.measurement.joint_rate_radps[7] = -250.0,
+            3 => f.measurement.base_quat_xyzw[3] *= 1.01,
+            _ => {
+                // The previous cycle's frame arrives after this one.
+                let mut old = prev.unwrap();
+                if k - 1 >= GAP_AT {
+                    old.header.sequence += 3;
+                }
+                reordered += 1;
+                return vec![good, old];
+            }
+        }
+        bad += 1;
+        vec![f, good]
+    });
+    let t = p.last_tel;
+    assert_eq!((t.sensor_rejected, t.sensor_duplicates, t.sensor_gaps), (bad, reordered, 3), "rejected / reordered / lost");
+    assert_eq!((bad, reordered), (191, 48));
+    assert_mission_unchanged(p, "1", "framefaults-sim");
 }
 
 #[test]

@@ -112,15 +112,15 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                     tracing::warn!(cycle = k, "tracking diverged; mission ends");
                     break;
                 }
-                // The plant answers with the next frame.
+                // The plant answers with the next frame: any newer valid
+                // one (a jump of the sequence numbers is counted as lost
+                // frames by the link, never waited for).
                 let want = app.frame().header.sequence + 1;
                 let asked = Instant::now();
                 newest = loop {
                     let pending = sensors.pending()?;
                     if let Some(f) = app.link.take(pending) {
-                        if f.header.sequence == want {
-                            break Some(f);
-                        }
+                        break Some(f);
                     }
                     if bus.terminated() {
                         return Err(RuntimeError::Protocol("stopped by a signal".into()));
