@@ -35,6 +35,7 @@ fn plant_killed_flight_enters_safe_within_3_cycles_and_ends_cleanly() {
     std::thread::sleep(Duration::from_millis(1500));
     let mut plant = plant;
     let mut c = plant.0.take().unwrap();
+    let killed = mono_ns();
     c.kill().unwrap(); // SIGKILL mid-mission
     c.wait().unwrap();
     let t = Instant::now();
@@ -54,6 +55,12 @@ fn plant_killed_flight_enters_safe_within_3_cycles_and_ends_cleanly() {
     assert!(safe_event, "SAFE_ENTERED event");
     let cycles = m.safe_entered_cycle - m.last_frame_cycle;
     assert!(cycles <= 3, "SAFE after {cycles} cycles without a frame");
+    // Wall clock, from the kill to the flight's SAFE telemetry (its own
+    // send time on the same CLOCK_MONOTONIC): 3 stale periods of 4 ms and
+    // the scheduling of a shared machine.
+    let latency_ms = m.header.sender_mono_ns.saturating_sub(killed) as f64 / 1e6;
+    eprintln!("plant SIGKILL -> flight SAFE: {latency_ms:.1} ms");
+    assert!(latency_ms < 100.0, "SAFE {latency_ms:.1} ms after the plant died");
     // The telemetry shows the command really sent: zeros in SAFE.
     assert!(m.command.iter().all(|&u| u == 0.0), "SAFE telemetry shows a non-zero command {:?}", m.command);
     // The mission then ends cleanly with its summary.
@@ -63,21 +70,30 @@ fn plant_killed_flight_enters_safe_within_3_cycles_and_ends_cleanly() {
 }
 
 /// Frames after `after_ns` + timeout: every applied output exactly zero.
-fn assert_zero_actuation_after(sub: &runtime::bus::Sub<SensorFrame>, after_ns: u64, window: Duration) {
+/// Returns the wall-clock latency (ms) from `after_ns` to the first frame
+/// from which on the plant applied nothing.
+fn assert_zero_actuation_after(sub: &runtime::bus::Sub<SensorFrame>, after_ns: u64, window: Duration) -> f64 {
     let grace_ns = 3 * 4_000_000 + 2 * 4_000_000 + 20_000_000; // 3 periods + 2 for the mean + slack
     let t = Instant::now();
     let mut checked = 0;
+    let mut zero_since: Option<u64> = None;
     while t.elapsed() < window {
         drain(sub, |f| {
-            if f.header.sender_mono_ns > after_ns + grace_ns {
+            let at = f.header.sender_mono_ns;
+            let zero = f.measurement.applied.iter().all(|&u| u == 0.0);
+            if at > after_ns {
+                zero_since = if zero { zero_since.or(Some(at)) } else { None };
+            }
+            if at > after_ns + grace_ns {
                 checked += 1;
-                assert!(f.measurement.applied.iter().all(|&u| u == 0.0), "actuation left on at t = {}: {:?}", f.header.sim_time_s, f.measurement.applied);
+                assert!(zero, "actuation left on at t = {}: {:?}", f.header.sim_time_s, f.measurement.applied);
             }
         })
         .unwrap();
         std::thread::sleep(Duration::from_millis(2));
     }
     assert!(checked > 10, "only {checked} frames checked");
+    zero_since.expect("zero actuation").saturating_sub(after_ns) as f64 / 1e6
 }
 
 fn wait_for_nonzero(sub: &runtime::bus::Sub<SensorFrame>, limit: Duration) -> bool {
@@ -102,7 +118,8 @@ fn flight_killed_plant_zeroes_actuation_within_the_timeout() {
     let killed = mono_ns();
     c.kill().unwrap();
     c.wait().unwrap();
-    assert_zero_actuation_after(&frames, killed, Duration::from_millis(400));
+    let ms = assert_zero_actuation_after(&frames, killed, Duration::from_millis(400));
+    eprintln!("flight SIGKILL -> zero actuation at the plant: {ms:.1} ms");
 }
 
 #[test]
@@ -114,7 +131,8 @@ fn hung_flight_is_treated_as_dead_and_recovers_on_sigcont() {
     assert!(wait_for_nonzero(&frames, Duration::from_secs(10)));
     signal(&flight, libc::SIGSTOP);
     let stopped = mono_ns();
-    assert_zero_actuation_after(&frames, stopped, Duration::from_millis(400));
+    let ms = assert_zero_actuation_after(&frames, stopped, Duration::from_millis(400));
+    eprintln!("flight SIGSTOP -> zero actuation at the plant: {ms:.1} ms");
     signal(&flight, libc::SIGCONT);
     assert!(wait_for_nonzero(&frames, Duration::from_secs(2)), "no actuation after SIGCONT");
 }
