@@ -33,6 +33,8 @@ const CASES: &[(&str, &str)] = &[
     ("[runtime]\nrig = \"tcp://1.2.3.4\"\n", "bad.toml: runtime.rig: 'tcp://1.2.3.4' is not udp://IP:PORT"),
     ("[mission]\ninstance = \"a/b\"\n", "bad.toml: mission.instance: 'a/b' must be non-empty ASCII letters"),
     ("[plant.sensors]\nposition_m = -1.0\n", "bad.toml: plant.sensors.position_m: must be ≥ 0, got -1"),
+    ("[capture]\nsettle_s = nan\n", "bad.toml: capture.settle_s: must be a finite number, got NaN"),
+    ("[actuators.onoff]\non_fraction = -inf\n", "bad.toml: actuators.onoff.on_fraction: must be a finite number, got -inf"),
     ("mission = 3\n", "bad.toml:1:11: invalid type: integer `3`, expected struct Mission"),
     ("[mission\n", "bad.toml:1:"),
 ];

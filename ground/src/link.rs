@@ -343,6 +343,31 @@ mod tests {
             let _ = decode::<Event>(&bytes);
         }
 
+        /// A good payload with 1-8 bytes overwritten: the decoder is
+        /// reached past the framing, and whatever it accepts is of our
+        /// schema with nothing left over — never a panic.
+        #[test]
+        fn mutated_good_payloads_decode_or_err(cif in -1e3f64..1e3, seq in any::<u64>(), flips in proptest::collection::vec((any::<u16>(), any::<u8>()), 1..8)) {
+            let mut t = Telemetry::default();
+            t.header.schema_version = SCHEMA_VERSION;
+            t.header.sequence = seq;
+            t.cif = cif;
+            let mut buf = Vec::new();
+            encode(&t, &mut buf).unwrap();
+            for (at, b) in flips {
+                let i = at as usize % buf.len();
+                buf[i] = b;
+            }
+            if let Ok(m) = decode::<Telemetry>(&buf) {
+                prop_assert_eq!(m.header.schema_version, SCHEMA_VERSION);
+            }
+            let mut e = Vec::new();
+            encode(&Event::new(t.header, msgs::messages::EventKind::SafeEntered, "stale_sensors"), &mut e).unwrap();
+            let i = (seq as usize) % e.len();
+            e[i] ^= 0x5a;
+            let _ = decode::<Event>(&e);
+        }
+
         /// Every truncation of a good payload is rejected.
         #[test]
         fn truncated_payloads_are_rejected(cut in 0usize..400, cif in -1e3f64..1e3) {

@@ -192,6 +192,14 @@ impl LaunchConfig {
 
     fn validate_with(&self, path: &str, overrides: &[String]) -> Result<(), ConfigError> {
         let c = Check { path, overrides };
+        // No number of a mission may be NaN or infinite (TOML spells them
+        // `nan` and `inf`): one check for every key, before the per-key rules
+        // (whose comparisons a NaN would slip through).
+        if let Ok(v) = toml::Value::try_from(self) {
+            if let Some((key, x)) = first_non_finite(&v, "") {
+                return Err(c.bad(&key, format!("must be a finite number, got {x}")));
+            }
+        }
         self.plant.validate(&c)?;
         self.flight.validate(&c)?;
         // Across sections: the plant integrates whole sub-steps of a control period.
@@ -227,6 +235,16 @@ impl LaunchConfig {
     /// Plant steps per control period.
     pub fn substeps(&self) -> usize {
         (self.plant.rate_hz / self.flight.rate_hz).round() as usize
+    }
+}
+
+/// The dotted path and value of the first NaN or infinite number in `v`.
+fn first_non_finite(v: &toml::Value, path: &str) -> Option<(String, f64)> {
+    match v {
+        toml::Value::Float(x) if !x.is_finite() => Some((path.to_string(), *x)),
+        toml::Value::Table(t) => t.iter().find_map(|(k, v)| first_non_finite(v, &if path.is_empty() { k.clone() } else { format!("{path}.{k}") })),
+        toml::Value::Array(a) => a.iter().find_map(|v| first_non_finite(v, path)),
+        _ => None,
     }
 }
 
@@ -331,14 +349,65 @@ mod loader_never_panics {
     use super::*;
     use proptest::prelude::*;
 
+    fn all_finite(v: &toml::Value) -> bool {
+        match v {
+            toml::Value::Float(x) => x.is_finite(),
+            toml::Value::Table(t) => t.values().all(all_finite),
+            toml::Value::Array(a) => a.iter().all(all_finite),
+            _ => true,
+        }
+    }
+
+    /// Dotted paths of every leaf value of the default mission.
+    fn leaf_keys() -> Vec<String> {
+        fn walk(v: &toml::Value, path: &str, out: &mut Vec<String>) {
+            match v {
+                toml::Value::Table(t) => {
+                    for (k, v) in t {
+                        walk(v, &if path.is_empty() { k.clone() } else { format!("{path}.{k}") }, out);
+                    }
+                }
+                _ => out.push(path.to_string()),
+            }
+        }
+        let mut out = Vec::new();
+        walk(&toml::Value::try_from(LaunchConfig::default()).unwrap(), "", &mut out);
+        assert!(out.len() > 50, "{out:?}");
+        out
+    }
+
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(1000))]
+        #![proptest_config(ProptestConfig::with_cases(3000))]
 
         /// The bounded, in-CI version of the loader fuzz target.
         #[test]
         fn arbitrary_text_and_overrides(text in "\\PC{0,300}", key in "[a-z_.]{0,30}", value in "\\PC{0,20}") {
             let _ = LaunchConfig::from_toml(&text, "fuzz.toml", &[]);
             let _ = LaunchConfig::from_toml("", "fuzz.toml", &[format!("{key}={value}")]);
+        }
+
+        /// Structure-aware: every key of the file (from the defaults) set
+        /// to a value of any type and range. The loader either refuses it
+        /// with an error naming the override or returns a mission that
+        /// passes its own validation — never a panic.
+        #[test]
+        fn every_key_with_any_value(k in any::<prop::sample::Index>(), value in prop_oneof![
+            Just("nan".to_string()), Just("inf".to_string()), Just("-inf".to_string()), Just("-1e308".to_string()),
+            Just("0".to_string()), Just("-1".to_string()), Just("1e300".to_string()), Just("[]".to_string()),
+            Just("\"\"".to_string()), Just("true".to_string()), "-?[0-9]{1,6}(\\.[0-9]{1,3})?".prop_map(|s| s),
+            "\\[(-?[0-9]{1,3}, ){0,15}\\]".prop_map(|s| s), "\"[a-z-]{0,12}\"".prop_map(|s| s),
+        ]) {
+            let keys = leaf_keys();
+            let key = &keys[k.index(keys.len())];
+            let set = format!("{key}={value}");
+            match LaunchConfig::from_toml("", "fuzz.toml", std::slice::from_ref(&set)) {
+                Ok(c) => {
+                    prop_assert!(c.validate("fuzz.toml").is_ok(), "{set}");
+                    let v = toml::Value::try_from(&c).unwrap();
+                    prop_assert!(all_finite(&v), "{set} was accepted with a non-finite number");
+                }
+                Err(e) => prop_assert!(e.to_string().contains(key.rsplit('.').next().unwrap()) || e.to_string().starts_with("--set"), "{set}: {e}"),
+            }
         }
 
         /// Mutations of the shipped file: any single line replaced.
