@@ -380,6 +380,86 @@ fn inf_range_quaternion_reorder_and_gap_frames_are_counted_exactly_and_never_use
     assert_mission_unchanged(p, "1", "framefaults-sim");
 }
 
+/// The HIL bridge's own port, during the mission: this test is the rig
+/// (the protocol of docs/hil-protocol.md over UDP, the dynamics of
+/// `SimPlant`), and on each of cycles 1..=100 it sends five bad datagrams
+/// before the good frame — short, truncated, CRC-broken, a wrong kind and
+/// a well-framed frame whose payload does not decode. The bridge counts
+/// exactly those 500, forwards every good frame, and the mission is a
+/// clean run's.
+#[test]
+fn garbage_from_the_rig_during_the_mission_is_counted_exactly_by_the_bridge() {
+    use msgs::hil::{decode, encode, kind, payload};
+    let _c = Cleanup;
+    let inst = instance("riggarbage");
+    let dir = out_dir("riggarbage");
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    sock.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
+    let url = format!("udp://127.0.0.1:{}", sock.local_addr().unwrap().port());
+    let d = "mission.duration_s=1";
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let flight = spawn(&["flight", "run", "--no-timing", "--set", d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let cfg = config(&[d]);
+    let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let mut current = sim.frame(&[0.0; 14]);
+    let (mut out, mut buf) = (Vec::new(), [0u8; 2048]);
+    let (mut seq, mut k, mut sent_frames, mut sent_bad) = (0u64, 0u64, 0u64, 0u64);
+    let garbage = |seq: u64, good: &SensorFrame| -> Vec<Vec<u8>> {
+        let mut frame = Vec::new();
+        encode(kind::SENSOR_FRAME, seq, Some(good), &mut frame).unwrap();
+        let mut crc = frame.clone();
+        *crc.last_mut().unwrap() ^= 0x01;
+        let mut wrong_kind = Vec::new();
+        encode(kind::ACTUATOR_COMMAND, seq, Some(&ActuatorCommand::default()), &mut wrong_kind).unwrap();
+        let mut bad_payload = Vec::new();
+        encode(kind::SENSOR_FRAME, seq, Some(&[0xFFu8; 24]), &mut bad_payload).unwrap();
+        vec![b"hello".to_vec(), frame[..30].to_vec(), crc, wrong_kind, bad_payload]
+    };
+    let t = Instant::now();
+    loop {
+        assert!(t.elapsed() < Duration::from_secs(60), "mission stalled at cycle {k}");
+        let Ok((n, peer)) = sock.recv_from(&mut buf) else { continue };
+        let d = decode(&buf[..n]).expect("the bridge sends good datagrams");
+        match d.kind {
+            kind::HELLO => {}
+            kind::ACTUATOR_COMMAND => {
+                let c: ActuatorCommand = payload(&d).unwrap();
+                if c.mode == Mode::End.code() {
+                    break;
+                }
+                if c.sensor_sequence != current.header.sequence {
+                    continue;
+                }
+                let u = sim.admit(&c);
+                let applied = sim.advance_period(&u).unwrap();
+                current = sim.frame(&applied);
+                k += 1;
+                if (1..=100).contains(&k) {
+                    for g in garbage(seq, &current) {
+                        sock.send_to(&g, peer).unwrap();
+                        sent_bad += 1;
+                    }
+                }
+            }
+            other => panic!("kind {other} from the bridge"),
+        }
+        current.header.sender_mono_ns = mono_ns();
+        encode(kind::SENSOR_FRAME, seq, Some(&current), &mut out).unwrap();
+        seq += 1;
+        sock.send_to(&out, peer).unwrap();
+        sent_frames += 1;
+    }
+    wait_ok(flight, Duration::from_secs(20), "flight");
+    let mut hil = hil;
+    let out = hil.0.take().unwrap().wait_with_output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(sent_bad, 500);
+    assert!(text.contains(&format!("{sent_frames} frames from the rig, 500 rejected datagrams")), "bridge: {text} (sent {sent_frames} frames)");
+    let p = PlantSide { cfg, sim, last_tel: Telemetry::default(), dir };
+    assert_mission_unchanged(p, "1", "riggarbage-sim");
+}
+
 #[test]
 fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
     let _c = Cleanup;

@@ -160,23 +160,38 @@ fn the_zenoh_link_carries_telemetry_to_a_remote_monitor_and_recorder() {
     let mut recorder = spawn(&[&["ground", "record", "--zenoh", &ep, "--out", file.to_str().unwrap(), "--seconds", "60"][..], &common].concat());
     assert!(first_line(&mut recorder).contains("recording"));
     std::thread::sleep(Duration::from_millis(1500));
-    // A garbage payload on the telemetry key: counted, skipped, link stays up.
+    let plant = spawn(&[&["plant", "run"][..], &common].concat());
+    let flight = spawn(&[&["flight", "run", "--out", dir.join("flight").to_str().unwrap()][..], &common].concat());
+    // During the mission (3 s, realtime), five bad payloads on the
+    // telemetry key from another station: garbage, a good message cut
+    // short, one with a trailing byte, one of a foreign schema, an empty
+    // one. Each is counted, skipped, and the link stays up.
+    std::thread::sleep(Duration::from_millis(1000));
     {
         use zenoh::Wait;
         let s = LinkConfig::station(&ep).open().unwrap();
         let key = ground::link::key(&inst, "telemetry");
-        s.put(key, vec![0xde, 0xad, 0xbe, 0xef, 1, 2, 3]).wait().unwrap();
+        let mut t = msgs::messages::Telemetry::default();
+        t.header.schema_version = msgs::messages::SCHEMA_VERSION;
+        let mut good = Vec::new();
+        ground::link::encode(&t, &mut good).unwrap();
+        let mut trailing = good.clone();
+        trailing.push(0);
+        t.header.schema_version += 1;
+        let mut foreign = Vec::new();
+        ground::link::encode(&t, &mut foreign).unwrap();
+        for p in [vec![0xde, 0xad, 0xbe, 0xef, 1, 2, 3], good[..good.len() / 2].to_vec(), trailing, foreign, vec![]] {
+            s.put(&key, p).wait().unwrap();
+        }
         std::thread::sleep(Duration::from_millis(300));
         s.close().wait().unwrap();
     }
-    let plant = spawn(&[&["plant", "run"][..], &common].concat());
-    let flight = spawn(&[&["flight", "run", "--out", dir.join("flight").to_str().unwrap()][..], &common].concat());
     wait_ok(flight, Duration::from_secs(60), "flight");
     let out = wait_output(mon, Duration::from_secs(20));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "remote monitor: {text}\n{}", String::from_utf8_lossy(&out.stderr));
     assert!(text.contains("MISSION_END"), "{text}");
-    assert!(text.contains("decode_errors=1"), "the garbage payload was not counted: {text}");
+    assert!(text.contains("decode_errors=5"), "the five bad payloads were not counted exactly: {text}");
     assert!(text.contains("NOMINAL"), "{text}");
     wait_ok(recorder, Duration::from_secs(20), "remote recorder");
     wait_ok(bridge, Duration::from_secs(20), "bridge");
