@@ -232,3 +232,28 @@ fn identified_gains_match_the_truth_on_the_sine_mission_with_noise() {
     assert_eq!(g["per_output_median"].as_array().unwrap().len(), 14);
     assert_eq!(v["success"], true);
 }
+
+/// Golden figures of the default mission (`launch.toml`: capture, servo,
+/// RSMC, rpem), measured 2026-12-14 with `sffr sim --no-timing`. The run
+/// is deterministic, so the tolerance only absorbs a compiler's different
+/// rounding (1e-9 relative on energy and CIF; the end-effector errors,
+/// 2e-8 m, are a difference of near-equal positions: 1e-3 relative).
+/// A change that moves any of them fails here: re-measure, say why in the
+/// commit, and update the README's figures with these.
+#[test]
+fn the_default_missions_headline_figures_are_pinned() {
+    let dir = out_dir("golden");
+    let out = sffr().args(["sim", "--no-timing", "--out"]).arg(&dir).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
+    let close = |got: f64, want: f64, rel: f64, what: &str| assert!((got - want).abs() <= rel * want.abs(), "{what}: {got:e}, pinned {want:e}");
+    close(f("cif"), 1.351761473074754, 1e-9, "CIF");
+    close(f("energy_j"), 0.8863587250533266, 1e-9, "energy (J)");
+    close(f("nominal_energy_j"), 0.655706456137702, 1e-9, "nominal energy (J)");
+    assert_eq!(s["success"], true);
+    assert_eq!(s["diverged"], false);
+    let ee: Vec<f64> = s["ee_error_final_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    close(ee[0], 2.119546685789189e-08, 1e-3, "EE 1 error (m)");
+    close(ee[1], 1.763533147478642e-08, 1e-3, "EE 2 error (m)");
+}
