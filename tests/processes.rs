@@ -74,10 +74,11 @@ fn realtime_mission_reports_loop_statistics() {
     // Every period of the mission is a cycle that ran or one the loop skipped.
     assert_eq!(lp["cycles"].as_u64().unwrap() + lp["skipped_cycles"].as_u64().unwrap(), 500, "{lp}");
     for k in ["wakeup_us", "compute_us", "sensor_age_us"] {
-        for p in ["p50", "p99", "p999", "max"] {
-            assert!(lp[k][p].as_f64().unwrap() >= 0.0, "{k}.{p}");
-        }
-        assert!(lp[k]["max"].as_f64().unwrap() > 0.0, "{k} recorded");
+        let p: Vec<f64> = ["p50", "p99", "p999", "max"].iter().map(|p| lp[k][p].as_f64().unwrap()).collect();
+        assert!(p[0] > 0.0, "{k}: p50 {} — recorded", p[0]);
+        assert!(p.windows(2).all(|w| w[0] <= w[1]), "{k}: percentiles out of order {p:?}");
+        // A 4 ms period: a median beyond it would be a broken clock or unit.
+        assert!(p[0] < 4000.0, "{k}: p50 {} µs", p[0]);
     }
     // Deadline misses are a statistic on this shared VM, not pass/fail.
     assert!(lp["deadline_misses"].as_u64().is_some());
@@ -98,7 +99,13 @@ fn restart_after_sigkill_cleans_up_and_works() {
     // The next start of both finds the stale resources and still works.
     let l = spawn(&["launch", "--set", "mission.duration_s=1", "--instance", &inst, "--out", dir.to_str().unwrap()]);
     wait_ok(l, Duration::from_secs(60), "launch after SIGKILL");
-    assert!(dir.join("summary.json").exists());
+    // Not just a file: the whole mission flew, the same as in one process.
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["diverged"], false);
+    assert_eq!(s["loop"]["cycles"], 250, "{}", s["loop"]);
+    let want = sim_summary(&["mission.duration_s=1"], "kill-sim");
+    assert_eq!(s["cif"], want["cif"]);
+    assert_eq!(s["energy_j"], want["energy_j"]);
 }
 
 #[test]

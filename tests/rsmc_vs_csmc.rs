@@ -1,6 +1,7 @@
 //! The paper's qualitative result as a regression check on short runs of
 //! the in-process simulator: with every gain shared, RSMC spends far less
-//! energy than CSMC and tracks at least as tightly, in both estimator modes.
+//! energy than CSMC in both estimator modes, and on the identified model
+//! tracks at least as tightly.
 
 use msgs::LaunchConfig;
 use sffr::sim::{run, SimOptions};
@@ -23,6 +24,17 @@ fn rsmc_uses_less_energy_than_csmc_in_both_estimator_modes() {
         let tv_r: f64 = r.total_variation.iter().sum();
         let tv_c: f64 = c.total_variation.iter().sum();
         assert!(tv_r < tv_c, "{est}: chattering (total variation) RSMC {tv_r} vs CSMC {tv_c}");
+        // ... and on the identified model tracks at least as tightly on
+        // every output. On the explicit flight model it does not (measured:
+        // output 10 RSMC 5.4e-5 vs CSMC 1.0e-5 rad RMS over these 10 s), so
+        // there only a bound holds.
+        for i in 0..14 {
+            let (rr, rc) = (r.tracking_rms[i], c.tracking_rms[i]);
+            match est {
+                "rpem" => assert!(rr <= rc, "{est}: output {} RMS RSMC {rr:e} vs CSMC {rc:e}", i + 1),
+                _ => assert!(rr < 1e-4, "{est}: output {} RMS RSMC {rr:e}", i + 1),
+            }
+        }
     }
 }
 

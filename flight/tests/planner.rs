@@ -100,8 +100,24 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
         let y = om.outputs(&qp, Scenario::Capture, plan.arm_outputs(t), &p.target(t));
         assert!((y - d.q).amax() < 1e-10);
     }
-    // The antenna then points along the inertial direction once blended.
-    let d = plan.desired(60.0);
-    assert!(d.q.iter().all(|x| x.is_finite()));
+    // Once blended in, the dish z axis — from the robot's own kinematics
+    // at the configuration that realises the plan — points along the
+    // mission's inertial direction.
+    let model = Model::sffr14();
+    let dish = [model.body_point("dish", Vector3::zeros()).unwrap(), model.body_point("dish", Vector3::z()).unwrap()];
+    let mut axis_model = OutputModel::new(model, dish);
+    let want = Vector3::from(cfg.target.antenna_direction).normalize();
+    for t in [cfg.capture.antenna_blend_s, 30.0, 50.0, 80.0] {
+        let d = plan.desired(t);
+        assert!(inverse_kinematics(&mut om, &plan, Scenario::Capture, t, &d.q, &mut qp) < 1e-10);
+        let mut joints = [0.0; 8];
+        joints.copy_from_slice(&qp[6..14]);
+        let [p0, p1] = axis_model.ee_positions(&Vector3::new(qp[0], qp[1], qp[2]), &Vector3::new(qp[3], qp[4], qp[5]), &joints);
+        let err = (p1 - p0).normalize().dot(&want).clamp(-1.0, 1.0).acos();
+        assert!(err < 1e-6, "antenna {err:e} rad off its direction at t = {t}");
+    }
+    // Before the blend starts it is at home, not pointing.
+    let d0 = plan.desired(0.0);
+    assert_eq!(d0.q[12], cfg.robot.home_rad[6]);
     let _ = V14::zeros();
 }
