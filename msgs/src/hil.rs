@@ -166,6 +166,30 @@ mod tests {
         }
     }
 
+    /// The size limit at its edge, both ways: a datagram of exactly
+    /// MAX_DATAGRAM bytes is sent and accepted, one byte more is refused
+    /// with its true size.
+    #[test]
+    fn the_size_limit_holds_at_the_edge() {
+        // postcard: a Vec<u8> of n ≥ 128 bytes is a 2-byte length and the bytes.
+        let fits = vec![7u8; MAX_DATAGRAM - HEADER - 4 - 2];
+        let mut out = Vec::new();
+        encode(kind::SENSOR_FRAME, 1, Some(&fits), &mut out).unwrap();
+        assert_eq!(out.len(), MAX_DATAGRAM);
+        let d = decode(&out).unwrap();
+        assert_eq!(payload::<Vec<u8>>(&d).unwrap(), fits);
+        let mut long = out.clone();
+        long.push(0);
+        let over = vec![7u8; fits.len() + 1];
+        assert_eq!(encode(kind::SENSOR_FRAME, 1, Some(&over), &mut out), Err(WireError::Oversized(MAX_DATAGRAM + 1)));
+        assert_eq!(decode(&long), Err(WireError::Oversized(MAX_DATAGRAM + 1)));
+        // The smallest datagram (no payload) and one byte less.
+        encode::<()>(kind::HELLO, 2, None, &mut out).unwrap();
+        assert_eq!(out.len(), HEADER + 4);
+        assert!(decode(&out).is_ok());
+        assert_eq!(decode(&out[..HEADER + 3]), Err(WireError::Truncated(HEADER + 3)));
+    }
+
     #[test]
     fn round_trip_and_every_corruption_is_rejected() {
         let f = SensorFrame::default();
