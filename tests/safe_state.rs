@@ -249,4 +249,41 @@ fn the_mission_ends_with_a_zero_end_command() {
     assert_eq!(sent.kinds().first(), Some(&EventKind::MissionStart));
     assert_eq!(sent.kinds().last(), Some(&EventKind::MissionEnd));
     assert!(!report.diverged);
+    // The applied outputs of every cycle reached the figures of merit.
+    assert!(report.total_variation.iter().sum::<f64>() > 0.0, "total variation {:?}", report.total_variation);
+    assert!(report.tracking.tracking_rms.iter().all(|&x| x > 0.0 && x < 1e-3), "{:?}", report.tracking.tracking_rms);
+}
+
+/// Telemetry reports the link's own counters.
+#[test]
+fn telemetry_carries_the_links_counters() {
+    let mut m = mission(&["mission.duration_s=2"]);
+    let mut next = m.fly(10);
+    let mut bad = next;
+    bad.measurement.base_twist[1] = f64::NAN;
+    m.cycle(Some(bad));
+    let (_, cmd) = m.cycle(Some(next));
+    let old = next;
+    next = m.advance(cmd);
+    next.header.sequence += 2;
+    m.cycle(Some(old));
+    let every = m.cfg.runtime.telemetry_every as usize;
+    let mut compared = 0;
+    for _ in 0..2 * every {
+        let before = m.sent.telemetry.len();
+        let (_, cmd) = m.cycle(Some(next));
+        next = m.advance(cmd);
+        next.header.sequence += 2;
+        if m.sent.telemetry.len() > before {
+            // Telemetry of this cycle: the link's counters as they are now.
+            let t = m.sent.telemetry.last().unwrap();
+            let l = m.app.link;
+            assert_eq!((t.sensor_frames, t.sensor_rejected, t.sensor_gaps, t.sensor_duplicates), (l.frames, l.rejected, l.gaps, l.duplicates));
+            compared += 1;
+        }
+    }
+    assert_eq!(compared, 2);
+    let l = m.app.link;
+    assert_eq!((l.rejected, l.duplicates), (1, 1));
+    assert_eq!(l.gaps, 2, "one jump of 2 (the numbering stays offset after it)");
 }

@@ -66,8 +66,9 @@ impl Link {
                     self.duplicates += 1;
                     continue;
                 }
-                Some(s) if f.header.sequence > s + 1 => self.gaps += f.header.sequence - s - 1,
-                _ => {}
+                // Newer: the numbers skipped in between were lost (0 if none).
+                Some(s) => self.gaps += f.header.sequence - s - 1,
+                None => {}
             }
             self.last_seq = Some(f.header.sequence);
             newest = Some(*f);
