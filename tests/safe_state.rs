@@ -46,6 +46,10 @@ struct Mission {
 }
 
 fn mission(sets: &[&str]) -> Mission {
+    mission_timed(sets, false)
+}
+
+fn mission_timed(sets: &[&str], timing: bool) -> Mission {
     let base = Path::new(env!("CARGO_MANIFEST_DIR"));
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let cfg = msgs::LaunchConfig::load(&base.join("launch.toml"), &sets).unwrap();
@@ -53,7 +57,7 @@ fn mission(sets: &[&str]) -> Mission {
     let frame = plant.frame(&[0.0; 14]);
     let mut link = Link::default();
     let first = link.take(&[frame]).expect("first frame valid");
-    let mut app = FlightApp::new(&cfg, flight::flight_model::load(&cfg, base).unwrap(), link, first, false).unwrap();
+    let mut app = FlightApp::new(&cfg, flight::flight_model::load(&cfg, base).unwrap(), link, first, timing).unwrap();
     let mut sent = Sent::default();
     app.start(&mut sent).unwrap();
     Mission { plant, app, sent, cfg }
@@ -171,9 +175,11 @@ fn stale_sensors_enter_safe_at_the_limit_with_zero_commands_and_leave_on_a_frame
     assert!(nominal.command.iter().any(|&u| u != 0.0), "the mission actuates");
     assert!(!m.sent.kinds().contains(&EventKind::SafeEntered));
     for k in 1..limit {
+        let tel = m.sent.telemetry.len();
         let (out, cmd) = m.cycle(None);
         assert_eq!(out, Outcome::Continue);
         assert!(cmd.is_none(), "stale cycle {k} < {limit}: the last command is held");
+        assert_eq!(m.sent.telemetry.len(), tel + 1, "telemetry on every stale cycle: the ground sees the outage");
     }
     let tel_before = m.sent.telemetry.len();
     for k in 0..5 {
@@ -239,7 +245,7 @@ fn every_outage_is_counted_and_decimation_resumes() {
 /// The mission ends with END (zero), the last telemetry and MISSION_END.
 #[test]
 fn the_mission_ends_with_a_zero_end_command() {
-    let mut m = mission(&["mission.duration_s=1"]);
+    let mut m = mission_timed(&["mission.duration_s=1"], true);
     let next = m.fly(FlightApp::mission_cycles(&m.cfg) as usize);
     let Mission { app, mut sent, cfg, .. } = m;
     let report = app.finish(&cfg, Some(next), &mut sent, LoopStats::default(), false).unwrap();
@@ -252,6 +258,10 @@ fn the_mission_ends_with_a_zero_end_command() {
     // The applied outputs of every cycle reached the figures of merit.
     assert!(report.total_variation.iter().sum::<f64>() > 0.0, "total variation {:?}", report.total_variation);
     assert!(report.tracking.tracking_rms.iter().all(|&x| x > 0.0 && x < 1e-3), "{:?}", report.tracking.tracking_rms);
+    // Timed: each control step's compute time, in µs (a step is
+    // microseconds, not nanoseconds or seconds).
+    let step = report.control_step_us.expect("timed");
+    assert!(step.p50 > 0.1 && step.p50 < 10_000.0, "control step p50 {} µs", step.p50);
 }
 
 /// Telemetry reports the link's own counters.
