@@ -60,6 +60,15 @@ const EDGES: &[(&str, &str, &str)] = &[
     ("capture.reach_s=1e-9", "capture.reach_s=0", "capture.reach_s"),
     ("capture.antenna_blend_s=1e-9", "capture.antenna_blend_s=0", "capture.antenna_blend_s"),
     ("robot.home_rad=[0, 0, 0, 0, 0, 0, 0, 0]", "robot.home_rad=[0, 0, 0, 0, 0, 0, 0]", "robot.home_rad"),
+    ("runtime.rig=\"udp://127.0.0.1:9\"", "runtime.rig=\"udp://127.0.0.1\"", "runtime.rig"),
+    ("runtime.stale_cycles=1", "runtime.stale_cycles=0", "runtime"),
+    ("runtime.command_timeout_periods=1", "runtime.command_timeout_periods=0", "runtime"),
+    ("runtime.telemetry_every=1", "runtime.telemetry_every=0", "runtime"),
+    ("plant.realtime.sched_fifo_priority=99", "plant.realtime.sched_fifo_priority=100", "plant.realtime.sched_fifo_priority"),
+    ("flight.realtime.sched_fifo_priority=0", "flight.realtime.sched_fifo_priority=-1", "flight.realtime.sched_fifo_priority"),
+    // NaN or ±inf anywhere, inside lists too.
+    ("target.position_m=[1, 0, 0]", "target.position_m=[nan, 0, 0]", "target.position_m"),
+    ("control.f_bound=[0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]", "control.f_bound=[0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, inf]", "control.f_bound"),
 ];
 
 #[test]
@@ -163,4 +172,7 @@ fn errors_name_the_override_that_caused_them() {
     assert!(e.starts_with("--set control.d_diag=1.5: control.d_diag:"), "{e}");
     let e = LaunchConfig::from_toml("[control]\nd_diag = 1.5\n", "f.toml", &["mission.seed=1".into()]).unwrap_err().to_string();
     assert!(e.starts_with("f.toml: control.d_diag:"), "{e}");
+    // An override of a whole table owns the errors of its keys.
+    let e = LaunchConfig::from_toml("", "f.toml", &["control={ d_diag = 1.5 }".into()]).unwrap_err().to_string();
+    assert!(e.starts_with("--set control={ d_diag = 1.5 }: control.d_diag:"), "{e}");
 }
