@@ -297,3 +297,45 @@ fn telemetry_carries_the_links_counters() {
     assert_eq!((l.rejected, l.duplicates), (1, 1));
     assert_eq!(l.gaps, 2, "one jump of 2 (the numbering stays offset after it)");
 }
+
+/// The plant's command validation at its edges: up to 10 × each
+/// actuator's limit is a (saturating) command, beyond is corrupt; a NaN,
+/// a foreign schema or an unknown mode is refused and counted; SAFE and
+/// END apply zero without counting.
+#[test]
+fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
+    use plant::sim_plant::{command_is_valid, COMMAND_LIMIT_FACTOR};
+    let m = mission(&["mission.duration_s=1"]);
+    let mut plant = m.plant;
+    let limits = plant::sim_plant::limits(&m.cfg);
+    let cmd = |u: [f64; 14], mode: Mode| ActuatorCommand { header: msgs::messages::Header { schema_version: SCHEMA_VERSION, ..Default::default() }, command: u, mode: mode.code(), sensor_sequence: 0 };
+    for i in [0, 4, 9, 13] {
+        let mut u = [0.0; 14];
+        u[i] = -COMMAND_LIMIT_FACTOR * limits[i];
+        assert!(command_is_valid(&cmd(u, Mode::Normal), &limits), "channel {i} at 10 × its limit");
+        assert_eq!(plant.admit(&cmd(u, Mode::Normal)), u);
+        u[i] *= 1.0 + 1e-12;
+        assert!(!command_is_valid(&cmd(u, Mode::Normal), &limits), "channel {i} beyond");
+    }
+    assert_eq!(plant.rejected, 0);
+    let mut u = [0.1; 14];
+    let mut bad = Vec::new();
+    u[6] = f64::NAN;
+    bad.push(cmd(u, Mode::Normal));
+    u[6] = f64::INFINITY;
+    bad.push(cmd(u, Mode::Normal));
+    let mut foreign = cmd([0.1; 14], Mode::Normal);
+    foreign.header.schema_version = SCHEMA_VERSION + 1;
+    bad.push(foreign);
+    let mut unknown = cmd([0.1; 14], Mode::Normal);
+    unknown.mode = 7;
+    bad.push(unknown);
+    for (n, c) in bad.iter().enumerate() {
+        assert_eq!(plant.admit(c), [0.0; 14]);
+        assert_eq!(plant.rejected, n as u64 + 1);
+    }
+    for mode in [Mode::Safe, Mode::End] {
+        assert_eq!(plant.admit(&cmd([0.1; 14], mode)), [0.0; 14], "{mode:?} applies zero");
+    }
+    assert_eq!(plant.rejected, 4, "SAFE and END are valid commands");
+}
