@@ -271,7 +271,8 @@ impl Controller {
             law.reset();
         }
         let mut pred_err = V14::zeros();
-        let mut d_diag = V14::from_element(g.d[(0, 0)]);
+        // The fixed D unless this cycle estimated one.
+        let mut d_diag = g.d.diagonal();
         let (command, k, fallback, b1_dominant) = match &mut self.estimator {
             Estimator::Rpem { model, release_gain, live } => {
                 let u_prev = V14::from_column_slice(&m.applied);
@@ -293,7 +294,6 @@ impl Controller {
                 let gain = match g.uncertainty {
                     UncertaintySource::Fixed => {
                         let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
-                        d_diag = V14::from_element(g.d[(0, 0)]);
                         switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v)
                     }
                     UncertaintySource::Estimated => {
@@ -310,7 +310,6 @@ impl Controller {
                             }
                             None => {
                                 self.fallbacks.d_unavailable += 1;
-                                d_diag = V14::from_element(g.d[(0, 0)]);
                                 switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v)
                             }
                         }
