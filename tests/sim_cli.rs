@@ -234,7 +234,10 @@ fn identified_gains_match_the_truth_on_the_sine_mission_with_noise() {
 }
 
 /// Golden figures of the default mission (`launch.toml`: capture, servo,
-/// RSMC, rpem), measured 2026-12-14 with `sffr sim --no-timing`. The run
+/// RSMC, rpem), measured with `sffr sim --no-timing` (2026-12-14; CIF and
+/// nominal energy re-measured 2026-12-15 when the nominal's base velocity
+/// gained the target's motion: nominal 0.6557 → 0.8747 J, CIF 1.352 →
+/// 1.013, energy unchanged). The run
 /// is deterministic, so the tolerance only absorbs a compiler's different
 /// rounding (1e-9 relative on energy and CIF; the end-effector errors,
 /// 2e-8 m, are a difference of near-equal positions: 1e-3 relative).
@@ -248,12 +251,60 @@ fn the_default_missions_headline_figures_are_pinned() {
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
     let close = |got: f64, want: f64, rel: f64, what: &str| assert!((got - want).abs() <= rel * want.abs(), "{what}: {got:e}, pinned {want:e}");
-    close(f("cif"), 1.351761473074754, 1e-9, "CIF");
+    close(f("cif"), 1.013321232772285, 1e-9, "CIF");
     close(f("energy_j"), 0.8863587250533266, 1e-9, "energy (J)");
-    close(f("nominal_energy_j"), 0.655706456137702, 1e-9, "nominal energy (J)");
+    close(f("nominal_energy_j"), 0.8747065554211183, 1e-9, "nominal energy (J)");
     assert_eq!(s["success"], true);
     assert_eq!(s["diverged"], false);
     let ee: Vec<f64> = s["ee_error_final_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     close(ee[0], 2.119546685789189e-08, 1e-3, "EE 1 error (m)");
     close(ee[1], 1.763533147478642e-08, 1e-3, "EE 2 error (m)");
+}
+
+/// The figure of merit's denominator is the energy of the planned motion:
+/// with the exact model, ideal actuators (no threshold, no resolution) and
+/// computed torque tracking the plan, the executed motion costs its nominal
+/// energy, so CIF = E / E_nom is 1 within 1 % — on sine, on the default
+/// capture, and with the target starting elsewhere, receding, approaching
+/// and crossing. (Before the nominal's base velocity included the target's
+/// motion, the default capture gave 1.334 and the approaching target 0.822.)
+#[test]
+fn tracking_the_plan_exactly_costs_the_nominal_energy() {
+    let exact = [
+        "mission.controller=ctc-pd",
+        "mission.estimator=model",
+        "estimator.model.mass_error=0",
+        "actuators.base_force.threshold=0",
+        "actuators.base_force.resolution=0",
+        "actuators.base_moment.threshold=0",
+        "actuators.base_moment.resolution=0",
+        "actuators.joint.threshold=0",
+        "actuators.joint.resolution=0",
+    ];
+    let cases: [(&str, &[&str]); 5] = [
+        ("sine", &["mission.scenario=sine"]),
+        ("capture", &[]),
+        ("approaching", &["target.position_m=[3.0, -0.4, 0.3]", "target.velocity_mps=[-0.01, 0.01, 0.005]"]),
+        ("receding", &["target.position_m=[2.2, 0.5, 0.1]", "target.velocity_mps=[0.02, -0.01, 0.0]"]),
+        ("crossing", &["target.position_m=[2.8, -0.2, -0.3]", "target.velocity_mps=[0.0, 0.015, 0.008]"]),
+    ];
+    let mut failures = Vec::new();
+    for (name, extra) in cases {
+        let dir = out_dir(&format!("nominal-{name}"));
+        let out = sffr()
+            .args(["sim", "--no-timing", "--out"])
+            .arg(&dir)
+            .args(exact.iter().chain(extra).flat_map(|s| ["--set", *s]))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let cif = s["cif"].as_f64().unwrap();
+        eprintln!("{name}: CIF {cif:.4} (E {} J, E_nom {} J)", s["energy_j"], s["nominal_energy_j"]);
+        if (cif - 1.0).abs() > 0.01 {
+            failures.push(format!("{name}: CIF {cif:.4}"));
+        }
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    assert!(failures.is_empty(), "executed energy ≠ nominal: {failures:?}");
 }

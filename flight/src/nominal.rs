@@ -1,6 +1,8 @@
 //! The nominal inputs along the plan (docs/reference.md §4.5): inverse kinematics of the
-//! planned outputs (damped Newton on all 14), then inverse dynamics with
-//! the true model, and the nominal energy `E_nom = ∫ Σ|u_k ẋ_k| dt`.
+//! planned outputs (damped Newton on all 14), the configuration rates and
+//! accelerations from `J q̇ = q̂̇_des − ∂q̂/∂t` and its derivative, then
+//! inverse dynamics with the true model, and the nominal energy
+//! `E_nom = ∫ Σ|u_k ẋ_k| dt`.
 
 use crate::output_model::OutputModel;
 use crate::outputs::wrap_angle;
@@ -70,6 +72,7 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64;
     let mut sum_abs = V14::zeros();
     let mut max_abs = V14::zeros();
     let mut max_res: f64 = 0.0;
+    let explicit = plan.explicit_output_rate();
     for k in 0..=steps {
         let t = k as f64 * dt;
         let des = plan.desired(t);
@@ -77,7 +80,10 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64;
         let arms = plan.arm_outputs(t);
         let (j, _) = om.output_jacobian(&qp, &[0.0; 14], scenario, arms);
         let lu = j.lu();
-        let qdp_v = lu.solve(&des.qd).unwrap_or_else(V14::zeros);
+        // J q̇ = q̂̇_des − ∂q̂/∂t: the target-relative outputs move with the
+        // target as well as with the configuration (without this term the
+        // nominal base flew at the *relative* velocity).
+        let qdp_v = lu.solve(&(des.qd - explicit)).unwrap_or_else(V14::zeros);
         let qdp: [f64; 14] = qdp_v.into();
         let (_, jdq) = om.output_jacobian(&qp, &qdp, scenario, arms);
         let qddp = lu.solve(&(des.qdd - jdq)).unwrap_or_else(V14::zeros);

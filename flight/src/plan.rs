@@ -269,6 +269,22 @@ impl Plan {
         }
     }
 
+    /// `∂q̂/∂t` at fixed configuration: the outputs' own time dependence.
+    /// Capture's position outputs are `C0 − target(t)`, so a configuration
+    /// rate `q̇` gives `q̂̇ = J q̇ + ∂q̂/∂t` with `∂q̂/∂t = −v_target` on
+    /// outputs 4-6 (the target's velocity is constant, so there is no
+    /// second-order term). Zero on `sine`, whose outputs are configuration
+    /// coordinates.
+    pub fn explicit_output_rate(&self) -> V14 {
+        let mut r = V14::zeros();
+        if let Plan::Capture(p) = self {
+            for k in 0..3 {
+                r[3 + k] = -p.target_velocity[k];
+            }
+        }
+        r
+    }
+
     pub fn release_time(&self) -> Option<f64> {
         match self {
             Plan::Capture(p) => Some(p.t_release_s),
