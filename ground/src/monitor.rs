@@ -255,7 +255,7 @@ fn render_loop(f: &mut Frame, area: Rect, st: &MonitorState) {
         Some(t) => {
             let l = &t.loop_stats;
             vec![
-                Line::from(format!("cycles {}  misses {}  skipped {}", l.cycles, l.deadline_misses, l.skipped_cycles)),
+                Line::from(format!("cycles {}  misses {} (skipped periods {})", l.cycles, l.deadline_misses, l.skipped_cycles)),
                 Line::from(format!("wake-up p99 {:.0} µs  max {:.0} µs", l.wakeup_us.p99, l.wakeup_us.max)),
                 Line::from(format!("compute p50 {:.1} µs  p99 {:.1} µs", l.compute_us.p50, l.compute_us.p99)),
                 Line::from(format!("sensor age p99 {:.0} µs", l.sensor_age_us.p99)),

@@ -109,10 +109,14 @@ pub struct ActuatorCommand {
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 pub struct LoopStats {
     pub cycles: u64,
+    /// Periods whose deadline passed without their cycle completing
+    /// (skipped periods included).
     pub deadline_misses: u64,
-    /// Periods skipped because a cycle overran (timer overruns).
+    /// Of the misses, the periods slept through because a cycle overran
+    /// (timer overruns): no cycle ran for them.
     pub skipped_cycles: u64,
-    /// Wake-up latency: actual − planned start.
+    /// Wake-up latency: actual start − planned start of the earliest
+    /// period not yet served.
     pub wakeup_us: Percentiles,
     /// Compute time of the cycle.
     pub compute_us: Percentiles,

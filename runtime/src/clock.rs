@@ -5,6 +5,29 @@ use std::io;
 
 pub use msgs::messages::mono_ns;
 
+/// One expiration of a [`Ticker`], as [`Ticker::wait`] reports it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tick {
+    /// Planned start of the period now beginning (CLOCK_MONOTONIC ns); its
+    /// deadline is one period later.
+    pub planned_ns: u64,
+    /// Planned start of the earliest period not served yet (= `planned_ns`
+    /// when on time). Wake-up latency is measured from here, as cyclictest
+    /// measures from the intended wake time: measuring from `planned_ns`
+    /// would hide how late the cycle is.
+    pub earliest_ns: u64,
+    /// Periods elapsed since the previous wait: 1 = on time, more = the
+    /// loop slept through `periods − 1` periods (each a missed deadline).
+    pub periods: u64,
+}
+
+impl Tick {
+    /// Periods that passed without a cycle.
+    pub fn skipped(&self) -> u64 {
+        self.periods.saturating_sub(1)
+    }
+}
+
 /// A periodic timer whose expirations are absolute multiples of the period
 /// from its start; `wait` reports how many periods passed (1 = on time,
 /// more = overrun: periods skipped).
@@ -38,10 +61,8 @@ impl Ticker {
         Ok(Self { fd, period_ns, next_ns: start })
     }
 
-    /// Block until the next expiration. Returns `(planned_ns, periods)`:
-    /// the planned start of the period now beginning and how many periods
-    /// elapsed since the last wait.
-    pub fn wait(&mut self) -> io::Result<(u64, u64)> {
+    /// Block until the next expiration (at once if it has passed).
+    pub fn wait(&mut self) -> io::Result<Tick> {
         let mut count: u64 = 0;
         loop {
             // SAFETY: reading 8 bytes into a u64 from our timerfd.
@@ -56,9 +77,10 @@ impl Ticker {
                 return Err(e);
             }
         }
-        let planned = self.next_ns + (count - 1) * self.period_ns;
+        let earliest = self.next_ns;
+        let planned = earliest + (count - 1) * self.period_ns;
         self.next_ns = planned + self.period_ns;
-        Ok((planned, count))
+        Ok(Tick { planned_ns: planned, earliest_ns: earliest, periods: count })
     }
 }
 
@@ -120,4 +142,28 @@ pub fn catch_signals() {
 /// SIGINT or SIGTERM arrived since [`catch_signals`].
 pub fn signalled() -> bool {
     SIGNALLED.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Sleeping through periods is reported as such: the count, the
+    /// earliest unserved start (the first expiration) and the latest.
+    #[test]
+    fn a_late_wait_reports_every_period_it_slept_through() {
+        let period = 20_000_000;
+        let mut t = Ticker::new(period).unwrap();
+        let first = t.next_ns;
+        let on_time = t.wait().unwrap();
+        assert_eq!((on_time.planned_ns, on_time.earliest_ns, on_time.periods), (first, first, 1));
+        // Expirations at first + 20, 40, 60 ms have all passed after 75 ms.
+        std::thread::sleep(std::time::Duration::from_millis(75));
+        let late = t.wait().unwrap();
+        assert!(late.periods >= 3, "{late:?}");
+        assert_eq!(late.earliest_ns, first + period);
+        assert_eq!(late.planned_ns, first + late.periods * period);
+        assert_eq!(late.skipped(), late.periods - 1);
+        assert_eq!(t.next_ns, late.planned_ns + period);
+    }
 }

@@ -1,12 +1,15 @@
 //! Rate-group loop accounting: deadline misses, skipped cycles, and
 //! wake-up latency, compute time and sensor age in HDR histograms.
 
+use crate::clock::Tick;
 use hdrhistogram::Histogram;
 use msgs::messages::{LoopStats, Percentiles};
 
 pub struct LoopCounters {
     pub cycles: u64,
+    /// Periods whose deadline passed without their cycle completing.
     pub deadline_misses: u64,
+    /// Of those, the periods slept through (no cycle ran for them).
     pub skipped_cycles: u64,
     wakeup: Histogram<u64>,
     compute: Histogram<u64>,
@@ -33,13 +36,20 @@ impl Default for LoopCounters {
 }
 
 impl LoopCounters {
-    /// One cycle: times in ns; `deadline_ns` = end of its period.
-    pub fn record(&mut self, planned_ns: u64, woke_ns: u64, done_ns: u64, deadline_ns: u64, sensor_age_ns: Option<u64>) {
+    /// One cycle started by `tick` (times in ns; `period_ns` = the tick's).
+    /// Every period whose deadline passed without its cycle completing is a
+    /// miss: the periods the loop slept through (also counted as skipped,
+    /// F Prime's rate-group cycle slips) and this cycle if it finished after
+    /// its period's end. Wake-up latency runs from the earliest unserved
+    /// period start.
+    pub fn record(&mut self, tick: &Tick, period_ns: u64, woke_ns: u64, done_ns: u64, sensor_age_ns: Option<u64>) {
         self.cycles += 1;
-        if done_ns > deadline_ns {
+        self.skipped_cycles += tick.skipped();
+        self.deadline_misses += tick.skipped();
+        if done_ns > tick.planned_ns + period_ns {
             self.deadline_misses += 1;
         }
-        let _ = self.wakeup.record(woke_ns.saturating_sub(planned_ns).max(1));
+        let _ = self.wakeup.record(woke_ns.saturating_sub(tick.earliest_ns).max(1));
         let _ = self.compute.record(done_ns.saturating_sub(woke_ns).max(1));
         if let Some(a) = sensor_age_ns {
             let _ = self.sensor_age.record(a.max(1));
@@ -68,7 +78,37 @@ impl LoopCounters {
 /// One line of loop figures for the terminal.
 pub fn loop_line(l: &LoopStats) -> String {
     format!(
-        "loop: {} cycles, {} deadline misses, {} skipped; wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs",
+        "loop: {} cycles, {} deadline misses ({} of them skipped periods); wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs",
         l.cycles, l.deadline_misses, l.skipped_cycles, l.wakeup_us.p50, l.wakeup_us.p99, l.wakeup_us.p999, l.wakeup_us.max, l.compute_us.p50, l.compute_us.p99
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const T: u64 = 1_000_000;
+
+    #[test]
+    fn an_on_time_cycle_is_no_miss_and_a_late_finish_is_one() {
+        let mut c = LoopCounters::default();
+        let tick = Tick { planned_ns: 10 * T, earliest_ns: 10 * T, periods: 1 };
+        c.record(&tick, T, 10 * T + 5_000, 10 * T + 50_000, None);
+        assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (1, 0, 0));
+        c.record(&Tick { planned_ns: 11 * T, earliest_ns: 11 * T, periods: 1 }, T, 11 * T + 5_000, 12 * T + 1, None);
+        assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (2, 1, 0));
+    }
+
+    /// Three periods slept through: three misses (skipped) even though the
+    /// cycle that finally ran finished within its own period, and its
+    /// wake-up latency runs from the first of them.
+    #[test]
+    fn periods_slept_through_are_misses_and_lateness_is_not_hidden() {
+        let mut c = LoopCounters::default();
+        let tick = Tick { planned_ns: 13 * T, earliest_ns: 10 * T, periods: 4 };
+        c.record(&tick, T, 13 * T + 20_000, 13 * T + 60_000, None);
+        assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (1, 3, 3));
+        let s = c.snapshot();
+        assert!((s.wakeup_us.max - 3_020.0).abs() < 5.0, "{:?}", s.wakeup_us);
+    }
 }

@@ -203,7 +203,7 @@ pub fn flight_loop(cfg: &LaunchConfig, seconds: f64) -> Result<Loop, String> {
         let p = libc::sched_param { sched_priority: 0 };
         libc::sched_setscheduler(0, libc::SCHED_OTHER, &p);
     }
-    let rate = |s: &LoopStats| s.deadline_misses as f64 / s.cycles.max(1) as f64;
+    let rate = super::bench_loop::miss_rate;
     Ok(Loop { rate_hz: 1000.0, seconds, miss_rate_normal: rate(&normal), miss_rate_realtime: rate(&realtime), normal, realtime, realtime_warnings })
 }
 
@@ -325,8 +325,8 @@ pub fn markdown(r: &Report) -> String {
     for (n, s, rate) in [("normal scheduling", &l.normal, l.miss_rate_normal), ("SCHED_FIFO 80 + mlockall", &l.realtime, l.miss_rate_realtime)] {
         let _ = writeln!(
             m,
-            "| loop 1 kHz, {:.0} s | {n}: wake-up | {:.0} µs | {:.0} µs | {} misses / {} cycles ({:.1e}); compute p99 {:.1} µs; max wake-up {:.0} µs |",
-            l.seconds, s.wakeup_us.p50, s.wakeup_us.p99, s.deadline_misses, s.cycles, rate, s.compute_us.p99, s.wakeup_us.max
+            "| loop 1 kHz, {:.0} s | {n}: wake-up (from the earliest unserved period) | {:.0} µs | {:.0} µs | {} misses ({} of them skipped periods) / {} periods ({:.1e}); compute p99 {:.1} µs; max wake-up {:.0} µs |",
+            l.seconds, s.wakeup_us.p50, s.wakeup_us.p99, s.deadline_misses, s.skipped_cycles, s.cycles + s.skipped_cycles, rate, s.compute_us.p99, s.wakeup_us.max
         );
     }
     let s = &r.sim_speed;

@@ -25,12 +25,11 @@ pub fn run(cfg: &LaunchConfig, rate_hz: f64, seconds: f64, rt: Option<&RealtimeS
     let mut stats = LoopCounters::default();
     let n = (seconds * rate_hz).round() as u64;
     for _ in 0..n {
-        let (planned, periods) = ticker.wait().map_err(|e| e.to_string())?;
+        let tick = ticker.wait().map_err(|e| e.to_string())?;
         let woke = mono_ns();
-        stats.skipped_cycles += periods - 1;
         let u = ls.control();
         let done = mono_ns();
-        stats.record(planned, woke, done, planned + period_ns, None);
+        stats.record(&tick, period_ns, woke, done, None);
         ls.advance(&u).map_err(|e| e.to_string())?;
         k += 1;
         if k == cycles_per_mission {
@@ -41,12 +40,17 @@ pub fn run(cfg: &LaunchConfig, rate_hz: f64, seconds: f64, rt: Option<&RealtimeS
     Ok((stats.snapshot(), warnings))
 }
 
+/// Misses per period elapsed (cycles run plus periods slept through).
+pub fn miss_rate(s: &LoopStats) -> f64 {
+    s.deadline_misses as f64 / (s.cycles + s.skipped_cycles).max(1) as f64
+}
+
 pub fn print(label: &str, s: &LoopStats) {
     println!(
-        "{label}: {} cycles, {} deadline misses ({:.2e}), {} skipped; wake-up p50 {:.0} / p99 {:.0} / p99.9 {:.0} / max {:.0} µs; compute p50 {:.1} / p99 {:.1} / max {:.1} µs",
+        "{label}: {} cycles, {} deadline misses ({:.2e}; {} of them skipped periods); wake-up p50 {:.0} / p99 {:.0} / p99.9 {:.0} / max {:.0} µs; compute p50 {:.1} / p99 {:.1} / max {:.1} µs",
         s.cycles,
         s.deadline_misses,
-        s.deadline_misses as f64 / s.cycles.max(1) as f64,
+        miss_rate(s),
         s.skipped_cycles,
         s.wakeup_us.p50,
         s.wakeup_us.p99,

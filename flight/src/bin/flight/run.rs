@@ -1,7 +1,8 @@
 //! `flight run`: the flight application on the on-board services.
 //! Realtime: absolute deadlines on a timerfd, every period one cycle (a
-//! period the loop overran counts as a deadline miss and the periods it
-//! skipped as skipped cycles). Lockstep: one cycle per sensor frame.
+//! cycle that finishes after its period's end and every period the loop
+//! slept through count as deadline misses; the latter are also counted as
+//! skipped cycles). Lockstep: one cycle per sensor frame.
 
 use flight::app::{FlightApp, FlightPorts, Link, Outcome};
 use msgs::config::{LaunchConfig, TimingMode};
@@ -142,20 +143,18 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
             let mut k = 0u64;
             let mut misses_logged = 0u64;
             while k < cycles {
-                let (planned, periods) = ticker.wait()?;
+                let tick = ticker.wait()?;
                 let woke = mono_ns();
-                // Periods that passed without a cycle are skipped cycles of the
-                // mission: they count towards its length.
-                let skipped = periods.saturating_sub(1);
-                stats.skipped_cycles += skipped;
-                k += skipped;
+                // Periods that passed without a cycle are missed (counted by
+                // `stats.record`) and count towards the mission's length.
+                k += tick.skipped();
                 let newest = match first.take() {
                     Some(f) => Some(f),
                     None => app.link.take(sensors.pending()?),
                 };
                 let outcome = app.cycle(newest, &mut ports, || stats.snapshot())?;
                 let done = mono_ns();
-                stats.record(planned, woke, done, planned + period_ns, Some(woke.saturating_sub(app.frame().header.sender_mono_ns)));
+                stats.record(&tick, period_ns, woke, done, Some(woke.saturating_sub(app.frame().header.sender_mono_ns)));
                 if stats.deadline_misses > misses_logged && stats.deadline_misses.is_power_of_two() {
                     tracing::warn!(deadline_misses = stats.deadline_misses, skipped_cycles = stats.skipped_cycles, cycle = k, "deadline misses");
                 }
