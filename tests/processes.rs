@@ -168,3 +168,64 @@ fn a_schema_mismatch_is_a_clear_error_at_connect_time() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains(&format!("service 'sffr/{inst}/sensor'")) && err.contains("incompatible types"), "{err}");
 }
+
+/// The children of `pid` (from /proc: the fourth field of `stat`).
+fn children_of(pid: u32) -> Vec<u32> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir("/proc").unwrap().flatten() {
+        let Some(p) = e.file_name().to_str().and_then(|n| n.parse::<u32>().ok()) else { continue };
+        let Ok(stat) = std::fs::read_to_string(format!("/proc/{p}/stat")) else { continue };
+        // "pid (comm) state ppid …": comm may hold spaces, so split after ')'.
+        let Some(rest) = stat.rsplit_once(')').map(|(_, r)| r) else { continue };
+        if rest.split_whitespace().nth(1).and_then(|x| x.parse::<u32>().ok()) == Some(pid) {
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// Alive and not a zombie.
+fn running(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| s.rsplit_once(')').map(|(_, r)| r.split_whitespace().next() != Some("Z")))
+        .unwrap_or(false)
+}
+
+/// `kill <launcher>` (SIGTERM, not a terminal's Ctrl-C to the whole group)
+/// during a realtime mission: the launcher forwards it, reaps plant,
+/// flight and ground, says so and fails; nothing is left running.
+#[test]
+fn sigterm_to_launch_stops_and_reaps_every_child() {
+    let _cleanup = Cleanup;
+    let inst = instance("sigterm");
+    let dir = out_dir("sigterm");
+    let mut l = spawn(&["launch", "--set", "mission.duration_s=60", "--set", "runtime.mode=realtime", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let pid = l.0.as_ref().unwrap().id();
+    let t = std::time::Instant::now();
+    let kids = loop {
+        let k = children_of(pid);
+        if k.len() >= 3 {
+            break k;
+        }
+        assert!(t.elapsed() < Duration::from_secs(30), "launch started {} children: {k:?}", k.len());
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(kids.iter().all(|&k| running(k)), "children up: {kids:?}");
+    // SAFETY: kill(2) on our own child.
+    assert_eq!(unsafe { libc::kill(pid as i32, libc::SIGTERM) }, 0);
+    let out = wait_output(Proc(l.0.take()), Duration::from_secs(15));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("interrupted by a signal"), "{:?}\n{err}", out.status);
+    let t = std::time::Instant::now();
+    while kids.iter().any(|&k| running(k)) && t.elapsed() < Duration::from_secs(3) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let left: Vec<u32> = kids.iter().copied().filter(|&k| running(k)).collect();
+    for &k in &left {
+        // SAFETY: kill(2); do not leave the orphan behind after a failure.
+        unsafe { libc::kill(k as i32, libc::SIGKILL) };
+    }
+    assert!(left.is_empty(), "orphans left running after the launcher's exit: {left:?}");
+}

@@ -130,6 +130,10 @@ fn start_recorder(args: &ConfigArgs, cfg: &msgs::LaunchConfig, path: &Path, seco
 /// Run the mission as three processes; the flight's exit status decides.
 /// `nominal_energy_j` (the truth side's, for the monitor's CIF so far).
 pub fn launch(args: &ConfigArgs, out: &Path, cfg: &msgs::LaunchConfig, record: Option<&Path>, nominal_energy_j: Option<f64>) -> Result<msgs::summary::Summary, String> {
+    // SIGINT/SIGTERM to the launcher is forwarded to its children below and
+    // they are reaped: a `kill` of the launcher leaves no orphan (a Ctrl-C
+    // at a terminal reaches the whole process group anyway).
+    runtime::clock::catch_signals();
     build_siblings_under_cargo()?;
     let duration_s = cfg.mission.duration();
     let out_s = out.to_string_lossy().to_string();
@@ -154,10 +158,23 @@ pub fn launch(args: &ConfigArgs, out: &Path, cfg: &msgs::LaunchConfig, record: O
         monitor_args.extend(["--nominal-energy-j", n]);
     }
     let mut ground = spawn("ground", &monitor_args, args, &[])?;
-    // Supervise: the flight ends the mission; a plant that dies first fails it.
+    // Supervise: the flight ends the mission; a plant that dies first fails
+    // it; a signal to the launcher stops them all.
     let status = loop {
         if let Ok(Some(s)) = flight.try_wait() {
             break Ok(s);
+        }
+        if runtime::clock::signalled() {
+            tracing::warn!("signal received; stopping flight, plant and ground");
+            // The flight first: on SIGTERM it leaves the loop, commands zero
+            // and sends END, which stops the plant.
+            let _ = stop(&mut flight, Duration::ZERO);
+            let _ = stop(&mut plant, Duration::from_secs(1));
+            let _ = stop(&mut ground, Duration::ZERO);
+            if let Some(r) = recorder.as_mut() {
+                let _ = stop(r, Duration::from_secs(1));
+            }
+            return Err("interrupted by a signal; flight, plant and ground stopped".into());
         }
         if let Ok(Some(s)) = plant.try_wait() {
             if !s.success() {
