@@ -552,3 +552,92 @@ fn control_fallbacks_are_counted_and_raised_as_events() {
     let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["fallbacks"]["k_no_positive"], 0);
 }
+
+/// The rig dies mid-mission (lockstep HIL: this test is the rig and stops
+/// answering after cycle 100). The bridge gives up after its 5 s silence
+/// limit with a message naming the rig; the flight, without frames, enters
+/// SAFE (zero commands seen on the bus), sends END, writes `flight.json`
+/// with the cause and exits with code 3 — instead of exiting 1 with no
+/// report while the bridge hung forever.
+#[test]
+fn rig_death_in_lockstep_fails_safe_with_a_report_and_the_bridge_times_out() {
+    use msgs::hil::{decode, encode, kind, payload};
+    let _c = Cleanup;
+    let inst = instance("rigdeath");
+    let dir = out_dir("rigdeath");
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    sock.set_read_timeout(Some(Duration::from_millis(20))).unwrap();
+    let url = format!("udp://127.0.0.1:{}", sock.local_addr().unwrap().port());
+    let d = "mission.duration_s=20";
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let flight = spawn(&["flight", "run", "--no-timing", "--set", d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let bus = Bus::new(&inst, "test-observer").unwrap();
+    let cmds = bus.subscriber::<ActuatorCommand>(topic::COMMAND).unwrap();
+    let cfg = config(&[d]);
+    let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let mut current = sim.frame(&[0.0; 14]);
+    let (mut out, mut buf) = (Vec::new(), [0u8; 2048]);
+    let (mut seq, mut k) = (0u64, 0u64);
+    let mut seen: Vec<ActuatorCommand> = Vec::new();
+    let t = Instant::now();
+    // Fly 100 cycles as the rig.
+    while k < 100 {
+        assert!(t.elapsed() < Duration::from_secs(60), "mission stalled at cycle {k}");
+        drain(&cmds, |c| seen.push(c)).unwrap();
+        let Ok((n, peer)) = sock.recv_from(&mut buf) else { continue };
+        let dg = decode(&buf[..n]).unwrap();
+        if dg.kind == kind::ACTUATOR_COMMAND {
+            let c: ActuatorCommand = payload(&dg).unwrap();
+            if c.sensor_sequence != current.header.sequence {
+                continue;
+            }
+            let u = sim.admit(&c);
+            let applied = sim.advance_period(&u).unwrap();
+            current = sim.frame(&applied);
+            k += 1;
+        }
+        current.header.sender_mono_ns = mono_ns();
+        encode(kind::SENSOR_FRAME, seq, Some(&current), &mut out).unwrap();
+        seq += 1;
+        sock.send_to(&out, peer).unwrap();
+    }
+    // The rig is dead from here: read, never answer.
+    let died = Instant::now();
+    let mut hil = hil;
+    let mut bridge = hil.0.take().unwrap();
+    let mut flight = flight;
+    let mut fl = flight.0.take().unwrap();
+    let (mut bridge_done, mut flight_done) = (None, None);
+    while (bridge_done.is_none() || flight_done.is_none()) && died.elapsed() < Duration::from_secs(30) {
+        let _ = sock.recv_from(&mut buf);
+        drain(&cmds, |c| seen.push(c)).unwrap();
+        if bridge_done.is_none() && bridge.try_wait().unwrap().is_some() {
+            bridge_done = Some(died.elapsed());
+        }
+        if flight_done.is_none() && fl.try_wait().unwrap().is_some() {
+            flight_done = Some(died.elapsed());
+        }
+    }
+    drain(&cmds, |c| seen.push(c)).unwrap();
+    let b = bridge.wait_with_output().unwrap();
+    let f = fl.wait_with_output().unwrap();
+    let (berr, ferr) = (String::from_utf8_lossy(&b.stderr), String::from_utf8_lossy(&f.stderr));
+    let bt = bridge_done.expect("the bridge exits by itself");
+    let ft = flight_done.expect("the flight exits by itself");
+    eprintln!("rig dead -> bridge exit {:.1} s, flight exit {:.1} s", bt.as_secs_f64(), ft.as_secs_f64());
+    assert!(!b.status.success() && berr.contains(&format!("the rig at {url} stopped answering")), "bridge {:?}: {berr}", b.status);
+    assert!(bt >= Duration::from_secs(5) && bt < Duration::from_secs(9), "bridge gave up after {bt:?}");
+    assert_eq!(f.status.code(), Some(3), "flight: {ferr}");
+    assert!(ferr.contains("mission aborted") && ferr.contains("no frame"), "{ferr}");
+    assert!(ft < Duration::from_secs(15), "flight ended {ft:?} after the rig died");
+    // What the flight sent after the last answered cycle: SAFE zeros, then END.
+    let after: Vec<&ActuatorCommand> = seen.iter().filter(|c| c.header.sequence >= 100).collect();
+    let safe: Vec<_> = after.iter().filter(|c| c.mode == Mode::Safe.code()).collect();
+    assert!(!safe.is_empty() && safe.iter().all(|c| c.command.iter().all(|&u| u == 0.0)), "SAFE commands {safe:?}");
+    let last = after.last().expect("commands after the rig died");
+    assert_eq!(last.mode, Mode::End.code(), "the last command is END: {last:?}");
+    assert!(last.command.iter().all(|&u| u == 0.0));
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("flight.json")).unwrap()).unwrap();
+    assert!(r["aborted"].as_str().unwrap().contains("no frame"), "{}", r["aborted"]);
+    assert_eq!(r["loop"]["safe_entries"], 1, "{}", r["loop"]);
+}

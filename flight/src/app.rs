@@ -161,6 +161,11 @@ impl FlightApp {
     }
 
     /// The newest valid frame.
+    /// In SAFE mode (zero command) since the stale limit was reached.
+    pub fn is_safe(&self) -> bool {
+        self.safe
+    }
+
     pub fn frame(&self) -> &SensorFrame {
         &self.frame
     }

@@ -107,6 +107,7 @@ impl MissionRecorder {
             fallbacks: ctl.fallbacks,
             estimator_resets: resets,
             diverged: metrics.diverged,
+            aborted: None,
             gains: Gains {
                 lambda: cfg.control.lambda.clone(),
                 eta0: cfg.control.eta0.clone(),

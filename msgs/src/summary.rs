@@ -121,6 +121,11 @@ pub struct FlightReport {
     pub fallbacks: Fallbacks,
     pub estimator_resets: u64,
     pub diverged: bool,
+    /// Why the flight ended the mission before its last cycle (the plant
+    /// stopped answering, a signal), having entered SAFE and sent END;
+    /// absent when the mission ran to its end or diverged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aborted: Option<String>,
     pub gains: Gains,
     /// Loop statistics of the flight process (absent in one process).
     #[serde(rename = "loop", default, skip_serializing_if = "Option::is_none")]
@@ -238,7 +243,10 @@ pub struct Summary {
     pub estimator_resets: u64,
     pub nominal_ik_residual: f64,
     pub diverged: bool,
-    /// capture: not diverged and both end-effectors within
+    /// The flight's reason for ending early (see [`FlightReport::aborted`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub aborted: Option<String>,
+    /// capture: not diverged, not aborted, and both end-effectors within
     /// `capture.success_tolerance_m` of their grasp points at the end;
     /// sine: not diverged and every output's RMS error ≤ 5 % of its amplitude.
     pub success: bool,
@@ -261,6 +269,7 @@ impl Summary {
         };
         let diverged = f.diverged || truth_diverged;
         let success = !diverged
+            && f.aborted.is_none()
             && match cfg.mission.scenario {
                 Scenario::Capture => t.ee_error_final_m.iter().all(|&e| e <= cfg.capture.success_tolerance_m),
                 Scenario::Sine => t.tracking_rms.iter().zip(&cfg.sine.amplitude).all(|(r, a)| *r <= 0.05 * a.abs()),
@@ -300,6 +309,7 @@ impl Summary {
             estimator_resets: f.estimator_resets,
             nominal_ik_residual: p.nominal_ik_residual,
             diverged,
+            aborted: f.aborted,
             success,
             gains: f.gains,
             gain_error: None,

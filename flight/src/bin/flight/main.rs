@@ -6,8 +6,17 @@
 //!
 //! `flight run --out DIR` writes `DIR/flight.json` (the flight side's
 //! figures, with loop statistics) when the mission ends.
+//!
+//! Exit codes: 0 the mission ran to its end (or diverged, which the report
+//! says); 2 a bad mission file; 3 the mission was aborted — the plant
+//! stopped answering (lockstep) or a signal arrived — after SAFE and END,
+//! with `flight.json` written and its `aborted` field saying why; 1 any
+//! other failure (no report).
 
 mod run;
+
+/// The mission ended early but cleanly (see the module doc).
+const EXIT_ABORTED: u8 = 3;
 
 use clap::{Parser, Subcommand};
 use runtime::cli::write_file;
@@ -64,7 +73,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 println!("{}", runtime::stats::loop_line(l));
             }
             println!("wrote {}/flight.json", out.display());
-            Ok(())
+            match &r.aborted {
+                Some(why) => Err((format!("mission aborted: {why} (SAFE entered, END sent, {}/flight.json written)", out.display()), EXIT_ABORTED)),
+                None => Ok(()),
+            }
         }
     }
 }

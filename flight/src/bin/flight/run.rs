@@ -96,13 +96,15 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
     let mut stats = LoopCounters::default();
     app.start(&mut ports)?;
     let mut last = None;
+    // Why the mission ended early (the report carries it; exit code 3).
+    let mut aborted: Option<String> = None;
     match cfg.runtime.mode {
         TimingMode::Lockstep => {
             let spin = Duration::from_micros(cfg.runtime.lockstep_spin_us as u64);
             let mut newest = Some(first);
             for k in 0..=cycles {
                 let frame = newest.take();
-                if k == cycles {
+                if k == cycles || aborted.is_some() {
                     last = frame;
                     break;
                 }
@@ -124,13 +126,24 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                         break Some(f);
                     }
                     if bus.terminated() {
-                        return Err(RuntimeError::Protocol("stopped by a signal".into()));
+                        aborted = Some("stopped by a signal".into());
+                        break None;
                     }
                     if asked.elapsed() > LOCKSTEP_ANSWER_TIMEOUT {
-                        return Err(RuntimeError::Protocol(format!("the plant sent no frame {want} within {} s", LOCKSTEP_ANSWER_TIMEOUT.as_secs())));
+                        aborted = Some(format!("the plant sent no frame {want} within {} s", LOCKSTEP_ANSWER_TIMEOUT.as_secs()));
+                        break None;
                     }
                     spin_then_wait(&sensors.sub, &sensors.ready, spin, Duration::from_millis(50))?;
                 };
+                if let Some(why) = &aborted {
+                    // Fail safe before ending: the cycles without a frame put
+                    // the vehicle in SAFE (zero command, SAFE_ENTERED event),
+                    // as the realtime loop's stale limit does.
+                    tracing::error!(cycle = k, cause = %why, "no answer from the plant; SAFE, then END");
+                    while !app.is_safe() {
+                        app.cycle(None, &mut ports, || stats.snapshot())?;
+                    }
+                }
             }
         }
         TimingMode::Realtime => {
@@ -165,6 +178,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                     break;
                 }
                 if bus.terminated() {
+                    aborted = Some("stopped by a signal".into());
                     break;
                 }
             }
@@ -178,5 +192,6 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
         report.control_step_us = Some(Percentiles { p50: l.compute_us.p50, p99: l.compute_us.p99, max: l.compute_us.max });
     }
     report.r#loop = Some(l);
+    report.aborted = aborted;
     Ok(report)
 }

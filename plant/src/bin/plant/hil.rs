@@ -27,8 +27,18 @@ pub struct WireStats {
     pub last_frame: Option<SensorFrame>,
 }
 
+/// How long the bridge says HELLO before it gives up on a rig that never
+/// answers.
+const RIG_CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
+/// How long a forwarded command may stay unanswered by any frame before
+/// the bridge declares the rig dead (lockstep rigs answer each command,
+/// realtime rigs stream at the control rate).
+const RIG_SILENCE_TIMEOUT: Duration = Duration::from_secs(5);
+
 /// The HIL bridge: the plant's services on one side, the rig on the other.
-/// Runs until the flight ends the mission.
+/// Runs until the flight ends the mission; fails with a message naming the
+/// rig when it never answers or stops answering (the flight then sees no
+/// frames and fails safe on its own).
 pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr) -> Result<WireStats, RuntimeError> {
     let bus = Bus::new(&cfg.mission.instance, "plant-hil")?;
     let frames = bus.publisher::<SensorFrame>(topic::SENSOR)?;
@@ -46,9 +56,26 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr) -> Result<WireStats, RuntimeE
     let mut connected = false;
     // A command went out and its frame has not come back yet (lockstep rig).
     let mut awaiting = false;
+    let started = Instant::now();
+    // When the oldest unanswered command went out.
+    let mut awaiting_since = started;
     loop {
         if bus.terminated() {
             return Ok(stats);
+        }
+        if !connected && started.elapsed() > RIG_CONNECT_TIMEOUT {
+            return Err(RuntimeError::Protocol(format!(
+                "no answer from the rig at udp://{rig} within {} s: is it running and listening there? (HELLO sent every 100 ms, {} datagrams rejected)",
+                RIG_CONNECT_TIMEOUT.as_secs(),
+                stats.decode_errors
+            )));
+        }
+        if connected && awaiting && awaiting_since.elapsed() > RIG_SILENCE_TIMEOUT {
+            return Err(RuntimeError::Protocol(format!(
+                "the rig at udp://{rig} stopped answering: no sensor frame for {} s after a command ({} frames received before)",
+                RIG_SILENCE_TIMEOUT.as_secs(),
+                stats.received
+            )));
         }
         if !connected && last_hello.elapsed() > Duration::from_millis(100) {
             encode::<()>(kind::HELLO, seq, None, &mut out).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
@@ -62,6 +89,9 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr) -> Result<WireStats, RuntimeE
             if encode(kind::ACTUATOR_COMMAND, seq, Some(&c), &mut out).is_ok() {
                 seq += 1;
                 let _ = sock.send(&out);
+                if !awaiting {
+                    awaiting_since = Instant::now();
+                }
                 awaiting = true;
             }
             end |= c.mode == Mode::End.code();
