@@ -380,6 +380,56 @@ fn inf_range_quaternion_reorder_and_gap_frames_are_counted_exactly_and_never_use
     assert_mission_unchanged(p, "1", "framefaults-sim");
 }
 
+/// This test as a lockstep HIL rig (the protocol of docs/hil-protocol.md
+/// over UDP, the dynamics of `SimPlant`), with the real bridge and flight
+/// started against its socket.
+struct TestRig {
+    sock: std::net::UdpSocket,
+    url: String,
+    dir: std::path::PathBuf,
+    hil: Proc,
+    flight: Proc,
+    cfg: msgs::LaunchConfig,
+    sim: plant::SimPlant,
+    /// The frame the rig last computed (sent on the next `send_frame`).
+    current: SensorFrame,
+    seq: u64,
+    out: Vec<u8>,
+}
+
+impl TestRig {
+    fn start(name: &str, duration: &str, read_timeout: Duration) -> (String, TestRig) {
+        let inst = instance(name);
+        let dir = out_dir(name);
+        let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+        sock.set_read_timeout(Some(read_timeout)).unwrap();
+        let url = format!("udp://127.0.0.1:{}", sock.local_addr().unwrap().port());
+        let d = format!("mission.duration_s={duration}");
+        let hil = spawn(&["plant", "hil", "--rig", &url, "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+        let flight = spawn(&["flight", "run", "--no-timing", "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+        let cfg = config(&[d.as_str()]);
+        let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let current = sim.frame(&[0.0; 14]);
+        (inst, TestRig { sock, url, dir, hil, flight, cfg, sim, current, seq: 0, out: Vec::new() })
+    }
+
+    /// Apply a command for one control period: the next frame.
+    fn step(&mut self, c: &ActuatorCommand) {
+        let u = self.sim.admit(c);
+        let applied = self.sim.advance_period(&u).unwrap();
+        self.current = self.sim.frame(&applied);
+    }
+
+    /// Send the current frame to the bridge at `peer`.
+    fn send_frame(&mut self, peer: std::net::SocketAddr) {
+        use msgs::hil::{encode, kind};
+        self.current.header.sender_mono_ns = mono_ns();
+        encode(kind::SENSOR_FRAME, self.seq, Some(&self.current), &mut self.out).unwrap();
+        self.seq += 1;
+        self.sock.send_to(&self.out, peer).unwrap();
+    }
+}
+
 /// The HIL bridge's own port, during the mission: this test is the rig
 /// (the protocol of docs/hil-protocol.md over UDP, the dynamics of
 /// `SimPlant`), and on each of cycles 1..=100 it sends five bad datagrams
@@ -391,19 +441,9 @@ fn inf_range_quaternion_reorder_and_gap_frames_are_counted_exactly_and_never_use
 fn garbage_from_the_rig_during_the_mission_is_counted_exactly_by_the_bridge() {
     use msgs::hil::{decode, encode, kind, payload};
     let _c = Cleanup;
-    let inst = instance("riggarbage");
-    let dir = out_dir("riggarbage");
-    let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-    sock.set_read_timeout(Some(Duration::from_millis(100))).unwrap();
-    let url = format!("udp://127.0.0.1:{}", sock.local_addr().unwrap().port());
-    let d = "mission.duration_s=1";
-    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
-    let flight = spawn(&["flight", "run", "--no-timing", "--set", d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
-    let cfg = config(&[d]);
-    let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
-    let mut current = sim.frame(&[0.0; 14]);
-    let (mut out, mut buf) = (Vec::new(), [0u8; 2048]);
-    let (mut seq, mut k, mut sent_frames, mut sent_bad) = (0u64, 0u64, 0u64, 0u64);
+    let (_, mut rig) = TestRig::start("riggarbage", "1", Duration::from_millis(100));
+    let mut buf = [0u8; 2048];
+    let (mut k, mut sent_frames, mut sent_bad) = (0u64, 0u64, 0u64);
     let garbage = |seq: u64, good: &SensorFrame| -> Vec<Vec<u8>> {
         let mut frame = Vec::new();
         encode(kind::SENSOR_FRAME, seq, Some(good), &mut frame).unwrap();
@@ -418,7 +458,7 @@ fn garbage_from_the_rig_during_the_mission_is_counted_exactly_by_the_bridge() {
     let t = Instant::now();
     loop {
         assert!(t.elapsed() < Duration::from_secs(60), "mission stalled at cycle {k}");
-        let Ok((n, peer)) = sock.recv_from(&mut buf) else { continue };
+        let Ok((n, peer)) = rig.sock.recv_from(&mut buf) else { continue };
         let d = decode(&buf[..n]).expect("the bridge sends good datagrams");
         match d.kind {
             kind::HELLO => {}
@@ -427,30 +467,25 @@ fn garbage_from_the_rig_during_the_mission_is_counted_exactly_by_the_bridge() {
                 if c.mode == Mode::End.code() {
                     break;
                 }
-                if c.sensor_sequence != current.header.sequence {
+                if c.sensor_sequence != rig.current.header.sequence {
                     continue;
                 }
-                let u = sim.admit(&c);
-                let applied = sim.advance_period(&u).unwrap();
-                current = sim.frame(&applied);
+                rig.step(&c);
                 k += 1;
                 if (1..=100).contains(&k) {
-                    for g in garbage(seq, &current) {
-                        sock.send_to(&g, peer).unwrap();
+                    for g in garbage(rig.seq, &rig.current) {
+                        rig.sock.send_to(&g, peer).unwrap();
                         sent_bad += 1;
                     }
                 }
             }
             other => panic!("kind {other} from the bridge"),
         }
-        current.header.sender_mono_ns = mono_ns();
-        encode(kind::SENSOR_FRAME, seq, Some(&current), &mut out).unwrap();
-        seq += 1;
-        sock.send_to(&out, peer).unwrap();
+        rig.send_frame(peer);
         sent_frames += 1;
     }
+    let TestRig { cfg, sim, dir, mut hil, flight, .. } = rig;
     wait_ok(flight, Duration::from_secs(20), "flight");
-    let mut hil = hil;
     let out = hil.0.take().unwrap().wait_with_output().unwrap();
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
@@ -561,52 +596,36 @@ fn control_fallbacks_are_counted_and_raised_as_events() {
 /// report while the bridge hung forever.
 #[test]
 fn rig_death_in_lockstep_fails_safe_with_a_report_and_the_bridge_times_out() {
-    use msgs::hil::{decode, encode, kind, payload};
+    use msgs::hil::{decode, kind, payload};
     let _c = Cleanup;
-    let inst = instance("rigdeath");
-    let dir = out_dir("rigdeath");
-    let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-    sock.set_read_timeout(Some(Duration::from_millis(20))).unwrap();
-    let url = format!("udp://127.0.0.1:{}", sock.local_addr().unwrap().port());
-    let d = "mission.duration_s=20";
-    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
-    let flight = spawn(&["flight", "run", "--no-timing", "--set", d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let (inst, mut rig) = TestRig::start("rigdeath", "20", Duration::from_millis(20));
     let bus = Bus::new(&inst, "test-observer").unwrap();
     let cmds = bus.subscriber::<ActuatorCommand>(topic::COMMAND).unwrap();
-    let cfg = config(&[d]);
-    let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
-    let mut current = sim.frame(&[0.0; 14]);
-    let (mut out, mut buf) = (Vec::new(), [0u8; 2048]);
-    let (mut seq, mut k) = (0u64, 0u64);
+    let mut buf = [0u8; 2048];
+    let mut k = 0u64;
     let mut seen: Vec<ActuatorCommand> = Vec::new();
     let t = Instant::now();
     // Fly 100 cycles as the rig.
     while k < 100 {
         assert!(t.elapsed() < Duration::from_secs(60), "mission stalled at cycle {k}");
         drain(&cmds, |c| seen.push(c)).unwrap();
-        let Ok((n, peer)) = sock.recv_from(&mut buf) else { continue };
+        let Ok((n, peer)) = rig.sock.recv_from(&mut buf) else { continue };
         let dg = decode(&buf[..n]).unwrap();
         if dg.kind == kind::ACTUATOR_COMMAND {
             let c: ActuatorCommand = payload(&dg).unwrap();
-            if c.sensor_sequence != current.header.sequence {
+            if c.sensor_sequence != rig.current.header.sequence {
                 continue;
             }
-            let u = sim.admit(&c);
-            let applied = sim.advance_period(&u).unwrap();
-            current = sim.frame(&applied);
+            rig.step(&c);
             k += 1;
         }
-        current.header.sender_mono_ns = mono_ns();
-        encode(kind::SENSOR_FRAME, seq, Some(&current), &mut out).unwrap();
-        seq += 1;
-        sock.send_to(&out, peer).unwrap();
+        rig.send_frame(peer);
     }
     // The rig is dead from here: read, never answer.
     let died = Instant::now();
-    let mut hil = hil;
-    let mut bridge = hil.0.take().unwrap();
-    let mut flight = flight;
-    let mut fl = flight.0.take().unwrap();
+    let (url, dir, sock) = (rig.url.clone(), rig.dir.clone(), &rig.sock);
+    let mut bridge = rig.hil.0.take().unwrap();
+    let mut fl = rig.flight.0.take().unwrap();
     let (mut bridge_done, mut flight_done) = (None, None);
     while (bridge_done.is_none() || flight_done.is_none()) && died.elapsed() < Duration::from_secs(30) {
         let _ = sock.recv_from(&mut buf);
