@@ -108,6 +108,16 @@ pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: 
     Ok(Comparison { cases: out, figures: figs })
 }
 
+/// A run's CIF as a table cell: a diverged run stopped early, so its CIF
+/// covers only the part of the mission it flew, and the cell says so.
+fn cif_cell(s: &Summary) -> String {
+    if s.diverged {
+        format!("{:.3} (diverged at {:.1} s: partial)", s.cif, s.duration_s)
+    } else {
+        format!("{:.3}", s.cif)
+    }
+}
+
 fn fmt_list(v: &[f64]) -> String {
     v.iter().map(|x| format!("{x:.2e}")).collect::<Vec<_>>().join(" ")
 }
@@ -122,7 +132,7 @@ pub fn markdown(cmp: &Comparison) -> String {
         let _ = writeln!(m, "| | CSMC | RSMC | nominal | CSMC / RSMC energy |");
         let _ = writeln!(m, "|---|---|---|---|---|");
         let _ = writeln!(m, "| energy (J), ours | {:.4} | {:.4} | {:.4} | {:.1} |", c.csmc.energy_j, c.rsmc.energy_j, c.rsmc.nominal_energy_j, c.csmc.energy_j / c.rsmc.energy_j);
-        let _ = writeln!(m, "| CIF, ours | {:.3} | {:.3} | 1.00 | |", c.csmc.cif, c.rsmc.cif);
+        let _ = writeln!(m, "| CIF, ours | {} | {} | 1.00 | |", cif_cell(&c.csmc), cif_cell(&c.rsmc));
         let _ = writeln!(m, "| energy (J), paper | {:.4} | {:.4} | {:.4} | {:.2} |", PAPER_TABLE2[0].1, PAPER_TABLE2[1].1, PAPER_TABLE2[2].1, PAPER_TABLE2[0].1 / PAPER_TABLE2[1].1);
         let _ = writeln!(m, "| CIF, paper | {:.4} | {:.4} | 1.00 | |\n", PAPER_TABLE2[0].2, PAPER_TABLE2[1].2);
     }
@@ -156,12 +166,12 @@ pub fn markdown(cmp: &Comparison) -> String {
             let step = s.control_step_us.map(|p| format!("{:.1} / {:.1}", p.p50, p.p99)).unwrap_or_else(|| "—".into());
             let _ = writeln!(
                 m,
-                "| {} | {} | {:.4} | {:.4} | {:.3} | {} | {} | {:.1} | {} | {} | {:.3} | {} | {} | {} |",
+                "| {} | {} | {:.4} | {:.4} | {} | {} | {} | {:.1} | {} | {} | {:.3} | {} | {} | {} |",
                 c.name,
                 name,
                 s.energy_j,
                 s.nominal_energy_j,
-                s.cif,
+                cif_cell(s),
                 fmt_list(&s.ee_error_final_m),
                 fmt_list(&s.ee_error_max_after_settle_m),
                 s.total_variation.iter().sum::<f64>(),
@@ -197,11 +207,11 @@ pub fn markdown(cmp: &Comparison) -> String {
                 let step = s.control_step_us.map(|p| format!("{:.1}", p.p50)).unwrap_or_else(|| "—".into());
                 let _ = writeln!(
                     m,
-                    "| {} | {} | {:.4} | {:.3} | {:.2e} | {:.2e} | {} | {:.1} | {} | {} | {} | {} |",
+                    "| {} | {} | {:.4} | {} | {:.2e} | {:.2e} | {} | {:.1} | {} | {} | {} | {} |",
                     c.name,
                     s.controller.to_uppercase(),
                     s.energy_j,
-                    s.cif,
+                    cif_cell(s),
                     worst(&s.tracking_rms),
                     worst(&s.tracking_max),
                     fmt_list(&s.ee_error_final_m),
@@ -231,4 +241,20 @@ pub fn markdown(cmp: &Comparison) -> String {
     let g = &cmp.cases[0].rsmc.gains;
     let _ = writeln!(m, "\n## Gains (shared)\n\nλ = {:?}\n\nη0 = {:?}\n\ns*_act = {:?}\n\nF floor = {:?}, D_ii = {}, D_ij = {}, ERP {}", g.lambda, g.eta0, g.s_act, g.f_bound, g.d_diag, g.d_offdiag, g.erp);
     m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_diverged_runs_cif_is_marked_partial() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let cfg = LaunchConfig::load(&root.join("launch.toml"), &["mission.duration_s=1".to_string()]).unwrap();
+        let s = run(&cfg, root, SimOptions { timing: false, timeseries_every: 0, progress: false }).unwrap().summary;
+        assert!(!s.diverged);
+        assert_eq!(cif_cell(&s), format!("{:.3}", s.cif));
+        let d = Summary { diverged: true, duration_s: 23.44, ..s };
+        assert_eq!(cif_cell(&d), format!("{:.3} (diverged at 23.4 s: partial)", d.cif));
+    }
 }

@@ -201,7 +201,9 @@ fn tracking_is_scored_on_the_truth() {
     };
     let (t, s, ee, see) = run("truth-clean", &[]);
     assert_eq!(t, s, "noise-free sensors: truth and sensed tracking are the same samples");
-    assert_eq!(ee, see);
+    // The flight aims at its fitted target, the truth scores against the
+    // real one: the same up to the fit's rounding.
+    assert!(ee.iter().zip(&see).all(|(a, b)| (a - b).abs() < 1e-12), "{ee:?} vs {see:?}");
     assert_eq!(ee.len(), 2, "release at 40 s: end-effector errors are scored");
     let noise = ["plant.sensors.position_m=1e-4", "plant.sensors.velocity_mps=1e-4"];
     let (t, s, ee, see) = run("truth-noisy", &noise);
@@ -307,4 +309,31 @@ fn tracking_the_plan_exactly_costs_the_nominal_energy() {
         let _ = std::fs::remove_dir_all(dir);
     }
     assert!(failures.is_empty(), "executed energy ≠ nominal: {failures:?}");
+}
+
+/// With noisy sensors the reach aims at the target fitted from every frame
+/// before release, not at the first frame's extrapolation: scored on the
+/// truth against the real target, the end-effectors end micrometres from
+/// the grasp points instead of the first reading's velocity error × 80 s
+/// (measured 2026-12-15, σ = 1e-5 on every sensor kind: 1.9 µm vs 1.0 mm).
+#[test]
+fn the_reach_aims_at_the_target_fitted_from_the_live_readings() {
+    let noise = ["plant.sensors.position_m=1e-5", "plant.sensors.velocity_mps=1e-5", "plant.sensors.angle_rad=1e-5", "plant.sensors.rate_radps=1e-5"];
+    let ee = |estimate: &str| {
+        let dir = out_dir(&format!("aim-{estimate}"));
+        let out = sffr()
+            .args(["sim", "--no-timing", "--set", &format!("capture.target_estimate={estimate}"), "--out"])
+            .arg(&dir)
+            .args(noise.iter().flat_map(|s| ["--set", *s]))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let _ = std::fs::remove_dir_all(dir);
+        v["ee_error_final_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).fold(0.0f64, f64::max)
+    };
+    let (fit, first) = (ee("fit"), ee("first-frame"));
+    eprintln!("worst end-effector error at the end: fit {fit:.2e} m, first frame {first:.2e} m");
+    assert!(fit < 2e-5, "fit: {fit:e} m");
+    assert!(first > 10.0 * fit, "first frame {first:e} m vs fit {fit:e} m");
 }

@@ -118,6 +118,9 @@ pub struct Controller {
     /// The control law (`mission.controller`): η, the robust term, and in
     /// model mode the commanded output acceleration.
     pub law: Box<dyn crate::laws::ControlLaw>,
+    /// Capture with `capture.target_estimate = "fit"`: the target's motion
+    /// from the frames before release, the reach re-aimed at release.
+    target: Option<crate::target_fit::TargetTracker>,
     arms: ArmOutputs,
     cycles: u64,
     /// Fallbacks of the control step so far, by cause.
@@ -246,6 +249,7 @@ impl Controller {
                 }))
             }),
             law,
+            target: (cfg.capture.target_estimate == msgs::config::TargetEstimate::Fit).then(crate::target_fit::TargetTracker::default),
             arms: ArmOutputs::Joints,
             cycles: 0,
             fallbacks: Default::default(),
@@ -256,6 +260,9 @@ impl Controller {
     /// command (actuator order, saturated).
     pub fn step(&mut self, m: &Measurement) -> V14 {
         let t = m.time_s;
+        if let Some(tr) = self.target.as_mut() {
+            tr.on_frame(&mut self.plan, m);
+        }
         let g = &self.gains;
         let des = self.plan.desired(t);
         let arms = self.plan.arm_outputs(t);

@@ -5,6 +5,7 @@
 //! own mismatched model ([`flight_model`]) and sensor frames.
 //!
 //! * [`plan`]: the scenarios' desired outputs (analytic derivatives).
+//! * [`target_fit`]: the target's motion fitted from the live readings; the reach re-aimed at release.
 //! * [`outputs`]: measured outputs and tracking errors.
 //! * [`output_model`]: the flight's explicit model (J_q̂, H, C).
 //! * [`rpem`]: the recursive prediction-error estimator.
@@ -23,6 +24,7 @@
 pub mod types;
 pub mod quintic;
 pub mod plan;
+pub mod target_fit;
 pub mod outputs;
 pub mod output_model;
 pub mod rpem;

@@ -92,6 +92,23 @@ impl CapturePlan {
         self.target0 + self.target_velocity * t
     }
 
+    /// Re-aim the reach at a new estimate of the target's motion (centre at
+    /// t = 0 and velocity, inertial), before release. The approach is over
+    /// by then (its outputs are target-relative and at their goal), so only
+    /// the arms' plan moves: the planned end-effector start translates with
+    /// the target at release (the base is at the stand-off, the arms at
+    /// home), and the reach ends on the new grasp points.
+    pub fn refit_target(&mut self, target0: Vector3<f64>, velocity: Vector3<f64>) {
+        let tr = self.t_release_s;
+        let shift = (target0 + velocity * tr) - self.target(tr);
+        self.target0 = target0;
+        self.target_velocity = velocity;
+        for i in 0..2 {
+            self.ee_start[i] += shift;
+            self.ee_offset[i] = self.grasp_point(i, tr) - self.ee_start[i];
+        }
+    }
+
     /// Grasp point `i` at time `t` (the base y axis of the goal attitude).
     pub fn grasp_point(&self, i: usize, t: f64) -> Vector3<f64> {
         let y = rot_from_euler_zyx(&self.euler_goal).column(1).into_owned();

@@ -6,7 +6,10 @@
 //! The flight's reference is deterministic given the mission file, the
 //! flight model the file declares and the first frame the flight was sent,
 //! so the plant rebuilds it ([`Plan::new`] with the flight model's forward
-//! kinematics) instead of being told it.
+//! kinematics) instead of being told it, and re-aims it at release with
+//! the same target fit over the frames it sent (`flight::target_fit`; in
+//! lockstep exactly the frames the flight stepped on, in realtime a
+//! superset, which moves the fit by the noise's share of the extra frames).
 
 use crate::sensors::SensorModel;
 use crate::truth::Truth;
@@ -30,6 +33,9 @@ pub struct TruthScore {
     /// free already (the frame's measurement is then the truth).
     exact: Option<SensorModel>,
     plan: Option<Plan>,
+    /// The flight's target fit, run on the same frames (see
+    /// `flight::target_fit`), so the reference is the one the flight flew.
+    target: Option<flight::target_fit::TargetTracker>,
     /// Base y axis of the planned capture attitude (inertial, unit).
     grasp_axis: nalgebra::Vector3<f64>,
     metrics: Metrics,
@@ -47,6 +53,7 @@ impl TruthScore {
             flight_model,
             exact: noisy.then(|| SensorModel::new(truth, Sensors::default(), sensor.end_effectors, 0)),
             plan: None,
+            target: (cfg.capture.target_estimate == msgs::config::TargetEstimate::Fit).then(flight::target_fit::TargetTracker::default),
             grasp_axis: nalgebra::Vector3::y(),
             metrics: Metrics::new(DIVERGENCE_LIMIT),
             pending: None,
@@ -73,6 +80,10 @@ impl TruthScore {
                 self.grasp_axis = dynamics::coords::rot_from_euler_zyx(&p.euler_goal).column(1).into_owned();
             }
             self.plan = Some(plan);
+        }
+        if let (Some(tr), Some(plan)) = (self.target.as_mut(), self.plan.as_mut()) {
+            // The flight re-aims on the frames it is sent: `sent`.
+            tr.on_frame(plan, sent);
         }
         let plan = self.plan.as_ref().expect("planned above");
         let t = m.time_s;

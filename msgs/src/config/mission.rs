@@ -104,6 +104,19 @@ pub enum UncertaintySource {
     Estimated,
 }
 
+/// Which target motion the capture's reach aims at (`capture.target_estimate`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TargetEstimate {
+    /// The first sensor frame's relative position and velocity, extrapolated
+    /// over the whole mission (a velocity error of σ_v becomes σ_v · t).
+    #[serde(rename = "first-frame")]
+    FirstFrame,
+    /// A least-squares constant-velocity line through every frame's target
+    /// position before release, and the reach re-aimed at it at release.
+    #[serde(rename = "fit")]
+    Fit,
+}
+
 /// The one name table of a mission enum: its values in order ([`ALL`]),
 /// each value's mission-file spelling (`name`, the same as serde's) and its
 /// wire code (`code`, the position in `ALL`: what telemetry carries).
@@ -145,6 +158,7 @@ names!(ErpVariant { Eq30 = "eq30", Eq31 = "eq31" });
 names!(GainPrior { Model = "model", ModelLive = "model-live", Magnitude = "magnitude" });
 names!(ModelStructure { PerOutput = "per-output", PerPair = "per-pair" });
 names!(UncertaintySource { Fixed = "fixed", Estimated = "estimated" });
+names!(TargetEstimate { FirstFrame = "first-frame", Fit = "fit" });
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]

@@ -67,6 +67,9 @@ pub struct Capture {
     pub settle_s: f64,
     /// Success: both end-effectors within this of their grasp points at the end (m).
     pub success_tolerance_m: f64,
+    /// Where the reach aims: the first frame's target motion, or a fit
+    /// through the frames before release (default).
+    pub target_estimate: super::TargetEstimate,
 }
 
 impl Default for Capture {
@@ -78,6 +81,7 @@ impl Default for Capture {
             reach_s: 20.0,
             settle_s: 5.0,
             success_tolerance_m: 0.005,
+            target_estimate: super::TargetEstimate::Fit,
         }
     }
 }
