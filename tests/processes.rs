@@ -154,6 +154,25 @@ fn launch_with_the_hil_plant_from_the_mission_file() {
     assert_same(&got, &sim_summary(&["mission.duration_s=2"], "lhil-sim"), "summary");
 }
 
+/// No rig at the mission's address: the launch fails within the bridge's
+/// 30 s connect limit, naming the rig (it used to wait a minute for the
+/// flight's first frame and blame "the plant").
+#[test]
+fn launch_without_a_rig_names_the_rig() {
+    let _cleanup = Cleanup;
+    let inst = instance("norig");
+    let dir = out_dir("norig");
+    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let rig_set = format!("runtime.rig=udp://127.0.0.1:{port}");
+    let t = std::time::Instant::now();
+    let l = spawn(&["launch", "--set", "mission.duration_s=2", "--set", "runtime.plant=hil", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let out = wait_output(l, Duration::from_secs(50));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{err}");
+    assert!(err.contains(&format!("no answer from the rig at udp://127.0.0.1:{port} within 30 s")), "{err}");
+    assert!(t.elapsed() < Duration::from_secs(45), "took {:?}", t.elapsed());
+}
+
 #[test]
 fn a_schema_mismatch_is_a_clear_error_at_connect_time() {
     use iceoryx2::prelude::*;
