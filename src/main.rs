@@ -16,6 +16,19 @@ struct Cli {
 }
 
 #[derive(Subcommand)]
+enum SweepCmd {
+    /// Join the outputs of `sweep --shard K/M` (every K once) into the
+    /// sweep.json, sweep.md and plots an unsharded run writes.
+    Merge {
+        /// Shard output directories (each holds shard.json).
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
 enum BenchCmd {
     /// The whole performance report in one run: dynamics, control step, IPC, loop, simulation speed.
     All {
@@ -114,7 +127,10 @@ enum Command {
         record: Option<PathBuf>,
     },
     /// Monte-Carlo robustness campaign over model, target, sensor, actuator and rate mismatch.
+    #[command(args_conflicts_with_subcommands = true)]
     Sweep {
+        #[command(subcommand)]
+        action: Option<SweepCmd>,
         #[command(flatten)]
         config: ConfigArgs,
         #[arg(long, default_value_t = 200)]
@@ -124,6 +140,10 @@ enum Command {
         /// Controllers, comma-separated (default: all five).
         #[arg(long, value_delimiter = ',', default_value = "rsmc,csmc,bl-smc,st-smc,ctc-pd")]
         controllers: Vec<String>,
+        /// Run only shard K of M (0 ≤ K < M; run r belongs to shard r mod M)
+        /// and write OUT/shard.json for `sffr sweep merge`.
+        #[arg(long, value_name = "K/M")]
+        shard: Option<String>,
     },
     /// CSMC vs RSMC on capture/servo, capture/onoff and sine: the paper's Tables 1-2.
     Compare {
@@ -170,9 +190,27 @@ fn sim_error(e: sffr::sim::SimError) -> (String, u8) {
 
 fn run(cli: Cli) -> Result<(), (String, u8)> {
     match cli.command {
-        Command::Sweep { config, runs, out, controllers } => {
+        Command::Sweep { action: Some(SweepCmd::Merge { dirs, out }), .. } => {
+            let mut shards = Vec::new();
+            for d in &dirs {
+                let p = d.join("shard.json");
+                let text = std::fs::read_to_string(&p).map_err(|e| (format!("cannot read {}: {e}", p.display()), 2))?;
+                shards.push(serde_json::from_str::<sffr::sweep::Sweep>(&text).map_err(|e| (format!("{}: not a sweep shard: {e}", p.display()), 2))?);
+            }
+            let sw = sffr::sweep::merge(shards).map_err(|e| (e, 2))?;
+            let json = serde_json::to_string_pretty(&sw).map_err(|e| (e.to_string(), 1))?;
+            write(&out, "sweep.json", &(json + "\n")).map_err(|e| (e, 1))?;
+            let md = sffr::sweep::markdown(&sw);
+            write(&out, "sweep.md", &md).map_err(|e| (e, 1))?;
+            sffr::sweep::plots(&sw, &out).map_err(|e| (e.to_string(), 1))?;
+            println!("{md}");
+            println!("merged {} shards into {}/sweep.json, sweep.md and plots", dirs.len(), out.display());
+            Ok(())
+        }
+        Command::Sweep { action: None, config, runs, out, controllers, shard } => {
             // Validate the file and the names first: bad input is exit code 2.
             load(&config).map_err(|e| (e, 2))?;
+            let shard = shard.as_deref().map(sffr::sweep::Shard::parse).transpose().map_err(|e| (e, 2))?;
             let mut kinds = Vec::new();
             for c in &controllers {
                 let k = controller(c, "--controllers")?;
@@ -182,9 +220,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 return Err(("--runs must be at least 1".into(), 2));
             }
             let set = config.overrides();
-            let progress = std::sync::Mutex::new(ground::progress::Progress::new((runs * kinds.len()) as u64, "sffr sweep"));
+            let mine = (0..runs).filter(|&r| shard.is_none_or(|s| s.contains(r))).count();
+            let progress = std::sync::Mutex::new(ground::progress::Progress::new((mine * kinds.len()) as u64, "sffr sweep"));
             let t0 = std::time::Instant::now();
-            let sw = sffr::sweep::sweep(&config.config, &set, runs, &kinds, || {
+            let sw = sffr::sweep::sweep(&config.config, &set, runs, &kinds, shard, || {
                 if let Ok(mut p) = progress.lock() {
                     p.inc(1)
                 }
@@ -197,6 +236,11 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 p.finish();
             }
             let json = serde_json::to_string_pretty(&sw).map_err(|e| (e.to_string(), 1))?;
+            if let Some(s) = shard {
+                write(&out, "shard.json", &(json + "\n")).map_err(|e| (e, 1))?;
+                println!("shard {}/{}: {mine} of {runs} runs; wrote {}/shard.json in {:.1} s (join the shards with `sffr sweep merge DIR…`)", s.index, s.count, out.display(), t0.elapsed().as_secs_f64());
+                return Ok(());
+            }
             write(&out, "sweep.json", &(json + "\n")).map_err(|e| (e, 1))?;
             let md = sffr::sweep::markdown(&sw);
             write(&out, "sweep.md", &md).map_err(|e| (e, 1))?;

@@ -11,7 +11,7 @@ use msgs::summary::Summary;
 use msgs::config::{ConfigError, ControllerKind, LaunchConfig};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -36,7 +36,7 @@ pub const ACTUATOR_SCALE: (f64, f64) = (0.5, 2.0);
 pub const CONTROL_RATES_HZ: [f64; 3] = [200.0, 250.0, 500.0];
 
 /// One run's draw, as mission-file overrides.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Draw {
     pub run: usize,
     pub seed: u64,
@@ -77,7 +77,7 @@ pub fn draw(base: &LaunchConfig, seed0: u64, run: usize) -> Draw {
 }
 
 /// One controller on one draw.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Outcome {
     pub run: usize,
     pub controller: String,
@@ -85,8 +85,14 @@ pub struct Outcome {
     pub diverged: bool,
     pub cif: f64,
     pub energy_j: f64,
-    /// Worse of the two end-effectors at the end (m).
+    /// Worse of the two end-effectors at the end (m); ∞ for a run that
+    /// diverged before release (JSON `null`, read back as ∞).
+    #[serde(deserialize_with = "null_is_infinite")]
     pub ee_error_final_m: f64,
+}
+
+fn null_is_infinite<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
 impl Outcome {
@@ -113,7 +119,7 @@ pub struct Aggregate {
     pub worst_replay: String,
 }
 
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Sweep {
     pub scenario: String,
     pub base_actuators: String,
@@ -122,7 +128,50 @@ pub struct Sweep {
     pub ranges: serde_json::Value,
     pub draws: Vec<Draw>,
     pub outcomes: Vec<Outcome>,
+    /// Not read back from a shard: `merge` recomputes them from the outcomes.
+    #[serde(skip_deserializing)]
     pub aggregates: Vec<Aggregate>,
+    /// A shard's output only (`--shard K/M`): which share it ran and what
+    /// `merge` needs to rebuild the whole campaign. Absent in a whole one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shard: Option<ShardInfo>,
+}
+
+/// `--shard K/M`: run `r` belongs to shard `r mod M` (0-based K, as a
+/// Kubernetes Indexed Job's `JOB_COMPLETION_INDEX`; a Slurm array from 0).
+/// Every shard draws the same seeded campaign and runs only its share, so
+/// shards are independent and their merge equals the whole run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    pub fn parse(s: &str) -> Result<Self, String> {
+        let bad = || format!("--shard {s}: expected K/M with 0 ≤ K < M, e.g. 0/4");
+        let (k, m) = s.split_once('/').ok_or_else(bad)?;
+        let (index, count) = (k.trim().parse::<usize>().map_err(|_| bad())?, m.trim().parse::<usize>().map_err(|_| bad())?);
+        if count == 0 || index >= count {
+            return Err(bad());
+        }
+        Ok(Self { index, count })
+    }
+
+    pub fn contains(&self, run: usize) -> bool {
+        run % self.count == self.index
+    }
+}
+
+/// What a shard file carries beyond its outcomes.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ShardInfo {
+    pub index: usize,
+    pub count: usize,
+    /// The campaign's size and the overrides it ran on (for the replay lines).
+    pub runs: usize,
+    pub sets: Vec<String>,
+    pub controllers: Vec<String>,
 }
 
 fn quantile(v: &[f64], p: f64) -> f64 {
@@ -130,14 +179,16 @@ fn quantile(v: &[f64], p: f64) -> f64 {
 }
 
 /// Run the campaign: `runs` draws × `controllers`, on the mission file
-/// `config` with `sets` applied first.
-pub fn sweep(config: &Path, sets: &[String], runs: usize, controllers: &[ControllerKind], mut on_done: impl FnMut() + Send) -> Result<Sweep, SweepError> {
+/// `config` with `sets` applied first; with `shard`, only its share of the
+/// runs (the draws are the whole campaign's).
+pub fn sweep(config: &Path, sets: &[String], runs: usize, controllers: &[ControllerKind], shard: Option<Shard>, mut on_done: impl FnMut() + Send) -> Result<Sweep, SweepError> {
     use rayon::prelude::*;
     let base = LaunchConfig::load(config, sets)?;
     let base_dir = config.parent().map(Path::to_path_buf).unwrap_or_default();
     let seed0 = base.mission.seed;
     let draws: Vec<Draw> = (0..runs).map(|r| draw(&base, seed0, r)).collect();
-    let jobs: Vec<(usize, ControllerKind)> = (0..runs).flat_map(|r| controllers.iter().map(move |&k| (r, k))).collect();
+    let mine = |r: usize| shard.is_none_or(|s| s.contains(r));
+    let jobs: Vec<(usize, ControllerKind)> = (0..runs).filter(|&r| mine(r)).flat_map(|r| controllers.iter().map(move |&k| (r, k))).collect();
     let done = std::sync::Mutex::new(&mut on_done);
     let opts = SimOptions { timing: false, timeseries_every: 0, progress: false };
     let results: Vec<Result<Outcome, SweepError>> = jobs
@@ -155,31 +206,8 @@ pub fn sweep(config: &Path, sets: &[String], runs: usize, controllers: &[Control
         })
         .collect();
     let outcomes = results.into_iter().collect::<Result<Vec<_>, _>>()?;
-    let mut aggregates = Vec::new();
-    for k in controllers {
-        let mine: Vec<&Outcome> = outcomes.iter().filter(|o| o.controller == k.name()).collect();
-        let col = |f: fn(&Outcome) -> f64| mine.iter().map(|o| f(o)).collect::<Vec<f64>>();
-        let (cif, ee, en) = (col(|o| o.cif), col(|o| o.ee_error_final_m), col(|o| o.energy_j));
-        let worst = mine.iter().max_by(|a, b| (!a.success, a.ee_error_final_m).partial_cmp(&(!b.success, b.ee_error_final_m)).unwrap_or(std::cmp::Ordering::Equal));
-        let worst_run = worst.map(|o| o.run).unwrap_or(0);
-        let mut replay = format!("sffr sim --set mission.controller={}", k.name());
-        for s in sets.iter().chain(draws.get(worst_run).map(|d| d.overrides.as_slice()).unwrap_or(&[])) {
-            let _ = write!(replay, " --set '{s}'");
-        }
-        aggregates.push(Aggregate {
-            controller: k.name().to_string(),
-            runs: mine.len(),
-            success_rate: mine.iter().filter(|o| o.success).count() as f64 / mine.len().max(1) as f64,
-            cif_median: quantile(&cif, 0.5),
-            cif_p95: quantile(&cif, 0.95),
-            ee_error_median_m: quantile(&ee, 0.5),
-            ee_error_p95_m: quantile(&ee, 0.95),
-            energy_median_j: quantile(&en, 0.5),
-            energy_p95_j: quantile(&en, 0.95),
-            worst_run,
-            worst_replay: replay,
-        });
-    }
+    let names: Vec<String> = controllers.iter().map(|k| k.name().to_string()).collect();
+    let aggregates = aggregates(&outcomes, &draws, &names, sets);
     let name = |v: serde_json::Value| v.as_str().unwrap_or("?").to_string();
     Ok(Sweep {
         scenario: name(serde_json::json!(base.mission.scenario)),
@@ -200,7 +228,70 @@ pub fn sweep(config: &Path, sets: &[String], runs: usize, controllers: &[Control
         draws,
         outcomes,
         aggregates,
+        shard: shard.map(|s| ShardInfo { index: s.index, count: s.count, runs, sets: sets.to_vec(), controllers: names }),
     })
+}
+
+/// Per controller (in `controllers` order) over `outcomes`.
+fn aggregates(outcomes: &[Outcome], draws: &[Draw], controllers: &[String], sets: &[String]) -> Vec<Aggregate> {
+    let mut aggregates = Vec::new();
+    for k in controllers {
+        let mine: Vec<&Outcome> = outcomes.iter().filter(|o| &o.controller == k).collect();
+        let col = |f: fn(&Outcome) -> f64| mine.iter().map(|o| f(o)).collect::<Vec<f64>>();
+        let (cif, ee, en) = (col(|o| o.cif), col(|o| o.ee_error_final_m), col(|o| o.energy_j));
+        let worst = mine.iter().max_by(|a, b| (!a.success, a.ee_error_final_m).partial_cmp(&(!b.success, b.ee_error_final_m)).unwrap_or(std::cmp::Ordering::Equal));
+        let worst_run = worst.map(|o| o.run).unwrap_or(0);
+        let mut replay = format!("sffr sim --set mission.controller={k}");
+        for s in sets.iter().chain(draws.get(worst_run).map(|d| d.overrides.as_slice()).unwrap_or(&[])) {
+            let _ = write!(replay, " --set '{s}'");
+        }
+        aggregates.push(Aggregate {
+            controller: k.clone(),
+            runs: mine.len(),
+            success_rate: mine.iter().filter(|o| o.success).count() as f64 / mine.len().max(1) as f64,
+            cif_median: quantile(&cif, 0.5),
+            cif_p95: quantile(&cif, 0.95),
+            ee_error_median_m: quantile(&ee, 0.5),
+            ee_error_p95_m: quantile(&ee, 0.95),
+            energy_median_j: quantile(&en, 0.5),
+            energy_p95_j: quantile(&en, 0.95),
+            worst_run,
+            worst_replay: replay,
+        });
+    }
+    aggregates
+}
+
+/// Join the shard outputs of one campaign into the whole campaign's
+/// `Sweep`, equal to an unsharded run's: every shard of the same campaign
+/// (size, seeds, overrides, controllers), each index exactly once.
+pub fn merge(shards: Vec<Sweep>) -> Result<Sweep, String> {
+    let first = shards.first().ok_or("no shard outputs given")?;
+    let info = first.shard.clone().ok_or("not a shard output (it has no 'shard' field): give the directories that `sweep --shard K/M` wrote")?;
+    let mut seen = vec![false; info.count];
+    for s in &shards {
+        let i = s.shard.as_ref().ok_or("a given output is not a shard output")?;
+        if (i.count, i.runs, &i.sets, &i.controllers) != (info.count, info.runs, &info.sets, &info.controllers)
+            || (s.seed0, &s.scenario, &s.base_actuators, &s.draws) != (first.seed0, &first.scenario, &first.base_actuators, &first.draws)
+        {
+            return Err(format!("shard {}/{} is of another campaign than shard {}/{}", i.index, i.count, info.index, info.count));
+        }
+        if std::mem::replace(&mut seen[i.index], true) {
+            return Err(format!("shard {}/{} given twice", i.index, i.count));
+        }
+    }
+    if let Some(missing) = seen.iter().position(|s| !s) {
+        return Err(format!("shard {missing}/{} is missing", info.count));
+    }
+    let order = |c: &str| info.controllers.iter().position(|k| k == c).unwrap_or(usize::MAX);
+    let mut outcomes: Vec<Outcome> = shards.iter().flat_map(|s| s.outcomes.iter().cloned()).collect();
+    // The unsharded order: run-major, controllers as given.
+    outcomes.sort_by_key(|o| (o.run, order(&o.controller)));
+    let mut whole = first.clone();
+    whole.aggregates = aggregates(&outcomes, &whole.draws, &info.controllers, &info.sets);
+    whole.outcomes = outcomes;
+    whole.shard = None;
+    Ok(whole)
 }
 
 /// `sweep.md`.

@@ -142,6 +142,28 @@ fn a_small_sweep_runs_end_to_end_and_repeats_exactly() {
     for f in ["sweep.md", "sweep_cif.png", "sweep_ee_error.png", "sweep_energy.png"] {
         assert!(dirs[0].join(f).metadata().unwrap().len() > 100, "{f}");
     }
+    // Sharded: three shards of the same campaign (run r in shard r mod 3),
+    // merged in any order, give the same bytes as the whole run.
+    let shards: Vec<_> = (0..3).map(|k| out_dir(&format!("sweep-shard{k}"))).collect();
+    for (k, d) in shards.iter().enumerate() {
+        let out = sffr()
+            .args(["sweep", "--runs", "4", "--controllers", "rsmc,bl-smc,st-smc,ctc-pd,csmc", "--shard", &format!("{k}/3"), "--out", d.to_str().unwrap()])
+            .args(["--set", "mission.duration_s=2"])
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    }
+    let merged = out_dir("sweep-merged");
+    let merge = |dirs: &[&std::path::PathBuf]| sffr().args(["sweep", "merge", "--out", merged.to_str().unwrap()]).args(dirs.iter().map(|d| d.as_os_str())).output().unwrap();
+    let out = merge(&[&shards[2], &shards[0], &shards[1]]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_to_string(merged.join("sweep.json")).unwrap(), a, "merged shards = the whole campaign's sweep.json");
+    assert_eq!(std::fs::read_to_string(merged.join("sweep.md")).unwrap(), std::fs::read_to_string(dirs[0].join("sweep.md")).unwrap());
+    for (dirs, why) in [(vec![&shards[0], &shards[1]], "shard 2/3 is missing"), (vec![&shards[0], &shards[1], &shards[1], &shards[2]], "shard 1/3 given twice")] {
+        let out = merge(&dirs);
+        assert_eq!(out.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&out.stderr).contains(why), "{}", String::from_utf8_lossy(&out.stderr));
+    }
     // A bad controller name is bad input.
     let out = sffr().args(["sweep", "--runs", "1", "--controllers", "pid"]).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
