@@ -82,6 +82,13 @@ fn realtime_mission_reports_loop_statistics() {
     }
     // Deadline misses are a statistic on this shared VM, not pass/fail.
     assert!(lp["deadline_misses"].as_u64().is_some());
+    // Frame published → its answer received, measured at the plant: at
+    // least the two IPC hops, ordered, and a median within a period
+    // (measured 2026-12-15: p50 1.0 ms, p99 4.0 ms at 250 Hz).
+    let l = &s["sensor_to_command_us"];
+    let p: Vec<f64> = ["p50", "p99", "p999", "max"].iter().map(|k| l[k].as_f64().unwrap_or_else(|| panic!("{k}: {l}"))).collect();
+    assert!(p[0] > 1.0 && p[0] < 4000.0, "sensor to command p50 {} µs", p[0]);
+    assert!(p.windows(2).all(|w| w[0] <= w[1]), "{p:?}");
     assert_eq!(s["diverged"], false);
 }
 

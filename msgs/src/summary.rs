@@ -191,6 +191,11 @@ pub struct PlantReport {
     /// ground never sees.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub truth: Option<TruthTracking>,
+    /// Three processes only: from the plant publishing a sensor frame to
+    /// the plant receiving the command that answers it (µs, CLOCK_MONOTONIC
+    /// on both ends: the flight's wait, compute and both IPC hops).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_to_command_us: Option<crate::messages::Percentiles>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -257,6 +262,10 @@ pub struct Summary {
     /// Loop statistics of the flight process (absent in one process).
     #[serde(rename = "loop", default, skip_serializing_if = "Option::is_none")]
     pub r#loop: Option<crate::messages::LoopStats>,
+    /// Sensor frame to answering command, measured at the plant (see
+    /// [`PlantReport::sensor_to_command_us`]; absent in one process).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor_to_command_us: Option<crate::messages::Percentiles>,
 }
 
 impl Summary {
@@ -314,6 +323,7 @@ impl Summary {
             gains: f.gains,
             gain_error: None,
             r#loop: f.r#loop,
+            sensor_to_command_us: p.sensor_to_command_us,
         }
     }
 }

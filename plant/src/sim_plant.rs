@@ -48,6 +48,7 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
         onoff_amplitude: setup.onoff_amplitude.to_vec(),
         thruster_impulse_ns: 0.0,
         truth: None,
+        sensor_to_command_us: None,
     }
 }
 

@@ -75,6 +75,26 @@ impl LoopCounters {
     }
 }
 
+/// A latency distribution (recorded in ns, reported in µs), bounded memory.
+pub struct Latency(Histogram<u64>);
+
+impl Default for Latency {
+    fn default() -> Self {
+        Self(hist())
+    }
+}
+
+impl Latency {
+    pub fn record_ns(&mut self, ns: u64) {
+        let _ = self.0.record(ns.max(1));
+    }
+
+    /// None before the first sample.
+    pub fn percentiles(&self) -> Option<Percentiles> {
+        (!self.0.is_empty()).then(|| pct(&self.0))
+    }
+}
+
 /// One line of loop figures for the terminal.
 pub fn loop_line(l: &LoopStats) -> String {
     format!(
@@ -97,6 +117,17 @@ mod tests {
         assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (1, 0, 0));
         c.record(&Tick { planned_ns: 11 * T, earliest_ns: 11 * T, periods: 1 }, T, 11 * T + 5_000, 12 * T + 1, None);
         assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (2, 1, 0));
+    }
+
+    #[test]
+    fn latency_percentiles_are_in_microseconds() {
+        let mut l = Latency::default();
+        assert!(l.percentiles().is_none());
+        for ns in [1_000, 2_000, 3_000, 1_000_000] {
+            l.record_ns(ns);
+        }
+        let p = l.percentiles().unwrap();
+        assert!((p.p50 - 2.0).abs() < 0.01 && (p.max - 1000.0).abs() < 1.0, "{p:?}");
     }
 
     /// Three periods slept through: three misses (skipped) even though the

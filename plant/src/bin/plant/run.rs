@@ -10,14 +10,22 @@ use plant::sim_plant::{command_is_valid, limits};
 use plant::SimPlant;
 use runtime::bus::{drain, send, spin_then_wait, Bus, Pub};
 use runtime::clock::Ticker;
+use runtime::stats::Latency;
 use runtime::RuntimeError;
 use std::path::Path;
 use std::time::Duration;
+
+/// Frames whose send time is kept for the latency of their answer.
+const SENT_RING: usize = 64;
 
 struct PlantSide {
     sim: SimPlant,
     frames: Pub<SensorFrame>,
     ready: runtime::bus::Notify,
+    /// (sequence, send time) of the last frames, by sequence mod SENT_RING.
+    sent: [(u64, u64); SENT_RING],
+    /// Frame sent → its answering command received.
+    latency: Latency,
 }
 
 impl PlantSide {
@@ -25,7 +33,21 @@ impl PlantSide {
         let frame = self.sim.frame(applied_mean);
         send(&self.frames, frame)?;
         let _ = self.ready.notify();
+        self.sent[frame.header.sequence as usize % SENT_RING] = (frame.header.sequence, mono_ns());
         Ok(())
+    }
+
+    /// A command arrived: the latency from the frame it answers. Frame 0
+    /// is left out (it waits for the flight to start).
+    fn answered(&mut self, c: &ActuatorCommand) {
+        let (seq, at) = self.sent[c.sensor_sequence as usize % SENT_RING];
+        if seq == c.sensor_sequence && seq > 0 {
+            self.latency.record_ns(mono_ns().saturating_sub(at));
+        }
+    }
+
+    fn report(&self) -> PlantReport {
+        PlantReport { sensor_to_command_us: self.latency.percentiles(), ..self.sim.report() }
     }
 }
 
@@ -40,7 +62,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
     let bus = Bus::new(&cfg.mission.instance, "plant")?;
     let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
     let command_ready = bus.listener(topic::COMMAND_READY)?;
-    let mut p = PlantSide { sim, frames: bus.publisher::<SensorFrame>(topic::SENSOR)?, ready: bus.notifier(topic::SENSOR_READY)? };
+    let mut p = PlantSide { sim, frames: bus.publisher::<SensorFrame>(topic::SENSOR)?, ready: bus.notifier(topic::SENSOR_READY)?, sent: [(u64::MAX, 0); SENT_RING], latency: Latency::default() };
     let lim = limits(cfg);
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
     let substeps = cfg.substeps();
@@ -50,7 +72,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
     match cfg.runtime.mode {
         TimingMode::Lockstep => loop {
             if bus.terminated() {
-                return Ok(p.sim.report());
+                return Ok(p.report());
             }
             if !spin_then_wait(&commands, &command_ready, spin, Duration::from_millis(100))? {
                 // Nobody answered: a flight process may have connected since
@@ -68,8 +90,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
                 }
             })?;
             let Some(c) = cmd else { continue };
+            p.answered(&c);
             if c.mode == Mode::End.code() {
-                return Ok(p.sim.report());
+                return Ok(p.report());
             }
             let u = p.sim.admit(&c);
             applied_mean = p.sim.advance_period(&u).map_err(dynamics)?;
@@ -92,13 +115,14 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
             loop {
                 ticker.wait()?;
                 if bus.terminated() {
-                    return Ok(p.sim.report());
+                    return Ok(p.report());
                 }
                 let mut newest = None;
                 drain(&commands, |c| newest = Some(c))?;
                 if let Some(c) = newest {
+                    p.answered(&c);
                     if c.mode == Mode::End.code() {
-                        return Ok(p.sim.report());
+                        return Ok(p.report());
                     }
                     if command_is_valid(&c, &lim) {
                         last_cmd_ns = Some(mono_ns());
