@@ -5,6 +5,7 @@
 //! * [`summary`]: joining the flight's and the plant's halves of a mission.
 //! * [`compare`]: CSMC vs RSMC (and the baselines) on the paper's cases.
 //! * [`sweep`]: the Monte-Carlo robustness campaign.
+//! * [`pareto`]: each law's knob swept, fronts of energy against tracking.
 //! * [`runtime`]: `launch` (starts and supervises the sibling binaries),
 //!   benchmarks and the soak.
 
@@ -12,4 +13,5 @@ pub mod sim;
 pub mod summary;
 pub mod compare;
 pub mod sweep;
+pub mod pareto;
 pub mod runtime;

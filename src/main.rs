@@ -145,6 +145,28 @@ enum Command {
         #[arg(long, value_name = "K/M")]
         shard: Option<String>,
     },
+    /// Each law's robustness knob swept (log grid) on the paper's cases, nominal, noisy and disturbed: fronts of CIF against tracking.
+    Pareto {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value = "out/pareto")]
+        out: PathBuf,
+        /// Knob values per law (log grid; RSMC: this many η0 × 3 s*_act).
+        #[arg(long, default_value_t = 7)]
+        points: usize,
+        /// Cases, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "capture/servo,capture/onoff,sine")]
+        cases: Vec<String>,
+        /// Conditions, comma-separated: nominal, noisy, disturbed.
+        #[arg(long, value_delimiter = ',', default_value = "nominal,noisy,disturbed")]
+        conditions: Vec<String>,
+        /// Laws, comma-separated.
+        #[arg(long, value_delimiter = ',', default_value = "rsmc,csmc,bl-smc,st-smc,ctc-pd")]
+        controllers: Vec<String>,
+        /// Skip the figures.
+        #[arg(long)]
+        no_figures: bool,
+    },
     /// CSMC vs RSMC on capture/servo, capture/onoff and sine: the paper's Tables 1-2.
     Compare {
         #[command(flatten)]
@@ -346,6 +368,53 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             write(&out, "timeseries.csv", &res.timeseries).map_err(|e| (e, 1))?;
             sffr::summary::print_summary(&res.summary);
             println!("wrote {}/summary.json and timeseries.csv", out.display());
+            Ok(())
+        }
+        Command::Pareto { config, out, points, cases, conditions, controllers, no_figures } => {
+            load(&config).map_err(|e| (e, 2))?;
+            if points == 0 {
+                return Err(("--points must be at least 1".into(), 2));
+            }
+            let mut kinds = Vec::new();
+            for c in &controllers {
+                kinds.push(controller(c, "--controllers")?);
+            }
+            let mut case_names = Vec::new();
+            for c in &cases {
+                let known = sffr::pareto::CASES.iter().map(|k| k.0);
+                let name = known.clone().find(|k| k == c).ok_or_else(|| (format!("--cases: no case '{c}' (cases: {})", known.collect::<Vec<_>>().join(", ")), 2))?;
+                case_names.push(name);
+            }
+            let mut conds = Vec::new();
+            for c in &conditions {
+                conds.push(sffr::pareto::Condition::from_name(c).ok_or_else(|| (format!("--conditions: no condition '{c}' (conditions: nominal, noisy, disturbed)"), 2))?);
+            }
+            let grid = sffr::pareto::Grid::new(points);
+            let set = config.overrides();
+            let t0 = std::time::Instant::now();
+            let per_case = sffr::pareto::settings(&LaunchConfig::load(&config.config, &set).map_err(|e| (e.to_string(), 2))?, &grid, &kinds).map_err(|e| (e.to_string(), 2))?.len();
+            let progress = std::sync::Mutex::new(ground::progress::Progress::new((per_case * case_names.len() * conds.len()) as u64, "sffr pareto"));
+            let mut p = sffr::pareto::pareto(&config.config, &set, &case_names, &conds, &kinds, &grid, || {
+                if let Ok(mut p) = progress.lock() {
+                    p.inc(1)
+                }
+            })
+            .map_err(|e| match e {
+                sffr::pareto::ParetoError::Config(_) | sffr::pareto::ParetoError::Law { .. } => (e.to_string(), 2),
+                e => (e.to_string(), 1),
+            })?;
+            if let Ok(p) = progress.into_inner() {
+                p.finish();
+            }
+            if !no_figures {
+                p.figures = sffr::pareto::plots(&p, &out).map_err(|e| (e.to_string(), 1))?;
+            }
+            let json = serde_json::to_string_pretty(&p).map_err(|e| (e.to_string(), 1))?;
+            write(&out, "pareto.json", &(json + "\n")).map_err(|e| (e, 1))?;
+            let md = sffr::pareto::markdown(&p);
+            write(&out, "pareto.md", &md).map_err(|e| (e, 1))?;
+            println!("{md}");
+            println!("wrote {}/pareto.json and pareto.md ({} runs) in {:.1} s", out.display(), p.points.len(), t0.elapsed().as_secs_f64());
             Ok(())
         }
         Command::Compare { config, out, no_timing, no_figures, baselines, also } => {

@@ -359,3 +359,80 @@ fn the_reach_aims_at_the_target_fitted_from_the_live_readings() {
     assert!(fit < 2e-5, "fit: {fit:e} m");
     assert!(first > 10.0 * fit, "first frame {first:e} m vs fit {fit:e} m");
 }
+
+/// `sffr pareto` sweeps each law's own knob, marks the fronts, and every
+/// point it reports replays with `sffr sim` and its recorded overrides.
+#[test]
+fn pareto_sweeps_each_laws_knob_and_its_points_replay() {
+    let dir = out_dir("pareto");
+    let out = sffr()
+        .args(["pareto", "--points", "2", "--cases", "sine", "--conditions", "nominal,disturbed", "--controllers", "rsmc,csmc", "--set", "mission.duration_s=2", "--no-figures", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pareto.json")).unwrap()).unwrap();
+    let pts = v["points"].as_array().unwrap();
+    // RSMC: 2 η0 × 2 s*_act; CSMC: 2 η0; two conditions.
+    assert_eq!(pts.len(), 12);
+    let of = |law: &str, cond: &str| pts.iter().filter(|p| p["law"] == law && p["condition"] == cond).count();
+    assert_eq!((of("rsmc", "nominal"), of("csmc", "nominal"), of("rsmc", "disturbed"), of("csmc", "disturbed")), (4, 2, 4, 2));
+    for cond in ["nominal", "disturbed"] {
+        assert!(pts.iter().any(|p| p["condition"] == cond && p["on_front"] == true), "{cond}: no common front");
+        for law in ["rsmc", "csmc"] {
+            assert!(pts.iter().any(|p| p["condition"] == cond && p["law"] == law && p["on_law_front"] == true), "{cond}/{law}: no front");
+        }
+    }
+    // The disturbed runs differ from the nominal ones at the same knob.
+    let cif = |cond: &str| pts.iter().find(|p| p["condition"] == cond && p["law"] == "csmc").unwrap()["cif"].as_f64().unwrap();
+    assert_ne!(cif("nominal"), cif("disturbed"));
+    let md = std::fs::read_to_string(dir.join("pareto.md")).unwrap();
+    assert!(md.contains("## Verdicts") && md.contains("| sine | disturbed |"), "{md}");
+    // Replay one disturbed RSMC point.
+    let p = pts.iter().find(|p| p["condition"] == "disturbed" && p["law"] == "rsmc").unwrap();
+    let replay = out_dir("pareto-replay");
+    let mut cmd = sffr();
+    cmd.args(["sim", "--no-timing", "--set", "mission.duration_s=2", "--out"]).arg(&replay);
+    for o in p["overrides"].as_array().unwrap() {
+        cmd.args(["--set", o.as_str().unwrap()]);
+    }
+    let out = cmd.output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(replay.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["cif"].as_f64(), p["cif"].as_f64(), "replay of {p}");
+    for d in [dir, replay] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
+/// The disturbances the flight model does not know reach the truth: on
+/// capture the payload is attached at grasp (logged), the joints' friction
+/// costs energy, and the mission is still flown to the end.
+#[test]
+fn a_disturbed_capture_grasps_a_payload_and_pays_for_friction() {
+    let run = |name: &str, extra: &[&str]| {
+        let dir = out_dir(name);
+        let out = sffr()
+            .args(["sim", "--no-timing", "--out"])
+            .arg(&dir)
+            .args(extra.iter().flat_map(|s| ["--set", *s]))
+            .env("RUST_LOG", "info")
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let _ = std::fs::remove_dir_all(dir);
+        (s, String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (clean, log) = run("dist-clean", &[]);
+    assert!(!log.contains("payload attached"), "{log}");
+    let (heavy, log) = run("dist-payload", &["plant.disturbance.payload_kg=10", "plant.disturbance.grasp_impulse_ns=[-0.05,0,0]"]);
+    assert!(log.contains("payload attached"), "no grasp event in the log: {log}");
+    assert_ne!(heavy["energy_j"], clean["energy_j"]);
+    let (rough, _) = run("dist-friction", &["plant.disturbance.joint_coulomb_nm=0.05", "plant.disturbance.joint_viscous_nms=0.05"]);
+    let e = |s: &serde_json::Value| s["energy_j"].as_f64().unwrap();
+    assert!(e(&rough) > e(&clean), "friction is free: {} J vs {} J", e(&rough), e(&clean));
+    for s in [&clean, &heavy, &rough] {
+        assert_eq!(s["diverged"], false);
+    }
+}

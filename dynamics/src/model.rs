@@ -120,6 +120,17 @@ impl Model {
         Pose::new(body.placement.rot * r.matrix(), body.placement.trans)
     }
 
+    /// Rigidly attach a point mass `mass_kg` at `point` (e.g. a grasped
+    /// payload at an end-effector): its body's inertia, `inertia6` and the
+    /// total mass change; nothing else in the tree does.
+    pub fn attach_point_mass(&mut self, point: &BodyPoint, mass_kg: f64) {
+        let b = &mut self.bodies[point.body];
+        let payload = RigidInertia { mass: mass_kg, com: point.point_body, inertia_com: Matrix3::zeros() };
+        b.inertia = b.inertia.add_attached(&payload, &Pose::identity());
+        b.inertia6 = b.inertia.matrix();
+        self.total_mass += mass_kg;
+    }
+
     /// A copy with every body's mass and rotational inertia scaled by
     /// `1 + scale(b)` (the flight side's mismatched model).
     pub fn with_mass_scaling(&self, mut scale: impl FnMut(BodyId) -> (f64, f64)) -> Model {

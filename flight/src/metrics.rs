@@ -12,6 +12,9 @@ pub struct Metrics {
     pub total_variation: V14,
     pub sign_changes_u: [u64; N],
     pub sign_changes_s: [u64; N],
+    /// Cycles with |s_i| ≥ s*_act,i ([`Metrics::with_s_act`]; none without it).
+    pub beyond_s_act: [u64; N],
+    s_act: V14,
     prev_u: Option<V14>,
     prev_s: Option<V14>,
     /// Largest end-effector error to its grasp point after release + settle (m).
@@ -37,6 +40,8 @@ impl Metrics {
             total_variation: V14::zeros(),
             sign_changes_u: [0; N],
             sign_changes_s: [0; N],
+            beyond_s_act: [0; N],
+            s_act: V14::repeat(f64::INFINITY),
             prev_u: None,
             prev_s: None,
             ee_error_max_after_settle_m: [0.0; 2],
@@ -44,6 +49,18 @@ impl Metrics {
             diverged: false,
             divergence_limit,
         }
+    }
+
+    /// Also count the cycles each sliding distance is at or beyond its ERP
+    /// activity margin `s_act`.
+    pub fn with_s_act(mut self, s_act: &[f64]) -> Self {
+        self.s_act = V14::from_column_slice(s_act);
+        self
+    }
+
+    /// Fraction of the recorded cycles with |s_i| ≥ s*_act,i, per output.
+    pub fn beyond_s_act_fraction(&self) -> Vec<f64> {
+        self.beyond_s_act.iter().map(|&n| n as f64 / self.cycles.max(1) as f64).collect()
     }
 
     /// One control cycle: tracking error `e`, sliding distance `s`, applied
@@ -58,6 +75,9 @@ impl Metrics {
                 self.total_variation[i] += (u[i] - p[i]).abs();
                 self.sign_changes_u[i] += sign_changed(p[i], u[i]) as u64;
             }
+        }
+        for i in 0..N {
+            self.beyond_s_act[i] += (s[i].abs() >= self.s_act[i]) as u64;
         }
         if let Some(p) = &self.prev_s {
             for i in 0..N {

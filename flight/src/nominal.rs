@@ -24,6 +24,15 @@ pub struct Nominal {
     /// Worst IK residual (output units).
     pub max_ik_residual: f64,
     pub samples: usize,
+    /// Mission duration the means are over (s).
+    pub duration_s: f64,
+}
+
+impl Nominal {
+    /// Σ over the base force axes of ∫|F_k| dt along the plan (N·s).
+    pub fn impulse_ns(&self) -> f64 {
+        self.mean_abs_u.rows(0, 3).sum() * self.duration_s
+    }
 }
 
 /// Inverse kinematics of `y_des` from the guess `qp` (updated in place).
@@ -110,5 +119,5 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64;
             max_abs[i] = max_abs[i].max(u[i].abs());
         }
     }
-    Nominal { energy_j: energy, mean_abs_u: sum_abs / (steps + 1) as f64, max_abs_u: max_abs, max_ik_residual: max_res, samples: steps + 1 }
+    Nominal { energy_j: energy, mean_abs_u: sum_abs / (steps + 1) as f64, max_abs_u: max_abs, max_ik_residual: max_res, samples: steps + 1, duration_s: steps as f64 * dt }
 }

@@ -34,7 +34,7 @@ pub fn ee_errors(plan: &Plan, m: &Measurement) -> Option<[f64; 2]> {
 impl MissionRecorder {
     pub fn new(cfg: &LaunchConfig, cycles: usize, timing: bool) -> Self {
         Self {
-            metrics: Metrics::new(1.0),
+            metrics: Metrics::new(1.0).with_s_act(&cfg.control.s_act),
             lambda: V14::from_column_slice(&cfg.control.lambda),
             scenario: cfg.mission.scenario,
             settle_t: cfg.capture.t_release_s + cfg.capture.reach_s + cfg.capture.settle_s,
@@ -100,6 +100,7 @@ impl MissionRecorder {
             total_variation: metrics.total_variation.iter().copied().collect(),
             sign_changes_u: metrics.sign_changes_u.to_vec(),
             sign_changes_s: metrics.sign_changes_s.to_vec(),
+            beyond_s_act_fraction: metrics.beyond_s_act_fraction(),
             estimator_error,
             control_step_us: Percentiles::of(&mut self.step_us),
             real_time_factor: wall_s.map(|w| time_s / w),

@@ -139,6 +139,18 @@ fn range(series: &[Series], x_range: Option<(f64, f64)>, log_y: bool) -> ((f64, 
     ((x0, x1), (y0, y1))
 }
 
+/// The legend box every figure uses, upper right.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(chart: &mut ChartContext<'a, DB, CT>) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .label_font((FONT, 12))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, series: &[Series]) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = range(series, p.x_range, p.log_y);
     let mut b = ChartBuilder::on(area);
@@ -165,14 +177,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, seri
                 }
             }
             if legend && !series.is_empty() {
-                $chart
-                    .configure_series_labels()
-                    .label_font((FONT, 12))
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .position(SeriesLabelPosition::UpperRight)
-                    .draw()
-                    .map_err(|e| e.to_string())?;
+                draw_legend(&mut $chart)?;
             }
         }};
     }
@@ -197,6 +202,108 @@ fn figure(dir: &Path, file: &str, caption: &str, size: (u32, u32), grid: (usize,
         let areas = root.split_evenly(grid);
         for ((p, s), a) in panels.iter().zip(areas.iter()) {
             draw_panel(a, p, s).map_err(err)?;
+        }
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Ok(Figure { file: file.to_string(), caption: caption.to_string(), width: size.0, height: size.1 })
+}
+
+/// A tick label in plain engineering notation: three significant digits,
+/// no trailing zeros, an exponent only outside 0.01 … 10 000 and then a
+/// multiple of three (`2.5e-3`, `12`, `450e-6`).
+pub fn eng(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return if v == 0.0 { "0".into() } else { format!("{v}") };
+    }
+    let trim = |s: String| if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s };
+    let a = v.abs();
+    if (0.01..10_000.0).contains(&a) {
+        let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
+        return trim(format!("{v:.decimals$}"));
+    }
+    let e3 = (a.log10().floor() as i32).div_euclid(3) * 3;
+    let m = v / 10f64.powi(e3);
+    let decimals = (2 - m.abs().log10().floor() as i32).max(0) as usize;
+    format!("{}e{e3}", trim(format!("{m:.decimals$}")))
+}
+
+/// One series of a front plot: `(x, y, non-dominated)` in knob order.
+pub struct FrontSeries {
+    pub name: String,
+    pub points: Vec<(f64, f64, bool)>,
+}
+
+/// One log-log panel of a front plot.
+pub struct FrontPanel {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<FrontSeries>,
+}
+
+fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel) -> Result<(), String> {
+    let pts = || p.series.iter().flat_map(|s| s.points.iter()).filter(|q| q.0 > 0.0 && q.1 > 0.0 && q.0.is_finite() && q.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
+    for q in pts() {
+        (x0, x1, y0, y1) = (x0.min(q.0), x1.max(q.0), y0.min(q.1), y1.max(q.1));
+    }
+    if !x0.is_finite() {
+        (x0, x1, y0, y1) = (1e-6, 1.0, 0.5, 2.0);
+    }
+    let (x0, x1, y0, y1) = (x0 / 1.5, x1 * 1.5, y0 / 1.25, y1 * 1.25);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, (FONT, 18))
+        .margin(8)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d((x0..x1).log_scale(), (y0..y1).log_scale())
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_label.as_str())
+        .y_desc(p.y_label.as_str())
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .x_label_formatter(&|v| eng(*v))
+        .y_label_formatter(&|v| eng(*v))
+        // Log axes' minor lines crowd into grey bands.
+        .light_line_style(TRANSPARENT)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for (k, s) in p.series.iter().enumerate() {
+        let c = COLORS[k % COLORS.len()];
+        let line: Vec<(f64, f64)> = s.points.iter().filter(|q| q.0 > 0.0 && q.1 > 0.0).map(|q| (q.0, q.1)).collect();
+        chart
+            .draw_series(LineSeries::new(line, c.mix(0.5).stroke_width(1)))
+            .map_err(|e| e.to_string())?
+            .label(s.name.clone())
+            .legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
+        chart
+            .draw_series(s.points.iter().filter(|q| q.0 > 0.0 && q.1 > 0.0).map(|&(x, y, front)| {
+                if front {
+                    Circle::new((x, y), 5, c.filled())
+                } else {
+                    Circle::new((x, y), 4, c.stroke_width(1))
+                }
+            }))
+            .map_err(|e| e.to_string())?;
+    }
+    draw_legend(&mut chart)
+}
+
+/// Front plots: `grid = (cols, rows)` of log-log panels, one curve per
+/// law through its knob settings, non-dominated points filled.
+pub fn front_figure(dir: &Path, file: &str, caption: &str, grid: (usize, usize), panels: &[FrontPanel]) -> Result<Figure, ReportError> {
+    register_font();
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
+    let size = (560 * grid.0 as u32, 460 * grid.1 as u32);
+    let path = dir.join(file);
+    let err = |why: String| ReportError::Plot { file: file.to_string(), why };
+    {
+        let root = BitMapBackend::new(&path, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        for (p, a) in panels.iter().zip(root.split_evenly((grid.1, grid.0)).iter()) {
+            draw_front(a, p).map_err(err)?;
         }
         root.present().map_err(|e| err(e.to_string()))?;
     }
@@ -452,4 +559,23 @@ pub fn write_report(runs: &[&Recording], dir: &Path, title: &str) -> Result<Vec<
     let path = dir.join("report.md");
     std::fs::write(&path, md).map_err(|source| ReportError::Io { path, source })?;
     Ok(figs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::eng;
+
+    #[test]
+    fn tick_labels_read_as_engineers_write_them() {
+        assert_eq!(eng(0.0), "0");
+        assert_eq!(eng(1.0), "1");
+        assert_eq!(eng(12.0), "12");
+        assert_eq!(eng(1.5), "1.5");
+        assert_eq!(eng(-1.84), "-1.84");
+        assert_eq!(eng(0.025), "0.025");
+        assert_eq!(eng(2.5e-3), "2.5e-3");
+        assert_eq!(eng(4.5e-4), "450e-6");
+        assert_eq!(eng(1e-6), "1e-6");
+        assert_eq!(eng(2.0e5), "200e3");
+    }
 }

@@ -111,6 +111,11 @@ pub struct FlightReport {
     pub total_variation: Vec<f64>,
     pub sign_changes_u: Vec<u64>,
     pub sign_changes_s: Vec<u64>,
+    /// Per output, the fraction of cycles with |s_i| ≥ s*_act,i: how much of
+    /// the mission Eq. 30's full reaching gain η0 acts (RSMC), i.e. how far
+    /// from the surface each law flies.
+    #[serde(default)]
+    pub beyond_s_act_fraction: Vec<f64>,
     pub estimator_error: Vec<EstimatorError>,
     /// Compute time of one control step (µs); null with `--no-timing`.
     pub control_step_us: Option<Percentiles>,
@@ -187,6 +192,10 @@ pub struct PlantReport {
     /// Σ over base force axes of ∫|F| dt (N·s).
     #[serde(deserialize_with = "nan::scalar")]
     pub thruster_impulse_ns: f64,
+    /// The same impulse of the inverse-dynamics forces along the plan (N·s):
+    /// the impulse (fuel) CIF's denominator.
+    #[serde(default)]
+    pub nominal_impulse_ns: f64,
     /// Tracking on the truth; absent from a rig (HIL), whose truth the
     /// ground never sees.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -233,11 +242,20 @@ pub struct Summary {
     pub total_variation: Vec<f64>,
     pub sign_changes_u: Vec<u64>,
     pub sign_changes_s: Vec<u64>,
+    /// See [`FlightReport::beyond_s_act_fraction`].
+    #[serde(default)]
+    pub beyond_s_act_fraction: Vec<f64>,
     /// On-off valve events per base channel.
     pub onoff_switches: Vec<u64>,
     pub onoff_amplitude: Vec<f64>,
     /// Σ over base force axes of ∫|F| dt (N·s).
     pub thruster_impulse_ns: f64,
+    /// The same along the plan (N·s) and the impulse CIF, impulse over
+    /// nominal impulse (the fuel figure beside the energy CIF).
+    #[serde(default)]
+    pub nominal_impulse_ns: f64,
+    #[serde(default)]
+    pub impulse_cif: f64,
     pub estimator_error: Vec<EstimatorError>,
     /// Compute time of one control step (µs); null with `--no-timing`.
     pub control_step_us: Option<Percentiles>,
@@ -306,9 +324,12 @@ impl Summary {
             total_variation: f.total_variation,
             sign_changes_u: f.sign_changes_u,
             sign_changes_s: f.sign_changes_s,
+            beyond_s_act_fraction: f.beyond_s_act_fraction,
             onoff_switches: p.onoff_switches,
             onoff_amplitude: p.onoff_amplitude,
             thruster_impulse_ns: p.thruster_impulse_ns,
+            nominal_impulse_ns: p.nominal_impulse_ns,
+            impulse_cif: p.thruster_impulse_ns / p.nominal_impulse_ns,
             estimator_error: f.estimator_error,
             control_step_us: f.control_step_us,
             // The flight's wall clock covers the mission; the plant's time is the truth's.

@@ -8,7 +8,9 @@
 //!   on-off thrusters (3-level Schmitt trigger, minimum on-time).
 //! * [`energy`]: Σ∫|u_k ẋ_k| dt with the RK4 stage weights, impulses.
 //! * [`target`]: the drifting object and its grasp points.
-//! * [`truth`]: actuators → RK4 → energy, one plant step.
+//! * [`disturbance`]: what the flight model does not know — joint friction,
+//!   thrust misalignment, the payload and contact impulse at grasp.
+//! * [`truth`]: actuators → disturbances → RK4 → energy, one plant step.
 //! * [`sensors`]: the sensor frame's readings (seeded noise).
 //! * [`setup`]: a mission file → the truth of a run (true robot, initial
 //!   state, actuators, target, nominal energy of the planned motion).
@@ -19,6 +21,7 @@
 pub mod actuators;
 pub mod energy;
 pub mod target;
+pub mod disturbance;
 pub mod truth;
 pub mod sensors;
 pub mod setup;

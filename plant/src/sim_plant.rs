@@ -4,7 +4,7 @@
 use crate::score::TruthScore;
 use crate::setup::{Setup, SetupError};
 use crate::{SensorModel, Truth};
-use msgs::config::LaunchConfig;
+use msgs::config::{LaunchConfig, Scenario};
 use msgs::messages::{Mode, mono_ns, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
 use std::path::Path;
@@ -47,6 +47,7 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
         onoff_switches: vec![0; 6],
         onoff_amplitude: setup.onoff_amplitude.to_vec(),
         thruster_impulse_ns: 0.0,
+        nominal_impulse_ns: setup.nominal.impulse_ns(),
         truth: None,
         sensor_to_command_us: None,
     }
@@ -87,7 +88,12 @@ impl SimPlant {
 
     /// From an already-built [`Setup`].
     pub fn from_setup(cfg: &LaunchConfig, setup: &Setup) -> Self {
-        let truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
+        let mut truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
+        let d = cfg.plant.disturbance;
+        if d.any() {
+            let grasp = (cfg.mission.scenario == Scenario::Capture).then(|| cfg.capture.t_release_s + cfg.capture.reach_s);
+            truth.disturbance = Some(crate::disturbance::Disturbance::new(d, grasp, setup.end_effectors));
+        }
         let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
         let report0 = base_report(cfg, setup);
         let score = TruthScore::new(cfg, setup.flight_model.clone(), &truth, &sensors);

@@ -1,9 +1,10 @@
-//! The plant's truth stepping: actuators, then RK4 with their outputs held,
-//! then energy bookkeeping. Shared by the plant process and the in-process
+//! The plant's truth stepping: actuators, then the disturbances, then RK4
+//! with the generalized force held, then energy bookkeeping. Shared by the plant process and the in-process
 //! simulator.
 
 use dynamics::aba::DynamicsError;
 use crate::actuators::ActuatorBank;
+use crate::disturbance::Disturbance;
 use crate::energy::EnergyMeter;
 use dynamics::integrator::{Rk4, State};
 use dynamics::model::Model;
@@ -21,7 +22,13 @@ pub struct Truth {
     pub time_s: f64,
     /// Outputs applied over the last step, actuator order.
     pub applied: DVector<f64>,
+    /// What the actuators deliver to the robot (`applied` through the
+    /// thrust misalignment); the energy is this force's work.
+    pub delivered: DVector<f64>,
+    /// Unmodelled disturbances (off unless the mission sets them).
+    pub disturbance: Option<Disturbance>,
     pub rk4: Rk4,
+    tau: DVector<f64>,
     backup: State,
 }
 
@@ -34,6 +41,9 @@ impl Truth {
             backup: state.clone(),
             energy: EnergyMeter::new(nv),
             applied: DVector::zeros(nv),
+            delivered: DVector::zeros(nv),
+            disturbance: None,
+            tau: DVector::zeros(nv),
             model,
             state,
             actuators,
@@ -48,12 +58,24 @@ impl Truth {
         self.actuators.apply(commands, dt, self.applied.as_mut_slice());
         self.backup.q.copy_from(&self.state.q);
         self.backup.v.copy_from(&self.state.v);
-        if let Err(e) = self.rk4.step(&self.model, &mut self.state, self.applied.as_slice(), dt) {
+        match &mut self.disturbance {
+            None => {
+                self.delivered.copy_from(&self.applied);
+                self.tau.copy_from(&self.applied);
+            }
+            Some(d) => {
+                if d.at_step(self.time_s, &mut self.model, &mut self.state, &self.target) {
+                    tracing::info!(time_s = self.time_s, payload_kg = d.params().payload_kg, "grasp: payload attached to the end-effectors");
+                }
+                d.forces(self.applied.as_slice(), self.state.v.as_slice(), self.delivered.as_mut_slice(), self.tau.as_mut_slice());
+            }
+        }
+        if let Err(e) = self.rk4.step(&self.model, &mut self.state, self.tau.as_slice(), dt) {
             self.state.q.copy_from(&self.backup.q);
             self.state.v.copy_from(&self.backup.v);
             return Err(e);
         }
-        self.energy.account(self.applied.as_slice(), &self.rk4, dt);
+        self.energy.account(self.delivered.as_slice(), &self.rk4, dt);
         self.time_s += dt;
         Ok(&self.applied)
     }

@@ -31,7 +31,7 @@ pub mod runtime;
 pub use control::{Control, Flight};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
 pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, GainPrior, Mission, ModelStructure, Scenario, TargetEstimate, UncertaintySource};
-pub use plant::{Actuators, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
+pub use plant::{Actuators, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
 pub use robot::{EndEffector, Robot};
 pub use runtime::{PlantKind, RealtimeSetup, Runtime, TimingMode};
 pub use scenario::{Capture, Sine, Target};

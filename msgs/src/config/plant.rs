@@ -94,19 +94,73 @@ impl Default for Sensors {
     }
 }
 
+/// Disturbances of the truth that the flight model does not know (all off
+/// by default): what a space robot meets and a reaching gain must reject.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Disturbance {
+    /// Joint Coulomb friction (N·m), smoothed as `tanh(θ̇ / friction_velocity_radps)`.
+    pub joint_coulomb_nm: f64,
+    /// Joint viscous friction (N·m·s/rad).
+    pub joint_viscous_nms: f64,
+    /// Smoothing rate of the Coulomb term (rad/s): stiff enough to stick,
+    /// smooth enough for RK4.
+    pub friction_velocity_radps: f64,
+    /// Thrust-direction error: the base force turns by this angle about the
+    /// base z axis (rad).
+    pub thruster_misalignment_rad: f64,
+    /// Offset of the thrust line from C0, base axes (m): a moment r × F.
+    pub thrust_offset_m: [f64; 3],
+    /// Capture only: the target's mass (kg), half of it rigidly attached at
+    /// each end-effector at grasp (the end of the reach), in a momentum-
+    /// conserving plastic impact at the target's velocity.
+    pub payload_kg: f64,
+    /// Capture only: an extra contact impulse at each end-effector at grasp,
+    /// inertial axes (N·s).
+    pub grasp_impulse_ns: [f64; 3],
+}
+
+impl Default for Disturbance {
+    fn default() -> Self {
+        Self {
+            joint_coulomb_nm: 0.0,
+            joint_viscous_nms: 0.0,
+            friction_velocity_radps: 1e-3,
+            thruster_misalignment_rad: 0.0,
+            thrust_offset_m: [0.0; 3],
+            payload_kg: 0.0,
+            grasp_impulse_ns: [0.0; 3],
+        }
+    }
+}
+
+impl Disturbance {
+    /// Does any of it act?
+    pub fn any(&self) -> bool {
+        self.joint_coulomb_nm != 0.0
+            || self.joint_viscous_nms != 0.0
+            || self.thruster_misalignment_rad != 0.0
+            || self.thrust_offset_m != [0.0; 3]
+            || self.payload_kg != 0.0
+            || self.grasp_impulse_ns != [0.0; 3]
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Plant {
     /// Integration and actuator rate (Hz); RK4 step = 1 / rate.
     pub rate_hz: f64,
     pub sensors: Sensors,
+    /// Unmodelled disturbances of the truth (off by default).
+    pub disturbance: Disturbance,
     /// Real-time setup of the realtime plant loop (`plant run`).
     pub realtime: RealtimeSetup,
 }
 
 impl Default for Plant {
     fn default() -> Self {
-        Self { rate_hz: 1000.0, sensors: Sensors::default(), realtime: RealtimeSetup::default() }
+        Self { rate_hz: 1000.0, sensors: Sensors::default(), disturbance: Disturbance::default(), realtime: RealtimeSetup::default() }
     }
 }
 
@@ -136,6 +190,14 @@ impl Plant {
         let s = &self.sensors;
         for (k, x) in [("position_m", s.position_m), ("velocity_mps", s.velocity_mps), ("angle_rad", s.angle_rad), ("rate_radps", s.rate_radps)] {
             c.non_negative(&format!("plant.sensors.{k}"), x)?;
+        }
+        let d = &self.disturbance;
+        c.non_negative("plant.disturbance.joint_coulomb_nm", d.joint_coulomb_nm)?;
+        c.non_negative("plant.disturbance.joint_viscous_nms", d.joint_viscous_nms)?;
+        c.positive("plant.disturbance.friction_velocity_radps", d.friction_velocity_radps)?;
+        c.non_negative("plant.disturbance.payload_kg", d.payload_kg)?;
+        if d.thruster_misalignment_rad.abs() > 0.5 {
+            return Err(c.bad("plant.disturbance.thruster_misalignment_rad", format!("|angle| must be at most 0.5 rad, got {}", d.thruster_misalignment_rad)));
         }
         self.realtime.validate(c, "plant.realtime")
     }
