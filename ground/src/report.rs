@@ -272,7 +272,16 @@ fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel)
         .map_err(|e| e.to_string())?;
     for (k, s) in p.series.iter().enumerate() {
         let c = COLORS[k % COLORS.len()];
-        let line: Vec<(f64, f64)> = s.points.iter().filter(|q| q.0 > 0.0 && q.1 > 0.0).map(|q| (q.0, q.1)).collect();
+        // The line is the law's own front: its points by x, each lower than
+        // every point to its left.
+        let mut line: Vec<(f64, f64)> = s.points.iter().filter(|q| q.0 > 0.0 && q.1 > 0.0).map(|q| (q.0, q.1)).collect();
+        line.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+        let mut lowest = f64::INFINITY;
+        line.retain(|q| {
+            let keep = q.1 < lowest;
+            lowest = lowest.min(q.1);
+            keep
+        });
         chart
             .draw_series(LineSeries::new(line, c.mix(0.5).stroke_width(1)))
             .map_err(|e| e.to_string())?
@@ -291,8 +300,9 @@ fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel)
     draw_legend(&mut chart)
 }
 
-/// Front plots: `grid = (cols, rows)` of log-log panels, one curve per
-/// law through its knob settings, non-dominated points filled.
+/// Front plots: `grid = (cols, rows)` of log-log panels, each law's
+/// knob settings as markers and its own front as a line; points on the
+/// common front filled.
 pub fn front_figure(dir: &Path, file: &str, caption: &str, grid: (usize, usize), panels: &[FrontPanel]) -> Result<Figure, ReportError> {
     register_font();
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
