@@ -239,7 +239,7 @@ mod double_integrator {
         let max_dw = dw[6000..].iter().fold(0.0f64, |a, &x| a.max(x));
         assert!(max_dw < 0.1 * 2.0 * 0.5, "max |Δw| {max_dw}");
         // CSMC on the same plant switches by 2K every few steps.
-        let (_, dw_c) = run(&mut smc::SlidingMode { regulated: false }, 10.0);
+        let (_, dw_c) = run(&mut smc::SlidingMode { regulated: false, band: None }, 10.0);
         assert!(dw_c[6000..].iter().filter(|&&d| d > 0.9).count() > 100);
     }
 }
