@@ -163,6 +163,9 @@ enum Command {
         /// Laws, comma-separated.
         #[arg(long, value_delimiter = ',', default_value = "rsmc,csmc,bl-smc,st-smc,ctc-pd")]
         controllers: Vec<String>,
+        /// Also RSMC with its noise band of this many σ̂ (`rsmc-nb`, η0 swept); 0 leaves it out.
+        #[arg(long, default_value_t = 1.5)]
+        noise_band: f64,
         /// Skip the figures.
         #[arg(long)]
         no_figures: bool,
@@ -370,7 +373,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!("wrote {}/summary.json and timeseries.csv", out.display());
             Ok(())
         }
-        Command::Pareto { config, out, points, cases, conditions, controllers, no_figures } => {
+        Command::Pareto { config, out, points, cases, conditions, controllers, noise_band, no_figures } => {
             load(&config).map_err(|e| (e, 2))?;
             if points == 0 {
                 return Err(("--points must be at least 1".into(), 2));
@@ -389,7 +392,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             for c in &conditions {
                 conds.push(sffr::pareto::Condition::from_name(c).ok_or_else(|| (format!("--conditions: no condition '{c}' (conditions: nominal, noisy, disturbed)"), 2))?);
             }
-            let grid = sffr::pareto::Grid::new(points);
+            if !(noise_band.is_finite() && noise_band >= 0.0) {
+                return Err((format!("--noise-band must be ≥ 0, got {noise_band}"), 2));
+            }
+            let grid = sffr::pareto::Grid { noise_band_sigmas: noise_band, ..sffr::pareto::Grid::new(points) };
             let set = config.overrides();
             let t0 = std::time::Instant::now();
             let per_case = sffr::pareto::settings(&LaunchConfig::load(&config.config, &set).map_err(|e| (e.to_string(), 2))?, &grid, &kinds).map_err(|e| (e.to_string(), 2))?.len();

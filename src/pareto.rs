@@ -96,6 +96,10 @@ pub struct Grid {
     pub s_act: Vec<f64>,
     /// Computed torque's ω: 0.25 … 2.
     pub omega: Vec<f64>,
+    /// RSMC-NB, RSMC with the noise band of this many σ̂
+    /// (`laws.rsmc.noise_band_sigmas`), η0 swept at s*_act as configured;
+    /// 0 leaves it out.
+    pub noise_band_sigmas: f64,
 }
 
 /// `n` log-spaced values from `a` to `b` (`n` ≤ 1: the gains as configured).
@@ -108,14 +112,17 @@ fn log_grid(a: f64, b: f64, n: usize) -> Vec<f64> {
 
 impl Grid {
     pub fn new(points: usize) -> Self {
-        Self { gain: log_grid(1e-2, 1e1, points), s_act: log_grid(1e-1, 1e1, points.clamp(1, 3)), omega: log_grid(0.25, 2.0, points) }
+        Self { gain: log_grid(1e-2, 1e1, points), s_act: log_grid(1e-1, 1e1, points.clamp(1, 3)), omega: log_grid(0.25, 2.0, points), noise_band_sigmas: 1.5 }
     }
 }
 
 /// One law at one knob setting.
 #[derive(Clone, Debug, Serialize)]
 pub struct Setting {
+    /// The curve's name: a controller, or `rsmc-nb` (RSMC with its noise band).
     pub law: &'static str,
+    /// `mission.controller`.
+    pub controller: &'static str,
     /// The knob as written in tables, e.g. `η0 × 0.1`.
     pub knob: String,
     pub overrides: Vec<String>,
@@ -139,12 +146,23 @@ pub fn settings(cfg: &LaunchConfig, grid: &Grid, laws: &[ControllerKind]) -> Res
     let c = &cfg.control;
     for &k in laws {
         let law = k.name();
-        let set = |knob: String, o: Vec<String>| Setting { law, knob, overrides: o };
+        let set = |knob: String, o: Vec<String>| Setting { law, controller: law, knob, overrides: o };
         match k {
             ControllerKind::Rsmc => {
                 for &g in &grid.s_act {
                     for &f in &grid.gain {
                         out.push(set(format!("η0 × {f:.3}, s*_act × {g:.2}"), vec![format!("control.eta0={}", scaled(&c.eta0, f)), format!("control.s_act={}", scaled(&c.s_act, g))]));
+                    }
+                }
+                if grid.noise_band_sigmas > 0.0 {
+                    let n = grid.noise_band_sigmas;
+                    for &f in &grid.gain {
+                        out.push(Setting {
+                            law: "rsmc-nb",
+                            controller: law,
+                            knob: format!("η0 × {f:.3}, band {n} σ̂"),
+                            overrides: vec![format!("control.eta0={}", scaled(&c.eta0, f)), format!("laws.rsmc.noise_band_sigmas={n}")],
+                        });
                     }
                 }
             }
@@ -311,7 +329,7 @@ pub fn pareto(
                 let mut o = sets.to_vec();
                 o.push(format!("mission.scenario={}", sc.name()));
                 o.push(format!("mission.base_actuators={}", act.name()));
-                o.push(format!("mission.controller={}", s.law));
+                o.push(format!("mission.controller={}", s.controller));
                 o.extend(cond.overrides());
                 o.extend(s.overrides.iter().cloned());
                 jobs.push((case, cond, s, o));
@@ -385,7 +403,7 @@ fn fmt(x: f64) -> String {
 pub fn markdown(p: &Pareto) -> String {
     let mut m = String::new();
     let _ = writeln!(m, "# Pareto fronts: every law tuned on its own terms\n");
-    let _ = writeln!(m, "Each law's knob swept over a log grid (factors on the mission file's gains): CSMC η0; RSMC η0 × s*_act; BL-SMC Φ; ST-SMC L (k1 ∝ √L, k2 ∝ L); CTC-PD ω. Objectives, smaller is better: CIF (energy / nominal energy) against the worst output's tracking RMS on the truth (m or rad). A point counts only if the run succeeded and did not diverge. Every point replays with `sffr sim` and the overrides in `pareto.json`.\n");
+    let _ = writeln!(m, "Each law's knob swept over a log grid (factors on the mission file's gains): CSMC η0; RSMC η0 × s*_act; RSMC-NB (RSMC with its noise band, beyond the paper) η0; BL-SMC Φ; ST-SMC L (k1 ∝ √L, k2 ∝ L); CTC-PD ω. Objectives, smaller is better: CIF (energy / nominal energy) against the worst output's tracking RMS on the truth (m or rad). A point counts only if the run succeeded and did not diverge. Every point replays with `sffr sim` and the overrides in `pareto.json`.\n");
     let _ = writeln!(m, "Conditions:\n");
     for (c, o) in &p.condition_overrides {
         let _ = writeln!(m, "- **{}**: {}", c.name(), if o.is_empty() { "the mission file as it is".to_string() } else { format!("`{}`", o.join("` `")) });
@@ -394,13 +412,13 @@ pub fn markdown(p: &Pareto) -> String {
         let _ = writeln!(m, "\nEvery run also: `{}`", p.sets.join("` `"));
     }
     let _ = writeln!(m, "\n## Verdicts\n");
-    let _ = writeln!(m, "| case | condition | RSMC front covers CSMC's | CSMC front covers RSMC's | laws on the common front (points) | failed or diverged runs per law |");
-    let _ = writeln!(m, "|---|---|---|---|---|---|");
+    let _ = writeln!(m, "| case | condition | RSMC front covers CSMC's | CSMC front covers RSMC's | RSMC-NB front covers BL-SMC's | laws on the common front (points) | failed or diverged runs per law |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|");
     for &case in &p.cases {
         for &cond in &p.conditions {
             let panel = p.panel(case, cond);
             let of = |law: &str| panel.iter().copied().filter(|q| q.law == law).collect::<Vec<&Point>>();
-            let (r, c) = (of("rsmc"), of("csmc"));
+            let (r, c, nb, bl) = (of("rsmc"), of("csmc"), of("rsmc-nb"), of("bl-smc"));
             let yes = |v: Option<bool>| match v {
                 Some(true) => "yes",
                 Some(false) => "no",
@@ -416,7 +434,8 @@ pub fn markdown(p: &Pareto) -> String {
                 let v = of(l);
                 format!("{} {}/{}", l.to_uppercase(), v.iter().filter(|q| !q.eligible()).count(), v.len())
             }).collect();
-            let _ = writeln!(m, "| {case} | {} | {} | {} | {} | {} |", cond.name(), yes(covers(&r, &c, tracking, cif)), yes(covers(&c, &r, tracking, cif)), on.join(", "), failed.join(", "));
+            let nb_bl = if nb.is_empty() { None } else { covers(&nb, &bl, tracking, cif) };
+            let _ = writeln!(m, "| {case} | {} | {} | {} | {} | {} | {} |", cond.name(), yes(covers(&r, &c, tracking, cif)), yes(covers(&c, &r, tracking, cif)), yes(nb_bl), on.join(", "), failed.join(", "));
         }
     }
     let _ = writeln!(m, "\n\"Covers\": every non-dominated point of the other law has a point of this one at least as good on both CIF and tracking.\n");
@@ -545,11 +564,11 @@ mod tests {
         assert!(close(grid.omega[0], 0.25) && close(grid.omega[2], 2.0));
         let s = settings(&cfg, &grid, &ControllerKind::ALL).unwrap();
         let count = |l: &str| s.iter().filter(|x| x.law == l).count();
-        assert_eq!((count("rsmc"), count("csmc"), count("bl-smc"), count("st-smc"), count("ctc-pd")), (9, 3, 3, 3, 3));
+        assert_eq!((count("rsmc"), count("rsmc-nb"), count("csmc"), count("bl-smc"), count("st-smc"), count("ctc-pd")), (9, 3, 3, 3, 3, 3));
         // Each setting is a valid mission.
         for x in &s {
             let mut o = x.overrides.clone();
-            o.push(format!("mission.controller={}", x.law));
+            o.push(format!("mission.controller={}", x.controller));
             LaunchConfig::load(&root.join("launch.toml"), &o).unwrap_or_else(|e| panic!("{}: {e}", x.knob));
         }
         for c in Condition::ALL {

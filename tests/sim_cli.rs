@@ -373,10 +373,10 @@ fn pareto_sweeps_each_laws_knob_and_its_points_replay() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pareto.json")).unwrap()).unwrap();
     let pts = v["points"].as_array().unwrap();
-    // RSMC: 2 η0 × 2 s*_act; CSMC: 2 η0; two conditions.
-    assert_eq!(pts.len(), 12);
+    // RSMC: 2 η0 × 2 s*_act; RSMC with its noise band and CSMC: 2 η0; two conditions.
+    assert_eq!(pts.len(), 16);
     let of = |law: &str, cond: &str| pts.iter().filter(|p| p["law"] == law && p["condition"] == cond).count();
-    assert_eq!((of("rsmc", "nominal"), of("csmc", "nominal"), of("rsmc", "disturbed"), of("csmc", "disturbed")), (4, 2, 4, 2));
+    assert_eq!((of("rsmc", "nominal"), of("rsmc-nb", "nominal"), of("csmc", "nominal"), of("rsmc", "disturbed"), of("csmc", "disturbed")), (4, 2, 2, 4, 2));
     for cond in ["nominal", "disturbed"] {
         assert!(pts.iter().any(|p| p["condition"] == cond && p["on_front"] == true), "{cond}: no common front");
         for law in ["rsmc", "csmc"] {
@@ -435,4 +435,35 @@ fn a_disturbed_capture_grasps_a_payload_and_pays_for_friction() {
     for s in [&clean, &heavy, &rough] {
         assert_eq!(s["diverged"], false);
     }
+}
+
+/// RSMC's noise band (beyond the paper): with σ = 1e-5 on every sensor,
+/// sgn(s) switches on noise alone; sizing a band from the noise the law
+/// measures on s costs less energy, with fewer sign changes and no worse
+/// tracking (measured 2026-12-16 on this 20 s sine: CIF 1.231 → 1.059,
+/// worst RMS 1.84e-5 → 1.25e-5).
+#[test]
+fn the_noise_band_spends_less_on_noise_and_tracks_no_worse() {
+    let run = |name: &str, band: &str| {
+        let dir = out_dir(name);
+        let out = sffr()
+            .args(["sim", "--no-timing", "--out"])
+            .arg(&dir)
+            .args(["--set", "mission.scenario=sine", "--set", "mission.duration_s=20", "--set", &format!("laws.rsmc.noise_band_sigmas={band}")])
+            .args(["plant.sensors.position_m=1e-5", "plant.sensors.velocity_mps=1e-5", "plant.sensors.angle_rad=1e-5", "plant.sensors.rate_radps=1e-5"].iter().flat_map(|s| ["--set", *s]))
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let _ = std::fs::remove_dir_all(dir);
+        let worst = s["tracking_rms"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).fold(0.0, f64::max);
+        let switches: u64 = s["sign_changes_u"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).sum();
+        (s["cif"].as_f64().unwrap(), worst, switches)
+    };
+    let (cif0, rms0, sw0) = run("band-off", "0");
+    let (cif1, rms1, sw1) = run("band-on", "1.5");
+    eprintln!("paper's RSMC: CIF {cif0:.4}, RMS {rms0:.2e}, {sw0} sign changes; with the band: {cif1:.4}, {rms1:.2e}, {sw1}");
+    assert!(cif1 < 1.0 + 0.5 * (cif0 - 1.0), "the band saves less than half the excess energy: {cif1} vs {cif0}");
+    assert!(rms1 <= rms0, "tracking worse with the band: {rms1:e} vs {rms0:e}");
+    assert!(sw1 < sw0, "no fewer sign changes: {sw1} vs {sw0}");
 }

@@ -150,6 +150,7 @@ mod tests {
         assert_eq!(gains::<super_twisting::SuperTwistingGains>(&cfg, ControllerKind::StSmc).unwrap(), Default::default());
         assert_eq!(gains::<computed_torque::ComputedTorqueGains>(&cfg, ControllerKind::CtcPd).unwrap(), Default::default());
         assert_eq!(gains::<tanh_smc::TanhGains>(&cfg, ControllerKind::TanhSmc).unwrap(), Default::default());
+        assert_eq!(gains::<smc::RsmcGains>(&cfg, ControllerKind::Rsmc).unwrap(), Default::default());
         check(&cfg).unwrap();
     }
 
@@ -160,6 +161,8 @@ mod tests {
         assert_eq!(e, "laws.bl-smc: boundary_layer: needs 14 entries (one per output), got 1");
         let cfg = LaunchConfig::from_toml("[laws.st-smc]\nk3 = 1.0\n", "m.toml", &[]).unwrap();
         assert!(check(&cfg).unwrap_err().to_string().starts_with("laws.st-smc: unknown field `k3`"));
+        let cfg = LaunchConfig::from_toml("[laws.rsmc]\nnoise_band_sigmas = -1.0\n", "m.toml", &[]).unwrap();
+        assert_eq!(check(&cfg).unwrap_err().to_string(), "laws.rsmc: noise_band_sigmas: must be ≥ 0, got -1");
     }
 }
 

@@ -338,7 +338,7 @@ mod launch_file {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
         let mut c = LaunchConfig::load(Path::new(path), &[]).unwrap();
         // The law tables are checked against each law's defaults in flight::laws.
-        assert_eq!(c.laws.keys().map(String::as_str).collect::<Vec<_>>(), ["bl-smc", "ctc-pd", "st-smc", "tanh-smc"]);
+        assert_eq!(c.laws.keys().map(String::as_str).collect::<Vec<_>>(), ["bl-smc", "ctc-pd", "rsmc", "st-smc", "tanh-smc"]);
         c.laws.clear();
         assert_eq!(c, LaunchConfig::default());
     }
