@@ -660,3 +660,35 @@ fn rig_death_in_lockstep_fails_safe_with_a_report_and_the_bridge_times_out() {
     assert!(r["aborted"].as_str().unwrap().contains("no frame"), "{}", r["aborted"]);
     assert_eq!(r["loop"]["safe_entries"], 1, "{}", r["loop"]);
 }
+
+/// A rig that does not start in the mission's initial state (here arm 1's
+/// joint 2 at 1.2 rad where launch.toml says 1.0) is refused at its first
+/// frame: the bridge names what is off, sends the rig END (it stops at
+/// once instead of idling out) and exits 1, and no frame reaches the bus.
+#[test]
+fn a_rig_that_starts_elsewhere_is_refused_with_what_is_off() {
+    let _c = Cleanup;
+    let inst = instance("startcheck");
+    let dir = out_dir("startcheck");
+    let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    let port = sock.local_addr().unwrap().port();
+    drop(sock);
+    let url = format!("udp://127.0.0.1:{port}");
+    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "robot.home_rad=[0.0,1.2,-2.0,0.0,1.0,-2.0,0.0,0.5]", "--idle-timeout-s", "60"]);
+    std::thread::sleep(Duration::from_millis(200));
+    let bus = runtime::bus::Bus::new(&inst, "startcheck-test").unwrap();
+    let frames = bus.subscriber::<SensorFrame>(msgs::messages::topic::SENSOR).unwrap();
+    let t0 = std::time::Instant::now();
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let out = wait_output(hil, Duration::from_secs(20));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("did not start in the mission's initial state") && err.contains("joint 2 at 1.2000 rad, the mission's 1.0000 rad"), "{err}");
+    assert!(t0.elapsed() < Duration::from_secs(10), "refused only after {:?}", t0.elapsed());
+    let mut seen = 0;
+    let _ = runtime::bus::drain(&frames, |_| seen += 1);
+    assert_eq!(seen, 0, "a refused rig's frame reached the bus");
+    // END stopped the emulator well before its 60 s idle timeout.
+    let rig_out = wait_output(rig, Duration::from_secs(10));
+    assert!(rig_out.status.success(), "rig: {}", String::from_utf8_lossy(&rig_out.stderr));
+}

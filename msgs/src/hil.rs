@@ -110,6 +110,42 @@ pub fn payload<T: DeserializeOwned>(d: &Datagram<'_>) -> Result<T, WireError> {
     postcard::from_bytes(d.payload).map_err(|e| WireError::Payload(e.to_string()))
 }
 
+/// How far the rig's first frame may be from the mission's initial state
+/// (`launch.toml`): base and target positions (m).
+pub const START_TOLERANCE_M: f64 = 0.01;
+/// … and base attitude and joint angles (rad).
+pub const START_TOLERANCE_RAD: f64 = 0.01;
+
+/// Where the rig's first frame `got` differs from the mission's initial
+/// state `expected` beyond [`START_TOLERANCE_M`] / [`START_TOLERANCE_RAD`]:
+/// one line per quantity, empty when it matches. The bridge refuses to
+/// start on a mismatch, because the flight's plan and CIF's nominal are
+/// the mission's, not the rig's.
+pub fn start_mismatch(expected: &crate::Measurement, got: &crate::Measurement) -> Vec<String> {
+    let mut out = Vec::new();
+    let dist = |a: &[f64; 3], b: &[f64; 3]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
+    let v3 = |a: &[f64; 3]| format!("({:.4}, {:.4}, {:.4})", a[0], a[1], a[2]);
+    for (name, e, g) in [("base position", &expected.base_position_m, &got.base_position_m), ("target relative position", &expected.target_rel_position_m, &got.target_rel_position_m)] {
+        let d = dist(e, g);
+        if !(d <= START_TOLERANCE_M) {
+            out.push(format!("{name} {} m, the mission's {} m ({d:.4} m off, tolerance {START_TOLERANCE_M} m)", v3(g), v3(e)));
+        }
+    }
+    let (qe, qg) = (&expected.base_quat_xyzw, &got.base_quat_xyzw);
+    let dot: f64 = qe.iter().zip(qg).map(|(a, b)| a * b).sum();
+    let norms = (qe.iter().map(|x| x * x).sum::<f64>() * qg.iter().map(|x| x * x).sum::<f64>()).sqrt();
+    let angle = 2.0 * (dot.abs() / norms).min(1.0).acos();
+    if !(angle <= START_TOLERANCE_RAD) {
+        out.push(format!("base attitude {angle:.4} rad from the mission's (tolerance {START_TOLERANCE_RAD} rad)"));
+    }
+    for (j, (e, g)) in expected.joint_angle_rad.iter().zip(&got.joint_angle_rad).enumerate() {
+        if !((e - g).abs() <= START_TOLERANCE_RAD) {
+            out.push(format!("joint {} at {g:.4} rad, the mission's {e:.4} rad (tolerance {START_TOLERANCE_RAD} rad)", j + 1));
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -188,6 +224,27 @@ mod tests {
         assert_eq!(out.len(), HEADER + 4);
         assert!(decode(&out).is_ok());
         assert_eq!(decode(&out[..HEADER + 3]), Err(WireError::Truncated(HEADER + 3)));
+    }
+
+    #[test]
+    fn the_start_check_names_what_is_off_and_passes_within_tolerance() {
+        let mut e = crate::Measurement::default();
+        e.base_quat_xyzw = [0.0, 0.0, 0.0, 1.0];
+        e.joint_angle_rad[1] = 1.0;
+        e.target_rel_position_m = [2.5, 0.0, 0.0];
+        let mut g = e;
+        g.base_position_m[0] = 0.009;
+        g.joint_angle_rad[1] = 1.009;
+        assert!(start_mismatch(&e, &g).is_empty());
+        g.joint_angle_rad[1] = 1.2;
+        g.target_rel_position_m[2] = 0.02;
+        let h = (0.01f64 / 2.0).sin();
+        g.base_quat_xyzw = [0.0, 0.0, h * 1.5, (1.0 - 2.25 * h * h).sqrt()];
+        let m = start_mismatch(&e, &g);
+        assert_eq!(m.len(), 3, "{m:?}");
+        assert!(m[0].starts_with("target relative position") && m[1].starts_with("base attitude 0.0150 rad") && m[2].starts_with("joint 2 at 1.2000 rad"), "{m:?}");
+        g.joint_angle_rad[0] = f64::NAN;
+        assert!(start_mismatch(&e, &g).iter().any(|l| l.starts_with("joint 1")));
     }
 
     #[test]

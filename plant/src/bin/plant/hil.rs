@@ -3,8 +3,9 @@
 //! behind the protocol (the codec is `msgs::hil`).
 
 use msgs::config::LaunchConfig;
-use msgs::hil::{decode, encode, kind, payload, WireError, MAX_DATAGRAM};
-use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, SensorFrame};
+use msgs::hil::{decode, encode, kind, payload, start_mismatch, WireError, MAX_DATAGRAM};
+use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
+use msgs::Measurement;
 use plant::SimPlant;
 use runtime::bus::{drain, send, wait, Bus};
 use runtime::RuntimeError;
@@ -38,8 +39,10 @@ const RIG_SILENCE_TIMEOUT: Duration = Duration::from_secs(5);
 /// The HIL bridge: the plant's services on one side, the rig on the other.
 /// Runs until the flight ends the mission; fails with a message naming the
 /// rig when it never answers or stops answering (the flight then sees no
-/// frames and fails safe on its own).
-pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr) -> Result<WireStats, RuntimeError> {
+/// frames and fails safe on its own), or when its first frame is not the
+/// mission's initial state `start` (noise-free): then nothing reaches the
+/// flight and the rig gets END.
+pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Result<WireStats, RuntimeError> {
     let bus = Bus::new(&cfg.mission.instance, "plant-hil")?;
     let frames = bus.publisher::<SensorFrame>(topic::SENSOR)?;
     let ready = bus.notifier(topic::SENSOR_READY)?;
@@ -113,6 +116,24 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr) -> Result<WireStats, RuntimeE
         while let Ok(n) = sock.recv(&mut buf) {
             match decode(&buf[..n]).and_then(|d| if d.kind == kind::SENSOR_FRAME { payload::<SensorFrame>(&d) } else { Err(WireError::Kind(d.kind)) }) {
                 Ok(f) => {
+                    if !connected {
+                        let off = start_mismatch(start, &f.measurement);
+                        if !off.is_empty() {
+                            let end = ActuatorCommand {
+                                header: Header { schema_version: SCHEMA_VERSION, sequence: 0, sim_time_s: f.header.sim_time_s, sender_mono_ns: mono_ns() },
+                                command: [0.0; 14],
+                                mode: Mode::End.code(),
+                                sensor_sequence: f.header.sequence,
+                            };
+                            if encode(kind::ACTUATOR_COMMAND, seq, Some(&end), &mut out).is_ok() {
+                                let _ = sock.send(&out);
+                            }
+                            return Err(RuntimeError::Protocol(format!(
+                                "the rig at udp://{rig} did not start in the mission's initial state (launch.toml), so the flight's plan and CIF's nominal would not be its motion: {}; start the rig there or change the mission",
+                                off.join("; ")
+                            )));
+                        }
+                    }
                     stats.received += 1;
                     stats.last_frame = Some(f);
                     connected = true;

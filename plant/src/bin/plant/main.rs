@@ -102,7 +102,11 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             // The nominal energy is this mission's, on the described robot.
             let setup = plant::Setup::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?;
             let base = plant::sim_plant::base_report(&cfg, &setup);
-            let st = hil::bridge(&cfg, addr).map_err(fail)?;
+            // The rig must start where the mission does (noise-free readings).
+            let mut quiet = cfg.clone();
+            quiet.plant.sensors = Default::default();
+            let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; 14]).measurement;
+            let st = hil::bridge(&cfg, addr, &start).map_err(fail)?;
             if let Some(f) = &st.last_frame {
                 write_report(out.as_ref(), &plant::sim_plant::report_from_frame(&base, f))?;
             }
