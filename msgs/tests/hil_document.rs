@@ -21,6 +21,8 @@ fn the_hil_document_states_the_codes_constants() {
         format!("kind: {} HELLO, {} SENSOR_FRAME, {} ACTUATOR_COMMAND", kind::HELLO, kind::SENSOR_FRAME, kind::ACTUATOR_COMMAND),
         format!("schema_version u32 (= {SCHEMA_VERSION},"),
         format!("at most {} bytes", msgs::hil::MAX_DATAGRAM),
+        format!("base position and target relative position within {} m", msgs::hil::START_TOLERANCE_M),
+        format!("base attitude and every joint angle within {} rad", msgs::hil::START_TOLERANCE_RAD),
     ] {
         assert!(d.contains(&want), "docs/hil-protocol.md lacks {want:?}");
     }
