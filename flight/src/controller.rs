@@ -249,7 +249,7 @@ impl Controller {
                 }))
             }),
             law,
-            target: (cfg.capture.target_estimate == msgs::config::TargetEstimate::Fit).then(crate::target_fit::TargetTracker::default),
+            target: crate::target_fit::TargetTracker::for_mission(cfg),
             arms: ArmOutputs::Joints,
             cycles: 0,
             fallbacks: Default::default(),

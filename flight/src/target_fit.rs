@@ -59,6 +59,13 @@ pub struct TargetTracker {
 }
 
 impl TargetTracker {
+    /// The mission's tracker: `Some` when `capture.target_estimate = "fit"`.
+    /// The flight and the truth-side scorer build theirs here, so both aim
+    /// at the same fitted target.
+    pub fn for_mission(cfg: &msgs::config::LaunchConfig) -> Option<Self> {
+        (cfg.capture.target_estimate == msgs::config::TargetEstimate::Fit).then(Self::default)
+    }
+
     /// The frame `m` the plan is about to be evaluated on.
     pub fn on_frame(&mut self, plan: &mut Plan, m: &Measurement) {
         let Plan::Capture(p) = plan else { return };

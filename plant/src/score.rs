@@ -53,7 +53,7 @@ impl TruthScore {
             flight_model,
             exact: noisy.then(|| SensorModel::new(truth, Sensors::default(), sensor.end_effectors, 0)),
             plan: None,
-            target: (cfg.capture.target_estimate == msgs::config::TargetEstimate::Fit).then(flight::target_fit::TargetTracker::default),
+            target: flight::target_fit::TargetTracker::for_mission(cfg),
             grasp_axis: nalgebra::Vector3::y(),
             metrics: Metrics::new(DIVERGENCE_LIMIT),
             pending: None,
