@@ -9,6 +9,14 @@ pub const MAGIC: [u8; 4] = *b"SFHI";
 pub const VERSION: u8 = 1;
 /// Largest datagram we send or accept.
 pub const MAX_DATAGRAM: usize = 1400;
+/// The bridge says HELLO this often until the rig's first frame arrives.
+pub const HELLO_PERIOD: std::time::Duration = std::time::Duration::from_millis(100);
+/// … and gives up after this long without one.
+pub const CONNECT_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(30);
+/// A forwarded command may stay unanswered by any frame this long before
+/// the bridge declares the rig dead (lockstep rigs answer each command,
+/// realtime rigs stream at the control rate).
+pub const SILENCE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(5);
 const HEADER: usize = 16;
 
 /// Datagram kinds.

@@ -23,6 +23,11 @@ fn the_hil_document_states_the_codes_constants() {
         format!("at most {} bytes", msgs::hil::MAX_DATAGRAM),
         format!("base position and target relative position within {} m", msgs::hil::START_TOLERANCE_M),
         format!("base attitude and every joint angle within {} rad", msgs::hil::START_TOLERANCE_RAD),
+        format!("The bridge sends HELLO every {} ms until a SENSOR_FRAME arrives", msgs::hil::HELLO_PERIOD.as_millis()),
+        format!("the bridge says HELLO for {} s, then exits 1", msgs::hil::CONNECT_TIMEOUT.as_secs()),
+        format!("{} s after the oldest unanswered command the", msgs::hil::SILENCE_TIMEOUT.as_secs()),
+        format!("after `runtime.stale_cycles` periods (default {}) without a new", msgs::LaunchConfig::default().runtime.stale_cycles),
+        format!("`runtime.command_timeout_periods` periods, default {})", msgs::LaunchConfig::default().runtime.command_timeout_periods),
     ] {
         assert!(d.contains(&want), "docs/hil-protocol.md lacks {want:?}");
     }

@@ -3,7 +3,7 @@
 //! behind the protocol (the codec is `msgs::hil`).
 
 use msgs::config::LaunchConfig;
-use msgs::hil::{decode, encode, kind, payload, start_mismatch, WireError, MAX_DATAGRAM};
+use msgs::hil::{decode, encode, kind, payload, start_mismatch, WireError, CONNECT_TIMEOUT, HELLO_PERIOD, MAX_DATAGRAM, SILENCE_TIMEOUT};
 use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
 use msgs::Measurement;
 use plant::SimPlant;
@@ -27,14 +27,6 @@ pub struct WireStats {
     /// The newest frame from the rig (the bridge's end).
     pub last_frame: Option<SensorFrame>,
 }
-
-/// How long the bridge says HELLO before it gives up on a rig that never
-/// answers.
-const RIG_CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
-/// How long a forwarded command may stay unanswered by any frame before
-/// the bridge declares the rig dead (lockstep rigs answer each command,
-/// realtime rigs stream at the control rate).
-const RIG_SILENCE_TIMEOUT: Duration = Duration::from_secs(5);
 
 /// The HIL bridge: the plant's services on one side, the rig on the other.
 /// Runs until the flight ends the mission; fails with a message naming the
@@ -66,21 +58,21 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
         if bus.terminated() {
             return Ok(stats);
         }
-        if !connected && started.elapsed() > RIG_CONNECT_TIMEOUT {
+        if !connected && started.elapsed() > CONNECT_TIMEOUT {
             return Err(RuntimeError::Protocol(format!(
                 "no answer from the rig at udp://{rig} within {} s: is it running and listening there? (HELLO sent every 100 ms, {} datagrams rejected)",
-                RIG_CONNECT_TIMEOUT.as_secs(),
+                CONNECT_TIMEOUT.as_secs(),
                 stats.decode_errors
             )));
         }
-        if connected && awaiting && awaiting_since.elapsed() > RIG_SILENCE_TIMEOUT {
+        if connected && awaiting && awaiting_since.elapsed() > SILENCE_TIMEOUT {
             return Err(RuntimeError::Protocol(format!(
                 "the rig at udp://{rig} stopped answering: no sensor frame for {} s after a command ({} frames received before)",
-                RIG_SILENCE_TIMEOUT.as_secs(),
+                SILENCE_TIMEOUT.as_secs(),
                 stats.received
             )));
         }
-        if !connected && last_hello.elapsed() > Duration::from_millis(100) {
+        if !connected && last_hello.elapsed() > HELLO_PERIOD {
             encode::<()>(kind::HELLO, seq, None, &mut out).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
             seq += 1;
             let _ = sock.send(&out);
