@@ -164,7 +164,8 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, seri
                 .y_desc(p.y_label)
                 .label_style((FONT, 13))
                 .axis_desc_style((FONT, 15))
-                .y_label_formatter(&|v| format!("{v:.2e}"))
+                .x_label_formatter(&|v| axis_tick(*v, x1 - x0))
+                .y_label_formatter(&|v| if p.log_y { eng(*v) } else { axis_tick(*v, y1 - y0) })
                 .draw()
                 .map_err(|e| e.to_string())?;
             for (k, s) in series.iter().enumerate() {
@@ -225,6 +226,16 @@ pub fn eng(v: f64) -> String {
     let m = v / 10f64.powi(e3);
     let decimals = (2 - m.abs().log10().floor() as i32).max(0) as usize;
     format!("{}e{e3}", trim(format!("{m:.decimals$}")))
+}
+
+/// A linear axis's tick label: [`eng`], with a tick that is zero but for
+/// rounding (|v| ≤ 1e-9 of the axis span, e.g. `-1.36e-20`) written `0`.
+pub fn axis_tick(v: f64, span: f64) -> String {
+    if v.abs() <= 1e-9 * span.abs() {
+        "0".into()
+    } else {
+        eng(v)
+    }
 }
 
 /// One series of a front plot: `(x, y, non-dominated)` in knob order.
@@ -587,5 +598,8 @@ mod tests {
         assert_eq!(eng(4.5e-4), "450e-6");
         assert_eq!(eng(1e-6), "1e-6");
         assert_eq!(eng(2.0e5), "200e3");
+        // Zero as the tick generator computes it.
+        assert_eq!(axis_tick(-1.36e-20, 2e-4), "0");
+        assert_eq!(axis_tick(2e-5, 2e-4), "20e-6");
     }
 }
