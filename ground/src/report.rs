@@ -151,11 +151,24 @@ fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>
         .map_err(|e| e.to_string())
 }
 
+/// Width of the legend column beside a time-series panel (px): the legend
+/// sits beside the data, never over it.
+const LEGEND_W: u32 = 96;
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, series: &[Series]) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = range(series, p.x_range, p.log_y);
-    let mut b = ChartBuilder::on(area);
+    let legend = series.len() <= 14 && !series.is_empty();
+    let (plot, side) = if legend { area.split_horizontally(area.dim_in_pixel().0.saturating_sub(LEGEND_W)) } else { area.split_horizontally(area.dim_in_pixel().0) };
+    if legend {
+        for (k, s) in series.iter().enumerate() {
+            let c = COLORS[k % COLORS.len()];
+            let y = 44 + 17 * k as i32;
+            side.draw(&PathElement::new(vec![(2, y), (20, y)], c.stroke_width(2))).map_err(|e| e.to_string())?;
+            side.draw(&Text::new(s.name.clone(), (24, y - 7), (FONT, 12))).map_err(|e| e.to_string())?;
+        }
+    }
+    let mut b = ChartBuilder::on(&plot);
     b.caption(p.title, (FONT, 20)).margin(8).x_label_area_size(40).y_label_area_size(78);
-    let legend = series.len() <= 14;
     macro_rules! body {
         ($chart:ident) => {{
             $chart
@@ -172,13 +185,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, seri
                 let c = COLORS[k % COLORS.len()];
                 let pts = decimate(&s.points, MAX_POINTS);
                 let pts = pts.into_iter().filter(|&(x, y)| x >= x0 && x <= x1 && y.is_finite() && (!p.log_y || y > 0.0));
-                let drawn = $chart.draw_series(LineSeries::new(pts, c.stroke_width(1))).map_err(|e| e.to_string())?;
-                if legend {
-                    drawn.label(s.name.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
-                }
-            }
-            if legend && !series.is_empty() {
-                draw_legend(&mut $chart)?;
+                $chart.draw_series(LineSeries::new(pts, c.stroke_width(1))).map_err(|e| e.to_string())?;
             }
         }};
     }
