@@ -591,7 +591,7 @@ pub fn write_report(runs: &[&Recording], dir: &Path, title: &str) -> Result<Vec<
 
 #[cfg(test)]
 mod tests {
-    use super::eng;
+    use super::{axis_tick, eng};
 
     #[test]
     fn tick_labels_read_as_engineers_write_them() {
