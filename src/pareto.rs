@@ -362,11 +362,17 @@ pub fn pareto(
     })
 }
 
+/// The laws of a panel, in the order their settings ran (grouped by law).
+fn laws_of(panel: &[&Point]) -> Vec<&'static str> {
+    let mut laws: Vec<&'static str> = panel.iter().map(|p| p.law).collect();
+    laws.dedup();
+    laws
+}
+
 /// Mark, per case and condition, each law's front and the common front
 /// (CIF against worst-output tracking RMS).
 pub fn mark_fronts(points: &mut [Point]) {
     let mut panels: Vec<(&'static str, Condition)> = points.iter().map(|p| (p.case, p.condition)).collect();
-    panels.dedup();
     panels.sort_by_key(|&(c, k)| (c, k as u8));
     panels.dedup();
     for (case, cond) in panels {
@@ -374,9 +380,7 @@ pub fn mark_fronts(points: &mut [Point]) {
         let all: Vec<&Point> = idx.iter().map(|&i| &points[i]).collect();
         let global = dominated(&all, tracking, cif);
         let mut law_front = vec![false; idx.len()];
-        let mut laws: Vec<&str> = all.iter().map(|p| p.law).collect();
-        laws.dedup();
-        for law in laws {
+        for law in laws_of(&all) {
             let mine: Vec<usize> = (0..idx.len()).filter(|&j| all[j].law == law).collect();
             let pts: Vec<&Point> = mine.iter().map(|&j| all[j]).collect();
             for (j, d) in mine.iter().zip(dominated(&pts, tracking, cif)) {
@@ -424,8 +428,7 @@ pub fn markdown(p: &Pareto) -> String {
                 Some(false) => "no",
                 None => "—",
             };
-            let mut laws: Vec<&str> = panel.iter().map(|q| q.law).collect();
-            laws.dedup();
+            let laws = laws_of(&panel);
             let on: Vec<String> = laws.iter().filter_map(|l| {
                 let n = panel.iter().filter(|q| q.law == *l && q.on_front).count();
                 (n > 0).then(|| format!("{} ({n})", l.to_uppercase()))
@@ -480,8 +483,7 @@ pub fn plots(p: &Pareto, dir: &Path) -> Result<Vec<ground::report::Figure>, Pare
         let mut panels = Vec::new();
         for &cond in &p.conditions {
             let panel = p.panel(case, cond);
-            let mut laws: Vec<&str> = panel.iter().map(|q| q.law).collect();
-            laws.dedup();
+            let laws = laws_of(&panel);
             let mut axes: Vec<(&str, &str, fn(&Point) -> f64, fn(&Point) -> f64)> =
                 vec![("tracking RMS, worst output (m or rad)", "CIF (-)", tracking, cif), ("tracking RMS, worst output (m or rad)", "impulse CIF (-)", tracking, impulse_cif)];
             if capture {

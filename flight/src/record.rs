@@ -37,7 +37,7 @@ impl MissionRecorder {
             metrics: Metrics::new(1.0).with_s_act(&cfg.control.s_act),
             lambda: V14::from_column_slice(&cfg.control.lambda),
             scenario: cfg.mission.scenario,
-            settle_t: cfg.capture.t_release_s + cfg.capture.reach_s + cfg.capture.settle_s,
+            settle_t: cfg.capture.settled_s(),
             pending: None,
             step_us: Vec::with_capacity(if timing { cycles } else { 0 }),
         }

@@ -49,7 +49,7 @@ impl TruthScore {
     pub fn new(cfg: &LaunchConfig, flight_model: OutputModel, truth: &Truth, sensor: &SensorModel) -> Self {
         let noisy = cfg.plant.sensors != Sensors::default();
         Self {
-            settle_t: cfg.capture.t_release_s + cfg.capture.reach_s + cfg.capture.settle_s,
+            settle_t: cfg.capture.settled_s(),
             flight_model,
             exact: noisy.then(|| SensorModel::new(truth, Sensors::default(), sensor.end_effectors, 0)),
             plan: None,

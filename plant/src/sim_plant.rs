@@ -91,7 +91,7 @@ impl SimPlant {
         let mut truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
         let d = cfg.plant.disturbance;
         if d.any() {
-            let grasp = (cfg.mission.scenario == Scenario::Capture).then(|| cfg.capture.t_release_s + cfg.capture.reach_s);
+            let grasp = (cfg.mission.scenario == Scenario::Capture).then(|| cfg.capture.grasp_s());
             truth.disturbance = Some(crate::disturbance::Disturbance::new(d, grasp, setup.end_effectors));
         }
         let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);

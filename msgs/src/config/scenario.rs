@@ -107,6 +107,16 @@ impl Sine {
 }
 
 impl Capture {
+    /// The end of the reach: the end-effectors are on the grasp points (s).
+    pub fn grasp_s(&self) -> f64 {
+        self.t_release_s + self.reach_s
+    }
+
+    /// From here on the end-effector error counts as "after settling" (s).
+    pub fn settled_s(&self) -> f64 {
+        self.grasp_s() + self.settle_s
+    }
+
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
         c.positive("capture.approach_s", self.approach_s)?;
         c.positive("capture.reach_s", self.reach_s)?;
