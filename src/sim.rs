@@ -214,6 +214,10 @@ impl FlightPorts for MemoryPorts<'_> {
             None => Ok(()),
         }
     }
+    /// One process has no uplink: no command is ever judged, so no answer comes.
+    fn ack(&mut self, _: &msgs::telecommand::CommandAck) -> Result<(), Self::Error> {
+        Ok(())
+    }
 }
 
 impl MemoryPorts<'_> {

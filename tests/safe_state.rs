@@ -14,6 +14,7 @@ struct Sent {
     commands: Vec<ActuatorCommand>,
     telemetry: Vec<Telemetry>,
     events: Vec<Event>,
+    acks: Vec<msgs::telecommand::CommandAck>,
 }
 
 impl FlightPorts for Sent {
@@ -28,6 +29,10 @@ impl FlightPorts for Sent {
     }
     fn event(&mut self, e: &Event) -> Result<(), Self::Error> {
         self.events.push(*e);
+        Ok(())
+    }
+    fn ack(&mut self, a: &msgs::telecommand::CommandAck) -> Result<(), Self::Error> {
+        self.acks.push(*a);
         Ok(())
     }
 }
@@ -338,4 +343,82 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
         assert_eq!(plant.admit(&cmd([0.1; 14], mode)), [0.0; 14], "{mode:?} applies zero");
     }
     assert_eq!(plant.rejected, 4, "SAFE and END are valid commands");
+}
+
+/// A telecommand from `sender`, valid over the whole mission.
+fn telecommand(sender: &str, sequence: u64, kind: msgs::telecommand::CommandKind, argument: u64) -> msgs::telecommand::Telecommand {
+    msgs::telecommand::Telecommand {
+        header: msgs::messages::Header { schema_version: SCHEMA_VERSION, sequence, ..Default::default() },
+        sender: msgs::telecommand::check_sender(sender).unwrap(),
+        kind: kind.code(),
+        argument,
+        valid_from_s: 0.0,
+        valid_until_s: 100.0,
+    }
+}
+
+/// SAFE by command: the next cycle sends zero (SAFE_ENTERED "commanded"),
+/// valid frames do not leave it, a RESUME does ("resumed") and control
+/// comes back; a replayed RESUME is answered REPLAYED and changes nothing;
+/// a commanded SAFE survives the sensors coming back from an outage.
+#[test]
+fn commanded_safe_holds_through_frames_until_resume_and_replays_change_nothing() {
+    use msgs::telecommand::{AckStatus, CommandKind};
+    let mut m = mission(&["mission.duration_s=4"]);
+    let mut next = m.fly(100);
+    m.app.telecommand(&telecommand("ops", 1, CommandKind::Safe, 0), &mut m.sent).unwrap();
+    assert_eq!(m.sent.acks.last().unwrap().status(), Some(AckStatus::Accepted));
+    for k in 0..20 {
+        let (out, cmd) = m.cycle(Some(next));
+        let cmd = cmd.unwrap();
+        assert_eq!(out, Outcome::Continue);
+        assert_eq!(cmd.mode, Mode::Safe.code(), "cycle {k} after SAFE");
+        assert!(cmd.command.iter().all(|&u| u == 0.0));
+        next = m.advance(Some(cmd));
+    }
+    let entered = m.sent.events.iter().filter(|e| e.kind() == Some(EventKind::SafeEntered)).collect::<Vec<_>>();
+    assert_eq!(entered.len(), 1);
+    assert_eq!(entered[0].code_str(), "commanded");
+    // A second SAFE is not allowed in SAFE; a RESUME with the SAFE's sequence is a replay.
+    m.app.telecommand(&telecommand("ops", 2, CommandKind::Safe, 0), &mut m.sent).unwrap();
+    assert_eq!(m.sent.acks.last().unwrap().status(), Some(AckStatus::NotInMode));
+    m.app.telecommand(&telecommand("ops", 1, CommandKind::Resume, 0), &mut m.sent).unwrap();
+    assert_eq!(m.sent.acks.last().unwrap().status(), Some(AckStatus::Replayed));
+    let (_, cmd) = m.cycle(Some(next));
+    assert_eq!(cmd.unwrap().mode, Mode::Safe.code(), "rejected commands change nothing");
+    next = m.advance(cmd);
+    m.app.telecommand(&telecommand("ops", 3, CommandKind::Resume, 0), &mut m.sent).unwrap();
+    assert_eq!(m.sent.acks.last().unwrap().status(), Some(AckStatus::Accepted));
+    let (_, cmd) = m.cycle(Some(next));
+    assert_eq!(cmd.unwrap().mode, Mode::Normal.code(), "RESUME: control at the next cycle");
+    assert_eq!(m.sent.events.last().map(|e| e.code_str().to_string()).as_deref(), Some("resumed"));
+    next = m.advance(cmd);
+    // SAFE during an outage stays SAFE when the frames come back.
+    m.app.telecommand(&telecommand("ops", 4, CommandKind::Safe, 0), &mut m.sent).unwrap();
+    for _ in 0..(m.cfg.runtime.stale_cycles + 2) {
+        m.cycle(None);
+    }
+    let (_, cmd) = m.cycle(Some(next));
+    assert_eq!(cmd.unwrap().mode, Mode::Safe.code(), "frames back, still commanded SAFE");
+    let acks: Vec<_> = m.sent.acks.iter().map(|a| a.status().unwrap()).collect();
+    assert_eq!(acks, [AckStatus::Accepted, AckStatus::NotInMode, AckStatus::Replayed, AckStatus::Accepted, AckStatus::Accepted]);
+    let rejected: Vec<_> = m.sent.events.iter().filter(|e| e.kind() == Some(EventKind::CommandRejected)).map(|e| e.code_str().to_string()).collect();
+    assert_eq!(rejected, ["SAFE NOT_IN_MODE", "RESUME REPLAYED"]);
+}
+
+/// ABORT: the next cycle commands zero (SAFE_ENTERED "abort") and says
+/// Aborted; the report counts the command and names who aborted.
+#[test]
+fn abort_zeroes_the_next_cycle_and_names_its_sender() {
+    use msgs::telecommand::CommandKind;
+    let mut m = mission(&["mission.duration_s=4"]);
+    let next = m.fly(50);
+    m.app.telecommand(&telecommand("ops", 7, CommandKind::Abort, 0), &mut m.sent).unwrap();
+    let (out, cmd) = m.cycle(Some(next));
+    assert_eq!(out, Outcome::Aborted);
+    let cmd = cmd.unwrap();
+    assert_eq!(cmd.mode, Mode::Safe.code());
+    assert!(cmd.command.iter().all(|&u| u == 0.0));
+    assert_eq!(m.sent.events.iter().find(|e| e.kind() == Some(EventKind::SafeEntered)).unwrap().code_str(), "abort");
+    assert_eq!(m.app.abort_cause().unwrap(), "ABORT commanded by ops (sequence 7)");
 }

@@ -12,10 +12,12 @@ use crate::controller::{Controller, Estimator};
 use crate::output_model::OutputModel;
 use crate::record::MissionRecorder;
 use crate::controller::ControllerError;
+use crate::commanding::{Action, CommandGate, ModeView, Verdict};
 use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
 use msgs::config::LaunchConfig;
 use msgs::messages::{EventKind, Mode, ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
 use msgs::summary::FlightReport;
+use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand, SENDER_LEN};
 use std::time::Instant;
 
 /// Largest |position| a frame may report (m): the mission volume.
@@ -83,6 +85,8 @@ pub trait FlightPorts {
     fn command(&mut self, c: &ActuatorCommand) -> Result<(), Self::Error>;
     fn telemetry(&mut self, t: &Telemetry) -> Result<(), Self::Error>;
     fn event(&mut self, e: &Event) -> Result<(), Self::Error>;
+    /// The answer to a telecommand.
+    fn ack(&mut self, a: &CommandAck) -> Result<(), Self::Error>;
 }
 
 fn is_power_of_ten(mut n: u64) -> bool {
@@ -99,6 +103,9 @@ pub enum Outcome {
     Continue,
     /// The tracking error left the divergence limit: end the mission.
     Diverged,
+    /// An ABORT command was executed: this cycle commanded zeros (SAFE);
+    /// end the mission (END, reports) — see [`FlightApp::abort_cause`].
+    Aborted,
 }
 
 /// The flight application of one mission.
@@ -111,6 +118,14 @@ pub struct FlightApp {
     /// The newest valid frame.
     frame: SensorFrame,
     safe: bool,
+    /// SAFE because a command asked (until RESUME).
+    commanded_safe: bool,
+    /// A RESUME was accepted since the last cycle (the SAFE_LEFT code).
+    resumed: bool,
+    /// Who aborted the mission (sender, sequence), once ABORT was accepted.
+    abort: Option<([u8; SENDER_LEN], u64)>,
+    gate: CommandGate,
+    period_s: f64,
     stale: u32,
     stale_limit: u32,
     tel_every: u64,
@@ -141,6 +156,11 @@ impl FlightApp {
             headers: FlightHeaders::default(),
             frame: first,
             safe: false,
+            commanded_safe: false,
+            resumed: false,
+            abort: None,
+            gate: CommandGate::new(&cfg.flight.commands),
+            period_s: cfg.control_period(),
             stale: 0,
             stale_limit: cfg.runtime.stale_cycles.max(1),
             tel_every: cfg.runtime.telemetry_every.max(1) as u64,
@@ -205,6 +225,7 @@ impl FlightApp {
         let k = self.cycle;
         self.cycle += 1;
         self.counters.cycle = k;
+        self.gate.tick(self.period_s);
         match newest {
             Some(f) => {
                 let applied_ok = !self.have_cycle || self.rec.record_applied(&f.measurement.applied);
@@ -215,40 +236,107 @@ impl FlightApp {
                 }
                 self.stale = 0;
                 self.counters.last_frame_cycle = k;
-                if self.safe {
-                    self.safe = false;
-                    tracing::warn!(cycle = k, sim_time_s = f.header.sim_time_s, "SAFE left: valid sensor frames again");
-                    self.event(ports, EventKind::SafeLeft, "sensors_back")?;
-                }
             }
             None => self.stale = self.stale.saturating_add(1),
         }
-        if self.stale >= self.stale_limit {
+        let stale_safe = self.stale >= self.stale_limit;
+        if self.commanded_safe || stale_safe {
             if !self.safe {
                 self.safe = true;
                 self.counters.safe_entered_cycle = k;
                 self.counters.safe_entries += 1;
-                tracing::warn!(cycle = k, stale_cycles = self.stale, last_frame_cycle = self.counters.last_frame_cycle, "SAFE entered: no valid sensor frame");
-                self.event(ports, EventKind::SafeEntered, "stale_sensors")?;
+                let code = match (self.abort.is_some(), self.commanded_safe) {
+                    (true, _) => "abort",
+                    (false, true) => "commanded",
+                    (false, false) => "stale_sensors",
+                };
+                tracing::warn!(cycle = k, cause = code, stale_cycles = self.stale, last_frame_cycle = self.counters.last_frame_cycle, "SAFE entered");
+                self.event(ports, EventKind::SafeEntered, code)?;
             }
             self.command(ports, [0.0; 14], Mode::Safe)?;
-        } else if self.stale == 0 {
-            let t0 = self.timing.then(Instant::now);
-            let u = self.ctl.step(&self.frame.measurement);
-            if let Some(t0) = t0 {
-                self.rec.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
+        } else {
+            if self.safe {
+                self.safe = false;
+                let code = if self.resumed { "resumed" } else { "sensors_back" };
+                tracing::warn!(cycle = k, cause = code, sim_time_s = self.frame.header.sim_time_s, "SAFE left");
+                self.event(ports, EventKind::SafeLeft, code)?;
             }
-            self.rec.record_cycle(&self.ctl, &self.frame.measurement);
-            self.have_cycle = true;
-            self.estimator_events(ports)?;
-            self.command(ports, std::array::from_fn(|i| u[i]), Mode::Normal)?;
+            if self.stale == 0 {
+                let t0 = self.timing.then(Instant::now);
+                let u = self.ctl.step(&self.frame.measurement);
+                if let Some(t0) = t0 {
+                    self.rec.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
+                }
+                self.rec.record_cycle(&self.ctl, &self.frame.measurement);
+                self.have_cycle = true;
+                self.estimator_events(ports)?;
+                self.command(ports, std::array::from_fn(|i| u[i]), Mode::Normal)?;
+            }
         }
+        self.resumed = false;
         // Below the stale limit without a frame the plant holds the last command.
         // Every cycle while SAFE or just out of it, so the ground sees the timing.
         if k % self.tel_every == 0 || self.safe || self.stale > 0 {
             self.send_telemetry(ports, loop_stats())?;
         }
-        Ok(Outcome::Continue)
+        Ok(if self.abort.is_some() { Outcome::Aborted } else { Outcome::Continue })
+    }
+
+    /// Judge one telecommand at this cycle boundary (call before
+    /// [`cycle`](Self::cycle)); what is accepted takes effect in the next
+    /// cycle. Every command judged is answered (ack + COMMAND_ACCEPTED or
+    /// COMMAND_REJECTED event); one beyond the rate limit is only counted
+    /// (a COMMANDS_DROPPED event at the 1st, 10th, 100th, … drop).
+    pub fn telecommand<P: FlightPorts>(&mut self, tc: &Telecommand, ports: &mut P) -> Result<(), P::Error> {
+        let now = self.frame.header.sim_time_s;
+        let verdict = self.gate.judge(tc, now, ModeView { commanded_safe: self.commanded_safe });
+        let kind = CommandKind::name_of(tc.kind);
+        let sender = sender_str(&tc.sender).unwrap_or("?");
+        let status = match verdict {
+            Verdict::Dropped => {
+                let n = self.gate.counters.dropped;
+                if is_power_of_ten(n) {
+                    tracing::warn!(dropped = n, "telecommands beyond the rate limit dropped");
+                    self.event(ports, EventKind::CommandsDropped, "rate_limit")?;
+                }
+                return Ok(());
+            }
+            Verdict::Rejected(s) => {
+                tracing::warn!(kind, sender, sequence = tc.header.sequence, reason = s.name(), sim_time_s = now, "telecommand rejected");
+                self.event_parts(ports, EventKind::CommandRejected, &[kind, " ", s.name()])?;
+                s
+            }
+            Verdict::Accepted(a) => {
+                match a {
+                    Action::Safe => self.commanded_safe = true,
+                    Action::Resume => {
+                        self.commanded_safe = false;
+                        self.resumed = true;
+                    }
+                    Action::Abort => {
+                        self.commanded_safe = true;
+                        self.abort = Some((tc.sender, tc.header.sequence));
+                    }
+                    Action::SetTelemetryDecimation(n) => self.tel_every = n as u64,
+                }
+                tracing::info!(kind, sender, sequence = tc.header.sequence, argument = tc.argument, sim_time_s = now, "telecommand accepted");
+                self.event_parts(ports, EventKind::CommandAccepted, &[kind, " by ", sender])?;
+                msgs::telecommand::AckStatus::Accepted
+            }
+        };
+        let header = self.headers.next(FlightTopic::Ack, now);
+        ports.ack(&CommandAck { header, sender: tc.sender, command_sequence: tc.header.sequence, kind: tc.kind, status: status.code(), counters: self.gate.counters })
+    }
+
+    /// Why an ABORT ended the mission, once one was accepted.
+    pub fn abort_cause(&self) -> Option<String> {
+        self.abort.map(|(s, q)| format!("ABORT commanded by {} (sequence {q})", sender_str(&s).unwrap_or("?")))
+    }
+
+    /// An event whose code is `parts` joined (no allocation; cut at 32 bytes).
+    fn event_parts<P: FlightPorts>(&mut self, ports: &mut P, kind: EventKind, parts: &[&str]) -> Result<(), P::Error> {
+        let h = self.headers.next(FlightTopic::Event, self.frame.header.sim_time_s);
+        ports.event(&Event::from_parts(h, kind, parts))
     }
 
     /// An event when the estimator reset itself to the prior (divergence).
@@ -296,6 +384,8 @@ impl FlightApp {
         self.send_telemetry(ports, loop_stats)?;
         self.event(ports, EventKind::MissionEnd, "mission_end")?;
         let t = self.frame.header.sim_time_s;
-        Ok(self.rec.finish(cfg, &self.ctl, t, timed.then_some(wall_s)))
+        let mut report = self.rec.finish(cfg, &self.ctl, t, timed.then_some(wall_s));
+        report.commands = self.gate.counters;
+        Ok(report)
     }
 }

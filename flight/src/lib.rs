@@ -18,6 +18,7 @@
 //! * [`metrics`]: figures of merit.
 //! * [`record`]: the flight side's half of the summary.
 //! * [`telemetry`]: the telemetry message and the flight side's headers.
+//! * [`commanding`]: the telecommand gate (rate limit, replay, window, mode rules).
 //! * [`app`]: one cycle of the rate group (link, SAFE, law, telemetry, events).
 //! * [`flight_model`]: the flight side's own robot model.
 
@@ -37,6 +38,7 @@ pub mod nominal;
 pub mod metrics;
 pub mod record;
 pub mod telemetry;
+pub mod commanding;
 pub mod app;
 pub mod flight_model;
 

@@ -109,6 +109,7 @@ impl MissionRecorder {
             estimator_resets: resets,
             diverged: metrics.diverged,
             aborted: None,
+            commands: Default::default(),
             gains: Gains {
                 lambda: cfg.control.lambda.clone(),
                 eta0: cfg.control.eta0.clone(),

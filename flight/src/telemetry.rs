@@ -23,13 +23,14 @@ pub enum FlightTopic {
     Command = 0,
     Telemetry = 1,
     Event = 2,
+    Ack = 3,
 }
 
 /// Headers of the flight side's messages. `sender_mono_ns` is stamped by
 /// the port that sends them (the flight process, or 0 in one process).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FlightHeaders {
-    next: [u64; 3],
+    next: [u64; 4],
 }
 
 impl FlightHeaders {

@@ -6,12 +6,16 @@
 //! * [`messages`]: the on-board messages and service names.
 //! * [`summary`]: the figures of merit, flight half and truth half.
 //! * [`hil`]: the HIL wire protocol codec.
+//! * [`telecommand`]: ground → flight commands and their acknowledgements.
 
+#[macro_use]
+mod wire_enum;
 pub mod config;
 pub mod measurement;
 pub mod messages;
 pub mod summary;
 pub mod hil;
+pub mod telecommand;
 
 pub use measurement::Measurement;
 pub use messages::{ActuatorCommand, Event, Header, SensorFrame, Telemetry};

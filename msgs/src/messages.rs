@@ -39,45 +39,6 @@ pub struct SensorFrame {
     pub rejected_commands: u64,
 }
 
-/// A typed value carried as a `u32` code on the wire. Shared memory and
-/// datagrams hold the code (any `u32` a peer writes is a valid message);
-/// code reads it back with [`TryFrom`], and an unknown code is an error,
-/// never undefined behaviour. One table per type: code, name.
-macro_rules! wire_enum {
-    ($(#[$m:meta])* $t:ident { $($(#[$vm:meta])* $v:ident = $code:literal, $name:literal;)+ }) => {
-        $(#[$m])*
-        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-        pub enum $t { $($(#[$vm])* $v),+ }
-        impl $t {
-            /// Every value, in code order.
-            pub const ALL: &'static [$t] = &[$($t::$v),+];
-            /// The wire code.
-            pub const fn code(self) -> u32 {
-                match self { $($t::$v => $code),+ }
-            }
-            /// The name operators read (logs, monitor, recordings).
-            pub const fn name(self) -> &'static str {
-                match self { $($t::$v => $name),+ }
-            }
-            /// The name of a wire code ("?" if unknown).
-            pub fn name_of(code: u32) -> &'static str {
-                Self::try_from(code).map(|v| v.name()).unwrap_or("?")
-            }
-        }
-        impl TryFrom<u32> for $t {
-            type Error = u32;
-            fn try_from(code: u32) -> Result<Self, u32> {
-                match code { $($code => Ok($t::$v),)+ other => Err(other) }
-            }
-        }
-        impl std::fmt::Display for $t {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str(self.name())
-            }
-        }
-    };
-}
-
 wire_enum! {
     /// What an [`ActuatorCommand`] asks of the plant.
     Mode {
@@ -230,14 +191,17 @@ wire_enum! {
         SafeLeft = 4, "SAFE_LEFT";
         EstimatorReset = 6, "ESTIMATOR_RESET";
         ControlFallback = 8, "CONTROL_FALLBACK";
+        CommandAccepted = 9, "COMMAND_ACCEPTED";
+        CommandRejected = 10, "COMMAND_REJECTED";
+        CommandsDropped = 11, "COMMANDS_DROPPED";
     }
 }
 
 impl EventKind {
     pub const fn severity(self) -> Severity {
         match self {
-            EventKind::SafeEntered | EventKind::EstimatorReset | EventKind::ControlFallback => Severity::Warning,
-            EventKind::MissionStart | EventKind::MissionEnd | EventKind::SafeLeft => Severity::Activity,
+            EventKind::SafeEntered | EventKind::EstimatorReset | EventKind::ControlFallback | EventKind::CommandRejected | EventKind::CommandsDropped => Severity::Warning,
+            EventKind::MissionStart | EventKind::MissionEnd | EventKind::SafeLeft | EventKind::CommandAccepted => Severity::Activity,
         }
     }
 
@@ -250,6 +214,9 @@ impl EventKind {
             EventKind::SafeLeft => "SAFE left ({code}): control resumes",
             EventKind::EstimatorReset => "estimator reset to its prior ({code})",
             EventKind::ControlFallback => "control step fell back ({code})",
+            EventKind::CommandAccepted => "command accepted: {code}",
+            EventKind::CommandRejected => "command rejected: {code}",
+            EventKind::CommandsDropped => "commands beyond the rate limit dropped ({code})",
         }
     }
 }
@@ -268,8 +235,12 @@ pub struct Event {
 
 impl Event {
     pub fn new(header: Header, kind: EventKind, code: &str) -> Self {
+        Self::from_parts(header, kind, &[code])
+    }
+    /// The code `parts` joined, cut at 32 bytes (no allocation).
+    pub fn from_parts(header: Header, kind: EventKind, parts: &[&str]) -> Self {
         let mut c = [0u8; 32];
-        for (d, s) in c.iter_mut().zip(code.bytes().take(32)) {
+        for (d, s) in c.iter_mut().zip(parts.iter().flat_map(|p| p.bytes())) {
             *d = s;
         }
         Self { header, kind: kind.code(), code: c }
@@ -304,6 +275,10 @@ pub mod topic {
     pub const COMMAND_READY: &str = "command_ready";
     pub const TELEMETRY: &str = "telemetry";
     pub const EVENTS: &str = "events";
+    /// Ground → flight: [`Telecommand`](crate::telecommand::Telecommand).
+    pub const TELECOMMAND: &str = "telecommand";
+    /// Flight → ground: [`CommandAck`](crate::telecommand::CommandAck).
+    pub const COMMAND_ACK: &str = "command_ack";
 }
 
 /// This host's CLOCK_MONOTONIC (ns): the clock of [`Header::sender_mono_ns`].

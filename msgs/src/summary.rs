@@ -131,6 +131,9 @@ pub struct FlightReport {
     /// absent when the mission ran to its end or diverged.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub aborted: Option<String>,
+    /// Telecommands the flight took off the bus, judged and dropped.
+    #[serde(default)]
+    pub commands: crate::telecommand::CommandCounters,
     pub gains: Gains,
     /// Loop statistics of the flight process (absent in one process).
     #[serde(rename = "loop", default, skip_serializing_if = "Option::is_none")]

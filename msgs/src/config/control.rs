@@ -13,11 +13,32 @@ pub struct Flight {
     pub rate_hz: f64,
     /// Real-time setup of the realtime flight loop (`flight run`).
     pub realtime: RealtimeSetup,
+    /// The telecommand gate (docs/telecommands.md).
+    pub commands: Commands,
 }
 
 impl Default for Flight {
     fn default() -> Self {
-        Self { rate_hz: 250.0, realtime: RealtimeSetup::default() }
+        Self { rate_hz: 250.0, realtime: RealtimeSetup::default(), commands: Commands::default() }
+    }
+}
+
+/// `[flight.commands]`: how many telecommands the flight looks at. A token
+/// bucket in mission time: `rate_per_s` tokens a second up to `burst`; a
+/// command without a token is counted and dropped unread.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Commands {
+    /// Sustained commands per second (default 10: an operator's pace, far
+    /// below a script's flood).
+    pub rate_per_s: f64,
+    /// Commands that may arrive at once (default 10).
+    pub burst: u32,
+}
+
+impl Default for Commands {
+    fn default() -> Self {
+        Self { rate_per_s: 10.0, burst: 10 }
     }
 }
 
@@ -82,6 +103,10 @@ impl Default for Control {
 impl Flight {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
         c.positive("flight.rate_hz", self.rate_hz)?;
+        c.positive("flight.commands.rate_per_s", self.commands.rate_per_s)?;
+        if self.commands.burst == 0 {
+            return Err(c.bad("flight.commands.burst", "must be ≥ 1".into()));
+        }
         self.realtime.validate(c, "flight.realtime")
     }
 }

@@ -28,7 +28,7 @@ pub mod estimator;
 pub mod scenario;
 pub mod runtime;
 
-pub use control::{Control, Flight};
+pub use control::{Commands, Control, Flight};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
 pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, GainPrior, Mission, ModelStructure, Scenario, TargetEstimate, UncertaintySource};
 pub use plant::{Actuators, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};

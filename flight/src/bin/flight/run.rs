@@ -8,6 +8,7 @@ use flight::app::{FlightApp, FlightPorts, Link, Outcome};
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
 use msgs::summary::{FlightReport, Percentiles};
+use msgs::telecommand::{CommandAck, Telecommand};
 use runtime::bus::{drain, send, spin_then_wait, wait, Bus, BusError, Pub, Sub};
 use runtime::clock::{realtime_setup, Ticker};
 use runtime::{LoopCounters, RuntimeError};
@@ -25,6 +26,7 @@ struct BusPorts {
     command_ready: runtime::bus::Notify,
     telemetry: Pub<Telemetry>,
     events: Pub<Event>,
+    acks: Pub<CommandAck>,
 }
 
 impl FlightPorts for BusPorts {
@@ -41,6 +43,39 @@ impl FlightPorts for BusPorts {
     }
     fn event(&mut self, e: &Event) -> Result<(), BusError> {
         send(&self.events, *e)
+    }
+    fn ack(&mut self, a: &CommandAck) -> Result<(), BusError> {
+        let mut a = *a;
+        a.header.sender_mono_ns = mono_ns();
+        send(&self.acks, a)
+    }
+}
+
+/// Telecommands pending on the bus. The subscriber holds
+/// [`UPLINK_BUFFER`] samples: under a flood the oldest are overwritten
+/// in shared memory, so a cycle never looks at more than that many.
+struct Uplink {
+    sub: Sub<Telecommand>,
+    buf: Vec<Telecommand>,
+}
+
+/// Telecommands one cycle takes off the bus at most.
+const UPLINK_BUFFER: usize = 16;
+
+impl Uplink {
+    /// Judge every pending command at this cycle boundary (none allocates).
+    fn serve(&mut self, app: &mut FlightApp, ports: &mut BusPorts) -> Result<(), BusError> {
+        self.buf.clear();
+        let buf = &mut self.buf;
+        drain(&self.sub, |c| {
+            if buf.len() < UPLINK_BUFFER {
+                buf.push(c)
+            }
+        })?;
+        for c in &self.buf {
+            app.telecommand(c, ports)?;
+        }
+        Ok(())
     }
 }
 
@@ -71,7 +106,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
         command_ready: bus.notifier(topic::COMMAND_READY)?,
         telemetry: bus.publisher::<Telemetry>(topic::TELEMETRY)?,
         events: bus.publisher::<Event>(topic::EVENTS)?,
+        acks: bus.publisher::<CommandAck>(topic::COMMAND_ACK)?,
     };
+    let mut uplink = Uplink { sub: bus.subscriber_with_buffer::<Telecommand>(topic::TELECOMMAND, UPLINK_BUFFER)?, buf: Vec::with_capacity(UPLINK_BUFFER) };
     let period = cfg.control_period();
     let cycles = FlightApp::mission_cycles(cfg);
     let mut link = Link::default();
@@ -109,11 +146,17 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                     break;
                 }
                 let t0 = mono_ns();
+                uplink.serve(&mut app, &mut ports)?;
                 let outcome = app.cycle(frame, &mut ports, || stats.snapshot())?;
                 stats.record_compute(mono_ns() - t0);
-                if outcome == Outcome::Diverged {
-                    tracing::warn!(cycle = k, "tracking diverged; mission ends");
-                    break;
+                match outcome {
+                    Outcome::Diverged => {
+                        tracing::warn!(cycle = k, "tracking diverged; mission ends");
+                        break;
+                    }
+                    // The SAFE command of this cycle is answered, then the loop ends.
+                    Outcome::Aborted => aborted = app.abort_cause(),
+                    Outcome::Continue => {}
                 }
                 // The plant answers with the next frame: any newer valid
                 // one (a jump of the sequence numbers is counted as lost
@@ -135,7 +178,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                     }
                     spin_then_wait(&sensors.sub, &sensors.ready, spin, Duration::from_millis(50))?;
                 };
-                if let Some(why) = &aborted {
+                if let (Some(why), false) = (&aborted, app.is_safe()) {
                     // Fail safe before ending: the cycles without a frame put
                     // the vehicle in SAFE (zero command, SAFE_ENTERED event),
                     // as the realtime loop's stale limit does.
@@ -165,6 +208,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                     Some(f) => Some(f),
                     None => app.link.take(sensors.pending()?),
                 };
+                uplink.serve(&mut app, &mut ports)?;
                 let outcome = app.cycle(newest, &mut ports, || stats.snapshot())?;
                 let done = mono_ns();
                 stats.record(&tick, period_ns, woke, done, Some(woke.saturating_sub(app.frame().header.sender_mono_ns)));
@@ -173,9 +217,16 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 }
                 misses_logged = stats.deadline_misses;
                 k += 1;
-                if outcome == Outcome::Diverged {
-                    tracing::warn!(cycle = k, "tracking diverged; mission ends");
-                    break;
+                match outcome {
+                    Outcome::Diverged => {
+                        tracing::warn!(cycle = k, "tracking diverged; mission ends");
+                        break;
+                    }
+                    Outcome::Aborted => {
+                        aborted = app.abort_cause();
+                        break;
+                    }
+                    Outcome::Continue => {}
                 }
                 if bus.terminated() {
                     aborted = Some("stopped by a signal".into());
