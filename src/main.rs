@@ -103,7 +103,8 @@ enum Command {
     /// Benchmarks that are not criterion micro-benchmarks.
     #[command(subcommand)]
     Bench(BenchCmd),
-    /// Start plant, flight and ground as separate processes and run the mission.
+    /// Start plant, flight and ground as separate processes and run the mission
+    /// (exit 0 done, 2 bad mission file, 3 aborted with summary.json saying why, 1 failed).
     Launch {
         #[command(flatten)]
         config: ConfigArgs,
@@ -347,7 +348,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let s = sffr::runtime::launch::launch(&config, &out, &cfg, record.as_deref(), Some(setup.nominal.energy_j)).map_err(|e| (e, 1))?;
             sffr::summary::print_summary(&s);
             println!("wrote {}/summary.json", out.display());
-            Ok(())
+            match &s.aborted {
+                Some(why) => Err((format!("mission aborted: {why}"), 3)),
+                None => Ok(()),
+            }
         }
         Command::Sim { config, out, no_timing, record } => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;

@@ -422,3 +422,37 @@ fn abort_zeroes_the_next_cycle_and_names_its_sender() {
     assert_eq!(m.sent.events.iter().find(|e| e.kind() == Some(EventKind::SafeEntered)).unwrap().code_str(), "abort");
     assert_eq!(m.app.abort_cause().unwrap(), "ABORT commanded by ops (sequence 7)");
 }
+
+/// A second of commanded SAFE in a sine mission, then RESUME: control
+/// picks up from where the vehicle drifted to (the estimator's histories
+/// restart at the first frame after SAFE, its estimate kept) and the
+/// mission ends without diverging, every output within the sine's 5 %
+/// criterion. Reading the jump across the gap as one period's response
+/// to SAFE's zero commands made this diverge within 0.3 s of RESUME.
+#[test]
+fn control_resumes_after_a_second_of_safe_without_diverging() {
+    use msgs::telecommand::CommandKind;
+    let mut m = mission(&["mission.scenario=sine", "mission.duration_s=6"]);
+    let cycles = FlightApp::mission_cycles(&m.cfg) as usize;
+    let mut next = m.fly(500);
+    m.app.telecommand(&telecommand("ops", 1, CommandKind::Safe, 0), &mut m.sent).unwrap();
+    for k in 500..cycles {
+        if k == 750 {
+            m.app.telecommand(&telecommand("ops", 2, CommandKind::Resume, 0), &mut m.sent).unwrap();
+        }
+        let (out, cmd) = m.cycle(Some(next));
+        assert_eq!(out, Outcome::Continue, "cycle {k}");
+        next = m.advance(cmd);
+    }
+    assert_eq!(m.sent.commands.iter().filter(|c| c.mode == Mode::Safe.code()).count(), 250);
+    let cfg = m.cfg.clone();
+    // Recovered: at the end every output is back within 5 % of its amplitude.
+    let t = m.sent.telemetry.last().copied().unwrap();
+    let r = m.app.finish(&cfg, Some(next), &mut m.sent, LoopStats::default(), false).unwrap();
+    assert!(!r.diverged);
+    for i in 0..14 {
+        let (e, a) = ((t.outputs[i] - t.desired[i]).abs(), cfg.sine.amplitude[i]);
+        eprintln!("output {}: error at {:.2} s {e:.3e}, max over the mission {:.3e} (amplitude {a:.3})", i + 1, t.header.sim_time_s, r.tracking.tracking_max[i]);
+        assert!(e <= 0.05 * a, "output {}: error {e:.3e} at the end > 5 % of {a}", i + 1);
+    }
+}

@@ -258,6 +258,7 @@ impl FlightApp {
             if self.safe {
                 self.safe = false;
                 let code = if self.resumed { "resumed" } else { "sensors_back" };
+                self.ctl.restart_after_gap();
                 tracing::warn!(cycle = k, cause = code, sim_time_s = self.frame.header.sim_time_s, "SAFE left");
                 self.event(ports, EventKind::SafeLeft, code)?;
             }

@@ -123,6 +123,9 @@ pub struct Controller {
     target: Option<crate::target_fit::TargetTracker>,
     arms: ArmOutputs,
     cycles: u64,
+    /// The next step follows a gap (SAFE): restart the estimator's
+    /// histories and the law's state instead of updating across the gap.
+    restart: bool,
     /// Fallbacks of the control step so far, by cause.
     pub fallbacks: msgs::summary::Fallbacks,
 }
@@ -253,7 +256,16 @@ impl Controller {
             arms: ArmOutputs::Joints,
             cycles: 0,
             fallbacks: Default::default(),
+            restart: false,
         })
+    }
+
+    /// Control resumes after a gap (SAFE): the next step restarts the
+    /// estimator's histories from that frame (its estimate kept) and the
+    /// law's internal state, instead of reading the jump across the gap as
+    /// one period's response to the zero commands of SAFE.
+    pub fn restart_after_gap(&mut self) {
+        self.restart = true;
     }
 
     /// One control cycle on the newest sensor frame; returns the actuator
@@ -274,7 +286,8 @@ impl Controller {
         let law = &mut self.law;
         let eta_v = V14::from_fn(|i, _| law.eta(g, i, s[i]));
         let t_c = self.period_s;
-        if switched {
+        let restart = std::mem::take(&mut self.restart);
+        if switched || restart {
             law.reset();
         }
         let mut pred_err = V14::zeros();
@@ -286,7 +299,9 @@ impl Controller {
                 if switched {
                     model.reprior(6..12, release_gain, &s, &u_prev);
                 }
-                if self.cycles > 0 {
+                if restart {
+                    model.restart(&s, &u_prev);
+                } else if self.cycles > 0 {
                     pred_err = model.update(&s, &u_prev, !switched);
                 }
                 if let Some(om) = live {

@@ -230,6 +230,21 @@ impl DirectModel {
         }
     }
 
+    /// After a gap in the data (SAFE): every model's estimate kept, its
+    /// histories restarted at rest from `s` under the inputs `u`; the next
+    /// [`update`](Self::update) must be skipped (no increment across the gap).
+    pub fn restart(&mut self, s: &V14, u: &V14) {
+        for m in 0..self.models.len() {
+            for (q, &j) in self.inputs_of[m].iter().enumerate() {
+                self.u_scratch[q] = u[j];
+            }
+            let n = self.inputs_of[m].len();
+            self.models[m].restart_history(0.0, &self.u_scratch[..n]);
+        }
+        self.s_last = *s;
+        self.e_last.fill(0.0);
+    }
+
     /// Feed `s(t)` and the inputs applied over the last period; updates
     /// every model and the statistics. Returns each output's prediction
     /// error (its primary model's).

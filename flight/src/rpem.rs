@@ -509,6 +509,13 @@ impl Rpem {
         self.prior_p.copy_from(p0);
         self.theta.copy_from(theta0);
         self.p.copy_from(p0);
+        self.restart_history(y_now, u_now);
+    }
+
+    /// Estimate kept, histories restarted as if the system had rested at
+    /// `y_now` under `u_now`: after a gap in the data (SAFE), the first
+    /// update must not read the jump across the gap as one step's response.
+    pub fn restart_history(&mut self, y_now: f64, u_now: &[f64]) {
         self.y = Hist { raw: [y_now; H], filt: [y_now; H] };
         for (h, &u) in self.u.iter_mut().zip(u_now) {
             *h = Hist { raw: [u; H], filt: [u; H] };

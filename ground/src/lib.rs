@@ -11,7 +11,9 @@
 //! - [`link`]: the Zenoh off-board link (session config, payload codec).
 //! - [`report`]: the paper's figures (plotters PNG) and tables (markdown).
 //! - [`progress`]: progress bars on a terminal, log lines otherwise.
+//! - [`command`]: telecommands from the operator's words.
 
+pub mod command;
 pub mod link;
 pub mod message;
 pub mod monitor;

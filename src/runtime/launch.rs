@@ -196,7 +196,9 @@ pub fn launch(args: &ConfigArgs, out: &Path, cfg: &msgs::LaunchConfig, record: O
         }
     }
     let status = status?;
-    if !status.success() {
+    // Exit 3: the flight ended the mission early but cleanly (ABORT, the
+    // plant silent), having written its report: the summary says why.
+    if !status.success() && status.code() != Some(3) {
         return Err(format!("flight exited with {status}"));
     }
     if let Some(s) = plant_status {

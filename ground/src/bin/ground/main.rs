@@ -6,6 +6,7 @@
 //! * `ground record`: every topic into an MCAP file.
 //! * `ground bridge`: the vehicle side of the off-board link.
 //! * `ground report`: the paper's figures and tables from recordings.
+//! * `ground command`: one telecommand on board, and its answer.
 
 mod proc;
 
@@ -67,6 +68,31 @@ enum Command {
         #[arg(long, default_value_t = 1.0)]
         linger_s: f64,
     },
+    /// Send one telecommand to the flight on board and print its answer
+    /// (exit 0 accepted, 4 rejected, 1 no answer). See docs/telecommands.md.
+    Command {
+        /// SAFE, RESUME, ABORT or SET_TLM_DECIMATION.
+        kind: String,
+        /// SET_TLM_DECIMATION: cycles per telemetry message (1-1000).
+        argument: Option<String>,
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// Who sends it (1-16 of A-Z a-z 0-9 . _ -).
+        #[arg(long, default_value = "ground")]
+        sender: String,
+        /// The sender's sequence number (default: wall-clock µs, which grows across runs).
+        #[arg(long)]
+        sequence: Option<u64>,
+        /// Valid from now (the newest telemetry's mission time) for this long (s).
+        #[arg(long, default_value_t = 10.0)]
+        valid_for: f64,
+        /// An absolute mission-time window FROM,UNTIL (s) instead.
+        #[arg(long, value_name = "FROM,UNTIL", value_delimiter = ',', num_args = 2)]
+        window: Option<Vec<f64>>,
+        /// How long to wait for telemetry and for the answer (s).
+        #[arg(long, default_value_t = 3.0)]
+        timeout: f64,
+    },
     /// The paper's figures (PNG) and tables (report.md) from MCAP recordings, side by side.
     Report {
         /// One or more recordings (e.g. a CSMC and an RSMC run of the same case).
@@ -122,6 +148,28 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let r = proc::bridge(&cfg, &listen, seconds, std::time::Duration::from_secs_f64(linger_s.max(0.0)), ready(format!("ground bridge: listening on {listen}"))).map_err(fail)?;
             println!("ground bridge: forwarded {} telemetry, {} events", r.telemetry, r.events);
             Ok(())
+        }
+        Command::Command { kind, argument, config, sender, sequence, valid_for, window, timeout } => {
+            let (cfg, _) = config.load().map_err(|e| (e, 2))?;
+            let request = ground::command::parse(&kind, argument.as_deref()).map_err(|e| (e, 2))?;
+            msgs::telecommand::check_sender(&sender).map_err(|e| (e, 2))?;
+            if !(valid_for > 0.0 && valid_for <= msgs::telecommand::MAX_WINDOW_S) || !(timeout > 0.0 && timeout.is_finite()) {
+                return Err((format!("--valid-for must be in (0, {}] s and --timeout positive", msgs::telecommand::MAX_WINDOW_S), 2));
+            }
+            let o = proc::CommandOptions {
+                request,
+                sender,
+                sequence,
+                window: window.map(|w| (w[0], w[1])),
+                valid_for_s: valid_for,
+                timeout: std::time::Duration::from_secs_f64(timeout),
+            };
+            let ack = proc::command(&cfg, &o).map_err(fail)?;
+            println!("ground command: {} at mission time {:.3} s", ack.describe(), ack.header.sim_time_s);
+            match ack.status() {
+                Some(msgs::telecommand::AckStatus::Accepted) => Ok(()),
+                _ => Err((format!("rejected: {}", ack.describe()), 4)),
+            }
         }
         Command::Report { recordings, out, title } => {
             let mut runs = Vec::new();

@@ -460,3 +460,75 @@ pub fn bridge(cfg: &LaunchConfig, listen: &str, max_seconds: f64, linger: Durati
     f?;
     Ok(rep)
 }
+
+/// What `ground command` sends and how long it waits.
+pub struct CommandOptions {
+    pub request: ground::command::CommandRequest,
+    pub sender: String,
+    /// None: wall-clock µs (grows across runs).
+    pub sequence: Option<u64>,
+    /// Absolute mission-time window; None: [now, now + valid_for_s] from
+    /// the newest telemetry.
+    pub window: Option<(f64, f64)>,
+    pub valid_for_s: f64,
+    pub timeout: Duration,
+}
+
+/// `ground command`: learn the mission time from telemetry, send one
+/// telecommand on board and wait for its answer.
+pub fn command(cfg: &LaunchConfig, o: &CommandOptions) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
+    use msgs::telecommand::{CommandAck, Telecommand};
+    let inst = &cfg.mission.instance;
+    let bus = Bus::new(inst, "ground-command")?;
+    let telemetry = bus.subscriber::<Telemetry>(topic::TELEMETRY)?;
+    let acks = bus.subscriber_with_buffer::<CommandAck>(topic::COMMAND_ACK, 64)?;
+    let uplink = bus.publisher::<Telecommand>(topic::TELECOMMAND)?;
+    let t0 = Instant::now();
+    let (from, until) = match o.window {
+        Some(w) => w,
+        None => {
+            // Telemetry goes out every `runtime.telemetry_every` cycles; the newest says "now".
+            let mut now = None;
+            while now.is_none() {
+                drain(&telemetry, |t| now = Some(t.header.sim_time_s))?;
+                if t0.elapsed() > o.timeout {
+                    return Err(RuntimeError::Protocol(format!("no telemetry on sffr/{inst}/telemetry within {:.1} s: is the flight running?", o.timeout.as_secs_f64())));
+                }
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            let now = now.unwrap_or(0.0);
+            (now, now + o.valid_for_s)
+        }
+    };
+    let sequence = o.sequence.unwrap_or_else(ground::command::wall_clock_sequence);
+    let tc = ground::command::build(&o.request, &o.sender, sequence, from, until).map_err(RuntimeError::Config)?;
+    // The flight's subscriber must see this publisher before the send.
+    while bus.subscribers::<Telecommand>(topic::TELECOMMAND)? == 0 {
+        if t0.elapsed() > o.timeout {
+            return Err(RuntimeError::Protocol(format!("no flight listens on sffr/{inst}/telecommand")));
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    runtime::bus::send(&uplink, tc)?;
+    tracing::info!(kind = o.request.kind.name(), sequence, sender = %o.sender, valid_from_s = from, valid_until_s = until, "telecommand sent");
+    let sent = Instant::now();
+    loop {
+        let mut ack = None;
+        drain(&acks, |a| {
+            if a.command_sequence == sequence && a.sender == tc.sender {
+                ack = Some(a);
+            }
+        })?;
+        if let Some(a) = ack {
+            return Ok(a);
+        }
+        if sent.elapsed() > o.timeout || bus.terminated() {
+            return Err(RuntimeError::Protocol(format!(
+                "no answer to {} #{sequence} within {:.1} s (dropped by the flight's rate limit, flight.commands, or the flight ended)",
+                o.request.kind,
+                o.timeout.as_secs_f64()
+            )));
+        }
+        std::thread::sleep(Duration::from_millis(1));
+    }
+}

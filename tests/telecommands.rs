@@ -1,0 +1,258 @@
+//! Telecommands across processes (docs/telecommands.md): `sffr launch`
+//! runs a realtime mission; `ground command` (the real binary) or this test
+//! as a hostile local process sends commands on `sffr/<instance>/telecommand`;
+//! the assertions read the bus (commands, acks, events) and the reports.
+
+mod common;
+use common::*;
+use msgs::messages::{topic, ActuatorCommand, Event, EventKind, Header, Mode, Telemetry, SCHEMA_VERSION};
+use msgs::telecommand::{check_sender, AckStatus, CommandAck, CommandKind, Telecommand};
+use runtime::bus::{drain, send, Bus, Sub, RECORDER_BUFFER};
+use serde_json::Value;
+use std::time::{Duration, Instant};
+
+/// What the test sees of one mission on the bus.
+struct Watch {
+    bus: Bus,
+    commands: Sub<ActuatorCommand>,
+    acks: Sub<CommandAck>,
+    events: Sub<Event>,
+    telemetry: Sub<Telemetry>,
+    seen_commands: Vec<ActuatorCommand>,
+    seen_acks: Vec<CommandAck>,
+    seen_events: Vec<Event>,
+    now_s: f64,
+}
+
+impl Watch {
+    /// Subscribed before the mission starts, so nothing is missed.
+    fn new(inst: &str) -> Self {
+        let bus = Bus::new(inst, "test-watch").unwrap();
+        Self {
+            commands: bus.subscriber_with_buffer(topic::COMMAND, RECORDER_BUFFER).unwrap(),
+            acks: bus.subscriber_with_buffer(topic::COMMAND_ACK, RECORDER_BUFFER).unwrap(),
+            events: bus.subscriber_with_buffer(topic::EVENTS, RECORDER_BUFFER).unwrap(),
+            telemetry: bus.subscriber_with_buffer(topic::TELEMETRY, RECORDER_BUFFER).unwrap(),
+            bus,
+            seen_commands: Vec::new(),
+            seen_acks: Vec::new(),
+            seen_events: Vec::new(),
+            now_s: -1.0,
+        }
+    }
+
+    fn poll(&mut self) {
+        drain(&self.commands, |c| self.seen_commands.push(c)).unwrap();
+        drain(&self.acks, |a| self.seen_acks.push(a)).unwrap();
+        drain(&self.events, |e| self.seen_events.push(e)).unwrap();
+        let mut now = self.now_s;
+        drain(&self.telemetry, |t| now = now.max(t.header.sim_time_s)).unwrap();
+        self.now_s = now;
+    }
+
+    /// Poll until the mission time passes `t_s`.
+    fn until(&mut self, t_s: f64, limit: Duration) {
+        let t0 = Instant::now();
+        while self.now_s < t_s {
+            assert!(t0.elapsed() < limit, "mission time stuck at {} s (waiting for {t_s} s)", self.now_s);
+            self.poll();
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    /// The first answer to (sender bytes, sequence) after the `from`-th ack, waiting for it.
+    fn ack(&mut self, from: usize, s: [u8; 16], sequence: u64) -> CommandAck {
+        let t0 = Instant::now();
+        loop {
+            self.poll();
+            if let Some(a) = self.seen_acks[from..].iter().find(|a| a.sender == s && a.command_sequence == sequence) {
+                return *a;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(5), "no ack for {s:?} #{sequence}; acks {:?}", self.seen_acks.iter().map(|a| a.describe()).collect::<Vec<_>>());
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+
+    fn event_codes(&self, kind: EventKind) -> Vec<String> {
+        self.seen_events.iter().filter(|e| e.kind() == Some(kind)).map(|e| e.code_str().to_string()).collect()
+    }
+}
+
+/// `sffr launch` of a realtime sine mission of `seconds`.
+fn launch(inst: &str, dir: &std::path::Path, seconds: &str) -> Proc {
+    let d = format!("mission.duration_s={seconds}");
+    spawn(&["launch", "--instance", inst, "--out", dir.to_str().unwrap(), "--set", "mission.scenario=sine", "--set", "runtime.mode=realtime", "--set", &d])
+}
+
+/// `ground command` as an operator runs it.
+fn ground_command(inst: &str, args: &[&str]) -> (Option<i32>, String) {
+    let mut a = vec!["ground", "command"];
+    a.extend_from_slice(args);
+    a.extend(["--instance", inst]);
+    let out = cmd(&a).output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr))
+}
+
+fn finish(p: Proc, limit: Duration) -> (Option<i32>, String) {
+    let out = wait_output(p, limit);
+    (out.status.code(), String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr))
+}
+
+fn json(dir: &std::path::Path, f: &str) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"))).unwrap()
+}
+
+/// A command as a local process may write it into shared memory.
+fn raw(sender: &str, sequence: u64, kind: CommandKind, from: f64, until: f64) -> Telecommand {
+    Telecommand {
+        header: Header { schema_version: SCHEMA_VERSION, sequence, ..Default::default() },
+        sender: check_sender(sender).unwrap(),
+        kind: kind.code(),
+        argument: 0,
+        valid_from_s: from,
+        valid_until_s: until,
+    }
+}
+
+/// SAFE then RESUME from `ground command` during a realtime mission: every
+/// command after the cycle boundary where SAFE was judged is a zero SAFE
+/// command (the first one at the next cycle) until the RESUME's boundary,
+/// NORMAL again after it; both are acknowledged and the mission succeeds.
+#[test]
+fn safe_and_resume_from_ground_command_during_a_realtime_mission() {
+    let _c = Cleanup;
+    let inst = instance("tc-safe");
+    let dir = out_dir("tc-safe");
+    let mut w = Watch::new(&inst);
+    let p = launch(&inst, &dir, "6");
+    w.until(1.5, Duration::from_secs(30));
+    let (code, out) = ground_command(&inst, &["safe", "--sender", "ops"]);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains("SAFE #") && out.contains("from ops: ACCEPTED"), "{out}");
+    while w.seen_acks.is_empty() {
+        w.poll();
+    }
+    let t_safe = w.seen_acks[0].header.sim_time_s;
+    w.until(t_safe + 0.3, Duration::from_secs(10));
+    let (code, out) = ground_command(&inst, &["resume", "--sender", "ops"]);
+    assert_eq!(code, Some(0), "{out}");
+    let (code, out) = finish(p, Duration::from_secs(30));
+    assert_eq!(code, Some(0), "{out}");
+    w.poll();
+    let acks: Vec<_> = w.seen_acks.iter().map(|a| (CommandKind::try_from(a.kind).unwrap(), a.status().unwrap(), a.header.sim_time_s)).collect();
+    assert_eq!(acks.len(), 2, "{acks:?}");
+    assert_eq!((acks[0].0, acks[0].1, acks[1].0, acks[1].1), (CommandKind::Safe, AckStatus::Accepted, CommandKind::Resume, AckStatus::Accepted));
+    let (t_safe, t_resume) = (acks[0].2, acks[1].2);
+    let cmds: Vec<_> = w.seen_commands.iter().filter(|c| c.mode != Mode::End.code()).collect();
+    let first_after = cmds.iter().find(|c| c.header.sim_time_s > t_safe).unwrap();
+    assert_eq!(first_after.mode, Mode::Safe.code(), "SAFE at the next cycle");
+    for c in &cmds {
+        let t = c.header.sim_time_s;
+        let want = if t > t_safe && t <= t_resume { Mode::Safe } else { Mode::Normal };
+        assert_eq!(c.mode, want.code(), "command at {t} s (SAFE judged at {t_safe} s, RESUME at {t_resume} s)");
+        if want == Mode::Safe {
+            assert!(c.command.iter().all(|&u| u == 0.0), "SAFE commands zero: {:?}", c.command);
+        }
+    }
+    assert!(cmds.iter().filter(|c| c.mode == Mode::Safe.code()).count() >= 50, "~0.3 s of SAFE at 250 Hz");
+    assert_eq!(w.event_codes(EventKind::SafeEntered), ["commanded"]);
+    assert_eq!(w.event_codes(EventKind::SafeLeft), ["resumed"]);
+    assert_eq!(w.event_codes(EventKind::CommandAccepted), ["SAFE by ops", "RESUME by ops"]);
+    let s = json(&dir, "summary.json");
+    assert_eq!(s["success"], true, "{s}");
+    assert_eq!(json(&dir, "flight.json")["commands"], serde_json::json!({"received": 2, "accepted": 2, "rejected": 0, "dropped": 0}));
+}
+
+/// ABORT ends the mission cleanly: zero SAFE commands, then END as the last
+/// command; `sffr launch` exits 3 and summary.json names who aborted.
+#[test]
+fn abort_from_ground_command_ends_the_mission_with_its_cause() {
+    let _c = Cleanup;
+    let inst = instance("tc-abort");
+    let dir = out_dir("tc-abort");
+    let mut w = Watch::new(&inst);
+    let p = launch(&inst, &dir, "30");
+    w.until(1.0, Duration::from_secs(30));
+    let t_sent = Instant::now();
+    let (code, out) = ground_command(&inst, &["abort", "--sender", "ops"]);
+    assert_eq!(code, Some(0), "{out}");
+    let (code, out) = finish(p, Duration::from_secs(20));
+    assert!(t_sent.elapsed() < Duration::from_secs(10), "the mission ended {:?} after ABORT", t_sent.elapsed());
+    assert_eq!(code, Some(3), "{out}");
+    assert!(out.contains("mission aborted: ABORT commanded by ops"), "{out}");
+    w.poll();
+    let last = w.seen_commands.last().unwrap();
+    assert_eq!(last.mode, Mode::End.code());
+    let before = &w.seen_commands[w.seen_commands.len() - 2];
+    assert_eq!(before.mode, Mode::Safe.code(), "{before:?}");
+    assert!(before.command.iter().all(|&u| u == 0.0));
+    assert_eq!(w.event_codes(EventKind::SafeEntered), ["abort"]);
+    let s = json(&dir, "summary.json");
+    assert!(s["aborted"].as_str().unwrap().starts_with("ABORT commanded by ops (sequence "), "{s}");
+    assert_eq!(s["success"], false);
+    assert!(s["duration_s"].as_f64().unwrap() < 10.0, "{}", s["duration_s"]);
+}
+
+/// Hostile or mistaken commands from a local process, each answered with
+/// its reason and none changing the mission: a replay, a window in the
+/// past, another schema, an unknown kind, garbage in every field, a bad
+/// sender, RESUME outside SAFE. The valid ones around them work.
+#[test]
+fn hostile_commands_are_rejected_with_their_reason_and_change_nothing() {
+    let _c = Cleanup;
+    let inst = instance("tc-hostile");
+    let dir = out_dir("tc-hostile");
+    let mut w = Watch::new(&inst);
+    let uplink = w.bus.publisher::<Telecommand>(topic::TELECOMMAND).unwrap();
+    let p = launch(&inst, &dir, "6");
+    w.until(1.0, Duration::from_secs(30));
+    while w.bus.subscribers::<Telecommand>(topic::TELECOMMAND).unwrap() == 0 {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let t = w.now_s;
+    let mut cases: Vec<(&str, Telecommand, AckStatus)> = Vec::new();
+    cases.push(("RESUME outside SAFE", raw("ops", 1, CommandKind::Resume, t, t + 10.0), AckStatus::NotInMode));
+    cases.push(("a valid SAFE", raw("ops", 10, CommandKind::Safe, t, t + 10.0), AckStatus::Accepted));
+    cases.push(("its replay (as a RESUME)", raw("ops", 10, CommandKind::Resume, t, t + 10.0), AckStatus::Replayed));
+    cases.push(("a window in the past", raw("ops", 11, CommandKind::Resume, 0.0, 0.5), AckStatus::OutOfWindow));
+    let mut c = raw("ops", 12, CommandKind::Resume, t, t + 10.0);
+    c.header.schema_version = 1;
+    cases.push(("schema 1", c, AckStatus::WrongSchema));
+    let mut c = raw("ops", 13, CommandKind::Resume, t, t + 10.0);
+    c.kind = 0xdead_beef;
+    cases.push(("an unknown kind", c, AckStatus::UnknownKind));
+    let garbage = Telecommand {
+        header: Header { schema_version: SCHEMA_VERSION, sequence: u64::MAX, sim_time_s: f64::NAN, sender_mono_ns: u64::MAX },
+        sender: [0xff; 16],
+        kind: CommandKind::Abort.code(),
+        argument: u64::MAX,
+        valid_from_s: f64::NEG_INFINITY,
+        valid_until_s: f64::NAN,
+    };
+    cases.push(("garbage in every field", garbage, AckStatus::BadSender));
+    let mut c = raw("ops", 14, CommandKind::Resume, t, t + 10.0);
+    c.sender[2] = b'/';
+    cases.push(("a sender with '/'", c, AckStatus::BadSender));
+    let mut c = raw("ops", 15, CommandKind::Abort, t, t + 10.0);
+    c.argument = 7;
+    cases.push(("ABORT with an argument", c, AckStatus::BadArgument));
+    cases.push(("a valid RESUME", raw("ops", 16, CommandKind::Resume, t, t + 10.0), AckStatus::Accepted));
+    for (what, c, want) in &cases {
+        let from = w.seen_acks.len();
+        send(&uplink, *c).unwrap();
+        let a = w.ack(from, c.sender, c.header.sequence);
+        assert_eq!(a.status(), Some(*want), "{what}: {}", a.describe());
+        eprintln!("{what:<28} -> {}", a.describe());
+        // Past the rate limit's burst only if this runs far faster than 10 a second.
+        std::thread::sleep(Duration::from_millis(110));
+    }
+    let (code, out) = finish(p, Duration::from_secs(30));
+    assert_eq!(code, Some(0), "{out}");
+    w.poll();
+    assert_eq!(w.event_codes(EventKind::SafeEntered), ["commanded"], "only the valid SAFE acted");
+    assert_eq!(w.event_codes(EventKind::CommandRejected).len(), 8);
+    assert!(w.event_codes(EventKind::CommandRejected).contains(&"RESUME REPLAYED".to_string()));
+    let s = json(&dir, "summary.json");
+    assert_eq!(s["success"], true, "{s}");
+    assert_eq!(json(&dir, "flight.json")["commands"], serde_json::json!({"received": 10, "accepted": 2, "rejected": 8, "dropped": 0}));
+}
