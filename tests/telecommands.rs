@@ -256,3 +256,67 @@ fn hostile_commands_are_rejected_with_their_reason_and_change_nothing() {
     assert_eq!(s["success"], true, "{s}");
     assert_eq!(json(&dir, "flight.json")["commands"], serde_json::json!({"received": 10, "accepted": 2, "rejected": 8, "dropped": 0}));
 }
+
+/// The loop figures of one flight report: (deadline misses, wake-up p99 µs, compute p99 µs).
+fn loop_figures(f: &Value) -> (u64, f64, f64) {
+    let l = &f["loop"];
+    (l["deadline_misses"].as_u64().unwrap(), l["wakeup_us"]["p99"].as_f64().unwrap(), l["compute_us"]["p99"].as_f64().unwrap())
+}
+
+/// 10 000 commands a second for 2 s from a local process during a realtime
+/// mission: the flight looks at no more than its uplink buffer a cycle,
+/// judges at most its rate limit (10/s, burst 10) and counts the rest as
+/// dropped; the mission succeeds. The loop's figures with and without the
+/// flood are printed (docs/telecommands.md quotes them; timing is not
+/// asserted on a shared machine).
+#[test]
+fn a_flood_of_commands_is_counted_and_dropped_and_the_mission_flies_on() {
+    let _c = Cleanup;
+    let mut figures = Vec::new();
+    for flood in [false, true] {
+        let name = if flood { "tc-flood" } else { "tc-quiet" };
+        let inst = instance(name);
+        let dir = out_dir(name);
+        let mut w = Watch::new(&inst);
+        let uplink = w.bus.publisher::<Telecommand>(topic::TELECOMMAND).unwrap();
+        let p = launch(&inst, &dir, "6");
+        w.until(1.5, Duration::from_secs(30));
+        let mut sent = 0u64;
+        if flood {
+            let t0 = Instant::now();
+            while t0.elapsed() < Duration::from_secs(2) {
+                // 10 every millisecond.
+                let due = (t0.elapsed().as_secs_f64() * 10_000.0) as u64;
+                while sent < due {
+                    sent += 1;
+                    let mut c = raw("flood", sent, CommandKind::SetTelemetryDecimation, 0.0, 100.0);
+                    c.argument = 25;
+                    send(&uplink, c).unwrap();
+                }
+                std::thread::sleep(Duration::from_micros(200));
+            }
+        }
+        let (code, out) = finish(p, Duration::from_secs(30));
+        assert_eq!(code, Some(0), "{out}");
+        let f = json(&dir, "flight.json");
+        let s = json(&dir, "summary.json");
+        assert_eq!(s["success"], true, "flood {flood}: {s}");
+        figures.push((flood, sent, loop_figures(&f), f["commands"].clone()));
+        if flood {
+            w.poll();
+            let k = &f["commands"];
+            let (rx, acc, rej, drop) = (k["received"].as_u64().unwrap(), k["accepted"].as_u64().unwrap(), k["rejected"].as_u64().unwrap(), k["dropped"].as_u64().unwrap());
+            assert_eq!(rx, acc + rej + drop);
+            // 2 s at 10/s after a burst of 10 (one sender, fresh sequences: all valid).
+            assert!(acc + rej <= 10 + 10 * 3, "judged {acc} + {rej}");
+            assert!(acc >= 20, "accepted {acc}");
+            // ≤ 16 a cycle reach the gate: 2 s at 250 Hz, a cycle's slack either side.
+            assert!(rx <= 16 * 502 && rx >= 1000, "received {rx} of {sent}");
+            assert!(drop >= rx - 40);
+            assert_eq!(w.event_codes(EventKind::CommandsDropped).len(), (drop as f64).log10().floor() as usize + 1, "a COMMANDS_DROPPED event at each power of ten");
+        }
+    }
+    for (flood, sent, (misses, wake, compute), k) in &figures {
+        eprintln!("flood {flood}: sent {sent}; deadline misses {misses}, wake-up p99 {wake:.0} µs, compute p99 {compute:.0} µs; commands {k}");
+    }
+}
