@@ -50,6 +50,20 @@ pub struct MonitorState {
     /// The mission's nominal energy (J), if this ground station knows it:
     /// CIF so far = energy / nominal (the flight cannot know it).
     pub nominal_energy_j: Option<f64>,
+    /// `a` was pressed: the next key confirms ABORT (`y`) or cancels it.
+    pub confirm_abort: bool,
+    /// Whether this station can command (on board); else the keys say why not.
+    pub can_command: bool,
+}
+
+/// What a key asks of the monitor.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KeyAction {
+    Nothing,
+    /// Send this command.
+    Command(msgs::telecommand::CommandKind),
+    /// Say this on the event log (a refusal, a cancelled ABORT).
+    Note(&'static str),
 }
 
 impl MonitorState {
@@ -65,6 +79,48 @@ impl MonitorState {
             selected: 0,
             ended: false,
             nominal_energy_j: None,
+            confirm_abort: false,
+            can_command: false,
+        }
+    }
+
+    /// The command keys: `s` SAFE, `r` RESUME, `a` then `y` ABORT (any
+    /// other key after `a` cancels it).
+    pub fn key(&mut self, c: char) -> KeyAction {
+        use msgs::telecommand::CommandKind;
+        if std::mem::take(&mut self.confirm_abort) {
+            return if c == 'y' { KeyAction::Command(CommandKind::Abort) } else { KeyAction::Note("ABORT cancelled") };
+        }
+        let kind = match c {
+            's' => CommandKind::Safe,
+            'r' => CommandKind::Resume,
+            'a' => CommandKind::Abort,
+            _ => return KeyAction::Nothing,
+        };
+        if !self.can_command {
+            return KeyAction::Note("commands need the on-board monitor (iceoryx2); this one watches over Zenoh");
+        }
+        if kind == CommandKind::Abort {
+            self.confirm_abort = true;
+            return KeyAction::Nothing;
+        }
+        KeyAction::Command(kind)
+    }
+
+    /// A line of the monitor's own in the event log.
+    pub fn note(&mut self, line: String) {
+        if self.events.len() == EVENT_LOG {
+            self.events.pop_front();
+        }
+        self.events.push_back(line);
+    }
+
+    /// The key help line.
+    pub fn help(&self) -> &'static str {
+        match (self.confirm_abort, self.can_command) {
+            (true, _) => "ABORT the mission? y = yes (SAFE, then END) · any other key cancels",
+            (false, true) => "q quit · ↑/↓ output for η and K · s SAFE · r RESUME · a ABORT",
+            (false, false) => "q / Ctrl-C quit · ↑/↓ select output for η and K",
         }
     }
 
@@ -186,7 +242,7 @@ pub fn render(f: &mut Frame, st: &MonitorState) {
     render_link(f, right[2], st);
     let items: Vec<ListItem> = st.events.iter().rev().take(rows[2].height.saturating_sub(2) as usize).map(|l| ListItem::new(l.as_str())).collect();
     f.render_widget(List::new(items).block(Block::default().borders(Borders::ALL).title(" events (newest first) ")), rows[2]);
-    f.render_widget(Paragraph::new("q / Ctrl-C quit · ↑/↓ select output for η and K"), rows[3]);
+    f.render_widget(Paragraph::new(st.help()), rows[3]);
 }
 
 fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
@@ -286,6 +342,24 @@ mod tests {
     use msgs::messages::Header;
     use ratatui::backend::TestBackend;
     use ratatui::Terminal;
+
+    #[test]
+    fn command_keys_need_the_on_board_link_and_abort_needs_a_yes() {
+        use msgs::telecommand::CommandKind;
+        let mut st = MonitorState::new("zenoh");
+        assert!(matches!(st.key('s'), KeyAction::Note(n) if n.contains("on-board")));
+        st.can_command = true;
+        assert_eq!(st.key('s'), KeyAction::Command(CommandKind::Safe));
+        assert_eq!(st.key('r'), KeyAction::Command(CommandKind::Resume));
+        assert_eq!(st.key('x'), KeyAction::Nothing);
+        assert_eq!(st.key('a'), KeyAction::Nothing);
+        assert!(st.help().starts_with("ABORT the mission?"));
+        assert_eq!(st.key('n'), KeyAction::Note("ABORT cancelled"));
+        assert_eq!(st.key('y'), KeyAction::Nothing, "a y without an a first does nothing");
+        st.key('a');
+        assert_eq!(st.key('y'), KeyAction::Command(CommandKind::Abort));
+        assert!(st.help().contains("s SAFE"));
+    }
 
     fn telemetry(t: f64) -> Telemetry {
         let mut tel = Telemetry { header: Header { sim_time_s: t, ..Default::default() }, ..Default::default() };

@@ -192,9 +192,15 @@ pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&str>, headless: bool, max_seco
     let mut st = MonitorState::new(describe(cfg, zenoh));
     st.nominal_energy_j = nominal_energy_j;
     let tui = !headless && std::io::stdout().is_terminal();
+    // On board the terminal view can command (keys s, r, a + y).
+    let uplink = match (&feed, tui) {
+        (Feed::Bus(_), true) => Some(MonitorUplink::new(&cfg.mission.instance)?),
+        _ => None,
+    };
+    st.can_command = uplink.is_some();
     let r = block_on(async {
         if tui {
-            tui_loop(&mut feed, &mut st, max_seconds).await.map_err(|e| RuntimeError::Protocol(format!("terminal: {e}")))
+            tui_loop(&mut feed, &mut st, max_seconds, uplink.as_ref()).await.map_err(|e| RuntimeError::Protocol(format!("terminal: {e}")))
         } else {
             headless_loop(&mut feed, &mut st, max_seconds).await;
             Ok(())
@@ -234,7 +240,38 @@ async fn headless_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64)
     }
 }
 
-async fn tui_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64) -> std::io::Result<()> {
+/// The terminal monitor's command path: its answers come back as the
+/// flight's COMMAND_ACCEPTED / COMMAND_REJECTED events in the event log.
+struct MonitorUplink {
+    bus: Bus,
+    publisher: runtime::bus::Pub<msgs::telecommand::Telecommand>,
+}
+
+impl MonitorUplink {
+    fn new(instance: &str) -> Result<Self, RuntimeError> {
+        let bus = Bus::new(instance, "ground-monitor-uplink")?;
+        let publisher = bus.publisher(topic::TELECOMMAND)?;
+        Ok(Self { bus, publisher })
+    }
+
+    /// Send `kind` valid for 10 s of mission time from `now_s`; the line for the log.
+    fn send(&self, kind: msgs::telecommand::CommandKind, now_s: f64) -> String {
+        let req = ground::command::CommandRequest { kind, argument: 0 };
+        let seq = ground::command::wall_clock_sequence();
+        let sent = ground::command::build(&req, "monitor", seq, now_s, now_s + 10.0).map_err(RuntimeError::Config).and_then(|tc| {
+            if self.bus.subscribers::<msgs::telecommand::Telecommand>(topic::TELECOMMAND)? == 0 {
+                return Err(RuntimeError::Protocol("no flight listens".into()));
+            }
+            Ok(runtime::bus::send(&self.publisher, tc)?)
+        });
+        match sent {
+            Ok(()) => format!("t={now_s:8.3} s  monitor  sent {kind} #{seq}"),
+            Err(e) => format!("t={now_s:8.3} s  monitor  {kind} not sent: {e}"),
+        }
+    }
+}
+
+async fn tui_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64, uplink: Option<&MonitorUplink>) -> std::io::Result<()> {
     use ground::ratatui::crossterm::event::{self as ct, Event as CtEvent, KeyCode, KeyEvent, KeyModifiers};
     // Keys from a blocking reader thread (crossterm's reader blocks).
     let (ktx, mut krx) = mpsc::channel::<KeyEvent>(64);
@@ -271,6 +308,17 @@ async fn tui_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64) -> s
                     KeyCode::Char('c') if k.modifiers.contains(KeyModifiers::CONTROL) => break,
                     KeyCode::Up => st.select_next(-1),
                     KeyCode::Down => st.select_next(1),
+                    KeyCode::Char(c) => {
+                        let now = st.last.map(|t| t.header.sim_time_s).unwrap_or(0.0);
+                        match (st.key(c), uplink) {
+                            (ground::monitor::KeyAction::Command(kind), Some(u)) => {
+                                let line = u.send(kind, now);
+                                st.note(line);
+                            }
+                            (ground::monitor::KeyAction::Note(n), _) => st.note(format!("t={now:8.3} s  monitor  {n}")),
+                            _ => {}
+                        }
+                    }
                     _ => {}
                 },
                 _ = frame.tick() => {
