@@ -320,3 +320,128 @@ fn a_flood_of_commands_is_counted_and_dropped_and_the_mission_flies_on() {
         eprintln!("flood {flood}: sent {sent}; deadline misses {misses}, wake-up p99 {wake:.0} µs, compute p99 {compute:.0} µs; commands {k}");
     }
 }
+
+/// A throw-away public key infrastructure in `dir`, made at run time: our
+/// CA with a bridge and a station certificate (both for 127.0.0.1 and
+/// localhost), an expired station certificate from our CA, and a station
+/// certificate from another CA. Nothing of it is committed.
+struct Pki {
+    dir: std::path::PathBuf,
+}
+
+impl Pki {
+    fn new(dir: &std::path::Path) -> Self {
+        use rcgen::{date_time_ymd, BasicConstraints, CertificateParams, DnType, IsCa, KeyPair};
+        std::fs::create_dir_all(dir).unwrap();
+        let ca = |name: &str| {
+            let mut p = CertificateParams::new(Vec::<String>::new()).unwrap();
+            p.is_ca = IsCa::Ca(BasicConstraints::Unconstrained);
+            p.distinguished_name.push(DnType::CommonName, name);
+            let k = KeyPair::generate().unwrap();
+            let c = p.self_signed(&k).unwrap();
+            (c, k)
+        };
+        let (ours, ours_key) = ca("sffr test CA");
+        let (rogue, rogue_key) = ca("another CA");
+        std::fs::write(dir.join("ca.pem"), ours.pem()).unwrap();
+        let leaf = |name: &str, issuer: &rcgen::Certificate, issuer_key: &KeyPair, expired: bool| {
+            let mut p = CertificateParams::new(vec!["127.0.0.1".to_string(), "localhost".to_string()]).unwrap();
+            p.distinguished_name.push(DnType::CommonName, name);
+            if expired {
+                p.not_before = date_time_ymd(2020, 1, 1);
+                p.not_after = date_time_ymd(2021, 1, 1);
+            }
+            let k = KeyPair::generate().unwrap();
+            let c = p.signed_by(&k, issuer, issuer_key).unwrap();
+            std::fs::write(dir.join(format!("{name}.pem")), c.pem()).unwrap();
+            std::fs::write(dir.join(format!("{name}.key")), k.serialize_pem()).unwrap();
+        };
+        leaf("bridge", &ours, &ours_key, false);
+        leaf("station", &ours, &ours_key, false);
+        leaf("expired", &ours, &ours_key, true);
+        leaf("rogue", &rogue, &rogue_key, false);
+        Self { dir: dir.to_path_buf() }
+    }
+
+    /// `--set` arguments naming `who`'s certificate and key and our CA.
+    fn sets(&self, who: &str) -> Vec<String> {
+        let p = |f: String| self.dir.join(f).to_string_lossy().to_string();
+        vec![
+            "--set".into(),
+            format!("link.ca_cert={}", p("ca.pem".into())),
+            "--set".into(),
+            format!("link.cert={}", p(format!("{who}.pem"))),
+            "--set".into(),
+            format!("link.key={}", p(format!("{who}.key"))),
+        ]
+    }
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+/// `ground command` from another machine over the bridge's mutual-TLS link.
+fn station_command(inst: &str, endpoint: &str, pki: &Pki, who: &str, args: &[&str]) -> (Option<i32>, String) {
+    let mut a: Vec<String> = vec!["command".into()];
+    a.extend(args.iter().map(|s| s.to_string()));
+    a.extend(["--instance".into(), inst.into(), "--zenoh".into(), endpoint.into(), "--timeout".into(), "4".into()]);
+    a.extend(pki.sets(who));
+    let out = bin("ground").args(&a).output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr))
+}
+
+/// SAFE, a replay and RESUME from a ground station over Zenoh with mutual
+/// TLS through `ground bridge`; stations with a certificate from another CA
+/// or an expired one, or without TLS, cannot command (nor read telemetry),
+/// and nothing they try reaches the flight.
+#[test]
+fn commands_over_mutual_tls_from_an_authenticated_station_only() {
+    let _c = Cleanup;
+    let inst = instance("tc-tls");
+    let dir = out_dir("tc-tls");
+    let pki = Pki::new(&dir.join("pki"));
+    let mut w = Watch::new(&inst);
+    let p = launch(&inst, &dir, "12");
+    let endpoint = format!("tls/127.0.0.1:{}", free_port());
+    let mut bridge_args: Vec<String> = ["bridge", "--instance", &inst, "--listen", &endpoint, "--seconds", "40"].iter().map(|s| s.to_string()).collect();
+    bridge_args.extend(pki.sets("bridge"));
+    let bridge = Proc(Some(bin("ground").args(&bridge_args).env_remove("RUST_LOG").stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().unwrap()));
+    w.until(1.5, Duration::from_secs(30));
+    // Outsiders first: another CA, an expired certificate, no TLS at all.
+    for who in ["rogue", "expired"] {
+        let (code, out) = station_command(&inst, &endpoint, &pki, who, &["safe", "--sender", "intruder"]);
+        assert_eq!(code, Some(1), "{who}: {out}");
+        assert!(out.contains("cannot reach the bridge at"), "{who}: {out}");
+    }
+    let plain = endpoint.replace("tls/", "tcp/");
+    let out = bin("ground").args(["command", "safe", "--instance", &inst, "--zenoh", &plain]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("telecommands cross only a mutual-TLS link"));
+    w.poll();
+    assert!(w.seen_acks.is_empty(), "nothing from an outsider reached the flight: {:?}", w.seen_acks.iter().map(|a| a.describe()).collect::<Vec<_>>());
+    // The authenticated station.
+    let (code, out) = station_command(&inst, &endpoint, &pki, "station", &["safe", "--sender", "ops"]);
+    assert_eq!(code, Some(0), "{out}");
+    let seq: String = out.split("SAFE #").nth(1).unwrap().chars().take_while(|c| c.is_ascii_digit()).collect();
+    let (code, out) = station_command(&inst, &endpoint, &pki, "station", &["resume", "--sender", "ops", "--sequence", &seq]);
+    assert_eq!(code, Some(4), "{out}");
+    assert!(out.contains("REPLAYED"), "{out}");
+    let (code, out) = station_command(&inst, &endpoint, &pki, "station", &["resume", "--sender", "ops"]);
+    assert_eq!(code, Some(0), "{out}");
+    let (code, out) = finish(p, Duration::from_secs(40));
+    assert_eq!(code, Some(0), "{out}");
+    let b = wait_output(bridge, Duration::from_secs(10));
+    let (bout, berr) = (String::from_utf8_lossy(&b.stdout), String::from_utf8_lossy(&b.stderr));
+    eprintln!("bridge: {bout}");
+    assert!(bout.contains("telecommands 3 (accepted from the link), 3 acks"), "{bout}\n{berr}");
+    // The refused peers are in the bridge's log at its default level.
+    let refused: Vec<&str> = berr.lines().filter(|l| l.contains("invalid peer certificate")).collect();
+    for l in refused.iter().take(4) {
+        eprintln!("  {}", &l[..l.len().min(160)]);
+    }
+    assert!(refused.iter().any(|l| l.contains("UnknownIssuer")), "another CA's station is logged: {berr}");
+    assert!(refused.iter().any(|l| l.contains("certificate expired")), "the expired certificate is logged: {berr}");
+    assert_eq!(json(&dir, "flight.json")["commands"], serde_json::json!({"received": 3, "accepted": 2, "rejected": 1, "dropped": 0}));
+    assert_eq!(json(&dir, "summary.json")["success"], true);
+}

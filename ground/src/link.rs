@@ -1,23 +1,34 @@
 //! The Zenoh off-board link: telemetry and events leave the vehicle as
 //! postcard payloads (the msgs types, header included) on
-//! `sffr/<instance>/telemetry` and `sffr/<instance>/events`. Downlink only:
-//! there is no command uplink.
+//! `sffr/<instance>/telemetry` and `sffr/<instance>/events`; telecommands
+//! come up on `sffr/<instance>/telecommand` and their acks go down on
+//! `sffr/<instance>/command_ack` — only over mutual TLS, unless the mission
+//! file says `link.allow_insecure`.
 //!
 //! Sessions are configured explicitly: multicast and gossip scouting off,
-//! TCP endpoints given by the user (`tcp/HOST:PORT`), nothing else.
+//! the endpoints given by the user (`tcp/HOST:PORT` or `tls/HOST:PORT`),
+//! nothing else. Plain TCP is refused on a non-loopback address unless
+//! `link.allow_insecure` ([`secured`]).
 
 use crate::message::Message;
-use msgs::messages::{Event, Telemetry, SCHEMA_VERSION};
+use msgs::messages::{Event, Header, Telemetry, SCHEMA_VERSION};
+use msgs::telecommand::{CommandAck, Telecommand};
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 use zenoh::Wait;
 
 /// What went wrong on the link.
 #[derive(Debug, thiserror::Error)]
 pub enum LinkError {
-    #[error("endpoint '{0}': expected tcp/HOST:PORT (only TCP is built in)")]
+    #[error("endpoint '{0}': expected tcp/HOST:PORT or tls/HOST:PORT")]
     Endpoint(String),
     #[error("no endpoint: give --listen or --zenoh tcp/HOST:PORT")]
     NoEndpoint,
+    /// The mission's `[link]` rules refuse this link.
+    #[error("{0}")]
+    Security(String),
     #[error("zenoh configuration: {0}")]
     Config(String),
     #[error("zenoh session: {0}")]
@@ -45,34 +56,95 @@ pub enum Mode {
     Client,
 }
 
+/// One end's TLS files (PEM): the CA both ends' certificates come from,
+/// this end's certificate and its private key.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TlsFiles {
+    pub ca: PathBuf,
+    pub cert: PathBuf,
+    pub key: PathBuf,
+}
+
 /// Explicit session configuration.
 #[derive(Clone, Debug)]
 pub struct LinkConfig {
     pub mode: Mode,
     pub listen: Vec<String>,
     pub connect: Vec<String>,
+    /// Mutual TLS (every endpoint is `tls/`), or None (plain TCP).
+    pub tls: Option<TlsFiles>,
+    /// Telecommands may cross this link: mutual TLS, or the mission's
+    /// `link.allow_insecure`.
+    pub commands: bool,
+    /// How long a client tries to connect before opening fails (ms); -1 = forever.
+    pub connect_timeout_ms: i64,
 }
 
-/// `tcp/HOST:PORT` with a numeric port.
-pub fn check_endpoint(e: &str) -> Result<(), LinkError> {
+/// `tcp/HOST:PORT` or `tls/HOST:PORT` with a numeric port; returns (scheme, host).
+pub fn check_endpoint(e: &str) -> Result<(&str, &str), LinkError> {
     let bad = || LinkError::Endpoint(e.to_string());
-    let rest = e.strip_prefix("tcp/").ok_or_else(bad)?;
+    let (scheme, rest) = e.split_once('/').ok_or_else(bad)?;
+    if scheme != "tcp" && scheme != "tls" {
+        return Err(bad());
+    }
     let (host, port) = rest.rsplit_once(':').ok_or_else(bad)?;
     if host.is_empty() || port.parse::<u16>().is_err() {
         return Err(bad());
     }
-    Ok(())
+    Ok((scheme, host))
+}
+
+/// `localhost`, 127.0.0.0/8 or ::1.
+fn is_loopback(host: &str) -> bool {
+    let h = host.trim_start_matches('[').trim_end_matches(']');
+    h == "localhost" || h.parse::<std::net::IpAddr>().is_ok_and(|a| a.is_loopback())
+}
+
+/// The link to `endpoint` under the mission's `[link]` rules (paths
+/// relative to `base_dir`): `tls/` needs the CA, certificate and key (each
+/// file readable); plain `tcp/` on a non-loopback address is refused
+/// unless `allow_insecure` (then a warning). Telecommands cross only a TLS
+/// link, or a plain one with `allow_insecure`.
+pub fn secured(mode: Mode, endpoint: &str, link: &msgs::config::Link, base_dir: &Path) -> Result<LinkConfig, LinkError> {
+    let (scheme, host) = check_endpoint(endpoint)?;
+    let tls = if scheme == "tls" {
+        if !link.has_tls() {
+            return Err(LinkError::Security(format!("{endpoint}: a tls/ endpoint needs [link] ca_cert, cert and key in the mission file")));
+        }
+        let file = |key: &str, p: &str| -> Result<PathBuf, LinkError> {
+            let path = base_dir.join(p);
+            std::fs::metadata(&path).map_err(|e| LinkError::Security(format!("link.{key} = {}: {e}", path.display())))?;
+            Ok(path)
+        };
+        Some(TlsFiles { ca: file("ca_cert", &link.ca_cert)?, cert: file("cert", &link.cert)?, key: file("key", &link.key)? })
+    } else {
+        if !is_loopback(host) {
+            if !link.allow_insecure {
+                return Err(LinkError::Security(format!(
+                    "{endpoint}: plain TCP on a non-loopback address lets anyone who reaches it read the telemetry; use tls/ with [link] certificates, or set link.allow_insecure = true"
+                )));
+            }
+            tracing::warn!(endpoint, "plain TCP on a non-loopback address (link.allow_insecure = true): the link is neither encrypted nor authenticated");
+        }
+        None
+    };
+    let commands = tls.is_some() || link.allow_insecure;
+    let (listen, connect) = match mode {
+        Mode::Peer => (vec![endpoint.to_string()], vec![]),
+        Mode::Client => (vec![], vec![endpoint.to_string()]),
+    };
+    Ok(LinkConfig { mode, listen, connect, tls, commands, connect_timeout_ms: -1 })
 }
 
 impl LinkConfig {
-    /// The vehicle side: a peer listening on `listen`.
+    /// The vehicle side: a peer listening on plain `listen` (no telecommands).
     pub fn bridge(listen: &str) -> Self {
-        Self { mode: Mode::Peer, listen: vec![listen.to_string()], connect: vec![] }
+        Self { mode: Mode::Peer, listen: vec![listen.to_string()], connect: vec![], tls: None, commands: false, connect_timeout_ms: -1 }
     }
 
-    /// A ground station connecting to the bridge at `connect`.
+    /// A ground station connecting to the bridge at plain `connect`.
     pub fn station(connect: &str) -> Self {
-        Self { mode: Mode::Client, listen: vec![], connect: vec![connect.to_string()] }
+        Self { mode: Mode::Client, listen: vec![], connect: vec![connect.to_string()], tls: None, commands: false, connect_timeout_ms: -1 }
     }
 
     /// The zenoh configuration: our endpoints, no scouting.
@@ -88,15 +160,34 @@ impl LinkConfig {
             Mode::Peer => "peer",
             Mode::Client => "client",
         };
+        let tls = match &self.tls {
+            None => String::new(),
+            Some(t) => {
+                let q = |p: &Path| serde_json::to_string(&p.to_string_lossy()).unwrap_or_default();
+                // Mutual: the listener asks for the client's certificate,
+                // the client checks the listener's name against its certificate.
+                format!(
+                    r#"transport: {{ link: {{ tls: {{ root_ca_certificate: {ca}, listen_private_key: {key}, listen_certificate: {cert},
+                        connect_private_key: {key}, connect_certificate: {cert}, enable_mtls: true, verify_name_on_connect: true,
+                        close_link_on_expiration: true }} }} }},"#,
+                    ca = q(&t.ca),
+                    key = q(&t.key),
+                    cert = q(&t.cert)
+                )
+            }
+        };
         let text = format!(
             r#"{{
                 mode: "{mode}",
                 listen: {{ endpoints: {} }},
-                connect: {{ endpoints: {}, timeout_ms: -1, exit_on_failure: false }},
+                connect: {{ endpoints: {}, timeout_ms: {timeout}, exit_on_failure: {exit} }},
                 scouting: {{ multicast: {{ enabled: false }}, gossip: {{ enabled: false }} }},
+                {tls}
             }}"#,
             list(&self.listen),
-            list(&self.connect)
+            list(&self.connect),
+            timeout = self.connect_timeout_ms,
+            exit = self.connect_timeout_ms >= 0
         );
         zenoh::Config::from_json5(&text).map_err(|e| LinkError::Config(e.to_string()))
     }
@@ -111,13 +202,104 @@ pub fn key(instance: &str, topic: &str) -> String {
     msgs::messages::service_name(instance, topic)
 }
 
+/// The telecommand and ack keys of `instance`.
+fn command_keys(instance: &str) -> (String, String) {
+    (key(instance, msgs::messages::topic::TELECOMMAND), key(instance, msgs::messages::topic::COMMAND_ACK))
+}
+
+/// A ground station's command path: the newest telemetry for "now",
+/// telecommands up, acks down (`ground command --zenoh`).
+pub struct CommandStation {
+    _session: zenoh::Session,
+    telemetry: Fifo,
+    acks: Fifo,
+    commands: zenoh::pubsub::Publisher<'static>,
+}
+
+impl CommandStation {
+    /// Connects within `timeout` or fails (a station whose certificate the
+    /// bridge refuses never connects).
+    pub fn new(cfg: &LinkConfig, instance: &str, timeout: Duration) -> Result<Self, LinkError> {
+        let cfg = &LinkConfig { connect_timeout_ms: timeout.as_millis() as i64, ..cfg.clone() };
+        if !cfg.commands {
+            return Err(LinkError::Security("telecommands cross only a mutual-TLS link (tls/ with [link] certificates) or one the mission file marks link.allow_insecure = true".into()));
+        }
+        let session = cfg.open()?;
+        let (kt, _) = keys(instance);
+        let (kc, ka) = command_keys(instance);
+        let telemetry = session.declare_subscriber(kt.clone()).wait().map_err(zerr(&kt))?;
+        let acks = session.declare_subscriber(ka.clone()).wait().map_err(zerr(&ka))?;
+        let commands = session.declare_publisher(kc.clone()).wait().map_err(zerr(&kc))?;
+        Ok(Self { _session: session, telemetry, acks, commands })
+    }
+
+    /// Mission time of the next telemetry within `timeout` (None: none came).
+    pub fn now(&self, timeout: Duration) -> Result<Option<f64>, LinkError> {
+        let t0 = std::time::Instant::now();
+        while t0.elapsed() < timeout {
+            let Some(s) = self.telemetry.recv_timeout(timeout.saturating_sub(t0.elapsed())).map_err(|e| LinkError::Session(e.to_string()))? else { break };
+            if let Ok(t) = decode::<Telemetry>(&s.payload().to_bytes()) {
+                return Ok(Some(t.header.sim_time_s));
+            }
+        }
+        Ok(None)
+    }
+
+    pub fn send(&self, c: &Telecommand) -> Result<(), LinkError> {
+        let mut buf = Vec::new();
+        encode(c, &mut buf).map_err(|e| LinkError::Session(e.to_string()))?;
+        self.commands.put(buf).wait().map_err(|e| LinkError::Session(e.to_string()))
+    }
+
+    /// The ack of (`sender`, `sequence`) within `timeout`.
+    pub fn ack(&self, sender: &[u8; 16], sequence: u64, timeout: Duration) -> Result<Option<CommandAck>, LinkError> {
+        let t0 = std::time::Instant::now();
+        while t0.elapsed() < timeout {
+            let Some(s) = self.acks.recv_timeout(timeout.saturating_sub(t0.elapsed())).map_err(|e| LinkError::Session(e.to_string()))? else { break };
+            if let Ok(a) = decode::<CommandAck>(&s.payload().to_bytes()) {
+                if a.sender == *sender && a.command_sequence == sequence {
+                    return Ok(Some(a));
+                }
+            }
+        }
+        Ok(None)
+    }
+}
+
 /// The telemetry and events keys of `instance`.
 fn keys(instance: &str) -> (String, String) {
     (key(instance, msgs::messages::topic::TELEMETRY), key(instance, msgs::messages::topic::EVENTS))
 }
 
+/// A message that crosses the link: postcard with our header.
+pub trait Wire: Serialize + DeserializeOwned {
+    const TYPE_NAME: &'static str;
+    fn wire_header(&self) -> &Header;
+}
+
+impl<T: Message> Wire for T {
+    const TYPE_NAME: &'static str = <T as Message>::TYPE_NAME;
+    fn wire_header(&self) -> &Header {
+        self.header()
+    }
+}
+
+impl Wire for Telecommand {
+    const TYPE_NAME: &'static str = "sffr.Telecommand.v2";
+    fn wire_header(&self) -> &Header {
+        &self.header
+    }
+}
+
+impl Wire for CommandAck {
+    const TYPE_NAME: &'static str = "sffr.CommandAck.v2";
+    fn wire_header(&self) -> &Header {
+        &self.header
+    }
+}
+
 /// `m` as a postcard payload into `out` (cleared first).
-pub fn encode<T: Message>(m: &T, out: &mut Vec<u8>) -> Result<(), DecodeError> {
+pub fn encode<T: Wire>(m: &T, out: &mut Vec<u8>) -> Result<(), DecodeError> {
     out.clear();
     let bytes = postcard::to_extend(m, std::mem::take(out)).map_err(|e| DecodeError::Postcard(T::TYPE_NAME, e.to_string()))?;
     *out = bytes;
@@ -125,24 +307,31 @@ pub fn encode<T: Message>(m: &T, out: &mut Vec<u8>) -> Result<(), DecodeError> {
 }
 
 /// A payload back into `T`: the whole payload, our schema version.
-pub fn decode<T: Message>(bytes: &[u8]) -> Result<T, DecodeError> {
+pub fn decode<T: Wire>(bytes: &[u8]) -> Result<T, DecodeError> {
     let (m, rest) = postcard::take_from_bytes::<T>(bytes).map_err(|e| DecodeError::Postcard(T::TYPE_NAME, e.to_string()))?;
     if !rest.is_empty() {
         return Err(DecodeError::Trailing { extra: rest.len() });
     }
-    if m.header().schema_version != SCHEMA_VERSION {
-        return Err(DecodeError::Schema { found: m.header().schema_version });
+    if m.wire_header().schema_version != SCHEMA_VERSION {
+        return Err(DecodeError::Schema { found: m.wire_header().schema_version });
     }
     Ok(m)
 }
 
-/// Vehicle side: publishes telemetry and events.
+/// Vehicle side: publishes telemetry and events; with telecommands
+/// allowed ([`LinkConfig::commands`]) also takes telecommands in and sends
+/// their acks out.
 pub struct Uplink {
     _session: zenoh::Session,
     telemetry: zenoh::pubsub::Publisher<'static>,
     events: zenoh::pubsub::Publisher<'static>,
+    commands: Option<(zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>, zenoh::pubsub::Publisher<'static>)>,
     pub sent: u64,
+    /// Telecommand payloads that did not decode (counted, dropped).
+    pub command_decode_errors: u64,
 }
+
+type Fifo = zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>;
 
 fn zerr(key: &str) -> impl Fn(zenoh::Error) -> LinkError + '_ {
     move |e| LinkError::Key { key: key.to_string(), why: e.to_string() }
@@ -154,7 +343,43 @@ impl Uplink {
         let (kt, ke) = keys(instance);
         let telemetry = session.declare_publisher(kt.clone()).wait().map_err(zerr(&kt))?;
         let events = session.declare_publisher(ke.clone()).wait().map_err(zerr(&ke))?;
-        Ok(Self { _session: session, telemetry, events, sent: 0 })
+        let commands = if cfg.commands {
+            let (kc, ka) = command_keys(instance);
+            let sub = session.declare_subscriber(kc.clone()).wait().map_err(zerr(&kc))?;
+            let ack = session.declare_publisher(ka.clone()).wait().map_err(zerr(&ka))?;
+            Some((sub, ack))
+        } else {
+            None
+        };
+        Ok(Self { _session: session, telemetry, events, commands, sent: 0, command_decode_errors: 0 })
+    }
+
+    /// The next well-formed telecommand from the link (malformed payloads
+    /// are counted and skipped); pending forever when telecommands are off.
+    pub async fn next_command(&mut self) -> Result<Telecommand, LinkError> {
+        let Some((sub, _)) = &self.commands else {
+            return std::future::pending().await;
+        };
+        loop {
+            let sample = sub.recv_async().await.map_err(|e| LinkError::Session(e.to_string()))?;
+            match decode::<Telecommand>(&sample.payload().to_bytes()) {
+                Ok(c) => return Ok(c),
+                Err(e) => {
+                    self.command_decode_errors += 1;
+                    tracing::warn!(error = %e, "telecommand payload dropped");
+                }
+            }
+        }
+    }
+
+    /// An ack down the link (dropped when telecommands are off).
+    pub fn ack(&mut self, a: &CommandAck) -> Result<(), LinkError> {
+        if let Some((_, p)) = &self.commands {
+            let mut buf = Vec::new();
+            encode(a, &mut buf).map_err(|e| LinkError::Session(e.to_string()))?;
+            p.put(buf).wait().map_err(|e| LinkError::Session(e.to_string()))?;
+        }
+        Ok(())
     }
 
     fn put<T: Message>(&mut self, m: &T) -> Result<(), LinkError> {
@@ -303,7 +528,7 @@ mod tests {
         for bad in ["udp/127.0.0.1:7447", "tcp/127.0.0.1", "tcp/:7447", "tcp/127.0.0.1:99999", "127.0.0.1:7447"] {
             assert!(check_endpoint(bad).is_err(), "{bad}");
         }
-        assert!(matches!(LinkConfig { mode: Mode::Peer, listen: vec![], connect: vec![] }.zenoh_config(), Err(LinkError::NoEndpoint)));
+        assert!(matches!(LinkConfig { mode: Mode::Peer, listen: vec![], connect: vec![], tls: None, commands: false, connect_timeout_ms: -1 }.zenoh_config(), Err(LinkError::NoEndpoint)));
     }
 
     #[test]

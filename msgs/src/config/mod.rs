@@ -16,6 +16,7 @@
 //! * [`estimator`]: `[estimator.model]`, `[estimator.rpem]`.
 //! * [`scenario`]: `[target]`, `[sine]`, `[capture]`.
 //! * [`runtime`]: `[runtime]` (timing mode, plant kind, link limits).
+//! * [`link`]: `[link]` (the off-board link's TLS files, the insecure opt-in).
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -27,6 +28,7 @@ pub mod control;
 pub mod estimator;
 pub mod scenario;
 pub mod runtime;
+pub mod link;
 
 pub use control::{Commands, Control, Flight};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
@@ -34,6 +36,7 @@ pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, Gain
 pub use plant::{Actuators, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
 pub use robot::{EndEffector, Robot};
 pub use runtime::{PlantKind, RealtimeSetup, Runtime, TimingMode};
+pub use link::Link;
 pub use scenario::{Capture, Sine, Target};
 
 /// Number of outputs and of actuators of the reference robot.
@@ -54,6 +57,8 @@ pub struct LaunchConfig {
     pub sine: Sine,
     pub capture: Capture,
     pub runtime: Runtime,
+    /// The off-board link's security.
+    pub link: Link,
     /// Each law's own gains, `[laws.<mission.controller name>]`; read and
     /// checked by the law itself (`flight::laws`), defaults there.
     pub laws: std::collections::BTreeMap<String, toml::Table>,
@@ -225,6 +230,7 @@ impl LaunchConfig {
             let known: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
             return Err(c.bad(&format!("laws.{name}"), format!("no such law (laws: {})", known.join(", "))));
         }
+        self.link.validate(&c)?;
         self.runtime.validate(&c)
     }
 

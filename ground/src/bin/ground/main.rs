@@ -33,7 +33,7 @@ enum Command {
         /// Status lines instead of the terminal view (also when stdout is not a terminal).
         #[arg(long)]
         headless: bool,
-        /// Watch from another machine: the bridge's Zenoh endpoint, tcp/HOST:PORT.
+        /// Watch from another machine: the bridge's Zenoh endpoint, tcp/HOST:PORT or tls/HOST:PORT.
         #[arg(long, value_name = "ENDPOINT")]
         zenoh: Option<String>,
         /// Stop after this many seconds (default: mission end).
@@ -55,11 +55,13 @@ enum Command {
         #[arg(long, default_value_t = 3600.0)]
         seconds: f64,
     },
-    /// Vehicle side of the off-board link: telemetry and events out over Zenoh.
+    /// Vehicle side of the off-board link: telemetry and events out over Zenoh;
+    /// over mutual TLS also telecommands in (forwarded on board) and their acks out.
     Bridge {
         #[command(flatten)]
         config: ConfigArgs,
-        /// Where ground stations connect, tcp/HOST:PORT.
+        /// Where ground stations connect: tls/HOST:PORT (with [link] certificates) or tcp/HOST:PORT
+        /// (loopback only unless link.allow_insecure).
         #[arg(long, default_value = "tcp/127.0.0.1:7447")]
         listen: String,
         #[arg(long, default_value_t = 3600.0)]
@@ -77,6 +79,9 @@ enum Command {
         argument: Option<String>,
         #[command(flatten)]
         config: ConfigArgs,
+        /// Command from another machine through the bridge: tls/HOST:PORT (mutual TLS, [link] certificates).
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
         /// Who sends it (1-16 of A-Z a-z 0-9 . _ -).
         #[arg(long, default_value = "ground")]
         sender: String,
@@ -105,11 +110,9 @@ enum Command {
     },
 }
 
-fn check_endpoint(e: Option<&str>) -> Result<(), (String, u8)> {
-    match e {
-        Some(e) => ground::link::check_endpoint(e).map_err(|e| (e.to_string(), 2)),
-        None => Ok(()),
-    }
+/// The link to `endpoint` under the mission's `[link]` rules; a refusal is bad input (exit 2).
+fn secured(mode: ground::link::Mode, endpoint: Option<&str>, cfg: &msgs::LaunchConfig, dir: &std::path::Path) -> Result<Option<ground::link::LinkConfig>, (String, u8)> {
+    endpoint.map(|e| ground::link::secured(mode, e, &cfg.link, dir).map_err(|e| (e.to_string(), 2))).transpose()
 }
 
 fn ready(line: String) -> impl FnOnce() {
@@ -124,18 +127,18 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
     let fail = |e: runtime::RuntimeError| (e.to_string(), 1);
     match cli.command {
         Command::Monitor { config, headless, zenoh, seconds, nominal_energy_j } => {
-            let (cfg, _) = config.load().map_err(|e| (e, 2))?;
-            check_endpoint(zenoh.as_deref())?;
-            proc::monitor(&cfg, zenoh.as_deref(), headless, seconds, nominal_energy_j).map_err(fail)?;
+            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
+            let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
+            proc::monitor(&cfg, link.as_ref(), headless, seconds, nominal_energy_j).map_err(fail)?;
             Ok(())
         }
         Command::Record { config, out, zenoh, seconds } => {
-            let (cfg, _) = config.load().map_err(|e| (e, 2))?;
-            check_endpoint(zenoh.as_deref())?;
+            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
+            let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
             if let Some(d) = out.parent() {
                 std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
             }
-            let r = proc::record(&cfg, &out, zenoh.as_deref(), seconds, ready(format!("ground record: recording to {}", out.display()))).map_err(fail)?;
+            let r = proc::record(&cfg, &out, link.as_ref(), seconds, ready(format!("ground record: recording to {}", out.display()))).map_err(fail)?;
             println!(
                 "ground record: {} sensor, {} command, {} telemetry, {} events; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
                 r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
@@ -143,14 +146,26 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             Ok(())
         }
         Command::Bridge { config, listen, seconds, linger_s } => {
-            let (cfg, _) = config.load().map_err(|e| (e, 2))?;
-            check_endpoint(Some(&listen))?;
-            let r = proc::bridge(&cfg, &listen, seconds, std::time::Duration::from_secs_f64(linger_s.max(0.0)), ready(format!("ground bridge: listening on {listen}"))).map_err(fail)?;
-            println!("ground bridge: forwarded {} telemetry, {} events", r.telemetry, r.events);
+            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
+            let link = secured(ground::link::Mode::Peer, Some(&listen), &cfg, &dir)?.ok_or(("no endpoint".to_string(), 2))?;
+            let r = proc::bridge(&cfg, &link, seconds, std::time::Duration::from_secs_f64(linger_s.max(0.0)), ready(format!("ground bridge: listening on {listen}"))).map_err(fail)?;
+            println!(
+                "ground bridge: forwarded {} telemetry, {} events; telecommands {} ({}), {} acks, {} undecodable",
+                r.telemetry,
+                r.events,
+                r.commands,
+                if link.commands { "accepted from the link" } else { "off: plain TCP" },
+                r.acks,
+                r.command_decode_errors
+            );
             Ok(())
         }
-        Command::Command { kind, argument, config, sender, sequence, valid_for, window, timeout } => {
-            let (cfg, _) = config.load().map_err(|e| (e, 2))?;
+        Command::Command { kind, argument, config, zenoh, sender, sequence, valid_for, window, timeout } => {
+            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
+            let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
+            if link.as_ref().is_some_and(|l| !l.commands) {
+                return Err(("telecommands cross only a mutual-TLS link (tls/HOST:PORT with [link] ca_cert, cert and key) or one the mission file marks link.allow_insecure = true".into(), 2));
+            }
             let request = ground::command::parse(&kind, argument.as_deref()).map_err(|e| (e, 2))?;
             msgs::telecommand::check_sender(&sender).map_err(|e| (e, 2))?;
             if !(valid_for > 0.0 && valid_for <= msgs::telecommand::MAX_WINDOW_S) || !(timeout > 0.0 && timeout.is_finite()) {
@@ -164,7 +179,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 valid_for_s: valid_for,
                 timeout: std::time::Duration::from_secs_f64(timeout),
             };
-            let ack = proc::command(&cfg, &o).map_err(fail)?;
+            let ack = proc::command(&cfg, &o, link.as_ref()).map_err(fail)?;
             println!("ground command: {} at mission time {:.3} s", ack.describe(), ack.header.sim_time_s);
             match ack.status() {
                 Some(msgs::telecommand::AckStatus::Accepted) => Ok(()),

@@ -27,6 +27,7 @@ pub enum Incoming {
     Command(ActuatorCommand),
     Telemetry(Telemetry),
     Event(Event),
+    Ack(msgs::telecommand::CommandAck),
 }
 
 impl From<Received> for Incoming {
@@ -70,9 +71,10 @@ impl BusFeed {
                 let command = if all { Some(bus.subscriber_with_buffer::<ActuatorCommand>(topic::COMMAND, buffer)?) } else { None };
                 let telemetry = bus.subscriber_with_buffer::<Telemetry>(topic::TELEMETRY, buffer)?;
                 let events = bus.subscriber_with_buffer::<Event>(topic::EVENTS, buffer)?;
-                Ok((bus, sensor, command, telemetry, events))
+                let acks = if all { None } else { Some(bus.subscriber_with_buffer::<msgs::telecommand::CommandAck>(topic::COMMAND_ACK, 64)?) };
+                Ok((bus, sensor, command, telemetry, events, acks))
             })();
-            let (bus, sensor, command, telemetry, events) = match made {
+            let (bus, sensor, command, telemetry, events, acks) = match made {
                 Ok(x) => {
                     let _ = ready_tx.send(Ok(()));
                     x
@@ -94,6 +96,9 @@ impl BusFeed {
                 }
                 drain(&telemetry, |m| batch.push(Incoming::Telemetry(m)))?;
                 drain(&events, |m| batch.push(Incoming::Event(m)))?;
+                if let Some(a) = &acks {
+                    drain(a, |m| batch.push(Incoming::Ack(m)))?;
+                }
                 for m in batch.drain(..) {
                     if tx.blocking_send(m).is_err() {
                         return Ok(());
@@ -128,11 +133,11 @@ enum Feed {
 }
 
 impl Feed {
-    fn open(cfg: &LaunchConfig, zenoh: Option<&str>, role: &str, topics: Topics, buffer: usize) -> Result<Self, RuntimeError> {
+    fn open(cfg: &LaunchConfig, zenoh: Option<&LinkConfig>, role: &str, topics: Topics, buffer: usize) -> Result<Self, RuntimeError> {
         match zenoh {
-            Some(ep) => {
+            Some(l) => {
                 runtime::clock::catch_signals();
-                let link = Downlink::new(&LinkConfig::station(ep), &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
+                let link = Downlink::new(l, &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
                 Ok(Feed::Zenoh(Box::new(link)))
             }
             None => Ok(Feed::Bus(BusFeed::start(&cfg.mission.instance, role, topics, buffer)?)),
@@ -168,9 +173,14 @@ impl Feed {
     }
 }
 
-fn describe(cfg: &LaunchConfig, zenoh: Option<&str>) -> String {
+/// The endpoint a station connects to.
+fn endpoint(l: &LinkConfig) -> &str {
+    l.connect.first().or(l.listen.first()).map(String::as_str).unwrap_or("?")
+}
+
+fn describe(cfg: &LaunchConfig, zenoh: Option<&LinkConfig>) -> String {
     match zenoh {
-        Some(ep) => format!("zenoh {ep} sffr/{}", cfg.mission.instance),
+        Some(l) => format!("zenoh {} sffr/{}", endpoint(l), cfg.mission.instance),
         None => format!("iceoryx2 sffr/{}", cfg.mission.instance),
     }
 }
@@ -187,7 +197,7 @@ const WATCH: Duration = Duration::from_millis(50);
 /// `ground monitor`: the terminal view when stdout is a terminal and
 /// `headless` is off, else one status line per second. Ends at the
 /// mission-end event, after `max_seconds`, or on q / Ctrl-C.
-pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&str>, headless: bool, max_seconds: f64, nominal_energy_j: Option<f64>) -> Result<MonitorState, RuntimeError> {
+pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&LinkConfig>, headless: bool, max_seconds: f64, nominal_energy_j: Option<f64>) -> Result<MonitorState, RuntimeError> {
     let mut feed = Feed::open(cfg, zenoh, "ground", Topics::Downlink, 256)?;
     let mut st = MonitorState::new(describe(cfg, zenoh));
     st.nominal_energy_j = nominal_energy_j;
@@ -408,10 +418,10 @@ fn write_or_protocol<T: Message>(rec: &mut McapRecorder<std::io::BufWriter<std::
 /// `ground record`: every topic into `out` until the mission ends (or
 /// `max_seconds`, or a signal). Over Zenoh only telemetry and events
 /// exist. `ready` is called once the subscribers are up.
-pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&str>, max_seconds: f64, ready: impl FnOnce()) -> Result<RecordReport, RuntimeError> {
+pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&LinkConfig>, max_seconds: f64, ready: impl FnOnce()) -> Result<RecordReport, RuntimeError> {
     let start = Instant::now();
     let source = match zenoh {
-        Some(ep) => format!("zenoh {ep}"),
+        Some(l) => format!("zenoh {}", endpoint(l)),
         None => "iceoryx2".to_string(),
     };
     let mut rec = McapRecorder::create(out, &recording_metadata(cfg, &source)).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
@@ -437,6 +447,8 @@ pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&str>, max_seconds: 
                         }
                         write_or_protocol(&mut rec, &mut gaps, &m)?
                     }
+                    // The recorder keeps the four flight topics; command outcomes are in its events.
+                    Some(Incoming::Ack(_)) => {}
                     None => break,
                 },
                 _ = watch.tick() => {
@@ -464,14 +476,27 @@ pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&str>, max_seconds: 
 pub struct BridgeReport {
     pub telemetry: u64,
     pub events: u64,
+    /// Telecommands forwarded on board, acks sent down.
+    pub commands: u64,
+    pub acks: u64,
+    /// Telecommand payloads that did not decode (dropped).
+    pub command_decode_errors: u64,
 }
 
 /// `ground bridge`: telemetry and events from the on-board services out
 /// over Zenoh, listening on `listen`, until the mission ends (+ `linger`
 /// for the remote side to drain), `max_seconds`, or a signal.
-pub fn bridge(cfg: &LaunchConfig, listen: &str, max_seconds: f64, linger: Duration, ready: impl FnOnce()) -> Result<BridgeReport, RuntimeError> {
-    let mut up = Uplink::new(&LinkConfig::bridge(listen), &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
+pub fn bridge(cfg: &LaunchConfig, link: &LinkConfig, max_seconds: f64, linger: Duration, ready: impl FnOnce()) -> Result<BridgeReport, RuntimeError> {
+    let mut up = Uplink::new(link, &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
     let mut feed = BusFeed::start(&cfg.mission.instance, "ground_bridge", Topics::Downlink, 256)?;
+    // Telecommands from the link go on board through this publisher (this thread's).
+    let onboard = if link.commands {
+        let bus = Bus::new(&cfg.mission.instance, "ground_bridge_uplink")?;
+        let p = bus.publisher::<msgs::telecommand::Telecommand>(topic::TELECOMMAND)?;
+        Some((bus, p))
+    } else {
+        None
+    };
     ready();
     let mut rep = BridgeReport::default();
     let link = |e: ground::link::LinkError| RuntimeError::Protocol(e.to_string());
@@ -494,9 +519,22 @@ pub fn bridge(cfg: &LaunchConfig, listen: &str, max_seconds: f64, linger: Durati
                         }
                         up.event(&e).map_err(link)?;
                     }
+                    Some(Incoming::Ack(a)) => {
+                        rep.acks += 1;
+                        up.ack(&a).map_err(link)?;
+                    }
                     Some(_) => {}
                     None => break,
                 },
+                c = up.next_command() => {
+                    let c = c.map_err(link)?;
+                    // Well-formed (it decoded, our schema): on board, where the flight judges it.
+                    if let Some((_, p)) = &onboard {
+                        runtime::bus::send(p, c)?;
+                        rep.commands += 1;
+                        tracing::info!(kind = msgs::telecommand::CommandKind::name_of(c.kind), sequence = c.header.sequence, "telecommand forwarded on board");
+                    }
+                }
                 _ = watch.tick() => if ended_at.is_some_and(|t| t.elapsed() >= linger) { break },
                 _ = &mut deadline => break,
             }
@@ -506,6 +544,7 @@ pub fn bridge(cfg: &LaunchConfig, listen: &str, max_seconds: f64, linger: Durati
     let f = feed.finish();
     sent?;
     f?;
+    rep.command_decode_errors = up.command_decode_errors;
     Ok(rep)
 }
 
@@ -523,8 +562,39 @@ pub struct CommandOptions {
 }
 
 /// `ground command`: learn the mission time from telemetry, send one
-/// telecommand on board and wait for its answer.
-pub fn command(cfg: &LaunchConfig, o: &CommandOptions) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
+/// telecommand (on board, or over the Zenoh link) and wait for its answer.
+pub fn command(cfg: &LaunchConfig, o: &CommandOptions, zenoh: Option<&LinkConfig>) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
+    match zenoh {
+        Some(l) => command_over_link(cfg, o, l),
+        None => command_on_board(cfg, o),
+    }
+}
+
+fn command_over_link(cfg: &LaunchConfig, o: &CommandOptions, l: &LinkConfig) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
+    let link = |e: ground::link::LinkError| RuntimeError::Protocol(e.to_string());
+    let ep = endpoint(l);
+    let st = ground::link::CommandStation::new(l, &cfg.mission.instance, o.timeout).map_err(|e| {
+        RuntimeError::Protocol(format!("cannot reach the bridge at {ep} within {:.1} s ({e}): is it up, and does it accept this station's certificate?", o.timeout.as_secs_f64()))
+    })?;
+    let (from, until) = match o.window {
+        Some(w) => w,
+        None => {
+            let now = st.now(o.timeout).map_err(link)?.ok_or_else(|| {
+                RuntimeError::Protocol(format!("no telemetry from {ep} within {:.1} s: is the bridge up, and does it accept this station's certificate?", o.timeout.as_secs_f64()))
+            })?;
+            (now, now + o.valid_for_s)
+        }
+    };
+    let sequence = o.sequence.unwrap_or_else(ground::command::wall_clock_sequence);
+    let tc = ground::command::build(&o.request, &o.sender, sequence, from, until).map_err(RuntimeError::Config)?;
+    st.send(&tc).map_err(link)?;
+    tracing::info!(kind = o.request.kind.name(), sequence, sender = %o.sender, endpoint = ep, "telecommand sent over the link");
+    st.ack(&tc.sender, sequence, o.timeout).map_err(link)?.ok_or_else(|| {
+        RuntimeError::Protocol(format!("no answer to {} #{sequence} over {ep} within {:.1} s (rate limit, or the bridge does not forward commands)", o.request.kind, o.timeout.as_secs_f64()))
+    })
+}
+
+fn command_on_board(cfg: &LaunchConfig, o: &CommandOptions) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
     use msgs::telecommand::{CommandAck, Telecommand};
     let inst = &cfg.mission.instance;
     let bus = Bus::new(inst, "ground-command")?;
