@@ -429,12 +429,32 @@ fn commands_over_mutual_tls_from_an_authenticated_station_only() {
     assert!(out.contains("REPLAYED"), "{out}");
     let (code, out) = station_command(&inst, &endpoint, &pki, "station", &["resume", "--sender", "ops"]);
     assert_eq!(code, Some(0), "{out}");
+    // An authenticated peer sending malformed payloads: garbage, a truncated
+    // command, one of another schema, an empty one — counted by the bridge, none on board.
+    {
+        use zenoh::Wait;
+        let f = |n: &str| pki.dir.join(n).to_string_lossy().to_string();
+        let link = msgs::config::Link { ca_cert: f("ca.pem"), cert: f("station.pem"), key: f("station.key"), allow_insecure: false };
+        let session = ground::link::secured(ground::link::Mode::Client, &endpoint, &link, std::path::Path::new("")).unwrap().open().unwrap();
+        let key = format!("sffr/{inst}/telecommand");
+        let mut good = Vec::new();
+        let mut c = raw("ops", u64::MAX, CommandKind::Abort, 0.0, 100.0);
+        ground::link::encode(&c, &mut good).unwrap();
+        c.header.schema_version = 1;
+        let mut other = Vec::new();
+        ground::link::encode(&c, &mut other).unwrap();
+        for payload in [b"\xff\xfe garbage".to_vec(), good[..good.len() / 2].to_vec(), other, Vec::new()] {
+            session.put(key.as_str(), payload).wait().unwrap();
+        }
+        std::thread::sleep(Duration::from_millis(300));
+        session.close().wait().unwrap();
+    }
     let (code, out) = finish(p, Duration::from_secs(40));
     assert_eq!(code, Some(0), "{out}");
     let b = wait_output(bridge, Duration::from_secs(10));
     let (bout, berr) = (String::from_utf8_lossy(&b.stdout), String::from_utf8_lossy(&b.stderr));
     eprintln!("bridge: {bout}");
-    assert!(bout.contains("telecommands 3 (accepted from the link), 3 acks"), "{bout}\n{berr}");
+    assert!(bout.contains("telecommands 3 (accepted from the link), 3 acks, 4 undecodable"), "{bout}\n{berr}");
     // The refused peers are in the bridge's log at its default level.
     let refused: Vec<&str> = berr.lines().filter(|l| l.contains("invalid peer certificate")).collect();
     for l in refused.iter().take(4) {

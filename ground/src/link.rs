@@ -532,6 +532,56 @@ mod tests {
     }
 
     #[test]
+    fn the_link_rules_refuse_plain_tcp_off_loopback_and_tls_without_its_files() {
+        let base = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let plain = msgs::config::Link::default();
+        for ep in ["tcp/127.0.0.1:7447", "tcp/localhost:7447", "tcp/[::1]:7447"] {
+            let l = secured(Mode::Peer, ep, &plain, base).unwrap();
+            assert!(l.tls.is_none() && !l.commands, "{ep}: loopback plain TCP carries no telecommands");
+        }
+        for ep in ["tcp/0.0.0.0:7447", "tcp/192.0.2.7:7447", "tcp/vehicle.example:7447"] {
+            assert!(matches!(secured(Mode::Client, ep, &plain, base), Err(LinkError::Security(_))), "{ep}");
+        }
+        let insecure = msgs::config::Link { allow_insecure: true, ..Default::default() };
+        assert!(secured(Mode::Peer, "tcp/0.0.0.0:7447", &insecure, base).unwrap().commands);
+        assert!(matches!(secured(Mode::Peer, "tls/127.0.0.1:7447", &plain, base), Err(LinkError::Security(m)) if m.contains("needs [link]")));
+        // Any readable files pass this check; the handshake checks what they hold.
+        let files = msgs::config::Link { ca_cert: "Cargo.toml".into(), cert: "Cargo.toml".into(), key: "Cargo.toml".into(), allow_insecure: false };
+        let l = secured(Mode::Client, "tls/127.0.0.1:7447", &files, base).unwrap();
+        assert!(l.commands && l.tls.as_ref().unwrap().ca.ends_with("Cargo.toml"));
+        let c = l.zenoh_config().unwrap();
+        assert_eq!(c.get_json("transport/link/tls/enable_mtls").unwrap(), "true");
+        assert_eq!(c.get_json("transport/link/tls/verify_name_on_connect").unwrap(), "true");
+        let gone = msgs::config::Link { ca_cert: "no-such.pem".into(), ..files };
+        assert!(matches!(secured(Mode::Client, "tls/127.0.0.1:7447", &gone, base), Err(LinkError::Security(m)) if m.contains("link.ca_cert")));
+    }
+
+    #[test]
+    fn telecommands_and_acks_round_trip_and_garbage_is_refused() {
+        let mut c = Telecommand { header: Header { schema_version: SCHEMA_VERSION, sequence: 7, ..Default::default() }, kind: 1, valid_until_s: 3.0, ..Default::default() };
+        c.sender[..3].copy_from_slice(b"ops");
+        let mut buf = Vec::new();
+        encode(&c, &mut buf).unwrap();
+        assert_eq!(decode::<Telecommand>(&buf).unwrap(), c);
+        assert!(decode::<Telecommand>(&buf[..buf.len() - 1]).is_err());
+        assert!(decode::<Telecommand>(b"garbage").is_err());
+        c.header.schema_version = 1;
+        encode(&c, &mut buf).unwrap();
+        assert_eq!(decode::<Telecommand>(&buf), Err(DecodeError::Schema { found: 1 }));
+        let a = CommandAck { header: Header { schema_version: SCHEMA_VERSION, ..Default::default() }, status: 3, ..Default::default() };
+        encode(&a, &mut buf).unwrap();
+        assert_eq!(decode::<CommandAck>(&buf).unwrap(), a);
+    }
+
+    proptest! {
+        /// Any bytes on the telecommand key: a decode error or a command, never a panic.
+        #[test]
+        fn the_telecommand_decoder_never_panics(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
+            let _ = decode::<Telecommand>(&bytes);
+        }
+    }
+
+    #[test]
     fn the_config_has_scouting_off() {
         for cfg in [LinkConfig::bridge("tcp/127.0.0.1:7447"), LinkConfig::station("tcp/127.0.0.1:7447")] {
             let c = cfg.zenoh_config().unwrap();

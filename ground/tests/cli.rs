@@ -15,10 +15,19 @@ fn bad_endpoints_and_files_are_exit_2_with_one_line() {
     let bad = dir.join("bad.mcap");
     std::fs::write(&bad, b"not an mcap file").unwrap();
     let rep = dir.join("r");
-    let cases: [(&[&str], &str); 3] = [
+    const CFG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
+    let missing = format!("link.ca_cert={}", dir.join("no-ca.pem").display());
+    let cases: [(&[&str], &str); 8] = [
         (&["report", bad.to_str().unwrap(), "--out", rep.to_str().unwrap()], "not a readable MCAP file"),
-        (&["monitor", "--headless", "--zenoh", "udp/1.2.3.4:7447", "--config", concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml")], "tcp/"),
-        (&["bridge", "--listen", "nowhere", "--config", concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml")], "tcp/"),
+        (&["monitor", "--headless", "--zenoh", "udp/1.2.3.4:7447", "--config", CFG], "tcp/"),
+        (&["bridge", "--listen", "nowhere", "--config", CFG], "tcp/"),
+        // Plain TCP off loopback without the opt-in; TLS without its files.
+        (&["bridge", "--listen", "tcp/0.0.0.0:7447", "--config", CFG], "plain TCP on a non-loopback address"),
+        (&["monitor", "--headless", "--zenoh", "tcp/192.0.2.1:7447", "--config", CFG], "link.allow_insecure = true"),
+        (&["bridge", "--listen", "tls/127.0.0.1:7447", "--config", CFG], "needs [link] ca_cert, cert and key"),
+        (&["bridge", "--listen", "tls/127.0.0.1:7447", "--config", CFG, "--set", &missing, "--set", "link.cert=c.pem", "--set", "link.key=k.pem"], "link.ca_cert ="),
+        // Telecommands never cross plain TCP unless the mission file says so.
+        (&["command", "safe", "--zenoh", "tcp/127.0.0.1:7447", "--config", CFG], "telecommands cross only a mutual-TLS link"),
     ];
     for (args, msg) in cases {
         let out = ground().args(args).output().unwrap();
