@@ -8,7 +8,7 @@
 //! - [`recording`]: MCAP reader back into typed series.
 //! - [`monitor`]: the live monitor's state, its terminal view (ratatui)
 //!   and its headless status line.
-//! - [`link`]: the Zenoh off-board link (session config, payload codec).
+//! - [`link`]: the Zenoh off-board link (session config, mutual TLS, payload codec, telecommands).
 //! - [`report`]: the paper's figures (plotters PNG) and tables (markdown).
 //! - [`progress`]: progress bars on a terminal, log lines otherwise.
 //! - [`command`]: telecommands from the operator's words.
