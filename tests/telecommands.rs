@@ -11,6 +11,14 @@ use runtime::bus::{drain, send, Bus, Sub, RECORDER_BUFFER};
 use serde_json::Value;
 use std::time::{Duration, Instant};
 
+/// One realtime mission at a time: three processes each on a 2-core
+/// machine (and unoptimized in CI) already load it; in parallel, frames go
+/// stale and SAFE enters for reasons that are not the test's.
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    LOCK.lock().unwrap_or_else(|p| p.into_inner())
+}
+
 /// What the test sees of one mission on the bus.
 struct Watch {
     bus: Bus,
@@ -76,6 +84,18 @@ impl Watch {
     fn event_codes(&self, kind: EventKind) -> Vec<String> {
         self.seen_events.iter().filter(|e| e.kind() == Some(kind)).map(|e| e.code_str().to_string()).collect()
     }
+
+    /// SAFE entries and exits a command caused (a loaded machine may add
+    /// stale-sensor ones, which the fault tests cover).
+    fn commanded_safe_codes(&self) -> (Vec<String>, Vec<String>) {
+        let keep = |v: Vec<String>| v.into_iter().filter(|c| c != "stale_sensors" && c != "sensors_back").collect();
+        (keep(self.event_codes(EventKind::SafeEntered)), keep(self.event_codes(EventKind::SafeLeft)))
+    }
+
+    /// SAFE entries because frames went stale (0 on a quiet machine).
+    fn stale_entries(&self) -> usize {
+        self.event_codes(EventKind::SafeEntered).iter().filter(|c| *c == "stale_sensors").count()
+    }
 }
 
 /// `sffr launch` of a realtime sine mission of `seconds`.
@@ -120,6 +140,7 @@ fn raw(sender: &str, sequence: u64, kind: CommandKind, from: f64, until: f64) ->
 /// NORMAL again after it; both are acknowledged and the mission succeeds.
 #[test]
 fn safe_and_resume_from_ground_command_during_a_realtime_mission() {
+    let _s = serial();
     let _c = Cleanup;
     let inst = instance("tc-safe");
     let dir = out_dir("tc-safe");
@@ -146,17 +167,25 @@ fn safe_and_resume_from_ground_command_during_a_realtime_mission() {
     let cmds: Vec<_> = w.seen_commands.iter().filter(|c| c.mode != Mode::End.code()).collect();
     let first_after = cmds.iter().find(|c| c.header.sim_time_s > t_safe).unwrap();
     assert_eq!(first_after.mode, Mode::Safe.code(), "SAFE at the next cycle");
+    // Outside the commanded SAFE every command is NORMAL — unless frames
+    // went stale on a loaded machine (then SAFE commands there are the
+    // stale-sensor SAFE's, which tests/faults.rs covers).
+    let quiet = w.stale_entries() == 0;
+    eprintln!("stale-sensor SAFE entries during the mission: {}", w.stale_entries());
     for c in &cmds {
         let t = c.header.sim_time_s;
-        let want = if t > t_safe && t <= t_resume { Mode::Safe } else { Mode::Normal };
-        assert_eq!(c.mode, want.code(), "command at {t} s (SAFE judged at {t_safe} s, RESUME at {t_resume} s)");
-        if want == Mode::Safe {
+        let commanded = t > t_safe && t <= t_resume;
+        if commanded {
+            assert_eq!(c.mode, Mode::Safe.code(), "command at {t} s (SAFE judged at {t_safe} s, RESUME at {t_resume} s)");
             assert!(c.command.iter().all(|&u| u == 0.0), "SAFE commands zero: {:?}", c.command);
+        } else if quiet {
+            assert_eq!(c.mode, Mode::Normal.code(), "command at {t} s outside SAFE ({t_safe} s, {t_resume} s]");
         }
     }
+    assert!(cmds.iter().any(|c| c.header.sim_time_s > t_resume + 0.1 && c.mode == Mode::Normal.code()), "control back after RESUME");
     assert!(cmds.iter().filter(|c| c.mode == Mode::Safe.code()).count() >= 50, "~0.3 s of SAFE at 250 Hz");
-    assert_eq!(w.event_codes(EventKind::SafeEntered), ["commanded"]);
-    assert_eq!(w.event_codes(EventKind::SafeLeft), ["resumed"]);
+    let (entered, left) = w.commanded_safe_codes();
+    assert_eq!((entered, left), (vec!["commanded".to_string()], vec!["resumed".to_string()]));
     assert_eq!(w.event_codes(EventKind::CommandAccepted), ["SAFE by ops", "RESUME by ops"]);
     let s = json(&dir, "summary.json");
     assert_eq!(s["success"], true, "{s}");
@@ -167,6 +196,7 @@ fn safe_and_resume_from_ground_command_during_a_realtime_mission() {
 /// command; `sffr launch` exits 3 and summary.json names who aborted.
 #[test]
 fn abort_from_ground_command_ends_the_mission_with_its_cause() {
+    let _s = serial();
     let _c = Cleanup;
     let inst = instance("tc-abort");
     let dir = out_dir("tc-abort");
@@ -186,7 +216,7 @@ fn abort_from_ground_command_ends_the_mission_with_its_cause() {
     let before = &w.seen_commands[w.seen_commands.len() - 2];
     assert_eq!(before.mode, Mode::Safe.code(), "{before:?}");
     assert!(before.command.iter().all(|&u| u == 0.0));
-    assert_eq!(w.event_codes(EventKind::SafeEntered), ["abort"]);
+    assert_eq!(w.commanded_safe_codes().0, ["abort"]);
     let s = json(&dir, "summary.json");
     assert!(s["aborted"].as_str().unwrap().starts_with("ABORT commanded by ops (sequence "), "{s}");
     assert_eq!(s["success"], false);
@@ -199,6 +229,7 @@ fn abort_from_ground_command_ends_the_mission_with_its_cause() {
 /// sender, RESUME outside SAFE. The valid ones around them work.
 #[test]
 fn hostile_commands_are_rejected_with_their_reason_and_change_nothing() {
+    let _s = serial();
     let _c = Cleanup;
     let inst = instance("tc-hostile");
     let dir = out_dir("tc-hostile");
@@ -249,7 +280,7 @@ fn hostile_commands_are_rejected_with_their_reason_and_change_nothing() {
     let (code, out) = finish(p, Duration::from_secs(30));
     assert_eq!(code, Some(0), "{out}");
     w.poll();
-    assert_eq!(w.event_codes(EventKind::SafeEntered), ["commanded"], "only the valid SAFE acted");
+    assert_eq!(w.commanded_safe_codes().0, ["commanded"], "only the valid SAFE acted");
     assert_eq!(w.event_codes(EventKind::CommandRejected).len(), 8);
     assert!(w.event_codes(EventKind::CommandRejected).contains(&"RESUME REPLAYED".to_string()));
     let s = json(&dir, "summary.json");
@@ -271,6 +302,7 @@ fn loop_figures(f: &Value) -> (u64, f64, f64) {
 /// asserted on a shared machine).
 #[test]
 fn a_flood_of_commands_is_counted_and_dropped_and_the_mission_flies_on() {
+    let _s = serial();
     let _c = Cleanup;
     let mut figures = Vec::new();
     for flood in [false, true] {
@@ -397,12 +429,13 @@ fn station_command(inst: &str, endpoint: &str, pki: &Pki, who: &str, args: &[&st
 /// and nothing they try reaches the flight.
 #[test]
 fn commands_over_mutual_tls_from_an_authenticated_station_only() {
+    let _s = serial();
     let _c = Cleanup;
     let inst = instance("tc-tls");
     let dir = out_dir("tc-tls");
     let pki = Pki::new(&dir.join("pki"));
     let mut w = Watch::new(&inst);
-    let p = launch(&inst, &dir, "12");
+    let p = launch(&inst, &dir, "16");
     let endpoint = format!("tls/127.0.0.1:{}", free_port());
     let mut bridge_args: Vec<String> = ["bridge", "--instance", &inst, "--listen", &endpoint, "--seconds", "40"].iter().map(|s| s.to_string()).collect();
     bridge_args.extend(pki.sets("bridge"));

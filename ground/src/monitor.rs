@@ -52,7 +52,7 @@ pub struct MonitorState {
     pub nominal_energy_j: Option<f64>,
     /// `a` was pressed: the next key confirms ABORT (`y`) or cancels it.
     pub confirm_abort: bool,
-    /// Whether this station can command (on board); else the keys say why not.
+    /// Whether this station can command (on board, or over a TLS link); else the keys say why not.
     pub can_command: bool,
 }
 
@@ -98,7 +98,7 @@ impl MonitorState {
             _ => return KeyAction::Nothing,
         };
         if !self.can_command {
-            return KeyAction::Note("commands need the on-board monitor (iceoryx2); this one watches over Zenoh");
+            return KeyAction::Note("this link carries no telecommands: watch over tls/ with [link] certificates to command");
         }
         if kind == CommandKind::Abort {
             self.confirm_abort = true;
@@ -347,7 +347,7 @@ mod tests {
     fn command_keys_need_the_on_board_link_and_abort_needs_a_yes() {
         use msgs::telecommand::CommandKind;
         let mut st = MonitorState::new("zenoh");
-        assert!(matches!(st.key('s'), KeyAction::Note(n) if n.contains("on-board")));
+        assert!(matches!(st.key('s'), KeyAction::Note(n) if n.contains("no telecommands")));
         st.can_command = true;
         assert_eq!(st.key('s'), KeyAction::Command(CommandKind::Safe));
         assert_eq!(st.key('r'), KeyAction::Command(CommandKind::Resume));

@@ -202,9 +202,11 @@ pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&LinkConfig>, headless: bool, m
     let mut st = MonitorState::new(describe(cfg, zenoh));
     st.nominal_energy_j = nominal_energy_j;
     let tui = !headless && std::io::stdout().is_terminal();
-    // On board the terminal view can command (keys s, r, a + y).
-    let uplink = match (&feed, tui) {
-        (Feed::Bus(_), true) => Some(MonitorUplink::new(&cfg.mission.instance)?),
+    // The terminal view commands (keys s, r, a + y) on board, and over a
+    // link that carries telecommands (mutual TLS, or link.allow_insecure).
+    let uplink = match (&feed, zenoh, tui) {
+        (Feed::Bus(_), _, true) => Some(MonitorUplink::bus(&cfg.mission.instance)?),
+        (Feed::Zenoh(_), Some(l), true) if l.commands => Some(MonitorUplink::link(l, &cfg.mission.instance)?),
         _ => None,
     };
     st.can_command = uplink.is_some();
@@ -252,27 +254,35 @@ async fn headless_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64)
 
 /// The terminal monitor's command path: its answers come back as the
 /// flight's COMMAND_ACCEPTED / COMMAND_REJECTED events in the event log.
-struct MonitorUplink {
-    bus: Bus,
-    publisher: runtime::bus::Pub<msgs::telecommand::Telecommand>,
+enum MonitorUplink {
+    Bus { bus: Bus, publisher: runtime::bus::Pub<msgs::telecommand::Telecommand> },
+    Link(ground::link::CommandStation),
 }
 
 impl MonitorUplink {
-    fn new(instance: &str) -> Result<Self, RuntimeError> {
+    fn bus(instance: &str) -> Result<Self, RuntimeError> {
         let bus = Bus::new(instance, "ground-monitor-uplink")?;
         let publisher = bus.publisher(topic::TELECOMMAND)?;
-        Ok(Self { bus, publisher })
+        Ok(Self::Bus { bus, publisher })
+    }
+
+    fn link(l: &LinkConfig, instance: &str) -> Result<Self, RuntimeError> {
+        let st = ground::link::CommandStation::new(l, instance, Duration::from_secs(10)).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
+        Ok(Self::Link(st))
     }
 
     /// Send `kind` valid for 10 s of mission time from `now_s`; the line for the log.
     fn send(&self, kind: msgs::telecommand::CommandKind, now_s: f64) -> String {
         let req = ground::command::CommandRequest { kind, argument: 0 };
         let seq = ground::command::wall_clock_sequence();
-        let sent = ground::command::build(&req, "monitor", seq, now_s, now_s + 10.0).map_err(RuntimeError::Config).and_then(|tc| {
-            if self.bus.subscribers::<msgs::telecommand::Telecommand>(topic::TELECOMMAND)? == 0 {
-                return Err(RuntimeError::Protocol("no flight listens".into()));
+        let sent = ground::command::build(&req, "monitor", seq, now_s, now_s + 10.0).map_err(RuntimeError::Config).and_then(|tc| match self {
+            MonitorUplink::Bus { bus, publisher } => {
+                if bus.subscribers::<msgs::telecommand::Telecommand>(topic::TELECOMMAND)? == 0 {
+                    return Err(RuntimeError::Protocol("no flight listens".into()));
+                }
+                Ok(runtime::bus::send(publisher, tc)?)
             }
-            Ok(runtime::bus::send(&self.publisher, tc)?)
+            MonitorUplink::Link(st) => st.send(&tc).map_err(|e| RuntimeError::Protocol(e.to_string())),
         });
         match sent {
             Ok(()) => format!("t={now_s:8.3} s  monitor  sent {kind} #{seq}"),
