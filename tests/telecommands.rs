@@ -104,12 +104,9 @@ fn launch(inst: &str, dir: &std::path::Path, seconds: &str) -> Proc {
     spawn(&["launch", "--instance", inst, "--out", dir.to_str().unwrap(), "--set", "mission.scenario=sine", "--set", "runtime.mode=realtime", "--set", &d])
 }
 
-/// `ground command` as an operator runs it.
-fn ground_command(inst: &str, args: &[&str]) -> (Option<i32>, String) {
-    let mut a = vec!["ground", "command"];
-    a.extend_from_slice(args);
-    a.extend(["--instance", inst]);
-    let out = cmd(&a).output().unwrap();
+/// `ground command` as an operator runs it, on `inst`.
+fn ground_command<S: AsRef<std::ffi::OsStr>>(inst: &str, args: &[S]) -> (Option<i32>, String) {
+    let out = bin("ground").arg("command").args(args).args(["--instance", inst]).output().unwrap();
     (out.status.code(), String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr))
 }
 
@@ -415,12 +412,10 @@ fn free_port() -> u16 {
 
 /// `ground command` from another machine over the bridge's mutual-TLS link.
 fn station_command(inst: &str, endpoint: &str, pki: &Pki, who: &str, args: &[&str]) -> (Option<i32>, String) {
-    let mut a: Vec<String> = vec!["command".into()];
-    a.extend(args.iter().map(|s| s.to_string()));
-    a.extend(["--instance".into(), inst.into(), "--zenoh".into(), endpoint.into(), "--timeout".into(), "4".into()]);
+    let mut a: Vec<String> = args.iter().map(|s| s.to_string()).collect();
+    a.extend(["--zenoh".into(), endpoint.into(), "--timeout".into(), "4".into()]);
     a.extend(pki.sets(who));
-    let out = bin("ground").args(&a).output().unwrap();
-    (out.status.code(), String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr))
+    ground_command(inst, &a)
 }
 
 /// SAFE, a replay and RESUME from a ground station over Zenoh with mutual

@@ -202,6 +202,31 @@ pub fn key(instance: &str, topic: &str) -> String {
     msgs::messages::service_name(instance, topic)
 }
 
+/// Why a link refuses telecommands (the station and the CLI say the same).
+pub const NO_COMMANDS: &str = "telecommands cross only a mutual-TLS link (tls/HOST:PORT with [link] ca_cert, cert and key) or one the mission file marks link.allow_insecure = true";
+
+/// `m` postcard-encoded onto `p` (Zenoh takes the payload by value: one buffer per message).
+fn publish<T: Wire>(p: &zenoh::pubsub::Publisher<'static>, m: &T) -> Result<(), LinkError> {
+    let mut buf = Vec::new();
+    encode(m, &mut buf).map_err(|e| LinkError::Session(e.to_string()))?;
+    p.put(buf).wait().map_err(|e| LinkError::Session(e.to_string()))
+}
+
+/// The first `T` on `sub` within `timeout` that `want` takes (payloads
+/// that do not decode are skipped); None when none came.
+fn first_within<T: Wire>(sub: &Fifo, timeout: Duration, want: impl Fn(&T) -> bool) -> Result<Option<T>, LinkError> {
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < timeout {
+        let Some(s) = sub.recv_timeout(timeout.saturating_sub(t0.elapsed())).map_err(|e| LinkError::Session(e.to_string()))? else { break };
+        if let Ok(m) = decode::<T>(&s.payload().to_bytes()) {
+            if want(&m) {
+                return Ok(Some(m));
+            }
+        }
+    }
+    Ok(None)
+}
+
 /// The telecommand and ack keys of `instance`.
 fn command_keys(instance: &str) -> (String, String) {
     (key(instance, msgs::messages::topic::TELECOMMAND), key(instance, msgs::messages::topic::COMMAND_ACK))
@@ -222,7 +247,7 @@ impl CommandStation {
     pub fn new(cfg: &LinkConfig, instance: &str, timeout: Duration) -> Result<Self, LinkError> {
         let cfg = &LinkConfig { connect_timeout_ms: timeout.as_millis() as i64, ..cfg.clone() };
         if !cfg.commands {
-            return Err(LinkError::Security("telecommands cross only a mutual-TLS link (tls/ with [link] certificates) or one the mission file marks link.allow_insecure = true".into()));
+            return Err(LinkError::Security(NO_COMMANDS.into()));
         }
         let session = cfg.open()?;
         let (kt, _) = keys(instance);
@@ -235,34 +260,16 @@ impl CommandStation {
 
     /// Mission time of the next telemetry within `timeout` (None: none came).
     pub fn now(&self, timeout: Duration) -> Result<Option<f64>, LinkError> {
-        let t0 = std::time::Instant::now();
-        while t0.elapsed() < timeout {
-            let Some(s) = self.telemetry.recv_timeout(timeout.saturating_sub(t0.elapsed())).map_err(|e| LinkError::Session(e.to_string()))? else { break };
-            if let Ok(t) = decode::<Telemetry>(&s.payload().to_bytes()) {
-                return Ok(Some(t.header.sim_time_s));
-            }
-        }
-        Ok(None)
+        Ok(first_within::<Telemetry>(&self.telemetry, timeout, |_| true)?.map(|t| t.header.sim_time_s))
     }
 
     pub fn send(&self, c: &Telecommand) -> Result<(), LinkError> {
-        let mut buf = Vec::new();
-        encode(c, &mut buf).map_err(|e| LinkError::Session(e.to_string()))?;
-        self.commands.put(buf).wait().map_err(|e| LinkError::Session(e.to_string()))
+        publish(&self.commands, c)
     }
 
     /// The ack of (`sender`, `sequence`) within `timeout`.
     pub fn ack(&self, sender: &[u8; 16], sequence: u64, timeout: Duration) -> Result<Option<CommandAck>, LinkError> {
-        let t0 = std::time::Instant::now();
-        while t0.elapsed() < timeout {
-            let Some(s) = self.acks.recv_timeout(timeout.saturating_sub(t0.elapsed())).map_err(|e| LinkError::Session(e.to_string()))? else { break };
-            if let Ok(a) = decode::<CommandAck>(&s.payload().to_bytes()) {
-                if a.sender == *sender && a.command_sequence == sequence {
-                    return Ok(Some(a));
-                }
-            }
-        }
-        Ok(None)
+        first_within::<CommandAck>(&self.acks, timeout, |a| a.sender == *sender && a.command_sequence == sequence)
     }
 }
 
@@ -325,7 +332,7 @@ pub struct Uplink {
     _session: zenoh::Session,
     telemetry: zenoh::pubsub::Publisher<'static>,
     events: zenoh::pubsub::Publisher<'static>,
-    commands: Option<(zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>, zenoh::pubsub::Publisher<'static>)>,
+    commands: Option<(Fifo, zenoh::pubsub::Publisher<'static>)>,
     pub sent: u64,
     /// Telecommand payloads that did not decode (counted, dropped).
     pub command_decode_errors: u64,
@@ -374,20 +381,15 @@ impl Uplink {
 
     /// An ack down the link (dropped when telecommands are off).
     pub fn ack(&mut self, a: &CommandAck) -> Result<(), LinkError> {
-        if let Some((_, p)) = &self.commands {
-            let mut buf = Vec::new();
-            encode(a, &mut buf).map_err(|e| LinkError::Session(e.to_string()))?;
-            p.put(buf).wait().map_err(|e| LinkError::Session(e.to_string()))?;
+        match &self.commands {
+            Some((_, p)) => publish(p, a),
+            None => Ok(()),
         }
-        Ok(())
     }
 
     fn put<T: Message>(&mut self, m: &T) -> Result<(), LinkError> {
-        // Zenoh takes the payload by value: one buffer per message.
-        let mut buf = Vec::new();
-        encode(m, &mut buf).map_err(|e| LinkError::Session(e.to_string()))?;
         let p = if T::TOPIC == crate::Topic::Events { &self.events } else { &self.telemetry };
-        p.put(buf).wait().map_err(|e| LinkError::Session(e.to_string()))?;
+        publish(p, m)?;
         self.sent += 1;
         Ok(())
     }
@@ -424,8 +426,8 @@ pub enum Received {
 /// Ground side: subscribes telemetry and events.
 pub struct Downlink {
     _session: zenoh::Session,
-    telemetry: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
-    events: zenoh::pubsub::Subscriber<zenoh::handlers::FifoChannelHandler<zenoh::sample::Sample>>,
+    telemetry: Fifo,
+    events: Fifo,
     pub counters: DownlinkCounters,
     pub last_error: Option<DecodeError>,
 }

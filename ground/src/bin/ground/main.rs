@@ -164,7 +164,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
             if link.as_ref().is_some_and(|l| !l.commands) {
-                return Err(("telecommands cross only a mutual-TLS link (tls/HOST:PORT with [link] ca_cert, cert and key) or one the mission file marks link.allow_insecure = true".into(), 2));
+                return Err((ground::link::NO_COMMANDS.into(), 2));
             }
             let request = ground::command::parse(&kind, argument.as_deref()).map_err(|e| (e, 2))?;
             msgs::telecommand::check_sender(&sender).map_err(|e| (e, 2))?;

@@ -571,6 +571,23 @@ pub struct CommandOptions {
     pub timeout: Duration,
 }
 
+impl CommandOptions {
+    /// The telecommand to send: the window given, or [now, now + valid_for]
+    /// with `now` asked of the telemetry only then; the sequence given, or
+    /// wall-clock µs.
+    fn telecommand(&self, now: impl FnOnce() -> Result<f64, RuntimeError>) -> Result<msgs::telecommand::Telecommand, RuntimeError> {
+        let (from, until) = match self.window {
+            Some(w) => w,
+            None => {
+                let now = now()?;
+                (now, now + self.valid_for_s)
+            }
+        };
+        let sequence = self.sequence.unwrap_or_else(ground::command::wall_clock_sequence);
+        ground::command::build(&self.request, &self.sender, sequence, from, until).map_err(RuntimeError::Config)
+    }
+}
+
 /// `ground command`: learn the mission time from telemetry, send one
 /// telecommand (on board, or over the Zenoh link) and wait for its answer.
 pub fn command(cfg: &LaunchConfig, o: &CommandOptions, zenoh: Option<&LinkConfig>) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
@@ -586,17 +603,12 @@ fn command_over_link(cfg: &LaunchConfig, o: &CommandOptions, l: &LinkConfig) -> 
     let st = ground::link::CommandStation::new(l, &cfg.mission.instance, o.timeout).map_err(|e| {
         RuntimeError::Protocol(format!("cannot reach the bridge at {ep} within {:.1} s ({e}): is it up, and does it accept this station's certificate?", o.timeout.as_secs_f64()))
     })?;
-    let (from, until) = match o.window {
-        Some(w) => w,
-        None => {
-            let now = st.now(o.timeout).map_err(link)?.ok_or_else(|| {
-                RuntimeError::Protocol(format!("no telemetry from {ep} within {:.1} s: is the bridge up, and does it accept this station's certificate?", o.timeout.as_secs_f64()))
-            })?;
-            (now, now + o.valid_for_s)
-        }
-    };
-    let sequence = o.sequence.unwrap_or_else(ground::command::wall_clock_sequence);
-    let tc = ground::command::build(&o.request, &o.sender, sequence, from, until).map_err(RuntimeError::Config)?;
+    let tc = o.telecommand(|| {
+        st.now(o.timeout).map_err(link)?.ok_or_else(|| {
+            RuntimeError::Protocol(format!("no telemetry from {ep} within {:.1} s: is the bridge up, and does it accept this station's certificate?", o.timeout.as_secs_f64()))
+        })
+    })?;
+    let sequence = tc.header.sequence;
     st.send(&tc).map_err(link)?;
     tracing::info!(kind = o.request.kind.name(), sequence, sender = %o.sender, endpoint = ep, "telecommand sent over the link");
     st.ack(&tc.sender, sequence, o.timeout).map_err(link)?.ok_or_else(|| {
@@ -612,24 +624,21 @@ fn command_on_board(cfg: &LaunchConfig, o: &CommandOptions) -> Result<msgs::tele
     let acks = bus.subscriber_with_buffer::<CommandAck>(topic::COMMAND_ACK, 64)?;
     let uplink = bus.publisher::<Telecommand>(topic::TELECOMMAND)?;
     let t0 = Instant::now();
-    let (from, until) = match o.window {
-        Some(w) => w,
-        None => {
-            // Telemetry goes out every `runtime.telemetry_every` cycles; the newest says "now".
+    let tc = o.telecommand(|| {
+        // Telemetry goes out every `runtime.telemetry_every` cycles; the newest says "now".
+        loop {
             let mut now = None;
-            while now.is_none() {
-                drain(&telemetry, |t| now = Some(t.header.sim_time_s))?;
-                if t0.elapsed() > o.timeout {
-                    return Err(RuntimeError::Protocol(format!("no telemetry on sffr/{inst}/telemetry within {:.1} s: is the flight running?", o.timeout.as_secs_f64())));
-                }
-                std::thread::sleep(Duration::from_millis(2));
+            drain(&telemetry, |t| now = Some(t.header.sim_time_s))?;
+            if let Some(now) = now {
+                return Ok(now);
             }
-            let now = now.unwrap_or(0.0);
-            (now, now + o.valid_for_s)
+            if t0.elapsed() > o.timeout {
+                return Err(RuntimeError::Protocol(format!("no telemetry on sffr/{inst}/telemetry within {:.1} s: is the flight running?", o.timeout.as_secs_f64())));
+            }
+            std::thread::sleep(Duration::from_millis(2));
         }
-    };
-    let sequence = o.sequence.unwrap_or_else(ground::command::wall_clock_sequence);
-    let tc = ground::command::build(&o.request, &o.sender, sequence, from, until).map_err(RuntimeError::Config)?;
+    })?;
+    let sequence = tc.header.sequence;
     // The flight's subscriber must see this publisher before the send.
     while bus.subscribers::<Telecommand>(topic::TELECOMMAND)? == 0 {
         if t0.elapsed() > o.timeout {
@@ -638,7 +647,7 @@ fn command_on_board(cfg: &LaunchConfig, o: &CommandOptions) -> Result<msgs::tele
         std::thread::sleep(Duration::from_millis(2));
     }
     runtime::bus::send(&uplink, tc)?;
-    tracing::info!(kind = o.request.kind.name(), sequence, sender = %o.sender, valid_from_s = from, valid_until_s = until, "telecommand sent");
+    tracing::info!(kind = o.request.kind.name(), sequence, sender = %o.sender, valid_from_s = tc.valid_from_s, valid_until_s = tc.valid_until_s, "telecommand sent");
     let sent = Instant::now();
     loop {
         let mut ack = None;
