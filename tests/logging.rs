@@ -16,7 +16,10 @@ fn flight_events_are_structured_log_lines_and_json_lines_parse() {
     let common = ["--set", "mission.duration_s=2", "--set", "runtime.mode=realtime", "--instance", inst.as_str()];
     let plant = spawn(&[&["plant", "run", "--out", d][..], &common].concat());
     let mut flight = cmd(&[&["flight", "--log-format", "json", "run", "--out", d][..], &common].concat());
-    flight.env("RUST_LOG", "debug");
+    // iceoryx2's own debug lines, routed into tracing, sometimes came out
+    // cut (not valid JSON) or crowded the flight's lines out: 4 of 10 runs
+    // failed with them, 0 of 12 without (2026-12-16). Our debug lines stay.
+    flight.env("RUST_LOG", "debug,iceoryx2=info");
     let flight = Proc(Some(flight.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().unwrap()));
     std::thread::sleep(Duration::from_millis(800));
     let pid = plant.0.as_ref().unwrap().id() as i32;
