@@ -15,9 +15,12 @@
     j4_shoulder2_yaw (z), j5_upper2_pitch (y), j6_fore2_pitch (y)   arm 2 (-y side)
     j7_mast_azimuth (z),  j8_dish_elevation (y)                     antenna
   End-effector points: (0.75, 0, 0) in fore_1 and in fore_2.
+  Visuals (box, cylinders, dish) are for viewers (Foxglove, the animation); the
+  dynamics read only the inertials.
 -->
 <robot name="sffr14">
   <link name="base">
+    <visual><origin xyz="0 0 0" rpy="0 0 0"/><geometry><box size="0.75 0.75 0.75"/></geometry><material name="gold"><color rgba="0.85 0.7 0.3 1"/></material></visual>
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="100"/>
@@ -26,6 +29,7 @@
   </link>
 
   <link name="shoulder_1">
+    <visual><origin xyz="0.1 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.06" length="0.2"/></geometry><material name="grey"><color rgba="0.6 0.6 0.65 1"/></material></visual>
     <inertial>
       <origin xyz="0.1 0 0" rpy="0 0 0"/>
       <mass value="5"/>
@@ -41,6 +45,7 @@
   </joint>
 
   <link name="upper_1">
+    <visual><origin xyz="0.375 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.04" length="0.75"/></geometry><material name="white"><color rgba="0.9 0.9 0.9 1"/></material></visual>
     <inertial>
       <origin xyz="0.375 0 0" rpy="0 0 0"/>
       <mass value="10"/>
@@ -56,6 +61,7 @@
   </joint>
 
   <link name="fore_1">
+    <visual><origin xyz="0.375 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.035" length="0.75"/></geometry><material name="white"><color rgba="0.9 0.9 0.9 1"/></material></visual>
     <inertial>
       <origin xyz="0.375 0 0" rpy="0 0 0"/>
       <mass value="10"/>
@@ -71,6 +77,7 @@
   </joint>
 
   <link name="shoulder_2">
+    <visual><origin xyz="0.1 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.06" length="0.2"/></geometry><material name="grey"><color rgba="0.6 0.6 0.65 1"/></material></visual>
     <inertial>
       <origin xyz="0.1 0 0" rpy="0 0 0"/>
       <mass value="5"/>
@@ -86,6 +93,7 @@
   </joint>
 
   <link name="upper_2">
+    <visual><origin xyz="0.375 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.04" length="0.75"/></geometry><material name="white"><color rgba="0.9 0.9 0.9 1"/></material></visual>
     <inertial>
       <origin xyz="0.375 0 0" rpy="0 0 0"/>
       <mass value="10"/>
@@ -101,6 +109,7 @@
   </joint>
 
   <link name="fore_2">
+    <visual><origin xyz="0.375 0 0" rpy="0 1.5707963 0"/><geometry><cylinder radius="0.035" length="0.75"/></geometry><material name="white"><color rgba="0.9 0.9 0.9 1"/></material></visual>
     <inertial>
       <origin xyz="0.375 0 0" rpy="0 0 0"/>
       <mass value="10"/>
@@ -116,6 +125,7 @@
   </joint>
 
   <link name="mast">
+    <visual><origin xyz="0 0 0.15" rpy="0 0 0"/><geometry><cylinder radius="0.025" length="0.3"/></geometry><material name="grey"><color rgba="0.6 0.6 0.65 1"/></material></visual>
     <inertial>
       <origin xyz="0 0 0.15" rpy="0 0 0"/>
       <mass value="2"/>
@@ -131,6 +141,7 @@
   </joint>
 
   <link name="dish">
+    <visual><origin xyz="0 0 0.05" rpy="0 0 0"/><geometry><cylinder radius="0.25" length="0.02"/></geometry><material name="white"><color rgba="0.9 0.9 0.9 1"/></material></visual>
     <inertial>
       <origin xyz="0 0 0.05" rpy="0 0 0"/>
       <mass value="3"/>

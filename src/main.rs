@@ -123,9 +123,13 @@ enum Command {
         /// Leave compute-time figures out so that the summary is byte-identical across runs.
         #[arg(long)]
         no_timing: bool,
-        /// Also write the mission's messages to this MCAP file.
+        /// Also write the mission's messages to this MCAP file, with its 3D
+        /// scene in Foxglove's schemas (and the URDF beside it).
         #[arg(long)]
         record: Option<PathBuf>,
+        /// Leave the 3D scene out of the recording.
+        #[arg(long, requires = "record")]
+        no_scene: bool,
     },
     /// Monte-Carlo robustness campaign over model, target, sensor, actuator and rate mismatch.
     #[command(args_conflicts_with_subcommands = true)]
@@ -353,7 +357,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 None => Ok(()),
             }
         }
-        Command::Sim { config, out, no_timing, record } => {
+        Command::Sim { config, out, no_timing, record, no_scene } => {
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
             let opts = sffr::sim::SimOptions { timing: !no_timing, progress: true, ..Default::default() };
             let res = match &record {
@@ -363,10 +367,16 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                         std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
                     }
                     let meta = ground::recorder::recording_metadata(&cfg, "sffr sim");
-                    let mut rec = ground::McapRecorder::create(path, &meta).map_err(|e| (e.to_string(), 1))?;
+                    let rec = if no_scene {
+                        ground::McapRecorder::create(path, &meta)
+                    } else {
+                        let scene = ground::scene::Scene::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?;
+                        ground::McapRecorder::create_with_scene(path, &meta, scene)
+                    };
+                    let mut rec = rec.map_err(|e| (e.to_string(), 1))?;
                     let res = sffr::sim::run_recorded(&cfg, &dir, opts, Some(&mut rec)).map_err(sim_error)?;
                     let st = rec.finish().map_err(|e| (e.to_string(), 1))?;
-                    println!("recorded {} messages to {}", st.messages.iter().sum::<u64>(), path.display());
+                    println!("recorded {} messages ({} of them on the 3D scene's channels) to {}", st.messages.iter().sum::<u64>() + st.scene_messages, st.scene_messages, path.display());
                     res
                 }
             };

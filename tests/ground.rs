@@ -46,12 +46,17 @@ fn a_launched_mission_is_recorded_to_mcap_without_loss() {
     let p = spawn(&["launch", "--set", "mission.duration_s=2", "--instance", &inst, "--out", dir.to_str().unwrap(), "--record", file.to_str().unwrap()]);
     wait_ok(p, Duration::from_secs(120), "launch --record");
     let rec = Recording::open(&file).unwrap();
-    // Every channel has its schema, JSON Schema with JSON messages.
-    assert_eq!(rec.channels.len(), 4, "{:?}", rec.channels);
-    for c in &rec.channels {
+    // Every channel has its schema, JSON Schema with JSON messages: the
+    // four flight topics, then the 3D scene in Foxglove's schemas.
+    assert_eq!(rec.channels.len(), 8, "{:?}", rec.channels);
+    let (flight, scene) = rec.channels.split_at(4);
+    for c in flight {
         let (name, enc) = c.schema.clone().expect("a schema on every channel");
         assert!(name.starts_with("sffr.") && name.ends_with(".v2"), "{name}");
         assert_eq!((enc.as_str(), c.message_encoding.as_str()), ("jsonschema", "json"));
+    }
+    for (c, (topic, name, _)) in scene.iter().zip(ground::scene::CHANNELS) {
+        assert_eq!((c.topic.as_str(), c.schema.clone()), (topic, Some((name.to_string(), "jsonschema".to_string()))));
     }
     // Counts: every publisher numbers from 0, so contiguous sequences from
     // 0 ending in END / MISSION_END mean every published message is there.
@@ -67,7 +72,14 @@ fn a_launched_mission_is_recorded_to_mcap_without_loss() {
     assert_eq!(n_cmd, 501);
     assert_eq!(n_sensor, 501);
     assert_eq!(rec.telemetry.len(), 500 / 25 + 1);
-    for c in &rec.channels {
+    // The scene: transforms and entities for every frame, a log per event,
+    // the robot once; the URDF beside the recording is the mission's robot.
+    let counts: Vec<_> = scene.iter().map(|c| c.message_count).collect();
+    assert_eq!(counts, [Some(n_sensor as u64), Some(n_sensor as u64), Some(rec.events.len() as u64), Some(1)]);
+    assert_eq!(rec.unknown, 2 * n_sensor as u64 + rec.events.len() as u64 + 1);
+    assert_eq!(std::fs::read_to_string(dir.join("run.urdf")).unwrap(), dynamics::SFFR14_URDF);
+    stock_tools_validate_the_scene(&file);
+    for c in flight {
         assert_eq!(c.message_count, Some(rec.count(match c.topic.as_str() {
             "sensor" => ground::Topic::Sensor,
             "command" => ground::Topic::Command,
@@ -80,6 +92,33 @@ fn a_launched_mission_is_recorded_to_mcap_without_loss() {
     non_decreasing(rec.telemetry.iter().map(|m| m.header.sim_time_s), "telemetry time");
     non_decreasing(rec.sensor.iter().map(|m| m.header.sender_mono_ns as f64), "sensor publish time");
     assert_eq!(rec.meta("sffr", "instance"), Some(inst.as_str()));
+}
+
+/// Foxglove's Python `mcap` reader finds the scene channels and every
+/// message on them validates against Foxglove's published JSON Schemas
+/// (made strict: `tests/foxglove/validate_scene.py`). Skipped with a
+/// message where the Python packages are missing, unless
+/// SFFR_REQUIRE_PYTHON_TOOLS=1 (CI installs them and sets it).
+fn stock_tools_validate_the_scene(file: &Path) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::process::Command::new("python3")
+        .arg(root.join("tests/foxglove/validate_scene.py"))
+        .arg(file)
+        .arg(root.join("ground/foxglove-schemas"))
+        .output();
+    let required = std::env::var("SFFR_REQUIRE_PYTHON_TOOLS").is_ok_and(|v| v == "1");
+    let out = match out {
+        Ok(o) => o,
+        Err(e) if !required => return eprintln!("skipped the stock-tool scene check: no python3 ({e})"),
+        Err(e) => panic!("python3: {e}"),
+    };
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    if out.status.code() == Some(3) && !required {
+        return eprintln!("skipped the stock-tool scene check: {stderr}");
+    }
+    assert!(out.status.success(), "the scene does not validate: {}{stderr}", String::from_utf8_lossy(&out.stdout));
+    let counts: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert!(counts["foxglove.FrameTransforms"].as_u64().unwrap() > 0, "{counts}");
 }
 
 /// Width and height from a PNG's IHDR.

@@ -39,6 +39,13 @@ pub fn rot_from_euler_zyx(d: &Vector3<f64>) -> Matrix3<f64> {
     Rotation3::from_euler_angles(d[0], d[1], d[2]).into_inner()
 }
 
+/// Euler angles `(0, ϑ, ψ)` (rad) that point the base x axis along the
+/// line of sight `los` (inertial), with no roll: the capture's goal
+/// attitude (SPEC §4.1). Its y axis carries the grasp points.
+pub fn line_of_sight_euler(los: &Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(0.0, (-los.z).atan2(los.x.hypot(los.y)), los.y.atan2(los.x))
+}
+
 /// `E(δ)`: body-frame angular velocity `ω = E δ̇`. Singular at `ϑ = ±π/2`.
 pub fn euler_rate_matrix(d: &Vector3<f64>) -> Matrix3<f64> {
     let (sf, cf) = d[0].sin_cos();

@@ -238,7 +238,7 @@ impl Plan {
             Scenario::Capture => {
                 let c = &cfg.capture;
                 let los = initial.target_rel_m;
-                let euler_goal = Vector3::new(0.0, (-los.z).atan2(los.x.hypot(los.y)), los.y.atan2(los.x));
+                let euler_goal = dynamics::coords::line_of_sight_euler(&los);
                 let x_goal = rot_from_euler_zyx(&euler_goal).column(0).into_owned();
                 let rel_goal = -x_goal * cfg.target.standoff_m;
                 let target0 = initial.base_position_m + initial.target_rel_m;

@@ -12,6 +12,7 @@
 //! - [`report`]: the paper's figures (plotters PNG) and tables (markdown).
 //! - [`progress`]: progress bars on a terminal, log lines otherwise.
 //! - [`command`]: telecommands from the operator's words.
+//! - [`scene`]: the mission as a 3D scene in Foxglove's schemas (transforms, entities, logs, URDF).
 
 pub mod command;
 pub mod link;
@@ -21,6 +22,7 @@ pub mod progress;
 pub mod recorder;
 pub mod recording;
 pub mod report;
+pub mod scene;
 pub mod schema;
 
 pub use message::{Message, Topic};

@@ -37,24 +37,38 @@ pub trait Message: Serialize + DeserializeOwned + Default + Copy {
     /// The versioned type name (the iceoryx2 type name).
     const TYPE_NAME: &'static str;
     fn header(&self) -> &Header;
+    /// The message as one of the four kinds (for code that treats them apart).
+    fn as_ref(&self) -> MessageRef<'_>;
+}
+
+/// A borrowed message of one of the four topics.
+#[derive(Clone, Copy, Debug)]
+pub enum MessageRef<'a> {
+    Sensor(&'a SensorFrame),
+    Command(&'a ActuatorCommand),
+    Telemetry(&'a Telemetry),
+    Event(&'a Event),
 }
 
 macro_rules! message {
-    ($t:ty, $topic:expr, $name:literal) => {
+    ($t:ty, $topic:expr, $name:literal, $variant:ident) => {
         impl Message for $t {
             const TOPIC: Topic = $topic;
             const TYPE_NAME: &'static str = $name;
             fn header(&self) -> &Header {
                 &self.header
             }
+            fn as_ref(&self) -> MessageRef<'_> {
+                MessageRef::$variant(self)
+            }
         }
     };
 }
 
-message!(SensorFrame, Topic::Sensor, "sffr.SensorFrame.v2");
-message!(ActuatorCommand, Topic::Command, "sffr.ActuatorCommand.v2");
-message!(Telemetry, Topic::Telemetry, "sffr.Telemetry.v2");
-message!(Event, Topic::Events, "sffr.Event.v2");
+message!(SensorFrame, Topic::Sensor, "sffr.SensorFrame.v2", Sensor);
+message!(ActuatorCommand, Topic::Command, "sffr.ActuatorCommand.v2", Command);
+message!(Telemetry, Topic::Telemetry, "sffr.Telemetry.v2", Telemetry);
+message!(Event, Topic::Events, "sffr.Event.v2", Event);
 
 #[cfg(test)]
 mod tests {

@@ -1,8 +1,12 @@
 //! MCAP recording: one channel per topic, each with its JSON Schema, JSON
 //! messages; log time = simulated time, publish time = the sender's
-//! CLOCK_MONOTONIC (both ns). Chunks are zstd-compressed.
+//! CLOCK_MONOTONIC (both ns). Chunks are zstd-compressed. With a
+//! [`Scene`] ([`McapRecorder::with_scene`]) the recording also holds the
+//! 3D scene in Foxglove's schemas (`/tf`, `/scene`, `/log`,
+//! `/robot_description`, see [`crate::scene`]).
 
-use crate::message::{Message, Topic};
+use crate::message::{Message, MessageRef, Topic};
+use crate::scene::{Scene, CHANNELS as SCENE_CHANNELS};
 use crate::schema::json_schema;
 use msgs::messages::{ActuatorCommand, Event, SensorFrame, Telemetry};
 use std::collections::BTreeMap;
@@ -36,8 +40,20 @@ pub trait RecordSink {
 pub struct RecordStats {
     /// Messages per topic, [`Topic::ALL`] order.
     pub messages: [u64; 4],
-    /// JSON bytes written (before compression).
+    /// JSON bytes written (before compression), scene channels included.
     pub json_bytes: u64,
+    /// Messages on the scene channels (`/tf`, `/scene`, `/log`, `/robot_description`).
+    pub scene_messages: u64,
+}
+
+/// The scene and its channels in a recording.
+struct SceneChannels {
+    scene: Scene,
+    /// Channel ids in [`SCENE_CHANNELS`] order, and their message counts.
+    ids: [u16; 4],
+    counts: [u32; 4],
+    /// The `name` of the `/log` messages (the mission instance).
+    log_name: String,
 }
 
 /// MCAP writer with the four channels declared up front.
@@ -46,6 +62,8 @@ pub struct McapRecorder<W: Write + Seek> {
     channels: [u16; 4],
     stats: RecordStats,
     buf: Vec<u8>,
+    scene: Option<SceneChannels>,
+    meta: BTreeMap<String, String>,
 }
 
 impl McapRecorder<BufWriter<File>> {
@@ -54,6 +72,15 @@ impl McapRecorder<BufWriter<File>> {
     pub fn create(path: &Path, meta: &BTreeMap<String, String>) -> Result<Self, RecordError> {
         let f = File::create(path).map_err(|source| RecordError::Create { path: path.to_path_buf(), source })?;
         Self::new(BufWriter::with_capacity(1 << 20, f), meta)
+    }
+
+    /// [`McapRecorder::create`] with the mission's 3D scene, and its URDF
+    /// beside the recording (`run.mcap` → `run.urdf`) for viewers that
+    /// load the robot from a file.
+    pub fn create_with_scene(path: &Path, meta: &BTreeMap<String, String>, scene: Scene) -> Result<Self, RecordError> {
+        let urdf = path.with_extension("urdf");
+        std::fs::write(&urdf, scene.urdf()).map_err(|source| RecordError::Create { path: urdf, source })?;
+        Self::create(path, meta)?.with_scene(scene)
     }
 }
 
@@ -75,7 +102,56 @@ impl<W: Write + Seek> McapRecorder<W> {
         channels[Topic::Telemetry.index()] = declare::<Telemetry, W>(&mut writer, meta)?;
         channels[Topic::Events.index()] = declare::<Event, W>(&mut writer, meta)?;
         writer.write_metadata(&mcap::records::Metadata { name: "sffr".into(), metadata: meta.clone() })?;
-        Ok(Self { writer, channels, stats: RecordStats::default(), buf: Vec::with_capacity(4096) })
+        Ok(Self { writer, channels, stats: RecordStats::default(), buf: Vec::with_capacity(4096), scene: None, meta: meta.clone() })
+    }
+
+    /// Also record the mission's 3D scene: declares the scene channels and
+    /// writes the robot description once (at t = 0).
+    pub fn with_scene(mut self, scene: Scene) -> Result<Self, RecordError> {
+        let mut ids = [0u16; 4];
+        for (i, (topic, name, schema)) in SCENE_CHANNELS.iter().enumerate() {
+            let id = self.writer.add_schema(name, "jsonschema", schema.as_bytes())?;
+            ids[i] = self.writer.add_channel(id, topic, "json", &self.meta)?;
+        }
+        let log_name = self.meta.get("instance").cloned().unwrap_or_else(|| "sffr".into());
+        let robot = scene.robot_description();
+        self.scene = Some(SceneChannels { scene, ids, counts: [0; 4], log_name });
+        self.write_scene(3, &robot, 0, 0)?;
+        Ok(self)
+    }
+
+    /// One message on scene channel `i` ([`SCENE_CHANNELS`] order).
+    fn write_scene(&mut self, i: usize, v: &serde_json::Value, log_time: u64, publish_time: u64) -> Result<(), RecordError> {
+        let Some(sc) = self.scene.as_mut() else { return Ok(()) };
+        self.buf.clear();
+        serde_json::to_writer(&mut self.buf, v).map_err(|source| RecordError::Encode { topic: SCENE_CHANNELS[i].0, source })?;
+        let header = mcap::records::MessageHeader { channel_id: sc.ids[i], sequence: sc.counts[i], log_time, publish_time };
+        self.writer.write_to_known_channel(&header, &self.buf)?;
+        sc.counts[i] += 1;
+        self.stats.scene_messages += 1;
+        self.stats.json_bytes += self.buf.len() as u64;
+        Ok(())
+    }
+
+    /// The scene's messages for `m` (none without a scene).
+    fn scene_for<T: Message>(&mut self, m: &T, log_time: u64) -> Result<(), RecordError> {
+        let Some(sc) = self.scene.as_mut() else { return Ok(()) };
+        let publish = m.header().sender_mono_ns;
+        match m.as_ref() {
+            MessageRef::Sensor(f) => {
+                if let Some((tf, update)) = sc.scene.sensor(f) {
+                    self.write_scene(0, &tf, log_time, publish)?;
+                    self.write_scene(1, &update, log_time, publish)?;
+                }
+            }
+            MessageRef::Telemetry(t) => sc.scene.observe(t),
+            MessageRef::Event(e) => {
+                let log = Scene::log(e, &sc.log_name);
+                self.write_scene(2, &log, log_time, publish)?;
+            }
+            MessageRef::Command(_) => {}
+        }
+        Ok(())
     }
 
     /// Record one message.
@@ -95,7 +171,7 @@ impl<W: Write + Seek> McapRecorder<W> {
         self.writer.write_to_known_channel(&header, &self.buf)?;
         self.stats.messages[i] += 1;
         self.stats.json_bytes += self.buf.len() as u64;
-        Ok(())
+        self.scene_for(m, log_time)
     }
 
     pub fn stats(&self) -> RecordStats {

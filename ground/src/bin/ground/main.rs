@@ -54,6 +54,9 @@ enum Command {
         zenoh: Option<String>,
         #[arg(long, default_value_t = 3600.0)]
         seconds: f64,
+        /// Leave out the 3D scene (Foxglove transforms, entities, logs, URDF).
+        #[arg(long)]
+        no_scene: bool,
     },
     /// Vehicle side of the off-board link: telemetry and events out over Zenoh;
     /// over mutual TLS also telecommands in (forwarded on board) and their acks out.
@@ -132,16 +135,17 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             proc::monitor(&cfg, link.as_ref(), headless, seconds, nominal_energy_j).map_err(fail)?;
             Ok(())
         }
-        Command::Record { config, out, zenoh, seconds } => {
+        Command::Record { config, out, zenoh, seconds, no_scene } => {
             let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
+            let scene = if no_scene { None } else { Some(ground::scene::Scene::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?) };
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
             if let Some(d) = out.parent() {
                 std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
             }
-            let r = proc::record(&cfg, &out, link.as_ref(), seconds, ready(format!("ground record: recording to {}", out.display()))).map_err(fail)?;
+            let r = proc::record(&cfg, &out, link.as_ref(), scene, seconds, ready(format!("ground record: recording to {}", out.display()))).map_err(fail)?;
             println!(
-                "ground record: {} sensor, {} command, {} telemetry, {} events; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
-                r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
+                "ground record: {} sensor, {} command, {} telemetry, {} events, {} scene; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
+                r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.scene_messages, r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
             );
             Ok(())
         }

@@ -368,6 +368,8 @@ pub struct RecordReport {
     pub lost: [u64; 4],
     pub json_bytes: u64,
     pub file_bytes: u64,
+    /// Messages on the 3D scene's channels (0 without `--scene`).
+    pub scene_messages: u64,
     pub wall_s: f64,
     /// Zenoh payloads that were not our messages (counted, skipped).
     pub decode_errors: u64,
@@ -428,13 +430,18 @@ fn write_or_protocol<T: Message>(rec: &mut McapRecorder<std::io::BufWriter<std::
 /// `ground record`: every topic into `out` until the mission ends (or
 /// `max_seconds`, or a signal). Over Zenoh only telemetry and events
 /// exist. `ready` is called once the subscribers are up.
-pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&LinkConfig>, max_seconds: f64, ready: impl FnOnce()) -> Result<RecordReport, RuntimeError> {
+pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&LinkConfig>, scene: Option<ground::scene::Scene>, max_seconds: f64, ready: impl FnOnce()) -> Result<RecordReport, RuntimeError> {
     let start = Instant::now();
     let source = match zenoh {
         Some(l) => format!("zenoh {}", endpoint(l)),
         None => "iceoryx2".to_string(),
     };
-    let mut rec = McapRecorder::create(out, &recording_metadata(cfg, &source)).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
+    let meta = recording_metadata(cfg, &source);
+    let rec = match scene {
+        Some(scene) => McapRecorder::create_with_scene(out, &meta, scene),
+        None => McapRecorder::create(out, &meta),
+    };
+    let mut rec = rec.map_err(|e| RuntimeError::Protocol(e.to_string()))?;
     let mut feed = Feed::open(cfg, zenoh, "ground_record", Topics::All, RECORDER_BUFFER)?;
     ready();
     let mut gaps = Gaps::default();
@@ -478,7 +485,7 @@ pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&LinkConfig>, max_se
     let json_bytes = rec.stats().json_bytes;
     let stats: RecordStats = rec.finish().map_err(|e| RuntimeError::Protocol(e.to_string()))?;
     let file_bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
-    Ok(RecordReport { messages: stats.messages, lost: gaps.lost, json_bytes, file_bytes, wall_s: start.elapsed().as_secs_f64(), decode_errors })
+    Ok(RecordReport { messages: stats.messages, lost: gaps.lost, json_bytes, file_bytes, scene_messages: stats.scene_messages, wall_s: start.elapsed().as_secs_f64(), decode_errors })
 }
 
 /// What `ground bridge` forwarded.
