@@ -121,6 +121,20 @@ fn stock_tools_validate_the_scene(file: &Path) {
     assert!(counts["foxglove.FrameTransforms"].as_u64().unwrap() > 0, "{counts}");
 }
 
+/// The frames of a GIF as palette-index buffers (all 480 × 360).
+fn gif_frames(p: &Path) -> Vec<Vec<u8>> {
+    let mut opts = gif::DecodeOptions::new();
+    opts.set_color_output(gif::ColorOutput::Indexed);
+    let mut d = opts.read_info(std::fs::File::open(p).unwrap()).unwrap();
+    assert_eq!((d.width(), d.height()), (480, 360));
+    let mut out = Vec::new();
+    while let Some(f) = d.read_next_frame().unwrap() {
+        assert_eq!((f.width, f.height), (480, 360), "every frame whole");
+        out.push(f.buffer.to_vec());
+    }
+    out
+}
+
 /// Width and height from a PNG's IHDR.
 fn png_size(p: &Path) -> (u32, u32) {
     let b = std::fs::read(p).unwrap();
@@ -149,6 +163,26 @@ fn report_draws_every_figure_from_recordings() {
     let rep = dir.join("report");
     let out = cmd(&["ground", "report", files[0].to_str().unwrap(), files[1].to_str().unwrap(), "--out", rep.to_str().unwrap()]).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    // The animation of a short capture that reaches (the on-off runs above
+    // end early): 10 s at 250 Hz = 2501 sensor frames, one frame per 125
+    // (0, 125, …, 2500); the arms reached out between the first and the last.
+    let reach = dir.join("reach.mcap");
+    let out = sffr()
+        .args(["sim", "--no-timing", "--out", dir.join("reach").to_str().unwrap(), "--record", reach.to_str().unwrap(), "--set", "mission.duration_s=10"])
+        .args(["--set", "capture.approach_s=4", "--set", "capture.t_release_s=5", "--set", "capture.reach_s=4", "--set", "capture.settle_s=1"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let anim = dir.join("animation");
+    let out = cmd(&["ground", "report", reach.to_str().unwrap(), "--out", anim.to_str().unwrap(), "--animate", "--every", "125"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rep_anim = anim;
+    let frames = gif_frames(&rep_anim.join("animation.gif"));
+    assert_eq!(frames.len(), 21);
+    let changed = frames[0].iter().zip(&frames[20]).filter(|(a, b)| a != b).count();
+    assert!(changed > frames[0].len() / 100, "first and last frames differ in only {changed} pixels");
+    assert_eq!(png_size(&rep_anim.join("start.png")), (640, 480));
+    assert_eq!(png_size(&rep_anim.join("end.png")), (640, 480));
     let want = [
         ("fig05_desired.png", (1600, 1000)),
         ("fig06_sliding.png", (1600, 1000)),

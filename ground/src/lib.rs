@@ -10,10 +10,12 @@
 //!   and its headless status line.
 //! - [`link`]: the Zenoh off-board link (session config, mutual TLS, payload codec, telecommands).
 //! - [`report`]: the paper's figures (plotters PNG) and tables (markdown).
+//! - [`animation`]: the mission drawn in perspective (animated GIF, PNG stills).
 //! - [`progress`]: progress bars on a terminal, log lines otherwise.
 //! - [`command`]: telecommands from the operator's words.
 //! - [`scene`]: the mission as a 3D scene in Foxglove's schemas (transforms, entities, logs, URDF).
 
+pub mod animation;
 pub mod command;
 pub mod link;
 pub mod message;

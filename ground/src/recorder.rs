@@ -113,6 +113,8 @@ impl<W: Write + Seek> McapRecorder<W> {
             let id = self.writer.add_schema(name, "jsonschema", schema.as_bytes())?;
             ids[i] = self.writer.add_channel(id, topic, "json", &self.meta)?;
         }
+        let spec = serde_json::to_string(scene.spec()).map_err(|source| RecordError::Encode { topic: "scene", source })?;
+        self.writer.write_metadata(&mcap::records::Metadata { name: "scene".into(), metadata: BTreeMap::from([("spec".to_string(), spec)]) })?;
         let log_name = self.meta.get("instance").cloned().unwrap_or_else(|| "sffr".into());
         let robot = scene.robot_description();
         self.scene = Some(SceneChannels { scene, ids, counts: [0; 4], log_name });

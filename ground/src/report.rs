@@ -34,10 +34,10 @@ pub struct Figure {
 /// and max so chattering stays visible.
 pub const MAX_POINTS: usize = 3000;
 
-const FONT: &str = "sans-serif";
+pub(crate) const FONT: &str = "sans-serif";
 static FONT_BYTES: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {
         // The embedded font is valid; on failure text is simply not drawn.

@@ -58,6 +58,60 @@ pub enum SceneError {
     Model(#[from] dynamics::ModelError),
     #[error("robot.{what}: link '{link}' is not in the robot file")]
     Link { what: &'static str, link: String },
+    #[error("robot file: {0}")]
+    Urdf(String),
+    #[error("the recording's scene record does not read: {0}")]
+    Spec(String),
+}
+
+/// One visual shape of a link (URDF `<visual>`), in its body's frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Visual {
+    pub body: BodyId,
+    /// Shape frame → body frame.
+    pub placement: dynamics::spatial::Pose,
+    pub shape: Shape,
+    /// RGBA in 0..1 (the URDF material's colour; grey without one).
+    pub rgba: [f64; 4],
+}
+
+/// A URDF geometry (meshes are not drawn).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shape {
+    /// Full edge lengths (m).
+    Box([f64; 3]),
+    /// Along the shape frame's z axis (m).
+    Cylinder { radius: f64, length: f64 },
+    Sphere { radius: f64 },
+}
+
+/// The visuals of every link of `urdf` (lumped links onto their bodies).
+fn visuals(urdf: &str, model: &Model) -> Result<Vec<Visual>, SceneError> {
+    let robot = urdf_rs::read_from_string(urdf).map_err(|e| SceneError::Urdf(e.to_string()))?;
+    let mut out = Vec::new();
+    for link in &robot.links {
+        // A link is a body, or a frame lumped onto one.
+        let (body, frame) = match model.bodies.iter().position(|b| b.name == link.name) {
+            Some(b) => (b, dynamics::spatial::Pose::identity()),
+            None => match model.frames.iter().find(|f| f.name == link.name) {
+                Some(f) => (f.body, f.placement),
+                None => continue,
+            },
+        };
+        for v in &link.visual {
+            let shape = match &v.geometry {
+                urdf_rs::Geometry::Box { size } => Shape::Box(size.0),
+                urdf_rs::Geometry::Cylinder { radius, length } => Shape::Cylinder { radius: *radius, length: *length },
+                urdf_rs::Geometry::Sphere { radius } => Shape::Sphere { radius: *radius },
+                _ => continue,
+            };
+            let [r, p, y] = v.origin.rpy.0;
+            let local = dynamics::spatial::Pose::new(Rotation3::from_euler_angles(r, p, y).into_inner(), Vector3::from(v.origin.xyz.0));
+            let rgba = v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0).unwrap_or([0.7, 0.7, 0.7, 1.0]);
+            out.push(Visual { body, placement: frame.compose(&local), shape, rgba });
+        }
+    }
+    Ok(out)
 }
 
 /// A mission's scene: the robot (model + FK workspace) and what the
@@ -66,7 +120,8 @@ pub struct Scene {
     model: Model,
     data: Data,
     q: Vec<f64>,
-    urdf: String,
+    spec: SceneSpec,
+    visuals: Vec<Visual>,
     ee: [BodyPoint; 2],
     antenna: BodyId,
     capture: bool,
@@ -82,43 +137,113 @@ pub struct Scene {
     desired_ee: Option<[[f64; 3]; 2]>,
 }
 
-impl Scene {
-    /// The scene of the mission `cfg` (its URDF relative to `base_dir`).
-    pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SceneError> {
+/// What a scene is built from: the robot and the mission's geometry. Kept
+/// in a recording's `scene` metadata record (key `spec`, JSON), so a
+/// recording alone can be drawn again (`ground report --animate`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SceneSpec {
+    /// The URDF text.
+    pub urdf: String,
+    /// End-effector points: (link, point in link frame, m).
+    pub end_effectors: [(String, [f64; 3]); 2],
+    /// The antenna dish link (its z axis points).
+    pub antenna_link: String,
+    /// `true` for the capture scenario (target, grasp, antenna goal drawn).
+    pub capture: bool,
+    /// The target relative to C0 at t = 0, inertial (m): the line of
+    /// sight that fixes the capture's goal attitude.
+    pub line_of_sight_m: [f64; 3],
+    pub grasp_half_span_m: f64,
+    /// Commanded antenna direction, inertial (normalized on use).
+    pub antenna_direction: [f64; 3],
+}
+
+impl SceneSpec {
+    /// The spec of the mission `cfg` (its URDF relative to `base_dir`).
+    pub fn from_config(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SceneError> {
         let urdf = if cfg.robot.urdf.is_empty() {
             dynamics::SFFR14_URDF.to_string()
         } else {
             let path = base_dir.join(&cfg.robot.urdf);
             std::fs::read_to_string(&path).map_err(|source| SceneError::Read { path: path.display().to_string(), source })?
         };
-        let model = Model::from_urdf_str(&urdf)?;
+        let ee = |i: usize| (cfg.robot.end_effectors[i].link.clone(), cfg.robot.end_effectors[i].point_m);
+        Ok(Self {
+            urdf,
+            end_effectors: [ee(0), ee(1)],
+            antenna_link: cfg.robot.antenna_link.clone(),
+            capture: cfg.mission.scenario == msgs::config::Scenario::Capture,
+            line_of_sight_m: cfg.target.position_m,
+            grasp_half_span_m: cfg.target.grasp_half_span_m,
+            antenna_direction: cfg.target.antenna_direction,
+        })
+    }
+
+    /// The spec a recording carries (`None`: recorded without a scene).
+    pub fn from_recording(rec: &crate::Recording) -> Result<Option<Self>, SceneError> {
+        match rec.meta("scene", "spec") {
+            None => Ok(None),
+            Some(j) => serde_json::from_str(j).map(Some).map_err(|e| SceneError::Spec(e.to_string())),
+        }
+    }
+}
+
+impl Scene {
+    /// The scene of the mission `cfg` (its URDF relative to `base_dir`).
+    pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SceneError> {
+        Self::from_spec(SceneSpec::from_config(cfg, base_dir)?)
+    }
+
+    pub fn from_spec(spec: SceneSpec) -> Result<Self, SceneError> {
+        let model = Model::from_urdf_str(&spec.urdf)?;
         let point = |i: usize| {
-            let e = &cfg.robot.end_effectors[i];
-            model.body_point(&e.link, Vector3::from(e.point_m)).ok_or_else(|| SceneError::Link { what: "end_effectors", link: e.link.clone() })
+            let (link, p) = &spec.end_effectors[i];
+            model.body_point(link, Vector3::from(*p)).ok_or_else(|| SceneError::Link { what: "end_effectors", link: link.clone() })
         };
         let ee = [point(0)?, point(1)?];
-        let antenna = model.body_id(&cfg.robot.antenna_link).ok_or_else(|| SceneError::Link { what: "antenna_link", link: cfg.robot.antenna_link.clone() })?;
-        let los = Vector3::from(cfg.target.position_m);
+        let antenna = model.body_id(&spec.antenna_link).ok_or_else(|| SceneError::Link { what: "antenna_link", link: spec.antenna_link.clone() })?;
+        let los = Vector3::from(spec.line_of_sight_m);
         let goal_rot = dynamics::coords::rot_from_euler_zyx(&dynamics::coords::line_of_sight_euler(&los));
         let grasp_axis = goal_rot.column(1).into_owned();
-        let dir = Vector3::from(cfg.target.antenna_direction);
+        let dir = Vector3::from(spec.antenna_direction);
         let antenna_goal = if dir.norm() > 0.0 { dir.normalize() } else { Vector3::z() };
+        let visuals = visuals(&spec.urdf, &model)?;
         let mut q = vec![0.0; model.nq()];
         q[6] = 1.0;
         Ok(Self {
             data: Data::new(&model),
             q,
             model,
-            urdf,
             ee,
             antenna,
-            capture: cfg.mission.scenario == msgs::config::Scenario::Capture,
+            capture: spec.capture,
             goal: rot_quat(&goal_rot),
             grasp_axis,
-            grasp_half_span_m: cfg.target.grasp_half_span_m,
+            grasp_half_span_m: spec.grasp_half_span_m,
             antenna_goal,
             desired_ee: None,
+            visuals,
+            spec,
         })
+    }
+
+    /// What the scene was built from (for the recording's metadata).
+    pub fn spec(&self) -> &SceneSpec {
+        &self.spec
+    }
+
+    /// The links' visual shapes from the URDF, for a renderer.
+    pub fn visuals(&self) -> &[Visual] {
+        &self.visuals
+    }
+
+    /// The capture's goal attitude (the target box is drawn in it).
+    pub fn goal_attitude(&self) -> &UnitQuaternion<f64> {
+        &self.goal
+    }
+
+    pub fn grasp_half_span_m(&self) -> f64 {
+        self.grasp_half_span_m
     }
 
     pub fn model(&self) -> &Model {
@@ -127,12 +252,12 @@ impl Scene {
 
     /// The mission's URDF text (also written once on `/robot_description`).
     pub fn urdf(&self) -> &str {
-        &self.urdf
+        &self.spec.urdf
     }
 
     /// The `/robot_description` message.
     pub fn robot_description(&self) -> Value {
-        json!({ "data": self.urdf })
+        json!({ "data": self.spec.urdf })
     }
 
     /// Keep what the scene draws from telemetry (the desired end-effector

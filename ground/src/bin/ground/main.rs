@@ -110,6 +110,16 @@ enum Command {
         out: PathBuf,
         #[arg(long, default_value = "SFFR mission report")]
         title: String,
+        /// Also draw the first recording: `animation.gif` (one frame per
+        /// --every sensor frames) and stills `start.png` and `end.png`.
+        #[arg(long)]
+        animate: bool,
+        /// Animation: one frame per this many sensor frames.
+        #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
+        every: u32,
+        /// Animation: display time of each frame (ms).
+        #[arg(long, default_value_t = 80)]
+        frame_ms: u32,
     },
 }
 
@@ -190,7 +200,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 _ => Err((format!("rejected: {}", ack.describe()), 4)),
             }
         }
-        Command::Report { recordings, out, title } => {
+        Command::Report { recordings, out, title, animate, every, frame_ms } => {
             let mut runs = Vec::new();
             for p in &recordings {
                 runs.push(ground::Recording::open(p).map_err(|e| (e.to_string(), 2))?);
@@ -198,6 +208,14 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let refs: Vec<&ground::Recording> = runs.iter().collect();
             let figs = ground::report::write_report(&refs, &out, &title).map_err(|e| (e.to_string(), 1))?;
             println!("wrote {}/report.md and {} figures", out.display(), figs.len());
+            if animate {
+                use ground::animation::{animate, still, AnimationOptions};
+                let opts = AnimationOptions { every: every as usize, frame_ms, ..Default::default() };
+                let a = animate(&runs[0], &out.join("animation.gif"), opts).map_err(|e| (e.to_string(), 1))?;
+                still(&runs[0], a.first, &out.join("start.png"), (640, 480)).map_err(|e| (e.to_string(), 1))?;
+                still(&runs[0], a.last, &out.join("end.png"), (640, 480)).map_err(|e| (e.to_string(), 1))?;
+                println!("wrote {}/animation.gif ({} frames, one per {every} sensor frames), start.png and end.png", out.display(), a.frames);
+            }
             Ok(())
         }
     }
