@@ -276,3 +276,93 @@ fn the_zenoh_link_carries_telemetry_to_a_remote_monitor_and_recorder() {
     assert!(rec.events.iter().any(|e| e.kind() == Some(EventKind::MissionEnd)));
     assert!(rec.sensor.is_empty() && rec.command.is_empty(), "only telemetry and events cross the link");
 }
+
+/// `ground foxglove` during a realtime mission: a WebSocket client (the
+/// protocol as Foxglove speaks it) gets the subprotocol, the server info
+/// and every channel advertised with its schema, and after subscribing at
+/// least one message on each; a second client that subscribes and never
+/// reads does not stop the mission or the first client.
+#[test]
+fn foxglove_websocket_serves_every_channel_live() {
+    use tungstenite::client::IntoClientRequest;
+    use tungstenite::Message;
+    let _c = Cleanup;
+    let inst = instance("foxglove");
+    let dir = out_dir("foxglove");
+    let mut server = spawn(&["ground", "foxglove", "--listen", "127.0.0.1:0", "--instance", &inst, "--seconds", "90"]);
+    let line = first_line(&mut server);
+    let addr = line.trim().strip_prefix("ground foxglove: serving ws://").unwrap_or_else(|| panic!("{line}")).to_string();
+    let connect = || {
+        let mut req = format!("ws://{addr}").into_client_request().unwrap();
+        req.headers_mut().insert("Sec-WebSocket-Protocol", "foxglove.websocket.v1".parse().unwrap());
+        let (mut ws, resp) = tungstenite::client(req, std::net::TcpStream::connect(&addr).unwrap()).unwrap();
+        assert_eq!(resp.headers().get("Sec-WebSocket-Protocol").unwrap(), "foxglove.websocket.v1");
+        let mut text = || match ws.read().unwrap() {
+            Message::Text(t) => serde_json::from_str::<serde_json::Value>(t.as_str()).unwrap(),
+            m => panic!("expected text, got {m:?}"),
+        };
+        let info = text();
+        let adv = text();
+        assert_eq!(info["op"], "serverInfo");
+        assert_eq!(adv["op"], "advertise");
+        let channels = adv["channels"].as_array().unwrap().clone();
+        let subs: Vec<_> = channels.iter().map(|c| serde_json::json!({ "id": c["id"].as_u64().unwrap() + 100, "channelId": c["id"] })).collect();
+        ws.send(Message::text(serde_json::json!({ "op": "subscribe", "subscriptions": subs }).to_string())).unwrap();
+        (ws, channels)
+    };
+    let (mut ws, channels) = connect();
+    let names: Vec<(&str, &str)> = channels.iter().map(|c| (c["topic"].as_str().unwrap(), c["schemaName"].as_str().unwrap())).collect();
+    assert_eq!(
+        names,
+        [
+            ("sensor", "sffr.SensorFrame.v2"),
+            ("command", "sffr.ActuatorCommand.v2"),
+            ("telemetry", "sffr.Telemetry.v2"),
+            ("events", "sffr.Event.v2"),
+            ("/tf", "foxglove.FrameTransforms"),
+            ("/scene", "foxglove.SceneUpdate"),
+            ("/log", "foxglove.Log"),
+            ("/robot_description", "std_msgs/String"),
+        ]
+    );
+    assert!(channels.iter().all(|c| c["encoding"] == "json" && c["schemaEncoding"] == "jsonschema" && c["schema"].as_str().unwrap().starts_with('{')));
+    let (_slow, _) = connect(); // subscribes to everything, never reads
+    let mission = spawn(&["launch", "--instance", &inst, "--out", dir.to_str().unwrap(), "--set", "mission.scenario=sine", "--set", "runtime.mode=realtime", "--set", "mission.duration_s=3"]);
+    ws.get_mut().set_read_timeout(Some(Duration::from_secs(20))).unwrap();
+    let mut counts = std::collections::BTreeMap::<u32, u64>::new();
+    let mut tf_links = 0;
+    let mut urdf = false;
+    loop {
+        match ws.read() {
+            Ok(Message::Binary(b)) => {
+                assert_eq!(b[0], 1, "message data opcode");
+                let sub = u32::from_le_bytes(b[1..5].try_into().unwrap());
+                *counts.entry(sub).or_default() += 1;
+                let payload: serde_json::Value = serde_json::from_slice(&b[13..]).unwrap();
+                match sub - 100 {
+                    5 => tf_links = payload["transforms"].as_array().unwrap().len(),
+                    8 => urdf = payload["data"].as_str().unwrap().contains("<robot name=\"sffr14\">"),
+                    _ => {}
+                }
+                // Mission end seen on the events channel: done.
+                if sub == 104 && payload["kind"] == EventKind::MissionEnd.code() {
+                    break;
+                }
+            }
+            Ok(_) => {}
+            Err(e) => panic!("no MISSION_END from ground foxglove: {e}; so far {counts:?}"),
+        }
+    }
+    wait_ok(mission, Duration::from_secs(60), "launch with ground foxglove serving");
+    for c in &channels {
+        let id = c["id"].as_u64().unwrap() as u32 + 100;
+        assert!(counts.get(&id).copied().unwrap_or(0) >= 1, "nothing on {}: {counts:?}", c["topic"]);
+    }
+    assert_eq!(tf_links, 9, "world → base and the 8 joints");
+    assert!(urdf, "the robot description");
+    // 3 s at 250 Hz: the sensor frames and the scene of each.
+    assert!(counts[&101] >= 700 && counts[&105] == counts[&101], "{counts:?}");
+    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["diverged"], false);
+    wait_ok(server, Duration::from_secs(20), "ground foxglove");
+}

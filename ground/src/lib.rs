@@ -11,12 +11,14 @@
 //! - [`link`]: the Zenoh off-board link (session config, mutual TLS, payload codec, telecommands).
 //! - [`report`]: the paper's figures (plotters PNG) and tables (markdown).
 //! - [`animation`]: the mission drawn in perspective (animated GIF, PNG stills).
+//! - [`foxglove_ws`]: the live Foxglove WebSocket server (bounded per-client queues).
 //! - [`progress`]: progress bars on a terminal, log lines otherwise.
 //! - [`command`]: telecommands from the operator's words.
 //! - [`scene`]: the mission as a 3D scene in Foxglove's schemas (transforms, entities, logs, URDF).
 
 pub mod animation;
 pub mod command;
+pub mod foxglove_ws;
 pub mod link;
 pub mod message;
 pub mod monitor;

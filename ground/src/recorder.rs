@@ -5,7 +5,7 @@
 //! 3D scene in Foxglove's schemas (`/tf`, `/scene`, `/log`,
 //! `/robot_description`, see [`crate::scene`]).
 
-use crate::message::{Message, MessageRef, Topic};
+use crate::message::{Message, Topic};
 use crate::scene::{Scene, CHANNELS as SCENE_CHANNELS};
 use crate::schema::json_schema;
 use msgs::messages::{ActuatorCommand, Event, SensorFrame, Telemetry};
@@ -46,15 +46,15 @@ pub struct RecordStats {
     pub scene_messages: u64,
 }
 
-/// The scene and its channels in a recording.
+/// The scene's channels in a recording.
 struct SceneChannels {
-    scene: Scene,
     /// Channel ids in [`SCENE_CHANNELS`] order, and their message counts.
     ids: [u16; 4],
     counts: [u32; 4],
-    /// The `name` of the `/log` messages (the mission instance).
-    log_name: String,
 }
+
+/// The scene, the `name` of its `/log` messages (the mission instance) and its channels.
+type SceneState = (Scene, String, SceneChannels);
 
 /// MCAP writer with the four channels declared up front.
 pub struct McapRecorder<W: Write + Seek> {
@@ -62,7 +62,7 @@ pub struct McapRecorder<W: Write + Seek> {
     channels: [u16; 4],
     stats: RecordStats,
     buf: Vec<u8>,
-    scene: Option<SceneChannels>,
+    scene: Option<SceneState>,
     meta: BTreeMap<String, String>,
 }
 
@@ -117,14 +117,14 @@ impl<W: Write + Seek> McapRecorder<W> {
         self.writer.write_metadata(&mcap::records::Metadata { name: "scene".into(), metadata: BTreeMap::from([("spec".to_string(), spec)]) })?;
         let log_name = self.meta.get("instance").cloned().unwrap_or_else(|| "sffr".into());
         let robot = scene.robot_description();
-        self.scene = Some(SceneChannels { scene, ids, counts: [0; 4], log_name });
-        self.write_scene(3, &robot, 0, 0)?;
+        let mut ch = SceneChannels { ids, counts: [0; 4] };
+        self.write_scene(&mut ch, 3, &robot, 0, 0)?;
+        self.scene = Some((scene, log_name, ch));
         Ok(self)
     }
 
     /// One message on scene channel `i` ([`SCENE_CHANNELS`] order).
-    fn write_scene(&mut self, i: usize, v: &serde_json::Value, log_time: u64, publish_time: u64) -> Result<(), RecordError> {
-        let Some(sc) = self.scene.as_mut() else { return Ok(()) };
+    fn write_scene(&mut self, sc: &mut SceneChannels, i: usize, v: &serde_json::Value, log_time: u64, publish_time: u64) -> Result<(), RecordError> {
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, v).map_err(|source| RecordError::Encode { topic: SCENE_CHANNELS[i].0, source })?;
         let header = mcap::records::MessageHeader { channel_id: sc.ids[i], sequence: sc.counts[i], log_time, publish_time };
@@ -137,23 +137,11 @@ impl<W: Write + Seek> McapRecorder<W> {
 
     /// The scene's messages for `m` (none without a scene).
     fn scene_for<T: Message>(&mut self, m: &T, log_time: u64) -> Result<(), RecordError> {
-        let Some(sc) = self.scene.as_mut() else { return Ok(()) };
+        let Some((mut scene, log_name, mut ch)) = self.scene.take() else { return Ok(()) };
         let publish = m.header().sender_mono_ns;
-        match m.as_ref() {
-            MessageRef::Sensor(f) => {
-                if let Some((tf, update)) = sc.scene.sensor(f) {
-                    self.write_scene(0, &tf, log_time, publish)?;
-                    self.write_scene(1, &update, log_time, publish)?;
-                }
-            }
-            MessageRef::Telemetry(t) => sc.scene.observe(t),
-            MessageRef::Event(e) => {
-                let log = Scene::log(e, &sc.log_name);
-                self.write_scene(2, &log, log_time, publish)?;
-            }
-            MessageRef::Command(_) => {}
-        }
-        Ok(())
+        let r = scene.messages_of(m, &log_name, |i, v| self.write_scene(&mut ch, i, v, log_time, publish));
+        self.scene = Some((scene, log_name, ch));
+        r
     }
 
     /// Record one message.

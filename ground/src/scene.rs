@@ -364,6 +364,25 @@ impl Scene {
         json!({ "deletions": [], "entities": entities })
     }
 
+    /// What `m` adds to the scene: calls `out(i, message)` with `i` the
+    /// scene channel ([`CHANNELS`] order) for each scene message it makes
+    /// (a sensor frame: `/tf` and `/scene`; an event: `/log`); telemetry
+    /// only updates what is drawn. `log_name`: the `name` of `/log` messages.
+    pub fn messages_of<T: crate::Message, E>(&mut self, m: &T, log_name: &str, mut out: impl FnMut(usize, &Value) -> Result<(), E>) -> Result<(), E> {
+        match m.as_ref() {
+            crate::message::MessageRef::Sensor(f) => {
+                if let Some((tf, update)) = self.sensor(f) {
+                    out(0, &tf)?;
+                    out(1, &update)?;
+                }
+            }
+            crate::message::MessageRef::Telemetry(t) => self.observe(t),
+            crate::message::MessageRef::Event(e) => out(2, &Self::log(e, log_name))?,
+            crate::message::MessageRef::Command(_) => {}
+        }
+        Ok(())
+    }
+
     /// The `/log` message of an event (`name`: the process it came from).
     pub fn log(e: &Event, name: &str) -> Value {
         let level = match e.kind().map(|k| k.severity()) {

@@ -58,6 +58,24 @@ enum Command {
         #[arg(long)]
         no_scene: bool,
     },
+    /// Serve the mission live to Foxglove (WebSocket protocol foxglove.websocket.v1):
+    /// the four topics and the 3D scene, as a recording holds them.
+    Foxglove {
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// Where Foxglove connects (ws://ADDR); port 0 picks a free one. Loopback
+        /// only unless link.allow_insecure (the protocol has no authentication).
+        #[arg(long, default_value = "127.0.0.1:8765")]
+        listen: String,
+        /// Serve from another machine's bridge over Zenoh (telemetry and events only).
+        #[arg(long, value_name = "ENDPOINT")]
+        zenoh: Option<String>,
+        #[arg(long, default_value_t = 3600.0)]
+        seconds: f64,
+        /// Leave out the 3D scene.
+        #[arg(long)]
+        no_scene: bool,
+    },
     /// Vehicle side of the off-board link: telemetry and events out over Zenoh;
     /// over mutual TLS also telecommands in (forwarded on board) and their acks out.
     Bridge {
@@ -156,6 +174,26 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!(
                 "ground record: {} sensor, {} command, {} telemetry, {} events, {} scene; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
                 r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.scene_messages, r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
+            );
+            Ok(())
+        }
+        Command::Foxglove { config, listen, zenoh, seconds, no_scene } => {
+            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
+            let addr: std::net::SocketAddr = listen.parse().map_err(|e| (format!("--listen {listen}: not an address ({e}); e.g. 127.0.0.1:8765"), 2))?;
+            if !addr.ip().is_loopback() && !cfg.link.allow_insecure {
+                return Err((format!("--listen {listen}: off loopback the Foxglove WebSocket (no authentication) needs link.allow_insecure = true"), 2));
+            }
+            let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
+            let scene = if no_scene { None } else { Some(ground::scene::Scene::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?) };
+            let r = proc::foxglove(&cfg, &listen, link.as_ref(), scene, seconds, |a| {
+                use std::io::Write;
+                println!("ground foxglove: serving ws://{a}");
+                let _ = std::io::stdout().flush();
+            })
+            .map_err(fail)?;
+            println!(
+                "ground foxglove: {} sensor, {} command, {} telemetry, {} events; {} clients; {} messages queued, {} dropped (slow viewers), {} bad requests; {:.2} s",
+                r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.server.clients, r.server.queued, r.server.dropped, r.server.bad_requests, r.wall_s
             );
             Ok(())
         }

@@ -427,6 +427,89 @@ fn write_or_protocol<T: Message>(rec: &mut McapRecorder<std::io::BufWriter<std::
     rec.write(m).map_err(|e| RuntimeError::Protocol(e.to_string()))
 }
 
+/// Hand every message of `feed` to `on` until the mission ends (its END
+/// event, then a short grace for stragglers), `max_seconds`, a signal, or
+/// the source goes; `on`'s first error ends it.
+fn pump(feed: &mut Feed, max_seconds: f64, mut on: impl FnMut(Incoming) -> Result<(), RuntimeError>) -> Result<Result<(), RuntimeError>, RuntimeError> {
+    let grace = Duration::from_millis(300);
+    block_on(async {
+        let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
+        tokio::pin!(deadline);
+        let mut watch = tokio::time::interval(WATCH);
+        let mut ended_at: Option<Instant> = None;
+        loop {
+            tokio::select! {
+                m = feed.recv() => match m {
+                    Some(m) => {
+                        if let Incoming::Event(e) = &m {
+                            if e.kind() == Some(EventKind::MissionEnd) {
+                                ended_at.get_or_insert_with(Instant::now);
+                            }
+                        }
+                        on(m)?
+                    }
+                    None => break,
+                },
+                _ = watch.tick() => {
+                    if runtime::clock::signalled() || ended_at.is_some_and(|t| t.elapsed() >= grace) {
+                        break;
+                    }
+                }
+                _ = &mut deadline => break,
+            }
+        }
+        Ok::<(), RuntimeError>(())
+    })
+}
+
+/// What `ground foxglove` served.
+#[derive(Clone, Copy, Debug, Default, serde::Serialize)]
+pub struct FoxgloveReport {
+    /// Messages taken off the source per topic (sensor, command, telemetry, events).
+    pub messages: [u64; 4],
+    pub server: ground::foxglove_ws::ServerStats,
+    pub wall_s: f64,
+}
+
+/// `ground foxglove`: the mission live over Foxglove's WebSocket protocol on
+/// `listen` (with the 3D scene unless `scene` is None) until it ends.
+pub fn foxglove(cfg: &LaunchConfig, listen: &str, zenoh: Option<&LinkConfig>, scene: Option<ground::scene::Scene>, max_seconds: f64, ready: impl FnOnce(std::net::SocketAddr)) -> Result<FoxgloveReport, RuntimeError> {
+    use ground::foxglove_ws::{mission_channels, Live, Server};
+    let start = Instant::now();
+    let server = Server::bind(listen, &format!("sffr/{} ({})", cfg.mission.instance, describe(cfg, zenoh)), mission_channels(scene.is_some()))
+        .map_err(|e| RuntimeError::Protocol(format!("cannot listen on {listen}: {e}")))?;
+    let addr = server.local_addr();
+    let mut live = Live::new(server, scene, &cfg.mission.instance);
+    let mut feed = Feed::open(cfg, zenoh, "ground_foxglove", Topics::All, RECORDER_BUFFER)?;
+    ready(addr);
+    let mut rep = FoxgloveReport::default();
+    let served = pump(&mut feed, max_seconds, |m| {
+        match m {
+            Incoming::Sensor(m) => live.message(&m),
+            Incoming::Command(m) => live.message(&m),
+            Incoming::Telemetry(m) => live.message(&m),
+            Incoming::Event(m) => live.message(&m),
+            Incoming::Ack(_) => return Ok(()),
+        }
+        let i = match m {
+            Incoming::Sensor(_) => 0,
+            Incoming::Command(_) => 1,
+            Incoming::Telemetry(_) => 2,
+            _ => 3,
+        };
+        rep.messages[i] += 1;
+        Ok(())
+    })?;
+    let f = feed.finish();
+    served?;
+    f?;
+    // Let the client threads write what is queued before the server goes.
+    std::thread::sleep(Duration::from_millis(200));
+    rep.server = live.server().stats();
+    rep.wall_s = start.elapsed().as_secs_f64();
+    Ok(rep)
+}
+
 /// `ground record`: every topic into `out` until the mission ends (or
 /// `max_seconds`, or a signal). Over Zenoh only telemetry and events
 /// exist. `ready` is called once the subscribers are up.
@@ -445,38 +528,13 @@ pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&LinkConfig>, scene:
     let mut feed = Feed::open(cfg, zenoh, "ground_record", Topics::All, RECORDER_BUFFER)?;
     ready();
     let mut gaps = Gaps::default();
-    // After the mission-end event, keep draining briefly for stragglers.
-    let grace = Duration::from_millis(300);
-    let written = block_on(async {
-        let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
-        tokio::pin!(deadline);
-        let mut watch = tokio::time::interval(WATCH);
-        let mut ended_at: Option<Instant> = None;
-        loop {
-            tokio::select! {
-                m = feed.recv() => match m {
-                    Some(Incoming::Sensor(m)) => write_or_protocol(&mut rec, &mut gaps, &m)?,
-                    Some(Incoming::Command(m)) => write_or_protocol(&mut rec, &mut gaps, &m)?,
-                    Some(Incoming::Telemetry(m)) => write_or_protocol(&mut rec, &mut gaps, &m)?,
-                    Some(Incoming::Event(m)) => {
-                        if m.kind() == Some(EventKind::MissionEnd) {
-                            ended_at.get_or_insert_with(Instant::now);
-                        }
-                        write_or_protocol(&mut rec, &mut gaps, &m)?
-                    }
-                    // The recorder keeps the four flight topics; command outcomes are in its events.
-                    Some(Incoming::Ack(_)) => {}
-                    None => break,
-                },
-                _ = watch.tick() => {
-                    if runtime::clock::signalled() || ended_at.is_some_and(|t| t.elapsed() >= grace) {
-                        break;
-                    }
-                }
-                _ = &mut deadline => break,
-            }
-        }
-        Ok::<(), RuntimeError>(())
+    let written = pump(&mut feed, max_seconds, |m| match m {
+        Incoming::Sensor(m) => write_or_protocol(&mut rec, &mut gaps, &m),
+        Incoming::Command(m) => write_or_protocol(&mut rec, &mut gaps, &m),
+        Incoming::Telemetry(m) => write_or_protocol(&mut rec, &mut gaps, &m),
+        Incoming::Event(m) => write_or_protocol(&mut rec, &mut gaps, &m),
+        // The recorder keeps the four flight topics; command outcomes are in its events.
+        Incoming::Ack(_) => Ok(()),
     })?;
     let decode_errors = feed.decode_errors();
     let f = feed.finish();
