@@ -360,8 +360,9 @@ fn foxglove_websocket_serves_every_channel_live() {
     }
     assert_eq!(tf_links, 9, "world → base and the 8 joints");
     assert!(urdf, "the robot description");
-    // 3 s at 250 Hz: the sensor frames and the scene of each.
-    assert!(counts[&101] >= 700 && counts[&105] == counts[&101], "{counts:?}");
+    // 3 s at 250 Hz: the sensor frames; the scene drawn at --scene-hz 50
+    // (every 5th frame: ~150).
+    assert!(counts[&101] >= 700 && (100..=160).contains(&counts[&105]) && counts[&106] == counts[&105], "{counts:?}");
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["diverged"], false);
     wait_ok(server, Duration::from_secs(20), "ground foxglove");

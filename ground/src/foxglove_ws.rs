@@ -380,14 +380,21 @@ pub struct Live {
     scene: Option<Scene>,
     log_name: String,
     buf: Vec<u8>,
+    /// Least simulated time between two drawn sensor frames (s).
+    scene_period_s: f64,
+    last_drawn_s: f64,
 }
 
 impl Live {
-    pub fn new(server: Server, scene: Option<Scene>, log_name: &str) -> Self {
+    /// `scene_hz`: most sensor frames a second turned into `/tf` and
+    /// `/scene` (a viewer draws at display rate; every frame at the
+    /// control rate costs CPU the flight's machine may need). 0: every frame.
+    pub fn new(server: Server, scene: Option<Scene>, log_name: &str, scene_hz: f64) -> Self {
         if let Some(s) = &scene {
             server.latch(scene_channel(3), 0, s.robot_description().to_string().as_bytes());
         }
-        Self { server, scene, log_name: log_name.to_string(), buf: Vec::with_capacity(4096) }
+        let scene_period_s = if scene_hz > 0.0 { 1.0 / scene_hz } else { 0.0 };
+        Self { server, scene, log_name: log_name.to_string(), buf: Vec::with_capacity(4096), scene_period_s, last_drawn_s: f64::NEG_INFINITY }
     }
 
     pub fn server(&self) -> &Server {
@@ -403,6 +410,13 @@ impl Live {
             self.server.publish(topic_channel(T::TOPIC), t, &self.buf);
         }
         if let Some(scene) = self.scene.as_mut() {
+            if let crate::message::MessageRef::Sensor(_) = m.as_ref() {
+                // Small tolerance: frames at exactly the period are not skipped by rounding.
+                if h.sim_time_s - self.last_drawn_s < self.scene_period_s * 0.999 {
+                    return;
+                }
+                self.last_drawn_s = h.sim_time_s;
+            }
             let server = &self.server;
             let _ = scene.messages_of(m, &self.log_name, |i, v| {
                 server.publish(scene_channel(i), t, v.to_string().as_bytes());

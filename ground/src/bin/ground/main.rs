@@ -75,6 +75,9 @@ enum Command {
         /// Leave out the 3D scene.
         #[arg(long)]
         no_scene: bool,
+        /// Most sensor frames a second drawn into /tf and /scene (0 = every frame).
+        #[arg(long, default_value_t = 50.0)]
+        scene_hz: f64,
     },
     /// Vehicle side of the off-board link: telemetry and events out over Zenoh;
     /// over mutual TLS also telecommands in (forwarded on board) and their acks out.
@@ -177,7 +180,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             );
             Ok(())
         }
-        Command::Foxglove { config, listen, zenoh, seconds, no_scene } => {
+        Command::Foxglove { config, listen, zenoh, seconds, no_scene, scene_hz } => {
+            if !(scene_hz.is_finite() && scene_hz >= 0.0) {
+                return Err((format!("--scene-hz {scene_hz}: needs a rate ≥ 0 (0 = every frame)"), 2));
+            }
             let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
             let addr: std::net::SocketAddr = listen.parse().map_err(|e| (format!("--listen {listen}: not an address ({e}); e.g. 127.0.0.1:8765"), 2))?;
             if !addr.ip().is_loopback() && !cfg.link.allow_insecure {
@@ -185,15 +191,15 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             }
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
             let scene = if no_scene { None } else { Some(ground::scene::Scene::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?) };
-            let r = proc::foxglove(&cfg, &listen, link.as_ref(), scene, seconds, |a| {
+            let r = proc::foxglove(&cfg, &listen, link.as_ref(), scene, scene_hz, seconds, |a| {
                 use std::io::Write;
                 println!("ground foxglove: serving ws://{a}");
                 let _ = std::io::stdout().flush();
             })
             .map_err(fail)?;
             println!(
-                "ground foxglove: {} sensor, {} command, {} telemetry, {} events; {} clients; {} messages queued, {} dropped (slow viewers), {} bad requests; {:.2} s",
-                r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.server.clients, r.server.queued, r.server.dropped, r.server.bad_requests, r.wall_s
+                "ground foxglove: {} sensor, {} command, {} telemetry, {} events; lost {:?}; {} clients; {} messages queued, {} dropped (slow viewers), {} bad requests; {:.2} s",
+                r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.lost, r.server.clients, r.server.queued, r.server.dropped, r.server.bad_requests, r.wall_s
             );
             Ok(())
         }
