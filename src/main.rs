@@ -287,7 +287,13 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             std::fs::write(&out, json + "\n").map_err(|e| (format!("cannot write {}: {e}", out.display()), 1))?;
             let md = sffr::runtime::bench_all::markdown(&r);
             if let Some(p) = markdown {
-                std::fs::write(&p, &md).map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
+                // Sections other tools own (the peers table) stay, from their marker on.
+                let kept = std::fs::read_to_string(&p).ok().and_then(|old| old.find(sffr::runtime::bench_all::KEPT_MARKER).map(|i| old[i..].to_string()));
+                let text = match kept {
+                    Some(k) => format!("{md}\n{k}"),
+                    None => md.clone(),
+                };
+                std::fs::write(&p, text).map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
             }
             println!("{md}");
             println!("wrote {}", out.display());

@@ -255,3 +255,50 @@ fn sigterm_to_launch_stops_and_reaps_every_child() {
     }
     assert!(left.is_empty(), "orphans left running after the launcher's exit: {left:?}");
 }
+
+/// A rig outside Rust, written from docs/hil-protocol.md alone
+/// (`examples/rig/rig.py`, Python standard library only, its own plant
+/// model): its encoder reproduces the document's worked examples byte for
+/// byte, and `launch` flies a mission against it through the real bridge
+/// and flight — every command answers the rig's last frame, nothing is
+/// refused or malformed, no SAFE, END reaches the rig.
+#[test]
+fn a_python_rig_built_from_the_document_flies_a_mission() {
+    let _cleanup = Cleanup;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let rig_py = root.join("examples/rig/rig.py");
+    let out = std::process::Command::new("python3").arg(&rig_py).arg("--self-test").arg(root.join("docs/hil-protocol.md")).output().expect("python3 (CI has it)");
+    assert!(out.status.success(), "the rig's encoder vs the document: {}", String::from_utf8_lossy(&out.stderr));
+    let inst = instance("pyrig");
+    let dir = out_dir("pyrig");
+    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let url = format!("udp://127.0.0.1:{port}");
+    let rig = Proc(Some(
+        std::process::Command::new("python3")
+            .arg(&rig_py)
+            .args(["--listen", &url, "--mission", root.join("launch.toml").to_str().unwrap(), "--idle-timeout-s", "30"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap(),
+    ));
+    std::thread::sleep(Duration::from_millis(300));
+    let rig_set = format!("runtime.rig={url}");
+    let l = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "runtime.plant=hil", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    wait_ok(l, Duration::from_secs(120), "launch against the Python rig");
+    let out = wait_output(rig, Duration::from_secs(20));
+    assert!(out.status.success(), "rig: {}", String::from_utf8_lossy(&out.stderr));
+    let counts: Value = serde_json::from_slice(&out.stdout).unwrap();
+    // 3 s at 250 Hz: 750 commands applied, then END.
+    assert_eq!(counts["end"], true, "{counts}");
+    assert_eq!(counts["applied"], 750, "{counts}");
+    for k in ["stale", "refused", "bad_datagrams"] {
+        assert_eq!(counts[k], 0, "{k}: {counts}");
+    }
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["diverged"], false);
+    assert_eq!(s["tracking_source"], "sensors");
+    assert_eq!(s["loop"]["cycles"], 750);
+    assert_eq!(s["loop"]["safe_entries"], 0);
+    assert!(s["energy_j"].as_f64().unwrap() > 0.0, "the rig's energy_per_actuator_j reached the summary");
+}

@@ -299,6 +299,10 @@ pub fn all(config: &Path, cfg: &LaunchConfig, sizes: Sizes, mut log: impl FnMut(
 }
 
 /// The markdown table of a report (docs/performance.md).
+/// From this line on, `docs/performance.md` belongs to other tools
+/// (`benches/peers/peers.py`): `bench all --markdown` keeps it.
+pub const KEPT_MARKER: &str = "<!-- kept by sffr bench all:";
+
 pub fn markdown(r: &Report) -> String {
     use std::fmt::Write as _;
     let mut m = String::new();

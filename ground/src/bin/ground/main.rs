@@ -49,14 +49,8 @@ enum Command {
         config: ConfigArgs,
         #[arg(long, default_value = "out/run.mcap")]
         out: PathBuf,
-        /// Record from another machine over Zenoh (telemetry and events only).
-        #[arg(long, value_name = "ENDPOINT")]
-        zenoh: Option<String>,
-        #[arg(long, default_value_t = 3600.0)]
-        seconds: f64,
-        /// Leave out the 3D scene (Foxglove transforms, entities, logs, URDF).
-        #[arg(long)]
-        no_scene: bool,
+        #[command(flatten)]
+        source: SceneSource,
     },
     /// Serve the mission live to Foxglove (WebSocket protocol foxglove.websocket.v1):
     /// the four topics and the 3D scene, as a recording holds them.
@@ -67,14 +61,8 @@ enum Command {
         /// only unless link.allow_insecure (the protocol has no authentication).
         #[arg(long, default_value = "127.0.0.1:8765")]
         listen: String,
-        /// Serve from another machine's bridge over Zenoh (telemetry and events only).
-        #[arg(long, value_name = "ENDPOINT")]
-        zenoh: Option<String>,
-        #[arg(long, default_value_t = 3600.0)]
-        seconds: f64,
-        /// Leave out the 3D scene.
-        #[arg(long)]
-        no_scene: bool,
+        #[command(flatten)]
+        source: SceneSource,
         /// Most sensor frames a second drawn into /tf and /scene (0 = every frame).
         #[arg(long, default_value_t = 50.0)]
         scene_hz: f64,
@@ -144,6 +132,29 @@ enum Command {
     },
 }
 
+/// Where `record` and `foxglove` take the mission from, and whether they draw its 3D scene.
+#[derive(clap::Args)]
+struct SceneSource {
+    /// From another machine's bridge over Zenoh (telemetry and events only: no scene but the event log).
+    #[arg(long, value_name = "ENDPOINT")]
+    zenoh: Option<String>,
+    /// Stop after this many seconds (default: mission end).
+    #[arg(long, default_value_t = 3600.0)]
+    seconds: f64,
+    /// Leave out the 3D scene (Foxglove transforms, entities, logs, URDF).
+    #[arg(long)]
+    no_scene: bool,
+}
+
+impl SceneSource {
+    /// The link (if any) and the scene (unless --no-scene) of the mission.
+    fn open(&self, cfg: &msgs::LaunchConfig, dir: &std::path::Path) -> Result<(Option<ground::link::LinkConfig>, Option<ground::scene::Scene>), (String, u8)> {
+        let link = secured(ground::link::Mode::Client, self.zenoh.as_deref(), cfg, dir)?;
+        let scene = if self.no_scene { None } else { Some(ground::scene::Scene::new(cfg, dir).map_err(|e| (e.to_string(), 2))?) };
+        Ok((link, scene))
+    }
+}
+
 /// The link to `endpoint` under the mission's `[link]` rules; a refusal is bad input (exit 2).
 fn secured(mode: ground::link::Mode, endpoint: Option<&str>, cfg: &msgs::LaunchConfig, dir: &std::path::Path) -> Result<Option<ground::link::LinkConfig>, (String, u8)> {
     endpoint.map(|e| ground::link::secured(mode, e, &cfg.link, dir).map_err(|e| (e.to_string(), 2))).transpose()
@@ -166,21 +177,20 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             proc::monitor(&cfg, link.as_ref(), headless, seconds, nominal_energy_j).map_err(fail)?;
             Ok(())
         }
-        Command::Record { config, out, zenoh, seconds, no_scene } => {
+        Command::Record { config, out, source } => {
             let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
-            let scene = if no_scene { None } else { Some(ground::scene::Scene::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?) };
-            let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
+            let (link, scene) = source.open(&cfg, &dir)?;
             if let Some(d) = out.parent() {
                 std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
             }
-            let r = proc::record(&cfg, &out, link.as_ref(), scene, seconds, ready(format!("ground record: recording to {}", out.display()))).map_err(fail)?;
+            let r = proc::record(&cfg, &out, link.as_ref(), scene, source.seconds, ready(format!("ground record: recording to {}", out.display()))).map_err(fail)?;
             println!(
                 "ground record: {} sensor, {} command, {} telemetry, {} events, {} scene; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
                 r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.scene_messages, r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
             );
             Ok(())
         }
-        Command::Foxglove { config, listen, zenoh, seconds, no_scene, scene_hz } => {
+        Command::Foxglove { config, listen, source, scene_hz } => {
             if !(scene_hz.is_finite() && scene_hz >= 0.0) {
                 return Err((format!("--scene-hz {scene_hz}: needs a rate ≥ 0 (0 = every frame)"), 2));
             }
@@ -189,9 +199,8 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             if !addr.ip().is_loopback() && !cfg.link.allow_insecure {
                 return Err((format!("--listen {listen}: off loopback the Foxglove WebSocket (no authentication) needs link.allow_insecure = true"), 2));
             }
-            let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
-            let scene = if no_scene { None } else { Some(ground::scene::Scene::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?) };
-            let r = proc::foxglove(&cfg, &listen, link.as_ref(), scene, scene_hz, seconds, |a| {
+            let (link, scene) = source.open(&cfg, &dir)?;
+            let r = proc::foxglove(&cfg, &listen, link.as_ref(), scene, scene_hz, source.seconds, |a| {
                 use std::io::Write;
                 println!("ground foxglove: serving ws://{a}");
                 let _ = std::io::stdout().flush();
