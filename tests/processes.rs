@@ -302,3 +302,35 @@ fn a_python_rig_built_from_the_document_flies_a_mission() {
     assert_eq!(s["loop"]["safe_entries"], 0);
     assert!(s["energy_j"].as_f64().unwrap() > 0.0, "the rig's energy_per_actuator_j reached the summary");
 }
+
+/// A rig built to another schema version is refused on its first frame
+/// with the versions named (before: the flight dropped every frame and,
+/// after a minute, blamed a missing plant), and END stops the rig.
+#[test]
+fn a_rig_of_another_schema_is_refused_at_once_with_both_versions() {
+    let _cleanup = Cleanup;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let inst = instance("pyrig3");
+    let dir = out_dir("pyrig3");
+    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let url = format!("udp://127.0.0.1:{port}");
+    let rig = Proc(Some(
+        std::process::Command::new("python3")
+            .arg(root.join("examples/rig/rig.py"))
+            .args(["--listen", &url, "--mission", root.join("launch.toml").to_str().unwrap(), "--idle-timeout-s", "30", "--schema-version", "3"])
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap(),
+    ));
+    std::thread::sleep(Duration::from_millis(300));
+    let t0 = std::time::Instant::now();
+    let out = wait_output(spawn(&["plant", "hil", "--rig", &url, "--instance", &inst, "--out", dir.to_str().unwrap()]), Duration::from_secs(20));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("sends frames of schema 3") && err.contains("this build reads schema 2"), "{err}");
+    assert!(t0.elapsed() < Duration::from_secs(10), "refused only after {:?}", t0.elapsed());
+    let out = wait_output(rig, Duration::from_secs(10));
+    let counts: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(counts["end"], true, "{counts}");
+}

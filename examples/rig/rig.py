@@ -254,7 +254,7 @@ class Plant:
         v_b = mat_vec([list(col) for col in zip(*r)], self.v)
         target = [p0 + v * self.t for p0, v in zip(self.target0, self.target_v)]
         return {
-            "header": {"schema_version": SCHEMA_VERSION, "sequence": seq, "sim_time_s": self.t, "sender_mono_ns": time.monotonic_ns()},
+            "header": {"schema_version": self.schema_version, "sequence": seq, "sim_time_s": self.t, "sender_mono_ns": time.monotonic_ns()},
             "measurement": {
                 "time_s": self.t,
                 "base_position_m": self.p,
@@ -314,6 +314,7 @@ def main():
     ap.add_argument("--self-test", metavar="DOC", help="check the encoder against the document's worked examples and exit")
     ap.add_argument("--mission", default="launch.toml")
     ap.add_argument("--idle-timeout-s", type=float, default=60.0)
+    ap.add_argument("--schema-version", type=int, default=SCHEMA_VERSION, help="send frames of this schema (tests: a rig built to another version)")
     a = ap.parse_args()
     if a.self_test:
         return self_test(a.self_test)
@@ -329,6 +330,7 @@ def main():
     limits = [mission.get("actuators", {}).get(n, {}).get("limit", d) for n, d in [("base_force", 10.0), ("base_moment", 5.0), ("joint", 10.0)]]
     limit = [limits[0]] * 3 + [limits[1]] * 3 + [limits[2]] * 8
     plant = Plant(mission, mission.get("plant", {}).get("rate_hz", 1000.0), mission.get("flight", {}).get("rate_hz", 250.0))
+    plant.schema_version = a.schema_version
 
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind((host, int(port)))

@@ -109,8 +109,20 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
             match decode(&buf[..n]).and_then(|d| if d.kind == kind::SENSOR_FRAME { payload::<SensorFrame>(&d) } else { Err(WireError::Kind(d.kind)) }) {
                 Ok(f) => {
                     if !connected {
-                        let off = start_mismatch(start, &f.measurement);
-                        if !off.is_empty() {
+                        // The first frame decides whether this rig can fly the mission at all.
+                        let refusal = if f.header.schema_version != SCHEMA_VERSION {
+                            Some(format!(
+                                "the rig at udp://{rig} sends frames of schema {} (Header.schema_version); this build reads schema {SCHEMA_VERSION} (docs/hil-protocol.md), so the flight would drop every frame",
+                                f.header.schema_version
+                            ))
+                        } else {
+                            let off = start_mismatch(start, &f.measurement);
+                            (!off.is_empty()).then(|| format!(
+                                "the rig at udp://{rig} did not start in the mission's initial state (launch.toml), so the flight's plan and CIF's nominal would not be its motion: {}; start the rig there or change the mission",
+                                off.join("; ")
+                            ))
+                        };
+                        if let Some(why) = refusal {
                             let end = ActuatorCommand {
                                 header: Header { schema_version: SCHEMA_VERSION, sequence: 0, sim_time_s: f.header.sim_time_s, sender_mono_ns: mono_ns() },
                                 command: [0.0; 14],
@@ -120,10 +132,7 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
                             if encode(kind::ACTUATOR_COMMAND, seq, Some(&end), &mut out).is_ok() {
                                 let _ = sock.send(&out);
                             }
-                            return Err(RuntimeError::Protocol(format!(
-                                "the rig at udp://{rig} did not start in the mission's initial state (launch.toml), so the flight's plan and CIF's nominal would not be its motion: {}; start the rig there or change the mission",
-                                off.join("; ")
-                            )));
+                            return Err(RuntimeError::Protocol(why));
                         }
                     }
                     stats.received += 1;
