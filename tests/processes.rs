@@ -334,3 +334,35 @@ fn a_rig_of_another_schema_is_refused_at_once_with_both_versions() {
     let counts: Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(counts["end"], true, "{counts}");
 }
+
+/// A rig with its own clock: `plant rig-emulator` under runtime.mode =
+/// realtime streams a frame every control period whatever the flight does,
+/// holds the newest command, and measures the round trip; `launch` flies a
+/// realtime HIL capture against it end to end, the bridge's share of the
+/// latency in the summary.
+#[test]
+fn a_realtime_hil_capture_against_a_rig_with_its_own_clock() {
+    let _cleanup = Cleanup;
+    let inst = instance("rthil");
+    let dir = out_dir("rthil");
+    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let url = format!("udp://127.0.0.1:{port}");
+    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "runtime.mode=realtime", "--idle-timeout-s", "30"]);
+    std::thread::sleep(Duration::from_millis(200));
+    let rig_set = format!("runtime.rig={url}");
+    let l = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "runtime.plant=hil", "--set", "runtime.mode=realtime", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    wait_ok(l, Duration::from_secs(60), "realtime launch against the realtime rig");
+    let out = wait_output(rig, Duration::from_secs(20));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "rig: {text}{}", String::from_utf8_lossy(&out.stderr));
+    let rep: Value = serde_json::from_str(text.trim().strip_prefix("rig emulator (realtime): ").unwrap_or_else(|| panic!("{text}"))).unwrap();
+    // 3 s at 250 Hz from the rig's own clock: ~750 frames, streamed, and
+    // commands answered them (round trip measured).
+    assert!(rep["frames_sent"].as_u64().unwrap() >= 700, "{rep}");
+    assert!(rep["commands"].as_u64().unwrap() >= 600, "{rep}");
+    assert_eq!(rep["refused"], 0, "{rep}");
+    assert!(rep["round_trip_us"]["p50"].as_f64().unwrap() > 0.0, "{rep}");
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["diverged"], false);
+    assert!(s["sensor_to_command_us"]["p50"].as_f64().unwrap() > 0.0, "{s}");
+}

@@ -205,7 +205,10 @@ pub struct PlantReport {
     pub truth: Option<TruthTracking>,
     /// Three processes only: from the plant publishing a sensor frame to
     /// the plant receiving the command that answers it (µs, CLOCK_MONOTONIC
-    /// on both ends: the flight's wait, compute and both IPC hops).
+    /// on both ends: the flight's wait, compute and both IPC hops). Under
+    /// HIL the bridge's end: a frame's arrival from the rig to its answer
+    /// leaving for the rig (the wire not included; the rig measures the
+    /// full round trip).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensor_to_command_us: Option<crate::messages::Percentiles>,
 }

@@ -26,6 +26,10 @@ pub struct WireStats {
     pub decode_errors: u64,
     /// The newest frame from the rig (the bridge's end).
     pub last_frame: Option<SensorFrame>,
+    /// The bridge's end: a frame's arrival from the rig → the command that
+    /// answers it leaving for the rig (µs: the bus, the flight's wait and
+    /// compute; not the wire).
+    pub frame_to_command_us: Option<msgs::messages::Percentiles>,
 }
 
 /// The HIL bridge: the plant's services on one side, the rig on the other.
@@ -54,8 +58,13 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
     let started = Instant::now();
     // When the oldest unanswered command went out.
     let mut awaiting_since = started;
+    // (sequence, arrival) of the last frames, for the latency of their answers.
+    const ARRIVED: usize = 256;
+    let mut arrived = [(u64::MAX, 0u64); ARRIVED];
+    let mut latency = runtime::stats::Latency::default();
     loop {
         if bus.terminated() {
+            stats.frame_to_command_us = latency.percentiles();
             return Ok(stats);
         }
         if !connected && started.elapsed() > CONNECT_TIMEOUT {
@@ -84,6 +93,10 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
             if encode(kind::ACTUATOR_COMMAND, seq, Some(&c), &mut out).is_ok() {
                 seq += 1;
                 let _ = sock.send(&out);
+                let (s, at) = arrived[c.sensor_sequence as usize % ARRIVED];
+                if s == c.sensor_sequence && s > 0 {
+                    latency.record_ns(mono_ns().saturating_sub(at));
+                }
                 if !awaiting {
                     awaiting_since = Instant::now();
                 }
@@ -92,6 +105,7 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
             end |= c.mode == Mode::End.code();
         })?;
         if end {
+            stats.frame_to_command_us = latency.percentiles();
             return Ok(stats);
         }
         // Frames from the rig go on the bus: block on the socket while a
@@ -136,6 +150,7 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
                         }
                     }
                     stats.received += 1;
+                    arrived[f.header.sequence as usize % ARRIVED] = (f.header.sequence, mono_ns());
                     stats.last_frame = Some(f);
                     connected = true;
                     awaiting = false;
@@ -222,3 +237,129 @@ pub fn rig_emulator(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idl
     }
 }
 
+
+/// What the real-time rig emulator saw.
+#[derive(Default, Debug, Clone, serde::Serialize)]
+pub struct RigReport {
+    pub datagrams: u64,
+    pub decode_errors: u64,
+    pub frames_sent: u64,
+    /// Valid commands taken (held until the next; zero-order hold).
+    pub commands: u64,
+    /// Commands refused by the plant's validity rules (zero applied).
+    pub refused: u64,
+    /// Periods run on zero actuation because no command came for
+    /// `runtime.command_timeout_periods` periods.
+    pub timeout_periods: u64,
+    /// Periods the rig's own clock overran (it slept through them).
+    pub overrun_periods: u64,
+    /// Rig → bridge → flight → bridge → rig: from sending a frame to
+    /// receiving the command that answers it (µs, this host's clock).
+    pub round_trip_us: Option<msgs::messages::Percentiles>,
+}
+
+/// A rig with its own clock (`runtime.mode = "realtime"`): after the first
+/// HELLO it streams a frame every control period from its timerfd, holds
+/// the newest valid command (zero-order hold), applies zero after
+/// `runtime.command_timeout_periods` periods without one, and stops on END
+/// (or `idle_timeout` without a datagram). Nothing waits for the flight.
+pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idle_timeout: Duration) -> Result<RigReport, RuntimeError> {
+    const SENT_RING: usize = 256;
+    let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
+    let sock = UdpSocket::bind(listen)?;
+    let mut rep = RigReport::default();
+    let mut out = Vec::with_capacity(MAX_DATAGRAM);
+    let mut buf = [0u8; 2048];
+    let mut current = sim.frame(&[0.0; 14]);
+    let mut seq = 0u64;
+    // The first HELLO names the bridge; answer it with the initial frame.
+    sock.set_read_timeout(Some(Duration::from_millis(100)))?;
+    let started = Instant::now();
+    let peer = loop {
+        match sock.recv_from(&mut buf) {
+            Ok((n, p)) => {
+                rep.datagrams += 1;
+                match decode(&buf[..n]) {
+                    Ok(d) if d.kind == kind::HELLO => break p,
+                    Ok(_) => {}
+                    Err(_) => rep.decode_errors += 1,
+                }
+            }
+            Err(e) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {
+                if started.elapsed() > idle_timeout {
+                    return Ok(rep);
+                }
+            }
+            Err(e) => return Err(e.into()),
+        }
+    };
+    sock.set_nonblocking(true)?;
+    let mut sent = [(u64::MAX, 0u64); SENT_RING];
+    let mut emit = |current: &mut SensorFrame, seq: &mut u64, rep: &mut RigReport, sent: &mut [(u64, u64); SENT_RING]| {
+        current.header.sender_mono_ns = mono_ns();
+        if encode(kind::SENSOR_FRAME, *seq, Some(&*current), &mut out).is_ok() {
+            *seq += 1;
+            let _ = sock.send_to(&out, peer);
+            rep.frames_sent += 1;
+            sent[current.header.sequence as usize % SENT_RING] = (current.header.sequence, current.header.sender_mono_ns);
+        }
+    };
+    emit(&mut current, &mut seq, &mut rep, &mut sent);
+    let period_ns = (cfg.control_period() * 1e9).round() as u64;
+    let mut ticker = runtime::clock::Ticker::new(period_ns)?;
+    let mut hold = [0.0; 14];
+    let mut since_command = 0u64;
+    let mut last_heard = Instant::now();
+    let mut rtt = runtime::stats::Latency::default();
+    loop {
+        let tick = ticker.wait()?;
+        rep.overrun_periods += tick.periods.saturating_sub(1);
+        since_command += tick.periods;
+        while let Ok((n, _)) = sock.recv_from(&mut buf) {
+            rep.datagrams += 1;
+            last_heard = Instant::now();
+            let d = match decode(&buf[..n]) {
+                Ok(d) => d,
+                Err(_) => {
+                    rep.decode_errors += 1;
+                    continue;
+                }
+            };
+            if d.kind != kind::ACTUATOR_COMMAND {
+                continue; // a late HELLO: frames are streaming anyway
+            }
+            let Ok(c) = payload::<ActuatorCommand>(&d) else {
+                rep.decode_errors += 1;
+                continue;
+            };
+            if c.mode == Mode::End.code() {
+                rep.round_trip_us = rtt.percentiles();
+                return Ok(rep);
+            }
+            let (s, at) = sent[c.sensor_sequence as usize % SENT_RING];
+            if s == c.sensor_sequence && s > 0 {
+                rtt.record_ns(mono_ns().saturating_sub(at));
+            }
+            let u = sim.admit(&c);
+            if u == [0.0; 14] && c.mode == Mode::Normal.code() && c.command != [0.0; 14] {
+                rep.refused += 1;
+            }
+            hold = u;
+            since_command = 0;
+            rep.commands += 1;
+        }
+        if last_heard.elapsed() > idle_timeout {
+            rep.round_trip_us = rtt.percentiles();
+            return Ok(rep);
+        }
+        let u = if since_command > cfg.runtime.command_timeout_periods as u64 {
+            rep.timeout_periods += 1;
+            [0.0; 14]
+        } else {
+            hold
+        };
+        let applied = sim.advance_period(&u).map_err(|e| RuntimeError::Failed(e.to_string()))?;
+        current = sim.frame(&applied);
+        emit(&mut current, &mut seq, &mut rep, &mut sent);
+    }
+}

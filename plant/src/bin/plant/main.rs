@@ -49,7 +49,9 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// A rig that runs the simulated dynamics behind the HIL protocol.
+    /// A rig that runs the simulated dynamics behind the HIL protocol: lockstep
+    /// (one control period per command), or with runtime.mode=realtime its own
+    /// clock (frames every period, zero-order hold, zero on command timeout).
     RigEmulator {
         #[command(flatten)]
         config: ConfigArgs,
@@ -108,7 +110,8 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; 14]).measurement;
             let st = hil::bridge(&cfg, addr, &start).map_err(fail)?;
             if let Some(f) = &st.last_frame {
-                write_report(out.as_ref(), &plant::sim_plant::report_from_frame(&base, f))?;
+                let report = msgs::summary::PlantReport { sensor_to_command_us: st.frame_to_command_us, ..plant::sim_plant::report_from_frame(&base, f) };
+                write_report(out.as_ref(), &report)?;
             }
             println!("plant hil: {} frames from the rig, {} rejected datagrams", st.received, st.decode_errors);
             Ok(())
@@ -116,7 +119,13 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         Command::RigEmulator { config: c, listen, idle_timeout_s } => {
             let (cfg, dir) = config(&c)?;
             let addr = hil::parse_udp(&listen).map_err(fail)?;
-            let st = hil::rig_emulator(&cfg, &dir, addr, std::time::Duration::from_secs_f64(idle_timeout_s)).map_err(fail)?;
+            let idle = std::time::Duration::from_secs_f64(idle_timeout_s);
+            if cfg.runtime.mode == msgs::config::TimingMode::Realtime {
+                let r = hil::rig_emulator_realtime(&cfg, &dir, addr, idle).map_err(fail)?;
+                println!("rig emulator (realtime): {}", serde_json::to_string(&r).map_err(|e| (e.to_string(), 1))?);
+                return Ok(());
+            }
+            let st = hil::rig_emulator(&cfg, &dir, addr, idle).map_err(fail)?;
             println!("rig emulator: {} datagrams, {} rejected", st.received, st.decode_errors);
             Ok(())
         }
