@@ -226,6 +226,11 @@ def main():
         lines.append(f"| {label} | {ov:.3f} | {f(pv)} | {r(pv)} | {f(mv)} | {r(mv)} |")
     if "euler_step" in m:
         lines.append(f"| Euler step, 1 ms (MuJoCo) | — | — | — | {m['euler_step']['p50_us']:.3f} | — |")
+    g = res["agreement"]
+    if g:
+        parts = [f"{k}: qdd {v['qdd_rel']:.1e}" + (f", H {v['H_rel']:.1e}" if "H_rel" in v else "") for k, v in g.items()]
+        lines.append("")
+        lines.append("The same problem: on 5 random states, `plant dyn-eval`'s qdd and H against each peer's, max |difference| / max |value| — " + "; ".join(parts) + ".")
     table = "\n".join(lines)
     print(table)
     for name in ["pinocchio_cpp", "mujoco"]:
