@@ -366,3 +366,33 @@ fn a_realtime_hil_capture_against_a_rig_with_its_own_clock() {
     assert_eq!(s["diverged"], false);
     assert!(s["sensor_to_command_us"]["p50"].as_f64().unwrap() > 0.0, "{s}");
 }
+
+/// The HIL link degraded both ways (the realtime rig emulator injects 10 %
+/// loss, 2 ms + 2 ms jitter, 10 % duplicates, 10 % reordered): the mission
+/// flies to its end without diverging, the faults were really injected,
+/// and END still reaches the rig (sent three times) so it stops at once.
+#[test]
+fn a_lossy_jittery_hil_link_is_flown_through_and_end_still_stops_the_rig() {
+    let _cleanup = Cleanup;
+    let inst = instance("lossy");
+    let dir = out_dir("lossy");
+    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    let url = format!("udp://127.0.0.1:{port}");
+    let faults = ["--loss", "0.1", "--delay-ms", "2", "--jitter-ms", "2", "--duplicate", "0.1", "--reorder", "0.1"];
+    let rig = spawn(&[&["plant", "rig-emulator", "--listen", &url, "--set", "runtime.mode=realtime", "--idle-timeout-s", "30"][..], &faults].concat());
+    std::thread::sleep(Duration::from_millis(200));
+    let rig_set = format!("runtime.rig={url}");
+    let l = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "runtime.plant=hil", "--set", "runtime.mode=realtime", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    wait_ok(l, Duration::from_secs(60), "realtime launch over a lossy link");
+    // Well before its 30 s idle timeout: END arrived.
+    let out = wait_output(rig, Duration::from_secs(10));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "rig: {text}");
+    let rep: Value = serde_json::from_str(text.trim().strip_prefix("rig emulator (realtime): ").unwrap_or_else(|| panic!("{text}"))).unwrap();
+    for (dir_, k) in [("downlink", "lost"), ("downlink", "duplicated"), ("downlink", "reordered"), ("uplink", "lost")] {
+        assert!(rep[dir_][k].as_u64().unwrap() > 0, "{dir_}.{k}: {rep}");
+    }
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["diverged"], false, "{s}");
+    assert!(s["loop"]["cycles"].as_u64().unwrap() >= 700);
+}

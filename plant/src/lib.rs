@@ -17,6 +17,8 @@
 //! * [`score`]: tracking scored on the truth against the flight's reference.
 //! * [`sim_plant`]: the simulated plant behind any transport (in process,
 //!   iceoryx2, the HIL rig emulator): frames, command admission, report.
+//! * [`link_faults`]: a faulty datagram link (loss, delay, jitter,
+//!   duplication, reordering) for the HIL rig emulator.
 
 pub mod actuators;
 pub mod energy;
@@ -27,6 +29,7 @@ pub mod sensors;
 pub mod setup;
 pub mod score;
 pub mod sim_plant;
+pub mod link_faults;
 
 pub use actuators::{ActuatorBank, Channel, OnOff, OnOffParams, Servo, ServoParams};
 pub use energy::EnergyMeter;

@@ -13,6 +13,9 @@ use std::net::{SocketAddr, UdpSocket};
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+/// How many times the bridge sends END (each its own datagram sequence).
+pub const END_COPIES: usize = 3;
+
 /// `udp://HOST:PORT` → socket address.
 pub fn parse_udp(url: &str) -> Result<SocketAddr, RuntimeError> {
     let rest = url.strip_prefix("udp://").ok_or_else(|| RuntimeError::Config(format!("'{url}': expected udp://HOST:PORT")))?;
@@ -93,6 +96,17 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
             if encode(kind::ACTUATOR_COMMAND, seq, Some(&c), &mut out).is_ok() {
                 seq += 1;
                 let _ = sock.send(&out);
+                // END is the rig's only stop signal: on a lossy link send it
+                // more than once (a rig stops at the first; the copies are
+                // ignored as the rig is gone).
+                if c.mode == Mode::End.code() {
+                    for _ in 1..END_COPIES {
+                        if encode(kind::ACTUATOR_COMMAND, seq, Some(&c), &mut out).is_ok() {
+                            seq += 1;
+                            let _ = sock.send(&out);
+                        }
+                    }
+                }
                 let (s, at) = arrived[c.sensor_sequence as usize % ARRIVED];
                 if s == c.sensor_sequence && s > 0 {
                     latency.record_ns(mono_ns().saturating_sub(at));
@@ -256,6 +270,9 @@ pub struct RigReport {
     /// Rig → bridge → flight → bridge → rig: from sending a frame to
     /// receiving the command that answers it (µs, this host's clock).
     pub round_trip_us: Option<msgs::messages::Percentiles>,
+    /// The injected link faults' counts, rig → bridge and bridge → rig.
+    pub downlink: plant::link_faults::LinkCounters,
+    pub uplink: plant::link_faults::LinkCounters,
 }
 
 /// A rig with its own clock (`runtime.mode = "realtime"`): after the first
@@ -263,7 +280,12 @@ pub struct RigReport {
 /// the newest valid command (zero-order hold), applies zero after
 /// `runtime.command_timeout_periods` periods without one, and stops on END
 /// (or `idle_timeout` without a datagram). Nothing waits for the flight.
-pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idle_timeout: Duration) -> Result<RigReport, RuntimeError> {
+///
+/// `faults` degrade both directions (loss, delay, jitter, duplication,
+/// reordering by one period; delays act at the rig's period: queues are
+/// served once a period), deterministically from `seed`.
+pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idle_timeout: Duration, faults: plant::link_faults::LinkFaults, seed: u64) -> Result<RigReport, RuntimeError> {
+    use plant::link_faults::FaultyLink;
     const SENT_RING: usize = 256;
     let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
     let sock = UdpSocket::bind(listen)?;
@@ -295,17 +317,23 @@ pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: Socket
     };
     sock.set_nonblocking(true)?;
     let mut sent = [(u64::MAX, 0u64); SENT_RING];
-    let mut emit = |current: &mut SensorFrame, seq: &mut u64, rep: &mut RigReport, sent: &mut [(u64, u64); SENT_RING]| {
+    let period_s = cfg.control_period();
+    let mut down = FaultyLink::new(faults, period_s, seed);
+    let mut up = FaultyLink::new(faults, period_s, seed ^ 0x5EED);
+    let mut emit = |current: &mut SensorFrame, seq: &mut u64, rep: &mut RigReport, sent: &mut [(u64, u64); SENT_RING], down: &mut FaultyLink| {
         current.header.sender_mono_ns = mono_ns();
         if encode(kind::SENSOR_FRAME, *seq, Some(&*current), &mut out).is_ok() {
             *seq += 1;
-            let _ = sock.send_to(&out, peer);
+            down.push(current.header.sender_mono_ns, &out);
             rep.frames_sent += 1;
             sent[current.header.sequence as usize % SENT_RING] = (current.header.sequence, current.header.sender_mono_ns);
         }
+        while let Some(d) = down.pop_due(mono_ns()) {
+            let _ = sock.send_to(&d, peer);
+        }
     };
-    emit(&mut current, &mut seq, &mut rep, &mut sent);
-    let period_ns = (cfg.control_period() * 1e9).round() as u64;
+    emit(&mut current, &mut seq, &mut rep, &mut sent, &mut down);
+    let period_ns = (period_s * 1e9).round() as u64;
     let mut ticker = runtime::clock::Ticker::new(period_ns)?;
     let mut hold = [0.0; 14];
     let mut since_command = 0u64;
@@ -318,7 +346,10 @@ pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: Socket
         while let Ok((n, _)) = sock.recv_from(&mut buf) {
             rep.datagrams += 1;
             last_heard = Instant::now();
-            let d = match decode(&buf[..n]) {
+            up.push(mono_ns(), &buf[..n]);
+        }
+        while let Some(bytes) = up.pop_due(mono_ns()) {
+            let d = match decode(&bytes) {
                 Ok(d) => d,
                 Err(_) => {
                     rep.decode_errors += 1;
@@ -334,6 +365,7 @@ pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: Socket
             };
             if c.mode == Mode::End.code() {
                 rep.round_trip_us = rtt.percentiles();
+                (rep.downlink, rep.uplink) = (down.counters, up.counters);
                 return Ok(rep);
             }
             let (s, at) = sent[c.sensor_sequence as usize % SENT_RING];
@@ -350,6 +382,7 @@ pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: Socket
         }
         if last_heard.elapsed() > idle_timeout {
             rep.round_trip_us = rtt.percentiles();
+            (rep.downlink, rep.uplink) = (down.counters, up.counters);
             return Ok(rep);
         }
         let u = if since_command > cfg.runtime.command_timeout_periods as u64 {
@@ -360,6 +393,6 @@ pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: Socket
         };
         let applied = sim.advance_period(&u).map_err(|e| RuntimeError::Failed(e.to_string()))?;
         current = sim.frame(&applied);
-        emit(&mut current, &mut seq, &mut rep, &mut sent);
+        emit(&mut current, &mut seq, &mut rep, &mut sent, &mut down);
     }
 }

@@ -61,6 +61,24 @@ enum Command {
         /// Exit after this long without a datagram (s).
         #[arg(long, default_value_t = 30.0)]
         idle_timeout_s: f64,
+        /// Realtime only, both directions: probability a datagram is lost.
+        #[arg(long, default_value_t = 0.0)]
+        loss: f64,
+        /// Realtime only: one-way delay (ms).
+        #[arg(long, default_value_t = 0.0)]
+        delay_ms: f64,
+        /// Realtime only: extra uniform delay in [0, jitter) (ms).
+        #[arg(long, default_value_t = 0.0)]
+        jitter_ms: f64,
+        /// Realtime only: probability a datagram arrives twice.
+        #[arg(long, default_value_t = 0.0)]
+        duplicate: f64,
+        /// Realtime only: probability a datagram is held one period (later ones overtake it).
+        #[arg(long, default_value_t = 0.0)]
+        reorder: f64,
+        /// Seed of the injected faults.
+        #[arg(long, default_value_t = 1)]
+        fault_seed: u64,
     },
     /// Evaluate H, bias, accelerations, CoM, momenta and kinetic energy at
     /// states read as JSON (from FILE, or stdin for '-' or none).
@@ -116,12 +134,18 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!("plant hil: {} frames from the rig, {} rejected datagrams", st.received, st.decode_errors);
             Ok(())
         }
-        Command::RigEmulator { config: c, listen, idle_timeout_s } => {
+        Command::RigEmulator { config: c, listen, idle_timeout_s, loss, delay_ms, jitter_ms, duplicate, reorder, fault_seed } => {
             let (cfg, dir) = config(&c)?;
             let addr = hil::parse_udp(&listen).map_err(fail)?;
             let idle = std::time::Duration::from_secs_f64(idle_timeout_s);
-            if cfg.runtime.mode == msgs::config::TimingMode::Realtime {
-                let r = hil::rig_emulator_realtime(&cfg, &dir, addr, idle).map_err(fail)?;
+            let faults = plant::link_faults::LinkFaults { loss, delay_s: delay_ms / 1e3, jitter_s: jitter_ms / 1e3, duplicate, reorder };
+            faults.validate().map_err(|e| (format!("link faults: {e}"), 2))?;
+            let realtime = cfg.runtime.mode == msgs::config::TimingMode::Realtime;
+            if !realtime && !faults.is_perfect() {
+                return Err(("link faults need a rig with its own clock: --set runtime.mode=realtime".into(), 2));
+            }
+            if realtime {
+                let r = hil::rig_emulator_realtime(&cfg, &dir, addr, idle, faults, fault_seed).map_err(fail)?;
                 println!("rig emulator (realtime): {}", serde_json::to_string(&r).map_err(|e| (e.to_string(), 1))?);
                 return Ok(());
             }
