@@ -131,8 +131,7 @@ fn flight_against_the_hil_bridge_and_rig_emulator_equals_the_simulator() {
     let inst = instance("hil");
     let dir = out_dir("hil");
     // A free loopback port for the rig.
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let url = format!("udp://127.0.0.1:{port}");
+    let url = free_udp_url();
     let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=3", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
     let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=3", "--instance", &inst, "--out", dir.to_str().unwrap()]);
@@ -149,8 +148,7 @@ fn launch_with_the_hil_plant_from_the_mission_file() {
     let _cleanup = Cleanup;
     let inst = instance("lhil");
     let dir = out_dir("lhil");
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let url = format!("udp://127.0.0.1:{port}");
+    let url = free_udp_url();
     let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
     let rig_set = format!("runtime.rig={url}");
@@ -271,17 +269,8 @@ fn a_python_rig_built_from_the_document_flies_a_mission() {
     assert!(out.status.success(), "the rig's encoder vs the document: {}", String::from_utf8_lossy(&out.stderr));
     let inst = instance("pyrig");
     let dir = out_dir("pyrig");
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let url = format!("udp://127.0.0.1:{port}");
-    let rig = Proc(Some(
-        std::process::Command::new("python3")
-            .arg(&rig_py)
-            .args(["--listen", &url, "--mission", root.join("launch.toml").to_str().unwrap(), "--idle-timeout-s", "30"])
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap(),
-    ));
+    let url = free_udp_url();
+    let rig = python_rig(&url, &[]);
     std::thread::sleep(Duration::from_millis(300));
     let rig_set = format!("runtime.rig={url}");
     let l = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "runtime.plant=hil", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
@@ -309,20 +298,10 @@ fn a_python_rig_built_from_the_document_flies_a_mission() {
 #[test]
 fn a_rig_of_another_schema_is_refused_at_once_with_both_versions() {
     let _cleanup = Cleanup;
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let inst = instance("pyrig3");
     let dir = out_dir("pyrig3");
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let url = format!("udp://127.0.0.1:{port}");
-    let rig = Proc(Some(
-        std::process::Command::new("python3")
-            .arg(root.join("examples/rig/rig.py"))
-            .args(["--listen", &url, "--mission", root.join("launch.toml").to_str().unwrap(), "--idle-timeout-s", "30", "--schema-version", "3"])
-            .stdout(std::process::Stdio::piped())
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap(),
-    ));
+    let url = free_udp_url();
+    let rig = python_rig(&url, &["--schema-version", "3"]);
     std::thread::sleep(Duration::from_millis(300));
     let t0 = std::time::Instant::now();
     let out = wait_output(spawn(&["plant", "hil", "--rig", &url, "--instance", &inst, "--out", dir.to_str().unwrap()]), Duration::from_secs(20));
@@ -345,8 +324,7 @@ fn a_realtime_hil_capture_against_a_rig_with_its_own_clock() {
     let _cleanup = Cleanup;
     let inst = instance("rthil");
     let dir = out_dir("rthil");
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let url = format!("udp://127.0.0.1:{port}");
+    let url = free_udp_url();
     let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "runtime.mode=realtime", "--idle-timeout-s", "30"]);
     std::thread::sleep(Duration::from_millis(200));
     let rig_set = format!("runtime.rig={url}");
@@ -376,8 +354,7 @@ fn a_lossy_jittery_hil_link_is_flown_through_and_end_still_stops_the_rig() {
     let _cleanup = Cleanup;
     let inst = instance("lossy");
     let dir = out_dir("lossy");
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    let url = format!("udp://127.0.0.1:{port}");
+    let url = free_udp_url();
     let faults = ["--loss", "0.1", "--delay-ms", "2", "--jitter-ms", "2", "--duplicate", "0.1", "--reorder", "0.1"];
     let rig = spawn(&[&["plant", "rig-emulator", "--listen", &url, "--set", "runtime.mode=realtime", "--idle-timeout-s", "30"][..], &faults].concat());
     std::thread::sleep(Duration::from_millis(200));
@@ -395,4 +372,25 @@ fn a_lossy_jittery_hil_link_is_flown_through_and_end_still_stops_the_rig() {
     let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["diverged"], false, "{s}");
     assert!(s["loop"]["cycles"].as_u64().unwrap() >= 700);
+}
+
+/// `udp://127.0.0.1:PORT` with a port free right now.
+fn free_udp_url() -> String {
+    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    format!("udp://127.0.0.1:{port}")
+}
+
+/// The Python reference rig listening on `url` for the repository's mission.
+fn python_rig(url: &str, extra: &[&str]) -> Proc {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    Proc(Some(
+        std::process::Command::new("python3")
+            .arg(root.join("examples/rig/rig.py"))
+            .args(["--listen", url, "--mission", root.join("launch.toml").to_str().unwrap(), "--idle-timeout-s", "30"])
+            .args(extra)
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap(),
+    ))
 }
