@@ -151,8 +151,7 @@ fn launch_with_the_hil_plant_from_the_mission_file() {
     let url = free_udp_url();
     let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
-    let rig_set = format!("runtime.rig={url}");
-    let l = spawn(&["launch", "--set", "mission.duration_s=2", "--set", "runtime.plant=hil", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let l = launch_hil(&url, &inst, &dir, &["mission.duration_s=2"]);
     wait_ok(l, Duration::from_secs(60), "launch with the HIL plant");
     wait_ok(rig, Duration::from_secs(10), "rig emulator");
     let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
@@ -272,8 +271,7 @@ fn a_python_rig_built_from_the_document_flies_a_mission() {
     let url = free_udp_url();
     let rig = python_rig(&url, &[]);
     std::thread::sleep(Duration::from_millis(300));
-    let rig_set = format!("runtime.rig={url}");
-    let l = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "runtime.plant=hil", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let l = launch_hil(&url, &inst, &dir, &["mission.duration_s=3"]);
     wait_ok(l, Duration::from_secs(120), "launch against the Python rig");
     let out = wait_output(rig, Duration::from_secs(20));
     assert!(out.status.success(), "rig: {}", String::from_utf8_lossy(&out.stderr));
@@ -327,8 +325,7 @@ fn a_realtime_hil_capture_against_a_rig_with_its_own_clock() {
     let url = free_udp_url();
     let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "runtime.mode=realtime", "--idle-timeout-s", "30"]);
     std::thread::sleep(Duration::from_millis(200));
-    let rig_set = format!("runtime.rig={url}");
-    let l = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "runtime.plant=hil", "--set", "runtime.mode=realtime", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let l = launch_hil(&url, &inst, &dir, &["mission.duration_s=3", "runtime.mode=realtime"]);
     wait_ok(l, Duration::from_secs(60), "realtime launch against the realtime rig");
     let out = wait_output(rig, Duration::from_secs(20));
     let text = String::from_utf8_lossy(&out.stdout);
@@ -358,8 +355,7 @@ fn a_lossy_jittery_hil_link_is_flown_through_and_end_still_stops_the_rig() {
     let faults = ["--loss", "0.1", "--delay-ms", "2", "--jitter-ms", "2", "--duplicate", "0.1", "--reorder", "0.1"];
     let rig = spawn(&[&["plant", "rig-emulator", "--listen", &url, "--set", "runtime.mode=realtime", "--idle-timeout-s", "30"][..], &faults].concat());
     std::thread::sleep(Duration::from_millis(200));
-    let rig_set = format!("runtime.rig={url}");
-    let l = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "runtime.plant=hil", "--set", "runtime.mode=realtime", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let l = launch_hil(&url, &inst, &dir, &["mission.duration_s=3", "runtime.mode=realtime"]);
     wait_ok(l, Duration::from_secs(60), "realtime launch over a lossy link");
     // Well before its 30 s idle timeout: END arrived.
     let out = wait_output(rig, Duration::from_secs(10));
@@ -393,4 +389,14 @@ fn python_rig(url: &str, extra: &[&str]) -> Proc {
             .spawn()
             .unwrap(),
     ))
+}
+
+/// `sffr launch` with the HIL plant against the rig at `url`, plus `sets`.
+fn launch_hil(url: &str, inst: &str, dir: &std::path::Path, sets: &[&str]) -> Proc {
+    let rig = format!("runtime.rig={url}");
+    let mut args = vec!["launch", "--set", "runtime.plant=hil", "--set", &rig, "--instance", inst, "--out", dir.to_str().unwrap()];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    spawn(&args)
 }

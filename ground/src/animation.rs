@@ -298,6 +298,17 @@ fn scene_of(rec: &Recording) -> Result<Scene, ReportError> {
     Scene::from_spec(spec).map_err(|e| ReportError::Plot { file: "animation".into(), why: e.to_string() })
 }
 
+/// Bring `scene` to sensor frame `f` of `rec` (the newest telemetry at or
+/// before it, then its forward kinematics); the phase name, or `None` for
+/// a frame that cannot be drawn (non-finite).
+fn pose_at<'a>(scene: &mut Scene, rec: &'a Recording, f: &SensorFrame) -> Option<&'a str> {
+    let (phase, tel) = phase_at(&rec.telemetry, f.header.sim_time_s);
+    if let Some(t) = tel {
+        scene.observe(t);
+    }
+    scene.sensor(f).map(|_| phase)
+}
+
 /// An animated GIF of `rec` at `path`: one frame per `opts.every` sensor
 /// frames, the first and the last frame always included.
 pub fn animate(rec: &Recording, path: &Path, opts: AnimationOptions) -> Result<Animation, ReportError> {
@@ -319,13 +330,7 @@ pub fn animate(rec: &Recording, path: &Path, opts: AnimationOptions) -> Result<A
     let mut drawn = Vec::with_capacity(picked.len());
     for &i in &picked {
         let f = &frames[i];
-        let (phase, tel) = phase_at(&rec.telemetry, f.header.sim_time_s);
-        if let Some(t) = tel {
-            scene.observe(t);
-        }
-        if scene.sensor(f).is_none() {
-            continue; // a frame that cannot be drawn (non-finite)
-        }
+        let Some(phase) = pose_at(&mut scene, rec, f) else { continue };
         draw(&root, &scene, &cam, f, &caption, phase).map_err(&err)?;
         root.present().map_err(|e| err(e.to_string()))?;
         drawn.push(i);
@@ -343,11 +348,7 @@ pub fn still(rec: &Recording, index: usize, path: &Path, size: (u32, u32)) -> Re
     let err = |why: String| ReportError::Plot { file: file.clone(), why };
     let mut scene = scene_of(rec)?;
     let f = rec.sensor.get(index).ok_or_else(|| err(format!("no sensor frame {index}")))?;
-    let (phase, tel) = phase_at(&rec.telemetry, f.header.sim_time_s);
-    if let Some(t) = tel {
-        scene.observe(t);
-    }
-    scene.sensor(f).ok_or_else(|| err("the frame cannot be drawn (non-finite)".into()))?;
+    let phase = pose_at(&mut scene, rec, f).ok_or_else(|| err("the frame cannot be drawn (non-finite)".into()))?;
     let cam = Camera::for_recording(&rec.sensor, size);
     let root = BitMapBackend::new(path, size).into_drawing_area();
     draw(&root, &scene, &cam, f, &caption(rec), phase).map_err(&err)?;

@@ -404,7 +404,7 @@ impl Live {
     /// Serve `m` (and its scene messages) to the subscribed clients.
     pub fn message<T: Message>(&mut self, m: &T) {
         let h = m.header();
-        let t = if h.sim_time_s.is_finite() && h.sim_time_s > 0.0 { (h.sim_time_s * 1e9).round() as u64 } else { 0 };
+        let t = crate::message::sim_time_ns(h.sim_time_s);
         self.buf.clear();
         if serde_json::to_writer(&mut self.buf, m).is_ok() {
             self.server.publish(topic_channel(T::TOPIC), t, &self.buf);

@@ -50,6 +50,16 @@ pub enum MessageRef<'a> {
     Event(&'a Event),
 }
 
+/// A simulated time as the ns of a log or message timestamp; a negative or
+/// non-finite time (a fault being recorded) is 0.
+pub fn sim_time_ns(t_s: f64) -> u64 {
+    if t_s.is_finite() && t_s > 0.0 {
+        (t_s * 1e9).round() as u64
+    } else {
+        0
+    }
+}
+
 macro_rules! message {
     ($t:ty, $topic:expr, $name:literal, $variant:ident) => {
         impl Message for $t {

@@ -150,8 +150,7 @@ impl<W: Write + Seek> McapRecorder<W> {
         self.buf.clear();
         serde_json::to_writer(&mut self.buf, m).map_err(|source| RecordError::Encode { topic: T::TOPIC.name(), source })?;
         let h = m.header();
-        // Simulated time in ns; a negative or non-finite time is recorded as 0.
-        let log_time = if h.sim_time_s.is_finite() && h.sim_time_s > 0.0 { (h.sim_time_s * 1e9).round() as u64 } else { 0 };
+        let log_time = crate::message::sim_time_ns(h.sim_time_s);
         let header = mcap::records::MessageHeader {
             channel_id: self.channels[i],
             sequence: self.stats.messages[i] as u32,

@@ -403,7 +403,7 @@ impl Scene {
 
 /// `{sec, nsec}` of a simulated time (negative or non-finite → 0).
 pub fn time(t_s: f64) -> Value {
-    let ns = if t_s.is_finite() && t_s > 0.0 { (t_s * 1e9).round() as u64 } else { 0 };
+    let ns = crate::message::sim_time_ns(t_s);
     json!({ "sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000 })
 }
 

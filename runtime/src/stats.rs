@@ -95,6 +95,43 @@ impl Latency {
     }
 }
 
+/// The latency from a numbered message (a sensor frame) to the message
+/// that answers it (a command naming its sequence): the send times of the
+/// last [`AnswerLatency::RING`] frames, by sequence. Frame 0 is left out
+/// (it waits for the other side to start); answers to frames too old to
+/// be kept are not counted.
+pub struct AnswerLatency {
+    sent: [(u64, u64); Self::RING],
+    latency: Latency,
+}
+
+impl Default for AnswerLatency {
+    fn default() -> Self {
+        Self { sent: [(u64::MAX, 0); Self::RING], latency: Latency::default() }
+    }
+}
+
+impl AnswerLatency {
+    pub const RING: usize = 256;
+
+    /// Frame `sequence` went out (or came in) at `at_ns`.
+    pub fn sent(&mut self, sequence: u64, at_ns: u64) {
+        self.sent[sequence as usize % Self::RING] = (sequence, at_ns);
+    }
+
+    /// The answer to frame `sequence` at `now_ns`.
+    pub fn answered(&mut self, sequence: u64, now_ns: u64) {
+        let (s, at) = self.sent[sequence as usize % Self::RING];
+        if s == sequence && s > 0 {
+            self.latency.record_ns(now_ns.saturating_sub(at));
+        }
+    }
+
+    pub fn percentiles(&self) -> Option<Percentiles> {
+        self.latency.percentiles()
+    }
+}
+
 /// One line of loop figures for the terminal.
 pub fn loop_line(l: &LoopStats) -> String {
     format!(
@@ -106,6 +143,20 @@ pub fn loop_line(l: &LoopStats) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn answers_are_timed_from_their_frame_and_old_or_first_frames_are_not() {
+        let mut a = AnswerLatency::default();
+        a.sent(0, 0);
+        a.answered(0, 5_000); // frame 0: left out
+        assert!(a.percentiles().is_none());
+        a.sent(1, 1_000_000);
+        a.answered(1, 1_250_000);
+        a.sent(1 + AnswerLatency::RING as u64, 9_000_000);
+        a.answered(1, 9_500_000); // overwritten: too old to count
+        let p = a.percentiles().unwrap();
+        assert!((p.max - 250.0).abs() < 1.0, "{p:?}");
+    }
 
     const T: u64 = 1_000_000;
 

@@ -487,27 +487,18 @@ pub fn foxglove(cfg: &LaunchConfig, listen: &str, zenoh: Option<&LinkConfig>, sc
     let mut rep = FoxgloveReport::default();
     let mut gaps = Gaps::default();
     let served = pump(&mut feed, max_seconds, |m| {
+        fn serve<T: ground::Message>(live: &mut Live, gaps: &mut Gaps, rep: &mut FoxgloveReport, m: &T) {
+            gaps.see(m);
+            live.message(m);
+            rep.messages[T::TOPIC.index()] += 1;
+        }
         match m {
-            Incoming::Sensor(m) => gaps.see(&m),
-            Incoming::Command(m) => gaps.see(&m),
-            Incoming::Telemetry(m) => gaps.see(&m),
-            Incoming::Event(m) => gaps.see(&m),
+            Incoming::Sensor(m) => serve(&mut live, &mut gaps, &mut rep, &m),
+            Incoming::Command(m) => serve(&mut live, &mut gaps, &mut rep, &m),
+            Incoming::Telemetry(m) => serve(&mut live, &mut gaps, &mut rep, &m),
+            Incoming::Event(m) => serve(&mut live, &mut gaps, &mut rep, &m),
             Incoming::Ack(_) => {}
         }
-        match m {
-            Incoming::Sensor(m) => live.message(&m),
-            Incoming::Command(m) => live.message(&m),
-            Incoming::Telemetry(m) => live.message(&m),
-            Incoming::Event(m) => live.message(&m),
-            Incoming::Ack(_) => return Ok(()),
-        }
-        let i = match m {
-            Incoming::Sensor(_) => 0,
-            Incoming::Command(_) => 1,
-            Incoming::Telemetry(_) => 2,
-            _ => 3,
-        };
-        rep.messages[i] += 1;
         Ok(())
     })?;
     let f = feed.finish();

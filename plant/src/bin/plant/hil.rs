@@ -61,10 +61,8 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
     let started = Instant::now();
     // When the oldest unanswered command went out.
     let mut awaiting_since = started;
-    // (sequence, arrival) of the last frames, for the latency of their answers.
-    const ARRIVED: usize = 256;
-    let mut arrived = [(u64::MAX, 0u64); ARRIVED];
-    let mut latency = runtime::stats::Latency::default();
+    // A frame's arrival → its answer leaving for the rig.
+    let mut latency = runtime::stats::AnswerLatency::default();
     loop {
         if bus.terminated() {
             stats.frame_to_command_us = latency.percentiles();
@@ -107,10 +105,7 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
                         }
                     }
                 }
-                let (s, at) = arrived[c.sensor_sequence as usize % ARRIVED];
-                if s == c.sensor_sequence && s > 0 {
-                    latency.record_ns(mono_ns().saturating_sub(at));
-                }
+                latency.answered(c.sensor_sequence, mono_ns());
                 if !awaiting {
                     awaiting_since = Instant::now();
                 }
@@ -164,7 +159,7 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
                         }
                     }
                     stats.received += 1;
-                    arrived[f.header.sequence as usize % ARRIVED] = (f.header.sequence, mono_ns());
+                    latency.sent(f.header.sequence, mono_ns());
                     stats.last_frame = Some(f);
                     connected = true;
                     awaiting = false;
@@ -286,7 +281,6 @@ pub struct RigReport {
 /// served once a period), deterministically from `seed`.
 pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idle_timeout: Duration, faults: plant::link_faults::LinkFaults, seed: u64) -> Result<RigReport, RuntimeError> {
     use plant::link_faults::FaultyLink;
-    const SENT_RING: usize = 256;
     let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
     let sock = UdpSocket::bind(listen)?;
     let mut rep = RigReport::default();
@@ -316,29 +310,29 @@ pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: Socket
         }
     };
     sock.set_nonblocking(true)?;
-    let mut sent = [(u64::MAX, 0u64); SENT_RING];
+    // A frame sent → the command that answers it received: the round trip.
+    let mut rtt = runtime::stats::AnswerLatency::default();
     let period_s = cfg.control_period();
     let mut down = FaultyLink::new(faults, period_s, seed);
     let mut up = FaultyLink::new(faults, period_s, seed ^ 0x5EED);
-    let mut emit = |current: &mut SensorFrame, seq: &mut u64, rep: &mut RigReport, sent: &mut [(u64, u64); SENT_RING], down: &mut FaultyLink| {
+    let mut emit = |current: &mut SensorFrame, seq: &mut u64, rep: &mut RigReport, rtt: &mut runtime::stats::AnswerLatency, down: &mut FaultyLink| {
         current.header.sender_mono_ns = mono_ns();
         if encode(kind::SENSOR_FRAME, *seq, Some(&*current), &mut out).is_ok() {
             *seq += 1;
             down.push(current.header.sender_mono_ns, &out);
             rep.frames_sent += 1;
-            sent[current.header.sequence as usize % SENT_RING] = (current.header.sequence, current.header.sender_mono_ns);
+            rtt.sent(current.header.sequence, current.header.sender_mono_ns);
         }
         while let Some(d) = down.pop_due(mono_ns()) {
             let _ = sock.send_to(&d, peer);
         }
     };
-    emit(&mut current, &mut seq, &mut rep, &mut sent, &mut down);
+    emit(&mut current, &mut seq, &mut rep, &mut rtt, &mut down);
     let period_ns = (period_s * 1e9).round() as u64;
     let mut ticker = runtime::clock::Ticker::new(period_ns)?;
     let mut hold = [0.0; 14];
     let mut since_command = 0u64;
     let mut last_heard = Instant::now();
-    let mut rtt = runtime::stats::Latency::default();
     loop {
         let tick = ticker.wait()?;
         rep.overrun_periods += tick.periods.saturating_sub(1);
@@ -368,10 +362,7 @@ pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: Socket
                 (rep.downlink, rep.uplink) = (down.counters, up.counters);
                 return Ok(rep);
             }
-            let (s, at) = sent[c.sensor_sequence as usize % SENT_RING];
-            if s == c.sensor_sequence && s > 0 {
-                rtt.record_ns(mono_ns().saturating_sub(at));
-            }
+            rtt.answered(c.sensor_sequence, mono_ns());
             let u = sim.admit(&c);
             if u == [0.0; 14] && c.mode == Mode::Normal.code() && c.command != [0.0; 14] {
                 rep.refused += 1;
@@ -393,6 +384,6 @@ pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: Socket
         };
         let applied = sim.advance_period(&u).map_err(|e| RuntimeError::Failed(e.to_string()))?;
         current = sim.frame(&applied);
-        emit(&mut current, &mut seq, &mut rep, &mut sent, &mut down);
+        emit(&mut current, &mut seq, &mut rep, &mut rtt, &mut down);
     }
 }

@@ -10,22 +10,17 @@ use plant::sim_plant::{command_is_valid, limits};
 use plant::SimPlant;
 use runtime::bus::{drain, send, spin_then_wait, Bus, Pub};
 use runtime::clock::Ticker;
-use runtime::stats::Latency;
+use runtime::stats::AnswerLatency;
 use runtime::RuntimeError;
 use std::path::Path;
 use std::time::Duration;
-
-/// Frames whose send time is kept for the latency of their answer.
-const SENT_RING: usize = 64;
 
 struct PlantSide {
     sim: SimPlant,
     frames: Pub<SensorFrame>,
     ready: runtime::bus::Notify,
-    /// (sequence, send time) of the last frames, by sequence mod SENT_RING.
-    sent: [(u64, u64); SENT_RING],
     /// Frame sent → its answering command received.
-    latency: Latency,
+    latency: AnswerLatency,
 }
 
 impl PlantSide {
@@ -33,17 +28,14 @@ impl PlantSide {
         let frame = self.sim.frame(applied_mean);
         send(&self.frames, frame)?;
         let _ = self.ready.notify();
-        self.sent[frame.header.sequence as usize % SENT_RING] = (frame.header.sequence, mono_ns());
+        self.latency.sent(frame.header.sequence, mono_ns());
         Ok(())
     }
 
     /// A command arrived: the latency from the frame it answers. Frame 0
     /// is left out (it waits for the flight to start).
     fn answered(&mut self, c: &ActuatorCommand) {
-        let (seq, at) = self.sent[c.sensor_sequence as usize % SENT_RING];
-        if seq == c.sensor_sequence && seq > 0 {
-            self.latency.record_ns(mono_ns().saturating_sub(at));
-        }
+        self.latency.answered(c.sensor_sequence, mono_ns());
     }
 
     fn report(&self) -> PlantReport {
@@ -62,7 +54,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
     let bus = Bus::new(&cfg.mission.instance, "plant")?;
     let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
     let command_ready = bus.listener(topic::COMMAND_READY)?;
-    let mut p = PlantSide { sim, frames: bus.publisher::<SensorFrame>(topic::SENSOR)?, ready: bus.notifier(topic::SENSOR_READY)?, sent: [(u64::MAX, 0); SENT_RING], latency: Latency::default() };
+    let mut p = PlantSide { sim, frames: bus.publisher::<SensorFrame>(topic::SENSOR)?, ready: bus.notifier(topic::SENSOR_READY)?, latency: AnswerLatency::default() };
     let lim = limits(cfg);
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
     let substeps = cfg.substeps();
