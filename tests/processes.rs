@@ -339,7 +339,14 @@ fn a_realtime_hil_capture_against_a_rig_with_its_own_clock() {
     assert!(rep["round_trip_us"]["p50"].as_f64().unwrap() > 0.0, "{rep}");
     let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["diverged"], false);
-    assert!(s["sensor_to_command_us"]["p50"].as_f64().unwrap() > 0.0, "{s}");
+    // The round trip in the summary, from the rig's stamps: at least the
+    // bridge's share, at most the rig's own round trip (which adds the
+    // one datagram back to it) plus a scheduling margin.
+    let share = s["sensor_to_command_us"]["p50"].as_f64().unwrap();
+    let from_rig = s["rig_to_command_us"]["p50"].as_f64().unwrap_or_else(|| panic!("no rig_to_command_us: {s}"));
+    let full = rep["round_trip_us"]["p50"].as_f64().unwrap();
+    assert!(share > 0.0 && from_rig >= share, "bridge share {share} µs, from the rig's stamp {from_rig} µs");
+    assert!(from_rig <= full + 1000.0, "from the rig's stamp {from_rig} µs, the rig's own round trip {full} µs");
 }
 
 /// The HIL link degraded both ways (the realtime rig emulator injects 10 %

@@ -211,6 +211,13 @@ pub struct PlantReport {
     /// full round trip).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensor_to_command_us: Option<crate::messages::Percentiles>,
+    /// HIL only: a frame stamped at the rig (its `sender_mono_ns`, this
+    /// host's clock) → its answer leaving the bridge for the rig (µs): the
+    /// rig → bridge → flight → bridge round trip, all but the one datagram
+    /// back to the rig. Absent when the rig's stamps are not on this
+    /// host's clock.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rig_to_command_us: Option<crate::messages::Percentiles>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -290,6 +297,9 @@ pub struct Summary {
     /// [`PlantReport::sensor_to_command_us`]; absent in one process).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sensor_to_command_us: Option<crate::messages::Percentiles>,
+    /// See [`PlantReport::rig_to_command_us`] (HIL only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rig_to_command_us: Option<crate::messages::Percentiles>,
 }
 
 impl Summary {
@@ -351,6 +361,7 @@ impl Summary {
             gain_error: None,
             r#loop: f.r#loop,
             sensor_to_command_us: p.sensor_to_command_us,
+            rig_to_command_us: p.rig_to_command_us,
         }
     }
 }

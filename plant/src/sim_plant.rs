@@ -50,6 +50,7 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
         nominal_impulse_ns: setup.nominal.impulse_ns(),
         truth: None,
         sensor_to_command_us: None,
+        rig_to_command_us: None,
     }
 }
 

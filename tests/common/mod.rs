@@ -140,7 +140,7 @@ pub fn assert_same(a: &Value, b: &Value, path: &str) {
     match (a, b) {
         (Value::Object(x), Value::Object(y)) => {
             for (k, v) in y {
-                if matches!(k.as_str(), "control_step_us" | "real_time_factor" | "loop" | "gain_error" | "tracking_source" | "sensor_to_command_us") {
+                if matches!(k.as_str(), "control_step_us" | "real_time_factor" | "loop" | "gain_error" | "tracking_source" | "sensor_to_command_us" | "rig_to_command_us") {
                     continue;
                 }
                 assert_same(&x[k], v, &format!("{path}.{k}"));

@@ -33,7 +33,19 @@ pub struct WireStats {
     /// answers it leaving for the rig (µs: the bus, the flight's wait and
     /// compute; not the wire).
     pub frame_to_command_us: Option<msgs::messages::Percentiles>,
+    /// The rig's end, less the last hop: a frame stamped at the rig
+    /// (`Header.sender_mono_ns`, read as this host's CLOCK_MONOTONIC) →
+    /// its answer leaving for the rig (µs). The full round trip but for
+    /// one datagram back to the rig. Frames whose stamp is not on this
+    /// host's clock (ahead of it, or more than [`RIG_CLOCK_WINDOW_NS`]
+    /// behind) are left out and counted in `rig_clock_unusable`.
+    pub rig_to_command_us: Option<msgs::messages::Percentiles>,
+    pub rig_clock_unusable: u64,
 }
+
+/// A rig stamp more than this far behind the bridge's clock is taken for
+/// another clock (another host), not for a slow link.
+pub const RIG_CLOCK_WINDOW_NS: u64 = 1_000_000_000;
 
 /// The HIL bridge: the plant's services on one side, the rig on the other.
 /// Runs until the flight ends the mission; fails with a message naming the
@@ -63,10 +75,16 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
     let mut awaiting_since = started;
     // A frame's arrival → its answer leaving for the rig.
     let mut latency = runtime::stats::AnswerLatency::default();
+    // A frame's stamp at the rig → its answer leaving for the rig.
+    let mut from_rig = runtime::stats::AnswerLatency::default();
+    let finish = |mut stats: WireStats, latency: &runtime::stats::AnswerLatency, from_rig: &runtime::stats::AnswerLatency| {
+        stats.frame_to_command_us = latency.percentiles();
+        stats.rig_to_command_us = from_rig.percentiles();
+        stats
+    };
     loop {
         if bus.terminated() {
-            stats.frame_to_command_us = latency.percentiles();
-            return Ok(stats);
+            return Ok(finish(stats, &latency, &from_rig));
         }
         if !connected && started.elapsed() > CONNECT_TIMEOUT {
             return Err(RuntimeError::Protocol(format!(
@@ -105,7 +123,9 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
                         }
                     }
                 }
-                latency.answered(c.sensor_sequence, mono_ns());
+                let now = mono_ns();
+                latency.answered(c.sensor_sequence, now);
+                from_rig.answered(c.sensor_sequence, now);
                 if !awaiting {
                     awaiting_since = Instant::now();
                 }
@@ -114,8 +134,7 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
             end |= c.mode == Mode::End.code();
         })?;
         if end {
-            stats.frame_to_command_us = latency.percentiles();
-            return Ok(stats);
+            return Ok(finish(stats, &latency, &from_rig));
         }
         // Frames from the rig go on the bus: block on the socket while a
         // frame is due, on the command event otherwise.
@@ -159,7 +178,14 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
                         }
                     }
                     stats.received += 1;
-                    latency.sent(f.header.sequence, mono_ns());
+                    let now = mono_ns();
+                    latency.sent(f.header.sequence, now);
+                    let stamp = f.header.sender_mono_ns;
+                    if stamp <= now && now - stamp <= RIG_CLOCK_WINDOW_NS {
+                        from_rig.sent(f.header.sequence, stamp);
+                    } else {
+                        stats.rig_clock_unusable += 1;
+                    }
                     stats.last_frame = Some(f);
                     connected = true;
                     awaiting = false;

@@ -128,10 +128,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; 14]).measurement;
             let st = hil::bridge(&cfg, addr, &start).map_err(fail)?;
             if let Some(f) = &st.last_frame {
-                let report = msgs::summary::PlantReport { sensor_to_command_us: st.frame_to_command_us, ..plant::sim_plant::report_from_frame(&base, f) };
+                let report = msgs::summary::PlantReport { sensor_to_command_us: st.frame_to_command_us, rig_to_command_us: st.rig_to_command_us, ..plant::sim_plant::report_from_frame(&base, f) };
                 write_report(out.as_ref(), &report)?;
             }
-            println!("plant hil: {} frames from the rig, {} rejected datagrams", st.received, st.decode_errors);
+            println!("plant hil: {} frames from the rig, {} rejected datagrams, {} stamped off this host's clock", st.received, st.decode_errors, st.rig_clock_unusable);
             Ok(())
         }
         Command::RigEmulator { config: c, listen, idle_timeout_s, loss, delay_ms, jitter_ms, duplicate, reorder, fault_seed } => {
