@@ -317,7 +317,7 @@ fn foxglove_websocket_serves_every_channel_live() {
         [
             ("sensor", "sffr.SensorFrame.v2"),
             ("command", "sffr.ActuatorCommand.v2"),
-            ("telemetry", "sffr.Telemetry.v2"),
+            ("telemetry", "sffr.Telemetry.v3"),
             ("events", "sffr.Event.v2"),
             ("/tf", "foxglove.FrameTransforms"),
             ("/scene", "foxglove.SceneUpdate"),

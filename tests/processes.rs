@@ -73,13 +73,17 @@ fn realtime_mission_reports_loop_statistics() {
     let lp = &s["loop"];
     // Every period of the mission is a cycle that ran or one the loop skipped.
     assert_eq!(lp["cycles"].as_u64().unwrap() + lp["skipped_cycles"].as_u64().unwrap(), 500, "{lp}");
-    for k in ["wakeup_us", "compute_us", "sensor_age_us"] {
+    for k in ["wakeup_us", "frame_wait_us", "compute_us", "sensor_age_us", "sensor_to_command_us"] {
         let p: Vec<f64> = ["p50", "p99", "p999", "max"].iter().map(|p| lp[k][p].as_f64().unwrap()).collect();
         assert!(p[0] > 0.0, "{k}: p50 {} — recorded", p[0]);
         assert!(p.windows(2).all(|w| w[0] <= w[1]), "{k}: percentiles out of order {p:?}");
         // A 4 ms period: a median beyond it would be a broken clock or unit.
         assert!(p[0] < 4000.0, "{k}: p50 {} µs", p[0]);
     }
+    // Sensor → command at the flight: from the frame's stamp to the end of
+    // the cycle, so never less than the frame's age at the cycle start.
+    let age = lp["sensor_age_us"]["p50"].as_f64().unwrap();
+    assert!(lp["sensor_to_command_us"]["p50"].as_f64().unwrap() >= age, "{lp}");
     // Deadline misses are a statistic on this shared VM, not pass/fail.
     assert!(lp["deadline_misses"].as_u64().is_some());
     // Frame published → its answer received, measured at the plant: at

@@ -197,7 +197,7 @@ pub fn status_line(st: &MonitorState) -> String {
             let l = &t.loop_stats;
             let emax = t.outputs.iter().zip(&t.desired).map(|(y, d)| (y - d).abs()).fold(0.0, f64::max);
             format!(
-                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee=[{:.2e} {:.2e}] m cycles={} misses={} wake p99={:.0} µs compute p99={:.1} µs sensor age p99={:.0} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
+                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee=[{:.2e} {:.2e}] m cycles={} misses={} wake p99={:.0} µs compute p99={:.1} µs sensor age p99={:.0} µs sensor→command p50/p99/max={:.0}/{:.0}/{:.0} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
                 t.header.sim_time_s,
                 Phase::name_of(t.phase),
                 if t.safe != 0 { "SAFE" } else { "NOMINAL" },
@@ -213,6 +213,9 @@ pub fn status_line(st: &MonitorState) -> String {
                 l.wakeup_us.p99,
                 l.compute_us.p99,
                 l.sensor_age_us.p99,
+                l.sensor_to_command_us.p50,
+                l.sensor_to_command_us.p99,
+                l.sensor_to_command_us.max,
                 t.sensor_frames,
                 t.sensor_rejected,
                 t.sensor_gaps,
@@ -235,7 +238,7 @@ pub fn render(f: &mut Frame, st: &MonitorState) {
     render_outputs(f, mid[0], st);
     let right = Layout::default()
         .direction(Direction::Vertical)
-        .constraints([Constraint::Length(6), Constraint::Length(7), Constraint::Min(5)])
+        .constraints([Constraint::Length(6), Constraint::Length(8), Constraint::Min(5)])
         .split(mid[1]);
     render_selected(f, right[0], st);
     render_loop(f, right[1], st);
@@ -314,7 +317,8 @@ fn render_loop(f: &mut Frame, area: Rect, st: &MonitorState) {
                 Line::from(format!("cycles {}  misses {} (skipped periods {})", l.cycles, l.deadline_misses, l.skipped_cycles)),
                 Line::from(format!("wake-up p99 {:.0} µs  max {:.0} µs", l.wakeup_us.p99, l.wakeup_us.max)),
                 Line::from(format!("compute p50 {:.1} µs  p99 {:.1} µs", l.compute_us.p50, l.compute_us.p99)),
-                Line::from(format!("sensor age p99 {:.0} µs", l.sensor_age_us.p99)),
+                Line::from(format!("frame wait p99 {:.0} µs  sensor age p99 {:.0} µs", l.frame_wait_us.p99, l.sensor_age_us.p99)),
+                Line::from(format!("sensor→command p50 {:.0}  p99 {:.0}  max {:.0} µs", l.sensor_to_command_us.p50, l.sensor_to_command_us.p99, l.sensor_to_command_us.max)),
                 Line::from(format!("SAFE entries {}", t.safe_entries)),
             ]
         }

@@ -79,10 +79,17 @@ pub struct LoopStats {
     /// Wake-up latency: actual start − planned start of the earliest
     /// period not yet served.
     pub wakeup_us: Percentiles,
-    /// Compute time of the cycle.
+    /// After the wake-up, the wait for the period's sensor frame (a
+    /// phase-locked realtime loop, `runtime.frame_lead_us`; ~0 otherwise).
+    pub frame_wait_us: Percentiles,
+    /// Compute time of the cycle (the frame wait not included).
     pub compute_us: Percentiles,
-    /// Age of the sensor frame used, at the cycle start.
+    /// Age of the sensor frame used at the cycle start: from its stamp
+    /// (`Header.sender_mono_ns`, the plant's or the rig's publish time).
     pub sensor_age_us: Percentiles,
+    /// From the frame's stamp to the end of the cycle that sent the
+    /// command answering it (the flight's view of sensor → command).
+    pub sensor_to_command_us: Percentiles,
     /// Times SAFE mode was entered.
     pub safe_entries: u64,
 }
@@ -99,7 +106,7 @@ pub struct Percentiles {
 /// Flight telemetry (decimated).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Telemetry.v2")]
+#[type_name("sffr.Telemetry.v3")]
 pub struct Telemetry {
     pub header: Header,
     pub outputs: [f64; 14],

@@ -29,6 +29,7 @@ const EDGES: &[(&str, &str, &str)] = &[
     ("plant.sensors.position_m=0", "plant.sensors.position_m=-1e-12", "plant.sensors.position_m"),
     ("plant.sensors.rate_radps=0", "plant.sensors.rate_radps=-1e-12", "plant.sensors.rate_radps"),
     ("flight.rate_hz=1000", "flight.rate_hz=0", "flight.rate_hz"),
+    ("runtime.frame_lead_us=1999", "runtime.frame_lead_us=2000", "runtime.frame_lead_us"),
     ("mission.duration_s=0", "mission.duration_s=-1", "mission.duration_s"),
     ("mission.instance=a_b-9", "mission.instance=a.b", "mission.instance"),
     ("actuators.joint.limit=1e-9", "actuators.joint.limit=0", "actuators.joint.limit"),

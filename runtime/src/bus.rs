@@ -186,3 +186,25 @@ pub fn wait(l: &Listener<ipc::Service>, timeout: Duration) -> Result<bool, BusEr
     l.timed_wait(|_| got = true, timeout).map_err(|e| BusError::Io { service: "listener".into(), why: format!("{e:?}") })?;
     Ok(got)
 }
+
+/// Wait until `deadline_ns` (CLOCK_MONOTONIC) at the latest for a
+/// notification; true if one came. Unlike [`wait`] (iceoryx2's timed wait,
+/// a socket receive timeout that Linux rounds up to whole scheduler ticks,
+/// 4 ms at HZ = 250), the deadline is kept to the µs: `ppoll` on the
+/// listener's descriptor.
+pub fn wait_until(l: &Listener<ipc::Service>, deadline_ns: u64) -> Result<bool, BusError> {
+    use iceoryx2::prelude::FileDescriptorBased;
+    let left = deadline_ns.saturating_sub(msgs::messages::mono_ns());
+    // SAFETY: the listener's descriptor lives as long as `l`; only polled here.
+    let fd = unsafe { l.file_descriptor().native_handle() };
+    let mut p = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };
+    let ts = libc::timespec { tv_sec: (left / 1_000_000_000) as _, tv_nsec: (left % 1_000_000_000) as _ };
+    // SAFETY: one valid pollfd and timespec for the duration of the call; no signal mask.
+    let r = unsafe { libc::ppoll(&mut p, 1, &ts, std::ptr::null()) };
+    if r <= 0 {
+        return Ok(false); // timed out, or a signal: the caller checks its deadline
+    }
+    let mut got = false;
+    l.try_wait(|_| got = true).map_err(|e| BusError::Io { service: "listener".into(), why: format!("{e:?}") })?;
+    Ok(got)
+}

@@ -12,8 +12,19 @@ pub struct LoopCounters {
     /// Of those, the periods slept through (no cycle ran for them).
     pub skipped_cycles: u64,
     wakeup: Histogram<u64>,
+    frame_wait: Histogram<u64>,
     compute: Histogram<u64>,
     sensor_age: Histogram<u64>,
+    sensor_to_command: Histogram<u64>,
+}
+
+/// When one realtime cycle woke, started its work (after waiting for its
+/// frame, if it waits) and finished (its command sent), CLOCK_MONOTONIC ns.
+#[derive(Clone, Copy, Debug)]
+pub struct CycleTimes {
+    pub woke_ns: u64,
+    pub start_ns: u64,
+    pub done_ns: u64,
 }
 
 fn hist() -> Histogram<u64> {
@@ -31,7 +42,7 @@ fn pct(h: &Histogram<u64>) -> Percentiles {
 
 impl Default for LoopCounters {
     fn default() -> Self {
-        Self { cycles: 0, deadline_misses: 0, skipped_cycles: 0, wakeup: hist(), compute: hist(), sensor_age: hist() }
+        Self { cycles: 0, deadline_misses: 0, skipped_cycles: 0, wakeup: hist(), frame_wait: hist(), compute: hist(), sensor_age: hist(), sensor_to_command: hist() }
     }
 }
 
@@ -41,18 +52,21 @@ impl LoopCounters {
     /// miss: the periods the loop slept through (also counted as skipped,
     /// F Prime's rate-group cycle slips) and this cycle if it finished after
     /// its period's end. Wake-up latency runs from the earliest unserved
-    /// period start.
-    pub fn record(&mut self, tick: &Tick, period_ns: u64, woke_ns: u64, done_ns: u64, sensor_age_ns: Option<u64>) {
+    /// period start. `frame_stamp_ns`: the stamp of the frame the cycle
+    /// flew on (its age at the start, and to the command at the end).
+    pub fn record(&mut self, tick: &Tick, period_ns: u64, t: CycleTimes, frame_stamp_ns: Option<u64>) {
         self.cycles += 1;
         self.skipped_cycles += tick.skipped();
         self.deadline_misses += tick.skipped();
-        if done_ns > tick.planned_ns + period_ns {
+        if t.done_ns > tick.planned_ns + period_ns {
             self.deadline_misses += 1;
         }
-        let _ = self.wakeup.record(woke_ns.saturating_sub(tick.earliest_ns).max(1));
-        let _ = self.compute.record(done_ns.saturating_sub(woke_ns).max(1));
-        if let Some(a) = sensor_age_ns {
-            let _ = self.sensor_age.record(a.max(1));
+        let _ = self.wakeup.record(t.woke_ns.saturating_sub(tick.earliest_ns).max(1));
+        let _ = self.frame_wait.record(t.start_ns.saturating_sub(t.woke_ns).max(1));
+        let _ = self.compute.record(t.done_ns.saturating_sub(t.start_ns).max(1));
+        if let Some(at) = frame_stamp_ns {
+            let _ = self.sensor_age.record(t.start_ns.saturating_sub(at).max(1));
+            let _ = self.sensor_to_command.record(t.done_ns.saturating_sub(at).max(1));
         }
     }
 
@@ -68,8 +82,10 @@ impl LoopCounters {
             deadline_misses: self.deadline_misses,
             skipped_cycles: self.skipped_cycles,
             wakeup_us: pct(&self.wakeup),
+            frame_wait_us: pct(&self.frame_wait),
             compute_us: pct(&self.compute),
             sensor_age_us: pct(&self.sensor_age),
+            sensor_to_command_us: pct(&self.sensor_to_command),
             safe_entries: 0,
         }
     }
@@ -135,8 +151,21 @@ impl AnswerLatency {
 /// One line of loop figures for the terminal.
 pub fn loop_line(l: &LoopStats) -> String {
     format!(
-        "loop: {} cycles, {} deadline misses ({} of them skipped periods); wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs",
-        l.cycles, l.deadline_misses, l.skipped_cycles, l.wakeup_us.p50, l.wakeup_us.p99, l.wakeup_us.p999, l.wakeup_us.max, l.compute_us.p50, l.compute_us.p99
+        "loop: {} cycles, {} deadline misses ({} of them skipped periods); wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs; sensor age p50/p99 {:.0}/{:.0} µs; sensor→command p50/p99/max {:.0}/{:.0}/{:.0} µs",
+        l.cycles,
+        l.deadline_misses,
+        l.skipped_cycles,
+        l.wakeup_us.p50,
+        l.wakeup_us.p99,
+        l.wakeup_us.p999,
+        l.wakeup_us.max,
+        l.compute_us.p50,
+        l.compute_us.p99,
+        l.sensor_age_us.p50,
+        l.sensor_age_us.p99,
+        l.sensor_to_command_us.p50,
+        l.sensor_to_command_us.p99,
+        l.sensor_to_command_us.max
     )
 }
 
@@ -160,13 +189,31 @@ mod tests {
 
     const T: u64 = 1_000_000;
 
+    fn times(woke_ns: u64, done_ns: u64) -> CycleTimes {
+        CycleTimes { woke_ns, start_ns: woke_ns, done_ns }
+    }
+
+    /// A cycle that waits for its frame: the wait is not compute, the age
+    /// runs from the frame's stamp to the start, to the command at the end.
+    #[test]
+    fn the_frame_wait_is_apart_from_compute_and_ages_run_from_the_stamp() {
+        let mut c = LoopCounters::default();
+        let tick = Tick { planned_ns: 10 * T, earliest_ns: 10 * T, periods: 1 };
+        let t = CycleTimes { woke_ns: 10 * T + 10_000, start_ns: 10 * T + 310_000, done_ns: 10 * T + 360_000 };
+        c.record(&tick, T, t, Some(10 * T + 290_000));
+        let s = c.snapshot();
+        let near = |a: f64, b: f64| (a - b).abs() < 0.5;
+        assert!(near(s.frame_wait_us.max, 300.0) && near(s.compute_us.max, 50.0), "{s:?}");
+        assert!(near(s.sensor_age_us.max, 20.0) && near(s.sensor_to_command_us.max, 70.0), "{s:?}");
+    }
+
     #[test]
     fn an_on_time_cycle_is_no_miss_and_a_late_finish_is_one() {
         let mut c = LoopCounters::default();
         let tick = Tick { planned_ns: 10 * T, earliest_ns: 10 * T, periods: 1 };
-        c.record(&tick, T, 10 * T + 5_000, 10 * T + 50_000, None);
+        c.record(&tick, T, times(10 * T + 5_000, 10 * T + 50_000), None);
         assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (1, 0, 0));
-        c.record(&Tick { planned_ns: 11 * T, earliest_ns: 11 * T, periods: 1 }, T, 11 * T + 5_000, 12 * T + 1, None);
+        c.record(&Tick { planned_ns: 11 * T, earliest_ns: 11 * T, periods: 1 }, T, times(11 * T + 5_000, 12 * T + 1), None);
         assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (2, 1, 0));
     }
 
@@ -188,7 +235,7 @@ mod tests {
     fn periods_slept_through_are_misses_and_lateness_is_not_hidden() {
         let mut c = LoopCounters::default();
         let tick = Tick { planned_ns: 13 * T, earliest_ns: 10 * T, periods: 4 };
-        c.record(&tick, T, 13 * T + 20_000, 13 * T + 60_000, None);
+        c.record(&tick, T, times(13 * T + 20_000, 13 * T + 60_000), None);
         assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (1, 3, 3));
         let s = c.snapshot();
         assert!((s.wakeup_us.max - 3_020.0).abs() < 5.0, "{:?}", s.wakeup_us);

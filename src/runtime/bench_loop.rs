@@ -29,7 +29,7 @@ pub fn run(cfg: &LaunchConfig, rate_hz: f64, seconds: f64, rt: Option<&RealtimeS
         let woke = mono_ns();
         let u = ls.control();
         let done = mono_ns();
-        stats.record(&tick, period_ns, woke, done, None);
+        stats.record(&tick, period_ns, runtime::stats::CycleTimes { woke_ns: woke, start_ns: woke, done_ns: done }, None);
         ls.advance(&u).map_err(|e| e.to_string())?;
         k += 1;
         if k == cycles_per_mission {

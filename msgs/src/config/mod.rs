@@ -231,6 +231,10 @@ impl LaunchConfig {
             return Err(c.bad(&format!("laws.{name}"), format!("no such law (laws: {})", known.join(", "))));
         }
         self.link.validate(&c)?;
+        // The cycle waits for its frame until half a period: the lead must leave room.
+        if self.runtime.frame_lead_us as f64 * 1e-6 >= self.control_period() / 2.0 {
+            return Err(c.bad("runtime.frame_lead_us", format!("{} µs is not less than half the {:.0} µs control period", self.runtime.frame_lead_us, self.control_period() * 1e6)));
+        }
         self.runtime.validate(&c)
     }
 

@@ -62,11 +62,19 @@ pub struct Runtime {
     /// Lockstep only: how long (µs) the plant and the flight poll for the
     /// other's answer before blocking on its event (0 = always block).
     pub lockstep_spin_us: u32,
+    /// Realtime flight only: its control period starts this long (µs)
+    /// before the sensor frame is expected, and each cycle runs on its
+    /// frame's arrival (waiting at most half a period, then flying on the
+    /// held frame); the period's phase is
+    /// locked to the frames' stamps. 0 = the flight's clock keeps its own
+    /// phase and each cycle takes whatever frame is pending at its tick.
+    /// Less than half a control period.
+    pub frame_lead_us: u32,
 }
 
 impl Default for Runtime {
     fn default() -> Self {
-        Self { mode: TimingMode::Lockstep, plant: PlantKind::Sim, rig: "udp://127.0.0.1:47100".into(), stale_cycles: 3, command_timeout_periods: 3, telemetry_every: 25, lockstep_spin_us: 200 }
+        Self { mode: TimingMode::Lockstep, plant: PlantKind::Sim, rig: "udp://127.0.0.1:47100".into(), stale_cycles: 3, command_timeout_periods: 3, telemetry_every: 25, lockstep_spin_us: 200, frame_lead_us: 300 }
     }
 }
 

@@ -2,15 +2,18 @@
 //! Realtime: absolute deadlines on a timerfd, every period one cycle (a
 //! cycle that finishes after its period's end and every period the loop
 //! slept through count as deadline misses; the latter are also counted as
-//! skipped cycles). Lockstep: one cycle per sensor frame.
+//! skipped cycles); the period's phase locked to the sensor frames and the
+//! cycle run on its frame's arrival (`runtime.frame_lead_us`). Lockstep:
+//! one cycle per sensor frame.
 
 use flight::app::{FlightApp, FlightPorts, Link, Outcome};
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
 use msgs::summary::{FlightReport, Percentiles};
 use msgs::telecommand::{CommandAck, Telecommand};
-use runtime::bus::{drain, send, spin_then_wait, wait, Bus, BusError, Pub, Sub};
-use runtime::clock::{realtime_setup, Ticker};
+use runtime::bus::{drain, send, spin_then_wait, wait, wait_until, Bus, BusError, Pub, Sub};
+use runtime::clock::{realtime_setup, PhaseLock, Ticker};
+use runtime::stats::CycleTimes;
 use runtime::{LoopCounters, RuntimeError};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -94,6 +97,13 @@ impl Sensors {
         drain(&self.sub, |f| buf.push(f))?;
         Ok(&self.buf)
     }
+}
+
+/// A frame stamp read as this host's CLOCK_MONOTONIC: not ahead of it and
+/// less than a second behind (else another host's clock, or no stamp).
+fn stamp_on_this_clock(stamp_ns: u64) -> Option<u64> {
+    let now = mono_ns();
+    (stamp_ns > 0 && stamp_ns <= now && now - stamp_ns < 1_000_000_000).then_some(stamp_ns)
 }
 
 /// Run the mission; returns the flight report (with `loop`).
@@ -194,7 +204,22 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 tracing::warn!(what = %w, "real-time setup refused; continuing without it");
             }
             let period_ns = (period * 1e9).round() as u64;
-            let mut ticker = Ticker::new(period_ns)?;
+            // Phase-locked (frame_lead_us > 0): each period starts `lead`
+            // before its frame is expected and the cycle runs on the
+            // frame's arrival, waiting at most half a period (then flying
+            // on the held frame, well before the deadline); the lock
+            // follows the frames' stamps. The first period: `lead` before
+            // the next frame after the first one.
+            let lead_ns = cfg.runtime.frame_lead_us as u64 * 1_000;
+            let wait_limit_ns = period_ns / 2;
+            let mut lock = PhaseLock::new(period_ns, lead_ns);
+            let mut ticker = match stamp_on_this_clock(first.header.sender_mono_ns) {
+                Some(at) if lead_ns > 0 => {
+                    let next = at + period_ns * ((mono_ns() - at) / period_ns + 1);
+                    Ticker::starting_at(next - lead_ns, period_ns)?
+                }
+                _ => Ticker::new(period_ns)?,
+            };
             let mut first = Some(first);
             let mut k = 0u64;
             let mut misses_logged = 0u64;
@@ -204,14 +229,39 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 // Periods that passed without a cycle are missed (counted by
                 // `stats.record`) and count towards the mission's length.
                 k += tick.skipped();
-                let newest = match first.take() {
+                let mut newest = match first.take() {
                     Some(f) => Some(f),
                     None => app.link.take(sensors.pending()?),
                 };
+                // Wait for this period's frame if what is pending is an
+                // earlier period's (see PhaseLock::is_this_periods).
+                let this_period = |f: &Option<SensorFrame>| f.is_some_and(|f| stamp_on_this_clock(f.header.sender_mono_ns).is_none_or(|at| lock.is_this_periods(tick.planned_ns, at)));
+                if lead_ns > 0 && !this_period(&newest) {
+                    let until = tick.planned_ns + wait_limit_ns;
+                    while mono_ns() < until {
+                        wait_until(&sensors.ready, until)?;
+                        if let Some(f) = app.link.take(sensors.pending()?) {
+                            newest = Some(f);
+                            if this_period(&newest) {
+                                break;
+                            }
+                        }
+                    }
+                }
+                let start = mono_ns();
                 uplink.serve(&mut app, &mut ports)?;
                 let outcome = app.cycle(newest, &mut ports, || stats.snapshot())?;
                 let done = mono_ns();
-                stats.record(&tick, period_ns, woke, done, Some(woke.saturating_sub(app.frame().header.sender_mono_ns)));
+                let stamp = app.frame().header.sender_mono_ns;
+                stats.record(&tick, period_ns, CycleTimes { woke_ns: woke, start_ns: start, done_ns: done }, Some(stamp));
+                if let (true, Some(f)) = (lead_ns > 0, newest) {
+                    // A stamp on another host's clock: its arrival instead.
+                    let at = stamp_on_this_clock(f.header.sender_mono_ns).unwrap_or(start);
+                    if let Some(d) = lock.observe(tick.planned_ns, at) {
+                        ticker.shift(d)?;
+                        tracing::info!(shift_us = d / 1_000, shifts = lock.shifts, cycle = k, "control period moved onto the sensor frames' phase");
+                    }
+                }
                 if stats.deadline_misses > misses_logged && stats.deadline_misses.is_power_of_two() {
                     tracing::warn!(deadline_misses = stats.deadline_misses, skipped_cycles = stats.skipped_cycles, cycle = k, "deadline misses");
                 }

@@ -7,7 +7,7 @@ use msgs::hil::{decode, encode, kind, payload, start_mismatch, WireError, CONNEC
 use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
 use msgs::Measurement;
 use plant::SimPlant;
-use runtime::bus::{drain, send, wait, Bus};
+use runtime::bus::{drain, send, Bus};
 use runtime::RuntimeError;
 use std::net::{SocketAddr, UdpSocket};
 use std::path::Path;
@@ -136,15 +136,17 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
         if end {
             return Ok(finish(stats, &latency, &from_rig));
         }
-        // Frames from the rig go on the bus: block on the socket while a
-        // frame is due, on the command event otherwise.
-        let due = awaiting || !connected;
-        if !readable(&sock, if due { 20 } else { 0 }) {
+        // Frames from the rig go on the bus: block on the socket and the
+        // command event at once (a rig with its own clock sends frames
+        // whether a command is due or not; waiting on one alone would hold
+        // a frame back until the other came).
+        let (datagram, command) = wait_either(&sock, &command_ready, 20);
+        if command {
+            let _ = command_ready.try_wait(|_| {});
+        }
+        if !datagram {
             use iceoryx2::port::update_connections::UpdateConnections;
             let _ = frames.update_connections();
-            if !due {
-                wait(&command_ready, Duration::from_millis(5))?;
-            }
             continue;
         }
         while let Ok(n) = sock.recv(&mut buf) {
@@ -198,12 +200,22 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
     }
 }
 
-/// Wait up to `timeout_ms` for the socket to have a datagram.
-fn readable(sock: &UdpSocket, timeout_ms: i32) -> bool {
+/// Wait up to `timeout_ms` for a datagram on `sock` or a notification on
+/// `events`: which of the two is ready.
+fn wait_either(sock: &UdpSocket, events: &runtime::bus::Listen, timeout_ms: i32) -> (bool, bool) {
+    use iceoryx2::prelude::FileDescriptorBased;
     use std::os::fd::AsRawFd;
-    let mut p = libc::pollfd { fd: sock.as_raw_fd(), events: libc::POLLIN, revents: 0 };
-    // SAFETY: one valid pollfd for the duration of the call.
-    unsafe { libc::poll(&mut p, 1, timeout_ms) > 0 }
+    // SAFETY: the listener's fd lives as long as `events`; it is only polled here.
+    let event_fd = unsafe { events.file_descriptor().native_handle() };
+    let mut p = [
+        libc::pollfd { fd: sock.as_raw_fd(), events: libc::POLLIN, revents: 0 },
+        libc::pollfd { fd: event_fd, events: libc::POLLIN, revents: 0 },
+    ];
+    // SAFETY: two valid pollfds for the duration of the call.
+    if unsafe { libc::poll(p.as_mut_ptr(), 2, timeout_ms) } <= 0 {
+        return (false, false);
+    }
+    (p[0].revents & libc::POLLIN != 0, p[1].revents & libc::POLLIN != 0)
 }
 
 /// A rig that runs the simulated dynamics behind the protocol (lockstep:

@@ -104,8 +104,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
             let mut n = 0usize;
             // Without a flight process the plant still stops eventually.
             let give_up_s = cfg.mission.duration() + 30.0;
+            let mut overruns = 0u64;
             loop {
-                ticker.wait()?;
+                let tick = ticker.wait()?;
                 if bus.terminated() {
                     return Ok(p.report());
                 }
@@ -125,16 +126,28 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
                 if last_cmd_ns.is_none_or(|t| mono_ns().saturating_sub(t) > timeout_ns) {
                     hold = [0.0; 14];
                 }
-                let a = p.sim.step(&hold).map_err(dynamics)?;
-                for i in 0..14 {
-                    sum[i] += a[i];
+                // A late wake-up (the timer counted more than one period)
+                // catches up: one step per period elapsed, so the truth's
+                // time stays the wall clock's and the frames keep their
+                // phase (stepping once would let both slip a step a time).
+                if tick.periods > 1 {
+                    overruns += tick.skipped();
+                    if overruns == tick.skipped() || overruns.is_power_of_two() {
+                        tracing::warn!(overrun_periods = overruns, "plant woke late; steps caught up");
+                    }
                 }
-                n += 1;
-                if n == substeps {
-                    applied_mean = sum.map(|x| x / n as f64);
-                    sum = [0.0; 14];
-                    n = 0;
-                    p.publish(&applied_mean)?;
+                for _ in 0..tick.periods {
+                    let a = p.sim.step(&hold).map_err(dynamics)?;
+                    for i in 0..14 {
+                        sum[i] += a[i];
+                    }
+                    n += 1;
+                    if n == substeps {
+                        applied_mean = sum.map(|x| x / n as f64);
+                        sum = [0.0; 14];
+                        n = 0;
+                        p.publish(&applied_mean)?;
+                    }
                 }
                 if p.sim.truth.time_s > give_up_s {
                     return Err(RuntimeError::Protocol(format!("no END from flight {give_up_s:.0} s into the mission")));
