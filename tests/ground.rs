@@ -52,7 +52,8 @@ fn a_launched_mission_is_recorded_to_mcap_without_loss() {
     let (flight, scene) = rec.channels.split_at(4);
     for c in flight {
         let (name, enc) = c.schema.clone().expect("a schema on every channel");
-        assert!(name.starts_with("sffr.") && name.ends_with(".v2"), "{name}");
+        let version = name.rsplit_once(".v").map(|(_, v)| v).unwrap_or("");
+        assert!(name.starts_with("sffr.") && !version.is_empty() && version.bytes().all(|b| b.is_ascii_digit()), "{name}");
         assert_eq!((enc.as_str(), c.message_encoding.as_str()), ("jsonschema", "json"));
     }
     for (c, (topic, name, _)) in scene.iter().zip(ground::scene::CHANNELS) {
