@@ -133,7 +133,7 @@ pub struct Rpem {
     /// Resets to the prior after divergence (non-finite θ or P, or a
     /// variance beyond [`DIVERGENCE_FACTOR`] × its cap).
     pub resets: u64,
-    /// Updates after which some variance hit its cap ([`Rpem::cap_covariance`]).
+    /// Updates after which some variance hit its cap (the cap in `downdate_and_cap`).
     pub cap_events: u64,
     /// Largest variance each parameter may have (P_kk ≤ cap_k).
     pub p_cap: DVector<f64>,
@@ -374,19 +374,34 @@ impl Rpem {
                     self.theta.copy_from(&self.theta_old);
                 }
             }
-            symmetric_downdate(&mut self.p, &self.p_psi, 1.0 / s, &self.r1);
         }
         self.phi = phi;
         self.psi = psi;
-        // Divergence (a NaN in P reaches its diagonal within an update, so
-        // the diagonal and θ are what is checked), else the covariance cap.
-        let diverged = !healthy
-            || !self.theta.iter().all(|x| x.is_finite())
-            || (0..self.p.nrows()).any(|k| !(self.p[(k, k)] <= DIVERGENCE_FACTOR * self.p_cap[k].max(self.r1[k])));
+        // The updated P's diagonal first, P_kk − (Pψ)_k² / s + R1_k: the
+        // divergence check (a NaN in P reaches its diagonal within an
+        // update, so the diagonal and θ are what is checked) and the
+        // covariance cap's scales come from it, and the update and the cap
+        // are then one pass over P.
+        let inv_s = 1.0 / s;
+        let mut diverged = !healthy || !self.theta.iter().all(|x| x.is_finite());
+        let mut capped = false;
+        if !diverged {
+            for k in 0..self.p.nrows() {
+                let pkk = self.p[(k, k)] - (self.p_psi[k] * self.p_psi[k]) * inv_s + self.r1[k];
+                diverged |= !(pkk <= DIVERGENCE_FACTOR * self.p_cap[k].max(self.r1[k]));
+                self.scale[k] = if pkk > self.p_cap[k] {
+                    capped = true;
+                    (self.p_cap[k] / pkk).sqrt()
+                } else {
+                    1.0
+                };
+            }
+        }
         if diverged {
             self.reset();
         } else {
-            self.cap_covariance();
+            self.cap_events += capped as u64;
+            downdate_and_cap(&mut self.p, &self.p_psi, inv_s, &self.r1, capped.then_some(&self.scale));
         }
         let (d, c) = (self.d().to_owned_small(), self.c().to_owned_small());
         // The sample the histories get: y, or its prediction when y is unusable.
@@ -442,33 +457,6 @@ impl Rpem {
             eps
         } else {
             0.0
-        }
-    }
-
-    /// Per-parameter covariance cap: no parameter may become less certain
-    /// than its cap (by default its prior). A diagonal congruence
-    /// `P ← S P S`, `S_kk = √(cap_k / P_kk)` on the offending entries,
-    /// keeps P symmetric positive semi-definite and its correlations.
-    fn cap_covariance(&mut self) {
-        let n = self.p.nrows();
-        let mut any = false;
-        for k in 0..n {
-            let pkk = self.p[(k, k)];
-            self.scale[k] = if pkk > self.p_cap[k] {
-                any = true;
-                (self.p_cap[k] / pkk).sqrt()
-            } else {
-                1.0
-            };
-        }
-        if !any {
-            return;
-        }
-        self.cap_events += 1;
-        for c in 0..n {
-            for r in 0..n {
-                self.p[(r, c)] *= self.scale[r] * self.scale[c];
-            }
         }
     }
 
@@ -540,25 +528,32 @@ fn symmetric_times(p: &DMatrix<f64>, x: &DVector<f64>, out: &mut DVector<f64>) {
     }
 }
 
-/// `P ← P − a aᵀ / s + R1` (the Riccati update for the KF gain, R1
-/// diagonal): the upper triangle computed once and mirrored, so P stays
-/// exactly symmetric.
-fn symmetric_downdate(p: &mut DMatrix<f64>, a: &DVector<f64>, inv_s: f64, r1: &DVector<f64>) {
+/// `P ← S (P − a aᵀ / s + R1) S` (the Riccati update for the KF gain, R1
+/// diagonal) with the per-parameter covariance cap: no parameter may
+/// become less certain than its cap (by default its prior). The diagonal
+/// congruence `S`, `S_kk = √(cap_k / P_kk)` on the offending entries and 1
+/// elsewhere (`scale`; `None` = all 1), keeps P symmetric positive
+/// semi-definite and its correlations. Both triangles at once, column by
+/// column (contiguous, vectorized): `(a_r a_c) / s` and `S_r S_c` are the
+/// same products for (r, c) and (c, r), so P stays exactly symmetric.
+fn downdate_and_cap(p: &mut DMatrix<f64>, a: &DVector<f64>, inv_s: f64, r1: &DVector<f64>, scale: Option<&DVector<f64>>) {
     let n = a.len();
     let av = a.as_slice();
-    let ps = p.as_mut_slice();
-    for k in 0..n {
-        let f = av[k] * inv_s;
-        // Column k, rows 0..=k (column-major: contiguous).
-        let col = &mut ps[k * n..k * n + k + 1];
-        for (ci, ai) in col.iter_mut().zip(&av[..=k]) {
-            *ci -= ai * f;
-        }
-        col[k] += r1[k];
-    }
-    for k in 0..n {
-        for r in k + 1..n {
-            ps[k * n + r] = ps[r * n + k];
+    for (c, col) in p.as_mut_slice().chunks_exact_mut(n).enumerate() {
+        let ac = av[c];
+        col[c] += r1[c];
+        match scale {
+            None => {
+                for (pr, &ar) in col.iter_mut().zip(av) {
+                    *pr -= (ar * ac) * inv_s;
+                }
+            }
+            Some(sv) => {
+                let sc = sv[c];
+                for ((pr, &ar), &sr) in col.iter_mut().zip(av).zip(sv.as_slice()) {
+                    *pr = (*pr - (ar * ac) * inv_s) * (sr * sc);
+                }
+            }
         }
     }
 }
