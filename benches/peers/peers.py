@@ -249,8 +249,11 @@ def main():
             "and its RK4 is its own; MuJoCo has no separate CRBA/RNEA entry in this table.\n\n" + table + "\n"
         )
         text = open(a.markdown).read() if os.path.exists(a.markdown) else ""
-        i = text.find(MARKER)
-        text = (text[:i].rstrip("\n") + "\n\n" if i >= 0 else text.rstrip("\n") + "\n\n") + section
+        # This section runs from its marker to the next kept section (or the end).
+        i = text.find(f"{MARKER} benches/peers/peers.py")
+        j = text.find(MARKER, i + 1) if i >= 0 else -1
+        rest = "\n" + text[j:] if j >= 0 else ""
+        text = (text[:i].rstrip("\n") + "\n\n" if i >= 0 else text.rstrip("\n") + "\n\n") + section + rest
         with open(a.markdown, "w") as f:
             f.write(text)
         print(f"wrote the peers section of {a.markdown}", file=sys.stderr)
