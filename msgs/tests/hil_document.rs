@@ -28,6 +28,7 @@ fn the_hil_document_states_the_codes_constants() {
         format!("{} s after the oldest unanswered command the", msgs::hil::SILENCE_TIMEOUT.as_secs()),
         format!("after `runtime.stale_cycles` periods (default {}) without a new", msgs::LaunchConfig::default().runtime.stale_cycles),
         format!("`runtime.command_timeout_periods` periods, default {})", msgs::LaunchConfig::default().runtime.command_timeout_periods),
+        format!("(`runtime.frame_lead_us`, default {} µs:", msgs::LaunchConfig::default().runtime.frame_lead_us),
     ] {
         assert!(d.contains(&want), "docs/hil-protocol.md lacks {want:?}");
     }
