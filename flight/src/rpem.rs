@@ -387,8 +387,13 @@ impl Rpem {
         let mut capped = false;
         if !diverged {
             for k in 0..self.p.nrows() {
+                // Before and after: a blown-up variance of an observed
+                // parameter comes out of the update small again (it is
+                // the difference of two huge numbers), so the one it went
+                // in with is checked too.
+                let limit = DIVERGENCE_FACTOR * self.p_cap[k].max(self.r1[k]);
                 let pkk = self.p[(k, k)] - (self.p_psi[k] * self.p_psi[k]) * inv_s + self.r1[k];
-                diverged |= !(pkk <= DIVERGENCE_FACTOR * self.p_cap[k].max(self.r1[k]));
+                diverged |= !(self.p[(k, k)] <= limit && pkk <= limit);
                 self.scale[k] = if pkk > self.p_cap[k] {
                     capped = true;
                     (self.p_cap[k] / pkk).sqrt()
