@@ -109,6 +109,17 @@ impl Drop for Ticker {
     }
 }
 
+/// A stamp more than this far behind this host's clock is taken for
+/// another clock (another host), not for a slow link.
+pub const STAMP_WINDOW_NS: u64 = 1_000_000_000;
+
+/// A message stamp (`Header.sender_mono_ns`) read as this host's
+/// CLOCK_MONOTONIC at `now_ns`: not ahead of it and less than
+/// [`STAMP_WINDOW_NS`] behind; else another host's clock, or no stamp.
+pub fn stamp_on_this_clock(stamp_ns: u64, now_ns: u64) -> Option<u64> {
+    (stamp_ns > 0 && stamp_ns <= now_ns && now_ns - stamp_ns < STAMP_WINDOW_NS).then_some(stamp_ns)
+}
+
 /// Keeps a loop's period starting `lead_ns` before the frames of a
 /// periodic stream it consumes arrive (a phase-locked loop on the frames'
 /// stamps), so a cycle acts on a frame a few µs old instead of up to a

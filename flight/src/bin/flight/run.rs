@@ -99,11 +99,9 @@ impl Sensors {
     }
 }
 
-/// A frame stamp read as this host's CLOCK_MONOTONIC: not ahead of it and
-/// less than a second behind (else another host's clock, or no stamp).
+/// A frame stamp on this host's clock, now (see `runtime::clock::stamp_on_this_clock`).
 fn stamp_on_this_clock(stamp_ns: u64) -> Option<u64> {
-    let now = mono_ns();
-    (stamp_ns > 0 && stamp_ns <= now && now - stamp_ns < 1_000_000_000).then_some(stamp_ns)
+    runtime::clock::stamp_on_this_clock(stamp_ns, mono_ns())
 }
 
 /// Run the mission; returns the flight report (with `loop`).

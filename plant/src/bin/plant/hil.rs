@@ -37,15 +37,10 @@ pub struct WireStats {
     /// (`Header.sender_mono_ns`, read as this host's CLOCK_MONOTONIC) →
     /// its answer leaving for the rig (µs). The full round trip but for
     /// one datagram back to the rig. Frames whose stamp is not on this
-    /// host's clock (ahead of it, or more than [`RIG_CLOCK_WINDOW_NS`]
-    /// behind) are left out and counted in `rig_clock_unusable`.
+    /// host's clock (`runtime::clock::stamp_on_this_clock`) are left out and counted in `rig_clock_unusable`.
     pub rig_to_command_us: Option<msgs::messages::Percentiles>,
     pub rig_clock_unusable: u64,
 }
-
-/// A rig stamp more than this far behind the bridge's clock is taken for
-/// another clock (another host), not for a slow link.
-pub const RIG_CLOCK_WINDOW_NS: u64 = 1_000_000_000;
 
 /// The HIL bridge: the plant's services on one side, the rig on the other.
 /// Runs until the flight ends the mission; fails with a message naming the
@@ -182,11 +177,9 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
                     stats.received += 1;
                     let now = mono_ns();
                     latency.sent(f.header.sequence, now);
-                    let stamp = f.header.sender_mono_ns;
-                    if stamp <= now && now - stamp <= RIG_CLOCK_WINDOW_NS {
-                        from_rig.sent(f.header.sequence, stamp);
-                    } else {
-                        stats.rig_clock_unusable += 1;
+                    match runtime::clock::stamp_on_this_clock(f.header.sender_mono_ns, now) {
+                        Some(stamp) => from_rig.sent(f.header.sequence, stamp),
+                        None => stats.rig_clock_unusable += 1,
                     }
                     stats.last_frame = Some(f);
                     connected = true;
