@@ -55,6 +55,16 @@ enum BenchCmd {
         #[arg(long, default_value_t = 20_000)]
         cycles: usize,
     },
+    /// Simulation speed: the mission in one process and as three processes, lockstep, `--runs` times each (medians).
+    Sim {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+        /// Write the runs and medians as JSON here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// IPC one-way latency between two processes: iceoryx2, Zenoh, UDP.
     Ipc {
         #[arg(long, default_value_t = 20_000)]
@@ -308,6 +318,22 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
             let c = sffr::runtime::bench_all::control_step(&cfg, cycles.max(10)).map_err(|e| (e, 1))?;
             println!("{}", serde_json::to_string_pretty(&c).map_err(|e| (e.to_string(), 1))?);
+            Ok(())
+        }
+        Command::Bench(BenchCmd::Sim { config, runs, out }) => {
+            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
+            if runs == 0 {
+                return Err(("--runs must be at least 1".into(), 2));
+            }
+            let r = sffr::runtime::bench_all::sim_speed_runs(&config.config, &cfg, runs).map_err(|e| (e, 1))?;
+            println!(
+                "{:.0} s mission, {} runs: one process {:.3} s median = {:.0}× real time; three processes {:.3} s = {:.0}×",
+                r.mission_s, runs, r.one_process_wall_s_median, r.mission_s / r.one_process_wall_s_median, r.three_processes_wall_s_median, r.mission_s / r.three_processes_wall_s_median
+            );
+            if let Some(p) = out {
+                let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
+                std::fs::write(&p, json + "\n").map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
+            }
             Ok(())
         }
         Command::Bench(BenchCmd::Ipc { samples }) => {

@@ -261,7 +261,11 @@ fn identified_gains_match_the_truth_on_the_sine_mission_with_noise() {
 /// RSMC, rpem), measured with `sffr sim --no-timing` (2026-12-14; CIF and
 /// nominal energy re-measured 2026-12-15 when the nominal's base velocity
 /// gained the target's motion: nominal 0.6557 → 0.8747 J, CIF 1.352 →
-/// 1.013, energy unchanged). The run
+/// 1.013, energy unchanged; re-measured 2026-12-17 when the plant's time
+/// became ticks × dt instead of a running sum, which had put the arms'
+/// release at 40.004 s instead of 40.000 s — CIF 1.013321 → 1.013793 —
+/// and RK4 began stepping once a control period over held outputs,
+/// `plant.max_step_s`: 6e-9 relative). The run
 /// is deterministic, so the tolerance only absorbs a compiler's different
 /// rounding (1e-9 relative on energy and CIF; the end-effector errors,
 /// 2e-8 m, are a difference of near-equal positions: 1e-3 relative).
@@ -275,14 +279,72 @@ fn the_default_missions_headline_figures_are_pinned() {
     let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
     let close = |got: f64, want: f64, rel: f64, what: &str| assert!((got - want).abs() <= rel * want.abs(), "{what}: {got:e}, pinned {want:e}");
-    close(f("cif"), 1.013321232772285, 1e-9, "CIF");
-    close(f("energy_j"), 0.8863587250533266, 1e-9, "energy (J)");
+    close(f("cif"), 1.0137928756183943, 1e-9, "CIF");
+    close(f("energy_j"), 0.8867712741426359, 1e-9, "energy (J)");
     close(f("nominal_energy_j"), 0.8747065554211183, 1e-9, "nominal energy (J)");
     assert_eq!(s["success"], true);
     assert_eq!(s["diverged"], false);
     let ee: Vec<f64> = s["ee_error_final_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-    close(ee[0], 2.119546685789189e-08, 1e-3, "EE 1 error (m)");
-    close(ee[1], 1.763533147478642e-08, 1e-3, "EE 2 error (m)");
+    close(ee[0], 1.179185478036062e-08, 1e-3, "EE 1 error (m)");
+    close(ee[1], 1.3140262025235897e-08, 1e-3, "EE 2 error (m)");
+}
+
+/// Stepping RK4 once a control period where the actuators' outputs are
+/// held (`plant.max_step_s = 0.004`, the default) keeps the mission's
+/// figures those of one RK4 step a 1 ms tick (`plant.max_step_s = 0.001`,
+/// the reference): CIF and energy within 0.1 %, end-effector errors within
+/// 1e-6 m, the same valve events — on capture/servo, capture/onoff (valves
+/// that switch mid-period split the step) and sine. Measured 2026-12-17:
+/// CIF differs by 6e-9, -1.2e-6 and 1.2e-8 relative; end-effector errors
+/// by < 1e-13 m. Also: a phase switch lands on the same cycle whatever the
+/// plant rate (250 Hz integrates every tick as one step of 4 ms).
+#[test]
+fn stepping_once_a_period_over_held_outputs_keeps_the_figures_of_stepping_every_tick() {
+    let run = |name: &str, sets: &[&str]| -> serde_json::Value {
+        let dir = out_dir(name);
+        let mut c = sffr();
+        c.args(["sim", "--no-timing", "--out"]).arg(&dir);
+        for s in sets {
+            c.args(["--set", s]);
+        }
+        let out = c.output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let nums = |v: &serde_json::Value, k: &str| -> Vec<f64> { v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+    // The default minimum on-time (20 ms) ends on period boundaries; 11 ms
+    // ends mid-period, so the valves switch inside a period there (a merge
+    // that ignored it: CIF off by 1.6 %, 4 818 valve events against 3 931).
+    let cases: [(&str, &[&str]); 4] = [
+        ("servo", &[]),
+        ("onoff", &["mission.base_actuators=onoff"]),
+        ("onoff-mid-period", &["mission.base_actuators=onoff", "actuators.onoff.min_on_s=0.011"]),
+        ("sine", &["mission.scenario=sine"]),
+    ];
+    for (case, sets) in cases {
+        let with = |extra: &'static str| -> Vec<&'static str> { sets.iter().copied().chain([extra]).collect() };
+        let reference = run(&format!("fidelity-{case}-tick"), &with("plant.max_step_s=0.001"));
+        let mut runs = vec![("held", run(&format!("fidelity-{case}-held"), sets))];
+        // At 250 Hz the valves act on 4 ms ticks: an 11 ms minimum is 12 ms there.
+        if case != "onoff-mid-period" {
+            runs.push(("250 Hz", run(&format!("fidelity-{case}-250"), &with("plant.rate_hz=250"))));
+        }
+        for (what, v) in runs {
+            for k in ["cif", "energy_j"] {
+                let (a, b) = (v[k].as_f64().unwrap(), reference[k].as_f64().unwrap());
+                assert!((a / b - 1.0).abs() <= 1e-3, "{case}, {what}: {k} {a} against {b} stepping every tick");
+            }
+            for k in ["ee_error_final_m", "ee_error_max_after_settle_m"] {
+                for (a, b) in nums(&v, k).iter().zip(nums(&reference, k)) {
+                    assert!((a - b).abs() <= 1e-6, "{case}, {what}: {k} {a} m against {b} m");
+                }
+            }
+            assert_eq!(v["success"], reference["success"], "{case}, {what}");
+            if what == "held" {
+                assert_eq!(v["onoff_switches"], reference["onoff_switches"], "{case}: valve events");
+            }
+        }
+    }
 }
 
 /// The figure of merit's denominator is the energy of the planned motion:

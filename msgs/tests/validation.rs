@@ -26,6 +26,7 @@ fn accepted(set: &str) {
 /// (accepted just inside, refused just outside, key).
 const EDGES: &[(&str, &str, &str)] = &[
     ("plant.rate_hz=250", "plant.rate_hz=0", "plant.rate_hz"),
+    ("plant.max_step_s=1e-9", "plant.max_step_s=0", "plant.max_step_s"),
     ("plant.sensors.position_m=0", "plant.sensors.position_m=-1e-12", "plant.sensors.position_m"),
     ("plant.sensors.rate_radps=0", "plant.sensors.rate_radps=-1e-12", "plant.sensors.rate_radps"),
     ("flight.rate_hz=1000", "flight.rate_hz=0", "flight.rate_hz"),

@@ -76,7 +76,10 @@ impl OnOff {
         };
         let next = match self.level {
             0 => wanted(u),
-            l if self.on_time_s < p.min_on_s => l,
+            // The on-time is a whole number of ticks: compared with a
+            // relative margin so that 20 × 1 ms and 5 × 4 ms both reach
+            // a 20 ms minimum (a float sum of 1 ms ticks falls short).
+            l if self.on_time_s < p.min_on_s * (1.0 - 1e-9) => l,
             l => {
                 // Stay on while the command keeps its sign above the off level.
                 if f64::from(l) * u >= off {

@@ -76,6 +76,8 @@ pub struct SimPlant {
     limits: [f64; 14],
     dt: f64,
     substeps: usize,
+    /// Longest RK4 step over held outputs (s), `plant.max_step_s`.
+    max_step_s: f64,
     /// The truth side's figures that do not change during the mission.
     report0: PlantReport,
     /// Tracking on the truth against the flight's reference.
@@ -98,7 +100,7 @@ impl SimPlant {
         let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
         let report0 = base_report(cfg, setup);
         let score = TruthScore::new(cfg, setup.flight_model.clone(), &truth, &sensors);
-        Self { truth, sensors, seq: 0, rejected: 0, limits: limits(cfg), dt: 1.0 / cfg.plant.rate_hz, substeps: cfg.substeps(), report0, score }
+        Self { truth, sensors, seq: 0, rejected: 0, limits: limits(cfg), dt: 1.0 / cfg.plant.rate_hz, substeps: cfg.substeps(), max_step_s: cfg.plant.max_step_s, report0, score }
     }
 
     /// The truth side's half of the summary, now.
@@ -148,16 +150,14 @@ impl SimPlant {
         self.truth.step(u, self.dt).map_err(|source| DynamicsFailure { time_s, source })
     }
 
-    /// One control period under `u`; returns the mean applied outputs.
+    /// One control period under `u` (RK4 steps of up to
+    /// `plant.max_step_s` where the outputs are held, [`Truth::advance`]);
+    /// returns the mean applied outputs.
     pub fn advance_period(&mut self, u: &[f64; 14]) -> Result<[f64; 14], DynamicsFailure> {
         self.score.commit();
         let mut sum = [0.0; 14];
-        for _ in 0..self.substeps {
-            let a = self.step(u)?;
-            for i in 0..14 {
-                sum[i] += a[i];
-            }
-        }
+        let time_s = self.truth.time_s;
+        self.truth.advance(u, self.dt, self.substeps, self.max_step_s, &mut sum).map_err(|source| DynamicsFailure { time_s, source })?;
         Ok(sum.map(|x| x / self.substeps as f64))
     }
 }

@@ -149,8 +149,16 @@ impl Disturbance {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Plant {
-    /// Integration and actuator rate (Hz); RK4 step = 1 / rate.
+    /// Actuator update rate (Hz): servos and valves act on whole ticks of
+    /// 1 / rate; the realtime plant also integrates one RK4 step a tick.
     pub rate_hz: f64,
+    /// Longest RK4 step (s) over ticks whose actuator outputs are equal, in
+    /// lockstep (one control period's commands known in advance). Default
+    /// 0.004 s = the control period: one step a period unless a valve
+    /// switches mid-period; `1 / rate_hz` integrates every tick. With
+    /// disturbances on, every tick is its own step (friction depends on
+    /// the velocity).
+    pub max_step_s: f64,
     pub sensors: Sensors,
     /// Unmodelled disturbances of the truth (off by default).
     pub disturbance: Disturbance,
@@ -160,7 +168,7 @@ pub struct Plant {
 
 impl Default for Plant {
     fn default() -> Self {
-        Self { rate_hz: 1000.0, sensors: Sensors::default(), disturbance: Disturbance::default(), realtime: RealtimeSetup::default() }
+        Self { rate_hz: 1000.0, max_step_s: 0.004, sensors: Sensors::default(), disturbance: Disturbance::default(), realtime: RealtimeSetup::default() }
     }
 }
 
@@ -187,6 +195,7 @@ impl Actuators {
 impl Plant {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
         c.positive("plant.rate_hz", self.rate_hz)?;
+        c.positive("plant.max_step_s", self.max_step_s)?;
         let s = &self.sensors;
         for (k, x) in [("position_m", s.position_m), ("velocity_mps", s.velocity_mps), ("angle_rad", s.angle_rad), ("rate_radps", s.rate_radps)] {
             c.non_negative(&format!("plant.sensors.{k}"), x)?;
