@@ -153,31 +153,37 @@ pub fn drain<T: ZeroCopySend + Debug + Copy + 'static>(s: &Sub<T>, mut f: impl F
 /// compute time, while waking a blocked listener costs ~100-200 µs on an
 /// idle core of this VM), then block on `l` for at most `timeout`. True if
 /// a sample or a notification came. Lockstep only: a realtime loop never
-/// spins (it would steal the other process's core).
+/// spins (it would steal the other process's core). A sample found by
+/// spinning leaves its notification pending: the caller discards it with
+/// [`discard_notifications`] once its answer is sent, off the critical
+/// path (a stale one left over only makes a later wait return early).
 pub fn spin_then_wait<T: ZeroCopySend + Debug + Copy + 'static>(
     s: &Sub<T>,
     l: &Listener<ipc::Service>,
     spin: Duration,
     timeout: Duration,
 ) -> Result<bool, BusError> {
-    if !spin.is_zero() {
-        let t = std::time::Instant::now();
-        loop {
-            if s.has_samples().map_err(|e| BusError::Io { service: "subscriber".into(), why: format!("{e:?}") })? {
-                // Consume the notification that came with it, so the next
-                // wait does not return at once on a stale one.
-                let _ = l.try_wait(|_| {});
-                return Ok(true);
-            }
-            if t.elapsed() >= spin {
-                break;
-            }
-            // Yield rather than pause: on a loaded machine the process we
-            // wait for may need this core.
-            std::thread::yield_now();
+    // Checked once even without a spin: a sample whose notification was
+    // discarded must not wait for the timeout.
+    let t = std::time::Instant::now();
+    loop {
+        if s.has_samples().map_err(|e| BusError::Io { service: "subscriber".into(), why: format!("{e:?}") })? {
+            return Ok(true);
         }
+        if t.elapsed() >= spin {
+            break;
+        }
+        // Yield rather than pause: on a loaded machine the process we
+        // wait for may need this core.
+        std::thread::yield_now();
     }
     wait(l, timeout)
+}
+
+/// Drop the notifications pending on `l` without waiting (see
+/// [`spin_then_wait`]).
+pub fn discard_notifications(l: &Listener<ipc::Service>) {
+    let _ = l.try_wait(|_| {});
 }
 
 /// Wait up to `timeout` for a notification; true if one came.

@@ -216,7 +216,9 @@ pub struct SimSpeed {
     pub three_processes_real_time_factor: f64,
 }
 
-pub fn sim_speed(config: &Path, cfg: &LaunchConfig, duration_s: f64) -> Result<SimSpeed, String> {
+/// `sets`: the overrides `cfg` was loaded with, passed on to the launch so
+/// that both runs fly the same mission.
+pub fn sim_speed(config: &Path, sets: &[String], cfg: &LaunchConfig, duration_s: f64) -> Result<SimSpeed, String> {
     let mut c = cfg.clone();
     if duration_s > 0.0 {
         c.mission.duration_s = duration_s;
@@ -231,6 +233,7 @@ pub fn sim_speed(config: &Path, cfg: &LaunchConfig, duration_s: f64) -> Result<S
     let st = std::process::Command::new(exe)
         .args(["launch", "--config"])
         .arg(config)
+        .args(sets.iter().flat_map(|s| ["--set", s.as_str()]))
         .args(["--set", &format!("mission.duration_s={mission_s}"), "--set", "runtime.mode=lockstep", "--instance", &format!("bench{}", std::process::id()), "--out"])
         .arg(&out)
         .stdout(std::process::Stdio::null())
@@ -256,11 +259,11 @@ pub struct SimSpeedRuns {
     pub plant_max_step_s: f64,
 }
 
-pub fn sim_speed_runs(config: &Path, cfg: &LaunchConfig, runs: usize) -> Result<SimSpeedRuns, String> {
+pub fn sim_speed_runs(config: &Path, sets: &[String], cfg: &LaunchConfig, runs: usize) -> Result<SimSpeedRuns, String> {
     let (mut one, mut three) = (Vec::new(), Vec::new());
     let mut mission_s = 0.0;
     for _ in 0..runs {
-        let s = sim_speed(config, cfg, 0.0)?;
+        let s = sim_speed(config, sets, cfg, 0.0)?;
         mission_s = s.mission_s;
         one.push(s.one_process_wall_s);
         three.push(s.three_processes_wall_s);
@@ -319,7 +322,7 @@ pub fn targets(r: &Report) -> Vec<Target> {
 }
 
 /// Everything, in one run.
-pub fn all(config: &Path, cfg: &LaunchConfig, sizes: Sizes, mut log: impl FnMut(&str)) -> Result<Report, String> {
+pub fn all(config: &Path, sets: &[String], cfg: &LaunchConfig, sizes: Sizes, mut log: impl FnMut(&str)) -> Result<Report, String> {
     log("dynamics");
     let dynamics = dynamics(sizes.dynamics_calls);
     log("control step");
@@ -329,7 +332,7 @@ pub fn all(config: &Path, cfg: &LaunchConfig, sizes: Sizes, mut log: impl FnMut(
     log("loop");
     let flight_loop = flight_loop(cfg, sizes.loop_seconds)?;
     log("simulation speed");
-    let sim_speed = sim_speed(config, cfg, sizes.sim_duration_s)?;
+    let sim_speed = sim_speed(config, sets, cfg, sizes.sim_duration_s)?;
     let mut r = Report { machine: machine(), sizes, dynamics, control_step, ipc, flight_loop, sim_speed, targets: Vec::new() };
     r.targets = targets(&r);
     Ok(r)

@@ -11,7 +11,7 @@ use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
 use msgs::summary::{FlightReport, Percentiles};
 use msgs::telecommand::{CommandAck, Telecommand};
-use runtime::bus::{drain, send, spin_then_wait, wait, wait_until, Bus, BusError, Pub, Sub};
+use runtime::bus::{discard_notifications, drain, send, spin_then_wait, wait, wait_until, Bus, BusError, Pub, Sub};
 use runtime::clock::{realtime_setup, PhaseLock, Ticker};
 use runtime::stats::CycleTimes;
 use runtime::{LoopCounters, RuntimeError};
@@ -157,6 +157,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 uplink.serve(&mut app, &mut ports)?;
                 let outcome = app.cycle(frame, &mut ports, || stats.snapshot())?;
                 stats.record_compute(mono_ns() - t0);
+                // The answer is out: the plant is stepping now.
+                discard_notifications(&sensors.ready);
                 match outcome {
                     Outcome::Diverged => {
                         tracing::warn!(cycle = k, "tracking diverged; mission ends");

@@ -8,7 +8,7 @@ use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, SensorFrame};
 use msgs::summary::PlantReport;
 use plant::sim_plant::{command_is_valid, limits};
 use plant::SimPlant;
-use runtime::bus::{drain, send, spin_then_wait, Bus, Pub};
+use runtime::bus::{discard_notifications, drain, send, spin_then_wait, Bus, Pub};
 use runtime::clock::Ticker;
 use runtime::stats::AnswerLatency;
 use runtime::RuntimeError;
@@ -89,6 +89,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
             let u = p.sim.admit(&c);
             applied_mean = p.sim.advance_period(&u).map_err(dynamics)?;
             p.publish(&applied_mean)?;
+            // The frame is out: the flight is computing now.
+            discard_notifications(&command_ready);
         },
         TimingMode::Realtime => {
             // The plant's clock needs the same protection as the flight loop.
