@@ -10,7 +10,8 @@
 //! * [`target`]: the drifting object and its grasp points.
 //! * [`disturbance`]: what the flight model does not know — joint friction,
 //!   thrust misalignment, the payload and contact impulse at grasp.
-//! * [`truth`]: actuators → disturbances → RK4 → energy, one plant step.
+//! * [`truth`]: actuators → disturbances → RK4 → energy: one tick, or a
+//!   control period with one RK4 step over each run of held outputs.
 //! * [`sensors`]: the sensor frame's readings (seeded noise).
 //! * [`setup`]: a mission file → the truth of a run (true robot, initial
 //!   state, actuators, target, nominal energy of the planned motion).

@@ -1,6 +1,9 @@
 //! The plant's truth stepping: actuators, then the disturbances, then RK4
-//! with the generalized force held, then energy bookkeeping. Shared by the plant process and the in-process
-//! simulator.
+//! with the generalized force held, then energy bookkeeping. Shared by the
+//! plant process and the in-process simulator. [`Truth::step`] is one
+//! actuator tick (the realtime plant); [`Truth::advance`] a control period
+//! whose commands are known (lockstep), integrated in as few RK4 steps as
+//! the actuators' outputs allow.
 
 use dynamics::aba::DynamicsError;
 use crate::actuators::ActuatorBank;
