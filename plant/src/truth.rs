@@ -37,8 +37,6 @@ pub struct Truth {
     pub rk4: Rk4,
     tau: DVector<f64>,
     backup: State,
-    /// Outputs of the stretch of ticks not yet integrated ([`Truth::advance`]).
-    held: DVector<f64>,
 }
 
 impl Truth {
@@ -53,7 +51,6 @@ impl Truth {
             delivered: DVector::zeros(nv),
             disturbance: None,
             tau: DVector::zeros(nv),
-            held: DVector::zeros(nv),
             model,
             state,
             actuators,
@@ -67,13 +64,9 @@ impl Truth {
     /// outputs really applied. On a dynamics failure the state is unchanged.
     pub fn step(&mut self, commands: &[f64], dt: f64) -> Result<&DVector<f64>, DynamicsError> {
         self.actuators.apply(commands, dt, self.applied.as_mut_slice());
-        self.backup.q.copy_from(&self.state.q);
-        self.backup.v.copy_from(&self.state.v);
+        self.save_state();
         match &mut self.disturbance {
-            None => {
-                self.delivered.copy_from(&self.applied);
-                self.tau.copy_from(&self.applied);
-            }
+            None => self.hold_applied(),
             Some(d) => {
                 if d.at_step(self.time_s, &mut self.model, &mut self.state, &self.target) {
                     tracing::info!(time_s = self.time_s, payload_kg = d.params().payload_kg, "grasp: payload attached to the end-effectors");
@@ -81,14 +74,7 @@ impl Truth {
                 d.forces(self.applied.as_slice(), self.state.v.as_slice(), self.delivered.as_mut_slice(), self.tau.as_mut_slice());
             }
         }
-        if let Err(e) = self.rk4.step(&self.model, &mut self.state, self.tau.as_slice(), dt) {
-            self.state.q.copy_from(&self.backup.q);
-            self.state.v.copy_from(&self.backup.v);
-            return Err(e);
-        }
-        self.energy.account(self.delivered.as_slice(), &self.rk4, dt);
-        self.ticks += 1;
-        self.time_s = self.ticks as f64 * dt;
+        self.integrate(1, dt)?;
         Ok(&self.applied)
     }
 
@@ -116,38 +102,51 @@ impl Truth {
             }
             return Ok(());
         }
+        // `tau` holds the run's outputs (no disturbance: tau = applied).
         let mut run = 0;
         for _ in 0..ticks {
             self.actuators.apply(commands, dt, self.applied.as_mut_slice());
             applied_sum.iter_mut().zip(self.applied.iter()).for_each(|(s, a)| *s += a);
-            if run > 0 && (run == per_step || self.applied != self.held) {
-                self.integrate_held(run, dt)?;
+            if run > 0 && (run == per_step || self.applied != self.tau) {
+                self.save_state();
+                self.integrate(run, dt)?;
                 run = 0;
             }
             if run == 0 {
-                self.held.copy_from(&self.applied);
+                self.hold_applied();
             }
             run += 1;
         }
         if run > 0 {
-            self.integrate_held(run, dt)?;
+            self.save_state();
+            self.integrate(run, dt)?;
         }
-        self.delivered.copy_from(&self.applied);
         Ok(())
     }
 
-    /// One RK4 step over `run` ticks under `held` (no disturbance).
-    fn integrate_held(&mut self, run: usize, dt: f64) -> Result<(), DynamicsError> {
-        let h = run as f64 * dt;
+    /// No disturbance: the robot gets exactly the applied outputs.
+    fn hold_applied(&mut self) {
+        self.delivered.copy_from(&self.applied);
+        self.tau.copy_from(&self.applied);
+    }
+
+    /// The state [`Truth::integrate`] falls back to on a failure.
+    fn save_state(&mut self) {
         self.backup.q.copy_from(&self.state.q);
         self.backup.v.copy_from(&self.state.v);
-        if let Err(e) = self.rk4.step(&self.model, &mut self.state, self.held.as_slice(), h) {
+    }
+
+    /// One RK4 step of `ticks × dt` under `tau` held, the energy of
+    /// `delivered` over it; on a failure the saved state is restored.
+    fn integrate(&mut self, ticks: usize, dt: f64) -> Result<(), DynamicsError> {
+        let h = ticks as f64 * dt;
+        if let Err(e) = self.rk4.step(&self.model, &mut self.state, self.tau.as_slice(), h) {
             self.state.q.copy_from(&self.backup.q);
             self.state.v.copy_from(&self.backup.v);
             return Err(e);
         }
-        self.energy.account(self.held.as_slice(), &self.rk4, h);
-        self.ticks += run as u64;
+        self.energy.account(self.delivered.as_slice(), &self.rk4, h);
+        self.ticks += ticks as u64;
         self.time_s = self.ticks as f64 * dt;
         Ok(())
     }

@@ -261,21 +261,14 @@ pub struct SimSpeedRuns {
 
 pub fn sim_speed_runs(config: &Path, sets: &[String], cfg: &LaunchConfig, runs: usize) -> Result<SimSpeedRuns, String> {
     let (mut one, mut three) = (Vec::new(), Vec::new());
-    let mut mission_s = 0.0;
     for _ in 0..runs {
         let s = sim_speed(config, sets, cfg, 0.0)?;
-        mission_s = s.mission_s;
         one.push(s.one_process_wall_s);
         three.push(s.three_processes_wall_s);
     }
-    let median = |v: &[f64]| {
-        let mut v = v.to_vec();
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
-    };
+    let median = |v: &[f64]| msgs::summary::quantile(&mut v.to_vec(), 0.5);
     Ok(SimSpeedRuns {
-        mission_s,
+        mission_s: cfg.mission.duration(),
         one_process_wall_s_median: median(&one),
         three_processes_wall_s_median: median(&three),
         one_process_wall_s: one,
