@@ -547,7 +547,7 @@ fn estimator_divergence_is_detected_reset_and_control_stays_bounded() {
             if k == 500 {
                 model.models[3].theta[0] = f64::NAN; // forced NaN
             } else {
-                model.models[5].p[(0, 0)] = 1e30; // covariance blow-up
+                model.models[5].set_covariance(0, 0, 1e30); // covariance blow-up
             }
         }
         let u = ls.control();

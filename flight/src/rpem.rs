@@ -15,10 +15,13 @@
 //! The update is the Kalman filter of a random-walk parameter (drift
 //! covariance R1, diagonal, in each parameter's own scale; innovation
 //! variance R2), projected so that `C`, `D` and every `F_j` stay stable.
-//! The covariance update is computed on one triangle and mirrored (exactly
-//! symmetric) and each variance is capped (a diagonal congruence), so low
-//! excitation cannot wind P up; a variance far beyond its cap, or a
-//! non-finite θ or P, is divergence and resets to the prior.
+//! P is kept as `D Q D` with D diagonal: the covariance cap (a diagonal
+//! congruence `P ← S P S`, so low excitation cannot wind P up) then only
+//! rescales D, and the Riccati update is a symmetric rank-1 downdate of Q
+//! (`Q ← Q − b bᵀ + D⁻¹R1D⁻¹`, b = D⁻¹Pψ/√s: two flops an entry, exactly
+//! symmetric) instead of a downdate and a congruence of P (five). D is
+//! folded back into Q when an entry leaves [2⁻¹⁶, 1]. A variance far beyond
+//! its cap, or a non-finite θ or P, is divergence and resets to the prior.
 //!
 //! Parameter layout: `[a (na), b_1..b_m (nb each), f_1..f_m (nf each),
 //! c (nc), d (nd)]`. Sized at construction; `update` and `predict` do not
@@ -111,8 +114,11 @@ pub struct Rpem {
     n_in: usize,
     /// Parameters θ (layout above).
     pub theta: DVector<f64>,
-    /// Parameter covariance P (symmetric).
-    pub p: DMatrix<f64>,
+    /// The parameter covariance is `P = D Q D` ([`Rpem::covariance`]):
+    /// Q symmetric, full storage…
+    q: DMatrix<f64>,
+    /// …and D's diagonal, in (2⁻¹⁶, 1].
+    dq: DVector<f64>,
     /// Drift covariance R1 (diagonal, per parameter).
     pub r1: DVector<f64>,
     /// Innovation variance R2.
@@ -127,6 +133,12 @@ pub struct Rpem {
     phi: DVector<f64>,
     psi: DVector<f64>,
     p_psi: DVector<f64>,
+    /// Scratch of the update: Dψ, D⁻¹Pψ = Q Dψ, b = D⁻¹Pψ/√s, D⁻¹R1D⁻¹.
+    psi_d: DVector<f64>,
+    a_t: DVector<f64>,
+    b_t: DVector<f64>,
+    r1_t: DVector<f64>,
+    q_diag: DVector<f64>,
     theta_old: DVector<f64>,
     /// Updates rejected or shortened by the stability projection.
     pub projections: u64,
@@ -137,7 +149,6 @@ pub struct Rpem {
     pub cap_events: u64,
     /// Largest variance each parameter may have (P_kk ≤ cap_k).
     pub p_cap: DVector<f64>,
-    scale: DVector<f64>,
 }
 
 /// A variance this many times its cap is divergence (reset), not wind-up.
@@ -170,7 +181,13 @@ impl Rpem {
             orders,
             n_in: n_inputs,
             theta: theta0.clone(),
-            p: p0.clone(),
+            q: p0.clone(),
+            dq: DVector::from_element(n, 1.0),
+            psi_d: DVector::zeros(n),
+            a_t: DVector::zeros(n),
+            b_t: DVector::zeros(n),
+            r1_t: DVector::zeros(n),
+            q_diag: DVector::zeros(n),
             r1,
             r2,
             prior_theta: theta0,
@@ -187,7 +204,6 @@ impl Rpem {
             resets: 0,
             cap_events: 0,
             p_cap: p0.diagonal(),
-            scale: DVector::zeros(n),
             prior_p: p0,
         })
     }
@@ -218,8 +234,25 @@ impl Rpem {
 
     /// Variance of input j's first B coefficient (the one-step gain b1_j).
     pub fn b1_variance(&self, j: usize) -> f64 {
-        let k = self.off_b(j);
-        self.p[(k, k)]
+        self.variance(self.off_b(j))
+    }
+
+    /// Variance of parameter k, `P[k, k]`.
+    pub fn variance(&self, k: usize) -> f64 {
+        self.dq[k] * self.dq[k] * self.q[(k, k)]
+    }
+
+    /// The covariance P (allocates: for telemetry and tests, not the loop).
+    pub fn covariance(&self) -> DMatrix<f64> {
+        let n = self.theta.len();
+        DMatrix::from_fn(n, n, |r, c| self.dq[r] * self.q[(r, c)] * self.dq[c])
+    }
+
+    /// Overwrite `P[r, c]` and `P[c, r]`: fault injection.
+    pub fn set_covariance(&mut self, r: usize, c: usize, value: f64) {
+        let v = value / (self.dq[r] * self.dq[c]);
+        self.q[(r, c)] = v;
+        self.q[(c, r)] = v;
     }
 
     /// The polynomial coefficients (without the leading 1) of A, B_j, F_j, C, D.
@@ -289,34 +322,50 @@ impl Rpem {
     /// step, with the histories as they stand.
     fn regressor(&self, out: &mut DVector<f64>, filtered: bool, u_now_known: bool) {
         let o = self.orders;
-        let pick = |h: &Hist, k: usize| if filtered { h.filt[k] } else { h.raw[k] };
-        let mut i = 0;
-        for k in 0..o.na {
-            out[i] = -pick(&self.y, k);
-            i += 1;
-        }
-        for j in 0..self.n_in {
-            for k in 0..o.nb {
-                // u_j(t − nk − k + 1) relative to the predicted instant t:
-                // u history raw[0] is the newest input stored.
-                let lag = o.nk + k; // lag from the predicted instant
-                out[i] = if u_now_known { pick(&self.u[j], lag - 1) } else if lag == 1 { 0.0 } else { pick(&self.u[j], lag - 2) };
-                i += 1;
+        fn series(h: &Hist, filtered: bool) -> &[f64; H] {
+            if filtered {
+                &h.filt
+            } else {
+                &h.raw
             }
         }
-        for j in 0..self.n_in {
-            for k in 0..o.nf {
-                out[i] = -pick(&self.w[j], k);
-                i += 1;
+        let pick = |h| series(h, filtered);
+        let (a, rest) = out.as_mut_slice().split_at_mut(o.na);
+        let (b, rest) = rest.split_at_mut(self.n_in * o.nb);
+        let (f, rest) = rest.split_at_mut(self.n_in * o.nf);
+        let (c, d) = rest.split_at_mut(o.nc);
+        let y = pick(&self.y);
+        for (x, &h) in a.iter_mut().zip(y) {
+            *x = -h;
+        }
+        // u_j(t − nk − k + 1) relative to the predicted instant t: u's
+        // history [0] is the newest input stored, and with u(t) not yet
+        // known (prediction) its slot is 0 and the rest shift by one.
+        for (bj, u) in b.chunks_exact_mut(o.nb).zip(&self.u) {
+            let h = pick(u);
+            for (k, x) in bj.iter_mut().enumerate() {
+                let lag = o.nk + k;
+                *x = if u_now_known {
+                    h[lag - 1]
+                } else if lag == 1 {
+                    0.0
+                } else {
+                    h[lag - 2]
+                };
             }
         }
-        for k in 0..o.nc {
-            out[i] = pick(&self.e, k);
-            i += 1;
+        if o.nf > 0 {
+            for (fj, w) in f.chunks_exact_mut(o.nf).zip(&self.w) {
+                for (x, &h) in fj.iter_mut().zip(pick(w)) {
+                    *x = -h;
+                }
+            }
         }
-        for k in 0..o.nd {
-            out[i] = -pick(&self.v, k);
-            i += 1;
+        for (x, &h) in c.iter_mut().zip(pick(&self.e)) {
+            *x = h;
+        }
+        for (x, &h) in d.iter_mut().zip(pick(&self.v)) {
+            *x = -h;
         }
     }
 
@@ -348,9 +397,16 @@ impl Rpem {
         let y_hat = self.theta.dot(&phi);
         let eps = y - y_hat;
 
-        // Kalman-filter update of θ and P (Eqs. 33-35).
-        symmetric_times(&self.p, &psi, &mut self.p_psi);
-        let s = self.r2 + psi.dot(&self.p_psi);
+        // Kalman-filter update of θ and P (Eqs. 33-35), P = D Q D:
+        // Pψ = D Q (Dψ), ψᵀPψ = (Dψ)ᵀ Q (Dψ).
+        for ((pd, &x), &d) in self.psi_d.as_mut_slice().iter_mut().zip(psi.as_slice()).zip(self.dq.as_slice()) {
+            *pd = x * d;
+        }
+        symmetric_times(&self.q, &self.psi_d, &mut self.a_t);
+        let s = self.r2 + self.psi_d.dot(&self.a_t);
+        for ((pp, &a), &d) in self.p_psi.as_mut_slice().iter_mut().zip(self.a_t.as_slice()).zip(self.dq.as_slice()) {
+            *pp = a * d;
+        }
         let healthy = s.is_finite() && s > 0.0 && eps.is_finite();
         if healthy {
             self.theta_old.copy_from(&self.theta);
@@ -377,36 +433,68 @@ impl Rpem {
         }
         self.phi = phi;
         self.psi = psi;
-        // The updated P's diagonal first, P_kk − (Pψ)_k² / s + R1_k: the
-        // divergence check (a NaN in P reaches its diagonal within an
-        // update, so the diagonal and θ are what is checked) and the
-        // covariance cap's scales come from it, and the update and the cap
-        // are then one pass over P.
-        let inv_s = 1.0 / s;
-        let mut diverged = !healthy || !self.theta.iter().all(|x| x.is_finite());
+        // The updated diagonal first, P_kk = D_k² (Q_kk + R1_k/D_k² − b_k²):
+        // the divergence check (a NaN in P reaches its diagonal within an
+        // update, so the diagonal and θ are what is checked) and the cap's
+        // new D come from it; Q's downdate is then one pass.
+        let mut diverged = !healthy || !self.theta.as_slice().iter().all(|x| x.is_finite());
         let mut capped = false;
+        let mut renormalize = false;
         if !diverged {
-            for k in 0..self.p.nrows() {
+            let root = 1.0 / s.sqrt();
+            for (b, &a) in self.b_t.as_mut_slice().iter_mut().zip(self.a_t.as_slice()) {
+                *b = a * root;
+            }
+            let n = self.q.nrows();
+            let qs = self.q.as_slice();
+            for (k, qkk) in self.q_diag.iter_mut().enumerate() {
+                *qkk = qs[k * (n + 1)];
+            }
+            // Element-wise and branch-free, so that it vectorizes (whether a
+            // variance is capped flips from update to update; its division
+            // and root are the costly part of this loop).
+            // (Slices: nalgebra's own iterators are strided and do not vectorize.)
+            let (caps, r1s, bs, qd) = (&self.p_cap.as_slice()[..n], &self.r1.as_slice()[..n], &self.b_t.as_slice()[..n], &self.q_diag.as_slice()[..n]);
+            let (r1_ts, ds) = (&mut self.r1_t.as_mut_slice()[..n], &mut self.dq.as_mut_slice()[..n]);
+            let (mut bad, mut over_any, mut low) = (false, false, false);
+            for k in 0..n {
+                let (cap, r1, b, qkk, r1_t, dk) = (caps[k], r1s[k], bs[k], qd[k], &mut r1_ts[k], &mut ds[k]);
+                let d2 = *dk * *dk;
+                let r1_scaled = r1 / d2;
+                *r1_t = r1_scaled;
                 // Before and after: a blown-up variance of an observed
                 // parameter comes out of the update small again (it is
                 // the difference of two huge numbers), so the one it went
                 // in with is checked too.
-                let limit = DIVERGENCE_FACTOR * self.p_cap[k].max(self.r1[k]);
-                let pkk = self.p[(k, k)] - (self.p_psi[k] * self.p_psi[k]) * inv_s + self.r1[k];
-                diverged |= !(self.p[(k, k)] <= limit && pkk <= limit);
-                self.scale[k] = if pkk > self.p_cap[k] {
-                    capped = true;
-                    (self.p_cap[k] / pkk).sqrt()
-                } else {
-                    1.0
-                };
+                let old = d2 * qkk;
+                let new = d2 * ((qkk + r1_scaled) - b * b);
+                let limit = DIVERGENCE_FACTOR * cap.max(r1);
+                bad |= !(old <= limit) | !(new <= limit);
+                let over = new > cap;
+                over_any |= over;
+                let shrink = (cap / new).sqrt();
+                *dk *= if over { shrink } else { 1.0 };
+                low |= !(*dk >= D_FLOOR);
             }
+            diverged = bad;
+            capped = over_any;
+            renormalize = low;
         }
         if diverged {
             self.reset();
         } else {
             self.cap_events += capped as u64;
-            downdate_and_cap(&mut self.p, &self.p_psi, inv_s, &self.r1, capped.then_some(&self.scale));
+            downdate(&mut self.q, &self.b_t, &self.r1_t);
+            if renormalize {
+                // Fold D into Q: P unchanged, D back to 1.
+                let n = self.dq.len();
+                for c in 0..n {
+                    for r in 0..n {
+                        self.q[(r, c)] *= self.dq[r] * self.dq[c];
+                    }
+                }
+                self.dq.fill(1.0);
+            }
         }
         let (d, c) = (self.d().to_owned_small(), self.c().to_owned_small());
         // The sample the histories get: y, or its prediction when y is unusable.
@@ -482,7 +570,8 @@ impl Rpem {
     /// Back to the prior (θ, P), histories kept.
     pub fn reset(&mut self) {
         self.theta.copy_from(&self.prior_theta);
-        self.p.copy_from(&self.prior_p);
+        self.q.copy_from(&self.prior_p);
+        self.dq.fill(1.0);
         self.resets += 1;
     }
 
@@ -501,7 +590,8 @@ impl Rpem {
         self.prior_theta.copy_from(theta0);
         self.prior_p.copy_from(p0);
         self.theta.copy_from(theta0);
-        self.p.copy_from(p0);
+        self.q.copy_from(p0);
+        self.dq.fill(1.0);
         self.restart_history(y_now, u_now);
     }
 
@@ -525,7 +615,7 @@ fn symmetric_times(p: &DMatrix<f64>, x: &DVector<f64>, out: &mut DVector<f64>) {
     let o = out.as_mut_slice();
     o.fill(0.0);
     let ps = p.as_slice();
-    for (k, &xk) in x.iter().enumerate() {
+    for (k, &xk) in x.as_slice().iter().enumerate() {
         let col = &ps[k * n..(k + 1) * n];
         for (oi, ci) in o.iter_mut().zip(col) {
             *oi += ci * xk;
@@ -533,32 +623,21 @@ fn symmetric_times(p: &DMatrix<f64>, x: &DVector<f64>, out: &mut DVector<f64>) {
     }
 }
 
-/// `P ← S (P − a aᵀ / s + R1) S` (the Riccati update for the KF gain, R1
-/// diagonal) with the per-parameter covariance cap: no parameter may
-/// become less certain than its cap (by default its prior). The diagonal
-/// congruence `S`, `S_kk = √(cap_k / P_kk)` on the offending entries and 1
-/// elsewhere (`scale`; `None` = all 1), keeps P symmetric positive
-/// semi-definite and its correlations. Both triangles at once, column by
-/// column (contiguous, vectorized): `(a_r a_c) / s` and `S_r S_c` are the
-/// same products for (r, c) and (c, r), so P stays exactly symmetric.
-fn downdate_and_cap(p: &mut DMatrix<f64>, a: &DVector<f64>, inv_s: f64, r1: &DVector<f64>, scale: Option<&DVector<f64>>) {
-    let n = a.len();
-    let av = a.as_slice();
-    for (c, col) in p.as_mut_slice().chunks_exact_mut(n).enumerate() {
-        let ac = av[c];
-        col[c] += r1[c];
-        match scale {
-            None => {
-                for (pr, &ar) in col.iter_mut().zip(av) {
-                    *pr -= (ar * ac) * inv_s;
-                }
-            }
-            Some(sv) => {
-                let sc = sv[c];
-                for ((pr, &ar), &sr) in col.iter_mut().zip(av).zip(sv.as_slice()) {
-                    *pr = (*pr - (ar * ac) * inv_s) * (sr * sc);
-                }
-            }
+/// Below this, D is folded back into Q (Q's entries grow as D shrinks).
+const D_FLOOR: f64 = 1.0 / 65536.0;
+
+/// `Q ← Q + diag(r1_t) − b bᵀ` (the Riccati update of the KF gain in Q's
+/// scale), column by column over both triangles (contiguous, vectorized):
+/// `b_r b_c` is the same product for (r, c) and (c, r), so Q stays exactly
+/// symmetric.
+fn downdate(q: &mut DMatrix<f64>, b: &DVector<f64>, r1_t: &DVector<f64>) {
+    let n = b.len();
+    let bv = b.as_slice();
+    for (c, col) in q.as_mut_slice().chunks_exact_mut(n).enumerate() {
+        let bc = bv[c];
+        col[c] += r1_t.as_slice()[c];
+        for (qr, &br) in col.iter_mut().zip(bv) {
+            *qr -= br * bc;
         }
     }
 }

@@ -201,11 +201,12 @@ fn no_excitation_no_wind_up() {
         est.update(0.0, &[0.0]);
     }
     for k in 0..3 {
-        assert!(est.p[(k, k)] <= p0[k] * (1.0 + 1e-12), "P[{k}{k}] = {} > cap {}", est.p[(k, k)], p0[k]);
+        assert!(est.variance(k) <= p0[k] * (1.0 + 1e-12), "P[{k}{k}] = {} > cap {}", est.variance(k), p0[k]);
     }
     assert!(est.cap_events > 0, "the cap must have acted");
     assert_eq!(est.resets, 0);
-    assert_eq!(est.p, est.p.transpose(), "P exactly symmetric");
+    let eig = est.covariance().symmetric_eigenvalues();
+    assert!(eig.iter().all(|&l| l >= -1e-12 * eig.amax()), "P positive semi-definite: eigenvalues {eig}");
 }
 
 /// Slowly drifting parameters under low excitation (small input, noise
@@ -230,7 +231,7 @@ fn low_excitation_drift_is_tracked_without_wind_up() {
             worst_late = worst_late.max((est.theta[1] - b).abs() / b);
         }
         for k in 0..2 {
-            assert!(est.p[(k, k)] <= p0[k] * (1.0 + 1e-12));
+            assert!(est.variance(k) <= p0[k] * (1.0 + 1e-12));
         }
         u1 = 2e-3 * normal(&mut rng);
         y1 = y;
