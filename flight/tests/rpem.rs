@@ -126,6 +126,50 @@ fn matches_recursive_least_squares_for_arx() {
 }
 
 proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    /// The stored form (P = D Q D, the cap rescaling D) is the textbook
+    /// update of the full matrix: ARX (ψ = φ), drift R1, the variance cap
+    /// as the congruence S P S with S_kk = √(cap_k / P_kk) where P_kk
+    /// exceeds its cap — θ and P equal to rounding after 400 steps, with
+    /// R1 large enough that the cap acts on most steps (and at the larger
+    /// drifts D is folded back into Q every few steps).
+    #[test]
+    fn the_scaled_covariance_is_the_kalman_update_with_the_cap(seed in 0u64..1000, drift in 1e-3f64..10.0, cap in 0.2f64..1.0) {
+        let orders = Orders { na: 2, nb: 2, nc: 0, nd: 0, nf: 0, nk: 1 };
+        let n = 4;
+        let r2 = 0.1;
+        let p0 = DMatrix::<f64>::identity(n, n) * 10.0;
+        let r1 = DVector::from_element(n, 10.0 * drift);
+        let mut est = Rpem::new(orders, 1, DVector::zeros(n), p0.clone(), r1.clone(), r2).unwrap().with_cap(cap);
+        let caps = p0.diagonal() * cap;
+        let (mut theta, mut p) = (DVector::<f64>::zeros(n), p0);
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (mut y1, mut y2, mut u1, mut u2) = (0.0, 0.0, 0.0, 0.0);
+        let mut capped_steps = 0;
+        for _ in 0..400 {
+            let y = 1.2 * y1 - 0.5 * y2 + 0.8 * u1 + 0.3 * u2 + 0.3 * normal(&mut rng);
+            est.update(y, &[u1]);
+            let phi = DVector::from_vec(vec![-y1, -y2, u1, u2]);
+            let pphi = &p * &phi;
+            let s = r2 + phi.dot(&pphi);
+            theta += &pphi * ((y - theta.dot(&phi)) / s);
+            p = &p - &pphi * pphi.transpose() / s + DMatrix::from_diagonal(&r1);
+            let scale = DVector::from_fn(n, |k, _| if p[(k, k)] > caps[k] { (caps[k] / p[(k, k)]).sqrt() } else { 1.0 });
+            capped_steps += scale.iter().any(|&x| x < 1.0) as u32;
+            p = DMatrix::from_diagonal(&scale) * p * DMatrix::from_diagonal(&scale);
+            let u = normal(&mut rng);
+            (y2, y1, u2, u1) = (y1, y, u1, u);
+        }
+        prop_assert!(capped_steps > 200, "the cap acted on {capped_steps} of 400 steps");
+        prop_assert_eq!(est.resets, 0);
+        let (tol_t, tol_p) = (1e-9 * theta.amax().max(1.0), 1e-9 * p.amax());
+        prop_assert!((&est.theta - &theta).amax() <= tol_t, "θ {} vs {}", est.theta, theta);
+        prop_assert!((est.covariance() - &p).amax() <= tol_p, "P {} vs {}", est.covariance(), p);
+    }
+}
+
+proptest! {
     #![proptest_config(ProptestConfig::with_cases(32))]
 
     /// Whatever the data, the projection keeps C, D and F stable.
