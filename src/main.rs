@@ -292,7 +292,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         Command::Bench(BenchCmd::All { config, out, quick, markdown }) => {
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
             let sizes = if quick { sffr::runtime::bench_all::Sizes::quick() } else { sffr::runtime::bench_all::Sizes::full() };
-            let r = sffr::runtime::bench_all::all(&config.config, &config.set, &cfg, sizes, |p| tracing::info!(part = p, "sffr bench all")).map_err(|e| (e, 1))?;
+            let r = sffr::runtime::bench_all::all(&config.config, &config.overrides(), &cfg, sizes, |p| tracing::info!(part = p, "sffr bench all")).map_err(|e| (e, 1))?;
             let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
             std::fs::write(&out, json + "\n").map_err(|e| (format!("cannot write {}: {e}", out.display()), 1))?;
             let md = sffr::runtime::bench_all::markdown(&r);
@@ -325,7 +325,7 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             if runs == 0 {
                 return Err(("--runs must be at least 1".into(), 2));
             }
-            let r = sffr::runtime::bench_all::sim_speed_runs(&config.config, &config.set, &cfg, runs).map_err(|e| (e, 1))?;
+            let r = sffr::runtime::bench_all::sim_speed_runs(&config.config, &config.overrides(), &cfg, runs).map_err(|e| (e, 1))?;
             println!(
                 "{:.0} s mission, {} runs: one process {:.3} s median = {:.0}× real time; three processes {:.3} s = {:.0}×",
                 r.mission_s, runs, r.one_process_wall_s_median, r.mission_s / r.one_process_wall_s_median, r.three_processes_wall_s_median, r.mission_s / r.three_processes_wall_s_median

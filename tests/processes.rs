@@ -60,6 +60,20 @@ fn two_instances_side_by_side_do_not_see_each_other() {
     }
 }
 
+/// `--profile` reaches every child `launch` starts: the three processes
+/// fly the in-process simulator's noisy mission, not the noise-free one.
+#[test]
+fn a_profile_reaches_every_process() {
+    let inst = instance("prof");
+    let dir = out_dir("prof");
+    let l = spawn(&["launch", "--profile", "realistic-sensors", "--set", "mission.duration_s=3", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    wait_ok(l, Duration::from_secs(120), "launch");
+    let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_same(&got, &sim_summary(&["profile=realistic-sensors", "mission.duration_s=3"], "prof-sim"), "summary");
+    let quiet = sim_summary(&["mission.duration_s=3"], "prof-quiet");
+    assert!((got["cif"].as_f64().unwrap() - quiet["cif"].as_f64().unwrap()).abs() > 0.1, "the noisy CIF {} should differ from the noise-free {}", got["cif"], quiet["cif"]);
+}
+
 #[test]
 fn realtime_mission_reports_loop_statistics() {
     let inst = instance("rt");

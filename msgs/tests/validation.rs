@@ -29,6 +29,8 @@ const EDGES: &[(&str, &str, &str)] = &[
     ("plant.max_step_s=1e-9", "plant.max_step_s=0", "plant.max_step_s"),
     ("plant.sensors.position_m=0", "plant.sensors.position_m=-1e-12", "plant.sensors.position_m"),
     ("plant.sensors.rate_radps=0", "plant.sensors.rate_radps=-1e-12", "plant.sensors.rate_radps"),
+    ("plant.sensors.joint_angle_rad=0", "plant.sensors.joint_angle_rad=-1e-12", "plant.sensors.joint_angle_rad"),
+    ("plant.sensors.joint_rate_radps=0", "plant.sensors.joint_rate_radps=-1e-12", "plant.sensors.joint_rate_radps"),
     ("flight.rate_hz=1000", "flight.rate_hz=0", "flight.rate_hz"),
     ("runtime.frame_lead_us=1999", "runtime.frame_lead_us=2000", "runtime.frame_lead_us"),
     ("mission.duration_s=0", "mission.duration_s=-1", "mission.duration_s"),
@@ -177,4 +179,36 @@ fn errors_name_the_override_that_caused_them() {
     // An override of a whole table owns the errors of its keys.
     let e = LaunchConfig::from_toml("", "f.toml", &["control={ d_diag = 1.5 }".into()]).unwrap_err().to_string();
     assert!(e.starts_with("--set control={ d_diag = 1.5 }: control.d_diag:"), "{e}");
+}
+
+/// A profile is its overrides at its place among the others: later `--set`s
+/// win over it, it wins over earlier ones; an unknown profile is refused
+/// with the ones the file has; a bad value in a profile is refused like
+/// the same `--set`.
+#[test]
+fn profiles_are_overrides_in_their_place() {
+    let c = load(&["profile=realistic-sensors"]).unwrap();
+    let s = c.plant.sensors;
+    assert_eq!((s.position_m, s.angle_rad, s.joint_angle(), s.joint_rate()), (1e-4, 2e-5, 2e-6, 5e-5));
+    let later = load(&["profile=realistic-sensors", "plant.sensors.position_m=0"]).unwrap();
+    assert_eq!(later.plant.sensors.position_m, 0.0);
+    let earlier = load(&["plant.sensors.position_m=0", "profile=realistic-sensors"]).unwrap();
+    assert_eq!(earlier.plant.sensors.position_m, 1e-4);
+    let back = load(&["profile=realistic-sensors", "profile=noise-free"]).unwrap();
+    let zero = msgs::config::Sensors { joint_angle_rad: Some(0.0), joint_rate_radps: Some(0.0), ..load(&[]).unwrap().plant.sensors };
+    assert_eq!(back.plant.sensors, zero);
+    let e = load(&["profile=nope"]).unwrap_err();
+    assert!(e.contains("no [profiles.nope]") && e.contains("noise-free, realistic-sensors"), "{e}");
+    let text = "[profiles.bad]\n\"plant.sensors.position_m\" = -1.0\n";
+    let e = LaunchConfig::from_toml(text, "m.toml", &["profile=bad".into()]).unwrap_err().to_string();
+    assert!(e.contains("plant.sensors.position_m") && e.contains("-1"), "{e}");
+}
+
+/// Unset joint noise follows the base's; set, it is the joints' own.
+#[test]
+fn joint_sensor_noise_defaults_to_the_bases() {
+    let c = load(&["plant.sensors.angle_rad=3e-5", "plant.sensors.rate_radps=4e-6"]).unwrap();
+    assert_eq!((c.plant.sensors.joint_angle(), c.plant.sensors.joint_rate()), (3e-5, 4e-6));
+    let c = load(&["plant.sensors.angle_rad=3e-5", "plant.sensors.joint_angle_rad=1e-6"]).unwrap();
+    assert_eq!((c.plant.sensors.angle_rad, c.plant.sensors.joint_angle()), (3e-5, 1e-6));
 }

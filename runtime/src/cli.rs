@@ -9,6 +9,10 @@ pub struct ConfigArgs {
     /// Mission file.
     #[arg(long, default_value = "launch.toml")]
     pub config: PathBuf,
+    /// Apply the mission file's `[profiles.NAME]` (before any --set), e.g.
+    /// `noise-free` or `realistic-sensors`.
+    #[arg(long = "profile", value_name = "NAME")]
+    pub profile: Vec<String>,
     /// Override a mission-file value by dotted path, e.g. mission.controller=csmc.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
@@ -25,9 +29,10 @@ pub struct LogArgs {
 }
 
 impl ConfigArgs {
-    /// The overrides with `--instance` folded in.
+    /// The overrides: the profiles (as `profile=NAME`), the `--set`s, `--instance`.
     pub fn overrides(&self) -> Vec<String> {
-        let mut set = self.set.clone();
+        let mut set: Vec<String> = self.profile.iter().map(|p| format!("profile={p}")).collect();
+        set.extend(self.set.iter().cloned());
         if let Some(i) = &self.instance {
             set.push(format!("mission.instance={i}"));
         }
@@ -44,6 +49,9 @@ impl ConfigArgs {
     /// The same options for a child process.
     pub fn apply(&self, c: &mut std::process::Command) {
         c.arg("--config").arg(&self.config);
+        for p in &self.profile {
+            c.arg("--profile").arg(p);
+        }
         for s in &self.set {
             c.arg("--set").arg(s);
         }

@@ -62,6 +62,11 @@ pub struct LaunchConfig {
     /// Each law's own gains, `[laws.<mission.controller name>]`; read and
     /// checked by the law itself (`flight::laws`), defaults there.
     pub laws: std::collections::BTreeMap<String, toml::Table>,
+    /// Named sets of overrides, `[profiles.<name>]` with dotted keys (e.g.
+    /// `"plant.sensors.position_m" = 0.0`), applied by the override
+    /// `profile=<name>` (`--profile <name>`) at its place among the others.
+    #[serde(skip_serializing)]
+    pub profiles: std::collections::BTreeMap<String, toml::Table>,
 }
 
 /// What is wrong with a mission file or an override.
@@ -75,6 +80,8 @@ pub enum ConfigError {
     BadOverride { arg: String },
     #[error("--set {key}: '{key}' is not a table in the mission file")]
     OverrideNotTable { key: String },
+    #[error("--profile {name}: the mission file has no [profiles.{name}] (profiles: {known})")]
+    UnknownProfile { name: String, known: String },
     /// An override whose value the schema refuses.
     #[error("--set {arg}: {message}")]
     Override { arg: String, message: String },
@@ -170,6 +177,7 @@ impl LaunchConfig {
         };
         let mut table: toml::Table = text.parse().map_err(parse_err)?;
         let mut cfg: LaunchConfig = toml::from_str(text).map_err(parse_err)?;
+        let overrides = &cfg.expand_profiles(overrides)?;
         for arg in overrides {
             let (key, raw) = arg.split_once('=').ok_or_else(|| ConfigError::BadOverride { arg: arg.clone() })?;
             let parts: Vec<&str> = key.trim().split('.').collect();
@@ -188,6 +196,35 @@ impl LaunchConfig {
         }
         cfg.validate_with(path, overrides)?;
         Ok(cfg)
+    }
+
+    /// `overrides` with each `profile=<name>` replaced by that profile's
+    /// `key=value`s, in the profile's key order.
+    fn expand_profiles(&self, overrides: &[String]) -> Result<Vec<String>, ConfigError> {
+        fn flatten(prefix: &str, t: &toml::Table, out: &mut Vec<String>) {
+            for (k, v) in t {
+                let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+                match v {
+                    toml::Value::Table(inner) => flatten(&key, inner, out),
+                    v => out.push(format!("{key}={v}")),
+                }
+            }
+        }
+        let mut out = Vec::with_capacity(overrides.len());
+        for arg in overrides {
+            match arg.split_once('=') {
+                Some((k, name)) if k.trim() == "profile" => {
+                    let name = name.trim();
+                    let profile = self.profiles.get(name).ok_or_else(|| ConfigError::UnknownProfile {
+                        name: name.to_string(),
+                        known: if self.profiles.is_empty() { "none".into() } else { self.profiles.keys().cloned().collect::<Vec<_>>().join(", ") },
+                    })?;
+                    flatten("", profile, &mut out);
+                }
+                _ => out.push(arg.clone()),
+            }
+        }
+        Ok(out)
     }
 
     /// Semantic checks that the types cannot express (errors name `path`).
@@ -350,6 +387,12 @@ mod launch_file {
         // The law tables are checked against each law's defaults in flight::laws.
         assert_eq!(c.laws.keys().map(String::as_str).collect::<Vec<_>>(), ["bl-smc", "ctc-pd", "rsmc", "st-smc", "tanh-smc"]);
         c.laws.clear();
+        // The profiles are named override sets, not defaults; each must load.
+        assert_eq!(c.profiles.keys().map(String::as_str).collect::<Vec<_>>(), ["noise-free", "realistic-sensors"]);
+        for name in c.profiles.keys() {
+            LaunchConfig::load(Path::new(path), &[format!("profile={name}")]).unwrap_or_else(|e| panic!("profile {name}: {e}"));
+        }
+        c.profiles.clear();
         assert_eq!(c, LaunchConfig::default());
     }
 }

@@ -86,11 +86,27 @@ pub struct Sensors {
     pub angle_rad: f64,
     /// Angular and joint rates (rad/s).
     pub rate_radps: f64,
+    /// Joint angles alone (rad), e.g. an encoder far finer than the base's
+    /// star tracker; unset = `angle_rad`.
+    pub joint_angle_rad: Option<f64>,
+    /// Joint rates alone (rad/s); unset = `rate_radps`.
+    pub joint_rate_radps: Option<f64>,
+}
+
+impl Sensors {
+    /// σ of the joint angles (rad).
+    pub fn joint_angle(&self) -> f64 {
+        self.joint_angle_rad.unwrap_or(self.angle_rad)
+    }
+    /// σ of the joint rates (rad/s).
+    pub fn joint_rate(&self) -> f64 {
+        self.joint_rate_radps.unwrap_or(self.rate_radps)
+    }
 }
 
 impl Default for Sensors {
     fn default() -> Self {
-        Self { position_m: 0.0, velocity_mps: 0.0, angle_rad: 0.0, rate_radps: 0.0 }
+        Self { position_m: 0.0, velocity_mps: 0.0, angle_rad: 0.0, rate_radps: 0.0, joint_angle_rad: None, joint_rate_radps: None }
     }
 }
 
@@ -197,7 +213,7 @@ impl Plant {
         c.positive("plant.rate_hz", self.rate_hz)?;
         c.positive("plant.max_step_s", self.max_step_s)?;
         let s = &self.sensors;
-        for (k, x) in [("position_m", s.position_m), ("velocity_mps", s.velocity_mps), ("angle_rad", s.angle_rad), ("rate_radps", s.rate_radps)] {
+        for (k, x) in [("position_m", s.position_m), ("velocity_mps", s.velocity_mps), ("angle_rad", s.angle_rad), ("rate_radps", s.rate_radps), ("joint_angle_rad", s.joint_angle()), ("joint_rate_radps", s.joint_rate())] {
             c.non_negative(&format!("plant.sensors.{k}"), x)?;
         }
         let d = &self.disturbance;
