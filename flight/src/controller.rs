@@ -128,6 +128,8 @@ pub struct Controller {
     restart: bool,
     /// Fallbacks of the control step so far, by cause.
     pub fallbacks: msgs::summary::Fallbacks,
+    /// Between the frames and the law (`[flight.navigation]`; off = raw frames).
+    pub navigation: crate::navigation::Navigation,
 }
 
 /// The estimator the law runs on: `mission.estimator`, except for a
@@ -257,6 +259,7 @@ impl Controller {
             cycles: 0,
             fallbacks: Default::default(),
             restart: false,
+            navigation: crate::navigation::Navigation::new(cfg.flight.navigation),
         })
     }
 
@@ -266,11 +269,19 @@ impl Controller {
     /// one period's response to the zero commands of SAFE.
     pub fn restart_after_gap(&mut self) {
         self.restart = true;
+        self.navigation.reset();
     }
 
     /// One control cycle on the newest sensor frame; returns the actuator
     /// command (actuator order, saturated).
     pub fn step(&mut self, m: &Measurement) -> V14 {
+        let filtered;
+        let m = if self.navigation.enabled() {
+            filtered = self.navigation.filter(m);
+            &filtered
+        } else {
+            m
+        };
         let t = m.time_s;
         if let Some(tr) = self.target.as_mut() {
             tr.on_frame(&mut self.plan, m);

@@ -6,6 +6,7 @@
 //!
 //! * [`plan`]: the scenarios' desired outputs (analytic derivatives).
 //! * [`target_fit`]: the target's motion fitted from the live readings; the reach re-aimed at release.
+//! * [`navigation`]: complementary filters between the sensor frames and the law.
 //! * [`outputs`]: measured outputs and tracking errors.
 //! * [`output_model`]: the flight's explicit model (J_q̂, H, C).
 //! * [`rpem`]: the recursive prediction-error estimator.
@@ -26,6 +27,7 @@ pub mod types;
 pub mod quintic;
 pub mod plan;
 pub mod target_fit;
+pub mod navigation;
 pub mod outputs;
 pub mod output_model;
 pub mod rpem;

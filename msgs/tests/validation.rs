@@ -31,6 +31,9 @@ const EDGES: &[(&str, &str, &str)] = &[
     ("plant.sensors.rate_radps=0", "plant.sensors.rate_radps=-1e-12", "plant.sensors.rate_radps"),
     ("plant.sensors.joint_angle_rad=0", "plant.sensors.joint_angle_rad=-1e-12", "plant.sensors.joint_angle_rad"),
     ("plant.sensors.joint_rate_radps=0", "plant.sensors.joint_rate_radps=-1e-12", "plant.sensors.joint_rate_radps"),
+    ("flight.navigation.position_tau_s=0", "flight.navigation.position_tau_s=-1e-9", "flight.navigation.position_tau_s"),
+    ("flight.navigation.attitude_tau_s=0", "flight.navigation.attitude_tau_s=-1e-9", "flight.navigation.attitude_tau_s"),
+    ("flight.navigation.joint_tau_s=0", "flight.navigation.joint_tau_s=-1e-9", "flight.navigation.joint_tau_s"),
     ("flight.rate_hz=1000", "flight.rate_hz=0", "flight.rate_hz"),
     ("runtime.frame_lead_us=1999", "runtime.frame_lead_us=2000", "runtime.frame_lead_us"),
     ("mission.duration_s=0", "mission.duration_s=-1", "mission.duration_s"),
@@ -198,7 +201,7 @@ fn profiles_are_overrides_in_their_place() {
     let zero = msgs::config::Sensors { joint_angle_rad: Some(0.0), joint_rate_radps: Some(0.0), ..load(&[]).unwrap().plant.sensors };
     assert_eq!(back.plant.sensors, zero);
     let e = load(&["profile=nope"]).unwrap_err();
-    assert!(e.contains("no [profiles.nope]") && e.contains("noise-free, realistic-sensors"), "{e}");
+    assert!(e.contains("no [profiles.nope]") && e.contains("flight-grade, noise-free, realistic-sensors"), "{e}");
     let text = "[profiles.bad]\n\"plant.sensors.position_m\" = -1.0\n";
     let e = LaunchConfig::from_toml(text, "m.toml", &["profile=bad".into()]).unwrap_err().to_string();
     assert!(e.contains("plant.sensors.position_m") && e.contains("-1"), "{e}");

@@ -15,11 +15,35 @@ pub struct Flight {
     pub realtime: RealtimeSetup,
     /// The telecommand gate (docs/telecommands.md).
     pub commands: Commands,
+    /// The navigation filter between the sensor frames and the law.
+    pub navigation: Navigation,
 }
 
 impl Default for Flight {
     fn default() -> Self {
-        Self { rate_hz: 250.0, realtime: RealtimeSetup::default(), commands: Commands::default() }
+        Self { rate_hz: 250.0, realtime: RealtimeSetup::default(), commands: Commands::default(), navigation: Navigation::default() }
+    }
+}
+
+/// `[flight.navigation]`: complementary filters that integrate each
+/// measured rate and pull the integral towards the measured position with
+/// time constant τ (`flight::navigation`). τ = 0 passes the frame through
+/// (the default: the paper's law runs on the raw sensors). The best τ is
+/// about σ(position) / σ(rate) of the sensors' datasheets.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Navigation {
+    /// Base, end-effector and target-relative positions against their velocities (s).
+    pub position_tau_s: f64,
+    /// Base attitude against the body rates (s).
+    pub attitude_tau_s: f64,
+    /// Joint angles against the joint rates (s).
+    pub joint_tau_s: f64,
+}
+
+impl Default for Navigation {
+    fn default() -> Self {
+        Self { position_tau_s: 0.0, attitude_tau_s: 0.0, joint_tau_s: 0.0 }
     }
 }
 
@@ -106,6 +130,10 @@ impl Flight {
         c.positive("flight.commands.rate_per_s", self.commands.rate_per_s)?;
         if self.commands.burst == 0 {
             return Err(c.bad("flight.commands.burst", "must be ≥ 1".into()));
+        }
+        let n = &self.navigation;
+        for (k, x) in [("position_tau_s", n.position_tau_s), ("attitude_tau_s", n.attitude_tau_s), ("joint_tau_s", n.joint_tau_s)] {
+            c.non_negative(&format!("flight.navigation.{k}"), x)?;
         }
         self.realtime.validate(c, "flight.realtime")
     }

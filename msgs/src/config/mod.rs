@@ -30,7 +30,7 @@ pub mod scenario;
 pub mod runtime;
 pub mod link;
 
-pub use control::{Commands, Control, Flight};
+pub use control::{Commands, Control, Flight, Navigation};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
 pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, GainPrior, Mission, ModelStructure, Scenario, TargetEstimate, UncertaintySource};
 pub use plant::{Actuators, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
@@ -388,7 +388,7 @@ mod launch_file {
         assert_eq!(c.laws.keys().map(String::as_str).collect::<Vec<_>>(), ["bl-smc", "ctc-pd", "rsmc", "st-smc", "tanh-smc"]);
         c.laws.clear();
         // The profiles are named override sets, not defaults; each must load.
-        assert_eq!(c.profiles.keys().map(String::as_str).collect::<Vec<_>>(), ["noise-free", "realistic-sensors"]);
+        assert_eq!(c.profiles.keys().map(String::as_str).collect::<Vec<_>>(), ["flight-grade", "noise-free", "realistic-sensors"]);
         for name in c.profiles.keys() {
             LaunchConfig::load(Path::new(path), &[format!("profile={name}")]).unwrap_or_else(|e| panic!("profile {name}: {e}"));
         }
