@@ -108,6 +108,10 @@ pub struct Aggregate {
     pub controller: String,
     pub runs: usize,
     pub success_rate: f64,
+    /// Runs that diverged (stopped early): their CIF and energy cover part
+    /// of a mission, so the CIF and energy quantiles leave them out.
+    pub diverged: usize,
+    /// CIF and energy quantiles over the runs that did not diverge.
     pub cif_median: f64,
     pub cif_p95: f64,
     pub ee_error_median_m: f64,
@@ -238,7 +242,9 @@ fn aggregates(outcomes: &[Outcome], draws: &[Draw], controllers: &[String], sets
     for k in controllers {
         let mine: Vec<&Outcome> = outcomes.iter().filter(|o| &o.controller == k).collect();
         let col = |f: fn(&Outcome) -> f64| mine.iter().map(|o| f(o)).collect::<Vec<f64>>();
-        let (cif, ee, en) = (col(|o| o.cif), col(|o| o.ee_error_final_m), col(|o| o.energy_j));
+        let whole: Vec<&Outcome> = mine.iter().copied().filter(|o| !o.diverged).collect();
+        let whole_col = |f: fn(&Outcome) -> f64| whole.iter().map(|o| f(o)).collect::<Vec<f64>>();
+        let (cif, ee, en) = (whole_col(|o| o.cif), col(|o| o.ee_error_final_m), whole_col(|o| o.energy_j));
         let worst = mine.iter().max_by(|a, b| (!a.success, a.ee_error_final_m).partial_cmp(&(!b.success, b.ee_error_final_m)).unwrap_or(std::cmp::Ordering::Equal));
         let worst_run = worst.map(|o| o.run).unwrap_or(0);
         let mut replay = format!("sffr sim --set mission.controller={k}");
@@ -249,6 +255,7 @@ fn aggregates(outcomes: &[Outcome], draws: &[Draw], controllers: &[String], sets
             controller: k.clone(),
             runs: mine.len(),
             success_rate: mine.iter().filter(|o| o.success).count() as f64 / mine.len().max(1) as f64,
+            diverged: mine.len() - whole.len(),
             cif_median: quantile(&cif, 0.5),
             cif_p95: quantile(&cif, 0.95),
             ee_error_median_m: quantile(&ee, 0.5),
@@ -305,15 +312,16 @@ pub fn markdown(s: &Sweep) -> String {
             let _ = writeln!(m, "- {k}: {v}");
         }
     }
-    let _ = writeln!(m, "\n| controller | runs | success | CIF median | CIF p95 | EE error median (m) | EE error p95 (m) | energy median (J) | energy p95 (J) | worst run |");
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(m, "\n| controller | runs | success | diverged | CIF median | CIF p95 | EE error median (m) | EE error p95 (m) | energy median (J) | energy p95 (J) | worst run |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|");
     for a in &s.aggregates {
         let _ = writeln!(
             m,
-            "| {} | {} | {:.1} % | {:.3} | {:.3} | {:.2e} | {:.2e} | {:.4} | {:.4} | {} |",
+            "| {} | {} | {:.1} % | {} | {:.3} | {:.3} | {:.2e} | {:.2e} | {:.4} | {:.4} | {} |",
             a.controller.to_uppercase(),
             a.runs,
             100.0 * a.success_rate,
+            a.diverged,
             a.cif_median,
             a.cif_p95,
             a.ee_error_median_m,
@@ -323,6 +331,7 @@ pub fn markdown(s: &Sweep) -> String {
             a.worst_run
         );
     }
+    let _ = writeln!(m, "\nCIF and energy: quantiles over the runs that did not diverge (a diverged run stops early, so its figures cover part of a mission; it counts as a failure and in the end-effector error, ∞ before release).");
     let _ = writeln!(m, "\nReplay the worst run of each controller:\n");
     for a in &s.aggregates {
         let _ = writeln!(m, "- {}: `{}`", a.controller.to_uppercase(), a.worst_replay);
@@ -353,4 +362,24 @@ pub fn plots(s: &Sweep, dir: &Path) -> Result<Vec<ground::report::Figure>, Sweep
         out.push(ground::report::quantile_figure(dir, file, title, y, curves(f))?);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A diverged run counts as a failure and in the end-effector error but
+    /// not in the CIF and energy quantiles (its figures cover part of a mission).
+    #[test]
+    fn diverged_runs_are_counted_and_left_out_of_cif() {
+        let o = |run: usize, diverged: bool, cif: f64| Outcome { run, controller: "rsmc".into(), success: !diverged, diverged, cif, energy_j: cif, ee_error_final_m: if diverged { f64::INFINITY } else { 1e-6 } };
+        let outcomes = [o(0, false, 1.0), o(1, true, 0.01), o(2, false, 3.0)];
+        let draws: Vec<Draw> = (0..3).map(|run| Draw { run, seed: run as u64, overrides: Vec::new() }).collect();
+        let a = &aggregates(&outcomes, &draws, &["rsmc".into()], &[])[0];
+        assert_eq!((a.runs, a.diverged), (3, 1));
+        assert!((a.success_rate - 2.0 / 3.0).abs() < 1e-12);
+        assert_eq!((a.cif_median, a.cif_p95, a.energy_median_j), (3.0, 3.0, 3.0), "the diverged run's 0.01 is left out");
+        assert_eq!(a.ee_error_p95_m, f64::INFINITY);
+        assert_eq!(a.worst_run, 1);
+    }
 }

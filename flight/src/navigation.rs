@@ -178,7 +178,8 @@ mod tests {
                 let f = nav.filter(&m);
                 prop_assert!((f.target_rel_position_m[0] - m.target_rel_position_m[0]).abs() < 1e-12);
                 prop_assert!((f.joint_angle_rad[3] - m.joint_angle_rad[3]).abs() < 1e-12);
-                prop_assert!(unit_quat(&f.base_quat_xyzw).angle_to(&unit_quat(&m.base_quat_xyzw)) < 1e-12);
+                // |imaginary part| of the relative rotation: half its angle, without acos's loss near 0.
+                prop_assert!((unit_quat(&f.base_quat_xyzw).inverse() * unit_quat(&m.base_quat_xyzw)).imag().norm() < 1e-12);
             }
         }
     }

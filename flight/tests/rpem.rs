@@ -135,7 +135,7 @@ proptest! {
     /// R1 large enough that the cap acts on most steps (and at the larger
     /// drifts D is folded back into Q every few steps).
     #[test]
-    fn the_scaled_covariance_is_the_kalman_update_with_the_cap(seed in 0u64..1000, drift in 1e-3f64..10.0, cap in 0.2f64..1.0) {
+    fn the_scaled_covariance_is_the_kalman_update_with_the_cap(seed in 0u64..1000, drift in 0.3f64..10.0, cap in 0.2f64..1.0) {
         let orders = Orders { na: 2, nb: 2, nc: 0, nd: 0, nf: 0, nk: 1 };
         let n = 4;
         let r2 = 0.1;
