@@ -241,10 +241,9 @@ fn aggregates(outcomes: &[Outcome], draws: &[Draw], controllers: &[String], sets
     let mut aggregates = Vec::new();
     for k in controllers {
         let mine: Vec<&Outcome> = outcomes.iter().filter(|o| &o.controller == k).collect();
-        let col = |f: fn(&Outcome) -> f64| mine.iter().map(|o| f(o)).collect::<Vec<f64>>();
         let whole: Vec<&Outcome> = mine.iter().copied().filter(|o| !o.diverged).collect();
-        let whole_col = |f: fn(&Outcome) -> f64| whole.iter().map(|o| f(o)).collect::<Vec<f64>>();
-        let (cif, ee, en) = (whole_col(|o| o.cif), col(|o| o.ee_error_final_m), whole_col(|o| o.energy_j));
+        let col = |of: &[&Outcome], f: fn(&Outcome) -> f64| of.iter().map(|o| f(o)).collect::<Vec<f64>>();
+        let (cif, ee, en) = (col(&whole, |o| o.cif), col(&mine, |o| o.ee_error_final_m), col(&whole, |o| o.energy_j));
         let worst = mine.iter().max_by(|a, b| (!a.success, a.ee_error_final_m).partial_cmp(&(!b.success, b.ee_error_final_m)).unwrap_or(std::cmp::Ordering::Equal));
         let worst_run = worst.map(|o| o.run).unwrap_or(0);
         let mut replay = format!("sffr sim --set mission.controller={k}");

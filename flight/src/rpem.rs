@@ -138,7 +138,6 @@ pub struct Rpem {
     a_t: DVector<f64>,
     b_t: DVector<f64>,
     r1_t: DVector<f64>,
-    q_diag: DVector<f64>,
     theta_old: DVector<f64>,
     /// Updates rejected or shortened by the stability projection.
     pub projections: u64,
@@ -187,7 +186,6 @@ impl Rpem {
             a_t: DVector::zeros(n),
             b_t: DVector::zeros(n),
             r1_t: DVector::zeros(n),
-            q_diag: DVector::zeros(n),
             r1,
             r2,
             prior_theta: theta0,
@@ -447,18 +445,14 @@ impl Rpem {
             }
             let n = self.q.nrows();
             let qs = self.q.as_slice();
-            for (k, qkk) in self.q_diag.iter_mut().enumerate() {
-                *qkk = qs[k * (n + 1)];
-            }
             // Element-wise and branch-free, so that it vectorizes (whether a
             // variance is capped flips from update to update; its division
             // and root are the costly part of this loop).
             // (Slices: nalgebra's own iterators are strided and do not vectorize.)
-            let (caps, r1s, bs, qd) = (&self.p_cap.as_slice()[..n], &self.r1.as_slice()[..n], &self.b_t.as_slice()[..n], &self.q_diag.as_slice()[..n]);
+            let (caps, r1s, bs) = (&self.p_cap.as_slice()[..n], &self.r1.as_slice()[..n], &self.b_t.as_slice()[..n]);
             let (r1_ts, ds) = (&mut self.r1_t.as_mut_slice()[..n], &mut self.dq.as_mut_slice()[..n]);
-            let (mut bad, mut over_any, mut low) = (false, false, false);
             for k in 0..n {
-                let (cap, r1, b, qkk, r1_t, dk) = (caps[k], r1s[k], bs[k], qd[k], &mut r1_ts[k], &mut ds[k]);
+                let (cap, r1, b, qkk, r1_t, dk) = (caps[k], r1s[k], bs[k], qs[k * (n + 1)], &mut r1_ts[k], &mut ds[k]);
                 let d2 = *dk * *dk;
                 let r1_scaled = r1 / d2;
                 *r1_t = r1_scaled;
@@ -469,16 +463,13 @@ impl Rpem {
                 let old = d2 * qkk;
                 let new = d2 * ((qkk + r1_scaled) - b * b);
                 let limit = DIVERGENCE_FACTOR * cap.max(r1);
-                bad |= !(old <= limit) | !(new <= limit);
+                diverged |= !(old <= limit) | !(new <= limit);
                 let over = new > cap;
-                over_any |= over;
+                capped |= over;
                 let shrink = (cap / new).sqrt();
                 *dk *= if over { shrink } else { 1.0 };
-                low |= !(*dk >= D_FLOOR);
+                renormalize |= !(*dk >= D_FLOOR);
             }
-            diverged = bad;
-            capped = over_any;
-            renormalize = low;
         }
         if diverged {
             self.reset();
