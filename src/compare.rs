@@ -34,6 +34,9 @@ impl Case {
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Comparison {
+    /// The sensors and the navigation filter every case flew with.
+    pub sensors: String,
+    pub navigation: String,
     pub cases: Vec<Case>,
     /// Figures written per case (the ground report's plots), if asked.
     #[serde(skip)]
@@ -105,7 +108,7 @@ pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: 
         progress.inc(1);
     }
     progress.finish();
-    Ok(Comparison { cases: out, figures: figs })
+    Ok(Comparison { sensors: base.plant.sensors.to_string(), navigation: base.flight.navigation.to_string(), cases: out, figures: figs })
 }
 
 /// A run's CIF as a table cell: a diverged run stopped early, so its CIF
@@ -127,6 +130,7 @@ pub fn markdown(cmp: &Comparison) -> String {
     let mut m = String::new();
     let _ = writeln!(m, "# CSMC vs RSMC\n");
     let _ = writeln!(m, "Same gains and bounds for both controllers (they differ in η(t) alone); estimator `{}`.\n", cmp.cases[0].rsmc.estimator);
+    let _ = writeln!(m, "Sensors: {}. Navigation filter: {}. (The paper's tables: `--profile noise-free`.)\n", cmp.sensors, cmp.navigation);
     if let Some(c) = cmp.cases.iter().find(|c| c.name == "capture/servo") {
         let _ = writeln!(m, "## Table 2 — capture, servo actuators\n");
         let _ = writeln!(m, "| | CSMC | RSMC | nominal | CSMC / RSMC energy |");

@@ -71,6 +71,8 @@ impl Condition {
                 "plant.sensors.velocity_mps=1e-5",
                 "plant.sensors.angle_rad=1e-5",
                 "plant.sensors.rate_radps=1e-5",
+                "plant.sensors.joint_angle_rad=1e-5",
+                "plant.sensors.joint_rate_radps=1e-5",
                 "estimator.model.mass_error=0.2",
             ],
             Condition::Disturbed => &[

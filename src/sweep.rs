@@ -66,6 +66,10 @@ pub fn draw(base: &LaunchConfig, seed0: u64, run: usize) -> Draw {
         format!("plant.sensors.velocity_mps={:.3e}", noise[1]),
         format!("plant.sensors.angle_rad={:.3e}", noise[2]),
         format!("plant.sensors.rate_radps={:.3e}", noise[3]),
+        // The joint encoders draw the star tracker's and gyro's σ, as every
+        // campaign before they were set apart.
+        format!("plant.sensors.joint_angle_rad={:.3e}", noise[2]),
+        format!("plant.sensors.joint_rate_radps={:.3e}", noise[3]),
     ];
     for (name, ch) in [("base_force", &a.base_force), ("base_moment", &a.base_moment), ("joint", &a.joint)] {
         o.push(format!("actuators.{name}.threshold={:.3e}", ch.threshold * u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1)));

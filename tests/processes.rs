@@ -158,7 +158,20 @@ fn flight_against_the_hil_bridge_and_rig_emulator_equals_the_simulator() {
     wait_ok(hil, Duration::from_secs(10), "plant hil");
     wait_ok(rig, Duration::from_secs(10), "rig emulator");
     let got = joined_summary(&dir, &["mission.duration_s=3"]);
-    assert_same(&got, &sim_summary(&["mission.duration_s=3"], "hil-sim"), "summary");
+    assert_same(&got, &as_a_rig_scores_it(sim_summary(&["mission.duration_s=3"], "hil-sim")), "summary");
+}
+
+/// The simulator's summary as a HIL run reports it: a rig's tracking is
+/// scored on its sensor frames (the default sensors are noisy), so the
+/// truth-scored figures are the sensed ones and the two maxima, which only
+/// the truth side keeps, are left out.
+fn as_a_rig_scores_it(mut sim: Value) -> Value {
+    let o = sim.as_object_mut().unwrap();
+    o["tracking_rms"] = o["sensed_tracking_rms"].clone();
+    o["ee_error_final_m"] = o["sensed_ee_error_final_m"].clone();
+    o.remove("tracking_max");
+    o.remove("ee_error_max_after_settle_m");
+    sim
 }
 
 #[test]
@@ -173,7 +186,7 @@ fn launch_with_the_hil_plant_from_the_mission_file() {
     wait_ok(l, Duration::from_secs(60), "launch with the HIL plant");
     wait_ok(rig, Duration::from_secs(10), "rig emulator");
     let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    assert_same(&got, &sim_summary(&["mission.duration_s=2"], "lhil-sim"), "summary");
+    assert_same(&got, &as_a_rig_scores_it(sim_summary(&["mission.duration_s=2"], "lhil-sim")), "summary");
 }
 
 /// No rig at the mission's address: the launch fails within the bridge's

@@ -170,6 +170,48 @@ fn a_small_sweep_runs_end_to_end_and_repeats_exactly() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown controller 'pid'"));
 }
 
+/// The README's GNU-parallel recipe for a sharded campaign, run as
+/// written (two local shards, `parallel -j2 sffr sweep … --shard {}/2`),
+/// then `sffr sweep merge`: the same `sweep.json` and `sweep.md` bytes as
+/// the campaign in one run. Without GNU parallel the test says so and
+/// passes, unless SFFR_REQUIRE_GNU_PARALLEL=1 (CI installs it and sets it).
+#[test]
+fn the_gnu_parallel_recipe_gives_the_campaign_of_one_run() {
+    let required = std::env::var("SFFR_REQUIRE_GNU_PARALLEL").is_ok_and(|v| v == "1");
+    let found = Command::new("parallel").arg("--version").output().is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).contains("GNU parallel"));
+    if !found {
+        assert!(!required, "SFFR_REQUIRE_GNU_PARALLEL=1 but GNU parallel is not on PATH");
+        eprintln!("skipped: GNU parallel is not installed (Debian: apt-get install parallel)");
+        return;
+    }
+    let campaign = ["--runs", "4", "--controllers", "rsmc,csmc", "--set", "mission.duration_s=2"];
+    let whole = out_dir("par-whole");
+    let out = sffr().arg("sweep").args(campaign).arg("--out").arg(&whole).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let root = out_dir("par-shards");
+    std::fs::create_dir_all(&root).unwrap();
+    let out = Command::new("parallel")
+        .args(["--will-cite", "--halt", "now,fail=1", "-j2", env!("CARGO_BIN_EXE_sffr"), "sweep"])
+        .args(campaign)
+        .args(["--shard", "{}/2", "--out"])
+        .arg(root.join("shard{}"))
+        .args([":::", "0", "1"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .env_remove("CARGO")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "parallel: {}", String::from_utf8_lossy(&out.stderr));
+    let merged = out_dir("par-merged");
+    let out = sffr().args(["sweep", "merge"]).arg(root.join("shard0")).arg(root.join("shard1")).arg("--out").arg(&merged).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    for f in ["sweep.json", "sweep.md"] {
+        assert_eq!(std::fs::read_to_string(merged.join(f)).unwrap(), std::fs::read_to_string(whole.join(f)).unwrap(), "{f}: two shards under GNU parallel, merged, against one run");
+    }
+    for d in [whole, root, merged] {
+        let _ = std::fs::remove_dir_all(d);
+    }
+}
+
 /// The example law of docs/adding-a-law.md, flown as a user would after
 /// adding it: `sffr sim` with it, and `sffr compare --also` beside RSMC/CSMC.
 #[test]
@@ -221,13 +263,13 @@ fn tracking_is_scored_on_the_truth() {
         assert_eq!(v["tracking_source"], "truth");
         (col("tracking_rms"), col("sensed_tracking_rms"), col("ee_error_final_m"), col("sensed_ee_error_final_m"))
     };
-    let (t, s, ee, see) = run("truth-clean", &[]);
+    let (t, s, ee, see) = run("truth-clean", &["profile=noise-free"]);
     assert_eq!(t, s, "noise-free sensors: truth and sensed tracking are the same samples");
     // The flight aims at its fitted target, the truth scores against the
     // real one: the same up to the fit's rounding.
     assert!(ee.iter().zip(&see).all(|(a, b)| (a - b).abs() < 1e-12), "{ee:?} vs {see:?}");
     assert_eq!(ee.len(), 2, "release at 40 s: end-effector errors are scored");
-    let noise = ["plant.sensors.position_m=1e-4", "plant.sensors.velocity_mps=1e-4"];
+    let noise = ["profile=noise-free", "plant.sensors.position_m=1e-4", "plant.sensors.velocity_mps=1e-4"];
     let (t, s, ee, see) = run("truth-noisy", &noise);
     assert!(t.iter().zip(&s).any(|(a, b)| (a - b).abs() > 1e-3 * b.abs()), "noisy sensors: truth {t:?} vs sensed {s:?}");
     // The flight plans the grasp points from its first (noisy) target
@@ -258,35 +300,44 @@ fn identified_gains_match_the_truth_on_the_sine_mission_with_noise() {
 }
 
 /// Golden figures of the default mission (`launch.toml`: capture, servo,
-/// RSMC, rpem), measured with `sffr sim --no-timing` (2026-12-14; CIF and
-/// nominal energy re-measured 2026-12-15 when the nominal's base velocity
-/// gained the target's motion: nominal 0.6557 → 0.8747 J, CIF 1.352 →
-/// 1.013, energy unchanged; re-measured 2026-12-17 when the plant's time
-/// became ticks × dt instead of a running sum, which had put the arms'
-/// release at 40.004 s instead of 40.000 s — CIF 1.013321 → 1.013793 —
-/// and RK4 began stepping once a control period over held outputs,
-/// `plant.max_step_s`: 6e-9 relative). The run
-/// is deterministic, so the tolerance only absorbs a compiler's different
-/// rounding (1e-9 relative on energy and CIF; the end-effector errors,
-/// 2e-8 m, are a difference of near-equal positions: 1e-3 relative).
-/// A change that moves any of them fails here: re-measure, say why in the
-/// commit, and update the README's figures with these.
+/// RSMC, rpem), measured with `sffr sim --no-timing`, in its two settings:
+///
+/// * `--profile noise-free`, the paper's (2026-12-14; CIF and nominal
+///   energy re-measured 2026-12-15 when the nominal's base velocity gained
+///   the target's motion: nominal 0.6557 → 0.8747 J, CIF 1.352 → 1.013;
+///   re-measured 2026-12-17 when the plant's time became ticks × dt, which
+///   had put the arms' release at 40.004 s instead of 40.000 s — CIF
+///   1.013321 → 1.013793 — and RK4 began stepping once a control period
+///   over held outputs, `plant.max_step_s`: 6e-9 relative);
+/// * the defaults, flight-grade sensors with the navigation filter
+///   (2026-12-17, when they became the defaults): CIF 1.672, energy
+///   1.462 J, end-effector errors 1.6e-5 / 1.2e-5 m on the truth.
+///
+/// The runs are deterministic (seeded noise), so the tolerance only
+/// absorbs a compiler's different rounding (1e-9 relative on energy and
+/// CIF; the end-effector errors are a difference of near-equal positions:
+/// 1e-3 relative). A change that moves any of them fails here:
+/// re-measure, say why in the commit, and update the README's figures.
 #[test]
 fn the_default_missions_headline_figures_are_pinned() {
-    let dir = out_dir("golden");
-    let out = sffr().args(["sim", "--no-timing", "--out"]).arg(&dir).output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
-    let close = |got: f64, want: f64, rel: f64, what: &str| assert!((got - want).abs() <= rel * want.abs(), "{what}: {got:e}, pinned {want:e}");
-    close(f("cif"), 1.0137928756183943, 1e-9, "CIF");
-    close(f("energy_j"), 0.8867712741426359, 1e-9, "energy (J)");
-    close(f("nominal_energy_j"), 0.8747065554211183, 1e-9, "nominal energy (J)");
-    assert_eq!(s["success"], true);
-    assert_eq!(s["diverged"], false);
-    let ee: Vec<f64> = s["ee_error_final_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
-    close(ee[0], 1.179185478036062e-08, 1e-3, "EE 1 error (m)");
-    close(ee[1], 1.3140262025235897e-08, 1e-3, "EE 2 error (m)");
+    let golden = |name: &str, sets: &[&str], cif: f64, energy: f64, ee_m: [f64; 2]| {
+        let dir = out_dir(name);
+        let out = sffr().args(["sim", "--no-timing", "--out"]).arg(&dir).args(sets.iter().flat_map(|s| ["--set", s])).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
+        let close = |got: f64, want: f64, rel: f64, what: &str| assert!((got - want).abs() <= rel * want.abs(), "{name}: {what}: {got:e}, pinned {want:e}");
+        close(f("cif"), cif, 1e-9, "CIF");
+        close(f("energy_j"), energy, 1e-9, "energy (J)");
+        close(f("nominal_energy_j"), 0.8747065554211183, 1e-9, "nominal energy (J)");
+        assert_eq!(s["success"], true, "{name}");
+        assert_eq!(s["diverged"], false, "{name}");
+        let ee: Vec<f64> = s["ee_error_final_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+        close(ee[0], ee_m[0], 1e-3, "EE 1 error (m)");
+        close(ee[1], ee_m[1], 1e-3, "EE 2 error (m)");
+    };
+    golden("golden-paper", &["profile=noise-free"], 1.0137928756183943, 0.8867712741426359, [1.179185478036062e-08, 1.3140262025235897e-08]);
+    golden("golden", &[], 1.67198597171622, 1.4624970900323262, [1.5769983400232663e-05, 1.2293647745968785e-05]);
 }
 
 /// Stepping RK4 once a control period where the actuators' outputs are
@@ -315,11 +366,15 @@ fn stepping_once_a_period_over_held_outputs_keeps_the_figures_of_stepping_every_
     // The default minimum on-time (20 ms) ends on period boundaries; 11 ms
     // ends mid-period, so the valves switch inside a period there (a merge
     // that ignored it: CIF off by 1.6 %, 4 818 valve events against 3 931).
+    // Noise-free sensors: this is the integrator's fidelity; with the
+    // default (flight-grade) noise a 1e-15 state difference can move a
+    // valve event by a period, and the end-effector error (~1.6e-5 m) is
+    // the noise's (onoff, held: 1.3e-6 m off the reference).
     let cases: [(&str, &[&str]); 4] = [
-        ("servo", &[]),
-        ("onoff", &["mission.base_actuators=onoff"]),
-        ("onoff-mid-period", &["mission.base_actuators=onoff", "actuators.onoff.min_on_s=0.011"]),
-        ("sine", &["mission.scenario=sine"]),
+        ("servo", &["profile=noise-free"]),
+        ("onoff", &["profile=noise-free", "mission.base_actuators=onoff"]),
+        ("onoff-mid-period", &["profile=noise-free", "mission.base_actuators=onoff", "actuators.onoff.min_on_s=0.011"]),
+        ("sine", &["profile=noise-free", "mission.scenario=sine"]),
     ];
     for (case, sets) in cases {
         let with = |extra: &'static str| -> Vec<&'static str> { sets.iter().copied().chain([extra]).collect() };

@@ -190,16 +190,17 @@ fn errors_name_the_override_that_caused_them() {
 /// the same `--set`.
 #[test]
 fn profiles_are_overrides_in_their_place() {
+    use msgs::config::{Navigation, Sensors};
     let c = load(&["profile=realistic-sensors"]).unwrap();
-    let s = c.plant.sensors;
-    assert_eq!((s.position_m, s.angle_rad, s.joint_angle(), s.joint_rate()), (1e-4, 2e-5, 2e-6, 5e-5));
-    let later = load(&["profile=realistic-sensors", "plant.sensors.position_m=0"]).unwrap();
-    assert_eq!(later.plant.sensors.position_m, 0.0);
-    let earlier = load(&["plant.sensors.position_m=0", "profile=realistic-sensors"]).unwrap();
-    assert_eq!(earlier.plant.sensors.position_m, 1e-4);
-    let back = load(&["profile=realistic-sensors", "profile=noise-free"]).unwrap();
-    let zero = msgs::config::Sensors { joint_angle_rad: Some(0.0), joint_rate_radps: Some(0.0), ..load(&[]).unwrap().plant.sensors };
-    assert_eq!(back.plant.sensors, zero);
+    assert_eq!((c.plant.sensors, c.flight.navigation), (Sensors::FLIGHT_GRADE, Navigation::OFF));
+    let later = load(&["profile=noise-free", "plant.sensors.position_m=1e-4"]).unwrap();
+    assert_eq!(later.plant.sensors.position_m, 1e-4);
+    let earlier = load(&["plant.sensors.position_m=1e-4", "profile=noise-free"]).unwrap();
+    assert_eq!(earlier.plant.sensors.position_m, 0.0);
+    let back = load(&["profile=noise-free", "profile=flight-grade"]).unwrap();
+    assert_eq!((back.plant.sensors, back.flight.navigation), (Sensors::FLIGHT_GRADE, Navigation::FLIGHT_GRADE));
+    let paper = load(&["profile=flight-grade", "profile=noise-free"]).unwrap();
+    assert_eq!((paper.plant.sensors, paper.flight.navigation), (Sensors::NOISE_FREE, Navigation::OFF));
     let e = load(&["profile=nope"]).unwrap_err();
     assert!(e.contains("no [profiles.nope]") && e.contains("flight-grade, noise-free, realistic-sensors"), "{e}");
     let text = "[profiles.bad]\n\"plant.sensors.position_m\" = -1.0\n";
@@ -207,11 +208,20 @@ fn profiles_are_overrides_in_their_place() {
     assert!(e.contains("plant.sensors.position_m") && e.contains("-1"), "{e}");
 }
 
-/// Unset joint noise follows the base's; set, it is the joints' own.
+/// The defaults are flight-grade, in the mission file and in the code
+/// alike (a file that omits the table flies the same sensors); the joint
+/// encoders are set apart from the star tracker and the gyro.
 #[test]
-fn joint_sensor_noise_defaults_to_the_bases() {
+fn the_default_sensors_are_flight_grade_and_the_joints_their_own() {
+    use msgs::config::{Navigation, Sensors};
+    let c = load(&[]).unwrap();
+    assert_eq!((c.plant.sensors, c.flight.navigation), (Sensors::FLIGHT_GRADE, Navigation::FLIGHT_GRADE));
+    let bare = LaunchConfig::from_toml("", "bare.toml", &[]).unwrap();
+    assert_eq!((bare.plant.sensors, bare.flight.navigation), (Sensors::FLIGHT_GRADE, Navigation::FLIGHT_GRADE));
+    assert!(!c.plant.sensors.is_noise_free() && Sensors::NOISE_FREE.is_noise_free());
     let c = load(&["plant.sensors.angle_rad=3e-5", "plant.sensors.rate_radps=4e-6"]).unwrap();
-    assert_eq!((c.plant.sensors.joint_angle(), c.plant.sensors.joint_rate()), (3e-5, 4e-6));
-    let c = load(&["plant.sensors.angle_rad=3e-5", "plant.sensors.joint_angle_rad=1e-6"]).unwrap();
-    assert_eq!((c.plant.sensors.angle_rad, c.plant.sensors.joint_angle()), (3e-5, 1e-6));
+    assert_eq!((c.plant.sensors.joint_angle_rad, c.plant.sensors.joint_rate_radps), (2e-6, 5e-5));
+    let c = load(&["profile=noise-free", "plant.sensors.joint_angle_rad=1e-6"]).unwrap();
+    assert_eq!((c.plant.sensors.angle_rad, c.plant.sensors.joint_angle_rad), (0.0, 1e-6));
+    assert!(!c.plant.sensors.is_noise_free());
 }

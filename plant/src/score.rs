@@ -47,11 +47,11 @@ pub struct TruthScore {
 
 impl TruthScore {
     pub fn new(cfg: &LaunchConfig, flight_model: OutputModel, truth: &Truth, sensor: &SensorModel) -> Self {
-        let noisy = cfg.plant.sensors != Sensors::default();
+        let noisy = !cfg.plant.sensors.is_noise_free();
         Self {
             settle_t: cfg.capture.settled_s(),
             flight_model,
-            exact: noisy.then(|| SensorModel::new(truth, Sensors::default(), sensor.end_effectors, 0)),
+            exact: noisy.then(|| SensorModel::new(truth, Sensors::NOISE_FREE, sensor.end_effectors, 0)),
             plan: None,
             target: flight::target_fit::TargetTracker::for_mission(cfg),
             grasp_axis: nalgebra::Vector3::y(),

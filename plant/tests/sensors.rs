@@ -5,7 +5,9 @@ use plant::sim_plant::SimPlant;
 use std::path::Path;
 
 fn frame(sets: &[&str]) -> msgs::Measurement {
-    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    // From perfect readings (the defaults are flight-grade), then `sets`.
+    let zero = ["position_m", "velocity_mps", "angle_rad", "rate_radps", "joint_angle_rad", "joint_rate_radps"].map(|k| format!("plant.sensors.{k}=0"));
+    let sets: Vec<String> = zero.into_iter().chain(sets.iter().map(|s| s.to_string())).collect();
     let cfg = LaunchConfig::from_toml("", "test", &sets).unwrap();
     let mut p = SimPlant::new(&cfg, &Path::new(env!("CARGO_MANIFEST_DIR")).join("..")).unwrap();
     p.frame(&[0.0; 14]).measurement

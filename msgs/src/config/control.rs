@@ -28,8 +28,9 @@ impl Default for Flight {
 /// `[flight.navigation]`: complementary filters that integrate each
 /// measured rate and pull the integral towards the measured position with
 /// time constant τ (`flight::navigation`). τ = 0 passes the frame through
-/// (the default: the paper's law runs on the raw sensors). The best τ is
-/// about σ(position) / σ(rate) of the sensors' datasheets.
+/// ([`Navigation::OFF`]: the paper's law on the raw sensors). The best τ is
+/// about σ(position) / σ(rate) of the sensors' datasheets; the default is
+/// [`Navigation::FLIGHT_GRADE`], matched to [`super::Sensors::FLIGHT_GRADE`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Navigation {
@@ -41,9 +42,27 @@ pub struct Navigation {
     pub joint_tau_s: f64,
 }
 
+impl Navigation {
+    /// Raw frames to the law.
+    pub const OFF: Navigation = Navigation { position_tau_s: 0.0, attitude_tau_s: 0.0, joint_tau_s: 0.0 };
+    /// τ = σ(position) / σ(rate) of the flight-grade sensors: 1e-4 m / 1e-5
+    /// m/s, 2e-5 rad / 5e-6 rad/s, 2e-6 rad / 5e-5 rad/s.
+    pub const FLIGHT_GRADE: Navigation = Navigation { position_tau_s: 10.0, attitude_tau_s: 4.0, joint_tau_s: 0.04 };
+}
+
+/// One line for reports: `off` or the three τ.
+impl std::fmt::Display for Navigation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if *self == Self::OFF {
+            return f.write_str("off (raw frames to the law)");
+        }
+        write!(f, "τ position {} s, attitude {} s, joints {} s", self.position_tau_s, self.attitude_tau_s, self.joint_tau_s)
+    }
+}
+
 impl Default for Navigation {
     fn default() -> Self {
-        Self { position_tau_s: 0.0, attitude_tau_s: 0.0, joint_tau_s: 0.0 }
+        Self::FLIGHT_GRADE
     }
 }
 

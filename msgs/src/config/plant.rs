@@ -75,6 +75,8 @@ impl Default for Actuators {
 }
 
 /// Sensor noise, one standard deviation, white Gaussian per sample.
+/// The default is [`Sensors::FLIGHT_GRADE`]; [`Sensors::NOISE_FREE`] is the
+/// paper's (its tables; profile `noise-free`).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Sensors {
@@ -86,27 +88,46 @@ pub struct Sensors {
     pub angle_rad: f64,
     /// Angular and joint rates (rad/s).
     pub rate_radps: f64,
-    /// Joint angles alone (rad), e.g. an encoder far finer than the base's
-    /// star tracker; unset = `angle_rad`.
-    pub joint_angle_rad: Option<f64>,
-    /// Joint rates alone (rad/s); unset = `rate_radps`.
-    pub joint_rate_radps: Option<f64>,
+    /// Joint angles (rad): the joint encoders, apart from the star tracker.
+    pub joint_angle_rad: f64,
+    /// Joint rates (rad/s).
+    pub joint_rate_radps: f64,
 }
 
 impl Sensors {
-    /// σ of the joint angles (rad).
-    pub fn joint_angle(&self) -> f64 {
-        self.joint_angle_rad.unwrap_or(self.angle_rad)
+    /// Perfect readings: the paper's Tables 1-2 and on-off case.
+    pub const NOISE_FREE: Sensors = Sensors { position_m: 0.0, velocity_mps: 0.0, angle_rad: 0.0, rate_radps: 0.0, joint_angle_rad: 0.0, joint_rate_radps: 0.0 };
+    /// Sensors of a vehicle of this class at the 250 Hz control rate, each
+    /// figure derived in docs/realistic-sensors.md: close-range relative
+    /// navigation 1e-4 m and 1e-5 m/s, star tracker 2e-5 rad (≈ 4″),
+    /// fibre-optic gyro 5e-6 rad/s (ARW 0.001 °/√h), 20-bit joint encoder
+    /// 2e-6 rad (LSB/√12), 17-bit motor encoder through 100:1 differenced
+    /// 5e-5 rad/s.
+    pub const FLIGHT_GRADE: Sensors = Sensors { position_m: 1e-4, velocity_mps: 1e-5, angle_rad: 2e-5, rate_radps: 5e-6, joint_angle_rad: 2e-6, joint_rate_radps: 5e-5 };
+
+    /// Every σ zero.
+    pub fn is_noise_free(&self) -> bool {
+        [self.position_m, self.velocity_mps, self.angle_rad, self.rate_radps, self.joint_angle_rad, self.joint_rate_radps].iter().all(|&s| s == 0.0)
     }
-    /// σ of the joint rates (rad/s).
-    pub fn joint_rate(&self) -> f64 {
-        self.joint_rate_radps.unwrap_or(self.rate_radps)
+}
+
+/// One line for reports: `noise-free` or each σ with its unit.
+impl std::fmt::Display for Sensors {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if self.is_noise_free() {
+            return f.write_str("noise-free");
+        }
+        write!(
+            f,
+            "σ position {:e} m, velocity {:e} m/s, attitude {:e} rad, body rate {:e} rad/s, joint angle {:e} rad, joint rate {:e} rad/s",
+            self.position_m, self.velocity_mps, self.angle_rad, self.rate_radps, self.joint_angle_rad, self.joint_rate_radps
+        )
     }
 }
 
 impl Default for Sensors {
     fn default() -> Self {
-        Self { position_m: 0.0, velocity_mps: 0.0, angle_rad: 0.0, rate_radps: 0.0, joint_angle_rad: None, joint_rate_radps: None }
+        Self::FLIGHT_GRADE
     }
 }
 
@@ -213,7 +234,7 @@ impl Plant {
         c.positive("plant.rate_hz", self.rate_hz)?;
         c.positive("plant.max_step_s", self.max_step_s)?;
         let s = &self.sensors;
-        for (k, x) in [("position_m", s.position_m), ("velocity_mps", s.velocity_mps), ("angle_rad", s.angle_rad), ("rate_radps", s.rate_radps), ("joint_angle_rad", s.joint_angle()), ("joint_rate_radps", s.joint_rate())] {
+        for (k, x) in [("position_m", s.position_m), ("velocity_mps", s.velocity_mps), ("angle_rad", s.angle_rad), ("rate_radps", s.rate_radps), ("joint_angle_rad", s.joint_angle_rad), ("joint_rate_radps", s.joint_rate_radps)] {
             c.non_negative(&format!("plant.sensors.{k}"), x)?;
         }
         let d = &self.disturbance;
