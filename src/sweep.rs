@@ -1,7 +1,8 @@
 //! `sffr sweep`: a seeded Monte-Carlo campaign over the mismatch a real
 //! mission has — flight-model mass properties (uniform ±20 %), target
-//! velocity and initial offset, sensor noise, actuator threshold and
-//! resolution, control rate — for every controller, in parallel (rayon).
+//! velocity and initial offset, sensor noise (each σ × U[0.5, 2] around
+//! the mission's; from noise-free sensors U[0, 2e-5]), actuator threshold
+//! and resolution, control rate — for every controller, in parallel (rayon).
 //!
 //! Each run is a list of `--set` overrides on the mission file, so any run
 //! replays exactly with `sffr sim --set …` (the worst one is printed).
@@ -55,21 +56,15 @@ pub fn draw(base: &LaunchConfig, seed0: u64, run: usize) -> Draw {
     let t = &base.target;
     let pos: Vec<f64> = t.position_m.iter().map(|x| x + u(-TARGET_OFFSET_M, TARGET_OFFSET_M)).collect();
     let vel: Vec<f64> = t.velocity_mps.iter().map(|x| x + u(-TARGET_VELOCITY_MPS, TARGET_VELOCITY_MPS)).collect();
-    let noise: Vec<f64> = SENSOR_NOISE_MAX.iter().map(|m| u(0.0, *m)).collect();
+    // Four uniform draws on [0, SENSOR_NOISE_MAX] in this place whatever
+    // the mission's sensors, so every later draw is the same in both modes.
+    let n: Vec<f64> = SENSOR_NOISE_MAX.iter().map(|m| u(0.0, *m)).collect();
     let a = &base.actuators;
     let mut o = vec![
         format!("mission.seed={seed}"),
         format!("estimator.model.mass_error={MASS_ERROR}"),
         format!("target.position_m={}", list(&pos)),
         format!("target.velocity_mps={}", list(&vel)),
-        format!("plant.sensors.position_m={:.3e}", noise[0]),
-        format!("plant.sensors.velocity_mps={:.3e}", noise[1]),
-        format!("plant.sensors.angle_rad={:.3e}", noise[2]),
-        format!("plant.sensors.rate_radps={:.3e}", noise[3]),
-        // The joint encoders draw the star tracker's and gyro's σ, as every
-        // campaign before they were set apart.
-        format!("plant.sensors.joint_angle_rad={:.3e}", noise[2]),
-        format!("plant.sensors.joint_rate_radps={:.3e}", noise[3]),
     ];
     for (name, ch) in [("base_force", &a.base_force), ("base_moment", &a.base_moment), ("joint", &a.joint)] {
         o.push(format!("actuators.{name}.threshold={:.3e}", ch.threshold * u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1)));
@@ -77,6 +72,22 @@ pub fn draw(base: &LaunchConfig, seed0: u64, run: usize) -> Draw {
     }
     let rate = CONTROL_RATES_HZ[((u(0.0, 1.0) * CONTROL_RATES_HZ.len() as f64) as usize).min(CONTROL_RATES_HZ.len() - 1)];
     o.push(format!("flight.rate_hz={rate}"));
+    let sn = &base.plant.sensors;
+    let sigma: [f64; 6] = if sn.is_noise_free() {
+        // The paper's perfect sensors: σ ∈ U[0, SENSOR_NOISE_MAX] per kind,
+        // the joint encoders with the star tracker's and the gyro's σ (the
+        // campaign before they were set apart).
+        [n[0], n[1], n[2], n[3], n[2], n[3]]
+    } else {
+        // Real sensors: each σ × U[0.5, 2] around the mission's, as the
+        // actuators' thresholds; the joint encoders draw their own.
+        let f = |k: usize| ACTUATOR_SCALE.0 + (ACTUATOR_SCALE.1 - ACTUATOR_SCALE.0) * n[k] / SENSOR_NOISE_MAX[k];
+        let (ja, jr) = (u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1), u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1));
+        [sn.position_m * f(0), sn.velocity_mps * f(1), sn.angle_rad * f(2), sn.rate_radps * f(3), sn.joint_angle_rad * ja, sn.joint_rate_radps * jr]
+    };
+    for (k, x) in ["position_m", "velocity_mps", "angle_rad", "rate_radps", "joint_angle_rad", "joint_rate_radps"].iter().zip(sigma) {
+        o.push(format!("plant.sensors.{k}={x:.3e}"));
+    }
     Draw { run, seed, overrides: o }
 }
 
@@ -229,7 +240,12 @@ pub fn sweep(config: &Path, sets: &[String], runs: usize, controllers: &[Control
             "flight_model_mass_error": format!("uniform ±{:.0} % per body (mass and inertia)", MASS_ERROR * 100.0),
             "target_initial_offset_m": format!("nominal + uniform ±{TARGET_OFFSET_M} per axis"),
             "target_velocity_mps": format!("nominal + uniform ±{TARGET_VELOCITY_MPS} per axis"),
-            "sensor_noise_sigma": format!("uniform [0, {:.0e}] per kind (position m, velocity m/s, angle rad, rate rad/s)", SENSOR_NOISE_MAX[0]),
+            "sensor_noise_sigma": if base.plant.sensors.is_noise_free() {
+                format!("uniform [0, {:.0e}] per kind (position m, velocity m/s, angle rad and joint angle rad, rate rad/s and joint rate rad/s)", SENSOR_NOISE_MAX[0])
+            } else {
+                format!("the mission's × uniform [{}, {}] per kind ({})", ACTUATOR_SCALE.0, ACTUATOR_SCALE.1, base.plant.sensors)
+            },
+            "navigation_filter": base.flight.navigation.to_string(),
             "actuator_threshold_resolution": format!("nominal × uniform [{}, {}]", ACTUATOR_SCALE.0, ACTUATOR_SCALE.1),
             "control_rate_hz": CONTROL_RATES_HZ,
         }),
