@@ -104,6 +104,13 @@ pub struct Outcome {
     /// diverged before release (JSON `null`, read back as ∞).
     #[serde(deserialize_with = "null_is_infinite")]
     pub ee_error_final_m: f64,
+    /// Base-force impulse over its nominal (the fuel figure; 0 in outputs
+    /// written before 2026-12-17).
+    #[serde(default)]
+    pub impulse_cif: f64,
+    /// Valve events of the on-off base thrusters (0 with servos).
+    #[serde(default)]
+    pub valve_switches: u64,
 }
 
 fn null_is_infinite<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
@@ -113,7 +120,17 @@ fn null_is_infinite<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Er
 impl Outcome {
     fn of(run: usize, s: &Summary) -> Self {
         let ee = s.ee_error_final_m.iter().fold(0.0f64, |a, x| if x.is_nan() { f64::INFINITY } else { a.max(*x) });
-        Self { run, controller: s.controller.clone(), success: s.success, diverged: s.diverged, cif: s.cif, energy_j: s.energy_j, ee_error_final_m: ee }
+        Self {
+            run,
+            controller: s.controller.clone(),
+            success: s.success,
+            diverged: s.diverged,
+            cif: s.cif,
+            energy_j: s.energy_j,
+            ee_error_final_m: ee,
+            impulse_cif: s.impulse_cif,
+            valve_switches: s.onoff_switches.iter().sum(),
+        }
     }
 }
 
@@ -133,6 +150,10 @@ pub struct Aggregate {
     pub ee_error_p95_m: f64,
     pub energy_median_j: f64,
     pub energy_p95_j: f64,
+    /// Impulse CIF and valve events, over the runs that did not diverge.
+    pub impulse_cif_median: f64,
+    pub impulse_cif_p95: f64,
+    pub valve_switches_median: f64,
     /// The run with the largest end-effector error (a failure first).
     pub worst_run: usize,
     pub worst_replay: String,
@@ -264,6 +285,7 @@ fn aggregates(outcomes: &[Outcome], draws: &[Draw], controllers: &[String], sets
         let whole: Vec<&Outcome> = mine.iter().copied().filter(|o| !o.diverged).collect();
         let col = |of: &[&Outcome], f: fn(&Outcome) -> f64| of.iter().map(|o| f(o)).collect::<Vec<f64>>();
         let (cif, ee, en) = (col(&whole, |o| o.cif), col(&mine, |o| o.ee_error_final_m), col(&whole, |o| o.energy_j));
+        let (imp, valves) = (col(&whole, |o| o.impulse_cif), col(&whole, |o| o.valve_switches as f64));
         let worst = mine.iter().max_by(|a, b| (!a.success, a.ee_error_final_m).partial_cmp(&(!b.success, b.ee_error_final_m)).unwrap_or(std::cmp::Ordering::Equal));
         let worst_run = worst.map(|o| o.run).unwrap_or(0);
         let mut replay = format!("sffr sim --set mission.controller={k}");
@@ -281,6 +303,9 @@ fn aggregates(outcomes: &[Outcome], draws: &[Draw], controllers: &[String], sets
             ee_error_p95_m: quantile(&ee, 0.95),
             energy_median_j: quantile(&en, 0.5),
             energy_p95_j: quantile(&en, 0.95),
+            impulse_cif_median: quantile(&imp, 0.5),
+            impulse_cif_p95: quantile(&imp, 0.95),
+            valve_switches_median: quantile(&valves, 0.5),
             worst_run,
             worst_replay: replay,
         });
@@ -331,12 +356,12 @@ pub fn markdown(s: &Sweep) -> String {
             let _ = writeln!(m, "- {k}: {v}");
         }
     }
-    let _ = writeln!(m, "\n| controller | runs | success | diverged | CIF median | CIF p95 | EE error median (m) | EE error p95 (m) | energy median (J) | energy p95 (J) | worst run |");
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(m, "\n| controller | runs | success | diverged | CIF median | CIF p95 | EE error median (m) | EE error p95 (m) | energy median (J) | energy p95 (J) | impulse CIF median | impulse CIF p95 | valve events median | worst run |");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for a in &s.aggregates {
         let _ = writeln!(
             m,
-            "| {} | {} | {:.1} % | {} | {:.3} | {:.3} | {:.2e} | {:.2e} | {:.4} | {:.4} | {} |",
+            "| {} | {} | {:.1} % | {} | {:.3} | {:.3} | {:.2e} | {:.2e} | {:.4} | {:.4} | {:.3} | {:.3} | {:.0} | {} |",
             a.controller.to_uppercase(),
             a.runs,
             100.0 * a.success_rate,
@@ -347,10 +372,13 @@ pub fn markdown(s: &Sweep) -> String {
             a.ee_error_p95_m,
             a.energy_median_j,
             a.energy_p95_j,
+            a.impulse_cif_median,
+            a.impulse_cif_p95,
+            a.valve_switches_median,
             a.worst_run
         );
     }
-    let _ = writeln!(m, "\nCIF and energy: quantiles over the runs that did not diverge (a diverged run stops early, so its figures cover part of a mission; it counts as a failure and in the end-effector error, ∞ before release).");
+    let _ = writeln!(m, "\nCIF, energy, impulse CIF (base-force impulse ∫|F|dt over its nominal) and valve events: quantiles over the runs that did not diverge (a diverged run stops early, so its figures cover part of a mission; it counts as a failure and in the end-effector error, ∞ before release).");
     let _ = writeln!(m, "\nReplay the worst run of each controller:\n");
     for a in &s.aggregates {
         let _ = writeln!(m, "- {}: `{}`", a.controller.to_uppercase(), a.worst_replay);
@@ -391,7 +419,7 @@ mod tests {
     /// not in the CIF and energy quantiles (its figures cover part of a mission).
     #[test]
     fn diverged_runs_are_counted_and_left_out_of_cif() {
-        let o = |run: usize, diverged: bool, cif: f64| Outcome { run, controller: "rsmc".into(), success: !diverged, diverged, cif, energy_j: cif, ee_error_final_m: if diverged { f64::INFINITY } else { 1e-6 } };
+        let o = |run: usize, diverged: bool, cif: f64| Outcome { run, controller: "rsmc".into(), success: !diverged, diverged, cif, energy_j: cif, ee_error_final_m: if diverged { f64::INFINITY } else { 1e-6 }, impulse_cif: cif, valve_switches: 0 };
         let outcomes = [o(0, false, 1.0), o(1, true, 0.01), o(2, false, 3.0)];
         let draws: Vec<Draw> = (0..3).map(|run| Draw { run, seed: run as u64, overrides: Vec::new() }).collect();
         let a = &aggregates(&outcomes, &draws, &["rsmc".into()], &[])[0];

@@ -39,24 +39,34 @@ impl Servo {
     }
 }
 
-/// One on-off channel: a three-level Schmitt trigger with minimum on-time.
-#[derive(Clone, Copy, Debug)]
+/// One on-off channel: a valve driver (three-level Schmitt trigger with
+/// minimum on- and off-times) and the valve, which follows the driver's
+/// decisions after a transport delay.
+#[derive(Clone, Debug)]
 pub struct OnOff {
     pub params: OnOffParams,
+    /// The driver's decision: −1, 0 or +1.
     level: i8,
     on_time_s: f64,
+    off_time_s: f64,
+    /// The valve: the decision `delay_s` ago.
+    valve: i8,
+    /// Decisions on their way to the valve: (channel time due, level).
+    pending: std::collections::VecDeque<(f64, i8)>,
+    /// Channel time at the start of the next tick (s).
+    clock_s: f64,
     /// Valve events so far: off→on and on→off each count one.
     pub switches: u64,
 }
 
 impl OnOff {
     pub fn new(params: OnOffParams) -> Self {
-        Self { params, level: 0, on_time_s: 0.0, switches: 0 }
+        Self { params, level: 0, on_time_s: 0.0, off_time_s: f64::INFINITY, valve: 0, pending: std::collections::VecDeque::with_capacity(8), clock_s: 0.0, switches: 0 }
     }
 
-    /// Current level: −1, 0 or +1.
+    /// The valve's level: −1, 0 or +1.
     pub fn level(&self) -> i8 {
-        self.level
+        self.valve
     }
 
     /// Output for `command` held over `dt` (s). A non-finite command asks for 0.
@@ -74,40 +84,60 @@ impl OnOff {
                 0
             }
         };
+        // Times are whole numbers of ticks: compared with a relative margin
+        // so that 20 × 1 ms and 5 × 4 ms both reach 20 ms (a float sum of
+        // 1 ms ticks falls short).
+        let reached = |t: f64, min: f64| t >= min * (1.0 - 1e-9);
         let next = match self.level {
+            0 if !reached(self.off_time_s, p.min_off_s) => 0,
             0 => wanted(u),
-            // The on-time is a whole number of ticks: compared with a
-            // relative margin so that 20 × 1 ms and 5 × 4 ms both reach
-            // a 20 ms minimum (a float sum of 1 ms ticks falls short).
-            l if self.on_time_s < p.min_on_s * (1.0 - 1e-9) => l,
+            l if !reached(self.on_time_s, p.min_on_s) => l,
             l => {
-                // Stay on while the command keeps its sign above the off level.
-                if f64::from(l) * u >= off {
-                    l
-                } else {
-                    wanted(u)
+                // Stay on while the command keeps its sign above the off
+                // level; a reversal closes first when off-time is required.
+                match wanted(u) {
+                    _ if f64::from(l) * u >= off => l,
+                    w if w == -l && p.min_off_s > 0.0 => 0,
+                    w => w,
                 }
             }
         };
         if next != self.level {
-            self.switches += (next - self.level).unsigned_abs() as u64;
             self.level = next;
             self.on_time_s = 0.0;
+            self.off_time_s = 0.0;
+            self.pending.push_back((self.clock_s + p.delay_s, next));
+        }
+        // The valve takes every decision due by this tick's start.
+        while let Some(&(due, l)) = self.pending.front() {
+            if due > self.clock_s + 1e-9 * dt {
+                break;
+            }
+            self.switches += (l - self.valve).unsigned_abs() as u64;
+            self.valve = l;
+            self.pending.pop_front();
         }
         if self.level != 0 {
             self.on_time_s += dt;
+        } else {
+            self.off_time_s += dt;
         }
-        f64::from(self.level) * p.amplitude
+        self.clock_s += dt;
+        f64::from(self.valve) * p.amplitude
     }
 
+    /// Driver and valve closed, nothing in flight.
     pub fn reset(&mut self) {
         self.level = 0;
+        self.valve = 0;
+        self.pending.clear();
         self.on_time_s = 0.0;
+        self.off_time_s = f64::INFINITY;
     }
 }
 
 /// One actuator channel.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub enum Channel {
     Servo(Servo),
     OnOff(OnOff),
@@ -200,7 +230,7 @@ mod tests {
         assert!((y - (1.0 - (-1.0f64).exp())).abs() < 1e-9, "{y}");
     }
 
-    const ONOFF: OnOffParams = OnOffParams { amplitude: 2.0, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.01 };
+    const ONOFF: OnOffParams = OnOffParams { amplitude: 2.0, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.01, min_off_s: 0.0, delay_s: 0.0 };
 
     #[test]
     fn onoff_hysteresis() {
@@ -238,5 +268,56 @@ mod tests {
         }
         assert_eq!(o.apply(-5.0, dt), -2.0);
         assert_eq!(o.switches, 3);
+    }
+
+    /// A valve delay of k ticks is the ideal valve's output k ticks later,
+    /// for any command sequence (the driver's decisions are the same; the
+    /// valve only follows them late), with the same valve events.
+    #[test]
+    fn a_valve_delay_shifts_the_output_by_whole_ticks() {
+        use proptest::prelude::*;
+        proptest!(|(commands in proptest::collection::vec(-5.0f64..5.0, 1..300), k in 0usize..12, min_off in 0usize..6)| {
+            let dt = 1e-3;
+            let p = OnOffParams { min_off_s: min_off as f64 * dt, ..ONOFF };
+            let (mut ideal, mut late) = (OnOff::new(p), OnOff::new(OnOffParams { delay_s: k as f64 * dt, ..p }));
+            let a: Vec<f64> = commands.iter().map(|&c| ideal.apply(c, dt)).collect();
+            let b: Vec<f64> = commands.iter().map(|&c| late.apply(c, dt)).collect();
+            prop_assert!(b[..k.min(b.len())].iter().all(|&y| y == 0.0));
+            for t in k..b.len() {
+                prop_assert_eq!(b[t], a[t - k], "tick {}", t);
+            }
+            // The events still in flight at the end are the last k ticks'.
+            let tail = |v: &[f64]| v.windows(2).map(|w| ((w[1] - w[0]) / 2.0).abs() as u64).sum::<u64>() + (v[0] / 2.0).abs() as u64;
+            prop_assert_eq!(late.switches, if b.len() > k { tail(&a[..b.len() - k]) } else { 0 });
+        });
+    }
+
+    /// Every pulse lasts at least the minimum on-time (the minimum impulse
+    /// bit A · min_on_s) and every gap between pulses at least the minimum
+    /// off-time, a reversal included, whatever the commands.
+    #[test]
+    fn pulses_and_gaps_respect_the_minimum_times() {
+        use proptest::prelude::*;
+        proptest!(|(commands in proptest::collection::vec(-5.0f64..5.0, 1..400), min_on in 1usize..8, min_off in 1usize..8, k in 0usize..4)| {
+            let dt = 1e-3;
+            let p = OnOffParams { min_on_s: min_on as f64 * dt, min_off_s: min_off as f64 * dt, delay_s: k as f64 * dt, ..ONOFF };
+            let mut o = OnOff::new(p);
+            let y: Vec<i8> = commands.iter().map(|&c| (o.apply(c, dt) / ONOFF.amplitude) as i8).collect();
+            // Runs of equal levels; the first and the last may be cut short by the sequence.
+            let mut runs: Vec<(i8, usize)> = Vec::new();
+            for &l in &y {
+                match runs.last_mut() {
+                    Some((m, n)) if *m == l => *n += 1,
+                    _ => runs.push((l, 1)),
+                }
+            }
+            for (i, w) in runs.windows(2).enumerate() {
+                prop_assert!(w[0].0 == 0 || w[1].0 == 0, "a reversal without passing through off: {:?}", w);
+                if i > 0 {
+                    let min = if w[0].0 == 0 { min_off } else { min_on };
+                    prop_assert!(w[0].1 >= min, "run {:?} shorter than {} ticks", w[0], min);
+                }
+            }
+        });
     }
 }

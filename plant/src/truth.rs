@@ -169,7 +169,7 @@ mod tests {
     fn truth(onoff: bool) -> Truth {
         let m = Model::sffr14();
         let s = State::at_rest(&m, &[0.3, -0.6, 0.2, 0.5, -0.4, 0.7, 0.1, -0.2]);
-        let valve = OnOffParams { amplitude: 0.5, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.011 };
+        let valve = OnOffParams { amplitude: 0.5, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.011, min_off_s: 0.0, delay_s: 0.0 };
         let bank = if onoff { ActuatorBank::onoff_base([valve; 6], SERVO, 8) } else { ActuatorBank::servo(SERVO, SERVO, SERVO, 8) };
         let target = Target { position_m: nalgebra::Vector3::zeros(), velocity_mps: nalgebra::Vector3::zeros(), grasp_half_span_m: 0.1 };
         Truth::new(m, s, bank, target)

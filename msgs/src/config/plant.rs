@@ -30,8 +30,15 @@ pub struct OnOffParams {
     pub on_fraction: f64,
     /// Switch off when |command| < off_fraction · A (≤ on_fraction).
     pub off_fraction: f64,
-    /// Once on, stay on at least this long (s).
+    /// Once on, stay on at least this long (s): with A, the minimum
+    /// impulse bit A · min_on_s.
     pub min_on_s: f64,
+    /// Once off, stay off at least this long (s); a reversal passes
+    /// through off (0 = may reopen on the next tick).
+    pub min_off_s: f64,
+    /// Valve delay (s): the valve opens and closes this long after the
+    /// driver decides (a pure transport delay; 0 = on the same tick).
+    pub delay_s: f64,
 }
 
 /// On-off base thrusters; A per axis is `amplitude_scale` × the mean
@@ -46,11 +53,15 @@ pub struct OnOffConfig {
     pub on_fraction: f64,
     pub off_fraction: f64,
     pub min_on_s: f64,
+    /// See [`OnOffParams::min_off_s`] (default 0).
+    pub min_off_s: f64,
+    /// See [`OnOffParams::delay_s`] (default 0: an ideal valve).
+    pub delay_s: f64,
 }
 
 impl Default for OnOffConfig {
     fn default() -> Self {
-        Self { amplitude_scale: 10.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02 }
+        Self { amplitude_scale: 10.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02, min_off_s: 0.0, delay_s: 0.0 }
     }
 }
 
@@ -222,6 +233,8 @@ impl Actuators {
         c.positive("actuators.onoff.amplitude_scale", o.amplitude_scale)?;
         c.non_negative("actuators.onoff.amplitude_min", o.amplitude_min)?;
         c.non_negative("actuators.onoff.min_on_s", o.min_on_s)?;
+        c.non_negative("actuators.onoff.min_off_s", o.min_off_s)?;
+        c.non_negative("actuators.onoff.delay_s", o.delay_s)?;
         if !(o.off_fraction >= 0.0 && o.off_fraction <= o.on_fraction) {
             return Err(c.bad("actuators.onoff.off_fraction", format!("must be in [0, on_fraction = {}], got {}", o.on_fraction, o.off_fraction)));
         }
