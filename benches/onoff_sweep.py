@@ -32,13 +32,17 @@ def main():
     ap.add_argument("--out", default="out/onoff-sweep")
     ap.add_argument("--sffr", default="target/release/sffr")
     ap.add_argument("--set", action="append", default=[], dest="sets")
+    ap.add_argument("--scales", default=",".join(map(str, SCALES)), help="amplitude scales, comma-separated")
+    ap.add_argument("--min-on-ms", default=",".join(str(int(m * 1000)) for m in MIN_ON_S), help="minimum on-times (ms), comma-separated")
     a = ap.parse_args()
+    scales = [float(x) if "." in x else int(x) for x in a.scales.split(",")]
+    min_ons = [int(x) / 1000 for x in a.min_on_ms.split(",")]
     out = pathlib.Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     cells = []
     t0 = time.monotonic()
-    for scale in SCALES:
-        for min_on in MIN_ON_S:
+    for scale in scales:
+        for min_on in min_ons:
             name = f"a{scale}-on{int(min_on * 1000)}ms"
             sets = ["mission.base_actuators=onoff", f"actuators.onoff.amplitude_scale={scale}", f"actuators.onoff.min_on_s={min_on}"] + a.sets
             cmd = [a.sffr, "sweep", "--runs", str(a.runs), "--controllers", LAWS, "--out", str(out / name)]
@@ -48,6 +52,8 @@ def main():
             r = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
             if r.returncode != 0:
                 sys.exit(f"{' '.join(cmd)}: exit {r.returncode}\n{r.stderr}")
+            for png in (out / name).glob("sweep_*.png"):
+                png.unlink()  # the cells' tables are the result; 15 sets of plots are 7 MB
             sweep = json.loads((out / name / "sweep.json").read_text())
             cells.append({"scale": scale, "min_on_s": min_on, "dir": name, "wall_s": round(time.monotonic() - t, 1), "aggregates": sweep["aggregates"]})
             print(f"{name}: {cells[-1]['wall_s']} s", file=sys.stderr)
@@ -56,16 +62,16 @@ def main():
     lines = [
         "# On-off thrusters: amplitude x minimum on-time, every law",
         "",
-        f"`python3 benches/onoff_sweep.py --runs {a.runs}" + "".join(f" --set {s}" for s in a.sets) + f"` ({len(cells)} cells x {a.runs} seeded draws x {len(laws)} laws, {time.monotonic() - t0:.0f} s).",
+        f"`python3 benches/onoff_sweep.py --runs {a.runs} --scales {a.scales} --min-on-ms {a.min_on_ms}" + "".join(f" --set {s}" for s in a.sets) + f"` ({len(cells)} cells x {a.runs} seeded draws x {len(laws)} laws, {time.monotonic() - t0:.0f} s).",
         "Each cell is one `sffr sweep` campaign on capture/onoff (its draws: flight-model mass ±20 %, target offset and velocity, sensor noise, servo thresholds, control rate); amplitude A = scale × the plan's mean |u_nom| per base axis (at least `amplitude_min`).",
         "Cells: success % / CIF median / impulse CIF median / valve events median (CIF and impulse over the runs that did not diverge).",
         "",
     ]
     for law in laws:
-        lines += [f"## {law.upper()}", "", "| scale \\ min on-time | " + " | ".join(f"{int(m * 1000)} ms" for m in MIN_ON_S) + " |", "|---|" + "---|" * len(MIN_ON_S)]
-        for scale in SCALES:
+        lines += [f"## {law.upper()}", "", "| scale \\ min on-time | " + " | ".join(f"{int(m * 1000)} ms" for m in min_ons) + " |", "|---|" + "---|" * len(min_ons)]
+        for scale in scales:
             row = []
-            for min_on in MIN_ON_S:
+            for min_on in min_ons:
                 c = next(c for c in cells if c["scale"] == scale and c["min_on_s"] == min_on)
                 g = next(g for g in c["aggregates"] if g["controller"] == law)
                 fmt = lambda x: "—" if x is None or x != x else f"{x:.2f}"

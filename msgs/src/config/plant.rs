@@ -43,7 +43,9 @@ pub struct OnOffParams {
 
 /// On-off base thrusters; A per axis is `amplitude_scale` × the mean
 /// |force| (|moment|) of that axis from inverse dynamics along the plan,
-/// at least `amplitude_min`.
+/// at least `amplitude_min`. The default 20 × comes from the amplitude ×
+/// minimum on-time sweep (docs/onoff-sweep-40): the smallest scale at
+/// which every law but CSMC captures in ≥ 90 % of 40 seeded draws.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OnOffConfig {
@@ -61,7 +63,7 @@ pub struct OnOffConfig {
 
 impl Default for OnOffConfig {
     fn default() -> Self {
-        Self { amplitude_scale: 10.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02, min_off_s: 0.0, delay_s: 0.0 }
+        Self { amplitude_scale: 20.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02, min_off_s: 0.0, delay_s: 0.0 }
     }
 }
 
