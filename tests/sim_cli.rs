@@ -212,6 +212,45 @@ fn the_gnu_parallel_recipe_gives_the_campaign_of_one_run() {
     }
 }
 
+/// `[flight.pwpf]` on a rated on-off base: every base command the
+/// controller sends is 0 or ± the axis's rated thrust, the pulses come
+/// and go, and the capture succeeds (`sffr sim`); without the modulator
+/// the same mission's commands are the law's continuous ones.
+#[test]
+fn the_pwpf_modulator_sends_whole_pulses_of_the_rated_thrust() {
+    const RATED: [f64; 6] = [5.4, 0.8, 0.6, 0.08, 0.22, 0.38];
+    let sets = |pwpf: bool| vec!["mission.base_actuators=onoff".to_string(), "actuators.onoff.amplitude=[5.4,0.8,0.6,0.08,0.22,0.38]".into(), format!("flight.pwpf.enabled={pwpf}")];
+    // The controller's own commands, period by period (the flight's side
+    // of the link; the timeseries has the valves' outputs, pulses either way).
+    let commands = |pwpf: bool| -> Vec<[f64; 6]> {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let cfg = msgs::LaunchConfig::load(&root.join("launch.toml"), &sets(pwpf)).unwrap();
+        let mut l = sffr::sim::Lockstep::new(&cfg, root).unwrap();
+        (0..5000)
+            .map(|_| {
+                let u = l.control();
+                l.advance(&u).unwrap();
+                std::array::from_fn(|k| u[k])
+            })
+            .collect()
+    };
+    let u = commands(true);
+    for row in &u {
+        for (k, x) in row.iter().enumerate() {
+            assert!(*x == 0.0 || x.abs() == RATED[k], "axis {k}: command {x}, not 0 or ±{}", RATED[k]);
+        }
+    }
+    let pulses = u.windows(2).filter(|w| w[0][0] == 0.0 && w[1][0] != 0.0).count();
+    assert!(pulses > 10, "{pulses} pulses on the x thruster in 20 s");
+    let raw = commands(false);
+    assert!(raw.iter().any(|r| r[0] != 0.0 && r[0].abs() != RATED[0]), "without the modulator the commands are continuous");
+    let dir = out_dir("pwpf");
+    let out = sffr().args(["sim", "--no-timing", "--out"]).arg(&dir).args(sets(true).iter().flat_map(|s| ["--set".to_string(), s.clone()])).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["success"], true, "{v}");
+}
+
 /// The example law of docs/adding-a-law.md, flown as a user would after
 /// adding it: `sffr sim` with it, and `sffr compare --also` beside RSMC/CSMC.
 #[test]

@@ -115,6 +115,9 @@ pub struct Controller {
     pub last: Cycle,
     /// Sigma-delta shaping of sub-threshold servo commands, if enabled.
     pub modulator: Option<crate::modulation::DeadZoneModulator>,
+    /// Pulse-width pulse-frequency modulation of the base command for
+    /// on-off thrusters (`[flight.pwpf]`), if enabled.
+    pub pwpf: Option<crate::modulation::Pwpf>,
     /// The control law (`mission.controller`): η, the robust term, and in
     /// model mode the commanded output acceleration.
     pub law: Box<dyn crate::laws::ControlLaw>,
@@ -253,6 +256,10 @@ impl Controller {
                     _ => a.joint.threshold,
                 }))
             }),
+            pwpf: match cfg.actuators.onoff.rated() {
+                Some(rated) if cfg.flight.pwpf.enabled => Some(crate::modulation::Pwpf::new(&cfg.flight.pwpf, rated, period_s)),
+                _ => None,
+            },
             law,
             target: crate::target_fit::TargetTracker::for_mission(cfg),
             arms: ArmOutputs::Joints,
@@ -270,6 +277,9 @@ impl Controller {
     pub fn restart_after_gap(&mut self) {
         self.restart = true;
         self.navigation.reset();
+        if let Some(p) = &mut self.pwpf {
+            p.reset();
+        }
     }
 
     /// One control cycle on the newest sensor frame; returns the actuator
@@ -393,6 +403,10 @@ impl Controller {
         });
         let command = match &mut self.modulator {
             Some(m) => m.shape(&command),
+            None => command,
+        };
+        let command = match &mut self.pwpf {
+            Some(p) => p.shape(&command),
             None => command,
         };
         if fallback {

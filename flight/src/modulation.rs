@@ -1,10 +1,16 @@
-//! Command shaping for the actuators' dead zone: a servo outputs nothing
-//! for |u| below its input threshold, so a smooth small command (RSMC near
-//! the surface) would never act. First-order sigma-delta modulation
-//! replaces a sub-threshold command by threshold-sized pulses with the
-//! same running mean; commands at or above the threshold pass unchanged.
+//! Command shaping between a law and its actuators.
+//!
+//! * [`DeadZoneModulator`]: a servo outputs nothing for |u| below its input
+//!   threshold, so a smooth small command (RSMC near the surface) would
+//!   never act. First-order sigma-delta modulation replaces a
+//!   sub-threshold command by threshold-sized pulses with the same running
+//!   mean; commands at or above the threshold pass unchanged.
+//! * [`Pwpf`]: a pulse-width pulse-frequency modulator for on-off
+//!   thrusters (`[flight.pwpf]`): the law's continuous base command becomes
+//!   pulses of the rated thrust whose duty cycle follows it.
 
 use crate::types::{V14, N};
+use msgs::config::Pwpf as PwpfParams;
 
 #[derive(Clone, Debug)]
 pub struct DeadZoneModulator {
@@ -38,9 +44,128 @@ impl DeadZoneModulator {
     }
 }
 
+/// Pulse-width pulse-frequency modulation, per base axis k (the six base
+/// channels; joints pass through):
+///
+/// ```text
+/// f ← f + α (K_m (u − y) − f),  α = 1 − e^(−T/τ_m)   (first-order filter, exact for u − y held over T)
+/// y = sgn(f) A   when |f| ≥ u_on A;   y = 0 when |f| < u_off A;   else y held
+/// ```
+///
+/// with A the rated thrust of the axis. The output's feedback makes the
+/// pulses' duty cycle tend to |u| / A for a constant command above the
+/// dead zone u_on A / K_m (Wie, *Space Vehicle Dynamics and Control*,
+/// §7.3), so the valves see whole pulses whose mean is the law's command
+/// instead of a threshold on it. No allocation per step.
+#[derive(Clone, Debug)]
+pub struct Pwpf {
+    /// Rated thrust per base axis (N, N·m).
+    pub amplitude: [f64; 6],
+    km: f64,
+    alpha: f64,
+    on: [f64; 6],
+    off: [f64; 6],
+    f: [f64; 6],
+    y: [f64; 6],
+}
+
+impl Pwpf {
+    /// The modulator of `params` for the rated `amplitude`, stepped every
+    /// `period_s`.
+    pub fn new(params: &PwpfParams, amplitude: [f64; 6], period_s: f64) -> Self {
+        Self {
+            amplitude,
+            km: params.km,
+            alpha: 1.0 - (-period_s / params.tau_m_s).exp(),
+            on: amplitude.map(|a| params.u_on * a),
+            off: amplitude.map(|a| params.u_off * a),
+            f: [0.0; 6],
+            y: [0.0; 6],
+        }
+    }
+
+    /// The command to send for the law's `u`: 0 or ±A on the base, the
+    /// joints unchanged. A non-finite command counts as 0.
+    pub fn shape(&mut self, u: &V14) -> V14 {
+        let mut out = *u;
+        for k in 0..6 {
+            let uk = if u[k].is_finite() { u[k] } else { 0.0 };
+            self.f[k] += self.alpha * (self.km * (uk - self.y[k]) - self.f[k]);
+            let f = self.f[k];
+            if f.abs() >= self.on[k] {
+                self.y[k] = self.amplitude[k].copysign(f);
+            } else if f.abs() < self.off[k] {
+                self.y[k] = 0.0;
+            }
+            out[k] = self.y[k];
+        }
+        out
+    }
+
+    /// Filter and trigger back to rest (after SAFE).
+    pub fn reset(&mut self) {
+        self.f = [0.0; 6];
+        self.y = [0.0; 6];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    fn pwpf() -> Pwpf {
+        Pwpf::new(&PwpfParams { enabled: true, ..PwpfParams::default() }, [2.0, 1.0, 1.0, 0.5, 0.5, 0.5], 0.004)
+    }
+
+    proptest! {
+        /// Its output is 0 or ± the rated thrust, and for a constant
+        /// command between twice the dead zone and the rating the mean
+        /// output over 20 s follows the command: below it by at most 10 %
+        /// of the rating (measured: 0.06-0.07 A, the filter's offset at
+        /// these gains) and rising with it; the joints pass unchanged.
+        #[test]
+        fn the_pulses_mean_follows_the_command(frac in 0.2f64..0.9, sign in prop::bool::ANY, joint in -5.0f64..5.0) {
+            let mean_of = |frac: f64| -> Result<[f64; 6], TestCaseError> {
+                let mut m = pwpf();
+                let mut u = V14::zeros();
+                for k in 0..6 {
+                    u[k] = if sign { frac } else { -frac } * m.amplitude[k];
+                }
+                u[9] = joint;
+                let steps = 5000;
+                let mut sum = [0.0; 6];
+                for _ in 0..steps {
+                    let o = m.shape(&u);
+                    for k in 0..6 {
+                        prop_assert!(o[k] == 0.0 || o[k].abs() == m.amplitude[k], "axis {} output {}", k, o[k]);
+                        sum[k] += o[k];
+                    }
+                    prop_assert_eq!(o[9], joint);
+                }
+                Ok(std::array::from_fn(|k| sum[k] / steps as f64 / m.amplitude[k] * if sign { 1.0 } else { -1.0 }))
+            };
+            let (here, above) = (mean_of(frac)?, mean_of(frac + 0.05)?);
+            for k in 0..6 {
+                prop_assert!(here[k] <= frac && here[k] >= frac - 0.1, "axis {}: mean {} A for {} A", k, here[k], frac);
+                prop_assert!(above[k] > here[k], "axis {}: {} A at {} A, {} A at {} A", k, here[k], frac, above[k], frac + 0.05);
+            }
+        }
+    }
+
+    /// Below the dead zone u_on A / K_m nothing fires; a reset forgets
+    /// the filter.
+    #[test]
+    fn nothing_fires_below_the_dead_zone() {
+        let mut m = pwpf();
+        let mut u = V14::zeros();
+        u[0] = 0.9 * 0.45 * 2.0 / 4.5;
+        assert!((0..10_000).all(|_| m.shape(&u)[0] == 0.0));
+        u[0] = 1.5;
+        assert!((0..100).any(|_| m.shape(&u)[0] == 2.0));
+        m.reset();
+        assert_eq!(m.shape(&V14::zeros())[0], 0.0);
+    }
 
     #[test]
     fn sub_threshold_commands_keep_their_mean() {

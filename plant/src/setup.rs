@@ -82,7 +82,10 @@ impl Setup {
             BaseActuators::Onoff => {
                 let o = &a.onoff;
                 let params: [OnOffParams; 6] = std::array::from_fn(|k| {
-                    let amp = (o.amplitude_scale * nominal.mean_abs_u[k]).max(o.amplitude_min);
+                    let amp = match o.rated() {
+                        Some(rated) => rated[k],
+                        None => (o.amplitude_scale * nominal.mean_abs_u[k]).max(o.amplitude_min),
+                    };
                     onoff_amplitude[k] = amp;
                     OnOffParams { amplitude: amp, on_fraction: o.on_fraction, off_fraction: o.off_fraction, min_on_s: o.min_on_s, min_off_s: o.min_off_s, delay_s: o.delay_s }
                 });

@@ -17,11 +17,38 @@ pub struct Flight {
     pub commands: Commands,
     /// The navigation filter between the sensor frames and the law.
     pub navigation: Navigation,
+    /// The on-off thrusters' pulse modulator.
+    pub pwpf: Pwpf,
 }
 
 impl Default for Flight {
     fn default() -> Self {
-        Self { rate_hz: 250.0, realtime: RealtimeSetup::default(), commands: Commands::default(), navigation: Navigation::default() }
+        Self { rate_hz: 250.0, realtime: RealtimeSetup::default(), commands: Commands::default(), navigation: Navigation::default(), pwpf: Pwpf::default() }
+    }
+}
+
+/// `[flight.pwpf]`: a pulse-width pulse-frequency modulator between any
+/// law and the on-off base thrusters (`flight::modulation::Pwpf`): the
+/// law's continuous command becomes pulses of the rated thrust whose duty
+/// cycle follows it. Off by default (the plant's valves then threshold
+/// the continuous command themselves, the paper's §9).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Pwpf {
+    pub enabled: bool,
+    /// Filter gain K_m (default 4.5).
+    pub km: f64,
+    /// Filter time constant τ_m (s, default 0.1).
+    pub tau_m_s: f64,
+    /// Trigger on at |f| ≥ u_on · A (default 0.45) and off below
+    /// u_off · A (default 0.15), A the rated thrust of the axis.
+    pub u_on: f64,
+    pub u_off: f64,
+}
+
+impl Default for Pwpf {
+    fn default() -> Self {
+        Self { enabled: false, km: 4.5, tau_m_s: 0.1, u_on: 0.45, u_off: 0.15 }
     }
 }
 
@@ -153,6 +180,15 @@ impl Flight {
         let n = &self.navigation;
         for (k, x) in [("position_tau_s", n.position_tau_s), ("attitude_tau_s", n.attitude_tau_s), ("joint_tau_s", n.joint_tau_s)] {
             c.non_negative(&format!("flight.navigation.{k}"), x)?;
+        }
+        let p = &self.pwpf;
+        c.positive("flight.pwpf.km", p.km)?;
+        c.positive("flight.pwpf.tau_m_s", p.tau_m_s)?;
+        if !(p.u_on > 0.0 && p.u_on <= 1.0) {
+            return Err(c.bad("flight.pwpf.u_on", format!("must be in (0, 1], got {}", p.u_on)));
+        }
+        if !(p.u_off >= 0.0 && p.u_off < p.u_on) {
+            return Err(c.bad("flight.pwpf.u_off", format!("must be in [0, u_on = {}), got {}", p.u_on, p.u_off)));
         }
         self.realtime.validate(c, "flight.realtime")
     }

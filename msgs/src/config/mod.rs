@@ -30,7 +30,7 @@ pub mod scenario;
 pub mod runtime;
 pub mod link;
 
-pub use control::{Commands, Control, Flight, Navigation};
+pub use control::{Commands, Control, Flight, Navigation, Pwpf};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
 pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, GainPrior, Mission, ModelStructure, Scenario, TargetEstimate, UncertaintySource};
 pub use plant::{Actuators, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
@@ -255,6 +255,14 @@ impl LaunchConfig {
         self.mission.validate(&c)?;
         self.robot.validate(&c)?;
         self.actuators.validate(&c)?;
+        if self.flight.pwpf.enabled {
+            if self.mission.base_actuators != BaseActuators::Onoff {
+                return Err(c.bad("flight.pwpf.enabled", "the modulator drives on-off thrusters: needs mission.base_actuators = \"onoff\"".into()));
+            }
+            if self.actuators.onoff.rated().is_none() {
+                return Err(c.bad("flight.pwpf.enabled", "the modulator pulses at the rated thrust: needs actuators.onoff.amplitude (six values > 0)".into()));
+            }
+        }
         self.control.validate(&c)?;
         self.estimator.validate(&c)?;
         if self.control.uncertainty == UncertaintySource::Estimated && self.mission.estimator != EstimatorKind::Rpem {

@@ -49,6 +49,11 @@ pub struct OnOffParams {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct OnOffConfig {
+    /// Thrust per base axis as rated (N for forces, N·m for moments, base
+    /// axes); all zero = derived, `amplitude_scale` × the plan's mean.
+    /// The flight's PWPF modulator needs it (it cannot know the plant's
+    /// nominal).
+    pub amplitude: [f64; 6],
     pub amplitude_scale: f64,
     /// Smallest amplitude (N for forces, N·m for moments).
     pub amplitude_min: f64,
@@ -61,9 +66,16 @@ pub struct OnOffConfig {
     pub delay_s: f64,
 }
 
+impl OnOffConfig {
+    /// The rated thrust per base axis, if the mission gives one.
+    pub fn rated(&self) -> Option<[f64; 6]> {
+        self.amplitude.iter().all(|&a| a > 0.0).then_some(self.amplitude)
+    }
+}
+
 impl Default for OnOffConfig {
     fn default() -> Self {
-        Self { amplitude_scale: 20.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02, min_off_s: 0.0, delay_s: 0.0 }
+        Self { amplitude: [0.0; 6], amplitude_scale: 20.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02, min_off_s: 0.0, delay_s: 0.0 }
     }
 }
 
@@ -232,6 +244,9 @@ impl Actuators {
             c.non_negative(&format!("{name}.lag_s"), s.lag_s)?;
         }
         let o = &self.onoff;
+        if o.rated().is_none() && o.amplitude.iter().any(|&a| a != 0.0) {
+            return Err(c.bad("actuators.onoff.amplitude", format!("all six > 0 (a rating per base axis) or all 0 (derived), got {:?}", o.amplitude)));
+        }
         c.positive("actuators.onoff.amplitude_scale", o.amplitude_scale)?;
         c.non_negative("actuators.onoff.amplitude_min", o.amplitude_min)?;
         c.non_negative("actuators.onoff.min_on_s", o.min_on_s)?;
