@@ -34,6 +34,8 @@ pub const TARGET_OFFSET_M: f64 = 0.10;
 pub const TARGET_VELOCITY_MPS: f64 = 0.005;
 pub const SENSOR_NOISE_MAX: [f64; 4] = [2e-5, 2e-5, 2e-5, 2e-5];
 pub const ACTUATOR_SCALE: (f64, f64) = (0.5, 2.0);
+/// Each σ's factor around a noisy mission's own sensors.
+pub const SENSOR_SCALE: (f64, f64) = (0.5, 2.0);
 pub const CONTROL_RATES_HZ: [f64; 3] = [200.0, 250.0, 500.0];
 
 /// One run's draw, as mission-file overrides.
@@ -81,8 +83,8 @@ pub fn draw(base: &LaunchConfig, seed0: u64, run: usize) -> Draw {
     } else {
         // Real sensors: each σ × U[0.5, 2] around the mission's, as the
         // actuators' thresholds; the joint encoders draw their own.
-        let f = |k: usize| ACTUATOR_SCALE.0 + (ACTUATOR_SCALE.1 - ACTUATOR_SCALE.0) * n[k] / SENSOR_NOISE_MAX[k];
-        let (ja, jr) = (u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1), u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1));
+        let f = |k: usize| SENSOR_SCALE.0 + (SENSOR_SCALE.1 - SENSOR_SCALE.0) * n[k] / SENSOR_NOISE_MAX[k];
+        let (ja, jr) = (u(SENSOR_SCALE.0, SENSOR_SCALE.1), u(SENSOR_SCALE.0, SENSOR_SCALE.1));
         [sn.position_m * f(0), sn.velocity_mps * f(1), sn.angle_rad * f(2), sn.rate_radps * f(3), sn.joint_angle_rad * ja, sn.joint_rate_radps * jr]
     };
     for (k, x) in ["position_m", "velocity_mps", "angle_rad", "rate_radps", "joint_angle_rad", "joint_rate_radps"].iter().zip(sigma) {
@@ -264,7 +266,7 @@ pub fn sweep(config: &Path, sets: &[String], runs: usize, controllers: &[Control
             "sensor_noise_sigma": if base.plant.sensors.is_noise_free() {
                 format!("uniform [0, {:.0e}] per kind (position m, velocity m/s, angle rad and joint angle rad, rate rad/s and joint rate rad/s)", SENSOR_NOISE_MAX[0])
             } else {
-                format!("the mission's × uniform [{}, {}] per kind ({})", ACTUATOR_SCALE.0, ACTUATOR_SCALE.1, base.plant.sensors)
+                format!("the mission's × uniform [{}, {}] per kind ({})", SENSOR_SCALE.0, SENSOR_SCALE.1, base.plant.sensors)
             },
             "navigation_filter": base.flight.navigation.to_string(),
             "actuator_threshold_resolution": format!("nominal × uniform [{}, {}]", ACTUATOR_SCALE.0, ACTUATOR_SCALE.1),

@@ -47,8 +47,8 @@ pub struct OnOff {
     pub params: OnOffParams,
     /// The driver's decision: −1, 0 or +1.
     level: i8,
-    on_time_s: f64,
-    off_time_s: f64,
+    /// Time since the decision last changed (s); ∞ before the first.
+    held_s: f64,
     /// The valve: the decision `delay_s` ago.
     valve: i8,
     /// Decisions on their way to the valve: (channel time due, level).
@@ -61,7 +61,7 @@ pub struct OnOff {
 
 impl OnOff {
     pub fn new(params: OnOffParams) -> Self {
-        Self { params, level: 0, on_time_s: 0.0, off_time_s: f64::INFINITY, valve: 0, pending: std::collections::VecDeque::with_capacity(8), clock_s: 0.0, switches: 0 }
+        Self { params, level: 0, held_s: f64::INFINITY, valve: 0, pending: std::collections::VecDeque::with_capacity(8), clock_s: 0.0, switches: 0 }
     }
 
     /// The valve's level: −1, 0 or +1.
@@ -89,9 +89,9 @@ impl OnOff {
         // 1 ms ticks falls short).
         let reached = |t: f64, min: f64| t >= min * (1.0 - 1e-9);
         let next = match self.level {
-            0 if !reached(self.off_time_s, p.min_off_s) => 0,
+            0 if !reached(self.held_s, p.min_off_s) => 0,
             0 => wanted(u),
-            l if !reached(self.on_time_s, p.min_on_s) => l,
+            l if !reached(self.held_s, p.min_on_s) => l,
             l => {
                 // Stay on while the command keeps its sign above the off
                 // level; a reversal closes first when off-time is required.
@@ -104,8 +104,7 @@ impl OnOff {
         };
         if next != self.level {
             self.level = next;
-            self.on_time_s = 0.0;
-            self.off_time_s = 0.0;
+            self.held_s = 0.0;
             self.pending.push_back((self.clock_s + p.delay_s, next));
         }
         // The valve takes every decision due by this tick's start.
@@ -117,11 +116,7 @@ impl OnOff {
             self.valve = l;
             self.pending.pop_front();
         }
-        if self.level != 0 {
-            self.on_time_s += dt;
-        } else {
-            self.off_time_s += dt;
-        }
+        self.held_s += dt;
         self.clock_s += dt;
         f64::from(self.valve) * p.amplitude
     }
@@ -131,8 +126,7 @@ impl OnOff {
         self.level = 0;
         self.valve = 0;
         self.pending.clear();
-        self.on_time_s = 0.0;
-        self.off_time_s = f64::INFINITY;
+        self.held_s = f64::INFINITY;
     }
 }
 

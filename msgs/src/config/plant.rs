@@ -132,7 +132,7 @@ impl Sensors {
 
     /// Every σ zero.
     pub fn is_noise_free(&self) -> bool {
-        [self.position_m, self.velocity_mps, self.angle_rad, self.rate_radps, self.joint_angle_rad, self.joint_rate_radps].iter().all(|&s| s == 0.0)
+        *self == Self::NOISE_FREE
     }
 }
 
