@@ -251,6 +251,44 @@ fn the_pwpf_modulator_sends_whole_pulses_of_the_rated_thrust() {
     assert_eq!(v["success"], true, "{v}");
 }
 
+/// A twelve-thruster cluster flies the capture: every tick the base gets
+/// exactly what open thrusters of the rating make where they sit (per
+/// axis pair, F(l₊ + l₋) along the axis and −dF(l₊ − l₋) about its moment
+/// axis, each l in {−1, 0, 1}), and the fuel figure counts every firing,
+/// the couples that make moments included, so it exceeds the net impulse.
+#[test]
+fn the_thruster_cluster_flies_the_capture_and_counts_every_firing() {
+    const F: f64 = 1.0;
+    const D: f64 = 0.3;
+    let sets = ["mission.base_actuators=onoff".to_string(), format!("actuators.onoff.cluster.thrust_n={F}"), format!("actuators.onoff.cluster.arm_m={D}")];
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let cfg = msgs::LaunchConfig::load(&root.join("launch.toml"), &sets).unwrap();
+    let mut l = sffr::sim::Lockstep::new(&cfg, root).unwrap();
+    let whole = |x: f64| (x - x.round()).abs() < 1e-9 && x.round().abs() <= 1.0;
+    let mut firing = 0;
+    for _ in 0..5000 {
+        let u = l.control();
+        l.advance(&u).unwrap();
+        let a = &l.plant.truth.applied;
+        for i in 0..3 {
+            let (f, m) = (a[i] / F, a[3 + (i + 2) % 3] / (D * F));
+            assert!(whole((f - m) / 2.0) && whole((f + m) / 2.0), "axis {i}: force {} N, moment {} N·m are no valve pattern", a[i], a[3 + (i + 2) % 3]);
+        }
+        firing += a.rows(0, 6).iter().any(|&x| x != 0.0) as usize;
+    }
+    assert!(firing > 100, "the thrusters fired in {firing} of 5000 periods");
+    let (fuel, net) = (l.plant.truth.thruster_impulse_ns(), l.plant.truth.energy.thruster_impulse_ns());
+    assert!(fuel > 1.05 * net && net > 0.0, "propellant {fuel} N·s against the net impulse {net} N·s");
+    let dir = out_dir("cluster");
+    let out = sffr().args(["sim", "--no-timing", "--out"]).arg(&dir).args(sets.iter().flat_map(|s| ["--set".to_string(), s.clone()])).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["success"], true, "{v}");
+    assert_eq!(v["onoff_amplitude"], serde_json::json!([2.0 * F, 2.0 * F, 2.0 * F, 2.0 * D * F, 2.0 * D * F, 2.0 * D * F]));
+    let (imp, nom) = (v["thruster_impulse_ns"].as_f64().unwrap(), v["nominal_impulse_ns"].as_f64().unwrap());
+    assert!(imp > nom && nom > 0.0, "propellant {imp} N·s, its nominal {nom} N·s");
+}
+
 /// The example law of docs/adding-a-law.md, flown as a user would after
 /// adding it: `sffr sim` with it, and `sffr compare --also` beside RSMC/CSMC.
 #[test]

@@ -24,6 +24,9 @@ pub struct Nominal {
     /// Worst IK residual (output units).
     pub max_ik_residual: f64,
     pub samples: usize,
+    /// The base wrench along the plan, one sample a period (force N,
+    /// moment N·m, base axes): the thruster cluster's nominal propellant.
+    pub base_wrench: Vec<[f64; 6]>,
     /// Mission duration the means are over (s).
     pub duration_s: f64,
 }
@@ -82,6 +85,7 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64;
     let mut max_abs = V14::zeros();
     let mut max_res: f64 = 0.0;
     let explicit = plan.explicit_output_rate();
+    let mut base_wrench = Vec::with_capacity(steps + 1);
     for k in 0..=steps {
         let t = k as f64 * dt;
         let des = plan.desired(t);
@@ -114,10 +118,11 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64;
             energy += 0.5 * (power + last_power) * dt;
         }
         last_power = power;
+        base_wrench.push([u[0], u[1], u[2], u[3], u[4], u[5]]);
         for i in 0..N {
             sum_abs[i] += u[i].abs();
             max_abs[i] = max_abs[i].max(u[i].abs());
         }
     }
-    Nominal { energy_j: energy, mean_abs_u: sum_abs / (steps + 1) as f64, max_abs_u: max_abs, max_ik_residual: max_res, samples: steps + 1, duration_s: steps as f64 * dt }
+    Nominal { energy_j: energy, mean_abs_u: sum_abs / (steps + 1) as f64, max_abs_u: max_abs, max_ik_residual: max_res, samples: steps + 1, base_wrench, duration_s: steps as f64 * dt }
 }

@@ -2,6 +2,7 @@
 //! applies for a command. Every step reports the applied outputs.
 
 pub use msgs::config::{OnOffParams, ServoParams};
+use crate::thrusters::Cluster;
 
 /// One servo channel with its lag state.
 #[derive(Clone, Copy, Debug)]
@@ -158,11 +159,21 @@ impl Channel {
     }
 }
 
+/// The base's actuators: one channel per axis (servos, or the paper's
+/// on-off channel of ±A per axis), or a thruster cluster that allocates
+/// the base wrench to its thrusters.
+#[derive(Clone, Debug)]
+pub enum Base {
+    Channels(Vec<Channel>),
+    Cluster(Cluster),
+}
+
 /// All actuators in actuator order: base force (3, base axes), base moment
 /// (3, base axes), joint torques.
 #[derive(Clone, Debug)]
 pub struct ActuatorBank {
-    pub channels: Vec<Channel>,
+    pub base: Base,
+    pub joints: Vec<Servo>,
 }
 
 impl ActuatorBank {
@@ -170,26 +181,71 @@ impl ActuatorBank {
     pub fn servo(base_force: ServoParams, base_moment: ServoParams, joint: ServoParams, n_joints: usize) -> Self {
         let mut channels = vec![Channel::Servo(Servo::new(base_force)); 3];
         channels.extend(std::iter::repeat_n(Channel::Servo(Servo::new(base_moment)), 3));
-        channels.extend(std::iter::repeat_n(Channel::Servo(Servo::new(joint)), n_joints));
-        Self { channels }
+        Self { base: Base::Channels(channels), joints: vec![Servo::new(joint); n_joints] }
     }
 
     /// On-off base (one parameter set per base axis), servo joints.
     pub fn onoff_base(base: [OnOffParams; 6], joint: ServoParams, n_joints: usize) -> Self {
-        let mut channels: Vec<Channel> = base.iter().map(|p| Channel::OnOff(OnOff::new(*p))).collect();
-        channels.extend(std::iter::repeat_n(Channel::Servo(Servo::new(joint)), n_joints));
-        Self { channels }
+        let channels = base.iter().map(|p| Channel::OnOff(OnOff::new(*p))).collect();
+        Self { base: Base::Channels(channels), joints: vec![Servo::new(joint); n_joints] }
+    }
+
+    /// A thruster cluster on the base, servo joints.
+    pub fn cluster_base(cluster: Cluster, joint: ServoParams, n_joints: usize) -> Self {
+        Self { base: Base::Cluster(cluster), joints: vec![Servo::new(joint); n_joints] }
+    }
+
+    /// Number of actuator outputs (6 + joints).
+    pub fn len(&self) -> usize {
+        6 + self.joints.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        false
     }
 
     /// Apply `commands` for `dt`, writing the outputs really applied.
     pub fn apply(&mut self, commands: &[f64], dt: f64, applied: &mut [f64]) {
-        for ((ch, &c), out) in self.channels.iter_mut().zip(commands).zip(applied.iter_mut()) {
-            *out = ch.apply(c, dt);
+        let (base_out, joint_out) = applied.split_at_mut(6);
+        match &mut self.base {
+            Base::Channels(channels) => {
+                for ((ch, &c), out) in channels.iter_mut().zip(commands).zip(base_out.iter_mut()) {
+                    *out = ch.apply(c, dt);
+                }
+            }
+            Base::Cluster(cluster) => cluster.apply(&commands[..6], dt, base_out),
+        }
+        for ((s, &c), out) in self.joints.iter_mut().zip(&commands[6..]).zip(joint_out.iter_mut()) {
+            *out = s.apply(c, dt);
+        }
+    }
+
+    /// Valve events per base channel; with a cluster, of the four
+    /// thrusters firing along each base force axis (moment slots 0).
+    pub fn switches(&self) -> [u64; 6] {
+        match &self.base {
+            Base::Channels(channels) => std::array::from_fn(|k| channels[k].switches()),
+            Base::Cluster(c) => {
+                let s = c.switches_per_axis();
+                [s[0], s[1], s[2], 0, 0, 0]
+            }
+        }
+    }
+
+    /// The cluster's propellant figure (N·s), if the base has a cluster.
+    pub fn propellant_ns(&self) -> Option<f64> {
+        match &self.base {
+            Base::Cluster(c) => Some(c.propellant_ns),
+            Base::Channels(_) => None,
         }
     }
 
     pub fn reset(&mut self) {
-        self.channels.iter_mut().for_each(Channel::reset);
+        match &mut self.base {
+            Base::Channels(channels) => channels.iter_mut().for_each(Channel::reset),
+            Base::Cluster(c) => c.reset(),
+        }
+        self.joints.iter_mut().for_each(Servo::reset);
     }
 }
 

@@ -5,7 +5,10 @@
 //! [`dynamics`]; this crate adds what only the truth has.
 //!
 //! * [`actuators`]: servo (saturation, dead zone, quantization, lag) and
-//!   on-off thrusters (3-level Schmitt trigger, minimum on-time).
+//!   on-off thrusters (3-level Schmitt trigger, minimum on- and off-times,
+//!   valve delay).
+//! * [`thrusters`]: a cluster of twelve on-off thrusters and the
+//!   least-propellant allocation of the base wrench to them.
 //! * [`energy`]: Σ∫|u_k ẋ_k| dt with the RK4 stage weights, impulses.
 //! * [`target`]: the drifting object and its grasp points.
 //! * [`disturbance`]: what the flight model does not know — joint friction,
@@ -22,6 +25,7 @@
 //!   duplication, reordering) for the HIL rig emulator.
 
 pub mod actuators;
+pub mod thrusters;
 pub mod energy;
 pub mod target;
 pub mod disturbance;
@@ -32,7 +36,7 @@ pub mod score;
 pub mod sim_plant;
 pub mod link_faults;
 
-pub use actuators::{ActuatorBank, Channel, OnOff, OnOffParams, Servo, ServoParams};
+pub use actuators::{ActuatorBank, Base, Channel, OnOff, OnOffParams, Servo, ServoParams};
 pub use energy::EnergyMeter;
 pub use sensors::SensorModel;
 pub use setup::{Setup, SetupError};

@@ -80,7 +80,7 @@ impl SensorModel {
             target_rel_velocity_mps: self.noisy(rel_v.into(), n.velocity_mps),
             applied: *applied_mean,
             energy_j: truth.energy.total_j(),
-            thruster_impulse_ns: truth.energy.thruster_impulse_ns(),
+            thruster_impulse_ns: truth.thruster_impulse_ns(),
             switches: truth.switches(),
         }
     }

@@ -3,6 +3,7 @@
 //! denominator). Only the plant side builds this.
 
 use crate::actuators::{ActuatorBank, OnOffParams};
+use crate::thrusters::{least_thrust_n, Cluster};
 use dynamics::coords::state_from_paper;
 use dynamics::{BodyPoint, Model, State};
 use flight::flight_model::{end_effectors, robot_from_config};
@@ -21,8 +22,13 @@ pub struct Setup {
     pub initial: State,
     pub nominal: Nominal,
     pub actuators: ActuatorBank,
-    /// On-off amplitudes per base axis (zero for servo bases).
+    /// On-off amplitudes per base axis (zero for servo bases; with a
+    /// thruster cluster, the most it makes per axis).
     pub onoff_amplitude: [f64; 6],
+    /// The fuel figure along the plan (N·s): Σ over base force axes of
+    /// ∫|F| dt, or with a cluster the least thrust that flies the plan's
+    /// wrench, integrated ([`crate::thrusters::least_thrust_n`]).
+    pub nominal_impulse_ns: f64,
     pub target: crate::Target,
     /// The flight's own model as the mission declares it (description +
     /// mass error): what the truth side needs to rebuild the flight's
@@ -77,8 +83,19 @@ impl Setup {
 
         let a = &cfg.actuators;
         let mut onoff_amplitude = [0.0; 6];
+        let mut nominal_impulse_ns = nominal.impulse_ns();
         let actuators = match cfg.mission.base_actuators {
             BaseActuators::Servo => ActuatorBank::servo(a.base_force, a.base_moment, a.joint, 8),
+            BaseActuators::Onoff if a.onoff.cluster.is_on() => {
+                let (o, c) = (&a.onoff, &a.onoff.cluster);
+                let valve = OnOffParams { amplitude: c.thrust_n, on_fraction: o.on_fraction, off_fraction: o.off_fraction, min_on_s: o.min_on_s, min_off_s: o.min_off_s, delay_s: o.delay_s };
+                let cluster = Cluster::new(c.thrust_n, c.arm_m, valve);
+                onoff_amplitude = cluster.axis_capacity();
+                // Mean least thrust × duration, as `Nominal::impulse_ns`.
+                let least: f64 = nominal.base_wrench.iter().map(|w| least_thrust_n(w, c.arm_m)).sum();
+                nominal_impulse_ns = least / nominal.base_wrench.len().max(1) as f64 * nominal.duration_s;
+                ActuatorBank::cluster_base(cluster, a.joint, 8)
+            }
             BaseActuators::Onoff => {
                 let o = &a.onoff;
                 let params: [OnOffParams; 6] = std::array::from_fn(|k| {
@@ -93,6 +110,6 @@ impl Setup {
             }
         };
         let flight_model = flight::flight_model::load(cfg, base_dir)?;
-        Ok(Self { truth_model, end_effectors, initial, nominal, actuators, onoff_amplitude, target, flight_model })
+        Ok(Self { truth_model, end_effectors, initial, nominal, actuators, onoff_amplitude, nominal_impulse_ns, target, flight_model })
     }
 }

@@ -47,7 +47,7 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
         onoff_switches: vec![0; 6],
         onoff_amplitude: setup.onoff_amplitude.to_vec(),
         thruster_impulse_ns: 0.0,
-        nominal_impulse_ns: setup.nominal.impulse_ns(),
+        nominal_impulse_ns: setup.nominal_impulse_ns,
         truth: None,
         sensor_to_command_us: None,
         rig_to_command_us: None,
@@ -109,7 +109,7 @@ impl SimPlant {
             time_s: self.truth.time_s,
             energy_per_actuator_j: self.truth.energy.per_actuator_j.to_vec(),
             onoff_switches: self.truth.switches().to_vec(),
-            thruster_impulse_ns: self.truth.energy.thruster_impulse_ns(),
+            thruster_impulse_ns: self.truth.thruster_impulse_ns(),
             truth: Some(self.score.report()),
             ..self.report0.clone()
         }

@@ -42,7 +42,7 @@ pub struct Truth {
 impl Truth {
     pub fn new(model: Model, state: State, actuators: ActuatorBank, target: Target) -> Self {
         let nv = model.nv();
-        assert_eq!(actuators.channels.len(), nv, "one actuator channel per velocity coordinate");
+        assert_eq!(actuators.len(), nv, "one actuator output per velocity coordinate");
         Self {
             rk4: Rk4::new(&model),
             backup: state.clone(),
@@ -151,9 +151,15 @@ impl Truth {
         Ok(())
     }
 
+    /// The fuel figure (N·s): with a thruster cluster, Σ thrust × time open
+    /// over its valves; otherwise Σ over the base force axes of ∫|F| dt.
+    pub fn thruster_impulse_ns(&self) -> f64 {
+        self.actuators.propellant_ns().unwrap_or_else(|| self.energy.thruster_impulse_ns())
+    }
+
     /// On-off valve events per base channel (zeros for servos).
     pub fn switches(&self) -> [u64; 6] {
-        std::array::from_fn(|k| self.actuators.channels[k].switches())
+        self.actuators.switches()
     }
 }
 

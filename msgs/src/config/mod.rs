@@ -33,7 +33,7 @@ pub mod link;
 pub use control::{Commands, Control, Flight, Navigation, Pwpf};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
 pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, GainPrior, Mission, ModelStructure, Scenario, TargetEstimate, UncertaintySource};
-pub use plant::{Actuators, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
+pub use plant::{Actuators, ClusterConfig, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
 pub use robot::{EndEffector, Robot};
 pub use runtime::{PlantKind, RealtimeSetup, Runtime, TimingMode};
 pub use link::Link;
@@ -260,7 +260,7 @@ impl LaunchConfig {
                 return Err(c.bad("flight.pwpf.enabled", "the modulator drives on-off thrusters: needs mission.base_actuators = \"onoff\"".into()));
             }
             if self.actuators.onoff.rated().is_none() {
-                return Err(c.bad("flight.pwpf.enabled", "the modulator pulses at the rated thrust: needs actuators.onoff.amplitude (six values > 0)".into()));
+                return Err(c.bad("flight.pwpf.enabled", "the modulator pulses at the rated thrust: needs actuators.onoff.amplitude (six values > 0) or actuators.onoff.cluster.thrust_n > 0".into()));
             }
         }
         self.control.validate(&c)?;

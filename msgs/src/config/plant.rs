@@ -64,18 +64,60 @@ pub struct OnOffConfig {
     pub min_off_s: f64,
     /// See [`OnOffParams::delay_s`] (default 0: an ideal valve).
     pub delay_s: f64,
+    /// Twelve thrusters of one rating instead of one ±A channel per axis
+    /// (off by default: the paper's channels).
+    pub cluster: ClusterConfig,
 }
 
 impl OnOffConfig {
-    /// The rated thrust per base axis, if the mission gives one.
+    /// The rated thrust per base axis, if the mission gives one: the
+    /// per-axis rating, or with a cluster the most it makes per axis.
     pub fn rated(&self) -> Option<[f64; 6]> {
+        if self.cluster.is_on() {
+            return Some(self.cluster.axis_capacity());
+        }
         self.amplitude.iter().all(|&a| a > 0.0).then_some(self.amplitude)
+    }
+}
+
+/// `[actuators.onoff.cluster]`: twelve on-off thrusters of one rated
+/// thrust in the decoupled four-per-axis layout (plant/src/thrusters.rs):
+/// those firing along base axis i sit at ±`arm_m` along axis i + 1, so each
+/// axis' force and the moment about axis i + 2 share four thrusters. The
+/// plant allocates the commanded base wrench to them at the least thrust;
+/// the valve settings above (Schmitt levels, minimum times, delay) apply to
+/// each thruster.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClusterConfig {
+    /// Rated thrust of each thruster (N); 0 = no cluster (default).
+    pub thrust_n: f64,
+    /// Lever arm (m): the thrusters' offset from the base origin across
+    /// their firing axis. Default 0.3 m, inside the 0.75 m base cube.
+    pub arm_m: f64,
+}
+
+impl Default for ClusterConfig {
+    fn default() -> Self {
+        Self { thrust_n: 0.0, arm_m: 0.3 }
+    }
+}
+
+impl ClusterConfig {
+    pub fn is_on(&self) -> bool {
+        self.thrust_n > 0.0
+    }
+
+    /// Largest force (N) and moment (N·m) per base axis: two thrusters.
+    pub fn axis_capacity(&self) -> [f64; 6] {
+        let (f, m) = (2.0 * self.thrust_n, 2.0 * self.thrust_n * self.arm_m);
+        [f, f, f, m, m, m]
     }
 }
 
 impl Default for OnOffConfig {
     fn default() -> Self {
-        Self { amplitude: [0.0; 6], amplitude_scale: 20.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02, min_off_s: 0.0, delay_s: 0.0 }
+        Self { amplitude: [0.0; 6], amplitude_scale: 20.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02, min_off_s: 0.0, delay_s: 0.0, cluster: ClusterConfig::default() }
     }
 }
 
@@ -244,6 +286,11 @@ impl Actuators {
             c.non_negative(&format!("{name}.lag_s"), s.lag_s)?;
         }
         let o = &self.onoff;
+        c.non_negative("actuators.onoff.cluster.thrust_n", o.cluster.thrust_n)?;
+        c.positive("actuators.onoff.cluster.arm_m", o.cluster.arm_m)?;
+        if o.cluster.is_on() && o.amplitude.iter().any(|&a| a != 0.0) {
+            return Err(c.bad("actuators.onoff.amplitude", format!("a thruster cluster (cluster.thrust_n = {}) sets the thrust; leave the per-axis rating at 0, got {:?}", o.cluster.thrust_n, o.amplitude)));
+        }
         if o.rated().is_none() && o.amplitude.iter().any(|&a| a != 0.0) {
             return Err(c.bad("actuators.onoff.amplitude", format!("all six > 0 (a rating per base axis) or all 0 (derived), got {:?}", o.amplitude)));
         }
