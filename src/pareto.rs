@@ -505,7 +505,7 @@ pub fn plots(p: &Pareto, dir: &Path) -> Result<Vec<ground::report::Figure>, Pare
         }
         let file = format!("pareto_{}.png", case.replace('/', "_"));
         let cols = if capture { 3 } else { 2 };
-        let caption = format!("{case}: energy against tracking per law over its knob (line: the law's own front; filled: on the common front of all laws; hollow: dominated); rows: {}", p.conditions.iter().map(|c| c.name()).collect::<Vec<_>>().join(", "));
+        let caption = format!("{case}: energy against tracking per law over its knob; rows: {} | line: the law's own front; filled: on the common front of all laws; hollow: dominated", p.conditions.iter().map(|c| c.name()).collect::<Vec<_>>().join(", "));
         out.push(front_figure(dir, &file, &caption, (cols, p.conditions.len()), &panels)?);
     }
     Ok(out)

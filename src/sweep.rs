@@ -408,7 +408,8 @@ pub fn plots(s: &Sweep, dir: &Path) -> Result<Vec<ground::report::Figure>, Sweep
         ("sweep_ee_error.png", "end-effector error at the end", "distance to grasp point (m)", |o: &Outcome| o.ee_error_final_m),
         ("sweep_energy.png", "energy consumed", "energy (J)", |o: &Outcome| o.energy_j),
     ] {
-        out.push(ground::report::quantile_figure(dir, file, title, y, curves(f))?);
+        let case = format!("{} runs of {}/{}, seeded from mission.seed = {} | one curve per law, its runs sorted (diverged runs left out)", s.draws.len(), s.scenario, s.base_actuators, s.seed0);
+        out.push(ground::report::quantile_figure(dir, file, title, &case, y, curves(f))?);
     }
     Ok(out)
 }

@@ -145,6 +145,17 @@ fn png_size(p: &Path) -> (u32, u32) {
     (u32::from_be_bytes(b[16..20].try_into().unwrap()), u32::from_be_bytes(b[20..24].try_into().unwrap()))
 }
 
+/// Rows among the bottom `strip` px of an RGB PNG with a dark pixel.
+fn ink_rows(p: &Path, strip: u32) -> usize {
+    let d = png::Decoder::new(std::fs::File::open(p).unwrap());
+    let mut r = d.read_info().unwrap();
+    let mut buf = vec![0; r.output_buffer_size()];
+    let info = r.next_frame(&mut buf).unwrap();
+    let ch = info.color_type.samples();
+    let row = info.line_size;
+    (info.height - strip..info.height).filter(|&y| buf[y as usize * row..(y as usize + 1) * row].chunks(ch).any(|px| px[..3].iter().all(|&c| c < 100))).count()
+}
+
 #[test]
 fn report_draws_every_figure_from_recordings() {
     let dir = out_dir("report");
@@ -196,6 +207,8 @@ fn report_draws_every_figure_from_recordings() {
     ];
     for (f, size) in want {
         assert_eq!(png_size(&rep.join(f)), size, "{f}");
+        // The caption: two lines of ink in the bottom strip, under the panels' axes.
+        assert!(ink_rows(&rep.join(f), 46) >= 16, "{f}: no caption line under the panels");
     }
     let md = std::fs::read_to_string(rep.join("report.md")).unwrap();
     assert!(md.contains("| CSMC | capture | onoff |") && md.contains("| RSMC | capture | onoff |"), "{md}");

@@ -202,6 +202,7 @@ pub fn recording_metadata(cfg: &msgs::LaunchConfig, source: &str) -> std::collec
     m.insert("estimator".into(), cfg.mission.estimator.name().to_string());
     m.insert("base_actuators".into(), cfg.mission.base_actuators.name().to_string());
     m.insert("seed".into(), cfg.mission.seed.to_string());
+    m.insert("sensors".into(), cfg.plant.sensors.to_string());
     m.insert("source".into(), source.to_string());
     m
 }

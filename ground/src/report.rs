@@ -199,15 +199,32 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, seri
     Ok(())
 }
 
-/// A figure of `rows × cols` panels.
-fn figure(dir: &Path, file: &str, caption: &str, size: (u32, u32), grid: (usize, usize), panels: &[(Panel, Vec<Series>)]) -> Result<Figure, ReportError> {
+/// Height of the caption under a figure (px): two lines.
+pub const FOOTER_H: u32 = 46;
+
+/// The caption along the bottom of `root`, its lines split at " | "; the
+/// area above is returned for the panels.
+fn with_footer<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, footer: &str) -> Result<DrawingArea<DB, Shift>, String> {
+    let h = root.dim_in_pixel().1;
+    let (top, bottom) = root.split_vertically(h.saturating_sub(FOOTER_H));
+    bottom.draw(&PathElement::new(vec![(8, 1), (bottom.dim_in_pixel().0 as i32 - 8, 1)], BLACK.mix(0.3).stroke_width(1))).map_err(|e| e.to_string())?;
+    for (k, line) in footer.split(" | ").take(2).enumerate() {
+        bottom.draw(&Text::new(line.to_string(), (10, 6 + 19 * k as i32), (FONT, 14))).map_err(|e| e.to_string())?;
+    }
+    Ok(top)
+}
+
+/// A figure of `rows × cols` panels with the caption "`caption` — `case`"
+/// under them (a " | " in `case` starts its second line) (the case, the laws, the sensors: what a reader needs
+/// to know what the curves are, away from the markdown).
+fn figure(dir: &Path, file: &str, caption: &str, case: &str, size: (u32, u32), grid: (usize, usize), panels: &[(Panel, Vec<Series>)]) -> Result<Figure, ReportError> {
     register_font();
     let path = dir.join(file);
     let err = |why: String| ReportError::Plot { file: file.to_string(), why };
     {
         let root = BitMapBackend::new(&path, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-        let areas = root.split_evenly(grid);
+        let areas = with_footer(&root, &format!("{caption} — {case}")).map_err(err)?.split_evenly(grid);
         for ((p, s), a) in panels.iter().zip(areas.iter()) {
             draw_panel(a, p, s).map_err(err)?;
         }
@@ -330,7 +347,7 @@ pub fn front_figure(dir: &Path, file: &str, caption: &str, grid: (usize, usize),
     {
         let root = BitMapBackend::new(&path, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-        for (p, a) in panels.iter().zip(root.split_evenly((grid.1, grid.0)).iter()) {
+        for (p, a) in panels.iter().zip(with_footer(&root, caption).map_err(err)?.split_evenly((grid.1, grid.0)).iter()) {
             draw_front(a, p).map_err(err)?;
         }
         root.present().map_err(|e| err(e.to_string()))?;
@@ -379,16 +396,26 @@ fn uses_rpem(r: &Recording) -> bool {
     r.telemetry.first().is_some_and(|t| t.estimator == 0)
 }
 
+/// The caption line of a run's figures: case, estimator, sensors, seed
+/// and the laws in panel order, from the recording's metadata.
+fn case_line(first: &Recording, runs: &[&Recording]) -> String {
+    let m = |k: &str| first.meta("sffr", k).unwrap_or("?").to_string();
+    let laws: Vec<String> = runs.iter().map(|r| r.label()).collect();
+    let sensors = first.meta("sffr", "sensors").map(|s| format!("sensors {s}")).unwrap_or_default();
+    format!("{}/{}, estimator {}, seed {}; {} | {sensors}", m("scenario"), m("base_actuators"), m("estimator"), m("seed"), laws.join(", "))
+}
+
 fn end_time(r: &Recording) -> f64 {
     r.telemetry.last().map(|t| t.header.sim_time_s).unwrap_or(1.0)
 }
 
 /// One panel of quantile curves (x: quantile 0-1, y log scale): the
 /// distribution of a figure of merit per controller over a campaign.
-pub fn quantile_figure(dir: &Path, file: &str, title: &str, y_label: &str, series: Vec<Series>) -> Result<Figure, ReportError> {
+/// `case` (the campaign) goes in the caption line under it.
+pub fn quantile_figure(dir: &Path, file: &str, title: &str, case: &str, y_label: &str, series: Vec<Series>) -> Result<Figure, ReportError> {
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
     let p = Panel { x_label: "quantile over the runs (-)", title, y_label, x_range: Some((0.0, 1.0)), log_y: true };
-    figure(dir, file, title, (1400, 700), (1, 1), &[(p, series)])
+    figure(dir, file, title, case, (1400, 700), (1, 1), &[(p, series)])
 }
 
 /// Grid of `n` side-by-side panels: one row up to two, then two columns.
@@ -409,6 +436,7 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
     let name = |s: &str| format!("{prefix}{s}");
     let mut out = Vec::new();
     let names = output_names(first);
+    let case = case_line(first, runs);
 
     // Fig. 5: desired trajectories.
     let groups: Vec<(std::ops::Range<usize>, &str)> = if is_sine(first) {
@@ -420,7 +448,7 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
         .iter()
         .map(|(r, label)| (Panel { x_label: "time (s)", title: label, y_label: label, x_range: None, log_y: false }, tel_series(first, r.clone(), names, |t, i| t.desired[i])))
         .collect();
-    out.push(figure(dir, &name("fig05_desired.png"), "Desired trajectories of the outputs (Fig. 5)", (1600, 1000), (2, 2), &panels)?);
+    out.push(figure(dir, &name("fig05_desired.png"), "Desired trajectories of the outputs (Fig. 5)", &case, (1600, 1000), (2, 2), &panels)?);
 
     // Fig. 6: sliding distances, full and a magnified window.
     let t_end = end_time(first);
@@ -432,7 +460,7 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
         panels.push((Panel { x_label: "time (s)", title: full, y_label: "sliding distance s (output units/s)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
         panels.push((Panel { x_label: "time (s)", title: zoom, y_label: "s (magnified)", x_range: Some(window), log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
     }
-    out.push(figure(dir, &name("fig06_sliding.png"), "Sliding distances, whole mission and magnified (Fig. 6)", (1600, 500 * n as u32), (n, 2), &panels)?);
+    out.push(figure(dir, &name("fig06_sliding.png"), "Sliding distances, whole mission and magnified (Fig. 6)", &case, (1600, 500 * n as u32), (n, 2), &panels)?);
 
     // Figs. 7-8 / 11-12: base moments and joint torques, side by side.
     let cmd = |r: &Recording, idx: std::ops::Range<usize>, labels: &[&str]| -> Vec<Series> {
@@ -442,12 +470,12 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
     let panels: Vec<(Panel, Vec<Series>)> =
         runs.iter().zip(&titles).map(|(r, t)| (Panel { x_label: "time (s)", title: t, y_label: "moment (N·m)", x_range: None, log_y: false }, cmd(r, 3..6, &["Mx", "My", "Mz"]))).collect();
     let (rows, cols) = side_by_side(n);
-    out.push(figure(dir, &name("fig07_base_moments.png"), "Commanded base moments (Figs. 7, 11)", (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
+    out.push(figure(dir, &name("fig07_base_moments.png"), "Commanded base moments (Figs. 7, 11)", &case, (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
     let titles: Vec<String> = runs.iter().map(|r| format!("{}: joint torques", r.label())).collect();
     let joints = ["τ1", "τ2", "τ3", "τ4", "τ5", "τ6", "τ7", "τ8"];
     let panels: Vec<(Panel, Vec<Series>)> =
         runs.iter().zip(&titles).map(|(r, t)| (Panel { x_label: "time (s)", title: t, y_label: "torque (N·m)", x_range: None, log_y: false }, cmd(r, 6..14, &joints))).collect();
-    out.push(figure(dir, &name("fig08_joint_torques.png"), "Commanded joint torques (Figs. 8, 12)", (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
+    out.push(figure(dir, &name("fig08_joint_torques.png"), "Commanded joint torques (Figs. 8, 12)", &case, (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
 
     // Figs. 9, 17-19: RPEM parameter histories. The gain panel shows each
     // output's identified gain on its dominant input over the true one when
@@ -477,7 +505,7 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             panels.push((Panel { x_label: "time (s)", title: tb, y_label, x_range: None, log_y: false }, series));
         }
         let m = rpem.len();
-        out.push(figure(dir, &name("fig09_rpem_parameters.png"), "RPEM parameter estimates (Figs. 9, 17-19)", (1600, 500 * m as u32), (m, 2), &panels)?);
+        out.push(figure(dir, &name("fig09_rpem_parameters.png"), "RPEM parameter estimates (Figs. 9, 17-19)", &case, (1600, 500 * m as u32), (m, 2), &panels)?);
     }
 
     // Figs. 10, 15: end-effector errors (capture), log scale.
@@ -492,13 +520,13 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             }
         }
         let p = Panel { x_label: "time (s)", title: "end-effector distance to its grasp point", y_label: "distance (m)", x_range: None, log_y: true };
-        out.push(figure(dir, &name("fig10_ee_error.png"), "End-effector tracking errors (Figs. 10, 15)", (1400, 700), (1, 1), &[(p, series)])?);
+        out.push(figure(dir, &name("fig10_ee_error.png"), "End-effector tracking errors (Figs. 10, 15)", &case, (1400, 700), (1, 1), &[(p, series)])?);
     }
 
     // Fig. 13: energy over time.
     let series: Vec<Series> = runs.iter().map(|r| Series { name: r.label(), points: r.telemetry.iter().map(|t| (t.header.sim_time_s, t.energy_j)).collect() }).collect();
     let p = Panel { x_label: "time (s)", title: "energy consumed", y_label: "energy (J)", x_range: None, log_y: false };
-    out.push(figure(dir, &name("fig13_energy.png"), "Energy consumed over time (Fig. 13)", (1400, 700), (1, 1), &[(p, series)])?);
+    out.push(figure(dir, &name("fig13_energy.png"), "Energy consumed over time (Fig. 13)", &case, (1400, 700), (1, 1), &[(p, series)])?);
 
     // Fig. 16: on-off base thrust really applied.
     let onoff: Vec<&&Recording> = runs.iter().filter(|r| is_onoff(r)).collect();
@@ -515,7 +543,7 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             })
             .collect();
         let (rows, cols) = side_by_side(onoff.len());
-        out.push(figure(dir, &name("fig16_onoff_base.png"), "On-off base thrusters, applied force (Fig. 16)", (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
+        out.push(figure(dir, &name("fig16_onoff_base.png"), "On-off base thrusters, applied force (Fig. 16)", &case, (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
     }
     Ok(out)
 }
