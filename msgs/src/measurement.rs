@@ -30,8 +30,11 @@ pub struct Measurement {
     /// Actuator outputs really applied, averaged over the last control
     /// period, actuator order (N, N·m).
     pub applied: [f64; 14],
-    /// Cumulative energy of all actuators (J), thruster impulse Σ∫|F|dt
-    /// (N·s), and on-off valve events per base channel.
+    /// Cumulative energy of all actuators (J), the fuel figure (N·s: Σ
+    /// over base force axes of ∫|F|dt, or with a thruster cluster Σ
+    /// thrust × time open over its thrusters), and on-off valve events per
+    /// base channel (with a cluster, of the four thrusters firing along
+    /// each base force axis; entries 3-5 zero).
     pub energy_j: f64,
     pub thruster_impulse_ns: f64,
     pub switches: [u64; 6],

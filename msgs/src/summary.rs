@@ -192,11 +192,13 @@ pub struct PlantReport {
     /// On-off amplitudes per base axis (N, N·m; zero for servo bases).
     #[serde(deserialize_with = "nan::vec")]
     pub onoff_amplitude: Vec<f64>,
-    /// Σ over base force axes of ∫|F| dt (N·s).
+    /// The fuel figure (N·s): Σ over base force axes of ∫|F| dt, or with a
+    /// thruster cluster Σ thrust × time open over its thrusters.
     #[serde(deserialize_with = "nan::scalar")]
     pub thruster_impulse_ns: f64,
-    /// The same impulse of the inverse-dynamics forces along the plan (N·s):
-    /// the impulse (fuel) CIF's denominator.
+    /// The same figure along the plan (N·s): the inverse-dynamics forces'
+    /// impulse, or with a cluster the least thrust that makes the plan's
+    /// wrench, integrated. The impulse (fuel) CIF's denominator.
     #[serde(default)]
     pub nominal_impulse_ns: f64,
     /// Tracking on the truth; absent from a rig (HIL), whose truth the
@@ -261,7 +263,7 @@ pub struct Summary {
     /// On-off valve events per base channel.
     pub onoff_switches: Vec<u64>,
     pub onoff_amplitude: Vec<f64>,
-    /// Σ over base force axes of ∫|F| dt (N·s).
+    /// The fuel figure (N·s), see [`PlantReport::thruster_impulse_ns`].
     pub thruster_impulse_ns: f64,
     /// The same along the plan (N·s) and the impulse CIF, impulse over
     /// nominal impulse (the fuel figure beside the energy CIF).
