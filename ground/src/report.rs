@@ -140,17 +140,6 @@ fn range(series: &[Series], x_range: Option<(f64, f64)>, log_y: bool) -> ((f64, 
 }
 
 /// The legend box every figure uses, upper right.
-fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(chart: &mut ChartContext<'a, DB, CT>) -> Result<(), String> {
-    chart
-        .configure_series_labels()
-        .label_font((FONT, 12))
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(|e| e.to_string())
-}
-
 /// Width of the legend column beside a time-series panel (px): the legend
 /// sits beside the data, never over it.
 const LEGEND_W: u32 = 96;
@@ -317,11 +306,7 @@ fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel)
             lowest = lowest.min(q.1);
             keep
         });
-        chart
-            .draw_series(LineSeries::new(line, c.mix(0.5).stroke_width(1)))
-            .map_err(|e| e.to_string())?
-            .label(s.name.clone())
-            .legend(move |(x, y)| Circle::new((x + 9, y), 4, c.filled()));
+        chart.draw_series(LineSeries::new(line, c.mix(0.5).stroke_width(1))).map_err(|e| e.to_string())?;
         chart
             .draw_series(s.points.iter().filter(|q| q.0 > 0.0 && q.1 > 0.0).map(|&(x, y, front)| {
                 if front {
@@ -332,7 +317,18 @@ fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel)
             }))
             .map_err(|e| e.to_string())?;
     }
-    draw_legend(&mut chart)
+    Ok(())
+}
+
+/// The laws' key of a front figure, once, in its own column beside the
+/// panels (every panel has the same laws in the same colours).
+fn draw_front_key<DB: DrawingBackend>(side: &DrawingArea<DB, Shift>, names: &[&str]) -> Result<(), String> {
+    for (k, name) in names.iter().enumerate() {
+        let y = 40 + 20 * k as i32;
+        side.draw(&Circle::new((10, y), 5, COLORS[k % COLORS.len()].filled())).map_err(|e| e.to_string())?;
+        side.draw(&Text::new(name.to_string(), (22, y - 7), (FONT, 13))).map_err(|e| e.to_string())?;
+    }
+    Ok(())
 }
 
 /// Front plots: `grid = (cols, rows)` of log-log panels, each law's
@@ -341,13 +337,17 @@ fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel)
 pub fn front_figure(dir: &Path, file: &str, caption: &str, grid: (usize, usize), panels: &[FrontPanel]) -> Result<Figure, ReportError> {
     register_font();
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
-    let size = (560 * grid.0 as u32, 460 * grid.1 as u32);
+    let size = (560 * grid.0 as u32 + LEGEND_W, 460 * grid.1 as u32);
     let path = dir.join(file);
     let err = |why: String| ReportError::Plot { file: file.to_string(), why };
     {
         let root = BitMapBackend::new(&path, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
-        for (p, a) in panels.iter().zip(with_footer(&root, caption).map_err(err)?.split_evenly((grid.1, grid.0)).iter()) {
+        let top = with_footer(&root, caption).map_err(err)?;
+        let (plots, side) = top.split_horizontally(size.0.saturating_sub(LEGEND_W));
+        let names: Vec<&str> = panels.first().map(|p| p.series.iter().map(|s| s.name.as_str()).collect()).unwrap_or_default();
+        draw_front_key(&side, &names).map_err(err)?;
+        for (p, a) in panels.iter().zip(plots.split_evenly((grid.1, grid.0)).iter()) {
             draw_front(a, p).map_err(err)?;
         }
         root.present().map_err(|e| err(e.to_string()))?;
