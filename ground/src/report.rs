@@ -103,6 +103,14 @@ struct Panel<'a> {
     log_y: bool,
 }
 
+/// The low end of a log axis for data from `v` up: `v / pad`, and below
+/// the power of ten under `v`, because a log axis labels powers of ten
+/// and a range between two (a CIF of 1.25-3.5, errors of 1.6e-5-3.7e-5)
+/// had no labels at all.
+fn log_axis_low(v: f64, pad: f64) -> f64 {
+    (v / pad).min(0.95 * 10f64.powf(v.log10().floor()))
+}
+
 fn range(series: &[Series], x_range: Option<(f64, f64)>, log_y: bool) -> ((f64, f64), (f64, f64)) {
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
     for s in series {
@@ -131,7 +139,7 @@ fn range(series: &[Series], x_range: Option<(f64, f64)>, log_y: bool) -> ((f64, 
         (y0, y1) = if log_y { (1e-9, 1.0) } else { (-1.0, 1.0) };
     }
     if log_y {
-        (y0, y1) = (y0 * 0.8, y1 * 1.25);
+        (y0, y1) = (log_axis_low(y0, 1.25), y1 * 1.25);
     } else {
         let pad = ((y1 - y0).abs() * 0.05).max(1e-12 + y1.abs() * 1e-6);
         (y0, y1) = (y0 - pad, y1 + pad);
@@ -274,7 +282,7 @@ fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel)
     if !x0.is_finite() {
         (x0, x1, y0, y1) = (1e-6, 1.0, 0.5, 2.0);
     }
-    let (x0, x1, y0, y1) = (x0 / 1.5, x1 * 1.5, y0 / 1.25, y1 * 1.25);
+    let (x0, x1, y0, y1) = (x0 / 1.5, x1 * 1.5, log_axis_low(y0, 1.25), y1 * 1.25);
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, (FONT, 18))
         .margin(8)
@@ -619,7 +627,21 @@ pub fn write_report(runs: &[&Recording], dir: &Path, title: &str) -> Result<Vec<
 
 #[cfg(test)]
 mod tests {
-    use super::{axis_tick, eng};
+    use super::{axis_tick, eng, log_axis_low};
+
+    /// Every log axis reaches a power of ten, so it has a labelled tick,
+    /// whatever the data's range.
+    #[test]
+    fn a_log_axis_always_holds_a_power_of_ten() {
+        use proptest::prelude::*;
+        proptest!(|(lo in -12.0f64..6.0, span in 0.0f64..0.99)| {
+            let (v0, v1) = (10f64.powf(lo), 10f64.powf(lo + span));
+            let low = log_axis_low(v0, 1.25);
+            prop_assert!(low <= v0 / 1.25 && low > 0.0);
+            let decade = 10f64.powf(low.log10().ceil());
+            prop_assert!(decade >= low && decade <= v1.max(v0), "[{}, {}] holds no power of ten", low, v1);
+        });
+    }
 
     #[test]
     fn tick_labels_read_as_engineers_write_them() {

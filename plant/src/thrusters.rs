@@ -87,8 +87,7 @@ impl Cluster {
 
     /// The largest force (N) and moment (N·m) per base axis: two thrusters.
     pub fn axis_capacity(&self) -> [f64; 6] {
-        let (f, m) = (2.0 * self.thrust_n, 2.0 * self.thrust_n * self.arm_m);
-        [f, f, f, m, m, m]
+        msgs::config::ClusterConfig { thrust_n: self.thrust_n, arm_m: self.arm_m }.axis_capacity()
     }
 
     /// Allocate the commanded base wrench `command` (6: force N, moment
