@@ -103,12 +103,18 @@ struct Panel<'a> {
     log_y: bool,
 }
 
-/// The low end of a log axis for data from `v` up: `v / pad`, and below
-/// the power of ten under `v`, because a log axis labels powers of ten
-/// and a range between two (a CIF of 1.25-3.5, errors of 1.6e-5-3.7e-5)
-/// had no labels at all.
-fn log_axis_low(v: f64, pad: f64) -> f64 {
-    (v / pad).min(0.95 * 10f64.powf(v.log10().floor()))
+/// The low end of a log axis for data over `[v0, v1]`, padded by `pad`:
+/// `v0 / pad`, unless the padded range holds no power of ten — a log axis
+/// labels only those, so a range between two (a CIF of 1.25-3.5, errors
+/// of 1.6e-5-3.7e-5) had no labels at all — then just below the power of
+/// ten under `v0`.
+fn log_axis_low(v0: f64, v1: f64, pad: f64) -> f64 {
+    let below = 10f64.powf(v0.log10().floor());
+    if below >= v0 / pad || below * 10.0 <= v1 * pad {
+        v0 / pad
+    } else {
+        0.95 * below
+    }
 }
 
 fn range(series: &[Series], x_range: Option<(f64, f64)>, log_y: bool) -> ((f64, f64), (f64, f64)) {
@@ -139,7 +145,7 @@ fn range(series: &[Series], x_range: Option<(f64, f64)>, log_y: bool) -> ((f64, 
         (y0, y1) = if log_y { (1e-9, 1.0) } else { (-1.0, 1.0) };
     }
     if log_y {
-        (y0, y1) = (log_axis_low(y0, 1.25), y1 * 1.25);
+        (y0, y1) = (log_axis_low(y0, y1, 1.25), y1 * 1.25);
     } else {
         let pad = ((y1 - y0).abs() * 0.05).max(1e-12 + y1.abs() * 1e-6);
         (y0, y1) = (y0 - pad, y1 + pad);
@@ -282,7 +288,7 @@ fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel)
     if !x0.is_finite() {
         (x0, x1, y0, y1) = (1e-6, 1.0, 0.5, 2.0);
     }
-    let (x0, x1, y0, y1) = (x0 / 1.5, x1 * 1.5, log_axis_low(y0, 1.25), y1 * 1.25);
+    let (x0, x1, y0, y1) = (x0 / 1.5, x1 * 1.5, log_axis_low(y0, y1, 1.25), y1 * 1.25);
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, (FONT, 18))
         .margin(8)
@@ -634,12 +640,15 @@ mod tests {
     #[test]
     fn a_log_axis_always_holds_a_power_of_ten() {
         use proptest::prelude::*;
-        proptest!(|(lo in -12.0f64..6.0, span in 0.0f64..0.99)| {
+        proptest!(|(lo in -12.0f64..6.0, span in 0.0f64..3.0)| {
             let (v0, v1) = (10f64.powf(lo), 10f64.powf(lo + span));
-            let low = log_axis_low(v0, 1.25);
+            let low = log_axis_low(v0, v1, 1.25);
             prop_assert!(low <= v0 / 1.25 && low > 0.0);
             let decade = 10f64.powf(low.log10().ceil());
-            prop_assert!(decade >= low && decade <= v1.max(v0), "[{}, {}] holds no power of ten", low, v1);
+            prop_assert!(decade <= v1 * 1.25, "[{}, {}] holds no power of ten", low, v1 * 1.25);
+            // No lower than it needs: a range that holds one keeps its pad.
+            let has = 10f64.powf((v0 / 1.25).log10().ceil()) <= v1 * 1.25;
+            prop_assert!(!has || low == v0 / 1.25, "{} lowered to {}", v0, low);
         });
     }
 
