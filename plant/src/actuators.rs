@@ -66,7 +66,7 @@ impl OnOff {
     }
 
     /// The valve's level: −1, 0 or +1.
-    pub fn level(&self) -> i8 {
+    pub fn valve_level(&self) -> i8 {
         self.valve
     }
 
@@ -196,12 +196,8 @@ impl ActuatorBank {
     }
 
     /// Number of actuator outputs (6 + joints).
-    pub fn len(&self) -> usize {
+    pub fn outputs(&self) -> usize {
         6 + self.joints.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        false
     }
 
     /// Apply `commands` for `dt`, writing the outputs really applied.

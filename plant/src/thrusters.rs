@@ -111,7 +111,7 @@ impl Cluster {
 
     /// Each pair's valve level: +1 (the +e_i thruster open), 0, −1.
     pub fn levels(&self) -> [i8; 6] {
-        std::array::from_fn(|p| self.pairs[p].level())
+        std::array::from_fn(|p| self.pairs[p].valve_level())
     }
 
     pub fn reset(&mut self) {

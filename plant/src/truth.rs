@@ -42,7 +42,7 @@ pub struct Truth {
 impl Truth {
     pub fn new(model: Model, state: State, actuators: ActuatorBank, target: Target) -> Self {
         let nv = model.nv();
-        assert_eq!(actuators.len(), nv, "one actuator output per velocity coordinate");
+        assert_eq!(actuators.outputs(), nv, "one actuator output per velocity coordinate");
         Self {
             rk4: Rk4::new(&model),
             backup: state.clone(),
