@@ -197,7 +197,7 @@ fn report_draws_every_figure_from_recordings() {
     assert_eq!(png_size(&rep_anim.join("end.png")), (640, 480));
     let want = [
         ("fig05_desired.png", (1600, 1000)),
-        ("fig06_sliding.png", (1600, 1000)),
+        ("fig06_sliding.png", (1600, 1680)),
         ("fig07_base_moments.png", (1600, 600)),
         ("fig08_joint_torques.png", (1600, 600)),
         ("fig09_rpem_parameters.png", (1600, 1000)),

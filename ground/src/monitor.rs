@@ -22,7 +22,7 @@ pub const CAPTURE_OUTPUTS: [&str; 14] =
 pub const SINE_OUTPUTS: [&str; 14] = ["C0 x", "C0 y", "C0 z", "roll", "pitch", "yaw", "θ1", "θ2", "θ3", "θ4", "θ5", "θ6", "θ7", "θ8"];
 
 /// Output units, same order.
-fn unit(phase_code: u32, i: usize) -> &'static str {
+pub(crate) fn unit(phase_code: u32, i: usize) -> &'static str {
     let angle = if phase_code == Phase::Track.code() { (3..6).contains(&i) || i >= 6 } else { i < 3 || i >= 12 };
     if angle {
         "rad"

@@ -386,8 +386,8 @@ impl TruthGains {
     }
 }
 
-fn tel_series(r: &Recording, idx: std::ops::Range<usize>, names: &[&str], f: impl Fn(&msgs::messages::Telemetry, usize) -> f64) -> Vec<Series> {
-    idx.map(|i| Series { name: names[i].to_string(), points: r.telemetry.iter().map(|t| (t.header.sim_time_s, f(t, i))).collect() }).collect()
+fn tel_series(r: &Recording, idx: impl IntoIterator<Item = usize>, names: &[&str], f: impl Fn(&msgs::messages::Telemetry, usize) -> f64) -> Vec<Series> {
+    idx.into_iter().map(|i| Series { name: names[i].to_string(), points: r.telemetry.iter().map(|t| (t.header.sim_time_s, f(t, i))).collect() }).collect()
 }
 
 fn output_names(r: &Recording) -> &'static [&'static str; 14] {
@@ -468,13 +468,24 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
     let t_end = end_time(first);
     let w0 = (t_end * 0.5).max(0.0);
     let window = (w0, w0 + (t_end * 0.01).clamp(0.2, 2.0));
-    let titles: Vec<(String, String)> = runs.iter().map(|r| (format!("{}: s(t)", r.label()), format!("{}: s(t), {:.1}-{:.1} s", r.label(), window.0, window.1))).collect();
+    // One y scale per unit: the angle outputs' s in rad/s, the position
+    // outputs' in m/s, each whole and magnified.
+    let phase = first.telemetry.first().map_or(0, |t| t.phase);
+    let (angles, positions): (Vec<usize>, Vec<usize>) = (0..14).partition(|&i| crate::monitor::unit(phase, i) == "rad");
+    let groups = [(&angles, "angle outputs", "s (rad/s)"), (&positions, "position outputs", "s (m/s)")];
+    let titles: Vec<[String; 4]> = runs
+        .iter()
+        .map(|r| groups.map(|(_, g, _)| [format!("{}: s(t), {g}", r.label()), format!("{}: s(t), {g}, {:.1}-{:.1} s", r.label(), window.0, window.1)]))
+        .map(|[[a, b], [c, d]]| [a, b, c, d])
+        .collect();
     let mut panels = Vec::new();
-    for (r, (full, zoom)) in runs.iter().zip(&titles) {
-        panels.push((Panel { x_label: "time (s)", title: full, y_label: "sliding distance s (output units/s)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
-        panels.push((Panel { x_label: "time (s)", title: zoom, y_label: "s (magnified)", x_range: Some(window), log_y: false }, tel_series(r, 0..14, names, |t, i| t.s[i])));
+    for (r, t) in runs.iter().zip(&titles) {
+        for (k, (idx, _, unit)) in groups.iter().enumerate() {
+            panels.push((Panel { x_label: "time (s)", title: &t[2 * k], y_label: unit, x_range: None, log_y: false }, tel_series(r, idx.iter().copied(), names, |t, i| t.s[i])));
+            panels.push((Panel { x_label: "time (s)", title: &t[2 * k + 1], y_label: unit, x_range: Some(window), log_y: false }, tel_series(r, idx.iter().copied(), names, |t, i| t.s[i])));
+        }
     }
-    out.push(figure(dir, &name("fig06_sliding.png"), "Sliding distances, whole mission and magnified (Fig. 6)", &case, (1600, 500 * n as u32), (n, 2), &panels)?);
+    out.push(figure(dir, &name("fig06_sliding.png"), "Sliding distances, whole mission and magnified (Fig. 6)", &case, (1600, 840 * n as u32), (2 * n, 2), &panels)?);
 
     // Figs. 7-8 / 11-12: base moments and joint torques, side by side.
     let cmd = |r: &Recording, idx: std::ops::Range<usize>, labels: &[&str]| -> Vec<Series> {
