@@ -88,8 +88,7 @@ impl Setup {
             BaseActuators::Servo => ActuatorBank::servo(a.base_force, a.base_moment, a.joint, 8),
             BaseActuators::Onoff if a.onoff.cluster.is_on() => {
                 let (o, c) = (&a.onoff, &a.onoff.cluster);
-                let valve = OnOffParams { amplitude: c.thrust_n, on_fraction: o.on_fraction, off_fraction: o.off_fraction, min_on_s: o.min_on_s, min_off_s: o.min_off_s, delay_s: o.delay_s };
-                let cluster = Cluster::new(c.thrust_n, c.arm_m, valve);
+                let cluster = Cluster::new(c.arm_m, o.valve(c.thrust_n));
                 onoff_amplitude = cluster.axis_capacity();
                 // Mean least thrust × duration, as `Nominal::impulse_ns`.
                 let least: f64 = nominal.base_wrench.iter().map(|w| least_thrust_n(w, c.arm_m)).sum();
@@ -104,7 +103,7 @@ impl Setup {
                         None => (o.amplitude_scale * nominal.mean_abs_u[k]).max(o.amplitude_min),
                     };
                     onoff_amplitude[k] = amp;
-                    OnOffParams { amplitude: amp, on_fraction: o.on_fraction, off_fraction: o.off_fraction, min_on_s: o.min_on_s, min_off_s: o.min_off_s, delay_s: o.delay_s }
+                    o.valve(amp)
                 });
                 ActuatorBank::onoff_base(params, a.joint, 8)
             }

@@ -78,11 +78,10 @@ pub struct Cluster {
 }
 
 impl Cluster {
-    /// `valve` gives the Schmitt levels, minimum times and delay; its
-    /// amplitude is replaced by `thrust_n`.
-    pub fn new(thrust_n: f64, arm_m: f64, valve: OnOffParams) -> Self {
-        let p = OnOffParams { amplitude: thrust_n, ..valve };
-        Self { arm_m, thrust_n, pairs: std::array::from_fn(|_| OnOff::new(p)), propellant_ns: 0.0 }
+    /// Each thruster's valve is `valve` (Schmitt levels, minimum times,
+    /// delay); its amplitude is the rated thrust (N).
+    pub fn new(arm_m: f64, valve: OnOffParams) -> Self {
+        Self { arm_m, thrust_n: valve.amplitude, pairs: std::array::from_fn(|_| OnOff::new(valve)), propellant_ns: 0.0 }
     }
 
     /// The largest force (N) and moment (N·m) per base axis: two thrusters.
@@ -165,7 +164,7 @@ mod tests {
         fn the_applied_wrench_is_that_of_the_open_thrusters(commands in proptest::collection::vec(proptest::array::uniform6(-3.0f64..3.0), 1..60), arm in 0.1f64..0.6, min_on in 0usize..4) {
             let dt = 1e-3;
             let thrust = 0.8;
-            let mut c = Cluster::new(thrust, arm, OnOffParams { min_on_s: min_on as f64 * dt, ..VALVE });
+            let mut c = Cluster::new(arm, OnOffParams { amplitude: thrust, min_on_s: min_on as f64 * dt, ..VALVE });
             let mut applied = [0.0; 6];
             let mut open_s = 0.0;
             for u in &commands {
@@ -184,7 +183,7 @@ mod tests {
     /// offsets: no net force, moment 2 d F.
     #[test]
     fn a_pure_moment_fires_a_couple() {
-        let mut c = Cluster::new(1.0, 0.3, VALVE);
+        let mut c = Cluster::new(0.3, OnOffParams { amplitude: 1.0, ..VALVE });
         let mut w = [0.0; 6];
         c.apply(&[0.0, 0.0, 0.0, 0.0, 0.0, 0.6], 1e-3, &mut w);
         assert_eq!(c.levels(), [-1, 1, 0, 0, 0, 0]);

@@ -70,6 +70,11 @@ pub struct OnOffConfig {
 }
 
 impl OnOffConfig {
+    /// One valve channel of these settings at `amplitude` (N or N·m).
+    pub fn valve(&self, amplitude: f64) -> OnOffParams {
+        OnOffParams { amplitude, on_fraction: self.on_fraction, off_fraction: self.off_fraction, min_on_s: self.min_on_s, min_off_s: self.min_off_s, delay_s: self.delay_s }
+    }
+
     /// The rated thrust per base axis, if the mission gives one: the
     /// per-axis rating, or with a cluster the most it makes per axis.
     pub fn rated(&self) -> Option<[f64; 6]> {
