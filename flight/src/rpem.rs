@@ -74,11 +74,16 @@ struct Hist {
 
 impl Hist {
     fn push(&mut self, raw: f64, filt: f64) {
-        self.raw.copy_within(0..H - 1, 1);
-        self.filt.copy_within(0..H - 1, 1);
-        self.raw[0] = raw;
-        self.filt[0] = filt;
+        self.raw = shifted_in(&self.raw, raw);
+        self.filt = shifted_in(&self.filt, filt);
     }
+}
+
+/// `[x, h[0], …, h[H−2]]`. Built as a value: `copy_within` on ten floats
+/// is a `memmove` call, and an update makes up to 18 of them.
+#[inline(always)]
+fn shifted_in(h: &[f64; H], x: f64) -> [f64; H] {
+    std::array::from_fn(|i| if i == 0 { x } else { h[i - 1] })
 }
 
 /// Are all roots of `1 + p1 z⁻¹ + … + pn z⁻ⁿ` strictly inside the unit
@@ -120,7 +125,7 @@ pub struct Rpem {
     /// …and D's diagonal, in (2⁻¹⁶, 1].
     dq: DVector<f64>,
     /// Drift covariance R1 (diagonal, per parameter).
-    pub r1: DVector<f64>,
+    r1: DVector<f64>,
     /// Innovation variance R2.
     pub r2: f64,
     prior_theta: DVector<f64>,
@@ -133,7 +138,8 @@ pub struct Rpem {
     phi: DVector<f64>,
     psi: DVector<f64>,
     p_psi: DVector<f64>,
-    /// Scratch of the update: Dψ, D⁻¹Pψ = Q Dψ, b = D⁻¹Pψ/√s, D⁻¹R1D⁻¹.
+    /// Scratch of the update: Dψ, D⁻¹Pψ = Q Dψ, b = D⁻¹Pψ/√s; and
+    /// D⁻¹R1D⁻¹, kept in step with D.
     psi_d: DVector<f64>,
     a_t: DVector<f64>,
     b_t: DVector<f64>,
@@ -185,7 +191,7 @@ impl Rpem {
             psi_d: DVector::zeros(n),
             a_t: DVector::zeros(n),
             b_t: DVector::zeros(n),
-            r1_t: DVector::zeros(n),
+            r1_t: r1.clone(),
             r1,
             r2,
             prior_theta: theta0,
@@ -381,12 +387,9 @@ impl Rpem {
         for j in 0..self.n_in {
             let (g, ng) = self.cf(j);
             let h = &mut self.u[j];
-            h.raw.copy_within(0..H - 1, 1);
-            h.raw[0] = u_prev[j];
-            let past = h.filt;
-            let uf = Self::filter(&d.0[..d.1], &g[..ng], &h.raw, &past, 0);
-            h.filt.copy_within(0..H - 1, 1);
-            h.filt[0] = uf;
+            h.raw = shifted_in(&h.raw, u_prev[j]);
+            let uf = Self::filter(&d.0[..d.1], &g[..ng], &h.raw, &h.filt, 0);
+            h.filt = shifted_in(&h.filt, uf);
         }
         let mut phi = std::mem::take(&mut self.phi);
         let mut psi = std::mem::take(&mut self.psi);
@@ -445,17 +448,15 @@ impl Rpem {
             }
             let n = self.q.nrows();
             let qs = self.q.as_slice();
-            // Element-wise and branch-free, so that it vectorizes (whether a
-            // variance is capped flips from update to update; its division
-            // and root are the costly part of this loop).
-            // (Slices: nalgebra's own iterators are strided and do not vectorize.)
-            let (caps, r1s, bs) = (&self.p_cap.as_slice()[..n], &self.r1.as_slice()[..n], &self.b_t.as_slice()[..n]);
-            let (r1_ts, ds) = (&mut self.r1_t.as_mut_slice()[..n], &mut self.dq.as_mut_slice()[..n]);
+            // R1_k/D_k² is kept in `r1_t` and refreshed only when a D_k
+            // moves, and a cap's root is taken only where it binds: the
+            // divisions and roots were this loop's cost, every entry, every
+            // update. (Slices: nalgebra's own iterators are strided.)
+            let (caps, r1s, bs, r1_ts) = (&self.p_cap.as_slice()[..n], &self.r1.as_slice()[..n], &self.b_t.as_slice()[..n], &self.r1_t.as_slice()[..n]);
+            let ds = &mut self.dq.as_mut_slice()[..n];
             for k in 0..n {
-                let (cap, r1, b, qkk, r1_t, dk) = (caps[k], r1s[k], bs[k], qs[k * (n + 1)], &mut r1_ts[k], &mut ds[k]);
+                let (cap, r1, b, qkk, r1_scaled, dk) = (caps[k], r1s[k], bs[k], qs[k * (n + 1)], r1_ts[k], &mut ds[k]);
                 let d2 = *dk * *dk;
-                let r1_scaled = r1 / d2;
-                *r1_t = r1_scaled;
                 // Before and after: a blown-up variance of an observed
                 // parameter comes out of the update small again (it is
                 // the difference of two huge numbers), so the one it went
@@ -464,11 +465,11 @@ impl Rpem {
                 let new = d2 * ((qkk + r1_scaled) - b * b);
                 let limit = DIVERGENCE_FACTOR * cap.max(r1);
                 diverged |= !(old <= limit) | !(new <= limit);
-                let over = new > cap;
-                capped |= over;
-                let shrink = (cap / new).sqrt();
-                *dk *= if over { shrink } else { 1.0 };
-                renormalize |= !(*dk >= D_FLOOR);
+                if new > cap {
+                    capped = true;
+                    *dk *= (cap / new).sqrt();
+                    renormalize |= !(*dk >= D_FLOOR);
+                }
             }
         }
         if diverged {
@@ -485,6 +486,11 @@ impl Rpem {
                     }
                 }
                 self.dq.fill(1.0);
+                self.r1_t.copy_from(&self.r1);
+            } else if capped {
+                for ((r1_t, &r1), &dk) in self.r1_t.as_mut_slice().iter_mut().zip(self.r1.as_slice()).zip(self.dq.as_slice()) {
+                    *r1_t = r1 / (dk * dk);
+                }
             }
         }
         let (d, c) = (self.d().to_owned_small(), self.c().to_owned_small());
@@ -509,9 +515,7 @@ impl Rpem {
             }
             w_sum += w;
             let (g, ng) = self.cf(j);
-            let mut raw = [0.0; H];
-            raw[0] = w;
-            raw[1..].copy_from_slice(&self.w[j].raw[..H - 1]);
+            let raw = shifted_in(&self.w[j].raw, w);
             let wf = Self::filter(&d.0[..d.1], &g[..ng], &raw, &self.w[j].filt, 0);
             self.w[j].push(w, wf);
         }
@@ -528,9 +532,7 @@ impl Rpem {
             e -= ck * self.e.raw[k];
         }
         let cs = &c.0[..c.1];
-        let mut raw = [0.0; H];
-        raw[0] = y;
-        raw[1..].copy_from_slice(&self.y.raw[..H - 1]);
+        let raw = shifted_in(&self.y.raw, y);
         let yf = Self::filter(&d.0[..d.1], cs, &raw, &self.y.filt, 0);
         self.y.push(y, yf);
         let ef = Self::filter(&[], cs, &[e; H], &self.e.filt, 0);
@@ -563,6 +565,7 @@ impl Rpem {
         self.theta.copy_from(&self.prior_theta);
         self.q.copy_from(&self.prior_p);
         self.dq.fill(1.0);
+        self.r1_t.copy_from(&self.r1);
         self.resets += 1;
     }
 
@@ -583,6 +586,7 @@ impl Rpem {
         self.theta.copy_from(theta0);
         self.q.copy_from(p0);
         self.dq.fill(1.0);
+        self.r1_t.copy_from(&self.r1);
         self.restart_history(y_now, u_now);
     }
 
