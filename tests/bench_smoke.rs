@@ -24,7 +24,8 @@ fn bench_all_quick_runs_every_part_and_writes_the_report() {
     let ipc: Vec<&str> = v["ipc"]["results"].as_array().unwrap().iter().map(|r| r["transport"].as_str().unwrap()).collect();
     assert_eq!(ipc, ["iceoryx2", "zenoh", "udp"]);
     assert!(v["ipc"]["results"][0]["samples"].as_u64().unwrap() >= 300);
-    assert_eq!(v["targets"].as_array().unwrap().len(), 8);
+    assert_eq!(v["targets"].as_array().unwrap().len(), 10);
+    assert!(v["control_step"]["paced_rpem_rsmc"]["p50_us"].as_f64().unwrap() > 0.0, "the paced control step is timed");
     assert!(v["sim_speed"]["three_processes_real_time_factor"].as_f64().unwrap() > 0.0);
     let text = std::fs::read_to_string(&md).unwrap();
     assert!(text.contains("| IPC one-way") && text.contains("| target |"));

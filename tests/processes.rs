@@ -98,6 +98,13 @@ fn realtime_mission_reports_loop_statistics() {
     // the cycle, so never less than the frame's age at the cycle start.
     let age = lp["sensor_age_us"]["p50"].as_f64().unwrap();
     assert!(lp["sensor_to_command_us"]["p50"].as_f64().unwrap() >= age, "{lp}");
+    // The law's step alone is timed too, and it is part of the cycle: no
+    // quantile of it can exceed the cycle's (each cycle's step ≤ its compute).
+    let law = &s["control_step_us"];
+    for k in ["p50", "p99"] {
+        let (step, cycle) = (law[k].as_f64().unwrap_or_else(|| panic!("control_step_us {k}: {law}")), lp["compute_us"][k].as_f64().unwrap());
+        assert!(step > 0.0 && step <= cycle, "law step {k} {step} µs, cycle compute {cycle} µs");
+    }
     // Deadline misses are a statistic on this shared VM, not pass/fail.
     assert!(lp["deadline_misses"].as_u64().is_some());
     // Frame published → its answer received, measured at the plant: at

@@ -1,5 +1,6 @@
 //! One RPEM update + prediction for the default orders [2 3 1 1 1 1] with
-//! 3 inputs (16 parameters), the size of most outputs' direct models.
+//! 3 inputs (16 parameters), the size of most outputs' direct models; and
+//! the control step's input solve `B̂1 u = r` (14 × 14, LU).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use flight::rpem::{Orders, Rpem};
@@ -26,5 +27,12 @@ fn rpem(c: &mut Criterion) {
     });
 }
 
-criterion_group!(benches, rpem);
+fn input_solve(c: &mut Criterion) {
+    // A diagonally dominant B̂1 with couplings, the shape the RPEM gives.
+    let b1 = flight::M14::from_fn(|i, j| if i == j { 1.0 + 0.1 * i as f64 } else { 0.05 * ((i * 7 + j * 3) % 11) as f64 - 0.25 });
+    let r = flight::V14::from_fn(|i, _| (i as f64 * 0.37).sin());
+    c.bench_function("input_solve_14", |b| b.iter(|| black_box(flight::controller::solve_input(black_box(&b1), black_box(&r), 1e-9))));
+}
+
+criterion_group!(benches, rpem, input_solve);
 criterion_main!(benches);

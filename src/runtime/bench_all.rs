@@ -133,9 +133,18 @@ pub struct ControlStep {
     pub model_rsmc: StepTime,
     /// model p50 / rpem p50 (the paper claims RPEM is the cheaper).
     pub model_over_rpem_p50: f64,
+    /// RPEM + RSMC with the thread asleep for one control period before
+    /// each timed step, as a paced loop is: what the step costs once the
+    /// period has taken its code and data out of the core's caches.
+    pub paced_rpem_rsmc: StepTime,
+    /// Cycles of the paced run (each one costs a period of wall time).
+    pub paced_cycles: usize,
+    /// paced p50 / unpaced p50 (issue 16 item 5 asks ≤ 2).
+    pub paced_over_unpaced_p50: f64,
 }
 
-fn control_mode(cfg: &LaunchConfig, estimator: &str, cycles: usize) -> Result<StepTime, String> {
+/// `pause`: slept before each timed step (zero: none).
+fn control_mode(cfg: &LaunchConfig, estimator: &str, cycles: usize, pause: std::time::Duration) -> Result<StepTime, String> {
     let mut c = cfg.clone();
     c.mission.estimator = serde_json::from_value(serde_json::json!(estimator)).map_err(|e| e.to_string())?;
     let per_mission = (c.mission.duration() / c.control_period()) as usize;
@@ -148,6 +157,9 @@ fn control_mode(cfg: &LaunchConfig, estimator: &str, cycles: usize) -> Result<St
             ls = new()?;
             k = 0;
         }
+        if !pause.is_zero() {
+            std::thread::sleep(pause);
+        }
         let t = Instant::now();
         let u = black_box(ls.control());
         t_us.push(t.elapsed().as_secs_f64() * 1e6);
@@ -159,11 +171,17 @@ fn control_mode(cfg: &LaunchConfig, estimator: &str, cycles: usize) -> Result<St
     Ok(StepTime { p50_us: at(0.5), p99_us: at(0.99), max_us: at(1.0) })
 }
 
+/// The paced run is at most [`PACED_CYCLES`] cycles (8 s at 250 Hz).
 pub fn control_step(cfg: &LaunchConfig, cycles: usize) -> Result<ControlStep, String> {
-    let rpem = control_mode(cfg, "rpem", cycles)?;
-    let model = control_mode(cfg, "model", cycles)?;
-    Ok(ControlStep { rpem_rsmc: rpem, model_rsmc: model, model_over_rpem_p50: model.p50_us / rpem.p50_us })
+    let rpem = control_mode(cfg, "rpem", cycles, std::time::Duration::ZERO)?;
+    let model = control_mode(cfg, "model", cycles, std::time::Duration::ZERO)?;
+    let paced_cycles = cycles.min(PACED_CYCLES);
+    let paced = control_mode(cfg, "rpem", paced_cycles, std::time::Duration::from_secs_f64(cfg.control_period()))?;
+    Ok(ControlStep { rpem_rsmc: rpem, model_rsmc: model, model_over_rpem_p50: model.p50_us / rpem.p50_us, paced_rpem_rsmc: paced, paced_cycles, paced_over_unpaced_p50: paced.p50_us / rpem.p50_us })
 }
+
+/// Longest paced control-step run, in cycles.
+pub const PACED_CYCLES: usize = 2_000;
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Ipc {
@@ -304,7 +322,9 @@ pub fn targets(r: &Report) -> Vec<Target> {
     let zen = r.ipc.results.iter().find(|x| x.transport == "zenoh").map(|x| x.p99_us).unwrap_or(f64::NAN);
     vec![
         Target { what: "forward dynamics (ABA) p50", target: "≤ 2 µs", measured: format!("{:.2} µs", r.dynamics.forward_dynamics_aba.p50_us), met: r.dynamics.forward_dynamics_aba.p50_us <= 2.0 },
-        Target { what: "control step rpem p50", target: "≤ 10 µs", measured: format!("{:.1} µs", r.control_step.rpem_rsmc.p50_us), met: r.control_step.rpem_rsmc.p50_us <= 10.0 },
+        Target { what: "control step rpem p50", target: "≤ 3 µs", measured: format!("{:.1} µs", r.control_step.rpem_rsmc.p50_us), met: r.control_step.rpem_rsmc.p50_us <= 3.0 },
+        Target { what: "control step rpem p99", target: "≤ 6 µs", measured: format!("{:.1} µs", r.control_step.rpem_rsmc.p99_us), met: r.control_step.rpem_rsmc.p99_us <= 6.0 },
+        Target { what: "paced / unpaced control step p50", target: "≤ 2×", measured: format!("{:.2}×", r.control_step.paced_over_unpaced_p50), met: r.control_step.paced_over_unpaced_p50 <= 2.0 },
         Target { what: "model / rpem control step", target: "≥ 10×", measured: format!("{:.2}×", r.control_step.model_over_rpem_p50), met: r.control_step.model_over_rpem_p50 >= 10.0 },
         Target { what: "iceoryx2 one-way p99", target: "≤ 5 µs", measured: format!("{:.1} µs", ice.p99_us), met: ice.p99_us <= 5.0 },
         Target { what: "Zenoh p99 / iceoryx2 p99", target: "≥ 10×", measured: format!("{:.1}×", zen / ice.p99_us), met: zen / ice.p99_us >= 10.0 },
@@ -351,6 +371,7 @@ pub fn markdown(r: &Report) -> String {
     let c = &r.control_step;
     let _ = writeln!(m, "| control step | RPEM + RSMC | {:.1} µs | {:.1} µs | max {:.1} µs |", c.rpem_rsmc.p50_us, c.rpem_rsmc.p99_us, c.rpem_rsmc.max_us);
     let _ = writeln!(m, "| control step | model + RSMC | {:.1} µs | {:.1} µs | model / rpem = {:.2}× |", c.model_rsmc.p50_us, c.model_rsmc.p99_us, c.model_over_rpem_p50);
+    let _ = writeln!(m, "| control step | RPEM + RSMC, asleep one period before each step ({} cycles) | {:.1} µs | {:.1} µs | paced / unpaced = {:.2}× |", c.paced_cycles, c.paced_rpem_rsmc.p50_us, c.paced_rpem_rsmc.p99_us, c.paced_over_unpaced_p50);
     for (x, (_, ratio)) in r.ipc.results.iter().zip(&r.ipc.p99_over_iceoryx2) {
         let _ = writeln!(
             m,

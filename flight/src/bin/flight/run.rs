@@ -9,7 +9,7 @@
 use flight::app::{FlightApp, FlightPorts, Link, Outcome};
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
-use msgs::summary::{FlightReport, Percentiles};
+use msgs::summary::FlightReport;
 use msgs::telecommand::{CommandAck, Telecommand};
 use runtime::bus::{discard_notifications, drain, send, spin_then_wait, wait, wait_until, Bus, BusError, Pub, Sub};
 use runtime::clock::{realtime_setup, PhaseLock, Ticker};
@@ -137,7 +137,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, controller = %cfg.mission.controller, "first sensor frame; mission starts");
     // Compute times go to the loop's HDR histogram (bounded memory in a
     // mission of any length), not to a per-cycle list.
-    let mut app = FlightApp::new(cfg, model, link, first, false).map_err(|e| RuntimeError::Config(format!("estimator: {e}")))?;
+    // Timed: the law's step alone goes to the report's `control_step_us`
+    // (one preallocated sample a cycle), the whole cycle to `loop.compute_us`.
+    let mut app = FlightApp::new(cfg, model, link, first, timing).map_err(|e| RuntimeError::Config(format!("estimator: {e}")))?;
     let mut stats = LoopCounters::default();
     app.start(&mut ports)?;
     let mut last = None;
@@ -289,9 +291,6 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
     let mut l = stats.snapshot();
     l.safe_entries = safe_entries;
     let mut report = app.finish(cfg, last, &mut ports, l, timing)?;
-    if timing {
-        report.control_step_us = Some(Percentiles { p50: l.compute_us.p50, p99: l.compute_us.p99, max: l.compute_us.max });
-    }
     report.r#loop = Some(l);
     report.aborted = aborted;
     Ok(report)
