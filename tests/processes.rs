@@ -87,7 +87,7 @@ fn realtime_mission_reports_loop_statistics() {
     let lp = &s["loop"];
     // Every period of the mission is a cycle that ran or one the loop skipped.
     assert_eq!(lp["cycles"].as_u64().unwrap() + lp["skipped_cycles"].as_u64().unwrap(), 500, "{lp}");
-    for k in ["wakeup_us", "frame_wait_us", "compute_us", "sensor_age_us", "sensor_to_command_us"] {
+    for k in ["wakeup_us", "frame_wait_us", "compute_us", "law_us", "sensor_age_us", "sensor_to_command_us"] {
         let p: Vec<f64> = ["p50", "p99", "p999", "max"].iter().map(|p| lp[k][p].as_f64().unwrap()).collect();
         assert!(p[0] > 0.0, "{k}: p50 {} — recorded", p[0]);
         assert!(p.windows(2).all(|w| w[0] <= w[1]), "{k}: percentiles out of order {p:?}");
@@ -98,12 +98,15 @@ fn realtime_mission_reports_loop_statistics() {
     // the cycle, so never less than the frame's age at the cycle start.
     let age = lp["sensor_age_us"]["p50"].as_f64().unwrap();
     assert!(lp["sensor_to_command_us"]["p50"].as_f64().unwrap() >= age, "{lp}");
-    // The law's step alone is timed too, and it is part of the cycle: no
-    // quantile of it can exceed the cycle's (each cycle's step ≤ its compute).
+    // The law's step alone is timed too (the report's samples and the
+    // loop's histogram), and it is part of the cycle: no quantile of it can
+    // exceed the cycle's (each cycle's step ≤ its compute).
     let law = &s["control_step_us"];
     for k in ["p50", "p99"] {
         let (step, cycle) = (law[k].as_f64().unwrap_or_else(|| panic!("control_step_us {k}: {law}")), lp["compute_us"][k].as_f64().unwrap());
         assert!(step > 0.0 && step <= cycle, "law step {k} {step} µs, cycle compute {cycle} µs");
+        let in_loop = lp["law_us"][k].as_f64().unwrap();
+        assert!(in_loop <= cycle * 1.001, "loop's law {k} {in_loop} µs, cycle compute {cycle} µs");
     }
     // Deadline misses are a statistic on this shared VM, not pass/fail.
     assert!(lp["deadline_misses"].as_u64().is_some());

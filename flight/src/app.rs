@@ -138,6 +138,8 @@ pub struct FlightApp {
     sent: [f64; 14],
     cycle: u64,
     timing: bool,
+    /// The law's step time in the last cycle (ns); None when none ran.
+    law_ns: Option<u64>,
     started: Instant,
 }
 
@@ -171,6 +173,7 @@ impl FlightApp {
             sent: [0.0; 14],
             cycle: 0,
             timing,
+            law_ns: None,
             started: Instant::now(),
         })
     }
@@ -225,6 +228,7 @@ impl FlightApp {
         let k = self.cycle;
         self.cycle += 1;
         self.counters.cycle = k;
+        self.law_ns = None;
         self.gate.tick(self.period_s);
         match newest {
             Some(f) => {
@@ -263,10 +267,12 @@ impl FlightApp {
                 self.event(ports, EventKind::SafeLeft, code)?;
             }
             if self.stale == 0 {
-                let t0 = self.timing.then(Instant::now);
+                let t0 = Instant::now();
                 let u = self.ctl.step(&self.frame.measurement);
-                if let Some(t0) = t0 {
-                    self.rec.step_us.push(t0.elapsed().as_secs_f64() * 1e6);
+                let law_ns = t0.elapsed().as_nanos() as u64;
+                self.law_ns = Some(law_ns);
+                if self.timing {
+                    self.rec.step_us.push(law_ns as f64 / 1e3);
                 }
                 self.rec.record_cycle(&self.ctl, &self.frame.measurement);
                 self.have_cycle = true;
@@ -281,6 +287,13 @@ impl FlightApp {
             self.send_telemetry(ports, loop_stats())?;
         }
         Ok(if self.abort.is_some() { Outcome::Aborted } else { Outcome::Continue })
+    }
+
+    /// How long the control law's step took in the last [`cycle`](Self::cycle)
+    /// (ns; None when it did not run: SAFE, or no fresh frame). The
+    /// loop's accounting takes it beside the whole cycle's compute time.
+    pub fn law_step_ns(&self) -> Option<u64> {
+        self.law_ns
     }
 
     /// Judge one telecommand at this cycle boundary (call before

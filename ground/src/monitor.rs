@@ -197,7 +197,7 @@ pub fn status_line(st: &MonitorState) -> String {
             let l = &t.loop_stats;
             let emax = t.outputs.iter().zip(&t.desired).map(|(y, d)| (y - d).abs()).fold(0.0, f64::max);
             format!(
-                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee=[{:.2e} {:.2e}] m cycles={} misses={} wake p99={:.0} µs compute p99={:.1} µs sensor age p99={:.0} µs sensor→command p50/p99/max={:.0}/{:.0}/{:.0} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
+                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee=[{:.2e} {:.2e}] m cycles={} misses={} wake p99={:.0} µs compute p99={:.1} µs law p99={:.1} µs sensor age p99={:.0} µs sensor→command p50/p99/max={:.0}/{:.0}/{:.0} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
                 t.header.sim_time_s,
                 Phase::name_of(t.phase),
                 if t.safe != 0 { "SAFE" } else { "NOMINAL" },
@@ -212,6 +212,7 @@ pub fn status_line(st: &MonitorState) -> String {
                 l.deadline_misses,
                 l.wakeup_us.p99,
                 l.compute_us.p99,
+                l.law_us.p99,
                 l.sensor_age_us.p99,
                 l.sensor_to_command_us.p50,
                 l.sensor_to_command_us.p99,
@@ -316,7 +317,7 @@ fn render_loop(f: &mut Frame, area: Rect, st: &MonitorState) {
             vec![
                 Line::from(format!("cycles {}  misses {} (skipped periods {})", l.cycles, l.deadline_misses, l.skipped_cycles)),
                 Line::from(format!("wake-up p99 {:.0} µs  max {:.0} µs", l.wakeup_us.p99, l.wakeup_us.max)),
-                Line::from(format!("compute p50 {:.1} µs  p99 {:.1} µs", l.compute_us.p50, l.compute_us.p99)),
+                Line::from(format!("compute p50 {:.1} µs  p99 {:.1} µs (law p50 {:.1})", l.compute_us.p50, l.compute_us.p99, l.law_us.p50)),
                 Line::from(format!("frame wait p99 {:.0} µs  sensor age p99 {:.0} µs", l.frame_wait_us.p99, l.sensor_age_us.p99)),
                 Line::from(format!("sensor→command p50 {:.0}  p99 {:.0}  max {:.0} µs", l.sensor_to_command_us.p50, l.sensor_to_command_us.p99, l.sensor_to_command_us.max)),
                 Line::from(format!("SAFE entries {}", t.safe_entries)),
@@ -343,7 +344,7 @@ fn render_link(f: &mut Frame, area: Rect, st: &MonitorState) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use msgs::messages::Header;
+    use msgs::messages::{Header, Percentiles};
     use ratatui::backend::TestBackend;
     use ratatui::Terminal;
 
@@ -374,6 +375,8 @@ mod tests {
         tel.loop_stats.cycles = 40_000;
         tel.loop_stats.deadline_misses = 3;
         tel.loop_stats.wakeup_us.p99 = 157.0;
+        tel.loop_stats.compute_us.p50 = 41.5;
+        tel.loop_stats.law_us = Percentiles { p50: 31.3, p99: 62.5, ..Default::default() };
         tel.s = std::array::from_fn(|i| 1e-6 * (i as f64 + 1.0) * (1.0 + (t * 3.0).sin()));
         tel.desired[6] = 0.5;
         tel.outputs[6] = 0.5 + 2e-5;
@@ -406,6 +409,7 @@ mod tests {
         assert!(s.contains("EE1 x"), "{s}");
         assert!(s.contains("2.00e-5 m"), "{s}");
         assert!(s.contains("wake-up p99 157 µs"), "{s}");
+        assert!(s.contains("compute p50 41.5 µs") && s.contains("(law p50 31.3)"), "{s}");
     }
 
     #[test]
@@ -419,6 +423,7 @@ mod tests {
         assert_eq!(st.selected, 1);
         let l = status_line(&st);
         assert!(l.contains("REACH") && l.contains("CIF=1.350") && l.contains("misses=3"), "{l}");
+        assert!(l.contains("law p99=62.5 µs"), "{l}");
     }
 
     #[test]

@@ -84,6 +84,10 @@ pub struct LoopStats {
     pub frame_wait_us: Percentiles,
     /// Compute time of the cycle (the frame wait not included).
     pub compute_us: Percentiles,
+    /// Of the compute time, the control law's step alone (estimator and
+    /// law; not the link, SAFE logic, command or telemetry). All zero
+    /// until a law step has run.
+    pub law_us: Percentiles,
     /// Age of the sensor frame used at the cycle start: from its stamp
     /// (`Header.sender_mono_ns`, the plant's or the rig's publish time).
     pub sensor_age_us: Percentiles,
@@ -106,7 +110,7 @@ pub struct Percentiles {
 /// Flight telemetry (decimated).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Telemetry.v3")]
+#[type_name("sffr.Telemetry.v4")]
 pub struct Telemetry {
     pub header: Header,
     pub outputs: [f64; 14],

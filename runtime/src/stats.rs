@@ -14,6 +14,7 @@ pub struct LoopCounters {
     wakeup: Histogram<u64>,
     frame_wait: Histogram<u64>,
     compute: Histogram<u64>,
+    law: Histogram<u64>,
     sensor_age: Histogram<u64>,
     sensor_to_command: Histogram<u64>,
 }
@@ -42,7 +43,7 @@ fn pct(h: &Histogram<u64>) -> Percentiles {
 
 impl Default for LoopCounters {
     fn default() -> Self {
-        Self { cycles: 0, deadline_misses: 0, skipped_cycles: 0, wakeup: hist(), frame_wait: hist(), compute: hist(), sensor_age: hist(), sensor_to_command: hist() }
+        Self { cycles: 0, deadline_misses: 0, skipped_cycles: 0, wakeup: hist(), frame_wait: hist(), compute: hist(), law: hist(), sensor_age: hist(), sensor_to_command: hist() }
     }
 }
 
@@ -76,6 +77,11 @@ impl LoopCounters {
         let _ = self.compute.record(ns.max(1));
     }
 
+    /// The control law's step within this cycle's compute (ns).
+    pub fn record_law(&mut self, ns: u64) {
+        let _ = self.law.record(ns.max(1));
+    }
+
     pub fn snapshot(&self) -> LoopStats {
         LoopStats {
             cycles: self.cycles,
@@ -84,6 +90,7 @@ impl LoopCounters {
             wakeup_us: pct(&self.wakeup),
             frame_wait_us: pct(&self.frame_wait),
             compute_us: pct(&self.compute),
+            law_us: pct(&self.law),
             sensor_age_us: pct(&self.sensor_age),
             sensor_to_command_us: pct(&self.sensor_to_command),
             safe_entries: 0,

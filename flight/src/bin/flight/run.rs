@@ -159,6 +159,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 uplink.serve(&mut app, &mut ports)?;
                 let outcome = app.cycle(frame, &mut ports, || stats.snapshot())?;
                 stats.record_compute(mono_ns() - t0);
+                if let Some(ns) = app.law_step_ns() {
+                    stats.record_law(ns);
+                }
                 // The answer is out: the plant is stepping now.
                 discard_notifications(&sensors.ready);
                 match outcome {
@@ -256,6 +259,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 let done = mono_ns();
                 let stamp = app.frame().header.sender_mono_ns;
                 stats.record(&tick, period_ns, CycleTimes { woke_ns: woke, start_ns: start, done_ns: done }, Some(stamp));
+                if let Some(ns) = app.law_step_ns() {
+                    stats.record_law(ns);
+                }
                 if let (true, Some(f)) = (lead_ns > 0, newest) {
                     // A stamp on another host's clock: its arrival instead.
                     let at = stamp_on_this_clock(f.header.sender_mono_ns).unwrap_or(start);
