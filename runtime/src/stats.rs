@@ -77,9 +77,12 @@ impl LoopCounters {
         let _ = self.compute.record(ns.max(1));
     }
 
-    /// The control law's step within this cycle's compute (ns).
-    pub fn record_law(&mut self, ns: u64) {
-        let _ = self.law.record(ns.max(1));
+    /// The control law's step within this cycle's compute (ns; None: no
+    /// step ran this cycle, nothing is recorded).
+    pub fn record_law(&mut self, ns: Option<u64>) {
+        if let Some(ns) = ns {
+            let _ = self.law.record(ns.max(1));
+        }
     }
 
     pub fn snapshot(&self) -> LoopStats {

@@ -9,7 +9,7 @@
 use flight::app::{FlightApp, FlightPorts, Link, Outcome};
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
-use msgs::summary::FlightReport;
+use msgs::summary::{FlightReport, Percentiles};
 use msgs::telecommand::{CommandAck, Telecommand};
 use runtime::bus::{discard_notifications, drain, send, spin_then_wait, wait, wait_until, Bus, BusError, Pub, Sub};
 use runtime::clock::{realtime_setup, PhaseLock, Ticker};
@@ -137,9 +137,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, controller = %cfg.mission.controller, "first sensor frame; mission starts");
     // Compute times go to the loop's HDR histogram (bounded memory in a
     // mission of any length), not to a per-cycle list.
-    // Timed: the law's step alone goes to the report's `control_step_us`
-    // (one preallocated sample a cycle), the whole cycle to `loop.compute_us`.
-    let mut app = FlightApp::new(cfg, model, link, first, timing).map_err(|e| RuntimeError::Config(format!("estimator: {e}")))?;
+    // The loop's histograms time the law's step (`loop.law_us`, also the
+    // report's `control_step_us`) and the whole cycle (`loop.compute_us`).
+    let mut app = FlightApp::new(cfg, model, link, first, false).map_err(|e| RuntimeError::Config(format!("estimator: {e}")))?;
     let mut stats = LoopCounters::default();
     app.start(&mut ports)?;
     let mut last = None;
@@ -159,9 +159,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 uplink.serve(&mut app, &mut ports)?;
                 let outcome = app.cycle(frame, &mut ports, || stats.snapshot())?;
                 stats.record_compute(mono_ns() - t0);
-                if let Some(ns) = app.law_step_ns() {
-                    stats.record_law(ns);
-                }
+                stats.record_law(app.law_step_ns());
                 // The answer is out: the plant is stepping now.
                 discard_notifications(&sensors.ready);
                 match outcome {
@@ -259,9 +257,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 let done = mono_ns();
                 let stamp = app.frame().header.sender_mono_ns;
                 stats.record(&tick, period_ns, CycleTimes { woke_ns: woke, start_ns: start, done_ns: done }, Some(stamp));
-                if let Some(ns) = app.law_step_ns() {
-                    stats.record_law(ns);
-                }
+                stats.record_law(app.law_step_ns());
                 if let (true, Some(f)) = (lead_ns > 0, newest) {
                     // A stamp on another host's clock: its arrival instead.
                     let at = stamp_on_this_clock(f.header.sender_mono_ns).unwrap_or(start);
@@ -297,6 +293,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
     let mut l = stats.snapshot();
     l.safe_entries = safe_entries;
     let mut report = app.finish(cfg, last, &mut ports, l, timing)?;
+    if timing {
+        report.control_step_us = Some(Percentiles { p50: l.law_us.p50, p99: l.law_us.p99, max: l.law_us.max });
+    }
     report.r#loop = Some(l);
     report.aborted = aborted;
     Ok(report)
