@@ -3,17 +3,21 @@
 //! with every gain shared, beside the paper's published values.
 
 use crate::sim::{run, run_recorded, SimError, SimOptions};
-use msgs::summary::Summary;
 use msgs::config::{BaseActuators, ControllerKind, LaunchConfig, Scenario};
+use msgs::summary::Summary;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
 
 /// The paper's Table 2 (capture, servo): energy (J) and CIF.
-pub const PAPER_TABLE2: [(&str, f64, f64); 3] = [("CSMC", 317.0090, 17.1789), ("RSMC", 53.3674, 2.8920), ("nominal", 18.4534, 1.0)];
+pub const PAPER_TABLE2: [(&str, f64, f64); 3] =
+    [("CSMC", 317.0090, 17.1789), ("RSMC", 53.3674, 2.8920), ("nominal", 18.4534, 1.0)];
 /// The paper's Table 1 (sine): sub-system, CSMC mean, RSMC mean, CSMC variance, RSMC variance.
-pub const PAPER_TABLE1: [((usize, usize), f64, f64, f64, f64); 3] =
-    [((2, 7), 0.0148, 0.0122, 0.0712, 0.0711), ((5, 12), 0.0096, 0.0087, 0.0474, 0.0474), ((8, 14), 0.0116, 0.0082, 0.0409, 0.0407)];
+pub const PAPER_TABLE1: [((usize, usize), f64, f64, f64, f64); 3] = [
+    ((2, 7), 0.0148, 0.0122, 0.0712, 0.0711),
+    ((5, 12), 0.0096, 0.0087, 0.0474, 0.0474),
+    ((8, 14), 0.0116, 0.0082, 0.0409, 0.0407),
+];
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Case {
@@ -48,7 +52,12 @@ pub struct Comparison {
 const FIGURE_TELEMETRY_EVERY: u32 = 5;
 
 /// One mission, recorded in memory when figures are wanted.
-fn run_case(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, record: bool) -> Result<(Summary, Option<ground::Recording>), SimError> {
+fn run_case(
+    cfg: &LaunchConfig,
+    base_dir: &Path,
+    opts: SimOptions,
+    record: bool,
+) -> Result<(Summary, Option<ground::Recording>), SimError> {
     if !record {
         return Ok((run(cfg, base_dir, opts)?.summary, None));
     }
@@ -74,7 +83,13 @@ pub const BASELINES: [ControllerKind; 3] = [ControllerKind::BlSmc, ControllerKin
 /// Run RSMC and CSMC on each case, plus the laws in `extra` (two at a
 /// time, one per core); with `figures`, also draw each case's report
 /// figures there (`<case>_figNN_….png`).
-pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: Option<&Path>, extra: &[ControllerKind]) -> Result<Comparison, SimError> {
+pub fn compare(
+    base: &LaunchConfig,
+    base_dir: &Path,
+    opts: SimOptions,
+    figures: Option<&Path>,
+    extra: &[ControllerKind],
+) -> Result<Comparison, SimError> {
     use rayon::prelude::*;
     let cases = [
         ("capture/servo", Scenario::Capture, BaseActuators::Servo),
@@ -108,7 +123,12 @@ pub fn compare(base: &LaunchConfig, base_dir: &Path, opts: SimOptions, figures: 
         progress.inc(1);
     }
     progress.finish();
-    Ok(Comparison { sensors: base.plant.sensors.to_string(), navigation: base.flight.navigation.to_string(), cases: out, figures: figs })
+    Ok(Comparison {
+        sensors: base.plant.sensors.to_string(),
+        navigation: base.flight.navigation.to_string(),
+        cases: out,
+        figures: figs,
+    })
 }
 
 /// A run's CIF as a table cell: a diverged run stopped early, so its CIF
@@ -129,15 +149,37 @@ fn fmt_list(v: &[f64]) -> String {
 pub fn markdown(cmp: &Comparison) -> String {
     let mut m = String::new();
     let _ = writeln!(m, "# CSMC vs RSMC\n");
-    let _ = writeln!(m, "Same gains and bounds for both controllers (they differ in η(t) alone); estimator `{}`.\n", cmp.cases[0].rsmc.estimator);
-    let _ = writeln!(m, "Sensors: {}. Navigation filter: {}. (The paper's tables: `--profile noise-free`.)\n", cmp.sensors, cmp.navigation);
+    let _ = writeln!(
+        m,
+        "Same gains and bounds for both controllers (they differ in η(t) alone); estimator `{}`.\n",
+        cmp.cases[0].rsmc.estimator
+    );
+    let _ = writeln!(
+        m,
+        "Sensors: {}. Navigation filter: {}. (The paper's tables: `--profile noise-free`.)\n",
+        cmp.sensors, cmp.navigation
+    );
     if let Some(c) = cmp.cases.iter().find(|c| c.name == "capture/servo") {
         let _ = writeln!(m, "## Table 2 — capture, servo actuators\n");
         let _ = writeln!(m, "| | CSMC | RSMC | nominal | CSMC / RSMC energy |");
         let _ = writeln!(m, "|---|---|---|---|---|");
-        let _ = writeln!(m, "| energy (J), ours | {:.4} | {:.4} | {:.4} | {:.1} |", c.csmc.energy_j, c.rsmc.energy_j, c.rsmc.nominal_energy_j, c.csmc.energy_j / c.rsmc.energy_j);
+        let _ = writeln!(
+            m,
+            "| energy (J), ours | {:.4} | {:.4} | {:.4} | {:.1} |",
+            c.csmc.energy_j,
+            c.rsmc.energy_j,
+            c.rsmc.nominal_energy_j,
+            c.csmc.energy_j / c.rsmc.energy_j
+        );
         let _ = writeln!(m, "| CIF, ours | {} | {} | 1.00 | |", cif_cell(&c.csmc), cif_cell(&c.rsmc));
-        let _ = writeln!(m, "| energy (J), paper | {:.4} | {:.4} | {:.4} | {:.2} |", PAPER_TABLE2[0].1, PAPER_TABLE2[1].1, PAPER_TABLE2[2].1, PAPER_TABLE2[0].1 / PAPER_TABLE2[1].1);
+        let _ = writeln!(
+            m,
+            "| energy (J), paper | {:.4} | {:.4} | {:.4} | {:.2} |",
+            PAPER_TABLE2[0].1,
+            PAPER_TABLE2[1].1,
+            PAPER_TABLE2[2].1,
+            PAPER_TABLE2[0].1 / PAPER_TABLE2[1].1
+        );
         let _ = writeln!(m, "| CIF, paper | {:.4} | {:.4} | 1.00 | |\n", PAPER_TABLE2[0].2, PAPER_TABLE2[1].2);
     }
     if let Some(c) = cmp.cases.iter().find(|c| c.name == "sine") {
@@ -155,10 +197,15 @@ pub fn markdown(cmp: &Comparison) -> String {
         let _ = writeln!(m, "| sub-system (i, j) | CSMC mean | RSMC mean | CSMC variance | RSMC variance | paper CSMC mean / var | paper RSMC mean / var |");
         let _ = writeln!(m, "|---|---|---|---|---|---|---|");
         for ((i, j), pcm, prm, pcv, prv) in PAPER_TABLE1 {
-            let find = |s: &Summary| s.estimator_error.iter().find(|e| e.output == i && e.input == j).map(|e| (e.mean, e.variance));
+            let find = |s: &Summary| {
+                s.estimator_error.iter().find(|e| e.output == i && e.input == j).map(|e| (e.mean, e.variance))
+            };
             let (cm, cv) = find(&c.csmc).unwrap_or((f64::NAN, f64::NAN));
             let (rm, rv) = find(&c.rsmc).unwrap_or((f64::NAN, f64::NAN));
-            let _ = writeln!(m, "| ({i}, {j}) | {cm:.3e} | {rm:.3e} | {cv:.3e} | {rv:.3e} | {pcm} / {pcv} | {prm} / {prv} |");
+            let _ = writeln!(
+                m,
+                "| ({i}, {j}) | {cm:.3e} | {rm:.3e} | {cv:.3e} | {rv:.3e} | {pcm} / {pcv} | {prm} / {prv} |"
+            );
         }
         let _ = writeln!(m);
     }
@@ -196,7 +243,16 @@ pub fn markdown(cmp: &Comparison) -> String {
         for s in c.all() {
             if let Some(g) = &s.gain_error {
                 let worst = g.per_output_median.iter().copied().fold(0.0f64, f64::max);
-                let _ = writeln!(m, "| {} | {} | {:.3} | {:.3} | {:.2} | {:.3} |", c.name, s.controller.to_uppercase(), g.median, g.p95, g.within_d, worst);
+                let _ = writeln!(
+                    m,
+                    "| {} | {} | {:.3} | {:.3} | {:.2} | {:.3} |",
+                    c.name,
+                    s.controller.to_uppercase(),
+                    g.median,
+                    g.p95,
+                    g.within_d,
+                    worst
+                );
             }
         }
     }
@@ -243,7 +299,11 @@ pub fn markdown(cmp: &Comparison) -> String {
         }
     }
     let g = &cmp.cases[0].rsmc.gains;
-    let _ = writeln!(m, "\n## Gains (shared)\n\nλ = {:?}\n\nη0 = {:?}\n\ns*_act = {:?}\n\nF floor = {:?}, D_ii = {}, D_ij = {}, ERP {}", g.lambda, g.eta0, g.s_act, g.f_bound, g.d_diag, g.d_offdiag, g.erp);
+    let _ = writeln!(
+        m,
+        "\n## Gains (shared)\n\nλ = {:?}\n\nη0 = {:?}\n\ns*_act = {:?}\n\nF floor = {:?}, D_ii = {}, D_ij = {}, ERP {}",
+        g.lambda, g.eta0, g.s_act, g.f_bound, g.d_diag, g.d_offdiag, g.erp
+    );
     m
 }
 

@@ -9,9 +9,9 @@
 //! * [`runtime`]: `launch` (starts and supervises the sibling binaries),
 //!   benchmarks and the soak.
 
-pub mod sim;
-pub mod summary;
 pub mod compare;
-pub mod sweep;
 pub mod pareto;
 pub mod runtime;
+pub mod sim;
+pub mod summary;
+pub mod sweep;

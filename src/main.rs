@@ -7,7 +7,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "sffr", version, about = "SFFR flight stack: launcher, in-process simulator, comparisons, campaigns, benchmarks")]
+#[command(
+    name = "sffr",
+    version,
+    about = "SFFR flight stack: launcher, in-process simulator, comparisons, campaigns, benchmarks"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -235,7 +239,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             for d in &dirs {
                 let p = d.join("shard.json");
                 let text = std::fs::read_to_string(&p).map_err(|e| (format!("cannot read {}: {e}", p.display()), 2))?;
-                shards.push(serde_json::from_str::<sffr::sweep::Sweep>(&text).map_err(|e| (format!("{}: not a sweep shard: {e}", p.display()), 2))?);
+                shards.push(
+                    serde_json::from_str::<sffr::sweep::Sweep>(&text)
+                        .map_err(|e| (format!("{}: not a sweep shard: {e}", p.display()), 2))?,
+                );
             }
             let sw = sffr::sweep::merge(shards).map_err(|e| (e, 2))?;
             let json = serde_json::to_string_pretty(&sw).map_err(|e| (e.to_string(), 1))?;
@@ -261,7 +268,8 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             }
             let set = config.overrides();
             let mine = (0..runs).filter(|&r| shard.is_none_or(|s| s.contains(r))).count();
-            let progress = std::sync::Mutex::new(ground::progress::Progress::new((mine * kinds.len()) as u64, "sffr sweep"));
+            let progress =
+                std::sync::Mutex::new(ground::progress::Progress::new((mine * kinds.len()) as u64, "sffr sweep"));
             let t0 = std::time::Instant::now();
             let sw = sffr::sweep::sweep(&config.config, &set, runs, &kinds, shard, || {
                 if let Ok(mut p) = progress.lock() {
@@ -291,14 +299,20 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         }
         Command::Bench(BenchCmd::All { config, out, quick, markdown }) => {
             let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
-            let sizes = if quick { sffr::runtime::bench_all::Sizes::quick() } else { sffr::runtime::bench_all::Sizes::full() };
-            let r = sffr::runtime::bench_all::all(&config.config, &config.overrides(), &cfg, sizes, |p| tracing::info!(part = p, "sffr bench all")).map_err(|e| (e, 1))?;
+            let sizes =
+                if quick { sffr::runtime::bench_all::Sizes::quick() } else { sffr::runtime::bench_all::Sizes::full() };
+            let r = sffr::runtime::bench_all::all(&config.config, &config.overrides(), &cfg, sizes, |p| {
+                tracing::info!(part = p, "sffr bench all")
+            })
+            .map_err(|e| (e, 1))?;
             let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
             std::fs::write(&out, json + "\n").map_err(|e| (format!("cannot write {}: {e}", out.display()), 1))?;
             let md = sffr::runtime::bench_all::markdown(&r);
             if let Some(p) = markdown {
                 // Sections other tools own (the peers table) stay, from their marker on.
-                let kept = std::fs::read_to_string(&p).ok().and_then(|old| old.find(sffr::runtime::bench_all::KEPT_MARKER).map(|i| old[i..].to_string()));
+                let kept = std::fs::read_to_string(&p)
+                    .ok()
+                    .and_then(|old| old.find(sffr::runtime::bench_all::KEPT_MARKER).map(|i| old[i..].to_string()));
                 let text = match kept {
                     Some(k) => format!("{md}\n{k}"),
                     None => md.clone(),
@@ -325,7 +339,8 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             if runs == 0 {
                 return Err(("--runs must be at least 1".into(), 2));
             }
-            let r = sffr::runtime::bench_all::sim_speed_runs(&config.config, &config.overrides(), &cfg, runs).map_err(|e| (e, 1))?;
+            let r = sffr::runtime::bench_all::sim_speed_runs(&config.config, &config.overrides(), &cfg, runs)
+                .map_err(|e| (e, 1))?;
             println!(
                 "{:.0} s mission, {} runs: one process {:.3} s median = {:.0}× real time; three processes {:.3} s = {:.0}×",
                 r.mission_s, runs, r.one_process_wall_s_median, r.mission_s / r.one_process_wall_s_median, r.three_processes_wall_s_median, r.mission_s / r.three_processes_wall_s_median
@@ -341,7 +356,9 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             println!("{}", serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?);
             Ok(())
         }
-        Command::Bench(BenchCmd::IpcEcho { transport, instance, port, seconds }) => sffr::runtime::ipc_bench::echo(transport, &instance, port, seconds).map_err(|e| (e, 1)),
+        Command::Bench(BenchCmd::IpcEcho { transport, instance, port, seconds }) => {
+            sffr::runtime::ipc_bench::echo(transport, &instance, port, seconds).map_err(|e| (e, 1))
+        }
         Command::Bench(BenchCmd::Soak { config, minutes, out }) => {
             LaunchConfig::load(&config, &[]).map_err(|e| (e.to_string(), 2))?;
             if !(minutes >= 0.5) {
@@ -363,15 +380,18 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             }
             let (plain, _) = sffr::runtime::bench_loop::run(&cfg, rate, seconds, None).map_err(|e| (e, 1))?;
             sffr::runtime::bench_loop::print("normal scheduling", &plain);
-            let rt = msgs::config::RealtimeSetup { sched_fifo_priority: priority, mlockall: true, cpu_affinity: Vec::new() };
-            let (fifo, warnings) = sffr::runtime::bench_loop::run(&cfg, rate, seconds, Some(&rt)).map_err(|e| (e, 1))?;
+            let rt =
+                msgs::config::RealtimeSetup { sched_fifo_priority: priority, mlockall: true, cpu_affinity: Vec::new() };
+            let (fifo, warnings) =
+                sffr::runtime::bench_loop::run(&cfg, rate, seconds, Some(&rt)).map_err(|e| (e, 1))?;
             for w in &warnings {
                 tracing::warn!(what = %w, "real-time setup refused; measured without it");
             }
             sffr::runtime::bench_loop::print(&format!("SCHED_FIFO {priority} + mlockall"), &fifo);
             if let Some(p) = out {
                 let j = serde_json::json!({ "rate_hz": rate, "seconds": seconds, "normal": plain, "realtime": fifo, "realtime_warnings": warnings });
-                std::fs::write(&p, serde_json::to_string_pretty(&j).unwrap_or_default()).map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
+                std::fs::write(&p, serde_json::to_string_pretty(&j).unwrap_or_default())
+                    .map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
             }
             Ok(())
         }
@@ -381,7 +401,8 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             // The truth side's nominal energy, for the monitor's CIF so far
             // (the launcher may know the truth; the flight never does).
             let setup = plant::Setup::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?;
-            let s = sffr::runtime::launch::launch(&config, &out, &cfg, record.as_deref(), Some(setup.nominal.energy_j)).map_err(|e| (e, 1))?;
+            let s = sffr::runtime::launch::launch(&config, &out, &cfg, record.as_deref(), Some(setup.nominal.energy_j))
+                .map_err(|e| (e, 1))?;
             sffr::summary::print_summary(&s);
             println!("wrote {}/summary.json", out.display());
             match &s.aborted {
@@ -408,7 +429,12 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                     let mut rec = rec.map_err(|e| (e.to_string(), 1))?;
                     let res = sffr::sim::run_recorded(&cfg, &dir, opts, Some(&mut rec)).map_err(sim_error)?;
                     let st = rec.finish().map_err(|e| (e.to_string(), 1))?;
-                    println!("recorded {} messages ({} of them on the 3D scene's channels) to {}", st.messages.iter().sum::<u64>() + st.scene_messages, st.scene_messages, path.display());
+                    println!(
+                        "recorded {} messages ({} of them on the 3D scene's channels) to {}",
+                        st.messages.iter().sum::<u64>() + st.scene_messages,
+                        st.scene_messages,
+                        path.display()
+                    );
                     res
                 }
             };
@@ -431,12 +457,16 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let mut case_names = Vec::new();
             for c in &cases {
                 let known = sffr::pareto::CASES.iter().map(|k| k.0);
-                let name = known.clone().find(|k| k == c).ok_or_else(|| (format!("--cases: no case '{c}' (cases: {})", known.collect::<Vec<_>>().join(", ")), 2))?;
+                let name = known.clone().find(|k| k == c).ok_or_else(|| {
+                    (format!("--cases: no case '{c}' (cases: {})", known.collect::<Vec<_>>().join(", ")), 2)
+                })?;
                 case_names.push(name);
             }
             let mut conds = Vec::new();
             for c in &conditions {
-                conds.push(sffr::pareto::Condition::from_name(c).ok_or_else(|| (format!("--conditions: no condition '{c}' (conditions: nominal, noisy, disturbed)"), 2))?);
+                conds.push(sffr::pareto::Condition::from_name(c).ok_or_else(|| {
+                    (format!("--conditions: no condition '{c}' (conditions: nominal, noisy, disturbed)"), 2)
+                })?);
             }
             if !(noise_band.is_finite() && noise_band >= 0.0) {
                 return Err((format!("--noise-band must be ≥ 0, got {noise_band}"), 2));
@@ -444,8 +474,17 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let grid = sffr::pareto::Grid { noise_band_sigmas: noise_band, ..sffr::pareto::Grid::new(points) };
             let set = config.overrides();
             let t0 = std::time::Instant::now();
-            let per_case = sffr::pareto::settings(&LaunchConfig::load(&config.config, &set).map_err(|e| (e.to_string(), 2))?, &grid, &kinds).map_err(|e| (e.to_string(), 2))?.len();
-            let progress = std::sync::Mutex::new(ground::progress::Progress::new((per_case * case_names.len() * conds.len()) as u64, "sffr pareto"));
+            let per_case = sffr::pareto::settings(
+                &LaunchConfig::load(&config.config, &set).map_err(|e| (e.to_string(), 2))?,
+                &grid,
+                &kinds,
+            )
+            .map_err(|e| (e.to_string(), 2))?
+            .len();
+            let progress = std::sync::Mutex::new(ground::progress::Progress::new(
+                (per_case * case_names.len() * conds.len()) as u64,
+                "sffr pareto",
+            ));
             let mut p = sffr::pareto::pareto(&config.config, &set, &case_names, &conds, &kinds, &grid, || {
                 if let Ok(mut p) = progress.lock() {
                     p.inc(1)
@@ -466,7 +505,12 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let md = sffr::pareto::markdown(&p);
             write(&out, "pareto.md", &md).map_err(|e| (e, 1))?;
             println!("{md}");
-            println!("wrote {}/pareto.json and pareto.md ({} runs) in {:.1} s", out.display(), p.points.len(), t0.elapsed().as_secs_f64());
+            println!(
+                "wrote {}/pareto.json and pareto.md ({} runs) in {:.1} s",
+                out.display(),
+                p.points.len(),
+                t0.elapsed().as_secs_f64()
+            );
             Ok(())
         }
         Command::Compare { config, out, no_timing, no_figures, baselines, also } => {
@@ -476,7 +520,8 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             for name in &also {
                 extra.push(controller(name, "--also")?);
             }
-            let cmp = sffr::compare::compare(&cfg, &dir, opts, (!no_figures).then_some(out.as_path()), &extra).map_err(sim_error)?;
+            let cmp = sffr::compare::compare(&cfg, &dir, opts, (!no_figures).then_some(out.as_path()), &extra)
+                .map_err(sim_error)?;
             let md = sffr::compare::markdown(&cmp);
             let json = serde_json::to_string_pretty(&cmp).map_err(|e| (e.to_string(), 1))?;
             write(&out, "compare.md", &md).map_err(|e| (e, 1))?;

@@ -9,7 +9,9 @@
 //! point replays with `sffr sim --set …`.
 
 use crate::sim::{run, SimError, SimOptions};
-use flight::laws::{boundary_layer::BoundaryLayerGains, computed_torque::ComputedTorqueGains, gains, super_twisting::SuperTwistingGains};
+use flight::laws::{
+    boundary_layer::BoundaryLayerGains, computed_torque::ComputedTorqueGains, gains, super_twisting::SuperTwistingGains,
+};
 use msgs::config::{BaseActuators, ConfigError, ControllerKind, LaunchConfig, Scenario};
 use msgs::summary::Summary;
 use serde::Serialize;
@@ -31,8 +33,11 @@ pub enum ParetoError {
 }
 
 /// The paper's three cases.
-pub const CASES: [(&str, Scenario, BaseActuators); 3] =
-    [("capture/servo", Scenario::Capture, BaseActuators::Servo), ("capture/onoff", Scenario::Capture, BaseActuators::Onoff), ("sine", Scenario::Sine, BaseActuators::Servo)];
+pub const CASES: [(&str, Scenario, BaseActuators); 3] = [
+    ("capture/servo", Scenario::Capture, BaseActuators::Servo),
+    ("capture/onoff", Scenario::Capture, BaseActuators::Onoff),
+    ("sine", Scenario::Sine, BaseActuators::Servo),
+];
 
 /// What the mission meets beyond the nominal file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -114,7 +119,12 @@ fn log_grid(a: f64, b: f64, n: usize) -> Vec<f64> {
 
 impl Grid {
     pub fn new(points: usize) -> Self {
-        Self { gain: log_grid(1e-2, 1e1, points), s_act: log_grid(1e-1, 1e1, points.clamp(1, 3)), omega: log_grid(0.25, 2.0, points), noise_band_sigmas: 1.5 }
+        Self {
+            gain: log_grid(1e-2, 1e1, points),
+            s_act: log_grid(1e-1, 1e1, points.clamp(1, 3)),
+            omega: log_grid(0.25, 2.0, points),
+            noise_band_sigmas: 1.5,
+        }
     }
 }
 
@@ -153,7 +163,13 @@ pub fn settings(cfg: &LaunchConfig, grid: &Grid, laws: &[ControllerKind]) -> Res
             ControllerKind::Rsmc => {
                 for &g in &grid.s_act {
                     for &f in &grid.gain {
-                        out.push(set(format!("η0 × {f:.3}, s*_act × {g:.2}"), vec![format!("control.eta0={}", scaled(&c.eta0, f)), format!("control.s_act={}", scaled(&c.s_act, g))]));
+                        out.push(set(
+                            format!("η0 × {f:.3}, s*_act × {g:.2}"),
+                            vec![
+                                format!("control.eta0={}", scaled(&c.eta0, f)),
+                                format!("control.s_act={}", scaled(&c.s_act, g)),
+                            ],
+                        ));
                     }
                 }
                 if grid.noise_band_sigmas > 0.0 {
@@ -163,7 +179,10 @@ pub fn settings(cfg: &LaunchConfig, grid: &Grid, laws: &[ControllerKind]) -> Res
                             law: "rsmc-nb",
                             controller: law,
                             knob: format!("η0 × {f:.3}, band {n} σ̂"),
-                            overrides: vec![format!("control.eta0={}", scaled(&c.eta0, f)), format!("laws.rsmc.noise_band_sigmas={n}")],
+                            overrides: vec![
+                                format!("control.eta0={}", scaled(&c.eta0, f)),
+                                format!("laws.rsmc.noise_band_sigmas={n}"),
+                            ],
                         });
                     }
                 }
@@ -176,14 +195,23 @@ pub fn settings(cfg: &LaunchConfig, grid: &Grid, laws: &[ControllerKind]) -> Res
             ControllerKind::BlSmc => {
                 let g: BoundaryLayerGains = gains(cfg, k).map_err(law_err(law))?;
                 for &f in &grid.gain {
-                    out.push(set(format!("Φ × {f:.3}"), vec![format!("laws.bl-smc.boundary_layer={}", scaled(&g.boundary_layer, f))]));
+                    out.push(set(
+                        format!("Φ × {f:.3}"),
+                        vec![format!("laws.bl-smc.boundary_layer={}", scaled(&g.boundary_layer, f))],
+                    ));
                 }
             }
             ControllerKind::StSmc => {
                 // k1 = 1.5 √L, k2 = 1.1 L: scaling L by f scales k1 by √f.
                 let g: SuperTwistingGains = gains(cfg, k).map_err(law_err(law))?;
                 for &f in &grid.gain {
-                    out.push(set(format!("L × {f:.3}"), vec![format!("laws.st-smc.k1={}", scaled(&g.k1, f.sqrt())), format!("laws.st-smc.k2={}", scaled(&g.k2, f))]));
+                    out.push(set(
+                        format!("L × {f:.3}"),
+                        vec![
+                            format!("laws.st-smc.k1={}", scaled(&g.k1, f.sqrt())),
+                            format!("laws.st-smc.k2={}", scaled(&g.k2, f)),
+                        ],
+                    ));
                 }
             }
             ControllerKind::CtcPd => {
@@ -225,7 +253,8 @@ pub struct Point {
 
 impl Point {
     fn of(case: &'static str, condition: Condition, s: &Setting, overrides: Vec<String>, r: &Summary) -> Self {
-        let worst = |v: &[f64]| v.iter().fold(0.0f64, |a, x| if x.is_finite() { a.max(x.abs()) } else { f64::INFINITY });
+        let worst =
+            |v: &[f64]| v.iter().fold(0.0f64, |a, x| if x.is_finite() { a.max(x.abs()) } else { f64::INFINITY });
         let n = r.beyond_s_act_fraction.len().max(1) as f64;
         Self {
             case,
@@ -344,7 +373,13 @@ pub fn pareto(
         .into_par_iter()
         .map(|(case, cond, s, o)| {
             let cfg = LaunchConfig::load(config, &o)?;
-            let r = run(&cfg, &base_dir, opts).map_err(|source| ParetoError::Sim { case, condition: cond.name(), law: s.law, knob: s.knob.clone(), source })?;
+            let r = run(&cfg, &base_dir, opts).map_err(|source| ParetoError::Sim {
+                case,
+                condition: cond.name(),
+                law: s.law,
+                knob: s.knob.clone(),
+                source,
+            })?;
             if let Ok(mut f) = done.lock() {
                 (*f)();
             }
@@ -378,7 +413,8 @@ pub fn mark_fronts(points: &mut [Point]) {
     panels.sort_by_key(|&(c, k)| (c, k as u8));
     panels.dedup();
     for (case, cond) in panels {
-        let idx: Vec<usize> = (0..points.len()).filter(|&i| points[i].case == case && points[i].condition == cond).collect();
+        let idx: Vec<usize> =
+            (0..points.len()).filter(|&i| points[i].case == case && points[i].condition == cond).collect();
         let all: Vec<&Point> = idx.iter().map(|&i| &points[i]).collect();
         let global = dominated(&all, tracking, cif);
         let mut law_front = vec![false; idx.len()];
@@ -412,7 +448,12 @@ pub fn markdown(p: &Pareto) -> String {
     let _ = writeln!(m, "Each law's knob swept over a log grid (factors on the mission file's gains): CSMC η0; RSMC η0 × s*_act; RSMC-NB (RSMC with its noise band, beyond the paper) η0; BL-SMC Φ; ST-SMC L (k1 ∝ √L, k2 ∝ L); CTC-PD ω. Objectives, smaller is better: CIF (energy / nominal energy) against the worst output's tracking RMS on the truth (m or rad). A point counts only if the run succeeded and did not diverge. Every point replays with `sffr sim` and the overrides in `pareto.json`.\n");
     let _ = writeln!(m, "Conditions:\n");
     for (c, o) in &p.condition_overrides {
-        let _ = writeln!(m, "- **{}**: {}", c.name(), if o.is_empty() { "the mission file as it is".to_string() } else { format!("`{}`", o.join("` `")) });
+        let _ = writeln!(
+            m,
+            "- **{}**: {}",
+            c.name(),
+            if o.is_empty() { "the mission file as it is".to_string() } else { format!("`{}`", o.join("` `")) }
+        );
     }
     if !p.sets.is_empty() {
         let _ = writeln!(m, "\nEvery run also: `{}`", p.sets.join("` `"));
@@ -431,16 +472,31 @@ pub fn markdown(p: &Pareto) -> String {
                 None => "—",
             };
             let laws = laws_of(&panel);
-            let on: Vec<String> = laws.iter().filter_map(|l| {
-                let n = panel.iter().filter(|q| q.law == *l && q.on_front).count();
-                (n > 0).then(|| format!("{} ({n})", l.to_uppercase()))
-            }).collect();
-            let failed: Vec<String> = laws.iter().map(|l| {
-                let v = of(l);
-                format!("{} {}/{}", l.to_uppercase(), v.iter().filter(|q| !q.eligible()).count(), v.len())
-            }).collect();
+            let on: Vec<String> = laws
+                .iter()
+                .filter_map(|l| {
+                    let n = panel.iter().filter(|q| q.law == *l && q.on_front).count();
+                    (n > 0).then(|| format!("{} ({n})", l.to_uppercase()))
+                })
+                .collect();
+            let failed: Vec<String> = laws
+                .iter()
+                .map(|l| {
+                    let v = of(l);
+                    format!("{} {}/{}", l.to_uppercase(), v.iter().filter(|q| !q.eligible()).count(), v.len())
+                })
+                .collect();
             let nb_bl = if nb.is_empty() { None } else { covers(&nb, &bl, tracking, cif) };
-            let _ = writeln!(m, "| {case} | {} | {} | {} | {} | {} | {} |", cond.name(), yes(covers(&r, &c, tracking, cif)), yes(covers(&c, &r, tracking, cif)), yes(nb_bl), on.join(", "), failed.join(", "));
+            let _ = writeln!(
+                m,
+                "| {case} | {} | {} | {} | {} | {} | {} |",
+                cond.name(),
+                yes(covers(&r, &c, tracking, cif)),
+                yes(covers(&c, &r, tracking, cif)),
+                yes(nb_bl),
+                on.join(", "),
+                failed.join(", ")
+            );
         }
     }
     let _ = writeln!(m, "\n\"Covers\": every non-dominated point of the other law has a point of this one at least as good on both CIF and tracking.\n");
@@ -451,7 +507,11 @@ pub fn markdown(p: &Pareto) -> String {
             let _ = writeln!(m, "| law | knob | CIF | impulse CIF | tracking RMS, worst | EE error at end (m) | fraction \\|s\\| ≥ s*_act | |");
             let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
             let mut panel = p.panel(case, cond);
-            panel.sort_by(|a, b| (a.law, a.tracking_rms_worst).partial_cmp(&(b.law, b.tracking_rms_worst)).unwrap_or(std::cmp::Ordering::Equal));
+            panel.sort_by(|a, b| {
+                (a.law, a.tracking_rms_worst)
+                    .partial_cmp(&(b.law, b.tracking_rms_worst))
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            });
             for q in panel.iter().filter(|q| q.on_law_front) {
                 let _ = writeln!(
                     m,
@@ -486,8 +546,10 @@ pub fn plots(p: &Pareto, dir: &Path) -> Result<Vec<ground::report::Figure>, Pare
         for &cond in &p.conditions {
             let panel = p.panel(case, cond);
             let laws = laws_of(&panel);
-            let mut axes: Vec<(&str, &str, fn(&Point) -> f64, fn(&Point) -> f64)> =
-                vec![("tracking RMS, worst output (m or rad)", "CIF (-)", tracking, cif), ("tracking RMS, worst output (m or rad)", "impulse CIF (-)", tracking, impulse_cif)];
+            let mut axes: Vec<(&str, &str, fn(&Point) -> f64, fn(&Point) -> f64)> = vec![
+                ("tracking RMS, worst output (m or rad)", "CIF (-)", tracking, cif),
+                ("tracking RMS, worst output (m or rad)", "impulse CIF (-)", tracking, impulse_cif),
+            ];
             if capture {
                 axes.push(("end-effector error at the end (m)", "CIF (-)", ee_error, cif));
             }
@@ -497,10 +559,20 @@ pub fn plots(p: &Pareto, dir: &Path) -> Result<Vec<ground::report::Figure>, Pare
                     .iter()
                     .map(|l| FrontSeries {
                         name: l.to_uppercase(),
-                        points: panel.iter().zip(&dom).filter(|(q, _)| q.law == *l && q.eligible()).map(|(q, d)| (x(q), y(q), !*d)).collect(),
+                        points: panel
+                            .iter()
+                            .zip(&dom)
+                            .filter(|(q, _)| q.law == *l && q.eligible())
+                            .map(|(q, d)| (x(q), y(q), !*d))
+                            .collect(),
                     })
                     .collect();
-                panels.push(FrontPanel { title: format!("{case}, {}", cond.name()), x_label: xl.into(), y_label: yl.into(), series });
+                panels.push(FrontPanel {
+                    title: format!("{case}, {}", cond.name()),
+                    x_label: xl.into(),
+                    y_label: yl.into(),
+                    series,
+                });
             }
         }
         let file = format!("pareto_{}.png", case.replace('/', "_"));
@@ -539,21 +611,23 @@ mod tests {
         let mut v = vec![
             pt("rsmc", 1.0, 3.0, true),
             pt("rsmc", 2.0, 1.0, true),
-            pt("rsmc", 2.5, 2.5, true), // dominated by (2, 1)
-            pt("csmc", 3.0, 1.0, true), // dominated by rsmc (2, 1)
-            pt("csmc", 1.5, 4.0, true), // dominated by rsmc (1, 3)
+            pt("rsmc", 2.5, 2.5, true),  // dominated by (2, 1)
+            pt("csmc", 3.0, 1.0, true),  // dominated by rsmc (2, 1)
+            pt("csmc", 1.5, 4.0, true),  // dominated by rsmc (1, 3)
             pt("csmc", 0.5, 0.5, false), // failed: never counts
         ];
         mark_fronts(&mut v);
         assert_eq!(v.iter().map(|p| p.on_law_front).collect::<Vec<_>>(), [true, true, false, true, true, false]);
         assert_eq!(v.iter().map(|p| p.on_front).collect::<Vec<_>>(), [true, true, false, false, false, false]);
-        let (r, c): (Vec<&Point>, Vec<&Point>) = (v.iter().filter(|p| p.law == "rsmc").collect(), v.iter().filter(|p| p.law == "csmc").collect());
+        let (r, c): (Vec<&Point>, Vec<&Point>) =
+            (v.iter().filter(|p| p.law == "rsmc").collect(), v.iter().filter(|p| p.law == "csmc").collect());
         assert_eq!(covers(&r, &c, tracking, cif), Some(true));
         assert_eq!(covers(&c, &r, tracking, cif), Some(false));
         // A CSMC point RSMC cannot match breaks the cover.
         v.push(pt("csmc", 0.9, 0.9, true));
         mark_fronts(&mut v);
-        let (r, c): (Vec<&Point>, Vec<&Point>) = (v.iter().filter(|p| p.law == "rsmc").collect(), v.iter().filter(|p| p.law == "csmc").collect());
+        let (r, c): (Vec<&Point>, Vec<&Point>) =
+            (v.iter().filter(|p| p.law == "rsmc").collect(), v.iter().filter(|p| p.law == "csmc").collect());
         assert_eq!(covers(&r, &c, tracking, cif), Some(false));
     }
 
@@ -568,7 +642,10 @@ mod tests {
         assert!(close(grid.omega[0], 0.25) && close(grid.omega[2], 2.0));
         let s = settings(&cfg, &grid, &ControllerKind::ALL).unwrap();
         let count = |l: &str| s.iter().filter(|x| x.law == l).count();
-        assert_eq!((count("rsmc"), count("rsmc-nb"), count("csmc"), count("bl-smc"), count("st-smc"), count("ctc-pd")), (9, 3, 3, 3, 3, 3));
+        assert_eq!(
+            (count("rsmc"), count("rsmc-nb"), count("csmc"), count("bl-smc"), count("st-smc"), count("ctc-pd")),
+            (9, 3, 3, 3, 3, 3)
+        );
         // Each setting is a valid mission.
         for x in &s {
             let mut o = x.overrides.clone();

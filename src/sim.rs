@@ -7,7 +7,7 @@
 
 use flight::app::{FlightApp, FlightPorts, Link, Outcome};
 use flight::output_model::OutputModel;
-use flight::{Controller, V14, N};
+use flight::{Controller, N, V14};
 use ground::RecordSink;
 use msgs::config::LaunchConfig;
 use msgs::messages::{ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry};
@@ -135,7 +135,8 @@ impl GainTracker {
 
     fn new(cfg: &LaunchConfig, plant: &SimPlant, cycles: usize) -> Self {
         let rpem = flight::controller::estimator_kind(cfg) == msgs::config::EstimatorKind::Rpem;
-        let truth = rpem.then(|| plant::score::TrueGain::new(cfg, plant.truth.model.clone(), plant.sensors.end_effectors));
+        let truth =
+            rpem.then(|| plant::score::TrueGain::new(cfg, plant.truth.model.clone(), plant.sensors.end_effectors));
         let n = if rpem { cycles / Self::EVERY + 1 } else { 0 };
         Self {
             truth,
@@ -165,7 +166,10 @@ impl GainTracker {
         }
     }
 
-    fn finish(mut self, sink: Option<&mut &mut dyn RecordSink>) -> Result<Option<msgs::summary::GainError>, ground::RecordError> {
+    fn finish(
+        mut self,
+        sink: Option<&mut &mut dyn RecordSink>,
+    ) -> Result<Option<msgs::summary::GainError>, ground::RecordError> {
         if self.truth.is_none() {
             return Ok(None);
         }
@@ -236,7 +240,12 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
 
 /// [`run`], also writing the mission's messages to `sink` (and the
 /// summary as the `summary` metadata record).
-pub fn run_recorded(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, sink: Option<&mut dyn RecordSink>) -> Result<SimOutput, SimError> {
+pub fn run_recorded(
+    cfg: &LaunchConfig,
+    base_dir: &Path,
+    opts: SimOptions,
+    sink: Option<&mut dyn RecordSink>,
+) -> Result<SimOutput, SimError> {
     flight::laws::check(cfg)?;
     let mut plant = SimPlant::new(cfg, base_dir)?;
     let mut ports = MemoryPorts { command: None, sink };

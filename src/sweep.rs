@@ -8,8 +8,8 @@
 //! replays exactly with `sffr sim --set …` (the worst one is printed).
 
 use crate::sim::{run, SimError, SimOptions};
-use msgs::summary::Summary;
 use msgs::config::{ConfigError, ControllerKind, LaunchConfig};
+use msgs::summary::Summary;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -72,7 +72,8 @@ pub fn draw(base: &LaunchConfig, seed0: u64, run: usize) -> Draw {
         o.push(format!("actuators.{name}.threshold={:.3e}", ch.threshold * u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1)));
         o.push(format!("actuators.{name}.resolution={:.3e}", ch.resolution * u(ACTUATOR_SCALE.0, ACTUATOR_SCALE.1)));
     }
-    let rate = CONTROL_RATES_HZ[((u(0.0, 1.0) * CONTROL_RATES_HZ.len() as f64) as usize).min(CONTROL_RATES_HZ.len() - 1)];
+    let rate =
+        CONTROL_RATES_HZ[((u(0.0, 1.0) * CONTROL_RATES_HZ.len() as f64) as usize).min(CONTROL_RATES_HZ.len() - 1)];
     o.push(format!("flight.rate_hz={rate}"));
     let sn = &base.plant.sensors;
     let sigma: [f64; 6] = if sn.is_noise_free() {
@@ -85,9 +86,19 @@ pub fn draw(base: &LaunchConfig, seed0: u64, run: usize) -> Draw {
         // actuators' thresholds; the joint encoders draw their own.
         let f = |k: usize| SENSOR_SCALE.0 + (SENSOR_SCALE.1 - SENSOR_SCALE.0) * n[k] / SENSOR_NOISE_MAX[k];
         let (ja, jr) = (u(SENSOR_SCALE.0, SENSOR_SCALE.1), u(SENSOR_SCALE.0, SENSOR_SCALE.1));
-        [sn.position_m * f(0), sn.velocity_mps * f(1), sn.angle_rad * f(2), sn.rate_radps * f(3), sn.joint_angle_rad * ja, sn.joint_rate_radps * jr]
+        [
+            sn.position_m * f(0),
+            sn.velocity_mps * f(1),
+            sn.angle_rad * f(2),
+            sn.rate_radps * f(3),
+            sn.joint_angle_rad * ja,
+            sn.joint_rate_radps * jr,
+        ]
     };
-    for (k, x) in ["position_m", "velocity_mps", "angle_rad", "rate_radps", "joint_angle_rad", "joint_rate_radps"].iter().zip(sigma) {
+    for (k, x) in ["position_m", "velocity_mps", "angle_rad", "rate_radps", "joint_angle_rad", "joint_rate_radps"]
+        .iter()
+        .zip(sigma)
+    {
         o.push(format!("plant.sensors.{k}={x:.3e}"));
     }
     Draw { run, seed, overrides: o }
@@ -193,7 +204,8 @@ impl Shard {
     pub fn parse(s: &str) -> Result<Self, String> {
         let bad = || format!("--shard {s}: expected K/M with 0 ≤ K < M, e.g. 0/4");
         let (k, m) = s.split_once('/').ok_or_else(bad)?;
-        let (index, count) = (k.trim().parse::<usize>().map_err(|_| bad())?, m.trim().parse::<usize>().map_err(|_| bad())?);
+        let (index, count) =
+            (k.trim().parse::<usize>().map_err(|_| bad())?, m.trim().parse::<usize>().map_err(|_| bad())?);
         if count == 0 || index >= count {
             return Err(bad());
         }
@@ -223,14 +235,22 @@ fn quantile(v: &[f64], p: f64) -> f64 {
 /// Run the campaign: `runs` draws × `controllers`, on the mission file
 /// `config` with `sets` applied first; with `shard`, only its share of the
 /// runs (the draws are the whole campaign's).
-pub fn sweep(config: &Path, sets: &[String], runs: usize, controllers: &[ControllerKind], shard: Option<Shard>, mut on_done: impl FnMut() + Send) -> Result<Sweep, SweepError> {
+pub fn sweep(
+    config: &Path,
+    sets: &[String],
+    runs: usize,
+    controllers: &[ControllerKind],
+    shard: Option<Shard>,
+    mut on_done: impl FnMut() + Send,
+) -> Result<Sweep, SweepError> {
     use rayon::prelude::*;
     let base = LaunchConfig::load(config, sets)?;
     let base_dir = config.parent().map(Path::to_path_buf).unwrap_or_default();
     let seed0 = base.mission.seed;
     let draws: Vec<Draw> = (0..runs).map(|r| draw(&base, seed0, r)).collect();
     let mine = |r: usize| shard.is_none_or(|s| s.contains(r));
-    let jobs: Vec<(usize, ControllerKind)> = (0..runs).filter(|&r| mine(r)).flat_map(|r| controllers.iter().map(move |&k| (r, k))).collect();
+    let jobs: Vec<(usize, ControllerKind)> =
+        (0..runs).filter(|&r| mine(r)).flat_map(|r| controllers.iter().map(move |&k| (r, k))).collect();
     let done = std::sync::Mutex::new(&mut on_done);
     let opts = SimOptions { timing: false, timeseries_every: 0, progress: false };
     let results: Vec<Result<Outcome, SweepError>> = jobs
@@ -240,7 +260,11 @@ pub fn sweep(config: &Path, sets: &[String], runs: usize, controllers: &[Control
             set.extend(draws[r].overrides.iter().cloned());
             set.push(format!("mission.controller={}", k.name()));
             let cfg = LaunchConfig::load(config, &set)?;
-            let out = run(&cfg, &base_dir, opts).map_err(|source| SweepError::Sim { run: r, controller: k.name(), source })?;
+            let out = run(&cfg, &base_dir, opts).map_err(|source| SweepError::Sim {
+                run: r,
+                controller: k.name(),
+                source,
+            })?;
             if let Ok(mut f) = done.lock() {
                 (*f)();
             }
@@ -288,7 +312,11 @@ fn aggregates(outcomes: &[Outcome], draws: &[Draw], controllers: &[String], sets
         let col = |of: &[&Outcome], f: fn(&Outcome) -> f64| of.iter().map(|o| f(o)).collect::<Vec<f64>>();
         let (cif, ee, en) = (col(&whole, |o| o.cif), col(&mine, |o| o.ee_error_final_m), col(&whole, |o| o.energy_j));
         let (imp, valves) = (col(&whole, |o| o.impulse_cif), col(&whole, |o| o.valve_switches as f64));
-        let worst = mine.iter().max_by(|a, b| (!a.success, a.ee_error_final_m).partial_cmp(&(!b.success, b.ee_error_final_m)).unwrap_or(std::cmp::Ordering::Equal));
+        let worst = mine.iter().max_by(|a, b| {
+            (!a.success, a.ee_error_final_m)
+                .partial_cmp(&(!b.success, b.ee_error_final_m))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
         let worst_run = worst.map(|o| o.run).unwrap_or(0);
         let mut replay = format!("sffr sim --set mission.controller={k}");
         for s in sets.iter().chain(draws.get(worst_run).map(|d| d.overrides.as_slice()).unwrap_or(&[])) {
@@ -320,14 +348,21 @@ fn aggregates(outcomes: &[Outcome], draws: &[Draw], controllers: &[String], sets
 /// (size, seeds, overrides, controllers), each index exactly once.
 pub fn merge(shards: Vec<Sweep>) -> Result<Sweep, String> {
     let first = shards.first().ok_or("no shard outputs given")?;
-    let info = first.shard.clone().ok_or("not a shard output (it has no 'shard' field): give the directories that `sweep --shard K/M` wrote")?;
+    let info = first
+        .shard
+        .clone()
+        .ok_or("not a shard output (it has no 'shard' field): give the directories that `sweep --shard K/M` wrote")?;
     let mut seen = vec![false; info.count];
     for s in &shards {
         let i = s.shard.as_ref().ok_or("a given output is not a shard output")?;
         if (i.count, i.runs, &i.sets, &i.controllers) != (info.count, info.runs, &info.sets, &info.controllers)
-            || (s.seed0, &s.scenario, &s.base_actuators, &s.draws) != (first.seed0, &first.scenario, &first.base_actuators, &first.draws)
+            || (s.seed0, &s.scenario, &s.base_actuators, &s.draws)
+                != (first.seed0, &first.scenario, &first.base_actuators, &first.draws)
         {
-            return Err(format!("shard {}/{} is of another campaign than shard {}/{}", i.index, i.count, info.index, info.count));
+            return Err(format!(
+                "shard {}/{} is of another campaign than shard {}/{}",
+                i.index, i.count, info.index, info.count
+            ));
         }
         if std::mem::replace(&mut seen[i.index], true) {
             return Err(format!("shard {}/{} given twice", i.index, i.count));
@@ -395,17 +430,28 @@ pub fn plots(s: &Sweep, dir: &Path) -> Result<Vec<ground::report::Figure>, Sweep
         s.aggregates
             .iter()
             .map(|a| {
-                let mut v: Vec<f64> = s.outcomes.iter().filter(|o| o.controller == a.controller).map(f).filter(|x| x.is_finite()).collect();
+                let mut v: Vec<f64> = s
+                    .outcomes
+                    .iter()
+                    .filter(|o| o.controller == a.controller)
+                    .map(f)
+                    .filter(|x| x.is_finite())
+                    .collect();
                 v.sort_by(f64::total_cmp);
                 let n = v.len().max(1) as f64;
-                ground::report::Series { name: a.controller.to_uppercase(), points: v.iter().enumerate().map(|(i, &x)| ((i as f64 + 0.5) / n, x)).collect() }
+                ground::report::Series {
+                    name: a.controller.to_uppercase(),
+                    points: v.iter().enumerate().map(|(i, &x)| ((i as f64 + 0.5) / n, x)).collect(),
+                }
             })
             .collect()
     };
     let mut out = Vec::new();
     for (file, title, y, f) in [
         ("sweep_cif.png", "CIF over the campaign", "CIF = E / E_nom (-)", (|o: &Outcome| o.cif) as fn(&Outcome) -> f64),
-        ("sweep_ee_error.png", "end-effector error at the end", "distance to grasp point (m)", |o: &Outcome| o.ee_error_final_m),
+        ("sweep_ee_error.png", "end-effector error at the end", "distance to grasp point (m)", |o: &Outcome| {
+            o.ee_error_final_m
+        }),
         ("sweep_energy.png", "energy consumed", "energy (J)", |o: &Outcome| o.energy_j),
     ] {
         let case = format!("{} runs of {}/{}, seeded from mission.seed = {} | one curve per law, its runs sorted (diverged runs left out)", s.draws.len(), s.scenario, s.base_actuators, s.seed0);
@@ -422,13 +468,27 @@ mod tests {
     /// not in the CIF and energy quantiles (its figures cover part of a mission).
     #[test]
     fn diverged_runs_are_counted_and_left_out_of_cif() {
-        let o = |run: usize, diverged: bool, cif: f64| Outcome { run, controller: "rsmc".into(), success: !diverged, diverged, cif, energy_j: cif, ee_error_final_m: if diverged { f64::INFINITY } else { 1e-6 }, impulse_cif: cif, valve_switches: 0 };
+        let o = |run: usize, diverged: bool, cif: f64| Outcome {
+            run,
+            controller: "rsmc".into(),
+            success: !diverged,
+            diverged,
+            cif,
+            energy_j: cif,
+            ee_error_final_m: if diverged { f64::INFINITY } else { 1e-6 },
+            impulse_cif: cif,
+            valve_switches: 0,
+        };
         let outcomes = [o(0, false, 1.0), o(1, true, 0.01), o(2, false, 3.0)];
         let draws: Vec<Draw> = (0..3).map(|run| Draw { run, seed: run as u64, overrides: Vec::new() }).collect();
         let a = &aggregates(&outcomes, &draws, &["rsmc".into()], &[])[0];
         assert_eq!((a.runs, a.diverged), (3, 1));
         assert!((a.success_rate - 2.0 / 3.0).abs() < 1e-12);
-        assert_eq!((a.cif_median, a.cif_p95, a.energy_median_j), (3.0, 3.0, 3.0), "the diverged run's 0.01 is left out");
+        assert_eq!(
+            (a.cif_median, a.cif_p95, a.energy_median_j),
+            (3.0, 3.0, 3.0),
+            "the diverged run's 0.01 is left out"
+        );
         assert_eq!(a.ee_error_p95_m, f64::INFINITY);
         assert_eq!(a.worst_run, 1);
     }

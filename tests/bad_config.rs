@@ -56,9 +56,19 @@ fn every_bad_mission_file_case_has_its_one_line_message_and_exit_2() {
     // the file in the repository root for the URDF cases.
     for (i, (text, msg)) in CASES.iter().enumerate() {
         let in_root = text.contains("urdf");
-        let path = if in_root { std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("bad-{}.toml", std::process::id())) } else { dir.join("bad.toml") };
+        let path = if in_root {
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("bad-{}.toml", std::process::id()))
+        } else {
+            dir.join("bad.toml")
+        };
         std::fs::write(&path, text).unwrap();
-        let out = sffr().args(["sim", "--no-timing", "--out"]).arg(dir.join("o")).arg("--config").arg(&path).output().unwrap();
+        let out = sffr()
+            .args(["sim", "--no-timing", "--out"])
+            .arg(dir.join("o"))
+            .arg("--config")
+            .arg(&path)
+            .output()
+            .unwrap();
         if in_root {
             let _ = std::fs::remove_file(&path);
         }

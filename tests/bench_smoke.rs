@@ -12,7 +12,17 @@ fn bench_all_quick_runs_every_part_and_writes_the_report() {
     let json = dir.join("bench.json");
     let md = dir.join("performance.md");
     let out = sffr()
-        .args(["bench", "all", "--quick", "--instance", &instance("bench"), "--out", json.to_str().unwrap(), "--markdown", md.to_str().unwrap()])
+        .args([
+            "bench",
+            "all",
+            "--quick",
+            "--instance",
+            &instance("bench"),
+            "--out",
+            json.to_str().unwrap(),
+            "--markdown",
+            md.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -21,7 +31,8 @@ fn bench_all_quick_runs_every_part_and_writes_the_report() {
         assert!(!v[k].is_null(), "{k} missing");
     }
     assert!(v["dynamics"]["forward_dynamics_aba"]["p50_us"].as_f64().unwrap() > 0.0);
-    let ipc: Vec<&str> = v["ipc"]["results"].as_array().unwrap().iter().map(|r| r["transport"].as_str().unwrap()).collect();
+    let ipc: Vec<&str> =
+        v["ipc"]["results"].as_array().unwrap().iter().map(|r| r["transport"].as_str().unwrap()).collect();
     assert_eq!(ipc, ["iceoryx2", "zenoh", "udp"]);
     assert!(v["ipc"]["results"][0]["samples"].as_u64().unwrap() >= 300);
     assert_eq!(v["targets"].as_array().unwrap().len(), 10);

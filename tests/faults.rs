@@ -4,10 +4,10 @@
 
 mod common;
 use common::*;
-use msgs::messages::{EventKind, Mode, topic, ActuatorCommand, Event, Header, SensorFrame, Telemetry, SCHEMA_VERSION};
-use serde_json::Value;
 use msgs::messages::mono_ns;
+use msgs::messages::{topic, ActuatorCommand, Event, EventKind, Header, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
 use runtime::bus::{drain, send, wait, Bus};
+use serde_json::Value;
 use std::time::{Duration, Instant};
 
 fn signal(p: &Proc, sig: i32) {
@@ -20,8 +20,30 @@ fn realtime_pair(name: &str, seconds: &str) -> (String, Proc, Proc, std::path::P
     let inst = instance(name);
     let dir = out_dir(name);
     let d = format!("mission.duration_s={seconds}");
-    let plant = spawn(&["plant", "run", "--set", "runtime.mode=realtime", "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
-    let flight = spawn(&["flight", "run", "--set", "runtime.mode=realtime", "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let plant = spawn(&[
+        "plant",
+        "run",
+        "--set",
+        "runtime.mode=realtime",
+        "--set",
+        &d,
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let flight = spawn(&[
+        "flight",
+        "run",
+        "--set",
+        "runtime.mode=realtime",
+        "--set",
+        &d,
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     (inst, plant, flight, dir)
 }
 
@@ -204,7 +226,11 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
     ok[0] = 1.0;
     let mut seq = f0.header.sequence;
     for (u, rejected, applied_x) in [(nan, 1, 0.0), (huge, 2, 0.0), (inf, 3, 0.0), (ok, 3, 1.0)] {
-        send(&cmds, ActuatorCommand { header: header(seq), command: u, mode: Mode::Normal.code(), sensor_sequence: seq }).unwrap();
+        send(
+            &cmds,
+            ActuatorCommand { header: header(seq), command: u, mode: Mode::Normal.code(), sensor_sequence: seq },
+        )
+        .unwrap();
         cmd_ready.notify().unwrap();
         let f = next(seq + 1);
         assert_eq!(f.rejected_commands, rejected);
@@ -213,7 +239,11 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
         assert!(f.measurement.applied[1..].iter().all(|&x| x == 0.0));
         seq = f.header.sequence;
     }
-    send(&cmds, ActuatorCommand { header: header(seq), command: [0.0; 14], mode: Mode::End.code(), sensor_sequence: seq }).unwrap();
+    send(
+        &cmds,
+        ActuatorCommand { header: header(seq), command: [0.0; 14], mode: Mode::End.code(), sensor_sequence: seq },
+    )
+    .unwrap();
     cmd_ready.notify().unwrap();
     wait_ok(plant, Duration::from_secs(10), "plant");
 }
@@ -230,12 +260,28 @@ struct PlantSide {
 /// cycle k, `inject(k, good, prev)` gives the frames to send (oldest
 /// first) around the good frame `good` (`prev`: the last cycle's). Returns
 /// the plant side once the flight has ended the mission.
-fn fly_as_plant(name: &str, duration: &str, mut inject: impl FnMut(u64, SensorFrame, Option<SensorFrame>) -> Vec<SensorFrame>) -> PlantSide {
+fn fly_as_plant(
+    name: &str,
+    duration: &str,
+    mut inject: impl FnMut(u64, SensorFrame, Option<SensorFrame>) -> Vec<SensorFrame>,
+) -> PlantSide {
     let inst = instance(name);
     let dir = out_dir(name);
     let d = format!("mission.duration_s={duration}");
     // Telemetry every cycle: the last one carries every counter.
-    let flight = spawn(&["flight", "run", "--no-timing", "--set", &d, "--set", "runtime.telemetry_every=1", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let flight = spawn(&[
+        "flight",
+        "run",
+        "--no-timing",
+        "--set",
+        &d,
+        "--set",
+        "runtime.telemetry_every=1",
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     // The mission file the flight reads (launch.toml), not the defaults:
     // the truth side scores tracking against the plan of that file.
     let cfg = config(&[d.as_str()]);
@@ -258,7 +304,12 @@ fn fly_as_plant(name: &str, duration: &str, mut inject: impl FnMut(u64, SensorFr
         }
         ready.notify().unwrap();
         // The answer to the good frame this cycle (its sequence number as sent).
-        let want = batch.iter().filter(|f| f.measurement.time_s == good.measurement.time_s).map(|f| f.header.sequence).max().unwrap_or(good.header.sequence);
+        let want = batch
+            .iter()
+            .filter(|f| f.measurement.time_s == good.measurement.time_s)
+            .map(|f| f.header.sequence)
+            .max()
+            .unwrap_or(good.header.sequence);
         loop {
             assert!(t.elapsed() < Duration::from_secs(60), "mission stalled at cycle {k}");
             let mut answer = None;
@@ -298,7 +349,8 @@ fn fly_as_plant(name: &str, duration: &str, mut inject: impl FnMut(u64, SensorFr
 /// plant half, equal a clean `sffr sim` of the same mission.
 fn assert_mission_unchanged(p: PlantSide, duration: &str, name: &str) {
     // This test was the plant: its truth half joins the flight's.
-    let flight_half: msgs::summary::FlightReport = serde_json::from_str(&std::fs::read_to_string(p.dir.join("flight.json")).unwrap()).unwrap();
+    let flight_half: msgs::summary::FlightReport =
+        serde_json::from_str(&std::fs::read_to_string(p.dir.join("flight.json")).unwrap()).unwrap();
     let got = serde_json::to_value(msgs::summary::Summary::assemble(&p.cfg, flight_half, p.sim.report())).unwrap();
     let want = sim_summary(&[format!("mission.duration_s={duration}").as_str()], name);
     for k in ["energy_j", "cif", "sensed_tracking_rms", "total_variation"] {
@@ -375,7 +427,11 @@ fn inf_range_quaternion_reorder_and_gap_frames_are_counted_exactly_and_never_use
         vec![f, good]
     });
     let t = p.last_tel;
-    assert_eq!((t.sensor_rejected, t.sensor_duplicates, t.sensor_gaps), (bad, reordered, 3), "rejected / reordered / lost");
+    assert_eq!(
+        (t.sensor_rejected, t.sensor_duplicates, t.sensor_gaps),
+        (bad, reordered, 3),
+        "rejected / reordered / lost"
+    );
     assert_eq!((bad, reordered), (191, 48));
     assert_mission_unchanged(p, "1", "framefaults-sim");
 }
@@ -405,8 +461,10 @@ impl TestRig {
         sock.set_read_timeout(Some(read_timeout)).unwrap();
         let url = format!("udp://127.0.0.1:{}", sock.local_addr().unwrap().port());
         let d = format!("mission.duration_s={duration}");
-        let hil = spawn(&["plant", "hil", "--rig", &url, "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
-        let flight = spawn(&["flight", "run", "--no-timing", "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+        let hil =
+            spawn(&["plant", "hil", "--rig", &url, "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+        let flight =
+            spawn(&["flight", "run", "--no-timing", "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
         let cfg = config(&[d.as_str()]);
         let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
         let current = sim.frame(&[0.0; 14]);
@@ -490,7 +548,10 @@ fn garbage_from_the_rig_during_the_mission_is_counted_exactly_by_the_bridge() {
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout);
     assert_eq!(sent_bad, 500);
-    assert!(text.contains(&format!("{sent_frames} frames from the rig, 500 rejected datagrams")), "bridge: {text} (sent {sent_frames} frames)");
+    assert!(
+        text.contains(&format!("{sent_frames} frames from the rig, 500 rejected datagrams")),
+        "bridge: {text} (sent {sent_frames} frames)"
+    );
     let p = PlantSide { cfg, sim, last_tel: Telemetry::default(), dir };
     assert_mission_unchanged(p, "1", "riggarbage-sim");
 }
@@ -504,9 +565,21 @@ fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
     let port = sock.local_addr().unwrap().port();
     drop(sock);
     let url = format!("udp://127.0.0.1:{port}");
-    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
+    let rig =
+        spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
-    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=2", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let hil = spawn(&[
+        "plant",
+        "hil",
+        "--rig",
+        &url,
+        "--set",
+        "mission.duration_s=2",
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     // Garbage, truncated, oversized and CRC-broken datagrams at the rig,
     // all before the flight starts (a lockstep mission can be over in a
     // fraction of a second), so every one of them is in the count.
@@ -523,7 +596,17 @@ fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=2", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let flight = spawn(&[
+        "flight",
+        "run",
+        "--no-timing",
+        "--set",
+        "mission.duration_s=2",
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     wait_ok(flight, Duration::from_secs(60), "flight");
     wait_ok(hil, Duration::from_secs(10), "hil");
     let mut rig = rig;
@@ -569,7 +652,18 @@ fn control_fallbacks_are_counted_and_raised_as_events() {
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("run.mcap");
     let out = sffr()
-        .args(["sim", "--no-timing", "--set", "mission.duration_s=3", "--set", "control.d_offdiag=0.2", "--out", dir.to_str().unwrap(), "--record", file.to_str().unwrap()])
+        .args([
+            "sim",
+            "--no-timing",
+            "--set",
+            "mission.duration_s=3",
+            "--set",
+            "control.d_offdiag=0.2",
+            "--out",
+            dir.to_str().unwrap(),
+            "--record",
+            file.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -579,10 +673,14 @@ fn control_fallbacks_are_counted_and_raised_as_events() {
     let rec = ground::Recording::open(&file).unwrap();
     let fb: Vec<&Event> = rec.events.iter().filter(|e| e.kind() == Some(EventKind::ControlFallback)).collect();
     assert_eq!(fb.len(), 3, "events at the 1st, 10th and 100th fallback");
-    assert!(fb.iter().all(|e| e.code_str() == "k_no_positive" && e.kind().map(EventKind::severity) == Some(msgs::messages::Severity::Warning)));
+    assert!(fb.iter().all(|e| e.code_str() == "k_no_positive"
+        && e.kind().map(EventKind::severity) == Some(msgs::messages::Severity::Warning)));
     // Nominal gains: no fallback, no event.
     let dir = out_dir("no-fallback");
-    let out = sffr().args(["sim", "--no-timing", "--set", "mission.duration_s=3", "--out", dir.to_str().unwrap()]).output().unwrap();
+    let out = sffr()
+        .args(["sim", "--no-timing", "--set", "mission.duration_s=3", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["fallbacks"]["k_no_positive"], 0);
@@ -644,7 +742,11 @@ fn rig_death_in_lockstep_fails_safe_with_a_report_and_the_bridge_times_out() {
     let bt = bridge_done.expect("the bridge exits by itself");
     let ft = flight_done.expect("the flight exits by itself");
     eprintln!("rig dead -> bridge exit {:.1} s, flight exit {:.1} s", bt.as_secs_f64(), ft.as_secs_f64());
-    assert!(!b.status.success() && berr.contains(&format!("the rig at {url} stopped answering")), "bridge {:?}: {berr}", b.status);
+    assert!(
+        !b.status.success() && berr.contains(&format!("the rig at {url} stopped answering")),
+        "bridge {:?}: {berr}",
+        b.status
+    );
     assert!(bt >= Duration::from_secs(5) && bt < Duration::from_secs(9), "bridge gave up after {bt:?}");
     assert_eq!(f.status.code(), Some(3), "flight: {ferr}");
     assert!(ferr.contains("mission aborted") && ferr.contains("no frame"), "{ferr}");
@@ -674,7 +776,16 @@ fn a_rig_that_starts_elsewhere_is_refused_with_what_is_off() {
     let port = sock.local_addr().unwrap().port();
     drop(sock);
     let url = format!("udp://127.0.0.1:{port}");
-    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "robot.home_rad=[0.0,1.2,-2.0,0.0,1.0,-2.0,0.0,0.5]", "--idle-timeout-s", "60"]);
+    let rig = spawn(&[
+        "plant",
+        "rig-emulator",
+        "--listen",
+        &url,
+        "--set",
+        "robot.home_rad=[0.0,1.2,-2.0,0.0,1.0,-2.0,0.0,0.5]",
+        "--idle-timeout-s",
+        "60",
+    ]);
     std::thread::sleep(Duration::from_millis(200));
     let bus = runtime::bus::Bus::new(&inst, "startcheck-test").unwrap();
     let frames = bus.subscriber::<SensorFrame>(msgs::messages::topic::SENSOR).unwrap();
@@ -683,7 +794,11 @@ fn a_rig_that_starts_elsewhere_is_refused_with_what_is_off() {
     let out = wait_output(hil, Duration::from_secs(20));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("did not start in the mission's initial state") && err.contains("joint 2 at 1.2000 rad, the mission's 1.0000 rad"), "{err}");
+    assert!(
+        err.contains("did not start in the mission's initial state")
+            && err.contains("joint 2 at 1.2000 rad, the mission's 1.0000 rad"),
+        "{err}"
+    );
     assert!(t0.elapsed() < Duration::from_secs(10), "refused only after {:?}", t0.elapsed());
     let mut seen = 0;
     let _ = runtime::bus::drain(&frames, |_| seen += 1);

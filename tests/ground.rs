@@ -43,7 +43,17 @@ fn a_launched_mission_is_recorded_to_mcap_without_loss() {
     let dir = out_dir("mcap");
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("run.mcap");
-    let p = spawn(&["launch", "--set", "mission.duration_s=2", "--instance", &inst, "--out", dir.to_str().unwrap(), "--record", file.to_str().unwrap()]);
+    let p = spawn(&[
+        "launch",
+        "--set",
+        "mission.duration_s=2",
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+        "--record",
+        file.to_str().unwrap(),
+    ]);
     wait_ok(p, Duration::from_secs(120), "launch --record");
     let rec = Recording::open(&file).unwrap();
     // Every channel has its schema, JSON Schema with JSON messages: the
@@ -53,7 +63,10 @@ fn a_launched_mission_is_recorded_to_mcap_without_loss() {
     for c in flight {
         let (name, enc) = c.schema.clone().expect("a schema on every channel");
         let version = name.rsplit_once(".v").map(|(_, v)| v).unwrap_or("");
-        assert!(name.starts_with("sffr.") && !version.is_empty() && version.bytes().all(|b| b.is_ascii_digit()), "{name}");
+        assert!(
+            name.starts_with("sffr.") && !version.is_empty() && version.bytes().all(|b| b.is_ascii_digit()),
+            "{name}"
+        );
         assert_eq!((enc.as_str(), c.message_encoding.as_str()), ("jsonschema", "json"));
     }
     for (c, (topic, name, _)) in scene.iter().zip(ground::scene::CHANNELS) {
@@ -81,12 +94,15 @@ fn a_launched_mission_is_recorded_to_mcap_without_loss() {
     assert_eq!(std::fs::read_to_string(dir.join("run.urdf")).unwrap(), dynamics::SFFR14_URDF);
     stock_tools_validate_the_scene(&file);
     for c in flight {
-        assert_eq!(c.message_count, Some(rec.count(match c.topic.as_str() {
-            "sensor" => ground::Topic::Sensor,
-            "command" => ground::Topic::Command,
-            "telemetry" => ground::Topic::Telemetry,
-            _ => ground::Topic::Events,
-        }) as u64));
+        assert_eq!(
+            c.message_count,
+            Some(rec.count(match c.topic.as_str() {
+                "sensor" => ground::Topic::Sensor,
+                "command" => ground::Topic::Command,
+                "telemetry" => ground::Topic::Telemetry,
+                _ => ground::Topic::Events,
+            }) as u64)
+        );
     }
     non_decreasing(rec.sensor.iter().map(|m| m.header.sim_time_s), "sensor time");
     non_decreasing(rec.command.iter().map(|m| m.header.sim_time_s), "command time");
@@ -153,7 +169,11 @@ fn ink_rows(p: &Path, strip: u32) -> usize {
     let info = r.next_frame(&mut buf).unwrap();
     let ch = info.color_type.samples();
     let row = info.line_size;
-    (info.height - strip..info.height).filter(|&y| buf[y as usize * row..(y as usize + 1) * row].chunks(ch).any(|px| px[..3].iter().all(|&c| c < 100))).count()
+    (info.height - strip..info.height)
+        .filter(|&y| {
+            buf[y as usize * row..(y as usize + 1) * row].chunks(ch).any(|px| px[..3].iter().all(|&c| c < 100))
+        })
+        .count()
 }
 
 #[test]
@@ -165,28 +185,82 @@ fn report_draws_every_figure_from_recordings() {
         let f = dir.join(format!("{ctl}.mcap"));
         let out = sffr()
             .args(["sim", "--no-timing", "--out", dir.join(ctl).to_str().unwrap(), "--record", f.to_str().unwrap()])
-            .args(["--set", "mission.duration_s=4", "--set", "mission.base_actuators=onoff", "--set", &format!("mission.controller={ctl}")])
-            .args(["--set", "capture.approach_s=1", "--set", "capture.t_release_s=1.5", "--set", "capture.reach_s=1", "--set", "capture.settle_s=0.5"])
+            .args([
+                "--set",
+                "mission.duration_s=4",
+                "--set",
+                "mission.base_actuators=onoff",
+                "--set",
+                &format!("mission.controller={ctl}"),
+            ])
+            .args([
+                "--set",
+                "capture.approach_s=1",
+                "--set",
+                "capture.t_release_s=1.5",
+                "--set",
+                "capture.reach_s=1",
+                "--set",
+                "capture.settle_s=0.5",
+            ])
             .output()
             .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         files.push(f);
     }
     let rep = dir.join("report");
-    let out = cmd(&["ground", "report", files[0].to_str().unwrap(), files[1].to_str().unwrap(), "--out", rep.to_str().unwrap()]).output().unwrap();
+    let out = cmd(&[
+        "ground",
+        "report",
+        files[0].to_str().unwrap(),
+        files[1].to_str().unwrap(),
+        "--out",
+        rep.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     // The animation of a short capture that reaches (the on-off runs above
     // end early): 10 s at 250 Hz = 2501 sensor frames, one frame per 125
     // (0, 125, …, 2500); the arms reached out between the first and the last.
     let reach = dir.join("reach.mcap");
     let out = sffr()
-        .args(["sim", "--no-timing", "--out", dir.join("reach").to_str().unwrap(), "--record", reach.to_str().unwrap(), "--set", "mission.duration_s=10"])
-        .args(["--set", "capture.approach_s=4", "--set", "capture.t_release_s=5", "--set", "capture.reach_s=4", "--set", "capture.settle_s=1"])
+        .args([
+            "sim",
+            "--no-timing",
+            "--out",
+            dir.join("reach").to_str().unwrap(),
+            "--record",
+            reach.to_str().unwrap(),
+            "--set",
+            "mission.duration_s=10",
+        ])
+        .args([
+            "--set",
+            "capture.approach_s=4",
+            "--set",
+            "capture.t_release_s=5",
+            "--set",
+            "capture.reach_s=4",
+            "--set",
+            "capture.settle_s=1",
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let anim = dir.join("animation");
-    let out = cmd(&["ground", "report", reach.to_str().unwrap(), "--out", anim.to_str().unwrap(), "--animate", "--every", "125"]).output().unwrap();
+    let out = cmd(&[
+        "ground",
+        "report",
+        reach.to_str().unwrap(),
+        "--out",
+        anim.to_str().unwrap(),
+        "--animate",
+        "--every",
+        "125",
+    ])
+    .output()
+    .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let rep_anim = anim;
     let frames = gif_frames(&rep_anim.join("animation.gif"));
@@ -240,11 +314,15 @@ fn the_zenoh_link_carries_telemetry_to_a_remote_monitor_and_recorder() {
     std::fs::create_dir_all(&dir).unwrap();
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let common = ["--instance", inst.as_str(), "--set", "runtime.mode=realtime", "--set", "mission.duration_s=3"];
-    let mut bridge = spawn(&[&["ground", "bridge", "--listen", &ep, "--linger-s", "2", "--seconds", "60"][..], &common].concat());
+    let mut bridge =
+        spawn(&[&["ground", "bridge", "--listen", &ep, "--linger-s", "2", "--seconds", "60"][..], &common].concat());
     assert!(first_line(&mut bridge).contains("listening"), "bridge did not start");
     let mon = spawn(&[&["ground", "monitor", "--headless", "--zenoh", &ep, "--seconds", "60"][..], &common].concat());
     let file = dir.join("remote.mcap");
-    let mut recorder = spawn(&[&["ground", "record", "--zenoh", &ep, "--out", file.to_str().unwrap(), "--seconds", "60"][..], &common].concat());
+    let mut recorder = spawn(
+        &[&["ground", "record", "--zenoh", &ep, "--out", file.to_str().unwrap(), "--seconds", "60"][..], &common]
+            .concat(),
+    );
     assert!(first_line(&mut recorder).contains("recording"));
     std::thread::sleep(Duration::from_millis(1500));
     let plant = spawn(&[&["plant", "run"][..], &common].concat());
@@ -305,7 +383,8 @@ fn foxglove_websocket_serves_every_channel_live() {
     let dir = out_dir("foxglove");
     let mut server = spawn(&["ground", "foxglove", "--listen", "127.0.0.1:0", "--instance", &inst, "--seconds", "90"]);
     let line = first_line(&mut server);
-    let addr = line.trim().strip_prefix("ground foxglove: serving ws://").unwrap_or_else(|| panic!("{line}")).to_string();
+    let addr =
+        line.trim().strip_prefix("ground foxglove: serving ws://").unwrap_or_else(|| panic!("{line}")).to_string();
     let connect = || {
         let mut req = format!("ws://{addr}").into_client_request().unwrap();
         req.headers_mut().insert("Sec-WebSocket-Protocol", "foxglove.websocket.v1".parse().unwrap());
@@ -320,12 +399,16 @@ fn foxglove_websocket_serves_every_channel_live() {
         assert_eq!(info["op"], "serverInfo");
         assert_eq!(adv["op"], "advertise");
         let channels = adv["channels"].as_array().unwrap().clone();
-        let subs: Vec<_> = channels.iter().map(|c| serde_json::json!({ "id": c["id"].as_u64().unwrap() + 100, "channelId": c["id"] })).collect();
+        let subs: Vec<_> = channels
+            .iter()
+            .map(|c| serde_json::json!({ "id": c["id"].as_u64().unwrap() + 100, "channelId": c["id"] }))
+            .collect();
         ws.send(Message::text(serde_json::json!({ "op": "subscribe", "subscriptions": subs }).to_string())).unwrap();
         (ws, channels)
     };
     let (mut ws, channels) = connect();
-    let names: Vec<(&str, &str)> = channels.iter().map(|c| (c["topic"].as_str().unwrap(), c["schemaName"].as_str().unwrap())).collect();
+    let names: Vec<(&str, &str)> =
+        channels.iter().map(|c| (c["topic"].as_str().unwrap(), c["schemaName"].as_str().unwrap())).collect();
     assert_eq!(
         names,
         [
@@ -339,9 +422,23 @@ fn foxglove_websocket_serves_every_channel_live() {
             ("/robot_description", "std_msgs/String"),
         ]
     );
-    assert!(channels.iter().all(|c| c["encoding"] == "json" && c["schemaEncoding"] == "jsonschema" && c["schema"].as_str().unwrap().starts_with('{')));
+    assert!(channels.iter().all(|c| c["encoding"] == "json"
+        && c["schemaEncoding"] == "jsonschema"
+        && c["schema"].as_str().unwrap().starts_with('{')));
     let (_slow, _) = connect(); // subscribes to everything, never reads
-    let mission = spawn(&["launch", "--instance", &inst, "--out", dir.to_str().unwrap(), "--set", "mission.scenario=sine", "--set", "runtime.mode=realtime", "--set", "mission.duration_s=3"]);
+    let mission = spawn(&[
+        "launch",
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "mission.scenario=sine",
+        "--set",
+        "runtime.mode=realtime",
+        "--set",
+        "mission.duration_s=3",
+    ]);
     ws.get_mut().set_read_timeout(Some(Duration::from_secs(20))).unwrap();
     let mut counts = std::collections::BTreeMap::<u32, u64>::new();
     let mut tf_links = 0;
@@ -377,7 +474,8 @@ fn foxglove_websocket_serves_every_channel_live() {
     // 3 s at 250 Hz: the sensor frames; the scene drawn at --scene-hz 50
     // (every 5th frame: ~150).
     assert!(counts[&101] >= 700 && (100..=160).contains(&counts[&105]) && counts[&106] == counts[&105], "{counts:?}");
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["diverged"], false);
     wait_ok(server, Duration::from_secs(20), "ground foxglove");
 }

@@ -49,9 +49,31 @@ fn two_instances_side_by_side_do_not_see_each_other() {
     // Different seeds, so cross-talk would change the numbers.
     let (a, b) = (instance("ia"), instance("ib"));
     let (da, db) = (out_dir("ia"), out_dir("ib"));
-    let la = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "mission.seed=3", "--instance", &a, "--out", da.to_str().unwrap()]);
+    let la = spawn(&[
+        "launch",
+        "--set",
+        "mission.duration_s=3",
+        "--set",
+        "mission.seed=3",
+        "--instance",
+        &a,
+        "--out",
+        da.to_str().unwrap(),
+    ]);
     // b blocks on every event (no lockstep spin): both wait paths fly the same mission.
-    let lb = spawn(&["launch", "--set", "mission.duration_s=3", "--set", "mission.seed=4", "--set", "runtime.lockstep_spin_us=0", "--instance", &b, "--out", db.to_str().unwrap()]);
+    let lb = spawn(&[
+        "launch",
+        "--set",
+        "mission.duration_s=3",
+        "--set",
+        "mission.seed=4",
+        "--set",
+        "runtime.lockstep_spin_us=0",
+        "--instance",
+        &b,
+        "--out",
+        db.to_str().unwrap(),
+    ]);
     wait_ok(la, Duration::from_secs(120), "launch a");
     wait_ok(lb, Duration::from_secs(120), "launch b");
     for (d, seed, n) in [(&da, "mission.seed=3", "ia-sim"), (&db, "mission.seed=4", "ib-sim")] {
@@ -66,12 +88,27 @@ fn two_instances_side_by_side_do_not_see_each_other() {
 fn a_profile_reaches_every_process() {
     let inst = instance("prof");
     let dir = out_dir("prof");
-    let l = spawn(&["launch", "--profile", "realistic-sensors", "--set", "mission.duration_s=3", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let l = spawn(&[
+        "launch",
+        "--profile",
+        "realistic-sensors",
+        "--set",
+        "mission.duration_s=3",
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     wait_ok(l, Duration::from_secs(120), "launch");
     let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_same(&got, &sim_summary(&["profile=realistic-sensors", "mission.duration_s=3"], "prof-sim"), "summary");
     let quiet = sim_summary(&["mission.duration_s=3"], "prof-quiet");
-    assert!((got["cif"].as_f64().unwrap() - quiet["cif"].as_f64().unwrap()).abs() > 0.1, "the noisy CIF {} should differ from the noise-free {}", got["cif"], quiet["cif"]);
+    assert!(
+        (got["cif"].as_f64().unwrap() - quiet["cif"].as_f64().unwrap()).abs() > 0.1,
+        "the noisy CIF {} should differ from the noise-free {}",
+        got["cif"],
+        quiet["cif"]
+    );
 }
 
 #[test]
@@ -79,7 +116,14 @@ fn realtime_mission_reports_loop_statistics() {
     let inst = instance("rt");
     let dir = out_dir("rt");
     let l = spawn(&[
-        "launch", "--set", "mission.duration_s=2", "--set", "runtime.mode=realtime", "--instance", &inst, "--out",
+        "launch",
+        "--set",
+        "mission.duration_s=2",
+        "--set",
+        "runtime.mode=realtime",
+        "--instance",
+        &inst,
+        "--out",
         dir.to_str().unwrap(),
     ]);
     wait_ok(l, Duration::from_secs(60), "realtime launch");
@@ -103,7 +147,10 @@ fn realtime_mission_reports_loop_statistics() {
     // exceed the cycle's (each cycle's step ≤ its compute).
     let law = &s["control_step_us"];
     for k in ["p50", "p99"] {
-        let (step, cycle) = (law[k].as_f64().unwrap_or_else(|| panic!("control_step_us {k}: {law}")), lp["compute_us"][k].as_f64().unwrap());
+        let (step, cycle) = (
+            law[k].as_f64().unwrap_or_else(|| panic!("control_step_us {k}: {law}")),
+            lp["compute_us"][k].as_f64().unwrap(),
+        );
         assert!(step > 0.0 && step <= cycle, "law step {k} {step} µs, cycle compute {cycle} µs");
         let in_loop = lp["law_us"][k].as_f64().unwrap();
         assert!(in_loop <= cycle * 1.001, "loop's law {k} {in_loop} µs, cycle compute {cycle} µs");
@@ -114,7 +161,8 @@ fn realtime_mission_reports_loop_statistics() {
     // least the two IPC hops, ordered, and a median within a period
     // (measured 2026-12-15: p50 1.0 ms, p99 4.0 ms at 250 Hz).
     let l = &s["sensor_to_command_us"];
-    let p: Vec<f64> = ["p50", "p99", "p999", "max"].iter().map(|k| l[k].as_f64().unwrap_or_else(|| panic!("{k}: {l}"))).collect();
+    let p: Vec<f64> =
+        ["p50", "p99", "p999", "max"].iter().map(|k| l[k].as_f64().unwrap_or_else(|| panic!("{k}: {l}"))).collect();
     assert!(p[0] > 1.0 && p[0] < 4000.0, "sensor to command p50 {} µs", p[0]);
     assert!(p.windows(2).all(|w| w[0] <= w[1]), "{p:?}");
     assert_eq!(s["diverged"], false);
@@ -160,10 +208,32 @@ fn flight_against_the_hil_bridge_and_rig_emulator_equals_the_simulator() {
     let dir = out_dir("hil");
     // A free loopback port for the rig.
     let url = free_udp_url();
-    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=3", "--idle-timeout-s", "20"]);
+    let rig =
+        spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=3", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
-    let hil = spawn(&["plant", "hil", "--rig", &url, "--set", "mission.duration_s=3", "--instance", &inst, "--out", dir.to_str().unwrap()]);
-    let flight = spawn(&["flight", "run", "--no-timing", "--set", "mission.duration_s=3", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let hil = spawn(&[
+        "plant",
+        "hil",
+        "--rig",
+        &url,
+        "--set",
+        "mission.duration_s=3",
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let flight = spawn(&[
+        "flight",
+        "run",
+        "--no-timing",
+        "--set",
+        "mission.duration_s=3",
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     wait_ok(flight, Duration::from_secs(60), "flight on HIL");
     wait_ok(hil, Duration::from_secs(10), "plant hil");
     wait_ok(rig, Duration::from_secs(10), "rig emulator");
@@ -190,7 +260,8 @@ fn launch_with_the_hil_plant_from_the_mission_file() {
     let inst = instance("lhil");
     let dir = out_dir("lhil");
     let url = free_udp_url();
-    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
+    let rig =
+        spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
     let l = launch_hil(&url, &inst, &dir, &["mission.duration_s=2"]);
     wait_ok(l, Duration::from_secs(60), "launch with the HIL plant");
@@ -210,7 +281,19 @@ fn launch_without_a_rig_names_the_rig() {
     let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
     let rig_set = format!("runtime.rig=udp://127.0.0.1:{port}");
     let t = std::time::Instant::now();
-    let l = spawn(&["launch", "--set", "mission.duration_s=2", "--set", "runtime.plant=hil", "--set", &rig_set, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let l = spawn(&[
+        "launch",
+        "--set",
+        "mission.duration_s=2",
+        "--set",
+        "runtime.plant=hil",
+        "--set",
+        &rig_set,
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     let out = wait_output(l, Duration::from_secs(50));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{err}");
@@ -264,7 +347,17 @@ fn sigterm_to_launch_stops_and_reaps_every_child() {
     let _cleanup = Cleanup;
     let inst = instance("sigterm");
     let dir = out_dir("sigterm");
-    let mut l = spawn(&["launch", "--set", "mission.duration_s=60", "--set", "runtime.mode=realtime", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let mut l = spawn(&[
+        "launch",
+        "--set",
+        "mission.duration_s=60",
+        "--set",
+        "runtime.mode=realtime",
+        "--instance",
+        &inst,
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
     let pid = l.0.as_ref().unwrap().id();
     let t = std::time::Instant::now();
     let kids = loop {
@@ -305,7 +398,12 @@ fn a_python_rig_built_from_the_document_flies_a_mission() {
     let _cleanup = Cleanup;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let rig_py = root.join("examples/rig/rig.py");
-    let out = std::process::Command::new("python3").arg(&rig_py).arg("--self-test").arg(root.join("docs/hil-protocol.md")).output().expect("python3 (CI has it)");
+    let out = std::process::Command::new("python3")
+        .arg(&rig_py)
+        .arg("--self-test")
+        .arg(root.join("docs/hil-protocol.md"))
+        .output()
+        .expect("python3 (CI has it)");
     assert!(out.status.success(), "the rig's encoder vs the document: {}", String::from_utf8_lossy(&out.stderr));
     let inst = instance("pyrig");
     let dir = out_dir("pyrig");
@@ -343,7 +441,10 @@ fn a_rig_of_another_schema_is_refused_at_once_with_both_versions() {
     let rig = python_rig(&url, &["--schema-version", "3"]);
     std::thread::sleep(Duration::from_millis(300));
     let t0 = std::time::Instant::now();
-    let out = wait_output(spawn(&["plant", "hil", "--rig", &url, "--instance", &inst, "--out", dir.to_str().unwrap()]), Duration::from_secs(20));
+    let out = wait_output(
+        spawn(&["plant", "hil", "--rig", &url, "--instance", &inst, "--out", dir.to_str().unwrap()]),
+        Duration::from_secs(20),
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("sends frames of schema 3") && err.contains("this build reads schema 2"), "{err}");
@@ -364,14 +465,17 @@ fn a_realtime_hil_capture_against_a_rig_with_its_own_clock() {
     let inst = instance("rthil");
     let dir = out_dir("rthil");
     let url = free_udp_url();
-    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "runtime.mode=realtime", "--idle-timeout-s", "30"]);
+    let rig =
+        spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "runtime.mode=realtime", "--idle-timeout-s", "30"]);
     std::thread::sleep(Duration::from_millis(200));
     let l = launch_hil(&url, &inst, &dir, &["mission.duration_s=3", "runtime.mode=realtime"]);
     wait_ok(l, Duration::from_secs(60), "realtime launch against the realtime rig");
     let out = wait_output(rig, Duration::from_secs(20));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "rig: {text}{}", String::from_utf8_lossy(&out.stderr));
-    let rep: Value = serde_json::from_str(text.trim().strip_prefix("rig emulator (realtime): ").unwrap_or_else(|| panic!("{text}"))).unwrap();
+    let rep: Value =
+        serde_json::from_str(text.trim().strip_prefix("rig emulator (realtime): ").unwrap_or_else(|| panic!("{text}")))
+            .unwrap();
     // 3 s at 250 Hz from the rig's own clock: ~750 frames, streamed, and
     // commands answered them (round trip measured).
     assert!(rep["frames_sent"].as_u64().unwrap() >= 700, "{rep}");
@@ -401,7 +505,23 @@ fn a_lossy_jittery_hil_link_is_flown_through_and_end_still_stops_the_rig() {
     let dir = out_dir("lossy");
     let url = free_udp_url();
     let faults = ["--loss", "0.1", "--delay-ms", "2", "--jitter-ms", "2", "--duplicate", "0.1", "--reorder", "0.1"];
-    let rig = spawn(&[&["plant", "rig-emulator", "--listen", &url, "--set", "runtime.mode=realtime", "--idle-timeout-s", "30"][..], &faults].concat());
+    let rig =
+        spawn(
+            &[
+                &[
+                    "plant",
+                    "rig-emulator",
+                    "--listen",
+                    &url,
+                    "--set",
+                    "runtime.mode=realtime",
+                    "--idle-timeout-s",
+                    "30",
+                ][..],
+                &faults,
+            ]
+            .concat(),
+        );
     std::thread::sleep(Duration::from_millis(200));
     let l = launch_hil(&url, &inst, &dir, &["mission.duration_s=3", "runtime.mode=realtime"]);
     wait_ok(l, Duration::from_secs(60), "realtime launch over a lossy link");
@@ -409,7 +529,9 @@ fn a_lossy_jittery_hil_link_is_flown_through_and_end_still_stops_the_rig() {
     let out = wait_output(rig, Duration::from_secs(10));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "rig: {text}");
-    let rep: Value = serde_json::from_str(text.trim().strip_prefix("rig emulator (realtime): ").unwrap_or_else(|| panic!("{text}"))).unwrap();
+    let rep: Value =
+        serde_json::from_str(text.trim().strip_prefix("rig emulator (realtime): ").unwrap_or_else(|| panic!("{text}")))
+            .unwrap();
     for (dir_, k) in [("downlink", "lost"), ("downlink", "duplicated"), ("downlink", "reordered"), ("uplink", "lost")] {
         assert!(rep[dir_][k].as_u64().unwrap() > 0, "{dir_}.{k}: {rep}");
     }
@@ -442,7 +564,8 @@ fn python_rig(url: &str, extra: &[&str]) -> Proc {
 /// `sffr launch` with the HIL plant against the rig at `url`, plus `sets`.
 fn launch_hil(url: &str, inst: &str, dir: &std::path::Path, sets: &[&str]) -> Proc {
     let rig = format!("runtime.rig={url}");
-    let mut args = vec!["launch", "--set", "runtime.plant=hil", "--set", &rig, "--instance", inst, "--out", dir.to_str().unwrap()];
+    let mut args =
+        vec!["launch", "--set", "runtime.plant=hil", "--set", &rig, "--instance", inst, "--out", dir.to_str().unwrap()];
     for s in sets {
         args.extend(["--set", s]);
     }

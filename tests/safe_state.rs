@@ -5,7 +5,9 @@
 //! message the application sends kept for inspection. The same code runs
 //! in the `flight` binary (tests/faults.rs tests it across processes).
 
-use flight::app::{frame_is_valid, FlightApp, FlightPorts, Link, Outcome, MAX_POSITION_M, MAX_QUAT_NORM_ERROR, MAX_RATE};
+use flight::app::{
+    frame_is_valid, FlightApp, FlightPorts, Link, Outcome, MAX_POSITION_M, MAX_QUAT_NORM_ERROR, MAX_RATE,
+};
 use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
 use std::path::Path;
 
@@ -293,7 +295,10 @@ fn telemetry_carries_the_links_counters() {
             // Telemetry of this cycle: the link's counters as they are now.
             let t = m.sent.telemetry.last().unwrap();
             let l = m.app.link;
-            assert_eq!((t.sensor_frames, t.sensor_rejected, t.sensor_gaps, t.sensor_duplicates), (l.frames, l.rejected, l.gaps, l.duplicates));
+            assert_eq!(
+                (t.sensor_frames, t.sensor_rejected, t.sensor_gaps, t.sensor_duplicates),
+                (l.frames, l.rejected, l.gaps, l.duplicates)
+            );
             compared += 1;
         }
     }
@@ -313,7 +318,12 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
     let m = mission(&["mission.duration_s=1"]);
     let mut plant = m.plant;
     let limits = plant::sim_plant::limits(&m.cfg);
-    let cmd = |u: [f64; 14], mode: Mode| ActuatorCommand { header: msgs::messages::Header { schema_version: SCHEMA_VERSION, ..Default::default() }, command: u, mode: mode.code(), sensor_sequence: 0 };
+    let cmd = |u: [f64; 14], mode: Mode| ActuatorCommand {
+        header: msgs::messages::Header { schema_version: SCHEMA_VERSION, ..Default::default() },
+        command: u,
+        mode: mode.code(),
+        sensor_sequence: 0,
+    };
     for i in [0, 4, 9, 13] {
         let mut u = [0.0; 14];
         u[i] = -COMMAND_LIMIT_FACTOR * limits[i];
@@ -346,7 +356,12 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
 }
 
 /// A telecommand from `sender`, valid over the whole mission.
-fn telecommand(sender: &str, sequence: u64, kind: msgs::telecommand::CommandKind, argument: u64) -> msgs::telecommand::Telecommand {
+fn telecommand(
+    sender: &str,
+    sequence: u64,
+    kind: msgs::telecommand::CommandKind,
+    argument: u64,
+) -> msgs::telecommand::Telecommand {
     msgs::telecommand::Telecommand {
         header: msgs::messages::Header { schema_version: SCHEMA_VERSION, sequence, ..Default::default() },
         sender: msgs::telecommand::check_sender(sender).unwrap(),
@@ -401,8 +416,17 @@ fn commanded_safe_holds_through_frames_until_resume_and_replays_change_nothing()
     let (_, cmd) = m.cycle(Some(next));
     assert_eq!(cmd.unwrap().mode, Mode::Safe.code(), "frames back, still commanded SAFE");
     let acks: Vec<_> = m.sent.acks.iter().map(|a| a.status().unwrap()).collect();
-    assert_eq!(acks, [AckStatus::Accepted, AckStatus::NotInMode, AckStatus::Replayed, AckStatus::Accepted, AckStatus::Accepted]);
-    let rejected: Vec<_> = m.sent.events.iter().filter(|e| e.kind() == Some(EventKind::CommandRejected)).map(|e| e.code_str().to_string()).collect();
+    assert_eq!(
+        acks,
+        [AckStatus::Accepted, AckStatus::NotInMode, AckStatus::Replayed, AckStatus::Accepted, AckStatus::Accepted]
+    );
+    let rejected: Vec<_> = m
+        .sent
+        .events
+        .iter()
+        .filter(|e| e.kind() == Some(EventKind::CommandRejected))
+        .map(|e| e.code_str().to_string())
+        .collect();
     assert_eq!(rejected, ["SAFE NOT_IN_MODE", "RESUME REPLAYED"]);
 }
 
@@ -452,7 +476,12 @@ fn control_resumes_after_a_second_of_safe_without_diverging() {
     assert!(!r.diverged);
     for i in 0..14 {
         let (e, a) = ((t.outputs[i] - t.desired[i]).abs(), cfg.sine.amplitude[i]);
-        eprintln!("output {}: error at {:.2} s {e:.3e}, max over the mission {:.3e} (amplitude {a:.3})", i + 1, t.header.sim_time_s, r.tracking.tracking_max[i]);
+        eprintln!(
+            "output {}: error at {:.2} s {e:.3e}, max over the mission {:.3e} (amplitude {a:.3})",
+            i + 1,
+            t.header.sim_time_s,
+            r.tracking.tracking_max[i]
+        );
         assert!(e <= 0.05 * a, "output {}: error {e:.3e} at the end > 5 % of {a}", i + 1);
     }
 }

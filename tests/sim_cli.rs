@@ -35,9 +35,26 @@ fn short_capture_run_writes_summary_and_timeseries_deterministically() {
     assert_eq!(first, second, "same seed, byte-identical summary");
     let v: serde_json::Value = serde_json::from_str(&first).unwrap();
     for key in [
-        "scenario", "controller", "estimator", "base_actuators", "duration_s", "energy_j", "nominal_energy_j", "cif",
-        "tracking_rms", "tracking_max", "ee_error_final_m", "ee_error_max_after_settle_m", "total_variation",
-        "sign_changes_u", "onoff_switches", "thruster_impulse_ns", "estimator_error", "control_step_us", "diverged", "success",
+        "scenario",
+        "controller",
+        "estimator",
+        "base_actuators",
+        "duration_s",
+        "energy_j",
+        "nominal_energy_j",
+        "cif",
+        "tracking_rms",
+        "tracking_max",
+        "ee_error_final_m",
+        "ee_error_max_after_settle_m",
+        "total_variation",
+        "sign_changes_u",
+        "onoff_switches",
+        "thruster_impulse_ns",
+        "estimator_error",
+        "control_step_us",
+        "diverged",
+        "success",
     ] {
         assert!(v.get(key).is_some(), "summary.json lacks {key}");
     }
@@ -72,24 +89,32 @@ fn short_capture_run_writes_summary_and_timeseries_deterministically() {
 #[test]
 fn compare_writes_tables_for_all_cases() {
     let dir = out_dir("compare");
-    let out = sffr().args(["compare", "--baselines", "--set", "mission.duration_s=2", "--out"]).arg(&dir).output().unwrap();
+    let out =
+        sffr().args(["compare", "--baselines", "--set", "mission.duration_s=2", "--out"]).arg(&dir).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let md = std::fs::read_to_string(dir.join("compare.md")).unwrap();
     assert!(md.contains("Table 2") && md.contains("Table 1"));
-    assert!(md.contains("| capture/onoff | ST-SMC |") && md.contains("| sine | CTC-PD |") && md.contains("| capture/servo | BL-SMC |"), "{md}");
+    assert!(
+        md.contains("| capture/onoff | ST-SMC |")
+            && md.contains("| sine | CTC-PD |")
+            && md.contains("| capture/servo | BL-SMC |"),
+        "{md}"
+    );
     // The report's figures for each case, all five controllers in them.
     for f in ["capture_servo_fig06_sliding.png", "capture_onoff_fig16_onoff_base.png", "sine_fig13_energy.png"] {
         assert!(dir.join(f).metadata().unwrap().len() > 1000, "{f}");
         assert!(md.contains(f), "{f} not in compare.md");
     }
     assert!(md.contains("capture/onoff") && md.contains("sine"));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("compare.json")).unwrap()).unwrap();
     let cases = v["cases"].as_array().unwrap();
     assert_eq!(cases.len(), 3);
     for c in cases {
         assert_eq!(c["csmc"]["controller"], "csmc");
         assert_eq!(c["rsmc"]["controller"], "rsmc");
-        let b: Vec<&str> = c["baselines"].as_array().unwrap().iter().map(|s| s["controller"].as_str().unwrap()).collect();
+        let b: Vec<&str> =
+            c["baselines"].as_array().unwrap().iter().map(|s| s["controller"].as_str().unwrap()).collect();
         assert_eq!(b, ["bl-smc", "st-smc", "ctc-pd"]);
     }
     let _ = std::fs::remove_dir_all(dir);
@@ -124,7 +149,15 @@ fn a_small_sweep_runs_end_to_end_and_repeats_exactly() {
     let dirs = [out_dir("sweep-a"), out_dir("sweep-b")];
     for d in &dirs {
         let out = sffr()
-            .args(["sweep", "--runs", "4", "--controllers", "rsmc,bl-smc,st-smc,ctc-pd,csmc", "--out", d.to_str().unwrap()])
+            .args([
+                "sweep",
+                "--runs",
+                "4",
+                "--controllers",
+                "rsmc,bl-smc,st-smc,ctc-pd,csmc",
+                "--out",
+                d.to_str().unwrap(),
+            ])
             .args(["--set", "mission.duration_s=2"])
             .output()
             .unwrap();
@@ -147,19 +180,45 @@ fn a_small_sweep_runs_end_to_end_and_repeats_exactly() {
     let shards: Vec<_> = (0..3).map(|k| out_dir(&format!("sweep-shard{k}"))).collect();
     for (k, d) in shards.iter().enumerate() {
         let out = sffr()
-            .args(["sweep", "--runs", "4", "--controllers", "rsmc,bl-smc,st-smc,ctc-pd,csmc", "--shard", &format!("{k}/3"), "--out", d.to_str().unwrap()])
+            .args([
+                "sweep",
+                "--runs",
+                "4",
+                "--controllers",
+                "rsmc,bl-smc,st-smc,ctc-pd,csmc",
+                "--shard",
+                &format!("{k}/3"),
+                "--out",
+                d.to_str().unwrap(),
+            ])
             .args(["--set", "mission.duration_s=2"])
             .output()
             .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     }
     let merged = out_dir("sweep-merged");
-    let merge = |dirs: &[&std::path::PathBuf]| sffr().args(["sweep", "merge", "--out", merged.to_str().unwrap()]).args(dirs.iter().map(|d| d.as_os_str())).output().unwrap();
+    let merge = |dirs: &[&std::path::PathBuf]| {
+        sffr()
+            .args(["sweep", "merge", "--out", merged.to_str().unwrap()])
+            .args(dirs.iter().map(|d| d.as_os_str()))
+            .output()
+            .unwrap()
+    };
     let out = merge(&[&shards[2], &shards[0], &shards[1]]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert_eq!(std::fs::read_to_string(merged.join("sweep.json")).unwrap(), a, "merged shards = the whole campaign's sweep.json");
-    assert_eq!(std::fs::read_to_string(merged.join("sweep.md")).unwrap(), std::fs::read_to_string(dirs[0].join("sweep.md")).unwrap());
-    for (dirs, why) in [(vec![&shards[0], &shards[1]], "shard 2/3 is missing"), (vec![&shards[0], &shards[1], &shards[1], &shards[2]], "shard 1/3 given twice")] {
+    assert_eq!(
+        std::fs::read_to_string(merged.join("sweep.json")).unwrap(),
+        a,
+        "merged shards = the whole campaign's sweep.json"
+    );
+    assert_eq!(
+        std::fs::read_to_string(merged.join("sweep.md")).unwrap(),
+        std::fs::read_to_string(dirs[0].join("sweep.md")).unwrap()
+    );
+    for (dirs, why) in [
+        (vec![&shards[0], &shards[1]], "shard 2/3 is missing"),
+        (vec![&shards[0], &shards[1], &shards[1], &shards[2]], "shard 1/3 given twice"),
+    ] {
         let out = merge(&dirs);
         assert_eq!(out.status.code(), Some(2));
         assert!(String::from_utf8_lossy(&out.stderr).contains(why), "{}", String::from_utf8_lossy(&out.stderr));
@@ -178,7 +237,10 @@ fn a_small_sweep_runs_end_to_end_and_repeats_exactly() {
 #[test]
 fn the_gnu_parallel_recipe_gives_the_campaign_of_one_run() {
     let required = std::env::var("SFFR_REQUIRE_GNU_PARALLEL").is_ok_and(|v| v == "1");
-    let found = Command::new("parallel").arg("--version").output().is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).contains("GNU parallel"));
+    let found = Command::new("parallel")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success() && String::from_utf8_lossy(&o.stdout).contains("GNU parallel"));
     if !found {
         assert!(!required, "SFFR_REQUIRE_GNU_PARALLEL=1 but GNU parallel is not on PATH");
         eprintln!("skipped: GNU parallel is not installed (Debian: apt-get install parallel)");
@@ -202,10 +264,21 @@ fn the_gnu_parallel_recipe_gives_the_campaign_of_one_run() {
         .unwrap();
     assert!(out.status.success(), "parallel: {}", String::from_utf8_lossy(&out.stderr));
     let merged = out_dir("par-merged");
-    let out = sffr().args(["sweep", "merge"]).arg(root.join("shard0")).arg(root.join("shard1")).arg("--out").arg(&merged).output().unwrap();
+    let out = sffr()
+        .args(["sweep", "merge"])
+        .arg(root.join("shard0"))
+        .arg(root.join("shard1"))
+        .arg("--out")
+        .arg(&merged)
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     for f in ["sweep.json", "sweep.md"] {
-        assert_eq!(std::fs::read_to_string(merged.join(f)).unwrap(), std::fs::read_to_string(whole.join(f)).unwrap(), "{f}: two shards under GNU parallel, merged, against one run");
+        assert_eq!(
+            std::fs::read_to_string(merged.join(f)).unwrap(),
+            std::fs::read_to_string(whole.join(f)).unwrap(),
+            "{f}: two shards under GNU parallel, merged, against one run"
+        );
     }
     for d in [whole, root, merged] {
         let _ = std::fs::remove_dir_all(d);
@@ -219,7 +292,13 @@ fn the_gnu_parallel_recipe_gives_the_campaign_of_one_run() {
 #[test]
 fn the_pwpf_modulator_sends_whole_pulses_of_the_rated_thrust() {
     const RATED: [f64; 6] = [5.4, 0.8, 0.6, 0.08, 0.22, 0.38];
-    let sets = |pwpf: bool| vec!["mission.base_actuators=onoff".to_string(), "actuators.onoff.amplitude=[5.4,0.8,0.6,0.08,0.22,0.38]".into(), format!("flight.pwpf.enabled={pwpf}")];
+    let sets = |pwpf: bool| {
+        vec![
+            "mission.base_actuators=onoff".to_string(),
+            "actuators.onoff.amplitude=[5.4,0.8,0.6,0.08,0.22,0.38]".into(),
+            format!("flight.pwpf.enabled={pwpf}"),
+        ]
+    };
     // The controller's own commands, period by period (the flight's side
     // of the link; the timeseries has the valves' outputs, pulses either way).
     let commands = |pwpf: bool| -> Vec<[f64; 6]> {
@@ -243,11 +322,20 @@ fn the_pwpf_modulator_sends_whole_pulses_of_the_rated_thrust() {
     let pulses = u.windows(2).filter(|w| w[0][0] == 0.0 && w[1][0] != 0.0).count();
     assert!(pulses > 10, "{pulses} pulses on the x thruster in 20 s");
     let raw = commands(false);
-    assert!(raw.iter().any(|r| r[0] != 0.0 && r[0].abs() != RATED[0]), "without the modulator the commands are continuous");
+    assert!(
+        raw.iter().any(|r| r[0] != 0.0 && r[0].abs() != RATED[0]),
+        "without the modulator the commands are continuous"
+    );
     let dir = out_dir("pwpf");
-    let out = sffr().args(["sim", "--no-timing", "--out"]).arg(&dir).args(sets(true).iter().flat_map(|s| ["--set".to_string(), s.clone()])).output().unwrap();
+    let out = sffr()
+        .args(["sim", "--no-timing", "--out"])
+        .arg(&dir)
+        .args(sets(true).iter().flat_map(|s| ["--set".to_string(), s.clone()]))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(v["success"], true, "{v}");
 }
 
@@ -260,7 +348,11 @@ fn the_pwpf_modulator_sends_whole_pulses_of_the_rated_thrust() {
 fn the_thruster_cluster_flies_the_capture_and_counts_every_firing() {
     const F: f64 = 1.0;
     const D: f64 = 0.3;
-    let sets = ["mission.base_actuators=onoff".to_string(), format!("actuators.onoff.cluster.thrust_n={F}"), format!("actuators.onoff.cluster.arm_m={D}")];
+    let sets = [
+        "mission.base_actuators=onoff".to_string(),
+        format!("actuators.onoff.cluster.thrust_n={F}"),
+        format!("actuators.onoff.cluster.arm_m={D}"),
+    ];
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
     let cfg = msgs::LaunchConfig::load(&root.join("launch.toml"), &sets).unwrap();
     let mut l = sffr::sim::Lockstep::new(&cfg, root).unwrap();
@@ -272,7 +364,12 @@ fn the_thruster_cluster_flies_the_capture_and_counts_every_firing() {
         let a = &l.plant.truth.applied;
         for i in 0..3 {
             let (f, m) = (a[i] / F, a[3 + (i + 2) % 3] / (D * F));
-            assert!(whole((f - m) / 2.0) && whole((f + m) / 2.0), "axis {i}: force {} N, moment {} N·m are no valve pattern", a[i], a[3 + (i + 2) % 3]);
+            assert!(
+                whole((f - m) / 2.0) && whole((f + m) / 2.0),
+                "axis {i}: force {} N, moment {} N·m are no valve pattern",
+                a[i],
+                a[3 + (i + 2) % 3]
+            );
         }
         firing += a.rows(0, 6).iter().any(|&x| x != 0.0) as usize;
     }
@@ -280,11 +377,20 @@ fn the_thruster_cluster_flies_the_capture_and_counts_every_firing() {
     let (fuel, net) = (l.plant.truth.thruster_impulse_ns(), l.plant.truth.energy.thruster_impulse_ns());
     assert!(fuel > 1.05 * net && net > 0.0, "propellant {fuel} N·s against the net impulse {net} N·s");
     let dir = out_dir("cluster");
-    let out = sffr().args(["sim", "--no-timing", "--out"]).arg(&dir).args(sets.iter().flat_map(|s| ["--set".to_string(), s.clone()])).output().unwrap();
+    let out = sffr()
+        .args(["sim", "--no-timing", "--out"])
+        .arg(&dir)
+        .args(sets.iter().flat_map(|s| ["--set".to_string(), s.clone()]))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(v["success"], true, "{v}");
-    assert_eq!(v["onoff_amplitude"], serde_json::json!([2.0 * F, 2.0 * F, 2.0 * F, 2.0 * D * F, 2.0 * D * F, 2.0 * D * F]));
+    assert_eq!(
+        v["onoff_amplitude"],
+        serde_json::json!([2.0 * F, 2.0 * F, 2.0 * F, 2.0 * D * F, 2.0 * D * F, 2.0 * D * F])
+    );
     let (imp, nom) = (v["thruster_impulse_ns"].as_f64().unwrap(), v["nominal_impulse_ns"].as_f64().unwrap());
     assert!(imp > nom && nom > 0.0, "propellant {imp} N·s, its nominal {nom} N·s");
 }
@@ -300,24 +406,39 @@ fn the_example_law_flies_through_sim_and_compare() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("sim/summary.json")).unwrap()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("sim/summary.json")).unwrap()).unwrap();
     assert_eq!(s["controller"], "tanh-smc");
     assert_eq!(s["diverged"], false);
     let worst = s["tracking_rms"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).fold(0.0f64, f64::max);
     assert!(worst < 1e-3, "tanh-smc tracks: worst RMS {worst}");
-    let out = sffr().args(["compare", "--no-figures", "--also", "tanh-smc", "--set", "mission.duration_s=2", "--out"]).arg(dir.join("cmp")).output().unwrap();
+    let out = sffr()
+        .args(["compare", "--no-figures", "--also", "tanh-smc", "--set", "mission.duration_s=2", "--out"])
+        .arg(dir.join("cmp"))
+        .output()
+        .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("cmp/compare.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("cmp/compare.json")).unwrap()).unwrap();
     for c in v["cases"].as_array().unwrap() {
         assert_eq!(c["baselines"][0]["controller"], "tanh-smc");
     }
     // Its gains come from its own table; bad ones are bad input.
-    let out = sffr().args(["sim", "--set", "laws.tanh-smc.epsilon=[1.0]", "--out"]).arg(dir.join("bad")).output().unwrap();
+    let out =
+        sffr().args(["sim", "--set", "laws.tanh-smc.epsilon=[1.0]", "--out"]).arg(dir.join("bad")).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("laws.tanh-smc: epsilon: needs 14 entries"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("laws.tanh-smc: epsilon: needs 14 entries"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let out = sffr().args(["sim", "--set", "laws.pid.kp=1.0", "--out"]).arg(dir.join("bad")).output().unwrap();
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("laws.pid: no such law"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("laws.pid: no such law"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let _ = std::fs::remove_dir_all(dir);
 }
 
@@ -335,7 +456,8 @@ fn tracking_is_scored_on_the_truth() {
             .output()
             .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         let col = |k: &str| v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>();
         assert_eq!(v["tracking_source"], "truth");
         (col("tracking_rms"), col("sensed_tracking_rms"), col("ee_error_final_m"), col("sensed_ee_error_final_m"))
@@ -348,7 +470,10 @@ fn tracking_is_scored_on_the_truth() {
     assert_eq!(ee.len(), 2, "release at 40 s: end-effector errors are scored");
     let noise = ["profile=noise-free", "plant.sensors.position_m=1e-4", "plant.sensors.velocity_mps=1e-4"];
     let (t, s, ee, see) = run("truth-noisy", &noise);
-    assert!(t.iter().zip(&s).any(|(a, b)| (a - b).abs() > 1e-3 * b.abs()), "noisy sensors: truth {t:?} vs sensed {s:?}");
+    assert!(
+        t.iter().zip(&s).any(|(a, b)| (a - b).abs() > 1e-3 * b.abs()),
+        "noisy sensors: truth {t:?} vs sensed {s:?}"
+    );
     // The flight plans the grasp points from its first (noisy) target
     // velocity reading; the truth measures against the real target.
     assert!(ee.iter().zip(&see).all(|(a, b)| a != b), "{ee:?} vs {see:?}");
@@ -363,11 +488,21 @@ fn identified_gains_match_the_truth_on_the_sine_mission_with_noise() {
     let out = sffr()
         .args(["sim", "--no-timing", "--set", "mission.scenario=sine", "--out"])
         .arg(&dir)
-        .args(["plant.sensors.position_m=1e-5", "plant.sensors.velocity_mps=1e-5", "plant.sensors.angle_rad=1e-5", "plant.sensors.rate_radps=1e-5"].iter().flat_map(|s| ["--set", s]))
+        .args(
+            [
+                "plant.sensors.position_m=1e-5",
+                "plant.sensors.velocity_mps=1e-5",
+                "plant.sensors.angle_rad=1e-5",
+                "plant.sensors.rate_radps=1e-5",
+            ]
+            .iter()
+            .flat_map(|s| ["--set", s]),
+        )
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     let g = &v["gain_error"];
     let median = g["median"].as_f64().unwrap();
     assert!(median < 0.2, "median relative gain error {median}");
@@ -399,11 +534,19 @@ fn identified_gains_match_the_truth_on_the_sine_mission_with_noise() {
 fn the_default_missions_headline_figures_are_pinned() {
     let golden = |name: &str, sets: &[&str], cif: f64, energy: f64, ee_m: [f64; 2]| {
         let dir = out_dir(name);
-        let out = sffr().args(["sim", "--no-timing", "--out"]).arg(&dir).args(sets.iter().flat_map(|s| ["--set", s])).output().unwrap();
+        let out = sffr()
+            .args(["sim", "--no-timing", "--out"])
+            .arg(&dir)
+            .args(sets.iter().flat_map(|s| ["--set", s]))
+            .output()
+            .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         let f = |k: &str| s[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", s[k]));
-        let close = |got: f64, want: f64, rel: f64, what: &str| assert!((got - want).abs() <= rel * want.abs(), "{name}: {what}: {got:e}, pinned {want:e}");
+        let close = |got: f64, want: f64, rel: f64, what: &str| {
+            assert!((got - want).abs() <= rel * want.abs(), "{name}: {what}: {got:e}, pinned {want:e}")
+        };
         close(f("cif"), cif, 1e-9, "CIF");
         close(f("energy_j"), energy, 1e-9, "energy (J)");
         close(f("nominal_energy_j"), 0.8747065554211183, 1e-9, "nominal energy (J)");
@@ -413,7 +556,13 @@ fn the_default_missions_headline_figures_are_pinned() {
         close(ee[0], ee_m[0], 1e-3, "EE 1 error (m)");
         close(ee[1], ee_m[1], 1e-3, "EE 2 error (m)");
     };
-    golden("golden-paper", &["profile=noise-free"], 1.0137928756183943, 0.8867712741426359, [1.179185478036062e-08, 1.3140262025235897e-08]);
+    golden(
+        "golden-paper",
+        &["profile=noise-free"],
+        1.0137928756183943,
+        0.8867712741426359,
+        [1.179185478036062e-08, 1.3140262025235897e-08],
+    );
     golden("golden", &[], 1.67198597171622, 1.4624970900323262, [1.5769983400232663e-05, 1.2293647745968785e-05]);
 }
 
@@ -439,7 +588,9 @@ fn stepping_once_a_period_over_held_outputs_keeps_the_figures_of_stepping_every_
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
     };
-    let nums = |v: &serde_json::Value, k: &str| -> Vec<f64> { v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect() };
+    let nums = |v: &serde_json::Value, k: &str| -> Vec<f64> {
+        v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
     // The default minimum on-time (20 ms) ends on period boundaries; 11 ms
     // ends mid-period, so the valves switch inside a period there (a merge
     // that ignored it: CIF off by 1.6 %, 4 818 valve events against 3 931).
@@ -516,7 +667,8 @@ fn tracking_the_plan_exactly_costs_the_nominal_energy() {
             .output()
             .unwrap();
         assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
-        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         let cif = s["cif"].as_f64().unwrap();
         eprintln!("{name}: CIF {cif:.4} (E {} J, E_nom {} J)", s["energy_j"], s["nominal_energy_j"]);
         if (cif - 1.0).abs() > 0.01 {
@@ -534,7 +686,12 @@ fn tracking_the_plan_exactly_costs_the_nominal_energy() {
 /// (measured 2026-12-15, σ = 1e-5 on every sensor kind: 1.9 µm vs 1.0 mm).
 #[test]
 fn the_reach_aims_at_the_target_fitted_from_the_live_readings() {
-    let noise = ["plant.sensors.position_m=1e-5", "plant.sensors.velocity_mps=1e-5", "plant.sensors.angle_rad=1e-5", "plant.sensors.rate_radps=1e-5"];
+    let noise = [
+        "plant.sensors.position_m=1e-5",
+        "plant.sensors.velocity_mps=1e-5",
+        "plant.sensors.angle_rad=1e-5",
+        "plant.sensors.rate_radps=1e-5",
+    ];
     let ee = |estimate: &str| {
         let dir = out_dir(&format!("aim-{estimate}"));
         let out = sffr()
@@ -544,7 +701,8 @@ fn the_reach_aims_at_the_target_fitted_from_the_live_readings() {
             .output()
             .unwrap();
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         let _ = std::fs::remove_dir_all(dir);
         v["ee_error_final_m"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).fold(0.0f64, f64::max)
     };
@@ -560,25 +718,54 @@ fn the_reach_aims_at_the_target_fitted_from_the_live_readings() {
 fn pareto_sweeps_each_laws_knob_and_its_points_replay() {
     let dir = out_dir("pareto");
     let out = sffr()
-        .args(["pareto", "--points", "2", "--cases", "sine", "--conditions", "nominal,disturbed", "--controllers", "rsmc,csmc", "--set", "mission.duration_s=2", "--no-figures", "--out"])
+        .args([
+            "pareto",
+            "--points",
+            "2",
+            "--cases",
+            "sine",
+            "--conditions",
+            "nominal,disturbed",
+            "--controllers",
+            "rsmc,csmc",
+            "--set",
+            "mission.duration_s=2",
+            "--no-figures",
+            "--out",
+        ])
         .arg(&dir)
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("pareto.json")).unwrap()).unwrap();
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("pareto.json")).unwrap()).unwrap();
     let pts = v["points"].as_array().unwrap();
     // RSMC: 2 η0 × 2 s*_act; RSMC with its noise band and CSMC: 2 η0; two conditions.
     assert_eq!(pts.len(), 16);
     let of = |law: &str, cond: &str| pts.iter().filter(|p| p["law"] == law && p["condition"] == cond).count();
-    assert_eq!((of("rsmc", "nominal"), of("rsmc-nb", "nominal"), of("csmc", "nominal"), of("rsmc", "disturbed"), of("csmc", "disturbed")), (4, 2, 2, 4, 2));
+    assert_eq!(
+        (
+            of("rsmc", "nominal"),
+            of("rsmc-nb", "nominal"),
+            of("csmc", "nominal"),
+            of("rsmc", "disturbed"),
+            of("csmc", "disturbed")
+        ),
+        (4, 2, 2, 4, 2)
+    );
     for cond in ["nominal", "disturbed"] {
         assert!(pts.iter().any(|p| p["condition"] == cond && p["on_front"] == true), "{cond}: no common front");
         for law in ["rsmc", "csmc"] {
-            assert!(pts.iter().any(|p| p["condition"] == cond && p["law"] == law && p["on_law_front"] == true), "{cond}/{law}: no front");
+            assert!(
+                pts.iter().any(|p| p["condition"] == cond && p["law"] == law && p["on_law_front"] == true),
+                "{cond}/{law}: no front"
+            );
         }
     }
     // The disturbed runs differ from the nominal ones at the same knob.
-    let cif = |cond: &str| pts.iter().find(|p| p["condition"] == cond && p["law"] == "csmc").unwrap()["cif"].as_f64().unwrap();
+    let cif = |cond: &str| {
+        pts.iter().find(|p| p["condition"] == cond && p["law"] == "csmc").unwrap()["cif"].as_f64().unwrap()
+    };
     assert_ne!(cif("nominal"), cif("disturbed"));
     let md = std::fs::read_to_string(dir.join("pareto.md")).unwrap();
     assert!(md.contains("## Verdicts") && md.contains("| sine | disturbed |"), "{md}");
@@ -592,7 +779,8 @@ fn pareto_sweeps_each_laws_knob_and_its_points_replay() {
     }
     let out = cmd.output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(replay.join("summary.json")).unwrap()).unwrap();
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(replay.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["cif"].as_f64(), p["cif"].as_f64(), "replay of {p}");
     for d in [dir, replay] {
         let _ = std::fs::remove_dir_all(d);
@@ -614,16 +802,19 @@ fn a_disturbed_capture_grasps_a_payload_and_pays_for_friction() {
             .output()
             .unwrap();
         assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
-        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         let _ = std::fs::remove_dir_all(dir);
         (s, String::from_utf8_lossy(&out.stderr).into_owned())
     };
     let (clean, log) = run("dist-clean", &[]);
     assert!(!log.contains("payload attached"), "{log}");
-    let (heavy, log) = run("dist-payload", &["plant.disturbance.payload_kg=10", "plant.disturbance.grasp_impulse_ns=[-0.05,0,0]"]);
+    let (heavy, log) =
+        run("dist-payload", &["plant.disturbance.payload_kg=10", "plant.disturbance.grasp_impulse_ns=[-0.05,0,0]"]);
     assert!(log.contains("payload attached"), "no grasp event in the log: {log}");
     assert_ne!(heavy["energy_j"], clean["energy_j"]);
-    let (rough, _) = run("dist-friction", &["plant.disturbance.joint_coulomb_nm=0.05", "plant.disturbance.joint_viscous_nms=0.05"]);
+    let (rough, _) =
+        run("dist-friction", &["plant.disturbance.joint_coulomb_nm=0.05", "plant.disturbance.joint_viscous_nms=0.05"]);
     let e = |s: &serde_json::Value| s["energy_j"].as_f64().unwrap();
     assert!(e(&rough) > e(&clean), "friction is free: {} J vs {} J", e(&rough), e(&clean));
     for s in [&clean, &heavy, &rough] {
@@ -643,12 +834,29 @@ fn the_noise_band_spends_less_on_noise_and_tracks_no_worse() {
         let out = sffr()
             .args(["sim", "--no-timing", "--out"])
             .arg(&dir)
-            .args(["--set", "mission.scenario=sine", "--set", "mission.duration_s=20", "--set", &format!("laws.rsmc.noise_band_sigmas={band}")])
-            .args(["plant.sensors.position_m=1e-5", "plant.sensors.velocity_mps=1e-5", "plant.sensors.angle_rad=1e-5", "plant.sensors.rate_radps=1e-5"].iter().flat_map(|s| ["--set", *s]))
+            .args([
+                "--set",
+                "mission.scenario=sine",
+                "--set",
+                "mission.duration_s=20",
+                "--set",
+                &format!("laws.rsmc.noise_band_sigmas={band}"),
+            ])
+            .args(
+                [
+                    "plant.sensors.position_m=1e-5",
+                    "plant.sensors.velocity_mps=1e-5",
+                    "plant.sensors.angle_rad=1e-5",
+                    "plant.sensors.rate_radps=1e-5",
+                ]
+                .iter()
+                .flat_map(|s| ["--set", *s]),
+            )
             .output()
             .unwrap();
         assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
-        let s: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
         let _ = std::fs::remove_dir_all(dir);
         let worst = s["tracking_rms"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).fold(0.0, f64::max);
         let switches: u64 = s["sign_changes_u"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).sum();
@@ -656,7 +864,9 @@ fn the_noise_band_spends_less_on_noise_and_tracks_no_worse() {
     };
     let (cif0, rms0, sw0) = run("band-off", "0");
     let (cif1, rms1, sw1) = run("band-on", "1.5");
-    eprintln!("paper's RSMC: CIF {cif0:.4}, RMS {rms0:.2e}, {sw0} sign changes; with the band: {cif1:.4}, {rms1:.2e}, {sw1}");
+    eprintln!(
+        "paper's RSMC: CIF {cif0:.4}, RMS {rms0:.2e}, {sw0} sign changes; with the band: {cif1:.4}, {rms1:.2e}, {sw1}"
+    );
     assert!(cif1 < 1.0 + 0.5 * (cif0 - 1.0), "the band saves less than half the excess energy: {cif1} vs {cif0}");
     assert!(rms1 <= rms0, "tracking worse with the band: {rms1:e} vs {rms0:e}");
     assert!(sw1 < sw0, "no fewer sign changes: {sw1} vs {sw0}");

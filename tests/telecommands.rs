@@ -76,7 +76,11 @@ impl Watch {
             if let Some(a) = self.seen_acks[from..].iter().find(|a| a.sender == s && a.command_sequence == sequence) {
                 return *a;
             }
-            assert!(t0.elapsed() < Duration::from_secs(5), "no ack for {s:?} #{sequence}; acks {:?}", self.seen_acks.iter().map(|a| a.describe()).collect::<Vec<_>>());
+            assert!(
+                t0.elapsed() < Duration::from_secs(5),
+                "no ack for {s:?} #{sequence}; acks {:?}",
+                self.seen_acks.iter().map(|a| a.describe()).collect::<Vec<_>>()
+            );
             std::thread::sleep(Duration::from_millis(2));
         }
     }
@@ -101,7 +105,19 @@ impl Watch {
 /// `sffr launch` of a realtime sine mission of `seconds`.
 fn launch(inst: &str, dir: &std::path::Path, seconds: &str) -> Proc {
     let d = format!("mission.duration_s={seconds}");
-    spawn(&["launch", "--instance", inst, "--out", dir.to_str().unwrap(), "--set", "mission.scenario=sine", "--set", "runtime.mode=realtime", "--set", &d])
+    spawn(&[
+        "launch",
+        "--instance",
+        inst,
+        "--out",
+        dir.to_str().unwrap(),
+        "--set",
+        "mission.scenario=sine",
+        "--set",
+        "runtime.mode=realtime",
+        "--set",
+        &d,
+    ])
 }
 
 /// `ground command` as an operator runs it, on `inst`.
@@ -157,9 +173,16 @@ fn safe_and_resume_from_ground_command_during_a_realtime_mission() {
     let (code, out) = finish(p, Duration::from_secs(30));
     assert_eq!(code, Some(0), "{out}");
     w.poll();
-    let acks: Vec<_> = w.seen_acks.iter().map(|a| (CommandKind::try_from(a.kind).unwrap(), a.status().unwrap(), a.header.sim_time_s)).collect();
+    let acks: Vec<_> = w
+        .seen_acks
+        .iter()
+        .map(|a| (CommandKind::try_from(a.kind).unwrap(), a.status().unwrap(), a.header.sim_time_s))
+        .collect();
     assert_eq!(acks.len(), 2, "{acks:?}");
-    assert_eq!((acks[0].0, acks[0].1, acks[1].0, acks[1].1), (CommandKind::Safe, AckStatus::Accepted, CommandKind::Resume, AckStatus::Accepted));
+    assert_eq!(
+        (acks[0].0, acks[0].1, acks[1].0, acks[1].1),
+        (CommandKind::Safe, AckStatus::Accepted, CommandKind::Resume, AckStatus::Accepted)
+    );
     let (t_safe, t_resume) = (acks[0].2, acks[1].2);
     let cmds: Vec<_> = w.seen_commands.iter().filter(|c| c.mode != Mode::End.code()).collect();
     let first_after = cmds.iter().find(|c| c.header.sim_time_s > t_safe).unwrap();
@@ -173,20 +196,30 @@ fn safe_and_resume_from_ground_command_during_a_realtime_mission() {
         let t = c.header.sim_time_s;
         let commanded = t > t_safe && t <= t_resume;
         if commanded {
-            assert_eq!(c.mode, Mode::Safe.code(), "command at {t} s (SAFE judged at {t_safe} s, RESUME at {t_resume} s)");
+            assert_eq!(
+                c.mode,
+                Mode::Safe.code(),
+                "command at {t} s (SAFE judged at {t_safe} s, RESUME at {t_resume} s)"
+            );
             assert!(c.command.iter().all(|&u| u == 0.0), "SAFE commands zero: {:?}", c.command);
         } else if quiet {
             assert_eq!(c.mode, Mode::Normal.code(), "command at {t} s outside SAFE ({t_safe} s, {t_resume} s]");
         }
     }
-    assert!(cmds.iter().any(|c| c.header.sim_time_s > t_resume + 0.1 && c.mode == Mode::Normal.code()), "control back after RESUME");
+    assert!(
+        cmds.iter().any(|c| c.header.sim_time_s > t_resume + 0.1 && c.mode == Mode::Normal.code()),
+        "control back after RESUME"
+    );
     assert!(cmds.iter().filter(|c| c.mode == Mode::Safe.code()).count() >= 50, "~0.3 s of SAFE at 250 Hz");
     let (entered, left) = w.commanded_safe_codes();
     assert_eq!((entered, left), (vec!["commanded".to_string()], vec!["resumed".to_string()]));
     assert_eq!(w.event_codes(EventKind::CommandAccepted), ["SAFE by ops", "RESUME by ops"]);
     let s = json(&dir, "summary.json");
     assert_eq!(s["success"], true, "{s}");
-    assert_eq!(json(&dir, "flight.json")["commands"], serde_json::json!({"received": 2, "accepted": 2, "rejected": 0, "dropped": 0}));
+    assert_eq!(
+        json(&dir, "flight.json")["commands"],
+        serde_json::json!({"received": 2, "accepted": 2, "rejected": 0, "dropped": 0})
+    );
 }
 
 /// ABORT ends the mission cleanly: zero SAFE commands, then END as the last
@@ -250,7 +283,12 @@ fn hostile_commands_are_rejected_with_their_reason_and_change_nothing() {
     c.kind = 0xdead_beef;
     cases.push(("an unknown kind", c, AckStatus::UnknownKind));
     let garbage = Telecommand {
-        header: Header { schema_version: SCHEMA_VERSION, sequence: u64::MAX, sim_time_s: f64::NAN, sender_mono_ns: u64::MAX },
+        header: Header {
+            schema_version: SCHEMA_VERSION,
+            sequence: u64::MAX,
+            sim_time_s: f64::NAN,
+            sender_mono_ns: u64::MAX,
+        },
         sender: [0xff; 16],
         kind: CommandKind::Abort.code(),
         argument: u64::MAX,
@@ -282,13 +320,20 @@ fn hostile_commands_are_rejected_with_their_reason_and_change_nothing() {
     assert!(w.event_codes(EventKind::CommandRejected).contains(&"RESUME REPLAYED".to_string()));
     let s = json(&dir, "summary.json");
     assert_eq!(s["success"], true, "{s}");
-    assert_eq!(json(&dir, "flight.json")["commands"], serde_json::json!({"received": 10, "accepted": 2, "rejected": 8, "dropped": 0}));
+    assert_eq!(
+        json(&dir, "flight.json")["commands"],
+        serde_json::json!({"received": 10, "accepted": 2, "rejected": 8, "dropped": 0})
+    );
 }
 
 /// The loop figures of one flight report: (deadline misses, wake-up p99 µs, compute p99 µs).
 fn loop_figures(f: &Value) -> (u64, f64, f64) {
     let l = &f["loop"];
-    (l["deadline_misses"].as_u64().unwrap(), l["wakeup_us"]["p99"].as_f64().unwrap(), l["compute_us"]["p99"].as_f64().unwrap())
+    (
+        l["deadline_misses"].as_u64().unwrap(),
+        l["wakeup_us"]["p99"].as_f64().unwrap(),
+        l["compute_us"]["p99"].as_f64().unwrap(),
+    )
 }
 
 /// 10 000 commands a second for 2 s from a local process during a realtime
@@ -334,7 +379,12 @@ fn a_flood_of_commands_is_counted_and_dropped_and_the_mission_flies_on() {
         if flood {
             w.poll();
             let k = &f["commands"];
-            let (rx, acc, rej, drop) = (k["received"].as_u64().unwrap(), k["accepted"].as_u64().unwrap(), k["rejected"].as_u64().unwrap(), k["dropped"].as_u64().unwrap());
+            let (rx, acc, rej, drop) = (
+                k["received"].as_u64().unwrap(),
+                k["accepted"].as_u64().unwrap(),
+                k["rejected"].as_u64().unwrap(),
+                k["dropped"].as_u64().unwrap(),
+            );
             assert_eq!(rx, acc + rej + drop);
             // 2 s at 10/s after a burst of 10 (one sender, fresh sequences: all valid).
             assert!(acc + rej <= 10 + 10 * 3, "judged {acc} + {rej}");
@@ -342,7 +392,11 @@ fn a_flood_of_commands_is_counted_and_dropped_and_the_mission_flies_on() {
             // ≤ 16 a cycle reach the gate: 2 s at 250 Hz, a cycle's slack either side.
             assert!(rx <= 16 * 502 && rx >= 1000, "received {rx} of {sent}");
             assert!(drop >= rx - 40);
-            assert_eq!(w.event_codes(EventKind::CommandsDropped).len(), (drop as f64).log10().floor() as usize + 1, "a COMMANDS_DROPPED event at each power of ten");
+            assert_eq!(
+                w.event_codes(EventKind::CommandsDropped).len(),
+                (drop as f64).log10().floor() as usize + 1,
+                "a COMMANDS_DROPPED event at each power of ten"
+            );
         }
     }
     for (flood, sent, (misses, wake, compute), k) in &figures {
@@ -432,9 +486,20 @@ fn commands_over_mutual_tls_from_an_authenticated_station_only() {
     let mut w = Watch::new(&inst);
     let p = launch(&inst, &dir, "16");
     let endpoint = format!("tls/127.0.0.1:{}", free_port());
-    let mut bridge_args: Vec<String> = ["bridge", "--instance", &inst, "--listen", &endpoint, "--seconds", "40"].iter().map(|s| s.to_string()).collect();
+    let mut bridge_args: Vec<String> = ["bridge", "--instance", &inst, "--listen", &endpoint, "--seconds", "40"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     bridge_args.extend(pki.sets("bridge"));
-    let bridge = Proc(Some(bin("ground").args(&bridge_args).env_remove("RUST_LOG").stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().unwrap()));
+    let bridge = Proc(Some(
+        bin("ground")
+            .args(&bridge_args)
+            .env_remove("RUST_LOG")
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap(),
+    ));
     w.until(1.5, Duration::from_secs(30));
     // Outsiders first: another CA, an expired certificate, no TLS at all.
     for who in ["rogue", "expired"] {
@@ -447,12 +512,17 @@ fn commands_over_mutual_tls_from_an_authenticated_station_only() {
     assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(String::from_utf8_lossy(&out.stderr).contains("telecommands cross only a mutual-TLS link"));
     w.poll();
-    assert!(w.seen_acks.is_empty(), "nothing from an outsider reached the flight: {:?}", w.seen_acks.iter().map(|a| a.describe()).collect::<Vec<_>>());
+    assert!(
+        w.seen_acks.is_empty(),
+        "nothing from an outsider reached the flight: {:?}",
+        w.seen_acks.iter().map(|a| a.describe()).collect::<Vec<_>>()
+    );
     // The authenticated station.
     let (code, out) = station_command(&inst, &endpoint, &pki, "station", &["safe", "--sender", "ops"]);
     assert_eq!(code, Some(0), "{out}");
     let seq: String = out.split("SAFE #").nth(1).unwrap().chars().take_while(|c| c.is_ascii_digit()).collect();
-    let (code, out) = station_command(&inst, &endpoint, &pki, "station", &["resume", "--sender", "ops", "--sequence", &seq]);
+    let (code, out) =
+        station_command(&inst, &endpoint, &pki, "station", &["resume", "--sender", "ops", "--sequence", &seq]);
     assert_eq!(code, Some(4), "{out}");
     assert!(out.contains("REPLAYED"), "{out}");
     let (code, out) = station_command(&inst, &endpoint, &pki, "station", &["resume", "--sender", "ops"]);
@@ -462,8 +532,16 @@ fn commands_over_mutual_tls_from_an_authenticated_station_only() {
     {
         use zenoh::Wait;
         let f = |n: &str| pki.dir.join(n).to_string_lossy().to_string();
-        let link = msgs::config::Link { ca_cert: f("ca.pem"), cert: f("station.pem"), key: f("station.key"), allow_insecure: false };
-        let session = ground::link::secured(ground::link::Mode::Client, &endpoint, &link, std::path::Path::new("")).unwrap().open().unwrap();
+        let link = msgs::config::Link {
+            ca_cert: f("ca.pem"),
+            cert: f("station.pem"),
+            key: f("station.key"),
+            allow_insecure: false,
+        };
+        let session = ground::link::secured(ground::link::Mode::Client, &endpoint, &link, std::path::Path::new(""))
+            .unwrap()
+            .open()
+            .unwrap();
         let key = format!("sffr/{inst}/telecommand");
         let mut good = Vec::new();
         let mut c = raw("ops", u64::MAX, CommandKind::Abort, 0.0, 100.0);
@@ -490,6 +568,9 @@ fn commands_over_mutual_tls_from_an_authenticated_station_only() {
     }
     assert!(refused.iter().any(|l| l.contains("UnknownIssuer")), "another CA's station is logged: {berr}");
     assert!(refused.iter().any(|l| l.contains("certificate expired")), "the expired certificate is logged: {berr}");
-    assert_eq!(json(&dir, "flight.json")["commands"], serde_json::json!({"received": 3, "accepted": 2, "rejected": 1, "dropped": 0}));
+    assert_eq!(
+        json(&dir, "flight.json")["commands"],
+        serde_json::json!({"received": 3, "accepted": 2, "rejected": 1, "dropped": 0})
+    );
     assert_eq!(json(&dir, "summary.json")["success"], true);
 }

@@ -38,10 +38,5 @@ pub fn momentum(model: &Model, data: &Data) -> Momentum {
 
 /// Kinetic energy `½ vᵀ H v` (J), after [`crate::kinematics::forward_kinematics`].
 pub fn kinetic_energy(model: &Model, data: &Data) -> f64 {
-    model
-        .bodies
-        .iter()
-        .enumerate()
-        .map(|(b, body)| 0.5 * data.v[b].dot(&body.inertia.momentum(&data.v[b])))
-        .sum()
+    model.bodies.iter().enumerate().map(|(b, body)| 0.5 * data.v[b].dot(&body.inertia.momentum(&data.v[b]))).sum()
 }

@@ -25,20 +25,20 @@
 //! * [`integrator`]: RK4 on the configuration manifold.
 //! * [`dyn_eval`]: JSON evaluation of all of the above (`plant dyn-eval`).
 
-pub mod spatial;
-pub mod model;
-pub mod urdf;
-pub mod data;
-pub mod kinematics;
-pub mod crba;
-pub mod rnea;
 pub mod aba;
-pub mod jacobian;
 pub mod centroidal;
 pub mod coords;
-pub mod integrator;
+pub mod crba;
+pub mod data;
 pub mod dyn_eval;
+pub mod integrator;
+pub mod jacobian;
+pub mod kinematics;
+pub mod model;
+pub mod rnea;
 pub mod samples;
+pub mod spatial;
+pub mod urdf;
 
 pub use aba::{aba, DynamicsError};
 pub use centroidal::{kinetic_energy, momentum, Momentum};

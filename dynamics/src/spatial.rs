@@ -214,10 +214,8 @@ impl RigidInertia {
         // Parallel-axis theorem about the new CoM.
         let shift = |mass: f64, d: Vector3<f64>| mass * (Matrix3::identity() * d.dot(&d) - d * d.transpose());
         let i_other = pose.rot * other.inertia_com * pose.rot.transpose();
-        let inertia_com = self.inertia_com
-            + shift(self.mass, self.com - com)
-            + i_other
-            + shift(other.mass, c_other - com);
+        let inertia_com =
+            self.inertia_com + shift(self.mass, self.com - com) + i_other + shift(other.mass, c_other - com);
         RigidInertia { mass: m, com, inertia_com }
     }
 }

@@ -58,11 +58,7 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<RigidInertia, ModelError> {
     let t = &i.inertia;
     let m3 = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
     let frame = pose_of(&i.origin);
-    Ok(RigidInertia {
-        mass: i.mass.value,
-        com: frame.trans,
-        inertia_com: frame.rot * m3 * frame.rot.transpose(),
-    })
+    Ok(RigidInertia { mass: i.mass.value, com: frame.trans, inertia_com: frame.rot * m3 * frame.rot.transpose() })
 }
 
 fn is_massless(link: &urdf_rs::Link) -> bool {
@@ -77,8 +73,7 @@ fn check_moving(link: &urdf_rs::Link, inertia: &RigidInertia) -> Result<(), Mode
     if !(inertia.mass > 0.0) || !inertia.mass.is_finite() {
         return Err(ModelError::NonPositiveMass { link: link.name.clone(), mass: inertia.mass });
     }
-    check_inertia(&inertia.inertia_com)
-        .map_err(|why| ModelError::NonPhysicalInertia { link: link.name.clone(), why })
+    check_inertia(&inertia.inertia_com).map_err(|why| ModelError::NonPhysicalInertia { link: link.name.clone(), why })
 }
 
 impl Model {

@@ -1,8 +1,8 @@
 //! Shared helpers for the dynamics integration tests.
 #![allow(dead_code)]
 
-use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use dynamics::{Model, State};
+use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 
 pub fn model() -> Model {

@@ -2,9 +2,9 @@
 
 mod common;
 use common::*;
-use nalgebra::{DMatrix, DVector, Vector3};
 use dynamics::coords::{generalized_force_map, paper_from_state, state_from_paper, PaperDynamics};
 use dynamics::{aba, bias, crba, forward_kinematics, kinetic_energy, momentum, rnea, Data, Rk4, State};
+use nalgebra::{DMatrix, DVector, Vector3};
 use proptest::prelude::*;
 
 proptest! {
@@ -118,7 +118,9 @@ fn paper_acceleration(m: &dynamics::Model, s: &State, vd: &DVector<f64>, eps: f6
     dynamics::integrator::config_rate(s.q.as_slice(), s.v.as_slice(), &mut qdot);
     let at = |h: f64| {
         let mut q = s.q.clone();
-        for k in 0..15 { q[k] += h * qdot[k]; }
+        for k in 0..15 {
+            q[k] += h * qdot[k];
+        }
         let n = q.rows(3, 4).norm();
         q.rows_mut(3, 4).unscale_mut(n);
         let v = &s.v + vd * h;

@@ -34,8 +34,14 @@ fn bundled_robot_loads_as_specified() {
     assert_eq!(
         names,
         [
-            "j1_shoulder1_yaw", "j2_upper1_pitch", "j3_fore1_pitch", "j4_shoulder2_yaw",
-            "j5_upper2_pitch", "j6_fore2_pitch", "j7_mast_azimuth", "j8_dish_elevation"
+            "j1_shoulder1_yaw",
+            "j2_upper1_pitch",
+            "j3_fore1_pitch",
+            "j4_shoulder2_yaw",
+            "j5_upper2_pitch",
+            "j6_fore2_pitch",
+            "j7_mast_azimuth",
+            "j8_dish_elevation"
         ]
     );
     assert_eq!(m.bodies[3].name, "fore_1");
@@ -81,16 +87,15 @@ fn two_parents() {
 fn unsupported_joint() {
     let r = robot(&[link("base", 1.0, GOOD_I), link("a", 1.0, GOOD_I), joint("slide", "prismatic", "base", "a")]);
     let e = err(&r);
-    assert_eq!(e.to_string(), "joint 'slide' has type prismatic, which is not supported (revolute, continuous, fixed only)");
+    assert_eq!(
+        e.to_string(),
+        "joint 'slide' has type prismatic, which is not supported (revolute, continuous, fixed only)"
+    );
 }
 
 #[test]
 fn missing_inertia() {
-    let r = robot(&[
-        link("base", 1.0, GOOD_I),
-        r#"<link name="a"/>"#.to_string(),
-        joint("j", "revolute", "base", "a"),
-    ]);
+    let r = robot(&[link("base", 1.0, GOOD_I), r#"<link name="a"/>"#.to_string(), joint("j", "revolute", "base", "a")]);
     assert_eq!(err(&r).to_string(), "link 'a' has no inertial properties");
 }
 

@@ -13,7 +13,8 @@ fn rpem(c: &mut Criterion) {
     let mut theta = DVector::zeros(n);
     theta[0] = -2.0;
     theta[1] = 1.0;
-    let mut est = Rpem::new(o, 3, theta, DMatrix::identity(n, n) * 1e-4, DVector::from_element(n, 1e-12), 1e-10).unwrap();
+    let mut est =
+        Rpem::new(o, 3, theta, DMatrix::identity(n, n) * 1e-4, DVector::from_element(n, 1e-12), 1e-10).unwrap();
     let mut t = 0.0f64;
     let mut b1 = [0.0; 3];
     c.bench_function("rpem_update_predict_16_params", |b| {
@@ -29,9 +30,14 @@ fn rpem(c: &mut Criterion) {
 
 fn input_solve(c: &mut Criterion) {
     // A diagonally dominant B̂1 with couplings, the shape the RPEM gives.
-    let b1 = flight::M14::from_fn(|i, j| if i == j { 1.0 + 0.1 * i as f64 } else { 0.05 * ((i * 7 + j * 3) % 11) as f64 - 0.25 });
+    let b1 =
+        flight::M14::from_fn(
+            |i, j| if i == j { 1.0 + 0.1 * i as f64 } else { 0.05 * ((i * 7 + j * 3) % 11) as f64 - 0.25 },
+        );
     let r = flight::V14::from_fn(|i, _| (i as f64 * 0.37).sin());
-    c.bench_function("input_solve_14", |b| b.iter(|| black_box(flight::controller::solve_input(black_box(&b1), black_box(&r), 1e-9))));
+    c.bench_function("input_solve_14", |b| {
+        b.iter(|| black_box(flight::controller::solve_input(black_box(&b1), black_box(&r), 1e-9)))
+    });
 }
 
 criterion_group!(benches, rpem, input_solve);

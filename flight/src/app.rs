@@ -8,14 +8,14 @@
 //! flight side's figures of merit. The caller owns the clock and the
 //! transport ([`FlightPorts`]); the application allocates nothing per cycle.
 
+use crate::commanding::{Action, CommandGate, ModeView, Verdict};
+use crate::controller::ControllerError;
 use crate::controller::{Controller, Estimator};
 use crate::output_model::OutputModel;
 use crate::record::MissionRecorder;
-use crate::controller::ControllerError;
-use crate::commanding::{Action, CommandGate, ModeView, Verdict};
 use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
 use msgs::config::LaunchConfig;
-use msgs::messages::{EventKind, Mode, ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
 use msgs::summary::FlightReport;
 use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand, SENDER_LEN};
 use std::time::Instant;
@@ -147,7 +147,13 @@ impl FlightApp {
     /// Build the law for `cfg` on the flight side's own (mismatched)
     /// `model`, from the first valid frame `first` that `link` took.
     /// `timing`: keep each control step's compute time for the report.
-    pub fn new(cfg: &LaunchConfig, model: OutputModel, link: Link, first: SensorFrame, timing: bool) -> Result<Self, ControllerError> {
+    pub fn new(
+        cfg: &LaunchConfig,
+        model: OutputModel,
+        link: Link,
+        first: SensorFrame,
+        timing: bool,
+    ) -> Result<Self, ControllerError> {
         let ctl = Controller::new(cfg, model, &first.measurement)?;
         let cycles = (cfg.mission.duration() / cfg.control_period()).round() as usize;
         Ok(Self {
@@ -194,7 +200,13 @@ impl FlightApp {
     }
 
     pub fn counters(&self) -> LinkCounters {
-        LinkCounters { frames: self.link.frames, rejected: self.link.rejected, gaps: self.link.gaps, duplicates: self.link.duplicates, ..self.counters }
+        LinkCounters {
+            frames: self.link.frames,
+            rejected: self.link.rejected,
+            gaps: self.link.gaps,
+            duplicates: self.link.duplicates,
+            ..self.counters
+        }
     }
 
     /// The mission starts (MISSION_START event; the wall clock of the
@@ -212,19 +224,30 @@ impl FlightApp {
     fn command<P: FlightPorts>(&mut self, ports: &mut P, u: [f64; 14], m: Mode) -> Result<(), P::Error> {
         let header = self.headers.next(FlightTopic::Command, self.frame.header.sim_time_s);
         self.sent = u;
-        ports.command(&ActuatorCommand { header, command: u, mode: m.code(), sensor_sequence: self.frame.header.sequence })
+        ports.command(&ActuatorCommand {
+            header,
+            command: u,
+            mode: m.code(),
+            sensor_sequence: self.frame.header.sequence,
+        })
     }
 
     fn send_telemetry<P: FlightPorts>(&mut self, ports: &mut P, loop_stats: LoopStats) -> Result<(), P::Error> {
         let header = self.headers.next(FlightTopic::Telemetry, self.frame.header.sim_time_s);
-        let t = telemetry(header, &self.cx, &self.ctl, &self.frame, self.safe, &self.sent, &self.counters(), loop_stats);
+        let t =
+            telemetry(header, &self.cx, &self.ctl, &self.frame, self.safe, &self.sent, &self.counters(), loop_stats);
         ports.telemetry(&t)
     }
 
     /// One cycle of the rate group. `newest`: the newest valid new frame
     /// since the last cycle ([`Link::take`]), None if none came.
     /// `loop_stats` is asked only when telemetry goes out this cycle.
-    pub fn cycle<P: FlightPorts>(&mut self, newest: Option<SensorFrame>, ports: &mut P, loop_stats: impl FnOnce() -> LoopStats) -> Result<Outcome, P::Error> {
+    pub fn cycle<P: FlightPorts>(
+        &mut self,
+        newest: Option<SensorFrame>,
+        ports: &mut P,
+        loop_stats: impl FnOnce() -> LoopStats,
+    ) -> Result<Outcome, P::Error> {
         let k = self.cycle;
         self.cycle += 1;
         self.counters.cycle = k;
@@ -254,7 +277,13 @@ impl FlightApp {
                     (false, true) => "commanded",
                     (false, false) => "stale_sensors",
                 };
-                tracing::warn!(cycle = k, cause = code, stale_cycles = self.stale, last_frame_cycle = self.counters.last_frame_cycle, "SAFE entered");
+                tracing::warn!(
+                    cycle = k,
+                    cause = code,
+                    stale_cycles = self.stale,
+                    last_frame_cycle = self.counters.last_frame_cycle,
+                    "SAFE entered"
+                );
                 self.event(ports, EventKind::SafeEntered, code)?;
             }
             self.command(ports, [0.0; 14], Mode::Safe)?;
@@ -316,7 +345,14 @@ impl FlightApp {
                 return Ok(());
             }
             Verdict::Rejected(s) => {
-                tracing::warn!(kind, sender, sequence = tc.header.sequence, reason = s.name(), sim_time_s = now, "telecommand rejected");
+                tracing::warn!(
+                    kind,
+                    sender,
+                    sequence = tc.header.sequence,
+                    reason = s.name(),
+                    sim_time_s = now,
+                    "telecommand rejected"
+                );
                 self.event_parts(ports, EventKind::CommandRejected, &[kind, " ", s.name()])?;
                 s
             }
@@ -333,13 +369,27 @@ impl FlightApp {
                     }
                     Action::SetTelemetryDecimation(n) => self.tel_every = n as u64,
                 }
-                tracing::info!(kind, sender, sequence = tc.header.sequence, argument = tc.argument, sim_time_s = now, "telecommand accepted");
+                tracing::info!(
+                    kind,
+                    sender,
+                    sequence = tc.header.sequence,
+                    argument = tc.argument,
+                    sim_time_s = now,
+                    "telecommand accepted"
+                );
                 self.event_parts(ports, EventKind::CommandAccepted, &[kind, " by ", sender])?;
                 msgs::telecommand::AckStatus::Accepted
             }
         };
         let header = self.headers.next(FlightTopic::Ack, now);
-        ports.ack(&CommandAck { header, sender: tc.sender, command_sequence: tc.header.sequence, kind: tc.kind, status: status.code(), counters: self.gate.counters })
+        ports.ack(&CommandAck {
+            header,
+            sender: tc.sender,
+            command_sequence: tc.header.sequence,
+            kind: tc.kind,
+            status: status.code(),
+            counters: self.gate.counters,
+        })
     }
 
     /// Why an ABORT ended the mission, once one was accepted.
@@ -385,7 +435,14 @@ impl FlightApp {
     /// The mission ends: `last` is the frame after the last cycle (None if
     /// none came). Sends END, the last telemetry and MISSION_END; returns
     /// the flight report (with the real-time factor if `timed`).
-    pub fn finish<P: FlightPorts>(mut self, cfg: &LaunchConfig, last: Option<SensorFrame>, ports: &mut P, loop_stats: LoopStats, timed: bool) -> Result<FlightReport, P::Error> {
+    pub fn finish<P: FlightPorts>(
+        mut self,
+        cfg: &LaunchConfig,
+        last: Option<SensorFrame>,
+        ports: &mut P,
+        loop_stats: LoopStats,
+        timed: bool,
+    ) -> Result<FlightReport, P::Error> {
         let wall_s = self.started.elapsed().as_secs_f64();
         if let Some(f) = last {
             if self.have_cycle {

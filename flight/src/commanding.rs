@@ -8,7 +8,10 @@
 
 use msgs::config::Commands;
 use msgs::messages::SCHEMA_VERSION;
-use msgs::telecommand::{sender_str, AckStatus, CommandCounters, CommandKind, Telecommand, MAX_TELEMETRY_DECIMATION, MAX_WINDOW_S, SENDER_LEN};
+use msgs::telecommand::{
+    sender_str, AckStatus, CommandCounters, CommandKind, Telecommand, MAX_TELEMETRY_DECIMATION, MAX_WINDOW_S,
+    SENDER_LEN,
+};
 
 /// Senders the flight tracks sequence numbers for; a ninth is refused
 /// (`SENDERS_FULL`) rather than evicting one, which would reopen its replays.
@@ -54,7 +57,14 @@ impl CommandGate {
     /// A full bucket (`burst` tokens).
     pub fn new(cfg: &Commands) -> Self {
         let burst = cfg.burst.max(1) as f64;
-        Self { rate_per_s: cfg.rate_per_s, burst, tokens: burst, senders: [([0; SENDER_LEN], 0); MAX_SENDERS], n_senders: 0, counters: CommandCounters::default() }
+        Self {
+            rate_per_s: cfg.rate_per_s,
+            burst,
+            tokens: burst,
+            senders: [([0; SENDER_LEN], 0); MAX_SENDERS],
+            n_senders: 0,
+            counters: CommandCounters::default(),
+        }
     }
 
     /// Refill for `dt_s` of mission time (once per cycle).
@@ -93,7 +103,9 @@ impl CommandGate {
         let kind = tc.kind().ok_or(AckStatus::UnknownKind)?;
         sender_str(&tc.sender).ok_or(AckStatus::BadSender)?;
         let action = match kind {
-            CommandKind::SetTelemetryDecimation if (1..=MAX_TELEMETRY_DECIMATION).contains(&tc.argument) => Action::SetTelemetryDecimation(tc.argument as u32),
+            CommandKind::SetTelemetryDecimation if (1..=MAX_TELEMETRY_DECIMATION).contains(&tc.argument) => {
+                Action::SetTelemetryDecimation(tc.argument as u32)
+            }
             CommandKind::SetTelemetryDecimation => return Err(AckStatus::BadArgument),
             _ if tc.argument != 0 => return Err(AckStatus::BadArgument),
             CommandKind::Safe => Action::Safe,
@@ -167,12 +179,30 @@ mod tests {
         assert_eq!(g.judge(&tc("ops2", 1, CommandKind::Safe, 0), 1.0, SAFE), Verdict::Rejected(AckStatus::NotInMode));
         // …and the rejection above did not consume ops2's 1.
         assert_eq!(g.judge(&tc("ops2", 1, CommandKind::Resume, 0), 1.0, SAFE), Verdict::Accepted(Action::Resume));
-        assert_eq!(g.judge(&tc("ops", 6, CommandKind::Resume, 0), 1.0, NORMAL), Verdict::Rejected(AckStatus::NotInMode));
-        assert_eq!(g.judge(&tc("ops", 7, CommandKind::Safe, 0), 11.0, NORMAL), Verdict::Rejected(AckStatus::OutOfWindow));
-        assert_eq!(g.judge(&tc("ops", 7, CommandKind::Safe, 3), 1.0, NORMAL), Verdict::Rejected(AckStatus::BadArgument));
-        assert_eq!(g.judge(&tc("ops", 7, CommandKind::SetTelemetryDecimation, 0), 1.0, NORMAL), Verdict::Rejected(AckStatus::BadArgument));
-        assert_eq!(g.judge(&tc("ops", 7, CommandKind::SetTelemetryDecimation, 1001), 1.0, NORMAL), Verdict::Rejected(AckStatus::BadArgument));
-        assert_eq!(g.judge(&tc("ops", 7, CommandKind::SetTelemetryDecimation, 50), 1.0, NORMAL), Verdict::Accepted(Action::SetTelemetryDecimation(50)));
+        assert_eq!(
+            g.judge(&tc("ops", 6, CommandKind::Resume, 0), 1.0, NORMAL),
+            Verdict::Rejected(AckStatus::NotInMode)
+        );
+        assert_eq!(
+            g.judge(&tc("ops", 7, CommandKind::Safe, 0), 11.0, NORMAL),
+            Verdict::Rejected(AckStatus::OutOfWindow)
+        );
+        assert_eq!(
+            g.judge(&tc("ops", 7, CommandKind::Safe, 3), 1.0, NORMAL),
+            Verdict::Rejected(AckStatus::BadArgument)
+        );
+        assert_eq!(
+            g.judge(&tc("ops", 7, CommandKind::SetTelemetryDecimation, 0), 1.0, NORMAL),
+            Verdict::Rejected(AckStatus::BadArgument)
+        );
+        assert_eq!(
+            g.judge(&tc("ops", 7, CommandKind::SetTelemetryDecimation, 1001), 1.0, NORMAL),
+            Verdict::Rejected(AckStatus::BadArgument)
+        );
+        assert_eq!(
+            g.judge(&tc("ops", 7, CommandKind::SetTelemetryDecimation, 50), 1.0, NORMAL),
+            Verdict::Accepted(Action::SetTelemetryDecimation(50))
+        );
         let mut c = tc("ops", 8, CommandKind::Abort, 0);
         c.kind = 99;
         assert_eq!(g.judge(&c, 1.0, NORMAL), Verdict::Rejected(AckStatus::UnknownKind));
@@ -195,10 +225,19 @@ mod tests {
     fn a_ninth_sender_is_refused_not_evicting_one() {
         let mut g = gate();
         for i in 0..MAX_SENDERS {
-            assert_eq!(g.judge(&tc(&format!("s{i}"), 1, CommandKind::SetTelemetryDecimation, 1), 1.0, NORMAL), Verdict::Accepted(Action::SetTelemetryDecimation(1)));
+            assert_eq!(
+                g.judge(&tc(&format!("s{i}"), 1, CommandKind::SetTelemetryDecimation, 1), 1.0, NORMAL),
+                Verdict::Accepted(Action::SetTelemetryDecimation(1))
+            );
         }
-        assert_eq!(g.judge(&tc("s8", 1, CommandKind::SetTelemetryDecimation, 1), 1.0, NORMAL), Verdict::Rejected(AckStatus::SendersFull));
-        assert_eq!(g.judge(&tc("s0", 1, CommandKind::SetTelemetryDecimation, 1), 1.0, NORMAL), Verdict::Rejected(AckStatus::Replayed));
+        assert_eq!(
+            g.judge(&tc("s8", 1, CommandKind::SetTelemetryDecimation, 1), 1.0, NORMAL),
+            Verdict::Rejected(AckStatus::SendersFull)
+        );
+        assert_eq!(
+            g.judge(&tc("s0", 1, CommandKind::SetTelemetryDecimation, 1), 1.0, NORMAL),
+            Verdict::Rejected(AckStatus::Replayed)
+        );
     }
 
     #[test]
@@ -210,7 +249,9 @@ mod tests {
         for _ in 0..2500 {
             for _ in 0..20 {
                 seq += 1;
-                if let Verdict::Accepted(_) = g.judge(&tc("flood", seq, CommandKind::SetTelemetryDecimation, 25), 1.0, NORMAL) {
+                if let Verdict::Accepted(_) =
+                    g.judge(&tc("flood", seq, CommandKind::SetTelemetryDecimation, 25), 1.0, NORMAL)
+                {
                     accepted += 1;
                 }
             }

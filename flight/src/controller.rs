@@ -7,10 +7,10 @@ use crate::outputs::{measured_outputs, tracking_errors};
 use crate::plan::Plan;
 use crate::rpem::{Orders, RpemError};
 use crate::sliding::switching_gain;
-use crate::types::{ArmOutputs, Desired, M14, V14, N};
+use crate::types::{ArmOutputs, Desired, M14, N, V14};
+use dynamics::coords::paper_from_state;
 use msgs::config::{ErpVariant, EstimatorKind, GainPrior, LaunchConfig, Scenario, UncertaintySource};
 use msgs::Measurement;
-use dynamics::coords::paper_from_state;
 
 /// Where f̂ and B̂ come from.
 #[derive(Clone, Debug)]
@@ -173,7 +173,11 @@ pub fn actuator_limits(cfg: &LaunchConfig) -> V14 {
 impl Controller {
     /// Build the controller for `cfg`. `flight_model` is the flight side's
     /// own (mismatched) model; `initial` the first sensor frame.
-    pub fn new(cfg: &LaunchConfig, mut flight_model: OutputModel, initial: &Measurement) -> Result<Self, ControllerError> {
+    pub fn new(
+        cfg: &LaunchConfig,
+        mut flight_model: OutputModel,
+        initial: &Measurement,
+    ) -> Result<Self, ControllerError> {
         let law = crate::laws::build(cfg)?;
         let init = crate::plan::InitialState::from_measurement(initial);
         let plan = Plan::new(cfg, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
@@ -206,7 +210,9 @@ impl Controller {
                 let prominent = r.prominent_inputs(scenario);
                 let (gain0, release_gain) = match r.prior {
                     GainPrior::Model | GainPrior::ModelLive => (gain0, release_gain),
-                    GainPrior::Magnitude => (magnitude_guess(&gain0, &prominent), magnitude_guess(&release_gain, &prominent)),
+                    GainPrior::Magnitude => {
+                        (magnitude_guess(&gain0, &prominent), magnitude_guess(&release_gain, &prominent))
+                    }
                 };
                 let params = DirectModelParams {
                     orders: Orders::from_array(r.orders),
@@ -220,7 +226,11 @@ impl Controller {
                     structure: r.structure,
                 };
                 let live = (r.prior == GainPrior::ModelLive).then(|| Box::new(flight_model));
-                Estimator::Rpem { model: Box::new(DirectModel::new(params, &gain0)?), release_gain: Box::new(release_gain), live }
+                Estimator::Rpem {
+                    model: Box::new(DirectModel::new(params, &gain0)?),
+                    release_gain: Box::new(release_gain),
+                    live,
+                }
             }
         };
         let zero = V14::zeros();
@@ -257,7 +267,9 @@ impl Controller {
                 }))
             }),
             pwpf: match cfg.actuators.onoff.rated() {
-                Some(rated) if cfg.flight.pwpf.enabled => Some(crate::modulation::Pwpf::new(&cfg.flight.pwpf, rated, period_s)),
+                Some(rated) if cfg.flight.pwpf.enabled => {
+                    Some(crate::modulation::Pwpf::new(&cfg.flight.pwpf, rated, period_s))
+                }
                 _ => None,
             },
             law,
@@ -336,14 +348,16 @@ impl Controller {
                 let nu = (s - s0) / t_c;
                 let gain = match g.uncertainty {
                     UncertaintySource::Fixed => {
-                        let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
+                        let f =
+                            V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
                         switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v)
                     }
                     UncertaintySource::Estimated => {
                         // Eq. (29) with this cycle's bounds: F from the
                         // innovation less its sensor-noise part, D from the
                         // gains' covariance mapped through B̂1⁻¹.
-                        let f = V14::from_fn(|i, _| g.f_bound[i].max(g.d_sigmas * model.model_error_var(i).sqrt() / t_c));
+                        let f =
+                            V14::from_fn(|i, _| g.f_bound[i].max(g.d_sigmas * model.model_error_var(i).sqrt() / t_c));
                         let mut delta = M14::zeros();
                         model.gain_bounds(&b1, g.d_sigmas, g.coupling_rel, &mut delta);
                         match crate::sliding::relative_uncertainty(&delta, &b1, g.d_max) {

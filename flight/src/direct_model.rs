@@ -16,7 +16,7 @@
 //! pairs' current identified gains, so it sees input j alone.
 
 use crate::rpem::{Orders, Rpem, RpemError};
-use crate::types::{M14, V14, N};
+use crate::types::{M14, N, V14};
 use nalgebra::{DMatrix, DVector};
 
 pub use msgs::config::ModelStructure as Structure;
@@ -108,7 +108,11 @@ impl DirectModel {
     /// each parameter's own scale squared (its prior magnitude, or the
     /// largest input gain of the output for the other input coefficients,
     /// or 1 for the others).
-    pub fn prior(p: &DirectModelParams, inputs: &[usize], gain: &[f64; N]) -> (DVector<f64>, DMatrix<f64>, DVector<f64>) {
+    pub fn prior(
+        p: &DirectModelParams,
+        inputs: &[usize],
+        gain: &[f64; N],
+    ) -> (DVector<f64>, DMatrix<f64>, DVector<f64>) {
         let o = p.orders;
         let n = o.n_params(inputs.len());
         let mut theta = DVector::zeros(n);
@@ -178,7 +182,9 @@ impl DirectModel {
 
     /// Output i's model that holds its dominant input.
     fn primary_of(&self, i: usize) -> usize {
-        (0..self.models.len()).find(|&m| self.output_of[m] == i && self.inputs_of[m].contains(&self.dominant[i])).expect("every output has a model")
+        (0..self.models.len())
+            .find(|&m| self.output_of[m] == i && self.inputs_of[m].contains(&self.dominant[i]))
+            .expect("every output has a model")
     }
 
     fn dominant_of(inputs: &[usize], gain: &M14, i: usize) -> usize {

@@ -25,7 +25,11 @@ pub enum RobotError {
 /// The robot description of the mission file (relative URDF paths from
 /// the mission file's directory; empty = the bundled `sffr14`).
 pub fn robot_from_config(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, RobotError> {
-    let m = if cfg.robot.urdf.is_empty() { Model::sffr14() } else { Model::from_urdf_file(base_dir.join(&cfg.robot.urdf))? };
+    let m = if cfg.robot.urdf.is_empty() {
+        Model::sffr14()
+    } else {
+        Model::from_urdf_file(base_dir.join(&cfg.robot.urdf))?
+    };
     if m.n_joints() != 8 {
         return Err(RobotError::Joints(m.n_joints()));
     }
@@ -35,7 +39,11 @@ pub fn robot_from_config(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, R
 /// The two end-effector points `robot.end_effectors` names.
 pub fn end_effectors(cfg: &LaunchConfig, model: &Model) -> Result<[BodyPoint; 2], RobotError> {
     let ee = &cfg.robot.end_effectors;
-    let get = |i: usize| model.body_point(&ee[i].link, Vector3::from(ee[i].point_m)).ok_or_else(|| RobotError::UnknownLink(ee[i].link.clone()));
+    let get = |i: usize| {
+        model
+            .body_point(&ee[i].link, Vector3::from(ee[i].point_m))
+            .ok_or_else(|| RobotError::UnknownLink(ee[i].link.clone()))
+    };
     Ok([get(0)?, get(1)?])
 }
 

@@ -23,26 +23,26 @@
 //! * [`app`]: one cycle of the rate group (link, SAFE, law, telemetry, events).
 //! * [`flight_model`]: the flight side's own robot model.
 
-pub mod types;
-pub mod quintic;
-pub mod plan;
-pub mod target_fit;
-pub mod navigation;
-pub mod outputs;
-pub mod output_model;
-pub mod rpem;
-pub mod direct_model;
-pub mod sliding;
-pub mod laws;
-pub mod modulation;
-pub mod controller;
-pub mod nominal;
-pub mod metrics;
-pub mod record;
-pub mod telemetry;
-pub mod commanding;
 pub mod app;
+pub mod commanding;
+pub mod controller;
+pub mod direct_model;
 pub mod flight_model;
+pub mod laws;
+pub mod metrics;
+pub mod modulation;
+pub mod navigation;
+pub mod nominal;
+pub mod output_model;
+pub mod outputs;
+pub mod plan;
+pub mod quintic;
+pub mod record;
+pub mod rpem;
+pub mod sliding;
+pub mod target_fit;
+pub mod telemetry;
+pub mod types;
 
 pub use app::{FlightApp, FlightPorts, Link, Outcome};
 pub use controller::{Controller, Cycle, Estimator};

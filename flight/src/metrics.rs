@@ -1,6 +1,6 @@
 //! Figures of merit (docs/reference.md §4.5), accumulated cycle by cycle on the truth.
 
-use crate::types::{V14, N};
+use crate::types::{N, V14};
 
 /// Per-cycle accumulators. Feed the truth's tracking error and the applied
 /// outputs each control cycle.

@@ -9,7 +9,7 @@
 //!   thrusters (`[flight.pwpf]`): the law's continuous base command becomes
 //!   pulses of the rated thrust whose duty cycle follows it.
 
-use crate::types::{V14, N};
+use crate::types::{N, V14};
 use msgs::config::Pwpf as PwpfParams;
 
 #[derive(Clone, Debug)]

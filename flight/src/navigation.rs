@@ -112,9 +112,23 @@ impl Navigation {
             let rate = |f: &Measurement| unit_quat(&f.base_quat_xyzw) * v3(&f.base_twist[..3]);
             out.base_position_m = fuse3(&prev.base_position_m, &rate(prev), &rate(out), &m.base_position_m, dt, a);
             for e in 0..2 {
-                out.ee_position_m[e] = fuse3(&prev.ee_position_m[e], &v3(&prev.ee_velocity_mps[e]), &v3(&m.ee_velocity_mps[e]), &m.ee_position_m[e], dt, a);
+                out.ee_position_m[e] = fuse3(
+                    &prev.ee_position_m[e],
+                    &v3(&prev.ee_velocity_mps[e]),
+                    &v3(&m.ee_velocity_mps[e]),
+                    &m.ee_position_m[e],
+                    dt,
+                    a,
+                );
             }
-            out.target_rel_position_m = fuse3(&prev.target_rel_position_m, &v3(&prev.target_rel_velocity_mps), &v3(&m.target_rel_velocity_mps), &m.target_rel_position_m, dt, a);
+            out.target_rel_position_m = fuse3(
+                &prev.target_rel_position_m,
+                &v3(&prev.target_rel_velocity_mps),
+                &v3(&m.target_rel_velocity_mps),
+                &m.target_rel_position_m,
+                dt,
+                a,
+            );
         }
         if let Some(a) = gain(dt, p.joint_tau_s, k) {
             for k in 0..8 {

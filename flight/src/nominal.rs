@@ -7,11 +7,11 @@
 use crate::output_model::OutputModel;
 use crate::outputs::wrap_angle;
 use crate::plan::Plan;
-use crate::types::{V14, N};
-use msgs::config::Scenario;
-use nalgebra::Vector3;
+use crate::types::{N, V14};
 use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, state_from_paper};
 use dynamics::{rnea, Data};
+use msgs::config::Scenario;
+use nalgebra::Vector3;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Nominal {
@@ -40,7 +40,14 @@ impl Nominal {
 
 /// Inverse kinematics of `y_des` from the guess `qp` (updated in place).
 /// Returns the final residual (∞-norm).
-pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, scenario: Scenario, t: f64, y_des: &V14, qp: &mut [f64; 14]) -> f64 {
+pub fn inverse_kinematics(
+    om: &mut OutputModel,
+    plan: &Plan,
+    scenario: Scenario,
+    t: f64,
+    y_des: &V14,
+    qp: &mut [f64; 14],
+) -> f64 {
     let arms = plan.arm_outputs(t);
     let target = match plan {
         Plan::Capture(p) => p.target(t),
@@ -74,7 +81,14 @@ pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, scenario: Scenario,
 
 /// Sample the plan every `dt` over `[0, duration]` with the true model in
 /// `om`, starting the IK from `qp0`.
-pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64; 14], duration: f64, dt: f64) -> Nominal {
+pub fn nominal(
+    om: &mut OutputModel,
+    plan: &Plan,
+    scenario: Scenario,
+    qp0: [f64; 14],
+    duration: f64,
+    dt: f64,
+) -> Nominal {
     let steps = (duration / dt).round() as usize;
     let mut data = Data::new(&om.model);
     let mut qp = qp0;
@@ -108,7 +122,8 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64;
         let w = Vector3::new(v[3], v[4], v[5]);
         let vl = Vector3::new(v[0], v[1], v[2]);
         let a_lin = rt * Vector3::new(qddp[0], qddp[1], qddp[2]) - w.cross(&vl);
-        let a_ang = euler_rate_matrix(&d) * Vector3::new(qddp[3], qddp[4], qddp[5]) + euler_rate_matrix_dot_times(&d, &dd);
+        let a_ang =
+            euler_rate_matrix(&d) * Vector3::new(qddp[3], qddp[4], qddp[5]) + euler_rate_matrix_dot_times(&d, &dd);
         vd[0..3].copy_from_slice(a_lin.as_slice());
         vd[3..6].copy_from_slice(a_ang.as_slice());
         vd[6..14].copy_from_slice(&qddp.as_slice()[6..14]);
@@ -124,5 +139,13 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, scenario: Scenario, qp0: [f64;
             max_abs[i] = max_abs[i].max(u[i].abs());
         }
     }
-    Nominal { energy_j: energy, mean_abs_u: sum_abs / (steps + 1) as f64, max_abs_u: max_abs, max_ik_residual: max_res, samples: steps + 1, base_wrench, duration_s: steps as f64 * dt }
+    Nominal {
+        energy_j: energy,
+        mean_abs_u: sum_abs / (steps + 1) as f64,
+        max_abs_u: max_abs,
+        max_ik_residual: max_res,
+        samples: steps + 1,
+        base_wrench,
+        duration_s: steps as f64 * dt,
+    }
 }

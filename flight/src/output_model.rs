@@ -3,10 +3,14 @@
 //! estimator mode every cycle, and once at start-up for the RPEM prior.
 
 use crate::types::{ArmOutputs, M14, V14};
+use dynamics::coords::{
+    euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics,
+};
+use dynamics::{
+    body_accelerations, forward_kinematics, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model,
+};
 use msgs::config::Scenario;
 use nalgebra::{DMatrix, Matrix3, Vector3};
-use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics};
-use dynamics::{body_accelerations, forward_kinematics, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model};
 
 #[derive(Clone, Debug)]
 pub struct OutputModel {
@@ -69,7 +73,13 @@ impl OutputModel {
     }
 
     /// `J_q̂` (w.r.t. q̇_p) and `J̇_q̂ q̇_p` at `(q_p, q̇_p)`.
-    pub fn output_jacobian(&mut self, qp: &[f64; 14], qdp: &[f64; 14], scenario: Scenario, arms: ArmOutputs) -> (M14, V14) {
+    pub fn output_jacobian(
+        &mut self,
+        qp: &[f64; 14],
+        qdp: &[f64; 14],
+        scenario: Scenario,
+        arms: ArmOutputs,
+    ) -> (M14, V14) {
         let mut j = M14::identity();
         let mut jdq = V14::zeros();
         if scenario == Scenario::Sine {
@@ -153,7 +163,8 @@ pub fn actuators_from_generalized(qp: &[f64; 14], q: &V14) -> V14 {
     let d = Vector3::new(qp[3], qp[4], qp[5]);
     let mut u = *q;
     let f = rot_from_euler_zyx(&d).transpose() * Vector3::new(q[0], q[1], q[2]);
-    let n = euler_rate_matrix(&d).transpose().lu().solve(&Vector3::new(q[3], q[4], q[5])).unwrap_or_else(Vector3::zeros);
+    let n =
+        euler_rate_matrix(&d).transpose().lu().solve(&Vector3::new(q[3], q[4], q[5])).unwrap_or_else(Vector3::zeros);
     u.fixed_rows_mut::<3>(0).copy_from(&f);
     u.fixed_rows_mut::<3>(3).copy_from(&n);
     u

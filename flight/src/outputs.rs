@@ -2,10 +2,10 @@
 //! (docs/reference.md §4.1) — what the `rpem` mode uses: no kinematics, no Jacobians.
 
 use crate::types::{ArmOutputs, Desired, V14};
+use dynamics::coords::{euler_rate_matrix, euler_zyx_from_quat};
 use msgs::config::Scenario;
 use msgs::Measurement;
 use nalgebra::Vector3;
-use dynamics::coords::{euler_rate_matrix, euler_zyx_from_quat};
 
 /// Measured outputs `(q̂, q̂̇)`.
 pub fn measured_outputs(m: &Measurement, scenario: Scenario, arms: ArmOutputs) -> (V14, V14) {

@@ -2,10 +2,10 @@
 //! first two derivatives, analytic (no numerical differentiation).
 
 use crate::quintic::Quintic;
-use crate::types::{ArmOutputs, Desired, V14, N};
+use crate::types::{ArmOutputs, Desired, N, V14};
+use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_quat, rot_from_euler_zyx};
 use msgs::config::{LaunchConfig, Scenario};
 use nalgebra::{Matrix3, Vector3};
-use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_quat, rot_from_euler_zyx};
 
 /// `sine`: every output a sinusoid about home.
 #[derive(Clone, Debug)]

@@ -80,7 +80,12 @@ impl MissionRecorder {
                 let mut list = Vec::new();
                 for (m, st) in model.stats.iter().enumerate() {
                     for &j in &model.inputs_of[m] {
-                        list.push(EstimatorError { output: model.output_of[m] + 1, input: j + 1, mean: st.mean, variance: st.variance() });
+                        list.push(EstimatorError {
+                            output: model.output_of[m] + 1,
+                            input: j + 1,
+                            mean: st.mean,
+                            variance: st.variance(),
+                        });
                     }
                 }
                 (list, model.resets())

@@ -452,7 +452,12 @@ impl Rpem {
             // moves, and a cap's root is taken only where it binds: the
             // divisions and roots were this loop's cost, every entry, every
             // update. (Slices: nalgebra's own iterators are strided.)
-            let (caps, r1s, bs, r1_ts) = (&self.p_cap.as_slice()[..n], &self.r1.as_slice()[..n], &self.b_t.as_slice()[..n], &self.r1_t.as_slice()[..n]);
+            let (caps, r1s, bs, r1_ts) = (
+                &self.p_cap.as_slice()[..n],
+                &self.r1.as_slice()[..n],
+                &self.b_t.as_slice()[..n],
+                &self.r1_t.as_slice()[..n],
+            );
             let ds = &mut self.dq.as_mut_slice()[..n];
             for k in 0..n {
                 let (cap, r1, b, qkk, r1_scaled, dk) = (caps[k], r1s[k], bs[k], qs[k * (n + 1)], r1_ts[k], &mut ds[k]);
@@ -488,7 +493,9 @@ impl Rpem {
                 self.dq.fill(1.0);
                 self.r1_t.copy_from(&self.r1);
             } else if capped {
-                for ((r1_t, &r1), &dk) in self.r1_t.as_mut_slice().iter_mut().zip(self.r1.as_slice()).zip(self.dq.as_slice()) {
+                for ((r1_t, &r1), &dk) in
+                    self.r1_t.as_mut_slice().iter_mut().zip(self.r1.as_slice()).zip(self.dq.as_slice())
+                {
                     *r1_t = r1 / (dk * dk);
                 }
             }

@@ -1,7 +1,7 @@
 //! Sliding-mode pieces: the Etta Regulating Procedure (paper Eqs. 30-31) and the
 //! switching gain K from the MIMO sliding condition.
 
-use crate::types::{M14, V14, N};
+use crate::types::{M14, N, V14};
 use msgs::config::ErpVariant;
 
 /// RSMC's reaching gain by the Etta Regulating Procedure: Eq. (30)
@@ -131,7 +131,13 @@ mod tests {
     }
 
     fn sgn(x: f64) -> f64 {
-        if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 }
+        if x > 0.0 {
+            1.0
+        } else if x < 0.0 {
+            -1.0
+        } else {
+            0.0
+        }
     }
 
     #[test]

@@ -4,7 +4,7 @@
 use crate::controller::{Controller, Estimator};
 use crate::record::ee_errors;
 use msgs::config::{LaunchConfig, Scenario};
-use msgs::messages::{Phase, Header, LoopStats, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::messages::{Header, LoopStats, Phase, SensorFrame, Telemetry, SCHEMA_VERSION};
 
 /// What the telemetry needs beyond the controller and the frame: constant
 /// per mission.
@@ -79,7 +79,16 @@ pub struct LinkCounters {
 
 /// Telemetry of the controller's last cycle on `frame`; `command` is what
 /// was really sent (zeros in SAFE).
-pub fn telemetry(header: Header, cx: &TelemetryContext, ctl: &Controller, frame: &SensorFrame, safe: bool, command: &[f64; 14], link: &LinkCounters, loop_stats: LoopStats) -> Telemetry {
+pub fn telemetry(
+    header: Header,
+    cx: &TelemetryContext,
+    ctl: &Controller,
+    frame: &SensorFrame,
+    safe: bool,
+    command: &[f64; 14],
+    link: &LinkCounters,
+    loop_stats: LoopStats,
+) -> Telemetry {
     let c = &ctl.last;
     let a = |v: &crate::V14| -> [f64; 14] { std::array::from_fn(|i| v[i]) };
     let mut rpem_a1 = [0.0; 14];

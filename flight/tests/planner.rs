@@ -2,13 +2,13 @@
 //! continuously in position, rate and acceleration, and the inverse
 //! kinematics reproduces the planned outputs.
 
+use dynamics::Model;
 use flight::nominal::inverse_kinematics;
 use flight::output_model::OutputModel;
 use flight::plan::{InitialState, Plan};
 use flight::{ArmOutputs, V14};
 use msgs::config::{LaunchConfig, Scenario};
 use nalgebra::Vector3;
-use dynamics::Model;
 
 fn capture_plan() -> (LaunchConfig, Plan, OutputModel) {
     let cfg = LaunchConfig::default();
@@ -112,7 +112,8 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
         assert!(inverse_kinematics(&mut om, &plan, Scenario::Capture, t, &d.q, &mut qp) < 1e-10);
         let mut joints = [0.0; 8];
         joints.copy_from_slice(&qp[6..14]);
-        let [p0, p1] = axis_model.ee_positions(&Vector3::new(qp[0], qp[1], qp[2]), &Vector3::new(qp[3], qp[4], qp[5]), &joints);
+        let [p0, p1] =
+            axis_model.ee_positions(&Vector3::new(qp[0], qp[1], qp[2]), &Vector3::new(qp[3], qp[4], qp[5]), &joints);
         let err = (p1 - p0).normalize().dot(&want).clamp(-1.0, 1.0).acos();
         assert!(err < 1e-6, "antenna {err:e} rad off its direction at t = {t}");
     }

@@ -27,7 +27,9 @@ fn stability_test_knows_roots() {
 /// identify it; every parameter must come within 5 % of the truth.
 fn identify(orders: Orders, a: &[f64], b: &[f64], f: &[f64], c: &[f64], d: &[f64], sigma: f64, steps: usize) {
     let n = orders.n_params(1);
-    let mut est = Rpem::new(orders, 1, DVector::zeros(n), DMatrix::identity(n, n) * 10.0, DVector::zeros(n), sigma * sigma).unwrap();
+    let mut est =
+        Rpem::new(orders, 1, DVector::zeros(n), DMatrix::identity(n, n) * 10.0, DVector::zeros(n), sigma * sigma)
+            .unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let (mut y, mut u, mut w, mut e, mut nz) = (vec![0.0; 8], vec![0.0; 8], vec![0.0; 8], vec![0.0; 8], vec![0.0; 8]);
     let push = |h: &mut Vec<f64>, x: f64| {
@@ -37,8 +39,10 @@ fn identify(orders: Orders, a: &[f64], b: &[f64], f: &[f64], c: &[f64], d: &[f64
     for _ in 0..steps {
         let et = sigma * normal(&mut rng);
         // w(t) = Σ b_k u(t−k) − Σ f_k w(t−k); noise D n = C e; A y = w + n.
-        let wt: f64 = b.iter().enumerate().map(|(k, bk)| bk * u[k]).sum::<f64>() - f.iter().enumerate().map(|(k, fk)| fk * w[k]).sum::<f64>();
-        let nt: f64 = et + c.iter().enumerate().map(|(k, ck)| ck * e[k]).sum::<f64>() - d.iter().enumerate().map(|(k, dk)| dk * nz[k]).sum::<f64>();
+        let wt: f64 = b.iter().enumerate().map(|(k, bk)| bk * u[k]).sum::<f64>()
+            - f.iter().enumerate().map(|(k, fk)| fk * w[k]).sum::<f64>();
+        let nt: f64 = et + c.iter().enumerate().map(|(k, ck)| ck * e[k]).sum::<f64>()
+            - d.iter().enumerate().map(|(k, dk)| dk * nz[k]).sum::<f64>();
         let yt = wt + nt - a.iter().enumerate().map(|(k, ak)| ak * y[k]).sum::<f64>();
         est.update(yt, &[u[0]]);
         let ut = if rng.random::<bool>() { 1.0 } else { -1.0 };
@@ -50,7 +54,11 @@ fn identify(orders: Orders, a: &[f64], b: &[f64], f: &[f64], c: &[f64], d: &[f64
     }
     let truth: Vec<f64> = [a, b, f, c, d].concat();
     for (k, (&t, &g)) in truth.iter().zip(est.theta.iter()).enumerate() {
-        assert!((g - t).abs() <= 0.05 * t.abs(), "parameter {k}: estimated {g}, true {t}; all {:?}", est.theta.as_slice());
+        assert!(
+            (g - t).abs() <= 0.05 * t.abs(),
+            "parameter {k}: estimated {g}, true {t}; all {:?}",
+            est.theta.as_slice()
+        );
     }
 }
 
@@ -81,7 +89,15 @@ fn identifies_output_error_within_5_percent() {
 fn tracks_a_drifting_parameter_with_r1() {
     let orders = Orders { na: 1, nb: 1, nc: 0, nd: 0, nf: 0, nk: 1 };
     let run = |r1: f64| {
-        let mut est = Rpem::new(orders, 1, DVector::from_vec(vec![0.0, 0.5]), DMatrix::identity(2, 2), DVector::from_element(2, r1), 0.01).unwrap();
+        let mut est = Rpem::new(
+            orders,
+            1,
+            DVector::from_vec(vec![0.0, 0.5]),
+            DMatrix::identity(2, 2),
+            DVector::from_element(2, r1),
+            0.01,
+        )
+        .unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let (mut y1, mut u1) = (0.0, 0.0);
         let steps = 20_000;
@@ -106,7 +122,8 @@ fn tracks_a_drifting_parameter_with_r1() {
 fn matches_recursive_least_squares_for_arx() {
     let orders = Orders { na: 2, nb: 2, nc: 0, nd: 0, nf: 0, nk: 1 };
     let r2 = 0.25;
-    let mut est = Rpem::new(orders, 1, DVector::zeros(4), DMatrix::identity(4, 4) * (100.0 * r2), DVector::zeros(4), r2).unwrap();
+    let mut est =
+        Rpem::new(orders, 1, DVector::zeros(4), DMatrix::identity(4, 4) * (100.0 * r2), DVector::zeros(4), r2).unwrap();
     let mut theta = DVector::<f64>::zeros(4);
     let mut p = DMatrix::<f64>::identity(4, 4) * 100.0;
     let mut rng = ChaCha8Rng::seed_from_u64(11);

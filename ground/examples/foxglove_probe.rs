@@ -33,7 +33,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         topics.insert(id, c["topic"].as_str().unwrap_or("?").to_string());
                         subs.push(serde_json::json!({ "id": id, "channelId": id }));
                     }
-                    ws.send(Message::text(serde_json::json!({ "op": "subscribe", "subscriptions": subs }).to_string()))?;
+                    ws.send(Message::text(
+                        serde_json::json!({ "op": "subscribe", "subscriptions": subs }).to_string(),
+                    ))?;
                 }
             }
             Ok(Message::Binary(b)) if b.len() >= 13 && b[0] == 1 => {
@@ -44,11 +46,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             Ok(Message::Close(_)) => break,
             Ok(_) => {}
-            Err(tungstenite::Error::Io(e)) if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {}
+            Err(tungstenite::Error::Io(e))
+                if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) => {}
             Err(_) => break, // the server went away
         }
     }
-    let out: BTreeMap<_, _> = counts.into_iter().map(|(t, (n, b))| (t, serde_json::json!({ "messages": n, "bytes": b }))).collect();
+    let out: BTreeMap<_, _> =
+        counts.into_iter().map(|(t, (n, b))| (t, serde_json::json!({ "messages": n, "bytes": b }))).collect();
     println!("{}", serde_json::to_string(&out)?);
     Ok(())
 }

@@ -88,7 +88,8 @@ impl Camera {
     /// `None` behind the camera.
     pub fn project(&self, p: &Vector3<f64>) -> Option<(f64, f64, f64)> {
         let c = self.rot * (p - self.eye);
-        (c.z > 0.05).then(|| (self.centre_px.0 + self.focal_px * c.x / c.z, self.centre_px.1 - self.focal_px * c.y / c.z, c.z))
+        (c.z > 0.05)
+            .then(|| (self.centre_px.0 + self.focal_px * c.x / c.z, self.centre_px.1 - self.focal_px * c.y / c.z, c.z))
     }
 
     fn facing(&self, centre: &Vector3<f64>, normal: &Vector3<f64>) -> bool {
@@ -129,7 +130,11 @@ fn faces(items: &mut Vec<Item>, cam: &Camera, faces: &[(Vec<Vector3<f64>>, Vecto
         let proj: Option<Vec<_>> = pts.iter().map(|p| cam.project(p)).collect();
         let Some(proj) = proj else { continue };
         let depth = cam.project(&centre).map(|p| p.2).unwrap_or(0.0);
-        items.push(Item::Polygon { depth, pts: proj.iter().map(|p| (p.0 as i32, p.1 as i32)).collect(), color: shade(rgba, n, cam) });
+        items.push(Item::Polygon {
+            depth,
+            pts: proj.iter().map(|p| (p.0 as i32, p.1 as i32)).collect(),
+            color: shade(rgba, n, cam),
+        });
     }
 }
 
@@ -158,7 +163,12 @@ fn box_faces(rot: &Matrix3<f64>, centre: &Vector3<f64>, e: [f64; 3]) -> Vec<(Vec
 }
 
 /// Faces of a cylinder along the local z axis, 16 sides.
-fn cylinder_faces(rot: &Matrix3<f64>, centre: &Vector3<f64>, radius: f64, length: f64) -> Vec<(Vec<Vector3<f64>>, Vector3<f64>)> {
+fn cylinder_faces(
+    rot: &Matrix3<f64>,
+    centre: &Vector3<f64>,
+    radius: f64,
+    length: f64,
+) -> Vec<(Vec<Vector3<f64>>, Vector3<f64>)> {
     const N: usize = 16;
     let ring = |z: f64| -> Vec<Vector3<f64>> {
         (0..N)
@@ -194,10 +204,18 @@ fn items(scene: &Scene, cam: &Camera, frame: &SensorFrame) -> Vec<Item> {
         let x = poses[v.body].compose(&v.placement);
         match v.shape {
             Shape::Box(e) => faces(&mut items, cam, &box_faces(&x.rot, &x.trans, e), v.rgba),
-            Shape::Cylinder { radius, length } => faces(&mut items, cam, &cylinder_faces(&x.rot, &x.trans, radius, length), v.rgba),
+            Shape::Cylinder { radius, length } => {
+                faces(&mut items, cam, &cylinder_faces(&x.rot, &x.trans, radius, length), v.rgba)
+            }
             Shape::Sphere { radius } => {
                 if let Some(p) = cam.project(&x.trans) {
-                    items.push(Item::Disc { depth: p.2, at: (p.0 as i32, p.1 as i32), r: (cam.focal_px * radius / p.2) as i32, color: color(v.rgba), filled: true });
+                    items.push(Item::Disc {
+                        depth: p.2,
+                        at: (p.0 as i32, p.1 as i32),
+                        r: (cam.focal_px * radius / p.2) as i32,
+                        color: color(v.rgba),
+                        filled: true,
+                    });
                 }
             }
         }
@@ -230,26 +248,51 @@ fn items(scene: &Scene, cam: &Camera, frame: &SensorFrame) -> Vec<Item> {
 fn disc(items: &mut Vec<Item>, cam: &Camera, p: &Vector3<f64>, radius: f64, rgba: [f64; 4], filled: bool, bias: f64) {
     if let Some(q) = cam.project(p) {
         // `bias` (m) draws markers over the surface they sit on.
-        items.push(Item::Disc { depth: q.2 + bias, at: (q.0 as i32, q.1 as i32), r: ((cam.focal_px * radius / q.2) as i32).max(3), color: color(rgba), filled });
+        items.push(Item::Disc {
+            depth: q.2 + bias,
+            at: (q.0 as i32, q.1 as i32),
+            r: ((cam.focal_px * radius / q.2) as i32).max(3),
+            color: color(rgba),
+            filled,
+        });
     }
 }
 
 fn arrow(items: &mut Vec<Item>, cam: &Camera, from: &Vector3<f64>, dir: &Vector3<f64>, rgba: [f64; 4]) {
     let to = from + dir * 0.7;
     if let (Some(a), Some(b)) = (cam.project(from), cam.project(&to)) {
-        items.push(Item::Line { depth: b.2.min(a.2) - 0.3, a: (a.0 as i32, a.1 as i32), b: (b.0 as i32, b.1 as i32), color: color(rgba), width: 3 });
+        items.push(Item::Line {
+            depth: b.2.min(a.2) - 0.3,
+            a: (a.0 as i32, a.1 as i32),
+            b: (b.0 as i32, b.1 as i32),
+            color: color(rgba),
+            width: 3,
+        });
     }
 }
 
 /// Draw one frame on `area` (cleared first).
-fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scene: &Scene, cam: &Camera, frame: &SensorFrame, caption: &str, phase: &str) -> Result<(), String> {
+fn draw<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    scene: &Scene,
+    cam: &Camera,
+    frame: &SensorFrame,
+    caption: &str,
+    phase: &str,
+) -> Result<(), String> {
     let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
     area.fill(&RGBColor(250, 250, 252)).map_err(e)?;
     // A reference grid in the inertial z = −1 m plane, 1 m squares.
     for i in -3..=6 {
         for (a, b) in [((i as f64, -3.0), (i as f64, 3.0)), ((-3.0, (i as f64).min(3.0)), (6.0, (i as f64).min(3.0)))] {
-            if let (Some(p), Some(q)) = (cam.project(&Vector3::new(a.0, a.1, -1.0)), cam.project(&Vector3::new(b.0, b.1, -1.0))) {
-                area.draw(&PathElement::new(vec![(p.0 as i32, p.1 as i32), (q.0 as i32, q.1 as i32)], RGBColor(220, 222, 230))).map_err(e)?;
+            if let (Some(p), Some(q)) =
+                (cam.project(&Vector3::new(a.0, a.1, -1.0)), cam.project(&Vector3::new(b.0, b.1, -1.0)))
+            {
+                area.draw(&PathElement::new(
+                    vec![(p.0 as i32, p.1 as i32), (q.0 as i32, q.1 as i32)],
+                    RGBColor(220, 222, 230),
+                ))
+                .map_err(e)?;
             }
         }
     }
@@ -267,13 +310,16 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, scene: &Scene, cam: &
                 let style = if *filled { color.filled() } else { color.stroke_width(2) };
                 area.draw(&Circle::new(*at, *r, style)).map_err(e)?;
             }
-            Item::Line { a, b, color, width, .. } => area.draw(&PathElement::new(vec![*a, *b], color.stroke_width(*width))).map_err(e)?,
+            Item::Line { a, b, color, width, .. } => {
+                area.draw(&PathElement::new(vec![*a, *b], color.stroke_width(*width))).map_err(e)?
+            }
         }
     }
     let t = frame.header.sim_time_s;
     let font = (FONT, 16).into_font().color(&BLACK);
     area.draw(&Text::new(format!("t = {t:5.1} s   {phase}"), (10, 8), font.clone())).map_err(e)?;
-    area.draw(&Text::new(caption.to_string(), (10, 28), (FONT, 13).into_font().color(&RGBColor(90, 90, 100)))).map_err(e)?;
+    area.draw(&Text::new(caption.to_string(), (10, 28), (FONT, 13).into_font().color(&RGBColor(90, 90, 100))))
+        .map_err(e)?;
     Ok(())
 }
 
@@ -294,7 +340,10 @@ fn caption(rec: &Recording) -> String {
 fn scene_of(rec: &Recording) -> Result<Scene, ReportError> {
     let spec = SceneSpec::from_recording(rec)
         .map_err(|e| ReportError::Plot { file: "animation".into(), why: e.to_string() })?
-        .ok_or_else(|| ReportError::Plot { file: "animation".into(), why: "the recording has no scene record (recorded with --no-scene?)".into() })?;
+        .ok_or_else(|| ReportError::Plot {
+            file: "animation".into(),
+            why: "the recording has no scene record (recorded with --no-scene?)".into(),
+        })?;
     Scene::from_spec(spec).map_err(|e| ReportError::Plot { file: "animation".into(), why: e.to_string() })
 }
 

@@ -113,7 +113,8 @@ impl Server {
             stop: AtomicBool::new(false),
         });
         let s = shared.clone();
-        let accept = std::thread::Builder::new().name("foxglove-accept".into()).spawn(move || accept_loop(listener, s))?;
+        let accept =
+            std::thread::Builder::new().name("foxglove-accept".into()).spawn(move || accept_loop(listener, s))?;
         Ok(Self { shared, addr, accept: Some(accept) })
     }
 
@@ -206,7 +207,13 @@ fn accept_loop(listener: TcpListener, shared: Arc<Shared>) {
 /// (Foxglove does); a client that offers none is served all the same.
 fn handshake(stream: TcpStream) -> Result<WebSocket<TcpStream>, String> {
     let pick = |req: &HttpRequest, mut resp: HttpResponse| -> Result<HttpResponse, ErrorResponse> {
-        let offered = req.headers().get_all("Sec-WebSocket-Protocol").iter().filter_map(|v| v.to_str().ok()).flat_map(|v| v.split(',')).any(|p| p.trim() == SUBPROTOCOL);
+        let offered = req
+            .headers()
+            .get_all("Sec-WebSocket-Protocol")
+            .iter()
+            .filter_map(|v| v.to_str().ok())
+            .flat_map(|v| v.split(','))
+            .any(|p| p.trim() == SUBPROTOCOL);
         if offered {
             resp.headers_mut().insert("Sec-WebSocket-Protocol", SUBPROTOCOL.parse().expect("a valid header value"));
         }
@@ -288,22 +295,35 @@ pub enum ClientRequest {
 /// Parse a client's text message; `Err` for anything malformed.
 pub fn parse_request(text: &str) -> Result<ClientRequest, String> {
     let v: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
-    let u32_of = |v: &serde_json::Value, what: &str| v.as_u64().and_then(|x| u32::try_from(x).ok()).ok_or_else(|| format!("{what} is not a u32"));
+    let u32_of = |v: &serde_json::Value, what: &str| {
+        v.as_u64().and_then(|x| u32::try_from(x).ok()).ok_or_else(|| format!("{what} is not a u32"))
+    };
     match v["op"].as_str() {
         Some("subscribe") => {
             let subs = v["subscriptions"].as_array().ok_or("subscribe without subscriptions")?;
-            subs.iter().map(|s| Ok((u32_of(&s["id"], "id")?, u32_of(&s["channelId"], "channelId")?))).collect::<Result<_, String>>().map(ClientRequest::Subscribe)
+            subs.iter()
+                .map(|s| Ok((u32_of(&s["id"], "id")?, u32_of(&s["channelId"], "channelId")?)))
+                .collect::<Result<_, String>>()
+                .map(ClientRequest::Subscribe)
         }
         Some("unsubscribe") => {
             let ids = v["subscriptionIds"].as_array().ok_or("unsubscribe without subscriptionIds")?;
-            ids.iter().map(|i| u32_of(i, "subscription id")).collect::<Result<_, String>>().map(ClientRequest::Unsubscribe)
+            ids.iter()
+                .map(|i| u32_of(i, "subscription id"))
+                .collect::<Result<_, String>>()
+                .map(ClientRequest::Unsubscribe)
         }
         Some(_) => Ok(ClientRequest::Other),
         None => Err("no op".into()),
     }
 }
 
-fn session(ws: &mut WebSocket<TcpStream>, rx: &Receiver<Frame>, subs: &Mutex<HashMap<u32, u32>>, shared: &Shared) -> Result<(), String> {
+fn session(
+    ws: &mut WebSocket<TcpStream>,
+    rx: &Receiver<Frame>,
+    subs: &Mutex<HashMap<u32, u32>>,
+    shared: &Shared,
+) -> Result<(), String> {
     let e = |e: tungstenite::Error| e.to_string();
     ws.send(WsMessage::text(server_info(shared))).map_err(e)?;
     ws.send(WsMessage::text(advertise(shared))).map_err(e)?;
@@ -332,7 +352,8 @@ fn session(ws: &mut WebSocket<TcpStream>, rx: &Receiver<Frame>, subs: &Mutex<Has
             },
             Ok(WsMessage::Close(_)) => return Err("closed by the client".into()),
             Ok(_) => {}
-            Err(tungstenite::Error::Io(io)) if matches!(io.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {}
+            Err(tungstenite::Error::Io(io))
+                if matches!(io.kind(), io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut) => {}
             Err(err) => return Err(err.to_string()),
         }
         // Everything queued, then one flush.
@@ -362,12 +383,22 @@ pub fn scene_channel(i: usize) -> u32 {
 /// Schemas, then (with a scene) the scene's four, as a recording has them.
 pub fn mission_channels(with_scene: bool) -> Vec<Channel> {
     fn flight<T: Message>() -> Channel {
-        Channel { id: topic_channel(T::TOPIC), topic: T::TOPIC.name().to_string(), schema_name: T::TYPE_NAME.to_string(), schema: json_schema::<T>().to_string() }
+        Channel {
+            id: topic_channel(T::TOPIC),
+            topic: T::TOPIC.name().to_string(),
+            schema_name: T::TYPE_NAME.to_string(),
+            schema: json_schema::<T>().to_string(),
+        }
     }
     let mut c = vec![flight::<SensorFrame>(), flight::<ActuatorCommand>(), flight::<Telemetry>(), flight::<Event>()];
     if with_scene {
         for (i, (topic, name, schema)) in crate::scene::CHANNELS.iter().enumerate() {
-            c.push(Channel { id: scene_channel(i), topic: topic.to_string(), schema_name: name.to_string(), schema: schema.to_string() });
+            c.push(Channel {
+                id: scene_channel(i),
+                topic: topic.to_string(),
+                schema_name: name.to_string(),
+                schema: schema.to_string(),
+            });
         }
     }
     c
@@ -394,7 +425,14 @@ impl Live {
             server.latch(scene_channel(3), 0, s.robot_description().to_string().as_bytes());
         }
         let scene_period_s = if scene_hz > 0.0 { 1.0 / scene_hz } else { 0.0 };
-        Self { server, scene, log_name: log_name.to_string(), buf: Vec::with_capacity(4096), scene_period_s, last_drawn_s: f64::NEG_INFINITY }
+        Self {
+            server,
+            scene,
+            log_name: log_name.to_string(),
+            buf: Vec::with_capacity(4096),
+            scene_period_s,
+            last_drawn_s: f64::NEG_INFINITY,
+        }
     }
 
     pub fn server(&self) -> &Server {
@@ -432,10 +470,23 @@ mod tests {
 
     #[test]
     fn requests_parse_and_garbage_is_an_error() {
-        assert_eq!(parse_request(r#"{"op":"subscribe","subscriptions":[{"id":7,"channelId":2}]}"#), Ok(ClientRequest::Subscribe(vec![(7, 2)])));
-        assert_eq!(parse_request(r#"{"op":"unsubscribe","subscriptionIds":[7]}"#), Ok(ClientRequest::Unsubscribe(vec![7])));
+        assert_eq!(
+            parse_request(r#"{"op":"subscribe","subscriptions":[{"id":7,"channelId":2}]}"#),
+            Ok(ClientRequest::Subscribe(vec![(7, 2)]))
+        );
+        assert_eq!(
+            parse_request(r#"{"op":"unsubscribe","subscriptionIds":[7]}"#),
+            Ok(ClientRequest::Unsubscribe(vec![7]))
+        );
         assert_eq!(parse_request(r#"{"op":"getParameters"}"#), Ok(ClientRequest::Other));
-        for bad in ["", "{", "[]", r#"{"op":"subscribe"}"#, r#"{"op":"subscribe","subscriptions":[{"id":-1,"channelId":2}]}"#, r#"{"op":"unsubscribe","subscriptionIds":["x"]}"#] {
+        for bad in [
+            "",
+            "{",
+            "[]",
+            r#"{"op":"subscribe"}"#,
+            r#"{"op":"subscribe","subscriptions":[{"id":-1,"channelId":2}]}"#,
+            r#"{"op":"unsubscribe","subscriptionIds":["x"]}"#,
+        ] {
             assert!(parse_request(bad).is_err(), "{bad}");
         }
     }

@@ -105,18 +105,30 @@ fn is_loopback(host: &str) -> bool {
 /// file readable); plain `tcp/` on a non-loopback address is refused
 /// unless `allow_insecure` (then a warning). Telecommands cross only a TLS
 /// link, or a plain one with `allow_insecure`.
-pub fn secured(mode: Mode, endpoint: &str, link: &msgs::config::Link, base_dir: &Path) -> Result<LinkConfig, LinkError> {
+pub fn secured(
+    mode: Mode,
+    endpoint: &str,
+    link: &msgs::config::Link,
+    base_dir: &Path,
+) -> Result<LinkConfig, LinkError> {
     let (scheme, host) = check_endpoint(endpoint)?;
     let tls = if scheme == "tls" {
         if !link.has_tls() {
-            return Err(LinkError::Security(format!("{endpoint}: a tls/ endpoint needs [link] ca_cert, cert and key in the mission file")));
+            return Err(LinkError::Security(format!(
+                "{endpoint}: a tls/ endpoint needs [link] ca_cert, cert and key in the mission file"
+            )));
         }
         let file = |key: &str, p: &str| -> Result<PathBuf, LinkError> {
             let path = base_dir.join(p);
-            std::fs::metadata(&path).map_err(|e| LinkError::Security(format!("link.{key} = {}: {e}", path.display())))?;
+            std::fs::metadata(&path)
+                .map_err(|e| LinkError::Security(format!("link.{key} = {}: {e}", path.display())))?;
             Ok(path)
         };
-        Some(TlsFiles { ca: file("ca_cert", &link.ca_cert)?, cert: file("cert", &link.cert)?, key: file("key", &link.key)? })
+        Some(TlsFiles {
+            ca: file("ca_cert", &link.ca_cert)?,
+            cert: file("cert", &link.cert)?,
+            key: file("key", &link.key)?,
+        })
     } else {
         if !is_loopback(host) {
             if !link.allow_insecure {
@@ -139,12 +151,26 @@ pub fn secured(mode: Mode, endpoint: &str, link: &msgs::config::Link, base_dir: 
 impl LinkConfig {
     /// The vehicle side: a peer listening on plain `listen` (no telecommands).
     pub fn bridge(listen: &str) -> Self {
-        Self { mode: Mode::Peer, listen: vec![listen.to_string()], connect: vec![], tls: None, commands: false, connect_timeout_ms: -1 }
+        Self {
+            mode: Mode::Peer,
+            listen: vec![listen.to_string()],
+            connect: vec![],
+            tls: None,
+            commands: false,
+            connect_timeout_ms: -1,
+        }
     }
 
     /// A ground station connecting to the bridge at plain `connect`.
     pub fn station(connect: &str) -> Self {
-        Self { mode: Mode::Client, listen: vec![], connect: vec![connect.to_string()], tls: None, commands: false, connect_timeout_ms: -1 }
+        Self {
+            mode: Mode::Client,
+            listen: vec![],
+            connect: vec![connect.to_string()],
+            tls: None,
+            commands: false,
+            connect_timeout_ms: -1,
+        }
     }
 
     /// The zenoh configuration: our endpoints, no scouting.
@@ -217,7 +243,11 @@ fn publish<T: Wire>(p: &zenoh::pubsub::Publisher<'static>, m: &T) -> Result<(), 
 fn first_within<T: Wire>(sub: &Fifo, timeout: Duration, want: impl Fn(&T) -> bool) -> Result<Option<T>, LinkError> {
     let t0 = std::time::Instant::now();
     while t0.elapsed() < timeout {
-        let Some(s) = sub.recv_timeout(timeout.saturating_sub(t0.elapsed())).map_err(|e| LinkError::Session(e.to_string()))? else { break };
+        let Some(s) =
+            sub.recv_timeout(timeout.saturating_sub(t0.elapsed())).map_err(|e| LinkError::Session(e.to_string()))?
+        else {
+            break;
+        };
         if let Ok(m) = decode::<T>(&s.payload().to_bytes()) {
             if want(&m) {
                 return Ok(Some(m));
@@ -308,14 +338,16 @@ impl Wire for CommandAck {
 /// `m` as a postcard payload into `out` (cleared first).
 pub fn encode<T: Wire>(m: &T, out: &mut Vec<u8>) -> Result<(), DecodeError> {
     out.clear();
-    let bytes = postcard::to_extend(m, std::mem::take(out)).map_err(|e| DecodeError::Postcard(T::TYPE_NAME, e.to_string()))?;
+    let bytes =
+        postcard::to_extend(m, std::mem::take(out)).map_err(|e| DecodeError::Postcard(T::TYPE_NAME, e.to_string()))?;
     *out = bytes;
     Ok(())
 }
 
 /// A payload back into `T`: the whole payload, our schema version.
 pub fn decode<T: Wire>(bytes: &[u8]) -> Result<T, DecodeError> {
-    let (m, rest) = postcard::take_from_bytes::<T>(bytes).map_err(|e| DecodeError::Postcard(T::TYPE_NAME, e.to_string()))?;
+    let (m, rest) =
+        postcard::take_from_bytes::<T>(bytes).map_err(|e| DecodeError::Postcard(T::TYPE_NAME, e.to_string()))?;
     if !rest.is_empty() {
         return Err(DecodeError::Trailing { extra: rest.len() });
     }
@@ -443,7 +475,13 @@ impl Downlink {
 
     /// Hand every waiting message to the callbacks (waits up to `timeout`
     /// for the first telemetry); returns how many were good.
-    pub fn poll(&mut self, timeout: Duration, mut on_tel: impl FnMut(Telemetry), mut on_ev: impl FnMut(Event), now_mono_ns: impl Fn() -> u64) -> Result<u64, LinkError> {
+    pub fn poll(
+        &mut self,
+        timeout: Duration,
+        mut on_tel: impl FnMut(Telemetry),
+        mut on_ev: impl FnMut(Event),
+        now_mono_ns: impl Fn() -> u64,
+    ) -> Result<u64, LinkError> {
         let mut good = 0;
         let mut first = self.telemetry.recv_timeout(timeout).map_err(|e| LinkError::Session(e.to_string()))?;
         loop {
@@ -530,7 +568,18 @@ mod tests {
         for bad in ["udp/127.0.0.1:7447", "tcp/127.0.0.1", "tcp/:7447", "tcp/127.0.0.1:99999", "127.0.0.1:7447"] {
             assert!(check_endpoint(bad).is_err(), "{bad}");
         }
-        assert!(matches!(LinkConfig { mode: Mode::Peer, listen: vec![], connect: vec![], tls: None, commands: false, connect_timeout_ms: -1 }.zenoh_config(), Err(LinkError::NoEndpoint)));
+        assert!(matches!(
+            LinkConfig {
+                mode: Mode::Peer,
+                listen: vec![],
+                connect: vec![],
+                tls: None,
+                commands: false,
+                connect_timeout_ms: -1
+            }
+            .zenoh_config(),
+            Err(LinkError::NoEndpoint)
+        ));
     }
 
     #[test]
@@ -546,21 +595,35 @@ mod tests {
         }
         let insecure = msgs::config::Link { allow_insecure: true, ..Default::default() };
         assert!(secured(Mode::Peer, "tcp/0.0.0.0:7447", &insecure, base).unwrap().commands);
-        assert!(matches!(secured(Mode::Peer, "tls/127.0.0.1:7447", &plain, base), Err(LinkError::Security(m)) if m.contains("needs [link]")));
+        assert!(
+            matches!(secured(Mode::Peer, "tls/127.0.0.1:7447", &plain, base), Err(LinkError::Security(m)) if m.contains("needs [link]"))
+        );
         // Any readable files pass this check; the handshake checks what they hold.
-        let files = msgs::config::Link { ca_cert: "Cargo.toml".into(), cert: "Cargo.toml".into(), key: "Cargo.toml".into(), allow_insecure: false };
+        let files = msgs::config::Link {
+            ca_cert: "Cargo.toml".into(),
+            cert: "Cargo.toml".into(),
+            key: "Cargo.toml".into(),
+            allow_insecure: false,
+        };
         let l = secured(Mode::Client, "tls/127.0.0.1:7447", &files, base).unwrap();
         assert!(l.commands && l.tls.as_ref().unwrap().ca.ends_with("Cargo.toml"));
         let c = l.zenoh_config().unwrap();
         assert_eq!(c.get_json("transport/link/tls/enable_mtls").unwrap(), "true");
         assert_eq!(c.get_json("transport/link/tls/verify_name_on_connect").unwrap(), "true");
         let gone = msgs::config::Link { ca_cert: "no-such.pem".into(), ..files };
-        assert!(matches!(secured(Mode::Client, "tls/127.0.0.1:7447", &gone, base), Err(LinkError::Security(m)) if m.contains("link.ca_cert")));
+        assert!(
+            matches!(secured(Mode::Client, "tls/127.0.0.1:7447", &gone, base), Err(LinkError::Security(m)) if m.contains("link.ca_cert"))
+        );
     }
 
     #[test]
     fn telecommands_and_acks_round_trip_and_garbage_is_refused() {
-        let mut c = Telecommand { header: Header { schema_version: SCHEMA_VERSION, sequence: 7, ..Default::default() }, kind: 1, valid_until_s: 3.0, ..Default::default() };
+        let mut c = Telecommand {
+            header: Header { schema_version: SCHEMA_VERSION, sequence: 7, ..Default::default() },
+            kind: 1,
+            valid_until_s: 3.0,
+            ..Default::default()
+        };
         c.sender[..3].copy_from_slice(b"ops");
         let mut buf = Vec::new();
         encode(&c, &mut buf).unwrap();
@@ -570,7 +633,11 @@ mod tests {
         c.header.schema_version = 1;
         encode(&c, &mut buf).unwrap();
         assert_eq!(decode::<Telecommand>(&buf), Err(DecodeError::Schema { found: 1 }));
-        let a = CommandAck { header: Header { schema_version: SCHEMA_VERSION, ..Default::default() }, status: 3, ..Default::default() };
+        let a = CommandAck {
+            header: Header { schema_version: SCHEMA_VERSION, ..Default::default() },
+            status: 3,
+            ..Default::default()
+        };
         encode(&a, &mut buf).unwrap();
         assert_eq!(decode::<CommandAck>(&buf).unwrap(), a);
     }

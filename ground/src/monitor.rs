@@ -3,7 +3,7 @@
 //! ratatui (any backend: the terminal, or a test buffer); [`status_line`]
 //! is the headless form, one line per second.
 
-use msgs::messages::{controller, estimator, EventKind, Phase, Event, Telemetry};
+use msgs::messages::{controller, estimator, Event, EventKind, Phase, Telemetry};
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
@@ -17,9 +17,12 @@ pub const HISTORY: usize = 120;
 pub const EVENT_LOG: usize = 200;
 
 /// Names of the 14 outputs in capture (q̂ of docs/reference.md §4.1) and sine (q).
-pub const CAPTURE_OUTPUTS: [&str; 14] =
-    ["roll", "pitch", "yaw", "C0 x", "C0 y", "C0 z", "EE1 x", "EE1 y", "EE1 z", "EE2 x", "EE2 y", "EE2 z", "ant az", "ant el"];
-pub const SINE_OUTPUTS: [&str; 14] = ["C0 x", "C0 y", "C0 z", "roll", "pitch", "yaw", "θ1", "θ2", "θ3", "θ4", "θ5", "θ6", "θ7", "θ8"];
+pub const CAPTURE_OUTPUTS: [&str; 14] = [
+    "roll", "pitch", "yaw", "C0 x", "C0 y", "C0 z", "EE1 x", "EE1 y", "EE1 z", "EE2 x", "EE2 y", "EE2 z", "ant az",
+    "ant el",
+];
+pub const SINE_OUTPUTS: [&str; 14] =
+    ["C0 x", "C0 y", "C0 z", "roll", "pitch", "yaw", "θ1", "θ2", "θ3", "θ4", "θ5", "θ6", "θ7", "θ8"];
 
 /// Output units, same order.
 pub(crate) fn unit(phase_code: u32, i: usize) -> &'static str {
@@ -98,7 +101,9 @@ impl MonitorState {
             _ => return KeyAction::Nothing,
         };
         if !self.can_command {
-            return KeyAction::Note("this link carries no telecommands: watch over tls/ with [link] certificates to command");
+            return KeyAction::Note(
+                "this link carries no telecommands: watch over tls/ with [link] certificates to command",
+            );
         }
         if kind == CommandKind::Abort {
             self.confirm_abort = true;
@@ -235,7 +240,10 @@ pub fn render(f: &mut Frame, st: &MonitorState) {
         .constraints([Constraint::Length(4), Constraint::Min(18), Constraint::Length(8), Constraint::Length(1)])
         .split(area);
     render_header(f, rows[0], st);
-    let mid = Layout::default().direction(Direction::Horizontal).constraints([Constraint::Percentage(58), Constraint::Percentage(42)]).split(rows[1]);
+    let mid = Layout::default()
+        .direction(Direction::Horizontal)
+        .constraints([Constraint::Percentage(58), Constraint::Percentage(42)])
+        .split(rows[1]);
     render_outputs(f, mid[0], st);
     let right = Layout::default()
         .direction(Direction::Vertical)
@@ -244,8 +252,17 @@ pub fn render(f: &mut Frame, st: &MonitorState) {
     render_selected(f, right[0], st);
     render_loop(f, right[1], st);
     render_link(f, right[2], st);
-    let items: Vec<ListItem> = st.events.iter().rev().take(rows[2].height.saturating_sub(2) as usize).map(|l| ListItem::new(l.as_str())).collect();
-    f.render_widget(List::new(items).block(Block::default().borders(Borders::ALL).title(" events (newest first) ")), rows[2]);
+    let items: Vec<ListItem> = st
+        .events
+        .iter()
+        .rev()
+        .take(rows[2].height.saturating_sub(2) as usize)
+        .map(|l| ListItem::new(l.as_str()))
+        .collect();
+    f.render_widget(
+        List::new(items).block(Block::default().borders(Borders::ALL).title(" events (newest first) ")),
+        rows[2],
+    );
     f.render_widget(Paragraph::new(st.help()), rows[3]);
 }
 
@@ -263,11 +280,20 @@ fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
                 Line::from(vec![
                     Span::raw(format!("phase {:<8} t = {:8.2} s  ", Phase::name_of(t.phase), t.header.sim_time_s)),
                     mode,
-                    Span::raw(format!("  controller {} · estimator {}{}", controller::name(t.controller).to_uppercase(), estimator::name(t.estimator), if st.ended { " · MISSION ENDED" } else { "" })),
+                    Span::raw(format!(
+                        "  controller {} · estimator {}{}",
+                        controller::name(t.controller).to_uppercase(),
+                        estimator::name(t.estimator),
+                        if st.ended { " · MISSION ENDED" } else { "" }
+                    )),
                 ]),
                 Line::from(format!(
                     "energy {:.4} J   CIF {}   EE→grasp [{:.2e}, {:.2e}] m   estimator resets {}",
-                    t.energy_j, st.cif_text(&t), t.ee_error_m[0], t.ee_error_m[1], t.estimator_resets
+                    t.energy_j,
+                    st.cif_text(&t),
+                    t.ee_error_m[0],
+                    t.ee_error_m[1],
+                    t.estimator_resets
                 )),
             ]
         }
@@ -282,7 +308,8 @@ fn render_outputs(f: &mut Frame, area: Rect, st: &MonitorState) {
     let rows: Vec<Row> = (0..14)
         .map(|i| {
             let (e, s) = st.last.map(|t| (t.outputs[i] - t.desired[i], t.s[i])).unwrap_or((0.0, 0.0));
-            let style = if i == st.selected { Style::default().add_modifier(Modifier::REVERSED) } else { Style::default() };
+            let style =
+                if i == st.selected { Style::default().add_modifier(Modifier::REVERSED) } else { Style::default() };
             Row::new(vec![
                 format!("{:>2}", i + 1),
                 names[i].to_string(),
@@ -293,18 +320,37 @@ fn render_outputs(f: &mut Frame, area: Rect, st: &MonitorState) {
             .style(style)
         })
         .collect();
-    let table = Table::new(rows, [Constraint::Length(2), Constraint::Length(7), Constraint::Length(14), Constraint::Length(9), Constraint::Min(4)])
-        .header(Row::new(vec!["#", "output", "error e", "|s|", "|s| history (log)"]).style(Style::default().add_modifier(Modifier::BOLD)))
-        .block(Block::default().borders(Borders::ALL).title(" tracking "));
+    let table = Table::new(
+        rows,
+        [
+            Constraint::Length(2),
+            Constraint::Length(7),
+            Constraint::Length(14),
+            Constraint::Length(9),
+            Constraint::Min(4),
+        ],
+    )
+    .header(
+        Row::new(vec!["#", "output", "error e", "|s|", "|s| history (log)"])
+            .style(Style::default().add_modifier(Modifier::BOLD)),
+    )
+    .block(Block::default().borders(Borders::ALL).title(" tracking "));
     f.render_widget(table, area);
 }
 
 fn render_selected(f: &mut Frame, area: Rect, st: &MonitorState) {
     let i = st.selected;
     let (eta, k) = st.last.map(|t| (t.eta[i], t.k[i])).unwrap_or((0.0, 0.0));
-    let block = Block::default().borders(Borders::ALL).title(format!(" output {} {}: η {:.3e} · K {:.3e} ", i + 1, st.names()[i], eta, k));
+    let block = Block::default().borders(Borders::ALL).title(format!(
+        " output {} {}: η {:.3e} · K {:.3e} ",
+        i + 1,
+        st.names()[i],
+        eta,
+        k
+    ));
     // Sparkline wants integers: |s| in log decades above 1e-12.
-    let data: Vec<u64> = st.s_history[i].iter().map(|x| ((x.max(1e-12).log10() + 12.0) * 10.0).max(0.0) as u64).collect();
+    let data: Vec<u64> =
+        st.s_history[i].iter().map(|x| ((x.max(1e-12).log10() + 12.0) * 10.0).max(0.0) as u64).collect();
     let tail = &data[data.len().saturating_sub(area.width.saturating_sub(2) as usize)..];
     f.render_widget(Sparkline::default().block(block).data(tail), area);
 }
@@ -315,11 +361,23 @@ fn render_loop(f: &mut Frame, area: Rect, st: &MonitorState) {
         Some(t) => {
             let l = &t.loop_stats;
             vec![
-                Line::from(format!("cycles {}  misses {} (skipped periods {})", l.cycles, l.deadline_misses, l.skipped_cycles)),
+                Line::from(format!(
+                    "cycles {}  misses {} (skipped periods {})",
+                    l.cycles, l.deadline_misses, l.skipped_cycles
+                )),
                 Line::from(format!("wake-up p99 {:.0} µs  max {:.0} µs", l.wakeup_us.p99, l.wakeup_us.max)),
-                Line::from(format!("compute p50 {:.1} µs  p99 {:.1} µs (law p50 {:.1})", l.compute_us.p50, l.compute_us.p99, l.law_us.p50)),
-                Line::from(format!("frame wait p99 {:.0} µs  sensor age p99 {:.0} µs", l.frame_wait_us.p99, l.sensor_age_us.p99)),
-                Line::from(format!("sensor→command p50 {:.0}  p99 {:.0}  max {:.0} µs", l.sensor_to_command_us.p50, l.sensor_to_command_us.p99, l.sensor_to_command_us.max)),
+                Line::from(format!(
+                    "compute p50 {:.1} µs  p99 {:.1} µs (law p50 {:.1})",
+                    l.compute_us.p50, l.compute_us.p99, l.law_us.p50
+                )),
+                Line::from(format!(
+                    "frame wait p99 {:.0} µs  sensor age p99 {:.0} µs",
+                    l.frame_wait_us.p99, l.sensor_age_us.p99
+                )),
+                Line::from(format!(
+                    "sensor→command p50 {:.0}  p99 {:.0}  max {:.0} µs",
+                    l.sensor_to_command_us.p50, l.sensor_to_command_us.p99, l.sensor_to_command_us.max
+                )),
                 Line::from(format!("SAFE entries {}", t.safe_entries)),
             ]
         }
@@ -399,7 +457,11 @@ mod tests {
         for k in 0..200 {
             st.telemetry(&telemetry(40.0 + k as f64 * 0.025));
         }
-        st.event(&Event::new(Header { sim_time_s: 41.0, ..Default::default() }, EventKind::SafeEntered, "stale_sensors"));
+        st.event(&Event::new(
+            Header { sim_time_s: 41.0, ..Default::default() },
+            EventKind::SafeEntered,
+            "stale_sensors",
+        ));
         let s = screen(&st);
         assert!(s.contains("phase REACH"), "{s}");
         assert!(s.contains("misses 3"), "{s}");

@@ -17,7 +17,9 @@ impl Progress {
     pub fn new(len: u64, label: &str) -> Self {
         let bar = std::io::stderr().is_terminal().then(|| {
             let b = ProgressBar::new(len);
-            if let Ok(style) = ProgressStyle::with_template("{prefix:>24} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}") {
+            if let Ok(style) =
+                ProgressStyle::with_template("{prefix:>24} [{bar:40}] {pos}/{len} {elapsed_precise} eta {eta}")
+            {
                 b.set_style(style.progress_chars("=> "));
             }
             b.set_prefix(label.to_string());
@@ -32,7 +34,13 @@ impl Progress {
             Some(b) => b.inc(n),
             None => {
                 if self.pos >= self.next_log {
-                    eprintln!("{}: {}/{} ({:.0} %)", self.label, self.pos, self.len, 100.0 * self.pos as f64 / self.len as f64);
+                    eprintln!(
+                        "{}: {}/{} ({:.0} %)",
+                        self.label,
+                        self.pos,
+                        self.len,
+                        100.0 * self.pos as f64 / self.len as f64
+                    );
                     self.next_log = self.pos + self.len.div_ceil(10);
                     self.logged_at = self.pos;
                 }

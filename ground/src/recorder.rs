@@ -92,8 +92,12 @@ impl<W: Write + Seek> McapRecorder<W> {
             .compression(Some(mcap::Compression::Zstd));
         let mut writer = opts.create(w)?;
         let mut channels = [0u16; 4];
-        fn declare<T: Message, W: Write + Seek>(w: &mut mcap::Writer<W>, meta: &BTreeMap<String, String>) -> Result<u16, RecordError> {
-            let schema = serde_json::to_vec(&json_schema::<T>()).map_err(|source| RecordError::Encode { topic: T::TOPIC.name(), source })?;
+        fn declare<T: Message, W: Write + Seek>(
+            w: &mut mcap::Writer<W>,
+            meta: &BTreeMap<String, String>,
+        ) -> Result<u16, RecordError> {
+            let schema = serde_json::to_vec(&json_schema::<T>())
+                .map_err(|source| RecordError::Encode { topic: T::TOPIC.name(), source })?;
             let id = w.add_schema(T::TYPE_NAME, "jsonschema", &schema)?;
             Ok(w.add_channel(id, T::TOPIC.name(), "json", meta)?)
         }
@@ -102,7 +106,14 @@ impl<W: Write + Seek> McapRecorder<W> {
         channels[Topic::Telemetry.index()] = declare::<Telemetry, W>(&mut writer, meta)?;
         channels[Topic::Events.index()] = declare::<Event, W>(&mut writer, meta)?;
         writer.write_metadata(&mcap::records::Metadata { name: "sffr".into(), metadata: meta.clone() })?;
-        Ok(Self { writer, channels, stats: RecordStats::default(), buf: Vec::with_capacity(4096), scene: None, meta: meta.clone() })
+        Ok(Self {
+            writer,
+            channels,
+            stats: RecordStats::default(),
+            buf: Vec::with_capacity(4096),
+            scene: None,
+            meta: meta.clone(),
+        })
     }
 
     /// Also record the mission's 3D scene: declares the scene channels and
@@ -113,8 +124,12 @@ impl<W: Write + Seek> McapRecorder<W> {
             let id = self.writer.add_schema(name, "jsonschema", schema.as_bytes())?;
             ids[i] = self.writer.add_channel(id, topic, "json", &self.meta)?;
         }
-        let spec = serde_json::to_string(scene.spec()).map_err(|source| RecordError::Encode { topic: "scene", source })?;
-        self.writer.write_metadata(&mcap::records::Metadata { name: "scene".into(), metadata: BTreeMap::from([("spec".to_string(), spec)]) })?;
+        let spec =
+            serde_json::to_string(scene.spec()).map_err(|source| RecordError::Encode { topic: "scene", source })?;
+        self.writer.write_metadata(&mcap::records::Metadata {
+            name: "scene".into(),
+            metadata: BTreeMap::from([("spec".to_string(), spec)]),
+        })?;
         let log_name = self.meta.get("instance").cloned().unwrap_or_else(|| "sffr".into());
         let robot = scene.robot_description();
         let mut ch = SceneChannels { ids, counts: [0; 4] };
@@ -124,10 +139,19 @@ impl<W: Write + Seek> McapRecorder<W> {
     }
 
     /// One message on scene channel `i` ([`SCENE_CHANNELS`] order).
-    fn write_scene(&mut self, sc: &mut SceneChannels, i: usize, v: &serde_json::Value, log_time: u64, publish_time: u64) -> Result<(), RecordError> {
+    fn write_scene(
+        &mut self,
+        sc: &mut SceneChannels,
+        i: usize,
+        v: &serde_json::Value,
+        log_time: u64,
+        publish_time: u64,
+    ) -> Result<(), RecordError> {
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, v).map_err(|source| RecordError::Encode { topic: SCENE_CHANNELS[i].0, source })?;
-        let header = mcap::records::MessageHeader { channel_id: sc.ids[i], sequence: sc.counts[i], log_time, publish_time };
+        serde_json::to_writer(&mut self.buf, v)
+            .map_err(|source| RecordError::Encode { topic: SCENE_CHANNELS[i].0, source })?;
+        let header =
+            mcap::records::MessageHeader { channel_id: sc.ids[i], sequence: sc.counts[i], log_time, publish_time };
         self.writer.write_to_known_channel(&header, &self.buf)?;
         sc.counts[i] += 1;
         self.stats.scene_messages += 1;
@@ -148,7 +172,8 @@ impl<W: Write + Seek> McapRecorder<W> {
     pub fn write<T: Message>(&mut self, m: &T) -> Result<(), RecordError> {
         let i = T::TOPIC.index();
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, m).map_err(|source| RecordError::Encode { topic: T::TOPIC.name(), source })?;
+        serde_json::to_writer(&mut self.buf, m)
+            .map_err(|source| RecordError::Encode { topic: T::TOPIC.name(), source })?;
         let h = m.header();
         let log_time = crate::message::sim_time_ns(h.sim_time_s);
         let header = mcap::records::MessageHeader {
@@ -206,4 +231,3 @@ pub fn recording_metadata(cfg: &msgs::LaunchConfig, source: &str) -> std::collec
     m.insert("source".into(), source.to_string());
     m
 }
-

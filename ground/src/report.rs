@@ -161,7 +161,11 @@ const LEGEND_W: u32 = 96;
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, series: &[Series]) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = range(series, p.x_range, p.log_y);
     let legend = series.len() <= 14 && !series.is_empty();
-    let (plot, side) = if legend { area.split_horizontally(area.dim_in_pixel().0.saturating_sub(LEGEND_W)) } else { area.split_horizontally(area.dim_in_pixel().0) };
+    let (plot, side) = if legend {
+        area.split_horizontally(area.dim_in_pixel().0.saturating_sub(LEGEND_W))
+    } else {
+        area.split_horizontally(area.dim_in_pixel().0)
+    };
     if legend {
         for (k, s) in series.iter().enumerate() {
             let c = COLORS[k % COLORS.len()];
@@ -187,7 +191,8 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, seri
             for (k, s) in series.iter().enumerate() {
                 let c = COLORS[k % COLORS.len()];
                 let pts = decimate(&s.points, MAX_POINTS);
-                let pts = pts.into_iter().filter(|&(x, y)| x >= x0 && x <= x1 && y.is_finite() && (!p.log_y || y > 0.0));
+                let pts =
+                    pts.into_iter().filter(|&(x, y)| x >= x0 && x <= x1 && y.is_finite() && (!p.log_y || y > 0.0));
                 $chart.draw_series(LineSeries::new(pts, c.stroke_width(1))).map_err(|e| e.to_string())?;
             }
         }};
@@ -207,10 +212,15 @@ pub const FOOTER_H: u32 = 46;
 
 /// The caption along the bottom of `root`, its lines split at " | "; the
 /// area above is returned for the panels.
-fn with_footer<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, footer: &str) -> Result<DrawingArea<DB, Shift>, String> {
+fn with_footer<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    footer: &str,
+) -> Result<DrawingArea<DB, Shift>, String> {
     let h = root.dim_in_pixel().1;
     let (top, bottom) = root.split_vertically(h.saturating_sub(FOOTER_H));
-    bottom.draw(&PathElement::new(vec![(8, 1), (bottom.dim_in_pixel().0 as i32 - 8, 1)], BLACK.mix(0.3).stroke_width(1))).map_err(|e| e.to_string())?;
+    bottom
+        .draw(&PathElement::new(vec![(8, 1), (bottom.dim_in_pixel().0 as i32 - 8, 1)], BLACK.mix(0.3).stroke_width(1)))
+        .map_err(|e| e.to_string())?;
     for (k, line) in footer.split(" | ").take(2).enumerate() {
         bottom.draw(&Text::new(line.to_string(), (10, 6 + 19 * k as i32), (FONT, 14))).map_err(|e| e.to_string())?;
     }
@@ -220,7 +230,15 @@ fn with_footer<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, footer: &str) 
 /// A figure of `rows × cols` panels with the caption "`caption` — `case`"
 /// under them (a " | " in `case` starts its second line) (the case, the laws, the sensors: what a reader needs
 /// to know what the curves are, away from the markdown).
-fn figure(dir: &Path, file: &str, caption: &str, case: &str, size: (u32, u32), grid: (usize, usize), panels: &[(Panel, Vec<Series>)]) -> Result<Figure, ReportError> {
+fn figure(
+    dir: &Path,
+    file: &str,
+    caption: &str,
+    case: &str,
+    size: (u32, u32),
+    grid: (usize, usize),
+    panels: &[(Panel, Vec<Series>)],
+) -> Result<Figure, ReportError> {
     register_font();
     let path = dir.join(file);
     let err = |why: String| ReportError::Plot { file: file.to_string(), why };
@@ -280,7 +298,12 @@ pub struct FrontPanel {
 }
 
 fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel) -> Result<(), String> {
-    let pts = || p.series.iter().flat_map(|s| s.points.iter()).filter(|q| q.0 > 0.0 && q.1 > 0.0 && q.0.is_finite() && q.1.is_finite());
+    let pts = || {
+        p.series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|q| q.0 > 0.0 && q.1 > 0.0 && q.0.is_finite() && q.1.is_finite())
+    };
     let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, 0.0f64, f64::INFINITY, 0.0f64);
     for q in pts() {
         (x0, x1, y0, y1) = (x0.min(q.0), x1.max(q.0), y0.min(q.1), y1.max(q.1));
@@ -312,7 +335,8 @@ fn draw_front<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &FrontPanel)
         let c = COLORS[k % COLORS.len()];
         // The line is the law's own front: its points by x, each lower than
         // every point to its left.
-        let mut line: Vec<(f64, f64)> = s.points.iter().filter(|q| q.0 > 0.0 && q.1 > 0.0).map(|q| (q.0, q.1)).collect();
+        let mut line: Vec<(f64, f64)> =
+            s.points.iter().filter(|q| q.0 > 0.0 && q.1 > 0.0).map(|q| (q.0, q.1)).collect();
         line.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
         let mut lowest = f64::INFINITY;
         line.retain(|q| {
@@ -348,7 +372,13 @@ fn draw_front_key<DB: DrawingBackend>(side: &DrawingArea<DB, Shift>, names: &[&s
 /// Front plots: `grid = (cols, rows)` of log-log panels, each law's
 /// knob settings as markers and its own front as a line; points on the
 /// common front filled.
-pub fn front_figure(dir: &Path, file: &str, caption: &str, grid: (usize, usize), panels: &[FrontPanel]) -> Result<Figure, ReportError> {
+pub fn front_figure(
+    dir: &Path,
+    file: &str,
+    caption: &str,
+    grid: (usize, usize),
+    panels: &[FrontPanel],
+) -> Result<Figure, ReportError> {
     register_font();
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
     let size = (560 * grid.0 as u32 + LEGEND_W, 460 * grid.1 as u32);
@@ -359,7 +389,8 @@ pub fn front_figure(dir: &Path, file: &str, caption: &str, grid: (usize, usize),
         root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
         let top = with_footer(&root, caption).map_err(err)?;
         let (plots, side) = top.split_horizontally(size.0.saturating_sub(LEGEND_W));
-        let names: Vec<&str> = panels.first().map(|p| p.series.iter().map(|s| s.name.as_str()).collect()).unwrap_or_default();
+        let names: Vec<&str> =
+            panels.first().map(|p| p.series.iter().map(|s| s.name.as_str()).collect()).unwrap_or_default();
         draw_front_key(&side, &names).map_err(err)?;
         for (p, a) in panels.iter().zip(plots.split_evenly((grid.1, grid.0)).iter()) {
             draw_front(a, p).map_err(err)?;
@@ -386,8 +417,18 @@ impl TruthGains {
     }
 }
 
-fn tel_series(r: &Recording, idx: impl IntoIterator<Item = usize>, names: &[&str], f: impl Fn(&msgs::messages::Telemetry, usize) -> f64) -> Vec<Series> {
-    idx.into_iter().map(|i| Series { name: names[i].to_string(), points: r.telemetry.iter().map(|t| (t.header.sim_time_s, f(t, i))).collect() }).collect()
+fn tel_series(
+    r: &Recording,
+    idx: impl IntoIterator<Item = usize>,
+    names: &[&str],
+    f: impl Fn(&msgs::messages::Telemetry, usize) -> f64,
+) -> Vec<Series> {
+    idx.into_iter()
+        .map(|i| Series {
+            name: names[i].to_string(),
+            points: r.telemetry.iter().map(|t| (t.header.sim_time_s, f(t, i))).collect(),
+        })
+        .collect()
 }
 
 fn output_names(r: &Recording) -> &'static [&'static str; 14] {
@@ -416,7 +457,14 @@ fn case_line(first: &Recording, runs: &[&Recording]) -> String {
     let m = |k: &str| first.meta("sffr", k).unwrap_or("?").to_string();
     let laws: Vec<String> = runs.iter().map(|r| r.label()).collect();
     let sensors = first.meta("sffr", "sensors").map(|s| format!("sensors {s}")).unwrap_or_default();
-    format!("{}/{}, estimator {}, seed {}; {} | {sensors}", m("scenario"), m("base_actuators"), m("estimator"), m("seed"), laws.join(", "))
+    format!(
+        "{}/{}, estimator {}, seed {}; {} | {sensors}",
+        m("scenario"),
+        m("base_actuators"),
+        m("estimator"),
+        m("seed"),
+        laws.join(", ")
+    )
 }
 
 fn end_time(r: &Recording) -> f64 {
@@ -426,7 +474,14 @@ fn end_time(r: &Recording) -> f64 {
 /// One panel of quantile curves (x: quantile 0-1, y log scale): the
 /// distribution of a figure of merit per controller over a campaign.
 /// `case` (the campaign) goes in the caption line under it.
-pub fn quantile_figure(dir: &Path, file: &str, title: &str, case: &str, y_label: &str, series: Vec<Series>) -> Result<Figure, ReportError> {
+pub fn quantile_figure(
+    dir: &Path,
+    file: &str,
+    title: &str,
+    case: &str,
+    y_label: &str,
+    series: Vec<Series>,
+) -> Result<Figure, ReportError> {
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
     let p = Panel { x_label: "quantile over the runs (-)", title, y_label, x_range: Some((0.0, 1.0)), log_y: true };
     figure(dir, file, title, case, (1400, 700), (1, 1), &[(p, series)])
@@ -454,15 +509,38 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
 
     // Fig. 5: desired trajectories.
     let groups: Vec<(std::ops::Range<usize>, &str)> = if is_sine(first) {
-        vec![(0..3, "base position (m)"), (3..6, "base attitude (rad)"), (6..10, "joints 1-4 (rad)"), (10..14, "joints 5-8 (rad)")]
+        vec![
+            (0..3, "base position (m)"),
+            (3..6, "base attitude (rad)"),
+            (6..10, "joints 1-4 (rad)"),
+            (10..14, "joints 5-8 (rad)"),
+        ]
     } else {
-        vec![(0..3, "base attitude (rad)"), (3..6, "C0 relative to target (m)"), (6..12, "end-effector positions (m)"), (12..14, "antenna angles (rad)")]
+        vec![
+            (0..3, "base attitude (rad)"),
+            (3..6, "C0 relative to target (m)"),
+            (6..12, "end-effector positions (m)"),
+            (12..14, "antenna angles (rad)"),
+        ]
     };
     let panels: Vec<(Panel, Vec<Series>)> = groups
         .iter()
-        .map(|(r, label)| (Panel { x_label: "time (s)", title: label, y_label: label, x_range: None, log_y: false }, tel_series(first, r.clone(), names, |t, i| t.desired[i])))
+        .map(|(r, label)| {
+            (
+                Panel { x_label: "time (s)", title: label, y_label: label, x_range: None, log_y: false },
+                tel_series(first, r.clone(), names, |t, i| t.desired[i]),
+            )
+        })
         .collect();
-    out.push(figure(dir, &name("fig05_desired.png"), "Desired trajectories of the outputs (Fig. 5)", &case, (1600, 1000), (2, 2), &panels)?);
+    out.push(figure(
+        dir,
+        &name("fig05_desired.png"),
+        "Desired trajectories of the outputs (Fig. 5)",
+        &case,
+        (1600, 1000),
+        (2, 2),
+        &panels,
+    )?);
 
     // Fig. 6: sliding distances, full and a magnified window.
     let t_end = end_time(first);
@@ -475,32 +553,90 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
     let groups = [(&angles, "angle outputs", "s (rad/s)"), (&positions, "position outputs", "s (m/s)")];
     let titles: Vec<[String; 4]> = runs
         .iter()
-        .map(|r| groups.map(|(_, g, _)| [format!("{}: s(t), {g}", r.label()), format!("{}: s(t), {g}, {:.1}-{:.1} s", r.label(), window.0, window.1)]))
+        .map(|r| {
+            groups.map(|(_, g, _)| {
+                [
+                    format!("{}: s(t), {g}", r.label()),
+                    format!("{}: s(t), {g}, {:.1}-{:.1} s", r.label(), window.0, window.1),
+                ]
+            })
+        })
         .map(|[[a, b], [c, d]]| [a, b, c, d])
         .collect();
     let mut panels = Vec::new();
     for (r, t) in runs.iter().zip(&titles) {
         for (k, (idx, _, unit)) in groups.iter().enumerate() {
-            panels.push((Panel { x_label: "time (s)", title: &t[2 * k], y_label: unit, x_range: None, log_y: false }, tel_series(r, idx.iter().copied(), names, |t, i| t.s[i])));
-            panels.push((Panel { x_label: "time (s)", title: &t[2 * k + 1], y_label: unit, x_range: Some(window), log_y: false }, tel_series(r, idx.iter().copied(), names, |t, i| t.s[i])));
+            panels.push((
+                Panel { x_label: "time (s)", title: &t[2 * k], y_label: unit, x_range: None, log_y: false },
+                tel_series(r, idx.iter().copied(), names, |t, i| t.s[i]),
+            ));
+            panels.push((
+                Panel { x_label: "time (s)", title: &t[2 * k + 1], y_label: unit, x_range: Some(window), log_y: false },
+                tel_series(r, idx.iter().copied(), names, |t, i| t.s[i]),
+            ));
         }
     }
-    out.push(figure(dir, &name("fig06_sliding.png"), "Sliding distances, whole mission and magnified (Fig. 6)", &case, (1600, 840 * n as u32), (2 * n, 2), &panels)?);
+    out.push(figure(
+        dir,
+        &name("fig06_sliding.png"),
+        "Sliding distances, whole mission and magnified (Fig. 6)",
+        &case,
+        (1600, 840 * n as u32),
+        (2 * n, 2),
+        &panels,
+    )?);
 
     // Figs. 7-8 / 11-12: base moments and joint torques, side by side.
     let cmd = |r: &Recording, idx: std::ops::Range<usize>, labels: &[&str]| -> Vec<Series> {
-        idx.enumerate().map(|(k, i)| Series { name: labels[k].to_string(), points: r.command.iter().map(|c| (c.header.sim_time_s, c.command[i])).collect() }).collect()
+        idx.enumerate()
+            .map(|(k, i)| Series {
+                name: labels[k].to_string(),
+                points: r.command.iter().map(|c| (c.header.sim_time_s, c.command[i])).collect(),
+            })
+            .collect()
     };
     let titles: Vec<String> = runs.iter().map(|r| format!("{}: base moments", r.label())).collect();
-    let panels: Vec<(Panel, Vec<Series>)> =
-        runs.iter().zip(&titles).map(|(r, t)| (Panel { x_label: "time (s)", title: t, y_label: "moment (N·m)", x_range: None, log_y: false }, cmd(r, 3..6, &["Mx", "My", "Mz"]))).collect();
+    let panels: Vec<(Panel, Vec<Series>)> = runs
+        .iter()
+        .zip(&titles)
+        .map(|(r, t)| {
+            (
+                Panel { x_label: "time (s)", title: t, y_label: "moment (N·m)", x_range: None, log_y: false },
+                cmd(r, 3..6, &["Mx", "My", "Mz"]),
+            )
+        })
+        .collect();
     let (rows, cols) = side_by_side(n);
-    out.push(figure(dir, &name("fig07_base_moments.png"), "Commanded base moments (Figs. 7, 11)", &case, (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
+    out.push(figure(
+        dir,
+        &name("fig07_base_moments.png"),
+        "Commanded base moments (Figs. 7, 11)",
+        &case,
+        (800 * cols as u32, 600 * rows as u32),
+        (rows, cols),
+        &panels,
+    )?);
     let titles: Vec<String> = runs.iter().map(|r| format!("{}: joint torques", r.label())).collect();
     let joints = ["τ1", "τ2", "τ3", "τ4", "τ5", "τ6", "τ7", "τ8"];
-    let panels: Vec<(Panel, Vec<Series>)> =
-        runs.iter().zip(&titles).map(|(r, t)| (Panel { x_label: "time (s)", title: t, y_label: "torque (N·m)", x_range: None, log_y: false }, cmd(r, 6..14, &joints))).collect();
-    out.push(figure(dir, &name("fig08_joint_torques.png"), "Commanded joint torques (Figs. 8, 12)", &case, (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
+    let panels: Vec<(Panel, Vec<Series>)> = runs
+        .iter()
+        .zip(&titles)
+        .map(|(r, t)| {
+            (
+                Panel { x_label: "time (s)", title: t, y_label: "torque (N·m)", x_range: None, log_y: false },
+                cmd(r, 6..14, &joints),
+            )
+        })
+        .collect();
+    out.push(figure(
+        dir,
+        &name("fig08_joint_torques.png"),
+        "Commanded joint torques (Figs. 8, 12)",
+        &case,
+        (800 * cols as u32, 600 * rows as u32),
+        (rows, cols),
+        &panels,
+    )?);
 
     // Figs. 9, 17-19: RPEM parameter histories. The gain panel shows each
     // output's identified gain on its dominant input over the true one when
@@ -512,17 +648,31 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             .iter()
             .zip(&truth)
             .map(|(r, t)| {
-                let b = if t.is_some() { "identified / true gain per output (dominant input)" } else { "identified gain / its prior per output (dominant input)" };
+                let b = if t.is_some() {
+                    "identified / true gain per output (dominant input)"
+                } else {
+                    "identified gain / its prior per output (dominant input)"
+                };
                 (format!("{}: a₁ per output (model on Δs)", r.label()), format!("{}: {b}", r.label()))
             })
             .collect();
         let mut panels = Vec::new();
         for ((r, (ta, tb)), t) in rpem.iter().zip(&titles).zip(&truth) {
-            panels.push((Panel { x_label: "time (s)", title: ta, y_label: "a₁ (-)", x_range: None, log_y: false }, tel_series(r, 0..14, names, |t, i| t.rpem_a1[i])));
+            panels.push((
+                Panel { x_label: "time (s)", title: ta, y_label: "a₁ (-)", x_range: None, log_y: false },
+                tel_series(r, 0..14, names, |t, i| t.rpem_a1[i]),
+            ));
             let series = match t {
-                Some(g) => (0..14).map(|i| Series { name: names[i].to_string(), points: g.time_s.iter().zip(&g.ratio).map(|(t, r)| (*t, r[i])).collect() }).collect(),
+                Some(g) => (0..14)
+                    .map(|i| Series {
+                        name: names[i].to_string(),
+                        points: g.time_s.iter().zip(&g.ratio).map(|(t, r)| (*t, r[i])).collect(),
+                    })
+                    .collect(),
                 None => {
-                    let b00: Vec<f64> = (0..14).map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0)).collect();
+                    let b00: Vec<f64> = (0..14)
+                        .map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0))
+                        .collect();
                     tel_series(r, 0..14, names, |t, i| t.rpem_b0[i] / b00[i])
                 }
             };
@@ -530,7 +680,15 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             panels.push((Panel { x_label: "time (s)", title: tb, y_label, x_range: None, log_y: false }, series));
         }
         let m = rpem.len();
-        out.push(figure(dir, &name("fig09_rpem_parameters.png"), "RPEM parameter estimates (Figs. 9, 17-19)", &case, (1600, 500 * m as u32), (m, 2), &panels)?);
+        out.push(figure(
+            dir,
+            &name("fig09_rpem_parameters.png"),
+            "RPEM parameter estimates (Figs. 9, 17-19)",
+            &case,
+            (1600, 500 * m as u32),
+            (m, 2),
+            &panels,
+        )?);
     }
 
     // Figs. 10, 15: end-effector errors (capture), log scale.
@@ -540,18 +698,51 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             for arm in 0..2 {
                 series.push(Series {
                     name: format!("{} EE{}", r.label(), arm + 1),
-                    points: r.telemetry.iter().filter(|t| t.ee_error_m[arm] > 0.0).map(|t| (t.header.sim_time_s, t.ee_error_m[arm])).collect(),
+                    points: r
+                        .telemetry
+                        .iter()
+                        .filter(|t| t.ee_error_m[arm] > 0.0)
+                        .map(|t| (t.header.sim_time_s, t.ee_error_m[arm]))
+                        .collect(),
                 });
             }
         }
-        let p = Panel { x_label: "time (s)", title: "end-effector distance to its grasp point", y_label: "distance (m)", x_range: None, log_y: true };
-        out.push(figure(dir, &name("fig10_ee_error.png"), "End-effector tracking errors (Figs. 10, 15)", &case, (1400, 700), (1, 1), &[(p, series)])?);
+        let p = Panel {
+            x_label: "time (s)",
+            title: "end-effector distance to its grasp point",
+            y_label: "distance (m)",
+            x_range: None,
+            log_y: true,
+        };
+        out.push(figure(
+            dir,
+            &name("fig10_ee_error.png"),
+            "End-effector tracking errors (Figs. 10, 15)",
+            &case,
+            (1400, 700),
+            (1, 1),
+            &[(p, series)],
+        )?);
     }
 
     // Fig. 13: energy over time.
-    let series: Vec<Series> = runs.iter().map(|r| Series { name: r.label(), points: r.telemetry.iter().map(|t| (t.header.sim_time_s, t.energy_j)).collect() }).collect();
+    let series: Vec<Series> = runs
+        .iter()
+        .map(|r| Series {
+            name: r.label(),
+            points: r.telemetry.iter().map(|t| (t.header.sim_time_s, t.energy_j)).collect(),
+        })
+        .collect();
     let p = Panel { x_label: "time (s)", title: "energy consumed", y_label: "energy (J)", x_range: None, log_y: false };
-    out.push(figure(dir, &name("fig13_energy.png"), "Energy consumed over time (Fig. 13)", &case, (1400, 700), (1, 1), &[(p, series)])?);
+    out.push(figure(
+        dir,
+        &name("fig13_energy.png"),
+        "Energy consumed over time (Fig. 13)",
+        &case,
+        (1400, 700),
+        (1, 1),
+        &[(p, series)],
+    )?);
 
     // Fig. 16: on-off base thrust really applied.
     let onoff: Vec<&&Recording> = runs.iter().filter(|r| is_onoff(r)).collect();
@@ -562,13 +753,24 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             .zip(&titles)
             .map(|(r, t)| {
                 let s = (0..3)
-                    .map(|i| Series { name: ["Fx", "Fy", "Fz"][i].into(), points: r.sensor.iter().map(|f| (f.header.sim_time_s, f.measurement.applied[i])).collect() })
+                    .map(|i| Series {
+                        name: ["Fx", "Fy", "Fz"][i].into(),
+                        points: r.sensor.iter().map(|f| (f.header.sim_time_s, f.measurement.applied[i])).collect(),
+                    })
                     .collect();
                 (Panel { x_label: "time (s)", title: t, y_label: "force (N)", x_range: None, log_y: false }, s)
             })
             .collect();
         let (rows, cols) = side_by_side(onoff.len());
-        out.push(figure(dir, &name("fig16_onoff_base.png"), "On-off base thrusters, applied force (Fig. 16)", &case, (800 * cols as u32, 600 * rows as u32), (rows, cols), &panels)?);
+        out.push(figure(
+            dir,
+            &name("fig16_onoff_base.png"),
+            "On-off base thrusters, applied force (Fig. 16)",
+            &case,
+            (800 * cols as u32, 600 * rows as u32),
+            (rows, cols),
+            &panels,
+        )?);
     }
     Ok(out)
 }
@@ -606,8 +808,11 @@ pub fn tables(runs: &[&Recording]) -> String {
             r.events.len()
         );
     }
-    let with_stats: Vec<(String, serde_json::Value)> =
-        runs.iter().filter_map(|r| summary_json(r).map(|s| (r.label(), s))).filter(|(_, s)| s["estimator_error"].as_array().is_some_and(|a| !a.is_empty())).collect();
+    let with_stats: Vec<(String, serde_json::Value)> = runs
+        .iter()
+        .filter_map(|r| summary_json(r).map(|s| (r.label(), s)))
+        .filter(|(_, s)| s["estimator_error"].as_array().is_some_and(|a| !a.is_empty()))
+        .collect();
     if !with_stats.is_empty() {
         let _ = writeln!(m, "\nOne-step prediction errors of the RPEM direct model (Table 1 statistics):\n");
         let _ = writeln!(m, "| run | output i | input j | mean | variance |");

@@ -81,8 +81,13 @@ pub enum Shape {
     /// Full edge lengths (m).
     Box([f64; 3]),
     /// Along the shape frame's z axis (m).
-    Cylinder { radius: f64, length: f64 },
-    Sphere { radius: f64 },
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
+    Sphere {
+        radius: f64,
+    },
 }
 
 /// The visuals of every link of `urdf` (lumped links onto their bodies).
@@ -106,8 +111,12 @@ fn visuals(urdf: &str, model: &Model) -> Result<Vec<Visual>, SceneError> {
                 _ => continue,
             };
             let [r, p, y] = v.origin.rpy.0;
-            let local = dynamics::spatial::Pose::new(Rotation3::from_euler_angles(r, p, y).into_inner(), Vector3::from(v.origin.xyz.0));
-            let rgba = v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0).unwrap_or([0.7, 0.7, 0.7, 1.0]);
+            let local = dynamics::spatial::Pose::new(
+                Rotation3::from_euler_angles(r, p, y).into_inner(),
+                Vector3::from(v.origin.xyz.0),
+            );
+            let rgba =
+                v.material.as_ref().and_then(|m| m.color.as_ref()).map(|c| c.rgba.0).unwrap_or([0.7, 0.7, 0.7, 1.0]);
             out.push(Visual { body, placement: frame.compose(&local), shape, rgba });
         }
     }
@@ -165,7 +174,8 @@ impl SceneSpec {
             dynamics::SFFR14_URDF.to_string()
         } else {
             let path = base_dir.join(&cfg.robot.urdf);
-            std::fs::read_to_string(&path).map_err(|source| SceneError::Read { path: path.display().to_string(), source })?
+            std::fs::read_to_string(&path)
+                .map_err(|source| SceneError::Read { path: path.display().to_string(), source })?
         };
         let ee = |i: usize| (cfg.robot.end_effectors[i].link.clone(), cfg.robot.end_effectors[i].point_m);
         Ok(Self {
@@ -198,10 +208,14 @@ impl Scene {
         let model = Model::from_urdf_str(&spec.urdf)?;
         let point = |i: usize| {
             let (link, p) = &spec.end_effectors[i];
-            model.body_point(link, Vector3::from(*p)).ok_or_else(|| SceneError::Link { what: "end_effectors", link: link.clone() })
+            model
+                .body_point(link, Vector3::from(*p))
+                .ok_or_else(|| SceneError::Link { what: "end_effectors", link: link.clone() })
         };
         let ee = [point(0)?, point(1)?];
-        let antenna = model.body_id(&spec.antenna_link).ok_or_else(|| SceneError::Link { what: "antenna_link", link: spec.antenna_link.clone() })?;
+        let antenna = model
+            .body_id(&spec.antenna_link)
+            .ok_or_else(|| SceneError::Link { what: "antenna_link", link: spec.antenna_link.clone() })?;
         let los = Vector3::from(spec.line_of_sight_m);
         let goal_rot = dynamics::coords::rot_from_euler_zyx(&dynamics::coords::line_of_sight_euler(&los));
         let grasp_axis = goal_rot.column(1).into_owned();
@@ -349,8 +363,16 @@ impl Scene {
         let edge = 2.0 * self.grasp_half_span_m;
         let mut entities = vec![
             entity(ts, "target", json!({ "cubes": [cube(&centre, &self.goal, edge, [0.8, 0.3, 0.2, 0.8])] })),
-            entity(ts, "grasp_points", json!({ "spheres": grasp.iter().map(|p| sphere(p, 0.04, [1.0, 0.85, 0.0, 1.0])).collect::<Vec<_>>() })),
-            entity(ts, "end_effectors", json!({ "spheres": self.end_effectors().iter().map(|p| sphere(p, 0.05, [0.1, 0.6, 1.0, 1.0])).collect::<Vec<_>>() })),
+            entity(
+                ts,
+                "grasp_points",
+                json!({ "spheres": grasp.iter().map(|p| sphere(p, 0.04, [1.0, 0.85, 0.0, 1.0])).collect::<Vec<_>>() }),
+            ),
+            entity(
+                ts,
+                "end_effectors",
+                json!({ "spheres": self.end_effectors().iter().map(|p| sphere(p, 0.05, [0.1, 0.6, 1.0, 1.0])).collect::<Vec<_>>() }),
+            ),
         ];
         if let Some(d) = self.desired_ee {
             entities.push(entity(ts, "desired_end_effectors", json!({ "spheres": d.iter().map(|p| sphere(&Vector3::from(*p), 0.03, [0.2, 1.0, 0.3, 0.6])).collect::<Vec<_>>() })));
@@ -368,7 +390,12 @@ impl Scene {
     /// scene channel ([`CHANNELS`] order) for each scene message it makes
     /// (a sensor frame: `/tf` and `/scene`; an event: `/log`); telemetry
     /// only updates what is drawn. `log_name`: the `name` of `/log` messages.
-    pub fn messages_of<T: crate::Message, E>(&mut self, m: &T, log_name: &str, mut out: impl FnMut(usize, &Value) -> Result<(), E>) -> Result<(), E> {
+    pub fn messages_of<T: crate::Message, E>(
+        &mut self,
+        m: &T,
+        log_name: &str,
+        mut out: impl FnMut(usize, &Value) -> Result<(), E>,
+    ) -> Result<(), E> {
         match m.as_ref() {
             crate::message::MessageRef::Sensor(f) => {
                 if let Some((tf, update)) = self.sensor(f) {
@@ -448,7 +475,8 @@ fn sphere(p: &Vector3<f64>, d: f64, c: [f64; 4]) -> Value {
 /// An arrow from `from` along `dir` (Foxglove's arrows point along their
 /// pose's +x).
 fn arrow(from: &Vector3<f64>, dir: &Vector3<f64>, c: [f64; 4]) -> Value {
-    let q = UnitQuaternion::rotation_between(&Vector3::x(), dir).unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI));
+    let q = UnitQuaternion::rotation_between(&Vector3::x(), dir)
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI));
     json!({ "pose": pose(from, &q), "shaft_length": 0.6, "shaft_diameter": 0.02, "head_length": 0.1, "head_diameter": 0.05, "color": color(c) })
 }
 
@@ -491,7 +519,12 @@ mod tests {
     fn pose_of(t: &Value) -> (String, String, Pose) {
         let v = |o: &Value| Vector3::new(o["x"].as_f64().unwrap(), o["y"].as_f64().unwrap(), o["z"].as_f64().unwrap());
         let r = &t["rotation"];
-        let q = UnitQuaternion::from_quaternion(Quaternion::new(r["w"].as_f64().unwrap(), r["x"].as_f64().unwrap(), r["y"].as_f64().unwrap(), r["z"].as_f64().unwrap()));
+        let q = UnitQuaternion::from_quaternion(Quaternion::new(
+            r["w"].as_f64().unwrap(),
+            r["x"].as_f64().unwrap(),
+            r["y"].as_f64().unwrap(),
+            r["z"].as_f64().unwrap(),
+        ));
         (
             t["parent_frame_id"].as_str().unwrap().to_string(),
             t["child_frame_id"].as_str().unwrap().to_string(),
@@ -556,7 +589,13 @@ mod tests {
         let ids: Vec<&str> = su["entities"].as_array().unwrap().iter().map(|e| e["id"].as_str().unwrap()).collect();
         assert_eq!(ids, ["target", "grasp_points", "end_effectors", "antenna_pointing"]);
         let g = &su["entities"][1]["spheres"];
-        let gp = |i: usize| Vector3::new(g[i]["pose"]["position"]["x"].as_f64().unwrap(), g[i]["pose"]["position"]["y"].as_f64().unwrap(), g[i]["pose"]["position"]["z"].as_f64().unwrap());
+        let gp = |i: usize| {
+            Vector3::new(
+                g[i]["pose"]["position"]["x"].as_f64().unwrap(),
+                g[i]["pose"]["position"]["y"].as_f64().unwrap(),
+                g[i]["pose"]["position"]["z"].as_f64().unwrap(),
+            )
+        };
         // The grasp points straddle the target centre (3, 0.3, -0.1) by 2 × 0.2 m.
         assert!(((gp(0) - gp(1)).norm() - 0.4).abs() < 1e-12);
         assert!((((gp(0) + gp(1)) / 2.0) - Vector3::new(3.0, 0.3, -0.1)).norm() < 1e-12);
@@ -576,7 +615,11 @@ mod tests {
 
     #[test]
     fn events_become_logs_with_their_severity() {
-        let e = Event::new(msgs::messages::Header { sim_time_s: 2.5, ..Default::default() }, msgs::messages::EventKind::SafeEntered, "stale_sensors");
+        let e = Event::new(
+            msgs::messages::Header { sim_time_s: 2.5, ..Default::default() },
+            msgs::messages::EventKind::SafeEntered,
+            "stale_sensors",
+        );
         let l = Scene::log(&e, "flight");
         assert_eq!(l["level"], 3);
         assert_eq!(l["timestamp"], json!({ "sec": 2, "nsec": 500_000_000 }));

@@ -25,9 +25,27 @@ fn bad_endpoints_and_files_are_exit_2_with_one_line() {
         (&["bridge", "--listen", "tcp/0.0.0.0:7447", "--config", CFG], "plain TCP on a non-loopback address"),
         (&["monitor", "--headless", "--zenoh", "tcp/192.0.2.1:7447", "--config", CFG], "link.allow_insecure = true"),
         (&["bridge", "--listen", "tls/127.0.0.1:7447", "--config", CFG], "needs [link] ca_cert, cert and key"),
-        (&["bridge", "--listen", "tls/127.0.0.1:7447", "--config", CFG, "--set", &missing, "--set", "link.cert=c.pem", "--set", "link.key=k.pem"], "link.ca_cert ="),
+        (
+            &[
+                "bridge",
+                "--listen",
+                "tls/127.0.0.1:7447",
+                "--config",
+                CFG,
+                "--set",
+                &missing,
+                "--set",
+                "link.cert=c.pem",
+                "--set",
+                "link.key=k.pem",
+            ],
+            "link.ca_cert =",
+        ),
         // Telecommands never cross plain TCP unless the mission file says so.
-        (&["command", "safe", "--zenoh", "tcp/127.0.0.1:7447", "--config", CFG], "telecommands cross only a mutual-TLS link"),
+        (
+            &["command", "safe", "--zenoh", "tcp/127.0.0.1:7447", "--config", CFG],
+            "telecommands cross only a mutual-TLS link",
+        ),
     ];
     for (args, msg) in cases {
         let out = ground().args(args).output().unwrap();

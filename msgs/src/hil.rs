@@ -133,10 +133,17 @@ pub fn start_mismatch(expected: &crate::Measurement, got: &crate::Measurement) -
     let mut out = Vec::new();
     let dist = |a: &[f64; 3], b: &[f64; 3]| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f64>().sqrt();
     let v3 = |a: &[f64; 3]| format!("({:.4}, {:.4}, {:.4})", a[0], a[1], a[2]);
-    for (name, e, g) in [("base position", &expected.base_position_m, &got.base_position_m), ("target relative position", &expected.target_rel_position_m, &got.target_rel_position_m)] {
+    for (name, e, g) in [
+        ("base position", &expected.base_position_m, &got.base_position_m),
+        ("target relative position", &expected.target_rel_position_m, &got.target_rel_position_m),
+    ] {
         let d = dist(e, g);
         if !(d <= START_TOLERANCE_M) {
-            out.push(format!("{name} {} m, the mission's {} m ({d:.4} m off, tolerance {START_TOLERANCE_M} m)", v3(g), v3(e)));
+            out.push(format!(
+                "{name} {} m, the mission's {} m ({d:.4} m off, tolerance {START_TOLERANCE_M} m)",
+                v3(g),
+                v3(e)
+            ));
         }
     }
     let (qe, qg) = (&expected.base_quat_xyzw, &got.base_quat_xyzw);
@@ -148,7 +155,10 @@ pub fn start_mismatch(expected: &crate::Measurement, got: &crate::Measurement) -
     }
     for (j, (e, g)) in expected.joint_angle_rad.iter().zip(&got.joint_angle_rad).enumerate() {
         if !((e - g).abs() <= START_TOLERANCE_RAD) {
-            out.push(format!("joint {} at {g:.4} rad, the mission's {e:.4} rad (tolerance {START_TOLERANCE_RAD} rad)", j + 1));
+            out.push(format!(
+                "joint {} at {g:.4} rad, the mission's {e:.4} rad (tolerance {START_TOLERANCE_RAD} rad)",
+                j + 1
+            ));
         }
     }
     out
@@ -250,7 +260,12 @@ mod tests {
         g.base_quat_xyzw = [0.0, 0.0, h * 1.5, (1.0 - 2.25 * h * h).sqrt()];
         let m = start_mismatch(&e, &g);
         assert_eq!(m.len(), 3, "{m:?}");
-        assert!(m[0].starts_with("target relative position") && m[1].starts_with("base attitude 0.0150 rad") && m[2].starts_with("joint 2 at 1.2000 rad"), "{m:?}");
+        assert!(
+            m[0].starts_with("target relative position")
+                && m[1].starts_with("base attitude 0.0150 rad")
+                && m[2].starts_with("joint 2 at 1.2000 rad"),
+            "{m:?}"
+        );
         g.joint_angle_rad[0] = f64::NAN;
         assert!(start_mismatch(&e, &g).iter().any(|l| l.starts_with("joint 1")));
     }

@@ -11,10 +11,10 @@
 #[macro_use]
 mod wire_enum;
 pub mod config;
+pub mod hil;
 pub mod measurement;
 pub mod messages;
 pub mod summary;
-pub mod hil;
 pub mod telecommand;
 
 pub use measurement::Measurement;

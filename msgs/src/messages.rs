@@ -211,8 +211,14 @@ wire_enum! {
 impl EventKind {
     pub const fn severity(self) -> Severity {
         match self {
-            EventKind::SafeEntered | EventKind::EstimatorReset | EventKind::ControlFallback | EventKind::CommandRejected | EventKind::CommandsDropped => Severity::Warning,
-            EventKind::MissionStart | EventKind::MissionEnd | EventKind::SafeLeft | EventKind::CommandAccepted => Severity::Activity,
+            EventKind::SafeEntered
+            | EventKind::EstimatorReset
+            | EventKind::ControlFallback
+            | EventKind::CommandRejected
+            | EventKind::CommandsDropped => Severity::Warning,
+            EventKind::MissionStart | EventKind::MissionEnd | EventKind::SafeLeft | EventKind::CommandAccepted => {
+                Severity::Activity
+            }
         }
     }
 
@@ -263,7 +269,9 @@ impl Event {
     /// The operator's line: severity, kind and its format with the code filled in.
     pub fn describe(&self) -> String {
         match self.kind() {
-            Some(k) => format!("{:<8} {:<15} {}", k.severity().name(), k.name(), k.format().replace("{code}", self.code_str())),
+            Some(k) => {
+                format!("{:<8} {:<15} {}", k.severity().name(), k.name(), k.format().replace("{code}", self.code_str()))
+            }
             None => format!("{:<8} {:<15} {}", "?", format!("EVENT {}", self.kind), self.code_str()),
         }
     }

@@ -391,7 +391,11 @@ impl Percentiles {
             return None;
         }
         samples.sort_by(f64::total_cmp);
-        Some(Self { p50: quantile_sorted(samples, 0.5), p99: quantile_sorted(samples, 0.99), max: quantile_sorted(samples, 1.0) })
+        Some(Self {
+            p50: quantile_sorted(samples, 0.5),
+            p99: quantile_sorted(samples, 0.99),
+            max: quantile_sorted(samples, 1.0),
+        })
     }
 }
 

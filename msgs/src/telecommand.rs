@@ -130,7 +130,8 @@ pub fn check_sender(name: &str) -> Result<[u8; SENDER_LEN], String> {
 pub fn sender_str(s: &[u8; SENDER_LEN]) -> Option<&str> {
     let n = s.iter().position(|&b| b == 0).unwrap_or(SENDER_LEN);
     let (name, pad) = s.split_at(n);
-    let ok = n > 0 && pad.iter().all(|&b| b == 0) && name.iter().all(|&b| b.is_ascii_alphanumeric() || b"._-".contains(&b));
+    let ok =
+        n > 0 && pad.iter().all(|&b| b == 0) && name.iter().all(|&b| b.is_ascii_alphanumeric() || b"._-".contains(&b));
     // The bytes are ASCII by the check above.
     ok.then(|| std::str::from_utf8(name).unwrap_or("?"))
 }

@@ -18,7 +18,12 @@ fn the_hil_document_states_the_codes_constants() {
         format!("# HIL wire protocol, version {VERSION}"),
         format!("| 4 | 1 | protocol version, {VERSION} |"),
         format!("magic, ASCII `{magic}` ({magic_hex})"),
-        format!("kind: {} HELLO, {} SENSOR_FRAME, {} ACTUATOR_COMMAND", kind::HELLO, kind::SENSOR_FRAME, kind::ACTUATOR_COMMAND),
+        format!(
+            "kind: {} HELLO, {} SENSOR_FRAME, {} ACTUATOR_COMMAND",
+            kind::HELLO,
+            kind::SENSOR_FRAME,
+            kind::ACTUATOR_COMMAND
+        ),
         format!("schema_version u32 (= {SCHEMA_VERSION},"),
         format!("at most {} bytes", msgs::hil::MAX_DATAGRAM),
         format!("base position and target relative position within {} m", msgs::hil::START_TOLERANCE_M),
@@ -26,8 +31,14 @@ fn the_hil_document_states_the_codes_constants() {
         format!("The bridge sends HELLO every {} ms until a SENSOR_FRAME arrives", msgs::hil::HELLO_PERIOD.as_millis()),
         format!("the bridge says HELLO for {} s, then exits 1", msgs::hil::CONNECT_TIMEOUT.as_secs()),
         format!("{} s after the oldest unanswered command the", msgs::hil::SILENCE_TIMEOUT.as_secs()),
-        format!("after `runtime.stale_cycles` periods (default {}) without a new", msgs::LaunchConfig::default().runtime.stale_cycles),
-        format!("`runtime.command_timeout_periods` periods, default {})", msgs::LaunchConfig::default().runtime.command_timeout_periods),
+        format!(
+            "after `runtime.stale_cycles` periods (default {}) without a new",
+            msgs::LaunchConfig::default().runtime.stale_cycles
+        ),
+        format!(
+            "`runtime.command_timeout_periods` periods, default {})",
+            msgs::LaunchConfig::default().runtime.command_timeout_periods
+        ),
         format!("(`runtime.frame_lead_us`, default {} µs:", msgs::LaunchConfig::default().runtime.frame_lead_us),
     ] {
         assert!(d.contains(&want), "docs/hil-protocol.md lacks {want:?}");
@@ -40,7 +51,9 @@ fn hex_dump(bytes: &[u8]) -> String {
     bytes
         .chunks(16)
         .enumerate()
-        .map(|(i, c)| format!("{:04x}  {}\n", i * 16, c.iter().map(|b| format!("{b:02x}")).collect::<Vec<_>>().join(" ")))
+        .map(|(i, c)| {
+            format!("{:04x}  {}\n", i * 16, c.iter().map(|b| format!("{b:02x}")).collect::<Vec<_>>().join(" "))
+        })
         .collect()
 }
 
@@ -49,7 +62,12 @@ fn example_command() -> msgs::messages::ActuatorCommand {
     command[0] = 0.5; // base force x, N
     command[6] = -0.02; // arm 1 joint 1, N·m
     msgs::messages::ActuatorCommand {
-        header: msgs::messages::Header { schema_version: SCHEMA_VERSION, sequence: 7, sim_time_s: 0.028, sender_mono_ns: 1_000_000_000 },
+        header: msgs::messages::Header {
+            schema_version: SCHEMA_VERSION,
+            sequence: 7,
+            sim_time_s: 0.028,
+            sender_mono_ns: 1_000_000_000,
+        },
         command,
         mode: msgs::messages::Mode::Normal.code(),
         sensor_sequence: 7,
@@ -58,7 +76,12 @@ fn example_command() -> msgs::messages::ActuatorCommand {
 
 fn example_frame() -> msgs::messages::SensorFrame {
     let mut f = msgs::messages::SensorFrame::default();
-    f.header = msgs::messages::Header { schema_version: SCHEMA_VERSION, sequence: 8, sim_time_s: 0.032, sender_mono_ns: 1_004_000_000 };
+    f.header = msgs::messages::Header {
+        schema_version: SCHEMA_VERSION,
+        sequence: 8,
+        sim_time_s: 0.032,
+        sender_mono_ns: 1_004_000_000,
+    };
     let m = &mut f.measurement;
     m.time_s = 0.032;
     m.base_quat_xyzw = [0.0, 0.0, 0.0, 1.0];

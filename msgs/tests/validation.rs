@@ -31,8 +31,16 @@ const EDGES: &[(&str, &str, &str)] = &[
     ("plant.sensors.rate_radps=0", "plant.sensors.rate_radps=-1e-12", "plant.sensors.rate_radps"),
     ("plant.sensors.joint_angle_rad=0", "plant.sensors.joint_angle_rad=-1e-12", "plant.sensors.joint_angle_rad"),
     ("plant.sensors.joint_rate_radps=0", "plant.sensors.joint_rate_radps=-1e-12", "plant.sensors.joint_rate_radps"),
-    ("flight.navigation.position_tau_s=0", "flight.navigation.position_tau_s=-1e-9", "flight.navigation.position_tau_s"),
-    ("flight.navigation.attitude_tau_s=0", "flight.navigation.attitude_tau_s=-1e-9", "flight.navigation.attitude_tau_s"),
+    (
+        "flight.navigation.position_tau_s=0",
+        "flight.navigation.position_tau_s=-1e-9",
+        "flight.navigation.position_tau_s",
+    ),
+    (
+        "flight.navigation.attitude_tau_s=0",
+        "flight.navigation.attitude_tau_s=-1e-9",
+        "flight.navigation.attitude_tau_s",
+    ),
     ("flight.navigation.joint_tau_s=0", "flight.navigation.joint_tau_s=-1e-9", "flight.navigation.joint_tau_s"),
     ("flight.rate_hz=1000", "flight.rate_hz=0", "flight.rate_hz"),
     ("runtime.frame_lead_us=1999", "runtime.frame_lead_us=2000", "runtime.frame_lead_us"),
@@ -40,7 +48,11 @@ const EDGES: &[(&str, &str, &str)] = &[
     ("mission.instance=a_b-9", "mission.instance=a.b", "mission.instance"),
     ("actuators.joint.limit=1e-9", "actuators.joint.limit=0", "actuators.joint.limit"),
     ("actuators.base_force.threshold=0", "actuators.base_force.threshold=-1e-9", "actuators.base_force.threshold"),
-    ("actuators.base_moment.resolution=0", "actuators.base_moment.resolution=-1e-9", "actuators.base_moment.resolution"),
+    (
+        "actuators.base_moment.resolution=0",
+        "actuators.base_moment.resolution=-1e-9",
+        "actuators.base_moment.resolution",
+    ),
     ("actuators.joint.lag_s=0", "actuators.joint.lag_s=-1e-9", "actuators.joint.lag_s"),
     ("actuators.onoff.amplitude_scale=1e-9", "actuators.onoff.amplitude_scale=0", "actuators.onoff.amplitude_scale"),
     ("actuators.onoff.amplitude_min=0", "actuators.onoff.amplitude_min=-1e-9", "actuators.onoff.amplitude_min"),
@@ -71,11 +83,23 @@ const EDGES: &[(&str, &str, &str)] = &[
     ("runtime.stale_cycles=1", "runtime.stale_cycles=0", "runtime"),
     ("runtime.command_timeout_periods=1", "runtime.command_timeout_periods=0", "runtime"),
     ("runtime.telemetry_every=1", "runtime.telemetry_every=0", "runtime"),
-    ("plant.realtime.sched_fifo_priority=99", "plant.realtime.sched_fifo_priority=100", "plant.realtime.sched_fifo_priority"),
-    ("flight.realtime.sched_fifo_priority=0", "flight.realtime.sched_fifo_priority=-1", "flight.realtime.sched_fifo_priority"),
+    (
+        "plant.realtime.sched_fifo_priority=99",
+        "plant.realtime.sched_fifo_priority=100",
+        "plant.realtime.sched_fifo_priority",
+    ),
+    (
+        "flight.realtime.sched_fifo_priority=0",
+        "flight.realtime.sched_fifo_priority=-1",
+        "flight.realtime.sched_fifo_priority",
+    ),
     // NaN or ±inf anywhere, inside lists too.
     ("target.position_m=[1, 0, 0]", "target.position_m=[nan, 0, 0]", "target.position_m"),
-    ("control.f_bound=[0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]", "control.f_bound=[0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, inf]", "control.f_bound"),
+    (
+        "control.f_bound=[0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1]",
+        "control.f_bound=[0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.1, inf]",
+        "control.f_bound",
+    ),
 ];
 
 #[test]
@@ -89,7 +113,15 @@ fn every_rule_holds_at_its_edge() {
 #[test]
 fn per_output_lists_need_fourteen_finite_entries() {
     let fourteen = format!("[{}]", ["0.1"; 14].join(", "));
-    for key in ["control.lambda", "control.eta0", "control.s_act", "control.f_bound", "sine.amplitude", "sine.frequency_hz", "sine.phase_rad"] {
+    for key in [
+        "control.lambda",
+        "control.eta0",
+        "control.s_act",
+        "control.f_bound",
+        "sine.amplitude",
+        "sine.frequency_hz",
+        "sine.phase_rad",
+    ] {
         accepted(&format!("{key}={fourteen}"));
         refused(&format!("{key}=[{}]", ["0.1"; 13].join(", ")), key);
         refused(&format!("{key}=[{}]", ["0.1"; 15].join(", ")), key);
@@ -105,7 +137,11 @@ fn per_output_lists_need_fourteen_finite_entries() {
 fn prominent_inputs_are_fourteen_lists_of_actuators_1_to_14() {
     let ok = format!("estimator.rpem.prominent=[{}]", ["[1, 14]"; 14].join(", "));
     let c = load(&[&ok]).unwrap();
-    assert_eq!(c.estimator.rpem.prominent_inputs(Scenario::Capture), vec![vec![0, 13]; 14], "1-based in the file, 0-based in use");
+    assert_eq!(
+        c.estimator.rpem.prominent_inputs(Scenario::Capture),
+        vec![vec![0, 13]; 14],
+        "1-based in the file, 0-based in use"
+    );
     for bad in ["[0]", "[15]", "[]"] {
         let mut lists = vec!["[1]"; 14];
         lists[5] = bad;
@@ -177,7 +213,9 @@ fn file_errors_name_line_and_column() {
 fn errors_name_the_override_that_caused_them() {
     let e = load(&["mission.seed=1", "control.d_diag=1.5"]).unwrap_err();
     assert!(e.starts_with("--set control.d_diag=1.5: control.d_diag:"), "{e}");
-    let e = LaunchConfig::from_toml("[control]\nd_diag = 1.5\n", "f.toml", &["mission.seed=1".into()]).unwrap_err().to_string();
+    let e = LaunchConfig::from_toml("[control]\nd_diag = 1.5\n", "f.toml", &["mission.seed=1".into()])
+        .unwrap_err()
+        .to_string();
     assert!(e.starts_with("f.toml: control.d_diag:"), "{e}");
     // An override of a whole table owns the errors of its keys.
     let e = LaunchConfig::from_toml("", "f.toml", &["control={ d_diag = 1.5 }".into()]).unwrap_err().to_string();

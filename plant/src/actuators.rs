@@ -1,8 +1,8 @@
 //! Actuator models (docs/reference.md §3, paper §7.1 and §9): what the plant really
 //! applies for a command. Every step reports the applied outputs.
 
-pub use msgs::config::{OnOffParams, ServoParams};
 use crate::thrusters::Cluster;
+pub use msgs::config::{OnOffParams, ServoParams};
 
 /// One servo channel with its lag state.
 #[derive(Clone, Copy, Debug)]
@@ -62,7 +62,15 @@ pub struct OnOff {
 
 impl OnOff {
     pub fn new(params: OnOffParams) -> Self {
-        Self { params, level: 0, held_s: f64::INFINITY, valve: 0, pending: std::collections::VecDeque::with_capacity(8), clock_s: 0.0, switches: 0 }
+        Self {
+            params,
+            level: 0,
+            held_s: f64::INFINITY,
+            valve: 0,
+            pending: std::collections::VecDeque::with_capacity(8),
+            clock_s: 0.0,
+            switches: 0,
+        }
     }
 
     /// The valve's level: −1, 0 or +1.
@@ -276,7 +284,14 @@ mod tests {
         assert!((y - (1.0 - (-1.0f64).exp())).abs() < 1e-9, "{y}");
     }
 
-    const ONOFF: OnOffParams = OnOffParams { amplitude: 2.0, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.01, min_off_s: 0.0, delay_s: 0.0 };
+    const ONOFF: OnOffParams = OnOffParams {
+        amplitude: 2.0,
+        on_fraction: 0.5,
+        off_fraction: 0.25,
+        min_on_s: 0.01,
+        min_off_s: 0.0,
+        delay_s: 0.0,
+    };
 
     #[test]
     fn onoff_hysteresis() {

@@ -57,7 +57,8 @@ impl Disturbance {
             delivered[3 + k] += n[k];
         }
         tau.copy_from_slice(delivered);
-        let (c, b, vs) = (self.params.joint_coulomb_nm, self.params.joint_viscous_nms, self.params.friction_velocity_radps);
+        let (c, b, vs) =
+            (self.params.joint_coulomb_nm, self.params.joint_viscous_nms, self.params.friction_velocity_radps);
         for (t, w) in tau.iter_mut().zip(v).skip(6) {
             *t -= c * (w / vs).tanh() + b * w;
         }

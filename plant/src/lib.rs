@@ -25,16 +25,16 @@
 //!   duplication, reordering) for the HIL rig emulator.
 
 pub mod actuators;
-pub mod thrusters;
-pub mod energy;
-pub mod target;
 pub mod disturbance;
-pub mod truth;
+pub mod energy;
+pub mod link_faults;
+pub mod score;
 pub mod sensors;
 pub mod setup;
-pub mod score;
 pub mod sim_plant;
-pub mod link_faults;
+pub mod target;
+pub mod thrusters;
+pub mod truth;
 
 pub use actuators::{ActuatorBank, Base, Channel, OnOff, OnOffParams, Servo, ServoParams};
 pub use energy::EnergyMeter;

@@ -69,7 +69,14 @@ pub struct FaultyLink {
 
 impl FaultyLink {
     pub fn new(faults: LinkFaults, reorder_hold_s: f64, seed: u64) -> Self {
-        Self { faults, reorder_hold_s, rng: ChaCha8Rng::seed_from_u64(seed), queue: BinaryHeap::new(), order: 0, counters: LinkCounters::default() }
+        Self {
+            faults,
+            reorder_hold_s,
+            rng: ChaCha8Rng::seed_from_u64(seed),
+            queue: BinaryHeap::new(),
+            order: 0,
+            counters: LinkCounters::default(),
+        }
     }
 
     /// A datagram offered at `now_ns`.

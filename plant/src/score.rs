@@ -107,7 +107,10 @@ impl TruthScore {
     }
 
     pub fn report(&self) -> TruthTracking {
-        TruthTracking { tracking: self.metrics.tracking(self.cfg.mission.scenario == Scenario::Capture), diverged: self.metrics.diverged }
+        TruthTracking {
+            tracking: self.metrics.tracking(self.cfg.mission.scenario == Scenario::Capture),
+            diverged: self.metrics.diverged,
+        }
     }
 }
 

@@ -1,10 +1,10 @@
 //! Sensor models: what the plant reports of its truth, with seeded white
 //! Gaussian noise (docs/reference.md §1: the plant reports what sensors would measure).
 
+use crate::truth::Truth;
 use dynamics::data::Data;
 use dynamics::kinematics::{forward_kinematics, point_position, point_velocity};
 use dynamics::model::BodyPoint;
-use crate::truth::Truth;
 use msgs::config::Sensors;
 use msgs::Measurement;
 use nalgebra::{UnitQuaternion, Vector3};

@@ -6,8 +6,8 @@ use crate::actuators::{ActuatorBank, OnOffParams};
 use crate::thrusters::{least_thrust_n, Cluster};
 use dynamics::coords::state_from_paper;
 use dynamics::{BodyPoint, Model, State};
-use flight::flight_model::{end_effectors, robot_from_config};
 pub use flight::flight_model::RobotError as SetupError;
+use flight::flight_model::{end_effectors, robot_from_config};
 use flight::nominal::{nominal, Nominal};
 use flight::output_model::OutputModel;
 use flight::plan::{InitialState, Plan};
@@ -109,6 +109,16 @@ impl Setup {
             }
         };
         let flight_model = flight::flight_model::load(cfg, base_dir)?;
-        Ok(Self { truth_model, end_effectors, initial, nominal, actuators, onoff_amplitude, nominal_impulse_ns, target, flight_model })
+        Ok(Self {
+            truth_model,
+            end_effectors,
+            initial,
+            nominal,
+            actuators,
+            onoff_amplitude,
+            nominal_impulse_ns,
+            target,
+            flight_model,
+        })
     }
 }

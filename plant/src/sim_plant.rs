@@ -5,7 +5,7 @@ use crate::score::TruthScore;
 use crate::setup::{Setup, SetupError};
 use crate::{SensorModel, Truth};
 use msgs::config::{LaunchConfig, Scenario};
-use msgs::messages::{Mode, mono_ns, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
+use msgs::messages::{mono_ns, ActuatorCommand, Header, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
 use std::path::Path;
 
@@ -91,7 +91,8 @@ impl SimPlant {
 
     /// From an already-built [`Setup`].
     pub fn from_setup(cfg: &LaunchConfig, setup: &Setup) -> Self {
-        let mut truth = Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
+        let mut truth =
+            Truth::new(setup.truth_model.clone(), setup.initial.clone(), setup.actuators.clone(), setup.target);
         let d = cfg.plant.disturbance;
         if d.any() {
             let grasp = (cfg.mission.scenario == Scenario::Capture).then(|| cfg.capture.grasp_s());
@@ -100,7 +101,18 @@ impl SimPlant {
         let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
         let report0 = base_report(cfg, setup);
         let score = TruthScore::new(cfg, setup.flight_model.clone(), &truth, &sensors);
-        Self { truth, sensors, seq: 0, rejected: 0, limits: limits(cfg), dt: 1.0 / cfg.plant.rate_hz, substeps: cfg.substeps(), max_step_s: cfg.plant.max_step_s, report0, score }
+        Self {
+            truth,
+            sensors,
+            seq: 0,
+            rejected: 0,
+            limits: limits(cfg),
+            dt: 1.0 / cfg.plant.rate_hz,
+            substeps: cfg.substeps(),
+            max_step_s: cfg.plant.max_step_s,
+            report0,
+            score,
+        }
     }
 
     /// The truth side's half of the summary, now.
@@ -122,7 +134,12 @@ impl SimPlant {
         let mut e = [0.0; 14];
         e.copy_from_slice(&self.truth.energy.per_actuator_j);
         let frame = SensorFrame {
-            header: Header { schema_version: SCHEMA_VERSION, sequence: self.seq, sim_time_s: self.truth.time_s, sender_mono_ns: mono_ns() },
+            header: Header {
+                schema_version: SCHEMA_VERSION,
+                sequence: self.seq,
+                sim_time_s: self.truth.time_s,
+                sender_mono_ns: mono_ns(),
+            },
             measurement: m,
             energy_per_actuator_j: e,
             rejected_commands: self.rejected,
@@ -157,8 +174,9 @@ impl SimPlant {
         self.score.commit();
         let mut sum = [0.0; 14];
         let time_s = self.truth.time_s;
-        self.truth.advance(u, self.dt, self.substeps, self.max_step_s, &mut sum).map_err(|source| DynamicsFailure { time_s, source })?;
+        self.truth
+            .advance(u, self.dt, self.substeps, self.max_step_s, &mut sum)
+            .map_err(|source| DynamicsFailure { time_s, source })?;
         Ok(sum.map(|x| x / self.substeps as f64))
     }
 }
-

@@ -124,7 +124,14 @@ mod tests {
     use nalgebra::Vector3;
     use proptest::prelude::*;
 
-    const VALVE: OnOffParams = OnOffParams { amplitude: 0.0, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.0, min_off_s: 0.0, delay_s: 0.0 };
+    const VALVE: OnOffParams = OnOffParams {
+        amplitude: 0.0,
+        on_fraction: 0.5,
+        off_fraction: 0.25,
+        min_on_s: 0.0,
+        min_off_s: 0.0,
+        delay_s: 0.0,
+    };
 
     /// The wrench of the valves open at `levels`, summed thruster by
     /// thruster from the physical layout: Σ F (d_t; r_t × d_t).

@@ -5,13 +5,13 @@
 //! whose commands are known (lockstep), integrated in as few RK4 steps as
 //! the actuators' outputs allow.
 
-use dynamics::aba::DynamicsError;
 use crate::actuators::ActuatorBank;
 use crate::disturbance::Disturbance;
 use crate::energy::EnergyMeter;
+use crate::target::Target;
+use dynamics::aba::DynamicsError;
 use dynamics::integrator::{Rk4, State};
 use dynamics::model::Model;
-use crate::target::Target;
 use nalgebra::DVector;
 
 #[derive(Clone, Debug)]
@@ -69,9 +69,18 @@ impl Truth {
             None => self.hold_applied(),
             Some(d) => {
                 if d.at_step(self.time_s, &mut self.model, &mut self.state, &self.target) {
-                    tracing::info!(time_s = self.time_s, payload_kg = d.params().payload_kg, "grasp: payload attached to the end-effectors");
+                    tracing::info!(
+                        time_s = self.time_s,
+                        payload_kg = d.params().payload_kg,
+                        "grasp: payload attached to the end-effectors"
+                    );
                 }
-                d.forces(self.applied.as_slice(), self.state.v.as_slice(), self.delivered.as_mut_slice(), self.tau.as_mut_slice());
+                d.forces(
+                    self.applied.as_slice(),
+                    self.state.v.as_slice(),
+                    self.delivered.as_mut_slice(),
+                    self.tau.as_mut_slice(),
+                );
             }
         }
         self.integrate(1, dt)?;
@@ -92,7 +101,14 @@ impl Truth {
     /// With disturbances (velocity-dependent friction, the grasp event)
     /// every tick is its own step. On a dynamics failure the state is that
     /// after the last good step. `dt` must be the same on every call.
-    pub fn advance(&mut self, commands: &[f64], dt: f64, ticks: usize, max_step_s: f64, applied_sum: &mut [f64]) -> Result<(), DynamicsError> {
+    pub fn advance(
+        &mut self,
+        commands: &[f64],
+        dt: f64,
+        ticks: usize,
+        max_step_s: f64,
+        applied_sum: &mut [f64],
+    ) -> Result<(), DynamicsError> {
         // Whole ticks per RK4 step; a margin so that 4 ms / 1 ms is 4.
         let per_step = ((max_step_s / dt) * (1.0 + 1e-9)).floor().max(1.0) as usize;
         if self.disturbance.is_some() || per_step == 1 {
@@ -175,9 +191,24 @@ mod tests {
     fn truth(onoff: bool) -> Truth {
         let m = Model::sffr14();
         let s = State::at_rest(&m, &[0.3, -0.6, 0.2, 0.5, -0.4, 0.7, 0.1, -0.2]);
-        let valve = OnOffParams { amplitude: 0.5, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.011, min_off_s: 0.0, delay_s: 0.0 };
-        let bank = if onoff { ActuatorBank::onoff_base([valve; 6], SERVO, 8) } else { ActuatorBank::servo(SERVO, SERVO, SERVO, 8) };
-        let target = Target { position_m: nalgebra::Vector3::zeros(), velocity_mps: nalgebra::Vector3::zeros(), grasp_half_span_m: 0.1 };
+        let valve = OnOffParams {
+            amplitude: 0.5,
+            on_fraction: 0.5,
+            off_fraction: 0.25,
+            min_on_s: 0.011,
+            min_off_s: 0.0,
+            delay_s: 0.0,
+        };
+        let bank = if onoff {
+            ActuatorBank::onoff_base([valve; 6], SERVO, 8)
+        } else {
+            ActuatorBank::servo(SERVO, SERVO, SERVO, 8)
+        };
+        let target = Target {
+            position_m: nalgebra::Vector3::zeros(),
+            velocity_mps: nalgebra::Vector3::zeros(),
+            grasp_half_span_m: 0.1,
+        };
         Truth::new(m, s, bank, target)
     }
 

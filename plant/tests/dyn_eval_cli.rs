@@ -8,13 +8,8 @@ fn plant() -> Command {
 }
 
 fn run_stdin(input: &str) -> std::process::Output {
-    let mut child = plant()
-        .arg("dyn-eval")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
+    let mut child =
+        plant().arg("dyn-eval").stdin(Stdio::piped()).stdout(Stdio::piped()).stderr(Stdio::piped()).spawn().unwrap();
     child.stdin.take().unwrap().write_all(input.as_bytes()).unwrap();
     child.wait_with_output().unwrap()
 }

@@ -54,14 +54,16 @@ impl Bus {
 
     fn name(&self, topic: &str) -> Result<(String, ServiceName), BusError> {
         let s = service_name(&self.instance, topic);
-        let n: ServiceName = s.as_str().try_into().map_err(|e| BusError::Service { service: s.clone(), why: format!("{e:?}") })?;
+        let n: ServiceName =
+            s.as_str().try_into().map_err(|e| BusError::Service { service: s.clone(), why: format!("{e:?}") })?;
         Ok((s, n))
     }
 
     fn pubsub<T: ZeroCopySend + Debug + Copy + 'static>(
         &self,
         topic: &str,
-    ) -> Result<(String, iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>), BusError> {
+    ) -> Result<(String, iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, T, ()>), BusError>
+    {
         let (s, n) = self.name(topic)?;
         let svc = self
             .node
@@ -95,12 +97,22 @@ impl Bus {
     }
 
     /// A subscriber holding up to `buffer` samples (≤ [`RECORDER_BUFFER`]).
-    pub fn subscriber_with_buffer<T: ZeroCopySend + Debug + Copy + 'static>(&self, topic: &str, buffer: usize) -> Result<Sub<T>, BusError> {
+    pub fn subscriber_with_buffer<T: ZeroCopySend + Debug + Copy + 'static>(
+        &self,
+        topic: &str,
+        buffer: usize,
+    ) -> Result<Sub<T>, BusError> {
         let (s, svc) = self.pubsub::<T>(topic)?;
-        svc.subscriber_builder().buffer_size(buffer.min(RECORDER_BUFFER)).create().map_err(|e| BusError::Port { service: s, why: format!("{e:?}") })
+        svc.subscriber_builder()
+            .buffer_size(buffer.min(RECORDER_BUFFER))
+            .create()
+            .map_err(|e| BusError::Port { service: s, why: format!("{e:?}") })
     }
 
-    fn event(&self, topic: &str) -> Result<(String, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>), BusError> {
+    fn event(
+        &self,
+        topic: &str,
+    ) -> Result<(String, iceoryx2::service::port_factory::event::PortFactory<ipc::Service>), BusError> {
         let (s, n) = self.name(topic)?;
         let svc = self
             .node
@@ -133,7 +145,10 @@ impl Bus {
 /// Loan a sample, write `value`, send.
 pub fn send<T: ZeroCopySend + Debug + Copy + 'static>(p: &Pub<T>, value: T) -> Result<(), BusError> {
     let sample = p.loan_uninit().map_err(|e| BusError::Io { service: "publish".into(), why: format!("{e:?}") })?;
-    sample.write_payload(value).send().map_err(|e| BusError::Io { service: "publish".into(), why: format!("{e:?}") })?;
+    sample
+        .write_payload(value)
+        .send()
+        .map_err(|e| BusError::Io { service: "publish".into(), why: format!("{e:?}") })?;
     Ok(())
 }
 
@@ -189,7 +204,8 @@ pub fn discard_notifications(l: &Listener<ipc::Service>) {
 /// Wait up to `timeout` for a notification; true if one came.
 pub fn wait(l: &Listener<ipc::Service>, timeout: Duration) -> Result<bool, BusError> {
     let mut got = false;
-    l.timed_wait(|_| got = true, timeout).map_err(|e| BusError::Io { service: "listener".into(), why: format!("{e:?}") })?;
+    l.timed_wait(|_| got = true, timeout)
+        .map_err(|e| BusError::Io { service: "listener".into(), why: format!("{e:?}") })?;
     Ok(got)
 }
 

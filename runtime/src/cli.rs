@@ -71,7 +71,11 @@ pub fn write_file(dir: &Path, name: &str, text: &str) -> Result<(), String> {
 /// A process's `main` around `run`: logging set up first and flushed at
 /// the end; a failure is one line `NAME: error: …` on stderr (whatever
 /// `RUST_LOG` says) and its exit code.
-pub fn main_with<E: std::fmt::Display>(name: &str, format: LogFormat, run: impl FnOnce() -> Result<(), (E, u8)>) -> std::process::ExitCode {
+pub fn main_with<E: std::fmt::Display>(
+    name: &str,
+    format: LogFormat,
+    run: impl FnOnce() -> Result<(), (E, u8)>,
+) -> std::process::ExitCode {
     let guard = crate::logging::init(format);
     let result = run();
     drop(guard);

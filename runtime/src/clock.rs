@@ -147,7 +147,13 @@ impl PhaseLock {
     pub const WINDOW: u32 = 16;
 
     pub fn new(period_ns: u64, lead_ns: u64) -> Self {
-        Self { period_ns: period_ns as i64, lead_ns: lead_ns as i64, errors: [0; Self::WINDOW as usize], n: 0, shifts: 0 }
+        Self {
+            period_ns: period_ns as i64,
+            lead_ns: lead_ns as i64,
+            errors: [0; Self::WINDOW as usize],
+            n: 0,
+            shifts: 0,
+        }
     }
 
     /// The error of a frame stamped `stamp_ns`, taken in the period planned
@@ -159,7 +165,11 @@ impl PhaseLock {
     fn wrap(&self, x: i128) -> i64 {
         let p = self.period_ns;
         let e = x.rem_euclid(p as i128) as i64;
-        if e >= p / 2 { e - p } else { e }
+        if e >= p / 2 {
+            e - p
+        } else {
+            e
+        }
     }
 
     /// Whether a frame stamped `stamp_ns` is the one of the period planned

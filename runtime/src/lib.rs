@@ -11,11 +11,11 @@
 //! * [`cli`]: the options every process takes.
 
 pub mod bus;
-pub mod clock;
-pub mod stats;
-pub mod logging;
-pub mod error;
 pub mod cli;
+pub mod clock;
+pub mod error;
+pub mod logging;
+pub mod stats;
 
 pub use bus::{Bus, BusError};
 pub use cli::{ConfigArgs, LogArgs};

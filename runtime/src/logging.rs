@@ -32,11 +32,17 @@ pub fn init(format: LogFormat) -> LogGuard {
         return LogGuard(None);
     }
     let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(DEFAULT_FILTER));
-    let (writer, guard) = tracing_appender::non_blocking::NonBlockingBuilder::default().lossy(true).finish(std::io::stderr());
+    let (writer, guard) =
+        tracing_appender::non_blocking::NonBlockingBuilder::default().lossy(true).finish(std::io::stderr());
     let layer = tracing_subscriber::fmt::layer().with_writer(writer).with_target(true);
     let ok = match format {
-        LogFormat::Text => tracing_subscriber::registry().with(filter).with(layer.with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))).try_init(),
-        LogFormat::Json => tracing_subscriber::registry().with(filter).with(layer.json().flatten_event(true)).try_init(),
+        LogFormat::Text => tracing_subscriber::registry()
+            .with(filter)
+            .with(layer.with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr())))
+            .try_init(),
+        LogFormat::Json => {
+            tracing_subscriber::registry().with(filter).with(layer.json().flatten_event(true)).try_init()
+        }
     };
     if ok.is_err() {
         return LogGuard(None);

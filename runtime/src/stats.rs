@@ -38,12 +38,27 @@ fn pct(h: &Histogram<u64>) -> Percentiles {
         return Percentiles::default();
     }
     let us = |ns: u64| ns as f64 / 1e3;
-    Percentiles { p50: us(h.value_at_quantile(0.5)), p99: us(h.value_at_quantile(0.99)), p999: us(h.value_at_quantile(0.999)), max: us(h.max()) }
+    Percentiles {
+        p50: us(h.value_at_quantile(0.5)),
+        p99: us(h.value_at_quantile(0.99)),
+        p999: us(h.value_at_quantile(0.999)),
+        max: us(h.max()),
+    }
 }
 
 impl Default for LoopCounters {
     fn default() -> Self {
-        Self { cycles: 0, deadline_misses: 0, skipped_cycles: 0, wakeup: hist(), frame_wait: hist(), compute: hist(), law: hist(), sensor_age: hist(), sensor_to_command: hist() }
+        Self {
+            cycles: 0,
+            deadline_misses: 0,
+            skipped_cycles: 0,
+            wakeup: hist(),
+            frame_wait: hist(),
+            compute: hist(),
+            law: hist(),
+            sensor_age: hist(),
+            sensor_to_command: hist(),
+        }
     }
 }
 
@@ -223,7 +238,12 @@ mod tests {
         let tick = Tick { planned_ns: 10 * T, earliest_ns: 10 * T, periods: 1 };
         c.record(&tick, T, times(10 * T + 5_000, 10 * T + 50_000), None);
         assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (1, 0, 0));
-        c.record(&Tick { planned_ns: 11 * T, earliest_ns: 11 * T, periods: 1 }, T, times(11 * T + 5_000, 12 * T + 1), None);
+        c.record(
+            &Tick { planned_ns: 11 * T, earliest_ns: 11 * T, periods: 1 },
+            T,
+            times(11 * T + 5_000, 12 * T + 1),
+            None,
+        );
         assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (2, 1, 0));
     }
 

@@ -3,13 +3,13 @@
 //! machine description, medians, percentiles and the ratios the targets
 //! are stated in. `--quick` shrinks every count (the CI smoke run).
 
-use msgs::summary::quantile_sorted;
 use super::bench_loop;
 use super::ipc_bench::{self, Latency, Transport};
 use crate::sim::{Lockstep, SimOptions};
+use dynamics::{aba, bias, crba, Data, Model, Rk4};
 use msgs::config::{LaunchConfig, RealtimeSetup};
 use msgs::messages::LoopStats;
-use dynamics::{aba, bias, crba, Data, Model, Rk4};
+use msgs::summary::quantile_sorted;
 use serde::Serialize;
 use std::hint::black_box;
 use std::path::Path;
@@ -28,7 +28,13 @@ pub struct Sizes {
 
 impl Sizes {
     pub fn full() -> Self {
-        Self { dynamics_calls: 200_000, control_cycles: 20_000, ipc_samples: 20_000, loop_seconds: 60.0, sim_duration_s: 0.0 }
+        Self {
+            dynamics_calls: 200_000,
+            control_cycles: 20_000,
+            ipc_samples: 20_000,
+            loop_seconds: 60.0,
+            sim_duration_s: 0.0,
+        }
     }
     pub fn quick() -> Self {
         Self { dynamics_calls: 2_000, control_cycles: 300, ipc_samples: 300, loop_seconds: 0.5, sim_duration_s: 2.0 }
@@ -45,10 +51,22 @@ pub struct Machine {
 
 pub fn machine() -> Machine {
     let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
-    let cpu = cpuinfo.lines().find(|l| l.starts_with("model name")).and_then(|l| l.split(':').nth(1)).map(|s| s.trim().to_string()).unwrap_or_else(|| "unknown".into());
-    let kernel = std::fs::read_to_string("/proc/sys/kernel/osrelease").map(|s| s.trim().to_string()).unwrap_or_else(|_| "unknown".into());
+    let cpu = cpuinfo
+        .lines()
+        .find(|l| l.starts_with("model name"))
+        .and_then(|l| l.split(':').nth(1))
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|| "unknown".into());
+    let kernel = std::fs::read_to_string("/proc/sys/kernel/osrelease")
+        .map(|s| s.trim().to_string())
+        .unwrap_or_else(|_| "unknown".into());
     let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    let date_utc = std::process::Command::new("date").args(["-u", "+%Y-%m-%dT%H:%M:%SZ"]).output().ok().map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string()).unwrap_or_default();
+    let date_utc = std::process::Command::new("date")
+        .args(["-u", "+%Y-%m-%dT%H:%M:%SZ"])
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default();
     Machine { cpu, cores, kernel, date_utc }
 }
 
@@ -106,7 +124,9 @@ pub fn dynamics(calls: usize) -> Dynamics {
     });
     let a = batches(calls, || {
         let (s, tau) = &set[next()];
-        black_box(aba(&m, &mut d, black_box(s.q.as_slice()), s.v.as_slice(), tau.as_slice()).map(|x| x[0]).unwrap_or(0.0));
+        black_box(
+            aba(&m, &mut d, black_box(s.q.as_slice()), s.v.as_slice(), tau.as_slice()).map(|x| x[0]).unwrap_or(0.0),
+        );
     });
     let mut rk4 = Rk4::new(&m);
     let mut st = set[0].0.clone();
@@ -144,7 +164,12 @@ pub struct ControlStep {
 }
 
 /// `pause`: slept before each timed step (zero: none).
-fn control_mode(cfg: &LaunchConfig, estimator: &str, cycles: usize, pause: std::time::Duration) -> Result<StepTime, String> {
+fn control_mode(
+    cfg: &LaunchConfig,
+    estimator: &str,
+    cycles: usize,
+    pause: std::time::Duration,
+) -> Result<StepTime, String> {
     let mut c = cfg.clone();
     c.mission.estimator = serde_json::from_value(serde_json::json!(estimator)).map_err(|e| e.to_string())?;
     let per_mission = (c.mission.duration() / c.control_period()) as usize;
@@ -177,7 +202,14 @@ pub fn control_step(cfg: &LaunchConfig, cycles: usize) -> Result<ControlStep, St
     let model = control_mode(cfg, "model", cycles, std::time::Duration::ZERO)?;
     let paced_cycles = cycles.min(PACED_CYCLES);
     let paced = control_mode(cfg, "rpem", paced_cycles, std::time::Duration::from_secs_f64(cfg.control_period()))?;
-    Ok(ControlStep { rpem_rsmc: rpem, model_rsmc: model, model_over_rpem_p50: model.p50_us / rpem.p50_us, paced_rpem_rsmc: paced, paced_cycles, paced_over_unpaced_p50: paced.p50_us / rpem.p50_us })
+    Ok(ControlStep {
+        rpem_rsmc: rpem,
+        model_rsmc: model,
+        model_over_rpem_p50: model.p50_us / rpem.p50_us,
+        paced_rpem_rsmc: paced,
+        paced_cycles,
+        paced_over_unpaced_p50: paced.p50_us / rpem.p50_us,
+    })
 }
 
 /// Longest paced control-step run, in cycles.
@@ -222,7 +254,15 @@ pub fn flight_loop(cfg: &LaunchConfig, seconds: f64) -> Result<Loop, String> {
         libc::sched_setscheduler(0, libc::SCHED_OTHER, &p);
     }
     let rate = super::bench_loop::miss_rate;
-    Ok(Loop { rate_hz: 1000.0, seconds, miss_rate_normal: rate(&normal), miss_rate_realtime: rate(&realtime), normal, realtime, realtime_warnings })
+    Ok(Loop {
+        rate_hz: 1000.0,
+        seconds,
+        miss_rate_normal: rate(&normal),
+        miss_rate_realtime: rate(&realtime),
+        normal,
+        realtime,
+        realtime_warnings,
+    })
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -243,7 +283,8 @@ pub fn sim_speed(config: &Path, sets: &[String], cfg: &LaunchConfig, duration_s:
     }
     let mission_s = c.mission.duration();
     let t = Instant::now();
-    crate::sim::run(&c, Path::new("."), SimOptions { timing: false, timeseries_every: 0, progress: false }).map_err(|e| e.to_string())?;
+    crate::sim::run(&c, Path::new("."), SimOptions { timing: false, timeseries_every: 0, progress: false })
+        .map_err(|e| e.to_string())?;
     let one = t.elapsed().as_secs_f64();
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let out = std::env::temp_dir().join(format!("sffr-bench-launch-{}", std::process::id()));
@@ -252,7 +293,15 @@ pub fn sim_speed(config: &Path, sets: &[String], cfg: &LaunchConfig, duration_s:
         .args(["launch", "--config"])
         .arg(config)
         .args(sets.iter().flat_map(|s| ["--set", s.as_str()]))
-        .args(["--set", &format!("mission.duration_s={mission_s}"), "--set", "runtime.mode=lockstep", "--instance", &format!("bench{}", std::process::id()), "--out"])
+        .args([
+            "--set",
+            &format!("mission.duration_s={mission_s}"),
+            "--set",
+            "runtime.mode=lockstep",
+            "--instance",
+            &format!("bench{}", std::process::id()),
+            "--out",
+        ])
         .arg(&out)
         .stdout(std::process::Stdio::null())
         .status()
@@ -262,7 +311,13 @@ pub fn sim_speed(config: &Path, sets: &[String], cfg: &LaunchConfig, duration_s:
     if !st.success() {
         return Err(format!("sffr launch exited with {st}"));
     }
-    Ok(SimSpeed { mission_s, one_process_wall_s: one, one_process_real_time_factor: mission_s / one, three_processes_wall_s: three, three_processes_real_time_factor: mission_s / three })
+    Ok(SimSpeed {
+        mission_s,
+        one_process_wall_s: one,
+        one_process_real_time_factor: mission_s / one,
+        three_processes_wall_s: three,
+        three_processes_real_time_factor: mission_s / three,
+    })
 }
 
 /// [`sim_speed`] `runs` times, alternating one process and three, so
@@ -321,21 +376,77 @@ pub fn targets(r: &Report) -> Vec<Target> {
     let ice = &r.ipc.results[0];
     let zen = r.ipc.results.iter().find(|x| x.transport == "zenoh").map(|x| x.p99_us).unwrap_or(f64::NAN);
     vec![
-        Target { what: "forward dynamics (ABA) p50", target: "≤ 2 µs", measured: format!("{:.2} µs", r.dynamics.forward_dynamics_aba.p50_us), met: r.dynamics.forward_dynamics_aba.p50_us <= 2.0 },
-        Target { what: "control step rpem p50", target: "≤ 3 µs", measured: format!("{:.1} µs", r.control_step.rpem_rsmc.p50_us), met: r.control_step.rpem_rsmc.p50_us <= 3.0 },
-        Target { what: "control step rpem p99", target: "≤ 6 µs", measured: format!("{:.1} µs", r.control_step.rpem_rsmc.p99_us), met: r.control_step.rpem_rsmc.p99_us <= 6.0 },
-        Target { what: "paced / unpaced control step p50", target: "≤ 2×", measured: format!("{:.2}×", r.control_step.paced_over_unpaced_p50), met: r.control_step.paced_over_unpaced_p50 <= 2.0 },
-        Target { what: "model / rpem control step", target: "≥ 10×", measured: format!("{:.2}×", r.control_step.model_over_rpem_p50), met: r.control_step.model_over_rpem_p50 >= 10.0 },
-        Target { what: "iceoryx2 one-way p99", target: "≤ 5 µs", measured: format!("{:.1} µs", ice.p99_us), met: ice.p99_us <= 5.0 },
-        Target { what: "Zenoh p99 / iceoryx2 p99", target: "≥ 10×", measured: format!("{:.1}×", zen / ice.p99_us), met: zen / ice.p99_us >= 10.0 },
-        Target { what: "1 kHz loop miss rate, real-time setup", target: "≤ 1e-4", measured: format!("{:.1e}", r.flight_loop.miss_rate_realtime), met: r.flight_loop.miss_rate_realtime <= 1e-4 },
-        Target { what: "capture mission, one process", target: "≥ 365× real time", measured: format!("{:.0}×", r.sim_speed.one_process_real_time_factor), met: r.sim_speed.one_process_real_time_factor >= 365.0 },
-        Target { what: "capture mission, three processes", target: "≥ 100× real time", measured: format!("{:.0}×", r.sim_speed.three_processes_real_time_factor), met: r.sim_speed.three_processes_real_time_factor >= 100.0 },
+        Target {
+            what: "forward dynamics (ABA) p50",
+            target: "≤ 2 µs",
+            measured: format!("{:.2} µs", r.dynamics.forward_dynamics_aba.p50_us),
+            met: r.dynamics.forward_dynamics_aba.p50_us <= 2.0,
+        },
+        Target {
+            what: "control step rpem p50",
+            target: "≤ 3 µs",
+            measured: format!("{:.1} µs", r.control_step.rpem_rsmc.p50_us),
+            met: r.control_step.rpem_rsmc.p50_us <= 3.0,
+        },
+        Target {
+            what: "control step rpem p99",
+            target: "≤ 6 µs",
+            measured: format!("{:.1} µs", r.control_step.rpem_rsmc.p99_us),
+            met: r.control_step.rpem_rsmc.p99_us <= 6.0,
+        },
+        Target {
+            what: "paced / unpaced control step p50",
+            target: "≤ 2×",
+            measured: format!("{:.2}×", r.control_step.paced_over_unpaced_p50),
+            met: r.control_step.paced_over_unpaced_p50 <= 2.0,
+        },
+        Target {
+            what: "model / rpem control step",
+            target: "≥ 10×",
+            measured: format!("{:.2}×", r.control_step.model_over_rpem_p50),
+            met: r.control_step.model_over_rpem_p50 >= 10.0,
+        },
+        Target {
+            what: "iceoryx2 one-way p99",
+            target: "≤ 5 µs",
+            measured: format!("{:.1} µs", ice.p99_us),
+            met: ice.p99_us <= 5.0,
+        },
+        Target {
+            what: "Zenoh p99 / iceoryx2 p99",
+            target: "≥ 10×",
+            measured: format!("{:.1}×", zen / ice.p99_us),
+            met: zen / ice.p99_us >= 10.0,
+        },
+        Target {
+            what: "1 kHz loop miss rate, real-time setup",
+            target: "≤ 1e-4",
+            measured: format!("{:.1e}", r.flight_loop.miss_rate_realtime),
+            met: r.flight_loop.miss_rate_realtime <= 1e-4,
+        },
+        Target {
+            what: "capture mission, one process",
+            target: "≥ 365× real time",
+            measured: format!("{:.0}×", r.sim_speed.one_process_real_time_factor),
+            met: r.sim_speed.one_process_real_time_factor >= 365.0,
+        },
+        Target {
+            what: "capture mission, three processes",
+            target: "≥ 100× real time",
+            measured: format!("{:.0}×", r.sim_speed.three_processes_real_time_factor),
+            met: r.sim_speed.three_processes_real_time_factor >= 100.0,
+        },
     ]
 }
 
 /// Everything, in one run.
-pub fn all(config: &Path, sets: &[String], cfg: &LaunchConfig, sizes: Sizes, mut log: impl FnMut(&str)) -> Result<Report, String> {
+pub fn all(
+    config: &Path,
+    sets: &[String],
+    cfg: &LaunchConfig,
+    sizes: Sizes,
+    mut log: impl FnMut(&str),
+) -> Result<Report, String> {
     log("dynamics");
     let dynamics = dynamics(sizes.dynamics_calls);
     log("control step");
@@ -346,7 +457,8 @@ pub fn all(config: &Path, sets: &[String], cfg: &LaunchConfig, sizes: Sizes, mut
     let flight_loop = flight_loop(cfg, sizes.loop_seconds)?;
     log("simulation speed");
     let sim_speed = sim_speed(config, sets, cfg, sizes.sim_duration_s)?;
-    let mut r = Report { machine: machine(), sizes, dynamics, control_step, ipc, flight_loop, sim_speed, targets: Vec::new() };
+    let mut r =
+        Report { machine: machine(), sizes, dynamics, control_step, ipc, flight_loop, sim_speed, targets: Vec::new() };
     r.targets = targets(&r);
     Ok(r)
 }
@@ -361,16 +473,33 @@ pub fn markdown(r: &Report) -> String {
     let mut m = String::new();
     let _ = writeln!(m, "# Performance report\n");
     let _ = writeln!(m, "Generated by `cargo run --release -- bench all --out docs/bench.json --markdown docs/performance.md` (one run, one machine; every figure below from the same run). Parts alone: `sffr bench dynamics | control-step | ipc | loop`; criterion versions: `cargo bench -p plant --bench dynamics`, `cargo bench --bench control_step`, `cargo bench -p flight --bench rpem`. Dynamics: per-call time over batches of 100 calls on 64 deterministic random states (p50/p99 of the batch means). Control step: each cycle of the closed-loop capture mission timed alone. IPC: ping-pong between two processes, one-way = round trip / 2, SensorFrame-sized payload. Loop: `sffr bench loop` at 1 kHz with the control step as the work. Simulation: the 80 s capture, lockstep.\n");
-    let _ = writeln!(m, "Machine: {} · {} cores · Linux {} · {}\n", r.machine.cpu, r.machine.cores, r.machine.kernel, r.machine.date_utc);
+    let _ = writeln!(
+        m,
+        "Machine: {} · {} cores · Linux {} · {}\n",
+        r.machine.cpu, r.machine.cores, r.machine.kernel, r.machine.date_utc
+    );
     let _ = writeln!(m, "| part | figure | p50 | p99 | other |");
     let _ = writeln!(m, "|---|---|---|---|---|");
     let d = &r.dynamics;
-    for (n, c) in [("mass matrix H (CRBA)", &d.mass_matrix_crba), ("bias C (RNEA)", &d.bias_rnea), ("forward dynamics (ABA)", &d.forward_dynamics_aba), ("RK4 step (4 ABA + kinematics)", &d.rk4_step)] {
+    for (n, c) in [
+        ("mass matrix H (CRBA)", &d.mass_matrix_crba),
+        ("bias C (RNEA)", &d.bias_rnea),
+        ("forward dynamics (ABA)", &d.forward_dynamics_aba),
+        ("RK4 step (4 ABA + kinematics)", &d.rk4_step),
+    ] {
         let _ = writeln!(m, "| dynamics | {n} | {:.2} µs | {:.2} µs | min {:.2} µs |", c.p50_us, c.p99_us, c.min_us);
     }
     let c = &r.control_step;
-    let _ = writeln!(m, "| control step | RPEM + RSMC | {:.1} µs | {:.1} µs | max {:.1} µs |", c.rpem_rsmc.p50_us, c.rpem_rsmc.p99_us, c.rpem_rsmc.max_us);
-    let _ = writeln!(m, "| control step | model + RSMC | {:.1} µs | {:.1} µs | model / rpem = {:.2}× |", c.model_rsmc.p50_us, c.model_rsmc.p99_us, c.model_over_rpem_p50);
+    let _ = writeln!(
+        m,
+        "| control step | RPEM + RSMC | {:.1} µs | {:.1} µs | max {:.1} µs |",
+        c.rpem_rsmc.p50_us, c.rpem_rsmc.p99_us, c.rpem_rsmc.max_us
+    );
+    let _ = writeln!(
+        m,
+        "| control step | model + RSMC | {:.1} µs | {:.1} µs | model / rpem = {:.2}× |",
+        c.model_rsmc.p50_us, c.model_rsmc.p99_us, c.model_over_rpem_p50
+    );
     let _ = writeln!(m, "| control step | RPEM + RSMC, asleep one period before each step ({} cycles) | {:.1} µs | {:.1} µs | paced / unpaced = {:.2}× |", c.paced_cycles, c.paced_rpem_rsmc.p50_us, c.paced_rpem_rsmc.p99_us, c.paced_over_unpaced_p50);
     for (x, (_, ratio)) in r.ipc.results.iter().zip(&r.ipc.p99_over_iceoryx2) {
         let _ = writeln!(
@@ -380,7 +509,10 @@ pub fn markdown(r: &Report) -> String {
         );
     }
     let l = &r.flight_loop;
-    for (n, s, rate) in [("normal scheduling", &l.normal, l.miss_rate_normal), ("SCHED_FIFO 80 + mlockall", &l.realtime, l.miss_rate_realtime)] {
+    for (n, s, rate) in [
+        ("normal scheduling", &l.normal, l.miss_rate_normal),
+        ("SCHED_FIFO 80 + mlockall", &l.realtime, l.miss_rate_realtime),
+    ] {
         let _ = writeln!(
             m,
             "| loop 1 kHz, {:.0} s | {n}: wake-up (from the earliest unserved period) | {:.0} µs | {:.0} µs | {} misses ({} of them skipped periods) / {} periods ({:.1e}); compute p99 {:.1} µs; max wake-up {:.0} µs |",
@@ -388,11 +520,20 @@ pub fn markdown(r: &Report) -> String {
         );
     }
     let s = &r.sim_speed;
-    let _ = writeln!(m, "| simulation, {:.0} s capture | one process, lockstep | | | {:.2} s wall = {:.0}× real time |", s.mission_s, s.one_process_wall_s, s.one_process_real_time_factor);
-    let _ = writeln!(m, "| simulation, {:.0} s capture | three processes, lockstep | | | {:.2} s wall = {:.0}× real time |", s.mission_s, s.three_processes_wall_s, s.three_processes_real_time_factor);
+    let _ = writeln!(
+        m,
+        "| simulation, {:.0} s capture | one process, lockstep | | | {:.2} s wall = {:.0}× real time |",
+        s.mission_s, s.one_process_wall_s, s.one_process_real_time_factor
+    );
+    let _ = writeln!(
+        m,
+        "| simulation, {:.0} s capture | three processes, lockstep | | | {:.2} s wall = {:.0}× real time |",
+        s.mission_s, s.three_processes_wall_s, s.three_processes_real_time_factor
+    );
     let _ = writeln!(m, "\n| target | goal | measured | met |\n|---|---|---|---|");
     for t in &r.targets {
-        let _ = writeln!(m, "| {} | {} | {} | {} |", t.what, t.target, t.measured, if t.met { "yes" } else { "**no**" });
+        let _ =
+            writeln!(m, "| {} | {} | {} | {} |", t.what, t.target, t.measured, if t.met { "yes" } else { "**no**" });
     }
     m
 }

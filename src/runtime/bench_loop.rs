@@ -3,15 +3,20 @@
 //! advances in the same thread after it), with and without the real-time
 //! setup.
 
-use runtime::clock::{mono_ns, realtime_setup, Ticker};
-use runtime::stats::LoopCounters;
 use crate::sim::Lockstep;
 use msgs::config::{LaunchConfig, RealtimeSetup};
 use msgs::messages::LoopStats;
+use runtime::clock::{mono_ns, realtime_setup, Ticker};
+use runtime::stats::LoopCounters;
 use std::path::Path;
 
 /// Run `seconds` at `rate_hz`; `rt` applied first (warnings returned).
-pub fn run(cfg: &LaunchConfig, rate_hz: f64, seconds: f64, rt: Option<&RealtimeSetup>) -> Result<(LoopStats, Vec<String>), String> {
+pub fn run(
+    cfg: &LaunchConfig,
+    rate_hz: f64,
+    seconds: f64,
+    rt: Option<&RealtimeSetup>,
+) -> Result<(LoopStats, Vec<String>), String> {
     let warnings = rt.map(realtime_setup).unwrap_or_default();
     let mut c = cfg.clone();
     c.flight.rate_hz = rate_hz;
@@ -29,7 +34,12 @@ pub fn run(cfg: &LaunchConfig, rate_hz: f64, seconds: f64, rt: Option<&RealtimeS
         let woke = mono_ns();
         let u = ls.control();
         let done = mono_ns();
-        stats.record(&tick, period_ns, runtime::stats::CycleTimes { woke_ns: woke, start_ns: woke, done_ns: done }, None);
+        stats.record(
+            &tick,
+            period_ns,
+            runtime::stats::CycleTimes { woke_ns: woke, start_ns: woke, done_ns: done },
+            None,
+        );
         ls.advance(&u).map_err(|e| e.to_string())?;
         k += 1;
         if k == cycles_per_mission {

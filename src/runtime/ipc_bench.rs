@@ -8,10 +8,10 @@
 //! in its subscriber's channel (its delivery runs on its own threads,
 //! which a spinning receiver would starve on two cores).
 
-use runtime::clock::mono_ns;
-use runtime::bus::{send, Bus};
 use ground::link::LinkConfig;
 use msgs::messages::SensorFrame;
+use runtime::bus::{send, Bus};
+use runtime::clock::mono_ns;
 use serde::Serialize;
 use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
@@ -90,7 +90,18 @@ pub fn ping(t: Transport, samples: usize, warmup: usize) -> Result<Latency, Stri
         Transport::Iceoryx2 => 0,
     };
     let mut child = Command::new(exe)
-        .args(["bench", "ipc-echo", "--transport", t.name(), "--instance", &instance, "--port", &port.to_string(), "--seconds", "300"])
+        .args([
+            "bench",
+            "ipc-echo",
+            "--transport",
+            t.name(),
+            "--instance",
+            &instance,
+            "--port",
+            &port.to_string(),
+            "--seconds",
+            "300",
+        ])
         .stdout(Stdio::piped())
         .spawn()
         .map_err(|e| format!("cannot start the echo process: {e}"))?;
@@ -161,8 +172,10 @@ pub fn ping(t: Transport, samples: usize, warmup: usize) -> Result<Latency, Stri
             Transport::Zenoh => {
                 let ep = format!("tcp/127.0.0.1:{port}");
                 let session = LinkConfig::station(&ep).open().map_err(|e| e.to_string())?;
-                let ping = session.declare_publisher(format!("sffr/{instance}/ping")).wait().map_err(|e| e.to_string())?;
-                let pong = session.declare_subscriber(format!("sffr/{instance}/pong")).wait().map_err(|e| e.to_string())?;
+                let ping =
+                    session.declare_publisher(format!("sffr/{instance}/ping")).wait().map_err(|e| e.to_string())?;
+                let pong =
+                    session.declare_subscriber(format!("sffr/{instance}/pong")).wait().map_err(|e| e.to_string())?;
                 let mut buf = vec![0u8; PAYLOAD];
                 // Until the route exists, pings go nowhere: retry the first.
                 let start = Instant::now();

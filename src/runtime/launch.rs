@@ -19,7 +19,10 @@ pub fn sibling(name: &str) -> Result<PathBuf, String> {
             return Ok(p);
         }
     }
-    Err(format!("cannot find the '{name}' binary beside {} (build the workspace: cargo build --release)", exe.display()))
+    Err(format!(
+        "cannot find the '{name}' binary beside {} (build the workspace: cargo build --release)",
+        exe.display()
+    ))
 }
 
 /// The process binaries `launch` starts.
@@ -31,7 +34,9 @@ const SIBLINGS: [&str; 3] = ["plant", "flight", "ground"];
 /// no-op when they are fresh. Outside cargo (an installed stack) nothing
 /// is built. Cargo's output goes to stderr.
 pub fn build_siblings_under_cargo() -> Result<(), String> {
-    let (Ok(cargo), Ok(dir), Ok(pkg)) = (std::env::var("CARGO"), std::env::var("CARGO_MANIFEST_DIR"), std::env::var("CARGO_PKG_NAME")) else {
+    let (Ok(cargo), Ok(dir), Ok(pkg)) =
+        (std::env::var("CARGO"), std::env::var("CARGO_MANIFEST_DIR"), std::env::var("CARGO_PKG_NAME"))
+    else {
         return Ok(());
     };
     if pkg != env!("CARGO_PKG_NAME") {
@@ -54,7 +59,10 @@ pub fn build_siblings_under_cargo() -> Result<(), String> {
         }
     }
     tracing::info!(profile = %profile, "building the sibling binaries (cargo run builds only sffr)");
-    let status = c.stdout(std::process::Stdio::null()).status().map_err(|e| format!("cannot run cargo to build the sibling binaries: {e}"))?;
+    let status = c
+        .stdout(std::process::Stdio::null())
+        .status()
+        .map_err(|e| format!("cannot run cargo to build the sibling binaries: {e}"))?;
     if status.success() {
         Ok(())
     } else {
@@ -129,7 +137,13 @@ fn start_recorder(args: &ConfigArgs, cfg: &msgs::LaunchConfig, path: &Path, seco
 
 /// Run the mission as three processes; the flight's exit status decides.
 /// `nominal_energy_j` (the truth side's, for the monitor's CIF so far).
-pub fn launch(args: &ConfigArgs, out: &Path, cfg: &msgs::LaunchConfig, record: Option<&Path>, nominal_energy_j: Option<f64>) -> Result<msgs::summary::Summary, String> {
+pub fn launch(
+    args: &ConfigArgs,
+    out: &Path,
+    cfg: &msgs::LaunchConfig,
+    record: Option<&Path>,
+    nominal_energy_j: Option<f64>,
+) -> Result<msgs::summary::Summary, String> {
     // SIGINT/SIGTERM to the launcher is forwarded to its children below and
     // they are reaped: a `kill` of the launcher leaves no orphan (a Ctrl-C
     // at a terminal reaches the whole process group anyway).

@@ -2,8 +2,8 @@
 //! binaries (`plant`, `flight`, `ground`) and supervises them; the
 //! benchmarks and the soak measure them.
 
-pub mod launch;
-pub mod bench_loop;
-pub mod soak;
 pub mod bench_all;
+pub mod bench_loop;
 pub mod ipc_bench;
+pub mod launch;
+pub mod soak;

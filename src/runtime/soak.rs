@@ -62,11 +62,17 @@ pub fn run(config: &Path, minutes: f64, out_dir: &Path) -> Result<SoakReport, St
     // "0 cycles, 0 misses".
     let path = out_dir.join("flight.json");
     let tail = || err.lines().rev().take(5).collect::<Vec<_>>().join(" | ");
-    let text = std::fs::read_to_string(&path).map_err(|e| format!("soak: the flight wrote no {} ({e}; flight {status}; stderr: {})", path.display(), tail()))?;
-    let summary: serde_json::Value = serde_json::from_str(&text).map_err(|e| format!("soak: {} is not JSON: {e}", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| {
+        format!("soak: the flight wrote no {} ({e}; flight {status}; stderr: {})", path.display(), tail())
+    })?;
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("soak: {} is not JSON: {e}", path.display()))?;
     let l = &summary["loop"];
-    let u = |k: &str| l[k].as_u64().ok_or_else(|| format!("soak: {} has no loop.{k} (flight {status})", path.display()));
-    let f = |k: &str| l["wakeup_us"][k].as_f64().ok_or_else(|| format!("soak: {} has no loop.wakeup_us.{k}", path.display()));
+    let u =
+        |k: &str| l[k].as_u64().ok_or_else(|| format!("soak: {} has no loop.{k} (flight {status})", path.display()));
+    let f = |k: &str| {
+        l["wakeup_us"][k].as_f64().ok_or_else(|| format!("soak: {} has no loop.wakeup_us.{k}", path.display()))
+    };
     Ok(SoakReport {
         minutes,
         plant_rss_kib: (early.0, late.0),

@@ -18,7 +18,11 @@ pub fn sffr() -> Command {
 /// A workspace binary (`plant`, `flight`, `ground`) beside `sffr`.
 pub fn bin(name: &str) -> Command {
     let p = std::path::Path::new(env!("CARGO_BIN_EXE_sffr")).with_file_name(name);
-    assert!(p.is_file(), "{} is not built (cargo test --workspace builds every binary: each package has integration tests)", p.display());
+    assert!(
+        p.is_file(),
+        "{} is not built (cargo test --workspace builds every binary: each package has integration tests)",
+        p.display()
+    );
     let mut c = Command::new(p);
     c.current_dir(env!("CARGO_MANIFEST_DIR"));
     c
@@ -96,7 +100,12 @@ pub fn wait_ok(mut p: Proc, limit: Duration, what: &str) {
     loop {
         if let Some(s) = c.try_wait().unwrap() {
             let out = p.0.take().unwrap().wait_with_output().unwrap();
-            assert!(s.success(), "{what} failed: {}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+            assert!(
+                s.success(),
+                "{what} failed: {}\n{}",
+                String::from_utf8_lossy(&out.stdout),
+                String::from_utf8_lossy(&out.stderr)
+            );
             return;
         }
         if t.elapsed() > limit {
@@ -140,7 +149,16 @@ pub fn assert_same(a: &Value, b: &Value, path: &str) {
     match (a, b) {
         (Value::Object(x), Value::Object(y)) => {
             for (k, v) in y {
-                if matches!(k.as_str(), "control_step_us" | "real_time_factor" | "loop" | "gain_error" | "tracking_source" | "sensor_to_command_us" | "rig_to_command_us") {
+                if matches!(
+                    k.as_str(),
+                    "control_step_us"
+                        | "real_time_factor"
+                        | "loop"
+                        | "gain_error"
+                        | "tracking_source"
+                        | "sensor_to_command_us"
+                        | "rig_to_command_us"
+                ) {
                     continue;
                 }
                 assert_same(&x[k], v, &format!("{path}.{k}"));
@@ -159,4 +177,3 @@ pub fn assert_same(a: &Value, b: &Value, path: &str) {
         _ => assert_eq!(a, b, "{path}"),
     }
 }
-

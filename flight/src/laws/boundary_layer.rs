@@ -4,7 +4,7 @@
 //! Conventional constant η0.
 
 use super::{check_per_output, ControlLaw, LawError};
-use crate::types::{V14, N};
+use crate::types::{N, V14};
 use msgs::config::{ControllerKind, LaunchConfig};
 use serde::{Deserialize, Serialize};
 

@@ -23,10 +23,10 @@ use crate::types::{Desired, V14};
 use msgs::config::{ControllerKind, LaunchConfig};
 use serde::de::DeserializeOwned;
 
-pub mod smc;
 pub mod boundary_layer;
-pub mod super_twisting;
 pub mod computed_torque;
+pub mod smc;
+pub mod super_twisting;
 pub mod tanh_smc;
 
 /// One control law.
@@ -101,9 +101,10 @@ pub fn check(cfg: &LaunchConfig) -> Result<(), LawError> {
 pub fn gains<T: DeserializeOwned + Default>(cfg: &LaunchConfig, kind: ControllerKind) -> Result<T, LawError> {
     match cfg.laws.get(kind.name()) {
         None => Ok(T::default()),
-        Some(t) => toml::Value::Table(t.clone())
-            .try_into()
-            .map_err(|e: toml::de::Error| LawError::Gains { law: kind.name(), message: e.message().trim().to_string() }),
+        Some(t) => toml::Value::Table(t.clone()).try_into().map_err(|e: toml::de::Error| LawError::Gains {
+            law: kind.name(),
+            message: e.message().trim().to_string(),
+        }),
     }
 }
 
@@ -146,9 +147,18 @@ mod tests {
     fn the_mission_files_law_tables_are_the_defaults() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
         let cfg = LaunchConfig::load(std::path::Path::new(path), &[]).unwrap();
-        assert_eq!(gains::<boundary_layer::BoundaryLayerGains>(&cfg, ControllerKind::BlSmc).unwrap(), Default::default());
-        assert_eq!(gains::<super_twisting::SuperTwistingGains>(&cfg, ControllerKind::StSmc).unwrap(), Default::default());
-        assert_eq!(gains::<computed_torque::ComputedTorqueGains>(&cfg, ControllerKind::CtcPd).unwrap(), Default::default());
+        assert_eq!(
+            gains::<boundary_layer::BoundaryLayerGains>(&cfg, ControllerKind::BlSmc).unwrap(),
+            Default::default()
+        );
+        assert_eq!(
+            gains::<super_twisting::SuperTwistingGains>(&cfg, ControllerKind::StSmc).unwrap(),
+            Default::default()
+        );
+        assert_eq!(
+            gains::<computed_torque::ComputedTorqueGains>(&cfg, ControllerKind::CtcPd).unwrap(),
+            Default::default()
+        );
         assert_eq!(gains::<tanh_smc::TanhGains>(&cfg, ControllerKind::TanhSmc).unwrap(), Default::default());
         assert_eq!(gains::<smc::RsmcGains>(&cfg, ControllerKind::Rsmc).unwrap(), Default::default());
         check(&cfg).unwrap();
@@ -181,7 +191,12 @@ mod double_integrator {
         let mut worst_tail = 0.0f64;
         while t < 12.0 {
             let (r, rd, rdd) = ((0.5 * t).sin(), 0.5 * (0.5 * t).cos(), -0.25 * (0.5 * t).sin());
-            let a = computed_torque::ctc_pd_accel(&V14::from_element(rdd), &V14::from_element(x - r), &V14::from_element(xd - rd), &w)[0];
+            let a = computed_torque::ctc_pd_accel(
+                &V14::from_element(rdd),
+                &V14::from_element(x - r),
+                &V14::from_element(xd - rd),
+                &w,
+            )[0];
             x += dt * xd + 0.5 * dt * dt * a;
             xd += dt * a;
             t += dt;
@@ -232,7 +247,13 @@ mod double_integrator {
 
     #[test]
     fn st_smc_reaches_s_zero_in_finite_time_with_a_continuous_term() {
-        let (s, dw) = run(&mut super_twisting::SuperTwisting::new(V14::from_element(1.5 * 0.3f64.sqrt()), V14::from_element(1.1 * 0.3)), 10.0);
+        let (s, dw) = run(
+            &mut super_twisting::SuperTwisting::new(
+                V14::from_element(1.5 * 0.3f64.sqrt()),
+                V14::from_element(1.1 * 0.3),
+            ),
+            10.0,
+        );
         // s from 0.2 to the sampling accuracy band O(T²)-O(T) within a few seconds.
         let reach = s.iter().position(|x| x.abs() < 1e-3).expect("s reaches its band");
         assert!(reach < 5000, "reached at {} ms", reach);

@@ -7,7 +7,7 @@
 //! Conventional constant η0.
 
 use super::{check_per_output, sgn, ControlLaw, LawError};
-use crate::types::{V14, N};
+use crate::types::{N, V14};
 use msgs::config::{ControllerKind, LaunchConfig};
 use serde::{Deserialize, Serialize};
 
@@ -58,5 +58,8 @@ impl ControlLaw for SuperTwisting {
 
 pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     let g: SuperTwistingGains = super::gains(cfg, ControllerKind::StSmc)?;
-    Ok(Box::new(SuperTwisting::new(check_per_output("st-smc", "k1", &g.k1, true)?, check_per_output("st-smc", "k2", &g.k2, true)?)))
+    Ok(Box::new(SuperTwisting::new(
+        check_per_output("st-smc", "k1", &g.k1, true)?,
+        check_per_output("st-smc", "k2", &g.k2, true)?,
+    )))
 }

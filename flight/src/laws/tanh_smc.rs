@@ -4,7 +4,7 @@
 //! Conventional constant η0 (the default [`ControlLaw::eta`]).
 
 use super::{check_per_output, ControlLaw, LawError};
-use crate::types::{V14, N};
+use crate::types::{N, V14};
 use msgs::config::{ControllerKind, LaunchConfig};
 use serde::{Deserialize, Serialize};
 

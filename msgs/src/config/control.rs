@@ -23,7 +23,13 @@ pub struct Flight {
 
 impl Default for Flight {
     fn default() -> Self {
-        Self { rate_hz: 250.0, realtime: RealtimeSetup::default(), commands: Commands::default(), navigation: Navigation::default(), pwpf: Pwpf::default() }
+        Self {
+            rate_hz: 250.0,
+            realtime: RealtimeSetup::default(),
+            commands: Commands::default(),
+            navigation: Navigation::default(),
+            pwpf: Pwpf::default(),
+        }
     }
 }
 
@@ -83,7 +89,11 @@ impl std::fmt::Display for Navigation {
         if *self == Self::OFF {
             return f.write_str("off (raw frames to the law)");
         }
-        write!(f, "τ position {} s, attitude {} s, joints {} s", self.position_tau_s, self.attitude_tau_s, self.joint_tau_s)
+        write!(
+            f,
+            "τ position {} s, attitude {} s, joints {} s",
+            self.position_tau_s, self.attitude_tau_s, self.joint_tau_s
+        )
     }
 }
 
@@ -169,7 +179,6 @@ impl Default for Control {
     }
 }
 
-
 impl Flight {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
         c.positive("flight.rate_hz", self.rate_hz)?;
@@ -178,7 +187,9 @@ impl Flight {
             return Err(c.bad("flight.commands.burst", "must be ≥ 1".into()));
         }
         let n = &self.navigation;
-        for (k, x) in [("position_tau_s", n.position_tau_s), ("attitude_tau_s", n.attitude_tau_s), ("joint_tau_s", n.joint_tau_s)] {
+        for (k, x) in
+            [("position_tau_s", n.position_tau_s), ("attitude_tau_s", n.attitude_tau_s), ("joint_tau_s", n.joint_tau_s)]
+        {
             c.non_negative(&format!("flight.navigation.{k}"), x)?;
         }
         let p = &self.pwpf;
@@ -209,7 +220,12 @@ impl Control {
                 return Err(c.bad(k, format!("entry {} must be > 0", i + 1)));
             }
         }
-        for (k, x) in [("control.d_diag", self.d_diag), ("control.d_offdiag", self.d_offdiag), ("control.f_sigmas", self.f_sigmas), ("control.regularization", self.regularization)] {
+        for (k, x) in [
+            ("control.d_diag", self.d_diag),
+            ("control.d_offdiag", self.d_offdiag),
+            ("control.f_sigmas", self.f_sigmas),
+            ("control.regularization", self.regularization),
+        ] {
             c.non_negative(k, x)?;
         }
         c.positive("control.d_sigmas", self.d_sigmas)?;
@@ -217,7 +233,10 @@ impl Control {
             return Err(c.bad("control.d_max", format!("must be in (0, 1), got {}", self.d_max)));
         }
         if self.d_diag >= 1.0 {
-            return Err(c.bad("control.d_diag", format!("must be < 1 for the sliding condition to have a solution, got {}", self.d_diag)));
+            return Err(c.bad(
+                "control.d_diag",
+                format!("must be < 1 for the sliding condition to have a solution, got {}", self.d_diag),
+            ));
         }
         Ok(())
     }

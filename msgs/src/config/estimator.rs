@@ -50,7 +50,17 @@ pub struct Rpem {
 
 impl Default for Rpem {
     fn default() -> Self {
-        Self { orders: [2, 3, 1, 1, 1, 1], prominent: Vec::new(), r1: 1e-8, r2: 1e-10, p0: 1e-4, variance_forgetting: 0.995, p_cap: 1.0, prior: GainPrior::Model, structure: ModelStructure::PerOutput }
+        Self {
+            orders: [2, 3, 1, 1, 1, 1],
+            prominent: Vec::new(),
+            r1: 1e-8,
+            r2: 1e-10,
+            p0: 1e-4,
+            variance_forgetting: 0.995,
+            p_cap: 1.0,
+            prior: GainPrior::Model,
+            structure: ModelStructure::PerOutput,
+        }
     }
 }
 
@@ -92,22 +102,33 @@ impl Default for Estimator {
     }
 }
 
-
 impl Estimator {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
         let r = &self.rpem;
         if r.orders[1] == 0 || r.orders[5] == 0 {
-            return Err(c.bad("estimator.rpem.orders", "nb and nk must be ≥ 1 (the control needs u(t) to act on s(t+1))".into()));
+            return Err(c.bad(
+                "estimator.rpem.orders",
+                "nb and nk must be ≥ 1 (the control needs u(t) to act on s(t+1))".into(),
+            ));
         }
         if r.orders[5] != 1 {
-            return Err(c.bad("estimator.rpem.orders", format!("nk = {} is not supported by the one-step control law; use nk = 1", r.orders[5])));
+            return Err(c.bad(
+                "estimator.rpem.orders",
+                format!("nk = {} is not supported by the one-step control law; use nk = 1", r.orders[5]),
+            ));
         }
         if !r.prominent.is_empty() && r.prominent.len() != N {
-            return Err(c.bad("estimator.rpem.prominent", format!("needs {N} input lists (one per output), got {}", r.prominent.len())));
+            return Err(c.bad(
+                "estimator.rpem.prominent",
+                format!("needs {N} input lists (one per output), got {}", r.prominent.len()),
+            ));
         }
         for (i, p) in r.prominent.iter().enumerate() {
             if p.is_empty() || p.iter().any(|&j| j == 0 || j > N) {
-                return Err(c.bad("estimator.rpem.prominent", format!("output {}: inputs must be 1..={N} and not empty, got {p:?}", i + 1)));
+                return Err(c.bad(
+                    "estimator.rpem.prominent",
+                    format!("output {}: inputs must be 1..={N} and not empty, got {p:?}", i + 1),
+                ));
             }
         }
         c.positive("estimator.rpem.r2", r.r2)?;

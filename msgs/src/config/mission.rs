@@ -202,12 +202,16 @@ impl Mission {
     }
 }
 
-
 impl Mission {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
         c.non_negative("mission.duration_s", self.duration_s)?;
-        if self.instance.is_empty() || !self.instance.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-') {
-            return Err(c.bad("mission.instance", format!("'{}' must be non-empty ASCII letters, digits, '_' or '-'", self.instance)));
+        if self.instance.is_empty()
+            || !self.instance.chars().all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-')
+        {
+            return Err(c.bad(
+                "mission.instance",
+                format!("'{}' must be non-empty ASCII letters, digits, '_' or '-'", self.instance),
+            ));
         }
         Ok(())
     }

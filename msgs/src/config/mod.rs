@@ -21,22 +21,25 @@
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-pub mod mission;
-pub mod robot;
-pub mod plant;
 pub mod control;
 pub mod estimator;
-pub mod scenario;
-pub mod runtime;
 pub mod link;
+pub mod mission;
+pub mod plant;
+pub mod robot;
+pub mod runtime;
+pub mod scenario;
 
 pub use control::{Commands, Control, Flight, Navigation, Pwpf};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
-pub use mission::{BaseActuators, ControllerKind, ErpVariant, EstimatorKind, GainPrior, Mission, ModelStructure, Scenario, TargetEstimate, UncertaintySource};
+pub use link::Link;
+pub use mission::{
+    BaseActuators, ControllerKind, ErpVariant, EstimatorKind, GainPrior, Mission, ModelStructure, Scenario,
+    TargetEstimate, UncertaintySource,
+};
 pub use plant::{Actuators, ClusterConfig, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
 pub use robot::{EndEffector, Robot};
 pub use runtime::{PlantKind, RealtimeSetup, Runtime, TimingMode};
-pub use link::Link;
 pub use scenario::{Capture, Sine, Target};
 
 /// Number of outputs and of actuators of the reference robot.
@@ -190,9 +193,10 @@ impl LaunchConfig {
                 t = entry.as_table_mut().ok_or_else(|| ConfigError::OverrideNotTable { key: key.to_string() })?;
             }
             t.insert(parts[parts.len() - 1].to_string(), override_value(raw.trim()));
-            cfg = toml::Value::Table(table.clone())
-                .try_into()
-                .map_err(|e: toml::de::Error| ConfigError::Override { arg: arg.clone(), message: e.message().trim().to_string() })?;
+            cfg = toml::Value::Table(table.clone()).try_into().map_err(|e: toml::de::Error| ConfigError::Override {
+                arg: arg.clone(),
+                message: e.message().trim().to_string(),
+            })?;
         }
         cfg.validate_with(path, overrides)?;
         Ok(cfg)
@@ -217,7 +221,11 @@ impl LaunchConfig {
                     let name = name.trim();
                     let profile = self.profiles.get(name).ok_or_else(|| ConfigError::UnknownProfile {
                         name: name.to_string(),
-                        known: if self.profiles.is_empty() { "none".into() } else { self.profiles.keys().cloned().collect::<Vec<_>>().join(", ") },
+                        known: if self.profiles.is_empty() {
+                            "none".into()
+                        } else {
+                            self.profiles.keys().cloned().collect::<Vec<_>>().join(", ")
+                        },
                     })?;
                     flatten("", profile, &mut out);
                 }
@@ -246,18 +254,26 @@ impl LaunchConfig {
         self.flight.validate(&c)?;
         // Across sections: the plant integrates whole sub-steps of a control period.
         if self.flight.rate_hz > self.plant.rate_hz {
-            return Err(c.bad("flight.rate_hz", format!("{} Hz is above plant.rate_hz = {} Hz", self.flight.rate_hz, self.plant.rate_hz)));
+            return Err(c.bad(
+                "flight.rate_hz",
+                format!("{} Hz is above plant.rate_hz = {} Hz", self.flight.rate_hz, self.plant.rate_hz),
+            ));
         }
         let ratio = self.plant.rate_hz / self.flight.rate_hz;
         if (ratio - ratio.round()).abs() > 1e-9 {
-            return Err(c.bad("flight.rate_hz", format!("plant.rate_hz / flight.rate_hz = {ratio} must be a whole number")));
+            return Err(
+                c.bad("flight.rate_hz", format!("plant.rate_hz / flight.rate_hz = {ratio} must be a whole number"))
+            );
         }
         self.mission.validate(&c)?;
         self.robot.validate(&c)?;
         self.actuators.validate(&c)?;
         if self.flight.pwpf.enabled {
             if self.mission.base_actuators != BaseActuators::Onoff {
-                return Err(c.bad("flight.pwpf.enabled", "the modulator drives on-off thrusters: needs mission.base_actuators = \"onoff\"".into()));
+                return Err(c.bad(
+                    "flight.pwpf.enabled",
+                    "the modulator drives on-off thrusters: needs mission.base_actuators = \"onoff\"".into(),
+                ));
             }
             if self.actuators.onoff.rated().is_none() {
                 return Err(c.bad("flight.pwpf.enabled", "the modulator pulses at the rated thrust: needs actuators.onoff.amplitude (six values > 0) or actuators.onoff.cluster.thrust_n > 0".into()));
@@ -266,7 +282,10 @@ impl LaunchConfig {
         self.control.validate(&c)?;
         self.estimator.validate(&c)?;
         if self.control.uncertainty == UncertaintySource::Estimated && self.mission.estimator != EstimatorKind::Rpem {
-            return Err(c.bad("control.uncertainty", "`estimated` needs mission.estimator = \"rpem\" (the bounds come from its covariance)".into()));
+            return Err(c.bad(
+                "control.uncertainty",
+                "`estimated` needs mission.estimator = \"rpem\" (the bounds come from its covariance)".into(),
+            ));
         }
         self.sine.validate(&c)?;
         self.capture.validate(&c)?;
@@ -278,7 +297,14 @@ impl LaunchConfig {
         self.link.validate(&c)?;
         // The cycle waits for its frame until half a period: the lead must leave room.
         if self.runtime.frame_lead_us as f64 * 1e-6 >= self.control_period() / 2.0 {
-            return Err(c.bad("runtime.frame_lead_us", format!("{} µs is not less than half the {:.0} µs control period", self.runtime.frame_lead_us, self.control_period() * 1e6)));
+            return Err(c.bad(
+                "runtime.frame_lead_us",
+                format!(
+                    "{} µs is not less than half the {:.0} µs control period",
+                    self.runtime.frame_lead_us,
+                    self.control_period() * 1e6
+                ),
+            ));
         }
         self.runtime.validate(&c)
     }
@@ -297,7 +323,9 @@ impl LaunchConfig {
 fn first_non_finite(v: &toml::Value, path: &str) -> Option<(String, f64)> {
     match v {
         toml::Value::Float(x) if !x.is_finite() => Some((path.to_string(), *x)),
-        toml::Value::Table(t) => t.iter().find_map(|(k, v)| first_non_finite(v, &if path.is_empty() { k.clone() } else { format!("{path}.{k}") })),
+        toml::Value::Table(t) => t
+            .iter()
+            .find_map(|(k, v)| first_non_finite(v, &if path.is_empty() { k.clone() } else { format!("{path}.{k}") })),
         toml::Value::Array(a) => a.iter().find_map(|v| first_non_finite(v, path)),
         _ => None,
     }
@@ -312,7 +340,9 @@ mod tests {
         let sets = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
         let ok = LaunchConfig::from_toml("", "m.toml", &sets(&["control.uncertainty=estimated"])).unwrap();
         assert_eq!(ok.control.uncertainty, UncertaintySource::Estimated);
-        let e = LaunchConfig::from_toml("", "m.toml", &sets(&["control.uncertainty=estimated", "mission.estimator=model"])).unwrap_err();
+        let e =
+            LaunchConfig::from_toml("", "m.toml", &sets(&["control.uncertainty=estimated", "mission.estimator=model"]))
+                .unwrap_err();
         assert!(e.to_string().contains("control.uncertainty") && e.to_string().contains("rpem"), "{e}");
         let e = LaunchConfig::from_toml("", "m.toml", &sets(&["control.d_max=1.0"])).unwrap_err();
         assert!(e.to_string().contains("control.d_max"), "{e}");
@@ -356,14 +386,22 @@ mod tests {
 
     #[test]
     fn an_override_error_names_the_override_not_a_line() {
-        let e = LaunchConfig::from_toml("[mission]\nseed = 2\n", "m.toml", &["mission.seed=3".into(), "mission.controller=foo".into()]).unwrap_err();
+        let e = LaunchConfig::from_toml(
+            "[mission]\nseed = 2\n",
+            "m.toml",
+            &["mission.seed=3".into(), "mission.controller=foo".into()],
+        )
+        .unwrap_err();
         let msg = e.to_string();
         assert!(msg.starts_with("--set mission.controller=foo: unknown variant `foo`"), "{msg}");
         let e = LaunchConfig::from_toml("", "m.toml", &["mission.scenery=1".into()]).unwrap_err();
         assert!(e.to_string().starts_with("--set mission.scenery=1: unknown field `scenery`"), "{e}");
         // A semantic error in an overridden key names the override.
         let e = LaunchConfig::from_toml("", "m.toml", &["flight.rate_hz=5000".into()]).unwrap_err();
-        assert_eq!(e.to_string(), "--set flight.rate_hz=5000: flight.rate_hz: 5000 Hz is above plant.rate_hz = 1000 Hz");
+        assert_eq!(
+            e.to_string(),
+            "--set flight.rate_hz=5000: flight.rate_hz: 5000 Hz is above plant.rate_hz = 1000 Hz"
+        );
         // The file's own error keeps its position even with overrides present.
         let e = LaunchConfig::from_toml("[mission]\nseed = \"x\"\n", "m.toml", &["mission.seed=3".into()]).unwrap_err();
         assert!(e.to_string().starts_with("m.toml:2:"), "{e}");
@@ -374,7 +412,12 @@ mod tests {
 
     #[test]
     fn plant_and_flight_loops_have_their_own_real_time_setup() {
-        let c = LaunchConfig::from_toml("[plant.realtime]\ncpu_affinity = [0]\n[flight.realtime]\nsched_fifo_priority = 80\ncpu_affinity = [1]\n", "m.toml", &[]).unwrap();
+        let c = LaunchConfig::from_toml(
+            "[plant.realtime]\ncpu_affinity = [0]\n[flight.realtime]\nsched_fifo_priority = 80\ncpu_affinity = [1]\n",
+            "m.toml",
+            &[],
+        )
+        .unwrap();
         assert_eq!(c.plant.realtime.cpu_affinity, vec![0]);
         assert_eq!((c.flight.realtime.sched_fifo_priority, c.flight.realtime.cpu_affinity.clone()), (80, vec![1]));
         assert_eq!(c.plant.realtime.sched_fifo_priority, 0);
@@ -393,12 +436,19 @@ mod launch_file {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
         let mut c = LaunchConfig::load(Path::new(path), &[]).unwrap();
         // The law tables are checked against each law's defaults in flight::laws.
-        assert_eq!(c.laws.keys().map(String::as_str).collect::<Vec<_>>(), ["bl-smc", "ctc-pd", "rsmc", "st-smc", "tanh-smc"]);
+        assert_eq!(
+            c.laws.keys().map(String::as_str).collect::<Vec<_>>(),
+            ["bl-smc", "ctc-pd", "rsmc", "st-smc", "tanh-smc"]
+        );
         c.laws.clear();
         // The profiles are named override sets, not defaults; each must load.
-        assert_eq!(c.profiles.keys().map(String::as_str).collect::<Vec<_>>(), ["flight-grade", "noise-free", "realistic-sensors"]);
+        assert_eq!(
+            c.profiles.keys().map(String::as_str).collect::<Vec<_>>(),
+            ["flight-grade", "noise-free", "realistic-sensors"]
+        );
         for name in c.profiles.keys() {
-            LaunchConfig::load(Path::new(path), &[format!("profile={name}")]).unwrap_or_else(|e| panic!("profile {name}: {e}"));
+            LaunchConfig::load(Path::new(path), &[format!("profile={name}")])
+                .unwrap_or_else(|e| panic!("profile {name}: {e}"));
         }
         c.profiles.clear();
         assert_eq!(c, LaunchConfig::default());

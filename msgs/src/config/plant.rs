@@ -72,7 +72,14 @@ pub struct OnOffConfig {
 impl OnOffConfig {
     /// One valve channel of these settings at `amplitude` (N or N·m).
     pub fn valve(&self, amplitude: f64) -> OnOffParams {
-        OnOffParams { amplitude, on_fraction: self.on_fraction, off_fraction: self.off_fraction, min_on_s: self.min_on_s, min_off_s: self.min_off_s, delay_s: self.delay_s }
+        OnOffParams {
+            amplitude,
+            on_fraction: self.on_fraction,
+            off_fraction: self.off_fraction,
+            min_on_s: self.min_on_s,
+            min_off_s: self.min_off_s,
+            delay_s: self.delay_s,
+        }
     }
 
     /// The rated thrust per base axis, if the mission gives one: the
@@ -122,7 +129,17 @@ impl ClusterConfig {
 
 impl Default for OnOffConfig {
     fn default() -> Self {
-        Self { amplitude: [0.0; 6], amplitude_scale: 20.0, amplitude_min: 0.05, on_fraction: 0.5, off_fraction: 0.25, min_on_s: 0.02, min_off_s: 0.0, delay_s: 0.0, cluster: ClusterConfig::default() }
+        Self {
+            amplitude: [0.0; 6],
+            amplitude_scale: 20.0,
+            amplitude_min: 0.05,
+            on_fraction: 0.5,
+            off_fraction: 0.25,
+            min_on_s: 0.02,
+            min_off_s: 0.0,
+            delay_s: 0.0,
+            cluster: ClusterConfig::default(),
+        }
     }
 }
 
@@ -168,14 +185,28 @@ pub struct Sensors {
 
 impl Sensors {
     /// Perfect readings: the paper's Tables 1-2 and on-off case.
-    pub const NOISE_FREE: Sensors = Sensors { position_m: 0.0, velocity_mps: 0.0, angle_rad: 0.0, rate_radps: 0.0, joint_angle_rad: 0.0, joint_rate_radps: 0.0 };
+    pub const NOISE_FREE: Sensors = Sensors {
+        position_m: 0.0,
+        velocity_mps: 0.0,
+        angle_rad: 0.0,
+        rate_radps: 0.0,
+        joint_angle_rad: 0.0,
+        joint_rate_radps: 0.0,
+    };
     /// Sensors of a vehicle of this class at the 250 Hz control rate, each
     /// figure derived in docs/realistic-sensors.md: close-range relative
     /// navigation 1e-4 m and 1e-5 m/s, star tracker 2e-5 rad (≈ 4″),
     /// fibre-optic gyro 5e-6 rad/s (ARW 0.001 °/√h), 20-bit joint encoder
     /// 2e-6 rad (LSB/√12), 17-bit motor encoder through 100:1 differenced
     /// 5e-5 rad/s.
-    pub const FLIGHT_GRADE: Sensors = Sensors { position_m: 1e-4, velocity_mps: 1e-5, angle_rad: 2e-5, rate_radps: 5e-6, joint_angle_rad: 2e-6, joint_rate_radps: 5e-5 };
+    pub const FLIGHT_GRADE: Sensors = Sensors {
+        position_m: 1e-4,
+        velocity_mps: 1e-5,
+        angle_rad: 2e-5,
+        rate_radps: 5e-6,
+        joint_angle_rad: 2e-6,
+        joint_rate_radps: 5e-5,
+    };
 
     /// Every σ zero.
     pub fn is_noise_free(&self) -> bool {
@@ -277,14 +308,23 @@ pub struct Plant {
 
 impl Default for Plant {
     fn default() -> Self {
-        Self { rate_hz: 1000.0, max_step_s: 0.004, sensors: Sensors::default(), disturbance: Disturbance::default(), realtime: RealtimeSetup::default() }
+        Self {
+            rate_hz: 1000.0,
+            max_step_s: 0.004,
+            sensors: Sensors::default(),
+            disturbance: Disturbance::default(),
+            realtime: RealtimeSetup::default(),
+        }
     }
 }
 
-
 impl Actuators {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
-        for (name, s) in [("actuators.base_force", &self.base_force), ("actuators.base_moment", &self.base_moment), ("actuators.joint", &self.joint)] {
+        for (name, s) in [
+            ("actuators.base_force", &self.base_force),
+            ("actuators.base_moment", &self.base_moment),
+            ("actuators.joint", &self.joint),
+        ] {
             c.positive(&format!("{name}.limit"), s.limit)?;
             c.non_negative(&format!("{name}.threshold"), s.threshold)?;
             c.non_negative(&format!("{name}.resolution"), s.resolution)?;
@@ -297,7 +337,10 @@ impl Actuators {
             return Err(c.bad("actuators.onoff.amplitude", format!("a thruster cluster (cluster.thrust_n = {}) sets the thrust; leave the per-axis rating at 0, got {:?}", o.cluster.thrust_n, o.amplitude)));
         }
         if o.rated().is_none() && o.amplitude.iter().any(|&a| a != 0.0) {
-            return Err(c.bad("actuators.onoff.amplitude", format!("all six > 0 (a rating per base axis) or all 0 (derived), got {:?}", o.amplitude)));
+            return Err(c.bad(
+                "actuators.onoff.amplitude",
+                format!("all six > 0 (a rating per base axis) or all 0 (derived), got {:?}", o.amplitude),
+            ));
         }
         c.positive("actuators.onoff.amplitude_scale", o.amplitude_scale)?;
         c.non_negative("actuators.onoff.amplitude_min", o.amplitude_min)?;
@@ -305,7 +348,10 @@ impl Actuators {
         c.non_negative("actuators.onoff.min_off_s", o.min_off_s)?;
         c.non_negative("actuators.onoff.delay_s", o.delay_s)?;
         if !(o.off_fraction >= 0.0 && o.off_fraction <= o.on_fraction) {
-            return Err(c.bad("actuators.onoff.off_fraction", format!("must be in [0, on_fraction = {}], got {}", o.on_fraction, o.off_fraction)));
+            return Err(c.bad(
+                "actuators.onoff.off_fraction",
+                format!("must be in [0, on_fraction = {}], got {}", o.on_fraction, o.off_fraction),
+            ));
         }
         Ok(())
     }
@@ -316,7 +362,14 @@ impl Plant {
         c.positive("plant.rate_hz", self.rate_hz)?;
         c.positive("plant.max_step_s", self.max_step_s)?;
         let s = &self.sensors;
-        for (k, x) in [("position_m", s.position_m), ("velocity_mps", s.velocity_mps), ("angle_rad", s.angle_rad), ("rate_radps", s.rate_radps), ("joint_angle_rad", s.joint_angle_rad), ("joint_rate_radps", s.joint_rate_radps)] {
+        for (k, x) in [
+            ("position_m", s.position_m),
+            ("velocity_mps", s.velocity_mps),
+            ("angle_rad", s.angle_rad),
+            ("rate_radps", s.rate_radps),
+            ("joint_angle_rad", s.joint_angle_rad),
+            ("joint_rate_radps", s.joint_rate_radps),
+        ] {
             c.non_negative(&format!("plant.sensors.{k}"), x)?;
         }
         let d = &self.disturbance;
@@ -325,7 +378,10 @@ impl Plant {
         c.positive("plant.disturbance.friction_velocity_radps", d.friction_velocity_radps)?;
         c.non_negative("plant.disturbance.payload_kg", d.payload_kg)?;
         if d.thruster_misalignment_rad.abs() > 0.5 {
-            return Err(c.bad("plant.disturbance.thruster_misalignment_rad", format!("|angle| must be at most 0.5 rad, got {}", d.thruster_misalignment_rad)));
+            return Err(c.bad(
+                "plant.disturbance.thruster_misalignment_rad",
+                format!("|angle| must be at most 0.5 rad, got {}", d.thruster_misalignment_rad),
+            ));
         }
         self.realtime.validate(c, "plant.realtime")
     }

@@ -37,14 +37,15 @@ impl Default for Robot {
     }
 }
 
-
 impl Robot {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
         if self.home_rad.len() != 8 {
             return Err(c.bad("robot.home_rad", format!("needs 8 joint angles, got {}", self.home_rad.len())));
         }
         if self.end_effectors.len() != 2 {
-            return Err(c.bad("robot.end_effectors", format!("needs 2 end-effectors, got {}", self.end_effectors.len())));
+            return Err(
+                c.bad("robot.end_effectors", format!("needs 2 end-effectors, got {}", self.end_effectors.len()))
+            );
         }
         Ok(())
     }

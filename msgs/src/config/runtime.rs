@@ -74,15 +74,26 @@ pub struct Runtime {
 
 impl Default for Runtime {
     fn default() -> Self {
-        Self { mode: TimingMode::Lockstep, plant: PlantKind::Sim, rig: "udp://127.0.0.1:47100".into(), stale_cycles: 3, command_timeout_periods: 3, telemetry_every: 25, lockstep_spin_us: 200, frame_lead_us: 300 }
+        Self {
+            mode: TimingMode::Lockstep,
+            plant: PlantKind::Sim,
+            rig: "udp://127.0.0.1:47100".into(),
+            stale_cycles: 3,
+            command_timeout_periods: 3,
+            telemetry_every: 25,
+            lockstep_spin_us: 200,
+            frame_lead_us: 300,
+        }
     }
 }
-
 
 impl RealtimeSetup {
     pub(super) fn validate(&self, c: &Check, key: &str) -> Result<(), ConfigError> {
         if !(0..=99).contains(&self.sched_fifo_priority) {
-            return Err(c.bad(&format!("{key}.sched_fifo_priority"), format!("must be 0 (off) or 1-99, got {}", self.sched_fifo_priority)));
+            return Err(c.bad(
+                &format!("{key}.sched_fifo_priority"),
+                format!("must be 0 (off) or 1-99, got {}", self.sched_fifo_priority),
+            ));
         }
         Ok(())
     }
@@ -95,7 +106,9 @@ impl Runtime {
             return Err(c.bad("runtime.rig", format!("'{}' is not udp://IP:PORT", self.rig)));
         }
         if self.stale_cycles == 0 || self.command_timeout_periods == 0 || self.telemetry_every == 0 {
-            return Err(c.bad("runtime", "stale_cycles, command_timeout_periods and telemetry_every must be ≥ 1".into()));
+            return Err(
+                c.bad("runtime", "stale_cycles, command_timeout_periods and telemetry_every must be ≥ 1".into())
+            );
         }
         Ok(())
     }

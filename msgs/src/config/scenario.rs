@@ -86,7 +86,6 @@ impl Default for Capture {
     }
 }
 
-
 impl Target {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
         c.positive("target.standoff_m", self.standoff_m)?;
@@ -122,7 +121,10 @@ impl Capture {
         c.positive("capture.reach_s", self.reach_s)?;
         c.positive("capture.antenna_blend_s", self.antenna_blend_s)?;
         if self.approach_s > self.t_release_s {
-            return Err(c.bad("capture.approach_s", format!("{} s ends after capture.t_release_s = {} s", self.approach_s, self.t_release_s)));
+            return Err(c.bad(
+                "capture.approach_s",
+                format!("{} s ends after capture.t_release_s = {} s", self.approach_s, self.t_release_s),
+            ));
         }
         Ok(())
     }

@@ -74,7 +74,10 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             }
             println!("wrote {}/flight.json", out.display());
             match &r.aborted {
-                Some(why) => Err((format!("mission aborted: {why} (SAFE entered, END sent, {}/flight.json written)", out.display()), EXIT_ABORTED)),
+                Some(why) => Err((
+                    format!("mission aborted: {why} (SAFE entered, END sent, {}/flight.json written)", out.display()),
+                    EXIT_ABORTED,
+                )),
                 None => Ok(()),
             }
         }

@@ -108,7 +108,11 @@ fn stamp_on_this_clock(stamp_ns: u64) -> Option<u64> {
 pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightReport, RuntimeError> {
     let model = flight::flight_model::load(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
     let bus = Bus::new(&cfg.mission.instance, "flight")?;
-    let mut sensors = Sensors { sub: bus.subscriber::<SensorFrame>(topic::SENSOR)?, ready: bus.listener(topic::SENSOR_READY)?, buf: Vec::with_capacity(16) };
+    let mut sensors = Sensors {
+        sub: bus.subscriber::<SensorFrame>(topic::SENSOR)?,
+        ready: bus.listener(topic::SENSOR_READY)?,
+        buf: Vec::with_capacity(16),
+    };
     let mut ports = BusPorts {
         commands: bus.publisher::<ActuatorCommand>(topic::COMMAND)?,
         command_ready: bus.notifier(topic::COMMAND_READY)?,
@@ -116,7 +120,10 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
         events: bus.publisher::<Event>(topic::EVENTS)?,
         acks: bus.publisher::<CommandAck>(topic::COMMAND_ACK)?,
     };
-    let mut uplink = Uplink { sub: bus.subscriber_with_buffer::<Telecommand>(topic::TELECOMMAND, UPLINK_BUFFER)?, buf: Vec::with_capacity(UPLINK_BUFFER) };
+    let mut uplink = Uplink {
+        sub: bus.subscriber_with_buffer::<Telecommand>(topic::TELECOMMAND, UPLINK_BUFFER)?,
+        buf: Vec::with_capacity(UPLINK_BUFFER),
+    };
     let period = cfg.control_period();
     let cycles = FlightApp::mission_cycles(cfg);
     let mut link = Link::default();
@@ -130,7 +137,11 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
             return Err(RuntimeError::Protocol("stopped before the plant appeared".into()));
         }
         if start_wait.elapsed() > FIRST_FRAME_TIMEOUT {
-            return Err(RuntimeError::Protocol(format!("no sensor frame on sffr/{}/sensor within {} s: is the plant running?", cfg.mission.instance, FIRST_FRAME_TIMEOUT.as_secs())));
+            return Err(RuntimeError::Protocol(format!(
+                "no sensor frame on sffr/{}/sensor within {} s: is the plant running?",
+                cfg.mission.instance,
+                FIRST_FRAME_TIMEOUT.as_secs()
+            )));
         }
         wait(&sensors.ready, Duration::from_millis(100))?;
     };
@@ -139,7 +150,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
     // mission of any length), not to a per-cycle list.
     // The loop's histograms time the law's step (`loop.law_us`, also the
     // report's `control_step_us`) and the whole cycle (`loop.compute_us`).
-    let mut app = FlightApp::new(cfg, model, link, first, false).map_err(|e| RuntimeError::Config(format!("estimator: {e}")))?;
+    let mut app =
+        FlightApp::new(cfg, model, link, first, false).map_err(|e| RuntimeError::Config(format!("estimator: {e}")))?;
     let mut stats = LoopCounters::default();
     app.start(&mut ports)?;
     let mut last = None;
@@ -186,7 +198,10 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                         break None;
                     }
                     if asked.elapsed() > LOCKSTEP_ANSWER_TIMEOUT {
-                        aborted = Some(format!("the plant sent no frame {want} within {} s", LOCKSTEP_ANSWER_TIMEOUT.as_secs()));
+                        aborted = Some(format!(
+                            "the plant sent no frame {want} within {} s",
+                            LOCKSTEP_ANSWER_TIMEOUT.as_secs()
+                        ));
                         break None;
                     }
                     spin_then_wait(&sensors.sub, &sensors.ready, spin, Duration::from_millis(50))?;
@@ -238,7 +253,12 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 };
                 // Wait for this period's frame if what is pending is an
                 // earlier period's (see PhaseLock::is_this_periods).
-                let this_period = |f: &Option<SensorFrame>| f.is_some_and(|f| stamp_on_this_clock(f.header.sender_mono_ns).is_none_or(|at| lock.is_this_periods(tick.planned_ns, at)));
+                let this_period = |f: &Option<SensorFrame>| {
+                    f.is_some_and(|f| {
+                        stamp_on_this_clock(f.header.sender_mono_ns)
+                            .is_none_or(|at| lock.is_this_periods(tick.planned_ns, at))
+                    })
+                };
                 if lead_ns > 0 && !this_period(&newest) {
                     let until = tick.planned_ns + wait_limit_ns;
                     while mono_ns() < until {
@@ -256,18 +276,33 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
                 let outcome = app.cycle(newest, &mut ports, || stats.snapshot())?;
                 let done = mono_ns();
                 let stamp = app.frame().header.sender_mono_ns;
-                stats.record(&tick, period_ns, CycleTimes { woke_ns: woke, start_ns: start, done_ns: done }, Some(stamp));
+                stats.record(
+                    &tick,
+                    period_ns,
+                    CycleTimes { woke_ns: woke, start_ns: start, done_ns: done },
+                    Some(stamp),
+                );
                 stats.record_law(app.law_step_ns());
                 if let (true, Some(f)) = (lead_ns > 0, newest) {
                     // A stamp on another host's clock: its arrival instead.
                     let at = stamp_on_this_clock(f.header.sender_mono_ns).unwrap_or(start);
                     if let Some(d) = lock.observe(tick.planned_ns, at) {
                         ticker.shift(d)?;
-                        tracing::info!(shift_us = d / 1_000, shifts = lock.shifts, cycle = k, "control period moved onto the sensor frames' phase");
+                        tracing::info!(
+                            shift_us = d / 1_000,
+                            shifts = lock.shifts,
+                            cycle = k,
+                            "control period moved onto the sensor frames' phase"
+                        );
                     }
                 }
                 if stats.deadline_misses > misses_logged && stats.deadline_misses.is_power_of_two() {
-                    tracing::warn!(deadline_misses = stats.deadline_misses, skipped_cycles = stats.skipped_cycles, cycle = k, "deadline misses");
+                    tracing::warn!(
+                        deadline_misses = stats.deadline_misses,
+                        skipped_cycles = stats.skipped_cycles,
+                        cycle = k,
+                        "deadline misses"
+                    );
                 }
                 misses_logged = stats.deadline_misses;
                 k += 1;

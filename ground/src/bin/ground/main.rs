@@ -148,15 +148,28 @@ struct SceneSource {
 
 impl SceneSource {
     /// The link (if any) and the scene (unless --no-scene) of the mission.
-    fn open(&self, cfg: &msgs::LaunchConfig, dir: &std::path::Path) -> Result<(Option<ground::link::LinkConfig>, Option<ground::scene::Scene>), (String, u8)> {
+    fn open(
+        &self,
+        cfg: &msgs::LaunchConfig,
+        dir: &std::path::Path,
+    ) -> Result<(Option<ground::link::LinkConfig>, Option<ground::scene::Scene>), (String, u8)> {
         let link = secured(ground::link::Mode::Client, self.zenoh.as_deref(), cfg, dir)?;
-        let scene = if self.no_scene { None } else { Some(ground::scene::Scene::new(cfg, dir).map_err(|e| (e.to_string(), 2))?) };
+        let scene = if self.no_scene {
+            None
+        } else {
+            Some(ground::scene::Scene::new(cfg, dir).map_err(|e| (e.to_string(), 2))?)
+        };
         Ok((link, scene))
     }
 }
 
 /// The link to `endpoint` under the mission's `[link]` rules; a refusal is bad input (exit 2).
-fn secured(mode: ground::link::Mode, endpoint: Option<&str>, cfg: &msgs::LaunchConfig, dir: &std::path::Path) -> Result<Option<ground::link::LinkConfig>, (String, u8)> {
+fn secured(
+    mode: ground::link::Mode,
+    endpoint: Option<&str>,
+    cfg: &msgs::LaunchConfig,
+    dir: &std::path::Path,
+) -> Result<Option<ground::link::LinkConfig>, (String, u8)> {
     endpoint.map(|e| ground::link::secured(mode, e, &cfg.link, dir).map_err(|e| (e.to_string(), 2))).transpose()
 }
 
@@ -183,7 +196,15 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             if let Some(d) = out.parent() {
                 std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
             }
-            let r = proc::record(&cfg, &out, link.as_ref(), scene, source.seconds, ready(format!("ground record: recording to {}", out.display()))).map_err(fail)?;
+            let r = proc::record(
+                &cfg,
+                &out,
+                link.as_ref(),
+                scene,
+                source.seconds,
+                ready(format!("ground record: recording to {}", out.display())),
+            )
+            .map_err(fail)?;
             println!(
                 "ground record: {} sensor, {} command, {} telemetry, {} events, {} scene; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
                 r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.scene_messages, r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
@@ -195,7 +216,9 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 return Err((format!("--scene-hz {scene_hz}: needs a rate ≥ 0 (0 = every frame)"), 2));
             }
             let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
-            let addr: std::net::SocketAddr = listen.parse().map_err(|e| (format!("--listen {listen}: not an address ({e}); e.g. 127.0.0.1:8765"), 2))?;
+            let addr: std::net::SocketAddr = listen
+                .parse()
+                .map_err(|e| (format!("--listen {listen}: not an address ({e}); e.g. 127.0.0.1:8765"), 2))?;
             if !addr.ip().is_loopback() && !cfg.link.allow_insecure {
                 return Err((format!("--listen {listen}: off loopback the Foxglove WebSocket (no authentication) needs link.allow_insecure = true"), 2));
             }
@@ -214,8 +237,16 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         }
         Command::Bridge { config, listen, seconds, linger_s } => {
             let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
-            let link = secured(ground::link::Mode::Peer, Some(&listen), &cfg, &dir)?.ok_or(("no endpoint".to_string(), 2))?;
-            let r = proc::bridge(&cfg, &link, seconds, std::time::Duration::from_secs_f64(linger_s.max(0.0)), ready(format!("ground bridge: listening on {listen}"))).map_err(fail)?;
+            let link =
+                secured(ground::link::Mode::Peer, Some(&listen), &cfg, &dir)?.ok_or(("no endpoint".to_string(), 2))?;
+            let r = proc::bridge(
+                &cfg,
+                &link,
+                seconds,
+                std::time::Duration::from_secs_f64(linger_s.max(0.0)),
+                ready(format!("ground bridge: listening on {listen}")),
+            )
+            .map_err(fail)?;
             println!(
                 "ground bridge: forwarded {} telemetry, {} events; telecommands {} ({}), {} acks, {} undecodable",
                 r.telemetry,
@@ -235,8 +266,13 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             }
             let request = ground::command::parse(&kind, argument.as_deref()).map_err(|e| (e, 2))?;
             msgs::telecommand::check_sender(&sender).map_err(|e| (e, 2))?;
-            if !(valid_for > 0.0 && valid_for <= msgs::telecommand::MAX_WINDOW_S) || !(timeout > 0.0 && timeout.is_finite()) {
-                return Err((format!("--valid-for must be in (0, {}] s and --timeout positive", msgs::telecommand::MAX_WINDOW_S), 2));
+            if !(valid_for > 0.0 && valid_for <= msgs::telecommand::MAX_WINDOW_S)
+                || !(timeout > 0.0 && timeout.is_finite())
+            {
+                return Err((
+                    format!("--valid-for must be in (0, {}] s and --timeout positive", msgs::telecommand::MAX_WINDOW_S),
+                    2,
+                ));
             }
             let o = proc::CommandOptions {
                 request,
@@ -267,7 +303,11 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 let a = animate(&runs[0], &out.join("animation.gif"), opts).map_err(|e| (e.to_string(), 1))?;
                 still(&runs[0], a.first, &out.join("start.png"), (640, 480)).map_err(|e| (e.to_string(), 1))?;
                 still(&runs[0], a.last, &out.join("end.png"), (640, 480)).map_err(|e| (e.to_string(), 1))?;
-                println!("wrote {}/animation.gif ({} frames, one per {every} sensor frames), start.png and end.png", out.display(), a.frames);
+                println!(
+                    "wrote {}/animation.gif ({} frames, one per {every} sensor frames), start.png and end.png",
+                    out.display(),
+                    a.frames
+                );
             }
             Ok(())
         }

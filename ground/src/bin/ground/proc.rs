@@ -67,11 +67,20 @@ impl BusFeed {
             let made = (|| -> Result<_, RuntimeError> {
                 let bus = Bus::new(&instance, &role)?;
                 let all = matches!(topics, Topics::All);
-                let sensor = if all { Some(bus.subscriber_with_buffer::<SensorFrame>(topic::SENSOR, buffer)?) } else { None };
-                let command = if all { Some(bus.subscriber_with_buffer::<ActuatorCommand>(topic::COMMAND, buffer)?) } else { None };
+                let sensor =
+                    if all { Some(bus.subscriber_with_buffer::<SensorFrame>(topic::SENSOR, buffer)?) } else { None };
+                let command = if all {
+                    Some(bus.subscriber_with_buffer::<ActuatorCommand>(topic::COMMAND, buffer)?)
+                } else {
+                    None
+                };
                 let telemetry = bus.subscriber_with_buffer::<Telemetry>(topic::TELEMETRY, buffer)?;
                 let events = bus.subscriber_with_buffer::<Event>(topic::EVENTS, buffer)?;
-                let acks = if all { None } else { Some(bus.subscriber_with_buffer::<msgs::telecommand::CommandAck>(topic::COMMAND_ACK, 64)?) };
+                let acks = if all {
+                    None
+                } else {
+                    Some(bus.subscriber_with_buffer::<msgs::telecommand::CommandAck>(topic::COMMAND_ACK, 64)?)
+                };
                 Ok((bus, sensor, command, telemetry, events, acks))
             })();
             let (bus, sensor, command, telemetry, events, acks) = match made {
@@ -133,11 +142,18 @@ enum Feed {
 }
 
 impl Feed {
-    fn open(cfg: &LaunchConfig, zenoh: Option<&LinkConfig>, role: &str, topics: Topics, buffer: usize) -> Result<Self, RuntimeError> {
+    fn open(
+        cfg: &LaunchConfig,
+        zenoh: Option<&LinkConfig>,
+        role: &str,
+        topics: Topics,
+        buffer: usize,
+    ) -> Result<Self, RuntimeError> {
         match zenoh {
             Some(l) => {
                 runtime::clock::catch_signals();
-                let link = Downlink::new(l, &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
+                let link =
+                    Downlink::new(l, &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
                 Ok(Feed::Zenoh(Box::new(link)))
             }
             None => Ok(Feed::Bus(BusFeed::start(&cfg.mission.instance, role, topics, buffer)?)),
@@ -197,7 +213,13 @@ const WATCH: Duration = Duration::from_millis(50);
 /// `ground monitor`: the terminal view when stdout is a terminal and
 /// `headless` is off, else one status line per second. Ends at the
 /// mission-end event, after `max_seconds`, or on q / Ctrl-C.
-pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&LinkConfig>, headless: bool, max_seconds: f64, nominal_energy_j: Option<f64>) -> Result<MonitorState, RuntimeError> {
+pub fn monitor(
+    cfg: &LaunchConfig,
+    zenoh: Option<&LinkConfig>,
+    headless: bool,
+    max_seconds: f64,
+    nominal_energy_j: Option<f64>,
+) -> Result<MonitorState, RuntimeError> {
     let mut feed = Feed::open(cfg, zenoh, "ground", Topics::Downlink, 256)?;
     let mut st = MonitorState::new(describe(cfg, zenoh));
     st.nominal_energy_j = nominal_energy_j;
@@ -212,7 +234,9 @@ pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&LinkConfig>, headless: bool, m
     st.can_command = uplink.is_some();
     let r = block_on(async {
         if tui {
-            tui_loop(&mut feed, &mut st, max_seconds, uplink.as_ref()).await.map_err(|e| RuntimeError::Protocol(format!("terminal: {e}")))
+            tui_loop(&mut feed, &mut st, max_seconds, uplink.as_ref())
+                .await
+                .map_err(|e| RuntimeError::Protocol(format!("terminal: {e}")))
         } else {
             headless_loop(&mut feed, &mut st, max_seconds).await;
             Ok(())
@@ -227,7 +251,8 @@ pub fn monitor(cfg: &LaunchConfig, zenoh: Option<&LinkConfig>, headless: bool, m
 async fn headless_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64) {
     let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
     tokio::pin!(deadline);
-    let mut line = tokio::time::interval_at(tokio::time::Instant::now() + Duration::from_secs(1), Duration::from_secs(1));
+    let mut line =
+        tokio::time::interval_at(tokio::time::Instant::now() + Duration::from_secs(1), Duration::from_secs(1));
     let mut watch = tokio::time::interval(WATCH);
     loop {
         tokio::select! {
@@ -267,7 +292,8 @@ impl MonitorUplink {
     }
 
     fn link(l: &LinkConfig, instance: &str) -> Result<Self, RuntimeError> {
-        let st = ground::link::CommandStation::new(l, instance, Duration::from_secs(10)).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
+        let st = ground::link::CommandStation::new(l, instance, Duration::from_secs(10))
+            .map_err(|e| RuntimeError::Protocol(e.to_string()))?;
         Ok(Self::Link(st))
     }
 
@@ -275,15 +301,17 @@ impl MonitorUplink {
     fn send(&self, kind: msgs::telecommand::CommandKind, now_s: f64) -> String {
         let req = ground::command::CommandRequest { kind, argument: 0 };
         let seq = ground::command::wall_clock_sequence();
-        let sent = ground::command::build(&req, "monitor", seq, now_s, now_s + 10.0).map_err(RuntimeError::Config).and_then(|tc| match self {
-            MonitorUplink::Bus { bus, publisher } => {
-                if bus.subscribers::<msgs::telecommand::Telecommand>(topic::TELECOMMAND)? == 0 {
-                    return Err(RuntimeError::Protocol("no flight listens".into()));
+        let sent = ground::command::build(&req, "monitor", seq, now_s, now_s + 10.0)
+            .map_err(RuntimeError::Config)
+            .and_then(|tc| match self {
+                MonitorUplink::Bus { bus, publisher } => {
+                    if bus.subscribers::<msgs::telecommand::Telecommand>(topic::TELECOMMAND)? == 0 {
+                        return Err(RuntimeError::Protocol("no flight listens".into()));
+                    }
+                    Ok(runtime::bus::send(publisher, tc)?)
                 }
-                Ok(runtime::bus::send(publisher, tc)?)
-            }
-            MonitorUplink::Link(st) => st.send(&tc).map_err(|e| RuntimeError::Protocol(e.to_string())),
-        });
+                MonitorUplink::Link(st) => st.send(&tc).map_err(|e| RuntimeError::Protocol(e.to_string())),
+            });
         match sent {
             Ok(()) => format!("t={now_s:8.3} s  monitor  sent {kind} #{seq}"),
             Err(e) => format!("t={now_s:8.3} s  monitor  {kind} not sent: {e}"),
@@ -291,7 +319,12 @@ impl MonitorUplink {
     }
 }
 
-async fn tui_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64, uplink: Option<&MonitorUplink>) -> std::io::Result<()> {
+async fn tui_loop(
+    feed: &mut Feed,
+    st: &mut MonitorState,
+    max_seconds: f64,
+    uplink: Option<&MonitorUplink>,
+) -> std::io::Result<()> {
     use ground::ratatui::crossterm::event::{self as ct, Event as CtEvent, KeyCode, KeyEvent, KeyModifiers};
     // Keys from a blocking reader thread (crossterm's reader blocks).
     let (ktx, mut krx) = mpsc::channel::<KeyEvent>(64);
@@ -422,7 +455,11 @@ mod tests {
     }
 }
 
-fn write_or_protocol<T: Message>(rec: &mut McapRecorder<std::io::BufWriter<std::fs::File>>, gaps: &mut Gaps, m: &T) -> Result<(), RuntimeError> {
+fn write_or_protocol<T: Message>(
+    rec: &mut McapRecorder<std::io::BufWriter<std::fs::File>>,
+    gaps: &mut Gaps,
+    m: &T,
+) -> Result<(), RuntimeError> {
     gaps.see(m);
     rec.write(m).map_err(|e| RuntimeError::Protocol(e.to_string()))
 }
@@ -430,7 +467,11 @@ fn write_or_protocol<T: Message>(rec: &mut McapRecorder<std::io::BufWriter<std::
 /// Hand every message of `feed` to `on` until the mission ends (its END
 /// event, then a short grace for stragglers), `max_seconds`, a signal, or
 /// the source goes; `on`'s first error ends it.
-fn pump(feed: &mut Feed, max_seconds: f64, mut on: impl FnMut(Incoming) -> Result<(), RuntimeError>) -> Result<Result<(), RuntimeError>, RuntimeError> {
+fn pump(
+    feed: &mut Feed,
+    max_seconds: f64,
+    mut on: impl FnMut(Incoming) -> Result<(), RuntimeError>,
+) -> Result<Result<(), RuntimeError>, RuntimeError> {
     let grace = Duration::from_millis(300);
     block_on(async {
         let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
@@ -475,11 +516,23 @@ pub struct FoxgloveReport {
 
 /// `ground foxglove`: the mission live over Foxglove's WebSocket protocol on
 /// `listen` (with the 3D scene unless `scene` is None) until it ends.
-pub fn foxglove(cfg: &LaunchConfig, listen: &str, zenoh: Option<&LinkConfig>, scene: Option<ground::scene::Scene>, scene_hz: f64, max_seconds: f64, ready: impl FnOnce(std::net::SocketAddr)) -> Result<FoxgloveReport, RuntimeError> {
+pub fn foxglove(
+    cfg: &LaunchConfig,
+    listen: &str,
+    zenoh: Option<&LinkConfig>,
+    scene: Option<ground::scene::Scene>,
+    scene_hz: f64,
+    max_seconds: f64,
+    ready: impl FnOnce(std::net::SocketAddr),
+) -> Result<FoxgloveReport, RuntimeError> {
     use ground::foxglove_ws::{mission_channels, Live, Server};
     let start = Instant::now();
-    let server = Server::bind(listen, &format!("sffr/{} ({})", cfg.mission.instance, describe(cfg, zenoh)), mission_channels(scene.is_some()))
-        .map_err(|e| RuntimeError::Protocol(format!("cannot listen on {listen}: {e}")))?;
+    let server = Server::bind(
+        listen,
+        &format!("sffr/{} ({})", cfg.mission.instance, describe(cfg, zenoh)),
+        mission_channels(scene.is_some()),
+    )
+    .map_err(|e| RuntimeError::Protocol(format!("cannot listen on {listen}: {e}")))?;
     let addr = server.local_addr();
     let mut live = Live::new(server, scene, &cfg.mission.instance, scene_hz);
     let mut feed = Feed::open(cfg, zenoh, "ground_foxglove", Topics::All, RECORDER_BUFFER)?;
@@ -515,7 +568,14 @@ pub fn foxglove(cfg: &LaunchConfig, listen: &str, zenoh: Option<&LinkConfig>, sc
 /// `ground record`: every topic into `out` until the mission ends (or
 /// `max_seconds`, or a signal). Over Zenoh only telemetry and events
 /// exist. `ready` is called once the subscribers are up.
-pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&LinkConfig>, scene: Option<ground::scene::Scene>, max_seconds: f64, ready: impl FnOnce()) -> Result<RecordReport, RuntimeError> {
+pub fn record(
+    cfg: &LaunchConfig,
+    out: &Path,
+    zenoh: Option<&LinkConfig>,
+    scene: Option<ground::scene::Scene>,
+    max_seconds: f64,
+    ready: impl FnOnce(),
+) -> Result<RecordReport, RuntimeError> {
     let start = Instant::now();
     let source = match zenoh {
         Some(l) => format!("zenoh {}", endpoint(l)),
@@ -545,7 +605,15 @@ pub fn record(cfg: &LaunchConfig, out: &Path, zenoh: Option<&LinkConfig>, scene:
     let json_bytes = rec.stats().json_bytes;
     let stats: RecordStats = rec.finish().map_err(|e| RuntimeError::Protocol(e.to_string()))?;
     let file_bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
-    Ok(RecordReport { messages: stats.messages, lost: gaps.lost, json_bytes, file_bytes, scene_messages: stats.scene_messages, wall_s: start.elapsed().as_secs_f64(), decode_errors })
+    Ok(RecordReport {
+        messages: stats.messages,
+        lost: gaps.lost,
+        json_bytes,
+        file_bytes,
+        scene_messages: stats.scene_messages,
+        wall_s: start.elapsed().as_secs_f64(),
+        decode_errors,
+    })
 }
 
 /// What `ground bridge` forwarded.
@@ -563,7 +631,13 @@ pub struct BridgeReport {
 /// `ground bridge`: telemetry and events from the on-board services out
 /// over Zenoh, listening on `listen`, until the mission ends (+ `linger`
 /// for the remote side to drain), `max_seconds`, or a signal.
-pub fn bridge(cfg: &LaunchConfig, link: &LinkConfig, max_seconds: f64, linger: Duration, ready: impl FnOnce()) -> Result<BridgeReport, RuntimeError> {
+pub fn bridge(
+    cfg: &LaunchConfig,
+    link: &LinkConfig,
+    max_seconds: f64,
+    linger: Duration,
+    ready: impl FnOnce(),
+) -> Result<BridgeReport, RuntimeError> {
     let mut up = Uplink::new(link, &cfg.mission.instance).map_err(|e| RuntimeError::Protocol(e.to_string()))?;
     let mut feed = BusFeed::start(&cfg.mission.instance, "ground_bridge", Topics::Downlink, 256)?;
     // Telecommands from the link go on board through this publisher (this thread's).
@@ -642,7 +716,10 @@ impl CommandOptions {
     /// The telecommand to send: the window given, or [now, now + valid_for]
     /// with `now` asked of the telemetry only then; the sequence given, or
     /// wall-clock µs.
-    fn telecommand(&self, now: impl FnOnce() -> Result<f64, RuntimeError>) -> Result<msgs::telecommand::Telecommand, RuntimeError> {
+    fn telecommand(
+        &self,
+        now: impl FnOnce() -> Result<f64, RuntimeError>,
+    ) -> Result<msgs::telecommand::Telecommand, RuntimeError> {
         let (from, until) = match self.window {
             Some(w) => w,
             None => {
@@ -657,14 +734,22 @@ impl CommandOptions {
 
 /// `ground command`: learn the mission time from telemetry, send one
 /// telecommand (on board, or over the Zenoh link) and wait for its answer.
-pub fn command(cfg: &LaunchConfig, o: &CommandOptions, zenoh: Option<&LinkConfig>) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
+pub fn command(
+    cfg: &LaunchConfig,
+    o: &CommandOptions,
+    zenoh: Option<&LinkConfig>,
+) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
     match zenoh {
         Some(l) => command_over_link(cfg, o, l),
         None => command_on_board(cfg, o),
     }
 }
 
-fn command_over_link(cfg: &LaunchConfig, o: &CommandOptions, l: &LinkConfig) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
+fn command_over_link(
+    cfg: &LaunchConfig,
+    o: &CommandOptions,
+    l: &LinkConfig,
+) -> Result<msgs::telecommand::CommandAck, RuntimeError> {
     let link = |e: ground::link::LinkError| RuntimeError::Protocol(e.to_string());
     let ep = endpoint(l);
     let st = ground::link::CommandStation::new(l, &cfg.mission.instance, o.timeout).map_err(|e| {
@@ -700,7 +785,10 @@ fn command_on_board(cfg: &LaunchConfig, o: &CommandOptions) -> Result<msgs::tele
                 return Ok(now);
             }
             if t0.elapsed() > o.timeout {
-                return Err(RuntimeError::Protocol(format!("no telemetry on sffr/{inst}/telemetry within {:.1} s: is the flight running?", o.timeout.as_secs_f64())));
+                return Err(RuntimeError::Protocol(format!(
+                    "no telemetry on sffr/{inst}/telemetry within {:.1} s: is the flight running?",
+                    o.timeout.as_secs_f64()
+                )));
             }
             std::thread::sleep(Duration::from_millis(2));
         }

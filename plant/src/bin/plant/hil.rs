@@ -3,8 +3,11 @@
 //! behind the protocol (the codec is `msgs::hil`).
 
 use msgs::config::LaunchConfig;
-use msgs::hil::{decode, encode, kind, payload, start_mismatch, WireError, CONNECT_TIMEOUT, HELLO_PERIOD, MAX_DATAGRAM, SILENCE_TIMEOUT};
-use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, Header, SensorFrame, SCHEMA_VERSION};
+use msgs::hil::{
+    decode, encode, kind, payload, start_mismatch, WireError, CONNECT_TIMEOUT, HELLO_PERIOD, MAX_DATAGRAM,
+    SILENCE_TIMEOUT,
+};
+use msgs::messages::{mono_ns, topic, ActuatorCommand, Header, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::Measurement;
 use plant::SimPlant;
 use runtime::bus::{drain, send, Bus};
@@ -18,7 +21,8 @@ pub const END_COPIES: usize = 3;
 
 /// `udp://HOST:PORT` → socket address.
 pub fn parse_udp(url: &str) -> Result<SocketAddr, RuntimeError> {
-    let rest = url.strip_prefix("udp://").ok_or_else(|| RuntimeError::Config(format!("'{url}': expected udp://HOST:PORT")))?;
+    let rest =
+        url.strip_prefix("udp://").ok_or_else(|| RuntimeError::Config(format!("'{url}': expected udp://HOST:PORT")))?;
     rest.parse().map_err(|e| RuntimeError::Config(format!("'{url}': {e}")))
 }
 
@@ -72,11 +76,12 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
     let mut latency = runtime::stats::AnswerLatency::default();
     // A frame's stamp at the rig → its answer leaving for the rig.
     let mut from_rig = runtime::stats::AnswerLatency::default();
-    let finish = |mut stats: WireStats, latency: &runtime::stats::AnswerLatency, from_rig: &runtime::stats::AnswerLatency| {
-        stats.frame_to_command_us = latency.percentiles();
-        stats.rig_to_command_us = from_rig.percentiles();
-        stats
-    };
+    let finish =
+        |mut stats: WireStats, latency: &runtime::stats::AnswerLatency, from_rig: &runtime::stats::AnswerLatency| {
+            stats.frame_to_command_us = latency.percentiles();
+            stats.rig_to_command_us = from_rig.percentiles();
+            stats
+        };
     loop {
         if bus.terminated() {
             return Ok(finish(stats, &latency, &from_rig));
@@ -145,7 +150,13 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
             continue;
         }
         while let Ok(n) = sock.recv(&mut buf) {
-            match decode(&buf[..n]).and_then(|d| if d.kind == kind::SENSOR_FRAME { payload::<SensorFrame>(&d) } else { Err(WireError::Kind(d.kind)) }) {
+            match decode(&buf[..n]).and_then(|d| {
+                if d.kind == kind::SENSOR_FRAME {
+                    payload::<SensorFrame>(&d)
+                } else {
+                    Err(WireError::Kind(d.kind))
+                }
+            }) {
                 Ok(f) => {
                     if !connected {
                         // The first frame decides whether this rig can fly the mission at all.
@@ -163,7 +174,12 @@ pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Resul
                         };
                         if let Some(why) = refusal {
                             let end = ActuatorCommand {
-                                header: Header { schema_version: SCHEMA_VERSION, sequence: 0, sim_time_s: f.header.sim_time_s, sender_mono_ns: mono_ns() },
+                                header: Header {
+                                    schema_version: SCHEMA_VERSION,
+                                    sequence: 0,
+                                    sim_time_s: f.header.sim_time_s,
+                                    sender_mono_ns: mono_ns(),
+                                },
                                 command: [0.0; 14],
                                 mode: Mode::End.code(),
                                 sensor_sequence: f.header.sequence,
@@ -213,7 +229,12 @@ fn wait_either(sock: &UdpSocket, events: &runtime::bus::Listen, timeout_ms: i32)
 
 /// A rig that runs the simulated dynamics behind the protocol (lockstep:
 /// one control period per command). Answers HELLO with its current frame.
-pub fn rig_emulator(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idle_timeout: Duration) -> Result<WireStats, RuntimeError> {
+pub fn rig_emulator(
+    cfg: &LaunchConfig,
+    base_dir: &Path,
+    listen: SocketAddr,
+    idle_timeout: Duration,
+) -> Result<WireStats, RuntimeError> {
     let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
     let sock = UdpSocket::bind(listen)?;
     sock.set_read_timeout(Some(Duration::from_millis(100)))?;
@@ -277,7 +298,6 @@ pub fn rig_emulator(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idl
     }
 }
 
-
 /// What the real-time rig emulator saw.
 #[derive(Default, Debug, Clone, serde::Serialize)]
 pub struct RigReport {
@@ -310,7 +330,14 @@ pub struct RigReport {
 /// `faults` degrade both directions (loss, delay, jitter, duplication,
 /// reordering by one period; delays act at the rig's period: queues are
 /// served once a period), deterministically from `seed`.
-pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: SocketAddr, idle_timeout: Duration, faults: plant::link_faults::LinkFaults, seed: u64) -> Result<RigReport, RuntimeError> {
+pub fn rig_emulator_realtime(
+    cfg: &LaunchConfig,
+    base_dir: &Path,
+    listen: SocketAddr,
+    idle_timeout: Duration,
+    faults: plant::link_faults::LinkFaults,
+    seed: u64,
+) -> Result<RigReport, RuntimeError> {
     use plant::link_faults::FaultyLink;
     let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
     let sock = UdpSocket::bind(listen)?;
@@ -346,7 +373,11 @@ pub fn rig_emulator_realtime(cfg: &LaunchConfig, base_dir: &Path, listen: Socket
     let period_s = cfg.control_period();
     let mut down = FaultyLink::new(faults, period_s, seed);
     let mut up = FaultyLink::new(faults, period_s, seed ^ 0x5EED);
-    let mut emit = |current: &mut SensorFrame, seq: &mut u64, rep: &mut RigReport, rtt: &mut runtime::stats::AnswerLatency, down: &mut FaultyLink| {
+    let mut emit = |current: &mut SensorFrame,
+                    seq: &mut u64,
+                    rep: &mut RigReport,
+                    rtt: &mut runtime::stats::AnswerLatency,
+                    down: &mut FaultyLink| {
         current.header.sender_mono_ns = mono_ns();
         if encode(kind::SENSOR_FRAME, *seq, Some(&*current), &mut out).is_ok() {
             *seq += 1;

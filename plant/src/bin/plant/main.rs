@@ -20,7 +20,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "plant", version, about = "SFFR plant: truth dynamics, actuators, target; HIL bridge and rig emulator")]
+#[command(
+    name = "plant",
+    version,
+    about = "SFFR plant: truth dynamics, actuators, target; HIL bridge and rig emulator"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -113,7 +117,11 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let (cfg, dir) = config(&c)?;
             let r = run::run(&cfg, &dir).map_err(fail)?;
             write_report(out.as_ref(), &r)?;
-            println!("plant run: {:.3} s simulated, energy {:.4} J", r.time_s, r.energy_per_actuator_j.iter().sum::<f64>());
+            println!(
+                "plant run: {:.3} s simulated, energy {:.4} J",
+                r.time_s,
+                r.energy_per_actuator_j.iter().sum::<f64>()
+            );
             Ok(())
         }
         Command::Hil { config: c, rig, out } => {
@@ -128,17 +136,40 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
             let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; 14]).measurement;
             let st = hil::bridge(&cfg, addr, &start).map_err(fail)?;
             if let Some(f) = &st.last_frame {
-                let report = msgs::summary::PlantReport { sensor_to_command_us: st.frame_to_command_us, rig_to_command_us: st.rig_to_command_us, ..plant::sim_plant::report_from_frame(&base, f) };
+                let report = msgs::summary::PlantReport {
+                    sensor_to_command_us: st.frame_to_command_us,
+                    rig_to_command_us: st.rig_to_command_us,
+                    ..plant::sim_plant::report_from_frame(&base, f)
+                };
                 write_report(out.as_ref(), &report)?;
             }
-            println!("plant hil: {} frames from the rig, {} rejected datagrams, {} stamped off this host's clock", st.received, st.decode_errors, st.rig_clock_unusable);
+            println!(
+                "plant hil: {} frames from the rig, {} rejected datagrams, {} stamped off this host's clock",
+                st.received, st.decode_errors, st.rig_clock_unusable
+            );
             Ok(())
         }
-        Command::RigEmulator { config: c, listen, idle_timeout_s, loss, delay_ms, jitter_ms, duplicate, reorder, fault_seed } => {
+        Command::RigEmulator {
+            config: c,
+            listen,
+            idle_timeout_s,
+            loss,
+            delay_ms,
+            jitter_ms,
+            duplicate,
+            reorder,
+            fault_seed,
+        } => {
             let (cfg, dir) = config(&c)?;
             let addr = hil::parse_udp(&listen).map_err(fail)?;
             let idle = std::time::Duration::from_secs_f64(idle_timeout_s);
-            let faults = plant::link_faults::LinkFaults { loss, delay_s: delay_ms / 1e3, jitter_s: jitter_ms / 1e3, duplicate, reorder };
+            let faults = plant::link_faults::LinkFaults {
+                loss,
+                delay_s: delay_ms / 1e3,
+                jitter_s: jitter_ms / 1e3,
+                duplicate,
+                reorder,
+            };
             faults.validate().map_err(|e| (format!("link faults: {e}"), 2))?;
             let realtime = cfg.runtime.mode == msgs::config::TimingMode::Realtime;
             if !realtime && !faults.is_perfect() {

@@ -4,7 +4,7 @@
 //! hold of the newest valid command and zeroes actuation when commands stop.
 
 use msgs::config::{LaunchConfig, TimingMode};
-use msgs::messages::{Mode, mono_ns, topic, ActuatorCommand, SensorFrame};
+use msgs::messages::{mono_ns, topic, ActuatorCommand, Mode, SensorFrame};
 use msgs::summary::PlantReport;
 use plant::sim_plant::{command_is_valid, limits};
 use plant::SimPlant;
@@ -54,7 +54,12 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
     let bus = Bus::new(&cfg.mission.instance, "plant")?;
     let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
     let command_ready = bus.listener(topic::COMMAND_READY)?;
-    let mut p = PlantSide { sim, frames: bus.publisher::<SensorFrame>(topic::SENSOR)?, ready: bus.notifier(topic::SENSOR_READY)?, latency: AnswerLatency::default() };
+    let mut p = PlantSide {
+        sim,
+        frames: bus.publisher::<SensorFrame>(topic::SENSOR)?,
+        ready: bus.notifier(topic::SENSOR_READY)?,
+        latency: AnswerLatency::default(),
+    };
     let lim = limits(cfg);
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
     let substeps = cfg.substeps();
@@ -152,7 +157,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
                     }
                 }
                 if p.sim.truth.time_s > give_up_s {
-                    return Err(RuntimeError::Protocol(format!("no END from flight {give_up_s:.0} s into the mission")));
+                    return Err(RuntimeError::Protocol(format!(
+                        "no END from flight {give_up_s:.0} s into the mission"
+                    )));
                 }
             }
         }
