@@ -398,11 +398,11 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
         Command::Launch { config, out, record } => {
             // Validate here once, so a bad file is one error with exit code 2.
             let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
-            // The truth side's nominal energy, for the monitor's CIF so far
-            // (the launcher may know the truth; the flight never does).
-            let setup = plant::Setup::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?;
-            let s = sffr::runtime::launch::launch(&config, &out, &cfg, record.as_deref(), Some(setup.nominal.energy_j))
-                .map_err(|e| (e, 1))?;
+            // The planned motion's nominal energy, for the monitor's CIF so far.
+            let planned = reference::PlannedMission::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?;
+            let s =
+                sffr::runtime::launch::launch(&config, &out, &cfg, record.as_deref(), Some(planned.nominal.energy_j))
+                    .map_err(|e| (e, 1))?;
             sffr::summary::print_summary(&s);
             println!("wrote {}/summary.json", out.display());
             match &s.aborted {

@@ -6,13 +6,14 @@
 //! the period, and the next frame comes back.
 
 use flight::app::{FlightApp, FlightPorts, Link, Outcome};
-use flight::output_model::OutputModel;
-use flight::{Controller, N, V14};
+use flight::Controller;
 use ground::RecordSink;
 use msgs::config::LaunchConfig;
 use msgs::messages::{ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry};
 use msgs::summary::Summary;
 use plant::{DynamicsFailure, SetupError, SimPlant};
+use reference::output_model::OutputModel;
+use reference::{N, V14};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -109,7 +110,7 @@ impl Lockstep {
 }
 
 fn flight_model(cfg: &LaunchConfig, base_dir: &Path) -> Result<OutputModel, SimError> {
-    Ok(flight::flight_model::load(cfg, base_dir)?)
+    Ok(reference::robot::flight_model(cfg, base_dir)?)
 }
 
 /// Identified against true gains, every [`GainTracker::EVERY`]-th cycle:

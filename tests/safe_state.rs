@@ -64,7 +64,8 @@ fn mission_timed(sets: &[&str], timing: bool) -> Mission {
     let frame = plant.frame(&[0.0; 14]);
     let mut link = Link::default();
     let first = link.take(&[frame]).expect("first frame valid");
-    let mut app = FlightApp::new(&cfg, flight::flight_model::load(&cfg, base).unwrap(), link, first, timing).unwrap();
+    let mut app =
+        FlightApp::new(&cfg, reference::robot::flight_model(&cfg, base).unwrap(), link, first, timing).unwrap();
     let mut sent = Sent::default();
     app.start(&mut sent).unwrap();
     Mission { plant, app, sent, cfg }

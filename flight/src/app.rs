@@ -11,13 +11,13 @@
 use crate::commanding::{Action, CommandGate, ModeView, Verdict};
 use crate::controller::ControllerError;
 use crate::controller::{Controller, Estimator};
-use crate::output_model::OutputModel;
 use crate::record::MissionRecorder;
 use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
 use msgs::config::LaunchConfig;
 use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
 use msgs::summary::FlightReport;
 use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand, SENDER_LEN};
+use reference::output_model::OutputModel;
 use std::time::Instant;
 
 /// Largest |position| a frame may report (m): the mission volume.

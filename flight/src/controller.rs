@@ -2,15 +2,15 @@
 //! call per control cycle, no allocation.
 
 use crate::direct_model::{DirectModel, DirectModelParams};
-use crate::output_model::{actuators_from_generalized, OutputModel};
-use crate::outputs::{measured_outputs, tracking_errors};
-use crate::plan::Plan;
 use crate::rpem::{Orders, RpemError};
 use crate::sliding::switching_gain;
-use crate::types::{ArmOutputs, Desired, M14, N, V14};
 use dynamics::coords::paper_from_state;
 use msgs::config::{ErpVariant, EstimatorKind, GainPrior, LaunchConfig, Scenario, UncertaintySource};
 use msgs::Measurement;
+use reference::output_model::{actuators_from_generalized, OutputModel};
+use reference::outputs::{measured_outputs, tracking_errors};
+use reference::plan::Plan;
+use reference::types::{ArmOutputs, Desired, M14, N, V14};
 
 /// Where f̂ and B̂ come from.
 #[derive(Clone, Debug)]
@@ -123,7 +123,7 @@ pub struct Controller {
     pub law: Box<dyn crate::laws::ControlLaw>,
     /// Capture with `capture.target_estimate = "fit"`: the target's motion
     /// from the frames before release, the reach re-aimed at release.
-    target: Option<crate::target_fit::TargetTracker>,
+    target: Option<reference::target_fit::TargetTracker>,
     arms: ArmOutputs,
     cycles: u64,
     /// The next step follows a gap (SAFE): restart the estimator's
@@ -162,12 +162,7 @@ pub fn magnitude_guess(gain: &M14, prominent: &[Vec<usize>]) -> M14 {
 
 /// Actuator limits in actuator order.
 pub fn actuator_limits(cfg: &LaunchConfig) -> V14 {
-    let a = &cfg.actuators;
-    V14::from_fn(|i, _| match i {
-        0..=2 => a.base_force.limit,
-        3..=5 => a.base_moment.limit,
-        _ => a.joint.limit,
-    })
+    V14::from(cfg.actuators.limits())
 }
 
 impl Controller {
@@ -179,7 +174,7 @@ impl Controller {
         initial: &Measurement,
     ) -> Result<Self, ControllerError> {
         let law = crate::laws::build(cfg)?;
-        let init = crate::plan::InitialState::from_measurement(initial);
+        let init = reference::plan::InitialState::from_measurement(initial);
         let plan = Plan::new(cfg, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
         let scenario = cfg.mission.scenario;
         let period_s = cfg.control_period();
@@ -273,7 +268,7 @@ impl Controller {
                 _ => None,
             },
             law,
-            target: crate::target_fit::TargetTracker::for_mission(cfg),
+            target: reference::target_fit::TargetTracker::for_mission(cfg),
             arms: ArmOutputs::Joints,
             cycles: 0,
             fallbacks: Default::default(),

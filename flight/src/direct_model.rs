@@ -16,8 +16,8 @@
 //! pairs' current identified gains, so it sees input j alone.
 
 use crate::rpem::{Orders, Rpem, RpemError};
-use crate::types::{M14, N, V14};
 use nalgebra::{DMatrix, DVector};
+use reference::types::{M14, N, V14};
 
 pub use msgs::config::ModelStructure as Structure;
 

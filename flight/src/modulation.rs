@@ -9,8 +9,8 @@
 //!   thrusters (`[flight.pwpf]`): the law's continuous base command becomes
 //!   pulses of the rated thrust whose duty cycle follows it.
 
-use crate::types::{N, V14};
 use msgs::config::Pwpf as PwpfParams;
+use reference::types::{N, V14};
 
 #[derive(Clone, Debug)]
 pub struct DeadZoneModulator {

@@ -3,14 +3,14 @@
 //! the plant reports applied over the cycle: only what the flight sees.
 
 use crate::controller::{Controller, Estimator};
-use crate::metrics::Metrics;
-use crate::outputs::{measured_outputs, tracking_errors};
-use crate::plan::Plan;
-use crate::V14;
 use msgs::config::{LaunchConfig, Scenario};
 use msgs::summary::{EstimatorError, FlightReport, Gains, Percentiles};
 use msgs::Measurement;
 use nalgebra::Vector3;
+use reference::metrics::Metrics;
+use reference::outputs::{measured_outputs, tracking_errors};
+use reference::plan::Plan;
+use reference::V14;
 
 pub struct MissionRecorder {
     pub metrics: Metrics,

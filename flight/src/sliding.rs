@@ -1,8 +1,8 @@
 //! Sliding-mode pieces: the Etta Regulating Procedure (paper Eqs. 30-31) and the
 //! switching gain K from the MIMO sliding condition.
 
-use crate::types::{M14, N, V14};
 use msgs::config::ErpVariant;
+use reference::types::{M14, N, V14};
 
 /// RSMC's reaching gain by the Etta Regulating Procedure: Eq. (30)
 /// `η0 |1 − e^{−|s|}|` inside the activity margin `|s| < s*_act`, η0

@@ -90,7 +90,7 @@ pub fn telemetry(
     loop_stats: LoopStats,
 ) -> Telemetry {
     let c = &ctl.last;
-    let a = |v: &crate::V14| -> [f64; 14] { std::array::from_fn(|i| v[i]) };
+    let a = |v: &reference::V14| -> [f64; 14] { std::array::from_fn(|i| v[i]) };
     let mut rpem_a1 = [0.0; 14];
     let mut rpem_b0 = [0.0; 14];
     let resets = match &ctl.estimator {

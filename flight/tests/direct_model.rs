@@ -3,9 +3,9 @@
 
 use flight::direct_model::{DirectModel, DirectModelParams, Structure};
 use flight::rpem::Orders;
-use flight::{M14, V14};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use reference::{M14, V14};
 
 const T: f64 = 0.004;
 

@@ -2,8 +2,8 @@
 //! zero in finite time and stays there (up to the sampling band).
 
 use flight::sliding::{erp_eta, switching_gain, switching_inverse};
-use flight::{M14, V14};
 use msgs::config::ErpVariant;
+use reference::{M14, V14};
 
 /// ẍ = f(t) + b u with the estimates f̂ = 0 and b̂ = 1.2 b (so |Δ| ≤ 0.2 with
 /// D = 0.25) and |f − f̂| ≤ F; tracking x_d = sin t. Returns (time s first

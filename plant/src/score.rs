@@ -7,20 +7,20 @@
 //! flight model the file declares and the first frame the flight was sent,
 //! so the plant rebuilds it ([`Plan::new`] with the flight model's forward
 //! kinematics) instead of being told it, and re-aims it at release with
-//! the same target fit over the frames it sent (`flight::target_fit`; in
+//! the same target fit over the frames it sent (`reference::target_fit`; in
 //! lockstep exactly the frames the flight stepped on, in realtime a
 //! superset, which moves the fit by the noise's share of the extra frames).
 
 use crate::sensors::SensorModel;
 use crate::truth::Truth;
-use flight::metrics::Metrics;
-use flight::output_model::OutputModel;
-use flight::outputs::{measured_outputs, tracking_errors};
-use flight::plan::{InitialState, Plan};
-use flight::V14;
 use msgs::config::{LaunchConfig, Scenario, Sensors};
 use msgs::summary::TruthTracking;
 use msgs::Measurement;
+use reference::metrics::Metrics;
+use reference::output_model::OutputModel;
+use reference::outputs::{measured_outputs, tracking_errors};
+use reference::plan::{InitialState, Plan};
+use reference::V14;
 
 /// Divergence limit on any true output (m or rad), as on the flight side.
 const DIVERGENCE_LIMIT: f64 = 1.0;
@@ -34,8 +34,8 @@ pub struct TruthScore {
     exact: Option<SensorModel>,
     plan: Option<Plan>,
     /// The flight's target fit, run on the same frames (see
-    /// `flight::target_fit`), so the reference is the one the flight flew.
-    target: Option<flight::target_fit::TargetTracker>,
+    /// `reference::target_fit`), so the reference is the one the flight flew.
+    target: Option<reference::target_fit::TargetTracker>,
     /// Base y axis of the planned capture attitude (inertial, unit).
     grasp_axis: nalgebra::Vector3<f64>,
     metrics: Metrics,
@@ -53,7 +53,7 @@ impl TruthScore {
             flight_model,
             exact: noisy.then(|| SensorModel::new(truth, Sensors::NOISE_FREE, sensor.end_effectors, 0)),
             plan: None,
-            target: flight::target_fit::TargetTracker::for_mission(cfg),
+            target: reference::target_fit::TargetTracker::for_mission(cfg),
             grasp_axis: nalgebra::Vector3::y(),
             metrics: Metrics::new(DIVERGENCE_LIMIT),
             pending: None,
@@ -134,10 +134,10 @@ impl TrueGain {
     }
 
     /// The gain matrix now, for the arms' current output meaning.
-    pub fn at(&mut self, truth: &Truth, arms: flight::ArmOutputs) -> flight::M14 {
+    pub fn at(&mut self, truth: &Truth, arms: reference::ArmOutputs) -> reference::M14 {
         let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
         dynamics::coords::paper_from_state(truth.state.q.as_slice(), truth.state.v.as_slice(), &mut qp, &mut qdp);
         let g = self.model.input_gain(&qp, &qdp, self.scenario, arms);
-        flight::M14::from_fn(|i, j| self.factor[i] * g[(i, j)])
+        reference::M14::from_fn(|i, j| self.factor[i] * g[(i, j)])
     }
 }

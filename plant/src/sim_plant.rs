@@ -23,8 +23,7 @@ pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; 14]) -> bool {
 
 /// Actuator limits of the mission, actuator order.
 pub fn limits(cfg: &LaunchConfig) -> [f64; 14] {
-    let l = flight::controller::actuator_limits(cfg);
-    std::array::from_fn(|i| l[i])
+    cfg.actuators.limits()
 }
 
 /// The plant's integrator failed (a non-physical state).

@@ -5,8 +5,8 @@
 
 use super::{check_per_output, ControlLaw, LawError};
 use crate::controller::Gains;
-use crate::types::{Desired, V14};
 use msgs::config::{ControllerKind, LaunchConfig};
+use reference::types::{Desired, V14};
 use serde::{Deserialize, Serialize};
 
 /// `[laws.ctc-pd]`.

@@ -19,8 +19,8 @@
 //! * [`tanh_smc`]: `tanh-smc`, the minimal example law of the docs.
 
 use crate::controller::Gains;
-use crate::types::{Desired, V14};
 use msgs::config::{ControllerKind, LaunchConfig};
+use reference::types::{Desired, V14};
 use serde::de::DeserializeOwned;
 
 pub mod boundary_layer;
@@ -112,8 +112,8 @@ pub fn gains<T: DeserializeOwned + Default>(cfg: &LaunchConfig, kind: Controller
 /// entry per output.
 pub fn check_per_output(law: &'static str, key: &str, v: &[f64], allow_zero: bool) -> Result<V14, LawError> {
     let bad = |message: String| LawError::Gains { law, message: format!("{key}: {message}") };
-    if v.len() != crate::N {
-        return Err(bad(format!("needs {} entries (one per output), got {}", crate::N, v.len())));
+    if v.len() != reference::N {
+        return Err(bad(format!("needs {} entries (one per output), got {}", reference::N, v.len())));
     }
     if let Some(i) = v.iter().position(|&x| !x.is_finite() || x < 0.0 || (!allow_zero && x == 0.0)) {
         return Err(bad(format!("entry {} must be {}", i + 1, if allow_zero { "≥ 0" } else { "> 0" })));
@@ -180,7 +180,7 @@ mod tests {
 mod double_integrator {
     //! The laws on a double integrator with a known disturbance.
     use super::*;
-    use crate::types::V14;
+    use reference::types::V14;
 
     #[test]
     fn ctc_pd_tracks_a_double_integrator_without_disturbance() {

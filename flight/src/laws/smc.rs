@@ -19,8 +19,8 @@
 use super::{sgn, ControlLaw, LawError};
 use crate::controller::Gains;
 use crate::sliding::erp_eta;
-use crate::types::V14;
 use msgs::config::{ControllerKind, LaunchConfig};
+use reference::types::V14;
 use serde::{Deserialize, Serialize};
 
 /// `[laws.rsmc]`.

@@ -7,8 +7,8 @@
 //! Conventional constant η0.
 
 use super::{check_per_output, sgn, ControlLaw, LawError};
-use crate::types::{N, V14};
 use msgs::config::{ControllerKind, LaunchConfig};
+use reference::types::{N, V14};
 use serde::{Deserialize, Serialize};
 
 /// `[laws.st-smc]`.

@@ -4,8 +4,8 @@
 //! Conventional constant η0 (the default [`ControlLaw::eta`]).
 
 use super::{check_per_output, ControlLaw, LawError};
-use crate::types::{N, V14};
 use msgs::config::{ControllerKind, LaunchConfig};
+use reference::types::{N, V14};
 use serde::{Deserialize, Serialize};
 
 /// `[laws.tanh-smc]`.

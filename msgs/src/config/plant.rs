@@ -152,6 +152,18 @@ pub struct Actuators {
     pub onoff: OnOffConfig,
 }
 
+impl Actuators {
+    /// Each actuator's limit, actuator order (base force N, base moment
+    /// N·m, joint torques N·m).
+    pub fn limits(&self) -> [f64; super::N] {
+        std::array::from_fn(|i| match i {
+            0..=2 => self.base_force.limit,
+            3..=5 => self.base_moment.limit,
+            _ => self.joint.limit,
+        })
+    }
+}
+
 impl Default for Actuators {
     fn default() -> Self {
         Self {

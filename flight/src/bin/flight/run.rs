@@ -106,7 +106,7 @@ fn stamp_on_this_clock(stamp_ns: u64) -> Option<u64> {
 
 /// Run the mission; returns the flight report (with `loop`).
 pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightReport, RuntimeError> {
-    let model = flight::flight_model::load(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
+    let model = reference::robot::flight_model(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
     let bus = Bus::new(&cfg.mission.instance, "flight")?;
     let mut sensors = Sensors {
         sub: bus.subscriber::<SensorFrame>(topic::SENSOR)?,

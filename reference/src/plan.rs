@@ -196,6 +196,16 @@ pub struct InitialState {
 }
 
 impl InitialState {
+    /// At rest, level, at the origin, the target on C0.
+    pub fn at_rest() -> Self {
+        Self {
+            base_position_m: Vector3::zeros(),
+            base_quat_xyzw: [0.0, 0.0, 0.0, 1.0],
+            target_rel_m: Vector3::zeros(),
+            target_velocity_mps: Vector3::zeros(),
+        }
+    }
+
     pub fn from_measurement(m: &msgs::Measurement) -> Self {
         let q = m.base_quat_xyzw;
         let r = dynamics::kinematics::base_pose(&[0.0, 0.0, 0.0, q[0], q[1], q[2], q[3]]).rot;

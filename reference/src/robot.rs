@@ -1,8 +1,8 @@
-//! The flight side's own robot model: the mission's robot description
-//! (URDF) as the flight team knows it, with the mass and inertia error
-//! the mission declares (`estimator.model.mass_error`, seeded). The truth
-//! simulator loads the same description without that error; the flight
-//! never sees the truth it integrates.
+//! The robot a mission file describes ([`described`]: its URDF, or the
+//! bundled `sffr14`), and the flight side's own copy of it
+//! ([`flight_model`]: the same description with the mass and inertia error
+//! the mission declares, `estimator.model.mass_error`, seeded). The truth
+//! simulator integrates the description; the flight never sees it.
 
 use crate::output_model::OutputModel;
 use dynamics::{BodyPoint, Model, ModelError};
@@ -24,7 +24,7 @@ pub enum RobotError {
 
 /// The robot description of the mission file (relative URDF paths from
 /// the mission file's directory; empty = the bundled `sffr14`).
-pub fn robot_from_config(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, RobotError> {
+pub fn described(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, RobotError> {
     let m = if cfg.robot.urdf.is_empty() {
         Model::sffr14()
     } else {
@@ -59,9 +59,9 @@ pub fn with_mass_error(model: &Model, mass_error: f64, seed: u64) -> Model {
 }
 
 /// The flight side's model of the mission: description + declared error.
-pub fn load(cfg: &LaunchConfig, base_dir: &Path) -> Result<OutputModel, RobotError> {
-    let described = robot_from_config(cfg, base_dir)?;
-    let model = with_mass_error(&described, cfg.estimator.model.mass_error, cfg.mission.seed);
+pub fn flight_model(cfg: &LaunchConfig, base_dir: &Path) -> Result<OutputModel, RobotError> {
+    let description = described(cfg, base_dir)?;
+    let model = with_mass_error(&description, cfg.estimator.model.mass_error, cfg.mission.seed);
     let ee = end_effectors(cfg, &model)?;
     Ok(OutputModel::new(model, ee))
 }

@@ -3,12 +3,12 @@
 //! kinematics reproduces the planned outputs.
 
 use dynamics::Model;
-use flight::nominal::inverse_kinematics;
-use flight::output_model::OutputModel;
-use flight::plan::{InitialState, Plan};
-use flight::{ArmOutputs, V14};
 use msgs::config::{LaunchConfig, Scenario};
 use nalgebra::Vector3;
+use reference::nominal::inverse_kinematics;
+use reference::output_model::OutputModel;
+use reference::plan::{InitialState, Plan};
+use reference::{ArmOutputs, V14};
 
 fn capture_plan() -> (LaunchConfig, Plan, OutputModel) {
     let cfg = LaunchConfig::default();

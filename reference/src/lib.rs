@@ -1,0 +1,41 @@
+//! `reference`: what the flight and the truth must agree on about a
+//! mission, derived from the mission file alone. Pure code on [`msgs`] and
+//! [`dynamics`]; both `flight` and `plant` build on it, neither on the other.
+//!
+//! The flight flies this reference from its sensor frames; the truth scores
+//! against the same reference rebuilt from the frames it sent, so a change
+//! here moves both sides together.
+//!
+//! * [`types`]: the output / actuator vector types and dimensions.
+//! * [`quintic`]: the smooth 0 → 1 blends the plans are made of.
+//! * [`plan`]: the scenarios' desired outputs, analytic derivatives
+//!   (docs/reference.md §4.4).
+//! * [`target_fit`]: the target's motion fitted from the readings; the
+//!   reach re-aimed at release.
+//! * [`outputs`]: measured outputs and tracking errors (§4.1).
+//! * [`output_model`]: the explicit model J_q̂, H, C of Eq. (8).
+//! * [`robot`]: the robot a mission file describes, and the flight's
+//!   mismatched copy of it.
+//! * [`nominal`]: inverse kinematics and dynamics along the plan, `E_nom`
+//!   (§4.5).
+//! * [`mission`]: a mission file's start and nominal motion (what the
+//!   truth starts from; the nominal energy without the truth).
+//! * [`metrics`]: the figures of merit (§4.5).
+
+pub mod metrics;
+pub mod mission;
+pub mod nominal;
+pub mod output_model;
+pub mod outputs;
+pub mod plan;
+pub mod quintic;
+pub mod robot;
+pub mod target_fit;
+pub mod types;
+
+pub use mission::PlannedMission;
+pub use nominal::Nominal;
+pub use output_model::OutputModel;
+pub use plan::{InitialState, Plan};
+pub use robot::RobotError;
+pub use types::{ArmOutputs, Desired, M14, N, V14};

@@ -1,0 +1,66 @@
+//! A mission file's planned motion, as the truth starts it: the described
+//! robot at rest (or on its sine), the target where the file puts it, the
+//! plan the flight will make from exact first readings, and the nominal
+//! inputs and energy along it (CIF's denominator, docs/reference.md §4.5).
+//!
+//! The truth builds its run from this; the launcher and the monitor take
+//! the nominal energy from it without building the truth.
+
+use crate::nominal::{nominal, Nominal};
+use crate::output_model::OutputModel;
+use crate::plan::{InitialState, Plan};
+use crate::robot::{described, end_effectors, RobotError};
+use dynamics::coords::{paper_from_state, state_from_paper};
+use dynamics::{BodyPoint, Model, State};
+use msgs::config::{LaunchConfig, Scenario};
+use nalgebra::Vector3;
+use std::path::Path;
+
+/// The described robot, its start and the nominal motion of a mission.
+pub struct PlannedMission {
+    /// The robot the mission file describes (no flight-model error).
+    pub model: Model,
+    pub end_effectors: [BodyPoint; 2],
+    /// The state at t = 0 ([`initial_state`]).
+    pub initial: State,
+    /// Exact first readings: base pose, target relative to C0 and its
+    /// velocity (inertial, m and m/s).
+    pub readings: InitialState,
+    pub nominal: Nominal,
+}
+
+impl PlannedMission {
+    pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, RobotError> {
+        let model = described(cfg, base_dir)?;
+        let end_effectors = end_effectors(cfg, &model)?;
+        let initial = initial_state(cfg, &model);
+        let c0 = Vector3::new(initial.q[0], initial.q[1], initial.q[2]);
+        let readings = InitialState {
+            base_position_m: c0,
+            base_quat_xyzw: [initial.q[3], initial.q[4], initial.q[5], initial.q[6]],
+            // (C0 + p) − C0, as the truth's target gives it, to the last bit.
+            target_rel_m: (c0 + Vector3::from(cfg.target.position_m)) - c0,
+            target_velocity_mps: Vector3::from(cfg.target.velocity_mps),
+        };
+        // The plan as the flight will make it, with the described model.
+        let mut om = OutputModel::new(model.clone(), end_effectors);
+        let plan = Plan::new(cfg, &readings, |c, e, j| om.ee_positions(c, e, j));
+        let (mut qp0, mut qdp0) = ([0.0; 14], [0.0; 14]);
+        paper_from_state(initial.q.as_slice(), initial.v.as_slice(), &mut qp0, &mut qdp0);
+        let nominal = nominal(&mut om, &plan, cfg.mission.scenario, qp0, cfg.mission.duration(), cfg.control_period());
+        Ok(Self { model, end_effectors, initial, readings, nominal })
+    }
+}
+
+/// The state at t = 0: `capture` at rest, level, at the origin, joints at
+/// home; `sine` on its trajectory (position and rate).
+pub fn initial_state(cfg: &LaunchConfig, model: &Model) -> State {
+    let mut s = State::at_rest(model, &cfg.robot.home_rad);
+    if cfg.mission.scenario == Scenario::Sine {
+        let plan = Plan::new(cfg, &InitialState::at_rest(), |_, _, _| [Vector3::zeros(); 2]);
+        let d = plan.desired(0.0);
+        let (qp, qdp): ([f64; 14], [f64; 14]) = (d.q.into(), d.qd.into());
+        state_from_paper(&qp, &qdp, s.q.as_mut_slice(), s.v.as_mut_slice());
+    }
+    s
+}
