@@ -448,6 +448,22 @@ fn abort_zeroes_the_next_cycle_and_names_its_sender() {
     assert_eq!(m.app.abort_cause().unwrap(), "ABORT commanded by ops (sequence 7)");
 }
 
+/// An ABORT is final: a RESUME judged at the same cycle boundary (the
+/// gate accepts it, SAFE being held) changes nothing; the cycle commands
+/// zero and the mission ends aborted.
+#[test]
+fn a_resume_after_abort_leaves_it_an_abort() {
+    use msgs::telecommand::CommandKind;
+    let mut m = mission(&["mission.duration_s=4"]);
+    let next = m.fly(50);
+    m.app.telecommand(&telecommand("ops", 7, CommandKind::Abort, 0), &mut m.sent).unwrap();
+    m.app.telecommand(&telecommand("ops", 8, CommandKind::Resume, 0), &mut m.sent).unwrap();
+    let (out, cmd) = m.cycle(Some(next));
+    assert_eq!(out, Outcome::Aborted);
+    assert_eq!(cmd.unwrap().mode, Mode::Safe.code());
+    assert_eq!(m.app.abort_cause().unwrap(), "ABORT commanded by ops (sequence 7)");
+}
+
 /// A second of commanded SAFE in a sine mission, then RESUME: control
 /// picks up from where the vehicle drifted to (the estimator's histories
 /// restart at the first frame after SAFE, its estimate kept) and the

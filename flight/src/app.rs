@@ -11,12 +11,13 @@
 use crate::commanding::{Action, CommandGate, ModeView, Verdict};
 use crate::controller::ControllerError;
 use crate::controller::{Controller, Estimator};
+use crate::mode::{FlightMode, Request, Transition};
 use crate::record::MissionRecorder;
 use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
 use msgs::config::LaunchConfig;
 use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
 use msgs::summary::FlightReport;
-use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand, SENDER_LEN};
+use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand};
 use reference::output_model::OutputModel;
 use std::time::Instant;
 
@@ -117,13 +118,9 @@ pub struct FlightApp {
     headers: FlightHeaders,
     /// The newest valid frame.
     frame: SensorFrame,
-    safe: bool,
-    /// SAFE because a command asked (until RESUME).
-    commanded_safe: bool,
-    /// A RESUME was accepted since the last cycle (the SAFE_LEFT code).
-    resumed: bool,
-    /// Who aborted the mission (sender, sequence), once ABORT was accepted.
-    abort: Option<([u8; SENDER_LEN], u64)>,
+    mode: FlightMode,
+    /// What the operator's accepted telecommands ask (SAFE, ABORT).
+    request: Request,
     gate: CommandGate,
     period_s: f64,
     stale: u32,
@@ -163,10 +160,8 @@ impl FlightApp {
             cx: TelemetryContext::new(cfg),
             headers: FlightHeaders::default(),
             frame: first,
-            safe: false,
-            commanded_safe: false,
-            resumed: false,
-            abort: None,
+            mode: FlightMode::Nominal,
+            request: Request::None,
             gate: CommandGate::new(&cfg.flight.commands),
             period_s: cfg.control_period(),
             stale: 0,
@@ -189,11 +184,16 @@ impl FlightApp {
         (cfg.mission.duration() / cfg.control_period()).round() as u64
     }
 
-    /// The newest valid frame.
-    /// In SAFE mode (zero command) since the stale limit was reached.
+    /// In SAFE (zero command), whatever the cause.
     pub fn is_safe(&self) -> bool {
-        self.safe
+        self.mode.is_safe()
     }
+
+    pub fn mode(&self) -> FlightMode {
+        self.mode
+    }
+
+    /// The newest valid frame.
 
     pub fn frame(&self) -> &SensorFrame {
         &self.frame
@@ -234,8 +234,16 @@ impl FlightApp {
 
     fn send_telemetry<P: FlightPorts>(&mut self, ports: &mut P, loop_stats: LoopStats) -> Result<(), P::Error> {
         let header = self.headers.next(FlightTopic::Telemetry, self.frame.header.sim_time_s);
-        let t =
-            telemetry(header, &self.cx, &self.ctl, &self.frame, self.safe, &self.sent, &self.counters(), loop_stats);
+        let t = telemetry(
+            header,
+            &self.cx,
+            &self.ctl,
+            &self.frame,
+            self.mode.is_safe(),
+            &self.sent,
+            &self.counters(),
+            loop_stats,
+        );
         ports.telemetry(&t)
     }
 
@@ -266,17 +274,13 @@ impl FlightApp {
             }
             None => self.stale = self.stale.saturating_add(1),
         }
-        let stale_safe = self.stale >= self.stale_limit;
-        if self.commanded_safe || stale_safe {
-            if !self.safe {
-                self.safe = true;
+        let (mode, transition) = self.mode.next(self.request, self.stale >= self.stale_limit);
+        self.mode = mode;
+        match transition {
+            Transition::Entered(cause) => {
                 self.counters.safe_entered_cycle = k;
                 self.counters.safe_entries += 1;
-                let code = match (self.abort.is_some(), self.commanded_safe) {
-                    (true, _) => "abort",
-                    (false, true) => "commanded",
-                    (false, false) => "stale_sensors",
-                };
+                let code = cause.entry_code();
                 tracing::warn!(
                     cycle = k,
                     cause = code,
@@ -286,36 +290,40 @@ impl FlightApp {
                 );
                 self.event(ports, EventKind::SafeEntered, code)?;
             }
-            self.command(ports, [0.0; 14], Mode::Safe)?;
-        } else {
-            if self.safe {
-                self.safe = false;
-                let code = if self.resumed { "resumed" } else { "sensors_back" };
+            Transition::Left(cause) => {
+                let code = cause.exit_code();
                 self.ctl.restart_after_gap();
                 tracing::warn!(cycle = k, cause = code, sim_time_s = self.frame.header.sim_time_s, "SAFE left");
                 self.event(ports, EventKind::SafeLeft, code)?;
             }
-            if self.stale == 0 {
-                let t0 = Instant::now();
-                let u = self.ctl.step(&self.frame.measurement);
-                let law_ns = t0.elapsed().as_nanos() as u64;
-                self.law_ns = Some(law_ns);
-                if self.timing {
-                    self.rec.step_us.push(law_ns as f64 / 1e3);
-                }
-                self.rec.record_cycle(&self.ctl, &self.frame.measurement);
-                self.have_cycle = true;
-                self.estimator_events(ports)?;
-                self.command(ports, std::array::from_fn(|i| u[i]), Mode::Normal)?;
-            }
+            Transition::Stay => {}
         }
-        self.resumed = false;
+        if self.mode.is_safe() {
+            self.command(ports, [0.0; 14], Mode::Safe)?;
+        } else if self.stale == 0 {
+            self.law_cycle(ports)?;
+        }
         // Below the stale limit without a frame the plant holds the last command.
         // Every cycle while SAFE or just out of it, so the ground sees the timing.
-        if k % self.tel_every == 0 || self.safe || self.stale > 0 {
+        if k % self.tel_every == 0 || self.mode.is_safe() || self.stale > 0 {
             self.send_telemetry(ports, loop_stats())?;
         }
-        Ok(if self.abort.is_some() { Outcome::Aborted } else { Outcome::Continue })
+        Ok(if matches!(self.request, Request::Abort { .. }) { Outcome::Aborted } else { Outcome::Continue })
+    }
+
+    /// The estimator and the law on the fresh frame, and their command.
+    fn law_cycle<P: FlightPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
+        let t0 = Instant::now();
+        let u = self.ctl.step(&self.frame.measurement);
+        let law_ns = t0.elapsed().as_nanos() as u64;
+        self.law_ns = Some(law_ns);
+        if self.timing {
+            self.rec.step_us.push(law_ns as f64 / 1e3);
+        }
+        self.rec.record_cycle(&self.ctl, &self.frame.measurement);
+        self.have_cycle = true;
+        self.estimator_events(ports)?;
+        self.command(ports, std::array::from_fn(|i| u[i]), Mode::Normal)
     }
 
     /// How long the control law's step took in the last [`cycle`](Self::cycle)
@@ -332,7 +340,7 @@ impl FlightApp {
     /// (a COMMANDS_DROPPED event at the 1st, 10th, 100th, … drop).
     pub fn telecommand<P: FlightPorts>(&mut self, tc: &Telecommand, ports: &mut P) -> Result<(), P::Error> {
         let now = self.frame.header.sim_time_s;
-        let verdict = self.gate.judge(tc, now, ModeView { commanded_safe: self.commanded_safe });
+        let verdict = self.gate.judge(tc, now, ModeView { commanded_safe: self.request.holds_safe() });
         let kind = CommandKind::name_of(tc.kind);
         let sender = sender_str(&tc.sender).unwrap_or("?");
         let status = match verdict {
@@ -358,15 +366,11 @@ impl FlightApp {
             }
             Verdict::Accepted(a) => {
                 match a {
-                    Action::Safe => self.commanded_safe = true,
-                    Action::Resume => {
-                        self.commanded_safe = false;
-                        self.resumed = true;
-                    }
-                    Action::Abort => {
-                        self.commanded_safe = true;
-                        self.abort = Some((tc.sender, tc.header.sequence));
-                    }
+                    Action::Safe => self.request = Request::Safe,
+                    // An ABORT is final: a RESUME after it changes nothing.
+                    Action::Resume if self.request == Request::Safe => self.request = Request::None,
+                    Action::Resume => {}
+                    Action::Abort => self.request = Request::Abort { sender: tc.sender, sequence: tc.header.sequence },
                     Action::SetTelemetryDecimation(n) => self.tel_every = n as u64,
                 }
                 tracing::info!(
@@ -394,7 +398,12 @@ impl FlightApp {
 
     /// Why an ABORT ended the mission, once one was accepted.
     pub fn abort_cause(&self) -> Option<String> {
-        self.abort.map(|(s, q)| format!("ABORT commanded by {} (sequence {q})", sender_str(&s).unwrap_or("?")))
+        match self.request {
+            Request::Abort { sender, sequence } => {
+                Some(format!("ABORT commanded by {} (sequence {sequence})", sender_str(&sender).unwrap_or("?")))
+            }
+            _ => None,
+        }
     }
 
     /// An event whose code is `parts` joined (no allocation; cut at 32 bytes).

@@ -16,6 +16,7 @@
 //! * [`controller`]: the control law on either estimator.
 //! * [`record`]: the flight side's half of the summary.
 //! * [`telemetry`]: the telemetry message and the flight side's headers.
+//! * [`mode`]: NOMINAL and SAFE(cause), the transitions in one `match` and their table.
 //! * [`commanding`]: the telecommand gate (rate limit, replay, window, mode rules).
 //! * [`app`]: one cycle of the rate group (link, SAFE, law, telemetry, events).
 
@@ -24,6 +25,7 @@ pub mod commanding;
 pub mod controller;
 pub mod direct_model;
 pub mod laws;
+pub mod mode;
 pub mod modulation;
 pub mod navigation;
 pub mod record;
