@@ -13,6 +13,9 @@
 //! with `flight.json` written and its `aborted` field saying why; 1 any
 //! other failure (no report).
 
+mod lockstep;
+mod ports;
+mod realtime;
 mod run;
 
 /// The mission ended early but cleanly (see the module doc).

@@ -1,0 +1,98 @@
+//! Lockstep: one cycle per sensor frame; the plant steps while the flight
+//! waits for the frame that answers its command.
+
+use crate::ports::FlightBus;
+use crate::run::Ending;
+use flight::app::{FlightApp, Outcome};
+use msgs::config::LaunchConfig;
+use msgs::messages::{mono_ns, SensorFrame};
+use runtime::bus::{discard_notifications, spin_then_wait};
+use runtime::{LoopCounters, RuntimeError};
+use std::time::{Duration, Instant};
+
+/// How long a lockstep flight waits for the frame that answers a command.
+const ANSWER_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// Fly the mission's cycles from the `first` frame.
+pub fn fly(
+    cfg: &LaunchConfig,
+    io: &mut FlightBus,
+    app: &mut FlightApp,
+    stats: &mut LoopCounters,
+    first: SensorFrame,
+) -> Result<Ending, RuntimeError> {
+    let spin = Duration::from_micros(cfg.runtime.lockstep_spin_us as u64);
+    let cycles = FlightApp::mission_cycles(cfg);
+    let mut newest = Some(first);
+    let mut aborted = None;
+    for k in 0..cycles {
+        let t0 = mono_ns();
+        let outcome = io.cycle(app, newest.take(), stats)?;
+        stats.record_compute(mono_ns() - t0);
+        stats.record_law(app.law_step_ns());
+        // The answer is out: the plant is stepping now.
+        discard_notifications(&io.sensors.ready);
+        match outcome {
+            Outcome::Diverged => {
+                tracing::warn!(cycle = k, "tracking diverged; mission ends");
+                return Ok(Ending { last: None, aborted });
+            }
+            // The SAFE command of this cycle is answered, then the loop ends.
+            Outcome::Aborted => aborted = app.abort_cause(),
+            Outcome::Continue => {}
+        }
+        let answer = next_frame(io, app, spin)?;
+        if let Err(why) = &answer {
+            fail_safe(io, app, stats, k, why)?;
+        }
+        match (answer, aborted.is_some()) {
+            (Ok(f), false) => newest = Some(f),
+            (Ok(f), true) => return Ok(Ending { last: Some(f), aborted }),
+            (Err(why), _) => return Ok(Ending { last: None, aborted: Some(why) }),
+        }
+    }
+    Ok(Ending { last: newest, aborted })
+}
+
+/// The plant's answer: any newer valid frame (a jump of the sequence
+/// numbers is counted as lost frames by the link, never waited for), or
+/// why none came (the mission ends).
+fn next_frame(
+    io: &mut FlightBus,
+    app: &mut FlightApp,
+    spin: Duration,
+) -> Result<Result<SensorFrame, String>, RuntimeError> {
+    let want = app.frame().header.sequence + 1;
+    let asked = Instant::now();
+    loop {
+        if let Some(f) = app.link.take(io.sensors.pending()?) {
+            return Ok(Ok(f));
+        }
+        if io.bus.terminated() {
+            return Ok(Err("stopped by a signal".into()));
+        }
+        if asked.elapsed() > ANSWER_TIMEOUT {
+            return Ok(Err(format!("the plant sent no frame {want} within {} s", ANSWER_TIMEOUT.as_secs())));
+        }
+        spin_then_wait(&io.sensors.sub, &io.sensors.ready, spin, Duration::from_millis(50))?;
+    }
+}
+
+/// Fail safe before ending: the cycles without a frame put the vehicle in
+/// SAFE (zero command, SAFE_ENTERED event), as the realtime loop's stale
+/// limit does.
+fn fail_safe(
+    io: &mut FlightBus,
+    app: &mut FlightApp,
+    stats: &LoopCounters,
+    k: u64,
+    why: &str,
+) -> Result<(), RuntimeError> {
+    if !app.is_safe() {
+        tracing::error!(cycle = k, cause = %why, "no answer from the plant; SAFE, then END");
+    }
+    while !app.is_safe() {
+        app.cycle(None, &mut io.ports, || stats.snapshot())?;
+    }
+    Ok(())
+}

@@ -1,0 +1,127 @@
+//! The flight's ports on the on-board bus: commands, telemetry, events and
+//! acknowledgements out; sensor frames and telecommands in. Buffers are
+//! sized once (no allocation per cycle).
+
+use flight::app::{FlightApp, FlightPorts};
+use msgs::config::LaunchConfig;
+use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
+use msgs::telecommand::{CommandAck, Telecommand};
+use runtime::bus::{drain, send, Bus, BusError, Listen, Notify, Pub, Sub};
+
+/// Telecommands one cycle takes off the bus at most.
+pub const UPLINK_BUFFER: usize = 16;
+
+/// Where the flight application's messages go.
+pub struct BusPorts {
+    commands: Pub<ActuatorCommand>,
+    command_ready: Notify,
+    telemetry: Pub<Telemetry>,
+    events: Pub<Event>,
+    acks: Pub<CommandAck>,
+}
+
+impl FlightPorts for BusPorts {
+    type Error = BusError;
+    fn command(&mut self, c: &ActuatorCommand) -> Result<(), BusError> {
+        let mut c = *c;
+        c.header.sender_mono_ns = mono_ns();
+        send(&self.commands, c)?;
+        let _ = self.command_ready.notify();
+        Ok(())
+    }
+    fn telemetry(&mut self, t: &Telemetry) -> Result<(), BusError> {
+        send(&self.telemetry, *t)
+    }
+    fn event(&mut self, e: &Event) -> Result<(), BusError> {
+        send(&self.events, *e)
+    }
+    fn ack(&mut self, a: &CommandAck) -> Result<(), BusError> {
+        let mut a = *a;
+        a.header.sender_mono_ns = mono_ns();
+        send(&self.acks, a)
+    }
+}
+
+/// Telecommands pending on the bus. The subscriber holds
+/// [`UPLINK_BUFFER`] samples: under a flood the oldest are overwritten
+/// in shared memory, so a cycle never looks at more than that many.
+pub struct Telecommands {
+    sub: Sub<Telecommand>,
+    buf: Vec<Telecommand>,
+}
+
+impl Telecommands {
+    /// Judge every pending command at this cycle boundary (none allocates).
+    pub fn serve(&mut self, app: &mut FlightApp, ports: &mut BusPorts) -> Result<(), BusError> {
+        self.buf.clear();
+        let buf = &mut self.buf;
+        drain(&self.sub, |c| {
+            if buf.len() < UPLINK_BUFFER {
+                buf.push(c)
+            }
+        })?;
+        for c in &self.buf {
+            app.telecommand(c, ports)?;
+        }
+        Ok(())
+    }
+}
+
+/// The sensor side: frames land in a buffer sized once.
+pub struct Sensors {
+    pub sub: Sub<SensorFrame>,
+    pub ready: Listen,
+    buf: Vec<SensorFrame>,
+}
+
+impl Sensors {
+    /// Pending frames, oldest first.
+    pub fn pending(&mut self) -> Result<&[SensorFrame], BusError> {
+        self.buf.clear();
+        let buf = &mut self.buf;
+        drain(&self.sub, |f| buf.push(f))?;
+        Ok(&self.buf)
+    }
+}
+
+/// Everything the flight process holds on the bus.
+pub struct FlightBus {
+    pub bus: Bus,
+    pub sensors: Sensors,
+    pub ports: BusPorts,
+    pub telecommands: Telecommands,
+}
+
+impl FlightBus {
+    pub fn open(cfg: &LaunchConfig) -> Result<Self, BusError> {
+        let bus = Bus::new(&cfg.mission.instance, "flight")?;
+        let sensors = Sensors {
+            sub: bus.subscriber::<SensorFrame>(topic::SENSOR)?,
+            ready: bus.listener(topic::SENSOR_READY)?,
+            buf: Vec::with_capacity(16),
+        };
+        let ports = BusPorts {
+            commands: bus.publisher::<ActuatorCommand>(topic::COMMAND)?,
+            command_ready: bus.notifier(topic::COMMAND_READY)?,
+            telemetry: bus.publisher::<Telemetry>(topic::TELEMETRY)?,
+            events: bus.publisher::<Event>(topic::EVENTS)?,
+            acks: bus.publisher::<CommandAck>(topic::COMMAND_ACK)?,
+        };
+        let telecommands = Telecommands {
+            sub: bus.subscriber_with_buffer::<Telecommand>(topic::TELECOMMAND, UPLINK_BUFFER)?,
+            buf: Vec::with_capacity(UPLINK_BUFFER),
+        };
+        Ok(Self { bus, sensors, ports, telecommands })
+    }
+
+    /// Telecommands, then one cycle of the application.
+    pub fn cycle(
+        &mut self,
+        app: &mut FlightApp,
+        newest: Option<SensorFrame>,
+        stats: &runtime::LoopCounters,
+    ) -> Result<flight::Outcome, BusError> {
+        self.telecommands.serve(app, &mut self.ports)?;
+        app.cycle(newest, &mut self.ports, || stats.snapshot())
+    }
+}
