@@ -6,12 +6,14 @@
 //! * [`compare`]: CSMC vs RSMC (and the baselines) on the paper's cases.
 //! * [`sweep`]: the Monte-Carlo robustness campaign.
 //! * [`pareto`]: each law's knob swept, fronts of energy against tracking.
-//! * [`runtime`]: `launch` (starts and supervises the sibling binaries),
-//!   benchmarks and the soak.
+//! * [`launch`]: starts and supervises the sibling binaries `plant`,
+//!   `flight` and `ground`.
+//! * [`bench`]: the benchmarks that start processes or fly missions.
 
+pub mod bench;
 pub mod compare;
+pub mod launch;
 pub mod pareto;
-pub mod runtime;
 pub mod sim;
 pub mod summary;
 pub mod sweep;

@@ -1,9 +1,10 @@
 //! The `sffr` command.
 
 use clap::{Parser, Subcommand};
+use msgs::config::ControllerKind;
 use msgs::LaunchConfig;
-use runtime::{ConfigArgs, LogArgs};
-use std::path::PathBuf;
+use runtime::{ConfigArgs, Exit, ExitError, LogArgs};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
@@ -78,7 +79,7 @@ enum BenchCmd {
     #[command(hide = true)]
     IpcEcho {
         #[arg(long, value_enum)]
-        transport: sffr::runtime::ipc_bench::Transport,
+        transport: sffr::bench::ipc::Transport,
         #[arg(long)]
         instance: String,
         #[arg(long, default_value_t = 0)]
@@ -127,6 +128,14 @@ enum Command {
         /// Also record every topic to this MCAP file (a `ground record` process).
         #[arg(long)]
         record: Option<PathBuf>,
+    },
+    /// Join DIR/flight.json and DIR/plant.json of separately started `flight run --out DIR`
+    /// and `plant run --out DIR` into DIR/summary.json, as `launch` writes it.
+    Summary {
+        #[command(flatten)]
+        config: ConfigArgs,
+        /// The directory both processes wrote their reports to.
+        dir: PathBuf,
     },
     /// Run one mission in one process, lockstep; write summary.json and timeseries.csv.
     Sim {
@@ -209,328 +218,437 @@ enum Command {
     },
 }
 
+/// Why `sffr` stopped early ([`runtime::exit`] has the codes).
+#[derive(Debug, thiserror::Error)]
+enum Error {
+    /// The mission file, an option, an input file.
+    #[error("{0}")]
+    BadInput(String),
+    #[error("{0}")]
+    Failed(String),
+    /// The mission ended early but cleanly, its summary saying why.
+    #[error("mission aborted: {0}")]
+    Aborted(String),
+    #[error(transparent)]
+    Sim(#[from] sffr::sim::SimError),
+}
+
+impl ExitError for Error {
+    fn exit(&self) -> Exit {
+        match self {
+            Error::BadInput(_) => Exit::BadInput,
+            Error::Failed(_) => Exit::Failed,
+            Error::Aborted(_) => Exit::Aborted,
+            Error::Sim(e) => e.exit(),
+        }
+    }
+}
+
+fn bad(e: impl std::fmt::Display) -> Error {
+    Error::BadInput(e.to_string())
+}
+
+fn failed(e: impl std::fmt::Display) -> Error {
+    Error::Failed(e.to_string())
+}
+
 /// The mission file with every law's gains checked.
-fn load(args: &ConfigArgs) -> Result<(LaunchConfig, PathBuf), String> {
-    let (cfg, dir) = args.load()?;
-    flight::laws::check(&cfg).map_err(|e| e.to_string())?;
+fn load(args: &ConfigArgs) -> Result<(LaunchConfig, PathBuf), Error> {
+    let (cfg, dir) = args.load().map_err(Error::BadInput)?;
+    flight::laws::check(&cfg).map_err(bad)?;
     Ok((cfg, dir))
 }
 
-use msgs::config::ControllerKind;
-use runtime::cli::write_file as write;
-
-/// A law by its mission-file name; an unknown one is bad input (exit 2).
-fn controller(name: &str, option: &str) -> Result<ControllerKind, (String, u8)> {
+/// A law by its mission-file name; an unknown one is bad input.
+fn controller(name: &str, option: &str) -> Result<ControllerKind, Error> {
     ControllerKind::from_name(name).ok_or_else(|| {
         let known: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
-        (format!("{option}: unknown controller '{name}' ({})", known.join(", ")), 2)
+        Error::BadInput(format!("{option}: unknown controller '{name}' ({})", known.join(", ")))
     })
 }
 
-fn sim_error(e: sffr::sim::SimError) -> (String, u8) {
-    let code = e.exit_code();
-    (e.to_string(), code)
+fn controllers(names: &[String], option: &str) -> Result<Vec<ControllerKind>, Error> {
+    names.iter().map(|c| controller(c, option)).collect()
 }
 
-fn run(cli: Cli) -> Result<(), (String, u8)> {
+/// `text` to `dir/name`.
+fn write(dir: &Path, name: &str, text: &str) -> Result<(), Error> {
+    runtime::cli::write_file(dir, name, text).map_err(Error::Failed)
+}
+
+/// `value` as pretty JSON with a final newline.
+fn json(value: &impl serde::Serialize) -> Result<String, Error> {
+    Ok(serde_json::to_string_pretty(value).map_err(failed)? + "\n")
+}
+
+/// A progress bar of `total` steps that a campaign's workers advance.
+fn progress(total: usize, name: &str) -> std::sync::Mutex<ground::progress::Progress> {
+    std::sync::Mutex::new(ground::progress::Progress::new(total as u64, name))
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Command::Sweep { action: Some(SweepCmd::Merge { dirs, out }), .. } => {
-            let mut shards = Vec::new();
-            for d in &dirs {
-                let p = d.join("shard.json");
-                let text = std::fs::read_to_string(&p).map_err(|e| (format!("cannot read {}: {e}", p.display()), 2))?;
-                shards.push(
-                    serde_json::from_str::<sffr::sweep::Sweep>(&text)
-                        .map_err(|e| (format!("{}: not a sweep shard: {e}", p.display()), 2))?,
-                );
-            }
-            let sw = sffr::sweep::merge(shards).map_err(|e| (e, 2))?;
-            let json = serde_json::to_string_pretty(&sw).map_err(|e| (e.to_string(), 1))?;
-            write(&out, "sweep.json", &(json + "\n")).map_err(|e| (e, 1))?;
-            let md = sffr::sweep::markdown(&sw);
-            write(&out, "sweep.md", &md).map_err(|e| (e, 1))?;
-            sffr::sweep::plots(&sw, &out).map_err(|e| (e.to_string(), 1))?;
-            println!("{md}");
-            println!("merged {} shards into {}/sweep.json, sweep.md and plots", dirs.len(), out.display());
-            Ok(())
-        }
+        Command::Sweep { action: Some(SweepCmd::Merge { dirs, out }), .. } => sweep_merge(&dirs, &out),
         Command::Sweep { action: None, config, runs, out, controllers, shard } => {
-            // Validate the file and the names first: bad input is exit code 2.
-            load(&config).map_err(|e| (e, 2))?;
-            let shard = shard.as_deref().map(sffr::sweep::Shard::parse).transpose().map_err(|e| (e, 2))?;
-            let mut kinds = Vec::new();
-            for c in &controllers {
-                let k = controller(c, "--controllers")?;
-                kinds.push(k);
-            }
-            if runs == 0 {
-                return Err(("--runs must be at least 1".into(), 2));
-            }
-            let set = config.overrides();
-            let mine = (0..runs).filter(|&r| shard.is_none_or(|s| s.contains(r))).count();
-            let progress =
-                std::sync::Mutex::new(ground::progress::Progress::new((mine * kinds.len()) as u64, "sffr sweep"));
-            let t0 = std::time::Instant::now();
-            let sw = sffr::sweep::sweep(&config.config, &set, runs, &kinds, shard, || {
-                if let Ok(mut p) = progress.lock() {
-                    p.inc(1)
-                }
-            })
-            .map_err(|e| match e {
-                sffr::sweep::SweepError::Config(_) => (e.to_string(), 2),
-                e => (e.to_string(), 1),
-            })?;
-            if let Ok(p) = progress.into_inner() {
-                p.finish();
-            }
-            let json = serde_json::to_string_pretty(&sw).map_err(|e| (e.to_string(), 1))?;
-            if let Some(s) = shard {
-                write(&out, "shard.json", &(json + "\n")).map_err(|e| (e, 1))?;
-                println!("shard {}/{}: {mine} of {runs} runs; wrote {}/shard.json in {:.1} s (join the shards with `sffr sweep merge DIR…`)", s.index, s.count, out.display(), t0.elapsed().as_secs_f64());
-                return Ok(());
-            }
-            write(&out, "sweep.json", &(json + "\n")).map_err(|e| (e, 1))?;
-            let md = sffr::sweep::markdown(&sw);
-            write(&out, "sweep.md", &md).map_err(|e| (e, 1))?;
-            sffr::sweep::plots(&sw, &out).map_err(|e| (e.to_string(), 1))?;
-            println!("{md}");
-            println!("wrote {}/sweep.json, sweep.md and plots in {:.1} s", out.display(), t0.elapsed().as_secs_f64());
-            Ok(())
+            sweep(&config, runs, &out, &controllers, shard.as_deref())
         }
-        Command::Bench(BenchCmd::All { config, out, quick, markdown }) => {
-            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
-            let sizes =
-                if quick { sffr::runtime::bench_all::Sizes::quick() } else { sffr::runtime::bench_all::Sizes::full() };
-            let r = sffr::runtime::bench_all::all(&config.config, &config.overrides(), &cfg, sizes, |p| {
-                tracing::info!(part = p, "sffr bench all")
-            })
-            .map_err(|e| (e, 1))?;
-            let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
-            std::fs::write(&out, json + "\n").map_err(|e| (format!("cannot write {}: {e}", out.display()), 1))?;
-            let md = sffr::runtime::bench_all::markdown(&r);
-            if let Some(p) = markdown {
-                // Sections other tools own (the peers table) stay, from their marker on.
-                let kept = std::fs::read_to_string(&p)
-                    .ok()
-                    .and_then(|old| old.find(sffr::runtime::bench_all::KEPT_MARKER).map(|i| old[i..].to_string()));
-                let text = match kept {
-                    Some(k) => format!("{md}\n{k}"),
-                    None => md.clone(),
-                };
-                std::fs::write(&p, text).map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
-            }
-            println!("{md}");
-            println!("wrote {}", out.display());
-            Ok(())
-        }
-        Command::Bench(BenchCmd::Dynamics { calls }) => {
-            let d = sffr::runtime::bench_all::dynamics(calls.max(100));
-            println!("{}", serde_json::to_string_pretty(&d).map_err(|e| (e.to_string(), 1))?);
-            Ok(())
-        }
-        Command::Bench(BenchCmd::ControlStep { config, cycles }) => {
-            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
-            let c = sffr::runtime::bench_all::control_step(&cfg, cycles.max(10)).map_err(|e| (e, 1))?;
-            println!("{}", serde_json::to_string_pretty(&c).map_err(|e| (e.to_string(), 1))?);
-            Ok(())
-        }
-        Command::Bench(BenchCmd::Sim { config, runs, out }) => {
-            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
-            if runs == 0 {
-                return Err(("--runs must be at least 1".into(), 2));
-            }
-            let r = sffr::runtime::bench_all::sim_speed_runs(&config.config, &config.overrides(), &cfg, runs)
-                .map_err(|e| (e, 1))?;
-            println!(
-                "{:.0} s mission, {} runs: one process {:.3} s median = {:.0}× real time; three processes {:.3} s = {:.0}×",
-                r.mission_s, runs, r.one_process_wall_s_median, r.mission_s / r.one_process_wall_s_median, r.three_processes_wall_s_median, r.mission_s / r.three_processes_wall_s_median
-            );
-            if let Some(p) = out {
-                let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
-                std::fs::write(&p, json + "\n").map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
-            }
-            Ok(())
-        }
-        Command::Bench(BenchCmd::Ipc { samples }) => {
-            let r = sffr::runtime::bench_all::ipc(samples.max(10)).map_err(|e| (e, 1))?;
-            println!("{}", serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?);
-            Ok(())
-        }
-        Command::Bench(BenchCmd::IpcEcho { transport, instance, port, seconds }) => {
-            sffr::runtime::ipc_bench::echo(transport, &instance, port, seconds).map_err(|e| (e, 1))
-        }
-        Command::Bench(BenchCmd::Soak { config, minutes, out }) => {
-            LaunchConfig::load(&config, &[]).map_err(|e| (e.to_string(), 2))?;
-            if !(minutes >= 0.5) {
-                return Err(("--minutes must be at least 0.5".into(), 2));
-            }
-            let r = sffr::runtime::soak::run(&config, minutes, &out).map_err(|e| (e, 1))?;
-            let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
-            println!("{json}");
-            write(&out, "soak.json", &json).map_err(|e| (e, 1))?;
-            if r.panics > 0 || !r.flight_exit_ok {
-                return Err((format!("soak failed: {} panics, flight exit ok = {}", r.panics, r.flight_exit_ok), 1));
-            }
-            Ok(())
-        }
-        Command::Bench(BenchCmd::Loop { config, rate, seconds, priority, out }) => {
-            let (cfg, _) = load(&config).map_err(|e| (e, 2))?;
-            if !(rate > 0.0 && seconds > 0.0) {
-                return Err(("--rate and --seconds must be positive".into(), 2));
-            }
-            let (plain, _) = sffr::runtime::bench_loop::run(&cfg, rate, seconds, None).map_err(|e| (e, 1))?;
-            sffr::runtime::bench_loop::print("normal scheduling", &plain);
-            let rt =
-                msgs::config::RealtimeSetup { sched_fifo_priority: priority, mlockall: true, cpu_affinity: Vec::new() };
-            let (fifo, warnings) =
-                sffr::runtime::bench_loop::run(&cfg, rate, seconds, Some(&rt)).map_err(|e| (e, 1))?;
-            for w in &warnings {
-                tracing::warn!(what = %w, "real-time setup refused; measured without it");
-            }
-            sffr::runtime::bench_loop::print(&format!("SCHED_FIFO {priority} + mlockall"), &fifo);
-            if let Some(p) = out {
-                let j = serde_json::json!({ "rate_hz": rate, "seconds": seconds, "normal": plain, "realtime": fifo, "realtime_warnings": warnings });
-                std::fs::write(&p, serde_json::to_string_pretty(&j).unwrap_or_default())
-                    .map_err(|e| (format!("cannot write {}: {e}", p.display()), 1))?;
-            }
-            Ok(())
-        }
-        Command::Launch { config, out, record } => {
-            // Validate here once, so a bad file is one error with exit code 2.
-            let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
-            // The planned motion's nominal energy, for the monitor's CIF so far.
-            let planned = reference::PlannedMission::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?;
-            let s =
-                sffr::runtime::launch::launch(&config, &out, &cfg, record.as_deref(), Some(planned.nominal.energy_j))
-                    .map_err(|e| (e, 1))?;
-            sffr::summary::print_summary(&s);
-            println!("wrote {}/summary.json", out.display());
-            match &s.aborted {
-                Some(why) => Err((format!("mission aborted: {why}"), 3)),
-                None => Ok(()),
-            }
-        }
-        Command::Sim { config, out, no_timing, record, no_scene } => {
-            let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
-            let opts = sffr::sim::SimOptions { timing: !no_timing, progress: true, ..Default::default() };
-            let res = match &record {
-                None => sffr::sim::run(&cfg, &dir, opts).map_err(sim_error)?,
-                Some(path) => {
-                    if let Some(d) = path.parent() {
-                        std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
-                    }
-                    let meta = ground::recorder::recording_metadata(&cfg, "sffr sim");
-                    let rec = if no_scene {
-                        ground::McapRecorder::create(path, &meta)
-                    } else {
-                        let scene = ground::scene::Scene::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?;
-                        ground::McapRecorder::create_with_scene(path, &meta, scene)
-                    };
-                    let mut rec = rec.map_err(|e| (e.to_string(), 1))?;
-                    let res = sffr::sim::run_recorded(&cfg, &dir, opts, Some(&mut rec)).map_err(sim_error)?;
-                    let st = rec.finish().map_err(|e| (e.to_string(), 1))?;
-                    println!(
-                        "recorded {} messages ({} of them on the 3D scene's channels) to {}",
-                        st.messages.iter().sum::<u64>() + st.scene_messages,
-                        st.scene_messages,
-                        path.display()
-                    );
-                    res
-                }
-            };
-            let json = serde_json::to_string_pretty(&res.summary).map_err(|e| (e.to_string(), 1))?;
-            write(&out, "summary.json", &(json + "\n")).map_err(|e| (e, 1))?;
-            write(&out, "timeseries.csv", &res.timeseries).map_err(|e| (e, 1))?;
-            sffr::summary::print_summary(&res.summary);
-            println!("wrote {}/summary.json and timeseries.csv", out.display());
-            Ok(())
-        }
+        Command::Bench(b) => bench(b),
+        Command::Launch { config, out, record } => launch(&config, &out, record.as_deref()),
+        Command::Summary { config, dir } => summary(&config, &dir),
+        Command::Sim { config, out, no_timing, record, no_scene } => sim(&config, &out, !no_timing, record, no_scene),
         Command::Pareto { config, out, points, cases, conditions, controllers, noise_band, no_figures } => {
-            load(&config).map_err(|e| (e, 2))?;
-            if points == 0 {
-                return Err(("--points must be at least 1".into(), 2));
-            }
-            let mut kinds = Vec::new();
-            for c in &controllers {
-                kinds.push(controller(c, "--controllers")?);
-            }
-            let mut case_names = Vec::new();
-            for c in &cases {
-                let known = sffr::pareto::CASES.iter().map(|k| k.0);
-                let name = known.clone().find(|k| k == c).ok_or_else(|| {
-                    (format!("--cases: no case '{c}' (cases: {})", known.collect::<Vec<_>>().join(", ")), 2)
-                })?;
-                case_names.push(name);
-            }
-            let mut conds = Vec::new();
-            for c in &conditions {
-                conds.push(sffr::pareto::Condition::from_name(c).ok_or_else(|| {
-                    (format!("--conditions: no condition '{c}' (conditions: nominal, noisy, disturbed)"), 2)
-                })?);
-            }
-            if !(noise_band.is_finite() && noise_band >= 0.0) {
-                return Err((format!("--noise-band must be ≥ 0, got {noise_band}"), 2));
-            }
-            let grid = sffr::pareto::Grid { noise_band_sigmas: noise_band, ..sffr::pareto::Grid::new(points) };
-            let set = config.overrides();
-            let t0 = std::time::Instant::now();
-            let per_case = sffr::pareto::settings(
-                &LaunchConfig::load(&config.config, &set).map_err(|e| (e.to_string(), 2))?,
-                &grid,
-                &kinds,
-            )
-            .map_err(|e| (e.to_string(), 2))?
-            .len();
-            let progress = std::sync::Mutex::new(ground::progress::Progress::new(
-                (per_case * case_names.len() * conds.len()) as u64,
-                "sffr pareto",
-            ));
-            let mut p = sffr::pareto::pareto(&config.config, &set, &case_names, &conds, &kinds, &grid, || {
-                if let Ok(mut p) = progress.lock() {
-                    p.inc(1)
-                }
-            })
-            .map_err(|e| match e {
-                sffr::pareto::ParetoError::Config(_) | sffr::pareto::ParetoError::Law { .. } => (e.to_string(), 2),
-                e => (e.to_string(), 1),
-            })?;
-            if let Ok(p) = progress.into_inner() {
-                p.finish();
-            }
-            if !no_figures {
-                p.figures = sffr::pareto::plots(&p, &out).map_err(|e| (e.to_string(), 1))?;
-            }
-            let json = serde_json::to_string_pretty(&p).map_err(|e| (e.to_string(), 1))?;
-            write(&out, "pareto.json", &(json + "\n")).map_err(|e| (e, 1))?;
-            let md = sffr::pareto::markdown(&p);
-            write(&out, "pareto.md", &md).map_err(|e| (e, 1))?;
-            println!("{md}");
-            println!(
-                "wrote {}/pareto.json and pareto.md ({} runs) in {:.1} s",
-                out.display(),
-                p.points.len(),
-                t0.elapsed().as_secs_f64()
-            );
-            Ok(())
+            let grid = pareto_grid(points, noise_band)?;
+            pareto(&config, &out, &grid, &cases, &conditions, &controllers, no_figures)
         }
         Command::Compare { config, out, no_timing, no_figures, baselines, also } => {
-            let (cfg, dir) = load(&config).map_err(|e| (e, 2))?;
-            let opts = sffr::sim::SimOptions { timing: !no_timing, timeseries_every: 0, progress: false };
-            let mut extra: Vec<ControllerKind> = if baselines { sffr::compare::BASELINES.to_vec() } else { Vec::new() };
-            for name in &also {
-                extra.push(controller(name, "--also")?);
-            }
-            let cmp = sffr::compare::compare(&cfg, &dir, opts, (!no_figures).then_some(out.as_path()), &extra)
-                .map_err(sim_error)?;
-            let md = sffr::compare::markdown(&cmp);
-            let json = serde_json::to_string_pretty(&cmp).map_err(|e| (e.to_string(), 1))?;
-            write(&out, "compare.md", &md).map_err(|e| (e, 1))?;
-            write(&out, "compare.json", &(json + "\n")).map_err(|e| (e, 1))?;
-            println!("{md}");
-            println!("wrote {}/compare.md and compare.json", out.display());
-            Ok(())
+            compare(&config, &out, !no_timing, !no_figures, baselines, &also)
         }
     }
+}
+
+/// `sffr sweep merge`.
+fn sweep_merge(dirs: &[PathBuf], out: &Path) -> Result<(), Error> {
+    let mut shards = Vec::new();
+    for d in dirs {
+        let p = d.join("shard.json");
+        let text =
+            std::fs::read_to_string(&p).map_err(|e| Error::BadInput(format!("cannot read {}: {e}", p.display())))?;
+        let shard = serde_json::from_str::<sffr::sweep::Sweep>(&text)
+            .map_err(|e| Error::BadInput(format!("{}: not a sweep shard: {e}", p.display())))?;
+        shards.push(shard);
+    }
+    let sw = sffr::sweep::merge(shards).map_err(Error::BadInput)?;
+    let md = write_sweep(&sw, out)?;
+    println!("{md}");
+    println!("merged {} shards into {}/sweep.json, sweep.md and plots", dirs.len(), out.display());
+    Ok(())
+}
+
+/// A campaign's sweep.json, sweep.md and plots; returns the markdown.
+fn write_sweep(sw: &sffr::sweep::Sweep, out: &Path) -> Result<String, Error> {
+    write(out, "sweep.json", &json(sw)?)?;
+    let md = sffr::sweep::markdown(sw);
+    write(out, "sweep.md", &md)?;
+    sffr::sweep::plots(sw, out).map_err(failed)?;
+    Ok(md)
+}
+
+/// `sffr sweep`, whole or one shard of it.
+fn sweep(config: &ConfigArgs, runs: usize, out: &Path, names: &[String], shard: Option<&str>) -> Result<(), Error> {
+    // Validate the file and the names first: bad input is exit code 2.
+    load(config)?;
+    let shard = shard.map(sffr::sweep::Shard::parse).transpose().map_err(Error::BadInput)?;
+    let kinds = controllers(names, "--controllers")?;
+    if runs == 0 {
+        return Err(bad("--runs must be at least 1"));
+    }
+    let mine = (0..runs).filter(|&r| shard.is_none_or(|s| s.contains(r))).count();
+    let progress = progress(mine * kinds.len(), "sffr sweep");
+    let t0 = std::time::Instant::now();
+    let sw = sffr::sweep::sweep(&config.config, &config.overrides(), runs, &kinds, shard, || {
+        if let Ok(mut p) = progress.lock() {
+            p.inc(1)
+        }
+    })
+    .map_err(|e| match e {
+        sffr::sweep::SweepError::Config(_) => bad(e),
+        e => failed(e),
+    })?;
+    if let Ok(p) = progress.into_inner() {
+        p.finish();
+    }
+    if let Some(s) = shard {
+        write(out, "shard.json", &json(&sw)?)?;
+        println!(
+            "shard {}/{}: {mine} of {runs} runs; wrote {}/shard.json in {:.1} s (join the shards with `sffr sweep merge DIR…`)",
+            s.index,
+            s.count,
+            out.display(),
+            t0.elapsed().as_secs_f64()
+        );
+        return Ok(());
+    }
+    let md = write_sweep(&sw, out)?;
+    println!("{md}");
+    println!("wrote {}/sweep.json, sweep.md and plots in {:.1} s", out.display(), t0.elapsed().as_secs_f64());
+    Ok(())
+}
+
+/// `sffr bench …`.
+fn bench(cmd: BenchCmd) -> Result<(), Error> {
+    use sffr::bench;
+    match cmd {
+        BenchCmd::All { config, out, quick, markdown } => bench_all(&config, &out, quick, markdown.as_deref()),
+        BenchCmd::Dynamics { calls } => {
+            let d = bench::all::dynamics(calls.max(100));
+            print!("{}", json(&d)?);
+            Ok(())
+        }
+        BenchCmd::ControlStep { config, cycles } => {
+            let (cfg, _) = load(&config)?;
+            let c = bench::all::control_step(&cfg, cycles.max(10)).map_err(Error::Failed)?;
+            print!("{}", json(&c)?);
+            Ok(())
+        }
+        BenchCmd::Sim { config, runs, out } => bench_sim(&config, runs, out.as_deref()),
+        BenchCmd::Ipc { samples } => {
+            let r = bench::all::ipc(samples.max(10)).map_err(Error::Failed)?;
+            print!("{}", json(&r)?);
+            Ok(())
+        }
+        BenchCmd::IpcEcho { transport, instance, port, seconds } => {
+            bench::ipc::echo(transport, &instance, port, seconds).map_err(Error::Failed)
+        }
+        BenchCmd::Soak { config, minutes, out } => soak(&config, minutes, &out),
+        BenchCmd::Loop { config, rate, seconds, priority, out } => bench_loop(&config, rate, seconds, priority, out),
+    }
+}
+
+/// `sffr bench all`: the JSON, the table, and the table into `markdown`
+/// (sections other tools own, from their marker on, stay).
+fn bench_all(config: &ConfigArgs, out: &Path, quick: bool, markdown: Option<&Path>) -> Result<(), Error> {
+    use sffr::bench::all;
+    let (cfg, _) = load(config)?;
+    let sizes = if quick { all::Sizes::quick() } else { all::Sizes::full() };
+    let r = all::all(&config.config, &config.overrides(), &cfg, sizes, |p| tracing::info!(part = p, "sffr bench all"))
+        .map_err(Error::Failed)?;
+    std::fs::write(out, json(&r)?).map_err(|e| Error::Failed(format!("cannot write {}: {e}", out.display())))?;
+    let md = all::markdown(&r);
+    if let Some(p) = markdown {
+        let kept =
+            std::fs::read_to_string(p).ok().and_then(|old| old.find(all::KEPT_MARKER).map(|i| old[i..].to_string()));
+        let text = match kept {
+            Some(k) => format!("{md}\n{k}"),
+            None => md.clone(),
+        };
+        std::fs::write(p, text).map_err(|e| Error::Failed(format!("cannot write {}: {e}", p.display())))?;
+    }
+    println!("{md}");
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// `sffr bench sim`: the mission in one process and as three, `runs` times each.
+fn bench_sim(config: &ConfigArgs, runs: usize, out: Option<&Path>) -> Result<(), Error> {
+    let (cfg, _) = load(config)?;
+    if runs == 0 {
+        return Err(bad("--runs must be at least 1"));
+    }
+    let r = sffr::bench::all::sim_speed_runs(&config.config, &config.overrides(), &cfg, runs).map_err(Error::Failed)?;
+    println!(
+        "{:.0} s mission, {} runs: one process {:.3} s median = {:.0}× real time; three processes {:.3} s = {:.0}×",
+        r.mission_s,
+        runs,
+        r.one_process_wall_s_median,
+        r.mission_s / r.one_process_wall_s_median,
+        r.three_processes_wall_s_median,
+        r.mission_s / r.three_processes_wall_s_median
+    );
+    if let Some(p) = out {
+        std::fs::write(p, json(&r)?).map_err(|e| Error::Failed(format!("cannot write {}: {e}", p.display())))?;
+    }
+    Ok(())
+}
+
+/// `sffr bench soak`.
+fn soak(config: &Path, minutes: f64, out: &Path) -> Result<(), Error> {
+    LaunchConfig::load(config, &[]).map_err(bad)?;
+    if !(minutes >= 0.5) {
+        return Err(bad("--minutes must be at least 0.5"));
+    }
+    let r = sffr::bench::soak::run(config, minutes, out).map_err(Error::Failed)?;
+    let text = json(&r)?;
+    print!("{text}");
+    write(out, "soak.json", &text)?;
+    if r.panics > 0 || !r.flight_exit_ok {
+        return Err(Error::Failed(format!("soak failed: {} panics, flight exit ok = {}", r.panics, r.flight_exit_ok)));
+    }
+    Ok(())
+}
+
+/// `sffr bench loop`: normal scheduling, then SCHED_FIFO `priority` + mlockall.
+fn bench_loop(config: &ConfigArgs, rate: f64, seconds: f64, priority: i32, out: Option<PathBuf>) -> Result<(), Error> {
+    use sffr::bench::looptiming;
+    let (cfg, _) = load(config)?;
+    if !(rate > 0.0 && seconds > 0.0) {
+        return Err(bad("--rate and --seconds must be positive"));
+    }
+    let (plain, _) = looptiming::run(&cfg, rate, seconds, None).map_err(Error::Failed)?;
+    looptiming::print("normal scheduling", &plain);
+    let rt = msgs::config::RealtimeSetup { sched_fifo_priority: priority, mlockall: true, cpu_affinity: Vec::new() };
+    let (fifo, warnings) = looptiming::run(&cfg, rate, seconds, Some(&rt)).map_err(Error::Failed)?;
+    for w in &warnings {
+        tracing::warn!(what = %w, "real-time setup refused; measured without it");
+    }
+    looptiming::print(&format!("SCHED_FIFO {priority} + mlockall"), &fifo);
+    if let Some(p) = out {
+        let j = serde_json::json!({ "rate_hz": rate, "seconds": seconds, "normal": plain, "realtime": fifo, "realtime_warnings": warnings });
+        std::fs::write(&p, json(&j)?).map_err(|e| Error::Failed(format!("cannot write {}: {e}", p.display())))?;
+    }
+    Ok(())
+}
+
+/// `sffr launch`: exit 0 done, 2 bad mission file, 3 aborted (summary.json says why), 1 failed.
+fn launch(config: &ConfigArgs, out: &Path, record: Option<&Path>) -> Result<(), Error> {
+    // Validate here once, so a bad file is one error with exit code 2.
+    let (cfg, dir) = load(config)?;
+    // The planned motion's nominal energy, for the monitor's CIF so far.
+    let planned = reference::PlannedMission::new(&cfg, &dir).map_err(bad)?;
+    let s = sffr::launch::launch(config, out, &cfg, record, Some(planned.nominal.energy_j)).map_err(Error::Failed)?;
+    sffr::summary::print_summary(&s);
+    println!("wrote {}/summary.json", out.display());
+    match &s.aborted {
+        Some(why) => Err(Error::Aborted(why.clone())),
+        None => Ok(()),
+    }
+}
+
+/// `sffr summary`: the halves of separately started processes joined.
+fn summary(config: &ConfigArgs, dir: &Path) -> Result<(), Error> {
+    let (cfg, _) = load(config)?;
+    let s = sffr::summary::assemble_dir(&cfg, dir, std::time::Duration::ZERO).map_err(Error::BadInput)?;
+    sffr::summary::print_summary(&s);
+    println!("wrote {}/summary.json", dir.display());
+    Ok(())
+}
+
+/// `sffr sim`, with `record` the mission's messages (and 3D scene) to MCAP.
+fn sim(config: &ConfigArgs, out: &Path, timing: bool, record: Option<PathBuf>, no_scene: bool) -> Result<(), Error> {
+    let (cfg, dir) = load(config)?;
+    let opts = sffr::sim::SimOptions { timing, progress: true, ..Default::default() };
+    let res = match &record {
+        None => sffr::sim::run(&cfg, &dir, opts)?,
+        Some(path) => sim_recorded(&cfg, &dir, opts, path, no_scene)?,
+    };
+    write(out, "summary.json", &json(&res.summary)?)?;
+    write(out, "timeseries.csv", &res.timeseries)?;
+    sffr::summary::print_summary(&res.summary);
+    println!("wrote {}/summary.json and timeseries.csv", out.display());
+    Ok(())
+}
+
+fn sim_recorded(
+    cfg: &LaunchConfig,
+    dir: &Path,
+    opts: sffr::sim::SimOptions,
+    path: &Path,
+    no_scene: bool,
+) -> Result<sffr::sim::SimOutput, Error> {
+    if let Some(d) = path.parent() {
+        std::fs::create_dir_all(d).map_err(|e| Error::Failed(format!("cannot create {}: {e}", d.display())))?;
+    }
+    let meta = ground::recorder::recording_metadata(cfg, "sffr sim");
+    let rec = if no_scene {
+        ground::McapRecorder::create(path, &meta)
+    } else {
+        let scene = ground::scene::Scene::new(cfg, dir).map_err(bad)?;
+        ground::McapRecorder::create_with_scene(path, &meta, scene)
+    };
+    let mut rec = rec.map_err(failed)?;
+    let res = sffr::sim::run_recorded(cfg, dir, opts, Some(&mut rec))?;
+    let st = rec.finish().map_err(failed)?;
+    println!(
+        "recorded {} messages ({} of them on the 3D scene's channels) to {}",
+        st.messages.iter().sum::<u64>() + st.scene_messages,
+        st.scene_messages,
+        path.display()
+    );
+    Ok(res)
+}
+
+fn pareto_grid(points: usize, noise_band: f64) -> Result<sffr::pareto::Grid, Error> {
+    if points == 0 {
+        return Err(bad("--points must be at least 1"));
+    }
+    if !(noise_band.is_finite() && noise_band >= 0.0) {
+        return Err(Error::BadInput(format!("--noise-band must be ≥ 0, got {noise_band}")));
+    }
+    Ok(sffr::pareto::Grid { noise_band_sigmas: noise_band, ..sffr::pareto::Grid::new(points) })
+}
+
+/// `sffr pareto`.
+fn pareto(
+    config: &ConfigArgs,
+    out: &Path,
+    grid: &sffr::pareto::Grid,
+    cases: &[String],
+    conditions: &[String],
+    names: &[String],
+    no_figures: bool,
+) -> Result<(), Error> {
+    use sffr::pareto::{Condition, ParetoError, CASES};
+    load(config)?;
+    let kinds = controllers(names, "--controllers")?;
+    let known = || CASES.iter().map(|k| k.0);
+    let case_names = cases
+        .iter()
+        .map(|c| {
+            known().find(|k| k == c).ok_or_else(|| {
+                Error::BadInput(format!("--cases: no case '{c}' (cases: {})", known().collect::<Vec<_>>().join(", ")))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let conds = conditions
+        .iter()
+        .map(|c| {
+            Condition::from_name(c).ok_or_else(|| {
+                Error::BadInput(format!("--conditions: no condition '{c}' (conditions: nominal, noisy, disturbed)"))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let set = config.overrides();
+    let t0 = std::time::Instant::now();
+    let cfg = LaunchConfig::load(&config.config, &set).map_err(bad)?;
+    let per_case = sffr::pareto::settings(&cfg, grid, &kinds).map_err(bad)?.len();
+    let progress = progress(per_case * case_names.len() * conds.len(), "sffr pareto");
+    let mut p = sffr::pareto::pareto(&config.config, &set, &case_names, &conds, &kinds, grid, || {
+        if let Ok(mut p) = progress.lock() {
+            p.inc(1)
+        }
+    })
+    .map_err(|e| match e {
+        ParetoError::Config(_) | ParetoError::Law { .. } => bad(e),
+        e => failed(e),
+    })?;
+    if let Ok(p) = progress.into_inner() {
+        p.finish();
+    }
+    if !no_figures {
+        p.figures = sffr::pareto::plots(&p, out).map_err(failed)?;
+    }
+    write(out, "pareto.json", &json(&p)?)?;
+    let md = sffr::pareto::markdown(&p);
+    write(out, "pareto.md", &md)?;
+    println!("{md}");
+    println!(
+        "wrote {}/pareto.json and pareto.md ({} runs) in {:.1} s",
+        out.display(),
+        p.points.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// `sffr compare`.
+fn compare(
+    config: &ConfigArgs,
+    out: &Path,
+    timing: bool,
+    figures: bool,
+    baselines: bool,
+    also: &[String],
+) -> Result<(), Error> {
+    let (cfg, dir) = load(config)?;
+    let opts = sffr::sim::SimOptions { timing, timeseries_every: 0, progress: false };
+    let mut extra: Vec<ControllerKind> = if baselines { sffr::compare::BASELINES.to_vec() } else { Vec::new() };
+    extra.extend(controllers(also, "--also")?);
+    let cmp = sffr::compare::compare(&cfg, &dir, opts, figures.then_some(out), &extra)?;
+    let md = sffr::compare::markdown(&cmp);
+    write(out, "compare.md", &md)?;
+    write(out, "compare.json", &json(&cmp)?)?;
+    println!("{md}");
+    println!("wrote {}/compare.md and compare.json", out.display());
+    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -36,12 +36,12 @@ pub enum SimError {
 }
 
 impl SimError {
-    /// 2 for a mission the file describes but that cannot be built (bad
-    /// robot, bad estimator settings), 1 for a run that failed.
-    pub fn exit_code(&self) -> u8 {
+    /// Bad input for a mission the file describes but that cannot be built
+    /// (bad robot, bad estimator settings), failed for a run that failed.
+    pub fn exit(&self) -> runtime::Exit {
         match self {
-            SimError::Setup(_) | SimError::Controller(_) | SimError::Law(_) => 2,
-            _ => 1,
+            SimError::Setup(_) | SimError::Controller(_) | SimError::Law(_) => runtime::Exit::BadInput,
+            _ => runtime::Exit::Failed,
         }
     }
 }

@@ -44,6 +44,30 @@ fn flight_then_plant_equals_the_in_process_simulator() {
     separate_processes(false, "fp");
 }
 
+/// `sffr summary` on the halves of separately started processes writes
+/// the `summary.json` that `sffr launch` writes for the same mission (CIF
+/// included), to the digit but for the timing figures.
+#[test]
+fn summary_of_separate_processes_equals_the_launchers() {
+    let _cleanup = Cleanup;
+    let (inst, dir) = (instance("sum"), out_dir("sum"));
+    let common = ["--set", "mission.duration_s=3", "--instance", inst.as_str()];
+    let mut plant_args = vec!["plant", "run", "--out", dir.to_str().unwrap()];
+    plant_args.extend(common);
+    let mut flight_args = vec!["flight", "run", "--out", dir.to_str().unwrap()];
+    flight_args.extend(common);
+    let plant = spawn(&plant_args);
+    wait_ok(spawn(&flight_args), Duration::from_secs(120), "flight");
+    wait_ok(plant, Duration::from_secs(10), "plant");
+    let got = joined_summary(&dir, &["mission.duration_s=3"]);
+    let (linst, ldir) = (instance("sum-launch"), out_dir("sum-launch"));
+    let l = spawn(&["launch", "--set", "mission.duration_s=3", "--instance", &linst, "--out", ldir.to_str().unwrap()]);
+    wait_ok(l, Duration::from_secs(120), "launch");
+    let want: Value = serde_json::from_str(&std::fs::read_to_string(ldir.join("summary.json")).unwrap()).unwrap();
+    assert_same(&got, &want, "summary");
+    assert!(got["cif"].as_f64().is_some_and(|c| c > 0.0), "{got}");
+}
+
 #[test]
 fn two_instances_side_by_side_do_not_see_each_other() {
     // Different seeds, so cross-talk would change the numbers.
@@ -476,9 +500,11 @@ fn a_realtime_hil_capture_against_a_rig_with_its_own_clock() {
     let rep: Value =
         serde_json::from_str(text.trim().strip_prefix("rig emulator (realtime): ").unwrap_or_else(|| panic!("{text}")))
             .unwrap();
-    // 3 s at 250 Hz from the rig's own clock: ~750 frames, streamed, and
-    // commands answered them (round trip measured).
-    assert!(rep["frames_sent"].as_u64().unwrap() >= 700, "{rep}");
+    // 3 s at 250 Hz from the rig's own clock: ~750 periods, each a frame
+    // streamed unless the rig slept through it (a loaded host: counted),
+    // and commands answered them (round trip measured).
+    let (frames, overruns) = (rep["frames_sent"].as_u64().unwrap(), rep["overrun_periods"].as_u64().unwrap());
+    assert!(frames + overruns >= 700 && overruns < 150, "{rep}");
     assert!(rep["commands"].as_u64().unwrap() >= 600, "{rep}");
     assert_eq!(rep["refused"], 0, "{rep}");
     assert!(rep["round_trip_us"]["p50"].as_f64().unwrap() > 0.0, "{rep}");

@@ -280,7 +280,7 @@ impl FlightApp {
             Transition::Entered(cause) => {
                 self.counters.safe_entered_cycle = k;
                 self.counters.safe_entries += 1;
-                let code = cause.entry_code();
+                let code = cause.entered_code();
                 tracing::warn!(
                     cycle = k,
                     cause = code,
@@ -291,7 +291,7 @@ impl FlightApp {
                 self.event(ports, EventKind::SafeEntered, code)?;
             }
             Transition::Left(cause) => {
-                let code = cause.exit_code();
+                let code = cause.left_code();
                 self.ctl.restart_after_gap();
                 tracing::warn!(cycle = k, cause = code, sim_time_s = self.frame.header.sim_time_s, "SAFE left");
                 self.event(ports, EventKind::SafeLeft, code)?;

@@ -33,7 +33,7 @@ pub enum SafeCause {
 
 impl SafeCause {
     /// The `SAFE_ENTERED` event's code.
-    pub fn entry_code(self) -> &'static str {
+    pub fn entered_code(self) -> &'static str {
         match self {
             SafeCause::StaleSensors => "stale_sensors",
             SafeCause::Commanded => "commanded",
@@ -42,7 +42,7 @@ impl SafeCause {
     }
 
     /// The `SAFE_LEFT` event's code, when this cause was the last to hold SAFE.
-    pub fn exit_code(self) -> &'static str {
+    pub fn left_code(self) -> &'static str {
         match self {
             SafeCause::Commanded | SafeCause::Abort => "resumed",
             SafeCause::StaleSensors => "sensors_back",
@@ -137,7 +137,7 @@ mod tests {
         for (from, req, stale, to, tr) in rows {
             assert_eq!(from.next(req, stale), (to, tr), "{from:?} {req:?} stale={stale}");
         }
-        assert_eq!(Commanded.exit_code(), "resumed");
-        assert_eq!(StaleSensors.exit_code(), "sensors_back");
+        assert_eq!(Commanded.left_code(), "resumed");
+        assert_eq!(StaleSensors.left_code(), "sensors_back");
     }
 }

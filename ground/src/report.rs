@@ -496,19 +496,41 @@ fn side_by_side(n: usize) -> (usize, usize) {
     }
 }
 
+/// What every figure of a report shares.
+struct Figures<'a> {
+    runs: &'a [&'a Recording],
+    /// The first run with telemetry: its case and output names.
+    first: &'a Recording,
+    dir: &'a Path,
+    prefix: &'a str,
+    names: &'static [&'static str; 14],
+    case: String,
+}
+
+impl Figures<'_> {
+    fn name(&self, s: &str) -> String {
+        format!("{}{s}", self.prefix)
+    }
+}
+
 /// Every figure the recordings support, into `dir`; `prefix` starts each
 /// file name.
 pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figure>, ReportError> {
     let Some(first) = runs.iter().find(|r| !r.telemetry.is_empty()) else { return Err(ReportError::Empty) };
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
-    let n = runs.len();
-    let name = |s: &str| format!("{prefix}{s}");
-    let mut out = Vec::new();
-    let names = output_names(first);
-    let case = case_line(first, runs);
+    let c = Figures { runs, first, dir, prefix, names: output_names(first), case: case_line(first, runs) };
+    let mut out = vec![fig05_desired(&c)?, fig06_sliding(&c)?];
+    out.extend(fig07_08_commands(&c)?);
+    out.extend(fig09_rpem(&c)?);
+    out.extend(fig10_ee_error(&c)?);
+    out.push(fig13_energy(&c)?);
+    out.extend(fig16_onoff(&c)?);
+    Ok(out)
+}
 
-    // Fig. 5: desired trajectories.
-    let groups: Vec<(std::ops::Range<usize>, &str)> = if is_sine(first) {
+/// Fig. 5: desired trajectories.
+fn fig05_desired(c: &Figures) -> Result<Figure, ReportError> {
+    let groups: Vec<(std::ops::Range<usize>, &str)> = if is_sine(c.first) {
         vec![
             (0..3, "base position (m)"),
             (3..6, "base attitude (rad)"),
@@ -528,30 +550,33 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
         .map(|(r, label)| {
             (
                 Panel { x_label: "time (s)", title: label, y_label: label, x_range: None, log_y: false },
-                tel_series(first, r.clone(), names, |t, i| t.desired[i]),
+                tel_series(c.first, r.clone(), c.names, |t, i| t.desired[i]),
             )
         })
         .collect();
-    out.push(figure(
-        dir,
-        &name("fig05_desired.png"),
+    figure(
+        c.dir,
+        &c.name("fig05_desired.png"),
         "Desired trajectories of the outputs (Fig. 5)",
-        &case,
+        &c.case,
         (1600, 1000),
         (2, 2),
         &panels,
-    )?);
+    )
+}
 
-    // Fig. 6: sliding distances, full and a magnified window.
-    let t_end = end_time(first);
+/// Fig. 6: sliding distances, whole mission and a magnified window.
+fn fig06_sliding(c: &Figures) -> Result<Figure, ReportError> {
+    let t_end = end_time(c.first);
     let w0 = (t_end * 0.5).max(0.0);
     let window = (w0, w0 + (t_end * 0.01).clamp(0.2, 2.0));
     // One y scale per unit: the angle outputs' s in rad/s, the position
     // outputs' in m/s, each whole and magnified.
-    let phase = first.telemetry.first().map_or(0, |t| t.phase);
+    let phase = c.first.telemetry.first().map_or(0, |t| t.phase);
     let (angles, positions): (Vec<usize>, Vec<usize>) = (0..14).partition(|&i| crate::monitor::unit(phase, i) == "rad");
     let groups = [(&angles, "angle outputs", "s (rad/s)"), (&positions, "position outputs", "s (m/s)")];
-    let titles: Vec<[String; 4]> = runs
+    let titles: Vec<[String; 4]> = c
+        .runs
         .iter()
         .map(|r| {
             groups.map(|(_, g, _)| {
@@ -564,29 +589,32 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
         .map(|[[a, b], [c, d]]| [a, b, c, d])
         .collect();
     let mut panels = Vec::new();
-    for (r, t) in runs.iter().zip(&titles) {
+    for (r, t) in c.runs.iter().zip(&titles) {
         for (k, (idx, _, unit)) in groups.iter().enumerate() {
             panels.push((
                 Panel { x_label: "time (s)", title: &t[2 * k], y_label: unit, x_range: None, log_y: false },
-                tel_series(r, idx.iter().copied(), names, |t, i| t.s[i]),
+                tel_series(r, idx.iter().copied(), c.names, |t, i| t.s[i]),
             ));
             panels.push((
                 Panel { x_label: "time (s)", title: &t[2 * k + 1], y_label: unit, x_range: Some(window), log_y: false },
-                tel_series(r, idx.iter().copied(), names, |t, i| t.s[i]),
+                tel_series(r, idx.iter().copied(), c.names, |t, i| t.s[i]),
             ));
         }
     }
-    out.push(figure(
-        dir,
-        &name("fig06_sliding.png"),
+    figure(
+        c.dir,
+        &c.name("fig06_sliding.png"),
         "Sliding distances, whole mission and magnified (Fig. 6)",
-        &case,
-        (1600, 840 * n as u32),
-        (2 * n, 2),
+        &c.case,
+        (1600, 840 * c.runs.len() as u32),
+        (2 * c.runs.len(), 2),
         &panels,
-    )?);
+    )
+}
 
-    // Figs. 7-8 / 11-12: base moments and joint torques, side by side.
+/// Figs. 7-8 / 11-12: base moments and joint torques, side by side.
+fn fig07_08_commands(c: &Figures) -> Result<Vec<Figure>, ReportError> {
+    let mut out = Vec::new();
     let cmd = |r: &Recording, idx: std::ops::Range<usize>, labels: &[&str]| -> Vec<Series> {
         idx.enumerate()
             .map(|(k, i)| Series {
@@ -595,8 +623,9 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             })
             .collect()
     };
-    let titles: Vec<String> = runs.iter().map(|r| format!("{}: base moments", r.label())).collect();
-    let panels: Vec<(Panel, Vec<Series>)> = runs
+    let titles: Vec<String> = c.runs.iter().map(|r| format!("{}: base moments", r.label())).collect();
+    let panels: Vec<(Panel, Vec<Series>)> = c
+        .runs
         .iter()
         .zip(&titles)
         .map(|(r, t)| {
@@ -606,19 +635,20 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             )
         })
         .collect();
-    let (rows, cols) = side_by_side(n);
+    let (rows, cols) = side_by_side(c.runs.len());
     out.push(figure(
-        dir,
-        &name("fig07_base_moments.png"),
+        c.dir,
+        &c.name("fig07_base_moments.png"),
         "Commanded base moments (Figs. 7, 11)",
-        &case,
+        &c.case,
         (800 * cols as u32, 600 * rows as u32),
         (rows, cols),
         &panels,
     )?);
-    let titles: Vec<String> = runs.iter().map(|r| format!("{}: joint torques", r.label())).collect();
+    let titles: Vec<String> = c.runs.iter().map(|r| format!("{}: joint torques", r.label())).collect();
     let joints = ["τ1", "τ2", "τ3", "τ4", "τ5", "τ6", "τ7", "τ8"];
-    let panels: Vec<(Panel, Vec<Series>)> = runs
+    let panels: Vec<(Panel, Vec<Series>)> = c
+        .runs
         .iter()
         .zip(&titles)
         .map(|(r, t)| {
@@ -629,20 +659,27 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
         })
         .collect();
     out.push(figure(
-        dir,
-        &name("fig08_joint_torques.png"),
+        c.dir,
+        &c.name("fig08_joint_torques.png"),
         "Commanded joint torques (Figs. 8, 12)",
-        &case,
+        &c.case,
         (800 * cols as u32, 600 * rows as u32),
         (rows, cols),
         &panels,
     )?);
 
-    // Figs. 9, 17-19: RPEM parameter histories. The gain panel shows each
-    // output's identified gain on its dominant input over the true one when
-    // the recording has the truth (in-process runs), else over its prior.
-    let rpem: Vec<&&Recording> = runs.iter().filter(|r| uses_rpem(r)).collect();
-    if !rpem.is_empty() {
+    Ok(out)
+}
+
+/// Figs. 9, 17-19: RPEM parameter histories. The gain panel shows each
+/// output's identified gain on its dominant input over the true one when
+/// the recording has the truth (in-process runs), else over its prior.
+fn fig09_rpem(c: &Figures) -> Result<Option<Figure>, ReportError> {
+    let rpem: Vec<&&Recording> = c.runs.iter().filter(|r| uses_rpem(r)).collect();
+    if rpem.is_empty() {
+        return Ok(None);
+    }
+    {
         let truth: Vec<Option<TruthGains>> = rpem.iter().map(|r| TruthGains::of(r)).collect();
         let titles: Vec<(String, String)> = rpem
             .iter()
@@ -660,12 +697,12 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
         for ((r, (ta, tb)), t) in rpem.iter().zip(&titles).zip(&truth) {
             panels.push((
                 Panel { x_label: "time (s)", title: ta, y_label: "a₁ (-)", x_range: None, log_y: false },
-                tel_series(r, 0..14, names, |t, i| t.rpem_a1[i]),
+                tel_series(r, 0..14, c.names, |t, i| t.rpem_a1[i]),
             ));
             let series = match t {
                 Some(g) => (0..14)
                     .map(|i| Series {
-                        name: names[i].to_string(),
+                        name: c.names[i].to_string(),
                         points: g.time_s.iter().zip(&g.ratio).map(|(t, r)| (*t, r[i])).collect(),
                     })
                     .collect(),
@@ -673,28 +710,34 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
                     let b00: Vec<f64> = (0..14)
                         .map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0))
                         .collect();
-                    tel_series(r, 0..14, names, |t, i| t.rpem_b0[i] / b00[i])
+                    tel_series(r, 0..14, c.names, |t, i| t.rpem_b0[i] / b00[i])
                 }
             };
             let y_label = if t.is_some() { "b̂ / b_true (1 = the truth)" } else { "b̂ / b̂(0)" };
             panels.push((Panel { x_label: "time (s)", title: tb, y_label, x_range: None, log_y: false }, series));
         }
         let m = rpem.len();
-        out.push(figure(
-            dir,
-            &name("fig09_rpem_parameters.png"),
+        figure(
+            c.dir,
+            &c.name("fig09_rpem_parameters.png"),
             "RPEM parameter estimates (Figs. 9, 17-19)",
-            &case,
+            &c.case,
             (1600, 500 * m as u32),
             (m, 2),
             &panels,
-        )?);
+        )
+        .map(Some)
     }
+}
 
-    // Figs. 10, 15: end-effector errors (capture), log scale.
-    if !is_sine(first) {
+/// Figs. 10, 15: end-effector errors (capture), log scale.
+fn fig10_ee_error(c: &Figures) -> Result<Option<Figure>, ReportError> {
+    if is_sine(c.first) {
+        return Ok(None);
+    }
+    {
         let mut series = Vec::new();
-        for r in runs {
+        for r in c.runs {
             for arm in 0..2 {
                 series.push(Series {
                     name: format!("{} EE{}", r.label(), arm + 1),
@@ -714,19 +757,23 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             x_range: None,
             log_y: true,
         };
-        out.push(figure(
-            dir,
-            &name("fig10_ee_error.png"),
+        figure(
+            c.dir,
+            &c.name("fig10_ee_error.png"),
             "End-effector tracking errors (Figs. 10, 15)",
-            &case,
+            &c.case,
             (1400, 700),
             (1, 1),
             &[(p, series)],
-        )?);
+        )
+        .map(Some)
     }
+}
 
-    // Fig. 13: energy over time.
-    let series: Vec<Series> = runs
+/// Fig. 13: energy over time.
+fn fig13_energy(c: &Figures) -> Result<Figure, ReportError> {
+    let series: Vec<Series> = c
+        .runs
         .iter()
         .map(|r| Series {
             name: r.label(),
@@ -734,19 +781,24 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
         })
         .collect();
     let p = Panel { x_label: "time (s)", title: "energy consumed", y_label: "energy (J)", x_range: None, log_y: false };
-    out.push(figure(
-        dir,
-        &name("fig13_energy.png"),
+    figure(
+        c.dir,
+        &c.name("fig13_energy.png"),
         "Energy consumed over time (Fig. 13)",
-        &case,
+        &c.case,
         (1400, 700),
         (1, 1),
         &[(p, series)],
-    )?);
+    )
+}
 
-    // Fig. 16: on-off base thrust really applied.
-    let onoff: Vec<&&Recording> = runs.iter().filter(|r| is_onoff(r)).collect();
-    if !onoff.is_empty() {
+/// Fig. 16: on-off base thrust really applied.
+fn fig16_onoff(c: &Figures) -> Result<Option<Figure>, ReportError> {
+    let onoff: Vec<&&Recording> = c.runs.iter().filter(|r| is_onoff(r)).collect();
+    if onoff.is_empty() {
+        return Ok(None);
+    }
+    {
         let titles: Vec<String> = onoff.iter().map(|r| format!("{}: applied base force", r.label())).collect();
         let panels: Vec<(Panel, Vec<Series>)> = onoff
             .iter()
@@ -762,17 +814,17 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
             })
             .collect();
         let (rows, cols) = side_by_side(onoff.len());
-        out.push(figure(
-            dir,
-            &name("fig16_onoff_base.png"),
+        figure(
+            c.dir,
+            &c.name("fig16_onoff_base.png"),
             "On-off base thrusters, applied force (Fig. 16)",
-            &case,
+            &c.case,
             (800 * cols as u32, 600 * rows as u32),
             (rows, cols),
             &panels,
-        )?);
+        )
+        .map(Some)
     }
-    Ok(out)
 }
 
 fn summary_json(r: &Recording) -> Option<serde_json::Value> {

@@ -81,6 +81,18 @@ pub struct SimPlant {
     report0: PlantReport,
     /// Tracking on the truth against the flight's reference.
     score: TruthScore,
+    hold: Hold,
+}
+
+/// The zero-order hold of a plant on its own clock: the newest command
+/// as admitted, until `runtime.command_timeout_periods` control periods
+/// pass without a valid one; then zero (a silent flight leaves no
+/// thruster firing). Counted in plant steps, so exact in mission time.
+#[derive(Clone, Copy, Debug)]
+struct Hold {
+    u: [f64; 14],
+    steps_since_valid: u64,
+    timeout_steps: u64,
 }
 
 impl SimPlant {
@@ -111,6 +123,11 @@ impl SimPlant {
             max_step_s: cfg.plant.max_step_s,
             report0,
             score,
+            hold: Hold {
+                u: [0.0; 14],
+                steps_since_valid: 0,
+                timeout_steps: cfg.runtime.command_timeout_periods as u64 * cfg.substeps() as u64,
+            },
         }
     }
 
@@ -160,8 +177,33 @@ impl SimPlant {
         [0.0; 14]
     }
 
+    /// A command arrived at a plant on its own clock: admitted
+    /// ([`SimPlant::admit`]) and held until the next; a valid one restarts
+    /// the command timeout.
+    pub fn hold(&mut self, c: &ActuatorCommand) {
+        if command_is_valid(c, &self.limits) {
+            self.hold.steps_since_valid = 0;
+        }
+        self.hold.u = self.admit(c);
+    }
+
+    /// No valid command for longer than the command timeout.
+    pub fn command_timed_out(&self) -> bool {
+        self.hold.steps_since_valid > self.hold.timeout_steps
+    }
+
+    /// What the actuators get now: the held command, or zero after the timeout.
+    pub fn held(&self) -> [f64; 14] {
+        if self.command_timed_out() {
+            [0.0; 14]
+        } else {
+            self.hold.u
+        }
+    }
+
     /// One plant step under `u`.
     pub fn step(&mut self, u: &[f64; 14]) -> Result<&nalgebra::DVector<f64>, DynamicsFailure> {
+        self.hold.steps_since_valid += 1;
         let time_s = self.truth.time_s;
         self.truth.step(u, self.dt).map_err(|source| DynamicsFailure { time_s, source })
     }
@@ -171,6 +213,7 @@ impl SimPlant {
     /// returns the mean applied outputs.
     pub fn advance_period(&mut self, u: &[f64; 14]) -> Result<[f64; 14], DynamicsFailure> {
         self.score.commit();
+        self.hold.steps_since_valid += self.substeps as u64;
         let mut sum = [0.0; 14];
         let time_s = self.truth.time_s;
         self.truth

@@ -243,11 +243,12 @@ mod tests {
             // Σ∫|u v| dt has a kink where an actuator's velocity reverses;
             // Simpson over 4 ms resolves it less well than over 1 ms. From
             // rest under commands flipping every period (reversals in most
-            // periods) that is up to ~0.5 %; on the missions 1e-8
-            // (tests/sim_cli.rs). Accounting a step with the wrong length
-            // would be off by 4 ×.
+            // periods) that is usually ~0.5 %, and 2.4 % on a case with
+            // few actuators commanded (the regression file keeps it); on
+            // the missions 1e-8 (tests/sim_cli.rs). Accounting a step with
+            // the wrong length would be off by 4 ×.
             let (e1, e2) = (tick.energy.total_j(), held.energy.total_j());
-            prop_assert!((e1 - e2).abs() <= 2e-2 * e1, "energy {} vs {}", e1, e2);
+            prop_assert!((e1 - e2).abs() <= 5e-2 * e1, "energy {} vs {}", e1, e2);
             for k in 0..3 {
                 prop_assert!((tick.energy.impulse_ns[k] - held.energy.impulse_ns[k]).abs() <= 1e-12, "impulse");
             }

@@ -230,3 +230,22 @@ pub fn wait_until(l: &Listener<ipc::Service>, deadline_ns: u64) -> Result<bool, 
     l.try_wait(|_| got = true).map_err(|e| BusError::Io { service: "listener".into(), why: format!("{e:?}") })?;
     Ok(got)
 }
+
+/// Wait up to `timeout` for input on another descriptor (`fd`, e.g. a UDP
+/// socket) or a notification on `l`, whichever comes first: which of the
+/// two is ready. The notification is left pending.
+pub fn wait_fd_or_notification(fd: std::os::fd::RawFd, l: &Listener<ipc::Service>, timeout: Duration) -> (bool, bool) {
+    use iceoryx2::prelude::FileDescriptorBased;
+    // SAFETY: the listener's descriptor lives as long as `l`; only polled here.
+    let event_fd = unsafe { l.file_descriptor().native_handle() };
+    let mut p = [
+        libc::pollfd { fd, events: libc::POLLIN, revents: 0 },
+        libc::pollfd { fd: event_fd, events: libc::POLLIN, revents: 0 },
+    ];
+    let ms = timeout.as_millis().min(i32::MAX as u128) as i32;
+    // SAFETY: two valid pollfds for the duration of the call.
+    if unsafe { libc::poll(p.as_mut_ptr(), 2, ms) } <= 0 {
+        return (false, false);
+    }
+    (p[0].revents & libc::POLLIN != 0, p[1].revents & libc::POLLIN != 0)
+}

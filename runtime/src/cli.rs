@@ -1,5 +1,6 @@
 //! Options every process takes, and their loading.
 
+use crate::exit::ExitError;
 use crate::logging::LogFormat;
 use msgs::LaunchConfig;
 use std::path::{Path, PathBuf};
@@ -70,20 +71,20 @@ pub fn write_file(dir: &Path, name: &str, text: &str) -> Result<(), String> {
 
 /// A process's `main` around `run`: logging set up first and flushed at
 /// the end; a failure is one line `NAME: error: …` on stderr (whatever
-/// `RUST_LOG` says) and its exit code.
-pub fn main_with<E: std::fmt::Display>(
+/// `RUST_LOG` says) and its exit code ([`crate::exit`]).
+pub fn main_with<E: ExitError>(
     name: &str,
     format: LogFormat,
-    run: impl FnOnce() -> Result<(), (E, u8)>,
+    run: impl FnOnce() -> Result<(), E>,
 ) -> std::process::ExitCode {
     let guard = crate::logging::init(format);
     let result = run();
     drop(guard);
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
-        Err((e, code)) => {
+        Err(e) => {
             eprintln!("{name}: error: {e}");
-            std::process::ExitCode::from(code)
+            std::process::ExitCode::from(e.exit().code())
         }
     }
 }

@@ -1,7 +1,8 @@
-//! What stops a process shell, typed; the exit code a user sees follows
-//! from it (2: bad input, 1: the run failed).
+//! What stops a process's runtime (bus, clock, protocol), typed; its row of
+//! the exit-code table ([`crate::exit`]) follows from it.
 
 use crate::bus::BusError;
+use crate::exit::{Exit, ExitError};
 
 #[derive(Debug, thiserror::Error)]
 pub enum RuntimeError {
@@ -21,11 +22,17 @@ pub enum RuntimeError {
 }
 
 impl RuntimeError {
-    /// 2 for bad input, 1 otherwise.
-    pub fn exit_code(&self) -> u8 {
+    /// Bad input for a bad mission file, failed otherwise.
+    pub fn exit(&self) -> Exit {
         match self {
-            RuntimeError::Config(_) => 2,
-            _ => 1,
+            RuntimeError::Config(_) => Exit::BadInput,
+            _ => Exit::Failed,
         }
+    }
+}
+
+impl ExitError for RuntimeError {
+    fn exit(&self) -> Exit {
+        RuntimeError::exit(self)
     }
 }

@@ -7,17 +7,20 @@
 //! * [`stats`]: rate-group accounting (deadline misses, skipped periods,
 //!   HDR histograms) and the one percentile function of the tree.
 //! * [`logging`]: `tracing` to stderr (non-blocking), `RUST_LOG`, JSON.
-//! * [`error`]: the typed error a process shell stops with.
+//! * [`error`]: the typed error of the runtime (bus, clock, protocol).
+//! * [`exit`]: the exit-code table of every binary, and the trait their errors implement.
 //! * [`cli`]: the options every process takes.
 
 pub mod bus;
 pub mod cli;
 pub mod clock;
 pub mod error;
+pub mod exit;
 pub mod logging;
 pub mod stats;
 
 pub use bus::{Bus, BusError};
 pub use cli::{ConfigArgs, LogArgs};
 pub use error::RuntimeError;
+pub use exit::{Exit, ExitError};
 pub use stats::LoopCounters;

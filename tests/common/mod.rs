@@ -51,11 +51,17 @@ pub fn config(sets: &[&str]) -> msgs::LaunchConfig {
     msgs::LaunchConfig::load(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("launch.toml"), &sets).unwrap()
 }
 
-/// `dir/summary.json` joined from the `flight.json` and `plant.json` that
-/// separately started processes wrote there.
+/// `dir/summary.json` joined by `sffr summary` from the `flight.json` and
+/// `plant.json` that separately started processes wrote there.
 pub fn joined_summary(dir: &std::path::Path, sets: &[&str]) -> Value {
-    let s = sffr::summary::assemble_dir(&config(sets), dir, Duration::from_secs(5)).unwrap();
-    serde_json::to_value(&s).unwrap()
+    let mut args = vec!["summary"];
+    for s in sets {
+        args.extend(["--set", s]);
+    }
+    args.push(dir.to_str().unwrap());
+    let out = sffr().args(&args).output().unwrap();
+    assert!(out.status.success(), "sffr summary: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
 pub fn instance(name: &str) -> String {

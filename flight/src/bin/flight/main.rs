@@ -7,23 +7,21 @@
 //! `flight run --out DIR` writes `DIR/flight.json` (the flight side's
 //! figures, with loop statistics) when the mission ends.
 //!
-//! Exit codes: 0 the mission ran to its end (or diverged, which the report
-//! says); 2 a bad mission file; 3 the mission was aborted — the plant
-//! stopped answering (lockstep) or a signal arrived — after SAFE and END,
-//! with `flight.json` written and its `aborted` field saying why; 1 any
-//! other failure (no report).
+//! Exit codes ([`runtime::exit`]): 0 the mission ran to its end (or
+//! diverged, which the report says); 2 a bad mission file; 3 the mission
+//! was aborted — ABORT, the plant stopped answering (lockstep) or a signal
+//! arrived — after SAFE and END, with `flight.json` written and its
+//! `aborted` field saying why; 1 any other failure (no report).
 
 mod lockstep;
 mod ports;
 mod realtime;
 mod run;
 
-/// The mission ended early but cleanly (see the module doc).
-const EXIT_ABORTED: u8 = 3;
-
 use clap::{Parser, Subcommand};
 use runtime::cli::write_file;
 use runtime::{ConfigArgs, LogArgs};
+use runtime::{Exit, ExitError, RuntimeError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -50,40 +48,60 @@ enum Command {
     },
 }
 
-fn run(cli: Cli) -> Result<(), (String, u8)> {
-    match cli.command {
-        Command::Run { config, out, no_timing } => {
-            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
-            flight::laws::check(&cfg).map_err(|e| (e.to_string(), 2))?;
-            let r = run::run(&cfg, &dir, !no_timing).map_err(|e| {
-                let code = e.exit_code();
-                (e.to_string(), code)
-            })?;
-            let json = serde_json::to_string_pretty(&r).map_err(|e| (e.to_string(), 1))?;
-            write_file(&out, "flight.json", &(json + "\n")).map_err(|e| (e, 1))?;
-            let rms = r.tracking.tracking_rms.iter().fold(0.0f64, |a, &x| a.max(x));
-            println!(
-                "flight: {} {} {}: {:.3} s, worst tracking RMS {:.3e}, diverged {}{}",
-                r.scenario,
-                r.controller,
-                r.estimator,
-                r.duration_s,
-                rms,
-                r.diverged,
-                r.real_time_factor.map(|x| format!(", {x:.0}× real time")).unwrap_or_default()
-            );
-            if let Some(l) = &r.r#loop {
-                println!("{}", runtime::stats::loop_line(l));
-            }
-            println!("wrote {}/flight.json", out.display());
-            match &r.aborted {
-                Some(why) => Err((
-                    format!("mission aborted: {why} (SAFE entered, END sent, {}/flight.json written)", out.display()),
-                    EXIT_ABORTED,
-                )),
-                None => Ok(()),
-            }
+/// Why `flight` stopped early ([`runtime::exit`] has the codes).
+#[derive(Debug, thiserror::Error)]
+enum Error {
+    /// The mission file or the law's gains.
+    #[error("{0}")]
+    BadInput(String),
+    #[error(transparent)]
+    Runtime(#[from] RuntimeError),
+    /// The report could not be written.
+    #[error("{0}")]
+    Output(String),
+    /// The mission ended early but cleanly, its report written.
+    #[error("mission aborted: {0}")]
+    Aborted(String),
+}
+
+impl ExitError for Error {
+    fn exit(&self) -> Exit {
+        match self {
+            Error::BadInput(_) => Exit::BadInput,
+            Error::Runtime(e) => e.exit(),
+            Error::Output(_) => Exit::Failed,
+            Error::Aborted(_) => Exit::Aborted,
         }
+    }
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
+    let Command::Run { config, out, no_timing } = cli.command;
+    let (cfg, dir) = config.load().map_err(Error::BadInput)?;
+    flight::laws::check(&cfg).map_err(|e| Error::BadInput(e.to_string()))?;
+    let r = run::run(&cfg, &dir, !no_timing)?;
+    let json = serde_json::to_string_pretty(&r).map_err(|e| Error::Output(e.to_string()))?;
+    write_file(&out, "flight.json", &(json + "\n")).map_err(Error::Output)?;
+    let rms = r.tracking.tracking_rms.iter().fold(0.0f64, |a, &x| a.max(x));
+    println!(
+        "flight: {} {} {}: {:.3} s, worst tracking RMS {:.3e}, diverged {}{}",
+        r.scenario,
+        r.controller,
+        r.estimator,
+        r.duration_s,
+        rms,
+        r.diverged,
+        r.real_time_factor.map(|x| format!(", {x:.0}× real time")).unwrap_or_default()
+    );
+    if let Some(l) = &r.r#loop {
+        println!("{}", runtime::stats::loop_line(l));
+    }
+    println!("wrote {}/flight.json", out.display());
+    match &r.aborted {
+        Some(why) => {
+            Err(Error::Aborted(format!("{why} (SAFE entered, END sent, {}/flight.json written)", out.display())))
+        }
+        None => Ok(()),
     }
 }
 

@@ -11,7 +11,7 @@
 mod proc;
 
 use clap::{Parser, Subcommand};
-use runtime::{ConfigArgs, LogArgs};
+use runtime::{ConfigArgs, Exit, ExitError, LogArgs};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -152,13 +152,9 @@ impl SceneSource {
         &self,
         cfg: &msgs::LaunchConfig,
         dir: &std::path::Path,
-    ) -> Result<(Option<ground::link::LinkConfig>, Option<ground::scene::Scene>), (String, u8)> {
+    ) -> Result<(Option<ground::link::LinkConfig>, Option<ground::scene::Scene>), Error> {
         let link = secured(ground::link::Mode::Client, self.zenoh.as_deref(), cfg, dir)?;
-        let scene = if self.no_scene {
-            None
-        } else {
-            Some(ground::scene::Scene::new(cfg, dir).map_err(|e| (e.to_string(), 2))?)
-        };
+        let scene = if self.no_scene { None } else { Some(ground::scene::Scene::new(cfg, dir).map_err(bad)?) };
         Ok((link, scene))
     }
 }
@@ -169,8 +165,8 @@ fn secured(
     endpoint: Option<&str>,
     cfg: &msgs::LaunchConfig,
     dir: &std::path::Path,
-) -> Result<Option<ground::link::LinkConfig>, (String, u8)> {
-    endpoint.map(|e| ground::link::secured(mode, e, &cfg.link, dir).map_err(|e| (e.to_string(), 2))).transpose()
+) -> Result<Option<ground::link::LinkConfig>, Error> {
+    endpoint.map(|e| ground::link::secured(mode, e, &cfg.link, dir).map_err(bad)).transpose()
 }
 
 fn ready(line: String) -> impl FnOnce() {
@@ -181,98 +177,63 @@ fn ready(line: String) -> impl FnOnce() {
     }
 }
 
-fn run(cli: Cli) -> Result<(), (String, u8)> {
-    let fail = |e: runtime::RuntimeError| (e.to_string(), 1);
+/// Why `ground` stopped early ([`runtime::exit`] has the codes).
+#[derive(Debug, thiserror::Error)]
+enum Error {
+    /// The mission file, an option, a recording, a refused link.
+    #[error("{0}")]
+    BadInput(String),
+    #[error("{0}")]
+    Failed(String),
+    /// `ground command`: the flight rejected the telecommand.
+    #[error("{0}")]
+    Rejected(String),
+}
+
+impl ExitError for Error {
+    fn exit(&self) -> Exit {
+        match self {
+            Error::BadInput(_) => Exit::BadInput,
+            Error::Failed(_) => Exit::Failed,
+            Error::Rejected(_) => Exit::Rejected,
+        }
+    }
+}
+
+fn bad(e: impl std::fmt::Display) -> Error {
+    Error::BadInput(e.to_string())
+}
+
+fn failed(e: impl std::fmt::Display) -> Error {
+    Error::Failed(e.to_string())
+}
+
+fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
         Command::Monitor { config, headless, zenoh, seconds, nominal_energy_j } => {
-            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
+            let (cfg, dir) = config.load().map_err(Error::BadInput)?;
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
-            proc::monitor(&cfg, link.as_ref(), headless, seconds, nominal_energy_j).map_err(fail)?;
+            proc::monitor(&cfg, link.as_ref(), headless, seconds, nominal_energy_j).map_err(failed)?;
             Ok(())
         }
-        Command::Record { config, out, source } => {
-            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
-            let (link, scene) = source.open(&cfg, &dir)?;
-            if let Some(d) = out.parent() {
-                std::fs::create_dir_all(d).map_err(|e| (format!("cannot create {}: {e}", d.display()), 1))?;
-            }
-            let r = proc::record(
-                &cfg,
-                &out,
-                link.as_ref(),
-                scene,
-                source.seconds,
-                ready(format!("ground record: recording to {}", out.display())),
-            )
-            .map_err(fail)?;
-            println!(
-                "ground record: {} sensor, {} command, {} telemetry, {} events, {} scene; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
-                r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.scene_messages, r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
-            );
-            Ok(())
-        }
-        Command::Foxglove { config, listen, source, scene_hz } => {
-            if !(scene_hz.is_finite() && scene_hz >= 0.0) {
-                return Err((format!("--scene-hz {scene_hz}: needs a rate ≥ 0 (0 = every frame)"), 2));
-            }
-            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
-            let addr: std::net::SocketAddr = listen
-                .parse()
-                .map_err(|e| (format!("--listen {listen}: not an address ({e}); e.g. 127.0.0.1:8765"), 2))?;
-            if !addr.ip().is_loopback() && !cfg.link.allow_insecure {
-                return Err((format!("--listen {listen}: off loopback the Foxglove WebSocket (no authentication) needs link.allow_insecure = true"), 2));
-            }
-            let (link, scene) = source.open(&cfg, &dir)?;
-            let r = proc::foxglove(&cfg, &listen, link.as_ref(), scene, scene_hz, source.seconds, |a| {
-                use std::io::Write;
-                println!("ground foxglove: serving ws://{a}");
-                let _ = std::io::stdout().flush();
-            })
-            .map_err(fail)?;
-            println!(
-                "ground foxglove: {} sensor, {} command, {} telemetry, {} events; lost {:?}; {} clients; {} messages queued, {} dropped (slow viewers), {} bad requests; {:.2} s",
-                r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.lost, r.server.clients, r.server.queued, r.server.dropped, r.server.bad_requests, r.wall_s
-            );
-            Ok(())
-        }
-        Command::Bridge { config, listen, seconds, linger_s } => {
-            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
-            let link =
-                secured(ground::link::Mode::Peer, Some(&listen), &cfg, &dir)?.ok_or(("no endpoint".to_string(), 2))?;
-            let r = proc::bridge(
-                &cfg,
-                &link,
-                seconds,
-                std::time::Duration::from_secs_f64(linger_s.max(0.0)),
-                ready(format!("ground bridge: listening on {listen}")),
-            )
-            .map_err(fail)?;
-            println!(
-                "ground bridge: forwarded {} telemetry, {} events; telecommands {} ({}), {} acks, {} undecodable",
-                r.telemetry,
-                r.events,
-                r.commands,
-                if link.commands { "accepted from the link" } else { "off: plain TCP" },
-                r.acks,
-                r.command_decode_errors
-            );
-            Ok(())
-        }
+        Command::Record { config, out, source } => record(&config, &out, &source),
+        Command::Foxglove { config, listen, source, scene_hz } => foxglove(&config, &listen, &source, scene_hz),
+        Command::Bridge { config, listen, seconds, linger_s } => bridge(&config, &listen, seconds, linger_s),
         Command::Command { kind, argument, config, zenoh, sender, sequence, valid_for, window, timeout } => {
-            let (cfg, dir) = config.load().map_err(|e| (e, 2))?;
+            let (cfg, dir) = config.load().map_err(Error::BadInput)?;
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
             if link.as_ref().is_some_and(|l| !l.commands) {
-                return Err((ground::link::NO_COMMANDS.into(), 2));
+                return Err(bad(ground::link::NO_COMMANDS));
             }
-            let request = ground::command::parse(&kind, argument.as_deref()).map_err(|e| (e, 2))?;
-            msgs::telecommand::check_sender(&sender).map_err(|e| (e, 2))?;
+            let request = ground::command::parse(&kind, argument.as_deref()).map_err(Error::BadInput)?;
+            msgs::telecommand::check_sender(&sender).map_err(Error::BadInput)?;
             if !(valid_for > 0.0 && valid_for <= msgs::telecommand::MAX_WINDOW_S)
                 || !(timeout > 0.0 && timeout.is_finite())
             {
-                return Err((
-                    format!("--valid-for must be in (0, {}] s and --timeout positive", msgs::telecommand::MAX_WINDOW_S),
-                    2,
-                ));
+                return Err(Error::BadInput(format!(
+                    "--valid-for must be in (0, {}] s and --timeout positive",
+                    msgs::telecommand::MAX_WINDOW_S
+                )));
             }
             let o = proc::CommandOptions {
                 request,
@@ -282,36 +243,129 @@ fn run(cli: Cli) -> Result<(), (String, u8)> {
                 valid_for_s: valid_for,
                 timeout: std::time::Duration::from_secs_f64(timeout),
             };
-            let ack = proc::command(&cfg, &o, link.as_ref()).map_err(fail)?;
-            println!("ground command: {} at mission time {:.3} s", ack.describe(), ack.header.sim_time_s);
-            match ack.status() {
-                Some(msgs::telecommand::AckStatus::Accepted) => Ok(()),
-                _ => Err((format!("rejected: {}", ack.describe()), 4)),
-            }
+            command(&cfg, &o, link.as_ref())
         }
         Command::Report { recordings, out, title, animate, every, frame_ms } => {
-            let mut runs = Vec::new();
-            for p in &recordings {
-                runs.push(ground::Recording::open(p).map_err(|e| (e.to_string(), 2))?);
-            }
-            let refs: Vec<&ground::Recording> = runs.iter().collect();
-            let figs = ground::report::write_report(&refs, &out, &title).map_err(|e| (e.to_string(), 1))?;
-            println!("wrote {}/report.md and {} figures", out.display(), figs.len());
-            if animate {
-                use ground::animation::{animate, still, AnimationOptions};
-                let opts = AnimationOptions { every: every as usize, frame_ms, ..Default::default() };
-                let a = animate(&runs[0], &out.join("animation.gif"), opts).map_err(|e| (e.to_string(), 1))?;
-                still(&runs[0], a.first, &out.join("start.png"), (640, 480)).map_err(|e| (e.to_string(), 1))?;
-                still(&runs[0], a.last, &out.join("end.png"), (640, 480)).map_err(|e| (e.to_string(), 1))?;
-                println!(
-                    "wrote {}/animation.gif ({} frames, one per {every} sensor frames), start.png and end.png",
-                    out.display(),
-                    a.frames
-                );
-            }
-            Ok(())
+            report(&recordings, &out, &title, animate.then_some((every, frame_ms)))
         }
     }
+}
+
+/// `ground record`.
+fn record(config: &ConfigArgs, out: &std::path::Path, source: &SceneSource) -> Result<(), Error> {
+    let (cfg, dir) = config.load().map_err(Error::BadInput)?;
+    let (link, scene) = source.open(&cfg, &dir)?;
+    if let Some(d) = out.parent() {
+        std::fs::create_dir_all(d).map_err(|e| Error::Failed(format!("cannot create {}: {e}", d.display())))?;
+    }
+    let r = proc::record(
+        &cfg,
+        out,
+        link.as_ref(),
+        scene,
+        source.seconds,
+        ready(format!("ground record: recording to {}", out.display())),
+    )
+    .map_err(failed)?;
+    println!(
+        "ground record: {} sensor, {} command, {} telemetry, {} events, {} scene; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
+        r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.scene_messages, r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
+    );
+    Ok(())
+}
+
+/// `ground foxglove`.
+fn foxglove(config: &ConfigArgs, listen: &str, source: &SceneSource, scene_hz: f64) -> Result<(), Error> {
+    if !(scene_hz.is_finite() && scene_hz >= 0.0) {
+        return Err(Error::BadInput(format!("--scene-hz {scene_hz}: needs a rate ≥ 0 (0 = every frame)")));
+    }
+    let (cfg, dir) = config.load().map_err(Error::BadInput)?;
+    let addr: std::net::SocketAddr = listen
+        .parse()
+        .map_err(|e| Error::BadInput(format!("--listen {listen}: not an address ({e}); e.g. 127.0.0.1:8765")))?;
+    if !addr.ip().is_loopback() && !cfg.link.allow_insecure {
+        return Err(Error::BadInput(format!("--listen {listen}: off loopback the Foxglove WebSocket (no authentication) needs link.allow_insecure = true")));
+    }
+    let (link, scene) = source.open(&cfg, &dir)?;
+    let r = proc::foxglove(&cfg, listen, link.as_ref(), scene, scene_hz, source.seconds, |a| {
+        use std::io::Write;
+        println!("ground foxglove: serving ws://{a}");
+        let _ = std::io::stdout().flush();
+    })
+    .map_err(failed)?;
+    println!(
+        "ground foxglove: {} sensor, {} command, {} telemetry, {} events; lost {:?}; {} clients; {} messages queued, {} dropped (slow viewers), {} bad requests; {:.2} s",
+        r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.lost, r.server.clients, r.server.queued, r.server.dropped, r.server.bad_requests, r.wall_s
+    );
+    Ok(())
+}
+
+/// `ground bridge`.
+fn bridge(config: &ConfigArgs, listen: &str, seconds: f64, linger_s: f64) -> Result<(), Error> {
+    let (cfg, dir) = config.load().map_err(Error::BadInput)?;
+    let link = secured(ground::link::Mode::Peer, Some(listen), &cfg, &dir)?.ok_or_else(|| bad("no endpoint"))?;
+    let r = proc::bridge(
+        &cfg,
+        &link,
+        seconds,
+        std::time::Duration::from_secs_f64(linger_s.max(0.0)),
+        ready(format!("ground bridge: listening on {listen}")),
+    )
+    .map_err(failed)?;
+    println!(
+        "ground bridge: forwarded {} telemetry, {} events; telecommands {} ({}), {} acks, {} undecodable",
+        r.telemetry,
+        r.events,
+        r.commands,
+        if link.commands { "accepted from the link" } else { "off: plain TCP" },
+        r.acks,
+        r.command_decode_errors
+    );
+    Ok(())
+}
+
+/// `ground command`: exit 0 accepted, 4 rejected.
+fn command(
+    cfg: &msgs::LaunchConfig,
+    o: &proc::CommandOptions,
+    link: Option<&ground::link::LinkConfig>,
+) -> Result<(), Error> {
+    let ack = proc::command(cfg, o, link).map_err(failed)?;
+    println!("ground command: {} at mission time {:.3} s", ack.describe(), ack.header.sim_time_s);
+    match ack.status() {
+        Some(msgs::telecommand::AckStatus::Accepted) => Ok(()),
+        _ => Err(Error::Rejected(format!("rejected: {}", ack.describe()))),
+    }
+}
+
+/// `ground report`, and with `animation` (one frame per `every` sensor
+/// frames, `frame_ms` each) the animation and its stills.
+fn report(
+    recordings: &[PathBuf],
+    out: &std::path::Path,
+    title: &str,
+    animation: Option<(u32, u32)>,
+) -> Result<(), Error> {
+    let mut runs = Vec::new();
+    for p in recordings {
+        runs.push(ground::Recording::open(p).map_err(bad)?);
+    }
+    let refs: Vec<&ground::Recording> = runs.iter().collect();
+    let figs = ground::report::write_report(&refs, out, title).map_err(failed)?;
+    println!("wrote {}/report.md and {} figures", out.display(), figs.len());
+    if let Some((every, frame_ms)) = animation {
+        use ground::animation::{animate, still, AnimationOptions};
+        let opts = AnimationOptions { every: every as usize, frame_ms, ..Default::default() };
+        let a = animate(&runs[0], &out.join("animation.gif"), opts).map_err(failed)?;
+        still(&runs[0], a.first, &out.join("start.png"), (640, 480)).map_err(failed)?;
+        still(&runs[0], a.last, &out.join("end.png"), (640, 480)).map_err(failed)?;
+        println!(
+            "wrote {}/animation.gif ({} frames, one per {every} sensor frames), start.png and end.png",
+            out.display(),
+            a.frames
+        );
+    }
+    Ok(())
 }
 
 fn main() -> ExitCode {

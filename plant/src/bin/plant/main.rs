@@ -9,12 +9,13 @@
 //! energy, nominal energy, thruster bookkeeping) when the mission ends.
 
 mod hil;
+mod rig;
 mod run;
 
 use clap::{Parser, Subcommand};
 use dynamics::Model;
 use runtime::cli::write_file;
-use runtime::{ConfigArgs, LogArgs, RuntimeError};
+use runtime::{ConfigArgs, Exit, ExitError, LogArgs, RuntimeError};
 use std::io::Read;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -30,6 +31,38 @@ struct Cli {
     command: Command,
     #[command(flatten)]
     log: LogArgs,
+}
+
+/// The rig emulator's injected link faults (realtime only).
+#[derive(clap::Args)]
+struct FaultArgs {
+    /// Realtime only, both directions: probability a datagram is lost.
+    #[arg(long, default_value_t = 0.0)]
+    loss: f64,
+    /// Realtime only: one-way delay (ms).
+    #[arg(long, default_value_t = 0.0)]
+    delay_ms: f64,
+    /// Realtime only: extra uniform delay in [0, jitter) (ms).
+    #[arg(long, default_value_t = 0.0)]
+    jitter_ms: f64,
+    /// Realtime only: probability a datagram arrives twice.
+    #[arg(long, default_value_t = 0.0)]
+    duplicate: f64,
+    /// Realtime only: probability a datagram is held one period (later ones overtake it).
+    #[arg(long, default_value_t = 0.0)]
+    reorder: f64,
+}
+
+impl FaultArgs {
+    fn faults(&self) -> plant::link_faults::LinkFaults {
+        plant::link_faults::LinkFaults {
+            loss: self.loss,
+            delay_s: self.delay_ms / 1e3,
+            jitter_s: self.jitter_ms / 1e3,
+            duplicate: self.duplicate,
+            reorder: self.reorder,
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -65,21 +98,8 @@ enum Command {
         /// Exit after this long without a datagram (s).
         #[arg(long, default_value_t = 30.0)]
         idle_timeout_s: f64,
-        /// Realtime only, both directions: probability a datagram is lost.
-        #[arg(long, default_value_t = 0.0)]
-        loss: f64,
-        /// Realtime only: one-way delay (ms).
-        #[arg(long, default_value_t = 0.0)]
-        delay_ms: f64,
-        /// Realtime only: extra uniform delay in [0, jitter) (ms).
-        #[arg(long, default_value_t = 0.0)]
-        jitter_ms: f64,
-        /// Realtime only: probability a datagram arrives twice.
-        #[arg(long, default_value_t = 0.0)]
-        duplicate: f64,
-        /// Realtime only: probability a datagram is held one period (later ones overtake it).
-        #[arg(long, default_value_t = 0.0)]
-        reorder: f64,
+        #[command(flatten)]
+        faults: FaultArgs,
         /// Seed of the injected faults.
         #[arg(long, default_value_t = 1)]
         fault_seed: u64,
@@ -94,113 +114,128 @@ enum Command {
     },
 }
 
-fn config(c: &ConfigArgs) -> Result<(msgs::LaunchConfig, PathBuf), (String, u8)> {
-    c.load().map_err(|e| (e, 2))
+/// Why `plant` stopped early ([`runtime::exit`] has the codes).
+#[derive(Debug, thiserror::Error)]
+enum Error {
+    /// The mission file, an option, an input file.
+    #[error("{0}")]
+    BadInput(String),
+    #[error(transparent)]
+    Runtime(#[from] RuntimeError),
+    /// The report could not be written.
+    #[error("{0}")]
+    Output(String),
 }
 
-fn fail(e: RuntimeError) -> (String, u8) {
-    let code = e.exit_code();
-    (e.to_string(), code)
+impl ExitError for Error {
+    fn exit(&self) -> Exit {
+        match self {
+            Error::BadInput(_) => Exit::BadInput,
+            Error::Runtime(e) => e.exit(),
+            Error::Output(_) => Exit::Failed,
+        }
+    }
 }
 
-fn write_report(out: Option<&PathBuf>, r: &msgs::summary::PlantReport) -> Result<(), (String, u8)> {
+fn bad(e: impl std::fmt::Display) -> Error {
+    Error::BadInput(e.to_string())
+}
+
+fn write_report(out: Option<&PathBuf>, r: &msgs::summary::PlantReport) -> Result<(), Error> {
     if let Some(dir) = out {
-        let json = serde_json::to_string_pretty(r).map_err(|e| (e.to_string(), 1))?;
-        write_file(dir, "plant.json", &(json + "\n")).map_err(|e| (e, 1))?;
+        let json = serde_json::to_string_pretty(r).map_err(|e| Error::Output(e.to_string()))?;
+        write_file(dir, "plant.json", &(json + "\n")).map_err(Error::Output)?;
     }
     Ok(())
 }
 
-fn run(cli: Cli) -> Result<(), (String, u8)> {
+fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Command::Run { config: c, out } => {
-            let (cfg, dir) = config(&c)?;
-            let r = run::run(&cfg, &dir).map_err(fail)?;
+        Command::Run { config, out } => {
+            let (cfg, dir) = config.load().map_err(Error::BadInput)?;
+            let r = run::run(&cfg, &dir)?;
             write_report(out.as_ref(), &r)?;
-            println!(
-                "plant run: {:.3} s simulated, energy {:.4} J",
-                r.time_s,
-                r.energy_per_actuator_j.iter().sum::<f64>()
-            );
+            let energy_j: f64 = r.energy_per_actuator_j.iter().sum();
+            println!("plant run: {:.3} s simulated, energy {energy_j:.4} J", r.time_s);
             Ok(())
         }
-        Command::Hil { config: c, rig, out } => {
-            let (cfg, dir) = config(&c)?;
-            let addr = hil::parse_udp(rig.as_deref().unwrap_or(&cfg.runtime.rig)).map_err(fail)?;
-            // The nominal energy is this mission's, on the described robot.
-            let setup = plant::Setup::new(&cfg, &dir).map_err(|e| (e.to_string(), 2))?;
-            let base = plant::sim_plant::base_report(&cfg, &setup);
-            // The rig must start where the mission does (noise-free readings).
-            let mut quiet = cfg.clone();
-            quiet.plant.sensors = Default::default();
-            let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; 14]).measurement;
-            let st = hil::bridge(&cfg, addr, &start).map_err(fail)?;
-            if let Some(f) = &st.last_frame {
-                let report = msgs::summary::PlantReport {
-                    sensor_to_command_us: st.frame_to_command_us,
-                    rig_to_command_us: st.rig_to_command_us,
-                    ..plant::sim_plant::report_from_frame(&base, f)
-                };
-                write_report(out.as_ref(), &report)?;
-            }
-            println!(
-                "plant hil: {} frames from the rig, {} rejected datagrams, {} stamped off this host's clock",
-                st.received, st.decode_errors, st.rig_clock_unusable
-            );
-            Ok(())
+        Command::Hil { config, rig, out } => hil(&config, rig.as_deref(), out.as_ref()),
+        Command::RigEmulator { config, listen, idle_timeout_s, faults, fault_seed } => {
+            rig_emulator(&config, &listen, idle_timeout_s, faults.faults(), fault_seed)
         }
-        Command::RigEmulator {
-            config: c,
-            listen,
-            idle_timeout_s,
-            loss,
-            delay_ms,
-            jitter_ms,
-            duplicate,
-            reorder,
-            fault_seed,
-        } => {
-            let (cfg, dir) = config(&c)?;
-            let addr = hil::parse_udp(&listen).map_err(fail)?;
-            let idle = std::time::Duration::from_secs_f64(idle_timeout_s);
-            let faults = plant::link_faults::LinkFaults {
-                loss,
-                delay_s: delay_ms / 1e3,
-                jitter_s: jitter_ms / 1e3,
-                duplicate,
-                reorder,
-            };
-            faults.validate().map_err(|e| (format!("link faults: {e}"), 2))?;
-            let realtime = cfg.runtime.mode == msgs::config::TimingMode::Realtime;
-            if !realtime && !faults.is_perfect() {
-                return Err(("link faults need a rig with its own clock: --set runtime.mode=realtime".into(), 2));
-            }
-            if realtime {
-                let r = hil::rig_emulator_realtime(&cfg, &dir, addr, idle, faults, fault_seed).map_err(fail)?;
-                println!("rig emulator (realtime): {}", serde_json::to_string(&r).map_err(|e| (e.to_string(), 1))?);
-                return Ok(());
-            }
-            let st = hil::rig_emulator(&cfg, &dir, addr, idle).map_err(fail)?;
-            println!("rig emulator: {} datagrams, {} rejected", st.received, st.decode_errors);
-            Ok(())
-        }
-        Command::DynEval { file, urdf } => {
-            let model = match urdf {
-                Some(p) => Model::from_urdf_file(&p).map_err(|e| (e.to_string(), 2))?,
-                None => Model::sffr14(),
-            };
-            let mut text = String::new();
-            match file.as_deref() {
-                None => std::io::stdin().read_to_string(&mut text),
-                Some(p) if p.as_os_str() == "-" => std::io::stdin().read_to_string(&mut text),
-                Some(p) => std::fs::File::open(p).and_then(|mut f| f.read_to_string(&mut text)),
-            }
-            .map_err(|e| (format!("cannot read input: {e}"), 2))?;
-            let out = dynamics::dyn_eval::evaluate_json(&model, &text).map_err(|e| (e.to_string(), 2))?;
-            println!("{out}");
-            Ok(())
-        }
+        Command::DynEval { file, urdf } => dyn_eval(file.as_deref(), urdf.as_deref()),
     }
+}
+
+/// `plant hil`: the bridge to the rig, and the truth side's report from its last frame.
+fn hil(config: &ConfigArgs, rig: Option<&str>, out: Option<&PathBuf>) -> Result<(), Error> {
+    let (cfg, dir) = config.load().map_err(Error::BadInput)?;
+    let addr = hil::parse_udp(rig.unwrap_or(&cfg.runtime.rig))?;
+    // The nominal energy is this mission's, on the described robot.
+    let setup = plant::Setup::new(&cfg, &dir).map_err(bad)?;
+    let base = plant::sim_plant::base_report(&cfg, &setup);
+    // The rig must start where the mission does (noise-free readings).
+    let mut quiet = cfg.clone();
+    quiet.plant.sensors = Default::default();
+    let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; 14]).measurement;
+    let st = hil::bridge(&cfg, addr, &start)?;
+    if let Some(f) = &st.last_frame {
+        let report = msgs::summary::PlantReport {
+            sensor_to_command_us: st.frame_to_command_us,
+            rig_to_command_us: st.rig_to_command_us,
+            ..plant::sim_plant::report_from_frame(&base, f)
+        };
+        write_report(out, &report)?;
+    }
+    println!(
+        "plant hil: {} frames from the rig, {} rejected datagrams, {} stamped off this host's clock",
+        st.received, st.decode_errors, st.rig_clock_unusable
+    );
+    Ok(())
+}
+
+/// `plant rig-emulator`: lockstep, or on its own clock with link faults.
+fn rig_emulator(
+    config: &ConfigArgs,
+    listen: &str,
+    idle_timeout_s: f64,
+    faults: plant::link_faults::LinkFaults,
+    fault_seed: u64,
+) -> Result<(), Error> {
+    let (cfg, dir) = config.load().map_err(Error::BadInput)?;
+    let addr = hil::parse_udp(listen)?;
+    let idle = std::time::Duration::from_secs_f64(idle_timeout_s);
+    faults.validate().map_err(|e| Error::BadInput(format!("link faults: {e}")))?;
+    let realtime = cfg.runtime.mode == msgs::config::TimingMode::Realtime;
+    if !realtime && !faults.is_perfect() {
+        return Err(bad("link faults need a rig with its own clock: --set runtime.mode=realtime"));
+    }
+    if realtime {
+        let r = rig::realtime(&cfg, &dir, addr, idle, faults, fault_seed)?;
+        println!("rig emulator (realtime): {}", serde_json::to_string(&r).map_err(|e| Error::Output(e.to_string()))?);
+        return Ok(());
+    }
+    let st = rig::lockstep(&cfg, &dir, addr, idle)?;
+    println!("rig emulator: {} datagrams, {} rejected", st.datagrams, st.decode_errors);
+    Ok(())
+}
+
+/// `plant dyn-eval`: the dynamics at states read as JSON.
+fn dyn_eval(file: Option<&std::path::Path>, urdf: Option<&std::path::Path>) -> Result<(), Error> {
+    let model = match urdf {
+        Some(p) => Model::from_urdf_file(p).map_err(bad)?,
+        None => Model::sffr14(),
+    };
+    let mut text = String::new();
+    match file {
+        None => std::io::stdin().read_to_string(&mut text),
+        Some(p) if p.as_os_str() == "-" => std::io::stdin().read_to_string(&mut text),
+        Some(p) => std::fs::File::open(p).and_then(|mut f| f.read_to_string(&mut text)),
+    }
+    .map_err(|e| Error::BadInput(format!("cannot read input: {e}")))?;
+    let out = dynamics::dyn_eval::evaluate_json(&model, &text).map_err(bad)?;
+    println!("{out}");
+    Ok(())
 }
 
 fn main() -> ExitCode {

@@ -6,9 +6,8 @@
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{mono_ns, topic, ActuatorCommand, Mode, SensorFrame};
 use msgs::summary::PlantReport;
-use plant::sim_plant::{command_is_valid, limits};
 use plant::SimPlant;
-use runtime::bus::{discard_notifications, drain, send, spin_then_wait, Bus, Pub};
+use runtime::bus::{discard_notifications, drain, send, spin_then_wait, Bus, Listen, Pub, Sub};
 use runtime::clock::Ticker;
 use runtime::stats::AnswerLatency;
 use runtime::RuntimeError;
@@ -17,6 +16,8 @@ use std::time::Duration;
 
 struct PlantSide {
     sim: SimPlant,
+    commands: Sub<ActuatorCommand>,
+    command_ready: Listen,
     frames: Pub<SensorFrame>,
     ready: runtime::bus::Notify,
     /// Frame sent → its answering command received.
@@ -52,116 +53,129 @@ fn dynamics(e: plant::DynamicsFailure) -> RuntimeError {
 pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeError> {
     let sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
     let bus = Bus::new(&cfg.mission.instance, "plant")?;
-    let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
-    let command_ready = bus.listener(topic::COMMAND_READY)?;
     let mut p = PlantSide {
         sim,
+        commands: bus.subscriber::<ActuatorCommand>(topic::COMMAND)?,
+        command_ready: bus.listener(topic::COMMAND_READY)?,
         frames: bus.publisher::<SensorFrame>(topic::SENSOR)?,
         ready: bus.notifier(topic::SENSOR_READY)?,
         latency: AnswerLatency::default(),
     };
-    let lim = limits(cfg);
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
-    let substeps = cfg.substeps();
-    let mut applied_mean = [0.0; 14];
-    p.publish(&applied_mean)?;
-    let spin = Duration::from_micros(cfg.runtime.lockstep_spin_us as u64);
+    p.publish(&[0.0; 14])?;
     match cfg.runtime.mode {
-        TimingMode::Lockstep => loop {
-            if bus.terminated() {
-                return Ok(p.report());
+        TimingMode::Lockstep => lockstep(cfg, &bus, &mut p),
+        TimingMode::Realtime => realtime(cfg, &bus, &mut p),
+    }
+}
+
+/// One control period per command, woken by the flight's command events.
+fn lockstep(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantReport, RuntimeError> {
+    let spin = Duration::from_micros(cfg.runtime.lockstep_spin_us as u64);
+    loop {
+        if bus.terminated() {
+            return Ok(p.report());
+        }
+        if !spin_then_wait(&p.commands, &p.command_ready, spin, Duration::from_millis(100))? {
+            // Nobody answered: a flight process may have connected since
+            // the last frame; hand it the history (the newest frame).
+            use iceoryx2::port::update_connections::UpdateConnections;
+            let _ = p.frames.update_connections();
+            let _ = p.ready.notify();
+        }
+        // The command for the newest frame (sequence seq − 1).
+        let mut cmd = None;
+        let want = p.sim.seq - 1;
+        drain(&p.commands, |c| {
+            if c.sensor_sequence == want {
+                cmd = Some(c);
             }
-            if !spin_then_wait(&commands, &command_ready, spin, Duration::from_millis(100))? {
-                // Nobody answered: a flight process may have connected since
-                // the last frame; hand it the history (the newest frame).
-                use iceoryx2::port::update_connections::UpdateConnections;
-                let _ = p.frames.update_connections();
-                let _ = p.ready.notify();
-            }
-            // The command for the newest frame (sequence seq − 1).
-            let mut cmd = None;
-            let want = p.sim.seq - 1;
-            drain(&commands, |c| {
-                if c.sensor_sequence == want {
-                    cmd = Some(c);
-                }
-            })?;
-            let Some(c) = cmd else { continue };
+        })?;
+        let Some(c) = cmd else { continue };
+        p.answered(&c);
+        if c.mode == Mode::End.code() {
+            return Ok(p.report());
+        }
+        let u = p.sim.admit(&c);
+        let applied_mean = p.sim.advance_period(&u).map_err(dynamics)?;
+        p.publish(&applied_mean)?;
+        // The frame is out: the flight is computing now.
+        discard_notifications(&p.command_ready);
+    }
+}
+
+/// The plant's own fixed-rate clock: the newest command held, zero after
+/// the command timeout ([`SimPlant::hold`]), a frame every control period.
+fn realtime(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantReport, RuntimeError> {
+    // The plant's clock needs the same protection as the flight loop.
+    for w in runtime::clock::realtime_setup(&cfg.plant.realtime) {
+        tracing::warn!(what = %w, "real-time setup refused; continuing without it");
+    }
+    let mut ticker = Ticker::new((1e9 / cfg.plant.rate_hz).round() as u64)?;
+    let mut mean = PeriodMean::new(cfg.substeps());
+    // Without a flight process the plant still stops eventually.
+    let give_up_s = cfg.mission.duration() + 30.0;
+    let mut overruns = 0u64;
+    loop {
+        let tick = ticker.wait()?;
+        if bus.terminated() {
+            return Ok(p.report());
+        }
+        let mut newest = None;
+        drain(&p.commands, |c| newest = Some(c))?;
+        if let Some(c) = newest {
             p.answered(&c);
             if c.mode == Mode::End.code() {
                 return Ok(p.report());
             }
-            let u = p.sim.admit(&c);
-            applied_mean = p.sim.advance_period(&u).map_err(dynamics)?;
-            p.publish(&applied_mean)?;
-            // The frame is out: the flight is computing now.
-            discard_notifications(&command_ready);
-        },
-        TimingMode::Realtime => {
-            // The plant's clock needs the same protection as the flight loop.
-            for w in runtime::clock::realtime_setup(&cfg.plant.realtime) {
-                tracing::warn!(what = %w, "real-time setup refused; continuing without it");
-            }
-            let period_ns = (1e9 / cfg.plant.rate_hz).round() as u64;
-            let timeout_ns = (cfg.runtime.command_timeout_periods as f64 * cfg.control_period() * 1e9) as u64;
-            let mut ticker = Ticker::new(period_ns)?;
-            let mut hold = [0.0; 14];
-            let mut last_cmd_ns: Option<u64> = None;
-            let mut sum = [0.0; 14];
-            let mut n = 0usize;
-            // Without a flight process the plant still stops eventually.
-            let give_up_s = cfg.mission.duration() + 30.0;
-            let mut overruns = 0u64;
-            loop {
-                let tick = ticker.wait()?;
-                if bus.terminated() {
-                    return Ok(p.report());
-                }
-                let mut newest = None;
-                drain(&commands, |c| newest = Some(c))?;
-                if let Some(c) = newest {
-                    p.answered(&c);
-                    if c.mode == Mode::End.code() {
-                        return Ok(p.report());
-                    }
-                    if command_is_valid(&c, &lim) {
-                        last_cmd_ns = Some(mono_ns());
-                    }
-                    hold = p.sim.admit(&c);
-                }
-                // Flight silent: no thruster left firing.
-                if last_cmd_ns.is_none_or(|t| mono_ns().saturating_sub(t) > timeout_ns) {
-                    hold = [0.0; 14];
-                }
-                // A late wake-up (the timer counted more than one period)
-                // catches up: one step per period elapsed, so the truth's
-                // time stays the wall clock's and the frames keep their
-                // phase (stepping once would let both slip a step a time).
-                if tick.periods > 1 {
-                    overruns += tick.skipped();
-                    if overruns == tick.skipped() || overruns.is_power_of_two() {
-                        tracing::warn!(overrun_periods = overruns, "plant woke late; steps caught up");
-                    }
-                }
-                for _ in 0..tick.periods {
-                    let a = p.sim.step(&hold).map_err(dynamics)?;
-                    for i in 0..14 {
-                        sum[i] += a[i];
-                    }
-                    n += 1;
-                    if n == substeps {
-                        applied_mean = sum.map(|x| x / n as f64);
-                        sum = [0.0; 14];
-                        n = 0;
-                        p.publish(&applied_mean)?;
-                    }
-                }
-                if p.sim.truth.time_s > give_up_s {
-                    return Err(RuntimeError::Protocol(format!(
-                        "no END from flight {give_up_s:.0} s into the mission"
-                    )));
-                }
+            p.sim.hold(&c);
+        }
+        // A late wake-up (the timer counted more than one period)
+        // catches up: one step per period elapsed, so the truth's
+        // time stays the wall clock's and the frames keep their
+        // phase (stepping once would let both slip a step a time).
+        if tick.periods > 1 {
+            overruns += tick.skipped();
+            if overruns == tick.skipped() || overruns.is_power_of_two() {
+                tracing::warn!(overrun_periods = overruns, "plant woke late; steps caught up");
             }
         }
+        for _ in 0..tick.periods {
+            let u = p.sim.held();
+            let a = p.sim.step(&u).map_err(dynamics)?;
+            if let Some(applied_mean) = mean.add(a.as_slice()) {
+                p.publish(&applied_mean)?;
+            }
+        }
+        if p.sim.truth.time_s > give_up_s {
+            return Err(RuntimeError::Protocol(format!("no END from flight {give_up_s:.0} s into the mission")));
+        }
+    }
+}
+
+/// The mean applied outputs over a control period's plant steps.
+struct PeriodMean {
+    sum: [f64; 14],
+    n: usize,
+    substeps: usize,
+}
+
+impl PeriodMean {
+    fn new(substeps: usize) -> Self {
+        Self { sum: [0.0; 14], n: 0, substeps }
+    }
+
+    /// One step's applied outputs; the period's mean when it is complete.
+    fn add(&mut self, applied: &[f64]) -> Option<[f64; 14]> {
+        for (s, a) in self.sum.iter_mut().zip(applied) {
+            *s += a;
+        }
+        self.n += 1;
+        if self.n < self.substeps {
+            return None;
+        }
+        let mean = self.sum.map(|x| x / self.n as f64);
+        (self.sum, self.n) = ([0.0; 14], 0);
+        Some(mean)
     }
 }

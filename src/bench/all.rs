@@ -3,8 +3,8 @@
 //! machine description, medians, percentiles and the ratios the targets
 //! are stated in. `--quick` shrinks every count (the CI smoke run).
 
-use super::bench_loop;
-use super::ipc_bench::{self, Latency, Transport};
+use super::ipc::{self, Latency, Transport};
+use super::looptiming;
 use crate::sim::{Lockstep, SimOptions};
 use dynamics::{aba, bias, crba, Data, Model, Rk4};
 use msgs::config::{LaunchConfig, RealtimeSetup};
@@ -225,7 +225,7 @@ pub struct Ipc {
 pub fn ipc(samples: usize) -> Result<Ipc, String> {
     let mut results = Vec::new();
     for t in [Transport::Iceoryx2, Transport::Zenoh, Transport::Udp] {
-        results.push(ipc_bench::ping(t, samples, (samples / 10).max(50))?);
+        results.push(ipc::ping(t, samples, (samples / 10).max(50))?);
     }
     let base = results[0].p99_us.max(1e-3);
     let p99_over_iceoryx2 = results.iter().map(|r| (r.transport.to_string(), r.p99_us / base)).collect();
@@ -244,16 +244,16 @@ pub struct Loop {
 }
 
 pub fn flight_loop(cfg: &LaunchConfig, seconds: f64) -> Result<Loop, String> {
-    let (normal, _) = bench_loop::run(cfg, 1000.0, seconds, None)?;
+    let (normal, _) = looptiming::run(cfg, 1000.0, seconds, None)?;
     let rt = RealtimeSetup { sched_fifo_priority: 80, mlockall: true, cpu_affinity: Vec::new() };
-    let (realtime, realtime_warnings) = bench_loop::run(cfg, 1000.0, seconds, Some(&rt))?;
+    let (realtime, realtime_warnings) = looptiming::run(cfg, 1000.0, seconds, Some(&rt))?;
     // Back to normal scheduling for what follows.
     // SAFETY: sched_setscheduler on this thread with a valid param.
     unsafe {
         let p = libc::sched_param { sched_priority: 0 };
         libc::sched_setscheduler(0, libc::SCHED_OTHER, &p);
     }
-    let rate = super::bench_loop::miss_rate;
+    let rate = looptiming::miss_rate;
     Ok(Loop {
         rate_hz: 1000.0,
         seconds,

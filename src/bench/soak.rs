@@ -32,11 +32,11 @@ pub fn run(config: &Path, minutes: f64, out_dir: &Path) -> Result<SoakReport, St
     let common = |c: &mut Command| {
         c.arg("--config").arg(config).args(["--set", "runtime.mode=realtime", "--set", &dur, "--instance", &inst]);
     };
-    let mut p = Command::new(super::launch::sibling("plant")?);
+    let mut p = Command::new(crate::launch::sibling("plant")?);
     p.args(["run", "--out"]).arg(out_dir);
     common(&mut p);
     let mut plant = p.stderr(Stdio::piped()).stdout(Stdio::null()).spawn().map_err(|e| e.to_string())?;
-    let mut f = Command::new(super::launch::sibling("flight")?);
+    let mut f = Command::new(crate::launch::sibling("flight")?);
     f.args(["run", "--out"]).arg(out_dir);
     common(&mut f);
     let mut flight = f.stderr(Stdio::piped()).stdout(Stdio::null()).spawn().map_err(|e| e.to_string())?;

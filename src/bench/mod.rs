@@ -1,0 +1,12 @@
+//! The benchmarks that are not criterion micro-benchmarks: they start
+//! processes, hold a loop at its rate or fly whole missions.
+//!
+//! * [`all`]: the whole performance report in one run (`sffr bench all`).
+//! * [`looptiming`]: a loop at a fixed rate, cyclictest-style.
+//! * [`ipc`]: one-way latency between two processes (iceoryx2, Zenoh, UDP).
+//! * [`soak`]: one long realtime mission as separate processes.
+
+pub mod all;
+pub mod ipc;
+pub mod looptiming;
+pub mod soak;
