@@ -150,19 +150,19 @@ impl GainTracker {
     }
 
     fn sample(&mut self, k: usize, ctl: &Controller, plant: &SimPlant) {
-        let (Some(tg), flight::Estimator::Rpem { model, .. }) = (self.truth.as_mut(), &ctl.estimator) else { return };
+        let (Some(tg), flight::Estimator::Rpem { model, .. }) = (self.truth.as_mut(), &ctl.estimator()) else { return };
         if k % Self::EVERY != 0 {
             return;
         }
         let b = tg.at(&plant.truth, ctl.arm_outputs());
-        let ratio: [f64; N] = std::array::from_fn(|i| ctl.last.b1_dominant[i] / b[(i, model.dominant[i])]);
-        self.time_s.push(ctl.last.time_s);
+        let ratio: [f64; N] = std::array::from_fn(|i| ctl.last().b1_dominant[i] / b[(i, model.dominant[i])]);
+        self.time_s.push(ctl.last().time_s);
         self.ratio.push(ratio);
         if k >= self.from_cycle {
             for (i, r) in ratio.iter().enumerate() {
                 let err = (r - 1.0).abs();
                 self.per_output[i].push(err);
-                self.within_d += u64::from(err <= ctl.last.d_diag[i]);
+                self.within_d += u64::from(err <= ctl.last().d_diag[i]);
             }
         }
     }
@@ -276,7 +276,7 @@ pub fn run_recorded(
             break;
         }
         let cmd = ports.command.take().map(|c| plant.admit(&c)).unwrap_or([0.0; 14]);
-        let cyc = app.ctl.last;
+        let cyc = app.ctl.last();
         gains.sample(k, &app.ctl, &plant);
         let applied = plant.advance_period(&cmd)?;
         frame = plant.frame(&applied);

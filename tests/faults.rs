@@ -626,7 +626,7 @@ fn estimator_divergence_is_detected_reset_and_control_stays_bounded() {
     let limits = flight::controller::actuator_limits(&cfg);
     for k in 0..1500 {
         if k == 500 || k == 900 {
-            let flight::Estimator::Rpem { model, .. } = &mut ls.controller.estimator else { panic!("rpem mode") };
+            let flight::Estimator::Rpem { model, .. } = ls.controller.estimator_mut() else { panic!("rpem mode") };
             if k == 500 {
                 model.models[3].theta[0] = f64::NAN; // forced NaN
             } else {
@@ -637,9 +637,9 @@ fn estimator_divergence_is_detected_reset_and_control_stays_bounded() {
         assert!(u.iter().zip(limits.iter()).all(|(x, l)| x.is_finite() && x.abs() <= *l), "cycle {k}: {u}");
         ls.advance(&u).unwrap();
     }
-    let flight::Estimator::Rpem { model, .. } = &ls.controller.estimator else { unreachable!() };
+    let flight::Estimator::Rpem { model, .. } = &ls.controller.estimator() else { unreachable!() };
     assert!(model.resets() >= 2, "resets {}", model.resets());
-    assert!(ls.controller.last.e.amax() < 1e-3, "tracking after the resets: {}", ls.controller.last.e.amax());
+    assert!(ls.controller.last().e.amax() < 1e-3, "tracking after the resets: {}", ls.controller.last().e.amax());
 }
 
 /// A control-step fallback during a running mission is counted by cause

@@ -414,7 +414,7 @@ impl FlightApp {
 
     /// An event when the estimator reset itself to the prior (divergence).
     fn estimator_events<P: FlightPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
-        if let Estimator::Rpem { model, .. } = &self.ctl.estimator {
+        if let Estimator::Rpem { model, .. } = &self.ctl.estimator() {
             let r = model.resets();
             if r > self.resets_seen {
                 self.resets_seen = r;
@@ -422,7 +422,7 @@ impl FlightApp {
                 self.event(ports, EventKind::EstimatorReset, "rpem_reset_to_prior")?;
             }
         }
-        let (now, seen) = (self.ctl.fallbacks, self.fallbacks_seen);
+        let (now, seen) = (self.ctl.fallbacks(), self.fallbacks_seen);
         self.fallbacks_seen = now;
         for (code, n, before) in [
             ("h_not_pd", now.h_not_pd, seen.h_not_pd),

@@ -47,6 +47,27 @@ pub struct Cycle {
     pub k_fallback: bool,
 }
 
+impl Cycle {
+    /// Before the first step: the plan's start, every figure zero.
+    fn at_start(desired: Desired) -> Self {
+        let zero = V14::zeros();
+        Self {
+            time_s: 0.0,
+            desired,
+            y: zero,
+            e: zero,
+            s: zero,
+            eta: zero,
+            k: zero,
+            command: zero,
+            prediction_error: zero,
+            b1_dominant: zero,
+            d_diag: zero,
+            k_fallback: false,
+        }
+    }
+}
+
 /// Gains and bounds, from the mission file.
 #[derive(Clone, Debug)]
 pub struct Gains {
@@ -104,23 +125,25 @@ pub enum ControllerError {
     Rpem(#[from] RpemError),
 }
 
+/// The control law on its estimator, one mission: its state is private,
+/// changed only by [`Controller::step`] and [`Controller::restart_after_gap`].
 pub struct Controller {
-    pub scenario: Scenario,
-    pub gains: Gains,
-    pub plan: Plan,
-    pub estimator: Estimator,
-    pub period_s: f64,
+    scenario: Scenario,
+    gains: Gains,
+    plan: Plan,
+    estimator: Estimator,
+    period_s: f64,
     /// Actuator limits (saturation), actuator order.
-    pub limits: V14,
-    pub last: Cycle,
+    limits: V14,
+    last: Cycle,
     /// Sigma-delta shaping of sub-threshold servo commands, if enabled.
-    pub modulator: Option<crate::modulation::DeadZoneModulator>,
+    modulator: Option<crate::modulation::DeadZoneModulator>,
     /// Pulse-width pulse-frequency modulation of the base command for
     /// on-off thrusters (`[flight.pwpf]`), if enabled.
-    pub pwpf: Option<crate::modulation::Pwpf>,
+    pwpf: Option<crate::modulation::Pwpf>,
     /// The control law (`mission.controller`): η, the robust term, and in
     /// model mode the commanded output acceleration.
-    pub law: Box<dyn crate::laws::ControlLaw>,
+    law: Box<dyn crate::laws::ControlLaw>,
     /// Capture with `capture.target_estimate = "fit"`: the target's motion
     /// from the frames before release, the reach re-aimed at release.
     target: Option<reference::target_fit::TargetTracker>,
@@ -130,9 +153,9 @@ pub struct Controller {
     /// histories and the law's state instead of updating across the gap.
     restart: bool,
     /// Fallbacks of the control step so far, by cause.
-    pub fallbacks: msgs::summary::Fallbacks,
+    fallbacks: msgs::summary::Fallbacks,
     /// Between the frames and the law (`[flight.navigation]`; off = raw frames).
-    pub navigation: crate::navigation::Navigation,
+    navigation: crate::navigation::Navigation,
 }
 
 /// The estimator the law runs on: `mission.estimator`, except for a
@@ -165,6 +188,72 @@ pub fn actuator_limits(cfg: &LaunchConfig) -> V14 {
     V14::from(cfg.actuators.limits())
 }
 
+/// The RPEM estimator with its prior input gains from the flight model,
+/// once: at the initial state, and for the end-effector outputs at the
+/// planned release configuration.
+fn rpem_estimator(
+    cfg: &LaunchConfig,
+    mut flight_model: OutputModel,
+    plan: &Plan,
+    initial: &Measurement,
+) -> Result<Estimator, ControllerError> {
+    let scenario = cfg.mission.scenario;
+    let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+    let q = measurement_q(initial);
+    paper_from_state(&q.0, &q.1, &mut qp, &mut qdp);
+    let gain0 = flight_model.input_gain(&qp, &[0.0; 14], scenario, ArmOutputs::Joints);
+    let release_gain = match plan {
+        Plan::Capture(p) => {
+            let tr = p.t_release_s;
+            let mut qr = [0.0; 14];
+            let c0 = p.target(tr) + p.rel_goal;
+            qr[0..3].copy_from_slice(c0.as_slice());
+            qr[3..6].copy_from_slice(p.euler_goal.as_slice());
+            qr[6..14].copy_from_slice(&p.home);
+            flight_model.input_gain(&qr, &[0.0; 14], scenario, ArmOutputs::EndEffectors)
+        }
+        Plan::Sine(_) => gain0,
+    };
+    let r = &cfg.estimator.rpem;
+    let prominent = r.prominent_inputs(scenario);
+    let (gain0, release_gain) = match r.prior {
+        GainPrior::Model | GainPrior::ModelLive => (gain0, release_gain),
+        GainPrior::Magnitude => (magnitude_guess(&gain0, &prominent), magnitude_guess(&release_gain, &prominent)),
+    };
+    let params = DirectModelParams {
+        orders: Orders::from_array(r.orders),
+        prominent,
+        r1: r.r1,
+        r2: r.r2,
+        p0: r.p0,
+        p_cap: r.p_cap,
+        variance_forgetting: r.variance_forgetting,
+        period_s: cfg.control_period(),
+        structure: r.structure,
+    };
+    let live = (r.prior == GainPrior::ModelLive).then(|| Box::new(flight_model));
+    Ok(Estimator::Rpem {
+        model: Box::new(DirectModel::new(params, &gain0)?),
+        release_gain: Box::new(release_gain),
+        live,
+    })
+}
+
+/// Sigma-delta shaping of sub-threshold servo commands
+/// (`control.deadzone_modulation`); none on on-off base axes.
+fn deadzone_modulator(cfg: &LaunchConfig) -> Option<crate::modulation::DeadZoneModulator> {
+    cfg.control.deadzone_modulation.then(|| {
+        let a = &cfg.actuators;
+        let onoff = cfg.mission.base_actuators == msgs::config::BaseActuators::Onoff;
+        crate::modulation::DeadZoneModulator::new(V14::from_fn(|i, _| match i {
+            0..=5 if onoff => 0.0,
+            0..=2 => a.base_force.threshold,
+            3..=5 => a.base_moment.threshold,
+            _ => a.joint.threshold,
+        }))
+    })
+}
+
 impl Controller {
     /// Build the controller for `cfg`. `flight_model` is the flight side's
     /// own (mismatched) model; `initial` the first sensor frame.
@@ -176,91 +265,20 @@ impl Controller {
         let law = crate::laws::build(cfg)?;
         let init = reference::plan::InitialState::from_measurement(initial);
         let plan = Plan::new(cfg, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
-        let scenario = cfg.mission.scenario;
-        let period_s = cfg.control_period();
         let estimator = match estimator_kind(cfg) {
             EstimatorKind::Model => Estimator::Model(Box::new(flight_model)),
-            EstimatorKind::Rpem => {
-                // Prior input gains from the nominal model, once: at the
-                // initial state, and for the end-effector outputs at the
-                // planned release configuration.
-                let mut qp = [0.0; 14];
-                let mut qdp = [0.0; 14];
-                let q = measurement_q(initial);
-                paper_from_state(&q.0, &q.1, &mut qp, &mut qdp);
-                let gain0 = flight_model.input_gain(&qp, &[0.0; 14], scenario, ArmOutputs::Joints);
-                let release_gain = match &plan {
-                    Plan::Capture(p) => {
-                        let tr = p.t_release_s;
-                        let mut qr = [0.0; 14];
-                        let c0 = p.target(tr) + p.rel_goal;
-                        qr[0..3].copy_from_slice(c0.as_slice());
-                        qr[3..6].copy_from_slice(p.euler_goal.as_slice());
-                        qr[6..14].copy_from_slice(&p.home);
-                        flight_model.input_gain(&qr, &[0.0; 14], scenario, ArmOutputs::EndEffectors)
-                    }
-                    Plan::Sine(_) => gain0,
-                };
-                let r = &cfg.estimator.rpem;
-                let prominent = r.prominent_inputs(scenario);
-                let (gain0, release_gain) = match r.prior {
-                    GainPrior::Model | GainPrior::ModelLive => (gain0, release_gain),
-                    GainPrior::Magnitude => {
-                        (magnitude_guess(&gain0, &prominent), magnitude_guess(&release_gain, &prominent))
-                    }
-                };
-                let params = DirectModelParams {
-                    orders: Orders::from_array(r.orders),
-                    prominent,
-                    r1: r.r1,
-                    r2: r.r2,
-                    p0: r.p0,
-                    p_cap: r.p_cap,
-                    variance_forgetting: r.variance_forgetting,
-                    period_s,
-                    structure: r.structure,
-                };
-                let live = (r.prior == GainPrior::ModelLive).then(|| Box::new(flight_model));
-                Estimator::Rpem {
-                    model: Box::new(DirectModel::new(params, &gain0)?),
-                    release_gain: Box::new(release_gain),
-                    live,
-                }
-            }
+            EstimatorKind::Rpem => rpem_estimator(cfg, flight_model, &plan, initial)?,
         };
-        let zero = V14::zeros();
-        let des = plan.desired(0.0);
+        let period_s = cfg.control_period();
         Ok(Self {
-            scenario,
+            scenario: cfg.mission.scenario,
             gains: Gains::from_config(cfg),
+            last: Cycle::at_start(plan.desired(0.0)),
             plan,
             estimator,
             period_s,
             limits: actuator_limits(cfg),
-            last: Cycle {
-                time_s: 0.0,
-                desired: des,
-                y: zero,
-                e: zero,
-                s: zero,
-                eta: zero,
-                k: zero,
-                command: zero,
-                prediction_error: zero,
-                b1_dominant: zero,
-                d_diag: zero,
-                k_fallback: false,
-            },
-            modulator: cfg.control.deadzone_modulation.then(|| {
-                let a = &cfg.actuators;
-                let onoff = cfg.mission.base_actuators == msgs::config::BaseActuators::Onoff;
-                crate::modulation::DeadZoneModulator::new(V14::from_fn(|i, _| match i {
-                    0..=5 if onoff => 0.0,
-                    0..=2 => a.base_force.threshold,
-                    3..=5 => a.base_moment.threshold,
-                    _ => a.joint.threshold,
-                }))
-            }),
+            modulator: deadzone_modulator(cfg),
             pwpf: match cfg.actuators.onoff.rated() {
                 Some(rated) if cfg.flight.pwpf.enabled => {
                     Some(crate::modulation::Pwpf::new(&cfg.flight.pwpf, rated, period_s))
@@ -299,6 +317,47 @@ impl Controller {
         } else {
             m
         };
+        let x = self.sliding(m);
+        let mut cx = LawContext {
+            gains: &self.gains,
+            scenario: self.scenario,
+            period_s: self.period_s,
+            law: &mut *self.law,
+            fallbacks: &mut self.fallbacks,
+        };
+        let out = match &mut self.estimator {
+            Estimator::Rpem { model, release_gain, live } => {
+                let first = self.cycles == 0;
+                rpem_command(&mut cx, model, release_gain, live.as_deref_mut(), m, &x, first)
+            }
+            Estimator::Model(om) => model_command(&mut cx, om, m, &x),
+        };
+        let command = self.shape(&out.command);
+        if out.fallback {
+            self.fallbacks.k_no_positive += 1;
+        }
+        self.cycles += 1;
+        self.last = Cycle {
+            time_s: m.time_s,
+            desired: x.des,
+            y: x.y,
+            e: x.e,
+            s: x.s,
+            eta: x.eta,
+            k: out.k,
+            command,
+            prediction_error: out.prediction_error,
+            b1_dominant: out.b1_dominant,
+            d_diag: out.d_diag,
+            k_fallback: out.fallback,
+        };
+        command
+    }
+
+    /// The plan, the outputs and the sliding distance at the frame's time
+    /// (the target re-aimed first); the law's state reset where the
+    /// outputs switch meaning or control resumes after a gap.
+    fn sliding(&mut self, m: &Measurement) -> SlidingState {
         let t = m.time_s;
         if let Some(tr) = self.target.as_mut() {
             tr.on_frame(&mut self.plan, m);
@@ -312,93 +371,17 @@ impl Controller {
         let (e, ed) = tracking_errors(&y, &yd, &des, self.scenario);
         let s = ed + g.lambda.component_mul(&e);
         let law = &mut self.law;
-        let eta_v = V14::from_fn(|i, _| law.eta(g, i, s[i]));
-        let t_c = self.period_s;
+        let eta = V14::from_fn(|i, _| law.eta(g, i, s[i]));
         let restart = std::mem::take(&mut self.restart);
         if switched || restart {
             law.reset();
         }
-        let mut pred_err = V14::zeros();
-        // The fixed D unless this cycle estimated one.
-        let mut d_diag = g.d.diagonal();
-        let (command, k, fallback, b1_dominant) = match &mut self.estimator {
-            Estimator::Rpem { model, release_gain, live } => {
-                let u_prev = V14::from_column_slice(&m.applied);
-                if switched {
-                    model.reprior(6..12, release_gain, &s, &u_prev);
-                }
-                if restart {
-                    model.restart(&s, &u_prev);
-                } else if self.cycles > 0 {
-                    pred_err = model.update(&s, &u_prev, !switched);
-                }
-                if let Some(om) = live {
-                    let (q, v) = measurement_q(m);
-                    let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
-                    paper_from_state(&q, &v, &mut qp, &mut qdp);
-                    model.set_couplings(&om.input_gain(&qp, &qdp, self.scenario, arms));
-                }
-                let (s0, b1) = model.predict(&s);
-                // Equivalent output acceleration the plant needs: ν ≈ (s − ŝ0)/T.
-                let nu = (s - s0) / t_c;
-                let gain = match g.uncertainty {
-                    UncertaintySource::Fixed => {
-                        let f =
-                            V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
-                        switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v)
-                    }
-                    UncertaintySource::Estimated => {
-                        // Eq. (29) with this cycle's bounds: F from the
-                        // innovation less its sensor-noise part, D from the
-                        // gains' covariance mapped through B̂1⁻¹.
-                        let f =
-                            V14::from_fn(|i, _| g.f_bound[i].max(g.d_sigmas * model.model_error_var(i).sqrt() / t_c));
-                        let mut delta = M14::zeros();
-                        model.gain_bounds(&b1, g.d_sigmas, g.coupling_rel, &mut delta);
-                        match crate::sliding::relative_uncertainty(&delta, &b1, g.d_max) {
-                            Some(d) => {
-                                d_diag = d.diagonal();
-                                switching_gain(crate::sliding::switching_inverse(&d).as_ref(), &f, &d, &nu, &eta_v)
-                            }
-                            None => {
-                                self.fallbacks.d_unavailable += 1;
-                                switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &eta_v)
-                            }
-                        }
-                    }
-                };
-                // Reaching step of the sliding condition, solved for u(t).
-                let target = s - law.robust_term(&s, &gain.k, t_c) * t_c;
-                let rhs = target - s0;
-                let u = solve_input(&b1, &rhs, g.regularization);
-                (u, gain.k, gain.fallback, V14::from_fn(|i, _| b1[(i, model.dominant[i])]))
-            }
-            Estimator::Model(om) => {
-                let (q, v) = measurement_q(m);
-                let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
-                paper_from_state(&q, &v, &mut qp, &mut qdp);
-                let (j, jdq) = om.output_jacobian(&qp, &qdp, self.scenario, arms);
-                let (h, c) = om.paper_dynamics(&qp, &qdp);
-                let chol = h.cholesky();
-                let j_lu = j.lu();
-                if chol.is_none() {
-                    self.fallbacks.h_not_pd += 1;
-                }
-                // f̂: output acceleration with zero input.
-                let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(V14::zeros);
-                let f_hat = jdq + j * qdd_free;
-                let nu = des.qdd - g.lambda.component_mul(&ed) - f_hat;
-                let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &eta_v);
-                let w = law.robust_term(&s, &gain.k, t_c);
-                let a_cmd = law.output_acceleration(g, &des, &e, &ed, &w);
-                let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(|| {
-                    self.fallbacks.j_singular += 1;
-                    V14::zeros()
-                });
-                let q_gen = h * qdd + c;
-                (actuators_from_generalized(&qp, &q_gen), gain.k, gain.fallback, V14::zeros())
-            }
-        };
+        SlidingState { des, arms, switched, restart, y, e, ed, s, eta }
+    }
+
+    /// Saturation at the actuator limits (a non-finite entry is zero), then
+    /// the modulators.
+    fn shape(&mut self, command: &V14) -> V14 {
         if !command.iter().all(|x| x.is_finite()) {
             self.fallbacks.u_non_finite += 1;
         }
@@ -414,29 +397,38 @@ impl Controller {
             Some(m) => m.shape(&command),
             None => command,
         };
-        let command = match &mut self.pwpf {
+        match &mut self.pwpf {
             Some(p) => p.shape(&command),
             None => command,
-        };
-        if fallback {
-            self.fallbacks.k_no_positive += 1;
         }
-        self.cycles += 1;
-        self.last = Cycle {
-            time_s: t,
-            desired: des,
-            y,
-            e,
-            s,
-            eta: eta_v,
-            k,
-            command,
-            prediction_error: pred_err,
-            b1_dominant,
-            d_diag,
-            k_fallback: fallback,
-        };
-        command
+    }
+
+    /// Everything the last cycle computed.
+    pub fn last(&self) -> &Cycle {
+        &self.last
+    }
+
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
+    }
+
+    /// The estimator's state, for fault injection in tests (a forced NaN,
+    /// a covariance blow-up); a mission never changes it from outside.
+    pub fn estimator_mut(&mut self) -> &mut Estimator {
+        &mut self.estimator
+    }
+
+    pub fn gains(&self) -> &Gains {
+        &self.gains
+    }
+
+    /// Fallbacks of the control step so far, by cause.
+    pub fn fallbacks(&self) -> msgs::summary::Fallbacks {
+        self.fallbacks
     }
 
     /// Runs on the flight model (no identified model).
@@ -446,6 +438,149 @@ impl Controller {
 
     pub fn arm_outputs(&self) -> ArmOutputs {
         self.arms
+    }
+}
+
+/// What a cycle knows before the estimator and the law act.
+struct SlidingState {
+    des: Desired,
+    arms: ArmOutputs,
+    /// The arms' outputs changed meaning this cycle (release).
+    switched: bool,
+    /// First cycle after a gap (SAFE).
+    restart: bool,
+    y: V14,
+    e: V14,
+    ed: V14,
+    s: V14,
+    eta: V14,
+}
+
+/// What the law of either estimator decided, before saturation.
+struct LawOutput {
+    command: V14,
+    k: V14,
+    fallback: bool,
+    prediction_error: V14,
+    b1_dominant: V14,
+    d_diag: V14,
+}
+
+/// What both estimator branches work with: the settings they read, the
+/// law they call and the fallback counts they keep.
+struct LawContext<'a> {
+    gains: &'a Gains,
+    scenario: Scenario,
+    period_s: f64,
+    law: &'a mut dyn crate::laws::ControlLaw,
+    fallbacks: &'a mut msgs::summary::Fallbacks,
+}
+
+/// RPEM + the law (docs/reference.md §4.3): the direct model updated on
+/// this cycle's s and the inputs applied, its one-step prediction
+/// `s(t+1) = ŝ0 + B̂1 u`, the switching gain of Eq. (29) and the reaching
+/// step solved for u(t).
+fn rpem_command(
+    cx: &mut LawContext,
+    model: &mut DirectModel,
+    release_gain: &M14,
+    live: Option<&mut OutputModel>,
+    m: &Measurement,
+    x: &SlidingState,
+    first: bool,
+) -> LawOutput {
+    let (g, s, t_c) = (cx.gains, &x.s, cx.period_s);
+    let mut prediction_error = V14::zeros();
+    let u_prev = V14::from_column_slice(&m.applied);
+    if x.switched {
+        model.reprior(6..12, release_gain, s, &u_prev);
+    }
+    if x.restart {
+        model.restart(s, &u_prev);
+    } else if !first {
+        prediction_error = model.update(s, &u_prev, !x.switched);
+    }
+    if let Some(om) = live {
+        let (q, v) = measurement_q(m);
+        let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+        paper_from_state(&q, &v, &mut qp, &mut qdp);
+        model.set_couplings(&om.input_gain(&qp, &qdp, cx.scenario, x.arms));
+    }
+    let (s0, b1) = model.predict(s);
+    // Equivalent output acceleration the plant needs: ν ≈ (s − ŝ0)/T.
+    let nu = (s - s0) / t_c;
+    // The fixed D unless this cycle estimated one.
+    let mut d_diag = g.d.diagonal();
+    let gain = match g.uncertainty {
+        UncertaintySource::Fixed => {
+            let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
+            switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &x.eta)
+        }
+        UncertaintySource::Estimated => {
+            // Eq. (29) with this cycle's bounds: F from the innovation less
+            // its sensor-noise part, D from the gains' covariance mapped
+            // through B̂1⁻¹.
+            let f = V14::from_fn(|i, _| g.f_bound[i].max(g.d_sigmas * model.model_error_var(i).sqrt() / t_c));
+            let mut delta = M14::zeros();
+            model.gain_bounds(&b1, g.d_sigmas, g.coupling_rel, &mut delta);
+            match crate::sliding::relative_uncertainty(&delta, &b1, g.d_max) {
+                Some(d) => {
+                    d_diag = d.diagonal();
+                    switching_gain(crate::sliding::switching_inverse(&d).as_ref(), &f, &d, &nu, &x.eta)
+                }
+                None => {
+                    cx.fallbacks.d_unavailable += 1;
+                    switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &x.eta)
+                }
+            }
+        }
+    };
+    // Reaching step of the sliding condition, solved for u(t).
+    let target = s - cx.law.robust_term(s, &gain.k, t_c) * t_c;
+    let rhs = target - s0;
+    LawOutput {
+        command: solve_input(&b1, &rhs, g.regularization),
+        k: gain.k,
+        fallback: gain.fallback,
+        prediction_error,
+        b1_dominant: V14::from_fn(|i, _| b1[(i, model.dominant[i])]),
+        d_diag,
+    }
+}
+
+/// The explicit flight model + the law: f̂ and B̂ from J_q̂, H and C of
+/// Eq. (8), the law's output acceleration mapped back through them.
+fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: &SlidingState) -> LawOutput {
+    let g = cx.gains;
+    let (q, v) = measurement_q(m);
+    let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+    paper_from_state(&q, &v, &mut qp, &mut qdp);
+    let (j, jdq) = om.output_jacobian(&qp, &qdp, cx.scenario, x.arms);
+    let (h, c) = om.paper_dynamics(&qp, &qdp);
+    let chol = h.cholesky();
+    let j_lu = j.lu();
+    if chol.is_none() {
+        cx.fallbacks.h_not_pd += 1;
+    }
+    // f̂: output acceleration with zero input.
+    let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(V14::zeros);
+    let f_hat = jdq + j * qdd_free;
+    let nu = x.des.qdd - g.lambda.component_mul(&x.ed) - f_hat;
+    let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &x.eta);
+    let w = cx.law.robust_term(&x.s, &gain.k, cx.period_s);
+    let a_cmd = cx.law.output_acceleration(g, &x.des, &x.e, &x.ed, &w);
+    let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(|| {
+        cx.fallbacks.j_singular += 1;
+        V14::zeros()
+    });
+    let q_gen = h * qdd + c;
+    LawOutput {
+        command: actuators_from_generalized(&qp, &q_gen),
+        k: gain.k,
+        fallback: gain.fallback,
+        prediction_error: V14::zeros(),
+        b1_dominant: V14::zeros(),
+        d_diag: g.d.diagonal(),
     }
 }
 

@@ -46,11 +46,11 @@ impl MissionRecorder {
     /// The cycle the controller just ran on `frame` (the frame it stepped on,
     /// or the truth at that instant).
     pub fn record_cycle(&mut self, ctl: &Controller, frame: &Measurement) {
-        let cyc = &ctl.last;
+        let cyc = &ctl.last();
         let (y, yd) = measured_outputs(frame, self.scenario, ctl.arm_outputs());
         let (e, ed) = tracking_errors(&y, &yd, &cyc.desired, self.scenario);
         self.pending = Some((e, ed + self.lambda.component_mul(&e)));
-        if let Some(err) = ee_errors(&ctl.plan, frame) {
+        if let Some(err) = ee_errors(&ctl.plan(), frame) {
             self.metrics.record_ee(err, frame.time_s >= self.settle_t);
         }
     }
@@ -65,7 +65,7 @@ impl MissionRecorder {
 
     /// The frame after the last cycle.
     pub fn record_final(&mut self, ctl: &Controller, frame: &Measurement) {
-        if let Some(err) = ee_errors(&ctl.plan, frame) {
+        if let Some(err) = ee_errors(&ctl.plan(), frame) {
             self.metrics.record_ee(err, true);
         }
     }
@@ -75,7 +75,7 @@ impl MissionRecorder {
     pub fn finish(mut self, cfg: &LaunchConfig, ctl: &Controller, time_s: f64, wall_s: Option<f64>) -> FlightReport {
         let metrics = self.metrics;
         let scenario = self.scenario;
-        let (estimator_error, resets) = match &ctl.estimator {
+        let (estimator_error, resets) = match &ctl.estimator() {
             Estimator::Rpem { model, .. } => {
                 let mut list = Vec::new();
                 for (m, st) in model.stats.iter().enumerate() {
@@ -109,8 +109,8 @@ impl MissionRecorder {
             estimator_error,
             control_step_us: Percentiles::of(&mut self.step_us),
             real_time_factor: wall_s.map(|w| time_s / w),
-            k_fallback_cycles: ctl.fallbacks.k_no_positive,
-            fallbacks: ctl.fallbacks,
+            k_fallback_cycles: ctl.fallbacks().k_no_positive,
+            fallbacks: ctl.fallbacks(),
             estimator_resets: resets,
             diverged: metrics.diverged,
             aborted: None,

@@ -89,11 +89,11 @@ pub fn telemetry(
     link: &LinkCounters,
     loop_stats: LoopStats,
 ) -> Telemetry {
-    let c = &ctl.last;
+    let c = &ctl.last();
     let a = |v: &reference::V14| -> [f64; 14] { std::array::from_fn(|i| v[i]) };
     let mut rpem_a1 = [0.0; 14];
     let mut rpem_b0 = [0.0; 14];
-    let resets = match &ctl.estimator {
+    let resets = match &ctl.estimator() {
         Estimator::Rpem { model, .. } => {
             for i in 0..14 {
                 rpem_a1[i] = model.models[model.primary[i]].a().first().copied().unwrap_or(0.0);
@@ -112,7 +112,7 @@ pub fn telemetry(
         k: a(&c.k),
         command: *command,
         energy_j: frame.measurement.energy_j,
-        ee_error_m: ee_errors(&ctl.plan, &frame.measurement).unwrap_or([0.0; 2]),
+        ee_error_m: ee_errors(&ctl.plan(), &frame.measurement).unwrap_or([0.0; 2]),
         estimator_resets: resets,
         safe: safe as u32,
         sensor_frames: link.frames,
