@@ -148,6 +148,18 @@ fn fmt_list(v: &[f64]) -> String {
 /// The comparison as Markdown.
 pub fn markdown(cmp: &Comparison) -> String {
     let mut m = String::new();
+    md_head(&mut m, cmp);
+    md_table2(&mut m, cmp);
+    md_table1(&mut m, cmp);
+    md_all_cases(&mut m, cmp);
+    md_gain_errors(&mut m, cmp);
+    md_baselines(&mut m, cmp);
+    md_tracking_and_gains(&mut m, cmp);
+    m
+}
+
+/// The title, the estimator and the sensors.
+fn md_head(m: &mut String, cmp: &Comparison) {
     let _ = writeln!(m, "# CSMC vs RSMC\n");
     let _ = writeln!(
         m,
@@ -159,6 +171,10 @@ pub fn markdown(cmp: &Comparison) -> String {
         "Sensors: {}. Navigation filter: {}. (The paper's tables: `--profile noise-free`.)\n",
         cmp.sensors, cmp.navigation
     );
+}
+
+/// The paper's Table 2: capture with servo actuators.
+fn md_table2(m: &mut String, cmp: &Comparison) {
     if let Some(c) = cmp.cases.iter().find(|c| c.name == "capture/servo") {
         let _ = writeln!(m, "## Table 2 — capture, servo actuators\n");
         let _ = writeln!(m, "| | CSMC | RSMC | nominal | CSMC / RSMC energy |");
@@ -182,6 +198,10 @@ pub fn markdown(cmp: &Comparison) -> String {
         );
         let _ = writeln!(m, "| CIF, paper | {:.4} | {:.4} | 1.00 | |\n", PAPER_TABLE2[0].2, PAPER_TABLE2[1].2);
     }
+}
+
+/// The paper's Table 1: the RPEM's one-step prediction error on the sine.
+fn md_table1(m: &mut String, cmp: &Comparison) {
     if let Some(c) = cmp.cases.iter().find(|c| c.name == "sine") {
         let _ = writeln!(m, "## Table 1 — sine: one-step prediction error of the RPEM direct model\n");
         let per_pair = c.rsmc.gains.structure == "per-pair";
@@ -209,6 +229,10 @@ pub fn markdown(cmp: &Comparison) -> String {
         }
         let _ = writeln!(m);
     }
+}
+
+/// Every case's figures.
+fn md_all_cases(m: &mut String, cmp: &Comparison) {
     let _ = writeln!(m, "## All cases\n");
     let _ = writeln!(m, "| case | controller | energy (J) | nominal (J) | CIF | EE error at end (m) | EE max after settle (m) | Σ total variation | Σ sign changes u | on-off switches | impulse (N·s) | success | diverged | step p50 / p99 (µs) |");
     let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
@@ -235,6 +259,10 @@ pub fn markdown(cmp: &Comparison) -> String {
             );
         }
     }
+}
+
+/// The identified gains against the truth's.
+fn md_gain_errors(m: &mut String, cmp: &Comparison) {
     let _ = writeln!(m, "\n## Identified vs true input gains\n");
     let _ = writeln!(m, "Each output's identified one-step gain on its dominant input against the truth's at the same state, second half of the mission (relative error); `within D` is the fraction of samples inside the law's declared uncertainty `control.d_diag`.\n");
     let _ = writeln!(m, "| case | controller | median | p95 | within D | worst output median |");
@@ -256,6 +284,10 @@ pub fn markdown(cmp: &Comparison) -> String {
             }
         }
     }
+}
+
+/// The chattering-free baselines, when run.
+fn md_baselines(m: &mut String, cmp: &Comparison) {
     if cmp.cases.iter().any(|c| !c.baselines.is_empty()) {
         let _ = writeln!(m, "\n## Against the chattering-free baselines\n");
         let _ = writeln!(m, "Same mission, sensors, actuators, flight model and λ for all; see docs/baselines.md for each law and its tuning.\n");
@@ -284,6 +316,10 @@ pub fn markdown(cmp: &Comparison) -> String {
             }
         }
     }
+}
+
+/// Tracking RMS per output, the figures and the shared gains.
+fn md_tracking_and_gains(m: &mut String, cmp: &Comparison) {
     let _ = writeln!(m, "\n## Tracking RMS per output (output units: m, rad)\n");
     let _ = writeln!(m, "| case | controller | outputs 1-14 |");
     let _ = writeln!(m, "|---|---|---|");
@@ -304,7 +340,6 @@ pub fn markdown(cmp: &Comparison) -> String {
         "\n## Gains (shared)\n\nλ = {:?}\n\nη0 = {:?}\n\ns*_act = {:?}\n\nF floor = {:?}, D_ii = {}, D_ij = {}, ERP {}",
         g.lambda, g.eta0, g.s_act, g.f_bound, g.d_diag, g.d_offdiag, g.erp
     );
-    m
 }
 
 #[cfg(test)]

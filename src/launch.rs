@@ -135,8 +135,16 @@ fn start_recorder(args: &ConfigArgs, cfg: &msgs::LaunchConfig, path: &Path, seco
     }
 }
 
+/// The processes of one launched mission.
+struct Processes {
+    plant: Child,
+    flight: Child,
+    ground: Child,
+    recorder: Option<Child>,
+}
+
 /// Run the mission as three processes; the flight's exit status decides.
-/// `nominal_energy_j` (the truth side's, for the monitor's CIF so far).
+/// `nominal_energy_j` (the planned motion's, for the monitor's CIF so far).
 pub fn launch(
     args: &ConfigArgs,
     out: &Path,
@@ -149,70 +157,17 @@ pub fn launch(
     // at a terminal reaches the whole process group anyway).
     runtime::clock::catch_signals();
     build_siblings_under_cargo()?;
-    let duration_s = cfg.mission.duration();
-    let out_s = out.to_string_lossy().to_string();
     // Stale halves of an earlier run must not be joined into this one.
     for f in ["flight.json", "plant.json", "summary.json"] {
         let _ = std::fs::remove_file(out.join(f));
     }
-    // The recorder first, subscribed before the first message is sent.
-    let mut recorder = match record {
-        Some(p) => Some(start_recorder(args, cfg, p, duration_s + 60.0)?),
-        None => None,
-    };
-    let mut plant = match cfg.runtime.plant {
-        msgs::config::PlantKind::Sim => spawn("plant", &["run"], args, &["--out", &out_s]),
-        msgs::config::PlantKind::Hil => spawn("plant", &["hil"], args, &["--rig", &cfg.runtime.rig, "--out", &out_s]),
-    }?;
-    let mut flight = spawn("flight", &["run"], args, &["--out", &out_s])?;
-    let ground_s = format!("{}", duration_s + 60.0);
-    let nominal_s = nominal_energy_j.map(|n| format!("{n}"));
-    let mut monitor_args = vec!["monitor", "--headless", "--seconds", &ground_s];
-    if let Some(n) = nominal_s.as_deref() {
-        monitor_args.extend(["--nominal-energy-j", n]);
-    }
-    let mut ground = spawn("ground", &monitor_args, args, &[])?;
-    // Supervise: the flight ends the mission; a plant that dies first fails
-    // it; a signal to the launcher stops them all.
-    let status = loop {
-        if let Ok(Some(s)) = flight.try_wait() {
-            break Ok(s);
-        }
-        if runtime::clock::signalled() {
-            tracing::warn!("signal received; stopping flight, plant and ground");
-            // The flight first: on SIGTERM it leaves the loop, commands zero
-            // and sends END, which stops the plant.
-            let _ = stop(&mut flight, Duration::ZERO);
-            let _ = stop(&mut plant, Duration::from_secs(1));
-            let _ = stop(&mut ground, Duration::ZERO);
-            if let Some(r) = recorder.as_mut() {
-                let _ = stop(r, Duration::from_secs(1));
-            }
-            return Err("interrupted by a signal; flight, plant and ground stopped".into());
-        }
-        if let Ok(Some(s)) = plant.try_wait() {
-            if !s.success() {
-                tracing::error!(status = %s, "the plant exited; stopping flight and ground");
-                let _ = stop(&mut flight, Duration::from_secs(1));
-                let _ = stop(&mut ground, Duration::ZERO);
-                break Err(format!("the plant exited with {s}"));
-            }
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    };
-    let plant_status = stop(&mut plant, Duration::from_secs(3));
-    let _ = stop(&mut ground, Duration::from_millis(1500));
-    if let Some(r) = recorder.as_mut() {
-        // It ends by itself shortly after the mission-end event.
-        match stop(r, Duration::from_secs(10)) {
-            Some(s) if s.success() => {}
-            s => tracing::warn!(status = ?s, "the recorder ended badly"),
-        }
-    }
+    let mut p = start(args, out, cfg, record, nominal_energy_j)?;
+    let status = p.supervise();
+    let plant_status = p.wind_down();
     let status = status?;
     // Exit 3: the flight ended the mission early but cleanly (ABORT, the
     // plant silent), having written its report: the summary says why.
-    if !status.success() && status.code() != Some(3) {
+    if !status.success() && status.code() != Some(runtime::Exit::Aborted.code() as i32) {
         return Err(format!("flight exited with {status}"));
     }
     if let Some(s) = plant_status {
@@ -221,4 +176,81 @@ pub fn launch(
         }
     }
     crate::summary::assemble_dir(cfg, out, Duration::from_secs(5))
+}
+
+/// The recorder first (subscribed before the first message is sent), then
+/// plant, flight and the headless monitor.
+fn start(
+    args: &ConfigArgs,
+    out: &Path,
+    cfg: &msgs::LaunchConfig,
+    record: Option<&Path>,
+    nominal_energy_j: Option<f64>,
+) -> Result<Processes, String> {
+    let duration_s = cfg.mission.duration();
+    let out_s = out.to_string_lossy().to_string();
+    let recorder = match record {
+        Some(p) => Some(start_recorder(args, cfg, p, duration_s + 60.0)?),
+        None => None,
+    };
+    let plant = match cfg.runtime.plant {
+        msgs::config::PlantKind::Sim => spawn("plant", &["run"], args, &["--out", &out_s]),
+        msgs::config::PlantKind::Hil => spawn("plant", &["hil"], args, &["--rig", &cfg.runtime.rig, "--out", &out_s]),
+    }?;
+    let flight = spawn("flight", &["run"], args, &["--out", &out_s])?;
+    let ground_s = format!("{}", duration_s + 60.0);
+    let nominal_s = nominal_energy_j.map(|n| format!("{n}"));
+    let mut monitor_args = vec!["monitor", "--headless", "--seconds", &ground_s];
+    if let Some(n) = nominal_s.as_deref() {
+        monitor_args.extend(["--nominal-energy-j", n]);
+    }
+    let ground = spawn("ground", &monitor_args, args, &[])?;
+    Ok(Processes { plant, flight, ground, recorder })
+}
+
+impl Processes {
+    /// Until the flight ends the mission: its exit status. A plant that
+    /// dies first fails it; a signal to the launcher stops them all.
+    fn supervise(&mut self) -> Result<ExitStatus, String> {
+        loop {
+            if let Ok(Some(s)) = self.flight.try_wait() {
+                return Ok(s);
+            }
+            if runtime::clock::signalled() {
+                tracing::warn!("signal received; stopping flight, plant and ground");
+                // The flight first: on SIGTERM it leaves the loop, commands
+                // zero and sends END, which stops the plant.
+                let _ = stop(&mut self.flight, Duration::ZERO);
+                let _ = stop(&mut self.plant, Duration::from_secs(1));
+                let _ = stop(&mut self.ground, Duration::ZERO);
+                if let Some(r) = self.recorder.as_mut() {
+                    let _ = stop(r, Duration::from_secs(1));
+                }
+                return Err("interrupted by a signal; flight, plant and ground stopped".into());
+            }
+            if let Ok(Some(s)) = self.plant.try_wait() {
+                if !s.success() {
+                    tracing::error!(status = %s, "the plant exited; stopping flight and ground");
+                    let _ = stop(&mut self.flight, Duration::from_secs(1));
+                    let _ = stop(&mut self.ground, Duration::ZERO);
+                    return Err(format!("the plant exited with {s}"));
+                }
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// The mission is over: the others end (the recorder by itself shortly
+    /// after the mission-end event); the plant's status.
+    fn wind_down(&mut self) -> Option<ExitStatus> {
+        let plant_status = stop(&mut self.plant, Duration::from_secs(3));
+        let _ = stop(&mut self.ground, Duration::from_millis(1500));
+        if let Some(r) = self.recorder.as_mut() {
+            match stop(r, Duration::from_secs(10)) {
+                Some(s) if s.success() => {}
+                s => tracing::warn!(status = ?s, "the recorder ended badly"),
+            }
+        }
+        plant_status
+    }
 }

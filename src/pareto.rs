@@ -463,76 +463,87 @@ pub fn markdown(p: &Pareto) -> String {
     let _ = writeln!(m, "|---|---|---|---|---|---|---|");
     for &case in &p.cases {
         for &cond in &p.conditions {
-            let panel = p.panel(case, cond);
-            let of = |law: &str| panel.iter().copied().filter(|q| q.law == law).collect::<Vec<&Point>>();
-            let (r, c, nb, bl) = (of("rsmc"), of("csmc"), of("rsmc-nb"), of("bl-smc"));
-            let yes = |v: Option<bool>| match v {
-                Some(true) => "yes",
-                Some(false) => "no",
-                None => "—",
-            };
-            let laws = laws_of(&panel);
-            let on: Vec<String> = laws
-                .iter()
-                .filter_map(|l| {
-                    let n = panel.iter().filter(|q| q.law == *l && q.on_front).count();
-                    (n > 0).then(|| format!("{} ({n})", l.to_uppercase()))
-                })
-                .collect();
-            let failed: Vec<String> = laws
-                .iter()
-                .map(|l| {
-                    let v = of(l);
-                    format!("{} {}/{}", l.to_uppercase(), v.iter().filter(|q| !q.eligible()).count(), v.len())
-                })
-                .collect();
-            let nb_bl = if nb.is_empty() { None } else { covers(&nb, &bl, tracking, cif) };
-            let _ = writeln!(
-                m,
-                "| {case} | {} | {} | {} | {} | {} | {} |",
-                cond.name(),
-                yes(covers(&r, &c, tracking, cif)),
-                yes(covers(&c, &r, tracking, cif)),
-                yes(nb_bl),
-                on.join(", "),
-                failed.join(", ")
-            );
+            verdict_row(&mut m, p, case, cond);
         }
     }
     let _ = writeln!(m, "\n\"Covers\": every non-dominated point of the other law has a point of this one at least as good on both CIF and tracking.\n");
     for &case in &p.cases {
         for &cond in &p.conditions {
-            let _ = writeln!(m, "## {case} — {}\n", cond.name());
-            let _ = writeln!(m, "Each law's non-dominated points (★: on the common front).\n");
-            let _ = writeln!(m, "| law | knob | CIF | impulse CIF | tracking RMS, worst | EE error at end (m) | fraction \\|s\\| ≥ s*_act | |");
-            let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
-            let mut panel = p.panel(case, cond);
-            panel.sort_by(|a, b| {
-                (a.law, a.tracking_rms_worst)
-                    .partial_cmp(&(b.law, b.tracking_rms_worst))
-                    .unwrap_or(std::cmp::Ordering::Equal)
-            });
-            for q in panel.iter().filter(|q| q.on_law_front) {
-                let _ = writeln!(
-                    m,
-                    "| {} | {} | {:.3} | {} | {} | {} | {:.3} | {} |",
-                    q.law.to_uppercase(),
-                    q.knob,
-                    q.cif,
-                    fmt(q.impulse_cif),
-                    fmt(q.tracking_rms_worst),
-                    fmt(q.ee_error_final_m),
-                    q.beyond_s_act,
-                    if q.on_front { "★" } else { "" }
-                );
-            }
-            let _ = writeln!(m);
+            law_fronts(&mut m, p, case, cond);
         }
     }
     for f in &p.figures {
         let _ = writeln!(m, "![{}]({})\n", f.caption, f.file);
     }
     m
+}
+
+/// One row of the verdicts: which fronts cover which, who is on the common front.
+fn verdict_row(m: &mut String, p: &Pareto, case: &str, cond: Condition) {
+    let panel = p.panel(case, cond);
+    let of = |law: &str| panel.iter().copied().filter(|q| q.law == law).collect::<Vec<&Point>>();
+    let (r, c, nb, bl) = (of("rsmc"), of("csmc"), of("rsmc-nb"), of("bl-smc"));
+    let yes = |v: Option<bool>| match v {
+        Some(true) => "yes",
+        Some(false) => "no",
+        None => "—",
+    };
+    let laws = laws_of(&panel);
+    let on: Vec<String> = laws
+        .iter()
+        .filter_map(|l| {
+            let n = panel.iter().filter(|q| q.law == *l && q.on_front).count();
+            (n > 0).then(|| format!("{} ({n})", l.to_uppercase()))
+        })
+        .collect();
+    let failed: Vec<String> = laws
+        .iter()
+        .map(|l| {
+            let v = of(l);
+            format!("{} {}/{}", l.to_uppercase(), v.iter().filter(|q| !q.eligible()).count(), v.len())
+        })
+        .collect();
+    let nb_bl = if nb.is_empty() { None } else { covers(&nb, &bl, tracking, cif) };
+    let _ = writeln!(
+        m,
+        "| {case} | {} | {} | {} | {} | {} | {} |",
+        cond.name(),
+        yes(covers(&r, &c, tracking, cif)),
+        yes(covers(&c, &r, tracking, cif)),
+        yes(nb_bl),
+        on.join(", "),
+        failed.join(", ")
+    );
+}
+
+/// Each law's non-dominated points of one case and condition.
+fn law_fronts(m: &mut String, p: &Pareto, case: &str, cond: Condition) {
+    let _ = writeln!(m, "## {case} — {}\n", cond.name());
+    let _ = writeln!(m, "Each law's non-dominated points (★: on the common front).\n");
+    let _ = writeln!(
+        m,
+        "| law | knob | CIF | impulse CIF | tracking RMS, worst | EE error at end (m) | fraction \\|s\\| ≥ s*_act | |"
+    );
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
+    let mut panel = p.panel(case, cond);
+    panel.sort_by(|a, b| {
+        (a.law, a.tracking_rms_worst).partial_cmp(&(b.law, b.tracking_rms_worst)).unwrap_or(std::cmp::Ordering::Equal)
+    });
+    for q in panel.iter().filter(|q| q.on_law_front) {
+        let _ = writeln!(
+            m,
+            "| {} | {} | {:.3} | {} | {} | {} | {:.3} | {} |",
+            q.law.to_uppercase(),
+            q.knob,
+            q.cif,
+            fmt(q.impulse_cif),
+            fmt(q.tracking_rms_worst),
+            fmt(q.ee_error_final_m),
+            q.beyond_s_act,
+            if q.on_front { "★" } else { "" }
+        );
+    }
+    let _ = writeln!(m);
 }
 
 /// One figure per case: a row per condition; CIF and impulse CIF against

@@ -76,6 +76,146 @@ fn check_moving(link: &urdf_rs::Link, inertia: &RigidInertia) -> Result<(), Mode
     check_inertia(&inertia.inertia_com).map_err(|why| ModelError::NonPhysicalInertia { link: link.name.clone(), why })
 }
 
+/// The one link without a parent joint, each link having at most one.
+fn root_link(robot: &urdf_rs::Robot, link_index: &HashMap<&str, usize>) -> Result<usize, ModelError> {
+    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+    for (j, joint) in robot.joints.iter().enumerate() {
+        for name in [&joint.parent.link, &joint.child.link] {
+            if !link_index.contains_key(name.as_str()) {
+                return Err(ModelError::UnknownLink { joint: joint.name.clone(), link: name.clone() });
+            }
+        }
+        let c = link_index[joint.child.link.as_str()];
+        if let Some(first) = parent_joint[c] {
+            return Err(ModelError::TwoParents {
+                link: joint.child.link.clone(),
+                first: robot.joints[first].name.clone(),
+                second: joint.name.clone(),
+            });
+        }
+        parent_joint[c] = Some(j);
+    }
+    let roots: Vec<usize> = (0..robot.links.len()).filter(|&l| parent_joint[l].is_none()).collect();
+    match roots.as_slice() {
+        [] => Err(ModelError::Loop { links: robot.links.iter().map(|l| l.name.clone()).collect() }),
+        [root] => Ok(*root),
+        _ => Err(ModelError::ManyRoots {
+            count: roots.len(),
+            names: roots.iter().map(|&l| robot.links[l].name.clone()).collect(),
+        }),
+    }
+}
+
+/// Revolute, continuous and fixed joints only, each with a finite origin.
+fn check_joints(robot: &urdf_rs::Robot) -> Result<(), ModelError> {
+    for joint in &robot.joints {
+        use urdf_rs::JointType as J;
+        match joint.joint_type {
+            J::Revolute | J::Continuous | J::Fixed => {}
+            ref other => {
+                return Err(ModelError::UnsupportedJoint {
+                    joint: joint.name.clone(),
+                    kind: format!("{other:?}").to_lowercase(),
+                })
+            }
+        }
+        if !finite_pose(&joint.origin) {
+            return Err(ModelError::BadOrigin { link: joint.child.link.clone(), joint: joint.name.clone() });
+        }
+    }
+    Ok(())
+}
+
+/// The tree as it is built: the bodies so far and where each URDF link
+/// ended up (body, pose of the link in the body).
+struct Placement {
+    bodies: Vec<Body>,
+    frames: Vec<Frame>,
+    placed: Vec<Option<(usize, Pose)>>,
+}
+
+impl Placement {
+    /// The root link as body 0.
+    fn at_root(robot: &urdf_rs::Robot, root: usize) -> Result<Self, ModelError> {
+        let root_link = &robot.links[root];
+        let root_inertia = link_inertia(root_link)?;
+        check_moving(root_link, &root_inertia)?;
+        let mut placed = vec![None; robot.links.len()];
+        placed[root] = Some((0, Pose::identity()));
+        let body = Body {
+            name: root_link.name.clone(),
+            joint_name: String::new(),
+            parent: None,
+            placement: Pose::identity(),
+            axis: Vector3::zeros(),
+            inertia: root_inertia,
+            inertia6: root_inertia.matrix(),
+        };
+        Ok(Self { bodies: vec![body], frames: Vec::new(), placed })
+    }
+
+    /// Place `joint`'s child if its parent is placed: a fixed joint's
+    /// child lumped into the parent body (a frame on it), a moving joint's
+    /// its own body. False while the parent is not placed yet.
+    fn place(
+        &mut self,
+        robot: &urdf_rs::Robot,
+        link_index: &HashMap<&str, usize>,
+        joint: &urdf_rs::Joint,
+    ) -> Result<bool, ModelError> {
+        let p = link_index[joint.parent.link.as_str()];
+        let Some((pbody, plink_in_body)) = self.placed[p] else { return Ok(false) };
+        let c = link_index[joint.child.link.as_str()];
+        let link = &robot.links[c];
+        let origin = plink_in_body.compose(&pose_of(&joint.origin));
+        let inertia = link_inertia(link)?;
+        if joint.joint_type == urdf_rs::JointType::Fixed {
+            let lumped = self.bodies[pbody].inertia.add_attached(&inertia, &origin);
+            if !is_massless(link) && !(inertia.mass > 0.0) {
+                return Err(ModelError::NonPositiveMass { link: link.name.clone(), mass: inertia.mass });
+            }
+            self.bodies[pbody].inertia = lumped;
+            self.bodies[pbody].inertia6 = lumped.matrix();
+            self.frames.push(Frame { name: link.name.clone(), body: pbody, placement: origin });
+            self.placed[c] = Some((pbody, origin));
+            return Ok(true);
+        }
+        let a = Vector3::from(joint.axis.xyz.0);
+        let n = a.norm();
+        if !(n > 1e-12) || !n.is_finite() {
+            return Err(ModelError::BadAxis { joint: joint.name.clone() });
+        }
+        check_moving(link, &inertia)?;
+        self.bodies.push(Body {
+            name: link.name.clone(),
+            joint_name: joint.name.clone(),
+            parent: Some(pbody),
+            placement: origin,
+            axis: a / n,
+            inertia,
+            inertia6: inertia.matrix(),
+        });
+        self.placed[c] = Some((self.bodies.len() - 1, Pose::identity()));
+        Ok(true)
+    }
+
+    /// Every link reached (else a loop), and the lumped sums physical.
+    fn finish(self, robot: &urdf_rs::Robot) -> Result<Model, ModelError> {
+        let unreached: Vec<String> =
+            (0..robot.links.len()).filter(|&l| self.placed[l].is_none()).map(|l| robot.links[l].name.clone()).collect();
+        if !unreached.is_empty() {
+            return Err(ModelError::Loop { links: unreached });
+        }
+        // Lumped links change a body's inertia: re-check the sums.
+        for b in &self.bodies {
+            check_inertia(&b.inertia.inertia_com)
+                .map_err(|why| ModelError::NonPhysicalInertia { link: b.name.clone(), why })?;
+        }
+        let total_mass = self.bodies.iter().map(|b| b.inertia.mass).sum();
+        Ok(Model { name: robot.name.clone(), bodies: self.bodies, frames: self.frames, total_mass })
+    }
+}
+
 impl Model {
     /// Load a URDF file.
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, ModelError> {
@@ -91,75 +231,18 @@ impl Model {
         Self::from_urdf(&robot)
     }
 
-    /// Build from a parsed URDF.
+    /// Build from a parsed URDF: the tree checked (one root, one parent a
+    /// link, supported joints, finite origins), then the links placed
+    /// from the root, fixed joints lumped into their parent body.
     pub fn from_urdf(robot: &urdf_rs::Robot) -> Result<Model, ModelError> {
         if robot.links.is_empty() {
             return Err(ModelError::Empty);
         }
         let link_index: HashMap<&str, usize> =
             robot.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
-        // Parent joint of every link.
-        let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
-        for (j, joint) in robot.joints.iter().enumerate() {
-            for name in [&joint.parent.link, &joint.child.link] {
-                if !link_index.contains_key(name.as_str()) {
-                    return Err(ModelError::UnknownLink { joint: joint.name.clone(), link: name.clone() });
-                }
-            }
-            let c = link_index[joint.child.link.as_str()];
-            if let Some(first) = parent_joint[c] {
-                return Err(ModelError::TwoParents {
-                    link: joint.child.link.clone(),
-                    first: robot.joints[first].name.clone(),
-                    second: joint.name.clone(),
-                });
-            }
-            parent_joint[c] = Some(j);
-        }
-        let roots: Vec<usize> = (0..robot.links.len()).filter(|&l| parent_joint[l].is_none()).collect();
-        if roots.is_empty() {
-            return Err(ModelError::Loop { links: robot.links.iter().map(|l| l.name.clone()).collect() });
-        }
-        if roots.len() > 1 {
-            return Err(ModelError::ManyRoots {
-                count: roots.len(),
-                names: roots.iter().map(|&l| robot.links[l].name.clone()).collect(),
-            });
-        }
-        for joint in &robot.joints {
-            use urdf_rs::JointType as J;
-            match joint.joint_type {
-                J::Revolute | J::Continuous | J::Fixed => {}
-                ref other => {
-                    return Err(ModelError::UnsupportedJoint {
-                        joint: joint.name.clone(),
-                        kind: format!("{other:?}").to_lowercase(),
-                    })
-                }
-            }
-            if !finite_pose(&joint.origin) {
-                return Err(ModelError::BadOrigin { link: joint.child.link.clone(), joint: joint.name.clone() });
-            }
-        }
-
-        // Where each URDF link ends up: (body, pose of the link in the body).
-        let mut placed: Vec<Option<(usize, Pose)>> = vec![None; robot.links.len()];
-        let root = roots[0];
-        let root_link = &robot.links[root];
-        let root_inertia = link_inertia(root_link)?;
-        check_moving(root_link, &root_inertia)?;
-        let mut bodies = vec![Body {
-            name: root_link.name.clone(),
-            joint_name: String::new(),
-            parent: None,
-            placement: Pose::identity(),
-            axis: Vector3::zeros(),
-            inertia: root_inertia,
-            inertia6: root_inertia.matrix(),
-        }];
-        let mut frames = Vec::new();
-        placed[root] = Some((0, Pose::identity()));
-
+        let root = root_link(robot, &link_index)?;
+        check_joints(robot)?;
+        let mut tree = Placement::at_root(robot, root)?;
         // Joints in file order whose parent is already placed; repeat until
         // no progress. Keeps the file's joint order as the coordinate order
         // for any file whose joints are listed parent-first.
@@ -167,61 +250,16 @@ impl Model {
         loop {
             let mut progress = false;
             for (j, joint) in robot.joints.iter().enumerate() {
-                if done[j] {
-                    continue;
+                if !done[j] && tree.place(robot, &link_index, joint)? {
+                    done[j] = true;
+                    progress = true;
                 }
-                let p = link_index[joint.parent.link.as_str()];
-                let Some((pbody, plink_in_body)) = placed[p] else { continue };
-                let c = link_index[joint.child.link.as_str()];
-                let link = &robot.links[c];
-                let origin = plink_in_body.compose(&pose_of(&joint.origin));
-                let inertia = link_inertia(link)?;
-                if joint.joint_type == urdf_rs::JointType::Fixed {
-                    let lumped = bodies[pbody].inertia.add_attached(&inertia, &origin);
-                    if !is_massless(link) && !(inertia.mass > 0.0) {
-                        return Err(ModelError::NonPositiveMass { link: link.name.clone(), mass: inertia.mass });
-                    }
-                    bodies[pbody].inertia = lumped;
-                    bodies[pbody].inertia6 = lumped.matrix();
-                    frames.push(Frame { name: link.name.clone(), body: pbody, placement: origin });
-                    placed[c] = Some((pbody, origin));
-                } else {
-                    let a = Vector3::from(joint.axis.xyz.0);
-                    let n = a.norm();
-                    if !(n > 1e-12) || !n.is_finite() {
-                        return Err(ModelError::BadAxis { joint: joint.name.clone() });
-                    }
-                    check_moving(link, &inertia)?;
-                    bodies.push(Body {
-                        name: link.name.clone(),
-                        joint_name: joint.name.clone(),
-                        parent: Some(pbody),
-                        placement: origin,
-                        axis: a / n,
-                        inertia,
-                        inertia6: inertia.matrix(),
-                    });
-                    placed[c] = Some((bodies.len() - 1, Pose::identity()));
-                }
-                done[j] = true;
-                progress = true;
             }
             if !progress {
                 break;
             }
         }
-        let unreached: Vec<String> =
-            (0..robot.links.len()).filter(|&l| placed[l].is_none()).map(|l| robot.links[l].name.clone()).collect();
-        if !unreached.is_empty() {
-            return Err(ModelError::Loop { links: unreached });
-        }
-        // Lumped links change a body's inertia: re-check the sums.
-        for b in &bodies {
-            check_inertia(&b.inertia.inertia_com)
-                .map_err(|why| ModelError::NonPhysicalInertia { link: b.name.clone(), why })?;
-        }
-        let total_mass = bodies.iter().map(|b| b.inertia.mass).sum();
-        Ok(Model { name: robot.name.clone(), bodies, frames, total_mass })
+        tree.finish(robot)
     }
 
     /// The reference robot `sffr14` (docs/reference.md §2), compiled in from

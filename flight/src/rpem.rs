@@ -381,9 +381,36 @@ impl Rpem {
     /// rejected sample, a reset), so regressors stay aligned in time: a
     /// non-finite `y` is replaced by its prediction.
     pub fn update(&mut self, y: f64, u_prev: &[f64]) -> f64 {
-        let o = self.orders;
+        self.store_inputs(u_prev);
+        let mut phi = std::mem::take(&mut self.phi);
+        let mut psi = std::mem::take(&mut self.psi);
+        self.regressor(&mut phi, false, true);
+        self.regressor(&mut psi, true, true);
+        let y_hat = self.theta.dot(&phi);
+        let eps = y - y_hat;
+        let (s, healthy) = self.parameter_step(&psi, eps);
+        self.phi = phi;
+        self.psi = psi;
+        self.covariance_step(s, healthy);
+        // The sample the histories get: y, or its prediction when y is unusable.
+        let y = if y.is_finite() {
+            y
+        } else if y_hat.is_finite() {
+            y_hat
+        } else {
+            self.y.raw[0]
+        };
+        self.advance_histories(y);
+        if eps.is_finite() {
+            eps
+        } else {
+            0.0
+        }
+    }
+
+    /// Store u(t−1) with its D/(C F_j) filtered value under the current θ.
+    fn store_inputs(&mut self, u_prev: &[f64]) {
         let d = self.d().to_owned_small();
-        // Store u(t−1) with its D/(C F_j) filtered value under the current θ.
         for j in 0..self.n_in {
             let (g, ng) = self.cf(j);
             let h = &mut self.u[j];
@@ -391,15 +418,13 @@ impl Rpem {
             let uf = Self::filter(&d.0[..d.1], &g[..ng], &h.raw, &h.filt, 0);
             h.filt = shifted_in(&h.filt, uf);
         }
-        let mut phi = std::mem::take(&mut self.phi);
-        let mut psi = std::mem::take(&mut self.psi);
-        self.regressor(&mut phi, false, true);
-        self.regressor(&mut psi, true, true);
-        let y_hat = self.theta.dot(&phi);
-        let eps = y - y_hat;
+    }
 
-        // Kalman-filter update of θ and P (Eqs. 33-35), P = D Q D:
-        // Pψ = D Q (Dψ), ψᵀPψ = (Dψ)ᵀ Q (Dψ).
+    /// θ's Kalman-filter step on the prediction error `eps` (Eqs. 33-35),
+    /// P = D Q D: Pψ = D Q (Dψ), ψᵀPψ = (Dψ)ᵀ Q (Dψ); a step that leaves
+    /// C, D or F unstable is shortened until they are stable, or not taken.
+    /// Returns `s = R2 + ψᵀPψ` and whether the step was healthy.
+    fn parameter_step(&mut self, psi: &DVector<f64>, eps: f64) -> (f64, bool) {
         for ((pd, &x), &d) in self.psi_d.as_mut_slice().iter_mut().zip(psi.as_slice()).zip(self.dq.as_slice()) {
             *pd = x * d;
         }
@@ -409,108 +434,108 @@ impl Rpem {
             *pp = a * d;
         }
         let healthy = s.is_finite() && s > 0.0 && eps.is_finite();
-        if healthy {
-            self.theta_old.copy_from(&self.theta);
-            let gain = eps / s;
-            self.theta.axpy(gain, &self.p_psi, 1.0);
-            if !self.stable(&self.theta) {
-                // Project: shorten the step until C, D, F are stable, or keep θ.
-                self.projections += 1;
-                let mut step = 0.5;
-                let mut ok = false;
-                for _ in 0..10 {
-                    self.theta.copy_from(&self.theta_old);
-                    self.theta.axpy(gain * step, &self.p_psi, 1.0);
-                    if self.stable(&self.theta) {
-                        ok = true;
-                        break;
-                    }
-                    step *= 0.5;
-                }
-                if !ok {
-                    self.theta.copy_from(&self.theta_old);
-                }
-            }
+        if !healthy {
+            return (s, false);
         }
-        self.phi = phi;
-        self.psi = psi;
-        // The updated diagonal first, P_kk = D_k² (Q_kk + R1_k/D_k² − b_k²):
-        // the divergence check (a NaN in P reaches its diagonal within an
-        // update, so the diagonal and θ are what is checked) and the cap's
-        // new D come from it; Q's downdate is then one pass.
-        let mut diverged = !healthy || !self.theta.as_slice().iter().all(|x| x.is_finite());
-        let mut capped = false;
-        let mut renormalize = false;
-        if !diverged {
-            let root = 1.0 / s.sqrt();
-            for (b, &a) in self.b_t.as_mut_slice().iter_mut().zip(self.a_t.as_slice()) {
-                *b = a * root;
-            }
-            let n = self.q.nrows();
-            let qs = self.q.as_slice();
-            // R1_k/D_k² is kept in `r1_t` and refreshed only when a D_k
-            // moves, and a cap's root is taken only where it binds: the
-            // divisions and roots were this loop's cost, every entry, every
-            // update. (Slices: nalgebra's own iterators are strided.)
-            let (caps, r1s, bs, r1_ts) = (
-                &self.p_cap.as_slice()[..n],
-                &self.r1.as_slice()[..n],
-                &self.b_t.as_slice()[..n],
-                &self.r1_t.as_slice()[..n],
-            );
-            let ds = &mut self.dq.as_mut_slice()[..n];
-            for k in 0..n {
-                let (cap, r1, b, qkk, r1_scaled, dk) = (caps[k], r1s[k], bs[k], qs[k * (n + 1)], r1_ts[k], &mut ds[k]);
-                let d2 = *dk * *dk;
-                // Before and after: a blown-up variance of an observed
-                // parameter comes out of the update small again (it is
-                // the difference of two huge numbers), so the one it went
-                // in with is checked too.
-                let old = d2 * qkk;
-                let new = d2 * ((qkk + r1_scaled) - b * b);
-                let limit = DIVERGENCE_FACTOR * cap.max(r1);
-                diverged |= !(old <= limit) | !(new <= limit);
-                if new > cap {
-                    capped = true;
-                    *dk *= (cap / new).sqrt();
-                    renormalize |= !(*dk >= D_FLOOR);
-                }
-            }
+        self.theta_old.copy_from(&self.theta);
+        let gain = eps / s;
+        self.theta.axpy(gain, &self.p_psi, 1.0);
+        if self.stable(&self.theta) {
+            return (s, true);
         }
-        if diverged {
-            self.reset();
-        } else {
-            self.cap_events += capped as u64;
-            downdate(&mut self.q, &self.b_t, &self.r1_t);
-            if renormalize {
-                // Fold D into Q: P unchanged, D back to 1.
-                let n = self.dq.len();
-                for c in 0..n {
-                    for r in 0..n {
-                        self.q[(r, c)] *= self.dq[r] * self.dq[c];
-                    }
-                }
-                self.dq.fill(1.0);
-                self.r1_t.copy_from(&self.r1);
-            } else if capped {
-                for ((r1_t, &r1), &dk) in
-                    self.r1_t.as_mut_slice().iter_mut().zip(self.r1.as_slice()).zip(self.dq.as_slice())
-                {
-                    *r1_t = r1 / (dk * dk);
-                }
+        self.projections += 1;
+        let mut step = 0.5;
+        for _ in 0..10 {
+            self.theta.copy_from(&self.theta_old);
+            self.theta.axpy(gain * step, &self.p_psi, 1.0);
+            if self.stable(&self.theta) {
+                return (s, true);
             }
+            step *= 0.5;
         }
-        let (d, c) = (self.d().to_owned_small(), self.c().to_owned_small());
-        // The sample the histories get: y, or its prediction when y is unusable.
-        let y = if y.is_finite() {
-            y
-        } else if y_hat.is_finite() {
-            y_hat
-        } else {
-            self.y.raw[0]
-        };
+        self.theta.copy_from(&self.theta_old);
+        (s, true)
+    }
 
-        // A-posteriori auxiliary signals at t with the (updated or reset) θ.
+    /// P's update after a step with `s` (see [`Rpem::parameter_step`]):
+    /// the diagonal pass, then Q's downdate, or the reset on divergence.
+    fn covariance_step(&mut self, s: f64, healthy: bool) {
+        let diverged = !healthy || !self.theta.as_slice().iter().all(|x| x.is_finite());
+        let pass = if diverged { None } else { self.diagonal_pass(s) };
+        let Some((capped, renormalize)) = pass else {
+            self.reset();
+            return;
+        };
+        self.cap_events += capped as u64;
+        downdate(&mut self.q, &self.b_t, &self.r1_t);
+        if renormalize {
+            // Fold D into Q: P unchanged, D back to 1.
+            let n = self.dq.len();
+            for c in 0..n {
+                for r in 0..n {
+                    self.q[(r, c)] *= self.dq[r] * self.dq[c];
+                }
+            }
+            self.dq.fill(1.0);
+            self.r1_t.copy_from(&self.r1);
+        } else if capped {
+            for ((r1_t, &r1), &dk) in
+                self.r1_t.as_mut_slice().iter_mut().zip(self.r1.as_slice()).zip(self.dq.as_slice())
+            {
+                *r1_t = r1 / (dk * dk);
+            }
+        }
+    }
+
+    /// The updated diagonal first, P_kk = D_k² (Q_kk + R1_k/D_k² − b_k²):
+    /// the divergence check (a NaN in P reaches its diagonal within an
+    /// update, so the diagonal and θ are what is checked) and the cap's new
+    /// D come from it; Q's downdate is then one pass. None when P diverged;
+    /// else whether a cap bound, and whether D fell below its floor.
+    fn diagonal_pass(&mut self, s: f64) -> Option<(bool, bool)> {
+        let (mut diverged, mut capped, mut renormalize) = (false, false, false);
+        let root = 1.0 / s.sqrt();
+        for (b, &a) in self.b_t.as_mut_slice().iter_mut().zip(self.a_t.as_slice()) {
+            *b = a * root;
+        }
+        let n = self.q.nrows();
+        let qs = self.q.as_slice();
+        // R1_k/D_k² is kept in `r1_t` and refreshed only when a D_k moves,
+        // and a cap's root is taken only where it binds: the divisions and
+        // roots were this loop's cost, every entry, every update. (Slices:
+        // nalgebra's own iterators are strided.)
+        let (caps, r1s, bs, r1_ts) = (
+            &self.p_cap.as_slice()[..n],
+            &self.r1.as_slice()[..n],
+            &self.b_t.as_slice()[..n],
+            &self.r1_t.as_slice()[..n],
+        );
+        let ds = &mut self.dq.as_mut_slice()[..n];
+        for k in 0..n {
+            let (cap, r1, b, qkk, r1_scaled, dk) = (caps[k], r1s[k], bs[k], qs[k * (n + 1)], r1_ts[k], &mut ds[k]);
+            let d2 = *dk * *dk;
+            // Before and after: a blown-up variance of an observed
+            // parameter comes out of the update small again (it is the
+            // difference of two huge numbers), so the one it went in with
+            // is checked too.
+            let old = d2 * qkk;
+            let new = d2 * ((qkk + r1_scaled) - b * b);
+            let limit = DIVERGENCE_FACTOR * cap.max(r1);
+            diverged |= !(old <= limit) | !(new <= limit);
+            if new > cap {
+                capped = true;
+                *dk *= (cap / new).sqrt();
+                renormalize |= !(*dk >= D_FLOOR);
+            }
+        }
+        (!diverged).then_some((capped, renormalize))
+    }
+
+    /// The a-posteriori auxiliary signals at t with the (updated or reset)
+    /// θ, each history advanced by the sample `y`.
+    fn advance_histories(&mut self, y: f64) {
+        let o = self.orders;
+        let (d, c) = (self.d().to_owned_small(), self.c().to_owned_small());
         let mut w_sum = 0.0;
         for j in 0..self.n_in {
             let mut w = 0.0;
@@ -546,11 +571,6 @@ impl Rpem {
         self.e.push(e, ef);
         let vf = Self::filter(&[], cs, &[v; H], &self.v.filt, 0);
         self.v.push(v, vf);
-        if eps.is_finite() {
-            eps
-        } else {
-            0.0
-        }
     }
 
     /// One-step prediction of y(t+1) split as `ŷ0 + Σ_j b1_j u_j(t)`:

@@ -82,26 +82,37 @@ fn free_tcp_port() -> Result<u16, String> {
 /// The parent side: start the echo child, ping `samples` times after
 /// `warmup`, return the one-way latencies.
 pub fn ping(t: Transport, samples: usize, warmup: usize) -> Result<Latency, String> {
-    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let instance = format!("ipc{}", std::process::id());
     let port = match t {
         Transport::Udp => free_udp_port()?,
         Transport::Zenoh => free_tcp_port()?,
         Transport::Iceoryx2 => 0,
     };
+    let mut child = start_echo(t, &instance, port)?;
+    let n = (samples + warmup) as u64;
+    let mut out = Vec::with_capacity(samples);
+    let mut keep = |i: u64, one_way_ns: u64| {
+        if i as usize >= warmup {
+            out.push(one_way_ns);
+        }
+    };
+    let res = match t {
+        Transport::Iceoryx2 => ping_iceoryx2(&instance, n, &mut keep),
+        Transport::Udp => ping_udp(port, n, &mut keep),
+        Transport::Zenoh => ping_zenoh(&instance, port, n, &mut keep),
+    };
+    let _ = child.kill();
+    let _ = child.wait();
+    res?;
+    Ok(latency(t, out))
+}
+
+/// `sffr bench ipc-echo` for `t`, once it says it is ready.
+fn start_echo(t: Transport, instance: &str, port: u16) -> Result<std::process::Child, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
     let mut child = Command::new(exe)
-        .args([
-            "bench",
-            "ipc-echo",
-            "--transport",
-            t.name(),
-            "--instance",
-            &instance,
-            "--port",
-            &port.to_string(),
-            "--seconds",
-            "300",
-        ])
+        .args(["bench", "ipc-echo", "--transport", t.name(), "--instance", instance, "--port", &port.to_string()])
+        .args(["--seconds", "300"])
         .stdout(Stdio::piped())
         .spawn()
         .map_err(|e| format!("cannot start the echo process: {e}"))?;
@@ -110,108 +121,99 @@ pub fn ping(t: Transport, samples: usize, warmup: usize) -> Result<Latency, Stri
         let _ = child.kill();
         return Err(format!("the {} echo process did not start", t.name()));
     }
-    let n = samples + warmup;
-    let mut out = Vec::with_capacity(samples);
-    let res = (|| -> Result<(), String> {
-        match t {
-            Transport::Iceoryx2 => {
-                let bus = Bus::new(&instance, "ipc_ping").map_err(|e| e.to_string())?;
-                let ping = bus.publisher::<SensorFrame>("ping").map_err(|e| e.to_string())?;
-                let pong = bus.subscriber::<SensorFrame>("pong").map_err(|e| e.to_string())?;
-                std::thread::sleep(Duration::from_millis(200));
-                let mut f = SensorFrame::default();
-                for i in 0..n as u64 {
-                    f.header.sequence = i;
-                    let t0 = mono_ns();
-                    send(&ping, f).map_err(|e| e.to_string())?;
-                    let deadline = Instant::now() + Duration::from_secs(2);
-                    loop {
-                        if let Ok(Some(s)) = pong.receive() {
-                            if s.header.sequence == i {
-                                break;
-                            }
-                        }
-                        if Instant::now() > deadline {
-                            return Err(format!("iceoryx2: no echo of {i}"));
-                        }
-                        std::hint::spin_loop();
-                    }
-                    if i as usize >= warmup {
-                        out.push((mono_ns() - t0) / 2);
-                    }
+    Ok(child)
+}
+
+/// `n` pings over iceoryx2, each one-way time (half the round trip) to `keep`.
+fn ping_iceoryx2(instance: &str, n: u64, keep: &mut impl FnMut(u64, u64)) -> Result<(), String> {
+    let bus = Bus::new(instance, "ipc_ping").map_err(|e| e.to_string())?;
+    let ping = bus.publisher::<SensorFrame>("ping").map_err(|e| e.to_string())?;
+    let pong = bus.subscriber::<SensorFrame>("pong").map_err(|e| e.to_string())?;
+    std::thread::sleep(Duration::from_millis(200));
+    let mut f = SensorFrame::default();
+    for i in 0..n {
+        f.header.sequence = i;
+        let t0 = mono_ns();
+        send(&ping, f).map_err(|e| e.to_string())?;
+        let deadline = Instant::now() + Duration::from_secs(2);
+        loop {
+            if let Ok(Some(s)) = pong.receive() {
+                if s.header.sequence == i {
+                    break;
                 }
             }
-            Transport::Udp => {
-                let s = UdpSocket::bind("127.0.0.1:0").map_err(|e| e.to_string())?;
-                s.connect(("127.0.0.1", port)).map_err(|e| e.to_string())?;
-                s.set_nonblocking(true).map_err(|e| e.to_string())?;
-                let mut buf = vec![0u8; PAYLOAD];
-                let mut rx = vec![0u8; PAYLOAD + 16];
-                for i in 0..n as u64 {
-                    buf[..8].copy_from_slice(&i.to_le_bytes());
-                    let t0 = mono_ns();
-                    s.send(&buf).map_err(|e| e.to_string())?;
-                    let deadline = Instant::now() + Duration::from_secs(2);
-                    loop {
-                        match s.recv(&mut rx) {
-                            Ok(len) if len >= 8 && rx[..8] == i.to_le_bytes() => break,
-                            Ok(_) => {}
-                            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
-                            Err(e) => return Err(e.to_string()),
-                        }
-                        if Instant::now() > deadline {
-                            return Err(format!("udp: no echo of {i}"));
-                        }
-                        std::hint::spin_loop();
-                    }
-                    if i as usize >= warmup {
-                        out.push((mono_ns() - t0) / 2);
-                    }
-                }
+            if Instant::now() > deadline {
+                return Err(format!("iceoryx2: no echo of {i}"));
             }
-            Transport::Zenoh => {
-                let ep = format!("tcp/127.0.0.1:{port}");
-                let session = LinkConfig::station(&ep).open().map_err(|e| e.to_string())?;
-                let ping =
-                    session.declare_publisher(format!("sffr/{instance}/ping")).wait().map_err(|e| e.to_string())?;
-                let pong =
-                    session.declare_subscriber(format!("sffr/{instance}/pong")).wait().map_err(|e| e.to_string())?;
-                let mut buf = vec![0u8; PAYLOAD];
-                // Until the route exists, pings go nowhere: retry the first.
-                let start = Instant::now();
-                'connect: loop {
-                    buf[..8].copy_from_slice(&u64::MAX.to_le_bytes());
-                    ping.put(buf.clone()).wait().map_err(|e| e.to_string())?;
-                    if let Ok(Some(_)) = pong.recv_timeout(Duration::from_millis(100)) {
-                        break 'connect;
-                    }
-                    if start.elapsed() > Duration::from_secs(10) {
-                        return Err("zenoh: no route to the echo process".into());
-                    }
-                }
-                for i in 0..n as u64 {
-                    buf[..8].copy_from_slice(&i.to_le_bytes());
-                    let t0 = mono_ns();
-                    ping.put(buf.clone()).wait().map_err(|e| e.to_string())?;
-                    loop {
-                        match pong.recv_timeout(Duration::from_secs(2)) {
-                            Ok(Some(s)) if s.payload().to_bytes()[..8] == i.to_le_bytes() => break,
-                            Ok(Some(_)) => {}
-                            _ => return Err(format!("zenoh: no echo of {i}")),
-                        }
-                    }
-                    if i as usize >= warmup {
-                        out.push((mono_ns() - t0) / 2);
-                    }
-                }
+            std::hint::spin_loop();
+        }
+        keep(i, (mono_ns() - t0) / 2);
+    }
+    Ok(())
+}
+
+/// `n` pings over UDP on loopback.
+fn ping_udp(port: u16, n: u64, keep: &mut impl FnMut(u64, u64)) -> Result<(), String> {
+    let s = UdpSocket::bind("127.0.0.1:0").map_err(|e| e.to_string())?;
+    s.connect(("127.0.0.1", port)).map_err(|e| e.to_string())?;
+    s.set_nonblocking(true).map_err(|e| e.to_string())?;
+    let mut buf = vec![0u8; PAYLOAD];
+    let mut rx = vec![0u8; PAYLOAD + 16];
+    for i in 0..n {
+        buf[..8].copy_from_slice(&i.to_le_bytes());
+        let t0 = mono_ns();
+        s.send(&buf).map_err(|e| e.to_string())?;
+        let deadline = Instant::now() + Duration::from_secs(2);
+        loop {
+            match s.recv(&mut rx) {
+                Ok(len) if len >= 8 && rx[..8] == i.to_le_bytes() => break,
+                Ok(_) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => {}
+                Err(e) => return Err(e.to_string()),
+            }
+            if Instant::now() > deadline {
+                return Err(format!("udp: no echo of {i}"));
+            }
+            std::hint::spin_loop();
+        }
+        keep(i, (mono_ns() - t0) / 2);
+    }
+    Ok(())
+}
+
+/// `n` pings over Zenoh (TCP on loopback).
+fn ping_zenoh(instance: &str, port: u16, n: u64, keep: &mut impl FnMut(u64, u64)) -> Result<(), String> {
+    let ep = format!("tcp/127.0.0.1:{port}");
+    let session = LinkConfig::station(&ep).open().map_err(|e| e.to_string())?;
+    let ping = session.declare_publisher(format!("sffr/{instance}/ping")).wait().map_err(|e| e.to_string())?;
+    let pong = session.declare_subscriber(format!("sffr/{instance}/pong")).wait().map_err(|e| e.to_string())?;
+    let mut buf = vec![0u8; PAYLOAD];
+    // Until the route exists, pings go nowhere: retry the first.
+    let start = Instant::now();
+    loop {
+        buf[..8].copy_from_slice(&u64::MAX.to_le_bytes());
+        ping.put(buf.clone()).wait().map_err(|e| e.to_string())?;
+        if let Ok(Some(_)) = pong.recv_timeout(Duration::from_millis(100)) {
+            break;
+        }
+        if start.elapsed() > Duration::from_secs(10) {
+            return Err("zenoh: no route to the echo process".into());
+        }
+    }
+    for i in 0..n {
+        buf[..8].copy_from_slice(&i.to_le_bytes());
+        let t0 = mono_ns();
+        ping.put(buf.clone()).wait().map_err(|e| e.to_string())?;
+        loop {
+            match pong.recv_timeout(Duration::from_secs(2)) {
+                Ok(Some(s)) if s.payload().to_bytes()[..8] == i.to_le_bytes() => break,
+                Ok(Some(_)) => {}
+                _ => return Err(format!("zenoh: no echo of {i}")),
             }
         }
-        Ok(())
-    })();
-    let _ = child.kill();
-    let _ = child.wait();
-    res?;
-    Ok(latency(t, out))
+        keep(i, (mono_ns() - t0) / 2);
+    }
+    Ok(())
 }
 
 /// The echo side (`sffr bench ipc-echo`): send back every message.
