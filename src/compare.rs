@@ -12,8 +12,11 @@ use std::path::Path;
 /// The paper's Table 2 (capture, servo): energy (J) and CIF.
 pub const PAPER_TABLE2: [(&str, f64, f64); 3] =
     [("CSMC", 317.0090, 17.1789), ("RSMC", 53.3674, 2.8920), ("nominal", 18.4534, 1.0)];
-/// The paper's Table 1 (sine): sub-system, CSMC mean, RSMC mean, CSMC variance, RSMC variance.
-pub const PAPER_TABLE1: [((usize, usize), f64, f64, f64, f64); 3] = [
+/// A row of the paper's Table 1: sub-system (output, input), CSMC mean,
+/// RSMC mean, CSMC variance, RSMC variance.
+pub type Table1Row = ((usize, usize), f64, f64, f64, f64);
+/// The paper's Table 1 (sine).
+pub const PAPER_TABLE1: [Table1Row; 3] = [
     ((2, 7), 0.0148, 0.0122, 0.0712, 0.0711),
     ((5, 12), 0.0096, 0.0087, 0.0474, 0.0474),
     ((8, 14), 0.0116, 0.0082, 0.0409, 0.0407),

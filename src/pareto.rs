@@ -25,7 +25,7 @@ pub enum ParetoError {
     #[error("{law} gains: {why}")]
     Law { law: &'static str, why: String },
     #[error("{case} / {condition} / {law} {knob}: {source}")]
-    Sim { case: &'static str, condition: &'static str, law: &'static str, knob: String, source: SimError },
+    Sim { case: &'static str, condition: &'static str, law: &'static str, knob: String, source: Box<SimError> },
     #[error("plot: {0}")]
     Report(#[from] ground::report::ReportError),
     #[error("cannot write '{path}': {source}")]
@@ -378,7 +378,7 @@ pub fn pareto(
                 condition: cond.name(),
                 law: s.law,
                 knob: s.knob.clone(),
-                source,
+                source: Box::new(source),
             })?;
             if let Ok(mut f) = done.lock() {
                 (*f)();
@@ -546,6 +546,9 @@ fn law_fronts(m: &mut String, p: &Pareto, case: &str, cond: Condition) {
     let _ = writeln!(m);
 }
 
+/// A panel's axes: x label, y label, x and y of a point.
+type Axes = (&'static str, &'static str, fn(&Point) -> f64, fn(&Point) -> f64);
+
 /// One figure per case: a row per condition; CIF and impulse CIF against
 /// tracking, and on capture CIF against the end-effector error.
 pub fn plots(p: &Pareto, dir: &Path) -> Result<Vec<ground::report::Figure>, ParetoError> {
@@ -557,7 +560,7 @@ pub fn plots(p: &Pareto, dir: &Path) -> Result<Vec<ground::report::Figure>, Pare
         for &cond in &p.conditions {
             let panel = p.panel(case, cond);
             let laws = laws_of(&panel);
-            let mut axes: Vec<(&str, &str, fn(&Point) -> f64, fn(&Point) -> f64)> = vec![
+            let mut axes: Vec<Axes> = vec![
                 ("tracking RMS, worst output (m or rad)", "CIF (-)", tracking, cif),
                 ("tracking RMS, worst output (m or rad)", "impulse CIF (-)", tracking, impulse_cif),
             ];
@@ -651,7 +654,7 @@ mod tests {
         assert!(close(grid.gain[0], 1e-2) && close(grid.gain[1], 10f64.powf(-0.5)) && close(grid.gain[2], 10.0));
         assert!(close(grid.s_act[0], 0.1) && close(grid.s_act[1], 1.0) && close(grid.s_act[2], 10.0));
         assert!(close(grid.omega[0], 0.25) && close(grid.omega[2], 2.0));
-        let s = settings(&cfg, &grid, &ControllerKind::ALL).unwrap();
+        let s = settings(&cfg, &grid, ControllerKind::ALL).unwrap();
         let count = |l: &str| s.iter().filter(|x| x.law == l).count();
         assert_eq!(
             (count("rsmc"), count("rsmc-nb"), count("csmc"), count("bl-smc"), count("st-smc"), count("ctc-pd")),

@@ -142,7 +142,7 @@ impl GainTracker {
         Self {
             truth,
             from_cycle: cycles / 2,
-            per_output: vec![Vec::with_capacity(n / 2 + 1); N],
+            per_output: (0..N).map(|_| Vec::with_capacity(n / 2 + 1)).collect(),
             time_s: Vec::with_capacity(n),
             ratio: Vec::with_capacity(n),
             within_d: 0,

@@ -416,7 +416,7 @@ fn inf_range_quaternion_reorder_and_gap_frames_are_counted_exactly_and_never_use
             _ => {
                 // The previous cycle's frame arrives after this one.
                 let mut old = prev.unwrap();
-                if k - 1 >= GAP_AT {
+                if k > GAP_AT {
                     old.header.sequence += 3;
                 }
                 reordered += 1;

@@ -271,11 +271,12 @@ fn hostile_commands_are_rejected_with_their_reason_and_change_nothing() {
         std::thread::sleep(Duration::from_millis(5));
     }
     let t = w.now_s;
-    let mut cases: Vec<(&str, Telecommand, AckStatus)> = Vec::new();
-    cases.push(("RESUME outside SAFE", raw("ops", 1, CommandKind::Resume, t, t + 10.0), AckStatus::NotInMode));
-    cases.push(("a valid SAFE", raw("ops", 10, CommandKind::Safe, t, t + 10.0), AckStatus::Accepted));
-    cases.push(("its replay (as a RESUME)", raw("ops", 10, CommandKind::Resume, t, t + 10.0), AckStatus::Replayed));
-    cases.push(("a window in the past", raw("ops", 11, CommandKind::Resume, 0.0, 0.5), AckStatus::OutOfWindow));
+    let mut cases: Vec<(&str, Telecommand, AckStatus)> = vec![
+        ("RESUME outside SAFE", raw("ops", 1, CommandKind::Resume, t, t + 10.0), AckStatus::NotInMode),
+        ("a valid SAFE", raw("ops", 10, CommandKind::Safe, t, t + 10.0), AckStatus::Accepted),
+        ("its replay (as a RESUME)", raw("ops", 10, CommandKind::Resume, t, t + 10.0), AckStatus::Replayed),
+        ("a window in the past", raw("ops", 11, CommandKind::Resume, 0.0, 0.5), AckStatus::OutOfWindow),
+    ];
     let mut c = raw("ops", 12, CommandKind::Resume, t, t + 10.0);
     c.header.schema_version = 1;
     cases.push(("schema 1", c, AckStatus::WrongSchema));
@@ -390,7 +391,7 @@ fn a_flood_of_commands_is_counted_and_dropped_and_the_mission_flies_on() {
             assert!(acc + rej <= 10 + 10 * 3, "judged {acc} + {rej}");
             assert!(acc >= 20, "accepted {acc}");
             // ≤ 16 a cycle reach the gate: 2 s at 250 Hz, a cycle's slack either side.
-            assert!(rx <= 16 * 502 && rx >= 1000, "received {rx} of {sent}");
+            assert!((1000..=16 * 502).contains(&rx), "received {rx} of {sent}");
             assert!(drop >= rx - 40);
             assert_eq!(
                 w.event_codes(EventKind::CommandsDropped).len(),

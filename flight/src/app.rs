@@ -13,7 +13,7 @@ use crate::controller::ControllerError;
 use crate::controller::{Controller, Estimator};
 use crate::mode::{FlightMode, Request, Transition};
 use crate::record::MissionRecorder;
-use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, TelemetryContext};
+use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, Sent, TelemetryContext};
 use msgs::config::LaunchConfig;
 use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
 use msgs::summary::FlightReport;
@@ -194,7 +194,6 @@ impl FlightApp {
     }
 
     /// The newest valid frame.
-
     pub fn frame(&self) -> &SensorFrame {
         &self.frame
     }
@@ -234,16 +233,8 @@ impl FlightApp {
 
     fn send_telemetry<P: FlightPorts>(&mut self, ports: &mut P, loop_stats: LoopStats) -> Result<(), P::Error> {
         let header = self.headers.next(FlightTopic::Telemetry, self.frame.header.sim_time_s);
-        let t = telemetry(
-            header,
-            &self.cx,
-            &self.ctl,
-            &self.frame,
-            self.mode.is_safe(),
-            &self.sent,
-            &self.counters(),
-            loop_stats,
-        );
+        let sent = Sent { command: self.sent, safe: self.mode.is_safe() };
+        let t = telemetry(header, &self.cx, &self.ctl, &self.frame, &sent, &self.counters(), loop_stats);
         ports.telemetry(&t)
     }
 

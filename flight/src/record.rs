@@ -50,7 +50,7 @@ impl MissionRecorder {
         let (y, yd) = measured_outputs(frame, self.scenario, ctl.arm_outputs());
         let (e, ed) = tracking_errors(&y, &yd, &cyc.desired, self.scenario);
         self.pending = Some((e, ed + self.lambda.component_mul(&e)));
-        if let Some(err) = ee_errors(&ctl.plan(), frame) {
+        if let Some(err) = ee_errors(ctl.plan(), frame) {
             self.metrics.record_ee(err, frame.time_s >= self.settle_t);
         }
     }
@@ -65,7 +65,7 @@ impl MissionRecorder {
 
     /// The frame after the last cycle.
     pub fn record_final(&mut self, ctl: &Controller, frame: &Measurement) {
-        if let Some(err) = ee_errors(&ctl.plan(), frame) {
+        if let Some(err) = ee_errors(ctl.plan(), frame) {
             self.metrics.record_ee(err, true);
         }
     }

@@ -77,15 +77,22 @@ pub struct LinkCounters {
     pub safe_entries: u64,
 }
 
-/// Telemetry of the controller's last cycle on `frame`; `command` is what
-/// was really sent (zeros in SAFE).
+/// What the flight really sent last.
+#[derive(Clone, Copy, Debug)]
+pub struct Sent {
+    /// The command (zeros in SAFE), actuator order.
+    pub command: [f64; 14],
+    pub safe: bool,
+}
+
+/// Telemetry of the controller's last cycle on `frame`, with what was
+/// really `sent`.
 pub fn telemetry(
     header: Header,
     cx: &TelemetryContext,
     ctl: &Controller,
     frame: &SensorFrame,
-    safe: bool,
-    command: &[f64; 14],
+    sent: &Sent,
     link: &LinkCounters,
     loop_stats: LoopStats,
 ) -> Telemetry {
@@ -110,11 +117,11 @@ pub fn telemetry(
         s: a(&c.s),
         eta: a(&c.eta),
         k: a(&c.k),
-        command: *command,
+        command: sent.command,
         energy_j: frame.measurement.energy_j,
-        ee_error_m: ee_errors(&ctl.plan(), &frame.measurement).unwrap_or([0.0; 2]),
+        ee_error_m: ee_errors(ctl.plan(), &frame.measurement).unwrap_or([0.0; 2]),
         estimator_resets: resets,
-        safe: safe as u32,
+        safe: sent.safe as u32,
         sensor_frames: link.frames,
         sensor_rejected: link.rejected,
         sensor_gaps: link.gaps,

@@ -23,9 +23,21 @@ fn stability_test_knows_roots() {
     assert!(is_stable(&[-0.5, 0.3, -0.1]));
 }
 
-/// Simulate `A y = B/F u + C/D e` (nk = 1) with a ±1 random input and
-/// identify it; every parameter must come within 5 % of the truth.
-fn identify(orders: Orders, a: &[f64], b: &[f64], f: &[f64], c: &[f64], d: &[f64], sigma: f64, steps: usize) {
+/// The polynomials of `A y = B/F u + C/D e` (nk = 1), each without its
+/// leading 1 (but B, whose first coefficient is the gain).
+struct Truth<'a> {
+    a: &'a [f64],
+    b: &'a [f64],
+    f: &'a [f64],
+    c: &'a [f64],
+    d: &'a [f64],
+}
+
+/// Simulate the system `t` with a ±1 random input and white noise of
+/// `sigma`, and identify it; every parameter must come within 5 % of the
+/// truth.
+fn identify(orders: Orders, t: Truth, sigma: f64, steps: usize) {
+    let Truth { a, b, f, c, d } = t;
     let n = orders.n_params(1);
     let mut est =
         Rpem::new(orders, 1, DVector::zeros(n), DMatrix::identity(n, n) * 10.0, DVector::zeros(n), sigma * sigma)
@@ -66,14 +78,14 @@ fn identify(orders: Orders, a: &[f64], b: &[f64], f: &[f64], c: &[f64], d: &[f64
 #[test]
 fn identifies_box_jenkins_within_5_percent() {
     let orders = Orders { na: 0, nb: 2, nc: 1, nd: 1, nf: 1, nk: 1 };
-    identify(orders, &[], &[1.0, 0.4], &[-0.6], &[0.4], &[-0.3], 0.3, 40_000);
+    identify(orders, Truth { a: &[], b: &[1.0, 0.4], f: &[-0.6], c: &[0.4], d: &[-0.3] }, 0.3, 40_000);
 }
 
 /// ARMAX: (1 − 1.5q⁻¹ + 0.7q⁻²) y = (1.0 + 0.5q⁻¹)q⁻¹ u + (1 − 0.5q⁻¹) e.
 #[test]
 fn identifies_armax_within_5_percent() {
     let orders = Orders { na: 2, nb: 2, nc: 1, nd: 0, nf: 0, nk: 1 };
-    identify(orders, &[-1.5, 0.7], &[1.0, 0.5], &[], &[-0.5], &[], 0.3, 40_000);
+    identify(orders, Truth { a: &[-1.5, 0.7], b: &[1.0, 0.5], f: &[], c: &[-0.5], d: &[] }, 0.3, 40_000);
 }
 
 /// Output error with the paper's default orders' input part:
@@ -81,7 +93,7 @@ fn identifies_armax_within_5_percent() {
 #[test]
 fn identifies_output_error_within_5_percent() {
     let orders = Orders { na: 0, nb: 3, nc: 0, nd: 0, nf: 1, nk: 1 };
-    identify(orders, &[], &[0.5, 0.2, -0.1], &[-0.7], &[], &[], 0.1, 40_000);
+    identify(orders, Truth { a: &[], b: &[0.5, 0.2, -0.1], f: &[-0.7], c: &[], d: &[] }, 0.1, 40_000);
 }
 
 /// ARX with a slowly drifting input gain: with R1 > 0 the estimate follows.

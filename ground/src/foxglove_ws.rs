@@ -82,11 +82,14 @@ struct Client {
     alive: Arc<AtomicBool>,
 }
 
+/// The latest message of each latched channel: (log time ns, payload).
+type Latched = HashMap<u32, (u64, Arc<[u8]>)>;
+
 struct Shared {
     name: String,
     channels: Vec<Channel>,
     clients: Mutex<Vec<Client>>,
-    latched: Mutex<HashMap<u32, (u64, Arc<[u8]>)>>,
+    latched: Mutex<Latched>,
     counters: Counters,
     stop: AtomicBool,
 }

@@ -449,6 +449,9 @@ pub struct DownlinkCounters {
 }
 
 /// A message a ground station received.
+// Plain `Copy` messages moved once from the link to the screen: boxing the
+// large one would only add an allocation per message.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 pub enum Received {
     Telemetry(Telemetry),

@@ -26,7 +26,7 @@ pub const SINE_OUTPUTS: [&str; 14] =
 
 /// Output units, same order.
 pub(crate) fn unit(phase_code: u32, i: usize) -> &'static str {
-    let angle = if phase_code == Phase::Track.code() { (3..6).contains(&i) || i >= 6 } else { i < 3 || i >= 12 };
+    let angle = if phase_code == Phase::Track.code() { (3..6).contains(&i) || i >= 6 } else { !(3..12).contains(&i) };
     if angle {
         "rad"
     } else {
@@ -209,7 +209,7 @@ pub fn status_line(st: &MonitorState) -> String {
                 controller::name(t.controller),
                 estimator::name(t.estimator),
                 t.energy_j,
-                st.cif_text(&t),
+                st.cif_text(t),
                 emax,
                 t.ee_error_m[0],
                 t.ee_error_m[1],
@@ -290,7 +290,7 @@ fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
                 Line::from(format!(
                     "energy {:.4} J   CIF {}   EE→grasp [{:.2e}, {:.2e}] m   estimator resets {}",
                     t.energy_j,
-                    st.cif_text(&t),
+                    st.cif_text(t),
                     t.ee_error_m[0],
                     t.ee_error_m[1],
                     t.estimator_resets

@@ -246,8 +246,7 @@ mod tests {
 
     #[test]
     fn the_start_check_names_what_is_off_and_passes_within_tolerance() {
-        let mut e = crate::Measurement::default();
-        e.base_quat_xyzw = [0.0, 0.0, 0.0, 1.0];
+        let mut e = crate::Measurement { base_quat_xyzw: [0.0, 0.0, 0.0, 1.0], ..Default::default() };
         e.joint_angle_rad[1] = 1.0;
         e.target_rel_position_m = [2.5, 0.0, 0.0];
         let mut g = e;

@@ -75,13 +75,13 @@ fn example_command() -> msgs::messages::ActuatorCommand {
 }
 
 fn example_frame() -> msgs::messages::SensorFrame {
-    let mut f = msgs::messages::SensorFrame::default();
-    f.header = msgs::messages::Header {
+    let header = msgs::messages::Header {
         schema_version: SCHEMA_VERSION,
         sequence: 8,
         sim_time_s: 0.032,
         sender_mono_ns: 1_004_000_000,
     };
+    let mut f = msgs::messages::SensorFrame { header, ..Default::default() };
     let m = &mut f.measurement;
     m.time_s = 0.032;
     m.base_quat_xyzw = [0.0, 0.0, 0.0, 1.0];

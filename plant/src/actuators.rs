@@ -173,7 +173,7 @@ impl Channel {
 #[derive(Clone, Debug)]
 pub enum Base {
     Channels(Vec<Channel>),
-    Cluster(Cluster),
+    Cluster(Box<Cluster>),
 }
 
 /// All actuators in actuator order: base force (3, base axes), base moment
@@ -200,7 +200,7 @@ impl ActuatorBank {
 
     /// A thruster cluster on the base, servo joints.
     pub fn cluster_base(cluster: Cluster, joint: ServoParams, n_joints: usize) -> Self {
-        Self { base: Base::Cluster(cluster), joints: vec![Servo::new(joint); n_joints] }
+        Self { base: Base::Cluster(Box::new(cluster)), joints: vec![Servo::new(joint); n_joints] }
     }
 
     /// Number of actuator outputs (6 + joints).

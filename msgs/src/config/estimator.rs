@@ -91,15 +91,10 @@ impl Rpem {
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(Default)]
 pub struct Estimator {
     pub model: ModelEstimator,
     pub rpem: Rpem,
-}
-
-impl Default for Estimator {
-    fn default() -> Self {
-        Self { model: ModelEstimator::default(), rpem: Rpem::default() }
-    }
 }
 
 impl Estimator {

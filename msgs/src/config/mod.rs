@@ -10,7 +10,7 @@
 //! axes), 7-14 joint torques.
 //!
 //! * [`mission`]: `[mission]` and the mission enums' name table.
-//! * [`robot`]: `[robot]`.
+//! * [`robot`]: `[robot]` (the URDF, home angles, end-effector points).
 //! * [`plant`]: `[plant]` (rate, sensors, real-time setup) and `[actuators]`.
 //! * [`control`]: `[flight]` (rate, real-time setup) and `[control]` (gains).
 //! * [`estimator`]: `[estimator.model]`, `[estimator.rpem]`.

@@ -19,6 +19,7 @@ pub enum TimingMode {
 /// `[flight.realtime]`); falls back with a warning where not permitted.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[derive(Default)]
 pub struct RealtimeSetup {
     /// SCHED_FIFO priority 1-99; 0 = normal scheduling.
     pub sched_fifo_priority: i32,
@@ -26,12 +27,6 @@ pub struct RealtimeSetup {
     pub mlockall: bool,
     /// CPUs to pin the loop to; empty = no pinning.
     pub cpu_affinity: Vec<usize>,
-}
-
-impl Default for RealtimeSetup {
-    fn default() -> Self {
-        Self { sched_fifo_priority: 0, mlockall: false, cpu_affinity: Vec::new() }
-    }
 }
 
 /// Which plant `sffr launch` starts.

@@ -19,13 +19,13 @@ use std::process::ExitCode;
 #[command(name = "ground", version, about = "SFFR ground segment: monitor, recorder, off-board link, reports")]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Action,
     #[command(flatten)]
     log: LogArgs,
 }
 
 #[derive(Subcommand)]
-enum Command {
+enum Action {
     /// Live monitor: a terminal view (q quits), or one status line per second.
     Monitor {
         #[command(flatten)]
@@ -210,16 +210,16 @@ fn failed(e: impl std::fmt::Display) -> Error {
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Command::Monitor { config, headless, zenoh, seconds, nominal_energy_j } => {
+        Action::Monitor { config, headless, zenoh, seconds, nominal_energy_j } => {
             let (cfg, dir) = config.load().map_err(Error::BadInput)?;
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
             proc::monitor(&cfg, link.as_ref(), headless, seconds, nominal_energy_j).map_err(failed)?;
             Ok(())
         }
-        Command::Record { config, out, source } => record(&config, &out, &source),
-        Command::Foxglove { config, listen, source, scene_hz } => foxglove(&config, &listen, &source, scene_hz),
-        Command::Bridge { config, listen, seconds, linger_s } => bridge(&config, &listen, seconds, linger_s),
-        Command::Command { kind, argument, config, zenoh, sender, sequence, valid_for, window, timeout } => {
+        Action::Record { config, out, source } => record(&config, &out, &source),
+        Action::Foxglove { config, listen, source, scene_hz } => foxglove(&config, &listen, &source, scene_hz),
+        Action::Bridge { config, listen, seconds, linger_s } => bridge(&config, &listen, seconds, linger_s),
+        Action::Command { kind, argument, config, zenoh, sender, sequence, valid_for, window, timeout } => {
             let (cfg, dir) = config.load().map_err(Error::BadInput)?;
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
             if link.as_ref().is_some_and(|l| !l.commands) {
@@ -227,9 +227,8 @@ fn run(cli: Cli) -> Result<(), Error> {
             }
             let request = ground::command::parse(&kind, argument.as_deref()).map_err(Error::BadInput)?;
             msgs::telecommand::check_sender(&sender).map_err(Error::BadInput)?;
-            if !(valid_for > 0.0 && valid_for <= msgs::telecommand::MAX_WINDOW_S)
-                || !(timeout > 0.0 && timeout.is_finite())
-            {
+            let window_ok = valid_for > 0.0 && valid_for <= msgs::telecommand::MAX_WINDOW_S;
+            if !(window_ok && timeout > 0.0 && timeout.is_finite()) {
                 return Err(Error::BadInput(format!(
                     "--valid-for must be in (0, {}] s and --timeout positive",
                     msgs::telecommand::MAX_WINDOW_S
@@ -245,7 +244,7 @@ fn run(cli: Cli) -> Result<(), Error> {
             };
             command(&cfg, &o, link.as_ref())
         }
-        Command::Report { recordings, out, title, animate, every, frame_ms } => {
+        Action::Report { recordings, out, title, animate, every, frame_ms } => {
             report(&recordings, &out, &title, animate.then_some((every, frame_ms)))
         }
     }

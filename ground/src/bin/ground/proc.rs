@@ -21,6 +21,9 @@ use std::time::{Duration, Instant};
 use tokio::sync::mpsc;
 
 /// Anything a ground loop receives.
+// Plain `Copy` messages moved once from the bus to the consumer: boxing the
+// large ones would only add an allocation per message.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy, Debug)]
 pub enum Incoming {
     Sensor(SensorFrame),
@@ -411,15 +414,10 @@ pub struct RecordReport {
 /// Sequence-gap accounting per topic. Every publisher numbers from 0, so
 /// messages before the first one received are lost too (a recorder that
 /// attached late, or missed the start).
+#[derive(Default)]
 struct Gaps {
     next: [u64; 4],
     lost: [u64; 4],
-}
-
-impl Default for Gaps {
-    fn default() -> Self {
-        Self { next: [0; 4], lost: [0; 4] }
-    }
 }
 
 impl Gaps {
