@@ -4,7 +4,7 @@
 
 mod common;
 use common::*;
-use msgs::messages::mono_ns;
+use runtime::clock::mono_ns;
 use msgs::messages::{topic, ActuatorCommand, Event, EventKind, Header, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
 use runtime::bus::{drain, send, wait, Bus};
 use serde_json::Value;

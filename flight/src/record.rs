@@ -4,7 +4,7 @@
 
 use crate::controller::{Controller, Estimator};
 use msgs::config::{LaunchConfig, Scenario};
-use msgs::summary::{EstimatorError, FlightReport, Gains, Percentiles};
+use msgs::summary::{EstimatorError, FlightReport, Gains, StepTimes};
 use msgs::Measurement;
 use nalgebra::Vector3;
 use reference::metrics::Metrics;
@@ -107,7 +107,7 @@ impl MissionRecorder {
             sign_changes_s: metrics.sign_changes_s.to_vec(),
             beyond_s_act_fraction: metrics.beyond_s_act_fraction(),
             estimator_error,
-            control_step_us: Percentiles::of(&mut self.step_us),
+            control_step_us: StepTimes::of(&mut self.step_us),
             real_time_factor: wall_s.map(|w| time_s / w),
             k_fallback_cycles: ctl.fallbacks().k_no_positive,
             fallbacks: ctl.fallbacks(),

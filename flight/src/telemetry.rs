@@ -38,7 +38,7 @@ impl FlightHeaders {
         let i = topic as usize;
         let sequence = self.next[i];
         self.next[i] += 1;
-        Header { schema_version: SCHEMA_VERSION, sequence, sim_time_s, sender_mono_ns: msgs::messages::mono_ns() }
+        Header { schema_version: SCHEMA_VERSION, sequence, sim_time_s, sender_mono_ns: runtime::clock::mono_ns() }
     }
 }
 

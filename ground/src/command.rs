@@ -57,7 +57,7 @@ pub fn build(
             schema_version: SCHEMA_VERSION,
             sequence,
             sim_time_s: from_s,
-            sender_mono_ns: msgs::messages::mono_ns(),
+            sender_mono_ns: runtime::clock::mono_ns(),
         },
         sender,
         kind: req.kind.code(),

@@ -299,11 +299,3 @@ pub mod topic {
     /// Flight → ground: [`CommandAck`](crate::telecommand::CommandAck).
     pub const COMMAND_ACK: &str = "command_ack";
 }
-
-/// This host's CLOCK_MONOTONIC (ns): the clock of [`Header::sender_mono_ns`].
-pub fn mono_ns() -> u64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: clock_gettime writes one timespec we own.
-    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
-}

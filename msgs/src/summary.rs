@@ -28,8 +28,10 @@ pub struct EstimatorError {
     pub variance: f64,
 }
 
+/// The control step's compute time over a mission (µs): median, 99th
+/// percentile and the longest.
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
-pub struct Percentiles {
+pub struct StepTimes {
     pub p50: f64,
     pub p99: f64,
     pub max: f64,
@@ -118,7 +120,7 @@ pub struct FlightReport {
     pub beyond_s_act_fraction: Vec<f64>,
     pub estimator_error: Vec<EstimatorError>,
     /// Compute time of one control step (µs); null with `--no-timing`.
-    pub control_step_us: Option<Percentiles>,
+    pub control_step_us: Option<StepTimes>,
     /// Simulated seconds per wall-clock second; null with `--no-timing`.
     pub real_time_factor: Option<f64>,
     pub k_fallback_cycles: u64,
@@ -273,7 +275,7 @@ pub struct Summary {
     pub impulse_cif: f64,
     pub estimator_error: Vec<EstimatorError>,
     /// Compute time of one control step (µs); null with `--no-timing`.
-    pub control_step_us: Option<Percentiles>,
+    pub control_step_us: Option<StepTimes>,
     /// Simulated seconds per wall-clock second; null with `--no-timing`.
     pub real_time_factor: Option<f64>,
     pub k_fallback_cycles: u64,
@@ -384,7 +386,7 @@ pub fn quantile(samples: &mut [f64], p: f64) -> f64 {
     quantile_sorted(samples, p)
 }
 
-impl Percentiles {
+impl StepTimes {
     /// p50, p99 and max of `samples` (sorted in place); None when empty.
     pub fn of(samples: &mut [f64]) -> Option<Self> {
         if samples.is_empty() {

@@ -47,7 +47,7 @@ impl LinkFaults {
 
 /// What a link did.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
-pub struct LinkCounters {
+pub struct FaultCounters {
     pub offered: u64,
     pub lost: u64,
     pub duplicated: u64,
@@ -64,7 +64,7 @@ pub struct FaultyLink {
     /// (due ns, arrival order, bytes), earliest first.
     queue: BinaryHeap<Reverse<(u64, u64, Vec<u8>)>>,
     order: u64,
-    pub counters: LinkCounters,
+    pub counters: FaultCounters,
 }
 
 impl FaultyLink {
@@ -75,7 +75,7 @@ impl FaultyLink {
             rng: ChaCha8Rng::seed_from_u64(seed),
             queue: BinaryHeap::new(),
             order: 0,
-            counters: LinkCounters::default(),
+            counters: FaultCounters::default(),
         }
     }
 

@@ -5,7 +5,8 @@ use crate::score::TruthScore;
 use crate::setup::{Setup, SetupError};
 use crate::{SensorModel, Truth};
 use msgs::config::{LaunchConfig, Scenario};
-use msgs::messages::{mono_ns, ActuatorCommand, Header, Mode, SensorFrame, SCHEMA_VERSION};
+use runtime::clock::mono_ns;
+use msgs::messages::{ActuatorCommand, Header, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
 use std::path::Path;
 

@@ -216,7 +216,7 @@ pub fn wait(l: &Listener<ipc::Service>, timeout: Duration) -> Result<bool, BusEr
 /// listener's descriptor.
 pub fn wait_until(l: &Listener<ipc::Service>, deadline_ns: u64) -> Result<bool, BusError> {
     use iceoryx2::prelude::FileDescriptorBased;
-    let left = deadline_ns.saturating_sub(msgs::messages::mono_ns());
+    let left = deadline_ns.saturating_sub(crate::clock::mono_ns());
     // SAFETY: the listener's descriptor lives as long as `l`; only polled here.
     let fd = unsafe { l.file_descriptor().native_handle() };
     let mut p = libc::pollfd { fd, events: libc::POLLIN, revents: 0 };

@@ -3,7 +3,14 @@
 
 use std::io;
 
-pub use msgs::messages::mono_ns;
+/// This host's CLOCK_MONOTONIC (ns): the clock of
+/// [`Header::sender_mono_ns`](msgs::messages::Header::sender_mono_ns).
+pub fn mono_ns() -> u64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: clock_gettime writes one timespec we own.
+    unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
+    ts.tv_sec as u64 * 1_000_000_000 + ts.tv_nsec as u64
+}
 
 /// One expiration of a [`Ticker`], as [`Ticker::wait`] reports it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

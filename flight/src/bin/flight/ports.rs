@@ -4,7 +4,8 @@
 
 use flight::app::{FlightApp, FlightPorts};
 use msgs::config::LaunchConfig;
-use msgs::messages::{mono_ns, topic, ActuatorCommand, Event, SensorFrame, Telemetry};
+use runtime::clock::mono_ns;
+use msgs::messages::{topic, ActuatorCommand, Event, SensorFrame, Telemetry};
 use msgs::telecommand::{CommandAck, Telecommand};
 use runtime::bus::{drain, send, Bus, BusError, Listen, Notify, Pub, Sub};
 

@@ -8,7 +8,7 @@ use crate::ports::FlightBus;
 use flight::app::{FlightApp, Link};
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::SensorFrame;
-use msgs::summary::{FlightReport, Percentiles};
+use msgs::summary::{FlightReport, StepTimes};
 use runtime::bus::wait;
 use runtime::{LoopCounters, RuntimeError};
 use std::path::Path;
@@ -47,7 +47,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
     l.safe_entries = app.counters().safe_entries;
     let mut report = app.finish(cfg, ending.last, &mut io.ports, l, timing)?;
     if timing {
-        report.control_step_us = Some(Percentiles { p50: l.law_us.p50, p99: l.law_us.p99, max: l.law_us.max });
+        report.control_step_us = Some(StepTimes { p50: l.law_us.p50, p99: l.law_us.p99, max: l.law_us.max });
     }
     report.r#loop = Some(l);
     report.aborted = ending.aborted;

@@ -20,7 +20,8 @@ use msgs::hil::{
     decode, encode, kind, payload, start_mismatch, WireError, CONNECT_TIMEOUT, HELLO_PERIOD, MAX_DATAGRAM,
     SILENCE_TIMEOUT,
 };
-use msgs::messages::{mono_ns, topic, ActuatorCommand, Header, Mode, Percentiles, SensorFrame, SCHEMA_VERSION};
+use runtime::clock::mono_ns;
+use msgs::messages::{topic, ActuatorCommand, Header, Mode, Percentiles, SensorFrame, SCHEMA_VERSION};
 use msgs::Measurement;
 use runtime::bus::{discard_notifications, drain, send, wait_fd_or_notification, Bus, Listen, Notify, Pub, Sub};
 use runtime::stats::AnswerLatency;
@@ -96,7 +97,7 @@ struct Bridge {
 /// frames and fails safe on its own), or when its first frame is not the
 /// mission's initial state `start` (noise-free): then nothing reaches the
 /// flight and the rig gets END.
-pub fn bridge(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Result<BridgeStats, RuntimeError> {
+pub fn serve(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Result<BridgeStats, RuntimeError> {
     let bus = Bus::new(&cfg.mission.instance, "plant-hil")?;
     let sock = UdpSocket::bind("127.0.0.1:0")?;
     sock.connect(rig)?;

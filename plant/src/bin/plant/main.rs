@@ -178,7 +178,7 @@ fn hil(config: &ConfigArgs, rig: Option<&str>, out: Option<&PathBuf>) -> Result<
     let mut quiet = cfg.clone();
     quiet.plant.sensors = Default::default();
     let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; 14]).measurement;
-    let st = hil::bridge(&cfg, addr, &start)?;
+    let st = hil::serve(&cfg, addr, &start)?;
     if let Some(f) = &st.last_frame {
         let report = msgs::summary::PlantReport {
             sensor_to_command_us: st.frame_to_command_us,

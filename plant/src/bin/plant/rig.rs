@@ -6,8 +6,9 @@
 
 use msgs::config::LaunchConfig;
 use msgs::hil::{decode, encode, kind, payload, Datagram, MAX_DATAGRAM};
-use msgs::messages::{mono_ns, ActuatorCommand, Mode, Percentiles, SensorFrame};
-use plant::link_faults::{FaultyLink, LinkCounters, LinkFaults};
+use runtime::clock::mono_ns;
+use msgs::messages::{ActuatorCommand, Mode, Percentiles, SensorFrame};
+use plant::link_faults::{FaultyLink, FaultCounters, LinkFaults};
 use plant::SimPlant;
 use runtime::stats::AnswerLatency;
 use runtime::RuntimeError;
@@ -34,8 +35,8 @@ pub struct RigReport {
     /// receiving the command that answers it (µs, this host's clock).
     pub round_trip_us: Option<Percentiles>,
     /// The injected link faults' counts, rig → bridge and bridge → rig.
-    pub downlink: LinkCounters,
-    pub uplink: LinkCounters,
+    pub downlink: FaultCounters,
+    pub uplink: FaultCounters,
 }
 
 fn failed(e: impl std::fmt::Display) -> RuntimeError {
