@@ -144,13 +144,11 @@ struct Processes {
 }
 
 /// Run the mission as three processes; the flight's exit status decides.
-/// `nominal_energy_j` (the planned motion's, for the monitor's CIF so far).
 pub fn launch(
     args: &ConfigArgs,
     out: &Path,
     cfg: &msgs::LaunchConfig,
     record: Option<&Path>,
-    nominal_energy_j: Option<f64>,
 ) -> Result<msgs::summary::Summary, String> {
     // SIGINT/SIGTERM to the launcher is forwarded to its children below and
     // they are reaped: a `kill` of the launcher leaves no orphan (a Ctrl-C
@@ -161,7 +159,7 @@ pub fn launch(
     for f in ["flight.json", "plant.json", "summary.json"] {
         let _ = std::fs::remove_file(out.join(f));
     }
-    let mut p = start(args, out, cfg, record, nominal_energy_j)?;
+    let mut p = start(args, out, cfg, record)?;
     let status = p.supervise();
     let plant_status = p.wind_down();
     let status = status?;
@@ -180,13 +178,7 @@ pub fn launch(
 
 /// The recorder first (subscribed before the first message is sent), then
 /// plant, flight and the headless monitor.
-fn start(
-    args: &ConfigArgs,
-    out: &Path,
-    cfg: &msgs::LaunchConfig,
-    record: Option<&Path>,
-    nominal_energy_j: Option<f64>,
-) -> Result<Processes, String> {
+fn start(args: &ConfigArgs, out: &Path, cfg: &msgs::LaunchConfig, record: Option<&Path>) -> Result<Processes, String> {
     let duration_s = cfg.mission.duration();
     let out_s = out.to_string_lossy().to_string();
     let recorder = match record {
@@ -199,12 +191,7 @@ fn start(
     }?;
     let flight = spawn("flight", &["run"], args, &["--out", &out_s])?;
     let ground_s = format!("{}", duration_s + 60.0);
-    let nominal_s = nominal_energy_j.map(|n| format!("{n}"));
-    let mut monitor_args = vec!["monitor", "--headless", "--seconds", &ground_s];
-    if let Some(n) = nominal_s.as_deref() {
-        monitor_args.extend(["--nominal-energy-j", n]);
-    }
-    let ground = spawn("ground", &monitor_args, args, &[])?;
+    let ground = spawn("ground", &["monitor", "--headless", "--seconds", &ground_s], args, &[])?;
     Ok(Processes { plant, flight, ground, recorder })
 }
 

@@ -492,9 +492,9 @@ fn bench_loop(config: &ConfigArgs, rate: f64, seconds: f64, priority: i32, out: 
 fn launch(config: &ConfigArgs, out: &Path, record: Option<&Path>) -> Result<(), Error> {
     // Validate here once, so a bad file is one error with exit code 2.
     let (cfg, dir) = load(config)?;
-    // The planned motion's nominal energy, for the monitor's CIF so far.
-    let planned = reference::PlannedMission::new(&cfg, &dir).map_err(bad)?;
-    let s = sffr::launch::launch(config, out, &cfg, record, Some(planned.nominal.energy_j)).map_err(Error::Failed)?;
+    // The robot it names, so that a bad one is bad input too.
+    reference::robot::flight_model(&cfg, &dir).map_err(bad)?;
+    let s = sffr::launch::launch(config, out, &cfg, record).map_err(Error::Failed)?;
     sffr::summary::print_summary(&s);
     println!("wrote {}/summary.json", out.display());
     match &s.aborted {

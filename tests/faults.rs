@@ -4,9 +4,9 @@
 
 mod common;
 use common::*;
-use runtime::clock::mono_ns;
 use msgs::messages::{topic, ActuatorCommand, Event, EventKind, Header, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
 use runtime::bus::{drain, send, wait, Bus};
+use runtime::clock::mono_ns;
 use serde_json::Value;
 use std::time::{Duration, Instant};
 

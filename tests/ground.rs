@@ -414,7 +414,7 @@ fn foxglove_websocket_serves_every_channel_live() {
         [
             ("sensor", "sffr.SensorFrame.v2"),
             ("command", "sffr.ActuatorCommand.v2"),
-            ("telemetry", "sffr.Telemetry.v4"),
+            ("telemetry", "sffr.Telemetry.v5"),
             ("events", "sffr.Event.v2"),
             ("/tf", "foxglove.FrameTransforms"),
             ("/scene", "foxglove.SceneUpdate"),

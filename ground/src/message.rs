@@ -77,7 +77,7 @@ macro_rules! message {
 
 message!(SensorFrame, Topic::Sensor, "sffr.SensorFrame.v2", Sensor);
 message!(ActuatorCommand, Topic::Command, "sffr.ActuatorCommand.v2", Command);
-message!(Telemetry, Topic::Telemetry, "sffr.Telemetry.v4", Telemetry);
+message!(Telemetry, Topic::Telemetry, "sffr.Telemetry.v5", Telemetry);
 message!(Event, Topic::Events, "sffr.Event.v2", Event);
 
 #[cfg(test)]

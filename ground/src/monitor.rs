@@ -9,6 +9,7 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, List, ListItem, Paragraph, Row, Sparkline, Table};
 use ratatui::Frame;
+use runtime::stats::quantiles_text;
 use std::collections::VecDeque;
 
 /// Samples kept per output for the history columns.
@@ -158,13 +159,22 @@ impl MonitorState {
         line
     }
 
-    /// CIF so far, or "n/a" when nobody told this station the nominal
+    /// CIF so far, or "—" when this station does not know the nominal
     /// energy (the flight cannot know it).
     pub fn cif_text(&self, t: &Telemetry) -> String {
         if self.nominal_energy_j.is_none() && t.cif == 0.0 {
-            "n/a".into()
+            "—".into()
         } else {
             format!("{:.3}", t.cif)
+        }
+    }
+
+    /// The end-effectors' distances to their grasp points, or "—" before
+    /// release (there is no grasp error yet).
+    pub fn ee_text(t: &Telemetry) -> String {
+        match t.ee_error_m {
+            [a, b] if a > 0.0 || b > 0.0 => format!("[{a:.2e}, {b:.2e}] m"),
+            _ => "—".into(),
         }
     }
 
@@ -200,9 +210,10 @@ pub fn status_line(st: &MonitorState) -> String {
         None => format!("ground: waiting for telemetry ({})", st.source),
         Some(t) => {
             let l = &t.loop_stats;
+            let s2c = l.sensor_to_command_us;
             let emax = t.outputs.iter().zip(&t.desired).map(|(y, d)| (y - d).abs()).fold(0.0, f64::max);
             format!(
-                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee=[{:.2e} {:.2e}] m cycles={} misses={} wake p99={:.0} µs compute p99={:.1} µs law p99={:.1} µs sensor age p99={:.0} µs sensor→command p50/p99/max={:.0}/{:.0}/{:.0} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
+                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee={} cycles={} misses={} wake p99={} µs compute p99={} µs law p99={} µs sensor age p99={} µs sensor→command p50/p99/max={} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
                 t.header.sim_time_s,
                 Phase::name_of(t.phase),
                 if t.safe != 0 { "SAFE" } else { "NOMINAL" },
@@ -211,17 +222,14 @@ pub fn status_line(st: &MonitorState) -> String {
                 t.energy_j,
                 st.cif_text(t),
                 emax,
-                t.ee_error_m[0],
-                t.ee_error_m[1],
+                MonitorState::ee_text(t),
                 l.cycles,
                 l.deadline_misses,
-                l.wakeup_us.p99,
-                l.compute_us.p99,
-                l.law_us.p99,
-                l.sensor_age_us.p99,
-                l.sensor_to_command_us.p50,
-                l.sensor_to_command_us.p99,
-                l.sensor_to_command_us.max,
+                quantiles_text(&l.wakeup_us, &[l.wakeup_us.p99], 0),
+                quantiles_text(&l.compute_us, &[l.compute_us.p99], 1),
+                quantiles_text(&l.law_us, &[l.law_us.p99], 1),
+                quantiles_text(&l.sensor_age_us, &[l.sensor_age_us.p99], 0),
+                quantiles_text(&s2c, &[s2c.p50, s2c.p99, s2c.max], 0),
                 t.sensor_frames,
                 t.sensor_rejected,
                 t.sensor_gaps,
@@ -288,11 +296,10 @@ fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
                     )),
                 ]),
                 Line::from(format!(
-                    "energy {:.4} J   CIF {}   EE→grasp [{:.2e}, {:.2e}] m   estimator resets {}",
+                    "energy {:.4} J   CIF {}   EE→grasp {}   estimator resets {}",
                     t.energy_j,
                     st.cif_text(t),
-                    t.ee_error_m[0],
-                    t.ee_error_m[1],
+                    MonitorState::ee_text(t),
                     t.estimator_resets
                 )),
             ]
@@ -365,18 +372,29 @@ fn render_loop(f: &mut Frame, area: Rect, st: &MonitorState) {
                     "cycles {}  misses {} (skipped periods {})",
                     l.cycles, l.deadline_misses, l.skipped_cycles
                 )),
-                Line::from(format!("wake-up p99 {:.0} µs  max {:.0} µs", l.wakeup_us.p99, l.wakeup_us.max)),
                 Line::from(format!(
-                    "compute p50 {:.1} µs  p99 {:.1} µs (law p50 {:.1})",
-                    l.compute_us.p50, l.compute_us.p99, l.law_us.p50
+                    "wake-up p99 {} µs  max {} µs",
+                    quantiles_text(&l.wakeup_us, &[l.wakeup_us.p99], 0),
+                    quantiles_text(&l.wakeup_us, &[l.wakeup_us.max], 0)
                 )),
                 Line::from(format!(
-                    "frame wait p99 {:.0} µs  sensor age p99 {:.0} µs",
-                    l.frame_wait_us.p99, l.sensor_age_us.p99
+                    "compute p50 {} µs  p99 {} µs (law p50 {})",
+                    quantiles_text(&l.compute_us, &[l.compute_us.p50], 1),
+                    quantiles_text(&l.compute_us, &[l.compute_us.p99], 1),
+                    quantiles_text(&l.law_us, &[l.law_us.p50], 1)
                 )),
                 Line::from(format!(
-                    "sensor→command p50 {:.0}  p99 {:.0}  max {:.0} µs",
-                    l.sensor_to_command_us.p50, l.sensor_to_command_us.p99, l.sensor_to_command_us.max
+                    "frame wait p99 {} µs  sensor age p99 {} µs",
+                    quantiles_text(&l.frame_wait_us, &[l.frame_wait_us.p99], 0),
+                    quantiles_text(&l.sensor_age_us, &[l.sensor_age_us.p99], 0)
+                )),
+                Line::from(format!(
+                    "sensor→command p50/p99/max {} µs",
+                    quantiles_text(
+                        &l.sensor_to_command_us,
+                        &[l.sensor_to_command_us.p50, l.sensor_to_command_us.p99, l.sensor_to_command_us.max],
+                        0
+                    )
                 )),
                 Line::from(format!("SAFE entries {}", t.safe_entries)),
             ]
@@ -432,9 +450,10 @@ mod tests {
         tel.energy_j = 0.0123;
         tel.loop_stats.cycles = 40_000;
         tel.loop_stats.deadline_misses = 3;
-        tel.loop_stats.wakeup_us.p99 = 157.0;
-        tel.loop_stats.compute_us.p50 = 41.5;
-        tel.loop_stats.law_us = Percentiles { p50: 31.3, p99: 62.5, ..Default::default() };
+        tel.loop_stats.wakeup_us = Percentiles { p99: 157.0, samples: 40_000, ..Default::default() };
+        tel.loop_stats.compute_us = Percentiles { p50: 41.5, samples: 40_000, ..Default::default() };
+        tel.loop_stats.law_us = Percentiles { p50: 31.3, p99: 62.5, samples: 40_000, ..Default::default() };
+        tel.ee_error_m = [1.5e-5, 2.5e-5];
         tel.s = std::array::from_fn(|i| 1e-6 * (i as f64 + 1.0) * (1.0 + (t * 3.0).sin()));
         tel.desired[6] = 0.5;
         tel.outputs[6] = 0.5 + 2e-5;
@@ -485,7 +504,31 @@ mod tests {
         assert_eq!(st.selected, 1);
         let l = status_line(&st);
         assert!(l.contains("REACH") && l.contains("CIF=1.350") && l.contains("misses=3"), "{l}");
-        assert!(l.contains("law p99=62.5 µs"), "{l}");
+        assert!(l.contains("law p99=62.5 µs") && l.contains("ee=[1.50e-5, 2.50e-5] m"), "{l}");
+    }
+
+    /// What was not measured or is not defined yet reads "—", never 0: a
+    /// lockstep loop's wake-up and sensor age, the grasp error before
+    /// release, CIF without the nominal.
+    #[test]
+    fn figures_not_measured_or_not_defined_yet_are_dashes() {
+        let mut tel = telemetry(1.0);
+        tel.cif = 0.0;
+        tel.ee_error_m = [0.0; 2];
+        tel.loop_stats.wakeup_us = Percentiles::default();
+        let mut st = MonitorState::new("iceoryx2 sffr/test");
+        st.telemetry(&tel);
+        let l = status_line(&st);
+        for want in ["CIF=—", "ee=—", "wake p99=— µs", "sensor age p99=— µs", "compute p99=0.0 µs"] {
+            assert!(l.contains(want), "{want}: {l}");
+        }
+        let s = screen(&st);
+        assert!(s.contains("EE→grasp —") && s.contains("wake-up p99 — µs"), "{s}");
+        let line = runtime::stats::loop_line(&tel.loop_stats);
+        assert!(
+            line.contains("wake-up p50/p99/p99.9/max — µs") && line.contains("compute p50/p99 41.5/0.0 µs"),
+            "{line}"
+        );
     }
 
     #[test]

@@ -105,12 +105,22 @@ pub struct Percentiles {
     pub p99: f64,
     pub p999: f64,
     pub max: f64,
+    /// How many values the quantiles are of; 0: not measured (the
+    /// quantiles are then 0 and mean nothing).
+    #[serde(default)]
+    pub samples: u64,
+}
+
+impl Percentiles {
+    pub fn measured(&self) -> bool {
+        self.samples > 0
+    }
 }
 
 /// Flight telemetry (decimated).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Telemetry.v4")]
+#[type_name("sffr.Telemetry.v5")]
 pub struct Telemetry {
     pub header: Header,
     pub outputs: [f64; 14],

@@ -5,9 +5,9 @@ use crate::score::TruthScore;
 use crate::setup::{Setup, SetupError};
 use crate::{SensorModel, Truth};
 use msgs::config::{LaunchConfig, Scenario};
-use runtime::clock::mono_ns;
 use msgs::messages::{ActuatorCommand, Header, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
+use runtime::clock::mono_ns;
 use std::path::Path;
 
 /// Commands beyond this many times the actuator limit are corrupt, not

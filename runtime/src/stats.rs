@@ -43,6 +43,7 @@ fn pct(h: &Histogram<u64>) -> Percentiles {
         p99: us(h.value_at_quantile(0.99)),
         p999: us(h.value_at_quantile(0.999)),
         max: us(h.max()),
+        samples: h.len(),
     }
 }
 
@@ -173,24 +174,28 @@ impl AnswerLatency {
     }
 }
 
-/// One line of loop figures for the terminal.
+/// `values` (quantiles of `p`) joined by "/" with `digits` decimals, or
+/// "—" when `p` measured nothing.
+pub fn quantiles_text(p: &Percentiles, values: &[f64], digits: usize) -> String {
+    if !p.measured() {
+        return "—".into();
+    }
+    values.iter().map(|v| format!("{v:.digits$}")).collect::<Vec<_>>().join("/")
+}
+
+/// One line of loop figures for the terminal ("—" where nothing was
+/// measured: a lockstep loop has no wake-up, for one).
 pub fn loop_line(l: &LoopStats) -> String {
+    let (w, c, a, s) = (&l.wakeup_us, &l.compute_us, &l.sensor_age_us, &l.sensor_to_command_us);
     format!(
-        "loop: {} cycles, {} deadline misses ({} of them skipped periods); wake-up p50/p99/p99.9/max {:.0}/{:.0}/{:.0}/{:.0} µs; compute p50/p99 {:.1}/{:.1} µs; sensor age p50/p99 {:.0}/{:.0} µs; sensor→command p50/p99/max {:.0}/{:.0}/{:.0} µs",
+        "loop: {} cycles, {} deadline misses ({} of them skipped periods); wake-up p50/p99/p99.9/max {} µs; compute p50/p99 {} µs; sensor age p50/p99 {} µs; sensor→command p50/p99/max {} µs",
         l.cycles,
         l.deadline_misses,
         l.skipped_cycles,
-        l.wakeup_us.p50,
-        l.wakeup_us.p99,
-        l.wakeup_us.p999,
-        l.wakeup_us.max,
-        l.compute_us.p50,
-        l.compute_us.p99,
-        l.sensor_age_us.p50,
-        l.sensor_age_us.p99,
-        l.sensor_to_command_us.p50,
-        l.sensor_to_command_us.p99,
-        l.sensor_to_command_us.max
+        quantiles_text(w, &[w.p50, w.p99, w.p999, w.max], 0),
+        quantiles_text(c, &[c.p50, c.p99], 1),
+        quantiles_text(a, &[a.p50, a.p99], 0),
+        quantiles_text(s, &[s.p50, s.p99, s.max], 0),
     )
 }
 

@@ -5,9 +5,9 @@ use crate::ports::FlightBus;
 use crate::run::Ending;
 use flight::app::{FlightApp, Outcome};
 use msgs::config::LaunchConfig;
-use runtime::clock::mono_ns;
-use msgs::messages::{SensorFrame};
+use msgs::messages::SensorFrame;
 use runtime::bus::{discard_notifications, spin_then_wait};
+use runtime::clock::mono_ns;
 use runtime::{LoopCounters, RuntimeError};
 use std::time::{Duration, Instant};
 

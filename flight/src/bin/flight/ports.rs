@@ -4,10 +4,10 @@
 
 use flight::app::{FlightApp, FlightPorts};
 use msgs::config::LaunchConfig;
-use runtime::clock::mono_ns;
 use msgs::messages::{topic, ActuatorCommand, Event, SensorFrame, Telemetry};
 use msgs::telecommand::{CommandAck, Telecommand};
 use runtime::bus::{drain, send, Bus, BusError, Listen, Notify, Pub, Sub};
+use runtime::clock::mono_ns;
 
 /// Telecommands one cycle takes off the bus at most.
 pub const UPLINK_BUFFER: usize = 16;

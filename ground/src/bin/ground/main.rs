@@ -39,7 +39,8 @@ enum Action {
         /// Stop after this many seconds (default: mission end).
         #[arg(long, default_value_t = 3600.0)]
         seconds: f64,
-        /// The mission's nominal energy (J), to show the CIF so far (`sffr launch` passes it).
+        /// The mission's nominal energy (J) for the CIF so far (default: the
+        /// planned motion's, computed from the mission file).
         #[arg(long)]
         nominal_energy_j: Option<f64>,
     },
@@ -213,7 +214,11 @@ fn run(cli: Cli) -> Result<(), Error> {
         Action::Monitor { config, headless, zenoh, seconds, nominal_energy_j } => {
             let (cfg, dir) = config.load().map_err(Error::BadInput)?;
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
-            proc::monitor(&cfg, link.as_ref(), headless, seconds, nominal_energy_j).map_err(failed)?;
+            let nominal = match nominal_energy_j {
+                Some(n) => n,
+                None => reference::PlannedMission::new(&cfg, &dir).map_err(bad)?.nominal.energy_j,
+            };
+            proc::monitor(&cfg, link.as_ref(), headless, seconds, Some(nominal)).map_err(failed)?;
             Ok(())
         }
         Action::Record { config, out, source } => record(&config, &out, &source),

@@ -20,10 +20,10 @@ use msgs::hil::{
     decode, encode, kind, payload, start_mismatch, WireError, CONNECT_TIMEOUT, HELLO_PERIOD, MAX_DATAGRAM,
     SILENCE_TIMEOUT,
 };
-use runtime::clock::mono_ns;
 use msgs::messages::{topic, ActuatorCommand, Header, Mode, Percentiles, SensorFrame, SCHEMA_VERSION};
 use msgs::Measurement;
 use runtime::bus::{discard_notifications, drain, send, wait_fd_or_notification, Bus, Listen, Notify, Pub, Sub};
+use runtime::clock::mono_ns;
 use runtime::stats::AnswerLatency;
 use runtime::RuntimeError;
 use std::net::{SocketAddr, UdpSocket};

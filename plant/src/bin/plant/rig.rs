@@ -6,10 +6,10 @@
 
 use msgs::config::LaunchConfig;
 use msgs::hil::{decode, encode, kind, payload, Datagram, MAX_DATAGRAM};
-use runtime::clock::mono_ns;
 use msgs::messages::{ActuatorCommand, Mode, Percentiles, SensorFrame};
-use plant::link_faults::{FaultyLink, FaultCounters, LinkFaults};
+use plant::link_faults::{FaultCounters, FaultyLink, LinkFaults};
 use plant::SimPlant;
+use runtime::clock::mono_ns;
 use runtime::stats::AnswerLatency;
 use runtime::RuntimeError;
 use std::net::{SocketAddr, UdpSocket};

@@ -4,11 +4,11 @@
 //! hold of the newest valid command and zeroes actuation when commands stop.
 
 use msgs::config::{LaunchConfig, TimingMode};
-use runtime::clock::mono_ns;
 use msgs::messages::{topic, ActuatorCommand, Mode, SensorFrame};
 use msgs::summary::PlantReport;
 use plant::SimPlant;
 use runtime::bus::{discard_notifications, drain, send, spin_then_wait, Bus, Listen, Pub, Sub};
+use runtime::clock::mono_ns;
 use runtime::clock::Ticker;
 use runtime::stats::AnswerLatency;
 use runtime::RuntimeError;
