@@ -25,6 +25,10 @@ pub fn sibling(name: &str) -> Result<PathBuf, String> {
     ))
 }
 
+/// The variables `cargo run` sets for the process it runs (besides `CARGO_PKG_*`).
+const CARGO_RUN_SETS: [&str; 5] =
+    ["CARGO_MANIFEST_DIR", "CARGO_MANIFEST_PATH", "CARGO_CRATE_NAME", "CARGO_BIN_NAME", "CARGO_PRIMARY_PACKAGE"];
+
 /// The process binaries `launch` starts.
 const SIBLINGS: [&str; 3] = ["plant", "flight", "ground"];
 
@@ -46,6 +50,20 @@ pub fn build_siblings_under_cargo() -> Result<(), String> {
     let profile = exe.parent().and_then(|d| d.file_name()).and_then(|n| n.to_str()).unwrap_or("debug").to_string();
     let mut c = Command::new(cargo);
     c.arg("build").arg("--manifest-path").arg(Path::new(&dir).join("Cargo.toml"));
+    // What `cargo run` set for this process is not the user's environment:
+    // build scripts that watch a variable (ring's watches
+    // CARGO_MANIFEST_DIR) would see it changed and rebuild their crate and
+    // everything above it.
+    for (k, _) in std::env::vars_os() {
+        let k = k.to_string_lossy();
+        if k.starts_with("CARGO_PKG_") || CARGO_RUN_SETS.contains(&k.as_ref()) {
+            c.env_remove(k.as_ref());
+        }
+    }
+    // With this package in the selection the features resolve as for
+    // `cargo run` (the workspace-hack crate unifies the rest): the
+    // siblings reuse its artifacts instead of building their own.
+    c.args(["-p", env!("CARGO_PKG_NAME")]);
     for p in SIBLINGS {
         c.args(["-p", p]);
     }
