@@ -5,6 +5,7 @@
 use crate::sim::{run, run_recorded, SimError, SimOptions};
 use msgs::config::{BaseActuators, ControllerKind, LaunchConfig, Scenario};
 use msgs::summary::Summary;
+use msgs::N;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -324,7 +325,7 @@ fn md_baselines(m: &mut String, cmp: &Comparison) {
 /// Tracking RMS per output, the figures and the shared gains.
 fn md_tracking_and_gains(m: &mut String, cmp: &Comparison) {
     let _ = writeln!(m, "\n## Tracking RMS per output (output units: m, rad)\n");
-    let _ = writeln!(m, "| case | controller | outputs 1-14 |");
+    let _ = writeln!(m, "| case | controller | outputs 1-{N} |");
     let _ = writeln!(m, "|---|---|---|");
     for c in &cmp.cases {
         for (name, s) in [("CSMC", &c.csmc), ("RSMC", &c.rsmc)] {

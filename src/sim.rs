@@ -13,7 +13,7 @@ use msgs::messages::{ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry};
 use msgs::summary::Summary;
 use plant::{DynamicsFailure, SetupError, SimPlant};
 use reference::output_model::OutputModel;
-use reference::{N, V14};
+use reference::{VecN, N};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -90,19 +90,19 @@ pub struct Lockstep {
 impl Lockstep {
     pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SimError> {
         let mut plant = SimPlant::new(cfg, base_dir)?;
-        let measurement = plant.frame(&[0.0; 14]).measurement;
+        let measurement = plant.frame(&[0.0; N]).measurement;
         let controller = Controller::new(cfg, flight_model(cfg, base_dir)?, &measurement)?;
         Ok(Self { plant, controller, measurement })
     }
 
     /// The controller's step on the newest frame.
-    pub fn control(&mut self) -> V14 {
+    pub fn control(&mut self) -> VecN {
         self.controller.step(&self.measurement)
     }
 
     /// The plant integrates one control period under `command`, then the sensors are read.
-    pub fn advance(&mut self, command: &V14) -> Result<(), SimError> {
-        let u: [f64; 14] = std::array::from_fn(|i| command[i]);
+    pub fn advance(&mut self, command: &VecN) -> Result<(), SimError> {
+        let u: [f64; N] = (*command).into();
         let applied = self.plant.advance_period(&u)?;
         self.measurement = self.plant.frame(&applied).measurement;
         Ok(())
@@ -250,7 +250,7 @@ pub fn run_recorded(
     flight::laws::check(cfg)?;
     let mut plant = SimPlant::new(cfg, base_dir)?;
     let mut ports = MemoryPorts { command: None, sink };
-    let mut frame = plant.frame(&[0.0; 14]);
+    let mut frame = plant.frame(&[0.0; N]);
     ports.sensor(&frame)?;
     let mut link = Link::default();
     let first = link.take(std::slice::from_ref(&frame)).ok_or(SimError::InvalidFirstFrame(frame.header.sim_time_s))?;
@@ -275,7 +275,7 @@ pub fn run_recorded(
             diverged = true;
             break;
         }
-        let cmd = ports.command.take().map(|c| plant.admit(&c)).unwrap_or([0.0; 14]);
+        let cmd = ports.command.take().map(|c| plant.admit(&c)).unwrap_or([0.0; N]);
         let cyc = app.ctl.last();
         gains.sample(k, &app.ctl, &plant);
         let applied = plant.advance_period(&cmd)?;

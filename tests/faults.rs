@@ -5,6 +5,7 @@
 mod common;
 use common::*;
 use msgs::messages::{topic, ActuatorCommand, Event, EventKind, Header, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::N;
 use runtime::bus::{drain, send, wait, Bus};
 use runtime::clock::mono_ns;
 use serde_json::Value;
@@ -216,13 +217,13 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
         }
     };
     let f0 = next(0);
-    let mut nan = [0.0; 14];
+    let mut nan = [0.0; N];
     nan[3] = f64::NAN;
-    let mut huge = [0.0; 14];
+    let mut huge = [0.0; N];
     huge[0] = 1e6; // 10^5 × the force limit: corrupt, not a saturating command
-    let mut inf = [0.0; 14];
+    let mut inf = [0.0; N];
     inf[9] = f64::INFINITY;
-    let mut ok = [0.0; 14];
+    let mut ok = [0.0; N];
     ok[0] = 1.0;
     let mut seq = f0.header.sequence;
     for (u, rejected, applied_x) in [(nan, 1, 0.0), (huge, 2, 0.0), (inf, 3, 0.0), (ok, 3, 1.0)] {
@@ -241,7 +242,7 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
     }
     send(
         &cmds,
-        ActuatorCommand { header: header(seq), command: [0.0; 14], mode: Mode::End.code(), sensor_sequence: seq },
+        ActuatorCommand { header: header(seq), command: [0.0; N], mode: Mode::End.code(), sensor_sequence: seq },
     )
     .unwrap();
     cmd_ready.notify().unwrap();
@@ -292,7 +293,7 @@ fn fly_as_plant(
     let cmds = bus.subscriber::<ActuatorCommand>(topic::COMMAND).unwrap();
     let cmd_ready = bus.listener(topic::COMMAND_READY).unwrap();
     let tel = bus.subscriber::<Telemetry>(topic::TELEMETRY).unwrap();
-    let mut good = sim.frame(&[0.0; 14]);
+    let mut good = sim.frame(&[0.0; N]);
     let mut prev: Option<SensorFrame> = None;
     let mut last_tel = None;
     let t = Instant::now();
@@ -467,7 +468,7 @@ impl TestRig {
             spawn(&["flight", "run", "--no-timing", "--set", &d, "--instance", &inst, "--out", dir.to_str().unwrap()]);
         let cfg = config(&[d.as_str()]);
         let mut sim = plant::SimPlant::new(&cfg, std::path::Path::new(env!("CARGO_MANIFEST_DIR"))).unwrap();
-        let current = sim.frame(&[0.0; 14]);
+        let current = sim.frame(&[0.0; N]);
         (inst, TestRig { sock, url, dir, hil, flight, cfg, sim, current, seq: 0, out: Vec::new() })
     }
 

@@ -3,7 +3,7 @@
 //! energy than CSMC in both estimator modes, and on the identified model
 //! tracks at least as tightly.
 
-use msgs::LaunchConfig;
+use msgs::{LaunchConfig, N};
 use sffr::sim::{run, SimOptions};
 use std::path::Path;
 
@@ -29,7 +29,7 @@ fn rsmc_uses_less_energy_than_csmc_in_both_estimator_modes() {
         // arm's joints (outputs 10-12) track worse (measured over these 10 s:
         // RSMC 5.4e-5, 4.9e-5, 6.8e-4 rad RMS vs CSMC 1.0e-5, 1.0e-5,
         // 5.0e-6), so there only a bound holds.
-        for i in 0..14 {
+        for i in 0..N {
             let (rr, rc) = (r.tracking_rms[i], c.tracking_rms[i]);
             match est {
                 "rpem" => assert!(rr <= rc, "{est}: output {} RMS RSMC {rr:e} vs CSMC {rc:e}", i + 1),
@@ -43,7 +43,7 @@ fn rsmc_uses_less_energy_than_csmc_in_both_estimator_modes() {
 fn rpem_rsmc_tracks_the_sine_on_every_output() {
     let s = summary(&["mission.scenario=sine", "mission.duration_s=10"]);
     let cfg = LaunchConfig::default();
-    for i in 0..14 {
+    for i in 0..N {
         assert!(s.tracking_max[i] < 0.01 * cfg.sine.amplitude[i], "output {}: {}", i + 1, s.tracking_max[i]);
     }
 }

@@ -9,6 +9,7 @@ use flight::app::{
     frame_is_valid, FlightApp, FlightPorts, Link, Outcome, MAX_POSITION_M, MAX_QUAT_NORM_ERROR, MAX_RATE,
 };
 use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::N;
 use std::path::Path;
 
 #[derive(Default)]
@@ -61,7 +62,7 @@ fn mission_timed(sets: &[&str], timing: bool) -> Mission {
     let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let cfg = msgs::LaunchConfig::load(&base.join("launch.toml"), &sets).unwrap();
     let mut plant = plant::SimPlant::new(&cfg, base).unwrap();
-    let frame = plant.frame(&[0.0; 14]);
+    let frame = plant.frame(&[0.0; N]);
     let mut link = Link::default();
     let first = link.take(&[frame]).expect("first frame valid");
     let mut app =
@@ -89,7 +90,7 @@ impl Mission {
 
     /// The plant's next frame after applying `cmd` (zeros if none).
     fn advance(&mut self, cmd: Option<ActuatorCommand>) -> SensorFrame {
-        let u = cmd.map(|c| self.plant.admit(&c)).unwrap_or([0.0; 14]);
+        let u = cmd.map(|c| self.plant.admit(&c)).unwrap_or([0.0; N]);
         let applied = self.plant.advance_period(&u).unwrap();
         self.plant.frame(&applied)
     }
@@ -319,14 +320,14 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
     let m = mission(&["mission.duration_s=1"]);
     let mut plant = m.plant;
     let limits = plant::sim_plant::limits(&m.cfg);
-    let cmd = |u: [f64; 14], mode: Mode| ActuatorCommand {
+    let cmd = |u: [f64; N], mode: Mode| ActuatorCommand {
         header: msgs::messages::Header { schema_version: SCHEMA_VERSION, ..Default::default() },
         command: u,
         mode: mode.code(),
         sensor_sequence: 0,
     };
     for i in [0, 4, 9, 13] {
-        let mut u = [0.0; 14];
+        let mut u = [0.0; N];
         u[i] = -COMMAND_LIMIT_FACTOR * limits[i];
         assert!(command_is_valid(&cmd(u, Mode::Normal), &limits), "channel {i} at 10 × its limit");
         assert_eq!(plant.admit(&cmd(u, Mode::Normal)), u);
@@ -334,24 +335,24 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
         assert!(!command_is_valid(&cmd(u, Mode::Normal), &limits), "channel {i} beyond");
     }
     assert_eq!(plant.rejected, 0);
-    let mut u = [0.1; 14];
+    let mut u = [0.1; N];
     let mut bad = Vec::new();
     u[6] = f64::NAN;
     bad.push(cmd(u, Mode::Normal));
     u[6] = f64::INFINITY;
     bad.push(cmd(u, Mode::Normal));
-    let mut foreign = cmd([0.1; 14], Mode::Normal);
+    let mut foreign = cmd([0.1; N], Mode::Normal);
     foreign.header.schema_version = SCHEMA_VERSION + 1;
     bad.push(foreign);
-    let mut unknown = cmd([0.1; 14], Mode::Normal);
+    let mut unknown = cmd([0.1; N], Mode::Normal);
     unknown.mode = 7;
     bad.push(unknown);
     for (n, c) in bad.iter().enumerate() {
-        assert_eq!(plant.admit(c), [0.0; 14]);
+        assert_eq!(plant.admit(c), [0.0; N]);
         assert_eq!(plant.rejected, n as u64 + 1);
     }
     for mode in [Mode::Safe, Mode::End] {
-        assert_eq!(plant.admit(&cmd([0.1; 14], mode)), [0.0; 14], "{mode:?} applies zero");
+        assert_eq!(plant.admit(&cmd([0.1; N], mode)), [0.0; N], "{mode:?} applies zero");
     }
     assert_eq!(plant.rejected, 4, "SAFE and END are valid commands");
 }
@@ -491,7 +492,7 @@ fn control_resumes_after_a_second_of_safe_without_diverging() {
     let t = m.sent.telemetry.last().copied().unwrap();
     let r = m.app.finish(&cfg, Some(next), &mut m.sent, LoopStats::default(), false).unwrap();
     assert!(!r.diverged);
-    for i in 0..14 {
+    for i in 0..N {
         let (e, a) = ((t.outputs[i] - t.desired[i]).abs(), cfg.sine.amplitude[i]);
         eprintln!(
             "output {}: error at {:.2} s {e:.3e}, max over the mission {:.3e} (amplitude {a:.3})",

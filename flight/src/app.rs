@@ -19,6 +19,7 @@ use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorF
 use msgs::summary::FlightReport;
 use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand};
 use reference::output_model::OutputModel;
+use reference::types::N;
 use std::time::Instant;
 
 /// Largest |position| a frame may report (m): the mission volume.
@@ -132,7 +133,7 @@ pub struct FlightApp {
     resets_seen: u64,
     fallbacks_seen: msgs::summary::Fallbacks,
     /// The command really sent last (zeros in SAFE).
-    sent: [f64; 14],
+    sent: [f64; N],
     cycle: u64,
     timing: bool,
     /// The law's step time in the last cycle (ns); None when none ran.
@@ -171,7 +172,7 @@ impl FlightApp {
             counters: LinkCounters::default(),
             resets_seen: 0,
             fallbacks_seen: Default::default(),
-            sent: [0.0; 14],
+            sent: [0.0; N],
             cycle: 0,
             timing,
             law_ns: None,
@@ -220,7 +221,7 @@ impl FlightApp {
         ports.event(&Event::new(h, kind, code))
     }
 
-    fn command<P: FlightPorts>(&mut self, ports: &mut P, u: [f64; 14], m: Mode) -> Result<(), P::Error> {
+    fn command<P: FlightPorts>(&mut self, ports: &mut P, u: [f64; N], m: Mode) -> Result<(), P::Error> {
         let header = self.headers.next(FlightTopic::Command, self.frame.header.sim_time_s);
         self.sent = u;
         ports.command(&ActuatorCommand {
@@ -290,7 +291,7 @@ impl FlightApp {
             Transition::Stay => {}
         }
         if self.mode.is_safe() {
-            self.command(ports, [0.0; 14], Mode::Safe)?;
+            self.command(ports, [0.0; N], Mode::Safe)?;
         } else if self.stale == 0 {
             self.law_cycle(ports)?;
         }
@@ -314,7 +315,7 @@ impl FlightApp {
         self.rec.record_cycle(&self.ctl, &self.frame.measurement);
         self.have_cycle = true;
         self.estimator_events(ports)?;
-        self.command(ports, std::array::from_fn(|i| u[i]), Mode::Normal)
+        self.command(ports, u.into(), Mode::Normal)
     }
 
     /// How long the control law's step took in the last [`cycle`](Self::cycle)
@@ -451,7 +452,7 @@ impl FlightApp {
             self.frame = f;
         }
         self.rec.record_final(&self.ctl, &self.frame.measurement);
-        self.command(ports, [0.0; 14], Mode::End)?;
+        self.command(ports, [0.0; N], Mode::End)?;
         self.send_telemetry(ports, loop_stats)?;
         self.event(ports, EventKind::MissionEnd, "mission_end")?;
         let t = self.frame.header.sim_time_s;

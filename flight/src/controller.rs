@@ -10,7 +10,7 @@ use msgs::Measurement;
 use reference::output_model::{actuators_from_generalized, OutputModel};
 use reference::outputs::{measured_outputs, tracking_errors};
 use reference::plan::Plan;
-use reference::types::{ArmOutputs, Desired, M14, N, V14};
+use reference::types::{ArmOutputs, Desired, MatN, VecN, N, N_BASE};
 
 /// Where f̂ and B̂ come from.
 #[derive(Clone, Debug)]
@@ -19,7 +19,7 @@ pub enum Estimator {
     /// end-effector outputs, computed once at start-up; `live` the flight
     /// model when its couplings are re-evaluated every cycle
     /// (`estimator.rpem.prior = "model-live"`).
-    Rpem { model: Box<DirectModel>, release_gain: Box<M14>, live: Option<Box<OutputModel>> },
+    Rpem { model: Box<DirectModel>, release_gain: Box<MatN>, live: Option<Box<OutputModel>> },
     /// Explicit model every cycle.
     Model(Box<OutputModel>),
 }
@@ -29,20 +29,20 @@ pub enum Estimator {
 pub struct Cycle {
     pub time_s: f64,
     pub desired: Desired,
-    pub y: V14,
-    pub e: V14,
-    pub s: V14,
-    pub eta: V14,
-    pub k: V14,
+    pub y: VecN,
+    pub e: VecN,
+    pub s: VecN,
+    pub eta: VecN,
+    pub k: VecN,
     /// Commanded actuator outputs (after saturation).
-    pub command: V14,
+    pub command: VecN,
     /// RPEM one-step prediction errors of this cycle (zero in model mode).
-    pub prediction_error: V14,
+    pub prediction_error: VecN,
     /// Per output, the identified input gain B̂1 on its dominant input
     /// (`DirectModel::dominant`); zero in `model` mode.
-    pub b1_dominant: V14,
+    pub b1_dominant: VecN,
     /// The D_ii the sliding condition used this cycle (Eq. 29).
-    pub d_diag: V14,
+    pub d_diag: VecN,
     /// The sliding-condition system fell back this cycle.
     pub k_fallback: bool,
 }
@@ -50,7 +50,7 @@ pub struct Cycle {
 impl Cycle {
     /// Before the first step: the plan's start, every figure zero.
     fn at_start(desired: Desired) -> Self {
-        let zero = V14::zeros();
+        let zero = VecN::zeros();
         Self {
             time_s: 0.0,
             desired,
@@ -72,11 +72,11 @@ impl Cycle {
 #[derive(Clone, Debug)]
 pub struct Gains {
     pub erp: ErpVariant,
-    pub lambda: V14,
-    pub eta0: V14,
-    pub s_act: V14,
-    pub f_bound: V14,
-    pub d: M14,
+    pub lambda: VecN,
+    pub eta0: VecN,
+    pub s_act: VecN,
+    pub f_bound: VecN,
+    pub d: MatN,
     pub f_sigmas: f64,
     /// Where D and F come from (`control.uncertainty`), with its σ count,
     /// D_ii ceiling and the known couplings' relative error.
@@ -88,22 +88,22 @@ pub struct Gains {
     /// `(M⁻¹)` of the sliding-condition system `M K = r`, `M = diag(1 − D_ii)
     /// − offdiag(D)`: D is constant, so it is factored once. `None` when M
     /// has no inverse with a non-negative solution map (every cycle falls back).
-    pub switching_inverse: Option<M14>,
+    pub switching_inverse: Option<MatN>,
 }
 
 impl Gains {
     pub fn from_config(cfg: &LaunchConfig) -> Self {
         let c = &cfg.control;
-        let mut d = M14::from_element(c.d_offdiag);
+        let mut d = MatN::from_element(c.d_offdiag);
         for i in 0..N {
             d[(i, i)] = c.d_diag;
         }
         Self {
             erp: c.erp,
-            lambda: V14::from_column_slice(&c.lambda),
-            eta0: V14::from_column_slice(&c.eta0),
-            s_act: V14::from_column_slice(&c.s_act),
-            f_bound: V14::from_column_slice(&c.f_bound),
+            lambda: VecN::from_column_slice(&c.lambda),
+            eta0: VecN::from_column_slice(&c.eta0),
+            s_act: VecN::from_column_slice(&c.s_act),
+            f_bound: VecN::from_column_slice(&c.f_bound),
             d,
             f_sigmas: c.f_sigmas,
             uncertainty: c.uncertainty,
@@ -134,7 +134,7 @@ pub struct Controller {
     estimator: Estimator,
     period_s: f64,
     /// Actuator limits (saturation), actuator order.
-    limits: V14,
+    limits: VecN,
     last: Cycle,
     /// Sigma-delta shaping of sub-threshold servo commands, if enabled.
     modulator: Option<crate::modulation::DeadZoneModulator>,
@@ -170,8 +170,8 @@ pub fn estimator_kind(cfg: &LaunchConfig) -> EstimatorKind {
 
 /// The model-free prior: each prominent gain kept only as its sign and
 /// power of ten, every other entry zero (no known coupling).
-pub fn magnitude_guess(gain: &M14, prominent: &[Vec<usize>]) -> M14 {
-    let mut g = M14::zeros();
+pub fn magnitude_guess(gain: &MatN, prominent: &[Vec<usize>]) -> MatN {
+    let mut g = MatN::zeros();
     for (i, inputs) in prominent.iter().enumerate() {
         for &j in inputs {
             let x = gain[(i, j)];
@@ -184,8 +184,8 @@ pub fn magnitude_guess(gain: &M14, prominent: &[Vec<usize>]) -> M14 {
 }
 
 /// Actuator limits in actuator order.
-pub fn actuator_limits(cfg: &LaunchConfig) -> V14 {
-    V14::from(cfg.actuators.limits())
+pub fn actuator_limits(cfg: &LaunchConfig) -> VecN {
+    VecN::from(cfg.actuators.limits())
 }
 
 /// The RPEM estimator with its prior input gains from the flight model,
@@ -198,19 +198,19 @@ fn rpem_estimator(
     initial: &Measurement,
 ) -> Result<Estimator, ControllerError> {
     let scenario = cfg.mission.scenario;
-    let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+    let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
     let q = measurement_q(initial);
     paper_from_state(&q.0, &q.1, &mut qp, &mut qdp);
-    let gain0 = flight_model.input_gain(&qp, &[0.0; 14], scenario, ArmOutputs::Joints);
+    let gain0 = flight_model.input_gain(&qp, &[0.0; N], scenario, ArmOutputs::Joints);
     let release_gain = match plan {
         Plan::Capture(p) => {
             let tr = p.t_release_s;
-            let mut qr = [0.0; 14];
+            let mut qr = [0.0; N];
             let c0 = p.target(tr) + p.rel_goal;
             qr[0..3].copy_from_slice(c0.as_slice());
             qr[3..6].copy_from_slice(p.euler_goal.as_slice());
-            qr[6..14].copy_from_slice(&p.home);
-            flight_model.input_gain(&qr, &[0.0; 14], scenario, ArmOutputs::EndEffectors)
+            qr[N_BASE..N].copy_from_slice(&p.home);
+            flight_model.input_gain(&qr, &[0.0; N], scenario, ArmOutputs::EndEffectors)
         }
         Plan::Sine(_) => gain0,
     };
@@ -245,7 +245,7 @@ fn deadzone_modulator(cfg: &LaunchConfig) -> Option<crate::modulation::DeadZoneM
     cfg.control.deadzone_modulation.then(|| {
         let a = &cfg.actuators;
         let onoff = cfg.mission.base_actuators == msgs::config::BaseActuators::Onoff;
-        crate::modulation::DeadZoneModulator::new(V14::from_fn(|i, _| match i {
+        crate::modulation::DeadZoneModulator::new(VecN::from_fn(|i, _| match i {
             0..=5 if onoff => 0.0,
             0..=2 => a.base_force.threshold,
             3..=5 => a.base_moment.threshold,
@@ -309,7 +309,7 @@ impl Controller {
 
     /// One control cycle on the newest sensor frame; returns the actuator
     /// command (actuator order, saturated).
-    pub fn step(&mut self, m: &Measurement) -> V14 {
+    pub fn step(&mut self, m: &Measurement) -> VecN {
         let filtered;
         let m = if self.navigation.enabled() {
             filtered = self.navigation.filter(m);
@@ -371,7 +371,7 @@ impl Controller {
         let (e, ed) = tracking_errors(&y, &yd, &des, self.scenario);
         let s = ed + g.lambda.component_mul(&e);
         let law = &mut self.law;
-        let eta = V14::from_fn(|i, _| law.eta(g, i, s[i]));
+        let eta = VecN::from_fn(|i, _| law.eta(g, i, s[i]));
         let restart = std::mem::take(&mut self.restart);
         if switched || restart {
             law.reset();
@@ -381,11 +381,11 @@ impl Controller {
 
     /// Saturation at the actuator limits (a non-finite entry is zero), then
     /// the modulators.
-    fn shape(&mut self, command: &V14) -> V14 {
+    fn shape(&mut self, command: &VecN) -> VecN {
         if !command.iter().all(|x| x.is_finite()) {
             self.fallbacks.u_non_finite += 1;
         }
-        let command = V14::from_fn(|i, _| {
+        let command = VecN::from_fn(|i, _| {
             let x = command[i];
             if x.is_finite() {
                 x.clamp(-self.limits[i], self.limits[i])
@@ -449,21 +449,21 @@ struct SlidingState {
     switched: bool,
     /// First cycle after a gap (SAFE).
     restart: bool,
-    y: V14,
-    e: V14,
-    ed: V14,
-    s: V14,
-    eta: V14,
+    y: VecN,
+    e: VecN,
+    ed: VecN,
+    s: VecN,
+    eta: VecN,
 }
 
 /// What the law of either estimator decided, before saturation.
 struct LawOutput {
-    command: V14,
-    k: V14,
+    command: VecN,
+    k: VecN,
     fallback: bool,
-    prediction_error: V14,
-    b1_dominant: V14,
-    d_diag: V14,
+    prediction_error: VecN,
+    b1_dominant: VecN,
+    d_diag: VecN,
 }
 
 /// What both estimator branches work with: the settings they read, the
@@ -483,15 +483,15 @@ struct LawContext<'a> {
 fn rpem_command(
     cx: &mut LawContext,
     model: &mut DirectModel,
-    release_gain: &M14,
+    release_gain: &MatN,
     live: Option<&mut OutputModel>,
     m: &Measurement,
     x: &SlidingState,
     first: bool,
 ) -> LawOutput {
     let (g, s, t_c) = (cx.gains, &x.s, cx.period_s);
-    let mut prediction_error = V14::zeros();
-    let u_prev = V14::from_column_slice(&m.applied);
+    let mut prediction_error = VecN::zeros();
+    let u_prev = VecN::from_column_slice(&m.applied);
     if x.switched {
         model.reprior(6..12, release_gain, s, &u_prev);
     }
@@ -502,7 +502,7 @@ fn rpem_command(
     }
     if let Some(om) = live {
         let (q, v) = measurement_q(m);
-        let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+        let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
         paper_from_state(&q, &v, &mut qp, &mut qdp);
         model.set_couplings(&om.input_gain(&qp, &qdp, cx.scenario, x.arms));
     }
@@ -513,15 +513,15 @@ fn rpem_command(
     let mut d_diag = g.d.diagonal();
     let gain = match g.uncertainty {
         UncertaintySource::Fixed => {
-            let f = V14::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
+            let f = VecN::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
             switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &x.eta)
         }
         UncertaintySource::Estimated => {
             // Eq. (29) with this cycle's bounds: F from the innovation less
             // its sensor-noise part, D from the gains' covariance mapped
             // through B̂1⁻¹.
-            let f = V14::from_fn(|i, _| g.f_bound[i].max(g.d_sigmas * model.model_error_var(i).sqrt() / t_c));
-            let mut delta = M14::zeros();
+            let f = VecN::from_fn(|i, _| g.f_bound[i].max(g.d_sigmas * model.model_error_var(i).sqrt() / t_c));
+            let mut delta = MatN::zeros();
             model.gain_bounds(&b1, g.d_sigmas, g.coupling_rel, &mut delta);
             match crate::sliding::relative_uncertainty(&delta, &b1, g.d_max) {
                 Some(d) => {
@@ -543,7 +543,7 @@ fn rpem_command(
         k: gain.k,
         fallback: gain.fallback,
         prediction_error,
-        b1_dominant: V14::from_fn(|i, _| b1[(i, model.dominant[i])]),
+        b1_dominant: VecN::from_fn(|i, _| b1[(i, model.dominant[i])]),
         d_diag,
     }
 }
@@ -553,7 +553,7 @@ fn rpem_command(
 fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: &SlidingState) -> LawOutput {
     let g = cx.gains;
     let (q, v) = measurement_q(m);
-    let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+    let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
     paper_from_state(&q, &v, &mut qp, &mut qdp);
     let (j, jdq) = om.output_jacobian(&qp, &qdp, cx.scenario, x.arms);
     let (h, c) = om.paper_dynamics(&qp, &qdp);
@@ -563,7 +563,7 @@ fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: 
         cx.fallbacks.h_not_pd += 1;
     }
     // f̂: output acceleration with zero input.
-    let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(V14::zeros);
+    let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(VecN::zeros);
     let f_hat = jdq + j * qdd_free;
     let nu = x.des.qdd - g.lambda.component_mul(&x.ed) - f_hat;
     let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &x.eta);
@@ -571,15 +571,15 @@ fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: 
     let a_cmd = cx.law.output_acceleration(g, &x.des, &x.e, &x.ed, &w);
     let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(|| {
         cx.fallbacks.j_singular += 1;
-        V14::zeros()
+        VecN::zeros()
     });
     let q_gen = h * qdd + c;
     LawOutput {
         command: actuators_from_generalized(&qp, &q_gen),
         k: gain.k,
         fallback: gain.fallback,
-        prediction_error: V14::zeros(),
-        b1_dominant: V14::zeros(),
+        prediction_error: VecN::zeros(),
+        b1_dominant: VecN::zeros(),
         d_diag: g.d.diagonal(),
     }
 }
@@ -587,7 +587,7 @@ fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: 
 /// `B̂1 u = r`: LU while B̂1 is well conditioned, else the Tikhonov
 /// least-squares solution `(B̂1ᵀB̂1 + μI) u = B̂1ᵀ r` with μ relative to the
 /// largest squared column norm.
-pub fn solve_input(b1: &M14, rhs: &V14, regularization: f64) -> V14 {
+pub fn solve_input(b1: &MatN, rhs: &VecN, regularization: f64) -> VecN {
     let lu = b1.lu();
     let d = lu.u().diagonal();
     let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), x| (lo.min(x.abs()), hi.max(x.abs())));
@@ -601,17 +601,17 @@ pub fn solve_input(b1: &M14, rhs: &V14, regularization: f64) -> V14 {
     for i in 0..N {
         normal[(i, i)] += regularization.max(1e-12) * scale;
     }
-    normal.cholesky().map(|c| c.solve(&(b1.transpose() * rhs))).unwrap_or_else(V14::zeros)
+    normal.cholesky().map(|c| c.solve(&(b1.transpose() * rhs))).unwrap_or_else(VecN::zeros)
 }
 
 /// Plant-convention `(q, v)` from a sensor frame.
-pub fn measurement_q(m: &Measurement) -> ([f64; 15], [f64; 14]) {
+pub fn measurement_q(m: &Measurement) -> ([f64; 15], [f64; N]) {
     let mut q = [0.0; 15];
     q[0..3].copy_from_slice(&m.base_position_m);
     q[3..7].copy_from_slice(&m.base_quat_xyzw);
     q[7..15].copy_from_slice(&m.joint_angle_rad);
-    let mut v = [0.0; 14];
+    let mut v = [0.0; N];
     v[0..6].copy_from_slice(&m.base_twist);
-    v[6..14].copy_from_slice(&m.joint_rate_radps);
+    v[N_BASE..N].copy_from_slice(&m.joint_rate_radps);
     (q, v)
 }

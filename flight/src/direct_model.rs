@@ -17,7 +17,7 @@
 
 use crate::rpem::{Orders, Rpem, RpemError};
 use nalgebra::{DMatrix, DVector};
-use reference::types::{M14, N, V14};
+use reference::types::{MatN, VecN, N};
 
 pub use msgs::config::ModelStructure as Structure;
 
@@ -77,13 +77,13 @@ pub struct DirectModel {
     /// Per model: one-step prediction error statistics (Table 1).
     pub stats: Vec<Stats>,
     /// Per output: tracked innovation variance (of its primary model).
-    pub innovation_var: V14,
+    pub innovation_var: VecN,
     /// Per output: tracked lag-1 autocovariance of the same innovation
     /// (white sensor noise on s, differenced, shows as −σ²).
-    pub innovation_cov1: V14,
-    e_last: V14,
+    pub innovation_cov1: VecN,
+    e_last: VecN,
     /// T·B_ij of the non-prominent inputs (zero on prominent entries).
-    pub coupling: M14,
+    pub coupling: MatN,
     /// Per output, its dominant input: the prominent input of largest prior
     /// gain (the one whose identified gain is worth comparing to the truth).
     pub dominant: [usize; N],
@@ -92,9 +92,9 @@ pub struct DirectModel {
     pub primary: [usize; N],
     /// B̂1 of the last prediction (the prior's before the first): the
     /// other pairs' gains a per-pair model takes off its output.
-    b1_last: M14,
+    b1_last: MatN,
     /// s(t) of the last cycle, for the increment.
-    s_last: V14,
+    s_last: VecN,
     u_scratch: Vec<f64>,
     b1_scratch: Vec<f64>,
 }
@@ -139,7 +139,7 @@ impl DirectModel {
 
     /// The RPEMs of `params.structure` with their priors from the nominal
     /// gain `gain`.
-    pub fn new(params: DirectModelParams, gain: &M14) -> Result<Self, RpemError> {
+    pub fn new(params: DirectModelParams, gain: &MatN) -> Result<Self, RpemError> {
         let (mut models, mut output_of, mut inputs_of) = (Vec::new(), Vec::new(), Vec::new());
         for i in 0..N {
             let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
@@ -162,10 +162,10 @@ impl DirectModel {
             dominant,
             primary: [0; N],
             b1_last: gain * params.period_s,
-            s_last: V14::zeros(),
-            innovation_var: V14::from_element(params.r2),
-            innovation_cov1: V14::zeros(),
-            e_last: V14::zeros(),
+            s_last: VecN::zeros(),
+            innovation_var: VecN::from_element(params.r2),
+            innovation_cov1: VecN::zeros(),
+            e_last: VecN::zeros(),
             stats: vec![Stats::default(); models.len()],
             models,
             output_of,
@@ -187,11 +187,11 @@ impl DirectModel {
             .expect("every output has a model")
     }
 
-    fn dominant_of(inputs: &[usize], gain: &M14, i: usize) -> usize {
+    fn dominant_of(inputs: &[usize], gain: &MatN, i: usize) -> usize {
         inputs.iter().copied().max_by(|&a, &b| gain[(i, a)].abs().total_cmp(&gain[(i, b)].abs())).unwrap_or(i)
     }
 
-    fn coupling_of(params: &DirectModelParams, gain: &M14) -> M14 {
+    fn coupling_of(params: &DirectModelParams, gain: &MatN) -> MatN {
         let mut c = gain * params.period_s;
         for (i, p) in params.prominent.iter().enumerate() {
             for &j in p {
@@ -203,14 +203,14 @@ impl DirectModel {
 
     /// Replace the known couplings (non-prominent entries of T·`gain`),
     /// e.g. re-evaluated from the flight model at the current state.
-    pub fn set_couplings(&mut self, gain: &M14) {
+    pub fn set_couplings(&mut self, gain: &MatN) {
         self.coupling = Self::coupling_of(&self.params, gain);
     }
 
     /// New priors for `outputs` (when they change meaning, e.g. the arms
     /// switching from joint angles to end-effector positions), restarting
     /// from the current `s` and last inputs `u`.
-    pub fn reprior(&mut self, outputs: std::ops::Range<usize>, gain: &M14, s: &V14, u: &V14) {
+    pub fn reprior(&mut self, outputs: std::ops::Range<usize>, gain: &MatN, s: &VecN, u: &VecN) {
         let coupling = Self::coupling_of(&self.params, gain);
         for i in outputs {
             let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
@@ -239,7 +239,7 @@ impl DirectModel {
     /// After a gap in the data (SAFE): every model's estimate kept, its
     /// histories restarted at rest from `s` under the inputs `u`; the next
     /// [`update`](Self::update) must be skipped (no increment across the gap).
-    pub fn restart(&mut self, s: &V14, u: &V14) {
+    pub fn restart(&mut self, s: &VecN, u: &VecN) {
         for m in 0..self.models.len() {
             for (q, &j) in self.inputs_of[m].iter().enumerate() {
                 self.u_scratch[q] = u[j];
@@ -254,8 +254,8 @@ impl DirectModel {
     /// Feed `s(t)` and the inputs applied over the last period; updates
     /// every model and the statistics. Returns each output's prediction
     /// error (its primary model's).
-    pub fn update(&mut self, s: &V14, u_prev: &V14, record: bool) -> V14 {
-        let mut eps = V14::zeros();
+    pub fn update(&mut self, s: &VecN, u_prev: &VecN, record: bool) -> VecN {
+        let mut eps = VecN::zeros();
         let lam = self.params.variance_forgetting;
         let known = self.coupling * u_prev;
         for m in 0..self.models.len() {
@@ -287,7 +287,7 @@ impl DirectModel {
     }
 
     /// `(ŝ0(t+1), B̂1)` from the current models and `s(t)`.
-    pub fn predict(&mut self, s: &V14) -> (V14, M14) {
+    pub fn predict(&mut self, s: &VecN) -> (VecN, MatN) {
         self.s_last = *s;
         let mut s0 = *s;
         let mut b1 = self.coupling;
@@ -315,7 +315,7 @@ impl DirectModel {
 
     /// Absolute bounds on each entry of `b1` (the last B̂1): `sigmas`·√P of
     /// an identified gain, `coupling_rel`·|entry| of a known coupling.
-    pub fn gain_bounds(&self, b1: &M14, sigmas: f64, coupling_rel: f64, out: &mut M14) {
+    pub fn gain_bounds(&self, b1: &MatN, sigmas: f64, coupling_rel: f64, out: &mut MatN) {
         *out = b1.abs() * coupling_rel;
         for (m, model) in self.models.iter().enumerate() {
             let i = self.output_of[m];

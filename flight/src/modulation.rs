@@ -10,22 +10,22 @@
 //!   pulses of the rated thrust whose duty cycle follows it.
 
 use msgs::config::Pwpf as PwpfParams;
-use reference::types::{N, V14};
+use reference::types::{VecN, N};
 
 #[derive(Clone, Debug)]
 pub struct DeadZoneModulator {
     /// Input threshold per actuator (0 = channel not modulated).
-    pub threshold: V14,
-    acc: V14,
+    pub threshold: VecN,
+    acc: VecN,
 }
 
 impl DeadZoneModulator {
-    pub fn new(threshold: V14) -> Self {
-        Self { threshold, acc: V14::zeros() }
+    pub fn new(threshold: VecN) -> Self {
+        Self { threshold, acc: VecN::zeros() }
     }
 
     /// The command to send for the wanted `u`.
-    pub fn shape(&mut self, u: &V14) -> V14 {
+    pub fn shape(&mut self, u: &VecN) -> VecN {
         let mut out = *u;
         for i in 0..N {
             let th = self.threshold[i];
@@ -86,7 +86,7 @@ impl Pwpf {
 
     /// The command to send for the law's `u`: 0 or ±A on the base, the
     /// joints unchanged. A non-finite command counts as 0.
-    pub fn shape(&mut self, u: &V14) -> V14 {
+    pub fn shape(&mut self, u: &VecN) -> VecN {
         let mut out = *u;
         for k in 0..6 {
             let uk = if u[k].is_finite() { u[k] } else { 0.0 };
@@ -128,7 +128,7 @@ mod tests {
         fn the_pulses_mean_follows_the_command(frac in 0.2f64..0.9, sign in prop::bool::ANY, joint in -5.0f64..5.0) {
             let mean_of = |frac: f64| -> Result<[f64; 6], TestCaseError> {
                 let mut m = pwpf();
-                let mut u = V14::zeros();
+                let mut u = VecN::zeros();
                 for k in 0..6 {
                     u[k] = if sign { frac } else { -frac } * m.amplitude[k];
                 }
@@ -158,23 +158,23 @@ mod tests {
     #[test]
     fn nothing_fires_below_the_dead_zone() {
         let mut m = pwpf();
-        let mut u = V14::zeros();
+        let mut u = VecN::zeros();
         u[0] = 0.9 * 0.45 * 2.0 / 4.5;
         assert!((0..10_000).all(|_| m.shape(&u)[0] == 0.0));
         u[0] = 1.5;
         assert!((0..100).any(|_| m.shape(&u)[0] == 2.0));
         m.reset();
-        assert_eq!(m.shape(&V14::zeros())[0], 0.0);
+        assert_eq!(m.shape(&VecN::zeros())[0], 0.0);
     }
 
     #[test]
     fn sub_threshold_commands_keep_their_mean() {
-        let mut m = DeadZoneModulator::new(V14::from_element(4e-4));
-        let mut u = V14::zeros();
+        let mut m = DeadZoneModulator::new(VecN::from_element(4e-4));
+        let mut u = VecN::zeros();
         u[0] = 1e-4;
         u[1] = -2.5e-4;
         u[2] = 1e-3; // above threshold: unchanged
-        let mut sum = V14::zeros();
+        let mut sum = VecN::zeros();
         for _ in 0..10_000 {
             let o = m.shape(&u);
             assert!(o[0] == 0.0 || (o[0].abs() - 4e-4).abs() < 1e-18);

@@ -25,7 +25,7 @@
 //! fit before release would read as a velocity.
 
 use msgs::config::Navigation as NavigationParams;
-use msgs::Measurement;
+use msgs::{Measurement, N_JOINTS};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// A frame further than this from the last one restarts the filter (a gap, not a period).
@@ -131,7 +131,7 @@ impl Navigation {
             );
         }
         if let Some(a) = gain(dt, p.joint_tau_s, k) {
-            for k in 0..8 {
+            for k in 0..N_JOINTS {
                 let pred = prev.joint_angle_rad[k] + dt * 0.5 * (prev.joint_rate_radps[k] + m.joint_rate_radps[k]);
                 out.joint_angle_rad[k] = pred + a * (m.joint_angle_rad[k] - pred);
             }
@@ -168,7 +168,7 @@ mod tests {
             m.ee_position_m[0][k] = -x + n(sx);
             m.ee_velocity_mps[0][k] = -v + n(sv);
         }
-        for k in 0..8 {
+        for k in 0..N_JOINTS {
             m.joint_angle_rad[k] = x + n(sx);
             m.joint_rate_radps[k] = v + n(sv);
         }

@@ -10,14 +10,15 @@ use nalgebra::Vector3;
 use reference::metrics::Metrics;
 use reference::outputs::{measured_outputs, tracking_errors};
 use reference::plan::Plan;
-use reference::V14;
+use reference::types::N;
+use reference::VecN;
 
 pub struct MissionRecorder {
     pub metrics: Metrics,
-    lambda: V14,
+    lambda: VecN,
     scenario: Scenario,
     settle_t: f64,
-    pending: Option<(V14, V14)>,
+    pending: Option<(VecN, VecN)>,
     pub step_us: Vec<f64>,
 }
 
@@ -35,7 +36,7 @@ impl MissionRecorder {
     pub fn new(cfg: &LaunchConfig, cycles: usize, timing: bool) -> Self {
         Self {
             metrics: Metrics::new(1.0).with_s_act(&cfg.control.s_act),
-            lambda: V14::from_column_slice(&cfg.control.lambda),
+            lambda: VecN::from_column_slice(&cfg.control.lambda),
             scenario: cfg.mission.scenario,
             settle_t: cfg.capture.settled_s(),
             pending: None,
@@ -56,9 +57,9 @@ impl MissionRecorder {
     }
 
     /// The outputs applied over that cycle. Returns false once diverged.
-    pub fn record_applied(&mut self, applied_mean: &[f64; 14]) -> bool {
+    pub fn record_applied(&mut self, applied_mean: &[f64; N]) -> bool {
         if let Some((e, s)) = self.pending.take() {
-            self.metrics.record(&e, &s, &V14::from_column_slice(applied_mean));
+            self.metrics.record(&e, &s, &VecN::from_column_slice(applied_mean));
         }
         !self.metrics.diverged
     }

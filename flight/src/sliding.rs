@@ -2,7 +2,7 @@
 //! switching gain K from the MIMO sliding condition.
 
 use msgs::config::ErpVariant;
-use reference::types::{M14, N, V14};
+use reference::types::{MatN, VecN, N};
 
 /// RSMC's reaching gain by the Etta Regulating Procedure: Eq. (30)
 /// `η0 |1 − e^{−|s|}|` inside the activity margin `|s| < s*_act`, η0
@@ -18,7 +18,7 @@ pub fn erp_eta(erp: ErpVariant, eta0: f64, s_act: f64, s: f64) -> f64 {
 /// Outcome of the switching-gain solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Gain {
-    pub k: V14,
+    pub k: VecN,
     /// The sliding-condition system had no positive solution; the fallback
     /// `K_i = (F_i + D_ii|ν_i| + η_i)/(1 − D_ii)`, ignoring the cross terms,
     /// was used.
@@ -27,7 +27,7 @@ pub struct Gain {
 
 /// `M⁻¹` for the sliding-condition system with `M = diag(1 − D_ii) −
 /// offdiag(D)`, or `None` if M is singular.
-pub fn switching_inverse(d: &M14) -> Option<M14> {
+pub fn switching_inverse(d: &MatN) -> Option<MatN> {
     let mut m = -d;
     for i in 0..N {
         m[(i, i)] = 1.0 - d[(i, i)];
@@ -39,7 +39,7 @@ pub fn switching_inverse(d: &M14) -> Option<M14> {
 /// (Slotine & Li §7.4) with `ν = q̂̈_des − λė − f̂`, the equivalent output
 /// acceleration. `d` holds D (|Δ_ij| ≤ D_ij), `m_inv` its
 /// [`switching_inverse`].
-pub fn switching_gain(m_inv: Option<&M14>, f_bound: &V14, d: &M14, nu: &V14, eta: &V14) -> Gain {
+pub fn switching_gain(m_inv: Option<&MatN>, f_bound: &VecN, d: &MatN, nu: &VecN, eta: &VecN) -> Gain {
     let mut rhs = *f_bound + *eta + d * nu.abs();
     if let Some(m_inv) = m_inv {
         let k = m_inv * rhs;
@@ -60,7 +60,7 @@ pub fn switching_gain(m_inv: Option<&M14>, f_bound: &V14, d: &M14, nu: &V14, eta
 /// Δ = δB B̂⁻¹, so |Δ_ij| ≤ Σ_k delta_ik |B̂⁻¹_kj| — D = delta·|B̂⁻¹|, each
 /// D_ii at most `d_max` (< 1: the condition needs it). `None` if B̂ is
 /// singular.
-pub fn relative_uncertainty(delta: &M14, b_est: &M14, d_max: f64) -> Option<M14> {
+pub fn relative_uncertainty(delta: &MatN, b_est: &MatN, d_max: f64) -> Option<MatN> {
     let inv = b_est.try_inverse()?;
     let mut d = delta * inv.abs();
     for i in 0..N {
@@ -84,16 +84,16 @@ mod tests {
             x in prop::collection::vec(-1.0f64..1.0, 4 * N + N * N),
             dd in 0.0f64..0.2, doff in 0.0f64..0.02,
         ) {
-            let mut d = M14::from_element(doff);
+            let mut d = MatN::from_element(doff);
             for i in 0..N { d[(i, i)] = dd; }
-            let f = V14::from_fn(|i, _| 0.1 * x[i].abs());
-            let nu = V14::from_fn(|i, _| x[N + i]);
-            let eta_v = V14::from_fn(|i, _| 0.05 + 0.05 * x[2 * N + i].abs());
+            let f = VecN::from_fn(|i, _| 0.1 * x[i].abs());
+            let nu = VecN::from_fn(|i, _| x[N + i]);
+            let eta_v = VecN::from_fn(|i, _| 0.05 + 0.05 * x[2 * N + i].abs());
             let g = switching_gain(switching_inverse(&d).as_ref(), &f, &d, &nu, &eta_v);
             prop_assert!(!g.fallback);
-            let s = V14::from_fn(|i, _| x[3 * N + i]);
-            let delta = M14::from_fn(|i, j| d[(i, j)] * x[4 * N + i * N + j]);
-            let f_err = V14::from_fn(|i, _| f[i] * x[(i + 5) % N].signum() * x[(i + 7) % N].abs());
+            let s = VecN::from_fn(|i, _| x[3 * N + i]);
+            let delta = MatN::from_fn(|i, j| d[(i, j)] * x[4 * N + i * N + j]);
+            let f_err = VecN::from_fn(|i, _| f[i] * x[(i + 5) % N].signum() * x[(i + 7) % N].abs());
             let ksgn = g.k.component_mul(&s.map(sgn));
             let sdot = f_err + delta * (nu - ksgn) - ksgn;
             for i in 0..N {
@@ -110,9 +110,9 @@ mod tests {
             x in prop::collection::vec(-1.0f64..1.0, 3 * N * N),
             scale in 1e-6f64..1e3,
         ) {
-            let b = M14::from_fn(|i, j| scale * (if i == j { 4.0 } else { 0.0 } + x[i * N + j]));
-            let delta = M14::from_fn(|i, j| 0.01 * scale * x[N * N + i * N + j].abs());
-            let db = M14::from_fn(|i, j| delta[(i, j)] * x[2 * N * N + i * N + j]);
+            let b = MatN::from_fn(|i, j| scale * (if i == j { 4.0 } else { 0.0 } + x[i * N + j]));
+            let delta = MatN::from_fn(|i, j| 0.01 * scale * x[N * N + i * N + j].abs());
+            let db = MatN::from_fn(|i, j| delta[(i, j)] * x[2 * N * N + i * N + j]);
             let d = relative_uncertainty(&delta, &b, 1e9).expect("B̂ invertible");
             let rel = db * b.try_inverse().unwrap();
             for i in 0..N {
@@ -127,7 +127,7 @@ mod tests {
 
     #[test]
     fn estimated_d_needs_an_invertible_gain() {
-        assert!(relative_uncertainty(&M14::from_element(0.1), &M14::zeros(), 0.9).is_none());
+        assert!(relative_uncertainty(&MatN::from_element(0.1), &MatN::zeros(), 0.9).is_none());
     }
 
     fn sgn(x: f64) -> f64 {

@@ -5,6 +5,7 @@ use crate::controller::{Controller, Estimator};
 use crate::record::ee_errors;
 use msgs::config::{LaunchConfig, Scenario};
 use msgs::messages::{Header, LoopStats, Phase, SensorFrame, Telemetry, SCHEMA_VERSION};
+use reference::types::N;
 
 /// What the telemetry needs beyond the controller and the frame: constant
 /// per mission.
@@ -81,7 +82,7 @@ pub struct LinkCounters {
 #[derive(Clone, Copy, Debug)]
 pub struct Sent {
     /// The command (zeros in SAFE), actuator order.
-    pub command: [f64; 14],
+    pub command: [f64; N],
     pub safe: bool,
 }
 
@@ -97,12 +98,12 @@ pub fn telemetry(
     loop_stats: LoopStats,
 ) -> Telemetry {
     let c = &ctl.last();
-    let a = |v: &reference::V14| -> [f64; 14] { std::array::from_fn(|i| v[i]) };
-    let mut rpem_a1 = [0.0; 14];
-    let mut rpem_b0 = [0.0; 14];
+    let a = |v: &reference::VecN| -> [f64; N] { (*v).into() };
+    let mut rpem_a1 = [0.0; N];
+    let mut rpem_b0 = [0.0; N];
     let resets = match &ctl.estimator() {
         Estimator::Rpem { model, .. } => {
-            for i in 0..14 {
+            for i in 0..N {
                 rpem_a1[i] = model.models[model.primary[i]].a().first().copied().unwrap_or(0.0);
                 rpem_b0[i] = c.b1_dominant[i];
             }

@@ -5,14 +5,15 @@ use flight::direct_model::{DirectModel, DirectModelParams, Structure};
 use flight::rpem::Orders;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use reference::{M14, V14};
+use reference::types::N;
+use reference::{MatN, VecN};
 
 const T: f64 = 0.004;
 
 /// A diagonally dominant gain with a few prominent cross-terms.
-fn gains() -> M14 {
+fn gains() -> MatN {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    M14::from_fn(|i, j| {
+    MatN::from_fn(|i, j| {
         let x: f64 = rng.random_range(0.5..1.5);
         if i == j {
             10.0 * x
@@ -27,7 +28,7 @@ fn gains() -> M14 {
 fn params(structure: Structure) -> DirectModelParams {
     DirectModelParams {
         orders: Orders::from_array([2, 3, 1, 1, 1, 1]),
-        prominent: (0..14).map(|i| vec![i, (i + 1) % 14]).collect(),
+        prominent: (0..N).map(|i| vec![i, (i + 1) % 14]).collect(),
         r1: 1e-8,
         r2: 1e-10,
         p0: 1e-2,
@@ -40,20 +41,20 @@ fn params(structure: Structure) -> DirectModelParams {
 
 /// Runs `steps` cycles from a prior 20 % off the true gain; returns the
 /// model and the last B̂1.
-fn identify(structure: Structure, steps: usize) -> (DirectModel, M14) {
+fn identify(structure: Structure, steps: usize) -> (DirectModel, MatN) {
     let g = gains();
     let mut model = DirectModel::new(params(structure), &(g * 0.8)).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut s = V14::zeros();
-    let mut u_prev = V14::zeros();
-    let mut b1 = M14::zeros();
+    let mut s = VecN::zeros();
+    let mut u_prev = VecN::zeros();
+    let mut b1 = MatN::zeros();
     for k in 0..steps {
         if k > 0 {
             model.update(&s, &u_prev, true);
         }
         b1 = model.predict(&s).1;
-        let u = V14::from_fn(|_, _| rng.random_range(-1.0..1.0));
-        let noise = V14::from_fn(|_, _| 1e-6 * rng.random_range(-1.0..1.0));
+        let u = VecN::from_fn(|_, _| rng.random_range(-1.0..1.0));
+        let noise = VecN::from_fn(|_, _| 1e-6 * rng.random_range(-1.0..1.0));
         s += g * u * T + noise;
         u_prev = u;
     }
@@ -74,7 +75,7 @@ fn per_pair_has_one_siso_model_per_prominent_pair() {
     let (model, _) = identify(Structure::PerPair, 10);
     assert_eq!(model.models.len(), 28);
     assert!(model.models.iter().all(|m| m.n_inputs() == 1 && m.theta.len() == 8));
-    for i in 0..14 {
+    for i in 0..N {
         let m = model.primary[i];
         assert_eq!((model.output_of[m], model.inputs_of[m][0]), (i, i), "output {i}'s primary is its dominant pair");
     }
@@ -87,7 +88,7 @@ fn both_structures_identify_the_prominent_gains() {
     let g = gains();
     for structure in [Structure::PerOutput, Structure::PerPair] {
         let (model, b1) = identify(structure, 4000);
-        for i in 0..14 {
+        for i in 0..N {
             for &j in &model.params.prominent[i] {
                 let rel = (b1[(i, j)] / (T * g[(i, j)]) - 1.0).abs();
                 assert!(rel < 0.05, "{structure:?} ({i}, {j}): {rel:.3} off");
@@ -107,7 +108,7 @@ fn table_1_statistics_are_per_pair_only_per_pair() {
     let (out, _) = identify(Structure::PerOutput, 2000);
     assert_eq!(pair.stats.len(), 28);
     assert_eq!(out.stats.len(), 14);
-    for i in 0..14 {
+    for i in 0..N {
         let ms: Vec<usize> = (0..28).filter(|&m| pair.output_of[m] == i).collect();
         assert_eq!(ms.len(), 2);
         let (a, b) = (pair.stats[ms[0]], pair.stats[ms[1]]);

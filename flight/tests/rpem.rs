@@ -5,6 +5,7 @@ use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use reference::types::N_JOINTS;
 
 fn normal(rng: &mut ChaCha8Rng) -> f64 {
     let u1: f64 = rng.random::<f64>().max(1e-300);
@@ -43,7 +44,8 @@ fn identify(orders: Orders, t: Truth, sigma: f64, steps: usize) {
         Rpem::new(orders, 1, DVector::zeros(n), DMatrix::identity(n, n) * 10.0, DVector::zeros(n), sigma * sigma)
             .unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    let (mut y, mut u, mut w, mut e, mut nz) = (vec![0.0; 8], vec![0.0; 8], vec![0.0; 8], vec![0.0; 8], vec![0.0; 8]);
+    let (mut y, mut u, mut w, mut e, mut nz) =
+        (vec![0.0; N_JOINTS], vec![0.0; N_JOINTS], vec![0.0; N_JOINTS], vec![0.0; N_JOINTS], vec![0.0; N_JOINTS]);
     let push = |h: &mut Vec<f64>, x: f64| {
         h.rotate_right(1);
         h[0] = x;

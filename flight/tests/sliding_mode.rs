@@ -3,7 +3,8 @@
 
 use flight::sliding::{erp_eta, switching_gain, switching_inverse};
 use msgs::config::ErpVariant;
-use reference::{M14, V14};
+use reference::types::N;
+use reference::{MatN, VecN};
 
 /// ẍ = f(t) + b u with the estimates f̂ = 0 and b̂ = 1.2 b (so |Δ| ≤ 0.2 with
 /// D = 0.25) and |f − f̂| ≤ F; tracking x_d = sin t. Returns (time s first
@@ -11,8 +12,8 @@ use reference::{M14, V14};
 /// `regulated`: RSMC's ERP η, else CSMC's constant η0.
 fn run(regulated: bool, dt: f64) -> (f64, f64) {
     let (lambda, eta0, f_bound, b, b_est) = (2.0, 0.5, 0.3, 1.0, 1.2);
-    let mut d = M14::zeros();
-    for i in 0..14 {
+    let mut d = MatN::zeros();
+    for i in 0..N {
         d[(i, i)] = 0.25;
     }
     let m_inv = switching_inverse(&d);
@@ -28,11 +29,11 @@ fn run(regulated: bool, dt: f64) -> (f64, f64) {
         let s = ed + lambda * e;
         let nu = ad - lambda * ed; // f̂ = 0
         let eta_i = if regulated { erp_eta(ErpVariant::Eq30, eta0, 0.1, s) } else { eta0 };
-        let mut fv = V14::zeros();
+        let mut fv = VecN::zeros();
         fv[0] = f_bound;
-        let mut nuv = V14::zeros();
+        let mut nuv = VecN::zeros();
         nuv[0] = nu;
-        let mut etav = V14::zeros();
+        let mut etav = VecN::zeros();
         etav[0] = eta_i;
         let g = switching_gain(m_inv.as_ref(), &fv, &d, &nuv, &etav);
         let u = (nu - g.k[0] * s.signum()) / b_est;

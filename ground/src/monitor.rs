@@ -4,6 +4,7 @@
 //! is the headless form, one line per second.
 
 use msgs::messages::{controller, estimator, Event, EventKind, Phase, Telemetry};
+use msgs::N;
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
@@ -18,11 +19,11 @@ pub const HISTORY: usize = 120;
 pub const EVENT_LOG: usize = 200;
 
 /// Names of the 14 outputs in capture (q̂ of docs/reference.md §4.1) and sine (q).
-pub const CAPTURE_OUTPUTS: [&str; 14] = [
+pub const CAPTURE_OUTPUTS: [&str; N] = [
     "roll", "pitch", "yaw", "C0 x", "C0 y", "C0 z", "EE1 x", "EE1 y", "EE1 z", "EE2 x", "EE2 y", "EE2 z", "ant az",
     "ant el",
 ];
-pub const SINE_OUTPUTS: [&str; 14] =
+pub const SINE_OUTPUTS: [&str; N] =
     ["C0 x", "C0 y", "C0 z", "roll", "pitch", "yaw", "θ1", "θ2", "θ3", "θ4", "θ5", "θ6", "θ7", "θ8"];
 
 /// Output units, same order.
@@ -46,7 +47,7 @@ pub struct MonitorState {
     /// Payloads the link could not decode (Zenoh).
     pub decode_errors: u64,
     /// |s| per output, newest last.
-    pub s_history: [VecDeque<f64>; 14],
+    pub s_history: [VecDeque<f64>; N],
     pub events: VecDeque<String>,
     /// The output whose η and K are shown.
     pub selected: usize,
@@ -179,10 +180,10 @@ impl MonitorState {
     }
 
     pub fn select_next(&mut self, step: isize) {
-        self.selected = (self.selected as isize + step).rem_euclid(14) as usize;
+        self.selected = (self.selected as isize + step).rem_euclid(N as isize) as usize;
     }
 
-    fn names(&self) -> &'static [&'static str; 14] {
+    fn names(&self) -> &'static [&'static str; N] {
         match self.last.and_then(|t| Phase::try_from(t.phase).ok()) {
             Some(Phase::Track) => &SINE_OUTPUTS,
             _ => &CAPTURE_OUTPUTS,
@@ -312,7 +313,7 @@ fn render_outputs(f: &mut Frame, area: Rect, st: &MonitorState) {
     let names = st.names();
     let ph = st.last.map(|t| t.phase).unwrap_or(Phase::Approach.code());
     let width = area.width.saturating_sub(40).clamp(4, 40) as usize;
-    let rows: Vec<Row> = (0..14)
+    let rows: Vec<Row> = (0..N)
         .map(|i| {
             let (e, s) = st.last.map(|t| (t.outputs[i] - t.desired[i], t.s[i])).unwrap_or((0.0, 0.0));
             let style =
@@ -332,7 +333,7 @@ fn render_outputs(f: &mut Frame, area: Rect, st: &MonitorState) {
         [
             Constraint::Length(2),
             Constraint::Length(7),
-            Constraint::Length(14),
+            Constraint::Length(N as u16),
             Constraint::Length(9),
             Constraint::Min(4),
         ],

@@ -5,6 +5,7 @@
 
 use crate::recording::Recording;
 use msgs::messages::Phase;
+use msgs::{N, N_BASE};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -45,7 +46,7 @@ pub(crate) fn register_font() {
     });
 }
 
-const COLORS: [RGBColor; 14] = [
+const COLORS: [RGBColor; N] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -160,7 +161,7 @@ const LEGEND_W: u32 = 96;
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, series: &[Series]) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = range(series, p.x_range, p.log_y);
-    let legend = series.len() <= 14 && !series.is_empty();
+    let legend = series.len() <= N && !series.is_empty();
     let (plot, side) = if legend {
         area.split_horizontally(area.dim_in_pixel().0.saturating_sub(LEGEND_W))
     } else {
@@ -408,7 +409,7 @@ pub const TRUTH_GAINS: &str = "truth_gains";
 #[derive(serde::Deserialize)]
 struct TruthGains {
     time_s: Vec<f64>,
-    ratio: Vec<[f64; 14]>,
+    ratio: Vec<[f64; N]>,
 }
 
 impl TruthGains {
@@ -431,7 +432,7 @@ fn tel_series(
         .collect()
 }
 
-fn output_names(r: &Recording) -> &'static [&'static str; 14] {
+fn output_names(r: &Recording) -> &'static [&'static str; N] {
     if is_sine(r) {
         &crate::monitor::SINE_OUTPUTS
     } else {
@@ -503,7 +504,7 @@ struct Figures<'a> {
     first: &'a Recording,
     dir: &'a Path,
     prefix: &'a str,
-    names: &'static [&'static str; 14],
+    names: &'static [&'static str; N],
     case: String,
 }
 
@@ -573,7 +574,7 @@ fn fig06_sliding(c: &Figures) -> Result<Figure, ReportError> {
     // One y scale per unit: the angle outputs' s in rad/s, the position
     // outputs' in m/s, each whole and magnified.
     let phase = c.first.telemetry.first().map_or(0, |t| t.phase);
-    let (angles, positions): (Vec<usize>, Vec<usize>) = (0..14).partition(|&i| crate::monitor::unit(phase, i) == "rad");
+    let (angles, positions): (Vec<usize>, Vec<usize>) = (0..N).partition(|&i| crate::monitor::unit(phase, i) == "rad");
     let groups = [(&angles, "angle outputs", "s (rad/s)"), (&positions, "position outputs", "s (m/s)")];
     let titles: Vec<[String; 4]> = c
         .runs
@@ -654,7 +655,7 @@ fn fig07_08_commands(c: &Figures) -> Result<Vec<Figure>, ReportError> {
         .map(|(r, t)| {
             (
                 Panel { x_label: "time (s)", title: t, y_label: "torque (N·m)", x_range: None, log_y: false },
-                cmd(r, 6..14, &joints),
+                cmd(r, N_BASE..N, &joints),
             )
         })
         .collect();
@@ -697,20 +698,20 @@ fn fig09_rpem(c: &Figures) -> Result<Option<Figure>, ReportError> {
         for ((r, (ta, tb)), t) in rpem.iter().zip(&titles).zip(&truth) {
             panels.push((
                 Panel { x_label: "time (s)", title: ta, y_label: "a₁ (-)", x_range: None, log_y: false },
-                tel_series(r, 0..14, c.names, |t, i| t.rpem_a1[i]),
+                tel_series(r, 0..N, c.names, |t, i| t.rpem_a1[i]),
             ));
             let series = match t {
-                Some(g) => (0..14)
+                Some(g) => (0..N)
                     .map(|i| Series {
                         name: c.names[i].to_string(),
                         points: g.time_s.iter().zip(&g.ratio).map(|(t, r)| (*t, r[i])).collect(),
                     })
                     .collect(),
                 None => {
-                    let b00: Vec<f64> = (0..14)
+                    let b00: Vec<f64> = (0..N)
                         .map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0))
                         .collect();
-                    tel_series(r, 0..14, c.names, |t, i| t.rpem_b0[i] / b00[i])
+                    tel_series(r, 0..N, c.names, |t, i| t.rpem_b0[i] / b00[i])
                 }
             };
             let y_label = if t.is_some() { "b̂ / b_true (1 = the truth)" } else { "b̂ / b̂(0)" };

@@ -506,7 +506,9 @@ mod tests {
     use proptest::prelude::*;
     use std::collections::HashMap;
 
-    fn frame(p: [f64; 3], quat: [f64; 4], joints: [f64; 8]) -> SensorFrame {
+    use msgs::N_JOINTS;
+
+    fn frame(p: [f64; 3], quat: [f64; 4], joints: [f64; N_JOINTS]) -> SensorFrame {
         let mut f = SensorFrame::default();
         f.header.sim_time_s = 1.25;
         f.measurement.base_position_m = p;

@@ -3,6 +3,7 @@
 //! payload, CRC-32. Pure codec, shared by the bridge, the rig emulator and
 //! the fuzz targets; nothing here can panic on any input.
 
+use crate::{N, N_BASE};
 use serde::{de::DeserializeOwned, Serialize};
 
 pub const MAGIC: [u8; 4] = *b"SFHI";
@@ -98,7 +99,7 @@ pub fn decode(bytes: &[u8]) -> Result<Datagram<'_>, WireError> {
         return Err(WireError::Kind(kind));
     }
     let mut seq = [0u8; 8];
-    seq.copy_from_slice(&bytes[6..14]);
+    seq.copy_from_slice(&bytes[N_BASE..N]);
     let len = u16::from_le_bytes([bytes[14], bytes[15]]) as usize;
     let actual = bytes.len() - HEADER - 4;
     if len != actual {

@@ -2,6 +2,7 @@
 //! of one instant plus the plant's bookkeeping (the payload of the
 //! `SensorFrame`). Fixed-size, `repr(C)`, no heap.
 
+use crate::{N, N_JOINTS};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
@@ -18,8 +19,8 @@ pub struct Measurement {
     /// Base twist in **base axes**: `[v_lin (m/s), w (rad/s)]`.
     pub base_twist: [f64; 6],
     /// Joint angles (rad) and rates (rad/s).
-    pub joint_angle_rad: [f64; 8],
-    pub joint_rate_radps: [f64; 8],
+    pub joint_angle_rad: [f64; N_JOINTS],
+    pub joint_rate_radps: [f64; N_JOINTS],
     /// End-effector positions (m) and velocities (m/s), as a metrology
     /// camera measures them.
     pub ee_position_m: [[f64; 3]; 2],
@@ -29,7 +30,7 @@ pub struct Measurement {
     pub target_rel_velocity_mps: [f64; 3],
     /// Actuator outputs really applied, averaged over the last control
     /// period, actuator order (N, N·m).
-    pub applied: [f64; 14],
+    pub applied: [f64; N],
     /// Cumulative energy of all actuators (J), the fuel figure (N·s: Σ
     /// over base force axes of ∫|F|dt, or with a thruster cluster Σ
     /// thrust × time open over its thrusters), and on-off valve events per

@@ -7,6 +7,7 @@
 //! "incompatible types" instead of misreading bytes.
 
 use crate::measurement::Measurement;
+use crate::N;
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
@@ -34,7 +35,7 @@ pub struct SensorFrame {
     pub header: Header,
     pub measurement: Measurement,
     /// Energy per actuator so far (J), actuator order.
-    pub energy_per_actuator_j: [f64; 14],
+    pub energy_per_actuator_j: [f64; N],
     /// Commands the plant rejected (non-finite or out of range) so far.
     pub rejected_commands: u64,
 }
@@ -58,7 +59,7 @@ wire_enum! {
 #[type_name("sffr.ActuatorCommand.v2")]
 pub struct ActuatorCommand {
     pub header: Header,
-    pub command: [f64; 14],
+    pub command: [f64; N],
     /// A [`Mode`] code.
     pub mode: u32,
     /// Sequence number of the sensor frame this command was computed from.
@@ -123,12 +124,12 @@ impl Percentiles {
 #[type_name("sffr.Telemetry.v5")]
 pub struct Telemetry {
     pub header: Header,
-    pub outputs: [f64; 14],
-    pub desired: [f64; 14],
-    pub s: [f64; 14],
-    pub eta: [f64; 14],
-    pub k: [f64; 14],
-    pub command: [f64; 14],
+    pub outputs: [f64; N],
+    pub desired: [f64; N],
+    pub s: [f64; N],
+    pub eta: [f64; N],
+    pub k: [f64; N],
+    pub command: [f64; N],
     /// Energy consumed so far (J), from the plant's bookkeeping.
     pub energy_j: f64,
     /// End-effector distances to the grasp points (m; 0 before release).
@@ -163,8 +164,8 @@ pub struct Telemetry {
     /// A coefficient a₁ (of the model on the increment Δs) and b₀, the
     /// identified one-step gain B̂1 on the output's dominant input (the
     /// prominent input of largest prior gain).
-    pub rpem_a1: [f64; 14],
-    pub rpem_b0: [f64; 14],
+    pub rpem_a1: [f64; N],
+    pub rpem_b0: [f64; N],
 }
 
 wire_enum! {

@@ -4,6 +4,7 @@
 
 use msgs::hil::{kind, MAGIC, VERSION};
 use msgs::messages::SCHEMA_VERSION;
+use msgs::N;
 
 fn document() -> String {
     std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/hil-protocol.md")).unwrap()
@@ -58,7 +59,7 @@ fn hex_dump(bytes: &[u8]) -> String {
 }
 
 fn example_command() -> msgs::messages::ActuatorCommand {
-    let mut command = [0.0; 14];
+    let mut command = [0.0; N];
     command[0] = 0.5; // base force x, N
     command[6] = -0.02; // arm 1 joint 1, N·m
     msgs::messages::ActuatorCommand {

@@ -103,6 +103,7 @@ impl Disturbance {
 mod tests {
     use super::*;
     use dynamics::{momentum as spatial_momentum, SFFR14_HOME, SFFR14_URDF};
+    use msgs::{N, N_BASE};
     use proptest::prelude::*;
 
     fn robot() -> (Model, [BodyPoint; 2]) {
@@ -133,7 +134,7 @@ mod tests {
         /// the contact impulses, exactly.
         #[test]
         fn the_grasp_conserves_momentum(
-            v in proptest::collection::vec(-0.05f64..0.05, 14),
+            v in proptest::collection::vec(-0.05f64..0.05, N),
             vt in proptest::array::uniform3(-0.02f64..0.02),
             p in proptest::array::uniform3(-0.1f64..0.1),
             kg in 0.5f64..50.0,
@@ -158,8 +159,8 @@ mod tests {
         /// error turns the force without changing its magnitude.
         #[test]
         fn friction_dissipates_and_misalignment_keeps_the_thrust(
-            u in proptest::collection::vec(-1.0f64..1.0, 14),
-            v in proptest::collection::vec(-0.5f64..0.5, 14),
+            u in proptest::collection::vec(-1.0f64..1.0, N),
+            v in proptest::collection::vec(-0.5f64..0.5, N),
             angle in -0.1f64..0.1,
             c in 0.0f64..0.5,
             b in 0.0f64..0.5,
@@ -167,12 +168,12 @@ mod tests {
             let (_, ee) = robot();
             let params = Params { joint_coulomb_nm: c, joint_viscous_nms: b, thruster_misalignment_rad: angle, ..Params::default() };
             let d = Disturbance::new(params, None, ee);
-            let (mut delivered, mut tau) = (vec![0.0; 14], vec![0.0; 14]);
+            let (mut delivered, mut tau) = (vec![0.0; N], vec![0.0; N]);
             d.forces(&u, &v, &mut delivered, &mut tau);
             let norm = |x: &[f64]| x.iter().map(|a| a * a).sum::<f64>().sqrt();
             prop_assert!((norm(&delivered[..3]) - norm(&u[..3])).abs() < 1e-12);
             prop_assert_eq!(&delivered[3..], &u[3..]);
-            for k in 6..14 {
+            for k in N_BASE..N {
                 prop_assert!((tau[k] - delivered[k]) * v[k] <= 0.0);
             }
         }
@@ -182,12 +183,12 @@ mod tests {
     fn off_by_default() {
         let (mut m, ee) = robot();
         let mut d = Disturbance::new(Params::default(), Some(0.0), ee);
-        let mut s = moving_state(&m, &[0.01; 14]);
+        let mut s = moving_state(&m, &[0.01; N]);
         let v0 = s.v.clone();
         assert!(!d.at_step(10.0, &mut m, &mut s, &Target { velocity_mps: Vector3::x(), ..Target::default() }));
         assert_eq!(s.v, v0);
-        let u: Vec<f64> = (0..14).map(|k| k as f64 * 0.1 - 0.5).collect();
-        let (mut delivered, mut tau) = (vec![0.0; 14], vec![0.0; 14]);
+        let u: Vec<f64> = (0..N).map(|k| k as f64 * 0.1 - 0.5).collect();
+        let (mut delivered, mut tau) = (vec![0.0; N], vec![0.0; N]);
         d.forces(&u, s.v.as_slice(), &mut delivered, &mut tau);
         assert_eq!(delivered, u);
         assert_eq!(tau, u);

@@ -53,6 +53,7 @@ mod tests {
     use super::*;
     use dynamics::integrator::State;
     use dynamics::model::Model;
+    use msgs::{N, N_JOINTS};
 
     /// Pushing the robot from rest with a constant base force: the meter's
     /// energy equals the kinetic energy gained, all on that one actuator.
@@ -60,9 +61,9 @@ mod tests {
     fn energy_of_a_known_signal() {
         let m = Model::sffr14();
         let mut rk4 = Rk4::new(&m);
-        let mut s = State::at_rest(&m, &[0.0; 8]);
-        let mut meter = EnergyMeter::new(14);
-        let mut u = [0.0; 14];
+        let mut s = State::at_rest(&m, &[0.0; N_JOINTS]);
+        let mut meter = EnergyMeter::new(N);
+        let mut u = [0.0; N];
         u[0] = 2.0; // 2 N along base x: straight-line push of the whole robot
         let dt = 1e-3;
         for _ in 0..1000 {

@@ -15,12 +15,12 @@ use crate::sensors::SensorModel;
 use crate::truth::Truth;
 use msgs::config::{LaunchConfig, Scenario, Sensors};
 use msgs::summary::TruthTracking;
-use msgs::Measurement;
+use msgs::{Measurement, N};
 use reference::metrics::Metrics;
 use reference::output_model::OutputModel;
 use reference::outputs::{measured_outputs, tracking_errors};
 use reference::plan::{InitialState, Plan};
-use reference::V14;
+use reference::VecN;
 
 /// Divergence limit on any true output (m or rad), as on the flight side.
 const DIVERGENCE_LIMIT: f64 = 1.0;
@@ -41,7 +41,7 @@ pub struct TruthScore {
     metrics: Metrics,
     /// The last frame's tracking error, committed once the flight acted on
     /// it (the flight scores every frame it stepped on, not the last).
-    pending: Option<V14>,
+    pending: Option<VecN>,
     cfg: LaunchConfig,
 }
 
@@ -120,7 +120,7 @@ impl TruthScore {
 pub struct TrueGain {
     model: OutputModel,
     scenario: Scenario,
-    factor: V14,
+    factor: VecN,
 }
 
 impl TrueGain {
@@ -129,15 +129,15 @@ impl TrueGain {
         Self {
             model: OutputModel::new(truth_model, end_effectors),
             scenario: cfg.mission.scenario,
-            factor: V14::from_fn(|i, _| t * (1.0 + cfg.control.lambda[i] * t / 2.0)),
+            factor: VecN::from_fn(|i, _| t * (1.0 + cfg.control.lambda[i] * t / 2.0)),
         }
     }
 
     /// The gain matrix now, for the arms' current output meaning.
-    pub fn at(&mut self, truth: &Truth, arms: reference::ArmOutputs) -> reference::M14 {
-        let (mut qp, mut qdp) = ([0.0; 14], [0.0; 14]);
+    pub fn at(&mut self, truth: &Truth, arms: reference::ArmOutputs) -> reference::MatN {
+        let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
         dynamics::coords::paper_from_state(truth.state.q.as_slice(), truth.state.v.as_slice(), &mut qp, &mut qdp);
         let g = self.model.input_gain(&qp, &qdp, self.scenario, arms);
-        reference::M14::from_fn(|i, j| self.factor[i] * g[(i, j)])
+        reference::MatN::from_fn(|i, j| self.factor[i] * g[(i, j)])
     }
 }

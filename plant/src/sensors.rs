@@ -6,7 +6,7 @@ use dynamics::data::Data;
 use dynamics::kinematics::{forward_kinematics, point_position, point_velocity};
 use dynamics::model::BodyPoint;
 use msgs::config::Sensors;
-use msgs::Measurement;
+use msgs::{Measurement, N, N_BASE, N_JOINTS};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -40,7 +40,7 @@ impl SensorModel {
 
     /// Read the sensors. `applied_mean` is the mean applied output over the
     /// last control period.
-    pub fn measure(&mut self, truth: &Truth, applied_mean: &[f64; 14]) -> Measurement {
+    pub fn measure(&mut self, truth: &Truth, applied_mean: &[f64; N]) -> Measurement {
         let (q, v) = (truth.state.q.as_slice(), truth.state.v.as_slice());
         forward_kinematics(&truth.model, &mut self.data, q, v);
         let n = self.noise;
@@ -63,10 +63,10 @@ impl SensorModel {
         let mut twist = [0.0; 6];
         twist[..3].copy_from_slice(&self.noisy([v[0], v[1], v[2]], n.velocity_mps));
         twist[3..].copy_from_slice(&self.noisy([v[3], v[4], v[5]], n.rate_radps));
-        let mut theta = [0.0; 8];
+        let mut theta = [0.0; N_JOINTS];
         theta.copy_from_slice(&q[7..15]);
-        let mut theta_dot = [0.0; 8];
-        theta_dot.copy_from_slice(&v[6..14]);
+        let mut theta_dot = [0.0; N_JOINTS];
+        theta_dot.copy_from_slice(&v[N_BASE..N]);
         Measurement {
             time_s: t,
             base_position_m: self.noisy(c0.into(), n.position_m),

@@ -7,6 +7,7 @@ use crate::{SensorModel, Truth};
 use msgs::config::{LaunchConfig, Scenario};
 use msgs::messages::{ActuatorCommand, Header, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
+use msgs::N;
 use runtime::clock::mono_ns;
 use std::path::Path;
 
@@ -16,14 +17,14 @@ pub const COMMAND_LIMIT_FACTOR: f64 = 10.0;
 
 /// A command the plant may apply: right schema, finite, within
 /// [`COMMAND_LIMIT_FACTOR`] × the actuator limits, a known mode.
-pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; 14]) -> bool {
+pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; N]) -> bool {
     c.header.schema_version == SCHEMA_VERSION
         && c.command.iter().zip(limits).all(|(u, l)| u.is_finite() && u.abs() <= COMMAND_LIMIT_FACTOR * l)
         && Mode::try_from(c.mode).is_ok()
 }
 
 /// Actuator limits of the mission, actuator order.
-pub fn limits(cfg: &LaunchConfig) -> [f64; 14] {
+pub fn limits(cfg: &LaunchConfig) -> [f64; N] {
     cfg.actuators.limits()
 }
 
@@ -41,7 +42,7 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
     PlantReport {
         plant_rate_hz: cfg.plant.rate_hz,
         time_s: 0.0,
-        energy_per_actuator_j: vec![0.0; 14],
+        energy_per_actuator_j: vec![0.0; N],
         nominal_energy_j: setup.nominal.energy_j,
         nominal_ik_residual: setup.nominal.max_ik_residual,
         onoff_switches: vec![0; 6],
@@ -73,7 +74,7 @@ pub struct SimPlant {
     pub sensors: SensorModel,
     pub seq: u64,
     pub rejected: u64,
-    limits: [f64; 14],
+    limits: [f64; N],
     dt: f64,
     substeps: usize,
     /// Longest RK4 step over held outputs (s), `plant.max_step_s`.
@@ -91,7 +92,7 @@ pub struct SimPlant {
 /// thruster firing). Counted in plant steps, so exact in mission time.
 #[derive(Clone, Copy, Debug)]
 struct Hold {
-    u: [f64; 14],
+    u: [f64; N],
     steps_since_valid: u64,
     timeout_steps: u64,
 }
@@ -125,7 +126,7 @@ impl SimPlant {
             report0,
             score,
             hold: Hold {
-                u: [0.0; 14],
+                u: [0.0; N],
                 steps_since_valid: 0,
                 timeout_steps: cfg.runtime.command_timeout_periods as u64 * cfg.substeps() as u64,
             },
@@ -145,10 +146,10 @@ impl SimPlant {
     }
 
     /// The next sensor frame (numbered from 0).
-    pub fn frame(&mut self, applied_mean: &[f64; 14]) -> SensorFrame {
+    pub fn frame(&mut self, applied_mean: &[f64; N]) -> SensorFrame {
         let m = self.sensors.measure(&self.truth, applied_mean);
         self.score.frame(&self.truth, &m);
-        let mut e = [0.0; 14];
+        let mut e = [0.0; N];
         e.copy_from_slice(&self.truth.energy.per_actuator_j);
         let frame = SensorFrame {
             header: Header {
@@ -167,7 +168,7 @@ impl SimPlant {
 
     /// What the actuators get for a command: itself if valid and NORMAL,
     /// zeros for SAFE or anything invalid (counted).
-    pub fn admit(&mut self, c: &ActuatorCommand) -> [f64; 14] {
+    pub fn admit(&mut self, c: &ActuatorCommand) -> [f64; N] {
         if command_is_valid(c, &self.limits) {
             if c.mode == Mode::Normal.code() {
                 return c.command;
@@ -175,7 +176,7 @@ impl SimPlant {
         } else {
             self.rejected += 1;
         }
-        [0.0; 14]
+        [0.0; N]
     }
 
     /// A command arrived at a plant on its own clock: admitted
@@ -194,16 +195,16 @@ impl SimPlant {
     }
 
     /// What the actuators get now: the held command, or zero after the timeout.
-    pub fn held(&self) -> [f64; 14] {
+    pub fn held(&self) -> [f64; N] {
         if self.command_timed_out() {
-            [0.0; 14]
+            [0.0; N]
         } else {
             self.hold.u
         }
     }
 
     /// One plant step under `u`.
-    pub fn step(&mut self, u: &[f64; 14]) -> Result<&nalgebra::DVector<f64>, DynamicsFailure> {
+    pub fn step(&mut self, u: &[f64; N]) -> Result<&nalgebra::DVector<f64>, DynamicsFailure> {
         self.hold.steps_since_valid += 1;
         let time_s = self.truth.time_s;
         self.truth.step(u, self.dt).map_err(|source| DynamicsFailure { time_s, source })
@@ -212,10 +213,10 @@ impl SimPlant {
     /// One control period under `u` (RK4 steps of up to
     /// `plant.max_step_s` where the outputs are held, [`Truth::advance`]);
     /// returns the mean applied outputs.
-    pub fn advance_period(&mut self, u: &[f64; 14]) -> Result<[f64; 14], DynamicsFailure> {
+    pub fn advance_period(&mut self, u: &[f64; N]) -> Result<[f64; N], DynamicsFailure> {
         self.score.commit();
         self.hold.steps_since_valid += self.substeps as u64;
-        let mut sum = [0.0; 14];
+        let mut sum = [0.0; N];
         let time_s = self.truth.time_s;
         self.truth
             .advance(u, self.dt, self.substeps, self.max_step_s, &mut sum)

@@ -184,6 +184,7 @@ mod tests {
     use super::*;
     use crate::actuators::{OnOffParams, ServoParams};
     use dynamics::integrator::State;
+    use msgs::{N, N_JOINTS};
     use proptest::prelude::*;
 
     const SERVO: ServoParams = ServoParams { limit: 10.0, threshold: 0.0, resolution: 0.0, lag_s: 0.0 };
@@ -200,9 +201,9 @@ mod tests {
             delay_s: 0.0,
         };
         let bank = if onoff {
-            ActuatorBank::onoff_base([valve; 6], SERVO, 8)
+            ActuatorBank::onoff_base([valve; 6], SERVO, N_JOINTS)
         } else {
-            ActuatorBank::servo(SERVO, SERVO, SERVO, 8)
+            ActuatorBank::servo(SERVO, SERVO, SERVO, N_JOINTS)
         };
         let target = Target {
             position_m: nalgebra::Vector3::zeros(),
@@ -220,13 +221,13 @@ mod tests {
         /// impulses; the mean applied outputs are identical.
         #[test]
         fn held_outputs_in_one_step_match_a_step_a_tick(
-            cmds in proptest::collection::vec(proptest::collection::vec(-0.6f64..0.6, 14), 12),
+            cmds in proptest::collection::vec(proptest::collection::vec(-0.6f64..0.6, N), 12),
             onoff in any::<bool>(),
         ) {
             let (dt, ticks) = (1e-3, 4);
             let (mut tick, mut held) = (truth(onoff), truth(onoff));
             for c in &cmds {
-                let (mut a, mut b) = ([0.0; 14], [0.0; 14]);
+                let (mut a, mut b) = ([0.0; N], [0.0; N]);
                 tick.advance(c, dt, ticks, dt, &mut a).unwrap();
                 held.advance(c, dt, ticks, 4e-3, &mut b).unwrap();
                 prop_assert_eq!(a, b);
@@ -260,8 +261,8 @@ mod tests {
     #[test]
     fn time_is_a_whole_number_of_ticks() {
         let mut t = truth(false);
-        let mut sum = [0.0; 14];
-        t.advance(&[0.0; 14], 1e-3, 40_000, 4e-3, &mut sum).unwrap();
+        let mut sum = [0.0; N];
+        t.advance(&[0.0; N], 1e-3, 40_000, 4e-3, &mut sum).unwrap();
         assert_eq!(t.time_s, 40.0);
         assert_eq!(t.ticks, 40_000);
     }

@@ -1,5 +1,6 @@
 //! The `plant dyn-eval` command, run as a user would.
 
+use msgs::N;
 use std::io::Write;
 use std::process::{Command, Stdio};
 
@@ -35,8 +36,8 @@ fn evaluates_the_example_file() {
     let a: Vec<f64> = serde_json::from_value(r1["qdd"].clone()).unwrap();
     let input: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let tau: Vec<f64> = serde_json::from_value(input["states"][1]["tau"].clone()).unwrap();
-    for i in 0..14 {
-        let lhs: f64 = (0..14).map(|j| h[i][j] * a[j]).sum::<f64>() + b[i];
+    for i in 0..N {
+        let lhs: f64 = (0..N).map(|j| h[i][j] * a[j]).sum::<f64>() + b[i];
         assert!((lhs - tau[i]).abs() < 1e-9, "row {i}: {lhs} vs {}", tau[i]);
     }
 }

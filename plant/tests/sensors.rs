@@ -1,6 +1,6 @@
 //! Each sensor's noise reaches only its own measurements.
 
-use msgs::LaunchConfig;
+use msgs::{LaunchConfig, N};
 use plant::sim_plant::SimPlant;
 use std::path::Path;
 
@@ -11,7 +11,7 @@ fn frame(sets: &[&str]) -> msgs::Measurement {
     let sets: Vec<String> = zero.into_iter().chain(sets.iter().map(|s| s.to_string())).collect();
     let cfg = LaunchConfig::from_toml("", "test", &sets).unwrap();
     let mut p = SimPlant::new(&cfg, &Path::new(env!("CARGO_MANIFEST_DIR")).join("..")).unwrap();
-    p.frame(&[0.0; 14]).measurement
+    p.frame(&[0.0; N]).measurement
 }
 
 /// Joint-encoder noise set apart from the star tracker's: the base

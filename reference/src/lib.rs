@@ -38,4 +38,4 @@ pub use nominal::Nominal;
 pub use output_model::OutputModel;
 pub use plan::{InitialState, Plan};
 pub use robot::RobotError;
-pub use types::{ArmOutputs, Desired, M14, N, V14};
+pub use types::{ArmOutputs, Desired, MatN, VecN, N};

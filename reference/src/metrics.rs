@@ -1,22 +1,22 @@
 //! Figures of merit (docs/reference.md §4.5), accumulated cycle by cycle on the truth.
 
-use crate::types::{N, V14};
+use crate::types::{VecN, N};
 
 /// Per-cycle accumulators. Feed the truth's tracking error and the applied
 /// outputs each control cycle.
 #[derive(Clone, Debug)]
 pub struct Metrics {
     pub cycles: u64,
-    sum_e2: V14,
-    pub tracking_max: V14,
-    pub total_variation: V14,
+    sum_e2: VecN,
+    pub tracking_max: VecN,
+    pub total_variation: VecN,
     pub sign_changes_u: [u64; N],
     pub sign_changes_s: [u64; N],
     /// Cycles with |s_i| ≥ s*_act,i ([`Metrics::with_s_act`]; none without it).
     pub beyond_s_act: [u64; N],
-    s_act: V14,
-    prev_u: Option<V14>,
-    prev_s: Option<V14>,
+    s_act: VecN,
+    prev_u: Option<VecN>,
+    prev_s: Option<VecN>,
     /// Largest end-effector error to its grasp point after release + settle (m).
     pub ee_error_max_after_settle_m: [f64; 2],
     pub ee_error_final_m: [f64; 2],
@@ -35,13 +35,13 @@ impl Metrics {
     pub fn new(divergence_limit: f64) -> Self {
         Self {
             cycles: 0,
-            sum_e2: V14::zeros(),
-            tracking_max: V14::zeros(),
-            total_variation: V14::zeros(),
+            sum_e2: VecN::zeros(),
+            tracking_max: VecN::zeros(),
+            total_variation: VecN::zeros(),
             sign_changes_u: [0; N],
             sign_changes_s: [0; N],
             beyond_s_act: [0; N],
-            s_act: V14::repeat(f64::INFINITY),
+            s_act: VecN::repeat(f64::INFINITY),
             prev_u: None,
             prev_s: None,
             ee_error_max_after_settle_m: [0.0; 2],
@@ -54,7 +54,7 @@ impl Metrics {
     /// Also count the cycles each sliding distance is at or beyond its ERP
     /// activity margin `s_act`.
     pub fn with_s_act(mut self, s_act: &[f64]) -> Self {
-        self.s_act = V14::from_column_slice(s_act);
+        self.s_act = VecN::from_column_slice(s_act);
         self
     }
 
@@ -65,7 +65,7 @@ impl Metrics {
 
     /// One control cycle: tracking error `e`, sliding distance `s`, applied
     /// outputs `u` over the cycle.
-    pub fn record(&mut self, e: &V14, s: &V14, u: &V14) {
+    pub fn record(&mut self, e: &VecN, s: &VecN, u: &VecN) {
         self.record_tracking(e);
         if !s.iter().chain(u.iter()).all(|x| x.is_finite()) {
             self.diverged = true;
@@ -90,7 +90,7 @@ impl Metrics {
 
     /// The tracking error `e` of one cycle alone (the truth side, which has
     /// no sliding distance or command of its own).
-    pub fn record_tracking(&mut self, e: &V14) {
+    pub fn record_tracking(&mut self, e: &VecN) {
         self.cycles += 1;
         for i in 0..N {
             self.sum_e2[i] += e[i] * e[i];
@@ -123,9 +123,9 @@ impl Metrics {
         }
     }
 
-    pub fn tracking_rms(&self) -> V14 {
+    pub fn tracking_rms(&self) -> VecN {
         if self.cycles == 0 {
-            return V14::zeros();
+            return VecN::zeros();
         }
         (self.sum_e2 / self.cycles as f64).map(f64::sqrt)
     }

@@ -10,6 +10,7 @@ use crate::nominal::{nominal, Nominal};
 use crate::output_model::OutputModel;
 use crate::plan::{InitialState, Plan};
 use crate::robot::{described, end_effectors, RobotError};
+use crate::types::N;
 use dynamics::coords::{paper_from_state, state_from_paper};
 use dynamics::{BodyPoint, Model, State};
 use msgs::config::{LaunchConfig, Scenario};
@@ -45,7 +46,7 @@ impl PlannedMission {
         // The plan as the flight will make it, with the described model.
         let mut om = OutputModel::new(model.clone(), end_effectors);
         let plan = Plan::new(cfg, &readings, |c, e, j| om.ee_positions(c, e, j));
-        let (mut qp0, mut qdp0) = ([0.0; 14], [0.0; 14]);
+        let (mut qp0, mut qdp0) = ([0.0; N], [0.0; N]);
         paper_from_state(initial.q.as_slice(), initial.v.as_slice(), &mut qp0, &mut qdp0);
         let nominal = nominal(&mut om, &plan, cfg.mission.scenario, qp0, cfg.mission.duration(), cfg.control_period());
         Ok(Self { model, end_effectors, initial, readings, nominal })
@@ -59,7 +60,7 @@ pub fn initial_state(cfg: &LaunchConfig, model: &Model) -> State {
     if cfg.mission.scenario == Scenario::Sine {
         let plan = Plan::new(cfg, &InitialState::at_rest(), |_, _, _| [Vector3::zeros(); 2]);
         let d = plan.desired(0.0);
-        let (qp, qdp): ([f64; 14], [f64; 14]) = (d.q.into(), d.qd.into());
+        let (qp, qdp): ([f64; N], [f64; N]) = (d.q.into(), d.qd.into());
         state_from_paper(&qp, &qdp, s.q.as_mut_slice(), s.v.as_mut_slice());
     }
     s

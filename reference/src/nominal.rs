@@ -7,7 +7,7 @@
 use crate::output_model::OutputModel;
 use crate::outputs::wrap_angle;
 use crate::plan::Plan;
-use crate::types::{N, V14};
+use crate::types::{VecN, N, N_BASE};
 use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, state_from_paper};
 use dynamics::{rnea, Data};
 use msgs::config::Scenario;
@@ -18,9 +18,9 @@ pub struct Nominal {
     /// Nominal energy (J).
     pub energy_j: f64,
     /// Mean |u_k| along the plan, actuator order (N, N·m).
-    pub mean_abs_u: V14,
+    pub mean_abs_u: VecN,
     /// Largest |u_k| along the plan.
-    pub max_abs_u: V14,
+    pub max_abs_u: VecN,
     /// Worst IK residual (output units).
     pub max_ik_residual: f64,
     pub samples: usize,
@@ -45,8 +45,8 @@ pub fn inverse_kinematics(
     plan: &Plan,
     scenario: Scenario,
     t: f64,
-    y_des: &V14,
-    qp: &mut [f64; 14],
+    y_des: &VecN,
+    qp: &mut [f64; N],
 ) -> f64 {
     let arms = plan.arm_outputs(t);
     let target = match plan {
@@ -65,7 +65,7 @@ pub fn inverse_kinematics(
         if res < 1e-12 {
             break;
         }
-        let (j, _) = om.output_jacobian(qp, &[0.0; 14], scenario, arms);
+        let (j, _) = om.output_jacobian(qp, &[0.0; N], scenario, arms);
         let mu = 1e-9;
         let mut a = j.transpose() * j;
         for i in 0..N {
@@ -85,18 +85,18 @@ pub fn nominal(
     om: &mut OutputModel,
     plan: &Plan,
     scenario: Scenario,
-    qp0: [f64; 14],
+    qp0: [f64; N],
     duration: f64,
     dt: f64,
 ) -> Nominal {
     let steps = (duration / dt).round() as usize;
     let mut data = Data::new(&om.model);
     let mut qp = qp0;
-    let (mut q, mut v, mut vd) = (vec![0.0; 15], vec![0.0; 14], vec![0.0; 14]);
+    let (mut q, mut v, mut vd) = (vec![0.0; 15], vec![0.0; N], vec![0.0; N]);
     let mut energy = 0.0;
     let mut last_power = 0.0;
-    let mut sum_abs = V14::zeros();
-    let mut max_abs = V14::zeros();
+    let mut sum_abs = VecN::zeros();
+    let mut max_abs = VecN::zeros();
     let mut max_res: f64 = 0.0;
     let explicit = plan.explicit_output_rate();
     let mut base_wrench = Vec::with_capacity(steps + 1);
@@ -105,15 +105,15 @@ pub fn nominal(
         let des = plan.desired(t);
         max_res = max_res.max(inverse_kinematics(om, plan, scenario, t, &des.q, &mut qp));
         let arms = plan.arm_outputs(t);
-        let (j, _) = om.output_jacobian(&qp, &[0.0; 14], scenario, arms);
+        let (j, _) = om.output_jacobian(&qp, &[0.0; N], scenario, arms);
         let lu = j.lu();
         // J q̇ = q̂̇_des − ∂q̂/∂t: the target-relative outputs move with the
         // target as well as with the configuration (without this term the
         // nominal base flew at the *relative* velocity).
-        let qdp_v = lu.solve(&(des.qd - explicit)).unwrap_or_else(V14::zeros);
-        let qdp: [f64; 14] = qdp_v.into();
+        let qdp_v = lu.solve(&(des.qd - explicit)).unwrap_or_else(VecN::zeros);
+        let qdp: [f64; N] = qdp_v.into();
         let (_, jdq) = om.output_jacobian(&qp, &qdp, scenario, arms);
-        let qddp = lu.solve(&(des.qdd - jdq)).unwrap_or_else(V14::zeros);
+        let qddp = lu.solve(&(des.qdd - jdq)).unwrap_or_else(VecN::zeros);
         state_from_paper(&qp, &qdp, &mut q, &mut v);
         // v̇ = T q̈ + Ṫ q̇.
         let d = Vector3::new(qp[3], qp[4], qp[5]);
@@ -126,7 +126,7 @@ pub fn nominal(
             euler_rate_matrix(&d) * Vector3::new(qddp[3], qddp[4], qddp[5]) + euler_rate_matrix_dot_times(&d, &dd);
         vd[0..3].copy_from_slice(a_lin.as_slice());
         vd[3..6].copy_from_slice(a_ang.as_slice());
-        vd[6..14].copy_from_slice(&qddp.as_slice()[6..14]);
+        vd[N_BASE..N].copy_from_slice(&qddp.as_slice()[N_BASE..N]);
         let u = rnea(&om.model, &mut data, &q, &v, &vd);
         let power: f64 = (0..N).map(|i| (u[i] * v[i]).abs()).sum();
         if k > 0 {

@@ -2,7 +2,7 @@
 //! the dynamics of Eq. (8) in the paper's coordinates. Used by the `model`
 //! estimator mode every cycle, and once at start-up for the RPEM prior.
 
-use crate::types::{ArmOutputs, M14, V14};
+use crate::types::{ArmOutputs, MatN, VecN, N, N_BASE, N_JOINTS};
 use dynamics::coords::{
     euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics,
 };
@@ -39,27 +39,32 @@ impl OutputModel {
     }
 
     /// End-effector positions for a base pose and joint angles.
-    pub fn ee_positions(&mut self, c0: &Vector3<f64>, euler: &Vector3<f64>, joints: &[f64; 8]) -> [Vector3<f64>; 2] {
-        let mut qp = [0.0; 14];
+    pub fn ee_positions(
+        &mut self,
+        c0: &Vector3<f64>,
+        euler: &Vector3<f64>,
+        joints: &[f64; N_JOINTS],
+    ) -> [Vector3<f64>; 2] {
+        let mut qp = [0.0; N];
         qp[0..3].copy_from_slice(c0.as_slice());
         qp[3..6].copy_from_slice(euler.as_slice());
-        qp[6..14].copy_from_slice(joints);
-        state_from_paper(&qp, &[0.0; 14], &mut self.q, &mut self.v);
+        qp[N_BASE..N].copy_from_slice(joints);
+        state_from_paper(&qp, &[0.0; N], &mut self.q, &mut self.v);
         dynamics::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
         self.end_effectors.map(|p| point_position(&self.data, &p))
     }
 
     /// Outputs `q̂(q_p)` from the model's kinematics (`target` = target
     /// centre, inertial, for the capture position outputs).
-    pub fn outputs(&mut self, qp: &[f64; 14], scenario: Scenario, arms: ArmOutputs, target: &Vector3<f64>) -> V14 {
-        let mut y = V14::from_column_slice(qp);
+    pub fn outputs(&mut self, qp: &[f64; N], scenario: Scenario, arms: ArmOutputs, target: &Vector3<f64>) -> VecN {
+        let mut y = VecN::from_column_slice(qp);
         if scenario == Scenario::Capture {
             for k in 0..3 {
                 y[k] = qp[3 + k];
                 y[3 + k] = qp[k] - target[k];
             }
             if arms == ArmOutputs::EndEffectors {
-                state_from_paper(qp, &[0.0; 14], &mut self.q, &mut self.v);
+                state_from_paper(qp, &[0.0; N], &mut self.q, &mut self.v);
                 dynamics::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
                 for arm in 0..2 {
                     let p = point_position(&self.data, &self.end_effectors[arm]);
@@ -75,13 +80,13 @@ impl OutputModel {
     /// `J_q̂` (w.r.t. q̇_p) and `J̇_q̂ q̇_p` at `(q_p, q̇_p)`.
     pub fn output_jacobian(
         &mut self,
-        qp: &[f64; 14],
-        qdp: &[f64; 14],
+        qp: &[f64; N],
+        qdp: &[f64; N],
         scenario: Scenario,
         arms: ArmOutputs,
-    ) -> (M14, V14) {
-        let mut j = M14::identity();
-        let mut jdq = V14::zeros();
+    ) -> (MatN, VecN) {
+        let mut j = MatN::identity();
+        let mut jdq = VecN::zeros();
         if scenario == Scenario::Sine {
             return (j, jdq);
         }
@@ -123,7 +128,8 @@ impl OutputModel {
                     let ja = self.jac.fixed_view::<3, 3>(0, 3) * e;
                     j.fixed_view_mut::<3, 3>(row, 0).copy_from(&jl);
                     j.fixed_view_mut::<3, 3>(row, 3).copy_from(&ja);
-                    j.fixed_view_mut::<3, 8>(row, 6).copy_from(&self.jac.fixed_view::<3, 8>(0, 6));
+                    j.fixed_view_mut::<3, N_JOINTS>(row, N_BASE)
+                        .copy_from(&self.jac.fixed_view::<3, N_JOINTS>(0, N_BASE));
                     let acc = point_acceleration(&self.data, &bp);
                     jdq.fixed_rows_mut::<3>(row).copy_from(&acc);
                 }
@@ -133,33 +139,33 @@ impl OutputModel {
     }
 
     /// `H_p`, `C_p` of Eq. (8) at `(q_p, q̇_p)` as stack matrices.
-    pub fn paper_dynamics(&mut self, qp: &[f64; 14], qdp: &[f64; 14]) -> (M14, V14) {
+    pub fn paper_dynamics(&mut self, qp: &[f64; N], qdp: &[f64; N]) -> (MatN, VecN) {
         self.dynamics.compute(&self.model, qp, qdp);
-        (M14::from_column_slice(self.dynamics.h.as_slice()), V14::from_column_slice(self.dynamics.c.as_slice()))
+        (MatN::from_column_slice(self.dynamics.h.as_slice()), VecN::from_column_slice(self.dynamics.c.as_slice()))
     }
 
     /// Output acceleration per unit actuator output, `J H_p⁻¹ J_Q`, at
     /// `(q_p, q̇_p)`: the input gain the RPEM prior starts from.
-    pub fn input_gain(&mut self, qp: &[f64; 14], qdp: &[f64; 14], scenario: Scenario, arms: ArmOutputs) -> M14 {
+    pub fn input_gain(&mut self, qp: &[f64; N], qdp: &[f64; N], scenario: Scenario, arms: ArmOutputs) -> MatN {
         let (j, _) = self.output_jacobian(qp, qdp, scenario, arms);
         let (h, _) = self.paper_dynamics(qp, qdp);
         let jq = generalized_force_map(qp);
-        let hinv_jq = h.cholesky().map(|c| c.solve(&jq)).unwrap_or_else(M14::zeros);
+        let hinv_jq = h.cholesky().map(|c| c.solve(&jq)).unwrap_or_else(MatN::zeros);
         j * hinv_jq
     }
 }
 
 /// `J_Q` of Eq. (19) as a stack matrix.
-pub fn generalized_force_map(qp: &[f64; 14]) -> M14 {
+pub fn generalized_force_map(qp: &[f64; N]) -> MatN {
     let d = Vector3::new(qp[3], qp[4], qp[5]);
-    let mut jq = M14::identity();
+    let mut jq = MatN::identity();
     jq.fixed_view_mut::<3, 3>(0, 0).copy_from(&rot_from_euler_zyx(&d));
     jq.fixed_view_mut::<3, 3>(3, 3).copy_from(&euler_rate_matrix(&d).transpose());
     jq
 }
 
 /// Actuator outputs from generalized forces: `J_Q⁻¹ Q`.
-pub fn actuators_from_generalized(qp: &[f64; 14], q: &V14) -> V14 {
+pub fn actuators_from_generalized(qp: &[f64; N], q: &VecN) -> VecN {
     let d = Vector3::new(qp[3], qp[4], qp[5]);
     let mut u = *q;
     let f = rot_from_euler_zyx(&d).transpose() * Vector3::new(q[0], q[1], q[2]);

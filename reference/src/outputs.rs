@@ -1,16 +1,16 @@
 //! Controlled outputs q̂ and their rates from the sensor readings alone
 //! (docs/reference.md §4.1) — what the `rpem` mode uses: no kinematics, no Jacobians.
 
-use crate::types::{ArmOutputs, Desired, V14};
+use crate::types::{ArmOutputs, Desired, VecN};
 use dynamics::coords::{euler_rate_matrix, euler_zyx_from_quat};
 use msgs::config::Scenario;
 use msgs::Measurement;
 use nalgebra::Vector3;
 
 /// Measured outputs `(q̂, q̂̇)`.
-pub fn measured_outputs(m: &Measurement, scenario: Scenario, arms: ArmOutputs) -> (V14, V14) {
-    let mut y = V14::zeros();
-    let mut yd = V14::zeros();
+pub fn measured_outputs(m: &Measurement, scenario: Scenario, arms: ArmOutputs) -> (VecN, VecN) {
+    let mut y = VecN::zeros();
+    let mut yd = VecN::zeros();
     let e = euler_zyx_from_quat(&m.base_quat_xyzw);
     let w = Vector3::new(m.base_twist[3], m.base_twist[4], m.base_twist[5]);
     let ed = euler_rate_matrix(&e).lu().solve(&w).unwrap_or_else(Vector3::zeros);
@@ -76,7 +76,7 @@ pub fn euler_outputs(scenario: Scenario) -> std::ops::Range<usize> {
 }
 
 /// Tracking errors `e = q̂ − q̂_des` (Euler angles wrapped) and `ė`.
-pub fn tracking_errors(y: &V14, yd: &V14, des: &Desired, scenario: Scenario) -> (V14, V14) {
+pub fn tracking_errors(y: &VecN, yd: &VecN, des: &Desired, scenario: Scenario) -> (VecN, VecN) {
     let mut e = y - des.q;
     for k in euler_outputs(scenario) {
         e[k] = wrap_angle(e[k]);

@@ -2,7 +2,7 @@
 //! first two derivatives, analytic (no numerical differentiation).
 
 use crate::quintic::Quintic;
-use crate::types::{ArmOutputs, Desired, N, V14};
+use crate::types::{ArmOutputs, Desired, VecN, N, N_JOINTS};
 use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_quat, rot_from_euler_zyx};
 use msgs::config::{LaunchConfig, Scenario};
 use nalgebra::{Matrix3, Vector3};
@@ -10,16 +10,16 @@ use nalgebra::{Matrix3, Vector3};
 /// `sine`: every output a sinusoid about home.
 #[derive(Clone, Debug)]
 pub struct SinePlan {
-    pub home: V14,
-    pub amplitude: V14,
+    pub home: VecN,
+    pub amplitude: VecN,
     /// rad/s
-    pub omega: V14,
-    pub phase: V14,
+    pub omega: VecN,
+    pub phase: VecN,
 }
 
 impl SinePlan {
     pub fn desired(&self, t: f64) -> Desired {
-        let mut d = Desired { q: self.home, qd: V14::zeros(), qdd: V14::zeros() };
+        let mut d = Desired { q: self.home, qd: VecN::zeros(), qdd: VecN::zeros() };
         for i in 0..N {
             let (s, c) = (self.omega[i] * t + self.phase[i]).sin_cos();
             let (a, w) = (self.amplitude[i], self.omega[i]);
@@ -44,7 +44,7 @@ pub struct CapturePlan {
     /// C0 − target at start and goal (m).
     pub rel0: Vector3<f64>,
     pub rel_goal: Vector3<f64>,
-    pub home: [f64; 8],
+    pub home: [f64; N_JOINTS],
     /// Target centre at t = 0 and its velocity, inertial.
     pub target0: Vector3<f64>,
     pub target_velocity: Vector3<f64>,
@@ -117,7 +117,7 @@ impl CapturePlan {
     }
 
     pub fn desired(&self, t: f64) -> Desired {
-        let mut d = Desired { q: V14::zeros(), qd: V14::zeros(), qdd: V14::zeros() };
+        let mut d = Desired { q: VecN::zeros(), qd: VecN::zeros(), qdd: VecN::zeros() };
         let (e, ed, edd) = self.attitude(t);
         // The base starts at rest in inertial space and blends onto the
         // stand-off point that moves with the target:
@@ -226,23 +226,23 @@ impl Plan {
     pub fn new(
         cfg: &LaunchConfig,
         initial: &InitialState,
-        mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64; 8]) -> [Vector3<f64>; 2],
+        mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64; N_JOINTS]) -> [Vector3<f64>; 2],
     ) -> Plan {
-        let mut home = [0.0; 8];
+        let mut home = [0.0; N_JOINTS];
         home.copy_from_slice(&cfg.robot.home_rad);
         match cfg.mission.scenario {
             Scenario::Sine => {
-                let mut h = V14::zeros();
-                for k in 0..8 {
+                let mut h = VecN::zeros();
+                for k in 0..N_JOINTS {
                     h[6 + k] = home[k];
                 }
                 // q̂ = q = (R_C0, δ0, θ): the base part is zero at home.
                 let s = &cfg.sine;
                 Plan::Sine(SinePlan {
                     home: h,
-                    amplitude: V14::from_column_slice(&s.amplitude),
-                    omega: V14::from_column_slice(&s.frequency_hz) * std::f64::consts::TAU,
-                    phase: V14::from_column_slice(&s.phase_rad),
+                    amplitude: VecN::from_column_slice(&s.amplitude),
+                    omega: VecN::from_column_slice(&s.frequency_hz) * std::f64::consts::TAU,
+                    phase: VecN::from_column_slice(&s.phase_rad),
                 })
             }
             Scenario::Capture => {
@@ -302,8 +302,8 @@ impl Plan {
     /// outputs 4-6 (the target's velocity is constant, so there is no
     /// second-order term). Zero on `sine`, whose outputs are configuration
     /// coordinates.
-    pub fn explicit_output_rate(&self) -> V14 {
-        let mut r = V14::zeros();
+    pub fn explicit_output_rate(&self) -> VecN {
+        let mut r = VecN::zeros();
         if let Plan::Capture(p) = self {
             for k in 0..3 {
                 r[3 + k] = -p.target_velocity[k];

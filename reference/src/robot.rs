@@ -7,6 +7,7 @@
 use crate::output_model::OutputModel;
 use dynamics::{BodyPoint, Model, ModelError};
 use msgs::config::LaunchConfig;
+use msgs::N_JOINTS;
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -18,7 +19,7 @@ pub enum RobotError {
     Model(#[from] ModelError),
     #[error("robot.end_effectors: link '{0}' is not in the robot")]
     UnknownLink(String),
-    #[error("robot: {0} joints, the flight stack needs the 8 of sffr14's layout")]
+    #[error("robot: {0} joints, the flight stack needs the {N_JOINTS} of sffr14's layout")]
     Joints(usize),
 }
 
@@ -30,7 +31,7 @@ pub fn described(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, RobotErro
     } else {
         Model::from_urdf_file(base_dir.join(&cfg.robot.urdf))?
     };
-    if m.n_joints() != 8 {
+    if m.n_joints() != N_JOINTS {
         return Err(RobotError::Joints(m.n_joints()));
     }
     Ok(m)

@@ -1,18 +1,19 @@
-//! Fixed-size vectors of the 14 outputs / actuators (no heap in the loop).
+//! Fixed-size vectors of the N outputs / actuators (no heap in the loop).
 
 use nalgebra::{SMatrix, SVector};
 
-/// Number of controlled outputs = actuators of the reference robot.
-pub const N: usize = msgs::config::N;
-pub type V14 = SVector<f64, N>;
-pub type M14 = SMatrix<f64, N, N>;
+pub use msgs::{N, N_BASE, N_JOINTS};
+/// A vector over the outputs or the actuators (their order: docs/reference.md §4.1).
+pub type VecN = SVector<f64, N>;
+/// A matrix over outputs × actuators (an input gain) or outputs × outputs.
+pub type MatN = SMatrix<f64, N, N>;
 
 /// Desired outputs and their first two derivatives at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Desired {
-    pub q: V14,
-    pub qd: V14,
-    pub qdd: V14,
+    pub q: VecN,
+    pub qd: VecN,
+    pub qdd: VecN,
 }
 
 /// Which outputs the arms contribute (docs/reference.md §4.1).
@@ -22,8 +23,4 @@ pub enum ArmOutputs {
     Joints,
     /// End-effector positions, inertial (capture after release).
     EndEffectors,
-}
-
-pub fn v14(slice: &[f64]) -> V14 {
-    V14::from_column_slice(slice)
 }

@@ -8,7 +8,8 @@ use nalgebra::Vector3;
 use reference::nominal::inverse_kinematics;
 use reference::output_model::OutputModel;
 use reference::plan::{InitialState, Plan};
-use reference::{ArmOutputs, V14};
+use reference::types::{N, N_BASE, N_JOINTS};
+use reference::{ArmOutputs, VecN};
 
 fn capture_plan() -> (LaunchConfig, Plan, OutputModel) {
     let cfg = LaunchConfig::default();
@@ -89,8 +90,8 @@ fn phases_join_continuously() {
 #[test]
 fn inverse_kinematics_reproduces_the_planned_outputs() {
     let (cfg, plan, mut om) = capture_plan();
-    let mut qp = [0.0; 14];
-    qp[6..14].copy_from_slice(&cfg.robot.home_rad);
+    let mut qp = [0.0; N];
+    qp[N_BASE..N].copy_from_slice(&cfg.robot.home_rad);
     let Plan::Capture(p) = &plan else { unreachable!() };
     for i in 0..=80 {
         let t = i as f64;
@@ -110,8 +111,8 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
     for t in [cfg.capture.antenna_blend_s, 30.0, 50.0, 80.0] {
         let d = plan.desired(t);
         assert!(inverse_kinematics(&mut om, &plan, Scenario::Capture, t, &d.q, &mut qp) < 1e-10);
-        let mut joints = [0.0; 8];
-        joints.copy_from_slice(&qp[6..14]);
+        let mut joints = [0.0; N_JOINTS];
+        joints.copy_from_slice(&qp[N_BASE..N]);
         let [p0, p1] =
             axis_model.ee_positions(&Vector3::new(qp[0], qp[1], qp[2]), &Vector3::new(qp[3], qp[4], qp[5]), &joints);
         let err = (p1 - p0).normalize().dot(&want).clamp(-1.0, 1.0).acos();
@@ -120,5 +121,5 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
     // Before the blend starts it is at home, not pointing.
     let d0 = plan.desired(0.0);
     assert_eq!(d0.q[12], cfg.robot.home_rad[6]);
-    let _ = V14::zeros();
+    let _ = VecN::zeros();
 }

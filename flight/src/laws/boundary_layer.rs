@@ -5,7 +5,7 @@
 
 use super::{check_per_output, ControlLaw, LawError};
 use msgs::config::{ControllerKind, LaunchConfig};
-use reference::types::{N, V14};
+use reference::types::{VecN, N};
 use serde::{Deserialize, Serialize};
 
 /// `[laws.bl-smc]`.
@@ -24,12 +24,12 @@ impl Default for BoundaryLayerGains {
 }
 
 pub struct BoundaryLayer {
-    pub phi: V14,
+    pub phi: VecN,
 }
 
 impl ControlLaw for BoundaryLayer {
-    fn robust_term(&mut self, s: &V14, k: &V14, _period_s: f64) -> V14 {
-        V14::from_fn(|i, _| k[i] * (s[i] / self.phi[i]).clamp(-1.0, 1.0))
+    fn robust_term(&mut self, s: &VecN, k: &VecN, _period_s: f64) -> VecN {
+        VecN::from_fn(|i, _| k[i] * (s[i] / self.phi[i]).clamp(-1.0, 1.0))
     }
 }
 

@@ -6,7 +6,7 @@
 use super::{check_per_output, ControlLaw, LawError};
 use crate::controller::Gains;
 use msgs::config::{ControllerKind, LaunchConfig};
-use reference::types::{Desired, V14};
+use reference::types::{Desired, VecN};
 use serde::{Deserialize, Serialize};
 
 /// `[laws.ctc-pd]`.
@@ -26,12 +26,12 @@ impl Default for ComputedTorqueGains {
 }
 
 pub struct ComputedTorque {
-    pub omega: V14,
+    pub omega: VecN,
 }
 
 /// q̈_des − 2ω ė − ω² e.
-pub fn ctc_pd_accel(qdd_des: &V14, e: &V14, ed: &V14, omega: &V14) -> V14 {
-    V14::from_fn(|i, _| qdd_des[i] - 2.0 * omega[i] * ed[i] - omega[i] * omega[i] * e[i])
+pub fn ctc_pd_accel(qdd_des: &VecN, e: &VecN, ed: &VecN, omega: &VecN) -> VecN {
+    VecN::from_fn(|i, _| qdd_des[i] - 2.0 * omega[i] * ed[i] - omega[i] * omega[i] * e[i])
 }
 
 impl ControlLaw for ComputedTorque {
@@ -39,11 +39,11 @@ impl ControlLaw for ComputedTorque {
         0.0
     }
 
-    fn robust_term(&mut self, _s: &V14, _k: &V14, _period_s: f64) -> V14 {
-        V14::zeros()
+    fn robust_term(&mut self, _s: &VecN, _k: &VecN, _period_s: f64) -> VecN {
+        VecN::zeros()
     }
 
-    fn output_acceleration(&mut self, _: &Gains, desired: &Desired, e: &V14, ed: &V14, _w: &V14) -> V14 {
+    fn output_acceleration(&mut self, _: &Gains, desired: &Desired, e: &VecN, ed: &VecN, _w: &VecN) -> VecN {
         ctc_pd_accel(&desired.qdd, e, ed, &self.omega)
     }
 }

@@ -20,7 +20,7 @@
 
 use crate::controller::Gains;
 use msgs::config::{ControllerKind, LaunchConfig};
-use reference::types::{Desired, V14};
+use reference::types::{Desired, VecN};
 use serde::de::DeserializeOwned;
 
 pub mod boundary_layer;
@@ -40,11 +40,11 @@ pub trait ControlLaw: Send {
 
     /// The robust term w for sliding distances `s` and switching gains `k`
     /// (output units / s²); may keep state, advanced by `period_s`.
-    fn robust_term(&mut self, s: &V14, k: &V14, period_s: f64) -> V14;
+    fn robust_term(&mut self, s: &VecN, k: &VecN, period_s: f64) -> VecN;
 
     /// Model mode: the commanded output acceleration (output units / s²).
     /// Default: q̈_des − λ⊙ė − w (the sliding-mode law through the model).
-    fn output_acceleration(&mut self, g: &Gains, desired: &Desired, e: &V14, ed: &V14, w: &V14) -> V14 {
+    fn output_acceleration(&mut self, g: &Gains, desired: &Desired, e: &VecN, ed: &VecN, w: &VecN) -> VecN {
         let _ = e;
         desired.qdd - g.lambda.component_mul(ed) - w
     }
@@ -110,7 +110,7 @@ pub fn gains<T: DeserializeOwned + Default>(cfg: &LaunchConfig, kind: Controller
 
 /// `v` has one finite, positive (or, with `allow_zero`, non-negative)
 /// entry per output.
-pub fn check_per_output(law: &'static str, key: &str, v: &[f64], allow_zero: bool) -> Result<V14, LawError> {
+pub fn check_per_output(law: &'static str, key: &str, v: &[f64], allow_zero: bool) -> Result<VecN, LawError> {
     let bad = |message: String| LawError::Gains { law, message: format!("{key}: {message}") };
     if v.len() != reference::N {
         return Err(bad(format!("needs {} entries (one per output), got {}", reference::N, v.len())));
@@ -118,7 +118,7 @@ pub fn check_per_output(law: &'static str, key: &str, v: &[f64], allow_zero: boo
     if let Some(i) = v.iter().position(|&x| !x.is_finite() || x < 0.0 || (!allow_zero && x == 0.0)) {
         return Err(bad(format!("entry {} must be {}", i + 1, if allow_zero { "≥ 0" } else { "> 0" })));
     }
-    Ok(V14::from_column_slice(v))
+    Ok(VecN::from_column_slice(v))
 }
 
 /// sgn(x), 0 at 0.
@@ -180,21 +180,21 @@ mod tests {
 mod double_integrator {
     //! The laws on a double integrator with a known disturbance.
     use super::*;
-    use reference::types::V14;
+    use reference::types::VecN;
 
     #[test]
     fn ctc_pd_tracks_a_double_integrator_without_disturbance() {
         // ẍ = a (the computed-torque inversion is exact without disturbance).
-        let (dt, w) = (1e-3, V14::from_element(2.0));
+        let (dt, w) = (1e-3, VecN::from_element(2.0));
         let (mut x, mut xd) = (0.3, 0.0);
         let mut t: f64 = 0.0;
         let mut worst_tail = 0.0f64;
         while t < 12.0 {
             let (r, rd, rdd) = ((0.5 * t).sin(), 0.5 * (0.5 * t).cos(), -0.25 * (0.5 * t).sin());
             let a = computed_torque::ctc_pd_accel(
-                &V14::from_element(rdd),
-                &V14::from_element(x - r),
-                &V14::from_element(xd - rd),
+                &VecN::from_element(rdd),
+                &VecN::from_element(x - r),
+                &VecN::from_element(xd - rd),
                 &w,
             )[0];
             x += dt * xd + 0.5 * dt * dt * a;
@@ -214,7 +214,7 @@ mod double_integrator {
     /// (no knowledge of d) leaves ṡ = d − w. Returns (s, |Δw|) histories.
     fn run(law: &mut dyn ControlLaw, t_end: f64) -> (Vec<f64>, Vec<f64>) {
         let (dt, lam) = (1e-3, 1.0);
-        let k = V14::from_element(0.5);
+        let k = VecN::from_element(0.5);
         let (mut x, mut xd) = (0.2, 0.0);
         let mut s_hist = Vec::new();
         let mut dw = Vec::new();
@@ -223,7 +223,7 @@ mod double_integrator {
         while t < t_end {
             let d = 0.1 * (2.0 * t).sin() + 0.05; // |ḋ| ≤ 0.2 ≤ L = 0.3
             let s = xd + lam * x;
-            let w = law.robust_term(&V14::from_element(s), &k, dt)[0];
+            let w = law.robust_term(&VecN::from_element(s), &k, dt)[0];
             let u = -lam * xd - w;
             let xdd = u + d;
             x += dt * xd + 0.5 * dt * dt * xdd;
@@ -238,7 +238,7 @@ mod double_integrator {
 
     #[test]
     fn bl_smc_converges_into_its_boundary_layer_without_switching() {
-        let (s, dw) = run(&mut boundary_layer::BoundaryLayer { phi: V14::from_element(0.01) }, 10.0);
+        let (s, dw) = run(&mut boundary_layer::BoundaryLayer { phi: VecN::from_element(0.01) }, 10.0);
         let tail = &s[8000..];
         assert!(tail.iter().all(|x| x.abs() < 0.01), "|s| max {}", tail.iter().fold(0.0f64, |a, x| a.max(x.abs())));
         // Inside the layer w is linear in s: no jumps of size 2K.
@@ -249,8 +249,8 @@ mod double_integrator {
     fn st_smc_reaches_s_zero_in_finite_time_with_a_continuous_term() {
         let (s, dw) = run(
             &mut super_twisting::SuperTwisting::new(
-                V14::from_element(1.5 * 0.3f64.sqrt()),
-                V14::from_element(1.1 * 0.3),
+                VecN::from_element(1.5 * 0.3f64.sqrt()),
+                VecN::from_element(1.1 * 0.3),
             ),
             10.0,
         );

@@ -20,7 +20,7 @@ use super::{sgn, ControlLaw, LawError};
 use crate::controller::Gains;
 use crate::sliding::erp_eta;
 use msgs::config::{ControllerKind, LaunchConfig};
-use reference::types::V14;
+use reference::types::VecN;
 use serde::{Deserialize, Serialize};
 
 /// `[laws.rsmc]`.
@@ -44,20 +44,20 @@ impl Default for RsmcGains {
 pub struct NoiseBand {
     pub sigmas: f64,
     pub time_s: f64,
-    prev_s: Option<V14>,
-    prev_ds: Option<V14>,
-    prev_dds: Option<V14>,
+    prev_s: Option<VecN>,
+    prev_ds: Option<VecN>,
+    prev_dds: Option<VecN>,
     /// E[Δ²s_k Δ²s_{k−1}] per output.
-    cov1: V14,
+    cov1: VecN,
 }
 
 impl NoiseBand {
     pub fn new(sigmas: f64, time_s: f64) -> Self {
-        Self { sigmas, time_s, prev_s: None, prev_ds: None, prev_dds: None, cov1: V14::zeros() }
+        Self { sigmas, time_s, prev_s: None, prev_ds: None, prev_dds: None, cov1: VecN::zeros() }
     }
 
     /// Take this cycle's s; returns the band widths φ (output units / s).
-    pub fn update(&mut self, s: &V14, period_s: f64) -> V14 {
+    pub fn update(&mut self, s: &VecN, period_s: f64) -> VecN {
         if let Some(p) = self.prev_s {
             let ds = s - p;
             if let Some(pd) = self.prev_ds {
@@ -75,7 +75,7 @@ impl NoiseBand {
     }
 
     /// φ = n·σ̂.
-    pub fn width(&self) -> V14 {
+    pub fn width(&self) -> VecN {
         self.cov1.map(|c| self.sigmas * (-c / 4.0).max(0.0).sqrt())
     }
 
@@ -104,12 +104,12 @@ impl ControlLaw for SlidingMode {
         }
     }
 
-    fn robust_term(&mut self, s: &V14, k: &V14, period_s: f64) -> V14 {
+    fn robust_term(&mut self, s: &VecN, k: &VecN, period_s: f64) -> VecN {
         match &mut self.band {
-            None => V14::from_fn(|i, _| k[i] * sgn(s[i])),
+            None => VecN::from_fn(|i, _| k[i] * sgn(s[i])),
             Some(b) => {
                 let phi = b.update(s, period_s);
-                V14::from_fn(|i, _| k[i] * if phi[i] > 0.0 { (s[i] / phi[i]).clamp(-1.0, 1.0) } else { sgn(s[i]) })
+                VecN::from_fn(|i, _| k[i] * if phi[i] > 0.0 { (s[i] / phi[i]).clamp(-1.0, 1.0) } else { sgn(s[i]) })
             }
         }
     }
@@ -142,6 +142,7 @@ pub fn build_csmc(_: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use reference::types::N;
 
     proptest! {
         /// On a smooth s plus white noise of σ, the band's σ̂ converges to
@@ -159,8 +160,8 @@ mod tests {
                 // Box-Muller: a standard normal from two uniforms.
                 let (u1, u2) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
                 let n = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-                noisy.update(&V14::from_element(smooth + sigma * n), t);
-                clean.update(&V14::from_element(smooth), t);
+                noisy.update(&VecN::from_element(smooth + sigma * n), t);
+                clean.update(&VecN::from_element(smooth), t);
             }
             let est = noisy.width()[0];
             prop_assert!((est / sigma - 1.0).abs() < 0.2, "σ̂ {est:e} for σ {sigma:e}");
@@ -172,9 +173,9 @@ mod tests {
     fn without_a_band_rsmc_is_the_papers_law() {
         let cfg = LaunchConfig::default();
         let mut law = build_rsmc(&cfg).unwrap();
-        let s = V14::from_fn(|i, _| (i as f64 - 6.5) * 1e-7);
-        let k = V14::from_element(2.0);
+        let s = VecN::from_fn(|i, _| (i as f64 - 6.5) * 1e-7);
+        let k = VecN::from_element(2.0);
         let w = law.robust_term(&s, &k, 0.004);
-        assert!((0..14).all(|i| w[i] == 2.0 * sgn(s[i])));
+        assert!((0..N).all(|i| w[i] == 2.0 * sgn(s[i])));
     }
 }

@@ -8,7 +8,7 @@
 
 use super::{check_per_output, sgn, ControlLaw, LawError};
 use msgs::config::{ControllerKind, LaunchConfig};
-use reference::types::{N, V14};
+use reference::types::{VecN, N};
 use serde::{Deserialize, Serialize};
 
 /// `[laws.st-smc]`.
@@ -28,21 +28,21 @@ impl Default for SuperTwistingGains {
 }
 
 pub struct SuperTwisting {
-    pub k1: V14,
-    pub k2: V14,
+    pub k1: VecN,
+    pub k2: VecN,
     /// Integral state v (output units / s²).
-    pub v: V14,
+    pub v: VecN,
 }
 
 impl SuperTwisting {
-    pub fn new(k1: V14, k2: V14) -> Self {
-        Self { k1, k2, v: V14::zeros() }
+    pub fn new(k1: VecN, k2: VecN) -> Self {
+        Self { k1, k2, v: VecN::zeros() }
     }
 }
 
 impl ControlLaw for SuperTwisting {
-    fn robust_term(&mut self, s: &V14, k: &V14, period_s: f64) -> V14 {
-        let mut w = V14::zeros();
+    fn robust_term(&mut self, s: &VecN, k: &VecN, period_s: f64) -> VecN {
+        let mut w = VecN::zeros();
         for i in 0..N {
             w[i] = self.k1[i] * s[i].abs().sqrt() * sgn(s[i]) - self.v[i];
             let lim = k[i].max(0.0);
@@ -52,7 +52,7 @@ impl ControlLaw for SuperTwisting {
     }
 
     fn reset(&mut self) {
-        self.v = V14::zeros();
+        self.v = VecN::zeros();
     }
 }
 

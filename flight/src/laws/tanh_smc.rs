@@ -5,7 +5,7 @@
 
 use super::{check_per_output, ControlLaw, LawError};
 use msgs::config::{ControllerKind, LaunchConfig};
-use reference::types::{N, V14};
+use reference::types::{VecN, N};
 use serde::{Deserialize, Serialize};
 
 /// `[laws.tanh-smc]`.
@@ -24,12 +24,12 @@ impl Default for TanhGains {
 }
 
 pub struct TanhSmc {
-    pub epsilon: V14,
+    pub epsilon: VecN,
 }
 
 impl ControlLaw for TanhSmc {
-    fn robust_term(&mut self, s: &V14, k: &V14, _period_s: f64) -> V14 {
-        V14::from_fn(|i, _| k[i] * (s[i] / self.epsilon[i]).tanh())
+    fn robust_term(&mut self, s: &VecN, k: &VecN, _period_s: f64) -> VecN {
+        VecN::from_fn(|i, _| k[i] * (s[i] / self.epsilon[i]).tanh())
     }
 }
 
@@ -44,13 +44,13 @@ mod tests {
 
     #[test]
     fn smooth_and_bounded_by_k() {
-        let mut law = TanhSmc { epsilon: V14::from_element(0.01) };
-        let k = V14::from_element(2.0);
-        let w = law.robust_term(&V14::from_element(1.0), &k, 0.004);
+        let mut law = TanhSmc { epsilon: VecN::from_element(0.01) };
+        let k = VecN::from_element(2.0);
+        let w = law.robust_term(&VecN::from_element(1.0), &k, 0.004);
         assert!((w[0] - 2.0).abs() < 1e-9, "saturates at K far from the surface");
-        let w0 = law.robust_term(&V14::zeros(), &k, 0.004);
+        let w0 = law.robust_term(&VecN::zeros(), &k, 0.004);
         assert_eq!(w0[0], 0.0);
-        let w_small = law.robust_term(&V14::from_element(1e-4), &k, 0.004);
+        let w_small = law.robust_term(&VecN::from_element(1e-4), &k, 0.004);
         assert!((w_small[0] - 2.0 * 0.01).abs() < 1e-4, "linear near s = 0 (slope K/ε)");
     }
 }

@@ -18,6 +18,7 @@
 //! * [`runtime`]: `[runtime]` (timing mode, plant kind, link limits).
 //! * [`link`]: `[link]` (the off-board link's TLS files, the insecure opt-in).
 
+use crate::N;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -41,9 +42,6 @@ pub use plant::{Actuators, ClusterConfig, Disturbance, OnOffConfig, OnOffParams,
 pub use robot::{EndEffector, Robot};
 pub use runtime::{PlantKind, RealtimeSetup, Runtime, TimingMode};
 pub use scenario::{Capture, Sine, Target};
-
-/// Number of outputs and of actuators of the reference robot.
-pub const N: usize = 14;
 
 /// The whole mission file.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]

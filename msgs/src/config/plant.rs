@@ -3,6 +3,7 @@
 
 use super::runtime::RealtimeSetup;
 use super::{Check, ConfigError};
+use crate::N;
 use serde::{Deserialize, Serialize};
 
 /// Servo channel (paper Fig. 3).
@@ -155,7 +156,7 @@ pub struct Actuators {
 impl Actuators {
     /// Each actuator's limit, actuator order (base force N, base moment
     /// N·m, joint torques N·m).
-    pub fn limits(&self) -> [f64; super::N] {
+    pub fn limits(&self) -> [f64; N] {
         std::array::from_fn(|i| match i {
             0..=2 => self.base_force.limit,
             3..=5 => self.base_moment.limit,

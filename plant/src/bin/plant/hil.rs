@@ -21,7 +21,7 @@ use msgs::hil::{
     SILENCE_TIMEOUT,
 };
 use msgs::messages::{topic, ActuatorCommand, Header, Mode, Percentiles, SensorFrame, SCHEMA_VERSION};
-use msgs::Measurement;
+use msgs::{Measurement, N};
 use runtime::bus::{discard_notifications, drain, send, wait_fd_or_notification, Bus, Listen, Notify, Pub, Sub};
 use runtime::clock::mono_ns;
 use runtime::stats::AnswerLatency;
@@ -235,7 +235,7 @@ impl Bridge {
                         sim_time_s: f.header.sim_time_s,
                         sender_mono_ns: mono_ns(),
                     },
-                    command: [0.0; 14],
+                    command: [0.0; N],
                     mode: Mode::End.code(),
                     sensor_sequence: f.header.sequence,
                 };

@@ -14,6 +14,7 @@ mod run;
 
 use clap::{Parser, Subcommand};
 use dynamics::Model;
+use msgs::N;
 use runtime::cli::write_file;
 use runtime::{ConfigArgs, Exit, ExitError, LogArgs, RuntimeError};
 use std::io::Read;
@@ -177,7 +178,7 @@ fn hil(config: &ConfigArgs, rig: Option<&str>, out: Option<&PathBuf>) -> Result<
     // The rig must start where the mission does (noise-free readings).
     let mut quiet = cfg.clone();
     quiet.plant.sensors = Default::default();
-    let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; 14]).measurement;
+    let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; N]).measurement;
     let st = hil::serve(&cfg, addr, &start)?;
     if let Some(f) = &st.last_frame {
         let report = msgs::summary::PlantReport {

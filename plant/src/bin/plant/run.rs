@@ -6,6 +6,7 @@
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{topic, ActuatorCommand, Mode, SensorFrame};
 use msgs::summary::PlantReport;
+use msgs::N;
 use plant::SimPlant;
 use runtime::bus::{discard_notifications, drain, send, spin_then_wait, Bus, Listen, Pub, Sub};
 use runtime::clock::mono_ns;
@@ -26,7 +27,7 @@ struct PlantSide {
 }
 
 impl PlantSide {
-    fn publish(&mut self, applied_mean: &[f64; 14]) -> Result<(), RuntimeError> {
+    fn publish(&mut self, applied_mean: &[f64; N]) -> Result<(), RuntimeError> {
         let frame = self.sim.frame(applied_mean);
         send(&self.frames, frame)?;
         let _ = self.ready.notify();
@@ -63,7 +64,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
         latency: AnswerLatency::default(),
     };
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
-    p.publish(&[0.0; 14])?;
+    p.publish(&[0.0; N])?;
     match cfg.runtime.mode {
         TimingMode::Lockstep => lockstep(cfg, &bus, &mut p),
         TimingMode::Realtime => realtime(cfg, &bus, &mut p),
@@ -156,18 +157,18 @@ fn realtime(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
 
 /// The mean applied outputs over a control period's plant steps.
 struct PeriodMean {
-    sum: [f64; 14],
+    sum: [f64; N],
     n: usize,
     substeps: usize,
 }
 
 impl PeriodMean {
     fn new(substeps: usize) -> Self {
-        Self { sum: [0.0; 14], n: 0, substeps }
+        Self { sum: [0.0; N], n: 0, substeps }
     }
 
     /// One step's applied outputs; the period's mean when it is complete.
-    fn add(&mut self, applied: &[f64]) -> Option<[f64; 14]> {
+    fn add(&mut self, applied: &[f64]) -> Option<[f64; N]> {
         for (s, a) in self.sum.iter_mut().zip(applied) {
             *s += a;
         }
@@ -176,7 +177,7 @@ impl PeriodMean {
             return None;
         }
         let mean = self.sum.map(|x| x / self.n as f64);
-        (self.sum, self.n) = ([0.0; 14], 0);
+        (self.sum, self.n) = ([0.0; N], 0);
         Some(mean)
     }
 }
