@@ -8,7 +8,7 @@ capture/onoff (mass, target, sensor, actuator and rate draws as
 success, CIF, impulse CIF, end-effector error and valve events per law.
 
     cargo build --release
-    python3 benches/onoff_sweep.py --runs 10 --out docs/onoff-sweep
+    python3 benches/onoff_sweep.py --runs 10 --out docs/history/onoff-sweep
 
 With `--cluster-thrusts 0.5,1,2,4` the first axis is the rated thrust of
 each thruster of a twelve-thruster cluster (`actuators.onoff.cluster`,

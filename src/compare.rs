@@ -6,7 +6,7 @@ use crate::sim::{run, run_recorded, SimError, SimOptions};
 use msgs::config::{BaseActuators, ControllerKind, LaunchConfig, Scenario};
 use msgs::summary::Summary;
 use msgs::N;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -23,13 +23,13 @@ pub const PAPER_TABLE1: [Table1Row; 3] = [
     ((8, 14), 0.0116, 0.0082, 0.0409, 0.0407),
 ];
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Case {
     pub name: String,
     pub csmc: Summary,
     pub rsmc: Summary,
     /// The other laws on the same case (`--baselines`, `--also`).
-    #[serde(skip_serializing_if = "Vec::is_empty")]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub baselines: Vec<Summary>,
 }
 
@@ -40,14 +40,14 @@ impl Case {
     }
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Comparison {
     /// The sensors and the navigation filter every case flew with.
     pub sensors: String,
     pub navigation: String,
     pub cases: Vec<Case>,
     /// Figures written per case (the ground report's plots), if asked.
-    #[serde(skip)]
+    #[serde(default)]
     pub figures: Vec<(String, Vec<ground::report::Figure>)>,
 }
 
@@ -294,7 +294,7 @@ fn md_gain_errors(m: &mut String, cmp: &Comparison) {
 fn md_baselines(m: &mut String, cmp: &Comparison) {
     if cmp.cases.iter().any(|c| !c.baselines.is_empty()) {
         let _ = writeln!(m, "\n## Against the chattering-free baselines\n");
-        let _ = writeln!(m, "Same mission, sensors, actuators, flight model and λ for all; see docs/baselines.md for each law and its tuning.\n");
+        let _ = writeln!(m, "Same mission, sensors, actuators, flight model and λ for all; see docs/design/baselines.md for each law and its tuning.\n");
         let _ = writeln!(m, "| case | controller | energy (J) | CIF | tracking RMS, worst output | tracking max, worst output | EE error at end (m) | Σ total variation | Σ sign changes u | on-off switches | success | step p50 (µs) |");
         let _ = writeln!(m, "|---|---|---|---|---|---|---|---|---|---|---|---|");
         for c in &cmp.cases {

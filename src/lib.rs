@@ -9,11 +9,15 @@
 //! * [`launch`]: starts and supervises the sibling binaries `plant`,
 //!   `flight` and `ground`.
 //! * [`bench`]: the benchmarks that start processes or fly missions.
+//! * [`doctor`]: the host's real-time readiness, each item with its remedy.
+//! * [`results`]: the experiments the docs quote, and their pages rendered from the committed data.
 
 pub mod bench;
 pub mod compare;
+pub mod doctor;
 pub mod launch;
 pub mod pareto;
+pub mod results;
 pub mod sim;
 pub mod summary;
 pub mod sweep;

@@ -96,7 +96,8 @@ enum BenchCmd {
         #[arg(long, default_value = "out/soak")]
         out: PathBuf,
     },
-    /// Flight-loop timing at a fixed rate, cyclictest-style, without and with the real-time setup.
+    /// Flight-loop timing at a fixed rate, without and with the real-time setup, beside the
+    /// host's floor (the same loop with no work, and cyclictest where rt-tests is installed).
     Loop {
         #[command(flatten)]
         config: ConfigArgs,
@@ -107,14 +108,43 @@ enum BenchCmd {
         /// SCHED_FIFO priority for the real-time pass.
         #[arg(long, default_value_t = 80)]
         priority: i32,
-        /// Write both passes as JSON here.
+        /// CPU idle-latency request held during every pass (µs; negative: none).
+        /// Default: the mission file's `flight.realtime.cpu_dma_latency_us`.
+        #[arg(long, allow_hyphen_values = true)]
+        cpu_dma_latency_us: Option<i32>,
+        /// Write every pass as JSON here.
         #[arg(long)]
         out: Option<PathBuf>,
     },
 }
 
 #[derive(Subcommand)]
+enum ResultsCmd {
+    /// Re-run experiments (all, or those named) into docs/results/NAME/ with
+    /// their provenance (a release build: `cargo run --release -- results run`).
+    Run {
+        /// Experiments to run (default: every one).
+        names: Vec<String>,
+        /// The repository root.
+        #[arg(long, default_value = ".")]
+        root: PathBuf,
+    },
+    /// Render every results page, the index and the README's headline table
+    /// from the committed data (nothing re-run).
+    Render {
+        /// Write nothing; fail (exit 1) naming every page that differs from its data.
+        #[arg(long)]
+        check: bool,
+        #[arg(long, default_value = ".")]
+        root: PathBuf,
+    },
+}
+
+#[derive(Subcommand)]
 enum Command {
+    /// The figures the docs quote: re-run experiments, or render their pages from the committed data.
+    #[command(subcommand)]
+    Results(ResultsCmd),
     /// Benchmarks that are not criterion micro-benchmarks.
     #[command(subcommand)]
     Bench(BenchCmd),
@@ -128,6 +158,13 @@ enum Command {
         /// Also record every topic to this MCAP file (a `ground record` process).
         #[arg(long)]
         record: Option<PathBuf>,
+    },
+    /// This host's real-time readiness: preemption, idle states, frequency, isolation,
+    /// SMT, RT throttling, permissions — each with a verdict and its remedy.
+    Doctor {
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
     },
     /// Join DIR/flight.json and DIR/plant.json of separately started `flight run --out DIR`
     /// and `plant run --out DIR` into DIR/summary.json, as `launch` writes it.
@@ -293,8 +330,18 @@ fn run(cli: Cli) -> Result<(), Error> {
             sweep(&config, runs, &out, &controllers, shard.as_deref())
         }
         Command::Bench(b) => bench(b),
+        Command::Results(r) => results(r),
         Command::Launch { config, out, record } => launch(&config, &out, record.as_deref()),
         Command::Summary { config, dir } => summary(&config, &dir),
+        Command::Doctor { json: as_json } => {
+            let r = sffr::doctor::examine(Path::new("/"), &sffr::doctor::probe());
+            if as_json {
+                print!("{}", json(&r)?);
+            } else {
+                print!("{}", sffr::doctor::text(&r));
+            }
+            Ok(())
+        }
         Command::Sim { config, out, no_timing, record, no_scene } => sim(&config, &out, !no_timing, record, no_scene),
         Command::Pareto { config, out, points, cases, conditions, controllers, noise_band, no_figures } => {
             let grid = pareto_grid(points, noise_band)?;
@@ -302,6 +349,45 @@ fn run(cli: Cli) -> Result<(), Error> {
         }
         Command::Compare { config, out, no_timing, no_figures, baselines, also } => {
             compare(&config, &out, !no_timing, !no_figures, baselines, &also)
+        }
+    }
+}
+
+/// `sffr results run | render`.
+fn results(cmd: ResultsCmd) -> Result<(), Error> {
+    use sffr::results;
+    match cmd {
+        ResultsCmd::Run { names, root } => {
+            let chosen = if names.is_empty() {
+                results::EXPERIMENTS.iter().collect::<Vec<_>>()
+            } else {
+                names.iter().map(|n| results::find(n)).collect::<Result<Vec<_>, _>>().map_err(Error::BadInput)?
+            };
+            let mut progress = ground::progress::Progress::new(chosen.len() as u64, "sffr results run");
+            for e in chosen {
+                let p = results::run(&root, e).map_err(Error::Failed)?;
+                progress.inc(1);
+                println!("{}: {} in {:.0} s", e.name, p.command, p.wall_s);
+            }
+            progress.finish();
+            println!("now `sffr results render` and commit docs/results and README.md");
+            Ok(())
+        }
+        ResultsCmd::Render { check, root } => {
+            let stale = results::render(&root, check).map_err(Error::Failed)?;
+            for p in &stale {
+                println!("{} {}", if check { "differs from its data:" } else { "wrote" }, p.display());
+            }
+            if check && !stale.is_empty() {
+                return Err(Error::Failed(format!(
+                    "{} generated files differ from the committed data (sffr results render writes them)",
+                    stale.len()
+                )));
+            }
+            if stale.is_empty() {
+                println!("every results page is current");
+            }
+            Ok(())
         }
     }
 }
@@ -400,7 +486,9 @@ fn bench(cmd: BenchCmd) -> Result<(), Error> {
             bench::ipc::echo(transport, &instance, port, seconds).map_err(Error::Failed)
         }
         BenchCmd::Soak { config, minutes, out } => soak(&config, minutes, &out),
-        BenchCmd::Loop { config, rate, seconds, priority, out } => bench_loop(&config, rate, seconds, priority, out),
+        BenchCmd::Loop { config, rate, seconds, priority, cpu_dma_latency_us, out } => {
+            bench_loop(&config, rate, seconds, priority, cpu_dma_latency_us, out)
+        }
     }
 }
 
@@ -466,24 +554,26 @@ fn soak(config: &Path, minutes: f64, out: &Path) -> Result<(), Error> {
     Ok(())
 }
 
-/// `sffr bench loop`: normal scheduling, then SCHED_FIFO `priority` + mlockall.
-fn bench_loop(config: &ConfigArgs, rate: f64, seconds: f64, priority: i32, out: Option<PathBuf>) -> Result<(), Error> {
-    use sffr::bench::looptiming;
+/// `sffr bench loop`: our loop beside the host's floor.
+fn bench_loop(
+    config: &ConfigArgs,
+    rate: f64,
+    seconds: f64,
+    priority: i32,
+    latency_us: Option<i32>,
+    out: Option<PathBuf>,
+) -> Result<(), Error> {
     let (cfg, _) = load(config)?;
     if !(rate > 0.0 && seconds > 0.0) {
         return Err(bad("--rate and --seconds must be positive"));
     }
-    let (plain, _) = looptiming::run(&cfg, rate, seconds, None).map_err(Error::Failed)?;
-    looptiming::print("normal scheduling", &plain);
-    let rt = msgs::config::RealtimeSetup { sched_fifo_priority: priority, mlockall: true, cpu_affinity: Vec::new() };
-    let (fifo, warnings) = looptiming::run(&cfg, rate, seconds, Some(&rt)).map_err(Error::Failed)?;
-    for w in &warnings {
-        tracing::warn!(what = %w, "real-time setup refused; measured without it");
+    if !(1..=99).contains(&priority) {
+        return Err(bad("--priority must be 1-99"));
     }
-    looptiming::print(&format!("SCHED_FIFO {priority} + mlockall"), &fifo);
+    let latency_us = latency_us.unwrap_or(cfg.flight.realtime.cpu_dma_latency_us);
+    let r = sffr::bench::looptiming::measure(&cfg, rate, seconds, priority, latency_us).map_err(Error::Failed)?;
     if let Some(p) = out {
-        let j = serde_json::json!({ "rate_hz": rate, "seconds": seconds, "normal": plain, "realtime": fifo, "realtime_warnings": warnings });
-        std::fs::write(&p, json(&j)?).map_err(|e| Error::Failed(format!("cannot write {}: {e}", p.display())))?;
+        std::fs::write(&p, json(&r)?).map_err(|e| Error::Failed(format!("cannot write {}: {e}", p.display())))?;
     }
     Ok(())
 }
@@ -494,6 +584,13 @@ fn launch(config: &ConfigArgs, out: &Path, record: Option<&Path>) -> Result<(), 
     let (cfg, dir) = load(config)?;
     // The robot it names, so that a bad one is bad input too.
     reference::robot::flight_model(&cfg, &dir).map_err(bad)?;
+    if cfg.runtime.mode == msgs::config::TimingMode::Realtime {
+        let host = sffr::doctor::examine(Path::new("/"), &sffr::doctor::probe());
+        match host.verdict {
+            sffr::doctor::Verdict::Warn => tracing::warn!(verdict = %host.one_line(), "real-time readiness"),
+            _ => tracing::info!(verdict = %host.one_line(), "real-time readiness"),
+        }
+    }
     let s = sffr::launch::launch(config, out, &cfg, record).map_err(Error::Failed)?;
     sffr::summary::print_summary(&s);
     println!("wrote {}/summary.json", out.display());

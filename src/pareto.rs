@@ -14,7 +14,7 @@ use flight::laws::{
 };
 use msgs::config::{BaseActuators, ConfigError, ControllerKind, LaunchConfig, Scenario};
 use msgs::summary::Summary;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -40,7 +40,7 @@ pub const CASES: [(&str, Scenario, BaseActuators); 3] = [
 ];
 
 /// What the mission meets beyond the nominal file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Condition {
     /// The mission file as it is.
@@ -227,11 +227,11 @@ pub fn settings(cfg: &LaunchConfig, grid: &Grid, laws: &[ControllerKind]) -> Res
 }
 
 /// One run of the sweep.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Point {
-    pub case: &'static str,
+    pub case: String,
     pub condition: Condition,
-    pub law: &'static str,
+    pub law: String,
     pub knob: String,
     pub success: bool,
     pub diverged: bool,
@@ -257,9 +257,9 @@ impl Point {
             |v: &[f64]| v.iter().fold(0.0f64, |a, x| if x.is_finite() { a.max(x.abs()) } else { f64::INFINITY });
         let n = r.beyond_s_act_fraction.len().max(1) as f64;
         Self {
-            case,
+            case: case.into(),
             condition,
-            law: s.law,
+            law: s.law.into(),
             knob: s.knob.clone(),
             success: r.success,
             diverged: r.diverged,
@@ -318,15 +318,15 @@ pub fn ee_error(p: &Point) -> f64 {
     p.ee_error_final_m
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Pareto {
-    pub cases: Vec<&'static str>,
+    pub cases: Vec<String>,
     pub conditions: Vec<Condition>,
     pub condition_overrides: Vec<(Condition, Vec<String>)>,
     /// Overrides every point starts from (`--set`).
     pub sets: Vec<String>,
     pub points: Vec<Point>,
-    #[serde(skip)]
+    #[serde(default)]
     pub figures: Vec<ground::report::Figure>,
 }
 
@@ -390,7 +390,7 @@ pub fn pareto(
     let mut points = results.into_iter().collect::<Result<Vec<_>, _>>()?;
     mark_fronts(&mut points);
     Ok(Pareto {
-        cases: cases.to_vec(),
+        cases: cases.iter().map(|c| c.to_string()).collect(),
         conditions: conditions.to_vec(),
         condition_overrides: conditions.iter().map(|c| (*c, c.overrides())).collect(),
         sets: sets.to_vec(),
@@ -400,8 +400,8 @@ pub fn pareto(
 }
 
 /// The laws of a panel, in the order their settings ran (grouped by law).
-fn laws_of(panel: &[&Point]) -> Vec<&'static str> {
-    let mut laws: Vec<&'static str> = panel.iter().map(|p| p.law).collect();
+fn laws_of<'a>(panel: &[&'a Point]) -> Vec<&'a str> {
+    let mut laws: Vec<&str> = panel.iter().map(|p| p.law.as_str()).collect();
     laws.dedup();
     laws
 }
@@ -409,8 +409,8 @@ fn laws_of(panel: &[&Point]) -> Vec<&'static str> {
 /// Mark, per case and condition, each law's front and the common front
 /// (CIF against worst-output tracking RMS).
 pub fn mark_fronts(points: &mut [Point]) {
-    let mut panels: Vec<(&'static str, Condition)> = points.iter().map(|p| (p.case, p.condition)).collect();
-    panels.sort_by_key(|&(c, k)| (c, k as u8));
+    let mut panels: Vec<(String, Condition)> = points.iter().map(|p| (p.case.clone(), p.condition)).collect();
+    panels.sort_by_key(|(c, k)| (c.clone(), *k as u8));
     panels.dedup();
     for (case, cond) in panels {
         let idx: Vec<usize> =
@@ -418,7 +418,8 @@ pub fn mark_fronts(points: &mut [Point]) {
         let all: Vec<&Point> = idx.iter().map(|&i| &points[i]).collect();
         let global = dominated(&all, tracking, cif);
         let mut law_front = vec![false; idx.len()];
-        for law in laws_of(&all) {
+        let laws: Vec<String> = laws_of(&all).into_iter().map(String::from).collect();
+        for law in laws {
             let mine: Vec<usize> = (0..idx.len()).filter(|&j| all[j].law == law).collect();
             let pts: Vec<&Point> = mine.iter().map(|&j| all[j]).collect();
             for (j, d) in mine.iter().zip(dominated(&pts, tracking, cif)) {
@@ -461,13 +462,13 @@ pub fn markdown(p: &Pareto) -> String {
     let _ = writeln!(m, "\n## Verdicts\n");
     let _ = writeln!(m, "| case | condition | RSMC front covers CSMC's | CSMC front covers RSMC's | RSMC-NB front covers BL-SMC's | laws on the common front (points) | failed or diverged runs per law |");
     let _ = writeln!(m, "|---|---|---|---|---|---|---|");
-    for &case in &p.cases {
+    for case in &p.cases {
         for &cond in &p.conditions {
             verdict_row(&mut m, p, case, cond);
         }
     }
     let _ = writeln!(m, "\n\"Covers\": every non-dominated point of the other law has a point of this one at least as good on both CIF and tracking.\n");
-    for &case in &p.cases {
+    for case in &p.cases {
         for &cond in &p.conditions {
             law_fronts(&mut m, p, case, cond);
         }
@@ -527,7 +528,7 @@ fn law_fronts(m: &mut String, p: &Pareto, case: &str, cond: Condition) {
     let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
     let mut panel = p.panel(case, cond);
     panel.sort_by(|a, b| {
-        (a.law, a.tracking_rms_worst).partial_cmp(&(b.law, b.tracking_rms_worst)).unwrap_or(std::cmp::Ordering::Equal)
+        (&a.law, a.tracking_rms_worst).partial_cmp(&(&b.law, b.tracking_rms_worst)).unwrap_or(std::cmp::Ordering::Equal)
     });
     for q in panel.iter().filter(|q| q.on_law_front) {
         let _ = writeln!(
@@ -554,7 +555,7 @@ type Axes = (&'static str, &'static str, fn(&Point) -> f64, fn(&Point) -> f64);
 pub fn plots(p: &Pareto, dir: &Path) -> Result<Vec<ground::report::Figure>, ParetoError> {
     use ground::report::{front_figure, FrontPanel, FrontSeries};
     let mut out = Vec::new();
-    for &case in &p.cases {
+    for case in &p.cases {
         let capture = case.starts_with("capture");
         let mut panels = Vec::new();
         for &cond in &p.conditions {
@@ -603,9 +604,9 @@ mod tests {
 
     fn pt(law: &'static str, cif: f64, tr: f64, ok: bool) -> Point {
         Point {
-            case: "sine",
+            case: "sine".into(),
             condition: Condition::Nominal,
-            law,
+            law: law.into(),
             knob: String::new(),
             success: ok,
             diverged: false,

@@ -1,5 +1,5 @@
 //! The benchmarks run (tiny counts): a smoke test of every part of
-//! `sffr bench all`, not of its speed (speed lives in docs/performance.md).
+//! `sffr bench all`, not of its speed (speed lives in docs/results/performance).
 
 mod common;
 use common::*;
@@ -35,7 +35,12 @@ fn bench_all_quick_runs_every_part_and_writes_the_report() {
         v["ipc"]["results"].as_array().unwrap().iter().map(|r| r["transport"].as_str().unwrap()).collect();
     assert_eq!(ipc, ["iceoryx2", "zenoh", "udp"]);
     assert!(v["ipc"]["results"][0]["samples"].as_u64().unwrap() >= 300);
-    assert_eq!(v["targets"].as_array().unwrap().len(), 10);
+    // Every target a ratio of the same run; one more where cyclictest ran.
+    let n = v["targets"].as_array().unwrap().len();
+    assert_eq!(n, if v["loop"]["cyclictest"].is_null() { 8 } else { 9 });
+    for p in ["ours_normal", "ours_realtime", "ours_realtime_spin", "bare_realtime"] {
+        assert!(v["loop"][p]["stats"]["cycles"].as_u64().unwrap() > 0, "loop pass {p}");
+    }
     assert!(v["control_step"]["paced_rpem_rsmc"]["p50_us"].as_f64().unwrap() > 0.0, "the paced control step is timed");
     assert!(v["sim_speed"]["three_processes_real_time_factor"].as_f64().unwrap() > 0.0);
     let text = std::fs::read_to_string(&md).unwrap();

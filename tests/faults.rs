@@ -1,4 +1,4 @@
-//! docs/reference.md §6, one test per fault: real processes, real signals, injected bad
+//! docs/design/reference.md §6, one test per fault: real processes, real signals, injected bad
 //! values on the real services, garbage on the HIL port, bad mission files,
 //! estimator divergence.
 
@@ -387,7 +387,7 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
     assert_mission_unchanged(p, "1", "badframe-sim");
 }
 
-/// Each frame fault of docs/reference.md §6 on its own cycles, during the
+/// Each frame fault of docs/design/reference.md §6 on its own cycles, during the
 /// mission, counted exactly: Inf, a position beyond 1 km, a rate beyond
 /// 100, a non-unit quaternion, a reordered (older) frame after the new
 /// one, and a jump of the sequence numbers (3 frames lost). None of them
@@ -437,7 +437,7 @@ fn inf_range_quaternion_reorder_and_gap_frames_are_counted_exactly_and_never_use
     assert_mission_unchanged(p, "1", "framefaults-sim");
 }
 
-/// This test as a lockstep HIL rig (the protocol of docs/hil-protocol.md
+/// This test as a lockstep HIL rig (the protocol of docs/interfaces/hil-protocol.md
 /// over UDP, the dynamics of `SimPlant`), with the real bridge and flight
 /// started against its socket.
 struct TestRig {
@@ -490,7 +490,7 @@ impl TestRig {
 }
 
 /// The HIL bridge's own port, during the mission: this test is the rig
-/// (the protocol of docs/hil-protocol.md over UDP, the dynamics of
+/// (the protocol of docs/interfaces/hil-protocol.md over UDP, the dynamics of
 /// `SimPlant`), and on each of cycles 1..=100 it sends five bad datagrams
 /// before the good frame — short, truncated, CRC-broken, a wrong kind and
 /// a well-framed frame whose payload does not decode. The bridge counts

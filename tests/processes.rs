@@ -190,6 +190,16 @@ fn realtime_mission_reports_loop_statistics() {
     assert!(p[0] > 1.0 && p[0] < 4000.0, "sensor to command p50 {} µs", p[0]);
     assert!(p.windows(2).all(|w| w[0] <= w[1]), "{p:?}");
     assert_eq!(s["diverged"], false);
+    // Each process's real-time setup in effect: the CPU idle-latency
+    // request (default 0 µs) held, or its refusal said — never silence.
+    for who in ["flight", "plant"] {
+        let r = &s["realtime_setup"][who];
+        let held = r["cpu_dma_latency_us"] == 0;
+        let refused = r["refused"]
+            .as_array()
+            .is_some_and(|v| v.iter().any(|w| w.as_str().is_some_and(|w| w.contains("cpu_dma_latency"))));
+        assert!(held != refused, "{who}: {r}");
+    }
 }
 
 #[test]
@@ -411,7 +421,7 @@ fn sigterm_to_launch_stops_and_reaps_every_child() {
     assert!(left.is_empty(), "orphans left running after the launcher's exit: {left:?}");
 }
 
-/// A rig outside Rust, written from docs/hil-protocol.md alone
+/// A rig outside Rust, written from docs/interfaces/hil-protocol.md alone
 /// (`examples/rig/rig.py`, Python standard library only, its own plant
 /// model): its encoder reproduces the document's worked examples byte for
 /// byte, and `launch` flies a mission against it through the real bridge
@@ -425,7 +435,7 @@ fn a_python_rig_built_from_the_document_flies_a_mission() {
     let out = std::process::Command::new("python3")
         .arg(&rig_py)
         .arg("--self-test")
-        .arg(root.join("docs/hil-protocol.md"))
+        .arg(root.join("docs/interfaces/hil-protocol.md"))
         .output()
         .expect("python3 (CI has it)");
     assert!(out.status.success(), "the rig's encoder vs the document: {}", String::from_utf8_lossy(&out.stderr));

@@ -395,7 +395,7 @@ fn the_thruster_cluster_flies_the_capture_and_counts_every_firing() {
     assert!(imp > nom && nom > 0.0, "propellant {imp} N·s, its nominal {nom} N·s");
 }
 
-/// The example law of docs/adding-a-law.md, flown as a user would after
+/// The example law of docs/design/adding-a-law.md, flown as a user would after
 /// adding it: `sffr sim` with it, and `sffr compare --also` beside RSMC/CSMC.
 #[test]
 fn the_example_law_flies_through_sim_and_compare() {

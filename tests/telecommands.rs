@@ -1,4 +1,4 @@
-//! Telecommands across processes (docs/telecommands.md): `sffr launch`
+//! Telecommands across processes (docs/interfaces/telecommands.md): `sffr launch`
 //! runs a realtime mission; `ground command` (the real binary) or this test
 //! as a hostile local process sends commands on `sffr/<instance>/telecommand`;
 //! the assertions read the bus (commands, acks, events) and the reports.
@@ -341,7 +341,7 @@ fn loop_figures(f: &Value) -> (u64, f64, f64) {
 /// mission: the flight looks at no more than its uplink buffer a cycle,
 /// judges at most its rate limit (10/s, burst 10) and counts the rest as
 /// dropped; the mission succeeds. The loop's figures with and without the
-/// flood are printed (docs/telecommands.md quotes them; timing is not
+/// flood are printed (docs/interfaces/telecommands.md quotes them; timing is not
 /// asserted on a shared machine).
 #[test]
 fn a_flood_of_commands_is_counted_and_dropped_and_the_mission_flies_on() {

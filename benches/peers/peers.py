@@ -242,7 +242,7 @@ def main():
             f"## Peers side by side ({res['machine']['date_utc']}, {res['machine']['cpu']}, {res['machine']['cores']} cores)\n\n"
             "`python3 benches/peers/peers.py --markdown docs/performance.md` (one run: ours from `sffr bench dynamics`, "
             f"Pinocchio {p.get('version', '?')} in C++ from the `pin` wheel's headers, built -O3 for the x86-64 baseline as our release build, "
-            f"MuJoCo {m.get('version', '?')} `mj_step` at 1 ms, 100 steps a call, no contacts, no gravity, free base; JSON: `docs/peers.json`). "
+            f"MuJoCo {m.get('version', '?')} `mj_step` at 1 ms, 100 steps a call, no contacts, no gravity, free base; JSON: `docs/history/peers.json`). "
             "Same URDF, random states; per-call medians over batches of 100 calls. Ratio < 1: ours is faster. "
             "Pinocchio has no integrator: its RK4 is four ABAs and Lie-group integration written in `benches/peers/pinocchio_bench.cpp`. "
             "MuJoCo's step does more than an ABA (its forward pass builds and factors the mass matrix, computes the passive and actuation terms) "

@@ -6,7 +6,7 @@ use crate::model::Model;
 use crate::spatial::ang;
 use nalgebra::DMatrix;
 
-/// Mass matrix in the twist coordinates of docs/reference.md §2 (kinetic energy
+/// Mass matrix in the twist coordinates of docs/design/reference.md §2 (kinetic energy
 /// `½ vᵀ H v`). Writes the full symmetric `data.h` and returns it.
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     forward_kinematics_pose(model, data, q);

@@ -1,5 +1,5 @@
 //! `dyn-eval`: evaluate the dynamics at states given as JSON, so any other
-//! rigid-body library can check ours (docs/reference.md §2, check 5). Pure: text in,
+//! rigid-body library can check ours (docs/design/reference.md §2, check 5). Pure: text in,
 //! text out; the binary does the I/O.
 
 use crate::aba::aba;

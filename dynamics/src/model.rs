@@ -5,7 +5,7 @@
 //! its parent by one revolute joint; links attached by fixed joints are
 //! lumped into their parent body and kept as [`Frame`]s.
 //!
-//! Coordinates (docs/reference.md §2): configuration `q = [p (3), quat xyzw (4), θ (n)]`,
+//! Coordinates (docs/design/reference.md §2): configuration `q = [p (3), quat xyzw (4), θ (n)]`,
 //! velocity `v = [v_lin (3), w_ang (3), θ̇ (n)]` with the base twist in the
 //! base frame at the base-frame origin.
 

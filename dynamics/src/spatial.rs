@@ -1,5 +1,5 @@
 //! Spatial algebra in the `[linear; angular]` ordering used throughout the
-//! stack (docs/reference.md §2: base twist `[v_lin, w_ang]`).
+//! stack (docs/design/reference.md §2: base twist `[v_lin, w_ang]`).
 //!
 //! A motion vector `m = [v; w]` is the velocity `v` of the point at the frame
 //! origin plus the angular velocity `w`, both in the frame's axes. A force

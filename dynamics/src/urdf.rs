@@ -262,7 +262,7 @@ impl Model {
         tree.finish(robot)
     }
 
-    /// The reference robot `sffr14` (docs/reference.md §2), compiled in from
+    /// The reference robot `sffr14` (docs/design/reference.md §2), compiled in from
     /// `robots/sffr14.urdf`.
     pub fn sffr14() -> Model {
         Self::from_urdf_str(SFFR14_URDF).expect("the bundled sffr14.urdf is valid (checked by tests)")

@@ -1,4 +1,4 @@
-//! docs/reference.md §2 physics checks as properties over random states.
+//! docs/design/reference.md §2 physics checks as properties over random states.
 
 mod common;
 use common::*;

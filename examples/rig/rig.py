@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A reference HIL rig outside Rust, written from docs/hil-protocol.md
+"""A reference HIL rig outside Rust, written from docs/interfaces/hil-protocol.md
 alone (Python standard library only): its own datagram framing, CRC-32,
 postcard encoder and decoder, and a simple lockstep plant.
 

@@ -1,4 +1,4 @@
-//! The telecommand gate (docs/telecommands.md): every command the flight
+//! The telecommand gate (docs/interfaces/telecommands.md): every command the flight
 //! takes off the bus passes here before anything changes. Pure and
 //! allocation-free: a token bucket in mission time, a fixed table of
 //! senders with their last accepted sequence number, and the validation
@@ -95,7 +95,7 @@ impl CommandGate {
         }
     }
 
-    /// The rules, in the order docs/telecommands.md lists them.
+    /// The rules, in the order docs/interfaces/telecommands.md lists them.
     fn check(&self, tc: &Telecommand, now_s: f64, mode: ModeView) -> Result<Action, AckStatus> {
         if tc.header.schema_version != SCHEMA_VERSION {
             return Err(AckStatus::WrongSchema);

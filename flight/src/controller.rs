@@ -1,4 +1,4 @@
-//! The control law (docs/reference.md §4.2) on top of either estimator (docs/reference.md §4.3): one
+//! The control law (docs/design/reference.md §4.2) on top of either estimator (docs/design/reference.md §4.3): one
 //! call per control cycle, no allocation.
 
 use crate::direct_model::{DirectModel, DirectModelParams};
@@ -476,7 +476,7 @@ struct LawContext<'a> {
     fallbacks: &'a mut msgs::summary::Fallbacks,
 }
 
-/// RPEM + the law (docs/reference.md §4.3): the direct model updated on
+/// RPEM + the law (docs/design/reference.md §4.3): the direct model updated on
 /// this cycle's s and the inputs applied, its one-step prediction
 /// `s(t+1) = ŝ0 + B̂1 u`, the switching gain of Eq. (29) and the reaching
 /// step solved for u(t).

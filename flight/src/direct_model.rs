@@ -4,7 +4,7 @@
 //! ([`Structure::PerOutput`]) or one SISO model per prominent sub-system
 //! (i, j) as the paper states them ([`Structure::PerPair`]). Gives the
 //! one-step predictor split `ŝ(t+1) = ŝ0(t+1) + B̂1 u(t)`
-//! (docs/reference.md §4.3) and the Table-1 statistics (per model).
+//! (docs/design/reference.md §4.3) and the Table-1 statistics (per model).
 //!
 //! Each model is identified on the *increment* of its output,
 //! `y_i(t) = Δs_i(t) − T Σ_{j ∉ prominent} B_ij u_j(t−1)`: the integrator

@@ -128,6 +128,7 @@ impl MissionRecorder {
                 structure: cfg.estimator.rpem.structure.name().into(),
             },
             r#loop: None,
+            realtime_setup: None,
         }
     }
 }

@@ -1,4 +1,4 @@
-//! Building telecommands on the ground (docs/telecommands.md): the command
+//! Building telecommands on the ground (docs/interfaces/telecommands.md): the command
 //! line's words into a [`Telecommand`], checked here first so an operator's
 //! typo is named before anything is sent (the flight checks again).
 

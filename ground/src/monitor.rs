@@ -18,7 +18,7 @@ pub const HISTORY: usize = 120;
 /// Events kept for the log.
 pub const EVENT_LOG: usize = 200;
 
-/// Names of the 14 outputs in capture (q̂ of docs/reference.md §4.1) and sine (q).
+/// Names of the 14 outputs in capture (q̂ of docs/design/reference.md §4.1) and sine (q).
 pub const CAPTURE_OUTPUTS: [&str; N] = [
     "roll", "pitch", "yaw", "C0 x", "C0 y", "C0 z", "EE1 x", "EE1 y", "EE1 z", "EE2 x", "EE2 y", "EE2 z", "ant az",
     "ant el",

@@ -23,7 +23,7 @@ pub enum ReportError {
 }
 
 /// One figure written.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
 pub struct Figure {
     pub file: String,
     pub caption: String,

@@ -1,4 +1,4 @@
-//! The HIL wire protocol (`docs/hil-protocol.md`): one UDP datagram per
+//! The HIL wire protocol (`docs/interfaces/hil-protocol.md`): one UDP datagram per
 //! message — magic, version, kind, sequence, payload length, postcard
 //! payload, CRC-32. Pure codec, shared by the bridge, the rig emulator and
 //! the fuzz targets; nothing here can panic on any input.

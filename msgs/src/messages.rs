@@ -1,4 +1,4 @@
-//! The on-board messages (docs/reference.md §1): fixed-size, `repr(C)`, no heap, sent
+//! The on-board messages (docs/design/reference.md §1): fixed-size, `repr(C)`, no heap, sent
 //! zero-copy over iceoryx2; the same types derive serde for postcard (the
 //! off-board link, the HIL wire, recordings).
 //!

@@ -140,6 +140,9 @@ pub struct FlightReport {
     /// Loop statistics of the flight process (absent in one process).
     #[serde(rename = "loop", default, skip_serializing_if = "Option::is_none")]
     pub r#loop: Option<crate::messages::LoopStats>,
+    /// The real-time setup in effect (absent in one process).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub realtime_setup: Option<RealtimeInEffect>,
 }
 
 /// Tracking figures of one mission, from the sensor frames (flight side)
@@ -222,6 +225,32 @@ pub struct PlantReport {
     /// host's clock.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rig_to_command_us: Option<crate::messages::Percentiles>,
+    /// The real-time setup in effect (absent in one process).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub realtime_setup: Option<RealtimeInEffect>,
+}
+
+/// The real-time setup in effect in one process: what the host granted,
+/// not what the mission file asked for (the refusals say the difference).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct RealtimeInEffect {
+    /// SCHED_FIFO priority; 0 = normal scheduling.
+    pub sched_fifo_priority: i32,
+    pub mlockall: bool,
+    /// CPUs the process is pinned to; empty = not pinned.
+    pub cpu_affinity: Vec<usize>,
+    /// The CPU idle-latency request held on `/dev/cpu_dma_latency` (µs);
+    /// none when not asked for or refused.
+    pub cpu_dma_latency_us: Option<i32>,
+    /// Each step the host refused, and why.
+    pub refused: Vec<String>,
+}
+
+/// The real-time setup of each process of a mission.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct RealtimeSetups {
+    pub flight: Option<RealtimeInEffect>,
+    pub plant: Option<RealtimeInEffect>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -304,6 +333,9 @@ pub struct Summary {
     /// See [`PlantReport::rig_to_command_us`] (HIL only).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub rig_to_command_us: Option<crate::messages::Percentiles>,
+    /// Each process's real-time setup in effect (absent in one process).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub realtime_setup: Option<RealtimeSetups>,
 }
 
 impl Summary {
@@ -366,6 +398,8 @@ impl Summary {
             r#loop: f.r#loop,
             sensor_to_command_us: p.sensor_to_command_us,
             rig_to_command_us: p.rig_to_command_us,
+            realtime_setup: (f.realtime_setup.is_some() || p.realtime_setup.is_some())
+                .then_some(RealtimeSetups { flight: f.realtime_setup, plant: p.realtime_setup }),
         }
     }
 }

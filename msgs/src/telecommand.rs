@@ -1,4 +1,4 @@
-//! Telecommands (docs/telecommands.md): what the ground may ask of the
+//! Telecommands (docs/interfaces/telecommands.md): what the ground may ask of the
 //! vehicle, and the flight's typed answer. Fixed-size, `repr(C)`, sent
 //! zero-copy over iceoryx2 on board (`sffr/<instance>/telecommand`,
 //! answers on `.../command_ack`) and postcard-encoded off board.

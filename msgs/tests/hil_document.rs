@@ -1,4 +1,4 @@
-//! `docs/hil-protocol.md` states the constants the code uses, so a rig
+//! `docs/interfaces/hil-protocol.md` states the constants the code uses, so a rig
 //! built from the document alone speaks the code's protocol (it said
 //! `schema_version = 1` while the code sent and required 2).
 
@@ -7,7 +7,7 @@ use msgs::messages::SCHEMA_VERSION;
 use msgs::N;
 
 fn document() -> String {
-    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/hil-protocol.md")).unwrap()
+    std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/interfaces/hil-protocol.md")).unwrap()
 }
 
 #[test]
@@ -42,7 +42,7 @@ fn the_hil_document_states_the_codes_constants() {
         ),
         format!("(`runtime.frame_lead_us`, default {} µs:", msgs::LaunchConfig::default().runtime.frame_lead_us),
     ] {
-        assert!(d.contains(&want), "docs/hil-protocol.md lacks {want:?}");
+        assert!(d.contains(&want), "docs/interfaces/hil-protocol.md lacks {want:?}");
     }
 }
 
@@ -119,7 +119,7 @@ fn the_documents_example_datagrams_are_the_codes() {
             missing.push(format!("{name} ({} bytes):\n{block}", bytes.len()));
         }
     }
-    assert!(missing.is_empty(), "docs/hil-protocol.md lacks these example blocks:\n{}", missing.join("\n"));
+    assert!(missing.is_empty(), "docs/interfaces/hil-protocol.md lacks these example blocks:\n{}", missing.join("\n"));
     // And the document's own bytes decode to the messages.
     let blocks: Vec<&str> = d.split("```text\n").skip(1).map(|b| b.split("```").next().unwrap()).collect();
     let find = |k: u8| blocks.iter().map(|b| unhex(b)).find(|b| b.len() > 5 && b[5] == k).unwrap();

@@ -1,4 +1,4 @@
-//! Actuator models (docs/reference.md §3, paper §7.1 and §9): what the plant really
+//! Actuator models (docs/design/reference.md §3, paper §7.1 and §9): what the plant really
 //! applies for a command. Every step reports the applied outputs.
 
 use crate::thrusters::Cluster;

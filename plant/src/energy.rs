@@ -1,4 +1,4 @@
-//! Energy bookkeeping on the truth (docs/reference.md §4.5): per actuator
+//! Energy bookkeeping on the truth (docs/design/reference.md §4.5): per actuator
 //! `E_k = ∫ |u_k · ẋ_k| dt`, with `ẋ_k` the actuator's own velocity (base
 //! force axes: base-origin velocity in base axes; base moments: body angular
 //! rate; joints: joint rate), and the base impulses `∫ |u_k| dt`.

@@ -1,5 +1,5 @@
 //! Sensor models: what the plant reports of its truth, with seeded white
-//! Gaussian noise (docs/reference.md §1: the plant reports what sensors would measure).
+//! Gaussian noise (docs/design/reference.md §1: the plant reports what sensors would measure).
 
 use crate::truth::Truth;
 use dynamics::data::Data;

@@ -52,6 +52,7 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
         truth: None,
         sensor_to_command_us: None,
         rig_to_command_us: None,
+        realtime_setup: None,
     }
 }
 

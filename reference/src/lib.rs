@@ -9,7 +9,7 @@
 //! * [`types`]: the output / actuator vector types and dimensions.
 //! * [`quintic`]: the smooth 0 → 1 blends the plans are made of.
 //! * [`plan`]: the scenarios' desired outputs, analytic derivatives
-//!   (docs/reference.md §4.4).
+//!   (docs/design/reference.md §4.4).
 //! * [`target_fit`]: the target's motion fitted from the readings; the
 //!   reach re-aimed at release.
 //! * [`outputs`]: measured outputs and tracking errors (§4.1).

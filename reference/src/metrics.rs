@@ -1,4 +1,4 @@
-//! Figures of merit (docs/reference.md §4.5), accumulated cycle by cycle on the truth.
+//! Figures of merit (docs/design/reference.md §4.5), accumulated cycle by cycle on the truth.
 
 use crate::types::{VecN, N};
 

@@ -1,7 +1,7 @@
 //! A mission file's planned motion, as the truth starts it: the described
 //! robot at rest (or on its sine), the target where the file puts it, the
 //! plan the flight will make from exact first readings, and the nominal
-//! inputs and energy along it (CIF's denominator, docs/reference.md §4.5).
+//! inputs and energy along it (CIF's denominator, docs/design/reference.md §4.5).
 //!
 //! The truth builds its run from this; the launcher and the monitor take
 //! the nominal energy from it without building the truth.

@@ -1,4 +1,4 @@
-//! The nominal inputs along the plan (docs/reference.md §4.5): inverse kinematics of the
+//! The nominal inputs along the plan (docs/design/reference.md §4.5): inverse kinematics of the
 //! planned outputs (damped Newton on all 14), the configuration rates and
 //! accelerations from `J q̇ = q̂̇_des − ∂q̂/∂t` and its derivative, then
 //! inverse dynamics with the true model, and the nominal energy

@@ -1,5 +1,5 @@
 //! Controlled outputs q̂ and their rates from the sensor readings alone
-//! (docs/reference.md §4.1) — what the `rpem` mode uses: no kinematics, no Jacobians.
+//! (docs/design/reference.md §4.1) — what the `rpem` mode uses: no kinematics, no Jacobians.
 
 use crate::types::{ArmOutputs, Desired, VecN};
 use dynamics::coords::{euler_rate_matrix, euler_zyx_from_quat};

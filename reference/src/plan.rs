@@ -1,4 +1,4 @@
-//! Mission planning (docs/reference.md §4.4): the desired outputs `q̂_des(t)` and their
+//! Mission planning (docs/design/reference.md §4.4): the desired outputs `q̂_des(t)` and their
 //! first two derivatives, analytic (no numerical differentiation).
 
 use crate::quintic::Quintic;

@@ -3,7 +3,7 @@
 use nalgebra::{SMatrix, SVector};
 
 pub use msgs::{N, N_BASE, N_JOINTS};
-/// A vector over the outputs or the actuators (their order: docs/reference.md §4.1).
+/// A vector over the outputs or the actuators (their order: docs/design/reference.md §4.1).
 pub type VecN = SVector<f64, N>;
 /// A matrix over outputs × actuators (an input gain) or outputs × outputs.
 pub type MatN = SMatrix<f64, N, N>;
@@ -16,7 +16,7 @@ pub struct Desired {
     pub qdd: VecN,
 }
 
-/// Which outputs the arms contribute (docs/reference.md §4.1).
+/// Which outputs the arms contribute (docs/design/reference.md §4.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ArmOutputs {
     /// Joint angles (sine scenario, capture before release).

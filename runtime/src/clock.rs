@@ -43,6 +43,9 @@ pub struct Ticker {
     pub period_ns: u64,
     /// Planned start of the next period (CLOCK_MONOTONIC ns).
     pub next_ns: u64,
+    /// Sleep then spin: the timer fires this long before each period
+    /// starts and `wait` spins on the clock for the rest (0 = sleep only).
+    spin_ns: u64,
 }
 
 fn timespec(ns: u64) -> libc::timespec {
@@ -62,14 +65,25 @@ impl Ticker {
         if fd < 0 {
             return Err(io::Error::last_os_error());
         }
-        let t = Self { fd, period_ns, next_ns: start_ns };
+        let t = Self { fd, period_ns, next_ns: start_ns, spin_ns: 0 };
         // On error `t` is dropped, which closes the fd.
         t.arm()?;
         Ok(t)
     }
 
+    /// Sleep until `spin_ns` before each period starts, then spin on the
+    /// clock to it: the timer's wake-up latency (a timer interrupt, a CPU
+    /// leaving idle) is paid inside the margin instead of after the start.
+    /// The margin is a busy CPU each period; less than half a period.
+    pub fn with_spin(mut self, spin_ns: u64) -> io::Result<Self> {
+        self.spin_ns = spin_ns.min(self.period_ns / 2);
+        self.arm()?;
+        Ok(self)
+    }
+
     fn arm(&self) -> io::Result<()> {
-        let spec = libc::itimerspec { it_interval: timespec(self.period_ns), it_value: timespec(self.next_ns) };
+        let first = self.next_ns.saturating_sub(self.spin_ns).max(1);
+        let spec = libc::itimerspec { it_interval: timespec(self.period_ns), it_value: timespec(first) };
         // SAFETY: valid fd and itimerspec.
         let r = unsafe { libc::timerfd_settime(self.fd, libc::TFD_TIMER_ABSTIME, &spec, std::ptr::null_mut()) };
         if r < 0 {
@@ -105,6 +119,11 @@ impl Ticker {
         let earliest = self.next_ns;
         let planned = earliest + (count - 1) * self.period_ns;
         self.next_ns = planned + self.period_ns;
+        if self.spin_ns > 0 {
+            while mono_ns() < planned {
+                std::hint::spin_loop();
+            }
+        }
         Ok(Tick { planned_ns: planned, earliest_ns: earliest, periods: count })
     }
 }
@@ -210,38 +229,6 @@ impl PhaseLock {
             median
         })
     }
-}
-
-/// Apply the optional real-time setup; returns a warning per step that
-/// could not be applied (not permitted, bad CPU).
-pub fn realtime_setup(rt: &msgs::config::RealtimeSetup) -> Vec<String> {
-    let mut warnings = Vec::new();
-    if rt.mlockall {
-        // SAFETY: plain syscall.
-        if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } != 0 {
-            warnings.push(format!("mlockall failed: {}", io::Error::last_os_error()));
-        }
-    }
-    if !rt.cpu_affinity.is_empty() {
-        // SAFETY: cpu_set_t is plain data; CPU_SET writes within it.
-        unsafe {
-            let mut set: libc::cpu_set_t = std::mem::zeroed();
-            for &c in &rt.cpu_affinity {
-                libc::CPU_SET(c, &mut set);
-            }
-            if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0 {
-                warnings.push(format!("CPU affinity {:?} failed: {}", rt.cpu_affinity, io::Error::last_os_error()));
-            }
-        }
-    }
-    if rt.sched_fifo_priority > 0 {
-        let p = libc::sched_param { sched_priority: rt.sched_fifo_priority };
-        // SAFETY: valid sched_param.
-        if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &p) } != 0 {
-            warnings.push(format!("SCHED_FIFO {} failed: {}", rt.sched_fifo_priority, io::Error::last_os_error()));
-        }
-    }
-    warnings
 }
 
 static SIGNALLED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);

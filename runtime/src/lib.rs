@@ -3,7 +3,9 @@
 //!
 //! * [`bus`]: typed iceoryx2 services under `sffr/<instance>/<topic>`.
 //! * [`clock`]: CLOCK_MONOTONIC, the absolute-deadline `timerfd` tick,
-//!   the real-time setup (SCHED_FIFO, mlockall, affinity), signals.
+//!   the phase lock to a sender's frames, signals.
+//! * [`realtime`]: a process's real-time setup (SCHED_FIFO, mlockall,
+//!   affinity, the CPU idle-latency request), held for its lifetime.
 //! * [`stats`]: rate-group accounting (deadline misses, skipped periods,
 //!   HDR histograms) and the one percentile function of the tree.
 //! * [`logging`]: `tracing` to stderr (non-blocking), `RUST_LOG`, JSON.
@@ -17,6 +19,7 @@ pub mod clock;
 pub mod error;
 pub mod exit;
 pub mod logging;
+pub mod realtime;
 pub mod stats;
 
 pub use bus::{Bus, BusError};

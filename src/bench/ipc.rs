@@ -12,7 +12,7 @@ use ground::link::LinkConfig;
 use msgs::messages::SensorFrame;
 use runtime::bus::{send, Bus};
 use runtime::clock::mono_ns;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::io::{BufRead, BufReader};
 use std::net::UdpSocket;
 use std::process::{Command, Stdio};
@@ -22,7 +22,7 @@ use zenoh::Wait;
 /// Payload size of every transport (bytes).
 pub const PAYLOAD: usize = std::mem::size_of::<SensorFrame>();
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Transport {
     Iceoryx2,
@@ -41,16 +41,16 @@ impl Transport {
 }
 
 /// One-way latency percentiles (µs).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Latency {
-    pub transport: &'static str,
+    pub transport: String,
     pub payload_bytes: usize,
     pub samples: usize,
     pub p50_us: f64,
     pub p99_us: f64,
     pub p999_us: f64,
     pub max_us: f64,
-    pub waiting: &'static str,
+    pub waiting: String,
 }
 
 fn latency(t: Transport, one_way_ns: Vec<u64>) -> Latency {
@@ -58,14 +58,14 @@ fn latency(t: Transport, one_way_ns: Vec<u64>) -> Latency {
     us.sort_by(f64::total_cmp);
     let at = |p: f64| msgs::summary::quantile_sorted(&us, p);
     Latency {
-        transport: t.name(),
+        transport: t.name().into(),
         payload_bytes: PAYLOAD,
         samples: us.len(),
         p50_us: at(0.5),
         p99_us: at(0.99),
         p999_us: at(0.999),
         max_us: at(1.0),
-        waiting: if t == Transport::Zenoh { "blocking receive" } else { "busy-poll" },
+        waiting: if t == Transport::Zenoh { "blocking receive" } else { "busy-poll" }.into(),
     }
 }
 

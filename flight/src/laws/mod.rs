@@ -1,7 +1,7 @@
 //! The control laws. Every law is one type behind [`ControlLaw`], in a file
 //! of its own with its gains (a serde struct with documented defaults, read
 //! from the mission file's `[laws.<name>]` table), registered by one line
-//! in [`REGISTRY`]. `docs/adding-a-law.md` walks through adding one.
+//! in [`REGISTRY`]. `docs/design/adding-a-law.md` walks through adding one.
 //!
 //! What the laws share (the controller does it for every law): the sliding
 //! distance `s = ė + λ⊙e` (paper Eq. 17), the switching gain K from the

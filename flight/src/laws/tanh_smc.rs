@@ -1,4 +1,4 @@
-//! `tanh-smc`: the minimal example law of `docs/adding-a-law.md` — sliding
+//! `tanh-smc`: the minimal example law of `docs/design/adding-a-law.md` — sliding
 //! mode with a smooth robust term, w = K ⊙ tanh(s/ε). Like the boundary
 //! layer it does not switch near s = 0, but it is smooth everywhere.
 //! Conventional constant η0 (the default [`ControlLaw::eta`]).

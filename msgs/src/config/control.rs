@@ -13,7 +13,7 @@ pub struct Flight {
     pub rate_hz: f64,
     /// Real-time setup of the realtime flight loop (`flight run`).
     pub realtime: RealtimeSetup,
-    /// The telecommand gate (docs/telecommands.md).
+    /// The telecommand gate (docs/interfaces/telecommands.md).
     pub commands: Commands,
     /// The navigation filter between the sensor frames and the law.
     pub navigation: Navigation,

@@ -26,7 +26,7 @@ pub enum ControllerKind {
     #[serde(rename = "ctc-pd")]
     CtcPd,
     /// Sliding mode with a smooth tanh robust term: the example law of
-    /// `docs/adding-a-law.md`.
+    /// `docs/design/adding-a-law.md`.
     #[serde(rename = "tanh-smc")]
     TanhSmc,
 }

@@ -304,6 +304,17 @@ impl LaunchConfig {
                 ),
             ));
         }
+        // The plant's period is the shorter: the spin must leave it room to work.
+        if self.runtime.realtime_spin_us as f64 * 1e-6 >= 0.5 / self.plant.rate_hz {
+            return Err(c.bad(
+                "runtime.realtime_spin_us",
+                format!(
+                    "{} µs is not less than half the plant's {:.0} µs period",
+                    self.runtime.realtime_spin_us,
+                    1e6 / self.plant.rate_hz
+                ),
+            ));
+        }
         self.runtime.validate(&c)
     }
 

@@ -45,7 +45,7 @@ pub struct OnOffParams {
 /// On-off base thrusters; A per axis is `amplitude_scale` × the mean
 /// |force| (|moment|) of that axis from inverse dynamics along the plan,
 /// at least `amplitude_min`. The default 20 × comes from the amplitude ×
-/// minimum on-time sweep (docs/onoff-sweep-40): the smallest scale at
+/// minimum on-time sweep (docs/history/onoff-sweep-40): the smallest scale at
 /// which every law but CSMC captures in ≥ 90 % of 40 seeded draws.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -207,7 +207,7 @@ impl Sensors {
         joint_rate_radps: 0.0,
     };
     /// Sensors of a vehicle of this class at the 250 Hz control rate, each
-    /// figure derived in docs/realistic-sensors.md: close-range relative
+    /// figure derived in docs/design/sensors.md: close-range relative
     /// navigation 1e-4 m and 1e-5 m/s, star tracker 2e-5 rad (≈ 4″),
     /// fibre-optic gyro 5e-6 rad/s (ARW 0.001 °/√h), 20-bit joint encoder
     /// 2e-6 rad (LSB/√12), 17-bit motor encoder through 100:1 differenced

@@ -27,6 +27,12 @@ pub struct RealtimeSetup {
     pub mlockall: bool,
     /// CPUs to pin the loop to; empty = no pinning.
     pub cpu_affinity: Vec<usize>,
+    /// CPU idle-latency request (µs), held on `/dev/cpu_dma_latency` (the
+    /// kernel's PM QoS interface) for the process's lifetime, in lockstep
+    /// too: without it an idle CPU may enter a deep idle state (a halted
+    /// vCPU under `haltpoll`) and wake milliseconds late. 0 keeps the CPUs
+    /// out of every idle state with an exit latency; negative = no request.
+    pub cpu_dma_latency_us: i32,
 }
 
 /// Which plant `sffr launch` starts.
@@ -65,6 +71,10 @@ pub struct Runtime {
     /// phase and each cycle takes whatever frame is pending at its tick.
     /// Less than half a control period.
     pub frame_lead_us: u32,
+    /// Realtime loops (plant, flight): sleep until this long (µs) before
+    /// each period starts, then spin on the clock to it (a busy CPU for
+    /// that margin each period); 0 = sleep only. Never used in lockstep.
+    pub realtime_spin_us: u32,
 }
 
 impl Default for Runtime {
@@ -78,6 +88,7 @@ impl Default for Runtime {
             telemetry_every: 25,
             lockstep_spin_us: 200,
             frame_lead_us: 300,
+            realtime_spin_us: 0,
         }
     }
 }
@@ -88,6 +99,12 @@ impl RealtimeSetup {
             return Err(c.bad(
                 &format!("{key}.sched_fifo_priority"),
                 format!("must be 0 (off) or 1-99, got {}", self.sched_fifo_priority),
+            ));
+        }
+        if self.cpu_dma_latency_us > 2_000_000_000 {
+            return Err(c.bad(
+                &format!("{key}.cpu_dma_latency_us"),
+                format!("must be at most 2e9 µs (negative: no request), got {}", self.cpu_dma_latency_us),
             ));
         }
         Ok(())

@@ -11,7 +11,7 @@ use msgs::config::LaunchConfig;
 use msgs::messages::SensorFrame;
 use runtime::bus::wait_until;
 use runtime::clock::mono_ns;
-use runtime::clock::{realtime_setup, PhaseLock, Tick, Ticker};
+use runtime::clock::{PhaseLock, Tick, Ticker};
 use runtime::stats::CycleTimes;
 use runtime::{LoopCounters, RuntimeError};
 
@@ -45,6 +45,7 @@ impl Clock {
             }
             _ => Ticker::new(period_ns)?,
         };
+        let ticker = ticker.with_spin(cfg.runtime.realtime_spin_us as u64 * 1_000)?;
         Ok(Self { ticker, lock: PhaseLock::new(period_ns, lead_ns), period_ns, lead_ns })
     }
 
@@ -106,9 +107,6 @@ pub fn fly(
     stats: &mut LoopCounters,
     first: SensorFrame,
 ) -> Result<Ending, RuntimeError> {
-    for w in realtime_setup(&cfg.flight.realtime) {
-        tracing::warn!(what = %w, "real-time setup refused; continuing without it");
-    }
     let mut clock = Clock::new(cfg, &first)?;
     let cycles = FlightApp::mission_cycles(cfg);
     let mut first = Some(first);

@@ -10,6 +10,7 @@ use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::SensorFrame;
 use msgs::summary::{FlightReport, StepTimes};
 use runtime::bus::wait;
+use runtime::realtime::Scope;
 use runtime::{LoopCounters, RuntimeError};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -39,6 +40,9 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
         FlightApp::new(cfg, model, link, first, false).map_err(|e| RuntimeError::Config(format!("estimator: {e}")))?;
     let mut stats = LoopCounters::default();
     app.start(&mut io.ports)?;
+    // Held until the report is written: the wake-ups of both modes pay a
+    // deep idle state's exit without it.
+    let rt = runtime::realtime::hold(&cfg.flight.realtime, Scope::of(cfg.runtime.mode));
     let ending = match cfg.runtime.mode {
         TimingMode::Lockstep => crate::lockstep::fly(cfg, &mut io, &mut app, &mut stats, first)?,
         TimingMode::Realtime => crate::realtime::fly(cfg, &mut io, &mut app, &mut stats, first)?,
@@ -51,6 +55,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool) -> Result<FlightRe
     }
     report.r#loop = Some(l);
     report.aborted = ending.aborted;
+    report.realtime_setup = Some(rt.in_effect.clone());
     Ok(report)
 }
 

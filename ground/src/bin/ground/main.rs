@@ -84,7 +84,7 @@ enum Action {
         linger_s: f64,
     },
     /// Send one telecommand to the flight on board and print its answer
-    /// (exit 0 accepted, 4 rejected, 1 no answer). See docs/telecommands.md.
+    /// (exit 0 accepted, 4 rejected, 1 no answer). See docs/interfaces/telecommands.md.
     Command {
         /// SAFE, RESUME, ABORT or SET_TLM_DECIMATION.
         kind: String,

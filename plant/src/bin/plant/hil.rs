@@ -1,6 +1,6 @@
 //! Hardware-in-the-loop: the bridge that stands in for the plant on the
 //! on-board services and forwards over UDP to a rig (the codec is
-//! `msgs::hil`, the protocol `docs/hil-protocol.md`). The rig emulators
+//! `msgs::hil`, the protocol `docs/interfaces/hil-protocol.md`). The rig emulators
 //! (test equipment) are in [`crate::rig`].
 //!
 //! The link's state ([`LinkState`]):
@@ -262,7 +262,7 @@ impl Bridge {
         let rig = self.rig;
         if f.header.schema_version != SCHEMA_VERSION {
             return Some(format!(
-                "the rig at udp://{rig} sends frames of schema {} (Header.schema_version); this build reads schema {SCHEMA_VERSION} (docs/hil-protocol.md), so the flight would drop every frame",
+                "the rig at udp://{rig} sends frames of schema {} (Header.schema_version); this build reads schema {SCHEMA_VERSION} (docs/interfaces/hil-protocol.md), so the flight would drop every frame",
                 f.header.schema_version
             ));
         }

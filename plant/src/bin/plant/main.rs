@@ -179,11 +179,14 @@ fn hil(config: &ConfigArgs, rig: Option<&str>, out: Option<&PathBuf>) -> Result<
     let mut quiet = cfg.clone();
     quiet.plant.sensors = Default::default();
     let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; N]).measurement;
+    // The bridge waits on the rig's socket and the flight's events: it pays the idle exit too.
+    let rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
     let st = hil::serve(&cfg, addr, &start)?;
     if let Some(f) = &st.last_frame {
         let report = msgs::summary::PlantReport {
             sensor_to_command_us: st.frame_to_command_us,
             rig_to_command_us: st.rig_to_command_us,
+            realtime_setup: Some(rt.in_effect.clone()),
             ..plant::sim_plant::report_from_frame(&base, f)
         };
         write_report(out, &report)?;
@@ -211,6 +214,8 @@ fn rig_emulator(
     if !realtime && !faults.is_perfect() {
         return Err(bad("link faults need a rig with its own clock: --set runtime.mode=realtime"));
     }
+    // A rig's own clock needs what the plant's does (the plant's setup stands for the rig's).
+    let _rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
     if realtime {
         let r = rig::realtime(&cfg, &dir, addr, idle, faults, fault_seed)?;
         println!("rig emulator (realtime): {}", serde_json::to_string(&r).map_err(|e| Error::Output(e.to_string()))?);

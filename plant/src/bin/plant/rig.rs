@@ -1,5 +1,5 @@
 //! Test equipment: rigs that run the simulated dynamics behind the HIL
-//! protocol (`docs/hil-protocol.md`), so the bridge and the flight can be
+//! protocol (`docs/interfaces/hil-protocol.md`), so the bridge and the flight can be
 //! flown against a rig without hardware. [`lockstep`] advances one control
 //! period per command; [`realtime`] runs on its own clock, holds the newest
 //! command and degrades the link on purpose ([`plant::link_faults`]).

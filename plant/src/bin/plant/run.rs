@@ -64,11 +64,14 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
         latency: AnswerLatency::default(),
     };
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
+    // Held until the report is made: both modes wake on the flight's events or the clock.
+    let rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
     p.publish(&[0.0; N])?;
-    match cfg.runtime.mode {
+    let report = match cfg.runtime.mode {
         TimingMode::Lockstep => lockstep(cfg, &bus, &mut p),
         TimingMode::Realtime => realtime(cfg, &bus, &mut p),
-    }
+    }?;
+    Ok(PlantReport { realtime_setup: Some(rt.in_effect.clone()), ..report })
 }
 
 /// One control period per command, woken by the flight's command events.
@@ -109,11 +112,8 @@ fn lockstep(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
 /// The plant's own fixed-rate clock: the newest command held, zero after
 /// the command timeout ([`SimPlant::hold`]), a frame every control period.
 fn realtime(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantReport, RuntimeError> {
-    // The plant's clock needs the same protection as the flight loop.
-    for w in runtime::clock::realtime_setup(&cfg.plant.realtime) {
-        tracing::warn!(what = %w, "real-time setup refused; continuing without it");
-    }
-    let mut ticker = Ticker::new((1e9 / cfg.plant.rate_hz).round() as u64)?;
+    let mut ticker = Ticker::new((1e9 / cfg.plant.rate_hz).round() as u64)?
+        .with_spin(cfg.runtime.realtime_spin_us as u64 * 1_000)?;
     let mut mean = PeriodMean::new(cfg.substeps());
     // Without a flight process the plant still stops eventually.
     let give_up_s = cfg.mission.duration() + 30.0;
