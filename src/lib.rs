@@ -8,7 +8,7 @@
 //! * [`pareto`]: each law's knob swept, fronts of energy against tracking.
 //! * [`launch`]: starts and supervises the sibling binaries `plant`,
 //!   `flight` and `ground`.
-//! * [`bench`]: the benchmarks that start processes or fly missions.
+//! * [`bench`](mod@bench): the benchmarks that start processes or fly missions.
 //! * [`doctor`]: the host's real-time readiness, each item with its remedy.
 //! * [`results`]: the experiments the docs quote, and their pages rendered from the committed data.
 

@@ -871,3 +871,31 @@ fn the_noise_band_spends_less_on_noise_and_tracks_no_worse() {
     assert!(rms1 <= rms0, "tracking worse with the band: {rms1:e} vs {rms0:e}");
     assert!(sw1 < sw0, "no fewer sign changes: {sw1} vs {sw0}");
 }
+
+/// `sffr doctor --json` reports this host's real-time readiness: every
+/// item with a verdict, a remedy wherever it is not ok, and the worst
+/// verdict as the whole.
+#[test]
+fn doctor_reports_each_real_time_item_with_its_verdict_and_remedy() {
+    let out = sffr().args(["doctor", "--json"]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let checks = v["checks"].as_array().unwrap();
+    let rank = |s: &str| ["ok", "note", "warn"].iter().position(|x| *x == s).unwrap();
+    for item in [
+        "kernel preemption",
+        "CPU idle",
+        "CPU frequency governor",
+        "CPU isolation",
+        "RT throttling",
+        "SCHED_FIFO",
+        "mlockall",
+        "CPU idle-latency request",
+    ] {
+        let c = checks.iter().find(|c| c["item"] == item).unwrap_or_else(|| panic!("{item} not checked: {v}"));
+        let verdict = c["verdict"].as_str().unwrap();
+        assert_eq!(rank(verdict) > 0, !c["remedy"].as_str().unwrap().is_empty(), "{c}");
+    }
+    let worst = checks.iter().map(|c| rank(c["verdict"].as_str().unwrap())).max().unwrap();
+    assert_eq!(rank(v["verdict"].as_str().unwrap()), worst);
+}

@@ -16,9 +16,9 @@
 //! * [`model`], [`urdf`]: the constant tree (bodies, joints, inertias) and its URDF loader.
 //! * [`data`]: the per-evaluation workspace (no allocation in the hot path).
 //! * [`kinematics`]: poses, body velocities/accelerations, point kinematics.
-//! * [`crba`]: joint-space inertia H (Featherstone Table 6.2).
-//! * [`rnea`]: inverse dynamics and the bias b (Table 5.1).
-//! * [`aba`]: forward dynamics (Table 7.1).
+//! * [`crba`](mod@crba): joint-space inertia H (Featherstone Table 6.2).
+//! * [`rnea`](mod@rnea): inverse dynamics and the bias b (Table 5.1).
+//! * [`aba`](mod@aba): forward dynamics (Table 7.1).
 //! * [`jacobian`]: point Jacobians.
 //! * [`centroidal`]: CoM, momenta, kinetic energy.
 //! * [`coords`]: the paper's coordinates (R_C0, roll-pitch-yaw, θ) and H_p, C_p.
@@ -57,5 +57,5 @@ pub use urdf::{ModelError, SFFR14_URDF};
 /// Reference home configuration of `sffr14` (rad).
 pub const SFFR14_HOME: [f64; 8] = [0.0, 1.0, -2.0, 0.0, 1.0, -2.0, 0.0, 0.5];
 
-/// End-effector points of `sffr14`: (link, point in link frame [m]).
+/// End-effector points of `sffr14`: (link, point in link frame, m).
 pub const SFFR14_END_EFFECTORS: [(&str, [f64; 3]); 2] = [("fore_1", [0.75, 0.0, 0.0]), ("fore_2", [0.75, 0.0, 0.0])];

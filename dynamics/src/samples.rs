@@ -5,9 +5,12 @@ use crate::integrator::State;
 use crate::model::Model;
 use nalgebra::{DVector, UnitQuaternion, Vector3};
 
+/// A generalized force (N, N·m), as the samples carry it.
+pub type Tau = DVector<f64>;
+
 /// `n` states (base anywhere within ±1 m, any attitude, joints within
 /// ±3 rad, rates within ±0.5) with joint torques within ±10 N·m.
-pub fn sample_states(model: &Model, n: usize, seed: u64) -> Vec<(State, DVector<f64>)> {
+pub fn sample_states(model: &Model, n: usize, seed: u64) -> Vec<(State, Tau)> {
     let mut x: u64 = seed | 1;
     let mut r = move || {
         x ^= x << 13;

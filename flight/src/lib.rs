@@ -4,7 +4,7 @@
 //! simulator (`sffr sim`, in memory). It sees only its configuration, its
 //! own mismatched model ([`reference::robot::flight_model`]) and sensor
 //! frames. The mission reference it flies (plan, outputs, metrics) is the
-//! [`reference`] crate's, which the truth scores against too.
+//! [`reference`](mod@reference) crate's, which the truth scores against too.
 //!
 //! * [`navigation`]: complementary filters between the sensor frames and the law.
 //! * [`rpem`]: the recursive prediction-error estimator.

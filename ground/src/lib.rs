@@ -1,7 +1,7 @@
 //! Ground segment: what a flight engineer watches and keeps.
 //!
-//! Pure library code (no iceoryx2 ports here; the process shells in the
-//! `sffr` binary wire it to the bus):
+//! Pure library code (no iceoryx2 ports here; the process shell, the
+//! `ground` binary in `src/bin/ground/`, wires it to the bus and the link):
 //! - [`message`]: the recorded and linked message types, one trait.
 //! - [`schema`]: JSON Schema of each message, derived from its serde form.
 //! - [`recorder`]: MCAP writer, one channel per topic (JSON messages).

@@ -150,7 +150,7 @@ pub struct Telemetry {
     /// SAFE entries so far.
     pub safe_entries: u64,
     pub loop_stats: LoopStats,
-    /// One of [`phase`].
+    /// One of [`Phase`].
     pub phase: u32,
     /// One of [`controller`] and [`estimator`].
     pub controller: u32,

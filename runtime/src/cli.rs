@@ -17,7 +17,7 @@ pub struct ConfigArgs {
     /// Override a mission-file value by dotted path, e.g. mission.controller=csmc.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// Service-name instance (overrides mission.instance): sffr/<instance>/<topic>.
+    /// Service-name instance (overrides mission.instance): `sffr/<instance>/<topic>`.
     #[arg(long)]
     pub instance: Option<String>,
 }

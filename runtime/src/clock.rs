@@ -257,6 +257,19 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
+    #[test]
+    fn sleep_then_spin_never_returns_before_the_period_starts() {
+        let period = 2_000_000;
+        let mut t = Ticker::new(period).unwrap().with_spin(500_000).unwrap();
+        for _ in 0..20 {
+            let tick = t.wait().unwrap();
+            assert!(mono_ns() >= tick.planned_ns, "returned before the period start");
+        }
+        // The margin is bounded: at most half a period.
+        let t = Ticker::new(period).unwrap().with_spin(10 * period).unwrap();
+        assert_eq!(t.spin_ns, period / 2);
+    }
+
     proptest! {
         /// From any phase between a stream of period P (jittered) and the
         /// loop, the lock brings the frames to `lead` after the period

@@ -158,8 +158,75 @@ pub struct ControlStep {
     pub paced_rpem_rsmc: StepTime,
     /// Cycles of the paced run (each one costs a period of wall time).
     pub paced_cycles: usize,
-    /// paced p50 / unpaced p50 (issue 16 item 5 asks ≤ 2).
+    /// paced p50 / unpaced p50.
     pub paced_over_unpaced_p50: f64,
+    /// The control for the paced figure: a fixed kernel of the
+    /// estimator's size ([`Kernel`]) timed unpaced and paced in the same
+    /// run. If our step's ratio is the control's, the rest is the host's
+    /// (caches and CPU state after a period asleep), not our code's.
+    #[serde(default)]
+    pub kernel: Option<StepTime>,
+    #[serde(default)]
+    pub paced_kernel: Option<StepTime>,
+    #[serde(default)]
+    pub kernel_paced_over_unpaced_p50: Option<f64>,
+}
+
+/// The control kernel: as much arithmetic as our unpaced step (4 ABA
+/// calls, about its time) and a multiply-add pass over as much memory as
+/// the estimator's covariances (14 of 20 × 20, its largest models), on
+/// fixed states: the same kinds of work and memory as our step, nothing
+/// of our step's code.
+pub struct Kernel {
+    model: Model,
+    data: Data,
+    states: Vec<(dynamics::State, dynamics::samples::Tau)>,
+    covariances: Vec<f64>,
+}
+
+impl Kernel {
+    pub fn new() -> Self {
+        let model = Model::sffr14();
+        let data = Data::new(&model);
+        let states = dynamics::samples::sample_states(&model, 4, 0x5DEECE66D);
+        Self { model, data, states, covariances: vec![1e-3; msgs::N * 20 * 20] }
+    }
+
+    /// One run of the kernel; returns a value to keep it from being optimised away.
+    pub fn run(&mut self) -> f64 {
+        let mut acc = 0.0;
+        for (s, tau) in &self.states {
+            let qdd = aba(&self.model, &mut self.data, s.q.as_slice(), s.v.as_slice(), tau.as_slice());
+            acc += qdd.map(|x| x[0]).unwrap_or(0.0);
+        }
+        for p in self.covariances.iter_mut() {
+            *p = *p * 0.999_999 + 1e-9;
+        }
+        acc + self.covariances[0]
+    }
+}
+
+impl Default for Kernel {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// The kernel `cycles` times, `pause` asleep before each.
+fn kernel_mode(cycles: usize, pause: std::time::Duration) -> StepTime {
+    let mut k = Kernel::new();
+    let mut t_us = Vec::with_capacity(cycles);
+    for _ in 0..cycles {
+        if !pause.is_zero() {
+            std::thread::sleep(pause);
+        }
+        let t = Instant::now();
+        black_box(k.run());
+        t_us.push(t.elapsed().as_secs_f64() * 1e6);
+    }
+    t_us.sort_by(f64::total_cmp);
+    let at = |p: f64| quantile_sorted(&t_us, p);
+    StepTime { p50_us: at(0.5), p99_us: at(0.99), max_us: at(1.0) }
 }
 
 /// `pause`: slept before each timed step (zero: none).
@@ -197,11 +264,26 @@ fn control_mode(
 
 /// The paced run is at most [`PACED_CYCLES`] cycles (8 s at 250 Hz).
 pub fn control_step(cfg: &LaunchConfig, cycles: usize) -> Result<ControlStep, String> {
+    // As the flight loop holds it: a paced step then wakes a CPU that
+    // stayed out of deep idle, in both the step's and the control's runs.
+    let _rt = runtime::realtime::hold(
+        &msgs::config::RealtimeSetup {
+            cpu_dma_latency_us: cfg.flight.realtime.cpu_dma_latency_us,
+            ..Default::default()
+        },
+        runtime::realtime::Scope::Waiter,
+    );
+    let period = std::time::Duration::from_secs_f64(cfg.control_period());
     let rpem = control_mode(cfg, "rpem", cycles, std::time::Duration::ZERO)?;
     let model = control_mode(cfg, "model", cycles, std::time::Duration::ZERO)?;
     let paced_cycles = cycles.min(PACED_CYCLES);
-    let paced = control_mode(cfg, "rpem", paced_cycles, std::time::Duration::from_secs_f64(cfg.control_period()))?;
+    let paced = control_mode(cfg, "rpem", paced_cycles, period)?;
+    let kernel = kernel_mode(cycles, std::time::Duration::ZERO);
+    let paced_kernel = kernel_mode(paced_cycles, period);
     Ok(ControlStep {
+        kernel: Some(kernel),
+        paced_kernel: Some(paced_kernel),
+        kernel_paced_over_unpaced_p50: Some(paced_kernel.p50_us / kernel.p50_us),
         rpem_rsmc: rpem,
         model_rsmc: model,
         model_over_rpem_p50: model.p50_us / rpem.p50_us,
@@ -375,6 +457,12 @@ pub fn targets(r: &Report) -> Vec<Target> {
         ratio("one control period in one process / ABA p50", "≤ 9×", period, period <= 9.0),
         ratio("three processes / one process, speed", "≥ 0.8×", three, three >= 0.8),
         ratio("paced / unpaced control step p50", "≤ 2×", c.paced_over_unpaced_p50, c.paced_over_unpaced_p50 <= 2.0),
+        {
+            // Ours against the control kernel's: ≤ 1.25 says the rest is the host's.
+            let k = c.kernel_paced_over_unpaced_p50.unwrap_or(f64::NAN);
+            let v = c.paced_over_unpaced_p50 / k;
+            ratio("paced / unpaced: ours over the control kernel's", "≤ 1.25×", v, v <= 1.25)
+        },
         ratio("Zenoh p99 / iceoryx2 p99", "≥ 10×", zen / ice.p99_us, zen / ice.p99_us >= 10.0),
         ratio("loop misses, ours / bare loop (+1 each)", "≤ 2×", l.misses_over_floor(), l.misses_over_floor() <= 2.0),
         ratio(
@@ -453,6 +541,14 @@ pub fn markdown(r: &Report) -> String {
         c.model_rsmc.p50_us, c.model_rsmc.p99_us, c.model_over_rpem_p50
     );
     let _ = writeln!(m, "| control step | RPEM + RSMC, asleep one period before each step ({} cycles) | {:.1} µs | {:.1} µs | paced / unpaced = {:.2}× |", c.paced_cycles, c.paced_rpem_rsmc.p50_us, c.paced_rpem_rsmc.p99_us, c.paced_over_unpaced_p50);
+    if let (Some(k), Some(pk), Some(kr)) = (c.kernel, c.paced_kernel, c.kernel_paced_over_unpaced_p50) {
+        let _ = writeln!(
+            m,
+            "| control step | the control: 4 ABA + a pass over 14 20×20 covariances, unpaced | {:.1} µs | {:.1} µs | |",
+            k.p50_us, k.p99_us
+        );
+        let _ = writeln!(m, "| control step | the control, asleep one period before each run | {:.1} µs | {:.1} µs | paced / unpaced = {kr:.2}× (ours {:.2}×); asleep adds {:.1} µs (ours {:.1} µs) |", pk.p50_us, pk.p99_us, c.paced_over_unpaced_p50, pk.p50_us - k.p50_us, c.paced_rpem_rsmc.p50_us - c.rpem_rsmc.p50_us);
+    }
     for (x, (_, ratio)) in r.ipc.results.iter().zip(&r.ipc.p99_over_iceoryx2) {
         let _ = writeln!(
             m,

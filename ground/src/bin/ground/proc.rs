@@ -463,6 +463,29 @@ fn write_or_protocol<T: Message>(
     rec.write(m).map_err(|e| RuntimeError::Protocol(e.to_string()))
 }
 
+/// When a ground loop is done with a mission: its END event seen, then a
+/// grace for the stragglers still in flight (the one rule of every loop).
+struct EndWatch {
+    ended_at: Option<Instant>,
+    grace: Duration,
+}
+
+impl EndWatch {
+    fn new(grace: Duration) -> Self {
+        Self { ended_at: None, grace }
+    }
+
+    fn see(&mut self, e: &msgs::messages::Event) {
+        if e.kind() == Some(EventKind::MissionEnd) {
+            self.ended_at.get_or_insert_with(Instant::now);
+        }
+    }
+
+    fn over(&self) -> bool {
+        self.ended_at.is_some_and(|t| t.elapsed() >= self.grace)
+    }
+}
+
 /// Hand every message of `feed` to `on` until the mission ends (its END
 /// event, then a short grace for stragglers), `max_seconds`, a signal, or
 /// the source goes; `on`'s first error ends it.
@@ -471,27 +494,24 @@ fn pump(
     max_seconds: f64,
     mut on: impl FnMut(Incoming) -> Result<(), RuntimeError>,
 ) -> Result<Result<(), RuntimeError>, RuntimeError> {
-    let grace = Duration::from_millis(300);
     block_on(async {
         let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
         tokio::pin!(deadline);
         let mut watch = tokio::time::interval(WATCH);
-        let mut ended_at: Option<Instant> = None;
+        let mut end = EndWatch::new(Duration::from_millis(300));
         loop {
             tokio::select! {
                 m = feed.recv() => match m {
                     Some(m) => {
                         if let Incoming::Event(e) = &m {
-                            if e.kind() == Some(EventKind::MissionEnd) {
-                                ended_at.get_or_insert_with(Instant::now);
-                            }
+                            end.see(e);
                         }
                         on(m)?
                     }
                     None => break,
                 },
                 _ = watch.tick() => {
-                    if runtime::clock::signalled() || ended_at.is_some_and(|t| t.elapsed() >= grace) {
+                    if runtime::clock::signalled() || end.over() {
                         break;
                     }
                 }
@@ -654,7 +674,7 @@ pub fn bridge(
         let deadline = tokio::time::sleep(Duration::from_secs_f64(max_seconds));
         tokio::pin!(deadline);
         let mut watch = tokio::time::interval(WATCH);
-        let mut ended_at: Option<Instant> = None;
+        let mut end = EndWatch::new(linger);
         loop {
             tokio::select! {
                 m = feed.rx.recv() => match m {
@@ -664,9 +684,7 @@ pub fn bridge(
                     }
                     Some(Incoming::Event(e)) => {
                         rep.events += 1;
-                        if e.kind() == Some(EventKind::MissionEnd) {
-                            ended_at.get_or_insert_with(Instant::now);
-                        }
+                        end.see(&e);
                         up.event(&e).map_err(link)?;
                     }
                     Some(Incoming::Ack(a)) => {
@@ -685,7 +703,7 @@ pub fn bridge(
                         tracing::info!(kind = msgs::telecommand::CommandKind::name_of(c.kind), sequence = c.header.sequence, "telecommand forwarded on board");
                     }
                 }
-                _ = watch.tick() => if ended_at.is_some_and(|t| t.elapsed() >= linger) { break },
+                _ = watch.tick() => if end.over() { break },
                 _ = &mut deadline => break,
             }
         }
