@@ -229,7 +229,7 @@ fn a_small_sweep_runs_end_to_end_and_repeats_exactly() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("unknown controller 'pid'"));
 }
 
-/// The README's GNU-parallel recipe for a sharded campaign, run as
+/// The GNU-parallel recipe of docs/guide/campaigns.md for a sharded campaign, run as
 /// written (two local shards, `parallel -j2 sffr sweep … --shard {}/2`),
 /// then `sffr sweep merge`: the same `sweep.json` and `sweep.md` bytes as
 /// the campaign in one run. Without GNU parallel the test says so and
@@ -529,7 +529,7 @@ fn identified_gains_match_the_truth_on_the_sine_mission_with_noise() {
 /// absorbs a compiler's different rounding (1e-9 relative on energy and
 /// CIF; the end-effector errors are a difference of near-equal positions:
 /// 1e-3 relative). A change that moves any of them fails here:
-/// re-measure, say why in the commit, and update the README's figures.
+/// re-measure, say why in the commit, and re-run the results (`sffr results run`).
 #[test]
 fn the_default_missions_headline_figures_are_pinned() {
     let golden = |name: &str, sets: &[&str], cif: f64, energy: f64, ee_m: [f64; 2]| {
