@@ -237,9 +237,13 @@ pub struct Point {
     pub diverged: bool,
     pub cif: f64,
     pub impulse_cif: f64,
-    /// Largest per-output tracking RMS on the truth (m or rad).
+    /// Largest per-output tracking RMS on the truth (m or rad); ∞ where
+    /// not finite (JSON `null`).
+    #[serde(deserialize_with = "crate::sweep::null_is_infinite")]
     pub tracking_rms_worst: f64,
-    /// Worse end-effector distance to its grasp point at the end (m; capture).
+    /// Worse end-effector distance to its grasp point at the end (m;
+    /// capture); ∞ where it diverged (JSON `null`).
+    #[serde(deserialize_with = "crate::sweep::null_is_infinite")]
     pub ee_error_final_m: f64,
     /// Mean over the outputs of the fraction of cycles with |s| ≥ s*_act.
     pub beyond_s_act: f64,

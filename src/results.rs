@@ -135,10 +135,12 @@ fn git(root: &Path, args: &[&str]) -> Option<String> {
     out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
 }
 
-/// The commit of `root`, `+dirty` if anything outside `docs/results/` is changed.
+/// The commit of `root`, `+dirty` if anything but what `render` writes
+/// (`docs/results/`, `README.md`) is changed.
 fn commit(root: &Path) -> String {
     let head = git(root, &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
-    let dirty = git(root, &["status", "--porcelain", "--", ".", ":!docs/results"]).is_some_and(|s| !s.is_empty());
+    let dirty = git(root, &["status", "--porcelain", "--", ".", ":!docs/results", ":!README.md"])
+        .is_some_and(|s| !s.is_empty());
     if dirty {
         format!("{head}+dirty")
     } else {
@@ -238,21 +240,22 @@ pub fn headline(default: &Comparison, paper: &Comparison) -> String {
     let mut m = String::new();
     let _ = writeln!(
         m,
-        "| mission | law | CIF | energy (J) | end-effector error at the end (m) | success | the paper's CIF |"
+        "| mission | law | CIF | energy (J) | end-effector error at the end (m) | success | the paper's CIF | regenerate |"
     );
-    let _ = writeln!(m, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(m, "|---|---|---|---|---|---|---|---|");
     let worst = |v: &[f64]| v.iter().fold(0.0f64, |a, x| a.max(*x));
     let rows = [
-        ("default: capture, servo, flight-grade sensors", default, "capture/servo", None),
-        ("the paper's Table 2: capture, servo, noise-free", paper, "capture/servo", Some(())),
+        ("default: capture, servo, flight-grade sensors", default, "default-mission", None),
+        ("the paper's Table 2: capture, servo, noise-free", paper, "paper-tables", Some(())),
     ];
-    for (label, cmp, case, paper_cols) in rows {
+    for (label, cmp, name, paper_cols) in rows {
+        let case = "capture/servo";
         let Some(c) = cmp.cases.iter().find(|c| c.name == case) else { continue };
         for (law, s, k) in [("RSMC", &c.rsmc, 1), ("CSMC", &c.csmc, 0)] {
             let theirs = paper_cols.map_or("—".to_string(), |_| format!("{:.3}", crate::compare::PAPER_TABLE2[k].2));
             let _ = writeln!(
                 m,
-                "| {label} | {law} | {:.3} | {:.4} | {:.1e} | {} | {theirs} |",
+                "| {label} | {law} | {:.3} | {:.4} | {:.1e} | {} | {theirs} | `sffr results run {name}` |",
                 s.cif,
                 s.energy_j,
                 worst(&s.ee_error_final_m),

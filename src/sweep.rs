@@ -126,7 +126,8 @@ pub struct Outcome {
     pub valve_switches: u64,
 }
 
-fn null_is_infinite<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+/// JSON writes ∞ as `null`; read it back as ∞.
+pub(crate) fn null_is_infinite<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
     Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::INFINITY))
 }
 
