@@ -146,6 +146,15 @@ pub struct StepTime {
     pub max_us: f64,
 }
 
+impl StepTime {
+    /// The quantiles of per-step times (µs), in any order.
+    fn of(mut t_us: Vec<f64>) -> Self {
+        t_us.sort_by(f64::total_cmp);
+        let at = |p: f64| quantile_sorted(&t_us, p);
+        StepTime { p50_us: at(0.5), p99_us: at(0.99), max_us: at(1.0) }
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ControlStep {
     pub rpem_rsmc: StepTime,
@@ -224,9 +233,7 @@ fn kernel_mode(cycles: usize, pause: std::time::Duration) -> StepTime {
         black_box(k.run());
         t_us.push(t.elapsed().as_secs_f64() * 1e6);
     }
-    t_us.sort_by(f64::total_cmp);
-    let at = |p: f64| quantile_sorted(&t_us, p);
-    StepTime { p50_us: at(0.5), p99_us: at(0.99), max_us: at(1.0) }
+    StepTime::of(t_us)
 }
 
 /// `pause`: slept before each timed step (zero: none).
@@ -257,9 +264,7 @@ fn control_mode(
         ls.advance(&u).map_err(|e| e.to_string())?;
         k += 1;
     }
-    t_us.sort_by(f64::total_cmp);
-    let at = |p: f64| quantile_sorted(&t_us, p);
-    Ok(StepTime { p50_us: at(0.5), p99_us: at(0.99), max_us: at(1.0) })
+    Ok(StepTime::of(t_us))
 }
 
 /// The paced run is at most [`PACED_CYCLES`] cycles (8 s at 250 Hz).
