@@ -16,9 +16,10 @@ use crate::record::MissionRecorder;
 use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, Sent, TelemetryContext};
 use msgs::config::LaunchConfig;
 use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
-use msgs::summary::FlightReport;
+use msgs::summary::{FlightReport, Restart};
 use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand};
 use reference::output_model::OutputModel;
+use reference::state::{Reader, State, StateError, Writer};
 use reference::types::N;
 use std::time::Instant;
 
@@ -53,6 +54,20 @@ pub struct Link {
 }
 
 impl Link {
+    /// The sequence number of the newest frame taken.
+    pub fn last_sequence(&self) -> Option<u64> {
+        self.last_seq
+    }
+
+    /// After a warm restart: as [`Link::take`], the frames the restored
+    /// state had already taken left out uncounted (the bus hands a new
+    /// subscriber the newest frame again).
+    pub fn take_after_restart(&mut self, frames: &[SensorFrame]) -> Option<SensorFrame> {
+        let seen = |f: &SensorFrame| self.last_seq.is_some_and(|s| f.header.sequence <= s);
+        let fresh = frames.iter().position(|f| !seen(f)).unwrap_or(frames.len());
+        self.take(&frames[fresh..])
+    }
+
     /// Newest valid frame among `frames` (oldest first), if any is new.
     /// Invalid frames are counted and dropped; a sequence number at or
     /// below the last one taken is a duplicate (or reordered) and dropped;
@@ -80,6 +95,11 @@ impl Link {
         newest
     }
 }
+
+reference::state_fields!(Link { frames, rejected, gaps, duplicates, last_seq });
+
+/// Warm restarts a report can list (later ones are counted in the last).
+pub const MAX_RESTARTS: usize = 16;
 
 /// Where the flight application's messages go.
 pub trait FlightPorts {
@@ -139,6 +159,14 @@ pub struct FlightApp {
     /// The law's step time in the last cycle (ns); None when none ran.
     law_ns: Option<u64>,
     started: Instant,
+    /// The last command sent, as sent (a warm restart in lockstep sends it again).
+    last_command: ActuatorCommand,
+    restarts: [Restart; MAX_RESTARTS],
+    n_restarts: usize,
+    /// Restored, no command sent yet: when the last one before the crash went (monotonic ns).
+    outage_from_ns: Option<u64>,
+    /// Why this process started cold although a checkpoint was there.
+    cold_reason: Option<String>,
 }
 
 impl FlightApp {
@@ -177,7 +205,91 @@ impl FlightApp {
             timing,
             law_ns: None,
             started: Instant::now(),
+            last_command: ActuatorCommand::default(),
+            restarts: [Restart::default(); MAX_RESTARTS],
+            n_restarts: 0,
+            outage_from_ns: None,
+            cold_reason: None,
         })
+    }
+
+    /// Control cycles run so far.
+    pub fn cycles_done(&self) -> u64 {
+        self.cycle
+    }
+
+    /// Run one journaled cycle again (a warm restart): the link as it was
+    /// after that cycle's frames were taken, its telecommands, the cycle;
+    /// nothing is sent.
+    pub fn replay(&mut self, link: Link, frame: Option<SensorFrame>, telecommands: &[Telecommand]) {
+        self.link = link;
+        let mut quiet = Quiet;
+        for t in telecommands {
+            let Ok(()) = self.telecommand(t, &mut quiet);
+        }
+        let Ok(_) = self.cycle(frame, &mut quiet, LoopStats::default);
+    }
+
+    /// A restored application flies on: the restart is recorded, and the
+    /// first command sent closes its outage (a WARM_RESTART event).
+    /// `frames_missed`: frames the plant sent meanwhile that it never saw
+    /// (then the estimator's histories restart, as after SAFE).
+    pub fn resume(&mut self, snapshot_cycle: u64, replayed: u64, last_command_ns: u64, frames_missed: u64) {
+        let r = Restart {
+            sim_time_s: self.frame.header.sim_time_s,
+            cycle: self.cycle,
+            snapshot_cycle,
+            replayed_cycles: replayed,
+            outage_ms: f64::NAN,
+            frames_missed,
+        };
+        self.restarts[self.n_restarts.min(MAX_RESTARTS - 1)] = r;
+        self.n_restarts = (self.n_restarts + 1).min(MAX_RESTARTS);
+        self.outage_from_ns = Some(last_command_ns);
+        if frames_missed > 0 {
+            self.ctl.restart_after_gap();
+        }
+    }
+
+    /// Send the last command again (lockstep, after a warm restart: the
+    /// plant takes it only if it had not).
+    pub fn resend_last_command<P: FlightPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
+        let c = self.last_command;
+        self.sent_now(ports)?;
+        ports.command(&c)
+    }
+
+    /// The warm restarts of this mission so far.
+    pub fn restarts(&self) -> &[Restart] {
+        &self.restarts[..self.n_restarts]
+    }
+
+    /// A command goes out now: the first after a warm restart ends its outage.
+    fn sent_now<P: FlightPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
+        let Some(from) = self.outage_from_ns.take() else { return Ok(()) };
+        let now = runtime::clock::mono_ns();
+        let ms = if from > 0 && now >= from { (now - from) as f64 / 1e6 } else { f64::NAN };
+        if let Some(r) = self.n_restarts.checked_sub(1).map(|i| &mut self.restarts[i]) {
+            r.outage_ms = ms;
+        }
+        let r = self.restarts().last().copied().unwrap_or_default();
+        tracing::warn!(
+            outage_ms = ms,
+            cycle = r.cycle,
+            sim_time_s = r.sim_time_s,
+            replayed_cycles = r.replayed_cycles,
+            frames_missed = r.frames_missed,
+            "warm restart: flying on"
+        );
+        let text = format!("outage {ms:.0} ms, {} frames missed", r.frames_missed);
+        self.event(ports, EventKind::WarmRestart, &text)
+    }
+
+    /// Started cold although a checkpoint was there: a COLD_START event and the report say why.
+    pub fn cold_start<P: FlightPorts>(&mut self, ports: &mut P, why: &str) -> Result<(), P::Error> {
+        tracing::warn!(reason = why, "cold start: the checkpoint was refused");
+        self.cold_reason = Some(why.to_string());
+        self.event(ports, EventKind::ColdStart, why)
     }
 
     /// Control cycles in the mission.
@@ -224,12 +336,10 @@ impl FlightApp {
     fn command<P: FlightPorts>(&mut self, ports: &mut P, u: [f64; N], m: Mode) -> Result<(), P::Error> {
         let header = self.headers.next(FlightTopic::Command, self.frame.header.sim_time_s);
         self.sent = u;
-        ports.command(&ActuatorCommand {
-            header,
-            command: u,
-            mode: m.code(),
-            sensor_sequence: self.frame.header.sequence,
-        })
+        self.last_command =
+            ActuatorCommand { header, command: u, mode: m.code(), sensor_sequence: self.frame.header.sequence };
+        self.sent_now(ports)?;
+        ports.command(&self.last_command)
     }
 
     fn send_telemetry<P: FlightPorts>(&mut self, ports: &mut P, loop_stats: LoopStats) -> Result<(), P::Error> {
@@ -456,8 +566,85 @@ impl FlightApp {
         self.send_telemetry(ports, loop_stats)?;
         self.event(ports, EventKind::MissionEnd, "mission_end")?;
         let t = self.frame.header.sim_time_s;
+        let restarts = self.restarts().to_vec();
         let mut report = self.rec.finish(cfg, &self.ctl, t, timed.then_some(wall_s));
         report.commands = self.gate.counters;
+        report.restarts = restarts;
+        report.cold_start = self.cold_reason;
         Ok(report)
+    }
+}
+
+/// Ports that drop everything: a journaled cycle replayed.
+struct Quiet;
+
+impl FlightPorts for Quiet {
+    type Error = std::convert::Infallible;
+    fn command(&mut self, _: &ActuatorCommand) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn telemetry(&mut self, _: &Telemetry) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn event(&mut self, _: &Event) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    fn ack(&mut self, _: &CommandAck) -> Result<(), Self::Error> {
+        Ok(())
+    }
+}
+
+/// What a warm start needs: the link, the controller's state, the figures
+/// so far, the headers' numbering, the newest frame, the mode and the
+/// operator's request, the telecommand gate (each sender's last accepted
+/// sequence, the rate limiter, its counts), the cycle count, the last
+/// command and the restarts. Built from the mission file: the rest.
+impl State for FlightApp {
+    fn save(&self, w: &mut Writer) {
+        self.link.save(w);
+        self.ctl.save(w);
+        self.rec.save(w);
+        self.headers.save(w);
+        self.frame.save(w);
+        self.mode.save(w);
+        self.request.save(w);
+        self.gate.save(w);
+        self.stale.save(w);
+        self.tel_every.save(w);
+        self.have_cycle.save(w);
+        self.counters.save(w);
+        self.resets_seen.save(w);
+        self.fallbacks_seen.save(w);
+        self.sent.save(w);
+        self.cycle.save(w);
+        self.last_command.save(w);
+        self.restarts.save(w);
+        self.n_restarts.save(w);
+    }
+
+    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
+        self.link.load(r)?;
+        self.ctl.load(r)?;
+        self.rec.load(r)?;
+        self.headers.load(r)?;
+        self.frame.load(r)?;
+        self.mode.load(r)?;
+        self.request.load(r)?;
+        self.gate.load(r)?;
+        self.stale.load(r)?;
+        self.tel_every.load(r)?;
+        self.have_cycle.load(r)?;
+        self.counters.load(r)?;
+        self.resets_seen.load(r)?;
+        self.fallbacks_seen.load(r)?;
+        self.sent.load(r)?;
+        self.cycle.load(r)?;
+        self.last_command.load(r)?;
+        self.restarts.load(r)?;
+        self.n_restarts.load(r)?;
+        if self.n_restarts > MAX_RESTARTS {
+            return Err(StateError::Shape("the restart count"));
+        }
+        Ok(())
     }
 }

@@ -144,6 +144,8 @@ impl CommandGate {
     }
 }
 
+reference::state_fields!(CommandGate { tokens, senders, n_senders, counters });
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -10,6 +10,7 @@ use msgs::Measurement;
 use reference::output_model::{actuators_from_generalized, OutputModel};
 use reference::outputs::{measured_outputs, tracking_errors};
 use reference::plan::Plan;
+use reference::state::{Reader, State, StateError, Writer};
 use reference::types::{ArmOutputs, Desired, MatN, VecN, N, N_BASE};
 
 /// Where f̂ and B̂ come from.
@@ -614,4 +615,61 @@ pub fn measurement_q(m: &Measurement) -> ([f64; 15], [f64; N]) {
     v[0..6].copy_from_slice(&m.base_twist);
     v[N_BASE..N].copy_from_slice(&m.joint_rate_radps);
     (q, v)
+}
+
+reference::state_fields!(Cycle {
+    time_s,
+    desired,
+    y,
+    e,
+    s,
+    eta,
+    k,
+    command,
+    prediction_error,
+    b1_dominant,
+    d_diag,
+    k_fallback,
+});
+
+/// What changes in a mission: the identified model (the flight model and
+/// the priors come from the mission file), the law's, the modulators' and
+/// the navigation filter's state, the target fit. The plan is the cold
+/// one re-aimed as the fit had re-aimed it.
+impl State for Controller {
+    fn save(&self, w: &mut Writer) {
+        if let Estimator::Rpem { model, .. } = &self.estimator {
+            model.save(w);
+        }
+        self.last.save(w);
+        self.modulator.save(w);
+        self.pwpf.save(w);
+        self.law.save(w);
+        self.target.save(w);
+        self.arms.save(w);
+        self.cycles.save(w);
+        self.restart.save(w);
+        self.fallbacks.save(w);
+        self.navigation.save(w);
+    }
+
+    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
+        if let Estimator::Rpem { model, .. } = &mut self.estimator {
+            model.load(r)?;
+        }
+        self.last.load(r)?;
+        self.modulator.load(r)?;
+        self.pwpf.load(r)?;
+        self.law.load(r)?;
+        self.target.load(r)?;
+        self.arms.load(r)?;
+        self.cycles.load(r)?;
+        self.restart.load(r)?;
+        self.fallbacks.load(r)?;
+        self.navigation.load(r)?;
+        if let Some(t) = &self.target {
+            t.reapply(&mut self.plan);
+        }
+        Ok(())
+    }
 }

@@ -335,3 +335,17 @@ impl DirectModel {
         self.models.iter().map(|m| m.resets).sum()
     }
 }
+
+reference::state_fields!(Stats { n, mean, m2 });
+reference::state_fields!(DirectModel {
+    models,
+    stats,
+    innovation_var,
+    innovation_cov1,
+    e_last,
+    coupling,
+    dominant,
+    primary,
+    b1_last,
+    s_last,
+});

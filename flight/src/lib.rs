@@ -19,8 +19,10 @@
 //! * [`mode`]: NOMINAL and SAFE(cause), the transitions in one `match` and their table.
 //! * [`commanding`]: the telecommand gate (rate limit, replay, window, mode rules).
 //! * [`app`]: one cycle of the rate group (link, SAFE, law, telemetry, events).
+//! * [`checkpoint`]: the warm-restart checkpoint (snapshots and a journal) and its restore.
 
 pub mod app;
+pub mod checkpoint;
 pub mod commanding;
 pub mod controller;
 pub mod direct_model;

@@ -19,6 +19,7 @@
 //! the frame in hand (`Controller::restart_after_gap`).
 
 use msgs::telecommand::SENDER_LEN;
+use reference::state::{Reader, State, StateError, Writer};
 
 /// Why the flight is in SAFE.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -109,6 +110,53 @@ impl FlightMode {
 
     pub fn is_safe(self) -> bool {
         matches!(self, FlightMode::Safe(_))
+    }
+}
+
+impl State for FlightMode {
+    fn save(&self, w: &mut Writer) {
+        w.u64(match self {
+            FlightMode::Nominal => 0,
+            FlightMode::Safe(SafeCause::StaleSensors) => 1,
+            FlightMode::Safe(SafeCause::Commanded) => 2,
+            FlightMode::Safe(SafeCause::Abort) => 3,
+        });
+    }
+    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
+        *self = match r.u64()? {
+            0 => FlightMode::Nominal,
+            1 => FlightMode::Safe(SafeCause::StaleSensors),
+            2 => FlightMode::Safe(SafeCause::Commanded),
+            3 => FlightMode::Safe(SafeCause::Abort),
+            _ => return Err(StateError::Shape("a flight mode")),
+        };
+        Ok(())
+    }
+}
+
+impl State for Request {
+    fn save(&self, w: &mut Writer) {
+        let (code, sender, sequence) = match *self {
+            Request::None => (0, [0; SENDER_LEN], 0),
+            Request::Safe => (1, [0; SENDER_LEN], 0),
+            Request::Abort { sender, sequence } => (2, sender, sequence),
+        };
+        w.u64(code);
+        sender.save(w);
+        sequence.save(w);
+    }
+    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
+        let code = r.u64()?;
+        let (mut sender, mut sequence) = ([0; SENDER_LEN], 0u64);
+        sender.load(r)?;
+        sequence.load(r)?;
+        *self = match code {
+            0 => Request::None,
+            1 => Request::Safe,
+            2 => Request::Abort { sender, sequence },
+            _ => return Err(StateError::Shape("an operator request")),
+        };
+        Ok(())
     }
 }
 

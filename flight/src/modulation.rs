@@ -12,7 +12,7 @@
 use msgs::config::Pwpf as PwpfParams;
 use reference::types::{VecN, N};
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct DeadZoneModulator {
     /// Input threshold per actuator (0 = channel not modulated).
     pub threshold: VecN,
@@ -57,7 +57,7 @@ impl DeadZoneModulator {
 /// dead zone u_on A / K_m (Wie, *Space Vehicle Dynamics and Control*,
 /// §7.3), so the valves see whole pulses whose mean is the law's command
 /// instead of a threshold on it. No allocation per step.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct Pwpf {
     /// Rated thrust per base axis (N, N·m).
     pub amplitude: [f64; 6],
@@ -108,6 +108,9 @@ impl Pwpf {
         self.y = [0.0; 6];
     }
 }
+
+reference::state_fields!(DeadZoneModulator { acc });
+reference::state_fields!(Pwpf { f, y });
 
 #[cfg(test)]
 mod tests {

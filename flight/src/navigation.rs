@@ -139,6 +139,8 @@ impl Navigation {
     }
 }
 
+reference::state_fields!(Navigation { last, frames });
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -129,6 +129,10 @@ impl MissionRecorder {
             },
             r#loop: None,
             realtime_setup: None,
+            restarts: Vec::new(),
+            cold_start: None,
         }
     }
 }
+
+reference::state_fields!(MissionRecorder { metrics, pending });

@@ -676,3 +676,25 @@ impl SmallCopy for [f64] {
         (out, self.len())
     }
 }
+
+reference::state_fields!(Hist { raw, filt });
+// The scratch of an update (φ, ψ, Pψ, Dψ, a, b, θ_old) is rebuilt before it is read.
+reference::state_fields!(Rpem {
+    theta,
+    q,
+    dq,
+    r1,
+    r2,
+    r1_t,
+    prior_theta,
+    prior_p,
+    p_cap,
+    y,
+    u,
+    w,
+    e,
+    v,
+    projections,
+    resets,
+    cap_events,
+});

@@ -140,3 +140,15 @@ pub fn telemetry(
         rpem_b0,
     }
 }
+
+reference::state_fields!(FlightHeaders { next });
+reference::state_fields!(LinkCounters {
+    frames,
+    rejected,
+    gaps,
+    duplicates,
+    cycle,
+    last_frame_cycle,
+    safe_entered_cycle,
+    safe_entries,
+});

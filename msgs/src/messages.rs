@@ -216,6 +216,8 @@ wire_enum! {
         CommandAccepted = 9, "COMMAND_ACCEPTED";
         CommandRejected = 10, "COMMAND_REJECTED";
         CommandsDropped = 11, "COMMANDS_DROPPED";
+        WarmRestart = 12, "WARM_RESTART";
+        ColdStart = 13, "COLD_START";
     }
 }
 
@@ -226,7 +228,9 @@ impl EventKind {
             | EventKind::EstimatorReset
             | EventKind::ControlFallback
             | EventKind::CommandRejected
-            | EventKind::CommandsDropped => Severity::Warning,
+            | EventKind::CommandsDropped
+            | EventKind::WarmRestart
+            | EventKind::ColdStart => Severity::Warning,
             EventKind::MissionStart | EventKind::MissionEnd | EventKind::SafeLeft | EventKind::CommandAccepted => {
                 Severity::Activity
             }
@@ -245,6 +249,8 @@ impl EventKind {
             EventKind::CommandAccepted => "command accepted: {code}",
             EventKind::CommandRejected => "command rejected: {code}",
             EventKind::CommandsDropped => "commands beyond the rate limit dropped ({code})",
+            EventKind::WarmRestart => "flight restarted from its checkpoint ({code})",
+            EventKind::ColdStart => "flight started cold: {code}",
         }
     }
 }

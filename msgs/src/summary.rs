@@ -143,6 +143,49 @@ pub struct FlightReport {
     /// The real-time setup in effect (absent in one process).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime_setup: Option<RealtimeInEffect>,
+    /// Each warm restart of the flight process during the mission, oldest first.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub restarts: Vec<Restart>,
+    /// Why this process started cold although a checkpoint was there
+    /// (absent: a warm start, or no checkpoint to refuse).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cold_start: Option<String>,
+}
+
+/// One warm restart of the flight process (docs/design/warm-restart.md).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Restart {
+    /// Mission time of the newest frame the restored state had flown on (s).
+    pub sim_time_s: f64,
+    /// Control cycles flown before the crash (the restored state's).
+    pub cycle: u64,
+    /// Cycles the snapshot held and the journal's cycles replayed after it.
+    pub snapshot_cycle: u64,
+    pub replayed_cycles: u64,
+    /// Outage: the last command before the crash to the first after it
+    /// (ms, CLOCK_MONOTONIC of both processes).
+    pub outage_ms: f64,
+    /// Sensor frames the plant sent during the outage, never flown on.
+    pub frames_missed: u64,
+}
+
+/// How `sffr launch` supervised the flight process (present when it
+/// restarted it or gave up).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct Supervision {
+    /// The policy: restarts allowed within the window (s).
+    pub max_restarts: u32,
+    pub window_s: f64,
+    /// Each abnormal exit of a flight process, as the launcher saw it.
+    pub flight_exits: Vec<String>,
+    /// The flight's record of each warm restart.
+    pub restarts: Vec<Restart>,
+    /// Why the last flight process started cold, if it did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cold_start: Option<String>,
+    /// Why the launcher stopped restarting (the mission was aborted).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gave_up: Option<String>,
 }
 
 /// Tracking figures of one mission, from the sensor frames (flight side)
@@ -228,6 +271,13 @@ pub struct PlantReport {
     /// The real-time setup in effect (absent in one process).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime_setup: Option<RealtimeInEffect>,
+    /// A plant on its own clock: time it held zero because no command came
+    /// within `runtime.command_timeout_periods` (s), and how many times
+    /// that began.
+    #[serde(default)]
+    pub zero_command_s: f64,
+    #[serde(default)]
+    pub command_timeouts: u64,
 }
 
 /// The real-time setup in effect in one process: what the host granted,
@@ -336,6 +386,14 @@ pub struct Summary {
     /// Each process's real-time setup in effect (absent in one process).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime_setup: Option<RealtimeSetups>,
+    /// See [`PlantReport::zero_command_s`] and [`PlantReport::command_timeouts`].
+    #[serde(default)]
+    pub zero_command_s: f64,
+    #[serde(default)]
+    pub command_timeouts: u64,
+    /// Restarts of the flight process (`sffr launch`; absent when none died).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supervision: Option<Supervision>,
 }
 
 impl Summary {
@@ -400,6 +458,13 @@ impl Summary {
             rig_to_command_us: p.rig_to_command_us,
             realtime_setup: (f.realtime_setup.is_some() || p.realtime_setup.is_some())
                 .then_some(RealtimeSetups { flight: f.realtime_setup, plant: p.realtime_setup }),
+            zero_command_s: p.zero_command_s,
+            command_timeouts: p.command_timeouts,
+            supervision: (!f.restarts.is_empty() || f.cold_start.is_some()).then(|| Supervision {
+                restarts: f.restarts,
+                cold_start: f.cold_start,
+                ..Default::default()
+            }),
         }
     }
 }

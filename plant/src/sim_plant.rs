@@ -53,6 +53,8 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
         sensor_to_command_us: None,
         rig_to_command_us: None,
         realtime_setup: None,
+        zero_command_s: 0.0,
+        command_timeouts: 0,
     }
 }
 
@@ -96,6 +98,9 @@ struct Hold {
     u: [f64; N],
     steps_since_valid: u64,
     timeout_steps: u64,
+    /// Steps held at zero for the timeout, and the times that began.
+    zero_steps: u64,
+    timeouts: u64,
 }
 
 impl SimPlant {
@@ -130,6 +135,8 @@ impl SimPlant {
                 u: [0.0; N],
                 steps_since_valid: 0,
                 timeout_steps: cfg.runtime.command_timeout_periods as u64 * cfg.substeps() as u64,
+                zero_steps: 0,
+                timeouts: 0,
             },
         }
     }
@@ -142,6 +149,8 @@ impl SimPlant {
             onoff_switches: self.truth.switches().to_vec(),
             thruster_impulse_ns: self.truth.thruster_impulse_ns(),
             truth: Some(self.score.report()),
+            zero_command_s: self.hold.zero_steps as f64 * self.dt,
+            command_timeouts: self.hold.timeouts,
             ..self.report0.clone()
         }
     }
@@ -206,7 +215,13 @@ impl SimPlant {
 
     /// One plant step under `u`.
     pub fn step(&mut self, u: &[f64; N]) -> Result<&nalgebra::DVector<f64>, DynamicsFailure> {
+        if self.command_timed_out() {
+            self.hold.zero_steps += 1;
+        }
         self.hold.steps_since_valid += 1;
+        if self.hold.steps_since_valid == self.hold.timeout_steps + 1 {
+            self.hold.timeouts += 1;
+        }
         let time_s = self.truth.time_s;
         self.truth.step(u, self.dt).map_err(|source| DynamicsFailure { time_s, source })
     }

@@ -21,6 +21,7 @@
 //! * [`mission`]: a mission file's start and nominal motion (what the
 //!   truth starts from; the nominal energy without the truth).
 //! * [`metrics`]: the figures of merit (§4.5).
+//! * [`state`]: the codec of the flight's warm-restart checkpoints.
 
 pub mod metrics;
 pub mod mission;
@@ -30,6 +31,7 @@ pub mod outputs;
 pub mod plan;
 pub mod quintic;
 pub mod robot;
+pub mod state;
 pub mod target_fit;
 pub mod types;
 

@@ -130,3 +130,18 @@ impl Metrics {
         (self.sum_e2 / self.cycles as f64).map(f64::sqrt)
     }
 }
+
+crate::state_fields!(Metrics {
+    cycles,
+    sum_e2,
+    tracking_max,
+    total_variation,
+    sign_changes_u,
+    sign_changes_s,
+    beyond_s_act,
+    prev_u,
+    prev_s,
+    ee_error_max_after_settle_m,
+    ee_error_final_m,
+    diverged,
+});

@@ -86,6 +86,20 @@ impl TargetTracker {
     }
 }
 
+crate::state_fields!(LineFit3 { n, st, stt, sx, stx });
+crate::state_fields!(TargetTracker { fit, refitted });
+
+impl TargetTracker {
+    /// After a checkpoint was loaded into a tracker and the plan it was
+    /// built beside: the re-aim it had made at release, made again (the
+    /// fit decides it, so the plan comes out as it was).
+    pub fn reapply(&self, plan: &mut Plan) {
+        if let (true, Plan::Capture(p), Some((p0, v))) = (self.refitted, plan, self.fit.solve()) {
+            p.refit_target(p0, v);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -37,3 +37,5 @@ pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     let g: BoundaryLayerGains = super::gains(cfg, ControllerKind::BlSmc)?;
     Ok(Box::new(BoundaryLayer { phi: check_per_output("bl-smc", "boundary_layer", &g.boundary_layer, false)? }))
 }
+
+reference::state_fields!(BoundaryLayer {});

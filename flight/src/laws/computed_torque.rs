@@ -52,3 +52,5 @@ pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     let g: ComputedTorqueGains = super::gains(cfg, ControllerKind::CtcPd)?;
     Ok(Box::new(ComputedTorque { omega: check_per_output("ctc-pd", "omega", &g.omega, false)? }))
 }
+
+reference::state_fields!(ComputedTorque {});

@@ -20,6 +20,7 @@
 
 use crate::controller::Gains;
 use msgs::config::{ControllerKind, LaunchConfig};
+use reference::state::State;
 use reference::types::{Desired, VecN};
 use serde::de::DeserializeOwned;
 
@@ -29,8 +30,9 @@ pub mod smc;
 pub mod super_twisting;
 pub mod tanh_smc;
 
-/// One control law.
-pub trait ControlLaw: Send {
+/// One control law; its internal state ([`State`], none for most laws)
+/// goes into the flight's warm-restart checkpoint.
+pub trait ControlLaw: Send + State {
     /// The reaching gain η_i for sliding distance `s` (output units / s²):
     /// the conventional constant η0 unless the law regulates it.
     fn eta(&self, g: &Gains, i: usize, s: f64) -> f64 {
@@ -133,50 +135,6 @@ pub fn sgn(x: f64) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_controller_is_registered_once() {
-        for k in ControllerKind::ALL {
-            assert_eq!(REGISTRY.iter().filter(|e| e.kind == *k).count(), 1, "{k}");
-        }
-    }
-
-    #[test]
-    fn the_mission_files_law_tables_are_the_defaults() {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
-        let cfg = LaunchConfig::load(std::path::Path::new(path), &[]).unwrap();
-        assert_eq!(
-            gains::<boundary_layer::BoundaryLayerGains>(&cfg, ControllerKind::BlSmc).unwrap(),
-            Default::default()
-        );
-        assert_eq!(
-            gains::<super_twisting::SuperTwistingGains>(&cfg, ControllerKind::StSmc).unwrap(),
-            Default::default()
-        );
-        assert_eq!(
-            gains::<computed_torque::ComputedTorqueGains>(&cfg, ControllerKind::CtcPd).unwrap(),
-            Default::default()
-        );
-        assert_eq!(gains::<tanh_smc::TanhGains>(&cfg, ControllerKind::TanhSmc).unwrap(), Default::default());
-        assert_eq!(gains::<smc::RsmcGains>(&cfg, ControllerKind::Rsmc).unwrap(), Default::default());
-        check(&cfg).unwrap();
-    }
-
-    #[test]
-    fn bad_gains_name_the_law_table_and_key() {
-        let cfg = LaunchConfig::from_toml("[laws.bl-smc]\nboundary_layer = [1.0]\n", "m.toml", &[]).unwrap();
-        let e = check(&cfg).unwrap_err().to_string();
-        assert_eq!(e, "laws.bl-smc: boundary_layer: needs 14 entries (one per output), got 1");
-        let cfg = LaunchConfig::from_toml("[laws.st-smc]\nk3 = 1.0\n", "m.toml", &[]).unwrap();
-        assert!(check(&cfg).unwrap_err().to_string().starts_with("laws.st-smc: unknown field `k3`"));
-        let cfg = LaunchConfig::from_toml("[laws.rsmc]\nnoise_band_sigmas = -1.0\n", "m.toml", &[]).unwrap();
-        assert_eq!(check(&cfg).unwrap_err().to_string(), "laws.rsmc: noise_band_sigmas: must be ≥ 0, got -1");
-    }
-}
-
-#[cfg(test)]
 mod double_integrator {
     //! The laws on a double integrator with a known disturbance.
     use super::*;
@@ -265,5 +223,49 @@ mod double_integrator {
         // CSMC on the same plant switches by 2K every few steps.
         let (_, dw_c) = run(&mut smc::SlidingMode { regulated: false, band: None }, 10.0);
         assert!(dw_c[6000..].iter().filter(|&&d| d > 0.9).count() > 100);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_controller_is_registered_once() {
+        for k in ControllerKind::ALL {
+            assert_eq!(REGISTRY.iter().filter(|e| e.kind == *k).count(), 1, "{k}");
+        }
+    }
+
+    #[test]
+    fn the_mission_files_law_tables_are_the_defaults() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../launch.toml");
+        let cfg = LaunchConfig::load(std::path::Path::new(path), &[]).unwrap();
+        assert_eq!(
+            gains::<boundary_layer::BoundaryLayerGains>(&cfg, ControllerKind::BlSmc).unwrap(),
+            Default::default()
+        );
+        assert_eq!(
+            gains::<super_twisting::SuperTwistingGains>(&cfg, ControllerKind::StSmc).unwrap(),
+            Default::default()
+        );
+        assert_eq!(
+            gains::<computed_torque::ComputedTorqueGains>(&cfg, ControllerKind::CtcPd).unwrap(),
+            Default::default()
+        );
+        assert_eq!(gains::<tanh_smc::TanhGains>(&cfg, ControllerKind::TanhSmc).unwrap(), Default::default());
+        assert_eq!(gains::<smc::RsmcGains>(&cfg, ControllerKind::Rsmc).unwrap(), Default::default());
+        check(&cfg).unwrap();
+    }
+
+    #[test]
+    fn bad_gains_name_the_law_table_and_key() {
+        let cfg = LaunchConfig::from_toml("[laws.bl-smc]\nboundary_layer = [1.0]\n", "m.toml", &[]).unwrap();
+        let e = check(&cfg).unwrap_err().to_string();
+        assert_eq!(e, "laws.bl-smc: boundary_layer: needs 14 entries (one per output), got 1");
+        let cfg = LaunchConfig::from_toml("[laws.st-smc]\nk3 = 1.0\n", "m.toml", &[]).unwrap();
+        assert!(check(&cfg).unwrap_err().to_string().starts_with("laws.st-smc: unknown field `k3`"));
+        let cfg = LaunchConfig::from_toml("[laws.rsmc]\nnoise_band_sigmas = -1.0\n", "m.toml", &[]).unwrap();
+        assert_eq!(check(&cfg).unwrap_err().to_string(), "laws.rsmc: noise_band_sigmas: must be ≥ 0, got -1");
     }
 }

@@ -40,7 +40,7 @@ impl Default for RsmcGains {
 }
 
 /// The running estimate of the noise on each s_i.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct NoiseBand {
     pub sigmas: f64,
     pub time_s: f64,
@@ -137,6 +137,9 @@ pub fn build_rsmc(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
 pub fn build_csmc(_: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     Ok(Box::new(SlidingMode { regulated: false, band: None }))
 }
+
+reference::state_fields!(NoiseBand { prev_s, prev_ds, prev_dds, cov1 });
+reference::state_fields!(SlidingMode { band });
 
 #[cfg(test)]
 mod tests {

@@ -63,3 +63,5 @@ pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
         check_per_output("st-smc", "k2", &g.k2, true)?,
     )))
 }
+
+reference::state_fields!(SuperTwisting { v });

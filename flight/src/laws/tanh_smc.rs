@@ -38,6 +38,8 @@ pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     Ok(Box::new(TanhSmc { epsilon: check_per_output("tanh-smc", "epsilon", &g.epsilon, false)? }))
 }
 
+reference::state_fields!(TanhSmc {});
+
 #[cfg(test)]
 mod tests {
     use super::*;

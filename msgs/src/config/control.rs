@@ -19,6 +19,41 @@ pub struct Flight {
     pub navigation: Navigation,
     /// The on-off thrusters' pulse modulator.
     pub pwpf: Pwpf,
+    /// The warm-restart checkpoint the flight process writes.
+    pub checkpoint: Checkpoint,
+}
+
+/// `[flight.checkpoint]`: the flight process's warm-restart checkpoint
+/// (`flight::checkpoint`, docs/design/warm-restart.md): every cycle's
+/// inputs journaled, a snapshot of the whole state every `snapshot_every`
+/// cycles, in a shared-memory file a crashed process leaves behind.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Checkpoint {
+    /// Write it, and warm-start from it (default true).
+    pub enabled: bool,
+    /// Cycles between snapshots (default 25, 0.1 s at 250 Hz); a restore
+    /// replays at most twice this many cycles of the journal.
+    pub snapshot_every: u32,
+    /// The file; "" = `/dev/shm/sffr-<instance>.flight-checkpoint`.
+    pub path: String,
+}
+
+impl Default for Checkpoint {
+    fn default() -> Self {
+        Self { enabled: true, snapshot_every: 25, path: String::new() }
+    }
+}
+
+impl Checkpoint {
+    /// The file of `instance`'s checkpoint.
+    pub fn file(&self, instance: &str) -> std::path::PathBuf {
+        if self.path.is_empty() {
+            std::path::PathBuf::from(format!("/dev/shm/sffr-{instance}.flight-checkpoint"))
+        } else {
+            std::path::PathBuf::from(&self.path)
+        }
+    }
 }
 
 impl Default for Flight {
@@ -29,6 +64,7 @@ impl Default for Flight {
             commands: Commands::default(),
             navigation: Navigation::default(),
             pwpf: Pwpf::default(),
+            checkpoint: Checkpoint::default(),
         }
     }
 }
@@ -200,6 +236,9 @@ impl Flight {
         }
         if !(p.u_off >= 0.0 && p.u_off < p.u_on) {
             return Err(c.bad("flight.pwpf.u_off", format!("must be in [0, u_on = {}), got {}", p.u_on, p.u_off)));
+        }
+        if self.checkpoint.snapshot_every == 0 {
+            return Err(c.bad("flight.checkpoint.snapshot_every", "must be ≥ 1 cycle".into()));
         }
         self.realtime.validate(c, "flight.realtime")
     }

@@ -75,6 +75,27 @@ pub struct Runtime {
     /// each period starts, then spin on the clock to it (a busy CPU for
     /// that margin each period); 0 = sleep only. Never used in lockstep.
     pub realtime_spin_us: u32,
+    /// How `sffr launch` restarts a flight process that dies.
+    pub restart: RestartPolicy,
+}
+
+/// `[runtime.restart]`: `sffr launch` restarts a flight process that exits
+/// abnormally (a signal, a panic, an unexpected code) — at most
+/// `max_restarts` within any `window_s`; one more and the mission is
+/// aborted (END from the last checkpoint, the plant at zero).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RestartPolicy {
+    /// Restarts allowed within the window (0 = a dead flight ends the mission).
+    pub max_restarts: u32,
+    /// The window (s, wall clock).
+    pub window_s: f64,
+}
+
+impl Default for RestartPolicy {
+    fn default() -> Self {
+        Self { max_restarts: 3, window_s: 60.0 }
+    }
 }
 
 impl Default for Runtime {
@@ -89,6 +110,7 @@ impl Default for Runtime {
             lockstep_spin_us: 200,
             frame_lead_us: 300,
             realtime_spin_us: 0,
+            restart: RestartPolicy::default(),
         }
     }
 }
@@ -121,6 +143,9 @@ impl Runtime {
             return Err(
                 c.bad("runtime", "stale_cycles, command_timeout_periods and telemetry_every must be ≥ 1".into())
             );
+        }
+        if !(self.restart.window_s > 0.0) {
+            return Err(c.bad("runtime.restart.window_s", format!("must be > 0 s, got {}", self.restart.window_s)));
         }
         Ok(())
     }
