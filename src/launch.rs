@@ -1,6 +1,9 @@
 //! `sffr launch`: start the sibling binaries `plant`, `flight` and the
-//! headless `ground monitor` (and `ground record`), supervise them, and
-//! join the flight's and the plant's reports into `summary.json`.
+//! headless `ground monitor` (and `ground record`), supervise them —
+//! a flight process that dies is started again under the mission's
+//! restart policy (`[runtime.restart]`) and warm-starts from its checkpoint
+//! (docs/design/warm-restart.md) — and join the flight's and the plant's
+//! reports into `summary.json`.
 
 use runtime::ConfigArgs;
 use std::path::{Path, PathBuf};
@@ -159,6 +162,92 @@ struct Processes {
     flight: Child,
     ground: Child,
     recorder: Option<Child>,
+    /// How the flight process is started (again).
+    flight_args: FlightArgs,
+    supervisor: Supervisor,
+}
+
+/// What starting a flight process takes.
+struct FlightArgs {
+    config: ConfigArgs,
+    out: String,
+}
+
+impl FlightArgs {
+    fn spawn(&self, extra: &[&str]) -> Result<Child, String> {
+        let mut args = vec!["--out", &self.out];
+        args.extend_from_slice(extra);
+        spawn("flight", &["run"], &self.config, &args)
+    }
+}
+
+/// The restart policy at work: when flight processes died, and whether
+/// the launcher gave up.
+struct Supervisor {
+    policy: msgs::config::RestartPolicy,
+    started: Instant,
+    restarts: Vec<Instant>,
+    exits: Vec<String>,
+    gave_up: Option<String>,
+}
+
+/// How a flight process ended, for the log and the summary.
+fn describe(status: &ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(101), _) => "exit code 101 (a panic)".into(),
+        (Some(c), _) => format!("exit code {c}"),
+        (None, Some(9)) => "killed by SIGKILL".into(),
+        (None, Some(11)) => "killed by SIGSEGV".into(),
+        (None, Some(6)) => "killed by SIGABRT".into(),
+        (None, Some(s)) => format!("killed by signal {s}"),
+        (None, None) => status.to_string(),
+    }
+}
+
+/// A flight exit the mission may survive: a signal, a panic or any code
+/// but the documented ones (0 ended, 2 bad input, 3 aborted).
+fn restartable(status: &ExitStatus) -> bool {
+    !matches!(status.code(), Some(0) | Some(2) | Some(3))
+}
+
+impl Supervisor {
+    fn new(policy: msgs::config::RestartPolicy) -> Self {
+        Self { policy, started: Instant::now(), restarts: Vec::new(), exits: Vec::new(), gave_up: None }
+    }
+
+    /// A flight process died with `status`: may it be started again?
+    fn allow(&mut self, status: &ExitStatus) -> bool {
+        let now = Instant::now();
+        let at = now.duration_since(self.started).as_secs_f64();
+        self.exits.push(format!("{at:.3} s after launch: {}", describe(status)));
+        let window = Duration::from_secs_f64(self.policy.window_s);
+        let recent = self.restarts.iter().filter(|t| now.duration_since(**t) <= window).count();
+        if recent < self.policy.max_restarts as usize {
+            self.restarts.push(now);
+            return true;
+        }
+        self.gave_up = Some(format!(
+            "flight restart policy spent: {} restarts within {} s, then {}",
+            recent,
+            self.policy.window_s,
+            describe(status)
+        ));
+        false
+    }
+
+    /// The launcher's record, beside the flight's own, in the summary.
+    fn record(&self, s: &mut msgs::summary::Summary) {
+        if self.exits.is_empty() {
+            return;
+        }
+        let mut sup = s.supervision.take().unwrap_or_default();
+        sup.max_restarts = self.policy.max_restarts;
+        sup.window_s = self.policy.window_s;
+        sup.flight_exits = self.exits.clone();
+        sup.gave_up = self.gave_up.clone();
+        s.supervision = Some(sup);
+    }
 }
 
 /// Run the mission as three processes; the flight's exit status decides.
@@ -177,6 +266,7 @@ pub fn launch(
     for f in ["flight.json", "plant.json", "summary.json"] {
         let _ = std::fs::remove_file(out.join(f));
     }
+    let _ = std::fs::remove_file(cfg.flight.checkpoint.file(&cfg.mission.instance));
     let mut p = start(args, out, cfg, record)?;
     let status = p.supervise();
     let plant_status = p.wind_down();
@@ -191,7 +281,10 @@ pub fn launch(
             tracing::warn!(status = %s, "the plant exited with an error");
         }
     }
-    crate::summary::assemble_dir(cfg, out, Duration::from_secs(5))
+    let mut s = crate::summary::join_dir(cfg, out, Duration::from_secs(5))?;
+    p.supervisor.record(&mut s);
+    crate::summary::write_summary(out, &s)?;
+    Ok(s)
 }
 
 /// The recorder first (subscribed before the first message is sent), then
@@ -207,19 +300,28 @@ fn start(args: &ConfigArgs, out: &Path, cfg: &msgs::LaunchConfig, record: Option
         msgs::config::PlantKind::Sim => spawn("plant", &["run"], args, &["--out", &out_s]),
         msgs::config::PlantKind::Hil => spawn("plant", &["hil"], args, &["--rig", &cfg.runtime.rig, "--out", &out_s]),
     }?;
-    let flight = spawn("flight", &["run"], args, &["--out", &out_s])?;
+    let flight_args = FlightArgs { config: args.clone(), out: out_s };
+    let flight = flight_args.spawn(&[])?;
     let ground_s = format!("{}", duration_s + 60.0);
     let ground = spawn("ground", &["monitor", "--headless", "--seconds", &ground_s], args, &[])?;
-    Ok(Processes { plant, flight, ground, recorder })
+    Ok(Processes { plant, flight, ground, recorder, flight_args, supervisor: Supervisor::new(cfg.runtime.restart) })
 }
 
 impl Processes {
-    /// Until the flight ends the mission: its exit status. A plant that
-    /// dies first fails it; a signal to the launcher stops them all.
+    /// Until the flight ends the mission: its exit status. A flight that
+    /// dies is started again while the policy allows, then the mission is
+    /// ended from its checkpoint; a plant that dies first fails it; a
+    /// signal to the launcher stops them all.
     fn supervise(&mut self) -> Result<ExitStatus, String> {
         loop {
             if let Ok(Some(s)) = self.flight.try_wait() {
-                return Ok(s);
+                if !restartable(&s) {
+                    return Ok(s);
+                }
+                match self.restart_flight(&s)? {
+                    Ok(next) => self.flight = next,
+                    Err(ended) => return Ok(ended),
+                }
             }
             if runtime::clock::signalled() {
                 tracing::warn!("signal received; stopping flight, plant and ground");
@@ -242,6 +344,27 @@ impl Processes {
                 }
             }
             std::thread::sleep(Duration::from_millis(50));
+        }
+    }
+
+    /// A flight process died with `status`: the next one, warm-starting
+    /// (`Ok`) — or, the policy spent, the exit of one that ended the
+    /// mission from the checkpoint (`Err`: SAFE, END, exit 3).
+    fn restart_flight(&mut self, status: &ExitStatus) -> Result<Result<Child, ExitStatus>, String> {
+        if self.supervisor.allow(status) {
+            tracing::warn!(
+                status = %describe(status),
+                restarts = self.supervisor.restarts.len(),
+                "the flight process died; starting it again (warm restart)"
+            );
+            return self.flight_args.spawn(&["--restarted"]).map(Ok);
+        }
+        let why = self.supervisor.gave_up.clone().unwrap_or_default();
+        tracing::error!(reason = %why, "ending the mission: SAFE and END from the flight's checkpoint");
+        let mut last = self.flight_args.spawn(&["--restarted", "--end-mission", &why])?;
+        match stop(&mut last, Duration::from_secs(30)) {
+            Some(s) if !restartable(&s) => Ok(Err(s)),
+            s => Err(format!("{why}; the flight process ending the mission failed too ({s:?})")),
         }
     }
 

@@ -15,6 +15,19 @@ fn read<T: serde::de::DeserializeOwned>(p: &Path) -> Result<T, String> {
 /// waiting up to `wait` for the plant's half (it writes after the END
 /// command). Returns the summary.
 pub fn assemble_dir(cfg: &LaunchConfig, dir: &Path, wait: Duration) -> Result<Summary, String> {
+    let s = join_dir(cfg, dir, wait)?;
+    write_summary(dir, &s)?;
+    Ok(s)
+}
+
+/// `dir/summary.json`.
+pub fn write_summary(dir: &Path, s: &Summary) -> Result<(), String> {
+    let json = serde_json::to_string_pretty(s).map_err(|e| e.to_string())?;
+    runtime::cli::write_file(dir, "summary.json", &(json + "\n"))
+}
+
+/// The two halves in `dir` joined (the plant's waited for up to `wait`).
+pub fn join_dir(cfg: &LaunchConfig, dir: &Path, wait: Duration) -> Result<Summary, String> {
     let flight: FlightReport = read(&dir.join("flight.json"))?;
     let t = Instant::now();
     let plant_path = dir.join("plant.json");
@@ -22,10 +35,7 @@ pub fn assemble_dir(cfg: &LaunchConfig, dir: &Path, wait: Duration) -> Result<Su
         std::thread::sleep(Duration::from_millis(10));
     }
     let plant: PlantReport = read(&plant_path)?;
-    let s = Summary::assemble(cfg, flight, plant);
-    let json = serde_json::to_string_pretty(&s).map_err(|e| e.to_string())?;
-    runtime::cli::write_file(dir, "summary.json", &(json + "\n"))?;
-    Ok(s)
+    Ok(Summary::assemble(cfg, flight, plant))
 }
 
 /// One line of figures for the terminal.

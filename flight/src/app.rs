@@ -246,6 +246,7 @@ impl FlightApp {
         self.restarts[self.n_restarts.min(MAX_RESTARTS - 1)] = r;
         self.n_restarts = (self.n_restarts + 1).min(MAX_RESTARTS);
         self.outage_from_ns = Some(last_command_ns);
+        self.started = Instant::now();
         if frames_missed > 0 {
             self.ctl.restart_after_gap();
         }

@@ -191,15 +191,15 @@ impl<'a> Checkpoint<'a> {
         Self { region, layout }
     }
 
-    /// The inputs of the cycle `app` is about to run (before it runs).
-    pub fn journal(&mut self, cycle: u64, e: &Entry) {
+    /// The inputs of the cycle `app` is about to run (before it runs); the entry's bytes.
+    pub fn journal(&mut self, cycle: u64, e: &Entry) -> usize {
         let at = self.layout.entry_at(cycle);
         write_block(self.region, at, ENTRY_CAPACITY, cycle, |w| {
             e.link.save(w);
             e.frame.save(w);
             e.telecommands.len().min(MAX_TELECOMMANDS).save(w);
             e.telecommands.iter().take(MAX_TELECOMMANDS).for_each(|t| t.save(w));
-        });
+        })
     }
 
     /// After a cycle: a snapshot when one is due. Returns its bytes (0 when none was due).
@@ -230,6 +230,8 @@ pub struct Restored {
     pub replayed: u64,
     /// When the last command before the crash was sent (monotonic ns).
     pub last_command_ns: u64,
+    /// The region's layout (the restored process goes on writing into it).
+    pub layout: Layout,
 }
 
 /// Check a region's header against this mission: its layout.
@@ -290,6 +292,7 @@ pub fn restore(
         snapshot_cycle: snapshot.unwrap_or(0),
         replayed,
         last_command_ns: Checkpoint::last_command_ns(region),
+        layout,
     })
 }
 

@@ -131,6 +131,7 @@ impl MissionRecorder {
             realtime_setup: None,
             restarts: Vec::new(),
             cold_start: None,
+            checkpoint: None,
         }
     }
 }

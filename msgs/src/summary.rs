@@ -150,6 +150,23 @@ pub struct FlightReport {
     /// (absent: a warm start, or no checkpoint to refuse).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cold_start: Option<String>,
+    /// The warm-restart checkpoint this process wrote (absent when off or in one process).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint: Option<CheckpointStats>,
+}
+
+/// What the flight process's checkpoint cost (`flight.checkpoint`).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct CheckpointStats {
+    /// The mapped region, the last snapshot, the largest journal entry (bytes).
+    pub region_bytes: u64,
+    pub snapshot_bytes: u64,
+    pub entry_bytes: u64,
+    pub snapshot_every: u64,
+    /// Per cycle, the journal entry and the snapshot when one was due (µs).
+    pub write_us: crate::messages::Percentiles,
+    /// The cycles that wrote a snapshot: the snapshot alone (µs).
+    pub snapshot_us: crate::messages::Percentiles,
 }
 
 /// One warm restart of the flight process (docs/design/warm-restart.md).
@@ -394,6 +411,9 @@ pub struct Summary {
     /// Restarts of the flight process (`sffr launch`; absent when none died).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub supervision: Option<Supervision>,
+    /// See [`FlightReport::checkpoint`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub checkpoint: Option<CheckpointStats>,
 }
 
 impl Summary {
@@ -458,6 +478,7 @@ impl Summary {
             rig_to_command_us: p.rig_to_command_us,
             realtime_setup: (f.realtime_setup.is_some() || p.realtime_setup.is_some())
                 .then_some(RealtimeSetups { flight: f.realtime_setup, plant: p.realtime_setup }),
+            checkpoint: f.checkpoint,
             zero_command_s: p.zero_command_s,
             command_timeouts: p.command_timeouts,
             supervision: (!f.restarts.is_empty() || f.cold_start.is_some()).then(|| Supervision {

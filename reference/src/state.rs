@@ -125,6 +125,22 @@ pub trait State {
     /// Overwrite this value's changing state; on an error the value is
     /// partly overwritten and must be dropped.
     fn load(&mut self, r: &mut Reader) -> Result<(), StateError>;
+
+    /// A run of values (arrays, lists): one at a time unless the type
+    /// writes a run at once (f64: one copy).
+    fn save_all(xs: &[Self], w: &mut Writer)
+    where
+        Self: Sized,
+    {
+        xs.iter().for_each(|x| x.save(w));
+    }
+
+    fn load_all(xs: &mut [Self], r: &mut Reader) -> Result<(), StateError>
+    where
+        Self: Sized,
+    {
+        xs.iter_mut().try_for_each(|x| x.load(r))
+    }
 }
 
 /// `impl State` over the listed fields, in order.
@@ -152,6 +168,12 @@ impl State for f64 {
     fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
         *self = f64::from_bits(r.u64()?);
         Ok(())
+    }
+    fn save_all(xs: &[Self], w: &mut Writer) {
+        w.f64s(xs);
+    }
+    fn load_all(xs: &mut [Self], r: &mut Reader) -> Result<(), StateError> {
+        r.f64s(xs)
     }
 }
 
@@ -211,10 +233,10 @@ impl State for bool {
 
 impl<T: State, const K: usize> State for [T; K] {
     fn save(&self, w: &mut Writer) {
-        self.iter().for_each(|x| x.save(w));
+        T::save_all(self, w);
     }
     fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
-        self.iter_mut().try_for_each(|x| x.load(r))
+        T::load_all(self, r)
     }
 }
 
@@ -263,7 +285,7 @@ impl<T: State + ?Sized> State for Box<T> {
 impl<T: State> State for Vec<T> {
     fn save(&self, w: &mut Writer) {
         self.len().save(w);
-        self.iter().for_each(|x| x.save(w));
+        T::save_all(self, w);
     }
     fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
         let mut n = 0usize;
@@ -271,7 +293,7 @@ impl<T: State> State for Vec<T> {
         if n != self.len() {
             return Err(StateError::Shape("a list's length"));
         }
-        self.iter_mut().try_for_each(|x| x.load(r))
+        T::load_all(self, r)
     }
 }
 
@@ -357,14 +379,29 @@ macro_rules! state_serde {
     };
 }
 
-state_serde!(
-    Fallbacks,
-    msgs::Measurement,
-    msgs::messages::SensorFrame,
-    msgs::telecommand::CommandCounters,
-    msgs::telecommand::Telecommand,
-    msgs::messages::ActuatorCommand,
-);
+state_serde!(Fallbacks, msgs::telecommand::CommandCounters, msgs::telecommand::Telecommand);
+
+// The messages a checkpoint holds every cycle, field by field (their
+// arrays copied whole): a frame is journaled each cycle.
+state_fields!(msgs::messages::Header { schema_version, sequence, sim_time_s, sender_mono_ns });
+state_fields!(msgs::Measurement {
+    time_s,
+    base_position_m,
+    base_quat_xyzw,
+    base_twist,
+    joint_angle_rad,
+    joint_rate_radps,
+    ee_position_m,
+    ee_velocity_mps,
+    target_rel_position_m,
+    target_rel_velocity_mps,
+    applied,
+    energy_j,
+    thruster_impulse_ns,
+    switches,
+});
+state_fields!(msgs::messages::SensorFrame { header, measurement, energy_per_actuator_j, rejected_commands });
+state_fields!(msgs::messages::ActuatorCommand { header, command, mode, sensor_sequence });
 
 state_fields!(crate::types::Desired { q, qd, qdd });
 state_fields!(msgs::summary::Restart { sim_time_s, cycle, snapshot_cycle, replayed_cycles, outage_ms, frames_missed });
@@ -426,6 +463,48 @@ mod tests {
             let mut z = sample(0.0, 0, o);
             prop_assert!(z.load(&mut Reader::new(&buf[..n.saturating_sub(cut)])).is_err());
         }
+    }
+
+    /// Every field of a message with its own value: each number of its
+    /// serde form replaced by a counter.
+    fn distinct<T: Serialize + DeserializeOwned + Default>() -> T {
+        fn fill(v: &mut serde_json::Value, k: &mut u64) {
+            match v {
+                serde_json::Value::Number(_) => {
+                    *k += 1;
+                    *v = serde_json::json!(*k);
+                }
+                serde_json::Value::Array(a) => a.iter_mut().for_each(|x| fill(x, k)),
+                serde_json::Value::Object(o) => o.values_mut().for_each(|x| fill(x, k)),
+                _ => {}
+            }
+        }
+        let mut v = serde_json::to_value(T::default()).unwrap();
+        fill(&mut v, &mut 0);
+        serde_json::from_value(v).unwrap()
+    }
+
+    fn round_trip<T: State + Serialize + DeserializeOwned + Default + PartialEq + std::fmt::Debug>() {
+        let x: T = distinct();
+        let mut buf = [0u8; 4096];
+        let mut w = Writer::new(&mut buf);
+        x.save(&mut w);
+        let n = w.finish().unwrap();
+        let mut y = T::default();
+        let mut r = Reader::new(&buf[..n]);
+        y.load(&mut r).unwrap();
+        r.finish().unwrap();
+        assert_eq!(x, y);
+    }
+
+    /// A field left out of a message's list would come back as its default.
+    #[test]
+    fn the_messages_a_checkpoint_holds_come_back_whole() {
+        round_trip::<msgs::messages::SensorFrame>();
+        round_trip::<msgs::messages::ActuatorCommand>();
+        round_trip::<msgs::Measurement>();
+        round_trip::<msgs::telecommand::Telecommand>();
+        round_trip::<msgs::summary::Restart>();
     }
 
     #[test]

@@ -148,7 +148,7 @@ pub struct StepTime {
 
 impl StepTime {
     /// The quantiles of per-step times (µs), in any order.
-    fn of(mut t_us: Vec<f64>) -> Self {
+    pub fn of(mut t_us: Vec<f64>) -> Self {
         t_us.sort_by(f64::total_cmp);
         let at = |p: f64| quantile_sorted(&t_us, p);
         StepTime { p50_us: at(0.5), p99_us: at(0.99), max_us: at(1.0) }
@@ -179,6 +179,9 @@ pub struct ControlStep {
     pub paced_kernel: Option<StepTime>,
     #[serde(default)]
     pub kernel_paced_over_unpaced_p50: Option<f64>,
+    /// The warm-restart checkpoint's cost beside the cycle it records.
+    #[serde(default)]
+    pub checkpoint: Option<super::checkpoint::CheckpointCost>,
 }
 
 /// The control kernel: as much arithmetic as our unpaced step (4 ABA
@@ -285,7 +288,9 @@ pub fn control_step(cfg: &LaunchConfig, cycles: usize) -> Result<ControlStep, St
     let paced = control_mode(cfg, "rpem", paced_cycles, period)?;
     let kernel = kernel_mode(cycles, std::time::Duration::ZERO);
     let paced_kernel = kernel_mode(paced_cycles, period);
+    let checkpoint = super::checkpoint::cost(cfg, cycles)?;
     Ok(ControlStep {
+        checkpoint: Some(checkpoint),
         kernel: Some(kernel),
         paced_kernel: Some(paced_kernel),
         kernel_paced_over_unpaced_p50: Some(paced_kernel.p50_us / kernel.p50_us),
@@ -467,6 +472,10 @@ pub fn targets(r: &Report) -> Vec<Target> {
             let k = c.kernel_paced_over_unpaced_p50.unwrap_or(f64::NAN);
             let v = c.paced_over_unpaced_p50 / k;
             ratio("paced / unpaced: ours over the control kernel's", "≤ 1.25×", v, v <= 1.25)
+        },
+        {
+            let v = c.checkpoint.as_ref().map_or(f64::NAN, |k| k.mean_per_cycle_us / c.rpem_rsmc.p50_us);
+            ratio("checkpoint write per cycle (mean) / control step p50", "≤ 0.05×", v, v <= 0.05)
         },
         ratio("Zenoh p99 / iceoryx2 p99", "≥ 10×", zen / ice.p99_us, zen / ice.p99_us >= 10.0),
         ratio("loop misses, ours / bare loop (+1 each)", "≤ 2×", l.misses_over_floor(), l.misses_over_floor() <= 2.0),

@@ -2,11 +2,13 @@
 //! processes, hold a loop at its rate or fly whole missions.
 //!
 //! * [`all`]: the whole performance report in one run (`sffr bench all`).
+//! * [`checkpoint`]: what the warm-restart checkpoint costs a cycle.
 //! * [`looptiming`]: a loop at a fixed rate, cyclictest-style.
 //! * [`ipc`]: one-way latency between two processes (iceoryx2, Zenoh, UDP).
 //! * [`soak`]: one long realtime mission as separate processes.
 
 pub mod all;
+pub mod checkpoint;
 pub mod ipc;
 pub mod looptiming;
 pub mod soak;

@@ -32,7 +32,7 @@ pub struct Flight {
 pub struct Checkpoint {
     /// Write it, and warm-start from it (default true).
     pub enabled: bool,
-    /// Cycles between snapshots (default 25, 0.1 s at 250 Hz); a restore
+    /// Cycles between snapshots (default 100, 0.4 s at 250 Hz); a restore
     /// replays at most twice this many cycles of the journal.
     pub snapshot_every: u32,
     /// The file; "" = `/dev/shm/sffr-<instance>.flight-checkpoint`.
@@ -41,7 +41,7 @@ pub struct Checkpoint {
 
 impl Default for Checkpoint {
     fn default() -> Self {
-        Self { enabled: true, snapshot_every: 25, path: String::new() }
+        Self { enabled: true, snapshot_every: 100, path: String::new() }
     }
 }
 

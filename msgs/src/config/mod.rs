@@ -31,7 +31,7 @@ pub mod robot;
 pub mod runtime;
 pub mod scenario;
 
-pub use control::{Commands, Control, Flight, Navigation, Pwpf};
+pub use control::{Checkpoint, Commands, Control, Flight, Navigation, Pwpf};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
 pub use link::Link;
 pub use mission::{
@@ -40,7 +40,7 @@ pub use mission::{
 };
 pub use plant::{Actuators, ClusterConfig, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
 pub use robot::{EndEffector, Robot};
-pub use runtime::{PlantKind, RealtimeSetup, Runtime, TimingMode};
+pub use runtime::{PlantKind, RealtimeSetup, RestartPolicy, Runtime, TimingMode};
 pub use scenario::{Capture, Sine, Target};
 
 /// The whole mission file.

@@ -14,19 +14,34 @@ use std::time::{Duration, Instant};
 /// How long a lockstep flight waits for the frame that answers a command.
 const ANSWER_TIMEOUT: Duration = Duration::from_secs(10);
 
-/// Fly the mission's cycles from the `first` frame.
+/// Fly the mission's cycles from the `first` frame. A warm-started
+/// application sends its last command again first (the plant takes it
+/// only if it never had it) and, when it had flown on the plant's newest
+/// frame (`first` None), waits for the answer.
 pub fn fly(
     cfg: &LaunchConfig,
     io: &mut FlightBus,
     app: &mut FlightApp,
     stats: &mut LoopCounters,
-    first: SensorFrame,
+    first: Option<SensorFrame>,
 ) -> Result<Ending, RuntimeError> {
     let spin = Duration::from_micros(cfg.runtime.lockstep_spin_us as u64);
     let cycles = FlightApp::mission_cycles(cfg);
-    let mut newest = Some(first);
+    // A cold start mid-mission (a refused checkpoint) flies the rest of it.
+    let k0 = app.cycles_done().max((app.frame().header.sim_time_s / cfg.control_period()).round() as u64);
+    if app.cycles_done() > 0 {
+        app.resend_last_command(&mut io.ports)?;
+    }
+    let mut newest = match first {
+        Some(f) => Some(f),
+        None if k0 >= cycles => None,
+        None => match next_frame(io, app, spin)? {
+            Ok(f) => Some(f),
+            Err(why) => return Ok(Ending { last: None, aborted: Some(why) }),
+        },
+    };
     let mut aborted = None;
-    for k in 0..cycles {
+    for k in k0..cycles {
         let t0 = mono_ns();
         let outcome = io.cycle(app, newest.take(), stats)?;
         stats.record_compute(mono_ns() - t0);

@@ -13,10 +13,12 @@
 //! arrived — after SAFE and END, with `flight.json` written and its
 //! `aborted` field saying why; 1 any other failure (no report).
 
+mod fault;
 mod lockstep;
 mod ports;
 mod realtime;
 mod run;
+mod store;
 
 use clap::{Parser, Subcommand};
 use runtime::cli::write_file;
@@ -45,6 +47,15 @@ enum Command {
         /// Leave compute-time figures out of the report.
         #[arg(long)]
         no_timing: bool,
+        /// Started again after a flight process of this mission died
+        /// (`sffr launch` passes it): a missing checkpoint is then reported.
+        #[arg(long)]
+        restarted: bool,
+        /// End the mission at once from its checkpoint — SAFE, END, the
+        /// report's `aborted` saying WHY (exit 3): what `sffr launch` runs
+        /// when its restart policy is spent.
+        #[arg(long, value_name = "WHY")]
+        end_mission: Option<String>,
     },
 }
 
@@ -76,10 +87,10 @@ impl ExitError for Error {
 }
 
 fn run(cli: Cli) -> Result<(), Error> {
-    let Command::Run { config, out, no_timing } = cli.command;
+    let Command::Run { config, out, no_timing, restarted, end_mission } = cli.command;
     let (cfg, dir) = config.load().map_err(Error::BadInput)?;
     flight::laws::check(&cfg).map_err(|e| Error::BadInput(e.to_string()))?;
-    let r = run::run(&cfg, &dir, !no_timing)?;
+    let r = run::run(&cfg, &dir, !no_timing, &run::Start { restarted, end_mission })?;
     let json = serde_json::to_string_pretty(&r).map_err(|e| Error::Output(e.to_string()))?;
     write_file(&out, "flight.json", &(json + "\n")).map_err(Error::Output)?;
     let rms = r.tracking.tracking_rms.iter().fold(0.0f64, |a, &x| a.max(x));

@@ -2,15 +2,18 @@
 //! acknowledgements out; sensor frames and telecommands in. Buffers are
 //! sized once (no allocation per cycle).
 
+use crate::fault::Fault;
+use crate::store::Store;
 use flight::app::{FlightApp, FlightPorts};
+use flight::checkpoint::Entry;
 use msgs::config::LaunchConfig;
 use msgs::messages::{topic, ActuatorCommand, Event, SensorFrame, Telemetry};
 use msgs::telecommand::{CommandAck, Telecommand};
 use runtime::bus::{drain, send, Bus, BusError, Listen, Notify, Pub, Sub};
 use runtime::clock::mono_ns;
 
-/// Telecommands one cycle takes off the bus at most.
-pub const UPLINK_BUFFER: usize = 16;
+/// Telecommands one cycle takes off the bus at most (a journal entry holds as many).
+pub const UPLINK_BUFFER: usize = flight::checkpoint::MAX_TELECOMMANDS;
 
 /// Where the flight application's messages go.
 pub struct BusPorts {
@@ -19,6 +22,8 @@ pub struct BusPorts {
     telemetry: Pub<Telemetry>,
     events: Pub<Event>,
     acks: Pub<CommandAck>,
+    /// When the last command went out (monotonic ns).
+    pub last_command_ns: u64,
 }
 
 impl FlightPorts for BusPorts {
@@ -26,6 +31,7 @@ impl FlightPorts for BusPorts {
     fn command(&mut self, c: &ActuatorCommand) -> Result<(), BusError> {
         let mut c = *c;
         c.header.sender_mono_ns = mono_ns();
+        self.last_command_ns = c.header.sender_mono_ns;
         send(&self.commands, c)?;
         let _ = self.command_ready.notify();
         Ok(())
@@ -52,8 +58,8 @@ pub struct Telecommands {
 }
 
 impl Telecommands {
-    /// Judge every pending command at this cycle boundary (none allocates).
-    pub fn serve(&mut self, app: &mut FlightApp, ports: &mut BusPorts) -> Result<(), BusError> {
+    /// The commands pending at this cycle boundary (none allocates).
+    pub fn take(&mut self) -> Result<&[Telecommand], BusError> {
         self.buf.clear();
         let buf = &mut self.buf;
         drain(&self.sub, |c| {
@@ -61,10 +67,7 @@ impl Telecommands {
                 buf.push(c)
             }
         })?;
-        for c in &self.buf {
-            app.telecommand(c, ports)?;
-        }
-        Ok(())
+        Ok(&self.buf)
     }
 }
 
@@ -85,12 +88,15 @@ impl Sensors {
     }
 }
 
-/// Everything the flight process holds on the bus.
+/// Everything the flight process holds on the bus, and its checkpoint.
 pub struct FlightBus {
     pub bus: Bus,
     pub sensors: Sensors,
     pub ports: BusPorts,
     pub telecommands: Telecommands,
+    /// The warm-restart checkpoint (`flight.checkpoint.enabled`).
+    pub store: Option<Store>,
+    pub fault: Fault,
 }
 
 impl FlightBus {
@@ -107,22 +113,41 @@ impl FlightBus {
             telemetry: bus.publisher::<Telemetry>(topic::TELEMETRY)?,
             events: bus.publisher::<Event>(topic::EVENTS)?,
             acks: bus.publisher::<CommandAck>(topic::COMMAND_ACK)?,
+            last_command_ns: 0,
         };
         let telecommands = Telecommands {
             sub: bus.subscriber_with_buffer::<Telecommand>(topic::TELECOMMAND, UPLINK_BUFFER)?,
             buf: Vec::with_capacity(UPLINK_BUFFER),
         };
-        Ok(Self { bus, sensors, ports, telecommands })
+        Ok(Self { bus, sensors, ports, telecommands, store: None, fault: Fault::from_env() })
     }
 
-    /// Telecommands, then one cycle of the application.
+    /// The cycle's inputs journaled, the telecommands judged, one cycle of
+    /// the application, a snapshot when one is due.
     pub fn cycle(
         &mut self,
         app: &mut FlightApp,
         newest: Option<SensorFrame>,
         stats: &runtime::LoopCounters,
     ) -> Result<flight::Outcome, BusError> {
-        self.telecommands.serve(app, &mut self.ports)?;
-        app.cycle(newest, &mut self.ports, || stats.snapshot())
+        let tcs = self.telecommands.take()?;
+        let t0 = mono_ns();
+        let entry = Entry { link: app.link, frame: newest, telecommands: tcs };
+        let entry_bytes = self.store.as_mut().map_or(0, |s| s.checkpoint().journal(app.cycles_done(), &entry));
+        let journal_ns = mono_ns() - t0;
+        self.fault.before_cycle(newest.map_or(app.frame().header.sim_time_s, |f| f.header.sim_time_s));
+        for c in tcs {
+            app.telecommand(c, &mut self.ports)?;
+        }
+        let outcome = app.cycle(newest, &mut self.ports, || stats.snapshot())?;
+        if let Some(s) = self.store.as_mut() {
+            let t1 = mono_ns();
+            let mut ck = s.checkpoint();
+            let n = ck.snapshot(app);
+            ck.set_last_command_ns(self.ports.last_command_ns);
+            let snapshot_ns = mono_ns() - t1;
+            s.record(journal_ns + snapshot_ns, entry_bytes, (n > 0).then_some((snapshot_ns, n)));
+        }
+        Ok(outcome)
     }
 }

@@ -99,18 +99,27 @@ impl Clock {
     }
 }
 
-/// Fly the mission's periods from the `first` frame.
+/// Fly the mission's periods from the `first` frame (after a warm start,
+/// the first one it had not flown on; the mission's period count follows
+/// that frame's time).
 pub fn fly(
     cfg: &LaunchConfig,
     io: &mut FlightBus,
     app: &mut FlightApp,
     stats: &mut LoopCounters,
-    first: SensorFrame,
+    first: Option<SensorFrame>,
 ) -> Result<Ending, RuntimeError> {
+    let first = match first {
+        Some(f) => f,
+        None => match fresh_frame(io, app)? {
+            Some(f) => f,
+            None => return Ok(Ending { last: None, aborted: Some("stopped by a signal".into()) }),
+        },
+    };
     let mut clock = Clock::new(cfg, &first)?;
     let cycles = FlightApp::mission_cycles(cfg);
+    let mut k = (first.header.sim_time_s / cfg.control_period()).round() as u64;
     let mut first = Some(first);
-    let mut k = 0u64;
     let mut misses_logged = 0u64;
     while k < cycles {
         let tick = clock.ticker.wait()?;
@@ -144,6 +153,19 @@ pub fn fly(
         }
     }
     Ok(Ending { last: None, aborted: None })
+}
+
+/// A warm-started application's first frame it had not flown on.
+fn fresh_frame(io: &mut FlightBus, app: &mut FlightApp) -> Result<Option<SensorFrame>, RuntimeError> {
+    loop {
+        if let Some(f) = app.link.take_after_restart(io.sensors.pending()?) {
+            return Ok(Some(f));
+        }
+        if io.bus.terminated() {
+            return Ok(None);
+        }
+        runtime::bus::wait(&io.sensors.ready, std::time::Duration::from_millis(100))?;
+    }
 }
 
 /// A warning at the 1st, 2nd, 4th, … deadline miss.
