@@ -327,6 +327,58 @@ fn hostile_commands_are_rejected_with_their_reason_and_change_nothing() {
     );
 }
 
+/// A command accepted before the flight process dies is not accepted
+/// again after its warm restart: the senders' last sequences come back
+/// from the checkpoint, so the same command is REPLAYED; the next one of
+/// that sender is accepted.
+#[test]
+fn a_command_accepted_before_a_flight_crash_is_a_replay_after_it() {
+    let _s = serial();
+    let _c = Cleanup;
+    let inst = instance("tc-crash");
+    let dir = out_dir("tc-crash");
+    let mut w = Watch::new(&inst);
+    let uplink = w.bus.publisher::<Telecommand>(topic::TELECOMMAND).unwrap();
+    let mut c = cmd(&["launch", "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    c.args(["--set", "mission.scenario=sine", "--set", "runtime.mode=realtime", "--set", "mission.duration_s=8"]);
+    let p = Proc(Some(
+        c.env("SFFR_FLIGHT_FAULT", "kill@3")
+            .stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap(),
+    ));
+    w.until(1.0, Duration::from_secs(30));
+    let t = w.now_s;
+    let mut decimate = raw("ops", 40, CommandKind::SetTelemetryDecimation, t, t + 30.0);
+    decimate.argument = 5;
+    let from = w.seen_acks.len();
+    send(&uplink, decimate).unwrap();
+    assert_eq!(w.ack(from, decimate.sender, 40).status(), Some(AckStatus::Accepted));
+    let t0 = Instant::now();
+    while w.event_codes(EventKind::WarmRestart).is_empty() {
+        assert!(t0.elapsed() < Duration::from_secs(30), "no WARM_RESTART");
+        w.poll();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    eprintln!("WARM_RESTART {:?}", w.event_codes(EventKind::WarmRestart));
+    w.until(w.now_s + 0.5, Duration::from_secs(10));
+    let from = w.seen_acks.len();
+    send(&uplink, decimate).unwrap();
+    assert_eq!(w.ack(from, decimate.sender, 40).status(), Some(AckStatus::Replayed), "the same command again");
+    std::thread::sleep(Duration::from_millis(110));
+    let mut next = decimate;
+    next.header.sequence = 41;
+    let from = w.seen_acks.len();
+    send(&uplink, next).unwrap();
+    assert_eq!(w.ack(from, next.sender, 41).status(), Some(AckStatus::Accepted));
+    let (code, out) = finish(p, Duration::from_secs(40));
+    assert_eq!(code, Some(0), "{out}");
+    let f = json(&dir, "flight.json");
+    assert_eq!(f["commands"]["accepted"], 2, "{}", f["commands"]);
+    assert_eq!(f["restarts"].as_array().unwrap().len(), 1, "{}", f["restarts"]);
+}
+
 /// The loop figures of one flight report: (deadline misses, wake-up p99 µs, compute p99 µs).
 fn loop_figures(f: &Value) -> (u64, f64, f64) {
     let l = &f["loop"];

@@ -182,3 +182,30 @@ fn a_bad_region_is_refused_with_its_reason_and_a_good_one_restores() {
     frame[64 + 24 + 3] ^= 1;
     assert_eq!(refused(&frame, &cfg, &live), ColdStart::FirstFrame);
 }
+
+/// An ABORT journaled in the cycle the process died in is an abort after
+/// the restart; a command accepted before is a replay after.
+#[test]
+fn an_abort_and_the_senders_sequences_survive_the_crash() {
+    let cfg = common::config(&["mission.duration_s=2"]);
+    let mut plant = SimPlant::new(&cfg, base()).unwrap();
+    let mut link = Link::default();
+    let first = link.take(&[plant.frame(&[0.0; msgs::N])]).unwrap();
+    let app = FlightApp::new(&cfg, model(&cfg), link, first, false).unwrap();
+    let layout = Layout::for_app(&app, 100);
+    let mut region = vec![0u8; layout.region_bytes()];
+    let mission = flight::checkpoint::mission_hash(&cfg);
+    let mut ck = flight::checkpoint::Checkpoint::format(&mut region, layout, mission, &first);
+    let mut ports = Ports::default();
+    let accepted = decimation(7, 3);
+    let mut abort = decimation(8, 0);
+    abort.kind = msgs::telecommand::CommandKind::Abort.code();
+    ck.journal(0, &Entry { link: app.link, frame: Some(first), telecommands: &[accepted, abort] });
+    // The process dies before judging them: the replay judges them.
+    let mut r = restore(&region, &cfg, model(&cfg), &first).unwrap().app;
+    assert!(r.abort_cause().is_some_and(|c| c.starts_with("ABORT commanded by test")), "{:?}", r.abort_cause());
+    let before = ports.events.len();
+    r.telecommand(&accepted, &mut ports).unwrap();
+    let code = ports.events[before].code_str().to_string();
+    assert_eq!(code, "SET_TLM_DECIMATION REPLAYED", "{code}");
+}
