@@ -59,6 +59,10 @@ pub struct MonitorState {
     pub confirm_abort: bool,
     /// Whether this station can command (on board, or over a TLS link); else the keys say why not.
     pub can_command: bool,
+    /// WARM_RESTART events seen (the flight process died and came back),
+    /// and the last one's code (its outage).
+    pub restarts: u64,
+    pub last_restart: Option<String>,
 }
 
 /// What a key asks of the monitor.
@@ -86,6 +90,8 @@ impl MonitorState {
             nominal_energy_j: None,
             confirm_abort: false,
             can_command: false,
+            restarts: 0,
+            last_restart: None,
         }
     }
 
@@ -149,8 +155,13 @@ impl MonitorState {
     /// Fold an event; returns its log line.
     pub fn event(&mut self, e: &Event) -> String {
         self.events_received += 1;
-        if e.kind() == Some(EventKind::MissionEnd) {
-            self.ended = true;
+        match e.kind() {
+            Some(EventKind::MissionEnd) => self.ended = true,
+            Some(EventKind::WarmRestart) => {
+                self.restarts += 1;
+                self.last_restart = Some(e.code_str().to_string());
+            }
+            _ => {}
         }
         let line = format!("t={:8.3} s  {}", e.header.sim_time_s, e.describe());
         if self.events.len() == EVENT_LOG {
@@ -214,7 +225,7 @@ pub fn status_line(st: &MonitorState) -> String {
             let s2c = l.sensor_to_command_us;
             let emax = t.outputs.iter().zip(&t.desired).map(|(y, d)| (y - d).abs()).fold(0.0, f64::max);
             format!(
-                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee={} cycles={} misses={} wake p99={} µs compute p99={} µs law p99={} µs sensor age p99={} µs sensor→command p50/p99/max={} µs frames={} rejected={} gaps={} telemetry={} decode_errors={}",
+                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee={} cycles={} misses={} wake p99={} µs compute p99={} µs law p99={} µs sensor age p99={} µs sensor→command p50/p99/max={} µs frames={} rejected={} gaps={} restarts={} telemetry={} decode_errors={}",
                 t.header.sim_time_s,
                 Phase::name_of(t.phase),
                 if t.safe != 0 { "SAFE" } else { "NOMINAL" },
@@ -234,6 +245,7 @@ pub fn status_line(st: &MonitorState) -> String {
                 t.sensor_frames,
                 t.sensor_rejected,
                 t.sensor_gaps,
+                st.restarts,
                 st.telemetry_received,
                 st.decode_errors
             )
@@ -397,7 +409,17 @@ fn render_loop(f: &mut Frame, area: Rect, st: &MonitorState) {
                         0
                     )
                 )),
-                Line::from(format!("SAFE entries {}", t.safe_entries)),
+                Line::from(format!(
+                    "SAFE entries {}  restarts {}{}",
+                    t.safe_entries,
+                    st.restarts,
+                    // The last one's outage (its code's first clause).
+                    st.last_restart
+                        .as_deref()
+                        .and_then(|c| c.split(',').next())
+                        .map(|c| format!(": {c}"))
+                        .unwrap_or_default()
+                )),
             ]
         }
     };
@@ -482,7 +504,14 @@ mod tests {
             EventKind::SafeEntered,
             "stale_sensors",
         ));
+        st.event(&Event::new(
+            Header { sim_time_s: 41.5, ..Default::default() },
+            EventKind::WarmRestart,
+            "outage 87 ms, 21 frames missed",
+        ));
         let s = screen(&st);
+        assert!(s.contains("SAFE entries 0  restarts 1: outage 87 ms"), "{s}");
+        assert!(s.contains("WARM_RESTART"), "{s}");
         assert!(s.contains("phase REACH"), "{s}");
         assert!(s.contains("misses 3"), "{s}");
         assert!(s.contains("CIF 1.350"), "{s}");
