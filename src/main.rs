@@ -87,6 +87,14 @@ enum BenchCmd {
         #[arg(long, default_value_t = 300.0)]
         seconds: f64,
     },
+    /// The flight process killed or panicking at 20, 45 and 70 s, restarted warm by the launcher:
+    /// outage, lost frames, CIF against the undisturbed mission, in realtime and lockstep.
+    Restart {
+        #[command(flatten)]
+        config: ConfigArgs,
+        #[arg(long, default_value = "restart.json")]
+        out: PathBuf,
+    },
     /// One long realtime mission as separate processes: memory, panics, misses, SAFE entries.
     Soak {
         #[arg(long, default_value = "launch.toml")]
@@ -486,6 +494,18 @@ fn bench(cmd: BenchCmd) -> Result<(), Error> {
             bench::ipc::echo(transport, &instance, port, seconds).map_err(Error::Failed)
         }
         BenchCmd::Soak { config, minutes, out } => soak(&config, minutes, &out),
+        BenchCmd::Restart { config, out } => {
+            load(&config)?;
+            let r = bench::restart::restart(&config.config, &config.overrides(), |p| {
+                tracing::info!(run = p, "sffr bench restart")
+            })
+            .map_err(Error::Failed)?;
+            std::fs::write(&out, json(&r)?)
+                .map_err(|e| Error::Failed(format!("cannot write {}: {e}", out.display())))?;
+            println!("{}", bench::restart::markdown(&r));
+            println!("wrote {}", out.display());
+            Ok(())
+        }
         BenchCmd::Loop { config, rate, seconds, priority, cpu_dma_latency_us, out } => {
             bench_loop(&config, rate, seconds, priority, cpu_dma_latency_us, out)
         }

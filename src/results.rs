@@ -28,6 +28,7 @@ pub enum Kind {
     Sweep,
     Pareto,
     Bench,
+    Restart,
 }
 
 impl Kind {
@@ -38,6 +39,7 @@ impl Kind {
             Kind::Sweep => (&["sweep"], "sweep.json"),
             Kind::Pareto => (&["pareto"], "pareto.json"),
             Kind::Bench => (&["bench", "all"], "bench.json"),
+            Kind::Restart => (&["bench", "restart"], "restart.json"),
         }
     }
 }
@@ -54,7 +56,7 @@ pub struct Experiment {
 }
 
 /// The experiments the docs quote, in the order `run` runs them.
-pub const EXPERIMENTS: [Experiment; 6] = [
+pub const EXPERIMENTS: [Experiment; 7] = [
     Experiment {
         name: "default-mission",
         title: "RSMC and CSMC on the default mission (flight-grade sensors)",
@@ -86,6 +88,12 @@ pub const EXPERIMENTS: [Experiment; 6] = [
         args: &["--profile", "noise-free"],
     },
     Experiment { name: "performance", title: "Performance (sffr bench all)", kind: Kind::Bench, args: &[] },
+    Experiment {
+        name: "warm-restart",
+        title: "The flight process killed mid-mission and restarted warm (sffr bench restart)",
+        kind: Kind::Restart,
+        args: &[],
+    },
 ];
 
 /// Which run made an experiment's data.
@@ -122,7 +130,7 @@ fn argv(e: &Experiment, dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = sub.iter().map(|s| s.to_string()).collect();
     v.extend(e.args.iter().map(|s| s.to_string()));
     match e.kind {
-        Kind::Bench => {
+        Kind::Bench | Kind::Restart => {
             v.extend(["--out".into(), dir.join(data).display().to_string()]);
         }
         _ => v.extend(["--out".into(), dir.display().to_string()]),
@@ -187,6 +195,7 @@ pub enum Data {
     Sweep(Box<Sweep>),
     Pareto(Box<Pareto>),
     Bench(Box<Report>),
+    Restart(Box<crate::bench::restart::RestartReport>),
 }
 
 fn read<T: serde::de::DeserializeOwned>(p: &Path) -> Result<T, String> {
@@ -204,6 +213,7 @@ pub fn load(root: &Path, e: &Experiment) -> Result<(Provenance, Data), String> {
         Kind::Sweep => Data::Sweep(Box::new(read(&file)?)),
         Kind::Pareto => Data::Pareto(Box::new(read(&file)?)),
         Kind::Bench => Data::Bench(Box::new(read(&file)?)),
+        Kind::Restart => Data::Restart(Box::new(read(&file)?)),
     };
     Ok((p, d))
 }
@@ -224,6 +234,7 @@ pub fn page(e: &Experiment, p: &Provenance, d: &Data) -> String {
         Data::Sweep(s) => crate::sweep::markdown(s),
         Data::Pareto(x) => crate::pareto::markdown(x),
         Data::Bench(r) => crate::bench::all::markdown(r),
+        Data::Restart(r) => crate::bench::restart::markdown(r),
     };
     // The command's own title is replaced by the experiment's.
     let body = body.strip_prefix('#').map(|b| b.split_once('\n').map_or("", |(_, rest)| rest)).unwrap_or(&body);

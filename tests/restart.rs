@@ -36,26 +36,9 @@ fn json(dir: &std::path::Path, f: &str) -> Value {
 /// `a` and `b` equal in every field but the restart records and the
 /// figures of time (wall clock, loop, checkpoint cost).
 fn assert_identical(a: &Value, b: &Value, what: &str) {
-    let strip = |v: &Value| {
-        let mut v = v.clone();
-        for k in [
-            "supervision",
-            "checkpoint",
-            "control_step_us",
-            "real_time_factor",
-            "loop",
-            "sensor_to_command_us",
-            "realtime_setup",
-        ] {
-            v.as_object_mut().unwrap().remove(k);
-        }
-        v
-    };
-    let (a, b) = (strip(a), strip(b));
-    for (k, v) in a.as_object().unwrap() {
-        assert_eq!(v, &b[k], "{what}: summary.{k} differs");
+    if let Some(k) = sffr::bench::restart::mission_difference(a, b) {
+        panic!("{what}: summary.{k} differs: {} vs {}", a[&k], b[&k]);
     }
-    assert_eq!(a, b, "{what}");
 }
 
 /// SIGKILL before release, a panic during the reach, SIGKILL while

@@ -5,10 +5,12 @@
 //! * [`checkpoint`]: what the warm-restart checkpoint costs a cycle.
 //! * [`looptiming`]: a loop at a fixed rate, cyclictest-style.
 //! * [`ipc`]: one-way latency between two processes (iceoryx2, Zenoh, UDP).
+//! * [`restart`]: the flight process killed mid-mission, restarted warm (`sffr bench restart`).
 //! * [`soak`]: one long realtime mission as separate processes.
 
 pub mod all;
 pub mod checkpoint;
 pub mod ipc;
 pub mod looptiming;
+pub mod restart;
 pub mod soak;
