@@ -156,6 +156,10 @@ fn start_recorder(args: &ConfigArgs, cfg: &msgs::LaunchConfig, path: &Path, seco
     }
 }
 
+/// How often the launcher looks at its children: a dead flight's outage
+/// starts with this wait (three `waitpid` a poll).
+const SUPERVISE_POLL: Duration = Duration::from_millis(5);
+
 /// The processes of one launched mission.
 struct Processes {
     plant: Child,
@@ -199,7 +203,7 @@ fn describe(status: &ExitStatus) -> String {
         (Some(c), _) => format!("exit code {c}"),
         (None, Some(9)) => "killed by SIGKILL".into(),
         (None, Some(11)) => "killed by SIGSEGV".into(),
-        (None, Some(6)) => "killed by SIGABRT".into(),
+        (None, Some(6)) => "killed by SIGABRT (a panic, or abort)".into(),
         (None, Some(s)) => format!("killed by signal {s}"),
         (None, None) => status.to_string(),
     }
@@ -343,7 +347,7 @@ impl Processes {
                     return Err(format!("the plant exited with {s}"));
                 }
             }
-            std::thread::sleep(Duration::from_millis(50));
+            std::thread::sleep(SUPERVISE_POLL);
         }
     }
 

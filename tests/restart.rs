@@ -54,7 +54,7 @@ fn a_flight_killed_or_panicking_at_any_phase_in_lockstep_leaves_the_mission_iden
     assert!(plain.get("supervision").is_none(), "no restart, no supervision record");
     for (name, fault, status) in [
         ("rs-kill20", "kill@20", "killed by SIGKILL"),
-        ("rs-panic45", "panic@45", "exit code 101 (a panic)"),
+        ("rs-panic45", "panic@45", "killed by SIGABRT (a panic, or abort)"),
         ("rs-kill70", "kill@70", "killed by SIGKILL"),
     ] {
         let dir = out_dir(name);

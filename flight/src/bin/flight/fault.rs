@@ -1,7 +1,8 @@
 //! Fault injection for the warm-restart tests: `SFFR_FLIGHT_FAULT=KIND@T`
 //! makes this process die at the first cycle whose frame is at mission
 //! time ≥ T s, after that cycle's inputs are journaled — `kill` by SIGKILL
-//! to itself, `panic` by a panic (exit 101, the SIGSEGV-like crash).
+//! to itself, `panic` by a panic (which aborts the process: SIGABRT, as a
+//! SIGSEGV would end it).
 //! Once per mission: a process restored past T does not fire again;
 //! `KIND@T+every` fires in every process (a restart storm). Unset, nothing
 //! happens (one comparison a cycle).

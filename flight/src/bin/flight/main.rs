@@ -116,7 +116,19 @@ fn run(cli: Cli) -> Result<(), Error> {
     }
 }
 
+/// A panic is a crash: its message and place on stderr in one line, then
+/// SIGABRT at once — no unwinding, no backtrace to symbolise (that took
+/// 200 ms of a restart's outage); the launcher restarts the process warm,
+/// and a core dump (where `ulimit -c` allows) holds the state post mortem.
+fn crash_on_panic() {
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!("flight: crashed: {info}");
+        std::process::abort();
+    }));
+}
+
 fn main() -> ExitCode {
+    crash_on_panic();
     let cli = Cli::parse();
     let log = cli.log.log_format;
     runtime::cli::main_with("flight", log, || run(cli))
