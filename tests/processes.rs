@@ -573,7 +573,12 @@ fn a_lossy_jittery_hil_link_is_flown_through_and_end_still_stops_the_rig() {
     }
     let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["diverged"], false, "{s}");
-    assert!(s["loop"]["cycles"].as_u64().unwrap() >= 700);
+    // Every period flown or skipped; the skips are this host's stalls (a
+    // 2-core VM skips 2-15 % of the periods of a 3 s mission, with or
+    // without this link's faults: `sffr bench loop` measures them), not the link's.
+    let (cycles, skipped) = (s["loop"]["cycles"].as_u64().unwrap(), s["loop"]["skipped_cycles"].as_u64().unwrap());
+    assert!((750..=760).contains(&(cycles + skipped)), "{}", s["loop"]);
+    assert!(cycles >= 600, "{}", s["loop"]);
 }
 
 /// `udp://127.0.0.1:PORT` with a port free right now.

@@ -147,7 +147,7 @@ pub fn sim_summary(sets: &[&str], name: &str) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
-/// Same numbers to 1e-9, timing figures and `loop` aside, and what only
+/// Same numbers to 1e-9, timing figures (`loop`, the checkpoint's cost) aside, and what only
 /// one side can have: `gain_error` (the in-process run alone sees both the
 /// estimator and the truth) and `tracking_source` (a HIL rig's tracking
 /// comes from its sensor frames — equal numbers with noise-free sensors).
@@ -164,6 +164,7 @@ pub fn assert_same(a: &Value, b: &Value, path: &str) {
                         | "tracking_source"
                         | "sensor_to_command_us"
                         | "rig_to_command_us"
+                        | "checkpoint"
                 ) {
                     continue;
                 }

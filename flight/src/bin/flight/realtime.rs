@@ -100,14 +100,16 @@ impl Clock {
 }
 
 /// Fly the mission's periods from the `first` frame (after a warm start,
-/// the first one it had not flown on; the mission's period count follows
-/// that frame's time).
+/// the first one it had not flown on). `joining`: a process started again
+/// joins the mission in progress — its period count follows that frame's
+/// time; the mission's first process flies all its periods from its start.
 pub fn fly(
     cfg: &LaunchConfig,
     io: &mut FlightBus,
     app: &mut FlightApp,
     stats: &mut LoopCounters,
     first: Option<SensorFrame>,
+    joining: bool,
 ) -> Result<Ending, RuntimeError> {
     let first = match first {
         Some(f) => f,
@@ -118,7 +120,7 @@ pub fn fly(
     };
     let mut clock = Clock::new(cfg, &first)?;
     let cycles = FlightApp::mission_cycles(cfg);
-    let mut k = (first.header.sim_time_s / cfg.control_period()).round() as u64;
+    let mut k = if joining { (first.header.sim_time_s / cfg.control_period()).round() as u64 } else { 0 };
     let mut first = Some(first);
     let mut misses_logged = 0u64;
     while k < cycles {

@@ -47,7 +47,12 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool, start: &Start) -> 
     let mut link = Link::default();
     let first = first_frame(cfg, &mut io, &mut link)?;
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, controller = %cfg.mission.controller, "first sensor frame; mission starts");
+    let t0 = Instant::now();
     let (mut app, first) = begin(cfg, &mut io, model, link, first, start.restarted)?;
+    tracing::info!(ms = t0.elapsed().as_secs_f64() * 1e3, "flight application ready (checkpoint included)");
+    // A plant on its own clock sent frames meanwhile: the first cycle flies
+    // on the newest (the estimator reads no setup time as one period).
+    let first = app.link.take_after_restart(io.sensors.pending()?).or(first);
     let mut stats = LoopCounters::default();
     // Held until the report is written: the wake-ups of both modes pay a
     // deep idle state's exit without it.
@@ -58,7 +63,10 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool, start: &Start) -> 
             Ending { last: first, aborted: Some(why.clone()) }
         }
         (None, TimingMode::Lockstep) => crate::lockstep::fly(cfg, &mut io, &mut app, &mut stats, first)?,
-        (None, TimingMode::Realtime) => crate::realtime::fly(cfg, &mut io, &mut app, &mut stats, first)?,
+        (None, TimingMode::Realtime) => {
+            let joining = start.restarted || app.cycles_done() > 0;
+            crate::realtime::fly(cfg, &mut io, &mut app, &mut stats, first, joining)?
+        }
     };
     let mut l = stats.snapshot();
     l.safe_entries = app.counters().safe_entries;

@@ -74,6 +74,10 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
     Ok(PlantReport { realtime_setup: Some(rt.in_effect.clone()), ..report })
 }
 
+/// How long a lockstep plant waits for a command before it offers its
+/// newest frame again to subscribers that connected since.
+const REOFFER: Duration = Duration::from_millis(10);
+
 /// One control period per command, woken by the flight's command events.
 fn lockstep(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantReport, RuntimeError> {
     let spin = Duration::from_micros(cfg.runtime.lockstep_spin_us as u64);
@@ -81,9 +85,10 @@ fn lockstep(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
         if bus.terminated() {
             return Ok(p.report());
         }
-        if !spin_then_wait(&p.commands, &p.command_ready, spin, Duration::from_millis(100))? {
+        if !spin_then_wait(&p.commands, &p.command_ready, spin, REOFFER)? {
             // Nobody answered: a flight process may have connected since
-            // the last frame; hand it the history (the newest frame).
+            // the last frame (a restarted one: this wait is part of its
+            // outage); hand it the history (the newest frame).
             use iceoryx2::port::update_connections::UpdateConnections;
             let _ = p.frames.update_connections();
             let _ = p.ready.notify();
