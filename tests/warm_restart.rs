@@ -162,6 +162,12 @@ fn a_bad_region_is_refused_with_its_reason_and_a_good_one_restores() {
 
     assert_eq!(refused(&vec![0u8; region.len()], &cfg, &live), ColdStart::Missing);
     assert!(matches!(refused(&region[..region.len() - 100], &cfg, &live), ColdStart::Layout(_)));
+    let mut huge = region.clone();
+    huge[24..32].fill(0xff);
+    assert!(
+        matches!(refused(&huge, &cfg, &live), ColdStart::Layout(_)),
+        "a header's absurd size is refused, not computed with"
+    );
     let mut v = region.clone();
     v[8] ^= 0x02;
     assert!(matches!(refused(&v, &cfg, &live), ColdStart::Version(_)));

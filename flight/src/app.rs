@@ -19,7 +19,6 @@ use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorF
 use msgs::summary::{FlightReport, Restart};
 use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand};
 use reference::output_model::OutputModel;
-use reference::state::{Reader, State, StateError, Writer};
 use reference::types::N;
 use std::time::Instant;
 
@@ -262,7 +261,7 @@ impl FlightApp {
 
     /// The warm restarts of this mission so far.
     pub fn restarts(&self) -> &[Restart] {
-        &self.restarts[..self.n_restarts]
+        &self.restarts[..self.n_restarts.min(MAX_RESTARTS)]
     }
 
     /// A command goes out now: the first after a warm restart ends its outage.
@@ -270,7 +269,7 @@ impl FlightApp {
         let Some(from) = self.outage_from_ns.take() else { return Ok(()) };
         let now = runtime::clock::mono_ns();
         let ms = if from > 0 && now >= from { (now - from) as f64 / 1e6 } else { f64::NAN };
-        if let Some(r) = self.n_restarts.checked_sub(1).map(|i| &mut self.restarts[i]) {
+        if let Some(r) = self.n_restarts.min(MAX_RESTARTS).checked_sub(1).map(|i| &mut self.restarts[i]) {
             r.outage_ms = ms;
         }
         let r = self.restarts().last().copied().unwrap_or_default();
@@ -595,57 +594,29 @@ impl FlightPorts for Quiet {
     }
 }
 
-/// What a warm start needs: the link, the controller's state, the figures
-/// so far, the headers' numbering, the newest frame, the mode and the
-/// operator's request, the telecommand gate (each sender's last accepted
-/// sequence, the rate limiter, its counts), the cycle count, the last
-/// command and the restarts. Built from the mission file: the rest.
-impl State for FlightApp {
-    fn save(&self, w: &mut Writer) {
-        self.link.save(w);
-        self.ctl.save(w);
-        self.rec.save(w);
-        self.headers.save(w);
-        self.frame.save(w);
-        self.mode.save(w);
-        self.request.save(w);
-        self.gate.save(w);
-        self.stale.save(w);
-        self.tel_every.save(w);
-        self.have_cycle.save(w);
-        self.counters.save(w);
-        self.resets_seen.save(w);
-        self.fallbacks_seen.save(w);
-        self.sent.save(w);
-        self.cycle.save(w);
-        self.last_command.save(w);
-        self.restarts.save(w);
-        self.n_restarts.save(w);
-    }
-
-    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
-        self.link.load(r)?;
-        self.ctl.load(r)?;
-        self.rec.load(r)?;
-        self.headers.load(r)?;
-        self.frame.load(r)?;
-        self.mode.load(r)?;
-        self.request.load(r)?;
-        self.gate.load(r)?;
-        self.stale.load(r)?;
-        self.tel_every.load(r)?;
-        self.have_cycle.load(r)?;
-        self.counters.load(r)?;
-        self.resets_seen.load(r)?;
-        self.fallbacks_seen.load(r)?;
-        self.sent.load(r)?;
-        self.cycle.load(r)?;
-        self.last_command.load(r)?;
-        self.restarts.load(r)?;
-        self.n_restarts.load(r)?;
-        if self.n_restarts > MAX_RESTARTS {
-            return Err(StateError::Shape("the restart count"));
-        }
-        Ok(())
-    }
-}
+// What a warm start needs: the link, the controller's state, the figures
+// so far, the headers' numbering, the newest frame, the mode and the
+// operator's request, the telecommand gate (each sender's last accepted
+// sequence, the rate limiter, its counts), the cycle count, the last
+// command and the restarts. Built from the mission file: the rest.
+reference::state_fields!(FlightApp {
+    link,
+    ctl,
+    rec,
+    headers,
+    frame,
+    mode,
+    request,
+    gate,
+    stale,
+    tel_every,
+    have_cycle,
+    counters,
+    resets_seen,
+    fallbacks_seen,
+    sent,
+    cycle,
+    last_command,
+    restarts,
+    n_restarts,
+});

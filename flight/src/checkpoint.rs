@@ -252,7 +252,9 @@ fn check_header(region: &[u8], mission: u64) -> Result<Layout, ColdStart> {
         journal_entries: get_u64(region, 32) as usize,
         snapshot_every: get_u64(region, 40),
     };
-    if layout.journal_entries == 0 || layout.snapshot_every == 0 || layout.region_bytes() != region.len() {
+    // The header has no CRC of its own: every size is checked against the file's before it is used.
+    let sane = layout.snapshot_capacity <= region.len() && (1..=region.len()).contains(&layout.journal_entries);
+    if !sane || layout.snapshot_every == 0 || layout.region_bytes() != region.len() {
         return Err(ColdStart::Layout(region.len()));
     }
     Ok(layout)
