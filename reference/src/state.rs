@@ -6,7 +6,7 @@
 //! the bytes are, and a length or shape that differs on reading is an error,
 //! never a partial value the caller keeps.
 //!
-//! A type lists its changing fields once, with [`state_fields!`]; what it
+//! A type lists its changing fields once, with [`state_fields!`](crate::state_fields); what it
 //! derives from the mission file is left out (the cold constructor rebuilds
 //! it). Types of the contract (`msgs`) go through their serde form
 //! ([`save_serde`], [`load_serde`], postcard).

@@ -47,7 +47,7 @@ pub struct RestartReport {
 
 /// The summary's fields that differ between two flights of one mission
 /// for reasons of time alone, and the restart records.
-const NOT_THE_MISSION: [&str; 7] = [
+pub const NOT_THE_MISSION: [&str; 7] = [
     "supervision",
     "checkpoint",
     "control_step_us",
