@@ -37,7 +37,9 @@ fn bench_all_quick_runs_every_part_and_writes_the_report() {
     assert!(v["ipc"]["results"][0]["samples"].as_u64().unwrap() >= 300);
     // Every target a ratio of the same run; one more where cyclictest ran.
     let n = v["targets"].as_array().unwrap().len();
-    assert_eq!(n, if v["loop"]["cyclictest"].is_null() { 9 } else { 10 });
+    assert_eq!(n, if v["loop"]["cyclictest"].is_null() { 10 } else { 11 });
+    let ck = &v["control_step"]["checkpoint"];
+    assert!(ck["journal"]["p50_us"].as_f64().unwrap() > 0.0 && ck["snapshot_bytes"].as_u64().unwrap() > 0, "{ck}");
     assert!(v["control_step"]["kernel_paced_over_unpaced_p50"].as_f64().unwrap() > 0.0, "the control kernel is timed");
     for p in ["ours_normal", "ours_realtime", "ours_realtime_spin", "bare_realtime"] {
         assert!(v["loop"][p]["stats"]["cycles"].as_u64().unwrap() > 0, "loop pass {p}");
