@@ -222,7 +222,7 @@ impl FlightApp {
     /// nothing is sent.
     pub fn replay(&mut self, link: Link, frame: Option<SensorFrame>, telecommands: &[Telecommand]) {
         self.link = link;
-        let mut quiet = Quiet;
+        let mut quiet = LastCommand::default();
         for t in telecommands {
             let Ok(()) = self.telecommand(t, &mut quiet);
         }
@@ -575,12 +575,15 @@ impl FlightApp {
     }
 }
 
-/// Ports that drop everything: a journaled cycle replayed.
-struct Quiet;
+/// Ports that keep the last command and drop everything else: a
+/// journaled cycle replayed, a benchmark of the cycle.
+#[derive(Default)]
+pub struct LastCommand(pub Option<ActuatorCommand>);
 
-impl FlightPorts for Quiet {
+impl FlightPorts for LastCommand {
     type Error = std::convert::Infallible;
-    fn command(&mut self, _: &ActuatorCommand) -> Result<(), Self::Error> {
+    fn command(&mut self, c: &ActuatorCommand) -> Result<(), Self::Error> {
+        self.0 = Some(*c);
         Ok(())
     }
     fn telemetry(&mut self, _: &Telemetry) -> Result<(), Self::Error> {

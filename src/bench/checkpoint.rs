@@ -4,11 +4,10 @@
 //! apart, on a region in memory as the flight process maps it.
 
 use super::all::StepTime;
-use flight::app::{FlightApp, FlightPorts, Link};
+use flight::app::{FlightApp, LastCommand, Link};
 use flight::checkpoint::{mission_hash, Checkpoint, Entry, Layout};
 use msgs::config::LaunchConfig;
-use msgs::messages::{ActuatorCommand, Event, LoopStats, Telemetry};
-use msgs::telecommand::CommandAck;
+use msgs::messages::LoopStats;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -26,27 +25,6 @@ pub struct CheckpointCost {
     pub snapshot: StepTime,
     /// (Σ journal + Σ snapshot) / cycles (µs): the checkpoint's cost per cycle.
     pub mean_per_cycle_us: f64,
-}
-
-/// The last command, nothing else.
-#[derive(Default)]
-struct Ports(Option<ActuatorCommand>);
-
-impl FlightPorts for Ports {
-    type Error = std::convert::Infallible;
-    fn command(&mut self, c: &ActuatorCommand) -> Result<(), Self::Error> {
-        self.0 = Some(*c);
-        Ok(())
-    }
-    fn telemetry(&mut self, _: &Telemetry) -> Result<(), Self::Error> {
-        Ok(())
-    }
-    fn event(&mut self, _: &Event) -> Result<(), Self::Error> {
-        Ok(())
-    }
-    fn ack(&mut self, _: &CommandAck) -> Result<(), Self::Error> {
-        Ok(())
-    }
 }
 
 fn us(t: Instant) -> f64 {
@@ -67,7 +45,7 @@ pub fn cost(cfg: &LaunchConfig, cycles: usize) -> Result<CheckpointCost, String>
         let l = Layout::for_app(&app, cfg.flight.checkpoint.snapshot_every as u64);
         let mut region = vec![0u8; l.region_bytes()];
         let mut ck = Checkpoint::format(&mut region, l, mission_hash(cfg), &first);
-        let mut ports = Ports::default();
+        let mut ports = LastCommand::default();
         let mut newest = Some(first);
         for _ in 0..per_mission.min(cycles - cycle.len()) {
             let t = Instant::now();
