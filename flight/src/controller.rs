@@ -2,6 +2,7 @@
 //! call per control cycle, no allocation.
 
 use crate::direct_model::{DirectModel, DirectModelParams};
+pub use crate::input_solve::solve_input;
 use crate::rpem::{Orders, RpemError};
 use crate::sliding::switching_gain;
 use dynamics::coords::paper_from_state;
@@ -583,26 +584,6 @@ fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: 
         b1_dominant: VecN::zeros(),
         d_diag: g.d.diagonal(),
     }
-}
-
-/// `B̂1 u = r`: LU while B̂1 is well conditioned, else the Tikhonov
-/// least-squares solution `(B̂1ᵀB̂1 + μI) u = B̂1ᵀ r` with μ relative to the
-/// largest squared column norm.
-pub fn solve_input(b1: &MatN, rhs: &VecN, regularization: f64) -> VecN {
-    let lu = b1.lu();
-    let d = lu.u().diagonal();
-    let (lo, hi) = d.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), x| (lo.min(x.abs()), hi.max(x.abs())));
-    if hi > 0.0 && lo > 1e-9 * hi {
-        if let Some(u) = lu.solve(rhs) {
-            return u;
-        }
-    }
-    let scale = (0..N).map(|j| b1.column(j).norm_squared()).fold(0.0, f64::max);
-    let mut normal = b1.transpose() * b1;
-    for i in 0..N {
-        normal[(i, i)] += regularization.max(1e-12) * scale;
-    }
-    normal.cholesky().map(|c| c.solve(&(b1.transpose() * rhs))).unwrap_or_else(VecN::zeros)
 }
 
 /// Plant-convention `(q, v)` from a sensor frame.

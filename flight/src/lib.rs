@@ -13,6 +13,7 @@
 //! * [`laws`]: the control laws behind one trait (RSMC, CSMC, boundary layer,
 //!   super-twisting, computed torque, the tanh example), one file each.
 //! * [`modulation`]: sigma-delta shaping of sub-threshold commands.
+//! * [`input_solve`]: the input solve `B̂1 u = r` of the RPEM law (fixed-size LU).
 //! * [`controller`]: the control law on either estimator.
 //! * [`record`]: the flight side's half of the summary.
 //! * [`telemetry`]: the telemetry message and the flight side's headers.
@@ -26,6 +27,7 @@ pub mod checkpoint;
 pub mod commanding;
 pub mod controller;
 pub mod direct_model;
+pub mod input_solve;
 pub mod laws;
 pub mod mode;
 pub mod modulation;

@@ -27,6 +27,8 @@
 //! c (nc), d (nd)]`. Sized at construction; `update` and `predict` do not
 //! allocate.
 
+mod kernels;
+
 use nalgebra::{DMatrix, DVector};
 
 /// Longest history kept per signal; orders are limited to fit.
@@ -156,8 +158,7 @@ pub struct Rpem {
     pub p_cap: DVector<f64>,
 }
 
-/// A variance this many times its cap is divergence (reset), not wind-up.
-pub const DIVERGENCE_FACTOR: f64 = 1e6;
+pub use kernels::DIVERGENCE_FACTOR;
 
 impl Rpem {
     /// New estimator for `n_inputs` inputs with prior `theta0`, `p0`, drift
@@ -428,7 +429,7 @@ impl Rpem {
         for ((pd, &x), &d) in self.psi_d.as_mut_slice().iter_mut().zip(psi.as_slice()).zip(self.dq.as_slice()) {
             *pd = x * d;
         }
-        symmetric_times(&self.q, &self.psi_d, &mut self.a_t);
+        kernels::symmetric_times(self.q.as_slice(), self.psi_d.as_slice(), self.a_t.as_mut_slice());
         let s = self.r2 + self.psi_d.dot(&self.a_t);
         for ((pp, &a), &d) in self.p_psi.as_mut_slice().iter_mut().zip(self.a_t.as_slice()).zip(self.dq.as_slice()) {
             *pp = a * d;
@@ -467,68 +468,39 @@ impl Rpem {
             return;
         };
         self.cap_events += capped as u64;
-        downdate(&mut self.q, &self.b_t, &self.r1_t);
+        kernels::downdate(self.q.as_mut_slice(), self.b_t.as_slice());
         if renormalize {
             // Fold D into Q: P unchanged, D back to 1.
-            let n = self.dq.len();
-            for c in 0..n {
-                for r in 0..n {
-                    self.q[(r, c)] *= self.dq[r] * self.dq[c];
+            let ds = self.dq.as_slice();
+            for (col, &dc) in self.q.as_mut_slice().chunks_exact_mut(ds.len()).zip(ds) {
+                for (x, &dr) in col.iter_mut().zip(ds) {
+                    *x *= dr * dc;
                 }
             }
             self.dq.fill(1.0);
             self.r1_t.copy_from(&self.r1);
-        } else if capped {
-            for ((r1_t, &r1), &dk) in
-                self.r1_t.as_mut_slice().iter_mut().zip(self.r1.as_slice()).zip(self.dq.as_slice())
-            {
-                *r1_t = r1 / (dk * dk);
-            }
         }
     }
 
-    /// The updated diagonal first, P_kk = D_k² (Q_kk + R1_k/D_k² − b_k²):
-    /// the divergence check (a NaN in P reaches its diagonal within an
-    /// update, so the diagonal and θ are what is checked) and the cap's new
-    /// D come from it; Q's downdate is then one pass. None when P diverged;
+    /// The updated diagonal first ([`kernels::diagonal`]): the divergence
+    /// check (a NaN in P reaches its diagonal within an update, so the
+    /// diagonal and θ are what is checked) and the cap's new D come from
+    /// it. None when P diverged (Q is then reset, whatever this wrote);
     /// else whether a cap bound, and whether D fell below its floor.
     fn diagonal_pass(&mut self, s: f64) -> Option<(bool, bool)> {
-        let (mut diverged, mut capped, mut renormalize) = (false, false, false);
         let root = 1.0 / s.sqrt();
         for (b, &a) in self.b_t.as_mut_slice().iter_mut().zip(self.a_t.as_slice()) {
             *b = a * root;
         }
-        let n = self.q.nrows();
-        let qs = self.q.as_slice();
-        // R1_k/D_k² is kept in `r1_t` and refreshed only when a D_k moves,
-        // and a cap's root is taken only where it binds: the divisions and
-        // roots were this loop's cost, every entry, every update. (Slices:
-        // nalgebra's own iterators are strided.)
-        let (caps, r1s, bs, r1_ts) = (
-            &self.p_cap.as_slice()[..n],
-            &self.r1.as_slice()[..n],
-            &self.b_t.as_slice()[..n],
-            &self.r1_t.as_slice()[..n],
+        let f = kernels::diagonal(
+            self.q.as_mut_slice(),
+            self.b_t.as_slice(),
+            self.p_cap.as_slice(),
+            self.r1.as_slice(),
+            self.r1_t.as_mut_slice(),
+            self.dq.as_mut_slice(),
         );
-        let ds = &mut self.dq.as_mut_slice()[..n];
-        for k in 0..n {
-            let (cap, r1, b, qkk, r1_scaled, dk) = (caps[k], r1s[k], bs[k], qs[k * (n + 1)], r1_ts[k], &mut ds[k]);
-            let d2 = *dk * *dk;
-            // Before and after: a blown-up variance of an observed
-            // parameter comes out of the update small again (it is the
-            // difference of two huge numbers), so the one it went in with
-            // is checked too.
-            let old = d2 * qkk;
-            let new = d2 * ((qkk + r1_scaled) - b * b);
-            let limit = DIVERGENCE_FACTOR * cap.max(r1);
-            diverged |= !(old <= limit) | !(new <= limit);
-            if new > cap {
-                capped = true;
-                *dk *= (cap / new).sqrt();
-                renormalize |= !(*dk >= D_FLOOR);
-            }
-        }
-        (!diverged).then_some((capped, renormalize))
+        (!f.diverged).then_some((f.capped, f.renormalize))
     }
 
     /// The a-posteriori auxiliary signals at t with the (updated or reset)
@@ -628,39 +600,6 @@ impl Rpem {
         self.w.iter_mut().for_each(|h| *h = Hist::default());
         self.e = Hist::default();
         self.v = Hist::default();
-    }
-}
-
-/// `out = P x` for a symmetric P (column-major, full storage).
-fn symmetric_times(p: &DMatrix<f64>, x: &DVector<f64>, out: &mut DVector<f64>) {
-    let n = x.len();
-    let o = out.as_mut_slice();
-    o.fill(0.0);
-    let ps = p.as_slice();
-    for (k, &xk) in x.as_slice().iter().enumerate() {
-        let col = &ps[k * n..(k + 1) * n];
-        for (oi, ci) in o.iter_mut().zip(col) {
-            *oi += ci * xk;
-        }
-    }
-}
-
-/// Below this, D is folded back into Q (Q's entries grow as D shrinks).
-const D_FLOOR: f64 = 1.0 / 65536.0;
-
-/// `Q ← Q + diag(r1_t) − b bᵀ` (the Riccati update of the KF gain in Q's
-/// scale), column by column over both triangles (contiguous, vectorized):
-/// `b_r b_c` is the same product for (r, c) and (c, r), so Q stays exactly
-/// symmetric.
-fn downdate(q: &mut DMatrix<f64>, b: &DVector<f64>, r1_t: &DVector<f64>) {
-    let n = b.len();
-    let bv = b.as_slice();
-    for (c, col) in q.as_mut_slice().chunks_exact_mut(n).enumerate() {
-        let bc = bv[c];
-        col[c] += r1_t.as_slice()[c];
-        for (qr, &br) in col.iter_mut().zip(bv) {
-            *qr -= br * bc;
-        }
     }
 }
 
