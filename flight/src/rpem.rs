@@ -75,9 +75,18 @@ struct Hist {
 }
 
 impl Hist {
-    fn push(&mut self, raw: f64, filt: f64) {
-        self.raw = shifted_in(&self.raw, raw);
-        self.filt = shifted_in(&self.filt, filt);
+    /// Shift in the sample `x` and its filtered value
+    /// `x(t) + Σ d_k x(t−k) − Σ g_k x̃(t−k)` (the filter `D/G`).
+    fn push_filtered(&mut self, x: f64, d: &[f64], g: &[f64]) {
+        self.raw = shifted_in(&self.raw, x);
+        let mut xf = x;
+        for (k, dk) in d.iter().enumerate() {
+            xf += dk * self.raw[k + 1];
+        }
+        for (k, gk) in g.iter().enumerate() {
+            xf -= gk * self.filt[k];
+        }
+        self.filt = shifted_in(&self.filt, xf);
     }
 }
 
@@ -310,19 +319,6 @@ impl Rpem {
         (out, n)
     }
 
-    /// `x(t) + Σ d_k x(t−k) − Σ g_k x̃(t−k)`: the newest filtered value of a
-    /// signal whose raw history (newest first, `raw[0] = x(t)`) is given.
-    fn filter(d: &[f64], g: &[f64], raw: &[f64; H], filt_past: &[f64; H], filt_offset: usize) -> f64 {
-        let mut x = raw[0];
-        for (k, dk) in d.iter().enumerate() {
-            x += dk * raw[k + 1];
-        }
-        for (k, gk) in g.iter().enumerate() {
-            x -= gk * filt_past[k + filt_offset];
-        }
-        x
-    }
-
     /// Fill `phi` (or `psi` when `filtered`) for predicting y at the next
     /// step, with the histories as they stand.
     fn regressor(&self, out: &mut DVector<f64>, filtered: bool, u_now_known: bool) {
@@ -411,13 +407,10 @@ impl Rpem {
 
     /// Store u(t−1) with its D/(C F_j) filtered value under the current θ.
     fn store_inputs(&mut self, u_prev: &[f64]) {
-        let d = self.d().to_owned_small();
+        let (d, nd) = self.d().to_owned_small();
         for j in 0..self.n_in {
             let (g, ng) = self.cf(j);
-            let h = &mut self.u[j];
-            h.raw = shifted_in(&h.raw, u_prev[j]);
-            let uf = Self::filter(&d.0[..d.1], &g[..ng], &h.raw, &h.filt, 0);
-            h.filt = shifted_in(&h.filt, uf);
+            self.u[j].push_filtered(u_prev[j], &d[..nd], &g[..ng]);
         }
     }
 
@@ -507,7 +500,8 @@ impl Rpem {
     /// θ, each history advanced by the sample `y`.
     fn advance_histories(&mut self, y: f64) {
         let o = self.orders;
-        let (d, c) = (self.d().to_owned_small(), self.c().to_owned_small());
+        let ((d, nd), (c, nc)) = (self.d().to_owned_small(), self.c().to_owned_small());
+        let (d, c) = (&d[..nd], &c[..nc]);
         let mut w_sum = 0.0;
         for j in 0..self.n_in {
             let mut w = 0.0;
@@ -519,9 +513,7 @@ impl Rpem {
             }
             w_sum += w;
             let (g, ng) = self.cf(j);
-            let raw = shifted_in(&self.w[j].raw, w);
-            let wf = Self::filter(&d.0[..d.1], &g[..ng], &raw, &self.w[j].filt, 0);
-            self.w[j].push(w, wf);
+            self.w[j].push_filtered(w, d, &g[..ng]);
         }
         let mut v = y;
         for (k, ak) in self.a().iter().enumerate() {
@@ -529,20 +521,15 @@ impl Rpem {
         }
         v -= w_sum;
         let mut e = v;
-        for (k, dk) in self.d().iter().enumerate() {
+        for (k, dk) in d.iter().enumerate() {
             e += dk * self.v.raw[k];
         }
-        for (k, ck) in self.c().iter().enumerate() {
+        for (k, ck) in c.iter().enumerate() {
             e -= ck * self.e.raw[k];
         }
-        let cs = &c.0[..c.1];
-        let raw = shifted_in(&self.y.raw, y);
-        let yf = Self::filter(&d.0[..d.1], cs, &raw, &self.y.filt, 0);
-        self.y.push(y, yf);
-        let ef = Self::filter(&[], cs, &[e; H], &self.e.filt, 0);
-        self.e.push(e, ef);
-        let vf = Self::filter(&[], cs, &[v; H], &self.v.filt, 0);
-        self.v.push(v, vf);
+        self.y.push_filtered(y, d, c);
+        self.e.push_filtered(e, &[], c);
+        self.v.push_filtered(v, &[], c);
     }
 
     /// One-step prediction of y(t+1) split as `ŷ0 + Σ_j b1_j u_j(t)`:
