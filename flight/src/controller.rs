@@ -232,6 +232,7 @@ fn rpem_estimator(
         variance_forgetting: r.variance_forgetting,
         period_s: cfg.control_period(),
         structure: r.structure,
+        covariance_every: r.covariance_every,
     };
     let live = (r.prior == GainPrior::ModelLive).then(|| Box::new(flight_model));
     Ok(Estimator::Rpem {

@@ -62,6 +62,8 @@ pub struct DirectModelParams {
     /// Control period T (s).
     pub period_s: f64,
     pub structure: Structure,
+    /// P updated every k-th cycle ([`Rpem::with_covariance_every`]); 1: the paper.
+    pub covariance_every: u32,
 }
 
 #[derive(Clone, Debug)]
@@ -149,7 +151,11 @@ impl DirectModel {
             };
             for inputs in groups {
                 let (theta, p0, r1) = Self::prior(&params, &inputs, &row);
-                models.push(Rpem::new(params.orders, inputs.len(), theta, p0, r1, params.r2)?.with_cap(params.p_cap));
+                models.push(
+                    Rpem::new(params.orders, inputs.len(), theta, p0, r1, params.r2)?
+                        .with_cap(params.p_cap)
+                        .with_covariance_every(params.covariance_every),
+                );
                 output_of.push(i);
                 inputs_of.push(inputs);
             }

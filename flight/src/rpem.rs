@@ -165,6 +165,10 @@ pub struct Rpem {
     pub cap_events: u64,
     /// Largest variance each parameter may have (P_kk ≤ cap_k).
     pub p_cap: DVector<f64>,
+    /// P is updated every `covariance_every`-th update (1: every one, the
+    /// paper's estimator); `since_covariance` counts the updates since.
+    covariance_every: u32,
+    since_covariance: u32,
 }
 
 pub use kernels::DIVERGENCE_FACTOR;
@@ -219,12 +223,23 @@ impl Rpem {
             cap_events: 0,
             p_cap: p0.diagonal(),
             prior_p: p0,
+            covariance_every: 1,
+            since_covariance: 0,
         })
     }
 
     /// Cap each variance at `cap_factor` × its prior variance instead.
     pub fn with_cap(mut self, cap_factor: f64) -> Self {
         self.p_cap = self.prior_p.diagonal() * cap_factor;
+        self
+    }
+
+    /// Update P only every `k`-th update (θ still every update, with the P
+    /// in hand; a divergence resets at once): a speed option beside the
+    /// paper's estimator (k = 1). Its cost in accuracy is in
+    /// docs/design/reference.md §4.3.
+    pub fn with_covariance_every(mut self, k: u32) -> Self {
+        self.covariance_every = k.max(1);
         self
     }
 
@@ -388,7 +403,11 @@ impl Rpem {
         let (s, healthy) = self.parameter_step(&psi, eps);
         self.phi = phi;
         self.psi = psi;
-        self.covariance_step(s, healthy);
+        self.since_covariance += 1;
+        if self.since_covariance >= self.covariance_every || !healthy || !self.theta.iter().all(|x| x.is_finite()) {
+            self.since_covariance = 0;
+            self.covariance_step(s, healthy);
+        }
         // The sample the histories get: y, or its prediction when y is unusable.
         let y = if y.is_finite() {
             y
@@ -623,4 +642,5 @@ reference::state_fields!(Rpem {
     projections,
     resets,
     cap_events,
+    since_covariance,
 });

@@ -36,6 +36,7 @@ fn params(structure: Structure) -> DirectModelParams {
         variance_forgetting: 0.995,
         period_s: T,
         structure,
+        covariance_every: 1,
     }
 }
 

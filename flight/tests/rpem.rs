@@ -314,3 +314,32 @@ fn low_excitation_drift_is_tracked_without_wind_up() {
     assert!(worst_late < 0.05, "worst relative error of b over the last 3/4: {worst_late}");
     assert_eq!(est.resets, 0);
 }
+
+/// `covariance_every = k`: P moves on every k-th update only (θ on every
+/// one), and k = 1 is the paper's estimator, bit for bit.
+#[test]
+fn the_covariance_moves_every_kth_update_with_the_option() {
+    let o = Orders::from_array([2, 3, 1, 1, 1, 1]);
+    let n = o.n_params(2);
+    let mut theta = DVector::zeros(n);
+    theta[0] = -1.0;
+    theta[2] = 0.01;
+    let new = || Rpem::new(o, 2, theta.clone(), DMatrix::identity(n, n) * 1e-4, DVector::from_element(n, 1e-12), 1e-10);
+    let (mut paper, mut every1, mut every4) =
+        (new().unwrap(), new().unwrap().with_covariance_every(1), new().unwrap().with_covariance_every(4));
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut last_p = every4.covariance();
+    for step in 1..=40 {
+        let u = [normal(&mut rng), normal(&mut rng)];
+        let y = 0.01 * u[0] + 1e-4 * normal(&mut rng);
+        let theta_before = every4.theta.clone();
+        assert_eq!(paper.update(y, &u).to_bits(), every1.update(y, &u).to_bits());
+        assert_eq!(paper.theta, every1.theta);
+        assert_eq!(paper.covariance(), every1.covariance());
+        every4.update(y, &u);
+        let p = every4.covariance();
+        assert_eq!(p != last_p, step % 4 == 0, "update {step}: P moved only on every 4th");
+        assert_ne!(every4.theta, theta_before, "update {step}: θ moves every update");
+        last_p = p;
+    }
+}

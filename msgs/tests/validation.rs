@@ -69,6 +69,7 @@ const EDGES: &[(&str, &str, &str)] = &[
     ("estimator.rpem.r1=0", "estimator.rpem.r1=-1e-30", "estimator.rpem.r1"),
     ("estimator.rpem.p0=0", "estimator.rpem.p0=-1e-30", "estimator.rpem.p0"),
     ("estimator.rpem.p_cap=1e-9", "estimator.rpem.p_cap=0", "estimator.rpem.p_cap"),
+    ("estimator.rpem.covariance_every=1", "estimator.rpem.covariance_every=0", "estimator.rpem.covariance_every"),
     ("estimator.model.mass_error=0", "estimator.model.mass_error=-1e-9", "estimator.model.mass_error"),
     ("estimator.rpem.orders=[2, 1, 1, 1, 1, 1]", "estimator.rpem.orders=[2, 0, 1, 1, 1, 1]", "estimator.rpem.orders"),
     ("estimator.rpem.orders=[0, 3, 0, 0, 0, 1]", "estimator.rpem.orders=[2, 3, 1, 1, 1, 0]", "estimator.rpem.orders"),

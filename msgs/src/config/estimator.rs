@@ -46,6 +46,10 @@ pub struct Rpem {
     /// `per-output` (one multi-input model per output) or `per-pair` (one
     /// SISO model per prominent (i, j), the paper's sub-systems).
     pub structure: ModelStructure,
+    /// The covariance P updated every k-th cycle (θ every cycle, with the
+    /// P in hand): a speed option beside the paper's estimator, which is
+    /// k = 1 (the default).
+    pub covariance_every: u32,
 }
 
 impl Default for Rpem {
@@ -60,6 +64,7 @@ impl Default for Rpem {
             p_cap: 1.0,
             prior: GainPrior::Model,
             structure: ModelStructure::PerOutput,
+            covariance_every: 1,
         }
     }
 }
@@ -105,6 +110,9 @@ impl Estimator {
                 "estimator.rpem.orders",
                 "nb and nk must be ≥ 1 (the control needs u(t) to act on s(t+1))".into(),
             ));
+        }
+        if r.covariance_every == 0 {
+            return Err(c.bad("estimator.rpem.covariance_every", "must be ≥ 1 (1: every cycle, the paper)".into()));
         }
         if r.orders[5] != 1 {
             return Err(c.bad(
