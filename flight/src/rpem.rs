@@ -48,6 +48,10 @@ pub struct Orders {
 }
 
 impl Orders {
+    /// The default mission's orders (`estimator.rpem.orders`): compiled
+    /// as constants into the update (see [`Shape`]).
+    pub const DEFAULT: Orders = Orders { na: 2, nb: 3, nc: 1, nd: 1, nf: 1, nk: 1 };
+
     pub fn from_array(o: [usize; 6]) -> Self {
         Self { na: o[0], nb: o[1], nc: o[2], nd: o[3], nf: o[4], nk: o[5] }
     }
@@ -121,6 +125,82 @@ pub fn is_stable(p: &[f64]) -> bool {
         a = b;
     }
     true
+}
+
+/// Where each polynomial sits in θ (`[a, b_1..b_m, f_1..f_m, c, d]`):
+/// the orders and the number of inputs. The update and the prediction
+/// take it by value and are inlined into a call for [`Orders::DEFAULT`]
+/// and one for any other orders, so that for the default the compiler
+/// sees constants and unrolls every polynomial loop (a fifth of the
+/// control step on this host, measured); the arithmetic is the same.
+#[derive(Clone, Copy, Debug)]
+struct Shape {
+    o: Orders,
+    n_in: usize,
+}
+
+impl Shape {
+    #[inline(always)]
+    fn off_b(self, j: usize) -> usize {
+        self.o.na + j * self.o.nb
+    }
+    #[inline(always)]
+    fn off_f(self, j: usize) -> usize {
+        self.o.na + self.n_in * self.o.nb + j * self.o.nf
+    }
+    #[inline(always)]
+    fn off_c(self) -> usize {
+        self.o.na + self.n_in * (self.o.nb + self.o.nf)
+    }
+    #[inline(always)]
+    fn off_d(self) -> usize {
+        self.off_c() + self.o.nc
+    }
+    #[inline(always)]
+    fn a(self, t: &[f64]) -> &[f64] {
+        &t[..self.o.na]
+    }
+    #[inline(always)]
+    fn b(self, t: &[f64], j: usize) -> &[f64] {
+        &t[self.off_b(j)..self.off_b(j) + self.o.nb]
+    }
+    #[inline(always)]
+    fn f(self, t: &[f64], j: usize) -> &[f64] {
+        &t[self.off_f(j)..self.off_f(j) + self.o.nf]
+    }
+    #[inline(always)]
+    fn c(self, t: &[f64]) -> &[f64] {
+        &t[self.off_c()..self.off_c() + self.o.nc]
+    }
+    #[inline(always)]
+    fn d(self, t: &[f64]) -> &[f64] {
+        &t[self.off_d()..self.off_d() + self.o.nd]
+    }
+    /// C, D and every F_j stable (the projection's condition).
+    #[inline(always)]
+    fn stable(self, t: &[f64]) -> bool {
+        is_stable(self.c(t)) && is_stable(self.d(t)) && (0..self.n_in).all(|j| is_stable(self.f(t, j)))
+    }
+    /// Coefficients of `C·F_j` without the leading 1 (degree nc + nf).
+    #[inline(always)]
+    fn cf(self, t: &[f64], j: usize) -> ([f64; 2 * MAX_ORDER], usize) {
+        let (c, f) = (self.c(t), self.f(t, j));
+        let mut out = [0.0; 2 * MAX_ORDER];
+        let n = c.len() + f.len();
+        // (1 + Σ c_k z⁻ᵏ)(1 + Σ f_k z⁻ᵏ)
+        for (k, ck) in c.iter().enumerate() {
+            out[k] += ck;
+        }
+        for (k, fk) in f.iter().enumerate() {
+            out[k] += fk;
+        }
+        for (i, ci) in c.iter().enumerate() {
+            for (k, fk) in f.iter().enumerate() {
+                out[i + k + 1] += ci * fk;
+            }
+        }
+        (out, n)
+    }
 }
 
 /// The estimator for one output.
@@ -247,23 +327,13 @@ impl Rpem {
         self.n_in
     }
 
-    // Offsets into θ.
-    fn off_b(&self, j: usize) -> usize {
-        self.orders.na + j * self.orders.nb
-    }
-    fn off_f(&self, j: usize) -> usize {
-        self.orders.na + self.n_in * self.orders.nb + j * self.orders.nf
-    }
-    fn off_c(&self) -> usize {
-        self.orders.na + self.n_in * (self.orders.nb + self.orders.nf)
-    }
-    fn off_d(&self) -> usize {
-        self.off_c() + self.orders.nc
+    fn shape(&self) -> Shape {
+        Shape { o: self.orders, n_in: self.n_in }
     }
 
     /// Variance of input j's first B coefficient (the one-step gain b1_j).
     pub fn b1_variance(&self, j: usize) -> f64 {
-        self.variance(self.off_b(j))
+        self.variance(self.shape().off_b(j))
     }
 
     /// Variance of parameter k, `P[k, k]`.
@@ -286,58 +356,26 @@ impl Rpem {
 
     /// The polynomial coefficients (without the leading 1) of A, B_j, F_j, C, D.
     pub fn a(&self) -> &[f64] {
-        &self.theta.as_slice()[..self.orders.na]
+        self.shape().a(self.theta.as_slice())
     }
     pub fn b(&self, j: usize) -> &[f64] {
-        let o = self.off_b(j);
-        &self.theta.as_slice()[o..o + self.orders.nb]
+        self.shape().b(self.theta.as_slice(), j)
     }
     pub fn f(&self, j: usize) -> &[f64] {
-        let o = self.off_f(j);
-        &self.theta.as_slice()[o..o + self.orders.nf]
+        self.shape().f(self.theta.as_slice(), j)
     }
     pub fn c(&self) -> &[f64] {
-        let o = self.off_c();
-        &self.theta.as_slice()[o..o + self.orders.nc]
+        self.shape().c(self.theta.as_slice())
     }
     pub fn d(&self) -> &[f64] {
-        let o = self.off_d();
-        &self.theta.as_slice()[o..o + self.orders.nd]
-    }
-
-    fn stable(&self, theta: &DVector<f64>) -> bool {
-        let o = self.orders;
-        let c = &theta.as_slice()[self.off_c()..self.off_c() + o.nc];
-        let d = &theta.as_slice()[self.off_d()..self.off_d() + o.nd];
-        is_stable(c)
-            && is_stable(d)
-            && (0..self.n_in).all(|j| is_stable(&theta.as_slice()[self.off_f(j)..self.off_f(j) + o.nf]))
-    }
-
-    /// Coefficients of `C·F_j` without the leading 1 (degree nc + nf).
-    fn cf(&self, j: usize) -> ([f64; 2 * MAX_ORDER], usize) {
-        let (c, f) = (self.c(), self.f(j));
-        let mut out = [0.0; 2 * MAX_ORDER];
-        let n = c.len() + f.len();
-        // (1 + Σ c_k z⁻ᵏ)(1 + Σ f_k z⁻ᵏ)
-        for (k, ck) in c.iter().enumerate() {
-            out[k] += ck;
-        }
-        for (k, fk) in f.iter().enumerate() {
-            out[k] += fk;
-        }
-        for (i, ci) in c.iter().enumerate() {
-            for (k, fk) in f.iter().enumerate() {
-                out[i + k + 1] += ci * fk;
-            }
-        }
-        (out, n)
+        self.shape().d(self.theta.as_slice())
     }
 
     /// Fill `phi` (or `psi` when `filtered`) for predicting y at the next
     /// step, with the histories as they stand.
-    fn regressor(&self, out: &mut DVector<f64>, filtered: bool, u_now_known: bool) {
-        let o = self.orders;
+    #[inline(always)]
+    fn regressor(&self, sh: Shape, out: &mut DVector<f64>, filtered: bool, u_now_known: bool) {
+        let o = sh.o;
         fn series(h: &Hist, filtered: bool) -> &[f64; H] {
             if filtered {
                 &h.filt
@@ -393,14 +431,22 @@ impl Rpem {
     /// rejected sample, a reset), so regressors stay aligned in time: a
     /// non-finite `y` is replaced by its prediction.
     pub fn update(&mut self, y: f64, u_prev: &[f64]) -> f64 {
-        self.store_inputs(u_prev);
+        match self.orders {
+            Orders::DEFAULT => self.update_in(Shape { o: Orders::DEFAULT, n_in: self.n_in }, y, u_prev),
+            _ => self.update_in(self.shape(), y, u_prev),
+        }
+    }
+
+    #[inline(always)]
+    fn update_in(&mut self, sh: Shape, y: f64, u_prev: &[f64]) -> f64 {
+        self.store_inputs(sh, u_prev);
         let mut phi = std::mem::take(&mut self.phi);
         let mut psi = std::mem::take(&mut self.psi);
-        self.regressor(&mut phi, false, true);
-        self.regressor(&mut psi, true, true);
+        self.regressor(sh, &mut phi, false, true);
+        self.regressor(sh, &mut psi, true, true);
         let y_hat = self.theta.dot(&phi);
         let eps = y - y_hat;
-        let (s, healthy) = self.parameter_step(&psi, eps);
+        let (s, healthy) = self.parameter_step(sh, &psi, eps);
         self.phi = phi;
         self.psi = psi;
         self.since_covariance += 1;
@@ -416,7 +462,7 @@ impl Rpem {
         } else {
             self.y.raw[0]
         };
-        self.advance_histories(y);
+        self.advance_histories(sh, y);
         if eps.is_finite() {
             eps
         } else {
@@ -425,10 +471,11 @@ impl Rpem {
     }
 
     /// Store u(t−1) with its D/(C F_j) filtered value under the current θ.
-    fn store_inputs(&mut self, u_prev: &[f64]) {
-        let (d, nd) = self.d().to_owned_small();
+    #[inline(always)]
+    fn store_inputs(&mut self, sh: Shape, u_prev: &[f64]) {
+        let (d, nd) = sh.d(self.theta.as_slice()).to_owned_small();
         for j in 0..self.n_in {
-            let (g, ng) = self.cf(j);
+            let (g, ng) = sh.cf(self.theta.as_slice(), j);
             self.u[j].push_filtered(u_prev[j], &d[..nd], &g[..ng]);
         }
     }
@@ -437,7 +484,8 @@ impl Rpem {
     /// P = D Q D: Pψ = D Q (Dψ), ψᵀPψ = (Dψ)ᵀ Q (Dψ); a step that leaves
     /// C, D or F unstable is shortened until they are stable, or not taken.
     /// Returns `s = R2 + ψᵀPψ` and whether the step was healthy.
-    fn parameter_step(&mut self, psi: &DVector<f64>, eps: f64) -> (f64, bool) {
+    #[inline(always)]
+    fn parameter_step(&mut self, sh: Shape, psi: &DVector<f64>, eps: f64) -> (f64, bool) {
         for ((pd, &x), &d) in self.psi_d.as_mut_slice().iter_mut().zip(psi.as_slice()).zip(self.dq.as_slice()) {
             *pd = x * d;
         }
@@ -453,7 +501,7 @@ impl Rpem {
         self.theta_old.copy_from(&self.theta);
         let gain = eps / s;
         self.theta.axpy(gain, &self.p_psi, 1.0);
-        if self.stable(&self.theta) {
+        if sh.stable(self.theta.as_slice()) {
             return (s, true);
         }
         self.projections += 1;
@@ -461,7 +509,7 @@ impl Rpem {
         for _ in 0..10 {
             self.theta.copy_from(&self.theta_old);
             self.theta.axpy(gain * step, &self.p_psi, 1.0);
-            if self.stable(&self.theta) {
+            if sh.stable(self.theta.as_slice()) {
                 return (s, true);
             }
             step *= 0.5;
@@ -517,25 +565,26 @@ impl Rpem {
 
     /// The a-posteriori auxiliary signals at t with the (updated or reset)
     /// θ, each history advanced by the sample `y`.
-    fn advance_histories(&mut self, y: f64) {
-        let o = self.orders;
-        let ((d, nd), (c, nc)) = (self.d().to_owned_small(), self.c().to_owned_small());
+    #[inline(always)]
+    fn advance_histories(&mut self, sh: Shape, y: f64) {
+        let (o, t) = (sh.o, self.theta.as_slice());
+        let ((d, nd), (c, nc)) = (sh.d(t).to_owned_small(), sh.c(t).to_owned_small());
         let (d, c) = (&d[..nd], &c[..nc]);
         let mut w_sum = 0.0;
         for j in 0..self.n_in {
             let mut w = 0.0;
-            for (k, bk) in self.b(j).iter().enumerate() {
+            for (k, bk) in sh.b(t, j).iter().enumerate() {
                 w += bk * self.u[j].raw[o.nk - 1 + k];
             }
-            for (k, fk) in self.f(j).iter().enumerate() {
+            for (k, fk) in sh.f(t, j).iter().enumerate() {
                 w -= fk * self.w[j].raw[k];
             }
             w_sum += w;
-            let (g, ng) = self.cf(j);
+            let (g, ng) = sh.cf(t, j);
             self.w[j].push_filtered(w, d, &g[..ng]);
         }
         let mut v = y;
-        for (k, ak) in self.a().iter().enumerate() {
+        for (k, ak) in sh.a(t).iter().enumerate() {
             v += ak * self.y.raw[k];
         }
         v -= w_sum;
@@ -555,12 +604,20 @@ impl Rpem {
     /// returns `ŷ0` (all known terms, u(t) = 0) and writes the first input
     /// coefficients `b1_j` (nk = 1; zero for nk > 1).
     pub fn predict(&mut self, b1: &mut [f64]) -> f64 {
+        match self.orders {
+            Orders::DEFAULT => self.predict_in(Shape { o: Orders::DEFAULT, n_in: self.n_in }, b1),
+            _ => self.predict_in(self.shape(), b1),
+        }
+    }
+
+    #[inline(always)]
+    fn predict_in(&mut self, sh: Shape, b1: &mut [f64]) -> f64 {
         let mut phi = std::mem::take(&mut self.phi);
-        self.regressor(&mut phi, false, false);
+        self.regressor(sh, &mut phi, false, false);
         let y0 = self.theta.dot(&phi);
         self.phi = phi;
         for (j, out) in b1.iter_mut().enumerate().take(self.n_in) {
-            *out = if self.orders.nk == 1 { self.theta[self.off_b(j)] } else { 0.0 };
+            *out = if sh.o.nk == 1 { self.theta[sh.off_b(j)] } else { 0.0 };
         }
         y0
     }
