@@ -6,7 +6,8 @@
 //! of nalgebra's `LU::new` and `LU::solve` (so the command is bit for bit
 //! the one nalgebra's LU gives — a test holds it), without the copy of U
 //! that reading its diagonal through nalgebra takes, nor the generic
-//! views' index arithmetic: it was 13 % of the control step.
+//! views' index arithmetic, and compiled for AVX where the CPU has it:
+//! it was 13 % of the control step.
 
 use reference::types::{MatN, VecN, N};
 
@@ -50,38 +51,12 @@ impl Lu {
     /// the whole matrix, the column below scaled by 1/pivot, the rest
     /// updated `a_rc ← a_rc − a_ic l_r`.
     pub fn new(a: &MatN) -> Self {
-        let mut lu: [[f64; N]; N] = std::array::from_fn(|c| std::array::from_fn(|r| a[(r, c)]));
-        let (mut swaps, mut n_swaps) = ([(0, 0); N], 0);
-        for i in 0..N {
-            let piv = pivot_row(&lu[i], i);
-            let diag = lu[i][piv];
-            if diag == 0.0 {
-                continue;
-            }
-            if piv != i {
-                swaps[n_swaps] = (i, piv);
-                n_swaps += 1;
-                for col in &mut lu[..=i] {
-                    col.swap(i, piv);
-                }
-            }
-            let inv_diag = 1.0 / diag;
-            let (done, rest) = lu.split_at_mut(i + 1);
-            let l = &mut done[i];
-            for x in &mut l[i + 1..] {
-                *x *= inv_diag;
-            }
-            for col in rest {
-                if piv != i {
-                    col.swap(i, piv);
-                }
-                let p = col[i];
-                for r in i + 1..N {
-                    col[r] -= p * l[r];
-                }
-            }
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX (checked just above).
+            return unsafe { avx_factor(a) };
         }
-        Self { lu, swaps, n_swaps }
+        factor(a)
     }
 
     /// `x` with `A x = b`: the swaps, then L and U substituted; None when a
@@ -112,7 +87,52 @@ impl Lu {
     }
 }
 
+/// [`Lu::new`] compiled for AVX (4-wide eliminations; the same
+/// operations: AVX without FMA rounds as SSE2 does).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn avx_factor(a: &MatN) -> Lu {
+    factor(a)
+}
+
+#[inline(always)]
+fn factor(a: &MatN) -> Lu {
+    let mut lu: [[f64; N]; N] = std::array::from_fn(|c| std::array::from_fn(|r| a[(r, c)]));
+    let (mut swaps, mut n_swaps) = ([(0, 0); N], 0);
+    for i in 0..N {
+        let piv = pivot_row(&lu[i], i);
+        let diag = lu[i][piv];
+        if diag == 0.0 {
+            continue;
+        }
+        if piv != i {
+            swaps[n_swaps] = (i, piv);
+            n_swaps += 1;
+            for col in &mut lu[..=i] {
+                col.swap(i, piv);
+            }
+        }
+        let inv_diag = 1.0 / diag;
+        let (done, rest) = lu.split_at_mut(i + 1);
+        let l = &mut done[i];
+        for x in &mut l[i + 1..] {
+            *x *= inv_diag;
+        }
+        for col in rest {
+            if piv != i {
+                col.swap(i, piv);
+            }
+            let p = col[i];
+            for r in i + 1..N {
+                col[r] -= p * l[r];
+            }
+        }
+    }
+    Lu { lu, swaps, n_swaps }
+}
+
 /// The first row `r ≥ i` of largest |col[r]| (NaN never wins).
+#[inline(always)]
 fn pivot_row(col: &[f64; N], i: usize) -> usize {
     let (mut best, mut max) = (i, col[i].abs());
     for (r, x) in col.iter().enumerate().skip(i + 1) {
