@@ -49,7 +49,8 @@ pub struct Orders {
 
 impl Orders {
     /// The default mission's orders (`estimator.rpem.orders`): compiled
-    /// as constants into the update (see [`Shape`]).
+    /// as constants into the update and the prediction (the rest of the
+    /// orders take the same code with run-time bounds).
     pub const DEFAULT: Orders = Orders { na: 2, nb: 3, nc: 1, nd: 1, nf: 1, nk: 1 };
 
     pub fn from_array(o: [usize; 6]) -> Self {

@@ -343,3 +343,10 @@ fn the_covariance_moves_every_kth_update_with_the_option() {
         last_p = p;
     }
 }
+
+/// The orders compiled in as constants are the mission file's default,
+/// so the default mission flies the fast path.
+#[test]
+fn the_compiled_orders_are_the_mission_files_default() {
+    assert_eq!(Orders::from_array(msgs::config::Rpem::default().orders), Orders::DEFAULT);
+}
