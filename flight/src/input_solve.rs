@@ -6,8 +6,8 @@
 //! of nalgebra's `LU::new` and `LU::solve` (so the command is bit for bit
 //! the one nalgebra's LU gives — a test holds it), without the copy of U
 //! that reading its diagonal through nalgebra takes, nor the generic
-//! views' index arithmetic, and compiled for AVX where the CPU has it:
-//! it was 13 % of the control step.
+//! views' index arithmetic, and compiled for AVX where the CPU has it
+//! (the solve is about a seventh of the control step).
 
 use reference::types::{MatN, VecN, N};
 

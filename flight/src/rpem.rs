@@ -317,8 +317,8 @@ impl Rpem {
 
     /// Update P only every `k`-th update (θ still every update, with the P
     /// in hand; a divergence resets at once): a speed option beside the
-    /// paper's estimator (k = 1). Its cost in accuracy is in
-    /// docs/design/reference.md §4.3.
+    /// paper's estimator (k = 1). Its cost in accuracy is measured in
+    /// docs/history/performance-2026-12-21.md (docs/design/rpem.md).
     pub fn with_covariance_every(mut self, k: u32) -> Self {
         self.covariance_every = k.max(1);
         self

@@ -48,6 +48,14 @@ pub struct Diagonal {
     pub renormalize: bool,
 }
 
+impl Diagonal {
+    /// With one entry's flags `(diverged, capped, below the floor)`.
+    #[inline(always)]
+    fn with(self, f: [bool; 3]) -> Self {
+        Self { diverged: self.diverged | f[0], capped: self.capped | f[1], renormalize: self.renormalize | f[2] }
+    }
+}
+
 /// Below this, D is folded back into Q (Q's entries grow as D shrinks).
 pub const D_FLOOR: f64 = 1.0 / 65536.0;
 /// A variance this many times its cap is divergence (reset), not wind-up.
@@ -163,11 +171,7 @@ fn diagonal_n<const N: usize>(
     for k in 0..N {
         q[k * (N + 1)] = qd[k];
     }
-    flags.iter().fold(Diagonal::default(), |acc, f| Diagonal {
-        diverged: acc.diverged | f[0],
-        capped: acc.capped | f[1],
-        renormalize: acc.renormalize | f[2],
-    })
+    flags.iter().fold(Diagonal::default(), |acc, &f| acc.with(f))
 }
 
 #[inline(always)]
@@ -177,9 +181,7 @@ fn diagonal_any(q: &mut [f64], b: &[f64], cap: &[f64], r1: &[f64], r1_t: &mut [f
     for k in 0..n {
         let ([drifted, dk, r1_tk], f) = diagonal_entry(q[k * (n + 1)], b[k], cap[k], r1[k], r1_t[k], d[k]);
         (q[k * (n + 1)], d[k], r1_t[k]) = (drifted, dk, r1_tk);
-        out.diverged |= f[0];
-        out.capped |= f[1];
-        out.renormalize |= f[2];
+        out = out.with(f);
     }
     out
 }
