@@ -43,7 +43,10 @@ pub fn forward_kinematics_local(model: &Model, data: &mut Data, q: &[f64], v: &[
     body_velocities(model, data, v);
 }
 
-fn body_velocities(model: &Model, data: &mut Data, v: &[f64]) {
+/// Body velocities (body frame) from `v`, after the joint poses
+/// `x_parent` are set ([`forward_kinematics_pose`] or
+/// [`forward_kinematics_local`]): the second half of [`forward_kinematics`].
+pub fn body_velocities(model: &Model, data: &mut Data, v: &[f64]) {
     data.v[0] = Motion::from_column_slice(&v[0..6]);
     for b in 1..model.bodies.len() {
         let p = model.bodies[b].parent.unwrap_or(0);

@@ -48,7 +48,8 @@ pub use data::Data;
 pub use integrator::{Rk4, State};
 pub use jacobian::point_jacobian;
 pub use kinematics::{
-    body_accelerations, forward_kinematics, forward_kinematics_pose, point_acceleration, point_position, point_velocity,
+    body_accelerations, body_velocities, forward_kinematics, forward_kinematics_pose, point_acceleration,
+    point_position, point_velocity,
 };
 pub use model::{Body, BodyId, BodyPoint, Model};
 pub use rnea::{bias, rnea};

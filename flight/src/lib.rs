@@ -13,7 +13,7 @@
 //! * [`laws`]: the control laws behind one trait (RSMC, CSMC, boundary layer,
 //!   super-twisting, computed torque, the tanh example), one file each.
 //! * [`modulation`]: sigma-delta shaping of sub-threshold commands.
-//! * [`input_solve`]: the input solve `B̂1 u = r` of the RPEM law (fixed-size LU).
+//! * [`input_solve`]: the input solve `B̂1 u = r` of the RPEM law (on [`reference::linalg`]).
 //! * [`controller`]: the control law on either estimator.
 //! * [`record`]: the flight side's half of the summary.
 //! * [`telemetry`]: the telemetry message and the flight side's headers.

@@ -14,6 +14,8 @@
 //!   reach re-aimed at release.
 //! * [`outputs`]: measured outputs and tracking errors (§4.1).
 //! * [`output_model`]: the explicit model J_q̂, H, C of Eq. (8).
+//! * [`linalg`]: 14 × 14 LU, Cholesky and Gram products, bit for bit
+//!   nalgebra's, on fixed arrays.
 //! * [`robot`]: the robot a mission file describes, and the flight's
 //!   mismatched copy of it.
 //! * [`nominal`]: inverse kinematics and dynamics along the plan, `E_nom`
@@ -23,6 +25,7 @@
 //! * [`metrics`]: the figures of merit (§4.5).
 //! * [`state`]: the codec of the flight's warm-restart checkpoints.
 
+pub mod linalg;
 pub mod metrics;
 pub mod mission;
 pub mod nominal;

@@ -4,6 +4,7 @@
 //! inverse dynamics with the true model, and the nominal energy
 //! `E_nom = ∫ Σ|u_k ẋ_k| dt`.
 
+use crate::linalg::{gram, transpose_times, Cholesky, Lu};
 use crate::output_model::OutputModel;
 use crate::outputs::wrap_angle;
 use crate::plan::Plan;
@@ -65,13 +66,13 @@ pub fn inverse_kinematics(
         if res < 1e-12 {
             break;
         }
-        let (j, _) = om.output_jacobian(qp, &[0.0; N], scenario, arms);
+        let j = om.jacobian(qp, scenario, arms);
         let mu = 1e-9;
-        let mut a = j.transpose() * j;
+        let mut a = gram(&j);
         for i in 0..N {
             a[(i, i)] += mu;
         }
-        let Some(dq) = a.cholesky().map(|c| c.solve(&(j.transpose() * r))) else { break };
+        let Some(dq) = Cholesky::new(&a).map(|c| c.solve(&transpose_times(&j, &r))) else { break };
         for i in 0..N {
             qp[i] += dq[i];
         }
@@ -105,14 +106,14 @@ pub fn nominal(
         let des = plan.desired(t);
         max_res = max_res.max(inverse_kinematics(om, plan, scenario, t, &des.q, &mut qp));
         let arms = plan.arm_outputs(t);
-        let (j, _) = om.output_jacobian(&qp, &[0.0; N], scenario, arms);
-        let lu = j.lu();
+        let j = om.jacobian(&qp, scenario, arms);
+        let lu = Lu::new(&j);
         // J q̇ = q̂̇_des − ∂q̂/∂t: the target-relative outputs move with the
         // target as well as with the configuration (without this term the
         // nominal base flew at the *relative* velocity).
         let qdp_v = lu.solve(&(des.qd - explicit)).unwrap_or_else(VecN::zeros);
         let qdp: [f64; N] = qdp_v.into();
-        let (_, jdq) = om.output_jacobian(&qp, &qdp, scenario, arms);
+        let jdq = om.rate_term(&qp, &qdp, scenario, arms);
         let qddp = lu.solve(&(des.qdd - jdq)).unwrap_or_else(VecN::zeros);
         state_from_paper(&qp, &qdp, &mut q, &mut v);
         // v̇ = T q̈ + Ṫ q̇.

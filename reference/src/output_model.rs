@@ -6,9 +6,7 @@ use crate::types::{ArmOutputs, MatN, VecN, N, N_BASE, N_JOINTS};
 use dynamics::coords::{
     euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics,
 };
-use dynamics::{
-    body_accelerations, forward_kinematics, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model,
-};
+use dynamics::{body_accelerations, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model};
 use msgs::config::Scenario;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
@@ -18,6 +16,10 @@ pub struct OutputModel {
     pub end_effectors: [BodyPoint; 2],
     pub dynamics: PaperDynamics,
     data: Data,
+    /// The `q_p` whose link poses `data` holds, bit for bit: the damped
+    /// Newton of the nominal asks for the outputs and the Jacobian at the
+    /// same configuration, and one forward-kinematics pass serves both.
+    posed: Option<[u64; N]>,
     jac: DMatrix<f64>,
     q: Vec<f64>,
     v: Vec<f64>,
@@ -29,6 +31,7 @@ impl OutputModel {
         Self {
             dynamics: PaperDynamics::new(&model),
             data: Data::new(&model),
+            posed: None,
             jac: DMatrix::zeros(6, model.nv()),
             q: vec![0.0; model.nq()],
             v: vec![0.0; model.nv()],
@@ -49,9 +52,18 @@ impl OutputModel {
         qp[0..3].copy_from_slice(c0.as_slice());
         qp[3..6].copy_from_slice(euler.as_slice());
         qp[N_BASE..N].copy_from_slice(joints);
-        state_from_paper(&qp, &[0.0; N], &mut self.q, &mut self.v);
-        dynamics::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
+        self.pose(&qp);
         self.end_effectors.map(|p| point_position(&self.data, &p))
+    }
+
+    /// Link poses at `q_p` in `data`, unless they are there already.
+    fn pose(&mut self, qp: &[f64; N]) {
+        let bits = qp.map(f64::to_bits);
+        if self.posed != Some(bits) {
+            state_from_paper(qp, &[0.0; N], &mut self.q, &mut self.v);
+            dynamics::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
+            self.posed = Some(bits);
+        }
     }
 
     /// Outputs `q̂(q_p)` from the model's kinematics (`target` = target
@@ -64,8 +76,7 @@ impl OutputModel {
                 y[3 + k] = qp[k] - target[k];
             }
             if arms == ArmOutputs::EndEffectors {
-                state_from_paper(qp, &[0.0; N], &mut self.q, &mut self.v);
-                dynamics::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
+                self.pose(qp);
                 for arm in 0..2 {
                     let p = point_position(&self.data, &self.end_effectors[arm]);
                     for k in 0..3 {
@@ -85,10 +96,14 @@ impl OutputModel {
         scenario: Scenario,
         arms: ArmOutputs,
     ) -> (MatN, VecN) {
+        (self.jacobian(qp, scenario, arms), self.rate_term(qp, qdp, scenario, arms))
+    }
+
+    /// `J_q̂` at `q_p`: 14 × 14, rows the outputs, columns `q̇_p`.
+    pub fn jacobian(&mut self, qp: &[f64; N], scenario: Scenario, arms: ArmOutputs) -> MatN {
         let mut j = MatN::identity();
-        let mut jdq = VecN::zeros();
         if scenario == Scenario::Sine {
-            return (j, jdq);
+            return j;
         }
         j.fill(0.0);
         for k in 0..3 {
@@ -104,24 +119,12 @@ impl OutputModel {
                 }
             }
             ArmOutputs::EndEffectors => {
-                state_from_paper(qp, qdp, &mut self.q, &mut self.v);
-                forward_kinematics(&self.model, &mut self.data, &self.q, &self.v);
+                self.pose(qp);
                 let d = Vector3::new(qp[3], qp[4], qp[5]);
-                let dd = Vector3::new(qdp[3], qdp[4], qdp[5]);
                 let rt: Matrix3<f64> = rot_from_euler_zyx(&d).transpose();
                 let e = euler_rate_matrix(&d);
-                // v̇ for q̈_p = 0: Ṫ q̇ = [−ω × v_lin; Ė δ̇; 0].
-                let w = Vector3::new(self.v[3], self.v[4], self.v[5]);
-                let vl = Vector3::new(self.v[0], self.v[1], self.v[2]);
-                let a_lin = -w.cross(&vl);
-                let a_ang = euler_rate_matrix_dot_times(&d, &dd);
-                self.a.fill(0.0);
-                self.a[0..3].copy_from_slice(a_lin.as_slice());
-                self.a[3..6].copy_from_slice(a_ang.as_slice());
-                body_accelerations(&self.model, &mut self.data, &self.v, &self.a);
                 for arm in 0..2 {
-                    let bp = self.end_effectors[arm];
-                    point_jacobian(&self.model, &self.data, &bp, &mut self.jac);
+                    point_jacobian(&self.model, &self.data, &self.end_effectors[arm], &mut self.jac);
                     let row = 6 + 3 * arm;
                     // J_v T with T = blockdiag(Rᵀ, E, 1).
                     let jl = self.jac.fixed_view::<3, 3>(0, 0) * rt;
@@ -130,12 +133,38 @@ impl OutputModel {
                     j.fixed_view_mut::<3, 3>(row, 3).copy_from(&ja);
                     j.fixed_view_mut::<3, N_JOINTS>(row, N_BASE)
                         .copy_from(&self.jac.fixed_view::<3, N_JOINTS>(0, N_BASE));
-                    let acc = point_acceleration(&self.data, &bp);
-                    jdq.fixed_rows_mut::<3>(row).copy_from(&acc);
                 }
             }
         }
-        (j, jdq)
+        j
+    }
+
+    /// `J̇_q̂ q̇_p` at `(q_p, q̇_p)`: the output acceleration at `q̈_p = 0`
+    /// (zero for the sine's and the joint outputs).
+    pub fn rate_term(&mut self, qp: &[f64; N], qdp: &[f64; N], scenario: Scenario, arms: ArmOutputs) -> VecN {
+        let mut jdq = VecN::zeros();
+        if scenario == Scenario::Sine || arms == ArmOutputs::Joints {
+            return jdq;
+        }
+        self.pose(qp);
+        state_from_paper(qp, qdp, &mut self.q, &mut self.v);
+        dynamics::body_velocities(&self.model, &mut self.data, &self.v);
+        let d = Vector3::new(qp[3], qp[4], qp[5]);
+        let dd = Vector3::new(qdp[3], qdp[4], qdp[5]);
+        // v̇ for q̈_p = 0: Ṫ q̇ = [−ω × v_lin; Ė δ̇; 0].
+        let w = Vector3::new(self.v[3], self.v[4], self.v[5]);
+        let vl = Vector3::new(self.v[0], self.v[1], self.v[2]);
+        let a_lin = -w.cross(&vl);
+        let a_ang = euler_rate_matrix_dot_times(&d, &dd);
+        self.a.fill(0.0);
+        self.a[0..3].copy_from_slice(a_lin.as_slice());
+        self.a[3..6].copy_from_slice(a_ang.as_slice());
+        body_accelerations(&self.model, &mut self.data, &self.v, &self.a);
+        for arm in 0..2 {
+            let acc = point_acceleration(&self.data, &self.end_effectors[arm]);
+            jdq.fixed_rows_mut::<3>(6 + 3 * arm).copy_from(&acc);
+        }
+        jdq
     }
 
     /// `H_p`, `C_p` of Eq. (8) at `(q_p, q̇_p)` as stack matrices.
