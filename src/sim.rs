@@ -11,7 +11,7 @@ use ground::RecordSink;
 use msgs::config::LaunchConfig;
 use msgs::messages::{ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry};
 use msgs::summary::Summary;
-use plant::{DynamicsFailure, SetupError, SimPlant};
+use plant::{DynamicsFailure, Setup, SetupError, SimPlant};
 use reference::output_model::OutputModel;
 use reference::{VecN, N};
 use std::fmt::Write as _;
@@ -239,6 +239,15 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
     run_recorded(cfg, base_dir, opts, None)
 }
 
+/// [`run`] on a truth already built from a mission file that differs from
+/// `cfg` at most in what [`Setup`] does not read (the law and its
+/// settings, the estimator, the sensors, the disturbances): campaigns fly
+/// several laws on one truth and build it, with its nominal motion, once.
+pub fn run_on(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, setup: &Setup) -> Result<SimOutput, SimError> {
+    flight::laws::check(cfg)?;
+    fly(cfg, base_dir, opts, SimPlant::from_setup(cfg, setup), None)
+}
+
 /// [`run`], also writing the mission's messages to `sink` (and the
 /// summary as the `summary` metadata record).
 pub fn run_recorded(
@@ -248,7 +257,16 @@ pub fn run_recorded(
     sink: Option<&mut dyn RecordSink>,
 ) -> Result<SimOutput, SimError> {
     flight::laws::check(cfg)?;
-    let mut plant = SimPlant::new(cfg, base_dir)?;
+    fly(cfg, base_dir, opts, SimPlant::new(cfg, base_dir)?, sink)
+}
+
+fn fly(
+    cfg: &LaunchConfig,
+    base_dir: &Path,
+    opts: SimOptions,
+    mut plant: SimPlant,
+    sink: Option<&mut dyn RecordSink>,
+) -> Result<SimOutput, SimError> {
     let mut ports = MemoryPorts { command: None, sink };
     let mut frame = plant.frame(&[0.0; N]);
     ports.sensor(&frame)?;

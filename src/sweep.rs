@@ -7,9 +7,10 @@
 //! Each run is a list of `--set` overrides on the mission file, so any run
 //! replays exactly with `sffr sim --set …` (the worst one is printed).
 
-use crate::sim::{run, SimError, SimOptions};
+use crate::sim::{run_on, SimError, SimOptions};
 use msgs::config::{ConfigError, ControllerKind, LaunchConfig};
 use msgs::summary::Summary;
+use plant::Setup;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -249,30 +250,39 @@ pub fn sweep(
     let base_dir = config.parent().map(Path::to_path_buf).unwrap_or_default();
     let seed0 = base.mission.seed;
     let draws: Vec<Draw> = (0..runs).map(|r| draw(&base, seed0, r)).collect();
-    let mine = |r: usize| shard.is_none_or(|s| s.contains(r));
-    let jobs: Vec<(usize, ControllerKind)> =
-        (0..runs).filter(|&r| mine(r)).flat_map(|r| controllers.iter().map(move |&k| (r, k))).collect();
+    let mine: Vec<usize> = (0..runs).filter(|&r| shard.is_none_or(|s| s.contains(r))).collect();
     let done = std::sync::Mutex::new(&mut on_done);
     let opts = SimOptions { timing: false, timeseries_every: 0, progress: false };
-    let results: Vec<Result<Outcome, SweepError>> = jobs
+    // A run's laws differ in `mission.controller` alone, which the truth
+    // does not read: its truth and nominal motion are built once.
+    let results: Vec<Result<Vec<Outcome>, SweepError>> = mine
         .par_iter()
-        .map(|&(r, k)| {
-            let mut set = sets.to_vec();
-            set.extend(draws[r].overrides.iter().cloned());
-            set.push(format!("mission.controller={}", k.name()));
-            let cfg = LaunchConfig::load(config, &set)?;
-            let out = run(&cfg, &base_dir, opts).map_err(|source| SweepError::Sim {
-                run: r,
-                controller: k.name(),
-                source,
-            })?;
-            if let Ok(mut f) = done.lock() {
-                (*f)();
-            }
-            Ok(Outcome::of(r, &out.summary))
+        .map(|&r| {
+            let cfgs = controllers
+                .iter()
+                .map(|k| {
+                    let mut set = sets.to_vec();
+                    set.extend(draws[r].overrides.iter().cloned());
+                    set.push(format!("mission.controller={}", k.name()));
+                    LaunchConfig::load(config, &set)
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            let failed = |k: ControllerKind| move |source| SweepError::Sim { run: r, controller: k.name(), source };
+            let Some(first) = cfgs.first() else { return Ok(Vec::new()) };
+            let setup = Setup::new(first, &base_dir).map_err(|e| failed(controllers[0])(e.into()))?;
+            cfgs.par_iter()
+                .zip(controllers.par_iter())
+                .map(|(cfg, &k)| {
+                    let out = run_on(cfg, &base_dir, opts, &setup).map_err(failed(k))?;
+                    if let Ok(mut f) = done.lock() {
+                        (*f)();
+                    }
+                    Ok(Outcome::of(r, &out.summary))
+                })
+                .collect()
         })
         .collect();
-    let outcomes = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let outcomes: Vec<Outcome> = results.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect();
     let names: Vec<String> = controllers.iter().map(|k| k.name().to_string()).collect();
     let aggregates = aggregates(&outcomes, &draws, &names, sets);
     let name = |v: serde_json::Value| v.as_str().unwrap_or("?").to_string();
@@ -464,6 +474,28 @@ pub fn plots(s: &Sweep, dir: &Path) -> Result<Vec<ground::report::Figure>, Sweep
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Sharing a run's truth among its laws changes no outcome: each is
+    /// the one a mission built on its own gives.
+    #[test]
+    fn a_shared_truth_gives_each_law_its_own_runs_outcome() {
+        let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch.toml");
+        let sets = vec!["mission.duration_s=2".to_string()];
+        let laws = [ControllerKind::Rsmc, ControllerKind::Csmc];
+        let s = sweep(&config, &sets, 2, &laws, None, || {}).unwrap();
+        let base = LaunchConfig::load(&config, &sets).unwrap();
+        let opts = SimOptions { timing: false, timeseries_every: 0, progress: false };
+        for o in &s.outcomes {
+            let mut set = sets.clone();
+            set.extend(draw(&base, base.mission.seed, o.run).overrides);
+            set.push(format!("mission.controller={}", o.controller));
+            let cfg = LaunchConfig::load(&config, &set).unwrap();
+            let alone = crate::sim::run(&cfg, config.parent().unwrap(), opts).unwrap();
+            let want = Outcome::of(o.run, &alone.summary);
+            assert_eq!(serde_json::to_string(o).unwrap(), serde_json::to_string(&want).unwrap());
+        }
+        assert_eq!(s.outcomes.len(), 4);
+    }
 
     /// A diverged run counts as a failure and in the end-effector error but
     /// not in the CIF and energy quantiles (its figures cover part of a mission).

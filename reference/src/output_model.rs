@@ -176,7 +176,7 @@ impl OutputModel {
     /// Output acceleration per unit actuator output, `J H_p⁻¹ J_Q`, at
     /// `(q_p, q̇_p)`: the input gain the RPEM prior starts from.
     pub fn input_gain(&mut self, qp: &[f64; N], qdp: &[f64; N], scenario: Scenario, arms: ArmOutputs) -> MatN {
-        let (j, _) = self.output_jacobian(qp, qdp, scenario, arms);
+        let j = self.jacobian(qp, scenario, arms);
         let (h, _) = self.paper_dynamics(qp, qdp);
         let jq = generalized_force_map(qp);
         let hinv_jq = h.cholesky().map(|c| c.solve(&jq)).unwrap_or_else(MatN::zeros);
