@@ -22,9 +22,20 @@ fn columns(a: &MatN) -> Cols {
     std::array::from_fn(|c| std::array::from_fn(|r| a[(r, c)]))
 }
 
-/// Runs `$body` compiled for AVX when the CPU has it, else as built.
-macro_rules! with_avx {
-    ($avx:ident, $plain:ident, ($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+/// `$name`: `$plain` compiled once more for AVX (as `$avx`) and that copy
+/// run where the CPU has AVX.
+macro_rules! avx_dispatch {
+    ($(#[$m:meta])* $vis:vis fn $name:ident = $plain:ident / $avx:ident ($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+        $(#[$m])*
+        $vis fn $name($($arg: $ty),*) -> $ret {
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx") {
+                // SAFETY: the CPU has AVX (checked just above).
+                return unsafe { $avx($($arg),*) };
+            }
+            $plain($($arg),*)
+        }
+
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx")]
         fn $avx($($arg: $ty),*) -> $ret {
@@ -49,12 +60,7 @@ impl Lu {
     /// the whole matrix, the column below scaled by 1/pivot, the rest
     /// updated `a_rc ← a_rc − a_ic l_r`.
     pub fn new(a: &MatN) -> Self {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU has AVX (checked just above).
-            return unsafe { avx_lu(a) };
-        }
-        lu_factor(a)
+        lu(a)
     }
 
     /// `U_ii`, the pivots.
@@ -90,7 +96,7 @@ impl Lu {
     }
 }
 
-with_avx!(avx_lu, lu_factor, (a: &MatN) -> Lu);
+avx_dispatch!(fn lu = lu_factor / avx_lu (a: &MatN) -> Lu);
 
 #[inline(always)]
 fn lu_factor(a: &MatN) -> Lu {
@@ -152,12 +158,7 @@ impl Cholesky {
     /// k, then `l_jj = √a_jj` and the column below divided by it. None when
     /// a diagonal is zero, negative or NaN.
     pub fn new(a: &MatN) -> Option<Self> {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU has AVX (checked just above).
-            return unsafe { avx_cholesky(a) };
-        }
-        cholesky_factor(a)
+        cholesky(a)
     }
 
     /// `x` with `A x = b`: `L y = b` forward, then `Lᵀ x = y` backward.
@@ -179,7 +180,7 @@ impl Cholesky {
     }
 }
 
-with_avx!(avx_cholesky, cholesky_factor, (a: &MatN) -> Option<Cholesky>);
+avx_dispatch!(fn cholesky = cholesky_factor / avx_cholesky (a: &MatN) -> Option<Cholesky>);
 
 #[inline(always)]
 fn cholesky_factor(a: &MatN) -> Option<Cholesky> {
@@ -228,18 +229,11 @@ fn unrolled_dot(a: &[f64], b: &[f64]) -> f64 {
     res
 }
 
-/// `Aᵀ A` (N × N), each entry summed over the rows of A in order, as
-/// nalgebra's product of two fixed-size matrices sums it.
-pub fn gram(a: &MatN) -> MatN {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU has AVX (checked just above).
-        return unsafe { avx_gram(a) };
-    }
-    gram_plain(a)
-}
-
-with_avx!(avx_gram, gram_plain, (a: &MatN) -> MatN);
+avx_dispatch!(
+    /// `Aᵀ A` (N × N), each entry summed over the rows of A in order, as
+    /// nalgebra's product of two fixed-size matrices sums it.
+    pub fn gram = gram_plain / avx_gram (a: &MatN) -> MatN
+);
 
 #[inline(always)]
 fn gram_plain(a: &MatN) -> MatN {
