@@ -169,9 +169,12 @@ pub fn drain<T: ZeroCopySend + Debug + Copy + 'static>(s: &Sub<T>, mut f: impl F
 /// idle core of this VM), then block on `l` for at most `timeout`. True if
 /// a sample or a notification came. Lockstep only: a realtime loop never
 /// spins (it would steal the other process's core). A sample found by
-/// spinning leaves its notification pending: the caller discards it with
-/// [`discard_notifications`] once its answer is sent, off the critical
-/// path (a stale one left over only makes a later wait return early).
+/// spinning leaves its notification pending, and the caller leaves it so:
+/// while a listener has one pending, iceoryx2's notifier makes no system
+/// call (the listener's notification state), so a cycle whose answer
+/// comes within the spin costs neither side a send nor a drain. A stale
+/// notification only makes a later wait return at once; the caller then
+/// finds no sample and waits again.
 pub fn spin_then_wait<T: ZeroCopySend + Debug + Copy + 'static>(
     s: &Sub<T>,
     l: &Listener<ipc::Service>,
@@ -195,8 +198,8 @@ pub fn spin_then_wait<T: ZeroCopySend + Debug + Copy + 'static>(
     wait(l, timeout)
 }
 
-/// Drop the notifications pending on `l` without waiting (see
-/// [`spin_then_wait`]).
+/// Drop the notifications pending on `l` without waiting: for a listener
+/// whose descriptor is polled (level-triggered) beside another one.
 pub fn discard_notifications(l: &Listener<ipc::Service>) {
     let _ = l.try_wait(|_| {});
 }

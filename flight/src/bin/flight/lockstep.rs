@@ -6,7 +6,7 @@ use crate::run::Ending;
 use flight::app::{FlightApp, Outcome};
 use msgs::config::LaunchConfig;
 use msgs::messages::SensorFrame;
-use runtime::bus::{discard_notifications, spin_then_wait};
+use runtime::bus::spin_then_wait;
 use runtime::clock::mono_ns;
 use runtime::{LoopCounters, RuntimeError};
 use std::time::{Duration, Instant};
@@ -46,8 +46,6 @@ pub fn fly(
         let outcome = io.cycle(app, newest.take(), stats)?;
         stats.record_compute(mono_ns() - t0);
         stats.record_law(app.law_step_ns());
-        // The answer is out: the plant is stepping now.
-        discard_notifications(&io.sensors.ready);
         match outcome {
             Outcome::Diverged => {
                 tracing::warn!(cycle = k, "tracking diverged; mission ends");

@@ -8,7 +8,7 @@ use msgs::messages::{topic, ActuatorCommand, Mode, SensorFrame};
 use msgs::summary::PlantReport;
 use msgs::N;
 use plant::SimPlant;
-use runtime::bus::{discard_notifications, drain, send, spin_then_wait, Bus, Listen, Pub, Sub};
+use runtime::bus::{drain, send, spin_then_wait, Bus, Listen, Pub, Sub};
 use runtime::clock::mono_ns;
 use runtime::clock::Ticker;
 use runtime::stats::AnswerLatency;
@@ -109,8 +109,6 @@ fn lockstep(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
         let u = p.sim.admit(&c);
         let applied_mean = p.sim.advance_period(&u).map_err(dynamics)?;
         p.publish(&applied_mean)?;
-        // The frame is out: the flight is computing now.
-        discard_notifications(&p.command_ready);
     }
 }
 
