@@ -8,12 +8,13 @@
 //! Every point is a list of `--set` overrides on the mission file, so any
 //! point replays with `sffr sim --set …`.
 
-use crate::sim::{run, SimError, SimOptions};
+use crate::sim::{run_on, SimError, SimOptions};
 use flight::laws::{
     boundary_layer::BoundaryLayerGains, computed_torque::ComputedTorqueGains, gains, super_twisting::SuperTwistingGains,
 };
 use msgs::config::{BaseActuators, ConfigError, ControllerKind, LaunchConfig, Scenario};
 use msgs::summary::Summary;
+use plant::Setup;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -357,41 +358,11 @@ pub fn pareto(
     let base = LaunchConfig::load(config, sets)?;
     let base_dir = config.parent().map(Path::to_path_buf).unwrap_or_default();
     let settings = settings(&base, grid, laws)?;
-    let mut jobs = Vec::new();
-    for &(case, sc, act) in CASES.iter().filter(|c| cases.contains(&c.0)) {
-        for &cond in conditions {
-            for s in &settings {
-                let mut o = sets.to_vec();
-                o.push(format!("mission.scenario={}", sc.name()));
-                o.push(format!("mission.base_actuators={}", act.name()));
-                o.push(format!("mission.controller={}", s.controller));
-                o.extend(cond.overrides());
-                o.extend(s.overrides.iter().cloned());
-                jobs.push((case, cond, s, o));
-            }
-        }
-    }
+    let panels = panels(sets, cases, conditions, &settings);
     let done = std::sync::Mutex::new(&mut on_done);
-    let opts = SimOptions { timing: false, timeseries_every: 0, progress: false };
-    let results: Vec<Result<Point, ParetoError>> = jobs
-        .into_par_iter()
-        .map(|(case, cond, s, o)| {
-            let cfg = LaunchConfig::load(config, &o)?;
-            let r = run(&cfg, &base_dir, opts).map_err(|source| ParetoError::Sim {
-                case,
-                condition: cond.name(),
-                law: s.law,
-                knob: s.knob.clone(),
-                source: Box::new(source),
-            })?;
-            if let Ok(mut f) = done.lock() {
-                (*f)();
-            }
-            // The replay needs only what differs from the mission file.
-            Ok(Point::of(case, cond, s, o[sets.len()..].to_vec(), &r.summary))
-        })
-        .collect();
-    let mut points = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let results: Vec<Result<Vec<Point>, ParetoError>> =
+        panels.par_iter().map(|p| fly_panel(config, &base_dir, sets.len(), p, &done)).collect();
+    let mut points: Vec<Point> = results.into_iter().collect::<Result<Vec<_>, _>>()?.into_iter().flatten().collect();
     mark_fronts(&mut points);
     Ok(Pareto {
         cases: cases.iter().map(|c| c.to_string()).collect(),
@@ -401,6 +372,79 @@ pub fn pareto(
         points,
         figures: Vec::new(),
     })
+}
+
+/// One case under one condition: every setting's mission-file overrides
+/// (`sets` first, then the case, the law, the condition and the knobs).
+struct Panel<'a> {
+    case: &'static str,
+    condition: Condition,
+    missions: Vec<(&'a Setting, Vec<String>)>,
+}
+
+fn panels<'a>(
+    sets: &[String],
+    cases: &[&'static str],
+    conditions: &[Condition],
+    settings: &'a [Setting],
+) -> Vec<Panel<'a>> {
+    let mut panels = Vec::new();
+    for &(case, sc, act) in CASES.iter().filter(|c| cases.contains(&c.0)) {
+        for &condition in conditions {
+            let missions = settings
+                .iter()
+                .map(|s| {
+                    let mut o = sets.to_vec();
+                    o.push(format!("mission.scenario={}", sc.name()));
+                    o.push(format!("mission.base_actuators={}", act.name()));
+                    o.push(format!("mission.controller={}", s.controller));
+                    o.extend(condition.overrides());
+                    o.extend(s.overrides.iter().cloned());
+                    (s, o)
+                })
+                .collect();
+            panels.push(Panel { case, condition, missions });
+        }
+    }
+    panels
+}
+
+/// A panel's missions differ in the law and its knobs alone, which the
+/// truth does not read: its truth and nominal motion are built once, and
+/// every setting flies on them.
+fn fly_panel<F: FnMut() + Send>(
+    config: &Path,
+    base_dir: &Path,
+    n_sets: usize,
+    p: &Panel,
+    done: &std::sync::Mutex<&mut F>,
+) -> Result<Vec<Point>, ParetoError> {
+    use rayon::prelude::*;
+    let cfgs = p.missions.iter().map(|(_, o)| LaunchConfig::load(config, o)).collect::<Result<Vec<_>, _>>()?;
+    let failed = |s: &Setting| {
+        let (law, knob) = (s.law, s.knob.clone());
+        move |source| ParetoError::Sim {
+            case: p.case,
+            condition: p.condition.name(),
+            law,
+            knob,
+            source: Box::new(source),
+        }
+    };
+    let (Some(first), Some((s0, _))) = (cfgs.first(), p.missions.first()) else { return Ok(Vec::new()) };
+    let setup = Setup::new(first, base_dir).map_err(|e| failed(s0)(e.into()))?;
+    let opts = SimOptions { timing: false, timeseries_every: 0, progress: false };
+    cfgs.par_iter()
+        .zip(&p.missions)
+        .map(|(cfg, (s, o))| {
+            let r = run_on(cfg, base_dir, opts, &setup).map_err(failed(s))?;
+            if let Ok(mut f) = done.lock() {
+                (*f)();
+            }
+            // The replay needs only what differs from the mission file.
+            Ok(Point::of(p.case, p.condition, s, o[n_sets..].to_vec(), &r.summary))
+        })
+        .collect()
 }
 
 /// The laws of a panel, in the order their settings ran (grouped by law).
@@ -674,5 +718,31 @@ mod tests {
         for c in Condition::ALL {
             LaunchConfig::load(&root.join("launch.toml"), &c.overrides()).unwrap();
         }
+    }
+
+    /// A panel's shared truth changes no point: each is the one its
+    /// mission gives when built and flown alone (`sffr sim` with the
+    /// point's overrides). The noisy condition changes the flight model's
+    /// mass error (the truth keeps that model to score tracking); on-off
+    /// takes its valve amplitudes from the nominal motion.
+    #[test]
+    fn a_panels_shared_truth_gives_each_setting_its_own_missions_point() {
+        let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("launch.toml");
+        let sets = vec!["mission.duration_s=2".to_string()];
+        let laws = [ControllerKind::Rsmc, ControllerKind::Csmc];
+        let (grid, conditions) = (Grid::new(2), [Condition::Nominal, Condition::Noisy]);
+        let p = pareto(&config, &sets, &["capture/onoff"], &conditions, &laws, &grid, || {}).unwrap();
+        let base = LaunchConfig::load(&config, &sets).unwrap();
+        let settings = settings(&base, &grid, &laws).unwrap();
+        let opts = SimOptions { timing: false, timeseries_every: 0, progress: false };
+        for pt in &p.points {
+            let s = settings.iter().find(|s| s.law == pt.law && s.knob == pt.knob).unwrap();
+            let set: Vec<String> = sets.iter().chain(&pt.overrides).cloned().collect();
+            let alone = crate::sim::run(&LaunchConfig::load(&config, &set).unwrap(), config.parent().unwrap(), opts);
+            let mut want = Point::of("capture/onoff", pt.condition, s, pt.overrides.clone(), &alone.unwrap().summary);
+            (want.on_law_front, want.on_front) = (pt.on_law_front, pt.on_front);
+            assert_eq!(serde_json::to_string(pt).unwrap(), serde_json::to_string(&want).unwrap());
+        }
+        assert_eq!(p.points.len(), 2 * settings.len());
     }
 }

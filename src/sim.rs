@@ -241,7 +241,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions) -> Result<SimO
 
 /// [`run`] on a truth already built from a mission file that differs from
 /// `cfg` at most in what [`Setup`] does not read (the law and its
-/// settings, the estimator, the sensors, the disturbances): campaigns fly
+/// settings, the estimator's settings but not the flight model's mass
+/// error, the sensors, the disturbances): campaigns and fronts fly
 /// several laws on one truth and build it, with its nominal motion, once.
 pub fn run_on(cfg: &LaunchConfig, base_dir: &Path, opts: SimOptions, setup: &Setup) -> Result<SimOutput, SimError> {
     flight::laws::check(cfg)?;
