@@ -339,6 +339,10 @@ pub struct SimSpeed {
     pub one_process_real_time_factor: f64,
     pub three_processes_wall_s: f64,
     pub three_processes_real_time_factor: f64,
+    /// The truth's set-up alone (`plant::Setup::new`, mostly the nominal
+    /// motion), timed once before the runs: both walls hold it (s).
+    #[serde(default)]
+    pub truth_setup_s: Option<f64>,
 }
 
 /// `sets`: the overrides `cfg` was loaded with, passed on to the launch so
@@ -349,6 +353,9 @@ pub fn sim_speed(config: &Path, sets: &[String], cfg: &LaunchConfig, duration_s:
         c.mission.duration_s = duration_s;
     }
     let mission_s = c.mission.duration();
+    let t = Instant::now();
+    plant::Setup::new(&c, Path::new(".")).map_err(|e| e.to_string())?;
+    let truth_setup_s = Some(t.elapsed().as_secs_f64());
     let t = Instant::now();
     crate::sim::run(&c, Path::new("."), SimOptions { timing: false, timeseries_every: 0, progress: false })
         .map_err(|e| e.to_string())?;
@@ -386,6 +393,7 @@ pub fn sim_speed(config: &Path, sets: &[String], cfg: &LaunchConfig, duration_s:
         one_process_real_time_factor: mission_s / one,
         three_processes_wall_s: three,
         three_processes_real_time_factor: mission_s / three,
+        truth_setup_s,
     })
 }
 
@@ -574,8 +582,11 @@ pub fn markdown(r: &Report) -> String {
     let s = &r.sim_speed;
     let _ = writeln!(
         m,
-        "| simulation, {:.0} s capture | one process, lockstep | | | {:.2} s wall = {:.0}× real time |",
-        s.mission_s, s.one_process_wall_s, s.one_process_real_time_factor
+        "| simulation, {:.0} s capture | one process, lockstep | | | {:.2} s wall = {:.0}× real time{} |",
+        s.mission_s,
+        s.one_process_wall_s,
+        s.one_process_real_time_factor,
+        s.truth_setup_s.map(|t| format!("; the truth's set-up alone {t:.2} s (in both walls)")).unwrap_or_default()
     );
     let _ = writeln!(
         m,
