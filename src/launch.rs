@@ -100,21 +100,13 @@ fn spawn(bin: &str, sub: &[&str], args: &ConfigArgs, extra: &[&str]) -> Result<C
 }
 
 fn stop(child: &mut Child, grace: Duration) -> Option<ExitStatus> {
-    let t = Instant::now();
-    while t.elapsed() < grace {
-        if let Ok(Some(s)) = child.try_wait() {
-            return Some(s);
-        }
-        std::thread::sleep(Duration::from_millis(20));
+    if let Some(s) = runtime::child::wait_timeout(child, grace) {
+        return Some(s);
     }
     // SAFETY: plain kill(2) on our own child's pid.
     unsafe { libc::kill(child.id() as i32, libc::SIGTERM) };
-    let t = Instant::now();
-    while t.elapsed() < Duration::from_secs(2) {
-        if let Ok(Some(s)) = child.try_wait() {
-            return Some(s);
-        }
-        std::thread::sleep(Duration::from_millis(20));
+    if let Some(s) = runtime::child::wait_timeout(child, Duration::from_secs(2)) {
+        return Some(s);
     }
     let _ = child.kill();
     child.wait().ok()
@@ -156,9 +148,10 @@ fn start_recorder(args: &ConfigArgs, cfg: &msgs::LaunchConfig, path: &Path, seco
     }
 }
 
-/// How often the launcher looks at its children: a dead flight's outage
-/// starts with this wait (three `waitpid` a poll).
-const SUPERVISE_POLL: Duration = Duration::from_millis(5);
+/// The longest the launcher waits between looks at its children and at
+/// the signal flag: a child's exit wakes it at once (its pidfd), so a dead
+/// flight's outage does not start with this wait.
+const SUPERVISE_POLL: Duration = Duration::from_millis(20);
 
 /// The processes of one launched mission.
 struct Processes {
@@ -347,7 +340,7 @@ impl Processes {
                     return Err(format!("the plant exited with {s}"));
                 }
             }
-            std::thread::sleep(SUPERVISE_POLL);
+            runtime::child::wait_any(&[&self.flight, &self.plant], SUPERVISE_POLL);
         }
     }
 

@@ -2,6 +2,7 @@
 //! algorithm library needs.
 //!
 //! * [`bus`]: typed iceoryx2 services under `sffr/<instance>/<topic>`.
+//! * [`child`]: waiting for child processes on their pidfds.
 //! * [`clock`]: CLOCK_MONOTONIC, the absolute-deadline `timerfd` tick,
 //!   the phase lock to a sender's frames, signals.
 //! * [`realtime`]: a process's real-time setup (SCHED_FIFO, mlockall,
@@ -14,6 +15,7 @@
 //! * [`cli`]: the options every process takes.
 
 pub mod bus;
+pub mod child;
 pub mod cli;
 pub mod clock;
 pub mod error;

@@ -53,16 +53,16 @@ fn dynamics(e: plant::DynamicsFailure) -> RuntimeError {
 /// Run the plant until the flight process ends the mission (or a signal);
 /// returns the truth side's report.
 pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeError> {
-    let sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
-    let bus = Bus::new(&cfg.mission.instance, "plant")?;
-    let mut p = PlantSide {
-        sim,
-        commands: bus.subscriber::<ActuatorCommand>(topic::COMMAND)?,
-        command_ready: bus.listener(topic::COMMAND_READY)?,
-        frames: bus.publisher::<SensorFrame>(topic::SENSOR)?,
-        ready: bus.notifier(topic::SENSOR_READY)?,
-        latency: AnswerLatency::default(),
-    };
+    // The truth's set-up (mostly its nominal motion) and the bus do not
+    // depend on each other: built side by side, the first frame goes out sooner.
+    let (sim, opened) = std::thread::scope(|s| {
+        let sim = s.spawn(|| SimPlant::new(cfg, base_dir));
+        let opened = open_bus(cfg);
+        (sim.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)), opened)
+    });
+    let sim = sim.map_err(|e| RuntimeError::Config(e.to_string()))?;
+    let (bus, commands, command_ready, frames, ready) = opened?;
+    let mut p = PlantSide { sim, commands, command_ready, frames, ready, latency: AnswerLatency::default() };
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
     // Held until the report is made: both modes wake on the flight's events or the clock.
     let rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
@@ -72,6 +72,18 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
         TimingMode::Realtime => realtime(cfg, &bus, &mut p),
     }?;
     Ok(PlantReport { realtime_setup: Some(rt.in_effect.clone()), ..report })
+}
+
+type Opened = (Bus, Sub<ActuatorCommand>, Listen, Pub<SensorFrame>, runtime::bus::Notify);
+
+/// The plant's bus and its services: commands in, frames out, each with its event.
+fn open_bus(cfg: &LaunchConfig) -> Result<Opened, RuntimeError> {
+    let bus = Bus::new(&cfg.mission.instance, "plant")?;
+    let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
+    let command_ready = bus.listener(topic::COMMAND_READY)?;
+    let frames = bus.publisher::<SensorFrame>(topic::SENSOR)?;
+    let ready = bus.notifier(topic::SENSOR_READY)?;
+    Ok((bus, commands, command_ready, frames, ready))
 }
 
 /// How long a lockstep plant waits for a command before it offers its
