@@ -149,9 +149,8 @@ fn start_recorder(args: &ConfigArgs, cfg: &msgs::LaunchConfig, path: &Path, seco
 }
 
 /// The longest the launcher waits between looks at its children and at
-/// the signal flag: a child's exit wakes it at once (its pidfd), so a dead
-/// flight's outage does not start with this wait.
-const SUPERVISE_POLL: Duration = Duration::from_millis(20);
+/// the signal flag; a child's exit wakes it at once (its pidfd).
+const SUPERVISE_POLL: Duration = Duration::from_millis(5);
 
 /// The processes of one launched mission.
 struct Processes {
@@ -340,7 +339,7 @@ impl Processes {
                     return Err(format!("the plant exited with {s}"));
                 }
             }
-            runtime::child::wait_any(&[&self.flight, &self.plant], SUPERVISE_POLL);
+            runtime::child::wait_any(&mut [&mut self.flight, &mut self.plant], SUPERVISE_POLL);
         }
     }
 

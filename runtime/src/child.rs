@@ -17,17 +17,28 @@ fn pidfd(child: &Child) -> Option<OwnedFd> {
 
 /// Block until one of `children` exits, a signal arrives, or `timeout`
 /// passes, whichever is first; the caller then reaps with `try_wait`.
-pub fn wait_any(children: &[&Child], timeout: Duration) {
+/// Children that have exited are not waited for (one reaped earlier
+/// would end every wait at once); with none left, or no pidfds, a short
+/// sleep (the caller polls).
+pub fn wait_any(children: &mut [&mut Child], timeout: Duration) {
     use std::os::fd::AsRawFd;
-    let fds: Vec<OwnedFd> = children.iter().filter_map(|c| pidfd(c)).collect();
-    if fds.len() < children.len() {
-        // No pidfds: a short sleep, polled by the caller.
+    let mut fds: Option<Vec<OwnedFd>> = Some(Vec::with_capacity(children.len()));
+    for c in children.iter_mut() {
+        if matches!(c.try_wait(), Ok(None)) {
+            fds = fds.zip(pidfd(c)).map(|(mut v, f)| {
+                v.push(f);
+                v
+            });
+        }
+    }
+    let Some(fds) = fds.filter(|f| !f.is_empty()) else {
         std::thread::sleep(timeout.min(Duration::from_millis(5)));
         return;
-    }
+    };
     let mut polled: Vec<libc::pollfd> =
         fds.iter().map(|f| libc::pollfd { fd: f.as_raw_fd(), events: libc::POLLIN, revents: 0 }).collect();
-    let ms = timeout.as_millis().min(i32::MAX as u128) as i32;
+    // Rounded up: a wait shorter than a millisecond still sleeps.
+    let ms = timeout.as_micros().div_ceil(1000).min(i32::MAX as u128) as i32;
     // SAFETY: `polled` holds valid pollfds, open for the duration of the call.
     unsafe { libc::poll(polled.as_mut_ptr(), polled.len() as libc::nfds_t, ms) };
 }
@@ -43,7 +54,7 @@ pub fn wait_timeout(child: &mut Child, timeout: Duration) -> Option<std::process
         if left.is_zero() {
             return None;
         }
-        wait_any(&[child], left);
+        wait_any(&mut [child], left);
     }
 }
 
@@ -61,6 +72,10 @@ mod tests {
         assert!(t.elapsed() < Duration::from_secs(4), "woken by the exit, not the timeout");
         let mut slow = Command::new("sleep").arg("30").spawn().unwrap();
         assert!(wait_timeout(&mut slow, Duration::from_millis(50)).is_none());
+        // A child reaped earlier does not end the wait for the others.
+        let t = Instant::now();
+        wait_any(&mut [&mut quick, &mut slow], Duration::from_millis(200));
+        assert!(t.elapsed() >= Duration::from_millis(150));
         slow.kill().unwrap();
         assert!(wait_timeout(&mut slow, Duration::from_secs(5)).is_some());
     }
