@@ -119,6 +119,10 @@ impl FlightBus {
             sub: bus.subscriber_with_buffer::<Telecommand>(topic::TELECOMMAND, UPLINK_BUFFER)?,
             buf: Vec::with_capacity(UPLINK_BUFFER),
         };
+        // A lockstep plant woken without the command it waits for offers its
+        // newest frame again: this wakes it for a flight that starts (or
+        // restarts) after that frame went out, not its re-offer timeout.
+        let _ = ports.command_ready.notify();
         Ok(Self { bus, sensors, ports, telecommands, store: None, fault: Fault::from_env() })
     }
 

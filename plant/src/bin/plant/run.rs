@@ -97,14 +97,7 @@ fn lockstep(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
         if bus.terminated() {
             return Ok(p.report());
         }
-        if !spin_then_wait(&p.commands, &p.command_ready, spin, REOFFER)? {
-            // Nobody answered: a flight process may have connected since
-            // the last frame (a restarted one: this wait is part of its
-            // outage); hand it the history (the newest frame).
-            use iceoryx2::port::update_connections::UpdateConnections;
-            let _ = p.frames.update_connections();
-            let _ = p.ready.notify();
-        }
+        spin_then_wait(&p.commands, &p.command_ready, spin, REOFFER)?;
         // The command for the newest frame (sequence seq − 1).
         let mut cmd = None;
         let want = p.sim.seq - 1;
@@ -113,7 +106,16 @@ fn lockstep(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
                 cmd = Some(c);
             }
         })?;
-        let Some(c) = cmd else { continue };
+        let Some(c) = cmd else {
+            // Not answered (a timeout, a stale notification, a flight's
+            // first one): a flight process may have connected since the
+            // last frame (a restarted one: this wait is part of its
+            // outage); hand it the history (the newest frame).
+            use iceoryx2::port::update_connections::UpdateConnections;
+            let _ = p.frames.update_connections();
+            let _ = p.ready.notify();
+            continue;
+        };
         p.answered(&c);
         if c.mode == Mode::End.code() {
             return Ok(p.report());
