@@ -163,7 +163,7 @@ enum Command {
         config: ConfigArgs,
         #[arg(long, default_value = "out/launch")]
         out: PathBuf,
-        /// Also record every topic to this MCAP file (a `ground record` process).
+        /// Also record the four on-board topics to this MCAP file (a `ground record` process).
         #[arg(long)]
         record: Option<PathBuf>,
     },

@@ -151,7 +151,7 @@ impl GainTracker {
 
     fn sample(&mut self, k: usize, ctl: &Controller, plant: &SimPlant) {
         let (Some(tg), flight::Estimator::Rpem { model, .. }) = (self.truth.as_mut(), &ctl.estimator()) else { return };
-        if k % Self::EVERY != 0 {
+        if !k.is_multiple_of(Self::EVERY) {
             return;
         }
         let b = tg.at(&plant.truth, ctl.arm_outputs());

@@ -149,25 +149,40 @@ impl Outcome {
     }
 }
 
+/// A quantile over no runs is NaN, which JSON writes as null: read back as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
+}
+
 /// Per controller over the campaign.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Aggregate {
     pub controller: String,
     pub runs: usize,
+    #[serde(deserialize_with = "nan_if_null")]
     pub success_rate: f64,
     /// Runs that diverged (stopped early): their CIF and energy cover part
     /// of a mission, so the CIF and energy quantiles leave them out.
     pub diverged: usize,
     /// CIF and energy quantiles over the runs that did not diverge.
+    #[serde(deserialize_with = "nan_if_null")]
     pub cif_median: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub cif_p95: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub ee_error_median_m: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub ee_error_p95_m: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub energy_median_j: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub energy_p95_j: f64,
     /// Impulse CIF and valve events, over the runs that did not diverge.
+    #[serde(deserialize_with = "nan_if_null")]
     pub impulse_cif_median: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub impulse_cif_p95: f64,
+    #[serde(deserialize_with = "nan_if_null")]
     pub valve_switches_median: f64,
     /// The run with the largest end-effector error (a failure first).
     pub worst_run: usize,
@@ -183,8 +198,8 @@ pub struct Sweep {
     pub ranges: serde_json::Value,
     pub draws: Vec<Draw>,
     pub outcomes: Vec<Outcome>,
-    /// Not read back from a shard: `merge` recomputes them from the outcomes.
-    #[serde(skip_deserializing)]
+    /// Per controller, in the order the controllers were given (a shard's
+    /// cover its share; `merge` recomputes them from every shard's outcomes).
     pub aggregates: Vec<Aggregate>,
     /// A shard's output only (`--shard K/M`): which share it ran and what
     /// `merge` needs to rebuild the whole campaign. Absent in a whole one.

@@ -25,6 +25,8 @@
 //! * [`integrator`]: RK4 on the configuration manifold.
 //! * [`dyn_eval`]: JSON evaluation of all of the above (`plant dyn-eval`).
 
+#![forbid(unsafe_code)]
+
 pub mod aba;
 pub mod centroidal;
 pub mod coords;

@@ -111,7 +111,7 @@ pub trait FlightPorts {
 }
 
 fn is_power_of_ten(mut n: u64) -> bool {
-    while n >= 10 && n % 10 == 0 {
+    while n >= 10 && n.is_multiple_of(10) {
         n /= 10;
     }
     n == 1
@@ -407,7 +407,7 @@ impl FlightApp {
         }
         // Below the stale limit without a frame the plant holds the last command.
         // Every cycle while SAFE or just out of it, so the ground sees the timing.
-        if k % self.tel_every == 0 || self.mode.is_safe() || self.stale > 0 {
+        if k.is_multiple_of(self.tel_every) || self.mode.is_safe() || self.stale > 0 {
             self.send_telemetry(ports, loop_stats())?;
         }
         Ok(if matches!(self.request, Request::Abort { .. }) { Outcome::Aborted } else { Outcome::Continue })
@@ -622,4 +622,4 @@ reference::state_fields!(FlightApp {
     last_command,
     restarts,
     n_restarts,
-});
+} unsaved { cx, period_s, stale_limit, timing, law_ns, started, outage_from_ns, cold_reason });

@@ -205,7 +205,7 @@ impl<'a> Checkpoint<'a> {
     /// After a cycle: a snapshot when one is due. Returns its bytes (0 when none was due).
     pub fn snapshot(&mut self, app: &FlightApp) -> usize {
         let done = app.cycles_done();
-        if done % self.layout.snapshot_every != 0 {
+        if !done.is_multiple_of(self.layout.snapshot_every) {
             return 0;
         }
         let slot = (done / self.layout.snapshot_every % 2) as usize;

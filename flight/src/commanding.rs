@@ -144,7 +144,7 @@ impl CommandGate {
     }
 }
 
-reference::state_fields!(CommandGate { tokens, senders, n_senders, counters });
+reference::state_fields!(CommandGate { tokens, senders, n_senders, counters } unsaved { rate_per_s, burst });
 
 #[cfg(test)]
 mod tests {

@@ -354,4 +354,4 @@ reference::state_fields!(DirectModel {
     primary,
     b1_last,
     s_last,
-});
+} unsaved { params, output_of, inputs_of, u_scratch, b1_scratch });

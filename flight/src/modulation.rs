@@ -109,8 +109,8 @@ impl Pwpf {
     }
 }
 
-reference::state_fields!(DeadZoneModulator { acc });
-reference::state_fields!(Pwpf { f, y });
+reference::state_fields!(DeadZoneModulator { acc } unsaved { threshold });
+reference::state_fields!(Pwpf { f, y } unsaved { amplitude, km, alpha, on, off });
 
 #[cfg(test)]
 mod tests {

@@ -139,7 +139,7 @@ impl Navigation {
     }
 }
 
-reference::state_fields!(Navigation { last, frames });
+reference::state_fields!(Navigation { last, frames } unsaved { params });
 
 #[cfg(test)]
 mod tests {

@@ -136,4 +136,4 @@ impl MissionRecorder {
     }
 }
 
-reference::state_fields!(MissionRecorder { metrics, pending });
+reference::state_fields!(MissionRecorder { metrics, pending } unsaved { lambda, scenario, settle_t, step_us });

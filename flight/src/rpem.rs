@@ -242,7 +242,7 @@ pub struct Rpem {
     /// Resets to the prior after divergence (non-finite θ or P, or a
     /// variance beyond [`DIVERGENCE_FACTOR`] × its cap).
     pub resets: u64,
-    /// Updates after which some variance hit its cap (the cap in `downdate_and_cap`).
+    /// Updates after which some variance hit its cap (applied by the diagonal pass of the kernels).
     pub cap_events: u64,
     /// Largest variance each parameter may have (P_kk ≤ cap_k).
     pub p_cap: DVector<f64>,
@@ -701,4 +701,4 @@ reference::state_fields!(Rpem {
     resets,
     cap_events,
     since_covariance,
-});
+} unsaved { orders, n_in, phi, psi, p_psi, psi_d, a_t, b_t, theta_old, covariance_every });

@@ -8,6 +8,8 @@
 //! * [`hil`]: the HIL wire protocol codec.
 //! * [`telecommand`]: ground → flight commands and their acknowledgements.
 
+#![forbid(unsafe_code)]
+
 #[macro_use]
 mod wire_enum;
 

@@ -246,7 +246,7 @@ mod tests {
             // rest under commands flipping every period (reversals in most
             // periods) that is usually ~0.5 %, and 2.4 % on a case with
             // few actuators commanded (the regression file keeps it); on
-            // the missions 1e-8 (tests/sim_cli.rs). Accounting a step with
+            // the missions 1e-8 (tests/it/sim_cli.rs). Accounting a step with
             // the wrong length would be off by 4 ×.
             let (e1, e2) = (tick.energy.total_j(), held.energy.total_j());
             prop_assert!((e1 - e2).abs() <= 5e-2 * e1, "energy {} vs {}", e1, e2);

@@ -144,4 +144,4 @@ crate::state_fields!(Metrics {
     ee_error_max_after_settle_m,
     ee_error_final_m,
     diverged,
-});
+} unsaved { s_act, divergence_limit });

@@ -143,13 +143,31 @@ pub trait State {
     }
 }
 
-/// `impl State` over the listed fields, in order.
+/// `impl State` over the listed fields, in order. The fields not saved
+/// are named after `unsaved`: constant during a mission (gains, sizes,
+/// what the mission file gives again), scratch rewritten every cycle, or
+/// this process's own timing. Every field is in one list or the other,
+/// checked at compile time: a field added to the type and to neither list
+/// does not compile, so it cannot silently go unsaved.
+///
+/// ```compile_fail
+/// struct Filter { gain: f64, state: f64 }
+/// // `state` is neither saved nor declared unsaved: does not compile.
+/// reference::state_fields!(Filter { } unsaved { gain });
+/// ```
+///
+/// ```
+/// struct Filter { gain: f64, state: f64 }
+/// reference::state_fields!(Filter { state } unsaved { gain });
+/// ```
 #[macro_export]
 macro_rules! state_fields {
-    ($t:ty { $($f:ident),* $(,)? }) => {
-        impl $crate::state::State for $t {
+    ($($t:ident)::+ { $($f:ident),* $(,)? } $(unsaved { $($c:ident),* $(,)? })?) => {
+        impl $crate::state::State for $($t)::+ {
             #[allow(unused_variables)]
             fn save(&self, w: &mut $crate::state::Writer) {
+                // Exhaustive: every field saved or declared unsaved.
+                let $($t)::+ { $($f: _,)* $($($c: _,)*)? } = self;
                 $( $crate::state::State::save(&self.$f, w); )*
             }
             #[allow(unused_variables)]

@@ -38,4 +38,4 @@ pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     Ok(Box::new(BoundaryLayer { phi: check_per_output("bl-smc", "boundary_layer", &g.boundary_layer, false)? }))
 }
 
-reference::state_fields!(BoundaryLayer {});
+reference::state_fields!(BoundaryLayer {} unsaved { phi });

@@ -53,4 +53,4 @@ pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     Ok(Box::new(ComputedTorque { omega: check_per_output("ctc-pd", "omega", &g.omega, false)? }))
 }
 
-reference::state_fields!(ComputedTorque {});
+reference::state_fields!(ComputedTorque {} unsaved { omega });

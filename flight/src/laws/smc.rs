@@ -138,8 +138,8 @@ pub fn build_csmc(_: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     Ok(Box::new(SlidingMode { regulated: false, band: None }))
 }
 
-reference::state_fields!(NoiseBand { prev_s, prev_ds, prev_dds, cov1 });
-reference::state_fields!(SlidingMode { band });
+reference::state_fields!(NoiseBand { prev_s, prev_ds, prev_dds, cov1 } unsaved { sigmas, time_s });
+reference::state_fields!(SlidingMode { band } unsaved { regulated });
 
 #[cfg(test)]
 mod tests {

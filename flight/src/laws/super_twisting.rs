@@ -64,4 +64,4 @@ pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     )))
 }
 
-reference::state_fields!(SuperTwisting { v });
+reference::state_fields!(SuperTwisting { v } unsaved { k1, k2 });

@@ -38,7 +38,7 @@ pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     Ok(Box::new(TanhSmc { epsilon: check_per_output("tanh-smc", "epsilon", &g.epsilon, false)? }))
 }
 
-reference::state_fields!(TanhSmc {});
+reference::state_fields!(TanhSmc {} unsaved { epsilon });
 
 #[cfg(test)]
 mod tests {

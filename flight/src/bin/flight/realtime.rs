@@ -118,13 +118,13 @@ pub fn fly(
             None => return Ok(Ending { last: None, aborted: Some("stopped by a signal".into()) }),
         },
     };
-    let mut clock = Clock::new(cfg, &first)?;
+    let mut clock = Clock::new(cfg, &first).map_err(runtime::error::io("creating the period timer (timerfd)"))?;
     let cycles = FlightApp::mission_cycles(cfg);
     let mut k = if joining { (first.header.sim_time_s / cfg.control_period()).round() as u64 } else { 0 };
     let mut first = Some(first);
     let mut misses_logged = 0u64;
     while k < cycles {
-        let tick = clock.ticker.wait()?;
+        let tick = clock.ticker.wait().map_err(runtime::error::io("waiting on the period timer"))?;
         let woke = mono_ns();
         // Periods that passed without a cycle are missed (counted by
         // `stats.record`) and count towards the mission's length.
@@ -139,7 +139,9 @@ pub fn fly(
         let times = CycleTimes { woke_ns: woke, start_ns: start, done_ns: mono_ns() };
         stats.record(&tick, clock.period_ns, times, Some(app.frame().header.sender_mono_ns));
         stats.record_law(app.law_step_ns());
-        clock.follow(&tick, newest, start, k)?;
+        clock
+            .follow(&tick, newest, start, k)
+            .map_err(runtime::error::io("shifting the period timer onto the frames"))?;
         log_misses(stats, &mut misses_logged, k);
         k += 1;
         match outcome {

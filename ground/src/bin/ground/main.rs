@@ -2,13 +2,22 @@
 //! board over iceoryx2 or off board over Zenoh (the only binary that links
 //! Zenoh).
 //!
-//! * `ground monitor`: terminal view, or one status line per second.
-//! * `ground record`: every topic into an MCAP file.
-//! * `ground bridge`: the vehicle side of the off-board link.
-//! * `ground report`: the paper's figures and tables from recordings.
-//! * `ground command`: one telecommand on board, and its answer.
+//! One module a subcommand, over [`feed`] (where a loop's messages come
+//! from, and when a mission is over):
+//!
+//! * [`monitor`]: `ground monitor`, terminal view, or one status line per second.
+//! * [`record`]: `ground record`, the four on-board topics into an MCAP file.
+//! * [`foxglove`]: `ground foxglove`, the mission live to Foxglove.
+//! * [`bridge`]: `ground bridge`, the vehicle side of the off-board link.
+//! * [`command`]: `ground command`, one telecommand on board, and its answer.
+//! * `ground report`: the paper's figures and tables from recordings (here).
 
-mod proc;
+mod bridge;
+mod command;
+mod feed;
+mod foxglove;
+mod monitor;
+mod record;
 
 use clap::{Parser, Subcommand};
 use runtime::{ConfigArgs, Exit, ExitError, LogArgs};
@@ -44,7 +53,7 @@ enum Action {
         #[arg(long)]
         nominal_energy_j: Option<f64>,
     },
-    /// Record every topic to an MCAP file until the mission ends.
+    /// Record the four on-board topics (sensor, command, telemetry, events) to an MCAP file until the mission ends.
     Record {
         #[command(flatten)]
         config: ConfigArgs,
@@ -218,7 +227,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                 Some(n) => n,
                 None => reference::PlannedMission::new(&cfg, &dir).map_err(bad)?.nominal.energy_j,
             };
-            proc::monitor(&cfg, link.as_ref(), headless, seconds, Some(nominal)).map_err(failed)?;
+            monitor::monitor(&cfg, link.as_ref(), headless, seconds, Some(nominal)).map_err(failed)?;
             Ok(())
         }
         Action::Record { config, out, source } => record(&config, &out, &source),
@@ -239,7 +248,7 @@ fn run(cli: Cli) -> Result<(), Error> {
                     msgs::telecommand::MAX_WINDOW_S
                 )));
             }
-            let o = proc::CommandOptions {
+            let o = command::CommandOptions {
                 request,
                 sender,
                 sequence,
@@ -262,7 +271,7 @@ fn record(config: &ConfigArgs, out: &std::path::Path, source: &SceneSource) -> R
     if let Some(d) = out.parent() {
         std::fs::create_dir_all(d).map_err(|e| Error::Failed(format!("cannot create {}: {e}", d.display())))?;
     }
-    let r = proc::record(
+    let r = record::record(
         &cfg,
         out,
         link.as_ref(),
@@ -291,7 +300,7 @@ fn foxglove(config: &ConfigArgs, listen: &str, source: &SceneSource, scene_hz: f
         return Err(Error::BadInput(format!("--listen {listen}: off loopback the Foxglove WebSocket (no authentication) needs link.allow_insecure = true")));
     }
     let (link, scene) = source.open(&cfg, &dir)?;
-    let r = proc::foxglove(&cfg, listen, link.as_ref(), scene, scene_hz, source.seconds, |a| {
+    let r = foxglove::foxglove(&cfg, listen, link.as_ref(), scene, scene_hz, source.seconds, |a| {
         use std::io::Write;
         println!("ground foxglove: serving ws://{a}");
         let _ = std::io::stdout().flush();
@@ -308,7 +317,7 @@ fn foxglove(config: &ConfigArgs, listen: &str, source: &SceneSource, scene_hz: f
 fn bridge(config: &ConfigArgs, listen: &str, seconds: f64, linger_s: f64) -> Result<(), Error> {
     let (cfg, dir) = config.load().map_err(Error::BadInput)?;
     let link = secured(ground::link::Mode::Peer, Some(listen), &cfg, &dir)?.ok_or_else(|| bad("no endpoint"))?;
-    let r = proc::bridge(
+    let r = bridge::bridge(
         &cfg,
         &link,
         seconds,
@@ -331,10 +340,10 @@ fn bridge(config: &ConfigArgs, listen: &str, seconds: f64, linger_s: f64) -> Res
 /// `ground command`: exit 0 accepted, 4 rejected.
 fn command(
     cfg: &msgs::LaunchConfig,
-    o: &proc::CommandOptions,
+    o: &command::CommandOptions,
     link: Option<&ground::link::LinkConfig>,
 ) -> Result<(), Error> {
-    let ack = proc::command(cfg, o, link).map_err(failed)?;
+    let ack = command::command(cfg, o, link).map_err(failed)?;
     println!("ground command: {} at mission time {:.3} s", ack.describe(), ack.header.sim_time_s);
     match ack.status() {
         Some(msgs::telecommand::AckStatus::Accepted) => Ok(()),

@@ -99,9 +99,9 @@ struct Bridge {
 /// flight and the rig gets END.
 pub fn serve(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Result<BridgeStats, RuntimeError> {
     let bus = Bus::new(&cfg.mission.instance, "plant-hil")?;
-    let sock = UdpSocket::bind("127.0.0.1:0")?;
-    sock.connect(rig)?;
-    sock.set_nonblocking(true)?;
+    let sock = UdpSocket::bind("127.0.0.1:0").map_err(runtime::error::io("binding the UDP socket"))?;
+    sock.connect(rig).map_err(runtime::error::io("connecting the UDP socket to the rig"))?;
+    sock.set_nonblocking(true).map_err(runtime::error::io("making the UDP socket non-blocking"))?;
     let commands: Sub<ActuatorCommand> = bus.subscriber(topic::COMMAND)?;
     let started = Instant::now();
     let mut b = Bridge {

@@ -58,8 +58,9 @@ pub fn lockstep(
     idle_timeout: Duration,
 ) -> Result<RigReport, RuntimeError> {
     let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
-    let sock = UdpSocket::bind(listen)?;
-    sock.set_read_timeout(Some(Duration::from_millis(100)))?;
+    let sock = UdpSocket::bind(listen).map_err(runtime::error::io("binding the UDP socket"))?;
+    sock.set_read_timeout(Some(Duration::from_millis(100)))
+        .map_err(runtime::error::io("setting the UDP socket's read timeout"))?;
     let mut rep = RigReport::default();
     let mut out = Vec::with_capacity(MAX_DATAGRAM);
     let mut buf = [0u8; 2048];
@@ -71,7 +72,7 @@ pub fn lockstep(
             Ok(x) => x,
             Err(e) if timed_out(&e) && last_seen.elapsed() > idle_timeout => return Ok(rep),
             Err(e) if timed_out(&e) => continue,
-            Err(e) => return Err(e.into()),
+            Err(e) => return Err(RuntimeError::Io { op: "receiving a datagram", source: e }),
         };
         last_seen = Instant::now();
         let Ok(d) = decode(&buf[..n]) else {
@@ -146,10 +147,10 @@ pub fn realtime(
     seed: u64,
 ) -> Result<RigReport, RuntimeError> {
     let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
-    let sock = UdpSocket::bind(listen)?;
+    let sock = UdpSocket::bind(listen).map_err(runtime::error::io("binding the UDP socket"))?;
     let mut rep = RigReport::default();
     let Some(peer) = first_hello(&sock, &mut rep, idle_timeout)? else { return Ok(rep) };
-    sock.set_nonblocking(true)?;
+    sock.set_nonblocking(true).map_err(runtime::error::io("making the UDP socket non-blocking"))?;
     let period_s = cfg.control_period();
     let current = sim.frame(&[0.0; N]);
     let mut rig = RealtimeRig {
@@ -166,9 +167,10 @@ pub fn realtime(
         last_heard: Instant::now(),
     };
     rig.emit();
-    let mut ticker = runtime::clock::Ticker::new((period_s * 1e9).round() as u64)?;
+    let mut ticker = runtime::clock::Ticker::new((period_s * 1e9).round() as u64)
+        .map_err(runtime::error::io("creating the period timer (timerfd)"))?;
     loop {
-        let tick = ticker.wait()?;
+        let tick = ticker.wait().map_err(runtime::error::io("waiting on the period timer"))?;
         rig.rep.overrun_periods += tick.periods.saturating_sub(1);
         if rig.receive() || rig.last_heard.elapsed() > idle_timeout {
             return Ok(rig.finish());
@@ -188,7 +190,8 @@ fn first_hello(
     rep: &mut RigReport,
     idle_timeout: Duration,
 ) -> Result<Option<SocketAddr>, RuntimeError> {
-    sock.set_read_timeout(Some(Duration::from_millis(100)))?;
+    sock.set_read_timeout(Some(Duration::from_millis(100)))
+        .map_err(runtime::error::io("setting the UDP socket's read timeout"))?;
     let started = Instant::now();
     let mut buf = [0u8; 2048];
     loop {
@@ -203,7 +206,7 @@ fn first_hello(
             }
             Err(e) if timed_out(&e) && started.elapsed() > idle_timeout => return Ok(None),
             Err(e) if timed_out(&e) => {}
-            Err(e) => return Err(e.into()),
+            Err(e) => return Err(RuntimeError::Io { op: "receiving a datagram", source: e }),
         }
     }
 }

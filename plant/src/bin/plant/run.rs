@@ -129,14 +129,16 @@ fn lockstep(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
 /// The plant's own fixed-rate clock: the newest command held, zero after
 /// the command timeout ([`SimPlant::hold`]), a frame every control period.
 fn realtime(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantReport, RuntimeError> {
-    let mut ticker = Ticker::new((1e9 / cfg.plant.rate_hz).round() as u64)?
-        .with_spin(cfg.runtime.realtime_spin_us as u64 * 1_000)?;
+    let mut ticker = Ticker::new((1e9 / cfg.plant.rate_hz).round() as u64)
+        .map_err(runtime::error::io("creating the period timer (timerfd)"))?
+        .with_spin(cfg.runtime.realtime_spin_us as u64 * 1_000)
+        .map_err(runtime::error::io("setting the period timer's spin"))?;
     let mut mean = PeriodMean::new(cfg.substeps());
     // Without a flight process the plant still stops eventually.
     let give_up_s = cfg.mission.duration() + 30.0;
     let mut overruns = 0u64;
     loop {
-        let tick = ticker.wait()?;
+        let tick = ticker.wait().map_err(runtime::error::io("waiting on the period timer"))?;
         if bus.terminated() {
             return Ok(p.report());
         }
