@@ -48,7 +48,7 @@ pub struct Comparison {
     pub cases: Vec<Case>,
     /// Figures written per case (the ground report's plots), if asked.
     #[serde(default)]
-    pub figures: Vec<(String, Vec<ground::report::Figure>)>,
+    pub figures: Vec<(String, Vec<ground::plot::Figure>)>,
 }
 
 /// Telemetry decimation of the in-memory recordings behind the figures
@@ -87,6 +87,13 @@ pub const BASELINES: [ControllerKind; 3] = [ControllerKind::BlSmc, ControllerKin
 /// Run RSMC and CSMC on each case, plus the laws in `extra` (two at a
 /// time, one per core); with `figures`, also draw each case's report
 /// figures there (`<case>_figNN_….png`).
+/// The paper's three cases: (name, scenario, base actuators).
+pub const CASES: [(&str, Scenario, BaseActuators); 3] = [
+    ("capture/servo", Scenario::Capture, BaseActuators::Servo),
+    ("capture/onoff", Scenario::Capture, BaseActuators::Onoff),
+    ("sine", Scenario::Sine, BaseActuators::Servo),
+];
+
 pub fn compare(
     base: &LaunchConfig,
     base_dir: &Path,
@@ -95,11 +102,7 @@ pub fn compare(
     extra: &[ControllerKind],
 ) -> Result<Comparison, SimError> {
     use rayon::prelude::*;
-    let cases = [
-        ("capture/servo", Scenario::Capture, BaseActuators::Servo),
-        ("capture/onoff", Scenario::Capture, BaseActuators::Onoff),
-        ("sine", Scenario::Sine, BaseActuators::Servo),
-    ];
+    let cases = CASES;
     let mut out = Vec::new();
     let mut figs = Vec::new();
     let mut progress = ground::progress::Progress::new(cases.len() as u64, "sffr compare");

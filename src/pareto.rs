@@ -12,7 +12,7 @@ use crate::sim::{run_on, SimError, SimOptions};
 use flight::laws::{
     boundary_layer::BoundaryLayerGains, computed_torque::ComputedTorqueGains, gains, super_twisting::SuperTwistingGains,
 };
-use msgs::config::{BaseActuators, ConfigError, ControllerKind, LaunchConfig, Scenario};
+use msgs::config::{ConfigError, ControllerKind, LaunchConfig, MissionFile};
 use msgs::summary::Summary;
 use plant::Setup;
 use serde::{Deserialize, Serialize};
@@ -28,17 +28,12 @@ pub enum ParetoError {
     #[error("{case} / {condition} / {law} {knob}: {source}")]
     Sim { case: &'static str, condition: &'static str, law: &'static str, knob: String, source: Box<SimError> },
     #[error("plot: {0}")]
-    Report(#[from] ground::report::ReportError),
+    Report(#[from] ground::plot::ReportError),
     #[error("cannot write '{path}': {source}")]
     Io { path: PathBuf, source: std::io::Error },
 }
 
-/// The paper's three cases.
-pub const CASES: [(&str, Scenario, BaseActuators); 3] = [
-    ("capture/servo", Scenario::Capture, BaseActuators::Servo),
-    ("capture/onoff", Scenario::Capture, BaseActuators::Onoff),
-    ("sine", Scenario::Sine, BaseActuators::Servo),
-];
+pub use crate::compare::CASES;
 
 /// What the mission meets beyond the nominal file.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -53,21 +48,9 @@ pub enum Condition {
     Disturbed,
 }
 
+msgs::names!(Condition { Nominal = "nominal", Noisy = "noisy", Disturbed = "disturbed" });
+
 impl Condition {
-    pub const ALL: [Condition; 3] = [Condition::Nominal, Condition::Noisy, Condition::Disturbed];
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Condition::Nominal => "nominal",
-            Condition::Noisy => "noisy",
-            Condition::Disturbed => "disturbed",
-        }
-    }
-
-    pub fn from_name(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|c| c.name() == s)
-    }
-
     /// Its mission-file overrides.
     pub fn overrides(self) -> Vec<String> {
         let v: &[&str] = match self {
@@ -332,7 +315,7 @@ pub struct Pareto {
     pub sets: Vec<String>,
     pub points: Vec<Point>,
     #[serde(default)]
-    pub figures: Vec<ground::report::Figure>,
+    pub figures: Vec<ground::plot::Figure>,
 }
 
 impl Pareto {
@@ -346,7 +329,7 @@ impl Pareto {
 /// parallel; mark each law's front and the common one.
 #[allow(clippy::too_many_arguments)]
 pub fn pareto(
-    config: &Path,
+    config: &MissionFile,
     sets: &[String],
     cases: &[&'static str],
     conditions: &[Condition],
@@ -355,8 +338,8 @@ pub fn pareto(
     mut on_done: impl FnMut() + Send,
 ) -> Result<Pareto, ParetoError> {
     use rayon::prelude::*;
-    let base = LaunchConfig::load(config, sets)?;
-    let base_dir = config.parent().map(Path::to_path_buf).unwrap_or_default();
+    let base = config.load(sets)?;
+    let base_dir = config.dir();
     let settings = settings(&base, grid, laws)?;
     let panels = panels(sets, cases, conditions, &settings);
     let done = std::sync::Mutex::new(&mut on_done);
@@ -413,14 +396,14 @@ fn panels<'a>(
 /// truth does not read: its truth and nominal motion are built once, and
 /// every setting flies on them.
 fn fly_panel<F: FnMut() + Send>(
-    config: &Path,
+    config: &MissionFile,
     base_dir: &Path,
     n_sets: usize,
     p: &Panel,
     done: &std::sync::Mutex<&mut F>,
 ) -> Result<Vec<Point>, ParetoError> {
     use rayon::prelude::*;
-    let cfgs = p.missions.iter().map(|(_, o)| LaunchConfig::load(config, o)).collect::<Result<Vec<_>, _>>()?;
+    let cfgs = p.missions.iter().map(|(_, o)| config.load(o)).collect::<Result<Vec<_>, _>>()?;
     let failed = |s: &Setting| {
         let (law, knob) = (s.law, s.knob.clone());
         move |source| ParetoError::Sim {
@@ -600,8 +583,8 @@ type Axes = (&'static str, &'static str, fn(&Point) -> f64, fn(&Point) -> f64);
 
 /// One figure per case: a row per condition; CIF and impulse CIF against
 /// tracking, and on capture CIF against the end-effector error.
-pub fn plots(p: &Pareto, dir: &Path) -> Result<Vec<ground::report::Figure>, ParetoError> {
-    use ground::report::{front_figure, FrontPanel, FrontSeries};
+pub fn plots(p: &Pareto, dir: &Path) -> Result<Vec<ground::plot::Figure>, ParetoError> {
+    use ground::plot::{front_figure, FrontPanel, FrontSeries};
     let mut out = Vec::new();
     for case in &p.cases {
         let capture = case.starts_with("capture");
@@ -715,7 +698,7 @@ mod tests {
             o.push(format!("mission.controller={}", x.controller));
             LaunchConfig::load(&root.join("launch.toml"), &o).unwrap_or_else(|e| panic!("{}: {e}", x.knob));
         }
-        for c in Condition::ALL {
+        for &c in Condition::ALL {
             LaunchConfig::load(&root.join("launch.toml"), &c.overrides()).unwrap();
         }
     }
@@ -731,7 +714,9 @@ mod tests {
         let sets = vec!["mission.duration_s=2".to_string()];
         let laws = [ControllerKind::Rsmc, ControllerKind::Csmc];
         let (grid, conditions) = (Grid::new(2), [Condition::Nominal, Condition::Noisy]);
-        let p = pareto(&config, &sets, &["capture/onoff"], &conditions, &laws, &grid, || {}).unwrap();
+        let p =
+            pareto(&MissionFile::read(&config).unwrap(), &sets, &["capture/onoff"], &conditions, &laws, &grid, || {})
+                .unwrap();
         let base = LaunchConfig::load(&config, &sets).unwrap();
         let settings = settings(&base, &grid, &laws).unwrap();
         let opts = SimOptions { timing: false, timeseries_every: 0, progress: false };

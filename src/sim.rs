@@ -30,7 +30,7 @@ pub enum SimError {
     #[error("recording: {0}")]
     Record(#[from] ground::RecordError),
     #[error("report: {0}")]
-    Report(#[from] ground::report::ReportError),
+    Report(#[from] ground::plot::ReportError),
     #[error("the simulated plant's first frame (t = {0} s) is not valid")]
     InvalidFirstFrame(f64),
 }

@@ -24,7 +24,7 @@ pub enum SweepError {
     #[error("run {run} ({controller}): {source}")]
     Sim { run: usize, controller: &'static str, source: SimError },
     #[error("plot: {0}")]
-    Report(#[from] ground::report::ReportError),
+    Report(#[from] ground::plot::ReportError),
     #[error("cannot write '{path}': {source}")]
     Io { path: PathBuf, source: std::io::Error },
 }
@@ -451,8 +451,8 @@ pub fn markdown(s: &Sweep) -> String {
 }
 
 /// Distribution plots (quantile curves per controller).
-pub fn plots(s: &Sweep, dir: &Path) -> Result<Vec<ground::report::Figure>, SweepError> {
-    let curves = |f: fn(&Outcome) -> f64| -> Vec<ground::report::Series> {
+pub fn plots(s: &Sweep, dir: &Path) -> Result<Vec<ground::plot::Figure>, SweepError> {
+    let curves = |f: fn(&Outcome) -> f64| -> Vec<ground::plot::Series> {
         s.aggregates
             .iter()
             .map(|a| {
@@ -465,7 +465,7 @@ pub fn plots(s: &Sweep, dir: &Path) -> Result<Vec<ground::report::Figure>, Sweep
                     .collect();
                 v.sort_by(f64::total_cmp);
                 let n = v.len().max(1) as f64;
-                ground::report::Series {
+                ground::plot::Series {
                     name: a.controller.to_uppercase(),
                     points: v.iter().enumerate().map(|(i, &x)| ((i as f64 + 0.5) / n, x)).collect(),
                 }
@@ -481,7 +481,7 @@ pub fn plots(s: &Sweep, dir: &Path) -> Result<Vec<ground::report::Figure>, Sweep
         ("sweep_energy.png", "energy consumed", "energy (J)", |o: &Outcome| o.energy_j),
     ] {
         let case = format!("{} runs of {}/{}, seeded from mission.seed = {} | one curve per law, its runs sorted (diverged runs left out)", s.draws.len(), s.scenario, s.base_actuators, s.seed0);
-        out.push(ground::report::quantile_figure(dir, file, title, &case, y, curves(f))?);
+        out.push(ground::plot::quantile_figure(dir, file, title, &case, y, curves(f))?);
     }
     Ok(out)
 }

@@ -7,8 +7,8 @@
 //! A small software renderer (plotters' bitmap backend; no GPU): convex
 //! shapes as shaded polygons, back faces culled, painter's order.
 
+use crate::plot::{register_font, ReportError, FONT};
 use crate::recording::Recording;
-use crate::report::{register_font, ReportError, FONT};
 use crate::scene::{Scene, SceneSpec, Shape};
 use msgs::messages::{Phase, SensorFrame, Telemetry};
 use nalgebra::{Matrix3, Vector3};

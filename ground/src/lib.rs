@@ -9,6 +9,8 @@
 //! - [`monitor`]: the live monitor's state, its terminal view (ratatui)
 //!   and its headless status line.
 //! - [`link`]: the Zenoh off-board link (session config, mutual TLS, payload codec, telecommands).
+//! - [`plot`]: the plotting kit (panels, fronts, quantile curves, the font)
+//!   every figure is drawn with, the batch tools' plots included.
 //! - [`report`]: the paper's figures (plotters PNG) and tables (markdown).
 //! - [`animation`]: the mission drawn in perspective (animated GIF, PNG stills).
 //! - [`foxglove_ws`]: the live Foxglove WebSocket server (bounded per-client queues).
@@ -22,6 +24,7 @@ pub mod foxglove_ws;
 pub mod link;
 pub mod message;
 pub mod monitor;
+pub mod plot;
 pub mod progress;
 pub mod recorder;
 pub mod recording;

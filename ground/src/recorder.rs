@@ -231,3 +231,46 @@ pub fn recording_metadata(cfg: &msgs::LaunchConfig, source: &str) -> std::collec
     m.insert("source".into(), source.to_string());
     m
 }
+
+/// Sequence-gap accounting per topic. Every publisher numbers from 0, so
+/// messages before the first one received are lost too (a recorder that
+/// attached late, or missed the start).
+#[derive(Clone, Debug, Default)]
+pub struct Gaps {
+    next: [u64; 4],
+    /// Samples lost per topic, [`Topic::ALL`] order.
+    pub lost: [u64; 4],
+}
+
+impl Gaps {
+    pub fn see<T: Message>(&mut self, m: &T) {
+        let i = T::TOPIC.index();
+        let s = m.header().sequence;
+        if s > self.next[i] {
+            self.lost[i] += s - self.next[i];
+        }
+        self.next[i] = s + 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Gaps;
+    use msgs::messages::{Header, Telemetry};
+
+    fn tel(sequence: u64) -> Telemetry {
+        Telemetry { header: Header { sequence, ..Default::default() }, ..Default::default() }
+    }
+
+    #[test]
+    fn losses_before_the_first_message_and_in_gaps_are_counted() {
+        let mut g = Gaps::default();
+        for s in [3, 4, 7] {
+            g.see(&tel(s));
+        }
+        // 0, 1, 2 before the first; 5, 6 in the gap; other topics untouched.
+        let mut want = [0u64; 4];
+        want[crate::Topic::Telemetry.index()] = 5;
+        assert_eq!(g.lost, want);
+    }
+}

@@ -117,9 +117,11 @@ pub enum TargetEstimate {
     Fit,
 }
 
-/// The one name table of a mission enum: its values in order ([`ALL`]),
+/// The one name table of a mission enum: its values in order (`ALL`),
 /// each value's mission-file spelling (`name`, the same as serde's) and its
 /// wire code (`code`, the position in `ALL`: what telemetry carries).
+/// Exported for the batch tools' own enums (`sffr::pareto::Condition`).
+#[macro_export]
 macro_rules! names {
     ($t:ident { $($v:ident = $n:literal),+ $(,)? }) => {
         impl $t {

@@ -160,6 +160,32 @@ fn override_value(raw: &str) -> toml::Value {
     }
 }
 
+/// A mission file read once: a batch tool that loads it under many sets
+/// of overrides parses its text again, and reads the disk once.
+#[derive(Clone, Debug)]
+pub struct MissionFile {
+    pub path: std::path::PathBuf,
+    text: String,
+}
+
+impl MissionFile {
+    pub fn read(path: &Path) -> Result<Self, ConfigError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| ConfigError::Io { path: path.display().to_string(), source })?;
+        Ok(Self { path: path.to_path_buf(), text })
+    }
+
+    /// The mission with `overrides`, checked.
+    pub fn load(&self, overrides: &[String]) -> Result<LaunchConfig, ConfigError> {
+        LaunchConfig::from_toml(&self.text, &self.path.display().to_string(), overrides)
+    }
+
+    /// The directory its relative paths start from.
+    pub fn dir(&self) -> std::path::PathBuf {
+        self.path.parent().map(Path::to_path_buf).unwrap_or_default()
+    }
+}
+
 impl LaunchConfig {
     /// Read `path`, apply `overrides` (`dotted.key=value`), check.
     pub fn load(path: &Path, overrides: &[String]) -> Result<Self, ConfigError> {

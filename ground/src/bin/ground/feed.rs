@@ -5,7 +5,6 @@
 //! one rule of when a mission is over.
 
 use ground::link::{Downlink, LinkConfig, Received};
-use ground::Message;
 use msgs::config::LaunchConfig;
 use msgs::messages::{topic, ActuatorCommand, Event, EventKind, SensorFrame, Telemetry};
 use runtime::bus::{drain, Bus};
@@ -216,26 +215,6 @@ pub(crate) fn block_on<F: std::future::Future>(f: F) -> Result<F::Output, Runtim
 /// How often a loop looks at signals and deadlines it cannot await.
 pub(crate) const WATCH: Duration = Duration::from_millis(50);
 
-/// Sequence-gap accounting per topic. Every publisher numbers from 0, so
-/// messages before the first one received are lost too (a recorder that
-/// attached late, or missed the start).
-#[derive(Default)]
-pub(crate) struct Gaps {
-    next: [u64; 4],
-    pub(crate) lost: [u64; 4],
-}
-
-impl Gaps {
-    pub(crate) fn see<T: Message>(&mut self, m: &T) {
-        let i = T::TOPIC.index();
-        let s = m.header().sequence;
-        if s > self.next[i] {
-            self.lost[i] += s - self.next[i];
-        }
-        self.next[i] = s + 1;
-    }
-}
-
 /// When a ground loop is done with a mission: its END event seen, then a
 /// grace for the stragglers still in flight (the one rule of every loop).
 pub(crate) struct EndWatch {
@@ -293,26 +272,4 @@ pub(crate) fn pump(
         }
         Ok::<(), RuntimeError>(())
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::Gaps;
-    use msgs::messages::{Header, Telemetry};
-
-    fn tel(sequence: u64) -> Telemetry {
-        Telemetry { header: Header { sequence, ..Default::default() }, ..Default::default() }
-    }
-
-    #[test]
-    fn losses_before_the_first_message_and_in_gaps_are_counted() {
-        let mut g = Gaps::default();
-        for s in [3, 4, 7] {
-            g.see(&tel(s));
-        }
-        // 0, 1, 2 before the first; 5, 6 in the gap; other topics untouched.
-        let mut want = [0u64; 4];
-        want[ground::Topic::Telemetry.index()] = 5;
-        assert_eq!(g.lost, want);
-    }
 }

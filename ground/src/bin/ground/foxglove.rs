@@ -1,7 +1,8 @@
 //! `ground foxglove`: the mission live over Foxglove's WebSocket protocol.
 
-use crate::feed::{describe, pump, Feed, Gaps, Incoming, Topics};
+use crate::feed::{describe, pump, Feed, Incoming, Topics};
 use ground::link::LinkConfig;
+use ground::recorder::Gaps;
 use msgs::config::LaunchConfig;
 use runtime::bus::RECORDER_BUFFER;
 use runtime::RuntimeError;

@@ -1,8 +1,9 @@
 //! `ground record`: the four on-board topics (or, over Zenoh, telemetry
 //! and events) into an MCAP file, with sequence-gap accounting.
 
-use crate::feed::{endpoint, pump, Feed, Gaps, Incoming, Topics};
+use crate::feed::{endpoint, pump, Feed, Incoming, Topics};
 use ground::link::LinkConfig;
+use ground::recorder::Gaps;
 use ground::recorder::{recording_metadata, McapRecorder, RecordStats};
 use ground::Message;
 use msgs::config::LaunchConfig;
