@@ -134,19 +134,18 @@ pub const GAIN_METADATA: &str = ground::report::TRUTH_GAINS;
 impl GainTracker {
     const EVERY: usize = 10;
 
-    fn new(cfg: &LaunchConfig, plant: &SimPlant, cycles: usize) -> Self {
+    fn new(cfg: &LaunchConfig, plant: &SimPlant, cycles: usize) -> Result<Self, SimError> {
         let rpem = flight::controller::estimator_kind(cfg) == msgs::config::EstimatorKind::Rpem;
-        let truth =
-            rpem.then(|| plant::score::TrueGain::new(cfg, plant.truth.model.clone(), plant.sensors.end_effectors));
+        let truth = rpem.then(|| plant::score::TrueGain::new(cfg, plant.truth.model.clone())).transpose()?;
         let n = if rpem { cycles / Self::EVERY + 1 } else { 0 };
-        Self {
+        Ok(Self {
             truth,
             from_cycle: cycles / 2,
             per_output: (0..N).map(|_| Vec::with_capacity(n / 2 + 1)).collect(),
             time_s: Vec::with_capacity(n),
             ratio: Vec::with_capacity(n),
             within_d: 0,
-        }
+        })
     }
 
     fn sample(&mut self, k: usize, ctl: &Controller, plant: &SimPlant) {
@@ -283,7 +282,7 @@ fn fly(
     let mut progress = opts.progress.then(|| ground::progress::Progress::new(cycles as u64, "sffr sim"));
     let mut newest = Some(first);
     let mut diverged = false;
-    let mut gains = GainTracker::new(cfg, &plant, cycles);
+    let mut gains = GainTracker::new(cfg, &plant, cycles)?;
     for k in 0..cycles {
         if k % 1000 == 999 {
             if let Some(p) = progress.as_mut() {

@@ -113,6 +113,23 @@ pub fn generalized_force_map(qp: &[f64], jq: &mut DMatrix<f64>) {
     jq.view_mut((3, 3), (3, 3)).copy_from(&euler_rate_matrix(&d).transpose());
 }
 
+/// `out = a b` (square, the same size): each entry a fused multiply-add
+/// chain over k in order from zero — the arithmetic of the blocked kernel
+/// nalgebra hands dynamic-size products to on an FMA host, bit for bit,
+/// without the packing buffer that kernel allocates every call.
+fn product_into(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+    let n = a.nrows();
+    for j in 0..n {
+        for i in 0..n {
+            let mut acc = 0.0;
+            for k in 0..n {
+                acc = a[(i, k)].mul_add(b[(k, j)], acc);
+            }
+            out[(i, j)] = acc;
+        }
+    }
+}
+
 /// Workspace for Eq. (8) in paper coordinates.
 #[derive(Clone, Debug)]
 pub struct PaperDynamics {
@@ -153,7 +170,7 @@ impl PaperDynamics {
         crba(model, &mut self.data, self.q.as_slice());
         bias(model, &mut self.data, self.q.as_slice(), self.v.as_slice());
         // H_p = Tᵀ H T
-        self.tmp.gemm(1.0, &self.data.h, &self.t, 0.0);
+        product_into(&mut self.tmp, &self.data.h, &self.t);
         self.h.gemm_tr(1.0, &self.t, &self.tmp, 0.0);
         // Ṫ q̇ = [−ω × v_lin; Ė δ̇; 0]
         let w = Vector3::new(self.v[3], self.v[4], self.v[5]);

@@ -6,13 +6,14 @@ pub use crate::input_solve::solve_input;
 use crate::rpem::{Orders, RpemError};
 use crate::sliding::switching_gain;
 use dynamics::coords::paper_from_state;
-use msgs::config::{ErpVariant, EstimatorKind, GainPrior, LaunchConfig, Scenario, UncertaintySource};
+use msgs::config::{ErpVariant, EstimatorKind, GainPrior, LaunchConfig, UncertaintySource};
 use msgs::Measurement;
 use reference::output_model::{actuators_from_generalized, OutputModel};
 use reference::outputs::{measured_outputs, tracking_errors};
 use reference::plan::Plan;
 use reference::state::{Reader, State, StateError, Writer};
 use reference::types::{ArmOutputs, Desired, MatN, VecN, N, N_BASE};
+use reference::Layout;
 
 /// Where f̂ and B̂ come from.
 #[derive(Clone, Debug)]
@@ -130,7 +131,8 @@ pub enum ControllerError {
 /// The control law on its estimator, one mission: its state is private,
 /// changed only by [`Controller::step`] and [`Controller::restart_after_gap`].
 pub struct Controller {
-    scenario: Scenario,
+    /// The mission's outputs (the flight model's resolution of them).
+    layout: Layout,
     gains: Gains,
     plan: Plan,
     estimator: Estimator,
@@ -199,11 +201,10 @@ fn rpem_estimator(
     plan: &Plan,
     initial: &Measurement,
 ) -> Result<Estimator, ControllerError> {
-    let scenario = cfg.mission.scenario;
     let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
     let q = measurement_q(initial);
     paper_from_state(&q.0, &q.1, &mut qp, &mut qdp);
-    let gain0 = flight_model.input_gain(&qp, &[0.0; N], scenario, ArmOutputs::Joints);
+    let gain0 = flight_model.input_gain(&qp, &[0.0; N], ArmOutputs::Joints);
     let release_gain = match plan {
         Plan::Capture(p) => {
             let tr = p.t_release_s;
@@ -212,12 +213,12 @@ fn rpem_estimator(
             qr[0..3].copy_from_slice(c0.as_slice());
             qr[3..6].copy_from_slice(p.euler_goal.as_slice());
             qr[N_BASE..N].copy_from_slice(&p.home);
-            flight_model.input_gain(&qr, &[0.0; N], scenario, ArmOutputs::EndEffectors)
+            flight_model.input_gain(&qr, &[0.0; N], ArmOutputs::EndEffectors)
         }
         Plan::Sine(_) => gain0,
     };
     let r = &cfg.estimator.rpem;
-    let prominent = r.prominent_inputs(scenario);
+    let prominent = flight_model.layout.prominent_inputs(r);
     let (gain0, release_gain) = match r.prior {
         GainPrior::Model | GainPrior::ModelLive => (gain0, release_gain),
         GainPrior::Magnitude => (magnitude_guess(&gain0, &prominent), magnitude_guess(&release_gain, &prominent)),
@@ -267,14 +268,15 @@ impl Controller {
     ) -> Result<Self, ControllerError> {
         let law = crate::laws::build(cfg)?;
         let init = reference::plan::InitialState::from_measurement(initial);
-        let plan = Plan::new(cfg, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
+        let layout = flight_model.layout.clone();
+        let plan = Plan::new(cfg, &layout, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
         let estimator = match estimator_kind(cfg) {
             EstimatorKind::Model => Estimator::Model(Box::new(flight_model)),
             EstimatorKind::Rpem => rpem_estimator(cfg, flight_model, &plan, initial)?,
         };
         let period_s = cfg.control_period();
         Ok(Self {
-            scenario: cfg.mission.scenario,
+            layout,
             gains: Gains::from_config(cfg),
             last: Cycle::at_start(plan.desired(0.0)),
             plan,
@@ -323,7 +325,7 @@ impl Controller {
         let x = self.sliding(m);
         let mut cx = LawContext {
             gains: &self.gains,
-            scenario: self.scenario,
+            layout: &self.layout,
             period_s: self.period_s,
             law: &mut *self.law,
             fallbacks: &mut self.fallbacks,
@@ -370,8 +372,8 @@ impl Controller {
         let arms = self.plan.arm_outputs(t);
         let switched = arms != self.arms;
         self.arms = arms;
-        let (y, yd) = measured_outputs(m, self.scenario, arms);
-        let (e, ed) = tracking_errors(&y, &yd, &des, self.scenario);
+        let (y, yd) = measured_outputs(m, &self.layout, arms);
+        let (e, ed) = tracking_errors(&y, &yd, &des, &self.layout);
         let s = ed + g.lambda.component_mul(&e);
         let law = &mut self.law;
         let eta = VecN::from_fn(|i, _| law.eta(g, i, s[i]));
@@ -442,6 +444,11 @@ impl Controller {
     pub fn arm_outputs(&self) -> ArmOutputs {
         self.arms
     }
+
+    /// The mission's outputs, as the flight model resolves them.
+    pub fn layout(&self) -> &Layout {
+        &self.layout
+    }
 }
 
 /// What a cycle knows before the estimator and the law act.
@@ -473,7 +480,7 @@ struct LawOutput {
 /// law they call and the fallback counts they keep.
 struct LawContext<'a> {
     gains: &'a Gains,
-    scenario: Scenario,
+    layout: &'a Layout,
     period_s: f64,
     law: &'a mut dyn crate::laws::ControlLaw,
     fallbacks: &'a mut msgs::summary::Fallbacks,
@@ -496,7 +503,7 @@ fn rpem_command(
     let mut prediction_error = VecN::zeros();
     let u_prev = VecN::from_column_slice(&m.applied);
     if x.switched {
-        model.reprior(6..12, release_gain, s, &u_prev);
+        model.reprior(&cx.layout.arm_rows, release_gain, s, &u_prev);
     }
     if x.restart {
         model.restart(s, &u_prev);
@@ -507,7 +514,7 @@ fn rpem_command(
         let (q, v) = measurement_q(m);
         let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
         paper_from_state(&q, &v, &mut qp, &mut qdp);
-        model.set_couplings(&om.input_gain(&qp, &qdp, cx.scenario, x.arms));
+        model.set_couplings(&om.input_gain(&qp, &qdp, x.arms));
     }
     let (s0, b1) = model.predict(s);
     // Equivalent output acceleration the plant needs: ν ≈ (s − ŝ0)/T.
@@ -558,7 +565,7 @@ fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: 
     let (q, v) = measurement_q(m);
     let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
     paper_from_state(&q, &v, &mut qp, &mut qdp);
-    let (j, jdq) = om.output_jacobian(&qp, &qdp, cx.scenario, x.arms);
+    let (j, jdq) = om.output_jacobian(&qp, &qdp, x.arms);
     let (h, c) = om.paper_dynamics(&qp, &qdp);
     let chol = h.cholesky();
     let j_lu = j.lu();
@@ -588,11 +595,11 @@ fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: 
 }
 
 /// Plant-convention `(q, v)` from a sensor frame.
-pub fn measurement_q(m: &Measurement) -> ([f64; 15], [f64; N]) {
-    let mut q = [0.0; 15];
+pub fn measurement_q(m: &Measurement) -> ([f64; N + 1], [f64; N]) {
+    let mut q = [0.0; N + 1];
     q[0..3].copy_from_slice(&m.base_position_m);
     q[3..7].copy_from_slice(&m.base_quat_xyzw);
-    q[7..15].copy_from_slice(&m.joint_angle_rad);
+    q[N_BASE + 1..].copy_from_slice(&m.joint_angle_rad);
     let mut v = [0.0; N];
     v[0..6].copy_from_slice(&m.base_twist);
     v[N_BASE..N].copy_from_slice(&m.joint_rate_radps);

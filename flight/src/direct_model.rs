@@ -216,9 +216,9 @@ impl DirectModel {
     /// New priors for `outputs` (when they change meaning, e.g. the arms
     /// switching from joint angles to end-effector positions), restarting
     /// from the current `s` and last inputs `u`.
-    pub fn reprior(&mut self, outputs: std::ops::Range<usize>, gain: &MatN, s: &VecN, u: &VecN) {
+    pub fn reprior(&mut self, outputs: &[usize], gain: &MatN, s: &VecN, u: &VecN) {
         let coupling = Self::coupling_of(&self.params, gain);
-        for i in outputs {
+        for &i in outputs {
             let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
             self.coupling.set_row(i, &coupling.row(i));
             self.dominant[i] = Self::dominant_of(&self.params.prominent[i], gain, i);

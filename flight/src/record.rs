@@ -48,8 +48,8 @@ impl MissionRecorder {
     /// or the truth at that instant).
     pub fn record_cycle(&mut self, ctl: &Controller, frame: &Measurement) {
         let cyc = &ctl.last();
-        let (y, yd) = measured_outputs(frame, self.scenario, ctl.arm_outputs());
-        let (e, ed) = tracking_errors(&y, &yd, &cyc.desired, self.scenario);
+        let (y, yd) = measured_outputs(frame, ctl.layout(), ctl.arm_outputs());
+        let (e, ed) = tracking_errors(&y, &yd, &cyc.desired, ctl.layout());
         self.pending = Some((e, ed + self.lambda.component_mul(&e)));
         if let Some(err) = ee_errors(ctl.plan(), frame) {
             self.metrics.record_ee(err, frame.time_s >= self.settle_t);

@@ -75,7 +75,8 @@ impl TruthScore {
             // The flight plans from the first frame it receives: `sent`.
             let init = InitialState::from_measurement(sent);
             let om = &mut self.flight_model;
-            let plan = Plan::new(&self.cfg, &init, |c, e, j| om.ee_positions(c, e, j));
+            let layout = om.layout.clone();
+            let plan = Plan::new(&self.cfg, &layout, &init, |c, e, j| om.ee_positions(c, e, j));
             if let Plan::Capture(p) = &plan {
                 self.grasp_axis = dynamics::coords::rot_from_euler_zyx(&p.euler_goal).column(1).into_owned();
             }
@@ -87,8 +88,9 @@ impl TruthScore {
         }
         let plan = self.plan.as_ref().expect("planned above");
         let t = m.time_s;
-        let (y, yd) = measured_outputs(m, self.cfg.mission.scenario, plan.arm_outputs(t));
-        let (e, _) = tracking_errors(&y, &yd, &plan.desired(t), self.cfg.mission.scenario);
+        let layout = &self.flight_model.layout;
+        let (y, yd) = measured_outputs(m, layout, plan.arm_outputs(t));
+        let (e, _) = tracking_errors(&y, &yd, &plan.desired(t), layout);
         self.pending = Some(e);
         if matches!(plan.release_time(), Some(tr) if t >= tr) {
             let err = [0, 1].map(|i| {
@@ -119,25 +121,23 @@ impl TruthScore {
 /// u_j(t) in s_i(t+1) for an input held over one period T (s = ė + λe).
 pub struct TrueGain {
     model: OutputModel,
-    scenario: Scenario,
     factor: VecN,
 }
 
 impl TrueGain {
-    pub fn new(cfg: &LaunchConfig, truth_model: dynamics::Model, end_effectors: [dynamics::BodyPoint; 2]) -> Self {
+    pub fn new(cfg: &LaunchConfig, truth_model: dynamics::Model) -> Result<Self, reference::RobotError> {
         let t = cfg.control_period();
-        Self {
-            model: OutputModel::new(truth_model, end_effectors),
-            scenario: cfg.mission.scenario,
+        Ok(Self {
+            model: reference::robot::output_model(cfg, truth_model)?,
             factor: VecN::from_fn(|i, _| t * (1.0 + cfg.control.lambda[i] * t / 2.0)),
-        }
+        })
     }
 
     /// The gain matrix now, for the arms' current output meaning.
     pub fn at(&mut self, truth: &Truth, arms: reference::ArmOutputs) -> reference::MatN {
         let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
         dynamics::coords::paper_from_state(truth.state.q.as_slice(), truth.state.v.as_slice(), &mut qp, &mut qdp);
-        let g = self.model.input_gain(&qp, &qdp, self.scenario, arms);
+        let g = self.model.input_gain(&qp, &qdp, arms);
         reference::MatN::from_fn(|i, j| self.factor[i] * g[(i, j)])
     }
 }

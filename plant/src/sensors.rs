@@ -64,7 +64,7 @@ impl SensorModel {
         twist[..3].copy_from_slice(&self.noisy([v[0], v[1], v[2]], n.velocity_mps));
         twist[3..].copy_from_slice(&self.noisy([v[3], v[4], v[5]], n.rate_radps));
         let mut theta = [0.0; N_JOINTS];
-        theta.copy_from_slice(&q[7..15]);
+        theta.copy_from_slice(&q[N_BASE + 1..]);
         let mut theta_dot = [0.0; N_JOINTS];
         theta_dot.copy_from_slice(&v[N_BASE..N]);
         Measurement {

@@ -12,6 +12,8 @@
 //!   (docs/design/reference.md §4.4).
 //! * [`target_fit`]: the target's motion fitted from the readings; the
 //!   reach re-aimed at release.
+//! * [`layout`]: the mission's output list resolved against the robot:
+//!   which rows of q̂ each entry fills (docs/design/robot.md §3).
 //! * [`outputs`]: measured outputs and tracking errors (§4.1).
 //! * [`output_model`]: the explicit model J_q̂, H, C of Eq. (8).
 //! * [`linalg`]: 14 × 14 LU, Cholesky and Gram products, bit for bit
@@ -25,6 +27,7 @@
 //! * [`metrics`]: the figures of merit (§4.5).
 //! * [`state`]: the codec of the flight's warm-restart checkpoints.
 
+pub mod layout;
 pub mod linalg;
 pub mod metrics;
 pub mod mission;
@@ -38,6 +41,7 @@ pub mod state;
 pub mod target_fit;
 pub mod types;
 
+pub use layout::{Layout, LayoutError};
 pub use mission::PlannedMission;
 pub use nominal::Nominal;
 pub use output_model::OutputModel;

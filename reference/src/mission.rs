@@ -6,10 +6,10 @@
 //! The truth builds its run from this; the launcher and the monitor take
 //! the nominal energy from it without building the truth.
 
+use crate::layout::Layout;
 use crate::nominal::{nominal, Nominal};
-use crate::output_model::OutputModel;
 use crate::plan::{InitialState, Plan};
-use crate::robot::{described, end_effectors, RobotError};
+use crate::robot::{described, output_model, RobotError};
 use crate::types::N;
 use dynamics::coords::{paper_from_state, state_from_paper};
 use dynamics::{BodyPoint, Model, State};
@@ -33,8 +33,10 @@ pub struct PlannedMission {
 impl PlannedMission {
     pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, RobotError> {
         let model = described(cfg, base_dir)?;
-        let end_effectors = end_effectors(cfg, &model)?;
-        let initial = initial_state(cfg, &model);
+        // The plan as the flight will make it, with the described model.
+        let mut om = output_model(cfg, model.clone())?;
+        let end_effectors = om.end_effectors;
+        let initial = initial_state(cfg, &model, &om.layout);
         let c0 = Vector3::new(initial.q[0], initial.q[1], initial.q[2]);
         let readings = InitialState {
             base_position_m: c0,
@@ -43,24 +45,29 @@ impl PlannedMission {
             target_rel_m: (c0 + Vector3::from(cfg.target.position_m)) - c0,
             target_velocity_mps: Vector3::from(cfg.target.velocity_mps),
         };
-        // The plan as the flight will make it, with the described model.
-        let mut om = OutputModel::new(model.clone(), end_effectors);
-        let plan = Plan::new(cfg, &readings, |c, e, j| om.ee_positions(c, e, j));
+        let layout = om.layout.clone();
+        let plan = Plan::new(cfg, &layout, &readings, |c, e, j| om.ee_positions(c, e, j));
         let (mut qp0, mut qdp0) = ([0.0; N], [0.0; N]);
         paper_from_state(initial.q.as_slice(), initial.v.as_slice(), &mut qp0, &mut qdp0);
-        let nominal = nominal(&mut om, &plan, cfg.mission.scenario, qp0, cfg.mission.duration(), cfg.control_period());
+        let nominal = nominal(&mut om, &plan, qp0, cfg.mission.duration(), cfg.control_period());
         Ok(Self { model, end_effectors, initial, readings, nominal })
     }
 }
 
 /// The state at t = 0: `capture` at rest, level, at the origin, joints at
-/// home; `sine` on its trajectory (position and rate).
-pub fn initial_state(cfg: &LaunchConfig, model: &Model) -> State {
+/// home; `sine` on its trajectory (position and rate; its outputs are
+/// configuration coordinates, in `layout`'s order).
+pub fn initial_state(cfg: &LaunchConfig, model: &Model, layout: &Layout) -> State {
     let mut s = State::at_rest(model, &cfg.robot.home_rad);
     if cfg.mission.scenario == Scenario::Sine {
-        let plan = Plan::new(cfg, &InitialState::at_rest(), |_, _, _| [Vector3::zeros(); 2]);
+        let plan = Plan::new(cfg, layout, &InitialState::at_rest(), |_, _, _| [Vector3::zeros(); 2]);
         let d = plan.desired(0.0);
-        let (qp, qdp): ([f64; N], [f64; N]) = (d.q.into(), d.qd.into());
+        let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
+        for row in 0..N {
+            let c = layout.coordinate(row).expect("sine outputs are configuration coordinates");
+            qp[c] = d.q[row];
+            qdp[c] = d.qd[row];
+        }
         state_from_paper(&qp, &qdp, s.q.as_mut_slice(), s.v.as_mut_slice());
     }
     s

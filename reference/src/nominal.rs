@@ -11,7 +11,6 @@ use crate::plan::Plan;
 use crate::types::{VecN, N, N_BASE};
 use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, state_from_paper};
 use dynamics::{rnea, Data};
-use msgs::config::Scenario;
 use nalgebra::Vector3;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -41,23 +40,16 @@ impl Nominal {
 
 /// Inverse kinematics of `y_des` from the guess `qp` (updated in place).
 /// Returns the final residual (∞-norm).
-pub fn inverse_kinematics(
-    om: &mut OutputModel,
-    plan: &Plan,
-    scenario: Scenario,
-    t: f64,
-    y_des: &VecN,
-    qp: &mut [f64; N],
-) -> f64 {
+pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &VecN, qp: &mut [f64; N]) -> f64 {
     let arms = plan.arm_outputs(t);
     let target = match plan {
         Plan::Capture(p) => p.target(t),
         Plan::Sine(_) => Vector3::zeros(),
     };
     let mut res = f64::INFINITY;
-    let euler = crate::outputs::euler_outputs(scenario);
+    let euler = om.layout.attitude.clone().unwrap_or_default();
     for _ in 0..30 {
-        let y = om.outputs(qp, scenario, arms, &target);
+        let y = om.outputs(qp, arms, &target);
         let mut r = y_des - y;
         for k in euler.clone() {
             r[k] = wrap_angle(r[k]);
@@ -66,7 +58,7 @@ pub fn inverse_kinematics(
         if res < 1e-12 {
             break;
         }
-        let j = om.jacobian(qp, scenario, arms);
+        let j = om.jacobian(qp, arms);
         let mu = 1e-9;
         let mut a = gram(&j);
         for i in 0..N {
@@ -82,18 +74,11 @@ pub fn inverse_kinematics(
 
 /// Sample the plan every `dt` over `[0, duration]` with the true model in
 /// `om`, starting the IK from `qp0`.
-pub fn nominal(
-    om: &mut OutputModel,
-    plan: &Plan,
-    scenario: Scenario,
-    qp0: [f64; N],
-    duration: f64,
-    dt: f64,
-) -> Nominal {
+pub fn nominal(om: &mut OutputModel, plan: &Plan, qp0: [f64; N], duration: f64, dt: f64) -> Nominal {
     let steps = (duration / dt).round() as usize;
     let mut data = Data::new(&om.model);
     let mut qp = qp0;
-    let (mut q, mut v, mut vd) = (vec![0.0; 15], vec![0.0; N], vec![0.0; N]);
+    let (mut q, mut v, mut vd) = (vec![0.0; om.model.nq()], vec![0.0; N], vec![0.0; N]);
     let mut energy = 0.0;
     let mut last_power = 0.0;
     let mut sum_abs = VecN::zeros();
@@ -104,16 +89,16 @@ pub fn nominal(
     for k in 0..=steps {
         let t = k as f64 * dt;
         let des = plan.desired(t);
-        max_res = max_res.max(inverse_kinematics(om, plan, scenario, t, &des.q, &mut qp));
+        max_res = max_res.max(inverse_kinematics(om, plan, t, &des.q, &mut qp));
         let arms = plan.arm_outputs(t);
-        let j = om.jacobian(&qp, scenario, arms);
+        let j = om.jacobian(&qp, arms);
         let lu = Lu::new(&j);
         // J q̇ = q̂̇_des − ∂q̂/∂t: the target-relative outputs move with the
         // target as well as with the configuration (without this term the
         // nominal base flew at the *relative* velocity).
         let qdp_v = lu.solve(&(des.qd - explicit)).unwrap_or_else(VecN::zeros);
         let qdp: [f64; N] = qdp_v.into();
-        let jdq = om.rate_term(&qp, &qdp, scenario, arms);
+        let jdq = om.rate_term(&qp, &qdp, arms);
         let qddp = lu.solve(&(des.qdd - jdq)).unwrap_or_else(VecN::zeros);
         state_from_paper(&qp, &qdp, &mut q, &mut v);
         // v̇ = T q̈ + Ṫ q̇.

@@ -2,18 +2,20 @@
 //! the dynamics of Eq. (8) in the paper's coordinates. Used by the `model`
 //! estimator mode every cycle, and once at start-up for the RPEM prior.
 
+use crate::layout::{Kind, Layout, LayoutError};
 use crate::types::{ArmOutputs, MatN, VecN, N, N_BASE, N_JOINTS};
 use dynamics::coords::{
     euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics,
 };
 use dynamics::{body_accelerations, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model};
-use msgs::config::Scenario;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 #[derive(Clone, Debug)]
 pub struct OutputModel {
     pub model: Model,
     pub end_effectors: [BodyPoint; 2],
+    /// The mission's outputs: the rows of q̂ this model fills.
+    pub layout: Layout,
     pub dynamics: PaperDynamics,
     data: Data,
     /// The `q_p` whose link poses `data` holds, bit for bit: the damped
@@ -27,7 +29,7 @@ pub struct OutputModel {
 }
 
 impl OutputModel {
-    pub fn new(model: Model, end_effectors: [BodyPoint; 2]) -> Self {
+    pub fn new(model: Model, end_effectors: [BodyPoint; 2], layout: Layout) -> Self {
         Self {
             dynamics: PaperDynamics::new(&model),
             data: Data::new(&model),
@@ -38,6 +40,7 @@ impl OutputModel {
             a: vec![0.0; model.nv()],
             model,
             end_effectors,
+            layout,
         }
     }
 
@@ -67,21 +70,23 @@ impl OutputModel {
     }
 
     /// Outputs `q̂(q_p)` from the model's kinematics (`target` = target
-    /// centre, inertial, for the capture position outputs).
-    pub fn outputs(&mut self, qp: &[f64; N], scenario: Scenario, arms: ArmOutputs, target: &Vector3<f64>) -> VecN {
-        let mut y = VecN::from_column_slice(qp);
-        if scenario == Scenario::Capture {
-            for k in 0..3 {
-                y[k] = qp[3 + k];
-                y[3 + k] = qp[k] - target[k];
-            }
-            if arms == ArmOutputs::EndEffectors {
-                self.pose(qp);
-                for arm in 0..2 {
-                    let p = point_position(&self.data, &self.end_effectors[arm]);
-                    for k in 0..3 {
-                        y[6 + 3 * arm + k] = p[k];
-                    }
+    /// centre, inertial, for the target-relative outputs).
+    pub fn outputs(&mut self, qp: &[f64; N], arms: ArmOutputs, target: &Vector3<f64>) -> VecN {
+        let mut y = VecN::zeros();
+        for e in 0..self.layout.entries.len() {
+            let r = self.layout.entries[e].row;
+            match &self.layout.entries[e].kind {
+                Kind::BasePosition => (0..3).for_each(|k| y[r + k] = qp[k]),
+                Kind::BaseAttitude => (0..3).for_each(|k| y[r + k] = qp[3 + k]),
+                Kind::BaseTargetOffset => (0..3).for_each(|k| y[r + k] = qp[k] - target[k]),
+                Kind::Joint(j) => y[r] = qp[N_BASE + j],
+                Kind::Arm { joints, .. } if arms == ArmOutputs::Joints => {
+                    joints.iter().enumerate().for_each(|(i, j)| y[r + i] = qp[N_BASE + j])
+                }
+                &Kind::Arm { end_effector, .. } => {
+                    self.pose(qp);
+                    let p = point_position(&self.data, &self.end_effectors[end_effector]);
+                    (0..3).for_each(|k| y[r + k] = p[k]);
                 }
             }
         }
@@ -89,61 +94,50 @@ impl OutputModel {
     }
 
     /// `J_q̂` (w.r.t. q̇_p) and `J̇_q̂ q̇_p` at `(q_p, q̇_p)`.
-    pub fn output_jacobian(
-        &mut self,
-        qp: &[f64; N],
-        qdp: &[f64; N],
-        scenario: Scenario,
-        arms: ArmOutputs,
-    ) -> (MatN, VecN) {
-        (self.jacobian(qp, scenario, arms), self.rate_term(qp, qdp, scenario, arms))
+    pub fn output_jacobian(&mut self, qp: &[f64; N], qdp: &[f64; N], arms: ArmOutputs) -> (MatN, VecN) {
+        (self.jacobian(qp, arms), self.rate_term(qp, qdp, arms))
     }
 
-    /// `J_q̂` at `q_p`: 14 × 14, rows the outputs, columns `q̇_p`.
-    pub fn jacobian(&mut self, qp: &[f64; N], scenario: Scenario, arms: ArmOutputs) -> MatN {
-        let mut j = MatN::identity();
-        if scenario == Scenario::Sine {
-            return j;
-        }
-        j.fill(0.0);
-        for k in 0..3 {
-            j[(k, 3 + k)] = 1.0; // Euler angles
-            j[(3 + k, k)] = 1.0; // C0 − target (target velocity constant)
-        }
-        j[(12, 12)] = 1.0;
-        j[(13, 13)] = 1.0;
-        match arms {
-            ArmOutputs::Joints => {
-                for k in 6..12 {
-                    j[(k, k)] = 1.0;
+    /// `J_q̂` at `q_p`: dof × dof, rows the outputs, columns `q̇_p`.
+    pub fn jacobian(&mut self, qp: &[f64; N], arms: ArmOutputs) -> MatN {
+        let mut j = MatN::zeros();
+        for e in 0..self.layout.entries.len() {
+            let r = self.layout.entries[e].row;
+            match &self.layout.entries[e].kind {
+                Kind::BasePosition => (0..3).for_each(|k| j[(r + k, k)] = 1.0),
+                Kind::BaseAttitude => (0..3).for_each(|k| j[(r + k, 3 + k)] = 1.0),
+                // C0 − target: the target's velocity is constant.
+                Kind::BaseTargetOffset => (0..3).for_each(|k| j[(r + k, k)] = 1.0),
+                Kind::Joint(q) => j[(r, N_BASE + q)] = 1.0,
+                Kind::Arm { joints, .. } if arms == ArmOutputs::Joints => {
+                    joints.iter().enumerate().for_each(|(i, q)| j[(r + i, N_BASE + q)] = 1.0)
                 }
-            }
-            ArmOutputs::EndEffectors => {
-                self.pose(qp);
-                let d = Vector3::new(qp[3], qp[4], qp[5]);
-                let rt: Matrix3<f64> = rot_from_euler_zyx(&d).transpose();
-                let e = euler_rate_matrix(&d);
-                for arm in 0..2 {
-                    point_jacobian(&self.model, &self.data, &self.end_effectors[arm], &mut self.jac);
-                    let row = 6 + 3 * arm;
-                    // J_v T with T = blockdiag(Rᵀ, E, 1).
-                    let jl = self.jac.fixed_view::<3, 3>(0, 0) * rt;
-                    let ja = self.jac.fixed_view::<3, 3>(0, 3) * e;
-                    j.fixed_view_mut::<3, 3>(row, 0).copy_from(&jl);
-                    j.fixed_view_mut::<3, 3>(row, 3).copy_from(&ja);
-                    j.fixed_view_mut::<3, N_JOINTS>(row, N_BASE)
-                        .copy_from(&self.jac.fixed_view::<3, N_JOINTS>(0, N_BASE));
-                }
+                &Kind::Arm { end_effector, .. } => self.end_effector_jacobian(qp, end_effector, r, &mut j),
             }
         }
         j
     }
 
+    /// Rows `row..row + 3` of `J_q̂`: end-effector `ee`'s linear velocity
+    /// per q̇_p, `J_v T` with `T = blockdiag(Rᵀ, E, 1)`.
+    fn end_effector_jacobian(&mut self, qp: &[f64; N], ee: usize, row: usize, j: &mut MatN) {
+        self.pose(qp);
+        let d = Vector3::new(qp[3], qp[4], qp[5]);
+        let rt: Matrix3<f64> = rot_from_euler_zyx(&d).transpose();
+        let e = euler_rate_matrix(&d);
+        point_jacobian(&self.model, &self.data, &self.end_effectors[ee], &mut self.jac);
+        let jl = self.jac.fixed_view::<3, 3>(0, 0) * rt;
+        let ja = self.jac.fixed_view::<3, 3>(0, 3) * e;
+        j.fixed_view_mut::<3, 3>(row, 0).copy_from(&jl);
+        j.fixed_view_mut::<3, 3>(row, 3).copy_from(&ja);
+        j.fixed_view_mut::<3, N_JOINTS>(row, N_BASE).copy_from(&self.jac.fixed_view::<3, N_JOINTS>(0, N_BASE));
+    }
+
     /// `J̇_q̂ q̇_p` at `(q_p, q̇_p)`: the output acceleration at `q̈_p = 0`
-    /// (zero for the sine's and the joint outputs).
-    pub fn rate_term(&mut self, qp: &[f64; N], qdp: &[f64; N], scenario: Scenario, arms: ArmOutputs) -> VecN {
+    /// (non-zero only on end-effector rows).
+    pub fn rate_term(&mut self, qp: &[f64; N], qdp: &[f64; N], arms: ArmOutputs) -> VecN {
         let mut jdq = VecN::zeros();
-        if scenario == Scenario::Sine || arms == ArmOutputs::Joints {
+        if arms == ArmOutputs::Joints || self.layout.arm_rows.is_empty() {
             return jdq;
         }
         self.pose(qp);
@@ -160,11 +154,37 @@ impl OutputModel {
         self.a[0..3].copy_from_slice(a_lin.as_slice());
         self.a[3..6].copy_from_slice(a_ang.as_slice());
         body_accelerations(&self.model, &mut self.data, &self.v, &self.a);
-        for arm in 0..2 {
-            let acc = point_acceleration(&self.data, &self.end_effectors[arm]);
-            jdq.fixed_rows_mut::<3>(6 + 3 * arm).copy_from(&acc);
+        for e in &self.layout.entries {
+            if let Kind::Arm { end_effector, .. } = e.kind {
+                let acc = point_acceleration(&self.data, &self.end_effectors[end_effector]);
+                jdq.fixed_rows_mut::<3>(e.row).copy_from(&acc);
+            }
         }
         jdq
+    }
+
+    /// The layout square at `q_p`: `J_q̂` of full rank in each phase the
+    /// scenario flies, else the output direction it cannot move, named by
+    /// its largest entries (the left singular vector of the smallest
+    /// singular value).
+    pub fn check_rank(&mut self, qp: &[f64; N], phases: &[ArmOutputs], key: &str) -> Result<(), LayoutError> {
+        for &arms in phases {
+            let svd = self.jacobian(qp, arms).svd(true, false);
+            let (Some(u), s) = (svd.u, svd.singular_values) else { continue };
+            let i = s.imin();
+            if s[i] > 1e-9 * s.max().max(1.0) {
+                continue;
+            }
+            let dir = u.column(i);
+            let mut big: Vec<usize> = (0..N).filter(|&r| dir[r].abs() > 0.1).collect();
+            big.sort_by(|&a, &b| dir[b].abs().total_cmp(&dir[a].abs()));
+            let terms: Vec<String> =
+                big.iter().take(4).map(|&r| format!("{:+.2}·{}", dir[r], self.layout.row_name(r))).collect();
+            let when = if arms == ArmOutputs::Joints { "" } else { " after release" };
+            let message = format!("singular at home{when} along {}", terms.join(" "));
+            return Err(LayoutError { key: key.to_string(), message });
+        }
+        Ok(())
     }
 
     /// `H_p`, `C_p` of Eq. (8) at `(q_p, q̇_p)` as stack matrices.
@@ -175,8 +195,8 @@ impl OutputModel {
 
     /// Output acceleration per unit actuator output, `J H_p⁻¹ J_Q`, at
     /// `(q_p, q̇_p)`: the input gain the RPEM prior starts from.
-    pub fn input_gain(&mut self, qp: &[f64; N], qdp: &[f64; N], scenario: Scenario, arms: ArmOutputs) -> MatN {
-        let j = self.jacobian(qp, scenario, arms);
+    pub fn input_gain(&mut self, qp: &[f64; N], qdp: &[f64; N], arms: ArmOutputs) -> MatN {
+        let j = self.jacobian(qp, arms);
         let (h, _) = self.paper_dynamics(qp, qdp);
         let jq = generalized_force_map(qp);
         let hinv_jq = h.cholesky().map(|c| c.solve(&jq)).unwrap_or_else(MatN::zeros);

@@ -1,14 +1,14 @@
 //! Controlled outputs q̂ and their rates from the sensor readings alone
 //! (docs/design/reference.md §4.1) — what the `rpem` mode uses: no kinematics, no Jacobians.
 
+use crate::layout::{Kind, Layout};
 use crate::types::{ArmOutputs, Desired, VecN};
 use dynamics::coords::{euler_rate_matrix, euler_zyx_from_quat};
-use msgs::config::Scenario;
 use msgs::Measurement;
 use nalgebra::Vector3;
 
-/// Measured outputs `(q̂, q̂̇)`.
-pub fn measured_outputs(m: &Measurement, scenario: Scenario, arms: ArmOutputs) -> (VecN, VecN) {
+/// Measured outputs `(q̂, q̂̇)` in `layout`'s rows.
+pub fn measured_outputs(m: &Measurement, layout: &Layout, arms: ArmOutputs) -> (VecN, VecN) {
     let mut y = VecN::zeros();
     let mut yd = VecN::zeros();
     let e = euler_zyx_from_quat(&m.base_quat_xyzw);
@@ -16,43 +16,28 @@ pub fn measured_outputs(m: &Measurement, scenario: Scenario, arms: ArmOutputs) -
     let ed = euler_rate_matrix(&e).lu().solve(&w).unwrap_or_else(Vector3::zeros);
     let r = dynamics::coords::rot_from_euler_zyx(&e);
     let c0_dot = r * Vector3::new(m.base_twist[0], m.base_twist[1], m.base_twist[2]);
-    for k in 0..3 {
-        match scenario {
-            // q̂ = q = (R_C0, δ0, θ)
-            Scenario::Sine => {
-                y[k] = m.base_position_m[k];
-                yd[k] = c0_dot[k];
-                y[3 + k] = e[k];
-                yd[3 + k] = ed[k];
+    let mut put = |row: usize, value: f64, rate: f64| {
+        y[row] = value;
+        yd[row] = rate;
+    };
+    for entry in &layout.entries {
+        let r = entry.row;
+        match &entry.kind {
+            Kind::BasePosition => (0..3).for_each(|k| put(r + k, m.base_position_m[k], c0_dot[k])),
+            Kind::BaseAttitude => (0..3).for_each(|k| put(r + k, e[k], ed[k])),
+            Kind::BaseTargetOffset => {
+                (0..3).for_each(|k| put(r + k, -m.target_rel_position_m[k], -m.target_rel_velocity_mps[k]))
             }
-            // q̂ = (δ0, C0 − target, ...)
-            Scenario::Capture => {
-                y[k] = e[k];
-                yd[k] = ed[k];
-                y[3 + k] = -m.target_rel_position_m[k];
-                yd[3 + k] = -m.target_rel_velocity_mps[k];
-            }
-        }
-    }
-    match arms {
-        ArmOutputs::Joints => {
-            for k in 0..6 {
-                y[6 + k] = m.joint_angle_rad[k];
-                yd[6 + k] = m.joint_rate_radps[k];
-            }
-        }
-        ArmOutputs::EndEffectors => {
-            for arm in 0..2 {
-                for k in 0..3 {
-                    y[6 + 3 * arm + k] = m.ee_position_m[arm][k];
-                    yd[6 + 3 * arm + k] = m.ee_velocity_mps[arm][k];
+            &Kind::Joint(j) => put(r, m.joint_angle_rad[j], m.joint_rate_radps[j]),
+            Kind::Arm { joints, .. } if arms == ArmOutputs::Joints => {
+                for (i, &j) in joints.iter().enumerate() {
+                    put(r + i, m.joint_angle_rad[j], m.joint_rate_radps[j]);
                 }
             }
+            &Kind::Arm { end_effector: ee, .. } => {
+                (0..3).for_each(|k| put(r + k, m.ee_position_m[ee][k], m.ee_velocity_mps[ee][k]))
+            }
         }
-    }
-    for k in 0..2 {
-        y[12 + k] = m.joint_angle_rad[6 + k];
-        yd[12 + k] = m.joint_rate_radps[6 + k];
     }
     (y, yd)
 }
@@ -67,18 +52,10 @@ pub fn wrap_angle(a: f64) -> f64 {
     }
 }
 
-/// Indices of the base Euler-angle outputs.
-pub fn euler_outputs(scenario: Scenario) -> std::ops::Range<usize> {
-    match scenario {
-        Scenario::Sine => 3..6,
-        Scenario::Capture => 0..3,
-    }
-}
-
 /// Tracking errors `e = q̂ − q̂_des` (Euler angles wrapped) and `ė`.
-pub fn tracking_errors(y: &VecN, yd: &VecN, des: &Desired, scenario: Scenario) -> (VecN, VecN) {
+pub fn tracking_errors(y: &VecN, yd: &VecN, des: &Desired, layout: &Layout) -> (VecN, VecN) {
     let mut e = y - des.q;
-    for k in euler_outputs(scenario) {
+    for k in layout.attitude.clone().unwrap_or_default() {
         e[k] = wrap_angle(e[k]);
     }
     (e, yd - des.qd)

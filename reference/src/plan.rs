@@ -1,6 +1,7 @@
 //! Mission planning (docs/design/reference.md §4.4): the desired outputs `q̂_des(t)` and their
 //! first two derivatives, analytic (no numerical differentiation).
 
+use crate::layout::{Kind, Layout};
 use crate::quintic::Quintic;
 use crate::types::{ArmOutputs, Desired, VecN, N, N_JOINTS};
 use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_quat, rot_from_euler_zyx};
@@ -56,6 +57,8 @@ pub struct CapturePlan {
     pub ee_offset: [Vector3<f64>; 2],
     /// Inertial pointing direction of the antenna (unit).
     pub antenna_dir: Vector3<f64>,
+    /// The outputs the plan fills.
+    pub layout: Layout,
 }
 
 /// Azimuth (z) – elevation (y) joint angles that point the dish z axis
@@ -82,7 +85,7 @@ pub fn pointing_angles(d: &Vector3<f64>, dd: &Vector3<f64>, ddd: &Vector3<f64>) 
 
 impl CapturePlan {
     /// Desired base attitude `(δ, δ̇, δ̈)`.
-    pub fn attitude(&self, t: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    pub fn attitude(&self, t: f64) -> Attitude {
         let (s, sd, sdd) = self.approach.eval(t);
         let dl = self.euler_goal - self.euler0;
         (self.euler0 + dl * s, dl * sd, dl * sdd)
@@ -119,9 +122,31 @@ impl CapturePlan {
     pub fn desired(&self, t: f64) -> Desired {
         let mut d = Desired { q: VecN::zeros(), qd: VecN::zeros(), qdd: VecN::zeros() };
         let (e, ed, edd) = self.attitude(t);
-        // The base starts at rest in inertial space and blends onto the
-        // stand-off point that moves with the target:
-        // C0_des = C0(0) + σ (target(t) + rel_goal − C0(0)).
+        for entry in &self.layout.entries {
+            let r = entry.row;
+            match &entry.kind {
+                Kind::BaseAttitude => (0..3).for_each(|k| d.set(r + k, (e[k], ed[k], edd[k]))),
+                Kind::BaseTargetOffset => self.base_offset(t, r, &mut d),
+                // Validated away: capture has no inertial base position.
+                Kind::BasePosition => {}
+                &Kind::Joint(j) if !self.layout.is_antenna(j) => d.q[r] = self.home[j],
+                Kind::Joint(_) => {}
+                Kind::Arm { joints, .. } if t < self.t_release_s => {
+                    joints.iter().enumerate().for_each(|(i, &j)| d.q[r + i] = self.home[j])
+                }
+                &Kind::Arm { end_effector, .. } => self.reach(t, end_effector, r, &mut d),
+            }
+        }
+        if let Some(antenna) = self.layout.antenna {
+            self.point_antenna(t, (e, ed, edd), antenna.joints, &mut d);
+        }
+        d
+    }
+
+    /// C0 − target: the base starts at rest in inertial space and blends
+    /// onto the stand-off point that moves with the target,
+    /// C0_des = C0(0) + σ (target(t) + rel_goal − C0(0)).
+    fn base_offset(&self, t: f64, row: usize, d: &mut Desired) {
         let (s, sd, sdd) = self.approach.eval(t);
         let v = self.target_velocity;
         let g = self.target(t) + self.rel_goal - (self.target0 + self.rel0);
@@ -130,35 +155,24 @@ impl CapturePlan {
         let c0_dd = g * sdd + v * (2.0 * sd);
         let rel = c0 - self.target(t);
         let rel_d = c0_d - v;
-        for k in 0..3 {
-            d.q[k] = e[k];
-            d.qd[k] = ed[k];
-            d.qdd[k] = edd[k];
-            d.q[3 + k] = rel[k];
-            d.qd[3 + k] = rel_d[k];
-            d.qdd[3 + k] = c0_dd[k];
-        }
-        if t < self.t_release_s {
-            for k in 0..6 {
-                d.q[6 + k] = self.home[k];
-            }
-        } else {
-            // p = p_start + v (t − t_r) + σ Δ: continuous in rate at release
-            // (the base then moves with the target).
-            let (s, sd, sdd) = self.reach.eval(t);
-            let dt = t - self.t_release_s;
-            for arm in 0..2 {
-                let p = self.ee_start[arm] + self.target_velocity * dt + self.ee_offset[arm] * s;
-                let pd = self.target_velocity + self.ee_offset[arm] * sd;
-                let pdd = self.ee_offset[arm] * sdd;
-                for k in 0..3 {
-                    d.q[6 + 3 * arm + k] = p[k];
-                    d.qd[6 + 3 * arm + k] = pd[k];
-                    d.qdd[6 + 3 * arm + k] = pdd[k];
-                }
-            }
-        }
-        // Antenna: point along the inertial direction for the planned attitude.
+        (0..3).for_each(|k| d.set(row + k, (rel[k], rel_d[k], c0_dd[k])));
+    }
+
+    /// End-effector `ee` after release: p = p_start + v (t − t_r) + σ Δ,
+    /// continuous in rate at release (the base then moves with the target).
+    fn reach(&self, t: f64, ee: usize, row: usize, d: &mut Desired) {
+        let (s, sd, sdd) = self.reach.eval(t);
+        let dt = t - self.t_release_s;
+        let p = self.ee_start[ee] + self.target_velocity * dt + self.ee_offset[ee] * s;
+        let pd = self.target_velocity + self.ee_offset[ee] * sd;
+        let pdd = self.ee_offset[ee] * sdd;
+        (0..3).for_each(|k| d.set(row + k, (p[k], pd[k], pdd[k])));
+    }
+
+    /// The antenna's joints point it along the inertial direction for the
+    /// planned attitude `(δ, δ̇, δ̈)`, blended in from home.
+    fn point_antenna(&self, t: f64, att: Attitude, joints: [(usize, usize); 2], d: &mut Desired) {
+        let (e, ed, edd) = att;
         let r: Matrix3<f64> = rot_from_euler_zyx(&e);
         let w = euler_rate_matrix(&e) * ed;
         let wd = euler_rate_matrix(&e) * edd + euler_rate_matrix_dot_times(&e, &ed);
@@ -167,14 +181,22 @@ impl CapturePlan {
         let dbdd = -wd.cross(&db) - w.cross(&dbd);
         let angles = pointing_angles(&db, &dbd, &dbdd);
         let (b, bd, bdd) = self.antenna_blend.eval(t);
-        for k in 0..2 {
-            let (p, pd, pdd) = angles[k];
-            let h = self.home[6 + k];
-            d.q[12 + k] = h + b * (p - h);
-            d.qd[12 + k] = bd * (p - h) + b * pd;
-            d.qdd[12 + k] = bdd * (p - h) + 2.0 * bd * pd + b * pdd;
+        for ((p, pd, pdd), (row, joint)) in angles.into_iter().zip(joints) {
+            let h = self.home[joint];
+            d.set(row, (h + b * (p - h), bd * (p - h) + b * pd, bdd * (p - h) + 2.0 * bd * pd + b * pdd));
         }
-        d
+    }
+}
+
+/// An attitude and its first two derivatives.
+type Attitude = (Vector3<f64>, Vector3<f64>, Vector3<f64>);
+
+impl Desired {
+    /// Output `row`'s value, rate and acceleration.
+    fn set(&mut self, row: usize, (q, qd, qdd): (f64, f64, f64)) {
+        self.q[row] = q;
+        self.qd[row] = qd;
+        self.qdd[row] = qdd;
     }
 }
 
@@ -225,6 +247,7 @@ impl Plan {
     /// angles — forward kinematics of the flight's model.
     pub fn new(
         cfg: &LaunchConfig,
+        layout: &Layout,
         initial: &InitialState,
         mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64; N_JOINTS]) -> [Vector3<f64>; 2],
     ) -> Plan {
@@ -232,11 +255,13 @@ impl Plan {
         home.copy_from_slice(&cfg.robot.home_rad);
         match cfg.mission.scenario {
             Scenario::Sine => {
+                // q̂ is configuration coordinates: the base's are zero at home.
                 let mut h = VecN::zeros();
-                for k in 0..N_JOINTS {
-                    h[6 + k] = home[k];
+                for entry in &layout.entries {
+                    for (i, j) in entry.joints().enumerate() {
+                        h[entry.row + i] = home[j];
+                    }
                 }
-                // q̂ = q = (R_C0, δ0, θ): the base part is zero at home.
                 let s = &cfg.sine;
                 Plan::Sine(SinePlan {
                     home: h,
@@ -268,6 +293,7 @@ impl Plan {
                     ee_start: [Vector3::zeros(); 2],
                     ee_offset: [Vector3::zeros(); 2],
                     antenna_dir: Vector3::from(cfg.target.antenna_direction).normalize(),
+                    layout: layout.clone(),
                 };
                 let tr = c.t_release_s;
                 let c0_release = plan.target(tr) + rel_goal;
@@ -288,7 +314,7 @@ impl Plan {
         }
     }
 
-    /// What outputs 7-12 are at time `t`.
+    /// What the arms' outputs are at time `t`.
     pub fn arm_outputs(&self, t: f64) -> ArmOutputs {
         match self {
             Plan::Capture(p) if t >= p.t_release_s => ArmOutputs::EndEffectors,
@@ -305,8 +331,8 @@ impl Plan {
     pub fn explicit_output_rate(&self) -> VecN {
         let mut r = VecN::zeros();
         if let Plan::Capture(p) = self {
-            for k in 0..3 {
-                r[3 + k] = -p.target_velocity[k];
+            for (k, row) in p.layout.target_offset.clone().unwrap_or_default().enumerate() {
+                r[row] = -p.target_velocity[k];
             }
         }
         r

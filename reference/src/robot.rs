@@ -4,10 +4,12 @@
 //! the mission declares, `estimator.model.mass_error`, seeded). The truth
 //! simulator integrates the description; the flight never sees it.
 
+use crate::layout::{Layout, LayoutError};
 use crate::output_model::OutputModel;
+use crate::types::ArmOutputs;
 use dynamics::{BodyPoint, Model, ModelError};
-use msgs::config::LaunchConfig;
-use msgs::N_JOINTS;
+use msgs::config::{LaunchConfig, Scenario};
+use msgs::{N, N_BASE, N_JOINTS};
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -19,8 +21,10 @@ pub enum RobotError {
     Model(#[from] ModelError),
     #[error("robot.end_effectors: link '{0}' is not in the robot")]
     UnknownLink(String),
-    #[error("robot: {0} joints, the flight stack needs the {N_JOINTS} of sffr14's layout")]
+    #[error("robot: {0} joints; this build's messages carry {N_JOINTS} (docs/design/robot.md §2)")]
     Joints(usize),
+    #[error(transparent)]
+    Layout(#[from] LayoutError),
 }
 
 /// The robot description of the mission file (relative URDF paths from
@@ -48,6 +52,24 @@ pub fn end_effectors(cfg: &LaunchConfig, model: &Model) -> Result<[BodyPoint; 2]
     Ok([get(0)?, get(1)?])
 }
 
+/// The mission's output model on `model`: its end-effectors and the
+/// scenario's output list, checked square at home (full rank in each
+/// phase the scenario flies).
+pub fn output_model(cfg: &LaunchConfig, model: Model) -> Result<OutputModel, RobotError> {
+    let ee = end_effectors(cfg, &model)?;
+    let layout = Layout::new(cfg, &model)?;
+    let key = layout.key;
+    let mut om = OutputModel::new(model, ee, layout);
+    let mut home = [0.0; N];
+    home[N_BASE..].copy_from_slice(&cfg.robot.home_rad);
+    let phases: &[ArmOutputs] = match cfg.mission.scenario {
+        Scenario::Sine => &[ArmOutputs::Joints],
+        Scenario::Capture => &[ArmOutputs::Joints, ArmOutputs::EndEffectors],
+    };
+    om.check_rank(&home, phases, key)?;
+    Ok(om)
+}
+
 /// `model` with every body's mass and inertia off by a seeded uniform
 /// factor in ±`mass_error`.
 pub fn with_mass_error(model: &Model, mass_error: f64, seed: u64) -> Model {
@@ -63,6 +85,5 @@ pub fn with_mass_error(model: &Model, mass_error: f64, seed: u64) -> Model {
 pub fn flight_model(cfg: &LaunchConfig, base_dir: &Path) -> Result<OutputModel, RobotError> {
     let description = described(cfg, base_dir)?;
     let model = with_mass_error(&description, cfg.estimator.model.mass_error, cfg.mission.seed);
-    let ee = end_effectors(cfg, &model)?;
-    Ok(OutputModel::new(model, ee))
+    output_model(cfg, model)
 }

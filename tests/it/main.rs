@@ -6,6 +6,7 @@
 
 mod common;
 
+mod allocations;
 mod bad_config;
 mod bench_smoke;
 mod docs;

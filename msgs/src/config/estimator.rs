@@ -1,7 +1,7 @@
 //! `[estimator]`: the flight model's declared error (`model`) and the
 //! recursive prediction-error estimator (`rpem`).
 
-use super::mission::{GainPrior, ModelStructure, Scenario};
+use super::mission::{GainPrior, ModelStructure};
 use super::{Check, ConfigError, N};
 use serde::{Deserialize, Serialize};
 
@@ -25,8 +25,12 @@ pub struct Rpem {
     /// `[na nb nc nd nf nk]` of Eq. (38).
     pub orders: [usize; 6],
     /// Prominent inputs of each output (1-based actuator numbers); empty =
-    /// the scenario default (see [`Rpem::prominent_inputs`]).
+    /// each output's own actuator group plus `couplings`
+    /// (`reference::Layout::prominent_inputs`).
     pub prominent: Vec<Vec<usize>>,
+    /// `[output, input]` pairs (1-based) added to the default prominent
+    /// inputs: sffr14's are the paper's Table-1 sub-systems.
+    pub couplings: Vec<[usize; 2]>,
     /// Parameter drift covariance R1 per step (random walk), relative to
     /// each parameter's prior magnitude squared, like `p0`.
     pub r1: f64,
@@ -57,6 +61,7 @@ impl Default for Rpem {
         Self {
             orders: [2, 3, 1, 1, 1, 1],
             prominent: Vec::new(),
+            couplings: vec![[2, 7], [5, 12], [8, 14]],
             r1: 1e-8,
             r2: 1e-10,
             p0: 1e-4,
@@ -66,31 +71,6 @@ impl Default for Rpem {
             structure: ModelStructure::PerOutput,
             covariance_every: 1,
         }
-    }
-}
-
-impl Rpem {
-    /// The prominent inputs in force (0-based): the file's, or the
-    /// scenario default — each output's own actuator group (base position ←
-    /// base forces, Euler angles ← base moments, each arm ← its three joint
-    /// torques, antenna ← its two), plus the paper's Table-1 sub-systems
-    /// (2,7), (5,12), (8,14).
-    pub fn prominent_inputs(&self, scenario: Scenario) -> Vec<Vec<usize>> {
-        if !self.prominent.is_empty() {
-            return self.prominent.iter().map(|p| p.iter().map(|j| j - 1).collect()).collect();
-        }
-        let (first, second) = match scenario {
-            Scenario::Sine => (vec![0, 1, 2], vec![3, 4, 5]),
-            Scenario::Capture => (vec![3, 4, 5], vec![0, 1, 2]),
-        };
-        let mut p = vec![first.clone(), first.clone(), first, second.clone(), second.clone(), second];
-        p.extend(std::iter::repeat_n(vec![6, 7, 8], 3));
-        p.extend(std::iter::repeat_n(vec![9, 10, 11], 3));
-        p.extend(std::iter::repeat_n(vec![12, 13], 2));
-        for (i, j) in [(1, 6), (4, 11), (7, 13)] {
-            p[i].push(j);
-        }
-        p
     }
 }
 
@@ -133,6 +113,9 @@ impl Estimator {
                     format!("output {}: inputs must be 1..={N} and not empty, got {p:?}", i + 1),
                 ));
             }
+        }
+        if let Some(p) = r.couplings.iter().find(|p| p.iter().any(|&k| k == 0 || k > N)) {
+            return Err(c.bad("estimator.rpem.couplings", format!("[output, input] must be 1..={N}, got {p:?}")));
         }
         c.positive("estimator.rpem.r2", r.r2)?;
         c.non_negative("estimator.rpem.r1", r.r1)?;

@@ -2,15 +2,16 @@
 //! default, one module a section, each with its validation beside it.
 //! Every table is optional; unknown keys are errors.
 //!
-//! Per-output arrays have 14 entries in output order: 1-3 base Euler
-//! angles (roll, pitch, yaw), 4-6 base C0 position (relative to the target
-//! in `capture`), 7-9 arm 1, 10-12 arm 2 (joint angles, or end-effector
-//! positions after release in `capture`), 13-14 antenna. Per-actuator
-//! arrays follow the actuator order: 1-3 base force, 4-6 base moment (base
-//! axes), 7-14 joint torques.
+//! Per-output arrays have an entry per output, in the order
+//! `[robot.outputs]` lists them (sffr14's 14: 1-3 base Euler angles, 4-6
+//! C0 − target in `capture`, 7-12 the arms, 13-14 the antenna; `sine`
+//! starts with the base position). Per-actuator arrays follow the
+//! actuator order: 1-3 base force, 4-6 base moment (base axes), then the
+//! joint torques in URDF order.
 //!
 //! * [`mission`]: `[mission]` and the mission enums' name table.
-//! * [`robot`]: `[robot]` (the URDF, home angles, end-effector points).
+//! * [`robot`]: `[robot]` (the URDF, home angles, end-effector points,
+//!   arms) and `[robot.outputs]` (the controlled outputs of each scenario).
 //! * [`plant`]: `[plant]` (rate, sensors, real-time setup) and `[actuators]`.
 //! * [`control`]: `[flight]` (rate, real-time setup) and `[control]` (gains).
 //! * [`estimator`]: `[estimator.model]`, `[estimator.rpem]`.
@@ -39,7 +40,7 @@ pub use mission::{
     TargetEstimate, UncertaintySource,
 };
 pub use plant::{Actuators, ClusterConfig, Disturbance, OnOffConfig, OnOffParams, Plant, Sensors, ServoParams};
-pub use robot::{EndEffector, Robot};
+pub use robot::{Arm, EndEffector, OutputName, Outputs, Robot};
 pub use runtime::{PlantKind, RealtimeSetup, RestartPolicy, Runtime, TimingMode};
 pub use scenario::{Capture, Sine, Target};
 
@@ -104,7 +105,10 @@ impl Check<'_> {
     pub fn bad(&self, key: &str, message: String) -> ConfigError {
         let by = self.overrides.iter().rev().find(|o| {
             let k = o.split_once('=').map_or(o.as_str(), |(k, _)| k).trim();
-            k == key || key.starts_with(&format!("{k}.")) || k.starts_with(&format!("{key}."))
+            k == key
+                || key.starts_with(&format!("{k}."))
+                || key.starts_with(&format!("{k}["))
+                || k.starts_with(&format!("{key}."))
         });
         let path = match by {
             Some(o) => format!("--set {o}"),

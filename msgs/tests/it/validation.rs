@@ -137,36 +137,50 @@ fn per_output_lists_need_fourteen_finite_entries() {
 #[test]
 fn prominent_inputs_are_fourteen_lists_of_actuators_1_to_14() {
     let ok = format!("estimator.rpem.prominent=[{}]", ["[1, 14]"; 14].join(", "));
-    let c = load(&[&ok]).unwrap();
-    assert_eq!(
-        c.estimator.rpem.prominent_inputs(Scenario::Capture),
-        vec![vec![0, 13]; 14],
-        "1-based in the file, 0-based in use"
-    );
+    assert_eq!(load(&[&ok]).unwrap().estimator.rpem.prominent, vec![vec![1, 14]; 14], "1-based in the file");
     for bad in ["[0]", "[15]", "[]"] {
         let mut lists = vec!["[1]"; 14];
         lists[5] = bad;
         refused(&format!("estimator.rpem.prominent=[{}]", lists.join(", ")), "estimator.rpem.prominent");
     }
     refused(&format!("estimator.rpem.prominent=[{}]", ["[1]"; 13].join(", ")), "estimator.rpem.prominent");
+    accepted("estimator.rpem.couplings=[[1, 14]]");
+    accepted("estimator.rpem.couplings=[]");
+    refused("estimator.rpem.couplings=[[0, 3]]", "estimator.rpem.couplings");
+    refused("estimator.rpem.couplings=[[2, 15]]", "estimator.rpem.couplings");
 }
 
-/// The scenario default: each output's own actuator group plus the
-/// paper's Table-1 sub-systems (2,7), (5,12), (8,14).
+/// What the file alone can tell of an output list: its names, its arms,
+/// what each scenario needs (the robot's own checks: `reference::layout`).
 #[test]
-fn the_default_prominent_inputs_are_the_actuator_groups_and_the_paper_pairs() {
-    let r = LaunchConfig::default().estimator.rpem;
-    let capture = r.prominent_inputs(Scenario::Capture);
-    let sine = r.prominent_inputs(Scenario::Sine);
-    assert_eq!(capture.len(), 14);
-    assert_eq!(capture[0], vec![3, 4, 5], "capture: Euler angles ← base moments");
-    assert_eq!(capture[3], vec![0, 1, 2], "capture: position ← base forces");
-    assert_eq!(sine[0], vec![0, 1, 2], "sine: position ← base forces");
-    assert_eq!(sine[1], vec![0, 1, 2, 6], "(2, 7)");
-    assert_eq!(sine[4], vec![3, 4, 5, 11], "(5, 12)");
-    assert_eq!(sine[7], vec![6, 7, 8, 13], "(8, 14)");
-    assert_eq!(sine[12], vec![12, 13], "antenna ← its two joints");
-    assert_eq!(sine[10], vec![9, 10, 11]);
+fn output_lists_and_arms_are_checked_by_name() {
+    let list = |key: &str, names: &[&str]| {
+        let quoted: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
+        format!("robot.outputs.{key}=[{}]", quoted.join(", "))
+    };
+    let antenna = ["joint.j7_mast_azimuth", "joint.j8_dish_elevation"];
+    let capture = |first: &str| {
+        let mut v = vec!["base.attitude", first, "arm.0", "arm.1"];
+        v.extend(antenna);
+        list("capture", &v)
+    };
+    accepted(&capture("base.target_offset"));
+    refused(&capture("base.position"), "robot.outputs.capture");
+    refused(&capture("arm.2"), "robot.outputs.capture");
+    refused(&capture("arm.0"), "robot.outputs.capture");
+    refused(
+        &list("sine", &["base.target_offset", "base.attitude", "arm.0", "arm.1", antenna[0], antenna[1]]),
+        "robot.outputs.sine",
+    );
+    let e = load(&[&capture("base.velocity")]).unwrap_err();
+    assert!(e.contains("unknown output 'base.velocity'"), "{e}");
+    let arms = |first: &str| {
+        format!(
+            "robot.arms=[{{ joints = [{first}], end_effector = 0 }}, {{ joints = [\"j4_shoulder2_yaw\", \"j5_upper2_pitch\", \"j6_fore2_pitch\"], end_effector = 1 }}]"
+        )
+    };
+    accepted(&arms("\"j1_shoulder1_yaw\", \"j2_upper1_pitch\", \"j3_fore1_pitch\""));
+    refused(&arms("\"j1_shoulder1_yaw\", \"j2_upper1_pitch\""), "robot.arms[0]");
 }
 
 #[test]

@@ -3,7 +3,7 @@
 //! kinematics reproduces the planned outputs.
 
 use dynamics::Model;
-use msgs::config::{LaunchConfig, Scenario};
+use msgs::config::LaunchConfig;
 use nalgebra::Vector3;
 use reference::nominal::inverse_kinematics;
 use reference::output_model::OutputModel;
@@ -13,19 +13,15 @@ use reference::{ArmOutputs, VecN};
 
 fn capture_plan() -> (LaunchConfig, Plan, OutputModel) {
     let cfg = LaunchConfig::default();
-    let model = Model::sffr14();
-    let ee = [
-        model.body_point("fore_1", Vector3::new(0.75, 0.0, 0.0)).unwrap(),
-        model.body_point("fore_2", Vector3::new(0.75, 0.0, 0.0)).unwrap(),
-    ];
-    let mut om = OutputModel::new(model, ee);
+    let mut om = reference::robot::output_model(&cfg, Model::sffr14()).unwrap();
+    let layout = om.layout.clone();
     let init = InitialState {
         base_position_m: Vector3::zeros(),
         base_quat_xyzw: [0.0, 0.0, 0.0, 1.0],
         target_rel_m: Vector3::from(cfg.target.position_m),
         target_velocity_mps: Vector3::from(cfg.target.velocity_mps),
     };
-    let plan = Plan::new(&cfg, &init, |c, e, j| om.ee_positions(c, e, j));
+    let plan = Plan::new(&cfg, &layout, &init, |c, e, j| om.ee_positions(c, e, j));
     (cfg, plan, om)
 }
 
@@ -96,9 +92,9 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
     for i in 0..=80 {
         let t = i as f64;
         let d = plan.desired(t);
-        let res = inverse_kinematics(&mut om, &plan, Scenario::Capture, t, &d.q, &mut qp);
+        let res = inverse_kinematics(&mut om, &plan, t, &d.q, &mut qp);
         assert!(res < 1e-10, "IK residual {res} at t = {t}");
-        let y = om.outputs(&qp, Scenario::Capture, plan.arm_outputs(t), &p.target(t));
+        let y = om.outputs(&qp, plan.arm_outputs(t), &p.target(t));
         assert!((y - d.q).amax() < 1e-10);
     }
     // Once blended in, the dish z axis — from the robot's own kinematics
@@ -106,11 +102,12 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
     // mission's inertial direction.
     let model = Model::sffr14();
     let dish = [model.body_point("dish", Vector3::zeros()).unwrap(), model.body_point("dish", Vector3::z()).unwrap()];
-    let mut axis_model = OutputModel::new(model, dish);
+    let layout = om.layout.clone();
+    let mut axis_model = OutputModel::new(model, dish, layout);
     let want = Vector3::from(cfg.target.antenna_direction).normalize();
     for t in [cfg.capture.antenna_blend_s, 30.0, 50.0, 80.0] {
         let d = plan.desired(t);
-        assert!(inverse_kinematics(&mut om, &plan, Scenario::Capture, t, &d.q, &mut qp) < 1e-10);
+        assert!(inverse_kinematics(&mut om, &plan, t, &d.q, &mut qp) < 1e-10);
         let mut joints = [0.0; N_JOINTS];
         joints.copy_from_slice(&qp[N_BASE..N]);
         let [p0, p1] =

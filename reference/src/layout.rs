@@ -1,0 +1,242 @@
+//! The controlled outputs q̂ of a mission resolved against a robot
+//! (docs/design/robot.md §3): which rows of the output vector each entry
+//! of `robot.outputs.<scenario>` fills, with joints as coordinate indices
+//! and end-effectors as indices into `robot.end_effectors`.
+//!
+//! Built once, when the mission is loaded; the loop only iterates it.
+
+use dynamics::Model;
+use msgs::config::{LaunchConfig, OutputName, Scenario};
+use std::ops::Range;
+
+/// What one entry of the output list is.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// C0, inertial (3 rows).
+    BasePosition,
+    /// The ZYX Euler angles δ0 (3 rows, wrapped in errors).
+    BaseAttitude,
+    /// C0 − target centre, inertial (3 rows).
+    BaseTargetOffset,
+    /// An arm's joint angles before release, then its end-effector's
+    /// position (inertial); as many joints as position rows.
+    Arm { joints: Vec<usize>, end_effector: usize },
+    /// One joint angle (1 row).
+    Joint(usize),
+}
+
+/// One output entry and the first row it fills.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Entry {
+    pub row: usize,
+    pub kind: Kind,
+    /// As the mission file names it (`arm.0`, `joint.j8_dish_elevation`).
+    pub name: String,
+}
+
+impl Entry {
+    /// The rows this entry fills.
+    pub fn rows(&self) -> Range<usize> {
+        let n = match &self.kind {
+            Kind::Joint(_) => 1,
+            Kind::Arm { joints, .. } => joints.len(),
+            _ => 3,
+        };
+        self.row..self.row + n
+    }
+}
+
+/// The antenna's two pointing joints: azimuth (the dish's parent joint)
+/// and elevation (the dish's own), each with its output row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Antenna {
+    /// `[(row, joint); 2]`: azimuth, then elevation.
+    pub joints: [(usize, usize); 2],
+}
+
+/// The resolved output list of one scenario.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Layout {
+    pub entries: Vec<Entry>,
+    /// Rows of the base Euler angles, if they are outputs.
+    pub attitude: Option<Range<usize>>,
+    /// Rows of C0 − target, if they are outputs.
+    pub target_offset: Option<Range<usize>>,
+    /// The antenna, pointed in capture.
+    pub antenna: Option<Antenna>,
+    /// The rows that change meaning at release (the arms'), ascending.
+    pub arm_rows: Vec<usize>,
+    /// Outputs in all: the robot's degrees of freedom.
+    pub dof: usize,
+    /// The mission-file key of the list (`robot.outputs.capture`).
+    pub key: &'static str,
+}
+
+/// An output list that does not fit the robot: the key and what is wrong.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{key}: {message}")]
+pub struct LayoutError {
+    pub key: String,
+    pub message: String,
+}
+
+fn bad(key: &str, message: String) -> LayoutError {
+    LayoutError { key: key.to_string(), message }
+}
+
+impl Layout {
+    /// The output list of `cfg`'s scenario resolved against `model`.
+    pub fn new(cfg: &LaunchConfig, model: &Model) -> Result<Self, LayoutError> {
+        let (key, list) = match cfg.mission.scenario {
+            Scenario::Sine => ("robot.outputs.sine", &cfg.robot.outputs.sine),
+            Scenario::Capture => ("robot.outputs.capture", &cfg.robot.outputs.capture),
+        };
+        let joint = |name: &str, key: &str| {
+            model
+                .joint_names()
+                .position(|j| j == name)
+                .ok_or_else(|| bad(key, format!("no joint '{name}' in the robot")))
+        };
+        let mut entries = Vec::with_capacity(list.len());
+        let mut row = 0;
+        for o in list {
+            let kind = match o {
+                OutputName::BasePosition => Kind::BasePosition,
+                OutputName::BaseAttitude => Kind::BaseAttitude,
+                OutputName::BaseTargetOffset => Kind::BaseTargetOffset,
+                OutputName::Joint(name) => Kind::Joint(joint(name, key)?),
+                OutputName::Arm(k) => {
+                    let arm = cfg.robot.arms.get(*k).ok_or_else(|| bad(key, format!("{o}: no such arm")))?;
+                    let akey = format!("robot.arms[{k}]");
+                    let joints = arm.joints.iter().map(|j| joint(j, &akey)).collect::<Result<_, _>>()?;
+                    Kind::Arm { joints, end_effector: arm.end_effector }
+                }
+            };
+            let entry = Entry { row, kind, name: o.to_string() };
+            row = entry.rows().end;
+            entries.push(entry);
+        }
+        let layout = Self::from_entries(entries, model.nv(), key);
+        layout.check(key, model)?;
+        let antenna = layout.antenna_of(cfg, model)?;
+        Ok(Self { antenna, ..layout })
+    }
+
+    fn from_entries(entries: Vec<Entry>, dof: usize, key: &'static str) -> Self {
+        let rows_of = |want: Kind| entries.iter().find(|e| e.kind == want).map(Entry::rows);
+        let attitude = rows_of(Kind::BaseAttitude);
+        let target_offset = rows_of(Kind::BaseTargetOffset);
+        let arm_rows = entries.iter().filter(|e| matches!(e.kind, Kind::Arm { .. })).flat_map(Entry::rows).collect();
+        Self { entries, attitude, target_offset, antenna: None, arm_rows, dof, key }
+    }
+
+    /// Square, and every joint at most once.
+    fn check(&self, key: &str, model: &Model) -> Result<(), LayoutError> {
+        let rows = self.entries.last().map_or(0, |e| e.rows().end);
+        if rows != self.dof {
+            return Err(bad(key, format!("{rows} outputs for a {}-DOF robot ({})", self.dof, model.name)));
+        }
+        let mut seen = vec![false; model.n_joints()];
+        for j in self.entries.iter().flat_map(|e| e.joints()) {
+            if std::mem::replace(&mut seen[j], true) {
+                let name = model.joint_names().nth(j).unwrap_or_default();
+                return Err(bad(key, format!("joint '{name}' is an output twice")));
+            }
+        }
+        Ok(())
+    }
+
+    /// The dish's joint and its parent's, which must both be `joint.NAME`
+    /// outputs (the capture points them; `robot.antenna_link` empty: no
+    /// antenna).
+    fn antenna_of(&self, cfg: &LaunchConfig, model: &Model) -> Result<Option<Antenna>, LayoutError> {
+        let link = &cfg.robot.antenna_link;
+        if link.is_empty() {
+            return Ok(None);
+        }
+        let key = "robot.antenna_link";
+        let dish = model.body_id(link).ok_or_else(|| bad(key, format!("no link '{link}' in the robot")))?;
+        let parent = model.bodies[dish].parent.filter(|&p| p > 0);
+        let (Some(parent), true) = (parent, dish > 0) else {
+            return Err(bad(key, format!("'{link}' needs two joints from the base to point it")));
+        };
+        let row_of = |joint: usize| {
+            self.entries.iter().find(|e| e.kind == Kind::Joint(joint)).map(|e| e.row).ok_or_else(|| {
+                let name = &model.bodies[joint + 1].joint_name;
+                bad(key, format!("'{link}' is pointed by joint '{name}', which {} does not list", self.key))
+            })
+        };
+        let (az, el) = (parent - 1, dish - 1);
+        Ok(Some(Antenna { joints: [(row_of(az)?, az), (row_of(el)?, el)] }))
+    }
+
+    /// The name of output `row`: `base.attitude[2]`, `joint.j7_mast_azimuth`.
+    pub fn row_name(&self, row: usize) -> String {
+        match self.entries.iter().find(|e| e.rows().contains(&row)) {
+            Some(e) if e.rows().len() == 1 => e.name.clone(),
+            Some(e) => format!("{}[{}]", e.name, row - e.row),
+            None => format!("output {row}"),
+        }
+    }
+
+    /// The configuration coordinate of output `row` (an index of `q_p`),
+    /// for outputs that are one: the base position and attitude, joints
+    /// (an arm's before release). `None` for the target-relative ones.
+    pub fn coordinate(&self, row: usize) -> Option<usize> {
+        let e = self.entries.iter().find(|e| e.rows().contains(&row))?;
+        let i = row - e.row;
+        match &e.kind {
+            Kind::BasePosition => Some(i),
+            Kind::BaseAttitude => Some(3 + i),
+            Kind::BaseTargetOffset => None,
+            Kind::Arm { joints, .. } => Some(6 + joints[i]),
+            Kind::Joint(j) => Some(6 + j),
+        }
+    }
+
+    /// The default prominent inputs of each output (0-based actuators):
+    /// its own actuator group — base forces for the base position and the
+    /// target offset, base moments for the attitude, an arm's joints for
+    /// the arm, both pointing joints for an antenna joint, else the joint
+    /// itself — then `couplings` (`[output, input]`, 1-based) appended.
+    /// `prominent` (1-based), when not empty, replaces them all.
+    pub fn prominent_inputs(&self, rpem: &msgs::config::Rpem) -> Vec<Vec<usize>> {
+        if !rpem.prominent.is_empty() {
+            return rpem.prominent.iter().map(|p| p.iter().map(|j| j - 1).collect()).collect();
+        }
+        let mut p = vec![Vec::new(); self.dof];
+        for e in &self.entries {
+            let group: Vec<usize> = match &e.kind {
+                Kind::BasePosition | Kind::BaseTargetOffset => vec![0, 1, 2],
+                Kind::BaseAttitude => vec![3, 4, 5],
+                Kind::Arm { joints, .. } => joints.iter().map(|j| 6 + j).collect(),
+                &Kind::Joint(j) => match self.antenna {
+                    Some(a) if self.is_antenna(j) => a.joints.iter().map(|&(_, j)| 6 + j).collect(),
+                    _ => vec![6 + j],
+                },
+            };
+            e.rows().for_each(|r| p[r].clone_from(&group));
+        }
+        for &[output, input] in &rpem.couplings {
+            p[output - 1].push(input - 1);
+        }
+        p
+    }
+
+    /// Is `joint` one of the antenna's pointing joints?
+    pub fn is_antenna(&self, joint: usize) -> bool {
+        self.antenna.is_some_and(|a| a.joints.iter().any(|&(_, j)| j == joint))
+    }
+}
+
+impl Entry {
+    /// The joints this entry names (coordinate indices).
+    pub fn joints(&self) -> impl Iterator<Item = usize> + '_ {
+        let s: &[usize] = match &self.kind {
+            Kind::Arm { joints, .. } => joints,
+            Kind::Joint(j) => std::slice::from_ref(j),
+            _ => &[],
+        };
+        s.iter().copied()
+    }
+}
