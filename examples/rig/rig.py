@@ -14,9 +14,9 @@ mission's initial state, read from the mission file (`robot.home_rad`,
 `target.position_m` and `velocity_mps`), as the document requires.
 
 Lockstep (document, "Exchange" 2): answers each HELLO with its current
-frame (same Header.sequence), applies each command that answers its last
+frame (same Header.sequence; the robot HELLO names stamped in its header), applies each command that answers its last
 frame for one control period and sends the next frame; ignores stale ones;
-refuses (counts, applies zero) a command of another schema, non-finite, or
+refuses (counts, applies zero) a command of another schema or robot, non-finite, or
 beyond 10 x the actuator limit, or of an unknown mode; stops on END.
 Prints one JSON line of counts when it stops. Exit 0 on END, 1 on idle
 timeout.
@@ -32,9 +32,9 @@ import tomllib
 import zlib
 
 MAGIC = b"SFHI"
-VERSION = 1
+VERSION = 2
 HELLO, SENSOR_FRAME, ACTUATOR_COMMAND = 1, 2, 3
-SCHEMA_VERSION = 2
+SCHEMA_VERSION = 3
 NORMAL, SAFE, END = 0, 1, 2
 MAX_DATAGRAM = 1400
 
@@ -97,10 +97,26 @@ def parse_datagram(d):
     return d[5], seq, d[16 : 16 + n]
 
 
+def read_robot(r):
+    """RobotId: dof u16, joints u16, layout_crc u32 (varints)."""
+    return {"dof": r.varint(), "joints": r.varint(), "layout_crc": r.varint()}
+
+
+def decode_hello(p):
+    """HELLO's payload: the mission's RobotId."""
+    r = Reader(p)
+    robot = read_robot(r)
+    if r.i != len(p):
+        raise ValueError("trailing bytes")
+    return robot
+
+
 def decode_command(p):
     """ActuatorCommand: Header, command [f64; 14], mode u32, sensor_sequence u64."""
     r = Reader(p)
-    h = {"schema_version": r.varint(), "sequence": r.varint(), "sim_time_s": r.f64(), "sender_mono_ns": r.varint()}
+    h = {"schema_version": r.varint()}
+    h["robot"] = read_robot(r)
+    h.update({"sequence": r.varint(), "sim_time_s": r.f64(), "sender_mono_ns": r.varint()})
     c = {"header": h, "command": [r.f64() for _ in range(14)], "mode": r.varint(), "sensor_sequence": r.varint()}
     if r.i != len(p):
         raise ValueError("trailing bytes")
@@ -112,6 +128,8 @@ def encode_frame(f):
     out = bytearray()
     h = f["header"]
     put_varint(out, h["schema_version"])
+    for k in ("dof", "joints", "layout_crc"):
+        put_varint(out, h["robot"][k])
     put_varint(out, h["sequence"])
     put_f64(out, h["sim_time_s"])
     put_varint(out, h["sender_mono_ns"])
@@ -208,6 +226,8 @@ class Plant:
         self.energy = [0.0] * 14
         self.applied = [0.0] * 14
         self.last_ee = self.end_effectors()
+        # The mission's robot as HELLO names it; frames carry it back.
+        self.robot = {"dof": 14, "joints": 8, "layout_crc": 0}
 
     def end_effectors(self):
         r = quat_to_mat(self.q)
@@ -254,7 +274,7 @@ class Plant:
         v_b = mat_vec([list(col) for col in zip(*r)], self.v)
         target = [p0 + v * self.t for p0, v in zip(self.target0, self.target_v)]
         return {
-            "header": {"schema_version": self.schema_version, "sequence": seq, "sim_time_s": self.t, "sender_mono_ns": time.monotonic_ns()},
+            "header": {"schema_version": self.schema_version, "robot": self.robot, "sequence": seq, "sim_time_s": self.t, "sender_mono_ns": time.monotonic_ns()},
             "measurement": {
                 "time_s": self.t,
                 "base_position_m": self.p,
@@ -286,13 +306,19 @@ def self_test(doc_path):
             hexes += line.split()[1:]
         blocks.append(bytes(int(h, 16) for h in hexes))
     hello, command, frame = blocks[:3]
-    assert datagram(HELLO, 0) == hello, "HELLO"
+    robot = {"dof": 14, "joints": 8, "layout_crc": 0x89ABCDEF}
+    kind, _, payload = parse_datagram(hello)
+    assert (kind, decode_hello(payload)) == (HELLO, robot), "HELLO"
+    out = bytearray()
+    for k in ("dof", "joints", "layout_crc"):
+        put_varint(out, robot[k])
+    assert datagram(HELLO, 0, bytes(out)) == hello, "HELLO bytes"
     kind, seq, payload = parse_datagram(command)
     c = decode_command(payload)
     want = [0.0] * 14
     want[0], want[6] = 0.5, -0.02
     assert (kind, seq, c["header"], c["command"], c["mode"], c["sensor_sequence"]) == (
-        ACTUATOR_COMMAND, 7, {"schema_version": 2, "sequence": 7, "sim_time_s": 0.028, "sender_mono_ns": 1_000_000_000}, want, NORMAL, 7), c
+        ACTUATOR_COMMAND, 7, {"schema_version": 3, "robot": robot, "sequence": 7, "sim_time_s": 0.028, "sender_mono_ns": 1_000_000_000}, want, NORMAL, 7), c
     m = {
         "time_s": 0.032, "base_position_m": [0, 0, 0], "base_quat_xyzw": [0, 0, 0, 1], "base_twist": [0.001, 0, 0, 0, 0, 0],
         "joint_angle_rad": [0.5, -1, 0.5, -0.5, 1, -0.5, 0, 0.25], "joint_rate_radps": [0] * 8,
@@ -300,7 +326,7 @@ def self_test(doc_path):
         "target_rel_position_m": [2.5, 0, 0], "target_rel_velocity_mps": [-0.005, 0, 0],
         "applied": [0.5] + [0] * 13, "energy_j": 0.25, "thruster_impulse_ns": 0.0, "switches": [0, 0, 0, 0, 0, 300],
     }
-    f = {"header": {"schema_version": 2, "sequence": 8, "sim_time_s": 0.032, "sender_mono_ns": 1_004_000_000},
+    f = {"header": {"schema_version": 3, "robot": robot, "sequence": 8, "sim_time_s": 0.032, "sender_mono_ns": 1_004_000_000},
          "measurement": m, "energy_per_actuator_j": [0.25] + [0] * 13, "rejected_commands": 0}
     mine = datagram(SENSOR_FRAME, 8, encode_frame(f))
     assert mine == frame, f"SENSOR_FRAME differs from the document at byte {next(i for i, (x, y) in enumerate(zip(mine, frame)) if x != y)}"
@@ -366,7 +392,13 @@ def main():
             continue
         kind, _, payload = parsed
         if kind == HELLO:
+            try:
+                plant.robot = decode_hello(payload)
+            except ValueError:
+                counts["bad_datagrams"] += 1
+                continue
             counts["hellos"] += 1
+            current["header"]["robot"] = plant.robot
             send(peer, current)  # the same frame, the same Header.sequence
             continue
         if kind != ACTUATOR_COMMAND:
@@ -386,7 +418,8 @@ def main():
             counts["stale"] += 1
             continue
         u = c["command"]
-        bad = (c["header"]["schema_version"] != SCHEMA_VERSION or c["mode"] not in (NORMAL, SAFE)
+        bad = (c["header"]["schema_version"] != SCHEMA_VERSION or c["header"]["robot"] != plant.robot
+               or c["mode"] not in (NORMAL, SAFE)
                or any(not math.isfinite(x) or abs(x) > 10 * l for x, l in zip(u, limit)))
         if bad:
             rejected += 1

@@ -15,7 +15,9 @@ use crate::mode::{FlightMode, Request, Transition};
 use crate::record::MissionRecorder;
 use crate::telemetry::{telemetry, FlightHeaders, FlightTopic, LinkCounters, Sent, TelemetryContext};
 use msgs::config::LaunchConfig;
-use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::messages::{
+    ActuatorCommand, Event, EventKind, LoopStats, Mode, RobotId, SensorFrame, Telemetry, SCHEMA_VERSION,
+};
 use msgs::summary::{FlightReport, Restart};
 use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand};
 use reference::output_model::OutputModel;
@@ -50,9 +52,28 @@ pub struct Link {
     pub gaps: u64,
     pub duplicates: u64,
     last_seq: Option<u64>,
+    /// This flight's robot: frames of another are refused (None: any).
+    robot: Option<RobotId>,
 }
 
 impl Link {
+    /// The robot this link takes frames of.
+    pub fn robot(&self) -> Option<RobotId> {
+        self.robot
+    }
+
+    /// A link that takes only frames of `robot`.
+    pub fn for_robot(robot: RobotId) -> Self {
+        Self { robot: Some(robot), ..Self::default() }
+    }
+
+    /// The robot of the first frame in `frames` that is of our schema but
+    /// of another robot: the plant flies another robot or output layout.
+    pub fn foreign_robot(&self, frames: &[SensorFrame]) -> Option<RobotId> {
+        let own = self.robot?;
+        frames.iter().map(|f| f.header).find(|h| h.schema_version == SCHEMA_VERSION && h.robot != own).map(|h| h.robot)
+    }
+
     /// The sequence number of the newest frame taken.
     pub fn last_sequence(&self) -> Option<u64> {
         self.last_seq
@@ -75,7 +96,7 @@ impl Link {
         let mut newest = None;
         for f in frames {
             self.frames += 1;
-            if !frame_is_valid(f) {
+            if !frame_is_valid(f) || self.robot.is_some_and(|r| r != f.header.robot) {
                 self.rejected += 1;
                 continue;
             }
@@ -95,7 +116,7 @@ impl Link {
     }
 }
 
-reference::state_fields!(Link { frames, rejected, gaps, duplicates, last_seq });
+reference::state_fields!(Link { frames, rejected, gaps, duplicates, last_seq } unsaved { robot });
 
 /// Warm restarts a report can list (later ones are counted in the last).
 pub const MAX_RESTARTS: usize = 16;
@@ -175,10 +196,12 @@ impl FlightApp {
     pub fn new(
         cfg: &LaunchConfig,
         model: OutputModel,
-        link: Link,
+        mut link: Link,
         first: SensorFrame,
         timing: bool,
     ) -> Result<Self, ControllerError> {
+        let robot = model.layout.robot;
+        link.robot = Some(robot);
         let ctl = Controller::new(cfg, model, &first.measurement)?;
         let cycles = (cfg.mission.duration() / cfg.control_period()).round() as usize;
         Ok(Self {
@@ -186,7 +209,7 @@ impl FlightApp {
             ctl,
             rec: MissionRecorder::new(cfg, cycles, timing),
             cx: TelemetryContext::new(cfg),
-            headers: FlightHeaders::default(),
+            headers: FlightHeaders::for_robot(robot),
             frame: first,
             mode: FlightMode::Nominal,
             request: Request::None,
@@ -221,7 +244,8 @@ impl FlightApp {
     /// after that cycle's frames were taken, its telecommands, the cycle;
     /// nothing is sent.
     pub fn replay(&mut self, link: Link, frame: Option<SensorFrame>, telecommands: &[Telecommand]) {
-        self.link = link;
+        // The journal's counters; the robot is this application's.
+        self.link = Link { robot: self.link.robot, ..link };
         let mut quiet = LastCommand::default();
         for t in telecommands {
             let Ok(()) = self.telecommand(t, &mut quiet);

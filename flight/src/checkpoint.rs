@@ -26,7 +26,7 @@ use reference::output_model::OutputModel;
 use reference::state::{Reader, State, StateError, Writer};
 
 /// The layout and the codec's version: a region of another version is refused.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 const MAGIC: [u8; 8] = *b"SFFRCKPT";
 /// Telecommands one journal entry holds (a cycle judges at most this many).
 pub const MAX_TELECOMMANDS: usize = 16;

@@ -4,7 +4,7 @@
 use crate::controller::{Controller, Estimator};
 use crate::record::ee_errors;
 use msgs::config::{LaunchConfig, Scenario};
-use msgs::messages::{Header, LoopStats, Phase, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::messages::{Header, LoopStats, Phase, RobotId, SensorFrame, Telemetry, SCHEMA_VERSION};
 use reference::types::N;
 
 /// What the telemetry needs beyond the controller and the frame: constant
@@ -32,14 +32,27 @@ pub enum FlightTopic {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct FlightHeaders {
     next: [u64; 4],
+    robot: RobotId,
 }
 
 impl FlightHeaders {
+    /// Headers naming `robot`, numbered from 0 per topic.
+    pub fn for_robot(robot: RobotId) -> Self {
+        Self { next: [0; 4], robot }
+    }
+
     pub fn next(&mut self, topic: FlightTopic, sim_time_s: f64) -> Header {
         let i = topic as usize;
         let sequence = self.next[i];
         self.next[i] += 1;
-        Header { schema_version: SCHEMA_VERSION, sequence, sim_time_s, sender_mono_ns: runtime::clock::mono_ns() }
+        let robot = self.robot;
+        Header {
+            schema_version: SCHEMA_VERSION,
+            robot,
+            sequence,
+            sim_time_s,
+            sender_mono_ns: runtime::clock::mono_ns(),
+        }
     }
 }
 
@@ -141,7 +154,7 @@ pub fn telemetry(
     }
 }
 
-reference::state_fields!(FlightHeaders { next });
+reference::state_fields!(FlightHeaders { next } unsaved { robot });
 reference::state_fields!(LinkCounters {
     frames,
     rejected,

@@ -55,6 +55,8 @@ pub fn build(
     Ok(Telecommand {
         header: Header {
             schema_version: SCHEMA_VERSION,
+            // A telecommand names no arrays: any robot's flight takes it.
+            robot: Default::default(),
             sequence,
             sim_time_s: from_s,
             sender_mono_ns: runtime::clock::mono_ns(),

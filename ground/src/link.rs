@@ -322,14 +322,14 @@ impl<T: Message> Wire for T {
 }
 
 impl Wire for Telecommand {
-    const TYPE_NAME: &'static str = "sffr.Telecommand.v2";
+    const TYPE_NAME: &'static str = "sffr.Telecommand.v3";
     fn wire_header(&self) -> &Header {
         &self.header
     }
 }
 
 impl Wire for CommandAck {
-    const TYPE_NAME: &'static str = "sffr.CommandAck.v2";
+    const TYPE_NAME: &'static str = "sffr.CommandAck.v3";
     fn wire_header(&self) -> &Header {
         &self.header
     }

@@ -75,10 +75,10 @@ macro_rules! message {
     };
 }
 
-message!(SensorFrame, Topic::Sensor, "sffr.SensorFrame.v2", Sensor);
-message!(ActuatorCommand, Topic::Command, "sffr.ActuatorCommand.v2", Command);
-message!(Telemetry, Topic::Telemetry, "sffr.Telemetry.v5", Telemetry);
-message!(Event, Topic::Events, "sffr.Event.v2", Event);
+message!(SensorFrame, Topic::Sensor, "sffr.SensorFrame.v3", Sensor);
+message!(ActuatorCommand, Topic::Command, "sffr.ActuatorCommand.v3", Command);
+message!(Telemetry, Topic::Telemetry, "sffr.Telemetry.v6", Telemetry);
+message!(Event, Topic::Events, "sffr.Event.v3", Event);
 
 #[cfg(test)]
 mod tests {

@@ -3,11 +3,11 @@
 //! payload, CRC-32. Pure codec, shared by the bridge, the rig emulator and
 //! the fuzz targets; nothing here can panic on any input.
 
-use crate::{N, N_BASE};
 use serde::{de::DeserializeOwned, Serialize};
 
 pub const MAGIC: [u8; 4] = *b"SFHI";
-pub const VERSION: u8 = 1;
+/// 2: HELLO carries the mission's `RobotId`; headers name the robot.
+pub const VERSION: u8 = 2;
 /// Largest datagram we send or accept.
 pub const MAX_DATAGRAM: usize = 1400;
 /// The bridge says HELLO this often until the rig's first frame arrives.
@@ -19,10 +19,13 @@ pub const CONNECT_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(
 /// realtime rigs stream at the control rate).
 pub const SILENCE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(5);
 const HEADER: usize = 16;
+/// Where the datagram's sequence number sits: after magic, version, kind.
+const SEQUENCE: std::ops::Range<usize> = 6..14;
 
 /// Datagram kinds.
 pub mod kind {
-    /// Bridge → rig: announce; the rig answers with its current frame.
+    /// Bridge → rig: announce, with the mission's `RobotId` as payload;
+    /// the rig answers with its current frame.
     pub const HELLO: u8 = 1;
     /// Rig → bridge: a `SensorFrame`.
     pub const SENSOR_FRAME: u8 = 2;
@@ -99,7 +102,7 @@ pub fn decode(bytes: &[u8]) -> Result<Datagram<'_>, WireError> {
         return Err(WireError::Kind(kind));
     }
     let mut seq = [0u8; 8];
-    seq.copy_from_slice(&bytes[N_BASE..N]);
+    seq.copy_from_slice(&bytes[SEQUENCE]);
     let len = u16::from_le_bytes([bytes[14], bytes[15]]) as usize;
     let actual = bytes.len() - HEADER - 4;
     if len != actual {

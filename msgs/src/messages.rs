@@ -12,13 +12,35 @@ use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
 /// Version of every message layout below; bump on any change.
-pub const SCHEMA_VERSION: u32 = 2;
+pub const SCHEMA_VERSION: u32 = 3;
+
+/// The robot a message is about (docs/design/robot.md §2): its size and a
+/// CRC-32 of what gives its arrays their meaning — the kinematic tree, the
+/// end-effectors and the mission's output list. Two processes of another
+/// robot refuse each other at connect.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, ZeroCopySend, Serialize, Deserialize)]
+pub struct RobotId {
+    /// Degrees of freedom, 6 + `joints`.
+    pub dof: u16,
+    pub joints: u16,
+    pub layout_crc: u32,
+}
+
+impl std::fmt::Display for RobotId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "a {}-DOF robot (layout {:08x})", self.dof, self.layout_crc)
+    }
+}
 
 /// Common header.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
 pub struct Header {
     pub schema_version: u32,
+    /// The sender's robot (zero from the ground, whose telecommands name
+    /// no arrays).
+    pub robot: RobotId,
     /// Per publisher, from 0, +1 per message.
     pub sequence: u64,
     /// Simulated (mission) time of the content (s).
@@ -30,7 +52,7 @@ pub struct Header {
 /// Sensor readings plus the plant's bookkeeping.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.SensorFrame.v2")]
+#[type_name("sffr.SensorFrame.v3")]
 pub struct SensorFrame {
     pub header: Header,
     pub measurement: Measurement,
@@ -56,7 +78,7 @@ wire_enum! {
 /// moment (3, base axes, N·m), joint torques (8, N·m).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.ActuatorCommand.v2")]
+#[type_name("sffr.ActuatorCommand.v3")]
 pub struct ActuatorCommand {
     pub header: Header,
     pub command: [f64; N],
@@ -121,7 +143,7 @@ impl Percentiles {
 /// Flight telemetry (decimated).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Telemetry.v5")]
+#[type_name("sffr.Telemetry.v6")]
 pub struct Telemetry {
     pub header: Header,
     pub outputs: [f64; N],
@@ -258,7 +280,7 @@ impl EventKind {
 /// Something that happened, with a short text code.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Event.v2")]
+#[type_name("sffr.Event.v3")]
 pub struct Event {
     pub header: Header,
     /// An [`EventKind`] code.

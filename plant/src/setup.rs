@@ -31,11 +31,13 @@ pub struct Setup {
     /// mass error): what the truth side needs to rebuild the flight's
     /// reference when it scores tracking ([`crate::score`]).
     pub flight_model: OutputModel,
+    /// The true robot and the mission's outputs, as headers name them.
+    pub robot: msgs::messages::RobotId,
 }
 
 impl Setup {
     pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SetupError> {
-        let PlannedMission { model: truth_model, end_effectors, initial, nominal, .. } =
+        let PlannedMission { model: truth_model, end_effectors, initial, nominal, robot, .. } =
             PlannedMission::new(cfg, base_dir)?;
         let c0 = Vector3::new(initial.q[0], initial.q[1], initial.q[2]);
         let target = crate::Target::from_config(&cfg.target, c0);
@@ -78,6 +80,7 @@ impl Setup {
             nominal_impulse_ns,
             target,
             flight_model,
+            robot,
         })
     }
 }

@@ -5,7 +5,7 @@ use crate::score::TruthScore;
 use crate::setup::{Setup, SetupError};
 use crate::{SensorModel, Truth};
 use msgs::config::{LaunchConfig, Scenario};
-use msgs::messages::{ActuatorCommand, Header, Mode, SensorFrame, SCHEMA_VERSION};
+use msgs::messages::{ActuatorCommand, Header, Mode, RobotId, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
 use msgs::N;
 use runtime::clock::mono_ns;
@@ -15,10 +15,11 @@ use std::path::Path;
 /// merely saturating.
 pub const COMMAND_LIMIT_FACTOR: f64 = 10.0;
 
-/// A command the plant may apply: right schema, finite, within
-/// [`COMMAND_LIMIT_FACTOR`] × the actuator limits, a known mode.
-pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; N]) -> bool {
+/// A command the plant may apply: right schema, for this `robot`, finite,
+/// within [`COMMAND_LIMIT_FACTOR`] × the actuator limits, a known mode.
+pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; N], robot: &RobotId) -> bool {
     c.header.schema_version == SCHEMA_VERSION
+        && c.header.robot == *robot
         && c.command.iter().zip(limits).all(|(u, l)| u.is_finite() && u.abs() <= COMMAND_LIMIT_FACTOR * l)
         && Mode::try_from(c.mode).is_ok()
 }
@@ -78,6 +79,8 @@ pub struct SimPlant {
     pub seq: u64,
     pub rejected: u64,
     limits: [f64; N],
+    /// This plant's robot: commands of another are refused.
+    pub robot: RobotId,
     dt: f64,
     substeps: usize,
     /// Longest RK4 step over held outputs (s), `plant.max_step_s`.
@@ -126,6 +129,7 @@ impl SimPlant {
             seq: 0,
             rejected: 0,
             limits: limits(cfg),
+            robot: setup.robot,
             dt: 1.0 / cfg.plant.rate_hz,
             substeps: cfg.substeps(),
             max_step_s: cfg.plant.max_step_s,
@@ -164,6 +168,7 @@ impl SimPlant {
         let frame = SensorFrame {
             header: Header {
                 schema_version: SCHEMA_VERSION,
+                robot: self.robot,
                 sequence: self.seq,
                 sim_time_s: self.truth.time_s,
                 sender_mono_ns: mono_ns(),
@@ -179,7 +184,7 @@ impl SimPlant {
     /// What the actuators get for a command: itself if valid and NORMAL,
     /// zeros for SAFE or anything invalid (counted).
     pub fn admit(&mut self, c: &ActuatorCommand) -> [f64; N] {
-        if command_is_valid(c, &self.limits) {
+        if command_is_valid(c, &self.limits, &self.robot) {
             if c.mode == Mode::Normal.code() {
                 return c.command;
             }
@@ -193,7 +198,7 @@ impl SimPlant {
     /// ([`SimPlant::admit`]) and held until the next; a valid one restarts
     /// the command timeout.
     pub fn hold(&mut self, c: &ActuatorCommand) {
-        if command_is_valid(c, &self.limits) {
+        if command_is_valid(c, &self.limits, &self.robot) {
             self.hold.steps_since_valid = 0;
         }
         self.hold.u = self.admit(c);

@@ -7,6 +7,7 @@
 
 use dynamics::Model;
 use msgs::config::{LaunchConfig, OutputName, Scenario};
+use msgs::messages::RobotId;
 use std::ops::Range;
 
 /// What one entry of the output list is.
@@ -70,6 +71,8 @@ pub struct Layout {
     pub dof: usize,
     /// The mission-file key of the list (`robot.outputs.capture`).
     pub key: &'static str,
+    /// The robot and this layout, as every message's header names them.
+    pub robot: RobotId,
 }
 
 /// An output list that does not fit the robot: the key and what is wrong.
@@ -119,7 +122,7 @@ impl Layout {
         let layout = Self::from_entries(entries, model.nv(), key);
         layout.check(key, model)?;
         let antenna = layout.antenna_of(cfg, model)?;
-        Ok(Self { antenna, ..layout })
+        Ok(Self { antenna, robot: robot_id(cfg, model, list), ..layout })
     }
 
     fn from_entries(entries: Vec<Entry>, dof: usize, key: &'static str) -> Self {
@@ -127,7 +130,7 @@ impl Layout {
         let attitude = rows_of(Kind::BaseAttitude);
         let target_offset = rows_of(Kind::BaseTargetOffset);
         let arm_rows = entries.iter().filter(|e| matches!(e.kind, Kind::Arm { .. })).flat_map(Entry::rows).collect();
-        Self { entries, attitude, target_offset, antenna: None, arm_rows, dof, key }
+        Self { entries, attitude, target_offset, antenna: None, arm_rows, dof, key, robot: RobotId::default() }
     }
 
     /// Square, and every joint at most once.
@@ -227,6 +230,38 @@ impl Layout {
     pub fn is_antenna(&self, joint: usize) -> bool {
         self.antenna.is_some_and(|a| a.joints.iter().any(|&(_, j)| j == joint))
     }
+}
+
+/// The id of `model` flown with `outputs`: its size, and a CRC-32 of its
+/// kinematic tree (names, parents, joint placements and axes), the
+/// end-effectors, the arms, the antenna and the output list. Inertias are
+/// left out: the flight's model differs from the truth's by design.
+pub fn robot_id(cfg: &LaunchConfig, model: &Model, outputs: &[OutputName]) -> RobotId {
+    let mut h = crc32fast::Hasher::new();
+    let mut text = |s: &str| {
+        h.update(&(s.len() as u64).to_le_bytes());
+        h.update(s.as_bytes());
+    };
+    for b in &model.bodies {
+        text(&b.name);
+        text(&b.joint_name);
+        text(&b.parent.map_or("-".into(), |p| p.to_string()));
+        let numbers = b.placement.rot.iter().chain(b.placement.trans.iter()).chain(b.axis.iter());
+        text(&numbers.map(|x| format!("{:016x}", x.to_bits())).collect::<String>());
+    }
+    let r = &cfg.robot;
+    for e in &r.end_effectors {
+        text(&e.link);
+        text(&e.point_m.map(|x| format!("{:016x}", x.to_bits())).concat());
+    }
+    for a in &r.arms {
+        text(&format!("{}>{}", a.joints.join(","), a.end_effector));
+    }
+    text(&r.antenna_link);
+    for o in outputs {
+        text(&o.to_string());
+    }
+    RobotId { dof: model.nv() as u16, joints: model.n_joints() as u16, layout_crc: h.finalize() }
 }
 
 impl Entry {

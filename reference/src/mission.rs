@@ -28,6 +28,8 @@ pub struct PlannedMission {
     /// velocity (inertial, m and m/s).
     pub readings: InitialState,
     pub nominal: Nominal,
+    /// The robot and the mission's output layout, as headers name them.
+    pub robot: msgs::messages::RobotId,
 }
 
 impl PlannedMission {
@@ -50,7 +52,7 @@ impl PlannedMission {
         let (mut qp0, mut qdp0) = ([0.0; N], [0.0; N]);
         paper_from_state(initial.q.as_slice(), initial.v.as_slice(), &mut qp0, &mut qdp0);
         let nominal = nominal(&mut om, &plan, qp0, cfg.mission.duration(), cfg.control_period());
-        Ok(Self { model, end_effectors, initial, readings, nominal })
+        Ok(Self { model, end_effectors, initial, readings, nominal, robot: layout.robot })
     }
 }
 

@@ -225,6 +225,16 @@ impl State for u32 {
     }
 }
 
+impl State for u16 {
+    fn save(&self, w: &mut Writer) {
+        w.u64(*self as u64);
+    }
+    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
+        *self = u16::try_from(r.u64()?).map_err(|_| StateError::Shape("u16 out of range"))?;
+        Ok(())
+    }
+}
+
 impl State for usize {
     fn save(&self, w: &mut Writer) {
         w.u64(*self as u64);
@@ -401,7 +411,8 @@ state_serde!(Fallbacks, msgs::telecommand::CommandCounters, msgs::telecommand::T
 
 // The messages a checkpoint holds every cycle, field by field (their
 // arrays copied whole): a frame is journaled each cycle.
-state_fields!(msgs::messages::Header { schema_version, sequence, sim_time_s, sender_mono_ns });
+state_fields!(msgs::messages::RobotId { dof, joints, layout_crc });
+state_fields!(msgs::messages::Header { schema_version, robot, sequence, sim_time_s, sender_mono_ns });
 state_fields!(msgs::Measurement {
     time_s,
     base_position_m,

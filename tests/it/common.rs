@@ -64,6 +64,12 @@ pub fn joined_summary(dir: &std::path::Path, sets: &[&str]) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
+/// `udp://127.0.0.1:PORT` with a port free right now.
+pub fn free_udp_url() -> String {
+    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+    format!("udp://127.0.0.1:{port}")
+}
+
 pub fn instance(name: &str) -> String {
     format!("t{}-{name}", std::process::id())
 }

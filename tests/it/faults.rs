@@ -183,8 +183,8 @@ fn hung_plant_puts_flight_in_safe_and_sigcont_brings_it_back() {
     assert!(kinds.contains(&EventKind::SafeLeft), "{kinds:?}");
 }
 
-fn header(seq: u64) -> Header {
-    Header { schema_version: SCHEMA_VERSION, sequence: seq, sim_time_s: 0.0, sender_mono_ns: mono_ns() }
+fn header(seq: u64, robot: msgs::messages::RobotId) -> Header {
+    Header { schema_version: SCHEMA_VERSION, robot, sequence: seq, sim_time_s: 0.0, sender_mono_ns: mono_ns() }
 }
 
 #[test]
@@ -225,10 +225,12 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
     let mut ok = [0.0; N];
     ok[0] = 1.0;
     let mut seq = f0.header.sequence;
+    // This test flies the plant's robot: its commands name it.
+    let robot = f0.header.robot;
     for (u, rejected, applied_x) in [(nan, 1, 0.0), (huge, 2, 0.0), (inf, 3, 0.0), (ok, 3, 1.0)] {
         send(
             &cmds,
-            ActuatorCommand { header: header(seq), command: u, mode: Mode::Normal.code(), sensor_sequence: seq },
+            ActuatorCommand { header: header(seq, robot), command: u, mode: Mode::Normal.code(), sensor_sequence: seq },
         )
         .unwrap();
         cmd_ready.notify().unwrap();
@@ -241,7 +243,7 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
     }
     send(
         &cmds,
-        ActuatorCommand { header: header(seq), command: [0.0; N], mode: Mode::End.code(), sensor_sequence: seq },
+        ActuatorCommand { header: header(seq, robot), command: [0.0; N], mode: Mode::End.code(), sensor_sequence: seq },
     )
     .unwrap();
     cmd_ready.notify().unwrap();
@@ -561,10 +563,7 @@ fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
     let _c = Cleanup;
     let inst = instance("garbage");
     let dir = out_dir("garbage");
-    let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-    let port = sock.local_addr().unwrap().port();
-    drop(sock);
-    let url = format!("udp://127.0.0.1:{port}");
+    let url = free_udp_url();
     let rig =
         spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
     std::thread::sleep(Duration::from_millis(200));
@@ -592,7 +591,7 @@ fn garbage_on_the_hil_port_is_counted_and_the_link_stays_up() {
     let cases: Vec<Vec<u8>> = vec![b"hello rig".to_vec(), valid[..10].to_vec(), vec![0xAB; 2000], crc_bad, vec![]];
     for _ in 0..20 {
         for c in &cases {
-            let _ = g.send_to(c, ("127.0.0.1", port));
+            let _ = g.send_to(c, url.trim_start_matches("udp://"));
         }
         std::thread::sleep(Duration::from_millis(5));
     }
@@ -772,10 +771,7 @@ fn a_rig_that_starts_elsewhere_is_refused_with_what_is_off() {
     let _c = Cleanup;
     let inst = instance("startcheck");
     let dir = out_dir("startcheck");
-    let sock = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
-    let port = sock.local_addr().unwrap().port();
-    drop(sock);
-    let url = format!("udp://127.0.0.1:{port}");
+    let url = free_udp_url();
     let rig = spawn(&[
         "plant",
         "rig-emulator",
@@ -806,4 +802,82 @@ fn a_rig_that_starts_elsewhere_is_refused_with_what_is_off() {
     // END stopped the emulator well before its 60 s idle timeout.
     let rig_out = wait_output(rig, Duration::from_secs(10));
     assert!(rig_out.status.success(), "rig: {}", String::from_utf8_lossy(&rig_out.stderr));
+}
+
+/// sffr14 with the antenna's two outputs listed the other way round: the
+/// same size, another output layout (and so another `RobotId`).
+const SWAPPED_OUTPUTS: &str = r#"robot.outputs.capture=["base.attitude", "base.target_offset", "arm.0", "arm.1", "joint.j8_dish_elevation", "joint.j7_mast_azimuth"]"#;
+
+/// A plant and a flight started on other output layouts refuse each other
+/// at connect: the flight exits 2 naming both robots, before it flies a
+/// cycle on frames whose arrays mean something else.
+#[test]
+fn a_flight_and_a_plant_of_other_robots_refuse_each_other_by_name() {
+    let _c = Cleanup;
+    let inst = instance("robotid");
+    let plant = spawn(&["plant", "run", "--instance", &inst, "--set", SWAPPED_OUTPUTS]);
+    let flight = spawn(&["flight", "run", "--instance", &inst]);
+    let out = wait_output(flight, Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    let line = err.lines().find(|l| l.contains("flies a 14-DOF robot")).unwrap_or_else(|| panic!("{err}"));
+    assert!(line.contains(&format!("the plant on sffr/{inst}/sensor flies a 14-DOF robot (layout ")), "{line}");
+    assert!(line.contains("this flight a 14-DOF robot (layout "), "{line}");
+    let layouts: Vec<&str> = line.split("(layout ").skip(1).map(|s| &s[..8]).collect();
+    assert!(layouts.len() == 2 && layouts[0] != layouts[1], "both layouts named, and they differ: {line}");
+    drop(plant);
+}
+
+/// A rig of another robot is refused by the bridge at its first frame,
+/// naming both, and nothing reaches the bus.
+#[test]
+fn a_rig_of_another_robot_is_refused_by_the_bridge_naming_both() {
+    let _c = Cleanup;
+    let inst = instance("rigrobot");
+    let dir = out_dir("rigrobot");
+    let url = free_udp_url();
+    let rig = spawn(&["plant", "rig-emulator", "--listen", &url, "--set", SWAPPED_OUTPUTS, "--idle-timeout-s", "60"]);
+    std::thread::sleep(Duration::from_millis(200));
+    let bus = runtime::bus::Bus::new(&inst, "rigrobot-test").unwrap();
+    let frames = bus.subscriber::<SensorFrame>(msgs::messages::topic::SENSOR).unwrap();
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let out = wait_output(hil, Duration::from_secs(20));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("sends frames of a 14-DOF robot (layout ") && err.contains("this mission flies a 14-DOF robot"),
+        "{err}"
+    );
+    let mut seen = 0;
+    let _ = runtime::bus::drain(&frames, |_| seen += 1);
+    assert_eq!(seen, 0, "a refused rig's frame reached the bus");
+    let rig_out = wait_output(rig, Duration::from_secs(10));
+    assert!(rig_out.status.success(), "END stopped the rig: {}", String::from_utf8_lossy(&rig_out.stderr));
+}
+
+/// A rig that answers in another version of the HIL protocol is refused
+/// at its first datagram, both versions named (it is not a garbled
+/// datagram to count and wait out for 30 s).
+#[test]
+fn a_rig_of_another_protocol_version_is_refused_naming_both() {
+    let _c = Cleanup;
+    let inst = instance("rigv1");
+    let dir = out_dir("rigv1");
+    let rig = std::net::UdpSocket::bind("127.0.0.1:0").unwrap();
+    rig.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let url = format!("udp://{}", rig.local_addr().unwrap());
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let mut buf = [0u8; 2048];
+    let (n, bridge) = rig.recv_from(&mut buf).expect("a HELLO from the bridge");
+    let hello = msgs::hil::decode(&buf[..n]).unwrap();
+    assert_eq!(hello.kind, msgs::hil::kind::HELLO);
+    // The rig's frame, in version 1 of the protocol.
+    let mut old = Vec::new();
+    msgs::hil::encode(msgs::hil::kind::SENSOR_FRAME, 0, Some(&SensorFrame::default()), &mut old).unwrap();
+    old[4] = 1;
+    rig.send_to(&old, bridge).unwrap();
+    let out = wait_output(hil, Duration::from_secs(10));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains(&format!("speaks HIL v1; this bridge v{}", msgs::hil::VERSION)), "{err}");
 }

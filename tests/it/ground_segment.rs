@@ -410,10 +410,10 @@ fn foxglove_websocket_serves_every_channel_live() {
     assert_eq!(
         names,
         [
-            ("sensor", "sffr.SensorFrame.v2"),
-            ("command", "sffr.ActuatorCommand.v2"),
-            ("telemetry", "sffr.Telemetry.v5"),
-            ("events", "sffr.Event.v2"),
+            ("sensor", "sffr.SensorFrame.v3"),
+            ("command", "sffr.ActuatorCommand.v3"),
+            ("telemetry", "sffr.Telemetry.v6"),
+            ("events", "sffr.Event.v3"),
             ("/tf", "foxglove.FrameTransforms"),
             ("/scene", "foxglove.SceneUpdate"),
             ("/log", "foxglove.Log"),

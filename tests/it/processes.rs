@@ -468,10 +468,10 @@ fn a_python_rig_built_from_the_document_flies_a_mission() {
 #[test]
 fn a_rig_of_another_schema_is_refused_at_once_with_both_versions() {
     let _cleanup = Cleanup;
-    let inst = instance("pyrig3");
-    let dir = out_dir("pyrig3");
+    let inst = instance("pyrig4");
+    let dir = out_dir("pyrig4");
     let url = free_udp_url();
-    let rig = python_rig(&url, &["--schema-version", "3"]);
+    let rig = python_rig(&url, &["--schema-version", "4"]);
     std::thread::sleep(Duration::from_millis(300));
     let t0 = std::time::Instant::now();
     let out = wait_output(
@@ -480,7 +480,7 @@ fn a_rig_of_another_schema_is_refused_at_once_with_both_versions() {
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("sends frames of schema 3") && err.contains("this build reads schema 2"), "{err}");
+    assert!(err.contains("sends frames of schema 4") && err.contains("this build reads schema 3"), "{err}");
     assert!(t0.elapsed() < Duration::from_secs(10), "refused only after {:?}", t0.elapsed());
     let out = wait_output(rig, Duration::from_secs(10));
     let counts: Value = serde_json::from_slice(&out.stdout).unwrap();
@@ -578,12 +578,6 @@ fn a_lossy_jittery_hil_link_is_flown_through_and_end_still_stops_the_rig() {
     let (cycles, skipped) = (s["loop"]["cycles"].as_u64().unwrap(), s["loop"]["skipped_cycles"].as_u64().unwrap());
     assert!((750..=760).contains(&(cycles + skipped)), "{}", s["loop"]);
     assert!(cycles >= 600, "{}", s["loop"]);
-}
-
-/// `udp://127.0.0.1:PORT` with a port free right now.
-fn free_udp_url() -> String {
-    let port = std::net::UdpSocket::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
-    format!("udp://127.0.0.1:{port}")
 }
 
 /// The Python reference rig listening on `url` for the repository's mission.

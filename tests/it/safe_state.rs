@@ -312,7 +312,7 @@ fn telemetry_carries_the_links_counters() {
 
 /// The plant's command validation at its edges: up to 10 × each
 /// actuator's limit is a (saturating) command, beyond is corrupt; a NaN,
-/// a foreign schema or an unknown mode is refused and counted; SAFE and
+/// a foreign schema, another robot or an unknown mode is refused and counted; SAFE and
 /// END apply zero without counting.
 #[test]
 fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
@@ -320,8 +320,9 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
     let m = mission(&["mission.duration_s=1"]);
     let mut plant = m.plant;
     let limits = plant::sim_plant::limits(&m.cfg);
+    let robot = plant.robot;
     let cmd = |u: [f64; N], mode: Mode| ActuatorCommand {
-        header: msgs::messages::Header { schema_version: SCHEMA_VERSION, ..Default::default() },
+        header: msgs::messages::Header { schema_version: SCHEMA_VERSION, robot, ..Default::default() },
         command: u,
         mode: mode.code(),
         sensor_sequence: 0,
@@ -329,10 +330,10 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
     for i in [0, 4, 9, 13] {
         let mut u = [0.0; N];
         u[i] = -COMMAND_LIMIT_FACTOR * limits[i];
-        assert!(command_is_valid(&cmd(u, Mode::Normal), &limits), "channel {i} at 10 × its limit");
+        assert!(command_is_valid(&cmd(u, Mode::Normal), &limits, &robot), "channel {i} at 10 × its limit");
         assert_eq!(plant.admit(&cmd(u, Mode::Normal)), u);
         u[i] *= 1.0 + 1e-12;
-        assert!(!command_is_valid(&cmd(u, Mode::Normal), &limits), "channel {i} beyond");
+        assert!(!command_is_valid(&cmd(u, Mode::Normal), &limits, &robot), "channel {i} beyond");
     }
     assert_eq!(plant.rejected, 0);
     let mut u = [0.1; N];
@@ -344,6 +345,9 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
     let mut foreign = cmd([0.1; N], Mode::Normal);
     foreign.header.schema_version = SCHEMA_VERSION + 1;
     bad.push(foreign);
+    let mut other_robot = cmd([0.1; N], Mode::Normal);
+    other_robot.header.robot.layout_crc ^= 1;
+    bad.push(other_robot);
     let mut unknown = cmd([0.1; N], Mode::Normal);
     unknown.mode = 7;
     bad.push(unknown);
@@ -354,7 +358,7 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
     for mode in [Mode::Safe, Mode::End] {
         assert_eq!(plant.admit(&cmd([0.1; N], mode)), [0.0; N], "{mode:?} applies zero");
     }
-    assert_eq!(plant.rejected, 4, "SAFE and END are valid commands");
+    assert_eq!(plant.rejected, 5, "SAFE and END are valid commands");
 }
 
 /// A telecommand from `sender`, valid over the whole mission.

@@ -285,6 +285,7 @@ fn hostile_commands_are_rejected_with_their_reason_and_change_nothing() {
     let garbage = Telecommand {
         header: Header {
             schema_version: SCHEMA_VERSION,
+            robot: Default::default(),
             sequence: u64::MAX,
             sim_time_s: f64::NAN,
             sender_mono_ns: u64::MAX,

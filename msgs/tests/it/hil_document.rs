@@ -58,6 +58,9 @@ fn hex_dump(bytes: &[u8]) -> String {
         .collect()
 }
 
+/// The robot the examples name (any value: the document shows the bytes).
+const ROBOT: msgs::messages::RobotId = msgs::messages::RobotId { dof: 14, joints: 8, layout_crc: 0x89ab_cdef };
+
 fn example_command() -> msgs::messages::ActuatorCommand {
     let mut command = [0.0; N];
     command[0] = 0.5; // base force x, N
@@ -65,6 +68,7 @@ fn example_command() -> msgs::messages::ActuatorCommand {
     msgs::messages::ActuatorCommand {
         header: msgs::messages::Header {
             schema_version: SCHEMA_VERSION,
+            robot: ROBOT,
             sequence: 7,
             sim_time_s: 0.028,
             sender_mono_ns: 1_000_000_000,
@@ -78,6 +82,7 @@ fn example_command() -> msgs::messages::ActuatorCommand {
 fn example_frame() -> msgs::messages::SensorFrame {
     let header = msgs::messages::Header {
         schema_version: SCHEMA_VERSION,
+        robot: ROBOT,
         sequence: 8,
         sim_time_s: 0.032,
         sender_mono_ns: 1_004_000_000,
@@ -107,7 +112,7 @@ fn the_documents_example_datagrams_are_the_codes() {
     use msgs::hil::{decode, encode, payload};
     let d = document();
     let mut hello = Vec::new();
-    encode::<()>(kind::HELLO, 0, None, &mut hello).unwrap();
+    encode(kind::HELLO, 0, Some(&ROBOT), &mut hello).unwrap();
     let mut cmd = Vec::new();
     encode(kind::ACTUATOR_COMMAND, 7, Some(&example_command()), &mut cmd).unwrap();
     let mut frame = Vec::new();
@@ -127,5 +132,5 @@ fn the_documents_example_datagrams_are_the_codes() {
     assert_eq!(payload::<msgs::messages::ActuatorCommand>(&decode(&c).unwrap()).unwrap(), example_command());
     let f = find(kind::SENSOR_FRAME);
     assert_eq!(payload::<msgs::messages::SensorFrame>(&decode(&f).unwrap()).unwrap(), example_frame());
-    assert_eq!(decode(&find(kind::HELLO)).unwrap().payload.len(), 0);
+    assert_eq!(payload::<msgs::messages::RobotId>(&decode(&find(kind::HELLO)).unwrap()).unwrap(), ROBOT);
 }

@@ -9,7 +9,7 @@ use crate::store::Store;
 use flight::app::{FlightApp, Link};
 use flight::checkpoint::{mission_hash, restore, ColdStart};
 use msgs::config::{LaunchConfig, TimingMode};
-use msgs::messages::SensorFrame;
+use msgs::messages::{RobotId, SensorFrame};
 use msgs::summary::{FlightReport, StepTimes};
 use reference::output_model::OutputModel;
 use runtime::bus::wait;
@@ -44,7 +44,7 @@ pub struct Start {
 pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool, start: &Start) -> Result<FlightReport, RuntimeError> {
     let model = reference::robot::flight_model(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
     let mut io = FlightBus::open(cfg)?;
-    let mut link = Link::default();
+    let mut link = Link::for_robot(model.layout.robot);
     let first = first_frame(cfg, &mut io, &mut link)?;
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, controller = %cfg.mission.controller, "first sensor frame; mission starts");
     let t0 = Instant::now();
@@ -140,11 +140,26 @@ fn unwritable(path: &Path, e: std::io::Error) {
     tracing::error!(path = %path.display(), error = %e, "cannot write the checkpoint; flying without warm restart");
 }
 
+/// The plant flies another robot or output layout than this flight: its
+/// frames are never used, and the flight stops naming both.
+fn another_robot(cfg: &LaunchConfig, theirs: RobotId, link: &Link) -> RuntimeError {
+    let ours = link.robot().map_or("none".into(), |r| r.to_string());
+    RuntimeError::Config(format!(
+        "the plant on sffr/{}/sensor flies {theirs}, this flight {ours}: the same URDF, end-effectors and \
+         robot.outputs on both sides (docs/design/robot.md §2)",
+        cfg.mission.instance
+    ))
+}
+
 /// The plant's first valid frame.
 fn first_frame(cfg: &LaunchConfig, io: &mut FlightBus, link: &mut Link) -> Result<SensorFrame, RuntimeError> {
     let start_wait = Instant::now();
     loop {
-        if let Some(f) = link.take(io.sensors.pending()?) {
+        let pending = io.sensors.pending()?;
+        if let Some(theirs) = link.foreign_robot(pending) {
+            return Err(another_robot(cfg, theirs, link));
+        }
+        if let Some(f) = link.take(pending) {
             return Ok(f);
         }
         if io.bus.terminated() {

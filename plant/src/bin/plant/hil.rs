@@ -8,7 +8,8 @@
 //! | state | on | next state |
 //! |---|---|---|
 //! | CONNECTING (HELLO every `HELLO_PERIOD`) | first frame of the right schema from the mission's initial state | WAITING |
-//! | CONNECTING | first frame refused (schema, start) | END to the rig, fail |
+//! | CONNECTING | first frame refused (schema, robot, start) | END to the rig, fail |
+//! | CONNECTING | a datagram of another protocol version | fail, naming both |
 //! | CONNECTING | `CONNECT_TIMEOUT` | fail |
 //! | WAITING (no command unanswered) | a command forwarded | AWAITING(since now) |
 //! | AWAITING(since) | a frame | WAITING |
@@ -20,7 +21,7 @@ use msgs::hil::{
     decode, encode, kind, payload, start_mismatch, WireError, CONNECT_TIMEOUT, HELLO_PERIOD, MAX_DATAGRAM,
     SILENCE_TIMEOUT,
 };
-use msgs::messages::{topic, ActuatorCommand, Header, Mode, Percentiles, SensorFrame, SCHEMA_VERSION};
+use msgs::messages::{topic, ActuatorCommand, Header, Mode, Percentiles, RobotId, SensorFrame, SCHEMA_VERSION};
 use msgs::{Measurement, N};
 use runtime::bus::{discard_notifications, drain, send, wait_fd_or_notification, Bus, Listen, Notify, Pub, Sub};
 use runtime::clock::mono_ns;
@@ -80,6 +81,8 @@ struct Bridge {
     command_ready: Listen,
     /// The mission's initial state, which the rig's first frame must show.
     start: Measurement,
+    /// The mission's robot: HELLO names it, the rig's frames must carry it.
+    robot: RobotId,
     state: LinkState,
     started: Instant,
     stats: BridgeStats,
@@ -97,7 +100,12 @@ struct Bridge {
 /// frames and fails safe on its own), or when its first frame is not the
 /// mission's initial state `start` (noise-free): then nothing reaches the
 /// flight and the rig gets END.
-pub fn serve(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Result<BridgeStats, RuntimeError> {
+pub fn serve(
+    cfg: &LaunchConfig,
+    rig: SocketAddr,
+    start: &Measurement,
+    robot: RobotId,
+) -> Result<BridgeStats, RuntimeError> {
     let bus = Bus::new(&cfg.mission.instance, "plant-hil")?;
     let sock = UdpSocket::bind("127.0.0.1:0").map_err(runtime::error::io("binding the UDP socket"))?;
     sock.connect(rig).map_err(runtime::error::io("connecting the UDP socket to the rig"))?;
@@ -111,6 +119,7 @@ pub fn serve(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Result
         ready: bus.notifier(topic::SENSOR_READY)?,
         command_ready: bus.listener(topic::COMMAND_READY)?,
         start: *start,
+        robot,
         state: LinkState::Connecting { last_hello: started - Duration::from_secs(1) },
         started,
         stats: BridgeStats::default(),
@@ -151,6 +160,12 @@ pub fn serve(cfg: &LaunchConfig, rig: SocketAddr, start: &Measurement) -> Result
                 k => Err(WireError::Kind(k)),
             }) {
                 Ok(f) => b.on_frame(f)?,
+                Err(WireError::Version(v)) if matches!(b.state, LinkState::Connecting { .. }) => {
+                    return Err(RuntimeError::Protocol(format!(
+                        "the rig at udp://{rig} speaks HIL v{v}; this bridge v{} (docs/interfaces/hil-protocol.md)",
+                        msgs::hil::VERSION
+                    )));
+                }
                 Err(_) => b.stats.decode_errors += 1,
             }
         }
@@ -176,7 +191,7 @@ impl Bridge {
                 )))
             }
             LinkState::Connecting { last_hello } if last_hello.elapsed() > HELLO_PERIOD => {
-                encode::<()>(kind::HELLO, self.seq, None, &mut self.out)
+                encode(kind::HELLO, self.seq, Some(&self.robot), &mut self.out)
                     .map_err(|e| RuntimeError::Protocol(e.to_string()))?;
                 self.seq += 1;
                 let _ = self.sock.send(&self.out);
@@ -231,6 +246,7 @@ impl Bridge {
                 let end = ActuatorCommand {
                     header: Header {
                         schema_version: SCHEMA_VERSION,
+                        robot: self.robot,
                         sequence: 0,
                         sim_time_s: f.header.sim_time_s,
                         sender_mono_ns: mono_ns(),
@@ -264,6 +280,12 @@ impl Bridge {
             return Some(format!(
                 "the rig at udp://{rig} sends frames of schema {} (Header.schema_version); this build reads schema {SCHEMA_VERSION} (docs/interfaces/hil-protocol.md), so the flight would drop every frame",
                 f.header.schema_version
+            ));
+        }
+        if f.header.robot != self.robot {
+            return Some(format!(
+                "the rig at udp://{rig} sends frames of {} (Header.robot); this mission flies {}: the same URDF, end-effectors and robot.outputs on both sides (docs/design/robot.md §2)",
+                f.header.robot, self.robot
             ));
         }
         let off = start_mismatch(&self.start, &f.measurement);

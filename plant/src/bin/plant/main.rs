@@ -181,7 +181,7 @@ fn hil(config: &ConfigArgs, rig: Option<&str>, out: Option<&PathBuf>) -> Result<
     let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; N]).measurement;
     // The bridge waits on the rig's socket and the flight's events: it pays the idle exit too.
     let rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
-    let st = hil::serve(&cfg, addr, &start)?;
+    let st = hil::serve(&cfg, addr, &start, setup.robot)?;
     if let Some(f) = &st.last_frame {
         let report = msgs::summary::PlantReport {
             sensor_to_command_us: st.frame_to_command_us,

@@ -4,7 +4,7 @@
 //! hold of the newest valid command and zeroes actuation when commands stop.
 
 use msgs::config::{LaunchConfig, TimingMode};
-use msgs::messages::{topic, ActuatorCommand, Mode, SensorFrame};
+use msgs::messages::{topic, ActuatorCommand, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
 use msgs::N;
 use plant::SimPlant;
@@ -35,10 +35,20 @@ impl PlantSide {
         Ok(())
     }
 
-    /// A command arrived: the latency from the frame it answers. Frame 0
-    /// is left out (it waits for the flight to start).
-    fn answered(&mut self, c: &ActuatorCommand) {
+    /// A command arrived: the latency from the frame it answers (frame 0
+    /// is left out: it waits for the flight to start). A flight of
+    /// another robot or output layout stops the plant, naming both.
+    fn answered(&mut self, c: &ActuatorCommand, cfg: &LaunchConfig) -> Result<(), RuntimeError> {
+        let (theirs, ours) = (c.header.robot, self.sim.robot);
+        if c.header.schema_version == SCHEMA_VERSION && theirs != ours {
+            return Err(RuntimeError::Config(format!(
+                "the flight on sffr/{}/command flies {theirs}, this plant {ours}: the same URDF, end-effectors and \
+                 robot.outputs on both sides (docs/design/robot.md §2)",
+                cfg.mission.instance
+            )));
+        }
         self.latency.answered(c.sensor_sequence, mono_ns());
+        Ok(())
     }
 
     fn report(&self) -> PlantReport {
@@ -116,7 +126,7 @@ fn lockstep(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
             let _ = p.ready.notify();
             continue;
         };
-        p.answered(&c);
+        p.answered(&c, cfg)?;
         if c.mode == Mode::End.code() {
             return Ok(p.report());
         }
@@ -145,7 +155,7 @@ fn realtime(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
         let mut newest = None;
         drain(&p.commands, |c| newest = Some(c))?;
         if let Some(c) = newest {
-            p.answered(&c);
+            p.answered(&c, cfg)?;
             if c.mode == Mode::End.code() {
                 return Ok(p.report());
             }
