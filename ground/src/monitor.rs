@@ -63,6 +63,11 @@ pub struct MonitorState {
     /// and the last one's code (its outage).
     pub restarts: u64,
     pub last_restart: Option<String>,
+    /// The robot and output layout of this station's mission file.
+    pub robot: Option<msgs::messages::RobotId>,
+    /// The flight's, when its telemetry names another: this station's
+    /// nominal (and so CIF) and output names are then not the flight's.
+    pub other_robot: Option<msgs::messages::RobotId>,
 }
 
 /// What a key asks of the monitor.
@@ -92,6 +97,8 @@ impl MonitorState {
             can_command: false,
             restarts: 0,
             last_restart: None,
+            robot: None,
+            other_robot: None,
         }
     }
 
@@ -146,8 +153,10 @@ impl MonitorState {
             h.push_back(s.abs());
         }
         let mut t = *t;
-        if let Some(n) = self.nominal_energy_j.filter(|n| *n > 0.0) {
-            t.cif = t.energy_j / n;
+        self.other_robot = self.robot.filter(|r| *r != t.header.robot).map(|_| t.header.robot);
+        match self.nominal_energy_j.filter(|n| *n > 0.0) {
+            Some(n) if self.other_robot.is_none() => t.cif = t.energy_j / n,
+            _ => {}
         }
         self.last = Some(t);
     }
@@ -174,11 +183,18 @@ impl MonitorState {
     /// CIF so far, or "—" when this station does not know the nominal
     /// energy (the flight cannot know it).
     pub fn cif_text(&self, t: &Telemetry) -> String {
-        if self.nominal_energy_j.is_none() && t.cif == 0.0 {
+        if (self.nominal_energy_j.is_none() || self.other_robot.is_some()) && t.cif == 0.0 {
             "—".into()
         } else {
             format!("{:.3}", t.cif)
         }
+    }
+
+    /// What differs between the flight's mission and this station's, if
+    /// anything: shown on the header and the status line, never hidden.
+    pub fn mismatch_text(&self) -> Option<String> {
+        let (theirs, ours) = (self.other_robot?, self.robot?);
+        Some(format!("MISMATCH: the flight flies {theirs}, this station's mission file {ours}: CIF and names withheld"))
     }
 
     /// The end-effectors' distances to their grasp points, or "—" before
@@ -220,6 +236,7 @@ pub fn text_sparkline(v: &VecDeque<f64>, width: usize) -> String {
 pub fn status_line(st: &MonitorState) -> String {
     match &st.last {
         None => format!("ground: waiting for telemetry ({})", st.source),
+        Some(_) if st.mismatch_text().is_some() => format!("ground: {}", st.mismatch_text().unwrap_or_default()),
         Some(t) => {
             let l = &t.loop_stats;
             let s2c = l.sensor_to_command_us;
@@ -308,13 +325,16 @@ fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
                         if st.ended { " · MISSION ENDED" } else { "" }
                     )),
                 ]),
-                Line::from(format!(
-                    "energy {:.4} J   CIF {}   EE→grasp {}   estimator resets {}",
-                    t.energy_j,
-                    st.cif_text(t),
-                    MonitorState::ee_text(t),
-                    t.estimator_resets
-                )),
+                match st.mismatch_text() {
+                    Some(m) => Line::from(Span::styled(m, Style::default().fg(Color::Black).bg(Color::Yellow))),
+                    None => Line::from(format!(
+                        "energy {:.4} J   CIF {}   EE→grasp {}   estimator resets {}",
+                        t.energy_j,
+                        st.cif_text(t),
+                        MonitorState::ee_text(t),
+                        t.estimator_resets
+                    )),
+                },
             ]
         }
     };
@@ -491,6 +511,31 @@ mod tests {
             .map(|y| (0..buf.area.width).map(|x| buf[(x, y)].symbol().to_string()).collect::<String>())
             .collect::<Vec<_>>()
             .join("\n")
+    }
+
+    /// Telemetry of another robot than this station's mission file: CIF
+    /// from this file's nominal and the output names are withheld, and the
+    /// header and status line say why; the same robot gets CIF.
+    #[test]
+    fn a_flight_of_another_robot_is_shown_as_a_mismatch_never_scored() {
+        use msgs::messages::RobotId;
+        let ours = RobotId { dof: 14, joints: 8, layout_crc: 0x1111_1111 };
+        let theirs = RobotId { layout_crc: 0x2222_2222, ..ours };
+        let mut st = MonitorState::new("iceoryx2 sffr/test");
+        st.robot = Some(ours);
+        st.nominal_energy_j = Some(0.01);
+        let mut t = telemetry(41.0);
+        t.cif = 0.0;
+        t.header.robot = theirs;
+        st.telemetry(&t);
+        assert_eq!(st.cif_text(st.last.as_ref().unwrap()), "—");
+        let line = status_line(&st);
+        assert!(line.starts_with("ground: MISMATCH: the flight flies a 14-DOF robot (layout 22222222), this station's mission file a 14-DOF robot (layout 11111111)"), "{line}");
+        assert!(screen(&st).contains("MISMATCH: the flight flies"));
+        t.header.robot = ours;
+        st.telemetry(&t);
+        assert_eq!(st.mismatch_text(), None);
+        assert_eq!(st.cif_text(st.last.as_ref().unwrap()), "1.230", "energy 0.0123 J over a 0.01 J nominal");
     }
 
     #[test]

@@ -477,3 +477,29 @@ fn foxglove_websocket_serves_every_channel_live() {
     assert_eq!(s["diverged"], false);
     wait_ok(server, Duration::from_secs(20), "ground foxglove");
 }
+
+/// A monitor started on another mission file than the flight's (here the
+/// flight's antenna outputs listed the other way round) says so on its
+/// status line and shows no CIF from its own nominal, rather than
+/// silently scoring the flight's energy against another mission.
+#[test]
+fn a_monitor_on_another_mission_file_shows_the_mismatch() {
+    let _c = Cleanup;
+    let inst = instance("monmismatch");
+    let dir = out_dir("monmismatch");
+    let swapped = r#"robot.outputs.capture=["base.attitude", "base.target_offset", "arm.0", "arm.1", "joint.j8_dish_elevation", "joint.j7_mast_azimuth"]"#;
+    let mon = spawn(&["ground", "monitor", "--headless", "--instance", &inst, "--seconds", "30"]);
+    std::thread::sleep(Duration::from_millis(500));
+    let sets = ["--set", "runtime.mode=realtime", "--set", "mission.duration_s=3", "--set", swapped];
+    let l = spawn(&[&["launch", "--instance", &inst, "--out", dir.to_str().unwrap()][..], &sets].concat());
+    wait_ok(l, Duration::from_secs(60), "launch");
+    let out = wait_output(mon, Duration::from_secs(20));
+    let text = String::from_utf8_lossy(&out.stdout);
+    let last = text.lines().rfind(|l| l.starts_with("ground: ")).unwrap_or_default();
+    assert!(
+        last.starts_with("ground: MISMATCH: the flight flies a 14-DOF robot (layout ")
+            && last.contains("this station's mission file a 14-DOF robot (layout ")
+            && last.ends_with("CIF and names withheld"),
+        "{text}"
+    );
+}

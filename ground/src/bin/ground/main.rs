@@ -223,11 +223,14 @@ fn run(cli: Cli) -> Result<(), Error> {
         Action::Monitor { config, headless, zenoh, seconds, nominal_energy_j } => {
             let (cfg, dir) = config.load().map_err(Error::BadInput)?;
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
+            let model = reference::robot::described(&cfg, &dir).map_err(bad)?;
+            let robot = reference::Layout::new(&cfg, &model).map_err(bad)?.robot;
             let nominal = match nominal_energy_j {
                 Some(n) => n,
                 None => reference::PlannedMission::new(&cfg, &dir).map_err(bad)?.nominal.energy_j,
             };
-            monitor::monitor(&cfg, link.as_ref(), headless, seconds, Some(nominal)).map_err(failed)?;
+            let mission = monitor::Mission { nominal_energy_j: Some(nominal), robot };
+            monitor::monitor(&cfg, link.as_ref(), headless, seconds, mission).map_err(failed)?;
             Ok(())
         }
         Action::Record { config, out, source } => record(&config, &out, &source),

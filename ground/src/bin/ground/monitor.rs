@@ -14,6 +14,14 @@ use std::sync::Arc;
 use std::time::Duration;
 use tokio::sync::mpsc;
 
+/// What this station knows of its mission file's mission.
+pub struct Mission {
+    /// CIF's denominator (J).
+    pub nominal_energy_j: Option<f64>,
+    /// The robot and output layout the flight's telemetry should name.
+    pub robot: msgs::messages::RobotId,
+}
+
 /// `ground monitor`: the terminal view when stdout is a terminal and
 /// `headless` is off, else one status line per second. Ends at the
 /// mission-end event, after `max_seconds`, or on q / Ctrl-C.
@@ -22,11 +30,12 @@ pub fn monitor(
     zenoh: Option<&LinkConfig>,
     headless: bool,
     max_seconds: f64,
-    nominal_energy_j: Option<f64>,
+    mission: Mission,
 ) -> Result<MonitorState, RuntimeError> {
     let mut feed = Feed::open(cfg, zenoh, "ground", Topics::Downlink, 256)?;
     let mut st = MonitorState::new(describe(cfg, zenoh));
-    st.nominal_energy_j = nominal_energy_j;
+    st.nominal_energy_j = mission.nominal_energy_j;
+    st.robot = Some(mission.robot);
     let tui = !headless && std::io::stdout().is_terminal();
     // The terminal view commands (keys s, r, a + y) on board, and over a
     // link that carries telecommands (mutual TLS, or link.allow_insecure).
