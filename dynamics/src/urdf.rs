@@ -37,6 +37,20 @@ pub enum ModelError {
     NonPhysicalInertia { link: String, why: &'static str },
     #[error("link '{link}' or joint '{joint}' has a non-finite origin")]
     BadOrigin { link: String, joint: String },
+    #[error("link '{link}' has {count} <inertial> blocks; one is allowed")]
+    DuplicateInertial { link: String, count: usize },
+}
+
+/// The first link with more than one `<inertial>` block and how many:
+/// the parser refuses such a file without naming the link.
+fn duplicate_inertial(text: &str) -> Option<(String, usize)> {
+    text.split("<link").skip(1).find_map(|element| {
+        let open_end = element.find('>')?;
+        let body = if element[..open_end].ends_with('/') { "" } else { element.split("</link>").next()? };
+        let count = body.matches("<inertial").count();
+        let name = element[..open_end].split("name=\"").nth(1)?.split('"').next()?;
+        (count > 1).then(|| (name.to_string(), count))
+    })
 }
 
 fn pose_of(o: &urdf_rs::Pose) -> Pose {
@@ -227,7 +241,10 @@ impl Model {
 
     /// Load a URDF document.
     pub fn from_urdf_str(text: &str) -> Result<Model, ModelError> {
-        let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse(e.to_string()))?;
+        let robot = urdf_rs::read_from_string(text).map_err(|e| match duplicate_inertial(text) {
+            Some((link, count)) => ModelError::DuplicateInertial { link, count },
+            None => ModelError::Parse(e.to_string()),
+        })?;
         Self::from_urdf(&robot)
     }
 

@@ -210,7 +210,7 @@ pub struct Rpem {
     pub orders: Orders,
     n_in: usize,
     /// Parameters θ (layout above).
-    pub theta: DVector<f64>,
+    theta: DVector<f64>,
     /// The parameter covariance is `P = D Q D` ([`Rpem::covariance`]):
     /// Q symmetric, full storage…
     q: DMatrix<f64>,
@@ -219,7 +219,7 @@ pub struct Rpem {
     /// Drift covariance R1 (diagonal, per parameter).
     r1: DVector<f64>,
     /// Innovation variance R2.
-    pub r2: f64,
+    r2: f64,
     prior_theta: DVector<f64>,
     prior_p: DMatrix<f64>,
     y: Hist,
@@ -245,7 +245,7 @@ pub struct Rpem {
     /// Updates after which some variance hit its cap (applied by the diagonal pass of the kernels).
     pub cap_events: u64,
     /// Largest variance each parameter may have (P_kk ≤ cap_k).
-    pub p_cap: DVector<f64>,
+    p_cap: DVector<f64>,
     /// P is updated every `covariance_every`-th update (1: every one, the
     /// paper's estimator); `since_covariance` counts the updates since.
     covariance_every: u32,
@@ -255,6 +255,18 @@ pub struct Rpem {
 pub use kernels::DIVERGENCE_FACTOR;
 
 impl Rpem {
+    /// Parameters θ (layout above).
+    pub fn theta(&self) -> &DVector<f64> {
+        &self.theta
+    }
+
+    /// Fault injection for the divergence tests: θ_k set to `value` (a
+    /// NaN, as corrupted memory would leave it).
+    #[cfg(feature = "fault-injection")]
+    pub fn corrupt_theta(&mut self, k: usize, value: f64) {
+        self.theta[k] = value;
+    }
+
     /// New estimator for `n_inputs` inputs with prior `theta0`, `p0`, drift
     /// covariance `r1` (the diagonal of R1) and innovation variance `r2`.
     /// Each variance is capped at its prior's (see [`Rpem::with_cap`]).

@@ -627,7 +627,7 @@ fn estimator_divergence_is_detected_reset_and_control_stays_bounded() {
         if k == 500 || k == 900 {
             let flight::Estimator::Rpem { model, .. } = ls.controller.estimator_mut() else { panic!("rpem mode") };
             if k == 500 {
-                model.models[3].theta[0] = f64::NAN; // forced NaN
+                model.models[3].corrupt_theta(0, f64::NAN); // forced NaN
             } else {
                 model.models[5].set_covariance(0, 0, 1e30); // covariance blow-up
             }
@@ -880,4 +880,47 @@ fn a_rig_of_another_protocol_version_is_refused_naming_both() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains(&format!("speaks HIL v1; this bridge v{}", msgs::hil::VERSION)), "{err}");
+}
+
+/// The plant's side of the connect check: the first command of another
+/// robot (this test is that flight) stops the plant with exit 2, both
+/// robots named, before it applies anything.
+#[test]
+fn a_plant_refuses_the_first_command_of_another_robot_naming_both() {
+    let _c = Cleanup;
+    let inst = instance("plantrobot");
+    let plant = spawn(&["plant", "run", "--instance", &inst]);
+    let bus = Bus::new(&inst, "test-flight").unwrap();
+    let frames = bus.subscriber::<SensorFrame>(topic::SENSOR).unwrap();
+    let ready = bus.listener(topic::SENSOR_READY).unwrap();
+    let cmds = bus.publisher::<ActuatorCommand>(topic::COMMAND).unwrap();
+    let cmd_ready = bus.notifier(topic::COMMAND_READY).unwrap();
+    let t = Instant::now();
+    let f0 = loop {
+        let mut got = None;
+        drain(&frames, |f| got = Some(f)).unwrap();
+        if let Some(f) = got {
+            break f;
+        }
+        assert!(t.elapsed() < Duration::from_secs(20), "no frame from the plant");
+        wait(&ready, Duration::from_millis(20)).unwrap();
+    };
+    let mut other = f0.header.robot;
+    other.layout_crc ^= 1;
+    let seq = f0.header.sequence;
+    let c = ActuatorCommand {
+        header: header(seq, other),
+        command: [0.0; N],
+        mode: Mode::Normal.code(),
+        sensor_sequence: seq,
+    };
+    send(&cmds, c).unwrap();
+    cmd_ready.notify().unwrap();
+    let out = wait_output(plant, Duration::from_secs(10));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(&format!("the flight on sffr/{inst}/command flies {other}, this plant {}", f0.header.robot)),
+        "{err}"
+    );
 }

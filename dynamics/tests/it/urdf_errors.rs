@@ -165,3 +165,13 @@ fn fixed_links_are_lumped_exactly() {
     assert!((i.inertia_com[(1, 1)] - iyy).abs() < 1e-12);
     assert_eq!(m.body_id("marker"), Some(0));
 }
+
+/// Two `<inertial>` blocks in one link: which one a parser keeps is its
+/// own choice, so the file is refused with the link named.
+#[test]
+fn duplicate_inertial_blocks() {
+    let inertial = r#"<inertial><origin xyz="0 0 0" rpy="0 0 0"/><mass value="2"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#;
+    let twice = format!(r#"<link name="a">{inertial}{inertial}</link>"#);
+    let r = robot(&[link("base", 1.0, GOOD_I), twice, joint("j", "revolute", "base", "a")]);
+    assert_eq!(err(&r).to_string(), "link 'a' has 2 <inertial> blocks; one is allowed");
+}

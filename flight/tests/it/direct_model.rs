@@ -75,7 +75,7 @@ fn per_output_has_one_model_per_output() {
 fn per_pair_has_one_siso_model_per_prominent_pair() {
     let (model, _) = identify(Structure::PerPair, 10);
     assert_eq!(model.models.len(), 28);
-    assert!(model.models.iter().all(|m| m.n_inputs() == 1 && m.theta.len() == 8));
+    assert!(model.models.iter().all(|m| m.n_inputs() == 1 && m.theta().len() == 8));
     for i in 0..N {
         let m = model.primary[i];
         assert_eq!((model.output_of[m], model.inputs_of[m][0]), (i, i), "output {i}'s primary is its dominant pair");

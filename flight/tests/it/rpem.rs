@@ -67,11 +67,11 @@ fn identify(orders: Orders, t: Truth, sigma: f64, steps: usize) {
         push(&mut nz, nt);
     }
     let truth: Vec<f64> = [a, b, f, c, d].concat();
-    for (k, (&t, &g)) in truth.iter().zip(est.theta.iter()).enumerate() {
+    for (k, (&t, &g)) in truth.iter().zip(est.theta().iter()).enumerate() {
         assert!(
             (g - t).abs() <= 0.05 * t.abs(),
             "parameter {k}: estimated {g}, true {t}; all {:?}",
-            est.theta.as_slice()
+            est.theta().as_slice()
         );
     }
 }
@@ -123,7 +123,7 @@ fn tracks_a_drifting_parameter_with_r1() {
             let u = normal(&mut rng);
             (y1, u1) = (y, u);
         }
-        (est.theta[1] - b).abs() / b
+        (est.theta()[1] - b).abs() / b
     };
     let with = run(1e-5);
     let without = run(0.0);
@@ -153,7 +153,7 @@ fn matches_recursive_least_squares_for_arx() {
         let u = normal(&mut rng);
         (y2, y1, u2, u1) = (y1, y, u1, u);
     }
-    assert!((&est.theta - &theta).amax() < 1e-9, "{} vs {}", est.theta, theta);
+    assert!((est.theta() - &theta).amax() < 1e-9, "{} vs {}", est.theta(), theta);
 }
 
 proptest! {
@@ -195,7 +195,7 @@ proptest! {
         prop_assert!(capped_steps > 200, "the cap acted on {capped_steps} of 400 steps");
         prop_assert_eq!(est.resets, 0);
         let (tol_t, tol_p) = (1e-9 * theta.amax().max(1.0), 1e-9 * p.amax());
-        prop_assert!((&est.theta - &theta).amax() <= tol_t, "θ {} vs {}", est.theta, theta);
+        prop_assert!((est.theta() - &theta).amax() <= tol_t, "θ {} vs {}", est.theta(), theta);
         prop_assert!((est.covariance() - &p).amax() <= tol_p, "P {} vs {}", est.covariance(), p);
     }
 }
@@ -217,7 +217,7 @@ proptest! {
             est.update(y, &[scale * normal(&mut rng), normal(&mut rng)]);
             prop_assert!(is_stable(est.c()) && is_stable(est.d()));
             prop_assert!(is_stable(est.f(0)) && is_stable(est.f(1)));
-            prop_assert!(est.theta.iter().all(|x| x.is_finite()));
+            prop_assert!(est.theta().iter().all(|x| x.is_finite()));
         }
     }
 }
@@ -230,7 +230,7 @@ fn divergence_resets_to_prior() {
     est.update(1.0, &[1.0]);
     est.update(f64::NAN, &[1.0]);
     assert_eq!(est.resets, 1);
-    assert_eq!(est.theta, prior);
+    assert_eq!(*est.theta(), prior);
 }
 
 /// A rejected sample (non-finite y, which resets the estimator) still
@@ -303,7 +303,7 @@ fn low_excitation_drift_is_tracked_without_wind_up() {
         let y = -a * y1 + b * u1 + 1e-3 * normal(&mut rng);
         est.update(y, &[u1]);
         if t > steps / 4 {
-            worst_late = worst_late.max((est.theta[1] - b).abs() / b);
+            worst_late = worst_late.max((est.theta()[1] - b).abs() / b);
         }
         for k in 0..2 {
             assert!(est.variance(k) <= p0[k] * (1.0 + 1e-12));
@@ -332,14 +332,14 @@ fn the_covariance_moves_every_kth_update_with_the_option() {
     for step in 1..=40 {
         let u = [normal(&mut rng), normal(&mut rng)];
         let y = 0.01 * u[0] + 1e-4 * normal(&mut rng);
-        let theta_before = every4.theta.clone();
+        let theta_before = every4.theta().clone();
         assert_eq!(paper.update(y, &u).to_bits(), every1.update(y, &u).to_bits());
-        assert_eq!(paper.theta, every1.theta);
+        assert_eq!(paper.theta(), every1.theta());
         assert_eq!(paper.covariance(), every1.covariance());
         every4.update(y, &u);
         let p = every4.covariance();
         assert_eq!(p != last_p, step % 4 == 0, "update {step}: P moved only on every 4th");
-        assert_ne!(every4.theta, theta_before, "update {step}: θ moves every update");
+        assert_ne!(*every4.theta(), theta_before, "update {step}: θ moves every update");
         last_p = p;
     }
 }
