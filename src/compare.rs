@@ -68,7 +68,8 @@ fn run_case(
     let mut cfg = cfg.clone();
     cfg.runtime.telemetry_every = FIGURE_TELEMETRY_EVERY;
     let mut rec = ground::Recording::default();
-    rec.metadata.insert("sffr".into(), ground::recorder::recording_metadata(&cfg, "sffr compare"));
+    let outputs = reference::robot::output_labels(&cfg, base_dir)?;
+    rec.metadata.insert("sffr".into(), ground::recorder::recording_metadata(&cfg, "sffr compare", &outputs));
     let out = run_recorded(&cfg, base_dir, opts, Some(&mut rec))?;
     Ok((out.summary, Some(rec)))
 }

@@ -18,24 +18,6 @@ pub const HISTORY: usize = 120;
 /// Events kept for the log.
 pub const EVENT_LOG: usize = 200;
 
-/// Names of the 14 outputs in capture (q̂ of docs/design/reference.md §4.1) and sine (q).
-pub const CAPTURE_OUTPUTS: [&str; N] = [
-    "roll", "pitch", "yaw", "C0 x", "C0 y", "C0 z", "EE1 x", "EE1 y", "EE1 z", "EE2 x", "EE2 y", "EE2 z", "ant az",
-    "ant el",
-];
-pub const SINE_OUTPUTS: [&str; N] =
-    ["C0 x", "C0 y", "C0 z", "roll", "pitch", "yaw", "θ1", "θ2", "θ3", "θ4", "θ5", "θ6", "θ7", "θ8"];
-
-/// Output units, same order.
-pub(crate) fn unit(phase_code: u32, i: usize) -> &'static str {
-    let angle = if phase_code == Phase::Track.code() { (3..6).contains(&i) || i >= 6 } else { !(3..12).contains(&i) };
-    if angle {
-        "rad"
-    } else {
-        "m"
-    }
-}
-
 /// Everything the monitor shows, folded from the messages.
 #[derive(Clone, Debug)]
 pub struct MonitorState {
@@ -68,6 +50,8 @@ pub struct MonitorState {
     /// The flight's, when its telemetry names another: this station's
     /// nominal (and so CIF) and output names are then not the flight's.
     pub other_robot: Option<msgs::messages::RobotId>,
+    /// The outputs' names and units, from this station's mission file.
+    pub labels: Option<reference::layout::OutputLabels>,
 }
 
 /// What a key asks of the monitor.
@@ -99,6 +83,7 @@ impl MonitorState {
             last_restart: None,
             robot: None,
             other_robot: None,
+            labels: None,
         }
     }
 
@@ -210,10 +195,12 @@ impl MonitorState {
         self.selected = (self.selected as isize + step).rem_euclid(N as isize) as usize;
     }
 
-    fn names(&self) -> &'static [&'static str; N] {
-        match self.last.and_then(|t| Phase::try_from(t.phase).ok()) {
-            Some(Phase::Track) => &SINE_OUTPUTS,
-            _ => &CAPTURE_OUTPUTS,
+    /// Output `i`'s label and unit: the mission file's, unless the flight
+    /// flies another robot (then only its number).
+    fn label(&self, i: usize) -> (String, &str) {
+        match &self.labels {
+            Some(l) if self.other_robot.is_none() && i < l.names.len() => (l.names[i].clone(), l.units[i].as_str()),
+            _ => (format!("q̂{}", i + 1), ""),
         }
     }
 }
@@ -342,18 +329,17 @@ fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
 }
 
 fn render_outputs(f: &mut Frame, area: Rect, st: &MonitorState) {
-    let names = st.names();
-    let ph = st.last.map(|t| t.phase).unwrap_or(Phase::Approach.code());
     let width = area.width.saturating_sub(40).clamp(4, 40) as usize;
     let rows: Vec<Row> = (0..N)
         .map(|i| {
             let (e, s) = st.last.map(|t| (t.outputs[i] - t.desired[i], t.s[i])).unwrap_or((0.0, 0.0));
             let style =
                 if i == st.selected { Style::default().add_modifier(Modifier::REVERSED) } else { Style::default() };
+            let (name, unit) = st.label(i);
             Row::new(vec![
                 format!("{:>2}", i + 1),
-                names[i].to_string(),
-                format!("{:>10.2e} {}", e, unit(ph, i)),
+                name,
+                format!("{:>10.2e} {}", e, unit),
                 format!("{:>9.2e}", s.abs()),
                 text_sparkline(&st.s_history[i], width),
             ])
@@ -384,7 +370,7 @@ fn render_selected(f: &mut Frame, area: Rect, st: &MonitorState) {
     let block = Block::default().borders(Borders::ALL).title(format!(
         " output {} {}: η {:.3e} · K {:.3e} ",
         i + 1,
-        st.names()[i],
+        st.label(i).0,
         eta,
         k
     ));
@@ -541,6 +527,8 @@ mod tests {
     #[test]
     fn the_view_shows_phase_misses_and_cif() {
         let mut st = MonitorState::new("iceoryx2 sffr/test");
+        let cfg = msgs::LaunchConfig::default();
+        st.labels = Some(reference::Layout::new(&cfg, &dynamics::Model::sffr14()).unwrap().labels());
         for k in 0..200 {
             st.telemetry(&telemetry(40.0 + k as f64 * 0.025));
         }

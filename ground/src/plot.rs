@@ -18,6 +18,8 @@ pub enum ReportError {
     Plot { file: String, why: String },
     #[error("nothing to report: the recordings hold no telemetry")]
     Empty,
+    #[error("the recording names no outputs (its `sffr` metadata has no `outputs`): record it again with this build")]
+    NoOutputs,
 }
 
 /// One figure written.

@@ -218,9 +218,16 @@ impl<W: Write + Seek> RecordSink for McapRecorder<W> {
     }
 }
 
-/// Metadata of a recording from the mission file.
-pub fn recording_metadata(cfg: &msgs::LaunchConfig, source: &str) -> std::collections::BTreeMap<String, String> {
+/// Metadata of a recording from the mission file; `outputs`: the names,
+/// units and panels of its outputs (`reference::robot::output_labels`),
+/// which the reports draw with.
+pub fn recording_metadata(
+    cfg: &msgs::LaunchConfig,
+    source: &str,
+    outputs: &reference::layout::OutputLabels,
+) -> std::collections::BTreeMap<String, String> {
     let mut m = std::collections::BTreeMap::new();
+    m.insert("outputs".into(), serde_json::to_string(outputs).unwrap_or_default());
     m.insert("instance".into(), cfg.mission.instance.clone());
     m.insert("scenario".into(), cfg.mission.scenario.name().to_string());
     m.insert("controller".into(), cfg.mission.controller.name().to_string());

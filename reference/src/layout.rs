@@ -73,6 +73,19 @@ pub struct Layout {
     pub key: &'static str,
     /// The robot and this layout, as every message's header names them.
     pub robot: RobotId,
+    pub scenario: Scenario,
+}
+
+/// How the ground names and draws the outputs: per row a short label and
+/// its unit, and the panels of the desired-trajectory figure.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct OutputLabels {
+    /// Per row: `roll`, `C0 x`, `EE1 y`, `ant az`, `θ7`.
+    pub names: Vec<String>,
+    /// Per row: `rad` or `m`.
+    pub units: Vec<String>,
+    /// Rows and title of each panel: `(6, 12, "end-effector positions (m)")`.
+    pub panels: Vec<(usize, usize, String)>,
 }
 
 /// An output list that does not fit the robot: the key and what is wrong.
@@ -119,18 +132,28 @@ impl Layout {
             row = entry.rows().end;
             entries.push(entry);
         }
-        let layout = Self::from_entries(entries, model.nv(), key);
+        let layout = Self::from_entries(entries, model.nv(), key, cfg.mission.scenario);
         layout.check(key, model)?;
         let antenna = layout.antenna_of(cfg, model)?;
         Ok(Self { antenna, robot: robot_id(cfg, model, list), ..layout })
     }
 
-    fn from_entries(entries: Vec<Entry>, dof: usize, key: &'static str) -> Self {
+    fn from_entries(entries: Vec<Entry>, dof: usize, key: &'static str, scenario: Scenario) -> Self {
         let rows_of = |want: Kind| entries.iter().find(|e| e.kind == want).map(Entry::rows);
         let attitude = rows_of(Kind::BaseAttitude);
         let target_offset = rows_of(Kind::BaseTargetOffset);
         let arm_rows = entries.iter().filter(|e| matches!(e.kind, Kind::Arm { .. })).flat_map(Entry::rows).collect();
-        Self { entries, attitude, target_offset, antenna: None, arm_rows, dof, key, robot: RobotId::default() }
+        Self {
+            entries,
+            attitude,
+            target_offset,
+            antenna: None,
+            arm_rows,
+            dof,
+            key,
+            robot: RobotId::default(),
+            scenario,
+        }
     }
 
     /// Square, and every joint at most once.
@@ -180,6 +203,50 @@ impl Layout {
             Some(e) => format!("{}[{}]", e.name, row - e.row),
             None => format!("output {row}"),
         }
+    }
+
+    /// Each row's label and unit, and the figure's panels: consecutive
+    /// entries of one kind share a panel, and when there are fewer than
+    /// four the joints' panel is split in two (a 2 × 2 figure).
+    pub fn labels(&self) -> OutputLabels {
+        let capture = self.scenario == Scenario::Capture;
+        let (mut names, mut units, mut panels) = (Vec::new(), Vec::new(), Vec::<(usize, usize, String)>::new());
+        for e in &self.entries {
+            let xyz = |p: &str| ["x", "y", "z"].map(|a| format!("{p} {a}")).to_vec();
+            let theta = |js: &[usize]| js.iter().map(|j| format!("θ{}", j + 1)).collect::<Vec<_>>();
+            let (rows, unit, panel) = match &e.kind {
+                Kind::BasePosition => (xyz("C0"), "m", "base position (m)"),
+                Kind::BaseAttitude => (vec!["roll".into(), "pitch".into(), "yaw".into()], "rad", "base attitude (rad)"),
+                Kind::BaseTargetOffset => (xyz("C0"), "m", "C0 relative to target (m)"),
+                Kind::Arm { end_effector, .. } if capture => {
+                    (xyz(&format!("EE{}", end_effector + 1)), "m", "end-effector positions (m)")
+                }
+                Kind::Arm { joints, .. } => (theta(joints), "rad", "joints"),
+                &Kind::Joint(j) if capture && self.is_antenna(j) => {
+                    let az = self.antenna.is_some_and(|a| a.joints[0].1 == j);
+                    (vec![if az { "ant az" } else { "ant el" }.into()], "rad", "antenna angles (rad)")
+                }
+                &Kind::Joint(j) => (theta(&[j]), "rad", "joints"),
+            };
+            match panels.last_mut() {
+                Some(last) if last.2 == panel => last.1 = e.rows().end,
+                _ => panels.push((e.row, e.rows().end, panel.to_string())),
+            }
+            units.extend(rows.iter().map(|_| unit.to_string()));
+            names.extend(rows);
+        }
+        let splittable = |p: &(usize, usize, String)| p.2 == "joints" && p.1 - p.0 >= 2;
+        if let Some(i) = panels.iter().position(splittable).filter(|_| panels.len() < 4) {
+            let (a, b) = (panels[i].0, panels[i].1);
+            let mid = a + (b - a).div_ceil(2);
+            panels.splice(i..=i, [(a, mid, String::new()), (mid, b, String::new())]);
+        }
+        for p in panels.iter_mut().filter(|p| p.2.is_empty() || p.2 == "joints") {
+            let first = names[p.0].trim_start_matches('θ');
+            let last = names[p.1 - 1].trim_start_matches('θ');
+            p.2 = format!("joints {first}-{last} (rad)");
+        }
+        OutputLabels { names, units, panels }
     }
 
     /// The configuration coordinate of output `row` (an index of `q_p`),

@@ -70,6 +70,12 @@ pub fn output_model(cfg: &LaunchConfig, model: Model) -> Result<OutputModel, Rob
     Ok(om)
 }
 
+/// The names, units and figure panels of the mission's outputs, on the
+/// robot the mission file describes.
+pub fn output_labels(cfg: &LaunchConfig, base_dir: &Path) -> Result<crate::layout::OutputLabels, RobotError> {
+    Ok(Layout::new(cfg, &described(cfg, base_dir)?)?.labels())
+}
+
 /// `model` with every body's mass and inertia off by a seeded uniform
 /// factor in ±`mass_error`.
 pub fn with_mass_error(model: &Model, mass_error: f64, seed: u64) -> Model {

@@ -6,6 +6,7 @@ use crate::plot::{figure, side_by_side, Figure, Panel, ReportError, Series};
 use crate::recording::Recording;
 use msgs::messages::Phase;
 use msgs::{N, N_BASE};
+use reference::layout::OutputLabels;
 use std::path::Path;
 
 /// The metadata record of identified / true gains an in-process run
@@ -28,23 +29,20 @@ impl TruthGains {
 fn tel_series(
     r: &Recording,
     idx: impl IntoIterator<Item = usize>,
-    names: &[&str],
+    names: &[String],
     f: impl Fn(&msgs::messages::Telemetry, usize) -> f64,
 ) -> Vec<Series> {
     idx.into_iter()
         .map(|i| Series {
-            name: names[i].to_string(),
+            name: names[i].clone(),
             points: r.telemetry.iter().map(|t| (t.header.sim_time_s, f(t, i))).collect(),
         })
         .collect()
 }
 
-fn output_names(r: &Recording) -> &'static [&'static str; N] {
-    if is_sine(r) {
-        &crate::monitor::SINE_OUTPUTS
-    } else {
-        &crate::monitor::CAPTURE_OUTPUTS
-    }
+/// The outputs' names, units and panels, as the recorded mission stated them.
+fn output_labels(r: &Recording) -> Result<OutputLabels, ReportError> {
+    r.meta("sffr", "outputs").and_then(|j| serde_json::from_str(j).ok()).ok_or(ReportError::NoOutputs)
 }
 
 fn is_sine(r: &Recording) -> bool {
@@ -86,7 +84,7 @@ struct Figures<'a> {
     first: &'a Recording,
     dir: &'a Path,
     prefix: &'a str,
-    names: &'static [&'static str; N],
+    outputs: OutputLabels,
     case: String,
 }
 
@@ -101,7 +99,7 @@ impl Figures<'_> {
 pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figure>, ReportError> {
     let Some(first) = runs.iter().find(|r| !r.telemetry.is_empty()) else { return Err(ReportError::Empty) };
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
-    let c = Figures { runs, first, dir, prefix, names: output_names(first), case: case_line(first, runs) };
+    let c = Figures { runs, first, dir, prefix, outputs: output_labels(first)?, case: case_line(first, runs) };
     let mut out = vec![fig05_desired(&c)?, fig06_sliding(&c)?];
     out.extend(fig07_08_commands(&c)?);
     out.extend(fig09_rpem(&c)?);
@@ -113,27 +111,14 @@ pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figu
 
 /// Fig. 5: desired trajectories.
 fn fig05_desired(c: &Figures) -> Result<Figure, ReportError> {
-    let groups: Vec<(std::ops::Range<usize>, &str)> = if is_sine(c.first) {
-        vec![
-            (0..3, "base position (m)"),
-            (3..6, "base attitude (rad)"),
-            (6..10, "joints 1-4 (rad)"),
-            (10..14, "joints 5-8 (rad)"),
-        ]
-    } else {
-        vec![
-            (0..3, "base attitude (rad)"),
-            (3..6, "C0 relative to target (m)"),
-            (6..12, "end-effector positions (m)"),
-            (12..14, "antenna angles (rad)"),
-        ]
-    };
-    let panels: Vec<(Panel, Vec<Series>)> = groups
+    let panels: Vec<(Panel, Vec<Series>)> = c
+        .outputs
+        .panels
         .iter()
-        .map(|(r, label)| {
+        .map(|(a, b, label)| {
             (
                 Panel { x_label: "time (s)", title: label, y_label: label, x_range: None, log_y: false },
-                tel_series(c.first, r.clone(), c.names, |t, i| t.desired[i]),
+                tel_series(c.first, *a..*b, &c.outputs.names, |t, i| t.desired[i]),
             )
         })
         .collect();
@@ -155,8 +140,8 @@ fn fig06_sliding(c: &Figures) -> Result<Figure, ReportError> {
     let window = (w0, w0 + (t_end * 0.01).clamp(0.2, 2.0));
     // One y scale per unit: the angle outputs' s in rad/s, the position
     // outputs' in m/s, each whole and magnified.
-    let phase = c.first.telemetry.first().map_or(0, |t| t.phase);
-    let (angles, positions): (Vec<usize>, Vec<usize>) = (0..N).partition(|&i| crate::monitor::unit(phase, i) == "rad");
+    let units = &c.outputs.units;
+    let (angles, positions): (Vec<usize>, Vec<usize>) = (0..units.len()).partition(|&i| units[i] == "rad");
     let groups = [(&angles, "angle outputs", "s (rad/s)"), (&positions, "position outputs", "s (m/s)")];
     let titles: Vec<[String; 4]> = c
         .runs
@@ -176,11 +161,11 @@ fn fig06_sliding(c: &Figures) -> Result<Figure, ReportError> {
         for (k, (idx, _, unit)) in groups.iter().enumerate() {
             panels.push((
                 Panel { x_label: "time (s)", title: &t[2 * k], y_label: unit, x_range: None, log_y: false },
-                tel_series(r, idx.iter().copied(), c.names, |t, i| t.s[i]),
+                tel_series(r, idx.iter().copied(), &c.outputs.names, |t, i| t.s[i]),
             ));
             panels.push((
                 Panel { x_label: "time (s)", title: &t[2 * k + 1], y_label: unit, x_range: Some(window), log_y: false },
-                tel_series(r, idx.iter().copied(), c.names, |t, i| t.s[i]),
+                tel_series(r, idx.iter().copied(), &c.outputs.names, |t, i| t.s[i]),
             ));
         }
     }
@@ -280,12 +265,12 @@ fn fig09_rpem(c: &Figures) -> Result<Option<Figure>, ReportError> {
         for ((r, (ta, tb)), t) in rpem.iter().zip(&titles).zip(&truth) {
             panels.push((
                 Panel { x_label: "time (s)", title: ta, y_label: "a₁ (-)", x_range: None, log_y: false },
-                tel_series(r, 0..N, c.names, |t, i| t.rpem_a1[i]),
+                tel_series(r, 0..N, &c.outputs.names, |t, i| t.rpem_a1[i]),
             ));
             let series = match t {
                 Some(g) => (0..N)
                     .map(|i| Series {
-                        name: c.names[i].to_string(),
+                        name: c.outputs.names[i].clone(),
                         points: g.time_s.iter().zip(&g.ratio).map(|(t, r)| (*t, r[i])).collect(),
                     })
                     .collect(),
@@ -293,7 +278,7 @@ fn fig09_rpem(c: &Figures) -> Result<Option<Figure>, ReportError> {
                     let b00: Vec<f64> = (0..N)
                         .map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0))
                         .collect();
-                    tel_series(r, 0..N, c.names, |t, i| t.rpem_b0[i] / b00[i])
+                    tel_series(r, 0..N, &c.outputs.names, |t, i| t.rpem_b0[i] / b00[i])
                 }
             };
             let y_label = if t.is_some() { "b̂ / b_true (1 = the truth)" } else { "b̂ / b̂(0)" };

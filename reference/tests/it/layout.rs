@@ -105,3 +105,42 @@ fn a_stretched_arm_is_singular_at_home_along_its_reach() {
     cfg.mission.scenario = Scenario::Sine;
     assert!(output_model(&cfg, Model::sffr14()).is_ok());
 }
+
+/// The ground's names, units and fig. 5 panels for sffr14 are the ones it
+/// had by hand (so the reports' figures do not move).
+#[test]
+fn sffr14s_labels_and_panels_are_the_ones_the_ground_drew() {
+    let capture = layout(Scenario::Capture).labels();
+    let want: Vec<&str> = vec![
+        "roll", "pitch", "yaw", "C0 x", "C0 y", "C0 z", "EE1 x", "EE1 y", "EE1 z", "EE2 x", "EE2 y", "EE2 z", "ant az",
+        "ant el",
+    ];
+    assert_eq!(capture.names, want);
+    let units: Vec<&str> = (0..14).map(|i| if (3..12).contains(&i) { "m" } else { "rad" }).collect();
+    assert_eq!(capture.units, units);
+    let panels = |v: &[(usize, usize, &str)]| v.iter().map(|&(a, b, t)| (a, b, t.to_string())).collect::<Vec<_>>();
+    assert_eq!(
+        capture.panels,
+        panels(&[
+            (0, 3, "base attitude (rad)"),
+            (3, 6, "C0 relative to target (m)"),
+            (6, 12, "end-effector positions (m)"),
+            (12, 14, "antenna angles (rad)"),
+        ])
+    );
+    let sine = layout(Scenario::Sine).labels();
+    let want: Vec<&str> =
+        vec!["C0 x", "C0 y", "C0 z", "roll", "pitch", "yaw", "θ1", "θ2", "θ3", "θ4", "θ5", "θ6", "θ7", "θ8"];
+    assert_eq!(sine.names, want);
+    assert_eq!(sine.units[..3], ["m", "m", "m"]);
+    assert!(sine.units[3..].iter().all(|u| u == "rad"));
+    assert_eq!(
+        sine.panels,
+        panels(&[
+            (0, 3, "base position (m)"),
+            (3, 6, "base attitude (rad)"),
+            (6, 10, "joints 1-4 (rad)"),
+            (10, 14, "joints 5-8 (rad)"),
+        ])
+    );
+}

@@ -36,7 +36,8 @@ pub(crate) fn sim_recorded(
     if let Some(d) = path.parent() {
         std::fs::create_dir_all(d).map_err(|e| Error::Failed(format!("cannot create {}: {e}", d.display())))?;
     }
-    let meta = ground::recorder::recording_metadata(cfg, "sffr sim");
+    let outputs = reference::robot::output_labels(cfg, dir).map_err(bad)?;
+    let meta = ground::recorder::recording_metadata(cfg, "sffr sim", &outputs);
     let rec = if no_scene {
         ground::McapRecorder::create(path, &meta)
     } else {

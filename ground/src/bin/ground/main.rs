@@ -224,12 +224,13 @@ fn run(cli: Cli) -> Result<(), Error> {
             let (cfg, dir) = config.load().map_err(Error::BadInput)?;
             let link = secured(ground::link::Mode::Client, zenoh.as_deref(), &cfg, &dir)?;
             let model = reference::robot::described(&cfg, &dir).map_err(bad)?;
-            let robot = reference::Layout::new(&cfg, &model).map_err(bad)?.robot;
+            let layout = reference::Layout::new(&cfg, &model).map_err(bad)?;
             let nominal = match nominal_energy_j {
                 Some(n) => n,
                 None => reference::PlannedMission::new(&cfg, &dir).map_err(bad)?.nominal.energy_j,
             };
-            let mission = monitor::Mission { nominal_energy_j: Some(nominal), robot };
+            let mission =
+                monitor::Mission { nominal_energy_j: Some(nominal), robot: layout.robot, labels: layout.labels() };
             monitor::monitor(&cfg, link.as_ref(), headless, seconds, mission).map_err(failed)?;
             Ok(())
         }
@@ -271,6 +272,7 @@ fn run(cli: Cli) -> Result<(), Error> {
 fn record(config: &ConfigArgs, out: &std::path::Path, source: &SceneSource) -> Result<(), Error> {
     let (cfg, dir) = config.load().map_err(Error::BadInput)?;
     let (link, scene) = source.open(&cfg, &dir)?;
+    let outputs = reference::robot::output_labels(&cfg, &dir).map_err(bad)?;
     if let Some(d) = out.parent() {
         std::fs::create_dir_all(d).map_err(|e| Error::Failed(format!("cannot create {}: {e}", d.display())))?;
     }
@@ -279,6 +281,7 @@ fn record(config: &ConfigArgs, out: &std::path::Path, source: &SceneSource) -> R
         out,
         link.as_ref(),
         scene,
+        &outputs,
         source.seconds,
         ready(format!("ground record: recording to {}", out.display())),
     )

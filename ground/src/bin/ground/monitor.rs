@@ -20,6 +20,8 @@ pub struct Mission {
     pub nominal_energy_j: Option<f64>,
     /// The robot and output layout the flight's telemetry should name.
     pub robot: msgs::messages::RobotId,
+    /// The outputs' names and units.
+    pub labels: reference::layout::OutputLabels,
 }
 
 /// `ground monitor`: the terminal view when stdout is a terminal and
@@ -36,6 +38,7 @@ pub fn monitor(
     let mut st = MonitorState::new(describe(cfg, zenoh));
     st.nominal_energy_j = mission.nominal_energy_j;
     st.robot = Some(mission.robot);
+    st.labels = Some(mission.labels);
     let tui = !headless && std::io::stdout().is_terminal();
     // The terminal view commands (keys s, r, a + y) on board, and over a
     // link that carries telecommands (mutual TLS, or link.allow_insecure).

@@ -51,6 +51,7 @@ pub fn record(
     out: &Path,
     zenoh: Option<&LinkConfig>,
     scene: Option<ground::scene::Scene>,
+    outputs: &reference::layout::OutputLabels,
     max_seconds: f64,
     ready: impl FnOnce(),
 ) -> Result<RecordReport, RuntimeError> {
@@ -59,7 +60,7 @@ pub fn record(
         Some(l) => format!("zenoh {}", endpoint(l)),
         None => "iceoryx2".to_string(),
     };
-    let meta = recording_metadata(cfg, &source);
+    let meta = recording_metadata(cfg, &source, outputs);
     let rec = match scene {
         Some(scene) => McapRecorder::create_with_scene(out, &meta, scene),
         None => McapRecorder::create(out, &meta),
