@@ -187,23 +187,38 @@ fn header(seq: u64, robot: msgs::messages::RobotId) -> Header {
     Header { schema_version: SCHEMA_VERSION, robot, sequence: seq, sim_time_s: 0.0, sender_mono_ns: mono_ns() }
 }
 
-#[test]
-fn bad_commands_are_rejected_counted_and_never_applied() {
-    let _c = Cleanup;
-    let inst = instance("badcmd");
-    let plant = spawn(&["plant", "run", "--instance", &inst]);
-    // This test is the flight: lockstep, one command per frame.
-    let bus = Bus::new(&inst, "test-flight").unwrap();
-    let frames = bus.subscriber::<SensorFrame>(topic::SENSOR).unwrap();
-    let ready = bus.listener(topic::SENSOR_READY).unwrap();
-    let cmds = bus.publisher::<ActuatorCommand>(topic::COMMAND).unwrap();
-    let cmd_ready = bus.notifier(topic::COMMAND_READY).unwrap();
-    let next = |want: u64| -> SensorFrame {
+/// This test as the flight of a `plant run` (lockstep): the plant's
+/// frames in, commands out.
+struct TestFlight {
+    plant: Proc,
+    frames: runtime::bus::Sub<SensorFrame>,
+    ready: runtime::bus::Listen,
+    cmds: runtime::bus::Pub<ActuatorCommand>,
+    cmd_ready: runtime::bus::Notify,
+    _bus: Bus,
+}
+
+impl TestFlight {
+    fn start(inst: &str) -> Self {
+        let plant = spawn(&["plant", "run", "--instance", inst]);
+        let bus = Bus::new(inst, "test-flight").unwrap();
+        Self {
+            plant,
+            frames: bus.subscriber::<SensorFrame>(topic::SENSOR).unwrap(),
+            ready: bus.listener(topic::SENSOR_READY).unwrap(),
+            cmds: bus.publisher::<ActuatorCommand>(topic::COMMAND).unwrap(),
+            cmd_ready: bus.notifier(topic::COMMAND_READY).unwrap(),
+            _bus: bus,
+        }
+    }
+
+    /// The plant's frame numbered `want` (any frame: None).
+    fn frame(&self, want: Option<u64>) -> SensorFrame {
         let t = Instant::now();
         loop {
             let mut got = None;
-            drain(&frames, |f| {
-                if f.header.sequence == want {
+            drain(&self.frames, |f| {
+                if want.is_none_or(|w| f.header.sequence == w) {
                     got = Some(f);
                 }
             })
@@ -211,10 +226,26 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
             if let Some(f) = got {
                 return f;
             }
-            assert!(t.elapsed() < Duration::from_secs(20), "no frame {want}");
-            wait(&ready, Duration::from_millis(20)).unwrap();
+            assert!(t.elapsed() < Duration::from_secs(20), "no frame {want:?} from the plant");
+            wait(&self.ready, Duration::from_millis(20)).unwrap();
         }
-    };
+    }
+
+    /// `u` in `mode`, answering frame `seq`, naming `robot`.
+    fn command(&self, seq: u64, robot: msgs::messages::RobotId, u: [f64; N], mode: Mode) {
+        let c = ActuatorCommand { header: header(seq, robot), command: u, mode: mode.code(), sensor_sequence: seq };
+        send(&self.cmds, c).unwrap();
+        self.cmd_ready.notify().unwrap();
+    }
+}
+
+#[test]
+fn bad_commands_are_rejected_counted_and_never_applied() {
+    let _c = Cleanup;
+    let inst = instance("badcmd");
+    // This test is the flight: lockstep, one command per frame.
+    let tf = TestFlight::start(&inst);
+    let next = |want: u64| tf.frame(Some(want));
     let f0 = next(0);
     let mut nan = [0.0; N];
     nan[3] = f64::NAN;
@@ -228,12 +259,7 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
     // This test flies the plant's robot: its commands name it.
     let robot = f0.header.robot;
     for (u, rejected, applied_x) in [(nan, 1, 0.0), (huge, 2, 0.0), (inf, 3, 0.0), (ok, 3, 1.0)] {
-        send(
-            &cmds,
-            ActuatorCommand { header: header(seq, robot), command: u, mode: Mode::Normal.code(), sensor_sequence: seq },
-        )
-        .unwrap();
-        cmd_ready.notify().unwrap();
+        tf.command(seq, robot, u, Mode::Normal);
         let f = next(seq + 1);
         assert_eq!(f.rejected_commands, rejected);
         assert!(f.measurement.applied.iter().all(|x| x.is_finite()));
@@ -241,13 +267,8 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
         assert!(f.measurement.applied[1..].iter().all(|&x| x == 0.0));
         seq = f.header.sequence;
     }
-    send(
-        &cmds,
-        ActuatorCommand { header: header(seq, robot), command: [0.0; N], mode: Mode::End.code(), sensor_sequence: seq },
-    )
-    .unwrap();
-    cmd_ready.notify().unwrap();
-    wait_ok(plant, Duration::from_secs(10), "plant");
+    tf.command(seq, robot, [0.0; N], Mode::End);
+    wait_ok(tf.plant, Duration::from_secs(10), "plant");
 }
 
 /// What the flight saw and wrote when this test was its plant.
@@ -889,34 +910,12 @@ fn a_rig_of_another_protocol_version_is_refused_naming_both() {
 fn a_plant_refuses_the_first_command_of_another_robot_naming_both() {
     let _c = Cleanup;
     let inst = instance("plantrobot");
-    let plant = spawn(&["plant", "run", "--instance", &inst]);
-    let bus = Bus::new(&inst, "test-flight").unwrap();
-    let frames = bus.subscriber::<SensorFrame>(topic::SENSOR).unwrap();
-    let ready = bus.listener(topic::SENSOR_READY).unwrap();
-    let cmds = bus.publisher::<ActuatorCommand>(topic::COMMAND).unwrap();
-    let cmd_ready = bus.notifier(topic::COMMAND_READY).unwrap();
-    let t = Instant::now();
-    let f0 = loop {
-        let mut got = None;
-        drain(&frames, |f| got = Some(f)).unwrap();
-        if let Some(f) = got {
-            break f;
-        }
-        assert!(t.elapsed() < Duration::from_secs(20), "no frame from the plant");
-        wait(&ready, Duration::from_millis(20)).unwrap();
-    };
+    let tf = TestFlight::start(&inst);
+    let f0 = tf.frame(None);
     let mut other = f0.header.robot;
     other.layout_crc ^= 1;
-    let seq = f0.header.sequence;
-    let c = ActuatorCommand {
-        header: header(seq, other),
-        command: [0.0; N],
-        mode: Mode::Normal.code(),
-        sensor_sequence: seq,
-    };
-    send(&cmds, c).unwrap();
-    cmd_ready.notify().unwrap();
-    let out = wait_output(plant, Duration::from_secs(10));
+    tf.command(f0.header.sequence, other, [0.0; N], Mode::Normal);
+    let out = wait_output(tf.plant, Duration::from_secs(10));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
