@@ -170,6 +170,23 @@ fn the_link_counts_frames_rejects_duplicates_and_gaps_exactly() {
     assert_eq!(link.gaps, 4);
 }
 
+/// Mid-mission, a frame naming another robot is dropped and counted like
+/// any invalid one (its arrays mean something else): no command flies on
+/// it, and the next frame of this robot does.
+#[test]
+fn a_frame_of_another_robot_mid_mission_is_dropped_and_counted() {
+    let mut m = mission(&["mission.duration_s=1"]);
+    let next = m.fly(10);
+    let mut other = next;
+    other.header.robot.layout_crc ^= 1;
+    let rejected = m.app.link.rejected;
+    let (_, cmd) = m.cycle(Some(other));
+    assert!(cmd.is_none(), "a command flew on another robot's frame: {cmd:?}");
+    assert_eq!(m.app.link.rejected, rejected + 1);
+    let (_, cmd) = m.cycle(Some(next));
+    assert!(cmd.is_some_and(|c| c.mode == Mode::Normal.code()), "the next frame of this robot flies");
+}
+
 /// Below the stale limit a missing frame holds the last command (nothing
 /// is sent); at the limit SAFE sends exactly zero, once an event, every
 /// cycle a SAFE command and telemetry showing the zero really sent; the
