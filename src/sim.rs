@@ -270,9 +270,10 @@ fn fly(
     let mut ports = MemoryPorts { command: None, sink };
     let mut frame = plant.frame(&[0.0; N]);
     ports.sensor(&frame)?;
-    let mut link = Link::default();
+    let model = flight_model(cfg, base_dir)?;
+    let mut link = Link::for_robot(model.layout.robot);
     let first = link.take(std::slice::from_ref(&frame)).ok_or(SimError::InvalidFirstFrame(frame.header.sim_time_s))?;
-    let mut app = FlightApp::new(cfg, flight_model(cfg, base_dir)?, link, first, opts.timing)?;
+    let mut app = FlightApp::new(cfg, model, link, first, opts.timing)?;
     app.start(&mut ports)?;
     let cycles = FlightApp::mission_cycles(cfg) as usize;
     let mut ts = String::new();

@@ -32,14 +32,15 @@ import tomllib
 import zlib
 
 MAGIC = b"SFHI"
-VERSION = 2
+VERSION = 3
 HELLO, SENSOR_FRAME, ACTUATOR_COMMAND = 1, 2, 3
-SCHEMA_VERSION = 3
+SCHEMA_VERSION = 4
 NORMAL, SAFE, END = 0, 1, 2
-MAX_DATAGRAM = 1400
+MAX_DATAGRAM = 1472
 
 
-# --- postcard (docs: u32/u64 as LEB128 varints, f64 as 8 bytes LE, fixed arrays without a length) ---
+# --- postcard (docs: u32/u64 as LEB128 varints, u8 a byte, f64 as 8 bytes LE, fixed arrays without a
+# length, the robot's arrays (seq) with a varint length first) ---
 
 def put_varint(out, v):
     while True:
@@ -72,6 +73,12 @@ class Reader:
                 return v
             shift += 7
 
+    def byte(self):
+        if self.i >= len(self.b):
+            raise ValueError("truncated u8")
+        self.i += 1
+        return self.b[self.i - 1]
+
     def f64(self):
         if self.i + 8 > len(self.b):
             raise ValueError("truncated f64")
@@ -98,8 +105,8 @@ def parse_datagram(d):
 
 
 def read_robot(r):
-    """RobotId: dof u16, joints u16, layout_crc u32 (varints)."""
-    return {"dof": r.varint(), "joints": r.varint(), "layout_crc": r.varint()}
+    """RobotId: dof u16 (varint), joints u8, end_effectors u8, layout_crc u32 (varint)."""
+    return {"dof": r.varint(), "joints": r.byte(), "end_effectors": r.byte(), "layout_crc": r.varint()}
 
 
 def decode_hello(p):
@@ -112,12 +119,15 @@ def decode_hello(p):
 
 
 def decode_command(p):
-    """ActuatorCommand: Header, command [f64; 14], mode u32, sensor_sequence u64."""
+    """ActuatorCommand: Header, command seq<f64> (dof long), mode u32, sensor_sequence u64."""
     r = Reader(p)
     h = {"schema_version": r.varint()}
     h["robot"] = read_robot(r)
     h.update({"sequence": r.varint(), "sim_time_s": r.f64(), "sender_mono_ns": r.varint()})
-    c = {"header": h, "command": [r.f64() for _ in range(14)], "mode": r.varint(), "sensor_sequence": r.varint()}
+    n = r.varint()
+    if n > 32:
+        raise ValueError("command longer than its capacity")
+    c = {"header": h, "command": [r.f64() for _ in range(n)], "mode": r.varint(), "sensor_sequence": r.varint()}
     if r.i != len(p):
         raise ValueError("trailing bytes")
     return c
@@ -128,20 +138,26 @@ def encode_frame(f):
     out = bytearray()
     h = f["header"]
     put_varint(out, h["schema_version"])
-    for k in ("dof", "joints", "layout_crc"):
-        put_varint(out, h["robot"][k])
+    robot = h["robot"]
+    put_varint(out, robot["dof"])
+    out += bytes([robot["joints"], robot["end_effectors"]])
+    put_varint(out, robot["layout_crc"])
     put_varint(out, h["sequence"])
     put_f64(out, h["sim_time_s"])
     put_varint(out, h["sender_mono_ns"])
     m = f["measurement"]
+    seqs = {"joint_angle_rad", "joint_rate_radps", "ee_position_m", "ee_velocity_mps", "applied"}
     for key in ["time_s", "base_position_m", "base_quat_xyzw", "base_twist", "joint_angle_rad", "joint_rate_radps",
                 "ee_position_m", "ee_velocity_mps", "target_rel_position_m", "target_rel_velocity_mps", "applied",
                 "energy_j", "thruster_impulse_ns"]:
         v = m[key]
+        if key in seqs:
+            put_varint(out, len(v))
         for x in flatten(v):
             put_f64(out, x)
     for s in m["switches"]:
         put_varint(out, s)
+    put_varint(out, len(f["energy_per_actuator_j"]))
     for x in f["energy_per_actuator_j"]:
         put_f64(out, x)
     put_varint(out, f["rejected_commands"])
@@ -227,7 +243,7 @@ class Plant:
         self.applied = [0.0] * 14
         self.last_ee = self.end_effectors()
         # The mission's robot as HELLO names it; frames carry it back.
-        self.robot = {"dof": 14, "joints": 8, "layout_crc": 0}
+        self.robot = {"dof": 14, "joints": 8, "end_effectors": 2, "layout_crc": 0}
 
     def end_effectors(self):
         r = quat_to_mat(self.q)
@@ -306,19 +322,20 @@ def self_test(doc_path):
             hexes += line.split()[1:]
         blocks.append(bytes(int(h, 16) for h in hexes))
     hello, command, frame = blocks[:3]
-    robot = {"dof": 14, "joints": 8, "layout_crc": 0x89ABCDEF}
+    robot = {"dof": 14, "joints": 8, "end_effectors": 2, "layout_crc": 0x89ABCDEF}
     kind, _, payload = parse_datagram(hello)
     assert (kind, decode_hello(payload)) == (HELLO, robot), "HELLO"
     out = bytearray()
-    for k in ("dof", "joints", "layout_crc"):
-        put_varint(out, robot[k])
+    put_varint(out, robot["dof"])
+    out += bytes([robot["joints"], robot["end_effectors"]])
+    put_varint(out, robot["layout_crc"])
     assert datagram(HELLO, 0, bytes(out)) == hello, "HELLO bytes"
     kind, seq, payload = parse_datagram(command)
     c = decode_command(payload)
     want = [0.0] * 14
     want[0], want[6] = 0.5, -0.02
     assert (kind, seq, c["header"], c["command"], c["mode"], c["sensor_sequence"]) == (
-        ACTUATOR_COMMAND, 7, {"schema_version": 3, "robot": robot, "sequence": 7, "sim_time_s": 0.028, "sender_mono_ns": 1_000_000_000}, want, NORMAL, 7), c
+        ACTUATOR_COMMAND, 7, {"schema_version": 4, "robot": robot, "sequence": 7, "sim_time_s": 0.028, "sender_mono_ns": 1_000_000_000}, want, NORMAL, 7), c
     m = {
         "time_s": 0.032, "base_position_m": [0, 0, 0], "base_quat_xyzw": [0, 0, 0, 1], "base_twist": [0.001, 0, 0, 0, 0, 0],
         "joint_angle_rad": [0.5, -1, 0.5, -0.5, 1, -0.5, 0, 0.25], "joint_rate_radps": [0] * 8,
@@ -326,7 +343,7 @@ def self_test(doc_path):
         "target_rel_position_m": [2.5, 0, 0], "target_rel_velocity_mps": [-0.005, 0, 0],
         "applied": [0.5] + [0] * 13, "energy_j": 0.25, "thruster_impulse_ns": 0.0, "switches": [0, 0, 0, 0, 0, 300],
     }
-    f = {"header": {"schema_version": 3, "robot": robot, "sequence": 8, "sim_time_s": 0.032, "sender_mono_ns": 1_004_000_000},
+    f = {"header": {"schema_version": 4, "robot": robot, "sequence": 8, "sim_time_s": 0.032, "sender_mono_ns": 1_004_000_000},
          "measurement": m, "energy_per_actuator_j": [0.25] + [0] * 13, "rejected_commands": 0}
     mine = datagram(SENSOR_FRAME, 8, encode_frame(f))
     assert mine == frame, f"SENSOR_FRAME differs from the document at byte {next(i for i, (x, y) in enumerate(zip(mine, frame)) if x != y)}"
@@ -419,7 +436,7 @@ def main():
             continue
         u = c["command"]
         bad = (c["header"]["schema_version"] != SCHEMA_VERSION or c["header"]["robot"] != plant.robot
-               or c["mode"] not in (NORMAL, SAFE)
+               or len(u) != plant.robot["dof"] or c["mode"] not in (NORMAL, SAFE)
                or any(not math.isfinite(x) or abs(x) > 10 * l for x, l in zip(u, limit)))
         if bad:
             rejected += 1

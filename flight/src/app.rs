@@ -35,7 +35,8 @@ pub const MAX_QUAT_NORM_ERROR: f64 = 1e-3;
 /// unit quaternion, magnitudes within [`MAX_POSITION_M`] and [`MAX_RATE`].
 pub fn frame_is_valid(f: &SensorFrame) -> bool {
     let m = &f.measurement;
-    if f.header.schema_version != SCHEMA_VERSION || !m.is_finite() || !f.header.sim_time_s.is_finite() {
+    if f.header.schema_version != SCHEMA_VERSION || !f.has_shape() || !m.is_finite() || !f.header.sim_time_s.is_finite()
+    {
         return false;
     }
     let qn: f64 = m.base_quat_xyzw.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -52,25 +53,26 @@ pub struct Link {
     pub gaps: u64,
     pub duplicates: u64,
     last_seq: Option<u64>,
-    /// This flight's robot: frames of another are refused (None: any).
-    robot: Option<RobotId>,
+    /// This flight's robot: frames of another are refused (a default
+    /// link's, of no robot, takes none).
+    robot: RobotId,
 }
 
 impl Link {
     /// The robot this link takes frames of.
-    pub fn robot(&self) -> Option<RobotId> {
+    pub fn robot(&self) -> RobotId {
         self.robot
     }
 
     /// A link that takes only frames of `robot`.
     pub fn for_robot(robot: RobotId) -> Self {
-        Self { robot: Some(robot), ..Self::default() }
+        Self { robot, ..Self::default() }
     }
 
     /// The robot of the first frame in `frames` that is of our schema but
     /// of another robot: the plant flies another robot or output layout.
     pub fn foreign_robot(&self, frames: &[SensorFrame]) -> Option<RobotId> {
-        let own = self.robot?;
+        let own = self.robot;
         frames.iter().map(|f| f.header).find(|h| h.schema_version == SCHEMA_VERSION && h.robot != own).map(|h| h.robot)
     }
 
@@ -96,7 +98,7 @@ impl Link {
         let mut newest = None;
         for f in frames {
             self.frames += 1;
-            if !frame_is_valid(f) || self.robot.is_some_and(|r| r != f.header.robot) {
+            if !frame_is_valid(f) || f.header.robot != self.robot {
                 self.rejected += 1;
                 continue;
             }
@@ -201,7 +203,9 @@ impl FlightApp {
         timing: bool,
     ) -> Result<Self, ControllerError> {
         let robot = model.layout.robot;
-        link.robot = Some(robot);
+        let model_dims = model.layout.dims();
+        // The application's link takes its own robot's frames.
+        link.robot = robot;
         let ctl = Controller::new(cfg, model, &first.measurement)?;
         let cycles = (cfg.mission.duration() / cfg.control_period()).round() as usize;
         Ok(Self {
@@ -227,7 +231,7 @@ impl FlightApp {
             timing,
             law_ns: None,
             started: Instant::now(),
-            last_command: ActuatorCommand::default(),
+            last_command: ActuatorCommand::zeroed(model_dims),
             restarts: [Restart::default(); MAX_RESTARTS],
             n_restarts: 0,
             outage_from_ns: None,
@@ -360,8 +364,9 @@ impl FlightApp {
     fn command<P: FlightPorts>(&mut self, ports: &mut P, u: [f64; N], m: Mode) -> Result<(), P::Error> {
         let header = self.headers.next(FlightTopic::Command, self.frame.header.sim_time_s);
         self.sent = u;
+        let command = u.into();
         self.last_command =
-            ActuatorCommand { header, command: u, mode: m.code(), sensor_sequence: self.frame.header.sequence };
+            ActuatorCommand { header, command, mode: m.code(), sensor_sequence: self.frame.header.sequence };
         self.sent_now(ports)?;
         ports.command(&self.last_command)
     }

@@ -26,14 +26,16 @@ use reference::output_model::OutputModel;
 use reference::state::{Reader, State, StateError, Writer};
 
 /// The layout and the codec's version: a region of another version is refused.
-pub const VERSION: u32 = 2;
+/// 3: the messages' arrays carry their lengths (schema 4).
+pub const VERSION: u32 = 3;
 const MAGIC: [u8; 8] = *b"SFFRCKPT";
 /// Telecommands one journal entry holds (a cycle judges at most this many).
 pub const MAX_TELECOMMANDS: usize = 16;
 const HEADER: usize = 64;
 /// A block's own header: cycle, length, CRC.
 const BLOCK: usize = 24;
-const FRAME_CAPACITY: usize = 1024;
+/// A sensor frame of the largest robot the messages carry fits (tested).
+const FRAME_CAPACITY: usize = 2048;
 const ENTRY_CAPACITY: usize = 256 + FRAME_CAPACITY + MAX_TELECOMMANDS * 256;
 
 /// Why a start is cold although a region was there.
@@ -343,4 +345,23 @@ fn replay_entry(app: &mut FlightApp, body: &[u8]) -> Result<(), ColdStart> {
     r.finish().map_err(err)?;
     app.replay(link, frame, &tcs[..n]);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_frame_of_the_largest_robot_fits_its_block() {
+        let mut f = SensorFrame::zeroed(msgs::Dims::CAPACITY);
+        f.header.robot = msgs::messages::RobotId::new(msgs::Dims::CAPACITY, u32::MAX);
+        let mut buf = vec![0u8; FRAME_CAPACITY];
+        let mut w = Writer::new(&mut buf);
+        f.save(&mut w);
+        let n = w.finish().expect("fits");
+        let mut back = SensorFrame::default();
+        let mut r = Reader::new(&buf[..n]);
+        back.load(&mut r).unwrap();
+        assert_eq!(back, f);
+    }
 }

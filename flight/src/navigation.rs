@@ -161,7 +161,7 @@ mod tests {
         let x = 0.1 + 0.01 * t + 0.5 * acc * t * t;
         let v = 0.01 + acc * t;
         let q = UnitQuaternion::from_scaled_axis(Vector3::from(w) * t);
-        let mut m = Measurement { time_s: t, ..Default::default() };
+        let mut m = Measurement { time_s: t, ..Measurement::zeroed(msgs::Dims::new(N_JOINTS, 2).unwrap()) };
         m.base_quat_xyzw = [q.i, q.j, q.k, q.w];
         for k in 0..3 {
             m.base_twist[3 + k] = w[k] + n(sv);

@@ -10,7 +10,6 @@ use nalgebra::Vector3;
 use reference::metrics::Metrics;
 use reference::outputs::{measured_outputs, tracking_errors};
 use reference::plan::Plan;
-use reference::types::N;
 use reference::VecN;
 
 pub struct MissionRecorder {
@@ -57,7 +56,7 @@ impl MissionRecorder {
     }
 
     /// The outputs applied over that cycle. Returns false once diverged.
-    pub fn record_applied(&mut self, applied_mean: &[f64; N]) -> bool {
+    pub fn record_applied(&mut self, applied_mean: &[f64]) -> bool {
         if let Some((e, s)) = self.pending.take() {
             self.metrics.record(&e, &s, &VecN::from_column_slice(applied_mean));
         }

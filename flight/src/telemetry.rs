@@ -5,6 +5,7 @@ use crate::controller::{Controller, Estimator};
 use crate::record::ee_errors;
 use msgs::config::{LaunchConfig, Scenario};
 use msgs::messages::{Header, LoopStats, Phase, RobotId, SensorFrame, Telemetry, SCHEMA_VERSION};
+use msgs::{Bounded, N_MAX};
 use reference::types::N;
 
 /// What the telemetry needs beyond the controller and the frame: constant
@@ -111,7 +112,7 @@ pub fn telemetry(
     loop_stats: LoopStats,
 ) -> Telemetry {
     let c = &ctl.last();
-    let a = |v: &reference::VecN| -> [f64; N] { (*v).into() };
+    let a = |v: &reference::VecN| -> Bounded<f64, N_MAX> { <[f64; N]>::from(*v).into() };
     let mut rpem_a1 = [0.0; N];
     let mut rpem_b0 = [0.0; N];
     let resets = match &ctl.estimator() {
@@ -131,9 +132,9 @@ pub fn telemetry(
         s: a(&c.s),
         eta: a(&c.eta),
         k: a(&c.k),
-        command: sent.command,
+        command: sent.command.into(),
         energy_j: frame.measurement.energy_j,
-        ee_error_m: ee_errors(ctl.plan(), &frame.measurement).unwrap_or([0.0; 2]),
+        ee_error_m: ee_errors(ctl.plan(), &frame.measurement).unwrap_or([0.0; 2]).into(),
         estimator_resets: resets,
         safe: sent.safe as u32,
         sensor_frames: link.frames,
@@ -149,8 +150,8 @@ pub fn telemetry(
         controller: cx.controller,
         estimator: cx.estimator,
         cif: 0.0,
-        rpem_a1,
-        rpem_b0,
+        rpem_a1: rpem_a1.into(),
+        rpem_b0: rpem_b0.into(),
     }
 }
 

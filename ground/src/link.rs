@@ -46,6 +46,8 @@ pub enum DecodeError {
     Trailing { extra: usize },
     #[error("schema version {found}, this build speaks {SCHEMA_VERSION}")]
     Schema { found: u32 },
+    #[error("arrays not of the sizes of {robot}, the robot its header names")]
+    Shape { robot: msgs::messages::RobotId },
 }
 
 /// Session role: `Peer` listens (the vehicle's bridge), `Client`
@@ -312,6 +314,10 @@ fn keys(instance: &str) -> (String, String) {
 pub trait Wire: Serialize + DeserializeOwned {
     const TYPE_NAME: &'static str;
     fn wire_header(&self) -> &Header;
+    /// Its arrays of its robot's sizes (a message without any: true).
+    fn wire_shape_ok(&self) -> bool {
+        true
+    }
 }
 
 impl<T: Message> Wire for T {
@@ -319,17 +325,20 @@ impl<T: Message> Wire for T {
     fn wire_header(&self) -> &Header {
         self.header()
     }
+    fn wire_shape_ok(&self) -> bool {
+        self.has_shape()
+    }
 }
 
 impl Wire for Telecommand {
-    const TYPE_NAME: &'static str = "sffr.Telecommand.v3";
+    const TYPE_NAME: &'static str = "sffr.Telecommand.v4";
     fn wire_header(&self) -> &Header {
         &self.header
     }
 }
 
 impl Wire for CommandAck {
-    const TYPE_NAME: &'static str = "sffr.CommandAck.v3";
+    const TYPE_NAME: &'static str = "sffr.CommandAck.v4";
     fn wire_header(&self) -> &Header {
         &self.header
     }
@@ -353,6 +362,9 @@ pub fn decode<T: Wire>(bytes: &[u8]) -> Result<T, DecodeError> {
     }
     if m.wire_header().schema_version != SCHEMA_VERSION {
         return Err(DecodeError::Schema { found: m.wire_header().schema_version });
+    }
+    if !m.wire_shape_ok() {
+        return Err(DecodeError::Shape { robot: m.wire_header().robot });
     }
     Ok(m)
 }
@@ -666,13 +678,23 @@ mod tests {
 
     #[test]
     fn telemetry_round_trips_and_schema_is_checked() {
-        let mut t = Telemetry::default();
+        let dims = msgs::Dims::new(msgs::N_JOINTS, 2).unwrap();
+        let mut t = Telemetry::zeroed(dims);
         t.header.schema_version = SCHEMA_VERSION;
+        t.header.robot = msgs::messages::RobotId::new(dims, 7);
         t.cif = 1.35;
         t.s[3] = -2e-4;
         let mut buf = Vec::new();
         encode(&t, &mut buf).unwrap();
         assert_eq!(decode::<Telemetry>(&buf).unwrap(), t);
+        // An array not of the robot's size is refused, naming the robot.
+        let mut short = t;
+        short.k = msgs::Bounded::from_slice(&[0.0; 13]).unwrap();
+        encode(&short, &mut buf).unwrap();
+        let e = decode::<Telemetry>(&buf).unwrap_err();
+        assert_eq!(e, DecodeError::Shape { robot: t.header.robot });
+        assert!(e.to_string().contains("a 14-DOF robot (layout 00000007)"), "{e}");
+        encode(&t, &mut buf).unwrap();
         let mut longer = buf.clone();
         longer.push(0);
         assert_eq!(decode::<Telemetry>(&longer), Err(DecodeError::Trailing { extra: 1 }));
@@ -695,7 +717,7 @@ mod tests {
         /// schema with nothing left over — never a panic.
         #[test]
         fn mutated_good_payloads_decode_or_err(cif in -1e3f64..1e3, seq in any::<u64>(), flips in proptest::collection::vec((any::<u16>(), any::<u8>()), 1..8)) {
-            let mut t = Telemetry::default();
+            let mut t = Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap());
             t.header.schema_version = SCHEMA_VERSION;
             t.header.sequence = seq;
             t.cif = cif;
@@ -718,7 +740,7 @@ mod tests {
         /// Every truncation of a good payload is rejected.
         #[test]
         fn truncated_payloads_are_rejected(cut in 0usize..400, cif in -1e3f64..1e3) {
-            let mut t = Telemetry::default();
+            let mut t = Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap());
             t.header.schema_version = SCHEMA_VERSION;
             t.cif = cif;
             let mut buf = Vec::new();

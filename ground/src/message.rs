@@ -1,6 +1,7 @@
 //! The four recorded topics and the trait their messages share.
 
 use msgs::messages::{topic, ActuatorCommand, Event, Header, SensorFrame, Telemetry};
+use msgs::Dims;
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
@@ -37,6 +38,10 @@ pub trait Message: Serialize + DeserializeOwned + Default + Copy {
     /// The versioned type name (the iceoryx2 type name).
     const TYPE_NAME: &'static str;
     fn header(&self) -> &Header;
+    /// Every array at its capacity (the JSON Schema's sample).
+    fn full() -> Self;
+    /// Every array of its header's robot's length (an event has none).
+    fn has_shape(&self) -> bool;
     /// The message as one of the four kinds (for code that treats them apart).
     fn as_ref(&self) -> MessageRef<'_>;
 }
@@ -61,12 +66,18 @@ pub fn sim_time_ns(t_s: f64) -> u64 {
 }
 
 macro_rules! message {
-    ($t:ty, $topic:expr, $name:literal, $variant:ident) => {
+    ($t:ty, $topic:expr, $name:literal, $variant:ident, $full:expr, $shape:expr) => {
         impl Message for $t {
             const TOPIC: Topic = $topic;
             const TYPE_NAME: &'static str = $name;
             fn header(&self) -> &Header {
                 &self.header
+            }
+            fn full() -> Self {
+                $full
+            }
+            fn has_shape(&self) -> bool {
+                $shape(self)
             }
             fn as_ref(&self) -> MessageRef<'_> {
                 MessageRef::$variant(self)
@@ -75,10 +86,31 @@ macro_rules! message {
     };
 }
 
-message!(SensorFrame, Topic::Sensor, "sffr.SensorFrame.v3", Sensor);
-message!(ActuatorCommand, Topic::Command, "sffr.ActuatorCommand.v3", Command);
-message!(Telemetry, Topic::Telemetry, "sffr.Telemetry.v6", Telemetry);
-message!(Event, Topic::Events, "sffr.Event.v3", Event);
+message!(
+    SensorFrame,
+    Topic::Sensor,
+    "sffr.SensorFrame.v4",
+    Sensor,
+    SensorFrame::zeroed(Dims::CAPACITY),
+    SensorFrame::has_shape
+);
+message!(
+    ActuatorCommand,
+    Topic::Command,
+    "sffr.ActuatorCommand.v4",
+    Command,
+    ActuatorCommand::zeroed(Dims::CAPACITY),
+    ActuatorCommand::has_shape
+);
+message!(
+    Telemetry,
+    Topic::Telemetry,
+    "sffr.Telemetry.v7",
+    Telemetry,
+    Telemetry::zeroed(Dims::CAPACITY),
+    Telemetry::has_shape
+);
+message!(Event, Topic::Events, "sffr.Event.v4", Event, Event::default(), |_: &Event| true);
 
 #[cfg(test)]
 mod tests {

@@ -131,7 +131,7 @@ impl MonitorState {
 
     pub fn telemetry(&mut self, t: &Telemetry) {
         self.telemetry_received += 1;
-        for (h, s) in self.s_history.iter_mut().zip(t.s) {
+        for (h, &s) in self.s_history.iter_mut().zip(&t.s) {
             if h.len() == HISTORY {
                 h.pop_front();
             }
@@ -185,10 +185,11 @@ impl MonitorState {
     /// The end-effectors' distances to their grasp points, or "—" before
     /// release (there is no grasp error yet).
     pub fn ee_text(t: &Telemetry) -> String {
-        match t.ee_error_m {
-            [a, b] if a > 0.0 || b > 0.0 => format!("[{a:.2e}, {b:.2e}] m"),
-            _ => "—".into(),
+        if !t.ee_error_m.iter().any(|&e| e > 0.0) {
+            return "—".into();
         }
+        let each: Vec<String> = t.ee_error_m.iter().map(|e| format!("{e:.2e}")).collect();
+        format!("[{}] m", each.join(", "))
     }
 
     pub fn select_next(&mut self, step: isize) {
@@ -472,7 +473,10 @@ mod tests {
     }
 
     fn telemetry(t: f64) -> Telemetry {
-        let mut tel = Telemetry { header: Header { sim_time_s: t, ..Default::default() }, ..Default::default() };
+        let mut tel = Telemetry {
+            header: Header { sim_time_s: t, ..Default::default() },
+            ..Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap())
+        };
         tel.phase = Phase::Reach.code();
         tel.controller = 0;
         tel.cif = 1.3504;
@@ -482,8 +486,9 @@ mod tests {
         tel.loop_stats.wakeup_us = Percentiles { p99: 157.0, samples: 40_000, ..Default::default() };
         tel.loop_stats.compute_us = Percentiles { p50: 41.5, samples: 40_000, ..Default::default() };
         tel.loop_stats.law_us = Percentiles { p50: 31.3, p99: 62.5, samples: 40_000, ..Default::default() };
-        tel.ee_error_m = [1.5e-5, 2.5e-5];
-        tel.s = std::array::from_fn(|i| 1e-6 * (i as f64 + 1.0) * (1.0 + (t * 3.0).sin()));
+        tel.ee_error_m = [1.5e-5, 2.5e-5].into();
+        let s: [f64; N] = std::array::from_fn(|i| 1e-6 * (i as f64 + 1.0) * (1.0 + (t * 3.0).sin()));
+        tel.s = s.into();
         tel.desired[6] = 0.5;
         tel.outputs[6] = 0.5 + 2e-5;
         tel
@@ -505,7 +510,7 @@ mod tests {
     #[test]
     fn a_flight_of_another_robot_is_shown_as_a_mismatch_never_scored() {
         use msgs::messages::RobotId;
-        let ours = RobotId { dof: 14, joints: 8, layout_crc: 0x1111_1111 };
+        let ours = RobotId { dof: 14, joints: 8, end_effectors: 2, layout_crc: 0x1111_1111 };
         let theirs = RobotId { layout_crc: 0x2222_2222, ..ours };
         let mut st = MonitorState::new("iceoryx2 sffr/test");
         st.robot = Some(ours);
@@ -577,7 +582,7 @@ mod tests {
     fn figures_not_measured_or_not_defined_yet_are_dashes() {
         let mut tel = telemetry(1.0);
         tel.cif = 0.0;
-        tel.ee_error_m = [0.0; 2];
+        tel.ee_error_m = [0.0; 2].into();
         tel.loop_stats.wakeup_us = Percentiles::default();
         let mut st = MonitorState::new("iceoryx2 sffr/test");
         st.telemetry(&tel);

@@ -4,7 +4,6 @@
 //! figures (`report`), the batch tools' plots (`sffr sweep`, `pareto`) and
 //! the animation use it.
 
-use msgs::N;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
@@ -20,6 +19,8 @@ pub enum ReportError {
     Empty,
     #[error("the recording names no outputs (its `sffr` metadata has no `outputs`): record it again with this build")]
     NoOutputs,
+    #[error("the recording's {topic} are of {found} entries, its outputs metadata names {names} outputs")]
+    Shape { topic: &'static str, found: usize, names: usize },
 }
 
 /// One figure written.
@@ -46,7 +47,8 @@ pub(crate) fn register_font() {
     });
 }
 
-const COLORS: [RGBColor; N] = [
+/// A palette of 14 (a legend of more repeats its colours).
+const COLORS: [RGBColor; 14] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -161,7 +163,7 @@ const LEGEND_W: u32 = 96;
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel, series: &[Series]) -> Result<(), String> {
     let ((x0, x1), (y0, y1)) = range(series, p.x_range, p.log_y);
-    let legend = series.len() <= N && !series.is_empty();
+    let legend = series.len() <= COLORS.len() && !series.is_empty();
     let (plot, side) = if legend {
         area.split_horizontally(area.dim_in_pixel().0.saturating_sub(LEGEND_W))
     } else {

@@ -34,6 +34,10 @@ pub struct Recording {
     pub events: Vec<Event>,
     /// Messages on channels of unknown topics (skipped).
     pub unknown: u64,
+    /// Messages whose arrays are not their header's robot's sizes, as the
+    /// bus carried them (recorded, skipped here: the flight and the plant
+    /// dropped them too).
+    pub malformed: u64,
     /// The file's channels (from its summary section).
     pub channels: Vec<ChannelInfo>,
 }
@@ -120,13 +124,24 @@ impl Recording {
             let index = m.sequence as u64;
             let bad = |why: String| RecordingError::Message { path: path.into(), topic: topic.clone(), index, why };
             match expected {
-                SensorFrame::TYPE_NAME => rec.sensor.push(decode(&m.data).map_err(bad)?),
-                ActuatorCommand::TYPE_NAME => rec.command.push(decode(&m.data).map_err(bad)?),
-                Telemetry::TYPE_NAME => rec.telemetry.push(decode(&m.data).map_err(bad)?),
-                _ => rec.events.push(decode(&m.data).map_err(bad)?),
+                SensorFrame::TYPE_NAME => rec.keep(decode(&m.data).map_err(bad)?, |r| &mut r.sensor),
+                ActuatorCommand::TYPE_NAME => rec.keep(decode(&m.data).map_err(bad)?, |r| &mut r.command),
+                Telemetry::TYPE_NAME => rec.keep(decode(&m.data).map_err(bad)?, |r| &mut r.telemetry),
+                _ => rec.keep(decode(&m.data).map_err(bad)?, |r| &mut r.events),
             }
         }
         Ok(rec)
+    }
+}
+
+impl Recording {
+    /// `m` into its list, or counted in `malformed`.
+    fn keep<T: Message>(&mut self, m: T, list: impl FnOnce(&mut Self) -> &mut Vec<T>) {
+        if m.has_shape() {
+            list(self).push(m);
+        } else {
+            self.malformed += 1;
+        }
     }
 }
 

@@ -62,6 +62,8 @@ pub enum SceneError {
     Urdf(String),
     #[error("the recording's scene record does not read: {0}")]
     Spec(String),
+    #[error(transparent)]
+    Outputs(#[from] reference::robot::RobotError),
 }
 
 /// One visual shape of a link (URDF `<visual>`), in its body's frame.
@@ -165,6 +167,9 @@ pub struct SceneSpec {
     pub grasp_half_span_m: f64,
     /// Commanded antenna direction, inertial (normalized on use).
     pub antenna_direction: [f64; 3],
+    /// Per end-effector, the telemetry row of its desired position's x
+    /// (capture; `OutputLabels::end_effector_rows`).
+    pub desired_ee_rows: Vec<usize>,
 }
 
 impl SceneSpec {
@@ -186,6 +191,7 @@ impl SceneSpec {
             line_of_sight_m: cfg.target.position_m,
             grasp_half_span_m: cfg.target.grasp_half_span_m,
             antenna_direction: cfg.target.antenna_direction,
+            desired_ee_rows: reference::robot::output_labels(cfg, base_dir)?.end_effector_rows,
         })
     }
 
@@ -278,10 +284,11 @@ impl Scene {
     /// positions: outputs 7-12 after release).
     pub fn observe(&mut self, t: &Telemetry) {
         let reaching = self.capture && matches!(Phase::try_from(t.phase), Ok(Phase::Reach | Phase::Hold));
-        self.desired_ee = reaching.then(|| {
-            let d = &t.desired;
-            [[d[6], d[7], d[8]], [d[9], d[10], d[11]]]
-        });
+        let row = |e: usize| {
+            let r = *self.spec.desired_ee_rows.get(e)?;
+            Some([*t.desired.get(r)?, *t.desired.get(r + 1)?, *t.desired.get(r + 2)?])
+        };
+        self.desired_ee = if reaching { row(0).zip(row(1)).map(|(a, b)| [a, b]) } else { None };
     }
 
     /// Forward kinematics of a sensor frame into the workspace; `false`
@@ -509,11 +516,11 @@ mod tests {
     use msgs::N_JOINTS;
 
     fn frame(p: [f64; 3], quat: [f64; 4], joints: [f64; N_JOINTS]) -> SensorFrame {
-        let mut f = SensorFrame::default();
+        let mut f = SensorFrame::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap());
         f.header.sim_time_s = 1.25;
         f.measurement.base_position_m = p;
         f.measurement.base_quat_xyzw = quat;
-        f.measurement.joint_angle_rad = joints;
+        f.measurement.joint_angle_rad = joints.into();
         f.measurement.target_rel_position_m = [2.0, 0.3, -0.1];
         f
     }
@@ -603,7 +610,8 @@ mod tests {
         assert!((((gp(0) + gp(1)) / 2.0) - Vector3::new(3.0, 0.3, -0.1)).norm() < 1e-12);
         // Capture draws the commanded antenna direction too; after release the desired end-effectors.
         assert_eq!(su["entities"][3]["arrows"].as_array().unwrap().len(), 2);
-        let mut t = Telemetry { phase: Phase::Reach as u32, ..Default::default() };
+        let mut t =
+            Telemetry { phase: Phase::Reach as u32, ..Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap()) };
         t.desired[6] = 7.0;
         scene.observe(&t);
         let (_, su) = scene.sensor(&f).unwrap();
@@ -633,7 +641,7 @@ mod tests {
     fn the_foxglove_layout_names_real_channels_and_fields() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/foxglove-layout.json");
         let layout: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-        let telemetry = serde_json::to_value(Telemetry::default()).unwrap();
+        let telemetry = serde_json::to_value(Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap())).unwrap();
         let mut plotted = 0;
         for (id, panel) in layout["configById"].as_object().unwrap() {
             for p in panel["paths"].as_array().into_iter().flatten() {

@@ -1,22 +1,38 @@
 //! JSON Schema (draft 2020-12) of a message, derived from the serde form of
-//! its default value: every message is fixed-size (numbers, fixed arrays,
-//! nested structs), so the default value has the full shape. Stock MCAP
-//! tools and Foxglove read the channels with it, without our code.
+//! two values: its default (every per-robot array empty) and its
+//! [`Message::full`] (every one at its capacity). An array of the same
+//! length in both is fixed; one that differs is a robot's, of 0 to its
+//! capacity entries. Stock MCAP tools and Foxglove read the channels with
+//! it, without our code.
 
 use crate::message::Message;
 use serde_json::{json, Map, Value};
 
-fn schema_of(v: &Value) -> Value {
-    match v {
-        Value::Object(m) => {
-            let props: Map<String, Value> = m.iter().map(|(k, v)| (k.clone(), schema_of(v))).collect();
-            let required: Vec<&String> = m.keys().collect();
+/// `empty`: the value with its robot arrays empty; `full`: at capacity.
+fn schema_of(empty: &Value, full: &Value) -> Value {
+    match (empty, full) {
+        (Value::Object(e), Value::Object(f)) => {
+            let props: Map<String, Value> =
+                f.iter().map(|(k, v)| (k.clone(), schema_of(e.get(k).unwrap_or(&Value::Null), v))).collect();
+            let required: Vec<&String> = f.keys().collect();
             json!({ "type": "object", "properties": props, "required": required, "additionalProperties": false })
         }
-        Value::Array(a) => {
-            let items = a.first().map(schema_of).unwrap_or_else(|| json!({}));
-            json!({ "type": "array", "items": items, "minItems": a.len(), "maxItems": a.len() })
+        (e, Value::Array(a)) => {
+            let min = e.as_array().map_or(0, Vec::len);
+            let items = match (e.as_array().and_then(|e| e.first()), a.first()) {
+                (Some(x), Some(y)) => schema_of(x, y),
+                (None, Some(y)) => schema_of(y, y),
+                _ => json!({}),
+            };
+            json!({ "type": "array", "items": items, "minItems": min, "maxItems": a.len() })
         }
+        (_, v) => scalar_schema(v),
+    }
+}
+
+fn scalar_schema(v: &Value) -> Value {
+    match v {
+        Value::Object(_) | Value::Array(_) => schema_of(v, v),
         // Integers (u32/u64 fields) serialize without a fraction, floats with.
         Value::Number(n) if n.is_f64() => json!({ "type": "number" }),
         Value::Number(_) => json!({ "type": "integer", "minimum": 0 }),
@@ -29,8 +45,9 @@ fn schema_of(v: &Value) -> Value {
 
 /// The JSON Schema of `T`'s JSON messages.
 pub fn json_schema<T: Message>() -> Value {
-    let v = serde_json::to_value(T::default()).unwrap_or(Value::Null);
-    let mut s = schema_of(&v);
+    let empty = serde_json::to_value(T::default()).unwrap_or(Value::Null);
+    let full = serde_json::to_value(T::full()).unwrap_or(Value::Null);
+    let mut s = schema_of(&empty, &full);
     if let Value::Object(m) = &mut s {
         m.insert("$schema".into(), json!("https://json-schema.org/draft/2020-12/schema"));
         m.insert("title".into(), json!(T::TYPE_NAME));
@@ -67,8 +84,9 @@ pub fn conforms(schema: &Value, v: &Value) -> bool {
             props.len() == m.len() && m.iter().all(|(k, v)| props.get(k).is_some_and(|p| conforms(p, v)))
         }
         Value::Array(a) if is("array") => {
-            let n = schema.get("minItems").and_then(Value::as_u64).unwrap_or(0) as usize;
-            a.len() == n && schema.get("items").is_some_and(|it| a.iter().all(|x| conforms(it, x)))
+            let items = |k| schema.get(k).and_then(Value::as_u64).unwrap_or(0) as usize;
+            (items("minItems")..=items("maxItems")).contains(&a.len())
+                && schema.get("items").is_some_and(|it| a.iter().all(|x| conforms(it, x)))
         }
         Value::Number(n) if is("integer") => n.is_u64(),
         Value::Number(_) => is("number"),
@@ -92,18 +110,36 @@ mod tests {
         let mut v = serde_json::to_value(t).unwrap();
         v.as_object_mut().unwrap().remove("header");
         assert!(!conforms(&s, &v));
+        // Nor does one with an array past its capacity.
+        let mut v = serde_json::to_value(T::full()).unwrap();
+        if let Some(a) = find_bounded(&mut v) {
+            a.push(json!(0.0));
+            assert!(!conforms(&s, &v), "{}: an array past its capacity conforms", T::TYPE_NAME);
+        }
+    }
+
+    /// The first array of more than six numbers (a per-DOF one) in `v`.
+    fn find_bounded(v: &mut Value) -> Option<&mut Vec<Value>> {
+        match v {
+            Value::Array(a) if a.len() > 6 => Some(a),
+            Value::Object(m) => m.values_mut().find_map(find_bounded),
+            _ => None,
+        }
     }
 
     #[test]
     fn every_message_conforms_to_its_schema() {
-        let mut f = SensorFrame::default();
+        let dims = msgs::Dims::new(8, 2).unwrap();
+        let mut f = SensorFrame::zeroed(dims);
         f.measurement.applied[3] = 1.5;
         f.measurement.switches[2] = 7;
         check(f);
-        let mut c = ActuatorCommand::default();
+        check(SensorFrame::zeroed(msgs::Dims::new(1, 1).unwrap()));
+        let mut c = ActuatorCommand::zeroed(dims);
         c.command[0] = f64::NAN; // recorded as null
         check(c);
-        check(Telemetry::default());
+        check(Telemetry::zeroed(dims));
+        check(Telemetry::full());
         check(Event::new(Default::default(), msgs::messages::EventKind::SafeEntered, "stale_sensors"));
     }
 }

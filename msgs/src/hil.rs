@@ -6,10 +6,14 @@
 use serde::{de::DeserializeOwned, Serialize};
 
 pub const MAGIC: [u8; 4] = *b"SFHI";
-/// 2: HELLO carries the mission's `RobotId`; headers name the robot.
-pub const VERSION: u8 = 2;
-/// Largest datagram we send or accept.
-pub const MAX_DATAGRAM: usize = 1400;
+/// 3: the per-robot arrays carry their length (a robot of up to
+/// `msgs::N_MAX` DOF), `RobotId` its end-effectors (2: HELLO carried the
+/// mission's `RobotId`).
+pub const VERSION: u8 = 3;
+/// Largest datagram we send or accept: the UDP payload of one 1500-byte
+/// Ethernet frame (1500 − 20 IPv4 − 8 UDP), so a datagram is never
+/// fragmented; a frame of the largest robot fits (tested below).
+pub const MAX_DATAGRAM: usize = 1472;
 /// The bridge says HELLO this often until the rig's first frame arrives.
 pub const HELLO_PERIOD: std::time::Duration = std::time::Duration::from_millis(100);
 /// … and gives up after this long without one.
@@ -211,8 +215,8 @@ mod tests {
         /// Valid datagrams with random content survive a round trip, and a
         /// random prefix of one is rejected.
         #[test]
-        fn command_round_trip(u in prop::array::uniform14(-1e3f64..1e3), seq in any::<u64>(), cut in 0usize..200) {
-            let c = ActuatorCommand { command: u, sensor_sequence: seq, ..Default::default() };
+        fn command_round_trip(u in prop::collection::vec(-1e3f64..1e3, 0..=crate::N_MAX), seq in any::<u64>(), cut in 0usize..200) {
+            let c = ActuatorCommand { command: crate::Bounded::from_slice(&u).unwrap(), sensor_sequence: seq, ..Default::default() };
             let mut out = Vec::new();
             encode(kind::ACTUATOR_COMMAND, seq, Some(&c), &mut out).unwrap();
             let d = decode(&out).unwrap();
@@ -248,9 +252,25 @@ mod tests {
         assert_eq!(decode(&out[..HEADER + 3]), Err(WireError::Truncated(HEADER + 3)));
     }
 
+    /// The largest robot the messages carry still fits one datagram, its
+    /// numbers the worst case for postcard (no short varints).
+    #[test]
+    fn a_frame_of_the_largest_robot_fits_a_datagram() {
+        let dims = crate::Dims::new(crate::J_MAX, crate::EE_MAX).unwrap();
+        let mut f = SensorFrame::zeroed(dims);
+        f.header.sequence = u64::MAX;
+        f.rejected_commands = u64::MAX;
+        f.measurement.switches = [u64::MAX; 6];
+        let mut out = Vec::new();
+        encode(kind::SENSOR_FRAME, u64::MAX, Some(&f), &mut out).unwrap();
+        assert!(out.len() <= MAX_DATAGRAM, "{} bytes", out.len());
+        assert_eq!(payload::<SensorFrame>(&decode(&out).unwrap()).unwrap(), f);
+    }
+
     #[test]
     fn the_start_check_names_what_is_off_and_passes_within_tolerance() {
-        let mut e = crate::Measurement { base_quat_xyzw: [0.0, 0.0, 0.0, 1.0], ..Default::default() };
+        let dims = crate::Dims::new(8, 2).unwrap();
+        let mut e = crate::Measurement { base_quat_xyzw: [0.0, 0.0, 0.0, 1.0], ..crate::Measurement::zeroed(dims) };
         e.joint_angle_rad[1] = 1.0;
         e.target_rel_position_m = [2.5, 0.0, 0.0];
         let mut g = e;

@@ -1,5 +1,7 @@
 //! `msgs`: the contract between the SFFR processes and their operator.
 //!
+//! * [`Dims`], [`bounded`]: a robot's sizes and the fixed-capacity arrays
+//!   the messages carry them in.
 //! * [`config`]: the mission file (`launch.toml`) schema, its defaults and
 //!   its loader with `--set key=value` overrides.
 //! * [`measurement`]: the sensor readings the flight side receives.
@@ -13,16 +15,55 @@
 #[macro_use]
 mod wire_enum;
 
-/// The robot's dimensions, named once: a robot of another size is a change
-/// here (and its URDF), not a search for numbers.
+/// The size the flight stack flies today (sffr14: a base and 8 joints;
+/// `reference::robot` refuses another). The messages do not depend on it:
+/// their arrays are [`Bounded`] to the capacities below, each with its
+/// robot's length (docs/design/robot.md §2).
 ///
 /// Outputs and actuators: the base (force 3, moment 3, base axes) then one
-/// per joint; every per-output and per-actuator array has `N` entries.
+/// per joint.
 pub const N: usize = 14;
 /// The base's share of the outputs and actuators (3 force, 3 moment).
 pub const N_BASE: usize = 6;
 /// Joints of the robot (two arms of three, a two-axis antenna).
 pub const N_JOINTS: usize = N - N_BASE;
+
+/// Capacity of a message's per-DOF arrays (outputs, actuators): a robot of
+/// more degrees of freedom is refused at load, naming it.
+pub const N_MAX: usize = 32;
+/// Capacity of a message's per-joint arrays.
+pub const J_MAX: usize = N_MAX - N_BASE;
+/// Capacity of a message's per-end-effector arrays.
+pub const EE_MAX: usize = 4;
+
+/// A robot's sizes, as Pinocchio's `model.nv`: what every per-DOF,
+/// per-joint and per-end-effector buffer is sized from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Dims {
+    /// Degrees of freedom, 6 + `joints`: outputs, actuators, `v`.
+    pub dof: usize,
+    pub joints: usize,
+    pub end_effectors: usize,
+}
+
+impl Dims {
+    /// The largest robot the messages carry (a schema's sample).
+    pub const CAPACITY: Dims = Dims { dof: N_MAX, joints: J_MAX, end_effectors: EE_MAX };
+
+    /// The sizes of a robot of `joints` joints and `end_effectors`
+    /// end-effectors, or why the messages cannot carry it.
+    pub fn new(joints: usize, end_effectors: usize) -> Result<Self, String> {
+        if joints > J_MAX {
+            return Err(format!("{joints} joints; the messages carry at most {J_MAX} (msgs::N_MAX = {N_MAX} DOF)"));
+        }
+        if end_effectors > EE_MAX {
+            return Err(format!("{end_effectors} end-effectors; the messages carry at most {EE_MAX} (msgs::EE_MAX)"));
+        }
+        Ok(Self { dof: N_BASE + joints, joints, end_effectors })
+    }
+}
+
+pub mod bounded;
 pub mod config;
 pub mod hil;
 pub mod measurement;
@@ -30,6 +71,7 @@ pub mod messages;
 pub mod summary;
 pub mod telecommand;
 
+pub use bounded::Bounded;
 pub use measurement::Measurement;
 pub use messages::{ActuatorCommand, Event, Header, SensorFrame, Telemetry};
 

@@ -1,8 +1,9 @@
 //! What the flight side receives each control cycle: the sensor readings
 //! of one instant plus the plant's bookkeeping (the payload of the
-//! `SensorFrame`). Fixed-size, `repr(C)`, no heap.
+//! `SensorFrame`). Fixed-size, `repr(C)`, no heap: the per-robot arrays
+//! are [`Bounded`], their lengths the robot's [`Dims`].
 
-use crate::{N, N_JOINTS};
+use crate::{Bounded, Dims, EE_MAX, J_MAX, N_MAX};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
@@ -19,18 +20,18 @@ pub struct Measurement {
     /// Base twist in **base axes**: `[v_lin (m/s), w (rad/s)]`.
     pub base_twist: [f64; 6],
     /// Joint angles (rad) and rates (rad/s).
-    pub joint_angle_rad: [f64; N_JOINTS],
-    pub joint_rate_radps: [f64; N_JOINTS],
+    pub joint_angle_rad: Bounded<f64, J_MAX>,
+    pub joint_rate_radps: Bounded<f64, J_MAX>,
     /// End-effector positions (m) and velocities (m/s), as a metrology
     /// camera measures them.
-    pub ee_position_m: [[f64; 3]; 2],
-    pub ee_velocity_mps: [[f64; 3]; 2],
+    pub ee_position_m: Bounded<[f64; 3], EE_MAX>,
+    pub ee_velocity_mps: Bounded<[f64; 3], EE_MAX>,
     /// Target centre relative to C0 (m) and its relative velocity (m/s).
     pub target_rel_position_m: [f64; 3],
     pub target_rel_velocity_mps: [f64; 3],
     /// Actuator outputs really applied, averaged over the last control
     /// period, actuator order (N, N·m).
-    pub applied: [f64; N],
+    pub applied: Bounded<f64, N_MAX>,
     /// Cumulative energy of all actuators (J), the fuel figure (N·s: Σ
     /// over base force axes of ∫|F|dt, or with a thruster cluster Σ
     /// thrust × time open over its thrusters), and on-off valve events per
@@ -41,7 +42,34 @@ pub struct Measurement {
     pub switches: [u64; 6],
 }
 
+/// `len` zeros; `Dims` are within the capacities by construction.
+pub(crate) fn zeroed<T: crate::bounded::Item, const CAP: usize>(len: usize) -> Bounded<T, CAP> {
+    Bounded::zeroed(len).expect("Dims are within the capacities")
+}
+
 impl Measurement {
+    /// All zero, the arrays of `dims`' lengths.
+    pub fn zeroed(dims: Dims) -> Self {
+        Self {
+            joint_angle_rad: zeroed(dims.joints),
+            joint_rate_radps: zeroed(dims.joints),
+            ee_position_m: zeroed(dims.end_effectors),
+            ee_velocity_mps: zeroed(dims.end_effectors),
+            applied: zeroed(dims.dof),
+            ..Self::default()
+        }
+    }
+
+    /// Every array of `dims`' length, nothing past it.
+    pub fn has_shape(&self, dims: Dims) -> bool {
+        let joints = [&self.joint_angle_rad, &self.joint_rate_radps];
+        let ees = [&self.ee_position_m, &self.ee_velocity_mps];
+        joints.iter().all(|a| a.len() == dims.joints && a.is_canonical())
+            && ees.iter().all(|a| a.len() == dims.end_effectors && a.is_canonical())
+            && self.applied.len() == dims.dof
+            && self.applied.is_canonical()
+    }
+
     /// Every number finite (a frame with NaN or Inf is never used).
     pub fn is_finite(&self) -> bool {
         let scalars = [self.time_s, self.energy_j, self.thruster_impulse_ns];
@@ -50,13 +78,13 @@ impl Measurement {
             .chain(&self.base_position_m)
             .chain(&self.base_quat_xyzw)
             .chain(&self.base_twist)
-            .chain(&self.joint_angle_rad)
-            .chain(&self.joint_rate_radps)
+            .chain(self.joint_angle_rad.iter())
+            .chain(self.joint_rate_radps.iter())
             .chain(self.ee_position_m.iter().flatten())
             .chain(self.ee_velocity_mps.iter().flatten())
             .chain(&self.target_rel_position_m)
             .chain(&self.target_rel_velocity_mps)
-            .chain(&self.applied)
+            .chain(self.applied.iter())
             .all(|x| x.is_finite())
     }
 }

@@ -7,30 +7,55 @@
 //! "incompatible types" instead of misreading bytes.
 
 use crate::measurement::Measurement;
-use crate::N;
+use crate::{Bounded, Dims, EE_MAX, N_MAX};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
 /// Version of every message layout below; bump on any change.
-pub const SCHEMA_VERSION: u32 = 3;
+pub const SCHEMA_VERSION: u32 = 4;
 
-/// The robot a message is about (docs/design/robot.md §2): its size and a
-/// CRC-32 of what gives its arrays their meaning — the kinematic tree, the
-/// end-effectors and the mission's output list. Two processes of another
-/// robot refuse each other at connect.
+/// The robot a message is about (docs/design/robot.md §2): its sizes (the
+/// lengths of the message's arrays) and a CRC-32 of what gives its arrays
+/// their meaning — the kinematic tree, the end-effectors and the mission's
+/// output list. Two processes of another robot refuse each other at connect.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, ZeroCopySend, Serialize, Deserialize)]
 pub struct RobotId {
     /// Degrees of freedom, 6 + `joints`.
     pub dof: u16,
-    pub joints: u16,
+    pub joints: u8,
+    pub end_effectors: u8,
     pub layout_crc: u32,
+}
+
+impl RobotId {
+    /// The id of a robot of `dims` whose layout hashes to `layout_crc`.
+    pub fn new(dims: Dims, layout_crc: u32) -> Self {
+        // Dims are within the capacities (Dims::new), so they fit.
+        Self { dof: dims.dof as u16, joints: dims.joints as u8, end_effectors: dims.end_effectors as u8, layout_crc }
+    }
+
+    /// The sizes it names, or `None` when a sender broke the contract
+    /// (`dof` ≠ 6 + `joints`, or past the capacities).
+    pub fn dims(&self) -> Option<Dims> {
+        let d = Dims::new(self.joints as usize, self.end_effectors as usize).ok()?;
+        (d.dof == self.dof as usize).then_some(d)
+    }
 }
 
 impl std::fmt::Display for RobotId {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(f, "a {}-DOF robot (layout {:08x})", self.dof, self.layout_crc)
     }
+}
+
+/// The one line a process ends with when its peer flies another robot:
+/// `theirs_who` flies `theirs`, `ours_who` flies `ours`.
+pub fn robot_mismatch(theirs_who: &str, theirs: RobotId, ours_who: &str, ours: RobotId) -> String {
+    format!(
+        "{theirs_who} flies {theirs}, {ours_who} {ours}: the same URDF, end-effectors and robot.outputs on both \
+         sides (docs/design/robot.md §2)"
+    )
 }
 
 /// Common header.
@@ -52,12 +77,12 @@ pub struct Header {
 /// Sensor readings plus the plant's bookkeeping.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.SensorFrame.v3")]
+#[type_name("sffr.SensorFrame.v4")]
 pub struct SensorFrame {
     pub header: Header,
     pub measurement: Measurement,
     /// Energy per actuator so far (J), actuator order.
-    pub energy_per_actuator_j: [f64; N],
+    pub energy_per_actuator_j: Bounded<f64, N_MAX>,
     /// Commands the plant rejected (non-finite or out of range) so far.
     pub rejected_commands: u64,
 }
@@ -75,13 +100,13 @@ wire_enum! {
 }
 
 /// Actuator command, actuator order: base force (3, base axes, N), base
-/// moment (3, base axes, N·m), joint torques (8, N·m).
+/// moment (3, base axes, N·m), joint torques (one per joint, N·m).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.ActuatorCommand.v3")]
+#[type_name("sffr.ActuatorCommand.v4")]
 pub struct ActuatorCommand {
     pub header: Header,
-    pub command: [f64; N],
+    pub command: Bounded<f64, N_MAX>,
     /// A [`Mode`] code.
     pub mode: u32,
     /// Sequence number of the sensor frame this command was computed from.
@@ -143,19 +168,19 @@ impl Percentiles {
 /// Flight telemetry (decimated).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Telemetry.v6")]
+#[type_name("sffr.Telemetry.v7")]
 pub struct Telemetry {
     pub header: Header,
-    pub outputs: [f64; N],
-    pub desired: [f64; N],
-    pub s: [f64; N],
-    pub eta: [f64; N],
-    pub k: [f64; N],
-    pub command: [f64; N],
+    pub outputs: Bounded<f64, N_MAX>,
+    pub desired: Bounded<f64, N_MAX>,
+    pub s: Bounded<f64, N_MAX>,
+    pub eta: Bounded<f64, N_MAX>,
+    pub k: Bounded<f64, N_MAX>,
+    pub command: Bounded<f64, N_MAX>,
     /// Energy consumed so far (J), from the plant's bookkeeping.
     pub energy_j: f64,
     /// End-effector distances to the grasp points (m; 0 before release).
-    pub ee_error_m: [f64; 2],
+    pub ee_error_m: Bounded<f64, EE_MAX>,
     /// Estimator resets to the prior so far.
     pub estimator_resets: u64,
     /// 1 while in SAFE mode.
@@ -186,8 +211,67 @@ pub struct Telemetry {
     /// A coefficient a₁ (of the model on the increment Δs) and b₀, the
     /// identified one-step gain B̂1 on the output's dominant input (the
     /// prominent input of largest prior gain).
-    pub rpem_a1: [f64; N],
-    pub rpem_b0: [f64; N],
+    pub rpem_a1: Bounded<f64, N_MAX>,
+    pub rpem_b0: Bounded<f64, N_MAX>,
+}
+
+fn dof_array(dims: Dims) -> Bounded<f64, N_MAX> {
+    crate::measurement::zeroed(dims.dof)
+}
+
+impl SensorFrame {
+    /// All zero, the arrays of `dims`' lengths.
+    pub fn zeroed(dims: Dims) -> Self {
+        Self { measurement: Measurement::zeroed(dims), energy_per_actuator_j: dof_array(dims), ..Self::default() }
+    }
+    /// Every array of its header's robot's length, nothing past it.
+    pub fn has_shape(&self) -> bool {
+        self.header.robot.dims().is_some_and(|d| {
+            self.measurement.has_shape(d)
+                && self.energy_per_actuator_j.len() == d.dof
+                && self.energy_per_actuator_j.is_canonical()
+        })
+    }
+}
+
+impl ActuatorCommand {
+    /// A zero command of `dims`' length.
+    pub fn zeroed(dims: Dims) -> Self {
+        Self { command: dof_array(dims), ..Self::default() }
+    }
+    /// The command of its header's robot's length, nothing past it.
+    pub fn has_shape(&self) -> bool {
+        self.header.robot.dims().is_some_and(|d| self.command.len() == d.dof && self.command.is_canonical())
+    }
+}
+
+impl Telemetry {
+    /// All zero, the arrays of `dims`' lengths.
+    pub fn zeroed(dims: Dims) -> Self {
+        let a = dof_array(dims);
+        Self {
+            outputs: a,
+            desired: a,
+            s: a,
+            eta: a,
+            k: a,
+            command: a,
+            ee_error_m: crate::measurement::zeroed(dims.end_effectors),
+            rpem_a1: a,
+            rpem_b0: a,
+            ..Self::default()
+        }
+    }
+    /// Every array of its header's robot's length, nothing past it.
+    pub fn has_shape(&self) -> bool {
+        let per_dof =
+            [&self.outputs, &self.desired, &self.s, &self.eta, &self.k, &self.command, &self.rpem_a1, &self.rpem_b0];
+        self.header.robot.dims().is_some_and(|d| {
+            per_dof.iter().all(|a| a.len() == d.dof && a.is_canonical())
+                && self.ee_error_m.len() == d.end_effectors
+                && self.ee_error_m.is_canonical()
+        })
+    }
 }
 
 wire_enum! {
@@ -280,7 +364,7 @@ impl EventKind {
 /// Something that happened, with a short text code.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Event.v3")]
+#[type_name("sffr.Event.v4")]
 pub struct Event {
     pub header: Header,
     /// An [`EventKind`] code.

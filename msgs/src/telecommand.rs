@@ -65,7 +65,7 @@ wire_enum! {
 /// A command from the ground.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Telecommand.v3")]
+#[type_name("sffr.Telecommand.v4")]
 pub struct Telecommand {
     /// `sequence`: the sender's command sequence number (strictly
     /// increasing per sender; `ground command` uses wall-clock µs).
@@ -98,7 +98,7 @@ pub struct CommandCounters {
 /// The flight's answer to one command.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.CommandAck.v3")]
+#[type_name("sffr.CommandAck.v4")]
 pub struct CommandAck {
     /// The flight's header: `sim_time_s` is the mission time of the cycle
     /// boundary where the command was judged.

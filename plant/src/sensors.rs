@@ -40,7 +40,7 @@ impl SensorModel {
 
     /// Read the sensors. `applied_mean` is the mean applied output over the
     /// last control period.
-    pub fn measure(&mut self, truth: &Truth, applied_mean: &[f64; N]) -> Measurement {
+    pub fn measure(&mut self, truth: &Truth, applied_mean: &[f64]) -> Measurement {
         let (q, v) = (truth.state.q.as_slice(), truth.state.v.as_slice());
         forward_kinematics(&truth.model, &mut self.data, q, v);
         let n = self.noise;
@@ -72,13 +72,14 @@ impl SensorModel {
             base_position_m: self.noisy(c0.into(), n.position_m),
             base_quat_xyzw: quat,
             base_twist: twist,
-            joint_angle_rad: self.noisy(theta, n.joint_angle_rad),
-            joint_rate_radps: self.noisy(theta_dot, n.joint_rate_radps),
-            ee_position_m: [self.noisy(ee_p[0].into(), n.position_m), self.noisy(ee_p[1].into(), n.position_m)],
-            ee_velocity_mps: [self.noisy(ee_v[0].into(), n.velocity_mps), self.noisy(ee_v[1].into(), n.velocity_mps)],
+            joint_angle_rad: self.noisy(theta, n.joint_angle_rad).into(),
+            joint_rate_radps: self.noisy(theta_dot, n.joint_rate_radps).into(),
+            ee_position_m: [self.noisy(ee_p[0].into(), n.position_m), self.noisy(ee_p[1].into(), n.position_m)].into(),
+            ee_velocity_mps: [self.noisy(ee_v[0].into(), n.velocity_mps), self.noisy(ee_v[1].into(), n.velocity_mps)]
+                .into(),
             target_rel_position_m: self.noisy(rel_p.into(), n.position_m),
             target_rel_velocity_mps: self.noisy(rel_v.into(), n.velocity_mps),
-            applied: *applied_mean,
+            applied: msgs::Bounded::from_slice(applied_mean).expect("the robot's size is within the capacity"),
             energy_j: truth.energy.total_j(),
             thruster_impulse_ns: truth.thruster_impulse_ns(),
             switches: truth.switches(),

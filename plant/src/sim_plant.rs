@@ -20,6 +20,7 @@ pub const COMMAND_LIMIT_FACTOR: f64 = 10.0;
 pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; N], robot: &RobotId) -> bool {
     c.header.schema_version == SCHEMA_VERSION
         && c.header.robot == *robot
+        && c.has_shape()
         && c.command.iter().zip(limits).all(|(u, l)| u.is_finite() && u.abs() <= COMMAND_LIMIT_FACTOR * l)
         && Mode::try_from(c.mode).is_ok()
 }
@@ -174,7 +175,7 @@ impl SimPlant {
                 sender_mono_ns: mono_ns(),
             },
             measurement: m,
-            energy_per_actuator_j: e,
+            energy_per_actuator_j: e.into(),
             rejected_commands: self.rejected,
         };
         self.seq += 1;
@@ -186,7 +187,9 @@ impl SimPlant {
     pub fn admit(&mut self, c: &ActuatorCommand) -> [f64; N] {
         if command_is_valid(c, &self.limits, &self.robot) {
             if c.mode == Mode::Normal.code() {
-                return c.command;
+                let mut u = [0.0; N];
+                u.copy_from_slice(&c.command);
+                return u;
             }
         } else {
             self.rejected += 1;

@@ -86,6 +86,10 @@ pub struct OutputLabels {
     pub units: Vec<String>,
     /// Rows and title of each panel: `(6, 12, "end-effector positions (m)")`.
     pub panels: Vec<(usize, usize, String)>,
+    /// Capture: per end-effector (in `robot.end_effectors` order) the first
+    /// of the three rows of its position after release; empty for sine.
+    #[serde(default)]
+    pub end_effector_rows: Vec<usize>,
 }
 
 /// An output list that does not fit the robot: the key and what is wrong.
@@ -135,7 +139,9 @@ impl Layout {
         let layout = Self::from_entries(entries, model.nv(), key, cfg.mission.scenario);
         layout.check(key, model)?;
         let antenna = layout.antenna_of(cfg, model)?;
-        Ok(Self { antenna, robot: robot_id(cfg, model, list), ..layout })
+        let dims =
+            msgs::Dims::new(model.n_joints(), cfg.robot.end_effectors.len()).map_err(|m| bad("robot.urdf", m))?;
+        Ok(Self { antenna, robot: robot_id(cfg, model, list, dims), ..layout })
     }
 
     fn from_entries(entries: Vec<Entry>, dof: usize, key: &'static str, scenario: Scenario) -> Self {
@@ -211,7 +217,11 @@ impl Layout {
     pub fn labels(&self) -> OutputLabels {
         let capture = self.scenario == Scenario::Capture;
         let (mut names, mut units, mut panels) = (Vec::new(), Vec::new(), Vec::<(usize, usize, String)>::new());
+        let mut ee_rows = Vec::new();
         for e in &self.entries {
+            if let (Kind::Arm { end_effector, .. }, true) = (&e.kind, capture) {
+                ee_rows.push((*end_effector, e.row));
+            }
             let xyz = |p: &str| ["x", "y", "z"].map(|a| format!("{p} {a}")).to_vec();
             let theta = |js: &[usize]| js.iter().map(|j| format!("θ{}", j + 1)).collect::<Vec<_>>();
             let (rows, unit, panel) = match &e.kind {
@@ -246,7 +256,8 @@ impl Layout {
             let last = names[p.1 - 1].trim_start_matches('θ');
             p.2 = format!("joints {first}-{last} (rad)");
         }
-        OutputLabels { names, units, panels }
+        ee_rows.sort();
+        OutputLabels { names, units, panels, end_effector_rows: ee_rows.into_iter().map(|(_, row)| row).collect() }
     }
 
     /// The configuration coordinate of output `row` (an index of `q_p`),
@@ -293,6 +304,11 @@ impl Layout {
         p
     }
 
+    /// The robot's sizes (its id's, which `Layout::new` checked).
+    pub fn dims(&self) -> msgs::Dims {
+        self.robot.dims().expect("Layout::new builds the id from Dims")
+    }
+
     /// Is `joint` one of the antenna's pointing joints?
     pub fn is_antenna(&self, joint: usize) -> bool {
         self.antenna.is_some_and(|a| a.joints.iter().any(|&(_, j)| j == joint))
@@ -303,7 +319,7 @@ impl Layout {
 /// kinematic tree (names, parents, joint placements and axes), the
 /// end-effectors, the arms, the antenna and the output list. Inertias are
 /// left out: the flight's model differs from the truth's by design.
-pub fn robot_id(cfg: &LaunchConfig, model: &Model, outputs: &[OutputName]) -> RobotId {
+pub fn robot_id(cfg: &LaunchConfig, model: &Model, outputs: &[OutputName], dims: msgs::Dims) -> RobotId {
     let mut h = crc32fast::Hasher::new();
     let mut text = |s: &str| {
         h.update(&(s.len() as u64).to_le_bytes());
@@ -313,22 +329,23 @@ pub fn robot_id(cfg: &LaunchConfig, model: &Model, outputs: &[OutputName]) -> Ro
         text(&b.name);
         text(&b.joint_name);
         text(&b.parent.map_or("-".into(), |p| p.to_string()));
-        let numbers = b.placement.rot.iter().chain(b.placement.trans.iter()).chain(b.axis.iter());
-        text(&numbers.map(|x| format!("{:016x}", x.to_bits())).collect::<String>());
     }
-    let r = &cfg.robot;
-    for e in &r.end_effectors {
+    for e in &cfg.robot.end_effectors {
         text(&e.link);
-        text(&e.point_m.map(|x| format!("{:016x}", x.to_bits())).concat());
     }
-    for a in &r.arms {
+    for a in &cfg.robot.arms {
         text(&format!("{}>{}", a.joints.join(","), a.end_effector));
     }
-    text(&r.antenna_link);
+    text(&cfg.robot.antenna_link);
     for o in outputs {
         text(&o.to_string());
     }
-    RobotId { dof: model.nv() as u16, joints: model.n_joints() as u16, layout_crc: h.finalize() }
+    let placements =
+        model.bodies.iter().flat_map(|b| b.placement.rot.iter().chain(b.placement.trans.iter()).chain(b.axis.iter()));
+    for x in placements.chain(cfg.robot.end_effectors.iter().flat_map(|e| e.point_m.iter())) {
+        h.update(&x.to_bits().to_le_bytes());
+    }
+    RobotId::new(dims, h.finalize())
 }
 
 impl Entry {

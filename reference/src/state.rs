@@ -325,6 +325,24 @@ impl<T: State> State for Vec<T> {
     }
 }
 
+/// Its length, then its entries: a checkpoint is restored into the same
+/// robot (the header's `RobotId` is checked), so the length is its.
+impl<T, const CAP: usize> State for msgs::Bounded<T, CAP>
+where
+    T: State + msgs::bounded::Item,
+{
+    fn save(&self, w: &mut Writer) {
+        self.len().save(w);
+        T::save_all(self, w);
+    }
+    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
+        let mut n = 0usize;
+        n.load(r)?;
+        *self = msgs::Bounded::zeroed(n).ok_or(StateError::Shape("an array past its capacity"))?;
+        T::load_all(self, r)
+    }
+}
+
 impl<const R: usize, const C: usize> State for SMatrix<f64, R, C> {
     fn save(&self, w: &mut Writer) {
         w.f64s(self.as_slice());
@@ -411,7 +429,7 @@ state_serde!(Fallbacks, msgs::telecommand::CommandCounters, msgs::telecommand::T
 
 // The messages a checkpoint holds every cycle, field by field (their
 // arrays copied whole): a frame is journaled each cycle.
-state_fields!(msgs::messages::RobotId { dof, joints, layout_crc });
+state_fields!(msgs::messages::RobotId { dof, joints, end_effectors, layout_crc });
 state_fields!(msgs::messages::Header { schema_version, robot, sequence, sim_time_s, sender_mono_ns });
 state_fields!(msgs::Measurement {
     time_s,

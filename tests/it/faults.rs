@@ -232,8 +232,9 @@ impl TestFlight {
     }
 
     /// `u` in `mode`, answering frame `seq`, naming `robot`.
-    fn command(&self, seq: u64, robot: msgs::messages::RobotId, u: [f64; N], mode: Mode) {
-        let c = ActuatorCommand { header: header(seq, robot), command: u, mode: mode.code(), sensor_sequence: seq };
+    fn command(&self, seq: u64, robot: msgs::messages::RobotId, u: &[f64], mode: Mode) {
+        let command = msgs::Bounded::from_slice(u).unwrap();
+        let c = ActuatorCommand { header: header(seq, robot), command, mode: mode.code(), sensor_sequence: seq };
         send(&self.cmds, c).unwrap();
         self.cmd_ready.notify().unwrap();
     }
@@ -255,10 +256,15 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
     inf[9] = f64::INFINITY;
     let mut ok = [0.0; N];
     ok[0] = 1.0;
+    // Of the robot's name but one actuator short (a flight built for
+    // another size that names this robot).
+    let short = &ok[..N - 1];
     let mut seq = f0.header.sequence;
     // This test flies the plant's robot: its commands name it.
     let robot = f0.header.robot;
-    for (u, rejected, applied_x) in [(nan, 1, 0.0), (huge, 2, 0.0), (inf, 3, 0.0), (ok, 3, 1.0)] {
+    for (u, rejected, applied_x) in
+        [(&nan[..], 1, 0.0), (&huge, 2, 0.0), (&inf, 3, 0.0), (short, 4, 0.0), (&ok, 4, 1.0)]
+    {
         tf.command(seq, robot, u, Mode::Normal);
         let f = next(seq + 1);
         assert_eq!(f.rejected_commands, rejected);
@@ -267,7 +273,7 @@ fn bad_commands_are_rejected_counted_and_never_applied() {
         assert!(f.measurement.applied[1..].iter().all(|&x| x == 0.0));
         seq = f.header.sequence;
     }
-    tf.command(seq, robot, [0.0; N], Mode::End);
+    tf.command(seq, robot, &[0.0; N], Mode::End);
     wait_ok(tf.plant, Duration::from_secs(10), "plant");
 }
 
@@ -407,6 +413,32 @@ fn bad_and_duplicate_frames_are_rejected_and_the_mission_is_unchanged() {
     assert_eq!(p.last_tel.sensor_duplicates, 250);
     assert_eq!(p.last_tel.sensor_gaps, 0);
     assert_mission_unchanged(p, "1", "badframe-sim");
+}
+
+/// Frames whose arrays are not their robot's sizes (one joint short, an
+/// end-effector more, a header naming one joint more than its arrays
+/// hold), sent before the good frame on every tenth cycle: each is counted
+/// and none is used.
+#[test]
+fn frames_not_of_their_robots_size_are_counted_and_never_used() {
+    let _c = Cleanup;
+    let mut bad = 0u64;
+    let p = fly_as_plant("shapefaults", "1", |k, good, _| {
+        if k == 0 || k >= 240 || k % 10 != 0 {
+            return vec![good];
+        }
+        let mut f = good;
+        let m = &mut f.measurement;
+        match (k / 10) % 3 {
+            0 => m.joint_angle_rad = msgs::Bounded::from_slice(&m.joint_angle_rad[1..]).unwrap(),
+            1 => m.ee_position_m = msgs::Bounded::zeroed(m.ee_position_m.len() + 1).unwrap(),
+            _ => f.header.robot.joints += 1,
+        }
+        bad += 1;
+        vec![f, good]
+    });
+    assert_eq!((p.last_tel.sensor_rejected, bad), (23, 23));
+    assert_mission_unchanged(p, "1", "shapefaults-sim");
 }
 
 /// Each frame fault of docs/design/reference.md §6 on its own cycles, during the
@@ -866,7 +898,8 @@ fn a_rig_of_another_robot_is_refused_by_the_bridge_naming_both() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("sends frames of a 14-DOF robot (layout ") && err.contains("this mission flies a 14-DOF robot"),
+        err.contains("(Header.robot) flies a 14-DOF robot (layout ")
+            && err.contains("this mission a 14-DOF robot (layout "),
         "{err}"
     );
     let mut seen = 0;
@@ -914,7 +947,7 @@ fn a_plant_refuses_the_first_command_of_another_robot_naming_both() {
     let f0 = tf.frame(None);
     let mut other = f0.header.robot;
     other.layout_crc ^= 1;
-    tf.command(f0.header.sequence, other, [0.0; N], Mode::Normal);
+    tf.command(f0.header.sequence, other, &[0.0; N], Mode::Normal);
     let out = wait_output(tf.plant, Duration::from_secs(10));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");

@@ -410,10 +410,10 @@ fn foxglove_websocket_serves_every_channel_live() {
     assert_eq!(
         names,
         [
-            ("sensor", "sffr.SensorFrame.v3"),
-            ("command", "sffr.ActuatorCommand.v3"),
-            ("telemetry", "sffr.Telemetry.v6"),
-            ("events", "sffr.Event.v3"),
+            ("sensor", "sffr.SensorFrame.v4"),
+            ("command", "sffr.ActuatorCommand.v4"),
+            ("telemetry", "sffr.Telemetry.v7"),
+            ("events", "sffr.Event.v4"),
             ("/tf", "foxglove.FrameTransforms"),
             ("/scene", "foxglove.SceneUpdate"),
             ("/log", "foxglove.Log"),

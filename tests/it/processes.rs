@@ -471,7 +471,8 @@ fn a_rig_of_another_schema_is_refused_at_once_with_both_versions() {
     let inst = instance("pyrig4");
     let dir = out_dir("pyrig4");
     let url = free_udp_url();
-    let rig = python_rig(&url, &["--schema-version", "4"]);
+    let other = (msgs::messages::SCHEMA_VERSION + 1).to_string();
+    let rig = python_rig(&url, &["--schema-version", &other]);
     std::thread::sleep(Duration::from_millis(300));
     let t0 = std::time::Instant::now();
     let out = wait_output(
@@ -480,7 +481,11 @@ fn a_rig_of_another_schema_is_refused_at_once_with_both_versions() {
     );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("sends frames of schema 4") && err.contains("this build reads schema 3"), "{err}");
+    let (theirs, ours) = (
+        format!("sends frames of schema {other}"),
+        format!("this build reads schema {}", msgs::messages::SCHEMA_VERSION),
+    );
+    assert!(err.contains(&theirs) && err.contains(&ours), "{err}");
     assert!(t0.elapsed() < Duration::from_secs(10), "refused only after {:?}", t0.elapsed());
     let out = wait_output(rig, Duration::from_secs(10));
     let counts: Value = serde_json::from_slice(&out.stdout).unwrap();

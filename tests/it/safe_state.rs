@@ -9,7 +9,7 @@ use flight::app::{
     frame_is_valid, FlightApp, FlightPorts, Link, Outcome, MAX_POSITION_M, MAX_QUAT_NORM_ERROR, MAX_RATE,
 };
 use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
-use msgs::N;
+use msgs::{Bounded, N};
 use std::path::Path;
 
 #[derive(Default)]
@@ -63,10 +63,10 @@ fn mission_timed(sets: &[&str], timing: bool) -> Mission {
     let cfg = msgs::LaunchConfig::load(&base.join("launch.toml"), &sets).unwrap();
     let mut plant = plant::SimPlant::new(&cfg, base).unwrap();
     let frame = plant.frame(&[0.0; N]);
-    let mut link = Link::default();
+    let model = reference::robot::flight_model(&cfg, base).unwrap();
+    let mut link = Link::for_robot(model.layout.robot);
     let first = link.take(&[frame]).expect("first frame valid");
-    let mut app =
-        FlightApp::new(&cfg, reference::robot::flight_model(&cfg, base).unwrap(), link, first, timing).unwrap();
+    let mut app = FlightApp::new(&cfg, model, link, first, timing).unwrap();
     let mut sent = Sent::default();
     app.start(&mut sent).unwrap();
     Mission { plant, app, sent, cfg }
@@ -128,6 +128,13 @@ fn each_validity_rule_rejects_at_its_bound_and_accepts_inside() {
     check(&|f| f.header.sim_time_s = f64::INFINITY, false, "infinite time");
     check(&|f| f.measurement.joint_angle_rad[4] = f64::NAN, false, "NaN joint angle");
     check(&|f| f.measurement.target_rel_velocity_mps[1] = f64::NEG_INFINITY, false, "-Inf target velocity");
+    // Every array of the header's robot's size, nothing past it.
+    let joints = good.measurement.joint_angle_rad.len();
+    check(&|f| f.measurement.joint_angle_rad = Bounded::zeroed(joints - 1).unwrap(), false, "a joint short");
+    check(&|f| f.measurement.applied = Bounded::zeroed(joints + 7).unwrap(), false, "applied one long");
+    check(&|f| f.energy_per_actuator_j = Bounded::default(), false, "no energies");
+    check(&|f| f.measurement.ee_position_m = Bounded::zeroed(1).unwrap(), false, "an end-effector short");
+    check(&|f| f.header.robot.joints += 1, false, "a header of one joint more");
     // Positions: the base's and the target's, at the 1 km bound.
     check(&|f| f.measurement.base_position_m[0] = MAX_POSITION_M, true, "base at the bound");
     check(&|f| f.measurement.base_position_m[0] = -MAX_POSITION_M * (1.0 + 1e-12), false, "base beyond");
@@ -156,7 +163,7 @@ fn the_link_counts_frames_rejects_duplicates_and_gaps_exactly() {
     };
     let mut bad = at(9);
     bad.measurement.base_twist[0] = f64::NAN;
-    let mut link = Link::default();
+    let mut link = Link::for_robot(good.header.robot);
     assert_eq!(link.take(&[at(0)]).map(|f| f.header.sequence), Some(0));
     // Oldest first; the newest valid new one is taken.
     assert_eq!(link.take(&[at(1), at(2), at(3)]).map(|f| f.header.sequence), Some(3));
@@ -340,7 +347,7 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
     let robot = plant.robot;
     let cmd = |u: [f64; N], mode: Mode| ActuatorCommand {
         header: msgs::messages::Header { schema_version: SCHEMA_VERSION, robot, ..Default::default() },
-        command: u,
+        command: u.into(),
         mode: mode.code(),
         sensor_sequence: 0,
     };

@@ -70,7 +70,7 @@ struct Flown {
 /// from the region (then, as the binary does, the last command goes out again).
 fn fly(cfg: &LaunchConfig, crash_at: &[u64]) -> Flown {
     let mut plant = SimPlant::new(cfg, base()).unwrap();
-    let mut link = Link::default();
+    let mut link = Link::for_robot(plant.robot);
     let first = link.take(&[plant.frame(&[0.0; msgs::N])]).unwrap();
     let mut app = FlightApp::new(cfg, model(cfg), link, first, false).unwrap();
     let layout = Layout::for_app(&app, cfg.flight.checkpoint.snapshot_every as u64);
@@ -193,7 +193,7 @@ fn a_bad_region_is_refused_with_its_reason_and_a_good_one_restores() {
 fn an_abort_and_the_senders_sequences_survive_the_crash() {
     let cfg = crate::common::config(&["mission.duration_s=2"]);
     let mut plant = SimPlant::new(&cfg, base()).unwrap();
-    let mut link = Link::default();
+    let mut link = Link::for_robot(plant.robot);
     let first = link.take(&[plant.frame(&[0.0; msgs::N])]).unwrap();
     let app = FlightApp::new(&cfg, model(&cfg), link, first, false).unwrap();
     let layout = Layout::for_app(&app, 100);

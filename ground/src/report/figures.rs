@@ -5,7 +5,7 @@
 use crate::plot::{figure, side_by_side, Figure, Panel, ReportError, Series};
 use crate::recording::Recording;
 use msgs::messages::Phase;
-use msgs::{N, N_BASE};
+use msgs::N_BASE;
 use reference::layout::OutputLabels;
 use std::path::Path;
 
@@ -17,7 +17,7 @@ pub const TRUTH_GAINS: &str = "truth_gains";
 #[derive(serde::Deserialize)]
 struct TruthGains {
     time_s: Vec<f64>,
-    ratio: Vec<[f64; N]>,
+    ratio: Vec<Vec<f64>>,
 }
 
 impl TruthGains {
@@ -40,9 +40,20 @@ fn tel_series(
         .collect()
 }
 
-/// The outputs' names, units and panels, as the recorded mission stated them.
-fn output_labels(r: &Recording) -> Result<OutputLabels, ReportError> {
-    r.meta("sffr", "outputs").and_then(|j| serde_json::from_str(j).ok()).ok_or(ReportError::NoOutputs)
+/// The outputs' names, units and panels, as the recorded mission stated
+/// them; every run's telemetry and commands of as many entries.
+fn output_labels(first: &Recording, runs: &[&Recording]) -> Result<OutputLabels, ReportError> {
+    let labels: OutputLabels =
+        first.meta("sffr", "outputs").and_then(|j| serde_json::from_str(j).ok()).ok_or(ReportError::NoOutputs)?;
+    let names = labels.names.len();
+    for r in runs {
+        let tel = r.telemetry.iter().map(|t| t.outputs.len()).find(|&n| n != names);
+        let cmd = r.command.iter().map(|c| c.command.len()).find(|&n| n != names);
+        if let Some((topic, found)) = tel.map(|n| ("telemetry", n)).or(cmd.map(|n| ("commands", n))) {
+            return Err(ReportError::Shape { topic, found, names });
+        }
+    }
+    Ok(labels)
 }
 
 fn is_sine(r: &Recording) -> bool {
@@ -99,7 +110,7 @@ impl Figures<'_> {
 pub fn figures(runs: &[&Recording], dir: &Path, prefix: &str) -> Result<Vec<Figure>, ReportError> {
     let Some(first) = runs.iter().find(|r| !r.telemetry.is_empty()) else { return Err(ReportError::Empty) };
     std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
-    let c = Figures { runs, first, dir, prefix, outputs: output_labels(first)?, case: case_line(first, runs) };
+    let c = Figures { runs, first, dir, prefix, outputs: output_labels(first, runs)?, case: case_line(first, runs) };
     let mut out = vec![fig05_desired(&c)?, fig06_sliding(&c)?];
     out.extend(fig07_08_commands(&c)?);
     out.extend(fig09_rpem(&c)?);
@@ -214,7 +225,9 @@ fn fig07_08_commands(c: &Figures) -> Result<Vec<Figure>, ReportError> {
         &panels,
     )?);
     let titles: Vec<String> = c.runs.iter().map(|r| format!("{}: joint torques", r.label())).collect();
-    let joints = ["τ1", "τ2", "τ3", "τ4", "τ5", "τ6", "τ7", "τ8"];
+    let dof = c.outputs.names.len();
+    let joints: Vec<String> = (1..=dof.saturating_sub(N_BASE)).map(|j| format!("τ{j}")).collect();
+    let joints: Vec<&str> = joints.iter().map(String::as_str).collect();
     let panels: Vec<(Panel, Vec<Series>)> = c
         .runs
         .iter()
@@ -222,7 +235,7 @@ fn fig07_08_commands(c: &Figures) -> Result<Vec<Figure>, ReportError> {
         .map(|(r, t)| {
             (
                 Panel { x_label: "time (s)", title: t, y_label: "torque (N·m)", x_range: None, log_y: false },
-                cmd(r, N_BASE..N, &joints),
+                cmd(r, N_BASE..dof, &joints),
             )
         })
         .collect();
@@ -248,6 +261,7 @@ fn fig09_rpem(c: &Figures) -> Result<Option<Figure>, ReportError> {
         return Ok(None);
     }
     {
+        let dof = c.outputs.names.len();
         let truth: Vec<Option<TruthGains>> = rpem.iter().map(|r| TruthGains::of(r)).collect();
         let titles: Vec<(String, String)> = rpem
             .iter()
@@ -265,20 +279,20 @@ fn fig09_rpem(c: &Figures) -> Result<Option<Figure>, ReportError> {
         for ((r, (ta, tb)), t) in rpem.iter().zip(&titles).zip(&truth) {
             panels.push((
                 Panel { x_label: "time (s)", title: ta, y_label: "a₁ (-)", x_range: None, log_y: false },
-                tel_series(r, 0..N, &c.outputs.names, |t, i| t.rpem_a1[i]),
+                tel_series(r, 0..dof, &c.outputs.names, |t, i| t.rpem_a1[i]),
             ));
             let series = match t {
-                Some(g) => (0..N)
+                Some(g) => (0..dof)
                     .map(|i| Series {
                         name: c.outputs.names[i].clone(),
-                        points: g.time_s.iter().zip(&g.ratio).map(|(t, r)| (*t, r[i])).collect(),
+                        points: g.time_s.iter().zip(&g.ratio).filter_map(|(t, r)| Some((*t, *r.get(i)?))).collect(),
                     })
                     .collect(),
                 None => {
-                    let b00: Vec<f64> = (0..N)
+                    let b00: Vec<f64> = (0..dof)
                         .map(|i| r.telemetry.first().map(|t| t.rpem_b0[i]).filter(|b| b.abs() > 0.0).unwrap_or(1.0))
                         .collect();
-                    tel_series(r, 0..N, &c.outputs.names, |t, i| t.rpem_b0[i] / b00[i])
+                    tel_series(r, 0..dof, &c.outputs.names, |t, i| t.rpem_b0[i] / b00[i])
                 }
             };
             let y_label = if t.is_some() { "b̂ / b_true (1 = the truth)" } else { "b̂ / b̂(0)" };
@@ -306,14 +320,14 @@ fn fig10_ee_error(c: &Figures) -> Result<Option<Figure>, ReportError> {
     {
         let mut series = Vec::new();
         for r in c.runs {
-            for arm in 0..2 {
+            let end_effectors = r.telemetry.first().map_or(0, |t| t.ee_error_m.len());
+            for arm in 0..end_effectors {
                 series.push(Series {
                     name: format!("{} EE{}", r.label(), arm + 1),
                     points: r
                         .telemetry
                         .iter()
-                        .filter(|t| t.ee_error_m[arm] > 0.0)
-                        .map(|t| (t.header.sim_time_s, t.ee_error_m[arm]))
+                        .filter_map(|t| t.ee_error_m.get(arm).filter(|&&e| e > 0.0).map(|&e| (t.header.sim_time_s, e)))
                         .collect(),
                 });
             }

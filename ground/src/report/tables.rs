@@ -24,7 +24,9 @@ pub fn tables(runs: &[&Recording]) -> String {
         let energy = s.as_ref().map(|s| s.energy_j).or(last.map(|t| t.energy_j));
         let nominal = s.as_ref().map(|s| s.nominal_energy_j);
         let cif = s.as_ref().map(|s| s.cif).or(last.map(|t| t.cif));
-        let ee = last.map(|t| format!("{:.2e} / {:.2e}", t.ee_error_m[0], t.ee_error_m[1])).unwrap_or_default();
+        let ee = last
+            .map(|t| t.ee_error_m.iter().map(|e| format!("{e:.2e}")).collect::<Vec<_>>().join(" / "))
+            .unwrap_or_default();
         let f = |x: Option<f64>, p: usize| x.map(|v| format!("{v:.p$}")).unwrap_or_else(|| "–".into());
         let _ = writeln!(
             m,

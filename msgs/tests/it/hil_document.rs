@@ -59,7 +59,8 @@ fn hex_dump(bytes: &[u8]) -> String {
 }
 
 /// The robot the examples name (any value: the document shows the bytes).
-const ROBOT: msgs::messages::RobotId = msgs::messages::RobotId { dof: 14, joints: 8, layout_crc: 0x89ab_cdef };
+const ROBOT: msgs::messages::RobotId =
+    msgs::messages::RobotId { dof: 14, joints: 8, end_effectors: 2, layout_crc: 0x89ab_cdef };
 
 fn example_command() -> msgs::messages::ActuatorCommand {
     let mut command = [0.0; N];
@@ -73,7 +74,7 @@ fn example_command() -> msgs::messages::ActuatorCommand {
             sim_time_s: 0.028,
             sender_mono_ns: 1_000_000_000,
         },
-        command,
+        command: command.into(),
         mode: msgs::messages::Mode::Normal.code(),
         sensor_sequence: 7,
     }
@@ -87,13 +88,14 @@ fn example_frame() -> msgs::messages::SensorFrame {
         sim_time_s: 0.032,
         sender_mono_ns: 1_004_000_000,
     };
-    let mut f = msgs::messages::SensorFrame { header, ..Default::default() };
+    let dims = ROBOT.dims().unwrap();
+    let mut f = msgs::messages::SensorFrame { header, ..msgs::messages::SensorFrame::zeroed(dims) };
     let m = &mut f.measurement;
     m.time_s = 0.032;
     m.base_quat_xyzw = [0.0, 0.0, 0.0, 1.0];
     m.base_twist = [0.001, 0.0, 0.0, 0.0, 0.0, 0.0];
-    m.joint_angle_rad = [0.5, -1.0, 0.5, -0.5, 1.0, -0.5, 0.0, 0.25];
-    m.ee_position_m = [[1.0, 0.5, 0.0], [1.0, -0.5, 0.0]];
+    m.joint_angle_rad = [0.5, -1.0, 0.5, -0.5, 1.0, -0.5, 0.0, 0.25].into();
+    m.ee_position_m = [[1.0, 0.5, 0.0], [1.0, -0.5, 0.0]].into();
     m.target_rel_position_m = [2.5, 0.0, 0.0];
     m.target_rel_velocity_mps = [-0.005, 0.0, 0.0];
     m.applied[0] = 0.5;

@@ -128,7 +128,10 @@ fn sffr14s_labels_and_panels_are_the_ones_the_ground_drew() {
             (12, 14, "antenna angles (rad)"),
         ])
     );
+    // The scene's desired end-effectors: the rows the scene read as 6..9 and 9..12.
+    assert_eq!(capture.end_effector_rows, [6, 9]);
     let sine = layout(Scenario::Sine).labels();
+    assert!(sine.end_effector_rows.is_empty());
     let want: Vec<&str> =
         vec!["C0 x", "C0 y", "C0 z", "roll", "pitch", "yaw", "θ1", "θ2", "θ3", "θ4", "θ5", "θ6", "θ7", "θ8"];
     assert_eq!(sine.names, want);

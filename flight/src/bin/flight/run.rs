@@ -9,7 +9,7 @@ use crate::store::Store;
 use flight::app::{FlightApp, Link};
 use flight::checkpoint::{mission_hash, restore, ColdStart};
 use msgs::config::{LaunchConfig, TimingMode};
-use msgs::messages::{RobotId, SensorFrame};
+use msgs::messages::{robot_mismatch, RobotId, SensorFrame};
 use msgs::summary::{FlightReport, StepTimes};
 use reference::output_model::OutputModel;
 use runtime::bus::wait;
@@ -143,12 +143,8 @@ fn unwritable(path: &Path, e: std::io::Error) {
 /// The plant flies another robot or output layout than this flight: its
 /// frames are never used, and the flight stops naming both.
 fn another_robot(cfg: &LaunchConfig, theirs: RobotId, link: &Link) -> RuntimeError {
-    let ours = link.robot().map_or("none".into(), |r| r.to_string());
-    RuntimeError::Config(format!(
-        "the plant on sffr/{}/sensor flies {theirs}, this flight {ours}: the same URDF, end-effectors and \
-         robot.outputs on both sides (docs/design/robot.md §2)",
-        cfg.mission.instance
-    ))
+    let theirs_who = format!("the plant on sffr/{}/sensor", cfg.mission.instance);
+    RuntimeError::Config(robot_mismatch(&theirs_who, theirs, "this flight", link.robot()))
 }
 
 /// The plant's first valid frame.

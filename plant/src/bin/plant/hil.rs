@@ -21,8 +21,10 @@ use msgs::hil::{
     decode, encode, kind, payload, start_mismatch, WireError, CONNECT_TIMEOUT, HELLO_PERIOD, MAX_DATAGRAM,
     SILENCE_TIMEOUT,
 };
-use msgs::messages::{topic, ActuatorCommand, Header, Mode, Percentiles, RobotId, SensorFrame, SCHEMA_VERSION};
-use msgs::{Measurement, N};
+use msgs::messages::{
+    robot_mismatch, topic, ActuatorCommand, Header, Mode, Percentiles, RobotId, SensorFrame, SCHEMA_VERSION,
+};
+use msgs::Measurement;
 use runtime::bus::{discard_notifications, drain, send, wait_fd_or_notification, Bus, Listen, Notify, Pub, Sub};
 use runtime::clock::mono_ns;
 use runtime::stats::AnswerLatency;
@@ -251,7 +253,7 @@ impl Bridge {
                         sim_time_s: f.header.sim_time_s,
                         sender_mono_ns: mono_ns(),
                     },
-                    command: [0.0; N],
+                    command: ActuatorCommand::zeroed(self.robot.dims().expect("the mission's own id")).command,
                     mode: Mode::End.code(),
                     sensor_sequence: f.header.sequence,
                 };
@@ -283,9 +285,18 @@ impl Bridge {
             ));
         }
         if f.header.robot != self.robot {
+            return Some(robot_mismatch(
+                &format!("the rig at udp://{rig} (Header.robot)"),
+                f.header.robot,
+                "this mission",
+                self.robot,
+            ));
+        }
+        if !f.has_shape() {
+            let m = &f.measurement;
             return Some(format!(
-                "the rig at udp://{rig} sends frames of {} (Header.robot); this mission flies {}: the same URDF, end-effectors and robot.outputs on both sides (docs/design/robot.md §2)",
-                f.header.robot, self.robot
+                "the rig at udp://{rig} sends frames whose arrays are not its robot's sizes ({}): joints {}, end-effectors {}, applied {}, energy {} (docs/interfaces/hil-protocol.md)",
+                f.header.robot, m.joint_angle_rad.len(), m.ee_position_m.len(), m.applied.len(), f.energy_per_actuator_j.len()
             ));
         }
         let off = start_mismatch(&self.start, &f.measurement);

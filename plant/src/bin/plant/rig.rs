@@ -258,7 +258,7 @@ impl RealtimeRig {
         }
         self.rtt.answered(c.sensor_sequence, mono_ns());
         self.sim.hold(&c);
-        if self.sim.held() == [0.0; N] && c.mode == Mode::Normal.code() && c.command != [0.0; N] {
+        if self.sim.held() == [0.0; N] && c.mode == Mode::Normal.code() && c.command.iter().any(|&u| u != 0.0) {
             self.rep.refused += 1;
         }
         self.rep.commands += 1;

@@ -4,7 +4,7 @@
 //! hold of the newest valid command and zeroes actuation when commands stop.
 
 use msgs::config::{LaunchConfig, TimingMode};
-use msgs::messages::{topic, ActuatorCommand, Mode, SensorFrame, SCHEMA_VERSION};
+use msgs::messages::{robot_mismatch, topic, ActuatorCommand, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
 use msgs::N;
 use plant::SimPlant;
@@ -41,11 +41,8 @@ impl PlantSide {
     fn answered(&mut self, c: &ActuatorCommand, cfg: &LaunchConfig) -> Result<(), RuntimeError> {
         let (theirs, ours) = (c.header.robot, self.sim.robot);
         if c.header.schema_version == SCHEMA_VERSION && theirs != ours {
-            return Err(RuntimeError::Config(format!(
-                "the flight on sffr/{}/command flies {theirs}, this plant {ours}: the same URDF, end-effectors and \
-                 robot.outputs on both sides (docs/design/robot.md §2)",
-                cfg.mission.instance
-            )));
+            let theirs_who = format!("the flight on sffr/{}/command", cfg.mission.instance);
+            return Err(RuntimeError::Config(robot_mismatch(&theirs_who, theirs, "this plant", ours)));
         }
         self.latency.answered(c.sensor_sequence, mono_ns());
         Ok(())
