@@ -100,11 +100,7 @@ impl Layout {
 }
 
 /// The mission a region belongs to: a hash of the whole mission file as loaded.
-pub fn mission_hash(cfg: &LaunchConfig) -> u64 {
-    let json = serde_json::to_vec(cfg).unwrap_or_default();
-    let (a, b) = json.split_at(json.len() / 2);
-    ((crc32fast::hash(a) as u64) << 32) | crc32fast::hash(b) as u64
-}
+pub use reference::mission::mission_hash;
 
 fn get_u64(region: &[u8], at: usize) -> u64 {
     u64::from_le_bytes(region[at..at + 8].try_into().expect("8 bytes"))

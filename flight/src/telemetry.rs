@@ -17,6 +17,8 @@ pub struct TelemetryContext {
     pub reach_s: f64,
     pub controller: u32,
     pub estimator: u32,
+    /// The mission file's hash, named in every telemetry.
+    pub mission_hash: u64,
 }
 
 /// The flight side's publishers; each numbers its messages from 0.
@@ -65,6 +67,7 @@ impl TelemetryContext {
             reach_s: cfg.capture.reach_s,
             controller: cfg.mission.controller.code(),
             estimator: crate::controller::estimator_kind(cfg).code(),
+            mission_hash: reference::mission::mission_hash(cfg),
         }
     }
 
@@ -150,6 +153,7 @@ pub fn telemetry(
         controller: cx.controller,
         estimator: cx.estimator,
         cif: 0.0,
+        mission_hash: cx.mission_hash,
         rpem_a1: rpem_a1.into(),
         rpem_b0: rpem_b0.into(),
     }

@@ -50,6 +50,12 @@ pub struct MonitorState {
     /// The flight's, when its telemetry names another: this station's
     /// nominal (and so CIF) and output names are then not the flight's.
     pub other_robot: Option<msgs::messages::RobotId>,
+    /// The hash of this station's mission file as loaded
+    /// (`reference::mission::mission_hash`).
+    pub mission_hash: Option<u64>,
+    /// The flight's, when its telemetry names another file: this
+    /// station's nominal (and so CIF) is then not the flight's mission's.
+    pub other_mission: Option<u64>,
     /// The outputs' names and units, from this station's mission file.
     pub labels: Option<reference::layout::OutputLabels>,
 }
@@ -83,6 +89,8 @@ impl MonitorState {
             last_restart: None,
             robot: None,
             other_robot: None,
+            mission_hash: None,
+            other_mission: None,
             labels: None,
         }
     }
@@ -139,8 +147,9 @@ impl MonitorState {
         }
         let mut t = *t;
         self.other_robot = self.robot.filter(|r| *r != t.header.robot).map(|_| t.header.robot);
+        self.other_mission = self.mission_hash.filter(|h| *h != t.mission_hash).map(|_| t.mission_hash);
         match self.nominal_energy_j.filter(|n| *n > 0.0) {
-            Some(n) if self.other_robot.is_none() => t.cif = t.energy_j / n,
+            Some(n) if self.other_robot.is_none() && self.other_mission.is_none() => t.cif = t.energy_j / n,
             _ => {}
         }
         self.last = Some(t);
@@ -168,7 +177,8 @@ impl MonitorState {
     /// CIF so far, or "—" when this station does not know the nominal
     /// energy (the flight cannot know it).
     pub fn cif_text(&self, t: &Telemetry) -> String {
-        if (self.nominal_energy_j.is_none() || self.other_robot.is_some()) && t.cif == 0.0 {
+        let withheld = self.other_robot.is_some() || self.other_mission.is_some();
+        if (self.nominal_energy_j.is_none() || withheld) && t.cif == 0.0 {
             "—".into()
         } else {
             format!("{:.3}", t.cif)
@@ -178,8 +188,15 @@ impl MonitorState {
     /// What differs between the flight's mission and this station's, if
     /// anything: shown on the header and the status line, never hidden.
     pub fn mismatch_text(&self) -> Option<String> {
-        let (theirs, ours) = (self.other_robot?, self.robot?);
-        Some(format!("MISMATCH: the flight flies {theirs}, this station's mission file {ours}: CIF and names withheld"))
+        if let (Some(theirs), Some(ours)) = (self.other_robot, self.robot) {
+            return Some(format!(
+                "MISMATCH: the flight flies {theirs}, this station's mission file {ours}: CIF and names withheld"
+            ));
+        }
+        let (theirs, ours) = (self.other_mission?, self.mission_hash?);
+        Some(format!(
+            "MISMATCH: the flight flies mission file {theirs:016x}, this station's is {ours:016x} (another file or --set): CIF withheld"
+        ))
     }
 
     /// The end-effectors' distances to their grasp points, or "—" before
@@ -527,6 +544,22 @@ mod tests {
         st.telemetry(&t);
         assert_eq!(st.mismatch_text(), None);
         assert_eq!(st.cif_text(st.last.as_ref().unwrap()), "1.230", "energy 0.0123 J over a 0.01 J nominal");
+        // The same robot on another mission file (e.g. another duration):
+        // this station's nominal is not the flight's mission's.
+        st.mission_hash = Some(0xaaaa);
+        t.mission_hash = 0xbbbb;
+        st.telemetry(&t);
+        assert_eq!(st.cif_text(st.last.as_ref().unwrap()), "—");
+        let line = status_line(&st);
+        assert!(
+            line.contains(
+                "MISMATCH: the flight flies mission file 000000000000bbbb, this station's is 000000000000aaaa"
+            ),
+            "{line}"
+        );
+        t.mission_hash = 0xaaaa;
+        st.telemetry(&t);
+        assert_eq!((st.mismatch_text(), st.cif_text(st.last.as_ref().unwrap()).as_str()), (None, "1.230"));
     }
 
     #[test]

@@ -46,12 +46,14 @@ impl<T: Item, const CAP: usize> Bounded<T, CAP> {
 
     pub const CAPACITY: usize = CAP;
 
+    /// Its `len` entries (a shared-memory slot may hold any `len`: never
+    /// more than the capacity).
     pub fn as_slice(&self) -> &[T] {
-        &self.items[..self.len as usize]
+        &self.items[..(self.len as usize).min(CAP)]
     }
 
     pub fn as_mut_slice(&mut self) -> &mut [T] {
-        &mut self.items[..self.len as usize]
+        &mut self.items[..(self.len as usize).min(CAP)]
     }
 
     /// Whether the entries past `len` are all `T::default()`: a decoded or
@@ -74,14 +76,13 @@ impl<T: Item, const CAP: usize> Default for Bounded<T, CAP> {
 impl<T: Item, const CAP: usize> Deref for Bounded<T, CAP> {
     type Target = [T];
     fn deref(&self) -> &[T] {
-        // A slot of shared memory may hold any len: never index past CAP.
-        &self.items[..(self.len as usize).min(CAP)]
+        self.as_slice()
     }
 }
 
 impl<T: Item, const CAP: usize> DerefMut for Bounded<T, CAP> {
     fn deref_mut(&mut self) -> &mut [T] {
-        &mut self.items[..(self.len as usize).min(CAP)]
+        self.as_mut_slice()
     }
 }
 
@@ -182,7 +183,7 @@ mod tests {
     fn a_slot_with_a_wild_length_reads_as_its_capacity() {
         let mut b = B::full();
         b.len = 1000;
-        assert_eq!(b.len(), 8);
+        assert_eq!((b.len(), b.as_slice().len(), b.as_mut_slice().len()), (8, 8, 8));
         assert!(!b.is_canonical());
     }
 }

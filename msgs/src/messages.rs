@@ -203,10 +203,15 @@ pub struct Telemetry {
     pub controller: u32,
     pub estimator: u32,
     /// Chattering intensity factor so far, energy / nominal mission energy.
-    /// The flight never knows the nominal (it is a figure of the truth), so
-    /// it sends 0; a ground tool that knows it (`ground monitor
-    /// --nominal-energy-j`, which `sffr launch` passes) fills it in.
+    /// The flight sends 0: the nominal is a figure of merit on the
+    /// described robot, not the flight's to know. A ground tool fills it
+    /// in (`ground monitor`, from its own mission file, and only when
+    /// `mission_hash` is that file's).
     pub cif: f64,
+    /// The flight's mission file as loaded, hashed
+    /// (`reference::mission::mission_hash`): a ground station on another
+    /// file (another duration, target, gains…) tells from it.
+    pub mission_hash: u64,
     /// RPEM parameter histories per output (0 in model mode): the first
     /// A coefficient a₁ (of the model on the increment Δs) and b₀, the
     /// identified one-step gain B̂1 on the output's dominant input (the

@@ -22,12 +22,16 @@ fn columns(a: &MatN) -> Cols {
     std::array::from_fn(|c| std::array::from_fn(|r| a[(r, c)]))
 }
 
-/// `$name`: `$plain` compiled once more for AVX (as `$avx`) and that copy
-/// run where the CPU has AVX.
+/// `fn $name`: `$plain` compiled once more for AVX (as `$avx`) and that
+/// copy run where the CPU has AVX (the flight's RPEM kernels use it too).
+/// The same operations in the same order either way — Rust never
+/// contracts `a * b + c` into an FMA, and AVX adds and multiplies round as
+/// SSE2 does — so the result is bit for bit the same whichever runs.
+#[macro_export]
 macro_rules! avx_dispatch {
-    ($(#[$m:meta])* $vis:vis fn $name:ident = $plain:ident / $avx:ident ($($arg:ident: $ty:ty),*) -> $ret:ty) => {
+    ($(#[$m:meta])* $vis:vis fn $name:ident = $plain:ident / $avx:ident ($($arg:ident: $ty:ty),*) $(-> $ret:ty)?) => {
         $(#[$m])*
-        $vis fn $name($($arg: $ty),*) -> $ret {
+        $vis fn $name($($arg: $ty),*) $(-> $ret)? {
             #[cfg(target_arch = "x86_64")]
             if std::arch::is_x86_feature_detected!("avx") {
                 // SAFETY: the CPU has AVX (checked just above).
@@ -38,7 +42,7 @@ macro_rules! avx_dispatch {
 
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = "avx")]
-        fn $avx($($arg: $ty),*) -> $ret {
+        fn $avx($($arg: $ty),*) $(-> $ret)? {
             $plain($($arg),*)
         }
     };

@@ -17,6 +17,15 @@ use msgs::config::{LaunchConfig, Scenario};
 use nalgebra::Vector3;
 use std::path::Path;
 
+/// A hash of the whole mission file as loaded (every key, `--set`s
+/// included): what the flight's checkpoint and telemetry name their
+/// mission by, so a station on another file can tell.
+pub fn mission_hash(cfg: &LaunchConfig) -> u64 {
+    let json = serde_json::to_vec(cfg).unwrap_or_default();
+    let (a, b) = json.split_at(json.len() / 2);
+    ((crc32fast::hash(a) as u64) << 32) | crc32fast::hash(b) as u64
+}
+
 /// The described robot, its start and the nominal motion of a mission.
 pub struct PlannedMission {
     /// The robot the mission file describes (no flight-model error).

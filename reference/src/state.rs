@@ -309,6 +309,13 @@ impl<T: State + ?Sized> State for Box<T> {
     }
 }
 
+/// The length a collection's `save` wrote first.
+fn saved_len(r: &mut Reader) -> Result<usize, StateError> {
+    let mut n = 0usize;
+    n.load(r)?;
+    Ok(n)
+}
+
 /// As many elements as the mission file gives (the length is checked, never changed).
 impl<T: State> State for Vec<T> {
     fn save(&self, w: &mut Writer) {
@@ -316,9 +323,7 @@ impl<T: State> State for Vec<T> {
         T::save_all(self, w);
     }
     fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
-        let mut n = 0usize;
-        n.load(r)?;
-        if n != self.len() {
+        if saved_len(r)? != self.len() {
             return Err(StateError::Shape("a list's length"));
         }
         T::load_all(self, r)
@@ -336,9 +341,7 @@ where
         T::save_all(self, w);
     }
     fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
-        let mut n = 0usize;
-        n.load(r)?;
-        *self = msgs::Bounded::zeroed(n).ok_or(StateError::Shape("an array past its capacity"))?;
+        *self = msgs::Bounded::zeroed(saved_len(r)?).ok_or(StateError::Shape("an array past its capacity"))?;
         T::load_all(self, r)
     }
 }
@@ -358,9 +361,7 @@ impl State for DVector<f64> {
         w.f64s(self.as_slice());
     }
     fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
-        let mut n = 0usize;
-        n.load(r)?;
-        if n != self.len() {
+        if saved_len(r)? != self.len() {
             return Err(StateError::Shape("a vector's length"));
         }
         r.f64s(self.as_mut_slice())

@@ -485,21 +485,36 @@ fn foxglove_websocket_serves_every_channel_live() {
 #[test]
 fn a_monitor_on_another_mission_file_shows_the_mismatch() {
     let _c = Cleanup;
-    let inst = instance("monmismatch");
-    let dir = out_dir("monmismatch");
+    // The monitor on the default launch.toml; the launch with `sets`: the
+    // monitor's last status line.
+    let watch = |name: &str, sets: &[&str]| {
+        let inst = instance(name);
+        let dir = out_dir(name);
+        let mon = spawn(&["ground", "monitor", "--headless", "--instance", &inst, "--seconds", "30"]);
+        std::thread::sleep(Duration::from_millis(500));
+        let mut args = vec!["launch", "--instance", &inst, "--out", dir.to_str().unwrap()];
+        for s in ["runtime.mode=realtime", "mission.duration_s=3"].iter().chain(sets) {
+            args.extend(["--set", s]);
+        }
+        wait_ok(spawn(&args), Duration::from_secs(60), "launch");
+        let out = wait_output(mon, Duration::from_secs(20));
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let last = text.lines().rfind(|l| l.starts_with("ground: ")).unwrap_or_default().to_string();
+        (last, text)
+    };
     let swapped = r#"robot.outputs.capture=["base.attitude", "base.target_offset", "arm.0", "arm.1", "joint.j8_dish_elevation", "joint.j7_mast_azimuth"]"#;
-    let mon = spawn(&["ground", "monitor", "--headless", "--instance", &inst, "--seconds", "30"]);
-    std::thread::sleep(Duration::from_millis(500));
-    let sets = ["--set", "runtime.mode=realtime", "--set", "mission.duration_s=3", "--set", swapped];
-    let l = spawn(&[&["launch", "--instance", &inst, "--out", dir.to_str().unwrap()][..], &sets].concat());
-    wait_ok(l, Duration::from_secs(60), "launch");
-    let out = wait_output(mon, Duration::from_secs(20));
-    let text = String::from_utf8_lossy(&out.stdout);
-    let last = text.lines().rfind(|l| l.starts_with("ground: ")).unwrap_or_default();
+    let (last, text) = watch("monmismatch", &[swapped]);
     assert!(
         last.starts_with("ground: MISMATCH: the flight flies a 14-DOF robot (layout ")
             && last.contains("this station's mission file a 14-DOF robot (layout ")
             && last.ends_with("CIF and names withheld"),
+        "{text}"
+    );
+    // The same robot, the mission file different only in its duration (the
+    // launch's 3 s, the monitor's default): its nominal is not the flight's.
+    let (last, text) = watch("monduration", &[]);
+    assert!(
+        last.starts_with("ground: MISMATCH: the flight flies mission file ") && last.ends_with("CIF withheld"),
         "{text}"
     );
 }

@@ -16,26 +16,16 @@
 //! adds and multiplies round as SSE2 does — so the result is bit for bit
 //! the same whichever runs.
 
-/// `out = Q x`, accumulated column by column (k = 0, 1, …), from 0.
-pub fn symmetric_times(q: &[f64], x: &[f64], out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU has AVX (checked just above).
-        return unsafe { avx::symmetric_times(q, x, out) };
-    }
-    times_sized(q, x, out)
-}
+reference::avx_dispatch!(
+    /// `out = Q x`, accumulated column by column (k = 0, 1, …), from 0.
+    pub fn symmetric_times = times_sized / avx_symmetric_times (q: &[f64], x: &[f64], out: &mut [f64])
+);
 
-/// `Q ← Q − b bᵀ` over both triangles: `b_r b_c` is the same product for
-/// (r, c) and (c, r), so Q stays exactly symmetric.
-pub fn downdate(q: &mut [f64], b: &[f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU has AVX (checked just above).
-        return unsafe { avx::downdate(q, b) };
-    }
-    downdate_sized(q, b)
-}
+reference::avx_dispatch!(
+    /// `Q ← Q − b bᵀ` over both triangles: `b_r b_c` is the same product for
+    /// (r, c) and (c, r), so Q stays exactly symmetric.
+    pub fn downdate = downdate_sized / avx_downdate (q: &mut [f64], b: &[f64])
+);
 
 /// What the diagonal pass found.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -61,48 +51,20 @@ pub const D_FLOOR: f64 = 1.0 / 65536.0;
 /// A variance this many times its cap is divergence (reset), not wind-up.
 pub const DIVERGENCE_FACTOR: f64 = 1e6;
 
-/// The updated diagonal, `P_kk = D_k² (Q_kk + R1_k/D_k² − b_k²)` for each
-/// k (`r1_t` holds R1_k/D_k²): Q_kk gets its drift (the downdate then only
-/// subtracts b bᵀ); a variance beyond [`DIVERGENCE_FACTOR`] × max(cap_k,
-/// R1_k), before or after, is divergence (a blown-up variance of an observed
-/// parameter comes out of the update small again, the difference of two
-/// huge numbers, so the one it went in with is checked too); one beyond its
-/// cap rescales `D_k ← D_k √(cap_k / P_kk)` and refreshes `r1_t[k]`.
-/// Computed for every k and selected where a cap binds, so the roots and
-/// divisions run four at a time; the values kept are the same operations.
-pub fn diagonal(q: &mut [f64], b: &[f64], cap: &[f64], r1: &[f64], r1_t: &mut [f64], d: &mut [f64]) -> Diagonal {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx") {
-        // SAFETY: the CPU has AVX (checked just above).
-        return unsafe { avx::diagonal(q, b, cap, r1, r1_t, d) };
-    }
-    diagonal_sized(q, b, cap, r1, r1_t, d)
-}
-
-#[cfg(target_arch = "x86_64")]
-mod avx {
-    use super::Diagonal;
-
-    #[target_feature(enable = "avx")]
-    pub(super) fn diagonal(
-        q: &mut [f64],
-        b: &[f64],
-        cap: &[f64],
-        r1: &[f64],
-        r1_t: &mut [f64],
-        d: &mut [f64],
-    ) -> Diagonal {
-        super::diagonal_sized(q, b, cap, r1, r1_t, d)
-    }
-    #[target_feature(enable = "avx")]
-    pub(super) fn symmetric_times(q: &[f64], x: &[f64], out: &mut [f64]) {
-        super::times_sized(q, x, out)
-    }
-    #[target_feature(enable = "avx")]
-    pub(super) fn downdate(q: &mut [f64], b: &[f64]) {
-        super::downdate_sized(q, b)
-    }
-}
+reference::avx_dispatch!(
+    /// The updated diagonal, `P_kk = D_k² (Q_kk + R1_k/D_k² − b_k²)` for each
+    /// k (`r1_t` holds R1_k/D_k²): Q_kk gets its drift (the downdate then only
+    /// subtracts b bᵀ); a variance beyond [`DIVERGENCE_FACTOR`] × max(cap_k,
+    /// R1_k), before or after, is divergence (a blown-up variance of an observed
+    /// parameter comes out of the update small again, the difference of two
+    /// huge numbers, so the one it went in with is checked too); one beyond its
+    /// cap rescales `D_k ← D_k √(cap_k / P_kk)` and refreshes `r1_t[k]`.
+    /// Computed for every k and selected where a cap binds, so the roots and
+    /// divisions run four at a time; the values kept are the same operations.
+    pub fn diagonal = diagonal_sized / avx_diagonal (
+        q: &mut [f64], b: &[f64], cap: &[f64], r1: &[f64], r1_t: &mut [f64], d: &mut [f64]
+    ) -> Diagonal
+);
 
 /// Calls `$f::<n>` for the sizes instantiated, `$any` otherwise.
 macro_rules! by_size {

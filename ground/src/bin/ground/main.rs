@@ -229,8 +229,12 @@ fn run(cli: Cli) -> Result<(), Error> {
                 Some(n) => n,
                 None => reference::PlannedMission::new(&cfg, &dir).map_err(bad)?.nominal.energy_j,
             };
-            let mission =
-                monitor::Mission { nominal_energy_j: Some(nominal), robot: layout.robot, labels: layout.labels() };
+            let mission = monitor::Mission {
+                nominal_energy_j: Some(nominal),
+                robot: layout.robot,
+                labels: layout.labels(),
+                mission_hash: reference::mission::mission_hash(&cfg),
+            };
             monitor::monitor(&cfg, link.as_ref(), headless, seconds, mission).map_err(failed)?;
             Ok(())
         }

@@ -22,6 +22,8 @@ pub struct Mission {
     pub robot: msgs::messages::RobotId,
     /// The outputs' names and units.
     pub labels: reference::layout::OutputLabels,
+    /// Its mission file's hash, which the flight's telemetry names.
+    pub mission_hash: u64,
 }
 
 /// `ground monitor`: the terminal view when stdout is a terminal and
@@ -39,6 +41,7 @@ pub fn monitor(
     st.nominal_energy_j = mission.nominal_energy_j;
     st.robot = Some(mission.robot);
     st.labels = Some(mission.labels);
+    st.mission_hash = Some(mission.mission_hash);
     let tui = !headless && std::io::stdout().is_terminal();
     // The terminal view commands (keys s, r, a + y) on board, and over a
     // link that carries telecommands (mutual TLS, or link.allow_insecure).
