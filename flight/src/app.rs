@@ -121,7 +121,7 @@ impl Link {
 reference::state_fields!(Link { frames, rejected, gaps, duplicates, last_seq } unsaved { robot });
 
 /// Warm restarts a report can list (later ones are counted in the last).
-pub const MAX_RESTARTS: usize = 16;
+pub(crate) const MAX_RESTARTS: usize = 16;
 
 /// Where the flight application's messages go.
 pub trait FlightPorts {
@@ -328,10 +328,6 @@ impl FlightApp {
     /// In SAFE (zero command), whatever the cause.
     pub fn is_safe(&self) -> bool {
         self.mode.is_safe()
-    }
-
-    pub fn mode(&self) -> FlightMode {
-        self.mode
     }
 
     /// The newest valid frame.

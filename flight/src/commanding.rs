@@ -15,7 +15,7 @@ use msgs::telecommand::{
 
 /// Senders the flight tracks sequence numbers for; a ninth is refused
 /// (`SENDERS_FULL`) rather than evicting one, which would reopen its replays.
-pub const MAX_SENDERS: usize = 8;
+pub(crate) const MAX_SENDERS: usize = 8;
 
 /// What an accepted command does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,7 +28,7 @@ pub enum Action {
 
 /// The flight's mode as the command rules see it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct ModeView {
+pub(crate) struct ModeView {
     /// SAFE because a command asked (until RESUME).
     pub commanded_safe: bool,
 }
@@ -74,7 +74,7 @@ impl CommandGate {
 
     /// Judge `tc` at mission time `now_s` in `mode`. An accepted command's
     /// sequence number is recorded; nothing else changes on a rejection.
-    pub fn judge(&mut self, tc: &Telecommand, now_s: f64, mode: ModeView) -> Verdict {
+    pub(crate) fn judge(&mut self, tc: &Telecommand, now_s: f64, mode: ModeView) -> Verdict {
         self.counters.received += 1;
         // The bucket first: a flood costs one comparison per command.
         if self.tokens < 1.0 {

@@ -129,7 +129,7 @@ pub enum ControllerError {
 }
 
 /// The control law on its estimator, one mission: its state is private,
-/// changed only by [`Controller::step`] and [`Controller::restart_after_gap`].
+/// changed only by [`Controller::step`] and `Controller::restart_after_gap`.
 pub struct Controller {
     /// The mission's outputs (the flight model's resolution of them).
     layout: Layout,
@@ -174,7 +174,7 @@ pub fn estimator_kind(cfg: &LaunchConfig) -> EstimatorKind {
 
 /// The model-free prior: each prominent gain kept only as its sign and
 /// power of ten, every other entry zero (no known coupling).
-pub fn magnitude_guess(gain: &MatN, prominent: &[Vec<usize>]) -> MatN {
+pub(crate) fn magnitude_guess(gain: &MatN, prominent: &[Vec<usize>]) -> MatN {
     let mut g = MatN::zeros();
     for (i, inputs) in prominent.iter().enumerate() {
         for &j in inputs {
@@ -304,7 +304,7 @@ impl Controller {
     /// estimator's histories from that frame (its estimate kept) and the
     /// law's internal state, instead of reading the jump across the gap as
     /// one period's response to the zero commands of SAFE.
-    pub fn restart_after_gap(&mut self) {
+    pub(crate) fn restart_after_gap(&mut self) {
         self.restart = true;
         self.navigation.reset();
         if let Some(p) = &mut self.pwpf {
@@ -437,7 +437,7 @@ impl Controller {
     }
 
     /// Runs on the flight model (no identified model).
-    pub fn model_based(&self) -> bool {
+    pub(crate) fn model_based(&self) -> bool {
         matches!(self.estimator, Estimator::Model(_))
     }
 
@@ -595,7 +595,7 @@ fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: 
 }
 
 /// Plant-convention `(q, v)` from a sensor frame.
-pub fn measurement_q(m: &Measurement) -> ([f64; N + 1], [f64; N]) {
+pub(crate) fn measurement_q(m: &Measurement) -> ([f64; N + 1], [f64; N]) {
     let mut q = [0.0; N + 1];
     q[0..3].copy_from_slice(&m.base_position_m);
     q[3..7].copy_from_slice(&m.base_quat_xyzw);

@@ -209,14 +209,14 @@ impl DirectModel {
 
     /// Replace the known couplings (non-prominent entries of T·`gain`),
     /// e.g. re-evaluated from the flight model at the current state.
-    pub fn set_couplings(&mut self, gain: &MatN) {
+    pub(crate) fn set_couplings(&mut self, gain: &MatN) {
         self.coupling = Self::coupling_of(&self.params, gain);
     }
 
     /// New priors for `outputs` (when they change meaning, e.g. the arms
     /// switching from joint angles to end-effector positions), restarting
     /// from the current `s` and last inputs `u`.
-    pub fn reprior(&mut self, outputs: &[usize], gain: &MatN, s: &VecN, u: &VecN) {
+    pub(crate) fn reprior(&mut self, outputs: &[usize], gain: &MatN, s: &VecN, u: &VecN) {
         let coupling = Self::coupling_of(&self.params, gain);
         for &i in outputs {
             let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
@@ -315,13 +315,13 @@ impl DirectModel {
     /// Output i's innovation variance less its differenced-sensor-noise
     /// part: white noise n on s makes Δs carry n(t) − n(t−1), variance 2σ²
     /// and lag-1 autocovariance −σ², so the rest is `var + 2·min(cov1, 0)`.
-    pub fn model_error_var(&self, i: usize) -> f64 {
+    pub(crate) fn model_error_var(&self, i: usize) -> f64 {
         (self.innovation_var[i] + 2.0 * self.innovation_cov1[i].min(0.0)).max(0.0)
     }
 
     /// Absolute bounds on each entry of `b1` (the last B̂1): `sigmas`·√P of
     /// an identified gain, `coupling_rel`·|entry| of a known coupling.
-    pub fn gain_bounds(&self, b1: &MatN, sigmas: f64, coupling_rel: f64, out: &mut MatN) {
+    pub(crate) fn gain_bounds(&self, b1: &MatN, sigmas: f64, coupling_rel: f64, out: &mut MatN) {
         *out = b1.abs() * coupling_rel;
         for (m, model) in self.models.iter().enumerate() {
             let i = self.output_of[m];

@@ -1,5 +1,5 @@
 //! The flight's mode: one state and its transitions in one `match`
-//! ([`FlightMode::next`]), decided once per cycle from the operator's
+//! (`FlightMode::next`), decided once per cycle from the operator's
 //! standing request ([`Request`]) and whether the sensors went stale.
 //!
 //! The cause that holds SAFE now, in priority order: an accepted ABORT,
@@ -23,7 +23,7 @@ use reference::state::{Reader, State, StateError, Writer};
 
 /// Why the flight is in SAFE.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SafeCause {
+pub(crate) enum SafeCause {
     /// No valid sensor frame for `runtime.stale_cycles` cycles.
     StaleSensors,
     /// A SAFE telecommand was accepted (until RESUME).
@@ -34,7 +34,7 @@ pub enum SafeCause {
 
 impl SafeCause {
     /// The `SAFE_ENTERED` event's code.
-    pub fn entered_code(self) -> &'static str {
+    pub(crate) fn entered_code(self) -> &'static str {
         match self {
             SafeCause::StaleSensors => "stale_sensors",
             SafeCause::Commanded => "commanded",
@@ -43,7 +43,7 @@ impl SafeCause {
     }
 
     /// The `SAFE_LEFT` event's code, when this cause was the last to hold SAFE.
-    pub fn left_code(self) -> &'static str {
+    pub(crate) fn left_code(self) -> &'static str {
         match self {
             SafeCause::Commanded | SafeCause::Abort => "resumed",
             SafeCause::StaleSensors => "sensors_back",
@@ -53,7 +53,7 @@ impl SafeCause {
 
 /// The flight's mode.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum FlightMode {
+pub(crate) enum FlightMode {
     /// The law flies the mission.
     #[default]
     Nominal,
@@ -74,14 +74,14 @@ pub enum Request {
 
 impl Request {
     /// A command holds the flight in SAFE (what the telecommand rules see).
-    pub fn holds_safe(self) -> bool {
+    pub(crate) fn holds_safe(self) -> bool {
         self != Request::None
     }
 }
 
 /// What a cycle's mode decision changed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Transition {
+pub(crate) enum Transition {
     /// No mode change (the cause of SAFE may have changed silently).
     Stay,
     /// NOMINAL → SAFE for this cause.

@@ -1,6 +1,6 @@
 //! Command shaping between a law and its actuators.
 //!
-//! * [`DeadZoneModulator`]: a servo outputs nothing for |u| below its input
+//! * `DeadZoneModulator`: a servo outputs nothing for |u| below its input
 //!   threshold, so a smooth small command (RSMC near the surface) would
 //!   never act. First-order sigma-delta modulation replaces a
 //!   sub-threshold command by threshold-sized pulses with the same running
@@ -13,7 +13,7 @@ use msgs::config::Pwpf as PwpfParams;
 use reference::types::{VecN, N};
 
 #[derive(Clone, Debug, Default)]
-pub struct DeadZoneModulator {
+pub(crate) struct DeadZoneModulator {
     /// Input threshold per actuator (0 = channel not modulated).
     pub threshold: VecN,
     acc: VecN,

@@ -12,7 +12,7 @@ use reference::outputs::{measured_outputs, tracking_errors};
 use reference::plan::Plan;
 use reference::VecN;
 
-pub struct MissionRecorder {
+pub(crate) struct MissionRecorder {
     pub metrics: Metrics,
     lambda: VecN,
     scenario: Scenario,
@@ -22,7 +22,7 @@ pub struct MissionRecorder {
 }
 
 /// A frame's end-effector distances to the plan's grasp points (capture, after release).
-pub fn ee_errors(plan: &Plan, m: &Measurement) -> Option<[f64; 2]> {
+pub(crate) fn ee_errors(plan: &Plan, m: &Measurement) -> Option<[f64; 2]> {
     match plan {
         Plan::Capture(p) if m.time_s >= p.t_release_s => {
             Some([0, 1].map(|i| (Vector3::from(m.ee_position_m[i]) - p.grasp_point(i, m.time_s)).norm()))
@@ -45,7 +45,7 @@ impl MissionRecorder {
 
     /// The cycle the controller just ran on `frame` (the frame it stepped on,
     /// or the truth at that instant).
-    pub fn record_cycle(&mut self, ctl: &Controller, frame: &Measurement) {
+    pub(crate) fn record_cycle(&mut self, ctl: &Controller, frame: &Measurement) {
         let cyc = &ctl.last();
         let (y, yd) = measured_outputs(frame, ctl.layout(), ctl.arm_outputs());
         let (e, ed) = tracking_errors(&y, &yd, &cyc.desired, ctl.layout());
@@ -56,7 +56,7 @@ impl MissionRecorder {
     }
 
     /// The outputs applied over that cycle. Returns false once diverged.
-    pub fn record_applied(&mut self, applied_mean: &[f64]) -> bool {
+    pub(crate) fn record_applied(&mut self, applied_mean: &[f64]) -> bool {
         if let Some((e, s)) = self.pending.take() {
             self.metrics.record(&e, &s, &VecN::from_column_slice(applied_mean));
         }
@@ -64,7 +64,7 @@ impl MissionRecorder {
     }
 
     /// The frame after the last cycle.
-    pub fn record_final(&mut self, ctl: &Controller, frame: &Measurement) {
+    pub(crate) fn record_final(&mut self, ctl: &Controller, frame: &Measurement) {
         if let Some(err) = ee_errors(ctl.plan(), frame) {
             self.metrics.record_ee(err, true);
         }

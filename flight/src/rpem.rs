@@ -34,7 +34,7 @@ use nalgebra::{DMatrix, DVector};
 /// Longest history kept per signal; orders are limited to fit.
 const H: usize = 10;
 /// Largest supported polynomial order (and nk).
-pub const MAX_ORDER: usize = 4;
+pub(crate) const MAX_ORDER: usize = 4;
 
 /// `[na nb nc nd nf nk]`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -240,7 +240,7 @@ pub struct Rpem {
     /// Updates rejected or shortened by the stability projection.
     pub projections: u64,
     /// Resets to the prior after divergence (non-finite θ or P, or a
-    /// variance beyond [`DIVERGENCE_FACTOR`] × its cap).
+    /// variance beyond `DIVERGENCE_FACTOR` × its cap).
     pub resets: u64,
     /// Updates after which some variance hit its cap (applied by the diagonal pass of the kernels).
     pub cap_events: u64,
@@ -251,8 +251,6 @@ pub struct Rpem {
     covariance_every: u32,
     since_covariance: u32,
 }
-
-pub use kernels::DIVERGENCE_FACTOR;
 
 impl Rpem {
     /// Parameters θ (layout above).
@@ -345,7 +343,7 @@ impl Rpem {
     }
 
     /// Variance of input j's first B coefficient (the one-step gain b1_j).
-    pub fn b1_variance(&self, j: usize) -> f64 {
+    pub(crate) fn b1_variance(&self, j: usize) -> f64 {
         self.variance(self.shape().off_b(j))
     }
 
@@ -649,7 +647,7 @@ impl Rpem {
     /// output `y_now` under inputs `u_now`, so the first predictions after
     /// the switch are not driven by a jump from zero.
     /// `r1` and the caps scale with the new prior's variances.
-    pub fn set_prior(&mut self, theta0: &DVector<f64>, p0: &DMatrix<f64>, y_now: f64, u_now: &[f64]) {
+    pub(crate) fn set_prior(&mut self, theta0: &DVector<f64>, p0: &DMatrix<f64>, y_now: f64, u_now: &[f64]) {
         for k in 0..p0.nrows() {
             let old = self.prior_p[(k, k)];
             let ratio = if old > 0.0 { p0[(k, k)] / old } else { 1.0 };
@@ -668,7 +666,7 @@ impl Rpem {
     /// Estimate kept, histories restarted as if the system had rested at
     /// `y_now` under `u_now`: after a gap in the data (SAFE), the first
     /// update must not read the jump across the gap as one step's response.
-    pub fn restart_history(&mut self, y_now: f64, u_now: &[f64]) {
+    pub(crate) fn restart_history(&mut self, y_now: f64, u_now: &[f64]) {
         self.y = Hist { raw: [y_now; H], filt: [y_now; H] };
         for (h, &u) in self.u.iter_mut().zip(u_now) {
             *h = Hist { raw: [u; H], filt: [u; H] };

@@ -60,7 +60,7 @@ pub fn switching_gain(m_inv: Option<&MatN>, f_bound: &VecN, d: &MatN, nu: &VecN,
 /// Δ = δB B̂⁻¹, so |Δ_ij| ≤ Σ_k delta_ik |B̂⁻¹_kj| — D = delta·|B̂⁻¹|, each
 /// D_ii at most `d_max` (< 1: the condition needs it). `None` if B̂ is
 /// singular.
-pub fn relative_uncertainty(delta: &MatN, b_est: &MatN, d_max: f64) -> Option<MatN> {
+pub(crate) fn relative_uncertainty(delta: &MatN, b_est: &MatN, d_max: f64) -> Option<MatN> {
     let inv = b_est.try_inverse()?;
     let mut d = delta * inv.abs();
     for i in 0..N {

@@ -23,7 +23,7 @@ pub struct TelemetryContext {
 
 /// The flight side's publishers; each numbers its messages from 0.
 #[derive(Clone, Copy, Debug)]
-pub enum FlightTopic {
+pub(crate) enum FlightTopic {
     Command = 0,
     Telemetry = 1,
     Event = 2,
@@ -33,7 +33,7 @@ pub enum FlightTopic {
 /// Headers of the flight side's messages. `sender_mono_ns` is stamped by
 /// the port that sends them (the flight process, or 0 in one process).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct FlightHeaders {
+pub(crate) struct FlightHeaders {
     next: [u64; 4],
     robot: RobotId,
 }

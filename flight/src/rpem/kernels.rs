@@ -18,18 +18,18 @@
 
 reference::avx_dispatch!(
     /// `out = Q x`, accumulated column by column (k = 0, 1, …), from 0.
-    pub fn symmetric_times = times_sized / avx_symmetric_times (q: &[f64], x: &[f64], out: &mut [f64])
+    pub(crate) fn symmetric_times = times_sized / avx_symmetric_times (q: &[f64], x: &[f64], out: &mut [f64])
 );
 
 reference::avx_dispatch!(
     /// `Q ← Q − b bᵀ` over both triangles: `b_r b_c` is the same product for
     /// (r, c) and (c, r), so Q stays exactly symmetric.
-    pub fn downdate = downdate_sized / avx_downdate (q: &mut [f64], b: &[f64])
+    pub(crate) fn downdate = downdate_sized / avx_downdate (q: &mut [f64], b: &[f64])
 );
 
 /// What the diagonal pass found.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Diagonal {
+pub(crate) struct Diagonal {
     /// A variance (before or after the update) beyond the divergence limit, or NaN.
     pub diverged: bool,
     /// Some variance reached its cap (its D_k shrunk).
@@ -47,9 +47,9 @@ impl Diagonal {
 }
 
 /// Below this, D is folded back into Q (Q's entries grow as D shrinks).
-pub const D_FLOOR: f64 = 1.0 / 65536.0;
+pub(crate) const D_FLOOR: f64 = 1.0 / 65536.0;
 /// A variance this many times its cap is divergence (reset), not wind-up.
-pub const DIVERGENCE_FACTOR: f64 = 1e6;
+pub(crate) const DIVERGENCE_FACTOR: f64 = 1e6;
 
 reference::avx_dispatch!(
     /// The updated diagonal, `P_kk = D_k² (Q_kk + R1_k/D_k² − b_k²)` for each
