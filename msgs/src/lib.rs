@@ -40,10 +40,11 @@ pub const EE_MAX: usize = 4;
 /// per-joint and per-end-effector buffer is sized from.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Dims {
-    /// Degrees of freedom, 6 + `joints`: outputs, actuators, `v`.
-    pub dof: usize,
-    pub joints: usize,
-    pub end_effectors: usize,
+    // Private: `Dims::new` is the only way in, so every `Dims` is within
+    // the capacities the messages' constructors rely on.
+    dof: usize,
+    joints: usize,
+    end_effectors: usize,
 }
 
 impl Dims {
@@ -60,6 +61,19 @@ impl Dims {
             return Err(format!("{end_effectors} end-effectors; the messages carry at most {EE_MAX} (msgs::EE_MAX)"));
         }
         Ok(Self { dof: N_BASE + joints, joints, end_effectors })
+    }
+
+    /// Degrees of freedom, 6 + joints: outputs, actuators, `v`.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    pub fn joints(&self) -> usize {
+        self.joints
+    }
+
+    pub fn end_effectors(&self) -> usize {
+        self.end_effectors
     }
 }
 

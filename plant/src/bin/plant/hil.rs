@@ -85,6 +85,8 @@ struct Bridge {
     start: Measurement,
     /// The mission's robot: HELLO names it, the rig's frames must carry it.
     robot: RobotId,
+    /// A zero command of its size (what END to a refused rig carries).
+    zero: ActuatorCommand,
     state: LinkState,
     started: Instant,
     stats: BridgeStats,
@@ -113,6 +115,8 @@ pub fn serve(
     sock.connect(rig).map_err(runtime::error::io("connecting the UDP socket to the rig"))?;
     sock.set_nonblocking(true).map_err(runtime::error::io("making the UDP socket non-blocking"))?;
     let commands: Sub<ActuatorCommand> = bus.subscriber(topic::COMMAND)?;
+    let dims =
+        robot.dims().ok_or_else(|| RuntimeError::Config(format!("the mission's robot id {robot:?} names no sizes")))?;
     let started = Instant::now();
     let mut b = Bridge {
         rig,
@@ -122,6 +126,7 @@ pub fn serve(
         command_ready: bus.listener(topic::COMMAND_READY)?,
         start: *start,
         robot,
+        zero: ActuatorCommand::zeroed(dims),
         state: LinkState::Connecting { last_hello: started - Duration::from_secs(1) },
         started,
         stats: BridgeStats::default(),
@@ -253,9 +258,9 @@ impl Bridge {
                         sim_time_s: f.header.sim_time_s,
                         sender_mono_ns: mono_ns(),
                     },
-                    command: ActuatorCommand::zeroed(self.robot.dims().expect("the mission's own id")).command,
                     mode: Mode::End.code(),
                     sensor_sequence: f.header.sequence,
+                    ..self.zero
                 };
                 self.send_command(&end);
                 return Err(RuntimeError::Protocol(why));
