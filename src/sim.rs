@@ -102,7 +102,8 @@ impl Lockstep {
 
     /// The plant integrates one control period under `command`, then the sensors are read.
     pub fn advance(&mut self, command: &VecN) -> Result<(), SimError> {
-        let u: [f64; N] = (*command).into();
+        let mut u = [0.0; N];
+        u.copy_from_slice(command);
         let applied = self.plant.advance_period(&u)?;
         self.measurement = self.plant.frame(&applied).measurement;
         Ok(())

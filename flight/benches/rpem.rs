@@ -5,6 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use flight::rpem::{Orders, Rpem};
 use nalgebra::{DMatrix, DVector};
+use reference::types::N;
 use std::hint::black_box;
 
 fn rpem(c: &mut Criterion) {
@@ -30,14 +31,14 @@ fn rpem(c: &mut Criterion) {
 
 fn input_solve(c: &mut Criterion) {
     // A diagonally dominant B̂1 with couplings, the shape the RPEM gives.
-    let b1 = reference::MatN::from_fn(|i, j| {
+    let b1 = reference::MatN::from_fn(N, |i, j| {
         if i == j {
             1.0 + 0.1 * i as f64
         } else {
             0.05 * ((i * 7 + j * 3) % 11) as f64 - 0.25
         }
     });
-    let r = reference::VecN::from_fn(|i, _| (i as f64 * 0.37).sin());
+    let r = reference::VecN::from_fn(N, |i| (i as f64 * 0.37).sin());
     c.bench_function("input_solve_14", |b| {
         b.iter(|| black_box(flight::controller::solve_input(black_box(&b1), black_box(&r), 1e-9)))
     });

@@ -21,7 +21,7 @@ use msgs::messages::{
 use msgs::summary::{FlightReport, Restart};
 use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand};
 use reference::output_model::OutputModel;
-use reference::types::N;
+use reference::types::VecN;
 use std::time::Instant;
 
 /// Largest |position| a frame may report (m): the mission volume.
@@ -175,7 +175,7 @@ pub struct FlightApp {
     resets_seen: u64,
     fallbacks_seen: msgs::summary::Fallbacks,
     /// The command really sent last (zeros in SAFE).
-    sent: [f64; N],
+    sent: VecN,
     cycle: u64,
     timing: bool,
     /// The law's step time in the last cycle (ns); None when none ran.
@@ -226,7 +226,7 @@ impl FlightApp {
             counters: LinkCounters::default(),
             resets_seen: 0,
             fallbacks_seen: Default::default(),
-            sent: [0.0; N],
+            sent: VecN::zeros(model_dims.dof()),
             cycle: 0,
             timing,
             law_ns: None,
@@ -357,7 +357,7 @@ impl FlightApp {
         ports.event(&Event::new(h, kind, code))
     }
 
-    fn command<P: FlightPorts>(&mut self, ports: &mut P, u: [f64; N], m: Mode) -> Result<(), P::Error> {
+    fn command<P: FlightPorts>(&mut self, ports: &mut P, u: VecN, m: Mode) -> Result<(), P::Error> {
         let header = self.headers.next(FlightTopic::Command, self.frame.header.sim_time_s);
         self.sent = u;
         let command = u.into();
@@ -426,7 +426,7 @@ impl FlightApp {
             Transition::Stay => {}
         }
         if self.mode.is_safe() {
-            self.command(ports, [0.0; N], Mode::Safe)?;
+            self.command(ports, self.sent.zeros_like(), Mode::Safe)?;
         } else if self.stale == 0 {
             self.law_cycle(ports)?;
         }
@@ -450,7 +450,7 @@ impl FlightApp {
         self.rec.record_cycle(&self.ctl, &self.frame.measurement);
         self.have_cycle = true;
         self.estimator_events(ports)?;
-        self.command(ports, u.into(), Mode::Normal)
+        self.command(ports, u, Mode::Normal)
     }
 
     /// How long the control law's step took in the last [`cycle`](Self::cycle)
@@ -587,7 +587,7 @@ impl FlightApp {
             self.frame = f;
         }
         self.rec.record_final(&self.ctl, &self.frame.measurement);
-        self.command(ports, [0.0; N], Mode::End)?;
+        self.command(ports, self.sent.zeros_like(), Mode::End)?;
         self.send_telemetry(ports, loop_stats)?;
         self.event(ports, EventKind::MissionEnd, "mission_end")?;
         let t = self.frame.header.sim_time_s;

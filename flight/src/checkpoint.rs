@@ -26,8 +26,9 @@ use reference::output_model::OutputModel;
 use reference::state::{Reader, State, StateError, Writer};
 
 /// The layout and the codec's version: a region of another version is refused.
-/// 3: the messages' arrays carry their lengths (schema 4).
-pub const VERSION: u32 = 3;
+/// 3: the messages' arrays carry their lengths (schema 4); 4: so do the
+/// flight's vectors and matrices (sized by the robot).
+pub const VERSION: u32 = 4;
 const MAGIC: [u8; 8] = *b"SFFRCKPT";
 /// Telecommands one journal entry holds (a cycle judges at most this many).
 pub const MAX_TELECOMMANDS: usize = 16;

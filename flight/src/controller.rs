@@ -2,17 +2,18 @@
 //! call per control cycle, no allocation.
 
 use crate::direct_model::{DirectModel, DirectModelParams};
-pub use crate::input_solve::solve_input;
+pub use crate::input_solve::{solve_input, InputSolve};
 use crate::rpem::{Orders, RpemError};
 use crate::sliding::switching_gain;
 use dynamics::coords::paper_from_state;
 use msgs::config::{ErpVariant, EstimatorKind, GainPrior, LaunchConfig, UncertaintySource};
 use msgs::Measurement;
+use reference::linalg::{Cholesky, Lu};
 use reference::output_model::{actuators_from_generalized, OutputModel};
 use reference::outputs::{measured_outputs, tracking_errors};
 use reference::plan::Plan;
 use reference::state::{Reader, State, StateError, Writer};
-use reference::types::{ArmOutputs, Desired, MatN, VecN, N, N_BASE};
+use reference::types::{ArmOutputs, Desired, MatN, VecN, N_BASE};
 use reference::Layout;
 
 /// Where f̂ and B̂ come from.
@@ -53,7 +54,7 @@ pub struct Cycle {
 impl Cycle {
     /// Before the first step: the plan's start, every figure zero.
     fn at_start(desired: Desired) -> Self {
-        let zero = VecN::zeros();
+        let zero = desired.q.zeros_like();
         Self {
             time_s: 0.0,
             desired,
@@ -97,8 +98,8 @@ pub struct Gains {
 impl Gains {
     pub fn from_config(cfg: &LaunchConfig) -> Self {
         let c = &cfg.control;
-        let mut d = MatN::from_element(c.d_offdiag);
-        for i in 0..N {
+        let mut d = MatN::from_element(c.lambda.len(), c.d_offdiag);
+        for i in 0..d.n() {
             d[(i, i)] = c.d_diag;
         }
         Self {
@@ -160,6 +161,8 @@ pub struct Controller {
     fallbacks: msgs::summary::Fallbacks,
     /// Between the frames and the law (`[flight.navigation]`; off = raw frames).
     navigation: crate::navigation::Navigation,
+    /// The input solve's factorization (scratch, refactored every cycle).
+    input_solve: InputSolve,
 }
 
 /// The estimator the law runs on: `mission.estimator`, except for a
@@ -175,7 +178,7 @@ pub fn estimator_kind(cfg: &LaunchConfig) -> EstimatorKind {
 /// The model-free prior: each prominent gain kept only as its sign and
 /// power of ten, every other entry zero (no known coupling).
 pub(crate) fn magnitude_guess(gain: &MatN, prominent: &[Vec<usize>]) -> MatN {
-    let mut g = MatN::zeros();
+    let mut g = gain.zeros_like();
     for (i, inputs) in prominent.iter().enumerate() {
         for &j in inputs {
             let x = gain[(i, j)];
@@ -189,7 +192,7 @@ pub(crate) fn magnitude_guess(gain: &MatN, prominent: &[Vec<usize>]) -> MatN {
 
 /// Actuator limits in actuator order.
 pub fn actuator_limits(cfg: &LaunchConfig) -> VecN {
-    VecN::from(cfg.actuators.limits())
+    VecN::from_column_slice(&cfg.actuators.limits())
 }
 
 /// The RPEM estimator with its prior input gains from the flight model,
@@ -201,19 +204,18 @@ fn rpem_estimator(
     plan: &Plan,
     initial: &Measurement,
 ) -> Result<Estimator, ControllerError> {
-    let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
-    let q = measurement_q(initial);
-    paper_from_state(&q.0, &q.1, &mut qp, &mut qdp);
-    let gain0 = flight_model.input_gain(&qp, &[0.0; N], ArmOutputs::Joints);
+    let (qp, qdp) = paper_state(initial);
+    let zero = qdp.zeros_like();
+    let gain0 = flight_model.input_gain(&qp, &zero, ArmOutputs::Joints);
     let release_gain = match plan {
         Plan::Capture(p) => {
             let tr = p.t_release_s;
-            let mut qr = [0.0; N];
+            let mut qr = zero;
             let c0 = p.target(tr) + p.rel_goal;
             qr[0..3].copy_from_slice(c0.as_slice());
             qr[3..6].copy_from_slice(p.euler_goal.as_slice());
-            qr[N_BASE..N].copy_from_slice(&p.home);
-            flight_model.input_gain(&qr, &[0.0; N], ArmOutputs::EndEffectors)
+            qr[N_BASE..].copy_from_slice(&p.home);
+            flight_model.input_gain(&qr, &zero, ArmOutputs::EndEffectors)
         }
         Plan::Sine(_) => gain0,
     };
@@ -245,11 +247,11 @@ fn rpem_estimator(
 
 /// Sigma-delta shaping of sub-threshold servo commands
 /// (`control.deadzone_modulation`); none on on-off base axes.
-fn deadzone_modulator(cfg: &LaunchConfig) -> Option<crate::modulation::DeadZoneModulator> {
+fn deadzone_modulator(cfg: &LaunchConfig, n: usize) -> Option<crate::modulation::DeadZoneModulator> {
     cfg.control.deadzone_modulation.then(|| {
         let a = &cfg.actuators;
         let onoff = cfg.mission.base_actuators == msgs::config::BaseActuators::Onoff;
-        crate::modulation::DeadZoneModulator::new(VecN::from_fn(|i, _| match i {
+        crate::modulation::DeadZoneModulator::new(VecN::from_fn(n, |i| match i {
             0..=5 if onoff => 0.0,
             0..=2 => a.base_force.threshold,
             3..=5 => a.base_moment.threshold,
@@ -276,6 +278,8 @@ impl Controller {
         };
         let period_s = cfg.control_period();
         Ok(Self {
+            modulator: deadzone_modulator(cfg, layout.dof),
+            input_solve: InputSolve::new(layout.dof),
             layout,
             gains: Gains::from_config(cfg),
             last: Cycle::at_start(plan.desired(0.0)),
@@ -283,7 +287,6 @@ impl Controller {
             estimator,
             period_s,
             limits: actuator_limits(cfg),
-            modulator: deadzone_modulator(cfg),
             pwpf: match cfg.actuators.onoff.rated() {
                 Some(rated) if cfg.flight.pwpf.enabled => {
                     Some(crate::modulation::Pwpf::new(&cfg.flight.pwpf, rated, period_s))
@@ -329,6 +332,7 @@ impl Controller {
             period_s: self.period_s,
             law: &mut *self.law,
             fallbacks: &mut self.fallbacks,
+            input_solve: &mut self.input_solve,
         };
         let out = match &mut self.estimator {
             Estimator::Rpem { model, release_gain, live } => {
@@ -376,7 +380,7 @@ impl Controller {
         let (e, ed) = tracking_errors(&y, &yd, &des, &self.layout);
         let s = ed + g.lambda.component_mul(&e);
         let law = &mut self.law;
-        let eta = VecN::from_fn(|i, _| law.eta(g, i, s[i]));
+        let eta = VecN::from_fn(s.len(), |i| law.eta(g, i, s[i]));
         let restart = std::mem::take(&mut self.restart);
         if switched || restart {
             law.reset();
@@ -390,7 +394,7 @@ impl Controller {
         if !command.iter().all(|x| x.is_finite()) {
             self.fallbacks.u_non_finite += 1;
         }
-        let command = VecN::from_fn(|i, _| {
+        let command = VecN::from_fn(command.len(), |i| {
             let x = command[i];
             if x.is_finite() {
                 x.clamp(-self.limits[i], self.limits[i])
@@ -484,6 +488,7 @@ struct LawContext<'a> {
     period_s: f64,
     law: &'a mut dyn crate::laws::ControlLaw,
     fallbacks: &'a mut msgs::summary::Fallbacks,
+    input_solve: &'a mut InputSolve,
 }
 
 /// RPEM + the law (docs/design/reference.md §4.3): the direct model updated on
@@ -500,7 +505,7 @@ fn rpem_command(
     first: bool,
 ) -> LawOutput {
     let (g, s, t_c) = (cx.gains, &x.s, cx.period_s);
-    let mut prediction_error = VecN::zeros();
+    let mut prediction_error = s.zeros_like();
     let u_prev = VecN::from_column_slice(&m.applied);
     if x.switched {
         model.reprior(&cx.layout.arm_rows, release_gain, s, &u_prev);
@@ -511,29 +516,28 @@ fn rpem_command(
         prediction_error = model.update(s, &u_prev, !x.switched);
     }
     if let Some(om) = live {
-        let (q, v) = measurement_q(m);
-        let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
-        paper_from_state(&q, &v, &mut qp, &mut qdp);
+        let (qp, qdp) = paper_state(m);
         model.set_couplings(&om.input_gain(&qp, &qdp, x.arms));
     }
-    let (s0, b1) = model.predict(s);
+    let s0 = model.predict(s);
+    let b1 = model.b1();
     // Equivalent output acceleration the plant needs: ν ≈ (s − ŝ0)/T.
     let nu = (s - s0) / t_c;
     // The fixed D unless this cycle estimated one.
     let mut d_diag = g.d.diagonal();
     let gain = match g.uncertainty {
         UncertaintySource::Fixed => {
-            let f = VecN::from_fn(|i, _| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
+            let f = VecN::from_fn(s.len(), |i| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
             switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &x.eta)
         }
         UncertaintySource::Estimated => {
             // Eq. (29) with this cycle's bounds: F from the innovation less
             // its sensor-noise part, D from the gains' covariance mapped
             // through B̂1⁻¹.
-            let f = VecN::from_fn(|i, _| g.f_bound[i].max(g.d_sigmas * model.model_error_var(i).sqrt() / t_c));
-            let mut delta = MatN::zeros();
-            model.gain_bounds(&b1, g.d_sigmas, g.coupling_rel, &mut delta);
-            match crate::sliding::relative_uncertainty(&delta, &b1, g.d_max) {
+            let f = VecN::from_fn(s.len(), |i| g.f_bound[i].max(g.d_sigmas * model.model_error_var(i).sqrt() / t_c));
+            let mut delta = b1.zeros_like();
+            model.gain_bounds(b1, g.d_sigmas, g.coupling_rel, &mut delta);
+            match crate::sliding::relative_uncertainty(&delta, b1, g.d_max) {
                 Some(d) => {
                     d_diag = d.diagonal();
                     switching_gain(crate::sliding::switching_inverse(&d).as_ref(), &f, &d, &nu, &x.eta)
@@ -549,11 +553,11 @@ fn rpem_command(
     let target = s - cx.law.robust_term(s, &gain.k, t_c) * t_c;
     let rhs = target - s0;
     LawOutput {
-        command: solve_input(&b1, &rhs, g.regularization),
+        command: cx.input_solve.solve(b1, &rhs, g.regularization),
         k: gain.k,
         fallback: gain.fallback,
         prediction_error,
-        b1_dominant: VecN::from_fn(|i, _| b1[(i, model.dominant[i])]),
+        b1_dominant: VecN::from_fn(s.len(), |i| b1[(i, model.dominant[i])]),
         d_diag,
     }
 }
@@ -562,48 +566,50 @@ fn rpem_command(
 /// Eq. (8), the law's output acceleration mapped back through them.
 fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: &SlidingState) -> LawOutput {
     let g = cx.gains;
-    let (q, v) = measurement_q(m);
-    let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
-    paper_from_state(&q, &v, &mut qp, &mut qdp);
+    let (qp, qdp) = paper_state(m);
     let (j, jdq) = om.output_jacobian(&qp, &qdp, x.arms);
     let (h, c) = om.paper_dynamics(&qp, &qdp);
-    let chol = h.cholesky();
-    let j_lu = j.lu();
+    let chol = Cholesky::new(&h);
+    let j_lu = Lu::new(&j);
     if chol.is_none() {
         cx.fallbacks.h_not_pd += 1;
     }
     // f̂: output acceleration with zero input.
-    let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(VecN::zeros);
-    let f_hat = jdq + j * qdd_free;
+    let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(|| c.zeros_like());
+    let f_hat = jdq + &j * qdd_free;
     let nu = x.des.qdd - g.lambda.component_mul(&x.ed) - f_hat;
     let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &x.eta);
     let w = cx.law.robust_term(&x.s, &gain.k, cx.period_s);
     let a_cmd = cx.law.output_acceleration(g, &x.des, &x.e, &x.ed, &w);
     let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(|| {
         cx.fallbacks.j_singular += 1;
-        VecN::zeros()
+        c.zeros_like()
     });
-    let q_gen = h * qdd + c;
+    let q_gen = &h * qdd + c;
     LawOutput {
         command: actuators_from_generalized(&qp, &q_gen),
         k: gain.k,
         fallback: gain.fallback,
-        prediction_error: VecN::zeros(),
-        b1_dominant: VecN::zeros(),
+        prediction_error: c.zeros_like(),
+        b1_dominant: c.zeros_like(),
         d_diag: g.d.diagonal(),
     }
 }
 
-/// Plant-convention `(q, v)` from a sensor frame.
-pub(crate) fn measurement_q(m: &Measurement) -> ([f64; N + 1], [f64; N]) {
-    let mut q = [0.0; N + 1];
+/// The paper's `(q_p, q̇_p)` (Eq. 7) from a sensor frame, through the
+/// plant's convention `(q, v)` (docs/design/robot.md, "Conventions").
+fn paper_state(m: &Measurement) -> (VecN, VecN) {
+    let joints = m.joint_angle_rad.len();
+    let mut q = [0.0; msgs::N_MAX + 1];
     q[0..3].copy_from_slice(&m.base_position_m);
     q[3..7].copy_from_slice(&m.base_quat_xyzw);
-    q[N_BASE + 1..].copy_from_slice(&m.joint_angle_rad);
-    let mut v = [0.0; N];
+    q[N_BASE + 1..N_BASE + 1 + joints].copy_from_slice(&m.joint_angle_rad);
+    let mut v = VecN::zeros(N_BASE + joints);
     v[0..6].copy_from_slice(&m.base_twist);
-    v[N_BASE..N].copy_from_slice(&m.joint_rate_radps);
-    (q, v)
+    v[N_BASE..].copy_from_slice(&m.joint_rate_radps);
+    let (mut qp, mut qdp) = (v.zeros_like(), v.zeros_like());
+    paper_from_state(&q[..N_BASE + 1 + joints], &v, &mut qp, &mut qdp);
+    (qp, qdp)
 }
 
 reference::state_fields!(Cycle {

@@ -17,7 +17,7 @@
 
 use crate::rpem::{Orders, Rpem, RpemError};
 use nalgebra::{DMatrix, DVector};
-use reference::types::{MatN, VecN, N};
+use reference::types::{MatN, VecN};
 
 pub use msgs::config::ModelStructure as Structure;
 
@@ -88,12 +88,13 @@ pub struct DirectModel {
     pub coupling: MatN,
     /// Per output, its dominant input: the prominent input of largest prior
     /// gain (the one whose identified gain is worth comparing to the truth).
-    pub dominant: [usize; N],
+    pub dominant: Vec<usize>,
     /// Per output, the model whose free response gives ŝ0_i: the only one
     /// (`per-output`) or the dominant pair's (`per-pair`).
-    pub primary: [usize; N],
+    pub primary: Vec<usize>,
     /// B̂1 of the last prediction (the prior's before the first): the
-    /// other pairs' gains a per-pair model takes off its output.
+    /// other pairs' gains a per-pair model takes off its output, and the
+    /// input gain the law solves with.
     b1_last: MatN,
     /// s(t) of the last cycle, for the increment.
     s_last: VecN,
@@ -110,11 +111,7 @@ impl DirectModel {
     /// each parameter's own scale squared (its prior magnitude, or the
     /// largest input gain of the output for the other input coefficients,
     /// or 1 for the others).
-    pub fn prior(
-        p: &DirectModelParams,
-        inputs: &[usize],
-        gain: &[f64; N],
-    ) -> (DVector<f64>, DMatrix<f64>, DVector<f64>) {
+    pub fn prior(p: &DirectModelParams, inputs: &[usize], gain: &[f64]) -> (DVector<f64>, DMatrix<f64>, DVector<f64>) {
         let o = p.orders;
         let n = o.n_params(inputs.len());
         let mut theta = DVector::zeros(n);
@@ -143,8 +140,9 @@ impl DirectModel {
     /// gain `gain`.
     pub fn new(params: DirectModelParams, gain: &MatN) -> Result<Self, RpemError> {
         let (mut models, mut output_of, mut inputs_of) = (Vec::new(), Vec::new(), Vec::new());
-        for i in 0..N {
-            let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
+        let n = gain.n();
+        for i in 0..n {
+            let row = VecN::from_fn(n, |j| gain[(i, j)]);
             let groups: Vec<Vec<usize>> = match params.structure {
                 Structure::PerOutput => vec![params.prominent[i].clone()],
                 Structure::PerPair => params.prominent[i].iter().map(|&j| vec![j]).collect(),
@@ -162,16 +160,16 @@ impl DirectModel {
         }
         let max_in = inputs_of.iter().map(Vec::len).max().unwrap_or(0);
         let coupling = Self::coupling_of(&params, gain);
-        let dominant = std::array::from_fn(|i| Self::dominant_of(&params.prominent[i], gain, i));
+        let dominant = (0..n).map(|i| Self::dominant_of(&params.prominent[i], gain, i)).collect();
         let mut me = Self {
             coupling,
             dominant,
-            primary: [0; N],
+            primary: vec![0; n],
             b1_last: gain * params.period_s,
-            s_last: VecN::zeros(),
-            innovation_var: VecN::from_element(params.r2),
-            innovation_cov1: VecN::zeros(),
-            e_last: VecN::zeros(),
+            s_last: VecN::zeros(n),
+            innovation_var: VecN::from_element(n, params.r2),
+            innovation_cov1: VecN::zeros(n),
+            e_last: VecN::zeros(n),
             stats: vec![Stats::default(); models.len()],
             models,
             output_of,
@@ -180,7 +178,7 @@ impl DirectModel {
             u_scratch: vec![0.0; max_in],
             b1_scratch: vec![0.0; max_in],
         };
-        for i in 0..N {
+        for i in 0..n {
             me.primary[i] = me.primary_of(i);
         }
         Ok(me)
@@ -219,10 +217,12 @@ impl DirectModel {
     pub(crate) fn reprior(&mut self, outputs: &[usize], gain: &MatN, s: &VecN, u: &VecN) {
         let coupling = Self::coupling_of(&self.params, gain);
         for &i in outputs {
-            let row: [f64; N] = std::array::from_fn(|j| gain[(i, j)]);
-            self.coupling.set_row(i, &coupling.row(i));
+            let row = VecN::from_fn(gain.n(), |j| gain[(i, j)]);
+            for j in 0..gain.n() {
+                self.coupling[(i, j)] = coupling[(i, j)];
+            }
             self.dominant[i] = Self::dominant_of(&self.params.prominent[i], gain, i);
-            for j in 0..N {
+            for j in 0..gain.n() {
                 self.b1_last[(i, j)] = gain[(i, j)] * self.params.period_s;
             }
             // The output restarts at rest in its new meaning: no increment.
@@ -261,9 +261,9 @@ impl DirectModel {
     /// every model and the statistics. Returns each output's prediction
     /// error (its primary model's).
     pub fn update(&mut self, s: &VecN, u_prev: &VecN, record: bool) -> VecN {
-        let mut eps = VecN::zeros();
+        let mut eps = s.zeros_like();
         let lam = self.params.variance_forgetting;
-        let known = self.coupling * u_prev;
+        let known = &self.coupling * u_prev;
         for m in 0..self.models.len() {
             let i = self.output_of[m];
             let inputs = &self.inputs_of[m];
@@ -292,11 +292,13 @@ impl DirectModel {
         eps
     }
 
-    /// `(ŝ0(t+1), B̂1)` from the current models and `s(t)`.
-    pub fn predict(&mut self, s: &VecN) -> (VecN, MatN) {
+    /// `ŝ0(t+1)` from the current models and `s(t)`; B̂1 then in
+    /// [`DirectModel::b1`].
+    pub fn predict(&mut self, s: &VecN) -> VecN {
         self.s_last = *s;
         let mut s0 = *s;
-        let mut b1 = self.coupling;
+        let b1 = &mut self.b1_last;
+        b1.copy_from(&self.coupling);
         for m in 0..self.models.len() {
             let i = self.output_of[m];
             let n_in = self.inputs_of[m].len();
@@ -308,8 +310,12 @@ impl DirectModel {
                 b1[(i, j)] = self.b1_scratch[q];
             }
         }
-        self.b1_last = b1;
-        (s0, b1)
+        s0
+    }
+
+    /// B̂1 of the last [`predict`](Self::predict) (the prior's before the first).
+    pub fn b1(&self) -> &MatN {
+        &self.b1_last
     }
 
     /// Output i's innovation variance less its differenced-sensor-noise

@@ -10,7 +10,7 @@
 //!   pulses of the rated thrust whose duty cycle follows it.
 
 use msgs::config::Pwpf as PwpfParams;
-use reference::types::{VecN, N};
+use reference::types::VecN;
 
 #[derive(Clone, Debug, Default)]
 pub(crate) struct DeadZoneModulator {
@@ -21,13 +21,13 @@ pub(crate) struct DeadZoneModulator {
 
 impl DeadZoneModulator {
     pub fn new(threshold: VecN) -> Self {
-        Self { threshold, acc: VecN::zeros() }
+        Self { acc: threshold.zeros_like(), threshold }
     }
 
     /// The command to send for the wanted `u`.
     pub fn shape(&mut self, u: &VecN) -> VecN {
         let mut out = *u;
-        for i in 0..N {
+        for i in 0..u.len() {
             let th = self.threshold[i];
             if th <= 0.0 {
                 continue;
@@ -116,6 +116,7 @@ reference::state_fields!(Pwpf { f, y } unsaved { amplitude, km, alpha, on, off }
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use reference::types::N;
 
     fn pwpf() -> Pwpf {
         Pwpf::new(&PwpfParams { enabled: true, ..PwpfParams::default() }, [2.0, 1.0, 1.0, 0.5, 0.5, 0.5], 0.004)
@@ -131,7 +132,7 @@ mod tests {
         fn the_pulses_mean_follows_the_command(frac in 0.2f64..0.9, sign in prop::bool::ANY, joint in -5.0f64..5.0) {
             let mean_of = |frac: f64| -> Result<[f64; 6], TestCaseError> {
                 let mut m = pwpf();
-                let mut u = VecN::zeros();
+                let mut u = VecN::zeros(N);
                 for k in 0..6 {
                     u[k] = if sign { frac } else { -frac } * m.amplitude[k];
                 }
@@ -161,23 +162,23 @@ mod tests {
     #[test]
     fn nothing_fires_below_the_dead_zone() {
         let mut m = pwpf();
-        let mut u = VecN::zeros();
+        let mut u = VecN::zeros(N);
         u[0] = 0.9 * 0.45 * 2.0 / 4.5;
         assert!((0..10_000).all(|_| m.shape(&u)[0] == 0.0));
         u[0] = 1.5;
         assert!((0..100).any(|_| m.shape(&u)[0] == 2.0));
         m.reset();
-        assert_eq!(m.shape(&VecN::zeros())[0], 0.0);
+        assert_eq!(m.shape(&VecN::zeros(N))[0], 0.0);
     }
 
     #[test]
     fn sub_threshold_commands_keep_their_mean() {
-        let mut m = DeadZoneModulator::new(VecN::from_element(4e-4));
-        let mut u = VecN::zeros();
+        let mut m = DeadZoneModulator::new(VecN::from_element(N, 4e-4));
+        let mut u = VecN::zeros(N);
         u[0] = 1e-4;
         u[1] = -2.5e-4;
         u[2] = 1e-3; // above threshold: unchanged
-        let mut sum = VecN::zeros();
+        let mut sum = VecN::zeros(N);
         for _ in 0..10_000 {
             let o = m.shape(&u);
             assert!(o[0] == 0.0 || (o[0].abs() - 4e-4).abs() < 1e-18);

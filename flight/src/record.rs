@@ -34,7 +34,7 @@ pub(crate) fn ee_errors(plan: &Plan, m: &Measurement) -> Option<[f64; 2]> {
 impl MissionRecorder {
     pub fn new(cfg: &LaunchConfig, cycles: usize, timing: bool) -> Self {
         Self {
-            metrics: Metrics::new(1.0).with_s_act(&cfg.control.s_act),
+            metrics: Metrics::new(cfg.control.s_act.len(), 1.0).with_s_act(&cfg.control.s_act),
             lambda: VecN::from_column_slice(&cfg.control.lambda),
             scenario: cfg.mission.scenario,
             settle_t: cfg.capture.settled_s(),

@@ -2,7 +2,7 @@
 //! switching gain K from the MIMO sliding condition.
 
 use msgs::config::ErpVariant;
-use reference::types::{MatN, VecN, N};
+use reference::types::{MatN, VecN};
 
 /// RSMC's reaching gain by the Etta Regulating Procedure: Eq. (30)
 /// `η0 |1 − e^{−|s|}|` inside the activity margin `|s| < s*_act`, η0
@@ -29,7 +29,7 @@ pub struct Gain {
 /// offdiag(D)`, or `None` if M is singular.
 pub fn switching_inverse(d: &MatN) -> Option<MatN> {
     let mut m = -d;
-    for i in 0..N {
+    for i in 0..d.n() {
         m[(i, i)] = 1.0 - d[(i, i)];
     }
     m.try_inverse()
@@ -47,7 +47,7 @@ pub fn switching_gain(m_inv: Option<&MatN>, f_bound: &VecN, d: &MatN, nu: &VecN,
             return Gain { k, fallback: false };
         }
     }
-    for i in 0..N {
+    for i in 0..d.n() {
         let denom = (1.0 - d[(i, i)]).max(1e-3);
         rhs[i] = (f_bound[i] + d[(i, i)] * nu[i].abs() + eta[i]) / denom;
     }
@@ -63,7 +63,7 @@ pub fn switching_gain(m_inv: Option<&MatN>, f_bound: &VecN, d: &MatN, nu: &VecN,
 pub(crate) fn relative_uncertainty(delta: &MatN, b_est: &MatN, d_max: f64) -> Option<MatN> {
     let inv = b_est.try_inverse()?;
     let mut d = delta * inv.abs();
-    for i in 0..N {
+    for i in 0..d.n() {
         d[(i, i)] = d[(i, i)].min(d_max);
     }
     d.iter().all(|x| x.is_finite()).then_some(d)
@@ -73,6 +73,7 @@ pub(crate) fn relative_uncertainty(delta: &MatN, b_est: &MatN, d_max: f64) -> Op
 mod tests {
     use super::*;
     use proptest::prelude::*;
+    use reference::types::N;
 
     proptest! {
         /// K satisfies the sliding condition for random admissible
@@ -84,18 +85,18 @@ mod tests {
             x in prop::collection::vec(-1.0f64..1.0, 4 * N + N * N),
             dd in 0.0f64..0.2, doff in 0.0f64..0.02,
         ) {
-            let mut d = MatN::from_element(doff);
+            let mut d = MatN::from_element(N, doff);
             for i in 0..N { d[(i, i)] = dd; }
-            let f = VecN::from_fn(|i, _| 0.1 * x[i].abs());
-            let nu = VecN::from_fn(|i, _| x[N + i]);
-            let eta_v = VecN::from_fn(|i, _| 0.05 + 0.05 * x[2 * N + i].abs());
+            let f = VecN::from_fn(N, |i| 0.1 * x[i].abs());
+            let nu = VecN::from_fn(N, |i| x[N + i]);
+            let eta_v = VecN::from_fn(N, |i| 0.05 + 0.05 * x[2 * N + i].abs());
             let g = switching_gain(switching_inverse(&d).as_ref(), &f, &d, &nu, &eta_v);
             prop_assert!(!g.fallback);
-            let s = VecN::from_fn(|i, _| x[3 * N + i]);
-            let delta = MatN::from_fn(|i, j| d[(i, j)] * x[4 * N + i * N + j]);
-            let f_err = VecN::from_fn(|i, _| f[i] * x[(i + 5) % N].signum() * x[(i + 7) % N].abs());
+            let s = VecN::from_fn(N, |i| x[3 * N + i]);
+            let delta = MatN::from_fn(N, |i, j| d[(i, j)] * x[4 * N + i * N + j]);
+            let f_err = VecN::from_fn(N, |i| f[i] * x[(i + 5) % N].signum() * x[(i + 7) % N].abs());
             let ksgn = g.k.component_mul(&s.map(sgn));
-            let sdot = f_err + delta * (nu - ksgn) - ksgn;
+            let sdot = f_err + &delta * (nu - ksgn) - ksgn;
             for i in 0..N {
                 prop_assert!(s[i] * sdot[i] <= -eta_v[i] * s[i].abs() + 1e-12, "output {i}");
             }
@@ -110,11 +111,11 @@ mod tests {
             x in prop::collection::vec(-1.0f64..1.0, 3 * N * N),
             scale in 1e-6f64..1e3,
         ) {
-            let b = MatN::from_fn(|i, j| scale * (if i == j { 4.0 } else { 0.0 } + x[i * N + j]));
-            let delta = MatN::from_fn(|i, j| 0.01 * scale * x[N * N + i * N + j].abs());
-            let db = MatN::from_fn(|i, j| delta[(i, j)] * x[2 * N * N + i * N + j]);
+            let b = MatN::from_fn(N, |i, j| scale * (if i == j { 4.0 } else { 0.0 } + x[i * N + j]));
+            let delta = MatN::from_fn(N, |i, j| 0.01 * scale * x[N * N + i * N + j].abs());
+            let db = MatN::from_fn(N, |i, j| delta[(i, j)] * x[2 * N * N + i * N + j]);
             let d = relative_uncertainty(&delta, &b, 1e9).expect("B̂ invertible");
-            let rel = db * b.try_inverse().unwrap();
+            let rel = &db * b.try_inverse().unwrap();
             for i in 0..N {
                 for j in 0..N {
                     prop_assert!(rel[(i, j)].abs() <= d[(i, j)] * (1.0 + 1e-9) + 1e-15, "({i}, {j})");
@@ -127,7 +128,7 @@ mod tests {
 
     #[test]
     fn estimated_d_needs_an_invertible_gain() {
-        assert!(relative_uncertainty(&MatN::from_element(0.1), &MatN::zeros(), 0.9).is_none());
+        assert!(relative_uncertainty(&MatN::from_element(N, 0.1), &MatN::zeros(N), 0.9).is_none());
     }
 
     fn sgn(x: f64) -> f64 {

@@ -6,7 +6,7 @@ use crate::record::ee_errors;
 use msgs::config::{LaunchConfig, Scenario};
 use msgs::messages::{Header, LoopStats, Phase, RobotId, SensorFrame, Telemetry, SCHEMA_VERSION};
 use msgs::{Bounded, N_MAX};
-use reference::types::N;
+use reference::types::VecN;
 
 /// What the telemetry needs beyond the controller and the frame: constant
 /// per mission.
@@ -99,7 +99,7 @@ pub struct LinkCounters {
 #[derive(Clone, Copy, Debug)]
 pub struct Sent {
     /// The command (zeros in SAFE), actuator order.
-    pub command: [f64; N],
+    pub command: VecN,
     pub safe: bool,
 }
 
@@ -115,12 +115,12 @@ pub fn telemetry(
     loop_stats: LoopStats,
 ) -> Telemetry {
     let c = &ctl.last();
-    let a = |v: &reference::VecN| -> Bounded<f64, N_MAX> { <[f64; N]>::from(*v).into() };
-    let mut rpem_a1 = [0.0; N];
-    let mut rpem_b0 = [0.0; N];
+    let a = |v: &VecN| -> Bounded<f64, N_MAX> { (*v).into() };
+    let mut rpem_a1 = c.y.zeros_like();
+    let mut rpem_b0 = c.y.zeros_like();
     let resets = match &ctl.estimator() {
         Estimator::Rpem { model, .. } => {
-            for i in 0..N {
+            for i in 0..c.y.len() {
                 rpem_a1[i] = model.models[model.primary[i]].a().first().copied().unwrap_or(0.0);
                 rpem_b0[i] = c.b1_dominant[i];
             }

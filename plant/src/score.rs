@@ -15,7 +15,7 @@ use crate::sensors::SensorModel;
 use crate::truth::Truth;
 use msgs::config::{LaunchConfig, Scenario, Sensors};
 use msgs::summary::TruthTracking;
-use msgs::{Measurement, N};
+use msgs::Measurement;
 use reference::metrics::Metrics;
 use reference::output_model::OutputModel;
 use reference::outputs::{measured_outputs, tracking_errors};
@@ -55,7 +55,7 @@ impl TruthScore {
             plan: None,
             target: reference::target_fit::TargetTracker::for_mission(cfg),
             grasp_axis: nalgebra::Vector3::y(),
-            metrics: Metrics::new(DIVERGENCE_LIMIT),
+            metrics: Metrics::new(cfg.control.lambda.len(), DIVERGENCE_LIMIT),
             pending: None,
             cfg: cfg.clone(),
         }
@@ -129,15 +129,16 @@ impl TrueGain {
         let t = cfg.control_period();
         Ok(Self {
             model: reference::robot::output_model(cfg, truth_model)?,
-            factor: VecN::from_fn(|i, _| t * (1.0 + cfg.control.lambda[i] * t / 2.0)),
+            factor: VecN::from_fn(cfg.control.lambda.len(), |i| t * (1.0 + cfg.control.lambda[i] * t / 2.0)),
         })
     }
 
     /// The gain matrix now, for the arms' current output meaning.
     pub fn at(&mut self, truth: &Truth, arms: reference::ArmOutputs) -> reference::MatN {
-        let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
+        let n = self.model.dof();
+        let (mut qp, mut qdp) = (VecN::zeros(n), VecN::zeros(n));
         dynamics::coords::paper_from_state(truth.state.q.as_slice(), truth.state.v.as_slice(), &mut qp, &mut qdp);
         let g = self.model.input_gain(&qp, &qdp, arms);
-        reference::MatN::from_fn(|i, j| self.factor[i] * g[(i, j)])
+        reference::MatN::from_fn(n, |i, j| self.factor[i] * g[(i, j)])
     }
 }

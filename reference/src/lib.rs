@@ -6,7 +6,9 @@
 //! against the same reference rebuilt from the frames it sent, so a change
 //! here moves both sides together.
 //!
-//! * [`types`]: the output / actuator vector types and dimensions.
+//! * [`dense`]: vectors and matrices over the robot's n (fixed capacity,
+//!   bit for bit nalgebra's arithmetic).
+//! * [`types`]: the desired outputs and the arms' output kind.
 //! * [`quintic`]: the smooth 0 → 1 blends the plans are made of.
 //! * [`plan`]: the scenarios' desired outputs, analytic derivatives
 //!   (docs/design/reference.md §4.4).
@@ -16,7 +18,7 @@
 //!   which rows of q̂ each entry fills (docs/design/robot.md §3).
 //! * [`outputs`]: measured outputs and tracking errors (§4.1).
 //! * [`output_model`]: the explicit model J_q̂, H, C of Eq. (8).
-//! * [`linalg`]: 14 × 14 LU, Cholesky and Gram products, bit for bit
+//! * [`linalg`]: n × n LU, Cholesky and Gram products, bit for bit
 //!   nalgebra's, on fixed arrays.
 //! * [`robot`]: the robot a mission file describes, and the flight's
 //!   mismatched copy of it.
@@ -27,6 +29,7 @@
 //! * [`metrics`]: the figures of merit (§4.5).
 //! * [`state`]: the codec of the flight's warm-restart checkpoints.
 
+pub mod dense;
 pub mod layout;
 pub mod linalg;
 pub mod metrics;

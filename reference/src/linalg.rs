@@ -1,4 +1,4 @@
-//! 14 × 14 dense linear algebra on fixed arrays, each routine doing the
+//! n × n dense linear algebra on [`MatN`], each routine doing the
 //! operations of its nalgebra counterpart in nalgebra's order, so that its
 //! result is nalgebra's bit for bit (the tests below hold each to it):
 //!
@@ -9,18 +9,12 @@
 //! Without nalgebra's generic views' index arithmetic and copies, and
 //! compiled for AVX where the CPU has it: AVX without FMA rounds every
 //! operation as SSE2 does, so the dispatch changes speed, not results.
-//! They serve the hot paths that solve 14 × 14 systems many times: the
+//! They serve the hot paths that solve n × n systems many times: the
 //! flight's input solve every control period and the nominal's inverse
 //! kinematics at every sample of the plan.
 
-use crate::types::{MatN, VecN, N};
-
-/// Column-major copy: `m[c][r]`.
-type Cols = [[f64; N]; N];
-
-fn columns(a: &MatN) -> Cols {
-    std::array::from_fn(|c| std::array::from_fn(|r| a[(r, c)]))
-}
+use crate::types::{MatN, VecN};
+use msgs::N_MAX;
 
 /// `fn $name`: `$plain` compiled once more for AVX (as `$avx`) and that
 /// copy run where the CPU has AVX (the flight's RPEM kernels use it too).
@@ -52,9 +46,9 @@ macro_rules! avx_dispatch {
 /// above it), P the row swaps in order.
 #[derive(Clone, Debug)]
 pub struct Lu {
-    lu: Cols,
+    lu: MatN,
     /// Row swaps `(i, pivot row)`, the first `n_swaps` of them.
-    swaps: [(usize, usize); N],
+    swaps: [(usize, usize); N_MAX],
     n_swaps: usize,
 }
 
@@ -64,83 +58,100 @@ impl Lu {
     /// the whole matrix, the column below scaled by 1/pivot, the rest
     /// updated `a_rc ← a_rc − a_ic l_r`.
     pub fn new(a: &MatN) -> Self {
-        lu(a)
+        let mut lu = Self { lu: a.zeros_like(), swaps: [(0, 0); N_MAX], n_swaps: 0 };
+        lu.refactor(a);
+        lu
+    }
+
+    /// Factor `a` in this one's storage: `n²` entries copied, not the
+    /// capacity (the flight's input solve, every control period).
+    pub fn refactor(&mut self, a: &MatN) {
+        lu_into(self, a);
     }
 
     /// `U_ii`, the pivots.
-    pub fn u_diagonal(&self) -> [f64; N] {
-        std::array::from_fn(|i| self.lu[i][i])
+    pub fn u_diagonal(&self) -> VecN {
+        self.lu.diagonal()
     }
 
     /// `x` with `A x = b`: the swaps, then L and U substituted; None when a
     /// pivot is zero.
     pub fn solve(&self, b: &VecN) -> Option<VecN> {
-        let mut x: [f64; N] = std::array::from_fn(|i| b[i]);
+        let n = self.lu.n();
+        assert_eq!(b.len(), n, "a {n} × {n} system with {} right-hand entries", b.len());
+        let mut x = *b;
         for &(i, p) in &self.swaps[..self.n_swaps] {
             x.swap(i, p);
         }
-        for i in 0..N - 1 {
+        for i in 0..n.saturating_sub(1) {
             let coeff = x[i];
-            for r in i + 1..N {
-                x[r] -= coeff * self.lu[i][r];
+            let l = self.lu.column(i);
+            for r in i + 1..n {
+                x[r] -= coeff * l[r];
             }
         }
-        for i in (0..N).rev() {
-            let diag = self.lu[i][i];
+        for i in (0..n).rev() {
+            let u = self.lu.column(i);
+            let diag = u[i];
             if diag == 0.0 {
                 return None;
             }
             let coeff = x[i] / diag;
             x[i] = coeff;
             for r in 0..i {
-                x[r] -= coeff * self.lu[i][r];
+                x[r] -= coeff * u[r];
             }
         }
-        Some(VecN::from_column_slice(&x))
+        Some(x)
     }
 }
 
-avx_dispatch!(fn lu = lu_factor / avx_lu (a: &MatN) -> Lu);
+avx_dispatch!(fn lu_into = lu_factor / avx_lu (out: &mut Lu, a: &MatN));
 
 #[inline(always)]
-fn lu_factor(a: &MatN) -> Lu {
-    let mut lu = columns(a);
-    let (mut swaps, mut n_swaps) = ([(0, 0); N], 0);
-    for i in 0..N {
-        let piv = pivot_row(&lu[i], i);
-        let diag = lu[i][piv];
+fn lu_factor(out: &mut Lu, a: &MatN) {
+    let n = a.n();
+    if out.lu.n() == n {
+        out.lu.copy_from(a);
+    } else {
+        out.lu = *a;
+    }
+    let Lu { lu, swaps, n_swaps } = out;
+    *n_swaps = 0;
+    for i in 0..n {
+        let piv = pivot_row(lu.column(i), i);
+        let diag = lu[(piv, i)];
         if diag == 0.0 {
             continue;
         }
         if piv != i {
-            swaps[n_swaps] = (i, piv);
-            n_swaps += 1;
-            for col in &mut lu[..=i] {
-                col.swap(i, piv);
+            swaps[*n_swaps] = (i, piv);
+            *n_swaps += 1;
+            for c in 0..=i {
+                lu.column_mut(c).swap(i, piv);
             }
         }
         let inv_diag = 1.0 / diag;
-        let (done, rest) = lu.split_at_mut(i + 1);
-        let l = &mut done[i];
+        let (done, rest) = lu.as_mut_slice().split_at_mut((i + 1) * n);
+        let l = &mut done[i * n..];
         for x in &mut l[i + 1..] {
             *x *= inv_diag;
         }
-        for col in rest {
+        for col in rest.chunks_exact_mut(n) {
             if piv != i {
                 col.swap(i, piv);
             }
             let p = col[i];
-            for r in i + 1..N {
+            for r in i + 1..n {
                 col[r] -= p * l[r];
             }
         }
     }
-    Lu { lu, swaps, n_swaps }
 }
 
 /// The first row `r ≥ i` of largest |col[r]| (NaN never wins).
 #[inline(always)]
-fn pivot_row(col: &[f64; N], i: usize) -> usize {
+fn pivot_row(col: &[f64], i: usize) -> usize {
     let (mut best, mut max) = (i, col[i].abs());
     for (r, x) in col.iter().enumerate().skip(i + 1) {
         if x.abs() > max {
@@ -154,7 +165,7 @@ fn pivot_row(col: &[f64; N], i: usize) -> usize {
 /// read): L on and below the diagonal of `l`.
 #[derive(Clone, Debug)]
 pub struct Cholesky {
-    l: Cols,
+    l: MatN,
 }
 
 impl Cholesky {
@@ -167,20 +178,33 @@ impl Cholesky {
 
     /// `x` with `A x = b`: `L y = b` forward, then `Lᵀ x = y` backward.
     pub fn solve(&self, b: &VecN) -> VecN {
-        let l = &self.l;
-        let mut x: [f64; N] = std::array::from_fn(|i| b[i]);
-        for i in 0..N {
-            let coeff = x[i] / l[i][i];
+        let (l, n) = (&self.l, self.l.n());
+        assert_eq!(b.len(), n, "a {n} × {n} system with {} right-hand entries", b.len());
+        let mut x = *b;
+        for i in 0..n {
+            let col = l.column(i);
+            let coeff = x[i] / col[i];
             x[i] = coeff;
-            for r in i + 1..N {
-                x[r] += -coeff * l[i][r];
+            for r in i + 1..n {
+                x[r] += -coeff * col[r];
             }
         }
-        for i in (0..N).rev() {
-            let dot = unrolled_dot(&l[i][i + 1..], &x[i + 1..]);
-            x[i] = (x[i] - dot) / l[i][i];
+        for i in (0..n).rev() {
+            let col = l.column(i);
+            let dot = unrolled_dot(&col[i + 1..], &x[i + 1..]);
+            x[i] = (x[i] - dot) / col[i];
         }
-        VecN::from_column_slice(&x)
+        x
+    }
+
+    /// `X` with `A X = B`, column by column (nalgebra's matrix solve).
+    pub fn solve_matrix(&self, b: &MatN) -> MatN {
+        let mut x = *b;
+        for j in 0..b.n() {
+            let col = self.solve(&VecN::from_column_slice(b.column(j)));
+            x.column_mut(j).copy_from_slice(&col);
+        }
+        x
     }
 }
 
@@ -188,13 +212,14 @@ avx_dispatch!(fn cholesky = cholesky_factor / avx_cholesky (a: &MatN) -> Option<
 
 #[inline(always)]
 fn cholesky_factor(a: &MatN) -> Option<Cholesky> {
-    let mut l = columns(a);
-    for j in 0..N {
-        let (done, rest) = l.split_at_mut(j);
-        let col = &mut rest[0];
-        for k in done.iter() {
+    let n = a.n();
+    let mut l = *a;
+    for j in 0..n {
+        let (done, rest) = l.as_mut_slice().split_at_mut(j * n);
+        let col = &mut rest[..n];
+        for k in done.chunks_exact(n) {
             let factor = -k[j];
-            for r in j..N {
+            for r in j..n {
                 col[r] += factor * k[r];
             }
         }
@@ -234,21 +259,25 @@ fn unrolled_dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 avx_dispatch!(
-    /// `Aᵀ A` (N × N), each entry summed over the rows of A in order, as
+    /// `Aᵀ A` (n × n), each entry summed over the rows of A in order, as
     /// nalgebra's product of two fixed-size matrices sums it.
     pub fn gram = gram_plain / avx_gram (a: &MatN) -> MatN
 );
 
 #[inline(always)]
 fn gram_plain(a: &MatN) -> MatN {
-    let cols = columns(a);
-    let mut out = MatN::zeros();
-    for (c, col_c) in cols.iter().enumerate() {
+    let n = a.n();
+    let mut out = a.zeros_like();
+    let mut y = VecN::zeros(n);
+    for c in 0..n {
+        let col_c = a.column(c);
         // Column c of AᵀA is Σ_k (row k of A)ᵀ a_kc, accumulated over k.
-        let mut y: [f64; N] = std::array::from_fn(|i| cols[i][0] * col_c[0]);
-        for k in 1..N {
-            for i in 0..N {
-                y[i] += cols[i][k] * col_c[k];
+        for (i, yi) in y.iter_mut().enumerate() {
+            *yi = a.column(i)[0] * col_c[0];
+        }
+        for k in 1..n {
+            for (i, yi) in y.iter_mut().enumerate() {
+                *yi += a.column(i)[k] * col_c[k];
             }
         }
         out.column_mut(c).copy_from_slice(&y);
@@ -258,39 +287,49 @@ fn gram_plain(a: &MatN) -> MatN {
 
 /// `Aᵀ b`, each entry summed over the rows of A in order (nalgebra's).
 pub fn transpose_times(a: &MatN, b: &VecN) -> VecN {
-    VecN::from_fn(|i, _| {
+    let n = a.n();
+    VecN::from_fn(n, |i| {
         let col = a.column(i);
-        (1..N).fold(col[0] * b[0], |s, k| col[k] * b[k] + s)
+        (1..n).fold(col[0] * b[0], |s, k| col[k] * b[k] + s)
     })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::{SMatrix, SVector};
     use proptest::prelude::*;
 
-    fn bits(v: impl IntoIterator<Item = f64>) -> Vec<u64> {
-        v.into_iter().map(f64::to_bits).collect()
+    /// The reference missions' size; nalgebra's fixed-size types are the oracle.
+    const N: usize = 14;
+    type Fixed = SMatrix<f64, N, N>;
+
+    fn bits<'a>(v: impl IntoIterator<Item = &'a f64>) -> Vec<u64> {
+        v.into_iter().map(|x| x.to_bits()).collect()
+    }
+
+    fn fixed(a: &MatN) -> Fixed {
+        Fixed::from_column_slice(a.as_slice())
     }
 
     fn check_lu(a: &MatN, rhs: &VecN) {
         let ours = Lu::new(a);
-        let theirs = a.lu();
-        assert_eq!(bits(ours.u_diagonal()), bits(theirs.u().diagonal().iter().copied()));
-        let (got, want) = (ours.solve(rhs), theirs.solve(rhs));
-        assert_eq!(got.map(|v| bits(v.iter().copied())), want.map(|v| bits(v.iter().copied())), "{a}");
+        let theirs = fixed(a).lu();
+        assert_eq!(bits(ours.u_diagonal().iter()), bits(theirs.u().diagonal().iter()));
+        let (got, want) = (ours.solve(rhs), theirs.solve(&SVector::<f64, N>::from_column_slice(rhs)));
+        assert_eq!(got.map(|v| bits(v.iter())), want.map(|v| bits(v.iter())), "{a}");
     }
 
     /// Dense entries, with one column zeroed and one repeated when the
     /// index lands inside the matrix (singular cases).
     fn matrix(entries: &[f64], zero_col: usize, copy_col: usize) -> MatN {
-        let mut a = MatN::from_column_slice(entries);
+        let mut a = MatN::from_column_slice(N, entries);
         if zero_col < N {
             a.column_mut(zero_col).fill(0.0);
         }
         if copy_col + 1 < N {
-            let c = a.column(copy_col).clone_owned();
-            a.set_column(copy_col + 1, &c);
+            let c = VecN::from_column_slice(a.column(copy_col));
+            a.column_mut(copy_col + 1).copy_from_slice(&c);
         }
         a
     }
@@ -316,30 +355,32 @@ mod tests {
             damping in prop_oneof![Just(0.0), 1e-9f64..1.0, -1.0f64..-1e-3],
         ) {
             let a = matrix(&entries, zero_col, 2 * N);
-            let b = VecN::from_column_slice(&rhs);
+            let (fa, b) = (fixed(&a), VecN::from_column_slice(&rhs));
+            let fb = SVector::<f64, N>::from_column_slice(&rhs);
             let g = gram(&a);
-            prop_assert_eq!(bits(g.iter().copied()), bits((a.transpose() * a).iter().copied()));
-            prop_assert_eq!(bits(transpose_times(&a, &b).iter().copied()), bits((a.transpose() * b).iter().copied()));
-            let spd = g + MatN::identity() * damping;
-            let (ours, theirs) = (Cholesky::new(&spd), spd.cholesky());
+            prop_assert_eq!(bits(g.iter()), bits((fa.transpose() * fa).iter()));
+            prop_assert_eq!(bits(transpose_times(&a, &b).iter()), bits((fa.transpose() * fb).iter()));
+            let spd = g + MatN::identity(N) * damping;
+            let (ours, theirs) = (Cholesky::new(&spd), fixed(&spd).cholesky());
             prop_assert_eq!(ours.is_some(), theirs.is_some());
             if let (Some(o), Some(t)) = (ours, theirs) {
-                prop_assert_eq!(bits(o.solve(&b).iter().copied()), bits(t.solve(&b).iter().copied()));
+                prop_assert_eq!(bits(o.solve(&b).iter()), bits(t.solve(&fb).iter()));
+                prop_assert_eq!(bits(o.solve_matrix(&a).iter()), bits(t.solve(&fa).iter()));
             }
             // An arbitrary (not symmetric) matrix: only its lower triangle is read.
-            let (ours, theirs) = (Cholesky::new(&a), a.cholesky());
+            let (ours, theirs) = (Cholesky::new(&a), fa.cholesky());
             prop_assert_eq!(ours.is_some(), theirs.is_some());
             if let (Some(o), Some(t)) = (ours, theirs) {
-                prop_assert_eq!(bits(o.solve(&b).iter().copied()), bits(t.solve(&b).iter().copied()));
+                prop_assert_eq!(bits(o.solve(&b).iter()), bits(t.solve(&fb).iter()));
             }
         }
     }
 
     #[test]
     fn the_identity_factors_to_itself() {
-        let r = VecN::from_element(1.0);
-        check_lu(&MatN::identity(), &r);
-        assert_eq!(Cholesky::new(&MatN::identity()).map(|c| c.solve(&r)), Some(r));
-        assert!(Cholesky::new(&MatN::zeros()).is_none());
+        let r = VecN::from_element(N, 1.0);
+        check_lu(&MatN::identity(N), &r);
+        assert_eq!(Cholesky::new(&MatN::identity(N)).map(|c| c.solve(&r)), Some(r));
+        assert!(Cholesky::new(&MatN::zeros(N)).is_none());
     }
 }

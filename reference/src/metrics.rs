@@ -1,6 +1,6 @@
 //! Figures of merit (docs/design/reference.md §4.5), accumulated cycle by cycle on the truth.
 
-use crate::types::{VecN, N};
+use crate::types::VecN;
 
 /// Per-cycle accumulators. Feed the truth's tracking error and the applied
 /// outputs each control cycle.
@@ -10,10 +10,10 @@ pub struct Metrics {
     sum_e2: VecN,
     pub tracking_max: VecN,
     pub total_variation: VecN,
-    pub sign_changes_u: [u64; N],
-    pub sign_changes_s: [u64; N],
+    pub sign_changes_u: Vec<u64>,
+    pub sign_changes_s: Vec<u64>,
     /// Cycles with |s_i| ≥ s*_act,i ([`Metrics::with_s_act`]; none without it).
-    pub beyond_s_act: [u64; N],
+    pub beyond_s_act: Vec<u64>,
     s_act: VecN,
     prev_u: Option<VecN>,
     prev_s: Option<VecN>,
@@ -30,18 +30,18 @@ fn sign_changed(a: f64, b: f64) -> bool {
 }
 
 impl Metrics {
-    /// `divergence_limit`: |e| beyond it on any output marks the run
-    /// diverged (output units: m or rad).
-    pub fn new(divergence_limit: f64) -> Self {
+    /// Over `n` outputs; `divergence_limit`: |e| beyond it on any output
+    /// marks the run diverged (output units: m or rad).
+    pub fn new(n: usize, divergence_limit: f64) -> Self {
         Self {
             cycles: 0,
-            sum_e2: VecN::zeros(),
-            tracking_max: VecN::zeros(),
-            total_variation: VecN::zeros(),
-            sign_changes_u: [0; N],
-            sign_changes_s: [0; N],
-            beyond_s_act: [0; N],
-            s_act: VecN::repeat(f64::INFINITY),
+            sum_e2: VecN::zeros(n),
+            tracking_max: VecN::zeros(n),
+            total_variation: VecN::zeros(n),
+            sign_changes_u: vec![0; n],
+            sign_changes_s: vec![0; n],
+            beyond_s_act: vec![0; n],
+            s_act: VecN::from_element(n, f64::INFINITY),
             prev_u: None,
             prev_s: None,
             ee_error_max_after_settle_m: [0.0; 2],
@@ -71,16 +71,16 @@ impl Metrics {
             self.diverged = true;
         }
         if let Some(p) = &self.prev_u {
-            for i in 0..N {
+            for i in 0..u.len() {
                 self.total_variation[i] += (u[i] - p[i]).abs();
                 self.sign_changes_u[i] += sign_changed(p[i], u[i]) as u64;
             }
         }
-        for i in 0..N {
+        for i in 0..s.len() {
             self.beyond_s_act[i] += (s[i].abs() >= self.s_act[i]) as u64;
         }
         if let Some(p) = &self.prev_s {
-            for i in 0..N {
+            for i in 0..s.len() {
                 self.sign_changes_s[i] += sign_changed(p[i], s[i]) as u64;
             }
         }
@@ -92,7 +92,7 @@ impl Metrics {
     /// no sliding distance or command of its own).
     pub fn record_tracking(&mut self, e: &VecN) {
         self.cycles += 1;
-        for i in 0..N {
+        for i in 0..e.len() {
             self.sum_e2[i] += e[i] * e[i];
             self.tracking_max[i] = self.tracking_max[i].max(e[i].abs());
         }
@@ -125,7 +125,7 @@ impl Metrics {
 
     pub fn tracking_rms(&self) -> VecN {
         if self.cycles == 0 {
-            return VecN::zeros();
+            return self.sum_e2.zeros_like();
         }
         (self.sum_e2 / self.cycles as f64).map(f64::sqrt)
     }

@@ -10,7 +10,7 @@ use crate::layout::Layout;
 use crate::nominal::{nominal, Nominal};
 use crate::plan::{InitialState, Plan};
 use crate::robot::{described, output_model, RobotError};
-use crate::types::N;
+use crate::types::VecN;
 use dynamics::coords::{paper_from_state, state_from_paper};
 use dynamics::{BodyPoint, Model, State};
 use msgs::config::{LaunchConfig, Scenario};
@@ -58,7 +58,8 @@ impl PlannedMission {
         };
         let layout = om.layout.clone();
         let plan = Plan::new(cfg, &layout, &readings, |c, e, j| om.ee_positions(c, e, j));
-        let (mut qp0, mut qdp0) = ([0.0; N], [0.0; N]);
+        let n = om.dof();
+        let (mut qp0, mut qdp0) = (VecN::zeros(n), VecN::zeros(n));
         paper_from_state(initial.q.as_slice(), initial.v.as_slice(), &mut qp0, &mut qdp0);
         let nominal = nominal(&mut om, &plan, qp0, cfg.mission.duration(), cfg.control_period());
         Ok(Self { model, end_effectors, initial, readings, nominal, robot: layout.robot })
@@ -73,8 +74,8 @@ pub fn initial_state(cfg: &LaunchConfig, model: &Model, layout: &Layout) -> Stat
     if cfg.mission.scenario == Scenario::Sine {
         let plan = Plan::new(cfg, layout, &InitialState::at_rest(), |_, _, _| [Vector3::zeros(); 2]);
         let d = plan.desired(0.0);
-        let (mut qp, mut qdp) = ([0.0; N], [0.0; N]);
-        for row in 0..N {
+        let (mut qp, mut qdp) = (VecN::zeros(layout.dof), VecN::zeros(layout.dof));
+        for row in 0..layout.dof {
             let c = layout.coordinate(row).expect("sine outputs are configuration coordinates");
             qp[c] = d.q[row];
             qdp[c] = d.qd[row];

@@ -8,7 +8,7 @@ use crate::linalg::{gram, transpose_times, Cholesky, Lu};
 use crate::output_model::OutputModel;
 use crate::outputs::wrap_angle;
 use crate::plan::Plan;
-use crate::types::{VecN, N, N_BASE};
+use crate::types::{VecN, N_BASE};
 use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, state_from_paper};
 use dynamics::{rnea, Data};
 use nalgebra::Vector3;
@@ -34,13 +34,13 @@ pub struct Nominal {
 impl Nominal {
     /// Σ over the base force axes of ∫|F_k| dt along the plan (N·s).
     pub fn impulse_ns(&self) -> f64 {
-        self.mean_abs_u.rows(0, 3).sum() * self.duration_s
+        self.mean_abs_u[0..3].iter().fold(0.0, |s, &x| s + x) * self.duration_s
     }
 }
 
 /// Inverse kinematics of `y_des` from the guess `qp` (updated in place).
 /// Returns the final residual (∞-norm).
-pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &VecN, qp: &mut [f64; N]) -> f64 {
+pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &VecN, qp: &mut VecN) -> f64 {
     let arms = plan.arm_outputs(t);
     let target = match plan {
         Plan::Capture(p) => p.target(t),
@@ -61,12 +61,12 @@ pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &Vec
         let j = om.jacobian(qp, arms);
         let mu = 1e-9;
         let mut a = gram(&j);
-        for i in 0..N {
+        for i in 0..a.n() {
             a[(i, i)] += mu;
         }
         let Some(dq) = Cholesky::new(&a).map(|c| c.solve(&transpose_times(&j, &r))) else { break };
-        for i in 0..N {
-            qp[i] += dq[i];
+        for (q, d) in qp.iter_mut().zip(dq.iter()) {
+            *q += d;
         }
     }
     res
@@ -74,15 +74,16 @@ pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &Vec
 
 /// Sample the plan every `dt` over `[0, duration]` with the true model in
 /// `om`, starting the IK from `qp0`.
-pub fn nominal(om: &mut OutputModel, plan: &Plan, qp0: [f64; N], duration: f64, dt: f64) -> Nominal {
+pub fn nominal(om: &mut OutputModel, plan: &Plan, qp0: VecN, duration: f64, dt: f64) -> Nominal {
     let steps = (duration / dt).round() as usize;
     let mut data = Data::new(&om.model);
     let mut qp = qp0;
-    let (mut q, mut v, mut vd) = (vec![0.0; om.model.nq()], vec![0.0; N], vec![0.0; N]);
+    let n = om.dof();
+    let (mut q, mut v, mut vd) = (vec![0.0; om.model.nq()], vec![0.0; n], vec![0.0; n]);
     let mut energy = 0.0;
     let mut last_power = 0.0;
-    let mut sum_abs = VecN::zeros();
-    let mut max_abs = VecN::zeros();
+    let mut sum_abs = VecN::zeros(n);
+    let mut max_abs = VecN::zeros(n);
     let mut max_res: f64 = 0.0;
     let explicit = plan.explicit_output_rate();
     let mut base_wrench = Vec::with_capacity(steps + 1);
@@ -96,10 +97,9 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, qp0: [f64; N], duration: f64, 
         // J q̇ = q̂̇_des − ∂q̂/∂t: the target-relative outputs move with the
         // target as well as with the configuration (without this term the
         // nominal base flew at the *relative* velocity).
-        let qdp_v = lu.solve(&(des.qd - explicit)).unwrap_or_else(VecN::zeros);
-        let qdp: [f64; N] = qdp_v.into();
+        let qdp = lu.solve(&(des.qd - explicit)).unwrap_or_else(|| VecN::zeros(n));
         let jdq = om.rate_term(&qp, &qdp, arms);
-        let qddp = lu.solve(&(des.qdd - jdq)).unwrap_or_else(VecN::zeros);
+        let qddp = lu.solve(&(des.qdd - jdq)).unwrap_or_else(|| VecN::zeros(n));
         state_from_paper(&qp, &qdp, &mut q, &mut v);
         // v̇ = T q̈ + Ṫ q̇.
         let d = Vector3::new(qp[3], qp[4], qp[5]);
@@ -112,15 +112,15 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, qp0: [f64; N], duration: f64, 
             euler_rate_matrix(&d) * Vector3::new(qddp[3], qddp[4], qddp[5]) + euler_rate_matrix_dot_times(&d, &dd);
         vd[0..3].copy_from_slice(a_lin.as_slice());
         vd[3..6].copy_from_slice(a_ang.as_slice());
-        vd[N_BASE..N].copy_from_slice(&qddp.as_slice()[N_BASE..N]);
+        vd[N_BASE..].copy_from_slice(&qddp[N_BASE..]);
         let u = rnea(&om.model, &mut data, &q, &v, &vd);
-        let power: f64 = (0..N).map(|i| (u[i] * v[i]).abs()).sum();
+        let power: f64 = (0..n).map(|i| (u[i] * v[i]).abs()).sum();
         if k > 0 {
             energy += 0.5 * (power + last_power) * dt;
         }
         last_power = power;
         base_wrench.push([u[0], u[1], u[2], u[3], u[4], u[5]]);
-        for i in 0..N {
+        for i in 0..n {
             sum_abs[i] += u[i].abs();
             max_abs[i] = max_abs[i].max(u[i].abs());
         }

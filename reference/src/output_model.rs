@@ -3,11 +3,13 @@
 //! estimator mode every cycle, and once at start-up for the RPEM prior.
 
 use crate::layout::{Kind, Layout, LayoutError};
-use crate::types::{ArmOutputs, MatN, VecN, N, N_BASE, N_JOINTS};
+use crate::linalg::Cholesky;
+use crate::types::{ArmOutputs, MatN, VecN, N_BASE};
 use dynamics::coords::{
     euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics,
 };
 use dynamics::{body_accelerations, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model};
+use msgs::N_MAX;
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
 #[derive(Clone, Debug)]
@@ -21,7 +23,7 @@ pub struct OutputModel {
     /// The `q_p` whose link poses `data` holds, bit for bit: the damped
     /// Newton of the nominal asks for the outputs and the Jacobian at the
     /// same configuration, and one forward-kinematics pass serves both.
-    posed: Option<[u64; N]>,
+    posed: Option<[u64; N_MAX]>,
     jac: DMatrix<f64>,
     q: Vec<f64>,
     v: Vec<f64>,
@@ -45,34 +47,35 @@ impl OutputModel {
     }
 
     /// End-effector positions for a base pose and joint angles.
-    pub fn ee_positions(
-        &mut self,
-        c0: &Vector3<f64>,
-        euler: &Vector3<f64>,
-        joints: &[f64; N_JOINTS],
-    ) -> [Vector3<f64>; 2] {
-        let mut qp = [0.0; N];
+    pub fn ee_positions(&mut self, c0: &Vector3<f64>, euler: &Vector3<f64>, joints: &[f64]) -> [Vector3<f64>; 2] {
+        let mut qp = VecN::zeros(N_BASE + joints.len());
         qp[0..3].copy_from_slice(c0.as_slice());
         qp[3..6].copy_from_slice(euler.as_slice());
-        qp[N_BASE..N].copy_from_slice(joints);
+        qp[N_BASE..].copy_from_slice(joints);
         self.pose(&qp);
         self.end_effectors.map(|p| point_position(&self.data, &p))
     }
 
     /// Link poses at `q_p` in `data`, unless they are there already.
-    fn pose(&mut self, qp: &[f64; N]) {
-        let bits = qp.map(f64::to_bits);
+    fn pose(&mut self, qp: &[f64]) {
+        let mut bits = [0u64; N_MAX];
+        bits.iter_mut().zip(qp).for_each(|(b, x)| *b = x.to_bits());
         if self.posed != Some(bits) {
-            state_from_paper(qp, &[0.0; N], &mut self.q, &mut self.v);
+            state_from_paper(qp, &[0.0; N_MAX][..qp.len()], &mut self.q, &mut self.v);
             dynamics::forward_kinematics_pose(&self.model, &mut self.data, &self.q);
             self.posed = Some(bits);
         }
     }
 
+    /// The robot's degrees of freedom, `n = 6 + joints`.
+    pub fn dof(&self) -> usize {
+        self.model.nv()
+    }
+
     /// Outputs `q̂(q_p)` from the model's kinematics (`target` = target
     /// centre, inertial, for the target-relative outputs).
-    pub fn outputs(&mut self, qp: &[f64; N], arms: ArmOutputs, target: &Vector3<f64>) -> VecN {
-        let mut y = VecN::zeros();
+    pub fn outputs(&mut self, qp: &[f64], arms: ArmOutputs, target: &Vector3<f64>) -> VecN {
+        let mut y = VecN::zeros(self.dof());
         for e in 0..self.layout.entries.len() {
             let r = self.layout.entries[e].row;
             match &self.layout.entries[e].kind {
@@ -94,13 +97,13 @@ impl OutputModel {
     }
 
     /// `J_q̂` (w.r.t. q̇_p) and `J̇_q̂ q̇_p` at `(q_p, q̇_p)`.
-    pub fn output_jacobian(&mut self, qp: &[f64; N], qdp: &[f64; N], arms: ArmOutputs) -> (MatN, VecN) {
+    pub fn output_jacobian(&mut self, qp: &[f64], qdp: &[f64], arms: ArmOutputs) -> (MatN, VecN) {
         (self.jacobian(qp, arms), self.rate_term(qp, qdp, arms))
     }
 
     /// `J_q̂` at `q_p`: dof × dof, rows the outputs, columns `q̇_p`.
-    pub fn jacobian(&mut self, qp: &[f64; N], arms: ArmOutputs) -> MatN {
-        let mut j = MatN::zeros();
+    pub fn jacobian(&mut self, qp: &[f64], arms: ArmOutputs) -> MatN {
+        let mut j = MatN::zeros(self.dof());
         for e in 0..self.layout.entries.len() {
             let r = self.layout.entries[e].row;
             match &self.layout.entries[e].kind {
@@ -120,7 +123,7 @@ impl OutputModel {
 
     /// Rows `row..row + 3` of `J_q̂`: end-effector `ee`'s linear velocity
     /// per q̇_p, `J_v T` with `T = blockdiag(Rᵀ, E, 1)`.
-    fn end_effector_jacobian(&mut self, qp: &[f64; N], ee: usize, row: usize, j: &mut MatN) {
+    fn end_effector_jacobian(&mut self, qp: &[f64], ee: usize, row: usize, j: &mut MatN) {
         self.pose(qp);
         let d = Vector3::new(qp[3], qp[4], qp[5]);
         let rt: Matrix3<f64> = rot_from_euler_zyx(&d).transpose();
@@ -128,15 +131,17 @@ impl OutputModel {
         point_jacobian(&self.model, &self.data, &self.end_effectors[ee], &mut self.jac);
         let jl = self.jac.fixed_view::<3, 3>(0, 0) * rt;
         let ja = self.jac.fixed_view::<3, 3>(0, 3) * e;
+        let joints = self.dof() - N_BASE;
+        let mut j = j.as_view_mut();
         j.fixed_view_mut::<3, 3>(row, 0).copy_from(&jl);
         j.fixed_view_mut::<3, 3>(row, 3).copy_from(&ja);
-        j.fixed_view_mut::<3, N_JOINTS>(row, N_BASE).copy_from(&self.jac.fixed_view::<3, N_JOINTS>(0, N_BASE));
+        j.view_mut((row, N_BASE), (3, joints)).copy_from(&self.jac.view((0, N_BASE), (3, joints)));
     }
 
     /// `J̇_q̂ q̇_p` at `(q_p, q̇_p)`: the output acceleration at `q̈_p = 0`
     /// (non-zero only on end-effector rows).
-    pub fn rate_term(&mut self, qp: &[f64; N], qdp: &[f64; N], arms: ArmOutputs) -> VecN {
-        let mut jdq = VecN::zeros();
+    pub fn rate_term(&mut self, qp: &[f64], qdp: &[f64], arms: ArmOutputs) -> VecN {
+        let mut jdq = VecN::zeros(self.dof());
         if arms == ArmOutputs::Joints || self.layout.arm_rows.is_empty() {
             return jdq;
         }
@@ -157,7 +162,7 @@ impl OutputModel {
         for e in &self.layout.entries {
             if let Kind::Arm { end_effector, .. } = e.kind {
                 let acc = point_acceleration(&self.data, &self.end_effectors[end_effector]);
-                jdq.fixed_rows_mut::<3>(e.row).copy_from(&acc);
+                jdq[e.row..e.row + 3].copy_from_slice(acc.as_slice());
             }
         }
         jdq
@@ -167,16 +172,16 @@ impl OutputModel {
     /// scenario flies, else the output direction it cannot move, named by
     /// its largest entries (the left singular vector of the smallest
     /// singular value).
-    pub fn check_rank(&mut self, qp: &[f64; N], phases: &[ArmOutputs], key: &str) -> Result<(), LayoutError> {
+    pub fn check_rank(&mut self, qp: &[f64], phases: &[ArmOutputs], key: &str) -> Result<(), LayoutError> {
         for &arms in phases {
-            let svd = self.jacobian(qp, arms).svd(true, false);
+            let svd = self.jacobian(qp, arms).as_view().clone_owned().svd(true, false);
             let (Some(u), s) = (svd.u, svd.singular_values) else { continue };
             let i = s.imin();
             if s[i] > 1e-9 * s.max().max(1.0) {
                 continue;
             }
             let dir = u.column(i);
-            let mut big: Vec<usize> = (0..N).filter(|&r| dir[r].abs() > 0.1).collect();
+            let mut big: Vec<usize> = (0..dir.len()).filter(|&r| dir[r].abs() > 0.1).collect();
             big.sort_by(|&a, &b| dir[b].abs().total_cmp(&dir[a].abs()));
             let terms: Vec<String> =
                 big.iter().take(4).map(|&r| format!("{:+.2}·{}", dir[r], self.layout.row_name(r))).collect();
@@ -188,39 +193,41 @@ impl OutputModel {
     }
 
     /// `H_p`, `C_p` of Eq. (8) at `(q_p, q̇_p)` as stack matrices.
-    pub fn paper_dynamics(&mut self, qp: &[f64; N], qdp: &[f64; N]) -> (MatN, VecN) {
+    pub fn paper_dynamics(&mut self, qp: &[f64], qdp: &[f64]) -> (MatN, VecN) {
         self.dynamics.compute(&self.model, qp, qdp);
-        (MatN::from_column_slice(self.dynamics.h.as_slice()), VecN::from_column_slice(self.dynamics.c.as_slice()))
+        let n = self.dof();
+        (MatN::from_column_slice(n, self.dynamics.h.as_slice()), VecN::from_column_slice(self.dynamics.c.as_slice()))
     }
 
     /// Output acceleration per unit actuator output, `J H_p⁻¹ J_Q`, at
     /// `(q_p, q̇_p)`: the input gain the RPEM prior starts from.
-    pub fn input_gain(&mut self, qp: &[f64; N], qdp: &[f64; N], arms: ArmOutputs) -> MatN {
+    pub fn input_gain(&mut self, qp: &[f64], qdp: &[f64], arms: ArmOutputs) -> MatN {
         let j = self.jacobian(qp, arms);
         let (h, _) = self.paper_dynamics(qp, qdp);
         let jq = generalized_force_map(qp);
-        let hinv_jq = h.cholesky().map(|c| c.solve(&jq)).unwrap_or_else(MatN::zeros);
-        j * hinv_jq
+        let hinv_jq = Cholesky::new(&h).map(|c| c.solve_matrix(&jq)).unwrap_or_else(|| h.zeros_like());
+        &j * hinv_jq
     }
 }
 
 /// `J_Q` of Eq. (19) as a stack matrix.
-pub fn generalized_force_map(qp: &[f64; N]) -> MatN {
+pub fn generalized_force_map(qp: &[f64]) -> MatN {
     let d = Vector3::new(qp[3], qp[4], qp[5]);
-    let mut jq = MatN::identity();
-    jq.fixed_view_mut::<3, 3>(0, 0).copy_from(&rot_from_euler_zyx(&d));
-    jq.fixed_view_mut::<3, 3>(3, 3).copy_from(&euler_rate_matrix(&d).transpose());
+    let mut jq = MatN::identity(qp.len());
+    let mut v = jq.as_view_mut();
+    v.fixed_view_mut::<3, 3>(0, 0).copy_from(&rot_from_euler_zyx(&d));
+    v.fixed_view_mut::<3, 3>(3, 3).copy_from(&euler_rate_matrix(&d).transpose());
     jq
 }
 
 /// Actuator outputs from generalized forces: `J_Q⁻¹ Q`.
-pub fn actuators_from_generalized(qp: &[f64; N], q: &VecN) -> VecN {
+pub fn actuators_from_generalized(qp: &[f64], q: &VecN) -> VecN {
     let d = Vector3::new(qp[3], qp[4], qp[5]);
     let mut u = *q;
     let f = rot_from_euler_zyx(&d).transpose() * Vector3::new(q[0], q[1], q[2]);
     let n =
         euler_rate_matrix(&d).transpose().lu().solve(&Vector3::new(q[3], q[4], q[5])).unwrap_or_else(Vector3::zeros);
-    u.fixed_rows_mut::<3>(0).copy_from(&f);
-    u.fixed_rows_mut::<3>(3).copy_from(&n);
+    u[0..3].copy_from_slice(f.as_slice());
+    u[3..6].copy_from_slice(n.as_slice());
     u
 }

@@ -9,8 +9,8 @@ use nalgebra::Vector3;
 
 /// Measured outputs `(q̂, q̂̇)` in `layout`'s rows.
 pub fn measured_outputs(m: &Measurement, layout: &Layout, arms: ArmOutputs) -> (VecN, VecN) {
-    let mut y = VecN::zeros();
-    let mut yd = VecN::zeros();
+    let mut y = VecN::zeros(layout.dof);
+    let mut yd = VecN::zeros(layout.dof);
     let e = euler_zyx_from_quat(&m.base_quat_xyzw);
     let w = Vector3::new(m.base_twist[3], m.base_twist[4], m.base_twist[5]);
     let ed = euler_rate_matrix(&e).lu().solve(&w).unwrap_or_else(Vector3::zeros);

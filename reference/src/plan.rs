@@ -3,7 +3,7 @@
 
 use crate::layout::{Kind, Layout};
 use crate::quintic::Quintic;
-use crate::types::{ArmOutputs, Desired, VecN, N, N_JOINTS};
+use crate::types::{ArmOutputs, Desired, VecN};
 use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_quat, rot_from_euler_zyx};
 use msgs::config::{LaunchConfig, Scenario};
 use nalgebra::{Matrix3, Vector3};
@@ -20,8 +20,8 @@ pub struct SinePlan {
 
 impl SinePlan {
     pub fn desired(&self, t: f64) -> Desired {
-        let mut d = Desired { q: self.home, qd: VecN::zeros(), qdd: VecN::zeros() };
-        for i in 0..N {
+        let mut d = Desired { q: self.home, qd: self.home.zeros_like(), qdd: self.home.zeros_like() };
+        for i in 0..self.home.len() {
             let (s, c) = (self.omega[i] * t + self.phase[i]).sin_cos();
             let (a, w) = (self.amplitude[i], self.omega[i]);
             d.q[i] += a * s;
@@ -45,7 +45,8 @@ pub struct CapturePlan {
     /// C0 − target at start and goal (m).
     pub rel0: Vector3<f64>,
     pub rel_goal: Vector3<f64>,
-    pub home: [f64; N_JOINTS],
+    /// Joint angles at home (rad), joint order.
+    pub home: Vec<f64>,
     /// Target centre at t = 0 and its velocity, inertial.
     pub target0: Vector3<f64>,
     pub target_velocity: Vector3<f64>,
@@ -120,7 +121,7 @@ impl CapturePlan {
     }
 
     pub fn desired(&self, t: f64) -> Desired {
-        let mut d = Desired { q: VecN::zeros(), qd: VecN::zeros(), qdd: VecN::zeros() };
+        let mut d = Desired::zeros(self.layout.dof);
         let (e, ed, edd) = self.attitude(t);
         for entry in &self.layout.entries {
             let r = entry.row;
@@ -202,6 +203,9 @@ impl Desired {
 
 /// The mission plan.
 #[derive(Clone, Debug)]
+// One plan a mission, built at start and never moved in the loop: the
+// sine variant's four vectors at capacity cost memory, not time.
+#[allow(clippy::large_enum_variant)]
 pub enum Plan {
     Sine(SinePlan),
     Capture(CapturePlan),
@@ -249,14 +253,13 @@ impl Plan {
         cfg: &LaunchConfig,
         layout: &Layout,
         initial: &InitialState,
-        mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64; N_JOINTS]) -> [Vector3<f64>; 2],
+        mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64]) -> [Vector3<f64>; 2],
     ) -> Plan {
-        let mut home = [0.0; N_JOINTS];
-        home.copy_from_slice(&cfg.robot.home_rad);
+        let home = cfg.robot.home_rad.clone();
         match cfg.mission.scenario {
             Scenario::Sine => {
                 // q̂ is configuration coordinates: the base's are zero at home.
-                let mut h = VecN::zeros();
+                let mut h = VecN::zeros(layout.dof);
                 for entry in &layout.entries {
                     for (i, j) in entry.joints().enumerate() {
                         h[entry.row + i] = home[j];
@@ -286,7 +289,7 @@ impl Plan {
                     euler_goal,
                     rel0: -initial.target_rel_m,
                     rel_goal,
-                    home,
+                    home: home.clone(),
                     target0,
                     target_velocity: initial.target_velocity_mps,
                     grasp_half_span_m: cfg.target.grasp_half_span_m,
@@ -304,6 +307,14 @@ impl Plan {
                 }
                 Plan::Capture(plan)
             }
+        }
+    }
+
+    /// Outputs the plan fills: the robot's degrees of freedom.
+    pub fn dof(&self) -> usize {
+        match self {
+            Plan::Sine(p) => p.home.len(),
+            Plan::Capture(p) => p.layout.dof,
         }
     }
 
@@ -329,7 +340,7 @@ impl Plan {
     /// second-order term). Zero on `sine`, whose outputs are configuration
     /// coordinates.
     pub fn explicit_output_rate(&self) -> VecN {
-        let mut r = VecN::zeros();
+        let mut r = VecN::zeros(self.dof());
         if let Plan::Capture(p) = self {
             for (k, row) in p.layout.target_offset.clone().unwrap_or_default().enumerate() {
                 r[row] = -p.target_velocity[k];

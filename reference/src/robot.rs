@@ -9,7 +9,7 @@ use crate::output_model::OutputModel;
 use crate::types::ArmOutputs;
 use dynamics::{BodyPoint, Model, ModelError};
 use msgs::config::{LaunchConfig, Scenario};
-use msgs::{N, N_BASE, N_JOINTS};
+use msgs::{N_BASE, N_JOINTS};
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -60,7 +60,7 @@ pub fn output_model(cfg: &LaunchConfig, model: Model) -> Result<OutputModel, Rob
     let layout = Layout::new(cfg, &model)?;
     let key = layout.key;
     let mut om = OutputModel::new(model, ee, layout);
-    let mut home = [0.0; N];
+    let mut home = crate::VecN::zeros(om.dof());
     home[N_BASE..].copy_from_slice(&cfg.robot.home_rad);
     let phases: &[ArmOutputs] = match cfg.mission.scenario {
         Scenario::Sine => &[ArmOutputs::Joints],

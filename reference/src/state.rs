@@ -355,6 +355,39 @@ impl<const R: usize, const C: usize> State for SMatrix<f64, R, C> {
     }
 }
 
+/// Its length, then its entries (a checkpoint is restored into the same
+/// robot, so the length is its).
+impl State for crate::dense::VecN {
+    fn save(&self, w: &mut Writer) {
+        self.len().save(w);
+        w.f64s(self.as_slice());
+    }
+    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
+        let n = saved_len(r)?;
+        if n > msgs::N_MAX {
+            return Err(StateError::Shape("a vector past its capacity"));
+        }
+        *self = Self::zeros(n);
+        r.f64s(self.as_mut_slice())
+    }
+}
+
+/// Its size `n`, then its `n²` entries, column-major.
+impl State for crate::dense::MatN {
+    fn save(&self, w: &mut Writer) {
+        self.n().save(w);
+        w.f64s(self.as_slice());
+    }
+    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
+        let n = saved_len(r)?;
+        if n > msgs::N_MAX {
+            return Err(StateError::Shape("a matrix past its capacity"));
+        }
+        *self = Self::zeros(n);
+        r.f64s(self.as_mut_slice())
+    }
+}
+
 impl State for DVector<f64> {
     fn save(&self, w: &mut Writer) {
         self.len().save(w);

@@ -1,12 +1,7 @@
-//! Fixed-size vectors of the N outputs / actuators (no heap in the loop).
+//! The output / actuator vector types and the desired outputs.
 
-use nalgebra::{SMatrix, SVector};
-
+pub use crate::dense::{MatN, VecN};
 pub use msgs::{N, N_BASE, N_JOINTS};
-/// A vector over the outputs or the actuators (their order: docs/design/reference.md §4.1).
-pub type VecN = SVector<f64, N>;
-/// A matrix over outputs × actuators (an input gain) or outputs × outputs.
-pub type MatN = SMatrix<f64, N, N>;
 
 /// Desired outputs and their first two derivatives at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -14,6 +9,13 @@ pub struct Desired {
     pub q: VecN,
     pub qd: VecN,
     pub qdd: VecN,
+}
+
+impl Desired {
+    /// All zero, `n` outputs.
+    pub fn zeros(n: usize) -> Self {
+        Self { q: VecN::zeros(n), qd: VecN::zeros(n), qdd: VecN::zeros(n) }
+    }
 }
 
 /// Which outputs the arms contribute (docs/design/reference.md §4.1).

@@ -686,7 +686,7 @@ fn estimator_divergence_is_detected_reset_and_control_stays_bounded() {
             }
         }
         let u = ls.control();
-        assert!(u.iter().zip(limits.iter()).all(|(x, l)| x.is_finite() && x.abs() <= *l), "cycle {k}: {u}");
+        assert!(u.iter().zip(limits.iter()).all(|(x, l)| x.is_finite() && x.abs() <= *l), "cycle {k}: {u:?}");
         ls.advance(&u).unwrap();
     }
     let flight::Estimator::Rpem { model, .. } = &ls.controller.estimator() else { unreachable!() };

@@ -29,7 +29,7 @@ pub struct BoundaryLayer {
 
 impl ControlLaw for BoundaryLayer {
     fn robust_term(&mut self, s: &VecN, k: &VecN, _period_s: f64) -> VecN {
-        VecN::from_fn(|i, _| k[i] * (s[i] / self.phi[i]).clamp(-1.0, 1.0))
+        VecN::from_fn(s.len(), |i| k[i] * (s[i] / self.phi[i]).clamp(-1.0, 1.0))
     }
 }
 

@@ -31,7 +31,7 @@ pub struct ComputedTorque {
 
 /// q̈_des − 2ω ė − ω² e.
 pub fn ctc_pd_accel(qdd_des: &VecN, e: &VecN, ed: &VecN, omega: &VecN) -> VecN {
-    VecN::from_fn(|i, _| qdd_des[i] - 2.0 * omega[i] * ed[i] - omega[i] * omega[i] * e[i])
+    VecN::from_fn(e.len(), |i| qdd_des[i] - 2.0 * omega[i] * ed[i] - omega[i] * omega[i] * e[i])
 }
 
 impl ControlLaw for ComputedTorque {
@@ -39,8 +39,8 @@ impl ControlLaw for ComputedTorque {
         0.0
     }
 
-    fn robust_term(&mut self, _s: &VecN, _k: &VecN, _period_s: f64) -> VecN {
-        VecN::zeros()
+    fn robust_term(&mut self, s: &VecN, _k: &VecN, _period_s: f64) -> VecN {
+        s.zeros_like()
     }
 
     fn output_acceleration(&mut self, _: &Gains, desired: &Desired, e: &VecN, ed: &VecN, _w: &VecN) -> VecN {

@@ -139,20 +139,21 @@ mod double_integrator {
     //! The laws on a double integrator with a known disturbance.
     use super::*;
     use reference::types::VecN;
+    use reference::types::N;
 
     #[test]
     fn ctc_pd_tracks_a_double_integrator_without_disturbance() {
         // ẍ = a (the computed-torque inversion is exact without disturbance).
-        let (dt, w) = (1e-3, VecN::from_element(2.0));
+        let (dt, w) = (1e-3, VecN::from_element(N, 2.0));
         let (mut x, mut xd) = (0.3, 0.0);
         let mut t: f64 = 0.0;
         let mut worst_tail = 0.0f64;
         while t < 12.0 {
             let (r, rd, rdd) = ((0.5 * t).sin(), 0.5 * (0.5 * t).cos(), -0.25 * (0.5 * t).sin());
             let a = computed_torque::ctc_pd_accel(
-                &VecN::from_element(rdd),
-                &VecN::from_element(x - r),
-                &VecN::from_element(xd - rd),
+                &VecN::from_element(N, rdd),
+                &VecN::from_element(N, x - r),
+                &VecN::from_element(N, xd - rd),
                 &w,
             )[0];
             x += dt * xd + 0.5 * dt * dt * a;
@@ -172,7 +173,7 @@ mod double_integrator {
     /// (no knowledge of d) leaves ṡ = d − w. Returns (s, |Δw|) histories.
     fn run(law: &mut dyn ControlLaw, t_end: f64) -> (Vec<f64>, Vec<f64>) {
         let (dt, lam) = (1e-3, 1.0);
-        let k = VecN::from_element(0.5);
+        let k = VecN::from_element(N, 0.5);
         let (mut x, mut xd) = (0.2, 0.0);
         let mut s_hist = Vec::new();
         let mut dw = Vec::new();
@@ -181,7 +182,7 @@ mod double_integrator {
         while t < t_end {
             let d = 0.1 * (2.0 * t).sin() + 0.05; // |ḋ| ≤ 0.2 ≤ L = 0.3
             let s = xd + lam * x;
-            let w = law.robust_term(&VecN::from_element(s), &k, dt)[0];
+            let w = law.robust_term(&VecN::from_element(N, s), &k, dt)[0];
             let u = -lam * xd - w;
             let xdd = u + d;
             x += dt * xd + 0.5 * dt * dt * xdd;
@@ -196,7 +197,7 @@ mod double_integrator {
 
     #[test]
     fn bl_smc_converges_into_its_boundary_layer_without_switching() {
-        let (s, dw) = run(&mut boundary_layer::BoundaryLayer { phi: VecN::from_element(0.01) }, 10.0);
+        let (s, dw) = run(&mut boundary_layer::BoundaryLayer { phi: VecN::from_element(N, 0.01) }, 10.0);
         let tail = &s[8000..];
         assert!(tail.iter().all(|x| x.abs() < 0.01), "|s| max {}", tail.iter().fold(0.0f64, |a, x| a.max(x.abs())));
         // Inside the layer w is linear in s: no jumps of size 2K.
@@ -207,8 +208,8 @@ mod double_integrator {
     fn st_smc_reaches_s_zero_in_finite_time_with_a_continuous_term() {
         let (s, dw) = run(
             &mut super_twisting::SuperTwisting::new(
-                VecN::from_element(1.5 * 0.3f64.sqrt()),
-                VecN::from_element(1.1 * 0.3),
+                VecN::from_element(N, 1.5 * 0.3f64.sqrt()),
+                VecN::from_element(N, 1.1 * 0.3),
             ),
             10.0,
         );

@@ -47,17 +47,20 @@ pub struct NoiseBand {
     prev_s: Option<VecN>,
     prev_ds: Option<VecN>,
     prev_dds: Option<VecN>,
-    /// E[Δ²s_k Δ²s_{k−1}] per output.
+    /// E[Δ²s_k Δ²s_{k−1}] per output (sized by the first s).
     cov1: VecN,
 }
 
 impl NoiseBand {
     pub fn new(sigmas: f64, time_s: f64) -> Self {
-        Self { sigmas, time_s, prev_s: None, prev_ds: None, prev_dds: None, cov1: VecN::zeros() }
+        Self { sigmas, time_s, prev_s: None, prev_ds: None, prev_dds: None, cov1: VecN::zeros(0) }
     }
 
     /// Take this cycle's s; returns the band widths φ (output units / s).
     pub fn update(&mut self, s: &VecN, period_s: f64) -> VecN {
+        if self.cov1.len() != s.len() {
+            self.cov1 = s.zeros_like();
+        }
         if let Some(p) = self.prev_s {
             let ds = s - p;
             if let Some(pd) = self.prev_ds {
@@ -106,10 +109,12 @@ impl ControlLaw for SlidingMode {
 
     fn robust_term(&mut self, s: &VecN, k: &VecN, period_s: f64) -> VecN {
         match &mut self.band {
-            None => VecN::from_fn(|i, _| k[i] * sgn(s[i])),
+            None => VecN::from_fn(s.len(), |i| k[i] * sgn(s[i])),
             Some(b) => {
                 let phi = b.update(s, period_s);
-                VecN::from_fn(|i, _| k[i] * if phi[i] > 0.0 { (s[i] / phi[i]).clamp(-1.0, 1.0) } else { sgn(s[i]) })
+                VecN::from_fn(s.len(), |i| {
+                    k[i] * if phi[i] > 0.0 { (s[i] / phi[i]).clamp(-1.0, 1.0) } else { sgn(s[i]) }
+                })
             }
         }
     }
@@ -163,8 +168,8 @@ mod tests {
                 // Box-Muller: a standard normal from two uniforms.
                 let (u1, u2) = (1.0 - rng.random::<f64>(), rng.random::<f64>());
                 let n = (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-                noisy.update(&VecN::from_element(smooth + sigma * n), t);
-                clean.update(&VecN::from_element(smooth), t);
+                noisy.update(&VecN::from_element(N, smooth + sigma * n), t);
+                clean.update(&VecN::from_element(N, smooth), t);
             }
             let est = noisy.width()[0];
             prop_assert!((est / sigma - 1.0).abs() < 0.2, "σ̂ {est:e} for σ {sigma:e}");
@@ -176,8 +181,8 @@ mod tests {
     fn without_a_band_rsmc_is_the_papers_law() {
         let cfg = LaunchConfig::default();
         let mut law = build_rsmc(&cfg).unwrap();
-        let s = VecN::from_fn(|i, _| (i as f64 - 6.5) * 1e-7);
-        let k = VecN::from_element(2.0);
+        let s = VecN::from_fn(N, |i| (i as f64 - 6.5) * 1e-7);
+        let k = VecN::from_element(N, 2.0);
         let w = law.robust_term(&s, &k, 0.004);
         assert!((0..N).all(|i| w[i] == 2.0 * sgn(s[i])));
     }

@@ -36,14 +36,14 @@ pub struct SuperTwisting {
 
 impl SuperTwisting {
     pub fn new(k1: VecN, k2: VecN) -> Self {
-        Self { k1, k2, v: VecN::zeros() }
+        Self { v: k1.zeros_like(), k1, k2 }
     }
 }
 
 impl ControlLaw for SuperTwisting {
     fn robust_term(&mut self, s: &VecN, k: &VecN, period_s: f64) -> VecN {
-        let mut w = VecN::zeros();
-        for i in 0..N {
+        let mut w = s.zeros_like();
+        for i in 0..s.len() {
             w[i] = self.k1[i] * s[i].abs().sqrt() * sgn(s[i]) - self.v[i];
             let lim = k[i].max(0.0);
             self.v[i] = (self.v[i] - period_s * self.k2[i] * sgn(s[i])).clamp(-lim, lim);
@@ -52,7 +52,7 @@ impl ControlLaw for SuperTwisting {
     }
 
     fn reset(&mut self) {
-        self.v = VecN::zeros();
+        self.v = self.v.zeros_like();
     }
 }
 

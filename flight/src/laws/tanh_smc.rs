@@ -29,7 +29,7 @@ pub struct TanhSmc {
 
 impl ControlLaw for TanhSmc {
     fn robust_term(&mut self, s: &VecN, k: &VecN, _period_s: f64) -> VecN {
-        VecN::from_fn(|i, _| k[i] * (s[i] / self.epsilon[i]).tanh())
+        VecN::from_fn(s.len(), |i| k[i] * (s[i] / self.epsilon[i]).tanh())
     }
 }
 
@@ -43,16 +43,17 @@ reference::state_fields!(TanhSmc {} unsaved { epsilon });
 #[cfg(test)]
 mod tests {
     use super::*;
+    use reference::types::N;
 
     #[test]
     fn smooth_and_bounded_by_k() {
-        let mut law = TanhSmc { epsilon: VecN::from_element(0.01) };
-        let k = VecN::from_element(2.0);
-        let w = law.robust_term(&VecN::from_element(1.0), &k, 0.004);
+        let mut law = TanhSmc { epsilon: VecN::from_element(N, 0.01) };
+        let k = VecN::from_element(N, 2.0);
+        let w = law.robust_term(&VecN::from_element(N, 1.0), &k, 0.004);
         assert!((w[0] - 2.0).abs() < 1e-9, "saturates at K far from the surface");
-        let w0 = law.robust_term(&VecN::zeros(), &k, 0.004);
+        let w0 = law.robust_term(&VecN::zeros(N), &k, 0.004);
         assert_eq!(w0[0], 0.0);
-        let w_small = law.robust_term(&VecN::from_element(1e-4), &k, 0.004);
+        let w_small = law.robust_term(&VecN::from_element(N, 1e-4), &k, 0.004);
         assert!((w_small[0] - 2.0 * 0.01).abs() < 1e-4, "linear near s = 0 (slope K/ε)");
     }
 }

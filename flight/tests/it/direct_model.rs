@@ -13,7 +13,7 @@ const T: f64 = 0.004;
 /// A diagonally dominant gain with a few prominent cross-terms.
 fn gains() -> MatN {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
-    MatN::from_fn(|i, j| {
+    MatN::from_fn(N, |i, j| {
         let x: f64 = rng.random_range(0.5..1.5);
         if i == j {
             10.0 * x
@@ -46,17 +46,18 @@ fn identify(structure: Structure, steps: usize) -> (DirectModel, MatN) {
     let g = gains();
     let mut model = DirectModel::new(params(structure), &(g * 0.8)).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(11);
-    let mut s = VecN::zeros();
-    let mut u_prev = VecN::zeros();
-    let mut b1 = MatN::zeros();
+    let mut s = VecN::zeros(N);
+    let mut u_prev = VecN::zeros(N);
+    let mut b1 = MatN::zeros(N);
     for k in 0..steps {
         if k > 0 {
             model.update(&s, &u_prev, true);
         }
-        b1 = model.predict(&s).1;
-        let u = VecN::from_fn(|_, _| rng.random_range(-1.0..1.0));
-        let noise = VecN::from_fn(|_, _| 1e-6 * rng.random_range(-1.0..1.0));
-        s += g * u * T + noise;
+        model.predict(&s);
+        b1 = *model.b1();
+        let u = VecN::from_fn(N, |_| rng.random_range(-1.0..1.0));
+        let noise = VecN::from_fn(N, |_| 1e-6 * rng.random_range(-1.0..1.0));
+        s += &g * u * T + noise;
         u_prev = u;
     }
     (model, b1)

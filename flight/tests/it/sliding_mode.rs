@@ -12,7 +12,7 @@ use reference::{MatN, VecN};
 /// `regulated`: RSMC's ERP η, else CSMC's constant η0.
 fn run(regulated: bool, dt: f64) -> (f64, f64) {
     let (lambda, eta0, f_bound, b, b_est) = (2.0, 0.5, 0.3, 1.0, 1.2);
-    let mut d = MatN::zeros();
+    let mut d = MatN::zeros(N);
     for i in 0..N {
         d[(i, i)] = 0.25;
     }
@@ -29,11 +29,11 @@ fn run(regulated: bool, dt: f64) -> (f64, f64) {
         let s = ed + lambda * e;
         let nu = ad - lambda * ed; // f̂ = 0
         let eta_i = if regulated { erp_eta(ErpVariant::Eq30, eta0, 0.1, s) } else { eta0 };
-        let mut fv = VecN::zeros();
+        let mut fv = VecN::zeros(N);
         fv[0] = f_bound;
-        let mut nuv = VecN::zeros();
+        let mut nuv = VecN::zeros(N);
         nuv[0] = nu;
-        let mut etav = VecN::zeros();
+        let mut etav = VecN::zeros(N);
         etav[0] = eta_i;
         let g = switching_gain(m_inv.as_ref(), &fv, &d, &nuv, &etav);
         let u = (nu - g.k[0] * s.signum()) / b_est;

@@ -86,7 +86,7 @@ fn phases_join_continuously() {
 #[test]
 fn inverse_kinematics_reproduces_the_planned_outputs() {
     let (cfg, plan, mut om) = capture_plan();
-    let mut qp = [0.0; N];
+    let mut qp = reference::VecN::zeros(N);
     qp[N_BASE..N].copy_from_slice(&cfg.robot.home_rad);
     let Plan::Capture(p) = &plan else { unreachable!() };
     for i in 0..=80 {
@@ -118,5 +118,5 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
     // Before the blend starts it is at home, not pointing.
     let d0 = plan.desired(0.0);
     assert_eq!(d0.q[12], cfg.robot.home_rad[6]);
-    let _ = VecN::zeros();
+    let _ = VecN::zeros(N);
 }
