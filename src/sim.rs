@@ -90,7 +90,7 @@ pub struct Lockstep {
 impl Lockstep {
     pub fn new(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SimError> {
         let mut plant = SimPlant::new(cfg, base_dir)?;
-        let measurement = plant.frame(&[0.0; N]).measurement;
+        let measurement = plant.frame(&plant.zero()).measurement;
         let controller = Controller::new(cfg, flight_model(cfg, base_dir)?, &measurement)?;
         Ok(Self { plant, controller, measurement })
     }
@@ -102,9 +102,7 @@ impl Lockstep {
 
     /// The plant integrates one control period under `command`, then the sensors are read.
     pub fn advance(&mut self, command: &VecN) -> Result<(), SimError> {
-        let mut u = [0.0; N];
-        u.copy_from_slice(command);
-        let applied = self.plant.advance_period(&u)?;
+        let applied = self.plant.advance_period(command)?;
         self.measurement = self.plant.frame(&applied).measurement;
         Ok(())
     }
@@ -269,7 +267,7 @@ fn fly(
     sink: Option<&mut dyn RecordSink>,
 ) -> Result<SimOutput, SimError> {
     let mut ports = MemoryPorts { command: None, sink };
-    let mut frame = plant.frame(&[0.0; N]);
+    let mut frame = plant.frame(&plant.zero());
     ports.sensor(&frame)?;
     let model = flight_model(cfg, base_dir)?;
     let mut link = Link::for_robot(model.layout.robot);
@@ -295,7 +293,7 @@ fn fly(
             diverged = true;
             break;
         }
-        let cmd = ports.command.take().map(|c| plant.admit(&c)).unwrap_or([0.0; N]);
+        let cmd = ports.command.take().map(|c| plant.admit(&c)).unwrap_or_else(|| plant.zero());
         let cyc = app.ctl.last();
         gains.sample(k, &app.ctl, &plant);
         let applied = plant.advance_period(&cmd)?;
@@ -309,7 +307,7 @@ fn fly(
                     let _ = write!(ts, ",{x:.6e}");
                 }
             }
-            for x in applied {
+            for x in applied.iter() {
                 let _ = write!(ts, ",{x:.6e}");
             }
             let _ = writeln!(ts, ",{:.6e}", plant.truth.energy.total_j());

@@ -6,7 +6,7 @@ use dynamics::data::Data;
 use dynamics::kinematics::{forward_kinematics, point_position, point_velocity};
 use dynamics::model::BodyPoint;
 use msgs::config::Sensors;
-use msgs::{Measurement, N, N_BASE, N_JOINTS};
+use msgs::{Measurement, N_BASE};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -38,6 +38,13 @@ impl SensorModel {
         x.map(|v| v + sigma * self.normal())
     }
 
+    /// `x` with noise of σ = `sigma` on each entry, in order, in place.
+    fn noisy_in_place(&mut self, x: &mut [f64], sigma: f64) {
+        if sigma != 0.0 {
+            x.iter_mut().for_each(|v| *v += sigma * self.normal());
+        }
+    }
+
     /// Read the sensors. `applied_mean` is the mean applied output over the
     /// last control period.
     pub fn measure(&mut self, truth: &Truth, applied_mean: &[f64]) -> Measurement {
@@ -63,23 +70,26 @@ impl SensorModel {
         let mut twist = [0.0; 6];
         twist[..3].copy_from_slice(&self.noisy([v[0], v[1], v[2]], n.velocity_mps));
         twist[3..].copy_from_slice(&self.noisy([v[3], v[4], v[5]], n.rate_radps));
-        let mut theta = [0.0; N_JOINTS];
-        theta.copy_from_slice(&q[N_BASE + 1..]);
-        let mut theta_dot = [0.0; N_JOINTS];
-        theta_dot.copy_from_slice(&v[N_BASE..N]);
+        // Noise drawn in the frame's field order: base position, joints, …
+        let base_position_m = self.noisy(c0.into(), n.position_m);
+        let capacity = "the robot's size is within the capacity";
+        let mut theta = msgs::Bounded::from_slice(&q[N_BASE + 1..]).expect(capacity);
+        self.noisy_in_place(&mut theta, n.joint_angle_rad);
+        let mut theta_dot = msgs::Bounded::from_slice(&v[N_BASE..]).expect(capacity);
+        self.noisy_in_place(&mut theta_dot, n.joint_rate_radps);
         Measurement {
             time_s: t,
-            base_position_m: self.noisy(c0.into(), n.position_m),
+            base_position_m,
             base_quat_xyzw: quat,
             base_twist: twist,
-            joint_angle_rad: self.noisy(theta, n.joint_angle_rad).into(),
-            joint_rate_radps: self.noisy(theta_dot, n.joint_rate_radps).into(),
+            joint_angle_rad: theta,
+            joint_rate_radps: theta_dot,
             ee_position_m: [self.noisy(ee_p[0].into(), n.position_m), self.noisy(ee_p[1].into(), n.position_m)].into(),
             ee_velocity_mps: [self.noisy(ee_v[0].into(), n.velocity_mps), self.noisy(ee_v[1].into(), n.velocity_mps)]
                 .into(),
             target_rel_position_m: self.noisy(rel_p.into(), n.position_m),
             target_rel_velocity_mps: self.noisy(rel_v.into(), n.velocity_mps),
-            applied: msgs::Bounded::from_slice(applied_mean).expect("the robot's size is within the capacity"),
+            applied: msgs::Bounded::from_slice(applied_mean).expect(capacity),
             energy_j: truth.energy.total_j(),
             thruster_impulse_ns: truth.thruster_impulse_ns(),
             switches: truth.switches(),

@@ -7,7 +7,7 @@ use crate::{SensorModel, Truth};
 use msgs::config::{LaunchConfig, Scenario};
 use msgs::messages::{ActuatorCommand, Header, Mode, RobotId, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
-use msgs::N;
+use reference::VecN;
 use runtime::clock::mono_ns;
 use std::path::Path;
 
@@ -17,7 +17,7 @@ pub const COMMAND_LIMIT_FACTOR: f64 = 10.0;
 
 /// A command the plant may apply: right schema, for this `robot`, finite,
 /// within [`COMMAND_LIMIT_FACTOR`] × the actuator limits, a known mode.
-pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; N], robot: &RobotId) -> bool {
+pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64], robot: &RobotId) -> bool {
     c.header.schema_version == SCHEMA_VERSION
         && c.header.robot == *robot
         && c.has_shape()
@@ -26,8 +26,8 @@ pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64; N], robot: &RobotId)
 }
 
 /// Actuator limits of the mission, actuator order.
-pub fn limits(cfg: &LaunchConfig) -> [f64; N] {
-    cfg.actuators.limits()
+pub fn limits(cfg: &LaunchConfig, dof: usize) -> VecN {
+    VecN::from_column_slice(&cfg.actuators.limits()[..dof])
 }
 
 /// The plant's integrator failed (a non-physical state).
@@ -44,7 +44,7 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
     PlantReport {
         plant_rate_hz: cfg.plant.rate_hz,
         time_s: 0.0,
-        energy_per_actuator_j: vec![0.0; N],
+        energy_per_actuator_j: vec![0.0; setup.robot.dof as usize],
         nominal_energy_j: setup.nominal.energy_j,
         nominal_ik_residual: setup.nominal.max_ik_residual,
         onoff_switches: vec![0; 6],
@@ -79,7 +79,7 @@ pub struct SimPlant {
     pub sensors: SensorModel,
     pub seq: u64,
     pub rejected: u64,
-    limits: [f64; N],
+    limits: VecN,
     /// This plant's robot: commands of another are refused.
     pub robot: RobotId,
     dt: f64,
@@ -99,7 +99,7 @@ pub struct SimPlant {
 /// thruster firing). Counted in plant steps, so exact in mission time.
 #[derive(Clone, Copy, Debug)]
 struct Hold {
-    u: [f64; N],
+    u: VecN,
     steps_since_valid: u64,
     timeout_steps: u64,
     /// Steps held at zero for the timeout, and the times that began.
@@ -124,12 +124,13 @@ impl SimPlant {
         let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
         let report0 = base_report(cfg, setup);
         let score = TruthScore::new(cfg, setup.flight_model.clone(), &truth, &sensors);
+        let dof = setup.robot.dof as usize;
         Self {
             truth,
             sensors,
             seq: 0,
             rejected: 0,
-            limits: limits(cfg),
+            limits: limits(cfg, dof),
             robot: setup.robot,
             dt: 1.0 / cfg.plant.rate_hz,
             substeps: cfg.substeps(),
@@ -137,7 +138,7 @@ impl SimPlant {
             report0,
             score,
             hold: Hold {
-                u: [0.0; N],
+                u: VecN::zeros(dof),
                 steps_since_valid: 0,
                 timeout_steps: cfg.runtime.command_timeout_periods as u64 * cfg.substeps() as u64,
                 zero_steps: 0,
@@ -160,12 +161,16 @@ impl SimPlant {
         }
     }
 
+    /// The zero command of this plant's robot (no actuator acting).
+    pub fn zero(&self) -> VecN {
+        self.limits.zeros_like()
+    }
+
     /// The next sensor frame (numbered from 0).
-    pub fn frame(&mut self, applied_mean: &[f64; N]) -> SensorFrame {
+    pub fn frame(&mut self, applied_mean: &[f64]) -> SensorFrame {
         let m = self.sensors.measure(&self.truth, applied_mean);
         self.score.frame(&self.truth, &m);
-        let mut e = [0.0; N];
-        e.copy_from_slice(&self.truth.energy.per_actuator_j);
+        let e = msgs::Bounded::from_slice(&self.truth.energy.per_actuator_j).expect("the robot is within capacity");
         let frame = SensorFrame {
             header: Header {
                 schema_version: SCHEMA_VERSION,
@@ -175,7 +180,7 @@ impl SimPlant {
                 sender_mono_ns: mono_ns(),
             },
             measurement: m,
-            energy_per_actuator_j: e.into(),
+            energy_per_actuator_j: e,
             rejected_commands: self.rejected,
         };
         self.seq += 1;
@@ -184,17 +189,15 @@ impl SimPlant {
 
     /// What the actuators get for a command: itself if valid and NORMAL,
     /// zeros for SAFE or anything invalid (counted).
-    pub fn admit(&mut self, c: &ActuatorCommand) -> [f64; N] {
+    pub fn admit(&mut self, c: &ActuatorCommand) -> VecN {
         if command_is_valid(c, &self.limits, &self.robot) {
             if c.mode == Mode::Normal.code() {
-                let mut u = [0.0; N];
-                u.copy_from_slice(&c.command);
-                return u;
+                return VecN::from_column_slice(&c.command);
             }
         } else {
             self.rejected += 1;
         }
-        [0.0; N]
+        self.limits.zeros_like()
     }
 
     /// A command arrived at a plant on its own clock: admitted
@@ -213,16 +216,16 @@ impl SimPlant {
     }
 
     /// What the actuators get now: the held command, or zero after the timeout.
-    pub fn held(&self) -> [f64; N] {
+    pub fn held(&self) -> VecN {
         if self.command_timed_out() {
-            [0.0; N]
+            self.limits.zeros_like()
         } else {
             self.hold.u
         }
     }
 
     /// One plant step under `u`.
-    pub fn step(&mut self, u: &[f64; N]) -> Result<&nalgebra::DVector<f64>, DynamicsFailure> {
+    pub fn step(&mut self, u: &[f64]) -> Result<&nalgebra::DVector<f64>, DynamicsFailure> {
         if self.command_timed_out() {
             self.hold.zero_steps += 1;
         }
@@ -237,14 +240,14 @@ impl SimPlant {
     /// One control period under `u` (RK4 steps of up to
     /// `plant.max_step_s` where the outputs are held, [`Truth::advance`]);
     /// returns the mean applied outputs.
-    pub fn advance_period(&mut self, u: &[f64; N]) -> Result<[f64; N], DynamicsFailure> {
+    pub fn advance_period(&mut self, u: &[f64]) -> Result<VecN, DynamicsFailure> {
         self.score.commit();
         self.hold.steps_since_valid += self.substeps as u64;
-        let mut sum = [0.0; N];
+        let mut sum = self.limits.zeros_like();
         let time_s = self.truth.time_s;
         self.truth
             .advance(u, self.dt, self.substeps, self.max_step_s, &mut sum)
             .map_err(|source| DynamicsFailure { time_s, source })?;
-        Ok(sum.map(|x| x / self.substeps as f64))
+        Ok(sum / self.substeps as f64)
     }
 }

@@ -90,7 +90,7 @@ impl Mission {
 
     /// The plant's next frame after applying `cmd` (zeros if none).
     fn advance(&mut self, cmd: Option<ActuatorCommand>) -> SensorFrame {
-        let u = cmd.map(|c| self.plant.admit(&c)).unwrap_or([0.0; N]);
+        let u = cmd.map(|c| self.plant.admit(&c)).unwrap_or_else(|| self.plant.zero());
         let applied = self.plant.advance_period(&u).unwrap();
         self.plant.frame(&applied)
     }
@@ -343,7 +343,7 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
     use plant::sim_plant::{command_is_valid, COMMAND_LIMIT_FACTOR};
     let m = mission(&["mission.duration_s=1"]);
     let mut plant = m.plant;
-    let limits = plant::sim_plant::limits(&m.cfg);
+    let limits = plant::sim_plant::limits(&m.cfg, N);
     let robot = plant.robot;
     let cmd = |u: [f64; N], mode: Mode| ActuatorCommand {
         header: msgs::messages::Header { schema_version: SCHEMA_VERSION, robot, ..Default::default() },
@@ -355,7 +355,7 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
         let mut u = [0.0; N];
         u[i] = -COMMAND_LIMIT_FACTOR * limits[i];
         assert!(command_is_valid(&cmd(u, Mode::Normal), &limits, &robot), "channel {i} at 10 × its limit");
-        assert_eq!(plant.admit(&cmd(u, Mode::Normal)), u);
+        assert_eq!(plant.admit(&cmd(u, Mode::Normal)).as_slice(), u);
         u[i] *= 1.0 + 1e-12;
         assert!(!command_is_valid(&cmd(u, Mode::Normal), &limits, &robot), "channel {i} beyond");
     }
@@ -376,11 +376,11 @@ fn the_plant_admits_commands_within_ten_limits_and_counts_the_rest() {
     unknown.mode = 7;
     bad.push(unknown);
     for (n, c) in bad.iter().enumerate() {
-        assert_eq!(plant.admit(c), [0.0; N]);
+        assert_eq!(plant.admit(c).as_slice(), [0.0; N]);
         assert_eq!(plant.rejected, n as u64 + 1);
     }
     for mode in [Mode::Safe, Mode::End] {
-        assert_eq!(plant.admit(&cmd([0.1; N], mode)), [0.0; N], "{mode:?} applies zero");
+        assert_eq!(plant.admit(&cmd([0.1; N], mode)).as_slice(), [0.0; N], "{mode:?} applies zero");
     }
     assert_eq!(plant.rejected, 5, "SAFE and END are valid commands");
 }

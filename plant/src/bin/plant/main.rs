@@ -14,7 +14,6 @@ mod run;
 
 use clap::{Parser, Subcommand};
 use dynamics::Model;
-use msgs::N;
 use runtime::cli::write_file;
 use runtime::{ConfigArgs, Exit, ExitError, LogArgs, RuntimeError};
 use std::io::Read;
@@ -178,7 +177,8 @@ fn hil(config: &ConfigArgs, rig: Option<&str>, out: Option<&PathBuf>) -> Result<
     // The rig must start where the mission does (noise-free readings).
     let mut quiet = cfg.clone();
     quiet.plant.sensors = Default::default();
-    let start = plant::SimPlant::from_setup(&quiet, &setup).frame(&[0.0; N]).measurement;
+    let mut sim = plant::SimPlant::from_setup(&quiet, &setup);
+    let start = sim.frame(&sim.zero()).measurement;
     // The bridge waits on the rig's socket and the flight's events: it pays the idle exit too.
     let rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
     let st = hil::serve(&cfg, addr, &start, setup.robot)?;

@@ -7,7 +7,6 @@
 use msgs::config::LaunchConfig;
 use msgs::hil::{decode, encode, kind, payload, Datagram, MAX_DATAGRAM};
 use msgs::messages::{ActuatorCommand, Mode, Percentiles, SensorFrame};
-use msgs::N;
 use plant::link_faults::{FaultCounters, FaultyLink, LinkFaults};
 use plant::SimPlant;
 use runtime::clock::mono_ns;
@@ -64,7 +63,7 @@ pub fn lockstep(
     let mut rep = RigReport::default();
     let mut out = Vec::with_capacity(MAX_DATAGRAM);
     let mut buf = [0u8; 2048];
-    let mut current = sim.frame(&[0.0; N]);
+    let mut current = sim.frame(&sim.zero());
     let mut last_seen = Instant::now();
     let mut seq = 0u64;
     loop {
@@ -152,7 +151,7 @@ pub fn realtime(
     let Some(peer) = first_hello(&sock, &mut rep, idle_timeout)? else { return Ok(rep) };
     sock.set_nonblocking(true).map_err(runtime::error::io("making the UDP socket non-blocking"))?;
     let period_s = cfg.control_period();
-    let current = sim.frame(&[0.0; N]);
+    let current = sim.frame(&sim.zero());
     let mut rig = RealtimeRig {
         sim,
         sock,
@@ -258,7 +257,10 @@ impl RealtimeRig {
         }
         self.rtt.answered(c.sensor_sequence, mono_ns());
         self.sim.hold(&c);
-        if self.sim.held() == [0.0; N] && c.mode == Mode::Normal.code() && c.command.iter().any(|&u| u != 0.0) {
+        if self.sim.held().iter().all(|&u| u == 0.0)
+            && c.mode == Mode::Normal.code()
+            && c.command.iter().any(|&u| u != 0.0)
+        {
             self.rep.refused += 1;
         }
         self.rep.commands += 1;

@@ -6,8 +6,8 @@
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{robot_mismatch, topic, ActuatorCommand, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
-use msgs::N;
 use plant::SimPlant;
+use reference::VecN;
 use runtime::bus::{drain, send, spin_then_wait, Bus, Listen, Pub, Sub};
 use runtime::clock::mono_ns;
 use runtime::clock::Ticker;
@@ -27,7 +27,7 @@ struct PlantSide {
 }
 
 impl PlantSide {
-    fn publish(&mut self, applied_mean: &[f64; N]) -> Result<(), RuntimeError> {
+    fn publish(&mut self, applied_mean: &[f64]) -> Result<(), RuntimeError> {
         let frame = self.sim.frame(applied_mean);
         send(&self.frames, frame)?;
         let _ = self.ready.notify();
@@ -73,7 +73,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
     // Held until the report is made: both modes wake on the flight's events or the clock.
     let rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
-    p.publish(&[0.0; N])?;
+    p.publish(&p.sim.zero())?;
     let report = match cfg.runtime.mode {
         TimingMode::Lockstep => lockstep(cfg, &bus, &mut p),
         TimingMode::Realtime => realtime(cfg, &bus, &mut p),
@@ -140,7 +140,7 @@ fn realtime(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
         .map_err(runtime::error::io("creating the period timer (timerfd)"))?
         .with_spin(cfg.runtime.realtime_spin_us as u64 * 1_000)
         .map_err(runtime::error::io("setting the period timer's spin"))?;
-    let mut mean = PeriodMean::new(cfg.substeps());
+    let mut mean = PeriodMean::new(p.sim.robot.dof as usize, cfg.substeps());
     // Without a flight process the plant still stops eventually.
     let give_up_s = cfg.mission.duration() + 30.0;
     let mut overruns = 0u64;
@@ -183,18 +183,18 @@ fn realtime(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
 
 /// The mean applied outputs over a control period's plant steps.
 struct PeriodMean {
-    sum: [f64; N],
+    sum: VecN,
     n: usize,
     substeps: usize,
 }
 
 impl PeriodMean {
-    fn new(substeps: usize) -> Self {
-        Self { sum: [0.0; N], n: 0, substeps }
+    fn new(dof: usize, substeps: usize) -> Self {
+        Self { sum: VecN::zeros(dof), n: 0, substeps }
     }
 
     /// One step's applied outputs; the period's mean when it is complete.
-    fn add(&mut self, applied: &[f64]) -> Option<[f64; N]> {
+    fn add(&mut self, applied: &[f64]) -> Option<VecN> {
         for (s, a) in self.sum.iter_mut().zip(applied) {
             *s += a;
         }
@@ -203,7 +203,7 @@ impl PeriodMean {
             return None;
         }
         let mean = self.sum.map(|x| x / self.n as f64);
-        (self.sum, self.n) = ([0.0; N], 0);
+        (self.sum, self.n) = (self.sum.zeros_like(), 0);
         Some(mean)
     }
 }
