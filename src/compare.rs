@@ -5,7 +5,6 @@
 use crate::sim::{run, run_recorded, SimError, SimOptions};
 use msgs::config::{BaseActuators, ControllerKind, LaunchConfig, Scenario};
 use msgs::summary::Summary;
-use msgs::N;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -329,7 +328,8 @@ fn md_baselines(m: &mut String, cmp: &Comparison) {
 /// Tracking RMS per output, the figures and the shared gains.
 fn md_tracking_and_gains(m: &mut String, cmp: &Comparison) {
     let _ = writeln!(m, "\n## Tracking RMS per output (output units: m, rad)\n");
-    let _ = writeln!(m, "| case | controller | outputs 1-{N} |");
+    let n = cmp.cases.first().map_or(0, |c| c.rsmc.tracking_rms.len());
+    let _ = writeln!(m, "| case | controller | outputs 1-{n} |");
     let _ = writeln!(m, "|---|---|---|");
     for c in &cmp.cases {
         for (name, s) in [("CSMC", &c.csmc), ("RSMC", &c.rsmc)] {

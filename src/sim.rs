@@ -13,7 +13,7 @@ use msgs::messages::{ActuatorCommand, Event, LoopStats, SensorFrame, Telemetry};
 use msgs::summary::Summary;
 use plant::{DynamicsFailure, Setup, SetupError, SimPlant};
 use reference::output_model::OutputModel;
-use reference::{VecN, N};
+use reference::VecN;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -69,10 +69,10 @@ pub struct SimOutput {
     pub timeseries: String,
 }
 
-fn csv_header(out: &mut String) {
+fn csv_header(out: &mut String, dof: usize) {
     out.push_str("time_s");
     for name in ["y", "y_des", "s", "eta", "k", "b1", "u"] {
-        for i in 1..=N {
+        for i in 1..=dof {
             let _ = write!(out, ",{name}{i}");
         }
     }
@@ -122,7 +122,7 @@ struct GainTracker {
     from_cycle: usize,
     per_output: Vec<Vec<f64>>,
     time_s: Vec<f64>,
-    ratio: Vec<[f64; N]>,
+    ratio: Vec<Vec<f64>>,
     /// Second-half samples inside the D_ii the law used on that cycle.
     within_d: u64,
 }
@@ -140,7 +140,7 @@ impl GainTracker {
         Ok(Self {
             truth,
             from_cycle: cycles / 2,
-            per_output: (0..N).map(|_| Vec::with_capacity(n / 2 + 1)).collect(),
+            per_output: (0..plant.robot.dof).map(|_| Vec::with_capacity(n / 2 + 1)).collect(),
             time_s: Vec::with_capacity(n),
             ratio: Vec::with_capacity(n),
             within_d: 0,
@@ -153,9 +153,9 @@ impl GainTracker {
             return;
         }
         let b = tg.at(&plant.truth, ctl.arm_outputs());
-        let ratio: [f64; N] = std::array::from_fn(|i| ctl.last().b1_dominant[i] / b[(i, model.dominant[i])]);
+        let ratio: Vec<f64> = (0..b.n()).map(|i| ctl.last().b1_dominant[i] / b[(i, model.dominant[i])]).collect();
         self.time_s.push(ctl.last().time_s);
-        self.ratio.push(ratio);
+        self.ratio.push(ratio.clone());
         if k >= self.from_cycle {
             for (i, r) in ratio.iter().enumerate() {
                 let err = (r - 1.0).abs();
@@ -255,8 +255,10 @@ pub fn run_recorded(
     opts: SimOptions,
     sink: Option<&mut dyn RecordSink>,
 ) -> Result<SimOutput, SimError> {
+    // The robot first: the laws' per-output gains are checked against its size.
+    let plant = SimPlant::new(cfg, base_dir)?;
     flight::laws::check(cfg)?;
-    fly(cfg, base_dir, opts, SimPlant::new(cfg, base_dir)?, sink)
+    fly(cfg, base_dir, opts, plant, sink)
 }
 
 fn fly(
@@ -277,7 +279,7 @@ fn fly(
     let cycles = FlightApp::mission_cycles(cfg) as usize;
     let mut ts = String::new();
     if opts.timeseries_every > 0 {
-        csv_header(&mut ts);
+        csv_header(&mut ts, plant.robot.dof as usize);
     }
     let mut progress = opts.progress.then(|| ground::progress::Progress::new(cycles as u64, "sffr sim"));
     let mut newest = Some(first);

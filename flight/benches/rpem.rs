@@ -5,7 +5,8 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use flight::rpem::{Orders, Rpem};
 use nalgebra::{DMatrix, DVector};
-use reference::types::N;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
 use std::hint::black_box;
 
 fn rpem(c: &mut Criterion) {

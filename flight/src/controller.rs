@@ -192,7 +192,7 @@ pub(crate) fn magnitude_guess(gain: &MatN, prominent: &[Vec<usize>]) -> MatN {
 
 /// Actuator limits in actuator order.
 pub fn actuator_limits(cfg: &LaunchConfig) -> VecN {
-    VecN::from_column_slice(&cfg.actuators.limits())
+    VecN::from_fn(crate::laws::outputs(cfg), |i| cfg.actuators.limit(i))
 }
 
 /// The RPEM estimator with its prior input gains from the flight model,

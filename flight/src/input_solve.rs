@@ -57,7 +57,8 @@ fn solve_factored(lu: &Lu, b1: &MatN, rhs: &VecN, regularization: f64) -> VecN {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use reference::types::N;
+    /// sffr14's degrees of freedom (the reference robot these tests fly).
+    const N: usize = 14;
 
     /// The command the law gets is nalgebra's, well conditioned or not.
     #[test]

@@ -116,7 +116,8 @@ reference::state_fields!(Pwpf { f, y } unsaved { amplitude, km, alpha, on, off }
 mod tests {
     use super::*;
     use proptest::prelude::*;
-    use reference::types::N;
+    /// sffr14's degrees of freedom (the reference robot these tests fly).
+    const N: usize = 14;
 
     fn pwpf() -> Pwpf {
         Pwpf::new(&PwpfParams { enabled: true, ..PwpfParams::default() }, [2.0, 1.0, 1.0, 0.5, 0.5, 0.5], 0.004)

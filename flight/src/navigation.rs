@@ -25,7 +25,7 @@
 //! fit before release would read as a velocity.
 
 use msgs::config::Navigation as NavigationParams;
-use msgs::{Measurement, N_JOINTS};
+use msgs::Measurement;
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// A frame further than this from the last one restarts the filter (a gap, not a period).
@@ -131,7 +131,7 @@ impl Navigation {
             );
         }
         if let Some(a) = gain(dt, p.joint_tau_s, k) {
-            for k in 0..N_JOINTS {
+            for k in 0..m.joint_angle_rad.len() {
                 let pred = prev.joint_angle_rad[k] + dt * 0.5 * (prev.joint_rate_radps[k] + m.joint_rate_radps[k]);
                 out.joint_angle_rad[k] = pred + a * (m.joint_angle_rad[k] - pred);
             }
@@ -144,6 +144,8 @@ reference::state_fields!(Navigation { last, frames } unsaved { params });
 #[cfg(test)]
 mod tests {
     use super::*;
+    /// sffr14's joints.
+    const N_JOINTS: usize = 8;
     use proptest::prelude::*;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;

@@ -73,7 +73,8 @@ pub(crate) fn relative_uncertainty(delta: &MatN, b_est: &MatN, d_max: f64) -> Op
 mod tests {
     use super::*;
     use proptest::prelude::*;
-    use reference::types::N;
+    /// sffr14's degrees of freedom (the reference robot these tests fly).
+    const N: usize = 14;
 
     proptest! {
         /// K satisfies the sliding condition for random admissible

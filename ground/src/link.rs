@@ -678,7 +678,7 @@ mod tests {
 
     #[test]
     fn telemetry_round_trips_and_schema_is_checked() {
-        let dims = msgs::Dims::new(msgs::N_JOINTS, 2).unwrap();
+        let dims = msgs::Dims::new(8, 2).unwrap();
         let mut t = Telemetry::zeroed(dims);
         t.header.schema_version = SCHEMA_VERSION;
         t.header.robot = msgs::messages::RobotId::new(dims, 7);
@@ -717,7 +717,7 @@ mod tests {
         /// schema with nothing left over — never a panic.
         #[test]
         fn mutated_good_payloads_decode_or_err(cif in -1e3f64..1e3, seq in any::<u64>(), flips in proptest::collection::vec((any::<u16>(), any::<u8>()), 1..8)) {
-            let mut t = Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap());
+            let mut t = Telemetry::zeroed(msgs::Dims::new(8, 2).unwrap());
             t.header.schema_version = SCHEMA_VERSION;
             t.header.sequence = seq;
             t.cif = cif;
@@ -740,7 +740,7 @@ mod tests {
         /// Every truncation of a good payload is rejected.
         #[test]
         fn truncated_payloads_are_rejected(cut in 0usize..400, cif in -1e3f64..1e3) {
-            let mut t = Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap());
+            let mut t = Telemetry::zeroed(msgs::Dims::new(8, 2).unwrap());
             t.header.schema_version = SCHEMA_VERSION;
             t.cif = cif;
             let mut buf = Vec::new();

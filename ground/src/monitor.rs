@@ -4,7 +4,6 @@
 //! is the headless form, one line per second.
 
 use msgs::messages::{controller, estimator, Event, EventKind, Phase, Telemetry};
-use msgs::N;
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
@@ -29,7 +28,8 @@ pub struct MonitorState {
     /// Payloads the link could not decode (Zenoh).
     pub decode_errors: u64,
     /// |s| per output, newest last.
-    pub s_history: [VecDeque<f64>; N],
+    /// Per output of the telemetry's robot (as many as its `s`).
+    pub s_history: Vec<VecDeque<f64>>,
     pub events: VecDeque<String>,
     /// The output whose η and K are shown.
     pub selected: usize,
@@ -78,7 +78,7 @@ impl MonitorState {
             telemetry_received: 0,
             events_received: 0,
             decode_errors: 0,
-            s_history: std::array::from_fn(|_| VecDeque::with_capacity(HISTORY)),
+            s_history: Vec::new(),
             events: VecDeque::with_capacity(EVENT_LOG),
             selected: 0,
             ended: false,
@@ -139,6 +139,9 @@ impl MonitorState {
 
     pub fn telemetry(&mut self, t: &Telemetry) {
         self.telemetry_received += 1;
+        if self.s_history.len() != t.s.len() {
+            self.s_history = vec![VecDeque::with_capacity(HISTORY); t.s.len()];
+        }
         for (h, &s) in self.s_history.iter_mut().zip(&t.s) {
             if h.len() == HISTORY {
                 h.pop_front();
@@ -210,7 +213,8 @@ impl MonitorState {
     }
 
     pub fn select_next(&mut self, step: isize) {
-        self.selected = (self.selected as isize + step).rem_euclid(N as isize) as usize;
+        let n = self.s_history.len().max(1) as isize;
+        self.selected = (self.selected as isize + step).rem_euclid(n) as usize;
     }
 
     /// Output `i`'s label and unit: the mission file's, unless the flight
@@ -348,7 +352,7 @@ fn render_header(f: &mut Frame, area: Rect, st: &MonitorState) {
 
 fn render_outputs(f: &mut Frame, area: Rect, st: &MonitorState) {
     let width = area.width.saturating_sub(40).clamp(4, 40) as usize;
-    let rows: Vec<Row> = (0..N)
+    let rows: Vec<Row> = (0..st.s_history.len())
         .map(|i| {
             let (e, s) = st.last.map(|t| (t.outputs[i] - t.desired[i], t.s[i])).unwrap_or((0.0, 0.0));
             let style =
@@ -369,7 +373,7 @@ fn render_outputs(f: &mut Frame, area: Rect, st: &MonitorState) {
         [
             Constraint::Length(2),
             Constraint::Length(7),
-            Constraint::Length(N as u16),
+            Constraint::Length(14), // "{:>10.2e} {unit}"
             Constraint::Length(9),
             Constraint::Min(4),
         ],
@@ -492,7 +496,7 @@ mod tests {
     fn telemetry(t: f64) -> Telemetry {
         let mut tel = Telemetry {
             header: Header { sim_time_s: t, ..Default::default() },
-            ..Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap())
+            ..Telemetry::zeroed(msgs::Dims::new(8, 2).unwrap())
         };
         tel.phase = Phase::Reach.code();
         tel.controller = 0;
@@ -504,7 +508,7 @@ mod tests {
         tel.loop_stats.compute_us = Percentiles { p50: 41.5, samples: 40_000, ..Default::default() };
         tel.loop_stats.law_us = Percentiles { p50: 31.3, p99: 62.5, samples: 40_000, ..Default::default() };
         tel.ee_error_m = [1.5e-5, 2.5e-5].into();
-        let s: [f64; N] = std::array::from_fn(|i| 1e-6 * (i as f64 + 1.0) * (1.0 + (t * 3.0).sin()));
+        let s: [f64; 14] = std::array::from_fn(|i| 1e-6 * (i as f64 + 1.0) * (1.0 + (t * 3.0).sin()));
         tel.s = s.into();
         tel.desired[6] = 0.5;
         tel.outputs[6] = 0.5 + 2e-5;

@@ -513,10 +513,11 @@ mod tests {
     use proptest::prelude::*;
     use std::collections::HashMap;
 
-    use msgs::N_JOINTS;
+    /// sffr14's joints.
+    const N_JOINTS: usize = 8;
 
     fn frame(p: [f64; 3], quat: [f64; 4], joints: [f64; N_JOINTS]) -> SensorFrame {
-        let mut f = SensorFrame::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap());
+        let mut f = SensorFrame::zeroed(msgs::Dims::new(8, 2).unwrap());
         f.header.sim_time_s = 1.25;
         f.measurement.base_position_m = p;
         f.measurement.base_quat_xyzw = quat;
@@ -610,8 +611,7 @@ mod tests {
         assert!((((gp(0) + gp(1)) / 2.0) - Vector3::new(3.0, 0.3, -0.1)).norm() < 1e-12);
         // Capture draws the commanded antenna direction too; after release the desired end-effectors.
         assert_eq!(su["entities"][3]["arrows"].as_array().unwrap().len(), 2);
-        let mut t =
-            Telemetry { phase: Phase::Reach as u32, ..Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap()) };
+        let mut t = Telemetry { phase: Phase::Reach as u32, ..Telemetry::zeroed(msgs::Dims::new(8, 2).unwrap()) };
         t.desired[6] = 7.0;
         scene.observe(&t);
         let (_, su) = scene.sensor(&f).unwrap();
@@ -641,7 +641,7 @@ mod tests {
     fn the_foxglove_layout_names_real_channels_and_fields() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/foxglove-layout.json");
         let layout: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
-        let telemetry = serde_json::to_value(Telemetry::zeroed(msgs::Dims::new(msgs::N_JOINTS, 2).unwrap())).unwrap();
+        let telemetry = serde_json::to_value(Telemetry::zeroed(msgs::Dims::new(8, 2).unwrap())).unwrap();
         let mut plotted = 0;
         for (id, panel) in layout["configById"].as_object().unwrap() {
             for p in panel["paths"].as_array().into_iter().flatten() {

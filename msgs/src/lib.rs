@@ -21,12 +21,9 @@ mod wire_enum;
 /// robot's length (docs/design/robot.md §2).
 ///
 /// Outputs and actuators: the base (force 3, moment 3, base axes) then one
-/// per joint.
-pub const N: usize = 14;
+/// per joint, `dof = N_BASE + joints` ([`Dims`]).
 /// The base's share of the outputs and actuators (3 force, 3 moment).
 pub const N_BASE: usize = 6;
-/// Joints of the robot (two arms of three, a two-axis antenna).
-pub const N_JOINTS: usize = N - N_BASE;
 
 /// Capacity of a message's per-DOF arrays (outputs, actuators): a robot of
 /// more degrees of freedom is refused at load, naming it.

@@ -103,7 +103,9 @@ impl Disturbance {
 mod tests {
     use super::*;
     use dynamics::{momentum as spatial_momentum, SFFR14_HOME, SFFR14_URDF};
-    use msgs::{N, N_BASE};
+    use msgs::N_BASE;
+    /// sffr14's degrees of freedom (the reference robot these tests fly).
+    const N: usize = 14;
     use proptest::prelude::*;
 
     fn robot() -> (Model, [BodyPoint; 2]) {

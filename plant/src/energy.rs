@@ -53,7 +53,10 @@ mod tests {
     use super::*;
     use dynamics::integrator::State;
     use dynamics::model::Model;
-    use msgs::{N, N_JOINTS};
+    /// sffr14's degrees of freedom (the reference robot these tests fly).
+    const N: usize = 14;
+    /// sffr14's joints.
+    const N_JOINTS: usize = 8;
 
     /// Pushing the robot from rest with a constant base force: the meter's
     /// energy equals the kinetic energy gained, all on that one actuator.

@@ -6,7 +6,6 @@ use crate::actuators::{ActuatorBank, OnOffParams};
 use crate::thrusters::{least_thrust_n, Cluster};
 use dynamics::{BodyPoint, Model, State};
 use msgs::config::{BaseActuators, LaunchConfig};
-use msgs::N_JOINTS;
 use nalgebra::Vector3;
 pub use reference::RobotError as SetupError;
 use reference::{Nominal, OutputModel, PlannedMission};
@@ -43,10 +42,11 @@ impl Setup {
         let target = crate::Target::from_config(&cfg.target, c0);
 
         let a = &cfg.actuators;
+        let joints = truth_model.n_joints();
         let mut onoff_amplitude = [0.0; 6];
         let mut nominal_impulse_ns = nominal.impulse_ns();
         let actuators = match cfg.mission.base_actuators {
-            BaseActuators::Servo => ActuatorBank::servo(a.base_force, a.base_moment, a.joint, N_JOINTS),
+            BaseActuators::Servo => ActuatorBank::servo(a.base_force, a.base_moment, a.joint, joints),
             BaseActuators::Onoff if a.onoff.cluster.is_on() => {
                 let (o, c) = (&a.onoff, &a.onoff.cluster);
                 let cluster = Cluster::new(c.arm_m, o.valve(c.thrust_n));
@@ -54,7 +54,7 @@ impl Setup {
                 // Mean least thrust × duration, as `Nominal::impulse_ns`.
                 let least: f64 = nominal.base_wrench.iter().map(|w| least_thrust_n(w, c.arm_m)).sum();
                 nominal_impulse_ns = least / nominal.base_wrench.len().max(1) as f64 * nominal.duration_s;
-                ActuatorBank::cluster_base(cluster, a.joint, N_JOINTS)
+                ActuatorBank::cluster_base(cluster, a.joint, joints)
             }
             BaseActuators::Onoff => {
                 let o = &a.onoff;
@@ -66,7 +66,7 @@ impl Setup {
                     onoff_amplitude[k] = amp;
                     o.valve(amp)
                 });
-                ActuatorBank::onoff_base(params, a.joint, N_JOINTS)
+                ActuatorBank::onoff_base(params, a.joint, joints)
             }
         };
         let flight_model = reference::robot::flight_model(cfg, base_dir)?;

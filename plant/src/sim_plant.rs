@@ -27,7 +27,7 @@ pub fn command_is_valid(c: &ActuatorCommand, limits: &[f64], robot: &RobotId) ->
 
 /// Actuator limits of the mission, actuator order.
 pub fn limits(cfg: &LaunchConfig, dof: usize) -> VecN {
-    VecN::from_column_slice(&cfg.actuators.limits()[..dof])
+    VecN::from_fn(dof, |i| cfg.actuators.limit(i))
 }
 
 /// The plant's integrator failed (a non-physical state).

@@ -184,7 +184,10 @@ mod tests {
     use super::*;
     use crate::actuators::{OnOffParams, ServoParams};
     use dynamics::integrator::State;
-    use msgs::{N, N_JOINTS};
+    /// sffr14's degrees of freedom (the reference robot these tests fly).
+    const N: usize = 14;
+    /// sffr14's joints.
+    const N_JOINTS: usize = 8;
     use proptest::prelude::*;
 
     const SERVO: ServoParams = ServoParams { limit: 10.0, threshold: 0.0, resolution: 0.0, lag_s: 0.0 };

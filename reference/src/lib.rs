@@ -50,4 +50,4 @@ pub use nominal::Nominal;
 pub use output_model::OutputModel;
 pub use plan::{InitialState, Plan};
 pub use robot::RobotError;
-pub use types::{ArmOutputs, Desired, MatN, VecN, N};
+pub use types::{ArmOutputs, Desired, MatN, VecN};

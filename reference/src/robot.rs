@@ -9,7 +9,7 @@ use crate::output_model::OutputModel;
 use crate::types::ArmOutputs;
 use dynamics::{BodyPoint, Model, ModelError};
 use msgs::config::{LaunchConfig, Scenario};
-use msgs::{N_BASE, N_JOINTS};
+use msgs::N_BASE;
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -21,8 +21,10 @@ pub enum RobotError {
     Model(#[from] ModelError),
     #[error("robot.end_effectors: link '{0}' is not in the robot")]
     UnknownLink(String),
-    #[error("robot: {0} joints; this build's messages carry {N_JOINTS} (docs/design/robot.md §2)")]
-    Joints(usize),
+    #[error("robot: {0} (docs/design/robot.md §2)")]
+    Capacity(String),
+    #[error(transparent)]
+    Sizes(#[from] msgs::config::SizeError),
     #[error(transparent)]
     Layout(#[from] LayoutError),
 }
@@ -35,9 +37,8 @@ pub fn described(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, RobotErro
     } else {
         Model::from_urdf_file(base_dir.join(&cfg.robot.urdf))?
     };
-    if m.n_joints() != N_JOINTS {
-        return Err(RobotError::Joints(m.n_joints()));
-    }
+    let dims = msgs::Dims::new(m.n_joints(), cfg.robot.end_effectors.len()).map_err(RobotError::Capacity)?;
+    cfg.check_sizes(dims)?;
     Ok(m)
 }
 

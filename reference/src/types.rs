@@ -1,7 +1,7 @@
 //! The output / actuator vector types and the desired outputs.
 
 pub use crate::dense::{MatN, VecN};
-pub use msgs::{N, N_BASE, N_JOINTS};
+pub use msgs::N_BASE;
 
 /// Desired outputs and their first two derivatives at one instant.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -201,7 +201,8 @@ impl Kernel {
         let model = Model::sffr14();
         let data = Data::new(&model);
         let states = dynamics::samples::sample_states(&model, 4, 0x5DEECE66D);
-        Self { model, data, states, covariances: vec![1e-3; msgs::N * 20 * 20] }
+        let covariances = vec![1e-3; model.nv() * 20 * 20];
+        Self { model, data, states, covariances }
     }
 
     /// One run of the kernel; returns a value to keep it from being optimised away.

@@ -40,7 +40,7 @@ pub fn cost(cfg: &LaunchConfig, cycles: usize) -> Result<CheckpointCost, String>
         let mut plant = plant::SimPlant::new(cfg, Path::new(".")).map_err(|e| e.to_string())?;
         let model = reference::robot::flight_model(cfg, Path::new(".")).map_err(|e| e.to_string())?;
         let mut link = Link::for_robot(model.layout.robot);
-        let first = link.take(&[plant.frame(&[0.0; msgs::N])]).ok_or("no valid first frame")?;
+        let first = link.take(&[plant.frame(&plant.zero())]).ok_or("no valid first frame")?;
         let mut app = FlightApp::new(cfg, model, link, first, false).map_err(|e| e.to_string())?;
         let l = Layout::for_app(&app, cfg.flight.checkpoint.snapshot_every as u64);
         let mut region = vec![0u8; l.region_bytes()];

@@ -145,7 +145,7 @@ fn the_flight_applications_cycle_allocates_nothing_in_steady_state() {
     let mut plant = plant::SimPlant::new(&cfg, root).unwrap();
     let model = reference::robot::flight_model(&cfg, root).unwrap();
     let mut link = flight::app::Link::for_robot(model.layout.robot);
-    let first = link.take(&[plant.frame(&[0.0; msgs::N])]).unwrap();
+    let first = link.take(&[plant.frame(&plant.zero())]).unwrap();
     let mut app = flight::app::FlightApp::new(&cfg, model, link, first, true).unwrap();
     let mut ports = LastCommand::default();
     app.start(&mut ports).unwrap();

@@ -4,7 +4,8 @@
 
 use crate::common::*;
 use msgs::messages::{topic, ActuatorCommand, Event, EventKind, Header, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
-use msgs::N;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
 use runtime::bus::{drain, send, wait, Bus};
 use runtime::clock::mono_ns;
 use serde_json::Value;

@@ -16,6 +16,7 @@ mod logging;
 mod processes;
 mod restart;
 mod results;
+mod robots;
 mod rsmc_vs_csmc;
 mod safe_state;
 mod sim_cli;

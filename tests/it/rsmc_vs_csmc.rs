@@ -3,7 +3,9 @@
 //! energy than CSMC in both estimator modes, and on the identified model
 //! tracks at least as tightly.
 
-use msgs::{LaunchConfig, N};
+use msgs::LaunchConfig;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
 use sffr::sim::{run, SimOptions};
 use std::path::Path;
 

@@ -9,7 +9,9 @@ use flight::app::{
     frame_is_valid, FlightApp, FlightPorts, Link, Outcome, MAX_POSITION_M, MAX_QUAT_NORM_ERROR, MAX_RATE,
 };
 use msgs::messages::{ActuatorCommand, Event, EventKind, LoopStats, Mode, SensorFrame, Telemetry, SCHEMA_VERSION};
-use msgs::{Bounded, N};
+use msgs::Bounded;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
 use std::path::Path;
 
 #[derive(Default)]

@@ -424,8 +424,11 @@ fn the_example_law_flies_through_sim_and_compare() {
         assert_eq!(c["baselines"][0]["controller"], "tanh-smc");
     }
     // Its gains come from its own table; bad ones are bad input.
-    let out =
-        sffr().args(["sim", "--set", "laws.tanh-smc.epsilon=[1.0]", "--out"]).arg(dir.join("bad")).output().unwrap();
+    let out = sffr()
+        .args(["sim", "--set", "laws.tanh-smc.epsilon=[1.0, 2.0]", "--out"])
+        .arg(dir.join("bad"))
+        .output()
+        .unwrap();
     assert_eq!(out.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("laws.tanh-smc: epsilon: needs 14 entries"),

@@ -71,7 +71,7 @@ struct Flown {
 fn fly(cfg: &LaunchConfig, crash_at: &[u64]) -> Flown {
     let mut plant = SimPlant::new(cfg, base()).unwrap();
     let mut link = Link::for_robot(plant.robot);
-    let first = link.take(&[plant.frame(&[0.0; msgs::N])]).unwrap();
+    let first = link.take(&[plant.frame(&plant.zero())]).unwrap();
     let mut app = FlightApp::new(cfg, model(cfg), link, first, false).unwrap();
     let layout = Layout::for_app(&app, cfg.flight.checkpoint.snapshot_every as u64);
     let mut region = vec![0u8; layout.region_bytes()];
@@ -139,7 +139,7 @@ fn a_crash_at_any_phase_flies_on_exactly_as_the_undisturbed_mission() {
 fn flown_region(cfg: &LaunchConfig) -> (Vec<u8>, SensorFrame) {
     let f = fly(cfg, &[]);
     let mut plant = SimPlant::new(cfg, base()).unwrap();
-    let mut live = plant.frame(&[0.0; msgs::N]);
+    let mut live = plant.frame(&plant.zero());
     live.header.sequence = u64::MAX / 2;
     (f.region, live)
 }
@@ -194,7 +194,7 @@ fn an_abort_and_the_senders_sequences_survive_the_crash() {
     let cfg = crate::common::config(&["mission.duration_s=2"]);
     let mut plant = SimPlant::new(&cfg, base()).unwrap();
     let mut link = Link::for_robot(plant.robot);
-    let first = link.take(&[plant.frame(&[0.0; msgs::N])]).unwrap();
+    let first = link.take(&[plant.frame(&plant.zero())]).unwrap();
     let app = FlightApp::new(&cfg, model(&cfg), link, first, false).unwrap();
     let layout = Layout::for_app(&app, 100);
     let mut region = vec![0u8; layout.region_bytes()];

@@ -5,7 +5,7 @@
 
 use super::{check_per_output, ControlLaw, LawError};
 use msgs::config::{ControllerKind, LaunchConfig};
-use reference::types::{VecN, N};
+use reference::types::VecN;
 use serde::{Deserialize, Serialize};
 
 /// `[laws.bl-smc]`.
@@ -19,7 +19,7 @@ pub struct BoundaryLayerGains {
 
 impl Default for BoundaryLayerGains {
     fn default() -> Self {
-        Self { boundary_layer: vec![5e-4; N] }
+        Self { boundary_layer: vec![5e-4] }
     }
 }
 
@@ -35,7 +35,9 @@ impl ControlLaw for BoundaryLayer {
 
 pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     let g: BoundaryLayerGains = super::gains(cfg, ControllerKind::BlSmc)?;
-    Ok(Box::new(BoundaryLayer { phi: check_per_output("bl-smc", "boundary_layer", &g.boundary_layer, false)? }))
+    Ok(Box::new(BoundaryLayer {
+        phi: check_per_output("bl-smc", "boundary_layer", &g.boundary_layer, false, super::outputs(cfg))?,
+    }))
 }
 
 reference::state_fields!(BoundaryLayer {} unsaved { phi });

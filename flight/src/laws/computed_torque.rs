@@ -50,7 +50,7 @@ impl ControlLaw for ComputedTorque {
 
 pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     let g: ComputedTorqueGains = super::gains(cfg, ControllerKind::CtcPd)?;
-    Ok(Box::new(ComputedTorque { omega: check_per_output("ctc-pd", "omega", &g.omega, false)? }))
+    Ok(Box::new(ComputedTorque { omega: check_per_output("ctc-pd", "omega", &g.omega, false, super::outputs(cfg))? }))
 }
 
 reference::state_fields!(ComputedTorque {} unsaved { omega });

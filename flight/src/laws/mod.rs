@@ -90,13 +90,22 @@ pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     (entry(cfg.mission.controller).build)(cfg)
 }
 
-/// Build every law once: its gains table is valid (bad input is found at
-/// load time, before a mission starts).
+/// Build the law flown and every law whose `[laws.<name>]` table the
+/// mission file gives: bad input is found at load time, before a mission
+/// starts (a law's defaults may be sized for another robot).
 pub fn check(cfg: &LaunchConfig) -> Result<(), LawError> {
     for e in REGISTRY {
-        (e.build)(cfg)?;
+        if e.kind == cfg.mission.controller || cfg.laws.contains_key(e.kind.name()) {
+            (e.build)(cfg)?;
+        }
     }
     Ok(())
+}
+
+/// The robot's outputs: `control.lambda` has one entry per output (its
+/// length is checked against the robot at load, `LaunchConfig::check_sizes`).
+pub fn outputs(cfg: &LaunchConfig) -> usize {
+    cfg.control.lambda.len()
 }
 
 /// A law's gains: its `[laws.<name>]` table, or its defaults.
@@ -111,16 +120,16 @@ pub fn gains<T: DeserializeOwned + Default>(cfg: &LaunchConfig, kind: Controller
 }
 
 /// `v` has one finite, positive (or, with `allow_zero`, non-negative)
-/// entry per output.
-pub fn check_per_output(law: &'static str, key: &str, v: &[f64], allow_zero: bool) -> Result<VecN, LawError> {
+/// entry per one of the `n` outputs, or one entry for them all.
+pub fn check_per_output(law: &'static str, key: &str, v: &[f64], allow_zero: bool, n: usize) -> Result<VecN, LawError> {
     let bad = |message: String| LawError::Gains { law, message: format!("{key}: {message}") };
-    if v.len() != reference::N {
-        return Err(bad(format!("needs {} entries (one per output), got {}", reference::N, v.len())));
+    if v.len() != n && v.len() != 1 {
+        return Err(bad(format!("needs {n} entries (one per output) or one for all, got {}", v.len())));
     }
     if let Some(i) = v.iter().position(|&x| !x.is_finite() || x < 0.0 || (!allow_zero && x == 0.0)) {
         return Err(bad(format!("entry {} must be {}", i + 1, if allow_zero { "≥ 0" } else { "> 0" })));
     }
-    Ok(VecN::from_column_slice(v))
+    Ok(if v.len() == n { VecN::from_column_slice(v) } else { VecN::from_element(n, v[0]) })
 }
 
 /// sgn(x), 0 at 0.
@@ -139,7 +148,8 @@ mod double_integrator {
     //! The laws on a double integrator with a known disturbance.
     use super::*;
     use reference::types::VecN;
-    use reference::types::N;
+    /// sffr14's degrees of freedom (the reference robot these tests fly).
+    const N: usize = 14;
 
     #[test]
     fn ctc_pd_tracks_a_double_integrator_without_disturbance() {
@@ -261,9 +271,9 @@ mod tests {
 
     #[test]
     fn bad_gains_name_the_law_table_and_key() {
-        let cfg = LaunchConfig::from_toml("[laws.bl-smc]\nboundary_layer = [1.0]\n", "m.toml", &[]).unwrap();
+        let cfg = LaunchConfig::from_toml("[laws.bl-smc]\nboundary_layer = [1.0, 2.0]\n", "m.toml", &[]).unwrap();
         let e = check(&cfg).unwrap_err().to_string();
-        assert_eq!(e, "laws.bl-smc: boundary_layer: needs 14 entries (one per output), got 1");
+        assert_eq!(e, "laws.bl-smc: boundary_layer: needs 14 entries (one per output) or one for all, got 2");
         let cfg = LaunchConfig::from_toml("[laws.st-smc]\nk3 = 1.0\n", "m.toml", &[]).unwrap();
         assert!(check(&cfg).unwrap_err().to_string().starts_with("laws.st-smc: unknown field `k3`"));
         let cfg = LaunchConfig::from_toml("[laws.rsmc]\nnoise_band_sigmas = -1.0\n", "m.toml", &[]).unwrap();

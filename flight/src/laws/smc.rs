@@ -150,7 +150,8 @@ reference::state_fields!(SlidingMode { band } unsaved { regulated });
 mod tests {
     use super::*;
     use proptest::prelude::*;
-    use reference::types::N;
+    /// sffr14's degrees of freedom (the reference robot these tests fly).
+    const N: usize = 14;
 
     proptest! {
         /// On a smooth s plus white noise of σ, the band's σ̂ converges to

@@ -8,7 +8,7 @@
 
 use super::{check_per_output, sgn, ControlLaw, LawError};
 use msgs::config::{ControllerKind, LaunchConfig};
-use reference::types::{VecN, N};
+use reference::types::VecN;
 use serde::{Deserialize, Serialize};
 
 /// `[laws.st-smc]`.
@@ -23,7 +23,7 @@ pub struct SuperTwistingGains {
 
 impl Default for SuperTwistingGains {
     fn default() -> Self {
-        Self { k1: vec![0.3; N], k2: vec![0.044; N] }
+        Self { k1: vec![0.3], k2: vec![0.044] }
     }
 }
 
@@ -59,8 +59,8 @@ impl ControlLaw for SuperTwisting {
 pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     let g: SuperTwistingGains = super::gains(cfg, ControllerKind::StSmc)?;
     Ok(Box::new(SuperTwisting::new(
-        check_per_output("st-smc", "k1", &g.k1, true)?,
-        check_per_output("st-smc", "k2", &g.k2, true)?,
+        check_per_output("st-smc", "k1", &g.k1, true, super::outputs(cfg))?,
+        check_per_output("st-smc", "k2", &g.k2, true, super::outputs(cfg))?,
     )))
 }
 

@@ -5,7 +5,7 @@
 
 use super::{check_per_output, ControlLaw, LawError};
 use msgs::config::{ControllerKind, LaunchConfig};
-use reference::types::{VecN, N};
+use reference::types::VecN;
 use serde::{Deserialize, Serialize};
 
 /// `[laws.tanh-smc]`.
@@ -19,7 +19,7 @@ pub struct TanhGains {
 
 impl Default for TanhGains {
     fn default() -> Self {
-        Self { epsilon: vec![5e-4; N] }
+        Self { epsilon: vec![5e-4] }
     }
 }
 
@@ -35,7 +35,7 @@ impl ControlLaw for TanhSmc {
 
 pub fn build(cfg: &LaunchConfig) -> Result<Box<dyn ControlLaw>, LawError> {
     let g: TanhGains = super::gains(cfg, ControllerKind::TanhSmc)?;
-    Ok(Box::new(TanhSmc { epsilon: check_per_output("tanh-smc", "epsilon", &g.epsilon, false)? }))
+    Ok(Box::new(TanhSmc { epsilon: check_per_output("tanh-smc", "epsilon", &g.epsilon, false, super::outputs(cfg))? }))
 }
 
 reference::state_fields!(TanhSmc {} unsaved { epsilon });
@@ -43,7 +43,8 @@ reference::state_fields!(TanhSmc {} unsaved { epsilon });
 #[cfg(test)]
 mod tests {
     use super::*;
-    use reference::types::N;
+    /// sffr14's degrees of freedom (the reference robot these tests fly).
+    const N: usize = 14;
 
     #[test]
     fn smooth_and_bounded_by_k() {

@@ -5,7 +5,8 @@ use flight::direct_model::{DirectModel, DirectModelParams, Structure};
 use flight::rpem::Orders;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use reference::types::N;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
 use reference::{MatN, VecN};
 
 const T: f64 = 0.004;

@@ -3,7 +3,8 @@
 
 use flight::sliding::{erp_eta, switching_gain, switching_inverse};
 use msgs::config::ErpVariant;
-use reference::types::N;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
 use reference::{MatN, VecN};
 
 /// ẍ = f(t) + b u with the estimates f̂ = 0 and b̂ = 1.2 b (so |Δ| ≤ 0.2 with

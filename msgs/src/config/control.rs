@@ -3,7 +3,7 @@
 
 use super::mission::{ErpVariant, UncertaintySource};
 use super::runtime::RealtimeSetup;
-use super::{Check, ConfigError, N};
+use super::{Check, ConfigError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -196,13 +196,16 @@ pub struct Control {
 }
 
 impl Default for Control {
+    /// sffr14's: one entry per output of the default robot.
     fn default() -> Self {
+        let lambda = vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 1.0, 1.0];
+        let n = lambda.len();
         Self {
-            lambda: vec![1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 4.0, 4.0, 4.0, 4.0, 4.0, 4.0, 1.0, 1.0],
-            eta0: vec![0.05; N],
-            s_act: vec![0.02; N],
+            lambda,
+            eta0: vec![0.05; n],
+            s_act: vec![0.02; n],
             erp: ErpVariant::Eq30,
-            f_bound: vec![1e-4; N],
+            f_bound: vec![1e-4; n],
             d_diag: 0.1,
             d_offdiag: 0.0,
             f_sigmas: 1.0,
@@ -252,7 +255,7 @@ impl Control {
             ("control.s_act", &self.s_act),
             ("control.f_bound", &self.f_bound),
         ] {
-            c.len14(k, v)?;
+            c.per_output(k, v)?;
         }
         for (k, v) in [("control.lambda", &self.lambda), ("control.eta0", &self.eta0)] {
             if let Some(i) = v.iter().position(|&x| x <= 0.0) {

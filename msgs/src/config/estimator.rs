@@ -2,7 +2,7 @@
 //! recursive prediction-error estimator (`rpem`).
 
 use super::mission::{GainPrior, ModelStructure};
-use super::{Check, ConfigError, N};
+use super::{Check, ConfigError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -100,23 +100,7 @@ impl Estimator {
                 format!("nk = {} is not supported by the one-step control law; use nk = 1", r.orders[5]),
             ));
         }
-        if !r.prominent.is_empty() && r.prominent.len() != N {
-            return Err(c.bad(
-                "estimator.rpem.prominent",
-                format!("needs {N} input lists (one per output), got {}", r.prominent.len()),
-            ));
-        }
-        for (i, p) in r.prominent.iter().enumerate() {
-            if p.is_empty() || p.iter().any(|&j| j == 0 || j > N) {
-                return Err(c.bad(
-                    "estimator.rpem.prominent",
-                    format!("output {}: inputs must be 1..={N} and not empty, got {p:?}", i + 1),
-                ));
-            }
-        }
-        if let Some(p) = r.couplings.iter().find(|p| p.iter().any(|&k| k == 0 || k > N)) {
-            return Err(c.bad("estimator.rpem.couplings", format!("[output, input] must be 1..={N}, got {p:?}")));
-        }
+        // The lists' sizes and indices are the robot's: `LaunchConfig::check_sizes`.
         c.positive("estimator.rpem.r2", r.r2)?;
         c.non_negative("estimator.rpem.r1", r.r1)?;
         c.non_negative("estimator.rpem.p0", r.p0)?;

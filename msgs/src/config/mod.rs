@@ -19,7 +19,6 @@
 //! * [`runtime`]: `[runtime]` (timing mode, plant kind, link limits).
 //! * [`link`]: `[link]` (the off-board link's TLS files, the insecure opt-in).
 
-use crate::N;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -31,6 +30,7 @@ pub mod plant;
 pub mod robot;
 pub mod runtime;
 pub mod scenario;
+pub mod sizes;
 
 pub use control::{Checkpoint, Commands, Control, Flight, Navigation, Pwpf};
 pub use estimator::{Estimator, ModelEstimator, Rpem};
@@ -43,6 +43,7 @@ pub use plant::{Actuators, ClusterConfig, Disturbance, OnOffConfig, OnOffParams,
 pub use robot::{Arm, EndEffector, OutputName, Outputs, Robot};
 pub use runtime::{PlantKind, RealtimeSetup, RestartPolicy, Runtime, TimingMode};
 pub use scenario::{Capture, Sine, Target};
+pub use sizes::SizeError;
 
 /// The whole mission file.
 #[derive(Clone, Debug, PartialEq, Default, Serialize, Deserialize)]
@@ -130,10 +131,11 @@ impl Check<'_> {
             Err(self.bad(key, format!("must be ≥ 0, got {x}")))
         }
     }
-    /// One finite entry per output.
-    pub fn len14(&self, key: &str, v: &[f64]) -> Result<(), ConfigError> {
-        if v.len() != N {
-            return Err(self.bad(key, format!("needs {N} entries (one per output), got {}", v.len())));
+    /// Finite entries, one per output: how many the robot has is checked
+    /// once its URDF is read ([`LaunchConfig::check_sizes`]).
+    pub fn per_output(&self, key: &str, v: &[f64]) -> Result<(), ConfigError> {
+        if v.is_empty() || v.len() > crate::N_MAX {
+            return Err(self.bad(key, format!("needs one entry per output (1..={}), got {}", crate::N_MAX, v.len())));
         }
         match v.iter().position(|x| !x.is_finite()) {
             Some(i) => Err(self.bad(key, format!("entry {} is not finite", i + 1))),

@@ -3,7 +3,6 @@
 
 use super::runtime::RealtimeSetup;
 use super::{Check, ConfigError};
-use crate::N;
 use serde::{Deserialize, Serialize};
 
 /// Servo channel (paper Fig. 3).
@@ -156,12 +155,17 @@ pub struct Actuators {
 impl Actuators {
     /// Each actuator's limit, actuator order (base force N, base moment
     /// N·m, joint torques N·m).
-    pub fn limits(&self) -> [f64; N] {
-        std::array::from_fn(|i| match i {
+    pub fn limits(&self, dof: usize) -> Vec<f64> {
+        (0..dof).map(|i| self.limit(i)).collect()
+    }
+
+    /// Actuator `i`'s limit (actuator order).
+    pub fn limit(&self, i: usize) -> f64 {
+        match i {
             0..=2 => self.base_force.limit,
             3..=5 => self.base_moment.limit,
             _ => self.joint.limit,
-        })
+        }
     }
 }
 

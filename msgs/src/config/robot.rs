@@ -140,8 +140,9 @@ impl Default for Robot {
 
 impl Robot {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
-        if self.home_rad.len() != 8 {
-            return Err(c.bad("robot.home_rad", format!("needs 8 joint angles, got {}", self.home_rad.len())));
+        if self.home_rad.is_empty() || self.home_rad.len() > crate::J_MAX {
+            let n = self.home_rad.len();
+            return Err(c.bad("robot.home_rad", format!("needs one angle per joint (1..={}), got {n}", crate::J_MAX)));
         }
         if self.end_effectors.len() != 2 {
             return Err(

@@ -99,9 +99,9 @@ impl Target {
 
 impl Sine {
     pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
-        c.len14("sine.amplitude", &self.amplitude)?;
-        c.len14("sine.frequency_hz", &self.frequency_hz)?;
-        c.len14("sine.phase_rad", &self.phase_rad)
+        c.per_output("sine.amplitude", &self.amplitude)?;
+        c.per_output("sine.frequency_hz", &self.frequency_hz)?;
+        c.per_output("sine.phase_rad", &self.phase_rad)
     }
 }
 

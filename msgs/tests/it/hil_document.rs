@@ -4,7 +4,8 @@
 
 use msgs::hil::{kind, MAGIC, VERSION};
 use msgs::messages::SCHEMA_VERSION;
-use msgs::N;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
 
 fn document() -> String {
     std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/interfaces/hil-protocol.md")).unwrap()

@@ -79,7 +79,7 @@ const EDGES: &[(&str, &str, &str)] = &[
     ("capture.approach_s=1e-9", "capture.approach_s=0", "capture.approach_s"),
     ("capture.reach_s=1e-9", "capture.reach_s=0", "capture.reach_s"),
     ("capture.antenna_blend_s=1e-9", "capture.antenna_blend_s=0", "capture.antenna_blend_s"),
-    ("robot.home_rad=[0, 0, 0, 0, 0, 0, 0, 0]", "robot.home_rad=[0, 0, 0, 0, 0, 0, 0]", "robot.home_rad"),
+    ("robot.home_rad=[0]", "robot.home_rad=[]", "robot.home_rad"),
     ("runtime.rig=\"udp://127.0.0.1:9\"", "runtime.rig=\"udp://127.0.0.1\"", "runtime.rig"),
     ("runtime.stale_cycles=1", "runtime.stale_cycles=0", "runtime"),
     ("runtime.command_timeout_periods=1", "runtime.command_timeout_periods=0", "runtime"),
@@ -111,8 +111,20 @@ fn every_rule_holds_at_its_edge() {
     }
 }
 
+/// The mission file with `sets`, then its lists against sffr14's sizes
+/// (14 outputs, 8 joints): what the loader checks once the URDF is read.
+fn sized(sets: &[&str]) -> Result<(), String> {
+    let cfg = load(sets)?;
+    cfg.check_sizes(msgs::Dims::new(8, 2).unwrap()).map_err(|e| e.to_string())
+}
+
+fn refused_for_sffr14(set: &str, key: &str) {
+    let e = sized(&[set]).expect_err(set);
+    assert!(e.starts_with(&format!("{key}:")), "{set}: {e}");
+}
+
 #[test]
-fn per_output_lists_need_fourteen_finite_entries() {
+fn per_output_lists_need_an_entry_per_output_of_the_robot() {
     let fourteen = format!("[{}]", ["0.1"; 14].join(", "));
     for key in [
         "control.lambda",
@@ -123,31 +135,38 @@ fn per_output_lists_need_fourteen_finite_entries() {
         "sine.frequency_hz",
         "sine.phase_rad",
     ] {
-        accepted(&format!("{key}={fourteen}"));
-        refused(&format!("{key}=[{}]", ["0.1"; 13].join(", ")), key);
-        refused(&format!("{key}=[{}]", ["0.1"; 15].join(", ")), key);
+        assert_eq!(sized(&[&format!("{key}={fourteen}")]), Ok(()), "{key}");
+        // The file alone takes any count up to the capacity; the robot's is 14.
+        accepted(&format!("{key}=[{}]", ["0.1"; 13].join(", ")));
+        refused_for_sffr14(&format!("{key}=[{}]", ["0.1"; 13].join(", ")), key);
+        refused_for_sffr14(&format!("{key}=[{}]", ["0.1"; 15].join(", ")), key);
+        refused(&format!("{key}=[]"), key);
+        refused(&format!("{key}=[{}]", ["0.1"; msgs::N_MAX + 1].join(", ")), key);
     }
     // λ and η0 must be positive entry by entry.
     let mut v = ["0.1"; 14];
     v[13] = "0";
     refused(&format!("control.eta0=[{}]", v.join(", ")), "control.eta0");
     refused(&format!("control.lambda=[{}]", v.join(", ")), "control.lambda");
+    assert_eq!(sized(&["robot.home_rad=[0, 0, 0, 0, 0, 0, 0, 0]"]), Ok(()));
+    refused_for_sffr14("robot.home_rad=[0, 0, 0, 0, 0, 0, 0]", "robot.home_rad");
 }
 
 #[test]
-fn prominent_inputs_are_fourteen_lists_of_actuators_1_to_14() {
+fn prominent_inputs_are_a_list_per_output_of_actuators_of_the_robot() {
     let ok = format!("estimator.rpem.prominent=[{}]", ["[1, 14]"; 14].join(", "));
     assert_eq!(load(&[&ok]).unwrap().estimator.rpem.prominent, vec![vec![1, 14]; 14], "1-based in the file");
+    assert_eq!(sized(&[&ok]), Ok(()));
     for bad in ["[0]", "[15]", "[]"] {
         let mut lists = vec!["[1]"; 14];
         lists[5] = bad;
-        refused(&format!("estimator.rpem.prominent=[{}]", lists.join(", ")), "estimator.rpem.prominent");
+        refused_for_sffr14(&format!("estimator.rpem.prominent=[{}]", lists.join(", ")), "estimator.rpem.prominent");
     }
-    refused(&format!("estimator.rpem.prominent=[{}]", ["[1]"; 13].join(", ")), "estimator.rpem.prominent");
-    accepted("estimator.rpem.couplings=[[1, 14]]");
-    accepted("estimator.rpem.couplings=[]");
-    refused("estimator.rpem.couplings=[[0, 3]]", "estimator.rpem.couplings");
-    refused("estimator.rpem.couplings=[[2, 15]]", "estimator.rpem.couplings");
+    refused_for_sffr14(&format!("estimator.rpem.prominent=[{}]", ["[1]"; 13].join(", ")), "estimator.rpem.prominent");
+    assert_eq!(sized(&["estimator.rpem.couplings=[[1, 14]]"]), Ok(()));
+    assert_eq!(sized(&["estimator.rpem.couplings=[]"]), Ok(()));
+    refused_for_sffr14("estimator.rpem.couplings=[[0, 3]]", "estimator.rpem.couplings");
+    refused_for_sffr14("estimator.rpem.couplings=[[2, 15]]", "estimator.rpem.couplings");
 }
 
 /// What the file alone can tell of an output list: its names, its arms,

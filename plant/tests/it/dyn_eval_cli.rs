@@ -1,6 +1,7 @@
 //! The `plant dyn-eval` command, run as a user would.
 
-use msgs::N;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
 use std::io::Write;
 use std::process::{Command, Stdio};
 

@@ -1,6 +1,8 @@
 //! Each sensor's noise reaches only its own measurements.
 
-use msgs::{LaunchConfig, N};
+use msgs::LaunchConfig;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
 use plant::sim_plant::SimPlant;
 use std::path::Path;
 

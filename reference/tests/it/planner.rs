@@ -8,7 +8,11 @@ use nalgebra::Vector3;
 use reference::nominal::inverse_kinematics;
 use reference::output_model::OutputModel;
 use reference::plan::{InitialState, Plan};
-use reference::types::{N, N_BASE, N_JOINTS};
+use reference::types::N_BASE;
+/// sffr14's degrees of freedom (the reference robot these tests fly).
+const N: usize = 14;
+/// sffr14's joints.
+const N_JOINTS: usize = 8;
 use reference::{ArmOutputs, VecN};
 
 fn capture_plan() -> (LaunchConfig, Plan, OutputModel) {

@@ -40,9 +40,11 @@ pub(crate) fn failed(e: impl std::fmt::Display) -> Error {
     Error::Failed(e.to_string())
 }
 
-/// The mission file with every law's gains checked.
+/// The mission file with its lists checked against its robot, then
+/// every law's gains given.
 pub(crate) fn load(args: &ConfigArgs) -> Result<(LaunchConfig, PathBuf), Error> {
     let (cfg, dir) = args.load().map_err(Error::BadInput)?;
+    reference::robot::described(&cfg, &dir).map_err(bad)?;
     flight::laws::check(&cfg).map_err(bad)?;
     Ok((cfg, dir))
 }

@@ -89,6 +89,8 @@ impl ExitError for Error {
 fn run(cli: Cli) -> Result<(), Error> {
     let Command::Run { config, out, no_timing, restarted, end_mission } = cli.command;
     let (cfg, dir) = config.load().map_err(Error::BadInput)?;
+    // The robot first: the laws' per-output gains are checked against its size.
+    reference::robot::described(&cfg, &dir).map_err(|e| Error::BadInput(e.to_string()))?;
     flight::laws::check(&cfg).map_err(|e| Error::BadInput(e.to_string()))?;
     let r = run::run(&cfg, &dir, !no_timing, &run::Start { restarted, end_mission })?;
     let json = serde_json::to_string_pretty(&r).map_err(|e| Error::Output(e.to_string()))?;
