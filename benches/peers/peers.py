@@ -5,6 +5,7 @@ MuJoCo (the `mujoco` wheel: an RK4 and an Euler step at 1 ms, no contacts,
 no gravity), on robots/sffr14.urdf, as medians and ratios to ours.
 
 usage: python3 benches/peers/peers.py [--calls N] [--out docs/peers.json]
+       python3 benches/peers/peers.py --robots robots/*.urdf --out docs/robots-agreement.json
 Needs: target/release/sffr (cargo build --release), g++, and
 `pip install pin cmeel-eigen cmeel-urdfdom-headers mujoco`. Each peer that
 cannot be set up is skipped with the reason; exit 0 unless ours fails.
@@ -133,34 +134,65 @@ def mujoco_bench(calls):
     return out
 
 
+def random_states(nq, nv, count=5, seed=7):
+    """`count` random `plant dyn-eval` states of a robot of `nq` / `nv`."""
+    import numpy as np
+    rng = np.random.default_rng(seed)
+    states = []
+    for _ in range(count):
+        q = rng.uniform(-1, 1, nq)
+        q[3:7] /= np.linalg.norm(q[3:7])
+        states.append({"q": q.tolist(), "v": (0.5 * rng.uniform(-1, 1, nv)).tolist(), "tau": rng.uniform(-1, 1, nv).tolist()})
+    return states
+
+
+def dyn_eval(urdf, states):
+    """`plant dyn-eval --urdf urdf` on `states`: its results."""
+    exe = os.path.join(ROOT, "target", "release", "plant")
+    r = subprocess.run([exe, "dyn-eval", "--urdf", urdf], input=json.dumps({"states": states}), capture_output=True, text=True, check=True)
+    return json.loads(r.stdout)["results"]
+
+
+def pinocchio_agreement(urdf, states, ours):
+    """Max |difference| / max |value| of qdd (ABA) and H (CRBA), ours
+    against Pinocchio's on the same URDF (free-flyer root, no gravity)."""
+    import numpy as np
+    import pinocchio as pin
+    model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+    model.gravity.setZero()
+    data = model.createData()
+    dq, dh = 0.0, 0.0
+    for st, o in zip(states, ours):
+        q, v, t = (np.array(st[k]) for k in ("q", "v", "tau"))
+        qdd = pin.aba(model, data, q, v, t)
+        h = pin.crba(model, data, q)
+        h = np.triu(h) + np.triu(h, 1).T
+        dq = max(dq, np.max(np.abs(qdd - np.array(o["qdd"]))) / np.max(np.abs(qdd)))
+        dh = max(dh, np.max(np.abs(h - np.array(o["H"]))) / np.max(np.abs(h)))
+    return {"qdd_rel": dq, "H_rel": dh, "dof": model.nv, "version": pin.__version__}
+
+
+def robots_agreement(urdfs):
+    """Each URDF's dynamics against Pinocchio's, sized from the URDF."""
+    import pinocchio as pin
+    out = {}
+    for urdf in urdfs:
+        m = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+        states = random_states(m.nq, m.nv)
+        out[os.path.relpath(urdf, ROOT)] = pinocchio_agreement(urdf, states, dyn_eval(urdf, states))
+    return out
+
+
 def cross_check():
     """The three solve the same problem: qdd and H of a few random states
     from `plant dyn-eval` against Pinocchio's ABA/CRBA and MuJoCo's forward
     pass (max |difference|, relative to max |value|)."""
     import numpy as np
-    rng = np.random.default_rng(7)
-    states = []
-    for _ in range(5):
-        q = rng.uniform(-1, 1, 15)
-        q[3:7] /= np.linalg.norm(q[3:7])
-        states.append({"q": q.tolist(), "v": (0.5 * rng.uniform(-1, 1, 14)).tolist(), "tau": rng.uniform(-1, 1, 14).tolist()})
-    r = subprocess.run([os.path.join(ROOT, "target", "release", "plant"), "dyn-eval"], input=json.dumps({"states": states}), capture_output=True, text=True, check=True)
-    ours = json.loads(r.stdout)["results"]
+    states = random_states(15, 14)
+    ours = dyn_eval(URDF, states)
     out = {}
     try:
-        import pinocchio as pin
-        model = pin.buildModelFromUrdf(URDF, pin.JointModelFreeFlyer())
-        model.gravity.setZero()
-        data = model.createData()
-        dq, dh = 0.0, 0.0
-        for st, o in zip(states, ours):
-            q, v, t = (np.array(st[k]) for k in ("q", "v", "tau"))
-            qdd = pin.aba(model, data, q, v, t)
-            h = pin.crba(model, data, q)
-            h = np.triu(h) + np.triu(h, 1).T
-            dq = max(dq, np.max(np.abs(qdd - np.array(o["qdd"]))) / np.max(np.abs(qdd)))
-            dh = max(dh, np.max(np.abs(h - np.array(o["H"]))) / np.max(np.abs(h)))
-        out["pinocchio"] = {"qdd_rel": dq, "H_rel": dh}
+        out["pinocchio"] = {k: v for k, v in pinocchio_agreement(URDF, states, ours).items() if k.endswith("_rel")}
     except ImportError:
         pass
     try:
@@ -198,7 +230,18 @@ def main():
     ap.add_argument("--calls", type=int, default=20000)
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "peers.json"))
     ap.add_argument("--markdown", help="also write the table into this file's peers section (e.g. docs/performance.md)")
+    ap.add_argument("--robots", nargs="+", metavar="URDF", help="only check these robots' dynamics against Pinocchio (no timing); JSON to --out")
     a = ap.parse_args()
+    if a.robots:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+        res = {"date_utc": time.strftime("%Y-%m-%d", time.gmtime()), "commit": commit, "command": "python3 benches/peers/peers.py --robots " + " ".join(a.robots),
+               "robots": robots_agreement([os.path.abspath(u) for u in a.robots])}
+        with open(a.out, "w") as f:
+            json.dump(res, f, indent=2)
+            f.write("\n")
+        for name, g in res["robots"].items():
+            print(f"{name}: {g['dof']} DOF, qdd {g['qdd_rel']:.1e}, H {g['H_rel']:.1e} (Pinocchio {g['version']})")
+        return
     res = {
         "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), "date_utc": time.strftime("%Y-%m-%d", time.gmtime())},
         "ours": ours(a.calls),

@@ -243,6 +243,7 @@ fn kernel_mode(cycles: usize, pause: std::time::Duration) -> StepTime {
 /// `pause`: slept before each timed step (zero: none).
 fn control_mode(
     cfg: &LaunchConfig,
+    dir: &Path,
     estimator: &str,
     cycles: usize,
     pause: std::time::Duration,
@@ -250,7 +251,7 @@ fn control_mode(
     let mut c = cfg.clone();
     c.mission.estimator = serde_json::from_value(serde_json::json!(estimator)).map_err(|e| e.to_string())?;
     let per_mission = (c.mission.duration() / c.control_period()) as usize;
-    let new = || Lockstep::new(&c, Path::new(".")).map_err(|e| e.to_string());
+    let new = || Lockstep::new(&c, dir).map_err(|e| e.to_string());
     let mut ls = new()?;
     let mut t_us = Vec::with_capacity(cycles);
     let mut k = 0;
@@ -272,7 +273,8 @@ fn control_mode(
 }
 
 /// The paced run is at most [`PACED_CYCLES`] cycles (8 s at 250 Hz).
-pub fn control_step(cfg: &LaunchConfig, cycles: usize) -> Result<ControlStep, String> {
+/// `dir`: the mission file's directory (its robot's URDF is relative to it).
+pub fn control_step(cfg: &LaunchConfig, dir: &Path, cycles: usize) -> Result<ControlStep, String> {
     // As the flight loop holds it: a paced step then wakes a CPU that
     // stayed out of deep idle, in both the step's and the control's runs.
     let _rt = runtime::realtime::hold(
@@ -283,13 +285,13 @@ pub fn control_step(cfg: &LaunchConfig, cycles: usize) -> Result<ControlStep, St
         runtime::realtime::Scope::Waiter,
     );
     let period = std::time::Duration::from_secs_f64(cfg.control_period());
-    let rpem = control_mode(cfg, "rpem", cycles, std::time::Duration::ZERO)?;
-    let model = control_mode(cfg, "model", cycles, std::time::Duration::ZERO)?;
+    let rpem = control_mode(cfg, dir, "rpem", cycles, std::time::Duration::ZERO)?;
+    let model = control_mode(cfg, dir, "model", cycles, std::time::Duration::ZERO)?;
     let paced_cycles = cycles.min(PACED_CYCLES);
-    let paced = control_mode(cfg, "rpem", paced_cycles, period)?;
+    let paced = control_mode(cfg, dir, "rpem", paced_cycles, period)?;
     let kernel = kernel_mode(cycles, std::time::Duration::ZERO);
     let paced_kernel = kernel_mode(paced_cycles, period);
-    let checkpoint = super::checkpoint::cost(cfg, cycles)?;
+    let checkpoint = super::checkpoint::cost(cfg, dir, cycles)?;
     Ok(ControlStep {
         checkpoint: Some(checkpoint),
         kernel: Some(kernel),
@@ -354,11 +356,12 @@ pub fn sim_speed(config: &Path, sets: &[String], cfg: &LaunchConfig, duration_s:
         c.mission.duration_s = duration_s;
     }
     let mission_s = c.mission.duration();
+    let dir = config.parent().unwrap_or(Path::new("."));
     let t = Instant::now();
-    plant::Setup::new(&c, Path::new(".")).map_err(|e| e.to_string())?;
+    plant::Setup::new(&c, dir).map_err(|e| e.to_string())?;
     let truth_setup_s = Some(t.elapsed().as_secs_f64());
     let t = Instant::now();
-    crate::sim::run(&c, Path::new("."), SimOptions { timing: false, timeseries_every: 0, progress: false })
+    crate::sim::run(&c, dir, SimOptions { timing: false, timeseries_every: 0, progress: false })
         .map_err(|e| e.to_string())?;
     let one = t.elapsed().as_secs_f64();
     let exe = std::env::current_exe().map_err(|e| e.to_string())?;
@@ -513,7 +516,8 @@ pub fn all(
     log("dynamics");
     let dynamics = dynamics(sizes.dynamics_calls);
     log("control step");
-    let control_step = control_step(cfg, sizes.control_cycles)?;
+    let dir = config.parent().unwrap_or(Path::new("."));
+    let control_step = control_step(cfg, dir, sizes.control_cycles)?;
     log("ipc");
     let ipc = ipc(sizes.ipc_samples)?;
     log("loop");

@@ -32,13 +32,13 @@ fn us(t: Instant) -> f64 {
 }
 
 /// `cycles` cycles of `cfg`'s mission (missions flown again as needed).
-pub fn cost(cfg: &LaunchConfig, cycles: usize) -> Result<CheckpointCost, String> {
+pub fn cost(cfg: &LaunchConfig, dir: &Path, cycles: usize) -> Result<CheckpointCost, String> {
     let per_mission = FlightApp::mission_cycles(cfg) as usize;
     let (mut cycle, mut journal, mut snapshot) = (Vec::new(), Vec::new(), Vec::new());
     let (mut layout, mut snapshot_bytes, mut entry_bytes) = (None, 0, 0);
     while cycle.len() < cycles {
-        let mut plant = plant::SimPlant::new(cfg, Path::new(".")).map_err(|e| e.to_string())?;
-        let model = reference::robot::flight_model(cfg, Path::new(".")).map_err(|e| e.to_string())?;
+        let mut plant = plant::SimPlant::new(cfg, dir).map_err(|e| e.to_string())?;
+        let model = reference::robot::flight_model(cfg, dir).map_err(|e| e.to_string())?;
         let mut link = Link::for_robot(model.layout.robot);
         let first = link.take(&[plant.frame(&plant.zero())]).ok_or("no valid first frame")?;
         let mut app = FlightApp::new(cfg, model, link, first, false).map_err(|e| e.to_string())?;

@@ -61,9 +61,12 @@ fn counted<T>(f: impl FnOnce() -> T) -> (T, u64) {
 /// Allocations of the flight's step and of the plant's period over
 /// `cycles` cycles after `warm_up`.
 fn loop_allocations(sets: &[&str], warm_up: usize, cycles: usize) -> (u64, u64) {
-    let cfg = config(sets);
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-    let mut ls = sffr::sim::Lockstep::new(&cfg, root).unwrap();
+    loop_allocations_of(&config(sets), std::path::Path::new(env!("CARGO_MANIFEST_DIR")), warm_up, cycles)
+}
+
+/// [`loop_allocations`] of mission `cfg` (its files relative to `root`).
+fn loop_allocations_of(cfg: &msgs::LaunchConfig, root: &std::path::Path, warm_up: usize, cycles: usize) -> (u64, u64) {
+    let mut ls = sffr::sim::Lockstep::new(cfg, root).unwrap();
     for _ in 0..warm_up {
         let u = ls.control();
         ls.advance(&u).unwrap();
@@ -107,6 +110,24 @@ fn after_release_the_loops_allocate_nothing_either() {
     for sets in [&["mission.duration_s=42"][..], &["mission.duration_s=42", "mission.estimator=model"]] {
         let (flight, plant) = loop_allocations(sets, 10_050, 200);
         assert_eq!((flight, plant), (0, 0), "{sets:?}: allocations (flight step, plant period) after release");
+    }
+}
+
+/// The 20-DOF robot (two 7-joint arms): its loops allocate nothing either,
+/// before release and after, RPEM and model mode.
+#[test]
+fn the_twenty_dof_robots_loops_allocate_nothing_before_and_after_release() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("robots");
+    for sets in [vec![], vec!["mission.estimator=model".to_string()]] {
+        let cfg = msgs::LaunchConfig::load(&dir.join("dual-arm20.toml"), &sets).unwrap();
+        for warm_up in [50, 10_050] {
+            let (flight, plant) = loop_allocations_of(&cfg, &dir, warm_up, 200);
+            assert_eq!(
+                (flight, plant),
+                (0, 0),
+                "{sets:?}, after {warm_up} cycles: allocations (flight step, plant period)"
+            );
+        }
     }
 }
 

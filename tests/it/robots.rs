@@ -1,4 +1,5 @@
-//! Robots other than sffr14, flown from their URDF and mission file alone:
+//! Robots other than sffr14, flown from their URDF and mission file alone
+//! (`robots/dual-arm12`, `robots/dual-arm20`):
 //! the stack sizes itself from the robot (docs/design/robot.md).
 
 use crate::common::{instance, out_dir, sffr, spawn, wait_ok};
@@ -6,32 +7,44 @@ use serde_json::Value;
 use std::time::Duration;
 
 const DUAL_ARM12: &str = "robots/dual-arm12.toml";
+const DUAL_ARM20: &str = "robots/dual-arm20.toml";
 
 fn summary(dir: &std::path::Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
-/// `sffr sim` of the 12-DOF robot with `sets`: its summary.
-fn sim(name: &str, sets: &[&str]) -> Value {
+/// `sffr sim` of the robot of mission file `config` with `sets`: its summary.
+fn sim(config: &str, name: &str, sets: &[&str]) -> Value {
     let dir = out_dir(name);
-    let mut args = vec!["sim", "--config", DUAL_ARM12, "--no-timing", "--out", dir.to_str().unwrap()];
+    let mut args = vec!["sim", "--config", config, "--no-timing", "--out", dir.to_str().unwrap()];
     for s in sets {
         args.extend(["--set", s]);
     }
     let out = sffr().args(&args).output().unwrap();
-    assert!(out.status.success(), "sffr sim {sets:?}: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(out.status.success(), "sffr sim {config} {sets:?}: {}", String::from_utf8_lossy(&out.stderr));
     summary(&dir)
 }
 
-/// Twelve outputs, twelve actuators, every figure per output of that
-/// length, and the mission a success: capture and sine, servo and on-off.
+/// As many outputs and actuators as the robot's DOF, every figure per
+/// output of that length, and the mission a success: capture and sine,
+/// servo and on-off, on 12 DOF (sffr14 without its antenna) and 20 (two
+/// 7-joint arms).
 #[test]
-fn a_twelve_dof_robot_flies_capture_and_sine_with_servos_and_thrusters() {
-    for sets in [&[][..], &["mission.scenario=sine"], &["mission.base_actuators=onoff"], &["mission.estimator=model"]] {
-        let s = sim("dual-arm12", sets);
-        assert_eq!(s["success"], true, "{sets:?}: {s}");
+fn robots_of_twelve_and_twenty_dof_fly_capture_and_sine_with_servos_and_thrusters() {
+    let cases: [(&str, usize, &[&str]); 7] = [
+        (DUAL_ARM12, 12, &[]),
+        (DUAL_ARM12, 12, &["mission.scenario=sine"]),
+        (DUAL_ARM12, 12, &["mission.base_actuators=onoff"]),
+        (DUAL_ARM12, 12, &["mission.estimator=model"]),
+        (DUAL_ARM20, 20, &[]),
+        (DUAL_ARM20, 20, &["mission.scenario=sine"]),
+        (DUAL_ARM20, 20, &["mission.base_actuators=onoff"]),
+    ];
+    for (config, dof, sets) in cases {
+        let s = sim(config, "robot", sets);
+        assert_eq!(s["success"], true, "{config} {sets:?}: {s}");
         for key in ["tracking_rms", "energy_per_actuator_j", "sign_changes_u", "beyond_s_act_fraction"] {
-            assert_eq!(s[key].as_array().map(Vec::len), Some(12), "{sets:?}: {key}");
+            assert_eq!(s[key].as_array().map(Vec::len), Some(dof), "{config} {sets:?}: {key}");
         }
     }
 }
@@ -40,7 +53,7 @@ fn a_twelve_dof_robot_flies_capture_and_sine_with_servos_and_thrusters() {
 /// the in-process run's figures, bit for bit.
 #[test]
 fn the_twelve_dof_robot_as_separate_processes_equals_its_lockstep_run() {
-    let one = sim("dual-arm12-one", &["mission.duration_s=10"]);
+    let one = sim(DUAL_ARM12, "dual-arm12-one", &["mission.duration_s=10"]);
     let dir = out_dir("dual-arm12-launch");
     let inst = instance("dual-arm12");
     let args = [

@@ -17,8 +17,8 @@ pub(crate) fn bench(cmd: BenchCmd) -> Result<(), Error> {
             Ok(())
         }
         BenchCmd::ControlStep { config, cycles } => {
-            let (cfg, _) = load(&config)?;
-            let c = bench::all::control_step(&cfg, cycles.max(10)).map_err(Error::Failed)?;
+            let (cfg, dir) = load(&config)?;
+            let c = bench::all::control_step(&cfg, &dir, cycles.max(10)).map_err(Error::Failed)?;
             print!("{}", json(&c)?);
             Ok(())
         }
