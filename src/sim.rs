@@ -155,7 +155,6 @@ impl GainTracker {
         let b = tg.at(&plant.truth, ctl.arm_outputs());
         let ratio: Vec<f64> = (0..b.n()).map(|i| ctl.last().b1_dominant[i] / b[(i, model.dominant[i])]).collect();
         self.time_s.push(ctl.last().time_s);
-        self.ratio.push(ratio.clone());
         if k >= self.from_cycle {
             for (i, r) in ratio.iter().enumerate() {
                 let err = (r - 1.0).abs();
@@ -163,6 +162,7 @@ impl GainTracker {
                 self.within_d += u64::from(err <= ctl.last().d_diag[i]);
             }
         }
+        self.ratio.push(ratio);
     }
 
     fn finish(

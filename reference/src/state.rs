@@ -355,38 +355,29 @@ impl<const R: usize, const C: usize> State for SMatrix<f64, R, C> {
     }
 }
 
-/// Its length, then its entries (a checkpoint is restored into the same
-/// robot, so the length is its).
-impl State for crate::dense::VecN {
-    fn save(&self, w: &mut Writer) {
-        self.len().save(w);
-        w.f64s(self.as_slice());
-    }
-    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
-        let n = saved_len(r)?;
-        if n > msgs::N_MAX {
-            return Err(StateError::Shape("a vector past its capacity"));
+/// `impl State` for a fixed-capacity dense type: its size `n` (`$n`), then
+/// its entries; loaded at the size saved (a checkpoint is restored into
+/// the same robot, the header's `RobotId` checked).
+macro_rules! dense_state {
+    ($t:ty, $n:ident, $what:literal) => {
+        impl State for $t {
+            fn save(&self, w: &mut Writer) {
+                self.$n().save(w);
+                w.f64s(self.as_slice());
+            }
+            fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
+                let n = saved_len(r)?;
+                if n > msgs::N_MAX {
+                    return Err(StateError::Shape(concat!($what, " past its capacity")));
+                }
+                *self = Self::zeros(n);
+                r.f64s(self.as_mut_slice())
+            }
         }
-        *self = Self::zeros(n);
-        r.f64s(self.as_mut_slice())
-    }
+    };
 }
-
-/// Its size `n`, then its `n²` entries, column-major.
-impl State for crate::dense::MatN {
-    fn save(&self, w: &mut Writer) {
-        self.n().save(w);
-        w.f64s(self.as_slice());
-    }
-    fn load(&mut self, r: &mut Reader) -> Result<(), StateError> {
-        let n = saved_len(r)?;
-        if n > msgs::N_MAX {
-            return Err(StateError::Shape("a matrix past its capacity"));
-        }
-        *self = Self::zeros(n);
-        r.f64s(self.as_mut_slice())
-    }
-}
+dense_state!(crate::dense::VecN, len, "a vector");
+dense_state!(crate::dense::MatN, n, "a matrix");
 
 impl State for DVector<f64> {
     fn save(&self, w: &mut Writer) {
