@@ -76,10 +76,7 @@ impl Layout {
     /// that fill, varint counters); the journal spans two snapshot periods
     /// and a margin, so the older snapshot still has its entries.
     pub fn for_app(app: &FlightApp, snapshot_every: u64) -> Self {
-        let mut scratch = vec![0u8; 1 << 22];
-        let mut w = Writer::new(&mut scratch);
-        app.save(&mut w);
-        let n = w.finish().expect("a flight state fits 4 MiB");
+        let n = snapshot_bytes(app);
         let every = snapshot_every.max(1);
         Self { snapshot_capacity: n + n / 4 + 4096, journal_entries: 2 * every as usize + 4, snapshot_every: every }
     }
@@ -156,6 +153,14 @@ pub struct Entry<'a> {
 pub struct Checkpoint<'a> {
     region: &'a mut [u8],
     layout: Layout,
+}
+
+/// The size of `app`'s snapshot now (bytes): the whole flight state.
+pub fn snapshot_bytes(app: &FlightApp) -> usize {
+    let mut scratch = vec![0u8; 1 << 22];
+    let mut w = Writer::new(&mut scratch);
+    app.save(&mut w);
+    w.finish().expect("a flight state fits 4 MiB")
 }
 
 impl<'a> Checkpoint<'a> {

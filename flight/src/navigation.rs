@@ -111,7 +111,7 @@ impl Navigation {
             // C0's inertial velocity from the body one, each with its own (filtered) attitude.
             let rate = |f: &Measurement| unit_quat(&f.base_quat_xyzw) * v3(&f.base_twist[..3]);
             out.base_position_m = fuse3(&prev.base_position_m, &rate(prev), &rate(out), &m.base_position_m, dt, a);
-            for e in 0..2 {
+            for e in 0..m.ee_position_m.len() {
                 out.ee_position_m[e] = fuse3(
                     &prev.ee_position_m[e],
                     &v3(&prev.ee_velocity_mps[e]),

@@ -5,7 +5,10 @@
 use crate::controller::{Controller, Estimator};
 use msgs::config::{LaunchConfig, Scenario};
 use msgs::summary::{EstimatorError, FlightReport, Gains, StepTimes};
-use msgs::Measurement;
+use msgs::{Bounded, Measurement, EE_MAX};
+
+/// One distance per end-effector (m).
+pub(crate) type EeErrors = Bounded<f64, EE_MAX>;
 use nalgebra::Vector3;
 use reference::metrics::Metrics;
 use reference::outputs::{measured_outputs, tracking_errors};
@@ -21,11 +24,16 @@ pub(crate) struct MissionRecorder {
     pub step_us: Vec<f64>,
 }
 
-/// A frame's end-effector distances to the plan's grasp points (capture, after release).
-pub(crate) fn ee_errors(plan: &Plan, m: &Measurement) -> Option<[f64; 2]> {
+/// A frame's end-effector distances to the plan's grasp points (m;
+/// capture, after release), one per end-effector.
+pub(crate) fn ee_errors(plan: &Plan, m: &Measurement) -> Option<EeErrors> {
     match plan {
         Plan::Capture(p) if m.time_s >= p.t_release_s => {
-            Some([0, 1].map(|i| (Vector3::from(m.ee_position_m[i]) - p.grasp_point(i, m.time_s)).norm()))
+            let mut err = EeErrors::zeroed(m.ee_position_m.len())?;
+            for (i, e) in err.iter_mut().enumerate() {
+                *e = (Vector3::from(m.ee_position_m[i]) - p.grasp_point(i, m.time_s)).norm();
+            }
+            Some(err)
         }
         _ => None,
     }
@@ -34,7 +42,8 @@ pub(crate) fn ee_errors(plan: &Plan, m: &Measurement) -> Option<[f64; 2]> {
 impl MissionRecorder {
     pub fn new(cfg: &LaunchConfig, cycles: usize, timing: bool) -> Self {
         Self {
-            metrics: Metrics::new(cfg.control.s_act.len(), 1.0).with_s_act(&cfg.control.s_act),
+            metrics: Metrics::new(cfg.control.s_act.len(), cfg.robot.end_effectors.len(), 1.0)
+                .with_s_act(&cfg.control.s_act),
             lambda: VecN::from_column_slice(&cfg.control.lambda),
             scenario: cfg.mission.scenario,
             settle_t: cfg.capture.settled_s(),
@@ -51,7 +60,7 @@ impl MissionRecorder {
         let (e, ed) = tracking_errors(&y, &yd, &cyc.desired, ctl.layout());
         self.pending = Some((e, ed + self.lambda.component_mul(&e)));
         if let Some(err) = ee_errors(ctl.plan(), frame) {
-            self.metrics.record_ee(err, frame.time_s >= self.settle_t);
+            self.metrics.record_ee(&err, frame.time_s >= self.settle_t);
         }
     }
 
@@ -66,7 +75,7 @@ impl MissionRecorder {
     /// The frame after the last cycle.
     pub(crate) fn record_final(&mut self, ctl: &Controller, frame: &Measurement) {
         if let Some(err) = ee_errors(ctl.plan(), frame) {
-            self.metrics.record_ee(err, true);
+            self.metrics.record_ee(&err, true);
         }
     }
 

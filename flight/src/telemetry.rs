@@ -137,7 +137,8 @@ pub fn telemetry(
         k: a(&c.k),
         command: sent.command.into(),
         energy_j: frame.measurement.energy_j,
-        ee_error_m: ee_errors(ctl.plan(), &frame.measurement).unwrap_or([0.0; 2]).into(),
+        ee_error_m: ee_errors(ctl.plan(), &frame.measurement)
+            .unwrap_or_else(|| Bounded::zeroed(frame.measurement.ee_position_m.len()).unwrap_or_default()),
         estimator_resets: resets,
         safe: sent.safe as u32,
         sensor_frames: link.frames,

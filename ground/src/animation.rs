@@ -221,7 +221,7 @@ fn items(scene: &Scene, cam: &Camera, frame: &SensorFrame) -> Vec<Item> {
         }
     }
     let (centre, grasp) = scene.target_and_grasp(frame);
-    let edge = 2.0 * scene.grasp_half_span_m();
+    let edge = scene.target_edge_m();
     let goal = scene.goal_attitude().to_rotation_matrix().into_inner();
     if scene.spec().capture {
         faces(&mut items, cam, &box_faces(&goal, &centre, [edge; 3]), [0.85, 0.35, 0.25, 1.0]);
@@ -232,15 +232,14 @@ fn items(scene: &Scene, cam: &Camera, frame: &SensorFrame) -> Vec<Item> {
     for e in scene.end_effectors() {
         disc(&mut items, cam, &e, 0.05, [0.1, 0.45, 1.0, 1.0], true, -0.1);
     }
-    if let Some(d) = scene.desired_end_effectors() {
-        for p in d {
-            disc(&mut items, cam, &Vector3::from(p), 0.07, [0.1, 0.7, 0.2, 1.0], false, -0.3);
-        }
+    for p in scene.desired_end_effectors() {
+        disc(&mut items, cam, &Vector3::from(*p), 0.07, [0.1, 0.7, 0.2, 1.0], false, -0.3);
     }
-    let (origin, z) = scene.antenna();
-    arrow(&mut items, cam, &origin, &z, [0.3, 0.3, 0.3, 1.0]);
-    if let Some(g) = scene.antenna_goal() {
-        arrow(&mut items, cam, &origin, &g, [0.1, 0.7, 0.2, 1.0]);
+    if let Some((origin, z)) = scene.antenna() {
+        arrow(&mut items, cam, &origin, &z, [0.3, 0.3, 0.3, 1.0]);
+        if let Some(g) = scene.antenna_goal() {
+            arrow(&mut items, cam, &origin, &g, [0.1, 0.7, 0.2, 1.0]);
+        }
     }
     items
 }

@@ -133,19 +133,19 @@ pub struct Scene {
     q: Vec<f64>,
     spec: SceneSpec,
     visuals: Vec<Visual>,
-    ee: [BodyPoint; 2],
-    antenna: BodyId,
+    ee: Vec<BodyPoint>,
+    /// The antenna dish, if the robot has one.
+    antenna: Option<BodyId>,
     capture: bool,
     /// The capture's goal attitude (base → inertial), from the mission's
     /// initial line of sight: the target box is drawn in it and the grasp
-    /// points lie along its y axis.
+    /// points are given in its axes.
     goal: UnitQuaternion<f64>,
-    grasp_axis: Vector3<f64>,
-    grasp_half_span_m: f64,
+    goal_rot: Matrix3<f64>,
     antenna_goal: Vector3<f64>,
     /// Desired end-effector positions (inertial, m) from the newest
-    /// telemetry, once the reach has begun.
-    desired_ee: Option<[[f64; 3]; 2]>,
+    /// telemetry, once the reach has begun (empty before).
+    desired_ee: Vec<[f64; 3]>,
 }
 
 /// What a scene is built from: the robot and the mission's geometry. Kept
@@ -156,15 +156,17 @@ pub struct SceneSpec {
     /// The URDF text.
     pub urdf: String,
     /// End-effector points: (link, point in link frame, m).
-    pub end_effectors: [(String, [f64; 3]); 2],
-    /// The antenna dish link (its z axis points).
+    pub end_effectors: Vec<(String, [f64; 3])>,
+    /// The antenna dish link (its z axis points; empty: no antenna).
     pub antenna_link: String,
     /// `true` for the capture scenario (target, grasp, antenna goal drawn).
     pub capture: bool,
     /// The target relative to C0 at t = 0, inertial (m): the line of
     /// sight that fixes the capture's goal attitude.
     pub line_of_sight_m: [f64; 3],
-    pub grasp_half_span_m: f64,
+    /// One grasp point per end-effector from the target centre, in the
+    /// goal attitude's axes (m): `target.grasp_points()`.
+    pub grasp_points_m: Vec<[f64; 3]>,
     /// Commanded antenna direction, inertial (normalized on use).
     pub antenna_direction: [f64; 3],
     /// Per end-effector, the telemetry row of its desired position's x
@@ -182,14 +184,13 @@ impl SceneSpec {
             std::fs::read_to_string(&path)
                 .map_err(|source| SceneError::Read { path: path.display().to_string(), source })?
         };
-        let ee = |i: usize| (cfg.robot.end_effectors[i].link.clone(), cfg.robot.end_effectors[i].point_m);
         Ok(Self {
             urdf,
-            end_effectors: [ee(0), ee(1)],
+            end_effectors: cfg.robot.end_effectors.iter().map(|e| (e.link.clone(), e.point_m)).collect(),
             antenna_link: cfg.robot.antenna_link.clone(),
             capture: cfg.mission.scenario == msgs::config::Scenario::Capture,
             line_of_sight_m: cfg.target.position_m,
-            grasp_half_span_m: cfg.target.grasp_half_span_m,
+            grasp_points_m: cfg.target.grasp_points(),
             antenna_direction: cfg.target.antenna_direction,
             desired_ee_rows: reference::robot::output_labels(cfg, base_dir)?.end_effector_rows,
         })
@@ -212,19 +213,21 @@ impl Scene {
 
     pub fn from_spec(spec: SceneSpec) -> Result<Self, SceneError> {
         let model = Model::from_urdf_str(&spec.urdf)?;
-        let point = |i: usize| {
-            let (link, p) = &spec.end_effectors[i];
+        let point = |(link, p): &(String, [f64; 3])| {
             model
                 .body_point(link, Vector3::from(*p))
                 .ok_or_else(|| SceneError::Link { what: "end_effectors", link: link.clone() })
         };
-        let ee = [point(0)?, point(1)?];
-        let antenna = model
-            .body_id(&spec.antenna_link)
-            .ok_or_else(|| SceneError::Link { what: "antenna_link", link: spec.antenna_link.clone() })?;
+        let ee = spec.end_effectors.iter().map(point).collect::<Result<_, _>>()?;
+        let link = &spec.antenna_link;
+        let antenna = match link.is_empty() {
+            true => None,
+            false => {
+                Some(model.body_id(link).ok_or_else(|| SceneError::Link { what: "antenna_link", link: link.clone() })?)
+            }
+        };
         let los = Vector3::from(spec.line_of_sight_m);
         let goal_rot = dynamics::coords::rot_from_euler_zyx(&dynamics::coords::line_of_sight_euler(&los));
-        let grasp_axis = goal_rot.column(1).into_owned();
         let dir = Vector3::from(spec.antenna_direction);
         let antenna_goal = if dir.norm() > 0.0 { dir.normalize() } else { Vector3::z() };
         let visuals = visuals(&spec.urdf, &model)?;
@@ -238,10 +241,9 @@ impl Scene {
             antenna,
             capture: spec.capture,
             goal: rot_quat(&goal_rot),
-            grasp_axis,
-            grasp_half_span_m: spec.grasp_half_span_m,
+            goal_rot,
             antenna_goal,
-            desired_ee: None,
+            desired_ee: Vec::new(),
             visuals,
             spec,
         })
@@ -262,8 +264,9 @@ impl Scene {
         &self.goal
     }
 
-    pub fn grasp_half_span_m(&self) -> f64 {
-        self.grasp_half_span_m
+    /// The target box's edge (m): it spans the grasp points.
+    pub fn target_edge_m(&self) -> f64 {
+        2.0 * self.spec.grasp_points_m.iter().map(|p| Vector3::from(*p).norm()).fold(0.0, f64::max)
     }
 
     pub fn model(&self) -> &Model {
@@ -281,14 +284,15 @@ impl Scene {
     }
 
     /// Keep what the scene draws from telemetry (the desired end-effector
-    /// positions: outputs 7-12 after release).
+    /// positions: their rows of the outputs after release).
     pub fn observe(&mut self, t: &Telemetry) {
         let reaching = self.capture && matches!(Phase::try_from(t.phase), Ok(Phase::Reach | Phase::Hold));
-        let row = |e: usize| {
-            let r = *self.spec.desired_ee_rows.get(e)?;
-            Some([*t.desired.get(r)?, *t.desired.get(r + 1)?, *t.desired.get(r + 2)?])
-        };
-        self.desired_ee = if reaching { row(0).zip(row(1)).map(|(a, b)| [a, b]) } else { None };
+        let row = |&r: &usize| Some([*t.desired.get(r)?, *t.desired.get(r + 1)?, *t.desired.get(r + 2)?]);
+        self.desired_ee.clear();
+        if reaching {
+            let rows = self.spec.desired_ee_rows.iter().map(row);
+            self.desired_ee = rows.collect::<Option<_>>().unwrap_or_default();
+        }
     }
 
     /// Forward kinematics of a sensor frame into the workspace; `false`
@@ -314,31 +318,32 @@ impl Scene {
     }
 
     /// End-effector positions (inertial, m) from the last frame's FK.
-    pub fn end_effectors(&self) -> [Vector3<f64>; 2] {
-        [point_position(&self.data, &self.ee[0]), point_position(&self.data, &self.ee[1])]
+    pub fn end_effectors(&self) -> Vec<Vector3<f64>> {
+        self.ee.iter().map(|p| point_position(&self.data, p)).collect()
     }
 
-    /// Target centre and the two grasp points (inertial, m) of a frame.
-    pub fn target_and_grasp(&self, m: &SensorFrame) -> (Vector3<f64>, [Vector3<f64>; 2]) {
+    /// Target centre and the grasp points (inertial, m) of a frame.
+    pub fn target_and_grasp(&self, m: &SensorFrame) -> (Vector3<f64>, Vec<Vector3<f64>>) {
         let c = Vector3::from(m.measurement.base_position_m) + Vector3::from(m.measurement.target_rel_position_m);
-        let h = self.grasp_axis * self.grasp_half_span_m;
-        (c, [c + h, c - h])
+        (c, self.spec.grasp_points_m.iter().map(|p| c + self.goal_rot * Vector3::from(*p)).collect())
     }
 
-    /// The antenna dish origin and its z axis (inertial) from the last FK.
-    pub fn antenna(&self) -> (Vector3<f64>, Vector3<f64>) {
-        let x = &self.data.x_world[self.antenna];
-        (x.trans, x.rot.column(2).into_owned())
+    /// The antenna dish origin and its z axis (inertial) from the last FK;
+    /// `None` for a robot without one.
+    pub fn antenna(&self) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        let x = &self.data.x_world[self.antenna?];
+        Some((x.trans, x.rot.column(2).into_owned()))
     }
 
-    /// The commanded pointing direction (capture) — `None` on sine, whose
-    /// antenna follows joint sines.
+    /// The commanded pointing direction (capture with an antenna) — `None`
+    /// on sine, whose antenna follows joint sines.
     pub fn antenna_goal(&self) -> Option<Vector3<f64>> {
-        self.capture.then_some(self.antenna_goal)
+        (self.capture && self.antenna.is_some()).then_some(self.antenna_goal)
     }
 
-    pub fn desired_end_effectors(&self) -> Option<[[f64; 3]; 2]> {
-        self.desired_ee
+    /// Empty until the reach begins.
+    pub fn desired_end_effectors(&self) -> &[[f64; 3]] {
+        &self.desired_ee
     }
 
     /// The `/tf` and `/scene` messages of one sensor frame (`None` for a
@@ -367,7 +372,7 @@ impl Scene {
 
     fn scene_update(&self, m: &SensorFrame, ts: &Value) -> Value {
         let (centre, grasp) = self.target_and_grasp(m);
-        let edge = 2.0 * self.grasp_half_span_m;
+        let edge = self.target_edge_m();
         let mut entities = vec![
             entity(ts, "target", json!({ "cubes": [cube(&centre, &self.goal, edge, [0.8, 0.3, 0.2, 0.8])] })),
             entity(
@@ -381,15 +386,16 @@ impl Scene {
                 json!({ "spheres": self.end_effectors().iter().map(|p| sphere(p, 0.05, [0.1, 0.6, 1.0, 1.0])).collect::<Vec<_>>() }),
             ),
         ];
-        if let Some(d) = self.desired_ee {
-            entities.push(entity(ts, "desired_end_effectors", json!({ "spheres": d.iter().map(|p| sphere(&Vector3::from(*p), 0.03, [0.2, 1.0, 0.3, 0.6])).collect::<Vec<_>>() })));
+        if !self.desired_ee.is_empty() {
+            entities.push(entity(ts, "desired_end_effectors", json!({ "spheres": self.desired_ee.iter().map(|p| sphere(&Vector3::from(*p), 0.03, [0.2, 1.0, 0.3, 0.6])).collect::<Vec<_>>() })));
         }
-        let (origin, z) = self.antenna();
-        let mut arrows = vec![arrow(&origin, &z, [0.9, 0.9, 0.9, 1.0])];
-        if let Some(g) = self.antenna_goal() {
-            arrows.push(arrow(&origin, &g, [0.2, 1.0, 0.3, 0.7]));
+        if let Some((origin, z)) = self.antenna() {
+            let mut arrows = vec![arrow(&origin, &z, [0.9, 0.9, 0.9, 1.0])];
+            if let Some(g) = self.antenna_goal() {
+                arrows.push(arrow(&origin, &g, [0.2, 1.0, 0.3, 0.7]));
+            }
+            entities.push(entity(ts, "antenna_pointing", json!({ "arrows": arrows })));
         }
-        entities.push(entity(ts, "antenna_pointing", json!({ "arrows": arrows })));
         json!({ "deletions": [], "entities": entities })
     }
 

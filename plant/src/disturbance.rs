@@ -19,13 +19,13 @@ pub struct Disturbance {
     /// Actuator base force → delivered base force (base axes).
     thrust_rotation: Matrix3<f64>,
     /// Grasp time (s) and end-effector points; `None` when nothing happens at grasp.
-    grasp: Option<(f64, [BodyPoint; 2])>,
+    grasp: Option<(f64, Vec<BodyPoint>)>,
     grasped: bool,
 }
 
 impl Disturbance {
     /// `grasp_time_s`: when the capture's reach ends (`None` on `sine`).
-    pub fn new(params: Params, grasp_time_s: Option<f64>, end_effectors: [BodyPoint; 2]) -> Self {
+    pub fn new(params: Params, grasp_time_s: Option<f64>, end_effectors: Vec<BodyPoint>) -> Self {
         let acts_at_grasp = params.payload_kg > 0.0 || params.grasp_impulse_ns != [0.0; 3];
         Self {
             thrust_rotation: *Rotation3::from_axis_angle(&Vector3::z_axis(), params.thruster_misalignment_rad).matrix(),
@@ -70,7 +70,8 @@ impl Disturbance {
     /// `H⁺ v⁺ = H v + Σ_i J_iᵀ (m_i v_target + p_i)`, `H⁺ = H + Σ_i m_i J_iᵀ J_i`).
     /// Returns whether it happened now.
     pub fn at_step(&mut self, time_s: f64, model: &mut Model, state: &mut State, target: &Target) -> bool {
-        let Some((t, ee)) = self.grasp else { return false };
+        let Some((t, ee)) = &self.grasp else { return false };
+        let t = *t;
         if self.grasped || time_s + 1e-12 < t {
             return false;
         }
@@ -79,14 +80,15 @@ impl Disturbance {
         let mut data = Data::new(model);
         forward_kinematics_pose(model, &mut data, state.q.as_slice());
         let mut momentum: DVector<f64> = crba(model, &mut data, state.q.as_slice()) * &state.v;
-        let m = 0.5 * self.params.payload_kg;
+        // The payload shared among the end-effectors holding it.
+        let m = self.params.payload_kg / ee.len() as f64;
         let p = m * target.velocity_mps + Vector3::from(self.params.grasp_impulse_ns);
         let mut jac = DMatrix::zeros(6, nv);
-        for point in &ee {
+        for point in ee {
             point_jacobian(model, &data, point, &mut jac);
             momentum += jac.rows(0, 3).transpose() * p;
         }
-        for point in &ee {
+        for point in ee {
             model.attach_point_mass(point, m);
         }
         let mut data = Data::new(model);
@@ -108,9 +110,9 @@ mod tests {
     const N: usize = 14;
     use proptest::prelude::*;
 
-    fn robot() -> (Model, [BodyPoint; 2]) {
+    fn robot() -> (Model, Vec<BodyPoint>) {
         let m = Model::from_urdf_str(SFFR14_URDF).unwrap();
-        let ee = [
+        let ee = vec![
             m.body_point("fore_1", Vector3::new(0.75, 0.0, 0.0)).unwrap(),
             m.body_point("fore_2", Vector3::new(0.75, 0.0, 0.0)).unwrap(),
         ];

@@ -37,7 +37,8 @@ pub struct TruthScore {
     /// `reference::target_fit`), so the reference is the one the flight flew.
     target: Option<reference::target_fit::TargetTracker>,
     /// Base y axis of the planned capture attitude (inertial, unit).
-    grasp_axis: nalgebra::Vector3<f64>,
+    /// Base axes at the goal attitude → inertial (the grasp points' frame).
+    grasp_frame: nalgebra::Matrix3<f64>,
     metrics: Metrics,
     /// The last frame's tracking error, committed once the flight acted on
     /// it (the flight scores every frame it stepped on, not the last).
@@ -51,11 +52,11 @@ impl TruthScore {
         Self {
             settle_t: cfg.capture.settled_s(),
             flight_model,
-            exact: noisy.then(|| SensorModel::new(truth, Sensors::NOISE_FREE, sensor.end_effectors, 0)),
+            exact: noisy.then(|| SensorModel::new(truth, Sensors::NOISE_FREE, sensor.end_effectors.clone(), 0)),
             plan: None,
             target: reference::target_fit::TargetTracker::for_mission(cfg),
-            grasp_axis: nalgebra::Vector3::y(),
-            metrics: Metrics::new(cfg.control.lambda.len(), DIVERGENCE_LIMIT),
+            grasp_frame: nalgebra::Matrix3::identity(),
+            metrics: Metrics::new(cfg.control.lambda.len(), cfg.robot.end_effectors.len(), DIVERGENCE_LIMIT),
             pending: None,
             cfg: cfg.clone(),
         }
@@ -78,7 +79,7 @@ impl TruthScore {
             let layout = om.layout.clone();
             let plan = Plan::new(&self.cfg, &layout, &init, |c, e, j| om.ee_positions(c, e, j));
             if let Plan::Capture(p) = &plan {
-                self.grasp_axis = dynamics::coords::rot_from_euler_zyx(&p.euler_goal).column(1).into_owned();
+                self.grasp_frame = dynamics::coords::rot_from_euler_zyx(&p.euler_goal);
             }
             self.plan = Some(plan);
         }
@@ -93,11 +94,12 @@ impl TruthScore {
         let (e, _) = tracking_errors(&y, &yd, &plan.desired(t), layout);
         self.pending = Some(e);
         if matches!(plan.release_time(), Some(tr) if t >= tr) {
-            let err = [0, 1].map(|i| {
+            let mut err = [0.0; msgs::EE_MAX];
+            for (i, e) in err.iter_mut().enumerate().take(m.ee_position_m.len()) {
                 let p = nalgebra::Vector3::from(m.ee_position_m[i]);
-                (p - truth.target.grasp_point(i, t, &self.grasp_axis)).norm()
-            });
-            self.metrics.record_ee(err, t >= self.settle_t);
+                *e = (p - truth.target.grasp_point(i, t, &self.grasp_frame)).norm();
+            }
+            self.metrics.record_ee(&err[..m.ee_position_m.len()], t >= self.settle_t);
         }
     }
 

@@ -9,18 +9,20 @@ use msgs::config::Sensors;
 use msgs::{Measurement, N_BASE};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
+
+type EePoints = msgs::Bounded<[f64; 3], { msgs::EE_MAX }>;
 use rand_chacha::ChaCha8Rng;
 
 #[derive(Clone, Debug)]
 pub struct SensorModel {
     pub noise: Sensors,
-    pub end_effectors: [BodyPoint; 2],
+    pub end_effectors: Vec<BodyPoint>,
     rng: ChaCha8Rng,
     data: Data,
 }
 
 impl SensorModel {
-    pub fn new(truth: &Truth, noise: Sensors, end_effectors: [BodyPoint; 2], seed: u64) -> Self {
+    pub fn new(truth: &Truth, noise: Sensors, end_effectors: Vec<BodyPoint>, seed: u64) -> Self {
         Self { noise, end_effectors, rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5E50_5E50), data: Data::new(&truth.model) }
     }
 
@@ -45,6 +47,17 @@ impl SensorModel {
         }
     }
 
+    /// Each end-effector's `at` (position or velocity, inertial) with noise
+    /// of σ = `sigma`, in `robot.end_effectors` order.
+    fn ee_points(&mut self, at: fn(&Data, &BodyPoint) -> Vector3<f64>, sigma: f64) -> EePoints {
+        let mut out = EePoints::zeroed(self.end_effectors.len()).expect("end-effectors within the capacity");
+        for (i, o) in out.iter_mut().enumerate() {
+            let p = at(&self.data, &self.end_effectors[i]);
+            *o = self.noisy(p.into(), sigma);
+        }
+        out
+    }
+
     /// Read the sensors. `applied_mean` is the mean applied output over the
     /// last control period.
     pub fn measure(&mut self, truth: &Truth, applied_mean: &[f64]) -> Measurement {
@@ -54,8 +67,6 @@ impl SensorModel {
         let t = truth.time_s;
         let c0 = Vector3::new(q[0], q[1], q[2]);
         let c0_dot = self.data.x_world[0].rot * Vector3::new(v[0], v[1], v[2]);
-        let ee_p = self.end_effectors.map(|p| point_position(&self.data, &p));
-        let ee_v = self.end_effectors.map(|p| point_velocity(&self.data, &p));
         let rel_p = truth.target.position(t) - c0;
         let rel_v = truth.target.velocity_mps - c0_dot;
         // Attitude noise as a small rotation about each axis.
@@ -84,9 +95,8 @@ impl SensorModel {
             base_twist: twist,
             joint_angle_rad: theta,
             joint_rate_radps: theta_dot,
-            ee_position_m: [self.noisy(ee_p[0].into(), n.position_m), self.noisy(ee_p[1].into(), n.position_m)].into(),
-            ee_velocity_mps: [self.noisy(ee_v[0].into(), n.velocity_mps), self.noisy(ee_v[1].into(), n.velocity_mps)]
-                .into(),
+            ee_position_m: self.ee_points(point_position, n.position_m),
+            ee_velocity_mps: self.ee_points(point_velocity, n.velocity_mps),
             target_rel_position_m: self.noisy(rel_p.into(), n.position_m),
             target_rel_velocity_mps: self.noisy(rel_v.into(), n.velocity_mps),
             applied: msgs::Bounded::from_slice(applied_mean).expect(capacity),

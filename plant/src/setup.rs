@@ -14,7 +14,7 @@ use std::path::Path;
 /// The truth of a run, built once.
 pub struct Setup {
     pub truth_model: Model,
-    pub end_effectors: [BodyPoint; 2],
+    pub end_effectors: Vec<BodyPoint>,
     pub initial: State,
     pub nominal: Nominal,
     pub actuators: ActuatorBank,

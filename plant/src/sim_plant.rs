@@ -119,9 +119,9 @@ impl SimPlant {
         let d = cfg.plant.disturbance;
         if d.any() {
             let grasp = (cfg.mission.scenario == Scenario::Capture).then(|| cfg.capture.grasp_s());
-            truth.disturbance = Some(crate::disturbance::Disturbance::new(d, grasp, setup.end_effectors));
+            truth.disturbance = Some(crate::disturbance::Disturbance::new(d, grasp, setup.end_effectors.clone()));
         }
-        let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors, cfg.mission.seed);
+        let sensors = SensorModel::new(&truth, cfg.plant.sensors, setup.end_effectors.clone(), cfg.mission.seed);
         let report0 = base_report(cfg, setup);
         let score = TruthScore::new(cfg, setup.flight_model.clone(), &truth, &sensors);
         let dof = setup.robot.dof as usize;

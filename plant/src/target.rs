@@ -1,7 +1,7 @@
 //! The passive target: a point moving at constant velocity in the inertial
 //! frame (SPEC §2 capture geometry).
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix3, Vector3};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Target {
@@ -9,8 +9,9 @@ pub struct Target {
     pub position_m: Vector3<f64>,
     /// Constant velocity, inertial frame (m/s).
     pub velocity_mps: Vector3<f64>,
-    /// Grasp points at ± this along the base y axis from the centre (m).
-    pub grasp_half_span_m: f64,
+    /// One grasp point per end-effector from the centre, in the axes of
+    /// the base at its goal attitude (m): `target.grasp_points()`.
+    pub grasp_points_m: msgs::Bounded<[f64; 3], { msgs::EE_MAX }>,
 }
 
 impl Default for Target {
@@ -26,17 +27,16 @@ impl Target {
         Self {
             position_m: base_origin + Vector3::from(c.position_m),
             velocity_mps: Vector3::from(c.velocity_mps),
-            grasp_half_span_m: c.grasp_half_span_m,
+            grasp_points_m: msgs::Bounded::from_slice(&c.grasp_points()).unwrap_or_default(),
         }
     }
     /// Centre at time `t` (s).
     pub fn position(&self, t: f64) -> Vector3<f64> {
         self.position_m + self.velocity_mps * t
     }
-    /// Grasp point `i` (0: +y side, arm 1; 1: −y side, arm 2) at time `t`
-    /// for a base whose y axis is `base_y` (unit, inertial).
-    pub fn grasp_point(&self, i: usize, t: f64, base_y: &Vector3<f64>) -> Vector3<f64> {
-        let sign = if i == 0 { 1.0 } else { -1.0 };
-        self.position(t) + base_y * (sign * self.grasp_half_span_m)
+    /// Grasp point `i` (end-effector `i`'s) at time `t`, inertial, for a
+    /// base whose goal attitude turns base axes to inertial by `goal`.
+    pub fn grasp_point(&self, i: usize, t: f64, goal: &Matrix3<f64>) -> Vector3<f64> {
+        self.position(t) + goal * Vector3::from(self.grasp_points_m[i])
     }
 }

@@ -211,7 +211,7 @@ mod tests {
         let target = Target {
             position_m: nalgebra::Vector3::zeros(),
             velocity_mps: nalgebra::Vector3::zeros(),
-            grasp_half_span_m: 0.1,
+            grasp_points_m: [[0.0, 0.1, 0.0], [0.0, -0.1, 0.0]].into(),
         };
         Truth::new(m, s, bank, target)
     }

@@ -18,8 +18,8 @@ pub struct Metrics {
     prev_u: Option<VecN>,
     prev_s: Option<VecN>,
     /// Largest end-effector error to its grasp point after release + settle (m).
-    pub ee_error_max_after_settle_m: [f64; 2],
-    pub ee_error_final_m: [f64; 2],
+    pub ee_error_max_after_settle_m: Vec<f64>,
+    pub ee_error_final_m: Vec<f64>,
     /// Any non-finite value or an error beyond the divergence limit.
     pub diverged: bool,
     pub divergence_limit: f64,
@@ -30,9 +30,10 @@ fn sign_changed(a: f64, b: f64) -> bool {
 }
 
 impl Metrics {
-    /// Over `n` outputs; `divergence_limit`: |e| beyond it on any output
-    /// marks the run diverged (output units: m or rad).
-    pub fn new(n: usize, divergence_limit: f64) -> Self {
+    /// Over `n` outputs and `end_effectors`; `divergence_limit`: |e|
+    /// beyond it on any output marks the run diverged (output units: m or
+    /// rad).
+    pub fn new(n: usize, end_effectors: usize, divergence_limit: f64) -> Self {
         Self {
             cycles: 0,
             sum_e2: VecN::zeros(n),
@@ -44,8 +45,8 @@ impl Metrics {
             s_act: VecN::from_element(n, f64::INFINITY),
             prev_u: None,
             prev_s: None,
-            ee_error_max_after_settle_m: [0.0; 2],
-            ee_error_final_m: [f64::NAN; 2],
+            ee_error_max_after_settle_m: vec![0.0; end_effectors],
+            ee_error_final_m: vec![f64::NAN; end_effectors],
             diverged: false,
             divergence_limit,
         }
@@ -103,8 +104,8 @@ impl Metrics {
 
     /// End-effector errors to the grasp points (m); `settled` once past
     /// release + reach + settle.
-    pub fn record_ee(&mut self, err: [f64; 2], settled: bool) {
-        for k in 0..2 {
+    pub fn record_ee(&mut self, err: &[f64], settled: bool) {
+        for k in 0..self.ee_error_final_m.len() {
             if settled {
                 self.ee_error_max_after_settle_m[k] = self.ee_error_max_after_settle_m[k].max(err[k]);
             }
@@ -118,8 +119,8 @@ impl Metrics {
         msgs::summary::Tracking {
             tracking_rms: self.tracking_rms().iter().copied().collect(),
             tracking_max: self.tracking_max.iter().copied().collect(),
-            ee_error_final_m: if capture { self.ee_error_final_m.to_vec() } else { Vec::new() },
-            ee_error_max_after_settle_m: if capture { self.ee_error_max_after_settle_m.to_vec() } else { Vec::new() },
+            ee_error_final_m: if capture { self.ee_error_final_m.clone() } else { Vec::new() },
+            ee_error_max_after_settle_m: if capture { self.ee_error_max_after_settle_m.clone() } else { Vec::new() },
         }
     }
 

@@ -30,7 +30,7 @@ pub fn mission_hash(cfg: &LaunchConfig) -> u64 {
 pub struct PlannedMission {
     /// The robot the mission file describes (no flight-model error).
     pub model: Model,
-    pub end_effectors: [BodyPoint; 2],
+    pub end_effectors: Vec<BodyPoint>,
     /// The state at t = 0 ([`initial_state`]).
     pub initial: State,
     /// Exact first readings: base pose, target relative to C0 and its
@@ -46,7 +46,7 @@ impl PlannedMission {
         let model = described(cfg, base_dir)?;
         // The plan as the flight will make it, with the described model.
         let mut om = output_model(cfg, model.clone())?;
-        let end_effectors = om.end_effectors;
+        let end_effectors = om.end_effectors.clone();
         let initial = initial_state(cfg, &model, &om.layout);
         let c0 = Vector3::new(initial.q[0], initial.q[1], initial.q[2]);
         let readings = InitialState {
@@ -72,7 +72,9 @@ impl PlannedMission {
 pub fn initial_state(cfg: &LaunchConfig, model: &Model, layout: &Layout) -> State {
     let mut s = State::at_rest(model, &cfg.robot.home_rad);
     if cfg.mission.scenario == Scenario::Sine {
-        let plan = Plan::new(cfg, layout, &InitialState::at_rest(), |_, _, _| [Vector3::zeros(); 2]);
+        let plan = Plan::new(cfg, layout, &InitialState::at_rest(), |_, _, _| {
+            vec![Vector3::zeros(); cfg.robot.end_effectors.len()]
+        });
         let d = plan.desired(0.0);
         let (mut qp, mut qdp) = (VecN::zeros(layout.dof), VecN::zeros(layout.dof));
         for row in 0..layout.dof {

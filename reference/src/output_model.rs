@@ -15,7 +15,7 @@ use nalgebra::{DMatrix, Matrix3, Vector3};
 #[derive(Clone, Debug)]
 pub struct OutputModel {
     pub model: Model,
-    pub end_effectors: [BodyPoint; 2],
+    pub end_effectors: Vec<BodyPoint>,
     /// The mission's outputs: the rows of q̂ this model fills.
     pub layout: Layout,
     pub dynamics: PaperDynamics,
@@ -31,7 +31,7 @@ pub struct OutputModel {
 }
 
 impl OutputModel {
-    pub fn new(model: Model, end_effectors: [BodyPoint; 2], layout: Layout) -> Self {
+    pub fn new(model: Model, end_effectors: Vec<BodyPoint>, layout: Layout) -> Self {
         Self {
             dynamics: PaperDynamics::new(&model),
             data: Data::new(&model),
@@ -47,13 +47,13 @@ impl OutputModel {
     }
 
     /// End-effector positions for a base pose and joint angles.
-    pub fn ee_positions(&mut self, c0: &Vector3<f64>, euler: &Vector3<f64>, joints: &[f64]) -> [Vector3<f64>; 2] {
+    pub fn ee_positions(&mut self, c0: &Vector3<f64>, euler: &Vector3<f64>, joints: &[f64]) -> Vec<Vector3<f64>> {
         let mut qp = VecN::zeros(N_BASE + joints.len());
         qp[0..3].copy_from_slice(c0.as_slice());
         qp[3..6].copy_from_slice(euler.as_slice());
         qp[N_BASE..].copy_from_slice(joints);
         self.pose(&qp);
-        self.end_effectors.map(|p| point_position(&self.data, &p))
+        self.end_effectors.iter().map(|p| point_position(&self.data, p)).collect()
     }
 
     /// Link poses at `q_p` in `data`, unless they are there already.

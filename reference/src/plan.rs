@@ -50,12 +50,13 @@ pub struct CapturePlan {
     /// Target centre at t = 0 and its velocity, inertial.
     pub target0: Vector3<f64>,
     pub target_velocity: Vector3<f64>,
-    /// Grasp points at ± this along the base y axis.
-    pub grasp_half_span_m: f64,
+    /// The grasp points from the target centre, base axes at the goal
+    /// attitude, one per end-effector (m).
+    pub grasp_points_m: Vec<Vector3<f64>>,
     /// Planned end-effector positions at release and the offset to the
-    /// grasp points then (m).
-    pub ee_start: [Vector3<f64>; 2],
-    pub ee_offset: [Vector3<f64>; 2],
+    /// grasp points then (m), one per end-effector.
+    pub ee_start: Vec<Vector3<f64>>,
+    pub ee_offset: Vec<Vector3<f64>>,
     /// Inertial pointing direction of the antenna (unit).
     pub antenna_dir: Vector3<f64>,
     /// The outputs the plan fills.
@@ -107,17 +108,16 @@ impl CapturePlan {
         let shift = (target0 + velocity * tr) - self.target(tr);
         self.target0 = target0;
         self.target_velocity = velocity;
-        for i in 0..2 {
+        for i in 0..self.ee_start.len() {
             self.ee_start[i] += shift;
             self.ee_offset[i] = self.grasp_point(i, tr) - self.ee_start[i];
         }
     }
 
-    /// Grasp point `i` at time `t` (the base y axis of the goal attitude).
+    /// Grasp point `i` at time `t`, inertial (its offset turned by the
+    /// goal attitude).
     pub fn grasp_point(&self, i: usize, t: f64) -> Vector3<f64> {
-        let y = rot_from_euler_zyx(&self.euler_goal).column(1).into_owned();
-        let sign = if i == 0 { 1.0 } else { -1.0 };
-        self.target(t) + y * (sign * self.grasp_half_span_m)
+        self.target(t) + rot_from_euler_zyx(&self.euler_goal) * self.grasp_points_m[i]
     }
 
     pub fn desired(&self, t: f64) -> Desired {
@@ -253,7 +253,7 @@ impl Plan {
         cfg: &LaunchConfig,
         layout: &Layout,
         initial: &InitialState,
-        mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64]) -> [Vector3<f64>; 2],
+        mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64]) -> Vec<Vector3<f64>>,
     ) -> Plan {
         let home = cfg.robot.home_rad.clone();
         match cfg.mission.scenario {
@@ -292,19 +292,16 @@ impl Plan {
                     home: home.clone(),
                     target0,
                     target_velocity: initial.target_velocity_mps,
-                    grasp_half_span_m: cfg.target.grasp_half_span_m,
-                    ee_start: [Vector3::zeros(); 2],
-                    ee_offset: [Vector3::zeros(); 2],
+                    grasp_points_m: cfg.target.grasp_points().into_iter().map(Vector3::from).collect(),
+                    ee_start: Vec::new(),
+                    ee_offset: Vec::new(),
                     antenna_dir: Vector3::from(cfg.target.antenna_direction).normalize(),
                     layout: layout.clone(),
                 };
                 let tr = c.t_release_s;
                 let c0_release = plan.target(tr) + rel_goal;
-                let ee = ee_at(&c0_release, &euler_goal, &home);
-                for i in 0..2 {
-                    plan.ee_start[i] = ee[i];
-                    plan.ee_offset[i] = plan.grasp_point(i, tr) - ee[i];
-                }
+                plan.ee_start = ee_at(&c0_release, &euler_goal, &home);
+                plan.ee_offset = plan.ee_start.iter().enumerate().map(|(i, e)| plan.grasp_point(i, tr) - e).collect();
                 Plan::Capture(plan)
             }
         }

@@ -42,15 +42,12 @@ pub fn described(cfg: &LaunchConfig, base_dir: &Path) -> Result<Model, RobotErro
     Ok(m)
 }
 
-/// The two end-effector points `robot.end_effectors` names.
-pub fn end_effectors(cfg: &LaunchConfig, model: &Model) -> Result<[BodyPoint; 2], RobotError> {
-    let ee = &cfg.robot.end_effectors;
-    let get = |i: usize| {
-        model
-            .body_point(&ee[i].link, Vector3::from(ee[i].point_m))
-            .ok_or_else(|| RobotError::UnknownLink(ee[i].link.clone()))
+/// The end-effector points `robot.end_effectors` names, in its order.
+pub fn end_effectors(cfg: &LaunchConfig, model: &Model) -> Result<Vec<BodyPoint>, RobotError> {
+    let point = |e: &msgs::config::EndEffector| {
+        model.body_point(&e.link, Vector3::from(e.point_m)).ok_or_else(|| RobotError::UnknownLink(e.link.clone()))
     };
-    Ok([get(0)?, get(1)?])
+    cfg.robot.end_effectors.iter().map(point).collect()
 }
 
 /// The mission's output model on `model`: its end-effectors and the

@@ -105,9 +105,13 @@ pub struct Dynamics {
 }
 
 pub fn dynamics(calls: usize) -> Dynamics {
-    let m = Model::sffr14();
-    let mut d = Data::new(&m);
-    let set = dynamics::samples::sample_states(&m, 64, 0x9E3779B97F4A7C15);
+    dynamics_of(&Model::sffr14(), calls)
+}
+
+/// [`dynamics()`] on the robot `m`.
+pub fn dynamics_of(m: &Model, calls: usize) -> Dynamics {
+    let mut d = Data::new(m);
+    let set = dynamics::samples::sample_states(m, 64, 0x9E3779B97F4A7C15);
     let mut i = 0;
     let mut next = move || {
         i = (i + 1) % 64;
@@ -115,25 +119,25 @@ pub fn dynamics(calls: usize) -> Dynamics {
     };
     let h = batches(calls, || {
         let (s, _) = &set[next()];
-        black_box(crba(&m, &mut d, black_box(s.q.as_slice()))[(0, 0)]);
+        black_box(crba(m, &mut d, black_box(s.q.as_slice()))[(0, 0)]);
     });
     let b = batches(calls, || {
         let (s, _) = &set[next()];
-        black_box(bias(&m, &mut d, black_box(s.q.as_slice()), s.v.as_slice())[0]);
+        black_box(bias(m, &mut d, black_box(s.q.as_slice()), s.v.as_slice())[0]);
     });
     let a = batches(calls, || {
         let (s, tau) = &set[next()];
         black_box(
-            aba(&m, &mut d, black_box(s.q.as_slice()), s.v.as_slice(), tau.as_slice()).map(|x| x[0]).unwrap_or(0.0),
+            aba(m, &mut d, black_box(s.q.as_slice()), s.v.as_slice(), tau.as_slice()).map(|x| x[0]).unwrap_or(0.0),
         );
     });
-    let mut rk4 = Rk4::new(&m);
+    let mut rk4 = Rk4::new(m);
     let mut st = set[0].0.clone();
     let r = batches(calls / 4, || {
         let (s, tau) = &set[next()];
         st.q.copy_from(&s.q);
         st.v.copy_from(&s.v);
-        let _ = rk4.step(&m, &mut st, black_box(tau.as_slice()), 1e-3);
+        let _ = rk4.step(m, &mut st, black_box(tau.as_slice()), 1e-3);
         black_box(st.v[0]);
     });
     Dynamics { mass_matrix_crba: h, bias_rnea: b, forward_dynamics_aba: a, rk4_step: r }
@@ -285,8 +289,7 @@ pub fn control_step(cfg: &LaunchConfig, dir: &Path, cycles: usize) -> Result<Con
         runtime::realtime::Scope::Waiter,
     );
     let period = std::time::Duration::from_secs_f64(cfg.control_period());
-    let rpem = control_mode(cfg, dir, "rpem", cycles, std::time::Duration::ZERO)?;
-    let model = control_mode(cfg, dir, "model", cycles, std::time::Duration::ZERO)?;
+    let (rpem, model) = control_modes(cfg, dir, cycles)?;
     let paced_cycles = cycles.min(PACED_CYCLES);
     let paced = control_mode(cfg, dir, "rpem", paced_cycles, period)?;
     let kernel = kernel_mode(cycles, std::time::Duration::ZERO);
@@ -304,6 +307,13 @@ pub fn control_step(cfg: &LaunchConfig, dir: &Path, cycles: usize) -> Result<Con
         paced_cycles,
         paced_over_unpaced_p50: paced.p50_us / rpem.p50_us,
     })
+}
+
+/// The unpaced control step of `cfg`, RPEM + RSMC and model-based RSMC.
+pub fn control_modes(cfg: &LaunchConfig, dir: &Path, cycles: usize) -> Result<(StepTime, StepTime), String> {
+    let rpem = control_mode(cfg, dir, "rpem", cycles, std::time::Duration::ZERO)?;
+    let model = control_mode(cfg, dir, "model", cycles, std::time::Duration::ZERO)?;
+    Ok((rpem, model))
 }
 
 /// Longest paced control-step run, in cycles.

@@ -1,12 +1,14 @@
 //! Robots other than sffr14, flown from their URDF and mission file alone
-//! (`robots/dual-arm12`, `robots/dual-arm20`):
+//! (`robots/arm9`, `robots/dual-arm12`, `robots/arm13`, `robots/dual-arm20`):
 //! the stack sizes itself from the robot (docs/design/robot.md).
 
 use crate::common::{instance, out_dir, sffr, spawn, wait_ok};
 use serde_json::Value;
 use std::time::Duration;
 
+const ARM9: &str = "robots/arm9.toml";
 const DUAL_ARM12: &str = "robots/dual-arm12.toml";
+const ARM13: &str = "robots/arm13.toml";
 const DUAL_ARM20: &str = "robots/dual-arm20.toml";
 
 fn summary(dir: &std::path::Path) -> Value {
@@ -26,16 +28,23 @@ fn sim(config: &str, name: &str, sets: &[&str]) -> Value {
 }
 
 /// As many outputs and actuators as the robot's DOF, every figure per
-/// output of that length, and the mission a success: capture and sine,
-/// servo and on-off, on 12 DOF (sffr14 without its antenna) and 20 (two
-/// 7-joint arms).
+/// output of that length, one end-effector error per end-effector, and
+/// the mission a success: capture and sine, servo and on-off, on 9 DOF
+/// (one 3-joint arm), 12 (sffr14 without its antenna), 13 (one 7-joint
+/// arm) and 20 (two 7-joint arms).
 #[test]
-fn robots_of_twelve_and_twenty_dof_fly_capture_and_sine_with_servos_and_thrusters() {
-    let cases: [(&str, usize, &[&str]); 7] = [
+fn robots_of_nine_to_twenty_dof_and_one_or_two_arms_fly_capture_and_sine_with_servos_and_thrusters() {
+    let cases: [(&str, usize, &[&str]); 13] = [
+        (ARM9, 9, &[]),
+        (ARM9, 9, &["mission.scenario=sine"]),
+        (ARM9, 9, &["mission.base_actuators=onoff"]),
         (DUAL_ARM12, 12, &[]),
         (DUAL_ARM12, 12, &["mission.scenario=sine"]),
         (DUAL_ARM12, 12, &["mission.base_actuators=onoff"]),
         (DUAL_ARM12, 12, &["mission.estimator=model"]),
+        (ARM13, 13, &[]),
+        (ARM13, 13, &["mission.scenario=sine"]),
+        (ARM13, 13, &["mission.base_actuators=onoff"]),
         (DUAL_ARM20, 20, &[]),
         (DUAL_ARM20, 20, &["mission.scenario=sine"]),
         (DUAL_ARM20, 20, &["mission.base_actuators=onoff"]),
@@ -46,32 +55,40 @@ fn robots_of_twelve_and_twenty_dof_fly_capture_and_sine_with_servos_and_thruster
         for key in ["tracking_rms", "energy_per_actuator_j", "sign_changes_u", "beyond_s_act_fraction"] {
             assert_eq!(s[key].as_array().map(Vec::len), Some(dof), "{config} {sets:?}: {key}");
         }
+        let arms = if config == ARM9 || config == ARM13 { 1 } else { 2 };
+        let capture = !sets.contains(&"mission.scenario=sine");
+        let ee = s["ee_error_final_m"].as_array().map(Vec::len);
+        assert_eq!(ee, Some(if capture { arms } else { 0 }), "{config} {sets:?}: ee_error_final_m");
     }
 }
 
-/// The three processes (plant, flight, launcher) fly the 12-DOF robot to
-/// the in-process run's figures, bit for bit.
-#[test]
-fn the_twelve_dof_robot_as_separate_processes_equals_its_lockstep_run() {
-    let one = sim(DUAL_ARM12, "dual-arm12-one", &["mission.duration_s=10"]);
-    let dir = out_dir("dual-arm12-launch");
-    let inst = instance("dual-arm12");
-    let args = [
-        "launch",
-        "--config",
-        DUAL_ARM12,
-        "--set",
-        "mission.duration_s=10",
-        "--instance",
-        &inst,
-        "--out",
-        dir.to_str().unwrap(),
-    ];
+/// The three processes (plant, flight, launcher) fly a robot to the
+/// in-process run's figures, bit for bit.
+fn separate_processes_equal_the_lockstep_run(config: &str, name: &str, duration: &str) -> Value {
+    let one = sim(config, &format!("{name}-one"), &[duration]);
+    let dir = out_dir(&format!("{name}-launch"));
+    let inst = instance(name);
+    let args = ["launch", "--config", config, "--set", duration, "--instance", &inst, "--out", dir.to_str().unwrap()];
     wait_ok(spawn(&args), Duration::from_secs(120), "launch");
     let three = summary(&dir);
     for key in ["energy_j", "cif", "tracking_rms", "ee_error_final_m", "diverged"] {
-        assert_eq!(three[key], one[key], "{key}");
+        assert_eq!(three[key], one[key], "{name}: {key}");
     }
+    three
+}
+
+#[test]
+fn the_twelve_dof_robot_as_separate_processes_equals_its_lockstep_run() {
+    separate_processes_equal_the_lockstep_run(DUAL_ARM12, "dual-arm12", "mission.duration_s=10");
+}
+
+/// One end-effector over the bus, past release: the frames and the
+/// plant's score carry one grasp error.
+#[test]
+fn the_one_arm_robot_as_separate_processes_equals_its_lockstep_run() {
+    let s = separate_processes_equal_the_lockstep_run(ARM13, "arm13", "mission.duration_s=45");
+    let ee = s["ee_error_final_m"].as_array().unwrap();
+    assert!(ee.len() == 1 && ee[0].as_f64().is_some_and(f64::is_finite), "{s}");
 }
 
 /// A mission file whose per-output lists are another robot's is refused
@@ -82,4 +99,34 @@ fn lists_sized_for_another_robot_are_refused_naming_the_key_and_both_counts() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("control.lambda: needs 12 entries (one per output of this 12-DOF robot), got 2"), "{err}");
+}
+
+/// A URDF the stack cannot fly is refused at load, its link or joint
+/// named, before any process starts: a joint type it does not support, a
+/// moving link without mass, a closed chain (a link with two parents),
+/// two inertial blocks on one link.
+#[test]
+fn urdfs_that_cannot_be_flown_are_refused_naming_the_link_or_joint() {
+    let good = std::fs::read_to_string("robots/arm13.urdf").unwrap();
+    let loop_joint = r#"<joint name="closing" type="revolute"><parent link="hand_1"/><child link="shoulder_1"/><axis xyz="0 0 1"/></joint></robot>"#;
+    let second_inertial = r#"<link name="wrist_1"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#;
+    let cases = [
+        (good.replacen(r#"type="revolute""#, r#"type="prismatic""#, 1), "joint 'k1_shoulder_yaw' has type prismatic"),
+        (good.replacen(r#"<mass value="5" />"#, r#"<mass value="0" />"#, 1), "link 'shoulder_1' has mass 0 kg"),
+        (good.replace("</robot>", loop_joint), "link 'shoulder_1' has two parent joints"),
+        (good.replace(r#"<link name="wrist_1">"#, second_inertial), "link 'wrist_1' has 2 <inertial> blocks"),
+    ];
+    let dir = out_dir("bad-urdf");
+    std::fs::create_dir_all(&dir).unwrap();
+    for (k, (urdf, want)) in cases.iter().enumerate() {
+        assert_ne!(urdf, &good, "case {k} changed nothing");
+        let path = dir.join(format!("bad{k}.urdf"));
+        std::fs::write(&path, urdf).unwrap();
+        let set = format!("robot.urdf={}", path.display());
+        let out =
+            sffr().args(["sim", "--config", ARM13, "--set", &set, "--out", dir.to_str().unwrap()]).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "case {k}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(want), "case {k}: want {want:?} in {err}");
+    }
 }

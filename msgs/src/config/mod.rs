@@ -319,7 +319,7 @@ impl LaunchConfig {
         }
         self.sine.validate(&c)?;
         self.capture.validate(&c)?;
-        self.target.validate(&c)?;
+        self.target.validate(&c, self.robot.end_effectors.len())?;
         if let Some(name) = self.laws.keys().find(|k| ControllerKind::from_name(k).is_none()) {
             let known: Vec<&str> = ControllerKind::ALL.iter().map(|k| k.name()).collect();
             return Err(c.bad(&format!("laws.{name}"), format!("no such law (laws: {})", known.join(", "))));
@@ -423,6 +423,22 @@ mod tests {
         assert_eq!(e.to_string(), "m.toml: flight.rate_hz: 2000 Hz is above plant.rate_hz = 1000 Hz");
         let e = LaunchConfig::from_toml("", "m.toml", &["nokey".into()]).unwrap_err();
         assert!(matches!(e, ConfigError::BadOverride { .. }));
+    }
+
+    #[test]
+    fn grasp_points_are_one_per_end_effector() {
+        let one = "[robot]\nend_effectors = [{ link = \"fore_1\", point_m = [0.75, 0.0, 0.0] }]\narms = [{ joints = [\"a\", \"b\", \"c\"], end_effector = 0 }, { joints = [\"d\", \"e\", \"f\"], end_effector = 0 }]\n";
+        let load = |extra: &str| LaunchConfig::from_toml(&format!("{one}{extra}"), "m.toml", &[]);
+        let e = load("").unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "m.toml: target.grasp_points_m: needs 1 point (one per end-effector), none (grasp_half_span_m places 2)"
+        );
+        let e = load("[target]\ngrasp_points_m = [[0.0, 0.1, 0.0], [0.0, -0.1, 0.0]]\n").unwrap_err().to_string();
+        assert!(e.ends_with("needs 1 point (one per end-effector), got 2"), "{e}");
+        let c = load("[target]\ngrasp_points_m = [[-0.15, 0.0, 0.0]]\n").unwrap();
+        assert_eq!(c.target.grasp_points(), vec![[-0.15, 0.0, 0.0]]);
+        assert_eq!(LaunchConfig::default().target.grasp_points(), vec![[0.0, 0.15, 0.0], [0.0, -0.15, 0.0]]);
     }
 
     #[test]

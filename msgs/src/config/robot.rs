@@ -144,10 +144,9 @@ impl Robot {
             let n = self.home_rad.len();
             return Err(c.bad("robot.home_rad", format!("needs one angle per joint (1..={}), got {n}", crate::J_MAX)));
         }
-        if self.end_effectors.len() != 2 {
-            return Err(
-                c.bad("robot.end_effectors", format!("needs 2 end-effectors, got {}", self.end_effectors.len()))
-            );
+        let ee = self.end_effectors.len();
+        if ee == 0 || ee > crate::EE_MAX {
+            return Err(c.bad("robot.end_effectors", format!("needs 1..={} end-effectors, got {ee}", crate::EE_MAX)));
         }
         for (k, arm) in self.arms.iter().enumerate() {
             self.validate_arm(c, k, arm)?;

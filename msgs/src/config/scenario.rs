@@ -10,8 +10,13 @@ pub struct Target {
     pub position_m: [f64; 3],
     /// Constant velocity, inertial (m/s).
     pub velocity_mps: [f64; 3],
-    /// Grasp points at ± this along the base y axis from the centre (m).
+    /// Grasp points at ± this along the base y axis from the centre (m),
+    /// for a robot of two end-effectors that lists no `grasp_points_m`.
     pub grasp_half_span_m: f64,
+    /// One grasp point per end-effector (`robot.end_effectors` order), from
+    /// the target centre in the base axes of the capture's goal attitude
+    /// (m); empty: `[0, ±grasp_half_span_m, 0]` for two end-effectors.
+    pub grasp_points_m: Vec<[f64; 3]>,
     /// Base C0 stand-off from the target along the base x axis (m).
     pub standoff_m: f64,
     /// Inertial direction the antenna dish z axis keeps (normalized on use).
@@ -24,6 +29,7 @@ impl Default for Target {
             position_m: [2.5, 0.3, -0.2],
             velocity_mps: [0.01, 0.005, -0.003],
             grasp_half_span_m: 0.15,
+            grasp_points_m: Vec::new(),
             standoff_m: 1.6,
             antenna_direction: [-1.0, 0.0, 0.3],
         }
@@ -87,8 +93,30 @@ impl Default for Capture {
 }
 
 impl Target {
-    pub(super) fn validate(&self, c: &Check) -> Result<(), ConfigError> {
+    /// The grasp points of `target.grasp_points_m`, or the two at
+    /// `± grasp_half_span_m` along y.
+    pub fn grasp_points(&self) -> Vec<[f64; 3]> {
+        if self.grasp_points_m.is_empty() {
+            let h = self.grasp_half_span_m;
+            return vec![[0.0, h, 0.0], [0.0, -h, 0.0]];
+        }
+        self.grasp_points_m.clone()
+    }
+
+    /// `end_effectors`: `robot.end_effectors`' count, one grasp point each.
+    pub(super) fn validate(&self, c: &Check, end_effectors: usize) -> Result<(), ConfigError> {
         c.positive("target.standoff_m", self.standoff_m)?;
+        let n = self.grasp_points().len();
+        if n != end_effectors {
+            let given = if self.grasp_points_m.is_empty() {
+                "none (grasp_half_span_m places 2)".into()
+            } else {
+                format!("got {n}")
+            };
+            let points = if end_effectors == 1 { "point" } else { "points" };
+            let message = format!("needs {end_effectors} {points} (one per end-effector), {given}");
+            return Err(c.bad("target.grasp_points_m", message));
+        }
         let d = self.antenna_direction;
         if !(d.iter().map(|x| x * x).sum::<f64>() > 1e-12) {
             return Err(c.bad("target.antenna_direction", "must be a non-zero vector".into()));

@@ -105,7 +105,8 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
     // at the configuration that realises the plan — points along the
     // mission's inertial direction.
     let model = Model::sffr14();
-    let dish = [model.body_point("dish", Vector3::zeros()).unwrap(), model.body_point("dish", Vector3::z()).unwrap()];
+    let dish =
+        vec![model.body_point("dish", Vector3::zeros()).unwrap(), model.body_point("dish", Vector3::z()).unwrap()];
     let layout = om.layout.clone();
     let mut axis_model = OutputModel::new(model, dish, layout);
     let want = Vector3::from(cfg.target.antenna_direction).normalize();
@@ -114,9 +115,9 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
         assert!(inverse_kinematics(&mut om, &plan, t, &d.q, &mut qp) < 1e-10);
         let mut joints = [0.0; N_JOINTS];
         joints.copy_from_slice(&qp[N_BASE..N]);
-        let [p0, p1] =
+        let p =
             axis_model.ee_positions(&Vector3::new(qp[0], qp[1], qp[2]), &Vector3::new(qp[3], qp[4], qp[5]), &joints);
-        let err = (p1 - p0).normalize().dot(&want).clamp(-1.0, 1.0).acos();
+        let err = (p[1] - p[0]).normalize().dot(&want).clamp(-1.0, 1.0).acos();
         assert!(err < 1e-6, "antenna {err:e} rad off its direction at t = {t}");
     }
     // Before the blend starts it is at home, not pointing.

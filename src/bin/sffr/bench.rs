@@ -22,6 +22,9 @@ pub(crate) fn bench(cmd: BenchCmd) -> Result<(), Error> {
             print!("{}", json(&c)?);
             Ok(())
         }
+        BenchCmd::Robots { configs, calls, cycles, out, markdown } => {
+            bench_robots(&configs, calls.max(100), cycles.max(10), &out, markdown.as_deref())
+        }
         BenchCmd::Sim { config, runs, out } => bench_sim(&config, runs, out.as_deref()),
         BenchCmd::Ipc { samples } => {
             let r = bench::all::ipc(samples.max(10)).map_err(Error::Failed)?;
@@ -68,6 +71,30 @@ pub(crate) fn bench_all(config: &ConfigArgs, out: &Path, quick: bool, markdown: 
             None => md.clone(),
         };
         std::fs::write(p, text).map_err(|e| Error::Failed(format!("cannot write {}: {e}", p.display())))?;
+    }
+    println!("{md}");
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// `sffr bench robots`: the JSON, the table on stdout and into `markdown`.
+pub(crate) fn bench_robots(
+    configs: &[PathBuf],
+    calls: usize,
+    cycles: usize,
+    out: &Path,
+    markdown: Option<&Path>,
+) -> Result<(), Error> {
+    let mut loaded = Vec::with_capacity(configs.len());
+    for c in configs {
+        let args = ConfigArgs { config: c.clone(), profile: Vec::new(), set: Vec::new(), instance: None };
+        loaded.push((c.clone(), load(&args)?.0));
+    }
+    let r = sffr::bench::robots::run(&loaded, calls, cycles).map_err(Error::Failed)?;
+    std::fs::write(out, json(&r)?).map_err(|e| Error::Failed(format!("cannot write {}: {e}", out.display())))?;
+    let md = sffr::bench::robots::markdown(&r);
+    if let Some(p) = markdown {
+        std::fs::write(p, &md).map_err(|e| Error::Failed(format!("cannot write {}: {e}", p.display())))?;
     }
     println!("{md}");
     println!("wrote {}", out.display());

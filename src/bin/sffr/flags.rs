@@ -60,6 +60,22 @@ pub(crate) enum BenchCmd {
         #[arg(long, default_value_t = 20_000)]
         cycles: usize,
     },
+    /// How the cost grows with the robot: per mission file, its ABA and RK4 step, the control
+    /// step (RPEM + RSMC, model-based RSMC) and the checkpoint's size, all in one run.
+    Robots {
+        /// Mission files, one robot each.
+        #[arg(long, num_args = 1.., default_values = ["robots/arm9.toml", "robots/dual-arm12.toml", "robots/arm13.toml", "launch.toml", "robots/dual-arm20.toml"])]
+        configs: Vec<PathBuf>,
+        #[arg(long, default_value_t = 100_000)]
+        calls: usize,
+        #[arg(long, default_value_t = 10_000)]
+        cycles: usize,
+        #[arg(long, default_value = "robots-cost.json")]
+        out: PathBuf,
+        /// Also write the markdown table here.
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+    },
     /// Simulation speed: the mission in one process and as three processes, lockstep, `--runs` times each (medians).
     Sim {
         #[command(flatten)]
