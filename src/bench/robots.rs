@@ -44,15 +44,36 @@ pub struct RobotsReport {
     /// Dynamics calls and control cycles per robot.
     pub calls: usize,
     pub cycles: usize,
+    /// Rounds over all robots; each row is its robot's median round.
+    pub rounds: usize,
     /// In ascending DOF.
     pub robots: Vec<RobotCost>,
 }
 
-/// Every mission file of `configs` (with its directory for the URDF).
-pub fn run(configs: &[(PathBuf, LaunchConfig)], calls: usize, cycles: usize) -> Result<RobotsReport, String> {
-    let mut robots = configs.iter().map(|(p, cfg)| robot(p, cfg, calls, cycles)).collect::<Result<Vec<_>, _>>()?;
+/// Every mission file of `configs`, measured in `rounds` rounds that take
+/// the robots in turn (so a slow spell of the host falls on all of them);
+/// per robot the round of its median RPEM + RSMC step is kept.
+pub fn run(
+    configs: &[(PathBuf, LaunchConfig)],
+    calls: usize,
+    cycles: usize,
+    rounds: usize,
+) -> Result<RobotsReport, String> {
+    let mut runs: Vec<Vec<RobotCost>> = vec![Vec::with_capacity(rounds); configs.len()];
+    for _ in 0..rounds.max(1) {
+        for ((p, cfg), r) in configs.iter().zip(runs.iter_mut()) {
+            r.push(robot(p, cfg, calls, cycles)?);
+        }
+    }
+    let mut robots: Vec<RobotCost> = runs
+        .into_iter()
+        .map(|mut r| {
+            r.sort_by(|a, b| a.rpem_rsmc.p50_us.total_cmp(&b.rpem_rsmc.p50_us));
+            r.swap_remove(r.len() / 2)
+        })
+        .collect();
     robots.sort_by_key(|r| r.dof);
-    Ok(RobotsReport { machine: machine(), calls, cycles, robots })
+    Ok(RobotsReport { machine: machine(), calls, cycles, rounds: rounds.max(1), robots })
 }
 
 fn dir_of(path: &Path) -> PathBuf {
@@ -106,8 +127,8 @@ pub fn markdown(r: &RobotsReport) -> String {
     let mut m = String::from("# How the cost grows with the robot\n\n");
     let _ = writeln!(
         m,
-        "Cost by robot (`sffr bench robots`, {} × {} cores, {}, {}; {} dynamics calls, {} control cycles a robot; p50, µs):\n",
-        r.machine.cpu, r.machine.cores, r.machine.kernel, r.machine.date_utc, r.calls, r.cycles
+        "Cost by robot (`sffr bench robots`, {} × {} cores, {}, {}; {} dynamics calls, {} control cycles a robot, its median of {} rounds; p50, µs):\n",
+        r.machine.cpu, r.machine.cores, r.machine.kernel, r.machine.date_utc, r.calls, r.cycles, r.rounds
     );
     let _ = writeln!(
         m,

@@ -22,8 +22,8 @@ pub(crate) fn bench(cmd: BenchCmd) -> Result<(), Error> {
             print!("{}", json(&c)?);
             Ok(())
         }
-        BenchCmd::Robots { configs, calls, cycles, out, markdown } => {
-            bench_robots(&configs, calls.max(100), cycles.max(10), &out, markdown.as_deref())
+        BenchCmd::Robots { configs, calls, cycles, rounds, out, markdown } => {
+            bench_robots(&configs, (calls.max(100), cycles.max(10), rounds), &out, markdown.as_deref())
         }
         BenchCmd::Sim { config, runs, out } => bench_sim(&config, runs, out.as_deref()),
         BenchCmd::Ipc { samples } => {
@@ -80,8 +80,7 @@ pub(crate) fn bench_all(config: &ConfigArgs, out: &Path, quick: bool, markdown: 
 /// `sffr bench robots`: the JSON, the table on stdout and into `markdown`.
 pub(crate) fn bench_robots(
     configs: &[PathBuf],
-    calls: usize,
-    cycles: usize,
+    (calls, cycles, rounds): (usize, usize, usize),
     out: &Path,
     markdown: Option<&Path>,
 ) -> Result<(), Error> {
@@ -90,7 +89,7 @@ pub(crate) fn bench_robots(
         let args = ConfigArgs { config: c.clone(), profile: Vec::new(), set: Vec::new(), instance: None };
         loaded.push((c.clone(), load(&args)?.0));
     }
-    let r = sffr::bench::robots::run(&loaded, calls, cycles).map_err(Error::Failed)?;
+    let r = sffr::bench::robots::run(&loaded, calls, cycles, rounds).map_err(Error::Failed)?;
     std::fs::write(out, json(&r)?).map_err(|e| Error::Failed(format!("cannot write {}: {e}", out.display())))?;
     let md = sffr::bench::robots::markdown(&r);
     if let Some(p) = markdown {

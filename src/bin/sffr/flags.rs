@@ -70,6 +70,9 @@ pub(crate) enum BenchCmd {
         calls: usize,
         #[arg(long, default_value_t = 10_000)]
         cycles: usize,
+        /// Rounds over all robots in turn; each robot's median round is kept.
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
         #[arg(long, default_value = "robots-cost.json")]
         out: PathBuf,
         /// Also write the markdown table here.
