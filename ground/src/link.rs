@@ -282,7 +282,7 @@ impl CommandStation {
             return Err(LinkError::Security(NO_COMMANDS.into()));
         }
         let session = cfg.open()?;
-        let (kt, _) = keys(instance);
+        let (kt, _, _) = keys(instance);
         let (kc, ka) = command_keys(instance);
         let telemetry = session.declare_subscriber(kt.clone()).wait().map_err(zerr(&kt))?;
         let acks = session.declare_subscriber(ka.clone()).wait().map_err(zerr(&ka))?;
@@ -305,9 +305,10 @@ impl CommandStation {
     }
 }
 
-/// The telemetry and events keys of `instance`.
-fn keys(instance: &str) -> (String, String) {
-    (key(instance, msgs::messages::topic::TELEMETRY), key(instance, msgs::messages::topic::EVENTS))
+/// The telemetry, events and mission keys of `instance`.
+fn keys(instance: &str) -> (String, String, String) {
+    use msgs::messages::topic;
+    (key(instance, topic::TELEMETRY), key(instance, topic::EVENTS), key(instance, topic::MISSION))
 }
 
 /// A message that crosses the link: postcard with our header.
@@ -334,6 +335,16 @@ impl Wire for Telecommand {
     const TYPE_NAME: &'static str = "sffr.Telecommand.v4";
     fn wire_header(&self) -> &Header {
         &self.header
+    }
+}
+
+impl Wire for msgs::MissionInfo {
+    const TYPE_NAME: &'static str = "sffr.MissionInfo.v4";
+    fn wire_header(&self) -> &Header {
+        &self.header
+    }
+    fn wire_shape_ok(&self) -> bool {
+        self.has_shape()
     }
 }
 
@@ -376,6 +387,7 @@ pub struct Uplink {
     _session: zenoh::Session,
     telemetry: zenoh::pubsub::Publisher<'static>,
     events: zenoh::pubsub::Publisher<'static>,
+    mission: zenoh::pubsub::Publisher<'static>,
     commands: Option<(Fifo, zenoh::pubsub::Publisher<'static>)>,
     pub sent: u64,
     /// Telecommand payloads that did not decode (counted, dropped).
@@ -391,9 +403,10 @@ fn zerr(key: &str) -> impl Fn(zenoh::Error) -> LinkError + '_ {
 impl Uplink {
     pub fn new(cfg: &LinkConfig, instance: &str) -> Result<Self, LinkError> {
         let session = cfg.open()?;
-        let (kt, ke) = keys(instance);
+        let (kt, ke, km) = keys(instance);
         let telemetry = session.declare_publisher(kt.clone()).wait().map_err(zerr(&kt))?;
         let events = session.declare_publisher(ke.clone()).wait().map_err(zerr(&ke))?;
+        let mission = session.declare_publisher(km.clone()).wait().map_err(zerr(&km))?;
         let commands = if cfg.commands {
             let (kc, ka) = command_keys(instance);
             let sub = session.declare_subscriber(kc.clone()).wait().map_err(zerr(&kc))?;
@@ -402,7 +415,7 @@ impl Uplink {
         } else {
             None
         };
-        Ok(Self { _session: session, telemetry, events, commands, sent: 0, command_decode_errors: 0 })
+        Ok(Self { _session: session, telemetry, events, mission, commands, sent: 0, command_decode_errors: 0 })
     }
 
     /// The next well-formed telecommand from the link (malformed payloads
@@ -445,6 +458,13 @@ impl Uplink {
     pub fn event(&mut self, e: &Event) -> Result<(), LinkError> {
         self.put(e)
     }
+
+    /// The running mission, as the plant tells it (every second).
+    pub fn mission(&mut self, m: &msgs::MissionInfo) -> Result<(), LinkError> {
+        publish(&self.mission, m)?;
+        self.sent += 1;
+        Ok(())
+    }
 }
 
 /// Link health seen by a ground station.
@@ -468,6 +488,7 @@ pub struct DownlinkCounters {
 pub enum Received {
     Telemetry(Telemetry),
     Event(Event),
+    Mission(msgs::MissionInfo),
 }
 
 /// Ground side: subscribes telemetry and events.
@@ -475,6 +496,7 @@ pub struct Downlink {
     _session: zenoh::Session,
     telemetry: Fifo,
     events: Fifo,
+    mission: Fifo,
     pub counters: DownlinkCounters,
     pub last_error: Option<DecodeError>,
 }
@@ -482,10 +504,12 @@ pub struct Downlink {
 impl Downlink {
     pub fn new(cfg: &LinkConfig, instance: &str) -> Result<Self, LinkError> {
         let session = cfg.open()?;
-        let (kt, ke) = keys(instance);
+        let (kt, ke, km) = keys(instance);
         let telemetry = session.declare_subscriber(kt.clone()).wait().map_err(zerr(&kt))?;
         let events = session.declare_subscriber(ke.clone()).wait().map_err(zerr(&ke))?;
-        Ok(Self { _session: session, telemetry, events, counters: DownlinkCounters::default(), last_error: None })
+        let mission = session.declare_subscriber(km.clone()).wait().map_err(zerr(&km))?;
+        let counters = DownlinkCounters::default();
+        Ok(Self { _session: session, telemetry, events, mission, counters, last_error: None })
     }
 
     /// Hand every waiting message to the callbacks (waits up to `timeout`
@@ -540,6 +564,14 @@ impl Downlink {
             let (telemetry, sample) = tokio::select! {
                 s = self.telemetry.recv_async() => (true, s),
                 s = self.events.recv_async() => (false, s),
+                s = self.mission.recv_async() => {
+                    let sample = s.map_err(|e| LinkError::Session(e.to_string()))?;
+                    match decode::<msgs::MissionInfo>(&sample.payload().to_bytes()) {
+                        Ok(m) => return Ok(Received::Mission(m)),
+                        Err(e) => self.reject(e),
+                    }
+                    continue;
+                }
             };
             let sample = sample.map_err(|e| LinkError::Session(e.to_string()))?;
             let bytes = sample.payload().to_bytes();

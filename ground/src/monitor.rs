@@ -58,6 +58,11 @@ pub struct MonitorState {
     pub other_mission: Option<u64>,
     /// The outputs' names and units, from this station's mission file.
     pub labels: Option<reference::layout::OutputLabels>,
+    /// The running mission as the plant tells it on the bus
+    /// ([`MonitorState::mission`]), with its labels: when the flight's
+    /// telemetry names it, its nominal and names are shown whatever this
+    /// station's own file says.
+    pub running: Option<(msgs::MissionInfo, reference::layout::OutputLabels)>,
 }
 
 /// What a key asks of the monitor.
@@ -92,7 +97,20 @@ impl MonitorState {
             mission_hash: None,
             other_mission: None,
             labels: None,
+            running: None,
         }
+    }
+
+    /// The running mission, from the plant (refused when malformed).
+    pub fn mission(&mut self, m: &msgs::MissionInfo) {
+        if m.has_shape() {
+            self.running = Some((*m, reference::layout::OutputLabels::from_info(m)));
+        }
+    }
+
+    /// The running mission's info when the telemetry `t` is of it.
+    fn running_of(&self, t: &Telemetry) -> Option<&(msgs::MissionInfo, reference::layout::OutputLabels)> {
+        self.running.as_ref().filter(|(m, _)| m.mission_hash == t.mission_hash && m.header.robot == t.header.robot)
     }
 
     /// The command keys: `s` SAFE, `r` RESUME, `a` then `y` ABORT (any
@@ -151,9 +169,10 @@ impl MonitorState {
         let mut t = *t;
         self.other_robot = self.robot.filter(|r| *r != t.header.robot).map(|_| t.header.robot);
         self.other_mission = self.mission_hash.filter(|h| *h != t.mission_hash).map(|_| t.mission_hash);
-        match self.nominal_energy_j.filter(|n| *n > 0.0) {
-            Some(n) if self.other_robot.is_none() && self.other_mission.is_none() => t.cif = t.energy_j / n,
-            _ => {}
+        let own = self.nominal_energy_j.filter(|_| self.other_robot.is_none() && self.other_mission.is_none());
+        let nominal = self.running_of(&t).map(|(m, _)| m.nominal_energy_j).or(own);
+        if let Some(n) = nominal.filter(|n| *n > 0.0) {
+            t.cif = t.energy_j / n;
         }
         self.last = Some(t);
     }
@@ -180,8 +199,8 @@ impl MonitorState {
     /// CIF so far, or "—" when this station does not know the nominal
     /// energy (the flight cannot know it).
     pub fn cif_text(&self, t: &Telemetry) -> String {
-        let withheld = self.other_robot.is_some() || self.other_mission.is_some();
-        if (self.nominal_energy_j.is_none() || withheld) && t.cif == 0.0 {
+        let withheld = (self.other_robot.is_some() || self.other_mission.is_some()) && self.running_of(t).is_none();
+        if (self.nominal_energy_j.is_none() || withheld) && self.running_of(t).is_none() && t.cif == 0.0 {
             "—".into()
         } else {
             format!("{:.3}", t.cif)
@@ -191,14 +210,19 @@ impl MonitorState {
     /// What differs between the flight's mission and this station's, if
     /// anything: shown on the header and the status line, never hidden.
     pub fn mismatch_text(&self) -> Option<String> {
+        let from_bus = self.last.as_ref().and_then(|t| self.running_of(t)).is_some();
         if let (Some(theirs), Some(ours)) = (self.other_robot, self.robot) {
-            return Some(format!(
-                "MISMATCH: the flight flies {theirs}, this station's mission file {ours}: CIF and names withheld"
-            ));
+            let what = if from_bus {
+                "CIF and names the running mission's (from the plant)"
+            } else {
+                "CIF and names withheld"
+            };
+            return Some(format!("MISMATCH: the flight flies {theirs}, this station's mission file {ours}: {what}"));
         }
         let (theirs, ours) = (self.other_mission?, self.mission_hash?);
+        let what = if from_bus { "CIF the running mission's (from the plant)" } else { "CIF withheld" };
         Some(format!(
-            "MISMATCH: the flight flies mission file {theirs:016x}, this station's is {ours:016x} (another file or --set): CIF withheld"
+            "MISMATCH: the flight flies mission file {theirs:016x}, this station's is {ours:016x} (another file or --set): {what}"
         ))
     }
 
@@ -220,8 +244,10 @@ impl MonitorState {
     /// Output `i`'s label and unit: the mission file's, unless the flight
     /// flies another robot (then only its number).
     fn label(&self, i: usize) -> (String, &str) {
-        match &self.labels {
-            Some(l) if self.other_robot.is_none() && i < l.names.len() => (l.names[i].clone(), l.units[i].as_str()),
+        let running = self.last.as_ref().and_then(|t| self.running_of(t)).map(|(_, l)| l);
+        let own = self.labels.as_ref().filter(|_| self.other_robot.is_none());
+        match running.or(own) {
+            Some(l) if i < l.names.len() => (l.names[i].clone(), l.units[i].as_str()),
             _ => (format!("q̂{}", i + 1), ""),
         }
     }
@@ -245,13 +271,16 @@ pub fn text_sparkline(v: &VecDeque<f64>, width: usize) -> String {
 pub fn status_line(st: &MonitorState) -> String {
     match &st.last {
         None => format!("ground: waiting for telemetry ({})", st.source),
-        Some(_) if st.mismatch_text().is_some() => format!("ground: {}", st.mismatch_text().unwrap_or_default()),
+        Some(t) if st.running_of(t).is_none() && st.mismatch_text().is_some() => {
+            format!("ground: {}", st.mismatch_text().unwrap_or_default())
+        }
         Some(t) => {
             let l = &t.loop_stats;
             let s2c = l.sensor_to_command_us;
             let emax = t.outputs.iter().zip(&t.desired).map(|(y, d)| (y - d).abs()).fold(0.0, f64::max);
+            let note = st.mismatch_text().map(|m| format!("{m} | ")).unwrap_or_default();
             format!(
-                "ground: t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee={} cycles={} misses={} wake p99={} µs compute p99={} µs law p99={} µs sensor age p99={} µs sensor→command p50/p99/max={} µs frames={} rejected={} gaps={} restarts={} telemetry={} decode_errors={}",
+                "ground: {note}t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee={} cycles={} misses={} wake p99={} µs compute p99={} µs law p99={} µs sensor age p99={} µs sensor→command p50/p99/max={} µs frames={} rejected={} gaps={} restarts={} telemetry={} decode_errors={}",
                 t.header.sim_time_s,
                 Phase::name_of(t.phase),
                 if t.safe != 0 { "SAFE" } else { "NOMINAL" },

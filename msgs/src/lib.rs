@@ -6,6 +6,8 @@
 //!   its loader with `--set key=value` overrides.
 //! * [`measurement`]: the sensor readings the flight side receives.
 //! * [`messages`]: the on-board messages and service names.
+//! * [`mission_info`]: what the truth side tells the ground of the running
+//!   mission (its hash, nominal energy, output names).
 //! * [`summary`]: the figures of merit, flight half and truth half.
 //! * [`hil`]: the HIL wire protocol codec.
 //! * [`telecommand`]: ground → flight commands and their acknowledgements.
@@ -79,11 +81,13 @@ pub mod config;
 pub mod hil;
 pub mod measurement;
 pub mod messages;
+pub mod mission_info;
 pub mod summary;
 pub mod telecommand;
 
 pub use bounded::Bounded;
 pub use measurement::Measurement;
 pub use messages::{ActuatorCommand, Event, Header, SensorFrame, Telemetry};
+pub use mission_info::MissionInfo;
 
 pub use config::{ConfigError, LaunchConfig};

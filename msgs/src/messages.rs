@@ -422,6 +422,8 @@ pub mod topic {
     pub const COMMAND_READY: &str = "command_ready";
     pub const TELEMETRY: &str = "telemetry";
     pub const EVENTS: &str = "events";
+    /// Plant → ground: [`MissionInfo`](crate::mission_info::MissionInfo), every second.
+    pub const MISSION: &str = "mission";
     /// Ground → flight: [`Telecommand`](crate::telecommand::Telecommand).
     pub const TELECOMMAND: &str = "telecommand";
     /// Flight → ground: [`CommandAck`](crate::telecommand::CommandAck).

@@ -91,6 +91,8 @@ pub struct SimPlant {
     /// Tracking on the truth against the flight's reference.
     score: TruthScore,
     hold: Hold,
+    /// What the ground is told of the mission; its header numbers the sends.
+    info: msgs::MissionInfo,
 }
 
 /// The zero-order hold of a plant on its own clock: the newest command
@@ -125,7 +127,9 @@ impl SimPlant {
         let report0 = base_report(cfg, setup);
         let score = TruthScore::new(cfg, setup.flight_model.clone(), &truth, &sensors);
         let dof = setup.robot.dof as usize;
+        let info = reference::mission::mission_info(cfg, &setup.flight_model.layout, setup.nominal.energy_j);
         Self {
+            info,
             truth,
             sensors,
             seq: 0,
@@ -164,6 +168,20 @@ impl SimPlant {
     /// The zero command of this plant's robot (no actuator acting).
     pub fn zero(&self) -> VecN {
         self.limits.zeros_like()
+    }
+
+    /// What the ground is told of the running mission, stamped now
+    /// (numbered from 0 apart from the frames).
+    pub fn mission_info(&mut self) -> msgs::MissionInfo {
+        let sequence = self.info.header.sequence;
+        self.info.header = Header {
+            schema_version: SCHEMA_VERSION,
+            robot: self.robot,
+            sequence: sequence + 1,
+            sim_time_s: self.truth.time_s,
+            sender_mono_ns: mono_ns(),
+        };
+        msgs::MissionInfo { header: Header { sequence, ..self.info.header }, ..self.info }
     }
 
     /// The next sensor frame (numbered from 0).

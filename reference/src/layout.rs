@@ -92,6 +92,35 @@ pub struct OutputLabels {
     pub end_effector_rows: Vec<usize>,
 }
 
+impl OutputLabels {
+    /// The labels a [`MissionInfo`](msgs::MissionInfo) carries.
+    pub fn from_info(info: &msgs::MissionInfo) -> Self {
+        use msgs::mission_info::text_of;
+        Self {
+            names: info.outputs.iter().map(|o| text_of(&o.name)).collect(),
+            units: info.outputs.iter().map(|o| text_of(&o.unit)).collect(),
+            panels: info.panels.iter().map(|p| (p.first as usize, p.end as usize, text_of(&p.title))).collect(),
+            end_effector_rows: info.end_effector_rows.iter().map(|&r| r as usize).collect(),
+        }
+    }
+
+    /// These labels into `info` (names and titles cut to their fields'
+    /// bytes; panels past [`PANELS_MAX`](msgs::mission_info::PANELS_MAX) left out).
+    pub fn write_into(&self, info: &mut msgs::MissionInfo) {
+        use msgs::mission_info::{fixed_text, OutputLabel, Panel, PANELS_MAX};
+        let labels: Vec<OutputLabel> = (self.names.iter().zip(&self.units))
+            .map(|(n, u)| OutputLabel { name: fixed_text(n), unit: fixed_text(u) })
+            .collect();
+        let panels: Vec<Panel> = (self.panels.iter().take(PANELS_MAX))
+            .map(|(a, b, t)| Panel { first: *a as u16, end: *b as u16, title: fixed_text(t) })
+            .collect();
+        let rows: Vec<u16> = self.end_effector_rows.iter().map(|&r| r as u16).collect();
+        info.outputs = msgs::Bounded::from_slice(&labels).unwrap_or_default();
+        info.panels = msgs::Bounded::from_slice(&panels).unwrap_or_default();
+        info.end_effector_rows = msgs::Bounded::from_slice(&rows).unwrap_or_default();
+    }
+}
+
 /// An output list that does not fit the robot: the key and what is wrong.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error("{key}: {message}")]

@@ -26,6 +26,21 @@ pub fn mission_hash(cfg: &LaunchConfig) -> u64 {
     ((crc32fast::hash(a) as u64) << 32) | crc32fast::hash(b) as u64
 }
 
+/// What the truth side tells the ground of the mission `cfg` on `layout`
+/// whose nominal motion costs `nominal_energy_j` (the header is the
+/// sender's to fill).
+pub fn mission_info(cfg: &LaunchConfig, layout: &Layout, nominal_energy_j: f64) -> msgs::MissionInfo {
+    let mut info = msgs::MissionInfo {
+        mission_hash: mission_hash(cfg),
+        nominal_energy_j,
+        duration_s: cfg.mission.duration(),
+        ..Default::default()
+    };
+    info.header.robot = layout.robot;
+    layout.labels().write_into(&mut info);
+    info
+}
+
 /// The described robot, its start and the nominal motion of a mission.
 pub struct PlannedMission {
     /// The robot the mission file describes (no flight-model error).

@@ -315,7 +315,10 @@ fn the_zenoh_link_carries_telemetry_to_a_remote_monitor_and_recorder() {
     let mut bridge =
         spawn(&[&["ground", "bridge", "--listen", &ep, "--linger-s", "2", "--seconds", "60"][..], &common].concat());
     assert!(first_line(&mut bridge).contains("listening"), "bridge did not start");
-    let mon = spawn(&[&["ground", "monitor", "--headless", "--zenoh", &ep, "--seconds", "60"][..], &common].concat());
+    // The remote monitor on the mission file without the launch's
+    // duration: it learns the running mission from the plant, over the link.
+    let mon =
+        spawn(&[&["ground", "monitor", "--headless", "--zenoh", &ep, "--seconds", "60"][..], &common[..4]].concat());
     let file = dir.join("remote.mcap");
     let mut recorder = spawn(
         &[&["ground", "record", "--zenoh", &ep, "--out", file.to_str().unwrap(), "--seconds", "60"][..], &common]
@@ -356,6 +359,8 @@ fn the_zenoh_link_carries_telemetry_to_a_remote_monitor_and_recorder() {
     assert!(text.contains("MISSION_END"), "{text}");
     assert!(text.contains("decode_errors=5"), "the five bad payloads were not counted exactly: {text}");
     assert!(text.contains("NOMINAL"), "{text}");
+    let last = text.lines().rfind(|l| l.starts_with("ground: ")).unwrap_or_default();
+    assert!(last.contains("CIF the running mission's (from the plant) | t=") && !last.contains("CIF=—"), "{text}");
     wait_ok(recorder, Duration::from_secs(20), "remote recorder");
     wait_ok(bridge, Duration::from_secs(20), "bridge");
     drop(plant);
@@ -479,14 +484,15 @@ fn foxglove_websocket_serves_every_channel_live() {
 }
 
 /// A monitor started on another mission file than the flight's (here the
-/// flight's antenna outputs listed the other way round) says so on its
-/// status line and shows no CIF from its own nominal, rather than
-/// silently scoring the flight's energy against another mission.
+/// flight's antenna outputs listed the other way round, then only its
+/// duration) says so on its status line, and shows the running mission's
+/// CIF — energy over the nominal the plant publishes on the bus — not one
+/// from its own file's nominal.
 #[test]
-fn a_monitor_on_another_mission_file_shows_the_mismatch() {
+fn a_monitor_on_another_mission_file_shows_the_mismatch_and_the_running_missions_cif() {
     let _c = Cleanup;
     // The monitor on the default launch.toml; the launch with `sets`: the
-    // monitor's last status line.
+    // monitor's last status line and the launch's nominal energy.
     let watch = |name: &str, sets: &[&str]| {
         let inst = instance(name);
         let dir = out_dir(name);
@@ -500,21 +506,33 @@ fn a_monitor_on_another_mission_file_shows_the_mismatch() {
         let out = wait_output(mon, Duration::from_secs(20));
         let text = String::from_utf8_lossy(&out.stdout).to_string();
         let last = text.lines().rfind(|l| l.starts_with("ground: ")).unwrap_or_default().to_string();
-        (last, text)
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+        (last, text, s["nominal_energy_j"].as_f64().unwrap())
+    };
+    // The CIF on a status line is its energy over the running mission's
+    // nominal (to the line's four decimals of energy: 1 %).
+    let cif_is_the_running_missions = |last: &str, nominal: f64| {
+        let field = |key: &str| last.split(key).nth(1).and_then(|r| r.split([' ', '|']).next()).unwrap_or_default();
+        let (energy, cif): (f64, f64) = (field("energy=").parse().unwrap(), field("CIF=").parse().unwrap());
+        assert!((cif - energy / nominal).abs() < 1e-2 * cif, "CIF {cif} is not {energy} J / {nominal} J: {last}");
     };
     let swapped = r#"robot.outputs.capture=["base.attitude", "base.target_offset", "arm.0", "arm.1", "joint.j8_dish_elevation", "joint.j7_mast_azimuth"]"#;
-    let (last, text) = watch("monmismatch", &[swapped]);
+    let (last, text, nominal) = watch("monmismatch", &[swapped]);
     assert!(
         last.starts_with("ground: MISMATCH: the flight flies a 14-DOF robot (layout ")
             && last.contains("this station's mission file a 14-DOF robot (layout ")
-            && last.ends_with("CIF and names withheld"),
+            && last.contains("CIF and names the running mission's (from the plant) | t="),
         "{text}"
     );
+    cif_is_the_running_missions(&last, nominal);
     // The same robot, the mission file different only in its duration (the
-    // launch's 3 s, the monitor's default): its nominal is not the flight's.
-    let (last, text) = watch("monduration", &[]);
+    // launch's 3 s, the monitor's default): its own nominal is not the flight's.
+    let (last, text, nominal) = watch("monduration", &[]);
     assert!(
-        last.starts_with("ground: MISMATCH: the flight flies mission file ") && last.ends_with("CIF withheld"),
+        last.starts_with("ground: MISMATCH: the flight flies mission file ")
+            && last.contains("CIF the running mission's (from the plant) | t="),
         "{text}"
     );
+    cif_is_the_running_missions(&last, nominal);
 }

@@ -65,6 +65,7 @@ pub fn bridge(
                         rep.acks += 1;
                         up.ack(&a).map_err(&link)?;
                     }
+                    Some(Incoming::Mission(m)) => up.mission(&m).map_err(&link)?,
                     Some(_) => {}
                     None => break,
                 },

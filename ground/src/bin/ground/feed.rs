@@ -26,6 +26,7 @@ pub(crate) enum Incoming {
     Telemetry(Telemetry),
     Event(Event),
     Ack(msgs::telecommand::CommandAck),
+    Mission(msgs::MissionInfo),
 }
 
 impl From<Received> for Incoming {
@@ -33,6 +34,7 @@ impl From<Received> for Incoming {
         match r {
             Received::Telemetry(t) => Incoming::Telemetry(t),
             Received::Event(e) => Incoming::Event(e),
+            Received::Mission(m) => Incoming::Mission(m),
         }
     }
 }
@@ -40,7 +42,7 @@ impl From<Received> for Incoming {
 /// Which on-board topics a feeder drains.
 #[derive(Clone, Copy)]
 pub(crate) enum Topics {
-    /// Telemetry and events (monitor, bridge).
+    /// Telemetry, events and the mission (monitor, bridge).
     Downlink,
     /// Every topic (recorder).
     All,
@@ -74,14 +76,15 @@ impl BusFeed {
                 };
                 let telemetry = bus.subscriber_with_buffer::<Telemetry>(topic::TELEMETRY, buffer)?;
                 let events = bus.subscriber_with_buffer::<Event>(topic::EVENTS, buffer)?;
-                let acks = if all {
-                    None
+                let (acks, mission) = if all {
+                    (None, None)
                 } else {
-                    Some(bus.subscriber_with_buffer::<msgs::telecommand::CommandAck>(topic::COMMAND_ACK, 64)?)
+                    let acks = bus.subscriber_with_buffer::<msgs::telecommand::CommandAck>(topic::COMMAND_ACK, 64)?;
+                    (Some(acks), Some(bus.subscriber_with_buffer::<msgs::MissionInfo>(topic::MISSION, 4)?))
                 };
-                Ok((bus, sensor, command, telemetry, events, acks))
+                Ok((bus, sensor, command, telemetry, events, acks, mission))
             })();
-            let (bus, sensor, command, telemetry, events, acks) = match made {
+            let (bus, sensor, command, telemetry, events, acks, mission) = match made {
                 Ok(x) => {
                     let _ = ready_tx.send(Ok(()));
                     x
@@ -105,6 +108,9 @@ impl BusFeed {
                 drain(&events, |m| batch.push(Incoming::Event(m)))?;
                 if let Some(a) = &acks {
                     drain(a, |m| batch.push(Incoming::Ack(m)))?;
+                }
+                if let Some(m) = &mission {
+                    drain(m, |m| batch.push(Incoming::Mission(m)))?;
                 }
                 for m in batch.drain(..) {
                     if tx.blocking_send(m).is_err() {

@@ -55,7 +55,7 @@ pub fn foxglove(
             Incoming::Command(m) => serve(&mut live, &mut gaps, &mut rep, &m),
             Incoming::Telemetry(m) => serve(&mut live, &mut gaps, &mut rep, &m),
             Incoming::Event(m) => serve(&mut live, &mut gaps, &mut rep, &m),
-            Incoming::Ack(_) => {}
+            Incoming::Ack(_) | Incoming::Mission(_) => {}
         }
         Ok(())
     })?;

@@ -75,6 +75,7 @@ async fn headless_loop(feed: &mut Feed, st: &mut MonitorState, max_seconds: f64)
         tokio::select! {
             m = feed.recv() => match m {
                 Some(Incoming::Telemetry(t)) => st.telemetry(&t),
+                Some(Incoming::Mission(m)) => st.mission(&m),
                 Some(Incoming::Event(e)) => println!("ground: event {}", st.event(&e)),
                 Some(_) => {}
                 None => break,
@@ -169,6 +170,7 @@ async fn tui_loop(
             tokio::select! {
                 m = feed.recv() => match m {
                     Some(Incoming::Telemetry(t)) => st.telemetry(&t),
+                    Some(Incoming::Mission(m)) => st.mission(&m),
                     Some(Incoming::Event(e)) => {
                         st.event(&e);
                     }

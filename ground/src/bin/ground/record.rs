@@ -75,7 +75,7 @@ pub fn record(
         Incoming::Telemetry(m) => write_or_fail(out, &mut rec, &mut gaps, &m),
         Incoming::Event(m) => write_or_fail(out, &mut rec, &mut gaps, &m),
         // The recorder keeps the four flight topics; command outcomes are in its events.
-        Incoming::Ack(_) => Ok(()),
+        Incoming::Ack(_) | Incoming::Mission(_) => Ok(()),
     })?;
     let decode_errors = feed.decode_errors();
     let f = feed.finish();

@@ -79,6 +79,9 @@ struct Bridge {
     rig: SocketAddr,
     sock: UdpSocket,
     frames: Pub<SensorFrame>,
+    /// The mission told to the ground with the rig's first frame and one
+    /// a second after (the rig is the truth; the nominal is this mission's).
+    mission: (Pub<msgs::MissionInfo>, msgs::MissionInfo, u64),
     ready: Notify,
     command_ready: Listen,
     /// The mission's initial state, which the rig's first frame must show.
@@ -109,6 +112,7 @@ pub fn serve(
     rig: SocketAddr,
     start: &Measurement,
     robot: RobotId,
+    info: msgs::MissionInfo,
 ) -> Result<BridgeStats, RuntimeError> {
     let bus = Bus::new(&cfg.mission.instance, "plant-hil")?;
     let sock = UdpSocket::bind("127.0.0.1:0").map_err(runtime::error::io("binding the UDP socket"))?;
@@ -122,6 +126,7 @@ pub fn serve(
         rig,
         sock,
         frames: bus.publisher::<SensorFrame>(topic::SENSOR)?,
+        mission: (bus.publisher(topic::MISSION)?, info, (1.0 / cfg.control_period()).round().max(1.0) as u64),
         ready: bus.notifier(topic::SENSOR_READY)?,
         command_ready: bus.listener(topic::COMMAND_READY)?,
         start: *start,
@@ -277,6 +282,13 @@ impl Bridge {
         self.state = LinkState::Waiting;
         send(&self.frames, f)?;
         let _ = self.ready.notify();
+        let (publisher, info, every) = &mut self.mission;
+        if (self.stats.received - 1).is_multiple_of(*every) {
+            let sequence = info.header.sequence;
+            info.header =
+                Header { sequence: sequence + 1, sim_time_s: f.header.sim_time_s, sender_mono_ns: now, ..f.header };
+            send(publisher, msgs::MissionInfo { header: Header { sequence, ..info.header }, ..*info })?;
+        }
         Ok(())
     }
 

@@ -181,7 +181,8 @@ fn hil(config: &ConfigArgs, rig: Option<&str>, out: Option<&PathBuf>) -> Result<
     let start = sim.frame(&sim.zero()).measurement;
     // The bridge waits on the rig's socket and the flight's events: it pays the idle exit too.
     let rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
-    let st = hil::serve(&cfg, addr, &start, setup.robot)?;
+    let info = reference::mission::mission_info(&cfg, &setup.flight_model.layout, setup.nominal.energy_j);
+    let st = hil::serve(&cfg, addr, &start, setup.robot, info)?;
     if let Some(f) = &st.last_frame {
         let report = msgs::summary::PlantReport {
             sensor_to_command_us: st.frame_to_command_us,

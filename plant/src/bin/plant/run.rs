@@ -6,6 +6,7 @@
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{robot_mismatch, topic, ActuatorCommand, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
+use msgs::MissionInfo;
 use plant::SimPlant;
 use reference::VecN;
 use runtime::bus::{drain, send, spin_then_wait, Bus, Listen, Pub, Sub};
@@ -22,6 +23,10 @@ struct PlantSide {
     command_ready: Listen,
     frames: Pub<SensorFrame>,
     ready: runtime::bus::Notify,
+    /// The mission told to the ground with the first frame and every
+    /// `info_every` frames after (one a second).
+    mission: Pub<MissionInfo>,
+    info_every: u64,
     /// Frame sent → its answering command received.
     latency: AnswerLatency,
 }
@@ -31,6 +36,9 @@ impl PlantSide {
         let frame = self.sim.frame(applied_mean);
         send(&self.frames, frame)?;
         let _ = self.ready.notify();
+        if frame.header.sequence.is_multiple_of(self.info_every) {
+            send(&self.mission, self.sim.mission_info())?;
+        }
         self.latency.sent(frame.header.sequence, mono_ns());
         Ok(())
     }
@@ -68,8 +76,10 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
         (sim.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)), opened)
     });
     let sim = sim.map_err(|e| RuntimeError::Config(e.to_string()))?;
-    let (bus, commands, command_ready, frames, ready) = opened?;
-    let mut p = PlantSide { sim, commands, command_ready, frames, ready, latency: AnswerLatency::default() };
+    let (bus, commands, command_ready, frames, ready, mission) = opened?;
+    let info_every = (1.0 / cfg.control_period()).round().max(1.0) as u64;
+    let latency = AnswerLatency::default();
+    let mut p = PlantSide { sim, commands, command_ready, frames, ready, mission, info_every, latency };
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
     // Held until the report is made: both modes wake on the flight's events or the clock.
     let rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
@@ -81,16 +91,18 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
     Ok(PlantReport { realtime_setup: Some(rt.in_effect.clone()), ..report })
 }
 
-type Opened = (Bus, Sub<ActuatorCommand>, Listen, Pub<SensorFrame>, runtime::bus::Notify);
+type Opened = (Bus, Sub<ActuatorCommand>, Listen, Pub<SensorFrame>, runtime::bus::Notify, Pub<MissionInfo>);
 
-/// The plant's bus and its services: commands in, frames out, each with its event.
+/// The plant's bus and its services: commands in, frames out, each with
+/// its event; the mission out to the ground.
 fn open_bus(cfg: &LaunchConfig) -> Result<Opened, RuntimeError> {
     let bus = Bus::new(&cfg.mission.instance, "plant")?;
     let commands = bus.subscriber::<ActuatorCommand>(topic::COMMAND)?;
     let command_ready = bus.listener(topic::COMMAND_READY)?;
     let frames = bus.publisher::<SensorFrame>(topic::SENSOR)?;
     let ready = bus.notifier(topic::SENSOR_READY)?;
-    Ok((bus, commands, command_ready, frames, ready))
+    let mission = bus.publisher::<MissionInfo>(topic::MISSION)?;
+    Ok((bus, commands, command_ready, frames, ready, mission))
 }
 
 /// How long a lockstep plant waits for a command before it offers its
