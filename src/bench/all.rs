@@ -23,6 +23,9 @@ pub struct Sizes {
     pub loop_seconds: f64,
     /// Mission length for the simulation-speed runs (s; 0 = the scenario's own).
     pub sim_duration_s: f64,
+    /// Rounds of the cost by robot (each robot its median round).
+    #[serde(default)]
+    pub robot_rounds: usize,
 }
 
 impl Sizes {
@@ -33,10 +36,18 @@ impl Sizes {
             ipc_samples: 20_000,
             loop_seconds: 30.0,
             sim_duration_s: 0.0,
+            robot_rounds: 3,
         }
     }
     pub fn quick() -> Self {
-        Self { dynamics_calls: 2_000, control_cycles: 300, ipc_samples: 300, loop_seconds: 0.5, sim_duration_s: 2.0 }
+        Self {
+            dynamics_calls: 2_000,
+            control_cycles: 300,
+            ipc_samples: 300,
+            loop_seconds: 0.5,
+            sim_duration_s: 2.0,
+            robot_rounds: 1,
+        }
     }
 }
 
@@ -460,7 +471,26 @@ pub struct Report {
     #[serde(rename = "loop")]
     pub flight_loop: looptiming::LoopReport,
     pub sim_speed: SimSpeed,
+    /// The cost by robot ([`super::robots`]) of the robots shipped beside
+    /// the mission file (`robots/*.toml`), if any.
+    #[serde(default)]
+    pub robots: Option<super::robots::RobotsReport>,
     pub targets: Vec<Target>,
+}
+
+/// The mission `cfg` and the robots' mission files in `robots/` beside it.
+fn shipped_robots(config: &Path, cfg: &LaunchConfig) -> Result<Vec<(std::path::PathBuf, LaunchConfig)>, String> {
+    let dir = config.parent().unwrap_or(Path::new("."));
+    let mut out = vec![(config.to_path_buf(), cfg.clone())];
+    let Ok(entries) = std::fs::read_dir(dir.join("robots")) else { return Ok(out) };
+    let mut files: Vec<_> =
+        entries.flatten().map(|e| e.path()).filter(|p| p.extension() == Some("toml".as_ref())).collect();
+    files.sort();
+    for p in files {
+        let c = LaunchConfig::load(&p, &[]).map_err(|e| e.to_string())?;
+        out.push((p, c));
+    }
+    Ok(out)
 }
 
 /// The targets, each a ratio of two figures of the same run (absolute
@@ -479,12 +509,15 @@ pub fn targets(r: &Report) -> Vec<Target> {
         measured: format!("{v:.2}×"),
         met,
     };
-    let step_p50 = c.rpem_rsmc.p50_us / aba;
+    // The step at the speed of its own arithmetic: the paper's kernel of
+    // dynamics and covariance work (a fixed step/ABA target would only
+    // measure the robot's size).
+    let step_kernel = c.kernel.map_or(f64::NAN, |k| c.rpem_rsmc.p50_us / k.p50_us);
     let step_p99 = c.rpem_rsmc.p99_us / aba;
     let period = s.one_process_period_us / aba;
     let three = s.three_processes_real_time_factor / s.one_process_real_time_factor;
     let mut t = vec![
-        ratio("control step (RPEM + RSMC) p50 / ABA p50", "≤ 2.5×", step_p50, step_p50 <= 2.5),
+        ratio("control step (RPEM + RSMC) p50 / control kernel p50", "≤ 1.1×", step_kernel, step_kernel <= 1.1),
         ratio("control step (RPEM + RSMC) p99 / ABA p50", "≤ 5×", step_p99, step_p99 <= 5.0),
         ratio("one control period in one process / ABA p50", "≤ 9×", period, period <= 9.0),
         ratio("three processes / one process, speed", "≥ 0.8×", three, three >= 0.8),
@@ -534,8 +567,25 @@ pub fn all(
     let flight_loop = flight_loop(cfg, sizes.loop_seconds)?;
     log("simulation speed");
     let sim_speed = sim_speed(config, sets, cfg, sizes.sim_duration_s)?;
-    let mut r =
-        Report { machine: machine(), sizes, dynamics, control_step, ipc, flight_loop, sim_speed, targets: Vec::new() };
+    log("robots");
+    let robots = shipped_robots(config, cfg)?;
+    let robots = match robots.len() > 1 {
+        true => {
+            Some(super::robots::run(&robots, sizes.dynamics_calls / 2, sizes.control_cycles / 2, sizes.robot_rounds)?)
+        }
+        false => None,
+    };
+    let mut r = Report {
+        machine: machine(),
+        sizes,
+        dynamics,
+        control_step,
+        ipc,
+        flight_loop,
+        sim_speed,
+        robots,
+        targets: Vec::new(),
+    };
     r.targets = targets(&r);
     Ok(r)
 }
@@ -612,6 +662,10 @@ pub fn markdown(r: &Report) -> String {
     for t in &r.targets {
         let _ =
             writeln!(m, "| {} | {} | {} | {} |", t.what, t.target, t.measured, if t.met { "yes" } else { "**no**" });
+    }
+    if let Some(robots) = &r.robots {
+        let table = super::robots::markdown(robots);
+        let _ = write!(m, "\n##{}", table.trim_start_matches('#'));
     }
     m
 }
