@@ -107,6 +107,14 @@ fn a_launched_mission_is_recorded_to_mcap_without_loss() {
     non_decreasing(rec.telemetry.iter().map(|m| m.header.sim_time_s), "telemetry time");
     non_decreasing(rec.sensor.iter().map(|m| m.header.sender_mono_ns as f64), "sensor publish time");
     assert_eq!(rec.meta("sffr", "instance"), Some(inst.as_str()));
+    // The running mission as the plant told it: its nominal, its outputs.
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let nominal: f64 = rec.meta("mission", "nominal_energy_j").expect("a mission record").parse().unwrap();
+    assert_eq!(nominal, s["nominal_energy_j"].as_f64().unwrap());
+    let outputs: reference::layout::OutputLabels =
+        serde_json::from_str(rec.meta("mission", "outputs").unwrap()).unwrap();
+    assert_eq!((outputs.names.len(), outputs.names[0].as_str()), (14, "roll"));
 }
 
 /// Foxglove's Python `mcap` reader finds the scene channels and every

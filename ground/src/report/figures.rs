@@ -40,11 +40,12 @@ fn tel_series(
         .collect()
 }
 
-/// The outputs' names, units and panels, as the recorded mission stated
-/// them; every run's telemetry and commands of as many entries.
+/// The outputs' names, units and panels, as the running mission told the
+/// recorder (its `mission` record), else as the recorder's mission file
+/// stated them; every run's telemetry and commands of as many entries.
 fn output_labels(first: &Recording, runs: &[&Recording]) -> Result<OutputLabels, ReportError> {
-    let labels: OutputLabels =
-        first.meta("sffr", "outputs").and_then(|j| serde_json::from_str(j).ok()).ok_or(ReportError::NoOutputs)?;
+    let of = |record: &str| first.meta(record, "outputs").and_then(|j| serde_json::from_str::<OutputLabels>(j).ok());
+    let labels = of("mission").or_else(|| of("sffr")).ok_or(ReportError::NoOutputs)?;
     let names = labels.names.len();
     for r in runs {
         let tel = r.telemetry.iter().map(|t| t.outputs.len()).find(|&n| n != names);

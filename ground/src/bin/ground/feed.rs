@@ -44,7 +44,7 @@ impl From<Received> for Incoming {
 pub(crate) enum Topics {
     /// Telemetry, events and the mission (monitor, bridge).
     Downlink,
-    /// Every topic (recorder).
+    /// Every flight topic and the mission (recorder).
     All,
 }
 
@@ -76,12 +76,12 @@ impl BusFeed {
                 };
                 let telemetry = bus.subscriber_with_buffer::<Telemetry>(topic::TELEMETRY, buffer)?;
                 let events = bus.subscriber_with_buffer::<Event>(topic::EVENTS, buffer)?;
-                let (acks, mission) = if all {
-                    (None, None)
+                let acks = if all {
+                    None
                 } else {
-                    let acks = bus.subscriber_with_buffer::<msgs::telecommand::CommandAck>(topic::COMMAND_ACK, 64)?;
-                    (Some(acks), Some(bus.subscriber_with_buffer::<msgs::MissionInfo>(topic::MISSION, 4)?))
+                    Some(bus.subscriber_with_buffer::<msgs::telecommand::CommandAck>(topic::COMMAND_ACK, 64)?)
                 };
+                let mission = Some(bus.subscriber_with_buffer::<msgs::MissionInfo>(topic::MISSION, 4)?);
                 Ok((bus, sensor, command, telemetry, events, acks, mission))
             })();
             let (bus, sensor, command, telemetry, events, acks, mission) = match made {

@@ -4,7 +4,7 @@
 use crate::feed::{endpoint, pump, Feed, Incoming, Topics};
 use ground::link::LinkConfig;
 use ground::recorder::Gaps;
-use ground::recorder::{recording_metadata, McapRecorder, RecordStats};
+use ground::recorder::{recording_metadata, McapRecorder, RecordSink, RecordStats};
 use ground::Message;
 use msgs::config::LaunchConfig;
 use runtime::bus::RECORDER_BUFFER;
@@ -43,6 +43,19 @@ fn write_or_fail<T: Message>(
     rec.write(m).map_err(|e| recording_error(path, e))
 }
 
+/// The `mission` metadata record of a recording: what the plant told of
+/// the running mission.
+fn mission_metadata(m: &msgs::MissionInfo) -> std::collections::BTreeMap<String, String> {
+    let outputs = reference::layout::OutputLabels::from_info(m);
+    std::collections::BTreeMap::from([
+        ("mission_hash".to_string(), format!("{:016x}", m.mission_hash)),
+        ("nominal_energy_j".to_string(), m.nominal_energy_j.to_string()),
+        ("duration_s".to_string(), m.duration_s.to_string()),
+        ("robot".to_string(), m.header.robot.to_string()),
+        ("outputs".to_string(), serde_json::to_string(&outputs).unwrap_or_default()),
+    ])
+}
+
 /// `ground record`: the four on-board topics into `out` until the mission ends (or
 /// `max_seconds`, or a signal). Over Zenoh only telemetry and events
 /// exist. `ready` is called once the subscribers are up.
@@ -69,12 +82,18 @@ pub fn record(
     let mut feed = Feed::open(cfg, zenoh, "ground_record", Topics::All, RECORDER_BUFFER)?;
     ready();
     let mut gaps = Gaps::default();
+    let mut told = false;
     let written = pump(&mut feed, max_seconds, |m| match m {
         Incoming::Sensor(m) => write_or_fail(out, &mut rec, &mut gaps, &m),
         Incoming::Command(m) => write_or_fail(out, &mut rec, &mut gaps, &m),
         Incoming::Telemetry(m) => write_or_fail(out, &mut rec, &mut gaps, &m),
         Incoming::Event(m) => write_or_fail(out, &mut rec, &mut gaps, &m),
-        // The recorder keeps the four flight topics; command outcomes are in its events.
+        // The running mission, once: the reports' names and the CIF's nominal.
+        Incoming::Mission(m) if !told && m.has_shape() => {
+            told = true;
+            rec.metadata("mission", mission_metadata(&m)).map_err(|e| recording_error(out, e))
+        }
+        // Command outcomes are in the events.
         Incoming::Ack(_) | Incoming::Mission(_) => Ok(()),
     })?;
     let decode_errors = feed.decode_errors();
