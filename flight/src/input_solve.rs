@@ -51,7 +51,7 @@ fn solve_factored(lu: &Lu, b1: &MatN, rhs: &VecN, regularization: f64) -> VecN {
     for i in 0..n {
         normal[(i, i)] += regularization.max(1e-12) * scale;
     }
-    Cholesky::new(&normal).map(|c| c.solve(&transpose_times(b1, rhs))).unwrap_or_else(|| rhs.zeros_like())
+    Cholesky::new(&normal).as_ref().map(|c| c.solve(&transpose_times(b1, rhs))).unwrap_or_else(|| rhs.zeros_like())
 }
 
 #[cfg(test)]

@@ -64,7 +64,8 @@ pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &Vec
         for i in 0..a.n() {
             a[(i, i)] += mu;
         }
-        let Some(dq) = Cholesky::new(&a).map(|c| c.solve(&transpose_times(&j, &r))) else { break };
+        // By reference: moving the factor would copy a matrix's capacity.
+        let Some(dq) = Cholesky::new(&a).as_ref().map(|c| c.solve(&transpose_times(&j, &r))) else { break };
         for (q, d) in qp.iter_mut().zip(dq.iter()) {
             *q += d;
         }

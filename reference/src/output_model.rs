@@ -205,7 +205,7 @@ impl OutputModel {
         let j = self.jacobian(qp, arms);
         let (h, _) = self.paper_dynamics(qp, qdp);
         let jq = generalized_force_map(qp);
-        let hinv_jq = Cholesky::new(&h).map(|c| c.solve_matrix(&jq)).unwrap_or_else(|| h.zeros_like());
+        let hinv_jq = Cholesky::new(&h).as_ref().map(|c| c.solve_matrix(&jq)).unwrap_or_else(|| h.zeros_like());
         &j * hinv_jq
     }
 }
