@@ -295,12 +295,21 @@ fn launch_with_the_hil_plant_from_the_mission_file() {
     let url = free_udp_url();
     let rig =
         spawn(&["plant", "rig-emulator", "--listen", &url, "--set", "mission.duration_s=2", "--idle-timeout-s", "20"]);
-    std::thread::sleep(Duration::from_millis(200));
+    // A recorder on board: the bridge tells it the running mission.
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("hil.mcap");
+    let (f, two) = (file.to_str().unwrap(), "mission.duration_s=2");
+    let rec = spawn(&["ground", "record", "--instance", &inst, "--out", f, "--seconds", "60", "--set", two]);
+    std::thread::sleep(Duration::from_millis(500));
     let l = launch_hil(&url, &inst, &dir, &["mission.duration_s=2"]);
     wait_ok(l, Duration::from_secs(60), "launch with the HIL plant");
     wait_ok(rig, Duration::from_secs(10), "rig emulator");
+    wait_ok(rec, Duration::from_secs(20), "ground record");
     let got: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_same(&got, &as_a_rig_scores_it(sim_summary(&["mission.duration_s=2"], "lhil-sim")), "summary");
+    let r = ground::Recording::open(&file).unwrap();
+    let nominal: f64 = r.meta("mission", "nominal_energy_j").expect("the bridge's mission record").parse().unwrap();
+    assert_eq!(nominal, got["nominal_energy_j"].as_f64().unwrap());
 }
 
 /// No rig at the mission's address: the launch fails within the bridge's
