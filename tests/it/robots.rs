@@ -2,7 +2,7 @@
 //! (`robots/arm9`, `robots/dual-arm12`, `robots/arm13`, `robots/dual-arm20`):
 //! the stack sizes itself from the robot (docs/design/robot.md).
 
-use crate::common::{instance, out_dir, sffr, spawn, wait_ok};
+use crate::common::{cmd, instance, out_dir, sffr, spawn, wait_ok};
 use serde_json::Value;
 use std::time::Duration;
 
@@ -128,5 +128,29 @@ fn urdfs_that_cannot_be_flown_are_refused_naming_the_link_or_joint() {
         assert_eq!(out.status.code(), Some(2), "case {k}");
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(err.contains(want), "case {k}: want {want:?} in {err}");
+    }
+}
+
+/// The one-arm robot's recording draws as that robot: its scene names one
+/// end-effector and one grasp point and no antenna, and the report's
+/// animation and stills are made from it.
+#[test]
+fn the_one_arm_robots_recording_draws_one_end_effector_and_no_antenna() {
+    let dir = out_dir("arm13-scene");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("run.mcap");
+    let (f, d) = (file.to_str().unwrap(), dir.to_str().unwrap());
+    let args = ["sim", "--config", ARM13, "--no-timing", "--set", "mission.duration_s=45", "--out", d, "--record", f];
+    let out = sffr().args(args).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rec = ground::Recording::open(&file).unwrap();
+    let spec = ground::scene::SceneSpec::from_recording(&rec).unwrap().expect("a scene record");
+    assert_eq!((spec.end_effectors.len(), spec.grasp_points_m.len(), spec.antenna_link.as_str()), (1, 1, ""));
+    let rep = dir.join("report");
+    let r =
+        cmd(&["ground", "report", f, "--out", rep.to_str().unwrap(), "--animate", "--every", "500"]).output().unwrap();
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for still in ["animation.gif", "start.png", "end.png", "fig10_ee_error.png"] {
+        assert!(rep.join(still).exists(), "{still}");
     }
 }
