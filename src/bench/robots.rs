@@ -159,3 +159,16 @@ pub fn markdown(r: &RobotsReport) -> String {
     }
     m
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The committed table is its committed data's, rendered: the page
+    /// cannot disagree with what it quotes.
+    #[test]
+    fn the_committed_table_is_rendered_from_its_data() {
+        let data: RobotsReport = serde_json::from_str(include_str!("../../docs/robots-cost.json")).unwrap();
+        assert_eq!(markdown(&data), include_str!("../../docs/robots-cost.md"));
+    }
+}
