@@ -57,6 +57,14 @@ pub struct MissionInfo {
 }
 
 impl MissionInfo {
+    /// The next one to send under `header` (its sequence this info's own,
+    /// counted from 0 apart from the sender's other messages).
+    pub fn stamped(&mut self, header: Header) -> Self {
+        let sequence = self.header.sequence;
+        self.header = Header { sequence: sequence + 1, ..header };
+        Self { header: Header { sequence, ..header }, ..*self }
+    }
+
     /// One label per output of its header's robot, every row index within
     /// it, nothing past the lengths.
     pub fn has_shape(&self) -> bool {

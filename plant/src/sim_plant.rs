@@ -173,15 +173,8 @@ impl SimPlant {
     /// What the ground is told of the running mission, stamped now
     /// (numbered from 0 apart from the frames).
     pub fn mission_info(&mut self) -> msgs::MissionInfo {
-        let sequence = self.info.header.sequence;
-        self.info.header = Header {
-            schema_version: SCHEMA_VERSION,
-            robot: self.robot,
-            sequence: sequence + 1,
-            sim_time_s: self.truth.time_s,
-            sender_mono_ns: mono_ns(),
-        };
-        msgs::MissionInfo { header: Header { sequence, ..self.info.header }, ..self.info }
+        let (robot, sim_time_s, sender_mono_ns) = (self.robot, self.truth.time_s, mono_ns());
+        self.info.stamped(Header { schema_version: SCHEMA_VERSION, robot, sequence: 0, sim_time_s, sender_mono_ns })
     }
 
     /// The next sensor frame (numbered from 0).

@@ -284,10 +284,7 @@ impl Bridge {
         let _ = self.ready.notify();
         let (publisher, info, every) = &mut self.mission;
         if (self.stats.received - 1).is_multiple_of(*every) {
-            let sequence = info.header.sequence;
-            info.header =
-                Header { sequence: sequence + 1, sim_time_s: f.header.sim_time_s, sender_mono_ns: now, ..f.header };
-            send(publisher, msgs::MissionInfo { header: Header { sequence, ..info.header }, ..*info })?;
+            send(publisher, info.stamped(Header { sender_mono_ns: now, ..f.header }))?;
         }
         Ok(())
     }
