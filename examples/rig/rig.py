@@ -34,7 +34,7 @@ import zlib
 MAGIC = b"SFHI"
 VERSION = 3
 HELLO, SENSOR_FRAME, ACTUATOR_COMMAND = 1, 2, 3
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 NORMAL, SAFE, END = 0, 1, 2
 MAX_DATAGRAM = 1472
 
@@ -335,7 +335,7 @@ def self_test(doc_path):
     want = [0.0] * 14
     want[0], want[6] = 0.5, -0.02
     assert (kind, seq, c["header"], c["command"], c["mode"], c["sensor_sequence"]) == (
-        ACTUATOR_COMMAND, 7, {"schema_version": 4, "robot": robot, "sequence": 7, "sim_time_s": 0.028, "sender_mono_ns": 1_000_000_000}, want, NORMAL, 7), c
+        ACTUATOR_COMMAND, 7, {"schema_version": SCHEMA_VERSION, "robot": robot, "sequence": 7, "sim_time_s": 0.028, "sender_mono_ns": 1_000_000_000}, want, NORMAL, 7), c
     m = {
         "time_s": 0.032, "base_position_m": [0, 0, 0], "base_quat_xyzw": [0, 0, 0, 1], "base_twist": [0.001, 0, 0, 0, 0, 0],
         "joint_angle_rad": [0.5, -1, 0.5, -0.5, 1, -0.5, 0, 0.25], "joint_rate_radps": [0] * 8,
@@ -343,7 +343,7 @@ def self_test(doc_path):
         "target_rel_position_m": [2.5, 0, 0], "target_rel_velocity_mps": [-0.005, 0, 0],
         "applied": [0.5] + [0] * 13, "energy_j": 0.25, "thruster_impulse_ns": 0.0, "switches": [0, 0, 0, 0, 0, 300],
     }
-    f = {"header": {"schema_version": 4, "robot": robot, "sequence": 8, "sim_time_s": 0.032, "sender_mono_ns": 1_004_000_000},
+    f = {"header": {"schema_version": SCHEMA_VERSION, "robot": robot, "sequence": 8, "sim_time_s": 0.032, "sender_mono_ns": 1_004_000_000},
          "measurement": m, "energy_per_actuator_j": [0.25] + [0] * 13, "rejected_commands": 0}
     mine = datagram(SENSOR_FRAME, 8, encode_frame(f))
     assert mine == frame, f"SENSOR_FRAME differs from the document at byte {next(i for i, (x, y) in enumerate(zip(mine, frame)) if x != y)}"

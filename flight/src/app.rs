@@ -20,9 +20,29 @@ use msgs::messages::{
 };
 use msgs::summary::{FlightReport, Restart};
 use msgs::telecommand::{sender_str, CommandAck, CommandKind, Telecommand};
+use msgs::timing::CyclePhase;
 use reference::output_model::OutputModel;
 use reference::types::VecN;
+use runtime::laps::Laps;
 use std::time::Instant;
+
+/// The phases of a flight cycle, in the order they run (the process
+/// shell's around the application's and the law's).
+pub const FLIGHT_PHASES: &[CyclePhase] = &[
+    CyclePhase::Receive,
+    CyclePhase::Journal,
+    CyclePhase::Telecommands,
+    CyclePhase::Mode,
+    CyclePhase::Navigation,
+    CyclePhase::Outputs,
+    CyclePhase::Estimator,
+    CyclePhase::Law,
+    CyclePhase::InputSolve,
+    CyclePhase::Shape,
+    CyclePhase::Command,
+    CyclePhase::Telemetry,
+    CyclePhase::Snapshot,
+];
 
 /// Largest |position| a frame may report (m): the mission volume.
 pub const MAX_POSITION_M: f64 = 1e3;
@@ -180,6 +200,8 @@ pub struct FlightApp {
     timing: bool,
     /// The law's step time in the last cycle (ns); None when none ran.
     law_ns: Option<u64>,
+    /// This cycle's phases (off unless [`FlightApp::time_phases`]).
+    laps: Laps,
     started: Instant,
     /// The last command sent, as sent (a warm restart in lockstep sends it again).
     last_command: ActuatorCommand,
@@ -230,6 +252,7 @@ impl FlightApp {
             cycle: 0,
             timing,
             law_ns: None,
+            laps: Laps::off(),
             started: Instant::now(),
             last_command: ActuatorCommand::zeroed(model_dims),
             restarts: [Restart::default(); MAX_RESTARTS],
@@ -237,6 +260,18 @@ impl FlightApp {
             outage_from_ns: None,
             cold_reason: None,
         })
+    }
+
+    /// Time each cycle's phases ([`FLIGHT_PHASES`]) from now on.
+    pub fn time_phases(&mut self) {
+        self.laps = Laps::new(true);
+    }
+
+    /// The cycle's phase clock: the process shell laps the phases it runs
+    /// around [`cycle`](Self::cycle) (receive, journal, telecommands,
+    /// snapshot) on it.
+    pub fn laps(&mut self) -> &mut Laps {
+        &mut self.laps
     }
 
     /// Control cycles run so far.
@@ -425,8 +460,10 @@ impl FlightApp {
             }
             Transition::Stay => {}
         }
+        self.laps.lap(CyclePhase::Mode);
         if self.mode.is_safe() {
             self.command(ports, self.sent.zeros_like(), Mode::Safe)?;
+            self.laps.lap(CyclePhase::Command);
         } else if self.stale == 0 {
             self.law_cycle(ports)?;
         }
@@ -434,15 +471,18 @@ impl FlightApp {
         // Every cycle while SAFE or just out of it, so the ground sees the timing.
         if k.is_multiple_of(self.tel_every) || self.mode.is_safe() || self.stale > 0 {
             self.send_telemetry(ports, loop_stats())?;
+            self.laps.lap(CyclePhase::Telemetry);
         }
         Ok(if matches!(self.request, Request::Abort { .. }) { Outcome::Aborted } else { Outcome::Continue })
     }
 
     /// The estimator and the law on the fresh frame, and their command.
     fn law_cycle<P: FlightPorts>(&mut self, ports: &mut P) -> Result<(), P::Error> {
-        let t0 = Instant::now();
-        let u = self.ctl.step(&self.frame.measurement);
-        let law_ns = t0.elapsed().as_nanos() as u64;
+        // Timed phases: the step is its phases (no clock read of its own).
+        let now = |laps: &Laps| if laps.is_on() { laps.execution_ns() } else { runtime::clock::mono_ns() };
+        let t0 = now(&self.laps);
+        let u = self.ctl.step_timed(&self.frame.measurement, &mut self.laps);
+        let law_ns = now(&self.laps) - t0;
         self.law_ns = Some(law_ns);
         if self.timing {
             self.rec.step_us.push(law_ns as f64 / 1e3);
@@ -450,7 +490,9 @@ impl FlightApp {
         self.rec.record_cycle(&self.ctl, &self.frame.measurement);
         self.have_cycle = true;
         self.estimator_events(ports)?;
-        self.command(ports, u, Mode::Normal)
+        self.command(ports, u, Mode::Normal)?;
+        self.laps.lap(CyclePhase::Command);
+        Ok(())
     }
 
     /// How long the control law's step took in the last [`cycle`](Self::cycle)
@@ -647,4 +689,4 @@ reference::state_fields!(FlightApp {
     last_command,
     restarts,
     n_restarts,
-} unsaved { cx, period_s, stale_limit, timing, law_ns, started, outage_from_ns, cold_reason });
+} unsaved { cx, period_s, stale_limit, timing, law_ns, laps, started, outage_from_ns, cold_reason });

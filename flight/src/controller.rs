@@ -7,6 +7,7 @@ use crate::rpem::{Orders, RpemError};
 use crate::sliding::switching_gain;
 use dynamics::coords::paper_from_state;
 use msgs::config::{ErpVariant, EstimatorKind, GainPrior, LaunchConfig, UncertaintySource};
+use msgs::timing::CyclePhase;
 use msgs::Measurement;
 use reference::linalg::{Cholesky, Lu};
 use reference::output_model::{actuators_from_generalized, OutputModel};
@@ -15,6 +16,7 @@ use reference::plan::Plan;
 use reference::state::{Reader, State, StateError, Writer};
 use reference::types::{ArmOutputs, Desired, MatN, VecN, N_BASE};
 use reference::Layout;
+use runtime::laps::Laps;
 
 /// Where f̂ and B̂ come from.
 #[derive(Clone, Debug)]
@@ -318,6 +320,12 @@ impl Controller {
     /// One control cycle on the newest sensor frame; returns the actuator
     /// command (actuator order, saturated).
     pub fn step(&mut self, m: &Measurement) -> VecN {
+        self.step_timed(m, &mut Laps::off())
+    }
+
+    /// [`step`](Self::step), each phase lapped on `laps` (navigation,
+    /// outputs, estimator, law, input solve, shape).
+    pub fn step_timed(&mut self, m: &Measurement, laps: &mut Laps) -> VecN {
         let filtered;
         let m = if self.navigation.enabled() {
             filtered = self.navigation.filter(m);
@@ -325,7 +333,9 @@ impl Controller {
         } else {
             m
         };
+        laps.lap(CyclePhase::Navigation);
         let x = self.sliding(m);
+        laps.lap(CyclePhase::Outputs);
         let mut cx = LawContext {
             gains: &self.gains,
             layout: &self.layout,
@@ -333,6 +343,7 @@ impl Controller {
             law: &mut *self.law,
             fallbacks: &mut self.fallbacks,
             input_solve: &mut self.input_solve,
+            laps,
         };
         let out = match &mut self.estimator {
             Estimator::Rpem { model, release_gain, live } => {
@@ -360,6 +371,7 @@ impl Controller {
             d_diag: out.d_diag,
             k_fallback: out.fallback,
         };
+        laps.lap(CyclePhase::Shape);
         command
     }
 
@@ -489,6 +501,7 @@ struct LawContext<'a> {
     law: &'a mut dyn crate::laws::ControlLaw,
     fallbacks: &'a mut msgs::summary::Fallbacks,
     input_solve: &'a mut InputSolve,
+    laps: &'a mut Laps,
 }
 
 /// RPEM + the law (docs/design/reference.md §4.3): the direct model updated on
@@ -521,6 +534,7 @@ fn rpem_command(
     }
     let s0 = model.predict(s);
     let b1 = model.b1();
+    cx.laps.lap(CyclePhase::Estimator);
     // Equivalent output acceleration the plant needs: ν ≈ (s − ŝ0)/T.
     let nu = (s - s0) / t_c;
     // The fixed D unless this cycle estimated one.
@@ -552,8 +566,11 @@ fn rpem_command(
     // Reaching step of the sliding condition, solved for u(t).
     let target = s - cx.law.robust_term(s, &gain.k, t_c) * t_c;
     let rhs = target - s0;
+    cx.laps.lap(CyclePhase::Law);
+    let command = cx.input_solve.solve(b1, &rhs, g.regularization);
+    cx.laps.lap(CyclePhase::InputSolve);
     LawOutput {
-        command: cx.input_solve.solve(b1, &rhs, g.regularization),
+        command,
         k: gain.k,
         fallback: gain.fallback,
         prediction_error,
@@ -574,6 +591,7 @@ fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: 
     if chol.is_none() {
         cx.fallbacks.h_not_pd += 1;
     }
+    cx.laps.lap(CyclePhase::Estimator);
     // f̂: output acceleration with zero input.
     let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(|| c.zeros_like());
     let f_hat = jdq + &j * qdd_free;
@@ -581,13 +599,16 @@ fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: 
     let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &x.eta);
     let w = cx.law.robust_term(&x.s, &gain.k, cx.period_s);
     let a_cmd = cx.law.output_acceleration(g, &x.des, &x.e, &x.ed, &w);
+    cx.laps.lap(CyclePhase::Law);
     let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(|| {
         cx.fallbacks.j_singular += 1;
         c.zeros_like()
     });
     let q_gen = &h * qdd + c;
+    let command = actuators_from_generalized(&qp, &q_gen);
+    cx.laps.lap(CyclePhase::InputSolve);
     LawOutput {
-        command: actuators_from_generalized(&qp, &q_gen),
+        command,
         k: gain.k,
         fallback: gain.fallback,
         prediction_error: c.zeros_like(),

@@ -105,9 +105,13 @@ message!(
 message!(
     Telemetry,
     Topic::Telemetry,
-    "sffr.Telemetry.v7",
+    "sffr.Telemetry.v8",
     Telemetry,
-    Telemetry::zeroed(Dims::CAPACITY),
+    {
+        let mut t = Telemetry::zeroed(Dims::CAPACITY);
+        t.loop_stats.phases = msgs::Bounded::full();
+        t
+    },
     Telemetry::has_shape
 );
 message!(Event, Topic::Events, "sffr.Event.v4", Event, Event::default(), |_: &Event| true);

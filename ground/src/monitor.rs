@@ -280,7 +280,7 @@ pub fn status_line(st: &MonitorState) -> String {
             let emax = t.outputs.iter().zip(&t.desired).map(|(y, d)| (y - d).abs()).fold(0.0, f64::max);
             let note = st.mismatch_text().map(|m| format!("{m} | ")).unwrap_or_default();
             format!(
-                "ground: {note}t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee={} cycles={} misses={} wake p99={} µs compute p99={} µs law p99={} µs sensor age p99={} µs sensor→command p50/p99/max={} µs frames={} rejected={} gaps={} restarts={} telemetry={} decode_errors={}",
+                "ground: {note}t={:7.2} s {} {} {}/{} energy={:.4} J CIF={} |e|max={:.2e} ee={} cycles={} misses={} wake p99={} µs compute p99={} µs law p99={} µs worst phase={} sensor age p99={} µs sensor→command p50/p99/max={} µs frames={} rejected={} gaps={} restarts={} telemetry={} decode_errors={}",
                 t.header.sim_time_s,
                 Phase::name_of(t.phase),
                 if t.safe != 0 { "SAFE" } else { "NOMINAL" },
@@ -295,6 +295,7 @@ pub fn status_line(st: &MonitorState) -> String {
                 quantiles_text(&l.wakeup_us, &[l.wakeup_us.p99], 0),
                 quantiles_text(&l.compute_us, &[l.compute_us.p99], 1),
                 quantiles_text(&l.law_us, &[l.law_us.p99], 1),
+                runtime::stats::worst_phase_text(l),
                 quantiles_text(&l.sensor_age_us, &[l.sensor_age_us.p99], 0),
                 quantiles_text(&s2c, &[s2c.p50, s2c.p99, s2c.max], 0),
                 t.sensor_frames,
@@ -323,7 +324,7 @@ pub fn render(f: &mut Frame, st: &MonitorState) {
     render_outputs(f, mid[0], st);
     let right = Layout::default()
         .direction(Direction::Vertical)
-        .constraints([Constraint::Length(6), Constraint::Length(8), Constraint::Min(5)])
+        .constraints([Constraint::Length(6), Constraint::Length(10), Constraint::Min(5)])
         .split(mid[1]);
     render_selected(f, right[0], st);
     render_loop(f, right[1], st);
@@ -453,6 +454,13 @@ fn render_loop(f: &mut Frame, area: Rect, st: &MonitorState) {
                     quantiles_text(&l.compute_us, &[l.compute_us.p99], 1),
                     quantiles_text(&l.law_us, &[l.law_us.p50], 1)
                 )),
+                Line::from(format!(
+                    "response p99 {} µs  max {} µs at cycle {}",
+                    quantiles_text(&l.response_us, &[l.response_us.p99], 0),
+                    quantiles_text(&l.response_us, &[l.response_us.max], 0),
+                    l.response_worst.cycle
+                )),
+                Line::from(format!("worst phase {}", runtime::stats::worst_phase_text(l))),
                 Line::from(format!(
                     "frame wait p99 {} µs  sensor age p99 {} µs",
                     quantiles_text(&l.frame_wait_us, &[l.frame_wait_us.p99], 0),

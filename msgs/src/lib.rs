@@ -6,6 +6,7 @@
 //!   its loader with `--set key=value` overrides.
 //! * [`measurement`]: the sensor readings the flight side receives.
 //! * [`messages`]: the on-board messages and service names.
+//! * [`timing`]: a loop's timing figures (deadlines, phases, high-water marks).
 //! * [`mission_info`]: what the truth side tells the ground of the running
 //!   mission (its hash, nominal energy, output names).
 //! * [`summary`]: the figures of merit, flight half and truth half.
@@ -17,14 +18,8 @@
 #[macro_use]
 mod wire_enum;
 
-/// The size the flight stack flies today (sffr14: a base and 8 joints;
-/// `reference::robot` refuses another). The messages do not depend on it:
-/// their arrays are [`Bounded`] to the capacities below, each with its
-/// robot's length (docs/design/robot.md §2).
-///
-/// Outputs and actuators: the base (force 3, moment 3, base axes) then one
-/// per joint, `dof = N_BASE + joints` ([`Dims`]).
-/// The base's share of the outputs and actuators (3 force, 3 moment).
+/// The base's share of the outputs and actuators (3 force, 3 moment):
+/// `dof = N_BASE + joints` ([`Dims`]).
 pub const N_BASE: usize = 6;
 
 /// Capacity of a message's per-DOF arrays (outputs, actuators): a robot of
@@ -84,6 +79,7 @@ pub mod messages;
 pub mod mission_info;
 pub mod summary;
 pub mod telecommand;
+pub mod timing;
 
 pub use bounded::Bounded;
 pub use measurement::Measurement;

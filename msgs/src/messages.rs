@@ -11,8 +11,10 @@ use crate::{Bounded, Dims, EE_MAX, N_MAX};
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
+pub use crate::timing::{LoopStats, Percentiles};
+
 /// Version of every message layout below; bump on any change.
-pub const SCHEMA_VERSION: u32 = 4;
+pub const SCHEMA_VERSION: u32 = 5;
 
 /// The robot a message is about (docs/design/robot.md §2): its sizes (the
 /// lengths of the message's arrays) and a CRC-32 of what gives its arrays
@@ -113,62 +115,10 @@ pub struct ActuatorCommand {
     pub sensor_sequence: u64,
 }
 
-/// Loop statistics of a fixed-rate loop (µs), like `cyclictest`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-pub struct LoopStats {
-    pub cycles: u64,
-    /// Periods whose deadline passed without their cycle completing
-    /// (skipped periods included).
-    pub deadline_misses: u64,
-    /// Of the misses, the periods slept through because a cycle overran
-    /// (timer overruns): no cycle ran for them.
-    pub skipped_cycles: u64,
-    /// Wake-up latency: actual start − planned start of the earliest
-    /// period not yet served.
-    pub wakeup_us: Percentiles,
-    /// After the wake-up, the wait for the period's sensor frame (a
-    /// phase-locked realtime loop, `runtime.frame_lead_us`; ~0 otherwise).
-    pub frame_wait_us: Percentiles,
-    /// Compute time of the cycle (the frame wait not included).
-    pub compute_us: Percentiles,
-    /// Of the compute time, the control law's step alone (estimator and
-    /// law; not the link, SAFE logic, command or telemetry). All zero
-    /// until a law step has run.
-    pub law_us: Percentiles,
-    /// Age of the sensor frame used at the cycle start: from its stamp
-    /// (`Header.sender_mono_ns`, the plant's or the rig's publish time).
-    pub sensor_age_us: Percentiles,
-    /// From the frame's stamp to the end of the cycle that sent the
-    /// command answering it (the flight's view of sensor → command).
-    pub sensor_to_command_us: Percentiles,
-    /// Times SAFE mode was entered.
-    pub safe_entries: u64,
-}
-
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-pub struct Percentiles {
-    pub p50: f64,
-    pub p99: f64,
-    pub p999: f64,
-    pub max: f64,
-    /// How many values the quantiles are of; 0: not measured (the
-    /// quantiles are then 0 and mean nothing).
-    #[serde(default)]
-    pub samples: u64,
-}
-
-impl Percentiles {
-    pub fn measured(&self) -> bool {
-        self.samples > 0
-    }
-}
-
 /// Flight telemetry (decimated).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, Serialize, Deserialize)]
-#[type_name("sffr.Telemetry.v7")]
+#[type_name("sffr.Telemetry.v8")]
 pub struct Telemetry {
     pub header: Header,
     pub outputs: Bounded<f64, N_MAX>,

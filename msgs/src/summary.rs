@@ -295,6 +295,11 @@ pub struct PlantReport {
     pub zero_command_s: f64,
     #[serde(default)]
     pub command_timeouts: u64,
+    /// Loop statistics of the plant's own clock (a realtime plant; absent
+    /// in lockstep and in one process): its steps, their phases and
+    /// deadlines at the plant's rate.
+    #[serde(rename = "loop", default, skip_serializing_if = "Option::is_none")]
+    pub r#loop: Option<crate::messages::LoopStats>,
 }
 
 /// The real-time setup in effect in one process: what the host granted,
@@ -414,6 +419,9 @@ pub struct Summary {
     /// See [`FlightReport::checkpoint`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub checkpoint: Option<CheckpointStats>,
+    /// See [`PlantReport::loop`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plant_loop: Option<crate::messages::LoopStats>,
 }
 
 impl Summary {
@@ -479,6 +487,7 @@ impl Summary {
             realtime_setup: (f.realtime_setup.is_some() || p.realtime_setup.is_some())
                 .then_some(RealtimeSetups { flight: f.realtime_setup, plant: p.realtime_setup }),
             checkpoint: f.checkpoint,
+            plant_loop: p.r#loop,
             zero_command_s: p.zero_command_s,
             command_timeouts: p.command_timeouts,
             supervision: (!f.restarts.is_empty() || f.cold_start.is_some()).then(|| Supervision {

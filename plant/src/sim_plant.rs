@@ -57,6 +57,7 @@ pub fn base_report(cfg: &LaunchConfig, setup: &Setup) -> PlantReport {
         realtime_setup: None,
         zero_command_s: 0.0,
         command_timeouts: 0,
+        r#loop: None,
     }
 }
 

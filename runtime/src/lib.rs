@@ -7,6 +7,7 @@
 //!   the phase lock to a sender's frames, signals.
 //! * [`realtime`]: a process's real-time setup (SCHED_FIFO, mlockall,
 //!   affinity, the CPU idle-latency request), held for its lifetime.
+//! * [`laps`]: a cycle's phases timed back to back.
 //! * [`stats`]: rate-group accounting (deadline misses, skipped periods,
 //!   HDR histograms) and the one percentile function of the tree.
 //! * [`logging`]: `tracing` to stderr (non-blocking), `RUST_LOG`, JSON.
@@ -20,6 +21,7 @@ pub mod cli;
 pub mod clock;
 pub mod error;
 pub mod exit;
+pub mod laps;
 pub mod logging;
 pub mod realtime;
 pub mod stats;

@@ -1,9 +1,13 @@
-//! Rate-group loop accounting: deadline misses, skipped cycles, and
-//! wake-up latency, compute time and sensor age in HDR histograms.
+//! Rate-group loop accounting: deadline misses, skipped cycles; release
+//! jitter (wake-up latency), execution, response time, each phase of the
+//! cycle and sensor age in HDR histograms, each timed quantity with its
+//! high-water mark's cycle (docs/design/timing.md).
 
 use crate::clock::Tick;
+use crate::laps::Laps;
 use hdrhistogram::Histogram;
 use msgs::messages::{LoopStats, Percentiles};
+use msgs::timing::{CyclePhase, PhaseTiming, Worst, PHASES, PHASES_MAX};
 
 pub struct LoopCounters {
     pub cycles: u64,
@@ -11,26 +15,66 @@ pub struct LoopCounters {
     pub deadline_misses: u64,
     /// Of those, the periods slept through (no cycle ran for them).
     pub skipped_cycles: u64,
-    wakeup: Histogram<u64>,
+    wakeup: Timed,
     frame_wait: Histogram<u64>,
-    compute: Histogram<u64>,
+    compute: Timed,
+    response: Timed,
     law: Histogram<u64>,
     sensor_age: Histogram<u64>,
     sensor_to_command: Histogram<u64>,
+    /// Per phase code, its timing if the loop times it (allocated at
+    /// start, [`LoopCounters::with_phases`]).
+    phases: [Option<Timed>; PHASES],
 }
 
 /// When one realtime cycle woke, started its work (after waiting for its
-/// frame, if it waits) and finished (its command sent), CLOCK_MONOTONIC ns.
+/// frame, if it waits) and finished (its command sent), CLOCK_MONOTONIC ns;
+/// how long it executed (its phases' sum: the frame wait left out), and
+/// which cycle it was.
 #[derive(Clone, Copy, Debug)]
 pub struct CycleTimes {
     pub woke_ns: u64,
     pub start_ns: u64,
     pub done_ns: u64,
+    pub execution_ns: u64,
+    pub at: Worst,
+}
+
+impl CycleTimes {
+    /// A cycle that did not wait for its frame: it executed from start to done.
+    pub fn unwaited(woke_ns: u64, start_ns: u64, done_ns: u64, at: Worst) -> Self {
+        Self { woke_ns, start_ns, done_ns, execution_ns: done_ns.saturating_sub(start_ns), at }
+    }
 }
 
 fn hist() -> Histogram<u64> {
     // 1 ns .. 100 s at 3 significant digits; allocated once, before the loop.
     Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("static histogram bounds are valid")
+}
+
+/// A timed quantity: its distribution and its high-water mark's cycle.
+struct Timed {
+    h: Histogram<u64>,
+    worst_ns: u64,
+    worst: Worst,
+}
+
+impl Timed {
+    fn new(h: Histogram<u64>) -> Self {
+        Self { h, worst_ns: 0, worst: Worst::default() }
+    }
+
+    fn record(&mut self, ns: u64, at: Worst) {
+        let ns = ns.max(1);
+        self.h.saturating_record(ns);
+        if ns > self.worst_ns {
+            (self.worst_ns, self.worst) = (ns, at);
+        }
+    }
+
+    fn figures(&self) -> (Percentiles, Worst) {
+        (pct(&self.h), self.worst)
+    }
 }
 
 fn pct(h: &Histogram<u64>) -> Percentiles {
@@ -53,24 +97,39 @@ impl Default for LoopCounters {
             cycles: 0,
             deadline_misses: 0,
             skipped_cycles: 0,
-            wakeup: hist(),
+            wakeup: Timed::new(hist()),
             frame_wait: hist(),
-            compute: hist(),
+            compute: Timed::new(hist()),
+            response: Timed::new(hist()),
             law: hist(),
             sensor_age: hist(),
             sensor_to_command: hist(),
+            phases: std::array::from_fn(|_| None),
         }
     }
 }
 
 impl LoopCounters {
+    /// Counters that also time `phases` (at most [`PHASES_MAX`]).
+    pub fn with_phases(phases: &[CyclePhase]) -> Self {
+        let mut c = Self::default();
+        for p in phases.iter().take(PHASES_MAX) {
+            // 1 ns .. 10 s at 2 significant digits: a phase's quantiles to
+            // 1 %, cheap to read at the telemetry's rate; its worst exact.
+            let h = Histogram::new_with_bounds(1, 10_000_000_000, 2).expect("static histogram bounds are valid");
+            c.phases[p.code() as usize] = Some(Timed::new(h));
+        }
+        c
+    }
+
     /// One cycle started by `tick` (times in ns; `period_ns` = the tick's).
     /// Every period whose deadline passed without its cycle completing is a
     /// miss: the periods the loop slept through (also counted as skipped,
     /// F Prime's rate-group cycle slips) and this cycle if it finished after
     /// its period's end. Wake-up latency runs from the earliest unserved
-    /// period start. `frame_stamp_ns`: the stamp of the frame the cycle
-    /// flew on (its age at the start, and to the command at the end).
+    /// period start, and so does the response time (to `done`).
+    /// `frame_stamp_ns`: the stamp of the frame the cycle flew on (its age
+    /// at the start, and to the command at the end).
     pub fn record(&mut self, tick: &Tick, period_ns: u64, t: CycleTimes, frame_stamp_ns: Option<u64>) {
         self.cycles += 1;
         self.skipped_cycles += tick.skipped();
@@ -78,19 +137,30 @@ impl LoopCounters {
         if t.done_ns > tick.planned_ns + period_ns {
             self.deadline_misses += 1;
         }
-        let _ = self.wakeup.record(t.woke_ns.saturating_sub(tick.earliest_ns).max(1));
-        let _ = self.frame_wait.record(t.start_ns.saturating_sub(t.woke_ns).max(1));
-        let _ = self.compute.record(t.done_ns.saturating_sub(t.start_ns).max(1));
+        self.wakeup.record(t.woke_ns.saturating_sub(tick.earliest_ns), t.at);
+        // All of woke → done that was not execution: the wait for the frame.
+        let _ = self.frame_wait.record(t.done_ns.saturating_sub(t.woke_ns).saturating_sub(t.execution_ns).max(1));
+        self.compute.record(t.execution_ns, t.at);
+        self.response.record(t.done_ns.saturating_sub(tick.earliest_ns), t.at);
         if let Some(at) = frame_stamp_ns {
             let _ = self.sensor_age.record(t.start_ns.saturating_sub(at).max(1));
             let _ = self.sensor_to_command.record(t.done_ns.saturating_sub(at).max(1));
         }
     }
 
-    /// Compute time only (lockstep: no deadlines).
-    pub fn record_compute(&mut self, ns: u64) {
+    /// Execution time only (lockstep: no deadlines).
+    pub fn record_compute(&mut self, ns: u64, at: Worst) {
         self.cycles += 1;
-        let _ = self.compute.record(ns.max(1));
+        self.compute.record(ns, at);
+    }
+
+    /// The phases of the cycle at `at` (those this loop times).
+    pub fn record_phases(&mut self, laps: &Laps, at: Worst) {
+        for (p, ns) in laps.phases() {
+            if let Some(t) = &mut self.phases[p.code() as usize] {
+                t.record(ns, at);
+            }
+        }
     }
 
     /// The control law's step within this cycle's compute (ns; None: no
@@ -102,18 +172,40 @@ impl LoopCounters {
     }
 
     pub fn snapshot(&self) -> LoopStats {
+        let (wakeup_us, wakeup_worst) = self.wakeup.figures();
+        let (compute_us, compute_worst) = self.compute.figures();
+        let (response_us, response_worst) = self.response.figures();
         LoopStats {
             cycles: self.cycles,
             deadline_misses: self.deadline_misses,
             skipped_cycles: self.skipped_cycles,
-            wakeup_us: pct(&self.wakeup),
+            wakeup_us,
+            wakeup_worst,
             frame_wait_us: pct(&self.frame_wait),
-            compute_us: pct(&self.compute),
+            compute_us,
+            compute_worst,
+            response_us,
+            response_worst,
             law_us: pct(&self.law),
             sensor_age_us: pct(&self.sensor_age),
             sensor_to_command_us: pct(&self.sensor_to_command),
             safe_entries: 0,
+            phases: self.phase_table(),
         }
+    }
+
+    /// The phases that ran at least once, in code order.
+    fn phase_table(&self) -> msgs::Bounded<PhaseTiming, PHASES_MAX> {
+        let mut table = [PhaseTiming::default(); PHASES_MAX];
+        let mut n = 0;
+        let timed = self.phases.iter().enumerate().filter_map(|(i, t)| Some((i, t.as_ref()?)));
+        // with_phases keeps at most PHASES_MAX: the table always holds them.
+        for ((code, t), slot) in timed.filter(|(_, t)| !t.h.is_empty()).zip(&mut table) {
+            let (us, worst) = t.figures();
+            *slot = PhaseTiming { phase: code as u32, us, worst };
+            n += 1;
+        }
+        msgs::Bounded::from_slice(&table[..n]).expect("at most PHASES_MAX phases")
     }
 }
 
@@ -183,6 +275,16 @@ pub fn quantiles_text(p: &Percentiles, values: &[f64], digits: usize) -> String 
     values.iter().map(|v| format!("{v:.digits$}")).collect::<Vec<_>>().join("/")
 }
 
+/// The phase whose high-water mark is the highest, and that mark as
+/// "estimator 5012 µs at cycle 1000 (t = 2.00 s)"; "—" when no phase was timed.
+pub fn worst_phase_text(l: &LoopStats) -> String {
+    let worst = l.phases.iter().max_by(|a, b| a.us.max.total_cmp(&b.us.max));
+    match worst {
+        Some(p) => format!("{} {:.0} µs at cycle {} (t = {:.2} s)", p.name(), p.us.max, p.worst.cycle, p.worst.time_s),
+        None => "—".into(),
+    }
+}
+
 /// One line of loop figures for the terminal ("—" where nothing was
 /// measured: a lockstep loop has no wake-up, for one).
 pub fn loop_line(l: &LoopStats) -> String {
@@ -220,7 +322,7 @@ mod tests {
     const T: u64 = 1_000_000;
 
     fn times(woke_ns: u64, done_ns: u64) -> CycleTimes {
-        CycleTimes { woke_ns, start_ns: woke_ns, done_ns }
+        CycleTimes::unwaited(woke_ns, woke_ns, done_ns, Worst::default())
     }
 
     /// A cycle that waits for its frame: the wait is not compute, the age
@@ -229,7 +331,7 @@ mod tests {
     fn the_frame_wait_is_apart_from_compute_and_ages_run_from_the_stamp() {
         let mut c = LoopCounters::default();
         let tick = Tick { planned_ns: 10 * T, earliest_ns: 10 * T, periods: 1 };
-        let t = CycleTimes { woke_ns: 10 * T + 10_000, start_ns: 10 * T + 310_000, done_ns: 10 * T + 360_000 };
+        let t = CycleTimes::unwaited(10 * T + 10_000, 10 * T + 310_000, 10 * T + 360_000, Worst::default());
         c.record(&tick, T, t, Some(10 * T + 290_000));
         let s = c.snapshot();
         let near = |a: f64, b: f64| (a - b).abs() < 0.5;
@@ -274,5 +376,54 @@ mod tests {
         assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (1, 3, 3));
         let s = c.snapshot();
         assert!((s.wakeup_us.max - 3_020.0).abs() < 5.0, "{:?}", s.wakeup_us);
+    }
+
+    #[test]
+    fn the_worst_phase_is_named_with_its_cycle() {
+        let mut l = LoopStats::default();
+        assert_eq!(worst_phase_text(&l), "—");
+        let p = |phase: CyclePhase, max: f64, cycle: u64| PhaseTiming {
+            phase: phase.code(),
+            us: Percentiles { max, samples: 9, ..Default::default() },
+            worst: Worst { cycle, time_s: cycle as f64 * 2e-3 },
+        };
+        l.phases =
+            msgs::Bounded::from_slice(&[p(CyclePhase::Receive, 40.0, 7), p(CyclePhase::Law, 5012.0, 1000)]).unwrap();
+        assert_eq!(worst_phase_text(&l), "law 5012 µs at cycle 1000 (t = 2.00 s)");
+    }
+
+    /// Each timed quantity keeps the cycle of its worst; a phase the loop
+    /// does not time is not in its table.
+    #[test]
+    fn high_water_marks_name_their_cycle() {
+        let mut c = LoopCounters::with_phases(&[CyclePhase::Receive, CyclePhase::Estimator]);
+        for k in 0..5u64 {
+            let at = Worst { cycle: k, time_s: k as f64 * 1e-3 };
+            let tick = Tick { planned_ns: (10 + k) * T, earliest_ns: (10 + k) * T, periods: 1 };
+            let slow = if k == 3 { 400_000 } else { 0 };
+            c.record(
+                &tick,
+                T,
+                CycleTimes::unwaited((10 + k) * T, (10 + k) * T, (10 + k) * T + 50_000 + slow, at),
+                None,
+            );
+            let mut laps = Laps::new(true);
+            laps.begin();
+            if k == 2 {
+                laps.stall_once(CyclePhase::Estimator, 300_000);
+            }
+            for p in [CyclePhase::Receive, CyclePhase::Estimator, CyclePhase::Law] {
+                laps.lap(p);
+            }
+            c.record_phases(&laps, at);
+        }
+        let s = c.snapshot();
+        assert_eq!((s.compute_worst.cycle, s.response_worst.cycle), (3, 3), "{s:?}");
+        assert!((s.response_us.max - 450.0).abs() < 1.0, "{:?}", s.response_us);
+        let names: Vec<_> = s.phases.iter().map(|p| p.name()).collect();
+        assert_eq!(names, ["receive", "estimator"]);
+        let e = s.phase(CyclePhase::Estimator).unwrap();
+        assert_eq!((e.worst.cycle, e.worst.time_s, e.us.samples), (2, 2e-3, 5), "{e:?}");
+        assert!(e.us.max >= 300.0, "{e:?}");
     }
 }

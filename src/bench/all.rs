@@ -197,6 +197,9 @@ pub struct ControlStep {
     /// The warm-restart checkpoint's cost beside the cycle it records.
     #[serde(default)]
     pub checkpoint: Option<super::checkpoint::CheckpointCost>,
+    /// What timing the cycle's phases costs beside the step.
+    #[serde(default)]
+    pub phase_timing: Option<super::phase_cost::PhaseTimingCost>,
 }
 
 /// The control kernel: as much arithmetic as our unpaced step (4 ABA
@@ -306,8 +309,10 @@ pub fn control_step(cfg: &LaunchConfig, dir: &Path, cycles: usize) -> Result<Con
     let kernel = kernel_mode(cycles, std::time::Duration::ZERO);
     let paced_kernel = kernel_mode(paced_cycles, period);
     let checkpoint = super::checkpoint::cost(cfg, dir, cycles)?;
+    let phase_timing = super::phase_cost::cost(cfg, dir, cycles)?;
     Ok(ControlStep {
         checkpoint: Some(checkpoint),
+        phase_timing: Some(phase_timing),
         kernel: Some(kernel),
         paced_kernel: Some(paced_kernel),
         kernel_paced_over_unpaced_p50: Some(paced_kernel.p50_us / kernel.p50_us),
@@ -532,6 +537,10 @@ pub fn targets(r: &Report) -> Vec<Target> {
             let v = c.checkpoint.as_ref().map_or(f64::NAN, |k| k.mean_per_cycle_us / c.rpem_rsmc.p50_us);
             ratio("checkpoint write per cycle (mean) / control step p50", "≤ 0.05×", v, v <= 0.05)
         },
+        {
+            let v = c.phase_timing.as_ref().map_or(f64::NAN, |p| p.direct_us / c.rpem_rsmc.p50_us);
+            ratio("timing the cycle's phases (per cycle) / control step p50", "≤ 0.02×", v, v <= 0.02)
+        },
         ratio("Zenoh p99 / iceoryx2 p99", "≥ 10×", zen / ice.p99_us, zen / ice.p99_us >= 10.0),
         ratio("loop misses, ours / bare loop (+1 each)", "≤ 2×", l.misses_over_floor(), l.misses_over_floor() <= 2.0),
         ratio(
@@ -635,6 +644,14 @@ pub fn markdown(r: &Report) -> String {
             k.p50_us, k.p99_us
         );
         let _ = writeln!(m, "| control step | the control, asleep one period before each run | {:.1} µs | {:.1} µs | paced / unpaced = {kr:.2}× (ours {:.2}×); asleep adds {:.1} µs (ours {:.1} µs) |", pk.p50_us, pk.p99_us, c.paced_over_unpaced_p50, pk.p50_us - k.p50_us, c.paced_rpem_rsmc.p50_us - c.rpem_rsmc.p50_us);
+    }
+    if let Some(p) = &c.phase_timing {
+        let _ = writeln!(
+            m,
+            "| control step | the flight's cycle, untimed / each of its {} phases timed | {:.1} / {:.1} µs | {:.1} / {:.1} µs | the timing alone {:.2} µs a cycle = {:.1} % of the step; p50 difference {:+.2} µs |",
+            p.phases, p.untimed_cycle.p50_us, p.timed_cycle.p50_us, p.untimed_cycle.p99_us, p.timed_cycle.p99_us,
+            p.direct_us, 100.0 * p.direct_us / c.rpem_rsmc.p50_us, p.added_p50_us
+        );
     }
     for (x, (_, ratio)) in r.ipc.results.iter().zip(&r.ipc.p99_over_iceoryx2) {
         let _ = writeln!(

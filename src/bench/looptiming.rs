@@ -90,12 +90,13 @@ fn timed(cfg: &LaunchConfig, rate_hz: f64, seconds: f64, work: Work, spin_us: u3
     let mut ticker =
         Ticker::new(period_ns).and_then(|t| t.with_spin(spin_us as u64 * 1_000)).map_err(|e| e.to_string())?;
     let mut stats = LoopCounters::default();
-    for _ in 0..(seconds * rate_hz).round() as u64 {
+    for cycle in 0..(seconds * rate_hz).round() as u64 {
         let tick = ticker.wait().map_err(|e| e.to_string())?;
         let woke = mono_ns();
         let u = (work == Work::ControlStep).then(|| ls.control());
         let done = mono_ns();
-        let t = runtime::stats::CycleTimes { woke_ns: woke, start_ns: woke, done_ns: done };
+        let at = msgs::timing::Worst { cycle, time_s: cycle as f64 / rate_hz };
+        let t = runtime::stats::CycleTimes::unwaited(woke, woke, done, at);
         stats.record(&tick, period_ns, t, None);
         if let Some(u) = u {
             ls.advance(&u).map_err(|e| e.to_string())?;

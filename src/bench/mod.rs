@@ -5,6 +5,7 @@
 //! * [`checkpoint`]: what the warm-restart checkpoint costs a cycle.
 //! * [`looptiming`]: a loop at a fixed rate, cyclictest-style.
 //! * [`ipc`]: one-way latency between two processes (iceoryx2, Zenoh, UDP).
+//! * [`phase_cost`]: what timing the cycle's phases costs.
 //! * [`robots`]: how the cost grows with the robot, one row a mission file.
 //! * [`restart`]: the flight process killed mid-mission, restarted warm (`sffr bench restart`).
 //! * [`soak`]: one long realtime mission as separate processes.
@@ -13,6 +14,7 @@ pub mod all;
 pub mod checkpoint;
 pub mod ipc;
 pub mod looptiming;
+pub mod phase_cost;
 pub mod restart;
 pub mod robots;
 pub mod soak;

@@ -158,7 +158,8 @@ impl flight::app::FlightPorts for LastCommand {
 
 /// The whole flight cycle as the `flight` binary runs it — the sensor
 /// link taking the frame, validation, the step, telemetry, the command
-/// out — with the step's compute time kept (`timing`).
+/// out — with the step's compute time kept (`timing`), each phase timed
+/// into the loop's histograms, and the loop's statistics in the telemetry.
 #[test]
 fn the_flight_applications_cycle_allocates_nothing_in_steady_state() {
     let cfg = config(&[]);
@@ -168,15 +169,23 @@ fn the_flight_applications_cycle_allocates_nothing_in_steady_state() {
     let mut link = flight::app::Link::for_robot(model.layout.robot);
     let first = link.take(&[plant.frame(&plant.zero())]).unwrap();
     let mut app = flight::app::FlightApp::new(&cfg, model, link, first, true).unwrap();
+    app.time_phases();
+    let mut stats = runtime::LoopCounters::with_phases(flight::app::FLIGHT_PHASES);
     let mut ports = LastCommand::default();
     app.start(&mut ports).unwrap();
     let mut frame = first;
     let mut allocations = 0;
     for k in 0..300 {
         let (out, n) = counted(|| {
+            app.laps().begin();
             // The first cycle flies the frame the application was built from.
             let newest = if k == 0 { Some(frame) } else { app.link.take(std::slice::from_ref(&frame)) };
-            app.cycle(newest, &mut ports, msgs::messages::LoopStats::default)
+            app.laps().lap(msgs::timing::CyclePhase::Receive);
+            let out = app.cycle(newest, &mut ports, || stats.snapshot());
+            let at = msgs::timing::Worst { cycle: k, time_s: app.frame().header.sim_time_s };
+            stats.record_compute(app.laps().execution_ns(), at);
+            stats.record_phases(app.laps(), at);
+            out
         });
         out.unwrap();
         if k >= 50 {
@@ -188,4 +197,5 @@ fn the_flight_applications_cycle_allocates_nothing_in_steady_state() {
     }
     assert!(ports.telemetry > 0, "telemetry went out");
     assert_eq!(allocations, 0, "allocations over 250 steady-state cycles of the flight application");
+    assert_eq!(stats.snapshot().phase(msgs::timing::CyclePhase::Estimator).map(|p| p.us.samples), Some(300));
 }

@@ -425,7 +425,7 @@ fn foxglove_websocket_serves_every_channel_live() {
         [
             ("sensor", "sffr.SensorFrame.v4"),
             ("command", "sffr.ActuatorCommand.v4"),
-            ("telemetry", "sffr.Telemetry.v7"),
+            ("telemetry", "sffr.Telemetry.v8"),
             ("events", "sffr.Event.v4"),
             ("/tf", "foxglove.FrameTransforms"),
             ("/scene", "foxglove.SceneUpdate"),

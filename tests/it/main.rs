@@ -21,4 +21,5 @@ mod rsmc_vs_csmc;
 mod safe_state;
 mod sim_cli;
 mod telecommands;
+mod timing;
 mod warm_restart;

@@ -7,7 +7,6 @@ use flight::app::{FlightApp, Outcome};
 use msgs::config::LaunchConfig;
 use msgs::messages::SensorFrame;
 use runtime::bus::spin_then_wait;
-use runtime::clock::mono_ns;
 use runtime::{LoopCounters, RuntimeError};
 use std::time::{Duration, Instant};
 
@@ -42,9 +41,11 @@ pub fn fly(
     };
     let mut aborted = None;
     for k in k0..cycles {
-        let t0 = mono_ns();
+        app.laps().begin();
         let outcome = io.cycle(app, newest.take(), stats)?;
-        stats.record_compute(mono_ns() - t0);
+        let at = FlightBus::cycle_id(app);
+        stats.record_compute(app.laps().execution_ns(), at);
+        stats.record_phases(app.laps(), at);
         stats.record_law(app.law_step_ns());
         match outcome {
             Outcome::Diverged => {

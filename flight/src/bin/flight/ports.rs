@@ -9,6 +9,7 @@ use flight::checkpoint::Entry;
 use msgs::config::LaunchConfig;
 use msgs::messages::{topic, ActuatorCommand, Event, SensorFrame, Telemetry};
 use msgs::telecommand::{CommandAck, Telecommand};
+use msgs::timing::{CyclePhase, Worst};
 use runtime::bus::{drain, send, Bus, BusError, Listen, Notify, Pub, Sub};
 use runtime::clock::mono_ns;
 
@@ -127,7 +128,8 @@ impl FlightBus {
     }
 
     /// The cycle's inputs journaled, the telecommands judged, one cycle of
-    /// the application, a snapshot when one is due.
+    /// the application, a snapshot when one is due; each phase lapped on
+    /// the application's phase clock.
     pub fn cycle(
         &mut self,
         app: &mut FlightApp,
@@ -135,14 +137,18 @@ impl FlightBus {
         stats: &runtime::LoopCounters,
     ) -> Result<flight::Outcome, BusError> {
         let tcs = self.telecommands.take()?;
+        app.laps().lap(CyclePhase::Telecommands);
         let t0 = mono_ns();
         let entry = Entry { link: app.link, frame: newest, telecommands: tcs };
         let entry_bytes = self.store.as_mut().map_or(0, |s| s.checkpoint().journal(app.cycles_done(), &entry));
         let journal_ns = mono_ns() - t0;
-        self.fault.before_cycle(newest.map_or(app.frame().header.sim_time_s, |f| f.header.sim_time_s));
+        app.laps().lap(CyclePhase::Journal);
+        let t_s = newest.map_or(app.frame().header.sim_time_s, |f| f.header.sim_time_s);
+        self.fault.before_cycle(t_s, app.laps());
         for c in tcs {
             app.telecommand(c, &mut self.ports)?;
         }
+        app.laps().lap(CyclePhase::Telecommands);
         let outcome = app.cycle(newest, &mut self.ports, || stats.snapshot())?;
         if let Some(s) = self.store.as_mut() {
             let t1 = mono_ns();
@@ -151,7 +157,14 @@ impl FlightBus {
             ck.set_last_command_ns(self.ports.last_command_ns);
             let snapshot_ns = mono_ns() - t1;
             s.record(journal_ns + snapshot_ns, entry_bytes, (n > 0).then_some((snapshot_ns, n)));
+            app.laps().lap(CyclePhase::Snapshot);
         }
         Ok(outcome)
+    }
+
+    /// The cycle just run, for its high-water marks: its number (as its
+    /// telemetry's) and its frame's mission time.
+    pub fn cycle_id(app: &FlightApp) -> Worst {
+        Worst { cycle: app.cycles_done().saturating_sub(1), time_s: app.frame().header.sim_time_s }
     }
 }

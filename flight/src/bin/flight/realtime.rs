@@ -9,6 +9,7 @@ use crate::run::Ending;
 use flight::app::{FlightApp, Outcome};
 use msgs::config::LaunchConfig;
 use msgs::messages::SensorFrame;
+use msgs::timing::CyclePhase;
 use runtime::bus::wait_until;
 use runtime::clock::mono_ns;
 use runtime::clock::{PhaseLock, Tick, Ticker};
@@ -126,6 +127,7 @@ pub fn fly(
     while k < cycles {
         let tick = clock.ticker.wait().map_err(runtime::error::io("waiting on the period timer"))?;
         let woke = mono_ns();
+        app.laps().begin();
         // Periods that passed without a cycle are missed (counted by
         // `stats.record`) and count towards the mission's length.
         k += tick.skipped();
@@ -133,11 +135,17 @@ pub fn fly(
             Some(f) => Some(f),
             None => app.link.take(io.sensors.pending()?),
         };
+        app.laps().lap(CyclePhase::Receive);
         let newest = clock.frame(&tick, io, app, pending)?;
+        // A wait for this period's frame is not execution.
+        app.laps().resume();
         let start = mono_ns();
         let outcome = io.cycle(app, newest, stats)?;
-        let times = CycleTimes { woke_ns: woke, start_ns: start, done_ns: mono_ns() };
+        let at = FlightBus::cycle_id(app);
+        let (done_ns, execution_ns) = (mono_ns(), app.laps().execution_ns());
+        let times = CycleTimes { woke_ns: woke, start_ns: start, done_ns, execution_ns, at };
         stats.record(&tick, clock.period_ns, times, Some(app.frame().header.sender_mono_ns));
+        stats.record_phases(app.laps(), at);
         stats.record_law(app.law_step_ns());
         clock
             .follow(&tick, newest, start, k)

@@ -53,7 +53,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool, start: &Start) -> 
     // A plant on its own clock sent frames meanwhile: the first cycle flies
     // on the newest (the estimator reads no setup time as one period).
     let first = app.link.take_after_restart(io.sensors.pending()?).or(first);
-    let mut stats = LoopCounters::default();
+    app.time_phases();
+    let mut stats = LoopCounters::with_phases(flight::app::FLIGHT_PHASES);
     // Held until the report is written: the wake-ups of both modes pay a
     // deep idle state's exit without it.
     let rt = runtime::realtime::hold(&cfg.flight.realtime, Scope::of(cfg.runtime.mode));

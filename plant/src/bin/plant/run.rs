@@ -6,14 +6,16 @@
 use msgs::config::{LaunchConfig, TimingMode};
 use msgs::messages::{robot_mismatch, topic, ActuatorCommand, Mode, SensorFrame, SCHEMA_VERSION};
 use msgs::summary::PlantReport;
+use msgs::timing::{CyclePhase, Worst};
 use msgs::MissionInfo;
 use plant::SimPlant;
 use reference::VecN;
 use runtime::bus::{drain, send, spin_then_wait, Bus, Listen, Pub, Sub};
 use runtime::clock::mono_ns;
 use runtime::clock::Ticker;
-use runtime::stats::AnswerLatency;
-use runtime::RuntimeError;
+use runtime::laps::Laps;
+use runtime::stats::{AnswerLatency, CycleTimes};
+use runtime::{LoopCounters, RuntimeError};
 use std::path::Path;
 use std::time::Duration;
 
@@ -29,17 +31,25 @@ struct PlantSide {
     info_every: u64,
     /// Frame sent → its answering command received.
     latency: AnswerLatency,
+    /// A realtime step's phases.
+    laps: Laps,
 }
+
+/// The phases of a realtime plant step, in the order they run.
+const PLANT_PHASES: &[CyclePhase] =
+    &[CyclePhase::PlantCommands, CyclePhase::Integrate, CyclePhase::Sense, CyclePhase::Publish];
 
 impl PlantSide {
     fn publish(&mut self, applied_mean: &[f64]) -> Result<(), RuntimeError> {
         let frame = self.sim.frame(applied_mean);
+        self.laps.lap(CyclePhase::Sense);
         send(&self.frames, frame)?;
         let _ = self.ready.notify();
         if frame.header.sequence.is_multiple_of(self.info_every) {
             send(&self.mission, self.sim.mission_info())?;
         }
         self.latency.sent(frame.header.sequence, mono_ns());
+        self.laps.lap(CyclePhase::Publish);
         Ok(())
     }
 
@@ -78,8 +88,8 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path) -> Result<PlantReport, RuntimeEr
     let sim = sim.map_err(|e| RuntimeError::Config(e.to_string()))?;
     let (bus, commands, command_ready, frames, ready, mission) = opened?;
     let info_every = (1.0 / cfg.control_period()).round().max(1.0) as u64;
-    let latency = AnswerLatency::default();
-    let mut p = PlantSide { sim, commands, command_ready, frames, ready, mission, info_every, latency };
+    let (latency, laps) = (AnswerLatency::default(), Laps::new(cfg.runtime.mode == TimingMode::Realtime));
+    let mut p = PlantSide { sim, commands, command_ready, frames, ready, mission, info_every, latency, laps };
     tracing::info!(instance = %cfg.mission.instance, mode = ?cfg.runtime.mode, "plant up; first frame published");
     // Held until the report is made: both modes wake on the flight's events or the clock.
     let rt = runtime::realtime::hold(&cfg.plant.realtime, runtime::realtime::Scope::of(cfg.runtime.mode));
@@ -156,20 +166,27 @@ fn realtime(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
     // Without a flight process the plant still stops eventually.
     let give_up_s = cfg.mission.duration() + 30.0;
     let mut overruns = 0u64;
+    let mut stats = LoopCounters::with_phases(PLANT_PHASES);
+    let period_ns = ticker.period_ns;
+    let report = |p: &PlantSide, stats: &LoopCounters| PlantReport { r#loop: Some(stats.snapshot()), ..p.report() };
+    let mut step = 0u64;
     loop {
         let tick = ticker.wait().map_err(runtime::error::io("waiting on the period timer"))?;
+        let woke = mono_ns();
+        p.laps.begin();
         if bus.terminated() {
-            return Ok(p.report());
+            return Ok(report(p, &stats));
         }
         let mut newest = None;
         drain(&p.commands, |c| newest = Some(c))?;
         if let Some(c) = newest {
             p.answered(&c, cfg)?;
             if c.mode == Mode::End.code() {
-                return Ok(p.report());
+                return Ok(report(p, &stats));
             }
             p.sim.hold(&c);
         }
+        p.laps.lap(CyclePhase::PlantCommands);
         // A late wake-up (the timer counted more than one period)
         // catches up: one step per period elapsed, so the truth's
         // time stays the wall clock's and the frames keep their
@@ -180,13 +197,21 @@ fn realtime(cfg: &LaunchConfig, bus: &Bus, p: &mut PlantSide) -> Result<PlantRep
                 tracing::warn!(overrun_periods = overruns, "plant woke late; steps caught up");
             }
         }
+        let at = Worst { cycle: step, time_s: p.sim.truth.time_s };
         for _ in 0..tick.periods {
             let u = p.sim.held();
             let a = p.sim.step(&u).map_err(dynamics)?;
-            if let Some(applied_mean) = mean.add(a.as_slice()) {
+            let applied_mean = mean.add(a.as_slice());
+            p.laps.lap(CyclePhase::Integrate);
+            if let Some(applied_mean) = applied_mean {
                 p.publish(&applied_mean)?;
             }
         }
+        let (done, execution) = (mono_ns(), p.laps.execution_ns());
+        let times = CycleTimes { woke_ns: woke, start_ns: woke, done_ns: done, execution_ns: execution, at };
+        stats.record(&tick, period_ns, times, None);
+        stats.record_phases(&p.laps, at);
+        step += tick.periods;
         if p.sim.truth.time_s > give_up_s {
             return Err(RuntimeError::Protocol(format!("no END from flight {give_up_s:.0} s into the mission")));
         }
