@@ -29,6 +29,7 @@ pub enum Kind {
     Pareto,
     Bench,
     Restart,
+    Soak,
 }
 
 impl Kind {
@@ -40,6 +41,7 @@ impl Kind {
             Kind::Pareto => (&["pareto"], "pareto.json"),
             Kind::Bench => (&["bench", "all"], "bench.json"),
             Kind::Restart => (&["bench", "restart"], "restart.json"),
+            Kind::Soak => (&["bench", "soak"], "soak.json"),
         }
     }
 }
@@ -56,7 +58,7 @@ pub struct Experiment {
 }
 
 /// The experiments the docs quote, in the order `run` runs them.
-pub const EXPERIMENTS: [Experiment; 7] = [
+pub const EXPERIMENTS: [Experiment; 8] = [
     Experiment {
         name: "default-mission",
         title: "RSMC and CSMC on the default mission (flight-grade sensors)",
@@ -93,6 +95,12 @@ pub const EXPERIMENTS: [Experiment; 7] = [
         title: "The flight process killed mid-mission and restarted warm (sffr bench restart)",
         kind: Kind::Restart,
         args: &[],
+    },
+    Experiment {
+        name: "soak",
+        title: "Soak: realtime, three processes, then through the HIL bridge to the rig emulator (sffr bench soak)",
+        kind: Kind::Soak,
+        args: &["--minutes", "30", "--floor-seconds", "30"],
     },
 ];
 
@@ -196,6 +204,7 @@ pub enum Data {
     Pareto(Box<Pareto>),
     Bench(Box<Report>),
     Restart(Box<crate::bench::restart::RestartReport>),
+    Soak(Box<crate::bench::soak::SoakReport>),
 }
 
 fn read<T: serde::de::DeserializeOwned>(p: &Path) -> Result<T, String> {
@@ -214,6 +223,7 @@ pub fn load(root: &Path, e: &Experiment) -> Result<(Provenance, Data), String> {
         Kind::Pareto => Data::Pareto(Box::new(read(&file)?)),
         Kind::Bench => Data::Bench(Box::new(read(&file)?)),
         Kind::Restart => Data::Restart(Box::new(read(&file)?)),
+        Kind::Soak => Data::Soak(Box::new(read(&file)?)),
     };
     Ok((p, d))
 }
@@ -235,6 +245,7 @@ pub fn page(e: &Experiment, p: &Provenance, d: &Data) -> String {
         Data::Pareto(x) => crate::pareto::markdown(x),
         Data::Bench(r) => crate::bench::all::markdown(r),
         Data::Restart(r) => crate::bench::restart::markdown(r),
+        Data::Soak(r) => crate::bench::soak::markdown(r),
     };
     // The command's own title is replaced by the experiment's.
     let body = body.strip_prefix('#').map(|b| b.split_once('\n').map_or("", |(_, rest)| rest)).unwrap_or(&body);
@@ -255,6 +266,10 @@ fn entries(d: &Data) -> (usize, &'static str) {
         Data::Pareto(x) => (x.cases.len() * x.conditions.len(), "panels (case × condition)"),
         Data::Bench(r) => (r.targets.len(), "targets"),
         Data::Restart(r) => (r.runs.len(), "runs"),
+        Data::Soak(r) => {
+            let phases = r.legs.first().and_then(|l| l.flight_loop).map_or(0, |l| l.phases.len());
+            (3 + phases, "rows of its flight loop (three figures and the phases)")
+        }
     }
 }
 

@@ -419,6 +419,21 @@ pub fn quantile_figure(
     figure(dir, file, title, case, (1400, 700), (1, 1), &[(p, series)])
 }
 
+/// One panel of time series on a linear y axis (a count per minute, for
+/// one), `case` in the caption line under it.
+pub fn series_figure(
+    dir: &Path,
+    file: &str,
+    title: &str,
+    case: &str,
+    (x_label, y_label): (&str, &str),
+    series: Vec<Series>,
+) -> Result<Figure, ReportError> {
+    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io { path: dir.into(), source })?;
+    let p = Panel { x_label, title, y_label, x_range: None, log_y: false };
+    figure(dir, file, title, case, (1400, 600), (1, 1), &[(p, series)])
+}
+
 /// Grid of `n` side-by-side panels: one row up to two, then two columns.
 pub(crate) fn side_by_side(n: usize) -> (usize, usize) {
     if n <= 2 {

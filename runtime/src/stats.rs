@@ -48,8 +48,10 @@ impl CycleTimes {
 }
 
 fn hist() -> Histogram<u64> {
-    // 1 ns .. 100 s at 3 significant digits; allocated once, before the loop.
-    Histogram::new_with_bounds(1, 100_000_000_000, 3).expect("static histogram bounds are valid")
+    // 1 ns .. 100 s at 2 significant digits (1 %), allocated once, before
+    // the loop: 4 k counters, so the telemetry's quantiles of 20 of them
+    // cost microseconds (3 digits: 28 k each, ~130 µs a telemetry cycle).
+    Histogram::new_with_bounds(1, 100_000_000_000, 2).expect("static histogram bounds are valid")
 }
 
 /// A timed quantity: its distribution and its high-water mark's cycle.
@@ -72,8 +74,15 @@ impl Timed {
         }
     }
 
+    /// Its quantiles (to the histogram's 1 %) and its worst, exact.
     fn figures(&self) -> (Percentiles, Worst) {
-        (pct(&self.h), self.worst)
+        let mut p = pct(&self.h);
+        if p.measured() {
+            // A bucket's upper edge may lie past the exact worst: capped, in order.
+            p.max = self.worst_ns as f64 / 1e3;
+            (p.p50, p.p99, p.p999) = (p.p50.min(p.max), p.p99.min(p.max), p.p999.min(p.max));
+        }
+        (p, self.worst)
     }
 }
 
@@ -114,10 +123,7 @@ impl LoopCounters {
     pub fn with_phases(phases: &[CyclePhase]) -> Self {
         let mut c = Self::default();
         for p in phases.iter().take(PHASES_MAX) {
-            // 1 ns .. 10 s at 2 significant digits: a phase's quantiles to
-            // 1 %, cheap to read at the telemetry's rate; its worst exact.
-            let h = Histogram::new_with_bounds(1, 10_000_000_000, 2).expect("static histogram bounds are valid");
-            c.phases[p.code() as usize] = Some(Timed::new(h));
+            c.phases[p.code() as usize] = Some(Timed::new(hist()));
         }
         c
     }
@@ -334,7 +340,8 @@ mod tests {
         let t = CycleTimes::unwaited(10 * T + 10_000, 10 * T + 310_000, 10 * T + 360_000, Worst::default());
         c.record(&tick, T, t, Some(10 * T + 290_000));
         let s = c.snapshot();
-        let near = |a: f64, b: f64| (a - b).abs() < 0.5;
+        // The histograms keep 2 significant digits: 1 %.
+        let near = |a: f64, b: f64| (a - b).abs() <= 0.01 * b;
         assert!(near(s.frame_wait_us.max, 300.0) && near(s.compute_us.max, 50.0), "{s:?}");
         assert!(near(s.sensor_age_us.max, 20.0) && near(s.sensor_to_command_us.max, 70.0), "{s:?}");
     }
@@ -362,7 +369,7 @@ mod tests {
             l.record_ns(ns);
         }
         let p = l.percentiles().unwrap();
-        assert!((p.p50 - 2.0).abs() < 0.01 && (p.max - 1000.0).abs() < 1.0, "{p:?}");
+        assert!((p.p50 - 2.0).abs() < 0.02 && (p.max - 1000.0).abs() < 10.0, "{p:?}");
     }
 
     /// Three periods slept through: three misses (skipped) even though the

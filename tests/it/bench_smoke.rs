@@ -36,9 +36,11 @@ fn bench_all_quick_runs_every_part_and_writes_the_report() {
     assert!(v["ipc"]["results"][0]["samples"].as_u64().unwrap() >= 300);
     // Every target a ratio of the same run; one more where cyclictest ran.
     let n = v["targets"].as_array().unwrap().len();
-    assert_eq!(n, if v["loop"]["cyclictest"].is_null() { 10 } else { 11 });
+    assert_eq!(n, if v["loop"]["cyclictest"].is_null() { 11 } else { 12 });
     let ck = &v["control_step"]["checkpoint"];
     assert!(ck["journal"]["p50_us"].as_f64().unwrap() > 0.0 && ck["snapshot_bytes"].as_u64().unwrap() > 0, "{ck}");
+    let pt = &v["control_step"]["phase_timing"];
+    assert!(pt["direct_us"].as_f64().unwrap() > 0.0 && pt["phases"] == 13, "the timing's own cost: {pt}");
     assert!(v["control_step"]["kernel_paced_over_unpaced_p50"].as_f64().unwrap() > 0.0, "the control kernel is timed");
     for p in ["ours_normal", "ours_realtime", "ours_realtime_spin", "bare_realtime"] {
         assert!(v["loop"][p]["stats"]["cycles"].as_u64().unwrap() > 0, "loop pass {p}");
@@ -51,4 +53,36 @@ fn bench_all_quick_runs_every_part_and_writes_the_report() {
     let text = std::fs::read_to_string(&md).unwrap();
     assert!(text.contains("| IPC one-way") && text.contains("| target |"));
     assert!(text.contains("## How the cost grows with the robot") && text.contains("| arm13 | 13 | 1 |"), "{text}");
+}
+
+/// The soak's short form: both legs (three processes, then HIL through
+/// the rig emulator) a minute each, the floor around each; a smoke test of
+/// the experiment, not a soak (that is docs/results/soak).
+#[test]
+fn the_soaks_short_form_flies_both_legs_and_writes_its_page() {
+    let _c = Cleanup;
+    let dir = out_dir("soak");
+    let out = sffr()
+        .args(["bench", "soak", "--minutes", "1", "--floor-seconds", "2", "--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let r: sffr::bench::soak::SoakReport =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("soak.json")).unwrap()).unwrap();
+    let names: Vec<&str> = r.legs.iter().map(|l| l.name.as_str()).collect();
+    assert_eq!(names, ["three processes", "hil"]);
+    for l in &r.legs {
+        assert!(l.exit_ok && l.panics == 0 && l.success == Some(true), "{}: {l:?}", l.name);
+        let f = l.flight_loop.as_ref().expect("the flight's loop");
+        assert!(f.cycles + f.skipped_cycles >= 14_000, "{}: a minute at 250 Hz: {f:?}", l.name);
+        assert_eq!(f.phases.len(), 13, "{}", l.name);
+        let procs: Vec<&str> = l.memory.iter().map(|m| m.process.as_str()).collect();
+        assert!(procs.contains(&"flight") && procs.contains(&"plant"), "{}: {procs:?}", l.name);
+        assert!(l.floor_before.bare.stats.cycles > 0 && l.floor_after.bare.stats.cycles > 0);
+        assert_eq!(l.misses_per_minute.len(), 1, "{}", l.name);
+    }
+    assert!(r.legs[0].plant_loop.is_some(), "the realtime plant's own loop");
+    assert!(dir.join("misses-per-minute.png").is_file());
+    let page = String::from_utf8_lossy(&out.stdout);
+    assert!(page.contains("| estimator |") && page.contains("## hil (1 min)"), "{page}");
 }

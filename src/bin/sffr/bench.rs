@@ -34,7 +34,10 @@ pub(crate) fn bench(cmd: BenchCmd) -> Result<(), Error> {
         BenchCmd::IpcEcho { transport, instance, port, seconds } => {
             bench::ipc::echo(transport, &instance, port, seconds).map_err(Error::Failed)
         }
-        BenchCmd::Soak { config, minutes, out } => soak(&config, minutes, &out),
+        BenchCmd::Soak { config, minutes, floor_seconds, no_hil, out } => {
+            let plan = sffr::bench::soak::SoakPlan { config, minutes, floor_seconds, out, hil: !no_hil };
+            soak(&plan)
+        }
         BenchCmd::Restart { config, out } => {
             load(&config)?;
             let r = bench::restart::restart(&config.config, &config.overrides(), |p| {
@@ -123,17 +126,24 @@ pub(crate) fn bench_sim(config: &ConfigArgs, runs: usize, out: Option<&Path>) ->
 }
 
 /// `sffr bench soak`.
-pub(crate) fn soak(config: &Path, minutes: f64, out: &Path) -> Result<(), Error> {
-    LaunchConfig::load(config, &[]).map_err(bad)?;
-    if !(minutes >= 0.5) {
-        return Err(bad("--minutes must be at least 0.5"));
+pub(crate) fn soak(plan: &sffr::bench::soak::SoakPlan) -> Result<(), Error> {
+    LaunchConfig::load(&plan.config, &[]).map_err(bad)?;
+    if !(plan.minutes >= 0.5) || !(plan.floor_seconds >= 1.0) {
+        return Err(bad("--minutes must be at least 0.5 and --floor-seconds at least 1"));
     }
-    let r = sffr::bench::soak::run(config, minutes, out).map_err(Error::Failed)?;
+    let r = sffr::bench::soak::run(plan).map_err(Error::Failed)?;
     let text = json(&r)?;
-    print!("{text}");
-    write(out, "soak.json", &text)?;
-    if r.panics > 0 || !r.flight_exit_ok {
-        return Err(Error::Failed(format!("soak failed: {} panics, flight exit ok = {}", r.panics, r.flight_exit_ok)));
+    write(&plan.out, "soak.json", &text)?;
+    sffr::bench::soak::figure(&r, &plan.out).map_err(|e| Error::Failed(e.to_string()))?;
+    print!("{}", sffr::bench::soak::markdown(&r));
+    let failed: Vec<String> = r
+        .legs
+        .iter()
+        .filter(|l| l.panics > 0 || !l.exit_ok)
+        .map(|l| format!("{}: {} panics, exit ok = {}", l.name, l.panics, l.exit_ok))
+        .collect();
+    if !failed.is_empty() {
+        return Err(Error::Failed(format!("soak failed: {}", failed.join("; "))));
     }
     Ok(())
 }

@@ -114,12 +114,22 @@ pub(crate) enum BenchCmd {
         #[arg(long, default_value = "restart.json")]
         out: PathBuf,
     },
-    /// One long realtime mission as separate processes: memory, panics, misses, SAFE entries.
+    /// Long realtime missions as `sffr launch` runs them — three processes, then the plant
+    /// through the HIL bridge to the rig emulator — each between two measurements of the host's
+    /// floor: memory, panics, SAFE entries, misses per minute, each loop's phases.
     Soak {
         #[arg(long, default_value = "launch.toml")]
         config: PathBuf,
-        #[arg(long, default_value_t = 10.0)]
+        /// Minutes of each leg.
+        #[arg(long, default_value_t = 30.0)]
         minutes: f64,
+        /// Seconds of each floor measurement (bare loop, then cyclictest).
+        #[arg(long, default_value_t = 60.0)]
+        floor_seconds: f64,
+        /// The three-process leg only.
+        #[arg(long)]
+        no_hil: bool,
+        /// Where soak.json and its figure go.
         #[arg(long, default_value = "out/soak")]
         out: PathBuf,
     },
