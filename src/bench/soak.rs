@@ -154,7 +154,8 @@ fn memory_of(process: &str, samples: Vec<(f64, u64)>) -> Memory {
 /// One leg: `sffr launch` with `sets` (through the HIL bridge to a rig
 /// emulator started beside it when `hil`) until the mission ends.
 fn leg(plan: &SoakPlan, cfg: &LaunchConfig, name: &str, sets: &[String], hil: bool) -> Result<Leg, String> {
-    let dir = plan.out.join(name.replace(' ', "-"));
+    // The mission's own output (its time series is large) stays out of the report's folder.
+    let dir = std::env::temp_dir().join(format!("sffr-soak-{}", std::process::id())).join(name.replace(' ', "-"));
     let floor_before = floor(cfg, plan.floor_seconds)?;
     let (extra, sets) = match hil {
         true => {
@@ -203,6 +204,7 @@ fn leg(plan: &SoakPlan, cfg: &LaunchConfig, name: &str, sets: &[String], hil: bo
     let summary: Option<msgs::summary::Summary> =
         std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
     let points = w.points.lock().map(|v| v.clone()).unwrap_or_default();
+    let _ = std::fs::remove_dir_all(&dir);
     let flight_loop = summary.as_ref().and_then(|s| s.r#loop);
     Ok(Leg {
         name: name.to_string(),
