@@ -645,14 +645,7 @@ pub fn markdown(r: &Report) -> String {
         );
         let _ = writeln!(m, "| control step | the control, asleep one period before each run | {:.1} µs | {:.1} µs | paced / unpaced = {kr:.2}× (ours {:.2}×); asleep adds {:.1} µs (ours {:.1} µs) |", pk.p50_us, pk.p99_us, c.paced_over_unpaced_p50, pk.p50_us - k.p50_us, c.paced_rpem_rsmc.p50_us - c.rpem_rsmc.p50_us);
     }
-    if let Some(p) = &c.phase_timing {
-        let _ = writeln!(
-            m,
-            "| control step | the flight's cycle, untimed / each of its {} phases timed | {:.1} / {:.1} µs | {:.1} / {:.1} µs | the timing alone {:.2} µs a cycle = {:.1} % of the step; p50 difference {:+.2} µs |",
-            p.phases, p.untimed_cycle.p50_us, p.timed_cycle.p50_us, p.untimed_cycle.p99_us, p.timed_cycle.p99_us,
-            p.direct_us, 100.0 * p.direct_us / c.rpem_rsmc.p50_us, p.added_p50_us
-        );
-    }
+    phase_timing_row(&mut m, c);
     for (x, (_, ratio)) in r.ipc.results.iter().zip(&r.ipc.p99_over_iceoryx2) {
         let _ = writeln!(
             m,
@@ -685,6 +678,19 @@ pub fn markdown(r: &Report) -> String {
         let _ = write!(m, "\n##{}", table.trim_start_matches('#'));
     }
     m
+}
+
+/// The timing's own cost beside the step it times.
+fn phase_timing_row(m: &mut String, c: &ControlStep) {
+    use std::fmt::Write as _;
+    if let Some(p) = &c.phase_timing {
+        let _ = writeln!(
+            m,
+            "| control step | the flight's cycle, untimed / each of its {} phases timed | {:.1} / {:.1} µs | {:.1} / {:.1} µs | the timing alone {:.2} µs a cycle = {:.1} % of the step; p50 difference {:+.2} µs |",
+            p.phases, p.untimed_cycle.p50_us, p.timed_cycle.p50_us, p.untimed_cycle.p99_us, p.timed_cycle.p99_us,
+            p.direct_us, 100.0 * p.direct_us / c.rpem_rsmc.p50_us, p.added_p50_us
+        );
+    }
 }
 
 /// The loop's rows: our passes, the bare loop and cyclictest, one table.

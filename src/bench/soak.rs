@@ -261,7 +261,6 @@ pub fn run(plan: &SoakPlan) -> Result<SoakReport, String> {
     })
 }
 
-
 /// (misses + 1) / periods: a rate that stays comparable when a short
 /// floor run saw none.
 fn rate(misses: u64, periods: u64) -> f64 {

@@ -13,10 +13,11 @@ use msgs::timing::CyclePhase;
 use std::time::Duration;
 
 const STALL_AT_S: f64 = 1.0;
-const STALL_MS: f64 = 12.0;
+const STALL_MS: f64 = 30.0;
 
-/// A 2 s realtime mission at 250 Hz, recorded, its estimator stalled 12 ms
-/// once at 1 s: three deadlines at least (12 ms over 4 ms periods).
+/// A 2 s realtime mission at 250 Hz, recorded, its estimator stalled 30 ms
+/// once at 1 s: seven deadlines at least (30 ms over 4 ms periods). No other
+/// phase may come near it, even on a loaded CI host.
 fn stalled_mission(name: &str) -> (serde_json::Value, Recording) {
     let _c = Cleanup;
     let (inst, dir) = (instance(name), out_dir(name));
@@ -61,7 +62,7 @@ fn a_stalled_phase_is_named_with_its_cycle_in_the_summary_and_the_telemetry() {
     // sum, so at least the stall and at most every phase's worst together.
     let all_worst: f64 = l.phases.iter().map(|p| p.us.max).sum();
     assert!(l.compute_us.max >= e.us.max && l.compute_us.max <= all_worst * 1.01, "{l:?}");
-    assert!(l.deadline_misses >= 2, "a 12 ms stall at 4 ms periods misses: {l:?}");
+    assert!(l.deadline_misses >= 7, "a 30 ms stall at 4 ms periods misses: {l:?}");
     // The telemetry the ground recorded carries the same worst case (its
     // last message: the end of the mission, after the stall).
     let t = &last.loop_stats;
