@@ -120,10 +120,8 @@ fn phase_in<'de, D: Deserializer<'de>>(d: D) -> Result<u32, D::Error> {
         return u32::deserialize(d);
     }
     let name = String::deserialize(d)?;
-    CyclePhase::ALL
-        .iter()
-        .find(|p| p.name() == name)
-        .map(|p| p.code())
+    CyclePhase::from_name(&name)
+        .map(CyclePhase::code)
         .ok_or_else(|| D::Error::custom(format!("unknown cycle phase {name:?}")))
 }
 

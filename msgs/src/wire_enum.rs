@@ -20,6 +20,10 @@ macro_rules! wire_enum {
             pub const fn name(self) -> &'static str {
                 match self { $($t::$v => $name),+ }
             }
+            /// The value named `name` (its [`name`](Self::name)), if any.
+            pub fn from_name(name: &str) -> Option<Self> {
+                Self::ALL.iter().copied().find(|v| v.name() == name)
+            }
             /// The name of a wire code ("?" if unknown).
             pub fn name_of(code: u32) -> &'static str {
                 Self::try_from(code).map(|v| v.name()).unwrap_or("?")

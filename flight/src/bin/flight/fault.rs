@@ -22,7 +22,7 @@ enum Kind {
 /// `stall:PHASE:MS`.
 fn stall(kind: &str) -> Option<Kind> {
     let (phase, ms) = kind.strip_prefix("stall:")?.split_once(':')?;
-    let phase = *CyclePhase::ALL.iter().find(|p| p.name() == phase)?;
+    let phase = CyclePhase::from_name(phase)?;
     let ms: f64 = ms.parse().ok().filter(|ms: &f64| ms.is_finite() && *ms > 0.0)?;
     Some(Kind::Stall(phase, ms))
 }
