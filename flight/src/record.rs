@@ -136,6 +136,7 @@ impl MissionRecorder {
                 structure: cfg.estimator.rpem.structure.name().into(),
             },
             r#loop: None,
+            response_blocks: None,
             realtime_setup: None,
             restarts: Vec::new(),
             cold_start: None,

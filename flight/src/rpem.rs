@@ -259,8 +259,9 @@ impl Rpem {
     }
 
     /// Fault injection for the divergence tests: θ_k set to `value` (a
-    /// NaN, as corrupted memory would leave it).
-    #[cfg(feature = "fault-injection")]
+    /// NaN, as corrupted memory would leave it). No binary calls it;
+    /// not behind a cargo feature, which would build the flight crate
+    /// twice in every test run (with it for the tests, without for `cargo run`).
     pub fn corrupt_theta(&mut self, k: usize, value: f64) {
         self.theta[k] = value;
     }

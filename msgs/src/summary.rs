@@ -140,6 +140,9 @@ pub struct FlightReport {
     /// Loop statistics of the flight process (absent in one process).
     #[serde(rename = "loop", default, skip_serializing_if = "Option::is_none")]
     pub r#loop: Option<crate::messages::LoopStats>,
+    /// The response time's block maxima (a realtime loop; absent otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub response_blocks: Option<crate::timing::BlockMaxima>,
     /// The real-time setup in effect (absent in one process).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub realtime_setup: Option<RealtimeInEffect>,

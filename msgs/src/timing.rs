@@ -183,6 +183,22 @@ impl LoopStats {
     }
 }
 
+/// The response time's maximum over each block of `block_periods`
+/// control periods, in mission order: the series a block-maxima
+/// extreme-value fit needs (the histograms keep no order, and a per-cycle
+/// series of a 30-minute soak would be 450 000 values).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BlockMaxima {
+    /// Periods a block spans (slept-through periods count).
+    pub block_periods: u64,
+    /// The control period (s).
+    pub period_s: f64,
+    /// Each whole block's largest response time (µs).
+    pub response_max_us: Vec<f32>,
+    /// Blocks past the capacity reserved at start, not kept.
+    pub dropped: u64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

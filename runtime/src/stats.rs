@@ -7,7 +7,7 @@ use crate::clock::Tick;
 use crate::laps::Laps;
 use hdrhistogram::Histogram;
 use msgs::messages::{LoopStats, Percentiles};
-use msgs::timing::{CyclePhase, PhaseTiming, Worst, PHASES, PHASES_MAX};
+use msgs::timing::{BlockMaxima, CyclePhase, PhaseTiming, Worst, PHASES, PHASES_MAX};
 
 pub struct LoopCounters {
     pub cycles: u64,
@@ -25,6 +25,36 @@ pub struct LoopCounters {
     /// Per phase code, its timing if the loop times it (allocated at
     /// start, [`LoopCounters::with_phases`]).
     phases: [Option<Timed>; PHASES],
+    blocks: Option<Blocks>,
+}
+
+/// The response time's maximum per block of periods, into a series
+/// reserved at start ([`LoopCounters::keep_block_maxima`]): no allocation
+/// per cycle, blocks past the capacity counted and dropped.
+struct Blocks {
+    periods: u64,
+    in_block: u64,
+    max_ns: u64,
+    out: BlockMaxima,
+}
+
+impl Blocks {
+    /// A cycle that served `periods` periods (slept-through ones included)
+    /// with response time `ns`.
+    fn record(&mut self, periods: u64, ns: u64) {
+        self.in_block += periods.max(1);
+        self.max_ns = self.max_ns.max(ns);
+        if self.in_block < self.periods {
+            return;
+        }
+        let m = &mut self.out.response_max_us;
+        if m.len() < m.capacity() {
+            m.push(self.max_ns as f32 / 1e3);
+        } else {
+            self.out.dropped += 1;
+        }
+        (self.in_block, self.max_ns) = (0, 0);
+    }
 }
 
 /// When one realtime cycle woke, started its work (after waiting for its
@@ -114,6 +144,7 @@ impl Default for LoopCounters {
             sensor_age: hist(),
             sensor_to_command: hist(),
             phases: std::array::from_fn(|_| None),
+            blocks: None,
         }
     }
 }
@@ -126,6 +157,24 @@ impl LoopCounters {
             c.phases[p.code() as usize] = Some(Timed::new(hist()));
         }
         c
+    }
+
+    /// Also keep the response time's maximum over each block of
+    /// `block_periods` periods of `period_s`, room for `capacity` blocks
+    /// reserved now (the mission's length in blocks, say).
+    pub fn keep_block_maxima(&mut self, block_periods: u64, period_s: f64, capacity: usize) {
+        let out = BlockMaxima {
+            block_periods: block_periods.max(1),
+            period_s,
+            response_max_us: Vec::with_capacity(capacity),
+            dropped: 0,
+        };
+        self.blocks = Some(Blocks { periods: block_periods.max(1), in_block: 0, max_ns: 0, out });
+    }
+
+    /// The block maxima so far (None unless kept); the block in progress is left out.
+    pub fn block_maxima(&self) -> Option<BlockMaxima> {
+        self.blocks.as_ref().map(|b| b.out.clone())
     }
 
     /// One cycle started by `tick` (times in ns; `period_ns` = the tick's).
@@ -147,7 +196,11 @@ impl LoopCounters {
         // All of woke → done that was not execution: the wait for the frame.
         let _ = self.frame_wait.record(t.done_ns.saturating_sub(t.woke_ns).saturating_sub(t.execution_ns).max(1));
         self.compute.record(t.execution_ns, t.at);
-        self.response.record(t.done_ns.saturating_sub(tick.earliest_ns), t.at);
+        let response_ns = t.done_ns.saturating_sub(tick.earliest_ns);
+        self.response.record(response_ns, t.at);
+        if let Some(b) = &mut self.blocks {
+            b.record(tick.periods, response_ns);
+        }
         if let Some(at) = frame_stamp_ns {
             let _ = self.sensor_age.record(t.start_ns.saturating_sub(at).max(1));
             let _ = self.sensor_to_command.record(t.done_ns.saturating_sub(at).max(1));
@@ -383,6 +436,25 @@ mod tests {
         assert_eq!((c.cycles, c.deadline_misses, c.skipped_cycles), (1, 3, 3));
         let s = c.snapshot();
         assert!((s.wakeup_us.max - 3_020.0).abs() < 5.0, "{:?}", s.wakeup_us);
+    }
+
+    /// Blocks close on periods served (slept-through ones count), keep
+    /// their largest response, and past the reserved room are counted, not kept.
+    #[test]
+    fn block_maxima_close_on_periods_and_stay_within_their_room() {
+        let mut c = LoopCounters::default();
+        c.keep_block_maxima(3, 1e-3, 2);
+        let mut planned = 10 * T;
+        for (periods, response_us) in [(1, 100), (1, 700), (1, 200), (2, 50), (1, 2_500), (1, 10), (1, 20), (1, 30)] {
+            planned += periods * T;
+            let earliest = planned - (periods - 1) * T;
+            let tick = Tick { planned_ns: planned, earliest_ns: earliest, periods };
+            c.record(&tick, T, times(earliest, earliest + response_us * 1_000), None);
+        }
+        let b = c.block_maxima().unwrap();
+        assert_eq!(b.response_max_us, [700.0, 2_500.0], "{b:?}");
+        assert_eq!((b.block_periods, b.dropped), (3, 1), "{b:?}");
+        assert!(LoopCounters::default().block_maxima().is_none());
     }
 
     #[test]

@@ -12,6 +12,7 @@
 
 pub mod all;
 pub mod checkpoint;
+pub mod evt;
 pub mod ipc;
 pub mod looptiming;
 pub mod phase_cost;

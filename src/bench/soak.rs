@@ -10,6 +10,7 @@
 use super::looptiming::{self, Cyclictest, Pass, Work};
 use msgs::config::{LaunchConfig, RealtimeSetup};
 use msgs::messages::LoopStats;
+use msgs::timing::BlockMaxima;
 use serde::{Deserialize, Serialize};
 use std::io::{BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
@@ -55,6 +56,16 @@ pub struct Leg {
     pub safe_entries: u64,
     /// The flight's deadline misses in each minute of mission time.
     pub misses_per_minute: Vec<u64>,
+    /// The flight's response time, its maximum over each second (flight.json).
+    #[serde(default)]
+    pub response_blocks: Option<BlockMaxima>,
+    /// The host's steal time (/proc/stat: the hypervisor ran someone else
+    /// while this VM had work): (minutes into the leg, seconds since its start).
+    #[serde(default)]
+    pub host_steal_s: Vec<(f64, f64)>,
+    /// The flight's "SAFE entered" log lines (cycle, cause, stale cycles).
+    #[serde(default)]
+    pub safe_log: Vec<String>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -74,6 +85,36 @@ pub struct SoakPlan {
     pub floor_seconds: f64,
     pub out: PathBuf,
     pub hil: bool,
+}
+
+/// The host's steal time so far (s), all CPUs: /proc/stat's 8th `cpu` field, in USER_HZ.
+fn steal_s() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/stat").ok()?;
+    let jiffies: u64 = s.lines().next()?.split_whitespace().nth(8)?.parse().ok()?;
+    // SAFETY: sysconf reads a constant of the running kernel.
+    let hz = unsafe { libc::sysconf(libc::_SC_CLK_TCK) };
+    (hz > 0).then(|| jiffies as f64 / hz as f64)
+}
+
+/// The "SAFE entered" lines of a log, from the message on (colour codes dropped).
+fn safe_lines(log: &str) -> Vec<String> {
+    let plain = |l: &str| {
+        let mut out = String::new();
+        let mut esc = false;
+        for ch in l.chars() {
+            match (esc, ch) {
+                (false, '\u{1b}') => esc = true,
+                (true, 'm') => esc = false,
+                (true, _) => {}
+                (false, c) => out.push(c),
+            }
+        }
+        out
+    };
+    log.lines()
+        .filter(|l| l.contains("SAFE entered"))
+        .map(|l| plain(&l[l.find("SAFE entered").unwrap_or(0)..]))
+        .collect()
 }
 
 fn rss_kib(pid: u32) -> Option<u64> {
@@ -175,11 +216,16 @@ fn leg(plan: &SoakPlan, cfg: &LaunchConfig, name: &str, sets: &[String], hil: bo
     let t0 = Instant::now();
     let mut mem: Vec<(String, Vec<(f64, u64)>)> = Vec::new();
     let mut extra = extra;
+    let steal0 = steal_s();
+    let mut host_steal_s = Vec::new();
     let status = loop {
         if let Some(s) = w.child.try_wait().map_err(|e| e.to_string())? {
             break s;
         }
         let minute = t0.elapsed().as_secs_f64() / 60.0;
+        if let (Some(a), Some(b)) = (steal0, steal_s()) {
+            host_steal_s.push((minute, b - a));
+        }
         let mut procs = children(w.child.id());
         procs.extend(extra.as_ref().map(|e| (e.id(), "rig-emulator".to_string())));
         for (pid, n) in procs {
@@ -203,6 +249,8 @@ fn leg(plan: &SoakPlan, cfg: &LaunchConfig, name: &str, sets: &[String], hil: bo
     let floor_after = floor(cfg, plan.floor_seconds)?;
     let summary: Option<msgs::summary::Summary> =
         std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let flight: Option<msgs::summary::FlightReport> =
+        std::fs::read_to_string(dir.join("flight.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
     let points = w.points.lock().map(|v| v.clone()).unwrap_or_default();
     let _ = std::fs::remove_dir_all(&dir);
     let flight_loop = summary.as_ref().and_then(|s| s.r#loop);
@@ -220,6 +268,9 @@ fn leg(plan: &SoakPlan, cfg: &LaunchConfig, name: &str, sets: &[String], hil: bo
         safe_entries: flight_loop.map_or(0, |l| l.safe_entries),
         flight_loop,
         misses_per_minute: per_minute(&points, plan.minutes),
+        response_blocks: flight.and_then(|f| f.response_blocks),
+        host_steal_s,
+        safe_log: safe_lines(&err),
     })
 }
 
@@ -404,15 +455,24 @@ fn memory_table(m: &mut String, leg: &Leg) {
     }
 }
 
-/// Where the misses fell, and what the floor can and cannot say of them.
+/// The host's steal time in each whole minute of the leg (s).
+pub fn steal_per_minute(samples: &[(f64, f64)], minutes: f64) -> Vec<f64> {
+    let at = |t: f64| samples.iter().take_while(|p| p.0 <= t).last().map_or(0.0, |p| p.1);
+    (0..minutes.ceil() as usize).map(|m| (at((m + 1) as f64) - at(m as f64)).max(0.0)).collect()
+}
+
+/// Where the misses fell, what the host's steal time was then, and what
+/// the floor can and cannot say of them.
 fn bursts(m: &mut String, leg: &Leg) {
     use std::fmt::Write as _;
+    let steal = steal_per_minute(&leg.host_steal_s, leg.minutes);
+    let steal_in = |i: usize| steal.get(i).map_or(String::new(), |s| format!("; steal {:.2} s", s));
     let busy: Vec<String> = leg
         .misses_per_minute
         .iter()
         .enumerate()
         .filter(|(_, &n)| n > 0)
-        .map(|(i, n)| format!("minute {} ({n})", i + 1))
+        .map(|(i, n)| format!("minute {} ({n}{})", i + 1, steal_in(i)))
         .collect();
     let floor_misses = |f: &Floor| f.bare.stats.deadline_misses + f.cyclictest.as_ref().map_or(0, |c| c.misses);
     let _ = writeln!(
@@ -422,6 +482,65 @@ fn bursts(m: &mut String, leg: &Leg) {
         floor_misses(&leg.floor_before),
         floor_misses(&leg.floor_after)
     );
+    if let Some((worst, s)) = steal.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)) {
+        let total = leg.host_steal_s.last().map_or(0.0, |p| p.1);
+        let quiet = leg.misses_per_minute.iter().zip(&steal).filter(|(&n, _)| n == 0).map(|(_, s)| *s);
+        let quiet: Vec<f64> = quiet.collect();
+        let quiet_mean = quiet.iter().sum::<f64>() / quiet.len().max(1) as f64;
+        let _ = writeln!(
+            m,
+            "\nHost steal time (/proc/stat, both CPUs): {total:.1} s over the leg, most in minute {} ({s:.2} s); {quiet_mean:.2} s a minute on average in the minutes without a miss.",
+            worst + 1
+        );
+    }
+    for line in &leg.safe_log {
+        let _ = writeln!(m, "\nThe flight's log: `{line}`");
+    }
+}
+
+/// The extreme-value step on a leg's response-time block maxima.
+fn extremes(m: &mut String, leg: &Leg) {
+    use std::fmt::Write as _;
+    let Some(b) = &leg.response_blocks else {
+        let _ = writeln!(m, "\nNo block maxima of the response time in this leg's data: no extreme-value step.");
+        return;
+    };
+    let e = super::evt::analyse(b);
+    let _ = write!(
+        m,
+        "\n**Extreme values** of the flight's response time: {} blocks of {} periods (1 s each){}; {} of them had a response over the period ({:.0} µs), {:.1e} of the blocks.",
+        e.blocks,
+        e.block_periods,
+        if b.dropped > 0 { format!(", {} past the reserved room dropped", b.dropped) } else { String::new() },
+        e.blocks_over,
+        e.period_us,
+        e.blocks_over as f64 / e.blocks.max(1) as f64
+    );
+    if let Some(i) = e.independence {
+        let _ = write!(
+            m,
+            " Independence check, Ljung–Box on the blocks' ranks: Q = {:.1} over {} lags, χ²'s 5 % point {:.1} ({}).",
+            i.q,
+            i.lags,
+            i.critical,
+            if i.independent { "not rejected" } else { "rejected" }
+        );
+    }
+    match (&e.none_because, e.fit, e.p_block, e.p_period) {
+        (None, Some(f), Some(pb), Some(pp)) => {
+            let _ = writeln!(
+                m,
+                " GEV by probability-weighted moments: location {:.1} µs, scale {:.1} µs, shape k = {:.3} (Hosking's sign: k < 0 a heavy tail); Kolmogorov–Smirnov distance to the blocks {:.3}. P(a block's response > the period) = {pb:.1e}, so per period {pp:.1e} — an extrapolation that holds only as far as the host stays as it was during the leg and the blocks stay independent.",
+                f.location,
+                f.scale,
+                f.shape,
+                e.ks_distance.unwrap_or(f64::NAN)
+            );
+        }
+        (why, ..) => {
+            let _ = writeln!(m, " No estimate: {}.", why.as_deref().unwrap_or("the fit failed"));
+        }
+    }
 }
 
 fn leg_section(m: &mut String, r: &SoakReport, leg: &Leg) {
@@ -459,6 +578,7 @@ fn leg_section(m: &mut String, r: &SoakReport, leg: &Leg) {
         let who = format!("plant loop (its own {} Hz clock)", r.plant_rate_hz);
         loop_table(m, &who, l, 1e6 / r.plant_rate_hz);
     }
+    extremes(m, leg);
     memory_table(m, leg);
 }
 
@@ -476,7 +596,7 @@ pub fn markdown(r: &SoakReport) -> String {
     for leg in &r.legs {
         leg_section(&mut m, r, leg);
     }
-    let _ = writeln!(m, "\n## Extreme values\n\nNo extreme-value estimate of the per-cycle probability of exceeding the period is given: the loops keep histograms and high-water marks, not the per-cycle series of response times that an independence check (a runs test or the autocorrelation of block maxima) needs before a generalized-extreme-value or peaks-over-threshold fit can be trusted. The worst observed response as a fraction of the period is in each loop's table (`max / period`).");
+    let _ = writeln!(m, "\n## Extreme values: the method\n\nPer leg, the flight's response time is kept as its maximum over each second (250 periods), in mission order. The blocks are first checked for independence (Ljung–Box over {} lags on their ranks, at 5 %): the host's interference comes in bursts, and a fit that took one burst for many independent blocks would understate the tail. Only where the check passes, a generalized-extreme-value law is fitted to the blocks by probability-weighted moments (Hosking, Wallis & Wood 1985) and its probability of a block over the period is turned into one per period. Its preconditions: the blocks independent (checked), identically distributed over the leg (the host unchanged: not checked, the steal time beside the misses says how far that held), long enough for the maximum to be in the GEV's domain, and a period beyond the blocks' range is an extrapolation. The worst observed response as a fraction of the period is in each loop's table (`max / period`).", super::evt::LAGS);
     m
 }
 

@@ -80,9 +80,18 @@ fn the_soaks_short_form_flies_both_legs_and_writes_its_page() {
         assert!(procs.contains(&"flight") && procs.contains(&"plant"), "{}: {procs:?}", l.name);
         assert!(l.floor_before.bare.stats.cycles > 0 && l.floor_after.bare.stats.cycles > 0);
         assert_eq!(l.misses_per_minute.len(), 1, "{}", l.name);
+        // One block a second of mission time, each a response no shorter than its cycle's execution.
+        let b = l.response_blocks.as_ref().expect("the response's block maxima");
+        assert!((58..=60).contains(&b.response_max_us.len()) && b.block_periods == 250, "{}: {b:?}", l.name);
+        assert!(b.response_max_us.iter().all(|&r| r as f64 >= f.compute_us.p50), "{}: {b:?}", l.name);
+        assert!(!l.host_steal_s.is_empty(), "{}", l.name);
     }
     assert!(r.legs[0].plant_loop.is_some(), "the realtime plant's own loop");
     assert!(dir.join("misses-per-minute.png").is_file());
     let page = String::from_utf8_lossy(&out.stdout);
     assert!(page.contains("| estimator |") && page.contains("## hil (1 min)"), "{page}");
+    assert!(
+        page.contains("blocks of 250 periods (1 s each)") && page.contains("Ljung–Box on the blocks' ranks"),
+        "{page}"
+    );
 }

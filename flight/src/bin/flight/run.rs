@@ -55,6 +55,12 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool, start: &Start) -> 
     let first = app.link.take_after_restart(io.sensors.pending()?).or(first);
     app.time_phases();
     let mut stats = LoopCounters::with_phases(flight::app::FLIGHT_PHASES);
+    if cfg.runtime.mode == TimingMode::Realtime {
+        // One-second blocks, room for the whole mission: the series an
+        // extreme-value fit of the response time needs.
+        let block = cfg.flight.rate_hz.round().max(1.0);
+        stats.keep_block_maxima(block as u64, 1.0 / cfg.flight.rate_hz, cfg.mission.duration_s.ceil() as usize + 2);
+    }
     // Held until the report is written: the wake-ups of both modes pay a
     // deep idle state's exit without it.
     let rt = runtime::realtime::hold(&cfg.flight.realtime, Scope::of(cfg.runtime.mode));
@@ -76,6 +82,7 @@ pub fn run(cfg: &LaunchConfig, base_dir: &Path, timing: bool, start: &Start) -> 
         report.control_step_us = Some(StepTimes { p50: l.law_us.p50, p99: l.law_us.p99, max: l.law_us.max });
     }
     report.r#loop = Some(l);
+    report.response_blocks = stats.block_maxima();
     report.aborted = ending.aborted;
     report.realtime_setup = Some(rt.in_effect.clone());
     // The mission is over (ended or aborted): nothing to restart from.
