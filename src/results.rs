@@ -153,7 +153,7 @@ fn git(root: &Path, args: &[&str]) -> Option<String> {
 
 /// The commit of `root`, `+dirty` if anything but what `render` writes
 /// (`docs/results/`, `README.md`) is changed.
-fn commit(root: &Path) -> String {
+pub(crate) fn commit(root: &Path) -> String {
     let head = git(root, &["rev-parse", "HEAD"]).unwrap_or_else(|| "unknown".into());
     let dirty = git(root, &["status", "--porcelain", "--", ".", ":!docs/results", ":!README.md"])
         .is_some_and(|s| !s.is_empty());

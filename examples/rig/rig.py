@@ -6,12 +6,16 @@ postcard encoder and decoder, and a simple lockstep plant.
     python3 examples/rig/rig.py --listen udp://127.0.0.1:47100 [--mission launch.toml]
 
 The plant is deliberately not our simulator (a rig vendor's would not be):
-a rigid base (mass and a diagonal inertia, force and moment in base axes)
-and eight joints as independent rotors (torque / inertia), no coupling
-between them, integrated with semi-implicit Euler at `plant.rate_hz`; the
-end-effectors by forward kinematics of the sffr14 chain. It starts in the
-mission's initial state, read from the mission file (`robot.home_rad`,
-`target.position_m` and `velocity_mps`), as the document requires.
+the mission's robot read from its URDF (`robot.urdf`, sffr14's when
+empty), flown as a rigid base (the whole robot's mass and its inertia about
+the base origin at home, diagonal, force and moment in base axes) and each joint an
+independent rotor (torque over its subtree's inertia about its axis at
+home), no coupling between them, integrated with semi-implicit Euler at
+`plant.rate_hz`; the end-effectors (`robot.end_effectors`) by forward
+kinematics of the URDF's tree. It starts in the mission's initial state,
+read from the mission file (`robot.home_rad`, `target.position_m` and
+`velocity_mps`), as the document requires; its own size is what it
+announces in its frames, so a bridge flying another robot refuses it.
 
 Lockstep (document, "Exchange" 2): answers each HELLO with its current
 frame (same Header.sequence; the robot HELLO names stamped in its header), applies each command that answers its last
@@ -28,7 +32,9 @@ import socket
 import struct
 import sys
 import time
+import os
 import tomllib
+import xml.etree.ElementTree as ET
 import zlib
 
 MAGIC = b"SFHI"
@@ -174,14 +180,26 @@ def flatten(v):
 
 # --- small 3D helpers ---
 
-def rot_z(a):
-    c, s = math.cos(a), math.sin(a)
-    return [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]
+def rot_axis(axis, a):
+    """Rotation by angle a about the unit vector axis (Rodrigues)."""
+    x, y, z = axis
+    c, s, t = math.cos(a), math.sin(a), 1.0 - math.cos(a)
+    return [[t * x * x + c, t * x * y - s * z, t * x * z + s * y],
+            [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
+            [t * x * z - s * y, t * y * z + s * x, t * z * z + c]]
 
 
-def rot_y(a):
-    c, s = math.cos(a), math.sin(a)
-    return [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
+def rot_rpy(r, p, y):
+    """URDF's fixed-axis roll, pitch, yaw: Rz(y) Ry(p) Rx(r)."""
+    return mat_mul(rot_axis([0, 0, 1], y), mat_mul(rot_axis([0, 1, 0], p), rot_axis([1, 0, 0], r)))
+
+
+def transpose(a):
+    return [list(col) for col in zip(*a)]
+
+
+def dot(a, b):
+    return sum(x * y for x, y in zip(a, b))
 
 
 def mat_mul(a, b):
@@ -219,15 +237,101 @@ def quat_step(q, w_body, dt):
     return [v / norm for v in r]
 
 
+def floats(text, default):
+    return [float(x) for x in text.split()] if text else list(default)
+
+
+class Robot:
+    """A URDF's tree: links (mass, centre of mass, inertia), joints in the
+    stack's coordinate order (file order, each once its parent is placed),
+    fixed joints folded in; revolute and continuous joints only."""
+
+    def __init__(self, path, end_effectors):
+        root = ET.parse(path).getroot()
+        self.links = {}
+        for l in root.findall("link"):
+            i = l.find("inertial")
+            mass, com, inertia = 0.0, [0.0] * 3, [[0.0] * 3 for _ in range(3)]
+            if i is not None:
+                mass = float(i.find("mass").get("value"))
+                o = i.find("origin")
+                com = floats(o.get("xyz") if o is not None else "", [0, 0, 0])
+                r = rot_rpy(*floats(o.get("rpy") if o is not None else "", [0, 0, 0]))
+                t = i.find("inertia")
+                ixx, ixy, ixz, iyy, iyz, izz = (float(t.get(k, "0")) for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"))
+                inertia = mat_mul(r, mat_mul([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]], transpose(r)))
+            self.links[l.get("name")] = (mass, com, inertia)
+        joints = []
+        for j in root.findall("joint"):
+            kind = j.get("type")
+            if kind not in ("revolute", "continuous", "fixed"):
+                raise ValueError(f"{path}: joint {j.get('name')!r} is {kind}: this rig flies revolute, continuous and fixed joints")
+            o, a = j.find("origin"), j.find("axis")
+            axis = floats(a.get("xyz") if a is not None else "", [1, 0, 0])
+            n = math.sqrt(dot(axis, axis))
+            joints.append({"name": j.get("name"), "kind": kind, "parent": j.find("parent").get("link"),
+                           "child": j.find("child").get("link"), "xyz": floats(o.get("xyz") if o is not None else "", [0, 0, 0]),
+                           "rot": rot_rpy(*floats(o.get("rpy") if o is not None else "", [0, 0, 0])), "axis": [x / n for x in axis]})
+        children = {j["child"] for j in joints}
+        roots = [name for name in self.links if name not in children]
+        if len(roots) != 1:
+            raise ValueError(f"{path}: {len(roots)} root links, a tree has one")
+        self.base = roots[0]
+        placed, self.joints = {self.base}, []
+        while len(self.joints) < len(joints):
+            before = len(self.joints)
+            for j in joints:
+                if j["parent"] in placed and j["child"] not in placed:
+                    self.joints.append(j)
+                    placed.add(j["child"])
+            if len(self.joints) == before:
+                raise ValueError(f"{path}: links not reached from {self.base!r}")
+        self.movable = [j for j in self.joints if j["kind"] != "fixed"]
+        self.end_effectors = [(e["link"], list(e["point_m"])) for e in end_effectors]
+        missing = [link for link, _ in self.end_effectors if link not in self.links]
+        if missing:
+            raise ValueError(f"{path}: no link {missing[0]!r} (robot.end_effectors)")
+
+    def poses(self, th):
+        """Each link's (rotation, origin) in base axes at joint angles th."""
+        out = {self.base: ([[1.0, 0, 0], [0, 1.0, 0], [0, 0, 1.0]], [0.0, 0.0, 0.0])}
+        k = 0
+        for j in self.joints:
+            r_p, p_p = out[j["parent"]]
+            r = mat_mul(r_p, j["rot"])
+            if j["kind"] != "fixed":
+                r = mat_mul(r, rot_axis(j["axis"], th[k]))
+                k += 1
+            out[j["child"]] = (r, add(p_p, mat_vec(r_p, j["xyz"])))
+        return out
+
+    def subtree(self, link):
+        below = [link]
+        for j in self.joints:
+            if j["parent"] in below:
+                below.append(j["child"])
+        return below
+
+    def inertia_about(self, poses, links, point, axis=None):
+        """The links' inertia (base axes) about `point`, or about the line through it along `axis`."""
+        total = [[0.0] * 3 for _ in range(3)]
+        for name in links:
+            m, com, i = self.links[name]
+            r, p = poses[name]
+            c = [x - y for x, y in zip(add(p, mat_vec(r, com)), point)]
+            i_b = mat_mul(r, mat_mul(i, transpose(r)))
+            for a in range(3):
+                for b in range(3):
+                    total[a][b] += i_b[a][b] + m * ((dot(c, c) if a == b else 0.0) - c[a] * c[b])
+        return total if axis is None else dot(axis, mat_vec(total, axis))
+
+
 class Plant:
-    """Rigid base + independent joint rotors; the sffr14 arms' kinematics."""
+    """Rigid base + independent joint rotors; the URDF's kinematics."""
 
-    MASS_KG = 155.0
-    INERTIA = [12.0, 12.0, 12.0]  # base, about C0, base axes (kg m²), arms folded in
-    JOINT_INERTIA = [3.0, 2.0, 0.6, 3.0, 2.0, 0.6, 0.05, 0.02]  # kg m² per joint
-    SHOULDERS = [[0.375, 0.25, 0.0], [0.375, -0.25, 0.0]]  # joint origins in base (URDF)
-
-    def __init__(self, mission, rate_hz, flight_rate_hz):
+    def __init__(self, mission, robot, rate_hz, flight_rate_hz):
+        self.model = robot
+        n = len(robot.movable)
         self.dt = 1.0 / rate_hz
         self.substeps = max(1, round(rate_hz / flight_rate_hz))
         self.t = 0.0
@@ -236,26 +340,37 @@ class Plant:
         self.q = [0.0, 0.0, 0.0, 1.0]
         self.w = [0.0, 0.0, 0.0]  # base axes
         self.th = list(mission["robot"]["home_rad"])
-        self.thd = [0.0] * 8
+        if len(self.th) != n:
+            raise ValueError(f"robot.home_rad has {len(self.th)} angles, the URDF {n} joints")
+        self.thd = [0.0] * n
+        home = robot.poses(self.th)
+        links = list(robot.links)
+        self.mass_kg = sum(robot.links[name][0] for name in links)
+        total = robot.inertia_about(home, links, [0.0, 0.0, 0.0])
+        self.inertia = [total[k][k] for k in range(3)]  # about C0, base axes, the arms at home
+        self.joint_inertia = []
+        for j in robot.movable:
+            r_p, p_p = home[j["parent"]]
+            axis = mat_vec(mat_mul(r_p, j["rot"]), j["axis"])
+            origin = add(p_p, mat_vec(r_p, j["xyz"]))
+            self.joint_inertia.append(max(1e-6, robot.inertia_about(home, robot.subtree(j["child"]), origin, axis)))
         self.target0 = list(mission["target"]["position_m"])
         self.target_v = list(mission["target"]["velocity_mps"])
-        self.energy = [0.0] * 14
-        self.applied = [0.0] * 14
+        self.dof = 6 + n
+        self.energy = [0.0] * self.dof
+        self.applied = [0.0] * self.dof
         self.last_ee = self.end_effectors()
-        # The mission's robot as HELLO names it; frames carry it back.
-        self.robot = {"dof": 14, "joints": 8, "end_effectors": 2, "layout_crc": 0}
+        self.ee_v = [[0.0] * 3 for _ in self.last_ee]
+        # This rig's robot: its own sizes, the layout CRC the bridge's HELLO names.
+        self.robot = {"dof": self.dof, "joints": n, "end_effectors": len(self.last_ee), "layout_crc": 0}
 
     def end_effectors(self):
         r = quat_to_mat(self.q)
+        poses = self.model.poses(self.th)
         out = []
-        for arm in range(2):
-            t1, t2, t3 = self.th[3 * arm : 3 * arm + 3]
-            # base → shoulder (yaw z) → upper (0.2 along x, pitch y) → fore (0.75, pitch y) → tip (0.75)
-            rs = rot_z(t1)
-            ru = mat_mul(rs, rot_y(t2))
-            rf = mat_mul(ru, rot_y(t3))
-            p = add(self.SHOULDERS[arm], add(mat_vec(rs, [0.2, 0, 0]), add(mat_vec(ru, [0.75, 0, 0]), mat_vec(rf, [0.75, 0, 0]))))
-            out.append(add(self.p, mat_vec(r, p)))
+        for link, point in self.model.end_effectors:
+            r_l, p_l = poses[link]
+            out.append(add(self.p, mat_vec(r, add(p_l, mat_vec(r_l, point)))))
         return out
 
     def step_period(self, u):
@@ -263,19 +378,19 @@ class Plant:
         r = quat_to_mat(self.q)
         self.applied = list(u)
         for _ in range(self.substeps):
-            a = [x / self.MASS_KG for x in mat_vec(r, u[0:3])]
+            a = [x / self.mass_kg for x in mat_vec(r, u[0:3])]
             self.v = [vi + ai * self.dt for vi, ai in zip(self.v, a)]
             self.p = [pi + vi * self.dt for pi, vi in zip(self.p, self.v)]
-            self.w = [wi + ni / ii * self.dt for wi, ni, ii in zip(self.w, u[3:6], self.INERTIA)]
+            self.w = [wi + ni / ii * self.dt for wi, ni, ii in zip(self.w, u[3:6], self.inertia)]
             self.q = quat_step(self.q, self.w, self.dt)
             r = quat_to_mat(self.q)
-            for j in range(8):
-                self.thd[j] += u[6 + j] / self.JOINT_INERTIA[j] * self.dt
+            for j in range(len(self.thd)):
+                self.thd[j] += u[6 + j] / self.joint_inertia[j] * self.dt
                 self.th[j] += self.thd[j] * self.dt
             # Energy: ∫|power| per actuator (force · velocity in base axes, moment · ω, torque · rate).
-            v_b = mat_vec([list(col) for col in zip(*r)], self.v)
+            v_b = mat_vec(transpose(r), self.v)
             rates = v_b + self.w + self.thd
-            for i in range(14):
+            for i in range(self.dof):
                 self.energy[i] += abs(u[i] * rates[i]) * self.dt
             self.t += self.dt
         ee = self.end_effectors()
@@ -284,10 +399,9 @@ class Plant:
         self.last_ee = ee
 
     def frame(self, seq, rejected):
-        ee = self.last_ee
-        ee_v = getattr(self, "ee_v", [[0.0] * 3, [0.0] * 3])
+        ee, ee_v = self.last_ee, self.ee_v
         r = quat_to_mat(self.q)
-        v_b = mat_vec([list(col) for col in zip(*r)], self.v)
+        v_b = mat_vec(transpose(r), self.v)
         target = [p0 + v * self.t for p0, v in zip(self.target0, self.target_v)]
         return {
             "header": {"schema_version": self.schema_version, "robot": self.robot, "sequence": seq, "sim_time_s": self.t, "sender_mono_ns": time.monotonic_ns()},
@@ -364,15 +478,28 @@ def main():
     if not a.listen or not a.listen.startswith("udp://"):
         sys.exit(f"rig: --listen {a.listen}: expected udp://HOST:PORT")
     host, port = a.listen[6:].rsplit(":", 1)
-    with open(a.mission, "rb") as f:
-        mission = tomllib.load(f)
-    defaults = {"robot": {"home_rad": [0.0, 1.0, -2.0, 0.0, 1.0, -2.0, 0.0, 0.5]}, "target": {"position_m": [2.5, 0.3, -0.2], "velocity_mps": [0.01, 0.005, -0.003]}}
+    try:
+        with open(a.mission, "rb") as f:
+            mission = tomllib.load(f)
+    except (OSError, tomllib.TOMLDecodeError) as e:
+        sys.exit(f"rig: --mission {a.mission}: {e}")
+    # The stack's defaults for what a mission file leaves out (sffr14's).
+    defaults = {"robot": {"urdf": "", "home_rad": [0.0, 1.0, -2.0, 0.0, 1.0, -2.0, 0.0, 0.5],
+                          "end_effectors": [{"link": "fore_1", "point_m": [0.75, 0.0, 0.0]}, {"link": "fore_2", "point_m": [0.75, 0.0, 0.0]}]},
+                "target": {"position_m": [2.5, 0.3, -0.2], "velocity_mps": [0.01, 0.005, -0.003]}}
     for table, keys in defaults.items():
         for k, v in keys.items():
             mission.setdefault(table, {}).setdefault(k, v)
+    here = os.path.dirname(os.path.abspath(a.mission))
+    urdf = mission["robot"]["urdf"]
+    urdf = os.path.join(here, urdf) if urdf else os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../robots/sffr14.urdf")
+    try:
+        robot = Robot(urdf, mission["robot"]["end_effectors"])
+        plant = Plant(mission, robot, mission.get("plant", {}).get("rate_hz", 1000.0), mission.get("flight", {}).get("rate_hz", 250.0))
+    except (OSError, ValueError, ET.ParseError) as e:
+        sys.exit(f"rig: {e}")
     limits = [mission.get("actuators", {}).get(n, {}).get("limit", d) for n, d in [("base_force", 10.0), ("base_moment", 5.0), ("joint", 10.0)]]
-    limit = [limits[0]] * 3 + [limits[1]] * 3 + [limits[2]] * 8
-    plant = Plant(mission, mission.get("plant", {}).get("rate_hz", 1000.0), mission.get("flight", {}).get("rate_hz", 250.0))
+    limit = [limits[0]] * 3 + [limits[1]] * 3 + [limits[2]] * len(robot.movable)
     plant.schema_version = a.schema_version
 
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -410,11 +537,13 @@ def main():
         kind, _, payload = parsed
         if kind == HELLO:
             try:
-                plant.robot = decode_hello(payload)
+                hello = decode_hello(payload)
             except ValueError:
                 counts["bad_datagrams"] += 1
                 continue
             counts["hellos"] += 1
+            # Our own sizes with the layout the bridge names: a bridge of another robot refuses us.
+            plant.robot = dict(plant.robot, layout_crc=hello["layout_crc"])
             current["header"]["robot"] = plant.robot
             send(peer, current)  # the same frame, the same Header.sequence
             continue
@@ -442,7 +571,7 @@ def main():
             rejected += 1
             counts["refused"] += 1
         if bad or c["mode"] == SAFE:
-            u = [0.0] * 14
+            u = [0.0] * plant.dof
         plant.step_period(u)
         counts["applied"] += 1
         frame_seq += 1

@@ -334,48 +334,67 @@ pub struct Summary {
     pub controller: String,
     pub estimator: String,
     pub base_actuators: String,
+    #[serde(deserialize_with = "nan::scalar")]
     pub duration_s: f64,
     pub seed: u64,
+    #[serde(deserialize_with = "nan::scalar")]
     pub flight_rate_hz: f64,
+    #[serde(deserialize_with = "nan::scalar")]
     pub plant_rate_hz: f64,
     /// Energy consumed, Σ_k ∫|u_k ẋ_k| dt on the truth (J).
+    #[serde(deserialize_with = "nan::scalar")]
     pub energy_j: f64,
+    #[serde(deserialize_with = "nan::vec")]
     pub energy_per_actuator_j: Vec<f64>,
     /// Same functional on the inverse-dynamics inputs along the plan (J).
+    #[serde(deserialize_with = "nan::scalar")]
     pub nominal_energy_j: f64,
     /// Chattering intensity factor E / E_nom (paper Eq. 56).
+    #[serde(deserialize_with = "nan::scalar")]
     pub cif: f64,
     /// Where the tracking figures below come from: `truth` (the plant
     /// scored the true state) or `sensors` (a rig: the flight's frames).
     pub tracking_source: String,
     /// Tracking error per output over the mission (output units).
+    #[serde(deserialize_with = "nan::vec")]
     pub tracking_rms: Vec<f64>,
+    #[serde(deserialize_with = "nan::vec")]
     pub tracking_max: Vec<f64>,
     /// Capture only: end-effector distance to its grasp point at the end,
     /// and its maximum after release + reach + settle (m).
+    #[serde(deserialize_with = "nan::vec")]
     pub ee_error_final_m: Vec<f64>,
+    #[serde(deserialize_with = "nan::vec")]
     pub ee_error_max_after_settle_m: Vec<f64>,
     /// The same as the flight saw them in its sensor frames (equal to the
     /// above with noise-free sensors, up to the last frame).
+    #[serde(deserialize_with = "nan::vec")]
     pub sensed_tracking_rms: Vec<f64>,
+    #[serde(deserialize_with = "nan::vec")]
     pub sensed_ee_error_final_m: Vec<f64>,
     /// Σ_k |u(k) − u(k−1)| per actuator at the control rate (N, N·m).
+    #[serde(deserialize_with = "nan::vec")]
     pub total_variation: Vec<f64>,
     pub sign_changes_u: Vec<u64>,
     pub sign_changes_s: Vec<u64>,
     /// See [`FlightReport::beyond_s_act_fraction`].
     #[serde(default)]
+    #[serde(deserialize_with = "nan::vec")]
     pub beyond_s_act_fraction: Vec<f64>,
     /// On-off valve events per base channel.
     pub onoff_switches: Vec<u64>,
+    #[serde(deserialize_with = "nan::vec")]
     pub onoff_amplitude: Vec<f64>,
     /// The fuel figure (N·s), see [`PlantReport::thruster_impulse_ns`].
+    #[serde(deserialize_with = "nan::scalar")]
     pub thruster_impulse_ns: f64,
     /// The same along the plan (N·s) and the impulse CIF, impulse over
     /// nominal impulse (the fuel figure beside the energy CIF).
     #[serde(default)]
+    #[serde(deserialize_with = "nan::scalar")]
     pub nominal_impulse_ns: f64,
     #[serde(default)]
+    #[serde(deserialize_with = "nan::scalar")]
     pub impulse_cif: f64,
     pub estimator_error: Vec<EstimatorError>,
     /// Compute time of one control step (µs); null with `--no-timing`.
@@ -385,6 +404,7 @@ pub struct Summary {
     pub k_fallback_cycles: u64,
     pub fallbacks: Fallbacks,
     pub estimator_resets: u64,
+    #[serde(deserialize_with = "nan::scalar")]
     pub nominal_ik_residual: f64,
     pub diverged: bool,
     /// The flight's reason for ending early (see [`FlightReport::aborted`]).
@@ -413,6 +433,7 @@ pub struct Summary {
     pub realtime_setup: Option<RealtimeSetups>,
     /// See [`PlantReport::zero_command_s`] and [`PlantReport::command_timeouts`].
     #[serde(default)]
+    #[serde(deserialize_with = "nan::scalar")]
     pub zero_command_s: f64,
     #[serde(default)]
     pub command_timeouts: u64,

@@ -57,6 +57,10 @@ pub struct Machine {
     pub cores: usize,
     pub kernel: String,
     pub date_utc: String,
+    /// The commit measured (`+dirty` with uncommitted changes); empty
+    /// outside a git checkout.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub commit: String,
 }
 
 pub fn machine() -> Machine {
@@ -77,7 +81,8 @@ pub fn machine() -> Machine {
         .ok()
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
         .unwrap_or_default();
-    Machine { cpu, cores, kernel, date_utc }
+    let commit = Some(crate::results::commit(std::path::Path::new("."))).filter(|c| c != "unknown").unwrap_or_default();
+    Machine { cpu, cores, kernel, date_utc, commit }
 }
 
 /// Per-call time (µs): median and p99 over batches of 100 calls.

@@ -17,10 +17,13 @@ pub const LAGS: usize = 10;
 /// Ljung–Box on the series' ranks: Q = n(n+2) Σ_{k≤h} ρ_k² / (n−k), against
 /// χ²(h) at 5 %. Ranks, because a heavy tail's few outliers would make the
 /// values' autocorrelation say more about them than about the series.
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Independence {
     pub lags: usize,
     pub q: f64,
+    /// The ranks' autocorrelation one block, `lags` blocks and a minute
+    /// (60 blocks) apart, where the series is that long: (lag, ρ).
+    pub rho: Vec<(usize, f64)>,
     /// χ²(lags) at 5 % (Wilson–Hilferty).
     pub critical: f64,
     pub independent: bool,
@@ -91,15 +94,11 @@ pub fn ljung_box_ranks(x: &[f64], lags: usize) -> Option<Independence> {
     if var == 0.0 {
         return None;
     }
-    let q = (1..=lags)
-        .map(|k| {
-            let rho = d.iter().zip(&d[k..]).map(|(a, b)| a * b).sum::<f64>() / var;
-            rho * rho / (n - k) as f64
-        })
-        .sum::<f64>()
-        * (n * (n + 2)) as f64;
+    let rho_at = |k: usize| d.iter().zip(&d[k..]).map(|(a, b)| a * b).sum::<f64>() / var;
+    let q = (1..=lags).map(|k| rho_at(k).powi(2) / (n - k) as f64).sum::<f64>() * (n * (n + 2)) as f64;
     let critical = chi2_95(lags);
-    Some(Independence { lags, q, critical, independent: q <= critical })
+    let rho = [1, lags, 60].into_iter().filter(|&k| k < n / 2).map(|k| (k, rho_at(k))).collect();
+    Some(Independence { lags, q, rho, critical, independent: q <= critical })
 }
 
 impl Gev {
@@ -189,13 +188,19 @@ pub fn analyse(b: &BlockMaxima) -> Evt {
         p_period: None,
         none_because: None,
     };
-    e.none_because = match e.independence {
+    e.none_because = match &e.independence {
         _ if x.len() < MIN_BLOCKS => Some(format!("{} blocks, fewer than the {MIN_BLOCKS} a fit needs", x.len())),
         None => Some("the blocks do not vary: no independence check".into()),
-        Some(i) if !i.independent => Some(format!(
-            "the block maxima are not independent: Ljung–Box Q = {:.1} over {} lags on their ranks, above χ²'s 5 % point {:.1} — the host's interference comes in bursts longer than a block, so a fit would treat one burst as many independent blocks",
-            i.q, i.lags, i.critical
-        )),
+        Some(i) if !i.independent => {
+            let rho: Vec<String> = i.rho.iter().map(|(k, r)| format!("{r:.2} at {k}")).collect();
+            Some(format!(
+                "the block maxima are not independent (Ljung–Box Q = {:.1} over {} lags on their ranks, above χ²'s 5 % point {:.1}; the ranks' autocorrelation {} blocks apart): the response's level wanders over seconds to minutes (the host's load, the mission's phases), and a fit would count one slow stretch as many independent blocks",
+                i.q,
+                i.lags,
+                i.critical,
+                rho.join(", ")
+            ))
+        }
         Some(_) => None,
     };
     if e.none_because.is_some() {

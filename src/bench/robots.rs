@@ -127,8 +127,18 @@ pub fn markdown(r: &RobotsReport) -> String {
     let mut m = String::from("# How the cost grows with the robot\n\n");
     let _ = writeln!(
         m,
-        "Cost by robot (`sffr bench robots`, {} × {} cores, {}, {}; {} dynamics calls, {} control cycles a robot, its median of {} rounds; p50, µs):\n",
-        r.machine.cpu, r.machine.cores, r.machine.kernel, r.machine.date_utc, r.calls, r.cycles, r.rounds
+        "Cost by robot (`sffr bench robots`, {} × {} cores, {}, {}{}; {} dynamics calls, {} control cycles a robot, its median of {} rounds; p50, µs):\n",
+        r.machine.cpu,
+        r.machine.cores,
+        r.machine.kernel,
+        r.machine.date_utc,
+        match r.machine.commit.as_str() {
+            "" => String::new(),
+            c => format!(", commit `{}`", &c[..c.len().min(12)]),
+        },
+        r.calls,
+        r.cycles,
+        r.rounds
     );
     let _ = writeln!(
         m,

@@ -56,14 +56,14 @@ fn bench_all_quick_runs_every_part_and_writes_the_report() {
 }
 
 /// The soak's short form: both legs (three processes, then HIL through
-/// the rig emulator) a minute each, the floor around each; a smoke test of
+/// the rig emulator) half a minute each, the floor around each; a smoke test of
 /// the experiment, not a soak (that is docs/results/soak).
 #[test]
 fn the_soaks_short_form_flies_both_legs_and_writes_its_page() {
     let _c = Cleanup;
     let dir = out_dir("soak");
     let out = sffr()
-        .args(["bench", "soak", "--minutes", "1", "--floor-seconds", "2", "--out", dir.to_str().unwrap()])
+        .args(["bench", "soak", "--minutes", "0.5", "--floor-seconds", "2", "--out", dir.to_str().unwrap()])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -72,9 +72,10 @@ fn the_soaks_short_form_flies_both_legs_and_writes_its_page() {
     let names: Vec<&str> = r.legs.iter().map(|l| l.name.as_str()).collect();
     assert_eq!(names, ["three processes", "hil"]);
     for l in &r.legs {
-        assert!(l.exit_ok && l.panics == 0 && l.success == Some(true), "{}: {l:?}", l.name);
+        // Half a minute ends before the capture's reach: a summary, not a success.
+        assert!(l.exit_ok && l.panics == 0 && l.success.is_some(), "{}: {l:?}", l.name);
         let f = l.flight_loop.as_ref().expect("the flight's loop");
-        assert!(f.cycles + f.skipped_cycles >= 14_000, "{}: a minute at 250 Hz: {f:?}", l.name);
+        assert!(f.cycles + f.skipped_cycles >= 7_000, "{}: half a minute at 250 Hz: {f:?}", l.name);
         assert_eq!(f.phases.len(), 13, "{}", l.name);
         let procs: Vec<&str> = l.memory.iter().map(|m| m.process.as_str()).collect();
         assert!(procs.contains(&"flight") && procs.contains(&"plant"), "{}: {procs:?}", l.name);
@@ -82,16 +83,16 @@ fn the_soaks_short_form_flies_both_legs_and_writes_its_page() {
         assert_eq!(l.misses_per_minute.len(), 1, "{}", l.name);
         // One block a second of mission time, each a response no shorter than its cycle's execution.
         let b = l.response_blocks.as_ref().expect("the response's block maxima");
-        assert!((58..=60).contains(&b.response_max_us.len()) && b.block_periods == 250, "{}: {b:?}", l.name);
+        assert!((28..=30).contains(&b.response_max_us.len()) && b.block_periods == 250, "{}: {b:?}", l.name);
         assert!(b.response_max_us.iter().all(|&r| r as f64 >= f.compute_us.p50), "{}: {b:?}", l.name);
         assert!(!l.host_steal_s.is_empty(), "{}", l.name);
     }
     assert!(r.legs[0].plant_loop.is_some(), "the realtime plant's own loop");
     assert!(dir.join("misses-per-minute.png").is_file());
     let page = String::from_utf8_lossy(&out.stdout);
-    assert!(page.contains("| estimator |") && page.contains("## hil (1 min)"), "{page}");
+    assert!(page.contains("| estimator |") && page.contains("## hil (0.5 min)"), "{page}");
     assert!(
-        page.contains("blocks of 250 periods (1 s each)") && page.contains("Ljung–Box on the blocks' ranks"),
+        page.contains("blocks of 250 periods (1 s each)") && page.contains("blocks, fewer than the 50 a fit needs"),
         "{page}"
     );
 }

@@ -471,6 +471,45 @@ fn a_python_rig_built_from_the_document_flies_a_mission() {
     assert!(s["energy_j"].as_f64().unwrap() > 0.0, "the rig's energy_per_actuator_j reached the summary");
 }
 
+/// The Python rig reads the mission's robot from its URDF: it flies arm13
+/// (one 7-joint arm, 13 DOF) through the real bridge and flight with every
+/// command applied; started on arm13 against a bridge flying sffr14, it
+/// announces its own size and the bridge refuses it naming both.
+#[test]
+fn the_python_rig_flies_the_missions_robot_from_its_urdf_and_another_is_refused() {
+    let _cleanup = Cleanup;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let arm13 = root.join("robots/arm13.toml");
+    let arm13 = arm13.to_str().unwrap();
+    let (inst, dir, url) = (instance("pyrig13"), out_dir("pyrig13"), free_udp_url());
+    let rig = python_rig(&url, &["--mission", arm13]);
+    std::thread::sleep(Duration::from_millis(300));
+    let rig_set = format!("runtime.rig={url}");
+    let args =
+        ["launch", "--config", arm13, "--set", "runtime.plant=hil", "--set", &rig_set, "--set", "mission.duration_s=3"];
+    let l = spawn(&[&args[..], &["--instance", &inst, "--out", dir.to_str().unwrap()]].concat());
+    wait_ok(l, Duration::from_secs(120), "launch of arm13 against the Python rig");
+    let out = wait_output(rig, Duration::from_secs(20));
+    let counts: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((counts["end"].as_bool(), counts["applied"].as_u64()), (Some(true), Some(750)), "{counts}");
+    for k in ["stale", "refused", "bad_datagrams"] {
+        assert_eq!(counts[k], 0, "{k}: {counts}");
+    }
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!((s["diverged"].as_bool(), s["loop"]["safe_entries"].as_u64()), (Some(false), Some(0)), "{s}");
+
+    let (inst, dir, url) = (instance("pyrig13x"), out_dir("pyrig13x"), free_udp_url());
+    let rig = python_rig(&url, &["--mission", arm13]);
+    std::thread::sleep(Duration::from_millis(300));
+    let hil = spawn(&["plant", "hil", "--rig", &url, "--instance", &inst, "--out", dir.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&wait_output(hil, Duration::from_secs(20)).stderr).to_string();
+    assert!(
+        err.contains("(Header.robot) flies a 13-DOF robot (layout ") && err.contains("this mission a 14-DOF robot"),
+        "{err}"
+    );
+    drop(rig);
+}
+
 /// A rig built to another schema version is refused on its first frame
 /// with the versions named (before: the flight dropped every frame and,
 /// after a minute, blamed a missing plant), and END stops the rig.

@@ -33,6 +33,9 @@ fn short_capture_run_writes_summary_and_timeseries_deterministically() {
     let first = run(&a);
     let second = run(&b);
     assert_eq!(first, second, "same seed, byte-identical summary");
+    // 3 s end before the reach: its end-effector errors are NaN, null in JSON, and read back.
+    let s: msgs::summary::Summary = serde_json::from_str(&first).expect("the summary reads back as its type");
+    assert!(!s.ee_error_final_m.is_empty() && s.ee_error_final_m.iter().all(|e| e.is_nan()), "{s:?}");
     let v: serde_json::Value = serde_json::from_str(&first).unwrap();
     for key in [
         "scenario",
