@@ -117,6 +117,11 @@ fn safe_lines(log: &str) -> Vec<String> {
         .collect()
 }
 
+/// A report the leg's processes wrote, if it is there and reads as `T`.
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Option<T> {
+    std::fs::read_to_string(path).ok().and_then(|t| serde_json::from_str(&t).ok())
+}
+
 fn rss_kib(pid: u32) -> Option<u64> {
     let s = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
     s.lines().find(|l| l.starts_with("VmRSS:"))?.split_whitespace().nth(1)?.parse().ok()
@@ -148,11 +153,21 @@ fn monitor_points(line: &str) -> Option<(f64, u64)> {
     Some((t, m))
 }
 
-/// Misses in each whole minute of mission time from cumulative points.
+/// The growth of a cumulative series `(t, total)` over each of `n` spans
+/// of `width` (in t's unit), never negative.
+fn increments<T: Copy + Default + PartialOrd + std::ops::Sub<Output = T>>(
+    points: &[(f64, T)],
+    width: f64,
+    n: usize,
+) -> Vec<T> {
+    let at = |t: f64| points.iter().take_while(|p| p.0 <= t).last().map_or(T::default(), |p| p.1);
+    let grown = |a: T, b: T| if b > a { b - a } else { T::default() };
+    (0..n).map(|m| grown(at(m as f64 * width), at((m + 1) as f64 * width))).collect()
+}
+
+/// Misses in each whole minute of mission time from cumulative points (s, misses).
 pub fn per_minute(points: &[(f64, u64)], minutes: f64) -> Vec<u64> {
-    let at = |t: f64| points.iter().take_while(|p| p.0 <= t).last().map_or(0, |p| p.1);
-    let n = minutes.ceil() as usize;
-    (0..n).map(|m| at((m + 1) as f64 * 60.0).saturating_sub(at(m as f64 * 60.0))).collect()
+    increments(points, 60.0, minutes.ceil() as usize)
 }
 
 /// A child's stdout (monitor points) and stderr (all of it) read in threads.
@@ -247,10 +262,8 @@ fn leg(plan: &SoakPlan, cfg: &LaunchConfig, name: &str, sets: &[String], hil: bo
         }
     }
     let floor_after = floor(cfg, plan.floor_seconds)?;
-    let summary: Option<msgs::summary::Summary> =
-        std::fs::read_to_string(dir.join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
-    let flight: Option<msgs::summary::FlightReport> =
-        std::fs::read_to_string(dir.join("flight.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+    let summary: Option<msgs::summary::Summary> = read_json(&dir.join("summary.json"));
+    let flight: Option<msgs::summary::FlightReport> = read_json(&dir.join("flight.json"));
     let points = w.points.lock().map(|v| v.clone()).unwrap_or_default();
     let _ = std::fs::remove_dir_all(&dir);
     let flight_loop = summary.as_ref().and_then(|s| s.r#loop);
@@ -455,10 +468,9 @@ fn memory_table(m: &mut String, leg: &Leg) {
     }
 }
 
-/// The host's steal time in each whole minute of the leg (s).
+/// The host's steal time in each whole minute of the leg (s), from (minutes, s) samples.
 pub fn steal_per_minute(samples: &[(f64, f64)], minutes: f64) -> Vec<f64> {
-    let at = |t: f64| samples.iter().take_while(|p| p.0 <= t).last().map_or(0.0, |p| p.1);
-    (0..minutes.ceil() as usize).map(|m| (at((m + 1) as f64) - at(m as f64)).max(0.0)).collect()
+    increments(samples, 1.0, minutes.ceil() as usize)
 }
 
 /// Where the misses fell, what the host's steal time was then, and what
