@@ -28,6 +28,19 @@ pub fn euler_zyx_from_quat(xyzw: &[f64]) -> Vector3<f64> {
     Vector3::new(r, p, y)
 }
 
+/// Rotation matrix of a unit quaternion `[x, y, z, w]` (normalized first).
+pub fn rot_from_quat(xyzw: &[f64; 4]) -> Matrix3<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(xyzw[3], xyzw[0], xyzw[1], xyzw[2]))
+        .to_rotation_matrix()
+        .into_inner()
+}
+
+/// Unit quaternion `[x, y, z, w]` of a rotation matrix.
+pub fn quat_from_rot(r: &Matrix3<f64>) -> [f64; 4] {
+    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(*r));
+    [q.i, q.j, q.k, q.w]
+}
+
 /// Unit quaternion `[x, y, z, w]` of Euler angles `(φ, ϑ, ψ)`.
 pub fn quat_from_euler_zyx(d: &Vector3<f64>) -> [f64; 4] {
     let q = UnitQuaternion::from_euler_angles(d[0], d[1], d[2]);

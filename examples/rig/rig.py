@@ -40,7 +40,7 @@ import zlib
 MAGIC = b"SFHI"
 VERSION = 3
 HELLO, SENSOR_FRAME, ACTUATOR_COMMAND = 1, 2, 3
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 6
 NORMAL, SAFE, END = 0, 1, 2
 MAX_DATAGRAM = 1472
 
@@ -152,10 +152,11 @@ def encode_frame(f):
     put_f64(out, h["sim_time_s"])
     put_varint(out, h["sender_mono_ns"])
     m = f["measurement"]
-    seqs = {"joint_angle_rad", "joint_rate_radps", "ee_position_m", "ee_velocity_mps", "applied"}
+    seqs = {"joint_angle_rad", "joint_rate_radps", "ee_position_m", "ee_velocity_mps", "ee_quat_xyzw", "ee_rate_radps",
+            "applied"}
     for key in ["time_s", "base_position_m", "base_quat_xyzw", "base_twist", "joint_angle_rad", "joint_rate_radps",
-                "ee_position_m", "ee_velocity_mps", "target_rel_position_m", "target_rel_velocity_mps", "applied",
-                "energy_j", "thruster_impulse_ns"]:
+                "ee_position_m", "ee_velocity_mps", "ee_quat_xyzw", "ee_rate_radps", "target_rel_position_m",
+                "target_rel_velocity_mps", "applied", "energy_j", "thruster_impulse_ns"]:
         v = m[key]
         if key in seqs:
             put_varint(out, len(v))
@@ -219,6 +220,34 @@ def quat_to_mat(q):
     return [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
             [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+
+
+def mat_to_quat(r):
+    """Unit quaternion [x, y, z, w] of a rotation matrix (Shepperd: the largest of 1 + trace and the diagonal)."""
+    t = r[0][0] + r[1][1] + r[2][2]
+    if t >= max(r[0][0], r[1][1], r[2][2]):
+        w = math.sqrt(1.0 + t) / 2
+        q = [(r[2][1] - r[1][2]) / (4 * w), (r[0][2] - r[2][0]) / (4 * w), (r[1][0] - r[0][1]) / (4 * w), w]
+    else:
+        i = max(range(3), key=lambda k: r[k][k])
+        j, k = (i + 1) % 3, (i + 2) % 3
+        v = [0.0] * 3
+        v[i] = math.sqrt(1.0 + r[i][i] - r[j][j] - r[k][k]) / 2
+        v[j] = (r[j][i] + r[i][j]) / (4 * v[i])
+        v[k] = (r[k][i] + r[i][k]) / (4 * v[i])
+        q = v + [(r[k][j] - r[j][k]) / (4 * v[i])]
+    n = math.sqrt(sum(x * x for x in q))
+    return [x / n for x in q]
+
+
+def rotation_rate(r_from, r_to, dt):
+    """The constant inertial angular velocity that turns r_from into r_to in dt: the rotation vector of r_to r_fromᵀ over dt."""
+    d = mat_mul(r_to, transpose(r_from))
+    v = [(d[2][1] - d[1][2]) / 2, (d[0][2] - d[2][0]) / 2, (d[1][0] - d[0][1]) / 2]
+    s = math.sqrt(dot(v, v))
+    angle = math.atan2(s, (d[0][0] + d[1][1] + d[2][2] - 1) / 2)
+    k = angle / s if s > 1e-12 else 1.0
+    return [x * k / dt for x in v]
 
 
 def quat_step(q, w_body, dt):
@@ -361,16 +390,18 @@ class Plant:
         self.applied = [0.0] * self.dof
         self.last_ee = self.end_effectors()
         self.ee_v = [[0.0] * 3 for _ in self.last_ee]
+        self.ee_w = [[0.0] * 3 for _ in self.last_ee]
         # This rig's robot: its own sizes, the layout CRC the bridge's HELLO names.
         self.robot = {"dof": self.dof, "joints": n, "end_effectors": len(self.last_ee), "layout_crc": 0}
 
     def end_effectors(self):
+        """Each end-effector's point and its link's rotation, inertial."""
         r = quat_to_mat(self.q)
         poses = self.model.poses(self.th)
         out = []
         for link, point in self.model.end_effectors:
             r_l, p_l = poses[link]
-            out.append(add(self.p, mat_vec(r, add(p_l, mat_vec(r_l, point)))))
+            out.append((add(self.p, mat_vec(r, add(p_l, mat_vec(r_l, point)))), mat_mul(r, r_l)))
         return out
 
     def step_period(self, u):
@@ -395,11 +426,14 @@ class Plant:
             self.t += self.dt
         ee = self.end_effectors()
         period = self.dt * self.substeps
-        self.ee_v = [[(a - b) / period for a, b in zip(e, l)] for e, l in zip(ee, self.last_ee)]
+        # Rates over the period, as a camera differencing its fixes would give them.
+        self.ee_v = [[(a - b) / period for a, b in zip(e[0], l[0])] for e, l in zip(ee, self.last_ee)]
+        self.ee_w = [rotation_rate(l[1], e[1], period) for e, l in zip(ee, self.last_ee)]
         self.last_ee = ee
 
     def frame(self, seq, rejected):
-        ee, ee_v = self.last_ee, self.ee_v
+        ee, ee_v = [p for p, _ in self.last_ee], self.ee_v
+        ee_q = [mat_to_quat(rot) for _, rot in self.last_ee]
         r = quat_to_mat(self.q)
         v_b = mat_vec(transpose(r), self.v)
         target = [p0 + v * self.t for p0, v in zip(self.target0, self.target_v)]
@@ -414,6 +448,8 @@ class Plant:
                 "joint_rate_radps": self.thd,
                 "ee_position_m": ee,
                 "ee_velocity_mps": ee_v,
+                "ee_quat_xyzw": ee_q,
+                "ee_rate_radps": self.ee_w,
                 "target_rel_position_m": [a - b for a, b in zip(target, self.p)],
                 "target_rel_velocity_mps": [a - b for a, b in zip(self.target_v, self.v)],
                 "applied": self.applied,
@@ -454,6 +490,7 @@ def self_test(doc_path):
         "time_s": 0.032, "base_position_m": [0, 0, 0], "base_quat_xyzw": [0, 0, 0, 1], "base_twist": [0.001, 0, 0, 0, 0, 0],
         "joint_angle_rad": [0.5, -1, 0.5, -0.5, 1, -0.5, 0, 0.25], "joint_rate_radps": [0] * 8,
         "ee_position_m": [[1, 0.5, 0], [1, -0.5, 0]], "ee_velocity_mps": [[0] * 3, [0] * 3],
+        "ee_quat_xyzw": [[0, 0, 0, 1], [0, 0, 0, 1]], "ee_rate_radps": [[0] * 3, [0] * 3],
         "target_rel_position_m": [2.5, 0, 0], "target_rel_velocity_mps": [-0.005, 0, 0],
         "applied": [0.5] + [0] * 13, "energy_j": 0.25, "thruster_impulse_ns": 0.0, "switches": [0, 0, 0, 0, 0, 300],
     }

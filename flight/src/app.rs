@@ -48,7 +48,8 @@ pub const FLIGHT_PHASES: &[CyclePhase] = &[
 pub const MAX_POSITION_M: f64 = 1e3;
 /// Largest |rate| a frame may report (rad/s or m/s).
 pub const MAX_RATE: f64 = 100.0;
-/// Largest deviation of the base quaternion's norm from 1.
+/// Largest deviation of a quaternion's norm (the base's, each
+/// end-effector's) from 1.
 pub const MAX_QUAT_NORM_ERROR: f64 = 1e-3;
 
 /// A frame the controller may use: our schema, every number finite, a
@@ -59,10 +60,12 @@ pub fn frame_is_valid(f: &SensorFrame) -> bool {
     {
         return false;
     }
-    let qn: f64 = m.base_quat_xyzw.iter().map(|x| x * x).sum::<f64>().sqrt();
-    (qn - 1.0).abs() < MAX_QUAT_NORM_ERROR
+    let unit = |q: &[f64; 4]| (q.iter().map(|x| x * x).sum::<f64>().sqrt() - 1.0).abs() < MAX_QUAT_NORM_ERROR;
+    let mut rates = m.base_twist.iter().chain(m.joint_rate_radps.iter()).chain(m.ee_rate_radps.iter().flatten());
+    unit(&m.base_quat_xyzw)
+        && m.ee_quat_xyzw.iter().all(unit)
         && m.base_position_m.iter().chain(m.target_rel_position_m.iter()).all(|x| x.abs() <= MAX_POSITION_M)
-        && m.base_twist.iter().chain(m.joint_rate_radps.iter()).all(|x| x.abs() <= MAX_RATE)
+        && rates.all(|x| x.abs() <= MAX_RATE)
 }
 
 /// Sensor-link accounting.

@@ -27,8 +27,9 @@ use reference::state::{Reader, State, StateError, Writer};
 
 /// The layout and the codec's version: a region of another version is refused.
 /// 3: the messages' arrays carry their lengths (schema 4); 4: so do the
-/// flight's vectors and matrices (sized by the robot).
-pub const VERSION: u32 = 4;
+/// flight's vectors and matrices (sized by the robot); 5: the frames carry
+/// the end-effectors' attitudes (schema 6).
+pub const VERSION: u32 = 5;
 const MAGIC: [u8; 8] = *b"SFFRCKPT";
 /// Telecommands one journal entry holds (a cycle judges at most this many).
 pub const MAX_TELECOMMANDS: usize = 16;

@@ -273,7 +273,7 @@ impl Controller {
         let law = crate::laws::build(cfg)?;
         let init = reference::plan::InitialState::from_measurement(initial);
         let layout = flight_model.layout.clone();
-        let plan = Plan::new(cfg, &layout, &init, |c0, e, j| flight_model.ee_positions(c0, e, j));
+        let plan = Plan::new(cfg, &layout, &init, |c0, e, j| flight_model.ee_poses(c0, e, j));
         let estimator = match estimator_kind(cfg) {
             EstimatorKind::Model => Estimator::Model(Box::new(flight_model)),
             EstimatorKind::Rpem => rpem_estimator(cfg, flight_model, &plan, initial)?,

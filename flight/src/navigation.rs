@@ -46,6 +46,14 @@ fn gain(dt: f64, tau: f64, k: u64) -> Option<f64> {
     (tau > 0.0).then(|| (1.0 - (-dt / tau).exp()).max(1.0 / (k as f64 + 1.0)))
 }
 
+/// The prediction `pred` moved the fraction `a` of the way to the
+/// measured attitude `meas` (a unit quaternion `[x, y, z, w]`).
+fn toward(pred: UnitQuaternion<f64>, meas: &[f64; 4], a: f64) -> [f64; 4] {
+    let to_meas = (pred.inverse() * unit_quat(meas)).scaled_axis();
+    let q = pred * UnitQuaternion::from_scaled_axis(to_meas * a);
+    [q.i, q.j, q.k, q.w]
+}
+
 /// One complementary step of a 3-vector.
 fn fuse3(prev: &[f64; 3], rate_prev: &Vector3<f64>, rate: &Vector3<f64>, meas: &[f64; 3], dt: f64, a: f64) -> [f64; 3] {
     std::array::from_fn(|k| {
@@ -103,9 +111,13 @@ impl Navigation {
         if let Some(a) = gain(dt, p.attitude_tau_s, k) {
             let w = 0.5 * (v3(&prev.base_twist[3..]) + v3(&m.base_twist[3..]));
             let pred = unit_quat(&prev.base_quat_xyzw) * UnitQuaternion::from_scaled_axis(w * dt);
-            let to_meas = (pred.inverse() * unit_quat(&m.base_quat_xyzw)).scaled_axis();
-            let q = pred * UnitQuaternion::from_scaled_axis(to_meas * a);
-            out.base_quat_xyzw = [q.i, q.j, q.k, q.w];
+            out.base_quat_xyzw = toward(pred, &m.base_quat_xyzw, a);
+            for e in 0..m.ee_quat_xyzw.len() {
+                // The end-effectors' rates are inertial: the turn is applied on the left.
+                let w = 0.5 * (v3(&prev.ee_rate_radps[e]) + v3(&m.ee_rate_radps[e]));
+                let pred = UnitQuaternion::from_scaled_axis(w * dt) * unit_quat(&prev.ee_quat_xyzw[e]);
+                out.ee_quat_xyzw[e] = toward(pred, &m.ee_quat_xyzw[e], a);
+            }
         }
         if let Some(a) = gain(dt, p.position_tau_s, k) {
             // C0's inertial velocity from the body one, each with its own (filtered) attitude.
@@ -165,6 +177,11 @@ mod tests {
         let q = UnitQuaternion::from_scaled_axis(Vector3::from(w) * t);
         let mut m = Measurement { time_s: t, ..Measurement::zeroed(msgs::Dims::new(N_JOINTS, 2).unwrap()) };
         m.base_quat_xyzw = [q.i, q.j, q.k, q.w];
+        // The hands turn with the base: their inertial rate is its.
+        for e in 0..2 {
+            m.ee_quat_xyzw[e] = m.base_quat_xyzw;
+            m.ee_rate_radps[e] = (q * Vector3::from(w)).into();
+        }
         for k in 0..3 {
             m.base_twist[3 + k] = w[k] + n(sv);
             m.target_rel_position_m[k] = x + n(sx);
@@ -198,6 +215,7 @@ mod tests {
                 prop_assert!((f.joint_angle_rad[3] - m.joint_angle_rad[3]).abs() < 1e-12);
                 // |imaginary part| of the relative rotation: half its angle, without acos's loss near 0.
                 prop_assert!((unit_quat(&f.base_quat_xyzw).inverse() * unit_quat(&m.base_quat_xyzw)).imag().norm() < 1e-12);
+                prop_assert!((unit_quat(&f.ee_quat_xyzw[1]).inverse() * unit_quat(&m.ee_quat_xyzw[1])).imag().norm() < 1e-12);
             }
         }
     }

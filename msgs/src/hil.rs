@@ -12,7 +12,7 @@ pub const MAGIC: [u8; 4] = *b"SFHI";
 pub const VERSION: u8 = 3;
 /// Largest datagram we send or accept: the UDP payload of one 1500-byte
 /// Ethernet frame (1500 − 20 IPv4 − 8 UDP), so a datagram is never
-/// fragmented; a frame of the largest robot fits (tested below).
+/// fragmented. A robot whose frame may not fit is refused ([`fits`]).
 pub const MAX_DATAGRAM: usize = 1472;
 /// The bridge says HELLO this often until the rig's first frame arrives.
 pub const HELLO_PERIOD: std::time::Duration = std::time::Duration::from_millis(100);
@@ -25,6 +25,29 @@ pub const SILENCE_TIMEOUT: std::time::Duration = std::time::Duration::from_secs(
 const HEADER: usize = 16;
 /// Where the datagram's sequence number sits: after magic, version, kind.
 const SEQUENCE: std::ops::Range<usize> = 6..14;
+
+/// The largest SENSOR_FRAME datagram of a robot of `dims` (its numbers
+/// postcard's worst case: no short varints), in bytes.
+pub fn largest_frame(dims: crate::Dims) -> usize {
+    let mut f = crate::messages::SensorFrame::zeroed(dims);
+    f.header.sequence = u64::MAX;
+    f.rejected_commands = u64::MAX;
+    f.measurement.switches = [u64::MAX; 6];
+    postcard::to_allocvec(&f).map_or(usize::MAX, |b| HEADER + b.len() + 4)
+}
+
+/// A robot of `dims` can be flown over HIL: its largest frame fits one
+/// datagram; else a message naming its sizes and the bytes.
+pub fn fits(dims: crate::Dims) -> Result<(), String> {
+    let bytes = largest_frame(dims);
+    if bytes <= MAX_DATAGRAM {
+        return Ok(());
+    }
+    Err(format!(
+        "a {}-DOF robot of {} end-effectors sends frames of up to {bytes} bytes, over HIL's {MAX_DATAGRAM}-byte datagram",
+        dims.dof, dims.end_effectors
+    ))
+}
 
 /// Datagram kinds.
 pub mod kind {
@@ -252,11 +275,17 @@ mod tests {
         assert_eq!(decode(&out[..HEADER + 3]), Err(WireError::Truncated(HEADER + 3)));
     }
 
-    /// The largest robot the messages carry still fits one datagram, its
-    /// numbers the worst case for postcard (no short varints).
+    /// The largest robot of two end-effectors the messages carry fits one
+    /// datagram, its numbers the worst case for postcard (no short
+    /// varints); with four it does not, and is refused naming its sizes.
     #[test]
-    fn a_frame_of_the_largest_robot_fits_a_datagram() {
-        let dims = crate::Dims::new(crate::J_MAX, crate::EE_MAX).unwrap();
+    fn a_frame_of_the_largest_two_arm_robot_fits_a_datagram_and_a_bigger_one_is_refused() {
+        let big = crate::Dims::new(crate::J_MAX, crate::EE_MAX).unwrap();
+        let e = fits(big).unwrap_err();
+        assert!(e.starts_with("a 32-DOF robot of 4 end-effectors sends frames of up to 1"), "{e}");
+        assert_eq!(fits(crate::Dims::new(crate::J_MAX - 6, crate::EE_MAX).unwrap()), Ok(()));
+        let dims = crate::Dims::new(crate::J_MAX, 2).unwrap();
+        assert_eq!(fits(dims), Ok(()));
         let mut f = SensorFrame::zeroed(dims);
         f.header.sequence = u64::MAX;
         f.rejected_commands = u64::MAX;
@@ -264,6 +293,7 @@ mod tests {
         let mut out = Vec::new();
         encode(kind::SENSOR_FRAME, u64::MAX, Some(&f), &mut out).unwrap();
         assert!(out.len() <= MAX_DATAGRAM, "{} bytes", out.len());
+        assert_eq!(out.len(), largest_frame(dims));
         assert_eq!(payload::<SensorFrame>(&decode(&out).unwrap()).unwrap(), f);
     }
 

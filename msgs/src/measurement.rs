@@ -26,6 +26,12 @@ pub struct Measurement {
     /// camera measures them.
     pub ee_position_m: Bounded<[f64; 3], EE_MAX>,
     pub ee_velocity_mps: Bounded<[f64; 3], EE_MAX>,
+    /// End-effector attitudes, unit quaternions `[x, y, z, w]` (its link's
+    /// axes → inertial), and angular velocities (rad/s, inertial), as the
+    /// same camera measures them: what an `arm.K` output with `pose`
+    /// controls after release.
+    pub ee_quat_xyzw: Bounded<[f64; 4], EE_MAX>,
+    pub ee_rate_radps: Bounded<[f64; 3], EE_MAX>,
     /// Target centre relative to C0 (m) and its relative velocity (m/s).
     pub target_rel_position_m: [f64; 3],
     pub target_rel_velocity_mps: [f64; 3],
@@ -55,6 +61,8 @@ impl Measurement {
             joint_rate_radps: zeroed(dims.joints),
             ee_position_m: zeroed(dims.end_effectors),
             ee_velocity_mps: zeroed(dims.end_effectors),
+            ee_quat_xyzw: zeroed(dims.end_effectors),
+            ee_rate_radps: zeroed(dims.end_effectors),
             applied: zeroed(dims.dof),
             ..Self::default()
         }
@@ -63,9 +71,11 @@ impl Measurement {
     /// Every array of `dims`' length, nothing past it.
     pub fn has_shape(&self, dims: Dims) -> bool {
         let joints = [&self.joint_angle_rad, &self.joint_rate_radps];
-        let ees = [&self.ee_position_m, &self.ee_velocity_mps];
+        let ees = [&self.ee_position_m, &self.ee_velocity_mps, &self.ee_rate_radps];
         joints.iter().all(|a| a.len() == dims.joints && a.is_canonical())
             && ees.iter().all(|a| a.len() == dims.end_effectors && a.is_canonical())
+            && self.ee_quat_xyzw.len() == dims.end_effectors
+            && self.ee_quat_xyzw.is_canonical()
             && self.applied.len() == dims.dof
             && self.applied.is_canonical()
     }
@@ -82,6 +92,8 @@ impl Measurement {
             .chain(self.joint_rate_radps.iter())
             .chain(self.ee_position_m.iter().flatten())
             .chain(self.ee_velocity_mps.iter().flatten())
+            .chain(self.ee_quat_xyzw.iter().flatten())
+            .chain(self.ee_rate_radps.iter().flatten())
             .chain(&self.target_rel_position_m)
             .chain(&self.target_rel_velocity_mps)
             .chain(self.applied.iter())

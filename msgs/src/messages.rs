@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 pub use crate::timing::{LoopStats, Percentiles};
 
 /// Version of every message layout below; bump on any change.
-pub const SCHEMA_VERSION: u32 = 5;
+pub const SCHEMA_VERSION: u32 = 6;
 
 /// The robot a message is about (docs/design/robot.md §2): its sizes (the
 /// lengths of the message's arrays) and a CRC-32 of what gives its arrays

@@ -223,6 +223,10 @@ pub struct Tracking {
     pub ee_error_final_m: Vec<f64>,
     #[serde(deserialize_with = "nan::vec")]
     pub ee_error_max_after_settle_m: Vec<f64>,
+    /// Capture only, per arm with `pose` (output-list order): the angle
+    /// between its hand's attitude and the planned one at the end (rad).
+    #[serde(default, deserialize_with = "nan::vec", skip_serializing_if = "Vec::is_empty")]
+    pub ee_attitude_error_final_rad: Vec<f64>,
 }
 
 /// Tracking scored on the truth against the reference the flight flew
@@ -366,6 +370,9 @@ pub struct Summary {
     pub ee_error_final_m: Vec<f64>,
     #[serde(deserialize_with = "nan::vec")]
     pub ee_error_max_after_settle_m: Vec<f64>,
+    /// See [`Tracking::ee_attitude_error_final_rad`].
+    #[serde(default, deserialize_with = "nan::vec", skip_serializing_if = "Vec::is_empty")]
+    pub ee_attitude_error_final_rad: Vec<f64>,
     /// The same as the flight saw them in its sensor frames (equal to the
     /// above with noise-free sensors, up to the last frame).
     #[serde(deserialize_with = "nan::vec")]
@@ -460,7 +467,10 @@ impl Summary {
         let success = !diverged
             && f.aborted.is_none()
             && match cfg.mission.scenario {
-                Scenario::Capture => t.ee_error_final_m.iter().all(|&e| e <= cfg.capture.success_tolerance_m),
+                Scenario::Capture => {
+                    t.ee_error_final_m.iter().all(|&e| e <= cfg.capture.success_tolerance_m)
+                        && t.ee_attitude_error_final_rad.iter().all(|&e| e <= cfg.capture.success_tolerance_rad)
+                }
                 Scenario::Sine => t.tracking_rms.iter().zip(&cfg.sine.amplitude).all(|(r, a)| *r <= 0.05 * a.abs()),
             };
         Summary {
@@ -481,6 +491,7 @@ impl Summary {
             tracking_max: t.tracking_max,
             ee_error_final_m: t.ee_error_final_m,
             ee_error_max_after_settle_m: t.ee_error_max_after_settle_m,
+            ee_attitude_error_final_rad: t.ee_attitude_error_final_rad,
             sensed_tracking_rms: f.tracking.tracking_rms,
             sensed_ee_error_final_m: f.tracking.ee_error_final_m,
             total_variation: f.total_variation,

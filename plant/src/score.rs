@@ -49,6 +49,7 @@ pub struct TruthScore {
 impl TruthScore {
     pub fn new(cfg: &LaunchConfig, flight_model: OutputModel, truth: &Truth, sensor: &SensorModel) -> Self {
         let noisy = !cfg.plant.sensors.is_noise_free();
+        let posed = posed_arms(&flight_model.layout).count();
         Self {
             settle_t: cfg.capture.settled_s(),
             flight_model,
@@ -56,7 +57,8 @@ impl TruthScore {
             plan: None,
             target: reference::target_fit::TargetTracker::for_mission(cfg),
             grasp_frame: nalgebra::Matrix3::identity(),
-            metrics: Metrics::new(cfg.control.lambda.len(), cfg.robot.end_effectors.len(), DIVERGENCE_LIMIT),
+            metrics: Metrics::new(cfg.control.lambda.len(), cfg.robot.end_effectors.len(), DIVERGENCE_LIMIT)
+                .with_attitudes(posed),
             pending: None,
             cfg: cfg.clone(),
         }
@@ -77,7 +79,7 @@ impl TruthScore {
             let init = InitialState::from_measurement(sent);
             let om = &mut self.flight_model;
             let layout = om.layout.clone();
-            let plan = Plan::new(&self.cfg, &layout, &init, |c, e, j| om.ee_positions(c, e, j));
+            let plan = Plan::new(&self.cfg, &layout, &init, |c, e, j| om.ee_poses(c, e, j));
             if let Plan::Capture(p) = &plan {
                 self.grasp_frame = dynamics::coords::rot_from_euler_zyx(&p.euler_goal);
             }
@@ -91,7 +93,8 @@ impl TruthScore {
         let t = m.time_s;
         let layout = &self.flight_model.layout;
         let (y, yd) = measured_outputs(m, layout, plan.arm_outputs(t));
-        let (e, _) = tracking_errors(&y, &yd, &plan.desired(t), layout);
+        let desired = plan.desired(t);
+        let (e, _) = tracking_errors(&y, &yd, &desired, layout);
         self.pending = Some(e);
         if matches!(plan.release_time(), Some(tr) if t >= tr) {
             let mut err = [0.0; msgs::EE_MAX];
@@ -100,6 +103,11 @@ impl TruthScore {
                 *e = (p - truth.target.grasp_point(i, t, &self.grasp_frame)).norm();
             }
             self.metrics.record_ee(&err[..m.ee_position_m.len()], t >= self.settle_t);
+            let mut att = [0.0; msgs::EE_MAX];
+            for (a, (ee, row)) in att.iter_mut().zip(posed_arms(layout)) {
+                *a = attitude_error(&m.ee_quat_xyzw[ee], &desired.q.as_slice()[row..row + 3]);
+            }
+            self.metrics.record_ee_attitude(&att);
         }
     }
 
@@ -116,6 +124,23 @@ impl TruthScore {
             diverged: self.metrics.diverged,
         }
     }
+}
+
+/// The arms with `pose`: each one's end-effector and the first row of its
+/// attitude, in output-list order.
+fn posed_arms(layout: &reference::layout::Layout) -> impl Iterator<Item = (usize, usize)> + '_ {
+    layout.entries.iter().filter_map(|e| match e.kind {
+        reference::layout::Kind::Arm { end_effector, pose: true, .. } => Some((end_effector, e.row + 3)),
+        _ => None,
+    })
+}
+
+/// The angle of the rotation from the ZYX Euler angles `want` to the
+/// attitude `quat_xyzw` (rad).
+fn attitude_error(quat_xyzw: &[f64; 4], want: &[f64]) -> f64 {
+    let have = dynamics::coords::rot_from_quat(quat_xyzw);
+    let want = dynamics::coords::rot_from_euler_zyx(&nalgebra::Vector3::new(want[0], want[1], want[2]));
+    nalgebra::Rotation3::from_matrix_unchecked(want.transpose() * have).angle()
 }
 
 /// The true one-step input gain in the direct model's units, at the true

@@ -11,6 +11,14 @@ use nalgebra::{UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 
 type EePoints = msgs::Bounded<[f64; 3], { msgs::EE_MAX }>;
+type EeQuats = msgs::Bounded<[f64; 4], { msgs::EE_MAX }>;
+
+/// Standard normal sample (Box-Muller).
+fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+}
 use rand_chacha::ChaCha8Rng;
 
 #[derive(Clone, Debug)]
@@ -18,19 +26,48 @@ pub struct SensorModel {
     pub noise: Sensors,
     pub end_effectors: Vec<BodyPoint>,
     rng: ChaCha8Rng,
+    /// The end-effectors' attitude sensor draws from its own stream: the
+    /// other readings' noise is the same with or without it.
+    rng_attitude: ChaCha8Rng,
     data: Data,
 }
 
 impl SensorModel {
     pub fn new(truth: &Truth, noise: Sensors, end_effectors: Vec<BodyPoint>, seed: u64) -> Self {
-        Self { noise, end_effectors, rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5E50_5E50), data: Data::new(&truth.model) }
+        Self {
+            noise,
+            end_effectors,
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5E50_5E50),
+            rng_attitude: ChaCha8Rng::seed_from_u64(seed ^ 0xEE0A_77D0),
+            data: Data::new(&truth.model),
+        }
     }
 
     /// Standard normal sample (Box-Muller).
     fn normal(&mut self) -> f64 {
-        let u1: f64 = self.rng.random::<f64>().max(1e-300);
-        let u2: f64 = self.rng.random::<f64>();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        standard_normal(&mut self.rng)
+    }
+
+    /// Each end-effector's link attitude (unit quaternion, link → inertial)
+    /// and angular velocity (inertial), with the base attitude's and
+    /// rate's noise, in `robot.end_effectors` order.
+    fn ee_attitudes(&mut self) -> (EeQuats, EePoints) {
+        let n = self.end_effectors.len();
+        let capacity = "end-effectors within the capacity";
+        let (mut quats, mut rates) = (EeQuats::zeroed(n).expect(capacity), EePoints::zeroed(n).expect(capacity));
+        for (i, p) in self.end_effectors.iter().enumerate() {
+            let rot = self.data.x_world[p.body].rot;
+            let mut q = UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(rot));
+            let mut w = rot * dynamics::spatial::ang(&self.data.v[p.body]);
+            let rng = &mut self.rng_attitude;
+            if self.noise.angle_rad > 0.0 {
+                let d = Vector3::from_fn(|_, _| standard_normal(rng)) * self.noise.angle_rad;
+                q *= UnitQuaternion::from_scaled_axis(d);
+            }
+            w += Vector3::from_fn(|_, _| standard_normal(rng)) * self.noise.rate_radps;
+            (quats[i], rates[i]) = ([q.i, q.j, q.k, q.w], w.into());
+        }
+        (quats, rates)
     }
 
     fn noisy<const K: usize>(&mut self, x: [f64; K], sigma: f64) -> [f64; K] {
@@ -88,6 +125,7 @@ impl SensorModel {
         self.noisy_in_place(&mut theta, n.joint_angle_rad);
         let mut theta_dot = msgs::Bounded::from_slice(&v[N_BASE..]).expect(capacity);
         self.noisy_in_place(&mut theta_dot, n.joint_rate_radps);
+        let (ee_quat_xyzw, ee_rate_radps) = self.ee_attitudes();
         Measurement {
             time_s: t,
             base_position_m,
@@ -97,6 +135,8 @@ impl SensorModel {
             joint_rate_radps: theta_dot,
             ee_position_m: self.ee_points(point_position, n.position_m),
             ee_velocity_mps: self.ee_points(point_velocity, n.velocity_mps),
+            ee_quat_xyzw,
+            ee_rate_radps,
             target_rel_position_m: self.noisy(rel_p.into(), n.position_m),
             target_rel_velocity_mps: self.noisy(rel_v.into(), n.velocity_mps),
             applied: msgs::Bounded::from_slice(applied_mean).expect(capacity),

@@ -20,8 +20,9 @@ pub enum Kind {
     /// C0 − target centre, inertial (3 rows).
     BaseTargetOffset,
     /// An arm's joint angles before release, then its end-effector's
-    /// position (inertial); as many joints as position rows.
-    Arm { joints: Vec<usize>, end_effector: usize },
+    /// position (inertial) and, with `pose`, its link's ZYX Euler angles
+    /// (inertial, wrapped in errors); as many joints as rows.
+    Arm { joints: Vec<usize>, end_effector: usize, pose: bool },
     /// One joint angle (1 row).
     Joint(usize),
 }
@@ -67,6 +68,8 @@ pub struct Layout {
     pub antenna: Option<Antenna>,
     /// The rows that change meaning at release (the arms'), ascending.
     pub arm_rows: Vec<usize>,
+    /// The rows of end-effector attitudes after release (`pose` arms').
+    pub ee_attitude_rows: Vec<usize>,
     /// Outputs in all: the robot's degrees of freedom.
     pub dof: usize,
     /// The mission-file key of the list (`robot.outputs.capture`).
@@ -158,7 +161,7 @@ impl Layout {
                     let arm = cfg.robot.arms.get(*k).ok_or_else(|| bad(key, format!("{o}: no such arm")))?;
                     let akey = format!("robot.arms[{k}]");
                     let joints = arm.joints.iter().map(|j| joint(j, &akey)).collect::<Result<_, _>>()?;
-                    Kind::Arm { joints, end_effector: arm.end_effector }
+                    Kind::Arm { joints, end_effector: arm.end_effector, pose: arm.pose }
                 }
             };
             let entry = Entry { row, kind, name: o.to_string() };
@@ -178,12 +181,15 @@ impl Layout {
         let attitude = rows_of(Kind::BaseAttitude);
         let target_offset = rows_of(Kind::BaseTargetOffset);
         let arm_rows = entries.iter().filter(|e| matches!(e.kind, Kind::Arm { .. })).flat_map(Entry::rows).collect();
+        let posed = entries.iter().filter(|e| matches!(e.kind, Kind::Arm { pose: true, .. }));
+        let ee_attitude_rows = posed.flat_map(|e| e.row + 3..e.row + 6).collect();
         Self {
             entries,
             attitude,
             target_offset,
             antenna: None,
             arm_rows,
+            ee_attitude_rows,
             dof,
             key,
             robot: RobotId::default(),
@@ -231,6 +237,12 @@ impl Layout {
         Ok(Some(Antenna { joints: [(row_of(az)?, az), (row_of(el)?, el)] }))
     }
 
+    /// The rows whose errors are wrapped into (−π, π]: the base's Euler
+    /// angles, then the end-effectors' (after release).
+    pub fn angle_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        self.attitude.clone().unwrap_or_default().chain(self.ee_attitude_rows.iter().copied())
+    }
+
     /// The name of output `row`: `base.attitude[2]`, `joint.j7_mast_azimuth`.
     pub fn row_name(&self, row: usize) -> String {
         match self.entries.iter().find(|e| e.rows().contains(&row)) {
@@ -251,28 +263,17 @@ impl Layout {
             if let (Kind::Arm { end_effector, .. }, true) = (&e.kind, capture) {
                 ee_rows.push((*end_effector, e.row));
             }
-            let xyz = |p: &str| ["x", "y", "z"].map(|a| format!("{p} {a}")).to_vec();
-            let theta = |js: &[usize]| js.iter().map(|j| format!("θ{}", j + 1)).collect::<Vec<_>>();
-            let (rows, unit, panel) = match &e.kind {
-                Kind::BasePosition => (xyz("C0"), "m", "base position (m)"),
-                Kind::BaseAttitude => (vec!["roll".into(), "pitch".into(), "yaw".into()], "rad", "base attitude (rad)"),
-                Kind::BaseTargetOffset => (xyz("C0"), "m", "C0 relative to target (m)"),
-                Kind::Arm { end_effector, .. } if capture => {
-                    (xyz(&format!("EE{}", end_effector + 1)), "m", "end-effector positions (m)")
+            let mut row = e.row;
+            for (rows, unit, panel) in self.entry_labels(e, capture) {
+                let end = row + rows.len();
+                match panels.last_mut() {
+                    Some(last) if last.2 == panel => last.1 = end,
+                    _ => panels.push((row, end, panel.to_string())),
                 }
-                Kind::Arm { joints, .. } => (theta(joints), "rad", "joints"),
-                &Kind::Joint(j) if capture && self.is_antenna(j) => {
-                    let az = self.antenna.is_some_and(|a| a.joints[0].1 == j);
-                    (vec![if az { "ant az" } else { "ant el" }.into()], "rad", "antenna angles (rad)")
-                }
-                &Kind::Joint(j) => (theta(&[j]), "rad", "joints"),
-            };
-            match panels.last_mut() {
-                Some(last) if last.2 == panel => last.1 = e.rows().end,
-                _ => panels.push((e.row, e.rows().end, panel.to_string())),
+                units.extend(rows.iter().map(|_| unit.to_string()));
+                names.extend(rows);
+                row = end;
             }
-            units.extend(rows.iter().map(|_| unit.to_string()));
-            names.extend(rows);
         }
         let splittable = |p: &(usize, usize, String)| p.2 == "joints" && p.1 - p.0 >= 2;
         if let Some(i) = panels.iter().position(splittable).filter(|_| panels.len() < 4) {
@@ -287,6 +288,32 @@ impl Layout {
         }
         ee_rows.sort();
         OutputLabels { names, units, panels, end_effector_rows: ee_rows.into_iter().map(|(_, row)| row).collect() }
+    }
+
+    /// One entry's row labels, unit and panel title: one part, two for a
+    /// `pose` arm in capture (its position, then its attitude).
+    fn entry_labels(&self, e: &Entry, capture: bool) -> Vec<(Vec<String>, &'static str, &'static str)> {
+        let xyz = |p: &str| ["x", "y", "z"].map(|a| format!("{p} {a}")).to_vec();
+        let rpy = |p: &str| ["roll", "pitch", "yaw"].map(|a| format!("{p} {a}")).to_vec();
+        let theta = |js: &[usize]| js.iter().map(|j| format!("θ{}", j + 1)).collect::<Vec<_>>();
+        let mut parts = vec![match &e.kind {
+            Kind::BasePosition => (xyz("C0"), "m", "base position (m)"),
+            Kind::BaseAttitude => (vec!["roll".into(), "pitch".into(), "yaw".into()], "rad", "base attitude (rad)"),
+            Kind::BaseTargetOffset => (xyz("C0"), "m", "C0 relative to target (m)"),
+            Kind::Arm { end_effector, .. } if capture => {
+                (xyz(&format!("EE{}", end_effector + 1)), "m", "end-effector positions (m)")
+            }
+            Kind::Arm { joints, .. } => (theta(joints), "rad", "joints"),
+            &Kind::Joint(j) if capture && self.is_antenna(j) => {
+                let az = self.antenna.is_some_and(|a| a.joints[0].1 == j);
+                (vec![if az { "ant az" } else { "ant el" }.into()], "rad", "antenna angles (rad)")
+            }
+            &Kind::Joint(j) => (theta(&[j]), "rad", "joints"),
+        }];
+        if let (&Kind::Arm { end_effector, pose: true, .. }, true) = (&e.kind, capture) {
+            parts.push((rpy(&format!("EE{}", end_effector + 1)), "rad", "end-effector attitudes (rad)"));
+        }
+        parts
     }
 
     /// The configuration coordinate of output `row` (an index of `q_p`),

@@ -20,6 +20,9 @@ pub struct Metrics {
     /// Largest end-effector error to its grasp point after release + settle (m).
     pub ee_error_max_after_settle_m: Vec<f64>,
     pub ee_error_final_m: Vec<f64>,
+    /// Per arm with `pose`: its hand's attitude error at the last frame
+    /// after release (rad; none: [`Metrics::with_attitudes`] not asked).
+    pub ee_attitude_error_final_rad: Vec<f64>,
     /// Any non-finite value or an error beyond the divergence limit.
     pub diverged: bool,
     pub divergence_limit: f64,
@@ -47,9 +50,16 @@ impl Metrics {
             prev_s: None,
             ee_error_max_after_settle_m: vec![0.0; end_effectors],
             ee_error_final_m: vec![f64::NAN; end_effectors],
+            ee_attitude_error_final_rad: Vec::new(),
             diverged: false,
             divergence_limit,
         }
+    }
+
+    /// Also keep the attitude error of `arms` hands (the arms with `pose`).
+    pub fn with_attitudes(mut self, arms: usize) -> Self {
+        self.ee_attitude_error_final_rad = vec![f64::NAN; arms];
+        self
     }
 
     /// Also count the cycles each sliding distance is at or beyond its ERP
@@ -113,6 +123,11 @@ impl Metrics {
         }
     }
 
+    /// The hands' attitude errors (rad), per arm with `pose`.
+    pub fn record_ee_attitude(&mut self, err: &[f64]) {
+        self.ee_attitude_error_final_rad.iter_mut().zip(err).for_each(|(f, e)| *f = *e);
+    }
+
     /// The tracking figures of the report (end-effector errors for a
     /// `capture` mission only).
     pub fn tracking(&self, capture: bool) -> msgs::summary::Tracking {
@@ -121,6 +136,7 @@ impl Metrics {
             tracking_max: self.tracking_max.iter().copied().collect(),
             ee_error_final_m: if capture { self.ee_error_final_m.clone() } else { Vec::new() },
             ee_error_max_after_settle_m: if capture { self.ee_error_max_after_settle_m.clone() } else { Vec::new() },
+            ee_attitude_error_final_rad: if capture { self.ee_attitude_error_final_rad.clone() } else { Vec::new() },
         }
     }
 
@@ -144,5 +160,6 @@ crate::state_fields!(Metrics {
     prev_s,
     ee_error_max_after_settle_m,
     ee_error_final_m,
+    ee_attitude_error_final_rad,
     diverged,
 } unsaved { s_act, divergence_limit });

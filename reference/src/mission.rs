@@ -72,7 +72,7 @@ impl PlannedMission {
             target_velocity_mps: Vector3::from(cfg.target.velocity_mps),
         };
         let layout = om.layout.clone();
-        let plan = Plan::new(cfg, &layout, &readings, |c, e, j| om.ee_positions(c, e, j));
+        let plan = Plan::new(cfg, &layout, &readings, |c, e, j| om.ee_poses(c, e, j));
         let n = om.dof();
         let (mut qp0, mut qdp0) = (VecN::zeros(n), VecN::zeros(n));
         paper_from_state(initial.q.as_slice(), initial.v.as_slice(), &mut qp0, &mut qdp0);
@@ -88,7 +88,8 @@ pub fn initial_state(cfg: &LaunchConfig, model: &Model, layout: &Layout) -> Stat
     let mut s = State::at_rest(model, &cfg.robot.home_rad);
     if cfg.mission.scenario == Scenario::Sine {
         let plan = Plan::new(cfg, layout, &InitialState::at_rest(), |_, _, _| {
-            vec![Vector3::zeros(); cfg.robot.end_effectors.len()]
+            let at_rest = crate::types::EePose { position: Vector3::zeros(), euler: Vector3::zeros() };
+            vec![at_rest; cfg.robot.end_effectors.len()]
         });
         let d = plan.desired(0.0);
         let (mut qp, mut qdp) = (VecN::zeros(layout.dof), VecN::zeros(layout.dof));

@@ -47,11 +47,11 @@ pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &Vec
         Plan::Sine(_) => Vector3::zeros(),
     };
     let mut res = f64::INFINITY;
-    let euler = om.layout.attitude.clone().unwrap_or_default();
+    let angles: Vec<usize> = om.layout.angle_rows().collect();
     for _ in 0..30 {
         let y = om.outputs(qp, arms, &target);
         let mut r = y_des - y;
-        for k in euler.clone() {
+        for &k in &angles {
             r[k] = wrap_angle(r[k]);
         }
         res = r.amax();

@@ -4,10 +4,11 @@
 
 use crate::layout::{Kind, Layout, LayoutError};
 use crate::linalg::Cholesky;
-use crate::types::{ArmOutputs, MatN, VecN, N_BASE};
+use crate::types::{ArmOutputs, EePose, MatN, VecN, N_BASE};
 use dynamics::coords::{
     euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics,
 };
+use dynamics::spatial::ang;
 use dynamics::{body_accelerations, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model};
 use msgs::N_MAX;
 use nalgebra::{DMatrix, Matrix3, Vector3};
@@ -48,12 +49,22 @@ impl OutputModel {
 
     /// End-effector positions for a base pose and joint angles.
     pub fn ee_positions(&mut self, c0: &Vector3<f64>, euler: &Vector3<f64>, joints: &[f64]) -> Vec<Vector3<f64>> {
+        self.ee_poses(c0, euler, joints).into_iter().map(|p| p.position).collect()
+    }
+
+    /// End-effector positions and link attitudes for a base pose and
+    /// joint angles.
+    pub fn ee_poses(&mut self, c0: &Vector3<f64>, euler: &Vector3<f64>, joints: &[f64]) -> Vec<EePose> {
         let mut qp = VecN::zeros(N_BASE + joints.len());
         qp[0..3].copy_from_slice(c0.as_slice());
         qp[3..6].copy_from_slice(euler.as_slice());
         qp[N_BASE..].copy_from_slice(joints);
         self.pose(&qp);
-        self.end_effectors.iter().map(|p| point_position(&self.data, p)).collect()
+        let pose = |p: &BodyPoint| EePose {
+            position: point_position(&self.data, p),
+            euler: euler_zyx_from_rot(&self.data.x_world[p.body].rot),
+        };
+        self.end_effectors.iter().map(pose).collect()
     }
 
     /// Link poses at `q_p` in `data`, unless they are there already.
@@ -86,10 +97,15 @@ impl OutputModel {
                 Kind::Arm { joints, .. } if arms == ArmOutputs::Joints => {
                     joints.iter().enumerate().for_each(|(i, j)| y[r + i] = qp[N_BASE + j])
                 }
-                &Kind::Arm { end_effector, .. } => {
+                &Kind::Arm { end_effector, pose, .. } => {
                     self.pose(qp);
-                    let p = point_position(&self.data, &self.end_effectors[end_effector]);
+                    let point = &self.end_effectors[end_effector];
+                    let p = point_position(&self.data, point);
                     (0..3).for_each(|k| y[r + k] = p[k]);
+                    if pose {
+                        let a = euler_zyx_from_rot(&self.data.x_world[point.body].rot);
+                        (0..3).for_each(|k| y[r + 3 + k] = a[k]);
+                    }
                 }
             }
         }
@@ -115,27 +131,35 @@ impl OutputModel {
                 Kind::Arm { joints, .. } if arms == ArmOutputs::Joints => {
                     joints.iter().enumerate().for_each(|(i, q)| j[(r + i, N_BASE + q)] = 1.0)
                 }
-                &Kind::Arm { end_effector, .. } => self.end_effector_jacobian(qp, end_effector, r, &mut j),
+                &Kind::Arm { end_effector, pose, .. } => self.end_effector_jacobian(qp, end_effector, pose, r, &mut j),
             }
         }
         j
     }
 
     /// Rows `row..row + 3` of `J_q̂`: end-effector `ee`'s linear velocity
-    /// per q̇_p, `J_v T` with `T = blockdiag(Rᵀ, E, 1)`.
-    fn end_effector_jacobian(&mut self, qp: &[f64], ee: usize, row: usize, j: &mut MatN) {
+    /// per q̇_p, `J_v T` with `T = blockdiag(Rᵀ, E, 1)`; with `pose` also
+    /// rows `row + 3..row + 6`, its link's Euler rates `E(φ)⁻¹ R_eeᵀ J_ω T`
+    /// (zero at the singular pitch).
+    fn end_effector_jacobian(&mut self, qp: &[f64], ee: usize, pose: bool, row: usize, j: &mut MatN) {
         self.pose(qp);
         let d = Vector3::new(qp[3], qp[4], qp[5]);
         let rt: Matrix3<f64> = rot_from_euler_zyx(&d).transpose();
         let e = euler_rate_matrix(&d);
         point_jacobian(&self.model, &self.data, &self.end_effectors[ee], &mut self.jac);
-        let jl = self.jac.fixed_view::<3, 3>(0, 0) * rt;
-        let ja = self.jac.fixed_view::<3, 3>(0, 3) * e;
         let joints = self.dof() - N_BASE;
         let mut j = j.as_view_mut();
-        j.fixed_view_mut::<3, 3>(row, 0).copy_from(&jl);
-        j.fixed_view_mut::<3, 3>(row, 3).copy_from(&ja);
+        j.fixed_view_mut::<3, 3>(row, 0).copy_from(&(self.jac.fixed_view::<3, 3>(0, 0) * rt));
+        j.fixed_view_mut::<3, 3>(row, 3).copy_from(&(self.jac.fixed_view::<3, 3>(0, 3) * e));
         j.view_mut((row, N_BASE), (3, joints)).copy_from(&self.jac.view((0, N_BASE), (3, joints)));
+        if pose {
+            let r = self.data.x_world[self.end_effectors[ee].body].rot;
+            let e_inv = euler_rate_matrix(&euler_zyx_from_rot(&r)).try_inverse().unwrap_or_else(Matrix3::zeros);
+            let left = e_inv * r.transpose();
+            // The base's linear velocity turns no link: J_ω's first block is zero.
+            j.fixed_view_mut::<3, 3>(row + 3, 3).copy_from(&(left * self.jac.fixed_view::<3, 3>(3, 3) * e));
+            j.view_mut((row + 3, N_BASE), (3, joints)).copy_from(&(left * self.jac.view((3, N_BASE), (3, joints))));
+        }
     }
 
     /// `J̇_q̂ q̇_p` at `(q_p, q̇_p)`: the output acceleration at `q̈_p = 0`
@@ -160,9 +184,14 @@ impl OutputModel {
         self.a[3..6].copy_from_slice(a_ang.as_slice());
         body_accelerations(&self.model, &mut self.data, &self.v, &self.a);
         for e in &self.layout.entries {
-            if let Kind::Arm { end_effector, .. } = e.kind {
-                let acc = point_acceleration(&self.data, &self.end_effectors[end_effector]);
+            if let Kind::Arm { end_effector, pose, .. } = e.kind {
+                let point = &self.end_effectors[end_effector];
+                let acc = point_acceleration(&self.data, point);
                 jdq[e.row..e.row + 3].copy_from_slice(acc.as_slice());
+                if pose {
+                    let a = euler_acceleration(&self.data, point.body);
+                    jdq[e.row + 3..e.row + 6].copy_from_slice(a.as_slice());
+                }
             }
         }
         jdq
@@ -208,6 +237,22 @@ impl OutputModel {
         let hinv_jq = Cholesky::new(&h).as_ref().map(|c| c.solve_matrix(&jq)).unwrap_or_else(|| h.zeros_like());
         &j * hinv_jq
     }
+}
+
+/// ZYX Euler angles of a rotation matrix (link → inertial).
+pub fn euler_zyx_from_rot(r: &Matrix3<f64>) -> Vector3<f64> {
+    dynamics::coords::euler_zyx_from_quat(&dynamics::coords::quat_from_rot(r))
+}
+
+/// The Euler angles' acceleration of `body` after
+/// [`body_accelerations`]: `φ̈ = E⁻¹ (ω̇ − Ė φ̇)` with `φ̇ = E⁻¹ ω`,
+/// `ω`, `ω̇` the body's angular velocity and acceleration in its own axes.
+fn euler_acceleration(data: &Data, body: usize) -> Vector3<f64> {
+    let phi = euler_zyx_from_rot(&data.x_world[body].rot);
+    let Some(e_inv) = euler_rate_matrix(&phi).try_inverse() else { return Vector3::zeros() };
+    let (w, wd) = (ang(&data.v[body]), ang(&data.a[body]));
+    let phi_d = e_inv * w;
+    e_inv * (wd - euler_rate_matrix_dot_times(&phi, &phi_d))
 }
 
 /// `J_Q` of Eq. (19) as a stack matrix.

@@ -11,9 +11,8 @@ use nalgebra::Vector3;
 pub fn measured_outputs(m: &Measurement, layout: &Layout, arms: ArmOutputs) -> (VecN, VecN) {
     let mut y = VecN::zeros(layout.dof);
     let mut yd = VecN::zeros(layout.dof);
-    let e = euler_zyx_from_quat(&m.base_quat_xyzw);
     let w = Vector3::new(m.base_twist[3], m.base_twist[4], m.base_twist[5]);
-    let ed = euler_rate_matrix(&e).lu().solve(&w).unwrap_or_else(Vector3::zeros);
+    let (e, ed) = euler_and_rate(&m.base_quat_xyzw, &w);
     let r = dynamics::coords::rot_from_euler_zyx(&e);
     let c0_dot = r * Vector3::new(m.base_twist[0], m.base_twist[1], m.base_twist[2]);
     let mut put = |row: usize, value: f64, rate: f64| {
@@ -34,12 +33,27 @@ pub fn measured_outputs(m: &Measurement, layout: &Layout, arms: ArmOutputs) -> (
                     put(r + i, m.joint_angle_rad[j], m.joint_rate_radps[j]);
                 }
             }
-            &Kind::Arm { end_effector: ee, .. } => {
-                (0..3).for_each(|k| put(r + k, m.ee_position_m[ee][k], m.ee_velocity_mps[ee][k]))
+            &Kind::Arm { end_effector: ee, pose, .. } => {
+                (0..3).for_each(|k| put(r + k, m.ee_position_m[ee][k], m.ee_velocity_mps[ee][k]));
+                if pose {
+                    let q = &m.ee_quat_xyzw[ee];
+                    let w_link = dynamics::coords::rot_from_quat(q).transpose() * Vector3::from(m.ee_rate_radps[ee]);
+                    let (a, ad) = euler_and_rate(q, &w_link);
+                    (0..3).for_each(|k| put(r + 3 + k, a[k], ad[k]));
+                }
             }
         }
     }
     (y, yd)
+}
+
+/// The ZYX Euler angles δ of a unit quaternion `[x, y, z, w]` and their
+/// rates δ̇ = E(δ)⁻¹ ω for `w_body`, the angular velocity in the body's
+/// own axes (zero rates at the singular pitch ±π/2).
+pub fn euler_and_rate(quat_xyzw: &[f64; 4], w_body: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let e = euler_zyx_from_quat(quat_xyzw);
+    let ed = euler_rate_matrix(&e).lu().solve(w_body).unwrap_or_else(Vector3::zeros);
+    (e, ed)
 }
 
 /// Wrap an angle difference into (−π, π].
@@ -55,7 +69,7 @@ pub fn wrap_angle(a: f64) -> f64 {
 /// Tracking errors `e = q̂ − q̂_des` (Euler angles wrapped) and `ė`.
 pub fn tracking_errors(y: &VecN, yd: &VecN, des: &Desired, layout: &Layout) -> (VecN, VecN) {
     let mut e = y - des.q;
-    for k in layout.attitude.clone().unwrap_or_default() {
+    for k in layout.angle_rows() {
         e[k] = wrap_angle(e[k]);
     }
     (e, yd - des.qd)

@@ -3,7 +3,7 @@
 
 use crate::layout::{Kind, Layout};
 use crate::quintic::Quintic;
-use crate::types::{ArmOutputs, Desired, VecN};
+use crate::types::{ArmOutputs, Desired, EePose, VecN};
 use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_quat, rot_from_euler_zyx};
 use msgs::config::{LaunchConfig, Scenario};
 use nalgebra::{Matrix3, Vector3};
@@ -57,6 +57,11 @@ pub struct CapturePlan {
     /// grasp points then (m), one per end-effector.
     pub ee_start: Vec<Vector3<f64>>,
     pub ee_offset: Vec<Vector3<f64>>,
+    /// Planned end-effector attitudes at release and the turn to their
+    /// attitudes at grasp (ZYX Euler angles, rad; wrapped), one per
+    /// end-effector: what `pose` arms fly.
+    pub ee_attitude_start: Vec<Vector3<f64>>,
+    pub ee_attitude_offset: Vec<Vector3<f64>>,
     /// Inertial pointing direction of the antenna (unit).
     pub antenna_dir: Vector3<f64>,
     /// The outputs the plan fills.
@@ -114,6 +119,21 @@ impl CapturePlan {
         }
     }
 
+    /// Per end-effector the turn from its attitude at release to its
+    /// attitude at grasp (`grasp_attitudes_rad` in the base axes at the goal
+    /// attitude; none given: no turn), each angle wrapped.
+    fn attitude_turns(&self, grasp_attitudes_rad: &[[f64; 3]]) -> Vec<Vector3<f64>> {
+        let goal = rot_from_euler_zyx(&self.euler_goal);
+        let turn = |(i, start): (usize, &Vector3<f64>)| match grasp_attitudes_rad.get(i) {
+            Some(a) => {
+                let want = crate::output_model::euler_zyx_from_rot(&(goal * rot_from_euler_zyx(&Vector3::from(*a))));
+                (want - start).map(crate::outputs::wrap_angle)
+            }
+            None => Vector3::zeros(),
+        };
+        self.ee_attitude_start.iter().enumerate().map(turn).collect()
+    }
+
     /// Grasp point `i` at time `t`, inertial (its offset turned by the
     /// goal attitude).
     pub fn grasp_point(&self, i: usize, t: f64) -> Vector3<f64> {
@@ -135,7 +155,12 @@ impl CapturePlan {
                 Kind::Arm { joints, .. } if t < self.t_release_s => {
                     joints.iter().enumerate().for_each(|(i, &j)| d.q[r + i] = self.home[j])
                 }
-                &Kind::Arm { end_effector, .. } => self.reach(t, end_effector, r, &mut d),
+                &Kind::Arm { end_effector, pose, .. } => {
+                    self.reach(t, end_effector, r, &mut d);
+                    if pose {
+                        self.turn(t, end_effector, r + 3, &mut d);
+                    }
+                }
             }
         }
         if let Some(antenna) = self.layout.antenna {
@@ -168,6 +193,14 @@ impl CapturePlan {
         let pd = self.target_velocity + self.ee_offset[ee] * sd;
         let pdd = self.ee_offset[ee] * sdd;
         (0..3).for_each(|k| d.set(row + k, (p[k], pd[k], pdd[k])));
+    }
+
+    /// End-effector `ee`'s attitude after release: δ = δ_start + σ Δδ, at
+    /// rest at release and at grasp (the target does not turn).
+    fn turn(&self, t: f64, ee: usize, row: usize, d: &mut Desired) {
+        let (s, sd, sdd) = self.reach.eval(t);
+        let (a, da) = (self.ee_attitude_start[ee], self.ee_attitude_offset[ee]);
+        (0..3).for_each(|k| d.set(row + k, (a[k] + da[k] * s, da[k] * sd, da[k] * sdd)));
     }
 
     /// The antenna's joints point it along the inertial direction for the
@@ -247,13 +280,13 @@ impl InitialState {
 
 impl Plan {
     /// Plan the mission of `cfg` from `initial`. `ee_at` gives the
-    /// end-effector positions for a base pose (C0, Euler angles) and joint
+    /// end-effector poses for a base pose (C0, Euler angles) and joint
     /// angles — forward kinematics of the flight's model.
     pub fn new(
         cfg: &LaunchConfig,
         layout: &Layout,
         initial: &InitialState,
-        mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64]) -> Vec<Vector3<f64>>,
+        mut ee_at: impl FnMut(&Vector3<f64>, &Vector3<f64>, &[f64]) -> Vec<EePose>,
     ) -> Plan {
         let home = cfg.robot.home_rad.clone();
         match cfg.mission.scenario {
@@ -295,13 +328,18 @@ impl Plan {
                     grasp_points_m: cfg.target.grasp_points().into_iter().map(Vector3::from).collect(),
                     ee_start: Vec::new(),
                     ee_offset: Vec::new(),
+                    ee_attitude_start: Vec::new(),
+                    ee_attitude_offset: Vec::new(),
                     antenna_dir: Vector3::from(cfg.target.antenna_direction).normalize(),
                     layout: layout.clone(),
                 };
                 let tr = c.t_release_s;
                 let c0_release = plan.target(tr) + rel_goal;
-                plan.ee_start = ee_at(&c0_release, &euler_goal, &home);
+                let at_release = ee_at(&c0_release, &euler_goal, &home);
+                plan.ee_start = at_release.iter().map(|p| p.position).collect();
                 plan.ee_offset = plan.ee_start.iter().enumerate().map(|(i, e)| plan.grasp_point(i, tr) - e).collect();
+                plan.ee_attitude_start = at_release.iter().map(|p| p.euler).collect();
+                plan.ee_attitude_offset = plan.attitude_turns(&cfg.target.grasp_attitudes_rad);
                 Plan::Capture(plan)
             }
         }

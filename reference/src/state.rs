@@ -465,6 +465,8 @@ state_fields!(msgs::Measurement {
     joint_rate_radps,
     ee_position_m,
     ee_velocity_mps,
+    ee_quat_xyzw,
+    ee_rate_radps,
     target_rel_position_m,
     target_rel_velocity_mps,
     applied,

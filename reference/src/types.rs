@@ -18,11 +18,21 @@ impl Desired {
     }
 }
 
+/// An end-effector's position and its link's attitude, inertial.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EePose {
+    /// m
+    pub position: nalgebra::Vector3<f64>,
+    /// ZYX Euler angles (rad), link → inertial.
+    pub euler: nalgebra::Vector3<f64>,
+}
+
 /// Which outputs the arms contribute (docs/design/reference.md §4.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ArmOutputs {
     /// Joint angles (sine scenario, capture before release).
     Joints,
-    /// End-effector positions, inertial (capture after release).
+    /// End-effector positions (and attitudes, for `pose` arms), inertial
+    /// (capture after release).
     EndEffectors,
 }

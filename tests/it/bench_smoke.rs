@@ -47,9 +47,9 @@ fn bench_all_quick_runs_every_part_and_writes_the_report() {
     }
     assert!(v["control_step"]["paced_rpem_rsmc"]["p50_us"].as_f64().unwrap() > 0.0, "the paced control step is timed");
     assert!(v["sim_speed"]["three_processes_real_time_factor"].as_f64().unwrap() > 0.0);
-    // The cost by robot: the default mission's and the four of robots/.
+    // The cost by robot: the default mission's and the five of robots/.
     let dofs: Vec<u64> = v["robots"]["robots"].as_array().unwrap().iter().map(|r| r["dof"].as_u64().unwrap()).collect();
-    assert_eq!(dofs, [9, 12, 13, 14, 20]);
+    assert_eq!(dofs, [9, 12, 13, 13, 14, 20]);
     let text = std::fs::read_to_string(&md).unwrap();
     assert!(text.contains("| IPC one-way") && text.contains("| target |"));
     assert!(text.contains("## How the cost grows with the robot") && text.contains("| arm13 | 13 | 1 |"), "{text}");

@@ -10,6 +10,7 @@ const ARM9: &str = "robots/arm9.toml";
 const DUAL_ARM12: &str = "robots/dual-arm12.toml";
 const ARM13: &str = "robots/arm13.toml";
 const DUAL_ARM20: &str = "robots/dual-arm20.toml";
+const ARM13_POSE: &str = "robots/arm13-pose.toml";
 
 fn summary(dir: &std::path::Path) -> Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
@@ -17,14 +18,18 @@ fn summary(dir: &std::path::Path) -> Value {
 
 /// `sffr sim` of the robot of mission file `config` with `sets`: its summary.
 fn sim(config: &str, name: &str, sets: &[&str]) -> Value {
-    let dir = out_dir(name);
+    sim_in(config, &out_dir(name), sets)
+}
+
+/// As [`sim`], its output in `dir`.
+fn sim_in(config: &str, dir: &std::path::Path, sets: &[&str]) -> Value {
     let mut args = vec!["sim", "--config", config, "--no-timing", "--out", dir.to_str().unwrap()];
     for s in sets {
         args.extend(["--set", s]);
     }
     let out = sffr().args(&args).output().unwrap();
     assert!(out.status.success(), "sffr sim {config} {sets:?}: {}", String::from_utf8_lossy(&out.stderr));
-    summary(&dir)
+    summary(dir)
 }
 
 /// As many outputs and actuators as the robot's DOF, every figure per
@@ -62,6 +67,48 @@ fn robots_of_nine_to_twenty_dof_and_one_or_two_arms_fly_capture_and_sine_with_se
     }
 }
 
+/// Column `name` of `dir/timeseries.csv`, row by row.
+fn column(dir: &std::path::Path, name: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let mut lines = text.lines();
+    let i = lines.next().unwrap().split(',').position(|c| c == name).unwrap_or_else(|| panic!("no column {name}"));
+    lines.map(|l| l.split(',').nth(i).unwrap().parse().unwrap()).collect()
+}
+
+/// An arm with `pose = true` flies its hand's position and attitude
+/// (outputs 7-9 and 10-12 after release): it keeps the attitude it had
+/// at release, or turns to `target.grasp_attitudes_rad`, and ends within
+/// `capture.success_tolerance_rad` of it on the truth (and in the flight's
+/// outputs), capture with servos and thrusters, and sine.
+#[test]
+fn an_arm_with_pose_flies_its_hands_attitude_to_the_grasp() {
+    let turn = "target.grasp_attitudes_rad=[[0.3, -0.7, 0.2]]";
+    let cases: [&[&str]; 4] = [&[], &[turn], &[turn, "mission.base_actuators=onoff"], &["mission.scenario=sine"]];
+    for sets in cases {
+        let dir = out_dir("arm13-pose");
+        let s = sim_in(ARM13_POSE, &dir, sets);
+        assert_eq!(s["success"], true, "{sets:?}: {s}");
+        assert_eq!(s["tracking_rms"].as_array().map(Vec::len), Some(13), "{sets:?}");
+        if sets.contains(&"mission.scenario=sine") {
+            assert!(s.get("ee_attitude_error_final_rad").is_none(), "{s}");
+            continue;
+        }
+        let att = s["ee_attitude_error_final_rad"].as_array().unwrap();
+        assert!(att.len() == 1 && att[0].as_f64().is_some_and(|a| a <= 0.01), "{sets:?}: the truth's {att:?}");
+        let t = column(&dir, "time_s");
+        let release = t.iter().position(|&x| x >= 40.0).unwrap();
+        let mut turned = 0.0f64;
+        for row in 10..=12 {
+            let (y, want) = (column(&dir, &format!("y{row}")), column(&dir, &format!("y_des{row}")));
+            let end = y.len() - 1;
+            assert!((y[end] - want[end]).abs() < 1e-2, "{sets:?}: y{row} {} for {}", y[end], want[end]);
+            turned = turned.max((want[end] - want[release]).abs());
+        }
+        let expected = if sets.contains(&turn) { 0.1..1.0 } else { 0.0..1e-12 };
+        assert!(expected.contains(&turned), "{sets:?}: the hand turned {turned} rad after release");
+    }
+}
+
 /// The three processes (plant, flight, launcher) fly a robot to the
 /// in-process run's figures, bit for bit.
 fn separate_processes_equal_the_lockstep_run(config: &str, name: &str, duration: &str) -> Value {
@@ -71,7 +118,7 @@ fn separate_processes_equal_the_lockstep_run(config: &str, name: &str, duration:
     let args = ["launch", "--config", config, "--set", duration, "--instance", &inst, "--out", dir.to_str().unwrap()];
     wait_ok(spawn(&args), Duration::from_secs(120), "launch");
     let three = summary(&dir);
-    for key in ["energy_j", "cif", "tracking_rms", "ee_error_final_m", "diverged"] {
+    for key in ["energy_j", "cif", "tracking_rms", "ee_error_final_m", "ee_attitude_error_final_rad", "diverged"] {
         assert_eq!(three[key], one[key], "{name}: {key}");
     }
     three
@@ -89,6 +136,15 @@ fn the_one_arm_robot_as_separate_processes_equals_its_lockstep_run() {
     let s = separate_processes_equal_the_lockstep_run(ARM13, "arm13", "mission.duration_s=45");
     let ee = s["ee_error_final_m"].as_array().unwrap();
     assert!(ee.len() == 1 && ee[0].as_f64().is_some_and(f64::is_finite), "{s}");
+}
+
+/// A hand's attitude over the bus: the frames carry the end-effectors'
+/// attitudes and rates, the plant scores the hand's on the truth.
+#[test]
+fn the_arm_with_pose_as_separate_processes_equals_its_lockstep_run() {
+    let s = separate_processes_equal_the_lockstep_run(ARM13_POSE, "arm13-pose", "mission.duration_s=45");
+    let att = s["ee_attitude_error_final_rad"].as_array().unwrap();
+    assert!(att.len() == 1 && att[0].as_f64().is_some_and(f64::is_finite), "{s}");
 }
 
 /// A mission file whose per-output lists are another robot's is refused

@@ -13,8 +13,9 @@ pub struct EndEffector {
 }
 
 /// An arm: its joints are outputs until release, then its end-effector's
-/// position; as many joints as end-effector outputs (3), so an output
-/// list stays square in both phases.
+/// position (and attitude with `pose`); as many joints as end-effector
+/// outputs (3, or 6 with `pose`), so an output list stays square in both
+/// phases.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Arm {
@@ -22,6 +23,21 @@ pub struct Arm {
     pub joints: Vec<String>,
     /// Index into `robot.end_effectors`.
     pub end_effector: usize,
+    /// After release the end-effector's attitude too (ZYX Euler angles of
+    /// its link, inertial): 6 outputs, 6 joints.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub pose: bool,
+}
+
+impl Arm {
+    /// Its end-effector's outputs after release: 3, or 6 with `pose`.
+    pub fn end_effector_outputs(&self) -> usize {
+        if self.pose {
+            6
+        } else {
+            3
+        }
+    }
 }
 
 /// One entry of an output list, as the mission file names it.
@@ -120,7 +136,11 @@ pub struct Robot {
 
 impl Default for Robot {
     fn default() -> Self {
-        let arm = |joints: [&str; 3], end_effector| Arm { joints: joints.map(String::from).to_vec(), end_effector };
+        let arm = |joints: [&str; 3], end_effector| Arm {
+            joints: joints.map(String::from).to_vec(),
+            end_effector,
+            pose: false,
+        };
         Self {
             urdf: String::new(),
             home_rad: vec![0.0, 1.0, -2.0, 0.0, 1.0, -2.0, 0.0, 0.5],
@@ -167,9 +187,10 @@ impl Robot {
 
     fn validate_arm(&self, c: &Check, k: usize, arm: &Arm) -> Result<(), ConfigError> {
         let key = format!("robot.arms[{k}]");
-        if arm.joints.len() != 3 {
-            let n = arm.joints.len();
-            return Err(c.bad(&key, format!("{n} joints for its end-effector's 3 position outputs")));
+        let (n, want) = (arm.joints.len(), arm.end_effector_outputs());
+        if n != want {
+            let what = if arm.pose { "6 pose outputs (pose = true)" } else { "3 position outputs" };
+            return Err(c.bad(&key, format!("{n} joints for its end-effector's {what}")));
         }
         if arm.end_effector >= self.end_effectors.len() {
             let n = self.end_effectors.len();

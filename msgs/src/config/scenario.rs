@@ -17,6 +17,12 @@ pub struct Target {
     /// the target centre in the base axes of the capture's goal attitude
     /// (m); empty: `[0, ±grasp_half_span_m, 0]` for two end-effectors.
     pub grasp_points_m: Vec<[f64; 3]>,
+    /// The end-effectors' attitude at grasp, for arms with `pose`: per
+    /// end-effector (`robot.end_effectors` order) ZYX Euler angles of its
+    /// link relative to the base axes at the goal attitude (rad); empty:
+    /// each keeps the attitude it has at release.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub grasp_attitudes_rad: Vec<[f64; 3]>,
     /// Base C0 stand-off from the target along the base x axis (m).
     pub standoff_m: f64,
     /// Inertial direction the antenna dish z axis keeps (normalized on use).
@@ -30,6 +36,7 @@ impl Default for Target {
             velocity_mps: [0.01, 0.005, -0.003],
             grasp_half_span_m: 0.15,
             grasp_points_m: Vec::new(),
+            grasp_attitudes_rad: Vec::new(),
             standoff_m: 1.6,
             antenna_direction: [-1.0, 0.0, 0.3],
         }
@@ -73,6 +80,9 @@ pub struct Capture {
     pub settle_s: f64,
     /// Success: both end-effectors within this of their grasp points at the end (m).
     pub success_tolerance_m: f64,
+    /// … and every hand an arm with `pose` flies within this of its
+    /// attitude at the end (rad, the angle of the rotation between them).
+    pub success_tolerance_rad: f64,
     /// Where the reach aims: the first frame's target motion, or a fit
     /// through the frames before release (default).
     pub target_estimate: super::TargetEstimate,
@@ -87,6 +97,7 @@ impl Default for Capture {
             reach_s: 20.0,
             settle_s: 5.0,
             success_tolerance_m: 0.005,
+            success_tolerance_rad: 0.01,
             target_estimate: super::TargetEstimate::Fit,
         }
     }
@@ -116,6 +127,14 @@ impl Target {
             let points = if end_effectors == 1 { "point" } else { "points" };
             let message = format!("needs {end_effectors} {points} (one per end-effector), {given}");
             return Err(c.bad("target.grasp_points_m", message));
+        }
+        let a = self.grasp_attitudes_rad.len();
+        if a != 0 && a != end_effectors {
+            let message = format!("{a} attitudes for {end_effectors} end-effectors (one each, or none)");
+            return Err(c.bad("target.grasp_attitudes_rad", message));
+        }
+        if self.grasp_attitudes_rad.iter().flatten().any(|x| !x.is_finite()) {
+            return Err(c.bad("target.grasp_attitudes_rad", "must be finite".into()));
         }
         let d = self.antenna_direction;
         if !(d.iter().map(|x| x * x).sum::<f64>() > 1e-12) {
@@ -148,6 +167,7 @@ impl Capture {
         c.positive("capture.approach_s", self.approach_s)?;
         c.positive("capture.reach_s", self.reach_s)?;
         c.positive("capture.antenna_blend_s", self.antenna_blend_s)?;
+        c.positive("capture.success_tolerance_rad", self.success_tolerance_rad)?;
         if self.approach_s > self.t_release_s {
             return Err(c.bad(
                 "capture.approach_s",

@@ -97,6 +97,7 @@ fn example_frame() -> msgs::messages::SensorFrame {
     m.base_twist = [0.001, 0.0, 0.0, 0.0, 0.0, 0.0];
     m.joint_angle_rad = [0.5, -1.0, 0.5, -0.5, 1.0, -0.5, 0.0, 0.25].into();
     m.ee_position_m = [[1.0, 0.5, 0.0], [1.0, -0.5, 0.0]].into();
+    m.ee_quat_xyzw = [[0.0, 0.0, 0.0, 1.0]; 2].into();
     m.target_rel_position_m = [2.5, 0.0, 0.0];
     m.target_rel_velocity_mps = [-0.005, 0.0, 0.0];
     m.applied[0] = 0.5;

@@ -200,6 +200,12 @@ fn output_lists_and_arms_are_checked_by_name() {
     };
     accepted(&arms("\"j1_shoulder1_yaw\", \"j2_upper1_pitch\", \"j3_fore1_pitch\""));
     refused(&arms("\"j1_shoulder1_yaw\", \"j2_upper1_pitch\""), "robot.arms[0]");
+    // An arm flying its hand's attitude too needs six joints.
+    let posed = |joints: &str| format!("robot.arms=[{{ joints = [{joints}], end_effector = 0, pose = true }}]");
+    let e = load(&[&posed("\"j1_shoulder1_yaw\", \"j2_upper1_pitch\", \"j3_fore1_pitch\"")]).unwrap_err();
+    assert!(e.contains("robot.arms[0]: 3 joints for its end-effector's 6 pose outputs (pose = true)"), "{e}");
+    let e = load(&["target.grasp_attitudes_rad=[[0.0, 0.0, 0.0]]"]).unwrap_err();
+    assert!(e.contains("target.grasp_attitudes_rad: 1 attitudes for 2 end-effectors (one each, or none)"), "{e}");
 }
 
 #[test]

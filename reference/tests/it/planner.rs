@@ -25,7 +25,7 @@ fn capture_plan() -> (LaunchConfig, Plan, OutputModel) {
         target_rel_m: Vector3::from(cfg.target.position_m),
         target_velocity_mps: Vector3::from(cfg.target.velocity_mps),
     };
-    let plan = Plan::new(&cfg, &layout, &init, |c, e, j| om.ee_positions(c, e, j));
+    let plan = Plan::new(&cfg, &layout, &init, |c, e, j| om.ee_poses(c, e, j));
     (cfg, plan, om)
 }
 

@@ -114,13 +114,14 @@ pub fn serve(
     robot: RobotId,
     info: msgs::MissionInfo,
 ) -> Result<BridgeStats, RuntimeError> {
+    let dims =
+        robot.dims().ok_or_else(|| RuntimeError::Config(format!("the mission's robot id {robot:?} names no sizes")))?;
+    msgs::hil::fits(dims).map_err(RuntimeError::Config)?;
     let bus = Bus::new(&cfg.mission.instance, "plant-hil")?;
     let sock = UdpSocket::bind("127.0.0.1:0").map_err(runtime::error::io("binding the UDP socket"))?;
     sock.connect(rig).map_err(runtime::error::io("connecting the UDP socket to the rig"))?;
     sock.set_nonblocking(true).map_err(runtime::error::io("making the UDP socket non-blocking"))?;
     let commands: Sub<ActuatorCommand> = bus.subscriber(topic::COMMAND)?;
-    let dims =
-        robot.dims().ok_or_else(|| RuntimeError::Config(format!("the mission's robot id {robot:?} names no sizes")))?;
     let started = Instant::now();
     let mut b = Bridge {
         rig,
