@@ -2,4 +2,5 @@
 //! mission file states, and the plan over it.
 
 mod layout;
+mod output_model;
 mod planner;
