@@ -62,8 +62,8 @@ fn check(om: &mut OutputModel, home: &[f64], dq: &[f64], rates: &[f64]) -> Resul
     // J̇ q̇ = d/dt (J q̇) along q̇ at fixed q̇.
     let h = 1e-5;
     let (ja, jb) = (
-        om.jacobian((&qp + &qdp * h).as_slice(), ArmOutputs::EndEffectors),
-        om.jacobian((&qp - &qdp * h).as_slice(), ArmOutputs::EndEffectors),
+        om.jacobian((qp + qdp * h).as_slice(), ArmOutputs::EndEffectors),
+        om.jacobian((qp - qdp * h).as_slice(), ArmOutputs::EndEffectors),
     );
     let jd = (&ja * &qdp - &jb * &qdp) / (2.0 * h);
     for r in 0..n {
