@@ -38,6 +38,19 @@ pub struct RobotCost {
     pub checkpoint_region_bytes: usize,
 }
 
+impl RobotCost {
+    /// Its row's name: the robot's, or the mission file's where it flies
+    /// another robot's URDF in its own way (`arm13-pose`).
+    pub fn label(&self) -> &str {
+        let stem = Path::new(&self.config).file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+        if stem == "launch" || stem == self.robot {
+            &self.robot
+        } else {
+            stem
+        }
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RobotsReport {
     pub machine: Machine,
@@ -153,7 +166,7 @@ pub fn markdown(r: &RobotsReport) -> String {
         let _ = writeln!(
             m,
             "| {} | {} | {} | {} / {} | {:.2} | {:.2} | {:.2} | {:.1} | {:.2e} | {:.2} | {} |",
-            x.robot,
+            x.label(),
             x.dof,
             x.end_effectors,
             x.rpem_parameters,

@@ -64,7 +64,7 @@ pub(crate) enum BenchCmd {
     /// step (RPEM + RSMC, model-based RSMC) and the checkpoint's size, all in one run.
     Robots {
         /// Mission files, one robot each.
-        #[arg(long, num_args = 1.., default_values = ["robots/arm9.toml", "robots/dual-arm12.toml", "robots/arm13.toml", "launch.toml", "robots/dual-arm20.toml"])]
+        #[arg(long, num_args = 1.., default_values = ["robots/arm9.toml", "robots/dual-arm12.toml", "robots/arm13.toml", "robots/arm13-pose.toml", "launch.toml", "robots/dual-arm20.toml"])]
         configs: Vec<PathBuf>,
         #[arg(long, default_value_t = 100_000)]
         calls: usize,
