@@ -126,16 +126,22 @@ pub fn generalized_force_map(qp: &[f64], jq: &mut DMatrix<f64>) {
     jq.view_mut((3, 3), (3, 3)).copy_from(&euler_rate_matrix(&d).transpose());
 }
 
-/// `out = a b` (square, the same size): each entry a fused multiply-add
-/// chain over k in order from zero — the arithmetic of the blocked kernel
-/// nalgebra hands dynamic-size products to on an FMA host, bit for bit,
-/// without the packing buffer that kernel allocates every call.
-fn product_into(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>) {
+/// `out = a b` (square, the same size, `b` sparse: its zeros skipped):
+/// each entry a fused multiply-add chain over k in order from zero — the
+/// arithmetic of the blocked kernel nalgebra hands dynamic-size products
+/// to on an FMA host, bit for bit, without the packing buffer that kernel
+/// allocates every call. A zero term adds ±0 to a sum that starts at +0
+/// and so is never −0: skipping it changes no bit (for finite `a`), and
+/// `T`'s columns have at most three non-zeros of n.
+/// `nonzero`: scratch of capacity n (not grown).
+fn product_into(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>, nonzero: &mut Vec<usize>) {
     let n = a.nrows();
     for j in 0..n {
+        nonzero.clear();
+        nonzero.extend((0..n).filter(|&k| b[(k, j)] != 0.0));
         for i in 0..n {
             let mut acc = 0.0;
-            for k in 0..n {
+            for &k in nonzero.iter() {
                 acc = a[(i, k)].mul_add(b[(k, j)], acc);
             }
             out[(i, j)] = acc;
@@ -158,6 +164,8 @@ pub struct PaperDynamics {
     tmp: DMatrix<f64>,
     tdot_qd: DVector<f64>,
     tmpv: DVector<f64>,
+    /// A column of `T`'s non-zero rows (capacity nv).
+    nonzero: Vec<usize>,
 }
 
 impl PaperDynamics {
@@ -173,6 +181,7 @@ impl PaperDynamics {
             tmp: DMatrix::zeros(nv, nv),
             tdot_qd: DVector::zeros(nv),
             tmpv: DVector::zeros(nv),
+            nonzero: Vec::with_capacity(nv),
         }
     }
 
@@ -183,7 +192,7 @@ impl PaperDynamics {
         crba(model, &mut self.data, self.q.as_slice());
         bias(model, &mut self.data, self.q.as_slice(), self.v.as_slice());
         // H_p = Tᵀ H T
-        product_into(&mut self.tmp, &self.data.h, &self.t);
+        product_into(&mut self.tmp, &self.data.h, &self.t, &mut self.nonzero);
         self.h.gemm_tr(1.0, &self.t, &self.tmp, 0.0);
         // Ṫ q̇ = [−ω × v_lin; Ė δ̇; 0]
         let w = Vector3::new(self.v[3], self.v[4], self.v[5]);
