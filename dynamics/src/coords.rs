@@ -41,6 +41,11 @@ pub fn quat_from_rot(r: &Matrix3<f64>) -> [f64; 4] {
     [q.i, q.j, q.k, q.w]
 }
 
+/// Euler angles `(φ, ϑ, ψ)` of a rotation matrix, as [`euler_zyx_from_quat`].
+pub fn euler_zyx_from_rot(r: &Matrix3<f64>) -> Vector3<f64> {
+    euler_zyx_from_quat(&quat_from_rot(r))
+}
+
 /// Unit quaternion `[x, y, z, w]` of Euler angles `(φ, ϑ, ψ)`.
 pub fn quat_from_euler_zyx(d: &Vector3<f64>) -> [f64; 4] {
     let q = UnitQuaternion::from_euler_angles(d[0], d[1], d[2]);

@@ -49,7 +49,7 @@ pub struct TruthScore {
 impl TruthScore {
     pub fn new(cfg: &LaunchConfig, flight_model: OutputModel, truth: &Truth, sensor: &SensorModel) -> Self {
         let noisy = !cfg.plant.sensors.is_noise_free();
-        let posed = posed_arms(&flight_model.layout).count();
+        let posed = flight_model.layout.posed_arms().count();
         Self {
             settle_t: cfg.capture.settled_s(),
             flight_model,
@@ -104,7 +104,7 @@ impl TruthScore {
             }
             self.metrics.record_ee(&err[..m.ee_position_m.len()], t >= self.settle_t);
             let mut att = [0.0; msgs::EE_MAX];
-            for (a, (ee, row)) in att.iter_mut().zip(posed_arms(layout)) {
+            for (a, (ee, row)) in att.iter_mut().zip(layout.posed_arms()) {
                 *a = attitude_error(&m.ee_quat_xyzw[ee], &desired.q.as_slice()[row..row + 3]);
             }
             self.metrics.record_ee_attitude(&att);
@@ -124,15 +124,6 @@ impl TruthScore {
             diverged: self.metrics.diverged,
         }
     }
-}
-
-/// The arms with `pose`: each one's end-effector and the first row of its
-/// attitude, in output-list order.
-fn posed_arms(layout: &reference::layout::Layout) -> impl Iterator<Item = (usize, usize)> + '_ {
-    layout.entries.iter().filter_map(|e| match e.kind {
-        reference::layout::Kind::Arm { end_effector, pose: true, .. } => Some((end_effector, e.row + 3)),
-        _ => None,
-    })
 }
 
 /// The angle of the rotation from the ZYX Euler angles `want` to the

@@ -237,6 +237,15 @@ impl Layout {
         Ok(Some(Antenna { joints: [(row_of(az)?, az), (row_of(el)?, el)] }))
     }
 
+    /// The arms with `pose`: each one's end-effector and the first row of
+    /// its attitude, in output-list order.
+    pub fn posed_arms(&self) -> impl Iterator<Item = (usize, usize)> + '_ {
+        self.entries.iter().filter_map(|e| match e.kind {
+            Kind::Arm { end_effector, pose: true, .. } => Some((end_effector, e.row + 3)),
+            _ => None,
+        })
+    }
+
     /// The rows whose errors are wrapped into (−π, π]: the base's Euler
     /// angles, then the end-effectors' (after release).
     pub fn angle_rows(&self) -> impl Iterator<Item = usize> + '_ {

@@ -6,7 +6,8 @@ use crate::layout::{Kind, Layout, LayoutError};
 use crate::linalg::Cholesky;
 use crate::types::{ArmOutputs, EePose, MatN, VecN, N_BASE};
 use dynamics::coords::{
-    euler_rate_matrix, euler_rate_matrix_dot_times, rot_from_euler_zyx, state_from_paper, PaperDynamics,
+    euler_rate_matrix, euler_rate_matrix_dot_times, euler_zyx_from_rot, rot_from_euler_zyx, state_from_paper,
+    PaperDynamics,
 };
 use dynamics::spatial::ang;
 use dynamics::{body_accelerations, point_acceleration, point_jacobian, point_position, BodyPoint, Data, Model};
@@ -237,11 +238,6 @@ impl OutputModel {
         let hinv_jq = Cholesky::new(&h).as_ref().map(|c| c.solve_matrix(&jq)).unwrap_or_else(|| h.zeros_like());
         &j * hinv_jq
     }
-}
-
-/// ZYX Euler angles of a rotation matrix (link → inertial).
-pub fn euler_zyx_from_rot(r: &Matrix3<f64>) -> Vector3<f64> {
-    dynamics::coords::euler_zyx_from_quat(&dynamics::coords::quat_from_rot(r))
 }
 
 /// The Euler angles' acceleration of `body` after

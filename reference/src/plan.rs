@@ -126,7 +126,7 @@ impl CapturePlan {
         let goal = rot_from_euler_zyx(&self.euler_goal);
         let turn = |(i, start): (usize, &Vector3<f64>)| match grasp_attitudes_rad.get(i) {
             Some(a) => {
-                let want = crate::output_model::euler_zyx_from_rot(&(goal * rot_from_euler_zyx(&Vector3::from(*a))));
+                let want = dynamics::coords::euler_zyx_from_rot(&(goal * rot_from_euler_zyx(&Vector3::from(*a))));
                 (want - start).map(crate::outputs::wrap_angle)
             }
             None => Vector3::zeros(),
