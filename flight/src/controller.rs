@@ -26,8 +26,28 @@ pub enum Estimator {
     /// model when its couplings are re-evaluated every cycle
     /// (`estimator.rpem.prior = "model-live"`).
     Rpem { model: Box<DirectModel>, release_gain: Box<MatN>, live: Option<Box<OutputModel>> },
-    /// Explicit model every cycle.
-    Model(Box<OutputModel>),
+    /// Explicit model every cycle, with the matrices it fills.
+    Model(Box<OutputModel>, Box<ModelScratch>),
+}
+
+/// The model-based law's matrices, kept from cycle to cycle (the flight's
+/// `Data`): filled and factored in place, so a control period copies no
+/// matrix's capacity.
+#[derive(Clone, Debug)]
+pub struct ModelScratch {
+    /// `J_q̂`, `H_p` (dof × dof).
+    j: MatN,
+    h: MatN,
+    h_chol: Cholesky,
+    j_lu: Lu,
+}
+
+impl ModelScratch {
+    fn new(dof: usize) -> Self {
+        let id = MatN::identity(dof);
+        let h_chol = Cholesky::new(&id).expect("the identity is positive definite");
+        Self { j: id, h: id, h_chol, j_lu: Lu::new(&id) }
+    }
 }
 
 /// Everything one cycle computed (telemetry and figures of merit).
@@ -275,7 +295,10 @@ impl Controller {
         let layout = flight_model.layout.clone();
         let plan = Plan::new(cfg, &layout, &init, |c0, e, j| flight_model.ee_poses(c0, e, j));
         let estimator = match estimator_kind(cfg) {
-            EstimatorKind::Model => Estimator::Model(Box::new(flight_model)),
+            EstimatorKind::Model => {
+                let scratch = Box::new(ModelScratch::new(flight_model.dof()));
+                Estimator::Model(Box::new(flight_model), scratch)
+            }
             EstimatorKind::Rpem => rpem_estimator(cfg, flight_model, &plan, initial)?,
         };
         let period_s = cfg.control_period();
@@ -350,7 +373,7 @@ impl Controller {
                 let first = self.cycles == 0;
                 rpem_command(&mut cx, model, release_gain, live.as_deref_mut(), m, &x, first)
             }
-            Estimator::Model(om) => model_command(&mut cx, om, m, &x),
+            Estimator::Model(om, scratch) => model_command(&mut cx, om, scratch, m, &x),
         };
         let command = self.shape(&out.command);
         if out.fallback {
@@ -454,7 +477,7 @@ impl Controller {
 
     /// Runs on the flight model (no identified model).
     pub(crate) fn model_based(&self) -> bool {
-        matches!(self.estimator, Estimator::Model(_))
+        matches!(self.estimator, Estimator::Model(..))
     }
 
     pub fn arm_outputs(&self) -> ArmOutputs {
@@ -581,30 +604,38 @@ fn rpem_command(
 
 /// The explicit flight model + the law: f̂ and B̂ from J_q̂, H and C of
 /// Eq. (8), the law's output acceleration mapped back through them.
-fn model_command(cx: &mut LawContext, om: &mut OutputModel, m: &Measurement, x: &SlidingState) -> LawOutput {
+fn model_command(
+    cx: &mut LawContext,
+    om: &mut OutputModel,
+    sc: &mut ModelScratch,
+    m: &Measurement,
+    x: &SlidingState,
+) -> LawOutput {
     let g = cx.gains;
     let (qp, qdp) = paper_state(m);
-    let (j, jdq) = om.output_jacobian(&qp, &qdp, x.arms);
-    let (h, c) = om.paper_dynamics(&qp, &qdp);
-    let chol = Cholesky::new(&h);
-    let j_lu = Lu::new(&j);
-    if chol.is_none() {
+    om.jacobian_into(&qp, x.arms, &mut sc.j);
+    let jdq = om.rate_term(&qp, &qdp, x.arms);
+    let c = om.paper_dynamics_into(&qp, &qdp, &mut sc.h);
+    let h_pd = sc.h_chol.refactor(&sc.h);
+    sc.j_lu.refactor(&sc.j);
+    if !h_pd {
         cx.fallbacks.h_not_pd += 1;
     }
     cx.laps.lap(CyclePhase::Estimator);
+    let (j, h) = (&sc.j, &sc.h);
     // f̂: output acceleration with zero input.
-    let qdd_free = chol.as_ref().map(|ch| -ch.solve(&c)).unwrap_or_else(|| c.zeros_like());
-    let f_hat = jdq + &j * qdd_free;
+    let qdd_free = if h_pd { -sc.h_chol.solve(&c) } else { c.zeros_like() };
+    let f_hat = jdq + j * qdd_free;
     let nu = x.des.qdd - g.lambda.component_mul(&x.ed) - f_hat;
     let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &x.eta);
     let w = cx.law.robust_term(&x.s, &gain.k, cx.period_s);
     let a_cmd = cx.law.output_acceleration(g, &x.des, &x.e, &x.ed, &w);
     cx.laps.lap(CyclePhase::Law);
-    let qdd = j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(|| {
+    let qdd = sc.j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(|| {
         cx.fallbacks.j_singular += 1;
         c.zeros_like()
     });
-    let q_gen = &h * qdd + c;
+    let q_gen = h * qdd + c;
     let command = actuators_from_generalized(&qp, &q_gen);
     cx.laps.lap(CyclePhase::InputSolve);
     LawOutput {

@@ -99,7 +99,7 @@ impl MissionRecorder {
                 }
                 (list, model.resets())
             }
-            Estimator::Model(_) => (Vec::new(), 0),
+            Estimator::Model(..) => (Vec::new(), 0),
         };
         let capture = scenario == Scenario::Capture;
         FlightReport {

@@ -126,7 +126,7 @@ pub fn telemetry(
             }
             model.resets()
         }
-        Estimator::Model(_) => 0,
+        Estimator::Model(..) => 0,
     };
     Telemetry {
         header,

@@ -406,7 +406,7 @@ impl MatN {
     fn times(&self, x: &VecN) -> VecN {
         assert_eq!(self.n, x.len(), "a {0} × {0} matrix times {1} entries", self.n, x.len());
         let mut y = VecN::zeros(self.n);
-        y.as_view_mut().gemv(1.0, &self.as_view(), &x.as_view(), 0.0);
+        gemv(self.as_slice(), x.as_slice(), y.as_mut_slice());
         y
     }
 
@@ -414,10 +414,9 @@ impl MatN {
     fn times_matrix(&self, b: &MatN) -> MatN {
         assert_eq!(self.n, b.n, "a {0} × {0} matrix times a {1} × {1} one", self.n, b.n);
         let mut out = self.zeros_like();
-        let a = self.as_view();
-        for j in 0..self.n {
-            let col = DVectorView::from_slice(b.column(j), b.n);
-            DVectorViewMut::from_slice(out.column_mut(j), self.n).gemv(1.0, &a, &col, 0.0);
+        let n = self.n;
+        for j in 0..n {
+            gemv(self.as_slice(), b.column(j), &mut out.data[j * n..(j + 1) * n]);
         }
         out
     }
@@ -427,6 +426,33 @@ impl MatN {
         let mut m = *self;
         m.iter_mut().zip(other.iter()).for_each(|(a, b)| *a = f(*a, *b));
         m
+    }
+}
+
+crate::avx_dispatch!(
+    /// `y = A x` for column-major `A` (`y.len()` rows, `x.len()` columns)
+    /// as nalgebra's `gemv(1, A, x, 0)` computes it — `y = a₀ x₀`, then
+    /// `y ← y + aⱼ xⱼ` for each later column, no fused multiply-add — over
+    /// plain slices, four rows a step where the CPU has AVX: nalgebra's
+    /// run-time-size views pay index arithmetic on every entry.
+    fn gemv = gemv_plain / avx_gemv (a: &[f64], x: &[f64], y: &mut [f64])
+);
+
+#[inline(always)]
+fn gemv_plain(a: &[f64], x: &[f64], y: &mut [f64]) {
+    let rows = y.len();
+    assert_eq!(a.len(), rows * x.len(), "a matrix of {} entries for {} × {}", a.len(), rows, x.len());
+    let Some((&x0, rest)) = x.split_first() else {
+        y.fill(0.0);
+        return;
+    };
+    for (yi, a) in y.iter_mut().zip(&a[..rows]) {
+        *yi = a * x0;
+    }
+    for (col, &xj) in a[rows..].chunks_exact(rows).zip(rest) {
+        for (yi, a) in y.iter_mut().zip(col) {
+            *yi += a * xj;
+        }
     }
 }
 

@@ -79,7 +79,9 @@ impl Lu {
     pub fn solve(&self, b: &VecN) -> Option<VecN> {
         let n = self.lu.n();
         assert_eq!(b.len(), n, "a {n} × {n} system with {} right-hand entries", b.len());
-        let mut x = *b;
+        let mut out = *b;
+        // Over the slice: each index through `VecN`'s `Deref` re-checks its length.
+        let x = out.as_mut_slice();
         for &(i, p) in &self.swaps[..self.n_swaps] {
             x.swap(i, p);
         }
@@ -102,7 +104,7 @@ impl Lu {
                 x[r] -= coeff * u[r];
             }
         }
-        Some(x)
+        Some(out)
     }
 }
 
@@ -173,14 +175,23 @@ impl Cholesky {
     /// k, then `l_jj = √a_jj` and the column below divided by it. None when
     /// a diagonal is zero, negative or NaN.
     pub fn new(a: &MatN) -> Option<Self> {
-        cholesky(a)
+        let mut c = Self { l: a.zeros_like() };
+        c.refactor(a).then_some(c)
+    }
+
+    /// Factor `a` in this one's storage (`n²` entries copied, not the
+    /// capacity: the model-based law, every control period); false, and
+    /// the storage not a factor, when [`Cholesky::new`] gives None.
+    pub fn refactor(&mut self, a: &MatN) -> bool {
+        cholesky_into(self, a)
     }
 
     /// `x` with `A x = b`: `L y = b` forward, then `Lᵀ x = y` backward.
     pub fn solve(&self, b: &VecN) -> VecN {
         let (l, n) = (&self.l, self.l.n());
         assert_eq!(b.len(), n, "a {n} × {n} system with {} right-hand entries", b.len());
-        let mut x = *b;
+        let mut out = *b;
+        let x = out.as_mut_slice();
         for i in 0..n {
             let col = l.column(i);
             let coeff = x[i] / col[i];
@@ -194,7 +205,7 @@ impl Cholesky {
             let dot = unrolled_dot(&col[i + 1..], &x[i + 1..]);
             x[i] = (x[i] - dot) / col[i];
         }
-        x
+        out
     }
 
     /// `X` with `A X = B`, column by column (nalgebra's matrix solve).
@@ -208,12 +219,17 @@ impl Cholesky {
     }
 }
 
-avx_dispatch!(fn cholesky = cholesky_factor / avx_cholesky (a: &MatN) -> Option<Cholesky>);
+avx_dispatch!(fn cholesky_into = cholesky_factor / avx_cholesky (out: &mut Cholesky, a: &MatN) -> bool);
 
 #[inline(always)]
-fn cholesky_factor(a: &MatN) -> Option<Cholesky> {
+fn cholesky_factor(out: &mut Cholesky, a: &MatN) -> bool {
     let n = a.n();
-    let mut l = *a;
+    let l = &mut out.l;
+    if l.n() == n {
+        l.copy_from(a);
+    } else {
+        *l = *a;
+    }
     for j in 0..n {
         let (done, rest) = l.as_mut_slice().split_at_mut(j * n);
         let col = &mut rest[..n];
@@ -225,7 +241,7 @@ fn cholesky_factor(a: &MatN) -> Option<Cholesky> {
         }
         let diag = col[j];
         if diag == 0.0 || !(diag >= 0.0) {
-            return None;
+            return false;
         }
         let denom = diag.sqrt();
         col[j] = denom;
@@ -233,7 +249,7 @@ fn cholesky_factor(a: &MatN) -> Option<Cholesky> {
             *x /= denom;
         }
     }
-    Some(Cholesky { l })
+    true
 }
 
 /// `Σ a_i b_i` as nalgebra sums a run-time-length dot product: eight

@@ -121,6 +121,15 @@ impl OutputModel {
     /// `J_q̂` at `q_p`: dof × dof, rows the outputs, columns `q̇_p`.
     pub fn jacobian(&mut self, qp: &[f64], arms: ArmOutputs) -> MatN {
         let mut j = MatN::zeros(self.dof());
+        self.jacobian_into(qp, arms, &mut j);
+        j
+    }
+
+    /// [`OutputModel::jacobian`] into `j` (dof × dof): the control
+    /// period's form, no matrix copied.
+    pub fn jacobian_into(&mut self, qp: &[f64], arms: ArmOutputs, j: &mut MatN) {
+        assert_eq!(j.n(), self.dof(), "a {0} × {0} Jacobian for {1} degrees of freedom", j.n(), self.dof());
+        j.fill(0.0);
         for e in 0..self.layout.entries.len() {
             let r = self.layout.entries[e].row;
             match &self.layout.entries[e].kind {
@@ -132,10 +141,9 @@ impl OutputModel {
                 Kind::Arm { joints, .. } if arms == ArmOutputs::Joints => {
                     joints.iter().enumerate().for_each(|(i, q)| j[(r + i, N_BASE + q)] = 1.0)
                 }
-                &Kind::Arm { end_effector, pose, .. } => self.end_effector_jacobian(qp, end_effector, pose, r, &mut j),
+                &Kind::Arm { end_effector, pose, .. } => self.end_effector_jacobian(qp, end_effector, pose, r, j),
             }
         }
-        j
     }
 
     /// Rows `row..row + 3` of `J_q̂`: end-effector `ee`'s linear velocity
@@ -224,9 +232,17 @@ impl OutputModel {
 
     /// `H_p`, `C_p` of Eq. (8) at `(q_p, q̇_p)` as stack matrices.
     pub fn paper_dynamics(&mut self, qp: &[f64], qdp: &[f64]) -> (MatN, VecN) {
+        let mut h = MatN::zeros(self.dof());
+        let c = self.paper_dynamics_into(qp, qdp, &mut h);
+        (h, c)
+    }
+
+    /// [`OutputModel::paper_dynamics`] with `H_p` into `h` (dof × dof):
+    /// the control period's form, no matrix copied. Returns `C_p`.
+    pub fn paper_dynamics_into(&mut self, qp: &[f64], qdp: &[f64], h: &mut MatN) -> VecN {
         self.dynamics.compute(&self.model, qp, qdp);
-        let n = self.dof();
-        (MatN::from_column_slice(n, self.dynamics.h.as_slice()), VecN::from_column_slice(self.dynamics.c.as_slice()))
+        h.as_mut_slice().copy_from_slice(self.dynamics.h.as_slice());
+        VecN::from_column_slice(self.dynamics.c.as_slice())
     }
 
     /// Output acceleration per unit actuator output, `J H_p⁻¹ J_Q`, at

@@ -128,7 +128,7 @@ fn estimator_size(cfg: &LaunchConfig, dir: &Path) -> Result<(usize, usize, usize
     let app = FlightApp::new(cfg, model, link, first, false).map_err(|e| e.to_string())?;
     let p: Vec<usize> = match app.ctl.estimator() {
         Estimator::Rpem { model, .. } => model.models.iter().map(|m| m.theta().len()).collect(),
-        Estimator::Model(_) => Vec::new(),
+        Estimator::Model(..) => Vec::new(),
     };
     let layout = Layout::for_app(&app, cfg.flight.checkpoint.snapshot_every as u64);
     let snapshot = flight::checkpoint::snapshot_bytes(&app);
