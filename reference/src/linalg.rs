@@ -275,30 +275,37 @@ fn unrolled_dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 avx_dispatch!(
-    /// `Aᵀ A` (n × n), each entry summed over the rows of A in order, as
-    /// nalgebra's product of two fixed-size matrices sums it.
-    pub fn gram = gram_plain / avx_gram (a: &MatN) -> MatN
+    /// `Aᵀ A` (n × n) into `out`, each entry summed over the rows of A in
+    /// order, as nalgebra's product of two fixed-size matrices sums it.
+    pub fn gram_into = gram_plain / avx_gram (a: &MatN, out: &mut MatN)
 );
 
-#[inline(always)]
-fn gram_plain(a: &MatN) -> MatN {
-    let n = a.n();
+/// [`gram_into`] into a new matrix.
+pub fn gram(a: &MatN) -> MatN {
     let mut out = a.zeros_like();
-    let mut y = VecN::zeros(n);
+    gram_into(a, &mut out);
+    out
+}
+
+#[inline(always)]
+fn gram_plain(a: &MatN, out: &mut MatN) {
+    let n = a.n();
+    assert_eq!(out.n(), n, "Aᵀ A of a {n} × {n} matrix into a {0} × {0} one", out.n());
+    // Entry (i, c) is column i · column c summed from row 0 on: the same
+    // terms in the same order as the product's, and (c, i) the same
+    // products commuted, so the upper triangle is mirrored, not recomputed.
     for c in 0..n {
         let col_c = a.column(c);
-        // Column c of AᵀA is Σ_k (row k of A)ᵀ a_kc, accumulated over k.
-        for (i, yi) in y.iter_mut().enumerate() {
-            *yi = a.column(i)[0] * col_c[0];
-        }
-        for k in 1..n {
-            for (i, yi) in y.iter_mut().enumerate() {
-                *yi += a.column(i)[k] * col_c[k];
+        for i in 0..=c {
+            let col_i = a.column(i);
+            let mut y = col_i[0] * col_c[0];
+            for k in 1..n {
+                y += col_i[k] * col_c[k];
             }
+            out[(i, c)] = y;
+            out[(c, i)] = y;
         }
-        out.column_mut(c).copy_from_slice(&y);
     }
-    out
 }
 
 /// `Aᵀ b`, each entry summed over the rows of A in order (nalgebra's).

@@ -4,11 +4,11 @@
 //! inverse dynamics with the true model, and the nominal energy
 //! `E_nom = ∫ Σ|u_k ẋ_k| dt`.
 
-use crate::linalg::{gram, transpose_times, Cholesky, Lu};
+use crate::linalg::{gram_into, transpose_times, Cholesky, Lu};
 use crate::output_model::OutputModel;
 use crate::outputs::wrap_angle;
 use crate::plan::Plan;
-use crate::types::{VecN, N_BASE};
+use crate::types::{MatN, VecN, N_BASE};
 use dynamics::coords::{euler_rate_matrix, euler_rate_matrix_dot_times, state_from_paper};
 use dynamics::{rnea, Data};
 use nalgebra::Vector3;
@@ -38,9 +38,33 @@ impl Nominal {
     }
 }
 
+/// The inverse kinematics' matrices, filled and factored in place from
+/// sample to sample: a matrix moved by value copies its capacity.
+pub struct IkScratch {
+    j: MatN,
+    a: MatN,
+    chol: Cholesky,
+}
+
+impl IkScratch {
+    /// For a robot of `dof` degrees of freedom.
+    pub fn new(dof: usize) -> Self {
+        let id = MatN::identity(dof);
+        let chol = Cholesky::new(&id).expect("the identity is positive definite");
+        Self { j: id, a: id, chol }
+    }
+}
+
 /// Inverse kinematics of `y_des` from the guess `qp` (updated in place).
 /// Returns the final residual (∞-norm).
-pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &VecN, qp: &mut VecN) -> f64 {
+pub fn inverse_kinematics(
+    om: &mut OutputModel,
+    plan: &Plan,
+    t: f64,
+    y_des: &VecN,
+    qp: &mut VecN,
+    scratch: &mut IkScratch,
+) -> f64 {
     let arms = plan.arm_outputs(t);
     let target = match plan {
         Plan::Capture(p) => p.target(t),
@@ -48,6 +72,7 @@ pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &Vec
     };
     let mut res = f64::INFINITY;
     let angles: Vec<usize> = om.layout.angle_rows().collect();
+    let IkScratch { j, a, chol } = scratch;
     for _ in 0..30 {
         let y = om.outputs(qp, arms, &target);
         let mut r = y_des - y;
@@ -58,14 +83,16 @@ pub fn inverse_kinematics(om: &mut OutputModel, plan: &Plan, t: f64, y_des: &Vec
         if res < 1e-12 {
             break;
         }
-        let j = om.jacobian(qp, arms);
+        om.jacobian_into(qp, arms, j);
         let mu = 1e-9;
-        let mut a = gram(&j);
+        gram_into(j, a);
         for i in 0..a.n() {
             a[(i, i)] += mu;
         }
-        // By reference: moving the factor would copy a matrix's capacity.
-        let Some(dq) = Cholesky::new(&a).as_ref().map(|c| c.solve(&transpose_times(&j, &r))) else { break };
+        if !chol.refactor(a) {
+            break;
+        }
+        let dq = chol.solve(&transpose_times(j, &r));
         for (q, d) in qp.iter_mut().zip(dq.iter()) {
             *q += d;
         }
@@ -88,13 +115,16 @@ pub fn nominal(om: &mut OutputModel, plan: &Plan, qp0: VecN, duration: f64, dt: 
     let mut max_res: f64 = 0.0;
     let explicit = plan.explicit_output_rate();
     let mut base_wrench = Vec::with_capacity(steps + 1);
+    let mut j = MatN::identity(n);
+    let mut lu = Lu::new(&j);
+    let mut ik = IkScratch::new(n);
     for k in 0..=steps {
         let t = k as f64 * dt;
         let des = plan.desired(t);
-        max_res = max_res.max(inverse_kinematics(om, plan, t, &des.q, &mut qp));
+        max_res = max_res.max(inverse_kinematics(om, plan, t, &des.q, &mut qp, &mut ik));
         let arms = plan.arm_outputs(t);
-        let j = om.jacobian(&qp, arms);
-        let lu = Lu::new(&j);
+        om.jacobian_into(&qp, arms, &mut j);
+        lu.refactor(&j);
         // J q̇ = q̂̇_des − ∂q̂/∂t: the target-relative outputs move with the
         // target as well as with the configuration (without this term the
         // nominal base flew at the *relative* velocity).

@@ -5,7 +5,7 @@
 use dynamics::Model;
 use msgs::config::LaunchConfig;
 use nalgebra::Vector3;
-use reference::nominal::inverse_kinematics;
+use reference::nominal::{inverse_kinematics, IkScratch};
 use reference::output_model::OutputModel;
 use reference::plan::{InitialState, Plan};
 use reference::types::N_BASE;
@@ -92,11 +92,12 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
     let (cfg, plan, mut om) = capture_plan();
     let mut qp = reference::VecN::zeros(N);
     qp[N_BASE..N].copy_from_slice(&cfg.robot.home_rad);
+    let mut ik = IkScratch::new(N);
     let Plan::Capture(p) = &plan else { unreachable!() };
     for i in 0..=80 {
         let t = i as f64;
         let d = plan.desired(t);
-        let res = inverse_kinematics(&mut om, &plan, t, &d.q, &mut qp);
+        let res = inverse_kinematics(&mut om, &plan, t, &d.q, &mut qp, &mut ik);
         assert!(res < 1e-10, "IK residual {res} at t = {t}");
         let y = om.outputs(&qp, plan.arm_outputs(t), &p.target(t));
         assert!((y - d.q).amax() < 1e-10);
@@ -112,7 +113,7 @@ fn inverse_kinematics_reproduces_the_planned_outputs() {
     let want = Vector3::from(cfg.target.antenna_direction).normalize();
     for t in [cfg.capture.antenna_blend_s, 30.0, 50.0, 80.0] {
         let d = plan.desired(t);
-        assert!(inverse_kinematics(&mut om, &plan, t, &d.q, &mut qp) < 1e-10);
+        assert!(inverse_kinematics(&mut om, &plan, t, &d.q, &mut qp, &mut ik) < 1e-10);
         let mut joints = [0.0; N_JOINTS];
         joints.copy_from_slice(&qp[N_BASE..N]);
         let p =
