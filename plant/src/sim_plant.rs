@@ -152,6 +152,11 @@ impl SimPlant {
         }
     }
 
+    /// The robot this plant flies (its sizes, in every frame's header).
+    pub fn robot(&self) -> RobotId {
+        self.robot
+    }
+
     /// The truth side's half of the summary, now.
     pub fn report(&self) -> PlantReport {
         PlantReport {

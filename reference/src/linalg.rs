@@ -85,11 +85,12 @@ impl Lu {
         for &(i, p) in &self.swaps[..self.n_swaps] {
             x.swap(i, p);
         }
+        // Each row's update is its own: zipped, the loops carry no index checks.
         for i in 0..n.saturating_sub(1) {
-            let coeff = x[i];
-            let l = self.lu.column(i);
-            for r in i + 1..n {
-                x[r] -= coeff * l[r];
+            let (head, below) = x.split_at_mut(i + 1);
+            let coeff = head[i];
+            for (xr, l) in below.iter_mut().zip(&self.lu.column(i)[i + 1..]) {
+                *xr -= coeff * l;
             }
         }
         for i in (0..n).rev() {
@@ -98,10 +99,11 @@ impl Lu {
             if diag == 0.0 {
                 return None;
             }
-            let coeff = x[i] / diag;
-            x[i] = coeff;
-            for r in 0..i {
-                x[r] -= coeff * u[r];
+            let (above, rest) = x.split_at_mut(i);
+            let coeff = rest[0] / diag;
+            rest[0] = coeff;
+            for (xr, u) in above.iter_mut().zip(u) {
+                *xr -= coeff * u;
             }
         }
         Some(out)

@@ -2,7 +2,7 @@
 //! (`robots/arm9`, `robots/dual-arm12`, `robots/arm13`, `robots/dual-arm20`):
 //! the stack sizes itself from the robot (docs/design/robot.md).
 
-use crate::common::{cmd, instance, out_dir, sffr, spawn, wait_ok};
+use crate::common::{cmd, free_udp_url, instance, out_dir, sffr, spawn, wait_ok, wait_output, Cleanup};
 use serde_json::Value;
 use std::time::Duration;
 
@@ -208,5 +208,111 @@ fn the_one_arm_robots_recording_draws_one_end_effector_and_no_antenna() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     for still in ["animation.gif", "start.png", "end.png", "fig10_ee_error.png"] {
         assert!(rep.join(still).exists(), "{still}");
+    }
+}
+
+/// Four of arm13's arms on its base, one on each side face (±x, ±y), each
+/// upper-arm roll fixed: 6 + 4 × 6 = 30 DOF and four end-effectors with
+/// `pose`, so the outputs stay square. Writes the URDF and its mission
+/// file into `dir`; returns the mission file.
+fn four_arm_robot(dir: &std::path::Path) -> std::path::PathBuf {
+    let src = std::fs::read_to_string("robots/arm13.urdf").unwrap();
+    let body = &src[src.find("<robot").unwrap()..src.rfind("</robot>").unwrap()];
+    let (base, arm) = body.split_at(body.find("</link>").unwrap() + "</link>".len());
+    let faces = [
+        ("0.375 0 0", "0 0 0"),
+        ("-0.375 0 0", "0 0 3.14159265"),
+        ("0 0.375 0", "0 0 1.5707963"),
+        ("0 -0.375 0", "0 0 -1.5707963"),
+    ];
+    let mut urdf = format!("<?xml version=\"1.0\"?>\n{base}");
+    for (k, (xyz, rpy)) in (1..).zip(faces) {
+        let roll = |kind: &str| format!(r#"<joint name="k{k}_upper_roll" type="{kind}">"#);
+        let a = arm.replace("_1\"", &format!("_{k}\"")).replace("\"k1_", &format!("\"k{k}_"));
+        let a = a.replace(&roll("revolute"), &roll("fixed"));
+        urdf += &a.replacen(
+            r#"<origin xyz="0.375 0 0" rpy="0 0 0" />"#,
+            &format!(r#"<origin xyz="{xyz}" rpy="{rpy}" />"#),
+            1,
+        );
+    }
+    std::fs::write(dir.join("four-arm30.urdf"), urdf + "</robot>\n").unwrap();
+    let joints = ["shoulder_yaw", "shoulder_pitch", "elbow_pitch", "fore_roll", "wrist_pitch", "wrist_yaw"];
+    let arm = |k: usize| {
+        let names: Vec<String> = joints.iter().map(|j| format!("\"k{k}_{j}\"")).collect();
+        format!("{{ joints = [{}], end_effector = {}, pose = true }}", names.join(", "), k - 1)
+    };
+    let ee = |k: usize| format!(r#"{{ link = "hand_{k}", point_m = [0.1, 0.0, 0.0] }}"#);
+    let each = |x: f64| format!("{:?}", vec![x; 30]);
+    let mission = format!(
+        r#"[robot]
+urdf = "four-arm30.urdf"
+home_rad = {home:?}
+antenna_link = ""
+end_effectors = [{ees}]
+arms = [{arms}]
+[robot.outputs]
+sine = ["base.position", "base.attitude", "arm.0", "arm.1", "arm.2", "arm.3"]
+capture = ["base.attitude", "base.target_offset", "arm.0", "arm.1", "arm.2", "arm.3"]
+[target]
+grasp_points_m = [[-0.15, 0.0, 0.0], [0.15, 0.0, 0.0], [0.0, -0.15, 0.0], [0.0, 0.15, 0.0]]
+[estimator.rpem]
+couplings = []
+[control]
+lambda = {one}
+eta0 = {eta}
+s_act = {s_act}
+f_bound = {f}
+[sine]
+amplitude = {amp}
+frequency_hz = {freq}
+phase_rad = {zero}
+[laws.ctc-pd]
+omega = {one}
+"#,
+        home = [0.0, 1.0, -2.0, 0.0, 0.0, 0.0].repeat(4),
+        ees = (1..=4).map(ee).collect::<Vec<_>>().join(", "),
+        arms = (1..=4).map(arm).collect::<Vec<_>>().join(", "),
+        one = each(1.0),
+        eta = each(0.05),
+        s_act = each(0.02),
+        f = each(1e-4),
+        amp = each(0.02),
+        freq = each(0.05),
+        zero = each(0.0),
+    );
+    let path = dir.join("four-arm30.toml");
+    std::fs::write(&path, mission).unwrap();
+    path
+}
+
+/// A robot whose frames outgrow a HIL datagram flies on board (shared
+/// memory has no such limit) and is refused, with its sizes and bytes, by
+/// each process that would put its frames on the wire: the bridge, the rig
+/// emulator, and `launch` with the HIL plant.
+#[test]
+fn a_robot_too_large_for_a_hil_datagram_flies_on_board_and_is_refused_over_hil() {
+    let _cleanup = Cleanup;
+    let dir = out_dir("four-arm30");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mission = four_arm_robot(&dir);
+    let config = mission.to_str().unwrap();
+    let sine = ["mission.scenario=sine", "mission.duration_s=2"];
+    assert_eq!(sim_in(config, &dir, &sine)["success"], true);
+    let want = "a 30-DOF robot of 4 end-effectors sends frames of up to 1578 bytes, over HIL's 1472-byte datagram";
+    let url = free_udp_url();
+    let (inst, out) = (instance("four-arm30"), dir.to_str().unwrap());
+    let rig_set = format!("runtime.rig={url}");
+    let runs: [Vec<&str>; 3] = [
+        vec!["plant", "hil", "--rig", &url, "--instance", &inst],
+        vec!["plant", "rig-emulator", "--listen", &url, "--idle-timeout-s", "5"],
+        vec!["launch", "--set", "runtime.plant=hil", "--set", &rig_set, "--instance", &inst, "--out", out],
+    ];
+    for args in runs {
+        let mut all = args.clone();
+        all.extend(["--config", config, "--set", sine[0], "--set", sine[1]]);
+        let run = wait_output(spawn(&all), Duration::from_secs(60));
+        let err = String::from_utf8_lossy(&run.stderr);
+        assert!(!run.status.success() && err.contains(want), "{args:?}: {err}");
     }
 }

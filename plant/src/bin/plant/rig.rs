@@ -39,6 +39,16 @@ pub struct RigReport {
     pub uplink: FaultCounters,
 }
 
+/// The rig's plant, refused with the bridge's message when its frames
+/// cannot fit a datagram (the bridge would refuse the mission anyway: the
+/// rig says why at its own start, not at its first oversized frame).
+fn rig_plant(cfg: &LaunchConfig, base_dir: &Path) -> Result<SimPlant, RuntimeError> {
+    let sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
+    let dims = sim.robot().dims().ok_or_else(|| RuntimeError::Config("the mission's robot names no sizes".into()))?;
+    msgs::hil::fits(dims).map_err(RuntimeError::Config)?;
+    Ok(sim)
+}
+
 fn failed(e: impl std::fmt::Display) -> RuntimeError {
     RuntimeError::Failed(e.to_string())
 }
@@ -56,7 +66,7 @@ pub fn lockstep(
     listen: SocketAddr,
     idle_timeout: Duration,
 ) -> Result<RigReport, RuntimeError> {
-    let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
+    let mut sim = rig_plant(cfg, base_dir)?;
     let sock = UdpSocket::bind(listen).map_err(runtime::error::io("binding the UDP socket"))?;
     sock.set_read_timeout(Some(Duration::from_millis(100)))
         .map_err(runtime::error::io("setting the UDP socket's read timeout"))?;
@@ -145,7 +155,7 @@ pub fn realtime(
     faults: LinkFaults,
     seed: u64,
 ) -> Result<RigReport, RuntimeError> {
-    let mut sim = SimPlant::new(cfg, base_dir).map_err(|e| RuntimeError::Config(e.to_string()))?;
+    let mut sim = rig_plant(cfg, base_dir)?;
     let sock = UdpSocket::bind(listen).map_err(runtime::error::io("binding the UDP socket"))?;
     let mut rep = RigReport::default();
     let Some(peer) = first_hello(&sock, &mut rep, idle_timeout)? else { return Ok(rep) };
