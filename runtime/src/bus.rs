@@ -204,12 +204,17 @@ pub fn discard_notifications(l: &Listener<ipc::Service>) {
     let _ = l.try_wait(|_| {});
 }
 
-/// Wait up to `timeout` for a notification; true if one came.
+/// Wait up to `timeout` for a notification; true if one came. A signal
+/// ends the wait without one (false), as a timeout does: the caller
+/// checks its stop flag, so SIGINT or SIGTERM stops a process cleanly
+/// instead of failing it with the interrupted wait.
 pub fn wait(l: &Listener<ipc::Service>, timeout: Duration) -> Result<bool, BusError> {
+    use iceoryx2::port::listener::ListenerWaitError;
     let mut got = false;
-    l.timed_wait(|_| got = true, timeout)
-        .map_err(|e| BusError::Io { service: "listener".into(), why: format!("{e:?}") })?;
-    Ok(got)
+    match l.timed_wait(|_| got = true, timeout) {
+        Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(got),
+        Err(e) => Err(BusError::Io { service: "listener".into(), why: format!("{e:?}") }),
+    }
 }
 
 /// Wait until `deadline_ns` (CLOCK_MONOTONIC) at the latest for a
