@@ -30,6 +30,7 @@ impl Default for VecN {
 
 impl VecN {
     /// `n` zeros. Panics past `N_MAX`.
+    #[inline]
     pub fn zeros(n: usize) -> Self {
         assert!(n <= N_MAX, "a vector of {n} entries; the capacity is msgs::N_MAX = {N_MAX}");
         Self { n, data: [0.0; N_MAX] }
@@ -41,6 +42,7 @@ impl VecN {
     }
 
     /// Entry `i` is `f(i)`.
+    #[inline]
     pub fn from_fn(n: usize, mut f: impl FnMut(usize) -> f64) -> Self {
         let mut v = Self::zeros(n);
         v.data[..n].iter_mut().enumerate().for_each(|(i, x)| *x = f(i));
@@ -48,6 +50,7 @@ impl VecN {
     }
 
     /// The entries of `s`, `n = s.len()`.
+    #[inline]
     pub fn from_column_slice(s: &[f64]) -> Self {
         let mut v = Self::zeros(s.len());
         v.data[..s.len()].copy_from_slice(s);
@@ -55,14 +58,17 @@ impl VecN {
     }
 
     /// The zero vector of this one's length.
+    #[inline]
     pub fn zeros_like(&self) -> Self {
         Self::zeros(self.n)
     }
 
+    #[inline]
     pub fn as_slice(&self) -> &[f64] {
         &self.data[..self.n]
     }
 
+    #[inline]
     pub fn as_mut_slice(&mut self) -> &mut [f64] {
         &mut self.data[..self.n]
     }
@@ -131,12 +137,14 @@ impl From<VecN> for msgs::Bounded<f64, N_MAX> {
 
 impl Deref for VecN {
     type Target = [f64];
+    #[inline]
     fn deref(&self) -> &[f64] {
         self.as_slice()
     }
 }
 
 impl DerefMut for VecN {
+    #[inline]
     fn deref_mut(&mut self) -> &mut [f64] {
         self.as_mut_slice()
     }
@@ -256,6 +264,7 @@ impl Default for MatN {
 
 impl MatN {
     /// The `n × n` zero matrix. Panics past `N_MAX`.
+    #[inline]
     pub fn zeros(n: usize) -> Self {
         assert!(n <= N_MAX, "a {n} × {n} matrix; the capacity is msgs::N_MAX = {N_MAX}");
         Self { n, data: [0.0; N_MAX * N_MAX] }
@@ -289,28 +298,34 @@ impl MatN {
     }
 
     /// The zero matrix of this one's size.
+    #[inline]
     pub fn zeros_like(&self) -> Self {
         Self::zeros(self.n)
     }
 
     /// Rows = columns = n.
+    #[inline]
     pub fn n(&self) -> usize {
         self.n
     }
 
+    #[inline]
     pub fn nrows(&self) -> usize {
         self.n
     }
 
+    #[inline]
     pub fn ncols(&self) -> usize {
         self.n
     }
 
     /// The `n²` entries, column-major.
+    #[inline]
     pub fn as_slice(&self) -> &[f64] {
         &self.data[..self.n * self.n]
     }
 
+    #[inline]
     pub fn as_mut_slice(&mut self) -> &mut [f64] {
         &mut self.data[..self.n * self.n]
     }
@@ -325,10 +340,12 @@ impl MatN {
     }
 
     /// Column `j`.
+    #[inline]
     pub fn column(&self, j: usize) -> &[f64] {
         &self.data[j * self.n..(j + 1) * self.n]
     }
 
+    #[inline]
     pub fn column_mut(&mut self, j: usize) -> &mut [f64] {
         let n = self.n;
         &mut self.data[j * n..(j + 1) * n]
@@ -458,6 +475,7 @@ fn gemv_plain(a: &[f64], x: &[f64], y: &mut [f64]) {
 
 impl Index<(usize, usize)> for MatN {
     type Output = f64;
+    #[inline]
     fn index(&self, (i, j): (usize, usize)) -> &f64 {
         assert!(i < self.n && j < self.n, "entry ({i}, {j}) of a {0} × {0} matrix", self.n);
         &self.data[j * self.n + i]
@@ -465,6 +483,7 @@ impl Index<(usize, usize)> for MatN {
 }
 
 impl IndexMut<(usize, usize)> for MatN {
+    #[inline]
     fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
         assert!(i < self.n && j < self.n, "entry ({i}, {j}) of a {0} × {0} matrix", self.n);
         &mut self.data[j * self.n + i]
