@@ -45,8 +45,7 @@ pub struct ModelScratch {
 impl ModelScratch {
     fn new(dof: usize) -> Self {
         let id = MatN::identity(dof);
-        let h_chol = Cholesky::new(&id).expect("the identity is positive definite");
-        Self { j: id, h: id, h_chol, j_lu: Lu::new(&id) }
+        Self { j: id, h: id, h_chol: Cholesky::identity(dof), j_lu: Lu::new(&id) }
     }
 }
 

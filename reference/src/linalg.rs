@@ -181,6 +181,12 @@ impl Cholesky {
         c.refactor(a).then_some(c)
     }
 
+    /// The factor of the `n × n` identity (itself): storage for
+    /// [`Cholesky::refactor`] to fill.
+    pub fn identity(n: usize) -> Self {
+        Self { l: MatN::identity(n) }
+    }
+
     /// Factor `a` in this one's storage (`n²` entries copied, not the
     /// capacity: the model-based law, every control period); false, and
     /// the storage not a factor, when [`Cholesky::new`] gives None.
@@ -406,6 +412,7 @@ mod tests {
         let r = VecN::from_element(N, 1.0);
         check_lu(&MatN::identity(N), &r);
         assert_eq!(Cholesky::new(&MatN::identity(N)).map(|c| c.solve(&r)), Some(r));
+        assert_eq!(Cholesky::identity(N).solve(&r), r);
         assert!(Cholesky::new(&MatN::zeros(N)).is_none());
     }
 }

@@ -50,8 +50,7 @@ impl IkScratch {
     /// For a robot of `dof` degrees of freedom.
     pub fn new(dof: usize) -> Self {
         let id = MatN::identity(dof);
-        let chol = Cholesky::new(&id).expect("the identity is positive definite");
-        Self { j: id, a: id, chol }
+        Self { j: id, a: id, chol: Cholesky::identity(dof) }
     }
 }
 
