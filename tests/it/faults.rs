@@ -49,8 +49,9 @@ fn realtime_pair(name: &str, seconds: &str) -> (String, Proc, Proc, std::path::P
 }
 
 #[test]
-fn plant_killed_flight_enters_safe_within_3_cycles_and_ends_cleanly() {
+fn plant_killed_flight_enters_safe_at_the_stale_limit_and_ends_cleanly() {
     let _c = Cleanup;
+    let limit = u64::from(config(&[]).runtime.stale_cycles);
     let (inst, plant, flight, dir) = realtime_pair("pkill", "4");
     let bus = Bus::new(&inst, "test-observer").unwrap();
     let tel = bus.subscriber::<Telemetry>(topic::TELEMETRY).unwrap();
@@ -77,10 +78,10 @@ fn plant_killed_flight_enters_safe_within_3_cycles_and_ends_cleanly() {
     let m = safe_tel.expect("flight reported SAFE");
     assert!(safe_event, "SAFE_ENTERED event");
     let cycles = m.safe_entered_cycle - m.last_frame_cycle;
-    assert!(cycles <= 3, "SAFE after {cycles} cycles without a frame");
+    assert_eq!(cycles, limit, "SAFE after {cycles} cycles without a frame, the limit is {limit}");
     // Wall clock, from the kill to the flight's SAFE telemetry (its own
-    // send time on the same CLOCK_MONOTONIC): 3 stale periods of 4 ms and
-    // the scheduling of a shared machine.
+    // send time on the same CLOCK_MONOTONIC): the stale periods of 4 ms
+    // and the scheduling of a shared machine.
     let latency_ms = m.header.sender_mono_ns.saturating_sub(killed) as f64 / 1e6;
     eprintln!("plant SIGKILL -> flight SAFE: {latency_ms:.1} ms");
     assert!(latency_ms < 100.0, "SAFE {latency_ms:.1} ms after the plant died");

@@ -53,7 +53,9 @@ pub struct Runtime {
     /// The rig for `plant = "hil"`: udp://HOST:PORT.
     pub rig: String,
     /// Flight enters SAFE after this many control periods without a new
-    /// valid sensor frame.
+    /// valid sensor frame. Must stand above the host's worst scheduling
+    /// stall of the plant, or a stall reads as a dead plant: 6 periods
+    /// (24 ms at 250 Hz) clear the 13-17 ms stalls this VM shows.
     pub stale_cycles: u32,
     /// Plant zeroes all actuation after this many control periods without
     /// a new command (realtime mode).
@@ -104,7 +106,7 @@ impl Default for Runtime {
             mode: TimingMode::Lockstep,
             plant: PlantKind::Sim,
             rig: "udp://127.0.0.1:47100".into(),
-            stale_cycles: 3,
+            stale_cycles: 6,
             command_timeout_periods: 3,
             telemetry_every: 25,
             lockstep_spin_us: 200,
