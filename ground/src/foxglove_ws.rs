@@ -442,6 +442,12 @@ impl Live {
         &self.server
     }
 
+    /// Sensor frames the scene left undrawn: they named another robot
+    /// than this station's mission file (0 without a scene).
+    pub fn frames_of_another_robot(&self) -> u64 {
+        self.scene.as_ref().map_or(0, Scene::frames_of_another_robot)
+    }
+
     /// Serve `m` (and its scene messages) to the subscribed clients.
     pub fn message<T: Message>(&mut self, m: &T) {
         let h = m.header();

@@ -44,6 +44,9 @@ pub struct RecordStats {
     pub json_bytes: u64,
     /// Messages on the scene channels (`/tf`, `/scene`, `/log`, `/robot_description`).
     pub scene_messages: u64,
+    /// Sensor frames the scene did not draw: they named another robot
+    /// than the scene's (the recorder's mission file is not the running one).
+    pub scene_frames_of_another_robot: u64,
 }
 
 /// The scene's channels in a recording.
@@ -164,6 +167,7 @@ impl<W: Write + Seek> McapRecorder<W> {
         let Some((mut scene, log_name, mut ch)) = self.scene.take() else { return Ok(()) };
         let publish = m.header().sender_mono_ns;
         let r = scene.messages_of(m, &log_name, |i, v| self.write_scene(&mut ch, i, v, log_time, publish));
+        self.stats.scene_frames_of_another_robot = scene.frames_of_another_robot();
         self.scene = Some((scene, log_name, ch));
         r
     }

@@ -146,6 +146,8 @@ pub struct Scene {
     /// Desired end-effector positions (inertial, m) from the newest
     /// telemetry, once the reach has begun (empty before).
     desired_ee: Vec<[f64; 3]>,
+    /// Sensor frames not drawn: they named another robot than the spec's.
+    other_robot_frames: u64,
 }
 
 /// What a scene is built from: the robot and the mission's geometry. Kept
@@ -172,11 +174,30 @@ pub struct SceneSpec {
     /// Per end-effector, the telemetry row of its desired position's x
     /// (capture; `OutputLabels::end_effector_rows`).
     pub desired_ee_rows: Vec<usize>,
+    /// The robots (`header.robot`: size, tree and output layout) whose
+    /// frames are drawn: the mission file's robot with the outputs of each
+    /// scenario it can fly (capture's and sine's lists differ); a frame
+    /// naming another is not drawn ([`Scene::frames_of_another_robot`]).
+    /// Empty (a recording's spec without it): every frame is drawn.
+    #[serde(default)]
+    pub robots: Vec<msgs::messages::RobotId>,
 }
 
 impl SceneSpec {
     /// The spec of the mission `cfg` (its URDF relative to `base_dir`).
     pub fn from_config(cfg: &LaunchConfig, base_dir: &Path) -> Result<Self, SceneError> {
+        let model = reference::robot::described(cfg, base_dir)?;
+        let layout = reference::Layout::new(cfg, &model).map_err(reference::RobotError::from)?;
+        let other = match cfg.mission.scenario {
+            msgs::config::Scenario::Capture => msgs::config::Scenario::Sine,
+            msgs::config::Scenario::Sine => msgs::config::Scenario::Capture,
+        };
+        let mut flown_other = cfg.clone();
+        flown_other.mission.scenario = other;
+        // The other scenario's list may not be valid for this robot: then only this one's.
+        let robots = std::iter::once(layout.robot)
+            .chain(reference::Layout::new(&flown_other, &model).ok().map(|l| l.robot))
+            .collect();
         let urdf = if cfg.robot.urdf.is_empty() {
             dynamics::SFFR14_URDF.to_string()
         } else {
@@ -192,7 +213,8 @@ impl SceneSpec {
             line_of_sight_m: cfg.target.position_m,
             grasp_points_m: cfg.target.grasp_points(),
             antenna_direction: cfg.target.antenna_direction,
-            desired_ee_rows: reference::robot::output_labels(cfg, base_dir)?.end_effector_rows,
+            desired_ee_rows: layout.labels().end_effector_rows,
+            robots,
         })
     }
 
@@ -244,6 +266,7 @@ impl Scene {
             goal_rot,
             antenna_goal,
             desired_ee: Vec::new(),
+            other_robot_frames: 0,
             visuals,
             spec,
         })
@@ -296,9 +319,18 @@ impl Scene {
     }
 
     /// Forward kinematics of a sensor frame into the workspace; `false`
-    /// (nothing drawn) for a frame with a non-finite number or a
-    /// quaternion far from unit.
+    /// (nothing drawn) for a frame of another robot, with a non-finite
+    /// number or a quaternion far from unit.
     fn pose(&mut self, m: &SensorFrame) -> bool {
+        let robots = &self.spec.robots;
+        if !robots.is_empty() && !robots.contains(&m.header.robot) {
+            if self.other_robot_frames == 0 {
+                tracing::warn!(frames = %m.header.robot, scene = %robots[0],
+                    "sensor frames of another robot than this station's mission file: not drawn");
+            }
+            self.other_robot_frames += 1;
+            return false;
+        }
         let s = &m.measurement;
         let n = s.base_quat_xyzw.iter().map(|x| x * x).sum::<f64>().sqrt();
         if !s.is_finite() || !(0.5..2.0).contains(&n) {
@@ -310,6 +342,12 @@ impl Scene {
         self.q[7..7 + nj].copy_from_slice(&s.joint_angle_rad[..nj]);
         forward_kinematics_pose(&self.model, &mut self.data, &self.q);
         true
+    }
+
+    /// Sensor frames not drawn because they name another robot or output
+    /// layout than the scene's: the running mission is not this station's.
+    pub fn frames_of_another_robot(&self) -> u64 {
+        self.other_robot_frames
     }
 
     /// Link poses (body → inertial) after the last [`Scene::sensor`] call.
@@ -522,8 +560,10 @@ mod tests {
     /// sffr14's joints.
     const N_JOINTS: usize = 8;
 
-    fn frame(p: [f64; 3], quat: [f64; 4], joints: [f64; N_JOINTS]) -> SensorFrame {
+    /// A frame of `scene`'s robot.
+    fn frame(scene: &Scene, p: [f64; 3], quat: [f64; 4], joints: [f64; N_JOINTS]) -> SensorFrame {
         let mut f = SensorFrame::zeroed(msgs::Dims::new(8, 2).unwrap());
+        f.header.robot = scene.spec().robots[0];
         f.header.sim_time_s = 1.25;
         f.measurement.base_position_m = p;
         f.measurement.base_quat_xyzw = quat;
@@ -564,7 +604,7 @@ mod tests {
             let ax = Vector3::from(axis);
             prop_assume!(ax.norm() > 1e-3);
             let q = UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(ax), angle);
-            let f = frame(p, [q.i, q.j, q.k, q.w], joints);
+            let f = frame(&scene, p, [q.i, q.j, q.k, q.w], joints);
             let (tf, _) = scene.sensor(&f).unwrap();
             let mut parent: HashMap<String, (String, Pose)> = HashMap::new();
             for t in tf["transforms"].as_array().unwrap() {
@@ -595,12 +635,33 @@ mod tests {
         }
     }
 
+    /// A station on another mission file than the running one's draws
+    /// nothing of its frames (its robot would be posed with another's
+    /// joint angles), and counts them.
+    #[test]
+    fn frames_of_another_robot_are_counted_and_not_drawn() {
+        let mut scene = Scene::new(&LaunchConfig::default(), Path::new(".")).unwrap();
+        let mut f = frame(&scene, [1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], dynamics::SFFR14_HOME);
+        assert!(scene.sensor(&f).is_some());
+        // The same file's robot flying its other scenario (sine's outputs) is drawn.
+        let mut sine = LaunchConfig::default();
+        sine.mission.scenario = msgs::config::Scenario::Sine;
+        f.header.robot = reference::robot::flight_model(&sine, Path::new(".")).unwrap().layout.robot;
+        assert_ne!(f.header.robot, scene.spec().robots[0]);
+        assert!(scene.sensor(&f).is_some(), "the sine layout of the same robot");
+        f.header.robot.layout_crc ^= 1;
+        assert!(scene.sensor(&f).is_none(), "another output layout");
+        f.header.robot = msgs::messages::RobotId::new(msgs::Dims::new(7, 1).unwrap(), 0);
+        assert!(scene.sensor(&f).is_none(), "another robot");
+        assert_eq!(scene.frames_of_another_robot(), 2);
+    }
+
     #[test]
     fn entities_hold_the_target_grasp_points_and_antenna() {
         let mut cfg = LaunchConfig::default();
         cfg.target.grasp_half_span_m = 0.2;
         let mut scene = Scene::new(&cfg, Path::new(".")).unwrap();
-        let f = frame([1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], dynamics::SFFR14_HOME);
+        let f = frame(&scene, [1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0], dynamics::SFFR14_HOME);
         let (_, su) = scene.sensor(&f).unwrap();
         let ids: Vec<&str> = su["entities"].as_array().unwrap().iter().map(|e| e["id"].as_str().unwrap()).collect();
         assert_eq!(ids, ["target", "grasp_points", "end_effectors", "antenna_pointing"]);

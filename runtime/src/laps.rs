@@ -84,6 +84,26 @@ impl Laps {
         self.ns(self.counts.iter().sum())
     }
 
+    /// Each phase this cycle ran (its code) and its time in the clock's
+    /// raw counts, in code order: what the loop's histograms keep, scaled
+    /// to ns only when read ([`Laps::clock`]), so a cycle pays no scaling.
+    #[inline]
+    pub fn raw_phases(&self) -> impl Iterator<Item = (usize, u64)> + '_ {
+        let mut bits = self.ran;
+        std::iter::from_fn(move || {
+            let i = bits.trailing_zeros() as usize;
+            (bits != 0).then(|| {
+                bits &= bits - 1;
+                (i, self.counts[i])
+            })
+        })
+    }
+
+    /// The clock the raw counts are in (None: off).
+    pub fn clock(&self) -> Option<&quanta::Clock> {
+        self.clock.as_ref()
+    }
+
     /// Each phase this cycle ran and its time (ns), in code order.
     pub fn phases(&self) -> impl Iterator<Item = (CyclePhase, u64)> + '_ {
         let ran = CyclePhase::ALL.iter().filter(|p| self.ran & (1 << p.code()) != 0);

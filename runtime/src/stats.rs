@@ -25,6 +25,9 @@ pub struct LoopCounters {
     /// Per phase code, its timing if the loop times it (allocated at
     /// start, [`LoopCounters::with_phases`]).
     phases: [Option<Timed>; PHASES],
+    /// The phases' histograms are in this clock's raw counts (the laps'
+    /// clock, taken at the first cycle recorded).
+    phase_clock: Option<quanta::Clock>,
     blocks: Option<Blocks>,
 }
 
@@ -84,6 +87,12 @@ fn hist() -> Histogram<u64> {
     Histogram::new_with_bounds(1, 100_000_000_000, 2).expect("static histogram bounds are valid")
 }
 
+/// As [`hist`], in a time-stamp counter's raw counts (to 10¹² counts: 100 s
+/// at 10 GHz).
+fn raw_hist() -> Histogram<u64> {
+    Histogram::new_with_bounds(1, 1_000_000_000_000, 2).expect("static histogram bounds are valid")
+}
+
 /// A timed quantity: its distribution and its high-water mark's cycle.
 struct Timed {
     h: Histogram<u64>,
@@ -106,10 +115,16 @@ impl Timed {
 
     /// Its quantiles (to the histogram's 1 %) and its worst, exact.
     fn figures(&self) -> (Percentiles, Worst) {
-        let mut p = pct(&self.h);
+        self.figures_scaled(|ns| ns)
+    }
+
+    /// As [`Timed::figures`] of a histogram kept in other units, `ns`
+    /// scaling one to nanoseconds (monotone: the quantiles keep their order).
+    fn figures_scaled(&self, ns: impl Fn(u64) -> u64) -> (Percentiles, Worst) {
+        let mut p = pct_scaled(&self.h, &ns);
         if p.measured() {
             // A bucket's upper edge may lie past the exact worst: capped, in order.
-            p.max = self.worst_ns as f64 / 1e3;
+            p.max = ns(self.worst_ns) as f64 / 1e3;
             (p.p50, p.p99, p.p999) = (p.p50.min(p.max), p.p99.min(p.max), p.p999.min(p.max));
         }
         (p, self.worst)
@@ -117,10 +132,14 @@ impl Timed {
 }
 
 fn pct(h: &Histogram<u64>) -> Percentiles {
+    pct_scaled(h, |ns| ns)
+}
+
+fn pct_scaled(h: &Histogram<u64>, ns: impl Fn(u64) -> u64) -> Percentiles {
     if h.is_empty() {
         return Percentiles::default();
     }
-    let us = |ns: u64| ns as f64 / 1e3;
+    let us = |v: u64| ns(v) as f64 / 1e3;
     Percentiles {
         p50: us(h.value_at_quantile(0.5)),
         p99: us(h.value_at_quantile(0.99)),
@@ -144,6 +163,7 @@ impl Default for LoopCounters {
             sensor_age: hist(),
             sensor_to_command: hist(),
             phases: std::array::from_fn(|_| None),
+            phase_clock: None,
             blocks: None,
         }
     }
@@ -154,7 +174,7 @@ impl LoopCounters {
     pub fn with_phases(phases: &[CyclePhase]) -> Self {
         let mut c = Self::default();
         for p in phases.iter().take(PHASES_MAX) {
-            c.phases[p.code() as usize] = Some(Timed::new(hist()));
+            c.phases[p.code() as usize] = Some(Timed::new(raw_hist()));
         }
         c
     }
@@ -215,9 +235,12 @@ impl LoopCounters {
 
     /// The phases of the cycle at `at` (those this loop times).
     pub fn record_phases(&mut self, laps: &Laps, at: Worst) {
-        for (p, ns) in laps.phases() {
-            if let Some(t) = &mut self.phases[p.code() as usize] {
-                t.record(ns, at);
+        if self.phase_clock.is_none() {
+            self.phase_clock = laps.clock().cloned();
+        }
+        for (code, raw) in laps.raw_phases() {
+            if let Some(t) = &mut self.phases[code] {
+                t.record(raw, at);
             }
         }
     }
@@ -260,7 +283,10 @@ impl LoopCounters {
         let timed = self.phases.iter().enumerate().filter_map(|(i, t)| Some((i, t.as_ref()?)));
         // with_phases keeps at most PHASES_MAX: the table always holds them.
         for ((code, t), slot) in timed.filter(|(_, t)| !t.h.is_empty()).zip(&mut table) {
-            let (us, worst) = t.figures();
+            let (us, worst) = match &self.phase_clock {
+                Some(c) => t.figures_scaled(|raw| c.delta_as_nanos(0, raw)),
+                None => t.figures(),
+            };
             *slot = PhaseTiming { phase: code as u32, us, worst };
             n += 1;
         }

@@ -16,6 +16,9 @@ pub struct FoxgloveReport {
     /// Sequence gaps per topic (the server's feed fell behind, or started late).
     pub lost: [u64; 4],
     pub server: ground::foxglove_ws::ServerStats,
+    /// Sensor frames left out of the scene: they named another robot
+    /// than this station's mission file.
+    pub scene_frames_of_another_robot: u64,
     pub wall_s: f64,
 }
 
@@ -65,6 +68,7 @@ pub fn foxglove(
     // Let the client threads write what is queued before the server goes.
     std::thread::sleep(Duration::from_millis(200));
     rep.server = live.server().stats();
+    rep.scene_frames_of_another_robot = live.frames_of_another_robot();
     rep.lost = gaps.lost;
     rep.wall_s = start.elapsed().as_secs_f64();
     Ok(rep)

@@ -291,10 +291,18 @@ fn record(config: &ConfigArgs, out: &std::path::Path, source: &SceneSource) -> R
     )
     .map_err(failed)?;
     println!(
-        "ground record: {} sensor, {} command, {} telemetry, {} events, {} scene; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
-        r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.scene_messages, r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
+        "ground record: {} sensor, {} command, {} telemetry, {} events, {} scene{}; lost {:?}; decode errors {}; {:.1} MB JSON → {:.1} MB MCAP in {:.2} s",
+        r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.scene_messages, other_robot_note(r.scene_frames_of_another_robot), r.lost, r.decode_errors, r.json_bytes as f64 / 1e6, r.file_bytes as f64 / 1e6, r.wall_s
     );
     Ok(())
+}
+
+/// The scene's word on frames it did not draw (empty when it drew them all).
+fn other_robot_note(frames: u64) -> String {
+    match frames {
+        0 => String::new(),
+        n => format!(" ({n} sensor frames of another robot than this mission file's not drawn)"),
+    }
 }
 
 /// `ground foxglove`.
@@ -317,8 +325,8 @@ fn foxglove(config: &ConfigArgs, listen: &str, source: &SceneSource, scene_hz: f
     })
     .map_err(failed)?;
     println!(
-        "ground foxglove: {} sensor, {} command, {} telemetry, {} events; lost {:?}; {} clients; {} messages queued, {} dropped (slow viewers), {} bad requests; {:.2} s",
-        r.messages[0], r.messages[1], r.messages[2], r.messages[3], r.lost, r.server.clients, r.server.queued, r.server.dropped, r.server.bad_requests, r.wall_s
+        "ground foxglove: {} sensor, {} command, {} telemetry, {} events{}; lost {:?}; {} clients; {} messages queued, {} dropped (slow viewers), {} bad requests; {:.2} s",
+        r.messages[0], r.messages[1], r.messages[2], r.messages[3], other_robot_note(r.scene_frames_of_another_robot), r.lost, r.server.clients, r.server.queued, r.server.dropped, r.server.bad_requests, r.wall_s
     );
     Ok(())
 }

@@ -28,6 +28,9 @@ pub struct RecordReport {
     pub file_bytes: u64,
     /// Messages on the 3D scene's channels (0 without `--scene`).
     pub scene_messages: u64,
+    /// Sensor frames left out of the scene: they named another robot
+    /// than this station's mission file.
+    pub scene_frames_of_another_robot: u64,
     pub wall_s: f64,
     /// Zenoh payloads that were not our messages (counted, skipped).
     pub decode_errors: u64,
@@ -109,6 +112,7 @@ pub fn record(
         json_bytes,
         file_bytes,
         scene_messages: stats.scene_messages,
+        scene_frames_of_another_robot: stats.scene_frames_of_another_robot,
         wall_s: start.elapsed().as_secs_f64(),
         decode_errors,
     })
