@@ -106,8 +106,8 @@ impl Laps {
 
     /// Each phase this cycle ran and its time (ns), in code order.
     pub fn phases(&self) -> impl Iterator<Item = (CyclePhase, u64)> + '_ {
-        let ran = CyclePhase::ALL.iter().filter(|p| self.ran & (1 << p.code()) != 0);
-        ran.map(|&p| (p, self.ns(self.counts[p.code() as usize])))
+        // Codes index CyclePhase::ALL (msgs' test `codes_index_the_phase_tables`).
+        self.raw_phases().map(|(code, raw)| (CyclePhase::ALL[code], self.ns(raw)))
     }
 
     /// Fault injection: the next lap of `phase` takes `ns` longer (a
