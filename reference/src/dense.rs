@@ -13,6 +13,7 @@
 use msgs::N_MAX;
 use nalgebra::{DMatrixView, DMatrixViewMut, DVectorView, DVectorViewMut};
 use std::ops::{Add, AddAssign, Deref, DerefMut, Div, Index, IndexMut, Mul, MulAssign, Neg, Sub, SubAssign};
+use wide::f64x4;
 
 /// A vector of `n` entries; entries past `n` are zero.
 #[derive(Clone, Copy, PartialEq)]
@@ -455,21 +456,94 @@ crate::avx_dispatch!(
     fn gemv = gemv_plain / avx_gemv (a: &[f64], x: &[f64], y: &mut [f64])
 );
 
+/// `$sized::<n>(args)` for the shipped robots' sizes (compiled with the
+/// row count known: loops unrolled, short columns in registers),
+/// `$any(args)` for any other; the same operations in the same order.
+macro_rules! by_rows {
+    ($n:expr, $sized:ident, $any:ident, $($arg:expr),*) => {
+        match $n {
+            9 => $sized::<9>($($arg),*),
+            12 => $sized::<12>($($arg),*),
+            13 => $sized::<13>($($arg),*),
+            14 => $sized::<14>($($arg),*),
+            20 => $sized::<20>($($arg),*),
+            _ => $any($($arg),*),
+        }
+    };
+}
+pub(crate) use by_rows;
+
+/// `y_k ← y_k − c a_k` over two equally long slices.
+#[inline(always)]
+pub fn sub_scaled(y: &mut [f64], c: f64, a: &[f64]) {
+    let cv = f64x4::splat(c);
+    zip_lanes(y, a, |y, a| y - cv * a, |y, a| y - c * a);
+}
+
+/// `y_k ← y_k + a_k x` over two equally long slices.
+#[inline(always)]
+pub fn add_scaled(y: &mut [f64], a: &[f64], x: f64) {
+    let xv = f64x4::splat(x);
+    zip_lanes(y, a, |y, a| y + a * xv, |y, a| y + a * x);
+}
+
+/// `y_k ← a_k x` over two equally long slices.
+#[inline(always)]
+pub fn set_scaled(y: &mut [f64], a: &[f64], x: f64) {
+    let xv = f64x4::splat(x);
+    zip_lanes(y, a, |_, a| a * xv, |_, a| a * x);
+}
+
+/// `y_k ← f(y_k, a_k)` four entries at a time, then the rest one by one:
+/// each lane does the scalar operations (no fused multiply-add), so the
+/// result is the plain loop's, where LLVM's vectorizer wants sixteen
+/// entries and leaves a 14-row column scalar.
+#[inline(always)]
+fn zip_lanes(y: &mut [f64], a: &[f64], lanes: impl Fn(f64x4, f64x4) -> f64x4, one: impl Fn(f64, f64) -> f64) {
+    assert_eq!(y.len(), a.len(), "zipped slices of {} and {} entries", y.len(), a.len());
+    let (mut ys, mut as_) = (y.chunks_exact_mut(4), a.chunks_exact(4));
+    for (yb, ab) in (&mut ys).zip(&mut as_) {
+        let (yv, av) =
+            (f64x4::from(<[f64; 4]>::try_from(&*yb).unwrap()), f64x4::from(<[f64; 4]>::try_from(ab).unwrap()));
+        yb.copy_from_slice(&lanes(yv, av).to_array());
+    }
+    for (yk, &ak) in ys.into_remainder().iter_mut().zip(as_.remainder()) {
+        *yk = one(*yk, ak);
+    }
+}
+
 #[inline(always)]
 fn gemv_plain(a: &[f64], x: &[f64], y: &mut [f64]) {
     let rows = y.len();
     assert_eq!(a.len(), rows * x.len(), "a matrix of {} entries for {} × {}", a.len(), rows, x.len());
-    let Some((&x0, rest)) = x.split_first() else {
+    if x.is_empty() {
         y.fill(0.0);
         return;
-    };
-    for (yi, a) in y.iter_mut().zip(&a[..rows]) {
-        *yi = a * x0;
     }
-    for (col, &xj) in a[rows..].chunks_exact(rows).zip(rest) {
-        for (yi, a) in y.iter_mut().zip(col) {
-            *yi += a * xj;
+    // y held in registers across the columns where the row count is known.
+    by_rows!(rows, gemv_rows, gemv_any, a, x, y)
+}
+
+#[inline(always)]
+fn gemv_rows<const R: usize>(a: &[f64], x: &[f64], y: &mut [f64]) {
+    let column = |j: usize| -> &[f64; R] { a[j * R..(j + 1) * R].try_into().expect("R rows") };
+    let a0 = column(0);
+    let mut acc: [f64; R] = std::array::from_fn(|k| a0[k] * x[0]);
+    for (j, &xj) in x.iter().enumerate().skip(1) {
+        let aj = column(j);
+        for k in 0..R {
+            acc[k] += aj[k] * xj;
         }
+    }
+    y.copy_from_slice(&acc);
+}
+
+#[inline(always)]
+fn gemv_any(a: &[f64], x: &[f64], y: &mut [f64]) {
+    let rows = y.len();
+    set_scaled(y, &a[..rows], x[0]);
+    for (col, &xj) in a[rows..].chunks_exact(rows).zip(&x[1..]) {
+        add_scaled(y, col, xj);
     }
 }
 
@@ -603,6 +677,23 @@ mod tests {
             prop_assert_eq!(ma.amax().to_bits(), sa.amax().to_bits());
             let (ours, theirs) = (ma.try_inverse(), sa.try_inverse());
             prop_assert_eq!(ours.map(|m| bits(m.as_slice())), theirs.map(|m| bits(m.as_slice())));
+        }
+    }
+
+    proptest! {
+        /// The product compiled for a known row count is the run-time one's
+        /// bit for bit, at every size compiled so.
+        #[test]
+        fn the_sized_product_is_the_run_time_one(
+            size in prop::sample::select(vec![9usize, 12, 13, 14, 20]),
+            entries in proptest::collection::vec(-1e3f64..1e3, 20 * 20),
+            x in proptest::collection::vec(-1.0f64..1.0, 20),
+        ) {
+            let (a, x) = (&entries[..size * size], &x[..size]);
+            let (mut sized, mut any) = (vec![0.0; size], vec![0.0; size]);
+            gemv_plain(a, x, &mut sized);
+            gemv_any(a, x, &mut any);
+            prop_assert_eq!(bits(&sized), bits(&any));
         }
     }
 

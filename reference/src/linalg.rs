@@ -13,6 +13,7 @@
 //! flight's input solve every control period and the nominal's inverse
 //! kinematics at every sample of the plan.
 
+use crate::dense::{by_rows, sub_scaled};
 use crate::types::{MatN, VecN};
 use msgs::N_MAX;
 
@@ -80,34 +81,62 @@ impl Lu {
         let n = self.lu.n();
         assert_eq!(b.len(), n, "a {n} × {n} system with {} right-hand entries", b.len());
         let mut out = *b;
-        // Over the slice: each index through `VecN`'s `Deref` re-checks its length.
-        let x = out.as_mut_slice();
-        for &(i, p) in &self.swaps[..self.n_swaps] {
-            x.swap(i, p);
-        }
-        // Each row's update is its own: zipped, the loops carry no index checks.
-        for i in 0..n.saturating_sub(1) {
-            let (head, below) = x.split_at_mut(i + 1);
-            let coeff = head[i];
-            for (xr, l) in below.iter_mut().zip(&self.lu.column(i)[i + 1..]) {
-                *xr -= coeff * l;
-            }
-        }
-        for i in (0..n).rev() {
-            let u = self.lu.column(i);
-            let diag = u[i];
-            if diag == 0.0 {
-                return None;
-            }
-            let (above, rest) = x.split_at_mut(i);
-            let coeff = rest[0] / diag;
-            rest[0] = coeff;
-            for (xr, u) in above.iter_mut().zip(u) {
-                *xr -= coeff * u;
-            }
-        }
-        Some(out)
+        let (lu, swaps) = (self.lu.as_slice(), &self.swaps[..self.n_swaps]);
+        by_rows!(n, solve_rows, solve_any, lu, swaps, out.as_mut_slice()).then_some(out)
     }
+}
+
+/// [`Lu::solve`] in place on `x` (n entries; `lu` n × n): false at a zero pivot.
+#[inline(always)]
+fn solve_any(lu: &[f64], swaps: &[(usize, usize)], x: &mut [f64]) -> bool {
+    let n = x.len();
+    for &(i, p) in swaps {
+        x.swap(i, p);
+    }
+    // Each row's update is its own: split, the loops carry no index checks.
+    for i in 0..n.saturating_sub(1) {
+        let (head, below) = x.split_at_mut(i + 1);
+        sub_scaled(below, head[i], &lu[i * n + i + 1..(i + 1) * n]);
+    }
+    for i in (0..n).rev() {
+        let u = &lu[i * n..(i + 1) * n];
+        if u[i] == 0.0 {
+            return false;
+        }
+        let (above, rest) = x.split_at_mut(i);
+        let coeff = rest[0] / u[i];
+        rest[0] = coeff;
+        sub_scaled(above, coeff, &u[..i]);
+    }
+    true
+}
+
+/// [`solve_any`] for `N` known.
+#[inline(always)]
+fn solve_rows<const N: usize>(lu: &[f64], swaps: &[(usize, usize)], x: &mut [f64]) -> bool {
+    let x: &mut [f64; N] = x.try_into().expect("N entries");
+    let column = |j: usize| -> &[f64; N] { lu[j * N..(j + 1) * N].try_into().expect("N rows") };
+    for &(i, p) in swaps {
+        x.swap(i, p);
+    }
+    for i in 0..N - 1 {
+        let (l, coeff) = (column(i), x[i]);
+        for r in i + 1..N {
+            x[r] -= coeff * l[r];
+        }
+    }
+    for i in (0..N).rev() {
+        let u = column(i);
+        if u[i] == 0.0 {
+            return false;
+        }
+        let coeff = x[i] / u[i];
+        x[i] = coeff;
+        for r in 0..i {
+            x[r] -= coeff * u[r];
+        }
+    }
+    true
 }
 
 avx_dispatch!(fn lu_into = lu_factor / avx_lu (out: &mut Lu, a: &MatN));
@@ -137,18 +166,16 @@ fn lu_factor(out: &mut Lu, a: &MatN) {
         }
         let inv_diag = 1.0 / diag;
         let (done, rest) = lu.as_mut_slice().split_at_mut((i + 1) * n);
-        let l = &mut done[i * n..];
-        for x in &mut l[i + 1..] {
+        let l = &mut done[i * n + i + 1..];
+        for x in l.iter_mut() {
             *x *= inv_diag;
         }
         for col in rest.chunks_exact_mut(n) {
             if piv != i {
                 col.swap(i, piv);
             }
-            let p = col[i];
-            for r in i + 1..n {
-                col[r] -= p * l[r];
-            }
+            let (head, below) = col.split_at_mut(i + 1);
+            sub_scaled(below, head[i], l);
         }
     }
 }
@@ -366,6 +393,27 @@ mod tests {
     }
 
     proptest! {
+        /// The substitution compiled for a known size is the run-time one's
+        /// bit for bit, at every size compiled so (singular cases included).
+        #[test]
+        fn the_sized_solve_is_the_run_time_one(
+            size in prop::sample::select(vec![9usize, 12, 13, 14, 20]),
+            entries in proptest::collection::vec(-1e3f64..1e3, 20 * 20),
+            rhs in proptest::collection::vec(-1.0f64..1.0, 20),
+            zero_col in 0..40usize,
+        ) {
+            let mut a = MatN::from_column_slice(size, &entries[..size * size]);
+            if zero_col < size {
+                a.column_mut(zero_col).fill(0.0);
+            }
+            let lu = Lu::new(&a);
+            let (factors, swaps) = (lu.lu.as_slice(), &lu.swaps[..lu.n_swaps]);
+            let (mut sized, mut any) = (rhs[..size].to_vec(), rhs[..size].to_vec());
+            let ok = by_rows!(size, solve_rows, solve_any, factors, swaps, &mut sized);
+            prop_assert_eq!(ok, solve_any(factors, swaps, &mut any));
+            prop_assert_eq!(bits(&sized), bits(&any));
+        }
+
         #[test]
         fn the_lu_is_nalgebras_bit_for_bit(
             entries in proptest::collection::vec(-1e3f64..1e3, N * N),
