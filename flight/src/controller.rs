@@ -301,6 +301,8 @@ impl Controller {
             EstimatorKind::Rpem => rpem_estimator(cfg, flight_model, &plan, initial)?,
         };
         let period_s = cfg.control_period();
+        let posed = layout.posed_arms().map(|(ee, _)| ee);
+        let navigation = crate::navigation::Navigation::new(cfg.flight.navigation, posed);
         Ok(Self {
             modulator: deadzone_modulator(cfg, layout.dof),
             input_solve: InputSolve::new(layout.dof),
@@ -323,7 +325,7 @@ impl Controller {
             cycles: 0,
             fallbacks: Default::default(),
             restart: false,
-            navigation: crate::navigation::Navigation::new(cfg.flight.navigation),
+            navigation,
         })
     }
 

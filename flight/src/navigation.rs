@@ -14,8 +14,9 @@
 //! `≈ √(σ_x σ_ẋ T)`. Channels: base position (rate `R v_body`),
 //! end-effector and target-relative positions (inertial velocities), base
 //! attitude (the same on SO(3): body rates integrated on the quaternion,
-//! the rotation to the star tracker's reading scaled by α) and the joint
-//! angles. Rates pass through as measured. τ = 0 leaves a channel raw.
+//! the rotation to the star tracker's reading scaled by α), the attitudes
+//! of the end-effectors an output reads (`pose`; the same, the turn
+//! applied on the left as their rates are inertial) and the joint angles. Rates pass through as measured. τ = 0 leaves a channel raw.
 //!
 //! From its first frame the filter uses `α_k = max(α, 1/(k+1))` at the
 //! k-th frame: the running mean of the predictions while fewer than τ/T
@@ -25,7 +26,7 @@
 //! fit before release would read as a velocity.
 
 use msgs::config::Navigation as NavigationParams;
-use msgs::Measurement;
+use msgs::{Measurement, EE_MAX};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 
 /// A frame further than this from the last one restarts the filter (a gap, not a period).
@@ -34,6 +35,9 @@ const MAX_STEP_S: f64 = 1.0;
 #[derive(Clone, Debug)]
 pub struct Navigation {
     pub params: NavigationParams,
+    /// The end-effectors whose attitude an output reads (`pose`): only
+    /// theirs are filtered, the others passed on as measured.
+    ee_attitudes: [bool; EE_MAX],
     /// The last frame as the law saw it (filtered positions, raw rates);
     /// `None` before the first frame and after a gap.
     last: Option<Measurement>,
@@ -71,8 +75,12 @@ fn unit_quat(q: &[f64; 4]) -> UnitQuaternion<f64> {
 }
 
 impl Navigation {
-    pub fn new(params: NavigationParams) -> Self {
-        Self { params, last: None, frames: 0 }
+    /// Filtering the attitudes of the end-effectors `posed` (those an
+    /// output reads; see [`reference::Layout::posed_arms`]).
+    pub fn new(params: NavigationParams, posed: impl IntoIterator<Item = usize>) -> Self {
+        let mut ee_attitudes = [false; EE_MAX];
+        posed.into_iter().for_each(|e| ee_attitudes[e] = true);
+        Self { params, ee_attitudes, last: None, frames: 0 }
     }
 
     /// Any channel filtered.
@@ -112,7 +120,7 @@ impl Navigation {
             let w = 0.5 * (v3(&prev.base_twist[3..]) + v3(&m.base_twist[3..]));
             let pred = unit_quat(&prev.base_quat_xyzw) * UnitQuaternion::from_scaled_axis(w * dt);
             out.base_quat_xyzw = toward(pred, &m.base_quat_xyzw, a);
-            for e in 0..m.ee_quat_xyzw.len() {
+            for e in (0..m.ee_quat_xyzw.len()).filter(|&e| self.ee_attitudes[e]) {
                 // The end-effectors' rates are inertial: the turn is applied on the left.
                 let w = 0.5 * (v3(&prev.ee_rate_radps[e]) + v3(&m.ee_rate_radps[e]));
                 let pred = UnitQuaternion::from_scaled_axis(w * dt) * unit_quat(&prev.ee_quat_xyzw[e]);
@@ -151,13 +159,14 @@ impl Navigation {
     }
 }
 
-reference::state_fields!(Navigation { last, frames } unsaved { params });
+reference::state_fields!(Navigation { last, frames } unsaved { params, ee_attitudes });
 
 #[cfg(test)]
 mod tests {
     use super::*;
     /// sffr14's joints.
     const N_JOINTS: usize = 8;
+    use msgs::Bounded;
     use proptest::prelude::*;
     use rand::{RngExt, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -165,7 +174,7 @@ mod tests {
     const T: f64 = 0.004;
 
     fn on() -> Navigation {
-        Navigation::new(NavigationParams { position_tau_s: 10.0, attitude_tau_s: 4.0, joint_tau_s: 0.04 })
+        Navigation::new(NavigationParams { position_tau_s: 10.0, attitude_tau_s: 4.0, joint_tau_s: 0.04 }, [1])
     }
 
     /// A frame of a motion with constant acceleration `acc` (target, end-effectors,
@@ -245,6 +254,23 @@ mod tests {
         let (early, late) = ((sq_early / n_early as f64).sqrt(), (sq_late / n_late as f64).sqrt());
         assert!(late < 5e-6, "steady RMS {late:e} (raw 1e-4)");
         assert!(early < 1e-5, "RMS over 1-10 s {early:e}: the start is averaged, not left to decay over τ");
+    }
+
+    /// Only the attitudes an output reads are filtered: end-effector 1's
+    /// (posed in `on`) is smoothed, end-effector 0's passes as measured.
+    #[test]
+    fn only_the_posed_end_effectors_attitudes_are_filtered() {
+        let mut nav = on();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for k in 0..50 {
+            let mut m = frame(k as f64 * T, 0.0, [0.01, 0.0, 0.0], 1e-4, 1e-5, &mut rng);
+            m.ee_quat_xyzw = Bounded::from_slice(&[m.base_quat_xyzw; 2]).unwrap();
+            let f = nav.filter(&m);
+            assert_eq!(f.ee_quat_xyzw[0], m.ee_quat_xyzw[0], "frame {k}: no output reads end-effector 0's attitude");
+            if k > 0 {
+                assert_ne!(f.ee_quat_xyzw[1], m.ee_quat_xyzw[1], "frame {k}: end-effector 1's is filtered");
+            }
+        }
     }
 
     /// A gap restarts the filter on the next frame as measured; a
