@@ -125,15 +125,18 @@ fn diagonal_n<const N: usize>(
         (b.try_into().expect("N"), cap.try_into().expect("N"), r1.try_into().expect("N"));
     let (r1_t, d): (&mut [f64; N], &mut [f64; N]) = (r1_t.try_into().expect("N"), d.try_into().expect("N"));
     let mut qd: [f64; N] = std::array::from_fn(|k| q[k * (N + 1)]);
-    let mut flags = [[false; 3]; N];
+    // The flags as three masks ORed lane by lane: a fold over N triples
+    // of bools costs more than the arithmetic.
+    let mut flags = [0u8; N];
     for k in 0..N {
         let ([drifted, dk, r1_tk], f) = diagonal_entry(qd[k], b[k], cap[k], r1[k], r1_t[k], d[k]);
-        (qd[k], d[k], r1_t[k], flags[k]) = (drifted, dk, r1_tk, f);
+        (qd[k], d[k], r1_t[k], flags[k]) = (drifted, dk, r1_tk, f[0] as u8 | (f[1] as u8) << 1 | (f[2] as u8) << 2);
     }
     for k in 0..N {
         q[k * (N + 1)] = qd[k];
     }
-    flags.iter().fold(Diagonal::default(), |acc, &f| acc.with(f))
+    let all = flags.iter().fold(0u8, |acc, &f| acc | f);
+    Diagonal { diverged: all & 1 != 0, capped: all & 2 != 0, renormalize: all & 4 != 0 }
 }
 
 #[inline(always)]
@@ -226,6 +229,42 @@ mod tests {
             downdate_sized(&mut q2, &x);
             downdate_any(&mut q1, &x);
             assert_eq!(q1, q2, "downdate without AVX, n = {n}");
+        }
+    }
+
+    /// The diagonal pass's values and flags are the plain loop's, for sized
+    /// and other n, with no flag, a cap binding, a divergence and a D
+    /// pushed below the floor (each on a middle entry).
+    #[test]
+    fn every_diagonal_instance_is_the_plain_loop() {
+        for n in [1, 7, 8, 12, 13, 16, 20, 24, 30] {
+            let (q0, b) = data(n);
+            let k = n / 2;
+            for case in 0..4 {
+                let (mut q, mut cap, r1, mut d) = (q0.clone(), vec![1e-2; n], vec![1e-8; n], vec![1.0; n]);
+                match case {
+                    1 => cap[k] = 1e-9,
+                    2 => q[k * (n + 1)] = 1e10,
+                    3 => (cap[k], d[k]) = (1e-12, 2e-5),
+                    _ => {}
+                }
+                let r1_t: Vec<f64> = r1.iter().zip(&d).map(|(r, d)| r / (d * d)).collect();
+                let want = {
+                    let (mut q, mut r1_t, mut d) = (q.clone(), r1_t.clone(), d.clone());
+                    let f = diagonal_any(&mut q, &b, &cap, &r1, &mut r1_t, &mut d);
+                    (f, q, r1_t, d)
+                };
+                assert_ne!(want.0 == Diagonal::default(), case > 0, "n = {n}, case {case}: {:?}", want.0);
+                for sized in [false, true] {
+                    let (mut q, mut r1_t, mut d) = (q.clone(), r1_t.clone(), d.clone());
+                    let f = if sized {
+                        diagonal_sized(&mut q, &b, &cap, &r1, &mut r1_t, &mut d)
+                    } else {
+                        diagonal(&mut q, &b, &cap, &r1, &mut r1_t, &mut d)
+                    };
+                    assert_eq!((f, q, r1_t, d), want.clone(), "n = {n}, case {case}, without AVX: {sized}");
+                }
+            }
         }
     }
 }
