@@ -140,16 +140,40 @@ pub fn generalized_force_map(qp: &[f64], jq: &mut DMatrix<f64>) {
 /// `T`'s columns have at most three non-zeros of n.
 /// `nonzero`: scratch of capacity n (not grown).
 fn product_into(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>, nonzero: &mut Vec<usize>) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has FMA (checked just above).
+        #[allow(unsafe_code)]
+        return unsafe { fma_product_into(out, a, b, nonzero) };
+    }
+    product_chains(out, a, b, nonzero)
+}
+
+/// [`product_into`] compiled for FMA: each `mul_add` one instruction
+/// instead of a call into the library's fused multiply-add (the same
+/// single rounding either way, so the same bits).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn fma_product_into(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>, nonzero: &mut Vec<usize>) {
+    product_chains(out, a, b, nonzero)
+}
+
+#[inline(always)]
+fn product_chains(out: &mut DMatrix<f64>, a: &DMatrix<f64>, b: &DMatrix<f64>, nonzero: &mut Vec<usize>) {
     let n = a.nrows();
+    assert!(out.shape() == (n, n) && a.shape() == (n, n) && b.shape() == (n, n), "{n} × {n} products");
+    // Column by column of `out`, each entry's chain still over k in order:
+    // the rows run innermost, over contiguous columns of `a`.
     for j in 0..n {
         nonzero.clear();
         nonzero.extend((0..n).filter(|&k| b[(k, j)] != 0.0));
-        for i in 0..n {
-            let mut acc = 0.0;
-            for &k in nonzero.iter() {
-                acc = a[(i, k)].mul_add(b[(k, j)], acc);
+        let out_j = &mut out.as_mut_slice()[j * n..(j + 1) * n];
+        out_j.fill(0.0);
+        for &k in nonzero.iter() {
+            let (a_k, b_kj) = (&a.as_slice()[k * n..(k + 1) * n], b[(k, j)]);
+            for (o, &x) in out_j.iter_mut().zip(a_k) {
+                *o = x.mul_add(b_kj, *o);
             }
-            out[(i, j)] = acc;
         }
     }
 }
@@ -211,5 +235,33 @@ impl PaperDynamics {
         self.tmpv.copy_from(&self.data.bias);
         self.tmpv.gemv(1.0, &self.data.h, &self.tdot_qd, 1.0);
         self.c.gemv_tr(1.0, &self.t, &self.tmpv, 0.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// `a b` with `b` sparse is every entry's fused chain over all k in
+        /// order (zeros included), with and without the FMA build.
+        #[test]
+        fn the_sparse_product_is_the_full_fused_chain(
+            n in 1usize..20,
+            entries in proptest::collection::vec(-1e3f64..1e3, 2 * 20 * 20),
+            keep in proptest::collection::vec(0u8..4, 20 * 20),
+        ) {
+            let a = DMatrix::from_column_slice(n, n, &entries[..n * n]);
+            // About a quarter of b's entries non-zero, as in T.
+            let b = DMatrix::from_fn(n, n, |i, j| if keep[i * n + j] == 0 { entries[n * n + i * n + j] } else { 0.0 });
+            let want = DMatrix::from_fn(n, n, |i, j| (0..n).fold(0.0, |acc, k| a[(i, k)].mul_add(b[(k, j)], acc)));
+            let (mut out, mut plain, mut nonzero) = (DMatrix::zeros(n, n), DMatrix::zeros(n, n), Vec::with_capacity(n));
+            product_into(&mut out, &a, &b, &mut nonzero);
+            product_chains(&mut plain, &a, &b, &mut nonzero);
+            let bits = |m: &DMatrix<f64>| m.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&out), bits(&want));
+            prop_assert_eq!(bits(&plain), bits(&want));
+        }
     }
 }

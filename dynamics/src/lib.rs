@@ -25,7 +25,9 @@
 //! * [`integrator`]: RK4 on the configuration manifold.
 //! * [`dyn_eval`]: JSON evaluation of all of the above (`plant dyn-eval`).
 
-#![forbid(unsafe_code)]
+// Safe code only, but for the one call of a function compiled for FMA
+// behind the CPU's own check (`coords::product_into`).
+#![deny(unsafe_code)]
 
 pub mod aba;
 pub mod centroidal;

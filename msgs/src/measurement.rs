@@ -82,21 +82,24 @@ impl Measurement {
 
     /// Every number finite (a frame with NaN or Inf is never used).
     pub fn is_finite(&self) -> bool {
+        // Slice by slice: a chain of thirteen iterators costs more than the checks.
         let scalars = [self.time_s, self.energy_j, self.thruster_impulse_ns];
-        scalars
-            .iter()
-            .chain(&self.base_position_m)
-            .chain(&self.base_quat_xyzw)
-            .chain(&self.base_twist)
-            .chain(self.joint_angle_rad.iter())
-            .chain(self.joint_rate_radps.iter())
-            .chain(self.ee_position_m.iter().flatten())
-            .chain(self.ee_velocity_mps.iter().flatten())
-            .chain(self.ee_quat_xyzw.iter().flatten())
-            .chain(self.ee_rate_radps.iter().flatten())
-            .chain(&self.target_rel_position_m)
-            .chain(&self.target_rel_velocity_mps)
-            .chain(self.applied.iter())
-            .all(|x| x.is_finite())
+        [
+            &scalars[..],
+            &self.base_position_m,
+            &self.base_quat_xyzw,
+            &self.base_twist,
+            self.joint_angle_rad.as_slice(),
+            self.joint_rate_radps.as_slice(),
+            self.ee_position_m.as_slice().as_flattened(),
+            self.ee_velocity_mps.as_slice().as_flattened(),
+            self.ee_quat_xyzw.as_slice().as_flattened(),
+            self.ee_rate_radps.as_slice().as_flattened(),
+            &self.target_rel_position_m,
+            &self.target_rel_velocity_mps,
+            self.applied.as_slice(),
+        ]
+        .iter()
+        .all(|s| s.iter().all(|x| x.is_finite()))
     }
 }
