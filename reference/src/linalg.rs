@@ -13,7 +13,7 @@
 //! flight's input solve every control period and the nominal's inverse
 //! kinematics at every sample of the plan.
 
-use crate::dense::{by_rows, sub_scaled};
+use crate::dense::{add_scaled, by_rows, sub_scaled};
 use crate::types::{MatN, VecN};
 use msgs::N_MAX;
 
@@ -231,9 +231,8 @@ impl Cholesky {
             let col = l.column(i);
             let coeff = x[i] / col[i];
             x[i] = coeff;
-            for r in i + 1..n {
-                x[r] += -coeff * col[r];
-            }
+            let (_, below) = x.split_at_mut(i + 1);
+            add_scaled(below, &col[i + 1..], -coeff);
         }
         for i in (0..n).rev() {
             let col = l.column(i);
@@ -269,10 +268,7 @@ fn cholesky_factor(out: &mut Cholesky, a: &MatN) -> bool {
         let (done, rest) = l.as_mut_slice().split_at_mut(j * n);
         let col = &mut rest[..n];
         for k in done.chunks_exact(n) {
-            let factor = -k[j];
-            for r in j..n {
-                col[r] += factor * k[r];
-            }
+            add_scaled(&mut col[j..], &k[j..], -k[j]);
         }
         let diag = col[j];
         if diag == 0.0 || !(diag >= 0.0) {
