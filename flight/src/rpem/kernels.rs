@@ -124,7 +124,11 @@ fn diagonal_n<const N: usize>(
     let (b, cap, r1): (&[f64; N], &[f64; N], &[f64; N]) =
         (b.try_into().expect("N"), cap.try_into().expect("N"), r1.try_into().expect("N"));
     let (r1_t, d): (&mut [f64; N], &mut [f64; N]) = (r1_t.try_into().expect("N"), d.try_into().expect("N"));
-    let mut qd: [f64; N] = std::array::from_fn(|k| q[k * (N + 1)]);
+    assert_eq!(q.len(), N * N, "Q is {N} × {N}");
+    let mut qd = [0.0; N];
+    for k in 0..N {
+        qd[k] = q[k * (N + 1)];
+    }
     // The flags as three masks ORed lane by lane: a fold over N triples
     // of bools costs more than the arithmetic.
     let mut flags = [0u8; N];
