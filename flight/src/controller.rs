@@ -360,6 +360,8 @@ impl Controller {
         laps.lap(CyclePhase::Navigation);
         let x = self.sliding(m);
         laps.lap(CyclePhase::Outputs);
+        // This cycle's plan, outputs and sliding distance, written in place.
+        let now = &self.last;
         let mut cx = LawContext {
             gains: &self.gains,
             layout: &self.layout,
@@ -372,56 +374,48 @@ impl Controller {
         let out = match &mut self.estimator {
             Estimator::Rpem { model, release_gain, live } => {
                 let first = self.cycles == 0;
-                rpem_command(&mut cx, model, release_gain, live.as_deref_mut(), m, &x, first)
+                rpem_command(&mut cx, model, release_gain, live.as_deref_mut(), m, now, &x, first)
             }
-            Estimator::Model(om, scratch) => model_command(&mut cx, om, scratch, m, &x),
+            Estimator::Model(om, scratch) => model_command(&mut cx, om, scratch, m, now, &x),
         };
         let command = self.shape(&out.command);
         if out.fallback {
             self.fallbacks.k_no_positive += 1;
         }
         self.cycles += 1;
-        self.last = Cycle {
-            time_s: m.time_s,
-            desired: x.des,
-            y: x.y,
-            e: x.e,
-            s: x.s,
-            eta: x.eta,
-            k: out.k,
-            command,
-            prediction_error: out.prediction_error,
-            b1_dominant: out.b1_dominant,
-            d_diag: out.d_diag,
-            k_fallback: out.fallback,
-        };
+        let last = &mut self.last;
+        (last.k, last.command, last.k_fallback) = (out.k, command, out.fallback);
+        (last.prediction_error, last.b1_dominant, last.d_diag) = (out.prediction_error, out.b1_dominant, out.d_diag);
         laps.lap(CyclePhase::Shape);
         command
     }
 
     /// The plan, the outputs and the sliding distance at the frame's time
-    /// (the target re-aimed first); the law's state reset where the
-    /// outputs switch meaning or control resumes after a gap.
+    /// (the target re-aimed first), written into this cycle's record
+    /// (`self.last`: time, desired, y, e, s, η); the law's state reset
+    /// where the outputs switch meaning or control resumes after a gap.
     fn sliding(&mut self, m: &Measurement) -> SlidingState {
         let t = m.time_s;
         if let Some(tr) = self.target.as_mut() {
             tr.on_frame(&mut self.plan, m);
         }
-        let g = &self.gains;
-        let des = self.plan.desired(t);
+        let (g, now) = (&self.gains, &mut self.last);
+        now.time_s = t;
+        now.desired = self.plan.desired(t);
         let arms = self.plan.arm_outputs(t);
         let switched = arms != self.arms;
         self.arms = arms;
         let (y, yd) = measured_outputs(m, &self.layout, arms);
-        let (e, ed) = tracking_errors(&y, &yd, &des, &self.layout);
-        let s = ed + g.lambda.component_mul(&e);
+        let (e, ed) = tracking_errors(&y, &yd, &now.desired, &self.layout);
+        now.s = ed + g.lambda.component_mul(&e);
         let law = &mut self.law;
-        let eta = VecN::from_fn(s.len(), |i| law.eta(g, i, s[i]));
+        now.eta = VecN::from_fn(now.s.len(), |i| law.eta(g, i, now.s[i]));
+        (now.y, now.e) = (y, e);
         let restart = std::mem::take(&mut self.restart);
         if switched || restart {
             law.reset();
         }
-        SlidingState { des, arms, switched, restart, y, e, ed, s, eta }
+        SlidingState { arms, switched, restart, ed }
     }
 
     /// Saturation at the actuator limits (a non-finite entry is zero), then
@@ -491,19 +485,16 @@ impl Controller {
     }
 }
 
-/// What a cycle knows before the estimator and the law act.
+/// What a cycle knows before the estimator and the law act, beside what
+/// it wrote into its record (the plan, y, e, s and η).
 struct SlidingState {
-    des: Desired,
     arms: ArmOutputs,
     /// The arms' outputs changed meaning this cycle (release).
     switched: bool,
     /// First cycle after a gap (SAFE).
     restart: bool,
-    y: VecN,
-    e: VecN,
+    /// ė.
     ed: VecN,
-    s: VecN,
-    eta: VecN,
 }
 
 /// What the law of either estimator decided, before saturation.
@@ -538,10 +529,11 @@ fn rpem_command(
     release_gain: &MatN,
     live: Option<&mut OutputModel>,
     m: &Measurement,
+    now: &Cycle,
     x: &SlidingState,
     first: bool,
 ) -> LawOutput {
-    let (g, s, t_c) = (cx.gains, &x.s, cx.period_s);
+    let (g, s, t_c) = (cx.gains, &now.s, cx.period_s);
     let mut prediction_error = s.zeros_like();
     let u_prev = VecN::from_column_slice(&m.applied);
     if x.switched {
@@ -566,7 +558,7 @@ fn rpem_command(
     let gain = match g.uncertainty {
         UncertaintySource::Fixed => {
             let f = VecN::from_fn(s.len(), |i| g.f_bound[i].max(g.f_sigmas * model.innovation_var[i].sqrt() / t_c));
-            switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &x.eta)
+            switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &now.eta)
         }
         UncertaintySource::Estimated => {
             // Eq. (29) with this cycle's bounds: F from the innovation less
@@ -578,11 +570,11 @@ fn rpem_command(
             match crate::sliding::relative_uncertainty(&delta, b1, g.d_max) {
                 Some(d) => {
                     d_diag = d.diagonal();
-                    switching_gain(crate::sliding::switching_inverse(&d).as_ref(), &f, &d, &nu, &x.eta)
+                    switching_gain(crate::sliding::switching_inverse(&d).as_ref(), &f, &d, &nu, &now.eta)
                 }
                 None => {
                     cx.fallbacks.d_unavailable += 1;
-                    switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &x.eta)
+                    switching_gain(g.switching_inverse.as_ref(), &f, &g.d, &nu, &now.eta)
                 }
             }
         }
@@ -610,6 +602,7 @@ fn model_command(
     om: &mut OutputModel,
     sc: &mut ModelScratch,
     m: &Measurement,
+    now: &Cycle,
     x: &SlidingState,
 ) -> LawOutput {
     let g = cx.gains;
@@ -627,10 +620,10 @@ fn model_command(
     // f̂: output acceleration with zero input.
     let qdd_free = if h_pd { -sc.h_chol.solve(&c) } else { c.zeros_like() };
     let f_hat = jdq + j * qdd_free;
-    let nu = x.des.qdd - g.lambda.component_mul(&x.ed) - f_hat;
-    let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &x.eta);
-    let w = cx.law.robust_term(&x.s, &gain.k, cx.period_s);
-    let a_cmd = cx.law.output_acceleration(g, &x.des, &x.e, &x.ed, &w);
+    let nu = now.desired.qdd - g.lambda.component_mul(&x.ed) - f_hat;
+    let gain = switching_gain(g.switching_inverse.as_ref(), &g.f_bound, &g.d, &nu, &now.eta);
+    let w = cx.law.robust_term(&now.s, &gain.k, cx.period_s);
+    let a_cmd = cx.law.output_acceleration(g, &now.desired, &now.e, &x.ed, &w);
     cx.laps.lap(CyclePhase::Law);
     let qdd = sc.j_lu.solve(&(a_cmd - jdq)).unwrap_or_else(|| {
         cx.fallbacks.j_singular += 1;
