@@ -373,8 +373,7 @@ impl Controller {
         };
         let out = match &mut self.estimator {
             Estimator::Rpem { model, release_gain, live } => {
-                let first = self.cycles == 0;
-                rpem_command(&mut cx, model, release_gain, live.as_deref_mut(), m, now, &x, first)
+                rpem_command(&mut cx, model, release_gain, live.as_deref_mut(), m, now, &x)
             }
             Estimator::Model(om, scratch) => model_command(&mut cx, om, scratch, m, now, &x),
         };
@@ -415,7 +414,7 @@ impl Controller {
         if switched || restart {
             law.reset();
         }
-        SlidingState { arms, switched, restart, ed }
+        SlidingState { arms, switched, restart, first: self.cycles == 0, ed }
     }
 
     /// Saturation at the actuator limits (a non-finite entry is zero), then
@@ -493,6 +492,8 @@ struct SlidingState {
     switched: bool,
     /// First cycle after a gap (SAFE).
     restart: bool,
+    /// The mission's first cycle.
+    first: bool,
     /// ė.
     ed: VecN,
 }
@@ -531,7 +532,6 @@ fn rpem_command(
     m: &Measurement,
     now: &Cycle,
     x: &SlidingState,
-    first: bool,
 ) -> LawOutput {
     let (g, s, t_c) = (cx.gains, &now.s, cx.period_s);
     let mut prediction_error = s.zeros_like();
@@ -541,7 +541,7 @@ fn rpem_command(
     }
     if x.restart {
         model.restart(s, &u_prev);
-    } else if !first {
+    } else if !x.first {
         prediction_error = model.update(s, &u_prev, !x.switched);
     }
     if let Some(om) = live {
