@@ -456,19 +456,24 @@ crate::avx_dispatch!(
     fn gemv = gemv_plain / avx_gemv (a: &[f64], x: &[f64], y: &mut [f64])
 );
 
-/// `$sized::<n>(args)` for the shipped robots' sizes (compiled with the
-/// row count known: loops unrolled, short columns in registers),
-/// `$any(args)` for any other; the same operations in the same order.
+/// `$sized::<n>(args)` (the arguments in one parenthesis) where `n` is one of `[sizes]` (compiled with the
+/// size known: loops unrolled, short columns in registers), `$any(args)`
+/// for any other; each pair of instances does the same operations in the
+/// same order. The flight's RPEM kernels use it too, over their own sizes.
+#[macro_export]
+macro_rules! by_size {
+    ($n:expr, [$($size:literal),*], $sized:ident, $any:ident, $args:tt) => {
+        match $n {
+            $($size => $sized::<$size> $args,)*
+            _ => $any $args,
+        }
+    };
+}
+
+/// [`by_size!`] over the shipped robots' sizes (rows of the n × n kernels).
 macro_rules! by_rows {
     ($n:expr, $sized:ident, $any:ident, $($arg:expr),*) => {
-        match $n {
-            9 => $sized::<9>($($arg),*),
-            12 => $sized::<12>($($arg),*),
-            13 => $sized::<13>($($arg),*),
-            14 => $sized::<14>($($arg),*),
-            20 => $sized::<20>($($arg),*),
-            _ => $any($($arg),*),
-        }
+        $crate::by_size!($n, [9, 12, 13, 14, 20], $sized, $any, ($($arg),*))
     };
 }
 pub(crate) use by_rows;

@@ -66,17 +66,10 @@ reference::avx_dispatch!(
     ) -> Diagonal
 );
 
-/// Calls `$f::<n>` for the sizes instantiated, `$any` otherwise.
+/// [`reference::by_size!`] over the default orders' parameter counts.
 macro_rules! by_size {
     ($n:expr, $f:ident, $any:ident, $($arg:expr),*) => {
-        match $n {
-            8 => $f::<8>($($arg),*),
-            12 => $f::<12>($($arg),*),
-            16 => $f::<16>($($arg),*),
-            20 => $f::<20>($($arg),*),
-            24 => $f::<24>($($arg),*),
-            _ => $any($($arg),*),
-        }
+        reference::by_size!($n, [8, 12, 16, 20, 24], $f, $any, ($($arg),*))
     };
 }
 
