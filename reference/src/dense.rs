@@ -456,10 +456,11 @@ crate::avx_dispatch!(
     fn gemv = gemv_plain / avx_gemv (a: &[f64], x: &[f64], y: &mut [f64])
 );
 
-/// `$sized::<n>(args)` (the arguments in one parenthesis) where `n` is one of `[sizes]` (compiled with the
-/// size known: loops unrolled, short columns in registers), `$any(args)`
-/// for any other; each pair of instances does the same operations in the
-/// same order. The flight's RPEM kernels use it too, over their own sizes.
+/// `$sized::<n>(args)` (the arguments in one parenthesis) where `n` is
+/// one of `[sizes]` (compiled with the size known: loops unrolled, short
+/// columns in registers), `$any(args)` for any other; each pair of
+/// instances does the same operations in the same order. The flight's
+/// RPEM kernels use it too, over their own sizes.
 #[macro_export]
 macro_rules! by_size {
     ($n:expr, [$($size:literal),*], $sized:ident, $any:ident, $args:tt) => {

@@ -38,11 +38,17 @@ pub(crate) struct Diagonal {
     pub renormalize: bool,
 }
 
+/// An entry's flags as one mask, ORed over the entries: a fold over N
+/// triples of bools costs more than the arithmetic.
+const DIVERGED: u8 = 1;
+const CAPPED: u8 = 2;
+const RENORMALIZE: u8 = 4;
+
 impl Diagonal {
-    /// With one entry's flags `(diverged, capped, below the floor)`.
+    /// The flags of the entries' ORed masks.
     #[inline(always)]
-    fn with(self, f: [bool; 3]) -> Self {
-        Self { diverged: self.diverged | f[0], capped: self.capped | f[1], renormalize: self.renormalize | f[2] }
+    fn from_mask(all: u8) -> Self {
+        Self { diverged: all & DIVERGED != 0, capped: all & CAPPED != 0, renormalize: all & RENORMALIZE != 0 }
     }
 }
 
@@ -89,9 +95,9 @@ fn diagonal_sized(q: &mut [f64], b: &[f64], cap: &[f64], r1: &[f64], r1_t: &mut 
 }
 
 /// One entry of [`diagonal`]: `(drifted Q_kk, new D_k, new r1_t[k])` and
-/// the flags `(diverged, capped, below the floor)`.
+/// its flags' mask (diverged, capped, below the floor).
 #[inline(always)]
-fn diagonal_entry(qkk: f64, b: f64, cap: f64, r1: f64, r1_t: f64, dk: f64) -> ([f64; 3], [bool; 3]) {
+fn diagonal_entry(qkk: f64, b: f64, cap: f64, r1: f64, r1_t: f64, dk: f64) -> ([f64; 3], u8) {
     let drifted = qkk + r1_t;
     let d2 = dk * dk;
     let old = d2 * qkk;
@@ -102,7 +108,8 @@ fn diagonal_entry(qkk: f64, b: f64, cap: f64, r1: f64, r1_t: f64, dk: f64) -> ([
     let d_capped = dk * (cap / new).sqrt();
     let r1_capped = r1 / (d_capped * d_capped);
     let (dk, r1_t) = if capped { (d_capped, r1_capped) } else { (dk, r1_t) };
-    ([drifted, dk, r1_t], [diverged, capped, capped & !(dk >= D_FLOOR)])
+    let below = capped & !(dk >= D_FLOOR);
+    ([drifted, dk, r1_t], (diverged as u8 * DIVERGED) | (capped as u8 * CAPPED) | (below as u8 * RENORMALIZE))
 }
 
 #[inline(always)]
@@ -122,30 +129,27 @@ fn diagonal_n<const N: usize>(
     for k in 0..N {
         qd[k] = q[k * (N + 1)];
     }
-    // The flags as three masks ORed lane by lane: a fold over N triples
-    // of bools costs more than the arithmetic.
     let mut flags = [0u8; N];
     for k in 0..N {
         let ([drifted, dk, r1_tk], f) = diagonal_entry(qd[k], b[k], cap[k], r1[k], r1_t[k], d[k]);
-        (qd[k], d[k], r1_t[k], flags[k]) = (drifted, dk, r1_tk, f[0] as u8 | (f[1] as u8) << 1 | (f[2] as u8) << 2);
+        (qd[k], d[k], r1_t[k], flags[k]) = (drifted, dk, r1_tk, f);
     }
     for k in 0..N {
         q[k * (N + 1)] = qd[k];
     }
-    let all = flags.iter().fold(0u8, |acc, &f| acc | f);
-    Diagonal { diverged: all & 1 != 0, capped: all & 2 != 0, renormalize: all & 4 != 0 }
+    Diagonal::from_mask(flags.iter().fold(0, |acc, &f| acc | f))
 }
 
 #[inline(always)]
 fn diagonal_any(q: &mut [f64], b: &[f64], cap: &[f64], r1: &[f64], r1_t: &mut [f64], d: &mut [f64]) -> Diagonal {
     let n = b.len();
-    let mut out = Diagonal::default();
+    let mut all = 0;
     for k in 0..n {
         let ([drifted, dk, r1_tk], f) = diagonal_entry(q[k * (n + 1)], b[k], cap[k], r1[k], r1_t[k], d[k]);
         (q[k * (n + 1)], d[k], r1_t[k]) = (drifted, dk, r1_tk);
-        out = out.with(f);
+        all |= f;
     }
-    out
+    Diagonal::from_mask(all)
 }
 
 #[inline(always)]
